@@ -1,0 +1,41 @@
+# skylight: set-up, demo, tests, extension build and benchmarks.
+# `make demo` and `make test` create .venv/ on first use (pinned versions) and reuse it after.
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.skylight-installed
+VENV42 := .venv-blender42
+PY42 := $(VENV42)/bin/python
+STAMP42 := $(VENV42)/.skylight-installed
+
+.PHONY: demo test test-blender42 extension bench validate clean
+
+$(STAMP): requirements.txt requirements-test.txt
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-test.txt
+	touch $(STAMP)
+
+$(STAMP42): requirements.txt requirements-test.txt requirements-blender42.txt
+	test -x $(PY42) || $(PYTHON) -m venv $(VENV42)
+	$(PY42) -m pip install --quiet --disable-pip-version-check -r requirements-test.txt
+	$(PY42) -m pip install --quiet --disable-pip-version-check --no-deps -r requirements-blender42.txt
+	touch $(STAMP42)
+
+demo: $(STAMP)
+	$(PY) scripts/demo.py
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+test-blender42: $(STAMP42)
+	$(PY42) -m pytest -m blender
+
+extension: $(STAMP)
+	$(PY) scripts/build_extension.py
+
+bench: $(STAMP)
+	$(PY) -m benchmarks
+
+clean:
+	rm -rf build dist .pytest_cache

@@ -1,0 +1,17 @@
+"""skylight: image-based and CIE skies for calibrated daylighting in Blender.
+
+Only register() and unregister() live here; bpy is imported when Blender calls them, so the
+package's core/, devices/ and cli/ import without Blender.
+"""
+
+
+def register():
+    from . import blender
+
+    blender.register()
+
+
+def unregister():
+    from . import blender
+
+    blender.unregister()

@@ -1,0 +1,65 @@
+"""Atomic output files: write to a temporary file beside the target, then rename.
+
+A failure part-way leaves no half-written output, and an existing file is replaced only when
+the caller says so (DESIGN.md: outputs never overwrite a user's file silently).
+"""
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+from .errors import SkylightError
+
+
+def check_writable(path, overwrite=False):
+    """Raise SkylightError unless ``path`` may be written (its folder exists, no clash)."""
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise SkylightError(f"{path} already exists; choose another name or allow overwriting")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise SkylightError(f"output folder {folder} does not exist; create it first")
+    if not os.access(folder, os.W_OK):
+        raise SkylightError(f"output folder {folder} is not writable; choose another one")
+    return path
+
+
+@contextlib.contextmanager
+def atomic_path(path, overwrite=False):
+    """Yield a temporary path in the target's folder; rename it onto ``path`` on success.
+
+    The temporary name keeps the target's suffix so that writers that choose a format by
+    extension (OpenImageIO, Blender) still work. On any exception the temporary file is removed
+    and the target is left as it was.
+    """
+    path = check_writable(path, overwrite)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        with open(tmp, "rb+") as handle:
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_bytes(path, data, overwrite=False):
+    """Write ``data`` (bytes) to ``path`` atomically."""
+    with atomic_path(path, overwrite) as tmp:
+        Path(tmp).write_bytes(data)
+    return Path(path)
+
+
+def write_text(path, text, overwrite=False):
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
+    return write_bytes(path, text.encode("utf-8"), overwrite)
+
+
+def write_json(path, obj, overwrite=False):
+    """Write ``obj`` as indented JSON to ``path`` atomically."""
+    return write_text(path, json.dumps(obj, indent=2, sort_keys=False) + "\n", overwrite)
