@@ -1,0 +1,33 @@
+"""The bpy glue: properties, operators, panels and the world, lamp and render builders.
+
+Each module listed in ``MODULES`` has a ``classes`` tuple (registered in order, unregistered in
+reverse) and may have ``register_extra()`` / ``unregister_extra()`` for what is not a class
+(properties attached to ID types, handlers). Nothing outside this package imports it.
+"""
+
+import importlib
+
+import bpy
+
+#: Modules of this package that register something, in registration order.
+MODULES = ()
+
+
+def _modules():
+    return [importlib.import_module(f".{name}", __name__) for name in MODULES]
+
+
+def register():
+    for module in _modules():
+        for cls in getattr(module, "classes", ()):
+            bpy.utils.register_class(cls)
+        if hasattr(module, "register_extra"):
+            module.register_extra()
+
+
+def unregister():
+    for module in reversed(_modules()):
+        if hasattr(module, "unregister_extra"):
+            module.unregister_extra()
+        for cls in reversed(getattr(module, "classes", ())):
+            bpy.utils.unregister_class(cls)
