@@ -1,0 +1,62 @@
+"""A site and an instant: parsing of ``--site LAT,LON[,ELEV]`` and ``--time`` (ISO 8601 with offset)."""
+
+import datetime as _dt
+from dataclasses import dataclass
+
+from .errors import SkylightError
+
+
+@dataclass(frozen=True)
+class Site:
+    """A place on Earth. Latitude [deg north], longitude [deg east], elevation [m]."""
+
+    latitude: float
+    longitude: float
+    elevation: float = 0.0
+    name: str = ""
+
+    def __post_init__(self):
+        if not -90.0 <= self.latitude <= 90.0:
+            raise SkylightError(f"latitude {self.latitude} is outside -90..90 degrees north")
+        if not -180.0 <= self.longitude <= 360.0:
+            raise SkylightError(f"longitude {self.longitude} is outside -180..180 degrees east")
+
+    def as_metadata(self):
+        return {"latitude_deg": self.latitude, "longitude_deg": self.longitude,
+                "elevation_m": self.elevation, "name": self.name}
+
+
+def parse_site(text):
+    """``"47.6,-122.3"`` or ``"47.6,-122.3,56"`` -> Site (longitude east positive)."""
+    parts = [p.strip() for p in str(text).split(",")]
+    try:
+        numbers = [float(p) for p in parts]
+    except ValueError:
+        numbers = []
+    if len(numbers) not in (2, 3):
+        raise SkylightError(
+            f"site {text!r} is not LAT,LON[,ELEV] in degrees north, degrees east and metres "
+            "(Seattle is 47.6,-122.3)"
+        )
+    return Site(*numbers)
+
+
+def parse_time(text):
+    """ISO 8601 date and time with a UTC offset, e.g. ``2026-03-21T15:00-08:00`` -> aware datetime."""
+    try:
+        when = _dt.datetime.fromisoformat(str(text).strip())
+    except ValueError:
+        raise SkylightError(
+            f"time {text!r} is not ISO 8601; write it like 2026-03-21T15:00-08:00"
+        ) from None
+    return require_aware(when)
+
+
+def require_aware(when):
+    """Return ``when`` if it carries a UTC offset; a naive datetime is an error that says so."""
+    if when.tzinfo is None or when.utcoffset() is None:
+        raise SkylightError(
+            f"time {when.isoformat()} has no UTC offset; give one, e.g. "
+            f"{when.isoformat()}-08:00 for Pacific standard time or +00:00 for UTC"
+        )
+    return when
