@@ -10,7 +10,7 @@ import importlib
 import bpy
 
 #: Modules of this package that register something, in registration order.
-MODULES = ()
+MODULES = ("hdr_ops",)
 
 
 def _modules():
