@@ -1,0 +1,3 @@
+"""Capture and Meter panels (devices issue): being written."""
+
+classes = ()

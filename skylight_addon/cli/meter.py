@@ -1,0 +1,12 @@
+"""``skylight meter``: being written (devices issue)."""
+
+from ..core.errors import SkylightError
+
+
+def add_parser(subparsers):
+    parser = subparsers.add_parser("meter", help="(in progress)")
+    parser.set_defaults(func=run)
+
+
+def run(args):
+    raise SkylightError("skylight meter is not finished yet in this checkout")
