@@ -186,18 +186,18 @@ def _replace_toml_array(text, key, values):
     return pattern.sub(lambda _: f"{key} = [{body}\n]", text, count=1)
 
 
-def stage(platforms, wheels):
-    """Copy the add-on, the manifest (cut to ``platforms``) and the wheels into STAGE_DIR."""
-    if STAGE_DIR.exists():
-        shutil.rmtree(STAGE_DIR)
-    shutil.copytree(ADDON_DIR, STAGE_DIR, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+def stage(platforms, wheels, stage_dir=STAGE_DIR):
+    """Copy the add-on, the manifest (cut to ``platforms``) and the wheels into ``stage_dir``."""
+    if stage_dir.exists():
+        shutil.rmtree(stage_dir)
+    shutil.copytree(ADDON_DIR, stage_dir, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     text = MANIFEST.read_text(encoding="utf-8")
     text = _replace_toml_array(text, "platforms", platforms)
     text = _replace_toml_array(text, "wheels", [f"./wheels/{w}" for w in wheels])
-    (STAGE_DIR / "blender_manifest.toml").write_text(text, encoding="utf-8")
-    (STAGE_DIR / "wheels").mkdir()
+    (stage_dir / "blender_manifest.toml").write_text(text, encoding="utf-8")
+    (stage_dir / "wheels").mkdir()
     for filename in wheels:
-        target = STAGE_DIR / "wheels" / filename
+        target = stage_dir / "wheels" / filename
         try:
             os.link(WHEEL_CACHE / filename, target)
         except OSError:
@@ -214,13 +214,22 @@ def run_blender_ext(blender_ext, *args):
     return result.stdout
 
 
-def build(platforms=None, offline=False):
+def build(platforms=None, offline=False, stage_dir=STAGE_DIR, dist_dir=DIST_DIR):
     """Build and validate the zips of ``platforms`` (all of the manifest's by default).
+
+    Parameters
+    ----------
+    platforms : sequence of str, optional
+        Blender platforms (``"linux-x64"``, ...) to build; all of the manifest's by default.
+    offline : bool
+        Use the wheels in ``build/wheels/`` only; a missing one is a BuildError.
+    stage_dir, dist_dir : pathlib.Path
+        Where the package is staged (emptied first) and where the zips are written.
 
     Returns
     -------
     list of pathlib.Path
-        The validated zips in ``dist/``, one per platform.
+        The validated zips in ``dist_dir``, one per platform.
     """
     manifest = read_manifest()
     known = manifest.get("platforms", [])
@@ -233,18 +242,18 @@ def build(platforms=None, offline=False):
     blender_ext = find_blender_ext()
     tags = _valid_tags_file(blender_ext)
     tag_args = [f"--valid-tags={tags}"] if tags else []
-    stage(platforms, wheels)
-    DIST_DIR.mkdir(exist_ok=True)
-    zips = [DIST_DIR / f"{manifest['id']}-{manifest['version']}-{p.replace('-', '_')}.zip" for p in platforms]
+    stage(platforms, wheels, stage_dir)
+    dist_dir.mkdir(parents=True, exist_ok=True)
+    zips = [dist_dir / f"{manifest['id']}-{manifest['version']}-{p.replace('-', '_')}.zip" for p in platforms]
     for path in zips:
         path.unlink(missing_ok=True)
     run_blender_ext(
-        blender_ext, "build", "--split-platforms", "--source-dir", str(STAGE_DIR),
-        "--output-dir", str(DIST_DIR), *tag_args,
+        blender_ext, "build", "--split-platforms", "--source-dir", str(stage_dir),
+        "--output-dir", str(dist_dir), *tag_args,
     )
     for path in zips:
         if not path.is_file():
-            made = sorted(p.name for p in DIST_DIR.glob("*.zip"))
+            made = sorted(p.name for p in dist_dir.glob("*.zip"))
             raise BuildError(f"Blender's builder did not write {path.name} (dist/ has {made})")
         run_blender_ext(blender_ext, "validate", *tag_args, str(path))
     return zips
