@@ -1,0 +1,116 @@
+"""OpenEXR through OpenImageIO: every part of a multi-part file, float channels, string metadata.
+
+Blender 5.0 writes multilayer EXRs as multi-part files (one part per layer/pass), so the reader
+visits every subimage. Channel keys: in a single-part file the channel's own name; in a
+multi-part file ``"PART.CHANNEL"`` unless the channel name already starts with the part name.
+"""
+
+import numpy as np
+
+from ..atomic import atomic_path
+from ..errors import SkylightError
+
+
+def _oiio():
+    import OpenImageIO as oiio  # heavy: imported on use
+    return oiio
+
+
+def write_exr(path, channels, metadata=None, overwrite=False):
+    """Write float32 channels to a single-part EXR atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file (.exr).
+    channels : dict of str -> array (H, W)
+        Channel name -> values (written as 32-bit float, in the dict's order). Use ``R``, ``G``,
+        ``B`` for colour [W/(sr m2)] and e.g. ``Y_cd_m2`` or ``saturated`` for extras.
+    metadata : dict
+        Header attributes; values are written as strings (numbers with ``repr``).
+    """
+    oiio = _oiio()
+    if not channels:
+        raise SkylightError("write_exr needs at least one channel")
+    names = list(channels)
+    planes = [np.asarray(channels[n], dtype=np.float32) for n in names]
+    shape = planes[0].shape
+    if len(shape) != 2 or any(p.shape != shape for p in planes):
+        raise SkylightError(f"EXR channels must all be 2-D arrays of one shape, got "
+                            f"{[p.shape for p in planes]}")
+    height, width = shape
+    spec = oiio.ImageSpec(width, height, len(names), "float")
+    spec.channelnames = tuple(names)
+    spec.attribute("compression", "zip")
+    for key, value in (metadata or {}).items():
+        spec.attribute(str(key), value if isinstance(value, str) else repr(value))
+    pixels = np.ascontiguousarray(np.stack(planes, axis=-1))
+    with atomic_path(path, overwrite) as tmp:
+        out = oiio.ImageOutput.create(str(tmp))
+        if out is None or not out.open(str(tmp), spec):
+            raise SkylightError(f"cannot write EXR {path}: {oiio.geterror()}")
+        ok = out.write_image(pixels)
+        out.close()
+        if not ok:
+            raise SkylightError(f"cannot write EXR {path}: {out.geterror()}")
+    return path
+
+
+def _attributes(spec):
+    meta = {}
+    for param in spec.extra_attribs:
+        try:
+            meta[param.name] = param.value
+        except Exception:  # an attribute type that OIIO cannot hand to Python
+            continue
+    return meta
+
+
+def read_exr(path):
+    """Read every part of an EXR (or any multi-subimage file OpenImageIO reads).
+
+    Returns
+    -------
+    channels : dict of str -> ndarray float32 (H, W)
+    metadata : dict
+        The first part's attributes, plus ``"parts"``: a list of each part's name and channels.
+    """
+    oiio = _oiio()
+    inp = oiio.ImageInput.open(str(path))
+    if inp is None:
+        raise SkylightError(f"cannot read {path}: {oiio.geterror() or 'not an image file'}")
+    try:
+        channels, parts, meta = {}, [], None
+        index = 0
+        while inp.seek_subimage(index, 0):
+            spec = inp.spec()
+            part = spec.getattribute("name") or f"part{index}"
+            pixels = inp.read_image(index, 0, 0, spec.nchannels, "float")
+            if pixels is None:
+                raise SkylightError(f"{path}: part {part!r} is unreadable (truncated or corrupt): "
+                                    f"{inp.geterror()}")
+            pixels = np.asarray(pixels, dtype=np.float32).reshape(
+                spec.height, spec.width, spec.nchannels)
+            if meta is None:
+                meta = _attributes(spec)
+            names = list(spec.channelnames)
+            parts.append({"name": part, "channels": names,
+                          "shape": [spec.height, spec.width]})
+            for c, name in enumerate(names):
+                key = name
+                if index > 0 or _has_more_parts(inp, index):
+                    key = name if name.startswith(part + ".") else f"{part}.{name}"
+                channels[key] = np.ascontiguousarray(pixels[..., c])
+            index += 1
+        if index == 0:
+            raise SkylightError(f"{path}: no image part could be read")
+        meta["parts"] = parts
+        return channels, meta
+    finally:
+        inp.close()
+
+
+def _has_more_parts(inp, index):
+    more = inp.seek_subimage(index + 1, 0)
+    inp.seek_subimage(index, 0)
+    return bool(more)
