@@ -96,8 +96,9 @@ class SkylightSiteSettings(bpy.types.PropertyGroup):
 
 
 def site_from_settings(settings):
-    """The ``core.site.Site`` of the settings."""
-    return Site(float(settings.latitude), float(settings.longitude), float(settings.elevation))
+    """The ``core.site.Site`` of the settings (rounded below their float32 precision)."""
+    return Site(round(float(settings.latitude), 6), round(float(settings.longitude), 6),
+                round(float(settings.elevation), 3))
 
 
 def time_from_settings(settings):

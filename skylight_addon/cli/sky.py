@@ -1,0 +1,174 @@
+"""``skylight sky``: a CIE or gensky-compatible sky as a float EXR texture and/or a .blend world.
+
+    skylight sky --sky cie:12 --site 47.6,-122.3 --time 2026-03-21T15:00-08:00 --out sky.exr
+    skylight sky --sky cie:overcast --lz 5000 ... --blend in.blend --save out.blend
+
+Prints one JSON line: the sun's position, the zenith luminance, Dv, E_n, the ground luminance
+and K.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+from ..core.constants import K_LM_PER_W, SKYLIGHT_VERSION
+from ..core.errors import SkylightError
+
+#: Keys of the printed JSON line taken from the sky's metadata (units in the names).
+SUMMARY_KEYS = (
+    "sun_zenith_deg",
+    "sun_azimuth_deg",
+    "zenith_luminance_cd_m2",
+    "diffuse_horizontal_lux",
+    "direct_normal_lux",
+    "global_horizontal_lux",
+    "ground_luminance_cd_m2",
+)
+
+_DESCRIPTION = f"""\
+Generate a sky for a site and an instant: the 15 CIE general skies (CIE S 011/E:2003),
+the traditional CIE overcast sky, or a Radiance-gensky-compatible sky. The sky is written as
+an equirectangular float32 OpenEXR in Cycles' mapping (top row = zenith, middle column = +X =
+east, a quarter of the width = +Y = north) whose RGB is L / K (K = {K_LM_PER_W:g} lm/W), so
+luminance [cd/m2] = K * (0.2126 R + 0.7152 G + 0.0722 B); the sun is not in the texture but
+a Sun lamp of strength E_n / K [W/m2] (with --save). Prints one JSON line with the sun's
+zenith and azimuth [deg], Lz [cd/m2], Dv, E_n and global horizontal illuminance [lx], the
+ground luminance [cd/m2] and K [lm/W]."""
+
+_EPILOG = """\
+sky specs:
+  cie:1 .. cie:15     CIE general skies (12 is the CIE standard clear sky, 1 the overcast)
+  cie:overcast        traditional CIE overcast sky, L = Lz (1 + 2 cos Z) / 3
+  gensky:"OPTIONS"    Radiance gensky's skies and options: +s -s +i -i -c -u, -t TURBIDITY,
+                      -g GROUND_REFLECTANCE, -b/-B/-r/-R levels, e.g. gensky:"+s -t 2.45"
+levels: without --dv or --lz the sky model's own default level for the sun's altitude is used.
+examples:
+  skylight sky --sky cie:12 --site 47.6,-122.3 --time 2026-03-21T15:00-08:00 --out sky.exr
+  skylight sky --sky cie:overcast --lz 5000 --site 47.6,-122.3 --time 2026-03-21T15:00-08:00 \\
+      --blend office.blend --save office_overcast.blend
+  blender -b -P scripts/skylight.py -- sky --sky gensky:"+s" --site 47.6,-122.3 \\
+      --time 2026-03-21T15:00-08:00 --out sky.exr
+exit status: 0 done, 2 bad arguments or input (one-line message on stderr)."""
+
+
+def add_parser(subparsers):
+    import argparse
+
+    parser = subparsers.add_parser(
+        "sky", help="generate a CIE or gensky sky texture (EXR) and/or a .blend world and sun",
+        description=_DESCRIPTION, epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--sky", required=True, metavar="SPEC",
+                        help="cie:1..15, cie:overcast or gensky:\"OPTIONS\" (see below)")
+    parser.add_argument("--site", required=True, metavar="LAT,LON[,ELEV]",
+                        help="latitude [deg north], longitude [deg east; west is negative], "
+                        "optional elevation [m], e.g. 47.6,-122.3")
+    parser.add_argument("--time", required=True, metavar="ISO8601",
+                        help="local date and time with its UTC offset, e.g. 2026-03-21T15:00-08:00")
+    level = parser.add_mutually_exclusive_group()
+    level.add_argument("--dv", type=float, metavar="LUX",
+                       help="horizontal diffuse illuminance of the sky (sun excluded) [lx]")
+    level.add_argument("--lz", type=float, metavar="CD_M2", help="zenith luminance [cd/m2]")
+    parser.add_argument("--width", type=int, default=2048, metavar="N",
+                        help="texture width [pixels], even; the height is N/2 (default 2048)")
+    parser.add_argument("--north", type=float, default=0.0, metavar="DEG",
+                        help="north offset: angle from the scene's +Y axis to true north, "
+                        "counter-clockwise seen from above [deg] (default 0; 90 puts north "
+                        "along -X); applied in Blender by a Mapping node, never to the EXR's pixels")
+    parser.add_argument("--out", metavar="SKY.exr", help="write the texture to this EXR file")
+    parser.add_argument("--blend", metavar="IN.blend",
+                        help="open this .blend first (needs Blender or the bpy module)")
+    parser.add_argument("--save", metavar="OUT.blend",
+                        help="set the scene's world (packed texture) and sun lamps and save "
+                        "the .blend here (the current scene when --blend is not given)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="allow replacing existing output files")
+    parser.set_defaults(func=run)
+    return parser
+
+
+def run(args):
+    from ..core.lighting import world_from_spec
+    from ..core.site import parse_site, parse_time
+
+    _check_arguments(args)
+    site, when = parse_site(args.site), parse_time(args.time)
+    lighting = world_from_spec(
+        args.sky, site, when, diffuse_horizontal_lux=args.dv, zenith_luminance=args.lz,
+        width=args.width, north_offset_deg=args.north)
+    header = output_metadata(args.sky, site, when, lighting)
+    if args.out:
+        write_equirect(args.out, lighting, header, overwrite=args.overwrite)
+    if args.save:
+        save_blend(args.blend, args.save, lighting, overwrite=args.overwrite)
+    summary = {"sky": args.sky, "site": header["skylight:site"], "time": when.isoformat()}
+    summary.update({key: float(lighting.metadata[key]) for key in SUMMARY_KEYS})
+    summary.update({"K_lm_per_W": K_LM_PER_W, "out": args.out, "blend": args.save})
+    print(json.dumps(summary), flush=True)
+    return 0
+
+
+def _check_arguments(args):
+    from ..core.atomic import check_writable
+
+    if args.width < 8 or args.width % 2:
+        raise SkylightError(f"--width {args.width} must be an even number of pixels, at least 8")
+    for name in ("dv", "lz"):
+        value = getattr(args, name)
+        if value is not None and not value > 0.0:
+            raise SkylightError(f"--{name} {value:g} must be positive")
+    if args.out:
+        if Path(args.out).suffix.lower() != ".exr":
+            raise SkylightError(f"--out {args.out}: the texture is written as OpenEXR; name it .exr")
+        check_writable(args.out, args.overwrite)
+    if args.blend and not args.save:
+        raise SkylightError("--blend needs --save OUT.blend (where to save the scene with its sky)")
+    if args.blend and not Path(args.blend).is_file():
+        raise SkylightError(f"--blend {args.blend} does not exist")
+    if args.save:
+        if Path(args.save).suffix.lower() != ".blend":
+            raise SkylightError(f"--save {args.save}: name the saved scene .blend")
+        check_writable(args.save, args.overwrite)
+
+
+def output_metadata(spec, site, when, lighting):
+    """Header attributes of a sky output: sky, site, time, K, version and the sky's levels."""
+    header = {
+        "skylight:sky": spec,
+        "skylight:site": f"{site.latitude:g},{site.longitude:g},{site.elevation:g}",
+        "skylight:time": when.isoformat(),
+        "skylight:K_lm_per_W": f"{K_LM_PER_W:g}",
+        "skylight:version": SKYLIGHT_VERSION,
+        "skylight:north_offset_deg": f"{lighting.north_offset_deg:g}",
+        "skylight:command": " ".join(sys.argv),
+    }
+    for key in SUMMARY_KEYS:
+        header[f"skylight:{key}"] = repr(float(lighting.metadata[key]))
+    return header
+
+
+def write_equirect(path, lighting, header, overwrite=False):
+    """Write the equirectangular texture (RGB = L / K, float32, row 0 = zenith) as an EXR."""
+    from ..core.imageio.exr import write_exr
+
+    texture = lighting.texture
+    channels = {"R": texture[..., 0], "G": texture[..., 1], "B": texture[..., 2]}
+    return write_exr(path, channels, header, overwrite=overwrite)
+
+
+def save_blend(blend_in, blend_out, lighting, overwrite=False):
+    """Open ``blend_in`` (or keep the current file), apply the sky and sun, save ``blend_out``."""
+    try:
+        import bpy
+    except ImportError:
+        raise SkylightError("--save needs Blender or the bpy module (pip install bpy)") from None
+    from ..blender.world import apply_world
+    from ..core.atomic import atomic_path
+
+    if blend_in:
+        bpy.ops.wm.open_mainfile(filepath=str(Path(blend_in).resolve()))
+    apply_world(bpy.context.scene, lighting)
+    with atomic_path(blend_out, overwrite) as tmp:
+        Path(tmp).unlink()  # an existing file would make Blender keep a .blend1 backup of it
+        bpy.ops.wm.save_as_mainfile(filepath=str(Path(tmp).resolve()), compress=True, copy=True)
+    return blend_out
