@@ -205,3 +205,31 @@ def test_bright_patch_toward_east_lights_the_east_facing_receiver(blank_blender,
         readings[sign] = render_illuminance_lux(scene)
     assert readings[1.0] == pytest.approx(expected, rel=0.1)
     assert readings[-1.0] < 1e-3 * readings[1.0]
+
+
+#: Sun zenith angles of the CIE checks [degrees]: altitudes 10, 35 and 60 degrees.
+SUN_ZENITHS_DEG = (80.0, 55.0, 30.0)
+
+
+@pytest.mark.parametrize("sky", [*range(1, 16), "overcast"])
+def test_cycles_reads_the_cie_sky_illuminance(blank_blender, sky):
+    """Under each CIE sky at three sun altitudes an unobstructed horizontal receiver in Cycles
+    (64 samples x 8 x 8 pixels, 256-wide texture) reads the model's Dv within 1 %, the exact
+    quadrature of core/sky/integrate.py; with the Sun lamp, Dv + E_n cos Zs within 1 %."""
+    from skylight_addon.blender.sensor_probe import render_illuminance_lux
+    from skylight_addon.blender.world import apply_world
+    from skylight_addon.core.sky import CIESky, sky_texture
+
+    scene = _probe_scene(blank_blender, samples=64, resolution=8)
+    for sun_zenith in SUN_ZENITHS_DEG:
+        model = CIESky(sky, sun_zenith, 200.0)
+        texture = sky_texture(model, width=256)
+        apply_world(scene, WorldLighting(texture, [], model.metadata))
+        assert render_illuminance_lux(scene) == pytest.approx(
+            model.diffuse_horizontal_lux, rel=0.01), f"Dv, sun zenith {sun_zenith}"
+        if model.sun is not None:
+            apply_world(scene, WorldLighting(texture, [model.sun], model.metadata))
+            expected = model.diffuse_horizontal_lux + model.direct_normal_lux * math.cos(
+                math.radians(sun_zenith))
+            assert render_illuminance_lux(scene) == pytest.approx(expected, rel=0.01), (
+                f"Dv + E_n cos Zs, sun zenith {sun_zenith}")
