@@ -1,0 +1,136 @@
+"""Measurement cameras: perspective and 180-degree fisheyes, and their Radiance ``VIEW=`` options.
+
+Cycles' panoramic settings live on the camera data in Blender 5.0 (``camera.data.panorama_type``,
+``fisheye_fov``, ``fisheye_lens``) and on ``camera.data.cycles`` in older releases; both are
+handled here.
+
+Projections (theta = angle from the view direction, r = distance from the image centre, with
+r = 1 at the edge of a square image):
+
+- ``perspective``: Radiance ``-vtv`` with the horizontal and vertical field of view.
+- ``fisheye-equidistant``: r = theta / (fov / 2); Radiance's angular fisheye ``-vta``
+  (-vh 180 -vv 180 for a 180-degree image).
+- ``fisheye-equisolid``: r = sin(theta / 2) / sin(fov / 4), the projection of most fisheye
+  lenses used for sky photographs. Radiance has no view type for it (``-vth`` is the
+  orthographic r = sin(theta) projection, ``-vts`` the stereographic one), so its .hdr carries no
+  ``VIEW=`` line, only a ``SKYLIGHT_PROJECTION=`` line; evaluate glare on equidistant renders.
+"""
+
+import math
+
+import numpy as np
+from mathutils import Vector
+
+from ..core.errors import SkylightError
+
+PROJECTIONS = ("perspective", "fisheye-equidistant", "fisheye-equisolid")
+_PANORAMA_TYPES = {"fisheye-equidistant": "FISHEYE_EQUIDISTANT",
+                   "fisheye-equisolid": "FISHEYE_EQUISOLID"}
+
+
+def _panorama_settings(camera_data):
+    """The object holding ``panorama_type`` etc.: the camera data (5.0) or its ``cycles`` (4.x)."""
+    if hasattr(camera_data, "panorama_type"):
+        return camera_data
+    return camera_data.cycles
+
+
+def set_projection(camera, projection, fov_deg=180.0):
+    """Make ``camera`` (object) a ``projection`` camera; fisheyes get a square 180-degree view.
+
+    Returns the resolution constraint: "square" for fisheyes, None for perspective.
+    """
+    if projection not in PROJECTIONS:
+        raise SkylightError(f"unknown projection {projection!r}; use one of {', '.join(PROJECTIONS)}")
+    data = camera.data
+    if projection == "perspective":
+        data.type = "PERSP"
+        return None
+    data.type = "PANO"
+    pano = _panorama_settings(data)
+    pano.panorama_type = _PANORAMA_TYPES[projection]
+    fov = math.radians(fov_deg)
+    pano.fisheye_fov = fov
+    data.sensor_fit = "AUTO"
+    if projection == "fisheye-equisolid":
+        # Cycles: r_mm = 2 f sin(theta / 2); the image circle (theta = fov / 2) spans the sensor.
+        pano.fisheye_lens = data.sensor_width / (4.0 * math.sin(fov / 4.0))
+    return "square"
+
+
+def projection_of(camera):
+    """The projection name of ``camera`` (object), or SkylightError for unsupported cameras."""
+    data = camera.data
+    if data.type == "PERSP":
+        return "perspective"
+    if data.type == "PANO":
+        kind = _panorama_settings(data).panorama_type
+        for name, value in _PANORAMA_TYPES.items():
+            if kind == value:
+                return name
+    raise SkylightError(f"camera {camera.name!r} is {data.type}"
+                        f"{'/' + _panorama_settings(data).panorama_type if data.type == 'PANO' else ''};"
+                        " use a perspective or fisheye (equidistant / equisolid) camera")
+
+
+def _fov_deg(camera, width, height):
+    """Horizontal and vertical field of view [degrees] of a perspective camera."""
+    data = camera.data
+    fit = data.sensor_fit
+    if fit == "AUTO":
+        fit = "HORIZONTAL" if width >= height else "VERTICAL"
+    sensor = data.sensor_width if (data.sensor_fit == "AUTO" or fit == "HORIZONTAL") else data.sensor_height
+    half = math.atan(0.5 * sensor / data.lens)
+    if fit == "HORIZONTAL":
+        h = half
+        v = math.atan(math.tan(half) * height / width)
+    else:
+        v = half
+        h = math.atan(math.tan(half) * width / height)
+    return math.degrees(2 * h), math.degrees(2 * v)
+
+
+def camera_view(camera, width, height):
+    """The camera's view as a dict: projection, position [m], direction, up, fov [degrees].
+
+    Direction is the camera's -Z axis, up its +Y axis, both in world space.
+    """
+    projection = projection_of(camera)
+    rot = camera.matrix_world.to_3x3().normalized()
+    vd = rot @ Vector((0.0, 0.0, -1.0))
+    vu = rot @ Vector((0.0, 1.0, 0.0))
+    view = {
+        "projection": projection,
+        "position_m": list(camera.matrix_world.translation),
+        "direction": list(vd.normalized()),
+        "up": list(vu.normalized()),
+    }
+    if projection == "perspective":
+        view["hfov_deg"], view["vfov_deg"] = _fov_deg(camera, width, height)
+    else:
+        if width != height:
+            raise SkylightError(f"fisheye renders must be square, got {width}x{height}")
+        fov = math.degrees(_panorama_settings(camera.data).fisheye_fov)
+        view["hfov_deg"] = view["vfov_deg"] = fov
+    return view
+
+
+def radiance_view_options(view):
+    """Radiance view options (``-vtv``/``-vta`` ...) for ``view``, or None (equisolid)."""
+    kind = {"perspective": "v", "fisheye-equidistant": "a"}.get(view["projection"])
+    if kind is None:
+        return None
+    p, d, u = view["position_m"], view["direction"], view["up"]
+    return (f"-vt{kind} -vp {p[0]:.6g} {p[1]:.6g} {p[2]:.6g} -vd {d[0]:.6g} {d[1]:.6g} {d[2]:.6g} "
+            f"-vu {u[0]:.6g} {u[1]:.6g} {u[2]:.6g} -vh {view['hfov_deg']:.6g} "
+            f"-vv {view['vfov_deg']:.6g} -vs 0 -vl 0")
+
+
+def image_circle_mask(view, width, height):
+    """Pixels that belong to the picture (True): all for perspective, inside the circle for fisheyes."""
+    if view["projection"] == "perspective":
+        return np.ones((height, width), dtype=bool)
+    y, x = np.mgrid[0:height, 0:width]
+    u = (x + 0.5) / width * 2 - 1
+    v = (y + 0.5) / height * 2 - 1
+    return u * u + v * v <= 1.0

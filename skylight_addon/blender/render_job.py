@@ -1,0 +1,358 @@
+"""One render job for the CLI and the UI: sky, measurement set-up, sensors, images, outputs.
+
+:func:`render_steps` is a generator that does the work in steps and yields progress
+``(fraction, message)`` between them; :func:`render_scene` runs it to the end (the CLI and
+background mode), the "Render" operator advances it from a modal timer so the UI stays
+responsive and Esc cancels between steps. Either way it is the same code.
+
+Every input is checked before anything is rendered; outputs are written into a hidden staging
+folder inside ``out_dir`` and moved into place only when all of them exist, so a failure or a
+cancel leaves no half-written outputs.
+"""
+
+import json
+import math
+import os
+import platform
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import bpy
+import numpy as np
+from mathutils import Vector
+
+from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SKYLIGHT_VERSION
+from ..core.errors import SkylightError
+from ..core.outputs.falsecolor import write_falsecolor
+from ..core.outputs.heatmap import write_heatmap
+from ..core.outputs.statistics import (illuminance_statistics, luminance_statistics,
+                                       write_illuminance_csv)
+from ..core.sensor_points import read_sensor_points
+from . import cameras, sensors
+from .render_setup import configure_measurement_render
+
+#: The files a job can write into its output folder.
+OUTPUT_FILES = ("luminance.exr", "luminance.hdr", "falsecolor.png", "illuminance.csv",
+                "illuminance.png", "summary.json")
+
+
+def _json_safe(value):
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (str, int, float, bool)) or value is None:
+        return value
+    return str(value)
+
+
+def _prepare_out_dir(out_dir, names, overwrite):
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise SkylightError(f"output {out} is a file, not a folder; choose a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise SkylightError(f"cannot create output folder {out}: {err.strerror}") from None
+    if not os.access(out, os.W_OK):
+        raise SkylightError(f"output folder {out} is not writable; choose another one")
+    clashes = [n for n in names if (out / n).exists()]
+    if clashes and not overwrite:
+        raise SkylightError(f"{out} already holds {', '.join(clashes)}; choose another folder or "
+                            "allow overwriting (--overwrite)")
+    return out
+
+
+def _resolve_sensors(scene, sensor_objects, sensor_points_csv):
+    """List of (label, points, normals, grid object or None) in output order."""
+    sets = []
+    if sensor_objects is None and sensor_points_csv is None:
+        grids = sensors.sensor_grids(scene)
+    else:
+        grids = [sensors.find_sensor_grid(scene, name) for name in (sensor_objects or ())]
+    for grid in grids:
+        points, normals = sensors.sensor_points(grid)
+        if len(points):
+            sets.append((grid.name, points, normals, grid))
+    if sensor_points_csv is not None:
+        points, normals = read_sensor_points(sensor_points_csv)
+        sets.append((Path(sensor_points_csv).name, points, normals, None))
+    return sets
+
+
+def _resolve_camera(scene, camera_name, images):
+    if not images:
+        return None
+    if camera_name:
+        camera = scene.objects.get(camera_name)
+        if camera is None or camera.type != "CAMERA":
+            names = ", ".join(o.name for o in scene.objects if o.type == "CAMERA") or "none"
+            raise SkylightError(f"no camera {camera_name!r} in the scene (cameras: {names})")
+        return camera
+    return scene.camera
+
+
+def _lighting(spec, site, when):
+    """WorldLighting from a sky spec (core.lighting), with SkylightError for bad specs."""
+    if site is None or when is None:
+        raise SkylightError(f"sky {spec!r} needs a site and a time (--site LAT,LON --time ISO)")
+    from ..core.lighting import world_from_spec  # the sky owner's module
+
+    try:
+        return world_from_spec(spec, site, when)
+    except SkylightError:
+        raise
+    except (ValueError, KeyError) as err:
+        raise SkylightError(f"cannot make sky {spec!r}: {err}") from None
+
+
+def _sun_position(scene):
+    """Zenith and azimuth [degrees] of the first skylight sun lamp, or None."""
+    from ..core.equirect import angles_from_direction
+
+    for obj in scene.objects:
+        if obj.type == "LIGHT" and obj.data.type == "SUN" and not obj.hide_render:
+            to_sun = obj.matrix_world.to_3x3() @ Vector((0.0, 0.0, 1.0))
+            zenith, azimuth = angles_from_direction(np.asarray(to_sun, dtype=np.float64))
+            return {"zenith_deg": float(zenith), "azimuth_deg": float(azimuth),
+                    "elevation_deg": 90.0 - float(zenith), "lamp": obj.name,
+                    "strength_w_m2": float(obj.data.energy),
+                    "normal_illuminance_lux": K_LM_PER_W * float(obj.data.energy)}
+    return None
+
+
+def _render_camera_rgb(scene, camera, staging):
+    """Render ``camera`` and return scene-linear RGB (H, W, 3) float32, row 0 at the top."""
+    import OpenImageIO as oiio
+
+    render = scene.render
+    saved = (scene.camera, render.filepath, render.image_settings.file_format,
+             render.image_settings.color_depth, render.use_compositing, render.use_sequencer)
+    target = Path(staging) / "camera_raw.exr"
+    try:
+        scene.camera = camera
+        render.image_settings.file_format = "OPEN_EXR"
+        render.image_settings.color_depth = "32"
+        render.use_compositing = False
+        render.use_sequencer = False
+        render.filepath = str(target)
+        bpy.ops.render.render(write_still=True)
+    finally:
+        (scene.camera, render.filepath, render.image_settings.file_format,
+         render.image_settings.color_depth, render.use_compositing, render.use_sequencer) = saved
+    if not target.is_file():
+        raise SkylightError("Cycles wrote no image; check the scene renders")
+    image = oiio.ImageInput.open(str(target))
+    spec = image.spec()
+    pixels = image.read_image(format="float")
+    names = list(spec.channelnames)
+    image.close()
+    target.unlink()
+    pixels = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, -1)
+    index = [next(i for i, n in enumerate(names) if n.split(".")[-1] == c) for c in "RGB"]
+    return pixels[..., index]
+
+
+def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_samples=None,
+                 resolution=None, camera_name=None, sensor_objects=None, sensor_points_csv=None,
+                 images=True, seed=0, device="CPU", projection=None, adaptive_threshold=None,
+                 overwrite=False, command=None, result=None):
+    """Do a render job step by step, yielding ``(fraction_done, message)``; see the module doc.
+
+    Parameters
+    ----------
+    scene : bpy.types.Scene
+    out_dir : str or Path
+        Output folder (created if missing).
+    sky : str or None
+        Sky spec for ``core.lighting.world_from_spec`` (``cie:12``, ``gensky:+s`` ...); None keeps
+        the scene's world and lamps.
+    site : core.site.Site or None
+    when : datetime.datetime (aware) or None
+    samples : int
+        Camera samples per pixel; also the sensors' samples unless ``sensor_samples`` is given.
+    resolution : (int, int) or None
+        Image size (width, height) [px]; the scene's when None.
+    camera_name : str or None
+        Camera object to render; the scene camera when None.
+    sensor_objects : list of str or None
+        Sensor grid names; every grid in the scene when None (and no CSV given).
+    sensor_points_csv : str or None
+        Extra sensors from a CSV of x,y,z,nx,ny,nz.
+    images : bool
+        Render the camera (False: sensors only).
+    seed : int or None
+        Cycles seed.
+    device : {"CPU", "GPU"}
+    projection : str or None
+        Override the camera's projection (``cameras.PROJECTIONS``); fisheyes become square.
+    adaptive_threshold : float or None
+        Adaptive sampling noise threshold; off when None.
+    overwrite : bool
+        Replace existing outputs in ``out_dir``.
+    command : str or None
+        The command line, recorded in the outputs.
+    result : dict or None
+        Filled with ``out_dir``, ``files`` and ``summary`` at the end.
+    """
+    started = time.time()
+    bpy.context.view_layer.update()  # object matrices current before reading positions
+    camera = _resolve_camera(scene, camera_name, images)
+    sensor_sets = _resolve_sensors(scene, sensor_objects, sensor_points_csv)
+    if camera is None and not sensor_sets:
+        raise SkylightError("nothing to render: the scene has no camera and no sensor grids "
+                            "(add a camera, a sensor grid, or give --sensor-points)")
+    view = None
+    if camera is not None:
+        if projection is not None:
+            square = cameras.set_projection(camera, projection)
+            if square and resolution is not None and resolution[0] != resolution[1]:
+                raise SkylightError(f"fisheye renders are square; got --resolution "
+                                    f"{resolution[0]}x{resolution[1]}")
+            if square and resolution is None:
+                size = min(scene.render.resolution_x, scene.render.resolution_y)
+                resolution = (size, size)
+        width, height = resolution or (scene.render.resolution_x, scene.render.resolution_y)
+        view = cameras.camera_view(camera, int(width), int(height))
+    names = [n for n in OUTPUT_FILES if camera is not None or n not in
+             ("luminance.exr", "luminance.hdr", "falsecolor.png")]
+    if not sensor_sets:
+        names = [n for n in names if not n.startswith("illuminance")]
+    out = _prepare_out_dir(out_dir, names, overwrite)
+
+    lighting_metadata = {}
+    if sky is not None:
+        yield 0.02, f"making sky {sky}"
+        lighting = _lighting(sky, site, when)
+        from .world import apply_world  # the sky owner's module
+
+        apply_world(scene, lighting)
+        lighting_metadata = dict(lighting.metadata)
+    elif scene.world is not None:
+        from .world import world_metadata
+
+        lighting_metadata = world_metadata(scene.world)
+    if scene.world is None:
+        raise SkylightError("the scene has no world (sky); give --sky or generate one")
+
+    settings = configure_measurement_render(scene, samples, seed=seed, device=device,
+                                            adaptive_threshold=adaptive_threshold,
+                                            resolution=resolution)
+    settings["sensor_samples"] = int(sensor_samples or samples)
+    staging = Path(tempfile.mkdtemp(prefix=".skylight-render-", dir=out))
+    try:
+        metadata = {
+            "skylight_version": SKYLIGHT_VERSION,
+            "K_lm_per_W": K_LM_PER_W,
+            "luminance_weights": list(LUMINANCE_WEIGHTS),
+            "sky": sky if sky is not None else lighting_metadata.get("spec", "scene world"),
+            "site": None if site is None else {"latitude": site.latitude, "longitude": site.longitude,
+                                               "elevation": getattr(site, "elevation", 0.0),
+                                               "name": getattr(site, "name", "")},
+            "time": None if when is None else when.isoformat(),
+            "sun": _sun_position(scene),
+            "lighting": lighting_metadata,
+            "render": settings,
+            "blend_file": bpy.data.filepath or None,
+            "command": command,
+        }
+        summary = dict(metadata)
+        summary["versions"] = {"skylight": SKYLIGHT_VERSION, "blender": bpy.app.version_string,
+                               "python": platform.python_version(), "numpy": np.__version__}
+        steps_total = len(sensor_sets) + (1 if camera is not None else 0)
+        done = 0
+
+        if sensor_sets:
+            all_points, all_normals, all_lux, grids_summary = [], [], [], []
+            for label, points, normals, grid in sensor_sets:
+                yield 0.05 + 0.9 * done / steps_total, f"measuring {label} ({len(points)} sensors)"
+                t0 = time.time()
+                lux = sensors.measure_illuminance(scene, points, normals, samples=sensor_samples)
+                if grid is not None:
+                    sensors.store_illuminance(grid, lux)
+                grids_summary.append({"name": label, **illuminance_statistics(lux),
+                                      "seconds": round(time.time() - t0, 3)})
+                all_points.append(points)
+                all_normals.append(normals)
+                all_lux.append(lux)
+                done += 1
+            points = np.concatenate(all_points)
+            normals = np.concatenate(all_normals)
+            lux = np.concatenate(all_lux)
+            write_illuminance_csv(staging / "illuminance.csv", points, normals, lux)
+            title = f"{metadata['sky']}  {metadata['time'] or ''}"
+            # Plan view of the first grid facing up (the workplane); else of all points.
+            plan = [(p, e) for (_, p, n, _), e in zip(sensor_sets, all_lux) if np.all(n[:, 2] > 0.9)]
+            plan_points, plan_lux = plan[0] if plan else (points, lux)
+            write_heatmap(staging / "illuminance.png", plan_points, plan_lux, title=title)
+            summary["illuminance"] = {**illuminance_statistics(lux), "grids": grids_summary}
+
+        if camera is not None:
+            yield 0.05 + 0.9 * done / steps_total, f"rendering camera {camera.name}"
+            t0 = time.time()
+            rgb = _render_camera_rgb(scene, camera, staging)
+            height, width = rgb.shape[:2]
+            luminance = (K_LM_PER_W * (rgb.astype(np.float64) @ np.asarray(LUMINANCE_WEIGHTS)))
+            mask = cameras.image_circle_mask(view, width, height)
+            flat = {f"skylight:{k}": json.dumps(_json_safe(v)) for k, v in metadata.items()}
+            flat["skylight:view"] = json.dumps(view)
+            flat["skylight:K_lm_per_W"] = K_LM_PER_W
+            from ..core.imageio import write_exr, write_hdr
+
+            write_exr(staging / "luminance.exr",
+                      {"R": rgb[..., 0], "G": rgb[..., 1], "B": rgb[..., 2],
+                       "Y": luminance.astype(np.float32)}, flat)
+            options = cameras.radiance_view_options(view)
+            header = [
+                f"SOFTWARE= skylight {SKYLIGHT_VERSION} (Blender {bpy.app.version_string}, Cycles)",
+                f"SKYLIGHT_COMMAND= {command or 'render_scene'}",
+                f"SKYLIGHT_SKY= {metadata['sky']}",
+                f"SKYLIGHT_TIME= {metadata['time']}",
+                f"SKYLIGHT_K= {K_LM_PER_W:g} lm/W (pixel x {K_LM_PER_W:g} = cd/m2)",
+                f"SKYLIGHT_PROJECTION= {view['projection']} fov {view['hfov_deg']:.6g} x "
+                f"{view['vfov_deg']:.6g} deg",
+                f"SKYLIGHT_RENDER= " + " ".join(f"{k}={v}" for k, v in settings.items()),
+            ]
+            write_hdr(staging / "luminance.hdr", np.where(mask[..., None], rgb, 0.0),
+                      header_lines=header, view=options, exposure=1.0)
+            write_falsecolor(staging / "falsecolor.png", np.where(mask, luminance, np.nan),
+                             title=f"{metadata['sky']}")
+            summary["luminance"] = luminance_statistics(luminance, mask)
+            summary["view"] = view
+            summary["image_seconds"] = round(time.time() - t0, 3)
+            done += 1
+
+        summary["render_seconds"] = round(time.time() - started, 3)
+        from ..core.atomic import write_json
+
+        write_json(staging / "summary.json", _json_safe(summary))
+        yield 0.97, "writing outputs"
+        written = []
+        for name in OUTPUT_FILES:
+            if (staging / name).exists():
+                os.replace(staging / name, out / name)
+                written.append(str(out / name))
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    if result is not None:
+        result.update({"out_dir": str(out), "files": written, "summary": _json_safe(summary)})
+    yield 1.0, f"done: {len(written)} files in {out}"
+
+
+def render_scene(scene, out_dir, **options):
+    """Run :func:`render_steps` to the end (blocking) and return its result dict.
+
+    ``progress`` (optional callable ``(fraction, message)``) is called at each step.
+    """
+    progress = options.pop("progress", None)
+    result = {}
+    for fraction, message in render_steps(scene, out_dir, result=result, **options):
+        if progress is not None:
+            progress(fraction, message)
+    return result

@@ -1,0 +1,179 @@
+"""Cycles settings for measurement renders: nothing between the light transport and the pixels.
+
+One function, :func:`configure_measurement_render`, is used by the operator, the CLI and the
+tests. It returns the settings as a dict that is written into every output's metadata.
+
+Choices that matter for photometry:
+
+- Colour management: view transform Standard, look None, exposure 0, gamma 1. Float outputs
+  (EXR, HDR) are scene-linear anyway; this keeps the Image Editor's readout and any 8-bit preview
+  free of tone mapping.
+- No clamping (``sample_clamp_direct = sample_clamp_indirect = 0``): clamping removes energy from
+  bright paths (sun patches, specular reflections) and biases illuminance low.
+- No denoiser: denoisers blur and shift values; measurement outputs are plain path-traced means.
+- Bounces: diffuse >= 6 (an office's interreflections converge to well under 1 % by then at
+  reflectances up to 0.75), transparent >= 32 so stacked glazing and sensor surfaces never stop a
+  ray, total ``max_bounces`` >= diffuse + glossy + transmission so no sub-limit is cut by it.
+- Adaptive sampling only with a stated noise threshold; otherwise every pixel gets ``samples``.
+- Pixel filter: Blackman-Harris of 1.0 px width by default. Cycles' default 1.5 px spreads a
+  pixel's value over its neighbours, which blurs small bright sources (the sun's reflection, a
+  window seen from far away) and lowers their peak luminance; 1.0 px keeps a uniform area's value
+  exact and edges sharp while still anti-aliasing. ``filter_width_px`` may be given.
+- Film not transparent: the background (sky) is part of the measured luminance.
+"""
+
+import bpy
+
+#: Smallest bounce limits for interiors (see module docstring).
+MIN_DIFFUSE_BOUNCES = 6
+MIN_TRANSPARENT_BOUNCES = 32
+
+#: Default pixel filter width [px] (see module docstring).
+DEFAULT_FILTER_WIDTH_PX = 1.0
+
+
+def _set_compute_device(scene, device):
+    device = device.upper()
+    if device not in ("CPU", "GPU"):
+        raise ValueError(f"device must be CPU or GPU, got {device!r}")
+    if device == "GPU":
+        prefs = bpy.context.preferences.addons.get("cycles")
+        usable = False
+        if prefs is not None:
+            cprefs = prefs.preferences
+            for backend in ("OPTIX", "CUDA", "HIP", "ONEAPI", "METAL"):
+                try:
+                    cprefs.compute_device_type = backend
+                except TypeError:
+                    continue
+                cprefs.get_devices()
+                gpus = [d for d in cprefs.devices if d.type != "CPU"]
+                if gpus:
+                    for d in cprefs.devices:
+                        d.use = d.type != "CPU"
+                    usable = True
+                    break
+        if not usable:
+            from ..core.errors import SkylightError
+
+            raise SkylightError("no usable GPU for Cycles was found; use --device CPU")
+    scene.cycles.device = device
+    return device
+
+
+def configure_measurement_render(scene, samples, seed=None, adaptive_threshold=None, device="CPU",
+                                 resolution=None, filter_width_px=DEFAULT_FILTER_WIDTH_PX,
+                                 diffuse_bounces=8, glossy_bounces=4, transmission_bounces=8,
+                                 transparent_bounces=MIN_TRANSPARENT_BOUNCES, threads=0):
+    """Set ``scene`` up for a calibrated Cycles render and return the settings used.
+
+    Parameters
+    ----------
+    scene : bpy.types.Scene
+    samples : int
+        Samples per pixel (the maximum when adaptive sampling is on) and per baked sensor.
+    seed : int or None
+        Fixed noise seed; None leaves the scene's seed (animated seed off either way).
+    adaptive_threshold : float or None
+        Adaptive sampling's noise threshold [relative]; None turns adaptive sampling off.
+    device : {"CPU", "GPU"}
+    resolution : (int, int) or None
+        Output size in pixels (width, height) at 100 %; None keeps the scene's.
+    filter_width_px : float
+        Blackman-Harris pixel filter width [px].
+    diffuse_bounces, glossy_bounces, transmission_bounces, transparent_bounces : int
+        Bounce limits; diffuse is raised to at least 6 and transparent to at least 32.
+    threads : int
+        CPU threads (0 = automatic).
+
+    Returns
+    -------
+    dict
+        Every setting that affects the values, for the outputs' metadata.
+    """
+    samples = int(samples)
+    if samples < 1:
+        raise ValueError(f"samples must be >= 1, got {samples}")
+    scene.render.engine = "CYCLES"
+    cycles = scene.cycles
+    used_device = _set_compute_device(scene, device)
+    cycles.samples = samples
+    cycles.use_adaptive_sampling = adaptive_threshold is not None
+    if adaptive_threshold is not None:
+        if not adaptive_threshold > 0:
+            raise ValueError(f"adaptive noise threshold must be > 0, got {adaptive_threshold}")
+        cycles.adaptive_threshold = float(adaptive_threshold)
+        cycles.adaptive_min_samples = 0
+    cycles.use_denoising = False
+    if hasattr(cycles, "use_preview_denoising"):
+        cycles.use_preview_denoising = False
+    cycles.sample_clamp_direct = 0.0
+    cycles.sample_clamp_indirect = 0.0
+    cycles.use_light_tree = True
+    if hasattr(cycles, "light_sampling_threshold"):
+        cycles.light_sampling_threshold = 0.0
+    if seed is not None:
+        cycles.seed = int(seed)
+    cycles.use_animated_seed = False
+    diffuse = max(int(diffuse_bounces), MIN_DIFFUSE_BOUNCES)
+    transparent = max(int(transparent_bounces), MIN_TRANSPARENT_BOUNCES)
+    cycles.diffuse_bounces = diffuse
+    cycles.glossy_bounces = int(glossy_bounces)
+    cycles.transmission_bounces = int(transmission_bounces)
+    cycles.volume_bounces = 0
+    cycles.transparent_max_bounces = transparent
+    cycles.max_bounces = diffuse + int(glossy_bounces) + int(transmission_bounces)
+    cycles.caustics_reflective = True
+    cycles.caustics_refractive = True
+    cycles.blur_glossy = 0.0
+    cycles.filter_width = float(filter_width_px)
+    cycles.pixel_filter_type = "BLACKMAN_HARRIS"
+    scene.render.film_transparent = False
+    if hasattr(cycles, "film_exposure"):
+        cycles.film_exposure = 1.0
+    scene.render.threads_mode = "FIXED" if threads else "AUTO"
+    if threads:
+        scene.render.threads = int(threads)
+
+    view = scene.view_settings
+    scene.display_settings.display_device = "sRGB"
+    view.view_transform = "Standard"
+    view.look = "None"
+    view.exposure = 0.0
+    view.gamma = 1.0
+    view.use_curve_mapping = False
+
+    if resolution is not None:
+        width, height = (int(v) for v in resolution)
+        if width < 1 or height < 1:
+            raise ValueError(f"resolution must be positive, got {resolution}")
+        scene.render.resolution_x = width
+        scene.render.resolution_y = height
+    scene.render.resolution_percentage = 100
+    scene.render.pixel_aspect_x = scene.render.pixel_aspect_y = 1.0
+
+    return {
+        "engine": "CYCLES",
+        "blender_version": bpy.app.version_string,
+        "device": used_device,
+        "samples": samples,
+        "seed": int(cycles.seed),
+        "adaptive_sampling": adaptive_threshold is not None,
+        "adaptive_threshold": None if adaptive_threshold is None else float(adaptive_threshold),
+        "denoising": False,
+        "clamp_direct": 0.0,
+        "clamp_indirect": 0.0,
+        "max_bounces": int(cycles.max_bounces),
+        "diffuse_bounces": diffuse,
+        "glossy_bounces": int(glossy_bounces),
+        "transmission_bounces": int(transmission_bounces),
+        "transparent_bounces": transparent,
+        "pixel_filter": "BLACKMAN_HARRIS",
+        "filter_width_px": float(filter_width_px),
+        "film_transparent": False,
+        "view_transform": "Standard",
+        "look": "None",
+        "exposure": 0.0,
+        "gamma": 1.0,
+        "resolution": [int(scene.render.resolution_x), int(scene.render.resolution_y)],
+    }

@@ -1,0 +1,426 @@
+"""Illuminance sensors: grids of faces that read lux, measured by baking tiny white patches.
+
+A sensor grid is a mesh object with the custom property ``skylight_sensor = True``. Each face is
+one sensor at the face's centre facing along the face's normal (any direction: workplanes face
+up, an eye-point sensor faces horizontally). Grids are made by "Add sensor grid" (over the
+selected faces of a mesh, at a height and spacing) or from a CSV of ``x,y,z,nx,ny,nz``.
+
+How illuminance is measured
+---------------------------
+For the measurement a temporary mesh of tiny square patches (1 cm, one per sensor, at the sensor's
+point facing along its normal) with a white Lambertian material (albedo 1) is baked with Cycles'
+``DIFFUSE`` bake, direct + indirect light, colour excluded. That pass is the diffuse *lighting*
+arriving at the patch: for a Lambertian surface of albedo 1 the outgoing radiance is E / pi, so
+each sensor's illuminance is
+
+    E_v = pi * K * Y(texel)  [lx]   (K = 179 lm/W, Y the Rec.709 luminance of the texel)
+
+This uses the same path tracer and the same light sampling (sun lamps by next-event estimation,
+the sky by importance sampling, multiple importance sampling with BSDF rays, all bounces) as a
+camera render, is exact in expectation, and costs one texel per sensor: 64 sensors at 1024
+samples are 65 536 paths. It was chosen over a 180-degree fisheye per sensor (one render per
+point, and the sun's 0.5-degree disk covers a pixel or two, so its contribution is noisy and
+depends on the pixel filter) and over an orthographic camera per patch (one render per direction).
+Each patch is tied to its own texel by its UV layout; margin 0 keeps texels apart.
+
+The measurement does not change the scene: the patches exist only during the bake and are
+invisible to every ray except that they are the bake's surface (all ray visibility off except the
+camera flag, which Cycles requires to keep an object, and no camera ray exists during a bake), so
+they cast no shadows and reflect nothing; the grid objects themselves are camera-only and fully
+transparent, and are hidden from rendering during the bake.
+
+Blender's UI reads the values back: after a measurement each grid face holds its lux in the face
+attribute ``skylight_lux``; the grid's material writes it to the ``Illuminance`` AOV (lux) while
+letting camera rays through unchanged, so the render result's Illuminance pass shows lux on the
+sensor surfaces.
+
+Accuracy (tests/test_sensors.py, 256 samples): uniform sky pi L, CIE traditional overcast
+7 pi Lz / 9, sun E_n cos(i) on tilted sensors, all within 1 %.
+"""
+
+import math
+
+import bmesh
+import bpy
+import numpy as np
+from mathutils import Vector
+
+from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS
+from ..core.errors import SkylightError
+from ..core.sensor_points import grid_in_polygon, read_sensor_points
+
+#: Custom property that marks a mesh object as a sensor grid.
+SENSOR_KEY = "skylight_sensor"
+#: Face attribute holding each sensor's last measured illuminance [lx].
+LUX_ATTRIBUTE = "skylight_lux"
+#: Names of the calibrated render passes (AOVs).
+ILLUMINANCE_AOV = "Illuminance"
+#: Side of the temporary bake patches [m].
+PATCH_SIZE_M = 0.01
+#: Material of sensor grids (transparent, writes the Illuminance AOV).
+GRID_MATERIAL = "skylight sensor"
+
+_RAY_FLAGS = ("visible_diffuse", "visible_glossy", "visible_transmission",
+              "visible_volume_scatter", "visible_shadow")
+
+
+# --- grids --------------------------------------------------------------------------------
+
+
+def is_sensor_grid(obj):
+    """Whether ``obj`` is a mesh object marked as a sensor grid."""
+    return obj is not None and obj.type == "MESH" and bool(obj.get(SENSOR_KEY, False))
+
+
+def sensor_grids(scene):
+    """Every sensor grid object in ``scene``, sorted by name (a stable order)."""
+    return sorted((o for o in scene.objects if is_sensor_grid(o)), key=lambda o: o.name)
+
+
+def find_sensor_grid(scene, name):
+    """The sensor grid called ``name`` in ``scene``; SkylightError if it is missing or not one."""
+    obj = scene.objects.get(name)
+    if obj is None:
+        names = ", ".join(o.name for o in sensor_grids(scene)) or "none"
+        raise SkylightError(f"no object {name!r} in the scene (sensor grids: {names})")
+    if not is_sensor_grid(obj):
+        raise SkylightError(f"object {name!r} is not a skylight sensor grid; make it with "
+                            "'Add sensor grid' or mark a mesh as one")
+    return obj
+
+
+def sensor_points(obj):
+    """World-space sensor positions [m] and unit normals, one per face, in face order."""
+    mesh = obj.data
+    world = obj.matrix_world
+    normal_matrix = world.to_3x3().inverted_safe().transposed()
+    points, normals = [], []
+    for poly in mesh.polygons:
+        points.append(tuple(world @ poly.center))
+        n = normal_matrix @ poly.normal
+        normals.append(tuple(n.normalized()))
+    return np.asarray(points, dtype=np.float64).reshape(-1, 3), \
+        np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+
+
+def _grid_material():
+    """Transparent to camera rays; writes the face attribute ``skylight_lux`` to the AOV."""
+    material = bpy.data.materials.get(GRID_MATERIAL)
+    if material is not None:
+        return material
+    material = bpy.data.materials.new(GRID_MATERIAL)
+    if bpy.app.version < (5, 0, 0):
+        material.use_nodes = True
+    material.diffuse_color = (1.0, 0.4, 0.0, 0.5)
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    nodes.clear()
+    transparent = nodes.new("ShaderNodeBsdfTransparent")
+    transparent.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    output = nodes.new("ShaderNodeOutputMaterial")
+    output.target = "CYCLES"
+    links.new(transparent.outputs["BSDF"], output.inputs["Surface"])
+    attribute = nodes.new("ShaderNodeAttribute")
+    attribute.attribute_type = "GEOMETRY"
+    attribute.attribute_name = LUX_ATTRIBUTE
+    aov = nodes.new("ShaderNodeOutputAOV")
+    if hasattr(aov, "aov_name"):
+        aov.aov_name = ILLUMINANCE_AOV
+    else:
+        aov.name = ILLUMINANCE_AOV
+    links.new(attribute.outputs["Fac"], aov.inputs["Value"])
+    return material
+
+
+def mark_sensor_grid(obj):
+    """Make mesh ``obj`` a sensor grid: the marker, camera-only visibility, the grid material."""
+    if obj.type != "MESH":
+        raise SkylightError(f"{obj.name!r} is not a mesh; a sensor grid is a mesh of sensor faces")
+    obj[SENSOR_KEY] = True
+    for flag in _RAY_FLAGS:
+        setattr(obj, flag, False)
+    obj.visible_camera = True
+    obj.display_type = "WIRE"
+    obj.show_wire = True
+    mesh = obj.data
+    mesh.materials.clear()
+    mesh.materials.append(_grid_material())
+    if LUX_ATTRIBUTE not in mesh.attributes:
+        mesh.attributes.new(LUX_ATTRIBUTE, "FLOAT", "FACE")
+    return obj
+
+
+def _square(center, normal, size):
+    """Corners of a square of side ``size`` centred at ``center``, counter-clockwise about ``normal``."""
+    n = Vector(normal).normalized()
+    t = n.orthogonal().normalized()
+    b = n.cross(t)
+    h = 0.5 * size
+    c = Vector(center)
+    return [c + h * (sx * t + sy * b) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+
+
+def _patch_mesh(name, points, normals, size):
+    mesh = bpy.data.meshes.new(name)
+    bm = bmesh.new()
+    for p, n in zip(points, normals):
+        bm.faces.new([bm.verts.new(v) for v in _square(p, n, size)])
+    bm.to_mesh(mesh)
+    bm.free()
+    return mesh
+
+
+def create_sensor_grid(scene, name, points_m, normals, cell_size_m=0.25, collection=None):
+    """Add a sensor grid object: one square face of side ``cell_size_m`` [m] per sensor.
+
+    Faces are centred on ``points_m`` (N, 3) [m] and face along ``normals`` (N, 3), in order.
+    """
+    points = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
+    normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    if len(points) == 0:
+        raise SkylightError("a sensor grid needs at least one point")
+    if len(points) != len(normals):
+        raise SkylightError("sensor points and normals differ in number")
+    mesh = _patch_mesh(name, points, normals, cell_size_m)
+    obj = bpy.data.objects.new(name, mesh)
+    (collection or scene.collection).objects.link(obj)
+    return mark_sensor_grid(obj)
+
+
+def grid_over_faces(obj, face_indices, height_m, spacing_m):
+    """Sensor points [m] and normals over faces of mesh ``obj`` (world space), ``height_m`` above them."""
+    world = obj.matrix_world
+    normal_matrix = world.to_3x3().inverted_safe().transposed()
+    points, normals = [], []
+    for index in face_indices:
+        poly = obj.data.polygons[index]
+        corners = [tuple(world @ obj.data.vertices[v].co) for v in poly.vertices]
+        n = (normal_matrix @ poly.normal).normalized()
+        grid = grid_in_polygon(corners, tuple(n), spacing_m, height_m)
+        points.extend(grid)
+        normals.extend([tuple(n)] * len(grid))
+    if not points:
+        raise SkylightError(f"no sensor fits on the selected faces at {spacing_m} m spacing; "
+                            "use a smaller spacing")
+    return np.asarray(points), np.asarray(normals)
+
+
+def store_illuminance(obj, illuminance_lux):
+    """Write measured lux into the grid's face attribute (read by the Illuminance AOV)."""
+    mesh = obj.data
+    attribute = mesh.attributes.get(LUX_ATTRIBUTE) or mesh.attributes.new(LUX_ATTRIBUTE, "FLOAT", "FACE")
+    attribute.data.foreach_set("value", np.asarray(illuminance_lux, dtype=np.float32).ravel())
+    mesh.update()
+
+
+def ensure_illuminance_aov(view_layer):
+    """Register the Illuminance AOV (a value, lux) on ``view_layer``."""
+    if ILLUMINANCE_AOV not in [a.name for a in view_layer.aovs]:
+        aov = view_layer.aovs.add()
+        aov.name = ILLUMINANCE_AOV
+        aov.type = "VALUE"
+
+
+# --- measurement --------------------------------------------------------------------------
+
+
+def _bake_material(image):
+    material = bpy.data.materials.new("skylight bake white")
+    if bpy.app.version < (5, 0, 0):
+        material.use_nodes = True
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    nodes.clear()
+    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
+    diffuse.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    diffuse.inputs["Roughness"].default_value = 0.0
+    output = nodes.new("ShaderNodeOutputMaterial")
+    links.new(diffuse.outputs["BSDF"], output.inputs["Surface"])
+    texture = nodes.new("ShaderNodeTexImage")
+    texture.image = image
+    nodes.active = texture
+    return material
+
+
+def _layout_uvs(mesh, width, height):
+    """Put face i inside texel (i % width, i // width), away from the texel's borders."""
+    layer = mesh.uv_layers.new(name="skylight bake")
+    corners = ((0.1, 0.1), (0.9, 0.1), (0.9, 0.9), (0.1, 0.9))
+    uv = np.zeros((len(mesh.loops), 2), dtype=np.float32)
+    for poly in mesh.polygons:
+        col, row = poly.index % width, poly.index // width
+        for k, loop in enumerate(poly.loop_indices):
+            uv[loop] = ((col + corners[k][0]) / width, (row + corners[k][1]) / height)
+    layer.data.foreach_set("uv", uv.ravel())
+
+
+def measure_illuminance(scene, points_m, normals, samples=None):
+    """Illuminance [lx] at ``points_m`` (N, 3) [m] on surfaces facing ``normals`` (N, 3).
+
+    Bakes Cycles' diffuse lighting on white patches (see the module docstring). The scene's
+    Cycles settings apply (call ``render_setup.configure_measurement_render`` first);
+    ``samples`` overrides the sample count for the bake only.
+    """
+    points = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
+    normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    count = len(points)
+    if count == 0:
+        raise SkylightError("no sensor points to measure")
+    width = min(count, 64)
+    height = -(-count // width)
+    mesh = _patch_mesh("skylight bake patches", points, normals, PATCH_SIZE_M)
+    _layout_uvs(mesh, width, height)
+    image = bpy.data.images.new("skylight bake", width, height, alpha=False, float_buffer=True)
+    image.colorspace_settings.name = "Non-Color" if bpy.app.version >= (4, 0, 0) else "Linear"
+    material = _bake_material(image)
+    mesh.materials.append(material)
+    patches = bpy.data.objects.new("skylight bake patches", mesh)
+    scene.collection.objects.link(patches)
+    for flag in _RAY_FLAGS:
+        setattr(patches, flag, False)
+    patches.visible_camera = True  # Cycles drops an object with no visibility at all
+
+    view_layer = bpy.context.view_layer
+    previous_active = view_layer.objects.active
+    previous_selection = [o for o in view_layer.objects if o.select_get()]
+    hidden = [g for g in sensor_grids(scene) if not g.hide_render]
+    old_samples = scene.cycles.samples
+    try:
+        for grid in hidden:
+            grid.hide_render = True
+        for o in previous_selection:
+            o.select_set(False)
+        patches.select_set(True)
+        view_layer.objects.active = patches
+        if samples is not None:
+            scene.cycles.samples = int(samples)
+        scene.render.bake.margin = 0
+        scene.render.bake.use_clear = True
+        scene.render.bake.target = "IMAGE_TEXTURES"
+        result = bpy.ops.object.bake(type="DIFFUSE", pass_filter={"DIRECT", "INDIRECT"},
+                                     margin=0, use_clear=True, target="IMAGE_TEXTURES",
+                                     use_selected_to_active=False)
+        if "FINISHED" not in result:
+            raise SkylightError("Cycles could not bake the sensors; check the scene renders")
+        pixels = np.empty(width * height * 4, dtype=np.float32)
+        image.pixels.foreach_get(pixels)
+    finally:
+        scene.cycles.samples = old_samples
+        for grid in hidden:
+            grid.hide_render = False
+        bpy.data.objects.remove(patches)
+        bpy.data.meshes.remove(mesh)
+        bpy.data.materials.remove(material)
+        bpy.data.images.remove(image)
+        for o in previous_selection:
+            if o.name in view_layer.objects:
+                o.select_set(True)
+        if previous_active is not None and previous_active.name in view_layer.objects:
+            view_layer.objects.active = previous_active
+    rgb = pixels.reshape(height, width, 4)[..., :3].reshape(-1, 3)[:count].astype(np.float64)
+    return math.pi * K_LM_PER_W * (rgb @ np.asarray(LUMINANCE_WEIGHTS))
+
+
+# --- operators and panel ------------------------------------------------------------------
+
+
+class SKYLIGHT_OT_add_sensor_grid(bpy.types.Operator):
+    """Add a sensor grid over the selected faces of the active mesh (all faces in Object Mode)"""
+
+    bl_idname = "skylight.add_sensor_grid"
+    bl_label = "Add sensor grid"
+    bl_options = {"REGISTER", "UNDO"}
+
+    height: bpy.props.FloatProperty(name="Height", description="Height above the faces [m]",
+                                    default=0.8, unit="LENGTH")
+    spacing: bpy.props.FloatProperty(name="Spacing", description="Distance between sensors [m]",
+                                     default=0.5, min=0.01, unit="LENGTH")
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and obj.type == "MESH" and not is_sensor_grid(obj)
+
+    def execute(self, context):
+        obj = context.active_object
+        try:
+            was_edit = obj.mode == "EDIT"
+            if was_edit:
+                bpy.ops.object.mode_set(mode="OBJECT")
+            faces = [p.index for p in obj.data.polygons if p.select] if was_edit else []
+            faces = faces or [p.index for p in obj.data.polygons]
+            points, normals = grid_over_faces(obj, faces, self.height, self.spacing)
+            grid = create_sensor_grid(context.scene, f"{obj.name} sensors", points, normals,
+                                      cell_size_m=0.9 * self.spacing)
+        except SkylightError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"{grid.name}: {len(points)} sensors")
+        return {"FINISHED"}
+
+
+class SKYLIGHT_OT_sensor_grid_from_csv(bpy.types.Operator):
+    """Add a sensor grid from a CSV file of x,y,z,nx,ny,nz rows (metres, normal)"""
+
+    bl_idname = "skylight.sensor_grid_from_csv"
+    bl_label = "Sensor grid from CSV"
+    bl_options = {"REGISTER", "UNDO"}
+
+    filepath: bpy.props.StringProperty(subtype="FILE_PATH")
+    filter_glob: bpy.props.StringProperty(default="*.csv;*.txt", options={"HIDDEN"})
+    cell_size: bpy.props.FloatProperty(name="Cell size", default=0.2, min=0.001, unit="LENGTH",
+                                       description="Side of each sensor's face [m] (display only)")
+
+    def invoke(self, context, event):
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def execute(self, context):
+        try:
+            points, normals = read_sensor_points(self.filepath)
+            name = bpy.path.display_name_from_filepath(self.filepath) or "sensors"
+            create_sensor_grid(context.scene, name, points, normals, cell_size_m=self.cell_size)
+        except SkylightError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+class SKYLIGHT_OT_mark_sensor_grid(bpy.types.Operator):
+    """Mark the selected meshes as sensor grids (one sensor per face centre, along its normal)"""
+
+    bl_idname = "skylight.mark_sensor_grid"
+    bl_label = "Mark as sensor grid"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        meshes = [o for o in context.selected_objects if o.type == "MESH"]
+        if not meshes:
+            self.report({"ERROR"}, "select one or more meshes to mark as sensor grids")
+            return {"CANCELLED"}
+        for obj in meshes:
+            mark_sensor_grid(obj)
+        return {"FINISHED"}
+
+
+class SKYLIGHT_PT_sensors(bpy.types.Panel):
+    bl_label = "Sensors"
+    bl_idname = "SKYLIGHT_PT_sensors"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Daylight"
+
+    def draw(self, context):
+        layout = self.layout
+        col = layout.column(align=True)
+        col.operator(SKYLIGHT_OT_add_sensor_grid.bl_idname, icon="MESH_GRID")
+        col.operator(SKYLIGHT_OT_sensor_grid_from_csv.bl_idname, icon="FILE")
+        col.operator(SKYLIGHT_OT_mark_sensor_grid.bl_idname, icon="CHECKMARK")
+        grids = sensor_grids(context.scene)
+        box = layout.box()
+        if not grids:
+            box.label(text="No sensor grids")
+        for grid in grids:
+            box.label(text=f"{grid.name}: {len(grid.data.polygons)} sensors", icon="LIGHT_SUN")
+
+
+classes = (SKYLIGHT_OT_add_sensor_grid, SKYLIGHT_OT_sensor_grid_from_csv,
+           SKYLIGHT_OT_mark_sensor_grid, SKYLIGHT_PT_sensors)

@@ -1,0 +1,130 @@
+"""Plan-view heat maps of illuminance sensor grids in lux (``illuminance.png``).
+
+Each sensor is drawn as a cell at its (x, y) position seen from above (+y up the page, +x to the
+right), coloured on the same scale family as the false-colour pictures, with its value printed in
+the cell where the text fits, a colour legend in lux, axes in metres and the grid's statistics.
+"""
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from ..atomic import atomic_path
+from ._draw import Scale, auto_range, font, format_value, scale_colours
+
+
+def _cell_size_m(coords):
+    """Typical spacing of sorted unique coordinates [m] (the sensor pitch), or None."""
+    unique = np.unique(np.round(coords, 6))
+    if unique.size < 2:
+        return None
+    return float(np.median(np.diff(unique)))
+
+
+def heatmap_image(points_m, illuminance_lux, title=None, log=False, value_range=None,
+                  pixels_per_m=None, unit="lx"):
+    """Draw sensors as a plan-view heat map.
+
+    Parameters
+    ----------
+    points_m : array_like, shape (N, 3)
+        Sensor positions [m] in world axes (+x east, +y north); z is ignored in plan view.
+    illuminance_lux : array_like, shape (N,)
+        The sensors' illuminance [lx].
+    title : str or None
+        A heading line (e.g. the sky and time).
+    log : bool
+        Log colour scale; linear by default (workplane grids span about one decade).
+    value_range : (float, float) or None
+        Colour scale ends [lx]; from the data when None.
+    pixels_per_m : float or None
+        Drawing scale; chosen so the plan is about 640 px wide when None.
+
+    Returns
+    -------
+    PIL.Image.Image
+    """
+    pts = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
+    lux = np.asarray(illuminance_lux, dtype=np.float64).reshape(-1)
+    if pts.shape[0] != lux.shape[0] or lux.size == 0:
+        raise ValueError("points and illuminance values must be non-empty and of equal length")
+    x, y = pts[:, 0], pts[:, 1]
+    dx = _cell_size_m(x) or _cell_size_m(y) or 0.5
+    dy = _cell_size_m(y) or dx
+    span_x = float(x.max() - x.min()) + dx
+    span_y = float(y.max() - y.min()) + dy
+    if pixels_per_m is None:
+        pixels_per_m = 640.0 / max(span_x, span_y)
+    if value_range is None:
+        value_range = auto_range(lux, log) if log else (0.0, auto_range(lux, False)[1])
+    scale = Scale(*value_range, log=log)
+
+    margin = 60
+    text_px = 14
+    face, small = font(text_px), font(max(9, int(min(dx, dy) * pixels_per_m / 5.5)))
+    plan_w, plan_h = int(round(span_x * pixels_per_m)), int(round(span_y * pixels_per_m))
+    legend_w = 150
+    width = plan_w + 2 * margin + legend_w
+    height = plan_h + 2 * margin + 2 * text_px
+    canvas = Image.new("RGB", (width, height), (255, 255, 255))
+    draw = ImageDraw.Draw(canvas)
+    x_left, y_top = float(x.min()) - dx / 2, float(y.max()) + dy / 2
+
+    def to_px(xm, ym):
+        return (margin + (xm - x_left) * pixels_per_m, margin + 2 * text_px + (y_top - ym) * pixels_per_m)
+
+    colours = scale_colours(scale.position(lux))
+    cell_w, cell_h = dx * pixels_per_m, dy * pixels_per_m
+    for (xi, yi), colour, value in zip(pts[:, :2], colours, lux):
+        cx, cy = to_px(xi, yi)
+        box = [cx - cell_w / 2, cy - cell_h / 2, cx + cell_w / 2 - 1, cy + cell_h / 2 - 1]
+        draw.rectangle(box, fill=tuple(int(c) for c in colour), outline=(255, 255, 255))
+        label = format_value(value)
+        text_w = draw.textlength(label, font=small)
+        if text_w < cell_w - 4 and small.size < cell_h - 4:
+            shade = 0 if colour.astype(float) @ [0.299, 0.587, 0.114] > 110 else 255
+            draw.text((cx - text_w / 2, cy - small.size / 2), label, fill=(shade,) * 3, font=small)
+
+    # Axes in metres along the bottom and the left.
+    for xm in np.unique(np.round(x, 3)):
+        px, py = to_px(xm, y.min() - dy / 2)
+        draw.text((px - 12, py + 4), f"{xm:g}", fill=(0, 0, 0), font=face)
+    for ym in np.unique(np.round(y, 3)):
+        px, py = to_px(x.min() - dx / 2, ym)
+        draw.text((px - 44, py - text_px / 2), f"{ym:g}", fill=(0, 0, 0), font=face)
+    draw.text((margin, height - text_px - 6), "x [m] (east) \u2192   y [m] (north) \u2191",
+              fill=(0, 0, 0), font=face)
+    heading = f"Illuminance [{unit}]  min {format_value(lux.min())}  mean {format_value(lux.mean())}" \
+              f"  max {format_value(lux.max())}  U0 {lux.min() / lux.mean():.2f}" if lux.mean() > 0 \
+        else f"Illuminance [{unit}]"
+    draw.text((margin, 8), heading, fill=(0, 0, 0), font=face)
+    if title:
+        draw.text((margin, 8 + text_px + 4), title, fill=(0, 0, 0), font=face)
+
+    # Legend: a vertical colour bar with 6 labelled values.
+    bar_x = margin * 2 + plan_w - 20
+    bar_top, bar_bottom = margin + 2 * text_px, margin + 2 * text_px + max(plan_h, 200)
+    canvas_h_needed = bar_bottom + margin
+    if canvas_h_needed > height:
+        canvas2 = Image.new("RGB", (width, canvas_h_needed), (255, 255, 255))
+        canvas2.paste(canvas, (0, 0))
+        canvas, draw = canvas2, ImageDraw.Draw(canvas2)
+    n_rows = bar_bottom - bar_top
+    ramp = scale_colours(np.linspace(1.0, 0.0, n_rows))
+    for row, colour in enumerate(ramp):
+        draw.line([(bar_x, bar_top + row), (bar_x + 24, bar_top + row)], fill=tuple(int(c) for c in colour))
+    draw.rectangle([bar_x, bar_top, bar_x + 24, bar_bottom], outline=(0, 0, 0))
+    for t in np.linspace(0.0, 1.0, 6):
+        yy = bar_bottom - t * n_rows
+        draw.line([(bar_x + 24, yy), (bar_x + 30, yy)], fill=(0, 0, 0))
+        draw.text((bar_x + 34, yy - text_px / 2), format_value(scale.value(t)), fill=(0, 0, 0), font=face)
+    draw.text((bar_x, bar_top - text_px - 4), unit, fill=(0, 0, 0), font=face)
+    return canvas
+
+
+def write_heatmap(path, points_m, illuminance_lux, title=None, log=False, value_range=None,
+                  overwrite=False):
+    """Write :func:`heatmap_image` as a PNG, atomically."""
+    picture = heatmap_image(points_m, illuminance_lux, title=title, log=log, value_range=value_range)
+    with atomic_path(path, overwrite) as tmp:
+        picture.save(tmp, format="PNG")
+    return path
