@@ -1,0 +1,447 @@
+"""Capture sessions that lose nothing: a folder of frames and a manifest rewritten after each step.
+
+The manifest (``manifest.json``) is rewritten atomically (temporary file, fsync, rename, fsync of
+the folder) after every frame and every meter reading, so whatever happens (camera unplugged or
+busy, an I/O error, a meter timeout, the operator cancelling, the process killed) every frame and
+reading already taken is on disk and recorded. ``CaptureSession.open(folder).run(...)`` resumes
+and takes only the missing frames.
+
+The manifest holds the plan, each frame's files, the requested and the actual settings (camera
+labels and EXIF), timestamps, the meter readings before and after the bracket with the change
+between them (a warning above 5 %: the sky changed during the bracket), site and time, lens and
+camera profile, and a log of events.
+"""
+
+import datetime as _dt
+import json
+import os
+import re
+import shutil
+import threading
+from pathlib import Path
+
+from ..core.atomic import write_json
+from ..core.constants import SKYLIGHT_VERSION
+from ..core.errors import SkylightError
+from .bracket_plan import BracketPlan, auto_range, exposure_stats
+from .camera import read_exif
+from .meters.base import MeterError, utc_now_iso
+
+MANIFEST_NAME = "manifest.json"
+MANIFEST_FORMAT = "skylight-capture-session"
+MANIFEST_VERSION = 1
+
+#: Relative change of the meter reading across the bracket above which the sky is said to
+#: have changed [%].
+SKY_CHANGE_WARNING_PERCENT = 5.0
+
+#: Image suffixes that EXIF is read from first (JPEG before raw files).
+_EXIF_ORDER = (".jpg", ".jpeg", ".tif", ".tiff", ".cr2", ".cr3", ".nef", ".arw", ".dng")
+
+
+class SessionCancelled(SkylightError):
+    """The operator cancelled; the session can be resumed."""
+
+
+def _fsync_folder(folder):
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return  # not possible on every platform (Windows): the file itself was fsynced
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def frame_stem(frame):
+    """File stem of a planned frame: ``frame_05_f16_1-125s`` (index, aperture, shutter; no dots)."""
+    return f"frame_{frame.index:02d}_{_settings_tag(frame)}"
+
+
+def _settings_tag(frame):
+    """``f16_1-125s``, ``f5p6_0p8s``: aperture and shutter, safe in a file name (no dots)."""
+    shutter = re.sub(r"[^0-9A-Za-z]+", "-", frame.shutter.replace(".", "p")).strip("-")
+    return f"f{frame.aperture:g}".replace(".", "p") + f"_{shutter}s"
+
+
+def sky_change(before, after):
+    """``(change_percent, warning)`` between two readings' values (None when not computable)."""
+    if before is None or after is None or not before:
+        return None, None
+    change = (after - before) / before * 100.0
+    warning = None
+    if abs(change) > SKY_CHANGE_WARNING_PERCENT:
+        warning = (f"the meter reading changed by {change:+.1f} % during the bracket (more than "
+                   f"{SKY_CHANGE_WARNING_PERCENT:g} %): the sky changed; consider capturing again")
+    return change, warning
+
+
+class CaptureSession:
+    """A capture session folder and its manifest (``self.manifest``, a dict)."""
+
+    def __init__(self, folder, manifest):
+        self.folder = Path(folder)
+        self.manifest = manifest
+        self._lock = threading.Lock()
+
+    # -- creation and loading --------------------------------------------------------------
+    @classmethod
+    def create(cls, folder, plan, site=None, when=None, lens="", camera_profile="",
+               camera_settings=None, auto_range=False):
+        """Start a new session in ``folder`` (created; it must not hold a session already).
+
+        Parameters
+        ----------
+        folder : path
+        plan : BracketPlan
+        site : core.site.Site, optional
+        when : datetime, optional
+            Aware time of the capture (default now, UTC).
+        lens, camera_profile : str
+            Lens name and camera/lens profile (response curve, vignetting) for the merge.
+        camera_settings : dict, optional
+            ``Camera.configure`` arguments (iso, whitebalance, capturetarget, imageformat).
+        auto_range : bool
+            Take test shots and apply Ward's rule before the bracket.
+        """
+        folder = Path(folder)
+        if (folder / MANIFEST_NAME).exists():
+            raise SkylightError(f"{folder} already holds a capture session; resume it with "
+                                f"`skylight capture --resume {folder}` or choose another folder")
+        if folder.exists() and any(folder.iterdir()):
+            raise SkylightError(f"{folder} is not empty; give a new folder for the session")
+        folder.mkdir(parents=True, exist_ok=True)
+        when = when or _dt.datetime.now(_dt.timezone.utc)
+        manifest = {
+            "format": MANIFEST_FORMAT,
+            "version": MANIFEST_VERSION,
+            "skylight_version": SKYLIGHT_VERSION,
+            "created": utc_now_iso(),
+            "state": "created",
+            "site": site.as_metadata() if site is not None else None,
+            "time": when.isoformat(),
+            "lens": lens,
+            "camera_profile": camera_profile,
+            "camera": {},
+            "camera_settings": dict(camera_settings or {}),
+            "auto_range": {"requested": bool(auto_range), "done": False, "test_shots": []},
+            "plan": plan.to_dict(),
+            "frames": [cls._frame_record(f) for f in plan.frames],
+            "meter": {"device": None, "before": None, "after": None, "change_percent": None,
+                      "warning": None},
+            "readings": [],
+            "warnings": [],
+            "events": [],
+        }
+        session = cls(folder, manifest)
+        session._event("session created")
+        session.save()
+        return session
+
+    @staticmethod
+    def _frame_record(frame):
+        return {"index": frame.index, "status": "pending", "stem": frame_stem(frame),
+                "requested": {"shutter": frame.shutter, "shutter_s": frame.shutter_s,
+                              "aperture": frame.aperture, "nd_density": frame.nd_density,
+                              "group": frame.group},
+                "camera_labels": None, "exif": None, "mismatch": None, "files": [],
+                "time_start": None, "time_end": None, "attempts": 0, "error": None}
+
+    @classmethod
+    def open(cls, folder):
+        """Load the session in ``folder`` and reconcile it with the files on disk."""
+        path = Path(folder) / MANIFEST_NAME
+        try:
+            manifest = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise SkylightError(f"{folder} holds no capture session ({MANIFEST_NAME} missing)") from None
+        except json.JSONDecodeError as err:
+            raise SkylightError(f"{path} is damaged ({err}); the frames in the folder are intact") from None
+        if manifest.get("format") != MANIFEST_FORMAT:
+            raise SkylightError(f"{path} is not a skylight capture session manifest")
+        session = cls(folder, manifest)
+        session.reconcile()
+        return session
+
+    # -- the manifest ----------------------------------------------------------------------
+    def save(self):
+        """Rewrite the manifest atomically and flush it (and its folder entry) to disk."""
+        with self._lock:
+            write_json(self.folder / MANIFEST_NAME, self.manifest, overwrite=True)
+            _fsync_folder(self.folder)
+
+    def _event(self, text):
+        self.manifest["events"].append({"time": utc_now_iso(), "event": text})
+
+    def _warn(self, text):
+        self.manifest["warnings"].append(text)
+        self._event(f"warning: {text}")
+
+    @property
+    def plan(self):
+        return BracketPlan.from_dict(self.manifest["plan"])
+
+    @property
+    def frames(self):
+        return self.manifest["frames"]
+
+    @property
+    def missing(self):
+        """Indices of the frames not yet taken."""
+        return [f["index"] for f in self.frames if f["status"] != "done"]
+
+    @property
+    def complete(self):
+        return self.manifest["state"] == "complete"
+
+    def reconcile(self):
+        """Make the manifest agree with the disk after a crash.
+
+        Files of frames the manifest does not list as done (a capture interrupted between the
+        download and the manifest update) and leftover temporary files are moved into
+        ``orphans/`` (kept, not deleted) so the frame is taken again cleanly. Returns the moved
+        names.
+        """
+        moved = []
+        listed = {name for f in self.frames for name in (x["name"] for x in f["files"])}
+        pending_stems = {f["stem"] for f in self.frames if f["status"] != "done"}
+        stems = {f["stem"] for f in self.frames}
+        for path in sorted(self.folder.iterdir()):
+            if not path.is_file() or path.name == MANIFEST_NAME or path.name in listed:
+                continue
+            bare = path.name.lstrip(".")
+            stem = bare.split(".")[0]
+            temporary = path.name.startswith(".")
+            if stem in pending_stems or (temporary and (stem in stems or stem == "manifest")):
+                orphans = self.folder / "orphans"
+                orphans.mkdir(exist_ok=True)
+                shutil.move(str(path), orphans / path.name)
+                moved.append(path.name)
+        if moved:
+            self._event(f"moved {len(moved)} unrecorded file(s) to orphans/: {', '.join(moved)}")
+            self.save()
+        return moved
+
+    def check_files(self):
+        """Problems where the manifest and the disk disagree (an empty list when they agree)."""
+        problems = []
+        for frame in self.frames:
+            if frame["status"] == "done" and not frame["files"]:
+                problems.append(f"frame {frame['index']} is done but lists no file")
+            for entry in frame["files"]:
+                path = self.folder / entry["name"]
+                if not path.is_file():
+                    problems.append(f"frame {frame['index']}: {entry['name']} is missing")
+                elif path.stat().st_size != entry["bytes"]:
+                    problems.append(f"frame {frame['index']}: {entry['name']} has "
+                                    f"{path.stat().st_size} bytes, the manifest says {entry['bytes']}")
+        listed = {x["name"] for f in self.frames for x in f["files"]}
+        for path in self.folder.glob("frame_*"):
+            if path.name not in listed:
+                problems.append(f"{path.name} is on disk but not in the manifest")
+        return problems
+
+    # -- running ---------------------------------------------------------------------------
+    def run(self, camera, meter=None, progress=None, cancel=None, prompt=None):
+        """Take the missing frames (and meter readings); return when the session is complete.
+
+        Parameters
+        ----------
+        camera : devices.camera.Camera
+            Connected here if it is not yet.
+        meter : devices.meters.Meter, optional
+            Read before the first frame and after the last (opened here if needed).
+        progress : callable, optional
+            ``progress(event: dict)`` after each step; keys ``kind`` (``"frame"``,
+            ``"meter"``, ``"log"``, ``"done"``), ``message`` and, for frames, ``done``,
+            ``total``, ``frame`` (the manifest record).
+        cancel : threading.Event, optional
+            Checked before every exposure; when set the session stops (resumable).
+        prompt : callable, optional
+            ``prompt(message)`` asks the operator to act (mount or remove the ND filter) and
+            returns when done; it may raise SessionCancelled. Default: log the message only.
+
+        Raises
+        ------
+        SkylightError
+            Any failure; the manifest records it and the session stays resumable.
+        """
+        notify = progress or (lambda event: None)
+        self.reconcile()
+        self.manifest["state"] = "capturing"
+        self._event("capture started" if not any(f["attempts"] for f in self.frames)
+                    else f"resumed: {len(self.missing)} frame(s) missing")
+        self.save()
+        step = "connecting the camera"
+        try:
+            camera.connect()
+            self.manifest["camera"] = {"model": camera.model(), "summary": camera.summary[:2000]}
+            step = "configuring the camera"
+            chosen = camera.configure(**self.manifest["camera_settings"])
+            for note in camera.log:
+                self._event(note)
+            camera.log.clear()
+            self._event(f"camera configured: {chosen}")
+            self.save()
+            self._mounted_nd = None
+            if meter is not None:
+                self.manifest["meter"]["device"] = meter.describe()
+                if self.manifest["meter"]["before"] is None:
+                    step = "reading the meter before the bracket"
+                    self._read_meter("before", meter, notify)
+            if self.manifest["auto_range"]["requested"] and not self.manifest["auto_range"]["done"]:
+                step = "auto-ranging"
+                self._auto_range(camera, notify, cancel, prompt)
+            plan = self.plan
+            for frame in plan.frames:
+                record = self.frames[frame.index]
+                if record["status"] == "done":
+                    continue
+                step = f"frame {frame.index} ({frame.describe()})"
+                self._check_cancel(cancel)
+                self._take(camera, frame, record, prompt, cancel, notify)
+            if meter is not None and self.manifest["meter"]["after"] is None:
+                step = "reading the meter after the bracket"
+                self._read_meter("after", meter, notify)
+        except BaseException as err:
+            self._fail(step, err)
+            raise
+        self.manifest["state"] = "complete"
+        self._event("session complete")
+        self.save()
+        notify({"kind": "done", "message": f"session complete: {len(self.frames)} frames in "
+                f"{self.folder}"})
+        return self
+
+    def _fail(self, step, err):
+        cancelled = isinstance(err, (SessionCancelled, KeyboardInterrupt))
+        self.manifest["state"] = "cancelled" if cancelled else "interrupted"
+        text = str(err) or type(err).__name__
+        self._event(f"{'cancelled' if cancelled else 'failed'} at {step}: {text}")
+        self.manifest["last_error"] = {"step": step, "error": text, "time": utc_now_iso()}
+        self.save()
+
+    @staticmethod
+    def _check_cancel(cancel):
+        if cancel is not None and cancel.is_set():
+            raise SessionCancelled("capture cancelled; resume the session to take the missing frames")
+
+    def _read_meter(self, which, meter, notify):
+        try:
+            reading = meter.read()
+        except MeterError:
+            for note in getattr(meter, "log", ()):
+                self._event(f"meter: {note}")
+            raise
+        record = reading.to_dict()
+        self.manifest["readings"].append(dict(record, role=which))
+        self.manifest["meter"][which] = record
+        if not reading.ok:
+            self._warn(f"meter reading {which} the bracket is not usable: {reading.status}")
+        meter_state = self.manifest["meter"]
+        if which == "after" and meter_state["before"]:
+            change, warning = sky_change(meter_state["before"]["value"], reading.value)
+            meter_state["change_percent"] = change
+            meter_state["warning"] = warning
+            if warning:
+                self._warn(warning)
+        self._event(f"meter {which}: {reading.value} {reading.unit} ({reading.status})")
+        self.save()
+        message = f"meter {which} the bracket: {reading.value} {reading.unit} ({reading.status})"
+        if which == "after" and meter_state["change_percent"] is not None:
+            message += f", change {meter_state['change_percent']:+.1f} %"
+        notify({"kind": "meter", "message": message, "reading": record,
+                "warning": meter_state["warning"] if which == "after" else None})
+
+    def _filter(self, frame, prompt):
+        if frame.nd_density == self._mounted_nd:
+            return
+        if frame.nd_density:
+            message = (f"mount the ND {frame.nd_density:g} filter on the lens for the "
+                       f"f/{frame.aperture:g} frames, then continue")
+        else:
+            message = "make sure no ND filter is on the lens, then continue"
+        self._event(f"operator: {message}")
+        if prompt is not None:
+            prompt(message)
+        self._mounted_nd = frame.nd_density
+
+    def _take(self, camera, frame, record, prompt, cancel, notify):
+        record["attempts"] += 1
+        record["time_start"] = utc_now_iso()
+        record["status"] = "capturing"
+        self._filter(frame, prompt)
+        self._check_cancel(cancel)
+        try:
+            record["camera_labels"] = camera.expose(frame)
+            files = camera.capture(self.folder, record["stem"])
+        except BaseException as err:
+            record["status"] = "failed"
+            record["error"] = str(err) or type(err).__name__
+            raise
+        finally:
+            for note in camera.log:
+                self._event(note)
+            camera.log.clear()
+        files = sorted(files, key=lambda p: (_EXIF_ORDER.index(p.suffix)
+                                             if p.suffix in _EXIF_ORDER else 99, p.name))
+        record["files"] = [{"name": p.name, "bytes": p.stat().st_size} for p in files]
+        exif = read_exif(files[0])
+        record["exif"] = exif
+        record["mismatch"] = self._mismatch(frame, exif)
+        if record["mismatch"]:
+            self._warn(f"frame {frame.index}: {record['mismatch']}")
+        record["status"] = "done"
+        record["error"] = None
+        record["time_end"] = utc_now_iso()
+        self.save()
+        done = sum(f["status"] == "done" for f in self.frames)
+        notify({"kind": "frame", "done": done, "total": len(self.frames), "frame": record,
+                "message": f"frame {done}/{len(self.frames)}: {frame.describe()} -> "
+                           f"{', '.join(x['name'] for x in record['files'])}"})
+
+    @staticmethod
+    def _mismatch(frame, exif):
+        """Text naming settings the EXIF contradicts (None when it agrees or is silent)."""
+        problems = []
+        t = exif.get("exposure_time_s")
+        if t and abs(t / frame.shutter_s - 1.0) > 0.12:
+            problems.append(f"exposure {t:g} s in EXIF, {frame.shutter_s:g} s requested")
+        n = exif.get("f_number")
+        if n and abs(n / frame.aperture - 1.0) > 0.06:
+            problems.append(f"f/{n:g} in EXIF, f/{frame.aperture:g} requested")
+        return "; ".join(problems) or None
+
+    def _auto_range(self, camera, notify, cancel, prompt):
+        tests = self.folder / "test_shots"
+        tests.mkdir(exist_ok=True)
+        state = self.manifest["auto_range"]
+
+        def shoot(frame):
+            self._check_cancel(cancel)
+            self._filter(frame, prompt)
+            camera.expose(frame)
+            stem = f"test_{len(state['test_shots']):02d}_{_settings_tag(frame)}"
+            files = camera.capture(tests, stem)
+            readable = [p for p in files if p.suffix in (".jpg", ".jpeg", ".tif", ".tiff", ".png")]
+            if not readable:
+                raise SkylightError("auto-range needs JPEG test shots; set the image format to "
+                                    "jpeg or raw+jpeg")
+            stats = exposure_stats(readable[0])
+            state["test_shots"].append({"file": f"test_shots/{readable[0].name}",
+                                        "frame": frame.describe(), "stats": vars(stats).copy()})
+            self.save()
+            return stats
+
+        def log(text):
+            self._event(f"auto-range: {text}")
+            notify({"kind": "log", "message": f"auto-range: {text}"})
+
+        new_plan = auto_range(self.plan, camera.choices("shutter"), shoot, log=log)
+        self.manifest["plan"] = new_plan.to_dict()
+        self.manifest["frames"] = [self._frame_record(f) for f in new_plan.frames]
+        state["done"] = True
+        self.save()
