@@ -18,8 +18,8 @@ $(STAMP): requirements.txt requirements-test.txt
 
 $(STAMP42): requirements.txt requirements-test.txt requirements-blender42.txt
 	test -x $(PY42) || $(PYTHON) -m venv $(VENV42)
-	$(PY42) -m pip install --quiet --disable-pip-version-check -r requirements-test.txt
-	$(PY42) -m pip install --quiet --disable-pip-version-check --no-deps -r requirements-blender42.txt
+	grep -hv -e '^bpy==' -e '^-r ' requirements.txt requirements-test.txt > $(VENV42)/requirements-without-bpy.txt
+	$(PY42) -m pip install --quiet --disable-pip-version-check -r requirements-blender42.txt -r $(VENV42)/requirements-without-bpy.txt
 	touch $(STAMP42)
 
 demo: $(STAMP)
