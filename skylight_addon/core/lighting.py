@@ -1,0 +1,153 @@
+"""From a sky spec, a site and an instant to a ``WorldLighting`` (texture plus sun lamps).
+
+Specs (the ``--sky`` argument and the sky settings of a scene):
+
+* ``cie:1`` .. ``cie:15`` -- the CIE general skies (CIE S 011/E:2003); ``cie:overcast`` -- the
+  traditional CIE overcast sky. Optional ``,key=value`` options after the type:
+  ``turbidity=T`` (luminous turbidity of the default level and sun models, default 2.45),
+  ``ground=RHO`` (ground reflectance, default 0.2), ``en=LUX`` (the sun's direct normal
+  illuminance; 0 removes the sun). E.g. ``cie:12,turbidity=3.5,ground=0.3``.
+  The level is ``diffuse_horizontal_lux`` (Dv) or ``zenith_luminance`` (Lz) when given, otherwise
+  the default of ``core/sky/levels.py`` (gensky's zenith luminance formulas for the sky's
+  category); the sun of the types with a visible sun follows the luminous turbidity model there.
+* ``gensky:OPTIONS`` -- Radiance gensky's skies, e.g. ``gensky:+s -t 2.45`` (``core/sky/gensky.py``);
+  the sun's position comes from the site and instant unless the options hold ``-ang ALT AZ``.
+  A given Dv or Lz becomes gensky's ``-B Dv/K`` or ``-b Lz/K``.
+
+Each kind of spec has one builder in ``BUILDERS`` (the dispatch point for further kinds).
+"""
+
+import numpy as np
+
+from .constants import K_LM_PER_W, SKYLIGHT_VERSION
+from .errors import SkylightError
+from .site import require_aware
+from .sky import CIESky, sky_texture, sky_type
+from .sky.gensky import GenskySky, parse_gensky_options
+from .world import WorldLighting
+
+VALID_SPECS = ("cie:1 .. cie:15, cie:overcast (optionally ',turbidity=T,ground=RHO,en=LUX'), "
+               "gensky:\"OPTIONS\" (e.g. gensky:\"+s -t 2.45\")")
+
+
+def _sun_angles(site, when):
+    """(zenith, azimuth) of the sun [degrees] at ``site`` and ``when`` (core/solar.py, NREL SPA)."""
+    from .solar import sun_position
+
+    if site is None or when is None:
+        raise SkylightError("this sky needs a site and a time (--site LAT,LON --time ISO8601)")
+    require_aware(when)
+    pos = sun_position(when, site.latitude, site.longitude, site.elevation)
+    return float(pos.zenith), float(pos.azimuth)
+
+
+def _cie_options(text):
+    options = {}
+    keys = {"turbidity": "turbidity", "ground": "ground_reflectance", "en": "direct_normal_lux"}
+    for item in filter(None, (p.strip() for p in text.split(","))):
+        key, sep, value = item.partition("=")
+        if not sep or key.strip() not in keys:
+            raise SkylightError(f"CIE sky option {item!r} is not one of turbidity=T, ground=RHO, "
+                                f"en=LUX; valid specs: {VALID_SPECS}")
+        try:
+            options[keys[key.strip()]] = float(value)
+        except ValueError:
+            raise SkylightError(f"CIE sky option {item!r} needs a number") from None
+    return options
+
+
+def cie_model(argument, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
+    """The ``CIESky`` of a ``cie:...`` spec's argument (``12``, ``overcast,ground=0.3``)."""
+    number, _, rest = argument.partition(",")
+    try:
+        kind = sky_type(number)
+    except SkylightError:
+        raise SkylightError(f"unknown CIE sky 'cie:{argument}'; valid: {VALID_SPECS}") from None
+    options = _cie_options(rest)
+    zenith, azimuth = _sun_angles(site, when)
+    return CIESky(kind, zenith, azimuth, zenith_luminance_cd_m2=zenith_luminance,
+                  diffuse_horizontal_lux=diffuse_horizontal_lux,
+                  day_of_year=when.timetuple().tm_yday, **options)
+
+
+def gensky_model(argument, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
+    """The ``GenskySky`` of a ``gensky:...`` spec's option string."""
+    opts = parse_gensky_options(argument)
+    if diffuse_horizontal_lux is not None or zenith_luminance is not None:
+        if opts.zenith_unit != 0:
+            raise SkylightError("give the sky level either in the gensky options (-b/-B) or as "
+                                "Dv/Lz, not both")
+        if diffuse_horizontal_lux is not None:
+            opts.zenith, opts.zenith_unit = float(diffuse_horizontal_lux) / K_LM_PER_W, -1
+        else:
+            opts.zenith, opts.zenith_unit = float(zenith_luminance) / K_LM_PER_W, 1
+    if opts.angles is not None:
+        return GenskySky(opts)
+    zenith, azimuth = _sun_angles(site, when)
+    return GenskySky(opts, 90.0 - zenith, azimuth)
+
+
+def _model_lighting(make_model):
+    def build(argument, site, when, diffuse_horizontal_lux, zenith_luminance, width,
+              north_offset_deg):
+        model = make_model(argument, site, when, diffuse_horizontal_lux, zenith_luminance)
+        suns = [model.sun] if model.sun is not None else []
+        metadata = dict(model.metadata)
+        metadata["description"] = model.description
+        return WorldLighting(sky_texture(model, width), suns, metadata, float(north_offset_deg))
+    return build
+
+
+#: Spec prefix -> builder(argument, site, when, diffuse_horizontal_lux, zenith_luminance, width,
+#: north_offset_deg) -> WorldLighting. Further kinds of sky register here.
+BUILDERS = {
+    "cie": _model_lighting(cie_model),
+    "gensky": _model_lighting(gensky_model),
+}
+
+
+def world_from_spec(spec, site, when, diffuse_horizontal_lux=None, zenith_luminance=None,
+                    width=2048, north_offset_deg=0.0):
+    """World lighting for a sky spec (module docstring) at a site and an instant.
+
+    Parameters
+    ----------
+    spec : str
+        ``cie:N``, ``cie:overcast``, ``gensky:OPTIONS`` (see the module docstring).
+    site : core.site.Site
+        Latitude [deg north], longitude [deg east], elevation [m].
+    when : datetime.datetime
+        The instant, timezone-aware.
+    diffuse_horizontal_lux, zenith_luminance : float, optional
+        The sky's level: Dv [lx] or Lz [cd/m2] (not both).
+    width : int
+        Texture width [pixels] (height width / 2).
+    north_offset_deg : float
+        Angle from the scene's +Y to true north, counter-clockwise seen from above [degrees].
+
+    Returns
+    -------
+    core.world.WorldLighting
+        Texture of L / K, the sun lamp if the sky has one, metadata (spec, model parameters,
+        Lz, Dv, E_n, ground luminance, K, site, time, version).
+    """
+    if diffuse_horizontal_lux is not None and zenith_luminance is not None:
+        raise SkylightError("give either the diffuse horizontal illuminance or the zenith "
+                            "luminance, not both")
+    text = str(spec).strip()
+    prefix, sep, argument = text.partition(":")
+    builder = BUILDERS.get(prefix.strip().lower())
+    if not sep or builder is None or not argument.strip():
+        raise SkylightError(f"unknown sky {spec!r}; valid: {VALID_SPECS}")
+    lighting = builder(argument.strip().strip('"').strip("'"), site, when, diffuse_horizontal_lux,
+                       zenith_luminance, width, north_offset_deg)
+    lighting.metadata.update({
+        "spec": text,
+        "site": site.as_metadata() if site is not None else None,
+        "time": when.isoformat() if when is not None else None,
+        "K_lm_per_W": K_LM_PER_W,
+        "skylight_version": SKYLIGHT_VERSION,
+        "north_offset_deg": float(north_offset_deg),
+        "texture_width": int(np.shape(lighting.texture)[1]),
+    })
+    return lighting

@@ -1,0 +1,118 @@
+"""Absolute levels of the CIE skies: zenith luminance, diffuse horizontal illuminance, the sun.
+
+A CIE sky is scaled by whichever the user has: its zenith luminance Lz [cd/m2], or its horizontal
+diffuse illuminance Dv [lx], related by the exact (numerical) integral Dv = Lz * I, with
+I = integral of (L / Lz) cos Z d omega over the sky hemisphere [sr] (``integrate.py``).
+
+When the user gives neither, skylight uses Radiance gensky's zenith luminance formulas [1, 2]
+(the formula's lux, as published; no 179/203 factor) for the sky's category:
+
+* overcast category (CIE types 1-5 and the traditional overcast sky):
+  Lz = 8.6 sin(h) + 0.123 [kcd/m2], h the sun's altitude;
+* clear category (types 11-15): Lz = (1.376 T - 1.81) tan(h) + 0.38 [kcd/m2] (Karayel et al. [3]),
+  T the luminous turbidity (default 2.45, gensky's default); tan(h) is held at its value for
+  70 degrees above that altitude, where the formula grows without bound;
+* intermediate category (types 6-10): the mean of the two, as gensky's intermediate sky.
+
+The direct normal illuminance of the sun (for the skies that have a visible sun) follows the
+luminous turbidity model [3, 4]: E_n = E_0 eps exp(-a_v T m) [lx], with the luminous solar constant
+E_0 = 133 800 lx [5], the orbital eccentricity correction eps = 1 + 0.033 cos(2 pi J / 365) [6]
+(J the day of the year), the relative optical air mass m of Kasten and Young [7] and the luminous
+extinction coefficient a_v = 1 / (9.9 + 0.043 m) [4].
+
+References
+----------
+.. [1] G. Ward Larson, R. Shakespeare, "Rendering with Radiance", Morgan Kaufmann, 1998 (gensky).
+.. [2] Radiance source, src/gen/gensky.c (zenith brightness formulas).
+.. [3] M. Karayel, M. Navvab, E. Ne'eman, S. Selkowitz, "Zenith luminance and sky luminance
+   distributions for daylighting calculations", Energy and Buildings 6, 283-291, 1984.
+.. [4] M. Navvab, M. Karayel, E. Ne'eman, S. Selkowitz, "Analysis of atmospheric turbidity for
+   daylight calculations", Energy and Buildings 6, 293-303, 1984; with a_v as used by
+   S. Darula, R. Kittler, "CIE general sky standard defining luminance distributions", eSim 2002.
+.. [5] S. Darula, R. Kittler, C. A. Gueymard, "Reference luminous solar constant and solar
+   luminance for illuminance calculations", Solar Energy 79, 559-565, 2005.
+.. [6] J. A. Duffie, W. A. Beckman, "Solar Engineering of Thermal Processes", Wiley, eq. 1.4.1.
+.. [7] F. Kasten, A. T. Young, "Revised optical air mass tables and approximation formula",
+   Applied Optics 28, 4735-4738, 1989.
+"""
+
+import numpy as np
+
+from ..errors import SkylightError
+from .cie import relative_luminance_cos, sky_type
+from .integrate import hemisphere_illuminance
+
+#: Luminous solar constant [lx] (Darula, Kittler and Gueymard 2005).
+LUMINOUS_SOLAR_CONSTANT_LUX = 133800.0
+#: gensky's default luminous turbidity [-].
+DEFAULT_TURBIDITY = 2.45
+#: Sun altitude above which the clear-sky zenith formula's tan(h) is held constant [degrees].
+CLEAR_ZENITH_ALTITUDE_CAP_DEG = 70.0
+
+#: Which default zenith-luminance formula each CIE type uses.
+CATEGORY = {**{n: "overcast" for n in (1, 2, 3, 4, 5)},
+            **{n: "intermediate" for n in (6, 7, 8, 9, 10)},
+            **{n: "clear" for n in (11, 12, 13, 14, 15)},
+            "overcast": "overcast"}
+
+#: CIE types with a visible sun (a Sun lamp): those whose standard name has a circumsolar region
+#: or a corona, and the clear skies. Types 1-6 and 9 (overcast, "slight brightening", "obscured
+#: sun") have none.
+SUNNY_TYPES = frozenset((7, 8, 10, 11, 12, 13, 14, 15))
+
+
+def diffuse_to_zenith_ratio_sr(sky_type_key, sun_zenith_deg):
+    """Dv / Lz [sr]: the integral of L/Lz cos Z over the sky hemisphere (pi for the uniform sky)."""
+    kind = sky_type(sky_type_key)
+    mu_s = float(np.cos(np.radians(sun_zenith_deg)))
+    return hemisphere_illuminance(
+        lambda cos_z, cos_chi: relative_luminance_cos(kind, cos_z, cos_chi, mu_s), mu_s)
+
+
+def zenith_luminance_from_diffuse(sky_type_key, sun_zenith_deg, diffuse_horizontal_lux):
+    """Zenith luminance [cd/m2] of a CIE sky with horizontal diffuse illuminance Dv [lx]."""
+    return float(diffuse_horizontal_lux) / diffuse_to_zenith_ratio_sr(sky_type_key, sun_zenith_deg)
+
+
+def default_zenith_luminance(sky_type_key, sun_zenith_deg, turbidity=DEFAULT_TURBIDITY):
+    """Default zenith luminance [cd/m2] for a CIE sky (gensky's formulas, module docstring).
+
+    Raises a SkylightError with the sun at or below the horizon, where the formulas give no
+    daylight: the user then gives Dv or Lz explicitly.
+    """
+    kind = sky_type(sky_type_key)
+    altitude = np.radians(90.0 - float(sun_zenith_deg))
+    if altitude <= 0.0:
+        raise SkylightError(
+            f"the sun is {np.degrees(-altitude):.2f} deg below the horizon, where skylight has no "
+            f"default level for {kind.label}; give the diffuse horizontal illuminance (--dv LUX) "
+            "or the zenith luminance (--lz CD_M2)")
+    overcast_kcd = 8.6 * np.sin(altitude) + 0.123
+    capped = min(altitude, np.radians(CLEAR_ZENITH_ALTITUDE_CAP_DEG))
+    clear_kcd = (1.376 * turbidity - 1.81) * np.tan(capped) + 0.38
+    category = CATEGORY[kind.number]
+    kcd = {"overcast": overcast_kcd, "clear": clear_kcd,
+           "intermediate": 0.5 * (overcast_kcd + clear_kcd)}[category]
+    return 1000.0 * max(kcd, 0.0)
+
+
+def relative_air_mass(sun_zenith_deg):
+    """Relative optical air mass [-] (Kasten and Young 1989), for sun zenith < 90 degrees."""
+    z = float(sun_zenith_deg)
+    return 1.0 / (np.cos(np.radians(z)) + 0.50572 * (96.07995 - z) ** -1.6364)
+
+
+def direct_normal_illuminance(sun_zenith_deg, turbidity=DEFAULT_TURBIDITY, day_of_year=None):
+    """Direct normal illuminance of the sun [lx] by the luminous turbidity model (module docstring).
+
+    ``day_of_year`` (1..366) adds the orbital eccentricity correction; None uses the mean distance.
+    Zero with the sun at or below the horizon.
+    """
+    if float(sun_zenith_deg) >= 90.0:
+        return 0.0
+    if turbidity <= 0.0:
+        raise SkylightError(f"turbidity {turbidity} must be positive (clear skies are about 2-6)")
+    m = relative_air_mass(sun_zenith_deg)
+    extinction = 1.0 / (9.9 + 0.043 * m)
+    eccentricity = 1.0 if day_of_year is None else 1.0 + 0.033 * np.cos(2.0 * np.pi * day_of_year / 365.0)
+    return float(LUMINOUS_SOLAR_CONSTANT_LUX * eccentricity * np.exp(-extinction * turbidity * m))

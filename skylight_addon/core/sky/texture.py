@@ -1,0 +1,98 @@
+"""Equirectangular sky textures in Cycles' mapping (``core/equirect.py``), texel = L / K.
+
+Each texel holds the mean luminance over its footprint divided by K [W/(sr m2)], the sun's disk
+excluded (the sun is a lamp). The mean is taken exactly in the azimuth direction to first order
+(texel-centre column) and, in the zenith direction, with a Gauss-Legendre rule in mu = cos(theta)
+(d omega = d mu d phi): one node per row in general, several in the rows near the horizon where
+the gradation changes fastest, and a rule split at the horizon for a row that straddles it (a
+height that is odd), so that the step from sky to ground keeps its exact flux.
+
+The sky depends only on the zenith angle and the angle to the sun, so the work is one broadcast
+of cos(angle to sun) = mu mu_s + sin(theta) sin(theta_s) cos(phi - phi_s) over rows and columns
+and one vectorised evaluation; for a uniform ground only the sky half is evaluated.
+"""
+
+import numpy as np
+
+from ..constants import K_LM_PER_W
+from ..equirect import column_phi_rad
+from ..errors import SkylightError
+
+#: Rows whose polar angle lies beyond this [degrees] get ``_HORIZON_NODES`` nodes.
+_SUPERSAMPLE_FROM_DEG = 75.0
+_HORIZON_NODES = 3
+
+
+def _row_rule(height):
+    """Sample rows: ``single`` (row, mu) with one node, and ``multi`` (row, mu, weight) groups.
+
+    A multi-node row's weights sum to 1 (the footprint mean); nodes below the horizon of a row
+    that straddles it are kept apart from those above.
+    """
+    mu_edges = np.cos(np.pi * np.arange(height + 1) / height)
+    hi, lo = mu_edges[:-1], mu_edges[1:]
+    theta_mid = 180.0 * (np.arange(height) + 0.5) / height
+    multi = np.abs(theta_mid - 90.0) < 90.0 - _SUPERSAMPLE_FROM_DEG
+    multi |= (lo < 0.0) & (hi > 0.0)
+    single = np.flatnonzero(~multi)
+    x, w = np.polynomial.legendre.leggauss(_HORIZON_NODES)
+    rows, mus, weights = [], [], []
+    for r in np.flatnonzero(multi):
+        pieces = [(lo[r], hi[r])] if not lo[r] < 0.0 < hi[r] else [(lo[r], 0.0), (0.0, hi[r])]
+        for a, b in pieces:
+            rows.append(np.full(x.size, r))
+            mus.append(0.5 * (b - a) * x + 0.5 * (a + b))
+            weights.append(0.5 * w * (b - a) / (hi[r] - lo[r]))
+    return ((single, 0.5 * (hi[single] + lo[single])),
+            (np.concatenate(rows), np.concatenate(mus), np.concatenate(weights)))
+
+
+def sky_luminance_map(model, width=2048):
+    """Footprint-mean luminance of every texel [cd/m2], float64 (width/2, width), row 0 = zenith."""
+    width = int(width)
+    if width < 8 or width % 2:
+        raise SkylightError(f"texture width {width} must be an even number of at least 8 pixels")
+    height = width // 2
+    (rows_1, mu_1), (rows_n, mu_n, weight_n) = _row_rule(height)
+    if model.ground_is_uniform:
+        keep_1, keep_n = mu_1 >= 0.0, mu_n >= 0.0
+        rows_1, mu_1 = rows_1[keep_1], mu_1[keep_1]
+        rows_n, mu_n, weight_n = rows_n[keep_n], mu_n[keep_n], weight_n[keep_n]
+    mu = np.concatenate((mu_1, mu_n))
+    sun = model.sun_direction
+    sin_s = float(np.hypot(sun[0], sun[1]))
+    cos_dphi = np.cos(column_phi_rad(width) - np.arctan2(sun[1], sun[0]))
+    sin_t = np.sqrt(np.clip(1.0 - mu * mu, 0.0, None))
+    cos_chi = (mu * float(sun[2]))[:, None] + (sin_t * sin_s)[:, None] * cos_dphi[None, :]
+    lum = model.luminance_from_cosines(mu[:, None], cos_chi)
+    out = np.empty((height, width))
+    if model.ground_is_uniform:
+        out[:] = model.ground_luminance_cd_m2
+    out[rows_1] = lum[: rows_1.size]
+    if rows_n.size:
+        starts = np.flatnonzero(np.r_[True, rows_n[1:] != rows_n[:-1]])
+        row_ids = rows_n[starts]
+        summed = np.add.reduceat(lum[rows_1.size:] * weight_n[:, None], starts, axis=0)
+        if model.ground_is_uniform:
+            # the uniform ground's share of a row that straddles the horizon
+            sky_share = np.add.reduceat(weight_n, starts)
+            summed += (1.0 - sky_share)[:, None] * model.ground_luminance_cd_m2
+        out[row_ids] = summed
+    return out
+
+
+def sky_texture(model, width=2048):
+    """The world texture of a sky model: float32 (width/2, width, 3), grey texels L / K [W/(sr m2)].
+
+    Parameters
+    ----------
+    model : SkyModel
+        A CIE or gensky-compatible sky (``luminance_from_cosines``, ``sun_direction``).
+    width : int
+        Texture width [pixels], even; the height is width / 2 (Cycles' equirectangular mapping).
+    """
+    lum = sky_luminance_map(model, width)
+    lum *= 1.0 / K_LM_PER_W
+    out = np.empty(lum.shape + (3,), dtype=np.float32)
+    out[...] = lum[..., None]
+    return out
