@@ -1,0 +1,264 @@
+"""Streaming merge of a bracket into a radiance map, with saturation mask and deghosting.
+
+Each frame is read, folded into running sums and dropped before the next is read; the state per
+pixel is the weighted sums (float32 RGB + one weight), the codes and index of the best-exposed
+frame so far, its score, and two flags: about 24 bytes a pixel, plus one frame of codes.
+
+The weight of a pixel in a frame is the Debevec-Malik hat of its darkest and of its brightest
+channel (whichever is lower), so a pixel with any channel near black (x < 0.01) or near white
+(x > 0.99 of full scale) carries no weight in that frame, and all three channels are averaged with
+the same weights (no colour shifts at partial clipping). The merged value is
+
+    E = sum_j w_j I(Z_j) / H_j / sum_j w_j            [relative radiance, 1/s]
+
+with I the response (:mod:`response`) and H_j the frame's relative exposure (:mod:`frames`).
+
+Saturation: a pixel whose brightest channel is at or above the white limit in *every* frame is
+flagged in the mask ``saturated`` and takes the shortest exposure's value, a lower bound of its
+true radiance (the sun is clipped there). Pixels with no weight that are not saturated (black in
+every frame) take the longest exposure's value (an upper bound).
+
+Deghosting (moving clouds, people): while frames are folded in, each weighted frame value is
+compared with the best-exposed frame so far; where the green values disagree by more than
+``ghost_floor`` + ``ghost_k`` times their combined quantisation noise (relative, from the slope of
+the response), the pixel is marked a ghost and finally takes the value of its best-exposed frame
+(the frame whose codes are nearest mid-range) instead of the average. On by default.
+
+References
+----------
+1. Debevec, P. E., Malik, J. (1997). Recovering high dynamic range radiance maps from
+   photographs. SIGGRAPH 97 (weighted average, hat weights).
+2. Reinhard, E., Ward, G., et al. (2010). High Dynamic Range Imaging, 2nd ed., ch. 5
+   (ghost removal by falling back to a single well-exposed frame).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import SkylightError
+from .response import WEIGHT_HIGH, WEIGHT_LOW, linear_response
+
+#: Rows processed at a time (bounds the temporary arrays).
+STRIP_ROWS = 64
+#: Score scale: scores are stored as int16 thousandths.
+_SCORE_SCALE = 1000
+#: Frames darker on average than the previous (shorter) frame by more than this many 8-bit codes
+#: mean the exposures are out of order.
+ORDER_TOLERANCE_CODES = 3.0
+
+
+@dataclass
+class MergeResult:
+    """A merged radiance map.
+
+    Attributes
+    ----------
+    rgb : ndarray float32 (H, W, 3)
+        Relative radiance [1/s] (response / relative exposure); calibrate for cd/m2.
+    saturated : ndarray bool (H, W)
+        Saturated in every frame (value is a lower bound).
+    weight : ndarray float32 (H, W)
+        Sum of the frames' weights (0: no frame was well exposed) [-].
+    ghost : ndarray bool (H, W)
+        Frames disagreed beyond noise; the value is the best-exposed frame's.
+    metadata : dict
+        How the map was made (frames, response, settings, fractions flagged).
+    """
+
+    rgb: np.ndarray
+    saturated: np.ndarray
+    weight: np.ndarray
+    ghost: np.ndarray
+    metadata: dict = field(default_factory=dict)
+
+
+def _score_luts(bit_depth, low=WEIGHT_LOW, high=WEIGHT_HIGH):
+    """int16 score tables for the darkest and the brightest channel's code.
+
+    score = hat(x) in [-1, 1] (unclipped: negative below ``low``), and for the brightest channel
+    at or above ``high`` a value in [-3, -2] that falls with the code (so that among frames all
+    saturated the shortest stays best). Weight = max(score, 0).
+    """
+    n = 1 << bit_depth
+    x = np.arange(n) / (n - 1.0)
+    mid = 0.5 * (low + high)
+    hat = np.where(x <= mid, (x - low) / (mid - low), (high - x) / (high - mid))
+    s_min = hat
+    s_max = np.where(x >= high, -2.0 - x, np.maximum(hat, -1.0))
+    s_min = np.maximum(s_min, -1.0)
+    to_int = lambda s: np.round(s * _SCORE_SCALE).astype(np.int16)  # noqa: E731
+    return to_int(s_min), to_int(s_max), int(np.ceil(high * (n - 1)))
+
+
+def _noise_luts(response, bit_depth, read_noise, full_well):
+    """Noise of the linear signal per code of the green channel.
+
+    The linear signal x = I(z) (1 at full scale) has variance read_noise^2 + x / full_well
+    (read and photon noise) + (dI/dz)^2 / 12 (quantisation of the code) [-].
+
+    Returns
+    -------
+    variance : ndarray float64 (codes,)
+        Variance of x [-].
+    relative_sigma : ndarray float32 (codes,)
+        sqrt(variance) / x: relative noise of a frame's radiance estimate [-].
+    """
+    x = response.linear_lut(bit_depth)[:, 1].astype(np.float64)
+    step = np.gradient(x)
+    variance = read_noise ** 2 + x / full_well + step ** 2 / 12.0
+    return variance, (np.sqrt(variance) / np.maximum(x, 1e-12)).astype(np.float32)
+
+
+def _max3(z):
+    return np.maximum(np.maximum(z[..., 0], z[..., 1]), z[..., 2])
+
+
+def _min3(z):
+    return np.minimum(np.minimum(z[..., 0], z[..., 1]), z[..., 2])
+
+
+def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_k=3.0,
+                  read_noise=1e-3, full_well=1e4, align=False, reader=None, progress=None):
+    """Merge a bracket into a relative radiance map, one frame at a time.
+
+    Parameters
+    ----------
+    bracket : frames.Bracket
+        Frames sorted by increasing relative exposure.
+    response : response.ResponseCurve, optional
+        The camera response; required for display-referred frames, linear for RAW.
+    deghost : bool
+        Fall back to the best-exposed frame where frames disagree beyond noise (default on).
+    ghost_floor : float
+        Relative difference always tolerated (response and flare errors) [-].
+    ghost_k : float
+        Multiple of the combined quantisation noise tolerated [-].
+    read_noise : float
+        Read noise of the linear signal as a fraction of full scale [-].
+    full_well : float
+        Photo-electrons at full scale (photon noise: variance x / full_well) [-].
+    align : bool
+        Align hand-held frames to the middle exposure by median threshold bitmaps (integer shifts).
+    reader : callable, optional
+        ``reader(frame) -> codes`` instead of reading the file (frames already in memory).
+    progress : callable, optional
+        Called with the fraction done after each frame.
+
+    Returns
+    -------
+    MergeResult
+    """
+    frames = bracket.frames
+    if len(frames) < 2:
+        raise SkylightError("HDR assembly needs at least two exposures")
+    if response is None:
+        if not bracket.is_raw:
+            raise SkylightError("display-referred frames need a camera response: give a profile "
+                                "or .rsp file, or recover it from the bracket")
+        response = linear_response()
+    read = reader or (lambda f: f.read_codes())
+    bits = bracket.bit_depth
+    h, w = bracket.shape
+    lut = response.linear_lut(bits)  # (n, 3) float32 relative exposure per code
+    s_min_lut, s_max_lut, white_code = _score_luts(bits)
+    variance, noise_lut = _noise_luts(response, bits, read_noise, full_well)
+    full = float((1 << bits) - 1)
+
+    num = np.zeros((h, w, 3), dtype=np.float32)
+    den = np.zeros((h, w), dtype=np.float32)
+    best_codes = np.zeros((h, w, 3), dtype=np.uint8 if bits == 8 else np.uint16)
+    best_index = np.zeros((h, w), dtype=np.uint8)
+    best_score = np.full((h, w), np.iinfo(np.int16).min, dtype=np.int16)
+    saturated = np.ones((h, w), dtype=bool)
+    ghost = np.zeros((h, w), dtype=bool)
+    exposures = np.array([f.relative_exposure for f in frames])
+    inv_exposure = (1.0 / exposures).astype(np.float32)
+    # inverse-variance weight of a frame's estimate I(z) / H: H^2 / var(z), scaled to at most 1
+    precision = (exposures[:, None] / exposures.max()) ** 2 * (variance.min() / variance)[None, :]
+    precision = precision.astype(np.float32)
+
+    shifts = [(0, 0)] * len(frames)
+    if align:
+        from .align import frame_shifts
+        shifts = frame_shifts(frames, read)
+
+    previous_mean = None
+    for j, frame in enumerate(frames):
+        codes = read(frame)
+        if codes.shape[:2] != (h, w):
+            raise SkylightError(f"{frame.path}: {codes.shape[1]}x{codes.shape[0]} px differs from the "
+                                f"bracket's {w}x{h}")
+        if shifts[j] != (0, 0):
+            from .align import shift_codes
+            codes = shift_codes(codes, *shifts[j])
+        mean = float(codes[::16, ::16].mean()) * 255.0 / full
+        if previous_mean is not None and mean < previous_mean - ORDER_TOLERANCE_CODES:
+            raise SkylightError(f"{frame.path.name} is darker (mean code {mean:.1f}) than "
+                                f"{frames[j - 1].path.name} ({previous_mean:.1f}) although its "
+                                "exposure is longer: the exposures are out of order; check the "
+                                "EXIF data or the exposure list")
+        previous_mean = mean
+        frame_lut = lut * inv_exposure[j]
+        for r0 in range(0, h, STRIP_ROWS):
+            r1 = min(h, r0 + STRIP_ROWS)
+            z = codes[r0:r1]
+            zmax = _max3(z)
+            score = np.minimum(s_min_lut[_min3(z)], s_max_lut[zmax])
+            wgt = np.maximum(score, 0).astype(np.float32)
+            wgt *= precision[j][z[..., 1]]
+            vals = np.empty(z.shape, dtype=np.float32)
+            for c in range(3):
+                np.take(frame_lut[:, c], z[..., c], out=vals[..., c])
+            nsl = num[r0:r1]
+            nsl += vals * wgt[..., None]
+            den[r0:r1] += wgt
+            saturated[r0:r1] &= zmax >= white_code
+            bs = best_score[r0:r1]
+            if deghost and j > 0:
+                bc = best_codes[r0:r1, :, 1]
+                best_g = lut[bc, 1] * inv_exposure[best_index[r0:r1]]
+                tol = ghost_floor + ghost_k * (noise_lut[z[..., 1]] + noise_lut[bc])
+                check = (score > 0) & (bs > 0)
+                diff = np.abs(vals[..., 1] - best_g)
+                ghost[r0:r1] |= check & (diff > tol * best_g)
+            better = score > bs
+            better |= (score == bs) & (score < 0) & (score >= -_SCORE_SCALE)
+            bs[better] = score[better]
+            best_index[r0:r1][better] = j
+            best_codes[r0:r1][better] = z[better]
+        del codes
+        if progress:
+            progress((j + 1) / len(frames))
+
+    if not np.any(den > 0):
+        where = "saturated" if saturated.all() else "saturated or black"
+        raise SkylightError(f"every pixel is {where} in every frame "
+                            f"({', '.join(f.path.name for f in frames)}): no usable exposure; "
+                            "shoot a bracket that includes darker and brighter frames")
+    fallback = den <= 0
+    if deghost:
+        fallback |= ghost
+    np.divide(num, den[..., None], out=num, where=~fallback[..., None])
+    rows, cols = np.nonzero(fallback)
+    if rows.size:
+        bc = best_codes[rows, cols]
+        scale = inv_exposure[best_index[rows, cols]]
+        num[rows, cols] = np.stack([lut[bc[:, c], c] for c in range(3)], axis=1) * scale[:, None]
+    del best_codes, best_score
+    metadata = {
+        "frames": [f.describe() for f in frames],
+        "response": response.method,
+        "response_camera": response.camera,
+        "weights": f"hat of darkest and brightest channel, zero below {WEIGHT_LOW} and above "
+                   f"{WEIGHT_HIGH} of full scale",
+        "deghost": bool(deghost),
+        "ghost_fraction": float(ghost.mean()) if deghost else 0.0,
+        "saturated_fraction": float(saturated.mean()),
+        "unweighted_fraction": float((den <= 0).mean()),
+        "aligned_shifts_px": [list(s) for s in shifts] if align else None,
+        "notes": list(bracket.notes),
+    }
+    if not deghost:
+        ghost[:] = False
+    return MergeResult(num, saturated, den, ghost, metadata)
