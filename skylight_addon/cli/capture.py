@@ -1,12 +1,176 @@
-"""``skylight capture``: being written (devices issue)."""
+"""``skylight capture``: a tethered bracket with meter readings, into a resumable session folder.
+
+    skylight capture --plan dual-aperture --meter t10a:PORT --site LAT,LON[,ELEV] --out DIR
+    skylight capture --resume DIR
+
+Blocks until the session is complete and prints a progress line per frame. A failure keeps
+every frame and reading already taken; ``--resume`` takes only the missing frames. Needs
+python-gphoto2 and pyserial; never imports Blender.
+"""
+
+import datetime as _dt
+import sys
 
 from ..core.errors import SkylightError
 
 
 def add_parser(subparsers):
-    parser = subparsers.add_parser("capture", help="(in progress)")
+    parser = subparsers.add_parser(
+        "capture", help="capture an exposure bracket with a tethered camera and a meter",
+        description="Capture a bracket (seed paper section 2.1) with meter readings before and "
+        "after, into a session folder that can be resumed.")
+    what = parser.add_mutually_exclusive_group(required=True)
+    what.add_argument("--out", metavar="SESSION_DIR", help="new session folder")
+    what.add_argument("--resume", metavar="SESSION_DIR", help="resume an interrupted session")
+    parser.add_argument("--plan", choices=("dual-aperture", "single-aperture"),
+                        default="dual-aperture", help="bracket plan (default dual-aperture)")
+    parser.add_argument("--step", type=float, default=3.0, help="stops between frames (default 3)")
+    parser.add_argument("--aperture", type=float, default=5.6,
+                        help="single-aperture plan: f-number (default 5.6)")
+    parser.add_argument("--longest", default="15", help="single-aperture plan: longest [s]")
+    parser.add_argument("--shortest", default="1/8000", help="single-aperture plan: shortest [s]")
+    parser.add_argument("--long-aperture", type=float, default=4.0,
+                        help="dual-aperture plan: f-number of the long frames (default 4)")
+    parser.add_argument("--long-range", default="15:1/30",
+                        help="dual-aperture plan: LONGEST:SHORTEST of the long frames [s]")
+    parser.add_argument("--short-aperture", type=float, default=16.0,
+                        help="dual-aperture plan: f-number of the short frames (default 16)")
+    parser.add_argument("--short-range", default="1/15:1/8000",
+                        help="dual-aperture plan: LONGEST:SHORTEST of the short frames [s]")
+    parser.add_argument("--nd", type=float, default=3.0,
+                        help="dual-aperture plan: optical density of the ND filter on the short "
+                        "frames (default 3.0; 0 for none)")
+    parser.add_argument("--auto-range", action="store_true",
+                        help="test shots first; shorten/extend the range by Ward's rule")
+    parser.add_argument("--meter", metavar="MODEL:PORT",
+                        help="meter read before and after the bracket, e.g. t10a:/dev/ttyUSB0")
+    parser.add_argument("--site", help="LAT,LON[,ELEV] of the camera (degrees, metres)")
+    parser.add_argument("--time", help="ISO 8601 time with offset (default now)")
+    parser.add_argument("--iso", default="100", help="ISO (default 100)")
+    parser.add_argument("--white-balance", default="Daylight", help="white balance (default Daylight)")
+    parser.add_argument("--target", choices=("ram", "card"), default="ram",
+                        help="capture target (default ram: nothing left on the card)")
+    parser.add_argument("--format", default="jpeg", help="jpeg, raw or raw+jpeg (default jpeg)")
+    parser.add_argument("--delete-from-card", action="store_true",
+                        help="with --target card: delete each file from the card after download")
+    parser.add_argument("--lens", default="", help="lens, for the record")
+    parser.add_argument("--camera-profile", default="", help="camera/lens profile name or file")
+    parser.add_argument("--yes", action="store_true",
+                        help="do not wait for Enter at filter changes (print them only)")
+    parser.add_argument("--busy-retries", type=int, default=5,
+                        help="retries when the camera is busy (default 5)")
     parser.set_defaults(func=run)
 
 
+def _seconds(text, what):
+    from ..devices.bracket_plan import parse_shutter
+
+    value = parse_shutter(text)
+    if value is None:
+        raise SkylightError(f"{what} {text!r} is not a time in seconds (write 15, 0.5 or 1/8000)")
+    return value
+
+
+def _range(text, what):
+    parts = text.split(":")
+    if len(parts) != 2:
+        raise SkylightError(f"{what} {text!r} must be LONGEST:SHORTEST, e.g. 15:1/30")
+    return _seconds(parts[0], what), _seconds(parts[1], what)
+
+
+def make_plan(args, shutter_labels):
+    """The BracketPlan the arguments ask for, on the camera's shutter choices."""
+    from ..devices import bracket_plan as bp
+
+    if args.plan == "single-aperture":
+        return bp.single_aperture_plan(shutter_labels, args.aperture,
+                                       _seconds(args.longest, "--longest"),
+                                       _seconds(args.shortest, "--shortest"), args.step)
+    return bp.dual_aperture_plan(shutter_labels, args.long_aperture,
+                                 _range(args.long_range, "--long-range"), args.short_aperture,
+                                 _range(args.short_range, "--short-range"), args.nd, args.step)
+
+
+def parse_meter(text):
+    """``"t10a:/dev/ttyUSB0"`` -> ("t10a", "/dev/ttyUSB0")."""
+    model, sep, port = str(text).partition(":")
+    if not sep or not model or not port:
+        raise SkylightError(f"--meter {text!r} must be MODEL:PORT, e.g. t10a:/dev/ttyUSB0")
+    return model.lower(), port
+
+
+def _prompt(args):
+    def prompt(message):
+        print(f"** {message}", flush=True)
+        if not args.yes and sys.stdin is not None and sys.stdin.isatty():
+            input("   press Enter when done ")
+    return prompt
+
+
 def run(args):
-    raise SkylightError("skylight capture is not finished yet in this checkout")
+    from ..core.site import parse_site, parse_time
+    from ..devices.camera import Camera
+    from ..devices.meters import open_meter
+    from ..devices.session import CaptureSession
+
+    from .meter import meter_options
+
+    folder = args.resume or args.out
+    camera = Camera(busy_retries=args.busy_retries)
+    meter = None
+    try:
+        if args.resume:
+            session = CaptureSession.open(folder)
+            if session.complete:
+                print(f"session {folder} is already complete")
+                return 0
+            device = (session.manifest.get("meter") or {}).get("device")
+            meter_spec = args.meter or (f"{device['model']}:{device['port']}" if device else None)
+            print(f"resuming {folder}: {len(session.missing)} frame(s) missing", flush=True)
+        else:
+            site = parse_site(args.site) if args.site else None
+            when = parse_time(args.time) if args.time else _dt.datetime.now(_dt.timezone.utc)
+            camera.connect()
+            plan = make_plan(args, camera.choices("shutter"))
+            if not plan.frames:
+                raise SkylightError("the plan has no frames; check the shutter ranges")
+            settings = {"iso": args.iso, "whitebalance": args.white_balance,
+                        "capturetarget": args.target, "imageformat": args.format}
+            session = CaptureSession.create(folder, plan, site=site, when=when, lens=args.lens,
+                                            camera_profile=args.camera_profile,
+                                            camera_settings=settings,
+                                            auto_range=args.auto_range)
+            session.manifest["delete_from_card"] = bool(args.delete_from_card)
+            session.save()
+            for line in plan.summary():
+                print(f"plan: {line}", flush=True)
+            meter_spec = args.meter
+        if meter_spec:
+            model, port = parse_meter(meter_spec)
+            meter = open_meter(model, port, **meter_options(model))
+        if session.manifest.get("delete_from_card"):
+            _capture = camera.capture
+            camera.capture = lambda folder, stem: _capture(folder, stem, delete_from_camera=True)
+        session.run(camera, meter, progress=lambda e: print(e["message"], flush=True),
+                    prompt=_prompt(args))
+    except SkylightError as err:
+        if (args.resume or args.out) and _has_session(folder):
+            raise SkylightError(f"{err} -- the session keeps everything taken so far; resume "
+                                f"with `skylight capture --resume {folder}`") from err
+        raise
+    finally:
+        camera.close()
+        if meter is not None:
+            meter.close()
+    warning = session.manifest["meter"].get("warning")
+    if warning:
+        print(f"warning: {warning}", flush=True)
+    return 0
+
+
+def _has_session(folder):
+    from pathlib import Path
+
+    from ..devices.session import MANIFEST_NAME
+
+    return (Path(folder) / MANIFEST_NAME).is_file()

@@ -1,12 +1,81 @@
-"""``skylight meter``: being written (devices issue)."""
+"""``skylight meter``: read a serial light meter, list serial ports.
+
+    skylight meter read --model t10a|ls100 --port PORT [--count N --interval S]
+    skylight meter ports
+
+``read`` prints one JSON line per reading: ``{"time": ..., "value": ..., "unit": "lx"|"cd/m2",
+"status": ...}`` (plus ``head`` for a T-10 with several receptor heads). Needs pyserial only;
+never imports Blender.
+"""
+
+import json
+import sys
+import time
 
 from ..core.errors import SkylightError
 
 
 def add_parser(subparsers):
-    parser = subparsers.add_parser("meter", help="(in progress)")
-    parser.set_defaults(func=run)
+    parser = subparsers.add_parser("meter", help="read a Konica Minolta T-10A or LS-100 meter",
+                                   description="Read a serial light meter or list serial ports.")
+    actions = parser.add_subparsers(dest="meter_command", metavar="ACTION", required=True)
+    read = actions.add_parser("read", help="take readings, one JSON line each")
+    read.add_argument("--model", required=True, choices=("t10a", "t10", "ls100", "ls110"),
+                      help="meter model")
+    read.add_argument("--port", required=True, help="serial port, e.g. /dev/ttyUSB0 or COM3")
+    read.add_argument("--count", type=int, default=1, help="number of readings (default 1)")
+    read.add_argument("--interval", type=float, default=1.0,
+                      help="seconds between readings (default 1)")
+    read.add_argument("--heads", default="0",
+                      help="T-10 receptor heads to read, comma-separated (default 0)")
+    read.add_argument("--timeout", type=float, default=2.0,
+                      help="seconds to wait for each reply (default 2)")
+    read.add_argument("--retries", type=int, default=2, help="retries per reading (default 2)")
+    read.add_argument("--pc-mode-wait", type=float, default=0.5,
+                      help="T-10: seconds to wait after entering PC mode (manual: 0.5)")
+    read.set_defaults(func=run)
+    ports = actions.add_parser("ports", help="list the serial ports found")
+    ports.set_defaults(func=run)
+
+
+def meter_options(model, timeout_s=2.0, retries=2, heads=(0,), pc_mode_wait_s=0.5):
+    """Driver keyword arguments for ``model`` from the command-line values."""
+    options = {"timeout_s": timeout_s, "retries": retries}
+    if model.startswith("t10"):
+        options.update(heads=heads, pc_mode_wait_s=pc_mode_wait_s)
+    return options
+
+
+def _parse_heads(text):
+    try:
+        return tuple(int(h) for h in text.split(",") if h.strip())
+    except ValueError:
+        raise SkylightError(f"--heads {text!r} is not a comma-separated list of numbers") from None
 
 
 def run(args):
-    raise SkylightError("skylight meter is not finished yet in this checkout")
+    from ..devices import meters
+
+    if args.meter_command == "ports":
+        found = meters.list_ports()
+        if not found:
+            print("no serial ports found", file=sys.stderr)
+        for port in found:
+            print(f"{port['device']}\t{port['description']}\t{port['hwid']}")
+        return 0
+    if args.count < 1:
+        raise SkylightError("--count must be at least 1")
+    heads = _parse_heads(args.heads)
+    options = meter_options(args.model, args.timeout, args.retries, heads, args.pc_mode_wait)
+    with meters.open_meter(args.model, args.port, **options) as meter:
+        for i in range(args.count):
+            if i:
+                time.sleep(max(0.0, args.interval))
+            readings = meter.read_all() if hasattr(meter, "read_all") else [meter.read()]
+            for reading in readings:
+                line = {"time": reading.time, "value": reading.value, "unit": reading.unit,
+                        "status": reading.status}
+                if len(heads) > 1 and reading.head is not None:
+                    line["head"] = reading.head
+                print(json.dumps(line), flush=True)
+    return 0

@@ -111,7 +111,8 @@ class PlannedFrame:
 
     def describe(self):
         nd = f" ND{self.nd_density:g}" if self.nd_density else ""
-        return f"{self.shutter} s at f/{self.aperture:g}{nd}"
+        unit = "" if self.shutter.endswith("s") else " s"
+        return f"{self.shutter}{unit} at f/{self.aperture:g}{nd}"
 
 
 @dataclasses.dataclass

@@ -63,7 +63,8 @@ def frame_stem(frame):
 
 def _settings_tag(frame):
     """``f16_1-125s``, ``f5p6_0p8s``: aperture and shutter, safe in a file name (no dots)."""
-    shutter = re.sub(r"[^0-9A-Za-z]+", "-", frame.shutter.replace(".", "p")).strip("-")
+    label = frame.shutter.strip().removesuffix("s")
+    shutter = re.sub(r"[^0-9A-Za-z]+", "-", label.replace(".", "p")).strip("-")
     return f"f{frame.aperture:g}".replace(".", "p") + f"_{shutter}s"
 
 
