@@ -67,6 +67,7 @@ def test_manifest_fields_and_version_match_the_package():
     assert manifest["id"] == "skylight"
     assert manifest["version"] == SKYLIGHT_VERSION == pyproject["project"]["version"]
     assert manifest["blender_version_min"] == "4.2.0"
+    assert manifest["blender_version_max"] == "5.1.0", "the cp311 wheels do not load in Python 3.13 (5.1+)"
     assert manifest["license"] == ["SPDX:GPL-3.0-or-later"]
     assert set(manifest["permissions"]) == {"files", "camera"}
     assert sorted(manifest["platforms"]) == ["linux-x64", "macos-arm64", "windows-x64"]
