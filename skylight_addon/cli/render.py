@@ -1,0 +1,123 @@
+"""``skylight render``: calibrated Cycles renders of a .blend under a sky.
+
+    skylight render --blend sample_blends/office.blend --sky cie:12 --site 47.6,-122.3 \\
+        --time 2026-03-21T15:00-08:00 --out out/office
+    blender -b sample_blends/office.blend -P scripts/skylight.py -- render --sky cie:12 ...
+
+Writes luminance.exr / luminance.hdr / falsecolor.png (camera), illuminance.csv /
+illuminance.png (sensors) and summary.json into --out, and prints the summary's key figures as
+one JSON line.
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ..core.constants import K_LM_PER_W
+from ..core.errors import SkylightError
+
+_DESCRIPTION = f"""\
+Render a scene with Cycles set up for measurement (no tone mapping, clamping or denoising):
+pixels become luminance [cd/m2] = K * Y(RGB) with K = {K_LM_PER_W:g} lm/W, and every sensor grid
+(mesh objects marked as skylight sensors, one sensor per face) reads illuminance [lx].
+Outputs in --out: luminance.exr (R, G, B scene-linear and Y in cd/m2), luminance.hdr (Radiance
+RGBE, pixel x 179 = cd/m2, with VIEW=), falsecolor.png, illuminance.csv (x,y,z,nx,ny,nz,lux),
+illuminance.png (plan-view heat map) and summary.json."""
+
+_EPILOG = """\
+examples:
+  skylight render --blend sample_blends/office.blend --sky cie:12 --site 47.6,-122.3 \\
+      --time 2026-03-21T15:00-08:00 --out out/office
+  skylight render --blend office.blend --sky cie:overcast --site 47.6,-122.3 \\
+      --time 2026-03-21T15:00-08:00 --no-images --sensors workplane --out out/overcast
+  skylight render --blend office.blend --sky gensky:"+s" ... --projection fisheye-equidistant \\
+      --resolution 512x512 --out out/glare
+exit status: 0 done, 2 bad arguments or input (one-line message on stderr)."""
+
+
+def _resolution(text):
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 640x480, got {text!r}")
+    if width < 1 or height < 1:
+        raise argparse.ArgumentTypeError(f"resolution must be positive, got {text!r}")
+    return width, height
+
+
+def add_parser(subparsers):
+    parser = subparsers.add_parser(
+        "render", help="calibrated Cycles render: luminance images [cd/m2] and sensors [lx]",
+        description=_DESCRIPTION, epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--blend", metavar="FILE.blend",
+                        help="scene to render (default: the file Blender has open)")
+    parser.add_argument("--sky", metavar="SPEC",
+                        help="cie:1..15, cie:overcast, gensky:\"OPTIONS\" (see `skylight sky -h`); "
+                        "default: keep the scene's world and sun lamps")
+    parser.add_argument("--site", metavar="LAT,LON[,ELEV]", help="e.g. 47.6,-122.3")
+    parser.add_argument("--time", metavar="ISO8601", help="e.g. 2026-03-21T15:00-08:00")
+    parser.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
+    parser.add_argument("--samples", type=int, default=256, metavar="N",
+                        help="camera samples per pixel (default 256)")
+    parser.add_argument("--sensor-samples", type=int, default=4096, metavar="N",
+                        help="samples per sensor (default 4096; sensors are cheap)")
+    parser.add_argument("--resolution", type=_resolution, metavar="WxH",
+                        help="image size in pixels (default: the scene's)")
+    parser.add_argument("--camera", metavar="NAME", help="camera object (default: scene camera)")
+    parser.add_argument("--projection", choices=("perspective", "fisheye-equidistant",
+                                                 "fisheye-equisolid"),
+                        help="override the camera's projection (fisheyes are 180 deg and square)")
+    parser.add_argument("--sensors", action="append", metavar="OBJECT",
+                        help="sensor grid object to measure (repeatable; default: every grid)")
+    parser.add_argument("--sensor-points", metavar="FILE.csv",
+                        help="extra sensors from a CSV of x,y,z,nx,ny,nz")
+    parser.add_argument("--no-images", action="store_true", help="sensors only, no camera render")
+    parser.add_argument("--seed", type=int, default=0, help="Cycles noise seed (default 0)")
+    parser.add_argument("--adaptive-threshold", type=float, metavar="NOISE",
+                        help="adaptive sampling with this noise threshold (default: off)")
+    parser.add_argument("--device", choices=("CPU", "GPU"), default="CPU")
+    parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+    parser.set_defaults(func=run)
+    return parser
+
+
+def run(args):
+    try:
+        import bpy
+    except ImportError:
+        raise SkylightError("render needs Blender or the bpy module (pip install bpy)") from None
+    from ..blender.render_job import render_scene
+    from ..core.site import parse_site, parse_time
+
+    if args.samples < 1 or args.sensor_samples < 1:
+        raise SkylightError("--samples and --sensor-samples must be at least 1")
+    site = parse_site(args.site) if args.site else None
+    when = parse_time(args.time) if args.time else None
+    if args.sky and (site is None or when is None):
+        raise SkylightError("--sky needs --site LAT,LON and --time ISO8601")
+    if args.blend:
+        blend = Path(args.blend)
+        if not blend.is_file():
+            raise SkylightError(f"--blend {blend} does not exist")
+        bpy.ops.wm.open_mainfile(filepath=str(blend.resolve()))
+    scene = bpy.context.scene
+    result = render_scene(
+        scene, args.out, sky=args.sky, site=site, when=when, samples=args.samples,
+        sensor_samples=args.sensor_samples, resolution=args.resolution, camera_name=args.camera,
+        sensor_objects=args.sensors, sensor_points_csv=args.sensor_points,
+        images=not args.no_images, seed=args.seed, device=args.device, projection=args.projection,
+        adaptive_threshold=args.adaptive_threshold, overwrite=args.overwrite,
+        command=" ".join(sys.argv),
+        progress=lambda fraction, message: print(f"[{100 * fraction:3.0f}%] {message}",
+                                                 file=sys.stderr, flush=True))
+    summary = result["summary"]
+    line = {"out": result["out_dir"], "files": [Path(f).name for f in result["files"]],
+            "render_seconds": summary["render_seconds"]}
+    if "illuminance" in summary:
+        line["illuminance_mean_lux"] = summary["illuminance"]["mean_lux"]
+    if "luminance" in summary:
+        line["luminance_mean_cd_m2"] = summary["luminance"]["mean_cd_m2"]
+    print(json.dumps(line), flush=True)
+    return 0
