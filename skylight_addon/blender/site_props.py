@@ -84,7 +84,9 @@ class SkylightSiteSettings(bpy.types.PropertyGroup):
         name="Level", description="Dv in lx or Lz in cd/m2, as the level mode says",
         default=10000.0, min=0.0, soft_max=200000.0)
     turbidity: FloatProperty(
-        name="Turbidity", description="Linke turbidity of gensky's sunny skies (gensky -t)",
+        name="Turbidity",
+        description="Luminous turbidity of the default sky level and sun (CIE skies) and of "
+        "gensky's sunny skies (gensky -t)",
         default=2.45, min=1.0, max=10.0)
     ground_reflectance: FloatProperty(
         name="Ground reflectance", description="Reflectance of the ground below the horizon, 0-1",
@@ -128,14 +130,13 @@ def _zone(name):
 
 
 def spec_from_settings(settings):
-    """The sky spec string (``cie:12``, ``cie:overcast``, ``gensky:+s -t 2.45 -g 0.2``)."""
+    """The sky spec (``cie:12,turbidity=2.45,ground=0.2``, ``gensky:+s -t 2.45 -g 0.2``)."""
     kind = settings.sky_kind
     if kind.startswith("GENSKY_"):
         option = GENSKY_KINDS[kind][0]
         return f"gensky:{option} -t {settings.turbidity:g} -g {settings.ground_reflectance:g}"
-    if kind == "CIE_OVERCAST":
-        return "cie:overcast"
-    return f"cie:{int(kind[3:])}"
+    number = "overcast" if kind == "CIE_OVERCAST" else int(kind[3:])
+    return f"cie:{number},turbidity={settings.turbidity:g},ground={settings.ground_reflectance:g}"
 
 
 def level_from_settings(settings):

@@ -29,7 +29,7 @@ def lighting_from_settings(settings):
 def sky_report(metadata):
     """One line with the sun's position and the sky's levels, from a WorldLighting's metadata."""
     return (
-        f"{metadata.get('sky', 'sky')}: sun zenith {metadata['sun_zenith_deg']:.2f} deg, "
+        f"{metadata.get('spec', 'sky')}: sun zenith {metadata['sun_zenith_deg']:.2f} deg, "
         f"azimuth {metadata['sun_azimuth_deg']:.2f} deg; "
         f"Dv {metadata['diffuse_horizontal_lux']:.0f} lx, "
         f"E_n {metadata['direct_normal_lux']:.0f} lx, "

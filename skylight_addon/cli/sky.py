@@ -7,7 +7,9 @@ Prints one JSON line: the sun's position, the zenith luminance, Dv, E_n, the gro
 and K.
 """
 
+import contextlib
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -103,14 +105,21 @@ def run(args):
         save_blend(args.blend, args.save, lighting, overwrite=args.overwrite)
     summary = {"sky": args.sky, "site": header["skylight:site"], "time": when.isoformat()}
     summary.update({key: float(lighting.metadata[key]) for key in SUMMARY_KEYS})
-    summary.update({"K_lm_per_W": K_LM_PER_W, "out": args.out, "blend": args.save})
+    summary.update({"K_lm_per_W": K_LM_PER_W, "out": args.out, "save": args.save})
     print(json.dumps(summary), flush=True)
     return 0
 
 
-def _check_arguments(args):
+def _check_output(option, path, overwrite):
     from ..core.atomic import check_writable
 
+    if Path(path).exists() and not overwrite:
+        raise SkylightError(f"{option} {path} already exists; choose another name or add "
+                            "--overwrite")
+    check_writable(path, overwrite)
+
+
+def _check_arguments(args):
     if args.width < 8 or args.width % 2:
         raise SkylightError(f"--width {args.width} must be an even number of pixels, at least 8")
     for name in ("dv", "lz"):
@@ -120,7 +129,7 @@ def _check_arguments(args):
     if args.out:
         if Path(args.out).suffix.lower() != ".exr":
             raise SkylightError(f"--out {args.out}: the texture is written as OpenEXR; name it .exr")
-        check_writable(args.out, args.overwrite)
+        _check_output("--out", args.out, args.overwrite)
     if args.blend and not args.save:
         raise SkylightError("--blend needs --save OUT.blend (where to save the scene with its sky)")
     if args.blend and not Path(args.blend).is_file():
@@ -128,7 +137,7 @@ def _check_arguments(args):
     if args.save:
         if Path(args.save).suffix.lower() != ".blend":
             raise SkylightError(f"--save {args.save}: name the saved scene .blend")
-        check_writable(args.save, args.overwrite)
+        _check_output("--save", args.save, args.overwrite)
 
 
 def output_metadata(spec, site, when, lighting):
@@ -165,10 +174,26 @@ def save_blend(blend_in, blend_out, lighting, overwrite=False):
     from ..blender.world import apply_world
     from ..core.atomic import atomic_path
 
-    if blend_in:
-        bpy.ops.wm.open_mainfile(filepath=str(Path(blend_in).resolve()))
-    apply_world(bpy.context.scene, lighting)
-    with atomic_path(blend_out, overwrite) as tmp:
-        Path(tmp).unlink()  # an existing file would make Blender keep a .blend1 backup of it
-        bpy.ops.wm.save_as_mainfile(filepath=str(Path(tmp).resolve()), compress=True, copy=True)
+    with _blender_log_to_stderr():
+        if blend_in:
+            bpy.ops.wm.open_mainfile(filepath=str(Path(blend_in).resolve()))
+        apply_world(bpy.context.scene, lighting)
+        with atomic_path(blend_out, overwrite) as tmp:
+            Path(tmp).unlink()  # an existing file would make Blender keep a .blend1 backup of it
+            bpy.ops.wm.save_as_mainfile(filepath=str(Path(tmp).resolve()), compress=True,
+                                        copy=True)
     return blend_out
+
+
+@contextlib.contextmanager
+def _blender_log_to_stderr():
+    """Send what Blender prints (file read/save notes) to stderr: stdout is the JSON line only."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
