@@ -63,8 +63,6 @@ class T10Simulator(PtyDevice):
         Battery character ``1``.
     lower_bcc : bool
         Write the BCC in lower-case hex (as one public driver does).
-    range_lag : int
-        Reads after a change of auto range for which the old range is still reported.
     """
 
     terminator = b"\r\n"
@@ -78,8 +76,6 @@ class T10Simulator(PtyDevice):
         self.lower_bcc = lower_bcc
         self.pc_mode = False
         self.held = False
-        self.range_lag = 0
-        self._reported_range = {}
         self._t0 = time.monotonic()
 
     def lux_of(self, head):
@@ -123,14 +119,7 @@ class T10Simulator(PtyDevice):
         if head not in self.heads:
             return frame(f"{head:02d}10{hold}1 {battery}" + " " * 18, self.lower_bcc)
         lux = self.lux_of(head)
-        rng = auto_range(lux) if parameter[2] == "0" else int(parameter[2])
-        previous = self._reported_range.get(head, rng)
-        if rng != previous and self.range_lag > 0:
-            self.range_lag -= 1
-            rng_reported = previous
-        else:
-            rng_reported = rng
-        self._reported_range[head] = rng_reported
+        rng_reported = auto_range(lux) if parameter[2] == "0" else int(parameter[2])
         if self.over_range or lux > 299999.0:
             return frame(f"{head:02d}10{hold}5{rng_reported}{battery}" + " " * 18, self.lower_bcc)
         data = data_block(lux) + " " * 12
