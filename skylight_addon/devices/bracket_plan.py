@@ -183,6 +183,8 @@ def select_speeds(choices, longest_s, shortest_s, step_stops):
     if longest_s < shortest_s:
         longest_s, shortest_s = shortest_s, longest_s
     choices = sorted(choices, key=lambda c: -c[1])
+    if not choices:
+        nearest_choice(choices, longest_s)  # raises the error that explains it
     fastest, slowest = choices[-1][1], choices[0][1]
     picked = []
     k = 0
