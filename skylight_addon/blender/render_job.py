@@ -241,6 +241,7 @@ def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, se
     if scene.world is None:
         raise SkylightError("the scene has no world (sky); give --sky or generate one")
 
+    bpy.context.view_layer.update()  # the new sun lamps' matrices
     settings = configure_measurement_render(scene, samples, seed=seed, device=device,
                                             adaptive_threshold=adaptive_threshold,
                                             resolution=resolution)
@@ -265,33 +266,39 @@ def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, se
         summary = dict(metadata)
         summary["versions"] = {"skylight": SKYLIGHT_VERSION, "blender": bpy.app.version_string,
                                "python": platform.python_version(), "numpy": np.__version__}
-        steps_total = len(sensor_sets) + (1 if camera is not None else 0)
+        steps_total = (1 if sensor_sets else 0) + (1 if camera is not None else 0)
         done = 0
 
         if sensor_sets:
-            all_points, all_normals, all_lux, grids_summary = [], [], [], []
-            for label, points, normals, grid in sensor_sets:
-                yield 0.05 + 0.9 * done / steps_total, f"measuring {label} ({len(points)} sensors)"
-                t0 = time.time()
-                lux = sensors.measure_illuminance(scene, points, normals, samples=sensor_samples)
+            # One bake for every sensor (one scene sync), split back into the sets afterwards.
+            count = sum(len(p) for _, p, _, _ in sensor_sets)
+            yield 0.05, f"measuring {count} sensors ({', '.join(l for l, _, _, _ in sensor_sets)})"
+            t0 = time.time()
+            points = np.concatenate([p for _, p, _, _ in sensor_sets])
+            normals = np.concatenate([n for _, _, n, _ in sensor_sets])
+            lux = sensors.measure_illuminance(scene, points, normals, samples=sensor_samples)
+            bake_seconds = round(time.time() - t0, 3)
+            all_lux, grids_summary, start = [], [], 0
+            for label, set_points, _, grid in sensor_sets:
+                set_lux = lux[start:start + len(set_points)]
+                start += len(set_points)
                 if grid is not None:
-                    sensors.store_illuminance(grid, lux)
-                grids_summary.append({"name": label, **illuminance_statistics(lux),
-                                      "seconds": round(time.time() - t0, 3)})
-                all_points.append(points)
-                all_normals.append(normals)
-                all_lux.append(lux)
-                done += 1
-            points = np.concatenate(all_points)
-            normals = np.concatenate(all_normals)
-            lux = np.concatenate(all_lux)
+                    sensors.store_illuminance(grid, set_lux)
+                grids_summary.append({"name": label, **illuminance_statistics(set_lux)})
+                all_lux.append(set_lux)
+            done += 1
             write_illuminance_csv(staging / "illuminance.csv", points, normals, lux)
             title = f"{metadata['sky']}  {metadata['time'] or ''}"
             # Plan view of the first grid facing up (the workplane); else of all points.
-            plan = [(p, e) for (_, p, n, _), e in zip(sensor_sets, all_lux) if np.all(n[:, 2] > 0.9)]
-            plan_points, plan_lux = plan[0] if plan else (points, lux)
-            write_heatmap(staging / "illuminance.png", plan_points, plan_lux, title=title)
-            summary["illuminance"] = {**illuminance_statistics(lux), "grids": grids_summary}
+            plan = [(l, p, e) for (l, p, n, _), e in zip(sensor_sets, all_lux)
+                    if np.all(n[:, 2] > 0.9)]
+            plan_label, plan_points, plan_lux = plan[0] if plan else ("all sensors", points, lux)
+            write_heatmap(staging / "illuminance.png", plan_points, plan_lux,
+                          title=f"{plan_label}: {title}")
+            # Headline figures: the plan-view (workplane) grid; every set under "grids".
+            summary["illuminance"] = {"grid": plan_label, **illuminance_statistics(plan_lux),
+                                      "grids": grids_summary,
+                                      "seconds": bake_seconds}
 
         if camera is not None:
             yield 0.05 + 0.9 * done / steps_total, f"rendering camera {camera.name}"

@@ -113,13 +113,20 @@ def auto_range(values, log=True):
         return low, high
     if values.size == 0:
         return 0.0, 1.0
-    high = _step_up(max(float(np.percentile(values, 99.9)), 1e-12))
-    return 0.0, high
+    return 0.0, nice_ceiling(max(float(np.percentile(values, 99.9)), 1e-12))
 
 
-def _steps_around(value):
+def _steps_around(value, mantissas=(1.0, 2.0, 5.0)):
     decade = 10.0 ** math.floor(math.log10(value))
-    return [decade * m for m in (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0)]
+    return [decade * f * m for f in (0.1, 1.0, 10.0) for m in mantissas] + [decade * 100.0]
+
+
+def nice_ceiling(value):
+    """``value`` rounded up to 1, 1.5, 2, 2.5, 3, 4, 5, 6 or 8 times a power of ten."""
+    if value <= 0:
+        return 1.0
+    return min(s for s in _steps_around(value, (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0))
+               if s >= value * (1 - 1e-9))
 
 
 def _step_up(value):

@@ -51,14 +51,17 @@ def falsecolor_image(luminance_cd_m2, log=True, value_range=None, steps=8, title
     t = np.minimum(np.floor(t * steps), steps - 1) / (steps - 1)
     rgb = scale_colours(t)
     rgb[~np.isfinite(lum)] = 0
-    height, width = lum.shape
+    # Small renders are enlarged (nearest neighbour: pixels stay honest) so the legend fits.
+    zoom = max(1, -(-360 // lum.shape[0]))
+    rgb = np.repeat(np.repeat(rgb, zoom, axis=0), zoom, axis=1)
+    height, width = rgb.shape[:2]
 
     # Legend geometry scales with the picture; a minimum keeps the text readable on tiny renders.
     text_px = max(11, min(22, height // 22))
     face = font(text_px)
     swatch_h = max(text_px + 4, (max(height, 240) - 3 * text_px) // steps)
     legend_w = 7 * text_px + swatch_h
-    canvas_h = max(height, steps * swatch_h + 4 * text_px)
+    canvas_h = max(height, steps * swatch_h + 4 * text_px) + (2 * text_px if title else 0)
     canvas = Image.new("RGB", (width + legend_w, canvas_h), (255, 255, 255))
     canvas.paste(Image.fromarray(rgb, "RGB"), (0, 0))
     draw = ImageDraw.Draw(canvas)
@@ -77,7 +80,7 @@ def falsecolor_image(luminance_cd_m2, log=True, value_range=None, steps=8, title
     y_end = y0 + steps * swatch_h + 2
     draw.text((x0, y_end), f"max {format_value(high)}", fill=(0, 0, 0), font=face)
     if title:
-        draw.text((x0, y_end + int(1.3 * text_px)), title, fill=(0, 0, 0), font=face)
+        draw.text((text_px // 2, canvas_h - int(1.5 * text_px)), title, fill=(0, 0, 0), font=face)
     return canvas
 
 

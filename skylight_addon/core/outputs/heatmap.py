@@ -20,7 +20,7 @@ def _cell_size_m(coords):
     return float(np.median(np.diff(unique)))
 
 
-def heatmap_image(points_m, illuminance_lux, title=None, log=False, value_range=None,
+def heatmap_image(points_m, illuminance_lux, title=None, log=None, value_range=None,
                   pixels_per_m=None, unit="lx"):
     """Draw sensors as a plan-view heat map.
 
@@ -32,8 +32,9 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=False, value_range=
         The sensors' illuminance [lx].
     title : str or None
         A heading line (e.g. the sky and time).
-    log : bool
-        Log colour scale; linear by default (workplane grids span about one decade).
+    log : bool or None
+        Log colour scale; None chooses log when the values span more than a factor of 10 (sun
+        patches beside shade), linear otherwise.
     value_range : (float, float) or None
         Colour scale ends [lx]; from the data when None.
     pixels_per_m : float or None
@@ -48,6 +49,9 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=False, value_range=
     if pts.shape[0] != lux.shape[0] or lux.size == 0:
         raise ValueError("points and illuminance values must be non-empty and of equal length")
     x, y = pts[:, 0], pts[:, 1]
+    if log is None:
+        positive = lux[lux > 0]
+        log = positive.size > 0 and positive.max() > 10 * positive.min()
     dx = _cell_size_m(x) or _cell_size_m(y) or 0.5
     dy = _cell_size_m(y) or dx
     span_x = float(x.max() - x.min()) + dx
@@ -55,7 +59,7 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=False, value_range=
     if pixels_per_m is None:
         pixels_per_m = 640.0 / max(span_x, span_y)
     if value_range is None:
-        value_range = auto_range(lux, log) if log else (0.0, auto_range(lux, False)[1])
+        value_range = auto_range(lux, log)
     scale = Scale(*value_range, log=log)
 
     margin = 60
@@ -91,7 +95,7 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=False, value_range=
     for ym in np.unique(np.round(y, 3)):
         px, py = to_px(x.min() - dx / 2, ym)
         draw.text((px - 44, py - text_px / 2), f"{ym:g}", fill=(0, 0, 0), font=face)
-    draw.text((margin, height - text_px - 6), "x [m] (east) \u2192   y [m] (north) \u2191",
+    draw.text((margin, height - text_px - 6), "x [m] (east) ->    y [m] (north) ^   plan view from above",
               fill=(0, 0, 0), font=face)
     heading = f"Illuminance [{unit}]  min {format_value(lux.min())}  mean {format_value(lux.mean())}" \
               f"  max {format_value(lux.max())}  U0 {lux.min() / lux.mean():.2f}" if lux.mean() > 0 \
@@ -121,7 +125,7 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=False, value_range=
     return canvas
 
 
-def write_heatmap(path, points_m, illuminance_lux, title=None, log=False, value_range=None,
+def write_heatmap(path, points_m, illuminance_lux, title=None, log=None, value_range=None,
                   overwrite=False):
     """Write :func:`heatmap_image` as a PNG, atomically."""
     picture = heatmap_image(points_m, illuminance_lux, title=title, log=log, value_range=value_range)

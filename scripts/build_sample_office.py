@@ -1,0 +1,150 @@
+"""Build ``sample_blends/office.blend`` from ``scripts/office_spec.json``.
+
+    python scripts/build_sample_office.py [--spec scripts/office_spec.json] [--out sample_blends/office.blend]
+    blender -b -P scripts/build_sample_office.py -- [--out ...]
+
+The room (``skylight_addon.core.office_model``): thick walls with the window's reveal, Lambertian
+grey materials with the measured diffuse reflectances (Diffuse BSDF, roughness 0), the glazing as a
+thin non-refracting neutral filter (Transparent BSDF of colour 0.73: camera, diffuse and shadow
+rays all pass straight through with 73 % of their value and nothing is reflected, so direct sun and
+sky reach the room as shadow rays rather than as caustics), the 64-point workplane sensor grid,
+the vertical sensor and the camera at the eye point, and the site on ``Scene.skylight_site``.
+"""
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import bpy  # noqa: E402
+from mathutils import Vector  # noqa: E402
+
+from skylight_addon.core.office_model import load_spec, office_polygons, workplane_points  # noqa: E402
+
+#: The glazing's visible transmittance comes from the spec; everything else is Lambertian.
+GLAZING = "glazing"
+
+
+def _material(name, spec):
+    material = bpy.data.materials.new(name)
+    if bpy.app.version < (5, 0, 0):
+        material.use_nodes = True
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    nodes.clear()
+    output = nodes.new("ShaderNodeOutputMaterial")
+    if name == GLAZING:
+        tau = float(spec["window"]["glazing"]["visible_transmittance"])
+        shader = nodes.new("ShaderNodeBsdfTransparent")
+        shader.inputs["Color"].default_value = (tau, tau, tau, 1.0)
+        material.diffuse_color = (0.6, 0.8, 0.9, 0.3)
+        material["skylight_visible_transmittance"] = tau
+    else:
+        rho = float(spec["materials"][name]["diffuse"])
+        shader = nodes.new("ShaderNodeBsdfDiffuse")
+        shader.inputs["Color"].default_value = (rho, rho, rho, 1.0)
+        shader.inputs["Roughness"].default_value = 0.0
+        material.diffuse_color = (rho, rho, rho, 1.0)
+        material["skylight_diffuse_reflectance"] = rho
+    links.new(shader.outputs[0], output.inputs["Surface"])
+    return material
+
+
+def _mesh_object(scene, name, polygons, material):
+    verts, faces = [], []
+    for poly in polygons:
+        start = len(verts)
+        verts.extend(tuple(v) for v in poly.vertices)
+        faces.append(tuple(range(start, start + len(poly.vertices))))
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], faces)
+    mesh.validate()
+    mesh.materials.append(material)
+    obj = bpy.data.objects.new(name, mesh)
+    scene.collection.objects.link(obj)
+    return obj
+
+
+def _set_site(scene, spec):
+    site = spec["site"]
+    try:
+        from skylight_addon.blender import site_props
+    except ImportError:
+        site_props = None
+    if site_props is not None and not hasattr(bpy.types.Scene, "skylight_site"):
+        for cls in site_props.classes:
+            bpy.utils.register_class(cls)
+        site_props.register_extra()
+    if hasattr(scene, "skylight_site"):
+        props = scene.skylight_site
+        props.latitude = site["latitude"]
+        props.longitude = site["longitude"]
+        props.utc_offset_hours = site["utc_offset_hours"]
+        props.north_offset_deg = site["north_offset_deg"]
+    scene["skylight_site_name"] = site["name"]
+    scene["skylight_site_latlon"] = (site["latitude"], site["longitude"])
+
+
+def build(spec_path, out_path):
+    """Build the office into a fresh file and save it to ``out_path``."""
+    from skylight_addon.blender import render_setup, sensors
+
+    spec = load_spec(spec_path)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.name = "office"
+    polygons = office_polygons(spec)
+    materials = {}
+    for poly in polygons:
+        if poly.material not in materials:
+            materials[poly.material] = _material(poly.material, spec)
+    groups = {}
+    for poly in polygons:
+        groups.setdefault(poly.group, []).append(poly)
+    for group, polys in groups.items():
+        _mesh_object(scene, group, polys, materials[polys[0].material])
+
+    points, normals = workplane_points(spec)
+    step = abs(spec["sensors"]["workplane"]["x"][1] - spec["sensors"]["workplane"]["x"][0])
+    sensors.create_sensor_grid(scene, "workplane", points, normals, cell_size_m=0.9 * step)
+    vertical = spec["sensors"]["vertical_at_camera"]
+    sensors.create_sensor_grid(scene, "vertical sensor", [vertical["point"]], [vertical["normal"]],
+                               cell_size_m=0.1)
+
+    cam_spec = spec["camera"]
+    data = bpy.data.cameras.new("eye")
+    data.sensor_fit = "HORIZONTAL"
+    data.angle = math.radians(cam_spec["horizontal_fov_deg"])
+    data.clip_start = 0.05
+    camera = bpy.data.objects.new("eye", data)
+    camera.location = cam_spec["location"]
+    look = Vector(cam_spec["look_at"]) - Vector(cam_spec["location"])
+    camera.rotation_euler = look.to_track_quat("-Z", "Y").to_euler()
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    scene.render.resolution_x, scene.render.resolution_y = cam_spec["resolution"]
+    render_setup.configure_measurement_render(scene, samples=256, seed=0)
+    sensors.ensure_illuminance_aov(scene.view_layers[0])
+    _set_site(scene, spec)
+    scene["skylight_office_spec"] = Path(spec_path).name
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    bpy.ops.wm.save_as_mainfile(filepath=str(out_path), compress=True)
+    return out_path
+
+
+def main(argv=None):
+    if argv is None:
+        argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--spec", default=str(ROOT / "scripts" / "office_spec.json"))
+    parser.add_argument("--out", default=str(ROOT / "sample_blends" / "office.blend"))
+    args = parser.parse_args(argv)
+    print(f"wrote {build(args.spec, args.out)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
