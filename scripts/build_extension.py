@@ -79,7 +79,9 @@ def wheel_fields(filename):
     """(canonical name, version, platform tag) of a wheel file name (PEP 427)."""
     parts = filename[: -len(".whl")].split("-")
     if not filename.endswith(".whl") or len(parts) not in (5, 6):
-        raise BuildError(f"blender_manifest.toml lists {filename!r}, which is not a wheel file name")
+        raise BuildError(
+            f"blender_manifest.toml lists {filename!r}, which is not a wheel file name"
+        )
     return _canonical(parts[0]), parts[1], parts[-1]
 
 
@@ -122,13 +124,25 @@ def manifest_wheels(manifest, pins, platforms):
 def _pip_download(name, version, platform, dest):
     """Download the binary wheel of ``name==version`` for a Blender platform into ``dest``."""
     command = [
-        sys.executable, "-m", "pip", "download", "--quiet", "--disable-pip-version-check",
-        "--no-deps", "--only-binary=:all:", "--python-version", PYTHON_VERSION,
-        "--implementation", "cp", "--dest", str(dest), f"{name}=={version}",
+        sys.executable,
+        "-m",
+        "pip",
+        "download",
+        "--quiet",
+        "--disable-pip-version-check",
+        "--no-deps",
+        "--only-binary=:all:",
+        "--python-version",
+        PYTHON_VERSION,
+        "--implementation",
+        "cp",
+        "--dest",
+        str(dest),
+        f"{name}=={version}",
     ]
     for tag in PIP_PLATFORMS[platform]:
         command += ["--platform", tag]
-    result = subprocess.run(command, capture_output=True, text=True)
+    result = subprocess.run(command, check=False, capture_output=True, text=True)
     if result.returncode != 0:
         errors = [line for line in result.stderr.splitlines() if line.startswith("ERROR")]
         raise BuildError(
@@ -139,21 +153,24 @@ def _pip_download(name, version, platform, dest):
 
 
 def fetch_wheels(wheels, offline=False):
-    """Make sure every wheel file name in ``wheels`` is in the cache, downloading what is missing."""
+    """Make sure each wheel file name in ``wheels`` is in the cache; download what is missing."""
     WHEEL_CACHE.mkdir(parents=True, exist_ok=True)
     missing = [w for w in wheels if not (WHEEL_CACHE / w).is_file()]
     if missing and offline:
-        raise BuildError(f"--offline, but these wheels are not in {WHEEL_CACHE}: {', '.join(missing)}")
+        raise BuildError(
+            f"--offline, but these wheels are not in {WHEEL_CACHE}: {', '.join(missing)}"
+        )
     for filename in missing:
         name, version, platform_tag = wheel_fields(filename)
-        platform = sorted(blender_platforms_of(platform_tag))[0]
+        platform = min(blender_platforms_of(platform_tag))
         print(f"downloading {name} {version} for {platform}", flush=True)
         before = {p.name for p in WHEEL_CACHE.iterdir()}
         _pip_download(name, version, platform, WHEEL_CACHE)
         if not (WHEEL_CACHE / filename).is_file():
             got = sorted({p.name for p in WHEEL_CACHE.iterdir()} - before)
             raise BuildError(
-                f"PyPI's {platform} wheel of {name}=={version} is {', '.join(got) or 'something else'}, "
+                f"PyPI's {platform} wheel of {name}=={version} is "
+                f"{', '.join(got) or 'something else'}, "
                 f"not {filename} as blender_manifest.toml lists: update the manifest's wheels"
             )
 
@@ -163,13 +180,16 @@ def find_blender_ext():
     spec = importlib.util.find_spec("bpy")
     if spec is None or not spec.submodule_search_locations:
         raise BuildError(
-            "the bpy module is not installed in this Python: run `make extension` (it sets up .venv)"
+            "the bpy module is not installed in this Python: "
+            "run `make extension` (it sets up .venv)"
         )
     for location in spec.submodule_search_locations:
         found = sorted(Path(location).glob("*/scripts/addons_core/bl_pkg/cli/blender_ext.py"))
         if found:
             return found[-1]
-    raise BuildError("Blender's extension builder (addons_core/bl_pkg) was not found in the bpy module")
+    raise BuildError(
+        "Blender's extension builder (addons_core/bl_pkg) was not found in the bpy module"
+    )
 
 
 def _valid_tags_file(blender_ext):
@@ -207,7 +227,7 @@ def stage(platforms, wheels, stage_dir=STAGE_DIR):
 def run_blender_ext(blender_ext, *args):
     """Run one command of Blender's extension CLI; raise BuildError with its output on failure."""
     command = [sys.executable, str(blender_ext), *args]
-    result = subprocess.run(command, capture_output=True, text=True)
+    result = subprocess.run(command, check=False, capture_output=True, text=True)
     if result.returncode != 0:
         output = (result.stdout + result.stderr).strip()
         raise BuildError(f"Blender's extension `{args[0]}` failed:\n{output}")
@@ -236,7 +256,9 @@ def build(platforms=None, offline=False, stage_dir=STAGE_DIR, dist_dir=DIST_DIR)
     platforms = list(platforms or known)
     unknown = [p for p in platforms if p not in known]
     if unknown:
-        raise BuildError(f"platform {', '.join(unknown)} is not one of the manifest's: {', '.join(known)}")
+        raise BuildError(
+            f"platform {', '.join(unknown)} is not one of the manifest's: {', '.join(known)}"
+        )
     wheels = manifest_wheels(manifest, read_pins(), platforms)
     fetch_wheels(wheels, offline=offline)
     blender_ext = find_blender_ext()
@@ -244,12 +266,21 @@ def build(platforms=None, offline=False, stage_dir=STAGE_DIR, dist_dir=DIST_DIR)
     tag_args = [f"--valid-tags={tags}"] if tags else []
     stage(platforms, wheels, stage_dir)
     dist_dir.mkdir(parents=True, exist_ok=True)
-    zips = [dist_dir / f"{manifest['id']}-{manifest['version']}-{p.replace('-', '_')}.zip" for p in platforms]
+    zips = [
+        dist_dir / f"{manifest['id']}-{manifest['version']}-{p.replace('-', '_')}.zip"
+        for p in platforms
+    ]
     for path in zips:
         path.unlink(missing_ok=True)
     run_blender_ext(
-        blender_ext, "build", "--split-platforms", "--source-dir", str(stage_dir),
-        "--output-dir", str(dist_dir), *tag_args,
+        blender_ext,
+        "build",
+        "--split-platforms",
+        "--source-dir",
+        str(stage_dir),
+        "--output-dir",
+        str(dist_dir),
+        *tag_args,
     )
     for path in zips:
         if not path.is_file():
@@ -261,10 +292,17 @@ def build(platforms=None, offline=False, stage_dir=STAGE_DIR, dist_dir=DIST_DIR)
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--platform", action="append", choices=sorted(PIP_PLATFORMS),
-                        help="build only this platform's zip (repeatable; default: all)")
-    parser.add_argument("--offline", action="store_true",
-                        help="use the cached wheels in build/wheels only, never download")
+    parser.add_argument(
+        "--platform",
+        action="append",
+        choices=sorted(PIP_PLATFORMS),
+        help="build only this platform's zip (repeatable; default: all)",
+    )
+    parser.add_argument(
+        "--offline",
+        action="store_true",
+        help="use the cached wheels in build/wheels only, never download",
+    )
     parser.add_argument("--json", action="store_true", help="print the zips as one JSON line")
     args = parser.parse_args(argv)
     try:

@@ -30,8 +30,9 @@ class _HideFromSitePackages(importlib.abc.MetaPathFinder):
         allowed = [p for p in sys.path if str(Path(p or ".").resolve()) not in self.hidden]
         spec = importlib.machinery.PathFinder.find_spec(fullname, allowed)
         if spec is None:
-            raise ModuleNotFoundError(f"No module named {fullname!r} (hidden: Blender does not ship it)",
-                                      name=fullname)
+            raise ModuleNotFoundError(
+                f"No module named {fullname!r} (hidden: Blender does not ship it)", name=fullname
+            )
         return spec
 
 
@@ -102,8 +103,12 @@ def probe(zip_path, hide, imports):
 
     classes = _declared_classes(package)
     report["declared"] = [
-        {"name": cls.__name__, "kind": _kind(bpy, cls), "idname": getattr(cls, "bl_idname", ""),
-         "registered": bool(cls.is_registered)}
+        {
+            "name": cls.__name__,
+            "kind": _kind(bpy, cls),
+            "idname": getattr(cls, "bl_idname", ""),
+            "registered": bool(cls.is_registered),
+        }
         for cls in classes
     ]
     operators = []
@@ -114,9 +119,12 @@ def probe(zip_path, hide, imports):
             operators.append({"idname": cls.bl_idname, "rna": op.get_rna_type().identifier})
     report["operators"] = operators
     report["panels"] = [
-        {"idname": getattr(cls, "bl_idname", cls.__name__),
-         "in_types": hasattr(bpy.types, getattr(cls, "bl_idname", cls.__name__)),
-         "category": getattr(cls, "bl_category", ""), "space": cls.bl_space_type}
+        {
+            "idname": getattr(cls, "bl_idname", cls.__name__),
+            "in_types": hasattr(bpy.types, getattr(cls, "bl_idname", cls.__name__)),
+            "category": getattr(cls, "bl_category", ""),
+            "space": cls.bl_space_type,
+        }
         for cls in classes
         if issubclass(cls, bpy.types.Panel)
     ]

@@ -28,13 +28,24 @@ PROBE = Path(__file__).with_name("extension_install_probe.py")
 #: Modules the zip must supply from its wheels (hidden from the venv during the install check).
 BUNDLED_MODULES = ("colour", "scipy", "serial", "gphoto2", "rawpy", "PIL", "typing_extensions")
 #: Test-only or otherwise unbundled modules that the add-on must not need inside Blender.
-UNBUNDLED_MODULES = ("imageio", "pvlib", "pandas", "cv2", "pyradiance", "hypothesis", "pytest", "h5py")
+UNBUNDLED_MODULES = (
+    "imageio",
+    "pvlib",
+    "pandas",
+    "cv2",
+    "pyradiance",
+    "hypothesis",
+    "pytest",
+    "h5py",
+)
 #: Optional dependencies that must be imported lazily (inside functions).
 OPTIONAL_MODULES = {"gphoto2", "serial", "colour", "rawpy"}
 
 
 def _load_builder():
-    spec = importlib.util.spec_from_file_location("build_extension", REPO_ROOT / "scripts" / "build_extension.py")
+    spec = importlib.util.spec_from_file_location(
+        "build_extension", REPO_ROOT / "scripts" / "build_extension.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -60,21 +71,23 @@ def _tree(path):
 
 
 def test_manifest_fields_and_version_match_the_package():
-    """The manifest's id, version (== core/constants.SKYLIGHT_VERSION and pyproject), licence, minimum."""
+    """Manifest id, version (== core/constants.SKYLIGHT_VERSION and pyproject), licence, range."""
     manifest = _manifest()
     with open(REPO_ROOT / "pyproject.toml", "rb") as handle:
         pyproject = tomllib.load(handle)
     assert manifest["id"] == "skylight"
     assert manifest["version"] == SKYLIGHT_VERSION == pyproject["project"]["version"]
     assert manifest["blender_version_min"] == "4.2.0"
-    assert manifest["blender_version_max"] == "5.1.0", "the cp311 wheels do not load in Python 3.13 (5.1+)"
+    assert manifest["blender_version_max"] == "5.1.0", (
+        "the cp311 wheels do not load in Python 3.13 (5.1+)"
+    )
     assert manifest["license"] == ["SPDX:GPL-3.0-or-later"]
     assert set(manifest["permissions"]) == {"files", "camera"}
     assert sorted(manifest["platforms"]) == ["linux-x64", "macos-arm64", "windows-x64"]
 
 
 def test_manifest_wheels_follow_the_pins_for_every_platform():
-    """Each platform bundles the pinned versions of requirements.txt; gphoto2 everywhere but Windows."""
+    """Each platform bundles requirements.txt's pinned versions; gphoto2 everywhere but Windows."""
     manifest, pins = _manifest(), builder.read_pins()
     needed = {"colour-science", "typing-extensions", "pyserial", "scipy", "pillow", "rawpy"}
     for platform in manifest["platforms"]:
@@ -86,11 +99,13 @@ def test_manifest_wheels_follow_the_pins_for_every_platform():
         for wheel in wheels:
             name, version, _ = builder.wheel_fields(wheel)
             assert pins[name] == version
-            assert "-cp311-" in wheel or "-none-any" in wheel, f"{wheel} is not for Blender's Python 3.11"
+            assert "-cp311-" in wheel or "-none-any" in wheel, (
+                f"{wheel} is not for Blender's Python 3.11"
+            )
 
 
 def test_manifest_mismatch_with_pins_is_a_clear_error():
-    """A manifest wheel whose version differs from requirements.txt stops the build with both versions."""
+    """A manifest wheel whose version differs from requirements.txt stops the build, naming both."""
     manifest = dict(_manifest(), wheels=["./wheels/scipy-1.0.0-cp311-cp311-win_amd64.whl"])
     with pytest.raises(builder.BuildError, match=r"scipy 1\.0\.0.*scipy==1\.17\.1"):
         builder.manifest_wheels(manifest, builder.read_pins(), ["windows-x64"])
@@ -101,7 +116,7 @@ def test_manifest_mismatch_with_pins_is_a_clear_error():
 
 @pytest.fixture(scope="module")
 def linux_zip(tmp_path_factory):
-    """The linux-x64 zip built by scripts/build_extension.py (wheels from the build/wheels cache)."""
+    """The linux-x64 zip built by scripts/build_extension.py (wheels cached in build/wheels)."""
     out = tmp_path_factory.mktemp("extension")
     try:
         (path,) = builder.build(["linux-x64"], stage_dir=out / "stage", dist_dir=out / "dist")
@@ -112,17 +127,27 @@ def linux_zip(tmp_path_factory):
 
 @pytest.mark.blender
 def test_zip_passes_blenders_strict_validator(linux_zip):
-    """Blender's own `validate` (strict manifest checks) accepts the zip; it holds the add-on and wheels."""
+    """Blender's own `validate` (strict manifest checks) accepts the zip of add-on and wheels."""
     blender_ext = builder.find_blender_ext()
     result = subprocess.run(
-        [sys.executable, str(blender_ext), "validate", str(linux_zip)], capture_output=True, text=True
+        [sys.executable, str(blender_ext), "validate", str(linux_zip)],
+        check=False,
+        capture_output=True,
+        text=True,
     )
     assert result.returncode == 0, result.stdout + result.stderr
     names = zipfile.ZipFile(linux_zip).namelist()
-    assert {"blender_manifest.toml", "__init__.py", "blender/__init__.py", "core/constants.py"} <= set(names)
+    assert {
+        "blender_manifest.toml",
+        "__init__.py",
+        "blender/__init__.py",
+        "core/constants.py",
+    } <= set(names)
     assert not [n for n in names if "__pycache__" in n or n.endswith(".pyc")]
     wheels = sorted(n.split("/")[-1] for n in names if n.startswith("wheels/"))
-    assert wheels == sorted(builder.manifest_wheels(_manifest(), builder.read_pins(), ["linux-x64"]))
+    assert wheels == sorted(
+        builder.manifest_wheels(_manifest(), builder.read_pins(), ["linux-x64"])
+    )
 
 
 @pytest.mark.blender
@@ -136,11 +161,17 @@ def test_zip_installs_enables_and_disables_cleanly(linux_zip, tmp_path):
     """
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
     command = [
-        sys.executable, str(PROBE), str(linux_zip),
-        "--hide", ",".join(BUNDLED_MODULES + UNBUNDLED_MODULES),
-        "--import", ",".join(m for m in BUNDLED_MODULES if m != "typing_extensions"),
+        sys.executable,
+        str(PROBE),
+        str(linux_zip),
+        "--hide",
+        ",".join(BUNDLED_MODULES + UNBUNDLED_MODULES),
+        "--import",
+        ",".join(m for m in BUNDLED_MODULES if m != "typing_extensions"),
     ]
-    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=120)
+    result = subprocess.run(
+        command, check=False, capture_output=True, text=True, env=env, timeout=120
+    )
     lines = [line for line in result.stdout.splitlines() if line.startswith("{")]
     assert result.returncode == 0 and lines, result.stdout[-3000:] + result.stderr[-3000:]
     report = json.loads(lines[-1])
@@ -163,22 +194,30 @@ def test_zip_installs_enables_and_disables_cleanly(linux_zip, tmp_path):
 
     site_packages = str(tmp_path / "user" / "extensions" / ".local")
     for name, where in report["imports"].items():
-        assert where.startswith(site_packages), f"{name} did not come from the bundled wheels: {where}"
+        assert where.startswith(site_packages), (
+            f"{name} did not come from the bundled wheels: {where}"
+        )
 
     assert not report["enabled_after_disable"]
     assert not report["still_registered"], report["still_registered"]
-    assert report["left_behind"] == {"types": [], "handlers": {}, "id_props": {}}, report["left_behind"]
+    assert report["left_behind"] == {"types": [], "handlers": {}, "id_props": {}}, report[
+        "left_behind"
+    ]
 
 
-# --- extension rules (source checks) ---------------------------------------------------------------
+# --- extension rules (source checks) --------------------------------------------------------
 
 
 def test_addon_never_edits_sys_path():
-    """Extension rule: no sys.path edits and no site.addsitedir in the add-on (bundled wheels do it)."""
+    """Extension rule: no sys.path edits, no site.addsitedir in the add-on (wheels do that)."""
     offenders = []
     for path in _sources():
         for node in ast.walk(_tree(path)):
-            if isinstance(node, ast.Attribute) and node.attr == "path" and getattr(node.value, "id", "") == "sys":
+            if (
+                isinstance(node, ast.Attribute)
+                and node.attr == "path"
+                and getattr(node.value, "id", "") == "sys"
+            ):
                 offenders.append(f"{path.relative_to(PACKAGE)}:{node.lineno} sys.path")
             if isinstance(node, ast.Attribute) and node.attr == "addsitedir":
                 offenders.append(f"{path.relative_to(PACKAGE)}:{node.lineno} site.addsitedir")
@@ -212,9 +251,13 @@ def test_addon_has_no_hard_coded_user_paths():
         docstrings = _docstring_nodes(tree)
         for node in ast.walk(tree):
             where = f"{path.relative_to(PACKAGE)}:{getattr(node, 'lineno', '?')}"
-            if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings:
-                if _hard_coded_path(node.value):
-                    offenders.append(f"{where} {node.value!r}")
+            if (
+                isinstance(node, ast.Constant)
+                and isinstance(node.value, str)
+                and id(node) not in docstrings
+                and _hard_coded_path(node.value)
+            ):
+                offenders.append(f"{where} {node.value!r}")
             if isinstance(node, ast.Attribute) and node.attr in {"expanduser", "home"}:
                 offenders.append(f"{where} .{node.attr}")
     assert not offenders, offenders
@@ -222,7 +265,9 @@ def test_addon_has_no_hard_coded_user_paths():
 
 def test_hard_coded_path_check_recognises_paths():
     """The path check of the rule above flags the literal paths it must and passes ordinary text."""
-    assert all(map(_hard_coded_path, ["/tmp/sky.exr", "/home/me/x", "~/skies", "C:\\skies", "D:/x"]))
+    assert all(
+        map(_hard_coded_path, ["/tmp/sky.exr", "/home/me/x", "~/skies", "C:\\skies", "D:/x"])
+    )
     assert not any(map(_hard_coded_path, ["/dev/ttyUSB0", "/", "a/b", "1/2", "lx / m2", "cd/m2"]))
 
 
@@ -255,16 +300,21 @@ def test_require_returns_the_module():
 
 
 def test_require_missing_module_says_what_and_how(monkeypatch):
-    """A missing optional module is a SkylightError naming the feature, the module and its package."""
+    """A missing optional module is a SkylightError naming the feature, module and package."""
     monkeypatch.setitem(sys.modules, "serial", None)  # makes `import serial` raise ImportError
-    with pytest.raises(SkylightError, match=r"Light meter readings needs the Python module 'serial'.*"
-                                            r"unavailable on this platform/installation.*pip install pyserial"):
+    with pytest.raises(
+        SkylightError,
+        match=r"Light meter readings needs the Python module 'serial'.*"
+        r"unavailable on this platform/installation.*pip install pyserial",
+    ):
         require("serial", "Light meter readings")
 
 
 def test_require_gphoto2_on_windows_says_it_is_unavailable_there(monkeypatch):
-    """On Windows (no gphoto2 wheels) the camera features say they are unavailable on this platform."""
+    """On Windows (no gphoto2 wheels) the camera features say they are unavailable there."""
     monkeypatch.setitem(sys.modules, "gphoto2", None)
     monkeypatch.setattr(sys, "platform", "win32")
-    with pytest.raises(SkylightError, match=r"Tethered capture.*'gphoto2'.*no build for win32.*Linux or macOS"):
+    with pytest.raises(
+        SkylightError, match=r"Tethered capture.*'gphoto2'.*no build for win32.*Linux or macOS"
+    ):
         require("gphoto2", "Tethered capture")

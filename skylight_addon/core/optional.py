@@ -59,7 +59,9 @@ def require(module_name, feature):
         top = module_name.split(".")[0]
         package = PYPI_NAMES.get(top, top)
         if sys.platform.startswith(UNSUPPORTED_PLATFORMS.get(top, ())):
-            advice = f"{package} has no build for {sys.platform}: use this feature on Linux or macOS"
+            advice = (
+                f"{package} has no build for {sys.platform}: use this feature on Linux or macOS"
+            )
         else:
             advice = (
                 f"install the skylight extension built for this platform (make extension), or "
