@@ -177,7 +177,7 @@ def test_zip_installs_enables_and_disables_cleanly(linux_zip, tmp_path):
     report = json.loads(lines[-1])
     log = (result.stdout + result.stderr)[-3000:]
 
-    assert not report["errors"], report["errors"]
+    assert not report["errors"], f"installing or enabling the add-on failed: {report['errors']}"
     assert report["installed_files"], log
     assert report["installed_dir"].startswith(str(tmp_path)), report["installed_dir"]
     assert report["enabled"], f"the add-on did not enable:\n{log}"
