@@ -376,10 +376,10 @@ class FisheyeModel:
             return None
         vs = 0.5 - self.cx / self.width
         vl = self.cy / self.height - 0.5
-        fmt = " ".join
-        return (f"-vt{kind} -vp 0 0 0 -vd {fmt(f'{v:.6g}' for v in axis)} "
-                f"-vu {fmt(f'{v:.6g}' for v in up)} -vh {fov:.6g} -vv {vv:.6g} "
-                f"-vo 0 -va 0 -vs {vs:.6g} -vl {vl:.6g}")
+        def fmt(vec):
+            return " ".join(f"{v + 0.0:.6g}" for v in vec)
+        return (f"-vt{kind} -vp 0 0 0 -vd {fmt(axis)} -vu {fmt(up)} -vh {fov:.6g} -vv {vv:.6g} "
+                f"-vo 0 -va 0 -vs {vs + 0.0:.6g} -vl {vl + 0.0:.6g}")
 
 
 def _vertical_fov(projection, ratio):
@@ -794,3 +794,98 @@ def calibrate_to_gray_card(model, rgb, region, measured_cd_m2):
         raise SkylightError("gray-card region is black; choose the card's pixels")
     return Calibration(measured / lum, "gray card", measured, lum, "cd/m2",
                        {"region_pixels": int(mask.sum())})
+
+
+# ---------------------------------------------------------------------- from a picture
+#: Header line skylight writes for projections Radiance has no view type for (equisolid,
+#: polynomial): ``FISHEYE= projection=equisolid fov=180 axis=0,0,1 up=0,1,0 mirrored=0``.
+FISHEYE_HEADER = "FISHEYE="
+
+
+def fisheye_header_line(model):
+    """The ``FISHEYE=`` header line describing ``model`` (projection, field, orientation)."""
+    p = model.projection
+    coeffs = ",".join(f"{c:.9g}" for c in p.coefficients)
+    parts = [f"projection={p.name}", f"fov={p.fov_deg:.9g}",
+             "axis=" + ",".join(f"{v:.9g}" for v in model.axis),
+             "up=" + ",".join(f"{v:.9g}" for v in model.up_hint),
+             f"mirrored={int(model.mirrored)}",
+             f"centre={model.cx:.9g},{model.cy:.9g}", f"radius={model.rx:.9g},{model.ry:.9g}"]
+    if coeffs:
+        parts.append(f"coefficients={coeffs}")
+    return FISHEYE_HEADER + " " + " ".join(parts)
+
+
+def _parse_fisheye_header(line, width, height):
+    fields = dict(tok.split("=", 1) for tok in line[len(FISHEYE_HEADER):].split() if "=" in tok)
+    try:
+        vec = lambda k, d: tuple(float(v) for v in fields[k].split(",")) if k in fields else d
+        coeffs = vec("coefficients", ())
+        projection = Projection(fields.get("projection", "equidistant"),
+                                float(fields.get("fov", 180.0)), coeffs)
+        centre = vec("centre", (width / 2.0, height / 2.0))
+        radius = vec("radius", (min(width, height) / 2.0,) * 2)
+        return FisheyeModel(width, height, projection, cx=centre[0], cy=centre[1],
+                            rx=radius[0], ry=radius[1], axis=vec("axis", (0.0, 0.0, 1.0)),
+                            up_hint=vec("up", (0.0, 1.0, 0.0)),
+                            mirrored=fields.get("mirrored", "0") not in ("0", "false"),
+                            source="FISHEYE= header")
+    except (ValueError, KeyError) as err:
+        raise SkylightError(f"unreadable {FISHEYE_HEADER} header line {line!r}") from err
+
+
+def model_for_image(rgb, header=(), view=None, projection=None, fov_deg=None, coefficients=(),
+                    centre_px=None, radius_px=None, view_direction=None, north_deg=None,
+                    mirrored=None):
+    """The geometry of a fisheye picture: from its header, the image, and the user's overrides.
+
+    Order: a fisheye ``VIEW=`` (Radiance ``-vta/-vth/-vts/-vtv``) or skylight ``FISHEYE=`` line
+    fixes projection, circle and orientation; otherwise the circle is detected in the picture and
+    the projection is ``projection`` (equidistant, the seed paper's lens, when not given). Every
+    argument given overrides what the header says.
+    """
+    height, width = np.asarray(rgb).shape[:2]
+    model = None
+    if view:
+        parsed = parse_radiance_view(view)
+        if parsed.type in _RADIANCE_TYPES:
+            model = model_from_view(parsed, width, height)
+    if model is None:
+        lines = [ln for ln in header if str(ln).startswith(FISHEYE_HEADER)]
+        if lines:
+            model = _parse_fisheye_header(lines[-1], width, height)
+    if model is None:
+        if projection is None:
+            projection = "equidistant"
+        proj = Projection(projection, 180.0 if fov_deg is None else fov_deg, coefficients)
+        if centre_px is None or radius_px is None:
+            circle = detect_circle(rgb)
+            cx, cy, r = circle.cx, circle.cy, circle.radius
+            source = "detected circle" + (" (inscribed)" if circle.snapped else "")
+        else:
+            cx = cy = r = None
+            source = "given circle"
+        if centre_px is not None:
+            cx, cy = (float(v) for v in centre_px)
+        if radius_px is not None:
+            r = float(radius_px)
+        model = FisheyeModel(width, height, proj, cx=cx, cy=cy, rx=r, ry=r, source=source)
+        if view_direction is None:
+            view_direction = "up"
+    else:
+        if projection is not None or fov_deg is not None or coefficients:
+            proj = Projection(projection or model.projection.name,
+                              model.projection.fov_deg if fov_deg is None else fov_deg,
+                              coefficients or model.projection.coefficients)
+            model = replace(model, projection=proj, source=model.source + " + options")
+        if centre_px is not None:
+            model = replace(model, cx=float(centre_px[0]), cy=float(centre_px[1]))
+        if radius_px is not None:
+            model = replace(model, rx=float(radius_px), ry=float(radius_px))
+    if view_direction is not None or north_deg is not None:
+        model = oriented(model, view_direction or "up", north_deg or 0.0,
+                         bool(mirrored) if mirrored is not None else model.mirrored,
+                         source=model.source)
+    elif mirrored is not None:
+        model = model.with_orientation(mirrored=mirrored)
+    return model

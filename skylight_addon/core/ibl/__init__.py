@@ -1,0 +1,1 @@
+"""Image-based lighting: fisheye HDR pictures to world textures and extracted concentrated sources."""

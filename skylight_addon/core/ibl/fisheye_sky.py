@@ -1,0 +1,135 @@
+"""Render a sky model into a fisheye picture whose pixels hold their footprint's mean luminance.
+
+What Radiance's ``rpict -vta`` of a gensky sky gives, without its point sampling: each pixel is
+the solid-angle-weighted mean of the sky's luminance over the pixel's footprint (``s x s``
+sub-samples weighted by their exact share of solid angle), plus the sun disk's flux spread over
+the pixels it overlaps (the disk sampled with equal-solid-angle points), so that the picture's
+horizontal illuminance equals the sky's diffuse plus direct horizontal illuminance.
+"""
+
+import math
+
+import numpy as np
+
+from ..constants import K_LM_PER_W, SKYLIGHT_VERSION
+from ..errors import SkylightError
+from ..fisheye import FisheyeModel, Projection, default_normal, fisheye_header_line, oriented
+
+
+def _disk_samples(direction, diameter_deg, n_rings=48, n_phi=96):
+    """Equal-solid-angle sample directions over a disk around ``direction`` and their weight [sr]."""
+    d = np.asarray(direction, dtype=np.float64)
+    d = d / np.linalg.norm(d)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(d, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(d, e1)
+    half = math.radians(diameter_deg) / 2
+    omega = 2 * math.pi * (1 - math.cos(half))
+    # rings equally spaced in (1 - cos): equal solid angle per ring
+    u = (np.arange(n_rings) + 0.5) / n_rings
+    cos_t = 1 - u * (1 - math.cos(half))
+    sin_t = np.sqrt(1 - cos_t ** 2)
+    phi = 2 * math.pi * (np.arange(n_phi) + 0.5) / n_phi
+    dirs = (cos_t[:, None, None] * d + sin_t[:, None, None]
+            * (np.cos(phi)[None, :, None] * e1 + np.sin(phi)[None, :, None] * e2))
+    return dirs.reshape(-1, 3), omega / (n_rings * n_phi), omega
+
+
+def render_sky_fisheye(sky, width=1024, projection="equidistant", fov_deg=180.0,
+                       view="up", north_deg=0.0, mirrored=False, supersample=4):
+    """A fisheye picture of ``sky`` (any core.sky model) with footprint-mean pixels.
+
+    Parameters
+    ----------
+    sky : core.sky model
+        Offers ``luminance_cd_m2(directions)`` (sky and ground, no sun disk) and ``sun``
+        (a SunLamp or None).
+    width : int
+        Picture width and height [pixels]; the image circle is inscribed.
+    projection, fov_deg : str, float
+        Lens projection and field of view [degrees].
+    view, north_deg, mirrored
+        Orientation as in ``core.fisheye.oriented`` (default: looking up, north at the top, east
+        on the left, as rpict -vta -vd 0 0 1 -vu 0 1 0).
+    supersample : int
+        Sub-samples per pixel along each axis for the sky part.
+
+    Returns
+    -------
+    rgb : ndarray float32 (W, W, 3)
+        Scene-linear radiance L / K [W/(sr m2)] (grey).
+    model : FisheyeModel
+    header_lines : list of str
+        Provenance lines and, where Radiance has no view type, a ``FISHEYE=`` line.
+    """
+    width = int(width)
+    if width < 16:
+        raise SkylightError("fisheye width must be at least 16 pixels")
+    model = oriented(FisheyeModel(width, width, Projection(projection, fov_deg)), view,
+                     north_deg, mirrored, source="rendered")
+    omega, _ = model.geometry()
+    s = int(supersample)
+    offsets = (np.arange(s) + 0.5) / s
+    lum_sum = np.zeros((width, width))
+    weight = np.zeros((width, width))
+    proj = model.projection
+    rows = np.arange(width)
+    for oy in offsets:
+        for ox in offsets:
+            a = (np.arange(width)[None, :] + ox - model.cx) / model.rx
+            b = (model.cy - rows[:, None] - oy) / model.ry
+            a, b = np.broadcast_arrays(a, b)
+            d, inside = model.directions_from_coords(a, b)
+            rho = np.hypot(a, b)
+            # density of solid angle per image-plane area: sin(theta) dtheta/drho / rho
+            w = _density(proj, rho) * inside
+            lum = np.where(inside, sky.luminance_cd_m2(np.where(inside[..., None], d, 1.0)), 0.0)
+            lum_sum += w * lum
+            weight += w
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(weight > 0, lum_sum / np.where(weight > 0, weight, 1), 0.0)
+    mean = np.where(omega > 0, mean, 0.0)
+    sun = getattr(sky, "sun", None)
+    sun_info = "none"
+    if sun is not None and sun.normal_illuminance_lux > 0:
+        dirs, w_sr, sun_omega = _disk_samples(sun.direction, sun.angular_diameter_deg)
+        row, col = model.pixel_of_directions(dirs)
+        ok = np.isfinite(row)
+        r_i = np.clip(np.floor(row[ok]).astype(int), 0, width - 1)
+        c_i = np.clip(np.floor(col[ok]).astype(int), 0, width - 1)
+        sun_lum = sun.normal_illuminance_lux / sun_omega     # uniform disk [cd/m2]
+        # each pixel gets the disk's flux on the reference sensor (horizontal for a sky dome)
+        # divided by its own cosine-weighted solid angle: the picture's illuminance on that
+        # sensor is then the sun's exactly, although the disk is smaller than a pixel
+        normal = default_normal(model)
+        _, moment = model.geometry()
+        cos_k = np.clip(dirs[ok] @ normal, 0.0, None)
+        flux = np.zeros(width * width)
+        np.add.at(flux, r_i * width + c_i, sun_lum * w_sr * cos_k)
+        flux = flux.reshape(width, width)
+        proj_omega = np.clip(moment @ normal, 0.0, None)
+        hit = (flux > 0) & (proj_omega > 0)
+        mean[hit] += flux[hit] / proj_omega[hit]
+        sun_info = (f"{sun.normal_illuminance_lux:.6g} lx normal, diameter "
+                    f"{sun.angular_diameter_deg:g} deg")
+    rgb = np.repeat((mean / K_LM_PER_W)[..., None], 3, axis=-1).astype(np.float32)
+    desc = getattr(sky, "description", type(sky).__name__)
+    header = [f"SOFTWARE= skylight {SKYLIGHT_VERSION}",
+              f"SKYLIGHT_SKY= {desc}",
+              f"SKYLIGHT_SUN= {sun_info}",
+              f"SKYLIGHT_K= {K_LM_PER_W:g} lm/W (pixel = luminance / K)",
+              f"SKYLIGHT_SAMPLING= footprint mean, {s}x{s} sub-samples per pixel"]
+    if model.radiance_view() is None:
+        header.append(fisheye_header_line(model))
+    return rgb, model, header
+
+
+def _density(projection, rho):
+    """Solid angle per unit image-plane area at radius rho (inside the circle) [sr]."""
+    r = np.clip(rho, 1e-9, 1.0)
+    eps = 1e-6
+    lo = np.clip(r - eps, 0.0, 1.0)
+    hi = np.clip(r + eps, 0.0, 1.0)
+    dtheta = (projection.theta(hi) - projection.theta(lo)) / (hi - lo)
+    return np.sin(projection.theta(r)) * dtheta / r
