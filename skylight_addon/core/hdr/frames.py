@@ -114,6 +114,8 @@ class Frame:
             "nd_transmittance": self.nd_transmittance,
             "relative_exposure_s": self.relative_exposure,
             "raw": self.is_raw,
+            "capture_time": self.capture_time,
+            "camera": self.camera,
         }
 
 

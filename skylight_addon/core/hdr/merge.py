@@ -174,8 +174,9 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
     ghost = np.zeros((h, w), dtype=bool)
     exposures = np.array([f.relative_exposure for f in frames])
     inv_exposure = (1.0 / exposures).astype(np.float32)
-    # inverse-variance weight of a frame's estimate I(z) / H: H^2 / var(z), scaled to at most 1
-    precision = (exposures[:, None] / exposures.max()) ** 2 * (variance.min() / variance)[None, :]
+    # inverse-variance weight of a frame's estimate I(z) / H: H^2 / var(z) (H in seconds, var
+    # relative to its minimum), so that weight sums of different brackets compare
+    precision = exposures[:, None] ** 2 * (variance.min() / variance)[None, :]
     precision = precision.astype(np.float32)
 
     shifts = [(0, 0)] * len(frames)

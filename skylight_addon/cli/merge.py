@@ -1,0 +1,133 @@
+"""``skylight merge``: assemble an HDR picture from an exposure bracket.
+
+    skylight merge IMG_*.JPG --recover --save-profile 5d.json --out sky.hdr
+    skylight merge capture/ --profile 5d.json --vignetting sigma8mm.json --lens equidistant:180 \\
+        --nd 0.001 --nd-fnumber 16 --calibrate-lux 64200 --reading-time 2026-06-21T12:00-07:00 \\
+        --out sky.hdr
+
+Prints one JSON line: the files written, the saturated and ghost fractions, the calibration
+factor (when calibrated) and any notes (EXIF/list mismatches).
+"""
+
+import json
+import shlex
+import sys
+
+from ..core.errors import SkylightError
+
+_DESCRIPTION = """\
+Merge an exposure bracket (8/16-bit JPEG, TIFF or PNG with EXIF exposure, or camera RAW read
+linearly) into a Radiance .hdr or OpenEXR picture. The camera response comes from a camera
+profile JSON or an hdrgen .rsp file (--profile), or is recovered from the bracket (--recover:
+Debevec-Malik 1997, or Robertson 2003); RAW needs none. Frames at two apertures (e.g. f/4
+without filter and f/16 with an ND filter) are merged per aperture, corrected for each
+aperture's vignetting and combined. With a meter reading the result is calibrated so that
+luminance [cd/m2] = K * Y of the pixels (K = 179 lm/W). Beside the picture it writes
+STEM.saturated.png (255 = saturated in every frame, value a lower bound; also the EXR channel
+'saturated') and STEM.merge.json (how it was made)."""
+
+_EPILOG = """\
+exposure list (--exposures FILE): lines 'FILE SECONDS [F_NUMBER [ISO]]', or one 'SECONDS' per
+  line for the frames in file-name order; EXIF wins where both exist (mismatches are reported).
+vignetting file: JSON {"format": "skylight-vignetting", "apertures": [{"f_number": 4,
+  "angles_deg": [0, 5, ...], "relative_luminance": [1, ...]}]} or CSV
+  f_number,angle_deg,relative_luminance.
+exit status: 0 done, 2 bad arguments or input (one-line message on stderr)."""
+
+
+def _floats(text, n, what):
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != n:
+        raise SkylightError(f"{what} {text!r}: expected {n} comma-separated numbers")
+    return values
+
+
+def _transmittance(text):
+    text = text.strip()
+    try:
+        if "/" in text:
+            num, den = text.split("/", 1)
+            return float(num) / float(den)
+        return float(text)
+    except (ValueError, ZeroDivisionError):
+        raise SkylightError(f"--nd {text!r}: give the filter's transmittance, e.g. 0.001 or 1/1000")
+
+
+def add_parser(subparsers):
+    import argparse
+
+    p = subparsers.add_parser("merge", help="assemble an HDR picture from an exposure bracket",
+                              description=_DESCRIPTION, epilog=_EPILOG,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("frames", nargs="+", metavar="FRAMES", help="frame files or a capture folder")
+    p.add_argument("--out", required=True, help="output picture (.hdr, .pic or .exr)")
+    resp = p.add_mutually_exclusive_group()
+    resp.add_argument("--profile", metavar="FILE", help="camera profile JSON or hdrgen .rsp file")
+    resp.add_argument("--recover", nargs="?", const="debevec", choices=("debevec", "robertson"),
+                      help="recover the response from the bracket (default method: debevec)")
+    p.add_argument("--save-profile", metavar="FILE", help="save the recovered response as a profile")
+    p.add_argument("--exposures", metavar="FILE", help="list file of exposures (frames without EXIF)")
+    p.add_argument("--vignetting", metavar="FILE", help="per-aperture vignetting measurements")
+    p.add_argument("--lens", metavar="PROJ[:FOV]", help="fisheye projection and field of view "
+                   "[deg], e.g. equidistant:180 (default when a lens is needed)")
+    p.add_argument("--centre", metavar="CX,CY", help="image-circle centre [px] (default: detected)")
+    p.add_argument("--radius", type=float, metavar="R", help="image-circle radius [px]")
+    p.add_argument("--view", default="up", help="lens direction: up (sky dome) or an azimuth "
+                   "such as west or 270 (window view)")
+    p.add_argument("--north", type=float, default=0.0, metavar="DEG",
+                   help="azimuth at the top of a sky-dome picture [deg clockwise from north]")
+    p.add_argument("--nd", default="1", metavar="FACTOR",
+                   help="ND filter transmittance, e.g. 0.001 (frames shot through the filter)")
+    p.add_argument("--nd-fnumber", type=float, metavar="N",
+                   help="only frames at this f-number went through the ND filter")
+    p.add_argument("--nd-colour-patches", metavar="FILE",
+                   help="24 ColorChecker patch values (CSV r,g,b or JSON) through the ND filter")
+    cal = p.add_mutually_exclusive_group()
+    cal.add_argument("--calibrate-lux", type=float, metavar="E",
+                     help="illuminance measured at the lens [lx]")
+    cal.add_argument("--calibrate-luminance", type=float, metavar="L",
+                     help="gray target luminance [cd/m2] (with --region)")
+    p.add_argument("--region", metavar="X,Y,W,H", help="gray target region [px]")
+    p.add_argument("--meter", choices=("horizontal", "vertical"), default="horizontal",
+                   help="meter orientation for --calibrate-lux (vertical: window view)")
+    p.add_argument("--reading-time", default="", metavar="ISO",
+                   help="when the meter reading was taken, e.g. 2026-06-21T12:00-07:00")
+    p.add_argument("--no-deghost", action="store_true",
+                   help="plain weighted average even where frames disagree (static scenes)")
+    p.add_argument("--align", action="store_true", help="align hand-held frames (MTB, shifts)")
+    p.add_argument("--white-balance", default="camera",
+                   help="RAW white balance: camera, daylight, auto or r,g,b,g2")
+    p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    from ..core.hdr.pipeline import AssembleOptions, assemble_hdr
+
+    options = AssembleOptions(
+        frames=args.frames, out=args.out, exposure_list=args.exposures, profile=args.profile,
+        recover=args.recover, save_profile=args.save_profile, vignetting=args.vignetting,
+        lens=args.lens, centre=_floats(args.centre, 2, "--centre") if args.centre else None,
+        radius=args.radius, view=args.view, north_deg=args.north,
+        nd_transmittance=_transmittance(args.nd), nd_f_number=args.nd_fnumber,
+        nd_colour_patches=args.nd_colour_patches, calibrate_lux=args.calibrate_lux,
+        meter_orientation=args.meter, calibrate_luminance=args.calibrate_luminance,
+        region=_floats(args.region, 4, "--region") if args.region else None,
+        reading_time=args.reading_time, deghost=not args.no_deghost, align=args.align,
+        white_balance=args.white_balance, overwrite=args.overwrite,
+        command=" ".join(shlex.quote(a) for a in sys.argv))
+    result = assemble_hdr(options)
+    merge = result.record["merge"]
+    summary = {"written": [str(p) for p in result.written],
+               "saturated_fraction": merge.get("saturated_fraction"),
+               "ghost_fraction": merge.get("ghost_fraction"),
+               "response": result.record["response"],
+               "calibration_factor": (result.record.get("calibration") or {}).get("factor"),
+               "notes": result.notes}
+    for note in result.notes:
+        print(f"skylight merge: note: {note}", file=sys.stderr)
+    print(json.dumps(summary))
+    return 0

@@ -1,0 +1,98 @@
+"""Alignment of hand-held brackets by median threshold bitmaps (Ward 2003).
+
+Each frame's grey image is thresholded at its own median, which makes the bitmaps of different
+exposures comparable without a response curve; pixels within a few codes of the median are
+excluded (noise). Integer translations are found coarse to fine on an image pyramid, testing the
+nine shifts around twice the coarser level's shift and keeping the one with the fewest differing
+bits. Frames are aligned to the middle exposure. Rotation is not corrected.
+
+References
+----------
+1. Ward, G. (2003). Fast, robust image registration for compositing high dynamic range
+   photographs from hand-held exposures. Journal of Graphics Tools 8(2), 17-30.
+"""
+
+import numpy as np
+
+#: Codes (8-bit scale) around the median excluded from the comparison.
+EXCLUSION_CODES = 4
+#: Pyramid levels: the largest shift found is 2**LEVELS - 1 pixels.
+LEVELS = 6
+
+
+def _grey(codes):
+    """Ward's grey (54 R + 183 G + 19 B) / 256 on the 8-bit scale [-]."""
+    scale = 1.0 if codes.dtype == np.uint8 else 255.0 / 65535.0
+    c = codes.astype(np.float32)
+    return (c[..., 0] * 54 + c[..., 1] * 183 + c[..., 2] * 19) * (scale / 256.0)
+
+
+def _bitmaps(grey):
+    median = np.median(grey)
+    return grey > median, np.abs(grey - median) > EXCLUSION_CODES
+
+
+def _half(grey):
+    h, w = (grey.shape[0] // 2) * 2, (grey.shape[1] // 2) * 2
+    g = grey[:h, :w]
+    return 0.25 * (g[0::2, 0::2] + g[1::2, 0::2] + g[0::2, 1::2] + g[1::2, 1::2])
+
+
+def _pyramid(grey, levels):
+    out = [grey]
+    for _ in range(levels):
+        if min(out[-1].shape) < 16:
+            break
+        out.append(_half(out[-1]))
+    return out
+
+
+def _shifted(a, dy, dx, fill=False):
+    out = np.full_like(a, fill)
+    h, w = a.shape
+    ys, yd = (slice(0, h - dy), slice(dy, h)) if dy >= 0 else (slice(-dy, h), slice(0, h + dy))
+    xs, xd = (slice(0, w - dx), slice(dx, w)) if dx >= 0 else (slice(-dx, w), slice(0, w + dx))
+    out[yd, xd] = a[ys, xs]
+    return out
+
+
+def find_shift(reference_grey, grey, levels=LEVELS):
+    """Integer shift (dy, dx) [px] that moves ``grey`` onto ``reference_grey``."""
+    ref_pyr = _pyramid(reference_grey, levels)
+    pyr = _pyramid(grey, levels)
+    dy = dx = 0
+    for level in range(len(ref_pyr) - 1, -1, -1):
+        rb, re = _bitmaps(ref_pyr[level])
+        b, e = _bitmaps(pyr[level])
+        best = None
+        for sy in (-1, 0, 1):
+            for sx in (-1, 0, 1):
+                ty, tx = dy + sy, dx + sx
+                diff = (rb ^ _shifted(b, ty, tx)) & re & _shifted(e, ty, tx)
+                count = int(diff.sum())
+                if best is None or count < best[0]:
+                    best = (count, ty, tx)
+        dy, dx = best[1], best[2]
+        if level:
+            dy, dx = 2 * dy, 2 * dx
+    return dy, dx
+
+
+def frame_shifts(frames, read):
+    """Shift (dy, dx) [px] of each frame onto the middle exposure (reads each frame once more)."""
+    middle = len(frames) // 2
+    ref = _grey(read(frames[middle]))
+    shifts = []
+    for j, frame in enumerate(frames):
+        shifts.append((0, 0) if j == middle else find_shift(ref, _grey(read(frame))))
+    return shifts
+
+
+def shift_codes(codes, dy, dx):
+    """Frame codes moved by (dy, dx) [px]; uncovered borders become code 0 (no weight)."""
+    out = np.zeros_like(codes)
+    h, w = codes.shape[:2]
+    ys, yd = (slice(0, h - dy), slice(dy, h)) if dy >= 0 else (slice(-dy, h), slice(0, h + dy))
+    xs, xd = (slice(0, w - dx), slice(dx, w)) if dx >= 0 else (slice(-dx, w), slice(0, w + dx))
+    out[yd, xd] = codes[ys, xs]
+    return out

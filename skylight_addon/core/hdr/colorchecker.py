@@ -1,0 +1,147 @@
+"""ND filter colour shift: a 3 x 3 correction from a ColorChecker photographed under the same light.
+
+The seed paper (section 2.1) found that the neutral density filter shifts colours, most in the
+blue channel, and corrected it with a linear transformation from the measured colour space to the
+standard one, computed from a Macbeth chart photographed under the prevailing light. Here the 24
+patch values of the chart as merged through the filter (given directly, or sampled from the
+picture with the chart's four corners) are fitted by least squares to the chart's reference
+values from colour-science (``colour.CCS_COLOURCHECKERS``: xyY under the chart's illuminant,
+converted to linear Rec.709 / D65 with Bradford adaptation). The reference is first scaled to the
+measured neutral patches' mean luminance, so the correction changes colour, not level (absolute
+level is the calibration's job).
+
+Patch order is the chart's: 1 dark skin ... 6 bluish green (top row), ..., 19 white ... 24 black
+(bottom row). Corners are (x, y) picture positions [px] of the grid's outer corners: top-left
+(at patch 1), top-right (patch 6), bottom-right (patch 24), bottom-left (patch 19).
+
+References
+----------
+1. McCamy, C. S., Marcus, H., Davidson, J. G. (1976). A color-rendition chart. J. Applied
+   Photographic Engineering 2(3), 95-99.
+2. colour-science 0.4: ``colour.CCS_COLOURCHECKERS``, ``colour.XYZ_to_RGB``.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..constants import LUMINANCE_WEIGHTS
+from ..errors import SkylightError
+
+DEFAULT_CHART = "ColorChecker24 - After November 2014"
+NEUTRAL_PATCHES = slice(18, 23)  # white .. neutral 3.5 (black excluded: noisy)
+
+
+def reference_rgb(chart=DEFAULT_CHART):
+    """The chart's 24 reference patches as linear Rec.709 (D65) RGB, Y of white about 0.9 [-]."""
+    import colour
+
+    if chart not in colour.CCS_COLOURCHECKERS:
+        raise SkylightError(f"unknown colour chart {chart!r}; known: "
+                            f"{', '.join(sorted(colour.CCS_COLOURCHECKERS))}")
+    data = colour.CCS_COLOURCHECKERS[chart]
+    xyy = np.array(list(data.data.values()))
+    xyz = colour.xyY_to_XYZ(xyy)
+    return np.asarray(colour.XYZ_to_RGB(xyz, "sRGB", illuminant=data.illuminant,
+                                        chromatic_adaptation_transform="Bradford",
+                                        apply_cctf_encoding=False), dtype=np.float64)
+
+
+def _homography(src, dst):
+    """3 x 3 projective map taking the four ``src`` points to ``dst`` (direct linear transform)."""
+    rows = []
+    for (u, v), (x, y) in zip(src, dst):
+        rows.append([u, v, 1, 0, 0, 0, -x * u, -x * v, -x])
+        rows.append([0, 0, 0, u, v, 1, -y * u, -y * v, -y])
+    _, _, vt = np.linalg.svd(np.asarray(rows, dtype=np.float64))
+    return vt[-1].reshape(3, 3) / vt[-1, -1]
+
+
+def patch_centres(corners):
+    """Picture positions (x, y) [px] of the 24 patch centres, shape (24, 2), from the grid corners."""
+    corners = np.asarray(corners, dtype=np.float64).reshape(4, 2)
+    hmat = _homography([(0, 0), (6, 0), (6, 4), (0, 4)], corners)
+    u, v = np.meshgrid(np.arange(6) + 0.5, np.arange(4) + 0.5)
+    p = hmat @ np.stack([u.ravel(), v.ravel(), np.ones(24)])
+    return (p[:2] / p[2]).T
+
+
+def sample_patches(rgb, corners, fraction=0.4):
+    """Median RGB of each patch's central square (``fraction`` of the patch pitch), shape (24, 3)."""
+    rgb = np.asarray(rgb)
+    h, w = rgb.shape[:2]
+    centres = patch_centres(corners)
+    c = np.asarray(corners, dtype=np.float64).reshape(4, 2)
+    pitch = 0.25 * (np.linalg.norm(c[1] - c[0]) / 6 + np.linalg.norm(c[2] - c[3]) / 6
+                    + np.linalg.norm(c[3] - c[0]) / 4 + np.linalg.norm(c[2] - c[1]) / 4)
+    half = max(1, int(round(0.5 * fraction * pitch)))
+    out = np.empty((24, 3))
+    for i, (x, y) in enumerate(centres):
+        x0, y0 = int(round(x)) - half, int(round(y)) - half
+        if x0 < 0 or y0 < 0 or x0 + 2 * half > w or y0 + 2 * half > h:
+            raise SkylightError(f"colour chart patch {i + 1} at ({x:.0f}, {y:.0f}) lies outside the "
+                                f"{w}x{h} picture; check the corner positions")
+        out[i] = np.median(rgb[y0:y0 + 2 * half, x0:x0 + 2 * half].reshape(-1, 3), axis=0)
+    return out
+
+
+def fit_correction(measured, chart=DEFAULT_CHART):
+    """3 x 3 matrix M with corrected = M @ measured, fitted to the chart's reference by least squares.
+
+    Parameters
+    ----------
+    measured : array_like, shape (24, 3)
+        Linear RGB of the patches as photographed (through the filter), chart order.
+
+    Returns
+    -------
+    matrix : ndarray (3, 3)
+    rms : float
+        Residual RMS relative to the scaled reference white [-].
+    """
+    meas = np.asarray(measured, dtype=np.float64)
+    if meas.shape != (24, 3) or not np.all(np.isfinite(meas)):
+        raise SkylightError(f"a ColorChecker correction needs 24 finite RGB patch values, got shape "
+                            f"{meas.shape}")
+    ref = reference_rgb(chart)
+    y = np.asarray(LUMINANCE_WEIGHTS)
+    level = (meas[NEUTRAL_PATCHES] @ y).mean()
+    if not level > 0:
+        raise SkylightError("the chart's neutral patches are black; measure the chart again")
+    ref = ref * (level / (ref[NEUTRAL_PATCHES] @ y).mean())
+    mt, *_ = np.linalg.lstsq(meas, ref, rcond=None)
+    matrix = mt.T
+    rms = float(np.sqrt(np.mean((meas @ mt - ref) ** 2)) / ref[18] @ y)
+    return matrix, rms
+
+
+def read_patches(path):
+    """24 patch RGB values from a CSV (``r,g,b`` per line, optional header) or JSON list file."""
+    path = Path(path)
+    if not path.is_file():
+        raise SkylightError(f"patch file {path} not found")
+    text = path.read_text(encoding="utf-8", errors="replace")
+    try:
+        if path.suffix.lower() == ".json":
+            data = json.loads(text)
+            values = np.asarray(data["patches"] if isinstance(data, dict) else data, dtype=np.float64)
+        else:
+            rows = [ln.replace(";", ",").split(",") for ln in text.splitlines() if ln.strip()]
+            if rows and not rows[0][0].strip().lstrip("-").replace(".", "", 1).isdigit():
+                rows = rows[1:]
+            values = np.asarray([[float(v) for v in r[-3:]] for r in rows], dtype=np.float64)
+    except (ValueError, KeyError, TypeError, json.JSONDecodeError) as err:
+        raise SkylightError(f"{path}: expected 24 lines of r,g,b patch values ({err})") from err
+    if values.shape != (24, 3):
+        raise SkylightError(f"{path}: expected 24 patches of 3 values, got shape {values.shape}")
+    return values
+
+
+def apply_matrix(rgb, matrix, rows=256):
+    """rgb (H, W, 3) <- rgb @ matrix.T, in place, a block of rows at a time; returns rgb."""
+    mt = np.asarray(matrix, dtype=np.float32).T
+    for r0 in range(0, rgb.shape[0], rows):
+        block = rgb[r0:r0 + rows]
+        block[...] = block @ mt
+    return rgb

@@ -1,0 +1,87 @@
+"""Sequences shot at two apertures (the seed paper's f/4 + f/16 with ND procedure).
+
+Frames are grouped by f-number and each group is merged on its own into a partial HDR; each
+partial is corrected for its own aperture's vignetting (the fall-off differs strongly between
+f/4 and f/16) and, for the group shot through the ND filter, for the filter's colour shift; then
+the partials are combined per pixel by inverse-variance weights (the merge's weight sums, which
+are in absolute units so that the partials compare). Where no partial carries weight the value
+comes from the narrowest aperture's partial (whose saturated pixels hold the shortest exposure:
+a lower bound); a pixel is flagged saturated when it is saturated in every frame of every
+aperture.
+
+References
+----------
+1. Stumpf, J., Tchou, C., Jones, A., Hawkins, T., Wenger, A., Debevec, P. (2004). Direct HDR
+   capture of the sun and sky. AFRIGRAPH 2004.
+2. Inanici, M. (2010). Evaluation of high dynamic range image-based sky models in lighting
+   simulation. LEUKOS 7(2), 69-84.
+"""
+
+import numpy as np
+
+from .colorchecker import apply_matrix
+from .merge import MergeResult, merge_bracket
+from .vignetting import correct
+
+
+def merge_apertures(bracket, response, vignetting=None, angle_deg=None, nd_colour_matrix=None,
+                    progress=None, **merge_options):
+    """Merge a bracket at one or more apertures into one radiance map.
+
+    Parameters
+    ----------
+    bracket : frames.Bracket
+    response : response.ResponseCurve
+    vignetting : vignetting.VignettingModel, optional
+        Fall-off per aperture; needs ``angle_deg``.
+    angle_deg : ndarray (H, W), optional
+        Angle of each pixel from the optical axis [deg] (``FisheyeModel.angle_from_axis_deg``).
+    nd_colour_matrix : ndarray (3, 3), optional
+        ND colour correction (:func:`colorchecker.fit_correction`) for frames shot through the filter.
+    progress : callable, optional
+        Fraction done [0..1].
+    **merge_options
+        Passed to :func:`merge.merge_bracket` (deghost, align, ...).
+
+    Returns
+    -------
+    merge.MergeResult
+    """
+    groups = bracket.by_aperture()
+    partials = []
+    for k, group in enumerate(groups):
+        sub = None if progress is None else (lambda f, k=k: progress((k + f) / len(groups)))
+        part = merge_bracket(group, response, progress=sub, **merge_options)
+        n = group.frames[0].f_number
+        part.metadata["f_number"] = n
+        if vignetting is not None:
+            correct(part.rgb, vignetting, n, angle_deg)
+            part.metadata["vignetting"] = {"f_number": vignetting.for_f_number(n).f_number,
+                                           "source": vignetting.source}
+        if nd_colour_matrix is not None and group.frames[0].nd_transmittance < 1.0:
+            apply_matrix(part.rgb, nd_colour_matrix)
+            part.metadata["nd_colour_matrix"] = np.asarray(nd_colour_matrix).tolist()
+        partials.append(part)
+    if len(partials) == 1:
+        return partials[0]
+    total = np.zeros_like(partials[0].weight)
+    rgb = np.zeros_like(partials[0].rgb)
+    for part in partials:
+        rgb += part.rgb * part.weight[..., None]
+        total += part.weight
+    empty = total <= 0
+    np.divide(rgb, total[..., None], out=rgb, where=~empty[..., None])
+    fallback = partials[-1].rgb
+    rgb[empty] = fallback[empty]
+    saturated = np.logical_and.reduce([p.saturated for p in partials])
+    ghost = np.logical_or.reduce([p.ghost for p in partials])
+    metadata = {
+        "apertures": [p.metadata for p in partials],
+        "combination": "inverse-variance weights of the partial HDRs after per-aperture "
+                       "vignetting correction",
+        "saturated_fraction": float(saturated.mean()),
+        "frames": [f for p in partials for f in p.metadata["frames"]],
+        "response": partials[0].metadata["response"],
+        "notes": list(bracket.notes),
+    }
+    return MergeResult(rgb, saturated, total, ghost, metadata)

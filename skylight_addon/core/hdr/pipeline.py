@@ -1,0 +1,184 @@
+"""The whole assembly, used alike by ``skylight merge`` and the "Assemble HDR" operator.
+
+frames -> response (profile, .rsp, recovery, or linear for RAW) -> merge per aperture (streaming,
+deghosting, saturation mask) -> vignetting per aperture -> ND colour correction -> combination ->
+calibration -> picture + mask + record. Everything is checked and computed before the first
+file is written; inputs are only read.
+"""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..atomic import check_writable
+from ..errors import SkylightError
+from . import calibrate as cal
+from .dual_aperture import merge_apertures
+from .frames import LDR_SUFFIXES, RAW_SUFFIXES, load_bracket
+from .output import sidecar_paths, write_merged
+from .response import load_response, recover_response
+
+
+@dataclass
+class AssembleOptions:
+    """Settings of one assembly (the CLI's options and the operator's properties).
+
+    Units: ``nd_transmittance`` [0..1]; ``calibrate_lux`` [lx]; ``calibrate_luminance`` [cd/m2];
+    ``region`` (x, y, w, h) [px]; ``centre`` (cx, cy) and ``radius`` [px]; ``north_deg`` [deg].
+    """
+
+    frames: list
+    out: str
+    exposure_list: str = None
+    profile: str = None
+    recover: str = None
+    save_profile: str = None
+    vignetting: str = None
+    lens: str = None
+    centre: tuple = None
+    radius: float = None
+    view: str = "up"
+    north_deg: float = 0.0
+    nd_transmittance: float = 1.0
+    nd_f_number: float = None
+    nd_colour_patches: str = None
+    calibrate_lux: float = None
+    meter_orientation: str = "horizontal"
+    calibrate_luminance: float = None
+    region: tuple = None
+    reading_time: str = ""
+    deghost: bool = True
+    align: bool = False
+    white_balance: str = "camera"
+    overwrite: bool = False
+    command: str = ""
+
+
+@dataclass
+class AssembleResult:
+    """Files written and the record of how the picture was made."""
+
+    written: list
+    record: dict
+    notes: list = field(default_factory=list)
+
+
+def expand_frames(items):
+    """Frame paths from files and folders (a folder gives its JPEG/TIFF/PNG/RAW files by name)."""
+    paths = []
+    for item in items:
+        p = Path(item)
+        if p.is_dir():
+            found = sorted(q for q in p.iterdir()
+                           if q.is_file() and q.suffix.lower() in LDR_SUFFIXES + RAW_SUFFIXES)
+            if not found:
+                raise SkylightError(f"{p}: folder holds no JPEG, TIFF, PNG or RAW frames")
+            paths.extend(found)
+        else:
+            paths.append(p)
+    return paths
+
+
+def parse_lens(text):
+    """'equidistant:180' -> core.fisheye.Projection (name and full field of view [deg])."""
+    from ..fisheye import Projection
+
+    name, _, fov = str(text).partition(":")
+    try:
+        return Projection(name.strip(), float(fov) if fov else 180.0)
+    except ValueError as err:
+        raise SkylightError(f"--lens {text!r}: expected PROJECTION[:FOV_DEG], e.g. equidistant:180") from err
+
+
+def fisheye_for(bracket, options, read):
+    """The FisheyeModel of the bracket's pictures, oriented as the options say."""
+    from .. import fisheye
+
+    h, w = bracket.shape
+    projection = parse_lens(options.lens or "equidistant:180")
+    if options.centre is not None or options.radius is not None:
+        cx, cy = options.centre if options.centre is not None else (w / 2.0, h / 2.0)
+        r = options.radius if options.radius is not None else min(w, h) / 2.0
+        source = "given"
+    else:
+        frame = bracket.frames[len(bracket.frames) // 2]
+        circle = fisheye.detect_circle(read(frame).astype("float32"), relative_threshold=0.05)
+        cx, cy, r = circle.cx, circle.cy, circle.radius
+        source = f"circle detected in {frame.path.name}"
+    model = fisheye.FisheyeModel(w, h, projection, cx=cx, cy=cy, rx=r, ry=r, source=source)
+    return fisheye.oriented(model, options.view, options.north_deg)
+
+
+def assemble_hdr(options, progress=None):
+    """Run the assembly; returns AssembleResult. Raises SkylightError before writing anything."""
+    out = Path(options.out)
+    targets = [out, *sidecar_paths(out)] + ([Path(options.save_profile)] if options.save_profile else [])
+    for p in targets:
+        check_writable(p, options.overwrite)
+    if options.calibrate_lux is not None and options.calibrate_luminance is not None:
+        raise SkylightError("calibrate to an illuminance or to a luminance, not both")
+    if options.calibrate_luminance is not None and options.region is None:
+        raise SkylightError("--calibrate-luminance needs the gray target's --region x,y,w,h")
+    if options.profile and options.recover:
+        raise SkylightError("give a camera profile or ask for recovery, not both")
+    bracket = load_bracket(expand_frames(options.frames), options.exposure_list,
+                           options.nd_transmittance, options.nd_f_number, options.white_balance)
+    step = (lambda a, b: (lambda f: progress(a + (b - a) * f))) if progress else (lambda a, b: None)
+    if bracket.is_raw:
+        response = recover_response(bracket)
+    elif options.profile:
+        response = load_response(options.profile)
+    else:
+        response = recover_response(bracket, options.recover or "debevec", progress=step(0.0, 0.2))
+    read = lambda f: f.read_codes()  # noqa: E731
+    need_lens = options.vignetting or options.calibrate_lux is not None or options.lens
+    model = fisheye_for(bracket, options, read) if need_lens else None
+    vignetting = None
+    angle = None
+    if options.vignetting:
+        from .vignetting import load_vignetting
+        vignetting = load_vignetting(options.vignetting)
+        for n in bracket.f_numbers:
+            vignetting.for_f_number(n)  # fails early for an unmeasured aperture
+        angle = model.angle_from_axis_deg()
+    matrix = None
+    if options.nd_colour_patches:
+        from .colorchecker import fit_correction, read_patches
+        matrix, rms = fit_correction(read_patches(options.nd_colour_patches))
+    result = merge_apertures(bracket, response, vignetting, angle, matrix, progress=step(0.2, 0.9),
+                             deghost=options.deghost, align=options.align)
+    record = {"merge": result.metadata, "frames": result.metadata["frames"],
+              "response": response.method, "response_details": response.details,
+              "deghost": options.deghost, "aligned": options.align,
+              "nd_transmittance": options.nd_transmittance, "notes": list(bracket.notes)}
+    if vignetting is not None:
+        record["vignetting"] = vignetting.describe()
+    if matrix is not None:
+        record["nd_colour_correction"] = {"matrix": matrix.tolist(), "rms": rms,
+                                          "patches": Path(options.nd_colour_patches).name}
+    calibration = None
+    if options.calibrate_lux is not None:
+        calibration = cal.calibrate_to_illuminance(result.rgb, model, options.calibrate_lux,
+                                                   options.meter_orientation, options.reading_time,
+                                                   result.saturated)
+    elif options.calibrate_luminance is not None:
+        calibration = cal.calibrate_to_luminance(result.rgb, options.calibrate_luminance,
+                                                 options.region, options.reading_time,
+                                                 result.saturated)
+    if calibration is not None:
+        cal.apply_calibration(result.rgb, calibration)
+        record["calibration"] = calibration.as_dict()
+    if model is not None:
+        record["fisheye"] = model.describe()
+    view = model.radiance_view() if model is not None else None
+    written = write_merged(out, result.rgb, result.saturated, record, view=view,
+                           command=options.command, overwrite=options.overwrite)
+    if options.save_profile:
+        try:
+            written.append(response.save(options.save_profile, overwrite=options.overwrite))
+        except BaseException:
+            for p in written:
+                Path(p).unlink(missing_ok=True)
+            raise
+    if progress:
+        progress(1.0)
+    return AssembleResult(written, record, list(bracket.notes))
