@@ -7,6 +7,7 @@ runs the same driver code as with a real camera.
 
 Widget names and values follow libgphoto2 2.5.34 for EOS bodies (../shared/protocols.md).
 Faults: ``unplug_after`` (unplugged after N more captures), ``busy`` (N captures answered -110),
+``busy_at`` (busy whenever the Nth capture, counted from 0, is attempted),
 ``stuck`` (widget name -> value it keeps whatever is set), ``usb_claimed`` (-53 on connect),
 ``fail_downloads`` (N downloads fail with an I/O error).
 """
@@ -145,6 +146,7 @@ class CanonBody:
         self.usb_claimed = False
         self.unplug_after = None
         self.busy = 0
+        self.busy_at = None
         self.fail_downloads = 0
         self.stuck = {}
         self.captures = []  # the settings of every exposure taken
@@ -269,6 +271,8 @@ class _CameraHandle:
         body = self.body
         if body.busy > 0:
             body.busy -= 1
+            raise GPhoto2Error(-110)
+        if body.busy_at is not None and len(body.captures) == body.busy_at:
             raise GPhoto2Error(-110)
         if body.unplug_after is not None:
             if body.unplug_after <= 0:
