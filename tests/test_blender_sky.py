@@ -51,12 +51,13 @@ def _sun(zenith=40.0, azimuth=135.0, lux=80000.0):
 
 
 def test_world_nodes_mapping_and_importance_sampling(blank_blender):
-    """Environment -> Background (1) -> Output, Generated -> Mapping(-offset about Z), manual map."""
+    """Environment -> Background (1) -> Output; Generated -> Mapping (-offset about Z); MANUAL map."""
     from skylight_addon.blender.world import apply_world
 
     bpy = blank_blender
     scene = bpy.context.scene
-    world = apply_world(scene, _lighting(width=256, north=30.0, metadata={"sky": "cie:12", "K": 179}))
+    lighting = _lighting(width=256, north=30.0, metadata={"sky": "cie:12", "K": 179})
+    world = apply_world(scene, lighting)
     assert scene.world == world
     nodes = _nodes_by_type(world)
     env, mapping = nodes["ShaderNodeTexEnvironment"], nodes["ShaderNodeMapping"]

@@ -15,7 +15,9 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
+from ..core.atomic import atomic_path
 from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS
+from .console import blender_stdout_to
 
 PROBE_NAME = "skylight probe"
 
@@ -70,7 +72,7 @@ def _white_lambertian():
 
 
 def set_render(scene, samples=128, resolution=8, seed=0):
-    """Deterministic direct-light-only Cycles settings for the probe (no denoiser, no adaptivity)."""
+    """Deterministic direct-light-only Cycles settings (no denoiser, no adaptive sampling)."""
     scene.render.engine = "CYCLES"
     cycles = scene.cycles
     cycles.device = "CPU"
@@ -97,26 +99,37 @@ def set_render(scene, samples=128, resolution=8, seed=0):
     scene.view_settings.gamma = 1.0
 
 
-def render_illuminance_lux(scene):
-    """Render the probe and return the illuminance on it, pi K Y(mean pixel) [lx]."""
-    rgb = _render_rgb(scene)
+def render_illuminance_lux(scene, keep_path=None, overwrite=False):
+    """Render the probe and return the illuminance on it, pi K Y(mean pixel) [lx].
+
+    ``keep_path``: also keep the rendered float EXR there (radiance, W/(sr m2) per pixel).
+    """
+    rgb = render_rgb(scene, keep_path, overwrite)
     return float(math.pi * K_LM_PER_W * (rgb.reshape(-1, 3).mean(axis=0) @ LUMINANCE_WEIGHTS))
 
 
-def _render_rgb(scene):
-    """Render ``scene`` to a temporary float EXR and return its pixels, shape (H, W, 3)."""
+def render_rgb(scene, keep_path=None, overwrite=False):
+    """Render ``scene`` to a float EXR and return its pixels, shape (H, W, 3) (row 0 = top)."""
+    if keep_path is not None:
+        with atomic_path(keep_path, overwrite) as tmp:
+            return _render_to(scene, tmp)
     fd, path = tempfile.mkstemp(prefix="skylight-probe-", suffix=".exr")
     os.close(fd)
     try:
-        scene.render.filepath = path
-        bpy.ops.render.render(write_still=True, scene=scene.name)
-        image = bpy.data.images.load(path)
-        try:
-            width, height = image.size
-            pixels = np.empty(width * height * image.channels, dtype=np.float32)
-            image.pixels.foreach_get(pixels)
-            return pixels.reshape(height, width, image.channels)[..., :3].copy()
-        finally:
-            bpy.data.images.remove(image)
+        return _render_to(scene, path)
     finally:
         os.unlink(path)
+
+
+def _render_to(scene, path):
+    scene.render.filepath = str(path)
+    with blender_stdout_to("devnull"):
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+    image = bpy.data.images.load(str(path))
+    try:
+        width, height = image.size
+        pixels = np.empty(width * height * image.channels, dtype=np.float32)
+        image.pixels.foreach_get(pixels)
+        return pixels.reshape(height, width, image.channels)[::-1, :, :3].copy()
+    finally:
+        bpy.data.images.remove(image)

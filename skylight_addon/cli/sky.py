@@ -7,9 +7,7 @@ Prints one JSON line: the sun's position, the zenith luminance, Dv, E_n, the gro
 and K.
 """
 
-import contextlib
 import json
-import os
 import sys
 from pathlib import Path
 
@@ -76,7 +74,8 @@ def add_parser(subparsers):
     parser.add_argument("--north", type=float, default=0.0, metavar="DEG",
                         help="north offset: angle from the scene's +Y axis to true north, "
                         "counter-clockwise seen from above [deg] (default 0; 90 puts north "
-                        "along -X); applied in Blender by a Mapping node, never to the EXR's pixels")
+                        "along -X); applied in Blender by a Mapping node, never to the EXR's "
+                        "pixels")
     parser.add_argument("--out", metavar="SKY.exr", help="write the texture to this EXR file")
     parser.add_argument("--blend", metavar="IN.blend",
                         help="open this .blend first (needs Blender or the bpy module)")
@@ -128,7 +127,8 @@ def _check_arguments(args):
             raise SkylightError(f"--{name} {value:g} must be positive")
     if args.out:
         if Path(args.out).suffix.lower() != ".exr":
-            raise SkylightError(f"--out {args.out}: the texture is written as OpenEXR; name it .exr")
+            raise SkylightError(f"--out {args.out}: the texture is written as OpenEXR; "
+                                "name it .exr")
         _check_output("--out", args.out, args.overwrite)
     if args.blend and not args.save:
         raise SkylightError("--blend needs --save OUT.blend (where to save the scene with its sky)")
@@ -171,10 +171,11 @@ def save_blend(blend_in, blend_out, lighting, overwrite=False):
         import bpy
     except ImportError:
         raise SkylightError("--save needs Blender or the bpy module (pip install bpy)") from None
+    from ..blender.console import blender_stdout_to
     from ..blender.world import apply_world
     from ..core.atomic import atomic_path
 
-    with _blender_log_to_stderr():
+    with blender_stdout_to("stderr"):
         if blend_in:
             bpy.ops.wm.open_mainfile(filepath=str(Path(blend_in).resolve()))
         apply_world(bpy.context.scene, lighting)
@@ -184,16 +185,3 @@ def save_blend(blend_in, blend_out, lighting, overwrite=False):
                                         copy=True)
     return blend_out
 
-
-@contextlib.contextmanager
-def _blender_log_to_stderr():
-    """Send what Blender prints (file read/save notes) to stderr: stdout is the JSON line only."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        os.dup2(2, 1)
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)

@@ -1,0 +1,131 @@
+"""skylight's demo (``make demo``): calibrated CIE skies over the sample site, read back by Cycles.
+
+Seattle (47.6 N, 122.3 W) on 2026-03-21 at 15:00 local standard time (UTC-8) under CIE sky 12
+(the standard clear sky, with its sun) and the traditional CIE overcast sky:
+
+1. generates each sky (core/lighting.py) and writes its equirectangular texture to
+   ``out/demo/sky_*.exr`` (float32, RGB = L / K, with its sky, site, time, K and version);
+2. renders with Cycles an unobstructed white Lambertian receiver under the sky's world and sun
+   lamp (orthographic camera from above; E = pi K Y(pixel)) into ``out/demo/sensor_*.exr``;
+3. prints the illuminance Cycles read next to the analytic values: Dv from the sky alone, and
+   Dv + E_n cos Zs with the sun.
+
+    python scripts/demo.py [--out out/demo] [--width 2048] [--samples 256]
+"""
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from skylight_addon.core.site import Site, parse_time  # noqa: E402
+
+#: The sample site and instant.
+SITE = Site(47.6, -122.3, 0.0, "Seattle")
+WHEN = parse_time("2026-03-21T15:00-08:00")
+SKIES = (("cie:12", "cie12"), ("cie:overcast", "overcast"))
+
+
+def make_sky(spec, width):
+    """The sky's world lighting at the sample site and instant (default absolute levels)."""
+    from skylight_addon.core.lighting import world_from_spec
+
+    return world_from_spec(spec, SITE, WHEN, width=width)
+
+
+def write_texture(spec, lighting, path):
+    """Write the sky texture as the ``sky`` command does (same writer and header)."""
+    from skylight_addon.cli.sky import output_metadata, write_equirect
+
+    write_equirect(path, lighting, output_metadata(spec, SITE, WHEN, lighting), overwrite=True)
+    return path
+
+
+def sensor_scene(samples, resolution):
+    """An empty Cycles scene holding the horizontal probe (white Lambertian square + camera)."""
+    import bpy
+
+    from skylight_addon.blender import sensor_probe
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    sensor_probe.build_probe(scene)
+    sensor_probe.set_render(scene, samples=samples, resolution=resolution)
+    return scene
+
+
+def read_sensor(scene, lighting, with_sun, keep_path=None):
+    """Horizontal illuminance [lx] Cycles reads under the sky (and its sun lamps if asked)."""
+    from skylight_addon.blender.sensor_probe import render_illuminance_lux
+    from skylight_addon.blender.world import apply_world
+    from skylight_addon.core.world import WorldLighting
+
+    suns = lighting.suns if with_sun else []
+    apply_world(scene, WorldLighting(lighting.texture, suns, lighting.metadata,
+                                     lighting.north_offset_deg))
+    return render_illuminance_lux(scene, keep_path=keep_path, overwrite=True)
+
+
+def analytic_illuminance(lighting):
+    """(Dv, Dv + E_n cos Zs) [lx] from the sky model."""
+    meta = lighting.metadata
+    direct = meta["direct_normal_lux"] * max(0.0, math.cos(math.radians(meta["sun_zenith_deg"])))
+    return meta["diffuse_horizontal_lux"], meta["diffuse_horizontal_lux"] + direct
+
+
+def _shown(path):
+    return path.relative_to(REPO) if path.is_relative_to(REPO) else path
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", type=Path, default=REPO / "out" / "demo", help="output folder")
+    parser.add_argument("--width", type=int, default=2048, help="sky texture width [pixels]")
+    parser.add_argument("--samples", type=int, default=256, help="Cycles samples per pixel")
+    parser.add_argument("--resolution", type=int, default=16, help="sensor image side [pixels]")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+
+    scene = sensor_scene(args.samples, args.resolution)
+    rows = []
+    for spec, stem in SKIES:
+        lighting = make_sky(spec, args.width)
+        texture = write_texture(spec, lighting, args.out / f"sky_{stem}.exr")
+        dv, global_lux = analytic_illuminance(lighting)
+        read_dv = read_sensor(scene, lighting, with_sun=False)
+        read_global = read_sensor(scene, lighting, with_sun=True,
+                                  keep_path=args.out / f"sensor_{stem}.exr")
+        rows.append((spec, lighting, texture, dv, read_dv, global_lux, read_global))
+
+    meta = rows[0][1].metadata
+    print(f"skylight demo: {SITE.name} {SITE.latitude:g} N {-SITE.longitude:g} W, "
+          f"{WHEN.isoformat()}; sun zenith {meta['sun_zenith_deg']:.2f} deg, azimuth "
+          f"{meta['sun_azimuth_deg']:.2f} deg")
+    print(f"Cycles: {args.samples} samples x {args.resolution}^2 pixels of a white Lambertian "
+          f"horizontal receiver; textures {args.width} x {args.width // 2}")
+    print(f"{'sky':<14}{'Dv [lx]':>10}{'Cycles':>10}{'error':>9}   "
+          f"{'Dv+En cosZs [lx]':>17}{'Cycles':>10}{'error':>9}")
+    for spec, lighting, texture, dv, read_dv, global_lux, read_global in rows:
+        line = f"{spec:<14}{dv:>10.0f}{read_dv:>10.0f}{100 * (read_dv / dv - 1):>8.2f}%   "
+        if lighting.suns:
+            line += (f"{global_lux:>17.0f}{read_global:>10.0f}"
+                     f"{100 * (read_global / global_lux - 1):>8.2f}%")
+        else:
+            line += f"{'(no sun)':>17}"
+        print(line)
+    for spec, lighting, texture, *_ in rows:
+        print(lighting.metadata["description"])
+        sensor = texture.with_name(texture.name.replace("sky_", "sensor_"))
+        print(f"  texture {_shown(texture)}, sensor render {_shown(sensor)}")
+    print(f"done in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
