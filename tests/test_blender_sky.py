@@ -234,3 +234,56 @@ def test_cycles_reads_the_cie_sky_illuminance(blank_blender, sky):
                 math.radians(sun_zenith))
             assert render_illuminance_lux(scene) == pytest.approx(expected, rel=0.01), (
                 f"Dv + E_n cos Zs, sun zenith {sun_zenith}")
+
+
+@pytest.fixture
+def sky_ui(blank_blender):
+    """The sky settings, operator and panels registered (as the add-on registers them)."""
+    from skylight_addon.blender import site_props, sky_ops
+
+    bpy = blank_blender
+    for module in (site_props, sky_ops):
+        for cls in module.classes:
+            bpy.utils.register_class(cls)
+        getattr(module, "register_extra", lambda: None)()
+    yield bpy
+    for module in (sky_ops, site_props):
+        getattr(module, "unregister_extra", lambda: None)()
+        for cls in reversed(module.classes):
+            bpy.utils.unregister_class(cls)
+
+
+def test_generate_sky_operator_uses_the_scene_settings(sky_ui):
+    """Defaults (Seattle, 2026-03-21 15:00 UTC-8, CIE 12): the sun lamp stands where pvlib's NREL
+    SPA puts the sun, and a given Dv sets the model level; undo is offered."""
+    pvlib = pytest.importorskip("pvlib")
+    import pandas as pd
+    from mathutils import Vector
+
+    bpy = sky_ui
+    scene = bpy.context.scene
+    settings = scene.skylight_site
+    settings.texture_width = 64
+    settings.level_mode = "DV"
+    settings.level_value = 15000.0
+    assert bpy.ops.skylight.generate_sky() == {"FINISHED"}
+    assert {"REGISTER", "UNDO"} <= set(bpy.types.SKYLIGHT_OT_generate_sky.bl_options)
+    meta = json.loads(scene.world["skylight_metadata"])
+    assert meta["diffuse_horizontal_lux"] == pytest.approx(15000.0, rel=1e-9)
+    spa = pvlib.solarposition.spa_python(
+        pd.DatetimeIndex([pd.Timestamp("2026-03-21T15:00-08:00")]), 47.6, -122.3,
+        pressure=101325.0, temperature=12.0, delta_t=None)
+    sun = bpy.data.collections["skylight suns"].objects["sun"]
+    toward = sun.rotation_euler.to_matrix() @ Vector((0.0, 0.0, 1.0))
+    expected = direction_from_angles(spa["apparent_zenith"].iloc[0], spa["azimuth"].iloc[0])
+    np.testing.assert_allclose(tuple(toward), expected, atol=3e-4)
+
+
+def test_generate_sky_reports_user_errors(sky_ui):
+    """A sun-dependent sky at night is a user error: reported, CANCELLED, the world untouched."""
+    bpy = sky_ui
+    scene = bpy.context.scene
+    scene.skylight_site.hour = 2
+    with pytest.raises(RuntimeError, match="below the horizon"):
+        bpy.ops.skylight.generate_sky()
+    assert scene.world is None
