@@ -51,7 +51,9 @@ def apply_world(scene, lighting, pack=True, name="skylight sky"):
         metadata (written on the world as the JSON string custom property
         ``skylight_metadata``); north offset [degrees].
     pack : bool
-        Pack the texture into the .blend (as a 32-bit float OpenEXR).
+        Pack the texture into the .blend as an uncompressed 32-bit float OpenEXR (values
+        round-trip exactly). Without packing the image lives in memory only (renders in this
+        session); a saved .blend would lose it.
     name : str
         Name of the world and of its image.
     """
