@@ -1,0 +1,430 @@
+"""Solar position by the NREL Solar Position Algorithm (SPA), vectorised over instants and places.
+
+``sun_position`` follows Reda and Andreas [1]_ step by step (heliocentric position from the truncated
+VSOP87 series, nutation, aberration, apparent sidereal time, topocentric parallax, refraction), with
+the stated uncertainty of +/- 0.0003 degrees for the years -2000..6000. Delta T (TT - UT) comes from
+the Espenak and Meeus polynomials [2]_ unless given.
+
+The periodic series are evaluated for blocks of instants at once as matrix products, and every
+sine and cosine comes from one tangent of the half angle (``cos x = (1 - t^2) / (1 + t^2)``,
+``sin x = 2 t / (1 + t^2)``, ``t = tan(x / 2)``), which numpy evaluates with SIMD in float64.
+
+References
+----------
+.. [1] I. Reda and A. Andreas, "Solar Position Algorithm for Solar Radiation Applications",
+   NREL/TP-560-34302, National Renewable Energy Laboratory, 2003 (revised January 2008).
+.. [2] F. Espenak and J. Meeus, "Five Millennium Canon of Solar Eclipses: -1999 to +3000",
+   NASA/TP-2006-214141, 2006; polynomial expressions for Delta T, NASA eclipse web site.
+"""
+
+import datetime as _dt
+from dataclasses import dataclass
+from functools import partial
+
+import numpy as np
+
+from .equirect import direction_from_angles
+from .errors import SkylightError
+from .site import require_aware
+from .solar_tables import (
+    EARTH_LATITUDE,
+    EARTH_LONGITUDE,
+    EARTH_RADIUS,
+    NUTATION_COEFFICIENTS,
+    NUTATION_MULTIPLES,
+)
+
+ATMOS_REFRACT_DEG = 0.5667
+"""Refraction at sunrise and sunset [deg] assumed by SPA when deciding whether to correct."""
+
+SUN_RADIUS_DEG = 0.26667
+"""Apparent radius of the sun [deg] in SPA's refraction switch."""
+
+_J2000_JD = 2451545.0
+_EPOCH_1970_TO_J2000_DAYS = 10957  # 2000-01-01 minus 1970-01-01 [days]; J2000 is noon of that day
+_US_PER_DAY = 86_400_000_000
+_UTC_EPOCH = _dt.datetime(1970, 1, 1, tzinfo=_dt.timezone.utc)
+_BLOCK = 4096  # instants per block of the whole computation
+_CHUNK = 512  # instants per block of the periodic series (its work arrays stay in the CPU cache)
+
+
+@dataclass(frozen=True)
+class SunPosition:
+    """Topocentric position of the sun's centre.
+
+    Attributes
+    ----------
+    zenith : float or ndarray
+        Zenith angle [deg], refracted unless asked otherwise; above 90 below the horizon.
+    azimuth : float or ndarray
+        Azimuth [deg] clockwise from north, 0..360.
+    delta_t : float or ndarray
+        Delta T = TT - UT used [s].
+    """
+
+    zenith: object
+    azimuth: object
+    delta_t: object
+
+    @property
+    def elevation(self):
+        """Elevation angle above the horizon [deg], 90 - zenith."""
+        return 90.0 - self.zenith
+
+    @property
+    def direction(self):
+        """Unit vector toward the sun in world axes (+X east, +Y north, +Z up), shape (..., 3)."""
+        return direction_from_angles(self.zenith, self.azimuth)
+
+
+def sun_position(when, latitude, longitude, elevation=0.0, pressure=1013.25, temperature=12.0,
+                 refraction=True, delta_t=None):
+    """Position of the sun seen from a place on Earth, by NREL's SPA [1]_.
+
+    Parameters
+    ----------
+    when : datetime or sequence of datetime or ndarray of datetime64
+        Instants. Datetimes must carry a UTC offset; a ``numpy.datetime64`` array is read as UTC.
+        Dates are proleptic Gregorian (as Python and numpy count them).
+    latitude : float or array_like
+        Latitude [deg north], -90..90.
+    longitude : float or array_like
+        Longitude [deg east] (Seattle is -122.3).
+    elevation : float or array_like
+        Height of the observer above sea level [m].
+    pressure : float or array_like
+        Mean local air pressure [hPa] (= mbar), for refraction.
+    temperature : float or array_like
+        Mean local air temperature [deg C], for refraction.
+    refraction : bool
+        Apply SPA's atmospheric refraction (when the geometric elevation is at least
+        -(0.26667 + 0.5667) deg); False gives the geometric position.
+    delta_t : None, float or array_like
+        TT - UT [s]; None computes it from each instant's year and month (`delta_t_seconds`).
+
+    Returns
+    -------
+    SunPosition
+        Floats for a scalar input, arrays of the broadcast shape of ``when`` and the site otherwise.
+
+    Raises
+    ------
+    SkylightError
+        A naive datetime, something that is not a datetime, or a latitude outside -90..90.
+
+    References
+    ----------
+    .. [1] I. Reda and A. Andreas, NREL/TP-560-34302, 2003 (revised 2008).
+    """
+    microseconds = _utc_microseconds(when)
+    scalar = microseconds.ndim == 0
+    days = np.floor_divide(microseconds, _US_PER_DAY)
+    day_fraction = (microseconds - days * _US_PER_DAY) / _US_PER_DAY
+    days_j2000 = (days - _EPOCH_1970_TO_J2000_DAYS).astype(np.float64) + (day_fraction - 0.5)
+
+    if delta_t is None:
+        months = microseconds.astype("datetime64[us]").astype("datetime64[M]").astype(np.int64)
+        delta_t = delta_t_seconds(np.floor_divide(months, 12) + 1970, np.mod(months, 12) + 1)
+    dt_s = np.asarray(delta_t, dtype=np.float64)
+    time_shape = np.broadcast_shapes(dt_s.shape, days_j2000.shape)
+
+    lat = np.asarray(latitude, dtype=np.float64)
+    if np.any(np.abs(lat) > 90.0):
+        raise SkylightError("latitude must be within -90..90 degrees north")
+    site = [lat] + [np.asarray(v, dtype=np.float64)
+                    for v in (longitude, elevation, pressure, temperature)]
+    shape = np.broadcast_shapes(time_shape, *(v.shape for v in site))
+
+    geocentric = _in_blocks(_geocentric_sun, time_shape, (days_j2000, dt_s), 4)
+    zenith, azimuth = _in_blocks(partial(_topocentric, refraction=bool(refraction)), shape,
+                                 [g.reshape(time_shape) for g in geocentric] + site, 2)
+    zenith, azimuth = zenith.reshape(shape), azimuth.reshape(shape)
+    if scalar and zenith.ndim == 0:
+        return SunPosition(float(zenith), float(azimuth), float(dt_s))
+    return SunPosition(zenith, azimuth, np.array(np.broadcast_to(dt_s, shape)))
+
+
+def _utc_microseconds(when):
+    """Microseconds since 1970-01-01T00:00Z of each instant, int64 array of ``when``'s shape."""
+    if isinstance(when, _dt.datetime):
+        return np.asarray(_datetime_microseconds(when), dtype=np.int64)
+    if isinstance(when, (np.datetime64, np.ndarray)) and np.asarray(when).dtype.kind == "M":
+        stamps = np.asarray(when).astype("datetime64[us]")
+        if np.any(np.isnat(stamps)):
+            raise SkylightError("a time is NaT (not a time); give every instant")
+        return stamps.astype(np.int64)
+    if isinstance(when, (str, bytes, _dt.date)):
+        raise SkylightError(
+            f"time {when!r} is not a datetime with a UTC offset; give one, e.g. "
+            "datetime(2026, 3, 21, 15, 0, tzinfo=timezone(timedelta(hours=-8)))"
+        )
+    items = np.asarray(when, dtype=object)
+    flat = [_datetime_microseconds(item) for item in items.ravel()]
+    return np.array(flat, dtype=np.int64).reshape(items.shape)
+
+
+def _datetime_microseconds(when):
+    if not isinstance(when, _dt.datetime):
+        raise SkylightError(
+            f"time {when!r} is not a datetime; give aware datetimes or a numpy datetime64 array in UTC"
+        )
+    span = require_aware(when) - _UTC_EPOCH
+    return (span.days * 86400 + span.seconds) * 1_000_000 + span.microseconds
+
+
+def _in_blocks(func, shape, inputs, n_outputs):
+    """Apply ``func`` to blocks of the inputs broadcast to ``shape`` (flattened); 1-D outputs.
+
+    Working block by block keeps the intermediate arrays in the CPU cache. Inputs of size 1 are
+    passed as scalars when there are several elements.
+    """
+    n = int(np.prod(shape))
+    flat = [x.reshape(()) if x.size == 1 and n > 1 else np.broadcast_to(x, shape).ravel()
+            for x in inputs]
+    outputs = [np.empty(n) for _ in range(n_outputs)]
+    for start in range(0, n, _BLOCK):
+        block = slice(start, min(start + _BLOCK, n))
+        results = func(*(x if x.ndim == 0 else x[block] for x in flat))
+        for out, result in zip(outputs, results):
+            out[block] = result
+    return outputs
+
+
+def _sincos(angle_rad):
+    """(sin, cos) of an angle [rad] from one tangent of the half angle (fast in float64)."""
+    t = np.tan(0.5 * angle_rad)
+    w = 1.0 / (1.0 + t * t)
+    return 2.0 * t * w, 2.0 * w - 1.0
+
+
+def _build_series():
+    """Layout of the periodic terms for `_periodic_terms`.
+
+    Rows of the half-argument matrix are the Earth terms whose argument moves (C != 0), series by
+    series, then the 63 nutation terms; its columns multiply [1, tau, X0..X4]. Since
+    A cos(x) = 2 A w - A with w = 1 / (1 + tan^2(x / 2)), each Earth series is the sum of
+    2 A w over its rows plus a constant, which also holds its terms with C = 0.
+    """
+    rows, spans, constants = [], [], []
+    start = 0
+    for j, block in enumerate(EARTH_LONGITUDE + EARTH_LATITUDE + EARTH_RADIUS):
+        moving, fixed = block[block[:, 2] != 0.0], block[block[:, 2] == 0.0]
+        constants.append(np.sum(fixed[:, 0] * np.cos(fixed[:, 1])) - np.sum(moving[:, 0]))
+        if len(moving):
+            spans.append((j, start, start + len(moving), 2.0 * moving[:, 0]))
+            rows.append(np.column_stack((0.5 * moving[:, 1:3], np.zeros((len(moving), 5)))))
+            start += len(moving)
+    k_nut = len(NUTATION_MULTIPLES)
+    rows.append(np.column_stack((np.zeros((k_nut, 2)), NUTATION_MULTIPLES * (np.pi / 360.0))))
+    c_d = NUTATION_COEFFICIENTS[:, 2:].T
+    constants.extend(-np.sum(c_d, axis=1))
+    return (np.vstack(rows), tuple(spans), start, 2.0 * c_d, 2.0 * NUTATION_COEFFICIENTS[:, :2].T,
+            np.array(constants))
+
+
+_HALF_ARGS, _SERIES_SPANS, _K_SUN, _NUT_COS_WEIGHTS, _NUT_SIN_WEIGHTS, _SERIES_CONSTANTS = \
+    _build_series()
+_SERIES_SPLIT = np.cumsum([len(EARTH_LONGITUDE), len(EARTH_LATITUDE), len(EARTH_RADIUS)])
+
+# Lunisolar arguments X0..X4 [deg] as cubic polynomials of the Julian ephemeris century (ascending).
+_NUTATION_ARGUMENTS = np.array([
+    (297.85036, 445267.111480, -0.0019142, 1.0 / 189474.0),   # mean elongation of the moon
+    (357.52772, 35999.050340, -0.0001603, -1.0 / 300000.0),   # mean anomaly of the sun
+    (134.96298, 477198.867398, 0.0086972, 1.0 / 56250.0),     # mean anomaly of the moon
+    (93.27191, 483202.017538, -0.0036825, 1.0 / 327270.0),    # moon's argument of latitude
+    (125.04452, -1934.136261, 0.0020708, 1.0 / 450000.0),     # longitude of the ascending node
+])
+
+# Mean obliquity of the ecliptic [arcsec] in U = JME / 10, highest power first.
+_OBLIQUITY_ARCSEC = (2.45, 5.79, 27.87, 7.12, -39.05, -249.67, -51.38, 1999.25, -1.55, -4680.93,
+                     84381.448)
+
+
+def _horner(coefficients_high_first, x):
+    result = np.zeros_like(x) + coefficients_high_first[0]
+    for c in coefficients_high_first[1:]:
+        result = result * x + c
+    return result
+
+
+def _periodic_terms(jme, jce):
+    """Sums of SPA's periodic series for 1-D arrays of JME and JCE.
+
+    Returns
+    -------
+    ndarray, shape (17, n)
+        Earth's heliocentric L0..L5, B0..B1 [1e-8 rad] and R0..R4 [1e-8 AU]; then the nutation sums
+        of c cos, d cos, a sin and b sin over the 63 terms [1e-4 arcsec].
+    """
+    n = jme.size
+    k_all = len(_HALF_ARGS)
+    k_series = len(_SERIES_CONSTANTS) - 2
+    sums = np.zeros((k_series + 4, n))
+    c = jce[None, :]
+    coefficients = _NUTATION_ARGUMENTS.T[:, :, None]
+    x_deg = np.mod(((coefficients[3] * c + coefficients[2]) * c + coefficients[1]) * c
+                   + coefficients[0], 360.0)
+    chunk = min(n, _CHUNK)
+    design = np.empty((7, chunk))
+    design[0] = 1.0
+    buffer = np.empty(k_all * chunk)
+    for start in range(0, n, chunk):
+        stop = min(start + chunk, n)
+        m = stop - start
+        d = design[:, :m]
+        d[1] = jme[start:stop]
+        d[2:] = x_deg[:, start:stop]
+        w = buffer[:k_all * m].reshape(k_all, m)
+        np.matmul(_HALF_ARGS, d, out=w)
+        np.tan(w, out=w)  # t = tan(x / 2)
+        nut_t = w[_K_SUN:].copy()
+        np.multiply(w, w, out=w)
+        w += 1.0
+        np.reciprocal(w, out=w)  # w = 1 / (1 + t^2)
+        for j, first, last, weights in _SERIES_SPANS:
+            np.dot(weights, w[first:last], out=sums[j, start:stop])
+        nut_w = w[_K_SUN:]
+        sums[k_series:k_series + 2, start:stop] = _NUT_COS_WEIGHTS @ nut_w
+        nut_t *= nut_w
+        sums[k_series + 2:, start:stop] = _NUT_SIN_WEIGHTS @ nut_t
+    sums[:-2] += _SERIES_CONSTANTS[:, None]
+    return sums
+
+
+def _geocentric_sun(days_j2000, delta_t_s):
+    """Apparent right ascension [rad], declination [rad], apparent sidereal time [deg] and distance
+    [AU] of the sun for days since J2000.0 [UT days] and Delta T [s] (1-D, or a scalar Delta T)."""
+    jd = days_j2000
+    jc = jd / 36525.0
+    jce = (jd + delta_t_s / 86400.0) / 36525.0
+    jme = jce / 10.0
+    l_sums, b_sums, r_sums, nutation = np.split(_periodic_terms(jme, jce), _SERIES_SPLIT)
+
+    def series(s):  # sum of s[k] * jme^k
+        total = s[-1]
+        for k in range(len(s) - 2, -1, -1):
+            total = total * jme + s[k]
+        return total * 1e-8
+
+    helio_lon_deg = np.degrees(series(l_sums))
+    helio_lat_deg = np.degrees(series(b_sums))
+    radius_au = series(r_sums)
+    sun_lon_deg = np.mod(helio_lon_deg + 180.0, 360.0)  # geocentric longitude
+    beta_rad = np.radians(-helio_lat_deg)  # geocentric latitude
+
+    deps_deg = (nutation[0] + jce * nutation[1]) / 36e6
+    dpsi_deg = (nutation[2] + jce * nutation[3]) / 36e6
+    eps_deg = _horner(_OBLIQUITY_ARCSEC, jme / 10.0) / 3600.0 + deps_deg
+    aberration_deg = -20.4898 / (3600.0 * radius_au)
+    lambda_rad = np.radians(sun_lon_deg + dpsi_deg + aberration_deg)
+
+    nu0_deg = np.mod(280.46061837 + 360.98564736629 * jd + jc * jc * (0.000387933 - jc / 38710000.0),
+                     360.0)
+    sin_eps, cos_eps = _sincos(np.radians(eps_deg))
+    nu_deg = nu0_deg + dpsi_deg * cos_eps
+    sin_lam, cos_lam = _sincos(lambda_rad)
+    sin_beta, cos_beta = _sincos(beta_rad)
+    alpha_rad = np.arctan2(sin_lam * cos_eps - np.tan(beta_rad) * sin_eps, cos_lam)
+    delta_rad = np.arcsin(sin_beta * cos_eps + cos_beta * sin_eps * sin_lam)
+    return alpha_rad, delta_rad, nu_deg, radius_au
+
+
+def _topocentric(alpha_rad, delta_rad, nu_deg, radius_au, lat_deg, lon_deg, height_m,
+                 pressure_hpa, temperature_c, refraction):
+    """Topocentric zenith and azimuth [deg] of the sun for observers (broadcast)."""
+    hour_angle_rad = np.radians(nu_deg + lon_deg) - alpha_rad
+    xi_rad = np.radians(8.794 / (3600.0 * radius_au))  # equatorial horizontal parallax
+    lat_rad = np.radians(lat_deg)
+    sin_lat, cos_lat = _sincos(lat_rad)
+    u = np.arctan(0.99664719 * np.tan(lat_rad))
+    sin_u, cos_u = _sincos(u)
+    x = cos_u + height_m / 6378140.0 * cos_lat
+    y = 0.99664719 * sin_u + height_m / 6378140.0 * sin_lat
+    sin_xi = _sincos(xi_rad)[0]
+    sin_h, cos_h = _sincos(hour_angle_rad)
+    sin_d, cos_d = _sincos(delta_rad)
+    denominator = cos_d - x * sin_xi * cos_h
+    dalpha_rad = np.arctan2(-x * sin_xi * sin_h, denominator)
+    sin_da, cos_da = _sincos(dalpha_rad)
+    delta_p_rad = np.arctan2((sin_d - y * sin_xi) * cos_da, denominator)
+    sin_hp, cos_hp = _sincos(hour_angle_rad - dalpha_rad)
+    sin_dp, cos_dp = _sincos(delta_p_rad)
+    e0_deg = np.degrees(np.arcsin(sin_lat * sin_dp + cos_lat * cos_dp * cos_hp))
+    if refraction:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            de_deg = (pressure_hpa / 1010.0 * (283.0 / (273.0 + temperature_c)) * 1.02
+                      / (60.0 * np.tan(np.radians(e0_deg + 10.3 / (e0_deg + 5.11)))))
+        e_deg = e0_deg + np.where(e0_deg >= -(SUN_RADIUS_DEG + ATMOS_REFRACT_DEG), de_deg, 0.0)
+    else:
+        e_deg = e0_deg
+    gamma_rad = np.arctan2(sin_hp, cos_hp * sin_lat - sin_dp / cos_dp * cos_lat)
+    azimuth_deg = np.mod(np.degrees(gamma_rad) + 180.0, 360.0)
+    return 90.0 - e_deg, azimuth_deg
+
+
+# Espenak and Meeus polynomials: (first year, origin year, scale [years], coefficients ascending).
+_DELTA_T_PIECES = (
+    (-np.inf, 1820.0, 100.0, (-20.0, 0.0, 32.0)),
+    (-500.0, 0.0, 100.0, (10583.6, -1014.41, 33.78311, -5.952053, -0.1798452, 0.022174192,
+                          0.0090316521)),
+    (500.0, 1000.0, 100.0, (1574.2, -556.01, 71.23472, 0.319781, -0.8503463, -0.005050998,
+                            0.0083572073)),
+    (1600.0, 1600.0, 1.0, (120.0, -0.9808, -0.01532, 1.0 / 7129.0)),
+    (1700.0, 1700.0, 1.0, (8.83, 0.1603, -0.0059285, 0.00013336, -1.0 / 1174000.0)),
+    (1800.0, 1800.0, 1.0, (13.72, -0.332447, 0.0068612, 0.0041116, -0.00037436, 0.0000121272,
+                           -0.0000001699, 0.000000000875)),
+    (1860.0, 1860.0, 1.0, (7.62, 0.5737, -0.251754, 0.01680668, -0.0004473624, 1.0 / 233174.0)),
+    (1900.0, 1900.0, 1.0, (-2.79, 1.494119, -0.0598939, 0.0061966, -0.000197)),
+    (1920.0, 1920.0, 1.0, (21.20, 0.84493, -0.076100, 0.0020936)),
+    (1941.0, 1950.0, 1.0, (29.07, 0.407, -1.0 / 233.0, 1.0 / 2547.0)),
+    (1961.0, 1975.0, 1.0, (45.45, 1.067, -1.0 / 260.0, -1.0 / 718.0)),
+    (1986.0, 2000.0, 1.0, (63.86, 0.3345, -0.060374, 0.0017275, 0.000651814, 0.00002373599)),
+    (2005.0, 2000.0, 1.0, (62.92, 0.32217, 0.005589)),
+    # -20 + 32 u^2 - 0.5628 (2150 - y), u = (y - 1820) / 100, expanded in u
+    (2050.0, 1820.0, 100.0, (-20.0 - 0.5628 * 330.0, 56.28, 32.0)),
+    (2150.0, 1820.0, 100.0, (-20.0, 0.0, 32.0)),
+)
+_DT_STARTS = np.array([p[0] for p in _DELTA_T_PIECES[1:]])
+_DT_ORIGINS = np.array([p[1] for p in _DELTA_T_PIECES])
+_DT_SCALES = np.array([p[2] for p in _DELTA_T_PIECES])
+_DT_COEFFS = np.zeros((len(_DELTA_T_PIECES), max(len(p[3]) for p in _DELTA_T_PIECES)))
+for _i, _piece in enumerate(_DELTA_T_PIECES):
+    _DT_COEFFS[_i, :len(_piece[3])] = _piece[3]
+
+
+def delta_t_seconds(year_fraction_or_year, month=None):
+    """Delta T = TT - UT [s] by the Espenak and Meeus polynomials [1]_.
+
+    Parameters
+    ----------
+    year_fraction_or_year : float or array_like
+        The decimal year (2026.5 is mid-2026) when ``month`` is None, else the calendar year
+        (astronomical numbering: 0 is 1 BC).
+    month : None, int or array_like
+        Month 1..12; the polynomials are then evaluated at ``year + (month - 0.5) / 12`` in the
+        piece of ``year``, as the NASA eclipse site (and pvlib) do.
+
+    Returns
+    -------
+    float or ndarray
+        Delta T [s]. The polynomials hold for -1999..3000; outside, this is their long-term
+        parabola ``-20 + 32 ((y - 1820) / 100)^2``.
+
+    References
+    ----------
+    .. [1] F. Espenak and J. Meeus, NASA/TP-2006-214141, 2006, and the NASA eclipse web site,
+       "Polynomial expressions for Delta T".
+    """
+    year = np.asarray(year_fraction_or_year, dtype=np.float64)
+    if month is None:
+        y = year
+    else:
+        y = year + (np.asarray(month, dtype=np.float64) - 0.5) / 12.0
+        year = np.broadcast_to(year, y.shape)
+    piece = np.searchsorted(_DT_STARTS, year, side="right")
+    t = (y - _DT_ORIGINS[piece]) / _DT_SCALES[piece]
+    coeffs = _DT_COEFFS[piece]
+    result = coeffs[..., -1]
+    for k in range(coeffs.shape[-1] - 2, -1, -1):
+        result = result * t + coeffs[..., k]
+    return float(result) if result.ndim == 0 else result
