@@ -44,6 +44,10 @@ def add_parser(subparsers):
                         help="test shots first; shorten/extend the range by Ward's rule")
     parser.add_argument("--meter", metavar="MODEL:PORT",
                         help="meter read before and after the bracket, e.g. t10a:/dev/ttyUSB0")
+    parser.add_argument("--meter-timeout", type=float, default=2.0,
+                        help="seconds to wait for each meter reply (default 2)")
+    parser.add_argument("--meter-retries", type=int, default=2,
+                        help="retries per meter reading (default 2)")
     parser.add_argument("--site", help="LAT,LON[,ELEV] of the camera (degrees, metres)")
     parser.add_argument("--time", help="ISO 8601 time with offset (default now)")
     parser.add_argument("--iso", default="100", help="ISO (default 100)")
@@ -147,7 +151,8 @@ def run(args):
             meter_spec = args.meter
         if meter_spec:
             model, port = parse_meter(meter_spec)
-            meter = open_meter(model, port, **meter_options(model))
+            meter = open_meter(model, port, **meter_options(model, args.meter_timeout,
+                                                             args.meter_retries))
         if session.manifest.get("delete_from_card"):
             _capture = camera.capture
             camera.capture = lambda folder, stem: _capture(folder, stem, delete_from_camera=True)

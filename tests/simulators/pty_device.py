@@ -7,6 +7,7 @@ Faults are armed with :meth:`PtyDevice.fault` and consumed one reply at a time.
 
 import os
 import select
+import termios
 import threading
 import time
 import tty
@@ -31,6 +32,8 @@ class PtyDevice:
     def __init__(self):
         self.master_fd, self.slave_fd = os.openpty()
         tty.setraw(self.master_fd)
+        tty.setraw(self.slave_fd)
+        self._line_attrs = termios.tcgetattr(self.slave_fd)
         self.port = os.ttyname(self.slave_fd)
         self.requests = []
         self.delay_s = 0.0
@@ -96,6 +99,7 @@ class PtyDevice:
         while not self._stop.is_set():
             ready, _, _ = select.select([self.master_fd], [], [], 0.05)
             if not ready:
+                self._restore_line()
                 continue
             try:
                 chunk = os.read(self.master_fd, 1024)
@@ -108,6 +112,19 @@ class PtyDevice:
                 del buffer[:end]
                 self.requests.append(request)
                 self._answer(request)
+
+    def _restore_line(self):
+        """Put the slave's line settings back to raw defaults while idle.
+
+        A client (pyserial) derives its settings from the current ones; on some Linux kernels a
+        second client then fails with EINVAL when the first left its baud bits behind. A pty
+        ignores baud rate and parity, so resetting them under an open client changes nothing.
+        """
+        try:
+            if termios.tcgetattr(self.slave_fd) != self._line_attrs:
+                termios.tcsetattr(self.slave_fd, termios.TCSANOW, self._line_attrs)
+        except termios.error:
+            pass
 
     def _answer(self, request):
         data = self.reply(request)

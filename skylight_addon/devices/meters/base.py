@@ -118,7 +118,7 @@ class Meter:
         try:
             self._serial = factory(self.port, timeout=0.05, write_timeout=self.timeout_s,
                                    **self.serial_settings)
-        except (OSError, ValueError) as err:
+        except Exception as err:  # SerialException, ValueError, termios.error
             raise MeterError(
                 f"cannot open serial port {self.port!r} for the {self.model} meter ({err}); "
                 "check the cable and the port name (`skylight meter ports` lists them)"
