@@ -279,11 +279,19 @@ def test_generate_sky_operator_uses_the_scene_settings(sky_ui):
     np.testing.assert_allclose(tuple(toward), expected, atol=3e-4)
 
 
-def test_generate_sky_reports_user_errors(sky_ui):
-    """A sun-dependent sky at night is a user error: reported, CANCELLED, the world untouched."""
+@pytest.mark.parametrize("setting, value, message", [
+    ("hour", 2, "below the horizon"),
+    ("day", 31, "is not valid"),
+    ("time_zone", "Mars/Olympus", "time zone"),
+])
+def test_generate_sky_reports_user_errors(sky_ui, setting, value, message):
+    """A sun-dependent sky at night, 31 February, an unknown time zone: reported as errors (bpy
+    raises them in background mode), CANCELLED, the world untouched."""
     bpy = sky_ui
     scene = bpy.context.scene
-    scene.skylight_site.hour = 2
-    with pytest.raises(RuntimeError, match="below the horizon"):
+    if setting == "day":
+        scene.skylight_site.month = 2
+    setattr(scene.skylight_site, setting, value)
+    with pytest.raises(RuntimeError, match=message):
         bpy.ops.skylight.generate_sky()
     assert scene.world is None
