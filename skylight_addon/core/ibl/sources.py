@@ -1,0 +1,278 @@
+"""Concentrated sources pulled out of a fisheye picture, like Radiance's mksource, but exact.
+
+1. Threshold: by default the luminance above which the brightest pixels fill the top 2 percent
+   of the environment's solid angle (4 pi sr, mksource's default; directions the picture does not
+   cover count at the fill luminance), or a luminance given in cd/m2.
+2. Over-threshold pixels are grouped greedily: the brightest unassigned pixel seeds a source,
+   which takes every unassigned over-threshold pixel within half the maximum angular diameter of
+   its luminance-weighted centroid (5 degrees by default, as in the seed paper; mksource's own
+   default is 15), so no source is wider than that diameter.
+3. The texture keeps the threshold (or the source's local background, if lower) in each source
+   pixel, with the pixel's colour; the rest becomes the lamp. With m_i the exact direction moment
+   of pixel i (its integral of the unit direction, ``FisheyeModel.geometry``) and Y_i the excess
+   luminance, the lamp's vector V = K sum_i Y_i m_i gives direction V/|V| (the luminance-weighted
+   centroid) and normal illuminance |V|, so the lamp's illuminance on any sensor in front of it
+   equals the excess's exactly: texture plus lamps conserve the picture's illuminance.
+
+References
+----------
+1. Radiance ``mksource(1)`` manual page (percentile, maximum source diameter).
+2. M. Inanici, LEUKOS 7 (2010) 69-84, section 3.1 (top 2 percentile, 5 degree sources).
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..constants import K_LM_PER_W
+from ..equirect import angles_from_direction
+from ..errors import SkylightError
+from ..fisheye import default_normal, luminance_image
+from ..world import SunLamp
+
+#: mksource's default share of the environment's solid angle taken as sources.
+DEFAULT_PERCENTILE = 0.02
+#: The seed paper's largest source [degrees] (mksource's own default: 15).
+DEFAULT_MAX_DIAMETER_DEG = 5.0
+
+
+@dataclass
+class Source:
+    """One extracted concentrated source."""
+
+    direction: np.ndarray
+    normal_illuminance_lux: float
+    solid_angle_sr: float
+    color: tuple
+    pixels: int
+    peak_luminance_cd_m2: float
+    kept_luminance_cd_m2: float
+    share_of_illuminance: float = 0.0
+    mask_index: int = 0
+
+    @property
+    def diameter_deg(self):
+        """Angular diameter of a disk of the source's solid angle [degrees]."""
+        return math.degrees(2.0 * math.acos(max(-1.0, 1.0 - self.solid_angle_sr / (2 * math.pi))))
+
+    def lamp(self, name):
+        """The source as a SunLamp (strength = normal irradiance E_n / K)."""
+        return SunLamp(name, np.asarray(self.direction, dtype=np.float64),
+                       float(self.normal_illuminance_lux),
+                       angular_diameter_deg=float(self.diameter_deg), color=tuple(self.color))
+
+    def as_dict(self):
+        zen, az = angles_from_direction(self.direction)
+        return {"zenith_deg": round(float(zen), 6), "azimuth_deg": round(float(az), 6),
+                "direction": [round(float(v), 9) for v in self.direction],
+                "solid_angle_sr": float(self.solid_angle_sr),
+                "diameter_deg": float(self.diameter_deg),
+                "normal_illuminance_lux": float(self.normal_illuminance_lux),
+                "share_of_image_illuminance": float(self.share_of_illuminance),
+                "pixels": int(self.pixels), "color": [float(c) for c in self.color],
+                "peak_luminance_cd_m2": float(self.peak_luminance_cd_m2),
+                "kept_luminance_cd_m2": float(self.kept_luminance_cd_m2)}
+
+
+@dataclass
+class Extraction:
+    """Result of ``extract_sources``: the residual picture, the sources and the threshold."""
+
+    residual: np.ndarray
+    sources: list
+    threshold_cd_m2: float
+    image_illuminance_lux: float
+    labels: np.ndarray = None
+    settings: dict = field(default_factory=dict)
+
+    def lamps(self, prefix="source"):
+        return [s.lamp(f"{prefix} {i + 1}") for i, s in enumerate(self.sources)]
+
+
+def percentile_threshold(lum_cd_m2, omega_sr, fraction=DEFAULT_PERCENTILE,
+                         fill_luminance_cd_m2=0.0, total_sr=4 * math.pi):
+    """Luminance above which the brightest pixels fill ``fraction`` of ``total_sr`` [cd/m2].
+
+    Directions outside the picture (``total_sr`` minus the pixels' solid angle) count at
+    ``fill_luminance_cd_m2``.
+    """
+    lum = np.asarray(lum_cd_m2, dtype=np.float64).ravel()
+    om = np.asarray(omega_sr, dtype=np.float64).ravel()
+    keep = om > 0
+    lum, om = lum[keep], om[keep]
+    target = float(fraction) * total_sr
+    if not 0 < fraction < 1:
+        raise SkylightError(f"source percentile must be between 0 and 1, got {fraction}")
+    fill_sr = max(0.0, total_sr - om.sum())
+    # coarse pass on a log histogram, exact pass on the pixels of the crossing bin
+    positive = lum > 0
+    if not np.any(positive):
+        return float("inf")
+    lo, hi = np.log(lum[positive].min()), np.log(lum.max())
+    if hi - lo < 1e-12:
+        return float(lum.max())
+    edges = np.linspace(lo, hi + 1e-9, 2049)
+    with np.errstate(divide="ignore"):
+        bins = np.clip(np.searchsorted(edges, np.log(np.where(positive, lum, 1e-300)),
+                                       side="right") - 1, -1, 2047)
+    hist = np.bincount(bins[positive], weights=om[positive], minlength=2048)
+    if fill_luminance_cd_m2 > 0 and fill_sr > 0:
+        fb = int(np.clip(np.searchsorted(edges, math.log(fill_luminance_cd_m2), "right") - 1,
+                         0, 2047))
+        if math.log(fill_luminance_cd_m2) >= lo:
+            hist[fb] += fill_sr
+    cum_from_top = np.cumsum(hist[::-1])[::-1]          # solid angle in bins >= b
+    b = int(np.flatnonzero(cum_from_top >= target).max(initial=0))  # highest bin reaching it
+    above = cum_from_top[b + 1] if b + 1 < 2048 else 0.0
+    in_bin = positive & (bins == b)
+    vals = np.sort(lum[in_bin])[::-1]
+    oms = om[in_bin][np.argsort(lum[in_bin])[::-1]]
+    need = target - above
+    cum = np.cumsum(oms)
+    k = int(np.searchsorted(cum, need))
+    if k >= vals.size:
+        return float(vals[-1]) if vals.size else float(math.exp(edges[b]))
+    return float(vals[k])
+
+
+def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENTILE,
+                    max_diameter_deg=DEFAULT_MAX_DIAMETER_DEG, fill_luminance_cd_m2=0.0,
+                    keep="threshold", normal=None, min_share=0.0):
+    """Pull concentrated sources out of a fisheye picture (module docstring).
+
+    Parameters
+    ----------
+    model : FisheyeModel
+    rgb : ndarray (H, W, 3)
+        Scene-linear radiance L / K [W/(sr m2)].
+    threshold_cd_m2 : float, optional
+        Source threshold luminance [cd/m2]; default: the ``percentile`` rule.
+    percentile : float
+        Share of the environment (4 pi sr) above the threshold (0.02).
+    max_diameter_deg : float
+        Largest source [degrees].
+    fill_luminance_cd_m2 : float
+        Luminance of the directions the picture does not cover (for the percentile).
+    keep : {'threshold', 'background'}
+        What the texture keeps in source pixels: the threshold, or the median luminance of the
+        source's surrounding ring when that is lower.
+    normal : (3,), optional
+        Sensor normal for ``share_of_illuminance`` (default: zenith for a sky dome, else axis).
+
+    Returns
+    -------
+    Extraction
+    """
+    if not max_diameter_deg > 0:
+        raise SkylightError("maximum source diameter must be positive")
+    omega, moment = model.geometry()
+    y = luminance_image(rgb)
+    lum = K_LM_PER_W * y
+    valid = omega > 0
+    if threshold_cd_m2 is None:
+        threshold = percentile_threshold(np.where(valid, lum, 0), omega, percentile,
+                                         fill_luminance_cd_m2)
+    else:
+        threshold = float(threshold_cd_m2)
+        if not threshold > 0:
+            raise SkylightError(f"source threshold must be positive, got {threshold} cd/m2")
+    n = default_normal(model) if normal is None else np.asarray(normal, dtype=np.float64)
+    e_image = K_LM_PER_W * float(np.sum(y * np.clip(moment @ n, 0, None)))
+    over = valid & (lum > threshold)
+    labels = np.zeros(y.shape, dtype=np.int32)
+    residual = np.array(rgb, dtype=np.float64, copy=True)
+    sources = []
+    idx = np.flatnonzero(over.ravel())
+    if idx.size:
+        from scipy.spatial import cKDTree
+
+        m_flat = moment.reshape(-1, 3)[idx]
+        dirs = m_flat / np.linalg.norm(m_flat, axis=1, keepdims=True)
+        l_over = lum.ravel()[idx]
+        tree = cKDTree(dirs)
+        radius = math.radians(max_diameter_deg) / 2
+        chord = 2 * math.sin(radius / 2)
+        assigned = np.full(idx.size, -1, dtype=np.int64)
+        order = np.argsort(-l_over, kind="stable")
+        excess_w = l_over - threshold
+        for seed in order:
+            if assigned[seed] >= 0:
+                continue
+            centre = dirs[seed]
+            members = None
+            for _ in range(3):
+                cand = np.asarray(tree.query_ball_point(centre, chord), dtype=np.int64)
+                cand = cand[assigned[cand] < 0]
+                if cand.size == 0:
+                    break
+                members = cand
+                c = (excess_w[cand, None] * m_flat[cand]).sum(axis=0)
+                new_centre = c / np.linalg.norm(c)
+                if np.dot(new_centre, centre) > math.cos(1e-6):
+                    centre = new_centre
+                    break
+                centre = new_centre
+            members = np.array([seed]) if members is None else np.union1d(members, [seed])
+            # keep the diameter bound around the final centre
+            ang_ok = dirs[members] @ centre >= math.cos(radius) - 1e-12
+            members = members[ang_ok | (members == seed)]
+            assigned[members] = len(sources)
+            sources.append(members)
+        out = []
+        flat_rgb = residual.reshape(-1, 3)
+        flat_y = y.ravel()
+        for k, members in enumerate(sources):
+            pix = idx[members]
+            keep_cd = threshold
+            if keep == "background":
+                keep_cd = min(threshold, _ring_background(model, lum, valid & ~over, pix,
+                                                          max_diameter_deg))
+            elif keep != "threshold":
+                raise SkylightError("keep must be 'threshold' or 'background'")
+            ratio = np.clip((keep_cd / K_LM_PER_W) / flat_y[pix], 0.0, 1.0)
+            ex_rgb = flat_rgb[pix] * (1.0 - ratio)[:, None]
+            ex_y = flat_y[pix] * (1.0 - ratio)
+            vec = K_LM_PER_W * (ex_y[:, None] * moment.reshape(-1, 3)[pix]).sum(axis=0)
+            e_n = float(np.linalg.norm(vec))
+            if not e_n > 0:
+                continue
+            direction = vec / e_n
+            om = omega.ravel()[pix]
+            col = (ex_rgb * om[:, None]).sum(axis=0)
+            col_y = float(col @ np.array([0.2126, 0.7152, 0.0722]))
+            color = tuple((col / col_y).tolist()) if col_y > 0 else (1.0, 1.0, 1.0)
+            flat_rgb[pix] = flat_rgb[pix] * ratio[:, None]
+            share = e_n * max(0.0, float(direction @ n)) / e_image if e_image > 0 else 0.0
+            src = Source(direction=direction, normal_illuminance_lux=e_n,
+                         solid_angle_sr=float(om.sum()), color=color, pixels=int(pix.size),
+                         peak_luminance_cd_m2=float(lum.ravel()[pix].max()),
+                         kept_luminance_cd_m2=float(keep_cd), share_of_illuminance=share)
+            out.append((src, pix))
+        out.sort(key=lambda t: -t[0].normal_illuminance_lux)
+        sources = []
+        for k, (src, pix) in enumerate(out):
+            src.mask_index = k + 1
+            labels.ravel()[pix] = k + 1
+            sources.append(src)
+        if min_share > 0:
+            sources = [s for s in sources if s.share_of_illuminance >= min_share]
+    return Extraction(residual=residual.astype(np.float32), sources=sources,
+                      threshold_cd_m2=float(threshold), image_illuminance_lux=e_image,
+                      labels=labels,
+                      settings={"threshold_cd_m2": float(threshold),
+                                "threshold_rule": ("given" if threshold_cd_m2 is not None else
+                                                   f"top {percentile * 100:g} % of 4 pi sr"),
+                                "max_diameter_deg": float(max_diameter_deg), "keep": keep})
+
+
+def _ring_background(model, lum, candidates, pix, max_diameter_deg):
+    """Median luminance of non-source pixels in a ring around a source [cd/m2]."""
+    h, w = lum.shape
+    rows, cols = np.divmod(pix, w)
+    pad = max(3, int(0.02 * max(h, w)))
+    r0, r1 = max(rows.min() - pad, 0), min(rows.max() + pad + 1, h)
+    c0, c1 = max(cols.min() - pad, 0), min(cols.max() + pad + 1, w)
+    window = candidates[r0:r1, c0:c1]
+    vals = lum[r0:r1, c0:c1][window]
+    return float(np.median(vals)) if vals.size else float("inf")
