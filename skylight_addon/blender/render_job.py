@@ -127,36 +127,50 @@ def _sun_position(scene):
     return None
 
 
-def _render_camera_rgb(scene, camera, staging):
-    """Render ``camera`` and return scene-linear RGB (H, W, 3) float32, row 0 at the top."""
-    import OpenImageIO as oiio
+def _render_camera(scene, camera, staging):
+    """Render ``camera``; return scene-linear RGB (H, W, 3) and the Illuminance AOV (H, W) or None.
+
+    The render goes to a multilayer EXR (all passes, row 0 at the top) that is read back whole.
+    """
+    from ..core.imageio import read_exr
 
     render = scene.render
-    saved = (scene.camera, render.filepath, render.image_settings.file_format,
-             render.image_settings.color_depth, render.use_compositing, render.use_sequencer)
+    settings = render.image_settings
+    has_media = hasattr(settings, "media_type")  # 5.0: multilayer is a media type
+    saved = (scene.camera, render.filepath, settings.file_format, settings.color_depth,
+             render.use_compositing, render.use_sequencer,
+             settings.media_type if has_media else None)
     target = Path(staging) / "camera_raw.exr"
     try:
         scene.camera = camera
-        render.image_settings.file_format = "OPEN_EXR"
-        render.image_settings.color_depth = "32"
+        if has_media:
+            settings.media_type = "MULTI_LAYER_IMAGE"
+        settings.file_format = "OPEN_EXR_MULTILAYER"
+        settings.color_depth = "32"
         render.use_compositing = False
         render.use_sequencer = False
         render.filepath = str(target)
         bpy.ops.render.render(write_still=True)
     finally:
-        (scene.camera, render.filepath, render.image_settings.file_format,
-         render.image_settings.color_depth, render.use_compositing, render.use_sequencer) = saved
+        if has_media:
+            settings.media_type = saved[6]
+        (scene.camera, render.filepath, settings.file_format, settings.color_depth,
+         render.use_compositing, render.use_sequencer) = saved[:6]
     if not target.is_file():
         raise SkylightError("Cycles wrote no image; check the scene renders")
-    image = oiio.ImageInput.open(str(target))
-    spec = image.spec()
-    pixels = image.read_image(format="float")
-    names = list(spec.channelnames)
-    image.close()
+    channels, _ = read_exr(target)
     target.unlink()
-    pixels = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, -1)
-    index = [next(i for i, n in enumerate(names) if n.split(".")[-1] == c) for c in "RGB"]
-    return pixels[..., index]
+
+    def find(suffix):
+        keys = [k for k in channels if k.endswith(suffix)]
+        return channels[keys[0]] if keys else None
+
+    rgb = [find(f"Combined.{c}") for c in "RGB"]
+    if any(c is None for c in rgb):
+        raise SkylightError(f"the render holds no Combined pass (channels: {sorted(channels)})")
+    aov = find(f"{sensors.ILLUMINANCE_AOV}.X") if find(f"{sensors.ILLUMINANCE_AOV}.V") is None \
+        else find(f"{sensors.ILLUMINANCE_AOV}.V")
+    return np.stack(rgb, axis=-1), aov
 
 
 def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_samples=None,
@@ -242,6 +256,8 @@ def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, se
         raise SkylightError("the scene has no world (sky); give --sky or generate one")
 
     bpy.context.view_layer.update()  # the new sun lamps' matrices
+    if any(grid is not None for *_, grid in sensor_sets):
+        sensors.ensure_illuminance_aov(bpy.context.view_layer)
     settings = configure_measurement_render(scene, samples, seed=seed, device=device,
                                             adaptive_threshold=adaptive_threshold,
                                             resolution=resolution)
@@ -303,7 +319,7 @@ def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, se
         if camera is not None:
             yield 0.05 + 0.9 * done / steps_total, f"rendering camera {camera.name}"
             t0 = time.time()
-            rgb = _render_camera_rgb(scene, camera, staging)
+            rgb, illuminance_pass = _render_camera(scene, camera, staging)
             height, width = rgb.shape[:2]
             luminance = (K_LM_PER_W * (rgb.astype(np.float64) @ np.asarray(LUMINANCE_WEIGHTS)))
             mask = cameras.image_circle_mask(view, width, height)
@@ -312,9 +328,12 @@ def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, se
             flat["skylight:K_lm_per_W"] = K_LM_PER_W
             from ..core.imageio import write_exr, write_hdr
 
-            write_exr(staging / "luminance.exr",
-                      {"R": rgb[..., 0], "G": rgb[..., 1], "B": rgb[..., 2],
-                       "Y": luminance.astype(np.float32)}, flat)
+            channels = {"R": rgb[..., 0], "G": rgb[..., 1], "B": rgb[..., 2],
+                        "Y": luminance.astype(np.float32)}
+            if illuminance_pass is not None and sensor_sets:
+                # Lux on the sensor grids' faces as seen by the camera, 0 elsewhere.
+                channels["Illuminance"] = illuminance_pass
+            write_exr(staging / "luminance.exr", channels, flat)
             options = cameras.radiance_view_options(view)
             header = [
                 f"SOFTWARE= skylight {SKYLIGHT_VERSION} (Blender {bpy.app.version_string}, Cycles)",

@@ -1,0 +1,230 @@
+"""Validate skylight's sensors against Radiance's rtrace on the sample office.
+
+    python scripts/validate_office.py [--samples 4096] [--ad 4096] [--out out/validate_office.json]
+
+The same room (``skylight_addon.core.office_model``, built from ``scripts/office_spec.json``) is
+written as Radiance polygons with the same reflectances and lit by Radiance's own gensky; skylight
+renders ``sample_blends/office.blend`` under its gensky-compatible sky (``gensky:OPTIONS``). Both
+compute the 64-point workplane grid; the script reports, per sky, the mean absolute relative
+difference (MARD), the correlation and the means.
+
+Materials in Radiance: the Lambertian surfaces are ``plastic`` with the diffuse reflectance as
+colour and specularity 0 (pure Lambertian). The glazing is ``trans`` with colour 0.73,
+specularity 0, transmissivity 1 and transmitted specularity 1: it reflects nothing, transmits 73 %
+straight through (no refraction, no angular dependence) and passes sources to shadow rays as a
+neutral filter, which is what the spec describes and what the Transparent BSDF does in Cycles.
+Radiance's ``glass`` would add Fresnel reflection and an angle-dependent transmission, so it does
+not model this glazing.
+
+Sun position: both programs get the same sun (gensky's ``-ang ALT AZ``, from skylight's solar
+position for the instant), so the comparison tests the sky, the transport and the sensors, not
+two solar-position formulas.
+
+Cases: clear with sun (+s), intermediate with sun (+i), overcast (-c), on March 21 15:00 and
+June 21 14:00 local standard time (UTC-8) in Seattle (47.6 N, 122.3 W).
+"""
+
+import argparse
+import datetime as dt
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from skylight_addon.core.office_model import load_spec, office_polygons, workplane_points  # noqa: E402
+
+SPEC = ROOT / "scripts" / "office_spec.json"
+BLEND = ROOT / "sample_blends" / "office.blend"
+TZ = dt.timezone(dt.timedelta(hours=-8))
+TIMES = {"mar21_1500": dt.datetime(2026, 3, 21, 15, 0, tzinfo=TZ),
+         "jun21_1400": dt.datetime(2026, 6, 21, 14, 0, tzinfo=TZ)}
+SKIES = {"clear": "+s", "intermediate": "+i", "overcast": "-c"}
+#: Radiance's luminous efficacy and RGB luminance weights for its standard primaries.
+RADIANCE_K = 179.0
+RADIANCE_WEIGHTS = (0.265, 0.670, 0.065)
+
+
+def radiance_bin(name):
+    """Path of a Radiance program shipped in the pyradiance wheel."""
+    import pyradiance
+
+    path = Path(pyradiance.__file__).parent / "bin" / name
+    if not path.exists():
+        raise FileNotFoundError(f"Radiance program {name} not found in pyradiance ({path})")
+    return str(path)
+
+
+def radiance_env():
+    """Environment with RAYPATH set to pyradiance's library (skybright.cal etc.)."""
+    import pyradiance
+
+    env = dict(os.environ)
+    lib = Path(pyradiance.__file__).parent / "lib"
+    env["RAYPATH"] = ".:" + str(lib)
+    return env
+
+
+def scene_text(spec):
+    """The office as Radiance primitives: materials, then one polygon per office polygon."""
+    lines = []
+    for name, values in spec["materials"].items():
+        if isinstance(values, dict):
+            rho = float(values["diffuse"])
+            lines.append(f"void plastic {name}\n0\n0\n5 {rho:g} {rho:g} {rho:g} 0 0\n")
+    tau = float(spec["window"]["glazing"]["visible_transmittance"])
+    lines.append(f"void trans glazing\n0\n0\n7 {tau:g} {tau:g} {tau:g} 0 0 1 1\n")
+    for index, poly in enumerate(office_polygons(spec)):
+        coords = " ".join(f"{c:.6g}" for v in poly.vertices for c in v)
+        lines.append(f"{poly.material} polygon {poly.group}.{index}\n0\n0\n"
+                     f"{3 * len(poly.vertices)} {coords}\n")
+    return "\n".join(lines)
+
+
+def sky_text(gensky_options, altitude_deg, azimuth_south_deg):
+    """gensky's sky for the sun at (altitude, azimuth from south towards west) plus the glows."""
+    args = [radiance_bin("gensky"), "-ang", f"{altitude_deg:.4f}", f"{azimuth_south_deg:.4f}",
+            *gensky_options.split()]
+    sky = subprocess.run(args, check=True, capture_output=True, text=True, env=radiance_env()).stdout
+    return sky + """
+skyfunc glow sky_glow
+0
+0
+4 1 1 1 0
+sky_glow source sky
+0
+0
+4 0 0 1 180
+skyfunc glow ground_glow
+0
+0
+4 1 1 1 0
+ground_glow source ground
+0
+0
+4 0 0 -1 180
+"""
+
+
+def rtrace_lux(octree, points, normals, ab=7, ad=4096, lw=1e-5, seed_env=None):
+    """Illuminance [lx] from ``rtrace -I`` at the points (no ambient cache: -aa 0)."""
+    rays = "\n".join(" ".join(f"{v:.6g}" for v in (*p, *n)) for p, n in zip(points, normals))
+    args = [radiance_bin("rtrace"), "-h", "-I", "-ab", str(ab), "-ad", str(ad), "-as", "0",
+            "-aa", "0", "-lw", f"{lw:g}", "-dj", "0", "-ds", "0", "-dt", "0", "-dc", "1",
+            "-st", "0", "-ss", "0", octree]
+    out = subprocess.run(args, input=rays, check=True, capture_output=True, text=True,
+                         env=radiance_env()).stdout
+    rgb = np.array([[float(v) for v in line.split()[:3]] for line in out.strip().splitlines()])
+    return RADIANCE_K * rgb @ np.asarray(RADIANCE_WEIGHTS)
+
+
+def build_octree(folder, spec, gensky_options, altitude_deg, azimuth_south_deg):
+    """Write the sky and the room into ``folder`` and compile them with oconv; return the octree."""
+    folder = Path(folder)
+    (folder / "room.rad").write_text(scene_text(spec))
+    (folder / "sky.rad").write_text(sky_text(gensky_options, altitude_deg, azimuth_south_deg))
+    octree = folder / "office.oct"
+    with open(octree, "wb") as handle:
+        subprocess.run([radiance_bin("oconv"), str(folder / "sky.rad"), str(folder / "room.rad")],
+                       check=True, stdout=handle, env=radiance_env(), cwd=folder)
+    return str(octree)
+
+
+def sun_angles(when, site=(47.6, -122.3)):
+    """skylight's sun position: (altitude [deg], azimuth from south towards west [deg])."""
+    from skylight_addon.core.solar import sun_position
+
+    pos = sun_position(when, site[0], site[1])
+    return 90.0 - float(pos.zenith), (float(pos.azimuth) - 180.0 + 360.0) % 360.0
+
+
+def skylight_lux(gensky_options, altitude_deg, azimuth_south_deg, samples, seed=0, when=None):
+    """skylight's workplane grid [lx] under its gensky-compatible sky (bpy in this process)."""
+    import bpy
+
+    from skylight_addon.blender import sensors
+    from skylight_addon.blender.render_job import render_scene
+    from skylight_addon.core.site import Site
+
+    bpy.ops.wm.open_mainfile(filepath=str(BLEND))
+    scene = bpy.context.scene
+    spec = f"gensky:-ang {altitude_deg:.4f} {azimuth_south_deg:.4f} {gensky_options}"
+    with tempfile.TemporaryDirectory() as out:
+        result = render_scene(scene, out, sky=spec, site=Site(47.6, -122.3), when=when,
+                              samples=1, sensor_samples=samples, images=False, seed=seed,
+                              sensor_objects=["workplane"])
+        rows = np.loadtxt(Path(out) / "illuminance.csv", delimiter=",", skiprows=1, ndmin=2)
+    return rows[:, 6], result
+
+
+def compare(a, b):
+    """MARD of ``a`` against ``b`` [1], Pearson correlation, and both means [lx]."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return {"mard": float(np.mean(np.abs(a - b) / b)), "correlation": float(np.corrcoef(a, b)[0, 1]),
+            "max_abs_rel": float(np.max(np.abs(a - b) / b)),
+            "mean_skylight_lux": float(a.mean()), "mean_radiance_lux": float(b.mean())}
+
+
+def run_case(sky, when, samples, ad, ab=7, seed=0):
+    """One sky and instant: skylight and rtrace grids and their comparison (with timings)."""
+    spec = load_spec(SPEC)
+    points, normals = workplane_points(spec)
+    altitude, azimuth = sun_angles(when)
+    t0 = time.time()
+    ours, _ = skylight_lux(SKIES[sky], altitude, azimuth, samples, seed=seed, when=when)
+    t_ours = time.time() - t0
+    with tempfile.TemporaryDirectory() as folder:
+        octree = build_octree(folder, spec, SKIES[sky], altitude, azimuth)
+        t0 = time.time()
+        theirs = rtrace_lux(octree, points, normals, ab=ab, ad=ad)
+        t_theirs = time.time() - t0
+    figures = compare(ours, theirs)
+    figures.update({"sky": sky, "gensky": SKIES[sky], "time": when.isoformat(),
+                    "sun_altitude_deg": altitude, "sun_azimuth_from_south_deg": azimuth,
+                    "skylight_samples": samples, "rtrace_ad": ad, "rtrace_ab": ab,
+                    "skylight_seconds": t_ours, "rtrace_seconds": t_theirs,
+                    "skylight_lux": ours.tolist(), "radiance_lux": theirs.tolist()})
+    return figures
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description="skylight vs Radiance rtrace on the sample office")
+    parser.add_argument("--samples", type=int, default=8192, help="skylight samples per sensor")
+    parser.add_argument("--ad", type=int, default=4096, help="rtrace ambient divisions")
+    parser.add_argument("--ab", type=int, default=7, help="rtrace ambient bounces")
+    parser.add_argument("--skies", default=",".join(SKIES), help="comma-separated subset")
+    parser.add_argument("--times", default=",".join(TIMES), help="comma-separated subset")
+    parser.add_argument("--out", help="write all figures as JSON here")
+    args = parser.parse_args(argv)
+    results = []
+    print(f"{'sky':13s} {'time':26s} {'MARD':>7s} {'corr':>7s} {'max':>7s} "
+          f"{'skylight':>10s} {'Radiance':>10s}  [lx, workplane mean]")
+    for when_key in args.times.split(","):
+        for sky in args.skies.split(","):
+            r = run_case(sky, TIMES[when_key], args.samples, args.ad, args.ab)
+            results.append(r)
+            print(f"{sky:13s} {r['time']:26s} {100 * r['mard']:6.2f}% {r['correlation']:7.4f} "
+                  f"{100 * r['max_abs_rel']:6.1f}% {r['mean_skylight_lux']:10.1f} "
+                  f"{r['mean_radiance_lux']:10.1f}", flush=True)
+    worst = max(r["mard"] for r in results)
+    lowest = min(r["correlation"] for r in results)
+    print(f"worst MARD {100 * worst:.2f} % (goal <= 3 %), lowest correlation {lowest:.4f} "
+          "(goal >= 0.99)")
+    if args.out:
+        from skylight_addon.core.atomic import write_json
+
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        write_json(args.out, results, overwrite=True)
+    return 0 if worst <= 0.03 and lowest >= 0.99 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

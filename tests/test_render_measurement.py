@@ -1,0 +1,269 @@
+"""Calibrated renders: sensors against analytic illuminances, pixels against known radiance,
+the Radiance picture against Radiance's own tools (getinfo, evalglare, pvalue), and the render
+job's handling of bad input. Renders are tiny and seeded; each scene is rendered once per module.
+"""
+
+import math
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.blender
+bpy = pytest.importorskip("bpy")
+
+from skylight_addon.blender import cameras, render_job, sensors  # noqa: E402
+from skylight_addon.blender.render_setup import configure_measurement_render  # noqa: E402
+from skylight_addon.blender.world import apply_world  # noqa: E402
+from skylight_addon.core.constants import K_LM_PER_W  # noqa: E402
+from skylight_addon.core.equirect import texel_directions  # noqa: E402
+from skylight_addon.core.errors import SkylightError  # noqa: E402
+from skylight_addon.core.world import SunLamp, WorldLighting  # noqa: E402
+
+SENSOR_SAMPLES = 256
+
+
+def _radiance_bin(name):
+    pyradiance = pytest.importorskip("pyradiance")
+    return str(Path(pyradiance.__file__).parent / "bin" / name)
+
+
+def _fresh_scene(texture, suns=()):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.engine = "CYCLES"
+    apply_world(scene, WorldLighting(texture=np.asarray(texture, np.float32), suns=list(suns)))
+    configure_measurement_render(scene, SENSOR_SAMPLES, seed=1)
+    bpy.context.view_layer.update()
+    return scene
+
+
+def _grey(luminance_cd_m2):
+    return np.repeat((np.asarray(luminance_cd_m2) / K_LM_PER_W)[..., None], 3, axis=-1)
+
+
+def _tilted(direction, angles_deg):
+    """Unit normals at ``angles_deg`` from ``direction`` (rotated about a perpendicular axis)."""
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    p = np.cross(d, [0.0, 0.0, 1.0])
+    p /= np.linalg.norm(p)
+    q = np.cross(p, d)
+    a = np.radians(angles_deg)[:, None]
+    return np.cos(a) * d + np.sin(a) * q
+
+
+@pytest.fixture(scope="module")
+def sky_sensors():
+    """Sensor readings [lx] under a uniform sky, the traditional overcast sky and a lone sun."""
+    out = {}
+    # Uniform sky of 1000 cd/m2 over the whole sphere: every sensor sees pi L.
+    scene = _fresh_scene(_grey(np.full((64, 128), 1000.0)))
+    normals = np.array([[0, 0, 1], [1, 0, 0], [0, -0.6, 0.8]], float)
+    out["uniform"] = sensors.measure_illuminance(scene, np.zeros((3, 3)), normals)
+    # Traditional CIE overcast, Lz = 2000 cd/m2, black below the horizon: horizontal 7 pi Lz / 9.
+    d = texel_directions(512, 256)
+    overcast = np.where(d[..., 2] > 0, 2000.0 * (1 + 2 * d[..., 2]) / 3, 0.0)
+    scene = _fresh_scene(_grey(overcast))
+    out["overcast"] = sensors.measure_illuminance(scene, np.zeros((1, 3)), [[0, 0, 1]])
+    # A sun of 100 klx normal illuminance, black sky, sensors tilted by i from the sun.
+    to_sun = np.array([0.3, -0.5, 0.81])
+    to_sun /= np.linalg.norm(to_sun)
+    angles = np.array([0.0, 25.0, 50.0, 70.0])
+    scene = _fresh_scene(np.zeros((16, 32, 3)), [SunLamp("sun", to_sun, 100000.0)])
+    tilted = _tilted(to_sun, angles)
+    # A big sensor grid right between the sun and the sensors must not shadow them.
+    sensors.create_sensor_grid(scene, "blocker", [to_sun * 0.5], [-to_sun], cell_size_m=2.0)
+    out["sun"] = sensors.measure_illuminance(scene, np.zeros((len(angles), 3)), tilted)
+    out["sun_angles"] = angles
+    return out
+
+
+def test_uniform_sky_gives_pi_l(sky_sensors):
+    """Uniform sky L = 1000 cd/m2: E = pi L on any sensor (analytic), within 1 %."""
+    np.testing.assert_allclose(sky_sensors["uniform"], math.pi * 1000.0, rtol=0.01)
+
+
+def test_traditional_overcast_gives_7_pi_lz_over_9(sky_sensors):
+    """Moon-Spencer overcast L = Lz (1 + 2 cos Z) / 3: horizontal E = 7 pi Lz / 9 (analytic), 1 %."""
+    np.testing.assert_allclose(sky_sensors["overcast"], 7 * math.pi * 2000.0 / 9, rtol=0.01)
+
+
+def test_sun_gives_en_cos_i_and_sensors_cast_no_shadow(sky_sensors):
+    """Sun of E_n = 100 klx: E = E_n cos(i) on sensors tilted by i (analytic), within 1 %, with a
+    sensor grid placed between them and the sun (sensors cast no shadows)."""
+    expected = 100000.0 * np.cos(np.radians(sky_sensors["sun_angles"]))
+    np.testing.assert_allclose(sky_sensors["sun"], expected, rtol=0.01)
+
+
+def _emitter_scene(radiance_rgb, strength):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.engine = "CYCLES"
+    apply_world(scene, WorldLighting(texture=_grey(np.full((8, 16), 50.0)).astype(np.float32)))
+    mesh = bpy.data.meshes.new("emitter")
+    mesh.from_pydata([(-5, 4, -5), (5, 4, -5), (5, 4, 5), (-5, 4, 5)], [], [(0, 1, 2, 3)])
+    material = bpy.data.materials.new("emitter")
+    if bpy.app.version < (5, 0, 0):
+        material.use_nodes = True
+    nodes = material.node_tree.nodes
+    nodes.clear()
+    emission = nodes.new("ShaderNodeEmission")
+    emission.inputs["Color"].default_value = (*radiance_rgb, 1.0)
+    emission.inputs["Strength"].default_value = strength
+    output = nodes.new("ShaderNodeOutputMaterial")
+    material.node_tree.links.new(emission.outputs[0], output.inputs["Surface"])
+    mesh.materials.append(material)
+    obj = bpy.data.objects.new("emitter", mesh)
+    scene.collection.objects.link(obj)
+    camera = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
+    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)  # looks along +Y
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    # A transparent sensor grid in front of the emitter must not change the pixels.
+    sensors.create_sensor_grid(scene, "in view", [(0, 2, 0)], [(0, -1, 0)], cell_size_m=1.0)
+    return scene
+
+
+@pytest.fixture(scope="module")
+def emitter_render(tmp_path_factory):
+    """An emitter of radiance (0.8, 1.0, 0.6) x 5 W/(sr m2) filling a perspective view."""
+    scene = _emitter_scene((0.8, 1.0, 0.6), 5.0)
+    out = tmp_path_factory.mktemp("emitter")
+    result = render_job.render_scene(scene, out, samples=4, resolution=(16, 12), seed=1)
+    return out, result
+
+
+def test_pixels_are_exact_luminance(emitter_render):
+    """Emitter of known radiance: the EXR's Y and summary read K * Y(rgb) [cd/m2] within 0.5 %."""
+    from skylight_addon.core.imageio import read_exr
+
+    out, result = emitter_render
+    expected = K_LM_PER_W * 5.0 * (0.2126 * 0.8 + 0.7152 * 1.0 + 0.0722 * 0.6)
+    channels, _ = read_exr(out / "luminance.exr")
+    np.testing.assert_allclose(channels["Y"], expected, rtol=0.005)
+    np.testing.assert_allclose(channels["G"], 5.0, rtol=0.005)
+    assert abs(result["summary"]["luminance"]["mean_cd_m2"] / expected - 1) < 0.005
+
+
+def test_radiance_picture_reads_in_radiance(emitter_render):
+    """Radiance's pvalue decodes luminance.hdr: 179 x its brightness (Radiance weights) equals the
+    emitter's luminance within 0.5 % plus RGBE rounding; getinfo shows VIEW= -vtv and EXPOSURE=."""
+    out, _ = emitter_render
+    header = subprocess.run([_radiance_bin("getinfo"), str(out / "luminance.hdr")],
+                            capture_output=True, text=True, check=True).stdout
+    assert "VIEW= -vtv" in header and "-vh 39.5978" in header and "EXPOSURE=" in header
+    assert "PRIMARIES=" in header
+    values = subprocess.run([_radiance_bin("pvalue"), "-h", "-H", "-d", "-o", str(out / "luminance.hdr")],
+                            capture_output=True, text=True, check=True).stdout
+    rgb = np.array([[float(v) for v in line.split()] for line in values.strip().splitlines()])
+    np.testing.assert_allclose(rgb.mean(axis=0), [4.0, 5.0, 3.0], rtol=0.006)
+
+
+def _gradient_sky():
+    d = texel_directions(128, 64)
+    lum = np.where(d[..., 2] > 0, 3000.0 * (1 + 2 * d[..., 2]) / 3, 1000.0)
+    return _grey(lum * (1 + 0.5 * np.clip(d[..., 0], 0, 1)))
+
+
+@pytest.fixture(scope="module", params=["fisheye-equidistant", "fisheye-equisolid"])
+def fisheye_render(request, tmp_path_factory):
+    """A 180-degree fisheye looking east from the origin with a vertical sensor beside it."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.engine = "CYCLES"
+    apply_world(scene, WorldLighting(texture=_gradient_sky().astype(np.float32)))
+    camera = bpy.data.objects.new("fisheye", bpy.data.cameras.new("fisheye"))
+    camera.rotation_euler = (math.pi / 2, 0.0, -math.pi / 2)  # looks along +X
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    sensors.create_sensor_grid(scene, "vertical", [(0, 0, 0)], [(1, 0, 0)], cell_size_m=0.01)
+    out = tmp_path_factory.mktemp(request.param)
+    result = render_job.render_scene(scene, out, samples=8, sensor_samples=1024,
+                                     resolution=(96, 96), seed=2, projection=request.param)
+    return request.param, out, result
+
+
+def test_fisheye_vertical_illuminance_matches_radiance_evalglare(fisheye_render):
+    """evalglare -V (Radiance's glare tool) on the equidistant .hdr gives the vertical illuminance
+    skylight's sensor reports, within 2 %; getinfo reads the -vta view."""
+    projection, out, result = fisheye_render
+    sensor_lux = result["summary"]["illuminance"]["mean_lux"]
+    hdr = str(out / "luminance.hdr")
+    header = subprocess.run([_radiance_bin("getinfo"), hdr], capture_output=True, text=True).stdout
+    if projection != "fisheye-equidistant":
+        assert "VIEW=" not in header and "SKYLIGHT_PROJECTION= fisheye-equisolid" in header
+        return
+    assert "VIEW= -vta" in header and "-vh 180 -vv 180" in header
+    run = subprocess.run([_radiance_bin("evalglare"), "-V", hdr], capture_output=True, text=True)
+    evalglare_lux = float(run.stdout.split()[0])
+    assert abs(evalglare_lux / sensor_lux - 1) < 0.02, (evalglare_lux, sensor_lux)
+
+
+def test_fisheye_pixels_integrate_to_sensor(fisheye_render):
+    """Sum of L cos(theta) dOmega over the fisheye's pixels (the projection's analytic solid
+    angles) equals the vertical sensor's illuminance within 2 %."""
+    from skylight_addon.core.imageio import read_exr
+
+    projection, out, result = fisheye_render
+    channels, _ = read_exr(out / "luminance.exr")
+    lum = channels["Y"].astype(np.float64)
+    n = lum.shape[0]
+    y, x = np.mgrid[0:n, 0:n]
+    u, v = (x + 0.5) / n * 2 - 1, (y + 0.5) / n * 2 - 1
+    r = np.hypot(u, v)
+    inside = r <= 1
+    pixel_area = (2.0 / n) ** 2
+    if projection == "fisheye-equisolid":
+        theta = 2 * np.arcsin(np.clip(r, 0, 1) * math.sin(math.pi / 4))
+        solid_angle = 2.0 * pixel_area  # equal-area: dOmega = 4 sin^2(45 deg) dA
+    else:
+        theta = r * math.pi / 2
+        solid_angle = pixel_area * (math.pi / 2) ** 2 * np.sinc(theta / math.pi)
+    illuminance = float(np.sum((lum * np.cos(theta) * solid_angle)[inside]))
+    sensor_lux = result["summary"]["illuminance"]["mean_lux"]
+    assert abs(illuminance / sensor_lux - 1) < 0.02, (illuminance, sensor_lux)
+
+
+def test_sensor_table_and_pass_in_grid_order(fisheye_render):
+    """illuminance.csv lists x,y,z,nx,ny,nz,lux in the grid's order (here the one vertical sensor)."""
+    _, out, result = fisheye_render
+    lines = (out / "illuminance.csv").read_text().splitlines()
+    assert lines[0] == "x,y,z,nx,ny,nz,lux"
+    row = [float(v) for v in lines[1].split(",")]
+    np.testing.assert_allclose(row[:6], [0, 0, 0, 1, 0, 0], atol=1e-6)
+    assert row[6] == pytest.approx(result["summary"]["illuminance"]["mean_lux"], rel=1e-5)
+    assert (out / "illuminance.png").stat().st_size > 1000 and (out / "falsecolor.png").exists()
+
+
+def test_bad_input_leaves_no_outputs(tmp_path):
+    """No camera and no sensors, an unwritable folder, a bad sky, existing outputs: each is a
+    SkylightError and the output folder holds no new file."""
+    from skylight_addon.core.site import parse_site, parse_time
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    with pytest.raises(SkylightError, match="no camera and no sensor"):
+        render_job.render_scene(scene, tmp_path / "a", samples=1)
+    assert not (tmp_path / "a").exists()
+    camera = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    with pytest.raises(SkylightError, match="cie:99"):
+        render_job.render_scene(scene, tmp_path / "b", samples=1, sky="cie:99",
+                                site=parse_site("47.6,-122.3"), when=parse_time("2026-03-21T15:00-08:00"))
+    assert list((tmp_path / "b").iterdir()) == []
+    (tmp_path / "plain_file").write_text("")
+    with pytest.raises(SkylightError, match="cannot create output folder"):
+        render_job.render_scene(scene, tmp_path / "plain_file" / "out", samples=1)
+    if os.geteuid() != 0:  # root may write anywhere
+        locked = tmp_path / "locked"
+        locked.mkdir(mode=0o500)
+        with pytest.raises(SkylightError, match="not writable"):
+            render_job.render_scene(scene, locked, samples=1)
+    (tmp_path / "c").mkdir()
+    (tmp_path / "c" / "summary.json").write_text("{}")
+    with pytest.raises(SkylightError, match="already holds"):
+        render_job.render_scene(scene, tmp_path / "c", samples=1)
+    assert (tmp_path / "c" / "summary.json").read_text() == "{}"
