@@ -127,29 +127,47 @@ def indicatrix(chi_rad, c, d, e):
 
 
 def _indicatrix_from_cos(cos_chi, c, d, e):
-    """f(chi) from cos chi (saves the cosine of the arc cosine in the texture's inner loop)."""
-    cos_chi = np.clip(cos_chi, -1.0, 1.0)
-    return (1.0 - c * np.exp(d * np.pi / 2.0)) + c * np.exp(d * np.arccos(cos_chi)) + e * cos_chi * cos_chi
+    """f(chi) from cos chi, in place on a new array of cos_chi's floating type (the texture's
+    inner loop: no cosine of the arc cosine, no temporaries)."""
+    cc = np.clip(cos_chi, -1.0, 1.0)
+    out = np.arccos(cc, out=np.empty_like(cc))
+    out *= d
+    np.exp(out, out=out)
+    out *= c
+    out += 1.0 - c * np.exp(d * np.pi / 2.0)
+    cc *= cc
+    cc *= e
+    out += cc
+    return out
 
 
 def relative_luminance_cos(kind, cos_zenith, cos_to_sun, cos_sun_zenith):
     """L / Lz from cosines: of the element's zenith angle, of its angle to the sun, of the sun's zenith.
 
-    The fast core used by the models and the texture generator (inputs broadcast; no checks on
-    the sun, NaN below the horizon). ``kind`` is a ``SkyType``.
+    The fast core used by the models and the texture generator (inputs broadcast; the factors of
+    the zenith angle alone are computed on ``cos_zenith``'s shape; the result has the floating
+    type of ``cos_to_sun``, float32 kept; no checks on the sun; NaN below the horizon).
+    ``kind`` is a ``SkyType``.
     """
     cos_zenith = np.asarray(cos_zenith, dtype=np.float64)
+    cos_to_sun = np.asarray(cos_to_sun)
+    dtype = np.result_type(cos_to_sun.dtype, np.float32)
+    shape = np.broadcast_shapes(cos_zenith.shape, cos_to_sun.shape)
     if kind.number == "overcast":
-        rel = (1.0 + 2.0 * cos_zenith) / 3.0
+        row = (1.0 + 2.0 * cos_zenith) / 3.0
     else:
-        rel = gradation(cos_zenith, kind.a, kind.b) / gradation(1.0, kind.a, kind.b)
-        if kind.depends_on_sun:
-            sun_chi = np.arccos(np.clip(cos_sun_zenith, -1.0, 1.0))
-            rel = rel * (_indicatrix_from_cos(cos_to_sun, kind.c, kind.d, kind.e)
-                         / indicatrix(sun_chi, kind.c, kind.d, kind.e))
-        else:
-            rel = np.broadcast_to(rel, np.broadcast_shapes(rel.shape, np.shape(cos_to_sun)))
-    return np.where(cos_zenith >= 0.0, rel, np.nan)
+        row = gradation(cos_zenith, kind.a, kind.b) / gradation(1.0, kind.a, kind.b)
+    if kind.depends_on_sun:
+        sun_chi = np.arccos(np.clip(cos_sun_zenith, -1.0, 1.0))
+        rel = _indicatrix_from_cos(np.broadcast_to(cos_to_sun, shape).astype(dtype, copy=False),
+                                   kind.c, kind.d, kind.e)
+        rel *= row / indicatrix(sun_chi, kind.c, kind.d, kind.e)
+    else:
+        rel = np.broadcast_to(row, shape).astype(dtype)
+    below = cos_zenith < 0.0
+    if np.any(below):
+        rel = np.where(below, np.nan, rel).astype(dtype, copy=False)
+    return rel
 
 
 def check_sun(kind, sun_zenith_deg):

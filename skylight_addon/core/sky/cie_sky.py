@@ -92,8 +92,12 @@ class CIESky(SkyModel):
 
     def luminance_from_cosines(self, cos_zenith, cos_to_sun):
         cos_zenith = np.asarray(cos_zenith, dtype=np.float64)
-        sky = self._lz * relative_luminance_cos(self.kind, cos_zenith, cos_to_sun, self._cos_sun)
-        return np.where(cos_zenith >= 0.0, sky, self._ground)
+        lum = relative_luminance_cos(self.kind, cos_zenith, cos_to_sun, self._cos_sun)
+        lum *= self._lz
+        below = cos_zenith < 0.0
+        if np.any(below):
+            lum = np.where(below, self._ground, lum).astype(lum.dtype, copy=False)
+        return lum
 
     @property
     def zenith_luminance_cd_m2(self):

@@ -233,35 +233,52 @@ class GenskySky(SkyModel):
         return self.sundir / np.linalg.norm(self.sundir)
 
     def radiance_from_cosines(self, dz, cos_gamma):
-        """skybright.cal's ``skybr`` [W/(sr m2)] for Dz = cos(zenith) and cos(angle to the sun)."""
+        """skybright.cal's ``skybr`` [W/(sr m2)] for Dz = cos(zenith) and cos(angle to the sun).
+
+        Broadcasting; the factors that depend on Dz alone are computed on Dz's own shape, the
+        rest in place on the broadcast shape, in ``cos_gamma``'s floating type (float32 stays).
+        """
         dz = np.asarray(dz, dtype=np.float64)
+        cos_gamma = np.asarray(cos_gamma)
+        dtype = np.result_type(cos_gamma.dtype, np.float32)
+        shape = np.broadcast_shapes(dz.shape, cos_gamma.shape)
         a2, a3 = self.zenith_radiance, self.ground_radiance
-        if self.skytype == S_UNIF:
-            sky = np.full(dz.shape, a2)
-        elif self.skytype == S_OVER:
-            sky = a2 * (1.0 + 2.0 * dz) / 3.0
-        else:
-            cos_gamma = np.clip(cos_gamma, -1.0, 1.0)
-            gamma = np.arccos(cos_gamma)
-            if self.skytype == S_CLEAR:
-                with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-                    horizon = np.where(dz > 0.01, 1.0 - np.exp(-0.32 / np.where(dz > 0.01, dz, 1.0)),
-                                       1.0)
-                sky = (a2 * (0.91 + 10.0 * np.exp(-3.0 * gamma) + 0.45 * cos_gamma * cos_gamma)
-                       * horizon / self.normalisation)
-            else:
-                zt = np.arccos(np.clip(self.sundir[2], -1.0, 1.0))
-                eta = np.arccos(np.clip(dz, -1.0, 1.0))
-                sky = (a2 * ((1.35 * np.sin(5.631 - 3.59 * eta) + 3.12) * np.sin(4.396 - 2.6 * zt)
-                             + 6.37 - eta) / 2.326
-                       * np.exp(gamma * -0.563 * ((2.629 - eta) * (1.562 - zt) + 0.812))
-                       / self.normalisation)
         w_sky = (dz + 1.01) ** 10
         w_ground = (dz + 1.01) ** -10
-        return (w_sky * sky + w_ground * a3) / (w_sky + w_ground)
+        sky_share = w_sky / (w_sky + w_ground)
+        ground_part = a3 * w_ground / (w_sky + w_ground)
+        if self.skytype in (S_UNIF, S_OVER):
+            sky = a2 if self.skytype == S_UNIF else a2 * (1.0 + 2.0 * dz) / 3.0
+            return np.broadcast_to(sky * sky_share + ground_part, shape).astype(dtype)
+        cg = np.clip(np.broadcast_to(cos_gamma, shape), -1.0, 1.0).astype(dtype, copy=False)
+        out = np.arccos(cg, out=np.empty_like(cg))
+        if self.skytype == S_CLEAR:
+            with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+                horizon = np.where(dz > 0.01, 1.0 - np.exp(-0.32 / np.where(dz > 0.01, dz, 1.0)),
+                                   1.0)
+            out *= -3.0
+            np.exp(out, out=out)
+            out *= 10.0
+            out += 0.91
+            cg *= cg
+            cg *= 0.45
+            out += cg
+            out *= a2 * horizon / self.normalisation * sky_share
+        else:
+            zt = np.arccos(np.clip(self.sundir[2], -1.0, 1.0))
+            eta = np.arccos(np.clip(dz, -1.0, 1.0))
+            gradation = ((1.35 * np.sin(5.631 - 3.59 * eta) + 3.12) * np.sin(4.396 - 2.6 * zt)
+                         + 6.37 - eta) / 2.326
+            out *= -0.563 * ((2.629 - eta) * (1.562 - zt) + 0.812)
+            np.exp(out, out=out)
+            out *= a2 * gradation / self.normalisation * sky_share
+        out += ground_part
+        return out
 
     def luminance_from_cosines(self, cos_zenith, cos_to_sun):
-        return K_LM_PER_W * self.radiance_from_cosines(cos_zenith, cos_to_sun)
+        out = self.radiance_from_cosines(cos_zenith, cos_to_sun)
+        out *= K_LM_PER_W
+        return out
 
     @property
     def ground_luminance_cd_m2(self):

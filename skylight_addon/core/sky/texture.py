@@ -48,7 +48,7 @@ def _row_rule(height):
 
 
 def sky_luminance_map(model, width=2048):
-    """Footprint-mean luminance of every texel [cd/m2], float64 (width/2, width), row 0 = zenith."""
+    """Footprint-mean luminance of every texel [cd/m2], float32 (width/2, width), row 0 = zenith."""
     width = int(width)
     if width < 8 or width % 2:
         raise SkylightError(f"texture width {width} must be an even number of at least 8 pixels")
@@ -61,22 +61,30 @@ def sky_luminance_map(model, width=2048):
     mu = np.concatenate((mu_1, mu_n))
     sun = model.sun_direction
     sin_s = float(np.hypot(sun[0], sun[1]))
-    cos_dphi = np.cos(column_phi_rad(width) - np.arctan2(sun[1], sun[0]))
+    cos_dphi = np.cos(column_phi_rad(width) - np.arctan2(sun[1], sun[0])).astype(np.float32)
     sin_t = np.sqrt(np.clip(1.0 - mu * mu, 0.0, None))
-    cos_chi = (mu * float(sun[2]))[:, None] + (sin_t * sin_s)[:, None] * cos_dphi[None, :]
+    # cos(angle to the sun) in float32: the one (rows x columns) array the models work on
+    cos_chi = (sin_t * sin_s).astype(np.float32)[:, None] * cos_dphi[None, :]
+    cos_chi += (mu * float(sun[2])).astype(np.float32)[:, None]
     lum = model.luminance_from_cosines(mu[:, None], cos_chi)
-    out = np.empty((height, width))
+    out = np.empty((height, width), dtype=np.float32)
     if model.ground_is_uniform:
         out[:] = model.ground_luminance_cd_m2
     out[rows_1] = lum[: rows_1.size]
     if rows_n.size:
         starts = np.flatnonzero(np.r_[True, rows_n[1:] != rows_n[:-1]])
         row_ids = rows_n[starts]
-        summed = np.add.reduceat(lum[rows_1.size:] * weight_n[:, None], starts, axis=0)
+        multi = lum[rows_1.size:]
+        multi *= weight_n[:, None]
+        sizes = np.diff(np.r_[starts, rows_n.size])
+        if np.all(sizes == sizes[0]):
+            summed = multi.reshape(row_ids.size, sizes[0], width).sum(axis=1)
+        else:
+            summed = np.add.reduceat(multi, starts, axis=0)
         if model.ground_is_uniform:
             # the uniform ground's share of a row that straddles the horizon
             sky_share = np.add.reduceat(weight_n, starts)
-            summed += (1.0 - sky_share)[:, None] * model.ground_luminance_cd_m2
+            summed += ((1.0 - sky_share) * model.ground_luminance_cd_m2)[:, None]
         out[row_ids] = summed
     return out
 
@@ -92,7 +100,8 @@ def sky_texture(model, width=2048):
         Texture width [pixels], even; the height is width / 2 (Cycles' equirectangular mapping).
     """
     lum = sky_luminance_map(model, width)
-    lum *= 1.0 / K_LM_PER_W
+    lum *= np.float32(1.0 / K_LM_PER_W)
     out = np.empty(lum.shape + (3,), dtype=np.float32)
-    out[...] = lum[..., None]
+    for channel in range(3):
+        out[..., channel] = lum
     return out
