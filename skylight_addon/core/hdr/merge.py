@@ -43,6 +43,7 @@ from .response import WEIGHT_HIGH, WEIGHT_LOW, linear_response
 STRIP_ROWS = 64
 #: Score scale: scores are stored as int16 thousandths.
 _SCORE_SCALE = 1000
+PLATEAU = 250
 #: Frames darker on average than the previous (shorter) frame by more than this many 8-bit codes
 #: mean the exposures are out of order.
 ORDER_TOLERANCE_CODES = 3.0
@@ -206,7 +207,7 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
             z = codes[r0:r1]
             zmax = _max3(z)
             score = np.minimum(s_min_lut[_min3(z)], s_max_lut[zmax])
-            wgt = np.maximum(score, 0).astype(np.float32)
+            wgt = np.clip(score, 0, PLATEAU).astype(np.float32)
             wgt *= precision[j][z[..., 1]]
             vals = np.empty(z.shape, dtype=np.float32)
             for c in range(3):

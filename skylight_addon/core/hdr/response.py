@@ -164,7 +164,7 @@ def solve_robertson(codes, exposures, levels=LEVELS, iterations=40, tolerance=1e
     t = np.asarray(exposures, dtype=np.float64)
     x = np.linspace(0.0, 1.0, levels)
     w = np.exp(-4.0 * (x - 0.5) ** 2 / 0.25) * (hat_weights(levels) > 0)
-    inv = np.linspace(0.0, 1.0, levels) * 2.0 + 1e-3  # start: linear response
+    inv = np.maximum(x, 0.5 / (levels - 1)) ** 2.2  # start: a display gamma (faster convergence)
     inv /= inv[levels // 2]
     wz = w[z]
     counts = np.bincount(z.ravel(), minlength=levels).astype(np.float64)
@@ -340,11 +340,15 @@ def _level_codes(codes, bit_depth, levels=LEVELS):
     return (codes.astype(np.uint32) * (levels - 1) // ((1 << bit_depth) - 1)).astype(np.uint16)
 
 
-def bracket_histograms(bracket, levels=LEVELS, progress=None):
+def _read(frame, reader):
+    return reader(frame) if reader is not None else frame.read_codes()
+
+
+def bracket_histograms(bracket, levels=LEVELS, progress=None, reader=None):
     """Per-frame, per-channel code histograms, shape (frames, levels, 3), reading one frame at a time."""
     hist = np.zeros((len(bracket.frames), levels, 3), dtype=np.int64)
     for j, frame in enumerate(bracket.frames):
-        codes = _level_codes(frame.read_codes(), frame.bit_depth, levels)
+        codes = _level_codes(_read(frame, reader), frame.bit_depth, levels)
         for c in range(3):
             hist[j, :, c] = np.bincount(codes[..., c].ravel(), minlength=levels)[:levels]
         if progress:
@@ -352,18 +356,20 @@ def bracket_histograms(bracket, levels=LEVELS, progress=None):
     return hist
 
 
-def bracket_grid_samples(bracket, max_pixels=40000, levels=LEVELS):
+def bracket_grid_samples(bracket, max_pixels=40000, levels=LEVELS, reader=None):
     """Codes of a regular pixel grid in every frame, shape (pixels, frames, 3) (one frame at a time)."""
     h, w = bracket.shape
     step = max(1, int(np.ceil(np.sqrt(h * w / max_pixels))))
     out = []
     for frame in bracket.frames:
-        codes = _level_codes(frame.read_codes()[step // 2::step, step // 2::step], frame.bit_depth, levels)
+        codes = _level_codes(_read(frame, reader)[step // 2::step, step // 2::step], frame.bit_depth,
+                             levels)
         out.append(codes.reshape(-1, 3))
     return np.stack(out, axis=1).astype(np.int64)
 
 
-def recover_response(bracket, method="debevec", smoothness=30.0, n_samples=1000, progress=None):
+def recover_response(bracket, method="debevec", smoothness=30.0, n_samples=1000, progress=None,
+                     reader=None):
     """Recover the camera response from a bracket (per channel).
 
     Parameters
@@ -375,6 +381,10 @@ def recover_response(bracket, method="debevec", smoothness=30.0, n_samples=1000,
         Debevec and Malik's lambda [-].
     n_samples : int
         Grossberg quantiles (Debevec) [-].
+    progress : callable, optional
+        Fraction of the frames read.
+    reader : callable, optional
+        ``reader(frame) -> codes`` instead of reading the files (frames in memory).
 
     Returns
     -------
@@ -390,12 +400,13 @@ def recover_response(bracket, method="debevec", smoothness=30.0, n_samples=1000,
     log_h = np.log([f.relative_exposure for f in frames])
     w = hat_weights()
     if method == "debevec":
-        samples = grossberg_samples(bracket_histograms(bracket, progress=progress), n_samples)
+        samples = grossberg_samples(bracket_histograms(bracket, progress=progress, reader=reader),
+                                    n_samples)
         g = np.stack([solve_debevec(samples[..., c], log_h, smoothness, w)[0] for c in range(3)], axis=1)
         details = {"samples": "Grossberg and Nayar 2003 histogram quantiles", "n_samples": n_samples,
                    "lambda": smoothness, "weights": f"hat ({WEIGHT_LOW}, {WEIGHT_HIGH})"}
     elif method == "robertson":
-        grid = bracket_grid_samples(bracket)
+        grid = bracket_grid_samples(bracket, reader=reader)
         exposures = np.exp(log_h)
         g = np.stack([solve_robertson(grid[..., c], exposures) for c in range(3)], axis=1)
         details = {"samples": "regular pixel grid", "n_pixels": int(grid.shape[0]),
