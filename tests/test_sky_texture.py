@@ -134,3 +134,87 @@ def test_gensky_texels_equal_radiance_rtrace_values():
 def test_bad_width():
     with pytest.raises(SkylightError):
         sky_texture(CIESky(5, 30.0, 0.0), width=101)
+
+
+# -- world_from_spec (core/lighting.py) --------------------------------------------------------
+
+SEATTLE_SPEC = ("47.6,-122.3", "2026-03-21T15:00-08:00")
+
+
+def _site_time():
+    from skylight_addon.core.site import parse_site, parse_time
+
+    return parse_site(SEATTLE_SPEC[0]), parse_time(SEATTLE_SPEC[1])
+
+
+def _pvlib_sun(site, when):
+    pvlib = pytest.importorskip("pvlib")
+    import pandas as pd
+
+    pos = pvlib.solarposition.spa_python(pd.DatetimeIndex([when]), site.latitude, site.longitude,
+                                         altitude=site.elevation)
+    return float(pos["apparent_zenith"].iloc[0]), float(pos["azimuth"].iloc[0])
+
+
+@pytest.mark.skipif(radiance_dir() is None, reason="pyradiance not installed")
+def test_world_from_gensky_spec_is_gensky_at_the_sites_sun():
+    """gensky:+s at Seattle 2026-03-21 15:00 PST: the sun where pvlib's SPA puts it (0.01 deg), the
+    texture equal to Radiance's gensky -ang at that sun traced by rtrace (0.5 %), one 0.5 deg sun
+    lamp, metadata with spec, K, levels; the north offset is passed on, not applied to pixels."""
+    from skylight_addon.core.lighting import world_from_spec
+
+    site, when = _site_time()
+    zenith, azimuth = _pvlib_sun(site, when)
+    lighting = world_from_spec("gensky:+s -t 2.45", site, when, width=256, north_offset_deg=12.0)
+    meta = lighting.metadata
+    assert meta["sun_zenith_deg"] == pytest.approx(zenith, abs=0.01)
+    assert meta["sun_azimuth_deg"] == pytest.approx(azimuth, abs=0.01)
+    assert meta["K_lm_per_W"] == K_LM_PER_W and meta["spec"] == "gensky:+s -t 2.45"
+    for key in ("zenith_luminance_cd_m2", "diffuse_horizontal_lux", "direct_normal_lux",
+                "ground_luminance_cd_m2", "parameters"):
+        assert key in meta
+    assert lighting.north_offset_deg == 12.0 and len(lighting.suns) == 1
+    assert lighting.suns[0].angular_diameter_deg == 0.5
+    args = ["-ang", f"{90 - meta['sun_zenith_deg']:.6f}", f"{meta['sun_azimuth_deg'] - 180:.6f}",
+            "+s", "-t", "2.45"]
+    rows, cols = np.meshgrid(np.arange(8, 128, 9), np.arange(0, 256, 7), indexing="ij")
+    dirs = texel_directions(256, 128)[rows, cols].reshape(-1, 3)
+    far = dirs @ lighting.suns[0].direction < math.cos(math.radians(3))
+    traced = trace_sky(gensky(args), dirs[far])
+    np.testing.assert_allclose(lighting.texture[rows, cols, 0].reshape(-1)[far], traced, rtol=5e-3)
+
+
+def test_world_from_cie_spec_levels_sun_and_errors():
+    """cie:12 with Dv given: texture Dv = the given Dv (0.1 %), Lz = Dv / (Dv/Lz integral); a sun
+    lamp at pvlib's sun; cie:overcast has none; bad specs name the valid forms."""
+    from skylight_addon.core.lighting import world_from_spec
+
+    site, when = _site_time()
+    zenith, azimuth = _pvlib_sun(site, when)
+    lighting = world_from_spec("cie:12", site, when, diffuse_horizontal_lux=15000.0, width=512)
+    assert _texture_dv(lighting.texture) == pytest.approx(15000.0, rel=1e-3)
+    sun = lighting.suns[0]
+    np.testing.assert_allclose(sun.direction, direction_from_angles(zenith, azimuth), atol=3e-4)
+    assert sun.normal_illuminance_lux == pytest.approx(lighting.metadata["direct_normal_lux"])
+    over = world_from_spec("cie:overcast,ground=0.3", site, when, zenith_luminance=4000.0, width=64)
+    assert over.suns == [] and over.metadata["zenith_luminance_cd_m2"] == pytest.approx(4000.0)
+    assert over.metadata["ground_reflectance"] == 0.3
+    for bad in ("cie:0", "cie:16", "cie", "sky:12", "cie:12,foo=1", "gensky:+x", ""):
+        with pytest.raises(SkylightError, match="valid"):
+            world_from_spec(bad, site, when, width=64)
+    with pytest.raises(SkylightError, match="not both"):
+        world_from_spec("cie:5", site, when, diffuse_horizontal_lux=1.0, zenith_luminance=1.0)
+
+
+@pytest.mark.skipif(radiance_dir() is None, reason="pyradiance not installed")
+def test_gensky_spec_with_dv_is_gensky_minus_B():
+    """A Dv given to a gensky spec is gensky's -B Dv / K: the same printed zenith radiance."""
+    from skylight_addon.core.lighting import world_from_spec
+    from radiance_sky import printed_values
+
+    site, when = _site_time()
+    lighting = world_from_spec("gensky:-c", site, when, diffuse_horizontal_lux=17900.0, width=64)
+    meta = lighting.metadata
+    args = ["-ang", f"{90 - meta['sun_zenith_deg']:.6f}", "0", "-c", "-B", "100"]
+    _, sky_args, _ = printed_values(gensky(args))
+    assert meta["parameters"]["zenith_radiance_w_sr_m2"] == sky_args[0]
