@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from skylight_addon.core.constants import K_LM_PER_W
 from skylight_addon.core.equirect import direction_from_angles
 from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.sky import SKY_TYPES, CIESky, relative_luminance
@@ -58,7 +57,8 @@ def test_formulas_at_known_points(number):
     a, b, c, d, e = PUBLISHED[number]
     zs, azs = 35.0, 120.0
     assert relative_luminance(number, 0.0, 17.0, zs, azs) == pytest.approx(1.0, rel=1e-12)
-    for z, az in ((20.0, azs), (60.0, azs), (60.0, azs + 180.0), (89.999, azs + 90.0), (90.0, 10.0)):
+    points = ((20.0, azs), (60.0, azs), (60.0, azs + 180.0), (89.999, azs + 90.0), (90.0, 10.0))
+    for z, az in points:
         direction = direction_from_angles(z, az) @ direction_from_angles(zs, azs)
         chi = math.degrees(math.acos(max(-1.0, min(1.0, direction))))
         expected = _by_hand(a, b, c, d, e, z, chi, zs)
@@ -89,7 +89,8 @@ def test_vectorised_broadcast_and_nan_below_horizon():
 def test_type_12_is_radiance_traditional_clear_sky():
     """CIE type 12 equals the traditional CIE clear sky (0.91 + 10 e^-3chi + 0.45 cos^2 chi)
     (1 - e^(-0.32/cos Z)) that Radiance's skybright.cal evaluates for gensky -s, to 0.1 % at zenith
-    angles below 60 deg (type 12's 1 - 10 e^(-1.5 pi) = 0.9102 against 0.91; gensky's ground blend)."""
+    angles below 60 deg (type 12's 1 - 10 e^(-1.5 pi) = 0.9102 against 0.91; gensky's ground
+    blend)."""
     text = gensky(["-ang", 40, 30, "-s"])  # sun altitude 40, azimuth 210 clockwise from north
     rng = np.random.default_rng(3)
     z = np.degrees(np.arccos(rng.uniform(0.5, 1.0, 200)))
@@ -194,4 +195,3 @@ def test_level_errors():
         CIESky(12, 30.0, 0.0, diffuse_horizontal_lux=-5.0)
     with pytest.raises(SkylightError, match="1..15"):
         CIESky(16, 30.0, 0.0)
-    assert K_LM_PER_W == 179.0

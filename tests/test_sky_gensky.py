@@ -18,8 +18,8 @@ from skylight_addon.core.sky import GenskySky, parse_gensky_options
 from radiance_sky import (fibonacci_directions, gensky, printed_values, radiance_dir,
                            sun_irradiance, trace_sky)
 
-needs_radiance = pytest.mark.skipif(radiance_dir() is None,
-                                    reason="pyradiance (Radiance's gensky and rtrace) not installed")
+needs_radiance = pytest.mark.skipif(
+    radiance_dir() is None, reason="pyradiance (Radiance's gensky and rtrace) not installed")
 
 #: (altitude, gensky azimuth from south towards west) [degrees].
 SUN_POSITIONS = ((8.0, -75.0), (35.0, 20.0), (62.0, 160.0))

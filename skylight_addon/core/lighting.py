@@ -10,7 +10,8 @@ Specs (the ``--sky`` argument and the sky settings of a scene):
   The level is ``diffuse_horizontal_lux`` (Dv) or ``zenith_luminance`` (Lz) when given, otherwise
   the default of ``core/sky/levels.py`` (gensky's zenith luminance formulas for the sky's
   category); the sun of the types with a visible sun follows the luminous turbidity model there.
-* ``gensky:OPTIONS`` -- Radiance gensky's skies, e.g. ``gensky:+s -t 2.45`` (``core/sky/gensky.py``);
+* ``gensky:OPTIONS`` -- Radiance gensky's skies, e.g. ``gensky:+s -t 2.45``
+  (``core/sky/gensky.py``);
   the sun's position comes from the site and instant unless the options hold ``-ang ALT AZ``.
   A given Dv or Lz becomes gensky's ``-B Dv/K`` or ``-b Lz/K``.
 

@@ -8,7 +8,8 @@ zenith angle Z and angular distance chi from the sun, relative to the zenith lum
 with the gradation function phi(Z) = 1 + a exp(b / cos Z) (phi(pi/2) = 1) and the scattering
 indicatrix f(chi) = 1 + c (exp(d chi) - exp(d pi / 2)) + e cos^2 chi. Six gradation groups (a, b)
 and six indicatrix groups (c, d, e) combine into the 15 standard types. The traditional CIE
-overcast sky (Moon and Spencer 1942, CIE standard overcast sky of 1955) is L / Lz = (1 + 2 cos Z) / 3.
+overcast sky (Moon and Spencer 1942, adopted by the CIE in 1955) is
+L / Lz = (1 + 2 cos Z) / 3.
 
 Domain: zenith angles 0..90 degrees (the sky hemisphere); below the horizon the relative
 luminance is NaN (the ground is handled by the sky models). Sun-dependent types need the sun above
@@ -71,7 +72,8 @@ _TABLE = (
     (5, "III", 1, "Sky of uniform luminance"),
     (6, "III", 2, "Partly cloudy sky, no gradation towards the zenith, slight brightening "
                   "towards the sun"),
-    (7, "III", 3, "Partly cloudy sky, no gradation towards the zenith, brighter circumsolar region"),
+    (7, "III", 3, "Partly cloudy sky, no gradation towards the zenith, brighter circumsolar "
+                  "region"),
     (8, "III", 4, "Partly cloudy sky, no gradation towards the zenith, distinct solar corona"),
     (9, "IV", 2, "Partly cloudy, with the obscured sun"),
     (10, "IV", 3, "Partly cloudy, with brighter circumsolar region"),
@@ -111,7 +113,7 @@ def sky_type(key):
 
 
 def gradation(cos_zenith, a, b):
-    """Gradation function phi(Z) = 1 + a exp(b / cos Z) [-] for cos Z >= 0 (phi = 1 at the horizon)."""
+    """Gradation function phi(Z) = 1 + a exp(b / cos Z) [-] for cos Z >= 0 (1 at the horizon)."""
     cos_zenith = np.asarray(cos_zenith, dtype=np.float64)
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
         term = np.where(cos_zenith > 0.0, np.exp(b / np.where(cos_zenith > 0.0, cos_zenith, 1.0)),
@@ -120,7 +122,10 @@ def gradation(cos_zenith, a, b):
 
 
 def indicatrix(chi_rad, c, d, e):
-    """Scattering indicatrix f(chi) = 1 + c (exp(d chi) - exp(d pi/2)) + e cos^2 chi [-]; chi [rad]."""
+    """Scattering indicatrix f(chi) = 1 + c (exp(d chi) - exp(d pi/2)) + e cos^2 chi [-].
+
+    ``chi`` is the angular distance from the sun [rad].
+    """
     chi_rad = np.asarray(chi_rad, dtype=np.float64)
     cos_chi = np.cos(chi_rad)
     return 1.0 + c * (np.exp(d * chi_rad) - np.exp(d * np.pi / 2.0)) + e * cos_chi * cos_chi
@@ -142,7 +147,7 @@ def _indicatrix_from_cos(cos_chi, c, d, e):
 
 
 def relative_luminance_cos(kind, cos_zenith, cos_to_sun, cos_sun_zenith):
-    """L / Lz from cosines: of the element's zenith angle, of its angle to the sun, of the sun's zenith.
+    """L / Lz from cosines: of the zenith angle, of the angle to the sun, of the sun's zenith angle.
 
     The fast core used by the models and the texture generator (inputs broadcast; the factors of
     the zenith angle alone are computed on ``cos_zenith``'s shape; the result has the floating
@@ -171,7 +176,7 @@ def relative_luminance_cos(kind, cos_zenith, cos_to_sun, cos_sun_zenith):
 
 
 def check_sun(kind, sun_zenith_deg):
-    """Raise a SkylightError when a sun-dependent sky is asked for with the sun below the horizon."""
+    """Raise a SkylightError for a sun-dependent sky with the sun below the horizon."""
     if kind.depends_on_sun and np.any(np.asarray(sun_zenith_deg) > 90.0):
         raise SkylightError(
             f"CIE sky {kind.number} depends on the sun's position and is undefined with the sun "
@@ -206,7 +211,8 @@ def relative_luminance(sky_type_key, zenith, azimuth, sun_zenith, sun_azimuth):
     check_sun(kind, sun_zenith)
     z = np.radians(np.asarray(zenith, dtype=np.float64))
     zs = np.radians(np.asarray(sun_zenith, dtype=np.float64))
-    daz = np.radians(np.asarray(azimuth, dtype=np.float64) - np.asarray(sun_azimuth, dtype=np.float64))
+    daz = np.radians(np.asarray(azimuth, dtype=np.float64)
+                     - np.asarray(sun_azimuth, dtype=np.float64))
     cos_z, cos_zs = np.cos(z), np.cos(zs)
     cos_to_sun = cos_z * cos_zs + np.sin(z) * np.sin(zs) * np.cos(daz)
     cos_z = np.where(np.abs(z - np.pi / 2.0) < 1e-12, 0.0, cos_z)

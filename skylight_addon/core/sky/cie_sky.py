@@ -116,7 +116,8 @@ class CIESky(SkyModel):
         sun = (f", sun {self.direct_normal_lux:.0f} lx normal" if self.sun is not None
                else ", no sun lamp")
         return (f"{self.kind.label}: {self.kind.name}; sun zenith {self.sun_zenith_deg:.2f} deg, "
-                f"azimuth {self.sun_azimuth_deg:.2f} deg; Lz {self.zenith_luminance_cd_m2:.0f} cd/m2, "
+                f"azimuth {self.sun_azimuth_deg:.2f} deg; "
+                f"Lz {self.zenith_luminance_cd_m2:.0f} cd/m2, "
                 f"Dv {self.diffuse_horizontal_lux:.0f} lx{sun}")
 
     @property

@@ -18,7 +18,8 @@ The model matches what gensky prints and what Radiance then renders, not only ge
 
 Radiance reads radiance back with 179 lm/W (K), so a luminance here is K times gensky's radiance
 and a texel (L / K) equals gensky's radiance value. The sun of ``+s``/``+i`` is a disk of 0.5 degree
-whose normal illuminance is K times its radiance times the disk's solid angle 2 pi (1 - cos 0.25 deg).
+whose normal illuminance is K times its radiance times the disk's solid angle
+2 pi (1 - cos 0.25 deg).
 
 gensky's azimuths are measured from south towards west; skylight's clockwise from north:
 azimuth_skylight = azimuth_gensky + 180 degrees.
@@ -55,7 +56,8 @@ _KINDS = {"+s": (S_CLEAR, True), "-s": (S_CLEAR, False), "+i": (S_INTER, True),
 _KIND_NAMES = {S_CLEAR: "CIE clear sky", S_OVER: "CIE overcast sky", S_UNIF: "uniform sky",
                S_INTER: "CIE intermediate sky"}
 VALID_OPTIONS = ("+s | -s | +i | -i | -c | -u, -t TURBIDITY, -b ZENITH_RADIANCE | "
-                 "-B DIFFUSE_HORIZONTAL_IRRADIANCE, -r SOLAR_RADIANCE | -R DIRECT_HORIZONTAL_IRRADIANCE, "
+                 "-B DIFFUSE_HORIZONTAL_IRRADIANCE, -r SOLAR_RADIANCE | "
+                 "-R DIRECT_HORIZONTAL_IRRADIANCE, "
                  "-g GROUND_REFLECTANCE, -ang ALTITUDE AZIMUTH (degrees; azimuth from south "
                  "towards west; otherwise the sun comes from the site and time)")
 

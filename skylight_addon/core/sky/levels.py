@@ -114,5 +114,6 @@ def direct_normal_illuminance(sun_zenith_deg, turbidity=DEFAULT_TURBIDITY, day_o
         raise SkylightError(f"turbidity {turbidity} must be positive (clear skies are about 2-6)")
     m = relative_air_mass(sun_zenith_deg)
     extinction = 1.0 / (9.9 + 0.043 * m)
-    eccentricity = 1.0 if day_of_year is None else 1.0 + 0.033 * np.cos(2.0 * np.pi * day_of_year / 365.0)
+    eccentricity = (1.0 if day_of_year is None
+                    else 1.0 + 0.033 * np.cos(2.0 * np.pi * day_of_year / 365.0))
     return float(LUMINOUS_SOLAR_CONSTANT_LUX * eccentricity * np.exp(-extinction * turbidity * m))

@@ -54,8 +54,8 @@ class SkyModel:
         return direction_from_angles(self.sun_zenith_deg, self.sun_azimuth_deg)
 
     def luminance_cd_m2(self, directions):
-        """Luminance [cd/m2] seen along world directions (..., 3) (need not be unit): sky and ground,
-        without the sun's disk."""
+        """Luminance [cd/m2] seen along world directions (..., 3), not necessarily unit: sky and
+        ground, without the sun's disk."""
         d = np.asarray(directions, dtype=np.float64)
         d = d / np.linalg.norm(d, axis=-1, keepdims=True)
         return self.luminance_from_cosines(d[..., 2], d @ self.sun_direction)
@@ -95,7 +95,7 @@ class SkyModel:
 
     @property
     def ground_luminance_cd_m2(self):
-        """Luminance of the ground below the horizon [cd/m2] (the nominal value where not uniform)."""
+        """Luminance of the ground below the horizon [cd/m2] (nominal where not uniform)."""
         raise NotImplementedError
 
     def _common_metadata(self):
