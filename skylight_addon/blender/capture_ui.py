@@ -1,3 +1,752 @@
-"""Capture and Meter panels (devices issue): being written."""
+"""The Capture and Meter panels: tethered bracket capture, light meter readings, sky from session.
 
-classes = ()
+Camera and meter I/O of a capture run in a worker thread; the worker never touches Blender data.
+It posts events on a queue that a modal operator drains on its window timer (``bpy.app.timers``
+never fire in the bpy module, so the modal event timer is used), updating
+``Scene.skylight_capture`` on the main thread. In background mode (``blender -b``, the bpy
+module) the same capture runs blocking. Where python-gphoto2 is missing (Windows) the Capture
+panel says so and the Meter panel still works.
+"""
+
+import datetime as _dt
+import json
+import queue
+import threading
+import types
+from pathlib import Path
+
+import bpy
+from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
+                       IntProperty, PointerProperty, StringProperty)
+
+from ..core.errors import SkylightError
+
+#: Readings and frames kept in the panel lists (the session manifest keeps them all).
+MAX_LISTED = 50
+
+_ports_cache = []
+_job = None  # the running _CaptureJob, if any
+
+
+def _gphoto2_status():
+    from ..devices.camera import gphoto2_status
+
+    return gphoto2_status()
+
+
+# -- property groups ----------------------------------------------------------------------------
+class SkylightMeterReading(bpy.types.PropertyGroup):
+    time: StringProperty(name="Time", description="When the reading arrived (ISO 8601 UTC)")
+    value: FloatProperty(name="Value", description="Reading [lx or cd/m2]")
+    has_value: BoolProperty(name="Has value", default=True)
+    unit: StringProperty(name="Unit")
+    status: StringProperty(name="Status")
+
+
+class SkylightCaptureFrame(bpy.types.PropertyGroup):
+    index: IntProperty(name="Index")
+    settings: StringProperty(name="Settings", description="Shutter, aperture and filter")
+    files: StringProperty(name="Files", description="Files written into the session folder")
+    status: StringProperty(name="Status")
+
+
+def _port_search(self, context, edit_text):
+    return [(p["device"], p["description"]) for p in _ports_cache
+            if edit_text.lower() in p["device"].lower()]
+
+
+_PORT_OPTIONS = {}
+if bpy.app.version >= (3, 3, 0):
+    _PORT_OPTIONS = {"search": _port_search, "search_options": {"SUGGESTION"}}
+
+
+class SkylightCaptureSettings(bpy.types.PropertyGroup):
+    # plan
+    plan: EnumProperty(name="Plan", items=(
+        ("DUAL", "Dual aperture", "f/4 for the long exposures, f/16 behind an ND filter for the "
+                                  "short ones (seed paper, for skies with the sun)"),
+        ("SINGLE", "Single aperture", "One aperture, shutter speeds only (cloudy skies)")),
+        default="DUAL")
+    step_stops: FloatProperty(name="Step", description="Stops between frames [stops]",
+                              default=3.0, min=0.3, max=6.0)
+    aperture: FloatProperty(name="Aperture", description="Single plan: f-number", default=5.6,
+                            min=1.0, max=64.0)
+    longest: StringProperty(name="Longest", description="Single plan: longest exposure [s]",
+                            default="15")
+    shortest: StringProperty(name="Shortest", description="Single plan: shortest exposure [s]",
+                             default="1/8000")
+    long_aperture: FloatProperty(name="Long f-number", default=4.0, min=1.0, max=64.0)
+    long_longest: StringProperty(name="Long from", description="Longest long exposure [s]",
+                                 default="15")
+    long_shortest: StringProperty(name="Long to", description="Shortest long exposure [s]",
+                                  default="1/30")
+    short_aperture: FloatProperty(name="Short f-number", default=16.0, min=1.0, max=64.0)
+    short_longest: StringProperty(name="Short from", description="Longest short exposure [s]",
+                                  default="1/15")
+    short_shortest: StringProperty(name="Short to", description="Shortest short exposure [s]",
+                                   default="1/8000")
+    nd_density: FloatProperty(name="ND density", description="Optical density of the filter on "
+                              "the short frames (3.0 = 1/1000)", default=3.0, min=0.0, max=6.0)
+    auto_range: BoolProperty(name="Auto range", description="Test shots first; shorten or extend "
+                             "the range by Ward's rule", default=False)
+    # camera
+    iso: StringProperty(name="ISO", default="100")
+    white_balance: StringProperty(name="White balance", default="Daylight")
+    target: EnumProperty(name="Target", items=(("ram", "RAM", "Nothing left on the card"),
+                                               ("card", "Card", "Also written to the card")),
+                         default="ram")
+    image_format: EnumProperty(name="Format", items=(("jpeg", "JPEG", ""), ("raw", "RAW", ""),
+                                                     ("raw+jpeg", "RAW + JPEG", "")),
+                               default="jpeg")
+    lens: StringProperty(name="Lens", description="Lens, for the record",
+                         default="Sigma 8mm F3.5 EX DG fisheye")
+    lens_projection: StringProperty(name="Projection", description="Fisheye projection and field "
+                                    "of view for the sky, PROJECTION:FOV_DEG",
+                                    default="equidistant:180")
+    camera_profile: StringProperty(name="Profile", description="Camera/lens profile, for the record")
+    session_dir: StringProperty(name="Session folder", subtype="DIR_PATH",
+                                description="New folder for a capture, or an interrupted "
+                                "session to resume")
+    sky_width: IntProperty(name="Sky width", description="World texture width [px]",
+                           default=1024, min=64, max=16384)
+    # meter
+    use_meter: BoolProperty(name="Use meter", description="Read the meter before and after the "
+                            "bracket", default=True)
+    meter_model: EnumProperty(name="Model", items=(
+        ("t10a", "T-10A", "Konica Minolta T-10 / T-10A illuminance meter [lx]"),
+        ("ls100", "LS-100", "Konica Minolta LS-100 / LS-110 luminance meter [cd/m2]")))
+    meter_port: StringProperty(name="Port", description="Serial port of the meter",
+                               **_PORT_OPTIONS)
+    meter_timeout: FloatProperty(name="Timeout", description="Wait for a meter reply [s]",
+                                 default=2.0, min=0.05, max=30.0)
+    meter_pc_wait: FloatProperty(name="PC mode wait", description="T-10: wait after entering "
+                                 "PC mode [s]", default=0.5, min=0.0, max=5.0)
+    readings: CollectionProperty(type=SkylightMeterReading)
+    # state shown in the panels
+    camera_status: StringProperty(name="Camera", default="not connected")
+    shutter_choices: StringProperty(name="Shutter choices", description="JSON list of the "
+                                    "connected camera's shutter labels")
+    running: BoolProperty(name="Running", default=False)
+    progress: FloatProperty(name="Progress", subtype="FACTOR", min=0.0, max=1.0, default=0.0)
+    status_text: StringProperty(name="Status")
+    prompt_text: StringProperty(name="Prompt", description="What the operator must do now")
+    frames: CollectionProperty(type=SkylightCaptureFrame)
+    sky_steps: StringProperty(name="Sky steps", description="JSON list of the last Sky from "
+                              "session steps")
+
+
+# -- helpers shared by the operators ---------------------------------------------------------
+def _seconds(text, what):
+    from ..devices.bracket_plan import parse_shutter
+
+    value = parse_shutter(text)
+    if value is None:
+        raise SkylightError(f"{what} {text!r} is not a time in seconds (write 15, 0.5 or 1/8000)")
+    return value
+
+
+def shutter_labels(settings):
+    """The connected camera's shutter labels, or the standard series before connecting."""
+    from ..devices.bracket_plan import STANDARD_SHUTTER_SPEEDS
+
+    if settings.shutter_choices:
+        return json.loads(settings.shutter_choices), True
+    return list(STANDARD_SHUTTER_SPEEDS), False
+
+
+def plan_from_settings(settings, labels):
+    """The BracketPlan of the panel's settings on the shutter ``labels``."""
+    from ..devices import bracket_plan as bp
+
+    if settings.plan == "SINGLE":
+        return bp.single_aperture_plan(labels, settings.aperture,
+                                       _seconds(settings.longest, "Longest"),
+                                       _seconds(settings.shortest, "Shortest"),
+                                       settings.step_stops)
+    return bp.dual_aperture_plan(
+        labels, settings.long_aperture,
+        (_seconds(settings.long_longest, "Long from"), _seconds(settings.long_shortest, "Long to")),
+        settings.short_aperture,
+        (_seconds(settings.short_longest, "Short from"),
+         _seconds(settings.short_shortest, "Short to")),
+        settings.nd_density, settings.step_stops)
+
+
+def _meter_options(settings):
+    from ..cli.meter import meter_options
+
+    options = meter_options(settings.meter_model, settings.meter_timeout, 1)
+    if settings.meter_model.startswith("t10"):
+        options["pc_mode_wait_s"] = settings.meter_pc_wait
+    return options
+
+
+def _site(scene):
+    """The site of the scene's sky settings (Scene.skylight_site), when they exist."""
+    settings = getattr(scene, "skylight_site", None)
+    if settings is None:
+        return None
+    try:
+        from .site_props import site_from_settings
+
+        return site_from_settings(settings)
+    except (ImportError, SkylightError):
+        return None
+
+
+def _add_reading(settings, reading):
+    item = settings.readings.add()
+    item.time = reading["time"]
+    item.has_value = reading["value"] is not None
+    item.value = reading["value"] if reading["value"] is not None else 0.0
+    item.unit = reading["unit"]
+    item.status = reading["status"]
+    while len(settings.readings) > MAX_LISTED:
+        settings.readings.remove(0)
+
+
+def apply_event(settings, event):
+    """Show one worker event in the scene's capture settings (main thread only)."""
+    kind = event.get("kind")
+    message = event.get("message", "")
+    if kind == "frame":
+        record = event["frame"]
+        req = record["requested"]
+        item = settings.frames.add()
+        item.index = record["index"]
+        nd = f" ND{req['nd_density']:g}" if req["nd_density"] else ""
+        item.settings = f"{req['shutter']} at f/{req['aperture']:g}{nd}"
+        item.files = ", ".join(x["name"] for x in record["files"])
+        item.status = "mismatch: " + record["mismatch"] if record.get("mismatch") else "ok"
+        while len(settings.frames) > MAX_LISTED:
+            settings.frames.remove(0)
+        settings.progress = event["done"] / max(1, event["total"])
+    elif kind == "meter":
+        _add_reading(settings, event["reading"])
+    elif kind == "prompt":
+        settings.prompt_text = message
+    elif kind == "prompt_done":
+        settings.prompt_text = ""
+    elif kind == "done":
+        settings.progress = 1.0
+    if message and kind != "prompt_done":
+        settings.status_text = message
+
+
+class _CaptureJob:
+    """One capture (new or resumed) run by ``run()`` in a worker thread or blocking."""
+
+    def __init__(self, folder, create, meter_spec, meter_options, interactive):
+        self.folder = folder
+        self.create = create  # dict of CaptureSession.create arguments, or None to resume
+        self.meter_spec = meter_spec
+        self.meter_options = meter_options
+        self.interactive = interactive
+        self.events = queue.Queue()
+        self.cancel = threading.Event()
+        self.proceed = threading.Event()
+        self.result = None  # "complete", "cancelled" or "failed"
+        self.thread = None
+
+    def prompt(self, message):
+        from ..devices.session import SessionCancelled
+
+        self.events.put({"kind": "prompt", "message": message})
+        if not self.interactive:
+            self.events.put({"kind": "prompt_done"})
+            return
+        self.proceed.clear()
+        while not self.proceed.wait(0.1):
+            if self.cancel.is_set():
+                raise SessionCancelled("capture cancelled while waiting for the operator")
+        self.events.put({"kind": "prompt_done"})
+
+    def run(self):
+        from ..devices.camera import Camera
+        from ..devices.meters import open_meter
+        from ..devices.session import CaptureSession, SessionCancelled
+
+        camera = meter = None
+        try:
+            camera = Camera()
+            if self.create is not None:
+                camera.connect()
+                plan = self.create.pop("plan_factory")(camera.choices("shutter"))
+                session = CaptureSession.create(self.folder, plan, **self.create)
+            else:
+                session = CaptureSession.open(self.folder)
+            if self.meter_spec:
+                meter = open_meter(*self.meter_spec, **self.meter_options)
+            self.events.put({"kind": "log", "message": f"capturing {len(session.missing)} "
+                             f"frame(s) into {self.folder}"})
+            session.run(camera, meter, progress=self.events.put, cancel=self.cancel,
+                        prompt=self.prompt)
+            self.result = "complete"
+            warning = session.manifest["meter"].get("warning")
+            if warning:
+                self.events.put({"kind": "log", "message": f"warning: {warning}"})
+        except SessionCancelled as err:
+            self.result = "cancelled"
+            self.events.put({"kind": "error", "message": str(err)})
+        except SkylightError as err:
+            self.result = "failed"
+            self.events.put({"kind": "error", "message": f"{err}; resume with Capture on the same "
+                             "session folder"})
+        except Exception as err:  # a bug must not kill the worker silently
+            self.result = "failed"
+            self.events.put({"kind": "error", "message": f"unexpected error: {err!r}"})
+        finally:
+            if camera is not None:
+                camera.close()
+            if meter is not None:
+                meter.close()
+            self.events.put({"kind": "finished", "message": ""})
+
+    def start(self):
+        self.thread = threading.Thread(target=self.run, name="skylight capture", daemon=True)
+        self.thread.start()
+
+    def drain(self):
+        """Events posted so far (non-blocking)."""
+        out = []
+        while True:
+            try:
+                out.append(self.events.get_nowait())
+            except queue.Empty:
+                return out
+
+
+def _job_from_settings(context):
+    """A _CaptureJob for the panel's settings: resume when the folder holds a session."""
+    from ..devices.session import MANIFEST_NAME
+
+    settings = context.scene.skylight_capture
+    if not settings.session_dir.strip():
+        raise SkylightError("choose a session folder first")
+    folder = Path(bpy.path.abspath(settings.session_dir)).resolve()
+    meter_spec = None
+    if settings.use_meter:
+        if not settings.meter_port.strip():
+            raise SkylightError("choose the meter's serial port (or turn off Use meter)")
+        meter_spec = (settings.meter_model, settings.meter_port.strip())
+    create = None
+    if not (folder / MANIFEST_NAME).is_file():
+        plan_from_settings(settings, shutter_labels(settings)[0])  # fail early on bad values
+        snapshot = {k: getattr(settings, k) for k in (
+            "plan", "step_stops", "aperture", "longest", "shortest", "long_aperture",
+            "long_longest", "long_shortest", "short_aperture", "short_longest",
+            "short_shortest", "nd_density")}
+        frozen = types.SimpleNamespace(**snapshot)  # the worker must not read Blender data
+        create = {
+            "plan_factory": lambda labels: plan_from_settings(frozen, labels),
+            "site": _site(context.scene),
+            "when": _dt.datetime.now(_dt.timezone.utc),
+            "lens": settings.lens, "camera_profile": settings.camera_profile,
+            "camera_settings": {"iso": settings.iso or None,
+                                "whitebalance": settings.white_balance or None,
+                                "capturetarget": settings.target,
+                                "imageformat": settings.image_format},
+            "auto_range": settings.auto_range,
+        }
+    return _CaptureJob(str(folder), create, meter_spec, _meter_options(settings),
+                       interactive=not bpy.app.background)
+
+
+# -- operators -----------------------------------------------------------------------------------
+class SKYLIGHT_OT_camera_connect(bpy.types.Operator):
+    """Detect the tethered camera and read its settings and shutter speeds"""
+
+    bl_idname = "skylight.camera_connect"
+    bl_label = "Connect camera"
+
+    def execute(self, context):
+        from ..devices.camera import Camera
+
+        settings = context.scene.skylight_capture
+        try:
+            with Camera() as camera:
+                model = camera.model()
+                labels = camera.choices("shutter")
+                current = camera.settings()
+        except SkylightError as err:
+            settings.camera_status = "not connected"
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        settings.shutter_choices = json.dumps(labels)
+        shown = ", ".join(f"{k} {v}" for k, v in current.items() if k in ("shutter", "aperture",
+                                                                           "iso"))
+        settings.camera_status = f"{model}: {shown}" if shown else model
+        self.report({"INFO"}, f"connected: {settings.camera_status}")
+        return {"FINISHED"}
+
+
+class SKYLIGHT_OT_capture(bpy.types.Operator):
+    """Capture the bracket with meter readings into the session folder (resumes an interrupted
+    session); Esc or Cancel stops after the current frame"""
+
+    bl_idname = "skylight.capture"
+    bl_label = "Capture"
+
+    _timer = None
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None and _job is None
+
+    def _start(self, context):
+        available, message = _gphoto2_status()
+        if not available:
+            raise SkylightError(message)
+        job = _job_from_settings(context)
+        settings = context.scene.skylight_capture
+        settings.frames.clear()
+        settings.progress = 0.0
+        settings.prompt_text = ""
+        settings.status_text = "resuming" if job.create is None else "starting"
+        return job
+
+    def _finish(self, context, job):
+        global _job
+        settings = context.scene.skylight_capture
+        settings.running = False
+        settings.prompt_text = ""
+        _job = None
+        if job.result == "complete":
+            self.report({"INFO"}, settings.status_text or "capture complete")
+            return {"FINISHED"}
+        self.report({"WARNING"} if job.result == "cancelled" else {"ERROR"},
+                    settings.status_text or "capture failed")
+        return {"CANCELLED"}
+
+    def _apply(self, context, events):
+        settings = context.scene.skylight_capture
+        for event in events:
+            if event["kind"] != "finished":
+                apply_event(settings, event)
+
+    def execute(self, context):
+        """Blocking capture (background mode and scripts)."""
+        global _job
+        try:
+            job = self._start(context)
+        except SkylightError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        job.interactive = False
+        _job = job
+        context.scene.skylight_capture.running = True
+        try:
+            job.run()
+        finally:
+            events = job.drain()
+            for event in events:
+                if event.get("message"):
+                    print(f"skylight capture: {event['message']}", flush=True)
+            self._apply(context, events)
+        return self._finish(context, job)
+
+    def invoke(self, context, event):
+        global _job
+        if bpy.app.background or context.window is None:
+            return self.execute(context)
+        try:
+            job = self._start(context)
+        except SkylightError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        _job = job
+        context.scene.skylight_capture.running = True
+        job.start()
+        self._timer = context.window_manager.event_timer_add(0.1, window=context.window)
+        context.window_manager.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        job = _job
+        if job is None:
+            return {"CANCELLED"}
+        if event.type == "ESC":
+            job.cancel.set()
+            context.scene.skylight_capture.status_text = "cancelling after the current frame"
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        events = job.drain()
+        self._apply(context, events)
+        for area in context.screen.areas if context.screen else ():
+            area.tag_redraw()
+        if any(e["kind"] == "finished" for e in events):
+            context.window_manager.event_timer_remove(self._timer)
+            return self._finish(context, job)
+        return {"PASS_THROUGH"}
+
+
+class SKYLIGHT_OT_capture_cancel(bpy.types.Operator):
+    """Stop the running capture after the current frame (the session can be resumed)"""
+
+    bl_idname = "skylight.capture_cancel"
+    bl_label = "Cancel capture"
+
+    @classmethod
+    def poll(cls, context):
+        return _job is not None
+
+    def execute(self, context):
+        _job.cancel.set()
+        context.scene.skylight_capture.status_text = "cancelling after the current frame"
+        return {"FINISHED"}
+
+
+class SKYLIGHT_OT_capture_continue(bpy.types.Operator):
+    """Confirm that the filter change asked for is done"""
+
+    bl_idname = "skylight.capture_continue"
+    bl_label = "Done, continue"
+
+    @classmethod
+    def poll(cls, context):
+        return _job is not None
+
+    def execute(self, context):
+        _job.proceed.set()
+        return {"FINISHED"}
+
+
+class SKYLIGHT_OT_meter_refresh_ports(bpy.types.Operator):
+    """List the serial ports found on this computer"""
+
+    bl_idname = "skylight.meter_refresh_ports"
+    bl_label = "Find ports"
+
+    def execute(self, context):
+        from ..devices.meters import list_ports
+
+        _ports_cache[:] = list_ports()
+        settings = context.scene.skylight_capture
+        if _ports_cache and not settings.meter_port:
+            settings.meter_port = _ports_cache[0]["device"]
+        self.report({"INFO"}, f"{len(_ports_cache)} serial port(s): "
+                    + ", ".join(p["device"] for p in _ports_cache))
+        return {"FINISHED"}
+
+
+class SKYLIGHT_OT_meter_read(bpy.types.Operator):
+    """Take one reading from the light meter"""
+
+    bl_idname = "skylight.meter_read"
+    bl_label = "Read"
+
+    @classmethod
+    def poll(cls, context):
+        return _job is None
+
+    def execute(self, context):
+        from ..devices.meters import open_meter
+
+        settings = context.scene.skylight_capture
+        if not settings.meter_port.strip():
+            self.report({"ERROR"}, "choose the meter's serial port first")
+            return {"CANCELLED"}
+        try:
+            with open_meter(settings.meter_model, settings.meter_port.strip(),
+                            **_meter_options(settings)) as meter:
+                readings = meter.read_all() if hasattr(meter, "read_all") else [meter.read()]
+        except SkylightError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        for reading in readings:
+            _add_reading(settings, reading.to_dict())
+        text = "; ".join(f"{r.value} {r.unit} ({r.status})" for r in readings)
+        self.report({"INFO"}, f"meter: {text}")
+        return {"FINISHED"}
+
+
+class SKYLIGHT_OT_sky_from_session(bpy.types.Operator):
+    """Merge the session's bracket into an HDR, calibrate it with the session's meter reading and
+    make it the world's sky (sun as a lamp)"""
+
+    bl_idname = "skylight.sky_from_session"
+    bl_label = "Sky from session"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return _job is None and context.scene is not None
+
+    def execute(self, context):
+        from ..devices.session_sky import sky_from_session
+
+        settings = context.scene.skylight_capture
+        steps = []
+
+        def report(step, text):
+            steps.append({"step": step, "result": text})
+            self.report({"INFO"}, f"{step}: {text}")
+
+        try:
+            if not settings.session_dir.strip():
+                raise SkylightError("choose the session folder first")
+            folder = Path(bpy.path.abspath(settings.session_dir)).resolve()
+            lighting, _ = sky_from_session(folder, lens=settings.lens_projection,
+                                           width=settings.sky_width, overwrite=True,
+                                           report=report)
+            from .world import apply_world
+
+            apply_world(context.scene, lighting)
+            report("world", f"world '{context.scene.world.name}' set from {folder.name}")
+        except SkylightError as err:
+            steps.append({"step": "error", "result": str(err)})
+            settings.sky_steps = json.dumps(steps)
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        settings.sky_steps = json.dumps(steps)
+        return {"FINISHED"}
+
+
+# -- panels --------------------------------------------------------------------------------------
+def _progress(layout, factor, text):
+    if hasattr(layout, "progress"):  # Blender 4.0+
+        layout.progress(factor=factor, type="BAR", text=text)
+    else:
+        layout.label(text=f"{text} ({factor:.0%})")
+
+
+class SKYLIGHT_PT_capture(bpy.types.Panel):
+    bl_idname = "SKYLIGHT_PT_capture"
+    bl_label = "Capture"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Daylight"
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.skylight_capture
+        available, message = _gphoto2_status()
+        if not available:
+            box = layout.box()
+            box.label(text="Camera control is unavailable here:", icon="ERROR")
+            for part in message.split("; "):
+                box.label(text=part)
+            box.label(text="The Meter panel still works.")
+        row = layout.row(align=True)
+        row.enabled = available and not settings.running
+        row.operator("skylight.camera_connect", icon="OUTLINER_OB_CAMERA")
+        layout.label(text=f"Camera: {settings.camera_status}")
+
+        box = layout.box()
+        box.prop(settings, "plan")
+        col = box.column(align=True)
+        col.prop(settings, "step_stops")
+        if settings.plan == "SINGLE":
+            col.prop(settings, "aperture")
+            col.prop(settings, "longest")
+            col.prop(settings, "shortest")
+        else:
+            col.prop(settings, "long_aperture")
+            col.prop(settings, "long_longest")
+            col.prop(settings, "long_shortest")
+            col.prop(settings, "short_aperture")
+            col.prop(settings, "short_longest")
+            col.prop(settings, "short_shortest")
+            col.prop(settings, "nd_density")
+        box.prop(settings, "auto_range")
+        labels, own = shutter_labels(settings)
+        try:
+            plan = plan_from_settings(settings, labels)
+            for line in plan.summary():
+                box.label(text=line)
+            box.label(text=f"{len(plan.frames)} frames, {plan.range_stops:.1f} stops"
+                      + ("" if own else " (standard speeds; connect for the camera's own)"))
+        except SkylightError as err:
+            box.label(text=str(err), icon="ERROR")
+
+        col = layout.column(align=True)
+        col.prop(settings, "iso")
+        col.prop(settings, "white_balance")
+        row = col.row(align=True)
+        row.prop(settings, "target", expand=True)
+        col.prop(settings, "image_format")
+        col.prop(settings, "lens")
+        col.prop(settings, "camera_profile")
+        layout.prop(settings, "session_dir")
+        layout.prop(settings, "use_meter")
+
+        row = layout.row(align=True)
+        if settings.running:
+            row.operator("skylight.capture_cancel", icon="CANCEL")
+        else:
+            sub = row.row(align=True)
+            sub.enabled = available
+            sub.operator("skylight.capture", icon="RENDER_STILL")
+        if settings.running or settings.progress:
+            _progress(layout, settings.progress, settings.status_text or "capturing")
+        elif settings.status_text:
+            layout.label(text=settings.status_text)
+        if settings.prompt_text:
+            box = layout.box()
+            box.label(text=settings.prompt_text, icon="INFO")
+            box.operator("skylight.capture_continue", icon="CHECKMARK")
+        for item in list(settings.frames)[-12:]:
+            icon = "CHECKMARK" if item.status == "ok" else "ERROR"
+            layout.label(text=f"{item.index}: {item.settings} -> {item.files}", icon=icon)
+
+        box = layout.box()
+        box.prop(settings, "lens_projection")
+        box.prop(settings, "sky_width")
+        box.operator("skylight.sky_from_session", icon="WORLD")
+        if settings.sky_steps:
+            for step in json.loads(settings.sky_steps):
+                box.label(text=f"{step['step']}: {step['result']}")
+
+
+class SKYLIGHT_PT_meter(bpy.types.Panel):
+    bl_idname = "SKYLIGHT_PT_meter"
+    bl_label = "Meter"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Daylight"
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.skylight_capture
+        layout.prop(settings, "meter_model")
+        row = layout.row(align=True)
+        row.prop(settings, "meter_port")
+        row.operator("skylight.meter_refresh_ports", text="", icon="FILE_REFRESH")
+        if _ports_cache:
+            layout.label(text="Found: " + ", ".join(p["device"] for p in _ports_cache))
+        layout.prop(settings, "meter_timeout")
+        layout.operator("skylight.meter_read", icon="LIGHT_SUN")
+        for item in reversed(list(settings.readings)[-8:]):
+            value = f"{item.value:g} {item.unit}" if item.has_value else "no value"
+            when = item.time[11:19] if len(item.time) >= 19 else item.time
+            layout.label(text=f"{when} UTC  {value}  {item.status}")
+
+
+classes = (
+    SkylightMeterReading,
+    SkylightCaptureFrame,
+    SkylightCaptureSettings,
+    SKYLIGHT_OT_camera_connect,
+    SKYLIGHT_OT_capture,
+    SKYLIGHT_OT_capture_cancel,
+    SKYLIGHT_OT_capture_continue,
+    SKYLIGHT_OT_meter_refresh_ports,
+    SKYLIGHT_OT_meter_read,
+    SKYLIGHT_OT_sky_from_session,
+    SKYLIGHT_PT_capture,
+    SKYLIGHT_PT_meter,
+)
+
+
+def register_extra():
+    bpy.types.Scene.skylight_capture = PointerProperty(type=SkylightCaptureSettings)
+
+
+def unregister_extra():
+    global _job
+    if _job is not None:
+        _job.cancel.set()
+        if _job.thread is not None:
+            _job.thread.join(timeout=5.0)
+        _job = None
+    del bpy.types.Scene.skylight_capture

@@ -29,6 +29,14 @@ DEFAULT_ND_DENSITY = 3.0
 #: Mapping tolerance: a target exposure may land this many stops beyond a range end [stops].
 _END_TOLERANCE_STOPS = 1.0 / 3.0
 
+#: Nominal 1/3-stop shutter series [s labels] used to preview a plan before a camera is
+#: connected (the plan itself is always made on the connected camera's own list).
+STANDARD_SHUTTER_SPEEDS = (
+    "30 25 20 15 13 10 8 6 5 4 3.2 2.5 2 1.6 1.3 1 0.8 0.6 0.5 0.4 0.3 1/4 1/5 1/6 1/8 1/10 "
+    "1/13 1/15 1/20 1/25 1/30 1/40 1/50 1/60 1/80 1/100 1/125 1/160 1/200 1/250 1/320 1/400 "
+    "1/500 1/640 1/800 1/1000 1/1250 1/1600 1/2000 1/2500 1/3200 1/4000 1/5000 1/6400 "
+    "1/8000").split()
+
 _FRACTION = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*/\s*(\d+(?:\.\d+)?)\s*s?\s*$")
 _DECIMAL = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*(?:s|sec|\"|'')?\s*$")
 

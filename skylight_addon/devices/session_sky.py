@@ -1,0 +1,142 @@
+"""From a finished capture session to world lighting: merge, calibrate, import.
+
+The three steps of the seed paper's method after capture (section 2.1): fuse the bracket into
+an HDR picture (``core.hdr``), calibrate it linearly to the horizontal illuminance measured at
+the camera during the bracket, and turn the calibrated fisheye picture into world lighting with
+the sun as a lamp (``core.lighting``'s ``hdr:`` sky from the image-based-skies package). Each
+step's result is reported through ``report(step, text)``. No bpy here: the Blender operator
+applies the returned lighting to the scene.
+"""
+
+import datetime as _dt
+import math
+from pathlib import Path
+
+from ..core.errors import SkylightError
+from .session import CaptureSession
+
+_MERGE_SUFFIXES = (".jpg", ".jpeg", ".tif", ".tiff", ".png")
+
+
+def session_frames(session):
+    """The frame files to merge, one per frame (JPEG/TIFF/PNG where taken, else the raw file)."""
+    frames = []
+    for record in session.frames:
+        if record["status"] != "done":
+            raise SkylightError(f"frame {record['index']} of the session is missing; resume the "
+                                "capture first")
+        names = [x["name"] for x in record["files"]]
+        ldr = [n for n in names if Path(n).suffix.lower() in _MERGE_SUFFIXES]
+        frames.append(session.folder / (ldr[0] if ldr else names[0]))
+    return frames
+
+
+def calibration_reading(session):
+    """The meter reading to calibrate with: ``(value, unit, time)`` (mean of before and after
+    when both are usable), or None without a usable reading."""
+    meter = session.manifest.get("meter") or {}
+    usable = [r for r in (meter.get("before"), meter.get("after"))
+              if r and r.get("value") is not None and r.get("status") in ("ok", "low battery")]
+    if not usable:
+        return None
+    value = sum(r["value"] for r in usable) / len(usable)
+    return value, usable[0]["unit"], " / ".join(r["time"] for r in usable)
+
+
+def write_exposure_list(session, frames):
+    """``exposures.txt`` beside the frames: FILE EXPOSURE_S F_NUMBER ISO from the plan, for frames
+    whose EXIF lacks them (the merge prefers EXIF)."""
+    from ..core.atomic import write_text
+
+    iso = session.manifest.get("camera_settings", {}).get("iso") or 100
+    lines = ["# exposures requested by the capture session (file, time [s], f-number, ISO)"]
+    for record, path in zip(session.frames, frames):
+        req = record["requested"]
+        lines.append(f"{path.name} {req['shutter_s']:.9g} {req['aperture']:g} {iso}")
+    return write_text(session.folder / "exposures.txt", "\n".join(lines) + "\n", overwrite=True)
+
+
+def sky_from_session(folder, lens="equidistant:180", width=1024, overwrite=False, report=None):
+    """Merge, calibrate and import a finished session.
+
+    Parameters
+    ----------
+    folder : path
+        The session folder.
+    lens : str
+        Fisheye projection and field of view, ``PROJECTION:FOV_DEG`` (``equidistant:180``).
+    width : int
+        World texture width [px].
+    overwrite : bool
+        Replace an earlier ``sky.hdr`` of the session.
+    report : callable, optional
+        ``report(step, text)`` with step in ``"merge"``, ``"calibrate"``, ``"import"``.
+
+    Returns
+    -------
+    (core.world.WorldLighting, dict)
+        The lighting and a summary (hdr path, calibration, steps).
+    """
+    report = report or (lambda step, text: None)
+    session = CaptureSession.open(folder)
+    if not session.complete:
+        raise SkylightError(f"the session in {folder} is not complete ({len(session.missing)} "
+                            "frame(s) missing); resume the capture first")
+    try:
+        from ..core.hdr.pipeline import AssembleOptions, assemble_hdr
+    except ImportError as err:
+        raise SkylightError("HDR assembly (core/hdr) is not available in this build yet "
+                            f"({err}); the session's frames are ready for `skylight merge`") from err
+    frames = session_frames(session)
+    exposures = write_exposure_list(session, frames)
+    reading = calibration_reading(session)
+    plan = session.plan
+    filtered = [f for f in plan.frames if f.nd_density]
+    nd_transmittance = 10.0 ** (-filtered[0].nd_density) if filtered else 1.0
+    nd_f_number = filtered[0].aperture if filtered else None
+    if filtered and len({f.aperture for f in plan.frames}) == 1:
+        nd_f_number = None
+    out = session.folder / "sky.hdr"
+    calibrate_lux = reading[0] if reading and reading[1] == "lx" else None
+    options = AssembleOptions(
+        frames=[str(p) for p in frames], out=str(out), exposure_list=str(exposures),
+        lens=lens, view="up", nd_transmittance=nd_transmittance, nd_f_number=nd_f_number,
+        calibrate_lux=calibrate_lux, meter_orientation="horizontal",
+        reading_time=reading[2] if reading else "", overwrite=overwrite,
+        command=f"sky from session {session.folder}")
+    result = assemble_hdr(options)
+    report("merge", f"merged {len(frames)} frames into {out.name} "
+                    f"(response: {result.record.get('response')})")
+    calibration = result.record.get("calibration")
+    if calibration:
+        report("calibrate", f"calibrated to {calibration['reading']:g} {calibration['unit']} "
+                            f"(factor {calibration['factor']:.4g}, picture gave "
+                            f"{calibration['image_value_before']:.4g})")
+    elif reading:
+        report("calibrate", f"not calibrated: the session's meter reads {reading[1]}, a horizontal "
+                            "illuminance in lx is needed for a sky")
+    else:
+        report("calibrate", "not calibrated: the session has no usable meter reading")
+    try:
+        from ..core import lighting
+    except ImportError as err:
+        raise SkylightError(f"sky import (core/lighting) is not available ({err}); the HDR is at "
+                            f"{out}") from err
+    if "hdr" not in getattr(lighting, "BUILDERS", {}):
+        raise SkylightError("importing a fisheye HDR as a sky (core/ibl, the 'hdr:' sky) is not "
+                            f"available in this build yet; the calibrated HDR is at {out}")
+    site = session.manifest.get("site")
+    from ..core.site import Site
+
+    site_obj = Site(site["latitude_deg"], site["longitude_deg"], site.get("elevation_m", 0.0),
+                    site.get("name", "")) if site else None
+    when = _dt.datetime.fromisoformat(session.manifest["time"])
+    world = lighting.world_from_spec(f"hdr:{out}", site_obj, when, width=width)
+    suns = len(getattr(world, "suns", []) or [])
+    report("import", f"imported {out.name} as a {world.texture.shape[1]}x"
+                     f"{world.texture.shape[0]} sky with {suns} sun lamp(s)")
+    summary = {"hdr": str(out), "calibration": calibration, "frames": [str(p) for p in frames],
+               "meter": reading, "suns": suns}
+    if calibration and not math.isfinite(calibration["factor"]):
+        raise SkylightError("calibration gave a non-finite factor; check the meter reading")
+    return world, summary

@@ -1,0 +1,137 @@
+"""The Capture and Meter panels' operators, headless (blocking path), driving libgphoto2's virtual
+camera and a simulated T-10A over a pty: capture with readings, an interrupted capture resumed,
+a meter read, the gphoto2-missing case, and Sky from session on a simulated Canon session."""
+
+import json
+import sys
+
+import pytest
+
+pytestmark = [pytest.mark.blender,
+              pytest.mark.skipif(sys.platform == "win32", reason="pseudo-terminals are POSIX")]
+
+
+def _run(operator):
+    """Call an operator; returns (result, error text): bpy.ops raises where it reports an ERROR."""
+    try:
+        return operator(), ""
+    except RuntimeError as err:
+        return {"CANCELLED"}, str(err)
+
+
+@pytest.fixture
+def capture_ui(blank_blender):
+    from skylight_addon.blender import capture_ui
+
+    bpy = blank_blender
+    for cls in capture_ui.classes:
+        bpy.utils.register_class(cls)
+    capture_ui.register_extra()
+    yield bpy, capture_ui
+    capture_ui.unregister_extra()
+    for cls in reversed(capture_ui.classes):
+        bpy.utils.unregister_class(cls)
+
+
+@pytest.fixture
+def rig(tmp_path, capture_ui):
+    pytest.importorskip("gphoto2")
+    from tests.simulators.t10 import T10Simulator
+    from tests.simulators.vcamera import make_jpegs, virtual_camera
+
+    bpy, _ = capture_ui
+    make_jpegs(tmp_path / "vcam")
+    settings = bpy.context.scene.skylight_capture
+    with T10Simulator(lux=32000.0) as sim, virtual_camera(tmp_path / "vcam"):
+        settings.meter_model = "t10a"
+        settings.meter_port = sim.port
+        settings.meter_timeout = 0.2
+        settings.meter_pc_wait = 0.0
+        settings.long_longest, settings.long_shortest = "1", "0.05"
+        settings.short_longest, settings.short_shortest = "0.02", "0.0001"
+        yield bpy, settings, sim
+
+
+def test_connect_capture_and_meter_read(rig, tmp_path):
+    """Connect shows the virtual camera's own shutter list; Capture blocks headless and fills
+    the frames, progress and readings; the manifest on disk agrees; Read adds a reading."""
+    bpy, settings, sim = rig
+    assert bpy.ops.skylight.camera_connect() == {"FINISHED"}
+    assert "0.0100s" in json.loads(settings.shutter_choices)
+    settings.session_dir = str(tmp_path / "session")
+    assert bpy.ops.skylight.capture() == {"FINISHED"}
+    manifest = json.loads((tmp_path / "session" / "manifest.json").read_text())
+    assert manifest["state"] == "complete"
+    assert len(settings.frames) == len(manifest["frames"]) == 5
+    assert [f.files for f in settings.frames] == [f["files"][0]["name"] for f in manifest["frames"]]
+    assert settings.progress == pytest.approx(1.0) and not settings.running
+    assert [r.value for r in settings.readings] == [32000.0, 32000.0]
+    assert manifest["meter"]["before"]["value"] == 32000.0
+    sim.lux = 1234.0
+    assert bpy.ops.skylight.meter_read() == {"FINISHED"}
+    assert settings.readings[-1].value == 1234.0 and settings.readings[-1].unit == "lx"
+
+
+def test_interrupted_capture_resumes_from_the_panel(rig, tmp_path):
+    """The meter silent before the bracket: Capture is cancelled with the error; Capture on the
+    same folder resumes and completes."""
+    bpy, settings, sim = rig
+    settings.session_dir = str(tmp_path / "s2")
+    sim.fault("silent", 1)  # PC mode answered, then nothing
+    result, error = _run(bpy.ops.skylight.capture)
+    assert result == {"CANCELLED"} and "did not answer" in error and "resume" in error
+    assert "did not answer" in settings.status_text
+    assert json.loads((tmp_path / "s2" / "manifest.json").read_text())["state"] == "interrupted"
+    sim.revive()
+    assert bpy.ops.skylight.capture() == {"FINISHED"}
+    assert json.loads((tmp_path / "s2" / "manifest.json").read_text())["state"] == "complete"
+
+
+def test_without_gphoto2_capture_says_so_and_the_meter_works(capture_ui, monkeypatch):
+    from tests.simulators.t10 import T10Simulator
+
+    bpy, _ = capture_ui
+    monkeypatch.setitem(sys.modules, "gphoto2", None)
+    settings = bpy.context.scene.skylight_capture
+    settings.session_dir = "/tmp/unused-session"
+    result, error = _run(bpy.ops.skylight.capture)
+    assert result == {"CANCELLED"} and "camera features are unavailable" in error
+    assert "meter still works" in error
+    with T10Simulator(lux=77.0) as sim:
+        settings.meter_port, settings.meter_timeout, settings.meter_pc_wait = sim.port, 0.2, 0.0
+        assert bpy.ops.skylight.meter_read() == {"FINISHED"}
+    assert settings.readings[-1].value == 77.0
+
+
+def test_sky_from_session_reports_each_step(capture_ui, tmp_path):
+    """A complete session from the simulated Canon (real exposures of a synthetic fisheye sky):
+    the operator runs the merge, then the calibration to the session's meter reading, then the
+    import, reporting each step in order, or stops with a clear error at a step whose package is
+    not there yet."""
+    from skylight_addon.devices.bracket_plan import dual_aperture_plan
+    from skylight_addon.devices.camera import Camera
+    from skylight_addon.devices.session import CaptureSession
+    from tests.simulators.canon import SHUTTER_SPEEDS, CanonBody, FakeGphoto2
+    from tests.simulators.t10 import T10Simulator
+    from skylight_addon.devices.meters import T10Meter
+
+    bpy, _ = capture_ui
+    body = CanonBody(sky_luminance=4000.0, sun_luminance=0.0, size=(128, 96))
+    session = CaptureSession.create(tmp_path / "s", dual_aperture_plan(
+        SHUTTER_SPEEDS, 4, (2, 1 / 250), 16, (1 / 15, 1 / 1000), 0.0, 1))
+    with T10Simulator(lux=12566.0) as sim:
+        meter = T10Meter(sim.port, pc_mode_wait_s=0.0, timeout_s=0.2).open()
+        session.run(Camera(gp=FakeGphoto2(body), event_timeout_ms=1), meter)
+        meter.close()
+    settings = bpy.context.scene.skylight_capture
+    settings.session_dir = str(tmp_path / "s")
+    settings.sky_width = 64
+    result, error = _run(bpy.ops.skylight.sky_from_session)
+    steps = json.loads(settings.sky_steps)
+    names = [s["step"] for s in steps]
+    if result == {"FINISHED"}:
+        assert names == ["merge", "calibrate", "import", "world"]
+        assert "12566" in steps[1]["result"] or "1.257e+04" in steps[1]["result"]
+    else:
+        assert names[-1] == "error" and steps[-1]["result"] in error
+        assert names[:-1] == ["merge", "calibrate", "import"][: len(names) - 1]
