@@ -159,6 +159,8 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
         source's surrounding ring when that is lower.
     normal : (3,), optional
         Sensor normal for ``share_of_illuminance`` (default: zenith for a sky dome, else axis).
+    min_share : float
+        Sources whose share of the picture's illuminance is below this stay in the texture.
 
     Returns
     -------
@@ -242,8 +244,10 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
             col = (ex_rgb * om[:, None]).sum(axis=0)
             col_y = float(col @ np.array([0.2126, 0.7152, 0.0722]))
             color = tuple((col / col_y).tolist()) if col_y > 0 else (1.0, 1.0, 1.0)
-            flat_rgb[pix] = flat_rgb[pix] * ratio[:, None]
             share = e_n * max(0.0, float(direction @ n)) / e_image if e_image > 0 else 0.0
+            if share < min_share:
+                continue            # too weak to be worth a lamp: stays in the texture
+            flat_rgb[pix] = flat_rgb[pix] * ratio[:, None]
             src = Source(direction=direction, normal_illuminance_lux=e_n,
                          solid_angle_sr=float(om.sum()), color=color, pixels=int(pix.size),
                          peak_luminance_cd_m2=float(lum.ravel()[pix].max()),
@@ -255,8 +259,6 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
             src.mask_index = k + 1
             labels.ravel()[pix] = k + 1
             sources.append(src)
-        if min_share > 0:
-            sources = [s for s in sources if s.share_of_illuminance >= min_share]
     return Extraction(residual=residual.astype(np.float32), sources=sources,
                       threshold_cd_m2=float(threshold), image_illuminance_lux=e_image,
                       labels=labels,

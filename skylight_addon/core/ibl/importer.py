@@ -1,0 +1,311 @@
+"""Fisheye HDR -> WorldLighting: the whole import, shared by the CLI, the operator and ``hdr:`` specs.
+
+Steps: read the picture; check its pixels (NaN, infinite, negative, all zero); find its geometry
+(VIEW=/FISHEYE= header, detected circle, user overrides); calibrate (measured illuminance or a
+gray card); extract concentrated sources; handle a clipped sun (merge's saturation mask or a
+saturated plateau, with a measurement, site and time); check the orientation against the
+computed sun; resample the rest into the world texture with the chosen fill.
+"""
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..constants import K_LM_PER_W, SKYLIGHT_VERSION
+from ..errors import SkylightError
+from ..fisheye import (calibrate_to_gray_card, calibrate_to_illuminance, check_pixels,
+                       default_normal, illuminance_lux, luminance_image, model_for_image)
+from ..world import WorldLighting
+from .resample import Fill, texture_illuminance_lux, to_equirect
+from .sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_PERCENTILE, extract_sources
+from .sun import clipped_sun_lamp, load_saturation_mask, orientation_check, saturated_plateau
+
+
+@dataclass
+class ImportOptions:
+    """Everything a user can set on import (None: from the header or the default)."""
+
+    projection: str = None
+    fov_deg: float = None
+    coefficients: tuple = ()
+    centre_px: tuple = None
+    radius_px: float = None
+    view: str = None
+    north_deg: float = None
+    mirrored: bool = None
+    calibrate_lux: float = None
+    gray_card_region: tuple = None
+    gray_card_cd_m2: float = None
+    site: object = None
+    when: object = None
+    extract: bool = True
+    threshold_cd_m2: float = None
+    percentile: float = DEFAULT_PERCENTILE
+    max_diameter_deg: float = DEFAULT_MAX_DIAMETER_DEG
+    keep: str = "threshold"
+    min_share: float = 0.0
+    fill: str = "auto"
+    ground_reflectance: float = 0.2
+    fill_image: str = None
+    texture_width: int = 2048
+    saturation_mask: object = None
+    north_offset_deg: float = 0.0
+
+
+@dataclass
+class ImportResult:
+    """The lighting and the facts of the import (for sources.json, the preview and the report)."""
+
+    lighting: WorldLighting
+    model: object
+    rgb: np.ndarray
+    extraction: object
+    calibration: object = None
+    warnings: list = field(default_factory=list)
+    report: dict = field(default_factory=dict)
+
+
+def _read(image):
+    from ..imageio import read_image
+
+    if isinstance(image, (str, Path)):
+        return read_image(image)
+    return image
+
+
+def import_fisheye(image, options=None):
+    """Import a fisheye HDR picture (path or ``HdrImage``) as ``ImportResult``."""
+    opts = options or ImportOptions()
+    img = _read(image)
+    rgb = np.asarray(img.rgb, dtype=np.float64)
+    check_pixels(rgb)
+    model = model_for_image(rgb, img.header, img.view, opts.projection, opts.fov_deg,
+                            opts.coefficients, opts.centre_px, opts.radius_px, opts.view,
+                            opts.north_deg, opts.mirrored)
+    omega, _ = model.geometry()
+    if not np.any((luminance_image(rgb) > 0) & (omega > 0)):
+        raise SkylightError("pixel check: the image circle is all black; wrong circle or an "
+                            "empty picture")
+    warnings = []
+    normal = default_normal(model)
+    lum = K_LM_PER_W * luminance_image(rgb)
+    # --- clipped sun?
+    sat = opts.saturation_mask if opts.saturation_mask is not None else \
+        load_saturation_mask(img, rgb.shape[:2])
+    sat_source = "merge mask" if sat is not None else None
+    if sat is not None:
+        sat = np.asarray(sat, dtype=bool) & (omega > 0)
+        if not sat.any():
+            sat = None
+    if sat is None:
+        sat = saturated_plateau(lum, omega)
+        sat_source = "saturated plateau" if sat is not None else None
+    sun_pos = None
+    if opts.site is not None and opts.when is not None:
+        from ..solar import sun_position
+
+        pos = sun_position(opts.when, opts.site.latitude, opts.site.longitude,
+                           getattr(opts.site, "elevation", 0.0))
+        sun_pos = np.asarray(pos.direction, dtype=np.float64).reshape(3)
+    clipped_with_measure = sat is not None and opts.calibrate_lux is not None and \
+        sun_pos is not None
+    # --- calibration (a measured illuminance calibrates the picture unless the sun is clipped:
+    # then the measurement sets the sun lamp instead)
+    calibration = None
+    if opts.gray_card_cd_m2 is not None:
+        if opts.gray_card_region is None:
+            raise SkylightError("gray-card calibration needs the card's region (row0,row1,col0,"
+                                "col1)")
+        calibration = calibrate_to_gray_card(model, rgb, opts.gray_card_region,
+                                             opts.gray_card_cd_m2)
+    elif opts.calibrate_lux is not None and not clipped_with_measure:
+        calibration = calibrate_to_illuminance(model, rgb, opts.calibrate_lux, normal)
+    if calibration is not None:
+        rgb = rgb * calibration.factor
+        lum = lum * calibration.factor
+    e_image = illuminance_lux(model, rgb, normal)
+    e_h = illuminance_lux(model, rgb, (0.0, 0.0, 1.0))
+    # --- fill and sources
+    fill_kind = opts.fill
+    if fill_kind == "auto":
+        fill_kind = "image" if opts.fill_image else ("ground" if model.axis[2] > 0.999
+                                                     else "black")
+    if fill_kind == "image":
+        if not opts.fill_image:
+            raise SkylightError("fill 'image' needs a second picture (--fill-image)")
+        second = _read(opts.fill_image)
+        check_pixels(second.rgb)
+        m2 = model_for_image(second.rgb, second.header, second.view)
+        fill = Fill("image", opts.ground_reflectance, m2, second.rgb)
+    else:
+        fill = Fill(fill_kind, opts.ground_reflectance)
+    fill_lum = fill.ground_reflectance * e_h / math.pi if fill.kind == "ground" else 0.0
+    if opts.extract:
+        extraction = extract_sources(model, rgb, opts.threshold_cd_m2, opts.percentile,
+                                     opts.max_diameter_deg, fill_lum, opts.keep, normal,
+                                     opts.min_share)
+    else:
+        extraction = None
+    residual = extraction.residual if extraction is not None else rgb
+    sources = list(extraction.sources) if extraction is not None else []
+    lamps = [s.lamp(f"source {i + 1}") for i, s in enumerate(sources)]
+    report = {"image": str(getattr(img, "path", "")), "geometry": model.describe(),
+              "image_illuminance_lux": e_image, "image_horizontal_illuminance_lux": e_h,
+              "sensor_normal": [float(v) for v in normal]}
+    # --- clipped sun: replace the saturated source by a lamp at the computed position
+    if sat is not None:
+        report["clipped_sun"] = {"found_by": sat_source, "pixels": int(sat.sum())}
+        hit = None
+        if extraction is not None:
+            labels = np.unique(extraction.labels[sat])
+            labels = labels[labels > 0]
+            hit = [int(k) for k in labels]
+        if clipped_with_measure:
+            keep_idx = [i for i, s in enumerate(sources) if s.mask_index not in (hit or [])]
+            e_others = sum(lamps[i].normal_illuminance_lux * max(0.0, float(lamps[i].direction
+                                                                           @ normal))
+                           for i in keep_idx)
+            e_res = illuminance_lux(model, residual, normal)
+            if extraction is None:
+                e_res -= illuminance_lux(model, rgb * sat[..., None], normal)
+            lamp, w, info = clipped_sun_lamp(sun_pos, opts.calibrate_lux, e_res + e_others,
+                                             normal, _day_of_year(opts.when))
+            warnings += w
+            report["clipped_sun"].update(info)
+            sources = [sources[i] for i in keep_idx]
+            lamps = [lamps[i] for i in keep_idx]
+            if lamp is not None:
+                lamps.insert(0, lamp)
+            if extraction is None:
+                residual = rgb * (~sat)[..., None]
+        else:
+            warnings.append("clipped sun: the sun's region is saturated ("
+                            f"{sat_source}), so the picture under-reports it; give the measured "
+                            "illuminance (--calibrate-lux) with --site and --time to set the sun "
+                            "lamp from the measurement")
+    # --- orientation check
+    if sun_pos is not None and sources:
+        brightest = max(sources, key=lambda s: s.normal_illuminance_lux)
+        if brightest.peak_luminance_cd_m2 > 1e5 or brightest.share_of_illuminance > 0.2:
+            warning, info = orientation_check(model, brightest.direction, sun_pos)
+            report["orientation_check"] = info
+            if warning:
+                warnings.append(warning)
+    resampled = to_equirect(model, residual, opts.texture_width, fill, horizontal_lux=e_h)
+    e_tex = texture_illuminance_lux(resampled.texture, normal)
+    e_lamps = sum(l.normal_illuminance_lux * max(0.0, float(np.asarray(l.direction) @ normal))
+                  for l in lamps)
+    report.update({
+        "texture_illuminance_lux": e_tex, "lamps_illuminance_lux": e_lamps,
+        "energy_balance": (e_tex + e_lamps) / e_image - 1.0 if e_image > 0 else None,
+        "sources": [s.as_dict() for s in sources], "fill": resampled.info,
+        "calibration": calibration.as_dict() if calibration else None,
+        "extraction": extraction.settings if extraction is not None else None,
+        "warnings": warnings, "K_lm_per_W": K_LM_PER_W, "skylight_version": SKYLIGHT_VERSION})
+    if opts.site is not None:
+        report["site"] = {"latitude": opts.site.latitude, "longitude": opts.site.longitude}
+    if opts.when is not None:
+        report["time"] = opts.when.isoformat()
+    metadata = {"sky": f"hdr:{getattr(img, 'path', '')}", "K_lm_per_W": K_LM_PER_W,
+                "skylight_version": SKYLIGHT_VERSION, "projection": model.projection.name,
+                "fov_deg": model.projection.fov_deg, "sources": len(lamps),
+                "image_illuminance_lux": e_image,
+                "calibration_factor": calibration.factor if calibration else 1.0}
+    lighting = WorldLighting(texture=resampled.texture, suns=lamps, metadata=metadata,
+                             north_offset_deg=float(opts.north_offset_deg))
+    return ImportResult(lighting, model, rgb.astype(np.float32), extraction, calibration,
+                        warnings, report)
+
+
+def _day_of_year(when):
+    return None if when is None else int(when.timetuple().tm_yday)
+
+
+def sources_document(result):
+    """The content of sources.json: each source and the import's facts."""
+    rep = result.report
+    return {"skylight_version": SKYLIGHT_VERSION, "K_lm_per_W": K_LM_PER_W,
+            "image": rep.get("image"),
+            "image_illuminance_lux": rep.get("image_illuminance_lux"),
+            "image_horizontal_illuminance_lux": rep.get("image_horizontal_illuminance_lux"),
+            "threshold_cd_m2": (result.extraction.threshold_cd_m2 if result.extraction else None),
+            "sources": rep.get("sources", []),
+            "lamps": [{"name": l.name, "direction": [float(v) for v in l.direction],
+                       "normal_illuminance_lux": float(l.normal_illuminance_lux),
+                       "angular_diameter_deg": float(l.angular_diameter_deg),
+                       "strength_w_m2": float(l.strength_w_m2),
+                       "color": [float(c) for c in l.color]} for l in result.lighting.suns],
+            "energy_balance": rep.get("energy_balance"),
+            "calibration": rep.get("calibration"), "clipped_sun": rep.get("clipped_sun"),
+            "orientation_check": rep.get("orientation_check"), "geometry": rep.get("geometry"),
+            "warnings": result.warnings}
+
+
+def preview_image(result, size=512):
+    """An 8-bit preview (H, W, 3) of the picture: log tone map, the image circle and the sources."""
+    from PIL import Image, ImageDraw
+
+    rgb = np.asarray(result.rgb, dtype=np.float64)
+    y = luminance_image(rgb)
+    pos = y[y > 0]
+    lo, hi = (np.percentile(pos, 0.1), np.percentile(pos, 99.9)) if pos.size else (1e-3, 1.0)
+    t = np.clip((np.log(np.maximum(y, lo)) - math.log(lo)) / max(math.log(hi / lo), 1e-9), 0, 1)
+    ratio = np.where(y[..., None] > 0, rgb / np.maximum(y[..., None], 1e-30), 1.0)
+    disp = np.clip(t[..., None] * np.clip(ratio, 0, 2) / 2 ** 0.0, 0, 1) ** (1 / 2.2)
+    im = Image.fromarray((disp * 255).astype(np.uint8))
+    m = result.model
+    scale = size / max(m.width, m.height)
+    im = im.resize((max(1, int(m.width * scale)), max(1, int(m.height * scale))))
+    draw = ImageDraw.Draw(im)
+    cx, cy, rx, ry = m.cx * scale, m.cy * scale, m.rx * scale, m.ry * scale
+    draw.ellipse([cx - rx, cy - ry, cx + rx, cy + ry], outline=(0, 255, 0), width=2)
+    for i, lamp in enumerate(result.lighting.suns):
+        row, col = m.pixel_of_directions(np.asarray(lamp.direction))
+        if not np.isfinite(row):
+            continue
+        r = max(4.0, lamp.angular_diameter_deg / m.projection.fov_deg * 2 * rx / 2)
+        x, yv = float(col) * scale, float(row) * scale
+        strong = i < 9
+        draw.ellipse([x - r, yv - r, x + r, yv + r], outline=(255, 0, 0) if strong else
+                     (255, 160, 0), width=2 if strong else 1)
+        if strong:
+            draw.text((x + r + 2, yv - 6), str(i + 1), fill=(255, 64, 64))
+    return np.asarray(im)
+
+
+def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr"):
+    """Write texture (float EXR), sources.json, preview.png and import.json into ``out_dir``."""
+    from PIL import Image
+
+    from ..atomic import atomic_path, write_json
+    from ..imageio import write_exr
+
+    out = Path(out_dir)
+    if not out.is_dir():
+        raise SkylightError(f"output folder {out} does not exist; create it first")
+    tex = result.lighting.texture
+    meta = {f"skylight:{k}": (v if isinstance(v, str) else repr(v))
+            for k, v in result.lighting.metadata.items()}
+    paths = {"texture": out / texture_name, "sources": out / "sources.json",
+             "preview": out / "preview.png", "report": out / "import.json"}
+    write_exr(paths["texture"], {"R": tex[..., 0], "G": tex[..., 1], "B": tex[..., 2]}, meta,
+              overwrite=overwrite)
+    write_json(paths["sources"], sources_document(result), overwrite=overwrite)
+    with atomic_path(paths["preview"], overwrite) as tmp:
+        Image.fromarray(preview_image(result)).save(tmp, format="PNG")
+    write_json(paths["report"], _jsonable(result.report), overwrite=overwrite)
+    return paths
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return obj

@@ -1,0 +1,206 @@
+"""Fisheye picture -> equirectangular world texture (DESIGN.md's Cycles mapping), flux preserved.
+
+Each texel holds the solid-angle-weighted mean luminance of the picture over the texel's
+footprint: the footprint is supersampled (``s x s`` sub-samples weighted by their solid angle,
+``sin(theta)``), each sub-sample taking the value of the picture's pixel it falls in (the
+picture as the piecewise-constant function it is). Bright concentrated parts (above the top
+0.2 percent of the sphere by solid angle) are not sampled but scattered: each of their pixels is
+cut into sub-pixels carrying their exact share of its flux, and the texel that receives a
+sub-pixel gains flux / texel solid angle, so that a sun of a few pixels keeps its flux exactly.
+
+Directions the picture does not cover take the fill: a uniform ground of reflectance rho_g lit
+by the picture's horizontal illuminance (L = rho_g E_h / pi; the default for sky domes), black
+(the default for a vertical view: the building behind the camera), or a second picture.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..constants import K_LM_PER_W, LUMINANCE_WEIGHTS
+from ..errors import SkylightError
+from ..fisheye import illuminance_lux, luminance_image
+from .sources import percentile_threshold
+
+#: Share of the sphere's solid angle above which pixels are scattered instead of sampled.
+SCATTER_FRACTION = 0.002
+
+
+@dataclass
+class Fill:
+    """What covers the directions outside the picture: 'ground', 'black' or 'image'."""
+
+    kind: str = "ground"
+    ground_reflectance: float = 0.2
+    model: object = None
+    rgb: np.ndarray = None
+
+    def __post_init__(self):
+        if self.kind not in ("ground", "black", "image"):
+            raise SkylightError(f"fill must be 'ground', 'black' or 'image', got {self.kind!r}")
+        if self.kind == "image" and (self.model is None or self.rgb is None):
+            raise SkylightError("an 'image' fill needs a second picture and its geometry")
+        if not 0.0 <= float(self.ground_reflectance) <= 1.0:
+            raise SkylightError(f"ground reflectance must be in [0, 1], got "
+                                f"{self.ground_reflectance}")
+
+
+@dataclass
+class Resampled:
+    """The world texture and what went into it."""
+
+    texture: np.ndarray
+    fill_luminance_cd_m2: float
+    info: dict = field(default_factory=dict)
+
+
+def texel_moments(width, height):
+    """Exact integral of the unit direction over each equirect texel [sr], (H, W, 3)."""
+    t = np.pi * np.arange(height + 1) / height
+    a = (t / 2 - np.sin(2 * t) / 4)
+    a = a[1:] - a[:-1]                      # int sin^2
+    bz = np.sin(t) ** 2 / 2
+    bz = bz[1:] - bz[:-1]                   # int sin cos
+    u = np.arange(width + 1) / width
+    phi = np.pi - 2 * np.pi * u             # decreasing with u
+    phi_b, phi_a = phi[:-1], phi[1:]        # phi_b > phi_a
+    mx = a[:, None] * (np.sin(phi_b) - np.sin(phi_a))[None, :]
+    my = a[:, None] * (np.cos(phi_a) - np.cos(phi_b))[None, :]
+    mz = bz[:, None] * (phi_b - phi_a)[None, :]
+    return np.stack([mx, my, mz], axis=-1)
+
+
+def texture_illuminance_lux(texture, normal=(0.0, 0.0, 1.0)):
+    """Illuminance on a sensor facing ``normal`` from an equirect texture of L / K [lx]."""
+    h, w = texture.shape[:2]
+    m = texel_moments(w, h)
+    y = np.asarray(texture, dtype=np.float64) @ np.asarray(LUMINANCE_WEIGHTS)
+    n = np.asarray(normal, dtype=np.float64)
+    return float(K_LM_PER_W * np.sum(y * np.clip(m @ (n / np.linalg.norm(n)), 0, None)))
+
+
+def _lookup(model, img, dirs):
+    """Values of ``img`` at world directions (N, 3) by the pixel they fall in; coverage mask."""
+    row, col = model.pixel_of_directions(dirs)
+    ok = np.isfinite(row)
+    r = np.clip(np.floor(np.where(ok, row, 0)).astype(np.int64), 0, model.height - 1)
+    c = np.clip(np.floor(np.where(ok, col, 0)).astype(np.int64), 0, model.width - 1)
+    vals = img[r, c]
+    return np.where(ok[:, None], vals, 0.0), ok
+
+
+def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_lux=None):
+    """Resample a fisheye picture into an equirect world texture (module docstring).
+
+    Parameters
+    ----------
+    model : FisheyeModel
+    rgb : ndarray (H, W, 3)
+        Scene-linear radiance L / K [W/(sr m2)].
+    width : int
+        Texture width [texels]; the height is width / 2.
+    fill : Fill
+        Uncovered directions (default: ground rho_g = 0.2 for an upward view, black otherwise).
+    supersample : int, optional
+        Sub-samples per texel along each axis (default: from the picture's and texture's
+        resolutions, at least 2).
+    horizontal_lux : float, optional
+        E_h lighting the ground fill [lx] (default: the picture's own, Eq. 1).
+
+    Returns
+    -------
+    Resampled
+    """
+    width = int(width)
+    if width < 8 or width % 2:
+        raise SkylightError(f"texture width must be an even number >= 8, got {width}")
+    height = width // 2
+    if fill is None:
+        fill = Fill("ground" if model.axis[2] > 0.999 else "black")
+    rgb = np.asarray(rgb, dtype=np.float64)
+    omega, moment = model.geometry()
+    y = luminance_image(rgb)
+    lum = K_LM_PER_W * y
+    e_h = illuminance_lux(model, rgb, (0, 0, 1)) if horizontal_lux is None else horizontal_lux
+    fill_lum = fill.ground_reflectance * e_h / math.pi if fill.kind == "ground" else 0.0
+    # split: bright concentrated parts are scattered, the rest sampled
+    cap = percentile_threshold(np.where(omega > 0, lum, 0), omega, SCATTER_FRACTION)
+    scale = np.where(lum > cap, cap / np.where(lum > 0, lum, 1), 1.0)
+    base = rgb * scale[..., None]
+    excess = rgb - base
+    # sub-samples: fine enough that each is smaller than about half a picture pixel
+    pixel_rad = model.projection.theta_max_rad / model.rx * 1.2
+    texel_rad = math.pi / height
+    s = supersample or int(min(8, max(2, math.ceil(2 * texel_rad / pixel_rad))))
+    tex = np.zeros((height, width, 3))
+    sub = (np.arange(s) + 0.5) / s
+    u_edges = np.arange(width)
+    block = max(1, 1_000_000 // (width * s * s))
+    last_row = height
+    if model.axis[2] > 1 - 1e-12 and fill.kind != "image":
+        # a sky dome: rows wholly beyond the circle hold the fill only
+        edge = model.projection.theta_max_rad + 2 * pixel_rad
+        last_row = min(height, int(math.ceil(edge / texel_rad)) + 1)
+        below = np.arange(last_row, height)
+        rows_fill = np.where(((below + 0.0) * texel_rad)[:, None] >= math.pi / 2,
+                             fill_lum / K_LM_PER_W, 0.0)
+        tex[last_row:] = rows_fill[:, :, None]
+    for r0 in range(0, last_row, block):
+        r1 = min(last_row, r0 + block)
+        rows = np.arange(r0, r1)
+        theta = (np.pi / height) * (rows[:, None] + sub[None, :])          # (R, s)
+        phi = np.pi - 2 * np.pi * ((u_edges[:, None] + sub[None, :]) / width)  # (W, s)
+        st, ct = np.sin(theta), np.cos(theta)
+        d = np.stack(np.broadcast_arrays(
+            st[:, None, :, None] * np.cos(phi)[None, :, None, :],
+            st[:, None, :, None] * np.sin(phi)[None, :, None, :],
+            ct[:, None, :, None] * np.ones_like(phi)[None, :, None, :]), axis=-1)
+        w_sub = np.broadcast_to(st[:, None, :, None], d.shape[:-1])
+        flat = d.reshape(-1, 3)
+        vals, ok = _lookup(model, base, flat)
+        if fill.kind == "image":
+            v2, ok2 = _lookup(fill.model, np.asarray(fill.rgb, dtype=np.float64), flat)
+            vals = np.where(ok[:, None], vals, np.where(ok2[:, None], v2, 0.0))
+        elif fill.kind == "ground":
+            vals = np.where(ok[:, None], vals, np.where(flat[:, 2:3] < 0, fill_lum / K_LM_PER_W,
+                                                         0.0))
+        vals = vals.reshape(d.shape[:-1] + (3,))
+        wsum = w_sub.sum(axis=(2, 3))
+        tex[r0:r1] = (vals * w_sub[..., None]).sum(axis=(2, 3)) / wsum[..., None]
+    tex += _scatter(model, excess, omega, width, height)
+    info = {"texture_width": width, "supersample": s, "scatter_cap_cd_m2": float(cap),
+            "fill": fill.kind, "ground_reflectance": fill.ground_reflectance,
+            "fill_luminance_cd_m2": fill_lum, "image_horizontal_lux": e_h}
+    return Resampled(tex.astype(np.float32), fill_lum, info)
+
+
+def _scatter(model, excess, omega, width, height, n_sub=4):
+    """Texture of the excess's flux, each sub-pixel's exact share deposited into its texel."""
+    from ..equirect import direction_to_pixel, row_solid_angles_sr
+
+    out = np.zeros((height, width, 3))
+    ey = excess @ np.asarray(LUMINANCE_WEIGHTS)
+    rows, cols = np.nonzero((ey > 0) & (omega > 0))
+    if rows.size == 0:
+        return out
+    sub = (np.arange(n_sub) + 0.5) / n_sub
+    ox, oy = np.meshgrid(sub, sub)
+    px = cols[:, None] + ox.ravel()[None, :]
+    py = rows[:, None] + oy.ravel()[None, :]
+    a, b = model.image_coords(px, py)
+    d, inside = model.directions_from_coords(a, b)
+    rho = np.hypot(a, b)
+    from .fisheye_sky import _density
+    w = _density(model.projection, rho) * inside
+    wsum = w.sum(axis=1, keepdims=True)
+    # sub-pixels share the pixel's exact solid angle in proportion to their density
+    share = np.where(wsum > 0, w / np.where(wsum > 0, wsum, 1), 0.0)
+    flux = excess[rows, cols][:, None, :] * (omega[rows, cols][:, None] * share)[..., None]
+    tr, tc = direction_to_pixel(d.reshape(-1, 3), width, height)
+    idx = tr * width + tc
+    f = flux.reshape(-1, 3)
+    for c in range(3):
+        out.reshape(-1, 3)[:, c] += np.bincount(idx, weights=f[:, c], minlength=width * height)
+    out /= row_solid_angles_sr(width, height)[:, None, None]
+    return out

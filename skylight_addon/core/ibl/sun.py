@@ -1,0 +1,157 @@
+"""A sun the photograph could not hold, and the check that catches a wrongly oriented picture.
+
+Clipped sun: when the sun's region is saturated (flagged by the HDR merge, or found here as a
+plateau of equal peak values), the picture under-reports it. Given a measured illuminance, the
+site and the time, the sun lamp goes at the computed position with normal illuminance
+``(E_measured - E_image_without_sun) / cos(incidence)``; a negative or implausible value (above
+the clear-sky direct normal illuminance for that altitude at turbidity 2) is reported.
+
+Orientation check: the brightest extracted source against the computed sun position; over
+2 degrees apart is reported as a likely wrong rotation, mirror, projection or clock, with the
+rotation or mirror that would fit.
+"""
+
+import math
+
+import numpy as np
+
+from ..equirect import angles_from_direction
+from ..errors import SkylightError
+from ..world import SunLamp
+
+#: Largest accepted angle between the extracted and the computed sun [degrees].
+ORIENTATION_TOLERANCE_DEG = 2.0
+#: Turbidity of the clear-sky maximum used for the plausibility check [-].
+CLEAR_SKY_TURBIDITY = 2.0
+
+
+def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3):
+    """Mask of a clipped peak: the connected pixels within ``relative`` of the maximum.
+
+    An unclipped sun has one brightest pixel; a clipped one a flat top of several equal pixels.
+    Returns None when the top is not a plateau of at least ``min_pixels`` pixels.
+    """
+    from scipy import ndimage
+
+    lum = np.where(omega_sr > 0, lum_cd_m2, 0.0)
+    peak = float(lum.max())
+    if not peak > 0:
+        return None
+    top = lum >= relative * peak
+    labels, count = ndimage.label(top, structure=np.ones((3, 3)))
+    if count == 0:
+        return None
+    sizes = ndimage.sum(top, labels, index=np.arange(1, count + 1))
+    best = int(np.argmax(sizes)) + 1
+    if sizes[best - 1] < min_pixels:
+        return None
+    return labels == best
+
+
+def load_saturation_mask(image, shape):
+    """The merge's saturation mask: EXR channel ``saturated`` or the ``STEM.saturated.png`` sidecar."""
+    from pathlib import Path
+
+    for key, plane in getattr(image, "channels", {}).items():
+        if key == "saturated" or key.endswith(".saturated"):
+            return np.asarray(plane) > 0.5
+    path = Path(getattr(image, "path", "") or "")
+    if path.name:
+        sidecar = path.with_name(path.stem + ".saturated.png")
+        if sidecar.is_file():
+            from PIL import Image
+
+            mask = np.asarray(Image.open(sidecar).convert("L")) > 127
+            if mask.shape != tuple(shape):
+                raise SkylightError(f"{sidecar}: mask is {mask.shape[1]}x{mask.shape[0]}, the "
+                                    f"picture {shape[1]}x{shape[0]}")
+            return mask
+    return None
+
+
+def clear_sky_max_normal_lux(sun_zenith_deg, day_of_year=None):
+    """Clear-sky direct normal illuminance for the sun's altitude, turbidity 2 [lx]."""
+    from ..sky.levels import direct_normal_illuminance
+
+    return float(direct_normal_illuminance(sun_zenith_deg, turbidity=CLEAR_SKY_TURBIDITY,
+                                           day_of_year=day_of_year))
+
+
+def clipped_sun_lamp(sun_direction, measured_lux, image_without_sun_lux, normal,
+                     day_of_year=None):
+    """Sun lamp for a clipped sun and the warnings about it.
+
+    Parameters
+    ----------
+    sun_direction : (3,)
+        Computed sun direction (world axes).
+    measured_lux : float
+        Measured illuminance on the sensor facing ``normal`` [lx].
+    image_without_sun_lux : float
+        The picture's illuminance on that sensor without the sun's region [lx].
+
+    Returns
+    -------
+    (SunLamp or None, list of str, dict)
+    """
+    d = np.asarray(sun_direction, dtype=np.float64)
+    n = np.asarray(normal, dtype=np.float64)
+    cos_i = float(d @ n)
+    warnings = []
+    info = {"measured_lux": float(measured_lux), "image_without_sun_lux":
+            float(image_without_sun_lux), "cos_incidence": cos_i}
+    if cos_i <= 0.02:
+        warnings.append("clipped sun: the computed sun is behind or grazing the sensor "
+                        f"(cos incidence {cos_i:.3f}); its strength cannot be derived from the "
+                        "measured illuminance")
+        return None, warnings, info
+    e_n = (float(measured_lux) - float(image_without_sun_lux)) / cos_i
+    info["normal_illuminance_lux"] = e_n
+    zen = float(angles_from_direction(d)[0])
+    limit = clear_sky_max_normal_lux(zen, day_of_year)
+    info["clear_sky_max_normal_lux"] = limit
+    if e_n < 0:
+        warnings.append(f"clipped sun: measured {measured_lux:.0f} lx is below the picture's "
+                        f"{image_without_sun_lux:.0f} lx without the sun, giving a negative sun "
+                        f"({e_n:.0f} lx); check the calibration and the meter; no sun lamp added")
+        return None, warnings, info
+    if e_n > limit:
+        warnings.append(f"clipped sun: derived normal illuminance {e_n:.0f} lx is above the "
+                        f"clear-sky maximum {limit:.0f} lx for a sun at {90 - zen:.1f} deg "
+                        "altitude; implausible: check the meter reading, the time and the site")
+    return SunLamp("sun (clipped, from measurement)", d, e_n), warnings, info
+
+
+def orientation_check(model, source_direction, sun_direction):
+    """Compare an extracted source with the computed sun; (warning or None, info dict)."""
+    src = np.asarray(source_direction, dtype=np.float64)
+    sun = np.asarray(sun_direction, dtype=np.float64)
+    angle = math.degrees(math.acos(float(np.clip(src @ sun, -1, 1))))
+    z_src, a_src = angles_from_direction(src)
+    z_sun, a_sun = angles_from_direction(sun)
+    info = {"extracted_zenith_deg": float(z_src), "extracted_azimuth_deg": float(a_src),
+            "computed_zenith_deg": float(z_sun), "computed_azimuth_deg": float(a_sun),
+            "difference_deg": angle}
+    if angle <= ORIENTATION_TOLERANCE_DEG:
+        return None, info
+    hints = []
+    # would the mirrored picture put the sun where it belongs?
+    a, b = model.coords_from_directions(src)
+    flipped = model.with_orientation(mirrored=not model.mirrored)
+    d_m, _ = flipped.directions_from_coords(a, b)
+    angle_m = math.degrees(math.acos(float(np.clip(d_m @ sun, -1, 1))))
+    if angle_m <= ORIENTATION_TOLERANCE_DEG:
+        hints.append(f"the picture looks mirrored (flipping it leaves {angle_m:.1f} deg)")
+    if abs(float(z_src) - float(z_sun)) <= ORIENTATION_TOLERANCE_DEG:
+        turn = (float(a_sun) - float(a_src) + 180.0) % 360.0 - 180.0
+        hints.append(f"the zenith angles agree: a rotation of {turn:+.1f} deg (north setting) "
+                     "would fit")
+    else:
+        hints.append(f"zenith angles differ ({float(z_src):.1f} vs {float(z_sun):.1f} deg): "
+                     "wrong projection, field of view or clock?")
+    info["mirrored_difference_deg"] = angle_m
+    warning = (f"orientation check: the extracted sun (zenith {float(z_src):.1f}, azimuth "
+               f"{float(a_src):.1f} deg) is {angle:.1f} deg from the computed sun position "
+               f"(zenith {float(z_sun):.1f}, azimuth {float(a_sun):.1f} deg); likely a wrong "
+               "rotation, mirror, projection or clock; " + "; ".join(hints))
+    return warning, info
