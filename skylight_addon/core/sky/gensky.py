@@ -27,7 +27,8 @@ azimuth_skylight = azimuth_gensky + 180 degrees.
 References
 ----------
 .. [1] G. J. Ward, "The RADIANCE lighting simulation and rendering system", SIGGRAPH 1994;
-   Radiance 5.4/6.0 gensky(1) manual page and src/gen/gensky.c, lib/skybright.cal.
+   Radiance's gensky(1) manual page, src/gen/gensky.c and lib/skybright.cal; the values here
+   were checked against the gensky binary of the pyradiance 1.3.1 wheel (tests/test_sky_gensky.py).
 """
 
 import shlex

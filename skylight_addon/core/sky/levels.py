@@ -14,7 +14,11 @@ When the user gives neither, skylight uses Radiance gensky's zenith luminance fo
   70 degrees above that altitude, where the formula grows without bound;
 * intermediate category (types 6-10): the mean of the two, as gensky's intermediate sky.
 
-The direct normal illuminance of the sun (for the skies that have a visible sun) follows the
+The skies with a visible sun, and so a Sun lamp, are the types whose standard name has a
+circumsolar region or a corona and the clear skies: 7, 8, 10, 11, 12, 13, 14, 15 (types 1-6 and 9
+are overcast, "slightly brightened towards the sun" or "with the obscured sun"). A given direct
+normal illuminance overrides this choice (0 removes the sun). Its default, for every sunny type,
+follows the
 luminous turbidity model [3, 4]: E_n = E_0 eps exp(-a_v T m) [lx], with the luminous solar constant
 E_0 = 133 800 lx [5], the orbital eccentricity correction eps = 1 + 0.033 cos(2 pi J / 365) [6]
 (J the day of the year), the relative optical air mass m of Kasten and Young [7] and the luminous
@@ -27,8 +31,9 @@ References
 .. [3] M. Karayel, M. Navvab, E. Ne'eman, S. Selkowitz, "Zenith luminance and sky luminance
    distributions for daylighting calculations", Energy and Buildings 6, 283-291, 1984.
 .. [4] M. Navvab, M. Karayel, E. Ne'eman, S. Selkowitz, "Analysis of atmospheric turbidity for
-   daylight calculations", Energy and Buildings 6, 293-303, 1984; with a_v as used by
-   S. Darula, R. Kittler, "CIE general sky standard defining luminance distributions", eSim 2002.
+   daylight calculations", Energy and Buildings 6, 293-303, 1984; CIE S 017 (International
+   Lighting Vocabulary), 17-21-106 "luminous extinction coefficient" and 17-29-108 "luminous
+   turbidity factor".
 .. [5] S. Darula, R. Kittler, C. A. Gueymard, "Reference luminous solar constant and solar
    luminance for illuminance calculations", Solar Energy 79, 559-565, 2005.
 .. [6] J. A. Duffie, W. A. Beckman, "Solar Engineering of Thermal Processes", Wiley, eq. 1.4.1.
