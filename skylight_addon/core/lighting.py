@@ -28,7 +28,8 @@ from .sky.gensky import GenskySky, parse_gensky_options
 from .world import WorldLighting
 
 VALID_SPECS = ("cie:1 .. cie:15, cie:overcast (optionally ',turbidity=T,ground=RHO,en=LUX'), "
-               "gensky:\"OPTIONS\" (e.g. gensky:\"+s -t 2.45\")")
+               "gensky:\"OPTIONS\" (e.g. gensky:\"+s -t 2.45\"), "
+               "hdr:IMAGE[,view=up,north=0,projection=equisolid,lux=E,...]")
 
 
 def _sun_angles(site, when):
@@ -101,9 +102,17 @@ def _model_lighting(make_model):
 
 #: Spec prefix -> builder(argument, site, when, diffuse_horizontal_lux, zenith_luminance, width,
 #: north_offset_deg) -> WorldLighting. Further kinds of sky register here.
+def _hdr_lighting(*args):
+    """``hdr:IMAGE[,options]``: a fisheye HDR picture (core/ibl/importer.py)."""
+    from .ibl.importer import hdr_lighting
+
+    return hdr_lighting(*args)
+
+
 BUILDERS = {
     "cie": _model_lighting(cie_model),
     "gensky": _model_lighting(gensky_model),
+    "hdr": _hdr_lighting,
 }
 
 

@@ -309,3 +309,63 @@ def _jsonable(obj):
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     return obj
+
+
+#: Options of an ``hdr:IMAGE[,key=value...]`` sky spec and the ImportOptions field each sets.
+HDR_SPEC_KEYS = {"projection": ("projection", str), "fov": ("fov_deg", float),
+                 "view": ("view", str), "north": ("north_deg", float),
+                 "mirror": ("mirrored", bool), "lux": ("calibrate_lux", float),
+                 "threshold": ("threshold_cd_m2", float), "percentile": ("percentile", float),
+                 "diameter": ("max_diameter_deg", float), "fill": ("fill", str),
+                 "ground": ("ground_reflectance", float), "fill_image": ("fill_image", str),
+                 "extract": ("extract", bool), "radius": ("radius_px", float),
+                 "min_share": ("min_share", float)}
+
+
+def parse_hdr_spec(argument):
+    """``IMAGE[,key=value,...]`` -> (path, ImportOptions); keys in HDR_SPEC_KEYS, ``mirror``
+    alone means mirror=1, ``centre=X:Y`` sets the circle centre [pixels]."""
+    parts = [p.strip() for p in str(argument).split(",")]
+    path, opts = parts[0], ImportOptions()
+    if not path:
+        raise SkylightError("hdr: sky spec needs an image path, e.g. hdr:sky.hdr,view=up")
+    for part in parts[1:]:
+        key, sep, value = part.partition("=")
+        key = key.strip().lower().replace("-", "_")
+        if key == "centre" or key == "center":
+            try:
+                opts.centre_px = tuple(float(v) for v in value.split(":"))
+            except ValueError as err:
+                raise SkylightError(f"hdr: centre must be X:Y pixels, got {value!r}") from err
+            continue
+        if key not in HDR_SPEC_KEYS:
+            raise SkylightError(f"hdr: unknown option {key!r}; valid: centre, "
+                                + ", ".join(HDR_SPEC_KEYS))
+        name, kind = HDR_SPEC_KEYS[key]
+        if kind is bool:
+            val = (not sep) or value.strip().lower() in ("1", "true", "yes", "on")
+        else:
+            try:
+                val = kind(value)
+            except ValueError as err:
+                raise SkylightError(f"hdr: option {key} needs a {kind.__name__}, got "
+                                    f"{value!r}") from err
+        setattr(opts, name, val)
+    return path, opts
+
+
+def hdr_lighting(argument, site, when, diffuse_horizontal_lux, zenith_luminance, width,
+                 north_offset_deg):
+    """``core.lighting`` builder for ``hdr:IMAGE[,options]`` specs: a WorldLighting."""
+    if diffuse_horizontal_lux is not None or zenith_luminance is not None:
+        raise SkylightError("an hdr: sky takes its level from the picture; calibrate it with "
+                            "lux=E (measured illuminance) instead of Dv or Lz")
+    path, opts = parse_hdr_spec(argument)
+    opts.site, opts.when = site, when
+    opts.texture_width = int(width)
+    opts.north_offset_deg = float(north_offset_deg)
+    result = import_fisheye(path, opts)
+    lighting = result.lighting
+    lighting.metadata["warnings"] = list(result.warnings)
+    lighting.metadata["energy_balance"] = result.report.get("energy_balance")
+    return lighting

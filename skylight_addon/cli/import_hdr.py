@@ -1,0 +1,121 @@
+"""``skylight import-hdr``: a calibrated fisheye HDR as a world texture plus extracted sun lamps.
+
+    skylight import-hdr sky.hdr --projection equisolid --view up --north 0 --out DIR
+    skylight import-hdr window.hdr --view west --calibrate-lux 7965 --out DIR
+
+Writes DIR/sky_texture.exr (equirect float, L / K), DIR/sources.json, DIR/preview.png (the
+detected circle in green, sources in red) and DIR/import.json; prints one JSON line.
+"""
+
+import json
+
+from ..core.constants import K_LM_PER_W
+
+_EPILOG = """\
+geometry: a Radiance VIEW= header (rpict -vta/-vth/-vts/-vtv) or skylight's FISHEYE= line fixes
+projection, field of view and orientation; otherwise the image circle is detected and the
+projection is --projection (default equidistant). Options given override the header.
+orientation: --view up (sky dome; --north = compass azimuth at the top of the picture) or a
+horizontal azimuth (west, 270) for a vertical fisheye; --mirror when east is on the right of an
+upward picture with north at the top.
+sources: the brightest 2 %% of the environment's solid angle (or --threshold cd/m2) grouped into
+sources no wider than --max-diameter degrees (5) become Sun lamps; texture plus lamps keep the
+picture's illuminance.
+clipped sun: with a saturated sun (the merge's mask or a plateau), --calibrate-lux sets the
+sun lamp at the computed position from the measurement (needs --site and --time).
+exit status: 0 done (warnings on stderr), 2 bad arguments or input."""
+
+
+def add_parser(subparsers):
+    import argparse
+
+    p = subparsers.add_parser(
+        "import-hdr", help="import a fisheye HDR sky (or window view) as world texture + sun lamps",
+        description=__doc__.split("\n\n")[0], epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("image", help="fisheye HDR picture (.hdr, .pic, .exr, .tif)")
+    p.add_argument("--out", required=True, help="output folder (must exist)")
+    p.add_argument("--projection", help="equidistant, equisolid, orthographic, stereographic, "
+                   "perspective or polynomial (default: from the header, else equidistant)")
+    p.add_argument("--fov", type=float, help="field of view across the circle [deg] (180)")
+    p.add_argument("--poly", help="polynomial coefficients c1,c2,... of r/R(theta [rad])")
+    p.add_argument("--centre", help="image circle centre X,Y [pixels] (default: detected)")
+    p.add_argument("--radius", type=float, help="image circle radius [pixels]")
+    p.add_argument("--view", help="up (sky dome) or the azimuth a vertical fisheye faces")
+    p.add_argument("--north", type=float, help="compass azimuth at the top of an upward "
+                   "picture [deg] (0: north at the top)")
+    p.add_argument("--mirror", action="store_true", default=None, help="the picture is mirrored")
+    p.add_argument("--calibrate-lux", type=float, help="measured illuminance at the camera [lx]")
+    p.add_argument("--gray-card", help="ROW0,ROW1,COL0,COL1:CD_M2 gray-card region and its "
+                   "measured luminance")
+    p.add_argument("--site", help="LAT,LON[,ELEV] for the sun position checks")
+    p.add_argument("--time", help="ISO 8601 time with UTC offset, e.g. 2026-03-21T15:00-08:00")
+    p.add_argument("--threshold", type=float, help="source threshold luminance [cd/m2]")
+    p.add_argument("--percentile", type=float, default=0.02,
+                   help="share of 4 pi sr taken as sources (0.02)")
+    p.add_argument("--max-diameter", type=float, default=5.0, help="largest source [deg] (5)")
+    p.add_argument("--min-share", type=float, default=0.0,
+                   help="sources below this share of the illuminance stay in the texture (0)")
+    p.add_argument("--no-sources", action="store_true", help="keep everything in the texture")
+    p.add_argument("--fill", choices=("auto", "ground", "black", "image"), default="auto",
+                   help="uncovered directions (auto: ground for sky domes, black otherwise)")
+    p.add_argument("--ground-reflectance", type=float, default=0.2, help="rho_g (0.2)")
+    p.add_argument("--fill-image", help="second fisheye picture for --fill image")
+    p.add_argument("--width", type=int, default=2048, help="texture width [texels] (2048)")
+    p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+    p.set_defaults(func=run)
+
+
+def _options(args):
+    from ..core.errors import SkylightError
+    from ..core.ibl.importer import ImportOptions
+    from ..core.site import parse_site, parse_time
+
+    opts = ImportOptions(projection=args.projection, fov_deg=args.fov, radius_px=args.radius,
+                         view=args.view, north_deg=args.north, mirrored=args.mirror,
+                         calibrate_lux=args.calibrate_lux, threshold_cd_m2=args.threshold,
+                         percentile=args.percentile, max_diameter_deg=args.max_diameter,
+                         min_share=args.min_share, extract=not args.no_sources, fill=args.fill,
+                         ground_reflectance=args.ground_reflectance, fill_image=args.fill_image,
+                         texture_width=args.width)
+    try:
+        if args.poly:
+            opts.coefficients = tuple(float(v) for v in args.poly.split(","))
+            opts.projection = opts.projection or "polynomial"
+        if args.centre:
+            opts.centre_px = tuple(float(v) for v in args.centre.split(","))
+        if args.gray_card:
+            region, _, lum = args.gray_card.partition(":")
+            opts.gray_card_region = tuple(int(v) for v in region.split(","))
+            opts.gray_card_cd_m2 = float(lum)
+    except ValueError as err:
+        raise SkylightError(f"bad number in --poly, --centre or --gray-card: {err}") from err
+    if (args.site is None) != (args.time is None):
+        raise SkylightError("give --site and --time together (both are needed for the sun)")
+    if args.site:
+        opts.site = parse_site(args.site)
+        opts.when = parse_time(args.time)
+    return opts
+
+
+def run(args):
+    import sys
+
+    from ..core.ibl.importer import import_fisheye, write_import
+
+    result = import_fisheye(args.image, _options(args))
+    paths = write_import(result, args.out, overwrite=args.overwrite)
+    for warning in result.warnings:
+        print(f"skylight import-hdr: warning: {warning}", file=sys.stderr)
+    rep = result.report
+    print(json.dumps({
+        "texture": str(paths["texture"]), "sources_json": str(paths["sources"]),
+        "preview": str(paths["preview"]), "projection": result.model.projection.name,
+        "geometry_from": result.model.source,
+        "image_illuminance_lux": round(rep["image_illuminance_lux"], 3),
+        "lamps": len(result.lighting.suns),
+        "lamps_illuminance_lux": round(rep["lamps_illuminance_lux"], 3),
+        "energy_balance": rep["energy_balance"],
+        "calibration_factor": result.calibration.factor if result.calibration else 1.0,
+        "warnings": len(result.warnings), "K_lm_per_W": K_LM_PER_W}))
+    return 0
