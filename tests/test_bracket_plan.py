@@ -70,6 +70,7 @@ def test_exposure_stats_on_a_known_image():
     assert stats.clipped_pixels == 40
     assert stats.black_fraction == pytest.approx(0.2)
     assert stats.washed_out_fraction == pytest.approx(0.5)
+    assert stats.lit_pixels == 80
 
 
 def _sim_shoot(body):
@@ -107,10 +108,14 @@ def test_wards_rule_drops_washed_out_and_black_ends_and_extends_for_the_sun():
 
 
 def test_wards_rule_drops_black_short_end():
-    """A dim overcast sky: the shortest frames are all black and are dropped."""
+    """A dim overcast sky: the shortest frames are all black and are dropped; compared with the
+    sensor model written out."""
     body = CanonBody(sky_luminance=200.0, sun_luminance=0.0)
     plan = bp.single_aperture_plan(SHUTTER_SPEEDS, 5.6, 1, 1 / 8000, 3)
     ranged = bp.auto_range(plan, SHUTTER_SPEEDS, _sim_shoot(body))
     assert len(ranged.frames) < len(plan.frames)
     assert ranged.frames[-1].shutter_s > 1 / 8000
-    assert "black, kept" in ranged.decisions[-2] or "black, kept" in " ".join(ranged.decisions)
+    assert "all black" in " ".join(ranged.decisions)
+    # the shortest kept frame records something, the next shorter one nothing (8-bit code <= 8)
+    signal = 200.0 * ranged.frames[-1].shutter_s / 5.6**2 / 100
+    assert signal ** (1 / 2.2) * 255 > 8

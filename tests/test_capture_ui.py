@@ -118,7 +118,7 @@ def test_sky_from_session_reports_each_step(capture_ui, tmp_path):
     bpy, _ = capture_ui
     body = CanonBody(sky_luminance=4000.0, sun_luminance=0.0, size=(128, 96))
     session = CaptureSession.create(tmp_path / "s", dual_aperture_plan(
-        SHUTTER_SPEEDS, 4, (2, 1 / 250), 16, (1 / 15, 1 / 1000), 0.0, 1))
+        SHUTTER_SPEEDS, 4, (2, 1 / 250), 16, (1 / 15, 1 / 1000), 0.0, 2))
     with T10Simulator(lux=12566.0) as sim:
         meter = T10Meter(sim.port, pc_mode_wait_s=0.0, timeout_s=0.2).open()
         session.run(Camera(gp=FakeGphoto2(body), event_timeout_ms=1), meter)
@@ -129,9 +129,10 @@ def test_sky_from_session_reports_each_step(capture_ui, tmp_path):
     result, error = _run(bpy.ops.skylight.sky_from_session)
     steps = json.loads(settings.sky_steps)
     names = [s["step"] for s in steps]
+    if "calibrate" in names:  # the T-10 sends 4 digits: 12566 lx reads as 12570 lx
+        assert steps[names.index("calibrate")]["result"].startswith("calibrated to 12570 lx")
     if result == {"FINISHED"}:
         assert names == ["merge", "calibrate", "import", "world"]
-        assert "12566" in steps[1]["result"] or "1.257e+04" in steps[1]["result"]
     else:
         assert names[-1] == "error" and steps[-1]["result"] in error
         assert names[:-1] == ["merge", "calibrate", "import"][: len(names) - 1]

@@ -206,3 +206,21 @@ def test_killed_process_then_resume(tmp_path):
     session.run(camera, prompt=_prompt(body))
     assert len(body.captures) == 5 and session.complete
     _assert_agrees_with_disk(session)
+
+
+def test_auto_range_session_keeps_its_test_shots(tmp_path):
+    """Ward's rule inside a session: test shots kept in test_shots/ and listed with their
+    statistics, the decisions logged, the bracket taken on the new plan (the camera's record)."""
+    body, camera = _rig(sky_luminance=3000.0, sun_luminance=2.0e10, size=(240, 160))
+    session = CaptureSession.create(tmp_path / "s", dual_aperture_plan(SHUTTER_SPEEDS),
+                                    camera_settings=SETTINGS, auto_range=True)
+    session.run(camera, prompt=_prompt(body))
+    state = session.manifest["auto_range"]
+    assert state["done"] and len(state["test_shots"]) >= 3
+    assert all((session.folder / shot["file"]).is_file() for shot in state["test_shots"])
+    assert any("dropped" in d for d in session.plan.decisions)
+    assert session.plan.frames[0].shutter != "15"  # 15 s at f/4 washes the sky out
+    assert session.plan.frames[-1].nd_density == 3.0  # the sun-only ND frames are kept
+    bracket = body.captures[len(state["test_shots"]):]
+    assert [c["shutterspeed"] for c in bracket] == session.plan.shutter_list
+    _assert_agrees_with_disk(session)

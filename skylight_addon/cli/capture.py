@@ -143,9 +143,8 @@ def run(args):
             session = CaptureSession.create(folder, plan, site=site, when=when, lens=args.lens,
                                             camera_profile=args.camera_profile,
                                             camera_settings=settings,
-                                            auto_range=args.auto_range)
-            session.manifest["delete_from_card"] = bool(args.delete_from_card)
-            session.save()
+                                            auto_range=args.auto_range,
+                                            delete_from_camera=args.delete_from_card)
             for line in plan.summary():
                 print(f"plan: {line}", flush=True)
             meter_spec = args.meter
@@ -153,9 +152,6 @@ def run(args):
             model, port = parse_meter(meter_spec)
             meter = open_meter(model, port, **meter_options(model, args.meter_timeout,
                                                              args.meter_retries))
-        if session.manifest.get("delete_from_card"):
-            _capture = camera.capture
-            camera.capture = lambda folder, stem: _capture(folder, stem, delete_from_camera=True)
         session.run(camera, meter, progress=lambda e: print(e["message"], flush=True),
                     prompt=_prompt(args))
     except SkylightError as err:

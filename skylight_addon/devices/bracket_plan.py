@@ -272,11 +272,15 @@ class ExposureStats:
         Black pixels among all pixels [0..1].
     clipped_pixels : int
         Number of saturated pixels (the sun still clipped when > 0).
+    lit_pixels : int
+        Number of pixels above the black level (a frame that records only the sun disk is not
+        all black).
     """
 
     washed_out_fraction: float
     black_fraction: float
     clipped_pixels: int
+    lit_pixels: int = 0
 
 
 def exposure_stats(image, saturation_level=250, black_level=8):
@@ -294,16 +298,18 @@ def exposure_stats(image, saturation_level=250, black_level=8):
             luma = np.asarray(im.convert("L"))
     saturated = luma >= saturation_level
     black = luma <= black_level
-    lit = max(1, int((~black).sum()))
-    return ExposureStats(float(saturated.sum() / lit), float(black.mean()), int(saturated.sum()))
+    lit = int((~black).sum())
+    return ExposureStats(float(saturated.sum() / max(1, lit)), float(black.mean()),
+                         int(saturated.sum()), lit)
 
 
-def auto_range(plan, shutter_labels, shoot, washed_out_limit=0.98, black_limit=0.98,
+def auto_range(plan, shutter_labels, shoot, washed_out_limit=0.95, min_lit_pixels=4,
                min_clipped_pixels=1, log=None):
     """Ward's rule on ``plan`` with test shots; returns a new plan with its decisions logged.
 
     1. Drop the longest frame while a test shot at it is all washed out.
-    2. Drop the shortest frame while a test shot at it is all black.
+    2. Drop the shortest frame while a test shot at it is all black (fewer than
+       ``min_lit_pixels`` above the black level: a frame showing only the sun disk is kept).
     3. While the shortest frame still has clipped pixels (the sun), add a frame ``step_stops``
        shorter (same aperture and filter), down to the camera's shortest speed.
 
@@ -314,8 +320,10 @@ def auto_range(plan, shutter_labels, shoot, washed_out_limit=0.98, black_limit=0
         The camera's shutter choices.
     shoot : callable
         ``shoot(frame: PlannedFrame) -> ExposureStats`` takes a test shot.
-    washed_out_limit, black_limit : float
-        Fractions above which a shot counts as all washed out / all black.
+    washed_out_limit : float
+        Fraction of the lit pixels saturated above which a shot counts as all washed out.
+    min_lit_pixels : int
+        Pixels above the black level below which a shot counts as all black.
     min_clipped_pixels : int
         Saturated pixels that count as a clipped sun.
     log : callable, optional
@@ -340,12 +348,13 @@ def auto_range(plan, shutter_labels, shoot, washed_out_limit=0.98, black_limit=0
     last_stats = None
     while len(frames) > 1:
         last_stats = shoot(frames[-1])
-        if last_stats.black_fraction >= black_limit:
-            decide(f"shortest {frames[-1].describe()}: {last_stats.black_fraction:.1%} black, dropped")
+        lit = f"{last_stats.lit_pixels} pixels above black"
+        if last_stats.lit_pixels < min_lit_pixels:
+            decide(f"shortest {frames[-1].describe()}: all black ({lit}), dropped")
             frames.pop()
             last_stats = None
         else:
-            decide(f"shortest {frames[-1].describe()}: {last_stats.black_fraction:.1%} black, kept")
+            decide(f"shortest {frames[-1].describe()}: {lit}, kept")
             break
     if last_stats is None:
         last_stats = shoot(frames[-1])

@@ -91,7 +91,7 @@ class CaptureSession:
     # -- creation and loading --------------------------------------------------------------
     @classmethod
     def create(cls, folder, plan, site=None, when=None, lens="", camera_profile="",
-               camera_settings=None, auto_range=False):
+               camera_settings=None, auto_range=False, delete_from_camera=False):
         """Start a new session in ``folder`` (created; it must not hold a session already).
 
         Parameters
@@ -107,6 +107,8 @@ class CaptureSession:
             ``Camera.configure`` arguments (iso, whitebalance, capturetarget, imageformat).
         auto_range : bool
             Take test shots and apply Ward's rule before the bracket.
+        delete_from_camera : bool
+            Delete each file from the camera after download (capture to the memory card).
         """
         folder = Path(folder)
         if (folder / MANIFEST_NAME).exists():
@@ -128,6 +130,7 @@ class CaptureSession:
             "camera_profile": camera_profile,
             "camera": {},
             "camera_settings": dict(camera_settings or {}),
+            "delete_from_camera": bool(delete_from_camera),
             "auto_range": {"requested": bool(auto_range), "done": False, "test_shots": []},
             "plan": plan.to_dict(),
             "frames": [cls._frame_record(f) for f in plan.frames],
@@ -378,7 +381,8 @@ class CaptureSession:
         self._check_cancel(cancel)
         try:
             record["camera_labels"] = camera.expose(frame)
-            files = camera.capture(self.folder, record["stem"])
+            files = camera.capture(self.folder, record["stem"],
+                                   delete_from_camera=self.manifest.get("delete_from_camera", False))
         except BaseException as err:
             record["status"] = "failed"
             record["error"] = str(err) or type(err).__name__
