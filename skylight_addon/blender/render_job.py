@@ -98,14 +98,17 @@ def _resolve_camera(scene, camera_name, images):
     return scene.camera
 
 
-def _lighting(spec, site, when):
-    """WorldLighting from a sky spec (core.lighting), with SkylightError for bad specs."""
+def _lighting(spec, site, when, level=None):
+    """WorldLighting from a sky spec (core.lighting), with SkylightError for bad specs.
+
+    ``level`` holds ``diffuse_horizontal_lux`` or ``zenith_luminance`` when the sky's absolute
+    level is given."""
     if site is None or when is None:
         raise SkylightError(f"sky {spec!r} needs a site and a time (--site LAT,LON --time ISO)")
     from ..core.lighting import world_from_spec  # the sky owner's module
 
     try:
-        return world_from_spec(spec, site, when)
+        return world_from_spec(spec, site, when, **(level or {}))
     except SkylightError:
         raise
     except (ValueError, KeyError) as err:
@@ -176,7 +179,7 @@ def _render_camera(scene, camera, staging):
 def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_samples=None,
                  resolution=None, camera_name=None, sensor_objects=None, sensor_points_csv=None,
                  images=True, seed=0, device="CPU", projection=None, adaptive_threshold=None,
-                 overwrite=False, command=None, result=None):
+                 overwrite=False, command=None, sky_level=None, result=None):
     """Do a render job step by step, yielding ``(fraction_done, message)``; see the module doc.
 
     Parameters
@@ -212,6 +215,8 @@ def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, se
         Replace existing outputs in ``out_dir``.
     command : str or None
         The command line, recorded in the outputs.
+    sky_level : dict or None
+        ``diffuse_horizontal_lux`` [lx] or ``zenith_luminance`` [cd/m2] for the sky.
     result : dict or None
         Filled with ``out_dir``, ``files`` and ``summary`` at the end.
     """
@@ -243,7 +248,7 @@ def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, se
     lighting_metadata = {}
     if sky is not None:
         yield 0.02, f"making sky {sky}"
-        lighting = _lighting(sky, site, when)
+        lighting = _lighting(sky, site, when, sky_level)
         from .world import apply_world  # the sky owner's module
 
         apply_world(scene, lighting)

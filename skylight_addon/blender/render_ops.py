@@ -1,0 +1,191 @@
+"""The "Render" panel: ``Scene.skylight_render`` settings and the calibrated render operator.
+
+The operator runs :func:`render_job.render_steps` (the same job as ``skylight render``). In the
+UI it is modal: a window timer advances the job one step at a time (sky, sensors, camera,
+outputs), the status bar shows the progress and Esc cancels between steps (the staging folder is
+removed, no outputs are left). In background mode (``bpy.app.background``) it runs to the end
+before returning.
+"""
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+
+from ..core.errors import SkylightError
+from . import render_job
+
+_PROJECTIONS = [
+    ("CAMERA", "Camera's own", "Render the camera as it is set up"),
+    ("perspective", "Perspective", "Perspective camera (Radiance -vtv)"),
+    ("fisheye-equidistant", "Fisheye equidistant", "180-degree angular fisheye (Radiance -vta)"),
+    ("fisheye-equisolid", "Fisheye equisolid", "180-degree equal-area fisheye (no Radiance view type)"),
+]
+
+
+class SkylightRenderSettings(bpy.types.PropertyGroup):
+    """Settings of a calibrated render (``skylight render`` options)."""
+
+    out_dir: StringProperty(name="Output folder", subtype="DIR_PATH", default="//skylight_render/",
+                            description="Folder for luminance.exr/.hdr, falsecolor.png, "
+                            "illuminance.csv/.png and summary.json")
+    use_site_sky: BoolProperty(name="Sky from site settings", default=True,
+                               description="Generate the sky from the Sky panel's site, time and "
+                               "sky first; off: keep the scene's world and sun lamps")
+    samples: IntProperty(name="Samples", default=256, min=1, description="Camera samples per pixel")
+    sensor_samples: IntProperty(name="Sensor samples", default=4096, min=1,
+                                description="Samples per illuminance sensor")
+    seed: IntProperty(name="Seed", default=0, min=0, description="Cycles noise seed")
+    adaptive_threshold: FloatProperty(name="Adaptive threshold", default=0.0, min=0.0, precision=4,
+                                      description="Adaptive sampling noise threshold; 0 = off")
+    images: BoolProperty(name="Camera images", default=True,
+                         description="Render the camera (off: sensors only)")
+    projection: EnumProperty(name="Projection", items=_PROJECTIONS, default="CAMERA")
+    device: EnumProperty(name="Device", items=[("CPU", "CPU", ""), ("GPU", "GPU", "")], default="CPU")
+    overwrite: BoolProperty(name="Overwrite", default=False,
+                            description="Replace earlier outputs in the folder")
+
+
+def job_options(context):
+    """Keyword arguments of ``render_steps`` from the scene's settings."""
+    scene = context.scene
+    props = scene.skylight_render
+    out_dir = bpy.path.abspath(props.out_dir)
+    if not out_dir.strip():
+        raise SkylightError("set an output folder in the Render panel")
+    options = dict(samples=props.samples, sensor_samples=props.sensor_samples, seed=props.seed,
+                   images=props.images, device=props.device, overwrite=props.overwrite,
+                   adaptive_threshold=props.adaptive_threshold or None,
+                   projection=None if props.projection == "CAMERA" else props.projection,
+                   command="Render panel")
+    if props.use_site_sky:
+        if not hasattr(scene, "skylight_site"):
+            raise SkylightError("the site and sky settings are missing; enable the sky panel")
+        from .site_props import (level_from_settings, site_from_settings, spec_from_settings,
+                                 time_from_settings)
+
+        settings = scene.skylight_site
+        options.update(sky=spec_from_settings(settings), site=site_from_settings(settings),
+                       when=time_from_settings(settings), sky_level=level_from_settings(settings))
+    return out_dir, options
+
+
+class SKYLIGHT_OT_render(bpy.types.Operator):
+    """Calibrated render: luminance images in cd/m2 and sensor illuminance in lux"""
+
+    bl_idname = "skylight.render"
+    bl_label = "Render calibrated"
+    bl_options = {"REGISTER"}
+
+    _timer = None
+    _steps = None
+
+    def _start(self, context):
+        out_dir, options = job_options(context)
+        self._result = {}
+        self._steps = render_job.render_steps(context.scene, out_dir, result=self._result, **options)
+
+    def _finish(self, context):
+        summary = self._result.get("summary", {})
+        context.scene["skylight_last_render"] = self._result.get("out_dir", "")
+        if "illuminance" in summary:
+            context.scene["skylight_last_mean_lux"] = summary["illuminance"]["mean_lux"]
+        self.report({"INFO"}, f"skylight: {len(self._result.get('files', []))} files in "
+                    f"{self._result.get('out_dir')}")
+
+    def execute(self, context):
+        try:
+            self._start(context)
+            for _ in self._steps:
+                pass
+        except SkylightError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        self._finish(context)
+        return {"FINISHED"}
+
+    def invoke(self, context, event):
+        if bpy.app.background:
+            return self.execute(context)
+        try:
+            self._start(context)
+        except SkylightError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.progress_begin(0, 100)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def _stop(self, context, message=None):
+        wm = context.window_manager
+        if self._timer is not None:
+            wm.event_timer_remove(self._timer)
+            self._timer = None
+        wm.progress_end()
+        context.workspace.status_text_set(message)
+
+    def modal(self, context, event):
+        if event.type == "ESC":
+            self._steps.close()  # the job's finally removes its staging folder
+            self._stop(context)
+            self.report({"WARNING"}, "skylight render cancelled; no outputs were written")
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        try:
+            fraction, message = next(self._steps)
+        except StopIteration:
+            self._stop(context)
+            self._finish(context)
+            return {"FINISHED"}
+        except SkylightError as err:
+            self._stop(context)
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        context.window_manager.progress_update(int(100 * fraction))
+        context.workspace.status_text_set(f"skylight {100 * fraction:.0f} %: {message} (Esc cancels)")
+        return {"RUNNING_MODAL"}
+
+
+class SKYLIGHT_PT_render(bpy.types.Panel):
+    bl_label = "Render"
+    bl_idname = "SKYLIGHT_PT_render"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Daylight"
+
+    def draw(self, context):
+        props = context.scene.skylight_render
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(props, "out_dir")
+        layout.prop(props, "use_site_sky")
+        col = layout.column(align=True)
+        col.prop(props, "samples")
+        col.prop(props, "sensor_samples")
+        col.prop(props, "seed")
+        col.prop(props, "adaptive_threshold")
+        layout.prop(props, "images")
+        row = layout.row()
+        row.enabled = props.images
+        row.prop(props, "projection")
+        layout.prop(props, "device")
+        layout.prop(props, "overwrite")
+        layout.operator(SKYLIGHT_OT_render.bl_idname, icon="RENDER_STILL")
+        last = context.scene.get("skylight_last_render")
+        if last:
+            layout.label(text=f"Last: {last}")
+            mean = context.scene.get("skylight_last_mean_lux")
+            if mean is not None:
+                layout.label(text=f"Workplane mean {mean:.0f} lx")
+
+
+classes = (SkylightRenderSettings, SKYLIGHT_OT_render, SKYLIGHT_PT_render)
+
+
+def register_extra():
+    bpy.types.Scene.skylight_render = PointerProperty(type=SkylightRenderSettings)
+
+
+def unregister_extra():
+    del bpy.types.Scene.skylight_render
