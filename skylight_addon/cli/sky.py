@@ -77,6 +77,12 @@ def add_parser(subparsers):
                         "along -X); applied in Blender by a Mapping node, never to the EXR's "
                         "pixels")
     parser.add_argument("--out", metavar="SKY.exr", help="write the texture to this EXR file")
+    parser.add_argument("--format", choices=("equirect", "fisheye"), default="equirect",
+                        help="equirect world texture (default) or a 180-degree fisheye picture "
+                        "(.hdr with a Radiance VIEW= header, footprint-mean pixels, sun disk in)")
+    parser.add_argument("--projection", default="equidistant",
+                        help="fisheye projection for --format fisheye: equidistant (rpict -vta), "
+                        "equisolid, orthographic (-vth), stereographic (-vts)")
     parser.add_argument("--blend", metavar="IN.blend",
                         help="open this .blend first (needs Blender or the bpy module)")
     parser.add_argument("--save", metavar="OUT.blend",
@@ -92,8 +98,17 @@ def run(args):
     from ..core.lighting import world_from_spec
     from ..core.site import parse_site, parse_time
 
-    _check_arguments(args)
     site, when = parse_site(args.site), parse_time(args.time)
+    if args.format == "fisheye":
+        from ..core.ibl.fisheye_sky import write_sky_fisheye
+
+        if not args.out:
+            raise SkylightError("--format fisheye needs --out SKY.hdr")
+        print(json.dumps(write_sky_fisheye(
+            args.out, args.sky, site, when, args.dv, args.lz, args.width, args.projection,
+            overwrite=args.overwrite, command=" ".join(sys.argv))), flush=True)
+        return 0
+    _check_arguments(args)
     lighting = world_from_spec(
         args.sky, site, when, diffuse_horizontal_lux=args.dv, zenith_luminance=args.lz,
         width=args.width, north_offset_deg=args.north)

@@ -133,3 +133,59 @@ def _density(projection, rho):
     hi = np.clip(r + eps, 0.0, 1.0)
     dtheta = (projection.theta(hi) - projection.theta(lo)) / (hi - lo)
     return np.sin(projection.theta(r)) * dtheta / r
+
+
+def sky_model_from_spec(spec, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
+    """The core.sky model of a ``cie:`` or ``gensky:`` spec (as core.lighting reads them)."""
+    from .. import lighting
+
+    prefix, sep, argument = str(spec).strip().partition(":")
+    makers = {"cie": lighting.cie_model, "gensky": lighting.gensky_model}
+    maker = makers.get(prefix.strip().lower())
+    if maker is None or not argument.strip():
+        raise SkylightError(f"a fisheye picture can be made of cie: and gensky: skies, not "
+                            f"{spec!r}")
+    return maker(argument.strip().strip('"').strip("'"), site, when, diffuse_horizontal_lux,
+                 zenith_luminance)
+
+
+def write_sky_fisheye(path, spec, site, when, diffuse_horizontal_lux=None,
+                      zenith_luminance=None, width=1024, projection="equidistant",
+                      fov_deg=180.0, overwrite=False, command=""):
+    """Render a sky spec as a fisheye picture (.hdr with VIEW=, or .exr) and return a summary.
+
+    The summary holds the picture's horizontal illuminance (Eq. 1) beside the sky's own
+    (diffuse + direct) so the footprint-mean claim can be read off.
+    """
+    from pathlib import Path
+
+    from ..fisheye import illuminance_lux
+    from ..imageio import write_exr, write_hdr
+
+    sky = sky_model_from_spec(spec, site, when, diffuse_horizontal_lux, zenith_luminance)
+    rgb, model, header = render_sky_fisheye(sky, width, projection, fov_deg)
+    header = list(header)
+    if command:
+        header.insert(0, command)
+    if site is not None:
+        header.append(f"SKYLIGHT_SITE= {site.latitude:g},{site.longitude:g}")
+    if when is not None:
+        header.append(f"SKYLIGHT_TIME= {when.isoformat()}")
+    view = model.radiance_view()
+    suffix = Path(path).suffix.lower()
+    if suffix in (".hdr", ".pic"):
+        write_hdr(path, rgb, header, view=view, overwrite=overwrite)
+    elif suffix == ".exr":
+        meta = {"skylight:header": " | ".join(header), "skylight:K_lm_per_W": f"{K_LM_PER_W:g}"}
+        if view:
+            meta["radiance:view"] = view
+        write_exr(path, {"R": rgb[..., 0], "G": rgb[..., 1], "B": rgb[..., 2]}, meta,
+                  overwrite=overwrite)
+    else:
+        raise SkylightError(f"fisheye sky output {path}: name it .hdr, .pic or .exr")
+    e_img = illuminance_lux(model, rgb, (0.0, 0.0, 1.0))
+    e_sky = float(sky.diffuse_horizontal_lux + sky.direct_horizontal_lux)
+    return {"sky": spec, "out": str(path), "format": "fisheye", "projection": model.projection.name,
+            "width": int(width), "view": view, "image_horizontal_lux": e_img,
+            "sky_horizontal_lux": e_sky, "relative_difference": e_img / e_sky - 1 if e_sky else None,
+            "K_lm_per_W": K_LM_PER_W}
