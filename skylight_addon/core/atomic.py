@@ -37,6 +37,7 @@ def atomic_path(path, overwrite=False):
     path = check_writable(path, overwrite)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
+    os.chmod(tmp, _new_file_mode())
     try:
         yield Path(tmp)
         with open(tmp, "rb+") as handle:
@@ -46,6 +47,13 @@ def atomic_path(path, overwrite=False):
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _new_file_mode():
+    """The mode an ordinary new file gets (0666 less the umask), not mkstemp's private 0600."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
 
 
 def write_bytes(path, data, overwrite=False):

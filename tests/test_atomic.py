@@ -1,0 +1,44 @@
+"""Atomic outputs: compared with what the file system reports (os.stat), not with the code's own state."""
+
+import os
+import stat
+
+import pytest
+
+from skylight_addon.core import atomic
+from skylight_addon.core.errors import SkylightError
+
+
+def test_written_file_has_the_ordinary_mode_of_a_new_file(tmp_path):
+    """A file written atomically is readable like any new file (0666 less umask), not mkstemp's 0600."""
+    umask = os.umask(0o022)
+    try:
+        out = atomic.write_text(tmp_path / "a.txt", "x")
+    finally:
+        os.umask(umask)
+    assert stat.S_IMODE(out.stat().st_mode) == 0o644
+
+
+def test_existing_file_is_kept_unless_overwrite(tmp_path):
+    """An existing user file survives: refused without overwrite, replaced only when asked."""
+    target = tmp_path / "user.json"
+    target.write_text("mine")
+    with pytest.raises(SkylightError, match="already exists"):
+        atomic.write_json(target, {"a": 1})
+    assert target.read_text() == "mine"
+    atomic.write_json(target, {"a": 1}, overwrite=True)
+    assert '"a": 1' in target.read_text()
+
+
+def test_failure_leaves_neither_target_nor_temporary_file(tmp_path):
+    """An exception inside the block leaves the folder as it was."""
+    with pytest.raises(RuntimeError):
+        with atomic.atomic_path(tmp_path / "img.exr") as tmp:
+            tmp.write_bytes(b"half")
+            raise RuntimeError("writer failed")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_missing_folder_is_a_clear_error(tmp_path):
+    with pytest.raises(SkylightError, match="does not exist"):
+        atomic.write_text(tmp_path / "nope" / "a.txt", "x")
