@@ -224,3 +224,36 @@ def test_auto_range_session_keeps_its_test_shots(tmp_path):
     bracket = body.captures[len(state["test_shots"]):]
     assert [c["shutterspeed"] for c in bracket] == session.plan.shutter_list
     _assert_agrees_with_disk(session)
+
+
+def test_sky_from_session_world_matches_the_meter(tmp_path, t10):
+    """Merge -> calibration -> import of a simulated session: the world's horizontal
+    illuminance, integrated here over the equirectangular texture (texel solid angles x cos) plus
+    the sun lamps, equals the T-10A reading taken with the bracket (12570 lx; 4-digit display)."""
+    import numpy as np
+
+    from skylight_addon.core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS
+    from skylight_addon.core.equirect import texel_directions, texel_solid_angles_sr
+    from skylight_addon.core.errors import SkylightError
+    from skylight_addon.devices.session_sky import sky_from_session
+
+    body, camera = _rig(sky_luminance=4000.0, sun_luminance=0.0, size=(128, 96))
+    session = CaptureSession.create(tmp_path / "s", dual_aperture_plan(
+        SHUTTER_SPEEDS, 4, (2, 1 / 250), 16, (1 / 15, 1 / 1000), 0.0, 2))
+    t10.lux = 12566.0
+    session.run(camera, _meter(t10))
+    steps = []
+    try:
+        world, summary = sky_from_session(tmp_path / "s", width=256,
+                                          report=lambda step, text: steps.append(step))
+    except SkylightError as err:  # a colleague's package missing in this build
+        assert "not available" in str(err), err
+        pytest.skip(str(err))
+    assert steps == ["merge", "calibrate", "import"]
+    assert summary["calibration"]["reading"] == 12570.0
+    h, w = world.texture.shape[:2]
+    lum = world.texture[..., :3] @ np.asarray(LUMINANCE_WEIGHTS)
+    cos = np.clip(texel_directions(w, h)[..., 2], 0.0, None)
+    sky_lux = K_LM_PER_W * float((lum * cos * texel_solid_angles_sr(w, h)).sum())
+    sun_lux = sum(s.normal_illuminance_lux * max(0.0, float(s.direction[2])) for s in world.suns)
+    assert sky_lux + sun_lux == pytest.approx(12570.0, rel=0.02)

@@ -56,6 +56,20 @@ def write_exposure_list(session, frames):
     return write_text(session.folder / "exposures.txt", "\n".join(lines) + "\n", overwrite=True)
 
 
+def _hdr_spec(path, fisheye):
+    """The ``hdr:`` sky spec of the merged picture, with the circle the merge found (so the
+    import uses the same geometry the calibration used)."""
+    if "," in str(path):
+        raise SkylightError(f"the session path {path} contains a comma, which an hdr: sky spec "
+                            "cannot hold; move the session to a folder without commas")
+    spec = f"hdr:{path},view=up"
+    if fisheye:
+        cx, cy = fisheye["centre_px"]
+        spec += (f",projection={fisheye['projection']},fov={fisheye['fov_deg']:g},"
+                 f"centre={cx:.6g}:{cy:.6g},radius={fisheye['radius_px'][0]:.6g}")
+    return spec
+
+
 def sky_from_session(folder, lens="equidistant:180", width=1024, overwrite=False, report=None):
     """Merge, calibrate and import a finished session.
 
@@ -131,7 +145,8 @@ def sky_from_session(folder, lens="equidistant:180", width=1024, overwrite=False
     site_obj = Site(site["latitude_deg"], site["longitude_deg"], site.get("elevation_m", 0.0),
                     site.get("name", "")) if site else None
     when = _dt.datetime.fromisoformat(session.manifest["time"])
-    world = lighting.world_from_spec(f"hdr:{out}", site_obj, when, width=width)
+    world = lighting.world_from_spec(_hdr_spec(out, result.record.get("fisheye")), site_obj,
+                                     when, width=width)
     suns = len(getattr(world, "suns", []) or [])
     report("import", f"imported {out.name} as a {world.texture.shape[1]}x"
                      f"{world.texture.shape[0]} sky with {suns} sun lamp(s)")

@@ -194,7 +194,7 @@ class CanonBody:
         w, h = self.size
         y, x = np.mgrid[0:h, 0:w]
         r = np.hypot(x - w / 2 + 0.5, y - h / 2 + 0.5)
-        radius = h / 2 - 1
+        radius = 0.46 * h
         lum = np.where(r <= radius, self.sky_luminance * (1.0 - 0.5 * r / radius), 0.0)
         if self.sun_luminance:
             sun = np.hypot(x - w * 0.6, y - h * 0.4) <= 2.0
