@@ -257,3 +257,19 @@ def test_sky_from_session_world_matches_the_meter(tmp_path, t10):
     sky_lux = K_LM_PER_W * float((lum * cos * texel_solid_angles_sr(w, h)).sum())
     sun_lux = sum(s.normal_illuminance_lux * max(0.0, float(s.direction[2])) for s in world.suns)
     assert sky_lux + sun_lux == pytest.approx(12570.0, rel=0.02)
+
+
+def test_several_t10_heads_are_all_kept(tmp_path):
+    """A T-10 with two receptor heads: both heads' readings are kept before and after; the
+    first head's reading is the session's."""
+    body, camera = _rig()
+    with T10Simulator(lux=lambda head, t: 1000.0 * (head + 1), heads=(0, 1)) as sim:
+        meter = T10Meter(sim.port, heads=(0, 1), pc_mode_wait_s=0.0, timeout_s=0.15).open()
+        session = CaptureSession.create(tmp_path / "s", dual_aperture_plan(
+            SHUTTER_SPEEDS, 4, (1 / 4, 1 / 30), 16, (1 / 125, 1 / 1000), 3.0, 3))
+        session.run(camera, meter, prompt=_prompt(body))
+        meter.close()
+    readings = session.manifest["readings"]
+    assert [(r["role"], r["head"], r["value"]) for r in readings] == [
+        ("before", 0, 1000.0), ("before", 1, 2000.0), ("after", 0, 1000.0), ("after", 1, 2000.0)]
+    assert session.manifest["meter"]["before"]["head"] == 0

@@ -172,13 +172,17 @@ class Camera:
         First wait before a retry; doubled after each [s].
     event_timeout_ms : int
         Wait for camera events after a capture, per event [ms].
+    companion_wait_s : float
+        Longest wait for the second file of a RAW + JPEG capture [s].
     """
 
-    def __init__(self, gp=None, busy_retries=5, busy_backoff_s=0.5, event_timeout_ms=100):
+    def __init__(self, gp=None, busy_retries=5, busy_backoff_s=0.5, event_timeout_ms=100,
+                 companion_wait_s=5.0):
         self.gp = gp if gp is not None else import_gphoto2()
         self.busy_retries = int(busy_retries)
         self.busy_backoff_s = float(busy_backoff_s)
         self.event_timeout_ms = int(event_timeout_ms)
+        self.companion_wait_s = float(companion_wait_s)
         self._camera = None
         self.summary = ""
         self.log = []
@@ -373,15 +377,18 @@ class Camera:
         list of pathlib.Path
         """
         gp, camera = self.gp, self._need()
+        expected = 2 if "+" in (self.get("imageformat") or "") else 1  # RAW + JPEG: two files
         shot = self._call("capturing", camera.capture, gp.GP_CAPTURE_IMAGE)
         remote = [(shot.folder, shot.name)]
-        for _ in range(50):  # drain events until timeout: companion files arrive as FILE_ADDED
+        deadline = time.monotonic() + self.companion_wait_s
+        for _ in range(200):  # drain events until timeout: companion files arrive as FILE_ADDED
             kind, data = self._call("waiting for camera events", camera.wait_for_event,
                                     self.event_timeout_ms)
             if kind == gp.GP_EVENT_FILE_ADDED and (data.folder, data.name) not in remote:
                 remote.append((data.folder, data.name))
             elif kind == gp.GP_EVENT_TIMEOUT:
-                break
+                if len(remote) >= expected or time.monotonic() > deadline:
+                    break
         saved = []
         for cam_folder, name in remote:
             target = Path(folder) / f"{stem}{Path(name).suffix.lower()}"

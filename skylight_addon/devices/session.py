@@ -257,7 +257,8 @@ class CaptureSession:
         camera : devices.camera.Camera
             Connected here if it is not yet.
         meter : devices.meters.Meter, optional
-            Read before the first frame and after the last (opened here if needed).
+            Read before the first frame and after the last (opened here if needed); a T-10
+            with several heads reads them all (the first head's reading calibrates).
         progress : callable, optional
             ``progress(event: dict)`` after each step; keys ``kind`` (``"frame"``,
             ``"meter"``, ``"log"``, ``"done"``), ``message`` and, for frames, ``done``,
@@ -335,13 +336,16 @@ class CaptureSession:
 
     def _read_meter(self, which, meter, notify):
         try:
-            reading = meter.read()
+            several = len(getattr(meter, "heads", ())) > 1
+            readings = meter.read_all() if several else [meter.read()]
         except MeterError:
             for note in getattr(meter, "log", ()):
                 self._event(f"meter: {note}")
             raise
+        reading = readings[0]  # the first head calibrates; every head's reading is kept
         record = reading.to_dict()
-        self.manifest["readings"].append(dict(record, role=which))
+        for each in readings:
+            self.manifest["readings"].append(dict(each.to_dict(), role=which))
         self.manifest["meter"][which] = record
         if not reading.ok:
             self._warn(f"meter reading {which} the bracket is not usable: {reading.status}")
