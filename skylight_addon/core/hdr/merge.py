@@ -37,10 +37,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SkylightError
-from .response import WEIGHT_HIGH, WEIGHT_LOW, linear_response
+from .response import linear_response
 
 #: Rows processed at a time (bounds the temporary arrays).
 STRIP_ROWS = 64
+#: Default limits of the weights [fraction of full scale]: JPEG encoders leave clipped
+#: highlights anywhere from 250 to 255, so "white" starts at 98 % (code 250 of 255).
+BLACK_LIMIT = 0.01
+WHITE_LIMIT = 0.98
 #: Score scale: scores are stored as int16 thousandths.
 _SCORE_SCALE = 1000
 PLATEAU = 250
@@ -74,22 +78,21 @@ class MergeResult:
     metadata: dict = field(default_factory=dict)
 
 
-def _score_luts(bit_depth, low=WEIGHT_LOW, high=WEIGHT_HIGH):
-    """int16 score tables for the darkest and the brightest channel's code.
+def _score_luts(bit_depth, low, high):
+    """int16 score tables (thousandths) for the darkest and the brightest channel's code.
 
-    score = hat(x) in [-1, 1] (unclipped: negative below ``low``), and for the brightest channel
-    at or above ``high`` a value in [-3, -2] that falls with the code (so that among frames all
-    saturated the shortest stays best). Weight = max(score, 0).
+    score = hat(x) in [-1, 1] (unclipped: negative below ``low``), and -2 for a brightest
+    channel at or above ``high`` (saturated: all saturated frames tie, so the first, shortest
+    one stays best). Weight = clip(score, 0, PLATEAU). Also returns the first saturated code.
     """
     n = 1 << bit_depth
     x = np.arange(n) / (n - 1.0)
     mid = 0.5 * (low + high)
-    hat = np.where(x <= mid, (x - low) / (mid - low), (high - x) / (high - mid))
-    s_min = hat
-    s_max = np.where(x >= high, -2.0 - x, np.maximum(hat, -1.0))
-    s_min = np.maximum(s_min, -1.0)
+    hat = np.maximum(np.where(x <= mid, (x - low) / (mid - low), (high - x) / (high - mid)), -1.0)
+    white_code = int(np.ceil(high * (n - 1) - 1e-9))
+    s_max = np.where(np.arange(n) >= white_code, -2.0, hat)
     to_int = lambda s: np.round(s * _SCORE_SCALE).astype(np.int16)  # noqa: E731
-    return to_int(s_min), to_int(s_max), int(np.ceil(high * (n - 1)))
+    return to_int(hat), to_int(s_max), white_code
 
 
 def _noise_luts(response, bit_depth, read_noise, full_well):
@@ -120,7 +123,8 @@ def _min3(z):
 
 
 def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_k=3.0,
-                  read_noise=1e-3, full_well=1e4, align=False, reader=None, progress=None):
+                  read_noise=1e-3, full_well=1e4, black_limit=BLACK_LIMIT, white_limit=WHITE_LIMIT,
+                  align=False, reader=None, progress=None):
     """Merge a bracket into a relative radiance map, one frame at a time.
 
     Parameters
@@ -139,6 +143,9 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
         Read noise of the linear signal as a fraction of full scale [-].
     full_well : float
         Photo-electrons at full scale (photon noise: variance x / full_well) [-].
+    black_limit, white_limit : float
+        Fractions of full scale below / at or above which a channel carries no weight; a pixel
+        whose brightest channel is at or above ``white_limit`` in every frame is saturated.
     align : bool
         Align hand-held frames to the middle exposure by median threshold bitmaps (integer shifts).
     reader : callable, optional
@@ -162,7 +169,7 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
     bits = bracket.bit_depth
     h, w = bracket.shape
     lut = response.linear_lut(bits)  # (n, 3) float32 relative exposure per code
-    s_min_lut, s_max_lut, white_code = _score_luts(bits)
+    s_min_lut, s_max_lut, white_code = _score_luts(bits, black_limit, white_limit)
     variance, noise_lut = _noise_luts(response, bits, read_noise, full_well)
     full = float((1 << bits) - 1)
 
@@ -252,8 +259,9 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
         "frames": [f.describe() for f in frames],
         "response": response.method,
         "response_camera": response.camera,
-        "weights": f"hat of darkest and brightest channel, zero below {WEIGHT_LOW} and above "
-                   f"{WEIGHT_HIGH} of full scale",
+        "weights": f"inverse variance x flat-topped hat of darkest and brightest channel, zero "
+                   f"below {black_limit} and from {white_limit} of full scale",
+        "saturated_code": white_code,
         "deghost": bool(deghost),
         "ghost_fraction": float(ghost.mean()) if deghost else 0.0,
         "saturated_fraction": float(saturated.mean()),

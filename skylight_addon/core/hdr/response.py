@@ -142,7 +142,7 @@ def solve_debevec(codes, log_exposures, smoothness=30.0, weights=None, levels=LE
     return g, log_irradiance
 
 
-def solve_robertson(codes, exposures, levels=LEVELS, iterations=40, tolerance=1e-7):
+def solve_robertson(codes, exposures, levels=LEVELS, iterations=30, tolerance=1e-3):
     """Robertson et al. (2003) for one channel.
 
     Alternates E_i = sum_j w_ij t_j I(Z_ij) / sum_j w_ij t_j^2 and I(m) = mean of t_j E_i over
