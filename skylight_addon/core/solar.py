@@ -1,9 +1,9 @@
 """Solar position by the NREL Solar Position Algorithm (SPA), vectorised over instants and places.
 
-``sun_position`` follows Reda and Andreas [1]_ step by step (heliocentric position from the truncated
-VSOP87 series, nutation, aberration, apparent sidereal time, topocentric parallax, refraction), with
-the stated uncertainty of +/- 0.0003 degrees for the years -2000..6000. Delta T (TT - UT) comes from
-the Espenak and Meeus polynomials [2]_ unless given.
+``sun_position`` follows Reda and Andreas [1]_ step by step (heliocentric position from the
+truncated VSOP87 series, nutation, aberration, apparent sidereal time, topocentric parallax,
+refraction), with their stated uncertainty of +/- 0.0003 degrees for the years -2000..6000.
+Delta T (TT - UT) comes from the Espenak and Meeus polynomials [2]_ unless given.
 
 The periodic series are evaluated for blocks of instants at once as matrix products, and every
 sine and cosine comes from one tangent of the half angle (``cos x = (1 - t^2) / (1 + t^2)``,
@@ -62,9 +62,9 @@ class SunPosition:
         Delta T = TT - UT used [s].
     """
 
-    zenith: object
-    azimuth: object
-    delta_t: object
+    zenith: float | np.ndarray
+    azimuth: float | np.ndarray
+    delta_t: float | np.ndarray
 
     @property
     def elevation(self):
@@ -166,7 +166,8 @@ def _utc_microseconds(when):
 def _datetime_microseconds(when):
     if not isinstance(when, _dt.datetime):
         raise SkylightError(
-            f"time {when!r} is not a datetime; give aware datetimes or a numpy datetime64 array in UTC"
+            f"time {when!r} is not a datetime; give aware datetimes or a numpy datetime64 array "
+            "in UTC"
         )
     span = require_aware(when) - _UTC_EPOCH
     return (span.days * 86400 + span.seconds) * 1_000_000 + span.microseconds
@@ -179,7 +180,8 @@ def _in_blocks(func, shape, inputs, n_outputs):
     passed as scalars when there are several elements.
     """
     n = int(np.prod(shape))
-    flat = [x.reshape(()) if x.size == 1 and n > 1 else np.broadcast_to(x, shape).ravel()
+    flat = [x.reshape(()) if x.size == 1 and n > 1
+            else x.ravel() if x.shape == shape else np.broadcast_to(x, shape).ravel()
             for x in inputs]
     outputs = [np.empty(n) for _ in range(n_outputs)]
     for start in range(0, n, _BLOCK):
@@ -188,6 +190,11 @@ def _in_blocks(func, shape, inputs, n_outputs):
         for out, result in zip(outputs, results):
             out[block] = result
     return outputs
+
+
+def _wrap_deg(angle_deg):
+    """Angle reduced to 0..360 [deg] (a faster equivalent of np.mod(angle, 360))."""
+    return angle_deg - 360.0 * np.floor(angle_deg / 360.0)
 
 
 def _sincos(angle_rad):
@@ -262,8 +269,8 @@ def _periodic_terms(jme, jce):
     sums = np.zeros((k_series + 4, n))
     c = jce[None, :]
     coefficients = _NUTATION_ARGUMENTS.T[:, :, None]
-    x_deg = np.mod(((coefficients[3] * c + coefficients[2]) * c + coefficients[1]) * c
-                   + coefficients[0], 360.0)
+    x_deg = _wrap_deg(((coefficients[3] * c + coefficients[2]) * c + coefficients[1]) * c
+                      + coefficients[0])
     chunk = min(n, _CHUNK)
     design = np.empty((7, chunk))
     design[0] = 1.0
@@ -309,7 +316,7 @@ def _geocentric_sun(days_j2000, delta_t_s):
     helio_lon_deg = np.degrees(series(l_sums))
     helio_lat_deg = np.degrees(series(b_sums))
     radius_au = series(r_sums)
-    sun_lon_deg = np.mod(helio_lon_deg + 180.0, 360.0)  # geocentric longitude
+    sun_lon_deg = _wrap_deg(helio_lon_deg + 180.0)  # geocentric longitude
     beta_rad = np.radians(-helio_lat_deg)  # geocentric latitude
 
     deps_deg = (nutation[0] + jce * nutation[1]) / 36e6
@@ -318,8 +325,8 @@ def _geocentric_sun(days_j2000, delta_t_s):
     aberration_deg = -20.4898 / (3600.0 * radius_au)
     lambda_rad = np.radians(sun_lon_deg + dpsi_deg + aberration_deg)
 
-    nu0_deg = np.mod(280.46061837 + 360.98564736629 * jd + jc * jc * (0.000387933 - jc / 38710000.0),
-                     360.0)
+    nu0_deg = _wrap_deg(280.46061837 + 360.98564736629 * jd
+                        + jc * jc * (0.000387933 - jc / 38710000.0))
     sin_eps, cos_eps = _sincos(np.radians(eps_deg))
     nu_deg = nu0_deg + dpsi_deg * cos_eps
     sin_lam, cos_lam = _sincos(lambda_rad)
@@ -358,7 +365,7 @@ def _topocentric(alpha_rad, delta_rad, nu_deg, radius_au, lat_deg, lon_deg, heig
     else:
         e_deg = e0_deg
     gamma_rad = np.arctan2(sin_hp, cos_hp * sin_lat - sin_dp / cos_dp * cos_lat)
-    azimuth_deg = np.mod(np.degrees(gamma_rad) + 180.0, 360.0)
+    azimuth_deg = _wrap_deg(np.degrees(gamma_rad) + 180.0)
     return 90.0 - e_deg, azimuth_deg
 
 

@@ -1,10 +1,10 @@
-"""Periodic terms of the NREL Solar Position Algorithm (Reda and Andreas, NREL/TP-560-34302, tables A4.2, A4.3).
+"""Periodic terms of the NREL Solar Position Algorithm (Reda and Andreas, tables A4.2 and A4.3).
 
-Earth's heliocentric longitude, latitude and radius vector are series ``sum(A * cos(B + C * tau))`` of the
-Julian ephemeris millennium ``tau`` (the truncated VSOP87 theory): each block below is one power of ``tau``
-with rows ``A B C`` (A in 1e-8 rad or 1e-8 AU, B [rad], C [rad per millennium]).
-The nutation rows are ``Y0..Y4 a b c d``: the multiples of the five lunisolar arguments X0..X4 and the
-coefficients [1e-4 arcsec, and 1e-4 arcsec per Julian century for b and d].
+Earth's heliocentric longitude, latitude and radius vector are series ``sum(A cos(B + C tau))``
+of the Julian ephemeris millennium ``tau`` (the truncated VSOP87 theory): each block below is one
+power of ``tau`` with rows ``A B C`` (A [1e-8 rad] or [1e-8 AU], B [rad], C [rad/millennium]).
+The nutation rows are ``Y0..Y4 a b c d``: the multiples of the five lunisolar arguments X0..X4
+and the coefficients [1e-4 arcsec], b and d [1e-4 arcsec per Julian century].
 
 References
 ----------
