@@ -75,7 +75,8 @@ def test_exposure_stats_on_a_known_image():
 
 def _sim_shoot(body):
     def shoot(frame):
-        body.settings["shutterspeed"], body.settings["aperture"] = frame.shutter, f"{frame.aperture:g}"
+        body.settings["shutterspeed"] = frame.shutter
+        body.settings["aperture"] = f"{frame.aperture:g}"
         body.nd_density = frame.nd_density
         return bp.exposure_stats(body.render())
     return shoot

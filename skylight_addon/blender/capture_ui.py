@@ -103,7 +103,8 @@ class SkylightCaptureSettings(bpy.types.PropertyGroup):
     lens_projection: StringProperty(name="Projection", description="Fisheye projection and field "
                                     "of view for the sky, PROJECTION:FOV_DEG",
                                     default="equidistant:180")
-    camera_profile: StringProperty(name="Profile", description="Camera/lens profile, for the record")
+    camera_profile: StringProperty(name="Profile",
+                                   description="Camera/lens profile, for the record")
     session_dir: StringProperty(name="Session folder", subtype="DIR_PATH",
                                 description="New folder for a capture, or an interrupted "
                                 "session to resume")

@@ -51,7 +51,8 @@ def add_parser(subparsers):
     parser.add_argument("--site", help="LAT,LON[,ELEV] of the camera (degrees, metres)")
     parser.add_argument("--time", help="ISO 8601 time with offset (default now)")
     parser.add_argument("--iso", default="100", help="ISO (default 100)")
-    parser.add_argument("--white-balance", default="Daylight", help="white balance (default Daylight)")
+    parser.add_argument("--white-balance", default="Daylight",
+                        help="white balance (default Daylight)")
     parser.add_argument("--target", choices=("ram", "card"), default="ram",
                         help="capture target (default ram: nothing left on the card)")
     parser.add_argument("--format", default="jpeg", help="jpeg, raw or raw+jpeg (default jpeg)")

@@ -340,10 +340,12 @@ def auto_range(plan, shutter_labels, shoot, washed_out_limit=0.95, min_lit_pixel
     while len(frames) > 1:
         stats = shoot(frames[0])
         if stats.washed_out_fraction >= washed_out_limit:
-            decide(f"longest {frames[0].describe()}: {stats.washed_out_fraction:.1%} washed out, dropped")
+            decide(f"longest {frames[0].describe()}: {stats.washed_out_fraction:.1%} washed out, "
+                   "dropped")
             frames.pop(0)
         else:
-            decide(f"longest {frames[0].describe()}: {stats.washed_out_fraction:.1%} washed out, kept")
+            decide(f"longest {frames[0].describe()}: {stats.washed_out_fraction:.1%} washed out, "
+                   "kept")
             break
     last_stats = None
     while len(frames) > 1:

@@ -108,7 +108,9 @@ def image_format_choice(choices, wanted):
 
     def jpeg_rank(label):
         text = label.lower().replace("raw", "").replace("+", "").strip()
-        return (0 if text in ("l", "large fine jpeg") else 1 if "large" in text or text == "l" else 2)
+        if text in ("l", "large fine jpeg"):
+            return 0
+        return 1 if "large" in text else 2
 
     if want == "raw":
         pure = [c for c in labels if is_raw(c) and "+" not in c]
@@ -197,7 +199,8 @@ class Camera:
             except self.gp.GPhoto2Error as err:
                 code = getattr(err, "code", None)
                 if code == GP_ERROR_CAMERA_BUSY and attempt < self.busy_retries:
-                    self.log.append(f"{what}: camera busy (-110), retry {attempt + 1} in {wait_s:g} s")
+                    self.log.append(f"{what}: camera busy (-110), retry {attempt + 1} in "
+                                    f"{wait_s:g} s")
                     time.sleep(wait_s)
                     wait_s *= 2.0
                     continue

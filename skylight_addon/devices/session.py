@@ -161,9 +161,11 @@ class CaptureSession:
         try:
             manifest = json.loads(path.read_text(encoding="utf-8"))
         except FileNotFoundError:
-            raise SkylightError(f"{folder} holds no capture session ({MANIFEST_NAME} missing)") from None
+            raise SkylightError(f"{folder} holds no capture session ({MANIFEST_NAME} "
+                                "missing)") from None
         except json.JSONDecodeError as err:
-            raise SkylightError(f"{path} is damaged ({err}); the frames in the folder are intact") from None
+            raise SkylightError(f"{path} is damaged ({err}); the frames in the folder are "
+                                "intact") from None
         if manifest.get("format") != MANIFEST_FORMAT:
             raise SkylightError(f"{path} is not a skylight capture session manifest")
         session = cls(folder, manifest)
@@ -241,7 +243,8 @@ class CaptureSession:
                     problems.append(f"frame {frame['index']}: {entry['name']} is missing")
                 elif path.stat().st_size != entry["bytes"]:
                     problems.append(f"frame {frame['index']}: {entry['name']} has "
-                                    f"{path.stat().st_size} bytes, the manifest says {entry['bytes']}")
+                                    f"{path.stat().st_size} bytes, the manifest says "
+                                    f"{entry['bytes']}")
         listed = {x["name"] for f in self.frames for x in f["files"]}
         for path in self.folder.glob("frame_*"):
             if path.name not in listed:
@@ -332,7 +335,8 @@ class CaptureSession:
     @staticmethod
     def _check_cancel(cancel):
         if cancel is not None and cancel.is_set():
-            raise SessionCancelled("capture cancelled; resume the session to take the missing frames")
+            raise SessionCancelled("capture cancelled; resume the session to take the missing "
+                                   "frames")
 
     def _read_meter(self, which, meter, notify):
         try:
@@ -385,8 +389,8 @@ class CaptureSession:
         self._check_cancel(cancel)
         try:
             record["camera_labels"] = camera.expose(frame)
-            files = camera.capture(self.folder, record["stem"],
-                                   delete_from_camera=self.manifest.get("delete_from_camera", False))
+            delete = self.manifest.get("delete_from_camera", False)
+            files = camera.capture(self.folder, record["stem"], delete_from_camera=delete)
         except BaseException as err:
             record["status"] = "failed"
             record["error"] = str(err) or type(err).__name__

@@ -100,7 +100,8 @@ def sky_from_session(folder, lens="equidistant:180", width=1024, overwrite=False
         from ..core.hdr.pipeline import AssembleOptions, assemble_hdr
     except ImportError as err:
         raise SkylightError("HDR assembly (core/hdr) is not available in this build yet "
-                            f"({err}); the session's frames are ready for `skylight merge`") from err
+                            f"({err}); the session's frames are ready for `skylight merge`"
+                            ) from err
     frames = session_frames(session)
     exposures = write_exposure_list(session, frames)
     reading = calibration_reading(session)

@@ -18,7 +18,8 @@ def meter_class(model):
     try:
         return MODELS[model.lower()]
     except KeyError:
-        raise MeterError(f"unknown meter model {model!r}; choose one of {', '.join(MODELS)}") from None
+        raise MeterError(f"unknown meter model {model!r}; choose one of "
+                         f"{', '.join(MODELS)}") from None
 
 
 def open_meter(model, port, **options):

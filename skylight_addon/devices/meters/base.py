@@ -155,7 +155,8 @@ class Meter:
             self._serial.write(data)
             self._serial.flush()
         except Exception as err:  # pyserial raises SerialException / SerialTimeoutException
-            raise MeterError(f"writing to the {self.model} meter on {self.port} failed: {err}") from err
+            raise MeterError(f"writing to the {self.model} meter on {self.port} failed: "
+                             f"{err}") from err
 
     def _read_until(self, terminator=b"\n", start=None, max_bytes=256, timeout_s=None):
         """Bytes up to and including ``terminator``; bytes before ``start`` are discarded.
@@ -169,7 +170,8 @@ class Meter:
             try:
                 chunk = self._serial.read(max(1, self._serial.in_waiting))
             except Exception as err:
-                raise MeterError(f"reading from the {self.model} meter on {self.port} failed: {err}") from err
+                raise MeterError(f"reading from the {self.model} meter on {self.port} failed: "
+                                 f"{err}") from err
             if not chunk:
                 continue
             buffer.extend(chunk)
@@ -182,8 +184,8 @@ class Meter:
                 return bytes(buffer[: buffer.index(terminator) + len(terminator)])
             if len(buffer) > max_bytes:
                 raise MeterProtocolError(
-                    f"the {self.model} meter on {self.port} sent {len(buffer)} bytes without an end "
-                    "of frame; check the model and the serial settings"
+                    f"the {self.model} meter on {self.port} sent {len(buffer)} bytes without an "
+                    "end of frame; check the model and the serial settings"
                 )
         raise MeterTimeout(
             f"the {self.model} meter on {self.port} did not answer within {timeout_s:g} s; check "
