@@ -90,8 +90,9 @@ def test_interrupted_capture_resumes_from_the_panel(rig, tmp_path):
 def test_without_gphoto2_capture_says_so_and_the_meter_works(capture_ui, monkeypatch):
     from tests.simulators.t10 import T10Simulator
 
-    bpy, _ = capture_ui
+    bpy, module = capture_ui
     monkeypatch.setitem(sys.modules, "gphoto2", None)
+    monkeypatch.setattr(module, "_gphoto2", [])
     settings = bpy.context.scene.skylight_capture
     settings.session_dir = "/tmp/unused-session"
     result, error = _run(bpy.ops.skylight.capture)
@@ -136,3 +137,44 @@ def test_sky_from_session_reports_each_step(capture_ui, tmp_path):
     else:
         assert names[-1] == "error" and steps[-1]["result"] in error
         assert names[:-1] == ["merge", "calibrate", "import"][: len(names) - 1]
+
+
+def test_worker_thread_queue_prompt_and_cancel(rig, tmp_path):
+    """The non-blocking machinery the modal operator uses: the capture runs in a worker thread,
+    events reach Blender data only through the queue drained here (as the timer does), the
+    filter prompt waits for Continue, and Cancel while it waits stops the capture (resumable)."""
+    import threading
+    import time
+
+    bpy, settings, _ = rig
+    from skylight_addon.blender import capture_ui
+
+    settings.session_dir = str(tmp_path / "s3")
+    job = capture_ui._job_from_settings(bpy.context)
+    job.interactive = True
+    main_thread = threading.get_ident()
+    job.start()
+    kinds, deadline = [], time.monotonic() + 20
+    while time.monotonic() < deadline:
+        for event in job.drain():
+            assert threading.get_ident() == main_thread
+            kinds.append(event["kind"])
+            if event["kind"] == "prompt" and "mount" not in event["message"]:
+                job.proceed.set()  # what "Done, continue" does
+            elif event["kind"] == "prompt":
+                assert settings.frames[-1].index == 1  # the worker waits for the filter
+                job.cancel.set()  # what Cancel / Esc does
+            if event["kind"] != "finished":
+                capture_ui.apply_event(settings, event)
+        if "finished" in kinds:
+            break
+        time.sleep(0.02)
+    job.thread.join(timeout=5)
+    assert job.result == "cancelled" and "finished" in kinds
+    assert kinds.count("prompt") == 2  # no filter for f/4, then the ND for f/16
+    assert [f.index for f in settings.frames] == [0, 1]
+    assert settings.progress == pytest.approx(2 / 5)
+    assert json.loads((tmp_path / "s3" / "manifest.json").read_text())["state"] == "cancelled"
+    assert bpy.ops.skylight.capture() == {"FINISHED"}  # resumes the three f/16 frames
+    assert [f.index for f in settings.frames] == [2, 3, 4]
+    assert json.loads((tmp_path / "s3" / "manifest.json").read_text())["state"] == "complete"

@@ -28,10 +28,15 @@ _ports_cache = []
 _job = None  # the running _CaptureJob, if any
 
 
-def _gphoto2_status():
-    from ..devices.camera import gphoto2_status
+_gphoto2 = []  # cached (available, message): the panels redraw often
 
-    return gphoto2_status()
+
+def _gphoto2_status():
+    if not _gphoto2:
+        from ..devices.camera import gphoto2_status
+
+        _gphoto2.append(gphoto2_status())
+    return _gphoto2[0]
 
 
 # -- property groups ----------------------------------------------------------------------------

@@ -155,8 +155,13 @@ def run(args):
                                                              args.meter_retries))
         session.run(camera, meter, progress=lambda e: print(e["message"], flush=True),
                     prompt=_prompt(args))
+    except KeyboardInterrupt:
+        if _has_session(folder):
+            print(f"the session keeps everything taken so far; resume with "
+                  f"`skylight capture --resume {folder}`", file=sys.stderr)
+        raise
     except SkylightError as err:
-        if (args.resume or args.out) and _has_session(folder):
+        if _has_session(folder):
             raise SkylightError(f"{err} -- the session keeps everything taken so far; resume "
                                 f"with `skylight capture --resume {folder}`") from err
         raise
