@@ -6,6 +6,7 @@ the same instants: pvlib's ``spa_python`` (NREL SPA, numpy mode) on all of them,
 """
 
 import datetime as dt
+import time
 
 import numpy as np
 
@@ -31,8 +32,11 @@ def main():
     lat, lon, elev = SEATTLE
     when = _instants(N_INSTANTS)
     sky_s = best_time_s(lambda: sun_position(when, lat, lon, elev, delta_t=67.0), repeat=3)
-    print(f"skylight sun_position: {N_INSTANTS / sky_s:.3g} instants/s over {N_INSTANTS} instants "
-          f"(goal > 1e6)", flush=True)
+    cpu_start = time.process_time()
+    sun_position(when, lat, lon, elev, delta_t=67.0)
+    cpu_s = time.process_time() - cpu_start
+    print(f"skylight sun_position over {N_INSTANTS} instants: {N_INSTANTS / sky_s:.3g} instants/s "
+          f"wall, {N_INSTANTS / cpu_s:.3g} instants/s CPU time (goal > 1e6)", flush=True)
 
     times = pd.DatetimeIndex(when).tz_localize("UTC")
     pv_s = best_time_s(lambda: pvlib.solarposition.spa_python(
@@ -49,8 +53,8 @@ def main():
     scalar_s = best_time_s(lambda: sun_position(moment, lat, lon, elev), repeat=calls)
     report("sun position, one instant per call", scalar_s,
            "Radiance gensky (+s, one process per call)", gensky_s)
-    report("sun position, per instant (skylight vectorised)", sky_s / N_INSTANTS,
-           "Radiance gensky (+s, one process per call)", gensky_s)
+    report(f"sun position, {N_INSTANTS} instants (skylight vectorised)", sky_s,
+           f"Radiance gensky x {N_INSTANTS} calls (extrapolated)", gensky_s * N_INSTANTS)
 
 
 if __name__ == "__main__":

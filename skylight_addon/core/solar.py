@@ -40,9 +40,8 @@ ATMOS_REFRACT_DEG = 0.5667
 SUN_RADIUS_DEG = 0.26667
 """Apparent radius of the sun [deg] in SPA's refraction switch."""
 
-_J2000_JD = 2451545.0
-_EPOCH_1970_TO_J2000_DAYS = 10957  # 2000-01-01 minus 1970-01-01 [days]; J2000 is noon of that day
 _US_PER_DAY = 86_400_000_000
+_US_AT_J2000 = 10957 * _US_PER_DAY + _US_PER_DAY // 2  # 2000-01-01T12:00 UT since 1970 [us]
 _UTC_EPOCH = _dt.datetime(1970, 1, 1, tzinfo=_dt.timezone.utc)
 _BLOCK = 4096  # instants per block of the whole computation
 _CHUNK = 512  # instants per block of the periodic series (its work arrays stay in the CPU cache)
@@ -118,9 +117,8 @@ def sun_position(when, latitude, longitude, elevation=0.0, pressure=1013.25, tem
     """
     microseconds = _utc_microseconds(when)
     scalar = microseconds.ndim == 0
-    days = np.floor_divide(microseconds, _US_PER_DAY)
-    day_fraction = (microseconds - days * _US_PER_DAY) / _US_PER_DAY
-    days_j2000 = (days - _EPOCH_1970_TO_J2000_DAYS).astype(np.float64) + (day_fraction - 0.5)
+    # UT days since J2000.0 (to 1 us within 285 years of 2000, 10 us over -2000..6000)
+    days_j2000 = (microseconds - _US_AT_J2000).astype(np.float64) / _US_PER_DAY
 
     if delta_t is None:
         months = microseconds.astype("datetime64[us]").astype("datetime64[M]").astype(np.int64)
