@@ -105,6 +105,7 @@ def sun_position(when, latitude, longitude, elevation=0.0, pressure=1013.25, tem
     -------
     SunPosition
         Floats for a scalar input, arrays of the broadcast shape of ``when`` and the site otherwise.
+        It agrees with pvlib's ``spa_python`` to about 1e-7 deg (tests/test_solar.py).
 
     Raises
     ------
@@ -146,17 +147,18 @@ def _utc_microseconds(when):
     """Microseconds since 1970-01-01T00:00Z of each instant, int64 array of ``when``'s shape."""
     if isinstance(when, _dt.datetime):
         return np.asarray(_datetime_microseconds(when), dtype=np.int64)
-    if isinstance(when, (np.datetime64, np.ndarray)) and np.asarray(when).dtype.kind == "M":
-        stamps = np.asarray(when).astype("datetime64[us]")
-        if np.any(np.isnat(stamps)):
-            raise SkylightError("a time is NaT (not a time); give every instant")
-        return stamps.astype(np.int64)
     if isinstance(when, (str, bytes, _dt.date)):
         raise SkylightError(
             f"time {when!r} is not a datetime with a UTC offset; give one, e.g. "
             "datetime(2026, 3, 21, 15, 0, tzinfo=timezone(timedelta(hours=-8)))"
         )
-    items = np.asarray(when, dtype=object)
+    items = np.asarray(when) if isinstance(when, (list, tuple, np.ndarray, np.datetime64)) \
+        else np.asarray(when, dtype=object)
+    if items.dtype.kind == "M":
+        stamps = items.astype("datetime64[us]")
+        if np.any(np.isnat(stamps)):
+            raise SkylightError("a time is NaT (not a time); give every instant")
+        return stamps.astype(np.int64)
     flat = [_datetime_microseconds(item) for item in items.ravel()]
     return np.array(flat, dtype=np.int64).reshape(items.shape)
 
