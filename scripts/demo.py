@@ -8,9 +8,13 @@ Seattle (47.6 N, 122.3 W) on 2026-03-21 at 15:00 local standard time (UTC-8) und
 2. renders with Cycles an unobstructed white Lambertian receiver under the sky's world and sun
    lamp (orthographic camera from above; E = pi K Y(pixel)) into ``out/demo/sensor_*.exr``;
 3. prints the illuminance Cycles read next to the analytic values: Dv from the sky alone, and
-   Dv + E_n cos Zs with the sun.
+   Dv + E_n cos Zs with the sun;
+4. renders the sample office (``sample_blends/office.blend``) under both skies with
+   ``skylight render``'s job into ``out/demo/office_*/`` (luminance.exr/.hdr, falsecolor.png,
+   illuminance.csv/.png, summary.json) and prints the workplane grid's mean illuminance.
 
     python scripts/demo.py [--out out/demo] [--width 2048] [--samples 256]
+        [--office-samples 64] [--office-resolution 320x240]
 """
 
 import argparse
@@ -78,6 +82,21 @@ def analytic_illuminance(lighting):
     return meta["diffuse_horizontal_lux"], meta["diffuse_horizontal_lux"] + direct
 
 
+OFFICE_BLEND = REPO / "sample_blends" / "office.blend"
+
+
+def render_office(spec, out, samples, resolution):
+    """Render the sample office under ``spec`` into ``out`` (the CLI's job); return its result."""
+    import bpy
+
+    from skylight_addon.blender.render_job import render_scene
+
+    bpy.ops.wm.open_mainfile(filepath=str(OFFICE_BLEND))
+    return render_scene(bpy.context.scene, out, sky=spec, site=SITE, when=WHEN, samples=samples,
+                        sensor_samples=4096, resolution=resolution, seed=0, overwrite=True,
+                        command=f"scripts/demo.py (office, {spec})")
+
+
 def _shown(path):
     return path.relative_to(REPO) if path.is_relative_to(REPO) else path
 
@@ -88,6 +107,10 @@ def main(argv=None):
     parser.add_argument("--width", type=int, default=2048, help="sky texture width [pixels]")
     parser.add_argument("--samples", type=int, default=256, help="Cycles samples per pixel")
     parser.add_argument("--resolution", type=int, default=16, help="sensor image side [pixels]")
+    parser.add_argument("--office-samples", type=int, default=64,
+                        help="camera samples per pixel of the office renders")
+    parser.add_argument("--office-resolution", default="320x240",
+                        help="office image size WxH [pixels]")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
@@ -123,6 +146,16 @@ def main(argv=None):
         print(lighting.metadata["description"])
         sensor = texture.with_name(texture.name.replace("sky_", "sensor_"))
         print(f"  texture {_shown(texture)}, sensor render {_shown(sensor)}")
+    resolution = tuple(int(v) for v in args.office_resolution.lower().split("x"))
+    print(f"sample office ({_shown(OFFICE_BLEND)}), {args.office_samples} samples x "
+          f"{resolution[0]}x{resolution[1]}, 4096 samples per sensor:")
+    for spec, stem in SKIES:
+        result = render_office(spec, args.out / f"office_{stem}", args.office_samples, resolution)
+        ill = result["summary"]["illuminance"]
+        lum = result["summary"]["luminance"]
+        print(f"  {spec:<14} workplane mean {ill['mean_lux']:8.0f} lx (min {ill['min_lux']:.0f}, "
+              f"max {ill['max_lux']:.0f}, U0 {ill['uniformity_min_mean']:.2f}); view mean "
+              f"{lum['mean_cd_m2']:.1f} cd/m2; outputs in {_shown(Path(result['out_dir']))}/")
     print(f"done in {time.perf_counter() - start:.1f} s")
     return 0
 
