@@ -114,12 +114,14 @@ ground_glow source ground
 """
 
 
-def rtrace_lux(octree, points, normals, ab=7, ad=4096, lw=1e-5, seed_env=None):
-    """Illuminance [lx] from ``rtrace -I`` at the points (no ambient cache: -aa 0)."""
+def rtrace_lux(octree, points, normals, ab=7, ad=4096, lw=1e-5, processes=1):
+    """Illuminance [lx] from ``rtrace -I`` at the points (no ambient cache: -aa 0).
+
+    ``processes`` > 1 runs rtrace's own multiprocessing (``-n``)."""
     rays = "\n".join(" ".join(f"{v:.6g}" for v in (*p, *n)) for p, n in zip(points, normals))
     args = [radiance_bin("rtrace"), "-h", "-I", "-ab", str(ab), "-ad", str(ad), "-as", "0",
             "-aa", "0", "-lw", f"{lw:g}", "-dj", "0", "-ds", "0", "-dt", "0", "-dc", "1",
-            "-st", "0", "-ss", "0", octree]
+            "-st", "0", "-ss", "0", *(["-n", str(processes)] if processes > 1 else []), octree]
     out = subprocess.run(args, input=rays, check=True, capture_output=True, text=True,
                          env=radiance_env()).stdout
     rgb = np.array([[float(v) for v in line.split()[:3]] for line in out.strip().splitlines()])
