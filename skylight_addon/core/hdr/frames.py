@@ -250,7 +250,8 @@ def _probe_oiio(path):
 
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
-        raise SkylightError(f"{path}: not a readable image ({oiio.geterror().strip() or 'unknown format'})")
+        reason = " ".join(oiio.geterror().split()) or "unknown format"
+        raise SkylightError(f"{path}: not a readable image, corrupt or truncated ({reason})")
     try:
         spec = inp.spec()
         if spec.nchannels < 3:
@@ -289,7 +290,8 @@ def _read_oiio_pixels(path, bit_depth):
     finally:
         inp.close()
     if pixels is None or error:
-        raise SkylightError(f"{path}: the file is corrupt or truncated ({error.strip() or 'no pixels'}); "
+        error = " ".join(error.split())
+        raise SkylightError(f"{path}: the file is corrupt or truncated ({error or 'no pixels'}); "
                             "copy it again from the camera")
     return np.ascontiguousarray(pixels.reshape(pixels.shape[0], pixels.shape[1], -1)[..., :3])
 

@@ -1,0 +1,263 @@
+"""HDR assembly in Blender: ``Scene.skylight_hdr`` settings, the "Assemble HDR" operator, a panel.
+
+The operator calls ``core.hdr.pipeline.assemble_hdr``, the same code path as ``skylight merge``.
+Frames are the files picked in the file browser, or every frame in the capture folder of the
+settings. After writing, the picture can be imported as the sky through the image-based-sky
+importer (``blender/ibl_ops.py``) when that operator is registered.
+"""
+
+from pathlib import Path
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    EnumProperty,
+    FloatProperty,
+    IntVectorProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+from ..core.errors import SkylightError
+
+#: Operator names of the image-based-sky importer, tried in order.
+SKY_IMPORTERS = ("skylight.import_hdr_sky", "skylight.import_hdr", "skylight.import_sky")
+
+
+def sky_importer():
+    """The registered importer operator's idname, or None."""
+    for idname in SKY_IMPORTERS:
+        module, name = idname.split(".")
+        if name in dir(getattr(bpy.ops, module)):
+            return idname
+    return None
+
+
+class SkylightHdrSettings(bpy.types.PropertyGroup):
+    """HDR assembly settings of a scene (units in the descriptions)."""
+
+    frames_folder: StringProperty(name="Capture folder", subtype="DIR_PATH",
+                                  description="Folder of bracket frames (JPEG, TIFF, PNG or RAW)")
+    exposure_list: StringProperty(name="Exposure list", subtype="FILE_PATH",
+                                  description="List file of exposures for frames without EXIF")
+    response: EnumProperty(name="Response", default="DEBEVEC", items=(
+        ("DEBEVEC", "Recover (Debevec-Malik)", "Recover the response from the bracket"),
+        ("ROBERTSON", "Recover (Robertson)", "Recover the response from the bracket"),
+        ("PROFILE", "Camera profile", "A camera profile JSON or an hdrgen .rsp file"),
+    ))
+    profile_path: StringProperty(name="Profile", subtype="FILE_PATH",
+                                 description="Camera profile JSON or hdrgen .rsp response file")
+    save_profile_path: StringProperty(name="Save profile", subtype="FILE_PATH",
+                                      description="Save the recovered response as a camera profile")
+    vignetting_path: StringProperty(name="Vignetting", subtype="FILE_PATH",
+                                    description="Per-aperture vignetting measurements (JSON or CSV)")
+    lens: StringProperty(name="Lens", default="equidistant:180",
+                         description="Fisheye projection and field of view [deg]")
+    view: StringProperty(name="View", default="up",
+                         description="Lens direction: up (sky dome) or an azimuth (window view)")
+    north_deg: FloatProperty(name="North at top", default=0.0,
+                             description="Azimuth at the top of a sky-dome picture [deg]")
+    nd_transmittance: FloatProperty(name="ND transmittance", default=1.0, min=1e-7, max=1.0,
+                                    precision=6, description="ND filter transmittance [0..1]")
+    nd_f_number: FloatProperty(name="ND at f-number", default=0.0, min=0.0,
+                               description="Only frames at this f-number went through the filter "
+                                           "(0: all frames)")
+    calibration: EnumProperty(name="Calibration", default="NONE", items=(
+        ("NONE", "None", "Relative radiance"),
+        ("LUX", "Illuminance", "Illuminance measured at the lens [lx]"),
+        ("LUMINANCE", "Gray target", "Luminance of a gray target in a region [cd/m2]"),
+    ))
+    calibrate_lux: FloatProperty(name="Illuminance [lx]", default=10000.0, min=0.0)
+    meter_orientation: EnumProperty(name="Meter", default="horizontal", items=(
+        ("horizontal", "Horizontal", "Sky dome"), ("vertical", "Vertical", "Window view")))
+    calibrate_luminance: FloatProperty(name="Luminance [cd/m2]", default=100.0, min=0.0)
+    region: IntVectorProperty(name="Region x, y, w, h [px]", size=4, default=(0, 0, 10, 10), min=0)
+    reading_time: StringProperty(name="Reading time", description="When the meter reading was "
+                                 "taken (ISO 8601, e.g. 2026-06-21T12:00-07:00)")
+    deghost: BoolProperty(name="Deghost", default=True,
+                          description="Fall back to the best-exposed frame where frames disagree "
+                                      "(moving clouds)")
+    align: BoolProperty(name="Align", default=False, description="Align hand-held frames")
+    output_path: StringProperty(name="Output", subtype="FILE_PATH", default="//sky.hdr",
+                                description="Output picture (.hdr or .exr)")
+    overwrite: BoolProperty(name="Overwrite", default=False)
+    import_as_sky: BoolProperty(name="Import as sky", default=False,
+                                description="Import the picture as the sky after assembly")
+    last_output: StringProperty(name="Last output", subtype="FILE_PATH")
+
+
+def options_from_settings(settings, frames):
+    """``AssembleOptions`` for the scene settings and a list of frame paths or folders."""
+    from ..core.hdr.pipeline import AssembleOptions
+
+    path = lambda p: bpy.path.abspath(p) if p else None  # noqa: E731
+    calibration = settings.calibration
+    return AssembleOptions(
+        frames=frames, out=path(settings.output_path), exposure_list=path(settings.exposure_list),
+        profile=path(settings.profile_path) if settings.response == "PROFILE" else None,
+        recover={"DEBEVEC": "debevec", "ROBERTSON": "robertson"}.get(settings.response),
+        save_profile=path(settings.save_profile_path) if settings.response != "PROFILE" else None,
+        vignetting=path(settings.vignetting_path),
+        lens=(settings.lens or None) if (settings.vignetting_path or calibration == "LUX") else None,
+        view=settings.view or "up", north_deg=settings.north_deg,
+        nd_transmittance=settings.nd_transmittance,
+        nd_f_number=settings.nd_f_number or None,
+        calibrate_lux=settings.calibrate_lux if calibration == "LUX" else None,
+        meter_orientation=settings.meter_orientation,
+        calibrate_luminance=settings.calibrate_luminance if calibration == "LUMINANCE" else None,
+        region=tuple(settings.region) if calibration == "LUMINANCE" else None,
+        reading_time=settings.reading_time, deghost=settings.deghost, align=settings.align,
+        overwrite=settings.overwrite, command="Blender: Assemble HDR")
+
+
+class SKYLIGHT_OT_assemble_hdr(bpy.types.Operator):
+    """Merge an exposure bracket into a calibrated HDR picture (pick frames or use the capture folder)"""
+
+    bl_idname = "skylight.assemble_hdr"
+    bl_label = "Assemble HDR"
+    bl_options = {"REGISTER"}
+
+    files: CollectionProperty(type=bpy.types.OperatorFileListElement, options={"HIDDEN", "SKIP_SAVE"})
+    directory: StringProperty(subtype="DIR_PATH", options={"HIDDEN", "SKIP_SAVE"})
+    filter_image: BoolProperty(default=True, options={"HIDDEN", "SKIP_SAVE"})
+    use_folder: BoolProperty(name="Use capture folder", default=False, options={"SKIP_SAVE"},
+                             description="Assemble every frame of the settings' capture folder")
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None
+
+    def invoke(self, context, event):
+        if self.use_folder:
+            return self.execute(context)
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def _frames(self, settings):
+        picked = [str(Path(bpy.path.abspath(self.directory)) / f.name) for f in self.files if f.name]
+        if picked and not self.use_folder:
+            return picked
+        if settings.frames_folder:
+            return [bpy.path.abspath(settings.frames_folder)]
+        raise SkylightError("pick the bracket's frames, or set the capture folder")
+
+    def execute(self, context):
+        from ..core.hdr.pipeline import assemble_hdr
+
+        settings = context.scene.skylight_hdr
+        wm = context.window_manager
+        wm.progress_begin(0.0, 1.0)
+        try:
+            options = options_from_settings(settings, self._frames(settings))
+            result = assemble_hdr(options, progress=wm.progress_update)
+        except SkylightError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        finally:
+            wm.progress_end()
+        settings.last_output = str(result.written[0])
+        merge = result.record["merge"]
+        message = (f"wrote {Path(settings.last_output).name}: {merge['saturated_fraction']:.2%} "
+                   f"saturated, response {result.record['response']}")
+        if result.record.get("calibration"):
+            message += f", calibration factor {result.record['calibration']['factor']:.4g}"
+        for note in result.notes:
+            self.report({"WARNING"}, note)
+        self.report({"INFO"}, message)
+        if settings.import_as_sky:
+            importer = sky_importer()
+            if importer is None:
+                self.report({"WARNING"}, "no image-based-sky importer is registered; import the "
+                                         f"picture {settings.last_output} by hand")
+            else:
+                module, name = importer.split(".")
+                getattr(getattr(bpy.ops, module), name)(filepath=settings.last_output)
+        return {"FINISHED"}
+
+
+class SKYLIGHT_OT_import_assembled_sky(bpy.types.Operator):
+    """Import the last assembled HDR picture as the sky (image-based-sky importer)"""
+
+    bl_idname = "skylight.import_assembled_sky"
+    bl_label = "Import as sky"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        s = context.scene.skylight_hdr if context.scene else None
+        return s is not None and bool(s.last_output) and sky_importer() is not None
+
+    def execute(self, context):
+        path = context.scene.skylight_hdr.last_output
+        if not Path(path).is_file():
+            self.report({"ERROR"}, f"{path} no longer exists; assemble the HDR again")
+            return {"CANCELLED"}
+        module, name = sky_importer().split(".")
+        return getattr(getattr(bpy.ops, module), name)(filepath=path)
+
+
+class SKYLIGHT_PT_hdr(bpy.types.Panel):
+    """HDR assembly in the 3D View's Daylight tab"""
+
+    bl_label = "HDR assembly"
+    bl_idname = "SKYLIGHT_PT_hdr"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Daylight"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        s = context.scene.skylight_hdr
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(s, "frames_folder")
+        layout.prop(s, "exposure_list")
+        layout.prop(s, "response")
+        if s.response == "PROFILE":
+            layout.prop(s, "profile_path")
+        else:
+            layout.prop(s, "save_profile_path")
+        col = layout.column(heading="Lens")
+        col.prop(s, "vignetting_path")
+        col.prop(s, "lens")
+        col.prop(s, "view")
+        col.prop(s, "north_deg")
+        col = layout.column(heading="ND filter")
+        col.prop(s, "nd_transmittance")
+        col.prop(s, "nd_f_number")
+        layout.prop(s, "calibration")
+        if s.calibration == "LUX":
+            layout.prop(s, "calibrate_lux")
+            layout.prop(s, "meter_orientation")
+        elif s.calibration == "LUMINANCE":
+            layout.prop(s, "calibrate_luminance")
+            layout.prop(s, "region")
+        if s.calibration != "NONE":
+            layout.prop(s, "reading_time")
+        col = layout.column(heading="Merge")
+        col.prop(s, "deghost")
+        col.prop(s, "align")
+        layout.prop(s, "output_path")
+        layout.prop(s, "overwrite")
+        layout.prop(s, "import_as_sky")
+        row = layout.row(align=True)
+        row.operator(SKYLIGHT_OT_assemble_hdr.bl_idname, text="Pick frames", icon="FILEBROWSER")
+        op = row.operator(SKYLIGHT_OT_assemble_hdr.bl_idname, text="Assemble folder",
+                          icon="RENDER_STILL")
+        op.use_folder = True
+        if s.last_output:
+            layout.operator(SKYLIGHT_OT_import_assembled_sky.bl_idname, icon="WORLD")
+
+
+classes = (SkylightHdrSettings, SKYLIGHT_OT_assemble_hdr, SKYLIGHT_OT_import_assembled_sky,
+           SKYLIGHT_PT_hdr)
+
+
+def register_extra():
+    bpy.types.Scene.skylight_hdr = PointerProperty(type=SkylightHdrSettings)
+
+
+def unregister_extra():
+    del bpy.types.Scene.skylight_hdr
