@@ -75,10 +75,15 @@ def _skylight(args, env):
 def test_capture_dual_aperture_interrupted_then_resumed(tmp_path):
     """Through libgphoto2's virtual camera in a fresh process: the meter goes silent before the
     reading after the bracket -> exit 2 with the resume hint, every frame kept; --resume takes
-    only the missing reading; a progress line per frame; bpy never imported."""
+    only the missing reading; a progress line per frame; bpy never imported (a bpy that fails
+    on import shadows the real one)."""
     pytest.importorskip("gphoto2")
     make_jpegs(tmp_path / "vcam")
     env = environment(tmp_path / "vcam")
+    guard = tmp_path / "no_bpy"
+    guard.mkdir()
+    (guard / "bpy.py").write_text("raise ImportError('skylight capture must not import bpy')\n")
+    env["PYTHONPATH"] = str(guard)  # any import of bpy in the process now fails
     out = tmp_path / "session"
     with T10Simulator(lux=40000.0) as sim:
         sim.fault("silent", 2)  # PC mode and the reading before; then nothing
@@ -103,4 +108,3 @@ def test_capture_dual_aperture_interrupted_then_resumed(tmp_path):
     assert manifest["state"] == "complete"
     assert manifest["meter"]["after"]["value"] == 40000.0
     assert manifest["meter"]["change_percent"] == 0.0
-    assert "bpy" not in first.stdout + again.stdout
