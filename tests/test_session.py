@@ -149,6 +149,8 @@ def test_a_failure_at_every_step_then_resume_completes(tmp_path, t10, step):
     if mend:
         mend(body, t10)
     camera.close()
+    if step == "meter silent after":  # only the reading is missing: no camera needed
+        body.plugged = False
     resumed = CaptureSession.open(tmp_path / "s")
     missing = resumed.missing
     resumed.run(camera, meter, prompt=_prompt(body))

@@ -284,23 +284,27 @@ class CaptureSession:
                     else f"resumed: {len(self.missing)} frame(s) missing")
         self.save()
         step = "connecting the camera"
+        auto = self.manifest["auto_range"]
+        need_camera = bool(self.missing) or (auto["requested"] and not auto["done"])
+        self._mounted_nd = None
         try:
-            camera.connect()
-            self.manifest["camera"] = {"model": camera.model(), "summary": camera.summary[:2000]}
-            step = "configuring the camera"
-            chosen = camera.configure(**self.manifest["camera_settings"])
-            for note in camera.log:
-                self._event(note)
-            camera.log.clear()
-            self._event(f"camera configured: {chosen}")
-            self.save()
-            self._mounted_nd = None
+            if need_camera:  # a resume that only lacks the last meter reading needs no camera
+                camera.connect()
+                self.manifest["camera"] = {"model": camera.model(),
+                                           "summary": camera.summary[:2000]}
+                step = "configuring the camera"
+                chosen = camera.configure(**self.manifest["camera_settings"])
+                for note in camera.log:
+                    self._event(note)
+                camera.log.clear()
+                self._event(f"camera configured: {chosen}")
+                self.save()
             if meter is not None:
                 self.manifest["meter"]["device"] = meter.describe()
                 if self.manifest["meter"]["before"] is None:
                     step = "reading the meter before the bracket"
                     self._read_meter("before", meter, notify)
-            if self.manifest["auto_range"]["requested"] and not self.manifest["auto_range"]["done"]:
+            if auto["requested"] and not auto["done"]:
                 step = "auto-ranging"
                 self._auto_range(camera, notify, cancel, prompt)
             plan = self.plan
