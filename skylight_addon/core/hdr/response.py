@@ -295,7 +295,8 @@ def read_rsp(path, levels=LEVELS):
 
     Each of three lines (red, green, blue) holds the order n and n + 1 coefficients, highest
     power first, of a polynomial mapping the normalised code x = z / (levels - 1) to relative
-    exposure, with f(1) = 1. Codes where f <= 0 take the first positive value.
+    exposure, with f(1) = 1. Codes where f <= 0 take the first positive value; wiggles below 0.1 %
+    of f(1) are flattened, larger decreases are an error.
     """
     path = Path(path)
     try:
@@ -318,9 +319,10 @@ def read_rsp(path, levels=LEVELS):
                                 f"found {coeffs.size}")
         f = np.polyval(coeffs, x)
         positive = np.nonzero(f > 0)[0]
-        if positive.size == 0 or np.any(np.diff(f[positive[0]:]) < -1e-9):
+        if positive.size == 0 or np.any(np.diff(f[positive[0]:]) < -1e-3 * abs(f[-1])):
             raise SkylightError(f"{path}, line {c + 1}: the polynomial is not an increasing response")
         f[:positive[0]] = f[positive[0]]
+        f = np.maximum.accumulate(f)  # flatten wiggles of a fitted polynomial
         table[:, c] = np.log(f / np.polyval(coeffs, 1.0))
     return ResponseCurve(table, "rsp", created="", details={"rsp_file": path.name})
 
