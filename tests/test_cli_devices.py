@@ -108,3 +108,15 @@ def test_capture_dual_aperture_interrupted_then_resumed(tmp_path):
     assert manifest["state"] == "complete"
     assert manifest["meter"]["after"]["value"] == 40000.0
     assert manifest["meter"]["change_percent"] == 0.0
+
+
+def test_capture_without_a_camera_says_what_to_do(tmp_path):
+    """Real libgphoto2 with no camera attached (-105): one line saying to connect it, status 2,
+    and no session folder left behind."""
+    pytest.importorskip("gphoto2")
+    env = environment(tmp_path)
+    env.pop("VCAMERADIR")
+    result = _skylight(["capture", "--out", str(tmp_path / "s"), "--yes"], env)
+    assert result.returncode == 2
+    assert "no camera found" in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "s").exists()

@@ -95,6 +95,9 @@ def test_full_dual_aperture_bracket_with_meter_readings(tmp_path, t10):
     assert all(f["mismatch"] is None for f in m["frames"])
     assert sum(msg.startswith("frame ") for msg in messages) == 8
     _assert_agrees_with_disk(session)
+    victim = session.folder / session.frames[5]["files"][0]["name"]
+    victim.unlink()
+    assert session.check_files() == [f"frame 5: {victim.name} is missing"]
 
 
 def test_sky_change_warning_above_five_percent():
