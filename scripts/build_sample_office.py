@@ -8,7 +8,8 @@ grey materials with the measured diffuse reflectances (Diffuse BSDF, roughness 0
 thin non-refracting neutral filter (Transparent BSDF of colour 0.73: camera, diffuse and shadow
 rays all pass straight through with 73 % of their value and nothing is reflected, so direct sun and
 sky reach the room as shadow rays rather than as caustics), the 64-point workplane sensor grid,
-the vertical sensor and the camera at the eye point, and the site on ``Scene.skylight_site``.
+the vertical sensor and the camera at the eye point, the calibrated Luminance / Illuminance
+passes (``blender/passes.py``), and the site on ``Scene.skylight_site``.
 """
 
 import argparse
@@ -89,7 +90,7 @@ def _set_site(scene, spec):
 
 def build(spec_path, out_path):
     """Build the office into a fresh file and save it to ``out_path``."""
-    from skylight_addon.blender import render_setup, sensors
+    from skylight_addon.blender import passes, render_setup, sensors
 
     spec = load_spec(spec_path)
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -126,7 +127,7 @@ def build(spec_path, out_path):
     scene.camera = camera
     scene.render.resolution_x, scene.render.resolution_y = cam_spec["resolution"]
     render_setup.configure_measurement_render(scene, samples=256, seed=0)
-    sensors.ensure_illuminance_aov(scene.view_layers[0])
+    passes.setup_calibrated_passes(scene)  # Luminance and Illuminance passes on UI renders
     _set_site(scene, spec)
     scene["skylight_office_spec"] = Path(spec_path).name
     out_path = Path(out_path)

@@ -172,6 +172,7 @@ class SKYLIGHT_PT_render(bpy.types.Panel):
         layout.prop(props, "device")
         layout.prop(props, "overwrite")
         layout.operator(SKYLIGHT_OT_render.bl_idname, icon="RENDER_STILL")
+        layout.operator("skylight.calibrated_passes", icon="NODE_COMPOSITING")
         last = context.scene.get("skylight_last_render")
         if last:
             layout.label(text=f"Last: {last}")
