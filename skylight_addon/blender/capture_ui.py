@@ -746,6 +746,12 @@ classes = (
 
 def register_extra():
     bpy.types.Scene.skylight_capture = PointerProperty(type=SkylightCaptureSettings)
+    try:
+        from ..devices.meters import list_ports
+
+        _ports_cache[:] = list_ports()
+    except Exception:  # no pyserial, or no permission to list: "Find ports" reports it
+        _ports_cache.clear()
 
 
 def unregister_extra():
