@@ -82,7 +82,8 @@ def _worker_skylight(paths, trace):
     result = merge_bracket(bracket, response, deghost=True)
     elapsed = time.perf_counter() - start
     peak = tracemalloc.get_traced_memory()[1] if trace else None
-    return {"seconds": elapsed, "traced_peak_bytes": peak, "mean": float(result.rgb[::64, ::64].mean())}
+    return {"seconds": elapsed, "traced_peak_bytes": peak,
+            "sample": result.rgb[::97, ::97, 1].ravel().tolist()}
 
 
 def _worker_opencv(paths):
@@ -94,7 +95,7 @@ def _worker_opencv(paths):
     times = np.array([2.0 ** k / 4000.0 for k in range(0, 2 * FRAMES, 2)][:FRAMES], np.float32)
     hdr = cv2.createMergeDebevec().process(imgs, times * 100 / 100 / 5.6 ** 2, crf)
     elapsed = time.perf_counter() - start
-    return {"seconds": elapsed, "mean": float(hdr[::64, ::64].mean())}
+    return {"seconds": elapsed, "sample": hdr[::97, ::97, 1].ravel().tolist()}
 
 
 def _run_worker(kind, paths, trace=False):
@@ -140,7 +141,11 @@ def main():
               f"above the {base / mb:.0f} MB of the loaded libraries); "
               f"goal < {LIMIT_BYTES / mb:.0f} MB (3 float32 RGB images); OpenCV RSS "
               f"{best_cv['max_rss_bytes'] / mb:.0f} MB", flush=True)
-        print(f"check: mean pixel skylight {best_sky['mean']:.4g}, OpenCV {best_cv['mean']:.4g}")
+        a, b = np.array(best_sky["sample"]), np.array(best_cv["sample"])
+        ok = (a > 0) & (b > 0)
+        d = np.abs(a[ok] / b[ok] - 1.0)
+        print(f"check: green of {ok.sum()} sampled pixels, skylight vs OpenCV relative difference "
+              f"median {np.median(d):.4f}, 95th percentile {np.percentile(d, 95):.4f}")
 
 
 if __name__ == "__main__":

@@ -116,3 +116,32 @@ def test_robertson_agrees_with_the_true_curve(scene):
     diff = response.log_response[:, 1] - truth
     diff -= np.median(diff[30:246])
     assert np.abs(diff[30:246]).max() < 0.08
+
+
+def test_alignment_finds_known_shifts_and_merge_uses_them():
+    """Frames of a textured scene shifted by known whole pixels (hand-held): median threshold
+    bitmaps find each shift, and the aligned merge is within 2 % (median) of the static truth."""
+    from skylight_addon.core.hdr.align import find_shift, _grey
+
+    from scipy import ndimage
+
+    rng = np.random.default_rng(7)
+    texture = ndimage.gaussian_filter(rng.standard_normal((200, 260)), 4.0)
+    base = np.exp(texture / texture.std())[..., None] * np.linspace(1.0, 8.0, 260)[None, :, None]
+    base = base * np.array([0.9, 1.0, 1.2])
+    shifts = [(3, -5), (0, 0), (0, 0), (-4, 2)]
+
+    def moved(j, x):
+        dy, dx = shifts[j]
+        return np.roll(x, (-dy, -dx), axis=(0, 1))
+
+    times = np.array([1 / 400, 1 / 100, 1 / 25, 1 / 6])
+    br, reader, codes = bracket(base, times, modify=moved)
+    ref = _grey(codes[2])
+    assert [find_shift(ref, _grey(c)) for c in codes] == shifts
+    response = resp.ResponseCurve(np.stack([inverse_log_response(channel=c) for c in range(3)], 1),
+                                  "true")
+    merged = merge_bracket(br, response, align=True, reader=reader)
+    inner = (slice(10, -10), slice(10, -10))
+    err, _ = _relative_errors(merged.rgb[inner], base[inner], np.ones(base[inner].shape, bool))
+    assert np.median(err) < 0.02

@@ -3,8 +3,8 @@
 Each frame's grey image is thresholded at its own median, which makes the bitmaps of different
 exposures comparable without a response curve; pixels within a few codes of the median are
 excluded (noise). Integer translations are found coarse to fine on an image pyramid, testing the
-nine shifts around twice the coarser level's shift and keeping the one with the fewest differing
-bits. Frames are aligned to the middle exposure. Rotation is not corrected.
+nine shifts around twice the coarser level's shift and keeping the one with the smallest
+fraction of differing bits. Frames are aligned to the middle exposure. Rotation is not corrected.
 
 References
 ----------
@@ -56,6 +56,10 @@ def _shifted(a, dy, dx, fill=False):
     return out
 
 
+#: Candidate steps at each level, the unmoved one first so that ties keep it.
+_STEPS = ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1))
+
+
 def find_shift(reference_grey, grey, levels=LEVELS):
     """Integer shift (dy, dx) [px] that moves ``grey`` onto ``reference_grey``."""
     ref_pyr = _pyramid(reference_grey, levels)
@@ -65,13 +69,15 @@ def find_shift(reference_grey, grey, levels=LEVELS):
         rb, re = _bitmaps(ref_pyr[level])
         b, e = _bitmaps(pyr[level])
         best = None
-        for sy in (-1, 0, 1):
-            for sx in (-1, 0, 1):
-                ty, tx = dy + sy, dx + sx
-                diff = (rb ^ _shifted(b, ty, tx)) & re & _shifted(e, ty, tx)
-                count = int(diff.sum())
-                if best is None or count < best[0]:
-                    best = (count, ty, tx)
+        for sy, sx in _STEPS:
+            ty, tx = dy + sy, dx + sx
+            valid = re & _shifted(e, ty, tx)
+            n = int(valid.sum())
+            # fraction of differing bits among the pixels compared (borders uncovered by the
+            # shift are not compared, so a raw count would favour large shifts)
+            score = int(((rb ^ _shifted(b, ty, tx)) & valid).sum()) / n if n else 1.0
+            if best is None or score < best[0]:
+                best = (score, ty, tx)
         dy, dx = best[1], best[2]
         if level:
             dy, dx = 2 * dy, 2 * dx

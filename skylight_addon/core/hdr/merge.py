@@ -4,10 +4,19 @@ Each frame is read, folded into running sums and dropped before the next is read
 pixel is the weighted sums (float32 RGB + one weight), the codes and index of the best-exposed
 frame so far, its score, and two flags: about 24 bytes a pixel, plus one frame of codes.
 
-The weight of a pixel in a frame is the Debevec-Malik hat of its darkest and of its brightest
-channel (whichever is lower), so a pixel with any channel near black (x < 0.01) or near white
-(x > 0.99 of full scale) carries no weight in that frame, and all three channels are averaged with
-the same weights (no colour shifts at partial clipping). The merged value is
+The weight of a pixel in a frame is the product of
+
+- a flat-topped hat of its darkest and of its brightest channel (whichever is lower): zero for a
+  channel below ``black_limit`` (1 %) or at/above ``white_limit`` (98 % of full scale: JPEG
+  encoders leave clipped highlights anywhere from 250 to 255), rising linearly from the limits to
+  a flat top over the first and last eighth of the range, so all three channels are averaged with the same weights
+  (no colour shifts at partial clipping);
+- the inverse variance of the frame's estimate I(z) / H: H^2 / var(x), with var(x) =
+  read_noise^2 + x / full_well + (dI/dz)^2 / 12 (read, photon and quantisation noise of the
+  linear signal x = I(z)). Short exposures of dark pixels, where a code is mostly noise, thus
+  count little (the flaw of the plain hat-weighted average in the tails of the range).
+
+The merged value is
 
     E = sum_j w_j I(Z_j) / H_j / sum_j w_j            [relative radiance, 1/s]
 
@@ -16,19 +25,21 @@ with I the response (:mod:`response`) and H_j the frame's relative exposure (:mo
 Saturation: a pixel whose brightest channel is at or above the white limit in *every* frame is
 flagged in the mask ``saturated`` and takes the shortest exposure's value, a lower bound of its
 true radiance (the sun is clipped there). Pixels with no weight that are not saturated (black in
-every frame) take the longest exposure's value (an upper bound).
+every frame) take the value of the frame with the highest codes (an upper bound).
 
 Deghosting (moving clouds, people): while frames are folded in, each weighted frame value is
 compared with the best-exposed frame so far; where the green values disagree by more than
-``ghost_floor`` + ``ghost_k`` times their combined quantisation noise (relative, from the slope of
-the response), the pixel is marked a ghost and finally takes the value of its best-exposed frame
+``ghost_floor`` (15 %) + ``ghost_k`` (3) times the sum of their relative noise (the noise model
+above), the pixel is marked a ghost and finally takes the value of its best-exposed frame
 (the frame whose codes are nearest mid-range) instead of the average. On by default.
 
 References
 ----------
 1. Debevec, P. E., Malik, J. (1997). Recovering high dynamic range radiance maps from
    photographs. SIGGRAPH 97 (weighted average, hat weights).
-2. Reinhard, E., Ward, G., et al. (2010). High Dynamic Range Imaging, 2nd ed., ch. 5
+2. Granados, M., Ajdin, B., Wand, M., Theobalt, C., Seidel, H.-P., Lensch, H. P. A. (2010).
+   Optimal HDR reconstruction with linear digital cameras. CVPR 2010 (inverse-variance weights).
+3. Reinhard, E., Ward, G., et al. (2010). High Dynamic Range Imaging, 2nd ed., ch. 5
    (ghost removal by falling back to a single well-exposed frame).
 """
 
@@ -47,6 +58,7 @@ BLACK_LIMIT = 0.01
 WHITE_LIMIT = 0.98
 #: Score scale: scores are stored as int16 thousandths.
 _SCORE_SCALE = 1000
+#: Hat value (thousandths) above which the hat is flat (reached 1/8 of the range from a limit).
 PLATEAU = 250
 #: Frames darker on average than the previous (shorter) frame by more than this many 8-bit codes
 #: mean the exposures are out of order.
