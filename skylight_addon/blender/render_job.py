@@ -353,7 +353,8 @@ def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, se
             write_hdr(staging / "luminance.hdr", np.where(mask[..., None], rgb, 0.0),
                       header_lines=header, view=options, exposure=1.0)
             write_falsecolor(staging / "falsecolor.png", np.where(mask, luminance, np.nan),
-                             title=f"{metadata['sky']}")
+                             title=f"Luminance [cd/m2], {metadata['sky']}  {metadata['time'] or ''}"
+                                   f"  (K = {K_LM_PER_W:g} lm/W)")
             summary["luminance"] = luminance_statistics(luminance, mask)
             summary["view"] = view
             summary["image_seconds"] = round(time.time() - t0, 3)

@@ -60,7 +60,7 @@ def falsecolor_image(luminance_cd_m2, log=True, value_range=None, steps=8, title
     text_px = max(11, min(22, height // 22))
     face = font(text_px)
     swatch_h = max(text_px + 4, (max(height, 240) - 3 * text_px) // steps)
-    legend_w = 7 * text_px + swatch_h
+    legend_w = 10 * text_px + swatch_h
     canvas_h = max(height, steps * swatch_h + 4 * text_px) + (2 * text_px if title else 0)
     canvas = Image.new("RGB", (width + legend_w, canvas_h), (255, 255, 255))
     canvas.paste(Image.fromarray(rgb, "RGB"), (0, 0))
@@ -74,11 +74,13 @@ def falsecolor_image(luminance_cd_m2, log=True, value_range=None, steps=8, title
         y = y0 + (steps - 1 - k) * swatch_h
         colour = tuple(int(c) for c in scale_colours(np.array(k / (steps - 1))))
         draw.rectangle([x0, y, x0 + swatch_h, y + swatch_h - 2], fill=colour, outline=(0, 0, 0))
-        label = format_value(scale.value(k / steps))
+        label = f"{format_value(scale.value(k / steps))} - {format_value(scale.value((k + 1) / steps))}"
         draw.text((x0 + swatch_h + 6, y + (swatch_h - text_px) // 2), label, fill=(0, 0, 0),
                   font=face)
     y_end = y0 + steps * swatch_h + 2
-    draw.text((x0, y_end), f"max {format_value(high)}", fill=(0, 0, 0), font=face)
+    finite = lum[np.isfinite(lum)]
+    if finite.size:
+        draw.text((x0, y_end), f"image max {format_value(finite.max())}", fill=(0, 0, 0), font=face)
     if title:
         draw.text((text_px // 2, canvas_h - int(1.5 * text_px)), title, fill=(0, 0, 0), font=face)
     return canvas

@@ -117,7 +117,14 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=None, value_range=N
     for row, colour in enumerate(ramp):
         draw.line([(bar_x, bar_top + row), (bar_x + 24, bar_top + row)], fill=tuple(int(c) for c in colour))
     draw.rectangle([bar_x, bar_top, bar_x + 24, bar_bottom], outline=(0, 0, 0))
-    for t in np.linspace(0.0, 1.0, 6):
+    if log:
+        decades = range(int(np.floor(np.log10(scale.low))), int(np.ceil(np.log10(scale.high))) + 1)
+        ticks = [m * 10.0 ** d for d in decades for m in (1, 2, 5)
+                 if scale.low * (1 - 1e-9) <= m * 10.0 ** d <= scale.high * (1 + 1e-9)]
+        positions = [float(scale.position(v)) for v in ticks]
+    else:
+        positions = list(np.linspace(0.0, 1.0, 6))
+    for t in positions:
         yy = bar_bottom - t * n_rows
         draw.line([(bar_x + 24, yy), (bar_x + 30, yy)], fill=(0, 0, 0))
         draw.text((bar_x + 34, yy - text_px / 2), format_value(scale.value(t)), fill=(0, 0, 0), font=face)
