@@ -1,0 +1,99 @@
+"""``skylight render`` end to end (subprocess, as a user runs it) and the Render panel's operator
+(background mode: it blocks and writes the same outputs). Checked against the analytic
+relation of a sensor table to its summary, and against the spec's 64 + 1 sensors."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.blender
+bpy = pytest.importorskip("bpy")
+
+ROOT = Path(__file__).resolve().parent.parent
+OFFICE = ROOT / "sample_blends" / "office.blend"
+BASE = ["--site", "47.6,-122.3", "--time", "2026-03-21T15:00-08:00"]
+
+
+def _skylight(*args):
+    return subprocess.run([sys.executable, str(ROOT / "scripts" / "skylight.py"), "render", *args],
+                          capture_output=True, text=True, cwd=ROOT)
+
+
+@pytest.fixture(scope="module")
+def cli_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cli") / "office"
+    run = _skylight("--blend", str(OFFICE), "--sky", "cie:overcast", *BASE, "--out", str(out),
+                    "--samples", "2", "--sensor-samples", "128", "--resolution", "32x24", "--seed", "3")
+    return run, out
+
+
+def test_cli_writes_every_output(cli_run):
+    """Exit 0; the six files; the CSV's 65 rows (64 workplane + 1 vertical, per the spec) and
+    summary.json's mean equal the CSV's workplane mean; K = 179 and the sky are recorded."""
+    run, out = cli_run
+    assert run.returncode == 0, run.stderr
+    names = {p.name for p in out.iterdir()}
+    assert names == {"luminance.exr", "luminance.hdr", "falsecolor.png", "illuminance.csv",
+                     "illuminance.png", "summary.json"}
+    rows = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)
+    assert rows.shape == (65, 7)
+    summary = json.loads((out / "summary.json").read_text())
+    workplane = rows[rows[:, 5] > 0.9, 6]
+    assert summary["illuminance"]["mean_lux"] == pytest.approx(workplane.mean(), rel=1e-5)
+    assert summary["K_lm_per_W"] == 179.0 and summary["sky"] == "cie:overcast"
+    assert summary["render"]["samples"] == 2 and summary["render"]["denoising"] is False
+    assert json.loads(run.stdout.strip().splitlines()[-1])["illuminance_mean_lux"] > 0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--sky", "cie:99", *BASE], "cie:99"),
+    (["--sky", "cie:12"], "--site"),
+    (["--sensors", "no such grid"], "no object"),
+    (["--resolution", "640x480", "--projection", "fisheye-equidistant"], "square"),
+])
+def test_cli_bad_input_is_one_line_exit_2(tmp_path, args, message):
+    """User errors: exit status 2, one error line on stderr (after any progress lines) naming the
+    problem, no traceback, no outputs."""
+    run = _skylight("--blend", str(OFFICE), "--out", str(tmp_path / "out"), *args)
+    assert run.returncode == 2, run.stderr
+    errors = [line for line in run.stderr.splitlines() if line.startswith("skylight render: error:")]
+    assert len(errors) == 1 and message in errors[0] and "Traceback" not in run.stderr
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_render_operator_blocks_in_background(tmp_path):
+    """The Render panel's operator with Scene.skylight_render / skylight_site settings writes the
+    sensor outputs before returning (bpy.app.background), and reports bad input as CANCELLED."""
+    from skylight_addon.blender import render_ops, site_props, passes
+
+    modules = (site_props, render_ops, passes)
+    bpy.ops.wm.open_mainfile(filepath=str(OFFICE))
+    for module in modules:
+        for cls in module.classes:
+            bpy.utils.register_class(cls)
+        if hasattr(module, "register_extra"):
+            module.register_extra()
+    try:
+        scene = bpy.context.scene
+        props = scene.skylight_render
+        props.out_dir = str(tmp_path / "ui")
+        props.images = False
+        props.sensor_samples = 64
+        scene.skylight_site.sky_kind = "CIE_OVERCAST"
+        assert bpy.app.background
+        assert bpy.ops.skylight.render() == {"FINISHED"}
+        assert (tmp_path / "ui" / "illuminance.csv").exists()
+        assert scene["skylight_last_mean_lux"] > 0
+        props.out_dir = str(tmp_path / "ui")  # same folder, overwrite off: refused
+        with pytest.raises(RuntimeError, match="already holds"):
+            bpy.ops.skylight.render()
+    finally:
+        for module in reversed(modules):
+            if hasattr(module, "unregister_extra"):
+                module.unregister_extra()
+            for cls in reversed(module.classes):
+                bpy.utils.unregister_class(cls)
