@@ -85,6 +85,11 @@ def add_parser(subparsers):
                    help="only frames at this f-number went through the ND filter")
     p.add_argument("--nd-colour-patches", metavar="FILE",
                    help="24 ColorChecker patch values (CSV r,g,b or JSON) through the ND filter")
+    p.add_argument("--nd-chart", metavar="IMAGE",
+                   help="HDR picture (.hdr/.exr) of a ColorChecker shot through the ND filter")
+    p.add_argument("--chart-corners", metavar="X1,Y1,...,X4,Y4",
+                   help="the chart grid's corners in --nd-chart [px]: top-left (patch 1), "
+                        "top-right (6), bottom-right (24), bottom-left (19)")
     cal = p.add_mutually_exclusive_group()
     cal.add_argument("--calibrate-lux", type=float, metavar="E",
                      help="illuminance measured at the lens [lx]")
@@ -113,7 +118,9 @@ def run(args):
         lens=args.lens, centre=_floats(args.centre, 2, "--centre") if args.centre else None,
         radius=args.radius, view=args.view, north_deg=args.north,
         nd_transmittance=_transmittance(args.nd), nd_f_number=args.nd_fnumber,
-        nd_colour_patches=args.nd_colour_patches, calibrate_lux=args.calibrate_lux,
+        nd_colour_patches=args.nd_colour_patches, nd_chart_image=args.nd_chart,
+        chart_corners=_floats(args.chart_corners, 8, "--chart-corners") if args.chart_corners else None,
+        calibrate_lux=args.calibrate_lux,
         meter_orientation=args.meter, calibrate_luminance=args.calibrate_luminance,
         region=_floats(args.region, 4, "--region") if args.region else None,
         reading_time=args.reading_time, deghost=not args.no_deghost, align=args.align,

@@ -22,6 +22,7 @@ References
 """
 
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +36,9 @@ NEUTRAL_PATCHES = slice(18, 23)  # white .. neutral 3.5 (black excluded: noisy)
 
 def reference_rgb(chart=DEFAULT_CHART):
     """The chart's 24 reference patches as linear Rec.709 (D65) RGB, Y of white about 0.9 [-]."""
-    import colour
+    with warnings.catch_warnings():  # colour-science warns that matplotlib is absent
+        warnings.simplefilter("ignore")
+        import colour
 
     if chart not in colour.CCS_COLOURCHECKERS:
         raise SkylightError(f"unknown colour chart {chart!r}; known: "

@@ -23,7 +23,8 @@ class AssembleOptions:
     """Settings of one assembly (the CLI's options and the operator's properties).
 
     Units: ``nd_transmittance`` [0..1]; ``calibrate_lux`` [lx]; ``calibrate_luminance`` [cd/m2];
-    ``region`` (x, y, w, h) [px]; ``centre`` (cx, cy) and ``radius`` [px]; ``north_deg`` [deg].
+    ``region`` (x, y, w, h) [px]; ``centre`` (cx, cy) and ``radius`` [px]; ``north_deg`` [deg];
+    ``chart_corners`` (x1, y1, ..., x4, y4) [px] of the ColorChecker grid in ``nd_chart_image``.
     """
 
     frames: list
@@ -41,6 +42,8 @@ class AssembleOptions:
     nd_transmittance: float = 1.0
     nd_f_number: float = None
     nd_colour_patches: str = None
+    nd_chart_image: str = None
+    chart_corners: tuple = None
     calibrate_lux: float = None
     meter_orientation: str = "horizontal"
     calibrate_luminance: float = None
@@ -128,7 +131,13 @@ def assemble_hdr(options, progress=None):
     elif options.profile:
         response = load_response(options.profile)
     else:
-        response = recover_response(bracket, options.recover or "debevec", progress=step(0.0, 0.2))
+        # one aperture's frames only: vignetting and the ND's colour cast differ between apertures
+        groups = bracket.by_aperture()
+        source = max(groups, key=lambda g: len(g.frames))
+        if len(source.frames) < 2:
+            raise SkylightError("every aperture has a single frame, too few to recover the camera "
+                                "response; give a camera profile (--profile)")
+        response = recover_response(source, options.recover or "debevec", progress=step(0.0, 0.2))
     read = lambda f: f.read_codes()  # noqa: E731
     need_lens = options.vignetting or options.calibrate_lux is not None or options.lens
     model = fisheye_for(bracket, options, read) if need_lens else None
@@ -141,9 +150,22 @@ def assemble_hdr(options, progress=None):
             vignetting.for_f_number(n)  # fails early for an unmeasured aperture
         angle = model.angle_from_axis_deg()
     matrix = None
-    if options.nd_colour_patches:
-        from .colorchecker import fit_correction, read_patches
-        matrix, rms = fit_correction(read_patches(options.nd_colour_patches))
+    if options.nd_colour_patches and options.nd_chart_image:
+        raise SkylightError("give the ColorChecker as patch values or as a picture with corners, "
+                            "not both")
+    if options.nd_colour_patches or options.nd_chart_image:
+        from .colorchecker import fit_correction, read_patches, sample_patches
+        if options.nd_colour_patches:
+            patches = read_patches(options.nd_colour_patches)
+            chart_source = Path(options.nd_colour_patches).name
+        else:
+            from ..imageio import read_image
+            if options.chart_corners is None or len(options.chart_corners) != 8:
+                raise SkylightError("the ColorChecker picture needs the grid's four corners "
+                                    "x1,y1,...,x4,y4 (top-left, top-right, bottom-right, bottom-left)")
+            patches = sample_patches(read_image(options.nd_chart_image).rgb, options.chart_corners)
+            chart_source = Path(options.nd_chart_image).name
+        matrix, rms = fit_correction(patches)
     result = merge_apertures(bracket, response, vignetting, angle, matrix, progress=step(0.2, 0.9),
                              deghost=options.deghost, align=options.align)
     record = {"merge": result.metadata, "frames": result.metadata["frames"],
@@ -154,7 +176,7 @@ def assemble_hdr(options, progress=None):
         record["vignetting"] = vignetting.describe()
     if matrix is not None:
         record["nd_colour_correction"] = {"matrix": matrix.tolist(), "rms": rms,
-                                          "patches": Path(options.nd_colour_patches).name}
+                                          "chart": chart_source}
     calibration = None
     if options.calibrate_lux is not None:
         calibration = cal.calibrate_to_illuminance(result.rgb, model, options.calibrate_lux,
