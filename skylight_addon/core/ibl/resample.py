@@ -6,7 +6,9 @@ footprint: the footprint is supersampled (``s x s`` sub-samples weighted by thei
 picture as the piecewise-constant function it is). Bright concentrated parts (above the top
 0.2 percent of the sphere by solid angle) are not sampled but scattered: each of their pixels is
 cut into sub-pixels carrying their exact share of its flux, and the texel that receives a
-sub-pixel gains flux / texel solid angle, so that a sun of a few pixels keeps its flux exactly.
+sub-pixel gains its flux on the reference sensor (horizontal for a sky dome, the axis for a
+vertical view) over the texel's cosine-weighted solid angle, so that a sun of a few pixels keeps
+its share of that illuminance exactly.
 
 Directions the picture does not cover take the fill: a uniform ground of reflectance rho_g lit
 by the picture's horizontal illuminance (L = rho_g E_h / pi; the default for sky domes), black
@@ -20,7 +22,7 @@ import numpy as np
 
 from ..constants import K_LM_PER_W, LUMINANCE_WEIGHTS
 from ..errors import SkylightError
-from ..fisheye import illuminance_lux, luminance_image
+from ..fisheye import default_normal, illuminance_lux, luminance_image
 from .sources import percentile_threshold
 
 #: Share of the sphere's solid angle above which pixels are scattered instead of sampled.
@@ -168,14 +170,14 @@ def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_
         vals = vals.reshape(d.shape[:-1] + (3,))
         wsum = w_sub.sum(axis=(2, 3))
         tex[r0:r1] = (vals * w_sub[..., None]).sum(axis=(2, 3)) / wsum[..., None]
-    tex += _scatter(model, excess, omega, width, height)
+    tex += _scatter(model, excess, omega, width, height, default_normal(model))
     info = {"texture_width": width, "supersample": s, "scatter_cap_cd_m2": float(cap),
             "fill": fill.kind, "ground_reflectance": fill.ground_reflectance,
             "fill_luminance_cd_m2": fill_lum, "image_horizontal_lux": e_h}
     return Resampled(tex.astype(np.float32), fill_lum, info)
 
 
-def _scatter(model, excess, omega, width, height, n_sub=4):
+def _scatter(model, excess, omega, width, height, normal, n_sub=4):
     """Texture of the excess's flux, each sub-pixel's exact share deposited into its texel."""
     from ..equirect import direction_to_pixel, row_solid_angles_sr
 
@@ -197,10 +199,20 @@ def _scatter(model, excess, omega, width, height, n_sub=4):
     # sub-pixels share the pixel's exact solid angle in proportion to their density
     share = np.where(wsum > 0, w / np.where(wsum > 0, wsum, 1), 0.0)
     flux = excess[rows, cols][:, None, :] * (omega[rows, cols][:, None] * share)[..., None]
-    tr, tc = direction_to_pixel(d.reshape(-1, 3), width, height)
+    dirs = d.reshape(-1, 3)
+    tr, tc = direction_to_pixel(dirs, width, height)
     idx = tr * width + tc
     f = flux.reshape(-1, 3)
+    # a sub-pixel moved to its texel keeps its flux on the reference sensor: weight by its own
+    # cosine over the texel's cosine-weighted solid angle (solid angle where that is ~0)
+    n = np.asarray(normal, dtype=np.float64)
+    proj = np.clip(texel_moments(width, height) @ n, 0.0, None).reshape(-1)
+    omega_t = np.broadcast_to(row_solid_angles_sr(width, height)[:, None],
+                              (height, width)).reshape(-1)
+    use_cos = proj[idx] > 1e-3 * omega_t[idx]
+    cos_k = np.clip(dirs @ n, 0.0, None)
+    weight = np.where(use_cos, cos_k / np.where(use_cos, proj[idx], 1.0), 1.0 / omega_t[idx])
     for c in range(3):
-        out.reshape(-1, 3)[:, c] += np.bincount(idx, weights=f[:, c], minlength=width * height)
-    out /= row_solid_angles_sr(width, height)[:, None, None]
+        out.reshape(-1, 3)[:, c] += np.bincount(idx, weights=f[:, c] * weight,
+                                                minlength=width * height)
     return out
