@@ -13,6 +13,12 @@
    luminance, the lamp's vector V = K sum_i Y_i m_i gives direction V/|V| (the luminance-weighted
    centroid) and normal illuminance |V|, so the lamp's illuminance on any sensor in front of it
    equals the excess's exactly: texture plus lamps conserve the picture's illuminance.
+4. The lamp's angular diameter is that of the uniform disk as concentrated as the excess: with
+   S = K sum_i Y_i omega_i, |V| / S is the flux-weighted mean cosine from the centroid, which for
+   a uniform disk of half-angle a is (1 + cos a) / 2, so cos a = 2 |V| / S - 1. A clear sky's sun
+   group holds the 0.5 degree sun and up to 5 degrees of circumsolar sky above the threshold;
+   the group's solid angle (``diameter_deg``) would make a 5 degree lamp that blurs the sun
+   patches (-4 % on the sample office's workplane), the moment rule gives about the sun's own.
 
 References
 ----------
@@ -50,6 +56,7 @@ class Source:
     kept_luminance_cd_m2: float
     share_of_illuminance: float = 0.0
     mask_index: int = 0
+    lamp_diameter_deg: float = None
 
     @property
     def diameter_deg(self):
@@ -57,10 +64,12 @@ class Source:
         return math.degrees(2.0 * math.acos(max(-1.0, 1.0 - self.solid_angle_sr / (2 * math.pi))))
 
     def lamp(self, name):
-        """The source as a SunLamp (strength = normal irradiance E_n / K)."""
+        """The source as a SunLamp (strength = normal irradiance E_n / K; diameter: the
+        moment rule of the module docstring, the solid angle's when not known)."""
+        diameter = self.diameter_deg if self.lamp_diameter_deg is None else self.lamp_diameter_deg
         return SunLamp(name, np.asarray(self.direction, dtype=np.float64),
                        float(self.normal_illuminance_lux),
-                       angular_diameter_deg=float(self.diameter_deg), color=tuple(self.color))
+                       angular_diameter_deg=float(diameter), color=tuple(self.color))
 
     def as_dict(self):
         zen, az = angles_from_direction(self.direction)
@@ -68,6 +77,8 @@ class Source:
                 "direction": [round(float(v), 9) for v in self.direction],
                 "solid_angle_sr": float(self.solid_angle_sr),
                 "diameter_deg": float(self.diameter_deg),
+                "lamp_diameter_deg": float(self.lamp_diameter_deg if self.lamp_diameter_deg
+                                           is not None else self.diameter_deg),
                 "normal_illuminance_lux": float(self.normal_illuminance_lux),
                 "share_of_image_illuminance": float(self.share_of_illuminance),
                 "pixels": int(self.pixels), "color": [float(c) for c in self.color],
@@ -241,6 +252,9 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
                 continue
             direction = vec / e_n
             om = omega.ravel()[pix]
+            intensity = K_LM_PER_W * float(np.sum(ex_y * om))    # S [lx], >= |V|
+            cos_half = min(1.0, max(-1.0, 2.0 * e_n / intensity - 1.0))
+            lamp_diameter = math.degrees(2.0 * math.acos(cos_half))
             col = (ex_rgb * om[:, None]).sum(axis=0)
             col_y = float(col @ np.array([0.2126, 0.7152, 0.0722]))
             color = tuple((col / col_y).tolist()) if col_y > 0 else (1.0, 1.0, 1.0)
@@ -251,7 +265,8 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
             src = Source(direction=direction, normal_illuminance_lux=e_n,
                          solid_angle_sr=float(om.sum()), color=color, pixels=int(pix.size),
                          peak_luminance_cd_m2=float(lum.ravel()[pix].max()),
-                         kept_luminance_cd_m2=float(keep_cd), share_of_illuminance=share)
+                         kept_luminance_cd_m2=float(keep_cd), share_of_illuminance=share,
+                         lamp_diameter_deg=lamp_diameter)
             out.append((src, pix))
         out.sort(key=lambda t: -t[0].normal_illuminance_lux)
         sources = []
