@@ -22,13 +22,13 @@ References
 """
 
 import json
-import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..constants import LUMINANCE_WEIGHTS
 from ..errors import SkylightError
+from ..optional import require
 
 DEFAULT_CHART = "ColorChecker24 - After November 2014"
 NEUTRAL_PATCHES = slice(18, 23)  # white .. neutral 3.5 (black excluded: noisy)
@@ -36,9 +36,7 @@ NEUTRAL_PATCHES = slice(18, 23)  # white .. neutral 3.5 (black excluded: noisy)
 
 def reference_rgb(chart=DEFAULT_CHART):
     """The chart's 24 reference patches as linear Rec.709 (D65) RGB, Y of white about 0.9 [-]."""
-    with warnings.catch_warnings():  # colour-science warns that matplotlib is absent
-        warnings.simplefilter("ignore")
-        import colour
+    colour = require("colour", "ND colour correction from a ColorChecker")
 
     if chart not in colour.CCS_COLOURCHECKERS:
         raise SkylightError(f"unknown colour chart {chart!r}; known: "

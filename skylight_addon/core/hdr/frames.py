@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SkylightError
+from ..optional import require
 
 #: Extensions read through rawpy (camera RAW).
 RAW_SUFFIXES = (".cr2", ".cr3", ".nef", ".arw", ".dng", ".raf", ".orf", ".rw2", ".pef")
@@ -298,7 +299,7 @@ def _read_oiio_pixels(path, bit_depth):
 
 def _raw_params(white_balance):
     """rawpy postprocess keywords for a linear 16-bit read with the chosen white balance."""
-    import rawpy
+    rawpy = require("rawpy", "Reading camera RAW frames")
 
     params = dict(gamma=(1.0, 1.0), no_auto_bright=True, output_bps=16,
                   output_color=rawpy.ColorSpace.sRGB, highlight_mode=rawpy.HighlightMode.Clip,
@@ -315,7 +316,7 @@ def _raw_params(white_balance):
 
 
 def _read_raw_pixels(path, white_balance):
-    import rawpy
+    rawpy = require("rawpy", "Reading camera RAW frames")
 
     try:
         with rawpy.imread(str(path)) as raw:
@@ -325,7 +326,7 @@ def _read_raw_pixels(path, white_balance):
 
 
 def _probe_raw(path):
-    import rawpy
+    rawpy = require("rawpy", "Reading camera RAW frames")
 
     try:
         with rawpy.imread(str(path)) as raw:

@@ -33,6 +33,7 @@ import numpy as np
 from ..atomic import write_json
 from ..constants import SKYLIGHT_VERSION
 from ..errors import SkylightError
+from ..optional import require
 
 CHANNELS = ("red", "green", "blue")
 PROFILE_FORMAT = "skylight-camera-profile"
@@ -107,6 +108,7 @@ def solve_debevec(codes, log_exposures, smoothness=30.0, weights=None, levels=LE
     log_irradiance : ndarray, shape (samples,)
         ln E_i of the samples.
     """
+    require("scipy", "Camera response recovery")
     import scipy.sparse as sp
 
     z = np.asarray(codes, dtype=np.int64)
