@@ -1,0 +1,246 @@
+"""The "Import fisheye HDR" operator, its settings (``Scene.skylight_ibl``) and panel.
+
+The operator runs ``core.ibl.importer.import_fisheye`` (the same code as ``skylight import-hdr``)
+and only when it succeeds hands the result to ``blender.world.apply_world``: the world texture
+and the extracted sources as Sun lamps in the "skylight suns" collection. Importing again
+replaces the previous import's image, world nodes, lamps and preview; nothing is left behind.
+The panel shows the picture with the detected image circle (green) and the sources (red).
+"""
+
+import json
+
+import bpy
+import numpy as np
+from bpy.props import (BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty,
+                       StringProperty)
+
+from ..core.errors import SkylightError
+from .world import apply_world
+
+#: Name (and custom-property tag) of the preview image the panel shows.
+PREVIEW_IMAGE = "skylight ibl preview"
+PREVIEW_TAG = "skylight_ibl_preview"
+WORLD_NAME = "skylight hdr sky"
+
+_PROJECTIONS = [("AUTO", "From file", "VIEW=/FISHEYE= header, else equidistant"),
+                ("equidistant", "Equidistant", "r = theta (Radiance -vta)"),
+                ("equisolid", "Equisolid", "r = sin(theta/2), equal-area lenses"),
+                ("orthographic", "Orthographic", "r = sin(theta) (Radiance -vth)"),
+                ("stereographic", "Stereographic", "r = tan(theta/2) (Radiance -vts)")]
+_VIEWS = [("UP", "Up (sky dome)", "Optical axis at the zenith"),
+          ("HORIZONTAL", "Horizontal", "Vertical fisheye facing an azimuth (window view)")]
+_FILLS = [("auto", "Automatic", "Ground for a sky dome, black for a vertical view"),
+          ("ground", "Ground", "Uniform ground of reflectance rho_g lit by the image"),
+          ("black", "Black", "Nothing outside the picture")]
+
+
+class SkylightIBLSettings(bpy.types.PropertyGroup):
+    """Options of the fisheye import and the facts of the last import."""
+
+    filepath: StringProperty(name="Image", subtype="FILE_PATH")
+    projection: EnumProperty(name="Projection", items=_PROJECTIONS, default="AUTO")
+    fov_deg: FloatProperty(name="Field of view", default=180.0, min=10.0, max=360.0,
+                           description="Full field across the image circle [deg]")
+    use_fov: BoolProperty(name="Override field of view", default=False)
+    view: EnumProperty(name="View", items=_VIEWS, default="UP")
+    view_azimuth_deg: FloatProperty(name="Facing azimuth", default=270.0, min=0.0, max=360.0,
+                                    description="Azimuth a vertical fisheye faces [deg from "
+                                    "north, clockwise]")
+    north_deg: FloatProperty(name="Azimuth at top", default=0.0, min=-360.0, max=360.0,
+                             description="Compass azimuth at the top of an upward picture [deg]")
+    use_orientation: BoolProperty(name="Override orientation", default=False,
+                                  description="Use these settings instead of the file's VIEW=")
+    mirrored: BoolProperty(name="Mirrored", default=False)
+    calibrate: BoolProperty(name="Calibrate to measured illuminance", default=False)
+    measured_lux: FloatProperty(name="Measured (lx)", default=10000.0, min=0.0)
+    use_site_time: BoolProperty(name="Use scene site and time", default=True,
+                                description="Sun position checks from Scene > skylight site")
+    use_threshold: BoolProperty(name="Luminance threshold", default=False)
+    threshold_cd_m2: FloatProperty(name="Threshold (cd/m2)", default=1e5, min=0.0)
+    percentile: FloatProperty(name="Top share", default=0.02, min=0.0001, max=0.5,
+                              description="Share of the sphere taken as sources")
+    max_diameter_deg: FloatProperty(name="Max source diameter", default=5.0, min=0.1, max=90.0)
+    extract: BoolProperty(name="Extract sources", default=True)
+    fill: EnumProperty(name="Uncovered", items=_FILLS, default="auto")
+    ground_reflectance: FloatProperty(name="Ground reflectance", default=0.2, min=0.0, max=1.0)
+    texture_width: IntProperty(name="Texture width", default=2048, min=64, max=16384, step=2)
+    last_report: StringProperty(name="Last import", default="")
+
+
+def options_from_settings(settings, scene=None):
+    """``core.ibl.importer.ImportOptions`` for a scene's ``skylight_ibl`` settings."""
+    from ..core.ibl.importer import ImportOptions
+
+    opts = ImportOptions(
+        projection=None if settings.projection == "AUTO" else settings.projection,
+        fov_deg=settings.fov_deg if settings.use_fov else None,
+        mirrored=settings.mirrored if settings.use_orientation else None,
+        calibrate_lux=settings.measured_lux if settings.calibrate else None,
+        threshold_cd_m2=settings.threshold_cd_m2 if settings.use_threshold else None,
+        percentile=settings.percentile, max_diameter_deg=settings.max_diameter_deg,
+        extract=settings.extract, fill=settings.fill,
+        ground_reflectance=settings.ground_reflectance,
+        texture_width=int(settings.texture_width) // 2 * 2)
+    if settings.use_orientation:
+        opts.view = "up" if settings.view == "UP" else str(settings.view_azimuth_deg)
+        opts.north_deg = settings.north_deg
+    site_settings = getattr(scene, "skylight_site", None) if scene is not None else None
+    if settings.use_site_time and site_settings is not None:
+        from .site_props import site_from_settings, time_from_settings
+
+        opts.site = site_from_settings(site_settings)
+        opts.when = time_from_settings(site_settings)
+        opts.north_offset_deg = float(site_settings.north_offset_deg)
+    return opts
+
+
+def import_into_scene(scene, filepath, settings):
+    """Import ``filepath`` with ``settings`` into ``scene``; return the core ImportResult.
+
+    Raises SkylightError before touching the scene when the import fails.
+    """
+    from ..core.ibl.importer import import_fisheye, preview_image
+
+    if not filepath:
+        raise SkylightError("choose a fisheye HDR image first")
+    result = import_fisheye(bpy.path.abspath(filepath), options_from_settings(settings, scene))
+    apply_world(scene, result.lighting, name=WORLD_NAME)
+    _set_preview(preview_image(result, size=256))
+    rep = result.report
+    summary = {"image": bpy.path.basename(filepath), "geometry": result.model.source,
+               "projection": result.model.projection.name,
+               "circle_px": [round(result.model.cx, 1), round(result.model.cy, 1),
+                             round(result.model.rx, 1)],
+               "illuminance_lux": round(rep["image_illuminance_lux"], 1),
+               "sources": len(result.lighting.suns),
+               "energy_balance": rep["energy_balance"], "warnings": result.warnings}
+    settings.last_report = json.dumps(summary)
+    return result
+
+
+def _set_preview(rgb8):
+    """Replace the pixels of the panel's preview image (created once, never duplicated)."""
+    height, width = rgb8.shape[:2]
+    image = bpy.data.images.get(PREVIEW_IMAGE)
+    if image is not None and (image.size[0] != width or image.size[1] != height):
+        bpy.data.images.remove(image)
+        image = None
+    if image is None:
+        image = bpy.data.images.new(PREVIEW_IMAGE, width, height, alpha=True)
+        image[PREVIEW_TAG] = True
+    rgba = np.ones((height, width, 4), dtype=np.float32)
+    rgba[..., :3] = rgb8[::-1].astype(np.float32) / 255.0
+    image.pixels.foreach_set(rgba.ravel())
+    image.update()
+    if hasattr(image, "preview_ensure") and not bpy.app.background:
+        image.preview_ensure()
+    return image
+
+
+class SKYLIGHT_OT_import_fisheye_hdr(bpy.types.Operator):
+    """Import a calibrated fisheye HDR of the sky (or a window view) as world and sun lamps"""
+
+    bl_idname = "skylight.import_fisheye_hdr"
+    bl_label = "Import fisheye HDR"
+    bl_options = {"REGISTER", "UNDO"}
+
+    filepath: StringProperty(subtype="FILE_PATH")
+    filter_glob: StringProperty(default="*.hdr;*.pic;*.exr;*.tif;*.tiff", options={"HIDDEN"})
+
+    def invoke(self, context, event):
+        settings = context.scene.skylight_ibl
+        self.filepath = settings.filepath
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def draw(self, context):
+        draw_ibl_options(self.layout, context.scene.skylight_ibl)
+
+    def execute(self, context):
+        settings = context.scene.skylight_ibl
+        path = self.filepath or settings.filepath
+        try:
+            result = import_into_scene(context.scene, path, settings)
+        except SkylightError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        settings.filepath = path
+        for warning in result.warnings:
+            self.report({"WARNING"}, warning)
+        self.report({"INFO"}, f"imported {len(result.lighting.suns)} sources, "
+                    f"{result.report['image_illuminance_lux']:.0f} lx")
+        return {"FINISHED"}
+
+
+def draw_ibl_options(layout, settings):
+    """The import options (shared by the panel and the file browser)."""
+    layout.use_property_split = True
+    layout.use_property_decorate = False
+    col = layout.column(align=True)
+    col.prop(settings, "projection")
+    col.prop(settings, "use_fov")
+    row = col.row()
+    row.enabled = settings.use_fov
+    row.prop(settings, "fov_deg")
+    col = layout.column(align=True)
+    col.prop(settings, "use_orientation")
+    sub = col.column(align=True)
+    sub.enabled = settings.use_orientation
+    sub.prop(settings, "view")
+    if settings.view == "UP":
+        sub.prop(settings, "north_deg")
+    else:
+        sub.prop(settings, "view_azimuth_deg")
+    sub.prop(settings, "mirrored")
+    col = layout.column(align=True)
+    col.prop(settings, "calibrate")
+    row = col.row()
+    row.enabled = settings.calibrate
+    row.prop(settings, "measured_lux")
+    col.prop(settings, "use_site_time")
+    col = layout.column(align=True)
+    col.prop(settings, "extract")
+    col.prop(settings, "use_threshold")
+    col.prop(settings, "threshold_cd_m2" if settings.use_threshold else "percentile")
+    col.prop(settings, "max_diameter_deg")
+    col = layout.column(align=True)
+    col.prop(settings, "fill")
+    col.prop(settings, "ground_reflectance")
+    col.prop(settings, "texture_width")
+
+
+class SKYLIGHT_PT_ibl(bpy.types.Panel):
+    bl_label = "Image-based sky"
+    bl_idname = "SKYLIGHT_PT_ibl"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Daylight"
+
+    def draw(self, context):
+        settings = context.scene.skylight_ibl
+        layout = self.layout
+        layout.prop(settings, "filepath")
+        draw_ibl_options(layout, settings)
+        layout.operator(SKYLIGHT_OT_import_fisheye_hdr.bl_idname, icon="WORLD")
+        image = bpy.data.images.get(PREVIEW_IMAGE)
+        if image is not None and image.preview is not None:
+            layout.template_icon(icon_value=image.preview.icon_id, scale=10.0)
+        if settings.last_report:
+            rep = json.loads(settings.last_report)
+            box = layout.box()
+            box.label(text=f"{rep['image']}: {rep['projection']} ({rep['geometry']})")
+            box.label(text=f"circle {rep['circle_px']}, {rep['illuminance_lux']:.0f} lx, "
+                      f"{rep['sources']} sources")
+            for warning in rep.get("warnings", [])[:3]:
+                box.label(text=warning[:90], icon="ERROR")
+
+
+classes = (SkylightIBLSettings, SKYLIGHT_OT_import_fisheye_hdr, SKYLIGHT_PT_ibl)
+
+
+def register_extra():
+    bpy.types.Scene.skylight_ibl = PointerProperty(type=SkylightIBLSettings)
+
+
+def unregister_extra():
+    del bpy.types.Scene.skylight_ibl
