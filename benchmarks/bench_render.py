@@ -5,7 +5,8 @@ Both programs light the sample office with the same gensky sky (clear with sun, 
 Seattle; scripts/validate_office.py builds both scenes). The reference is the mean of both
 programs' converged grids (skylight at 65536 samples per sensor, rtrace at -ad 16384), so neither
 is graded against itself; their difference is printed too. Each program then runs at doubling
-effort (Cycles samples per sensor; rtrace -ad with -ab 7 -aa 0) until its grid's RMS relative
+effort, by factors of sqrt(2) (Cycles samples per sensor from 1024; rtrace -ad from 256, with -ab 7
+-aa 0) until its grid's RMS relative
 difference from the reference is at most 2 %; the time of that run is compared. Cycles uses all
 cores; rtrace gets as many processes (``-n``). Times exclude making the sky and the octree; they
 include Cycles' scene sync and rtrace's octree loading.
@@ -93,9 +94,9 @@ def main():
         reference = 0.5 * (ref_cycles + ref_rtrace)
         print(f"  reference means: skylight {ref_cycles.mean():.1f} lx, rtrace {ref_rtrace.mean():.1f}"
               f" lx; RMS difference between them {100 * _rms(ref_cycles, ref_rtrace):.2f} %")
-        levels = [2 ** k for k in range(8, 17)]
-        ours, _ = _ladder(cycles, levels, reference)
-        theirs, _ = _ladder(rtrace, [2 ** k for k in range(7, 15)], reference)
+        # Effort grows by sqrt(2) a step, so each program stops within a factor 1.4 of its need.
+        ours, _ = _ladder(cycles, [int(round(2 ** (k / 2))) for k in range(20, 33)], reference)
+        theirs, _ = _ladder(rtrace, [int(round(2 ** (k / 2))) for k in range(16, 29)], reference)
     if ours is None or theirs is None:
         print("  one of the programs did not reach 2 % RMS within its ladder", flush=True)
         return
