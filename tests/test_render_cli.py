@@ -97,3 +97,29 @@ def test_render_operator_blocks_in_background(tmp_path):
                 module.unregister_extra()
             for cls in reversed(module.classes):
                 bpy.utils.unregister_class(cls)
+
+
+def _blender_binary():
+    import shutil
+
+    path = shutil.which("blender")
+    if path is None:
+        pytest.skip("the blender executable is not installed (the bpy module covers the rest)")
+    version = subprocess.run([path, "--version"], capture_output=True, text=True).stdout.split()
+    if len(version) < 2 or tuple(int(v) for v in version[1].split(".")[:2]) < (4, 2):
+        pytest.skip(f"blender {version[1] if len(version) > 1 else '?'} is older than 4.2")
+    return path
+
+
+def test_blender_binary_renders_the_open_file(tmp_path):
+    """``blender -b office.blend -P scripts/skylight.py -- render ...`` measures the open file's
+    65 sensors (64 workplane + 1 vertical, per the spec)."""
+    blender = _blender_binary()
+    out = tmp_path / "out"
+    run = subprocess.run([blender, "-b", str(OFFICE), "-P", str(ROOT / "scripts" / "skylight.py"),
+                          "--", "render", "--sky", "cie:overcast", *BASE, "--out", str(out),
+                          "--no-images", "--sensor-samples", "64"],
+                         capture_output=True, text=True, cwd=ROOT)
+    assert run.returncode == 0, run.stderr
+    rows = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)
+    assert rows.shape == (65, 7)
