@@ -67,10 +67,11 @@ def test_cli_bad_input_is_one_line_exit_2(tmp_path, args, message):
 
 def test_render_operator_blocks_in_background(tmp_path):
     """The Render panel's operator with Scene.skylight_render / skylight_site settings writes the
-    sensor outputs before returning (bpy.app.background), and reports bad input as CANCELLED."""
-    from skylight_addon.blender import render_ops, site_props, passes
+    sensor outputs before returning (bpy.app.background), and reports bad input as CANCELLED;
+    "Add sensor grid" lays out the lattice over the floor (counted: 9 x 8 at 0.5 m)."""
+    from skylight_addon.blender import passes, render_ops, sensors, site_props
 
-    modules = (site_props, render_ops, passes)
+    modules = (site_props, sensors, render_ops, passes)
     bpy.ops.wm.open_mainfile(filepath=str(OFFICE))
     for module in modules:
         for cls in module.classes:
@@ -91,6 +92,16 @@ def test_render_operator_blocks_in_background(tmp_path):
         props.out_dir = str(tmp_path / "ui")  # same folder, overwrite off: refused
         with pytest.raises(RuntimeError, match="already holds"):
             bpy.ops.skylight.render()
+        # "Add sensor grid" over the floor (4.5 x 4.4 m) at 0.8 m, 0.5 m apart: 9 x 8 sensors.
+        floor = scene.objects["floor"]
+        for obj in bpy.context.selected_objects:
+            obj.select_set(False)
+        floor.select_set(True)
+        bpy.context.view_layer.objects.active = floor
+        assert bpy.ops.skylight.add_sensor_grid(height=0.8, spacing=0.5) == {"FINISHED"}
+        grid = scene.objects["floor sensors"]
+        points, normals = sensors.sensor_points(grid)
+        assert len(points) == 72 and np.allclose(points[:, 2], 0.8) and np.allclose(normals[:, 2], 1)
     finally:
         for module in reversed(modules):
             if hasattr(module, "unregister_extra"):
