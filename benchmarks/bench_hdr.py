@@ -35,6 +35,17 @@ def _log_response():
     return np.stack([g, g, g], axis=1)
 
 
+def _radiance(rows, cols):
+    """The synthetic scene's radiance at picture rows/columns (green channel) [relative]."""
+    xs = np.linspace(0.0, 1.0, WIDTH, dtype=np.float32)[cols][None, :]
+    ys = np.linspace(0.0, 1.0, HEIGHT, dtype=np.float32)[rows][:, None]
+    return 10.0 ** (-1.0 + 5.0 * xs + 0.5 * np.sin(ys * 12.0) * np.cos(xs * 9.0))
+
+
+def _times():
+    return [2.0 ** k / 4000.0 for k in range(0, 2 * FRAMES, 2)][:FRAMES]
+
+
 def make_frames(folder):
     """Write the 10 synthetic JPEG frames (1/4000 s .. 65 s in 2-stop steps, f/5.6, ISO 100)."""
     import OpenImageIO as oiio
@@ -42,13 +53,10 @@ def make_frames(folder):
     rng = np.random.default_rng(0)
     xs = np.linspace(0.0, 1.0, WIDTH, dtype=np.float32)[None, :]
     paths = []
-    times = [2.0 ** k / 4000.0 for k in range(0, 2 * FRAMES, 2)][:FRAMES]
-    for j, t in enumerate(times):
+    for j, t in enumerate(_times()):
         codes = np.empty((HEIGHT, WIDTH, 3), dtype=np.uint8)
         for r0 in range(0, HEIGHT, 512):
-            ys = np.linspace(0.0, 1.0, HEIGHT, dtype=np.float32)[r0:r0 + 512, None]
-            log_e = -1.0 + 5.0 * xs + 0.5 * np.sin(ys * 12.0) * np.cos(xs * 9.0)
-            e = 10.0 ** log_e
+            e = _radiance(slice(r0, r0 + 512), slice(None))
             for c, k in enumerate((0.8, 1.0, 1.3)):
                 x = e * (k * t)
                 x = x * (1.0 + 0.01 * rng.standard_normal(x.shape, dtype=np.float32))
@@ -92,7 +100,7 @@ def _worker_opencv(paths):
     crf = np.exp(_log_response()[:, ::-1]).astype(np.float32).reshape(256, 1, 3)
     start = time.perf_counter()
     imgs = [cv2.imread(p) for p in paths]
-    times = np.array([2.0 ** k / 4000.0 for k in range(0, 2 * FRAMES, 2)][:FRAMES], np.float32)
+    times = np.array(_times(), np.float32)
     hdr = cv2.createMergeDebevec().process(imgs, times * 100 / 100 / 5.6 ** 2, crf)
     elapsed = time.perf_counter() - start
     return {"seconds": elapsed, "sample": hdr[::97, ::97, 1].ravel().tolist()}
@@ -142,10 +150,14 @@ def main():
               f"goal < {LIMIT_BYTES / mb:.0f} MB (3 float32 RGB images); OpenCV RSS "
               f"{best_cv['max_rss_bytes'] / mb:.0f} MB", flush=True)
         a, b = np.array(best_sky["sample"]), np.array(best_cv["sample"])
-        ok = (a > 0) & (b > 0)
-        d = np.abs(a[ok] / b[ok] - 1.0)
-        print(f"check: green of {ok.sum()} sampled pixels, skylight vs OpenCV relative difference "
-              f"median {np.median(d):.4f}, 95th percentile {np.percentile(d, 95):.4f}")
+        e = _radiance(slice(None, None, 97), slice(None, None, 97)).ravel()
+        x = e[:, None] * np.array(_times())[None, :]
+        covered = np.any((x > 0.02) & (x < 0.9), axis=1)
+        truth = e * 5.6 ** 2  # x / H with H = t * ISO / 100 / N^2
+        for label, v in (("skylight", a), ("OpenCV", b)):
+            err = np.abs(v[covered] / truth[covered] - 1.0)
+            print(f"accuracy against the synthetic truth ({covered.sum()} sampled pixels, green): "
+                  f"{label} median {np.median(err):.4f}, 95th percentile {np.percentile(err, 95):.4f}")
 
 
 if __name__ == "__main__":

@@ -162,7 +162,8 @@ class SKYLIGHT_OT_assemble_hdr(bpy.types.Operator):
                    f"saturated, response {result.record['response']}")
         if result.record.get("calibration"):
             message += f", calibration factor {result.record['calibration']['factor']:.4g}"
-        for note in result.notes:
+        warning = ((result.record.get("calibration") or {}).get("details") or {}).get("warning")
+        for note in result.notes + ([warning] if warning else []):
             self.report({"WARNING"}, note)
         self.report({"INFO"}, message)
         if settings.import_as_sky:
