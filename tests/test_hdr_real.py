@@ -75,7 +75,7 @@ def test_g_solve_matches_colour_hdri_reference(shared_data):
 
 def test_frobisher_response_and_merge_vs_opencv(shared_data):
     """frobisher_001: recovered Debevec response vs OpenCV CalibrateDebevec (median |d ln| < 0.07
-    over codes 20..245), and the merge vs OpenCV MergeDebevec with the same response (median
+    over codes 20..245), Robertson vs CalibrateRobertson (reported, < 0.35), and the merge vs OpenCV MergeDebevec with the same response (median
     relative difference < 2 %, 95th percentile < 15 %) on unsaturated pixels."""
     bracket = _frobisher(shared_data)
     reader = lambda f: f.read_codes()  # noqa: E731
@@ -84,6 +84,14 @@ def test_frobisher_response_and_merge_vs_opencv(shared_data):
     diff = np.abs(_centred(ours.log_response) - _centred(cv_d))[20:246]
     print("frobisher Debevec vs OpenCV: median |d ln| per channel", np.median(diff, 0))
     assert np.all(np.median(diff, 0) < 0.07)
+    # Robertson on three frames 3 stops apart converges slowly: both implementations stop early
+    # (30 iterations) and differ from each other about as much as OpenCV's two methods do
+    rob = resp.recover_response(bracket, "robertson")
+    diff_r = np.abs(_centred(rob.log_response) - _centred(cv_r))[20:246]
+    diff_cv = np.abs(_centred(cv_d) - _centred(cv_r))[20:246]
+    print("frobisher Robertson vs OpenCV Robertson: median |d ln|", np.median(diff_r, 0),
+          "(OpenCV Debevec vs OpenCV Robertson:", np.median(diff_cv, 0), ")")
+    assert np.all(np.median(diff_r, 0) < 0.35)
     same = resp.ResponseCurve(np.log(np.maximum(crf_d[:, 0, ::-1].astype(float), 1e-9)), "opencv")
     merged = merge_bracket(bracket, same, deghost=False)
     ok = np.repeat(((~merged.saturated) & (merged.weight > 0))[..., None], 3, -1)
