@@ -343,10 +343,8 @@ class FisheyeModel:
             component along a unit normal n is the pixel's cosine-weighted solid angle for a
             sensor facing n (exact whenever the pixel lies wholly in front of the sensor).
         """
-        omega, m_axis, m_a, m_b = _local_geometry(self.key())
         right, up, axis = self.frame
-        moment = (m_axis[..., None] * axis + m_a[..., None] * right + m_b[..., None] * up)
-        return omega, moment
+        return _world_geometry(self.key(), tuple(right), tuple(up), tuple(axis))
 
     def with_orientation(self, axis=None, up_hint=None, mirrored=None, source=None):
         """A copy with another orientation (same projection and circle)."""
@@ -475,6 +473,17 @@ def _edges(projection, fixed, lo, hi, vertical):
         for r, p in zip(res, part):
             r[cross] = p
     return res
+
+
+@functools.lru_cache(maxsize=4)
+def _world_geometry(key, right, up, axis):
+    """(omega, world moment) for a geometry key and image frame (cached: one import reuses it)."""
+    omega, m_axis, m_a, m_b = _local_geometry(key)
+    moment = (m_axis[..., None] * np.asarray(axis) + m_a[..., None] * np.asarray(right)
+              + m_b[..., None] * np.asarray(up))
+    omega.setflags(write=False)
+    moment.setflags(write=False)
+    return omega, moment
 
 
 @functools.lru_cache(maxsize=8)

@@ -106,45 +106,32 @@ def percentile_threshold(lum_cd_m2, omega_sr, fraction=DEFAULT_PERCENTILE,
     """Luminance above which the brightest pixels fill ``fraction`` of ``total_sr`` [cd/m2].
 
     Directions outside the picture (``total_sr`` minus the pixels' solid angle) count at
-    ``fill_luminance_cd_m2``.
+    ``fill_luminance_cd_m2``. Exact: the brightest pixels are partitioned out (O(n)) and only
+    they are sorted.
     """
+    if not 0 < fraction < 1:
+        raise SkylightError(f"source percentile must be between 0 and 1, got {fraction}")
     lum = np.asarray(lum_cd_m2, dtype=np.float64).ravel()
     om = np.asarray(omega_sr, dtype=np.float64).ravel()
     keep = om > 0
     lum, om = lum[keep], om[keep]
-    target = float(fraction) * total_sr
-    if not 0 < fraction < 1:
-        raise SkylightError(f"source percentile must be between 0 and 1, got {fraction}")
-    fill_sr = max(0.0, total_sr - om.sum())
-    # coarse pass on a log histogram, exact pass on the pixels of the crossing bin
-    positive = lum > 0
-    if not np.any(positive):
+    if lum.size == 0 or not lum.max() > 0:
         return float("inf")
-    lo, hi = np.log(lum[positive].min()), np.log(lum.max())
-    if hi - lo < 1e-12:
-        return float(lum.max())
-    edges = np.linspace(lo, hi + 1e-9, 2049)
-    with np.errstate(divide="ignore"):
-        bins = np.clip(np.searchsorted(edges, np.log(np.where(positive, lum, 1e-300)),
-                                       side="right") - 1, -1, 2047)
-    hist = np.bincount(bins[positive], weights=om[positive], minlength=2048)
+    target = float(fraction) * total_sr
+    fill_sr = max(0.0, total_sr - float(om.sum()))
     if fill_luminance_cd_m2 > 0 and fill_sr > 0:
-        fb = int(np.clip(np.searchsorted(edges, math.log(fill_luminance_cd_m2), "right") - 1,
-                         0, 2047))
-        if math.log(fill_luminance_cd_m2) >= lo:
-            hist[fb] += fill_sr
-    cum_from_top = np.cumsum(hist[::-1])[::-1]          # solid angle in bins >= b
-    b = int(np.flatnonzero(cum_from_top >= target).max(initial=0))  # highest bin reaching it
-    above = cum_from_top[b + 1] if b + 1 < 2048 else 0.0
-    in_bin = positive & (bins == b)
-    vals = np.sort(lum[in_bin])[::-1]
-    oms = om[in_bin][np.argsort(lum[in_bin])[::-1]]
-    need = target - above
-    cum = np.cumsum(oms)
-    k = int(np.searchsorted(cum, need))
-    if k >= vals.size:
-        return float(vals[-1]) if vals.size else float(math.exp(edges[b]))
-    return float(vals[k])
+        lum = np.append(lum, float(fill_luminance_cd_m2))
+        om = np.append(om, fill_sr)
+    k = min(lum.size, int(1.5 * target / float(np.median(om))) + 16)
+    while True:
+        top = np.argpartition(-lum, k - 1)[:k] if k < lum.size else np.arange(lum.size)
+        order = top[np.argsort(-lum[top], kind="stable")]
+        cum = np.cumsum(om[order])
+        if cum[-1] >= target or k >= lum.size:
+            break
+        k = min(lum.size, 4 * k)
+    i = int(np.searchsorted(cum, target))
+    return float(lum[order[min(i, order.size - 1)]])
 
 
 def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENTILE,
@@ -194,7 +181,7 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
     e_image = K_LM_PER_W * float(np.sum(y * np.clip(moment @ n, 0, None)))
     over = valid & (lum > threshold)
     labels = np.zeros(y.shape, dtype=np.int32)
-    residual = np.array(rgb, dtype=np.float64, copy=True)
+    residual = np.array(rgb, dtype=np.float32, copy=True)
     sources = []
     idx = np.flatnonzero(over.ravel())
     if idx.size:
