@@ -58,6 +58,23 @@ def set_projection(camera, projection, fov_deg=180.0):
     return "square"
 
 
+def projection_state(camera):
+    """The camera settings :func:`set_projection` changes, for :func:`restore_projection`."""
+    data = camera.data
+    pano = _panorama_settings(data)
+    return {"type": data.type, "sensor_fit": data.sensor_fit, "panorama_type": pano.panorama_type,
+            "fisheye_fov": pano.fisheye_fov, "fisheye_lens": pano.fisheye_lens}
+
+
+def restore_projection(camera, state):
+    """Put back the settings saved by :func:`projection_state`."""
+    data = camera.data
+    pano = _panorama_settings(data)
+    data.type, data.sensor_fit = state["type"], state["sensor_fit"]
+    pano.panorama_type = state["panorama_type"]
+    pano.fisheye_fov, pano.fisheye_lens = state["fisheye_fov"], state["fisheye_lens"]
+
+
 def projection_of(camera):
     """The projection name of ``camera`` (object), or SkylightError for unsupported cameras."""
     data = camera.data

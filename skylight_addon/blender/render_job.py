@@ -171,15 +171,31 @@ def _render_camera(scene, camera, staging):
     rgb = [find(f"Combined.{c}") for c in "RGB"]
     if any(c is None for c in rgb):
         raise SkylightError(f"the render holds no Combined pass (channels: {sorted(channels)})")
-    aov = find(f"{sensors.ILLUMINANCE_AOV}.X") if find(f"{sensors.ILLUMINANCE_AOV}.V") is None \
-        else find(f"{sensors.ILLUMINANCE_AOV}.V")
+    aov = None
+    for suffix in ("V", "X"):  # a value AOV's one channel, named by the Blender release
+        if aov is None:
+            aov = find(f"{sensors.ILLUMINANCE_AOV}.{suffix}")
     return np.stack(rgb, axis=-1), aov
 
 
-def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_samples=None,
-                 resolution=None, camera_name=None, sensor_objects=None, sensor_points_csv=None,
-                 images=True, seed=0, device="CPU", projection=None, adaptive_threshold=None,
-                 overwrite=False, command=None, sky_level=None, result=None):
+def render_steps(scene, out_dir, **options):
+    """Do a render job step by step, yielding ``(fraction_done, message)`` (see :func:`_steps`
+    for the options). A camera whose projection the job overrides gets its own settings back."""
+    camera = None
+    if options.get("projection") is not None and options.get("images", True):
+        camera = _resolve_camera(scene, options.get("camera_name"), True)
+    saved = cameras.projection_state(camera) if camera is not None else None
+    try:
+        yield from _steps(scene, out_dir, **options)
+    finally:
+        if saved is not None:
+            cameras.restore_projection(camera, saved)
+
+
+def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_samples=None,
+           resolution=None, camera_name=None, sensor_objects=None, sensor_points_csv=None,
+           images=True, seed=0, device="CPU", projection=None, adaptive_threshold=None,
+           overwrite=False, command=None, sky_level=None, result=None):
     """Do a render job step by step, yielding ``(fraction_done, message)``; see the module doc.
 
     Parameters
@@ -273,7 +289,8 @@ def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, se
             "skylight_version": SKYLIGHT_VERSION,
             "K_lm_per_W": K_LM_PER_W,
             "luminance_weights": list(LUMINANCE_WEIGHTS),
-            "sky": sky if sky is not None else lighting_metadata.get("spec", "scene world"),
+            "sky": sky if sky is not None else lighting_metadata.get(
+                "sky", lighting_metadata.get("spec", "scene world")),
             "site": None if site is None else {"latitude": site.latitude, "longitude": site.longitude,
                                                "elevation": getattr(site, "elevation", 0.0),
                                                "name": getattr(site, "name", "")},
@@ -285,6 +302,8 @@ def render_steps(scene, out_dir, sky=None, site=None, when=None, samples=256, se
             "command": command,
         }
         summary = dict(metadata)
+        if camera is None and images:
+            summary["note"] = "the scene has no camera: sensors only, no images"
         summary["versions"] = {"skylight": SKYLIGHT_VERSION, "blender": bpy.app.version_string,
                                "python": platform.python_version(), "numpy": np.__version__}
         steps_total = (1 if sensor_sets else 0) + (1 if camera is not None else 0)

@@ -34,8 +34,9 @@ attribute ``skylight_lux``; the grid's material writes it to the ``Illuminance``
 letting camera rays through unchanged, so the render result's Illuminance pass shows lux on the
 sensor surfaces.
 
-Accuracy (tests/test_sensors.py, 256 samples): uniform sky pi L, CIE traditional overcast
-7 pi Lz / 9, sun E_n cos(i) on tilted sensors, all within 1 %.
+Accuracy (tests/test_render_measurement.py, 256 samples): uniform sky pi L, CIE traditional
+overcast 7 pi Lz / 9, sun E_n cos(i) on tilted sensors, all within 1 %; against Radiance's rtrace
+on the sample office, see scripts/validate_office.py.
 """
 
 import math
