@@ -1,6 +1,6 @@
 """Validate skylight's sensors against Radiance's rtrace on the sample office.
 
-    python scripts/validate_office.py [--samples 4096] [--ad 4096] [--out out/validate_office.json]
+    python scripts/validate_office.py [--samples 65536] [--ad 16384] [--out out/validate_office.json]
 
 The same room (``skylight_addon.core.office_model``, built from ``scripts/office_spec.json``) is
 written as Radiance polygons with the same reflectances and lit by Radiance's own gensky; skylight
@@ -199,8 +199,8 @@ def run_case(sky, when, samples, ad, ab=7, seed=0):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description="skylight vs Radiance rtrace on the sample office")
-    parser.add_argument("--samples", type=int, default=8192, help="skylight samples per sensor")
-    parser.add_argument("--ad", type=int, default=4096, help="rtrace ambient divisions")
+    parser.add_argument("--samples", type=int, default=65536, help="skylight samples per sensor")
+    parser.add_argument("--ad", type=int, default=16384, help="rtrace ambient divisions")
     parser.add_argument("--ab", type=int, default=7, help="rtrace ambient bounces")
     parser.add_argument("--skies", default=",".join(SKIES), help="comma-separated subset")
     parser.add_argument("--times", default=",".join(TIMES), help="comma-separated subset")
