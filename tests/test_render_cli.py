@@ -49,6 +49,24 @@ def test_cli_writes_every_output(cli_run):
     assert json.loads(run.stdout.strip().splitlines()[-1])["illuminance_mean_lux"] > 0
 
 
+def test_cli_sensor_selection_and_points(tmp_path):
+    """--sensors picks one grid, --sensor-points adds a CSV's points after it, in the file's
+    order; --no-images writes no picture. The two sensors at the eye point facing west (the grid's
+    and the CSV's copy of it) read the same illuminance within noise (10 %)."""
+    points = tmp_path / "points.csv"
+    points.write_text("x,y,z,nx,ny,nz\n4.2,2.2,1.2,-1,0,0\n2.0,2.0,0.8,0,0,1\n")
+    out = tmp_path / "out"
+    run = _skylight("--blend", str(OFFICE), "--sky", "cie:overcast", *BASE, "--out", str(out),
+                    "--no-images", "--sensors", "vertical sensor", "--sensor-points", str(points),
+                    "--sensor-samples", "512")
+    assert run.returncode == 0, run.stderr
+    assert {p.name for p in out.iterdir()} == {"illuminance.csv", "illuminance.png", "summary.json"}
+    rows = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(rows[:, :6], [[4.2, 2.2, 1.2, -1, 0, 0], [4.2, 2.2, 1.2, -1, 0, 0],
+                                             [2.0, 2.0, 0.8, 0, 0, 1]], atol=1e-6)
+    assert rows[1, 6] == pytest.approx(rows[0, 6], rel=0.1)
+
+
 @pytest.mark.parametrize("args, message", [
     (["--sky", "cie:99", *BASE], "cie:99"),
     (["--sky", "cie:12"], "--site"),
