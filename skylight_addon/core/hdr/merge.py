@@ -2,7 +2,9 @@
 
 Each frame is read, folded into running sums and dropped before the next is read; the state per
 pixel is the weighted sums (float32 RGB + one weight), the codes and index of the best-exposed
-frame so far, its score, and two flags: about 24 bytes a pixel, plus one frame of codes.
+frame so far, its score, and two flags: about 24 bytes a pixel, plus one frame of codes. The
+state is kept channel-first and frames are folded in strips of about 32k pixels, with
+look-up tables on the integer codes for the response, the weights and the deghosting test.
 
 The weight of a pixel in a frame is the product of
 
@@ -50,8 +52,8 @@ import numpy as np
 from ..errors import SkylightError
 from .response import linear_response
 
-#: Rows processed at a time (bounds the temporary arrays).
-STRIP_ROWS = 64
+#: Pixels processed at a time: small enough for the temporaries to stay in the CPU cache.
+STRIP_PIXELS = 32768
 #: Default limits of the weights [fraction of full scale]: JPEG encoders leave clipped
 #: highlights anywhere from 250 to 255, so "white" starts at 98 % (code 250 of 255).
 BLACK_LIMIT = 0.01
@@ -126,6 +128,22 @@ def _noise_luts(response, bit_depth, read_noise, full_well):
     return variance, (np.sqrt(variance) / np.maximum(x, 1e-12)).astype(np.float32)
 
 
+def _ghost_table(lut_green, relative_sigma, inv_exposure, floor, k):
+    """Disagreement of frame j with an earlier best frame b, as a table over (b, code_b, code_j).
+
+    True where |I(z_j)/H_j - I(z_b)/H_b| > (floor + k (sigma(z_j) + sigma(z_b))) I(z_b)/H_b,
+    flattened for the key (b << 16) | (z_b << 8) | z_j (8-bit frames, j = len(inv_exposure) - 1).
+    """
+    v = lut_green.astype(np.float64)
+    vj = v * inv_exposure[-1]
+    table = np.empty((len(inv_exposure) - 1, v.size, v.size), dtype=bool)
+    tol = floor + k * (relative_sigma[:, None] + relative_sigma[None, :])  # (z_b, z_j)
+    for b in range(len(inv_exposure) - 1):
+        vb = v * inv_exposure[b]
+        table[b] = np.abs(vj[None, :] - vb[:, None]) > tol * vb[:, None]
+    return table.ravel()
+
+
 def _max3(z):
     return np.maximum(np.maximum(z[..., 0], z[..., 1]), z[..., 2])
 
@@ -185,9 +203,10 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
     variance, noise_lut = _noise_luts(response, bits, read_noise, full_well)
     full = float((1 << bits) - 1)
 
-    num = np.zeros((h, w, 3), dtype=np.float32)
+    # running state, planar (channel-first) so that every per-channel operation is contiguous
+    num = np.zeros((3, h, w), dtype=np.float32)
     den = np.zeros((h, w), dtype=np.float32)
-    best_codes = np.zeros((h, w, 3), dtype=np.uint8 if bits == 8 else np.uint16)
+    best_codes = np.zeros((3, h, w), dtype=np.uint8 if bits == 8 else np.uint16)
     best_index = np.zeros((h, w), dtype=np.uint8)
     best_score = np.full((h, w), np.iinfo(np.int16).min, dtype=np.int16)
     saturated = np.ones((h, w), dtype=bool)
@@ -205,6 +224,7 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
         shifts = frame_shifts(frames, read)
 
     previous_mean = None
+    rows = max(1, STRIP_PIXELS // w)
     for j, frame in enumerate(frames):
         codes = read(frame)
         if codes.shape[:2] != (h, w):
@@ -220,34 +240,53 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
                                 "exposure is longer: the exposures are out of order; check the "
                                 "EXIF data or the exposure list")
         previous_mean = mean
-        frame_lut = lut * inv_exposure[j]
-        for r0 in range(0, h, STRIP_ROWS):
-            r1 = min(h, r0 + STRIP_ROWS)
+        frame_lut = [np.ascontiguousarray(lut[:, c] * inv_exposure[j]) for c in range(3)]
+        frame_precision = precision[j]
+        ghost_table = None
+        if deghost and j > 0 and bits == 8:
+            ghost_table = _ghost_table(lut[:, 1], noise_lut, inv_exposure[:j + 1], ghost_floor,
+                                       ghost_k)
+        for r0 in range(0, h, rows):
+            r1 = min(h, r0 + rows)
             z = codes[r0:r1]
+            zi = [z[..., c].astype(np.intp) for c in range(3)]  # np.take is fastest on intp
             zmax = _max3(z)
-            score = np.minimum(s_min_lut[_min3(z)], s_max_lut[zmax])
+            score = np.minimum(np.take(s_min_lut, _min3(z).astype(np.intp)),
+                               np.take(s_max_lut, zmax.astype(np.intp)))
             wgt = np.clip(score, 0, PLATEAU).astype(np.float32)
-            wgt *= precision[j][z[..., 1]]
-            vals = np.empty(z.shape, dtype=np.float32)
+            wgt *= np.take(frame_precision, zi[1])
             for c in range(3):
-                np.take(frame_lut[:, c], z[..., c], out=vals[..., c])
-            nsl = num[r0:r1]
-            nsl += vals * wgt[..., None]
+                v = np.take(frame_lut[c], zi[c])
+                v *= wgt
+                num[c, r0:r1] += v
             den[r0:r1] += wgt
             saturated[r0:r1] &= zmax >= white_code
             bs = best_score[r0:r1]
-            if deghost and j > 0:
-                bc = best_codes[r0:r1, :, 1]
-                best_g = lut[bc, 1] * inv_exposure[best_index[r0:r1]]
-                tol = ghost_floor + ghost_k * (noise_lut[z[..., 1]] + noise_lut[bc])
+            if j == 0:
+                bs[...] = score
+                for c in range(3):
+                    best_codes[c, r0:r1] = z[..., c]
+                continue
+            if deghost:
                 check = (score > 0) & (bs > 0)
-                diff = np.abs(vals[..., 1] - best_g)
-                ghost[r0:r1] |= check & (diff > tol * best_g)
+                bc = best_codes[1, r0:r1]
+                bi = best_index[r0:r1]
+                if ghost_table is not None:
+                    key = bi.astype(np.intp) << 16
+                    key |= bc.astype(np.intp) << 8
+                    key |= zi[1]
+                    check &= np.take(ghost_table, key)
+                else:
+                    best_g = np.take(lut[:, 1], bc.astype(np.intp)) * np.take(inv_exposure, bi)
+                    tol = ghost_floor + ghost_k * (np.take(noise_lut, zi[1]) + np.take(noise_lut, bc))
+                    check &= np.abs(np.take(frame_lut[1], zi[1]) - best_g) > tol * best_g
+                ghost[r0:r1] |= check
             better = score > bs
             better |= (score == bs) & (score < 0) & (score >= -_SCORE_SCALE)
-            bs[better] = score[better]
-            best_index[r0:r1][better] = j
-            best_codes[r0:r1][better] = z[better]
+            np.copyto(bs, score, where=better)
+            np.copyto(best_index[r0:r1], j, where=better)
+            for c in range(3):
+                np.copyto(best_codes[c, r0:r1], z[..., c], where=better)
         del codes
         if progress:
             progress((j + 1) / len(frames))
@@ -258,15 +297,21 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
                             f"({', '.join(f.path.name for f in frames)}): no usable exposure; "
                             "shoot a bracket that includes darker and brighter frames")
     fallback = den <= 0
+    unweighted_fraction = float(fallback.mean())
     if deghost:
         fallback |= ghost
-    np.divide(num, den[..., None], out=num, where=~fallback[..., None])
-    rows, cols = np.nonzero(fallback)
-    if rows.size:
-        bc = best_codes[rows, cols]
-        scale = inv_exposure[best_index[rows, cols]]
-        num[rows, cols] = np.stack([lut[bc[:, c], c] for c in range(3)], axis=1) * scale[:, None]
-    del best_codes, best_score
+    for c in range(3):
+        np.divide(num[c], den, out=num[c], where=~fallback)
+    ys, xs = np.nonzero(fallback)
+    if ys.size:
+        scale = inv_exposure[best_index[ys, xs]]
+        for c in range(3):
+            num[c, ys, xs] = lut[best_codes[c, ys, xs].astype(np.intp), c] * scale
+    del best_codes, best_score, best_index, ys, xs
+    rgb = np.empty((h, w, 3), dtype=np.float32)
+    for c in range(3):
+        rgb[..., c] = num[c]
+    del num
     metadata = {
         "frames": [f.describe() for f in frames],
         "response": response.method,
@@ -277,10 +322,10 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
         "deghost": bool(deghost),
         "ghost_fraction": float(ghost.mean()) if deghost else 0.0,
         "saturated_fraction": float(saturated.mean()),
-        "unweighted_fraction": float((den <= 0).mean()),
+        "unweighted_fraction": unweighted_fraction,
         "aligned_shifts_px": [list(s) for s in shifts] if align else None,
         "notes": list(bracket.notes),
     }
     if not deghost:
         ghost[:] = False
-    return MergeResult(num, saturated, den, ghost, metadata)
+    return MergeResult(rgb, saturated, den, ghost, metadata)
