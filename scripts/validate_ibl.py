@@ -1,34 +1,68 @@
-"""The seed paper's theoretical validation (its section 3.1, Fig. 8-10), with skylight.
+"""The seed paper's theoretical validation of image-based lighting (section 3.1, Fig. 8-10).
 
-    python scripts/validate_ibl.py [--quick] [--samples 256] [--resolution 160x120]
-        [--fisheye 1024] [--sensor-samples 4096] [--out out/validate_ibl]
+    python scripts/validate_ibl.py [--out out/validate_ibl] [--samples 1024] [--resolution 320x240]
+        [--sensor-samples 16384] [--fisheye-width 1024] [--texture-width 2048]
+        [--skies clear,intermediate,overcast] [--overwrite]
 
-The sample office (``sample_blends/office.blend``) is rendered with Cycles
+The sample office (``sample_blends/office.blend``) in Seattle (47.6 N, 122.3 W, UTC-8) is lit
 
-(a) PBR: under skylight's gensky-compatible sky (``gensky:+s``, ``+i``, ``-c``) with its sun
-    lamp, Seattle (47.6 N, 122.3 W) on March 21 at 15:00 standard time;
-(b) IBL: under a 180-degree fisheye HDR of the same sky made by skylight (``skylight sky
-    --format fisheye``: footprint-mean pixels, the sun disk in it) and imported with its
-    concentrated sources extracted (``hdr:`` sky spec);
-(c) the per-pixel relative error |IBL - PBR| / PBR as a false-colour PNG and its mean per sky
-    (the paper: 6.8, 8.8 and 1.3 %; goal: at most 2 %);
-(d) the June 21 14:00 clear-sky workplane grid, PBR against IBL: a scatter plot and the
-    correlation (the paper: at least 0.97; goal: at least 0.995);
-(e) IBL without source extraction against IBL with it at equal samples (Fig. 10): their mean
-    errors against PBR and the pixel noise (the error's spread between two seeds).
+* PBR: by a gensky-compatible sky (``gensky:+s``, ``+i``, ``-c``: the sky model's texture and
+  its explicit sun lamp, ``core/lighting.py``);
+* IBL: by a 180-degree equidistant fisheye HDR of the same sky made by skylight
+  (``core/ibl/fisheye_sky.py``: footprint-mean pixels with the sun disk, ``VIEW=`` header),
+  imported as ``hdr:IMAGE,min_share=0.001`` (``core/ibl/importer.py``: sources above the top
+  2 percentile grouped into sources of at most 5 degrees and turned into sun lamps, the rest
+  resampled into the world texture, the ground filled from the picture's horizontal
+  illuminance). Sources under 0.1 % of the picture's illuminance stay in the texture: the clear
+  sky's top 2 percentile also holds some 80 patches of circumsolar sky of about 0.02 % each, as
+  lamps they change nothing measurable but triple the render time and decorrelate the
+  comparison below;
+* IBL without extraction: the same picture imported with ``extract=0`` (all of it in the
+  texture, the sun included, left to Cycles' importance sampling of the world).
 
-Extraction here takes sources above 10^6 cd/m2 (the sun's disk; the 2-percentile default groups
-the circumsolar sky into a 5-degree source whose lamp would blur the sun's shadows); both the
-PBR and the IBL renders use the same seed and samples. Figures go to PNGs, numbers to
-``results.json`` in the output folder.
+The script writes into ``--out``:
+
+* ``fig8.png`` and ``fig8_{sky}_{pbr,ibl,error}.png`` (March 21 15:00): PBR and IBL luminance in
+  false colour (same scale) and the per-pixel relative error |IBL - PBR| / PBR in per cent;
+* ``fig9_scatter.png`` (June 21 14:00, clear sky): the 64 workplane sensors, IBL against PBR;
+* ``fig10_sensors.png`` and ``fig10_error_images.png``: IBL without extraction against IBL with
+  it at equal samples (the June grid, and the March 21 clear-sky error pictures);
+* ``validate_ibl.json``: every number below, the settings, the lamps and the timings;
+* ``fisheye_*.hdr`` (the sky pictures) and ``renders/`` (every render job's outputs).
+
+The mean error
+--------------
+The paper's metric is the mean over the picture's pixels of |IBL - PBR| / PBR. Between two
+independent Monte Carlo renders it measures noise: this office is lit mostly by interreflected
+sunlight, and a pixel of two independent renders differs by far more than 2 % at any sample
+count affordable on a CPU (``mean_error_independent_seeds``). So every variant is rendered with
+the same two seeds (half the samples each) and compared seed by seed (common random numbers:
+the same camera rays, pixel-filter offsets and BSDF bounces in both renders; only the light
+sampling differs), which keeps the expectation of IBL - PBR and removes most of the noise the
+two renders share. Reported per sky:
+
+* ``mean_error``: the mean over all pixels of |I - P| / P, with I and P the two-seed means (the
+  paper's metric); ``mean_error_interior``: the same without the pixels that see the sky through
+  the window (found by ray casting from the camera, dilated by a pixel); ``mean_error_window``:
+  those pixels alone;
+* ``noise_floor``: the mean of |(I1 - P1) - (I2 - P2)| / 2 / P, which holds the comparison's
+  noise and none of its bias: a mean error close to its noise floor measures noise, not the
+  method;
+* ``mean_luminance_ratio``: mean(I) / mean(P) - 1 over the interior pixels;
+* the workplane grid (64 sensors baked with many samples, little noise): mean ratio, mean
+  absolute relative difference (MARD), the Pearson correlation of the values and of their
+  logarithms, and the noise of the grid from its two seeds.
+
+The paper measured 6.8, 8.8 and 1.3 % (clear, intermediate, overcast) and a grid correlation of at
+least 0.97; the goal here is at most 2 % on every sky and a correlation of at least 0.995.
 """
 
 import argparse
 import datetime as dt
-import json
+import math
 import sys
-import tempfile
 import time
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -37,179 +71,622 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from skylight_addon.core.site import Site, parse_time  # noqa: E402
+
 BLEND = ROOT / "sample_blends" / "office.blend"
-TZ = dt.timezone(dt.timedelta(hours=-8))
-MARCH = dt.datetime(2026, 3, 21, 15, 0, tzinfo=TZ)
-JUNE = dt.datetime(2026, 6, 21, 14, 0, tzinfo=TZ)
+SITE = Site(47.6, -122.3, 0.0, "Seattle")
+MARCH = parse_time("2026-03-21T15:00-08:00")
+JUNE = parse_time("2026-06-21T14:00-08:00")
+#: gensky options of the three skies.
 SKIES = {"clear": "+s", "intermediate": "+i", "overcast": "-c"}
-PAPER_MEAN_ERROR = {"clear": 0.068, "intermediate": 0.088, "overcast": 0.013}
-SOURCE_THRESHOLD_CD_M2 = 1e6
+#: Import options of the IBL variants (``hdr:IMAGE`` + these), see the module docstring.
+IBL_OPTIONS = {"ibl": ",min_share=0.001", "ibl_noext": ",extract=0"}
+#: The two seeds every variant is rendered with (common random numbers, module docstring).
+SEEDS = (1, 2)
+GRID = "workplane"
+#: The seed paper's figures (section 3.1) and this validation's goal.
+PAPER = {"mean_error": {"clear": 0.068, "intermediate": 0.088, "overcast": 0.013},
+         "correlation_min": 0.97}
+GOAL = {"mean_error_max": 0.02, "correlation_min": 0.995}
+#: False-colour range of the error pictures [%].
+ERROR_RANGE_PERCENT = (0.0, 10.0)
 
 
-def _render(spec, when, out, samples, resolution, sensor_samples, seed, images=True):
-    """Render the office under ``spec``: (luminance image [cd/m2] or None, workplane lux)."""
-    import bpy
+@dataclass
+class Settings:
+    """Sizes of a run (the defaults are the full-size validation)."""
 
-    from skylight_addon.blender.render_job import render_scene
-    from skylight_addon.core.imageio import read_exr
-    from skylight_addon.core.site import Site
+    #: Camera samples per pixel of each variant, split over the two seeds.
+    samples: int = 1024
+    #: Camera image (width, height) [px].
+    resolution: tuple = (320, 240)
+    #: Samples per workplane sensor of each variant, split over the two seeds.
+    sensor_samples: int = 16384
+    #: Fisheye picture side [px].
+    fisheye_width: int = 1024
+    #: World texture width [texels], PBR and IBL alike.
+    texture_width: int = 2048
+    #: The March 21 skies (keys of SKIES).
+    skies: tuple = tuple(SKIES)
 
-    bpy.ops.wm.open_mainfile(filepath=str(BLEND))
-    render_scene(bpy.context.scene, out, sky=spec, site=Site(47.6, -122.3), when=when,
-                 samples=samples, sensor_samples=sensor_samples, resolution=resolution,
-                 seed=seed, images=images, sensor_objects=["workplane"], overwrite=True)
-    lux = np.loadtxt(Path(out) / "illuminance.csv", delimiter=",", skiprows=1, ndmin=2)[:, 6]
-    lum = read_exr(Path(out) / "luminance.exr")[0]["Y"] if images else None
-    return lum, lux
+
+# --- lighting --------------------------------------------------------------------------------
 
 
-def _fisheye(folder, sky, when, width):
+def write_fisheye(out, sky, when, settings, overwrite):
+    """Write the sky's 180-degree equidistant fisheye HDR; return its path and summary."""
     from skylight_addon.core.ibl.fisheye_sky import write_sky_fisheye
-    from skylight_addon.core.site import Site
 
-    path = Path(folder) / f"{sky}.hdr"
-    summary = write_sky_fisheye(path, f"gensky:{SKIES[sky]}", Site(47.6, -122.3), when,
-                                width=width, overwrite=True)
+    stamp = when.strftime("%b%d_%H%M").lower()
+    path = Path(out) / f"fisheye_{sky}_{stamp}.hdr"
+    summary = write_sky_fisheye(path, f"gensky:{SKIES[sky]}", SITE, when,
+                                width=settings.fisheye_width, projection="equidistant",
+                                overwrite=overwrite, command="scripts/validate_ibl.py")
     return path, summary
 
 
-def mean_relative_error(test, reference, floor_fraction=1e-3):
-    """Mean of |test - reference| / reference over pixels brighter than a floor [1]."""
-    ref = np.asarray(reference, dtype=np.float64)
-    ok = ref > floor_fraction * np.median(ref[ref > 0])
-    return float(np.mean(np.abs(np.asarray(test)[ok] - ref[ok]) / ref[ok]))
+def sky_specs(sky, fisheye):
+    """The sky spec of each variant: ``pbr``, ``ibl`` (extracted), ``ibl_noext``."""
+    specs = {"pbr": f"gensky:{SKIES[sky]}"}
+    specs.update({v: f"hdr:{fisheye}{opts}" for v, opts in IBL_OPTIONS.items()})
+    return specs
 
 
-def _error_png(path, test, reference, title):
+def lightings(sky, fisheye, when, settings, variants):
+    """The ``WorldLighting`` of each variant (core/lighting.py's ``world_from_spec``)."""
+    from skylight_addon.core.lighting import world_from_spec
+
+    specs = sky_specs(sky, fisheye)
+    return {v: world_from_spec(specs[v], SITE, when, width=settings.texture_width)
+            for v in variants}
+
+
+def lamps_summary(lighting):
+    """The lamps of a lighting as plain numbers (for the JSON)."""
+    from skylight_addon.core.equirect import angles_from_direction
+
+    out = []
+    for lamp in lighting.suns:
+        zenith, azimuth = angles_from_direction(np.asarray(lamp.direction, dtype=np.float64))
+        out.append({"name": lamp.name, "zenith_deg": float(zenith), "azimuth_deg": float(azimuth),
+                    "normal_illuminance_lux": float(lamp.normal_illuminance_lux),
+                    "angular_diameter_deg": float(lamp.angular_diameter_deg)})
+    return out
+
+
+# --- rendering -------------------------------------------------------------------------------
+
+
+def open_office():
+    """The sample office's scene, freshly loaded."""
+    import bpy
+
+    from skylight_addon.blender.console import blender_stdout_to
+
+    with blender_stdout_to("devnull"):
+        bpy.ops.wm.open_mainfile(filepath=str(BLEND))
+    return bpy.context.scene
+
+
+def render_variant(scene, lighting, folder, settings, images=True, overwrite=False, label=""):
+    """Render ``lighting`` once per seed (half the samples each).
+
+    Returns a dict of per-seed lists: ``luminance`` (H, W) [cd/m2] (when ``images``), ``lux``
+    (64,) [lx] and ``seconds``.
+    """
+    from skylight_addon.blender.console import blender_stdout_to
+    from skylight_addon.blender.render_job import render_scene
+    from skylight_addon.blender.world import apply_world
+    from skylight_addon.core.imageio import read_exr
+
+    apply_world(scene, lighting)
+    halves = {"luminance": [], "lux": [], "seconds": []}
+    for seed in SEEDS:
+        target = Path(folder) / f"seed{seed}"
+        t0 = time.perf_counter()
+        with blender_stdout_to("devnull"):
+            render_scene(scene, target, samples=max(1, settings.samples // len(SEEDS)),
+                         sensor_samples=max(1, settings.sensor_samples // len(SEEDS)),
+                         resolution=tuple(settings.resolution), images=images, seed=seed,
+                         sensor_objects=[GRID], overwrite=overwrite,
+                         command=f"scripts/validate_ibl.py {label} seed {seed}")
+        halves["seconds"].append(round(time.perf_counter() - t0, 2))
+        if images:
+            channels, _ = read_exr(target / "luminance.exr")
+            halves["luminance"].append(channels["Y"].astype(np.float64))
+        table = np.loadtxt(target / "illuminance.csv", delimiter=",", skiprows=1, ndmin=2)
+        halves["lux"].append(table[:, 6])
+    return halves
+
+
+def window_mask(scene, width, height, subsamples=2):
+    """Pixels (H, W) whose footprint sees the sky through the window, dilated by one pixel.
+
+    Rays from the camera (``subsamples`` squared per pixel) pass through the glazing and the
+    sensor grids, as Cycles' camera rays do, and count when they leave the scene.
+    """
+    import bpy
+    from mathutils import Vector
+
+    from skylight_addon.blender import cameras, sensors
+
+    bpy.context.view_layer.update()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    view = cameras.camera_view(scene.camera, width, height)
+    if view["projection"] != "perspective":
+        raise ValueError("the window mask is made for the office's perspective camera")
+    origin = Vector(view["position_m"])
+    forward, up = Vector(view["direction"]), Vector(view["up"])
+    right = forward.cross(up)
+    tx = math.tan(math.radians(view["hfov_deg"]) / 2)
+    ty = math.tan(math.radians(view["vfov_deg"]) / 2)
+    passing = {o.name for o in scene.objects if sensors.is_sensor_grid(o) or any(
+        s.material is not None and s.material.name == "glazing" for s in o.material_slots)}
+    offsets = [(k + 0.5) / subsamples for k in range(subsamples)]
+    sky = np.zeros((height, width), dtype=bool)
+    for row in range(height):
+        for col in range(width):
+            sky[row, col] = any(
+                _escapes(scene, depsgraph, origin, (forward + ((2 * (col + ox) / width - 1) * tx)
+                                                    * right + ((1 - 2 * (row + oy) / height) * ty)
+                                                    * up).normalized(), passing)
+                for oy in offsets for ox in offsets)
+    grown = sky.copy()
+    grown[1:] |= sky[:-1]
+    grown[:-1] |= sky[1:]
+    rows = grown.copy()
+    grown[:, 1:] |= rows[:, :-1]
+    grown[:, :-1] |= rows[:, 1:]
+    return grown
+
+
+def _escapes(scene, depsgraph, origin, direction, passing, hops=8):
+    """Whether a ray from ``origin`` leaves the scene, crossing only ``passing`` objects."""
+    point = origin
+    for _ in range(hops):
+        hit, location, _, _, obj, _ = scene.ray_cast(depsgraph, point, direction)
+        if not hit:
+            return True
+        if obj is None or obj.name not in passing:
+            return False
+        point = location + 1e-4 * direction
+    return False
+
+
+# --- metrics ---------------------------------------------------------------------------------
+
+
+def compare_images(pbr, ibl, window):
+    """The mean-error figures of the module docstring for two two-seed renders.
+
+    Returns (figures dict, P (H, W) [cd/m2], I (H, W) [cd/m2], |I - P| / P (H, W) [1]).
+    """
+    p1, p2 = pbr["luminance"]
+    i1, i2 = ibl["luminance"]
+    p, i = (p1 + p2) / 2, (i1 + i2) / 2
+    valid = p > 0
+    safe = np.where(valid, p, 1.0)
+    rel = np.where(valid, np.abs(i - p) / safe, np.nan)
+    noise = np.where(valid, np.abs((i1 - p1) - (i2 - p2)) / 2 / safe, np.nan)
+    independent = np.where(valid, np.abs(i1 - p2) / safe, np.nan)
+    interior = valid & ~window
+    seen = valid & window
+    figures = {
+        "mean_error": float(np.nanmean(rel)),
+        "mean_error_interior": float(np.nanmean(rel[interior])),
+        "mean_error_window": float(np.nanmean(rel[seen])) if seen.any() else None,
+        "noise_floor": float(np.nanmean(noise)),
+        "noise_floor_interior": float(np.nanmean(noise[interior])),
+        "median_error": float(np.nanmedian(rel)),
+        "p95_error": float(np.nanpercentile(rel, 95)),
+        "mean_error_independent_seeds": float(np.nanmean(independent)),
+        "mean_luminance_ratio": float(i[interior].mean() / p[interior].mean() - 1),
+        "mean_luminance_pbr_cd_m2": float(p.mean()),
+        "mean_luminance_ibl_cd_m2": float(i.mean()),
+        "pixels": int(valid.sum()), "window_pixels": int(seen.sum()),
+    }
+    return figures, p, i, rel
+
+
+def compare_grids(pbr_lux, ibl_lux):
+    """Workplane figures: means [lx], ratio, MARD, max, correlations, noise (two seeds)."""
+    p = np.mean(pbr_lux, axis=0)
+    i = np.mean(ibl_lux, axis=0)
+    rel = np.abs(i - p) / p
+    noise = np.abs((ibl_lux[0] - pbr_lux[0]) - (ibl_lux[1] - pbr_lux[1])) / 2 / p
+    return {"mean_pbr_lux": float(p.mean()), "mean_ibl_lux": float(i.mean()),
+            "mean_ratio": float(i.mean() / p.mean() - 1), "mard": float(rel.mean()),
+            "max_abs_rel": float(rel.max()), "correlation": float(np.corrcoef(p, i)[0, 1]),
+            "correlation_log": float(np.corrcoef(np.log(p), np.log(i))[0, 1]),
+            "noise_floor": float(noise.mean()),
+            "ibl_self_noise": float(np.mean(np.abs(ibl_lux[0] - ibl_lux[1]) / 2 / i)),
+            "pbr_self_noise": float(np.mean(np.abs(pbr_lux[0] - pbr_lux[1]) / 2 / p)),
+            "pbr_lux": p.tolist(), "ibl_lux": i.tolist()}
+
+
+# --- figures ---------------------------------------------------------------------------------
+
+
+def _save(image, path, overwrite):
     from skylight_addon.core.atomic import atomic_path
+
+    with atomic_path(path, overwrite) as tmp:
+        image.save(tmp, format="PNG")
+    return path
+
+
+def error_picture(rel, title):
+    """False colour of a relative error image [1], drawn in per cent from 0 to 10 %."""
     from skylight_addon.core.outputs.falsecolor import falsecolor_image
 
-    ref = np.asarray(reference, dtype=np.float64)
-    err = np.where(ref > 0, 100 * np.abs(test - ref) / np.where(ref > 0, ref, 1), np.nan)
-    picture = falsecolor_image(np.minimum(err, 20.0), log=False, value_range=(0.0, 20.0),
-                               title=title, unit="%")
-    with atomic_path(path, True) as tmp:
-        picture.save(tmp, format="PNG")
+    return falsecolor_image(100 * rel, log=False, value_range=ERROR_RANGE_PERCENT, steps=10,
+                            title=title, unit="%")
 
 
-def _scatter_png(path, x, y, title):
+def luminance_pictures(p, i, title_p, title_i):
+    """False colour of the PBR and IBL luminance [cd/m2] on the same (PBR's) scale."""
+    from skylight_addon.core.outputs._draw import auto_range
+    from skylight_addon.core.outputs.falsecolor import falsecolor_image
+
+    scale = auto_range(p, True)
+    return (falsecolor_image(p, value_range=scale, title=title_p),
+            falsecolor_image(i, value_range=scale, title=title_i))
+
+
+def tile(rows, header=None, gap=8):
+    """Paste PIL images row by row onto white, with a header line."""
     from PIL import Image, ImageDraw
 
-    size, pad = 420, 50
-    img = Image.new("RGB", (size, size), "white")
-    draw = ImageDraw.Draw(img)
-    hi = float(max(np.max(x), np.max(y))) * 1.05
-    lo = 0.0
+    from skylight_addon.core.outputs._draw import font
 
-    def xy(a, b):
-        return (pad + (a - lo) / (hi - lo) * (size - 2 * pad),
-                size - pad - (b - lo) / (hi - lo) * (size - 2 * pad))
-
-    draw.rectangle([pad, pad, size - pad, size - pad], outline="black")
-    draw.line([xy(lo, lo), xy(hi, hi)], fill=(150, 150, 150))
-    for a, b in zip(x, y):
-        cx, cy = xy(a, b)
-        draw.ellipse([cx - 3, cy - 3, cx + 3, cy + 3], outline=(200, 0, 0))
-    draw.text((pad, 10), title, fill="black")
-    draw.text((pad, size - pad + 8), f"PBR [lx] (0 .. {hi:.0f})", fill="black")
-    draw.text((5, pad - 14), "IBL [lx]", fill="black")
-    from skylight_addon.core.atomic import atomic_path
-
-    with atomic_path(path, True) as tmp:
-        img.save(tmp, format="PNG")
+    cols = max(len(r) for r in rows)
+    cell_w = max(im.width for r in rows for im in r)
+    cell_h = max(im.height for r in rows for im in r)
+    top = 34 if header else 0
+    canvas = Image.new("RGB", (cols * cell_w + (cols + 1) * gap,
+                               top + len(rows) * cell_h + (len(rows) + 1) * gap), "white")
+    draw = ImageDraw.Draw(canvas)
+    if header:
+        draw.text((gap, 8), header, fill=(0, 0, 0), font=font(18))
+    for r, row in enumerate(rows):
+        for c, im in enumerate(row):
+            canvas.paste(im, (gap + c * (cell_w + gap), top + gap + r * (cell_h + gap)))
+    return canvas
 
 
-def run(out, samples=256, resolution=(160, 120), fisheye=1024, sensor_samples=4096, seed=0,
-        skies=tuple(SKIES)):
-    """Run (a)-(e); write PNGs and results.json into ``out``; return the results dict."""
+class _Axes:
+    """A plot box in a PIL drawing: linear or log axes, grid, ticks and labels."""
+
+    def __init__(self, draw, box, xlim, ylim, xlog=False, ylog=False):
+        self.draw, self.box = draw, box
+        self.xlim, self.ylim, self.xlog, self.ylog = xlim, ylim, xlog, ylog
+
+    @staticmethod
+    def _t(v, lim, log):
+        v = np.asarray(v, dtype=np.float64)
+        if log:
+            return (np.log10(v) - math.log10(lim[0])) / (math.log10(lim[1]) - math.log10(lim[0]))
+        return (v - lim[0]) / (lim[1] - lim[0])
+
+    def xy(self, x, y):
+        x0, y0, x1, y1 = self.box
+        return (x0 + self._t(x, self.xlim, self.xlog) * (x1 - x0),
+                y1 - self._t(y, self.ylim, self.ylog) * (y1 - y0))
+
+    def frame(self, xlabel, ylabel):
+        from skylight_addon.core.outputs._draw import font, format_value
+
+        face = font(13)
+        x0, y0, x1, y1 = self.box
+        for v in _ticks(self.xlim, self.xlog):
+            px = float(self.xy(v, self.ylim[0])[0])
+            self.draw.line([(px, y0), (px, y1)], fill=(225, 225, 225))
+            self.draw.line([(px, y1), (px, y1 + 5)], fill=(0, 0, 0))
+            self.draw.text((px - 14, y1 + 8), format_value(v), fill=(0, 0, 0), font=face)
+        for v in _ticks(self.ylim, self.ylog):
+            py = float(self.xy(self.xlim[0], v)[1])
+            self.draw.line([(x0, py), (x1, py)], fill=(225, 225, 225))
+            self.draw.line([(x0 - 5, py), (x0, py)], fill=(0, 0, 0))
+            self.draw.text((x0 - 58, py - 7), format_value(v), fill=(0, 0, 0), font=face)
+        self.draw.rectangle(self.box, outline=(0, 0, 0))
+        self.draw.text(((x0 + x1) / 2 - 4 * len(xlabel), y1 + 28), xlabel, fill=(0, 0, 0),
+                       font=face)
+        self.draw.text((x0 - 58, y0 - 24), ylabel, fill=(0, 0, 0), font=face)
+
+    def points(self, x, y, colour, radius=3.5, marker="o"):
+        for px, py in zip(*self.xy(x, y)):
+            box = [px - radius, py - radius, px + radius, py + radius]
+            if marker == "o":
+                self.draw.ellipse(box, outline=colour, width=2)
+            else:
+                self.draw.rectangle(box, fill=colour)
+
+    def line(self, x, y, colour, width=1):
+        px, py = self.xy(x, y)
+        self.draw.line([(float(a), float(b)) for a, b in zip(px, py)], fill=colour, width=width)
+
+    def legend(self, row, label, colour):
+        from skylight_addon.core.outputs._draw import font
+
+        x0, y0 = self.box[0] + 12, self.box[1] + 8 + 20 * row
+        self.draw.rectangle([x0, y0 + 3, x0 + 10, y0 + 13], fill=colour)
+        self.draw.text((x0 + 16, y0), label, fill=(0, 0, 0), font=font(15))
+
+
+def _ticks(lim, log):
+    """Tick values inside ``lim``: 1-2-5 per decade (decades only when crowded) on log axes,
+    1-2-5 steps on linear ones."""
+    lo, hi = lim
+    if log:
+        ticks = [m * 10.0 ** e for e in range(math.floor(math.log10(lo)) - 1,
+                                              math.ceil(math.log10(hi)) + 1) for m in (1, 2, 5)]
+        ticks = [t for t in ticks if lo <= t <= hi]
+        return ticks if len(ticks) <= 9 else [t for t in ticks if str(t).startswith("1")]
+    raw = (hi - lo) / 6
+    decade = 10.0 ** math.floor(math.log10(raw))
+    step = min(s * decade for s in (1, 2, 5, 10) if s * decade >= raw)
+    return list(np.arange(math.ceil(lo / step) * step, hi + 1e-9 * step, step))
+
+
+def _log_limits(values):
+    """Log-axis ends around positive ``values``, on quarter decades."""
+    v = np.asarray(values, dtype=np.float64)
+    return (10 ** (math.floor(math.log10(v.min()) * 4) / 4),
+            10 ** (math.ceil(math.log10(v.max()) * 4) / 4))
+
+
+def _title(draw, lines):
+    from skylight_addon.core.outputs._draw import font
+
+    for k, line in enumerate(lines):
+        draw.text((20, 10 + 20 * k), line, fill=(0, 0, 0), font=font(15))
+
+
+def scatter_figure(pbr_lux, series, title_lines):
+    """Each series (label, lux, colour, marker) against PBR per sensor, log axes, 1:1 line."""
+    from PIL import Image, ImageDraw
+
+    im = Image.new("RGB", (720, 720), "white")
+    draw = ImageDraw.Draw(im)
+    lim = _log_limits(np.concatenate([pbr_lux] + [s[1] for s in series]))
+    axes = _Axes(draw, (100, 110, 690, 640), lim, lim, True, True)
+    axes.frame("PBR illuminance [lx]", "IBL illuminance [lx]")
+    axes.line(np.array(lim), np.array(lim), (120, 120, 120))
+    _title(draw, title_lines)
+    for k, (label, values, colour, marker) in enumerate(series):
+        axes.points(pbr_lux, values, colour, marker=marker)
+        axes.legend(k, label, colour)
+    return im
+
+
+def sensors_figure(pbr_lux, series, title_lines):
+    """Per-sensor illuminance of each technique (log) and each series' deviation from PBR."""
+    from PIL import Image, ImageDraw
+
+    im = Image.new("RGB", (1400, 680), "white")
+    draw = ImageDraw.Draw(im)
+    _title(draw, title_lines)
+    index = np.arange(1, len(pbr_lux) + 1)
+    values = np.concatenate([pbr_lux] + [s[1] for s in series])
+    left = _Axes(draw, (90, 110, 660, 610), (0, len(pbr_lux) + 1), _log_limits(values),
+                 False, True)
+    left.frame("sensor (x-major order)", "illuminance [lx]")
+    left.line(index, pbr_lux, (0, 0, 0), 2)
+    left.points(index, pbr_lux, (0, 0, 0), radius=2.5, marker="s")
+    left.legend(0, "PBR (sky model + sun lamp)", (0, 0, 0))
+    deviations = [100 * (s[1] / pbr_lux - 1) for s in series]
+    span = max(2.0, float(np.max(np.abs(np.concatenate(deviations)))) * 1.1)
+    right = _Axes(draw, (800, 110, 1370, 610), (0, len(pbr_lux) + 1), (-span, span))
+    right.frame("sensor (x-major order)", "IBL / PBR - 1 [%]")
+    right.line(np.array([0, len(pbr_lux) + 1]), np.zeros(2), (120, 120, 120))
+    for k, ((label, vals, colour, marker), dev) in enumerate(zip(series, deviations)):
+        left.line(index, vals, colour, 1)
+        left.points(index, vals, colour, radius=3, marker=marker)
+        left.legend(k + 1, label, colour)
+        right.line(index, dev, colour, 1)
+        right.points(index, dev, colour, radius=3, marker=marker)
+        right.legend(k, label, colour)
+    return im
+
+
+# --- the run ---------------------------------------------------------------------------------
+
+
+def _pct(x):
+    return f"{100 * x:.2f} %"
+
+
+def run_validation(out, settings=None, overwrite=False, log=print):
+    """Run the whole validation into ``out``; return the results (also ``validate_ibl.json``)."""
     from skylight_addon.core.atomic import write_json
+    from skylight_addon.core.constants import K_LM_PER_W, SKYLIGHT_VERSION
 
+    settings = settings or Settings()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    results = {"settings": {"samples": samples, "resolution": list(resolution),
-                            "fisheye_width": fisheye, "sensor_samples": sensor_samples,
-                            "seed": seed, "source_threshold_cd_m2": SOURCE_THRESHOLD_CD_M2},
-               "march21_1500": {}, "paper_mean_error": PAPER_MEAN_ERROR}
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        for sky in skies:
-            t0 = time.time()
-            fish, fsum = _fisheye(tmp, sky, MARCH, fisheye)
-            pbr, pbr_lux = _render(f"gensky:{SKIES[sky]}", MARCH, tmp / f"pbr_{sky}", samples,
-                                   resolution, sensor_samples, seed)
-            ibl_spec = f"hdr:{fish},threshold={SOURCE_THRESHOLD_CD_M2:g}"
-            ibl, ibl_lux = _render(ibl_spec, MARCH, tmp / f"ibl_{sky}", samples, resolution,
-                                   sensor_samples, seed)
-            err = mean_relative_error(ibl, pbr)
-            _error_png(out / f"error_{sky}_mar21.png", ibl, pbr,
-                       f"|IBL - PBR| / PBR, {sky}, Mar 21 15:00: mean {100 * err:.2f} %")
-            results["march21_1500"][sky] = {
-                "mean_pixel_error": err, "workplane_mean_pbr_lux": float(pbr_lux.mean()),
-                "workplane_mean_ibl_lux": float(ibl_lux.mean()),
-                "workplane_mard": float(np.mean(np.abs(ibl_lux - pbr_lux) / pbr_lux)),
-                "fisheye_vs_sky_horizontal": fsum["relative_difference"],
-                "seconds": round(time.time() - t0, 1)}
-            print(f"(c) {sky:12s} mean pixel error {100 * err:5.2f} % (paper "
-                  f"{100 * PAPER_MEAN_ERROR[sky]:.1f} %), workplane PBR "
-                  f"{pbr_lux.mean():8.1f} lx, IBL {ibl_lux.mean():8.1f} lx", flush=True)
-            if sky == "clear":
-                # (e) the same picture without extraction, same samples; and a second seed of
-                # both for the noise
-                noext, _ = _render(f"hdr:{fish},extract=0", MARCH, tmp / "noext", samples,
-                                   resolution, sensor_samples, seed)
-                noext2, _ = _render(f"hdr:{fish},extract=0", MARCH, tmp / "noext2", samples,
-                                    resolution, sensor_samples, seed + 1)
-                ibl2, _ = _render(ibl_spec, MARCH, tmp / "ibl2", samples, resolution,
-                                  sensor_samples, seed + 1)
-                e_no = mean_relative_error(noext, pbr)
-                _error_png(out / "error_clear_no_extraction.png", noext, pbr,
-                           f"IBL without extraction vs PBR: mean {100 * e_no:.2f} %")
-                results["extraction"] = {
-                    "mean_error_with_extraction": err, "mean_error_without_extraction": e_no,
-                    "noise_with_extraction": mean_relative_error(ibl2, ibl),
-                    "noise_without_extraction": mean_relative_error(noext2, noext)}
-                print(f"(e) clear: error vs PBR with extraction {100 * err:.2f} %, without "
-                      f"{100 * e_no:.2f} %; seed-to-seed noise with "
-                      f"{100 * results['extraction']['noise_with_extraction']:.2f} %, without "
-                      f"{100 * results['extraction']['noise_without_extraction']:.2f} %",
-                      flush=True)
-        # (d) June 21 14:00 clear-sky workplane grid
-        fish, _ = _fisheye(tmp, "clear", JUNE, fisheye)
-        _, pbr_lux = _render("gensky:+s", JUNE, tmp / "pbr_june", 1, resolution, sensor_samples,
-                             seed, images=False)
-        _, ibl_lux = _render(f"hdr:{fish},threshold={SOURCE_THRESHOLD_CD_M2:g}", JUNE,
-                             tmp / "ibl_june", 1, resolution, sensor_samples, seed, images=False)
-        corr = float(np.corrcoef(pbr_lux, ibl_lux)[0, 1])
-        _scatter_png(out / "workplane_jun21_scatter.png", pbr_lux, ibl_lux,
-                     f"Jun 21 14:00 clear: workplane IBL vs PBR, r = {corr:.4f}")
-        results["june21_1400_workplane"] = {
-            "correlation": corr, "pbr_lux": pbr_lux.tolist(), "ibl_lux": ibl_lux.tolist(),
-            "mard": float(np.mean(np.abs(ibl_lux - pbr_lux) / pbr_lux))}
-        print(f"(d) June 21 14:00 clear workplane: correlation {corr:.5f} (paper >= 0.97, goal "
-              f">= 0.995), MARD {100 * results['june21_1400_workplane']['mard']:.2f} %",
-              flush=True)
-    worst = max(v["mean_pixel_error"] for v in results["march21_1500"].values())
-    results["goal_met"] = bool(worst <= 0.02 and corr >= 0.995)
-    write_json(out / "results.json", results, overwrite=True)
+    renders = out / "renders"
+    started = time.perf_counter()
+    results = {"skylight_version": SKYLIGHT_VERSION, "K_lm_per_W": K_LM_PER_W,
+               "site": SITE.as_metadata(), "settings": asdict(settings), "seeds": list(SEEDS),
+               "ibl_options": IBL_OPTIONS, "metric": METRICS, "paper": PAPER, "goal": GOAL,
+               "march21_1500": {}, "lamps": {}, "fisheyes": {}, "seconds": {}}
+    scene = open_office()
+    t0 = time.perf_counter()
+    window = window_mask(scene, *settings.resolution)
+    results["seconds"]["window_mask"] = round(time.perf_counter() - t0, 2)
+    fig8_columns, fig10_pictures = [], None
+
+    for sky in settings.skies:
+        t0 = time.perf_counter()
+        fisheye, summary = write_fisheye(out, sky, MARCH, settings, overwrite)
+        results["fisheyes"][f"{sky}_mar21_1500"] = summary
+        variants = ("pbr", "ibl", "ibl_noext") if sky == "clear" else ("pbr", "ibl")
+        lights = lightings(sky, fisheye, MARCH, settings, variants)
+        results["seconds"][f"{sky}_skies"] = round(time.perf_counter() - t0, 2)
+        done = {}
+        for variant in variants:
+            results["lamps"][f"{sky}_mar21_1500_{variant}"] = lamps_summary(lights[variant])
+            done[variant] = render_variant(scene, lights[variant],
+                                           renders / f"mar21_1500_{sky}_{variant}", settings,
+                                           overwrite=overwrite, label=f"{sky} {variant}")
+            results["seconds"][f"{sky}_{variant}"] = round(sum(done[variant]["seconds"]), 2)
+        figures, p, i, rel = compare_images(done["pbr"], done["ibl"], window)
+        figures["grid"] = compare_grids(done["pbr"]["lux"], done["ibl"]["lux"])
+        figures["specs"] = sky_specs(sky, fisheye.name)
+        label = f"{sky} (gensky {SKIES[sky]}), March 21 15:00"
+        pictures = luminance_pictures(p, i, f"PBR, {label}", f"IBL, {label}") + (
+            error_picture(rel, f"|IBL - PBR| / PBR, {sky}: mean {_pct(figures['mean_error'])} "
+                               f"(noise floor {_pct(figures['noise_floor'])})"),)
+        for name, picture in zip(("pbr", "ibl", "error"), pictures):
+            _save(picture, out / f"fig8_{sky}_{name}.png", overwrite)
+        fig8_columns.append(pictures)
+        if "ibl_noext" in done:
+            nx, _, _, rel_n = compare_images(done["pbr"], done["ibl_noext"], window)
+            nx["grid"] = compare_grids(done["pbr"]["lux"], done["ibl_noext"]["lux"])
+            figures["no_extraction"] = nx
+            fig10_pictures = [
+                error_picture(rel, f"IBL, sources extracted: mean {_pct(figures['mean_error'])}, "
+                                   f"noise floor {_pct(figures['noise_floor'])}"),
+                error_picture(rel_n, f"IBL, no extraction: mean {_pct(nx['mean_error'])}, "
+                                     f"noise floor {_pct(nx['noise_floor'])}")]
+        results["march21_1500"][sky] = figures
+        log(f"{sky:13s} mean error {_pct(figures['mean_error'])} (interior "
+            f"{_pct(figures['mean_error_interior'])}, window "
+            f"{_pct(figures['mean_error_window'] or 0.0)}; noise floor "
+            f"{_pct(figures['noise_floor'])}); workplane mean "
+            f"{_pct(figures['grid']['mean_ratio'])}, MARD {_pct(figures['grid']['mard'])}",
+            flush=True)
+        if "no_extraction" in figures:
+            nx = figures["no_extraction"]
+            log(f"{'':13s} without extraction: mean error {_pct(nx['mean_error'])} (noise floor "
+                f"{_pct(nx['noise_floor'])}); workplane mean {_pct(nx['grid']['mean_ratio'])}, "
+                f"MARD {_pct(nx['grid']['mard'])}", flush=True)
+
+    if fig8_columns:
+        rows = [[column[r] for column in fig8_columns] for r in range(3)]
+        _save(tile(rows, "Fig. 8: PBR (top), IBL with sources extracted (middle), |IBL - PBR| / "
+                         "PBR (bottom); March 21 15:00, Seattle; " + ", ".join(settings.skies)),
+              out / "fig8.png", overwrite)
+    if fig10_pictures:
+        _save(tile([fig10_pictures], "Fig. 10: March 21 15:00 clear sky, |IBL - PBR| / PBR at "
+                                     f"equal samples ({settings.samples} per pixel)"),
+              out / "fig10_error_images.png", overwrite)
+
+    # June 21 14:00, clear sky: the workplane grid (Fig. 9) and the extraction (Fig. 10).
+    t0 = time.perf_counter()
+    fisheye, summary = write_fisheye(out, "clear", JUNE, settings, overwrite)
+    results["fisheyes"]["clear_jun21_1400"] = summary
+    grids = {}
+    for variant, lighting in lightings("clear", fisheye, JUNE, settings,
+                                       ("pbr", "ibl", "ibl_noext")).items():
+        results["lamps"][f"clear_jun21_1400_{variant}"] = lamps_summary(lighting)
+        grids[variant] = render_variant(scene, lighting, renders / f"jun21_1400_clear_{variant}",
+                                        settings, images=False, overwrite=overwrite,
+                                        label=f"june clear {variant}")["lux"]
+    results["seconds"]["june_grid"] = round(time.perf_counter() - t0, 2)
+    ext = compare_grids(grids["pbr"], grids["ibl"])
+    nox = compare_grids(grids["pbr"], grids["ibl_noext"])
+    results["june21_1400_clear_grid"] = {"ibl": ext, "ibl_noext": nox}
+    pbr_lux = np.asarray(ext["pbr_lux"])
+    _save(scatter_figure(pbr_lux, [("IBL, sources extracted", np.asarray(ext["ibl_lux"]),
+                                    (30, 90, 220), "o")],
+                         ["Fig. 9: workplane (64 sensors), June 21 14:00, clear sky (gensky +s)",
+                          f"r = {ext['correlation']:.5f} (of the logarithms "
+                          f"{ext['correlation_log']:.5f}), MARD {_pct(ext['mard'])}, "
+                          f"mean IBL / PBR - 1 = {_pct(ext['mean_ratio'])}",
+                          f"{settings.sensor_samples} samples per sensor"]),
+          out / "fig9_scatter.png", overwrite)
+    _save(sensors_figure(pbr_lux, [
+        ("IBL, sources extracted", np.asarray(ext["ibl_lux"]), (30, 90, 220), "o"),
+        ("IBL, no extraction", np.asarray(nox["ibl_lux"]), (220, 40, 40), "s")],
+        ["Fig. 10: workplane, June 21 14:00, clear sky, equal samples "
+         f"({settings.sensor_samples} per sensor)",
+         f"extracted: MARD {_pct(ext['mard'])}, r {ext['correlation']:.5f}, own noise "
+         f"{_pct(ext['ibl_self_noise'])};   no extraction: MARD {_pct(nox['mard'])}, "
+         f"r {nox['correlation']:.5f}, own noise {_pct(nox['ibl_self_noise'])}"]),
+        out / "fig10_sensors.png", overwrite)
+    log(f"June 21 grid: r = {ext['correlation']:.5f}, MARD {_pct(ext['mard'])}, mean "
+        f"{_pct(ext['mean_ratio'])}; without extraction r = {nox['correlation']:.5f}, MARD "
+        f"{_pct(nox['mard'])}; own noise {_pct(nox['ibl_self_noise'])} without extraction, "
+        f"{_pct(ext['ibl_self_noise'])} with, PBR {_pct(ext['pbr_self_noise'])}", flush=True)
+
+    march = results["march21_1500"]
+    results["goal_met"] = {
+        "mean_error": bool(march) and all(m["mean_error"] <= GOAL["mean_error_max"]
+                                          for m in march.values()),
+        "correlation": ext["correlation"] >= GOAL["correlation_min"]}
+    results["seconds"]["total"] = round(time.perf_counter() - started, 1)
+    write_json(out / "validate_ibl.json", _plain(results), overwrite=overwrite)
+    log(f"goal (mean error <= 2 % on every sky, r >= 0.995): {results['goal_met']}; "
+        f"{results['seconds']['total']:.0f} s; figures and validate_ibl.json in {out}")
     return results
 
 
+#: What each figure in validate_ibl.json means (also written into it).
+METRICS = {
+    "mean_error": "mean over pixels of |I - P| / P; I, P: means of the renders of the two seeds "
+                  "(the same seeds for PBR and IBL: common random numbers)",
+    "mean_error_interior": "mean_error without the pixels that see the sky through the window",
+    "mean_error_window": "mean_error over the pixels that see the sky through the window",
+    "noise_floor": "mean over pixels of |(I1 - P1) - (I2 - P2)| / 2 / P: the comparison's noise",
+    "mean_error_independent_seeds": "mean of |I1 - P2| / P: renders of different seeds at half "
+                                    "the samples each (noise-dominated)",
+    "mean_luminance_ratio": "mean(I) / mean(P) - 1 over the interior pixels",
+    "grid.mard": "mean over the 64 workplane sensors of |I - P| / P",
+    "grid.noise_floor": "mean over the sensors of |(I1 - P1) - (I2 - P2)| / 2 / P",
+    "grid.ibl_self_noise": "mean of |I1 - I2| / 2 / I: the IBL grid's own noise",
+}
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, dt.datetime):
+        return value.isoformat()
+    return value
+
+
+def _resolution(text):
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"resolution {text!r} is not WIDTHxHEIGHT") from None
+    return width, height
+
+
 def main(argv=None):
+    defaults = Settings()
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="tiny renders (CI scale)")
-    parser.add_argument("--samples", type=int, default=256, help="camera samples per pixel")
-    parser.add_argument("--resolution", default="160x120", help="camera image WxH [px]")
-    parser.add_argument("--fisheye", type=int, default=1024, help="fisheye sky width [px]")
-    parser.add_argument("--sensor-samples", type=int, default=4096, help="samples per sensor")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default=str(ROOT / "out" / "validate_ibl"))
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / "validate_ibl")
+    parser.add_argument("--samples", type=int, default=defaults.samples,
+                        help="camera samples per pixel of each variant (over two seeds)")
+    parser.add_argument("--resolution", type=_resolution, default=defaults.resolution,
+                        help="camera image WIDTHxHEIGHT [px]")
+    parser.add_argument("--sensor-samples", type=int, default=defaults.sensor_samples,
+                        help="samples per workplane sensor of each variant (over two seeds)")
+    parser.add_argument("--fisheye-width", type=int, default=defaults.fisheye_width,
+                        help="fisheye sky picture side [px]")
+    parser.add_argument("--texture-width", type=int, default=defaults.texture_width,
+                        help="world texture width [texels]")
+    parser.add_argument("--skies", default=",".join(defaults.skies),
+                        help="March 21 skies: comma-separated subset of " + ",".join(SKIES))
+    parser.add_argument("--overwrite", action="store_true", help="replace earlier outputs")
     args = parser.parse_args(argv)
-    if args.quick:
-        args.samples, args.resolution, args.fisheye, args.sensor_samples = 8, "48x36", 256, 256
-    resolution = tuple(int(v) for v in args.resolution.lower().split("x"))
-    res = run(args.out, args.samples, resolution, args.fisheye, args.sensor_samples, args.seed)
-    print(json.dumps({"goal_met": res["goal_met"], "out": args.out}))
-    return 0
+    skies = tuple(s.strip() for s in args.skies.split(",") if s.strip())
+    unknown = [s for s in skies if s not in SKIES]
+    if unknown:
+        parser.error(f"unknown sky {unknown[0]!r}; choose from {', '.join(SKIES)}")
+    settings = Settings(args.samples, tuple(args.resolution), args.sensor_samples,
+                        args.fisheye_width, args.texture_width, skies)
+    results = run_validation(args.out, settings, overwrite=args.overwrite)
+    met = results["goal_met"]
+    return 0 if met["mean_error"] and met["correlation"] else 1
 
 
 if __name__ == "__main__":
