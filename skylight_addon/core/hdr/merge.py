@@ -296,22 +296,26 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
         raise SkylightError(f"every pixel is {where} in every frame "
                             f"({', '.join(f.path.name for f in frames)}): no usable exposure; "
                             "shoot a bracket that includes darker and brighter frames")
-    fallback = den <= 0
-    unweighted_fraction = float(fallback.mean())
-    if deghost:
-        fallback |= ghost
-    for c in range(3):
-        np.divide(num[c], den, out=num[c], where=~fallback)
-    ys, xs = np.nonzero(fallback)
-    if ys.size:
-        scale = inv_exposure[best_index[ys, xs]]
-        for c in range(3):
-            num[c, ys, xs] = lut[best_codes[c, ys, xs].astype(np.intp), c] * scale
-    del best_codes, best_score, best_index, ys, xs
+    # final values, strip by strip into the interleaved picture (no full-size temporaries):
+    # the weighted mean, or the best-exposed frame's value where no frame has weight or the
+    # frames disagree (ghosts)
+    unweighted = 0
     rgb = np.empty((h, w, 3), dtype=np.float32)
-    for c in range(3):
-        rgb[..., c] = num[c]
-    del num
+    for r0 in range(0, h, rows):
+        r1 = min(h, r0 + rows)
+        d = den[r0:r1]
+        fallback = d <= 0
+        unweighted += int(np.count_nonzero(fallback))
+        if deghost:
+            fallback |= ghost[r0:r1]
+        scale = np.take(inv_exposure, best_index[r0:r1].astype(np.intp))
+        safe = np.where(fallback, 1.0, d)
+        for c in range(3):
+            mean = num[c, r0:r1] / safe
+            best = np.take(lut[:, c], best_codes[c, r0:r1].astype(np.intp)) * scale
+            rgb[r0:r1, :, c] = np.where(fallback, best, mean)
+    unweighted_fraction = unweighted / float(h * w)
+    del num, best_codes, best_score, best_index
     metadata = {
         "frames": [f.describe() for f in frames],
         "response": response.method,
