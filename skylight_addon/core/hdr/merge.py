@@ -296,11 +296,10 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
         raise SkylightError(f"every pixel is {where} in every frame "
                             f"({', '.join(f.path.name for f in frames)}): no usable exposure; "
                             "shoot a bracket that includes darker and brighter frames")
-    # final values, strip by strip into the interleaved picture (no full-size temporaries):
-    # the weighted mean, or the best-exposed frame's value where no frame has weight or the
-    # frames disagree (ghosts)
+    # final values strip by strip, in place (no full-size temporaries): the weighted mean, or
+    # the best-exposed frame's value where no frame has weight or the frames disagree (ghosts);
+    # then the state is dropped before the channel-first sums become the interleaved picture
     unweighted = 0
-    rgb = np.empty((h, w, 3), dtype=np.float32)
     for r0 in range(0, h, rows):
         r1 = min(h, r0 + rows)
         d = den[r0:r1]
@@ -311,11 +310,16 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
         scale = np.take(inv_exposure, best_index[r0:r1].astype(np.intp))
         safe = np.where(fallback, 1.0, d)
         for c in range(3):
-            mean = num[c, r0:r1] / safe
+            plane = num[c, r0:r1]
+            plane /= safe
             best = np.take(lut[:, c], best_codes[c, r0:r1].astype(np.intp)) * scale
-            rgb[r0:r1, :, c] = np.where(fallback, best, mean)
+            np.copyto(plane, best, where=fallback)
     unweighted_fraction = unweighted / float(h * w)
-    del num, best_codes, best_score, best_index
+    del best_codes, best_score, best_index
+    rgb = np.empty((h, w, 3), dtype=np.float32)
+    for c in range(3):
+        rgb[..., c] = num[c]
+    del num
     metadata = {
         "frames": [f.describe() for f in frames],
         "response": response.method,
