@@ -34,6 +34,8 @@ K = 179.0
 SUN_ALT, SUN_AZ = 30.3, 229.3
 #: Run-to-run relative spread of mksource's sun power at 10^6 samples on this picture (measured).
 MKSOURCE_SPREAD = 0.05
+#: Run-to-run rms spread of mksource's sun direction at 10^6 samples on this picture [deg].
+MKSOURCE_DIRECTION_SPREAD_DEG = 0.16
 
 
 @pytest.fixture(scope="module")
@@ -172,7 +174,10 @@ def test_sun_against_radiance_mksource(clear_sky, tmp_path):
     mean_dir = (powers[:, None] * directions).sum(axis=0)
     mean_dir /= np.linalg.norm(mean_dir)
     spread = np.degrees(np.arccos(np.clip(directions @ mean_dir, -1, 1)))
-    dir_sem = float(np.sqrt(np.mean(spread ** 2) / (len(spread) - 1)))
+    # the larger of the runs' scatter and mksource's measured per-run spread (rms 0.16 deg at
+    # 10^6 samples over 6 runs on this picture), over the square root of the runs
+    dir_sem = max(float(np.sqrt(np.sum(spread ** 2) / (len(spread) - 1))),
+                  MKSOURCE_DIRECTION_SPREAD_DEG) / math.sqrt(len(spread))
     angle = math.degrees(math.acos(min(1.0, float(mean_dir @ ours.direction))))
     assert angle <= max(0.2, 3 * dir_sem)
     mean = float(powers.mean())
@@ -295,3 +300,31 @@ def test_hdr_sky_spec_in_lighting(clear_256, tmp_path):
     assert abs(lighting.metadata["energy_balance"]) < 1e-3
     with pytest.raises(SkylightError, match="unknown option"):
         world_from_spec(f"hdr:{path},bogus=1", None, None, width=64)
+
+
+def test_clipped_sun_warnings_and_merge_mask(clear_256, clear_sky, tmp_path):
+    """The merge's saturation mask (EXR channel 'saturated') marks the clipped sun; a measured
+    illuminance below the picture's sky gives a negative sun (warned, no lamp); one far above
+    gives a sun beyond the clear-sky maximum for its altitude (warned as implausible)."""
+    from skylight_addon.core.imageio import read_image, write_exr
+
+    rgb, model, _ = clear_256
+    clipped = np.array(rgb)
+    lum = clipped[..., 1] * K
+    sat = lum > 2e5
+    clipped[sat] = 2e5 / K
+    path = tmp_path / "clipped.exr"
+    write_exr(path, {"R": clipped[..., 0], "G": clipped[..., 1], "B": clipped[..., 2],
+                     "saturated": sat.astype(np.float32)},
+              {"radiance:view": model.radiance_view()})
+    img = read_image(path)
+    assert img.view == model.radiance_view() and "saturated" in img.channels
+    site, when = Site(47.6, -122.3), parse_time("2026-03-21T15:00-08:00")
+    low = import_fisheye(img, ImportOptions(calibrate_lux=1000.0, site=site, when=when,
+                                            texture_width=64))
+    assert low.report["clipped_sun"]["found_by"] == "merge mask"
+    assert any("negative sun" in w for w in low.warnings)
+    assert not any(l.name.startswith("sun (clipped") for l in low.lighting.suns)
+    high = import_fisheye(img, ImportOptions(calibrate_lux=400000.0, site=site, when=when,
+                                             texture_width=64))
+    assert any("implausible" in w for w in high.warnings)

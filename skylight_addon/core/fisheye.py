@@ -380,6 +380,19 @@ class FisheyeModel:
                 f"-vo 0 -va 0 -vs {vs + 0.0:.6g} -vl {vl + 0.0:.6g}")
 
 
+def solid_angle_density(projection, rho):
+    """Solid angle per unit image-plane area, sin(theta) dtheta/drho / rho, at radius rho <= 1 [sr].
+
+    Used to share a pixel's exact solid angle among its sub-samples.
+    """
+    r = np.clip(np.asarray(rho, dtype=np.float64), 1e-9, 1.0)
+    eps = 1e-6
+    lo = np.clip(r - eps, 0.0, 1.0)
+    hi = np.clip(r + eps, 0.0, 1.0)
+    dtheta = (projection.theta(hi) - projection.theta(lo)) / (hi - lo)
+    return np.sin(projection.theta(r)) * dtheta / r
+
+
 def _vertical_fov(projection, ratio):
     """Radiance -vv giving a vertical half-extent ``ratio`` times the horizontal one [degrees]."""
     hh = math.radians(projection.fov_deg)

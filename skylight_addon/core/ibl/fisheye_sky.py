@@ -13,7 +13,8 @@ import numpy as np
 
 from ..constants import K_LM_PER_W, SKYLIGHT_VERSION
 from ..errors import SkylightError
-from ..fisheye import FisheyeModel, Projection, default_normal, fisheye_header_line, oriented
+from ..fisheye import (FisheyeModel, Projection, default_normal, fisheye_header_line, oriented,
+                       solid_angle_density)
 
 
 def _disk_samples(direction, diameter_deg, n_rings=48, n_phi=96):
@@ -83,7 +84,7 @@ def render_sky_fisheye(sky, width=1024, projection="equidistant", fov_deg=180.0,
             d, inside = model.directions_from_coords(a, b)
             rho = np.hypot(a, b)
             # density of solid angle per image-plane area: sin(theta) dtheta/drho / rho
-            w = _density(proj, rho) * inside
+            w = solid_angle_density(proj, rho) * inside
             lum = np.where(inside, sky.luminance_cd_m2(np.where(inside[..., None], d, 1.0)), 0.0)
             lum_sum += w * lum
             weight += w
@@ -123,16 +124,6 @@ def render_sky_fisheye(sky, width=1024, projection="equidistant", fov_deg=180.0,
     if model.radiance_view() is None:
         header.append(fisheye_header_line(model))
     return rgb, model, header
-
-
-def _density(projection, rho):
-    """Solid angle per unit image-plane area at radius rho (inside the circle) [sr]."""
-    r = np.clip(rho, 1e-9, 1.0)
-    eps = 1e-6
-    lo = np.clip(r - eps, 0.0, 1.0)
-    hi = np.clip(r + eps, 0.0, 1.0)
-    dtheta = (projection.theta(hi) - projection.theta(lo)) / (hi - lo)
-    return np.sin(projection.theta(r)) * dtheta / r
 
 
 def sky_model_from_spec(spec, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):

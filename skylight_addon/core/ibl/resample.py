@@ -22,7 +22,7 @@ import numpy as np
 
 from ..constants import K_LM_PER_W, LUMINANCE_WEIGHTS
 from ..errors import SkylightError
-from ..fisheye import default_normal, illuminance_lux, luminance_image
+from ..fisheye import default_normal, illuminance_lux, luminance_image, solid_angle_density
 from .sources import percentile_threshold
 
 #: Share of the sphere's solid angle above which pixels are scattered instead of sampled.
@@ -193,8 +193,7 @@ def _scatter(model, excess, omega, width, height, normal, n_sub=4):
     a, b = model.image_coords(px, py)
     d, inside = model.directions_from_coords(a, b)
     rho = np.hypot(a, b)
-    from .fisheye_sky import _density
-    w = _density(model.projection, rho) * inside
+    w = solid_angle_density(model.projection, rho) * inside
     wsum = w.sum(axis=1, keepdims=True)
     # sub-pixels share the pixel's exact solid angle in proportion to their density
     share = np.where(wsum > 0, w / np.where(wsum > 0, wsum, 1), 0.0)
