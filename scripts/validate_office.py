@@ -26,7 +26,6 @@ June 21 14:00 local standard time (UTC-8) in Seattle (47.6 N, 122.3 W).
 
 import argparse
 import datetime as dt
-import json
 import os
 import subprocess
 import sys
@@ -152,7 +151,6 @@ def skylight_lux(gensky_options, altitude_deg, azimuth_south_deg, samples, seed=
     """skylight's workplane grid [lx] under its gensky-compatible sky (bpy in this process)."""
     import bpy
 
-    from skylight_addon.blender import sensors
     from skylight_addon.blender.render_job import render_scene
     from skylight_addon.core.site import Site
 

@@ -14,7 +14,7 @@ import pytest
 pytestmark = pytest.mark.blender
 bpy = pytest.importorskip("bpy")
 
-from skylight_addon.blender import cameras, render_job, sensors  # noqa: E402
+from skylight_addon.blender import render_job, sensors  # noqa: E402
 from skylight_addon.blender.render_setup import configure_measurement_render  # noqa: E402
 from skylight_addon.blender.world import apply_world  # noqa: E402
 from skylight_addon.core.constants import K_LM_PER_W  # noqa: E402

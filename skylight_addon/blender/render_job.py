@@ -11,7 +11,6 @@ cancel leaves no half-written outputs.
 """
 
 import json
-import math
 import os
 import platform
 import shutil
