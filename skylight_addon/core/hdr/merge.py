@@ -246,9 +246,8 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
         if deghost and j > 0 and bits == 8:
             ghost_table = _ghost_table(lut[:, 1], noise_lut, inv_exposure[:j + 1], ghost_floor,
                                        ghost_k)
-        for r0 in range(0, h, rows):
-            r1 = min(h, r0 + rows)
-            z = codes[r0:r1]
+        def fold(r0, r1, z):
+            """Fold rows r0:r1 of this frame (codes z) into the state; temporaries die here."""
             zi = [z[..., c].astype(np.intp) for c in range(3)]  # np.take is fastest on intp
             zmax = _max3(z)
             score = np.minimum(np.take(s_min_lut, _min3(z).astype(np.intp)),
@@ -266,7 +265,7 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
                 bs[...] = score
                 for c in range(3):
                     best_codes[c, r0:r1] = z[..., c]
-                continue
+                return
             if deghost:
                 check = (score > 0) & (bs > 0)
                 bc = best_codes[1, r0:r1]
@@ -287,6 +286,10 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
             np.copyto(best_index[r0:r1], j, where=better)
             for c in range(3):
                 np.copyto(best_codes[c, r0:r1], z[..., c], where=better)
+
+        for r0 in range(0, h, rows):
+            r1 = min(h, r0 + rows)
+            fold(r0, r1, codes[r0:r1])
         del codes
         if progress:
             progress((j + 1) / len(frames))
@@ -299,12 +302,11 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
     # final values strip by strip, in place (no full-size temporaries): the weighted mean, or
     # the best-exposed frame's value where no frame has weight or the frames disagree (ghosts);
     # then the state is dropped before the channel-first sums become the interleaved picture
-    unweighted = 0
-    for r0 in range(0, h, rows):
-        r1 = min(h, r0 + rows)
+    def finish(r0, r1):
+        """Final values of rows r0:r1, in place in ``num``; returns the unweighted pixel count."""
         d = den[r0:r1]
         fallback = d <= 0
-        unweighted += int(np.count_nonzero(fallback))
+        count = int(np.count_nonzero(fallback))
         if deghost:
             fallback |= ghost[r0:r1]
         scale = np.take(inv_exposure, best_index[r0:r1].astype(np.intp))
@@ -314,6 +316,9 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
             plane /= safe
             best = np.take(lut[:, c], best_codes[c, r0:r1].astype(np.intp)) * scale
             np.copyto(plane, best, where=fallback)
+        return count
+
+    unweighted = sum(finish(r0, min(h, r0 + rows)) for r0 in range(0, h, rows))
     unweighted_fraction = unweighted / float(h * w)
     del best_codes, best_score, best_index
     rgb = np.empty((h, w, 3), dtype=np.float32)
