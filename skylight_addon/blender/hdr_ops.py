@@ -21,8 +21,8 @@ from bpy.props import (
 
 from ..core.errors import SkylightError
 
-#: Operator names of the image-based-sky importer, tried in order.
-SKY_IMPORTERS = ("skylight.import_hdr_sky", "skylight.import_hdr", "skylight.import_sky")
+#: Operator of the image-based-sky importer (blender/ibl_ops.py), used when registered.
+SKY_IMPORTERS = ("skylight.import_fisheye_hdr",)
 
 
 def sky_importer():
