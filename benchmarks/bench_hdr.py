@@ -107,8 +107,6 @@ def _worker_opencv(paths):
 
 
 def _run_worker(kind, paths, trace=False):
-    import resource  # noqa: F401  (the child reports its own peak RSS)
-
     code = ("import json, resource, sys; sys.path.insert(0, %r); import benchmarks.bench_hdr as b; "
             "r = b._worker_%s(%r%s); r['max_rss_bytes'] = resource.getrusage(resource.RUSAGE_SELF)"
             ".ru_maxrss * 1024; print(json.dumps(r))") % (

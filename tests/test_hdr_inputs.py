@@ -7,7 +7,6 @@ bad input with the file and problem it must name, with no output left and inputs
 
 import glob
 import hashlib
-import shutil
 
 import numpy as np
 import pytest
@@ -216,8 +215,6 @@ def test_raw_frames_are_read_linearly(monkeypatch, tmp_path):
     """RAW frames go through rawpy with gamma (1, 1), no auto-brightening, 16 bits and the asked
     white balance (libraw subtracts the black level), and merge with an identity response."""
     import rawpy
-
-    from skylight_addon.core.hdr import frames as fr
 
     calls = []
     h, w = 6, 8
