@@ -273,3 +273,44 @@ def test_calibration_to_illuminance_and_gray_card():
     assert g.factor == pytest.approx(1.5, rel=1e-6)
     with pytest.raises(SkylightError):
         calibrate_to_gray_card(model, card, (0, 2, 0, 2), 60.0)
+
+
+def test_kannala_brandt_lens_matches_opencv(shared_data):
+    """A real 180-degree lens calibration (OpenCV fisheye / Kannala-Brandt, Raspberry Pi HQ
+    camera, ../shared/data): skylight's polynomial projection gives each pixel the ray OpenCV's
+    cv2.fisheye.undistortPoints gives it; the per-pixel solid angles still sum to the covered
+    part of the hemisphere."""
+    cv2 = pytest.importorskip("cv2")
+    from skylight_addon.core.fisheye import read_kannala_brandt
+
+    path = shared_data / "brackets" / "rpi_fisheye_sky" / "lens_calibration" / "KB_opencv_180.txt"
+    if not path.is_file():
+        pytest.skip(f"{path} not found")
+    model = read_kannala_brandt(path)
+    assert model.projection.fov_deg == pytest.approx(180.0)
+    tokens = path.read_text().replace(":", " ").split()
+    k = np.array([float(v) for v in tokens[tokens.index("K") + 1:][:9]]).reshape(3, 3)
+    d = np.array([float(v) for v in tokens[tokens.index("D") + 1:][:4]])
+    rng = np.random.default_rng(4)
+    px = rng.uniform(0, model.width, 400)
+    py = rng.uniform(0, model.height, 400)
+    a, b = model.image_coords(px, py)
+    keep = np.hypot(a, b) < 0.97            # rays up to about 87 deg (OpenCV returns tan theta)
+    px, py, a, b = px[keep], py[keep], a[keep], b[keep]
+    pix_cv = np.stack([px - 0.5, py - 0.5], -1)[:, None, :]
+    und = cv2.fisheye.undistortPoints(pix_cv, k, d)
+    # OpenCV's iterative inverse is not converged near 88 degrees: keep the points it maps back
+    back = cv2.fisheye.distortPoints(und, k, d)
+    ok = np.hypot(*(back - pix_cv)[:, 0, :].T) < 0.01
+    assert ok.mean() > 0.9
+    px, py, a, b, und = px[ok], py[ok], a[ok], b[ok], und[ok]
+    x, y = und[:, 0, 0], und[:, 0, 1]
+    theirs = np.stack([x, -y, np.ones_like(x)], -1)     # OpenCV: y down, z forward
+    theirs /= np.linalg.norm(theirs, axis=1, keepdims=True)
+    right, up, axis = model.frame
+    ours, _ = model.directions_from_coords(a, b)
+    ours_cam = np.stack([ours @ right, ours @ up, ours @ axis], -1)
+    angle = np.degrees(np.arccos(np.clip(np.sum(ours_cam * theirs, 1), -1, 1)))
+    assert angle.max() < 0.02
+    omega, _ = model.geometry()
+    assert 0.8 * 2 * math.pi < omega.sum() <= 2 * math.pi + 1e-6   # the frame crops the circle

@@ -328,3 +328,32 @@ def test_clipped_sun_warnings_and_merge_mask(clear_256, clear_sky, tmp_path):
     high = import_fisheye(img, ImportOptions(calibrate_lux=400000.0, site=site, when=when,
                                              texture_width=64))
     assert any("implausible" in w for w in high.warnings)
+
+
+def test_real_sunny_sky_clipped_sun_found(shared_data):
+    """A real all-sky picture with the sun clipped (Raspberry Pi HQ camera, shortest exposure of
+    the soleado2 bracket, ../shared/data), geometry from its OpenCV lens calibration: the
+    saturated plateau found is made of pixels the camera wrote as 255 in all channels (the
+    clipping ground truth), the import warns about the clipped sun, and texture plus lamps keep
+    the picture's illuminance within 0.1 %."""
+    from PIL import Image
+
+    folder = shared_data / "brackets" / "rpi_fisheye_sky"
+    jpeg = folder / "soleado2" / "img_exp50_ev0.0.jpg"
+    lens = folder / "lens_calibration" / "KB_opencv_180.txt"
+    if not jpeg.is_file() or not lens.is_file():
+        pytest.skip("rpi_fisheye_sky data not found")
+    raw = np.asarray(Image.open(jpeg))
+    srgb = raw.astype(np.float64) / 255
+    linear = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4) * 100
+    res = import_fisheye(HdrImage(rgb=linear.astype(np.float32)),
+                         ImportOptions(lens=str(lens), texture_width=128))
+    assert res.model.projection.name == "polynomial"
+    assert res.report["clipped_sun"]["found_by"] == "saturated plateau"
+    assert any("clipped sun" in w for w in res.warnings)
+    from skylight_addon.core.ibl.sun import saturated_plateau
+
+    omega, _ = res.model.geometry()
+    plateau = saturated_plateau(linear @ np.array([0.2126, 0.7152, 0.0722]), omega)
+    assert np.all(raw[plateau] == 255)
+    assert abs(res.report["energy_balance"]) < 1e-3

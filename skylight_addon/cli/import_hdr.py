@@ -41,6 +41,8 @@ def add_parser(subparsers):
     p.add_argument("--poly", help="polynomial coefficients c1,c2,... of r/R(theta [rad])")
     p.add_argument("--centre", help="image circle centre X,Y [pixels] (default: detected)")
     p.add_argument("--radius", type=float, help="image circle radius [pixels]")
+    p.add_argument("--lens", help="OpenCV fisheye (Kannala-Brandt) calibration file (image_size, "
+                   "K, D) giving projection and circle")
     p.add_argument("--view", help="up (sky dome) or the azimuth a vertical fisheye faces")
     p.add_argument("--north", type=float, help="compass azimuth at the top of an upward "
                    "picture [deg] (0: north at the top)")
@@ -72,6 +74,7 @@ def _options(args):
     from ..core.site import parse_site, parse_time
 
     opts = ImportOptions(projection=args.projection, fov_deg=args.fov, radius_px=args.radius,
+                         lens=args.lens,
                          view=args.view, north_deg=args.north, mirrored=args.mirror,
                          calibrate_lux=args.calibrate_lux, threshold_cd_m2=args.threshold,
                          percentile=args.percentile, max_diameter_deg=args.max_diameter,

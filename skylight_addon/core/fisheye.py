@@ -133,8 +133,12 @@ class Projection:
         return float(self._poly_inverse(np.array(1.0)))
 
     def _poly_inverse(self, r):
+        # the grid stops where r(theta) stops increasing (np.interp needs increasing samples)
         grid = np.linspace(0.0, math.pi, 4097)
-        t = np.interp(r, self._poly(grid), grid)
+        values = self._poly(grid)
+        rising = np.flatnonzero(np.diff(values) <= 0)
+        end = int(rising[0]) + 1 if rising.size else grid.size
+        t = np.interp(r, values[:end], grid[:end])
         for _ in range(6):
             t = t - (self._poly(t) - r) / self._poly_deriv(t)
         return t
@@ -533,21 +537,46 @@ class Circle:
     snapped: bool = False
 
 
-def detect_circle(rgb, relative_threshold=1e-3):
-    """Find the image circle of a fisheye picture from its non-black pixels.
+def _otsu_log_level(y):
+    """Threshold between the dark surround and the lit circle: Otsu's split of log luminance."""
+    logs = np.log10(y[y > 0])
+    hist, edges = np.histogram(logs, bins=256)
+    centres = (edges[:-1] + edges[1:]) / 2
+    w0 = np.cumsum(hist)
+    w1 = w0[-1] - w0
+    m0 = np.cumsum(hist * centres)
+    mu0 = m0 / np.maximum(w0, 1)
+    mu1 = (m0[-1] - m0) / np.maximum(w1, 1)
+    between = w0 * w1 * (mu0 - mu1) ** 2
+    return 10.0 ** centres[int(np.argmax(between[:-1]))]
 
-    The picture's luminance is thresholded at ``relative_threshold`` times the median luminance
-    of its lit pixels; the largest connected lit region (holes filled) gives the centre
-    (centroid) and radius (from its area, checked against a least-squares circle fitted to its
-    boundary). When centre and radius lie within 1.5 pixels of the circle inscribed in the
-    frame, the inscribed circle is returned (``snapped``: what renderers and cropped-to-circle
-    photographs give).
+
+def _fit_circle(x, y):
+    """Least-squares (Kasa) circle through points: (cx, cy, r, rms residual)."""
+    a = np.column_stack([x, y, np.ones_like(x)])
+    rhs = -(x * x + y * y)
+    (d, e, f), *_ = np.linalg.lstsq(a, rhs, rcond=None)
+    cx, cy = -d / 2, -e / 2
+    r = math.sqrt(max(cx * cx + cy * cy - f, 0.0))
+    return cx, cy, r, float(np.sqrt(np.mean((np.hypot(x - cx, y - cy) - r) ** 2)))
+
+
+def detect_circle(rgb, relative_threshold=1e-3):
+    """Find the image circle of a fisheye picture from its lit pixels.
+
+    The lit region: luminance above ``relative_threshold`` times the median of the lit pixels
+    when the surround is black (renders, masked photographs), else above Otsu's split of the log
+    luminance or four times the darkest 5 % (a photograph's dark, noisy surround); its largest
+    connected part, holes
+    filled. A least-squares circle is fitted to its boundary (points on the frame's edge left
+    out); the area gives the radius where the circle lies wholly in the frame. Within 1.5 pixels
+    of the circle inscribed in the frame, the inscribed circle is returned (``snapped``).
 
     Raises
     ------
     SkylightError
-        When no dark surround is found (not a circular fisheye, or cropped), the lit region is
-        not round, or the circle runs off the frame.
+        When no dark surround is found (not a circular fisheye), the lit region is not round, or
+        the circle runs off the frame (the message gives the fitted circle to pass explicitly).
     """
     from scipy import ndimage
 
@@ -556,38 +585,49 @@ def detect_circle(rgb, relative_threshold=1e-3):
     lit = y > 0
     if not np.any(lit):
         raise SkylightError("circle detection: the picture is black; nothing to find")
-    level = relative_threshold * float(np.median(y[lit]))
+    if (~lit).mean() > 0.05:
+        level = relative_threshold * float(np.median(y[lit]))
+    else:
+        # a photograph: the surround is the darkest tenth (corners) plus noise and flare; the
+        # lit circle starts well above it (Otsu's split when the surround is not that dark)
+        level = min(4.0 * float(np.percentile(y, 5)), _otsu_log_level(y))
     mask = y > level
     labels, count = ndimage.label(mask)
     if count == 0:
         raise SkylightError("circle detection: no lit region found")
     sizes = ndimage.sum(mask, labels, index=np.arange(1, count + 1))
     region = ndimage.binary_fill_holes(labels == (int(np.argmax(sizes)) + 1))
+    region = ndimage.binary_opening(region, iterations=2) if region.sum() > 400 else region
     area = float(region.sum())
-    if area > 0.97 * width * height:
+    if area > 0.97 * width * height or area == 0:
         raise SkylightError("circle detection: no dark surround around an image circle (a "
                             "full-frame or cropped picture?); give --centre and --radius, or a "
                             "picture with the whole circle")
-    rows, cols = np.nonzero(region)
-    cy = rows.mean() + 0.5
-    cx = cols.mean() + 0.5
-    radius = math.sqrt(area / math.pi)
     edge = region & ~ndimage.binary_erosion(region)
     er, ec = np.nonzero(edge)
-    ex, ey = ec + 0.5, er + 0.5
-    dist = np.hypot(ex - cx, ey - cy)
-    residual = float(np.sqrt(np.mean((dist - (radius - 0.5)) ** 2))) if dist.size else 0.0
-    if residual > max(2.0, 0.02 * radius):
+    inner = (er > 0) & (er < height - 1) & (ec > 0) & (ec < width - 1)
+    if inner.sum() < 16:
+        raise SkylightError("circle detection: the lit region has no boundary inside the frame; "
+                            "give --centre and --radius")
+    ex, ey = ec[inner] + 0.5, er[inner] + 0.5
+    cx, cy, r_fit, residual = _fit_circle(ex, ey)
+    if residual > max(2.0, 0.02 * r_fit):
         raise SkylightError(f"circle detection: the lit region is not round (boundary deviates "
-                            f"{residual:.1f} px rms from a circle); not a circular fisheye? Give "
-                            "the circle with --centre and --radius")
-    if (cx - radius < -1.5 or cy - radius < -1.5 or cx + radius > width + 1.5
-            or cy + radius > height + 1.5):
-        raise SkylightError("circle detection: the image circle runs off the frame (cropped "
-                            "fisheye); give --centre and --radius explicitly")
-    circle = Circle(cx, cy, radius, residual)
+                            f"{residual:.1f} px rms from a circle); not a circular fisheye, or "
+                            "obstructions at the circle's edge? Give the circle with --centre "
+                            "and --radius")
+    off = (cx - r_fit < -1.5 or cy - r_fit < -1.5 or cx + r_fit > width + 1.5
+           or cy + r_fit > height + 1.5)
+    if off:
+        raise SkylightError(f"circle detection: the image circle runs off the frame (cropped "
+                            f"fisheye): fitted centre {cx:.1f},{cy:.1f} px, radius {r_fit:.1f} "
+                            "px; if that is the lens's circle pass it as --centre X,Y --radius R")
+    rows, cols = np.nonzero(region)
+    cy_a, cx_a = rows.mean() + 0.5, cols.mean() + 0.5
+    radius = math.sqrt(area / math.pi)
+    circle = Circle(cx_a, cy_a, radius, residual)
     inscribed = min(width, height) / 2.0
-    if (abs(cx - width / 2) < 1.5 and abs(cy - height / 2) < 1.5
+    if (abs(cx_a - width / 2) < 1.5 and abs(cy_a - height / 2) < 1.5
             and abs(radius - inscribed) < 1.5):
         circle = Circle(width / 2.0, height / 2.0, inscribed, residual, snapped=True)
     return circle
@@ -911,3 +951,52 @@ def model_for_image(rgb, header=(), view=None, projection=None, fov_deg=None, co
     elif mirrored is not None:
         model = model.with_orientation(mirrored=mirrored)
     return model
+
+
+# ---------------------------------------------------------------------- lens calibrations
+def model_from_kannala_brandt(width, height, fx, fy, cx, cy, distortion, fov_deg=180.0,
+                              source="Kannala-Brandt calibration"):
+    """The FisheyeModel of an OpenCV fisheye (Kannala-Brandt) calibration.
+
+    OpenCV's model: a ray at polar angle theta lands at radius f * theta_d with
+    theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8) [px], around the
+    principal point (cx, cy) in OpenCV's pixel coordinates (pixel centres at integers, so skylight's
+    centre is cx + 0.5). The image circle is the field ``fov_deg``; r/R is the polynomial scaled
+    by theta_d at its edge.
+
+    References
+    ----------
+    J. Kannala, S. S. Brandt, "A generic camera model and calibration method for conventional,
+    wide-angle, and fish-eye lenses", IEEE PAMI 28 (2006) 1335-1340; OpenCV ``cv::fisheye``.
+    """
+    k = [float(v) for v in distortion]
+    if len(k) != 4:
+        raise SkylightError(f"a Kannala-Brandt calibration has 4 coefficients, got {len(k)}")
+    t = math.radians(fov_deg) / 2
+    edge = t * (1 + k[0] * t ** 2 + k[1] * t ** 4 + k[2] * t ** 6 + k[3] * t ** 8)
+    if not edge > 0:
+        raise SkylightError("Kannala-Brandt polynomial is not positive at the circle's edge")
+    coeffs = (1 / edge, 0.0, k[0] / edge, 0.0, k[1] / edge, 0.0, k[2] / edge, 0.0, k[3] / edge)
+    return FisheyeModel(width, height, Projection("polynomial", coefficients=coeffs),
+                        cx=float(cx) + 0.5, cy=float(cy) + 0.5, rx=float(fx) * edge,
+                        ry=float(fy) * edge, source=source)
+
+
+def read_kannala_brandt(path, fov_deg=180.0):
+    """Read an OpenCV fisheye calibration text file (``image_size: W H``, ``K:`` 3 rows,
+    ``D:`` 4 values) as a FisheyeModel."""
+    try:
+        tokens = open(path, encoding="utf-8").read().replace(":", " : ").split()
+    except OSError as err:
+        raise SkylightError(f"cannot read lens calibration {path}: {err.strerror}") from err
+    try:
+        i = tokens.index("image_size")
+        width, height = int(tokens[i + 2]), int(tokens[i + 3])
+        j = tokens.index("K")
+        kmat = [float(v) for v in tokens[j + 2:j + 11]]
+        d = tokens.index("D")
+        dist = [float(v) for v in tokens[d + 2:d + 6]]
+    except (ValueError, IndexError) as err:
+        raise SkylightError(f"{path}: not an OpenCV fisheye calibration (image_size, K, D)") from err
+    return model_from_kannala_brandt(width, height, kmat[0], kmat[4], kmat[2], kmat[5], dist,
+                                     fov_deg, source=f"Kannala-Brandt calibration {path}")

@@ -32,6 +32,7 @@ class ImportOptions:
     coefficients: tuple = ()
     centre_px: tuple = None
     radius_px: float = None
+    lens: str = None
     view: str = None
     north_deg: float = None
     mirrored: bool = None
@@ -81,9 +82,12 @@ def import_fisheye(image, options=None):
     img = _read(image)
     rgb = np.asarray(img.rgb, dtype=np.float64)
     check_pixels(rgb)
-    model = model_for_image(rgb, img.header, img.view, opts.projection, opts.fov_deg,
-                            opts.coefficients, opts.centre_px, opts.radius_px, opts.view,
-                            opts.north_deg, opts.mirrored)
+    if opts.lens:
+        model = _lens_model(opts, rgb.shape)
+    else:
+        model = model_for_image(rgb, img.header, img.view, opts.projection, opts.fov_deg,
+                                opts.coefficients, opts.centre_px, opts.radius_px, opts.view,
+                                opts.north_deg, opts.mirrored)
     omega, _ = model.geometry()
     if not np.any((luminance_image(rgb) > 0) & (omega > 0)):
         raise SkylightError("pixel check: the image circle is all black; wrong circle or an "
@@ -219,6 +223,18 @@ def import_fisheye(image, options=None):
                         warnings, report)
 
 
+def _lens_model(opts, shape):
+    """Geometry from an OpenCV fisheye (Kannala-Brandt) calibration file, oriented by the options."""
+    from ..fisheye import oriented, read_kannala_brandt
+
+    model = read_kannala_brandt(opts.lens, opts.fov_deg or 180.0)
+    if (model.height, model.width) != tuple(shape[:2]):
+        raise SkylightError(f"lens calibration {opts.lens} is for {model.width}x{model.height} "
+                            f"pictures, this one is {shape[1]}x{shape[0]}")
+    return oriented(model, opts.view or "up", opts.north_deg or 0.0, bool(opts.mirrored),
+                    source=model.source)
+
+
 def _day_of_year(when):
     return None if when is None else int(when.timetuple().tm_yday)
 
@@ -319,7 +335,8 @@ HDR_SPEC_KEYS = {"projection": ("projection", str), "fov": ("fov_deg", float),
                  "diameter": ("max_diameter_deg", float), "fill": ("fill", str),
                  "ground": ("ground_reflectance", float), "fill_image": ("fill_image", str),
                  "extract": ("extract", bool), "radius": ("radius_px", float),
-                 "min_share": ("min_share", float)}
+                 "min_share": ("min_share", float),
+                 "lens": ("lens", str)}
 
 
 def parse_hdr_spec(argument):
