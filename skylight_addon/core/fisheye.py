@@ -134,12 +134,12 @@ class Projection:
 
     def _poly_inverse(self, r):
         # the grid stops where r(theta) stops increasing (np.interp needs increasing samples)
-        grid = np.linspace(0.0, math.pi, 4097)
+        grid = np.linspace(0.0, math.pi, 65537)
         values = self._poly(grid)
         rising = np.flatnonzero(np.diff(values) <= 0)
         end = int(rising[0]) + 1 if rising.size else grid.size
         t = np.interp(r, values[:end], grid[:end])
-        for _ in range(6):
+        for _ in range(2):      # from a 5e-5 rad start, two Newton steps reach rounding
             t = t - (self._poly(t) - r) / self._poly_deriv(t)
         return t
 
