@@ -9,7 +9,7 @@ VENV42 := .venv-blender42
 PY42 := $(VENV42)/bin/python
 STAMP42 := $(VENV42)/.skylight-installed
 
-.PHONY: demo test test-blender42 extension bench validate clean
+.PHONY: demo test test-blender42 extension bench sample-blends clean
 
 $(STAMP): requirements.txt requirements-test.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -33,6 +33,11 @@ test-blender42: $(STAMP42)
 
 extension: $(STAMP)
 	$(PY) scripts/build_extension.py
+
+# The committed sample scenes are saved by Blender 4.2, the oldest supported version, so that every
+# supported Blender can open them (4.2 cannot read files saved by 5.0).
+sample-blends: $(STAMP42)
+	$(PY42) scripts/build_sample_office.py
 
 bench: $(STAMP)
 	$(PY) -m benchmarks

@@ -10,6 +10,9 @@ rays all pass straight through with 73 % of their value and nothing is reflected
 sky reach the room as shadow rays rather than as caustics), the 64-point workplane sensor grid,
 the vertical sensor and the camera at the eye point, the calibrated Luminance / Illuminance
 passes (``blender/passes.py``), and the site on ``Scene.skylight_site``.
+
+The committed file is built by ``make sample-blends``, under bpy 4.2 (the oldest Blender the
+extension supports), because Blender 4.2 cannot read files saved by 5.0 while 5.0 reads 4.2's.
 """
 
 import argparse

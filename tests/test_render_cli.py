@@ -152,3 +152,14 @@ def test_blender_binary_renders_the_open_file(tmp_path):
     assert run.returncode == 0, run.stderr
     rows = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)
     assert rows.shape == (65, 7)
+
+
+def test_cli_unreadable_blend_is_one_line_exit_2(tmp_path):
+    """A file Blender cannot read (here: not a .blend at all, as a 5.0 file is to Blender 4.2)
+    gives exit status 2 and one error line that names the file, not Blender's traceback."""
+    bad = tmp_path / "broken.blend"
+    bad.write_bytes(b"this is not a blend file\n")
+    run = _skylight("--blend", str(bad), "--out", str(tmp_path / "out"), "--no-images")
+    assert run.returncode == 2, run.stderr
+    errors = [line for line in run.stderr.splitlines() if line.startswith("skylight render: error:")]
+    assert len(errors) == 1 and "broken.blend" in errors[0] and "Traceback" not in run.stderr

@@ -88,6 +88,7 @@ def run(args):
         import bpy
     except ImportError:
         raise SkylightError("render needs Blender or the bpy module (pip install bpy)") from None
+    from ..blender.blendfile import open_blend
     from ..blender.render_job import render_scene
     from ..core.site import parse_site, parse_time
 
@@ -98,10 +99,7 @@ def run(args):
     if args.sky and (site is None or when is None):
         raise SkylightError("--sky needs --site LAT,LON and --time ISO8601")
     if args.blend:
-        blend = Path(args.blend)
-        if not blend.is_file():
-            raise SkylightError(f"--blend {blend} does not exist")
-        bpy.ops.wm.open_mainfile(filepath=str(blend.resolve()))
+        open_blend(args.blend)
     scene = bpy.context.scene
     result = render_scene(
         scene, args.out, sky=args.sky, site=site, when=when, samples=args.samples,

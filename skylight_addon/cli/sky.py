@@ -186,13 +186,14 @@ def save_blend(blend_in, blend_out, lighting, overwrite=False):
         import bpy
     except ImportError:
         raise SkylightError("--save needs Blender or the bpy module (pip install bpy)") from None
+    from ..blender.blendfile import open_blend
     from ..blender.console import blender_stdout_to
     from ..blender.world import apply_world
     from ..core.atomic import atomic_path
 
     with blender_stdout_to("stderr"):
         if blend_in:
-            bpy.ops.wm.open_mainfile(filepath=str(Path(blend_in).resolve()))
+            open_blend(blend_in)
         apply_world(bpy.context.scene, lighting)
         with atomic_path(blend_out, overwrite) as tmp:
             Path(tmp).unlink()  # an existing file would make Blender keep a .blend1 backup of it
