@@ -511,10 +511,16 @@ def _local_geometry(key):
     a_edges = (np.arange(width + 1) - cx) / rx          # vertical grid lines
     b_edges = (cy - np.arange(height + 1)) / ry          # horizontal grid lines (top first)
     # jacobian: (a, b) are normalised coordinates; solid angle is an integral in (a, b) itself
-    # vertical edges: x = a_j, y from b_{i+1} (bottom) to b_i (top); shape (H, W+1)
-    vert = _edges(projection, a_edges[None, :], b_edges[1:, None], b_edges[:-1, None], True)
     # horizontal edges: y = b_i, x from a_j to a_{j+1}; shape (H+1, W)
     horz = _edges(projection, b_edges[:, None], a_edges[None, :-1], a_edges[None, 1:], False)
+    if width == height and cx == cy and rx == ry:
+        # b_edges = -a_edges: by the substitution y = -t a vertical edge's integrals are the
+        # transposed horizontal ones (the a and b moments swapped, with a sign)
+        h0, h1, ha, hb = (np.broadcast_to(v, (height + 1, width)) for v in horz)
+        vert = [h0.T, h1.T, -hb.T, -ha.T]
+    else:
+        # vertical edges: x = a_j, y from b_{i+1} (bottom) to b_i (top); shape (H, W+1)
+        vert = _edges(projection, a_edges[None, :], b_edges[1:, None], b_edges[:-1, None], True)
     out = []
     for v, h in zip(vert, horz):
         v = np.broadcast_to(v, (height, width + 1))
