@@ -11,7 +11,9 @@ Seattle (47.6 N, 122.3 W) on 2026-03-21 at 15:00 local standard time (UTC-8) und
    Dv + E_n cos Zs with the sun;
 4. renders the sample office (``sample_blends/office.blend``) under both skies with
    ``skylight render``'s job into ``out/demo/office_*/`` (luminance.exr/.hdr, falsecolor.png,
-   illuminance.csv/.png, summary.json) and prints the workplane grid's mean illuminance.
+   illuminance.csv/.png, summary.json) and prints the workplane grid's mean illuminance;
+5. runs the seed paper's PBR-versus-IBL validation (``scripts/validate_ibl.py``) at a small
+   size into ``out/demo/validate_ibl/``.
 
     python scripts/demo.py [--out out/demo] [--width 2048] [--samples 256]
         [--office-samples 64] [--office-resolution 320x240]
@@ -101,6 +103,19 @@ def _shown(path):
     return path.relative_to(REPO) if path.is_relative_to(REPO) else path
 
 
+def validate_ibl_small(out):
+    """The seed paper's PBR-versus-IBL validation (scripts/validate_ibl.py) at demo size."""
+    if str(REPO / "scripts") not in sys.path:
+        sys.path.insert(0, str(REPO / "scripts"))
+    import validate_ibl
+
+    print("PBR against IBL (scripts/validate_ibl.py at 80x60 pixels, 32 samples; the full "
+          "size is its default):")
+    validate_ibl.run_validation(out, validate_ibl.Settings(
+        samples=32, resolution=(80, 60), sensor_samples=1024, fisheye_width=512,
+        texture_width=1024), overwrite=True, log=lambda line, **_: print("  " + line))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=REPO / "out" / "demo", help="output folder")
@@ -156,6 +171,7 @@ def main(argv=None):
         print(f"  {spec:<14} workplane mean {ill['mean_lux']:8.0f} lx (min {ill['min_lux']:.0f}, "
               f"max {ill['max_lux']:.0f}, U0 {ill['uniformity_min_mean']:.2f}); view mean "
               f"{lum['mean_cd_m2']:.1f} cd/m2; outputs in {_shown(Path(result['out_dir']))}/")
+    validate_ibl_small(args.out / "validate_ibl")
     print(f"done in {time.perf_counter() - start:.1f} s")
     return 0
 
