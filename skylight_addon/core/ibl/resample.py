@@ -92,6 +92,31 @@ def _lookup(model, img, dirs):
     return np.where(ok[:, None], vals, 0.0), ok
 
 
+def _lookup_upward(model, img, theta, phi):
+    """``_lookup`` for a picture whose optical axis is the zenith, separably in (theta, phi).
+
+    The image-plane radius depends on the polar angle alone and the image-plane angle on the
+    azimuth alone (the image's right and up vectors are horizontal), so no per-sample
+    trigonometry is needed. ``theta`` (R, s) and ``phi`` (W, s) [rad]; returns values and mask
+    flattened in the order (R, W, s, s) like the generic path.
+    """
+    right, up, _ = model.frame
+    tmax = model.projection.theta_max_rad
+    inside = theta <= tmax + 1e-12
+    rho = np.where(inside, model.projection.radius(np.minimum(theta, tmax)), 0.0)
+    cos_psi = np.cos(phi) * right[0] + np.sin(phi) * right[1]
+    sin_psi = np.cos(phi) * up[0] + np.sin(phi) * up[1]
+    px = model.cx + model.rx * rho[:, None, :, None] * cos_psi[None, :, None, :]
+    py = model.cy - model.ry * rho[:, None, :, None] * sin_psi[None, :, None, :]
+    ok = np.broadcast_to(inside[:, None, :, None], px.shape).ravel()
+    c = np.clip(np.floor(px).astype(np.int64), 0, model.width - 1).ravel()
+    r = np.clip(np.floor(py).astype(np.int64), 0, model.height - 1).ravel()
+    ok = ok & (np.floor(px).ravel() >= 0) & (np.floor(px).ravel() < model.width) & \
+        (np.floor(py).ravel() >= 0) & (np.floor(py).ravel() < model.height)
+    vals = img[r, c]
+    return np.where(ok[:, None], vals, 0.0), ok
+
+
 def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_lux=None):
     """Resample a fisheye picture into an equirect world texture (module docstring).
 
@@ -139,6 +164,7 @@ def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_
     sub = (np.arange(s) + 0.5) / s
     u_edges = np.arange(width)
     block = max(1, 1_000_000 // (width * s * s))
+    upward = model.axis[2] > 1 - 1e-12
     last_row = height
     if model.axis[2] > 1 - 1e-12 and fill.kind != "image":
         # a sky dome: rows wholly beyond the circle hold the fill only
@@ -154,20 +180,25 @@ def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_
         theta = (np.pi / height) * (rows[:, None] + sub[None, :])          # (R, s)
         phi = np.pi - 2 * np.pi * ((u_edges[:, None] + sub[None, :]) / width)  # (W, s)
         st, ct = np.sin(theta), np.cos(theta)
-        d = np.stack(np.broadcast_arrays(
-            st[:, None, :, None] * np.cos(phi)[None, :, None, :],
-            st[:, None, :, None] * np.sin(phi)[None, :, None, :],
-            ct[:, None, :, None] * np.ones_like(phi)[None, :, None, :]), axis=-1)
-        w_sub = np.broadcast_to(st[:, None, :, None], d.shape[:-1])
-        flat = d.reshape(-1, 3)
-        vals, ok = _lookup(model, base, flat)
+        shape = (r1 - r0, width, s, s)
+        w_sub = np.broadcast_to(st[:, None, :, None], shape)
+        flat = None
+        if upward and fill.kind != "image":
+            vals, ok = _lookup_upward(model, base, theta, phi)
+        else:
+            flat = np.stack(np.broadcast_arrays(
+                st[:, None, :, None] * np.cos(phi)[None, :, None, :],
+                st[:, None, :, None] * np.sin(phi)[None, :, None, :],
+                ct[:, None, :, None] * np.ones_like(phi)[None, :, None, :]), axis=-1)
+            flat = flat.reshape(-1, 3)
+            vals, ok = _lookup(model, base, flat)
         if fill.kind == "image":
             v2, ok2 = _lookup(fill.model, np.asarray(fill.rgb, dtype=np.float64), flat)
             vals = np.where(ok[:, None], vals, np.where(ok2[:, None], v2, 0.0))
         elif fill.kind == "ground":
-            vals = np.where(ok[:, None], vals, np.where(flat[:, 2:3] < 0, fill_lum / K_LM_PER_W,
-                                                         0.0))
-        vals = vals.reshape(d.shape[:-1] + (3,))
+            below = np.broadcast_to((ct < 0)[:, None, :, None], shape).reshape(-1, 1)
+            vals = np.where(ok[:, None], vals, np.where(below, fill_lum / K_LM_PER_W, 0.0))
+        vals = vals.reshape(shape + (3,))
         wsum = w_sub.sum(axis=(2, 3))
         tex[r0:r1] = (vals * w_sub[..., None]).sum(axis=(2, 3)) / wsum[..., None]
     tex += _scatter(model, excess, omega, width, height, default_normal(model))
