@@ -58,7 +58,7 @@ def test_cli_sensor_selection_and_points(tmp_path):
     out = tmp_path / "out"
     run = _skylight("--blend", str(OFFICE), "--sky", "cie:overcast", *BASE, "--out", str(out),
                     "--no-images", "--sensors", "vertical sensor", "--sensor-points", str(points),
-                    "--sensor-samples", "512")
+                    "--sensor-samples", "4096")
     assert run.returncode == 0, run.stderr
     assert {p.name for p in out.iterdir()} == {"illuminance.csv", "illuminance.png", "summary.json"}
     rows = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)
