@@ -72,8 +72,13 @@ def main():
     print(f"gensky sun: zenith {zen:.3f} deg, azimuth {az:.3f} deg, "
           f"E_n {sky.direct_normal_lux:.0f} lx")
     rgb, model, header = render_sky_fisheye(sky, 512, "equidistant", supersample=1)
-    (_local_geometry.cache_clear(), _world_geometry.cache_clear())
-    cold = best_time_s(lambda: ((_local_geometry.cache_clear(), _world_geometry.cache_clear()), extract_sources(model, rgb)), 2)
+
+    def cold_run():
+        _local_geometry.cache_clear()
+        _world_geometry.cache_clear()
+        return extract_sources(model, rgb)
+
+    cold = best_time_s(cold_run, 2)
     warm = best_time_s(lambda: extract_sources(model, rgb), 3)
     ex = extract_sources(model, rgb)
     s = ex.sources[0]
@@ -90,7 +95,8 @@ def main():
     report("sources 512x512 (cold: exact solid angles too)", cold,
            f"mksource -d {MKSOURCE_SAMPLES}", peer_s)
     rgb2, model2, _ = render_sky_fisheye(sky, 2048, "equidistant", supersample=1)
-    (_local_geometry.cache_clear(), _world_geometry.cache_clear())
+    _local_geometry.cache_clear()
+    _world_geometry.cache_clear()
     start = time.perf_counter()
     model2.geometry()
     geo = time.perf_counter() - start

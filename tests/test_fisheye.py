@@ -1,4 +1,4 @@
-"""The fisheye model: Radiance's view geometry, exact solid angles, illuminance, circle, calibration.
+"""The fisheye model: Radiance views, exact solid angles, illuminance, circle, calibration.
 
 Peers: Radiance's vwrays (ray directions of a view), rpict and evalglare -V (pyradiance wheel),
 analytic integrals of simple skies, scipy's adaptive quadrature.
@@ -13,10 +13,18 @@ import numpy as np
 import pytest
 
 from skylight_addon.core.errors import SkylightError
-from skylight_addon.core.fisheye import (FisheyeModel, Projection, calibrate_to_gray_card,
-                                         calibrate_to_illuminance, check_pixels, detect_circle,
-                                         illuminance_lux, model_for_image, model_from_view,
-                                         oriented)
+from skylight_addon.core.fisheye import (
+    FisheyeModel,
+    Projection,
+    calibrate_to_gray_card,
+    calibrate_to_illuminance,
+    check_pixels,
+    detect_circle,
+    illuminance_lux,
+    model_for_image,
+    model_from_view,
+    oriented,
+)
 from skylight_addon.core.ibl.fisheye_sky import render_sky_fisheye
 from skylight_addon.core.imageio import read_hdr, write_hdr
 
@@ -29,7 +37,7 @@ def rad(tool, *args, cwd=None):
     """Run a Radiance binary of the pyradiance wheel; stdout bytes (evalglare exits 1 when done)."""
     env = dict(os.environ, RAYPATH=f".:{RAD / 'lib'}")
     res = subprocess.run([str(RAD / "bin" / tool), *map(str, args)], capture_output=True,
-                         timeout=60, env=env, cwd=cwd)
+                         timeout=60, env=env, cwd=cwd, check=False)
     if res.returncode not in (0, 1) or (res.returncode and not res.stdout):
         raise RuntimeError(f"{tool} failed: {res.stderr.decode(errors='replace')[:300]}")
     return res.stdout

@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skylight_addon.core.equirect import direction_from_angles
 from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.fisheye import FisheyeModel, Projection, illuminance_lux, oriented
 from skylight_addon.core.ibl.fisheye_sky import render_sky_fisheye

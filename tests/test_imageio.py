@@ -1,6 +1,5 @@
 """Radiance RGBE and OpenEXR input/output, checked against Radiance's own tools and OpenImageIO."""
 
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -8,8 +7,14 @@ import numpy as np
 import pytest
 
 from skylight_addon.core.errors import SkylightError
-from skylight_addon.core.imageio import read_exr, read_hdr, read_image, write_exr, write_hdr
-from skylight_addon.core.imageio import colorspace
+from skylight_addon.core.imageio import (
+    colorspace,
+    read_exr,
+    read_hdr,
+    read_image,
+    write_exr,
+    write_hdr,
+)
 
 pyradiance = pytest.importorskip("pyradiance")
 RAD_BIN = Path(pyradiance.__file__).parent / "bin"
@@ -60,7 +65,7 @@ def test_encoding_matches_radiance_pvalue_r(tmp_path):
     img = random_hdr(seed=5)
     h, w = img.shape[:2]
     theirs_path = tmp_path / "theirs.hdr"
-    theirs_path.write_bytes(rad("pvalue", "-r", "-h", "-H", "-df", f"-y", h, "+x", w,
+    theirs_path.write_bytes(rad("pvalue", "-r", "-h", "-H", "-df", "-y", h, "+x", w,
                                 stdin=img.astype(np.float32).tobytes()))
     ours_path = tmp_path / "ours.hdr"
     write_hdr(ours_path, img)
@@ -156,7 +161,7 @@ def test_exr_round_trip_through_openimageio(tmp_path):
     assert list(spec.channelnames) == ["R", "G", "B", "saturated"]
     assert spec.getattribute("skylight:sky") == "cie:12"
     np.testing.assert_allclose(px[..., 3], chans["saturated"])
-    got, meta = read_exr(path)
+    got, _ = read_exr(path)
     np.testing.assert_allclose(got["G"], chans["G"], rtol=1e-7)
     with pytest.raises(SkylightError):
         write_exr(path, chans, {})
@@ -179,7 +184,7 @@ def test_multipart_exr_reads_every_part(tmp_path):
     out.open(str(path), specs[1], "AppendSubimage")
     out.write_image(np.full((4, 5, 1), 7.0, np.float32))
     out.close()
-    chans, meta = read_exr(path)
+    chans, _ = read_exr(path)
     assert set(chans) == {"ViewLayer.Combined.R", "ViewLayer.Combined.G", "ViewLayer.Combined.B",
                           "ViewLayer.Combined.A", "ViewLayer.Depth.Z"}
     assert float(chans["ViewLayer.Depth.Z"][0, 0]) == 7.0

@@ -40,6 +40,7 @@ import functools
 import math
 import re
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -373,7 +374,7 @@ class FisheyeModel:
             return None
         fov = self.projection.fov_deg
         vv = _vertical_fov(self.projection, self.height / 2 / self.ry)
-        right, up, axis = self.frame
+        _, up, axis = self.frame
         if self.mirrored:
             return None
         vs = 0.5 - self.cx / self.width
@@ -775,7 +776,7 @@ def illuminance_lux(model, rgb, normal=None):
     the unit direction). ``normal`` defaults to the zenith for an upward view and to the optical
     axis otherwise.
     """
-    omega, moment = model.geometry()
+    _, moment = model.geometry()
     n = default_normal(model) if normal is None else _normalise(normal)
     y = luminance_image(rgb)
     w = np.clip(moment @ n, 0.0, None)
@@ -992,7 +993,7 @@ def read_kannala_brandt(path, fov_deg=180.0):
     """Read an OpenCV fisheye calibration text file (``image_size: W H``, ``K:`` 3 rows,
     ``D:`` 4 values) as a FisheyeModel."""
     try:
-        tokens = open(path, encoding="utf-8").read().replace(":", " : ").split()
+        tokens = Path(path).read_text(encoding="utf-8").replace(":", " : ").split()
     except OSError as err:
         raise SkylightError(f"cannot read lens calibration {path}: {err.strerror}") from err
     try:
@@ -1003,6 +1004,7 @@ def read_kannala_brandt(path, fov_deg=180.0):
         d = tokens.index("D")
         dist = [float(v) for v in tokens[d + 2:d + 6]]
     except (ValueError, IndexError) as err:
-        raise SkylightError(f"{path}: not an OpenCV fisheye calibration (image_size, K, D)") from err
+        raise SkylightError(f"{path}: not an OpenCV fisheye calibration (image_size, K, "
+                            "D)") from err
     return model_from_kannala_brandt(width, height, kmat[0], kmat[4], kmat[2], kmat[5], dist,
                                      fov_deg, source=f"Kannala-Brandt calibration {path}")

@@ -1,1 +1,1 @@
-"""Image-based lighting: fisheye HDR pictures to world textures and extracted concentrated sources."""
+"""Image-based lighting: fisheye HDR pictures to world textures and concentrated sources."""

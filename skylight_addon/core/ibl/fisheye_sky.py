@@ -13,12 +13,19 @@ import numpy as np
 
 from ..constants import K_LM_PER_W, SKYLIGHT_VERSION
 from ..errors import SkylightError
-from ..fisheye import (FisheyeModel, Projection, default_normal, fisheye_header_line, oriented,
-                       solid_angle_density)
+from ..fisheye import (
+    FisheyeModel,
+    Projection,
+    default_normal,
+    fisheye_header_line,
+    oriented,
+    solid_angle_density,
+)
 
 
 def _disk_samples(direction, diameter_deg, n_rings=48, n_phi=96):
-    """Equal-solid-angle sample directions over a disk around ``direction`` and their weight [sr]."""
+    """Equal-solid-angle directions over a disk around ``direction``, their weight [sr], the
+    disk's solid angle [sr]."""
     d = np.asarray(direction, dtype=np.float64)
     d = d / np.linalg.norm(d)
     helper = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
@@ -130,7 +137,7 @@ def sky_model_from_spec(spec, site, when, diffuse_horizontal_lux=None, zenith_lu
     """The core.sky model of a ``cie:`` or ``gensky:`` spec (as core.lighting reads them)."""
     from .. import lighting
 
-    prefix, sep, argument = str(spec).strip().partition(":")
+    prefix, _, argument = str(spec).strip().partition(":")
     makers = {"cie": lighting.cie_model, "gensky": lighting.gensky_model}
     maker = makers.get(prefix.strip().lower())
     if maker is None or not argument.strip():
@@ -178,5 +185,6 @@ def write_sky_fisheye(path, spec, site, when, diffuse_horizontal_lux=None,
     e_sky = float(sky.diffuse_horizontal_lux + sky.direct_horizontal_lux)
     return {"sky": spec, "out": str(path), "format": "fisheye", "projection": model.projection.name,
             "width": int(width), "view": view, "image_horizontal_lux": e_img,
-            "sky_horizontal_lux": e_sky, "relative_difference": e_img / e_sky - 1 if e_sky else None,
+            "sky_horizontal_lux": e_sky,
+            "relative_difference": e_img / e_sky - 1 if e_sky else None,
             "K_lm_per_W": K_LM_PER_W}

@@ -1,4 +1,4 @@
-"""Fisheye HDR -> WorldLighting: the whole import, shared by the CLI, the operator and ``hdr:`` specs.
+"""Fisheye HDR -> WorldLighting: the whole import (the CLI, the operator and ``hdr:`` specs).
 
 Steps: read the picture; check its pixels (NaN, infinite, negative, all zero); find its geometry
 (VIEW=/FISHEYE= header, detected circle, user overrides); calibrate (measured illuminance or a
@@ -15,8 +15,15 @@ import numpy as np
 
 from ..constants import K_LM_PER_W, SKYLIGHT_VERSION
 from ..errors import SkylightError
-from ..fisheye import (calibrate_to_gray_card, calibrate_to_illuminance, check_pixels,
-                       default_normal, illuminance_lux, luminance_image, model_for_image)
+from ..fisheye import (
+    calibrate_to_gray_card,
+    calibrate_to_illuminance,
+    check_pixels,
+    default_normal,
+    illuminance_lux,
+    luminance_image,
+    model_for_image,
+)
 from ..world import WorldLighting
 from .resample import Fill, texture_illuminance_lux, to_equirect
 from .sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_PERCENTILE, extract_sources
@@ -224,7 +231,7 @@ def import_fisheye(image, options=None):
 
 
 def _lens_model(opts, shape):
-    """Geometry from an OpenCV fisheye (Kannala-Brandt) calibration file, oriented by the options."""
+    """Geometry from an OpenCV fisheye (Kannala-Brandt) calibration, oriented by the options."""
     from ..fisheye import oriented, read_kannala_brandt
 
     model = read_kannala_brandt(opts.lens, opts.fov_deg or 180.0)

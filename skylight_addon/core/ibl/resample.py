@@ -146,7 +146,7 @@ def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_
     if fill is None:
         fill = Fill("ground" if model.axis[2] > 0.999 else "black")
     rgb = np.asarray(rgb, dtype=np.float64)
-    omega, moment = model.geometry()
+    omega, _ = model.geometry()
     y = luminance_image(rgb)
     lum = K_LM_PER_W * y
     e_h = illuminance_lux(model, rgb, (0, 0, 1)) if horizontal_lux is None else horizontal_lux
@@ -169,7 +169,7 @@ def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_
     if model.axis[2] > 1 - 1e-12 and fill.kind != "image":
         # a sky dome: rows wholly beyond the circle hold the fill only
         edge = model.projection.theta_max_rad + 2 * pixel_rad
-        last_row = min(height, int(math.ceil(edge / texel_rad)) + 1)
+        last_row = min(height, math.ceil(edge / texel_rad) + 1)
         below = np.arange(last_row, height)
         rows_fill = np.where(((below + 0.0) * texel_rad)[:, None] >= math.pi / 2,
                              fill_lum / K_LM_PER_W, 0.0)

@@ -49,7 +49,8 @@ def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3):
 
 
 def load_saturation_mask(image, shape):
-    """The merge's saturation mask: EXR channel ``saturated`` or the ``STEM.saturated.png`` sidecar."""
+    """The merge's saturation mask: EXR channel ``saturated`` or the ``STEM.saturated.png``
+    sidecar (None when neither exists)."""
     from pathlib import Path
 
     for key, plane in getattr(image, "channels", {}).items():

@@ -4,9 +4,17 @@
 Rec.709 radiance [W/(sr m2)] (luminance = K * Y, DESIGN.md).
 """
 
-from .radiance_hdr import RadianceImage, read_hdr, write_hdr, REC709_PRIMARIES
 from .exr import read_exr, write_exr
 from .image import HdrImage, read_image
+from .radiance_hdr import REC709_PRIMARIES, RadianceImage, read_hdr, write_hdr
 
-__all__ = ["RadianceImage", "read_hdr", "write_hdr", "REC709_PRIMARIES", "read_exr",
-           "write_exr", "HdrImage", "read_image"]
+__all__ = [
+           "REC709_PRIMARIES",
+           "HdrImage",
+           "RadianceImage",
+           "read_exr",
+           "read_hdr",
+           "read_image",
+           "write_exr",
+           "write_hdr",
+]

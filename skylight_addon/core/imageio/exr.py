@@ -61,7 +61,7 @@ def _attributes(spec):
     for param in spec.extra_attribs:
         try:
             meta[param.name] = param.value
-        except Exception:  # an attribute type that OIIO cannot hand to Python
+        except (TypeError, ValueError, RuntimeError):  # a type OIIO cannot hand to Python
             continue
     return meta
 

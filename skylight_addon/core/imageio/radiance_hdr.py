@@ -164,7 +164,8 @@ def write_hdr(path, rgb, header_lines=(), view=None, exposure=None,
         Radiance view options written as ``VIEW= ...`` (e.g. ``-vta -vd 0 0 1 -vu 0 1 0 -vh 180
         -vv 180``).
     exposure : float or None
-        When given, pixels are multiplied by it and ``EXPOSURE=`` records it (readers divide it out).
+        When given, pixels are multiplied by it and ``EXPOSURE=`` records it (readers divide
+        it out).
     primaries : sequence of 8 float
         Chromaticities written as ``PRIMARIES=`` (Rec.709/D65 by default).
     """
@@ -192,10 +193,9 @@ def write_hdr(path, rgb, header_lines=(), view=None, exposure=None,
     head = b"\n".join(lines) + b"\n\n" + f"-Y {height} +X {width}\n".encode()
     pixels = float_to_rgbe(rgb)
     body = b"".join(_encode_scanline(pixels[y]) for y in range(height))
-    with atomic_path(path, overwrite) as tmp:
-        with open(tmp, "wb") as handle:
-            handle.write(head)
-            handle.write(body)
+    with atomic_path(path, overwrite) as tmp, open(tmp, "wb") as handle:
+        handle.write(head)
+        handle.write(body)
     return path
 
 
