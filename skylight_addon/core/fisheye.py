@@ -585,6 +585,9 @@ def detect_circle(rgb, relative_threshold=1e-3):
         When no dark surround is found (not a circular fisheye), the lit region is not round, or
         the circle runs off the frame (the message gives the fitted circle to pass explicitly).
     """
+    from .optional import require
+
+    require("scipy", "Image circle detection")
     from scipy import ndimage
 
     y = np.asarray(rgb, dtype=np.float64) @ np.asarray(LUMINANCE_WEIGHTS)

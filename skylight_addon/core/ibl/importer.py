@@ -268,6 +268,9 @@ def sources_document(result):
 
 def preview_image(result, size=512):
     """An 8-bit preview (H, W, 3) of the picture: log tone map, the image circle and the sources."""
+    from ..optional import require
+
+    require("PIL", "The import preview")
     from PIL import Image, ImageDraw
 
     rgb = np.asarray(result.rgb, dtype=np.float64)
@@ -300,6 +303,9 @@ def preview_image(result, size=512):
 
 def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr"):
     """Write texture (float EXR), sources.json, preview.png and import.json into ``out_dir``."""
+    from ..optional import require
+
+    require("PIL", "The import preview")
     from PIL import Image
 
     from ..atomic import atomic_path, write_json

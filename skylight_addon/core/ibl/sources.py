@@ -185,6 +185,9 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
     sources = []
     idx = np.flatnonzero(over.ravel())
     if idx.size:
+        from ..optional import require
+
+        require("scipy", "Source extraction")
         from scipy.spatial import cKDTree
 
         m_flat = moment.reshape(-1, 3)[idx]

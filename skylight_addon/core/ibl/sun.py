@@ -31,6 +31,9 @@ def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3):
     An unclipped sun has one brightest pixel; a clipped one a flat top of several equal pixels.
     Returns None when the top is not a plateau of at least ``min_pixels`` pixels.
     """
+    from ..optional import require
+
+    require("scipy", "Saturated sun detection")
     from scipy import ndimage
 
     lum = np.where(omega_sr > 0, lum_cd_m2, 0.0)
@@ -60,6 +63,9 @@ def load_saturation_mask(image, shape):
     if path.name:
         sidecar = path.with_name(path.stem + ".saturated.png")
         if sidecar.is_file():
+            from ..optional import require
+
+            require("PIL", "Reading the saturation mask")
             from PIL import Image
 
             mask = np.asarray(Image.open(sidecar).convert("L")) > 127
