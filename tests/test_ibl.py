@@ -356,3 +356,19 @@ def test_real_sunny_sky_clipped_sun_found(shared_data):
     plateau = saturated_plateau(linear @ np.array([0.2126, 0.7152, 0.0722]), omega)
     assert np.all(raw[plateau] == 255)
     assert abs(res.report["energy_balance"]) < 1e-3
+
+
+def test_import_hdr_command_refuses_bad_input(tmp_path, capsys):
+    """skylight import-hdr on an all-black picture or a missing file: exit status 2, one line
+    naming the check, nothing written."""
+    from skylight_addon.cli import main
+
+    black = tmp_path / "black.hdr"
+    write_hdr(black, np.zeros((32, 32, 3)))
+    out = tmp_path / "out"
+    out.mkdir()
+    assert main(["import-hdr", str(black), "--out", str(out)]) == 2
+    assert "pixel check" in capsys.readouterr().err
+    assert main(["import-hdr", str(tmp_path / "none.hdr"), "--out", str(out)]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert list(out.iterdir()) == []
