@@ -163,3 +163,24 @@ def test_cli_unreadable_blend_is_one_line_exit_2(tmp_path):
     assert run.returncode == 2, run.stderr
     errors = [line for line in run.stderr.splitlines() if line.startswith("skylight render: error:")]
     assert len(errors) == 1 and "broken.blend" in errors[0] and "Traceback" not in run.stderr
+
+
+def test_cli_renders_under_an_image_sky_without_site_or_time(tmp_path):
+    """``--sky hdr:IMAGE`` needs no site or time (they only add the orientation checks): a
+    gensky overcast fisheye made by ``skylight sky --format fisheye`` lights the
+    office's vertical sensor; compared with the same sensor under the gensky model itself (the
+    image's world and extracted sources carry the sky's illuminance), within Monte Carlo noise."""
+    fisheye = tmp_path / "overcast.hdr"
+    made = subprocess.run([sys.executable, str(ROOT / "scripts" / "skylight.py"), "sky",
+                           "--sky", "gensky:-c", *BASE, "--format", "fisheye", "--projection",
+                           "equidistant", "--width", "128", "--out", str(fisheye)],
+                          capture_output=True, text=True, cwd=ROOT)
+    assert made.returncode == 0, made.stderr
+    reads = {}
+    for name, sky, extra in (("ibl", f"hdr:{fisheye}", []), ("pbr", "gensky:-c", BASE)):
+        out = tmp_path / name
+        run = _skylight("--blend", str(OFFICE), "--sky", sky, *extra, "--out", str(out),
+                        "--no-images", "--sensors", "vertical sensor", "--sensor-samples", "2048")
+        assert run.returncode == 0, run.stderr
+        reads[name] = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)[6]
+    assert reads["ibl"] == pytest.approx(reads["pbr"], rel=0.05)

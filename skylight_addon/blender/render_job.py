@@ -102,8 +102,6 @@ def _lighting(spec, site, when, level=None):
 
     ``level`` holds ``diffuse_horizontal_lux`` or ``zenith_luminance`` when the sky's absolute
     level is given."""
-    if site is None or when is None:
-        raise SkylightError(f"sky {spec!r} needs a site and a time (--site LAT,LON --time ISO)")
     from ..core.lighting import world_from_spec  # the sky owner's module
 
     try:

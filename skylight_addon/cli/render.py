@@ -96,8 +96,6 @@ def run(args):
         raise SkylightError("--samples and --sensor-samples must be at least 1")
     site = parse_site(args.site) if args.site else None
     when = parse_time(args.time) if args.time else None
-    if args.sky and (site is None or when is None):
-        raise SkylightError("--sky needs --site LAT,LON and --time ISO8601")
     if args.blend:
         open_blend(args.blend)
     scene = bpy.context.scene

@@ -100,8 +100,6 @@ def _model_lighting(make_model):
     return build
 
 
-#: Spec prefix -> builder(argument, site, when, diffuse_horizontal_lux, zenith_luminance, width,
-#: north_offset_deg) -> WorldLighting. Further kinds of sky register here.
 def _hdr_lighting(*args):
     """``hdr:IMAGE[,options]``: a fisheye HDR picture (core/ibl/importer.py)."""
     from .ibl.importer import hdr_lighting
@@ -109,6 +107,8 @@ def _hdr_lighting(*args):
     return hdr_lighting(*args)
 
 
+#: Spec prefix -> builder(argument, site, when, diffuse_horizontal_lux, zenith_luminance, width,
+#: north_offset_deg) -> WorldLighting. Further kinds of sky register here.
 BUILDERS = {
     "cie": _model_lighting(cie_model),
     "gensky": _model_lighting(gensky_model),
