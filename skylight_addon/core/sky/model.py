@@ -8,7 +8,7 @@ this interface.
 
 import numpy as np
 
-from ..constants import K_LM_PER_W
+from ..constants import K_LM_PER_W, SUN_ANGULAR_DIAMETER_DEG
 from ..equirect import direction_from_angles
 from ..world import SunLamp
 from .integrate import hemisphere_illuminance
@@ -30,7 +30,7 @@ class SkyModel:
     sun_azimuth_deg = 0.0
     ground_is_uniform = True
     _sun_normal_lux = 0.0
-    _sun_diameter_deg = 0.533
+    _sun_diameter_deg = SUN_ANGULAR_DIAMETER_DEG
 
     # -- to be provided by subclasses -------------------------------------------------------
     def luminance_from_cosines(self, cos_zenith, cos_to_sun):
