@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..constants import K_LM_PER_W
+from ..constants import K_LM_PER_W, LUMINANCE_WEIGHTS
 from ..equirect import angles_from_direction
 from ..errors import SkylightError
 from ..fisheye import default_normal, luminance_image
@@ -246,7 +246,7 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
             cos_half = min(1.0, max(-1.0, 2.0 * e_n / intensity - 1.0))
             lamp_diameter = math.degrees(2.0 * math.acos(cos_half))
             col = (ex_rgb * om[:, None]).sum(axis=0)
-            col_y = float(col @ np.array([0.2126, 0.7152, 0.0722]))
+            col_y = float(col @ np.asarray(LUMINANCE_WEIGHTS))
             color = tuple((col / col_y).tolist()) if col_y > 0 else (1.0, 1.0, 1.0)
             share = e_n * max(0.0, float(direction @ n)) / e_image if e_image > 0 else 0.0
             if share < min_share:
