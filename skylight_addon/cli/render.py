@@ -94,6 +94,9 @@ def run(args):
 
     if args.samples < 1 or args.sensor_samples < 1:
         raise SkylightError("--samples and --sensor-samples must be at least 1")
+    if args.adaptive_threshold is not None and not args.adaptive_threshold > 0:
+        raise SkylightError(f"--adaptive-threshold {args.adaptive_threshold:g} must be positive "
+                            "(leave it out for no adaptive sampling)")
     site = parse_site(args.site) if args.site else None
     when = parse_time(args.time) if args.time else None
     if args.blend:
