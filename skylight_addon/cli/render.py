@@ -54,8 +54,10 @@ def add_parser(subparsers):
     parser.add_argument("--blend", metavar="FILE.blend",
                         help="scene to render (default: the file Blender has open)")
     parser.add_argument("--sky", metavar="SPEC",
-                        help="cie:1..15, cie:overcast, gensky:\"OPTIONS\" (see `skylight sky -h`); "
-                        "default: keep the scene's world and sun lamps")
+                        help="cie:1..15, cie:overcast, gensky:\"OPTIONS\" (see `skylight sky -h`) "
+                        "or hdr:IMAGE[,KEY=VALUE...] (a fisheye HDR picture; keys such as view, "
+                        "north, projection, fov, mirror, lux, as the options of `skylight "
+                        "import-hdr`); default: keep the scene's world and sun lamps")
     parser.add_argument("--site", metavar="LAT,LON[,ELEV]", help="e.g. 47.6,-122.3")
     parser.add_argument("--time", metavar="ISO8601", help="e.g. 2026-03-21T15:00-08:00")
     parser.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
