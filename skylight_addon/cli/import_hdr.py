@@ -18,7 +18,7 @@ projection is --projection (default equidistant). Options given override the hea
 orientation: --view up (sky dome; --north = compass azimuth at the top of the picture) or a
 horizontal azimuth (west, 270) for a vertical fisheye; --mirror when east is on the right of an
 upward picture with north at the top.
-sources: the brightest 2 %% of the environment's solid angle (or --threshold cd/m2) grouped into
+sources: the brightest 2 % of the environment's solid angle (or --threshold cd/m2) grouped into
 sources no wider than --max-diameter degrees (5) become Sun lamps; texture plus lamps keep the
 picture's illuminance.
 clipped sun: with a saturated sun (the merge's mask or a plateau), --calibrate-lux sets the
