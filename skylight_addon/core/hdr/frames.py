@@ -15,7 +15,7 @@ Pixels are read one frame at a time (:meth:`Frame.read_codes`); nothing here kee
 pixels after returning them.
 """
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
 
@@ -85,11 +85,6 @@ class Frame:
         iso = 100.0 if self.iso is None else self.iso
         n = 1.0 if self.f_number is None else self.f_number
         return self.exposure_time_s * iso / 100.0 / (n * n) * self.nd_transmittance
-
-    @property
-    def max_code(self):
-        """Largest code value of the frame's integer pixels (255 or 65535)."""
-        return (1 << self.bit_depth) - 1
 
     def read_codes(self):
         """The frame's pixels as (H, W, 3) uint8 or uint16 codes (RAW: linear 16-bit).
@@ -463,9 +458,3 @@ def load_bracket(paths, exposure_list=None, nd_transmittance=1.0, nd_f_number=No
                 raise SkylightError(f"{a.path.name} and {b.path.name} have the same exposure "
                                     f"({a.relative_exposure:.6g} s); remove the duplicate frame")
     return Bracket(frames, notes)
-
-
-def with_nd(bracket, nd_transmittance):
-    """A copy of ``bracket`` whose frames were all shot through an ND filter [0..1]."""
-    return Bracket([replace(f, nd_transmittance=nd_transmittance) for f in bracket.frames],
-                   list(bracket.notes))
