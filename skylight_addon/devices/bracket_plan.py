@@ -65,13 +65,6 @@ def parse_aperture(label):
     return value if value > 0 else None
 
 
-def format_shutter(seconds):
-    """Seconds as a photographer writes them: ``"1/125"`` below 0.3 s, else ``"2"``, ``"0.5"``."""
-    if seconds < 0.3:
-        return f"1/{round(1.0 / seconds):d}"
-    return f"{seconds:g}"
-
-
 def shutter_choices(labels):
     """``[(label, seconds)]`` of the camera's labels that are times, longest first."""
     pairs = [(label, parse_shutter(label)) for label in labels]
