@@ -74,11 +74,6 @@ def diffuse_to_zenith_ratio_sr(sky_type_key, sun_zenith_deg):
         lambda cos_z, cos_chi: relative_luminance_cos(kind, cos_z, cos_chi, mu_s), mu_s)
 
 
-def zenith_luminance_from_diffuse(sky_type_key, sun_zenith_deg, diffuse_horizontal_lux):
-    """Zenith luminance [cd/m2] of a CIE sky with horizontal diffuse illuminance Dv [lx]."""
-    return float(diffuse_horizontal_lux) / diffuse_to_zenith_ratio_sr(sky_type_key, sun_zenith_deg)
-
-
 def default_zenith_luminance(sky_type_key, sun_zenith_deg, turbidity=DEFAULT_TURBIDITY):
     """Default zenith luminance [cd/m2] for a CIE sky (gensky's formulas, module docstring).
 
