@@ -39,6 +39,9 @@ _EPILOG = """\
 sky specs:
   cie:1 .. cie:15     CIE general skies (12 is the CIE standard clear sky, 1 the overcast)
   cie:overcast        traditional CIE overcast sky, L = Lz (1 + 2 cos Z) / 3
+  CIE options         after the type: ,turbidity=T (default 2.45), ,ground=RHO (ground
+                      reflectance, default 0.2), ,en=LUX (the sun's direct normal illuminance;
+                      0 removes the sun), e.g. cie:12,turbidity=3.5,ground=0.3
   gensky:"OPTIONS"    Radiance gensky's skies and options: +s -s +i -i -c -u, -t TURBIDITY,
                       -g GROUND_REFLECTANCE, -b/-B/-r/-R levels, e.g. gensky:"+s -t 2.45"
 levels: without --dv or --lz the sky model's own default level for the sun's altitude is used.
