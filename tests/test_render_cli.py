@@ -184,3 +184,31 @@ def test_cli_renders_under_an_image_sky_without_site_or_time(tmp_path):
         assert run.returncode == 0, run.stderr
         reads[name] = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)[6]
     assert reads["ibl"] == pytest.approx(reads["pbr"], rel=0.05)
+
+
+def _workplane_and_sun(tmp_path, name, sky, *extra):
+    out = tmp_path / name
+    run = _skylight("--blend", str(OFFICE), "--sky", sky, "--out", str(out), "--no-images",
+                    "--sensors", "workplane", "--sensor-samples", "1024", *extra)
+    assert run.returncode == 0, run.stderr
+    rows = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)
+    return rows[:, 6], json.loads((out / "summary.json").read_text())["sun"]
+
+
+def test_north_offset_turns_the_sky_not_the_building(tmp_path):
+    """--north 90 (true north along world -X) under a sun at compass azimuth A lights the office as
+    a sun at A - 90 does with no offset: the same sky seen from a building turned by 90 degrees
+    (gensky's -ang fixes the sun; its azimuth counts west of south). summary.json reports the
+    sun's compass azimuth, not the world one. A sun at A with no offset, which shines in through
+    the west window, lights the workplane quite differently, so the comparison can fail."""
+    altitude, compass = 31.0, 230.0  # the sample site's March 21 15:00 sun, roughly
+    gensky = f"gensky:+s -ang {altitude} {{}}"
+    turned, sun = _workplane_and_sun(tmp_path, "turned", gensky.format(compass - 180), "--north",
+                                     "90")
+    same, _ = _workplane_and_sun(tmp_path, "same", gensky.format(compass - 90 - 180))
+    unturned, _ = _workplane_and_sun(tmp_path, "unturned", gensky.format(compass - 180))
+    assert sun["azimuth_deg"] == pytest.approx(compass, abs=0.01)
+    assert sun["zenith_deg"] == pytest.approx(90 - altitude, abs=0.01)
+    assert turned.mean() == pytest.approx(same.mean(), rel=0.03)
+    assert np.mean(np.abs(turned - same) / same) < 0.05
+    assert abs(unturned.mean() / same.mean() - 1) > 0.5

@@ -97,34 +97,50 @@ def _resolve_camera(scene, camera_name, images):
     return scene.camera
 
 
-def _lighting(spec, site, when, level=None):
+def _lighting(spec, site, when, level, width, north_offset_deg):
     """WorldLighting from a sky spec (core.lighting), with SkylightError for bad specs.
 
     ``level`` holds ``diffuse_horizontal_lux`` or ``zenith_luminance`` when the sky's absolute
-    level is given."""
+    level is given; ``width`` is the texture width [px]; ``north_offset_deg`` the site's north
+    offset [degrees] (core/world.py)."""
     from ..core.lighting import world_from_spec  # the sky owner's module
 
     try:
-        return world_from_spec(spec, site, when, **(level or {}))
+        return world_from_spec(spec, site, when, width=width, north_offset_deg=north_offset_deg,
+                               **(level or {}))
     except SkylightError:
         raise
     except (ValueError, KeyError) as err:
         raise SkylightError(f"cannot make sky {spec!r}: {err}") from None
 
 
-def _sun_position(scene):
-    """Zenith and azimuth [degrees] of the first skylight sun lamp, or None."""
-    from ..core.equirect import angles_from_direction
+def _site_setting(scene, name, default):
+    """A value of the scene's site settings (Scene.skylight_site) where they are registered."""
+    settings = getattr(scene, "skylight_site", None)
+    return getattr(settings, name, default) if settings is not None else default
 
-    for obj in scene.objects:
-        if obj.type == "LIGHT" and obj.data.type == "SUN" and not obj.hide_render:
-            to_sun = obj.matrix_world.to_3x3() @ Vector((0.0, 0.0, 1.0))
-            zenith, azimuth = angles_from_direction(np.asarray(to_sun, dtype=np.float64))
-            return {"zenith_deg": float(zenith), "azimuth_deg": float(azimuth),
-                    "elevation_deg": 90.0 - float(zenith), "lamp": obj.name,
-                    "strength_w_m2": float(obj.data.energy),
-                    "normal_illuminance_lux": K_LM_PER_W * float(obj.data.energy)}
-    return None
+
+def _sun_position(scene):
+    """Zenith and azimuth (true, clockwise from north) [degrees] of the strongest sun lamp, or None.
+
+    The lamp's world direction is turned back by the world's north offset, so the azimuth is the
+    site's compass azimuth whatever the building's orientation.
+    """
+    from ..core.equirect import angles_from_direction
+    from .world import NORTH_KEY
+
+    lamps = [obj for obj in scene.objects
+             if obj.type == "LIGHT" and obj.data.type == "SUN" and not obj.hide_render]
+    if not lamps:
+        return None
+    lamp = max(lamps, key=lambda obj: float(obj.data.energy))
+    to_sun = lamp.matrix_world.to_3x3() @ Vector((0.0, 0.0, 1.0))
+    zenith, world_azimuth = angles_from_direction(np.asarray(to_sun, dtype=np.float64))
+    north = float(scene.world.get(NORTH_KEY, 0.0)) if scene.world is not None else 0.0
+    return {"zenith_deg": float(zenith), "azimuth_deg": float((world_azimuth + north) % 360.0),
+            "elevation_deg": 90.0 - float(zenith), "lamp": lamp.name,
+            "strength_w_m2": float(lamp.data.energy),
+            "normal_illuminance_lux": K_LM_PER_W * float(lamp.data.energy)}
 
 
 def _render_camera(scene, camera, staging):
@@ -192,7 +208,8 @@ def render_steps(scene, out_dir, **options):
 def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_samples=None,
            resolution=None, camera_name=None, sensor_objects=None, sensor_points_csv=None,
            images=True, seed=0, device="CPU", projection=None, adaptive_threshold=None,
-           overwrite=False, command=None, sky_level=None, result=None):
+           overwrite=False, command=None, sky_level=None, north_offset_deg=None,
+           texture_width=None, result=None):
     """Do a render job step by step, yielding ``(fraction_done, message)``; see the module doc.
 
     Parameters
@@ -230,6 +247,11 @@ def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_s
         The command line, recorded in the outputs.
     sky_level : dict or None
         ``diffuse_horizontal_lux`` [lx] or ``zenith_luminance`` [cd/m2] for the sky.
+    north_offset_deg : float or None
+        Angle from the scene's +Y to true north, counter-clockwise seen from above [degrees];
+        the scene's site setting (Scene.skylight_site) when None, else 0.
+    texture_width : int or None
+        Sky texture width [px]; the scene's site setting when None, else 2048.
     result : dict or None
         Filled with ``out_dir``, ``files`` and ``summary`` at the end.
     """
@@ -261,7 +283,11 @@ def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_s
     lighting_metadata = {}
     if sky is not None:
         yield 0.02, f"making sky {sky}"
-        lighting = _lighting(sky, site, when, sky_level)
+        if north_offset_deg is None:
+            north_offset_deg = float(_site_setting(scene, "north_offset_deg", 0.0))
+        if texture_width is None:
+            texture_width = int(_site_setting(scene, "texture_width", 2048))
+        lighting = _lighting(sky, site, when, sky_level, texture_width, north_offset_deg)
         from .world import apply_world  # the sky owner's module
 
         apply_world(scene, lighting)

@@ -60,6 +60,13 @@ def add_parser(subparsers):
                         "import-hdr`); default: keep the scene's world and sun lamps")
     parser.add_argument("--site", metavar="LAT,LON[,ELEV]", help="e.g. 47.6,-122.3")
     parser.add_argument("--time", metavar="ISO8601", help="e.g. 2026-03-21T15:00-08:00")
+    parser.add_argument("--north", type=float, metavar="DEG",
+                        help="north offset with --sky: angle from the scene's +Y axis to true "
+                        "north, counter-clockwise seen from above [degrees] (default: the "
+                        "scene's site setting, else 0)")
+    parser.add_argument("--width", type=int, metavar="N",
+                        help="sky texture width with --sky [px] (default: the scene's site "
+                        "setting, else 2048)")
     parser.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
     parser.add_argument("--samples", type=int, default=256, metavar="N",
                         help="camera samples per pixel (default 256)")
@@ -110,6 +117,7 @@ def run(args):
         sensor_objects=args.sensors, sensor_points_csv=args.sensor_points,
         images=not args.no_images, seed=args.seed, device=args.device, projection=args.projection,
         adaptive_threshold=args.adaptive_threshold, overwrite=args.overwrite,
+        north_offset_deg=args.north, texture_width=args.width,
         command=" ".join(sys.argv),
         progress=lambda fraction, message: print(f"[{100 * fraction:3.0f}%] {message}",
                                                  file=sys.stderr, flush=True))
