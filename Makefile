@@ -11,13 +11,16 @@ STAMP42 := $(VENV42)/.skylight-installed
 
 .PHONY: demo test test-blender42 extension bench sample-blends clean
 
+CHECK_PYTHON := $(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else \
+	"skylight needs Python 3.11 (bpy has wheels for 3.11 only): make PYTHON=/path/to/python3.11")'
+
 $(STAMP): requirements.txt requirements-test.txt
-	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	test -x $(PY) || { $(CHECK_PYTHON) && $(PYTHON) -m venv $(VENV); }
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-test.txt
 	touch $(STAMP)
 
 $(STAMP42): requirements.txt requirements-test.txt requirements-blender42.txt
-	test -x $(PY42) || $(PYTHON) -m venv $(VENV42)
+	test -x $(PY42) || { $(CHECK_PYTHON) && $(PYTHON) -m venv $(VENV42); }
 	grep -hv -e '^bpy==' -e '^-r ' requirements.txt requirements-test.txt > $(VENV42)/requirements-without-bpy.txt
 	$(PY42) -m pip install --quiet --disable-pip-version-check -r requirements-blender42.txt -r $(VENV42)/requirements-without-bpy.txt
 	touch $(STAMP42)
