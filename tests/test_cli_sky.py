@@ -99,6 +99,9 @@ def test_uniform_sky_with_dv_and_sun_position_from_spa():
     (["--sky", "cie:12", "--out", "exists.exr"], "--overwrite"),
     (["--sky", "cie:12", "--width", "wide"], "--width"),
     (["--sky", "cie:12", "--dv", 1000, "--lz", 3000], "--lz"),
+    (["--sky", "cie:12", "--format", "fisheye", "--out", "f.hdr", "--save", "o.blend"], "--save"),
+    (["--sky", "cie:12", "--format", "fisheye", "--out", "f.hdr", "--blend", "i.blend"],
+     "--blend"),
 ])
 def test_bad_arguments_exit_2_with_one_line_naming_the_problem(tmp_path, args, names):
     """A user error gives exit status 2 and one error line naming it (no traceback)."""
@@ -115,6 +118,40 @@ def test_bad_arguments_exit_2_with_one_line_naming_the_problem(tmp_path, args, n
     errors = [line for line in result.stderr.splitlines() if "error" in line]
     assert len(errors) == 1 and names in errors[0], result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_fisheye_reports_the_sky_and_turns_north(tmp_path):
+    """--format fisheye prints the sun's zenith and azimuth (pvlib's NREL SPA within 0.01 deg),
+    Lz, Dv, E_n and the ground luminance (rho_g E_global / pi, gensky's ground glow), and
+    --north 90 puts east at the top: the sun's disk lands where the equidistant projection
+    r = Z / 90 deg puts it, worked out by hand (top = east, right = north looking up)."""
+    pvlib = pytest.importorskip("pvlib")
+    import pandas as pd
+
+    from skylight_addon.core.imageio import read_hdr
+
+    out = tmp_path / "sky.hdr"
+    width = 64
+    summary = json_line(run_sky("--sky", "cie:12", "--site", SITE, "--time", TIME, "--format",
+                                "fisheye", "--width", width, "--north", 90, "--out", out))
+    spa = pvlib.solarposition.spa_python(pd.DatetimeIndex([pd.Timestamp(TIME)]), 47.6, -122.3,
+                                         altitude=0.0, pressure=101325.0, temperature=12.0)
+    zenith, azimuth = spa["apparent_zenith"].iloc[0], spa["azimuth"].iloc[0]
+    assert summary["sun_zenith_deg"] == pytest.approx(zenith, abs=0.01)
+    assert summary["sun_azimuth_deg"] == pytest.approx(azimuth, abs=0.01)
+    e_global = summary["diffuse_horizontal_lux"] + summary["direct_normal_lux"] * math.cos(
+        math.radians(summary["sun_zenith_deg"]))
+    assert summary["global_horizontal_lux"] == pytest.approx(e_global, rel=1e-6)
+    assert summary["ground_luminance_cd_m2"] == pytest.approx(0.2 * e_global / math.pi, rel=1e-3)
+    assert summary["zenith_luminance_cd_m2"] > 0 and summary["direct_normal_lux"] > 0
+    assert summary["north_deg"] == 90.0 and summary["K_lm_per_W"] == K
+    rgb = read_hdr(out).rgb
+    row, col = np.unravel_index(np.argmax(rgb[..., 1]), rgb.shape[:2])
+    r_px = zenith / 90.0 * width / 2
+    a = math.radians(azimuth)
+    expected_col = width / 2 + r_px * math.cos(a)   # north is to the right
+    expected_row = width / 2 - r_px * math.sin(a)   # east is at the top
+    assert abs(col + 0.5 - expected_col) <= 1.0 and abs(row + 0.5 - expected_row) <= 1.0
 
 
 def test_help_documents_every_option():

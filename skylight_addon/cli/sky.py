@@ -13,17 +13,7 @@ from pathlib import Path
 
 from ..core.constants import K_LM_PER_W, SKYLIGHT_VERSION
 from ..core.errors import SkylightError
-
-#: Keys of the printed JSON line taken from the sky's metadata (units in the names).
-SUMMARY_KEYS = (
-    "sun_zenith_deg",
-    "sun_azimuth_deg",
-    "zenith_luminance_cd_m2",
-    "diffuse_horizontal_lux",
-    "direct_normal_lux",
-    "global_horizontal_lux",
-    "ground_luminance_cd_m2",
-)
+from ..core.sky.model import SUMMARY_KEYS
 
 _DESCRIPTION = f"""\
 Generate a sky for a site and an instant: the 15 CIE general skies (CIE S 011/E:2003),
@@ -78,7 +68,8 @@ def add_parser(subparsers):
                         help="north offset: angle from the scene's +Y axis to true north, "
                         "counter-clockwise seen from above [deg] (default 0; 90 puts north "
                         "along -X); applied in Blender by a Mapping node, never to the EXR's "
-                        "pixels")
+                        "pixels; with --format fisheye the picture's top (the scene's +Y) is at "
+                        "compass azimuth DEG, as import-hdr --north reads it")
     parser.add_argument("--out", metavar="SKY.exr", help="write the texture to this EXR file")
     parser.add_argument("--format", choices=("equirect", "fisheye"), default="equirect",
                         help="equirect world texture (default) or a 180-degree fisheye picture "
@@ -87,7 +78,8 @@ def add_parser(subparsers):
                         help="fisheye projection for --format fisheye: equidistant (rpict -vta), "
                         "equisolid, orthographic (-vth), stereographic (-vts)")
     parser.add_argument("--blend", metavar="IN.blend",
-                        help="open this .blend first (needs Blender or the bpy module)")
+                        help="open this .blend first (needs Blender or the bpy module; not with "
+                        "--format fisheye)")
     parser.add_argument("--save", metavar="OUT.blend",
                         help="set the scene's world (packed texture) and sun lamps and save "
                         "the .blend here (the current scene when --blend is not given)")
@@ -105,11 +97,13 @@ def run(args):
     if args.format == "fisheye":
         from ..core.ibl.fisheye_sky import write_sky_fisheye
 
-        if not args.out:
-            raise SkylightError("--format fisheye needs --out SKY.hdr")
-        print(json.dumps(write_sky_fisheye(
+        _check_fisheye_arguments(args)
+        summary = write_sky_fisheye(
             args.out, args.sky, site, when, args.dv, args.lz, args.width, args.projection,
-            overwrite=args.overwrite, command=" ".join(sys.argv))), flush=True)
+            overwrite=args.overwrite, command=" ".join(sys.argv), north_deg=args.north)
+        summary.update({"site": f"{site.latitude:g},{site.longitude:g},{site.elevation:g}",
+                        "time": when.isoformat()})
+        print(json.dumps(summary), flush=True)
         return 0
     _check_arguments(args)
     lighting = world_from_spec(
@@ -134,6 +128,22 @@ def _check_output(option, path, overwrite):
         raise SkylightError(f"{option} {path} already exists; choose another name or add "
                             "--overwrite")
     check_writable(path, overwrite)
+
+
+def _check_fisheye_arguments(args):
+    for option in ("blend", "save"):
+        if getattr(args, option):
+            raise SkylightError(f"--{option} sets up a scene's world, which --format fisheye does "
+                                "not make; drop --format fisheye (equirect world) or drop "
+                                f"--{option}")
+    if not args.out:
+        raise SkylightError("--format fisheye needs --out SKY.hdr")
+    if args.width < 16:
+        raise SkylightError(f"--width {args.width}: a fisheye picture needs at least 16 pixels")
+    for name in ("dv", "lz"):
+        value = getattr(args, name)
+        if value is not None and not value > 0.0:
+            raise SkylightError(f"--{name} {value:g} must be positive")
 
 
 def _check_arguments(args):

@@ -21,6 +21,7 @@ from ..fisheye import (
     oriented,
     solid_angle_density,
 )
+from ..sky.model import SUMMARY_KEYS
 
 
 def _disk_samples(direction, diameter_deg, n_rings=48, n_phi=96):
@@ -149,11 +150,14 @@ def sky_model_from_spec(spec, site, when, diffuse_horizontal_lux=None, zenith_lu
 
 def write_sky_fisheye(path, spec, site, when, diffuse_horizontal_lux=None,
                       zenith_luminance=None, width=1024, projection="equidistant",
-                      fov_deg=180.0, overwrite=False, command=""):
+                      fov_deg=180.0, overwrite=False, command="", north_deg=0.0):
     """Render a sky spec as a fisheye picture (.hdr with VIEW=, or .exr) and return a summary.
 
-    The summary holds the picture's horizontal illuminance (Eq. 1) beside the sky's own
-    (diffuse + direct) so the footprint-mean claim can be read off.
+    ``north_deg`` is the compass azimuth [deg, clockwise from north] at the top of the upward
+    picture (0: north at the top), as ``import-hdr --north`` reads it. The summary holds the
+    sky's sun position, Lz, Dv, E_n and ground luminance (``core.sky.model.SUMMARY_KEYS``) and the
+    picture's horizontal illuminance (Eq. 1) beside the sky's own (diffuse + direct) so the
+    footprint-mean claim can be read off.
     """
     from pathlib import Path
 
@@ -161,7 +165,7 @@ def write_sky_fisheye(path, spec, site, when, diffuse_horizontal_lux=None,
     from ..imageio import write_exr, write_hdr
 
     sky = sky_model_from_spec(spec, site, when, diffuse_horizontal_lux, zenith_luminance)
-    rgb, model, header = render_sky_fisheye(sky, width, projection, fov_deg)
+    rgb, model, header = render_sky_fisheye(sky, width, projection, fov_deg, north_deg=north_deg)
     header = list(header)
     if command:
         header.insert(0, command)
@@ -183,8 +187,12 @@ def write_sky_fisheye(path, spec, site, when, diffuse_horizontal_lux=None,
         raise SkylightError(f"fisheye sky output {path}: name it .hdr, .pic or .exr")
     e_img = illuminance_lux(model, rgb, (0.0, 0.0, 1.0))
     e_sky = float(sky.diffuse_horizontal_lux + sky.direct_horizontal_lux)
-    return {"sky": spec, "out": str(path), "format": "fisheye", "projection": model.projection.name,
-            "width": int(width), "view": view, "image_horizontal_lux": e_img,
-            "sky_horizontal_lux": e_sky,
-            "relative_difference": e_img / e_sky - 1 if e_sky else None,
-            "K_lm_per_W": K_LM_PER_W}
+    levels = sky.metadata
+    summary = {"sky": spec, "out": str(path), "format": "fisheye",
+               "projection": model.projection.name, "width": int(width), "view": view,
+               "north_deg": float(north_deg)}
+    summary.update({key: float(levels[key]) for key in SUMMARY_KEYS})
+    summary.update({"image_horizontal_lux": e_img, "sky_horizontal_lux": e_sky,
+                    "relative_difference": e_img / e_sky - 1 if e_sky else None,
+                    "K_lm_per_W": K_LM_PER_W})
+    return summary

@@ -14,6 +14,18 @@ from ..world import SunLamp
 from .integrate import hemisphere_illuminance
 
 
+#: Keys of every sky's metadata that sky outputs report (units in the names).
+SUMMARY_KEYS = (
+    "sun_zenith_deg",
+    "sun_azimuth_deg",
+    "zenith_luminance_cd_m2",
+    "diffuse_horizontal_lux",
+    "direct_normal_lux",
+    "global_horizontal_lux",
+    "ground_luminance_cd_m2",
+)
+
+
 class SkyModel:
     """Base class: subclasses set the attributes below and implement ``luminance_from_cosines``.
 
