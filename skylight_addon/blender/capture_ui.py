@@ -20,6 +20,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
                        IntProperty, PointerProperty, StringProperty)
 
 from ..core.errors import SkylightError
+from .reporting import reports_errors
 
 #: Readings and frames kept in the panel lists (the session manifest keeps them all).
 MAX_LISTED = 50
@@ -365,6 +366,7 @@ class SKYLIGHT_OT_camera_connect(bpy.types.Operator):
     bl_idname = "skylight.camera_connect"
     bl_label = "Connect camera"
 
+    @reports_errors
     def execute(self, context):
         from ..devices.camera import Camera
 
@@ -374,10 +376,9 @@ class SKYLIGHT_OT_camera_connect(bpy.types.Operator):
                 model = camera.model()
                 labels = camera.choices("shutter")
                 current = camera.settings()
-        except SkylightError as err:
+        except SkylightError:
             settings.camera_status = "not connected"
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
+            raise
         settings.shutter_choices = json.dumps(labels)
         shown = ", ".join(f"{k} {v}" for k, v in current.items() if k in ("shutter", "aperture",
                                                                            "iso"))
@@ -545,20 +546,16 @@ class SKYLIGHT_OT_meter_read(bpy.types.Operator):
     def poll(cls, context):
         return _job is None
 
+    @reports_errors
     def execute(self, context):
         from ..devices.meters import open_meter
 
         settings = context.scene.skylight_capture
         if not settings.meter_port.strip():
-            self.report({"ERROR"}, "choose the meter's serial port first")
-            return {"CANCELLED"}
-        try:
-            with open_meter(settings.meter_model, settings.meter_port.strip(),
-                            **_meter_options(settings)) as meter:
-                readings = meter.read_all() if hasattr(meter, "read_all") else [meter.read()]
-        except SkylightError as err:
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
+            raise SkylightError("choose the meter's serial port first")
+        with open_meter(settings.meter_model, settings.meter_port.strip(),
+                        **_meter_options(settings)) as meter:
+            readings = meter.read_all() if hasattr(meter, "read_all") else [meter.read()]
         for reading in readings:
             _add_reading(settings, reading.to_dict())
         text = "; ".join(f"{r.value} {r.unit} ({r.status})" for r in readings)
@@ -578,6 +575,7 @@ class SKYLIGHT_OT_sky_from_session(bpy.types.Operator):
     def poll(cls, context):
         return _job is None and context.scene is not None
 
+    @reports_errors
     def execute(self, context):
         from ..devices.session_sky import sky_from_session
 
@@ -602,8 +600,7 @@ class SKYLIGHT_OT_sky_from_session(bpy.types.Operator):
         except SkylightError as err:
             steps.append({"step": "error", "result": str(err)})
             settings.sky_steps = json.dumps(steps)
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
+            raise
         settings.sky_steps = json.dumps(steps)
         return {"FINISHED"}
 

@@ -20,6 +20,7 @@ from bpy.props import (
 )
 
 from ..core.errors import SkylightError
+from .reporting import reports_errors
 
 #: Operator of the image-based-sky importer (blender/ibl_ops.py), used when registered.
 SKY_IMPORTERS = ("skylight.import_fisheye_hdr",)
@@ -189,11 +190,11 @@ class SKYLIGHT_OT_import_assembled_sky(bpy.types.Operator):
         s = context.scene.skylight_hdr if context.scene else None
         return s is not None and bool(s.last_output) and sky_importer() is not None
 
+    @reports_errors
     def execute(self, context):
         path = context.scene.skylight_hdr.last_output
         if not Path(path).is_file():
-            self.report({"ERROR"}, f"{path} no longer exists; assemble the HDR again")
-            return {"CANCELLED"}
+            raise SkylightError(f"{path} no longer exists; assemble the HDR again")
         module, name = sky_importer().split(".")
         return getattr(getattr(bpy.ops, module), name)(filepath=path)
 

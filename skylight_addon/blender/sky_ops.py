@@ -2,7 +2,7 @@
 
 import bpy
 
-from ..core.errors import SkylightError
+from .reporting import reports_errors
 from .site_props import (
     level_from_settings,
     site_from_settings,
@@ -48,14 +48,11 @@ class SKYLIGHT_OT_generate_sky(bpy.types.Operator):
     def poll(cls, context):
         return context.scene is not None
 
+    @reports_errors
     def execute(self, context):
-        try:
-            lighting = lighting_from_settings(context.scene.skylight_site)
-            apply_world(context.scene, lighting)
-            self.report({"INFO"}, sky_report(lighting.metadata))
-        except SkylightError as err:
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
+        lighting = lighting_from_settings(context.scene.skylight_site)
+        apply_world(context.scene, lighting)
+        self.report({"INFO"}, sky_report(lighting.metadata))
         return {"FINISHED"}
 
 
