@@ -18,16 +18,11 @@ pytestmark = pytest.mark.blender
 @pytest.fixture
 def hdr_ui(blank_blender):
     """The HDR settings, operators and panel registered (as the add-on registers them)."""
-    from skylight_addon.blender import hdr_ops
+    from skylight_addon.blender import hdr_ops, register_modules, unregister_modules
 
-    bpy = blank_blender
-    for cls in hdr_ops.classes:
-        bpy.utils.register_class(cls)
-    hdr_ops.register_extra()
-    yield bpy
-    hdr_ops.unregister_extra()
-    for cls in reversed(hdr_ops.classes):
-        bpy.utils.unregister_class(cls)
+    register_modules([hdr_ops])
+    yield blank_blender
+    unregister_modules([hdr_ops])
 
 
 def test_assemble_folder_calibrated_to_gray_target(hdr_ui, shared_data, tmp_path):

@@ -16,19 +16,11 @@ pytestmark = pytest.mark.blender
 
 @pytest.fixture
 def ibl_registered(blank_blender):
-    bpy = blank_blender
-    from skylight_addon.blender import ibl_ops, site_props
+    from skylight_addon.blender import ibl_ops, register_modules, site_props, unregister_modules
 
-    for module in (site_props, ibl_ops):
-        for cls in module.classes:
-            bpy.utils.register_class(cls)
-        module.register_extra()
-    yield bpy
-    for module in (ibl_ops, site_props):
-        if hasattr(module, "unregister_extra"):
-            module.unregister_extra()
-        for cls in reversed(module.classes):
-            bpy.utils.unregister_class(cls)
+    register_modules([site_props, ibl_ops])
+    yield blank_blender
+    unregister_modules([site_props, ibl_ops])
 
 
 @pytest.fixture(scope="module")

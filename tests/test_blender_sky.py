@@ -239,18 +239,11 @@ def test_cycles_reads_the_cie_sky_illuminance(blank_blender, sky):
 @pytest.fixture
 def sky_ui(blank_blender):
     """The sky settings, operator and panels registered (as the add-on registers them)."""
-    from skylight_addon.blender import site_props, sky_ops
+    from skylight_addon.blender import register_modules, site_props, sky_ops, unregister_modules
 
-    bpy = blank_blender
-    for module in (site_props, sky_ops):
-        for cls in module.classes:
-            bpy.utils.register_class(cls)
-        getattr(module, "register_extra", lambda: None)()
-    yield bpy
-    for module in (sky_ops, site_props):
-        getattr(module, "unregister_extra", lambda: None)()
-        for cls in reversed(module.classes):
-            bpy.utils.unregister_class(cls)
+    register_modules([site_props, sky_ops])
+    yield blank_blender
+    unregister_modules([site_props, sky_ops])
 
 
 def test_generate_sky_operator_uses_the_scene_settings(sky_ui):

@@ -21,16 +21,11 @@ def _run(operator):
 
 @pytest.fixture
 def capture_ui(blank_blender):
-    from skylight_addon.blender import capture_ui
+    from skylight_addon.blender import capture_ui, register_modules, unregister_modules
 
-    bpy = blank_blender
-    for cls in capture_ui.classes:
-        bpy.utils.register_class(cls)
-    capture_ui.register_extra()
-    yield bpy, capture_ui
-    capture_ui.unregister_extra()
-    for cls in reversed(capture_ui.classes):
-        bpy.utils.unregister_class(cls)
+    register_modules([capture_ui])
+    yield blank_blender, capture_ui
+    unregister_modules([capture_ui])
 
 
 @pytest.fixture

@@ -87,15 +87,12 @@ def test_render_operator_blocks_in_background(tmp_path):
     """The Render panel's operator with Scene.skylight_render / skylight_site settings writes the
     sensor outputs before returning (bpy.app.background), and reports bad input as CANCELLED;
     "Add sensor grid" lays out the lattice over the floor (counted: 9 x 8 at 0.5 m)."""
-    from skylight_addon.blender import passes, render_ops, sensors, site_props
+    from skylight_addon.blender import (passes, register_modules, render_ops, sensors, site_props,
+                                        unregister_modules)
 
     modules = (site_props, sensors, render_ops, passes)
     bpy.ops.wm.open_mainfile(filepath=str(OFFICE))
-    for module in modules:
-        for cls in module.classes:
-            bpy.utils.register_class(cls)
-        if hasattr(module, "register_extra"):
-            module.register_extra()
+    register_modules(modules)
     try:
         scene = bpy.context.scene
         props = scene.skylight_render
@@ -121,11 +118,7 @@ def test_render_operator_blocks_in_background(tmp_path):
         points, normals = sensors.sensor_points(grid)
         assert len(points) == 72 and np.allclose(points[:, 2], 0.8) and np.allclose(normals[:, 2], 1)
     finally:
-        for module in reversed(modules):
-            if hasattr(module, "unregister_extra"):
-                module.unregister_extra()
-            for cls in reversed(module.classes):
-                bpy.utils.unregister_class(cls)
+        unregister_modules(modules)
 
 
 def _blender_binary():

@@ -18,17 +18,27 @@ def _modules():
     return [importlib.import_module(f".{name}", __name__) for name in MODULES]
 
 
-def register():
-    for module in _modules():
+def register_modules(modules):
+    """Register each module's ``classes`` in order, then its ``register_extra()``."""
+    for module in modules:
         for cls in getattr(module, "classes", ()):
             bpy.utils.register_class(cls)
         if hasattr(module, "register_extra"):
             module.register_extra()
 
 
-def unregister():
-    for module in reversed(_modules()):
+def unregister_modules(modules):
+    """Undo :func:`register_modules` for the same modules, in reverse."""
+    for module in reversed(modules):
         if hasattr(module, "unregister_extra"):
             module.unregister_extra()
         for cls in reversed(getattr(module, "classes", ())):
             bpy.utils.unregister_class(cls)
+
+
+def register():
+    register_modules(_modules())
+
+
+def unregister():
+    unregister_modules(_modules())
