@@ -267,3 +267,44 @@ def test_bad_input_leaves_no_outputs(tmp_path):
     with pytest.raises(SkylightError, match="already holds"):
         render_job.render_scene(scene, tmp_path / "c", samples=1)
     assert (tmp_path / "c" / "summary.json").read_text() == "{}"
+
+
+def test_measurement_settings_read_back_from_the_scene(blank_blender):
+    """configure_measurement_render on a factory scene (AgX/Filmic view, clamp 10, 4 diffuse and
+    8 transparent bounces, denoiser on by default): the values Blender holds afterwards, read
+    from the scene itself, are the measurement set-up of issue 3 section 1."""
+    scene = blank_blender.context.scene
+    configure_measurement_render(scene, 3, seed=7)
+    cycles, view = scene.cycles, scene.view_settings
+    assert view.view_transform == "Standard" and view.look == "None"
+    assert view.exposure == 0.0 and view.gamma == 1.0
+    assert cycles.sample_clamp_direct == 0.0 and cycles.sample_clamp_indirect == 0.0
+    assert not cycles.use_denoising
+    assert cycles.diffuse_bounces >= 6 and cycles.transparent_max_bounces >= 32
+    assert cycles.max_bounces >= cycles.diffuse_bounces
+    assert cycles.seed == 7 and not cycles.use_animated_seed and cycles.samples == 3
+    assert not cycles.use_adaptive_sampling
+    configure_measurement_render(scene, 3, seed=None, adaptive_threshold=0.02)
+    assert cycles.use_adaptive_sampling and cycles.adaptive_threshold == pytest.approx(0.02)
+    assert cycles.seed == 7  # seed=None leaves the scene's seed
+
+
+def test_outputs_record_the_measurement_settings(emitter_render):
+    """summary.json and luminance.exr's metadata state the settings the render ran with: view
+    Standard, look None, exposure 0, gamma 1, no clamping, no denoiser, >= 6 diffuse and >= 32
+    transparent bounces, the seed given (1), no adaptive sampling, the sample count (4)."""
+    import json
+
+    from skylight_addon.core.imageio import read_exr
+
+    out, _ = emitter_render
+    recorded = json.loads((out / "summary.json").read_text())["render"]
+    _, metadata = read_exr(out / "luminance.exr")
+    in_exr = json.loads(metadata["skylight:render"])
+    for settings in (recorded, in_exr):
+        assert settings["view_transform"] == "Standard" and settings["look"] == "None"
+        assert settings["exposure"] == 0.0 and settings["gamma"] == 1.0
+        assert settings["clamp_direct"] == 0.0 and settings["clamp_indirect"] == 0.0
+        assert settings["denoising"] is False and settings["adaptive_sampling"] is False
+        assert settings["diffuse_bounces"] >= 6 and settings["transparent_bounces"] >= 32
+        assert settings["seed"] == 1 and settings["samples"] == 4
