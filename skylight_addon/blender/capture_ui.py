@@ -1,11 +1,10 @@
 """The Capture and Meter panels: tethered bracket capture, light meter readings, sky from session.
 
-Camera and meter I/O of a capture run in a worker thread; the worker never touches Blender data.
-It posts events on a queue that a modal operator drains on its window timer (``bpy.app.timers``
-never fire in the bpy module, so the modal event timer is used), updating
-``Scene.skylight_capture`` on the main thread. In background mode (``blender -b``, the bpy
-module) the same capture runs blocking. Where python-gphoto2 is missing (Windows) the Capture
-panel says so and the Meter panel still works.
+Camera and meter I/O of a capture run in a ``blender.jobs`` worker thread; the worker never
+touches Blender data. It posts events on a queue that the modal Capture operator drains on each
+timer step, updating ``Scene.skylight_capture`` on the main thread. In background mode
+(``blender -b``, the bpy module) the same capture runs blocking. Where python-gphoto2 is missing
+(Windows) the Capture panel says so and the Meter panel still works.
 """
 
 import datetime as _dt
@@ -20,6 +19,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
                        IntProperty, PointerProperty, StringProperty)
 
 from ..core.errors import SkylightError
+from .jobs import JobCancelled, JobOperator, Worker
 from .reporting import reports_errors
 
 #: Readings and frames kept in the panel lists (the session manifest keeps them all).
@@ -253,7 +253,12 @@ class _CaptureJob:
         self.cancel = threading.Event()
         self.proceed = threading.Event()
         self.result = None  # "complete", "cancelled" or "failed"
-        self.thread = None
+        self.worker = Worker(lambda _: self.run(), cancel=self.cancel, name="skylight capture")
+
+    @property
+    def thread(self):
+        """The worker thread once :meth:`start` was called, else None."""
+        return self.worker.thread
 
     def prompt(self, message):
         from ..devices.session import SessionCancelled
@@ -310,8 +315,8 @@ class _CaptureJob:
             self.events.put({"kind": "finished", "message": ""})
 
     def start(self):
-        self.thread = threading.Thread(target=self.run, name="skylight capture", daemon=True)
-        self.thread.start()
+        """Run the capture in the worker thread."""
+        self.worker.start()
 
     def drain(self):
         """Events posted so far (non-blocking)."""
@@ -387,32 +392,57 @@ class SKYLIGHT_OT_camera_connect(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class SKYLIGHT_OT_capture(bpy.types.Operator):
+class SKYLIGHT_OT_capture(JobOperator, bpy.types.Operator):
     """Capture the bracket with meter readings into the session folder (resumes an interrupted
     session); Esc or Cancel stops after the current frame"""
 
     bl_idname = "skylight.capture"
     bl_label = "Capture"
 
-    _timer = None
-
     @classmethod
     def poll(cls, context):
         return context.scene is not None and _job is None
 
-    def _start(self, context):
+    def job_steps(self, context):
+        """The capture in its worker thread (blocking: in this thread, without prompts); its
+        events reach the scene's settings here, on the main thread."""
+        global _job
         available, message = _gphoto2_status()
         if not available:
             raise SkylightError(message)
         job = _job_from_settings(context)
+        job.interactive = not self.job_blocking
         settings = context.scene.skylight_capture
         settings.frames.clear()
         settings.progress = 0.0
         settings.prompt_text = ""
         settings.status_text = "resuming" if job.create is None else "starting"
+        _job = job
+        settings.running = True
+        return self._steps(context, job)
+
+    def _steps(self, context, job):
+        settings = context.scene.skylight_capture
+        try:
+            for _ in job.worker.steps(threaded=not self.job_blocking):
+                self._apply(context, job)
+                try:
+                    yield settings.progress, settings.status_text
+                except JobCancelled:  # Esc: stop after the current frame, keep polling
+                    request_cancel(job, settings)
+        finally:
+            self._apply(context, job)
         return job
 
-    def _finish(self, context, job):
+    def _apply(self, context, job):
+        settings = context.scene.skylight_capture
+        for event in job.drain():
+            if self.job_blocking and event.get("message"):
+                print(f"skylight capture: {event['message']}", flush=True)
+            if event["kind"] != "finished":
+                apply_event(settings, event)
+
+    def job_finish(self, context, job):
         global _job
         settings = context.scene.skylight_capture
         settings.running = False
@@ -425,66 +455,11 @@ class SKYLIGHT_OT_capture(bpy.types.Operator):
                     settings.status_text or "capture failed")
         return {"CANCELLED"}
 
-    def _apply(self, context, events):
-        settings = context.scene.skylight_capture
-        for event in events:
-            if event["kind"] != "finished":
-                apply_event(settings, event)
 
-    def execute(self, context):
-        """Blocking capture (background mode and scripts)."""
-        global _job
-        try:
-            job = self._start(context)
-        except SkylightError as err:
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
-        job.interactive = False
-        _job = job
-        context.scene.skylight_capture.running = True
-        try:
-            job.run()
-        finally:
-            events = job.drain()
-            for event in events:
-                if event.get("message"):
-                    print(f"skylight capture: {event['message']}", flush=True)
-            self._apply(context, events)
-        return self._finish(context, job)
-
-    def invoke(self, context, event):
-        global _job
-        if bpy.app.background or context.window is None:
-            return self.execute(context)
-        try:
-            job = self._start(context)
-        except SkylightError as err:
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
-        _job = job
-        context.scene.skylight_capture.running = True
-        job.start()
-        self._timer = context.window_manager.event_timer_add(0.1, window=context.window)
-        context.window_manager.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
-
-    def modal(self, context, event):
-        job = _job
-        if job is None:
-            return {"CANCELLED"}
-        if event.type == "ESC":
-            job.cancel.set()
-            context.scene.skylight_capture.status_text = "cancelling after the current frame"
-        if event.type != "TIMER":
-            return {"PASS_THROUGH"}
-        events = job.drain()
-        self._apply(context, events)
-        for area in context.screen.areas if context.screen else ():
-            area.tag_redraw()
-        if any(e["kind"] == "finished" for e in events):
-            context.window_manager.event_timer_remove(self._timer)
-            return self._finish(context, job)
-        return {"PASS_THROUGH"}
+def request_cancel(job, settings):
+    """Ask the running capture to stop after the current frame (Cancel button and Esc)."""
+    job.cancel.set()
+    settings.status_text = "cancelling after the current frame"
 
 
 class SKYLIGHT_OT_capture_cancel(bpy.types.Operator):
@@ -498,8 +473,7 @@ class SKYLIGHT_OT_capture_cancel(bpy.types.Operator):
         return _job is not None
 
     def execute(self, context):
-        _job.cancel.set()
-        context.scene.skylight_capture.status_text = "cancelling after the current frame"
+        request_cancel(_job, context.scene.skylight_capture)
         return {"FINISHED"}
 
 

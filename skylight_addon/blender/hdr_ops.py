@@ -1,6 +1,8 @@
 """HDR assembly in Blender: ``Scene.skylight_hdr`` settings, the "Assemble HDR" operator, a panel.
 
-The operator calls ``core.hdr.pipeline.assemble_hdr``, the same code path as ``skylight merge``.
+The operator calls ``core.hdr.pipeline.assemble_hdr``, the same code path as ``skylight merge``,
+in a worker thread as a ``blender.jobs`` job: modal in the UI (progress in the status bar, Esc
+cancels between frames, before anything is written), blocking in background mode.
 Frames are the files picked in the file browser, or every frame in the capture folder of the
 settings. After writing, the picture can be imported as the sky through the image-based-sky
 importer (``blender/ibl_ops.py``) when that operator is registered.
@@ -20,6 +22,7 @@ from bpy.props import (
 )
 
 from ..core.errors import SkylightError
+from .jobs import JobOperator, Worker
 from .reporting import reports_errors
 
 #: Operator of the image-based-sky importer (blender/ibl_ops.py), used when registered.
@@ -112,7 +115,7 @@ def options_from_settings(settings, frames):
         overwrite=settings.overwrite, command="Blender: Assemble HDR")
 
 
-class SKYLIGHT_OT_assemble_hdr(bpy.types.Operator):
+class SKYLIGHT_OT_assemble_hdr(JobOperator, bpy.types.Operator):
     """Merge an exposure bracket into a calibrated HDR picture (pick frames or use the capture folder)"""
 
     bl_idname = "skylight.assemble_hdr"
@@ -124,6 +127,10 @@ class SKYLIGHT_OT_assemble_hdr(bpy.types.Operator):
     filter_image: BoolProperty(default=True, options={"HIDDEN", "SKIP_SAVE"})
     use_folder: BoolProperty(name="Use capture folder", default=False, options={"SKIP_SAVE"},
                              description="Assemble every frame of the settings' capture folder")
+    run_modal: BoolProperty(default=False, options={"HIDDEN", "SKIP_SAVE"},
+                            description="Run as a modal job (set when picked in the file browser)")
+
+    job_cancelled_message = "HDR assembly cancelled; nothing was written"
 
     @classmethod
     def poll(cls, context):
@@ -131,9 +138,13 @@ class SKYLIGHT_OT_assemble_hdr(bpy.types.Operator):
 
     def invoke(self, context, event):
         if self.use_folder:
-            return self.execute(context)
+            return self.job_invoke(context)
+        self.run_modal = True
         context.window_manager.fileselect_add(self)
         return {"RUNNING_MODAL"}
+
+    def execute(self, context):
+        return self.job_invoke(context) if self.run_modal else self.job_run(context)
 
     def _frames(self, settings):
         picked = [str(Path(bpy.path.abspath(self.directory)) / f.name) for f in self.files if f.name]
@@ -143,20 +154,19 @@ class SKYLIGHT_OT_assemble_hdr(bpy.types.Operator):
             return [bpy.path.abspath(settings.frames_folder)]
         raise SkylightError("pick the bracket's frames, or set the capture folder")
 
-    def execute(self, context):
+    def job_steps(self, context):
+        """``assemble_hdr`` in a worker thread (it reads and writes files only); Esc stops it
+        between frames, before anything is written."""
         from ..core.hdr.pipeline import assemble_hdr
 
+        options = options_from_settings(context.scene.skylight_hdr,
+                                        self._frames(context.scene.skylight_hdr))
+        worker = Worker(lambda w: assemble_hdr(options, progress=w.progress),
+                        message="merging the bracket", name="skylight hdr assembly")
+        return worker.steps(threaded=not self.job_blocking)
+
+    def job_finish(self, context, result):
         settings = context.scene.skylight_hdr
-        wm = context.window_manager
-        wm.progress_begin(0.0, 1.0)
-        try:
-            options = options_from_settings(settings, self._frames(settings))
-            result = assemble_hdr(options, progress=wm.progress_update)
-        except SkylightError as err:
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
-        finally:
-            wm.progress_end()
         settings.last_output = str(result.written[0])
         merge = result.record["merge"]
         message = (f"wrote {Path(settings.last_output).name}: {merge['saturated_fraction']:.2%} "

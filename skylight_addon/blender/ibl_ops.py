@@ -1,10 +1,12 @@
 """The "Import fisheye HDR" operator, its settings (``Scene.skylight_ibl``) and panel.
 
 The operator runs ``core.ibl.importer.import_fisheye`` (the same code as ``skylight import-hdr``)
-and only when it succeeds hands the result to ``blender.world.apply_world``: the world texture
-and the extracted sources as Sun lamps in the "skylight suns" collection. Importing again
-replaces the previous import's image, world nodes, lamps and preview; nothing is left behind.
-The panel shows the picture with the detected image circle (green) and the sources (red).
+in a worker thread as a ``blender.jobs`` job (modal in the UI, Esc cancels, blocking in
+background mode) and only when it succeeds hands the result to ``blender.world.apply_world``:
+the world texture and the extracted sources as Sun lamps in the "skylight suns" collection.
+Importing again replaces the previous import's image, world nodes, lamps and preview; nothing
+is left behind. The panel shows the picture with the detected image circle (green) and the
+sources (red).
 """
 
 import json
@@ -21,6 +23,7 @@ from bpy.props import (
 )
 
 from ..core.errors import SkylightError
+from .jobs import JobCancelled, JobOperator, Worker, run_steps
 from .world import apply_world
 
 #: Name (and custom-property tag) of the preview image the panel shows.
@@ -105,11 +108,30 @@ def import_into_scene(scene, filepath, settings):
 
     Raises SkylightError before touching the scene when the import fails.
     """
-    from ..core.ibl.importer import import_fisheye, preview_image
+    return run_steps(import_steps(scene, filepath, settings, threaded=False))
+
+
+def import_steps(scene, filepath, settings, threaded=True):
+    """The import as a job (``blender.jobs``): the core import in a worker thread, then, unless
+    it was cancelled, the scene's world, lamps and preview on the main thread. The job returns
+    the core ImportResult; a failed or cancelled import leaves the scene untouched."""
+    from ..core.ibl.importer import import_fisheye
 
     if not filepath:
         raise SkylightError("choose a fisheye HDR image first")
-    result = import_fisheye(bpy.path.abspath(filepath), options_from_settings(settings, scene))
+    path = bpy.path.abspath(filepath)
+    options = options_from_settings(settings, scene)
+    worker = Worker(lambda _: import_fisheye(path, options), name="skylight ibl import",
+                    message=f"importing {bpy.path.basename(filepath)}")
+    return _import_job(scene, filepath, settings, worker, threaded)
+
+
+def _import_job(scene, filepath, settings, worker, threaded):
+    from ..core.ibl.importer import preview_image
+
+    result = yield from worker.steps(threaded)
+    if worker.cancel.is_set():
+        raise JobCancelled("cancelled before the scene was changed")
     apply_world(scene, result.lighting, name=WORLD_NAME)
     _set_preview(preview_image(result, size=256))
     rep = result.report
@@ -143,7 +165,7 @@ def _set_preview(rgb8):
     return image
 
 
-class SKYLIGHT_OT_import_fisheye_hdr(bpy.types.Operator):
+class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator):
     """Import a calibrated fisheye HDR of the sky (or a window view) as world and sun lamps"""
 
     bl_idname = "skylight.import_fisheye_hdr"
@@ -152,10 +174,15 @@ class SKYLIGHT_OT_import_fisheye_hdr(bpy.types.Operator):
 
     filepath: StringProperty(subtype="FILE_PATH")
     filter_glob: StringProperty(default="*.hdr;*.pic;*.exr;*.tif;*.tiff", options={"HIDDEN"})
+    run_modal: BoolProperty(default=False, options={"HIDDEN", "SKIP_SAVE"},
+                            description="Run as a modal job (set when picked in the file browser)")
+
+    job_cancelled_message = "import cancelled; the scene is unchanged"
 
     def invoke(self, context, event):
         settings = context.scene.skylight_ibl
         self.filepath = settings.filepath
+        self.run_modal = True
         context.window_manager.fileselect_add(self)
         return {"RUNNING_MODAL"}
 
@@ -163,14 +190,15 @@ class SKYLIGHT_OT_import_fisheye_hdr(bpy.types.Operator):
         draw_ibl_options(self.layout, context.scene.skylight_ibl)
 
     def execute(self, context):
+        return self.job_invoke(context) if self.run_modal else self.job_run(context)
+
+    def job_steps(self, context):
         settings = context.scene.skylight_ibl
-        path = self.filepath or settings.filepath
-        try:
-            result = import_into_scene(context.scene, path, settings)
-        except SkylightError as err:
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
-        settings.filepath = path
+        self._path = self.filepath or settings.filepath
+        return import_steps(context.scene, self._path, settings, threaded=not self.job_blocking)
+
+    def job_finish(self, context, result):
+        context.scene.skylight_ibl.filepath = self._path
         for warning in result.warnings:
             self.report({"WARNING"}, warning)
         self.report({"INFO"}, f"imported {len(result.lighting.suns)} sources, "

@@ -1,9 +1,9 @@
 """The "Render" panel: ``Scene.skylight_render`` settings and the calibrated render operator.
 
-The operator runs :func:`render_job.render_steps` (the same job as ``skylight render``). In the
-UI it is modal: a window timer advances the job one step at a time (sky, sensors, camera,
+The operator runs :func:`render_job.render_steps` (the same job as ``skylight render``) as a
+:mod:`jobs` job: in the UI a window timer advances it one step at a time (sky, sensors, camera,
 outputs), the status bar shows the progress and Esc cancels between steps (the staging folder is
-removed, no outputs are left). In background mode (``bpy.app.background``) it runs to the end
+removed, no outputs are left); in background mode (``bpy.app.background``) it runs to the end
 before returning.
 """
 
@@ -12,6 +12,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, Po
 
 from ..core.errors import SkylightError
 from . import render_job
+from .jobs import JobOperator
 
 _PROJECTIONS = [
     ("CAMERA", "Camera's own", "Render the camera as it is set up"),
@@ -68,83 +69,34 @@ def job_options(context):
     return out_dir, options
 
 
-class SKYLIGHT_OT_render(bpy.types.Operator):
+def _render_job(scene, out_dir, options):
+    """``render_job.render_steps`` as a job that returns its result dict."""
+    result = {}
+    yield from render_job.render_steps(scene, out_dir, result=result, **options)
+    return result
+
+
+class SKYLIGHT_OT_render(JobOperator, bpy.types.Operator):
     """Calibrated render: luminance images in cd/m2 and sensor illuminance in lux"""
 
     bl_idname = "skylight.render"
     bl_label = "Render calibrated"
     bl_options = {"REGISTER"}
 
-    _timer = None
-    _steps = None
+    job_cancelled_message = "skylight render cancelled; no outputs were written"
 
-    def _start(self, context):
+    def job_steps(self, context):
         out_dir, options = job_options(context)
-        self._result = {}
-        self._steps = render_job.render_steps(context.scene, out_dir, result=self._result, **options)
+        return _render_job(context.scene, out_dir, options)
 
-    def _finish(self, context):
-        summary = self._result.get("summary", {})
-        context.scene["skylight_last_render"] = self._result.get("out_dir", "")
+    def job_finish(self, context, result):
+        summary = result.get("summary", {})
+        context.scene["skylight_last_render"] = result.get("out_dir", "")
         if "illuminance" in summary:
             context.scene["skylight_last_mean_lux"] = summary["illuminance"]["mean_lux"]
-        self.report({"INFO"}, f"skylight: {len(self._result.get('files', []))} files in "
-                    f"{self._result.get('out_dir')}")
-
-    def execute(self, context):
-        try:
-            self._start(context)
-            for _ in self._steps:
-                pass
-        except SkylightError as err:
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
-        self._finish(context)
+        self.report({"INFO"}, f"skylight: {len(result.get('files', []))} files in "
+                    f"{result.get('out_dir')}")
         return {"FINISHED"}
-
-    def invoke(self, context, event):
-        if bpy.app.background:
-            return self.execute(context)
-        try:
-            self._start(context)
-        except SkylightError as err:
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.progress_begin(0, 100)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
-
-    def _stop(self, context, message=None):
-        wm = context.window_manager
-        if self._timer is not None:
-            wm.event_timer_remove(self._timer)
-            self._timer = None
-        wm.progress_end()
-        context.workspace.status_text_set(message)
-
-    def modal(self, context, event):
-        if event.type == "ESC":
-            self._steps.close()  # the job's finally removes its staging folder
-            self._stop(context)
-            self.report({"WARNING"}, "skylight render cancelled; no outputs were written")
-            return {"CANCELLED"}
-        if event.type != "TIMER":
-            return {"PASS_THROUGH"}
-        try:
-            fraction, message = next(self._steps)
-        except StopIteration:
-            self._stop(context)
-            self._finish(context)
-            return {"FINISHED"}
-        except SkylightError as err:
-            self._stop(context)
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
-        context.window_manager.progress_update(int(100 * fraction))
-        context.workspace.status_text_set(f"skylight {100 * fraction:.0f} %: {message} (Esc cancels)")
-        return {"RUNNING_MODAL"}
 
 
 class SKYLIGHT_PT_render(bpy.types.Panel):
