@@ -143,15 +143,6 @@ class SkylightCaptureSettings(bpy.types.PropertyGroup):
 
 
 # -- helpers shared by the operators ---------------------------------------------------------
-def _seconds(text, what):
-    from ..devices.bracket_plan import parse_shutter
-
-    value = parse_shutter(text)
-    if value is None:
-        raise SkylightError(f"{what} {text!r} is not a time in seconds (write 15, 0.5 or 1/8000)")
-    return value
-
-
 def shutter_labels(settings):
     """The connected camera's shutter labels, or the standard series before connecting."""
     from ..devices.bracket_plan import STANDARD_SHUTTER_SPEEDS
@@ -165,17 +156,18 @@ def plan_from_settings(settings, labels):
     """The BracketPlan of the panel's settings on the shutter ``labels``."""
     from ..devices import bracket_plan as bp
 
+    seconds = bp.require_shutter
     if settings.plan == "SINGLE":
         return bp.single_aperture_plan(labels, settings.aperture,
-                                       _seconds(settings.longest, "Longest"),
-                                       _seconds(settings.shortest, "Shortest"),
+                                       seconds(settings.longest, "Longest"),
+                                       seconds(settings.shortest, "Shortest"),
                                        settings.step_stops)
     return bp.dual_aperture_plan(
         labels, settings.long_aperture,
-        (_seconds(settings.long_longest, "Long from"), _seconds(settings.long_shortest, "Long to")),
+        (seconds(settings.long_longest, "Long from"), seconds(settings.long_shortest, "Long to")),
         settings.short_aperture,
-        (_seconds(settings.short_longest, "Short from"),
-         _seconds(settings.short_shortest, "Short to")),
+        (seconds(settings.short_longest, "Short from"),
+         seconds(settings.short_shortest, "Short to")),
         settings.nd_density, settings.step_stops)
 
 

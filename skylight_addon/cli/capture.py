@@ -67,20 +67,13 @@ def add_parser(subparsers):
     parser.set_defaults(func=run)
 
 
-def _seconds(text, what):
-    from ..devices.bracket_plan import parse_shutter
-
-    value = parse_shutter(text)
-    if value is None:
-        raise SkylightError(f"{what} {text!r} is not a time in seconds (write 15, 0.5 or 1/8000)")
-    return value
-
-
 def _range(text, what):
+    from ..devices.bracket_plan import require_shutter
+
     parts = text.split(":")
     if len(parts) != 2:
         raise SkylightError(f"{what} {text!r} must be LONGEST:SHORTEST, e.g. 15:1/30")
-    return _seconds(parts[0], what), _seconds(parts[1], what)
+    return require_shutter(parts[0], what), require_shutter(parts[1], what)
 
 
 def make_plan(args, shutter_labels):
@@ -89,8 +82,8 @@ def make_plan(args, shutter_labels):
 
     if args.plan == "single-aperture":
         return bp.single_aperture_plan(shutter_labels, args.aperture,
-                                       _seconds(args.longest, "--longest"),
-                                       _seconds(args.shortest, "--shortest"), args.step)
+                                       bp.require_shutter(args.longest, "--longest"),
+                                       bp.require_shutter(args.shortest, "--shortest"), args.step)
     return bp.dual_aperture_plan(shutter_labels, args.long_aperture,
                                  _range(args.long_range, "--long-range"), args.short_aperture,
                                  _range(args.short_range, "--short-range"), args.nd, args.step)

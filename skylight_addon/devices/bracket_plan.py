@@ -55,6 +55,15 @@ def parse_shutter(label):
     return float(match.group(1)) if match and float(match.group(1)) > 0 else None
 
 
+def require_shutter(text, what):
+    """:func:`parse_shutter` of a value the user typed [s]; a SkylightError naming ``what``
+    (the option or field) when it is not a time."""
+    value = parse_shutter(text)
+    if value is None:
+        raise SkylightError(f"{what} {text!r} is not a time in seconds (write 15, 0.5 or 1/8000)")
+    return value
+
+
 def parse_aperture(label):
     """An aperture label (``"4"``, ``"f/4"``, ``"F5.6"``) as an f-number; None if not one."""
     text = str(label).strip().lower().removeprefix("f/").removeprefix("f")
