@@ -173,8 +173,7 @@ class SKYLIGHT_OT_assemble_hdr(JobOperator, bpy.types.Operator):
                    f"saturated, response {result.record['response']}")
         if result.record.get("calibration"):
             message += f", calibration factor {result.record['calibration']['factor']:.4g}"
-        warning = ((result.record.get("calibration") or {}).get("details") or {}).get("warning")
-        for note in result.notes + ([warning] if warning else []):
+        for note in result.warnings:
             self.report({"WARNING"}, note)
         self.report({"INFO"}, message)
         if settings.import_as_sky:

@@ -134,8 +134,7 @@ def run(args):
                "response": result.record["response"],
                "calibration_factor": (result.record.get("calibration") or {}).get("factor"),
                "notes": result.notes}
-    warning = ((result.record.get("calibration") or {}).get("details") or {}).get("warning")
-    for note in result.notes + ([warning] if warning else []):
+    for note in result.warnings:
         print(f"skylight merge: note: {note}", file=sys.stderr)
     print(json.dumps(summary))
     return 0

@@ -64,6 +64,12 @@ class AssembleResult:
     record: dict
     notes: list = field(default_factory=list)
 
+    @property
+    def warnings(self):
+        """The notes and the calibration's warning, if any: what to tell the user."""
+        details = (self.record.get("calibration") or {}).get("details") or {}
+        return self.notes + ([details["warning"]] if details.get("warning") else [])
+
 
 def expand_frames(items):
     """Frame paths from files and folders (a folder gives its JPEG/TIFF/PNG/RAW files by name)."""
