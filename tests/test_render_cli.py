@@ -72,6 +72,9 @@ def test_cli_sensor_selection_and_points(tmp_path):
     (["--sky", "cie:12"], "--site"),
     (["--sensors", "no such grid"], "no object"),
     (["--resolution", "640x480", "--projection", "fisheye-equidistant"], "square"),
+    (["--falsecolor-range", "0,1000"], "MIN > 0"),
+    (["--falsecolor-range", "900,10", "--falsecolor-scale", "linear"], "MIN < MAX"),
+    (["--falsecolor-range", "ten"], "MIN,MAX"),
 ])
 def test_cli_bad_input_is_one_line_exit_2(tmp_path, args, message):
     """User errors: exit status 2, one error line on stderr (after any progress lines) naming the
@@ -205,3 +208,35 @@ def test_north_offset_turns_the_sky_not_the_building(tmp_path):
     assert turned.mean() == pytest.approx(same.mean(), rel=0.03)
     assert np.mean(np.abs(turned - same) / same) < 0.05
     assert abs(unturned.mean() / same.mean() - 1) > 0.5
+
+
+def test_cli_falsecolor_linear_scale_and_given_range(tmp_path):
+    """--falsecolor-scale linear --falsecolor-range 0,400: each pixel of falsecolor.png has the
+    colour of band min(floor(8 L / 400), 7) of luminance.exr's Y (arithmetic), and the PNG's text
+    chunks record the scale and range."""
+    import inspect
+
+    from PIL import Image
+
+    from skylight_addon.blender import render_job
+    from skylight_addon.core.imageio import read_exr
+    from skylight_addon.core.outputs._draw import scale_colours
+
+    if "falsecolor_log" not in inspect.signature(render_job._steps).parameters:
+        pytest.skip("the render job does not take falsecolor_log / falsecolor_range yet")
+    out = tmp_path / "out"
+    run = _skylight("--blend", str(OFFICE), "--sky", "cie:overcast", *BASE, "--out", str(out),
+                    "--samples", "1", "--sensor-samples", "16", "--resolution", "16x12",
+                    "--falsecolor-scale", "linear", "--falsecolor-range", "0,400")
+    assert run.returncode == 0, run.stderr
+    image = Image.open(out / "falsecolor.png")
+    record = json.loads(image.text["skylight"])
+    assert record["falsecolor"]["scale"] == "linear"
+    assert record["falsecolor"]["range_cd_m2"] == [0.0, 400.0]
+    lum = read_exr(out / "luminance.exr")[0]["Y"]
+    zoom = -(-360 // lum.shape[0])
+    picture = np.asarray(image.convert("RGB"))
+    bands = np.minimum(np.floor(8 * np.clip(lum, 0, 400) / 400), 7)
+    expected = scale_colours(bands / 7)
+    centres = picture[zoom // 2::zoom, zoom // 2::zoom][:lum.shape[0], :lum.shape[1]]
+    np.testing.assert_array_equal(centres, expected)

@@ -46,6 +46,29 @@ def _resolution(text):
     return width, height
 
 
+def _value_range(text):
+    try:
+        low, high = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected MIN,MAX in cd/m2 such as 10,10000, got {text!r}")
+    return low, high
+
+
+def falsecolor_options(scale, value_range):
+    """Keywords of ``render_scene`` for the false-colour picture's scale (checked first)."""
+    from ..core.outputs._draw import check_range
+
+    log = scale != "linear"
+    if value_range is not None:
+        check_range(*value_range, log=log)
+    options = {}
+    if not log:
+        options["falsecolor_log"] = False
+    if value_range is not None:
+        options["falsecolor_range"] = value_range
+    return options
+
+
 def add_parser(subparsers):
     parser = subparsers.add_parser(
         "render", help="calibrated Cycles render: luminance images [cd/m2] and sensors [lx]",
@@ -86,6 +109,11 @@ def add_parser(subparsers):
     parser.add_argument("--seed", type=int, default=0, help="Cycles noise seed (default 0)")
     parser.add_argument("--adaptive-threshold", type=float, metavar="NOISE",
                         help="adaptive sampling with this noise threshold (default: off)")
+    parser.add_argument("--falsecolor-scale", choices=("log", "linear"), default="log",
+                        help="falsecolor.png's scale (default log, like Radiance's falsecolor)")
+    parser.add_argument("--falsecolor-range", type=_value_range, metavar="MIN,MAX",
+                        help="falsecolor.png's legend range [cd/m2], e.g. 10,10000 (default: "
+                        "from the image); a log scale needs MIN > 0")
     parser.add_argument("--device", choices=("CPU", "GPU"), default="CPU")
     parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     parser.set_defaults(func=run)
@@ -106,6 +134,7 @@ def run(args):
     if args.adaptive_threshold is not None and not args.adaptive_threshold > 0:
         raise SkylightError(f"--adaptive-threshold {args.adaptive_threshold:g} must be positive "
                             "(leave it out for no adaptive sampling)")
+    falsecolor = falsecolor_options(args.falsecolor_scale, args.falsecolor_range)
     site = parse_site(args.site) if args.site else None
     when = parse_time(args.time) if args.time else None
     if args.blend:
@@ -116,7 +145,7 @@ def run(args):
         sensor_samples=args.sensor_samples, resolution=args.resolution, camera_name=args.camera,
         sensor_objects=args.sensors, sensor_points_csv=args.sensor_points,
         images=not args.no_images, seed=args.seed, device=args.device, projection=args.projection,
-        adaptive_threshold=args.adaptive_threshold, overwrite=args.overwrite,
+        adaptive_threshold=args.adaptive_threshold, overwrite=args.overwrite, **falsecolor,
         north_offset_deg=args.north, texture_width=args.width,
         command=" ".join(sys.argv),
         progress=lambda fraction, message: print(f"[{100 * fraction:3.0f}%] {message}",

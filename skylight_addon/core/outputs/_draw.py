@@ -5,6 +5,8 @@ import math
 import numpy as np
 from PIL import ImageFont
 
+from ..errors import SkylightError
+
 #: Control points of the false-colour scale (position in [0, 1] -> linear-ish sRGB 0..255):
 #: dark blue (low) through cyan, green, yellow and orange to red and white-pink (high). Chosen so
 #: that neighbouring legend steps differ in hue and the order reads without a key.
@@ -55,6 +57,17 @@ def format_value(value):
     return f"{value:.2g}"
 
 
+def check_range(low, high, log=True):
+    """Raise SkylightError unless [low, high] (units of the values) can be a colour scale."""
+    if not (np.isfinite(low) and np.isfinite(high)) or high <= low:
+        raise SkylightError(f"colour scale range {low:g} .. {high:g} is empty or not finite; "
+                            "give MIN,MAX with MIN < MAX (e.g. 10,10000), or leave the range "
+                            "out to choose it from the image")
+    if log and low <= 0:
+        raise SkylightError(f"a log colour scale needs a positive lower end, got {low:g}; give "
+                            "MIN > 0 (e.g. 1,10000) or use a linear scale for a range from 0")
+
+
 class Scale:
     """A value-to-position mapping on [low, high] (units of the values), log or linear.
 
@@ -67,10 +80,7 @@ class Scale:
     """
 
     def __init__(self, low, high, log=True):
-        if not (np.isfinite(low) and np.isfinite(high)) or high <= low:
-            raise ValueError(f"scale range must satisfy low < high, got {low} .. {high}")
-        if log and low <= 0:
-            raise ValueError(f"a log scale needs a positive lower end, got {low}")
+        check_range(low, high, log)
         self.low, self.high, self.log = float(low), float(high), bool(log)
 
     def position(self, values):
