@@ -126,3 +126,44 @@ def test_office_polygons_match_spec():
     for p in polys:
         if p.group in ("floor", "ceiling", "west_wall", "other_walls"):
             assert np.dot(centre - p.vertices.mean(axis=0), p.normal) > 0, p.group
+
+
+def test_falsecolor_linear_range_given_and_recorded(tmp_path):
+    """A linear scale over a given 0..800 cd/m2 in 8 steps puts 450 cd/m2 in band floor(450 / 100)
+    = 4 (arithmetic); the PNG's text chunks (read back with Pillow) record the scale, the range,
+    K and the caller's metadata."""
+    from skylight_addon.core.constants import K_LM_PER_W, SKYLIGHT_VERSION
+
+    path = tmp_path / "falsecolor.png"
+    write_falsecolor(path, np.full((8, 8), 450.0), log=False, value_range=(0.0, 800.0),
+                     metadata={"sky": "cie:12", "time": "2026-03-21T15:00:00-08:00",
+                               "render": {"samples": 4}})
+    image = Image.open(path)
+    pixel = np.asarray(image.convert("RGB"))[4, 4]
+    np.testing.assert_array_equal(pixel, scale_colours(np.array(4 / 7)))
+    assert image.text["Software"] == f"skylight {SKYLIGHT_VERSION}"
+    record = json.loads(image.text["skylight"])
+    assert record["falsecolor"] == {"scale": "linear", "range_cd_m2": [0.0, 800.0], "steps": 8}
+    assert record["sky"] == "cie:12" and record["render"] == {"samples": 4}
+    assert record["K_lm_per_W"] == K_LM_PER_W and record["skylight_version"] == SKYLIGHT_VERSION
+
+
+@pytest.mark.parametrize("low, high, log, words", [
+    (0.0, 100.0, True, "MIN > 0"),
+    (500.0, 20.0, False, "MIN < MAX"),
+    (1.0, float("nan"), True, "MIN < MAX"),
+])
+def test_bad_colour_scale_ranges_say_what_to_do(low, high, log, words):
+    """Ranges a user can give that no scale can show are SkylightErrors saying what to give."""
+    with pytest.raises(SkylightError, match=words):
+        falsecolor_image(np.ones((4, 4)), log=log, value_range=(low, high))
+
+
+def test_heatmap_png_records_metadata(tmp_path):
+    """illuminance.png's text chunks (read back with Pillow) hold the caller's metadata."""
+    points, _ = workplane_points(SPEC)
+    path = write_heatmap(tmp_path / "illuminance.png", points, np.full(len(points), 300.0),
+                         metadata={"sky": "cie:overcast", "site": {"latitude": 47.6}})
+    record = json.loads(Image.open(path).text["skylight"])
+    assert record["sky"] == "cie:overcast" and record["site"] == {"latitude": 47.6}
+    assert record["K_lm_per_W"] == 179.0

@@ -12,7 +12,7 @@ References
 import numpy as np
 from PIL import Image, ImageDraw
 
-from ..atomic import atomic_path
+from ..imageio.png import write_png
 from ._draw import Scale, auto_range, font, format_value, scale_colours
 
 
@@ -87,10 +87,17 @@ def falsecolor_image(luminance_cd_m2, log=True, value_range=None, steps=8, title
 
 
 def write_falsecolor(path, luminance_cd_m2, log=True, value_range=None, steps=8, title=None,
-                     overwrite=False):
-    """Write :func:`falsecolor_image` of ``luminance_cd_m2`` [cd/m2] as a PNG, atomically."""
-    picture = falsecolor_image(luminance_cd_m2, log=log, value_range=value_range, steps=steps,
-                               title=title)
-    with atomic_path(path, overwrite) as tmp:
-        picture.save(tmp, format="PNG")
-    return path
+                     overwrite=False, metadata=None):
+    """Write :func:`falsecolor_image` of ``luminance_cd_m2`` [cd/m2] as a PNG, atomically.
+
+    ``metadata`` (a JSON-friendly dict: sky, site, time, samples ...) goes into the PNG's text
+    chunks (``core.imageio.png``) with the scale used (log or linear, range [cd/m2]).
+    """
+    lum = np.asarray(luminance_cd_m2, dtype=np.float64)
+    if value_range is None and lum.ndim == 2:
+        value_range = auto_range(lum, log)
+    picture = falsecolor_image(lum, log=log, value_range=value_range, steps=steps, title=title)
+    record = dict(metadata or {})
+    record["falsecolor"] = {"scale": "log" if log else "linear",
+                            "range_cd_m2": [float(v) for v in value_range], "steps": int(steps)}
+    return write_png(path, picture, record, overwrite=overwrite)

@@ -8,7 +8,7 @@ the cell where the text fits, a colour legend in lux, axes in metres and the gri
 import numpy as np
 from PIL import Image, ImageDraw
 
-from ..atomic import atomic_path
+from ..imageio.png import write_png
 from ._draw import Scale, auto_range, font, format_value, scale_colours
 
 
@@ -133,9 +133,8 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=None, value_range=N
 
 
 def write_heatmap(path, points_m, illuminance_lux, title=None, log=None, value_range=None,
-                  overwrite=False):
-    """Write :func:`heatmap_image` as a PNG, atomically."""
+                  overwrite=False, metadata=None):
+    """Write :func:`heatmap_image` as a PNG, atomically; ``metadata`` (a JSON-friendly dict:
+    sky, site, time, samples ...) goes into its text chunks (``core.imageio.png``)."""
     picture = heatmap_image(points_m, illuminance_lux, title=title, log=log, value_range=value_range)
-    with atomic_path(path, overwrite) as tmp:
-        picture.save(tmp, format="PNG")
-    return path
+    return write_png(path, picture, metadata, overwrite=overwrite)
