@@ -7,7 +7,6 @@ and ground glows), and ``rpict -vta`` (angular fisheye over the whole sphere, -v
 -ab 0) at the same pixel count (1448 x 1448 = 2.1 Mpixel, one sample per pixel).
 """
 
-import os
 import subprocess
 import tempfile
 import time
@@ -15,55 +14,28 @@ from pathlib import Path
 
 from benchmarks.common import best_time_s, report
 from skylight_addon.core.sky import CIESky, GenskySky, sky_texture
+from tests.radiance_sky import gensky, oconv, radiance_env, radiance_tool, sky_scene
 
 WIDTH = 2048
 FISHEYE = 1448  # 1448^2 = 2 096 704 pixels, as 2048 x 1024 = 2 097 152
 GENSKY_ARGS = ["-ang", "35", "20", "+s", "-t", "2.45"]
 
-GLOWS = """
-skyfunc glow sky_glow
-0
-0
-4 1 1 1 0
-sky_glow source sky
-0
-0
-4 0 0 1 180
-skyfunc glow ground_glow
-0
-0
-4 1 1 1 0
-ground_glow source ground
-0
-0
-4 0 0 -1 180
-"""
 
-
-def _radiance_render(folder, radiance):
+def _radiance_render(folder):
     """gensky + oconv + rpict -vta of the whole sphere [wall seconds of the three processes]."""
-    env = dict(os.environ, RAYPATH=os.pathsep.join((".", str(radiance / "lib"))))
-    binary = radiance / "bin"
     start = time.perf_counter()
-    sky = subprocess.run([str(binary / "gensky"), *GENSKY_ARGS], check=True, capture_output=True,
-                         text=True, env=env).stdout
     scene = Path(folder) / "sky.rad"
-    scene.write_text(sky + GLOWS)
-    with open(Path(folder) / "sky.oct", "wb") as out:
-        subprocess.run([str(binary / "oconv"), str(scene)], check=True, stdout=out, env=env)
+    scene.write_text(sky_scene(gensky(GENSKY_ARGS)))
+    octree = oconv([scene], Path(folder) / "sky.oct")
     with open(Path(folder) / "sky.hdr", "wb") as out:
-        subprocess.run([str(binary / "rpict"), "-vta", "-vp", "0", "0", "0", "-vd", "0", "0", "1",
+        subprocess.run([radiance_tool("rpict"), "-vta", "-vp", "0", "0", "0", "-vd", "0", "0", "1",
                         "-vu", "0", "1", "0", "-vh", "360", "-vv", "360", "-x", str(FISHEYE),
                         "-y", str(FISHEYE), "-ab", "0", "-ps", "1", "-pj", "0", "-dj", "0",
-                        str(Path(folder) / "sky.oct")], check=True, stdout=out, env=env,
-                       cwd=folder)
+                        str(octree)], check=True, stdout=out, env=radiance_env(), cwd=folder)
     return time.perf_counter() - start
 
 
 def main():
-    import pyradiance
-
-    radiance = Path(pyradiance.__file__).resolve().parent
     gensky_model = GenskySky(" ".join(GENSKY_ARGS))
     cie_model = CIESky(12, 55.0, 200.0)
     gensky_s = best_time_s(lambda: sky_texture(gensky_model, WIDTH), repeat=5)
@@ -72,7 +44,7 @@ def main():
           f"CIE 12 {cie_s:.4f} s (goal < 0.2 s on one core: "
           f"{'met' if max(gensky_s, cie_s) < 0.2 else 'NOT met'})", flush=True)
     with tempfile.TemporaryDirectory() as folder:
-        peer_s = min(_radiance_render(folder, radiance) for _ in range(2))
+        peer_s = min(_radiance_render(folder) for _ in range(2))
     peer = f"Radiance gensky + rpict -vta {FISHEYE}x{FISHEYE}"
     report(f"sky texture {WIDTH}x{WIDTH // 2} (gensky +s)", gensky_s, peer, peer_s)
     report(f"sky texture {WIDTH}x{WIDTH // 2} (CIE 12)", cie_s, peer, peer_s)

@@ -26,7 +26,6 @@ June 21 14:00 local standard time (UTC-8) in Seattle (47.6 N, 122.3 W).
 
 import argparse
 import datetime as dt
-import os
 import subprocess
 import sys
 import tempfile
@@ -40,6 +39,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from skylight_addon.core.office_model import load_spec, office_polygons, workplane_points  # noqa: E402
+from tests.radiance_sky import gensky, oconv, radiance_env, radiance_tool, sky_scene  # noqa: E402
 
 SPEC = ROOT / "scripts" / "office_spec.json"
 BLEND = ROOT / "sample_blends" / "office.blend"
@@ -50,26 +50,6 @@ SKIES = {"clear": "+s", "intermediate": "+i", "overcast": "-c"}
 #: Radiance's luminous efficacy and RGB luminance weights for its standard primaries.
 RADIANCE_K = 179.0
 RADIANCE_WEIGHTS = (0.265, 0.670, 0.065)
-
-
-def radiance_bin(name):
-    """Path of a Radiance program shipped in the pyradiance wheel."""
-    import pyradiance
-
-    path = Path(pyradiance.__file__).parent / "bin" / name
-    if not path.exists():
-        raise FileNotFoundError(f"Radiance program {name} not found in pyradiance ({path})")
-    return str(path)
-
-
-def radiance_env():
-    """Environment with RAYPATH set to pyradiance's library (skybright.cal etc.)."""
-    import pyradiance
-
-    env = dict(os.environ)
-    lib = Path(pyradiance.__file__).parent / "lib"
-    env["RAYPATH"] = ".:" + str(lib)
-    return env
 
 
 def scene_text(spec):
@@ -90,27 +70,8 @@ def scene_text(spec):
 
 def sky_text(gensky_options, altitude_deg, azimuth_south_deg):
     """gensky's sky for the sun at (altitude, azimuth from south towards west) plus the glows."""
-    args = [radiance_bin("gensky"), "-ang", f"{altitude_deg:.4f}", f"{azimuth_south_deg:.4f}",
-            *gensky_options.split()]
-    sky = subprocess.run(args, check=True, capture_output=True, text=True, env=radiance_env()).stdout
-    return sky + """
-skyfunc glow sky_glow
-0
-0
-4 1 1 1 0
-sky_glow source sky
-0
-0
-4 0 0 1 180
-skyfunc glow ground_glow
-0
-0
-4 1 1 1 0
-ground_glow source ground
-0
-0
-4 0 0 -1 180
-"""
+    return sky_scene(gensky(["-ang", f"{altitude_deg:.4f}", f"{azimuth_south_deg:.4f}",
+                             *gensky_options.split()]))
 
 
 def rtrace_lux(octree, points, normals, ab=7, ad=4096, lw=1e-5, processes=1):
@@ -118,7 +79,7 @@ def rtrace_lux(octree, points, normals, ab=7, ad=4096, lw=1e-5, processes=1):
 
     ``processes`` > 1 runs rtrace's own multiprocessing (``-n``)."""
     rays = "\n".join(" ".join(f"{v:.6g}" for v in (*p, *n)) for p, n in zip(points, normals))
-    args = [radiance_bin("rtrace"), "-h", "-I", "-ab", str(ab), "-ad", str(ad), "-as", "0",
+    args = [radiance_tool("rtrace"), "-h", "-I", "-ab", str(ab), "-ad", str(ad), "-as", "0",
             "-aa", "0", "-lw", f"{lw:g}", "-dj", "0", "-ds", "0", "-dt", "0", "-dc", "1",
             "-st", "0", "-ss", "0", *(["-n", str(processes)] if processes > 1 else []), octree]
     out = subprocess.run(args, input=rays, check=True, capture_output=True, text=True,
@@ -132,11 +93,7 @@ def build_octree(folder, spec, gensky_options, altitude_deg, azimuth_south_deg):
     folder = Path(folder)
     (folder / "room.rad").write_text(scene_text(spec))
     (folder / "sky.rad").write_text(sky_text(gensky_options, altitude_deg, azimuth_south_deg))
-    octree = folder / "office.oct"
-    with open(octree, "wb") as handle:
-        subprocess.run([radiance_bin("oconv"), str(folder / "sky.rad"), str(folder / "room.rad")],
-                       check=True, stdout=handle, env=radiance_env(), cwd=folder)
-    return str(octree)
+    return str(oconv([folder / "sky.rad", folder / "room.rad"], folder / "office.oct"))
 
 
 def sun_angles(when, site=(47.6, -122.3)):

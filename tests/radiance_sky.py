@@ -1,10 +1,15 @@
-"""Radiance itself, from the pyradiance wheel, as the peer of the sky tests and benchmark.
+"""Radiance itself, from the pyradiance wheel, as the peer of the sky tests, the sky benchmark
+and the office validation (``benchmarks/bench_sky.py`` and ``scripts/validate_office.py`` import
+it as ``tests.radiance_sky`` with the repository root on ``sys.path``; pyradiance is a test-only
+dependency, so this lives beside the tests and not in the add-on).
 
-``gensky(args)`` runs Radiance's gensky binary; ``trace_sky(gensky_text, directions)`` puts its
-output under the usual sky and ground glows (skyfunc glow, source at infinity) and returns what
-Radiance's rtrace sees along each direction from the origin [W/(sr m2)] (-ab 0, so each value is
-the sky function itself); ``sun_irradiance(gensky_text, normal)`` is rtrace -I's direct
-irradiance of a surface facing ``normal`` [W/m2].
+``radiance_tool(name)`` and ``radiance_env()`` run any Radiance program of the wheel;
+``gensky(args)`` runs gensky; ``sky_scene(gensky_text)`` puts its output under the usual sky and
+ground glows (skyfunc glow, source at infinity) and ``oconv(scenes, octree)`` compiles scene
+files. ``trace_sky(gensky_text, directions)`` returns what Radiance's rtrace sees along each
+direction from the origin [W/(sr m2)] (-ab 0, so each value is the sky function itself);
+``sun_irradiance(gensky_text, normal)`` is rtrace -I's direct irradiance of a surface facing
+``normal`` [W/m2].
 """
 
 import os
@@ -47,39 +52,55 @@ def radiance_dir():
     return folder if (folder / "bin" / "gensky").exists() else None
 
 
-def _env():
-    folder = radiance_dir()
+def radiance_env():
+    """The environment for Radiance programs: RAYPATH with pyradiance's library (skybright.cal)."""
     env = dict(os.environ)
-    env["RAYPATH"] = os.pathsep.join((".", str(folder / "lib")))
+    env["RAYPATH"] = os.pathsep.join((".", str(radiance_dir() / "lib")))
     return env
 
 
-def _tool(name):
-    return str(radiance_dir() / "bin" / name)
+def radiance_tool(name):
+    """Path of the Radiance program ``name`` shipped in the pyradiance wheel."""
+    folder = radiance_dir()
+    path = None if folder is None else folder / "bin" / name
+    if path is None or not path.exists():
+        raise FileNotFoundError(f"Radiance program {name} not found (pip install pyradiance)")
+    return str(path)
 
 
 def gensky(args):
     """gensky's printed output for an argument list such as ["-ang", "45", "180", "+s"]."""
-    return subprocess.run([_tool("gensky"), *map(str, args)], check=True, capture_output=True,
-                          text=True, env=_env()).stdout
+    return subprocess.run([radiance_tool("gensky"), *map(str, args)], check=True,
+                          capture_output=True, text=True, env=radiance_env()).stdout
+
+
+def sky_scene(gensky_text):
+    """gensky's output with the sky and ground glows: a complete sky scene description."""
+    return gensky_text + GLOWS
+
+
+def oconv(scenes, octree):
+    """Compile the scene files ``scenes`` into ``octree`` (in the octree's folder); its path."""
+    octree = Path(octree)
+    with open(octree, "wb") as out:
+        subprocess.run([radiance_tool("oconv"), *map(str, scenes)], check=True, stdout=out,
+                       env=radiance_env(), cwd=octree.parent)
+    return octree
 
 
 def _octree(gensky_text, folder):
     scene = Path(folder) / "sky.rad"
-    scene.write_text(gensky_text + GLOWS)
-    octree = Path(folder) / "sky.oct"
-    with open(octree, "wb") as out:
-        subprocess.run([_tool("oconv"), str(scene)], check=True, stdout=out, env=_env(), cwd=folder)
-    return octree
+    scene.write_text(sky_scene(gensky_text))
+    return oconv([scene], Path(folder) / "sky.oct")
 
 
 def _rtrace(gensky_text, rays, options):
     with tempfile.TemporaryDirectory() as folder:
         octree = _octree(gensky_text, folder)
         text = "\n".join(" ".join(f"{v:.9f}" for v in ray) for ray in rays) + "\n"
-        out = subprocess.run([_tool("rtrace"), "-h", "-ab", "0", *options, str(octree)],
+        out = subprocess.run([radiance_tool("rtrace"), "-h", "-ab", "0", *options, str(octree)],
                              input=text, check=True, capture_output=True, text=True,
-                             env=_env(), cwd=folder).stdout
+                             env=radiance_env(), cwd=folder).stdout
     return np.array(out.split(), dtype=np.float64).reshape(-1, 3)
 
 
