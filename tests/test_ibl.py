@@ -220,6 +220,36 @@ def test_import_writes_outputs_and_checks_orientation(clear_256, tmp_path):
     assert any("mirrored" in w for w in mirrored.warnings)
 
 
+def test_import_records_site_time_and_reading(clear_256, tmp_path):
+    """sky_texture.exr's metadata and preview.png's text chunks (read back with OpenImageIO and
+    Pillow) hold the site, the time and the measured illuminance given to the import, as
+    import.json does, and the calibration factor E_measured / E_image (Eq. 1 on the picture)."""
+    from PIL import Image
+
+    from skylight_addon.core.ibl.importer import write_import
+
+    rgb, model, _ = clear_256
+    when = parse_time("2026-03-21T15:00-08:00")
+    measured = 1.1 * illuminance_lux(model, rgb, (0.0, 0.0, 1.0))
+    result = import_fisheye(HdrImage(rgb=rgb, view=model.radiance_view()),
+                            ImportOptions(site=Site(47.6, -122.3, 50.0), when=when,
+                                          calibrate_lux=measured, texture_width=64))
+    write_import(result, tmp_path)
+    report = json.loads((tmp_path / "import.json").read_text())
+    assert report["site"] == {"latitude": 47.6, "longitude": -122.3}
+    assert report["time"] == when.isoformat()
+    _, meta = read_exr(tmp_path / "sky_texture.exr")
+    assert meta["skylight:site"] == "47.6,-122.3,50"
+    assert meta["skylight:time"] == when.isoformat()
+    assert float(meta["skylight:measured_illuminance_lux"]) == pytest.approx(measured, rel=1e-12)
+    assert meta["skylight:calibration_method"] == report["calibration"]["method"]
+    assert float(meta["skylight:calibration_factor"]) == pytest.approx(1.1, rel=1e-6)
+    preview = json.loads(Image.open(tmp_path / "preview.png").text["skylight"])
+    assert preview["site"] == "47.6,-122.3,50" and preview["time"] == when.isoformat()
+    assert preview["measured_illuminance_lux"] == pytest.approx(measured, rel=1e-12)
+    assert preview["K_lm_per_W"] == K and preview["geometry"]["projection"] == "equidistant"
+
+
 def test_clipped_sun_from_measurement(clear_256, clear_sky):
     """A sun clipped to a plateau (as a saturated photograph holds it): with the measured
     horizontal illuminance (gensky's global), site and time, the sun lamp goes to the computed

@@ -224,6 +224,7 @@ def import_fisheye(image, options=None):
                 "fov_deg": model.projection.fov_deg, "sources": len(lamps),
                 "image_illuminance_lux": e_image,
                 "calibration_factor": calibration.factor if calibration else 1.0}
+    metadata.update(_measurement_metadata(opts, calibration, clipped_with_measure))
     lighting = WorldLighting(texture=resampled.texture, suns=lamps, metadata=metadata,
                              north_offset_deg=float(opts.north_offset_deg))
     return ImportResult(lighting, model, rgb.astype(np.float32), extraction, calibration,
@@ -301,6 +302,25 @@ def preview_image(result, size=512):
     return np.asarray(im)
 
 
+def _measurement_metadata(opts, calibration, clipped_with_measure):
+    """Site, time and the measured reading of an import, as flat strings and numbers."""
+    meta = {}
+    if opts.site is not None:
+        meta["site"] = (f"{opts.site.latitude:g},{opts.site.longitude:g},"
+                        f"{getattr(opts.site, 'elevation', 0.0):g}")
+    if opts.when is not None:
+        meta["time"] = opts.when.isoformat()
+    if opts.calibrate_lux is not None:
+        meta["measured_illuminance_lux"] = float(opts.calibrate_lux)
+        meta["measured_illuminance_used_for"] = ("the clipped sun's lamp" if clipped_with_measure
+                                                 else "calibration")
+    if opts.gray_card_cd_m2 is not None:
+        meta["measured_gray_card_cd_m2"] = float(opts.gray_card_cd_m2)
+    if calibration is not None:
+        meta["calibration_method"] = calibration.method
+    return meta
+
+
 def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr"):
     """Write texture (float EXR), sources.json, preview.png and import.json into ``out_dir``."""
     from ..optional import require
@@ -308,8 +328,9 @@ def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr
     require("PIL", "The import preview")
     from PIL import Image
 
-    from ..atomic import atomic_path, write_json
+    from ..atomic import write_json
     from ..imageio import write_exr
+    from ..imageio.png import write_png
 
     out = Path(out_dir)
     if not out.is_dir():
@@ -322,8 +343,10 @@ def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr
     write_exr(paths["texture"], {"R": tex[..., 0], "G": tex[..., 1], "B": tex[..., 2]}, meta,
               overwrite=overwrite)
     write_json(paths["sources"], sources_document(result), overwrite=overwrite)
-    with atomic_path(paths["preview"], overwrite) as tmp:
-        Image.fromarray(preview_image(result)).save(tmp, format="PNG")
+    preview_metadata = {**_jsonable(result.lighting.metadata),
+                        "geometry": _jsonable(result.model.describe())}
+    write_png(paths["preview"], Image.fromarray(preview_image(result)), preview_metadata,
+              overwrite=overwrite)
     write_json(paths["report"], _jsonable(result.report), overwrite=overwrite)
     return paths
 
