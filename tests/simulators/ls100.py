@@ -79,14 +79,8 @@ def main(argv=None):
     parser.add_argument("--space-after-comma", action="store_true")
     parser.add_argument("--foot-lambert", action="store_true")
     args = parser.parse_args(argv)
-    with LS100Simulator(args.luminance, args.space_after_comma, args.foot_lambert) as sim:
-        print(sim.port, flush=True)
-        try:
-            while True:
-                time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
-    return 0
+    return LS100Simulator(args.luminance, args.space_after_comma,
+                          args.foot_lambert).serve_until_interrupted()
 
 
 if __name__ == "__main__":

@@ -63,6 +63,18 @@ class PtyDevice:
     def __exit__(self, *exc):
         self.stop()
 
+    def serve_until_interrupted(self):
+        """Run the device, print its port, and serve until Ctrl-C (a simulator's command
+        line); returns exit status 0."""
+        with self:
+            print(self.port, flush=True)
+            try:
+                while True:
+                    time.sleep(1.0)
+            except KeyboardInterrupt:
+                pass
+        return 0
+
     def fault(self, kind, count=1):
         """Arm ``count`` occurrences of fault ``kind`` (see the class docstring)."""
         if kind not in ("noise", "drop", "delay", "corrupt", "silent"):

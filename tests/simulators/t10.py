@@ -136,14 +136,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     sim = T10Simulator(args.lux, [int(h) for h in args.heads.split(",")], args.lower_bcc)
     sim.over_range = args.over_range
-    with sim:
-        print(sim.port, flush=True)
-        try:
-            while True:
-                time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
-    return 0
+    return sim.serve_until_interrupted()
 
 
 if __name__ == "__main__":
