@@ -12,6 +12,7 @@ import datetime as _dt
 import sys
 
 from ..core.errors import SkylightError
+from .meter import add_reply_arguments
 
 
 def add_parser(subparsers):
@@ -44,10 +45,7 @@ def add_parser(subparsers):
                         help="test shots first; shorten/extend the range by Ward's rule")
     parser.add_argument("--meter", metavar="MODEL:PORT",
                         help="meter read before and after the bracket, e.g. t10a:/dev/ttyUSB0")
-    parser.add_argument("--meter-timeout", type=float, default=2.0,
-                        help="seconds to wait for each meter reply (default 2)")
-    parser.add_argument("--meter-retries", type=int, default=2,
-                        help="retries per meter reading (default 2)")
+    add_reply_arguments(parser, prefix="meter-")
     parser.add_argument("--site", help="LAT,LON[,ELEV] of the camera (degrees, metres)")
     parser.add_argument("--time", help="ISO 8601 time with offset (default now)")
     parser.add_argument("--iso", default="100", help="ISO (default 100)")

@@ -28,14 +28,21 @@ def add_parser(subparsers):
                       help="seconds between readings (default 1)")
     read.add_argument("--heads", default="0",
                       help="T-10 receptor heads to read, comma-separated (default 0)")
-    read.add_argument("--timeout", type=float, default=2.0,
-                      help="seconds to wait for each reply (default 2)")
-    read.add_argument("--retries", type=int, default=2, help="retries per reading (default 2)")
+    add_reply_arguments(read)
     read.add_argument("--pc-mode-wait", type=float, default=0.5,
                       help="T-10: seconds to wait after entering PC mode (manual: 0.5)")
     read.set_defaults(func=run)
     ports = actions.add_parser("ports", help="list the serial ports found")
     ports.set_defaults(func=run)
+
+
+def add_reply_arguments(parser, prefix=""):
+    """The meter driver's reply options, ``--{prefix}timeout`` [s] and ``--{prefix}retries``
+    (``skylight meter read`` and, with prefix ``meter-``, ``skylight capture``)."""
+    parser.add_argument(f"--{prefix}timeout", type=float, default=2.0,
+                        help="seconds to wait for each meter reply (default 2)")
+    parser.add_argument(f"--{prefix}retries", type=int, default=2,
+                        help="retries per meter reading (default 2)")
 
 
 def meter_options(model, timeout_s=2.0, retries=2, heads=(0,), pc_mode_wait_s=0.5):
