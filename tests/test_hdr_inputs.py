@@ -265,3 +265,26 @@ def test_cli_merge_real_bracket_writes_picture_mask_and_record(shared_data, tmp_
     capsys.readouterr()
     assert _cli([*_frobisher(shared_data), "--recover", "--out", out]) == 2
     assert "already exists" in capsys.readouterr().err
+
+
+def test_saturation_mask_png_carries_the_merge_record(tmp_path):
+    """The mask sidecar read back with Pillow: 255 exactly where the given mask is set, and text
+    chunks with Software and the merge record (frames, command, K, version)."""
+    import json
+
+    from PIL import Image
+
+    from skylight_addon.core.constants import K_LM_PER_W, SKYLIGHT_VERSION
+    from skylight_addon.core.hdr.output import write_merged
+
+    rgb = np.full((6, 8, 3), 0.5, np.float32)
+    saturated = np.zeros((6, 8), bool)
+    saturated[1:3, 4:7] = True
+    record = {"frames": [{"file": "a.jpg", "capture_time": "2026-03-21T15:00:00"}]}
+    write_merged(tmp_path / "sky.hdr", rgb, saturated, record, command="skylight merge a.jpg")
+    image = Image.open(tmp_path / "sky.saturated.png")
+    np.testing.assert_array_equal(np.asarray(image), np.where(saturated, 255, 0))
+    assert image.text["Software"] == f"skylight {SKYLIGHT_VERSION}"
+    chunk = json.loads(image.text["skylight"])
+    assert chunk["frames"] == record["frames"] and chunk["command"] == "skylight merge a.jpg"
+    assert chunk["K_lm_per_W"] == K_LM_PER_W and chunk["saturation_mask"] == "sky.saturated.png"

@@ -7,7 +7,8 @@ For an output ``sky.hdr`` (Radiance RGBE) or ``sky.exr`` (OpenEXR float) three f
   lines of how it was made; OpenEXR with channels R, G, B and ``saturated`` (1.0 where the pixel
   is saturated in every frame) and the same facts as ``skylight:*`` header attributes;
 - ``sky.saturated.png``: the saturation mask as an 8-bit grey PNG (255 = saturated in every
-  frame: the value there is a lower bound, e.g. a clipped sun), same size as the picture;
+  frame: the value there is a lower bound, e.g. a clipped sun), same size as the picture, with
+  the record in its text chunks (``Software`` and ``skylight``, see ``core.imageio.png``);
 - ``sky.merge.json``: frames, response, settings, calibration (factor, reading, time), K.
 
 All targets are checked before anything is written, each is written atomically, and when one
@@ -46,13 +47,18 @@ def _capdate(metadata):
     return None
 
 
-def _write_mask_png(path, mask, overwrite):
+def _write_mask_png(path, mask, overwrite, record=None):
     import OpenImageIO as oiio
+
+    from ..imageio.png import png_text_chunks
 
     img = np.ascontiguousarray(np.where(mask, 255, 0).astype(np.uint8)[..., None])
     spec = oiio.ImageSpec(img.shape[1], img.shape[0], 1, "uint8")
     spec.attribute("ImageDescription", "skylight saturation mask: 255 = saturated in every frame "
                    "(value is a lower bound)")
+    # OpenImageIO writes string attributes as PNG tEXt chunks: Software and the JSON record.
+    for keyword, text in png_text_chunks(record).items():
+        spec.attribute(keyword, text)
     with atomic_path(path, overwrite) as tmp:
         out = oiio.ImageOutput.create(str(tmp))
         if out is None or not out.open(str(tmp), spec):
@@ -132,7 +138,7 @@ def write_merged(out, rgb, saturated, record, view=None, command="", overwrite=F
                             SATURATION_CHANNEL: saturated.astype(np.float32)}, meta,
                       overwrite=overwrite)
         written.append(out)
-        _write_mask_png(mask_path, saturated, overwrite)
+        _write_mask_png(mask_path, saturated, overwrite, json.loads(json.dumps(record, default=str)))
         written.append(mask_path)
         write_json(json_path, json.loads(json.dumps(record, default=str)), overwrite=overwrite)
         written.append(json_path)
