@@ -15,12 +15,20 @@ import types
 from pathlib import Path
 
 import bpy
-from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
-                       IntProperty, PointerProperty, StringProperty)
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    EnumProperty,
+    FloatProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
 
 from ..core.errors import SkylightError
 from .jobs import JobCancelled, JobOperator, Worker
 from .reporting import reports_errors
+from .sidebar import DaylightPanel
 
 #: Readings and frames kept in the panel lists (the session manifest keeps them all).
 MAX_LISTED = 50
@@ -579,12 +587,9 @@ def _progress(layout, factor, text):
         layout.label(text=f"{text} ({factor:.0%})")
 
 
-class SKYLIGHT_PT_capture(bpy.types.Panel):
+class SKYLIGHT_PT_capture(DaylightPanel, bpy.types.Panel):
     bl_idname = "SKYLIGHT_PT_capture"
     bl_label = "Capture"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Daylight"
 
     def draw(self, context):
         layout = self.layout
@@ -667,12 +672,9 @@ class SKYLIGHT_PT_capture(bpy.types.Panel):
                 box.label(text=f"{step['step']}: {step['result']}")
 
 
-class SKYLIGHT_PT_meter(bpy.types.Panel):
+class SKYLIGHT_PT_meter(DaylightPanel, bpy.types.Panel):
     bl_idname = "SKYLIGHT_PT_meter"
     bl_label = "Meter"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Daylight"
 
     def draw(self, context):
         layout = self.layout

@@ -24,6 +24,7 @@ from bpy.props import (
 from ..core.errors import SkylightError
 from .jobs import JobOperator, Worker
 from .reporting import reports_errors
+from .sidebar import DaylightPanel
 
 #: Operator of the image-based-sky importer (blender/ibl_ops.py), used when registered.
 SKY_IMPORTERS = ("skylight.import_fisheye_hdr",)
@@ -208,14 +209,11 @@ class SKYLIGHT_OT_import_assembled_sky(bpy.types.Operator):
         return getattr(getattr(bpy.ops, module), name)(filepath=path)
 
 
-class SKYLIGHT_PT_hdr(bpy.types.Panel):
+class SKYLIGHT_PT_hdr(DaylightPanel, bpy.types.Panel):
     """HDR assembly in the 3D View's Daylight tab"""
 
     bl_label = "HDR assembly"
     bl_idname = "SKYLIGHT_PT_hdr"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Daylight"
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):

@@ -24,6 +24,7 @@ from bpy.props import (
 
 from ..core.errors import SkylightError
 from .jobs import JobCancelled, JobOperator, Worker, run_steps
+from .sidebar import DaylightPanel
 from .world import apply_world
 
 #: Name (and custom-property tag) of the preview image the panel shows.
@@ -243,12 +244,9 @@ def draw_ibl_options(layout, settings):
     col.prop(settings, "texture_width")
 
 
-class SKYLIGHT_PT_ibl(bpy.types.Panel):
+class SKYLIGHT_PT_ibl(DaylightPanel, bpy.types.Panel):
     bl_label = "Image-based sky"
     bl_idname = "SKYLIGHT_PT_ibl"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Daylight"
 
     def draw(self, context):
         settings = context.scene.skylight_ibl

@@ -8,11 +8,19 @@ before returning.
 """
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy.props import (
+    BoolProperty,
+    EnumProperty,
+    FloatProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
 
 from ..core.errors import SkylightError
 from . import render_job
 from .jobs import JobOperator
+from .sidebar import DaylightPanel
 
 _PROJECTIONS = [
     ("CAMERA", "Camera's own", "Render the camera as it is set up"),
@@ -60,8 +68,12 @@ def job_options(context):
     if props.use_site_sky:
         if not hasattr(scene, "skylight_site"):
             raise SkylightError("the site and sky settings are missing; enable the sky panel")
-        from .site_props import (level_from_settings, site_from_settings, spec_from_settings,
-                                 time_from_settings)
+        from .site_props import (
+            level_from_settings,
+            site_from_settings,
+            spec_from_settings,
+            time_from_settings,
+        )
 
         settings = scene.skylight_site
         options.update(sky=spec_from_settings(settings), site=site_from_settings(settings),
@@ -99,12 +111,9 @@ class SKYLIGHT_OT_render(JobOperator, bpy.types.Operator):
         return {"FINISHED"}
 
 
-class SKYLIGHT_PT_render(bpy.types.Panel):
+class SKYLIGHT_PT_render(DaylightPanel, bpy.types.Panel):
     bl_label = "Render"
     bl_idname = "SKYLIGHT_PT_render"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Daylight"
 
     def draw(self, context):
         props = context.scene.skylight_render

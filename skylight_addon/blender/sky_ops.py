@@ -3,6 +3,7 @@
 import bpy
 
 from .reporting import reports_errors
+from .sidebar import DaylightPanel
 from .site_props import (
     level_from_settings,
     site_from_settings,
@@ -99,12 +100,9 @@ class SKYLIGHT_PT_sky_world(bpy.types.Panel):
         draw_sky_settings(self.layout, context.scene.skylight_site)
 
 
-class SKYLIGHT_PT_sky_view3d(bpy.types.Panel):
+class SKYLIGHT_PT_sky_view3d(DaylightPanel, bpy.types.Panel):
     bl_label = "Sky"
     bl_idname = "SKYLIGHT_PT_sky_view3d"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Daylight"
 
     def draw(self, context):
         draw_sky_settings(self.layout, context.scene.skylight_site)
