@@ -13,7 +13,9 @@ r = 1 at the edge of a square image):
 - ``fisheye-equisolid``: r = sin(theta / 2) / sin(fov / 4), the projection of most fisheye
   lenses used for sky photographs. Radiance has no view type for it (``-vth`` is the
   orthographic r = sin(theta) projection, ``-vts`` the stereographic one), so its .hdr carries no
-  ``VIEW=`` line, only a ``SKYLIGHT_PROJECTION=`` line; evaluate glare on equidistant renders.
+  ``VIEW=`` line but skylight's own ``FISHEYE=`` line (``core.fisheye``; the one
+  ``skylight sky --format fisheye`` writes), from which ``import-hdr`` reads the geometry back;
+  evaluate glare with Radiance's tools on equidistant renders.
 """
 
 import math
@@ -141,6 +143,37 @@ def radiance_view_options(view):
     return (f"-vt{kind} -vp {p[0]:.6g} {p[1]:.6g} {p[2]:.6g} -vd {d[0]:.6g} {d[1]:.6g} {d[2]:.6g} "
             f"-vu {u[0]:.6g} {u[1]:.6g} {u[2]:.6g} -vh {view['hfov_deg']:.6g} "
             f"-vv {view['vfov_deg']:.6g} -vs 0 -vl 0")
+
+
+def fisheye_model(view, width, height):
+    """The ``core.fisheye.FisheyeModel`` of a fisheye ``view`` (:func:`camera_view`) rendered at
+    ``width`` x ``height`` [px]: circle inscribed, optical axis and up as the camera's."""
+    from ..core.fisheye import FisheyeModel, Projection
+
+    kind = view["projection"]
+    if not kind.startswith("fisheye-"):
+        raise SkylightError(f"a {kind} view is not a fisheye; render with --projection "
+                            "fisheye-equidistant or fisheye-equisolid")
+    # Cycles' image right is the camera's +X = direction x up: not mirrored.
+    return FisheyeModel(int(width), int(height),
+                        Projection(kind[len("fisheye-"):], float(view["hfov_deg"])),
+                        axis=tuple(view["direction"]), up_hint=tuple(view["up"]),
+                        mirrored=False, source="skylight render")
+
+
+def header_lines(view, width, height, site=None):
+    """Extra Radiance header lines for a render of ``view``: the site where known
+    (``SKYLIGHT_SITE= LAT,LON,ELEV`` [deg, deg, m]) and, for fisheyes Radiance has no view type
+    for (equisolid), skylight's ``FISHEYE=`` line so that ``import-hdr`` reads the geometry."""
+    from ..core.fisheye import fisheye_header_line
+
+    lines = []
+    if site is not None:
+        lines.append(f"SKYLIGHT_SITE= {site.latitude:g},{site.longitude:g},"
+                     f"{getattr(site, 'elevation', 0.0):g}")
+    if radiance_view_options(view) is None and view["projection"].startswith("fisheye-"):
+        lines.append(fisheye_header_line(fisheye_model(view, width, height)))
+    return lines
 
 
 def image_circle_mask(view, width, height):
