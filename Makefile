@@ -40,7 +40,7 @@ extension: $(STAMP)
 # The committed sample scenes are saved by Blender 4.2, the oldest supported version, so that every
 # supported Blender can open them (4.2 cannot read files saved by 5.0).
 sample-blends: $(STAMP42)
-	$(PY42) scripts/build_sample_office.py
+	$(PY42) scripts/build_sample_office.py --overwrite
 
 bench: $(STAMP)
 	$(PY) -m benchmarks

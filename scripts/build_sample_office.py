@@ -1,7 +1,10 @@
 """Build ``sample_blends/office.blend`` from ``scripts/office_spec.json``.
 
-    python scripts/build_sample_office.py [--spec scripts/office_spec.json] [--out sample_blends/office.blend]
-    blender -b -P scripts/build_sample_office.py -- [--out ...]
+    python scripts/build_sample_office.py [--spec scripts/office_spec.json] [--out sample_blends/office.blend] [--overwrite]
+    blender -b -P scripts/build_sample_office.py -- [--out ...] [--overwrite]
+
+The file is written atomically (a temporary file beside it, then renamed), never over an existing
+file unless ``--overwrite`` is given, and without a ``.blend1`` backup.
 
 The room (``skylight_addon.core.office_model``): thick walls with the window's reveal, Lambertian
 grey materials with the measured diffuse reflectances (Diffuse BSDF, roughness 0), the glazing as a
@@ -91,10 +94,15 @@ def _set_site(scene, spec):
     scene["skylight_site_latlon"] = (site["latitude"], site["longitude"])
 
 
-def build(spec_path, out_path):
-    """Build the office into a fresh file and save it to ``out_path``."""
+def build(spec_path, out_path, overwrite=False):
+    """Build the office into a fresh file and save it to ``out_path`` (atomically; an existing
+    file only with ``overwrite``)."""
     from skylight_addon.blender import passes, render_setup, sensors
+    from skylight_addon.core.atomic import atomic_path, check_writable
 
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    check_writable(out_path, overwrite)  # before the build: fail fast
     spec = load_spec(spec_path)
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
@@ -133,9 +141,9 @@ def build(spec_path, out_path):
     passes.setup_calibrated_passes(scene)  # Luminance and Illuminance passes on UI renders
     _set_site(scene, spec)
     scene["skylight_office_spec"] = Path(spec_path).name
-    out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    bpy.ops.wm.save_as_mainfile(filepath=str(out_path), compress=True)
+    with atomic_path(out_path, overwrite) as tmp:
+        Path(tmp).unlink()  # saving over an existing file would make Blender keep a .blend1 of it
+        bpy.ops.wm.save_as_mainfile(filepath=str(Path(tmp).resolve()), compress=True, copy=True)
     return out_path
 
 
@@ -145,8 +153,18 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--spec", default=str(ROOT / "scripts" / "office_spec.json"))
     parser.add_argument("--out", default=str(ROOT / "sample_blends" / "office.blend"))
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace an existing --out file (make sample-blends passes it)")
     args = parser.parse_args(argv)
-    print(f"wrote {build(args.spec, args.out)}")
+    from skylight_addon.core.errors import SkylightError
+
+    try:
+        if Path(args.out).exists() and not args.overwrite:
+            raise SkylightError(f"{args.out} already exists; add --overwrite to replace it")
+        print(f"wrote {build(args.spec, args.out, overwrite=args.overwrite)}")
+    except SkylightError as err:
+        print(f"build_sample_office: error: {err}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -83,3 +83,19 @@ def test_office_carries_the_spec(built):
     # Walls are thick: the outer shell lies wall_thickness outside the room.
     shell = np.array(objects["exterior"]["verts"])
     assert shell[:, 0].min() == pytest.approx(room["x"][0] - room["wall_thickness"])
+
+
+def test_build_refuses_to_overwrite_and_leaves_no_backup(tmp_path):
+    """An existing --out file is kept byte for byte without --overwrite (exit 2, one line saying
+    to add --overwrite); with it the file is replaced and no office.blend1 backup is left."""
+    out = tmp_path / "office.blend"
+    out.write_bytes(b"a user's file")
+    script = [sys.executable, str(ROOT / "scripts" / "build_sample_office.py"), "--out", str(out)]
+    run = subprocess.run(script, capture_output=True, text=True)
+    errors = [line for line in run.stderr.splitlines() if "error" in line]
+    assert run.returncode == 2 and len(errors) == 1 and "--overwrite" in errors[0]
+    assert out.read_bytes() == b"a user's file"
+    run = subprocess.run([*script, "--overwrite"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert out.read_bytes()[:4] == b"\x28\xb5\x2f\xfd"  # a zstd-compressed .blend
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["office.blend"]
