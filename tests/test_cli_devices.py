@@ -120,3 +120,39 @@ def test_capture_without_a_camera_says_what_to_do(tmp_path):
     assert result.returncode == 2
     assert "no camera found" in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize("args, names", [
+    (["--long-range", "abc"], "--long-range"),
+    (["--short-range", "1/15"], "--short-range"),
+    (["--plan", "single-aperture", "--longest", "long"], "--longest"),
+    (["--meter", "t10a"], "--meter"),
+    (["--meter", "lx9:/dev/ttyUSB0"], "unknown meter model"),
+    (["--site", "47.6"], "site"),
+    (["--time", "2026-03-21T15:00"], "offset"),
+    (["--step", "0"], "--step"),
+    (["--long-aperture", "-4"], "--long-aperture"),
+])
+def test_capture_checks_arguments_before_connecting(tmp_path, monkeypatch, capsys, args, names):
+    """A malformed argument is one error line naming it (exit 2), found before the camera is
+    connected (Camera.connect is never called) and before the session folder is made."""
+    from skylight_addon.devices import camera
+
+    def connect(self, *a, **k):
+        raise AssertionError("the camera was connected before the arguments were checked")
+
+    monkeypatch.setattr(camera.Camera, "connect", connect)
+    out = tmp_path / "session"
+    status = main(["capture", "--out", str(out), "--yes", *args])
+    err = capsys.readouterr().err
+    assert status == 2 and names in err and "Traceback" not in err, err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_capture_resume_of_a_folder_without_a_session(tmp_path, capsys):
+    """--resume of a folder that holds no manifest: one line saying so, exit 2, nothing made."""
+    status = main(["capture", "--resume", str(tmp_path / "nothing"), "--yes"])
+    err = capsys.readouterr().err
+    assert status == 2 and "--resume" in err and "no capture session" in err
+    assert not (tmp_path / "nothing").exists()

@@ -103,14 +103,67 @@ def _prompt(args):
     return prompt
 
 
-def run(args):
+def check_arguments(args):
+    """Check every argument that needs no camera, before anything is connected or created.
+
+    Returns ``(site, when, plan_values, meter)``: the parsed site and time (new sessions), the
+    plan's shutter times [s] and the meter's (model, port) or None. Raises SkylightError naming
+    the argument and what to write.
+    """
+    from pathlib import Path
+
     from ..core.site import parse_site, parse_time
+    from ..devices import bracket_plan as bp
+    from ..devices.meters import meter_class
+
+    if not args.step > 0:
+        raise SkylightError(f"--step {args.step:g} must be a positive number of stops (1, 2 or 3)")
+    for option in ("aperture", "long_aperture", "short_aperture"):
+        if not getattr(args, option) > 0:
+            raise SkylightError(f"--{option.replace('_', '-')} {getattr(args, option):g} must be "
+                                "a positive f-number such as 4 or 16")
+    if not args.nd >= 0:
+        raise SkylightError(f"--nd {args.nd:g} must be an optical density of 0 or more")
+    if not args.meter_timeout > 0 or args.meter_retries < 0 or args.busy_retries < 0:
+        raise SkylightError("--meter-timeout must be positive and --meter-retries and "
+                            "--busy-retries 0 or more")
+    plan_values = {"longest": bp.require_shutter(args.longest, "--longest"),
+                   "shortest": bp.require_shutter(args.shortest, "--shortest"),
+                   "long_range": _range(args.long_range, "--long-range"),
+                   "short_range": _range(args.short_range, "--short-range")}
+    meter = None
+    if args.meter:
+        meter = parse_meter(args.meter)
+        meter_class(meter[0])  # an unknown model lists the known ones
+    from ..devices.session import MANIFEST_NAME
+
+    site = when = None
+    if args.resume:
+        if not (Path(args.resume) / MANIFEST_NAME).is_file():
+            raise SkylightError(f"--resume {args.resume}: no capture session there (no "
+                                f"{MANIFEST_NAME}); give the folder of an interrupted capture")
+    else:
+        site = parse_site(args.site) if args.site else None
+        when = parse_time(args.time) if args.time else _dt.datetime.now(_dt.timezone.utc)
+        folder = Path(args.out)
+        if (folder / MANIFEST_NAME).exists():
+            raise SkylightError(f"{folder} already holds a capture session; resume it with "
+                                f"`skylight capture --resume {folder}` or choose another folder")
+        if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
+            raise SkylightError(f"--out {folder} exists and is not an empty folder; give a new "
+                                "folder for the session")
+    return site, when, plan_values, meter
+
+
+def run(args):
     from ..devices.camera import Camera
     from ..devices.meters import open_meter
     from ..devices.session import CaptureSession
 
     from .meter import meter_options
 
+    # Every argument is checked before the camera is connected or the session folder is made.
+    site, when, _, meter_arg = check_arguments(args)
     folder = args.resume or args.out
     camera = Camera(busy_retries=args.busy_retries)
     meter = None
@@ -121,11 +174,10 @@ def run(args):
                 print(f"session {folder} is already complete")
                 return 0
             device = (session.manifest.get("meter") or {}).get("device")
-            meter_spec = args.meter or (f"{device['model']}:{device['port']}" if device else None)
+            if meter_arg is None and device:
+                meter_arg = parse_meter(f"{device['model']}:{device['port']}")
             print(f"resuming {folder}: {len(session.missing)} frame(s) missing", flush=True)
         else:
-            site = parse_site(args.site) if args.site else None
-            when = parse_time(args.time) if args.time else _dt.datetime.now(_dt.timezone.utc)
             camera.connect()
             plan = make_plan(args, camera.choices("shutter"))
             if not plan.frames:
@@ -139,9 +191,8 @@ def run(args):
                                             delete_from_camera=args.delete_from_card)
             for line in plan.summary():
                 print(f"plan: {line}", flush=True)
-            meter_spec = args.meter
-        if meter_spec:
-            model, port = parse_meter(meter_spec)
+        if meter_arg:
+            model, port = meter_arg
             meter = open_meter(model, port, **meter_options(model, args.meter_timeout,
                                                              args.meter_retries))
         session.run(camera, meter, progress=lambda e: print(e["message"], flush=True),
