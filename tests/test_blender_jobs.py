@@ -83,9 +83,9 @@ def _operator(jobs, base=None, **methods):
     namespace = {"bl_label": "Job", "reports": None}
     if base is not None:
         namespace.update(bl_label=base.bl_label, job_cancelled_message=base.job_cancelled_message)
-        namespace.update({name: base.__dict__[name] for name in ("job_steps", "job_finish",
-                                                                  "_frames")
-                          if name in base.__dict__})
+        namespace.update({name: value for name, value in base.__dict__.items()
+                          if isinstance(value, types.FunctionType)
+                          and name not in ("invoke", "execute", "modal", "draw")})
     namespace.update(methods)
     operator = type("Probe", (jobs.JobOperator,), namespace)()
     operator.reports = []
@@ -169,7 +169,7 @@ def test_esc_runs_the_jobs_cleanup_and_bad_input_is_reported_at_once(jobs, tmp_p
 
     def bad():
         raise SkylightError("choose a folder first")
-        yield  # noqa: unreachable; makes this a generator
+        yield  # unreachable: makes this function a generator
 
     operator = _operator(jobs, job_steps=lambda self, context: bad())
     context = _context()
@@ -230,7 +230,8 @@ def test_esc_cancels_the_render_with_no_outputs_left(jobs, tmp_path):
         assert len(list((tmp_path / "out").iterdir())) == 1  # the staging folder, full
         assert operator.modal(context, ESC) == {"CANCELLED"}
         assert list((tmp_path / "out").iterdir()) == []
-        assert operator.reports == [("WARNING", render_ops.SKYLIGHT_OT_render.job_cancelled_message)]
+        message = render_ops.SKYLIGHT_OT_render.job_cancelled_message
+        assert operator.reports == [("WARNING", message)]
         operator = _operator(jobs, base=render_ops.SKYLIGHT_OT_render)
         context = _context(scene)
         assert operator.invoke(context, None) == {"RUNNING_MODAL"}
@@ -270,3 +271,53 @@ def test_esc_cancels_hdr_assembly_before_anything_is_written(jobs, blank_blender
         assert settings.last_output == ""
     finally:
         unregister_modules([hdr_ops])
+
+
+def test_esc_stops_the_capture_after_the_current_frame(jobs, blank_blender, tmp_path):
+    """The Capture operator's job (libgphoto2's virtual camera, a simulated T-10A), driven by
+    timer events: the first filter prompt is answered as Continue does, Esc at the ND prompt
+    asks the worker to stop; the job keeps polling until the worker has stopped, then reports
+    the cancel; the session on disk is "cancelled" with the two frames taken (resumable)."""
+    pytest.importorskip("gphoto2")
+    import json
+
+    from skylight_addon.blender import capture_ui, register_modules, unregister_modules
+    from tests.simulators.t10 import T10Simulator
+    from tests.simulators.vcamera import make_jpegs, virtual_camera
+
+    bpy = blank_blender
+    make_jpegs(tmp_path / "vcam")
+    register_modules([capture_ui])
+    try:
+        settings = bpy.context.scene.skylight_capture
+        with T10Simulator(lux=32000.0) as sim, virtual_camera(tmp_path / "vcam"):
+            settings.meter_model, settings.meter_port = "t10a", sim.port
+            settings.meter_timeout, settings.meter_pc_wait = 0.2, 0.0
+            settings.long_longest, settings.long_shortest = "1", "0.05"
+            settings.short_longest, settings.short_shortest = "0.02", "0.0001"
+            settings.session_dir = str(tmp_path / "s")
+            operator = _operator(jobs, base=capture_ui.SKYLIGHT_OT_capture)
+            context = _context(bpy.context.scene)
+            assert operator.invoke(context, None) == {"RUNNING_MODAL"}
+            assert capture_ui._job is not None and settings.running
+            outcome, deadline, escaped = {"RUNNING_MODAL"}, time.monotonic() + 30, False
+            while outcome == {"RUNNING_MODAL"} and time.monotonic() < deadline:
+                time.sleep(0.02)
+                event = TIMER
+                if settings.prompt_text and "mount" not in settings.prompt_text:
+                    capture_ui._job.proceed.set()  # what "Done, continue" does
+                elif "mount" in settings.prompt_text and not capture_ui._job.cancel.is_set():
+                    event = ESC
+                outcome = operator.modal(context, event)
+                if event is ESC:
+                    escaped = True
+                    assert outcome == {"RUNNING_MODAL"}
+                    assert settings.status_text == "cancelling after the current frame"
+        assert escaped and outcome == {"CANCELLED"}
+        assert operator.reports[-1][0] == "WARNING" and "cancelled" in operator.reports[-1][1]
+        assert capture_ui._job is None and not settings.running
+        assert [f.index for f in settings.frames] == [0, 1]
+        manifest = json.loads((tmp_path / "s" / "manifest.json").read_text())
+        assert manifest["state"] == "cancelled"
+    finally:
+        unregister_modules([capture_ui])
