@@ -1,6 +1,6 @@
 """The seed paper's theoretical validation of image-based lighting (section 3.1, Fig. 8-10).
 
-    python scripts/validate_ibl.py [--out out/validate_ibl] [--samples 1024] [--resolution 320x240]
+    python scripts/validate_ibl.py [--out out/validate_ibl] [--samples 256] [--resolution 320x240]
         [--sensor-samples 16384] [--fisheye-width 1024] [--texture-width 2048]
         [--skies clear,intermediate,overcast] [--overwrite]
 
@@ -10,25 +10,36 @@ The sample office (``sample_blends/office.blend``) in Seattle (47.6 N, 122.3 W, 
   its explicit sun lamp, ``core/lighting.py``);
 * IBL: by a 180-degree equidistant fisheye HDR of the same sky made by skylight
   (``core/ibl/fisheye_sky.py``: footprint-mean pixels with the sun disk, ``VIEW=`` header),
-  imported as ``hdr:IMAGE,min_share=0.001`` (``core/ibl/importer.py``: sources above the top
-  2 percentile grouped into sources of at most 5 degrees and turned into sun lamps, the rest
-  resampled into the world texture, the ground filled from the picture's horizontal
-  illuminance). Sources under 0.1 % of the picture's illuminance stay in the texture: the clear
-  sky's top 2 percentile also holds some 80 patches of circumsolar sky of about 0.02 % each, as
-  lamps they change nothing measurable but triple the render time and decorrelate the
-  comparison below;
-* IBL without extraction: the same picture imported with ``extract=0`` (all of it in the
-  texture, the sun included, left to Cycles' importance sampling of the world).
+  imported as ``hdr:SKY.hdr,min_share=0.001,fill_image=GROUND.hdr`` (``core/ibl/importer.py``:
+  pixels above the top 2 percentile grouped into sources of at most 5 degrees and turned into
+  sun lamps, the rest resampled into the world texture). The directions below the horizon,
+  which no sky picture holds, come from a second fisheye of the same model looking down, so
+  that both techniques see the same ground: gensky's ground is not uniform but blends into the
+  sky over the 15 degrees below the horizon (Radiance's skybright.cal), 2 to 7 % more light
+  from the lower hemisphere than a uniform ground, and a west window sends exactly those
+  directions onto the ceiling and the upper walls;
+* IBL, ground fill: the sky picture alone with the importer's default ground (uniform, of
+  reflectance 0.2 lit by the picture's horizontal illuminance): what a sky photograph gives;
+  its error against PBR is mostly that horizon blend;
+* IBL without extraction: the picture of sky and ground imported with ``extract=0`` (all of it
+  in the texture, the sun included, left to Cycles' importance sampling of the world).
+
+Sources under 0.1 % of the picture's illuminance stay in the texture (``min_share=0.001``): the
+clear sky's top 2 percentile also holds some 80 patches of circumsolar sky of about 0.02 % each;
+as lamps they change nothing measurable but triple the render time and decorrelate the
+comparison below.
 
 The script writes into ``--out``:
 
-* ``fig8.png`` and ``fig8_{sky}_{pbr,ibl,error}.png`` (March 21 15:00): PBR and IBL luminance in
-  false colour (same scale) and the per-pixel relative error |IBL - PBR| / PBR in per cent;
+* ``fig8.png`` and ``fig8_{sky}_{pbr,ibl,error,error_ground_fill}.png`` (March 21 15:00): PBR
+  and IBL luminance in false colour (same scale) and the per-pixel relative error
+  |IBL - PBR| / PBR in per cent, of IBL and of IBL with the uniform ground fill;
 * ``fig9_scatter.png`` (June 21 14:00, clear sky): the 64 workplane sensors, IBL against PBR;
 * ``fig10_sensors.png`` and ``fig10_error_images.png``: IBL without extraction against IBL with
   it at equal samples (the June grid, and the March 21 clear-sky error pictures);
 * ``validate_ibl.json``: every number below, the settings, the lamps and the timings;
-* ``fisheye_*.hdr`` (the sky pictures) and ``renders/`` (every render job's outputs).
+* ``fisheye_*.hdr`` and ``ground_*.hdr`` (the pictures) and ``renders/`` (every render job's
+  outputs).
 
 The mean error
 --------------
@@ -79,8 +90,10 @@ MARCH = parse_time("2026-03-21T15:00-08:00")
 JUNE = parse_time("2026-06-21T14:00-08:00")
 #: gensky options of the three skies.
 SKIES = {"clear": "+s", "intermediate": "+i", "overcast": "-c"}
-#: Import options of the IBL variants (``hdr:IMAGE`` + these), see the module docstring.
-IBL_OPTIONS = {"ibl": ",min_share=0.001", "ibl_noext": ",extract=0"}
+#: Import options of the IBL variants (``hdr:SKY`` + these; {ground}: the ground picture).
+IBL_OPTIONS = {"ibl": ",min_share=0.001,fill_image={ground}",
+               "ibl_ground_fill": ",min_share=0.001",
+               "ibl_noext": ",extract=0,fill_image={ground}"}
 #: The two seeds every variant is rendered with (common random numbers, module docstring).
 SEEDS = (1, 2)
 GRID = "workplane"
@@ -90,6 +103,8 @@ PAPER = {"mean_error": {"clear": 0.068, "intermediate": 0.088, "overcast": 0.013
 GOAL = {"mean_error_max": 0.02, "correlation_min": 0.995}
 #: False-colour range of the error pictures [%].
 ERROR_RANGE_PERCENT = (0.0, 10.0)
+#: False-colour range of the own-noise pictures [%].
+NOISE_RANGE_PERCENT = (0.0, 20.0)
 
 
 @dataclass
@@ -97,7 +112,7 @@ class Settings:
     """Sizes of a run (the defaults are the full-size validation)."""
 
     #: Camera samples per pixel of each variant, split over the two seeds.
-    samples: int = 1024
+    samples: int = 256
     #: Camera image (width, height) [px].
     resolution: tuple = (320, 240)
     #: Samples per workplane sensor of each variant, split over the two seeds.
@@ -113,30 +128,45 @@ class Settings:
 # --- lighting --------------------------------------------------------------------------------
 
 
-def write_fisheye(out, sky, when, settings, overwrite):
-    """Write the sky's 180-degree equidistant fisheye HDR; return its path and summary."""
-    from skylight_addon.core.ibl.fisheye_sky import write_sky_fisheye
+def write_pictures(out, sky, when, settings, overwrite):
+    """Write the sky's 180-degree equidistant fisheye HDR and the ground's (looking down).
+
+    Returns the two paths and the sky picture's summary (its horizontal illuminance beside the
+    model's).
+    """
+    from skylight_addon.core.ibl.fisheye_sky import (render_sky_fisheye, sky_model_from_spec,
+                                                     write_sky_fisheye)
+    from skylight_addon.core.imageio import write_hdr
 
     stamp = when.strftime("%b%d_%H%M").lower()
-    path = Path(out) / f"fisheye_{sky}_{stamp}.hdr"
-    summary = write_sky_fisheye(path, f"gensky:{SKIES[sky]}", SITE, when,
-                                width=settings.fisheye_width, projection="equidistant",
-                                overwrite=overwrite, command="scripts/validate_ibl.py")
-    return path, summary
+    spec = f"gensky:{SKIES[sky]}"
+    sky_path = Path(out) / f"fisheye_{sky}_{stamp}.hdr"
+    ground_path = Path(out) / f"ground_{sky}_{stamp}.hdr"
+    if "," in str(sky_path):
+        raise ValueError(f"the output folder {out} holds a comma, which hdr: sky specs cannot")
+    summary = write_sky_fisheye(sky_path, spec, SITE, when, width=settings.fisheye_width,
+                                projection="equidistant", overwrite=overwrite,
+                                command="scripts/validate_ibl.py")
+    rgb, model, header = render_sky_fisheye(sky_model_from_spec(spec, SITE, when),
+                                            settings.fisheye_width, "equidistant", 180.0,
+                                            view="down")
+    write_hdr(ground_path, rgb, ["scripts/validate_ibl.py: the ground of " + spec] + header,
+              view=model.radiance_view(), overwrite=overwrite)
+    return sky_path, ground_path, summary
 
 
-def sky_specs(sky, fisheye):
-    """The sky spec of each variant: ``pbr``, ``ibl`` (extracted), ``ibl_noext``."""
+def sky_specs(sky, sky_picture, ground_picture):
+    """The sky spec of each variant: ``pbr`` and those of IBL_OPTIONS."""
     specs = {"pbr": f"gensky:{SKIES[sky]}"}
-    specs.update({v: f"hdr:{fisheye}{opts}" for v, opts in IBL_OPTIONS.items()})
+    specs.update({v: f"hdr:{sky_picture}" + opts.format(ground=ground_picture)
+                  for v, opts in IBL_OPTIONS.items()})
     return specs
 
 
-def lightings(sky, fisheye, when, settings, variants):
+def lightings(specs, when, settings, variants):
     """The ``WorldLighting`` of each variant (core/lighting.py's ``world_from_spec``)."""
     from skylight_addon.core.lighting import world_from_spec
 
-    specs = sky_specs(sky, fisheye)
     return {v: world_from_spec(specs[v], SITE, when, width=settings.texture_width)
             for v in variants}
 
@@ -269,6 +299,9 @@ def compare_images(pbr, ibl, window):
     rel = np.where(valid, np.abs(i - p) / safe, np.nan)
     noise = np.where(valid, np.abs((i1 - p1) - (i2 - p2)) / 2 / safe, np.nan)
     independent = np.where(valid, np.abs(i1 - p2) / safe, np.nan)
+    own = i > 0
+    ibl_noise = np.abs(i1 - i2)[own] / 2 / i[own]
+    pbr_noise = np.abs(p1 - p2)[valid] / 2 / p[valid]
     interior = valid & ~window
     seen = valid & window
     figures = {
@@ -280,12 +313,20 @@ def compare_images(pbr, ibl, window):
         "median_error": float(np.nanmedian(rel)),
         "p95_error": float(np.nanpercentile(rel, 95)),
         "mean_error_independent_seeds": float(np.nanmean(independent)),
+        "ibl_self_noise": float(ibl_noise.mean()), "pbr_self_noise": float(pbr_noise.mean()),
         "mean_luminance_ratio": float(i[interior].mean() / p[interior].mean() - 1),
         "mean_luminance_pbr_cd_m2": float(p.mean()),
         "mean_luminance_ibl_cd_m2": float(i.mean()),
         "pixels": int(valid.sum()), "window_pixels": int(seen.sum()),
     }
     return figures, p, i, rel
+
+
+def _self_noise(halves):
+    """|I1 - I2| / 2 / I per pixel [1] (NaN where I = 0)."""
+    a, b = halves
+    mean = (a + b) / 2
+    return np.where(mean > 0, np.abs(a - b) / 2 / np.where(mean > 0, mean, 1), np.nan)
 
 
 def compare_grids(pbr_lux, ibl_lux):
@@ -315,11 +356,11 @@ def _save(image, path, overwrite):
     return path
 
 
-def error_picture(rel, title):
-    """False colour of a relative error image [1], drawn in per cent from 0 to 10 %."""
+def error_picture(rel, title, value_range=ERROR_RANGE_PERCENT):
+    """False colour of a relative error image [1], drawn in per cent (0 to 10 % by default)."""
     from skylight_addon.core.outputs.falsecolor import falsecolor_image
 
-    return falsecolor_image(100 * rel, log=False, value_range=ERROR_RANGE_PERCENT, steps=10,
+    return falsecolor_image(100 * rel, log=False, value_range=value_range, steps=10,
                             title=title, unit="%")
 
 
@@ -374,7 +415,7 @@ class _Axes:
                 y1 - self._t(y, self.ylim, self.ylog) * (y1 - y0))
 
     def frame(self, xlabel, ylabel):
-        from skylight_addon.core.outputs._draw import font, format_value
+        from skylight_addon.core.outputs._draw import font
 
         face = font(13)
         x0, y0, x1, y1 = self.box
@@ -382,12 +423,14 @@ class _Axes:
             px = float(self.xy(v, self.ylim[0])[0])
             self.draw.line([(px, y0), (px, y1)], fill=(225, 225, 225))
             self.draw.line([(px, y1), (px, y1 + 5)], fill=(0, 0, 0))
-            self.draw.text((px - 14, y1 + 8), format_value(v), fill=(0, 0, 0), font=face)
+            self.draw.text((px - 14, y1 + 8), _tick_label(v, self.xlog), fill=(0, 0, 0),
+                           font=face)
         for v in _ticks(self.ylim, self.ylog):
             py = float(self.xy(self.xlim[0], v)[1])
             self.draw.line([(x0, py), (x1, py)], fill=(225, 225, 225))
             self.draw.line([(x0 - 5, py), (x0, py)], fill=(0, 0, 0))
-            self.draw.text((x0 - 58, py - 7), format_value(v), fill=(0, 0, 0), font=face)
+            self.draw.text((x0 - 58, py - 7), _tick_label(v, self.ylog), fill=(0, 0, 0),
+                           font=face)
         self.draw.rectangle(self.box, outline=(0, 0, 0))
         self.draw.text(((x0 + x1) / 2 - 4 * len(xlabel), y1 + 28), xlabel, fill=(0, 0, 0),
                        font=face)
@@ -405,12 +448,19 @@ class _Axes:
         px, py = self.xy(x, y)
         self.draw.line([(float(a), float(b)) for a, b in zip(px, py)], fill=colour, width=width)
 
-    def legend(self, row, label, colour):
+    def legend(self, row, label, colour, above=False):
         from skylight_addon.core.outputs._draw import font
 
-        x0, y0 = self.box[0] + 12, self.box[1] + 8 + 20 * row
+        x0 = self.box[0] + (160 if above else 12)
+        y0 = self.box[1] - 64 + 20 * row if above else self.box[1] + 8 + 20 * row
         self.draw.rectangle([x0, y0 + 3, x0 + 10, y0 + 13], fill=colour)
         self.draw.text((x0 + 16, y0), label, fill=(0, 0, 0), font=font(15))
+
+
+def _tick_label(value, log):
+    from skylight_addon.core.outputs._draw import format_value
+
+    return format_value(value) if log else f"{value:g}"
 
 
 def _ticks(lim, log):
@@ -463,29 +513,29 @@ def sensors_figure(pbr_lux, series, title_lines):
     """Per-sensor illuminance of each technique (log) and each series' deviation from PBR."""
     from PIL import Image, ImageDraw
 
-    im = Image.new("RGB", (1400, 680), "white")
+    im = Image.new("RGB", (1400, 720), "white")
     draw = ImageDraw.Draw(im)
     _title(draw, title_lines)
     index = np.arange(1, len(pbr_lux) + 1)
     values = np.concatenate([pbr_lux] + [s[1] for s in series])
-    left = _Axes(draw, (90, 110, 660, 610), (0, len(pbr_lux) + 1), _log_limits(values),
+    left = _Axes(draw, (90, 150, 660, 650), (0, len(pbr_lux) + 1), _log_limits(values),
                  False, True)
     left.frame("sensor (x-major order)", "illuminance [lx]")
     left.line(index, pbr_lux, (0, 0, 0), 2)
     left.points(index, pbr_lux, (0, 0, 0), radius=2.5, marker="s")
-    left.legend(0, "PBR (sky model + sun lamp)", (0, 0, 0))
+    left.legend(0, "PBR (sky model + sun lamp)", (0, 0, 0), above=True)
     deviations = [100 * (s[1] / pbr_lux - 1) for s in series]
     span = max(2.0, float(np.max(np.abs(np.concatenate(deviations)))) * 1.1)
-    right = _Axes(draw, (800, 110, 1370, 610), (0, len(pbr_lux) + 1), (-span, span))
+    right = _Axes(draw, (800, 150, 1370, 650), (0, len(pbr_lux) + 1), (-span, span))
     right.frame("sensor (x-major order)", "IBL / PBR - 1 [%]")
     right.line(np.array([0, len(pbr_lux) + 1]), np.zeros(2), (120, 120, 120))
     for k, ((label, vals, colour, marker), dev) in enumerate(zip(series, deviations)):
         left.line(index, vals, colour, 1)
         left.points(index, vals, colour, radius=3, marker=marker)
-        left.legend(k + 1, label, colour)
+        left.legend(k + 1, label, colour, above=True)
         right.line(index, dev, colour, 1)
         right.points(index, dev, colour, radius=3, marker=marker)
-        right.legend(k, label, colour)
+        right.legend(k + 1, label, colour, above=True)
     return im
 
 
@@ -496,6 +546,102 @@ def _pct(x):
     return f"{100 * x:.2f} %"
 
 
+def march_sky(scene, sky, window, settings, out, overwrite, results):
+    """Render one March 21 sky in every variant; figures, Fig. 8 pictures, Fig. 10 pictures."""
+    t0 = time.perf_counter()
+    sky_picture, ground_picture, summary = write_pictures(out, sky, MARCH, settings, overwrite)
+    results["fisheyes"][f"{sky}_mar21_1500"] = summary
+    variants = ("pbr", "ibl", "ibl_ground_fill") + (("ibl_noext",) if sky == "clear" else ())
+    specs = sky_specs(sky, sky_picture, ground_picture)
+    lights = lightings(specs, MARCH, settings, variants)
+    results["seconds"][f"{sky}_pictures_and_imports"] = round(time.perf_counter() - t0, 2)
+    done = {}
+    for variant in variants:
+        results["lamps"][f"{sky}_mar21_1500_{variant}"] = lamps_summary(lights[variant])
+        done[variant] = render_variant(scene, lights[variant],
+                                       Path(out) / "renders" / f"mar21_1500_{sky}_{variant}",
+                                       settings, overwrite=overwrite, label=f"{sky} {variant}")
+        results["seconds"][f"{sky}_{variant}"] = round(sum(done[variant]["seconds"]), 2)
+    compared = {}
+    for variant in variants[1:]:
+        figures, p, i, rel = compare_images(done["pbr"], done[variant], window)
+        figures["grid"] = compare_grids(done["pbr"]["lux"], done[variant]["lux"])
+        figures["spec"] = specs[variant]
+        compared[variant] = (figures, p, i, rel)
+    figures, p, i, rel = compared["ibl"]
+    figures["pbr_spec"] = specs["pbr"]
+    figures["ground_fill"] = compared["ibl_ground_fill"][0]
+    label = f"{sky} (gensky {SKIES[sky]}), March 21 15:00"
+    gf = figures["ground_fill"]
+    pictures = luminance_pictures(p, i, f"PBR, {label}", f"IBL, {label}") + (
+        error_picture(rel, f"|IBL - PBR| / PBR, {sky}: mean {_pct(figures['mean_error'])} "
+                           f"(noise floor {_pct(figures['noise_floor'])})"),
+        error_picture(compared["ibl_ground_fill"][3],
+                      f"uniform ground fill, {sky}: mean {_pct(gf['mean_error'])} (noise floor "
+                      f"{_pct(gf['noise_floor'])})"))
+    for name, picture in zip(("pbr", "ibl", "error", "error_ground_fill"), pictures):
+        _save(picture, Path(out) / f"fig8_{sky}_{name}.png", overwrite)
+    fig10 = None
+    if "ibl_noext" in compared:
+        nx, _, _, rel_n = compared["ibl_noext"]
+        figures["no_extraction"] = nx
+        fig10 = [error_picture(rel, f"IBL, sources extracted: mean {_pct(figures['mean_error'])}"
+                                    f", noise floor {_pct(figures['noise_floor'])}"),
+                 error_picture(rel_n, f"IBL, no extraction: mean {_pct(nx['mean_error'])}, "
+                                      f"noise floor {_pct(nx['noise_floor'])}")]
+        # the pictures' own noise, |I1 - I2| / 2 / I, with and without extraction
+        fig10 += [error_picture(_self_noise(done[v]["luminance"]),
+                                f"own noise, {name}: mean {_pct(f['ibl_self_noise'])}",
+                                NOISE_RANGE_PERCENT)
+                  for v, name, f in (("ibl", "extracted", figures),
+                                     ("ibl_noext", "no extraction", nx))]
+    return figures, pictures, fig10
+
+
+def june_grid(scene, settings, out, overwrite, results, log):
+    """The June 21 14:00 clear-sky workplane in every variant; Fig. 9 and Fig. 10's plots."""
+    t0 = time.perf_counter()
+    sky_picture, ground_picture, summary = write_pictures(out, "clear", JUNE, settings,
+                                                          overwrite)
+    results["fisheyes"]["clear_jun21_1400"] = summary
+    specs = sky_specs("clear", sky_picture, ground_picture)
+    grids = {}
+    for variant, lighting in lightings(specs, JUNE, settings, tuple(specs)).items():
+        results["lamps"][f"clear_jun21_1400_{variant}"] = lamps_summary(lighting)
+        grids[variant] = render_variant(
+            scene, lighting, Path(out) / "renders" / f"jun21_1400_clear_{variant}", settings,
+            images=False, overwrite=overwrite, label=f"june clear {variant}")["lux"]
+    results["seconds"]["june_grid"] = round(time.perf_counter() - t0, 2)
+    june = {v: compare_grids(grids["pbr"], grids[v]) for v in specs if v != "pbr"}
+    for v in june:
+        june[v]["spec"] = specs[v]
+    results["june21_1400_clear_grid"] = june
+    ext, nox = june["ibl"], june["ibl_noext"]
+    pbr_lux = np.asarray(ext["pbr_lux"])
+    _save(scatter_figure(pbr_lux, [("IBL, sources extracted", np.asarray(ext["ibl_lux"]),
+                                    (30, 90, 220), "o")],
+                         ["Fig. 9: workplane (64 sensors), June 21 14:00, clear sky (gensky +s)",
+                          f"r = {ext['correlation']:.6f} (of the logarithms "
+                          f"{ext['correlation_log']:.6f}), MARD {_pct(ext['mard'])}, "
+                          f"mean IBL / PBR - 1 = {_pct(ext['mean_ratio'])}",
+                          f"{settings.sensor_samples} samples per sensor"]),
+          Path(out) / "fig9_scatter.png", overwrite)
+    _save(sensors_figure(pbr_lux, [
+        ("IBL, sources extracted", np.asarray(ext["ibl_lux"]), (30, 90, 220), "o"),
+        ("IBL, no extraction", np.asarray(nox["ibl_lux"]), (220, 40, 40), "s")],
+        ["Fig. 10: workplane, June 21 14:00, clear sky, equal samples "
+         f"({settings.sensor_samples} per sensor)",
+         f"extracted: MARD {_pct(ext['mard'])}, r {ext['correlation']:.5f}, own noise "
+         f"{_pct(ext['ibl_self_noise'])};   no extraction: MARD {_pct(nox['mard'])}, "
+         f"r {nox['correlation']:.5f}, own noise {_pct(nox['ibl_self_noise'])}"]),
+        Path(out) / "fig10_sensors.png", overwrite)
+    log(f"June 21 grid: r = {ext['correlation']:.5f}, MARD {_pct(ext['mard'])}, mean "
+        f"{_pct(ext['mean_ratio'])}; without extraction r = {nox['correlation']:.5f}, MARD "
+        f"{_pct(nox['mard'])}; own noise {_pct(nox['ibl_self_noise'])} without extraction, "
+        f"{_pct(ext['ibl_self_noise'])} with, PBR {_pct(ext['pbr_self_noise'])}", flush=True)
+    return ext, nox
+
+
 def run_validation(out, settings=None, overwrite=False, log=print):
     """Run the whole validation into ``out``; return the results (also ``validate_ibl.json``)."""
     from skylight_addon.core.atomic import write_json
@@ -504,7 +650,6 @@ def run_validation(out, settings=None, overwrite=False, log=print):
     settings = settings or Settings()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    renders = out / "renders"
     started = time.perf_counter()
     results = {"skylight_version": SKYLIGHT_VERSION, "K_lm_per_W": K_LM_PER_W,
                "site": SITE.as_metadata(), "settings": asdict(settings), "seeds": list(SEEDS),
@@ -517,98 +662,42 @@ def run_validation(out, settings=None, overwrite=False, log=print):
     fig8_columns, fig10_pictures = [], None
 
     for sky in settings.skies:
-        t0 = time.perf_counter()
-        fisheye, summary = write_fisheye(out, sky, MARCH, settings, overwrite)
-        results["fisheyes"][f"{sky}_mar21_1500"] = summary
-        variants = ("pbr", "ibl", "ibl_noext") if sky == "clear" else ("pbr", "ibl")
-        lights = lightings(sky, fisheye, MARCH, settings, variants)
-        results["seconds"][f"{sky}_skies"] = round(time.perf_counter() - t0, 2)
-        done = {}
-        for variant in variants:
-            results["lamps"][f"{sky}_mar21_1500_{variant}"] = lamps_summary(lights[variant])
-            done[variant] = render_variant(scene, lights[variant],
-                                           renders / f"mar21_1500_{sky}_{variant}", settings,
-                                           overwrite=overwrite, label=f"{sky} {variant}")
-            results["seconds"][f"{sky}_{variant}"] = round(sum(done[variant]["seconds"]), 2)
-        figures, p, i, rel = compare_images(done["pbr"], done["ibl"], window)
-        figures["grid"] = compare_grids(done["pbr"]["lux"], done["ibl"]["lux"])
-        figures["specs"] = sky_specs(sky, fisheye.name)
-        label = f"{sky} (gensky {SKIES[sky]}), March 21 15:00"
-        pictures = luminance_pictures(p, i, f"PBR, {label}", f"IBL, {label}") + (
-            error_picture(rel, f"|IBL - PBR| / PBR, {sky}: mean {_pct(figures['mean_error'])} "
-                               f"(noise floor {_pct(figures['noise_floor'])})"),)
-        for name, picture in zip(("pbr", "ibl", "error"), pictures):
-            _save(picture, out / f"fig8_{sky}_{name}.png", overwrite)
-        fig8_columns.append(pictures)
-        if "ibl_noext" in done:
-            nx, _, _, rel_n = compare_images(done["pbr"], done["ibl_noext"], window)
-            nx["grid"] = compare_grids(done["pbr"]["lux"], done["ibl_noext"]["lux"])
-            figures["no_extraction"] = nx
-            fig10_pictures = [
-                error_picture(rel, f"IBL, sources extracted: mean {_pct(figures['mean_error'])}, "
-                                   f"noise floor {_pct(figures['noise_floor'])}"),
-                error_picture(rel_n, f"IBL, no extraction: mean {_pct(nx['mean_error'])}, "
-                                     f"noise floor {_pct(nx['noise_floor'])}")]
+        figures, pictures, fig10 = march_sky(scene, sky, window, settings, out, overwrite,
+                                             results)
         results["march21_1500"][sky] = figures
+        fig8_columns.append(pictures)
+        fig10_pictures = fig10 or fig10_pictures
+        gf = figures["ground_fill"]
         log(f"{sky:13s} mean error {_pct(figures['mean_error'])} (interior "
             f"{_pct(figures['mean_error_interior'])}, window "
             f"{_pct(figures['mean_error_window'] or 0.0)}; noise floor "
             f"{_pct(figures['noise_floor'])}); workplane mean "
             f"{_pct(figures['grid']['mean_ratio'])}, MARD {_pct(figures['grid']['mard'])}",
             flush=True)
+        log(f"{'':13s} with the uniform ground fill: mean error {_pct(gf['mean_error'])} "
+            f"(noise floor {_pct(gf['noise_floor'])}); workplane mean "
+            f"{_pct(gf['grid']['mean_ratio'])}", flush=True)
         if "no_extraction" in figures:
             nx = figures["no_extraction"]
             log(f"{'':13s} without extraction: mean error {_pct(nx['mean_error'])} (noise floor "
                 f"{_pct(nx['noise_floor'])}); workplane mean {_pct(nx['grid']['mean_ratio'])}, "
-                f"MARD {_pct(nx['grid']['mard'])}", flush=True)
+                f"MARD {_pct(nx['grid']['mard'])}; own pixel noise {_pct(nx['ibl_self_noise'])} "
+                f"(with extraction {_pct(figures['ibl_self_noise'])}, PBR "
+                f"{_pct(figures['pbr_self_noise'])})", flush=True)
 
     if fig8_columns:
-        rows = [[column[r] for column in fig8_columns] for r in range(3)]
-        _save(tile(rows, "Fig. 8: PBR (top), IBL with sources extracted (middle), |IBL - PBR| / "
-                         "PBR (bottom); March 21 15:00, Seattle; " + ", ".join(settings.skies)),
+        rows = [[column[r] for column in fig8_columns] for r in range(4)]
+        _save(tile(rows, "Fig. 8, March 21 15:00, Seattle (" + ", ".join(settings.skies) + "): "
+                         "PBR; IBL; |IBL - PBR| / PBR; the same for IBL with a uniform ground "
+                         f"fill ({settings.samples} samples per pixel)"),
               out / "fig8.png", overwrite)
     if fig10_pictures:
-        _save(tile([fig10_pictures], "Fig. 10: March 21 15:00 clear sky, |IBL - PBR| / PBR at "
-                                     f"equal samples ({settings.samples} per pixel)"),
+        _save(tile([fig10_pictures[:2], fig10_pictures[2:]],
+                   "Fig. 10: March 21 15:00 clear sky at equal samples ("
+                   f"{settings.samples} per pixel): |IBL - PBR| / PBR (top), own noise (bottom)"),
               out / "fig10_error_images.png", overwrite)
 
-    # June 21 14:00, clear sky: the workplane grid (Fig. 9) and the extraction (Fig. 10).
-    t0 = time.perf_counter()
-    fisheye, summary = write_fisheye(out, "clear", JUNE, settings, overwrite)
-    results["fisheyes"]["clear_jun21_1400"] = summary
-    grids = {}
-    for variant, lighting in lightings("clear", fisheye, JUNE, settings,
-                                       ("pbr", "ibl", "ibl_noext")).items():
-        results["lamps"][f"clear_jun21_1400_{variant}"] = lamps_summary(lighting)
-        grids[variant] = render_variant(scene, lighting, renders / f"jun21_1400_clear_{variant}",
-                                        settings, images=False, overwrite=overwrite,
-                                        label=f"june clear {variant}")["lux"]
-    results["seconds"]["june_grid"] = round(time.perf_counter() - t0, 2)
-    ext = compare_grids(grids["pbr"], grids["ibl"])
-    nox = compare_grids(grids["pbr"], grids["ibl_noext"])
-    results["june21_1400_clear_grid"] = {"ibl": ext, "ibl_noext": nox}
-    pbr_lux = np.asarray(ext["pbr_lux"])
-    _save(scatter_figure(pbr_lux, [("IBL, sources extracted", np.asarray(ext["ibl_lux"]),
-                                    (30, 90, 220), "o")],
-                         ["Fig. 9: workplane (64 sensors), June 21 14:00, clear sky (gensky +s)",
-                          f"r = {ext['correlation']:.5f} (of the logarithms "
-                          f"{ext['correlation_log']:.5f}), MARD {_pct(ext['mard'])}, "
-                          f"mean IBL / PBR - 1 = {_pct(ext['mean_ratio'])}",
-                          f"{settings.sensor_samples} samples per sensor"]),
-          out / "fig9_scatter.png", overwrite)
-    _save(sensors_figure(pbr_lux, [
-        ("IBL, sources extracted", np.asarray(ext["ibl_lux"]), (30, 90, 220), "o"),
-        ("IBL, no extraction", np.asarray(nox["ibl_lux"]), (220, 40, 40), "s")],
-        ["Fig. 10: workplane, June 21 14:00, clear sky, equal samples "
-         f"({settings.sensor_samples} per sensor)",
-         f"extracted: MARD {_pct(ext['mard'])}, r {ext['correlation']:.5f}, own noise "
-         f"{_pct(ext['ibl_self_noise'])};   no extraction: MARD {_pct(nox['mard'])}, "
-         f"r {nox['correlation']:.5f}, own noise {_pct(nox['ibl_self_noise'])}"]),
-        out / "fig10_sensors.png", overwrite)
-    log(f"June 21 grid: r = {ext['correlation']:.5f}, MARD {_pct(ext['mard'])}, mean "
-        f"{_pct(ext['mean_ratio'])}; without extraction r = {nox['correlation']:.5f}, MARD "
-        f"{_pct(nox['mard'])}; own noise {_pct(nox['ibl_self_noise'])} without extraction, "
-        f"{_pct(ext['ibl_self_noise'])} with, PBR {_pct(ext['pbr_self_noise'])}", flush=True)
+    ext, nox = june_grid(scene, settings, out, overwrite, results, log)
 
     march = results["march21_1500"]
     results["goal_met"] = {
@@ -632,6 +721,8 @@ METRICS = {
     "mean_error_independent_seeds": "mean of |I1 - P2| / P: renders of different seeds at half "
                                     "the samples each (noise-dominated)",
     "mean_luminance_ratio": "mean(I) / mean(P) - 1 over the interior pixels",
+    "ibl_self_noise": "mean over pixels of |I1 - I2| / 2 / I: the IBL picture's own noise "
+                      "(pbr_self_noise: the same of PBR)",
     "grid.mard": "mean over the 64 workplane sensors of |I - P| / P",
     "grid.noise_floor": "mean over the sensors of |(I1 - P1) - (I2 - P2)| / 2 / P",
     "grid.ibl_self_noise": "mean of |I1 - I2| / 2 / I: the IBL grid's own noise",
