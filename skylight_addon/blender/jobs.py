@@ -1,21 +1,22 @@
 """Long jobs of the operators: modal with a window timer in the UI, blocking in background mode.
 
 A job is a generator of steps: it does a piece of work between two ``yield (fraction, message)``
-(fraction done [0..1] and a few words on what it does next) and ``return``\\ s its result. It
-runs on the main thread, so it may use Blender data. Work that would block the UI for long goes
+(fraction done [0..1] and a few words on what it does next) and returns its result. It runs
+on the main thread, so it may use Blender data. Work that would block the UI for long goes
 into a :class:`Worker`: a thread that never touches Blender data, whose :meth:`Worker.steps`
 is itself such a generator, so a job can wrap it and bring the result into Blender afterwards.
 
 :class:`JobOperator` is the operator mix-in that runs a job (``job_steps`` makes it,
-``job_finish`` reports its result). ``invoke`` starts it modal: a window timer
-(``window_manager.event_timer_add``; ``bpy.app.timers`` never fire in the bpy module) advances
-it one step per event (:meth:`JobOperator.job_poll`), with the progress in the status bar
-(``window_manager.progress_*`` and the workspace's status text). Esc throws
-:class:`JobCancelled` into the job where it waits: its ``finally`` clauses clean up, so a
-cancelled job leaves no half-written output; a job around a worker tells the worker to stop and
-is polled until the worker has stopped. Once a job has reported 100 % Esc no longer cancels it
-(its outputs are in place). ``execute``, and ``invoke`` in background mode
-(``bpy.app.background``) or without a window, run the job to the end before returning.
+``job_finish`` reports its result). ``invoke`` runs the first step (bad input is reported at
+once) and goes modal: a window timer (``window_manager.event_timer_add``; ``bpy.app.timers``
+never fire in the bpy module) advances the job one step per event (:meth:`JobOperator.job_poll`),
+with the progress in the status bar (``window_manager.progress_*`` and the workspace's status
+text). Esc throws :class:`JobCancelled` into the job where it waits: its ``finally`` clauses
+clean up, so a cancelled job leaves no half-written output; a job around a worker tells the
+worker to stop and is polled until the worker has stopped (a work that reports no progress runs
+to its end first). Once a job has reported 100 % Esc no longer cancels it (its outputs are in
+place). ``execute``, and ``invoke`` in background mode (``bpy.app.background``) or without a
+window, run the job to the end before returning.
 """
 
 import threading
@@ -120,7 +121,8 @@ class JobOperator:
     _job_cancelling = False
 
     def job_steps(self, context):
-        raise NotImplementedError
+        """The job's generator (each operator defines it; see the class doc)."""
+        raise NotImplementedError(f"{type(self).__name__} defines no job_steps")
 
     def job_finish(self, context, result):
         return {"FINISHED"}
