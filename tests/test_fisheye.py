@@ -224,7 +224,7 @@ def test_circle_detection_and_manual_override():
 @pytest.mark.parametrize("case", ["fullframe", "square", "cropped"])
 def test_circle_detection_rejects_non_fisheye(case):
     """No dark surround, a non-round lit region, or a circle off the frame: SkylightError naming
-    the check."""
+    the check and the way out (the circle given with --centre)."""
     rng = np.random.default_rng(0)
     yy, xx = np.mgrid[0:100, 0:120] + 0.5
     if case == "fullframe":
@@ -233,7 +233,7 @@ def test_circle_detection_rejects_non_fisheye(case):
         rgb = np.repeat(((abs(xx - 60) < 30) & (abs(yy - 50) < 30))[..., None] * 1.0, 3, -1)
     else:
         rgb = np.repeat((np.hypot(xx - 100, yy - 50) <= 45)[..., None] * 1.0, 3, -1)
-    with pytest.raises(SkylightError, match="circle detection"):
+    with pytest.raises(SkylightError, match="circle detection.*--centre"):
         detect_circle(rgb)
 
 

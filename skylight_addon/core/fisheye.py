@@ -108,7 +108,8 @@ class Projection:
                   "equisolid": 360.0, "stereographic": 359.0, "polynomial": 360.0}
         if not 0.0 < fov <= limits[self.name] + 1e-9:
             raise SkylightError(f"field of view {fov:g} degrees is impossible for the "
-                                f"{self.name} projection (at most {limits[self.name]:g})")
+                                f"{self.name} projection (at most {limits[self.name]:g}); give a "
+                                "smaller field of view (--fov) or another projection")
         object.__setattr__(self, "fov_deg", fov)
 
     @property
@@ -128,7 +129,8 @@ class Projection:
         if np.any(np.diff(r) <= 0):
             bad = grid[1:][np.diff(r) <= 0][0]
             if self._poly(bad) < 1.0:
-                raise SkylightError("polynomial r(theta) is not increasing up to the circle")
+                raise SkylightError("polynomial r(theta) is not increasing up to the circle; check "
+                                    "the lens coefficients (--poly) or calibrate the lens again")
         if r[-1] < 1.0:
             return math.pi
         return float(self._poly_inverse(np.array(1.0)))
@@ -186,7 +188,8 @@ def _normalise(v):
     v = np.asarray(v, dtype=np.float64)
     n = np.linalg.norm(v)
     if not n > 0:
-        raise SkylightError("a direction vector of zero length was given")
+        raise SkylightError("a direction vector of zero length was given; give a direction "
+                            "such as 0,0,1 (or --view up / a compass azimuth)")
     return v / n
 
 
@@ -228,7 +231,8 @@ class FisheyeModel:
     def __post_init__(self):
         w, h = int(self.width), int(self.height)
         if w < 2 or h < 2:
-            raise SkylightError(f"picture of {w} x {h} pixels is too small for a fisheye")
+            raise SkylightError(f"picture of {w} x {h} pixels is too small for a fisheye; give "
+                                "the full-resolution picture")
         object.__setattr__(self, "width", w)
         object.__setattr__(self, "height", h)
         if self.cx is None:
@@ -594,7 +598,8 @@ def detect_circle(rgb, relative_threshold=1e-3):
     height, width = y.shape
     lit = y > 0
     if not np.any(lit):
-        raise SkylightError("circle detection: the picture is black; nothing to find")
+        raise SkylightError("circle detection: the picture is black; nothing to find; check "
+                            "the file (its EXPOSURE=, or the merge that made it)")
     if (~lit).mean() > 0.05:
         level = relative_threshold * float(np.median(y[lit]))
     else:
@@ -604,7 +609,9 @@ def detect_circle(rgb, relative_threshold=1e-3):
     mask = y > level
     labels, count = ndimage.label(mask)
     if count == 0:
-        raise SkylightError("circle detection: no lit region found")
+        raise SkylightError("circle detection: no lit region found; give the image circle "
+                            "(--centre X,Y and --radius R in pixels) or the lens calibration "
+                            "(--lens)")
     sizes = ndimage.sum(mask, labels, index=np.arange(1, count + 1))
     region = ndimage.binary_fill_holes(labels == (int(np.argmax(sizes)) + 1))
     region = ndimage.binary_opening(region, iterations=2) if region.sum() > 400 else region
@@ -683,15 +690,19 @@ def parse_radiance_view(text, base=None):
             try:
                 vals = [float(v) for v in tokens[i + 1:i + 1 + n]]
             except ValueError as err:
-                raise SkylightError(f"VIEW: bad number after {tok} in {text!r}") from err
+                raise SkylightError(f"VIEW: bad number after {tok} in {text!r}; fix the header "
+                                    "line or override it with --projection and --fov") from err
             if len(vals) != n:
-                raise SkylightError(f"VIEW: {tok} needs {n} value(s) in {text!r}")
+                raise SkylightError(f"VIEW: {tok} needs {n} value(s) in {text!r}; fix the header "
+                                    "line or override it with --projection and --fov")
             setattr(view, tok[1:], tuple(vals) if n == 3 else vals[0])
             i += 1 + n
             continue
         if tok == "-vf":
-            raise SkylightError("VIEW: -vf (a view file) cannot be followed from a header")
-        raise SkylightError(f"VIEW: unknown option {tok!r} in {text!r}")
+            raise SkylightError("VIEW: -vf (a view file) cannot be followed from a header; give "
+                                "the view with --projection, --fov and --view instead")
+        raise SkylightError(f"VIEW: unknown option {tok!r} in {text!r}; fix the header line "
+                            "or override it with --projection and --fov")
     return view
 
 
@@ -860,7 +871,8 @@ def calibrate_to_gray_card(model, rgb, region, measured_cd_m2):
         mask[r0:r1, c0:c1] = True
     w = omega * mask
     if not w.sum() > 0:
-        raise SkylightError("gray-card region lies outside the image circle or is empty")
+        raise SkylightError("gray-card region lies outside the image circle or is empty; give "
+                            "ROW0,ROW1,COL0,COL1 [pixels] of the card inside the circle")
     lum = K_LM_PER_W * float(np.sum(luminance_image(rgb) * w) / w.sum())
     if not lum > 0:
         raise SkylightError("gray-card region is black; choose the card's pixels")
@@ -903,7 +915,9 @@ def _parse_fisheye_header(line, width, height):
                             mirrored=fields.get("mirrored", "0") not in ("0", "false"),
                             source="FISHEYE= header")
     except (ValueError, KeyError) as err:
-        raise SkylightError(f"unreadable {FISHEYE_HEADER} header line {line!r}") from err
+        raise SkylightError(f"unreadable {FISHEYE_HEADER} header line {line!r}; fix the line "
+                            "or override it with --projection, --fov, --centre and "
+                            "--radius") from err
 
 
 def model_for_image(rgb, header=(), view=None, projection=None, fov_deg=None, coefficients=(),
@@ -981,11 +995,13 @@ def model_from_kannala_brandt(width, height, fx, fy, cx, cy, distortion, fov_deg
     """
     k = [float(v) for v in distortion]
     if len(k) != 4:
-        raise SkylightError(f"a Kannala-Brandt calibration has 4 coefficients, got {len(k)}")
+        raise SkylightError(f"a Kannala-Brandt calibration has 4 coefficients, got {len(k)}; "
+                            "give the D: line of OpenCV's fisheye calibration (k1 k2 k3 k4)")
     t = math.radians(fov_deg) / 2
     edge = t * (1 + k[0] * t ** 2 + k[1] * t ** 4 + k[2] * t ** 6 + k[3] * t ** 8)
     if not edge > 0:
-        raise SkylightError("Kannala-Brandt polynomial is not positive at the circle's edge")
+        raise SkylightError("Kannala-Brandt polynomial is not positive at the circle's edge; "
+                            "check the calibration's D: coefficients and the field of view (--fov)")
     coeffs = (1 / edge, 0.0, k[0] / edge, 0.0, k[1] / edge, 0.0, k[2] / edge, 0.0, k[3] / edge)
     return FisheyeModel(width, height, Projection("polynomial", coefficients=coeffs),
                         cx=float(cx) + 0.5, cy=float(cy) + 0.5, rx=float(fx) * edge,
@@ -998,7 +1014,8 @@ def read_kannala_brandt(path, fov_deg=180.0):
     try:
         tokens = Path(path).read_text(encoding="utf-8").replace(":", " : ").split()
     except OSError as err:
-        raise SkylightError(f"cannot read lens calibration {path}: {err.strerror}") from err
+        raise SkylightError(f"cannot read lens calibration {path}: {err.strerror}; check the "
+                            "path given to --lens") from err
     try:
         i = tokens.index("image_size")
         width, height = int(tokens[i + 2]), int(tokens[i + 3])

@@ -25,7 +25,7 @@ def read_sensor_points(path):
     """
     path = Path(path)
     if not path.is_file():
-        raise SkylightError(f"sensor point file {path} not found")
+        raise SkylightError(f"sensor point file {path} not found; check the path")
     rows = []
     with open(path, newline="", encoding="utf-8") as handle:
         for number, row in enumerate(csv.reader(handle), start=1):
@@ -42,7 +42,8 @@ def read_sensor_points(path):
                 raise SkylightError(f"{path}:{number}: expected 6 values x,y,z,nx,ny,nz, got {len(values)}")
             rows.append(values)
     if not rows:
-        raise SkylightError(f"{path} holds no sensor points (rows x,y,z,nx,ny,nz)")
+        raise SkylightError(f"{path} holds no sensor points; write one row x,y,z,nx,ny,nz per "
+                            "sensor (metres, then the facing direction)")
     table = np.asarray(rows, dtype=np.float64)
     normals = table[:, 3:]
     length = np.linalg.norm(normals, axis=1)

@@ -17,9 +17,11 @@ class Site:
 
     def __post_init__(self):
         if not -90.0 <= self.latitude <= 90.0:
-            raise SkylightError(f"latitude {self.latitude} is outside -90..90 degrees north")
+            raise SkylightError(f"latitude {self.latitude} is outside -90..90 degrees north; "
+                                "give LAT,LON in degrees (Seattle is 47.6,-122.3)")
         if not -180.0 <= self.longitude <= 360.0:
-            raise SkylightError(f"longitude {self.longitude} is outside -180..180 degrees east")
+            raise SkylightError(f"longitude {self.longitude} is outside -180..180 degrees east; "
+                                "give LAT,LON in degrees, west negative (Seattle is 47.6,-122.3)")
 
     def as_metadata(self):
         return {"latitude_deg": self.latitude, "longitude_deg": self.longitude,

@@ -317,7 +317,8 @@ class Camera:
         for kind, value in wanted.items():
             widget = self._widget(config, kind)
             if widget is None:
-                raise CameraError(f"this camera has no {kind} setting")
+                raise CameraError(f"this camera has no {kind} setting; leave that option out "
+                                  "for this camera")
             offer = [str(c) for c in widget.get_choices()]
             if kind == "imageformat":
                 label = image_format_choice(offer, str(value))

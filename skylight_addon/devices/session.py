@@ -162,12 +162,15 @@ class CaptureSession:
             manifest = json.loads(path.read_text(encoding="utf-8"))
         except FileNotFoundError:
             raise SkylightError(f"{folder} holds no capture session ({MANIFEST_NAME} "
-                                "missing)") from None
+                                "missing); give the folder `skylight capture --out` "
+                                "made") from None
         except json.JSONDecodeError as err:
             raise SkylightError(f"{path} is damaged ({err}); the frames in the folder are "
-                                "intact") from None
+                                "intact: merge them with `skylight merge FOLDER`, or "
+                                "capture a new session") from None
         if manifest.get("format") != MANIFEST_FORMAT:
-            raise SkylightError(f"{path} is not a skylight capture session manifest")
+            raise SkylightError(f"{path} is not a skylight capture session manifest; give the "
+                                "folder `skylight capture --out` made")
         session = cls(folder, manifest)
         session.reconcile()
         return session

@@ -116,7 +116,7 @@ def region_luminance_cd_m2(rgb, region):
     height, width = rgb.shape[:2]
     if w <= 0 or h <= 0 or x < 0 or y < 0 or x + w > width or y + h > height:
         raise SkylightError(f"region {x},{y},{w},{h} (x,y,w,h) is not inside the {width}x{height} "
-                            "picture")
+                            "picture; give --region X,Y,W,H [px] inside it")
     block = np.asarray(rgb[y:y + h, x:x + w], dtype=np.float64)
     return K_LM_PER_W * float((block @ np.asarray(LUMINANCE_WEIGHTS)).mean())
 

@@ -121,7 +121,7 @@ def read_patches(path):
     """24 patch RGB values from a CSV (``r,g,b`` per line, optional header) or JSON list file."""
     path = Path(path)
     if not path.is_file():
-        raise SkylightError(f"patch file {path} not found")
+        raise SkylightError(f"patch file {path} not found; check the path")
     text = path.read_text(encoding="utf-8", errors="replace")
     try:
         if path.suffix.lower() == ".json":

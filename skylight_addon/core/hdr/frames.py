@@ -97,7 +97,8 @@ class Frame:
             codes = _read_oiio_pixels(self.path, self.bit_depth)
         if codes.shape[:2] != (self.height, self.width):
             raise SkylightError(f"{self.path}: decoded size {codes.shape[1]}x{codes.shape[0]} differs "
-                                f"from its header's {self.width}x{self.height}; the file is damaged")
+                                f"from its header's {self.width}x{self.height}; the file is damaged: "
+                                "copy it again from the camera")
         return codes
 
     def describe(self):
@@ -185,7 +186,8 @@ def read_exposure_list(path):
     try:
         lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
     except OSError as err:
-        raise SkylightError(f"cannot read exposure list {path}: {err.strerror}") from err
+        raise SkylightError(f"cannot read exposure list {path}: {err.strerror}; check the "
+                            "path given to --exposures") from err
     by_name, in_order = {}, []
     for number, line in enumerate(lines, 1):
         line = line.strip()
@@ -247,7 +249,8 @@ def _probe_oiio(path):
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
         reason = " ".join(oiio.geterror().split()) or "unknown format"
-        raise SkylightError(f"{path}: not a readable image, corrupt or truncated ({reason})")
+        raise SkylightError(f"{path}: not a readable image, corrupt or truncated ({reason}); "
+                            "copy it again from the camera or leave it out")
     try:
         spec = inp.spec()
         if spec.nchannels < 3:
@@ -258,7 +261,8 @@ def _probe_oiio(path):
         elif base in ("uint16", "int16"):
             bits = 16
         else:
-            raise SkylightError(f"{path}: pixel type {base} is not an 8- or 16-bit camera frame")
+            raise SkylightError(f"{path}: pixel type {base} is not an 8- or 16-bit camera frame; "
+                                "give the camera's own JPEG, TIFF or RAW files")
         make, model = _exif_text(spec, "Make"), _exif_text(spec, "Model")
         info = {
             "width": spec.width, "height": spec.height, "bit_depth": bits,
@@ -279,7 +283,8 @@ def _read_oiio_pixels(path, bit_depth):
 
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
-        raise SkylightError(f"{path}: cannot be opened any more ({oiio.geterror().strip()})")
+        raise SkylightError(f"{path}: cannot be opened any more ({oiio.geterror().strip()}); "
+                            "check that the file is still there and readable")
     try:
         pixels = inp.read_image(0, 0, 0, 3, "uint8" if bit_depth == 8 else "uint16")
         error = inp.geterror()
@@ -317,7 +322,8 @@ def _read_raw_pixels(path, white_balance):
         with rawpy.imread(str(path)) as raw:
             return raw.postprocess(**_raw_params(white_balance))
     except (rawpy.LibRawError, OSError) as err:
-        raise SkylightError(f"{path}: the RAW file is corrupt, truncated or unsupported ({err})") from err
+        raise SkylightError(f"{path}: the RAW file is corrupt, truncated or unsupported ({err}); "
+                            "copy it again from the camera, or convert it to a 16-bit TIFF") from err
 
 
 def _probe_raw(path):
@@ -337,7 +343,8 @@ def _probe_raw(path):
                 "capture_time": "",
             }
     except (rawpy.LibRawError, OSError) as err:
-        raise SkylightError(f"{path}: the RAW file is corrupt, truncated or unsupported ({err})") from err
+        raise SkylightError(f"{path}: the RAW file is corrupt, truncated or unsupported ({err}); "
+                            "copy it again from the camera, or convert it to a 16-bit TIFF") from err
     return info
 
 
@@ -393,7 +400,7 @@ def load_bracket(paths, exposure_list=None, nd_transmittance=1.0, nd_f_number=No
             raise SkylightError(f"{p}: given twice; list each frame once")
         seen[key] = p
         if not p.is_file():
-            raise SkylightError(f"{p}: no such file")
+            raise SkylightError(f"{p}: no such file; check the frame's path")
         if p.suffix.lower() not in RAW_SUFFIXES + LDR_SUFFIXES:
             raise SkylightError(f"{p}: unsupported frame type {p.suffix!r}; use JPEG, TIFF, PNG or "
                                 "camera RAW (CR2, NEF, ARW, DNG)")

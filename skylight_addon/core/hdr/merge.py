@@ -229,7 +229,7 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
         codes = read(frame)
         if codes.shape[:2] != (h, w):
             raise SkylightError(f"{frame.path}: {codes.shape[1]}x{codes.shape[0]} px differs from the "
-                                f"bracket's {w}x{h}")
+                                f"bracket's {w}x{h}; merge frames of one size only")
         if shifts[j] != (0, 0):
             from .align import shift_codes
             codes = shift_codes(codes, *shifts[j])

@@ -80,7 +80,8 @@ def expand_frames(items):
             found = sorted(q for q in p.iterdir()
                            if q.is_file() and q.suffix.lower() in LDR_SUFFIXES + RAW_SUFFIXES)
             if not found:
-                raise SkylightError(f"{p}: folder holds no JPEG, TIFF, PNG or RAW frames")
+                raise SkylightError(f"{p}: folder holds no JPEG, TIFF, PNG or RAW frames; give "
+                                    "the capture session's folder or the frame files")
             paths.extend(found)
         else:
             paths.append(p)
@@ -124,7 +125,8 @@ def assemble_hdr(options, progress=None):
     for p in targets:
         check_writable(p, options.overwrite)
     if options.calibrate_lux is not None and options.calibrate_luminance is not None:
-        raise SkylightError("calibrate to an illuminance or to a luminance, not both")
+        raise SkylightError("calibrate to an illuminance or to a luminance, not both; give "
+                            "--calibrate-lux or --calibrate-luminance")
     if options.calibrate_luminance is not None and options.region is None:
         raise SkylightError("--calibrate-luminance needs the gray target's --region x,y,w,h")
     if options.profile and options.recover:

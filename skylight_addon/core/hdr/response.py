@@ -273,17 +273,22 @@ def load_profile(path):
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except OSError as err:
-        raise SkylightError(f"cannot read camera profile {path}: {err.strerror}") from err
+        raise SkylightError(f"cannot read camera profile {path}: {err.strerror}; check the "
+                            "path given to --profile") from err
     except json.JSONDecodeError as err:
-        raise SkylightError(f"{path}: not a JSON camera profile ({err.msg}, line {err.lineno})") from err
+        raise SkylightError(f"{path}: not a JSON camera profile ({err.msg}, line {err.lineno}); "
+                            "give a profile saved by `skylight merge --recover --save-profile FILE`") from err
     if not isinstance(data, dict) or data.get("format") != PROFILE_FORMAT:
-        raise SkylightError(f"{path}: not a skylight camera profile (no \"format\": \"{PROFILE_FORMAT}\")")
+        raise SkylightError(f"{path}: not a skylight camera profile (no \"format\": "
+                            f"\"{PROFILE_FORMAT}\"); give a profile saved by `skylight merge --recover --save-profile FILE`")
     try:
         table = np.array([data["response_ln_relative_exposure"][c] for c in CHANNELS], dtype=np.float64).T
     except (KeyError, TypeError, ValueError) as err:
-        raise SkylightError(f"{path}: camera profile without a response per channel ({err})") from err
+        raise SkylightError(f"{path}: camera profile without a response per channel ({err}); "
+                            "give a profile saved by `skylight merge --recover --save-profile FILE`") from err
     if table.ndim != 2 or table.shape[0] < 2 or not np.all(np.isfinite(table)):
-        raise SkylightError(f"{path}: camera profile response is not a finite table per channel")
+        raise SkylightError(f"{path}: camera profile response is not a finite table per "
+                            "channel; give a profile saved by `skylight merge --recover --save-profile FILE`")
     if np.any(np.diff(table, axis=0) < 0):
         raise SkylightError(f"{path}: camera profile response decreases somewhere; recover it again")
     details = dict(data.get("details") or {})
@@ -305,9 +310,11 @@ def read_rsp(path, levels=LEVELS):
         lines = [ln.split() for ln in path.read_text(encoding="ascii", errors="replace").splitlines()
                  if ln.strip()]
     except OSError as err:
-        raise SkylightError(f"cannot read response file {path}: {err.strerror}") from err
+        raise SkylightError(f"cannot read response file {path}: {err.strerror}; check the "
+                            "path given to --profile") from err
     if len(lines) != 3:
-        raise SkylightError(f"{path}: an .rsp file has 3 lines (red, green, blue); found {len(lines)}")
+        raise SkylightError(f"{path}: an .rsp file has 3 lines (red, green, blue); found "
+                            f"{len(lines)}; give the file hdrgen or pfshdrcalibrate wrote")
     x = np.linspace(0.0, 1.0, levels)
     table = np.empty((levels, 3))
     for c, fields in enumerate(lines):
@@ -315,14 +322,16 @@ def read_rsp(path, levels=LEVELS):
             order = int(fields[0])
             coeffs = np.array([float(v) for v in fields[1:]])
         except (ValueError, IndexError) as err:
-            raise SkylightError(f"{path}, line {c + 1}: not 'ORDER COEFFS...' numbers") from err
+            raise SkylightError(f"{path}, line {c + 1}: not 'ORDER COEFFS...' numbers; give "
+                                "the file hdrgen wrote") from err
         if order < 1 or coeffs.size != order + 1:
             raise SkylightError(f"{path}, line {c + 1}: order {order} needs {order + 1} coefficients, "
                                 f"found {coeffs.size}")
         f = np.polyval(coeffs, x)
         positive = np.nonzero(f > 0)[0]
         if positive.size == 0 or np.any(np.diff(f[positive[0]:]) < -1e-3 * abs(f[-1])):
-            raise SkylightError(f"{path}, line {c + 1}: the polynomial is not an increasing response")
+            raise SkylightError(f"{path}, line {c + 1}: the polynomial is not an increasing "
+                                "response; recover the response again (--recover)")
         f[:positive[0]] = f[positive[0]]
         f = np.maximum.accumulate(f)  # flatten wiggles of a fitted polynomial
         table[:, c] = np.log(f / np.polyval(coeffs, 1.0))
@@ -333,7 +342,8 @@ def load_response(path):
     """A response from a camera profile (``.json``) or an hdrgen ``.rsp`` file."""
     path = Path(path)
     if not path.is_file():
-        raise SkylightError(f"response file {path} not found")
+        raise SkylightError(f"response file {path} not found; check the path given to "
+                            "--profile")
     return read_rsp(path) if path.suffix.lower() == ".rsp" else load_profile(path)
 
 

@@ -132,7 +132,8 @@ def load_vignetting(path, degree=4):
     """Read a vignetting file (JSON or CSV, see the module docstring) into a VignettingModel."""
     path = Path(path)
     if not path.is_file():
-        raise SkylightError(f"vignetting file {path} not found")
+        raise SkylightError(f"vignetting file {path} not found; check the path given to "
+                            "--vignetting")
     text = path.read_text(encoding="utf-8", errors="replace")
     if path.suffix.lower() == ".csv":
         rows = {}
@@ -150,14 +151,16 @@ def load_vignetting(path, degree=4):
         try:
             data = json.loads(text)
         except json.JSONDecodeError as err:
-            raise SkylightError(f"{path}: not JSON ({err.msg}, line {err.lineno})") from err
+            raise SkylightError(f"{path}: not JSON ({err.msg}, line {err.lineno}); give the file of per-aperture measurements (--vignetting)") from err
         if not isinstance(data, dict) or data.get("format") != FORMAT:
-            raise SkylightError(f"{path}: not a vignetting file (\"format\": \"{FORMAT}\" missing)")
+            raise SkylightError(f"{path}: not a vignetting file (\"format\": \"{FORMAT}\" "
+                                "missing); give the file of per-aperture measurements (--vignetting)")
         entries = data.get("apertures") or []
         degree = int(data.get("degree", degree))
         lens = str(data.get("lens", ""))
     if not entries:
-        raise SkylightError(f"{path}: no apertures in the vignetting file")
+        raise SkylightError(f"{path}: no apertures in the vignetting file; measure at least "
+                            "the aperture of the frames")
     falloffs = [_falloff_from_entry(e, degree, path) for e in entries]
     return VignettingModel(sorted(falloffs, key=lambda f: f.f_number), lens, path.name)
 

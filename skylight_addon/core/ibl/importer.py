@@ -238,7 +238,8 @@ def _lens_model(opts, shape):
     model = read_kannala_brandt(opts.lens, opts.fov_deg or 180.0)
     if (model.height, model.width) != tuple(shape[:2]):
         raise SkylightError(f"lens calibration {opts.lens} is for {model.width}x{model.height} "
-                            f"pictures, this one is {shape[1]}x{shape[0]}")
+                            f"pictures, this one is {shape[1]}x{shape[0]}; give the "
+                            "calibration of this camera at this resolution")
     return oriented(model, opts.view or "up", opts.north_deg or 0.0, bool(opts.mirrored),
                     source=model.source)
 

@@ -71,7 +71,8 @@ def load_saturation_mask(image, shape):
             mask = np.asarray(Image.open(sidecar).convert("L")) > 127
             if mask.shape != tuple(shape):
                 raise SkylightError(f"{sidecar}: mask is {mask.shape[1]}x{mask.shape[0]}, the "
-                                    f"picture {shape[1]}x{shape[0]}")
+                                    f"picture {shape[1]}x{shape[0]}; give the mask the "
+                                    "merge wrote for this picture")
             return mask
     return None
 

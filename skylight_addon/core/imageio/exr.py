@@ -78,7 +78,8 @@ def read_exr(path):
     oiio = _oiio()
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
-        raise SkylightError(f"cannot read {path}: {oiio.geterror() or 'not an image file'}")
+        raise SkylightError(f"cannot read {path}: {oiio.geterror() or 'not an image file'}; "
+                            "check the path and that the file is an image")
     try:
         channels, parts, meta = {}, [], None
         index = 0
@@ -88,7 +89,7 @@ def read_exr(path):
             pixels = inp.read_image(index, 0, 0, spec.nchannels, "float")
             if pixels is None:
                 raise SkylightError(f"{path}: part {part!r} is unreadable (truncated or corrupt): "
-                                    f"{inp.geterror()}")
+                                    f"{inp.geterror()}; copy the file again or write it anew")
             pixels = np.asarray(pixels, dtype=np.float32).reshape(
                 spec.height, spec.width, spec.nchannels)
             if meta is None:
@@ -103,7 +104,8 @@ def read_exr(path):
                 channels[key] = np.ascontiguousarray(pixels[..., c])
             index += 1
         if index == 0:
-            raise SkylightError(f"{path}: no image part could be read")
+            raise SkylightError(f"{path}: no image part could be read; copy the file again or "
+                                "write it anew")
         meta["parts"] = parts
         return channels, meta
     finally:

@@ -45,14 +45,14 @@ def _rgb_from_channels(channels, path):
         y = channels["Y"]
         return np.stack([y, y, y], axis=-1), ["Y"]
     raise SkylightError(f"{path}: no R, G, B (or Y) channels found; channels are "
-                        f"{sorted(channels)[:12]}")
+                        f"{sorted(channels)[:12]}; give a picture with R, G and B channels")
 
 
 def read_image(path):
     """Read an HDR picture by its suffix (.hdr, .pic, .exr, .tif, .tiff) as an ``HdrImage``."""
     path = Path(path)
     if not path.is_file():
-        raise SkylightError(f"image {path} does not exist")
+        raise SkylightError(f"image {path} does not exist; check the path")
     suffix = path.suffix.lower()
     if suffix in (".hdr", ".pic", ".rgbe"):
         img = read_hdr(path)

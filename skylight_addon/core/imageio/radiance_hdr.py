@@ -87,7 +87,8 @@ def float_to_rgbe(rgb):
     out = np.zeros(rgb.shape[:-1] + (4,), dtype=np.uint8)
     ok = peak > 1e-32
     if np.any(expo[ok] + 128 > 255):
-        raise SkylightError("pixel value too large for Radiance RGBE (above about 1.7e38)")
+        raise SkylightError("pixel value too large for Radiance RGBE (above about 1.7e38); "
+                            "check the calibration factor, or write an OpenEXR (.exr)")
     scale = np.where(ok, mant * 256.0 / np.where(ok, peak, 1.0), 0.0)
     m = np.floor(np.clip(rgb, 0.0, None) * scale[..., None])
     out[..., :3] = np.clip(m, 0, 255).astype(np.uint8)
@@ -203,14 +204,17 @@ def write_hdr(path, rgb, header_lines=(), view=None, exposure=None,
 
 def _read_header(data, path):
     if not any(data.startswith(m) for m in _MAGIC):
-        raise SkylightError(f"{path} is not a Radiance picture (no #?RADIANCE line)")
+        raise SkylightError(f"{path} is not a Radiance picture (no #?RADIANCE line); give a "
+                            ".hdr/.pic picture, or name an OpenEXR .exr and a TIFF .tif")
     end = data.find(b"\n\n")
     if end < 0:
-        raise SkylightError(f"{path}: Radiance header is not terminated (truncated file?)")
+        raise SkylightError(f"{path}: Radiance header is not terminated (truncated file?)"
+                            "; copy the file again or write it anew")
     lines = data[:end].split(b"\n")[1:]
     res_end = data.find(b"\n", end + 2)
     if res_end < 0:
-        raise SkylightError(f"{path}: no resolution line after the header (truncated file?)")
+        raise SkylightError(f"{path}: no resolution line after the header (truncated file?)"
+                            "; copy the file again or write it anew")
     res = data[end + 2:res_end].strip()
     match = _RES_RE.match(res)
     if not match:
@@ -222,7 +226,8 @@ def _decode_scanline(data, pos, width, path, row):
     """Decode one scanline starting at ``data[pos]``; return ((W, 4) uint8, new position)."""
     n = len(data)
     if pos + 4 > n:
-        raise SkylightError(f"{path}: file ends at scanline {row} (truncated)")
+        raise SkylightError(f"{path}: file ends at scanline {row} (truncated); copy the file "
+                            "again or write it anew")
     b0, b1, b2, b3 = data[pos:pos + 4]
     if 8 <= width <= 0x7FFF and b0 == 2 and b1 == 2 and not (b2 & 0x80):
         if (b2 << 8) | b3 != width:
@@ -235,7 +240,8 @@ def _decode_scanline(data, pos, width, path, row):
             dst = out[c]
             while x < width:
                 if pos >= n:
-                    raise SkylightError(f"{path}: file ends inside scanline {row} (truncated)")
+                    raise SkylightError(f"{path}: file ends inside scanline {row} (truncated)"
+                                            "; copy the file again or write it anew")
                 code = data[pos]
                 if code > 128:
                     k = code - 128
@@ -247,7 +253,8 @@ def _decode_scanline(data, pos, width, path, row):
                     k = code
                     if k == 0 or x + k > width or pos + 1 + k > n:
                         raise SkylightError(f"{path}: bad literal in scanline {row} "
-                                            f"(corrupt or truncated file)")
+                                            "(corrupt or truncated file); copy the file "
+                                            "again or write it anew")
                     dst[x:x + k] = buf[pos + 1:pos + 1 + k]
                     pos += 1 + k
                 x += k
@@ -258,7 +265,8 @@ def _decode_scanline(data, pos, width, path, row):
     shift = 0
     while x < width:
         if pos + 4 > n:
-            raise SkylightError(f"{path}: file ends at scanline {row} (truncated)")
+            raise SkylightError(f"{path}: file ends at scanline {row} (truncated); copy the "
+                                "file again or write it anew")
         px = data[pos:pos + 4]
         pos += 4
         if px[0] == 1 and px[1] == 1 and px[2] == 1:
@@ -299,7 +307,7 @@ def read_hdr(path):
         with open(path, "rb") as handle:
             data = handle.read()
     except OSError as err:
-        raise SkylightError(f"cannot read {path}: {err.strerror}") from err
+        raise SkylightError(f"cannot read {path}: {err.strerror}; check the path") from err
     lines, res, pos = _read_header(data, path)
     for fmt in _header_value(lines, "FORMAT="):
         if fmt != "32-bit_rle_rgbe":
@@ -308,7 +316,8 @@ def read_hdr(path):
     s1, a1, n1, s2, a2, n2 = res.groups()
     n1, n2 = int(n1), int(n2)
     if n1 <= 0 or n2 <= 0 or n1 * n2 > 1 << 30:
-        raise SkylightError(f"{path}: implausible resolution {n1} x {n2}")
+        raise SkylightError(f"{path}: implausible resolution {n1} x {n2}; the file is damaged"
+                            "; copy the file again or write it anew")
     width = n2
     scan = np.empty((n1, width, 4), dtype=np.uint8)
     for row in range(n1):

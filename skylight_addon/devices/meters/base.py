@@ -156,7 +156,8 @@ class Meter:
             self._serial.flush()
         except Exception as err:  # pyserial raises SerialException / SerialTimeoutException
             raise MeterError(f"writing to the {self.model} meter on {self.port} failed: "
-                             f"{err}") from err
+                             f"{err}; check the cable and the port (`skylight meter "
+                             "ports`)") from err
 
     def _read_until(self, terminator=b"\n", start=None, max_bytes=256, timeout_s=None):
         """Bytes up to and including ``terminator``; bytes before ``start`` are discarded.
@@ -171,7 +172,8 @@ class Meter:
                 chunk = self._serial.read(max(1, self._serial.in_waiting))
             except Exception as err:
                 raise MeterError(f"reading from the {self.model} meter on {self.port} failed: "
-                                 f"{err}") from err
+                                 f"{err}; check the cable and the port (`skylight meter "
+                                 "ports`)") from err
             if not chunk:
                 continue
             buffer.extend(chunk)
