@@ -50,7 +50,8 @@ def _value_range(text):
     try:
         low, high = (float(v) for v in text.split(","))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected MIN,MAX in cd/m2 such as 10,10000, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected MIN,MAX in cd/m2 such as 10,10000, "
+                                         f"got {text!r}")
     return low, high
 
 
