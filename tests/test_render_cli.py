@@ -212,18 +212,13 @@ def test_north_offset_turns_the_sky_not_the_building(tmp_path):
 
 def test_cli_falsecolor_linear_scale_and_given_range(tmp_path):
     """--falsecolor-scale linear --falsecolor-range 0,400: each pixel of falsecolor.png has the
-    colour of band min(floor(8 L / 400), 7) of luminance.exr's Y (arithmetic), and the PNG's text
-    chunks record the scale and range."""
-    import inspect
-
+    colour of band min(floor(8 L / 400), 7) of luminance.exr's Y (arithmetic), and the PNGs' text
+    chunks record the scale and range, the sky, site, time and samples."""
     from PIL import Image
 
-    from skylight_addon.blender import render_job
     from skylight_addon.core.imageio import read_exr
     from skylight_addon.core.outputs._draw import scale_colours
 
-    if "falsecolor_log" not in inspect.signature(render_job._steps).parameters:
-        pytest.skip("the render job does not take falsecolor_log / falsecolor_range yet")
     out = tmp_path / "out"
     run = _skylight("--blend", str(OFFICE), "--sky", "cie:overcast", *BASE, "--out", str(out),
                     "--samples", "1", "--sensor-samples", "16", "--resolution", "16x12",
@@ -233,6 +228,10 @@ def test_cli_falsecolor_linear_scale_and_given_range(tmp_path):
     record = json.loads(image.text["skylight"])
     assert record["falsecolor"]["scale"] == "linear"
     assert record["falsecolor"]["range_cd_m2"] == [0.0, 400.0]
+    assert record["sky"] == "cie:overcast" and record["render"]["samples"] == 1
+    assert record["site"]["latitude"] == 47.6 and record["time"].startswith("2026-03-21T15:00")
+    heat = json.loads(Image.open(out / "illuminance.png").text["skylight"])
+    assert heat["sky"] == "cie:overcast" and heat["render"]["sensor_samples"] == 16
     lum = read_exr(out / "luminance.exr")[0]["Y"]
     zoom = -(-360 // lum.shape[0])
     picture = np.asarray(image.convert("RGB"))
