@@ -209,7 +209,7 @@ def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_s
            resolution=None, camera_name=None, sensor_objects=None, sensor_points_csv=None,
            images=True, seed=0, device="CPU", projection=None, adaptive_threshold=None,
            overwrite=False, command=None, sky_level=None, north_offset_deg=None,
-           texture_width=None, result=None):
+           texture_width=None, falsecolor_log=True, falsecolor_range=None, result=None):
     """Do a render job step by step, yielding ``(fraction_done, message)``; see the module doc.
 
     Parameters
@@ -252,6 +252,10 @@ def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_s
         the scene's site setting (Scene.skylight_site) when None, else 0.
     texture_width : int or None
         Sky texture width [px]; the scene's site setting when None, else 2048.
+    falsecolor_log : bool
+        falsecolor.png on a log scale (True) or a linear one.
+    falsecolor_range : (float, float) or None
+        falsecolor.png's scale range [cd/m2]; chosen from the image when None.
     result : dict or None
         Filled with ``out_dir``, ``files`` and ``summary`` at the end.
     """
@@ -357,7 +361,7 @@ def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_s
                     if np.all(n[:, 2] > 0.9)]
             plan_label, plan_points, plan_lux = plan[0] if plan else ("all sensors", points, lux)
             write_heatmap(staging / "illuminance.png", plan_points, plan_lux,
-                          title=f"{plan_label}: {title}")
+                          title=f"{plan_label}: {title}", metadata=_json_safe(metadata))
             # Headline figures: the plan-view (workplane) grid; every set under "grids".
             summary["illuminance"] = {"grid": plan_label, **illuminance_statistics(plan_lux),
                                       "grids": grids_summary,
@@ -390,13 +394,14 @@ def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_s
                 f"SKYLIGHT_K= {K_LM_PER_W:g} lm/W (pixel x {K_LM_PER_W:g} = cd/m2)",
                 f"SKYLIGHT_PROJECTION= {view['projection']} fov {view['hfov_deg']:.6g} x "
                 f"{view['vfov_deg']:.6g} deg",
-                f"SKYLIGHT_RENDER= " + " ".join(f"{k}={v}" for k, v in settings.items()),
+                "SKYLIGHT_RENDER= " + " ".join(f"{k}={v}" for k, v in settings.items()),
             ]
             write_hdr(staging / "luminance.hdr", np.where(mask[..., None], rgb, 0.0),
                       header_lines=header, view=options, exposure=1.0)
             write_falsecolor(staging / "falsecolor.png", np.where(mask, luminance, np.nan),
+                             log=falsecolor_log, value_range=falsecolor_range,
                              title=f"Luminance [cd/m2], {metadata['sky']}  {metadata['time'] or ''}"
-                                   f"  (K = {K_LM_PER_W:g} lm/W)")
+                                   f"  (K = {K_LM_PER_W:g} lm/W)", metadata=_json_safe(metadata))
             summary["luminance"] = luminance_statistics(luminance, mask)
             summary["view"] = view
             summary["image_seconds"] = round(time.time() - t0, 3)
