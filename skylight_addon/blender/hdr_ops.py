@@ -25,6 +25,7 @@ from ..core.errors import SkylightError
 from .jobs import JobOperator, Worker
 from .reporting import reports_errors
 from .sidebar import DaylightPanel
+from .user_paths import absolute_path
 
 #: Operator of the image-based-sky importer (blender/ibl_ops.py), used when registered.
 SKY_IMPORTERS = ("skylight.import_fisheye_hdr",)
@@ -96,7 +97,7 @@ def options_from_settings(settings, frames):
     """``AssembleOptions`` for the scene settings and a list of frame paths or folders."""
     from ..core.hdr.pipeline import AssembleOptions
 
-    path = lambda p: bpy.path.abspath(p) if p else None  # noqa: E731
+    path = lambda p: absolute_path(p) or None  # noqa: E731
     calibration = settings.calibration
     return AssembleOptions(
         frames=frames, out=path(settings.output_path), exposure_list=path(settings.exposure_list),

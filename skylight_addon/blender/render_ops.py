@@ -21,6 +21,7 @@ from ..core.errors import SkylightError
 from . import render_job
 from .jobs import JobOperator
 from .sidebar import DaylightPanel
+from .user_paths import absolute_path
 
 _PROJECTIONS = [
     ("CAMERA", "Camera's own", "Render the camera as it is set up"),
@@ -57,7 +58,7 @@ def job_options(context):
     """Keyword arguments of ``render_steps`` from the scene's settings."""
     scene = context.scene
     props = scene.skylight_render
-    out_dir = bpy.path.abspath(props.out_dir)
+    out_dir = absolute_path(props.out_dir)
     if not out_dir.strip():
         raise SkylightError("set an output folder in the Render panel")
     options = dict(samples=props.samples, sensor_samples=props.sensor_samples, seed=props.seed,
