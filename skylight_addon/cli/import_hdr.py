@@ -10,6 +10,7 @@ detected circle in green, sources in red) and DIR/import.json; prints one JSON l
 import json
 
 from ..core.constants import K_LM_PER_W
+from ..core.ibl.sources import DEFAULT_MIN_SHARE
 
 _EPILOG = """\
 geometry: a Radiance VIEW= header (rpict -vta/-vth/-vts/-vtv) or skylight's FISHEYE= line fixes
@@ -56,8 +57,9 @@ def add_parser(subparsers):
     p.add_argument("--percentile", type=float, default=0.02,
                    help="share of 4 pi sr taken as sources (0.02)")
     p.add_argument("--max-diameter", type=float, default=5.0, help="largest source [deg] (5)")
-    p.add_argument("--min-share", type=float, default=0.0,
-                   help="sources below this share of the illuminance stay in the texture (0)")
+    p.add_argument("--min-share", type=float, default=DEFAULT_MIN_SHARE,
+                   help="sources below this share of the picture's illuminance stay in the "
+                   f"texture ({DEFAULT_MIN_SHARE:g})")
     p.add_argument("--no-sources", action="store_true", help="keep everything in the texture")
     p.add_argument("--fill", choices=("auto", "ground", "black", "image"), default="auto",
                    help="uncovered directions (auto: ground for sky domes, black otherwise)")

@@ -26,7 +26,8 @@ from ..fisheye import (
 )
 from ..world import WorldLighting
 from .resample import Fill, texture_illuminance_lux, to_equirect
-from .sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_PERCENTILE, extract_sources
+from .sources import (DEFAULT_MAX_DIAMETER_DEG, DEFAULT_MIN_SHARE, DEFAULT_PERCENTILE,
+                      extract_sources)
 from .sun import clipped_sun_lamp, load_saturation_mask, orientation_check, saturated_plateau
 
 
@@ -53,7 +54,7 @@ class ImportOptions:
     percentile: float = DEFAULT_PERCENTILE
     max_diameter_deg: float = DEFAULT_MAX_DIAMETER_DEG
     keep: str = "threshold"
-    min_share: float = 0.0
+    min_share: float = DEFAULT_MIN_SHARE
     fill: str = "auto"
     ground_reflectance: float = 0.2
     fill_image: str = None

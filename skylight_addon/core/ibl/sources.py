@@ -41,6 +41,10 @@ from ..world import SunLamp
 DEFAULT_PERCENTILE = 0.02
 #: The seed paper's largest source [degrees] (mksource's own default: 15).
 DEFAULT_MAX_DIAMETER_DEG = 5.0
+#: Sources below this share of the picture's illuminance stay in the texture: the top 2 % of a
+#: clear sky otherwise makes dozens of lamps of about 0.02 % each, which change the result by
+#: about 0.01 % and make renders several times slower and noisier.
+DEFAULT_MIN_SHARE = 0.001
 
 
 @dataclass
@@ -136,7 +140,7 @@ def percentile_threshold(lum_cd_m2, omega_sr, fraction=DEFAULT_PERCENTILE,
 
 def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENTILE,
                     max_diameter_deg=DEFAULT_MAX_DIAMETER_DEG, fill_luminance_cd_m2=0.0,
-                    keep="threshold", normal=None, min_share=0.0):
+                    keep="threshold", normal=None, min_share=DEFAULT_MIN_SHARE):
     """Pull concentrated sources out of a fisheye picture (module docstring).
 
     Parameters
