@@ -239,3 +239,22 @@ def test_cli_falsecolor_linear_scale_and_given_range(tmp_path):
     expected = scale_colours(bands / 7)
     centres = picture[zoom // 2::zoom, zoom // 2::zoom][:lum.shape[0], :lum.shape[1]]
     np.testing.assert_array_equal(centres, expected)
+
+
+def test_equisolid_render_header_reads_back_as_its_geometry(tmp_path):
+    """An equisolid fisheye render (no Radiance view type exists for it) carries skylight's
+    FISHEYE= line and the site: the fisheye model read from the file alone is equisolid, 180
+    degrees, looking along the camera's axis (-X, west, at the sample office's eye point)."""
+    from skylight_addon.core.fisheye import model_for_image
+    from skylight_addon.core.imageio import read_hdr
+
+    out = tmp_path / "out"
+    run = _skylight("--blend", str(OFFICE), "--sky", "cie:overcast", *BASE, "--out", str(out),
+                    "--samples", "1", "--sensor-samples", "16", "--resolution", "32x32",
+                    "--projection", "fisheye-equisolid")
+    assert run.returncode == 0, run.stderr
+    picture = read_hdr(out / "luminance.hdr")
+    assert "SKYLIGHT_SITE= 47.6,-122.3,0" in picture.header
+    model = model_for_image(picture.rgb, header=picture.header, view=picture.view)
+    assert model.projection.name == "equisolid" and model.projection.fov_deg == pytest.approx(180)
+    np.testing.assert_allclose(model.axis, [-1, 0, 0], atol=1e-6)

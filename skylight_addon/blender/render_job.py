@@ -395,6 +395,7 @@ def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_s
                 f"SKYLIGHT_PROJECTION= {view['projection']} fov {view['hfov_deg']:.6g} x "
                 f"{view['vfov_deg']:.6g} deg",
                 "SKYLIGHT_RENDER= " + " ".join(f"{k}={v}" for k, v in settings.items()),
+                *cameras.header_lines(view, rgb.shape[1], rgb.shape[0], site),
             ]
             write_hdr(staging / "luminance.hdr", np.where(mask[..., None], rgb, 0.0),
                       header_lines=header, view=options, exposure=1.0)
