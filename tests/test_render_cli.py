@@ -120,6 +120,15 @@ def test_render_operator_blocks_in_background(tmp_path):
         grid = scene.objects["floor sensors"]
         points, normals = sensors.sensor_points(grid)
         assert len(points) == 72 and np.allclose(points[:, 2], 0.8) and np.allclose(normals[:, 2], 1)
+        # The panel's false-colour settings reach the job as the CLI's do; a log scale from 0
+        # is refused before anything renders.
+        props.falsecolor_scale, props.falsecolor_auto_range = "LINEAR", False
+        props.falsecolor_min, props.falsecolor_max = 0.0, 400.0
+        _, options = render_ops.job_options(bpy.context)
+        assert options["falsecolor_log"] is False and options["falsecolor_range"] == (0.0, 400.0)
+        props.falsecolor_scale = "LOG"
+        with pytest.raises(RuntimeError, match="positive lower end"):
+            bpy.ops.skylight.render()
     finally:
         unregister_modules(modules)
 

@@ -52,6 +52,29 @@ class SkylightRenderSettings(bpy.types.PropertyGroup):
     device: EnumProperty(name="Device", items=[("CPU", "CPU", ""), ("GPU", "GPU", "")], default="CPU")
     overwrite: BoolProperty(name="Overwrite", default=False,
                             description="Replace earlier outputs in the folder")
+    falsecolor_scale: EnumProperty(
+        name="False colour", default="LOG",
+        items=[("LOG", "Log", "Logarithmic luminance scale"),
+               ("LINEAR", "Linear", "Linear luminance scale")])
+    falsecolor_auto_range: BoolProperty(name="Automatic range", default=True,
+                                        description="Choose the scale's range from the image")
+    falsecolor_min: FloatProperty(name="Minimum (cd/m2)", default=10.0, min=0.0,
+                                  description="Bottom of the false-colour scale, cd/m2")
+    falsecolor_max: FloatProperty(name="Maximum (cd/m2)", default=10000.0, min=0.0,
+                                  description="Top of the false-colour scale, cd/m2")
+
+
+def _falsecolor_options(props):
+    """``falsecolor_log`` / ``falsecolor_range`` for the render job, checked as the CLI does."""
+    from ..core.outputs._draw import check_range
+
+    log = props.falsecolor_scale == "LOG"
+    options = {"falsecolor_log": log}
+    if not props.falsecolor_auto_range:
+        value_range = (props.falsecolor_min, props.falsecolor_max)
+        check_range(*value_range, log=log)
+        options["falsecolor_range"] = value_range
+    return options
 
 
 def job_options(context):
@@ -65,7 +88,7 @@ def job_options(context):
                    images=props.images, device=props.device, overwrite=props.overwrite,
                    adaptive_threshold=props.adaptive_threshold or None,
                    projection=None if props.projection == "CAMERA" else props.projection,
-                   command="Render panel")
+                   command="Render panel", **_falsecolor_options(props))
     if props.use_site_sky:
         if not hasattr(scene, "skylight_site"):
             raise SkylightError("the site and sky settings are missing; enable the sky panel")
@@ -131,6 +154,14 @@ class SKYLIGHT_PT_render(DaylightPanel, bpy.types.Panel):
         row = layout.row()
         row.enabled = props.images
         row.prop(props, "projection")
+        col = layout.column(align=True)
+        col.enabled = props.images
+        col.prop(props, "falsecolor_scale")
+        col.prop(props, "falsecolor_auto_range")
+        sub = col.column(align=True)
+        sub.enabled = not props.falsecolor_auto_range
+        sub.prop(props, "falsecolor_min")
+        sub.prop(props, "falsecolor_max")
         layout.prop(props, "device")
         layout.prop(props, "overwrite")
         layout.operator(SKYLIGHT_OT_render.bl_idname, icon="RENDER_STILL")
