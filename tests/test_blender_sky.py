@@ -272,6 +272,21 @@ def test_generate_sky_operator_uses_the_scene_settings(sky_ui):
     np.testing.assert_allclose(tuple(toward), expected, atol=3e-4)
 
 
+def test_generate_sky_with_a_given_sun(sky_ui):
+    """A given direct normal illuminance sets the Sun lamp: strength = E_n / K with K = 179 lm/W
+    (DESIGN.md), whatever the turbidity model would give; 0 removes the sun lamp."""
+    bpy = sky_ui
+    settings = bpy.context.scene.skylight_site
+    settings.texture_width = 64
+    settings.given_sun, settings.sun_normal_illuminance = True, 71600.0
+    assert bpy.ops.skylight.generate_sky() == {"FINISHED"}
+    sun = bpy.data.collections["skylight suns"].objects["sun"]
+    assert sun.data.energy == pytest.approx(71600.0 / 179.0, rel=1e-6)
+    settings.sun_normal_illuminance = 0.0
+    assert bpy.ops.skylight.generate_sky() == {"FINISHED"}
+    assert len(bpy.data.collections["skylight suns"].objects) == 0
+
+
 @pytest.mark.parametrize("setting, value, message", [
     ("hour", 2, "below the horizon"),
     ("day", 31, "is not valid"),

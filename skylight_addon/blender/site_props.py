@@ -8,7 +8,8 @@ the same values the ``sky`` command takes on its command line.
 import datetime as _dt
 
 import bpy
-from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy.props import (BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty,
+                       StringProperty)
 
 from ..core.errors import SkylightError
 from ..core.site import Site
@@ -83,6 +84,15 @@ class SkylightSiteSettings(bpy.types.PropertyGroup):
     level_value: FloatProperty(
         name="Level", description="Dv in lx or Lz in cd/m2, as the level mode says",
         default=10000.0, min=0.0, soft_max=200000.0)
+    given_sun: BoolProperty(
+        name="Given sun (CIE skies)",
+        description="Set the sun's direct normal illuminance instead of the luminous turbidity "
+        "model (CIE skies with a sun)",
+        default=False)
+    sun_normal_illuminance: FloatProperty(
+        name="Sun normal illuminance (lx)",
+        description="Direct normal illuminance of the sun, lx (0 removes the sun)",
+        default=80000.0, min=0.0, soft_max=140000.0)
     turbidity: FloatProperty(
         name="Turbidity",
         description="Luminous turbidity of the default sky level and sun (CIE skies) and of "
@@ -136,7 +146,10 @@ def spec_from_settings(settings):
         option = GENSKY_KINDS[kind][0]
         return f"gensky:{option} -t {settings.turbidity:g} -g {settings.ground_reflectance:g}"
     number = "overcast" if kind == "CIE_OVERCAST" else int(kind[3:])
-    return f"cie:{number},turbidity={settings.turbidity:g},ground={settings.ground_reflectance:g}"
+    spec = f"cie:{number},turbidity={settings.turbidity:g},ground={settings.ground_reflectance:g}"
+    if settings.given_sun:
+        spec += f",en={settings.sun_normal_illuminance:g}"
+    return spec
 
 
 def level_from_settings(settings):

@@ -83,6 +83,11 @@ def draw_sky_settings(layout, settings):
     row.enabled = settings.level_mode != "DEFAULT"
     row.prop(settings, "level_value", text="Dv (lx)" if settings.level_mode == "DV"
              else "Lz (cd/m2)" if settings.level_mode == "LZ" else "Level")
+    if settings.sky_kind.startswith("CIE"):
+        column.prop(settings, "given_sun")
+        row = column.row()
+        row.enabled = settings.given_sun
+        row.prop(settings, "sun_normal_illuminance")
     column.prop(settings, "turbidity")
     column.prop(settings, "ground_reflectance")
     column.prop(settings, "texture_width")
