@@ -310,28 +310,19 @@ def test_outputs_record_the_measurement_settings(emitter_render):
         assert settings["seed"] == 1 and settings["samples"] == 4
 
 
-def test_equisolid_render_header_reads_back_as_its_projection(fisheye_render, tmp_path):
-    """The header lines for an equisolid render (cameras.header_lines: FISHEYE= and the site),
-    written with the rendered pixels and read back by import-hdr's geometry reader
-    (core.fisheye.model_for_image), give projection equisolid, axis +X, zenith up; the picture's
-    vertical illuminance by Eq. 1 on that geometry equals the sensor beside the camera within 2 %."""
-    from skylight_addon.blender import cameras
+def test_fisheye_render_header_reads_back_as_its_geometry(fisheye_render):
+    """luminance.hdr alone tells import-hdr's geometry reader (core.fisheye.model_for_image) what
+    it is: Radiance's VIEW= -vta for the equidistant render, skylight's FISHEYE= line for the
+    equisolid one (Radiance has no view type for it). Projection, 180 degrees, axis +X, zenith up;
+    the picture's vertical illuminance by Eq. 1 on that geometry equals the sensor beside the
+    camera within 2 %."""
     from skylight_addon.core.fisheye import illuminance_lux, model_for_image
-    from skylight_addon.core.imageio import read_image, write_hdr
-    from skylight_addon.core.site import Site
+    from skylight_addon.core.imageio import read_image
 
     projection, out, result = fisheye_render
-    if projection != "fisheye-equisolid":
-        pytest.skip("equidistant renders carry a Radiance VIEW= -vta line (tested above)")
-    rgb = read_image(out / "luminance.hdr").rgb
-    lines = cameras.header_lines(result["summary"]["view"], rgb.shape[1], rgb.shape[0],
-                                 site=Site(47.6, -122.3, 10.0))
-    assert lines[0] == "SKYLIGHT_SITE= 47.6,-122.3,10" and lines[1].startswith("FISHEYE=")
-    path = tmp_path / "equisolid.hdr"
-    write_hdr(path, rgb, header_lines=lines, exposure=1.0)
-    picture = read_image(path)
+    picture = read_image(out / "luminance.hdr")
     model = model_for_image(picture.rgb, header=picture.header, view=picture.view)
-    assert model.projection.name == "equisolid"
+    assert model.projection.name == projection.removeprefix("fisheye-")
     assert model.projection.fov_deg == pytest.approx(180.0, abs=1e-4)
     np.testing.assert_allclose(model.axis, [1, 0, 0], atol=1e-6)
     right, up, _ = model.frame
