@@ -23,6 +23,22 @@ point, and the sun's 0.5-degree disk covers a pixel or two, so its contribution 
 depends on the pixel filter) and over an orthographic camera per patch (one render per direction).
 Each patch is tied to its own texel by its UV layout; margin 0 keeps texels apart.
 
+How the sky is sampled during the bake
+--------------------------------------
+A skylight sky (a world made by ``world.apply_world``) whose texture is smooth (its sun and other
+concentrated sources pulled out into lamps; checked with ``core.sky_sampling``) is sampled by the
+patches' own cosine-weighted diffuse rays only: for the bake the world's importance sampling
+(``world.cycles.sampling_method``) is set to ``NONE`` and put back afterwards. Both estimators are
+unbiased (a diffuse ray that escapes to the sky counts with its full weight); what differs is the
+cost. Indoors most shadow rays aimed at the sky by its importance map end on a wall, and the map is
+rebuilt for every bake: with it the sample office's workplane grid (clear sky with sun, 2 CPUs)
+took 1.8 times the CPU time per sample at the same noise, plus 0.3 s of set-up per bake
+(benchmarks/bench_render.py). Without it next-event estimation goes to the lamps alone, which is
+where most of an interior's light comes from (the sun patch on the floor lights the ceiling). A
+smooth sky seen by a Lambertian patch is what cosine-weighted sampling does well (a uniform sky has
+no variance at all). Other worlds, and a sky with the sun still in its texture, keep their
+importance map.
+
 The measurement does not change the scene: the patches exist only during the bake and are
 invisible to every ray except that they are the bake's surface (all ray visibility off except the
 camera flag, which Cycles requires to keep an object, and no camera ray exists during a bake), so
@@ -49,6 +65,8 @@ from mathutils import Vector
 from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS
 from ..core.errors import SkylightError
 from ..core.sensor_points import grid_in_polygon, read_sensor_points
+from ..core.sky_sampling import MAX_COSINE_VARIANCE, cosine_sampling_variance
+from .world import TAG as SKY_TAG
 
 #: Custom property that marks a mesh object as a sensor grid.
 SENSOR_KEY = "skylight_sensor"
@@ -253,12 +271,57 @@ def _layout_uvs(mesh, width, height):
     layer.data.foreach_set("uv", uv.ravel())
 
 
+#: Largest cosine-sampling variance of each sky image seen in this session, by session_uid and size.
+_SKY_VARIANCE = {}
+
+
+def _sky_cosine_variance(world):
+    """Largest ``core.sky_sampling`` V [1] of a skylight world's sky texture (None: no texture).
+
+    Kept per image for the session (the image is read once); an image with unsaved edits to its
+    pixels is read again each time. The value only chooses the faster of two unbiased ways to
+    sample the sky, so an out-of-date one costs time, never accuracy.
+    """
+    nodes = world.node_tree.nodes if world.node_tree is not None else ()
+    image = next((n.image for n in nodes
+                  if n.bl_idname == "ShaderNodeTexEnvironment" and n.image is not None), None)
+    if image is None or min(image.size) < 2 or image.channels < 3:
+        return None
+    key = (image.session_uid, tuple(image.size))
+    if key in _SKY_VARIANCE and not image.is_dirty:
+        return _SKY_VARIANCE[key]
+    width, height = image.size
+    pixels = np.empty(width * height * image.channels, dtype=np.float32)
+    image.pixels.foreach_get(pixels)
+    texture = pixels.reshape(height, width, image.channels)[::-1, :, :3]  # bottom row first
+    variance = float(cosine_sampling_variance(texture).max())
+    if not image.is_dirty:
+        _SKY_VARIANCE[key] = variance
+    return variance
+
+
+def _world_for_diffuse_sampling(scene):
+    """The scene's world where the bake samples it by diffuse rays alone, else None.
+
+    That is a skylight sky (``world.apply_world``) whose texture cosine-weighted rays sample
+    well everywhere (``core.sky_sampling``: no sun or other small bright source left in it).
+    """
+    world = scene.world
+    if world is None or not world.get(SKY_TAG) or world.library is not None:
+        return None
+    variance = _sky_cosine_variance(world)
+    if variance is None or variance > MAX_COSINE_VARIANCE:
+        return None
+    return world
+
+
 def measure_illuminance(scene, points_m, normals, samples=None):
     """Illuminance [lx] at ``points_m`` (N, 3) [m] on surfaces facing ``normals`` (N, 3).
 
     Bakes Cycles' diffuse lighting on white patches (see the module docstring). The scene's
     Cycles settings apply (call ``render_setup.configure_measurement_render`` first);
-    ``samples`` overrides the sample count for the bake only.
+    ``samples`` overrides the sample count for the bake only. A smooth skylight sky is sampled
+    by the patches' diffuse rays during the bake (module docstring); the scene is left as it was.
     """
     points = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
     normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
@@ -284,9 +347,13 @@ def measure_illuminance(scene, points_m, normals, samples=None):
     previous_selection = [o for o in view_layer.objects if o.select_get()]
     hidden = [g for g in sensor_grids(scene) if not g.hide_render]
     old_samples = scene.cycles.samples
+    world = _world_for_diffuse_sampling(scene)
+    old_world_sampling = world.cycles.sampling_method if world is not None else None
     try:
         for grid in hidden:
             grid.hide_render = True
+        if world is not None:
+            world.cycles.sampling_method = "NONE"
         for o in previous_selection:
             o.select_set(False)
         patches.select_set(True)
@@ -305,6 +372,8 @@ def measure_illuminance(scene, points_m, normals, samples=None):
         image.pixels.foreach_get(pixels)
     finally:
         scene.cycles.samples = old_samples
+        if world is not None:
+            world.cycles.sampling_method = old_world_sampling
         for grid in hidden:
             grid.hide_render = False
         bpy.data.objects.remove(patches)
