@@ -4,14 +4,21 @@ skylight (Cycles baking its sensors) against Radiance's rtrace -I, on the same C
 Both programs light the sample office with the same gensky sky (clear with sun, March 21 15:00,
 Seattle; scripts/validate_office.py builds both scenes). The reference is the mean of both
 programs' converged grids (skylight at 65536 samples per sensor, rtrace at -ad 16384), so neither
-is graded against itself; their difference is printed too. Each program then runs at doubling
-effort, by factors of sqrt(2) (Cycles samples per sensor from 1024; rtrace -ad from 256, with -ab 7
--aa 0) until its grid's RMS relative
-difference from the reference is at most 2 %; the time of that run is compared. Cycles uses all
-cores; rtrace gets as many processes (``-n``). Times exclude making the sky and the octree; they
-include Cycles' scene sync and rtrace's octree loading.
+is graded against itself; their difference is printed too. The skylight reference uses another
+seed than the timed runs (a run with the same seed repeats the reference's first samples and would
+look closer to it than it is); rtrace with -n > 1 hands rays to its processes in a varying order,
+so its runs are independent of its reference already. Each program then runs at growing effort,
+by factors of sqrt(2) (Cycles samples per sensor from 1024; rtrace -ad from 256, with -ab 7
+-aa 0), until its grid's RMS relative difference from the reference is at most 2 %; that level is
+run twice more and the best of the three times is compared. Cycles gets as many threads as rtrace
+gets processes (``-n``): every CPU. Times exclude making the sky and the octree; they include
+Cycles' scene sync and bake set-up and rtrace's octree loading. Skylight's fixed cost (a bake of
+one sample) is printed as well.
+
+    python -m benchmarks render
 """
 
+import functools
 import importlib.util
 import os
 import sys
@@ -21,10 +28,15 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import report
+from benchmarks.common import best_time_s, report
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET_RMS = 0.02
+#: Seeds of skylight's reference and of its timed runs (different: see the module docstring).
+REFERENCE_SEED = 1
+RUN_SEED = 0
+#: Runs timed at the level that reaches the target (the best one counts).
+TIMING_REPEAT = 3
 
 
 def _validate_module():
@@ -38,18 +50,28 @@ def _rms(values, reference):
     return float(np.sqrt(np.mean(((values - reference) / reference) ** 2)))
 
 
+def _timed(run, level):
+    start = time.perf_counter()
+    values = run(level)
+    return values, time.perf_counter() - start
+
+
 def _ladder(run, levels, reference):
-    """(level, seconds, rms) of the first level reaching TARGET_RMS, and all tried."""
+    """(level, seconds, rms) of the first level reaching TARGET_RMS, and all tried.
+
+    The time of that level is the best of ``TIMING_REPEAT`` runs (the first one included): the
+    machine is shared, and the least disturbed run is the program's own time."""
     tried = []
     for level in levels:
-        start = time.perf_counter()
-        values = run(level)
-        seconds = time.perf_counter() - start
+        values, seconds = _timed(run, level)
         rms = _rms(values, reference)
         tried.append((level, seconds, rms))
         print(f"  {run.__name__:8s} {level:6d}: {seconds:7.2f} s, RMS {100 * rms:5.2f} %", flush=True)
         if rms <= TARGET_RMS:
-            return tried[-1], tried
+            best = min(seconds, best_time_s(functools.partial(run, level), TIMING_REPEAT - 1))
+            print(f"  {run.__name__:8s} {level:6d}: best of {TIMING_REPEAT} {best:7.2f} s",
+                  flush=True)
+            return (level, best, rms), tried
     return None, tried
 
 
@@ -59,8 +81,8 @@ def main():
     vo = _validate_module()
     from skylight_addon.blender import sensors
     from skylight_addon.blender.render_setup import configure_measurement_render
-    from skylight_addon.blender.render_job import _lighting
     from skylight_addon.blender.world import apply_world
+    from skylight_addon.core.lighting import world_from_spec
     from skylight_addon.core.office_model import load_spec, workplane_points
     from skylight_addon.core.site import Site
 
@@ -73,9 +95,10 @@ def main():
 
     bpy.ops.wm.open_mainfile(filepath=str(vo.BLEND))
     scene = bpy.context.scene
-    lighting = _lighting(f"gensky:-ang {altitude:.4f} {azimuth:.4f} {options}", Site(47.6, -122.3), when)
+    lighting = world_from_spec(f"gensky:-ang {altitude:.4f} {azimuth:.4f} {options}",
+                               Site(47.6, -122.3), when)
     apply_world(scene, lighting)
-    configure_measurement_render(scene, 1, seed=0)
+    configure_measurement_render(scene, 1, seed=RUN_SEED, threads=processes)
     for grid in sensors.sensor_grids(scene):
         grid.hide_render = True
 
@@ -88,12 +111,18 @@ def main():
         def rtrace(ad):
             return vo.rtrace_lux(octree, points, normals, ab=7, ad=ad, processes=processes)
 
+        print(f"  {processes} CPUs: Cycles threads {processes}, rtrace -n {processes}", flush=True)
         print("  converging the references ...", flush=True)
-        ref_cycles = cycles(65536)
-        ref_rtrace = rtrace(16384)
+        scene.cycles.seed = REFERENCE_SEED
+        ref_cycles, ref_cycles_s = _timed(cycles, 65536)
+        scene.cycles.seed = RUN_SEED
+        ref_rtrace, ref_rtrace_s = _timed(rtrace, 16384)
         reference = 0.5 * (ref_cycles + ref_rtrace)
-        print(f"  reference means: skylight {ref_cycles.mean():.1f} lx, rtrace {ref_rtrace.mean():.1f}"
-              f" lx; RMS difference between them {100 * _rms(ref_cycles, ref_rtrace):.2f} %")
+        print(f"  reference means: skylight {ref_cycles.mean():.1f} lx ({ref_cycles_s:.1f} s), "
+              f"rtrace {ref_rtrace.mean():.1f} lx ({ref_rtrace_s:.1f} s); RMS difference between "
+              f"them {100 * _rms(ref_cycles, ref_rtrace):.2f} %", flush=True)
+        _, fixed_s = _timed(cycles, 1)
+        print(f"  skylight fixed cost (bake of 1 sample): {fixed_s:.2f} s", flush=True)
         # Effort grows by sqrt(2) a step, so each program stops within a factor 1.4 of its need.
         ours, _ = _ladder(cycles, [int(round(2 ** (k / 2))) for k in range(20, 33)], reference)
         theirs, _ = _ladder(rtrace, [int(round(2 ** (k / 2))) for k in range(16, 29)], reference)
