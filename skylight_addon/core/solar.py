@@ -122,8 +122,7 @@ def sun_position(when, latitude, longitude, elevation=0.0, pressure=1013.25, tem
     days_j2000 = (microseconds - _US_AT_J2000).astype(np.float64) / _US_PER_DAY
 
     if delta_t is None:
-        months = microseconds.astype("datetime64[us]").astype("datetime64[M]").astype(np.int64)
-        delta_t = delta_t_seconds(np.floor_divide(months, 12) + 1970, np.mod(months, 12) + 1)
+        delta_t = _monthly_delta_t(microseconds)
     dt_s = np.asarray(delta_t, dtype=np.float64)
     time_shape = np.broadcast_shapes(dt_s.shape, days_j2000.shape)
 
@@ -397,6 +396,21 @@ _DT_SCALES = np.array([p[2] for p in _DELTA_T_PIECES])
 _DT_COEFFS = np.zeros((len(_DELTA_T_PIECES), max(len(p[3]) for p in _DELTA_T_PIECES)))
 for _i, _piece in enumerate(_DELTA_T_PIECES):
     _DT_COEFFS[_i, :len(_piece[3])] = _piece[3]
+
+
+def _monthly_delta_t(microseconds):
+    """Delta T [s] of each instant's calendar month (UTC microseconds since 1970).
+
+    Delta T is one value per month, so it is evaluated once per month in the span of the
+    instants and looked up, not once per instant.
+    """
+    months = microseconds.astype("datetime64[us]").astype("datetime64[M]").astype(np.int64)
+    if months.ndim == 0:
+        return delta_t_seconds(months // 12 + 1970, months % 12 + 1)
+    first = int(months.min())
+    span = np.arange(first, int(months.max()) + 1)
+    table = np.asarray(delta_t_seconds(span // 12 + 1970, span % 12 + 1))
+    return table[months - first]
 
 
 def delta_t_seconds(year_fraction_or_year, month=None):
