@@ -18,7 +18,6 @@ one sample) is printed as well.
     python -m benchmarks render
 """
 
-import functools
 import importlib.util
 import os
 import sys
@@ -28,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import best_time_s, report
+from benchmarks.common import report
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET_RMS = 0.02
@@ -68,10 +67,10 @@ def _ladder(run, levels, reference):
         tried.append((level, seconds, rms))
         print(f"  {run.__name__:8s} {level:6d}: {seconds:7.2f} s, RMS {100 * rms:5.2f} %", flush=True)
         if rms <= TARGET_RMS:
-            best = min(seconds, best_time_s(functools.partial(run, level), TIMING_REPEAT - 1))
-            print(f"  {run.__name__:8s} {level:6d}: best of {TIMING_REPEAT} {best:7.2f} s",
-                  flush=True)
-            return (level, best, rms), tried
+            times = [seconds] + [_timed(run, level)[1] for _ in range(TIMING_REPEAT - 1)]
+            print(f"  {run.__name__:8s} {level:6d}: runs " + ", ".join(f"{t:.2f}" for t in times)
+                  + f" s, best {min(times):.2f} s", flush=True)
+            return (level, min(times), rms), tried
     return None, tried
 
 
