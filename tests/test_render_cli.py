@@ -46,6 +46,8 @@ def test_cli_writes_every_output(cli_run):
     assert summary["illuminance"]["mean_lux"] == pytest.approx(workplane.mean(), rel=1e-5)
     assert summary["K_lm_per_W"] == 179.0 and summary["sky"] == "cie:overcast"
     assert summary["render"]["samples"] == 2 and summary["render"]["denoising"] is False
+    # A smooth sky (no sun in its texture) is sampled by the sensors' diffuse rays, and says so.
+    assert summary["render"]["sensor_sky_sampling"] == "diffuse rays"
     assert json.loads(run.stdout.strip().splitlines()[-1])["illuminance_mean_lux"] > 0
 
 

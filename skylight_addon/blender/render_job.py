@@ -310,6 +310,8 @@ def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_s
                                             adaptive_threshold=adaptive_threshold,
                                             resolution=resolution)
     settings["sensor_samples"] = int(sensor_samples or samples)
+    if sensor_sets:
+        settings["sensor_sky_sampling"] = sensors.sky_sampling_method(scene)
     staging = Path(tempfile.mkdtemp(prefix=".skylight-render-", dir=out))
     try:
         metadata = {

@@ -315,6 +315,12 @@ def _world_for_diffuse_sampling(scene):
     return world
 
 
+def sky_sampling_method(scene):
+    """How the sensors' bake samples the scene's world: ``"diffuse rays"`` or ``"importance map"``
+    (module docstring), for the outputs' metadata."""
+    return "diffuse rays" if _world_for_diffuse_sampling(scene) is not None else "importance map"
+
+
 def measure_illuminance(scene, points_m, normals, samples=None):
     """Illuminance [lx] at ``points_m`` (N, 3) [m] on surfaces facing ``normals`` (N, 3).
 
