@@ -211,6 +211,20 @@ def test_sixteen_bit_tiff_bracket_merges_to_the_ramp(tmp_path):
     np.testing.assert_allclose(row[covered], truth[covered], rtol=0.01)
 
 
+def test_sixteen_bit_lookup_is_exact_for_linear_and_power_law_responses():
+    """16-bit codes between the 256 table codes: the RAW identity response gives I = z / 65535 and
+    a gamma-2.2 table gives (z / 65535)^2.2 (analytic), to 1e-5 from 1 % of full scale, where
+    merge weights start (a table interpolated linearly in z was 2 % low there)."""
+    z = np.arange(65536) / 65535.0
+    ok = z >= 0.01
+    linear = resp.linear_response().linear_lut(16).astype(np.float64)
+    np.testing.assert_allclose(linear[ok], np.repeat(z[ok, None], 3, 1), rtol=1e-5)
+    x = np.arange(256) / 255.0
+    g = np.log(np.maximum(x, 1e-4) ** 2.2)
+    gamma = resp.ResponseCurve(np.stack([g, g, g], 1), "gamma").linear_lut(16).astype(np.float64)
+    np.testing.assert_allclose(gamma[ok], np.repeat(z[ok, None] ** 2.2, 3, 1), rtol=1e-5)
+
+
 def test_raw_frames_are_read_linearly(monkeypatch, tmp_path):
     """RAW frames go through rawpy with gamma (1, 1), no auto-brightening, 16 bits and the asked
     white balance (libraw subtracts the black level), and merge with an identity response."""

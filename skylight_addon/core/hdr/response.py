@@ -227,12 +227,24 @@ class ResponseCurve:
         return self.log_response.shape[0]
 
     def linear_lut(self, bit_depth):
-        """I(code) for every code of a ``bit_depth``-bit frame, shape (2**bit_depth, 3), float32."""
+        """I(code) for every code of a ``bit_depth``-bit frame, shape (2**bit_depth, 3), float32.
+
+        Between the table's codes g = ln I is interpolated linearly in ln z (z the normalised
+        code), which is exact for a linear (RAW) or power-law response; below the table's
+        first non-zero code, linearly in z. On the table's own codes the values are the table's.
+        """
         n = 1 << bit_depth
         x = np.linspace(0.0, 1.0, self.levels)
         xs = np.linspace(0.0, 1.0, n)
-        return np.stack([np.exp(np.interp(xs, x, self.log_response[:, c])) for c in range(3)],
-                        axis=1).astype(np.float32)
+        low = xs < x[1]
+        log_xs = np.log(np.maximum(xs, x[1]))
+        out = np.empty((n, 3))
+        for c in range(3):
+            g = self.log_response[:, c]
+            v = np.interp(log_xs, np.log(x[1:]), g[1:])
+            v[low] = np.interp(xs[low], x[:2], g[:2])
+            out[:, c] = np.exp(v)
+        return out.astype(np.float32)
 
     def to_profile(self):
         """The camera profile as a JSON-ready dict."""
