@@ -91,6 +91,21 @@ def test_uniform_sky_fills_and_ground():
         illuminance_lux(vert, rgb_v), rel=2e-3)
 
 
+def test_vertical_fisheye_cropped_by_the_frame():
+    """A west-facing fisheye whose circle the frame crops at top and bottom (64 x 40 pixels,
+    radius 32): directions beyond the frame are uncovered (black), not the edge pixels smeared
+    outward, so the texture's illuminance on the west-facing sensor equals the picture's (Eq. 1
+    over the pixels that exist) within 0.2 %, and the zenith texel is black (analytic: the
+    zenith lies 90 deg above the axis, on the circle but 12 pixels beyond the frame)."""
+    model = oriented(FisheyeModel(64, 40, Projection("equidistant"), cx=32, cy=20, rx=32,
+                                  ry=32), "west")
+    rgb = np.full((40, 64, 3), 1000.0 / K)
+    tex = to_equirect(model, rgb, 128).texture
+    assert texture_illuminance_lux(tex, (-1, 0, 0)) == pytest.approx(
+        illuminance_lux(model, rgb), rel=2e-3)
+    assert tex[0, 0, 0] == 0.0
+
+
 def test_second_image_fills_uncovered_directions():
     """With fill 'image' the hemisphere behind a west-facing fisheye comes from an east-facing
     second picture."""

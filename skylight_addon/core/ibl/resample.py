@@ -83,12 +83,15 @@ def texture_illuminance_lux(texture, normal=(0.0, 0.0, 1.0)):
 
 
 def _lookup(model, img, dirs):
-    """Values of ``img`` at world directions (N, 3) by the pixel they fall in; coverage mask."""
+    """Values of ``img`` at world directions (N, 3) by the pixel they fall in; coverage mask
+    (False outside the image circle or the frame)."""
     row, col = model.pixel_of_directions(dirs)
+    # inside the image circle and inside the frame (a circle the frame crops covers less)
     ok = np.isfinite(row)
-    r = np.clip(np.floor(np.where(ok, row, 0)).astype(np.int64), 0, model.height - 1)
-    c = np.clip(np.floor(np.where(ok, col, 0)).astype(np.int64), 0, model.width - 1)
-    vals = img[r, c]
+    r = np.floor(np.where(ok, row, 0)).astype(np.int64)
+    c = np.floor(np.where(ok, col, 0)).astype(np.int64)
+    ok &= (r >= 0) & (r < model.height) & (c >= 0) & (c < model.width)
+    vals = img[np.clip(r, 0, model.height - 1), np.clip(c, 0, model.width - 1)]
     return np.where(ok[:, None], vals, 0.0), ok
 
 
