@@ -123,6 +123,19 @@ def test_colorchecker_correction_undoes_a_known_shift():
     assert rms < 1e-9
 
 
+def test_colorchecker_residual_is_relative_to_the_reference_white():
+    """Patches with 2 % noise: the reported RMS equals the RMS of (corrected - scaled reference)
+    over all 72 values divided by the scaled reference white's Y (patch 19), computed here."""
+    ref = cc.reference_rgb()
+    noise = 1.0 + 0.02 * np.random.default_rng(4).standard_normal(ref.shape)
+    measured = 0.37 * (ref * noise) @ np.diag([1.0, 0.9, 0.7])
+    matrix, rms = cc.fit_correction(measured)
+    y = np.asarray(LUMINANCE_WEIGHTS)
+    scaled = ref * (measured[18:23] @ y).mean() / (ref[18:23] @ y).mean()
+    expected = np.sqrt(np.mean((measured @ matrix.T - scaled) ** 2)) / (scaled[18] @ y)
+    assert rms == pytest.approx(expected, rel=1e-9)
+
+
 def test_patch_sampling_from_grid_corners():
     """A picture of a 6 x 4 patch grid under a perspective map: sampling by the four corners
     returns each patch's value."""

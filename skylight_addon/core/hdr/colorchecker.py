@@ -113,7 +113,7 @@ def fit_correction(measured, chart=DEFAULT_CHART):
     ref = ref * (level / (ref[NEUTRAL_PATCHES] @ y).mean())
     mt, *_ = np.linalg.lstsq(meas, ref, rcond=None)
     matrix = mt.T
-    rms = float(np.sqrt(np.mean((meas @ mt - ref) ** 2)) / ref[18] @ y)
+    rms = float(np.sqrt(np.mean((meas @ mt - ref) ** 2)) / (ref[18] @ y))
     return matrix, rms
 
 
