@@ -120,6 +120,22 @@ def test_bad_arguments_exit_2_with_one_line_naming_the_problem(tmp_path, args, n
     assert "Traceback" not in result.stderr
 
 
+def test_site_outside_the_earth_s_ranges_is_an_error_naming_it():
+    """Latitude beyond +-90, longitude beyond +-180 (west negative, as the help says) and a
+    non-finite or implausible elevation are SkylightErrors naming the value; the extremes of
+    the ranges are valid sites."""
+    from skylight_addon.core.errors import SkylightError
+    from skylight_addon.core.site import parse_site
+
+    for text, word in (("90.5,0", "latitude"), ("47.6,237.7", "longitude"),
+                       ("47.6,-180.5", "longitude"), ("47.6,-122.3,nan", "elevation"),
+                       ("47.6,-122.3,inf", "elevation"), ("47.6,-122.3,12000", "elevation")):
+        with pytest.raises(SkylightError, match=word):
+            parse_site(text)
+    site = parse_site("-90,180,-430")
+    assert (site.latitude, site.longitude, site.elevation) == (-90.0, 180.0, -430.0)
+
+
 def test_fisheye_reports_the_sky_and_turns_north(tmp_path):
     """--format fisheye prints the sun's zenith and azimuth (pvlib's NREL SPA within 0.01 deg),
     Lz, Dv, E_n and the ground luminance (rho_g E_global / pi, gensky's ground glow), and

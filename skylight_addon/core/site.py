@@ -1,6 +1,7 @@
 """A site and an instant: parsing of ``--site LAT,LON[,ELEV]`` and ``--time`` (ISO 8601 with offset)."""
 
 import datetime as _dt
+import math
 from dataclasses import dataclass
 
 from .errors import SkylightError
@@ -8,7 +9,11 @@ from .errors import SkylightError
 
 @dataclass(frozen=True)
 class Site:
-    """A place on Earth. Latitude [deg north], longitude [deg east], elevation [m]."""
+    """A place on Earth. Latitude [deg north], longitude [deg east], elevation [m].
+
+    Latitude -90..90, longitude -180..180 (west negative), elevation -500..9000 m above sea
+    level; anything else is a SkylightError.
+    """
 
     latitude: float
     longitude: float
@@ -19,9 +24,12 @@ class Site:
         if not -90.0 <= self.latitude <= 90.0:
             raise SkylightError(f"latitude {self.latitude} is outside -90..90 degrees north; "
                                 "give LAT,LON in degrees (Seattle is 47.6,-122.3)")
-        if not -180.0 <= self.longitude <= 360.0:
+        if not -180.0 <= self.longitude <= 180.0:
             raise SkylightError(f"longitude {self.longitude} is outside -180..180 degrees east; "
                                 "give LAT,LON in degrees, west negative (Seattle is 47.6,-122.3)")
+        if not (math.isfinite(self.elevation) and -500.0 <= self.elevation <= 9000.0):
+            raise SkylightError(f"elevation {self.elevation} m is outside -500..9000 m above sea "
+                                "level; give LAT,LON,ELEV with the elevation in metres")
 
     def as_metadata(self):
         return {"latitude_deg": self.latitude, "longitude_deg": self.longitude,
