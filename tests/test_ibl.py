@@ -265,6 +265,21 @@ def test_import_records_site_time_and_reading(clear_256, tmp_path):
     assert preview["K_lm_per_W"] == K and preview["geometry"]["projection"] == "equidistant"
 
 
+def test_import_writes_nothing_when_an_output_exists(clear_256, tmp_path):
+    """An earlier preview.png in the output folder: the import is refused before any file is
+    written (no texture without its sources.json), and the user's file is left as it was."""
+    from skylight_addon.core.ibl.importer import write_import
+
+    rgb, model, _ = clear_256
+    result = import_fisheye(HdrImage(rgb=rgb, view=model.radiance_view()),
+                            ImportOptions(texture_width=64))
+    (tmp_path / "preview.png").write_bytes(b"the user's own")
+    with pytest.raises(SkylightError, match="preview.png already exists"):
+        write_import(result, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["preview.png"]
+    assert (tmp_path / "preview.png").read_bytes() == b"the user's own"
+
+
 def test_clipped_sun_from_measurement(clear_256, clear_sky):
     """A sun clipped to a plateau (as a saturated photograph holds it): with the measured
     horizontal illuminance (gensky's global), site and time, the sun lamp goes to the computed

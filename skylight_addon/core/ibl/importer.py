@@ -324,13 +324,16 @@ def _measurement_metadata(opts, calibration, clipped_with_measure):
 
 
 def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr"):
-    """Write texture (float EXR), sources.json, preview.png and import.json into ``out_dir``."""
+    """Write texture (float EXR), sources.json, preview.png and import.json into ``out_dir``.
+
+    Nothing is written when any of them exists already (unless ``overwrite``).
+    """
     from ..optional import require
 
     require("PIL", "The import preview")
     from PIL import Image
 
-    from ..atomic import write_json
+    from ..atomic import check_writable, write_json
     from ..imageio import write_exr
     from ..imageio.png import write_png
 
@@ -342,6 +345,8 @@ def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr
             for k, v in result.lighting.metadata.items()}
     paths = {"texture": out / texture_name, "sources": out / "sources.json",
              "preview": out / "preview.png", "report": out / "import.json"}
+    for path in paths.values():   # all four or none: no half-written import
+        check_writable(path, overwrite)
     write_exr(paths["texture"], {"R": tex[..., 0], "G": tex[..., 1], "B": tex[..., 2]}, meta,
               overwrite=overwrite)
     write_json(paths["sources"], sources_document(result), overwrite=overwrite)
