@@ -331,3 +331,40 @@ def test_fisheye_render_header_reads_back_as_its_geometry(fisheye_render):
     lux = illuminance_lux(model, picture.rgb, (1.0, 0.0, 0.0))
     sensor_lux = result["summary"]["illuminance"]["mean_lux"]
     assert abs(lux / sensor_lux - 1) < 0.02, (lux, sensor_lux)
+
+
+@pytest.mark.parametrize("fit, shift, size", [
+    ("AUTO", (0.0, 0.0), (8, 6)), ("AUTO", (0.2, -0.1), (8, 6)), ("AUTO", (0.1, 0.3), (6, 8)),
+    ("HORIZONTAL", (0.1, 0.2), (6, 8)), ("VERTICAL", (0.15, 0.1), (8, 6)),
+])
+def test_view_options_give_blenders_pixel_rays_in_radiance(fit, shift, size):
+    """The VIEW= options of a perspective camera, lens shift and sensor fit included, make
+    Radiance's vwrays cast each pixel's ray where Blender's own camera frame
+    (``Camera.view_frame``) puts that pixel's centre, within 0.05 degrees."""
+    from skylight_addon.blender import cameras
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    width, height = size
+    scene.render.resolution_x, scene.render.resolution_y = width, height
+    camera = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
+    scene.collection.objects.link(camera)
+    camera.location, camera.rotation_euler = (1.0, 2.0, 3.0), (1.2, 0.1, 0.7)
+    camera.data.sensor_fit = fit
+    camera.data.shift_x, camera.data.shift_y = shift
+    bpy.context.view_layer.update()
+    # view_frame's corners, camera space: top right, bottom right, bottom left, top left.
+    top_right, _, bottom_left, top_left = (
+        np.array(camera.matrix_world.to_3x3() @ v) for v in camera.data.view_frame(scene=scene))
+    j, i = np.mgrid[0:height, 0:width]  # scanline order: top row first
+    u, v = ((i + 0.5) / width)[..., None], ((j + 0.5) / height)[..., None]
+    expected = (top_left + u * (top_right - top_left) + v * (bottom_left - top_left)).reshape(-1, 3)
+    expected /= np.linalg.norm(expected, axis=1)[:, None]
+    options = cameras.radiance_view_options(cameras.camera_view(camera, width, height))
+    out = subprocess.run([_radiance_bin("vwrays"), "-fa", "-pa", "0", "-pj", "0", "-x", str(width),
+                          "-y", str(height), *options.split()],
+                         capture_output=True, text=True, check=True).stdout
+    rays = np.array(out.split(), dtype=np.float64).reshape(-1, 6)[:, 3:]
+    rays /= np.linalg.norm(rays, axis=1)[:, None]
+    error_deg = np.degrees(np.arccos(np.clip(np.sum(rays * expected, axis=1), -1.0, 1.0)))
+    assert error_deg.max() < 0.05, error_deg.max()

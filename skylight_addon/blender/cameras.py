@@ -92,12 +92,28 @@ def projection_of(camera):
                         " use a perspective or fisheye (equidistant / equisolid) camera")
 
 
-def _fov_deg(camera, width, height):
-    """Horizontal and vertical field of view [degrees] of a perspective camera."""
-    data = camera.data
-    fit = data.sensor_fit
+def _fit(camera, width, height):
+    """The frame dimension the sensor size applies to: "HORIZONTAL" or "VERTICAL" (as Blender
+    resolves AUTO: the larger of the two)."""
+    fit = camera.data.sensor_fit
     if fit == "AUTO":
         fit = "HORIZONTAL" if width >= height else "VERTICAL"
+    return fit
+
+
+def _shift(camera, width, height):
+    """The camera's lens shift as Radiance's ``-vs`` / ``-vl`` [fractions of the image width and
+    height]. Blender counts shift in units of the fitted frame dimension (the width for a
+    horizontal fit, the height for a vertical one)."""
+    data = camera.data
+    size = width if _fit(camera, width, height) == "HORIZONTAL" else height
+    return data.shift_x * size / width, data.shift_y * size / height
+
+
+def _fov_deg(camera, width, height):
+    """Horizontal and vertical field of view [degrees] of a perspective camera (unshifted frame)."""
+    data = camera.data
+    fit = _fit(camera, width, height)
     sensor = data.sensor_width if (data.sensor_fit == "AUTO" or fit == "HORIZONTAL") else data.sensor_height
     half = math.atan(0.5 * sensor / data.lens)
     if fit == "HORIZONTAL":
@@ -110,7 +126,9 @@ def _fov_deg(camera, width, height):
 
 
 def camera_view(camera, width, height):
-    """The camera's view as a dict: projection, position [m], direction, up, fov [degrees].
+    """The camera's view as a dict: projection, position [m], direction, up, fov [degrees] and,
+    for perspective cameras, the lens shift (``shift_x``, ``shift_y`` [fractions of the image
+    width and height], Radiance's ``-vs`` / ``-vl``).
 
     Direction is the camera's -Z axis, up its +Y axis, both in world space.
     """
@@ -126,6 +144,7 @@ def camera_view(camera, width, height):
     }
     if projection == "perspective":
         view["hfov_deg"], view["vfov_deg"] = _fov_deg(camera, width, height)
+        view["shift_x"], view["shift_y"] = _shift(camera, width, height)
     else:
         if width != height:
             raise SkylightError(f"fisheye renders must be square, got {width}x{height}")
@@ -142,7 +161,8 @@ def radiance_view_options(view):
     p, d, u = view["position_m"], view["direction"], view["up"]
     return (f"-vt{kind} -vp {p[0]:.6g} {p[1]:.6g} {p[2]:.6g} -vd {d[0]:.6g} {d[1]:.6g} {d[2]:.6g} "
             f"-vu {u[0]:.6g} {u[1]:.6g} {u[2]:.6g} -vh {view['hfov_deg']:.6g} "
-            f"-vv {view['vfov_deg']:.6g} -vs 0 -vl 0")
+            f"-vv {view['vfov_deg']:.6g} -vs {view.get('shift_x', 0.0):.6g} "
+            f"-vl {view.get('shift_y', 0.0):.6g}")
 
 
 def fisheye_model(view, width, height):
