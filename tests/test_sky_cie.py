@@ -195,3 +195,7 @@ def test_level_errors():
         CIESky(12, 30.0, 0.0, diffuse_horizontal_lux=-5.0)
     with pytest.raises(SkylightError, match="1..15"):
         CIESky(16, 30.0, 0.0)
+    for turbidity in (float("nan"), float("inf"), 0.0, -2.0):
+        # also with a given sun, where no sun model would look at it: the level model does
+        with pytest.raises(SkylightError, match="turbidity"):
+            CIESky(12, 30.0, 0.0, turbidity=turbidity, direct_normal_lux=1000.0)

@@ -204,6 +204,8 @@ def test_world_from_cie_spec_levels_sun_and_errors():
             world_from_spec(bad, site, when, width=64)
     with pytest.raises(SkylightError, match="not both"):
         world_from_spec("cie:5", site, when, diffuse_horizontal_lux=1.0, zenith_luminance=1.0)
+    with pytest.raises(SkylightError, match="north offset"):
+        world_from_spec("cie:5", site, when, width=64, north_offset_deg=float("nan"))
 
 
 @pytest.mark.skipif(radiance_dir() is None, reason="pyradiance not installed")

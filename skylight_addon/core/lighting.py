@@ -144,6 +144,8 @@ def world_from_spec(spec, site, when, diffuse_horizontal_lux=None, zenith_lumina
     if diffuse_horizontal_lux is not None and zenith_luminance is not None:
         raise SkylightError("give either the diffuse horizontal illuminance or the zenith "
                             "luminance, not both")
+    if not np.isfinite(float(north_offset_deg)):
+        raise SkylightError(f"north offset {north_offset_deg} must be a finite angle in degrees")
     text = str(spec).strip()
     prefix, sep, argument = text.partition(":")
     builder = BUILDERS.get(prefix.strip().lower())

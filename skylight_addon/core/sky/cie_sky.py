@@ -59,6 +59,9 @@ class CIESky(SkyModel):
         dv = _non_negative("the diffuse horizontal illuminance", diffuse_horizontal_lux)
         en = _non_negative("the direct normal illuminance", direct_normal_lux)
         self.turbidity = float(turbidity)
+        if not np.isfinite(self.turbidity) or self.turbidity <= 0.0:
+            raise SkylightError(f"turbidity {turbidity} must be a positive number (clear skies "
+                                "are about 2-6)")
         self.ground_reflectance = _non_negative("the ground reflectance", ground_reflectance)
         if self.ground_reflectance > 1.0:
             raise SkylightError(f"ground reflectance {ground_reflectance} must be within 0..1")
