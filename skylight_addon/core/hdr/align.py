@@ -47,9 +47,11 @@ def _pyramid(grey, levels):
     return out
 
 
-def _shifted(a, dy, dx, fill=False):
-    out = np.full_like(a, fill)
-    h, w = a.shape
+def shifted(a, dy, dx):
+    """``a`` moved by (dy, dx) [px] along its first two axes (bitmaps or frame codes); the
+    uncovered borders become 0 (False in a bitmap; in frame codes, black: no weight)."""
+    out = np.zeros_like(a)
+    h, w = a.shape[:2]
     ys, yd = (slice(0, h - dy), slice(dy, h)) if dy >= 0 else (slice(-dy, h), slice(0, h + dy))
     xs, xd = (slice(0, w - dx), slice(dx, w)) if dx >= 0 else (slice(-dx, w), slice(0, w + dx))
     out[yd, xd] = a[ys, xs]
@@ -71,11 +73,11 @@ def find_shift(reference_grey, grey, levels=LEVELS):
         best = None
         for sy, sx in _STEPS:
             ty, tx = dy + sy, dx + sx
-            valid = re & _shifted(e, ty, tx)
+            valid = re & shifted(e, ty, tx)
             n = int(valid.sum())
             # fraction of differing bits among the pixels compared (borders uncovered by the
             # shift are not compared, so a raw count would favour large shifts)
-            score = int(((rb ^ _shifted(b, ty, tx)) & valid).sum()) / n if n else 1.0
+            score = int(((rb ^ shifted(b, ty, tx)) & valid).sum()) / n if n else 1.0
             if best is None or score < best[0]:
                 best = (score, ty, tx)
         dy, dx = best[1], best[2]
@@ -92,13 +94,3 @@ def frame_shifts(frames, read):
     for j, frame in enumerate(frames):
         shifts.append((0, 0) if j == middle else find_shift(ref, _grey(read(frame))))
     return shifts
-
-
-def shift_codes(codes, dy, dx):
-    """Frame codes moved by (dy, dx) [px]; uncovered borders become code 0 (no weight)."""
-    out = np.zeros_like(codes)
-    h, w = codes.shape[:2]
-    ys, yd = (slice(0, h - dy), slice(dy, h)) if dy >= 0 else (slice(-dy, h), slice(0, h + dy))
-    xs, xd = (slice(0, w - dx), slice(dx, w)) if dx >= 0 else (slice(-dx, w), slice(0, w + dx))
-    out[yd, xd] = codes[ys, xs]
-    return out

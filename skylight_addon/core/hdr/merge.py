@@ -231,8 +231,8 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
             raise SkylightError(f"{frame.path}: {codes.shape[1]}x{codes.shape[0]} px differs from the "
                                 f"bracket's {w}x{h}; merge frames of one size only")
         if shifts[j] != (0, 0):
-            from .align import shift_codes
-            codes = shift_codes(codes, *shifts[j])
+            from .align import shifted
+            codes = shifted(codes, *shifts[j])
         mean = float(codes[::16, ::16].mean()) * 255.0 / full
         if previous_mean is not None and mean < previous_mean - ORDER_TOLERANCE_CODES:
             raise SkylightError(f"{frame.path.name} is darker (mean code {mean:.1f}) than "
