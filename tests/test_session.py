@@ -230,6 +230,41 @@ def test_auto_range_session_keeps_its_test_shots(tmp_path):
     _assert_agrees_with_disk(session)
 
 
+def test_auto_range_interrupted_mid_test_shot_then_resumed(tmp_path, monkeypatch):
+    """RAW + JPEG test shot whose second download fails: the raw file already on disk is moved
+    to orphans/ (kept) and the resume takes the test shot again and completes; the test shots
+    listed in the manifest are exactly those in test_shots/ (listed independently)."""
+    from tests.simulators import canon
+
+    body, camera = _rig(sky_luminance=3000.0, sun_luminance=2.0e10)
+    session = CaptureSession.create(tmp_path / "s", dual_aperture_plan(SHUTTER_SPEEDS),
+                                    camera_settings=dict(SETTINGS, imageformat="raw+jpeg"),
+                                    auto_range=True)
+    downloads = []
+    file_get = canon._CameraHandle.file_get
+
+    def second_download_fails(handle, folder, name, kind):
+        downloads.append(name)
+        if len(downloads) == 2:  # the JPEG of the first test shot
+            raise canon.GPhoto2Error(-7)
+        return file_get(handle, folder, name, kind)
+
+    monkeypatch.setattr(canon._CameraHandle, "file_get", second_download_fails)
+    with pytest.raises(CameraError, match="resume"):
+        session.run(camera, prompt=_prompt(body))
+    camera.close()
+    stray = sorted(p.name for p in (tmp_path / "s" / "test_shots").iterdir())
+    assert stray == ["test_00_f4_15s.cr2"]
+    resumed = CaptureSession.open(tmp_path / "s")
+    assert (tmp_path / "s" / "orphans" / "test_00_f4_15s.cr2").is_file()
+    resumed.run(camera, prompt=_prompt(body))
+    assert resumed.complete
+    shots = {Path(s["file"]).stem for s in resumed.manifest["auto_range"]["test_shots"]}
+    on_disk = {p.stem for p in (tmp_path / "s" / "test_shots").iterdir()}
+    assert on_disk == shots
+    _assert_agrees_with_disk(resumed)
+
+
 def test_sky_from_session_world_matches_the_meter(tmp_path, t10):
     """Merge -> calibration -> import of a simulated session: the world's horizontal
     illuminance, integrated here over the equirectangular texture (texel solid angles x cos) plus

@@ -28,6 +28,8 @@ from .camera import read_exif
 from .meters.base import MeterError, utc_now_iso
 
 MANIFEST_NAME = "manifest.json"
+#: Sub-folder of the auto-range test shots.
+TEST_SHOTS = "test_shots"
 MANIFEST_FORMAT = "skylight-capture-session"
 MANIFEST_VERSION = 1
 
@@ -210,9 +212,10 @@ class CaptureSession:
         """Make the manifest agree with the disk after a crash.
 
         Files of frames the manifest does not list as done (a capture interrupted between the
-        download and the manifest update) and leftover temporary files are moved into
-        ``orphans/`` (kept, not deleted) so the frame is taken again cleanly. Returns the moved
-        names.
+        download and the manifest update), test shots the manifest does not list (an auto-range
+        interrupted the same way) and leftover temporary files are moved into ``orphans/``
+        (kept, never deleted or overwritten) so the frame or test shot is taken again cleanly.
+        Returns the moved names (as they were in the session folder).
         """
         moved = []
         listed = {name for f in self.frames for name in (x["name"] for x in f["files"])}
@@ -225,14 +228,31 @@ class CaptureSession:
             stem = bare.split(".")[0]
             temporary = path.name.startswith(".")
             if stem in pending_stems or (temporary and (stem in stems or stem == "manifest")):
-                orphans = self.folder / "orphans"
-                orphans.mkdir(exist_ok=True)
-                shutil.move(str(path), orphans / path.name)
+                self._to_orphans(path)
                 moved.append(path.name)
+        tests = self.folder / TEST_SHOTS
+        if tests.is_dir():
+            shots = self.manifest.get("auto_range", {}).get("test_shots", [])
+            kept = {Path(shot["file"]).name.split(".")[0] for shot in shots}
+            for path in sorted(tests.iterdir()):
+                if path.is_file() and path.name.lstrip(".").split(".")[0] not in kept:
+                    self._to_orphans(path)
+                    moved.append(f"{TEST_SHOTS}/{path.name}")
         if moved:
             self._event(f"moved {len(moved)} unrecorded file(s) to orphans/: {', '.join(moved)}")
             self.save()
         return moved
+
+    def _to_orphans(self, path):
+        """Move ``path`` into ``orphans/`` under a name no earlier orphan has."""
+        orphans = self.folder / "orphans"
+        orphans.mkdir(exist_ok=True)
+        target = orphans / path.name
+        number = 1
+        while target.exists():
+            target = orphans / f"{path.name}.{number}"
+            number += 1
+        shutil.move(str(path), target)
 
     def check_files(self):
         """Problems where the manifest and the disk disagree (an empty list when they agree)."""
@@ -436,7 +456,7 @@ class CaptureSession:
         return "; ".join(problems) or None
 
     def _auto_range(self, camera, notify, cancel, prompt):
-        tests = self.folder / "test_shots"
+        tests = self.folder / TEST_SHOTS
         tests.mkdir(exist_ok=True)
         state = self.manifest["auto_range"]
 
@@ -451,7 +471,7 @@ class CaptureSession:
                 raise SkylightError("auto-range needs JPEG test shots; set the image format to "
                                     "jpeg or raw+jpeg")
             stats = exposure_stats(readable[0])
-            state["test_shots"].append({"file": f"test_shots/{readable[0].name}",
+            state["test_shots"].append({"file": f"{TEST_SHOTS}/{readable[0].name}",
                                         "frame": frame.describe(), "stats": vars(stats).copy()})
             self.save()
             return stats
