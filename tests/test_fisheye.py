@@ -219,6 +219,8 @@ def test_circle_detection_and_manual_override():
     assert c2.snapped and (c2.cx, c2.cy, c2.radius) == (50.0, 50.0, 50.0)
     m = model_for_image(rgb, centre_px=(70, 60), radius_px=45)
     assert (m.cx, m.cy, m.rx) == (70.0, 60.0, 45.0)
+    with pytest.raises(SkylightError, match="centre needs 2 numbers"):
+        model_for_image(rgb, centre_px=(70,), radius_px=45)
 
 
 @pytest.mark.parametrize("case", ["fullframe", "square", "cropped"])
@@ -281,6 +283,9 @@ def test_calibration_to_illuminance_and_gray_card():
     assert g.factor == pytest.approx(1.5, rel=1e-6)
     with pytest.raises(SkylightError):
         calibrate_to_gray_card(model, card, (0, 2, 0, 2), 60.0)
+    for region in ((50, 60, 50), (60, 50, 50, 60), (-10, -1, 50, 60), (50, 60, 50, 500)):
+        with pytest.raises(SkylightError, match="gray-card region"):
+            calibrate_to_gray_card(model, card, region, 60.0)
 
 
 def test_kannala_brandt_lens_matches_opencv(shared_data):

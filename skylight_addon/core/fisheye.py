@@ -866,7 +866,15 @@ def calibrate_to_gray_card(model, rgb, region, measured_cd_m2):
     if isinstance(region, np.ndarray) and region.dtype == bool:
         mask = region
     else:
-        r0, r1, c0, c1 = (int(v) for v in region)
+        bounds = tuple(region)
+        if len(bounds) != 4:
+            raise SkylightError(f"gray-card region needs 4 numbers ROW0,ROW1,COL0,COL1 [pixels], "
+                                f"got {len(bounds)}")
+        r0, r1, c0, c1 = (int(v) for v in bounds)
+        if not (0 <= r0 < r1 <= omega.shape[0] and 0 <= c0 < c1 <= omega.shape[1]):
+            raise SkylightError(f"gray-card region rows {r0}..{r1}, columns {c0}..{c1} is not "
+                                f"inside the {omega.shape[1]} x {omega.shape[0]} picture; give "
+                                "0 <= ROW0 < ROW1 <= height and 0 <= COL0 < COL1 <= width")
         mask = np.zeros(omega.shape, dtype=bool)
         mask[r0:r1, c0:c1] = True
     w = omega * mask
@@ -931,6 +939,9 @@ def model_for_image(rgb, header=(), view=None, projection=None, fov_deg=None, co
     argument given overrides what the header says.
     """
     height, width = np.asarray(rgb).shape[:2]
+    if centre_px is not None and len(tuple(centre_px)) != 2:
+        raise SkylightError(f"the image circle centre needs 2 numbers X,Y [pixels], got "
+                            f"{len(tuple(centre_px))}")
     model = None
     if view:
         parsed = parse_radiance_view(view)
