@@ -368,3 +368,21 @@ def test_view_options_give_blenders_pixel_rays_in_radiance(fit, shift, size):
     rays /= np.linalg.norm(rays, axis=1)[:, None]
     error_deg = np.degrees(np.arccos(np.clip(np.sum(rays * expected, axis=1), -1.0, 1.0)))
     assert error_deg.max() < 0.05, error_deg.max()
+
+
+def test_unlit_sensors_give_strict_json(tmp_path):
+    """Under a black sky every sensor reads 0 lx and the uniformity min / mean is undefined:
+    summary.json is still JSON by its standard (no NaN; Python's reader told to refuse the
+    non-standard constants), with the uniformity null and the mean 0."""
+    import json
+
+    scene = _fresh_scene(np.zeros((8, 16, 3)))
+    sensors.create_sensor_grid(scene, "dark", [(0.0, 0.0, 0.0)], [(0.0, 0.0, 1.0)])
+    render_job.render_scene(scene, tmp_path, samples=1, sensor_samples=1, images=False)
+
+    def refuse(constant):
+        raise ValueError(f"{constant} is not JSON")
+
+    summary = json.loads((tmp_path / "summary.json").read_text(), parse_constant=refuse)
+    assert summary["illuminance"]["mean_lux"] == 0.0
+    assert summary["illuminance"]["uniformity_min_mean"] is None

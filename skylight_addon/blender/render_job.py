@@ -38,14 +38,17 @@ OUTPUT_FILES = ("luminance.exr", "luminance.hdr", "falsecolor.png", "illuminance
 
 
 def _json_safe(value):
+    """``value`` with plain JSON types only: numpy scalars and arrays as numbers and lists, a
+    non-finite number (the uniformity of an unlit grid) as None, which strict JSON readers
+    accept (``NaN`` is not JSON), anything else as its text."""
     if isinstance(value, dict):
         return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
+    if isinstance(value, (list, tuple, np.ndarray)):
         return [_json_safe(v) for v in value]
     if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
+        value = value.item()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
     if isinstance(value, (str, int, float, bool)) or value is None:
         return value
     return str(value)
