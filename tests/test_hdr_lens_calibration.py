@@ -172,6 +172,18 @@ def test_gray_target_calibration():
     assert K_LM_PER_W * block.mean() == pytest.approx(250.0, rel=1e-6)
 
 
+def test_gray_target_region_outside_the_picture_is_named_as_such():
+    """A region with a negative x: the error says it is not inside the picture (a negative slice
+    would otherwise read the saturated right edge and blame saturation)."""
+    rgb = np.ones((40, 50, 3), np.float32)
+    saturated = np.zeros((40, 50), bool)
+    saturated[:, 40:] = True
+    with pytest.raises(cal.SkylightError, match="not inside the 50x40 picture"):
+        cal.calibrate_to_luminance(rgb, 100.0, (-8, 0, 4, 4), saturated=saturated)
+    with pytest.raises(cal.SkylightError, match="saturated in every frame"):
+        cal.calibrate_to_luminance(rgb, 100.0, (42, 0, 4, 4), saturated=saturated)
+
+
 def test_cli_vignetting_and_lux_calibration(tmp_path, capsys):
     """skylight merge on a synthetic f/4 fisheye bracket of a uniform sky seen through V(theta),
     with --vignetting (JSON, measured pairs) and --calibrate-lux 31416: the written .hdr is

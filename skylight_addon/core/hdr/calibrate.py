@@ -124,12 +124,12 @@ def region_luminance_cd_m2(rgb, region):
 def calibrate_to_luminance(rgb, luminance_cd_m2, region, reading_time="", saturated=None):
     """Factor making a gray target's mean luminance in ``region`` (x, y, w, h) equal the reading."""
     l_meas = _check_reading(luminance_cd_m2, "cd/m2")
+    l_img = region_luminance_cd_m2(rgb, region)  # checks that the region lies in the picture
     if saturated is not None:
         x, y, w, h = (int(v) for v in region)
         if np.any(saturated[y:y + h, x:x + w]):
             raise SkylightError(f"the gray target region {x},{y},{w},{h} is saturated in every frame; "
                                 "add a shorter exposure or choose the target's pixels")
-    l_img = region_luminance_cd_m2(rgb, region)
     if not l_img > 0:
         raise SkylightError("the gray target region is black; choose the target's pixels")
     return CalibrationRecord(l_meas / l_img, "luminance", l_meas, "cd/m2", str(reading_time or ""),
