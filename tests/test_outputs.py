@@ -72,9 +72,11 @@ def test_sensor_table_round_trip(tmp_path):
 
 
 def test_bad_sensor_files(tmp_path):
-    """Short rows, text and zero normals are SkylightErrors naming the line."""
+    """Short rows, text, zero normals and non-finite numbers (which Python's float() reads
+    from "nan" and "inf") are SkylightErrors naming the line."""
     for text, match in (("1,2,3\n", "expected 6"), ("a,b,c,d,e,f\n1,2,3,0,0,1\n", ":1:"),
-                        ("0,0,0,0,0,0\n", "zero normal")):
+                        ("0,0,0,0,0,0\n", "zero normal"), ("0,0,0,0,0,1\n1,nan,0,0,0,1\n", ":2:"),
+                        ("0,0,0,0,inf,1\n", "finite")):
         path = tmp_path / "points.csv"
         path.write_text(text)
         with pytest.raises(SkylightError, match=match):

@@ -40,6 +40,9 @@ def read_sensor_points(path):
                 raise SkylightError(f"{path}:{number}: expected numbers x,y,z,nx,ny,nz, got {row}")
             if len(values) != 6:
                 raise SkylightError(f"{path}:{number}: expected 6 values x,y,z,nx,ny,nz, got {len(values)}")
+            if not all(np.isfinite(values)):
+                raise SkylightError(f"{path}:{number}: x,y,z,nx,ny,nz must be finite numbers, "
+                                    f"got {row}")
             rows.append(values)
     if not rows:
         raise SkylightError(f"{path} holds no sensor points; write one row x,y,z,nx,ny,nz per "
