@@ -202,3 +202,7 @@ def test_meter_registry():
     with pytest.raises(MeterError, match="t10a"):
         meter_class("cl200")
     assert json.dumps(T10Meter("x").describe())
+    with pytest.raises(MeterError, match="at least one"):
+        T10Meter("x", heads=())
+    with pytest.raises(MeterError, match="0..29"):
+        T10Meter("x", heads=(30,))

@@ -107,6 +107,25 @@ def test_sky_change_warning_above_five_percent():
     assert change == pytest.approx(-6.0) and "sky changed" in warning
 
 
+def test_create_refuses_a_file_or_a_folder_in_use(tmp_path):
+    """A path that is a file, a folder holding other files, a folder holding a session: each a
+    SkylightError saying what to do, and nothing written there."""
+    from skylight_addon.core.errors import SkylightError
+
+    plan = dual_aperture_plan(SHUTTER_SPEEDS)
+    (tmp_path / "file").write_text("mine")
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "notes.txt").write_text("mine")
+    for name in ("file", "full"):
+        with pytest.raises(SkylightError, match="not an empty folder"):
+            CaptureSession.create(tmp_path / name, plan)
+    assert (tmp_path / "file").read_text() == "mine"
+    assert sorted(p.name for p in (tmp_path / "full").iterdir()) == ["notes.txt"]
+    CaptureSession.create(tmp_path / "s", plan)
+    with pytest.raises(SkylightError, match="--resume"):
+        CaptureSession.create(tmp_path / "s", plan)
+
+
 # Each case: how to break one step, what error it raises, how to mend it before resuming.
 STEPS = {
     "usb claimed at connect": (lambda b, m: setattr(b, "usb_claimed", True), CameraError,

@@ -116,8 +116,9 @@ class CaptureSession:
         if (folder / MANIFEST_NAME).exists():
             raise SkylightError(f"{folder} already holds a capture session; resume it with "
                                 f"`skylight capture --resume {folder}` or choose another folder")
-        if folder.exists() and any(folder.iterdir()):
-            raise SkylightError(f"{folder} is not empty; give a new folder for the session")
+        if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
+            raise SkylightError(f"{folder} exists and is not an empty folder; give a new folder "
+                                "for the session")
         folder.mkdir(parents=True, exist_ok=True)
         when = when or _dt.datetime.now(_dt.timezone.utc)
         manifest = {

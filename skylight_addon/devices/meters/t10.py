@@ -136,6 +136,8 @@ class T10Meter(Meter):
                  max_range_retries=3, **kwargs):
         super().__init__(port, **kwargs)
         self.heads = tuple(int(h) for h in heads)
+        if not self.heads:
+            raise MeterError("give at least one T-10 receptor head number (0..29), e.g. 0")
         for head in self.heads:
             if not 0 <= head <= 29:
                 raise MeterError(f"T-10 receptor head numbers are 0..29, got {head}")
