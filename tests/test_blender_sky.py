@@ -249,8 +249,8 @@ def sky_ui(blank_blender):
 def test_generate_sky_operator_uses_the_scene_settings(sky_ui):
     """Defaults (Seattle, 2026-03-21 15:00 UTC-8, CIE 12): the sun lamp stands where pvlib's NREL
     SPA puts the sun, and a given Dv sets the model level; undo is offered."""
-    pvlib = pytest.importorskip("pvlib")
     import pandas as pd
+    import pvlib
     from mathutils import Vector
 
     bpy = sky_ui

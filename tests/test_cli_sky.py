@@ -35,7 +35,8 @@ def json_line(result):
 
 
 def read_exr(path):
-    oiio = pytest.importorskip("OpenImageIO")
+    import OpenImageIO as oiio
+
     image = oiio.ImageInput.open(str(path))
     assert image is not None, oiio.geterror()
     spec = image.spec()
@@ -76,8 +77,8 @@ def test_overcast_with_zenith_luminance_matches_the_analytic_integral(tmp_path):
 def test_uniform_sky_with_dv_and_sun_position_from_spa():
     """cie:5 with --dv 12000: Lz = Dv / pi; the sun's zenith and azimuth agree with pvlib's
     NREL SPA within 0.01 degree."""
-    pvlib = pytest.importorskip("pvlib")
     import pandas as pd
+    import pvlib
 
     summary = json_line(run_sky("--sky", "cie:5", "--dv", 12000, "--site", SITE, "--time", TIME,
                                 "--width", 64))
@@ -141,8 +142,8 @@ def test_fisheye_reports_the_sky_and_turns_north(tmp_path):
     Lz, Dv, E_n and the ground luminance (rho_g E_global / pi, gensky's ground glow), and
     --north 90 puts east at the top: the sun's disk lands where the equidistant projection
     r = Z / 90 deg puts it, worked out by hand (top = east, right = north looking up)."""
-    pvlib = pytest.importorskip("pvlib")
     import pandas as pd
+    import pvlib
 
     from skylight_addon.core.imageio import read_hdr
 
@@ -185,7 +186,7 @@ def test_help_documents_every_option():
 def test_save_sets_up_world_and_sun_in_the_blend(tmp_path):
     """--blend IN --save OUT: the saved scene has the packed sky and a Sun lamp whose strength is
     the printed E_n / K and which shines from the printed sun position (turned by --north)."""
-    bpy = pytest.importorskip("bpy")
+    import bpy
     from mathutils import Vector
 
     from skylight_addon.core.equirect import direction_from_angles

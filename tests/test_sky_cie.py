@@ -19,7 +19,7 @@ from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.sky import SKY_TYPES, CIESky, relative_luminance
 from skylight_addon.core.sky import levels
 
-from radiance_sky import gensky, printed_values, radiance_dir, trace_sky
+from radiance_sky import gensky, printed_values, trace_sky
 
 #: CIE S 011/E:2003 table 1: type: (a, b, c, d, e).
 PUBLISHED = {
@@ -85,7 +85,6 @@ def test_vectorised_broadcast_and_nan_below_horizon():
     assert np.all(np.isnan(rel[z[:, 0] > 90.0])) and np.all(np.isfinite(rel[z[:, 0] <= 90.0]))
 
 
-@pytest.mark.skipif(radiance_dir() is None, reason="pyradiance not installed")
 def test_type_12_is_radiance_traditional_clear_sky():
     """CIE type 12 equals the traditional CIE clear sky (0.91 + 10 e^-3chi + 0.45 cos^2 chi)
     (1 - e^(-0.32/cos Z)) that Radiance's skybright.cal evaluates for gensky -s, to 0.1 % at zenith
@@ -178,7 +177,6 @@ def test_kasten_young_air_mass_and_sun_model():
     assert CIESky(12, 40.0, 0.0, direct_normal_lux=0.0).sun is None
 
 
-@pytest.mark.skipif(radiance_dir() is None, reason="pyradiance not installed")
 @pytest.mark.parametrize("number,option", [(1, "-c"), (5, "-c"), (8, "+i"), (12, "+s"), (15, "+s")])
 def test_default_zenith_luminance_is_gensky_formula(number, option):
     """Default Lz = gensky's zenith formula in lux: its printed radiance times its 203 lm/W."""

@@ -15,11 +15,7 @@ from skylight_addon.core.constants import K_LM_PER_W
 from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.sky import GenskySky, parse_gensky_options
 
-from radiance_sky import (fibonacci_directions, gensky, printed_values, radiance_dir,
-                           sun_irradiance, trace_sky)
-
-needs_radiance = pytest.mark.skipif(
-    radiance_dir() is None, reason="pyradiance (Radiance's gensky and rtrace) not installed")
+from radiance_sky import fibonacci_directions, gensky, printed_values, sun_irradiance, trace_sky
 
 #: (altitude, gensky azimuth from south towards west) [degrees].
 SUN_POSITIONS = ((8.0, -75.0), (35.0, 20.0), (62.0, 160.0))
@@ -36,7 +32,6 @@ def _far_from_sun(directions, sun, min_deg=1.0):
     return directions[directions @ sun < np.cos(np.radians(min_deg))]
 
 
-@needs_radiance
 @pytest.mark.parametrize("options", CASES, ids=" ".join)
 @pytest.mark.parametrize("altitude,azimuth", SUN_POSITIONS)
 def test_luminance_matches_radiance_at_1000_directions(options, altitude, azimuth):
@@ -52,7 +47,6 @@ def test_luminance_matches_radiance_at_1000_directions(options, altitude, azimut
     assert np.max(np.abs(ours / (K_LM_PER_W * radiance) - 1.0)) < 5e-3
 
 
-@needs_radiance
 @pytest.mark.parametrize("options", CASES, ids=" ".join)
 def test_printed_parameters_ground_level_and_sun_radiance(options):
     """The printed ground ambient level, skyfunc arguments and sun radiance, digit for digit."""
@@ -70,7 +64,6 @@ def test_printed_parameters_ground_level_and_sun_radiance(options):
         assert (model.sun is None) == (solar == 0.0)
 
 
-@needs_radiance
 @pytest.mark.parametrize("kind", ["+s", "+i"])
 def test_sun_lamp_normal_illuminance_is_radiance_times_disk_solid_angle(kind):
     """E_n of the sun lamp = K x rtrace -I direct irradiance facing the sun (0.5 deg disk)."""
@@ -83,7 +76,6 @@ def test_sun_lamp_normal_illuminance_is_radiance_times_disk_solid_angle(kind):
         assert model.sun.angular_diameter_deg == 0.5
 
 
-@needs_radiance
 def test_azimuth_convention_and_zenith_cap():
     """-ang azimuth is from south towards west (gensky), our azimuth clockwise from north; the
     sun of the clear sky is held at 87 degrees as gensky holds it."""

@@ -19,7 +19,7 @@ from skylight_addon.core.equirect import (direction_from_angles, direction_to_pi
 from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.sky import CIESky, GenskySky, sky_texture
 
-from radiance_sky import gensky, radiance_dir, trace_sky
+from radiance_sky import gensky, trace_sky
 
 
 def _row_cosine_solid_angles(width):
@@ -114,7 +114,6 @@ def test_texels_equal_model_at_texel_directions_and_sun_not_painted():
     assert K_LM_PER_W * texture.max() < 1e-3 * model.direct_normal_lux / sun_sr
 
 
-@pytest.mark.skipif(radiance_dir() is None, reason="pyradiance not installed")
 def test_gensky_texels_equal_radiance_rtrace_values():
     """A gensky texture's texels equal Radiance's radiance of that sky at texel centres (0.5 %),
     away from the zenith's wedge-shaped texels."""
@@ -148,15 +147,14 @@ def _site_time():
 
 
 def _pvlib_sun(site, when):
-    pvlib = pytest.importorskip("pvlib")
     import pandas as pd
+    import pvlib
 
     pos = pvlib.solarposition.spa_python(pd.DatetimeIndex([when]), site.latitude, site.longitude,
                                          altitude=site.elevation)
     return float(pos["apparent_zenith"].iloc[0]), float(pos["azimuth"].iloc[0])
 
 
-@pytest.mark.skipif(radiance_dir() is None, reason="pyradiance not installed")
 def test_world_from_gensky_spec_is_gensky_at_the_sites_sun():
     """gensky:+s at Seattle 2026-03-21 15:00 PST: the sun where pvlib's SPA puts it (0.01 deg), the
     texture equal to Radiance's gensky -ang at that sun traced by rtrace (0.5 %), one 0.5 deg sun
@@ -208,7 +206,6 @@ def test_world_from_cie_spec_levels_sun_and_errors():
         world_from_spec("cie:5", site, when, width=64, north_offset_deg=float("nan"))
 
 
-@pytest.mark.skipif(radiance_dir() is None, reason="pyradiance not installed")
 def test_gensky_spec_with_dv_is_gensky_minus_B():
     """A Dv given to a gensky spec is gensky's -B Dv / K: the same printed zenith radiance."""
     from skylight_addon.core.lighting import world_from_spec
