@@ -20,16 +20,6 @@ def luminance_cd_m2(rgb):
     return K_LM_PER_W * relative_luminance(rgb)
 
 
-def radiance_from_luminance(luminance):
-    """Scene-linear grey value (L / K) [W/(sr m2)] for a luminance [cd/m2]."""
-    return np.asarray(luminance, dtype=np.float64) / K_LM_PER_W
-
-
 def illuminance_lux(irradiance_w_m2):
     """Illuminance [lx] from a (Y-weighted) irradiance [W/m2]."""
     return K_LM_PER_W * np.asarray(irradiance_w_m2, dtype=np.float64)
-
-
-def irradiance_from_illuminance(illuminance):
-    """Irradiance [W/m2] (a Sun lamp's strength) for an illuminance [lx]."""
-    return np.asarray(illuminance, dtype=np.float64) / K_LM_PER_W
