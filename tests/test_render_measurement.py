@@ -386,3 +386,14 @@ def test_unlit_sensors_give_strict_json(tmp_path):
     summary = json.loads((tmp_path / "summary.json").read_text(), parse_constant=refuse)
     assert summary["illuminance"]["mean_lux"] == 0.0
     assert summary["illuminance"]["uniformity_min_mean"] is None
+
+
+def test_measurement_keeps_the_scenes_bake_settings():
+    """A measurement leaves the user's own bake settings (margin, clearing, target) as they were
+    and reads the uniform sky's pi L (analytic) all the same, within 1 %."""
+    scene = _fresh_scene(_grey(np.full((8, 16), 500.0)))
+    bake = scene.render.bake
+    bake.margin, bake.use_clear, bake.target = 5, False, "VERTEX_COLORS"
+    lux = sensors.measure_illuminance(scene, np.zeros((1, 3)), [[0, 0, 1]], samples=4)
+    assert (bake.margin, bake.use_clear, bake.target) == (5, False, "VERTEX_COLORS")
+    assert lux[0] == pytest.approx(math.pi * 500.0, rel=0.01)

@@ -366,9 +366,7 @@ def measure_illuminance(scene, points_m, normals, samples=None):
         view_layer.objects.active = patches
         if samples is not None:
             scene.cycles.samples = int(samples)
-        scene.render.bake.margin = 0
-        scene.render.bake.use_clear = True
-        scene.render.bake.target = "IMAGE_TEXTURES"
+        # The bake's settings go to the operator only: the scene's own bake settings stay the user's.
         result = bpy.ops.object.bake(type="DIFFUSE", pass_filter={"DIRECT", "INDIRECT"},
                                      margin=0, use_clear=True, target="IMAGE_TEXTURES",
                                      use_selected_to_active=False)
