@@ -138,7 +138,8 @@ def _digest(paths):
 
 
 @pytest.mark.parametrize("case", ["single", "mixed_size", "duplicate", "unordered", "no_exposure",
-                                  "saturated", "black", "truncated", "not_an_image"])
+                                  "saturated", "black", "truncated", "not_an_image",
+                                  "missing_vignetting", "negative_reading"])
 def test_bad_input_names_the_file_and_leaves_nothing(tmp_path, capsys, case):
     """Each bad bracket: exit status 2, a one-line message naming the file and the problem, no
     output file, the inputs byte for byte unchanged."""
@@ -183,6 +184,10 @@ def test_bad_input_names_the_file_and_leaves_nothing(tmp_path, capsys, case):
         bad.write_text("not a picture")
         paths = [paths[0], bad]
         expect = "notes.jpg"
+    elif case == "missing_vignetting":
+        extra, expect = ["--vignetting", d / "lens.json"], "lens.json not found"
+    elif case == "negative_reading":
+        extra, expect = ["--calibrate-lux", "-5"], "positive number of lx"
     before = _digest(list(d.iterdir()))
     out = tmp_path / "out" / "sky.hdr"
     out.parent.mkdir()

@@ -56,7 +56,7 @@ class CalibrationRecord:
         return {**asdict(self), "K_lm_per_W": K_LM_PER_W}
 
 
-def _check_reading(value, unit):
+def check_reading(value, unit):
     value = float(value)
     if not np.isfinite(value) or value <= 0:
         raise SkylightError(f"the meter reading must be a positive number of {unit}, got {value}")
@@ -84,7 +84,7 @@ def calibrate_to_illuminance(rgb, fisheye_model, illuminance_lux, orientation="h
     """
     from .. import fisheye
 
-    e_meas = _check_reading(illuminance_lux, "lx")
+    e_meas = check_reading(illuminance_lux, "lx")
     if orientation == "horizontal":
         normal = np.array([0.0, 0.0, 1.0])
     elif orientation == "vertical":
@@ -123,7 +123,7 @@ def region_luminance_cd_m2(rgb, region):
 
 def calibrate_to_luminance(rgb, luminance_cd_m2, region, reading_time="", saturated=None):
     """Factor making a gray target's mean luminance in ``region`` (x, y, w, h) equal the reading."""
-    l_meas = _check_reading(luminance_cd_m2, "cd/m2")
+    l_meas = check_reading(luminance_cd_m2, "cd/m2")
     l_img = region_luminance_cd_m2(rgb, region)  # checks that the region lies in the picture
     if saturated is not None:
         x, y, w, h = (int(v) for v in region)

@@ -131,32 +131,18 @@ def assemble_hdr(options, progress=None):
         raise SkylightError("--calibrate-luminance needs the gray target's --region x,y,w,h")
     if options.profile and options.recover:
         raise SkylightError("give a camera profile or ask for recovery, not both")
+    for reading, unit in ((options.calibrate_lux, "lx"), (options.calibrate_luminance, "cd/m2")):
+        if reading is not None:
+            cal.check_reading(reading, unit)
     bracket = load_bracket(expand_frames(options.frames), options.exposure_list,
                            options.nd_transmittance, options.nd_f_number, options.white_balance)
-    step = (lambda a, b: (lambda f: progress(a + (b - a) * f))) if progress else (lambda a, b: None)
-    if bracket.is_raw:
-        response = recover_response(bracket)
-    elif options.profile:
-        response = load_response(options.profile)
-    else:
-        # one aperture's frames only: vignetting and the ND's colour cast differ between apertures
-        groups = bracket.by_aperture()
-        source = max(groups, key=lambda g: len(g.frames))
-        if len(source.frames) < 2:
-            raise SkylightError("every aperture has a single frame, too few to recover the camera "
-                                "response; give a camera profile (--profile)")
-        response = recover_response(source, options.recover or "debevec", progress=step(0.0, 0.2))
-    read = lambda f: f.read_codes()  # noqa: E731
-    need_lens = options.vignetting or options.calibrate_lux is not None or options.lens
-    model = fisheye_for(bracket, options, read) if need_lens else None
+    # the user's files (vignetting, colour chart) before the slow steps (recovery, circle)
     vignetting = None
-    angle = None
     if options.vignetting:
         from .vignetting import load_vignetting
         vignetting = load_vignetting(options.vignetting)
         for n in bracket.f_numbers:
             vignetting.for_f_number(n)  # fails early for an unmeasured aperture
-        angle = model.angle_from_axis_deg()
     matrix = None
     if options.nd_colour_patches and options.nd_chart_image:
         raise SkylightError("give the ColorChecker as patch values or as a picture with corners, "
@@ -174,6 +160,23 @@ def assemble_hdr(options, progress=None):
             patches = sample_patches(read_image(options.nd_chart_image).rgb, options.chart_corners)
             chart_source = Path(options.nd_chart_image).name
         matrix, rms = fit_correction(patches)
+    step = (lambda a, b: (lambda f: progress(a + (b - a) * f))) if progress else (lambda a, b: None)
+    if bracket.is_raw:
+        response = recover_response(bracket)
+    elif options.profile:
+        response = load_response(options.profile)
+    else:
+        # one aperture's frames only: vignetting and the ND's colour cast differ between apertures
+        groups = bracket.by_aperture()
+        source = max(groups, key=lambda g: len(g.frames))
+        if len(source.frames) < 2:
+            raise SkylightError("every aperture has a single frame, too few to recover the camera "
+                                "response; give a camera profile (--profile)")
+        response = recover_response(source, options.recover or "debevec", progress=step(0.0, 0.2))
+    read = lambda f: f.read_codes()  # noqa: E731
+    need_lens = options.vignetting or options.calibrate_lux is not None or options.lens
+    model = fisheye_for(bracket, options, read) if need_lens else None
+    angle = model.angle_from_axis_deg() if vignetting is not None else None
     result = merge_apertures(bracket, response, vignetting, angle, matrix, progress=step(0.2, 0.9),
                              deghost=options.deghost, align=options.align)
     record = {"merge": result.metadata, "frames": result.metadata["frames"],
