@@ -137,6 +137,20 @@ def test_site_outside_the_earth_s_ranges_is_an_error_naming_it():
     assert (site.latitude, site.longitude, site.elevation) == (-90.0, 180.0, -430.0)
 
 
+def test_outputs_record_the_site_as_given():
+    """The EXR header's and the JSON line's site is the --site text read back to the last digit
+    (7 decimals of a degree: 1 cm), not rounded to 6 significant digits (-122.346 is 60 m off)."""
+    from skylight_addon.cli.sky import output_metadata
+    from skylight_addon.core.lighting import world_from_spec
+    from skylight_addon.core.site import parse_site, parse_time
+
+    text = "47.6543210,-122.3456789,56.25"
+    site, when = parse_site(text), parse_time(TIME)
+    header = output_metadata("cie:5", site, when, world_from_spec("cie:5", site, when, width=8))
+    assert [float(v) for v in header["skylight:site"].split(",")] == [47.654321, -122.3456789,
+                                                                      56.25]
+
+
 def test_fisheye_reports_the_sky_and_turns_north(tmp_path):
     """--format fisheye prints the sun's zenith and azimuth (pvlib's NREL SPA within 0.01 deg),
     Lz, Dv, E_n and the ground luminance (rho_g E_global / pi, gensky's ground glow), and
