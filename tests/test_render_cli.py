@@ -91,7 +91,8 @@ def test_cli_bad_input_is_one_line_exit_2(tmp_path, args, message):
 def test_render_operator_blocks_in_background(tmp_path):
     """The Render panel's operator with Scene.skylight_render / skylight_site settings writes the
     sensor outputs before returning (bpy.app.background), and reports bad input as CANCELLED;
-    "Add sensor grid" lays out the lattice over the floor (counted: 9 x 8 at 0.5 m)."""
+    "Add sensor grid" lays out the lattice over the floor (counted: 9 x 8 at 0.5 m) and "Sensor
+    grid from CSV" reports a missing file."""
     from skylight_addon.blender import (passes, register_modules, render_ops, sensors, site_props,
                                         unregister_modules)
 
@@ -122,6 +123,9 @@ def test_render_operator_blocks_in_background(tmp_path):
         grid = scene.objects["floor sensors"]
         points, normals = sensors.sensor_points(grid)
         assert len(points) == 72 and np.allclose(points[:, 2], 0.8) and np.allclose(normals[:, 2], 1)
+        # "Sensor grid from CSV" reports a missing file as the operator's error.
+        with pytest.raises(RuntimeError, match="not found"):
+            bpy.ops.skylight.sensor_grid_from_csv(filepath=str(tmp_path / "missing.csv"))
         # The panel's false-colour settings reach the job as the CLI's do; a log scale from 0
         # is refused before anything renders.
         props.falsecolor_scale, props.falsecolor_auto_range = "LINEAR", False

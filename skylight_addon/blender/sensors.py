@@ -66,6 +66,8 @@ from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS
 from ..core.errors import SkylightError
 from ..core.sensor_points import grid_in_polygon, read_sensor_points
 from ..core.sky_sampling import MAX_COSINE_VARIANCE, cosine_sampling_variance
+from .reporting import reports_errors
+from .sidebar import DaylightPanel
 from .world import TAG as SKY_TAG
 
 #: Custom property that marks a mesh object as a sensor grid.
@@ -413,20 +415,17 @@ class SKYLIGHT_OT_add_sensor_grid(bpy.types.Operator):
         obj = context.active_object
         return obj is not None and obj.type == "MESH" and not is_sensor_grid(obj)
 
+    @reports_errors
     def execute(self, context):
         obj = context.active_object
-        try:
-            was_edit = obj.mode == "EDIT"
-            if was_edit:
-                bpy.ops.object.mode_set(mode="OBJECT")
-            faces = [p.index for p in obj.data.polygons if p.select] if was_edit else []
-            faces = faces or [p.index for p in obj.data.polygons]
-            points, normals = grid_over_faces(obj, faces, self.height, self.spacing)
-            grid = create_sensor_grid(context.scene, f"{obj.name} sensors", points, normals,
-                                      cell_size_m=0.9 * self.spacing)
-        except SkylightError as err:
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
+        was_edit = obj.mode == "EDIT"
+        if was_edit:
+            bpy.ops.object.mode_set(mode="OBJECT")
+        faces = [p.index for p in obj.data.polygons if p.select] if was_edit else []
+        faces = faces or [p.index for p in obj.data.polygons]
+        points, normals = grid_over_faces(obj, faces, self.height, self.spacing)
+        grid = create_sensor_grid(context.scene, f"{obj.name} sensors", points, normals,
+                                  cell_size_m=0.9 * self.spacing)
         self.report({"INFO"}, f"{grid.name}: {len(points)} sensors")
         return {"FINISHED"}
 
@@ -447,14 +446,11 @@ class SKYLIGHT_OT_sensor_grid_from_csv(bpy.types.Operator):
         context.window_manager.fileselect_add(self)
         return {"RUNNING_MODAL"}
 
+    @reports_errors
     def execute(self, context):
-        try:
-            points, normals = read_sensor_points(self.filepath)
-            name = bpy.path.display_name_from_filepath(self.filepath) or "sensors"
-            create_sensor_grid(context.scene, name, points, normals, cell_size_m=self.cell_size)
-        except SkylightError as err:
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
+        points, normals = read_sensor_points(self.filepath)
+        name = bpy.path.display_name_from_filepath(self.filepath) or "sensors"
+        create_sensor_grid(context.scene, name, points, normals, cell_size_m=self.cell_size)
         return {"FINISHED"}
 
 
@@ -475,12 +471,9 @@ class SKYLIGHT_OT_mark_sensor_grid(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class SKYLIGHT_PT_sensors(bpy.types.Panel):
+class SKYLIGHT_PT_sensors(DaylightPanel, bpy.types.Panel):
     bl_label = "Sensors"
     bl_idname = "SKYLIGHT_PT_sensors"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Daylight"
 
     def draw(self, context):
         layout = self.layout
