@@ -105,6 +105,15 @@ def test_solid_angles_sum_to_hemisphere(projection):
         assert np.abs(moment[..., :2].sum(axis=(0, 1))).max() < 1e-4
 
 
+def test_pixels_beyond_the_circle_see_nothing():
+    """A circle given far off the picture (a mistyped --centre): every pixel lies wholly outside
+    it, so every solid angle and direction moment is exactly 0 (analytic), not the rounding left
+    by the telescoped edges, which gave sources of no direction."""
+    model = FisheyeModel(20, 20, cx=1e9, cy=1e9, rx=10.0, ry=10.0)
+    omega, moment = model.geometry()
+    assert not omega.any() and not moment.any()
+
+
 def test_wide_and_polynomial_fields():
     """A 186-degree equisolid lens covers 2 pi (1 - cos 93 deg); a polynomial r(theta) equal to
     the equidistant one gives the equidistant solid angles (analytic)."""

@@ -531,7 +531,14 @@ def _local_geometry(key):
         v = np.broadcast_to(v, (height, width + 1))
         h = np.broadcast_to(h, (height + 1, width))
         out.append(h[1:, :] + v[:, 1:] - h[:-1, :] - v[:, :-1])
-    omega, m_axis, m_a, m_b = out
+    # a pixel wholly outside the circle sees nothing: exactly zero, not the rounding left over
+    # from its telescoped edges (which far from the circle is not small)
+    def nearest(lo, hi):
+        return np.where((lo < 0) & (hi > 0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+
+    outside = np.hypot(nearest(a_edges[:-1], a_edges[1:])[None, :],
+                       nearest(b_edges[1:], b_edges[:-1])[:, None]) >= 1.0
+    omega, m_axis, m_a, m_b = (np.where(outside, 0.0, v) for v in out)
     omega = np.clip(omega, 0.0, None)
     return omega, m_axis, m_a, m_b
 
