@@ -101,9 +101,8 @@ def test_without_gphoto2_capture_says_so_and_the_meter_works(capture_ui, monkeyp
 
 def test_sky_from_session_reports_each_step(capture_ui, tmp_path):
     """A complete session from the simulated Canon (real exposures of a synthetic fisheye sky):
-    the operator runs the merge, then the calibration to the session's meter reading, then the
-    import, reporting each step in order, or stops with a clear error at a step whose package is
-    not there yet."""
+    the operator runs the merge, then the calibration to the session's meter reading (the
+    4-digit value the simulated T-10 sends), then the import, reporting each step in order."""
     from skylight_addon.devices.bracket_plan import dual_aperture_plan
     from skylight_addon.devices.camera import Camera
     from skylight_addon.devices.session import CaptureSession
@@ -125,13 +124,11 @@ def test_sky_from_session_reports_each_step(capture_ui, tmp_path):
     result, error = _run(bpy.ops.skylight.sky_from_session)
     steps = json.loads(settings.sky_steps)
     names = [s["step"] for s in steps]
-    if "calibrate" in names:  # the T-10 sends 4 digits: 12566 lx reads as 12570 lx
-        assert steps[names.index("calibrate")]["result"].startswith("calibrated to 12570 lx")
-    if result == {"FINISHED"}:
-        assert names == ["merge", "calibrate", "import", "world"]
-    else:
-        assert names[-1] == "error" and steps[-1]["result"] in error
-        assert names[:-1] == ["merge", "calibrate", "import"][: len(names) - 1]
+    assert result == {"FINISHED"}, error
+    assert names == ["merge", "calibrate", "import", "world"]
+    # the T-10 sends 4 digits: 12566 lx reads as 12570 lx
+    assert steps[1]["result"].startswith("calibrated to 12570 lx")
+    assert bpy.context.scene.world is not None
 
 
 def test_worker_thread_queue_prompt_and_cancel(rig, tmp_path):

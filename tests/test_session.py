@@ -292,7 +292,6 @@ def test_sky_from_session_world_matches_the_meter(tmp_path, t10):
 
     from skylight_addon.core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS
     from skylight_addon.core.equirect import texel_directions, texel_solid_angles_sr
-    from skylight_addon.core.errors import SkylightError
     from skylight_addon.devices.session_sky import sky_from_session
 
     body, camera = _rig(sky_luminance=4000.0, sun_luminance=0.0, size=(128, 96))
@@ -301,12 +300,8 @@ def test_sky_from_session_world_matches_the_meter(tmp_path, t10):
     t10.lux = 12566.0
     session.run(camera, _meter(t10))
     steps = []
-    try:
-        world, summary = sky_from_session(tmp_path / "s", width=256,
-                                          report=lambda step, text: steps.append(step))
-    except SkylightError as err:  # a colleague's package missing in this build
-        assert "not available" in str(err), err
-        pytest.skip(str(err))
+    world, summary = sky_from_session(tmp_path / "s", width=256,
+                                      report=lambda step, text: steps.append(step))
     assert steps == ["merge", "calibrate", "import"]
     assert summary["calibration"]["reading"] == 12570.0
     h, w = world.texture.shape[:2]

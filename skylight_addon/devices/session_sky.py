@@ -96,12 +96,10 @@ def sky_from_session(folder, lens="equidistant:180", width=1024, overwrite=False
     if not session.complete:
         raise SkylightError(f"the session in {folder} is not complete ({len(session.missing)} "
                             "frame(s) missing); resume the capture first")
-    try:
-        from ..core.hdr.pipeline import AssembleOptions, assemble_hdr
-    except ImportError as err:
-        raise SkylightError("HDR assembly (core/hdr) is not available in this build yet "
-                            f"({err}); the session's frames are ready for `skylight merge`"
-                            ) from err
+    from ..core import lighting
+    from ..core.hdr.pipeline import AssembleOptions, assemble_hdr
+    from ..core.site import Site
+
     frames = session_frames(session)
     exposures = write_exposure_list(session, frames)
     reading = calibration_reading(session)
@@ -123,6 +121,8 @@ def sky_from_session(folder, lens="equidistant:180", width=1024, overwrite=False
     report("merge", f"merged {len(frames)} frames into {out.name} "
                     f"(response: {result.record.get('response')})")
     calibration = result.record.get("calibration")
+    if calibration and not math.isfinite(calibration["factor"]):
+        raise SkylightError("calibration gave a non-finite factor; check the meter reading")
     if calibration:
         report("calibrate", f"calibrated to {calibration['reading']:g} {calibration['unit']} "
                             f"(factor {calibration['factor']:.4g}, picture gave "
@@ -132,27 +132,15 @@ def sky_from_session(folder, lens="equidistant:180", width=1024, overwrite=False
                             "illuminance in lx is needed for a sky")
     else:
         report("calibrate", "not calibrated: the session has no usable meter reading")
-    try:
-        from ..core import lighting
-    except ImportError as err:
-        raise SkylightError(f"sky import (core/lighting) is not available ({err}); the HDR is at "
-                            f"{out}") from err
-    if "hdr" not in getattr(lighting, "BUILDERS", {}):
-        raise SkylightError("importing a fisheye HDR as a sky (core/ibl, the 'hdr:' sky) is not "
-                            f"available in this build yet; the calibrated HDR is at {out}")
     site = session.manifest.get("site")
-    from ..core.site import Site
-
     site_obj = Site(site["latitude_deg"], site["longitude_deg"], site.get("elevation_m", 0.0),
                     site.get("name", "")) if site else None
     when = _dt.datetime.fromisoformat(session.manifest["time"])
     world = lighting.world_from_spec(_hdr_spec(out, result.record.get("fisheye")), site_obj,
                                      when, width=width)
-    suns = len(getattr(world, "suns", []) or [])
+    suns = len(world.suns)
     report("import", f"imported {out.name} as a {world.texture.shape[1]}x"
                      f"{world.texture.shape[0]} sky with {suns} sun lamp(s)")
     summary = {"hdr": str(out), "calibration": calibration, "frames": [str(p) for p in frames],
                "meter": reading, "suns": suns}
-    if calibration and not math.isfinite(calibration["factor"]):
-        raise SkylightError("calibration gave a non-finite factor; check the meter reading")
     return world, summary
