@@ -397,3 +397,28 @@ def test_measurement_keeps_the_scenes_bake_settings():
     lux = sensors.measure_illuminance(scene, np.zeros((1, 3)), [[0, 0, 1]], samples=4)
     assert (bake.margin, bake.use_clear, bake.target) == (5, False, "VERTEX_COLORS")
     assert lux[0] == pytest.approx(math.pi * 500.0, rel=0.01)
+
+
+def test_fisheye_with_lens_shift_is_refused_or_centred(tmp_path):
+    """Cycles moves a fisheye's image circle by the lens shift, which the picture's geometry
+    (VIEW=, FISHEYE=, the circle mask) does not describe: a shifted fisheye camera is a
+    SkylightError before anything renders, and overriding a shifted perspective camera's
+    projection renders it centred, its shift given back afterwards."""
+    from skylight_addon.blender import cameras
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    camera = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    camera.data.shift_x = 0.2
+    state = cameras.projection_state(camera)
+    cameras.set_projection(camera, "fisheye-equidistant")
+    assert (camera.data.shift_x, camera.data.shift_y) == (0.0, 0.0)
+    camera.data.shift_y = 0.1
+    with pytest.raises(SkylightError, match="Shift X"):
+        render_job.render_scene(scene, tmp_path / "out", samples=1, resolution=(8, 8))
+    assert not (tmp_path / "out").exists()
+    cameras.restore_projection(camera, state)
+    assert camera.data.type == "PERSP" and camera.data.shift_x == pytest.approx(0.2)
+    assert camera.data.shift_y == 0.0

@@ -38,7 +38,8 @@ def _panorama_settings(camera_data):
 
 
 def set_projection(camera, projection, fov_deg=180.0):
-    """Make ``camera`` (object) a ``projection`` camera; fisheyes get a square 180-degree view.
+    """Make ``camera`` (object) a ``projection`` camera; fisheyes get a square 180-degree view,
+    centred (no lens shift: Cycles would move the image circle off the picture's centre).
 
     Returns the resolution constraint: "square" for fisheyes, None for perspective.
     """
@@ -49,6 +50,7 @@ def set_projection(camera, projection, fov_deg=180.0):
         data.type = "PERSP"
         return None
     data.type = "PANO"
+    data.shift_x = data.shift_y = 0.0
     pano = _panorama_settings(data)
     pano.panorama_type = _PANORAMA_TYPES[projection]
     fov = math.radians(fov_deg)
@@ -65,7 +67,8 @@ def projection_state(camera):
     data = camera.data
     pano = _panorama_settings(data)
     return {"type": data.type, "sensor_fit": data.sensor_fit, "panorama_type": pano.panorama_type,
-            "fisheye_fov": pano.fisheye_fov, "fisheye_lens": pano.fisheye_lens}
+            "fisheye_fov": pano.fisheye_fov, "fisheye_lens": pano.fisheye_lens,
+            "shift": (data.shift_x, data.shift_y)}
 
 
 def restore_projection(camera, state):
@@ -75,6 +78,7 @@ def restore_projection(camera, state):
     data.type, data.sensor_fit = state["type"], state["sensor_fit"]
     pano.panorama_type = state["panorama_type"]
     pano.fisheye_fov, pano.fisheye_lens = state["fisheye_fov"], state["fisheye_lens"]
+    data.shift_x, data.shift_y = state["shift"]
 
 
 def projection_of(camera):
@@ -148,6 +152,10 @@ def camera_view(camera, width, height):
     else:
         if width != height:
             raise SkylightError(f"fisheye renders must be square, got {width}x{height}")
+        if camera.data.shift_x or camera.data.shift_y:
+            raise SkylightError(f"fisheye camera {camera.name!r} has a lens shift, which moves "
+                                "the image circle off the picture's centre; set its Shift X and "
+                                "Y to 0")
         fov = math.degrees(_panorama_settings(camera.data).fisheye_fov)
         view["hfov_deg"] = view["vfov_deg"] = fov
     return view
