@@ -69,7 +69,6 @@ def test_t10_data_block_and_status_decoding():
     assert t10.decode_status("0203")["error"] == "EEPROM error 1"
     assert t10.decode_status("0333")["error"] == "EEPROM error 2"
     assert t10.decode_status("0731")["low_battery"] is True
-    assert t10.RANGE_UPPER_LUX[5] == 299999.0
 
 
 # -- LS-100 replies from the manual -----------------------------------------------------------

@@ -20,12 +20,9 @@ import numpy as np
 
 GP_CAPTURE_IMAGE = 0
 GP_FILE_TYPE_NORMAL = 1
-GP_EVENT_UNKNOWN = 0
 GP_EVENT_TIMEOUT = 1
 GP_EVENT_FILE_ADDED = 2
-GP_EVENT_FOLDER_ADDED = 3
 GP_EVENT_CAPTURE_COMPLETE = 4
-GP_WIDGET_WINDOW, GP_WIDGET_SECTION, GP_WIDGET_TEXT, GP_WIDGET_RADIO = 0, 1, 2, 5
 
 _MESSAGES = {-1: "Unspecified error", -2: "Bad parameters", -7: "I/O problem",
              -53: "Could not claim the USB device", -105: "Unknown model",
@@ -62,14 +59,6 @@ class Widget:
         self.choices = list(choices) if choices is not None else None
         self.children = list(children)
 
-    def get_name(self):
-        return self.name
-
-    def get_type(self):
-        if self.children:
-            return GP_WIDGET_SECTION
-        return GP_WIDGET_RADIO if self.choices is not None else GP_WIDGET_TEXT
-
     def get_value(self):
         return self.value
 
@@ -82,12 +71,6 @@ class Widget:
         if self.choices is None:
             raise GPhoto2Error(-2)
         return iter(self.choices)
-
-    def count_children(self):
-        return len(self.children)
-
-    def get_child(self, index):
-        return self.children[index]
 
     def walk(self):
         yield self
@@ -113,9 +96,6 @@ class CameraFile:
     def save(self, path):
         with open(path, "wb") as handle:
             handle.write(self._data)
-
-    def get_data_and_size(self):
-        return memoryview(self._data)
 
 
 class CanonBody:

@@ -19,9 +19,6 @@ STX = b"\x02"
 ETX = b"\x03"
 CRLF = b"\r\n"
 
-#: Upper limit of each manual range [lx] (range code 1..5).
-RANGE_UPPER_LUX = {1: 29.99, 2: 299.9, 3: 2999.0, 4: 29999.0, 5: 299999.0}
-
 #: Meanings of the error character (status[1]); " " and "7" are normal.
 _ERROR_STATUS = {"1": "head off", "2": "EEPROM error 1", "3": "EEPROM error 2", "5": "over range"}
 
@@ -161,11 +158,6 @@ class T10Meter(Meter):
                        lambda: self._transact(build_frame(0, "54", "1   "), "54"))
         self._note("PC connection mode set")
         time.sleep(self.pc_mode_wait_s)
-
-    def hold(self, held=True, wait_s=0.5):
-        """Hold (True) or run (False) every head (command 55 to head 99; no reply)."""
-        self._write(build_frame(99, "55", f"{1 if held else 0}  0"))
-        time.sleep(wait_s)
 
     def _read_once(self, head):
         parameter = f"0{3 if self.ccf else 2}00"
