@@ -135,6 +135,34 @@ def test_sources_conserve_energy_and_find_gensky_sun(clear_256, clear_sky):
     assert sun[0].normal_illuminance_lux == pytest.approx(clear_sky.direct_normal_lux, rel=5e-3)
 
 
+def test_source_keeps_threshold_or_local_background():
+    """A 3 x 3 pixel source of 10^6 cd/m2 on a uniform 1000 cd/m2 sky, threshold 5000 cd/m2,
+    sources up to 15 deg: keep='threshold' leaves 5000 cd/m2 in its pixels, keep='background'
+    the sky's 1000, and every other pixel is the sky's (the picture without the source, known by
+    construction); either way texture plus lamp keep the picture's horizontal illuminance (Eq. 1)
+    within 1e-6. An unknown keep is refused."""
+    model = FisheyeModel(96, 96, Projection("equidistant"))
+    sky = np.full((96, 96, 3), 1000.0 / K, dtype=np.float32)
+    rgb = sky.copy()
+    patch = (slice(30, 33), slice(60, 63))
+    rgb[patch] = 1e6 / K
+    outside = np.ones((96, 96), dtype=bool)
+    outside[patch] = False
+    e_img = illuminance_lux(model, rgb)
+    for keep, kept in (("threshold", 5000.0), ("background", 1000.0)):
+        ex = extract_sources(model, rgb, threshold_cd_m2=5000.0, max_diameter_deg=15.0,
+                             keep=keep)
+        assert len(ex.sources) == 1
+        assert ex.sources[0].kept_luminance_cd_m2 == pytest.approx(kept)
+        np.testing.assert_allclose(ex.residual[patch] * K, kept, rtol=1e-6)
+        np.testing.assert_array_equal(ex.residual[outside], sky[outside])
+        lamp = ex.sources[0]
+        e_lamp = lamp.normal_illuminance_lux * lamp.direction[2]
+        assert illuminance_lux(model, ex.residual) + e_lamp == pytest.approx(e_img, rel=1e-6)
+    with pytest.raises(SkylightError, match="keep must be"):
+        extract_sources(model, sky, keep="median")
+
+
 def _mksource_sources(oct_path, cwd, samples, threshold_w):
     env = dict(os.environ, RAYPATH=f".:{RAD / 'lib'}")
     out = subprocess.run([str(RAD / "bin" / "mksource"), "-d", str(samples), "-t",

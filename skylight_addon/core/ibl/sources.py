@@ -158,7 +158,7 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
         Luminance of the directions the picture does not cover (for the percentile).
     keep : {'threshold', 'background'}
         What the texture keeps in source pixels: the threshold, or the median luminance of the
-        source's surrounding ring when that is lower.
+        under-threshold pixels around the source when that is lower.
     normal : (3,), optional
         Sensor normal for ``share_of_illuminance`` (default: zenith for a sky dome, else axis).
     min_share : float
@@ -170,6 +170,8 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
     """
     if not max_diameter_deg > 0:
         raise SkylightError("maximum source diameter must be positive")
+    if keep not in ("threshold", "background"):
+        raise SkylightError(f"keep must be 'threshold' or 'background', got {keep!r}")
     omega, moment = model.geometry()
     y = luminance_image(rgb)
     lum = K_LM_PER_W * y
@@ -229,14 +231,11 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
         out = []
         flat_rgb = residual.reshape(-1, 3)
         flat_y = y.ravel()
-        for k, members in enumerate(sources):
+        for members in sources:
             pix = idx[members]
             keep_cd = threshold
             if keep == "background":
-                keep_cd = min(threshold, _ring_background(model, lum, valid & ~over, pix,
-                                                          max_diameter_deg))
-            elif keep != "threshold":
-                raise SkylightError("keep must be 'threshold' or 'background'")
+                keep_cd = min(threshold, _surround_background(lum, valid & ~over, pix))
             ratio = np.clip((keep_cd / K_LM_PER_W) / flat_y[pix], 0.0, 1.0)
             ex_rgb = flat_rgb[pix] * (1.0 - ratio)[:, None]
             ex_y = flat_y[pix] * (1.0 - ratio)
@@ -277,8 +276,9 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
                                 "max_diameter_deg": float(max_diameter_deg), "keep": keep})
 
 
-def _ring_background(model, lum, candidates, pix, max_diameter_deg):
-    """Median luminance of non-source pixels in a ring around a source [cd/m2]."""
+def _surround_background(lum, candidates, pix):
+    """Median luminance [cd/m2] of the ``candidates`` pixels (inside the circle, under the
+    threshold) in the source's bounding box widened by 2 % of the picture (3 pixels at least)."""
     h, w = lum.shape
     rows, cols = np.divmod(pix, w)
     pad = max(3, int(0.02 * max(h, w)))
