@@ -45,11 +45,3 @@ def write_png(path, picture, metadata=None, overwrite=False):
         picture.save(tmp, format="PNG", pnginfo=png_metadata(metadata))
     return path
 
-
-def read_png_metadata(path):
-    """The ``skylight`` JSON metadata of a PNG written by :func:`write_png` (empty dict if none)."""
-    from PIL import Image
-
-    with Image.open(path) as image:
-        text = getattr(image, "text", {}).get(METADATA_KEY)
-    return json.loads(text) if text else {}
