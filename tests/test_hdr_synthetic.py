@@ -64,16 +64,15 @@ def test_merge_within_one_percent_and_tail_well_below_opencv(scene):
 
 def test_clipped_region_flagged_exactly_with_lower_bound(scene):
     """The saturation mask equals the synthetic sun (saturated in every frame) pixel for pixel, and
-    the value there is the shortest exposure's: a lower bound far below the true radiance."""
+    the value there is the shortest exposure's full scale, 1 / H_0 (the response is 1 at the
+    highest trusted code and constant above): a lower bound far below the true radiance."""
     e, br, reader, _, response = scene
     result = merge_bracket(br, response, reader=reader)
     truth = np.zeros(e.shape[:2], dtype=bool)
     truth[SUN] = True
     assert np.array_equal(result.saturated, truth)
-    lut = response.linear_lut(8)
-    shortest = reader(br.frames[0])[SUN]
-    expected = np.stack([lut[shortest[..., c], c] for c in range(3)], -1) / br.frames[0].relative_exposure
-    np.testing.assert_allclose(result.rgb[SUN], expected, rtol=1e-5)
+    assert np.all(reader(br.frames[0])[SUN] == 255)
+    np.testing.assert_allclose(result.rgb[SUN], 1.0 / br.frames[0].relative_exposure, rtol=1e-5)
     assert np.all(result.rgb[SUN] < e[SUN])
 
 
