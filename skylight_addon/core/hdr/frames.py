@@ -7,9 +7,10 @@ white balance the user asks for and no tone curve (gamma 1, no auto-brightening)
 needs no response curve. Where EXIF is missing, a list file gives the exposures; where both are
 present EXIF wins and every disagreement is reported in :attr:`Bracket.notes`.
 
-The relative exposure of a frame is H = t * S / N^2 * T_nd [s] (t exposure time [s], S ISO speed,
-N f-number, T_nd the transmittance of an ND filter in front of the lens [0..1]); a merged pixel is
-response(code) / H.
+The relative exposure of a frame is H = t * (S / 100) / N^2 * T_nd [s] (t exposure time [s], S ISO
+speed, N f-number, T_nd the transmittance of an ND filter in front of the lens [0..1]): the
+issue's t * S / N^2 scaled by a constant 1/100, so that ISO 100 at f/1 is the exposure time; a
+merged pixel is response(code) / H.
 
 Pixels are read one frame at a time (:meth:`Frame.read_codes`); nothing here keeps a frame's
 pixels after returning them.
@@ -81,7 +82,7 @@ class Frame:
 
     @property
     def relative_exposure(self):
-        """H = t * S / N^2 * T_nd [s]; unknown S and N count as 100 and 1 (shared by all frames)."""
+        """H = t * (S / 100) / N^2 * T_nd [s]; unknown S and N count as 100 and 1 (shared by all frames)."""
         iso = 100.0 if self.iso is None else self.iso
         n = 1.0 if self.f_number is None else self.f_number
         return self.exposure_time_s * iso / 100.0 / (n * n) * self.nd_transmittance
