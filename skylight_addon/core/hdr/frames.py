@@ -8,8 +8,8 @@ needs no response curve. Where EXIF is missing, a list file gives the exposures;
 present EXIF wins and every disagreement is reported in :attr:`Bracket.notes`.
 
 The relative exposure of a frame is H = t * (S / 100) / N^2 * T_nd [s] (t exposure time [s], S ISO
-speed, N f-number, T_nd the transmittance of an ND filter in front of the lens [0..1]): the
-issue's t * S / N^2 scaled by a constant 1/100, so that ISO 100 at f/1 is the exposure time; a
+speed, N f-number, T_nd the transmittance of an ND filter in front of the lens [0..1]), that is
+t * S / N^2 scaled by the constant 1/100, so that ISO 100 at f/1 gives the exposure time; a
 merged pixel is response(code) / H.
 
 Pixels are read one frame at a time (:meth:`Frame.read_codes`); nothing here keeps a frame's
