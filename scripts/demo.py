@@ -29,6 +29,7 @@ REPO = Path(__file__).resolve().parent.parent
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
+from skylight_addon.core.errors import SkylightError  # noqa: E402
 from skylight_addon.core.site import Site, parse_time  # noqa: E402
 
 #: The sample site and instant.
@@ -116,6 +117,17 @@ def validate_ibl_small(out):
         texture_width=1024), overwrite=True, log=lambda line, **_: print("  " + line))
 
 
+def _image_size(text):
+    """``WxH`` [pixels] -> (W, H); an argparse error otherwise."""
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        width = height = 0
+    if width < 1 or height < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not WIDTHxHEIGHT in pixels, e.g. 320x240")
+    return width, height
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=REPO / "out" / "demo", help="output folder")
@@ -124,9 +136,18 @@ def main(argv=None):
     parser.add_argument("--resolution", type=int, default=16, help="sensor image side [pixels]")
     parser.add_argument("--office-samples", type=int, default=64,
                         help="camera samples per pixel of the office renders")
-    parser.add_argument("--office-resolution", default="320x240",
-                        help="office image size WxH [pixels]")
+    parser.add_argument("--office-resolution", type=_image_size, default=(320, 240),
+                        metavar="WxH", help="office image size WxH [pixels] (default 320x240)")
     args = parser.parse_args(argv)
+    try:
+        return _demo(args)
+    except SkylightError as err:
+        print(f"skylight demo: error: {err}", file=sys.stderr)
+        return 2
+
+
+def _demo(args):
+    """Steps 1-5 of the module docstring with the parsed arguments; exit status 0."""
     args.out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
 
@@ -161,7 +182,7 @@ def main(argv=None):
         print(lighting.metadata["description"])
         sensor = texture.with_name(texture.name.replace("sky_", "sensor_"))
         print(f"  texture {_shown(texture)}, sensor render {_shown(sensor)}")
-    resolution = tuple(int(v) for v in args.office_resolution.lower().split("x"))
+    resolution = args.office_resolution
     print(f"sample office ({_shown(OFFICE_BLEND)}), {args.office_samples} samples x "
           f"{resolution[0]}x{resolution[1]}, 4096 samples per sensor:")
     for spec, stem in SKIES:
