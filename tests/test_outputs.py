@@ -48,16 +48,29 @@ def test_falsecolor_linear_and_auto_range(tmp_path):
         write_falsecolor(path, np.full((20, 30), 50.0))
 
 
-def test_heatmap_cells_are_coloured_by_value(tmp_path):
-    """The plan's brightest and dimmest sensors get the ends of the colour scale."""
+@pytest.mark.parametrize("axis", [0, 1])
+def test_heatmap_cells_are_coloured_by_value_in_plan_view(tmp_path, axis):
+    """Illuminance growing eastward (axis 0) or northward (axis 1) over the 8 x 8 workplane, on a
+    linear 150 .. 500 lx scale: each of the 8 values colours at least half of its 8 cells' area
+    with the scale's colour for its position, and those colours lie left to right (east) or
+    bottom to top (north) in the order of the values: plan view seen from above."""
     points, _ = workplane_points(SPEC)
-    lux = 100.0 + points[:, 0] * 100.0  # grows eastward: 150 .. 500 lx
-    path = write_heatmap(tmp_path / "illuminance.png", points, lux, log=False, value_range=(150, 500))
+    coordinate = points[:, axis]
+    steps = np.unique(coordinate)
+    lux = 150.0 + 350.0 * (coordinate - steps[0]) / (steps[-1] - steps[0])
+    path = write_heatmap(tmp_path / "illuminance.png", points, lux, log=False,
+                         value_range=(150, 500))
     picture = np.asarray(Image.open(path).convert("RGB"))
     assert picture.shape[0] > 400 and picture.shape[1] > 600
-    colours = {tuple(c) for c in picture.reshape(-1, 3)}
-    assert tuple(scale_colours(np.array(0.0))) in colours
-    assert tuple(scale_colours(np.array(1.0))) in colours
+    rows, cols = np.mgrid[0:picture.shape[0], 0:picture.shape[1]]
+    centres = []
+    for k in range(len(steps)):
+        colour = scale_colours(np.array(k / (len(steps) - 1)))
+        match = np.all(picture == colour, axis=-1)
+        # 8 cells of (pitch x 640 px / 4 m)^2 each, less the printed value.
+        assert match.sum() > 0.5 * 8 * (0.5 * 640 / 4.0) ** 2, k
+        centres.append((cols[match].mean(), -rows[match].mean())[axis])
+    assert np.all(np.diff(centres) > 0), centres
 
 
 def test_sensor_table_round_trip(tmp_path):
