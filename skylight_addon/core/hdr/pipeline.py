@@ -14,7 +14,7 @@ from ..errors import SkylightError
 from . import calibrate as cal
 from .dual_aperture import merge_apertures
 from .frames import LDR_SUFFIXES, RAW_SUFFIXES, load_bracket
-from .output import sidecar_paths, write_merged
+from .output import EXR_SUFFIXES, HDR_SUFFIXES, sidecar_paths, write_merged
 from .response import load_response, recover_response
 
 
@@ -121,6 +121,8 @@ def fisheye_for(bracket, options, read):
 def assemble_hdr(options, progress=None):
     """Run the assembly; returns AssembleResult. Raises SkylightError before writing anything."""
     out = Path(options.out)
+    if out.suffix.lower() not in HDR_SUFFIXES + EXR_SUFFIXES:
+        raise SkylightError(f"{out}: output must be .hdr, .pic or .exr")
     targets = [out, *sidecar_paths(out)] + ([Path(options.save_profile)] if options.save_profile else [])
     for p in targets:
         check_writable(p, options.overwrite)
