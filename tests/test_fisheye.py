@@ -91,6 +91,26 @@ def test_pixel_directions_match_radiance_vwrays(view, w, h):
     np.testing.assert_allclose(ours[ok], theirs[ok] / norm[ok, None], atol=3e-7)
 
 
+def test_view_lines_apply_in_order_like_radiance_vf(tmp_path):
+    """A picture whose header holds two VIEW= lines (the second changing -vu and the field):
+    read_image applies them in order, and every pixel's direction equals the ray Radiance's
+    vwrays -vf gives for the same file (Radiance reads a picture's VIEW= lines cumulatively)."""
+    from skylight_addon.core.imageio import read_image
+
+    path = tmp_path / "two_views.hdr"
+    write_hdr(path, np.ones((14, 18, 3)), header_lines=["VIEW= -vta -vd 0 0 1 -vu 1 0 0"],
+              view="-vu 0 1 0 -vh 170 -vv 150")
+    out = rad("vwrays", "-ff", "-x", 18, "-y", 14, "-pj", 0, "-pa", 0, "-vf", path)
+    theirs = np.frombuffer(out, dtype=np.float32).reshape(14 * 18, 6)[:, 3:].astype(np.float64)
+    img = read_image(path)
+    ours, inside = model_for_image(img.rgb, img.header, img.view).pixel_directions()
+    ours, inside = ours.reshape(-1, 3), inside.reshape(-1)
+    norm = np.linalg.norm(theirs, axis=1)
+    ok = inside & (norm > 0)
+    assert ok.sum() > 0.6 * 14 * 18
+    np.testing.assert_allclose(ours[ok], theirs[ok] / norm[ok, None], atol=3e-7)
+
+
 @pytest.mark.parametrize("projection", ["equidistant", "equisolid", "orthographic",
                                         "stereographic"])
 def test_solid_angles_sum_to_hemisphere(projection):

@@ -16,7 +16,8 @@ _COLOUR_LAYERS = ("", "Combined.", "ViewLayer.Combined.", "RenderLayer.Combined.
 class HdrImage:
     """Pixels as Blender scene-linear Rec.709 radiance [W/(sr m2)] plus what the file said.
 
-    ``rgb`` float32 (H, W, 3), row 0 at the top; ``view`` a Radiance view string or None;
+    ``rgb`` float32 (H, W, 3), row 0 at the top; ``view`` a Radiance view string (all of a
+    picture's ``VIEW=`` lines in order) or None;
     ``channels`` other channels of an EXR (e.g. a saturation mask); ``metadata`` header facts.
     """
 
@@ -56,8 +57,10 @@ def read_image(path):
     suffix = path.suffix.lower()
     if suffix in (".hdr", ".pic", ".rgbe"):
         img = read_hdr(path)
+        # VIEW= lines apply one after the other, as Radiance's -vf reads them
+        view = " ".join(img.views) if img.views else None
         return HdrImage(rgb=img.rgb, path=str(path), format="radiance", header=img.header,
-                        view=img.view, exposure=img.exposure, metadata=img.metadata)
+                        view=view, exposure=img.exposure, metadata=img.metadata)
     if suffix in (".exr", ".tif", ".tiff"):
         channels, meta = read_exr(path)
         rgb, used = _rgb_from_channels(channels, path)

@@ -52,7 +52,10 @@ class RadianceImage:
     header : tuple of str
         The header's lines as written (without the magic line and the blank end line).
     view : str or None
-        The options of the last ``VIEW=`` line (cumulative application is the reader's job).
+        The options of the last ``VIEW=`` line.
+    views : tuple of str
+        The options of every ``VIEW=`` line in order (Radiance applies them one after the
+        other; ``read_image`` joins them).
     exposure : float
         Product of all ``EXPOSURE=`` values (1 when absent) that was divided out.
     primaries : tuple of float
