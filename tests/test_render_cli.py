@@ -273,3 +273,20 @@ def test_equisolid_render_header_reads_back_as_its_geometry(tmp_path):
     model = model_for_image(picture.rgb, header=picture.header, view=picture.view)
     assert model.projection.name == "equisolid" and model.projection.fov_deg == pytest.approx(180)
     np.testing.assert_allclose(model.axis, [-1, 0, 0], atol=1e-6)
+
+
+def test_sensor_points_add_to_every_grid_by_default(tmp_path):
+    """--sensor-points without --sensors: every grid of the file (the spec's 64 + 1 sensors) and
+    then the CSV's points, as the issue's default for --sensors says."""
+    from skylight_addon.blender.render_job import render_scene
+    from skylight_addon.core.site import parse_site, parse_time
+
+    points = tmp_path / "points.csv"
+    points.write_text("2.0,2.0,0.8,0,0,1\n")
+    bpy.ops.wm.open_mainfile(filepath=str(OFFICE))
+    render_scene(bpy.context.scene, tmp_path / "out", sky="cie:overcast", site=parse_site(BASE[1]),
+                 when=parse_time(BASE[3]), sensor_points_csv=str(points), images=False, samples=1,
+                 sensor_samples=1)
+    rows = np.loadtxt(tmp_path / "out" / "illuminance.csv", delimiter=",", skiprows=1)
+    assert rows.shape == (66, 7)
+    np.testing.assert_allclose(rows[-1, :6], [2.0, 2.0, 0.8, 0, 0, 1])

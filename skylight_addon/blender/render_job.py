@@ -72,9 +72,10 @@ def _prepare_out_dir(out_dir, names, overwrite):
 
 
 def _resolve_sensors(scene, sensor_objects, sensor_points_csv):
-    """List of (label, points, normals, grid object or None) in output order."""
+    """List of (label, points, normals, grid object or None) in output order: the grids named in
+    ``sensor_objects`` (every grid in the scene when None), then the CSV's points."""
     sets = []
-    if sensor_objects is None and sensor_points_csv is None:
+    if sensor_objects is None:
         grids = sensors.sensor_grids(scene)
     else:
         grids = [sensors.find_sensor_grid(scene, name) for name in (sensor_objects or ())]
@@ -232,9 +233,9 @@ def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_s
     camera_name : str or None
         Camera object to render; the scene camera when None.
     sensor_objects : list of str or None
-        Sensor grid names; every grid in the scene when None (and no CSV given).
+        Sensor grid names; every grid in the scene when None.
     sensor_points_csv : str or None
-        Extra sensors from a CSV of x,y,z,nx,ny,nz.
+        Extra sensors from a CSV of x,y,z,nx,ny,nz, after the grids'.
     images : bool
         Render the camera (False: sensors only).
     seed : int or None

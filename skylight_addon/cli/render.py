@@ -105,7 +105,8 @@ def add_parser(subparsers):
     parser.add_argument("--sensors", action="append", metavar="OBJECT",
                         help="sensor grid object to measure (repeatable; default: every grid)")
     parser.add_argument("--sensor-points", metavar="FILE.csv",
-                        help="extra sensors from a CSV of x,y,z,nx,ny,nz")
+                        help="extra sensors from a CSV of x,y,z,nx,ny,nz (after the grids "
+                        "--sensors selects)")
     parser.add_argument("--no-images", action="store_true", help="sensors only, no camera render")
     parser.add_argument("--seed", type=int, default=0, help="Cycles noise seed (default 0)")
     parser.add_argument("--adaptive-threshold", type=float, metavar="NOISE",
