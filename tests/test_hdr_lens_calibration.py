@@ -237,4 +237,5 @@ def test_cli_vignetting_and_lux_calibration(tmp_path, capsys):
     record = json.loads((tmp_path / "sky.merge.json").read_text())
     assert record["calibration"]["reading"] == pytest.approx(31415.93)
     assert record["calibration"]["reading_time"] == "2026-06-21T12:00-07:00"
+    assert record["vignetting"]["apertures"][0]["measurements"]["angles_deg"] == angles
     assert load_vignetting(vfile).for_f_number(4.0).f_number == 4.0

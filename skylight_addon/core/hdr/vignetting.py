@@ -55,7 +55,9 @@ def fit_falloff(angles_deg, relative_luminance, degree=4):
 
 @dataclass
 class Falloff:
-    """One aperture's fall-off V(theta): coefficients (highest power first, theta [deg])."""
+    """One aperture's fall-off V(theta): coefficients (highest power first, theta [deg]) and the
+    laboratory pairs they were fitted to (``angles_deg``, ``relative_luminance``; empty when the
+    file gave coefficients), which the output's record keeps."""
 
     f_number: float
     coefficients: np.ndarray
@@ -105,7 +107,8 @@ class VignettingModel:
         return {"lens": self.lens, "source": self.source,
                 "apertures": [{"f_number": fo.f_number,
                                "coefficients_highest_first": [float(c) for c in fo.coefficients],
-                               "max_angle_deg": fo.max_angle_deg} for fo in self.falloffs]}
+                               "max_angle_deg": fo.max_angle_deg,
+                               "measurements": fo.measurements or None} for fo in self.falloffs]}
 
 
 def _falloff_from_entry(entry, degree, where):
