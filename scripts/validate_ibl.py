@@ -143,7 +143,10 @@ def write_pictures(out, sky, when, settings, overwrite):
     sky_path = Path(out) / f"fisheye_{sky}_{stamp}.hdr"
     ground_path = Path(out) / f"ground_{sky}_{stamp}.hdr"
     if "," in str(sky_path):
-        raise ValueError(f"the output folder {out} holds a comma, which hdr: sky specs cannot")
+        from skylight_addon.core.errors import SkylightError
+
+        raise SkylightError(f"the output folder {out} holds a comma, which hdr: sky specs "
+                            "cannot; choose --out without one")
     summary = write_sky_fisheye(sky_path, spec, SITE, when, width=settings.fisheye_width,
                                 projection="equidistant", overwrite=overwrite,
                                 command="scripts/validate_ibl.py")
@@ -775,7 +778,13 @@ def main(argv=None):
         parser.error(f"unknown sky {unknown[0]!r}; choose from {', '.join(SKIES)}")
     settings = Settings(args.samples, tuple(args.resolution), args.sensor_samples,
                         args.fisheye_width, args.texture_width, skies)
-    results = run_validation(args.out, settings, overwrite=args.overwrite)
+    from skylight_addon.core.errors import SkylightError
+
+    try:
+        results = run_validation(args.out, settings, overwrite=args.overwrite)
+    except SkylightError as err:   # e.g. earlier outputs without --overwrite: one line, status 2
+        print(f"validate_ibl: error: {err}", file=sys.stderr)
+        return 2
     met = results["goal_met"]
     return 0 if met["mean_error"] and met["correlation"] else 1
 
