@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from skylight_addon.core import solar
 from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.solar import delta_t_seconds, sun_position
 
@@ -194,3 +195,69 @@ def test_any_aware_instant_matches_pvlib(when, latitude, longitude):
     assert abs(sun.zenith - ref["apparent_zenith"].iloc[0]) < 0.01
     if 0.01 < ref["apparent_zenith"].iloc[0] < 179.99:
         assert _azimuth_difference_deg(sun.azimuth, ref["azimuth"].iloc[0]) < 0.01
+
+
+def _spy_on_nodes(monkeypatch):
+    """Record the spans for which sun_position builds its interpolation nodes."""
+    spans = []
+    build = solar._Ephemeris
+
+    def recording(first_day, last_day):
+        spans.append((first_day, last_day))
+        return build(first_day, last_day)
+
+    monkeypatch.setattr(solar, "_Ephemeris", recording)
+    return spans
+
+
+def _max_errors_deg(when64, lat, lon, elev=0.0):
+    """Max differences [deg] from pvlib's spa_python, both with Delta T from the date: refracted
+    and geometric zenith, and the azimuth difference as an angle on the sky (times sin zenith)."""
+    idx = pd.DatetimeIndex(when64)
+    ref = _pvlib(when64, lat, lon, elev,
+                 delta_t=pvlib.spa.calculate_deltat(idx.year.values, idx.month.values))
+    ours = sun_position(when64, lat, lon, elev)
+    geometric = sun_position(when64, lat, lon, elev, refraction=False)
+    zenith_ref = ref["apparent_zenith"].to_numpy()
+    azimuth_sky = (_azimuth_difference_deg(ours.azimuth, ref["azimuth"].to_numpy())
+                   * np.sin(np.radians(zenith_ref)))
+    return (np.max(np.abs(ours.zenith - zenith_ref)),
+            np.max(np.abs(geometric.zenith - ref["zenith"].to_numpy())), np.max(azimuth_sky))
+
+
+@pytest.mark.parametrize("lat, lon, elev", [(47.6, -122.3, 56.0), (-0.2, -78.5, 2850.0),
+                                            (-77.85, 166.67, 10.0)])
+def test_interpolated_year_matches_pvlib(monkeypatch, lat, lon, elev):
+    """pvlib's spa_python at 10^5 instants over 2026 (every 315 s) in Seattle, Quito (the sun
+    through the zenith) and McMurdo (polar day and night), which sun_position interpolates
+    between its nodes: zenith and azimuth (as an angle on the sky) within 1e-6 deg, as its
+    exact path is (the interpolation adds about 1e-9 deg)."""
+    spans = _spy_on_nodes(monkeypatch)
+    n = 10**5
+    when = np.datetime64("2026-01-01T00:00:00") + (np.arange(n) * 315).astype("timedelta64[s]")
+    errors = _max_errors_deg(when, lat, lon, elev)
+    assert spans, "the interpolated path was not taken"
+    assert max(errors) < 1e-6, errors
+
+
+@pytest.mark.parametrize("when", [
+    # a span of exactly 12 node spacings, shuffled: first and last instants on nodes
+    np.random.default_rng(1).permutation(
+        np.datetime64("2026-06-20T00:00") + np.arange(0, 3 * 1440 + 1, 15).astype("timedelta64[m]")),
+    # 100 instants within 10 minutes, reversed: one segment
+    np.datetime64("2026-03-21T23:00") - np.arange(100) * np.timedelta64(6, "s"),
+    # two days over New Year 2005, where Delta T moves to another polynomial
+    np.datetime64("2004-12-31T00:00") + np.arange(2 * 1440).astype("timedelta64[m]"),
+], ids=["nodes-at-ends", "one-segment", "delta-t-jump"])
+def test_interpolated_span_ends_match_pvlib(monkeypatch, when):
+    """pvlib's spa_python at inputs that sun_position interpolates, including the first and last
+    instants of their spans, a span shorter than one node spacing and a jump of the monthly Delta
+    T: within 1e-6 deg. Sparse instants (1000 over 1900..2100) build no
+    nodes."""
+    spans = _spy_on_nodes(monkeypatch)
+    errors = _max_errors_deg(when, 64.1, -21.9)
+    assert len(spans) == 2  # one for each refraction setting
+    assert max(errors) < 1e-6, errors
+    spans.clear()
+    sun_position(_random_cases(1000, seed=2)["when"], 64.1, -21.9)
+    assert not spans

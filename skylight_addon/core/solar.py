@@ -9,6 +9,12 @@ The periodic series are evaluated for blocks of instants at once as matrix produ
 sine and cosine comes from one tangent of the half angle (``cos x = (1 - t^2) / (1 + t^2)``,
 ``sin x = 2 t / (1 + t^2)``, ``t = tan(x / 2)``), which numpy evaluates with SIMD in float64.
 
+The sun's apparent geocentric position depends on time alone, so for many instants in a span
+(at least `INSTANTS_PER_NODE_MIN` per node) it is evaluated exactly at nodes every
+`NODE_SPACING_DAYS` and interpolated by cubics between them, as ephemerides are (`_Ephemeris`:
+within about 2e-9 deg of the exact series); the sidereal time and everything that depends on
+the place are computed per instant. Sparse instants (few per node) take the exact path.
+
 References
 ----------
 .. [1] I. Reda and A. Andreas, "Solar Position Algorithm for Solar Radiation Applications",
@@ -105,7 +111,8 @@ def sun_position(when, latitude, longitude, elevation=0.0, pressure=1013.25, tem
     -------
     SunPosition
         Floats for a scalar input, arrays of the broadcast shape of ``when`` and the site otherwise.
-        It agrees with pvlib's ``spa_python`` to about 1e-7 deg (tests/test_solar.py).
+        It agrees with pvlib's ``spa_python`` to about 1e-7 deg (tests/test_solar.py), whether
+        the instants are dense enough to be interpolated between nodes (`_Ephemeris`) or not.
 
     Raises
     ------
@@ -133,7 +140,16 @@ def sun_position(when, latitude, longitude, elevation=0.0, pressure=1013.25, tem
                     for v in (longitude, elevation, pressure, temperature)]
     shape = np.broadcast_shapes(time_shape, *(v.shape for v in site))
 
-    geocentric = _in_blocks(_geocentric_sun, time_shape, (days_j2000, dt_s), 4)
+    ephemeris = None
+    n_instants = int(np.prod(time_shape))
+    if n_instants > 1:
+        first_day = days_j2000.min() + dt_s.min() / 86400.0
+        last_day = days_j2000.max() + dt_s.max() / 86400.0
+        n_nodes = (last_day - first_day) / NODE_SPACING_DAYS + 4.0
+        if n_nodes * INSTANTS_PER_NODE_MIN <= n_instants:
+            ephemeris = _Ephemeris(first_day, last_day)
+    geocentric = _in_blocks(partial(_geocentric_sun, ephemeris=ephemeris), time_shape,
+                            (days_j2000, dt_s), 4)
     zenith, azimuth = _in_blocks(partial(_topocentric, refraction=bool(refraction)), shape,
                                  [g.reshape(time_shape) for g in geocentric] + site, 2)
     zenith, azimuth = zenith.reshape(shape), azimuth.reshape(shape)
@@ -297,12 +313,22 @@ def _periodic_terms(jme, jce):
     return sums
 
 
-def _geocentric_sun(days_j2000, delta_t_s):
-    """Apparent right ascension [rad], declination [rad], apparent sidereal time [deg] and distance
-    [AU] of the sun for days since J2000.0 [UT days] and Delta T [s] (1-D, or a scalar Delta T)."""
-    jd = days_j2000
-    jc = jd / 36525.0
-    jce = (jd + delta_t_s / 86400.0) / 36525.0
+def _apparent_sun(jde_days):
+    """Apparent geocentric position of the sun at TT instants (1-D), by SPA steps 3.2-3.8 [1]_.
+
+    Parameters
+    ----------
+    jde_days : ndarray
+        Terrestrial Time [days] since J2000.0 (JDE - 2451545).
+
+    Returns
+    -------
+    tuple of ndarray
+        Apparent right ascension [rad] (-pi..pi), declination [rad], equation of the equinoxes
+        (nutation in longitude times the cosine of the true obliquity) [deg] and Earth-sun
+        distance [AU].
+    """
+    jce = jde_days / 36525.0
     jme = jce / 10.0
     l_sums, b_sums, r_sums, nutation = np.split(_periodic_terms(jme, jce), _SERIES_SPLIT)
 
@@ -324,15 +350,88 @@ def _geocentric_sun(days_j2000, delta_t_s):
     aberration_deg = -20.4898 / (3600.0 * radius_au)
     lambda_rad = np.radians(sun_lon_deg + dpsi_deg + aberration_deg)
 
-    nu0_deg = _wrap_deg(280.46061837 + 360.98564736629 * jd
-                        + jc * jc * (0.000387933 - jc / 38710000.0))
     sin_eps, cos_eps = _sincos(np.radians(eps_deg))
-    nu_deg = nu0_deg + dpsi_deg * cos_eps
     sin_lam, cos_lam = _sincos(lambda_rad)
     sin_beta, cos_beta = _sincos(beta_rad)
     alpha_rad = np.arctan2(sin_lam * cos_eps - np.tan(beta_rad) * sin_eps, cos_lam)
     delta_rad = np.arcsin(sin_beta * cos_eps + cos_beta * sin_eps * sin_lam)
-    return alpha_rad, delta_rad, nu_deg, radius_au
+    return alpha_rad, delta_rad, dpsi_deg * cos_eps, radius_au
+
+
+NODE_SPACING_DAYS = 0.25
+"""Spacing [days of TT] of the exactly evaluated nodes of the interpolated path (`_Ephemeris`)."""
+
+INSTANTS_PER_NODE_MIN = 4
+"""The interpolated path is taken when the instants are at least this many times its nodes."""
+
+# Power-basis coefficients (rows: u^0..u^3) of the cubic through the values at u = -1, 0, 1, 2
+# (columns): Lagrange interpolation on the segment 0 <= u <= 1 between the middle two nodes.
+_CUBIC_FROM_NODES = np.array([
+    (0.0, 1.0, 0.0, 0.0),
+    (-1.0 / 3.0, -0.5, 1.0, -1.0 / 6.0),
+    (0.5, -1.0, 0.5, 0.0),
+    (-1.0 / 6.0, 0.5, -0.5, 1.0 / 6.0),
+])
+
+
+class _Ephemeris:
+    """Cubic interpolation of `_apparent_sun` over a span of TT, for many instants at once.
+
+    The apparent right ascension (unwrapped), declination, equation of the equinoxes and distance
+    are evaluated exactly at nodes every h = `NODE_SPACING_DAYS` days, from one node before the
+    span to two after it, and each segment between two nodes holds the cubic through its four
+    nearest nodes, so instants at the ends of the span are interpolated as well as inside it.
+
+    Error bound: Lagrange's remainder on the middle segment of four equally spaced nodes is at
+    most (9/16) / 4! h^4 max|f^(4)| = (3/128) h^4 max|f^(4)|. Bounding f^(4) by sum(A w^4) over
+    SPA's periodic terms (amplitude A, angular rate w [rad/day]) gives 5.9e-6 deg/day^4 for
+    Earth's longitude (its 29.5-day lunar term leads), 8.2e-6 deg/day^4 for the nutation in
+    longitude and 3.4e-6 deg/day^4 for the one in obliquity (their 13.66-day term leads), so
+    with h = 0.25 day each interpolated angle is within about 1.5e-9 deg of the exact series.
+    The fourth differences of the exact quantities at that spacing (2026..2045) agree: they bound
+    the errors by 1.3e-9 deg in right ascension, 0.6e-9 deg in declination, 0.6e-9 deg in the
+    equation of the equinoxes and 1e-11 AU in distance, hence about 2e-9 deg in the sun's
+    position (1.1e-9 deg in zenith angle measured against the exact path).
+    """
+
+    def __init__(self, first_day, last_day):
+        """Nodes covering TT days since J2000.0 from ``first_day`` to ``last_day``."""
+        self.first_day = first_day
+        self.n_segments = max(1, int(np.ceil((last_day - first_day) / NODE_SPACING_DAYS)))
+        nodes = first_day + NODE_SPACING_DAYS * np.arange(-1, self.n_segments + 2)
+        alpha, delta, eqeq, radius = _in_blocks(_apparent_sun, nodes.shape, (nodes,), 4)
+        values = np.stack((np.unwrap(alpha), delta, eqeq, radius))
+        windows = np.lib.stride_tricks.sliding_window_view(values, 4, axis=1)
+        # (power of u, quantity, segment)
+        self.coefficients = np.einsum("pk,qsk->pqs", _CUBIC_FROM_NODES, windows)
+
+    def __call__(self, jde_days):
+        """`_apparent_sun` at TT days since J2000.0 within the span (1-D), right ascension
+        unwrapped."""
+        x = (jde_days - self.first_day) * (1.0 / NODE_SPACING_DAYS)
+        segment = np.clip(x.astype(np.intp), 0, self.n_segments - 1)
+        u = x - segment
+        c = self.coefficients.take(segment, axis=2)
+        value = c[3] * u
+        for power in (2, 1):
+            value += c[power]
+            value *= u
+        value += c[0]
+        return tuple(value)
+
+
+def _geocentric_sun(days_j2000, delta_t_s, ephemeris=None):
+    """Apparent right ascension [rad], declination [rad], apparent sidereal time [deg] and distance
+    [AU] of the sun for days since J2000.0 [UT days] and Delta T [s] (1-D, or a scalar Delta T):
+    exact, or interpolated by ``ephemeris`` (an `_Ephemeris` covering the instants)."""
+    jd = days_j2000
+    jde = jd + delta_t_s / 86400.0
+    alpha_rad, delta_rad, eqeq_deg, radius_au = \
+        _apparent_sun(jde) if ephemeris is None else ephemeris(jde)
+    jc = jd / 36525.0
+    nu0_deg = _wrap_deg(280.46061837 + 360.98564736629 * jd
+                        + jc * jc * (0.000387933 - jc / 38710000.0))
+    return alpha_rad, delta_rad, nu0_deg + eqeq_deg, radius_au
 
 
 def _topocentric(alpha_rad, delta_rad, nu_deg, radius_au, lat_deg, lon_deg, height_m,
