@@ -4,7 +4,8 @@ Frames are grouped by f-number and each group is merged on its own into a partia
 partial is corrected for its own aperture's vignetting (the fall-off differs strongly between
 f/4 and f/16) and, for the group shot through the ND filter, for the filter's colour shift; then
 the partials are combined per pixel by inverse-variance weights (the merge's weight sums, which
-are in absolute units so that the partials compare). Where no partial carries weight the value
+are in absolute units so that the partials compare, divided by the square of the vignetting
+filter that multiplied the partial's values). Where no partial carries weight the value
 comes from the narrowest aperture's partial (whose saturated pixels hold the shortest exposure:
 a lower bound); a pixel is flagged saturated when it is saturated in every frame of every
 aperture.
@@ -21,7 +22,6 @@ import numpy as np
 
 from .colorchecker import apply_matrix
 from .merge import MergeResult, merge_bracket
-from .vignetting import correct
 
 
 def merge_apertures(bracket, response, vignetting=None, angle_deg=None, nd_colour_matrix=None,
@@ -55,7 +55,9 @@ def merge_apertures(bracket, response, vignetting=None, angle_deg=None, nd_colou
         n = group.frames[0].f_number
         part.metadata["f_number"] = n
         if vignetting is not None:
-            correct(part.rgb, vignetting, n, angle_deg)
+            gain = vignetting.filter(n, angle_deg)  # 1 / V(theta)
+            part.rgb *= gain[..., None]
+            part.weight /= gain * gain  # the variance of the corrected value grows by gain^2
             part.metadata["vignetting"] = {"f_number": vignetting.for_f_number(n).f_number,
                                            "source": vignetting.source}
         if nd_colour_matrix is not None and group.frames[0].nd_transmittance < 1.0:

@@ -166,9 +166,3 @@ def load_vignetting(path, degree=4):
                             "the aperture of the frames")
     falloffs = [_falloff_from_entry(e, degree, path) for e in entries]
     return VignettingModel(sorted(falloffs, key=lambda f: f.f_number), lens, path.name)
-
-
-def correct(rgb, model, f_number, angle_deg):
-    """Multiply ``rgb`` (H, W, 3) in place by the aperture's digital filter; returns rgb."""
-    rgb *= model.filter(f_number, angle_deg)[..., None]
-    return rgb
