@@ -169,7 +169,8 @@ def _probe_scene(bpy, normal=(0.0, 0.0, 1.0), samples=64, resolution=8):
 
 def test_uniform_sky_and_sun_read_analytic_illuminance(blank_blender):
     """Uniform sky of L/K = c gives E = pi K c above a horizontal plane (so texels pass unchanged
-    by colour management); a sun at zenith 60 deg adds E_n cos 60 deg."""
+    by colour management); a sun at zenith 60 deg adds E_n cos 60 deg, coloured or not (its
+    Rec.709 luminance weights, 0.2126 0.7152 0.0722, carry E_n)."""
     from skylight_addon.blender.sensor_probe import render_illuminance_lux
     from skylight_addon.blender.world import apply_world
 
@@ -177,7 +178,7 @@ def test_uniform_sky_and_sun_read_analytic_illuminance(blank_blender):
     scene = _probe_scene(bpy)
     apply_world(scene, _lighting(value=2.5))
     assert render_illuminance_lux(scene) == pytest.approx(math.pi * K_LM_PER_W * 2.5, rel=2e-3)
-    sun = SunLamp("sun", direction_from_angles(60.0, 200.0), 50000.0)
+    sun = SunLamp("sun", direction_from_angles(60.0, 200.0), 50000.0, color=(1.0, 0.6, 0.2))
     apply_world(scene, _lighting(value=2.5, suns=[sun]))
     expected = math.pi * K_LM_PER_W * 2.5 + 50000.0 * 0.5
     assert render_illuminance_lux(scene) == pytest.approx(expected, rel=2e-3)

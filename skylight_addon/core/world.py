@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .constants import K_LM_PER_W, SUN_ANGULAR_DIAMETER_DEG
+from .constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SUN_ANGULAR_DIAMETER_DEG
+from .errors import SkylightError
 
 
 @dataclass
@@ -23,8 +24,17 @@ class SunLamp:
     normal_illuminance_lux: float
     #: Angular diameter of the source's disk [degrees].
     angular_diameter_deg: float = SUN_ANGULAR_DIAMETER_DEG
-    #: Linear Rec.709 colour with luminance weight 1 (Y(color) = 1).
+    #: Linear Rec.709 colour; scaled on creation to luminance weight 1 (Y(color) = 1), so that
+    #: the lamp's illuminance is ``normal_illuminance_lux`` whatever its colour.
     color: tuple = (1.0, 1.0, 1.0)
+
+    def __post_init__(self):
+        color = np.asarray(self.color, dtype=np.float64)
+        y = float(color @ np.asarray(LUMINANCE_WEIGHTS)) if color.shape == (3,) else 0.0
+        if not (np.all(np.isfinite(color)) and np.all(color >= 0.0) and y > 0.0):
+            raise SkylightError(f"lamp {self.name!r} has colour {self.color}; give three "
+                                "non-negative linear Rec.709 values, not all zero")
+        self.color = tuple(float(c) for c in color / y)
 
     @property
     def strength_w_m2(self):
