@@ -164,7 +164,10 @@ def assemble_hdr(options, progress=None):
         matrix, rms = fit_correction(patches)
     step = (lambda a, b: (lambda f: progress(a + (b - a) * f))) if progress else (lambda a, b: None)
     if bracket.is_raw:
-        response = recover_response(bracket)
+        response = recover_response(bracket)  # linear: RAW is read without a tone curve
+        if options.profile:
+            bracket.notes.append(f"RAW frames are read linearly; the response in "
+                                 f"{Path(options.profile).name} was not used")
     elif options.profile:
         response = load_response(options.profile)
     else:
