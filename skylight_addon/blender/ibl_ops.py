@@ -23,7 +23,7 @@ from bpy.props import (
 )
 
 from ..core.errors import SkylightError
-from .jobs import JobCancelled, JobOperator, Worker, run_steps
+from .jobs import JobCancelled, JobOperator, Worker
 from .sidebar import DaylightPanel
 from .world import apply_world
 
@@ -102,14 +102,6 @@ def options_from_settings(settings, scene=None):
         opts.when = time_from_settings(site_settings)
         opts.north_offset_deg = float(site_settings.north_offset_deg)
     return opts
-
-
-def import_into_scene(scene, filepath, settings):
-    """Import ``filepath`` with ``settings`` into ``scene``; return the core ImportResult.
-
-    Raises SkylightError before touching the scene when the import fails.
-    """
-    return run_steps(import_steps(scene, filepath, settings, threaded=False))
 
 
 def import_steps(scene, filepath, settings, threaded=True):
