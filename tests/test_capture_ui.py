@@ -82,6 +82,17 @@ def test_interrupted_capture_resumes_from_the_panel(rig, tmp_path):
     assert json.loads((tmp_path / "s2" / "manifest.json").read_text())["state"] == "complete"
 
 
+def test_a_meter_port_that_cannot_open_leaves_no_session(rig, tmp_path):
+    """Capture with a meter port that does not exist: the error names the port and no session
+    folder is made (nothing to resume)."""
+    bpy, settings, _ = rig
+    settings.meter_port = "/dev/nonexistent-skylight-port"
+    settings.session_dir = str(tmp_path / "never")
+    result, error = _run(bpy.ops.skylight.capture)
+    assert result == {"CANCELLED"} and "cannot open serial port" in error
+    assert not (tmp_path / "never").exists()
+
+
 def test_without_gphoto2_capture_says_so_and_the_meter_works(capture_ui, monkeypatch):
     from tests.simulators.t10 import T10Simulator
 

@@ -132,10 +132,12 @@ def test_capture_without_a_camera_says_what_to_do(tmp_path):
     (["--time", "2026-03-21T15:00"], "offset"),
     (["--step", "0"], "--step"),
     (["--long-aperture", "-4"], "--long-aperture"),
+    (["--meter", "t10a:/dev/nonexistent-skylight-port"], "cannot open serial port"),
 ])
 def test_capture_checks_arguments_before_connecting(tmp_path, monkeypatch, capsys, args, names):
-    """A malformed argument is one error line naming it (exit 2), found before the camera is
-    connected (Camera.connect is never called) and before the session folder is made."""
+    """A malformed argument (or a meter port that cannot be opened) is one error line naming it
+    (exit 2), found before the camera is connected (Camera.connect is never called) and before
+    the session folder is made."""
     from skylight_addon.devices import camera
 
     def connect(self, *a, **k):

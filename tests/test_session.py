@@ -165,6 +165,8 @@ def test_a_failure_at_every_step_then_resume_completes(tmp_path, t10, step):
     taken_before = len(body.captures)
     state = json.loads((tmp_path / "s" / "manifest.json").read_text())
     assert state["state"] in ("interrupted", "cancelled")
+    # the meter is on record whatever failed, for a resume that is not given it again
+    assert state["meter"]["device"] == {"model": "t10a", "unit": "lx", "port": t10.port}
     lost = 1 if step == "download fails" else 0  # exposed, but the download failed
     assert sum(f["status"] == "done" for f in state["frames"]) == min(taken_before, 8) - lost
     _assert_agrees_with_disk(CaptureSession(tmp_path / "s", state))

@@ -280,6 +280,8 @@ class _CaptureJob:
 
         camera = meter = None
         try:
+            if self.meter_spec:  # first: a wrong port leaves no session folder behind
+                meter = open_meter(*self.meter_spec, **self.meter_options)
             camera = Camera()
             if self.create is not None:
                 camera.connect()
@@ -287,8 +289,6 @@ class _CaptureJob:
                 session = CaptureSession.create(self.folder, plan, **self.create)
             else:
                 session = CaptureSession.open(self.folder)
-            if self.meter_spec:
-                meter = open_meter(*self.meter_spec, **self.meter_options)
             self.events.put({"kind": "log", "message": f"capturing {len(session.missing)} "
                              f"frame(s) into {self.folder}"})
             session.run(camera, meter, progress=self.events.put, cancel=self.cancel,

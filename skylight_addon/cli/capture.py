@@ -155,12 +155,21 @@ def check_arguments(args):
     return site, when, plan_values, meter
 
 
-def run(args):
-    from ..devices.camera import Camera
+def _open_meter(meter_arg, args):
+    """The opened meter of ``(model, port)`` with the ``--meter-*`` options, or None."""
+    if not meter_arg:
+        return None
     from ..devices.meters import open_meter
-    from ..devices.session import CaptureSession
 
     from .meter import meter_options
+
+    model, port = meter_arg
+    return open_meter(model, port, **meter_options(model, args.meter_timeout, args.meter_retries))
+
+
+def run(args):
+    from ..devices.camera import Camera
+    from ..devices.session import CaptureSession
 
     # Every argument is checked before the camera is connected or the session folder is made.
     site, when, _, meter_arg = check_arguments(args)
@@ -177,7 +186,11 @@ def run(args):
             if meter_arg is None and device:
                 meter_arg = parse_meter(f"{device['model']}:{device['port']}")
             print(f"resuming {folder}: {len(session.missing)} frame(s) missing", flush=True)
+            meter = _open_meter(meter_arg, args)
         else:
+            # the meter first: a wrong port leaves no session folder behind (a session resumed
+            # without --meter would otherwise complete without any reading)
+            meter = _open_meter(meter_arg, args)
             camera.connect()
             plan = make_plan(args, camera.choices("shutter"))
             if not plan.frames:
@@ -191,10 +204,6 @@ def run(args):
                                             delete_from_camera=args.delete_from_card)
             for line in plan.summary():
                 print(f"plan: {line}", flush=True)
-        if meter_arg:
-            model, port = meter_arg
-            meter = open_meter(model, port, **meter_options(model, args.meter_timeout,
-                                                             args.meter_retries))
         session.run(camera, meter, progress=lambda e: print(e["message"], flush=True),
                     prompt=_prompt(args))
     except KeyboardInterrupt:

@@ -304,6 +304,8 @@ class CaptureSession:
         notify = progress or (lambda event: None)
         self.reconcile()
         self.manifest["state"] = "capturing"
+        if meter is not None:  # recorded first, so that a resume after any failure finds it
+            self.manifest["meter"]["device"] = meter.describe()
         self._event("capture started" if not any(f["attempts"] for f in self.frames)
                     else f"resumed: {len(self.missing)} frame(s) missing")
         self.save()
@@ -323,11 +325,9 @@ class CaptureSession:
                 camera.log.clear()
                 self._event(f"camera configured: {chosen}")
                 self.save()
-            if meter is not None:
-                self.manifest["meter"]["device"] = meter.describe()
-                if self.manifest["meter"]["before"] is None:
-                    step = "reading the meter before the bracket"
-                    self._read_meter("before", meter, notify)
+            if meter is not None and self.manifest["meter"]["before"] is None:
+                step = "reading the meter before the bracket"
+                self._read_meter("before", meter, notify)
             if auto["requested"] and not auto["done"]:
                 step = "auto-ranging"
                 self._auto_range(camera, notify, cancel, prompt)
