@@ -193,6 +193,10 @@ def test_level_errors():
         CIESky(12, 30.0, 0.0, diffuse_horizontal_lux=-5.0)
     with pytest.raises(SkylightError, match="1..15"):
         CIESky(16, 30.0, 0.0)
+    # (1.376 T - 1.81) tan(h) + 0.38 [kcd/m2] is -0.13 at T = 1.1, h = 60 deg: no default level
+    with pytest.raises(SkylightError, match="--dv"):
+        CIESky(12, 30.0, 0.0, turbidity=1.1)
+    assert CIESky(12, 30.0, 0.0, turbidity=1.1, diffuse_horizontal_lux=9000.0).sun is not None
     for turbidity in (float("nan"), float("inf"), 0.0, -2.0):
         # also with a given sun, where no sun model would look at it: the level model does
         with pytest.raises(SkylightError, match="turbidity"):

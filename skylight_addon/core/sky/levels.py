@@ -78,7 +78,8 @@ def default_zenith_luminance(sky_type_key, sun_zenith_deg, turbidity=DEFAULT_TUR
     """Default zenith luminance [cd/m2] for a CIE sky (gensky's formulas, module docstring).
 
     Raises a SkylightError with the sun at or below the horizon, where the formulas give no
-    daylight: the user then gives Dv or Lz explicitly.
+    daylight, and where the clear-sky formula gives none (turbidity under 1.32 with a high sun):
+    the user then gives Dv or Lz explicitly.
     """
     kind = sky_type(sky_type_key)
     altitude = np.radians(90.0 - float(sun_zenith_deg))
@@ -93,7 +94,13 @@ def default_zenith_luminance(sky_type_key, sun_zenith_deg, turbidity=DEFAULT_TUR
     category = CATEGORY[kind.number]
     kcd = {"overcast": overcast_kcd, "clear": clear_kcd,
            "intermediate": 0.5 * (overcast_kcd + clear_kcd)}[category]
-    return 1000.0 * max(kcd, 0.0)
+    if not kcd > 0.0:
+        raise SkylightError(
+            f"the default zenith luminance of {kind.label} is {1000.0 * kcd:.0f} cd/m2 at "
+            f"turbidity {turbidity:g} and sun altitude {np.degrees(altitude):.1f} deg (the "
+            "formula needs a turbidity above 1.32 there); give a larger turbidity, the diffuse "
+            "horizontal illuminance (--dv LUX) or the zenith luminance (--lz CD_M2)")
+    return 1000.0 * kcd
 
 
 def relative_air_mass(sun_zenith_deg):
