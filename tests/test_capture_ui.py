@@ -177,7 +177,10 @@ def test_worker_thread_queue_prompt_and_cancel(rig, tmp_path):
     assert kinds.count("prompt") == 2  # no filter for f/4, then the ND for f/16
     assert [f.index for f in settings.frames] == [0, 1]
     assert settings.progress == pytest.approx(2 / 5)
-    assert json.loads((tmp_path / "s3" / "manifest.json").read_text())["state"] == "cancelled"
+    stopped = json.loads((tmp_path / "s3" / "manifest.json").read_text())
+    assert stopped["state"] == "cancelled"
+    # cancelled while asking for the filter: frame 2 was never attempted
+    assert (stopped["frames"][2]["status"], stopped["frames"][2]["attempts"]) == ("pending", 0)
     assert bpy.ops.skylight.capture() == {"FINISHED"}  # resumes the three f/16 frames
     assert [f.index for f in settings.frames] == [2, 3, 4]
     assert json.loads((tmp_path / "s3" / "manifest.json").read_text())["state"] == "complete"

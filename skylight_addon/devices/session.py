@@ -410,11 +410,11 @@ class CaptureSession:
         self._mounted_nd = frame.nd_density
 
     def _take(self, camera, frame, record, prompt, cancel, notify):
+        self._filter(frame, prompt)  # a cancel while the operator is asked takes nothing
+        self._check_cancel(cancel)
         record["attempts"] += 1
         record["time_start"] = utc_now_iso()
         record["status"] = "capturing"
-        self._filter(frame, prompt)
-        self._check_cancel(cancel)
         try:
             record["camera_labels"] = camera.expose(frame)
             delete = self.manifest.get("delete_from_camera", False)
