@@ -250,6 +250,11 @@ def test_circle_detection_and_manual_override():
     assert (m.cx, m.cy, m.rx) == (70.0, 60.0, 45.0)
     with pytest.raises(SkylightError, match="centre needs 2 numbers"):
         model_for_image(rgb, centre_px=(70,), radius_px=45)
+    # a header's horizontal view is not silently turned to the zenith by a north rotation
+    west = "-vta -vd -1 0 0 -vu 0 0 1 -vh 180 -vv 180"
+    with pytest.raises(SkylightError, match="not the zenith"):
+        model_for_image(rgb, view=west, north_deg=30.0)
+    assert model_for_image(rgb, view=west).axis == pytest.approx((-1, 0, 0))
 
 
 @pytest.mark.parametrize("case", ["fullframe", "square", "cropped"])

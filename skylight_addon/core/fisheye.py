@@ -943,7 +943,8 @@ def model_for_image(rgb, header=(), view=None, projection=None, fov_deg=None, co
     Order: a fisheye ``VIEW=`` (Radiance ``-vta/-vth/-vts/-vtv``) or skylight ``FISHEYE=`` line
     fixes projection, circle and orientation; otherwise the circle is detected in the picture and
     the projection is ``projection`` (equidistant, the seed paper's lens, when not given). Every
-    argument given overrides what the header says.
+    argument given overrides what the header says; ``north_deg`` alone (without
+    ``view_direction``) is refused for a header whose axis is not the zenith.
     """
     height, width = np.asarray(rgb).shape[:2]
     if centre_px is not None and len(tuple(centre_px)) != 2:
@@ -986,6 +987,11 @@ def model_for_image(rgb, header=(), view=None, projection=None, fov_deg=None, co
             model = replace(model, cx=float(centre_px[0]), cy=float(centre_px[1]))
         if radius_px is not None:
             model = replace(model, rx=float(radius_px), ry=float(radius_px))
+        if view_direction is None and north_deg is not None and model.axis[2] < 0.999:
+            raise SkylightError(f"the {model.source} gives an optical axis of "
+                                f"{', '.join(f'{v:.3g}' for v in model.axis)}, not the zenith; "
+                                "--north turns upward pictures only: give --view up with it "
+                                "(or --view with the azimuth the lens faces, without --north)")
     if view_direction is not None or north_deg is not None:
         model = oriented(model, view_direction or "up", north_deg or 0.0,
                          bool(mirrored) if mirrored is not None else model.mirrored,
