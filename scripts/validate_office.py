@@ -1,6 +1,7 @@
 """Validate skylight's sensors against Radiance's rtrace on the sample office.
 
     python scripts/validate_office.py [--samples 65536] [--ad 16384] [--out out/validate_office.json]
+        [--overwrite]
 
 The same room (``skylight_addon.core.office_model``, built from ``scripts/office_spec.json``) is
 written as Radiance polygons with the same reflectances and lit by Radiance's own gensky; skylight
@@ -160,7 +161,18 @@ def main(argv=None):
     parser.add_argument("--skies", default=",".join(SKIES), help="comma-separated subset")
     parser.add_argument("--times", default=",".join(TIMES), help="comma-separated subset")
     parser.add_argument("--out", help="write all figures as JSON here")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     args = parser.parse_args(argv)
+    if args.out:
+        from skylight_addon.core.atomic import check_writable
+        from skylight_addon.core.errors import SkylightError
+
+        try:  # before the long runs: fail fast
+            Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+            check_writable(args.out, args.overwrite)
+        except (SkylightError, OSError) as err:
+            print(f"validate_office: error: {err}", file=sys.stderr)
+            return 2
     results = []
     print(f"{'sky':13s} {'time':26s} {'MARD':>7s} {'corr':>7s} {'max':>7s} "
           f"{'skylight':>10s} {'Radiance':>10s}  [lx, workplane mean]")
@@ -178,8 +190,7 @@ def main(argv=None):
     if args.out:
         from skylight_addon.core.atomic import write_json
 
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        write_json(args.out, results, overwrite=True)
+        write_json(args.out, results, overwrite=args.overwrite)
     return 0 if worst <= 0.03 and lowest >= 0.99 else 1
 
 

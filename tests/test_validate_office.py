@@ -28,3 +28,13 @@ def test_workplane_matches_rtrace(sky, when):
     assert r["mard"] <= 0.08, r["mard"]
     assert r["correlation"] >= 0.99, r["correlation"]
     assert abs(r["mean_skylight_lux"] / r["mean_radiance_lux"] - 1) <= 0.03
+
+
+def test_existing_out_file_is_kept_without_overwrite(tmp_path, capsys):
+    """An existing --out file is refused before any render (exit 2, one line naming it) and kept
+    byte for byte."""
+    out = tmp_path / "figures.json"
+    out.write_text("a user's notes")
+    assert validate_office.main(["--out", str(out)]) == 2
+    assert out.read_text() == "a user's notes"
+    assert "already exists" in capsys.readouterr().err
