@@ -292,10 +292,12 @@ def test_generate_sky_with_a_given_sun(sky_ui):
     ("hour", 2, "below the horizon"),
     ("day", 31, "is not valid"),
     ("time_zone", "Mars/Olympus", "time zone"),
+    ("time_zone", "America", "time zone"),
 ])
 def test_generate_sky_reports_user_errors(sky_ui, setting, value, message):
-    """A sun-dependent sky at night, 31 February, an unknown time zone: reported as errors (bpy
-    raises them in background mode), CANCELLED, the world untouched."""
+    """A sun-dependent sky at night, 31 February, an unknown time zone or a region's name (a
+    folder of the time zone database): reported as errors (bpy raises them in background mode),
+    CANCELLED, the world untouched."""
     bpy = sky_ui
     scene = bpy.context.scene
     if setting == "day":

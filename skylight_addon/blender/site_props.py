@@ -133,7 +133,7 @@ def _zone(name):
 
     try:
         return zoneinfo.ZoneInfo(name)
-    except (zoneinfo.ZoneInfoNotFoundError, ValueError):
+    except (zoneinfo.ZoneInfoNotFoundError, ValueError, OSError):  # OSError: "America", a folder
         raise SkylightError(
             f"time zone {name!r} is unknown here; give an IANA name such as America/Los_Angeles "
             "or clear it and set the UTC offset") from None
