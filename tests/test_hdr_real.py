@@ -1,7 +1,8 @@
 """HDR assembly on real brackets (../shared/data) against colour-hdri's reference arrays and OpenCV.
 
 frobisher_001: colour-hdri's own Debevec-Malik g_solve results (calibration/*.npy) for its
-Grossberg-2003 samples (sampling/test_samples_Grossberg2003.npy), lambda 30, hat weights; OpenCV's
+Grossberg-2003 samples (sampling/test_samples_Grossberg2003.npy), lambda 30, hat weights, and its
+normalised camera response functions (the whole recovery); OpenCV's
 CalibrateDebevec / CalibrateRobertson / MergeDebevec on the same frames. debevec_memorial:
 OpenCV's MergeDebevec. rpi_fisheye_sky: the brackets merge; soleado2's clipped sun is flagged.
 """
@@ -21,6 +22,17 @@ cv2 = pytest.importorskip("cv2")
 
 def _frobisher(shared_data):
     return load_bracket(sorted(glob.glob(str(shared_data / "brackets/frobisher_001/*.jpg"))))
+
+
+_RECOVERED = {}
+
+
+def _frobisher_debevec(shared_data):
+    """frobisher_001's bracket and its recovered Debevec-Malik response (made once, for two tests)."""
+    if "frobisher" not in _RECOVERED:
+        bracket = _frobisher(shared_data)
+        _RECOVERED["frobisher"] = bracket, resp.recover_response(bracket, "debevec")
+    return _RECOVERED["frobisher"]
 
 
 def _downsampled(bracket, step):
@@ -73,13 +85,27 @@ def test_g_solve_matches_colour_hdri_reference(shared_data):
         np.testing.assert_allclose(log_e[1:], ref_e[1:], rtol=1e-6, atol=1e-6)
 
 
+def test_recovered_response_matches_colour_hdri_crfs(shared_data):
+    """The whole recovery (our own Grossberg samples, g_solve, clean-up) on frobisher_001 vs
+    colour-hdri's camera_response_functions_Debevec1997 result (calibration/..._crfs.npy, each
+    channel normalised to 1 at its top): shapes within 0.03 ln over codes 20..245 (0.01 median)
+    after centring at code 128, and the channels' balance at code 128 within 0.03 ln."""
+    base = shared_data / "brackets/frobisher_001"
+    ref = np.log(np.maximum(np.load(base / "calibration/test_camera_response_function_"
+                                           "Debevec1997_crfs.npy"), 1e-9))
+    g = _frobisher_debevec(shared_data)[1].log_response
+    shape = np.abs(_centred(g) - _centred(ref))[20:246]
+    assert np.all(shape.max(0) < 0.03) and np.all(np.median(shape, 0) < 0.01)
+    balance = (g[128] - g[128, 1]) - (ref[128] - ref[128, 1])
+    assert np.all(np.abs(balance) < 0.03)
+
+
 def test_frobisher_response_and_merge_vs_opencv(shared_data):
     """frobisher_001: recovered Debevec response vs OpenCV CalibrateDebevec (median |d ln| < 0.07
     over codes 20..245), Robertson vs CalibrateRobertson (reported, < 0.35), and the merge vs OpenCV MergeDebevec with the same response (median
     relative difference < 2 %, 95th percentile < 15 %) on unsaturated pixels."""
-    bracket = _frobisher(shared_data)
+    bracket, ours = _frobisher_debevec(shared_data)
     reader = lambda f: f.read_codes()  # noqa: E731
-    ours = resp.recover_response(bracket, "debevec")
     cv_d, cv_r, cv_hdr, crf_d = _opencv(bracket, reader)
     diff = np.abs(_centred(ours.log_response) - _centred(cv_d))[20:246]
     print("frobisher Debevec vs OpenCV: median |d ln| per channel", np.median(diff, 0))
