@@ -119,7 +119,8 @@ def test_robertson_agrees_with_the_true_curve(scene):
 
 def test_alignment_finds_known_shifts_and_merge_uses_them():
     """Frames of a textured scene shifted by known whole pixels (hand-held): median threshold
-    bitmaps find each shift, and the aligned merge is within 2 % (median) of the static truth."""
+    bitmaps find each shift, and the aligned merge is within 1 % (median) of the static truth
+    (the unaligned one, even deghosted, is about 1.7 % off)."""
     from skylight_addon.core.hdr.align import find_shift, _grey
 
     from scipy import ndimage
@@ -143,4 +144,4 @@ def test_alignment_finds_known_shifts_and_merge_uses_them():
     merged = merge_bracket(br, response, align=True, reader=reader)
     inner = (slice(10, -10), slice(10, -10))
     err, _ = _relative_errors(merged.rgb[inner], base[inner], np.ones(base[inner].shape, bool))
-    assert np.median(err) < 0.02
+    assert np.median(err) < 0.01
