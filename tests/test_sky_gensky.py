@@ -93,8 +93,10 @@ def test_azimuth_convention_and_zenith_cap():
 
 
 def test_bad_options_and_sun_below_horizon_are_errors():
-    """Unknown options, date or site options, missing numbers; sunny skies without a sun."""
-    for bad in ("+q", "-t", "-t x", "3 21 12", "-a 47", "-g 1.5"):
+    """Unknown options, date or site options, missing or non-finite numbers, an altitude beyond
+    90 degrees; sunny skies without a sun."""
+    for bad in ("+q", "-t", "-t x", "3 21 12", "-a 47", "-g 1.5", "+s -t nan", "-b inf",
+                "-ang 30 nan", "-ang 95 0"):
         with pytest.raises(SkylightError):
             parse_gensky_options(bad)
     with pytest.raises(SkylightError, match="below the horizon"):

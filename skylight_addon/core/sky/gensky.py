@@ -97,10 +97,13 @@ def parse_gensky_options(text):
 
     def number(k):
         try:
-            return float(tokens[k])
+            value = float(tokens[k])
         except (IndexError, ValueError):
-            raise SkylightError(f"gensky option {tokens[k - 1]} needs a number after it; "
-                                f"valid: {VALID_OPTIONS}") from None
+            value = np.nan
+        if not np.isfinite(value):
+            raise SkylightError(f"gensky option {tokens[k - 1]} needs a finite number after "
+                                f"it; valid: {VALID_OPTIONS}")
+        return value
 
     while i < len(tokens):
         tok = tokens[i]
@@ -133,6 +136,9 @@ def parse_gensky_options(text):
         raise SkylightError(f"gensky -t {opts.turbidity}: turbidity must be positive")
     if opts.zenith < 0.0 or opts.solar < 0.0:
         raise SkylightError("gensky -b/-B/-r/-R values must be non-negative")
+    if opts.angles is not None and not -90.0 <= opts.angles[0] <= 90.0:
+        raise SkylightError(f"gensky -ang {opts.angles[0]:g} {opts.angles[1]:g}: the sun's "
+                            "altitude must be within -90..90 degrees")
     return opts
 
 
