@@ -204,6 +204,11 @@ def test_world_from_cie_spec_levels_sun_and_errors():
         world_from_spec("cie:5", site, when, diffuse_horizontal_lux=1.0, zenith_luminance=1.0)
     with pytest.raises(SkylightError, match="north offset"):
         world_from_spec("cie:5", site, when, width=64, north_offset_deg=float("nan"))
+    for spec in ("cie:5", "gensky:-c"):
+        with pytest.raises(SkylightError, match="finite"):
+            world_from_spec(spec, site, when, width=64, diffuse_horizontal_lux=float("inf"))
+        with pytest.raises(SkylightError, match="finite"):
+            world_from_spec(spec, site, when, width=64, zenith_luminance=float("nan"))
 
 
 def test_gensky_spec_with_dv_is_gensky_minus_B():

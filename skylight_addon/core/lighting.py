@@ -146,6 +146,10 @@ def world_from_spec(spec, site, when, diffuse_horizontal_lux=None, zenith_lumina
                             "luminance, not both")
     if not np.isfinite(float(north_offset_deg)):
         raise SkylightError(f"north offset {north_offset_deg} must be a finite angle in degrees")
+    for name, value in (("diffuse horizontal illuminance [lx]", diffuse_horizontal_lux),
+                        ("zenith luminance [cd/m2]", zenith_luminance)):
+        if value is not None and not (np.isfinite(float(value)) and float(value) >= 0.0):
+            raise SkylightError(f"the {name} {value} must be a finite non-negative number")
     text = str(spec).strip()
     prefix, sep, argument = text.partition(":")
     builder = BUILDERS.get(prefix.strip().lower())
