@@ -2,6 +2,7 @@
 picture leaves the scene untouched. Compared with: the core import's own numbers (what the
 operator must hand over unchanged) and gensky's sun (direction of the lamp in the scene)."""
 
+import json
 import math
 
 import numpy as np
@@ -58,6 +59,22 @@ def test_import_builds_world_and_lamps_and_reimport_replaces(ibl_registered, sky
             len(bpy.data.worlds)) == counts
     assert "skylight ibl preview" in bpy.data.images
     assert '"sources": 1' in settings.last_report
+
+
+def test_given_image_circle_overrides_the_header(ibl_registered, sky_file):
+    """The panel's image circle (centre and radius in pixels) reaches the import in place of the
+    VIEW= header's inscribed circle of the 128-pixel picture (centre 64, 64, radius 64)."""
+    bpy = ibl_registered
+    path, _ = sky_file
+    settings = bpy.context.scene.skylight_ibl
+    settings.texture_width = 64
+    settings.use_site_time = False
+    settings.use_circle = True
+    settings.centre_x_px, settings.centre_y_px, settings.radius_px = 63.0, 65.5, 60.0
+    assert bpy.ops.skylight.import_fisheye_hdr("EXEC_DEFAULT", filepath=str(path)) == {"FINISHED"}
+    report = json.loads(settings.last_report)
+    assert report["circle_px"] == [63.0, 65.5, 60.0]
+    assert report["geometry"] == "VIEW= header + given circle"
 
 
 def test_bad_picture_is_refused_and_scene_untouched(ibl_registered, tmp_path):

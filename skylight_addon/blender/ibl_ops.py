@@ -58,6 +58,17 @@ class SkylightIBLSettings(bpy.types.PropertyGroup):
                                     "north, clockwise]")
     north_deg: FloatProperty(name="Azimuth at top", default=0.0, min=-360.0, max=360.0,
                              description="Compass azimuth at the top of an upward picture [deg]")
+    use_circle: BoolProperty(name="Give the image circle", default=False,
+                             description="Use this centre and radius instead of the file's "
+                             "header or the circle detected in the picture")
+    centre_x_px: FloatProperty(name="Centre X (px)", default=512.0, min=0.0,
+                               description="Image circle centre from the picture's left edge "
+                               "[pixels]")
+    centre_y_px: FloatProperty(name="Centre Y (px)", default=512.0, min=0.0,
+                               description="Image circle centre from the picture's top edge "
+                               "[pixels]")
+    radius_px: FloatProperty(name="Radius (px)", default=512.0, min=1.0,
+                             description="Image circle radius [pixels]")
     use_orientation: BoolProperty(name="Override orientation", default=False,
                                   description="Use these settings instead of the file's VIEW=")
     mirrored: BoolProperty(name="Mirrored", default=False)
@@ -91,6 +102,9 @@ def options_from_settings(settings, scene=None):
         extract=settings.extract, fill=settings.fill,
         ground_reflectance=settings.ground_reflectance,
         texture_width=int(settings.texture_width) // 2 * 2)
+    if settings.use_circle:
+        opts.centre_px = (float(settings.centre_x_px), float(settings.centre_y_px))
+        opts.radius_px = float(settings.radius_px)
     if settings.use_orientation:
         opts.view = "up" if settings.view == "UP" else str(settings.view_azimuth_deg)
         opts.north_deg = settings.north_deg
@@ -209,6 +223,13 @@ def draw_ibl_options(layout, settings):
     row = col.row()
     row.enabled = settings.use_fov
     row.prop(settings, "fov_deg")
+    col = layout.column(align=True)
+    col.prop(settings, "use_circle")
+    sub = col.column(align=True)
+    sub.enabled = settings.use_circle
+    sub.prop(settings, "centre_x_px")
+    sub.prop(settings, "centre_y_px")
+    sub.prop(settings, "radius_px")
     col = layout.column(align=True)
     col.prop(settings, "use_orientation")
     sub = col.column(align=True)

@@ -987,6 +987,8 @@ def model_for_image(rgb, header=(), view=None, projection=None, fov_deg=None, co
             model = replace(model, cx=float(centre_px[0]), cy=float(centre_px[1]))
         if radius_px is not None:
             model = replace(model, rx=float(radius_px), ry=float(radius_px))
+        if centre_px is not None or radius_px is not None:
+            model = replace(model, source=model.source + " + given circle")
         if view_direction is None and north_deg is not None and model.axis[2] < 0.999:
             raise SkylightError(f"the {model.source} gives an optical axis of "
                                 f"{', '.join(f'{v:.3g}' for v in model.axis)}, not the zenith; "
