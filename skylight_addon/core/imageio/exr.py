@@ -81,7 +81,7 @@ def read_exr(path):
         raise SkylightError(f"cannot read {path}: {oiio.geterror() or 'not an image file'}; "
                             "check the path and that the file is an image")
     try:
-        channels, parts, meta = {}, [], None
+        read, meta = [], None
         index = 0
         while inp.seek_subimage(index, 0):
             spec = inp.spec()
@@ -94,25 +94,20 @@ def read_exr(path):
                 spec.height, spec.width, spec.nchannels)
             if meta is None:
                 meta = _attributes(spec)
-            names = list(spec.channelnames)
-            parts.append({"name": part, "channels": names,
-                          "shape": [spec.height, spec.width]})
-            for c, name in enumerate(names):
-                key = name
-                if index > 0 or _has_more_parts(inp, index):
-                    key = name if name.startswith(part + ".") else f"{part}.{name}"
-                channels[key] = np.ascontiguousarray(pixels[..., c])
+            read.append((part, list(spec.channelnames), pixels))
             index += 1
-        if index == 0:
-            raise SkylightError(f"{path}: no image part could be read; copy the file again or "
-                                "write it anew")
-        meta["parts"] = parts
-        return channels, meta
     finally:
         inp.close()
-
-
-def _has_more_parts(inp, index):
-    more = inp.seek_subimage(index + 1, 0)
-    inp.seek_subimage(index, 0)
-    return bool(more)
+    if not read:
+        raise SkylightError(f"{path}: no image part could be read; copy the file again or "
+                            "write it anew")
+    channels, parts = {}, []
+    for part, names, pixels in read:
+        parts.append({"name": part, "channels": names, "shape": list(pixels.shape[:2])})
+        for c, name in enumerate(names):
+            key = name
+            if len(read) > 1:
+                key = name if name.startswith(part + ".") else f"{part}.{name}"
+            channels[key] = np.ascontiguousarray(pixels[..., c])
+    meta["parts"] = parts
+    return channels, meta
