@@ -422,6 +422,7 @@ class SKYLIGHT_OT_capture(JobOperator, bpy.types.Operator):
         return self._steps(context, job)
 
     def _steps(self, context, job):
+        global _job
         settings = context.scene.skylight_capture
         try:
             for _ in job.worker.steps(threaded=not self.job_blocking):
@@ -431,7 +432,12 @@ class SKYLIGHT_OT_capture(JobOperator, bpy.types.Operator):
                 except JobCancelled:  # Esc: stop after the current frame, keep polling
                     request_cancel(job, settings)
         finally:
-            self._apply(context, job)
+            try:
+                self._apply(context, job)
+            finally:  # however the job ends, Capture can be started again
+                settings.running = False
+                settings.prompt_text = ""
+                _job = None
         return job
 
     def _apply(self, context, job):
@@ -443,11 +449,7 @@ class SKYLIGHT_OT_capture(JobOperator, bpy.types.Operator):
                 apply_event(settings, event)
 
     def job_finish(self, context, job):
-        global _job
         settings = context.scene.skylight_capture
-        settings.running = False
-        settings.prompt_text = ""
-        _job = None
         if job.result == "complete":
             self.report({"INFO"}, settings.status_text or "capture complete")
             return {"FINISHED"}
