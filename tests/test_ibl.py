@@ -116,6 +116,17 @@ def test_second_image_fills_uncovered_directions():
     assert tex[32, 0, 0] == pytest.approx(1.0) and tex[32, 64, 0] == pytest.approx(5.0)
 
 
+def test_fill_picture_without_orientation_is_refused(clear_256, tmp_path):
+    """A second picture with no VIEW=/FISHEYE= header has no known orientation (it would be
+    taken as a second sky dome): the import refuses it, naming the header it needs."""
+    rgb, model, _ = clear_256
+    second = tmp_path / "ground.hdr"
+    write_hdr(second, rgb)
+    with pytest.raises(SkylightError, match="no VIEW= or FISHEYE= header"):
+        import_fisheye(HdrImage(rgb=rgb, view=model.radiance_view()),
+                       ImportOptions(fill="image", fill_image=str(second), texture_width=64))
+
+
 def test_sources_conserve_energy_and_find_gensky_sun(clear_256, clear_sky):
     """Default extraction (top 2 %, 5 degree sources): texture plus lamps keep the picture's
     horizontal illuminance within 0.1 %; with a sun-only threshold the lamp is gensky's sun:

@@ -150,6 +150,11 @@ def import_fisheye(image, options=None):
         second = _read(opts.fill_image)
         check_pixels(second.rgb)
         m2 = model_for_image(second.rgb, second.header, second.view)
+        if not m2.source.endswith("header"):
+            # without one its orientation would silently be a sky dome's, the same directions
+            raise SkylightError(f"the fill picture {opts.fill_image} has no VIEW= or FISHEYE= "
+                                "header giving its orientation; write it with one (rpict -vd, "
+                                "skylight sky --format fisheye) or use --fill ground or black")
         fill = Fill("image", opts.ground_reflectance, m2, second.rgb)
     else:
         fill = Fill(fill_kind, opts.ground_reflectance)
