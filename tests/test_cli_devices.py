@@ -133,6 +133,7 @@ def test_capture_without_a_camera_says_what_to_do(tmp_path):
     (["--step", "0"], "--step"),
     (["--long-aperture", "-4"], "--long-aperture"),
     (["--meter", "t10a:/dev/nonexistent-skylight-port"], "cannot open serial port"),
+    (["--delete-from-card"], "--target card"),
 ])
 def test_capture_checks_arguments_before_connecting(tmp_path, monkeypatch, capsys, args, names):
     """A malformed argument (or a meter port that cannot be opened) is one error line naming it

@@ -124,6 +124,9 @@ def check_arguments(args):
                                 "a positive f-number such as 4 or 16")
     if not args.nd >= 0:
         raise SkylightError(f"--nd {args.nd:g} must be an optical density of 0 or more")
+    if args.delete_from_card and args.target != "card":
+        raise SkylightError("--delete-from-card needs --target card (with --target ram the "
+                            "camera keeps nothing to delete)")
     if not args.meter_timeout > 0 or args.meter_retries < 0 or args.busy_retries < 0:
         raise SkylightError("--meter-timeout must be positive and --meter-retries and "
                             "--busy-retries 0 or more")
