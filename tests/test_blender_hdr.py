@@ -27,10 +27,14 @@ def hdr_ui(blank_blender):
 
 def test_assemble_folder_calibrated_to_gray_target(hdr_ui, shared_data, tmp_path):
     """frobisher_001 as a capture folder, calibrated to 120 cd/m2 on a region: the written .hdr's
-    K * mean Y there is 120 cd/m2 (within RGBE rounding), with the mask and record beside it."""
+    K * mean Y there is 120 cd/m2 (within RGBE rounding), with the mask and record beside it.
+    "Import as sky" is on, and the image-based-sky importer cannot find a fisheye circle in this
+    room picture: the assembly still finishes (a warning), the picture stays."""
+    from skylight_addon.blender import ibl_ops, register_modules, unregister_modules
     from skylight_addon.core.imageio import read_hdr
 
     bpy = hdr_ui
+    register_modules([ibl_ops])
     folder = tmp_path / "capture"
     folder.mkdir()
     for p in glob.glob(str(shared_data / "brackets/frobisher_001/*.jpg")):
@@ -42,7 +46,11 @@ def test_assemble_folder_calibrated_to_gray_target(hdr_ui, shared_data, tmp_path
     s.calibrate_luminance = 120.0
     s.region = (300, 200, 20, 20)
     s.reading_time = "2015-09-19T03:40:00+01:00"
-    assert bpy.ops.skylight.assemble_hdr(use_folder=True) == {"FINISHED"}
+    s.import_as_sky = True
+    try:
+        assert bpy.ops.skylight.assemble_hdr(use_folder=True) == {"FINISHED"}
+    finally:
+        unregister_modules([ibl_ops])
     assert s.last_output == str(tmp_path / "room.hdr")
     img = read_hdr(tmp_path / "room.hdr")
     y = img.rgb[200:220, 300:320] @ np.asarray(LUMINANCE_WEIGHTS)

@@ -40,6 +40,18 @@ def sky_importer():
     return None
 
 
+def import_sky(path):
+    """Run the image-based-sky importer on ``path``; returns None, or the importer's error message
+    (it fails, for instance, when the picture's image circle cannot be found)."""
+    module, name = sky_importer().split(".")
+    try:
+        getattr(getattr(bpy.ops, module), name)(filepath=path)
+    except RuntimeError as err:  # bpy turns the importer's ERROR report into RuntimeError
+        text = str(err).strip().splitlines()[0] if str(err).strip() else "unknown error"
+        return text.removeprefix("Error: ")
+    return None
+
+
 class SkylightHdrSettings(bpy.types.PropertyGroup):
     """HDR assembly settings of a scene (units in the descriptions)."""
 
@@ -184,8 +196,11 @@ class SKYLIGHT_OT_assemble_hdr(JobOperator, bpy.types.Operator):
                 self.report({"WARNING"}, "no image-based-sky importer is registered; import the "
                                          f"picture {settings.last_output} by hand")
             else:
-                module, name = importer.split(".")
-                getattr(getattr(bpy.ops, module), name)(filepath=settings.last_output)
+                error = import_sky(settings.last_output)
+                if error:  # the picture is written: the assembly succeeded, the import did not
+                    self.report({"WARNING"}, f"importing {Path(settings.last_output).name} as "
+                                             f"the sky failed: {error}; import it from the "
+                                             "image-based sky panel")
         return {"FINISHED"}
 
 
@@ -206,8 +221,10 @@ class SKYLIGHT_OT_import_assembled_sky(bpy.types.Operator):
         path = context.scene.skylight_hdr.last_output
         if not Path(path).is_file():
             raise SkylightError(f"{path} no longer exists; assemble the HDR again")
-        module, name = sky_importer().split(".")
-        return getattr(getattr(bpy.ops, module), name)(filepath=path)
+        error = import_sky(path)
+        if error:
+            raise SkylightError(f"importing {Path(path).name} as the sky failed: {error}")
+        return {"FINISHED"}
 
 
 class SKYLIGHT_PT_hdr(DaylightPanel, bpy.types.Panel):
