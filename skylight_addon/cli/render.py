@@ -123,14 +123,9 @@ def add_parser(subparsers):
 
 
 def run(args):
-    try:
-        import bpy
-    except ImportError:
-        raise SkylightError("render needs Blender or the bpy module (pip install bpy)") from None
-    from ..blender.blendfile import open_blend
-    from ..blender.render_job import render_scene
     from ..core.site import parse_site, parse_time
 
+    # The arguments first: a mistake in them is reported without waiting for Blender to load.
     if args.samples < 1 or args.sensor_samples < 1:
         raise SkylightError("--samples and --sensor-samples must be at least 1")
     if args.adaptive_threshold is not None and not args.adaptive_threshold > 0:
@@ -139,6 +134,13 @@ def run(args):
     falsecolor = falsecolor_options(args.falsecolor_scale, args.falsecolor_range)
     site = parse_site(args.site) if args.site else None
     when = parse_time(args.time) if args.time else None
+    try:
+        import bpy
+    except ImportError:
+        raise SkylightError("render needs Blender or the bpy module (pip install bpy)") from None
+    from ..blender.blendfile import open_blend
+    from ..blender.render_job import render_scene
+
     if args.blend:
         open_blend(args.blend)
     scene = bpy.context.scene
