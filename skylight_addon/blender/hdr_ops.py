@@ -16,6 +16,7 @@ from bpy.props import (
     CollectionProperty,
     EnumProperty,
     FloatProperty,
+    FloatVectorProperty,
     IntVectorProperty,
     PointerProperty,
     StringProperty,
@@ -72,6 +73,12 @@ class SkylightHdrSettings(bpy.types.PropertyGroup):
                                     description="Per-aperture vignetting measurements (JSON or CSV)")
     lens: StringProperty(name="Lens", default="equidistant:180",
                          description="Fisheye projection and field of view [deg]")
+    circle_radius_px: FloatProperty(name="Circle radius [px]", default=0.0, min=0.0,
+                                    description="Radius of the fisheye's image circle [px] "
+                                                "(0: detect the circle in the middle frame)")
+    circle_centre_px: FloatVectorProperty(name="Circle centre [px]", size=2, default=(0.0, 0.0),
+                                          description="Centre x, y of the image circle [px] "
+                                                      "(used with a radius above 0)")
     view: StringProperty(name="View", default="up",
                          description="Lens direction: up (sky dome) or an azimuth (window view)")
     north_deg: FloatProperty(name="North at top", default=0.0,
@@ -118,6 +125,8 @@ def options_from_settings(settings, frames):
         save_profile=path(settings.save_profile_path) if settings.response != "PROFILE" else None,
         vignetting=path(settings.vignetting_path),
         lens=(settings.lens or None) if (settings.vignetting_path or calibration == "LUX") else None,
+        centre=tuple(settings.circle_centre_px) if settings.circle_radius_px > 0 else None,
+        radius=settings.circle_radius_px if settings.circle_radius_px > 0 else None,
         view=settings.view or "up", north_deg=settings.north_deg,
         nd_transmittance=settings.nd_transmittance,
         nd_f_number=settings.nd_f_number or None,
@@ -249,6 +258,9 @@ class SKYLIGHT_PT_hdr(DaylightPanel, bpy.types.Panel):
         col = layout.column(heading="Lens")
         col.prop(s, "vignetting_path")
         col.prop(s, "lens")
+        col.prop(s, "circle_radius_px")
+        if s.circle_radius_px > 0:
+            col.prop(s, "circle_centre_px")
         col.prop(s, "view")
         col.prop(s, "north_deg")
         col = layout.column(heading="ND filter")
