@@ -42,3 +42,15 @@ def test_failure_leaves_neither_target_nor_temporary_file(tmp_path):
 def test_missing_folder_is_a_clear_error(tmp_path):
     with pytest.raises(SkylightError, match="does not exist"):
         atomic.write_text(tmp_path / "nope" / "a.txt", "x")
+
+
+def test_folder_in_the_way_is_a_clear_error_even_with_overwrite(tmp_path):
+    """A folder where the file should go is a SkylightError (not the file system's
+    IsADirectoryError from the rename), and the folder and its contents stay."""
+    folder = tmp_path / "out.json"
+    folder.mkdir()
+    (folder / "keep.txt").write_text("x")
+    with pytest.raises(SkylightError, match="is a folder"):
+        atomic.write_json(folder, {"a": 1}, overwrite=True)
+    assert (folder / "keep.txt").read_text() == "x"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.json"]

@@ -16,6 +16,8 @@ from .errors import SkylightError
 def check_writable(path, overwrite=False):
     """Raise SkylightError unless ``path`` may be written (its folder exists, no clash)."""
     path = Path(path)
+    if path.is_dir():
+        raise SkylightError(f"{path} is a folder; give the name of a file to write")
     if path.exists() and not overwrite:
         raise SkylightError(f"{path} already exists; choose another name or allow overwriting")
     folder = path.parent if str(path.parent) else Path(".")
