@@ -15,7 +15,7 @@ Seattle (47.6 N, 122.3 W) on 2026-03-21 at 15:00 local standard time (UTC-8) und
 5. runs the seed paper's PBR-versus-IBL validation (``scripts/validate_ibl.py``) at a small
    size into ``out/demo/validate_ibl/``.
 
-    python scripts/demo.py [--out out/demo] [--width 2048] [--samples 256]
+    python scripts/demo.py [--out out/demo [--overwrite]] [--width 2048] [--samples 256]
         [--office-samples 64] [--office-resolution 320x240]
 """
 
@@ -36,6 +36,8 @@ from skylight_addon.core.site import Site, parse_time  # noqa: E402
 SITE = Site(47.6, -122.3, 0.0, "Seattle")
 WHEN = parse_time("2026-03-21T15:00-08:00")
 SKIES = (("cie:12", "cie12"), ("cie:overcast", "overcast"))
+#: The demo's own output folder: its files are the demo's, replaced on every run.
+DEFAULT_OUT = REPO / "out" / "demo"
 
 
 def make_sky(spec, width):
@@ -45,11 +47,12 @@ def make_sky(spec, width):
     return world_from_spec(spec, SITE, WHEN, width=width)
 
 
-def write_texture(spec, lighting, path):
+def write_texture(spec, lighting, path, overwrite):
     """Write the sky texture as the ``sky`` command does (same writer and header)."""
     from skylight_addon.cli.sky import output_metadata, write_equirect
 
-    write_equirect(path, lighting, output_metadata(spec, SITE, WHEN, lighting), overwrite=True)
+    write_equirect(path, lighting, output_metadata(spec, SITE, WHEN, lighting),
+                   overwrite=overwrite)
     return path
 
 
@@ -66,7 +69,7 @@ def sensor_scene(samples, resolution):
     return scene
 
 
-def read_sensor(scene, lighting, with_sun, keep_path=None):
+def read_sensor(scene, lighting, with_sun, keep_path=None, overwrite=False):
     """Horizontal illuminance [lx] Cycles reads under the sky (and its sun lamps if asked)."""
     from skylight_addon.blender.sensor_probe import render_illuminance_lux
     from skylight_addon.blender.world import apply_world
@@ -75,7 +78,7 @@ def read_sensor(scene, lighting, with_sun, keep_path=None):
     suns = lighting.suns if with_sun else []
     apply_world(scene, WorldLighting(lighting.texture, suns, lighting.metadata,
                                      lighting.north_offset_deg))
-    return render_illuminance_lux(scene, keep_path=keep_path, overwrite=True)
+    return render_illuminance_lux(scene, keep_path=keep_path, overwrite=overwrite)
 
 
 def analytic_illuminance(lighting):
@@ -88,7 +91,7 @@ def analytic_illuminance(lighting):
 OFFICE_BLEND = REPO / "sample_blends" / "office.blend"
 
 
-def render_office(spec, out, samples, resolution):
+def render_office(spec, out, samples, resolution, overwrite):
     """Render the sample office under ``spec`` into ``out`` (the CLI's job); return its result."""
     import bpy
 
@@ -96,7 +99,7 @@ def render_office(spec, out, samples, resolution):
 
     bpy.ops.wm.open_mainfile(filepath=str(OFFICE_BLEND))
     return render_scene(bpy.context.scene, out, sky=spec, site=SITE, when=WHEN, samples=samples,
-                        sensor_samples=4096, resolution=resolution, seed=0, overwrite=True,
+                        sensor_samples=4096, resolution=resolution, seed=0, overwrite=overwrite,
                         command=f"scripts/demo.py (office, {spec})")
 
 
@@ -104,7 +107,7 @@ def _shown(path):
     return path.relative_to(REPO) if path.is_relative_to(REPO) else path
 
 
-def validate_ibl_small(out):
+def validate_ibl_small(out, overwrite):
     """The seed paper's PBR-versus-IBL validation (scripts/validate_ibl.py) at demo size."""
     if str(REPO / "scripts") not in sys.path:
         sys.path.insert(0, str(REPO / "scripts"))
@@ -114,7 +117,7 @@ def validate_ibl_small(out):
           "size is its default):")
     validate_ibl.run_validation(out, validate_ibl.Settings(
         samples=32, resolution=(80, 60), sensor_samples=1024, fisheye_width=512,
-        texture_width=1024), overwrite=True, log=lambda line, **_: print("  " + line))
+        texture_width=1024), overwrite=overwrite, log=lambda line, **_: print("  " + line))
 
 
 def _image_size(text):
@@ -130,7 +133,10 @@ def _image_size(text):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", type=Path, default=REPO / "out" / "demo", help="output folder")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                        help="output folder (default out/demo, whose files each run replaces)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the demo's files in another --out folder")
     parser.add_argument("--width", type=int, default=2048, help="sky texture width [pixels]")
     parser.add_argument("--samples", type=int, default=256, help="Cycles samples per pixel")
     parser.add_argument("--resolution", type=int, default=16, help="sensor image side [pixels]")
@@ -149,17 +155,19 @@ def main(argv=None):
 def _demo(args):
     """Steps 1-5 of the module docstring with the parsed arguments; exit status 0."""
     args.out.mkdir(parents=True, exist_ok=True)
+    overwrite = args.overwrite or args.out.resolve() == DEFAULT_OUT.resolve()
     start = time.perf_counter()
 
     scene = sensor_scene(args.samples, args.resolution)
     rows = []
     for spec, stem in SKIES:
         lighting = make_sky(spec, args.width)
-        texture = write_texture(spec, lighting, args.out / f"sky_{stem}.exr")
+        texture = write_texture(spec, lighting, args.out / f"sky_{stem}.exr", overwrite)
         dv, global_lux = analytic_illuminance(lighting)
         read_dv = read_sensor(scene, lighting, with_sun=False)
         read_global = read_sensor(scene, lighting, with_sun=True,
-                                  keep_path=args.out / f"sensor_{stem}.exr")
+                                  keep_path=args.out / f"sensor_{stem}.exr",
+                                  overwrite=overwrite)
         rows.append((spec, lighting, texture, dv, read_dv, global_lux, read_global))
 
     meta = rows[0][1].metadata
@@ -186,13 +194,14 @@ def _demo(args):
     print(f"sample office ({_shown(OFFICE_BLEND)}), {args.office_samples} samples x "
           f"{resolution[0]}x{resolution[1]}, 4096 samples per sensor:")
     for spec, stem in SKIES:
-        result = render_office(spec, args.out / f"office_{stem}", args.office_samples, resolution)
+        result = render_office(spec, args.out / f"office_{stem}", args.office_samples, resolution,
+                               overwrite)
         ill = result["summary"]["illuminance"]
         lum = result["summary"]["luminance"]
         print(f"  {spec:<14} workplane mean {ill['mean_lux']:8.0f} lx (min {ill['min_lux']:.0f}, "
               f"max {ill['max_lux']:.0f}, U0 {ill['uniformity_min_mean']:.2f}); view mean "
               f"{lum['mean_cd_m2']:.1f} cd/m2; outputs in {_shown(Path(result['out_dir']))}/")
-    validate_ibl_small(args.out / "validate_ibl")
+    validate_ibl_small(args.out / "validate_ibl", overwrite)
     print(f"done in {time.perf_counter() - start:.1f} s")
     return 0
 
