@@ -97,10 +97,17 @@ def test_exposure_header_divided_out_like_pfilt(tmp_path):
 
 
 def test_view_header_kept(tmp_path):
-    """The VIEW= line written by rpict-style headers is returned verbatim (last one wins)."""
+    """The VIEW= line: Radiance's getinfo reports the one write_hdr wrote, and read_hdr returns
+    the options of a header made by Radiance itself (getinfo -a adds a line to pcomb's output)
+    verbatim, the last one as ``view`` and every one in order as ``views``."""
+    view = "-vta -vp 0 0 0 -vd 0 0 1 -vu 0 1 0 -vh 180 -vv 180"
     path = tmp_path / "v.hdr"
-    write_hdr(path, np.ones((8, 8, 3)), view="-vta -vp 0 0 0 -vd 0 0 1 -vu 0 1 0 -vh 180 -vv 180")
-    assert read_hdr(path).view == "-vta -vp 0 0 0 -vd 0 0 1 -vu 0 1 0 -vh 180 -vv 180"
+    write_hdr(path, np.ones((8, 8, 3)), view=view)
+    assert f"VIEW= {view}" in [ln.strip() for ln in rad("getinfo", path).decode().splitlines()]
+    theirs = tmp_path / "theirs.hdr"
+    theirs.write_bytes(rad("getinfo", "-a", "VIEW= -vh 170", stdin=path.read_bytes()))
+    img = read_hdr(theirs)
+    assert img.views == (view, "-vh 170") and img.view == "-vh 170"
 
 
 def test_primaries_converted_keeping_luminance(tmp_path):
