@@ -93,21 +93,23 @@ def test_a_meter_port_that_cannot_open_leaves_no_session(rig, tmp_path):
     assert not (tmp_path / "never").exists()
 
 
-def test_capture_can_start_again_after_an_unexpected_error(rig, tmp_path, monkeypatch):
-    """An error that is not a SkylightError while the events are shown: the operator fails, and
-    the panel is not left 'running' with Capture disabled for good."""
-    bpy, settings, _ = rig
-    from skylight_addon.blender import capture_ui
+def test_capture_can_start_again_after_an_unexpected_error(capture_ui, tmp_path, monkeypatch):
+    """An error that is not a SkylightError escapes the capture job: the operator fails, and the
+    panel is not left 'running' with Capture disabled for good."""
+    pytest.importorskip("gphoto2")
+    bpy, module = capture_ui
 
-    def broken(settings, event):
-        raise ValueError("broken panel update")
+    def broken(job):
+        raise RuntimeError("broken capture job")
 
-    monkeypatch.setattr(capture_ui, "apply_event", broken)
+    monkeypatch.setattr(module._CaptureJob, "run", broken)
+    settings = bpy.context.scene.skylight_capture
+    settings.use_meter = False
     settings.session_dir = str(tmp_path / "s4")
     result, error = _run(bpy.ops.skylight.capture)
-    assert result == {"CANCELLED"} and "broken panel update" in error
-    assert capture_ui._job is None and not settings.running
-    assert capture_ui.SKYLIGHT_OT_capture.poll(bpy.context)
+    assert result == {"CANCELLED"} and "broken capture job" in error
+    assert module._job is None and not settings.running
+    assert module.SKYLIGHT_OT_capture.poll(bpy.context)
 
 
 def test_without_gphoto2_capture_says_so_and_the_meter_works(capture_ui, monkeypatch):
