@@ -99,6 +99,21 @@ def test_packed_float_image_round_trips_through_a_saved_blend(blank_blender, tmp
     np.testing.assert_array_equal(back, texture)
 
 
+def test_the_users_own_world_survives_saving(blank_blender, tmp_path):
+    """The world the sky replaces is still in the .blend after save and reopen (Blender drops
+    data that nothing uses), and the scene's world is the sky's."""
+    from skylight_addon.blender.world import apply_world
+
+    bpy = blank_blender
+    bpy.context.scene.world = bpy.data.worlds.new("my studio world")
+    apply_world(bpy.context.scene, _lighting())
+    path = tmp_path / "replaced.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    assert "my studio world" in bpy.data.worlds
+    assert bpy.context.scene.world.name == "skylight sky"
+
+
 def test_sun_lamps_strength_angle_colour_and_direction(blank_blender):
     """SUN lamps in "skylight suns": energy E_n / K, angle 0.533 deg, shining along -direction."""
     from mathutils import Vector

@@ -96,9 +96,15 @@ def _json_default(value):
 
 
 def _skylight_world(scene, name):
-    """The scene's world if this module made it, else a new world (assigned to the scene)."""
+    """The scene's world if this module made it, else a new world (assigned to the scene).
+
+    A world of the user's that the new one replaces gets a fake user, so that saving the
+    .blend keeps it (Blender drops data nothing uses) and the user can switch back to it.
+    """
     world = scene.world
     if world is None or not world.get(TAG) or world.library is not None:
+        if world is not None and world.library is None:
+            world.use_fake_user = True
         world = bpy.data.worlds.new(name)
         scene.world = world
     if bpy.app.version < (5, 0, 0):
