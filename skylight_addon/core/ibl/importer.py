@@ -167,7 +167,7 @@ def import_fisheye(image, options=None):
         extraction = None
     residual = extraction.residual if extraction is not None else rgb
     sources = list(extraction.sources) if extraction is not None else []
-    lamps = [s.lamp(f"source {i + 1}") for i, s in enumerate(sources)]
+    lamps = extraction.lamps() if extraction is not None else []
     report = {"image": str(getattr(img, "path", "")), "geometry": model.describe(),
               "image_illuminance_lux": e_image, "image_horizontal_illuminance_lux": e_h,
               "sensor_normal": [float(v) for v in normal]}
@@ -287,7 +287,7 @@ def preview_image(result, size=512):
     lo, hi = (np.percentile(pos, 0.1), np.percentile(pos, 99.9)) if pos.size else (1e-3, 1.0)
     t = np.clip((np.log(np.maximum(y, lo)) - math.log(lo)) / max(math.log(hi / lo), 1e-9), 0, 1)
     ratio = np.where(y[..., None] > 0, rgb / np.maximum(y[..., None], 1e-30), 1.0)
-    disp = np.clip(t[..., None] * np.clip(ratio, 0, 2) / 2 ** 0.0, 0, 1) ** (1 / 2.2)
+    disp = np.clip(t[..., None] * np.clip(ratio, 0, 2), 0, 1) ** (1 / 2.2)
     im = Image.fromarray((disp * 255).astype(np.uint8))
     m = result.model
     scale = size / max(m.width, m.height)
