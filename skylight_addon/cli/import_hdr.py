@@ -10,7 +10,7 @@ detected circle in green, sources in red) and DIR/import.json; prints one JSON l
 import json
 
 from ..core.constants import K_LM_PER_W
-from ..core.ibl.sources import DEFAULT_MIN_SHARE
+from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_MIN_SHARE, DEFAULT_PERCENTILE
 
 _EPILOG = """\
 geometry: a Radiance VIEW= header (rpict -vta/-vth/-vts/-vtv) or skylight's FISHEYE= line fixes
@@ -54,9 +54,10 @@ def add_parser(subparsers):
     p.add_argument("--site", help="LAT,LON[,ELEV] for the sun position checks")
     p.add_argument("--time", help="ISO 8601 time with UTC offset, e.g. 2026-03-21T15:00-08:00")
     p.add_argument("--threshold", type=float, help="source threshold luminance [cd/m2]")
-    p.add_argument("--percentile", type=float, default=0.02,
-                   help="share of 4 pi sr taken as sources (0.02)")
-    p.add_argument("--max-diameter", type=float, default=5.0, help="largest source [deg] (5)")
+    p.add_argument("--percentile", type=float, default=DEFAULT_PERCENTILE,
+                   help=f"share of 4 pi sr taken as sources ({DEFAULT_PERCENTILE:g})")
+    p.add_argument("--max-diameter", type=float, default=DEFAULT_MAX_DIAMETER_DEG,
+                   help=f"largest source [deg] ({DEFAULT_MAX_DIAMETER_DEG:g})")
     p.add_argument("--min-share", type=float, default=DEFAULT_MIN_SHARE,
                    help="sources below this share of the picture's illuminance stay in the "
                    f"texture ({DEFAULT_MIN_SHARE:g})")
