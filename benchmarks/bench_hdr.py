@@ -51,7 +51,6 @@ def make_frames(folder):
     import OpenImageIO as oiio
 
     rng = np.random.default_rng(0)
-    xs = np.linspace(0.0, 1.0, WIDTH, dtype=np.float32)[None, :]
     paths = []
     for j, t in enumerate(_times()):
         codes = np.empty((HEIGHT, WIDTH, 3), dtype=np.uint8)
