@@ -531,7 +531,7 @@ class SKYLIGHT_OT_meter_read(bpy.types.Operator):
             raise SkylightError("choose the meter's serial port first")
         with open_meter(settings.meter_model, settings.meter_port.strip(),
                         **_meter_options(settings)) as meter:
-            readings = meter.read_all() if hasattr(meter, "read_all") else [meter.read()]
+            readings = meter.read_all()
         for reading in readings:
             _add_reading(settings, reading.to_dict())
         text = "; ".join(f"{r.value} {r.unit} ({r.status})" for r in readings)

@@ -78,7 +78,7 @@ def run(args):
         for i in range(args.count):
             if i:
                 time.sleep(max(0.0, args.interval))
-            readings = meter.read_all() if hasattr(meter, "read_all") else [meter.read()]
+            readings = meter.read_all()
             for reading in readings:
                 line = {"time": reading.time, "value": reading.value, "unit": reading.unit,
                         "status": reading.status}

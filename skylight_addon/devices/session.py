@@ -368,8 +368,7 @@ class CaptureSession:
 
     def _read_meter(self, which, meter, notify):
         try:
-            several = len(getattr(meter, "heads", ())) > 1
-            readings = meter.read_all() if several else [meter.read()]
+            readings = meter.read_all()
         except MeterError:
             for note in getattr(meter, "log", ()):
                 self._event(f"meter: {note}")

@@ -224,6 +224,11 @@ class Meter:
         self.readings.append(reading)
         return reading
 
+    def read_all(self):
+        """One reading per receptor head, in the configured order (a list; one head: one
+        reading). Multi-head drivers override it."""
+        return [self.read()]
+
     def describe(self):
         """A dict naming the meter for manifests: model, unit, port."""
         return {"model": self.model, "unit": self.unit, "port": self.port}
