@@ -182,10 +182,8 @@ def plan_from_settings(settings, labels):
 def _meter_options(settings):
     from ..cli.meter import meter_options
 
-    options = meter_options(settings.meter_model, settings.meter_timeout, 1)
-    if settings.meter_model.startswith("t10"):
-        options["pc_mode_wait_s"] = settings.meter_pc_wait
-    return options
+    return meter_options(settings.meter_model, settings.meter_timeout, retries=1,
+                         pc_mode_wait_s=settings.meter_pc_wait)
 
 
 def _site(scene):
