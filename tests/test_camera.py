@@ -12,6 +12,7 @@ from skylight_addon.devices.bracket_plan import PlannedFrame
 from skylight_addon.devices.camera import (Camera, CameraDisconnected, CameraError,
                                            SettingNotTaken, read_exif)
 
+from tests.simulators import canon
 from tests.simulators.canon import CanonBody, FakeGphoto2
 from tests.simulators.vcamera import make_jpegs, virtual_camera
 
@@ -63,9 +64,10 @@ def _canon(**faults):
     return body, Camera(gp=FakeGphoto2(body), busy_backoff_s=0.01, busy_retries=3)
 
 
-def test_canon_configuration_formats_and_card(tmp_path):
+def test_canon_configuration_formats_and_card(tmp_path, monkeypatch):
     """EOS labels: ISO 100, Daylight, RAW + L gives two files (the second announced by a
-    FILE_ADDED event); on the card files stay until deleted when asked."""
+    FILE_ADDED event); on the card files stay until deleted when asked; a delete the camera
+    refuses keeps the downloaded files and is noted."""
     body, camera = _canon()
     with camera:
         assert camera.model() == "Canon EOS 5D"
@@ -77,6 +79,13 @@ def test_canon_configuration_formats_and_card(tmp_path):
         assert len(body.card) == 2
         camera.capture(tmp_path, "b", delete_from_camera=True)
         assert len(body.card) == 2
+        card_full = canon.GPhoto2Error(-1)
+        monkeypatch.setattr(canon._CameraHandle, "file_delete",
+                            lambda handle, folder, name: (_ for _ in ()).throw(card_full))
+        files = camera.capture(tmp_path, "c", delete_from_camera=True)  # delete refused
+        assert sorted(p.name for p in files) == ["c.cr2", "c.jpg"] and len(body.card) == 4
+        assert all(p.is_file() for p in files)
+        assert sum("stays on the camera" in line for line in camera.log) == 2
         camera.set(imageformat="jpeg")
         assert camera.get("imageformat") == "L"
 

@@ -374,7 +374,8 @@ class Camera:
 
         Files are written atomically as ``folder/stem.EXT`` (extension from the camera's name,
         lower case). With ``delete_from_camera`` the files are deleted from the camera after
-        download (only needed when capturing to the memory card).
+        download (only needed when capturing to the memory card); a delete that fails is noted
+        in ``log`` and leaves the file on the camera.
 
         Returns
         -------
@@ -401,6 +402,9 @@ class Camera:
             with atomic_path(target, overwrite=False) as tmp:
                 camfile.save(str(tmp))
             saved.append(target)
-            if delete_from_camera:
-                self._call("deleting from the camera", camera.file_delete, cam_folder, name)
+            if delete_from_camera:  # the file is safe on disk: a failed delete only leaves it
+                try:
+                    self._call("deleting from the camera", camera.file_delete, cam_folder, name)
+                except CameraError as err:
+                    self.log.append(f"{err}; {name} stays on the camera")
         return saved
