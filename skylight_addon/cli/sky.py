@@ -129,6 +129,14 @@ def _check_output(option, path, overwrite):
     check_writable(path, overwrite)
 
 
+def _check_levels(args):
+    """--dv [lx] and --lz [cd/m2], when given, are positive and finite."""
+    for name in ("dv", "lz"):
+        value = getattr(args, name)
+        if value is not None and not 0.0 < value < float("inf"):
+            raise SkylightError(f"--{name} {value:g} must be a positive finite number")
+
+
 def _check_fisheye_arguments(args):
     for option in ("blend", "save"):
         if getattr(args, option):
@@ -139,19 +147,13 @@ def _check_fisheye_arguments(args):
         raise SkylightError("--format fisheye needs --out SKY.hdr")
     if args.width < 16:
         raise SkylightError(f"--width {args.width}: a fisheye picture needs at least 16 pixels")
-    for name in ("dv", "lz"):
-        value = getattr(args, name)
-        if value is not None and not value > 0.0:
-            raise SkylightError(f"--{name} {value:g} must be positive")
+    _check_levels(args)
 
 
 def _check_arguments(args):
     if args.width < 8 or args.width % 2:
         raise SkylightError(f"--width {args.width} must be an even number of pixels, at least 8")
-    for name in ("dv", "lz"):
-        value = getattr(args, name)
-        if value is not None and not value > 0.0:
-            raise SkylightError(f"--{name} {value:g} must be positive")
+    _check_levels(args)
     if args.out:
         if Path(args.out).suffix.lower() != ".exr":
             raise SkylightError(f"--out {args.out}: the texture is written as OpenEXR; "
