@@ -400,6 +400,39 @@ def test_hdr_sky_spec_in_lighting(clear_256, tmp_path):
         world_from_spec(f"hdr:{path},bogus=1", None, None, width=64)
 
 
+class Overcast:
+    """CIE traditional overcast sky L = Lz (1 + 2 cos Z) / 3, black ground; E_h = 7 pi Lz / 9."""
+
+    sun = None
+
+    def luminance_cd_m2(self, d):
+        z = d[..., 2]
+        return np.where(z > 0, 9000.0 * (1 + 2 * z) / 3, 0.0)
+
+
+@pytest.mark.parametrize("sky", [Uniform(5000.0), Overcast()], ids=["uniform", "overcast"])
+def test_smooth_sky_is_no_clipped_sun(sky):
+    """A sky with no sun (uniform; the overcast sky, whose zenith is a smooth maximum of many
+    nearly equal pixels) has no saturated plateau: a measured illuminance with site and time
+    calibrates it (factor 1.2 against Eq. 1, analytic 7 pi Lz / 9 for the overcast sky) and no
+    sun lamp is made from the measurement."""
+    from skylight_addon.core.ibl.sun import saturated_plateau
+
+    rgb, model, _ = render_sky_fisheye(sky, 128, "equidistant", supersample=2)
+    omega, _ = model.geometry()
+    assert saturated_plateau(rgb[..., 1] * K, omega) is None
+    e_img = illuminance_lux(model, rgb)
+    if isinstance(sky, Overcast):
+        assert e_img == pytest.approx(7 * math.pi * 9000.0 / 9, rel=1e-3)
+    res = import_fisheye(HdrImage(rgb=rgb, view=model.radiance_view()),
+                         ImportOptions(calibrate_lux=1.2 * e_img, site=Site(47.6, -122.3),
+                                       when=parse_time("2026-03-21T15:00-08:00"),
+                                       texture_width=64))
+    assert res.calibration is not None and res.calibration.factor == pytest.approx(1.2)
+    assert "clipped_sun" not in res.report and not res.lighting.suns
+    assert not any("clipped sun" in w for w in res.warnings)
+
+
 def test_clipped_sun_warnings_and_merge_mask(clear_256, clear_sky, tmp_path):
     """The merge's saturation mask (EXR channel 'saturated') marks the clipped sun; a measured
     illuminance below the picture's sky gives a negative sun (warned, no lamp); one far above

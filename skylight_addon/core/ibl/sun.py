@@ -1,8 +1,9 @@
 """A sun the photograph could not hold, and the check that catches a wrongly oriented picture.
 
 Clipped sun: when the sun's region is saturated (flagged by the HDR merge, or found here as a
-plateau of equal peak values), the picture under-reports it. Given a measured illuminance, the
-site and the time, the sun lamp goes at the computed position with normal illuminance
+plateau of equal peak values, small and far above the rest of the sky), the picture
+under-reports it. Given a measured illuminance, the site and the time, the sun lamp goes at the
+computed position with normal illuminance
 ``(E_measured - E_image_without_sun) / cos(incidence)``; a negative or implausible value (above
 the clear-sky direct normal illuminance for that altitude at turbidity 2) is reported.
 
@@ -25,11 +26,23 @@ ORIENTATION_TOLERANCE_DEG = 2.0
 CLEAR_SKY_TURBIDITY = 2.0
 
 
-def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3):
+#: A clipped sun's plateau is at least this many times the median luminance of the picture [1]
+#: (a real sky photograph's: over 100; the zenith of an overcast sky: about 1.5).
+PLATEAU_MIN_CONTRAST = 10.0
+#: and no larger than a disk of this diameter [degrees] (a clear sky of one level is not a sun).
+PLATEAU_MAX_DIAMETER_DEG = 10.0
+
+
+def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3,
+                      min_contrast=PLATEAU_MIN_CONTRAST,
+                      max_diameter_deg=PLATEAU_MAX_DIAMETER_DEG):
     """Mask of a clipped peak: the connected pixels within ``relative`` of the maximum.
 
-    An unclipped sun has one brightest pixel; a clipped one a flat top of several equal pixels.
-    Returns None when the top is not a plateau of at least ``min_pixels`` pixels.
+    An unclipped sun has one brightest pixel; a clipped one a flat top of several equal pixels,
+    small and far above the rest of the sky. Returns None when the top is not a plateau of at
+    least ``min_pixels`` pixels, is under ``min_contrast`` times the median luminance of the
+    picture's pixels, or covers more solid angle [sr] than a disk of ``max_diameter_deg`` (the
+    smooth maximum of an overcast or uniform sky is no sun).
     """
     from ..optional import require
 
@@ -48,7 +61,13 @@ def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3):
     best = int(np.argmax(sizes)) + 1
     if sizes[best - 1] < min_pixels:
         return None
-    return labels == best
+    if peak < min_contrast * float(np.median(lum[omega_sr > 0])):
+        return None
+    plateau = labels == best
+    disk_sr = 2 * math.pi * (1 - math.cos(math.radians(max_diameter_deg) / 2))
+    if float(np.sum(np.where(plateau, omega_sr, 0.0))) > disk_sr:
+        return None
+    return plateau
 
 
 def load_saturation_mask(image, shape):
