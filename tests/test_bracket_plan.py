@@ -18,6 +18,7 @@ def test_labels_parse_to_seconds_and_f_numbers():
     assert bp.parse_shutter("0.8") == 0.8 and bp.parse_shutter("30") == 30.0
     assert bp.parse_shutter("0.0100s") == pytest.approx(0.01)
     assert bp.parse_shutter("bulb") is None
+    assert bp.parse_shutter("0/5") is None and bp.parse_shutter("0") is None
     assert bp.parse_aperture("f/2.8") == 2.8 and bp.parse_aperture("16") == 16.0
     assert bp.parse_aperture("Auto") is None
 
@@ -59,6 +60,9 @@ def test_coarse_camera_list_and_errors():
         bp.single_aperture_plan(["bulb"], 4, 1, 0.001, 3)
     with pytest.raises(SkylightError, match="positive"):
         bp.single_aperture_plan(coarse, 4, 1, 0.001, 0)
+    # a range wholly beyond the camera's fastest speed (1e-4 s) is an error, not an empty group
+    with pytest.raises(SkylightError, match="no shutter speed of the camera lies between"):
+        bp.dual_aperture_plan(coarse, short_range_s=(1 / 20000, 1 / 50000))
 
 
 def test_exposure_stats_on_a_known_image():

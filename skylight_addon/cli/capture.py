@@ -196,8 +196,6 @@ def run(args):
             meter = _open_meter(meter_arg, args)
             camera.connect()
             plan = make_plan(args, camera.choices("shutter"))
-            if not plan.frames:
-                raise SkylightError("the plan has no frames; check the shutter ranges")
             settings = {"iso": args.iso, "whitebalance": args.white_balance,
                         "capturetarget": args.target, "imageformat": args.format}
             session = CaptureSession.create(folder, plan, site=site, when=when, lens=args.lens,

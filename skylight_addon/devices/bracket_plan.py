@@ -44,13 +44,13 @@ _DECIMAL = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*(?:s|sec|\"|'')?\s*$")
 def parse_shutter(label):
     """A shutter-speed label (``"1/125"``, ``"0.8"``, ``"30"``, ``"0.0100s"``) in seconds.
 
-    Returns None for ``bulb`` and labels that are not a time.
+    Returns None for ``bulb``, zero and labels that are not a time.
     """
     text = str(label).strip().lower()
     match = _FRACTION.match(text)
     if match:
-        den = float(match.group(2))
-        return float(match.group(1)) / den if den else None
+        num, den = float(match.group(1)), float(match.group(2))
+        return num / den if num > 0 and den > 0 else None
     match = _DECIMAL.match(text)
     return float(match.group(1)) if match and float(match.group(1)) > 0 else None
 
@@ -209,8 +209,12 @@ def select_speeds(choices, longest_s, shortest_s, step_stops):
             if not picked or choice[1] < picked[-1][1]:
                 picked.append(choice)
         k += 1
+    if not picked:
+        raise SkylightError(f"no shutter speed of the camera lies between {longest_s:g} s and "
+                            f"{shortest_s:g} s (it offers {slowest:g} s to {fastest:g} s); "
+                            "change the range")
     end = nearest_choice(choices, max(shortest_s, fastest))
-    if picked and end[1] < picked[-1][1] * 2.0 ** (-step_stops / 2.0):
+    if end[1] < picked[-1][1] * 2.0 ** (-step_stops / 2.0):
         picked.append(end)  # close the range: its shortest end is always taken
     return picked
 
