@@ -5,7 +5,6 @@ The worked frames are transcribed from the manufacturer's communication specific
 quoted in ../shared/protocols.md (independent published facts), not produced by the driver.
 """
 
-import json
 import math
 import sys
 import time
@@ -188,19 +187,28 @@ def test_ls100_over_pty_modes_units_errors():
 
 
 def test_ls100_not_in_communication_mode():
-    """A meter that never accepts MDS: a message that says to hold F at power-on."""
+    """A meter that never accepts MDS: a message that says to hold F at power-on; one that
+    does not answer at all says so after the retries (1 + 1 timeouts of 0.15 s), not after
+    all ten MDS attempts."""
     _, LS100 = _sims()
     with LS100() as sim:
         sim.ignore_first_mds = 100
         with pytest.raises(MeterError, match="holding F"):
             LS100Meter(sim.port, mode_attempts=3, **FAST).open()
+    with LS100() as sim:
+        sim.fault("silent", 0)
+        start = time.monotonic()
+        with pytest.raises(MeterError, match="did not answer.*holding F"):
+            LS100Meter(sim.port, **FAST).open()
+        assert time.monotonic() - start < 0.6
+        assert sim.requests == [b"MDS,04\r\n"] * 2
 
 
 def test_meter_registry():
     assert meter_class("T10A") is T10Meter and meter_class("ls110") is LS100Meter
     with pytest.raises(MeterError, match="t10a"):
         meter_class("cl200")
-    assert json.dumps(T10Meter("x").describe())
+    assert T10Meter("x").describe() == {"model": "t10a", "unit": "lx", "port": "x"}
     with pytest.raises(MeterError, match="at least one"):
         T10Meter("x", heads=())
     with pytest.raises(MeterError, match="0..29"):

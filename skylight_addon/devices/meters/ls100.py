@@ -12,7 +12,8 @@ References
 2. ../shared/protocols.md of this project.
 """
 
-from .base import Meter, MeterError, MeterProtocolError, Reading, escape_raw, utc_now_iso
+from .base import (Meter, MeterError, MeterProtocolError, MeterTimeout, Reading, escape_raw,
+                   utc_now_iso)
 
 CRLF = b"\r\n"
 
@@ -81,7 +82,8 @@ class LS100Meter(Meter):
     mode : str
         Measuring mode set on connection (a key of ``MODES``; default ``"abs"``).
     mode_attempts : int
-        How often ``MDS`` is sent until the meter answers ``OK`` (it may miss the first).
+        How often ``MDS`` is sent until the meter answers ``OK`` (it may refuse the first); a
+        meter that does not answer at all gets only ``retries`` further tries.
     **kwargs
         ``timeout_s``, ``retries``, ``serial_factory`` of :class:`Meter`.
     """
@@ -113,10 +115,17 @@ class LS100Meter(Meter):
         """Set the measuring mode with ``MDS,nn``, repeated until the meter answers OK00."""
         command = f"MDS,{MODES[self.mode]:02d}"
         last = None
+        silent = 0
         for _ in range(self.mode_attempts):
             try:
                 _, (code, _, _) = self._command(command)
-            except (MeterProtocolError, MeterError) as err:
+            except MeterTimeout as err:  # silence: only ``retries`` more tries, not all
+                last = str(err)
+                silent += 1
+                if silent > self.retries:
+                    break
+                continue
+            except MeterError as err:
                 last = str(err)
                 continue
             if code == "OK00":
