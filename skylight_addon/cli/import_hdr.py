@@ -107,9 +107,11 @@ def _options(args):
 def run(args):
     import sys
 
-    from ..core.ibl.importer import import_fisheye, write_import
+    from ..core.ibl.importer import import_fisheye, import_output_paths, write_import
 
-    result = import_fisheye(args.image, _options(args))
+    options = _options(args)
+    import_output_paths(args.out, args.overwrite)   # refuse before the import's work
+    result = import_fisheye(args.image, options)
     paths = write_import(result, args.out, overwrite=args.overwrite)
     for warning in result.warnings:
         print(f"skylight import-hdr: warning: {warning}", file=sys.stderr)

@@ -328,6 +328,22 @@ def _measurement_metadata(opts, calibration, clipped_with_measure):
     return meta
 
 
+def import_output_paths(out_dir, overwrite=False, texture_name="sky_texture.exr"):
+    """The four outputs of an import in ``out_dir`` (texture, sources, preview, report), checked
+    writable all together: SkylightError when the folder is missing or one exists already
+    (unless ``overwrite``), so a caller can check before the import's work."""
+    from ..atomic import check_writable
+
+    out = Path(out_dir)
+    if not out.is_dir():
+        raise SkylightError(f"output folder {out} does not exist; create it first")
+    paths = {"texture": out / texture_name, "sources": out / "sources.json",
+             "preview": out / "preview.png", "report": out / "import.json"}
+    for path in paths.values():   # all four or none: no half-written import
+        check_writable(path, overwrite)
+    return paths
+
+
 def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr"):
     """Write texture (float EXR), sources.json, preview.png and import.json into ``out_dir``.
 
@@ -338,20 +354,14 @@ def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr
     require("PIL", "The import preview")
     from PIL import Image
 
-    from ..atomic import check_writable, write_json
+    from ..atomic import write_json
     from ..imageio import write_exr
     from ..imageio.png import write_png
 
-    out = Path(out_dir)
-    if not out.is_dir():
-        raise SkylightError(f"output folder {out} does not exist; create it first")
+    paths = import_output_paths(out_dir, overwrite, texture_name)
     tex = result.lighting.texture
     meta = {f"skylight:{k}": (v if isinstance(v, str) else repr(v))
             for k, v in result.lighting.metadata.items()}
-    paths = {"texture": out / texture_name, "sources": out / "sources.json",
-             "preview": out / "preview.png", "report": out / "import.json"}
-    for path in paths.values():   # all four or none: no half-written import
-        check_writable(path, overwrite)
     write_exr(paths["texture"], {"R": tex[..., 0], "G": tex[..., 1], "B": tex[..., 2]}, meta,
               overwrite=overwrite)
     write_json(paths["sources"], sources_document(result), overwrite=overwrite)
