@@ -386,6 +386,23 @@ def test_sky_command_writes_fisheye_with_view(tmp_path):
     assert res.model.source == "VIEW= header"
 
 
+def test_equisolid_exr_fisheye_imports_with_its_geometry(tmp_path):
+    """An equisolid fisheye written as OpenEXR (no Radiance view type: skylight's FISHEYE= line
+    in the file's header attribute) imports as equisolid with no option, and its horizontal
+    illuminance is the sky's (gensky's diffuse + direct) within 0.1 %; read as the detected
+    circle's default equidistant lens it was 10 % off."""
+    from skylight_addon.core.ibl.fisheye_sky import write_sky_fisheye
+
+    path = tmp_path / "eq.exr"
+    summary = write_sky_fisheye(path, "gensky:+s", Site(47.6, -122.3),
+                                parse_time("2026-03-21T15:00-08:00"), width=96,
+                                projection="equisolid")
+    res = import_fisheye(path, ImportOptions(texture_width=64, extract=False))
+    assert res.model.projection.name == "equisolid" and res.model.source == "FISHEYE= header"
+    assert res.report["image_horizontal_illuminance_lux"] == pytest.approx(
+        summary["sky_horizontal_lux"], rel=1e-3)
+
+
 def test_hdr_sky_spec_in_lighting(clear_256, tmp_path):
     """core.lighting's hdr:IMAGE[,options] spec gives the imported texture and lamps."""
     from skylight_addon.core.lighting import world_from_spec

@@ -67,7 +67,11 @@ def read_image(path):
         extra = {k: v for k, v in channels.items() if k not in used and not k.endswith(".A")
                  and k != "A"}
         view = meta.get("radiance:view") or meta.get("skylight:view")
+        # a Radiance-style header kept as one attribute, lines joined by " | " (e.g. the
+        # FISHEYE= line of an equisolid fisheye, which has no Radiance view)
+        header = tuple(str(meta.get("skylight:header", "")).split(" | ")) \
+            if meta.get("skylight:header") else ()
         return HdrImage(rgb=np.ascontiguousarray(rgb, dtype=np.float32), path=str(path),
-                        format="exr" if suffix == ".exr" else "tiff", view=view,
+                        format="exr" if suffix == ".exr" else "tiff", header=header, view=view,
                         channels=extra, metadata=meta)
     raise SkylightError(f"{path}: unsupported image type {suffix!r}; use .hdr, .pic, .exr or .tif")
