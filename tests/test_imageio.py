@@ -200,6 +200,19 @@ def test_multipart_exr_reads_every_part(tmp_path):
     assert "ViewLayer.Depth.Z" in img.channels
 
 
+def test_exr_view_attribute(tmp_path):
+    """An EXR's skylight:view holding Radiance view options is the picture's view; one holding
+    something else (a render's JSON record of its camera) is no view, rather than options that
+    the fisheye model would refuse."""
+    good, other = tmp_path / "good.exr", tmp_path / "other.exr"
+    plane = np.ones((4, 4), np.float32)
+    rgb = {"R": plane, "G": plane, "B": plane}
+    write_exr(good, rgb, {"skylight:view": "-vta -vd 0 0 1 -vu 0 1 0 -vh 180 -vv 180"})
+    write_exr(other, rgb, {"skylight:view": '{"projection": "fisheye-equisolid"}'})
+    assert read_image(good).view == "-vta -vd 0 0 1 -vu 0 1 0 -vh 180 -vv 180"
+    assert read_image(other).view is None
+
+
 def test_float_tiff_via_read_image(tmp_path):
     """A 32-bit float TIFF written by OpenImageIO reads back through read_image."""
     oiio = pytest.importorskip("OpenImageIO")

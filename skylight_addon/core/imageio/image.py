@@ -67,6 +67,8 @@ def read_image(path):
         extra = {k: v for k, v in channels.items() if k not in used and not k.endswith(".A")
                  and k != "A"}
         view = meta.get("radiance:view") or meta.get("skylight:view")
+        if view is not None and not str(view).lstrip().startswith("-"):
+            view = None   # not Radiance view options (a render's skylight:view is a JSON record)
         # a Radiance-style header kept as one attribute, lines joined by " | " (e.g. the
         # FISHEYE= line of an equisolid fisheye, which has no Radiance view)
         header = tuple(str(meta.get("skylight:header", "")).split(" | ")) \
