@@ -118,14 +118,19 @@ def test_t10a_rereads_while_the_auto_range_settles():
             assert [r.range for r in meter.readings] == [2, 4]
 
 
-@pytest.mark.parametrize("fault", ["noise", "drop", "delay", "corrupt"])
+@pytest.mark.parametrize("fault", ["noise", "noise with STX", "drop", "delay", "corrupt"])
 def test_t10a_recovers_from_one_fault(fault):
-    """Garbage bytes are skipped; a dropped, late or wrongly checksummed reply is retried."""
+    """Garbage bytes (even one that looks like STX) are skipped without a retry; a dropped, late
+    or wrongly checksummed reply is retried."""
     T10, _ = _sims()
-    with T10(lux=321.0, lower_bcc=(fault == "noise")) as sim:
+    noise = fault.startswith("noise")
+    with T10(lux=321.0, lower_bcc=noise) as sim:
         sim.delay_s = 0.1  # later than usual, within the timeout
-        with T10Meter(sim.port, pc_mode_wait_s=0.0, **FAST) as meter:
-            sim.fault(fault)
+        if fault == "noise with STX":
+            sim.noise_bytes = b"\x7f\x02#0010garbage"
+        options = dict(FAST, retries=0) if noise else FAST
+        with T10Meter(sim.port, pc_mode_wait_s=0.0, **options) as meter:
+            sim.fault("noise" if noise else fault)
             assert meter.read().value == pytest.approx(321.0)
 
 

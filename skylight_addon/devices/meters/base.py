@@ -160,7 +160,8 @@ class Meter:
                              "ports`)") from err
 
     def _read_until(self, terminator=b"\n", start=None, max_bytes=256, timeout_s=None):
-        """Bytes up to and including ``terminator``; bytes before ``start`` are discarded.
+        """Bytes up to and including ``terminator``; bytes before the last ``start`` byte ahead
+        of it are discarded.
 
         Raises MeterTimeout when no complete reply arrives within ``timeout_s`` [s].
         """
@@ -183,7 +184,9 @@ class Meter:
                 buffer.clear()  # garbage before the start byte
                 continue
             if terminator in buffer:
-                return bytes(buffer[: buffer.index(terminator) + len(terminator)])
+                end = buffer.index(terminator) + len(terminator)
+                begin = 0 if start is None else buffer.rfind(start, 0, end)
+                return bytes(buffer[begin:end])  # from the last start byte: noise may hold one
             if len(buffer) > max_bytes:
                 raise MeterProtocolError(
                     f"the {self.model} meter on {self.port} sent {len(buffer)} bytes without an "
