@@ -197,8 +197,7 @@ def header_lines(view, width, height, site=None):
 
     lines = []
     if site is not None:
-        lines.append(f"SKYLIGHT_SITE= {site.latitude:g},{site.longitude:g},"
-                     f"{getattr(site, 'elevation', 0.0):g}")
+        lines.append(f"SKYLIGHT_SITE= {site.as_text()}")
     if radiance_view_options(view) is None and view["projection"].startswith("fisheye-"):
         lines.append(fisheye_header_line(fisheye_model(view, width, height)))
     return lines

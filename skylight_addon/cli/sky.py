@@ -101,7 +101,7 @@ def run(args):
         summary = write_sky_fisheye(
             args.out, args.sky, site, when, args.dv, args.lz, args.width, args.projection,
             overwrite=args.overwrite, command=" ".join(sys.argv), north_deg=args.north)
-        summary.update({"site": site_text(site), "time": when.isoformat()})
+        summary.update({"site": site.as_text(), "time": when.isoformat()})
         print(json.dumps(summary), flush=True)
         return 0
     _check_arguments(args)
@@ -169,16 +169,11 @@ def _check_arguments(args):
         _check_output("--save", args.save, args.overwrite)
 
 
-def site_text(site):
-    """``LAT,LON,ELEV`` as ``--site`` takes it, every digit the user gave kept (degrees, m)."""
-    return ",".join(f"{float(v):.12g}" for v in (site.latitude, site.longitude, site.elevation))
-
-
 def output_metadata(spec, site, when, lighting):
     """Header attributes of a sky output: sky, site, time, K, version and the sky's levels."""
     header = {
         "skylight:sky": spec,
-        "skylight:site": site_text(site),
+        "skylight:site": site.as_text(),
         "skylight:time": when.isoformat(),
         "skylight:K_lm_per_W": f"{K_LM_PER_W:g}",
         "skylight:version": SKYLIGHT_VERSION,

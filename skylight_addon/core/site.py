@@ -31,6 +31,11 @@ class Site:
             raise SkylightError(f"elevation {self.elevation} m is outside -500..9000 m above sea "
                                 "level; give LAT,LON,ELEV with the elevation in metres")
 
+    def as_text(self):
+        """``LAT,LON,ELEV`` as ``--site`` takes it, every digit given kept (degrees, degrees, m)."""
+        return ",".join(f"{float(v):.12g}" for v in (self.latitude, self.longitude,
+                                                    self.elevation))
+
     def as_metadata(self):
         return {"latitude_deg": self.latitude, "longitude_deg": self.longitude,
                 "elevation_m": self.elevation, "name": self.name}

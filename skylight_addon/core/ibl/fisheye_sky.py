@@ -170,7 +170,7 @@ def write_sky_fisheye(path, spec, site, when, diffuse_horizontal_lux=None,
     if command:
         header.insert(0, command)
     if site is not None:
-        header.append(f"SKYLIGHT_SITE= {site.latitude:g},{site.longitude:g}")
+        header.append(f"SKYLIGHT_SITE= {site.as_text()}")
     if when is not None:
         header.append(f"SKYLIGHT_TIME= {when.isoformat()}")
     view = model.radiance_view()

@@ -313,8 +313,7 @@ def _measurement_metadata(opts, calibration, clipped_with_measure):
     """Site, time and the measured reading of an import, as flat strings and numbers."""
     meta = {}
     if opts.site is not None:
-        meta["site"] = (f"{opts.site.latitude:g},{opts.site.longitude:g},"
-                        f"{getattr(opts.site, 'elevation', 0.0):g}")
+        meta["site"] = opts.site.as_text()
     if opts.when is not None:
         meta["time"] = opts.when.isoformat()
     if opts.calibrate_lux is not None:
