@@ -107,7 +107,7 @@ def _lighting(spec, site, when, level, width, north_offset_deg):
     ``level`` holds ``diffuse_horizontal_lux`` or ``zenith_luminance`` when the sky's absolute
     level is given; ``width`` is the texture width [px]; ``north_offset_deg`` the site's north
     offset [degrees] (core/world.py)."""
-    from ..core.lighting import world_from_spec  # the sky owner's module
+    from ..core.lighting import world_from_spec
 
     try:
         return world_from_spec(spec, site, when, width=width, north_offset_deg=north_offset_deg,
@@ -296,7 +296,7 @@ def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_s
         if texture_width is None:
             texture_width = int(_site_setting(scene, "texture_width", 2048))
         lighting = _lighting(sky, site, when, sky_level, texture_width, north_offset_deg)
-        from .world import apply_world  # the sky owner's module
+        from .world import apply_world
 
         apply_world(scene, lighting)
         lighting_metadata = dict(lighting.metadata)
