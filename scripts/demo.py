@@ -95,12 +95,15 @@ def render_office(spec, out, samples, resolution, overwrite):
     """Render the sample office under ``spec`` into ``out`` (the CLI's job); return its result."""
     import bpy
 
+    from skylight_addon.blender.blendfile import open_blend
+    from skylight_addon.blender.console import blender_stdout_to
     from skylight_addon.blender.render_job import render_scene
 
-    bpy.ops.wm.open_mainfile(filepath=str(OFFICE_BLEND))
-    return render_scene(bpy.context.scene, out, sky=spec, site=SITE, when=WHEN, samples=samples,
-                        sensor_samples=4096, resolution=resolution, seed=0, overwrite=overwrite,
-                        command=f"scripts/demo.py (office, {spec})")
+    with blender_stdout_to("devnull"):  # Blender's own render notes would bury the results
+        open_blend(OFFICE_BLEND)
+        return render_scene(bpy.context.scene, out, sky=spec, site=SITE, when=WHEN,
+                            samples=samples, sensor_samples=4096, resolution=resolution, seed=0,
+                            overwrite=overwrite, command=f"scripts/demo.py (office, {spec})")
 
 
 def _shown(path):
