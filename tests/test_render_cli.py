@@ -290,3 +290,27 @@ def test_sensor_points_add_to_every_grid_by_default(tmp_path):
     rows = np.loadtxt(tmp_path / "out" / "illuminance.csv", delimiter=",", skiprows=1)
     assert rows.shape == (66, 7)
     np.testing.assert_allclose(rows[-1, :6], [2.0, 2.0, 0.8, 0, 0, 1])
+
+
+def test_a_file_that_appears_during_the_render_is_not_replaced(tmp_path):
+    """A user file that appears in the output folder while the render runs (checked against the
+    file system, not the job's state) survives: the job stops before moving anything, says where
+    its outputs are kept, and those are complete."""
+    from skylight_addon.blender.render_job import render_steps
+    from skylight_addon.core.errors import SkylightError
+    from skylight_addon.core.site import parse_site, parse_time
+
+    bpy.ops.wm.open_mainfile(filepath=str(OFFICE))
+    out = tmp_path / "out"
+    steps = render_steps(bpy.context.scene, out, sky="cie:overcast", site=parse_site(BASE[1]),
+                         when=parse_time(BASE[3]), samples=1, sensor_samples=16, images=False)
+    for _, message in steps:
+        if message == "writing outputs":
+            break
+    (out / "summary.json").write_text("the user's own file")
+    with pytest.raises(SkylightError, match="appeared in") as caught:
+        next(steps)
+    assert (out / "summary.json").read_text() == "the user's own file"
+    assert not (out / "illuminance.csv").exists()
+    kept = Path(str(caught.value).rsplit("kept in ", 1)[1])
+    assert {p.name for p in kept.iterdir()} >= {"summary.json", "illuminance.csv"}

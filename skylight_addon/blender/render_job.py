@@ -317,6 +317,7 @@ def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_s
     if sensor_sets:
         settings["sensor_sky_sampling"] = sensors.sky_sampling_method(scene)
     staging = Path(tempfile.mkdtemp(prefix=".skylight-render-", dir=out))
+    keep_staging = False
     try:
         metadata = {
             "skylight_version": SKYLIGHT_VERSION,
@@ -419,13 +420,20 @@ def _steps(scene, out_dir, sky=None, site=None, when=None, samples=256, sensor_s
 
         write_json(staging / "summary.json", _json_safe(summary))
         yield 0.97, "writing outputs"
+        ready = [name for name in OUTPUT_FILES if (staging / name).exists()]
+        appeared = [name for name in ready if (out / name).exists()]
+        if appeared and not overwrite:
+            keep_staging = True
+            raise SkylightError(
+                f"{', '.join(appeared)} appeared in {out} during the render and would be "
+                f"replaced; nothing was moved, and this render's outputs are kept in {staging}")
         written = []
-        for name in OUTPUT_FILES:
-            if (staging / name).exists():
-                os.replace(staging / name, out / name)
-                written.append(str(out / name))
+        for name in ready:
+            os.replace(staging / name, out / name)
+            written.append(str(out / name))
     finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        if not keep_staging:
+            shutil.rmtree(staging, ignore_errors=True)
     if result is not None:
         result.update({"out_dir": str(out), "files": written, "summary": _json_safe(summary)})
     yield 1.0, f"done: {len(written)} files in {out}"
