@@ -35,16 +35,6 @@ vignetting file: JSON {"format": "skylight-vignetting", "apertures": [{"f_number
 exit status: 0 done, 2 bad arguments or input (one-line message on stderr)."""
 
 
-def _floats(text, n, what):
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != n:
-        raise SkylightError(f"{what} {text!r}: expected {n} comma-separated numbers")
-    return values
-
-
 def _transmittance(text):
     text = text.strip()
     try:
@@ -110,19 +100,20 @@ def add_parser(subparsers):
 
 
 def run(args):
-    from ..core.hdr.pipeline import AssembleOptions, assemble_hdr
+    from ..core.hdr.pipeline import AssembleOptions, assemble_hdr, parse_numbers
 
     options = AssembleOptions(
         frames=args.frames, out=args.out, exposure_list=args.exposures, profile=args.profile,
         recover=args.recover, save_profile=args.save_profile, vignetting=args.vignetting,
-        lens=args.lens, centre=_floats(args.centre, 2, "--centre") if args.centre else None,
+        lens=args.lens, centre=parse_numbers(args.centre, 2, "--centre") if args.centre else None,
         radius=args.radius, view=args.view, north_deg=args.north,
         nd_transmittance=_transmittance(args.nd), nd_f_number=args.nd_fnumber,
         nd_colour_patches=args.nd_colour_patches, nd_chart_image=args.nd_chart,
-        chart_corners=_floats(args.chart_corners, 8, "--chart-corners") if args.chart_corners else None,
+        chart_corners=(parse_numbers(args.chart_corners, 8, "--chart-corners")
+                       if args.chart_corners else None),
         calibrate_lux=args.calibrate_lux,
         meter_orientation=args.meter, calibrate_luminance=args.calibrate_luminance,
-        region=_floats(args.region, 4, "--region") if args.region else None,
+        region=parse_numbers(args.region, 4, "--region") if args.region else None,
         reading_time=args.reading_time, deghost=not args.no_deghost, align=args.align,
         white_balance=args.white_balance, overwrite=args.overwrite,
         command=" ".join(shlex.quote(a) for a in sys.argv))

@@ -88,6 +88,19 @@ def expand_frames(items):
     return paths
 
 
+def parse_numbers(text, n, what):
+    """``n`` comma-separated numbers from ``text`` as a tuple of floats (``what`` names the
+    setting in the error), e.g. chart corners 'x1,y1,...,x4,y4' [px]; the CLI and the operator
+    parse their option strings with it."""
+    try:
+        values = tuple(float(v) for v in str(text).split(","))
+    except ValueError:
+        values = ()
+    if len(values) != n:
+        raise SkylightError(f"{what} {text!r}: expected {n} comma-separated numbers")
+    return values
+
+
 def parse_lens(text):
     """'equidistant:180' -> core.fisheye.Projection (name and full field of view [deg])."""
     from ..fisheye import Projection
