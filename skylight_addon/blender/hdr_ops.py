@@ -88,6 +88,34 @@ class SkylightHdrSettings(bpy.types.PropertyGroup):
     nd_f_number: FloatProperty(name="ND at f-number", default=0.0, min=0.0,
                                description="Only frames at this f-number went through the filter "
                                            "(0: all frames)")
+    nd_colour: EnumProperty(name="ND colour correction", default="NONE", items=(
+        ("NONE", "None", "No correction of the ND filter's colour shift"),
+        ("PATCHES", "Patch values", "The 24 ColorChecker patch values through the filter"),
+        ("CHART", "Chart picture", "An HDR picture of a ColorChecker, with its corners"),
+    ), description="3x3 correction of the ND filter's colour shift from a ColorChecker "
+                   "photographed under the prevailing light")
+    nd_colour_patches: StringProperty(
+        name="Patch values", subtype="FILE_PATH",
+        description="The 24 ColorChecker patch values (linear r,g,b [-]) through the ND filter, "
+                    "as CSV (24 lines r,g,b) or JSON, patch 1 (dark skin) to 24 (black)")
+    nd_chart_image: StringProperty(
+        name="Chart picture", subtype="FILE_PATH",
+        description="HDR picture (.hdr or .exr) of a ColorChecker shot through the ND filter")
+    chart_corners_px: StringProperty(
+        name="Chart corners [px]",
+        description="The chart grid's corners in the chart picture, four X,Y pixel pairs "
+                    "x1,y1,x2,y2,x3,y3,x4,y4: top-left (patch 1), top-right (patch 6), "
+                    "bottom-right (patch 24), bottom-left (patch 19)")
+    white_balance: EnumProperty(name="RAW white balance", default="camera", items=(
+        ("camera", "Camera", "The white balance the camera recorded"),
+        ("daylight", "Daylight", "LibRaw's daylight multipliers"),
+        ("auto", "Auto", "Estimated from the picture"),
+        ("CUSTOM", "Multipliers", "The four channel multipliers below"),
+    ), description="White balance of camera RAW frames (ignored for JPEG, TIFF and PNG)")
+    white_balance_multipliers: FloatVectorProperty(
+        name="Multipliers r, g, b, g2 [-]", size=4, default=(1.0, 1.0, 1.0, 1.0), min=0.0,
+        precision=4, description="RAW white-balance multipliers of the red, green, blue and "
+                                 "second green channels [-] (all above 0)")
     calibration: EnumProperty(name="Calibration", default="NONE", items=(
         ("NONE", "None", "Relative radiance"),
         ("LUX", "Illuminance", "Illuminance measured at the lens [lx]"),
@@ -112,12 +140,46 @@ class SkylightHdrSettings(bpy.types.PropertyGroup):
     last_output: StringProperty(name="Last output", subtype="FILE_PATH")
 
 
+def white_balance_from_settings(settings):
+    """The RAW white balance as ``skylight merge --white-balance`` takes it: camera, daylight,
+    auto, or the multipliers 'r,g,b,g2' [-]."""
+    if settings.white_balance != "CUSTOM":
+        return settings.white_balance
+    return ",".join(f"{v:.6g}" for v in settings.white_balance_multipliers)
+
+
+def nd_colour_from_settings(settings):
+    """(patch file, chart picture, chart corners [px]) of the ND colour correction, each None
+    where unused; the corners parsed as ``skylight merge --chart-corners`` parses them."""
+    from ..core.hdr.pipeline import parse_numbers
+
+    if settings.nd_colour == "PATCHES":
+        patches = absolute_path(settings.nd_colour_patches)
+        if not patches:
+            raise SkylightError("ND colour correction from patch values: pick the file of the "
+                                "24 patch values, or set the correction to None")
+        return patches, None, None
+    if settings.nd_colour == "CHART":
+        chart = absolute_path(settings.nd_chart_image)
+        if not chart:
+            raise SkylightError("ND colour correction from a chart picture: pick the "
+                                "ColorChecker's HDR picture, or set the correction to None")
+        corners = settings.chart_corners_px.strip()
+        if not corners:
+            raise SkylightError("ND colour correction from a chart picture: give the chart "
+                                "grid's corners as x1,y1,x2,y2,x3,y3,x4,y4 [px] (top-left, "
+                                "top-right, bottom-right, bottom-left)")
+        return None, chart, parse_numbers(corners, 8, "Chart corners")
+    return None, None, None
+
+
 def options_from_settings(settings, frames):
     """``AssembleOptions`` for the scene settings and a list of frame paths or folders."""
     from ..core.hdr.pipeline import AssembleOptions
 
     path = lambda p: absolute_path(p) or None  # noqa: E731
     calibration = settings.calibration
+    nd_patches, nd_chart, chart_corners = nd_colour_from_settings(settings)
     return AssembleOptions(
         frames=frames, out=path(settings.output_path), exposure_list=path(settings.exposure_list),
         profile=path(settings.profile_path) if settings.response == "PROFILE" else None,
@@ -130,11 +192,13 @@ def options_from_settings(settings, frames):
         view=settings.view or "up", north_deg=settings.north_deg,
         nd_transmittance=settings.nd_transmittance,
         nd_f_number=settings.nd_f_number or None,
+        nd_colour_patches=nd_patches, nd_chart_image=nd_chart, chart_corners=chart_corners,
         calibrate_lux=settings.calibrate_lux if calibration == "LUX" else None,
         meter_orientation=settings.meter_orientation,
         calibrate_luminance=settings.calibrate_luminance if calibration == "LUMINANCE" else None,
         region=tuple(settings.region) if calibration == "LUMINANCE" else None,
         reading_time=settings.reading_time, deghost=settings.deghost, align=settings.align,
+        white_balance=white_balance_from_settings(settings),
         overwrite=settings.overwrite, command="Blender: Assemble HDR")
 
 
@@ -266,6 +330,18 @@ class SKYLIGHT_PT_hdr(DaylightPanel, bpy.types.Panel):
         col = layout.column(heading="ND filter")
         col.prop(s, "nd_transmittance")
         col.prop(s, "nd_f_number")
+        col.prop(s, "nd_colour")
+        if s.nd_colour == "PATCHES":
+            col.prop(s, "nd_colour_patches")
+        elif s.nd_colour == "CHART":
+            col.prop(s, "nd_chart_image")
+            col.prop(s, "chart_corners_px")
+            col.label(text="x1,y1,...,x4,y4: top-left (patch 1), top-right (6), "
+                           "bottom-right (24), bottom-left (19)")
+        col = layout.column(heading="RAW frames")
+        col.prop(s, "white_balance")
+        if s.white_balance == "CUSTOM":
+            col.prop(s, "white_balance_multipliers")
         layout.prop(s, "calibration")
         if s.calibration == "LUX":
             layout.prop(s, "calibrate_lux")
