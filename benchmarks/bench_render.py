@@ -13,7 +13,9 @@ by factors of sqrt(2) (Cycles samples per sensor from 1024; rtrace -ad from 256,
 run twice more and the best of the three times is compared. Cycles gets as many threads as rtrace
 gets processes (``-n``): every CPU. Times exclude making the sky and the octree; they include
 Cycles' scene sync and bake set-up and rtrace's octree loading. Skylight's fixed cost (a bake of
-one sample) is printed as well.
+one sample) is printed as well. Because one program's first level under 2 % depends on its luck at
+that level, the time to 2 % is also fitted over each whole ladder (``_fitted_seconds``) and that
+ratio printed too.
 
     python -m benchmarks render
 """
@@ -74,11 +76,26 @@ def _ladder(run, levels, reference):
     return None, tried
 
 
+def _fitted_seconds(tried, bias):
+    """Time to TARGET_RMS [s] from a whole ladder: RMS^2 = bias^2 + c / t (Monte Carlo noise falls as
+    one over the effort), c the median over the levels that ran at least 0.3 s.
+
+    ``bias`` is the program's own converged grid's RMS difference from the shared reference. The
+    fit uses every level, so it is steadier than the first level that happens to cross the target.
+    """
+    c = [(rms ** 2 - bias ** 2) * seconds for _, seconds, rms in tried if seconds >= 0.3]
+    c = [v for v in c if v > 0]
+    if not c or TARGET_RMS <= bias:
+        return None
+    return float(np.median(c)) / (TARGET_RMS ** 2 - bias ** 2)
+
+
 def main():
     import bpy
 
     vo = _validate_module()
     from skylight_addon.blender import sensors
+    from skylight_addon.blender.console import blender_stdout_to
     from skylight_addon.blender.render_setup import configure_measurement_render
     from skylight_addon.blender.world import apply_world
     from skylight_addon.core.lighting import world_from_spec
@@ -92,7 +109,8 @@ def main():
     points, normals = workplane_points(spec)
     processes = os.cpu_count() or 1
 
-    bpy.ops.wm.open_mainfile(filepath=str(vo.BLEND))
+    with blender_stdout_to("devnull"):
+        bpy.ops.wm.open_mainfile(filepath=str(vo.BLEND))
     scene = bpy.context.scene
     lighting = world_from_spec(f"gensky:-ang {altitude:.4f} {azimuth:.4f} {options}",
                                Site(47.6, -122.3), when)
@@ -102,7 +120,8 @@ def main():
         grid.hide_render = True
 
     def cycles(samples):
-        return sensors.measure_illuminance(scene, points, normals, samples=samples)
+        with blender_stdout_to("devnull"):  # Blender's bake notes would bury the figures
+            return sensors.measure_illuminance(scene, points, normals, samples=samples)
 
     with tempfile.TemporaryDirectory() as folder:
         octree = vo.build_octree(folder, spec, options, altitude, azimuth)
@@ -123,13 +142,20 @@ def main():
         _, fixed_s = _timed(cycles, 1)
         print(f"  skylight fixed cost (bake of 1 sample): {fixed_s:.2f} s", flush=True)
         # Effort grows by sqrt(2) a step, so each program stops within a factor 1.4 of its need.
-        ours, _ = _ladder(cycles, [int(round(2 ** (k / 2))) for k in range(20, 33)], reference)
-        theirs, _ = _ladder(rtrace, [int(round(2 ** (k / 2))) for k in range(16, 29)], reference)
+        ours, our_ladder = _ladder(cycles, [int(round(2 ** (k / 2))) for k in range(20, 33)],
+                                   reference)
+        theirs, their_ladder = _ladder(rtrace, [int(round(2 ** (k / 2))) for k in range(16, 29)],
+                                       reference)
     if ours is None or theirs is None:
         print("  one of the programs did not reach 2 % RMS within its ladder", flush=True)
         return
     report(f"office workplane to {100 * TARGET_RMS:.0f} % RMS (samples {ours[0]} vs -ad {theirs[0]}, "
            f"{processes} CPUs)", ours[1], "rtrace", theirs[1])
+    fitted_ours = _fitted_seconds(our_ladder, _rms(ref_cycles, reference))
+    fitted_theirs = _fitted_seconds(their_ladder, _rms(ref_rtrace, reference))
+    if fitted_ours and fitted_theirs:
+        report(f"office workplane to {100 * TARGET_RMS:.0f} % RMS, fitted over each whole ladder "
+               f"(RMS^2 = bias^2 + c / t)", fitted_ours, "rtrace", fitted_theirs)
 
 
 if __name__ == "__main__":
