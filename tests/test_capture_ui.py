@@ -1,6 +1,7 @@
 """The Capture and Meter panels' operators, headless (blocking path), driving libgphoto2's virtual
 camera and a simulated T-10A over a pty: capture with readings, an interrupted capture resumed,
-a meter read, the gphoto2-missing case, and Sky from session on a simulated Canon session."""
+a meter read (blocking, and as a modal job in the UI with a silent meter and Esc), the
+gphoto2-missing case, and Sky from session on a simulated Canon session."""
 
 import json
 import sys
@@ -203,3 +204,73 @@ def test_worker_thread_queue_prompt_and_cancel(rig, tmp_path):
     assert bpy.ops.skylight.capture() == {"FINISHED"}  # resumes the three f/16 frames
     assert [f.index for f in settings.frames] == [2, 3, 4]
     assert json.loads((tmp_path / "s3" / "manifest.json").read_text())["state"] == "complete"
+
+
+def test_read_runs_as_a_modal_job_off_the_main_thread(capture_ui, monkeypatch):
+    """Read in the UI (stand-in window manager of test_blender_jobs, one modal call per timer
+    event): invoke returns at once while the simulated T-10A's reply is delayed, the serial I/O
+    runs in its own thread, and the simulator's illuminance reaches the panel's list when the
+    job ends. A silent meter: invoke still returns at once (the UI is not frozen for the
+    (retries + 1) x timeout of waiting), the job ends with the driver's "did not answer" error,
+    no reading is added, and Read can be started again. Esc while the meter is opened cancels
+    before the reading (no reading, the cancel warning)."""
+    import threading
+    import time
+    import types
+
+    from skylight_addon.blender import jobs
+    from tests.simulators.t10 import T10Simulator
+    from tests.test_blender_jobs import ESC, _context, _drive, _operator
+
+    bpy, module = capture_ui
+    monkeypatch.setattr(jobs, "bpy", types.SimpleNamespace(app=types.SimpleNamespace(
+        background=False)))  # the UI path
+    settings = bpy.context.scene.skylight_capture
+    with T10Simulator(lux=4321.0) as sim:
+        settings.meter_model, settings.meter_port = "t10a", sim.port
+        settings.meter_timeout, settings.meter_pc_wait = 0.3, 0.0
+        sim.delay_s = 0.2
+        sim.fault("delay", 2)  # PC mode and the reading each answer 0.2 s late
+        operator = _operator(jobs, base=module.SKYLIGHT_OT_meter_read)
+        context = _context(bpy.context.scene)
+        began = time.monotonic()
+        assert operator.invoke(context, None) == {"RUNNING_MODAL"}
+        assert time.monotonic() - began < 0.2
+        assert not module.SKYLIGHT_OT_meter_read.poll(bpy.context)
+        assert not module.SKYLIGHT_OT_capture.poll(bpy.context)  # the port is in use
+        io_thread = module._meter_worker.thread
+        assert io_thread.is_alive() and io_thread.ident != threading.get_ident()
+        assert _drive(operator, context) == {"FINISHED"}
+        assert settings.readings[-1].value == 4321.0 and settings.readings[-1].unit == "lx"
+        assert operator.reports[-1][0] == "INFO" and "4321" in operator.reports[-1][1]
+        count = len(settings.readings)
+
+        time.sleep(0.1)  # idle: the simulator restores the pty's line settings for a new client
+        sim.fault("silent", 0)  # no answer at all, not even to the PC connection
+        operator = _operator(jobs, base=module.SKYLIGHT_OT_meter_read)
+        context = _context(bpy.context.scene)
+        began = time.monotonic()
+        assert operator.invoke(context, None) == {"RUNNING_MODAL"}
+        assert time.monotonic() - began < 0.3  # one timeout: the first attempt alone
+        assert _drive(operator, context) == {"CANCELLED"}
+        assert time.monotonic() - began >= 2 * 0.3  # (retries + 1) x timeout, off the UI
+        kind, text = operator.reports[-1]
+        assert kind == "ERROR" and "did not answer" in text and sim.port in text
+        assert len(settings.readings) == count
+        assert module._meter_worker is None and module.SKYLIGHT_OT_meter_read.poll(bpy.context)
+        assert module.SKYLIGHT_OT_capture.poll(bpy.context)
+        assert context.window_manager.calls[-2:] == [("timer_remove", "timer"), ("progress_end",)]
+        assert context.workspace.texts[-1] is None
+
+        sim.revive()
+        time.sleep(0.1)
+        sim.fault("delay", 1)  # PC mode answers late: Esc arrives while the meter is opened
+        operator = _operator(jobs, base=module.SKYLIGHT_OT_meter_read)
+        context = _context(bpy.context.scene)
+        assert operator.invoke(context, None) == {"RUNNING_MODAL"}
+        assert _drive(operator, context, ESC) == {"CANCELLED"}
+        assert operator.reports == [("WARNING", module.SKYLIGHT_OT_meter_read
+                                     .job_cancelled_message)]
+        assert len(settings.readings) == count and module._meter_worker is None
+        assert not any(t.name == "skylight meter read" for t in threading.enumerate())
+

@@ -2,9 +2,11 @@
 
 Camera and meter I/O of a capture run in a ``blender.jobs`` worker thread; the worker never
 touches Blender data. It posts events on a queue that the modal Capture operator drains on each
-timer step, updating ``Scene.skylight_capture`` on the main thread. In background mode
-(``blender -b``, the bpy module) the same capture runs blocking. Where python-gphoto2 is missing
-(Windows) the Capture panel says so and the Meter panel still works.
+timer step, updating ``Scene.skylight_capture`` on the main thread. The Meter panel's Read is
+such a job too (a silent meter costs (retries + 1) x timeout of waiting, not of a frozen UI);
+its readings join the panel's list on the main thread. In background mode (``blender -b``, the
+bpy module) both run blocking. Where python-gphoto2 is missing (Windows) the Capture panel says
+so and the Meter panel still works.
 """
 
 import datetime as _dt
@@ -35,6 +37,7 @@ MAX_LISTED = 50
 
 _ports_cache = []
 _job = None  # the running _CaptureJob, if any
+_meter_worker = None  # the running Read's Worker, if any
 
 
 _gphoto2 = []  # cached (available, message): the panels redraw often
@@ -398,8 +401,8 @@ class SKYLIGHT_OT_capture(JobOperator, bpy.types.Operator):
     bl_label = "Capture"
 
     @classmethod
-    def poll(cls, context):
-        return context.scene is not None and _job is None
+    def poll(cls, context):  # one job at a time on the meter's port
+        return context.scene is not None and _job is None and _meter_worker is None
 
     def job_steps(self, context):
         """The capture in its worker thread (blocking: in this thread, without prompts); its
@@ -510,29 +513,49 @@ class SKYLIGHT_OT_meter_refresh_ports(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class SKYLIGHT_OT_meter_read(bpy.types.Operator):
-    """Take one reading from the light meter"""
+class SKYLIGHT_OT_meter_read(JobOperator, bpy.types.Operator):
+    """Take one reading from the light meter (one per receptor head); Esc cancels before the
+    next exchange with the meter"""
 
     bl_idname = "skylight.meter_read"
     bl_label = "Read"
+    job_cancelled_message = "meter read cancelled; no reading taken"
 
     @classmethod
     def poll(cls, context):
-        return _job is None
+        return _job is None and _meter_worker is None
 
-    @reports_errors
-    def execute(self, context):
-        from ..devices.meters import open_meter
-
+    def job_steps(self, context):
+        """The serial I/O in a worker thread (blocking: in this thread) on a snapshot of the
+        panel's settings; the readings reach the panel's list in ``job_finish``."""
         settings = context.scene.skylight_capture
-        if not settings.meter_port.strip():
+        port = settings.meter_port.strip()
+        if not port:
             raise SkylightError("choose the meter's serial port first")
-        with open_meter(settings.meter_model, settings.meter_port.strip(),
-                        **_meter_options(settings)) as meter:
-            readings = meter.read_all()
+        model, options = settings.meter_model, _meter_options(settings)
+
+        def work(worker):
+            from ..devices.meters import open_meter
+
+            with open_meter(model, port, **options) as meter:
+                worker.progress(0.5, f"reading the meter on {port}")  # Esc stops here
+                return [reading.to_dict() for reading in meter.read_all()]
+
+        return self._steps(Worker(work, message=f"opening {port}", name="skylight meter read"))
+
+    def _steps(self, worker):
+        global _meter_worker
+        _meter_worker = worker
+        try:
+            return (yield from worker.steps(threaded=not self.job_blocking))
+        finally:  # however the read ends, Read (and Capture) can be started again
+            _meter_worker = None
+
+    def job_finish(self, context, readings):
+        settings = context.scene.skylight_capture
         for reading in readings:
-            _add_reading(settings, reading.to_dict())
-        text = "; ".join(f"{r.value} {r.unit} ({r.status})" for r in readings)
+            _add_reading(settings, reading)
+        text = "; ".join(f"{r['value']} {r['unit']} ({r['status']})" for r in readings)
         self.report({"INFO"}, f"meter: {text}")
         return {"FINISHED"}
 
@@ -687,6 +710,8 @@ class SKYLIGHT_PT_meter(DaylightPanel, bpy.types.Panel):
             layout.label(text="Found: " + ", ".join(p["device"] for p in _ports_cache))
         layout.prop(settings, "meter_timeout")
         layout.operator("skylight.meter_read", icon="LIGHT_SUN")
+        if _meter_worker is not None:
+            layout.label(text=f"{_meter_worker.message} (Esc cancels)", icon="TIME")
         for item in reversed(list(settings.readings)[-8:]):
             value = f"{item.value:g} {item.unit}" if item.has_value else "no value"
             when = item.time[11:19] if len(item.time) >= 19 else item.time
@@ -720,10 +745,11 @@ def register_extra():
 
 
 def unregister_extra():
-    global _job
-    if _job is not None:
-        _job.cancel.set()
-        if _job.thread is not None:
-            _job.thread.join(timeout=5.0)
-        _job = None
+    global _job, _meter_worker
+    for running in (_job, _meter_worker):
+        if running is not None:
+            running.cancel.set()
+            if running.thread is not None:
+                running.thread.join(timeout=5.0)
+    _job = _meter_worker = None
     del bpy.types.Scene.skylight_capture
