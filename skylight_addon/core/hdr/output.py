@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_path, check_writable, write_json
+from ..atomic import check_writable, write_json
 from ..constants import K_LM_PER_W, SKYLIGHT_VERSION
 from ..errors import SkylightError
 
@@ -48,25 +48,17 @@ def _capdate(metadata):
 
 
 def _write_mask_png(path, mask, overwrite, record=None):
-    import OpenImageIO as oiio
+    """The saturation mask as an 8-bit grey PNG (255 = saturated in every frame, its value a
+    lower bound) with the merge record in its text chunks (core/imageio/png.py)."""
+    from PIL import Image
 
-    from ..imageio.png import png_text_chunks
+    from ..imageio.png import write_png
 
-    img = np.ascontiguousarray(np.where(mask, 255, 0).astype(np.uint8)[..., None])
-    spec = oiio.ImageSpec(img.shape[1], img.shape[0], 1, "uint8")
-    spec.attribute("ImageDescription", "skylight saturation mask: 255 = saturated in every frame "
-                   "(value is a lower bound)")
-    # OpenImageIO writes string attributes as PNG tEXt chunks: Software and the JSON record.
-    for keyword, text in png_text_chunks(record).items():
-        spec.attribute(keyword, text)
-    with atomic_path(path, overwrite) as tmp:
-        out = oiio.ImageOutput.create(str(tmp))
-        if out is None or not out.open(str(tmp), spec):
-            raise SkylightError(f"cannot write {path}: {oiio.geterror()}")
-        ok = out.write_image(img)
-        out.close()
-        if not ok:
-            raise SkylightError(f"cannot write {path}: {out.geterror()}")
+    picture = Image.fromarray(np.where(mask, 255, 0).astype(np.uint8))  # 2-D uint8: grey "L"
+    record = dict(record or {})
+    record["description"] = ("skylight saturation mask: 255 = saturated in every frame "
+                             "(value is a lower bound)")
+    write_png(path, picture, record, overwrite=overwrite)
 
 
 def write_merged(out, rgb, saturated, record, view=None, command="", overwrite=False):
