@@ -13,9 +13,10 @@ STAMP := $(VENV)/.skylight-installed
 VENV42 := .venv-blender42
 PY42 := $(VENV42)/bin/python
 STAMP42 := $(VENV42)/.skylight-installed
+DOCSTAMP := $(VENV)/.skylight-docs-installed
 
 .PHONY: demo test test-fast test-long test-blender42 test-real-blender extension bench \
-	sample-blends clean
+	sample-blends docs clean
 
 # $(call venv_of,VENV,INTERPRETER,VERSION,MAKE VARIABLE): keep VENV if it runs Python VERSION, else
 # make it anew with INTERPRETER; where there is no such Python, one line says what to install.
@@ -64,6 +65,14 @@ test-blender42: $(STAMP42)
 test-real-blender: $(STAMP)
 	$(PY) -m pytest -m real_blender --real-blender
 
+# The manual: docs/ and the docstrings of core/, built by MkDocs into site/ with warnings as errors.
+$(DOCSTAMP): $(STAMP) requirements-docs.txt
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-docs.txt
+	touch $(DOCSTAMP)
+
+docs: $(DOCSTAMP)
+	$(PY) -m mkdocs build --strict --quiet
+
 extension: $(STAMP)
 	$(PY) scripts/build_extension.py
 
@@ -76,4 +85,4 @@ bench: $(STAMP)
 	$(PY) -m benchmarks
 
 clean:
-	rm -rf build dist .pytest_cache
+	rm -rf build dist site .pytest_cache

@@ -1,7 +1,7 @@
 """Add Eye Camera: where it stands and where it looks.
 
 References: the eye heights of EN 17037 and the DGP study (1.2 m seated, 1.6 m standing), the
-README's north offset (90 degrees puts true north along world -X), and Cycles' own camera
+The manual's north offset (90 degrees puts true north along world -X), and Cycles' own camera
 convention (a camera looks along its local -Z, +Y up)."""
 
 import math

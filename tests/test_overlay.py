@@ -2,7 +2,7 @@
 
 References: the Sun lamp that Generate sky places (the drawn sun must point where the rendered
 sun shines from, to 0.01 degree, with and without a north offset), pvlib's NREL SPA for the
-path's hour marks, the compass's definition of the north offset (README: north along world -X
+path's hour marks, the compass's definition of the north offset (docs/conventions.md: north along world -X
 at 90 degrees), and an imported image sky's sources.json (the markers' shares).
 """
 
@@ -74,7 +74,7 @@ def test_hour_marks_follow_pvlib_and_move_with_the_settings(overlay):
 
 
 def test_compass_north_follows_the_north_offset(overlay):
-    """North offset 90 degrees puts true north along world -X (README's convention)."""
+    """North offset 90 degrees puts true north along world -X (docs/conventions.md)."""
     scene = bpy.context.scene
     scene.skylight_site.north_offset = math.radians(90.0)
     north = overlay.overlay_geometry(scene).path.compass["N"]

@@ -2,7 +2,7 @@
 a subprocess where a crash would take the test process with it): each is refused with exit
 status 2 and one line on stderr, nothing is written and the inputs are untouched byte for byte.
 
-What each test compares to: the limits and messages against the README's "Reliability" table
+What each test compares to: the limits and messages against the manual's "Reliability" table
 (the documented limit must be the one the message names and the one the code applies);
 Cycles' own limits against bpy's properties; sizes declared by crafted files against what the
 files hold; the OpenImageIO crash against a subprocess's exit status."""
@@ -20,15 +20,14 @@ from skylight_addon.cli import main
 from skylight_addon.core import image_limits
 
 ROOT = Path(__file__).resolve().parent.parent
-README = ROOT / "README.md"
+RELIABILITY_PAGE = ROOT / "docs" / "reliability.md"
 
 
 def readme_limit(name):
-    """The value the README's "Reliability" table gives for the limit ``name``."""
-    text = README.read_text(encoding="utf-8")
-    section = text[text.index("## Reliability"):]
+    """The value the manual's Reliability table (docs/reliability.md) gives for the limit ``name``."""
+    section = RELIABILITY_PAGE.read_text(encoding="utf-8")
     match = re.search(rf"`{name}`\s*\|\s*([^|]+?)\s*\|", section)
-    assert match, f"{name} is not in the README's Reliability table"
+    assert match, f"{name} is not in the manual's Reliability table"
     value = match.group(1).replace(" ", "").replace("`", "")  # "2^28", "16384", "1e15"
     if "^" in value:
         base, power = value.split("^")
@@ -63,7 +62,7 @@ def sky_files(tmp_path_factory):
 
 
 def test_readme_states_the_limits_the_code_applies():
-    """Each limit of core.image_limits is the README table's value, and Cycles' own maxima
+    """Each limit of core.image_limits is the manual's table value, and Cycles' own maxima
     (samples, seed) are bpy's property limits."""
     for name in ("MAX_IMAGE_SIDE_PX", "MAX_IMAGE_PIXELS", "MAX_TEXTURE_WIDTH_PX",
                  "MAX_RENDER_SIDE_PX", "MAX_SAMPLES", "MAX_SEED", "MAX_PIXEL_RADIANCE",
@@ -127,7 +126,7 @@ def test_render_with_an_icc_profile_sky_does_not_crash(tmp_path):
 
 def test_jpegs_declaring_40000_px_are_refused_before_reading(capsys, tmp_path):
     """Two 630-byte JPEGs whose headers declare 40000 x 40000 px (17.9 GiB to merge): merge
-    refuses them naming the README's limit of a side."""
+    refuses them naming the manual's limit of a side."""
     frames = []
     for name in ("a.jpg", "b.jpg"):
         frames.append(tmp_path / name)
@@ -141,7 +140,7 @@ def test_jpegs_declaring_40000_px_are_refused_before_reading(capsys, tmp_path):
 
 @pytest.mark.parametrize("command", ["import-hdr", "glare", "illuminance"])
 def test_rgbe_declaring_more_than_it_holds(capsys, tmp_path, command):
-    """A 380 KB Radiance picture declaring 32000 x 32000 px (over the README's pixel limit) and
+    """A 380 KB Radiance picture declaring 32000 x 32000 px (over the manual's pixel limit) and
     one declaring 16000 x 16000 px (under it, but more than 380 KB of run-length scanlines can
     hold: at least 4 + 8 ceil(16000 / 127) bytes a scanline)."""
     big = tmp_path / "big.hdr"
@@ -178,7 +177,7 @@ def test_primaries_that_define_no_colour_space(capsys, tmp_path, sky_files, prim
 
 def test_pixels_of_3e38_are_refused(capsys, tmp_path, sky_files):
     """An EXR of 3e38 W/(sr m2) pixels (finite in float32, infinite once multiplied by K): glare
-    and import-hdr refuse it naming the README's pixel limit, instead of Inf texels."""
+    and import-hdr refuse it naming the manual's pixel limit, instead of Inf texels."""
     picture = corpus.exr_of_value(tmp_path / "huge.exr", 3e38, sky_files[".exr"])
     limit = f"{readme_limit('MAX_PIXEL_RADIANCE'):.0e}"
     for argv in (["glare", picture], ["import-hdr", picture, "--out", tmp_path / "out"]):
@@ -204,7 +203,7 @@ def test_pixels_of_3e38_are_refused(capsys, tmp_path, sky_files):
 ])
 def test_options_out_of_range(capsys, tmp_path, sky_files, argv, expected):
     """Sizes, counts and angles given as options: refused before anything is allocated (the
-    texture of --width 65536 alone would be 48 GiB), naming the README's limit."""
+    texture of --width 65536 alone would be 48 GiB), naming the manual's limit."""
     argv = [str(sky_files[".hdr"]) if a == "SKY" else a for a in argv]
     out = tmp_path / ("out.exr" if argv[0] == "sky" else "out")
     if argv[0] == "sky" and "fisheye" in argv:

@@ -191,7 +191,7 @@ def test_disk_full_and_read_only_during_merge(capsys, tmp_path, monkeypatch):
 
 def test_scene_resolution_over_the_limit(capsys, tmp_path):
     """A .blend whose own render size is 20000 x 100 px (no --resolution): refused before
-    anything is rendered, naming the README's limit of 16384 px a side; no --out is made."""
+    anything is rendered, naming the manual's limit of 16384 px a side; no --out is made."""
     import bpy
 
     bpy.ops.wm.open_mainfile(filepath=str(OFFICE))

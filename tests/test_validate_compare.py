@@ -55,7 +55,7 @@ def test_light_probe_function_file_is_the_lens_model(tmp_path):
 def test_validation_runs_at_a_tiny_size(tmp_path):
     """The whole pipeline at 32 px (merge, calibration, rpict, two matched renders, compare):
     every output, Table 1 with the three pictures, and the IBL mean within 25 % of Radiance's
-    even at this size (the full-size goal is 5 %, README)."""
+    even at this size (the full-size goal is 5 %, docs/compare.md)."""
     if not (SHARED_DATA / "brackets" / "rpi_fisheye_sky" / "semi2").is_dir():
         pytest.skip("the real fisheye brackets are not in ../shared/data")
     pytest.importorskip("bpy")

@@ -2,7 +2,7 @@
 
 The command line prints the note as one line on stderr, the operators report it as a warning,
 and the Python API raises a ``DeprecationWarning``; each names the spelling to use instead. The
-README lists every old spelling still accepted.
+The manual (docs/deprecations.md) lists every old spelling still accepted.
 """
 
 import warnings

@@ -7,7 +7,7 @@ meets (the largest camera frames are about 150 Mpixel, 12 000 x 12 000), before 
 taken, and refused with a :class:`~core.errors.SkylightError` that names the limit. Float
 options and header numbers are checked finite and in range by ``core.limits``.
 
-Limits (README, "Reliability"):
+Limits (the manual, docs/reliability.md):
 
 =========================  ================  =============================================
 limit                      value             what

@@ -70,7 +70,10 @@ def model_for_image(rgb, header=(), radiance_view=None, projection=None, fov_deg
     north_deg : float, optional
         The compass azimuth at the top of an upward picture [deg].
     mirrored : bool, optional
+        True when the picture is left-right flipped relative to a view through the lens.
 
+    Notes
+    -----
     Order: skylight's ``FISHEYE=`` line or a fisheye ``VIEW=`` (Radiance ``-vta/-vth/-vts/
     -vtv``) fixes projection, circle and orientation (the ``FISHEYE=`` line first: beside a
     ``VIEW=`` it gives the exact circle); otherwise the circle is detected in the picture and

@@ -28,7 +28,7 @@ class CIESky(SkyModel):
 
     Parameters
     ----------
-    sky_type : int or str
+    sky_type_key : int or str
         1..15 or "overcast".
     sun_zenith_deg, sun_azimuth_deg : float or None
         The sun's position [degrees; azimuth clockwise from north]. None for a sky that does

@@ -1,0 +1,64 @@
+# skylight's manual: `make docs` builds it into site/ with warnings as errors (mkdocs build --strict).
+site_name: skylight
+site_description: Calibrated daylighting in Blender - image-based and CIE skies, renders in cd/m2 and lux
+docs_dir: docs
+site_dir: site
+theme:
+  name: readthedocs
+hooks:
+  - docs/hooks/cli_pages.py
+exclude_docs: |
+  hooks/
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: numpy
+            show_submodules: true
+            show_source: false
+            show_root_heading: true
+            heading_level: 2
+            members_order: source
+            filters: ["!^_"]
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+nav:
+  - Home: index.md
+  - Getting started:
+      - Set-up and tests: install.md
+      - Install in Blender: install-blender.md
+      - The Daylight tab: daylight-tab.md
+      - Conventions: conventions.md
+  - Guide:
+      - Skies: skies.md
+      - Calibrated renders: render.md
+      - Image-based skies: image-based-skies.md
+      - Glare: glare.md
+      - Captured against simulated: compare.md
+      - HDR assembly: hdr-assembly.md
+      - Annual daylight: annual.md
+      - Tethered capture and light meters: capture.md
+  - Command line: cli/index.md
+  - Quality:
+      - Reliability: reliability.md
+      - Validation and benchmarks: validation.md
+      - Old spellings: deprecations.md
+  - Developers:
+      - Layout: layout.md
+      - Python API:
+          - api/index.md
+          - api/photometry.md
+          - api/sky.md
+          - api/weather.md
+          - api/fisheye.md
+          - api/calibration.md
+          - api/hdr.md
+          - api/ibl.md
+          - api/glare.md
+          - api/annual.md
+          - api/reliability.md
