@@ -5,6 +5,8 @@ docs_dir: docs
 site_dir: site
 theme:
   name: readthedocs
+extra_css:
+  - css/wrap-tables.css
 hooks:
   - docs/hooks/cli_pages.py
 exclude_docs: |
