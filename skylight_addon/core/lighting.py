@@ -19,6 +19,8 @@ Specs (the ``--sky`` argument and the sky settings of a scene):
 * ``perez:dni=W,dhi=W[,dew=C,ground=RHO]`` (or ``perez:en=LUX,dv=LUX,...``) -- the Perez
   all-weather sky of a direct normal and diffuse horizontal irradiance (or illuminance), the sun
   at the site and instant (``core/sky/perez.py``).
+* ``fit:IMAGE[,options]`` -- the CIE (or Perez) sky fitted to a calibrated fisheye sky picture,
+  with its sun (``core/skyfit/world.py``).
 * ``epw:FILE[,ground=RHO,levels=illuminance]``, ``wea:FILE[,...]`` -- the Perez sky of the
   weather file's record that holds the instant (``core/weather``); the site defaults to the
   file's.
@@ -174,6 +176,13 @@ def _hdr_lighting(*args):
     return hdr_lighting(*args)
 
 
+def _fit_lighting(*args):
+    """``fit:IMAGE[,options]``: the sky fitted to a fisheye HDR picture (core/skyfit/world.py)."""
+    from .skyfit.world import fit_lighting
+
+    return fit_lighting(*args)
+
+
 #: Spec prefix -> builder(argument, site, when, diffuse_horizontal_lux, zenith_luminance, width,
 #: north_offset_deg) -> WorldLighting. Further kinds of sky register here.
 BUILDERS = {
@@ -183,6 +192,7 @@ BUILDERS = {
     "epw": _model_lighting(weather_file_model("epw")),
     "wea": _model_lighting(weather_file_model("wea")),
     "hdr": _hdr_lighting,
+    "fit": _fit_lighting,
 }
 
 
