@@ -36,14 +36,15 @@ class FittedPerezSky(SkyModel):
     """The Perez distribution of fitted coefficients (a..e) at a fitted zenith luminance."""
 
     def __init__(self, coefficients, zenith_luminance_cd_m2, sun_zenith_deg, sun_azimuth_deg,
-                 ground_reflectance=0.2, epsilon=None, delta=None):
+                 ground_reflectance=0.2, epsilon=None, delta=None, direct_horizontal_lux=0.0):
         self.coefficients = tuple(float(v) for v in coefficients)
         self._lz = float(zenith_luminance_cd_m2)
         self.sun_zenith_deg = float(sun_zenith_deg)
         self.sun_azimuth_deg = float(sun_azimuth_deg)
         self.ground_reflectance = float(ground_reflectance)
         self.epsilon, self.delta = epsilon, delta
-        self._ground = self.ground_reflectance * self.diffuse_horizontal_lux / math.pi
+        self._ground = self.ground_reflectance * (self.diffuse_horizontal_lux
+                                                  + float(direct_horizontal_lux)) / math.pi
 
     def luminance_from_cosines(self, cos_zenith, cos_to_sun):
         cos_zenith = np.asarray(cos_zenith, dtype=np.float64)
@@ -127,20 +128,24 @@ def chosen_fit(result, model="best"):
 
 
 def model_sky(result, model="best", ground_reflectance=0.2):
-    """The core.sky model of a fit's chosen pattern at its fitted level, without a sun lamp."""
+    """The core.sky model of a fit's chosen pattern at its fitted level; its ground lit by the
+    fitted sky and the picture's sun (whose lamp ``fitted_lighting`` makes)."""
     chosen = chosen_fit(result, model)
-    zen, az = result.observation.sun.zenith_azimuth_deg
+    sun = result.observation.sun
+    zen, az = sun.zenith_azimuth_deg
+    en = float(sun.direct_normal_lux or 0.0) if zen is not None else 0.0
     lz = chosen.zenith_luminance_cd_m2
     if chosen.label == "perez":
         p = chosen.parameters
         return FittedPerezSky(tuple(p["coefficients"][k] for k in "abcde"), lz, zen, az,
-                              ground_reflectance, p["epsilon"], p["delta"])
+                              ground_reflectance, p["epsilon"], p["delta"],
+                              en * max(0.0, math.cos(math.radians(zen))))
     if chosen.label == "intermediate":
         opts = parse_gensky_options(f"-i -b {lz / K_LM_PER_W:.6g} -g {ground_reflectance:g} "
                                     f"-ang {90.0 - zen:.6f} {az - 180.0:.6f}")
         return GenskySky(opts)
     return CIESky(chosen.label.split(":", 1)[1], zen, az, zenith_luminance_cd_m2=lz,
-                  direct_normal_lux=0.0, ground_reflectance=ground_reflectance)
+                  direct_normal_lux=en, ground_reflectance=ground_reflectance)
 
 
 def fitted_lighting(result, model="best", width=2048, north_offset_deg=0.0,
@@ -160,6 +165,9 @@ def fitted_lighting(result, model="best", width=2048, north_offset_deg=0.0,
                      "zenith_luminance_cd_m2": chosen.zenith_luminance_cd_m2,
                      "diffuse_horizontal_lux": chosen.diffuse_horizontal_lux,
                      "direct_normal_lux": float(sun.direct_normal_lux or 0.0),
+                     "global_horizontal_lux": chosen.diffuse_horizontal_lux + sum(
+                         s.normal_illuminance_lux * max(0.0, float(s.direction[2]))
+                         for s in suns),
                      "sun_found_by": sun.found_by,
                      "ranking": [f.label for f in result.ranking[:5]],
                      "description": f"{chosen.label} fitted to {result.observation.image}: "

@@ -1,0 +1,123 @@
+"""Fit Sky: the CIE (or Perez) sky that best fits a calibrated fisheye sky picture, set as the
+world with the picture's sun (``core.skyfit``, the code path of ``skylight fit-sky`` and of
+``--sky fit:SKY.hdr``), and its line in the Image-Based Sky panel.
+
+The picture is the operator's ``filepath``, by default the one the current image sky was
+imported from; the scene's site and time give the sun's position when ``use_site_time`` is on
+(otherwise the brightest concentrated source of the picture does). The world's record then holds
+the fitted sky, its residual and the ranking's top five, which the panel shows.
+"""
+
+import math
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
+
+from ..core.errors import SkylightError
+from .ibl_ops import SKYLIGHT_PT_ibl
+from .reporting import report_error
+from .world import apply_world, world_metadata
+
+WORLD_NAME = "skylight fitted sky"
+_MODELS = (("best", "Best CIE Sky", "The best-ranked of the CIE general skies, the traditional "
+            "overcast and gensky's intermediate sky"),
+           ("perez", "Perez Sky", "The Perez all-weather sky fitted to the picture"))
+
+
+def _imported_picture(scene):
+    """The picture the current world was imported (or fitted) from; "" when none."""
+    meta = world_metadata(scene.world) if scene.world is not None else {}
+    return (meta.get("import") or meta.get("fit") or {}).get("image", "")
+
+
+class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
+    """Fit the CIE sky (and its level) to a calibrated fisheye sky picture and make it the world"""
+
+    bl_idname = "skylight.fit_sky"
+    bl_label = "Fit Sky"
+    bl_options = {"REGISTER", "UNDO"}
+
+    filepath: StringProperty(name="Picture", description="Calibrated fisheye HDR sky picture "
+                             "(empty: the current image sky's)", subtype="FILE_PATH")
+    sun_mask: FloatProperty(name="Sun Mask", description="Leave out the sky within this angle "
+                            "of the sun", default=math.radians(10.0), min=0.0,
+                            max=math.radians(45.0), subtype="ANGLE", unit="ROTATION")
+    min_altitude: FloatProperty(name="Min Altitude", description="Leave out the sky below this "
+                                "altitude (obstructions at the horizon)", default=0.0, min=0.0,
+                                max=math.radians(60.0), subtype="ANGLE", unit="ROTATION")
+    use_site_time: BoolProperty(name="Sun from Site and Time", description="The sun's position "
+                                "from the scene's site and time, not from the picture",
+                                default=False)
+    model: EnumProperty(name="World", items=_MODELS, default="best")
+
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None:
+            cls.poll_message_set("No scene to set the world of")
+            return False
+        return True
+
+    def execute(self, context):
+        try:
+            result, lighting = fit_scene_sky(context.scene, self.filepath, self.sun_mask,
+                                             self.min_altitude, self.use_site_time, self.model)
+        except SkylightError as err:
+            return report_error(self, err)
+        best = result.best
+        self.report({"INFO"}, f"{lighting.metadata['fitted_sky']} fitted (best {best.label}, "
+                    f"RMS log ratio {best.rms_log:.3f}, Lz {best.zenith_luminance_cd_m2:.0f} "
+                    "cd/m2)")
+        return {"FINISHED"}
+
+
+def fit_scene_sky(scene, filepath="", sun_mask=math.radians(10.0), min_altitude=0.0,
+                  use_site_time=False, model="best", width=1024):
+    """Fit the picture and set the scene's world from the fitted sky; (SkyFit, WorldLighting)."""
+    from ..core.skyfit import FitOptions, fit_sky
+    from ..core.skyfit.world import fitted_lighting
+
+    path = bpy.path.abspath(filepath) if filepath else _imported_picture(scene)
+    if not path:
+        raise SkylightError("choose a calibrated fisheye sky picture (or import one first)")
+    options = FitOptions(sun_mask_deg=math.degrees(sun_mask),
+                         min_altitude_deg=math.degrees(min_altitude))
+    north = 0.0
+    settings = getattr(scene, "skylight_site", None)
+    if settings is not None:
+        from .site_props import north_offset_deg, site_from_settings, time_from_settings
+
+        north = north_offset_deg(settings)
+        if use_site_time:
+            options.site = site_from_settings(settings)
+            options.when = time_from_settings(settings)
+    result = fit_sky(path, options, perez=model == "perez")
+    lighting = fitted_lighting(result, model, width, north, spec=f"fit:{path}")
+    lighting.metadata["fit"] = {"image": path, "best": result.best.label,
+                                "rms_log": result.best.rms_log,
+                                "ranking": [f.label for f in result.ranking[:5]]}
+    apply_world(scene, lighting, name=WORLD_NAME)
+    return result, lighting
+
+
+def draw_fit(self, context):
+    """The Image-Based Sky panel's Fit Sky line: the button and the fitted sky's record."""
+    layout = self.layout
+    layout.separator()
+    op = layout.operator(SKYLIGHT_OT_fit_sky.bl_idname, text="Fit Sky", icon="LIGHT_SUN")
+    op.filepath = _imported_picture(context.scene) if context.scene is not None else ""
+    fit = world_metadata(context.scene.world).get("fit") if context.scene.world else None
+    if fit:
+        column = layout.column(align=True)
+        column.label(text=f"Fitted {fit['best']}, RMS log ratio {fit['rms_log']:.3f}")
+        column.label(text="Next: " + ", ".join(fit["ranking"][1:4]))
+
+
+classes = (SKYLIGHT_OT_fit_sky,)
+
+
+def register_extra():
+    SKYLIGHT_PT_ibl.append(draw_fit)
+
+
+def unregister_extra():
+    SKYLIGHT_PT_ibl.remove(draw_fit)
