@@ -19,8 +19,10 @@ and the residuals are
 The horizontal diffuse illuminance of the fitted sky is Dv = Lz times the pattern's hemisphere
 integral (``core.sky.levels``). The Perez all-weather sky [1] is fitted over its clearness eps and
 brightness Delta (its five coefficients from the model's table for the sun's zenith angle), by a
-grid refined twice about its best point, and then over the five coefficients themselves (a
-least-squares fit of the log ratios from the best (eps, Delta) point, when scipy is at hand).
+grid refined twice about its best point (the coefficients depend on eps only through its
+clearness bin, so eps is known to its bin: ``epsilon_range``), and then over the five
+coefficients themselves (a least-squares fit of the log ratios from the best (eps, Delta)
+point, when scipy is at hand).
 
 References
 ----------
@@ -39,7 +41,8 @@ import numpy as np
 from ..errors import SkylightError
 from ..sky.integrate import hemisphere_illuminance
 from ..sky.levels import diffuse_to_zenith_ratio_sr
-from ..sky.perez import BRIGHTNESS_LIMITS, CLEARNESS_LIMITS, distribution_coefficients
+from ..sky.perez import (BRIGHTNESS_LIMITS, CLEARNESS_BIN_EDGES, CLEARNESS_LIMITS,
+                         clearness_bin, distribution_coefficients)
 from .candidates import CANDIDATES, intermediate_relative
 from .observation import PATCHES
 
@@ -206,7 +209,10 @@ def fit_perez(obs):
     dv = lz * hemisphere_illuminance(
         lambda cz, cc: perez_relative(coeffs, np.clip(cz, 0, 1), cc, sun_zenith), mu_s)
     _, rel = _perez_score(obs, coeffs, cos_z, cos_chi, sun_zenith)
-    params = {"epsilon": math.exp(le), "delta": delta,
+    edges = (CLEARNESS_LIMITS[0], *CLEARNESS_BIN_EDGES, CLEARNESS_LIMITS[1])
+    k = clearness_bin(math.exp(le))
+    params = {"epsilon": math.exp(le), "clearness_bin": k,
+              "epsilon_range": [edges[k - 1], edges[k]], "delta": delta,
               "coefficients": dict(zip("abcde", coeffs)), "free_fit": free}
     return PatternFit("perez", "Perez all-weather sky (eps, Delta fitted)", True, lz, dv,
                       rms_log, rms_rel, rms_err, patch_model=lz * rel, parameters=params)
