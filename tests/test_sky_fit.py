@@ -122,10 +122,11 @@ def test_a_five_percent_calibration_error_scales_the_level_only(kind):
 
 @pytest.mark.parametrize("kind", [2, 8, 12, 15])
 def test_a_two_degree_north_error_keeps_the_type(kind):
-    """The picture's north 2 deg off (the sun's azimuth known): the right type still ranks
-    first, its level within 1 %."""
+    """The picture's north taken 2 deg wrong (the sun's azimuth known from the site and time,
+    so the pattern is turned 2 deg against it): the right type still ranks first, its level
+    within 1 %."""
     sky = CIESky(kind, 90.0 - SUN[0], SUN[1], zenith_luminance_cd_m2=LZ, direct_normal_lux=0.0)
-    result = fit_sky(texture_fisheye(sky, north_deg=2.0), FitOptions(sun=SUN), perez=False)
+    result = fit_sky(texture_fisheye(sky), FitOptions(sun=SUN, north_deg=2.0), perez=False)
     assert result.best.label == sky.kind.label
     assert result.best.zenith_luminance_cd_m2 == pytest.approx(LZ, rel=0.01)
 
