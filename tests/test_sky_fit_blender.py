@@ -94,3 +94,29 @@ def test_fit_sky_renders_from_the_command_line(clear_sky_file, tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["sky"].startswith("fit:")
     assert summary["illuminance"]["mean_lux"] > 0
+
+
+@pytest.mark.long
+def test_renders_under_the_photographed_and_the_fitted_sky_compare(clear_sky_file, tmp_path):
+    """The office rendered under ``hdr:SKY.hdr`` (the picture itself, its sun extracted) and
+    under ``fit:SKY.hdr`` (its best CIE sky and sun) side by side in ``skylight compare``: for a
+    picture of a CIE sky the two views' mean luminances agree within 2 % (a claim about the
+    fitted sky only; the reference is the picture's own import)."""
+    path, _ = clear_sky_file
+    renders = []
+    for kind in ("hdr", "fit"):
+        out = tmp_path / kind
+        run = subprocess.run(
+            [sys.executable, str(ROOT / "scripts" / "skylight.py"), "render", "--blend",
+             str(ROOT / "sample_blends" / "office.blend"), "--sky", f"{kind}:{path}", "--out",
+             str(out), "--samples", "2", "--sensor-samples", "16", "--resolution", "32x24",
+             "--seed", "1"], capture_output=True, text=True, cwd=ROOT)
+        assert run.returncode == 0, run.stderr
+        renders.append(out / "luminance.hdr")
+    run = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "skylight.py"), "compare", *map(str, renders),
+         "--labels", "photographed sky,fitted sky", "--out", str(tmp_path / "compare")],
+        capture_output=True, text=True, cwd=ROOT)
+    assert run.returncode == 0, run.stderr
+    line = json.loads(run.stdout.strip().splitlines()[-1])
+    assert line["ratio_of_means"]["fitted sky"] == pytest.approx(1.0, abs=0.02)
