@@ -221,7 +221,7 @@ def test_cli_writes_fit_json_and_figures(tmp_path, capsys):
 
 
 def test_cli_refuses_bad_input_with_one_line(tmp_path, capsys):
-    """A non-fisheye picture (no lens header), an uncalibrated merge, NaN pixels, an all-masked
+    """A non-fisheye picture (no lens header), uncalibrated merges, NaN pixels, an all-masked
     sky and an output folder that is the input: exit 2, one line on stderr, nothing written."""
     from PIL import Image
 
@@ -234,6 +234,10 @@ def test_cli_refuses_bad_input_with_one_line(tmp_path, capsys):
     relative = tmp_path / "relative.hdr"
     write_hdr(relative, img.rgb, list(img.header) + [
         "SKYLIGHT_PIXEL_UNITS= relative radiance (uncalibrated: response / t)"], view=img.view)
+    merged = tmp_path / "merged.exr"       # an uncalibrated merge says so in an EXR attribute
+    from skylight_addon.core.hdr.output import write_merged
+
+    write_merged(merged, img.rgb, np.zeros(img.rgb.shape[:2], bool), {}, view=img.view)
     nan = tmp_path / "nan.hdr"
     bad = img.rgb.copy()
     bad[40, 40] = np.nan
@@ -242,6 +246,7 @@ def test_cli_refuses_bad_input_with_one_line(tmp_path, capsys):
     Image.fromarray(np.full((96, 96), 255, dtype=np.uint8)).save(white)
     out = tmp_path / "out"
     cases = [([str(flat)], "no fisheye"), ([str(relative)], "not calibrated"),
+             ([str(merged)], "not calibrated"),
              ([str(good), "--mask", str(white)], "masked"),
              ([str(good), "--out", str(good)], "input"),
              ([str(good), "--sun", "40"], "ALT,AZ"),

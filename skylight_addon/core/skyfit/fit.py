@@ -156,18 +156,28 @@ def rank(fits, by="rms_log"):
 
 def perez_relative(coefficients, cos_z, cos_chi, sun_zenith_deg):
     """L / Lz [-] of the Perez distribution with coefficients (a, b, c, d, e) [1]."""
+    return _perez_from_terms(coefficients, _perez_terms(cos_z, cos_chi), sun_zenith_deg)
+
+
+def _perez_terms(cos_z, cos_chi):
+    """What the Perez distribution needs of each direction, computed once for a whole fit:
+    1 / cos Z (held at 1000 near the horizon), the angle to the sun [rad] and its cos^2."""
+    gamma = np.arccos(np.clip(cos_chi, -1.0, 1.0))
+    return 1.0 / np.maximum(cos_z, 1e-3), gamma, np.cos(gamma) ** 2
+
+
+def _perez_from_terms(coefficients, terms, sun_zenith_deg):
     a, b, c, d, e = coefficients
+    inv_cos_z, gamma, cos2 = terms
     zs = math.radians(sun_zenith_deg)
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
-        grad = 1.0 + a * np.exp(b / np.maximum(cos_z, 1e-3))
-        gamma = np.arccos(np.clip(cos_chi, -1.0, 1.0))
-        ind = 1.0 + c * np.exp(d * gamma) + e * np.cos(gamma) ** 2
         zenith = (1.0 + a * math.exp(b)) * (1.0 + c * math.exp(d * zs) + e * math.cos(zs) ** 2)
-        return grad * ind / zenith
+        return (1.0 + a * np.exp(b * inv_cos_z)) * (1.0 + c * np.exp(d * gamma) + e * cos2) \
+            / zenith
 
 
-def _perez_score(obs, coefficients, cos_z, cos_chi, sun_zenith):
-    rel = patch_means(obs, perez_relative(coefficients, cos_z, cos_chi, sun_zenith))
+def _perez_score(obs, coefficients, terms, sun_zenith):
+    rel = patch_means(obs, _perez_from_terms(coefficients, terms, sun_zenith))
     if not np.all(np.isfinite(rel[obs.valid])) or np.any(rel[obs.valid] <= 0):
         return None, rel
     return level_and_residuals(obs.patch_lum, rel), rel
@@ -182,6 +192,7 @@ def fit_perez(obs):
         return PatternFit("perez", "Perez all-weather sky", fitted=False,
                           reason="needs the sun's position: give --sun ALT,AZ or --site and "
                           "--time")
+    terms = _perez_terms(cos_z, cos_chi)
     lo_e, hi_e = math.log(CLEARNESS_LIMITS[0]), math.log(CLEARNESS_LIMITS[1] - 0.01)
     lo_d, hi_d = BRIGHTNESS_LIMITS
     best = None
@@ -191,7 +202,7 @@ def fit_perez(obs):
             for delta in d_grid:
                 eps = math.exp(le)
                 coeffs = distribution_coefficients(eps, delta, sun_zenith)
-                found, _ = _perez_score(obs, coeffs, cos_z, cos_chi, sun_zenith)
+                found, _ = _perez_score(obs, coeffs, terms, sun_zenith)
                 if found is not None and (best is None or found[1] < best[0][1]):
                     best = (found, le, delta, coeffs)
         if best is None:
@@ -204,11 +215,11 @@ def fit_perez(obs):
         return PatternFit("perez", "Perez all-weather sky", fitted=False,
                           reason="no clearness and brightness give a finite sky here")
     (lz, rms_log, rms_rel, rms_err), le, delta, coeffs = best
-    free = _free_coefficients(obs, coeffs, cos_z, cos_chi, sun_zenith)
+    free = _free_coefficients(obs, coeffs, terms, sun_zenith)
     mu_s = math.cos(math.radians(sun_zenith))
     dv = lz * hemisphere_illuminance(
         lambda cz, cc: perez_relative(coeffs, np.clip(cz, 0, 1), cc, sun_zenith), mu_s)
-    _, rel = _perez_score(obs, coeffs, cos_z, cos_chi, sun_zenith)
+    _, rel = _perez_score(obs, coeffs, terms, sun_zenith)
     edges = (CLEARNESS_LIMITS[0], *CLEARNESS_BIN_EDGES, CLEARNESS_LIMITS[1])
     k = clearness_bin(math.exp(le))
     params = {"epsilon": math.exp(le), "clearness_bin": k,
@@ -218,7 +229,7 @@ def fit_perez(obs):
                       rms_log, rms_rel, rms_err, patch_model=lz * rel, parameters=params)
 
 
-def _free_coefficients(obs, start, cos_z, cos_chi, sun_zenith):
+def _free_coefficients(obs, start, terms, sun_zenith):
     """The five Perez coefficients fitted freely from ``start`` (scipy's least_squares on the
     log ratios); None without scipy."""
     try:  # scipy is optional: the (eps, Delta) fit stands without it
@@ -228,7 +239,7 @@ def _free_coefficients(obs, start, cos_z, cos_chi, sun_zenith):
     photo = obs.patch_lum[obs.valid]
 
     def residuals(x):
-        rel = patch_means(obs, perez_relative(x, cos_z, cos_chi, sun_zenith))[obs.valid]
+        rel = patch_means(obs, _perez_from_terms(x, terms, sun_zenith))[obs.valid]
         if not np.all(np.isfinite(rel)) or np.any(rel <= 0):
             return np.full(photo.size, 1e3)
         r = np.log(photo) - np.log(rel)
@@ -239,7 +250,7 @@ def _free_coefficients(obs, start, cos_z, cos_chi, sun_zenith):
     x0 = np.clip(start, np.array(lower) + 1e-6, np.array(upper) - 1e-6)
     result = least_squares(residuals, x0, bounds=(lower, upper), max_nfev=200)
     res = residuals(result.x)
-    rel = patch_means(obs, perez_relative(result.x, cos_z, cos_chi, sun_zenith))[obs.valid]
+    rel = patch_means(obs, _perez_from_terms(result.x, terms, sun_zenith))[obs.valid]
     lz = float(np.exp(np.mean(np.log(photo) - np.log(rel))))
     return {"coefficients": dict(zip("abcde", (float(v) for v in result.x))),
             "zenith_luminance_cd_m2": lz, "rms_log": float(np.sqrt(np.mean(res ** 2)))}

@@ -174,8 +174,10 @@ def _check_calibrated(img, options):
     """Refuse a picture whose header says its pixels are relative (an uncalibrated merge)."""
     if options.calibrate_lux is not None:
         return
-    for line in getattr(img, "header", ()) or ():
-        text = str(line).lower()
+    lines = [str(line) for line in getattr(img, "header", ()) or ()]
+    lines += [f"{key} {value}" for key, value in (getattr(img, "metadata", {}) or {}).items()]
+    for line in lines:      # a Radiance header's line, or an EXR's attribute
+        text = line.lower()
         if "pixel_units" in text and ("uncalibrated" in text or "calibrate for cd/m2" in text):
             raise SkylightError(f"{getattr(img, 'path', 'the picture')} is not calibrated (its "
                                 "header says its pixels are relative radiance); calibrate the "
