@@ -20,11 +20,11 @@ import pytest
 from skylight_addon.core.equirect import direction_to_uv
 from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.fisheye import FisheyeModel, Projection, geometry_header, oriented
+from skylight_addon.core.hdr.output import write_merged
 from skylight_addon.core.ibl.fisheye_sky import fisheye_picture
-from skylight_addon.core.imageio import write_hdr
+from skylight_addon.core.imageio import write_exr, write_hdr
 from skylight_addon.core.imageio.image import HdrImage
 from skylight_addon.core.lighting import world_from_spec
-from skylight_addon.core.photometry import luminance_cd_m2
 from skylight_addon.core.sky import CIESky, sky_luminance_map
 from skylight_addon.core.skyfit import CANDIDATES, FitOptions, fit_sky
 
@@ -75,6 +75,21 @@ def test_every_cie_sky_from_the_texture_is_its_own_type(kind):
     assert result.best.diffuse_horizontal_lux == pytest.approx(sky.diffuse_horizontal_lux,
                                                                rel=0.01)
     assert result.ranking[1].rms_log > 5 * result.best.rms_log
+
+
+@pytest.mark.long
+@pytest.mark.parametrize("altitude", [10.0, 25.0, 60.0, 80.0])
+def test_every_cie_sky_is_its_own_type_at_other_sun_altitudes(altitude):
+    """As above with the sun at 10, 25, 60 and 80 deg (160-pixel pictures): every type first,
+    Lz within 1 %, the runner-up at least 5 times the best residual away."""
+    for kind in TYPES:
+        sky = CIESky(kind, 90.0 - altitude, SUN[1], zenith_luminance_cd_m2=LZ,
+                     direct_normal_lux=0.0)
+        result = fit_sky(texture_fisheye(sky, 160), FitOptions(sun=(altitude, SUN[1])),
+                         perez=False)
+        assert result.best.label == sky.kind.label, kind
+        assert result.best.zenith_luminance_cd_m2 == pytest.approx(LZ, rel=0.01)
+        assert result.ranking[1].rms_log > 5 * result.best.rms_log
 
 
 def test_clear_sky_sun_found_in_the_picture_with_its_direct_illuminance():
@@ -235,18 +250,18 @@ def test_cli_refuses_bad_input_with_one_line(tmp_path, capsys):
     write_hdr(relative, img.rgb, list(img.header) + [
         "SKYLIGHT_PIXEL_UNITS= relative radiance (uncalibrated: response / t)"], view=img.view)
     merged = tmp_path / "merged.exr"       # an uncalibrated merge says so in an EXR attribute
-    from skylight_addon.core.hdr.output import write_merged
-
     write_merged(merged, img.rgb, np.zeros(img.rgb.shape[:2], bool), {}, view=img.view)
-    nan = tmp_path / "nan.hdr"
+    nan = tmp_path / "nan.exr"
     bad = img.rgb.copy()
     bad[40, 40] = np.nan
-    nan_img = HdrImage(rgb=bad, header=img.header, view=img.view)
+    write_exr(nan, {"R": bad[..., 0], "G": bad[..., 1], "B": bad[..., 2]},
+              {"skylight:view": img.view})
     white = tmp_path / "white.png"
     Image.fromarray(np.full((96, 96), 255, dtype=np.uint8)).save(white)
     out = tmp_path / "out"
+    original = good.read_bytes()
     cases = [([str(flat)], "no fisheye"), ([str(relative)], "not calibrated"),
-             ([str(merged)], "not calibrated"),
+             ([str(merged)], "not calibrated"), ([str(nan)], "NaN"),
              ([str(good), "--mask", str(white)], "masked"),
              ([str(good), "--out", str(good)], "input"),
              ([str(good), "--sun", "40"], "ALT,AZ"),
@@ -258,6 +273,4 @@ def test_cli_refuses_bad_input_with_one_line(tmp_path, capsys):
         assert len(err.strip().splitlines()) == 1 and words in err, (argv, err)
         assert stdout == ""
         assert not out.exists()
-    with pytest.raises(SkylightError, match="NaN"):
-        fit_sky(nan_img, FitOptions())
-    assert good.is_file() and luminance_cd_m2(img.rgb).max() > 0
+    assert good.read_bytes() == original          # the input untouched

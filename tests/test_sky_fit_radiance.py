@@ -59,6 +59,21 @@ def test_gensky_skies_are_recognised_at_their_level(kind, view, tmp_path):
     assert result.ranking[1].rms_log > 10 * result.best.rms_log
 
 
+@pytest.mark.long
+@pytest.mark.parametrize("altitude", [20.0, 65.0])
+def test_gensky_skies_are_recognised_at_other_sun_altitudes(altitude, tmp_path):
+    """The six gensky skies with the sun at 20 and 65 deg (rpict -vta): each its own type first,
+    its zenith luminance within 1 %."""
+    for kind, label in EXPECTED.items():
+        text = gensky(["-ang", altitude, AZIMUTH - 180.0, kind])
+        _, args, _ = printed_values(text)
+        picture = rpict_fisheye(text, tmp_path)
+        result = fit_sky(str(picture), FitOptions(sun=(altitude, AZIMUTH),
+                                                  min_altitude_deg=12.0), perez=False)
+        assert result.best.label == label, kind
+        assert result.best.zenith_luminance_cd_m2 == pytest.approx(179.0 * args[0], rel=0.01)
+
+
 @pytest.mark.parametrize("irradiance", [(600, 120), (100, 300)])
 def test_gendaylit_perez_coefficients_are_recovered(irradiance, tmp_path):
     """A gendaylit sky (Perez 1993) rendered by rpict: the (eps, Delta) fit gives gendaylit's
