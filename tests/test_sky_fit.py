@@ -203,6 +203,28 @@ def test_fit_world_is_the_best_sky_at_its_level_with_the_pictures_sun(tmp_path):
         world_from_spec(f"fit:{path},colour=1", None, None, width=128)
 
 
+def test_intermediate_and_perez_worlds(tmp_path):
+    """gensky's intermediate sky (skylight's gensky model, checked against the gensky binary in
+    tests/test_sky_gensky.py) in a fisheye: fitted as ``intermediate``, and its world's zenith is
+    the gensky sky's zenith luminance within 1 %; ``model=perez`` makes the fitted Perez sky's
+    world, whose zenith is the Perez fit's Lz."""
+    from skylight_addon.core.sky import GenskySky
+
+    sky = GenskySky("-i", SUN[0], SUN[1])
+    img = model_picture(sky)
+    path = tmp_path / "sky.hdr"
+    write_hdr(path, img.rgb, img.header, view=img.view)
+    spec = f"fit:{path},sun={SUN[0]:g}:{SUN[1]:g},min_altitude=12"
+    world = world_from_spec(spec, None, None, width=128)
+    assert world.metadata["fitted_sky"] == "intermediate"
+    zenith = 179.0 * float(world.texture[0, :, 1].mean())
+    assert zenith == pytest.approx(sky.zenith_luminance_cd_m2, rel=0.01)
+    perez = world_from_spec(spec + ",model=perez", None, None, width=128)
+    assert perez.metadata["fitted_sky"] == "perez"
+    assert 179.0 * float(perez.texture[0, :, 1].mean()) == pytest.approx(
+        perez.metadata["zenith_luminance_cd_m2"], rel=0.01)
+
+
 def _run(argv, capsys):
     from skylight_addon.cli import main
 
