@@ -99,8 +99,9 @@ class FitOptions:
 class SunEstimate:
     """Where the sun is and what the picture holds of it.
 
-    ``direction`` world unit vector; ``found_by`` 'given', 'site and time', 'extracted source',
-    'clipped plateau' or None (no sun found); ``direct_normal_lux`` the extracted source's normal
+    ``direction`` world unit vector; ``found_by`` 'given', 'site and time', 'extracted source'
+    (its centre that of its saturated pixels where it has some: 'extracted source, clipped
+    plateau's centre'), 'clipped plateau' or None (no sun found); ``direct_normal_lux`` the extracted source's normal
     illuminance [lx] (None when none was extracted); ``clipped`` True when the sun's pixels are
     saturated (its illuminance then a lower bound).
     """
@@ -267,12 +268,18 @@ def _find_sun(model, rgb, lum, omega, sky, options, saturated):
         sun.found_by = "extracted source"
         sun.direct_normal_lux = float(best.normal_illuminance_lux)
     if saturated is not None and np.any(saturated):
-        if sun.direction is None:
-            d, _ = model.pixel_directions()
-            v = np.sum(d[saturated] * omega[saturated, None], axis=0)
+        d, _ = model.pixel_directions()
+        clipped = saturated & (omega > 0)
+        if sun.found_by == "extracted source":
+            # a clipped sun's centre is its plateau's, not the centroid of the source, which
+            # weighs the glare around it: the saturated pixels within 5 deg of the source
+            clipped &= d @ sun.direction >= math.cos(math.radians(5.0))
+        if sun.found_by in (None, "extracted source") and np.any(clipped):
+            v = np.sum(d[clipped] * omega[clipped, None], axis=0)
             if v[2] > 0:
                 sun.direction = v / np.linalg.norm(v)
-                sun.found_by = "clipped plateau"
+                sun.found_by = ("clipped plateau" if sun.found_by is None
+                                else "extracted source, clipped plateau's centre")
         sun.clipped = True
     return sun
 
