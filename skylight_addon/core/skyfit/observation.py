@@ -280,7 +280,9 @@ def _find_sun(model, rgb, lum, omega, sky, options, saturated):
                 sun.direction = v / np.linalg.norm(v)
                 sun.found_by = ("clipped plateau" if sun.found_by is None
                                 else "extracted source, clipped plateau's centre")
-        sun.clipped = True
+        if sun.direction is not None:    # saturated pixels at the sun: its E_n a lower bound
+            near = d @ sun.direction >= math.cos(math.radians(5.0))
+            sun.clipped = bool(np.any(saturated & near))
     return sun
 
 
