@@ -148,8 +148,8 @@ def test_a_two_degree_north_error_keeps_the_type(kind):
 
 def test_obstruction_mask_and_altitude_cut(tmp_path):
     """A mask picture covering the western half and an altitude cut of 20 deg leave the patches
-    outside them only (Tregenza's rows above 24 deg hold 24 + 24 + 18 + 12 + 6 + 1 = 85 patches, half
-    of them east, a few more along the cut), and the type is still found."""
+    outside them only (Tregenza's rows above 24 deg hold 24 + 24 + 18 + 12 + 6 + 1 = 85
+    patches, half of them east, a few more along the cut), and the type is still found."""
     from PIL import Image
 
     sky = CIESky(10, 90.0 - SUN[0], SUN[1], zenith_luminance_cd_m2=LZ, direct_normal_lux=0.0)

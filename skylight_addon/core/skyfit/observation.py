@@ -100,10 +100,10 @@ class SunEstimate:
     """Where the sun is and what the picture holds of it.
 
     ``direction`` world unit vector; ``found_by`` 'given', 'site and time', 'extracted source'
-    (its centre that of its saturated pixels where it has some: 'extracted source, clipped
-    plateau's centre'), 'clipped plateau' or None (no sun found); ``direct_normal_lux`` the extracted source's normal
-    illuminance [lx] (None when none was extracted); ``clipped`` True when the sun's pixels are
-    saturated (its illuminance then a lower bound).
+    (centred on its saturated pixels where it has some: 'extracted source, clipped plateau's
+    centre'), 'clipped plateau' or None (no sun found); ``direct_normal_lux`` the extracted
+    source's normal illuminance [lx] (None when none was extracted); ``clipped`` True when
+    saturated pixels lie at the sun (its illuminance then a lower bound).
     """
 
     direction: np.ndarray = None
