@@ -40,6 +40,7 @@ nav:
       - Skies: skies.md
       - Calibrated renders: render.md
       - Image-based skies: image-based-skies.md
+      - Which sky was it (fit-sky): fit-sky.md
       - Glare: glare.md
       - Captured against simulated: compare.md
       - HDR assembly: hdr-assembly.md
