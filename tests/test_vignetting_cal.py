@@ -92,22 +92,30 @@ def test_cal_vignetting_equals_pcomb_on_its_own_picture(tmp_path):
 
 def test_cal_in_equidistant_picture_applied_to_an_equisolid_wide_frame(tmp_path):
     """Frames of a 186-degree equisolid lens in a wide frame, with the .cal written for the
-    180-degree equidistant picture: a pixel at angle theta from the axis gets 1 / V(r) with
-    r = theta / 90 degrees (the .cal's picture), held just inside its circle beyond 90
-    degrees; the assumed picture is said in a note."""
+    equidistant picture an hdrgen-based pipeline crops to the lens's circle: with nothing given
+    the picture has the lens's own 186-degree field, so a pixel at angle theta from the axis
+    gets 1 / V(r) with r = theta / 93 degrees (analytic, the .cal's own formula); with
+    --vignetting-fov 180 given, r = theta / 90, held just inside its circle beyond 90 degrees.
+    What was assumed is said in a note and recorded."""
     (tmp_path / "vig.cal").write_text(PIPELINE_CAL)
-    vig = load_vignetting(tmp_path / "vig.cal")
-    assert len(vig.notes) == 1 and "equidistant projection" in vig.notes[0]
     model = FisheyeModel(300, 200, Projection("equisolid", 186.0), cx=151.0, cy=99.0, rx=95.0,
                          ry=95.0)
-    gain = vig.gain_rows(5.6, model, 0, 200)
     theta = model.angle_from_axis_deg()
     inside = np.isfinite(theta)
-    r = np.minimum(np.where(inside, theta, 0) / 90.0, 1.0 - 1e-9)
-    expected = 1.0 / _fall(r)
-    np.testing.assert_allclose(gain[inside, 0], expected[inside], rtol=2e-3)
-    np.testing.assert_allclose(gain[inside, 2], 1.02 * expected[inside], rtol=2e-3)
-    assert np.all(gain[~inside] == 1.0)
+    for picture, half_field in ((None, 93.0), (VignettingPicture("equidistant", 180.0), 90.0)):
+        vig = load_vignetting(tmp_path / "vig.cal", picture=picture)
+        gain = vig.gain_rows(5.6, model, 0, 200)
+        r = np.minimum(np.where(inside, theta, 0) / half_field, 1.0 - 1e-9)
+        expected = 1.0 / _fall(r)
+        np.testing.assert_allclose(gain[inside, 0], expected[inside], rtol=2e-3)
+        np.testing.assert_allclose(gain[inside, 2], 1.02 * expected[inside], rtol=2e-3)
+        assert np.all(gain[~inside] == 1.0)
+        assert vig.describe()["picture"]["fov_deg"] == 2 * half_field
+    default = load_vignetting(tmp_path / "vig.cal")
+    assert len(default.notes) == 1 and "the lens's own field of view" in default.notes[0]
+    default.gain_rows(5.6, model, 0, 8)
+    assert default.describe()["picture"]["assumed"] == [
+        "equidistant projection", "the lens's own 186-degree field of view (the merge's lens)"]
 
 
 def test_tables_of_radii_and_corrections_equal_the_angle_pairs(tmp_path):

@@ -108,8 +108,11 @@ def add_parser(subparsers):
     cal.add_argument("--calibrate-luminance", type=float, metavar="L",
                      help="gray target luminance [cd/m2] (with --region)")
     cal.add_argument("--scale", type=float, metavar="FACTOR",
-                     help="a plain calibration factor, e.g. one found for this camera by an "
-                     "hdrgen-based pipeline (recorded)")
+                     help="a plain calibration factor (recorded); one found for an "
+                     "hdrgen-based pipeline's picture needs --scale-from hdrgen")
+    p.add_argument("--scale-from", choices=("skylight", "hdrgen"), default="skylight",
+                   help="whose picture --scale was found for: hdrgen converts it to skylight's "
+                   "EXIF scale (x 11.2 / 12.5; docs/file-compatibility.md)")
     p.add_argument("--region", metavar="X,Y,W,H", help="gray target region [px]: left and top "
                    "edges, width and height (weighted by solid angle where the lens is known)")
     p.add_argument("--meter-orientation", choices=("horizontal", "vertical"),
@@ -160,7 +163,7 @@ def run(args):
         nd_colour_patches=args.nd_colour_patches, nd_chart_image=args.nd_chart,
         chart_corners=(parse_numbers(args.chart_corners, 8, "--chart-corners")
                        if args.chart_corners else None),
-        calibrate_lux=args.calibrate_lux, scale=args.scale,
+        calibrate_lux=args.calibrate_lux, scale=args.scale, scale_from=args.scale_from,
         meter_orientation=orientation, calibrate_luminance=args.calibrate_luminance,
         vignetting_projection=args.vignetting_projection,
         vignetting_fov_deg=args.vignetting_fov, vignetting_size_px=args.vignetting_size,

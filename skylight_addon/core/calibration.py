@@ -17,9 +17,14 @@ picture's pixels for each:
   without a lens, not a fisheye) has no solid angles to weigh with: every pixel weighs the
   same, the limit of that mean over a target small against the field of view.
 
-A third way is a plain factor the user gives (:func:`calibrate_by_factor`), such as the factor
-an hdrgen-based pipeline found for the same camera: a merged picture is already in absolute
-units from its frames' EXIF (``core.hdr.absolute``), on the scale hdrgen writes.
+A third way is a plain factor the user gives (:func:`calibrate_by_factor`). A merged picture is
+already in absolute units from its frames' EXIF (``core.hdr.absolute``, meter constant
+K_m = 12.5 cd s/m2), close to but not on the scale hdrgen writes: on an 18-frame bracket of one
+camera skylight's EXIF scale came out 11 to 12 % above hdrgen's, as if hdrgen's constant were
+``HDRGEN_METER_K`` = 11.2 (docs/file-compatibility.md). A factor found by calibrating an
+hdrgen-based pipeline's picture to a meter therefore does not apply as it is: given with
+``made_for="hdrgen"`` (``--scale-from hdrgen``) it is converted to skylight's scale, times
+HDRGEN_METER_K / K_m = 0.896.
 
 After calibration a pixel's luminance is K * Y [cd/m2] (DESIGN.md convention). What was done goes
 into a :class:`CalibrationRecord`, kept in each output's metadata.
@@ -36,7 +41,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .constants import K_LM_PER_W
+from .constants import K_LM_PER_W, METER_CALIBRATION_K
 from .errors import SkylightError
 from .image_limits import (MAX_CALIBRATION_FACTOR, MAX_ILLUMINANCE_LUX, MAX_LUMINANCE_CD_M2,
                            MAX_PIXEL_RADIANCE)
@@ -44,6 +49,12 @@ from .photometry import relative_luminance
 
 #: How a gray target's region is written, on the command line and in the panels.
 REGION_SYNTAX = "X,Y,W,H"
+
+#: Whose picture a plain calibration factor was made for (module doc).
+SCALE_SOURCES = ("skylight", "hdrgen")
+#: The meter constant [cd s/m2] that puts skylight's EXIF scale on an hdrgen-based pipeline's
+#: for the same frames (module doc; measured on one camera, 11 to 12 % below K_m = 12.5).
+HDRGEN_METER_K = 11.2
 
 #: Meter orientations a calibration to illuminance takes: the plane the reading was made on.
 METER_ORIENTATIONS = ("horizontal", "vertical")
@@ -289,17 +300,33 @@ def _described(region):
     return "" if isinstance(region, np.ndarray) else " " + ",".join(str(int(v)) for v in region)
 
 
-def calibrate_by_factor(factor, reading_time=""):
-    """A plain calibration factor [-] given by the user (one made for another pipeline, such as
-    an hdrgen-based one's, applied to a picture in the same units), as a CalibrationRecord;
-    ``reading_time`` as :func:`check_reading_time` takes it."""
+def calibrate_by_factor(factor, reading_time="", made_for="skylight"):
+    """A plain calibration factor [-] given by the user, as a CalibrationRecord.
+
+    ``made_for`` says whose picture the factor was found for: ``"skylight"`` (applied as it
+    is) or ``"hdrgen"`` (an hdrgen-based pipeline's, converted to skylight's scale by
+    ``HDRGEN_METER_K / K_m``, module doc). ``reading_time`` as :func:`check_reading_time`
+    takes it.
+    """
     value = float(factor)
     if not np.isfinite(value) or value <= 0 or value > MAX_CALIBRATION_FACTOR:
         raise SkylightError(f"the calibration factor must be a positive number up to "
                             f"{MAX_CALIBRATION_FACTOR:g} (skylight's limit), got {factor}; "
                             "give e.g. --scale 1.18")
+    if made_for not in SCALE_SOURCES:
+        raise SkylightError(f"--scale-from {made_for}: give one of {', '.join(SCALE_SOURCES)} "
+                            "(whose picture the factor was found for)")
+    details = {"note": "a plain factor given by the user", "made_for": made_for,
+               "given_factor": value}
+    if made_for == "hdrgen":
+        conversion = HDRGEN_METER_K / METER_CALIBRATION_K
+        details.update(note=(f"a factor found for an hdrgen-based pipeline's picture, times "
+                             f"{HDRGEN_METER_K:g} / {METER_CALIBRATION_K:g} = {conversion:.4f} "
+                             "(skylight's EXIF scale is that much above hdrgen's)"),
+                       conversion=conversion)
+        value *= conversion
     return CalibrationRecord(value, "factor", value, "-", check_reading_time(reading_time), 1.0,
-                             {"note": "a plain factor given by the user"})
+                             details)
 
 
 def apply_factor(rgb, factor, rows=256):

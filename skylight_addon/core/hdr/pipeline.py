@@ -62,6 +62,8 @@ class AssembleOptions:
     calibrate_luminance: float = None
     region: tuple = None
     scale: float = None
+    #: Whose picture ``scale`` was found for: "skylight" or "hdrgen" (core.calibration).
+    scale_from: str = "skylight"
     vignetting_projection: str = None
     vignetting_fov_deg: float = None
     vignetting_size_px: int = None
@@ -200,8 +202,12 @@ def assemble_hdr(options, progress=None):
     if len(given) > 1:
         raise SkylightError(f"calibrate one way only, not with {' and '.join(given)}: a meter's "
                             "illuminance, a gray target's luminance or a plain factor")
+    if options.scale_from != "skylight" and options.scale is None:
+        raise SkylightError(f"--scale-from {options.scale_from} says whose picture a --scale "
+                            "factor was found for: give the factor with --scale")
     if options.scale is not None:
-        scale_record = cal.calibrate_by_factor(options.scale, options.reading_time)
+        scale_record = cal.calibrate_by_factor(options.scale, options.reading_time,
+                                                options.scale_from)
     if options.calibrate_luminance is not None and options.region is None:
         raise SkylightError("--calibrate-luminance needs the gray target's --region "
                             f"{cal.REGION_SYNTAX} [px]")

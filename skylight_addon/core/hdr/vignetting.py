@@ -28,10 +28,14 @@ File formats (``--vignetting FILE``):
 
 A ``.cal`` file's positions and a table's radii ``r`` belong to the picture they were written
 for (:class:`VignettingPicture`): a square picture whose inscribed circle is the lens's image
-circle, in a named projection and field of view (hdrgen-based pipelines correct vignetting
-after cropping the picture to its circle and remapping it to a 180-degree equidistant view, so
-that is what is assumed, and said, when nothing is given), of ``size_px`` pixels (the circle's
-diameter in the frames by default). Each pixel of the frames is mapped there through its angle
+circle, in a named projection and field of view, of ``size_px`` pixels (the circle's diameter
+in the frames by default). hdrgen-based pipelines correct vignetting after cropping the picture
+to its image circle and remapping it to an equidistant view (Pierson et al. 2021): the crop keeps
+the lens's own field, so when no field is given a ``.cal`` file's picture is taken to have the
+field of the merge's lens geometry (186 degrees for a 186-degree lens: a pixel 89 degrees off
+the axis sits at r = 89 / 93 of that picture, not at 89 / 90 of an assumed 180-degree one,
+where the correction is larger), and 180 degrees only where the merge knows no lens; the
+projection is equidistant unless given. What was assumed is said in a note and recorded. Each pixel of the frames is mapped there through its angle
 from the optical axis and its direction around it; beyond that picture's field of view the
 filter is held at its value just inside its circle.
 
@@ -96,21 +100,25 @@ class VignettingPicture:
     fov_deg: float = None
     size_px: int = None
 
-    def resolved(self):
-        """(core.fisheye.Projection, the assumptions made, one phrase each)."""
+    def resolved(self, lens_fov_deg=None):
+        """(core.fisheye.Projection, the assumptions made, one phrase each); a field not
+        given is the lens's own ``lens_fov_deg`` [deg] where known, else 180 degrees."""
         from ..fisheye import Projection
 
         assumed = []
         if self.projection is None:
             assumed.append("equidistant projection")
-        if self.fov_deg is None:
+        fov = self.fov_deg
+        if fov is None and lens_fov_deg is not None:
+            fov = float(lens_fov_deg)
+            assumed.append(f"the lens's own {fov:g}-degree field of view (the merge's lens)")
+        elif fov is None:
+            fov = 180.0
             assumed.append("180-degree field of view")
-        projection = Projection(self.projection or "equidistant",
-                                180.0 if self.fov_deg is None else float(self.fov_deg))
-        return projection, assumed
+        return Projection(self.projection or "equidistant", float(fov)), assumed
 
-    def describe(self):
-        projection, assumed = self.resolved()
+    def describe(self, lens_fov_deg=None):
+        projection, assumed = self.resolved(lens_fov_deg)
         return {"projection": projection.name, "fov_deg": projection.fov_deg,
                 "size_px": self.size_px, "assumed": assumed}
 
@@ -215,6 +223,9 @@ class CalVignetting:
         self.definitions, self.picture, self.source = definitions, picture, source
         self.notes = list(notes)
         self.lens = ""
+        #: The field [deg] of the lens the filter was last computed for (its picture's field
+        #: when none was given), for the record.
+        self.lens_fov_deg = None
 
     def for_f_number(self, f_number):
         """The file holds for every aperture: a stand-in whose ``f_number`` is None."""
@@ -242,7 +253,9 @@ class CalVignetting:
 
     def gain_rows(self, f_number, model, r0, r1):
         """The filter of rows r0:r1 of ``model``'s picture per channel, (rows, W, 3) float32."""
-        projection, _ = self.picture.resolved()
+        if self.picture.fov_deg is None and model.projection.name != "perspective":
+            self.lens_fov_deg = float(model.projection.fov_deg)
+        projection, _ = self.picture.resolved(self.lens_fov_deg)
         size = self.picture.size_px or max(1, int(round(2.0 * model.rx)))
         a, b = _rows_of(model, r0, r1)
         rho = np.hypot(a, b)
@@ -274,7 +287,7 @@ class CalVignetting:
 
     def describe(self):
         return {"lens": "", "source": self.source, "format": "Radiance .cal (pcomb)",
-                "notes": list(self.notes), "picture": self.picture.describe(),
+                "notes": list(self.notes), "picture": self.picture.describe(self.lens_fov_deg),
                 "definitions": sorted(self.definitions)}
 
 
@@ -380,12 +393,14 @@ def load_vignetting(path, degree=4, picture=None):
         if missing:
             raise SkylightError(f"{path}: defines no {', '.join(missing)}; a pcomb vignetting "
                                 "correction defines ro, go and bo from ri(1), gi(1), bi(1)")
-        _, assumed = picture.resolved()
+        assumed = ((["equidistant projection"] if picture.projection is None else [])
+                   + (["the lens's own field of view (the merge's lens geometry; 180 degrees "
+                       "without one)"] if picture.fov_deg is None else []))
         if assumed:
             notes.append(f"{path.name}: its pixel positions assumed in a picture of "
-                         f"{' and '.join(assumed)}, the circle inscribed (give "
-                         "--vignetting-projection and --vignetting-fov for the picture it was "
-                         "written for)")
+                         f"{' and '.join(assumed)}, the circle inscribed, as an hdrgen-based "
+                         "pipeline's crop keeps it (give --vignetting-projection and "
+                         "--vignetting-fov for the picture it was written for)")
         return CalVignetting(definitions, picture, path.name, notes)
     radii = False
     if path.suffix.lower() == ".json" or text.lstrip().startswith("{"):

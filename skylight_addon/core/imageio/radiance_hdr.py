@@ -11,6 +11,14 @@ Header conventions (Radiance reference manual, "Picture file format"):
 - ``PRIMARIES=rx ry gx gy bx by wx wy`` gives the chromaticities of the stored RGB; the reader
   converts to Rec.709 (Blender's working space) keeping each pixel's luminance exactly.
 - ``VIEW=`` options are kept as one string for the fisheye model (``core.fisheye``).
+- Written headers put ``FORMAT=`` first after the magic line and keep every line within
+  ``MAX_HEADER_LINE_BYTES``: a longer line (a long provenance value, a ``FISHEYE=`` line) is
+  folded at spaces onto continuation lines that begin with a tab, which the reader joins back.
+  Readers that read the header through a fixed buffer need this: OpenCV (4.11) reads it in
+  pieces of 127 bytes and takes a piece that is only the newline of a line of 127 n bytes for
+  the blank line that ends the header ("missing FORMAT specifier"), as an 18-frame merge's
+  provenance line happened to be; Radiance's own ``getheader`` reads lines of up to 2048
+  bytes the same way.
 
 Returned pixels are Blender scene-linear Rec.709 radiance [W/(sr m2)]: luminance = K * Y.
 
@@ -39,6 +47,9 @@ REC709_PRIMARIES = colorspace.REC709_PRIMARIES
 RADIANCE_STD_PRIMARIES = colorspace.RADIANCE_STD_PRIMARIES
 
 _MAGIC = (b"#?RADIANCE", b"#?RGBE")
+#: Longest header line written [bytes, newline excluded] (module doc): under OpenCV's 127.
+MAX_HEADER_LINE_BYTES = 120
+_FORMAT_LINE = b"FORMAT=32-bit_rle_rgbe"
 _MIN_RUN = 4
 _RES_RE = re.compile(rb"^([-+])([XY])\s+(\d+)\s+([-+])([XY])\s+(\d+)$")
 
@@ -113,11 +124,10 @@ def write_hdr(path, rgb, header_lines=(), view=None, exposure=None,
     if not np.all(np.isfinite(rgb)):
         raise SkylightError("image has NaN or infinite pixels; fix them before writing a .hdr")
     height, width = rgb.shape[:2]
-    lines = [b"#?RADIANCE"]
+    lines = [b"#?RADIANCE", _FORMAT_LINE]
     provenance_lines = provenance.radiance_lines() if provenance is not None else []
     for line in [*provenance_lines, *header_lines]:
-        text = str(line).replace("\n", " ")
-        lines.append(text.encode("utf-8"))
+        lines.extend(fold_header_line(str(line).replace("\n", " ")))
     if exposure is not None:
         exposure = float(exposure)
         if not exposure > 0:
@@ -128,12 +138,40 @@ def write_hdr(path, rgb, header_lines=(), view=None, exposure=None,
     if primaries is not None:
         lines.append(f"PRIMARIES={_format_primaries(primaries)}".encode())
     if view:
-        lines.append(f"VIEW= {view.strip()}".encode())
-    lines.append(b"FORMAT=32-bit_rle_rgbe")
+        lines.extend(fold_header_line(f"VIEW= {view.strip()}"))
     head = b"\n".join(lines) + b"\n\n" + f"-Y {height} +X {width}\n".encode()
     with atomic_path(path, overwrite) as tmp:
         write_picture(tmp, head, rgb)
     return path
+
+
+def fold_header_line(text, limit=MAX_HEADER_LINE_BYTES):
+    """One header line as UTF-8 lines of at most ``limit`` bytes (module doc): cut after the
+    last space that fits (within a word where none does), each continuation beginning with a
+    tab; :func:`_unfold` joins them back to ``text`` exactly (tabs in it become spaces)."""
+    rest, out = text.replace("\t", " "), []
+    while len(rest.encode("utf-8")) > limit:
+        cut = limit
+        while len(rest[:cut].encode("utf-8")) > limit:
+            cut -= 1
+        space = rest.rfind(" ", 1 if out else 0, cut)
+        if space > 1:
+            cut = space + 1
+        out.append(rest[:cut])
+        rest = "\t" + rest[cut:]
+    out.append(rest)
+    return [line.encode("utf-8") for line in out]
+
+
+def _unfold(lines):
+    """Header lines with their tab-led continuations joined back (module doc)."""
+    joined = []
+    for line in lines:
+        if line.startswith("\t") and joined:
+            joined[-1] += line[1:]
+        else:
+            joined.append(line)
+    return joined
 
 
 # ----------------------------------------------------------------------------- decoding
@@ -155,7 +193,7 @@ def _read_header(data, path):
     match = _RES_RE.match(res)
     if not match:
         raise SkylightError(f"{path}: unreadable resolution line {res[:40]!r}")
-    return [ln.decode("utf-8", "replace") for ln in lines], match, res_end + 1
+    return _unfold([ln.decode("utf-8", "replace") for ln in lines]), match, res_end + 1
 
 
 def _head_and_first_scanline(handle, block=1 << 16):
