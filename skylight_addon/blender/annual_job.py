@@ -32,13 +32,14 @@ import numpy as np
 from ..core.annual import metrics, plan
 from ..core.annual.illuminance import centre_patches, hourly_illuminance, sun_records
 from ..core.annual.outputs import ANNUAL_FILES, write_annual_outputs
-from ..core.annual.sky_matrix import sky_matrix
+from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM, sky_matrix
 from ..core.atomic import staging_folder
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
 from ..core.outputs.render import prepare_out_dir
 from ..core.provenance import Provenance, plain
 from ..core.weather import read_weather
+from ..core.weather.sky_options import closure_check, water_statement
 from . import annual_rays, sensors
 from .annual_bake import worker_threads
 from .blendfile import open_blend
@@ -186,7 +187,8 @@ def _records(data):
 
 def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, seed=0,
                  scheduler=None, workers=None, overwrite=False, sensor_objects=None, command=None,
-                 bakes_per_task=BAKES_PER_TASK, suns_per_task=SUNS_PER_TASK):
+                 bakes_per_task=BAKES_PER_TASK, suns_per_task=SUNS_PER_TASK,
+                 water_cm=GENDAYMTX_WATER_CM, sun_at="middle"):
     """Do an annual job step by step, yielding ``(fraction_done, message)`` (module docstring).
 
     Parameters
@@ -214,6 +216,11 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         loads the task's function in another thread than the one that runs it.
     bakes_per_task, suns_per_task : int
         Sky or indirect sun bakes, and direct suns, in one task.
+    water_cm : float or None
+        The skies' precipitable water [cm] (gendaymtx's by default; None: each record's from
+        its dew point), ``core.annual.sky_matrix``.
+    sun_at : str
+        ``"middle"`` or ``"stamp"``: where in each record's interval its sun is.
     result : dict, optional
         Filled with ``out_dir``, ``files`` and ``summary`` at the end.
     """
@@ -229,7 +236,8 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     data = read_weather(epw)
     out = prepare_out_dir(out_dir, ANNUAL_FILES, overwrite)
     yield 0.01, f"sky matrix of {Path(epw).name} (MF {mf})"
-    sky = sky_matrix(data, int(mf))
+    sky = sky_matrix(data, int(mf), water_cm=water_cm, sun_at=sun_at)
+    closure = closure_check(data)
     points, normals, grids, channels, north, method = _read_scene(blend, sensor_objects)
     suns = sun_records(sky)
     centres = centre_patches(sky)
@@ -269,7 +277,10 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                   "workers": cluster.workers, "cycles_threads_per_worker": threads,
                   "blender": bpy.app.version_string, "grids": grids,
                   "north_offset_deg": north, "time_convention": data.time_convention,
-                  "sky_matrix": "gendaymtx's Perez sky (core.annual.sky_matrix)"})
+                  "sky_matrix": "gendaymtx's Perez sky (core.annual.sky_matrix)",
+                  "precipitable_water": water_statement(water_cm, None) if water_cm is not None
+                  else "each record's from its dew point (Perez 1990 eq. 3; 2 cm without one)",
+                  "sun_at": sun_at, "irradiance_closure": closure})
     summary = {"versions": {"skylight": SKYLIGHT_VERSION, "blender": bpy.app.version_string},
                "counts": {"records": len(data), "sensors": len(points), "tasks": len(batches),
                           "sky_patches": len(sky.sky[0]), "suns": len(suns),

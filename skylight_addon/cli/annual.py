@@ -15,7 +15,9 @@ import json
 import sys
 from pathlib import Path
 
+from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM
 from ..core.errors import SkylightError
+from ..core.sky.perez import parse_water
 
 _DESCRIPTION = """\
 Annual climate-based daylight: daylight coefficients of the scene's sensor grids measured by
@@ -58,6 +60,11 @@ def add_parser(subparsers):
     parser.add_argument("--sensors", action="append", metavar="OBJECT",
                         help="sensor grid to measure (repeatable; default: every grid)")
     parser.add_argument("--seed", type=int, default=0, help="Cycles noise seed (default 0)")
+    parser.add_argument("--water", metavar="CM|dew",
+                        help="precipitable water of the hourly skies [cm] (default gendaymtx's "
+                        "2.004), or dew: each record's from its dew point")
+    parser.add_argument("--sun-at", choices=("middle", "stamp"), default="middle",
+                        help="each record's sun at its interval's middle (default) or its stamp")
     parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     parser.set_defaults(func=run)
     return parser
@@ -91,6 +98,9 @@ def run(args):
         args.blend, args.epw, args.out, mf=args.mf, samples=args.samples, seed=args.seed,
         scheduler=args.scheduler, workers=args.workers, overwrite=args.overwrite,
         sensor_objects=args.sensors, command=" ".join(sys.argv), bake=bake_task,
+        water_cm=(GENDAYMTX_WATER_CM if args.water is None else parse_water(args.water,
+                                                                            "--water")),
+        sun_at=args.sun_at,
         progress=lambda fraction, message: print(f"[{100 * fraction:3.0f}%] {message}",
                                                  file=sys.stderr, flush=True))
     grid = result["summary"]["grid"]

@@ -19,6 +19,7 @@ from ..core.errors import SkylightError
 from ..core.image_limits import (check_render_size, check_samples, check_seed,
                                  check_sky_level, check_texture_width)
 from ..core.limits import require_number
+from . import weather_options
 
 _DESCRIPTION = f"""\
 Render a scene with Cycles set up for measurement (no tone mapping, clamping or denoising):
@@ -171,6 +172,7 @@ def add_parser(subparsers):
                         help="with an epw:/wea: sky instead of --time: hour N of the year (1 is "
                         "00:00-01:00 on January 1, local standard time; the sky at its middle); "
                         "the file also gives --site unless it is given")
+    weather_options.add_arguments(parser)
     level = parser.add_mutually_exclusive_group()
     level.add_argument("--dv", type=float, metavar="LUX",
                        help="with --sky: the sky's horizontal diffuse illuminance (sun "
@@ -265,6 +267,7 @@ def run(args):
     match = photo_match(args)
     from ..core.weather import site_and_time
 
+    args.sky = weather_options.sky_with_options(args)
     site, when = site_and_time(args.sky, parse_site(args.site) if args.site else None,
                                parse_time(args.time) if args.time else None, args.hour)
     try:

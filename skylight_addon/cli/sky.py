@@ -17,6 +17,7 @@ from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
 from ..core.image_limits import check_sky_level, check_texture_width
 from ..core.sky.model import summary_levels
+from . import weather_options
 
 _DESCRIPTION = f"""\
 Generate a sky for a site and an instant: the 15 CIE general skies (CIE S 011/E:2003),
@@ -82,6 +83,7 @@ def add_parser(subparsers):
                         help="with an epw:/wea: sky instead of --time: hour N of the year (1 is "
                         "00:00-01:00 on January 1, local standard time); the sky is at its "
                         "middle")
+    weather_options.add_arguments(parser)
     level = parser.add_mutually_exclusive_group()
     level.add_argument("--dv", type=float, metavar="LUX",
                        help="horizontal diffuse illuminance of the sky (sun excluded) [lx]")
@@ -119,6 +121,7 @@ def run(args):
     from ..core.weather import site_and_time
 
     # Only a sky that needs the sun needs --site and --time; its model says so when they lack.
+    args.sky = weather_options.sky_with_options(args)
     site, when = site_and_time(args.sky, parse_site(args.site) if args.site else None,
                                parse_time(args.time) if args.time else None, args.hour)
     if args.format == "fisheye":
@@ -154,8 +157,11 @@ def run(args):
 
 def _weather_summary(weather):
     """The weather record's file, record, interval, sun instant and time convention."""
-    return {key: weather[key] for key in ("file", "record", "line", "interval_start",
-                                          "interval_end", "sun_instant", "time_convention")}
+    summary = {key: weather[key] for key in ("file", "record", "line", "interval_start",
+                                             "interval_end", "sun_instant", "time_convention")}
+    summary.update({key: weather.get(key) for key in ("sun_at", "precipitable_water")})
+    summary["closes_with"] = (weather.get("irradiance_closure") or {}).get("closes_with")
+    return summary
 
 
 def _check_output(option, path, overwrite):

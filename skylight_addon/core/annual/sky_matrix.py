@@ -5,13 +5,16 @@ For each record with diffuse light (diffuse horizontal irradiance above 1e-4 W/m
 are dark):
 
 1. the sun at skylight's SPA position (``core.solar``) for the middle of the record's interval
-   (``WeatherData.sun_instant``, where epw2wea puts a record's time); for the sky's pattern its
-   zenith angle is held within 3..90 degrees, as gendaymtx holds it;
+   (``WeatherData.sun_instant``, where epw2wea puts a record's time), or at its stamp
+   (``sun_at="stamp"``, for a file whose irradiances close there:
+   ``core.weather.sky_options``); for the sky's pattern its zenith angle is held within
+   3..90 degrees, as gendaymtx holds it;
 2. Perez's clearness eps and brightness Delta of the direct normal and diffuse horizontal
    irradiance (``core.sky.perez``), within gendaymtx's limits (eps at most 11.9, Delta at
    least 0.01), the bin of eps, and the luminous efficacies with gendaymtx's precipitable water
-   (a dew point of 11 deg C: a weather tape has none) giving the diffuse horizontal illuminance
-   Dv and the direct normal illuminance Ev;
+   (a dew point of 11 deg C: 2 cm; ``water_cm`` another, or None for each record's own from its
+   dew point) giving the diffuse horizontal illuminance Dv and the direct normal illuminance
+   Ev;
 3. the Perez 1993 relative luminance at the centre of every sky patch (negative values 0),
    scaled so that the patches' sum of L cos(zenith) Omega is Dv;
 4. the ground (patch 0): rho_g (Dv + Ev sin(altitude)) / pi, rho_g = 0.2 by default;
@@ -43,10 +46,12 @@ import numpy as np
 from ..constants import K_LM_PER_W
 from ..errors import SkylightError
 from ..sky import perez
+from ..weather.sky_options import parse_sun_at, record_sun_instant
 from . import reinhart
 
 #: gendaymtx's dew point [deg C] (its precipitable water, exp(0.07 Td - 0.075) = 2.0 cm).
 DEW_POINT_C = 11.0
+GENDAYMTX_WATER_CM = perez.precipitable_water_cm(DEW_POINT_C)
 #: gendaymtx's limits: clearness at most, brightness at least [-].
 MAX_CLEARNESS = 11.9
 MIN_BRIGHTNESS = 0.01
@@ -126,7 +131,8 @@ def _relative_luminance(coefficients, cos_zenith, cos_gamma):
                                                  + e * cos_gamma ** 2)
 
 
-def sky_matrix(data, mf=1, ground_reflectance=0.2, site=None, progress=None):
+def sky_matrix(data, mf=1, ground_reflectance=0.2, site=None, progress=None,
+               water_cm=GENDAYMTX_WATER_CM, sun_at="middle"):
     """The ``SkyMatrix`` of a ``core.weather.WeatherData`` (module docstring).
 
     Parameters
@@ -140,6 +146,11 @@ def sky_matrix(data, mf=1, ground_reflectance=0.2, site=None, progress=None):
         Where the sun is computed; the file's site by default.
     progress : callable, optional
         ``progress(fraction, message)``.
+    water_cm : float or None
+        Precipitable water [cm] (gendaymtx's, 2.004, by default); None: each record's from its dew
+        point (2 cm where it has none).
+    sun_at : str
+        ``"middle"`` (default) or ``"stamp"``: where in a record's interval its sun is.
     """
     from ..solar import sun_position
 
@@ -149,7 +160,7 @@ def sky_matrix(data, mf=1, ground_reflectance=0.2, site=None, progress=None):
     if not 0.0 <= float(ground_reflectance) <= 1.0:
         raise SkylightError(f"ground reflectance {ground_reflectance} must be within 0..1")
     site = site or data.site
-    instants = [data.sun_instant(i) for i in range(len(data))]
+    instants = [record_sun_instant(data, i, parse_sun_at(sun_at)) for i in range(len(data))]
     position = sun_position(instants, site.latitude, site.longitude, site.elevation)
     sun = np.atleast_2d(position.direction)
     altitude = np.atleast_1d(90.0 - np.asarray(position.zenith, dtype=np.float64))
@@ -165,13 +176,13 @@ def sky_matrix(data, mf=1, ground_reflectance=0.2, site=None, progress=None):
     dv = np.zeros(count)
     sun_patches = np.zeros((count, SUN_PATCHES), dtype=int)
     sun_weights = np.zeros((count, SUN_PATCHES))
-    water = perez.precipitable_water_cm(DEW_POINT_C)
+    water = _water_per_record(data, water_cm)
     lit = np.flatnonzero(diffuse_w > MIN_DIFFUSE_W_M2)
     for n, i in enumerate(lit):
         zenith = min(max(90.0 - altitude[i], MIN_PATTERN_ZENITH_DEG), 90.0)
         epsilon = min(perez.sky_clearness(direct_w[i], diffuse_w[i], zenith), MAX_CLEARNESS)
         delta = max(perez.sky_brightness(diffuse_w[i], zenith, days[i]), MIN_BRIGHTNESS)
-        eff_diffuse, eff_direct = perez.luminous_efficacies(epsilon, delta, zenith, water)
+        eff_diffuse, eff_direct = perez.luminous_efficacies(epsilon, delta, zenith, water[i])
         dv[i] = diffuse_w[i] * eff_diffuse
         ev = direct_w[i] * eff_direct
         pattern_sun = _pattern_sun(sun[i], zenith)
@@ -191,6 +202,19 @@ def sky_matrix(data, mf=1, ground_reflectance=0.2, site=None, progress=None):
         if progress is not None and n % 500 == 0:
             progress(n / max(len(lit), 1), f"sky of record {i + 1} of {count}")
     return SkyMatrix(int(mf), sky, sun, sun_lux, dv, sun_patches, sun_weights)
+
+
+def _water_per_record(data, water_cm):
+    """Each record's precipitable water [cm]: ``water_cm`` for all, or from the dew point."""
+    if water_cm is not None:
+        water = perez.parse_water(water_cm, "the precipitable water")
+        return np.full(len(data), water)
+    dew = data.values.get("dew_point_c")
+    if dew is None:
+        return np.full(len(data), perez.DEFAULT_PRECIPITABLE_WATER_CM)
+    dew = np.asarray(dew, dtype=np.float64)
+    return np.where(np.isfinite(dew), np.exp(0.07 * np.nan_to_num(dew) - 0.075),
+                    perez.DEFAULT_PRECIPITABLE_WATER_CM)
 
 
 def _pattern_sun(direction, zenith_deg):

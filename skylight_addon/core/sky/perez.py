@@ -11,7 +11,8 @@ diffuse horizontal irradiance D [W/m2] and the sun's zenith angle Z [rad]:
 * eps picks one of eight clearness bins, edges 1.065, 1.230, 1.500, 1.950, 2.800, 4.500 and 6.200
   (bin 1 the most overcast, bin 8 the clearest);
 * precipitable water W = exp(0.07 Td - 0.075) [cm] from the dew point Td [deg C] ([1], eq. 3),
-  or 2 cm when no dew point is known.
+  or 2 cm when no dew point is known, or W given as it is (``water=CM``, as Radiance's gendaylit
+  fixes it at 2 cm: ``core.weather.sky_options``).
 
 Levels: the diffuse horizontal illuminance Dv = D (a + b W + c cos Z + d ln Delta) and the direct
 normal illuminance Ev = I max(0, a + b W + c exp(5.73 Z - 5) + d Delta), with the bin's
@@ -73,6 +74,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SkylightError
+from ..limits import require_number
 from .integrate import hemisphere_illuminance
 from .model import SkyModel
 
@@ -151,12 +153,31 @@ def eccentricity_correction(day_of_year):
             + 0.000077 * np.sin(2.0 * g))
 
 
+#: The range of a precipitable water given as it is [cm].
+WATER_RANGE_CM = (0.01, 10.0)
+#: A spec's ``water=`` that takes the precipitable water from the dew point.
+WATER_FROM_DEW = "dew"
+
+
+def parse_water(value, name="water"):
+    """``dew`` -> None (from the dew point); a number -> the precipitable water [cm] as it is,
+    within ``WATER_RANGE_CM``."""
+    text = str(value).strip().lower()
+    if text == WATER_FROM_DEW:
+        return None
+    return require_number(text, name, *WATER_RANGE_CM, "cm")
+
+
 def precipitable_water_cm(dew_point_c=None):
     """Atmospheric precipitable water [cm] from the dew point [deg C] (Perez et al. 1990, eq. 3);
     2 cm when the dew point is None."""
     if dew_point_c is None:
         return DEFAULT_PRECIPITABLE_WATER_CM
     return float(np.exp(0.07 * float(dew_point_c) - 0.075))
+
+
+#: The function above, by a name PerezSky's keyword of the same name leaves visible.
+_dew_point_water = precipitable_water_cm
 
 
 def sky_clearness(direct_normal_w_m2, diffuse_horizontal_w_m2, sun_zenith_deg):
@@ -245,10 +266,10 @@ def irradiance_from_illuminance(direct_normal_lux, diffuse_horizontal_lux, sun_z
 #: ``perez:`` spec keys -> PerezSky keywords.
 SPEC_KEYS = {"dni": "direct_normal_irradiance_w_m2", "dhi": "diffuse_horizontal_irradiance_w_m2",
              "en": "direct_normal_lux", "dv": "diffuse_horizontal_lux", "dew": "dew_point_c",
-             "ground": "ground_reflectance"}
+             "ground": "ground_reflectance", "water": "precipitable_water_cm"}
 VALID_OPTIONS = ("dni=W_M2,dhi=W_M2 (direct normal and diffuse horizontal irradiance) or "
-                 "en=LUX,dv=LUX (the illuminances), optionally dew=DEG_C (dew point) and "
-                 "ground=RHO")
+                 "en=LUX,dv=LUX (the illuminances), optionally dew=DEG_C (dew point), "
+                 "water=CM (precipitable water, or dew) and ground=RHO")
 
 
 def parse_perez_options(text):
@@ -259,6 +280,9 @@ def parse_perez_options(text):
         key = key.strip().lower()
         if not sep or key not in SPEC_KEYS:
             raise SkylightError(f"Perez sky option {item!r} is not one of {VALID_OPTIONS}")
+        if key == "water":
+            options[SPEC_KEYS[key]] = parse_water(value, "Perez sky option water")
+            continue
         try:
             options[SPEC_KEYS[key]] = float(value)
         except ValueError:
@@ -288,6 +312,8 @@ class PerezSky(SkyModel):
         Ev and Dv [lx] instead (gendaylit -L); give one pair or the other.
     dew_point_c : float, optional
         Dew point [deg C] for the precipitable water; None: 2 cm.
+    precipitable_water_cm : float, optional
+        The precipitable water [cm] as it is, in place of the dew point's (None: from it).
     ground_reflectance : float
         rho_g [-] of the uniform ground (default 0.2).
     weather : dict, optional
@@ -300,7 +326,7 @@ class PerezSky(SkyModel):
     def __init__(self, sun_zenith_deg, sun_azimuth_deg, *, day_of_year,
                  direct_normal_irradiance_w_m2=None, diffuse_horizontal_irradiance_w_m2=None,
                  direct_normal_lux=None, diffuse_horizontal_lux=None, dew_point_c=None,
-                 ground_reflectance=0.2, weather=None):
+                 ground_reflectance=0.2, weather=None, precipitable_water_cm=None):
         self.sun_zenith_deg = float(sun_zenith_deg)
         self.sun_azimuth_deg = float(np.mod(sun_azimuth_deg, 360.0))
         if not self.sun_zenith_deg < 90.0:
@@ -313,7 +339,10 @@ class PerezSky(SkyModel):
         self.day_of_year = int(day_of_year)
         self.weather = weather
         self.dew_point_c = None if dew_point_c is None else float(dew_point_c)
-        self.precipitable_water_cm = precipitable_water_cm(self.dew_point_c)
+        self.water_given = precipitable_water_cm is not None
+        self.precipitable_water_cm = (
+            parse_water(precipitable_water_cm, "the precipitable water") if self.water_given
+            else _dew_point_water(self.dew_point_c))
         irradiance = (direct_normal_irradiance_w_m2, diffuse_horizontal_irradiance_w_m2)
         illuminance = (direct_normal_lux, diffuse_horizontal_lux)
         given = (sum(v is not None for v in irradiance), sum(v is not None for v in illuminance))
@@ -442,6 +471,8 @@ class PerezSky(SkyModel):
                 "diffuse_horizontal_irradiance_w_m2": self.diffuse_horizontal_irradiance_w_m2,
                 "dew_point_c": self.dew_point_c,
                 "precipitable_water_cm": self.precipitable_water_cm,
+                "precipitable_water_from": ("given" if self.water_given else "dew point"
+                                            if self.dew_point_c is not None else "default"),
                 "day_of_year": self.day_of_year,
                 "sky_clearness": self.epsilon, "sky_brightness": self.delta,
                 "clearness_bin": self.clearness_bin,

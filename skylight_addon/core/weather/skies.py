@@ -1,10 +1,13 @@
 """Perez skies of weather-file hours: the ``epw:FILE`` and ``wea:FILE`` sky specs, the hours a
 file offers, and the site and time a file supplies to the command line.
 
-``epw:FILE[,ground=RHO][,levels=illuminance]`` (likewise ``wea:FILE``): the record whose interval
-holds the instant (``data.py``) gives the direct normal and diffuse horizontal irradiance (or,
-with ``levels=illuminance``, the file's illuminance columns, as gendaylit -L takes them) and the
-dew point; the sun is at skylight's SPA position for the site and instant (core/solar.py). The
+``epw:FILE[,ground=RHO][,levels=illuminance][,water=CM|dew][,sun_at=middle|stamp]`` (likewise
+``wea:FILE``): the record whose interval holds the instant (``data.py``) gives the direct normal
+and diffuse horizontal irradiance (or, with ``levels=illuminance``, the file's illuminance
+columns, as gendaylit -L takes them) and the dew point, whose precipitable water sets the
+efficacies unless ``water=CM`` fixes it (``sky_options.py``: gendaylit's 2 cm); the sun is at
+skylight's SPA position for the site and the instant (core/solar.py), or with ``sun_at`` at the
+record's middle or stamp. The
 ground reflectance is RHO, else the record's albedo where the file has one, else 0.2. A record
 that lacks a value the sky needs, or whose sun is down, is a one-line SkylightError naming the
 file, the line and the hour.
@@ -18,9 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SkylightError
-from ..sky.perez import PerezSky
+from ..sky.perez import PerezSky, parse_water
 from .data import format_offset
 from .epw import read_epw
+from .sky_options import SUN_AT, closure_check, parse_sun_at, sun_at_instant, water_statement
 from .wea import read_wea
 
 #: Sky spec prefix -> reader.
@@ -58,15 +62,31 @@ def is_weather_spec(spec):
 
 
 def parse_weather_spec(kind, argument):
-    """``FILE[,ground=RHO][,levels=irradiance|illuminance]`` -> (path, ground or None, levels)."""
+    """``FILE[,ground=RHO][,levels=irradiance|illuminance]`` -> (path, ground or None, levels);
+    the sky's own options (``water=``, ``sun_at=``) are :func:`weather_sky_options`'."""
+    path, ground, levels, _ = _parse_weather_spec(kind, argument)
+    return path, ground, levels
+
+
+def weather_sky_options(kind, argument):
+    """The ``water=`` [cm, None: from the dew point] and ``sun_at=`` (None: the instant asked
+    for) of a weather spec, as a dict of those given (module doc)."""
+    return _parse_weather_spec(kind, argument)[3]
+
+
+def _parse_weather_spec(kind, argument):
     path, *options = [p.strip() for p in str(argument).split(",")]
     if not path:
         raise SkylightError(f"{kind}: sky spec needs a file, e.g. {kind}:chicago.{kind}")
-    ground, levels = None, "irradiance"
+    ground, levels, extra = None, "irradiance", {}
     for item in options:
         key, sep, value = item.partition("=")
         key = key.strip().lower()
-        if key == "ground" and sep:
+        if key == "water" and sep:
+            extra["water"] = parse_water(value, f"{kind}: water")
+        elif key == "sun_at" and sep:
+            extra["sun_at"] = parse_sun_at(value, f"{kind}: sun_at")
+        elif key == "ground" and sep:
             try:
                 ground = float(value)
             except ValueError:
@@ -74,9 +94,10 @@ def parse_weather_spec(kind, argument):
         elif key == "levels" and value.strip().lower() in _LEVELS:
             levels = value.strip().lower()
         else:
-            raise SkylightError(f"{kind}: option {item!r} is not ground=RHO or "
-                                "levels=irradiance|illuminance")
-    return path, ground, levels
+            raise SkylightError(f"{kind}: option {item!r} is not ground=RHO, "
+                                "levels=irradiance|illuminance, water=CM|dew or "
+                                "sun_at=middle|stamp")
+    return path, ground, levels, extra
 
 
 def _hour_text(data, i):
@@ -101,9 +122,12 @@ def _used_columns(levels):
 
 
 def record_sky(data, i, sun_instant, sun_zenith_deg, sun_azimuth_deg, ground=None,
-               levels="irradiance"):
+               levels="irradiance", water_cm=None, sun_at=None):
     """The ``PerezSky`` of record ``i`` with the sun at the given position at ``sun_instant``
-    (module docstring); its metadata's ``weather`` records the file's hour."""
+    (module docstring); ``water_cm`` fixes the precipitable water [cm] (None: from the dew
+    point), ``sun_at`` names where ``sun_instant`` lies (None: the instant asked for). Its
+    metadata's ``weather`` records the file's hour, the water's source, the sun's time and
+    which sun time the file's irradiances close with."""
     if not sun_zenith_deg < 90.0:
         raise SkylightError(f"{data.path} {_hour_text(data, i)}: the sun is "
                             f"{sun_zenith_deg - 90.0:.2f} deg below the horizon; a Perez sky "
@@ -133,10 +157,19 @@ def record_sky(data, i, sun_instant, sun_zenith_deg, sun_azimuth_deg, ground=Non
     weather = data.record_metadata(i, sun_instant)
     weather["levels_from"] = levels
     weather["notes"] = [data.notes[c] for c in _used_columns(levels) if c in data.notes]
+    weather["precipitable_water"] = water_statement(water_cm, dew)
+    weather["sun_at"] = sun_at or "the time asked for"
+    closure = closure_check(data)
+    weather["irradiance_closure"] = closure
+    if water_cm is None and dew is not None:
+        weather["notes"].append(f"precipitable water {weather['precipitable_water']}")
+    if closure["closes_with"] in SUN_AT and closure["closes_with"] != (sun_at or "middle"):
+        weather["notes"].append(closure["text"])
     try:
         return PerezSky(sun_zenith_deg, sun_azimuth_deg,
                         day_of_year=sun_instant.timetuple().tm_yday, dew_point_c=dew,
-                        ground_reflectance=ground, weather=weather, **kwargs)
+                        ground_reflectance=ground, weather=weather,
+                        precipitable_water_cm=water_cm, **kwargs)
     except SkylightError as err:
         raise SkylightError(f"{data.path} {_hour_text(data, i)}: {err}") from None
 
@@ -146,14 +179,17 @@ def weather_model(kind, argument, site, when):
     file's) and the instant ``when``."""
     from ..solar import sun_position
 
-    path, ground, levels = parse_weather_spec(kind, argument)
+    path, ground, levels, extra = _parse_weather_spec(kind, argument)
     data = load_weather(path, kind)
     if when is None:
         raise SkylightError(f"the {kind}: sky needs a time: --time ISO8601 or --hour N")
     index = data.record_at(when)
     site = site or data.site
-    pos = sun_position(when, site.latitude, site.longitude, site.elevation)
-    return record_sky(data, index, when, float(pos.zenith), float(pos.azimuth), ground, levels)
+    sun_at = extra.get("sun_at")
+    instant = sun_at_instant(data, index, when, sun_at)
+    pos = sun_position(instant, site.latitude, site.longitude, site.elevation)
+    return record_sky(data, index, instant, float(pos.zenith), float(pos.azimuth), ground,
+                      levels, extra.get("water"), sun_at)
 
 
 def site_and_time(spec, site, when, hour):
