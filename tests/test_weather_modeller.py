@@ -172,3 +172,33 @@ def test_command_line_options_and_their_errors(capsys):
         assert text in err and len(err.strip().splitlines()) == 1
     with pytest.raises(SkylightError, match="middle or stamp"):
         with_options(f"epw:{EPW}", None, "noon")
+
+
+@pytest.mark.blender
+def test_sky_panel_properties_reach_the_sky(blank_blender):
+    """The Sky panel's Precipitable Water (Fixed, 2 cm) and Sun At (Stamp) on a weather sky:
+    Generate Sky makes the sky the command line makes with --water 2 --sun-at stamp (the same
+    sun zenith, pvlib's at the stamp, and the same Dv)."""
+    from skylight_addon.blender import register_modules, site_props, sky_ops, unregister_modules
+
+    bpy = blank_blender
+    register_modules([site_props, sky_ops])
+    try:
+        settings = bpy.context.scene.skylight_site
+        settings.sky_kind = "WEATHER"
+        settings.weather_file = str(EPW)
+        settings.weather_hour = HUMID_HOUR
+        settings.weather_water_mode = "FIXED"
+        settings.weather_water = 2.0
+        settings.weather_sun_at = "STAMP"
+        assert bpy.ops.skylight.generate_sky() == {"FINISHED"}
+        meta = sky_ops.lighting_from_settings(settings).metadata
+    finally:
+        unregister_modules([site_props, sky_ops])
+    spec = with_options(f"epw:{EPW}", "2", "stamp")
+    site, when = site_and_time(spec, None, None, HUMID_HOUR)
+    cli = world_from_spec(spec, site, when, width=32).metadata
+    assert meta["precipitable_water_cm"] == 2.0 and meta["weather"]["sun_at"] == "stamp"
+    assert meta["sun_zenith_deg"] == pytest.approx(cli["sun_zenith_deg"], abs=1e-9)
+    assert meta["diffuse_horizontal_lux"] == pytest.approx(cli["diffuse_horizontal_lux"],
+                                                           rel=1e-9)

@@ -219,6 +219,20 @@ class SkylightSiteSettings(bpy.types.PropertyGroup):
     weather_update_sky: BoolProperty(
         name="Update Sky", description="Generate the sky again whenever the hour changes",
         default=False)
+    weather_water_mode: EnumProperty(
+        name="Precipitable Water", description="Where the Perez sky's precipitable water, which "
+        "sets its luminous efficacies, comes from",
+        items=(("DEW", "From Dew Point", "The record's dew point (Perez 1990 eq. 3)"),
+               ("FIXED", "Fixed", "A fixed value, as Radiance's gendaylit and gendaymtx use "
+                "(2 cm)")), default="DEW")
+    weather_water: FloatProperty(
+        name="Water", description="Fixed precipitable water [cm] (gendaylit, gendaymtx: 2)",
+        default=2.0, min=0.01, max=10.0)
+    weather_sun_at: EnumProperty(
+        name="Sun At", description="Where in a record's interval its sun is",
+        items=(("MIDDLE", "Middle", "The middle of the record's interval (epw2wea's)"),
+               ("STAMP", "Stamp", "The record's time stamp (the end of an EPW hour), for a file "
+                "whose irradiances were made there")), default="MIDDLE")
     turbidity: FloatProperty(
         name="Turbidity",
         description="Luminous turbidity of the default sky level and sun (CIE skies) and of "
@@ -278,7 +292,10 @@ def spec_from_settings(settings):
     if kind == "WEATHER":
         path = bpy.path.abspath(settings.weather_file)
         prefix = "wea" if path.lower().endswith(".wea") else "epw"
-        return f"{prefix}:{path},ground={settings.ground_reflectance:g}"
+        water = ("dew" if settings.weather_water_mode == "DEW"
+                 else f"{settings.weather_water:g}")
+        return (f"{prefix}:{path},ground={settings.ground_reflectance:g},water={water},"
+                f"sun_at={settings.weather_sun_at.lower()}")
     given = settings.sun_position_mode == "GIVEN"
     altitude, azimuth = math.degrees(settings.sun_altitude), math.degrees(settings.sun_azimuth)
     if kind.startswith("GENSKY_"):

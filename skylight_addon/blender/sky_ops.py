@@ -168,6 +168,10 @@ class _SkyPanel:
             column.prop(settings, "weather_file")
             column.prop(settings, "weather_hour", slider=True)
             column.prop(settings, "weather_update_sky")
+            column.prop(settings, "weather_water_mode")
+            if settings.weather_water_mode == "FIXED":
+                column.prop(settings, "weather_water")
+            column.prop(settings, "weather_sun_at", expand=True)
             width = context.region.width if context.region is not None else 300
             wrapped_labels(layout, weather_hour_line(settings), width, icon="TIME")
             if _update_problem["text"] and settings.weather_update_sky:
