@@ -199,6 +199,7 @@ def test_sky_panel_properties_reach_the_sky(blank_blender):
     site, when = site_and_time(spec, None, None, HUMID_HOUR)
     cli = world_from_spec(spec, site, when, width=32).metadata
     assert meta["precipitable_water_cm"] == 2.0 and meta["weather"]["sun_at"] == "stamp"
-    assert meta["sun_zenith_deg"] == pytest.approx(cli["sun_zenith_deg"], abs=1e-9)
+    # the panel keeps the site in single precision
+    assert meta["sun_zenith_deg"] == pytest.approx(cli["sun_zenith_deg"], abs=1e-4)
     assert meta["diffuse_horizontal_lux"] == pytest.approx(cli["diffuse_horizontal_lux"],
-                                                           rel=1e-9)
+                                                           rel=1e-5)
