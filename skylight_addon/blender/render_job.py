@@ -290,8 +290,10 @@ def _set_up_render(scene, plan, options):
         if plan.sampling.target is None:
             settings["sensor_samples"] = plan.sampling.batches * plan.sampling.batch_samples
         settings["sensor_sky_sampling"] = sensors.sky_sampling_method(scene, bake)
+        _, portals = sensors.window_portal_plan(scene, bake)
         settings["sensor_bake"] = {"sampling_pattern": bake.sampling_pattern,
-                                   "window_portals": sensors.window_portal_count(scene, bake)}
+                                   "window_portals": portals["portal_lamps"],
+                                   "window_portal_plan": portals}
     return settings
 
 
@@ -483,6 +485,9 @@ def _job(scene, out_dir, options, result):
                                 "python": platform.python_version(), "numpy": np.__version__},
                    "daylight": _daylight_levels(scene, lighting)}
         notes = list(plan.notes) + ([stale] if stale else [])
+        portals = settings.get("sensor_bake", {}).get("window_portal_plan", {})
+        if portals.get("portals"):
+            notes.append(portals["text"])
         if plan.camera is None and options.images:
             notes.append("the scene has no camera: sensors only, no images")
         if notes:

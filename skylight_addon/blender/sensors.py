@@ -49,8 +49,12 @@ all). Other worlds, and a sky with the sun still in its texture, keep their impo
 
 Light through windows: where the scene has glazing (faces whose material transmits: a
 Transparent, Glass or Refraction BSDF, or a Principled BSDF with transmission) and no light
-portals of its own, the bake adds Cycles light portals over each glazing face (two, one facing
-each way, since a portal serves the points in front of it), at most ``MAX_PORTAL_FACES`` faces.
+portals of its own, the bake adds Cycles light portals over the glazing (two per rectangle, one
+facing each way, since a portal serves the points in front of it): every glazing face gets one,
+the panes of a facade merged into few rectangles (``core.window_portals``: adjacent panes of a
+plane joined, whole planes joined where that leaves more than 16), and what was done is in the
+render's record and notes (:func:`window_portal_plan`). A room of 20 panes reads the same
+with its merged portals as without any, at lower noise (tests/test_window_portals.py).
 Next-event estimation then aims shadow rays at the sky through the window from every bounce,
 instead of waiting for a diffuse ray to find it. A portal needs the world as a lamp, so a
 diffuse-sampled sky gets an importance map of ``PORTAL_MAP_RESOLUTION`` pixels during the bake
@@ -99,6 +103,7 @@ from ..core.sensor_batches import sample_sensors
 from ..core.sensor_placement import place_sensors as place_on_surfaces
 from ..core.sensor_points import grid_in_polygon, read_sensor_points
 from ..core.sky_sampling import MAX_COSINE_VARIANCE, cosine_sampling_variance
+from ..core.window_portals import plan_portals
 from .reporting import reports_errors
 from .sidebar import DaylightPanel
 from .world import TAG as SKY_TAG
@@ -475,17 +480,13 @@ def place_sensors(scene, points_m, normals, labels):
     return place_on_surfaces(points_m, normals, _ray_caster(scene), labels)
 
 
-#: Most glazing faces that get portals (each portal costs every light sample a little).
-MAX_PORTAL_FACES = 16
-#: Smallest glazing face that gets portals [m2].
-MIN_PORTAL_AREA_M2 = 0.05
 #: Importance map of a diffuse-sampled sky while portals are in the scene [px] (module doc).
 PORTAL_MAP_RESOLUTION = 32
 
 
 def _glazing_rectangles(scene):
     """Rectangles over the scene's glazing faces (materials that transmit): (centre, axis u,
-    axis v, normal, width, height) in world space; [] with more than MAX_PORTAL_FACES."""
+    axis v, normal, width, height) in world space."""
     rectangles = []
     depsgraph = bpy.context.evaluated_depsgraph_get()
     for instance in depsgraph.object_instances:
@@ -503,11 +504,23 @@ def _glazing_rectangles(scene):
                     continue
                 corners = np.array([mesh.vertices[v].co for v in poly.vertices], dtype=np.float64)
                 rectangle = _bounding_rectangle(corners @ matrix[:3, :3].T + matrix[:3, 3])
-                if rectangle is not None and rectangle[4] * rectangle[5] >= MIN_PORTAL_AREA_M2:
+                if rectangle is not None:
                     rectangles.append(rectangle)
         finally:
             obj.to_mesh_clear()
-    return rectangles if len(rectangles) <= MAX_PORTAL_FACES else []
+    return rectangles
+
+
+def window_portal_plan(scene, settings=BakeSettings()):
+    """The portal rectangles the sensors' bake adds over the glazing and the report of how the
+    panes were merged (``core.window_portals.plan_portals``); none where the scene has portals
+    of its own or the settings add none (the report says which)."""
+    if not settings.window_portals:
+        return [], {"portals": 0, "portal_lamps": 0, "text": "window portals off"}
+    if _scene_has_portals(scene):
+        return [], {"portals": 0, "portal_lamps": 0,
+                    "text": "the scene's own light portals are used, none added"}
+    return plan_portals(_glazing_rectangles(scene))
 
 
 def _bounding_rectangle(corners):
@@ -556,9 +569,7 @@ def _add_portals(scene, rectangles):
 def window_portal_count(scene, settings=BakeSettings()):
     """How many portal lamps the sensors' bake adds over the glazing (0 where the scene has
     portals of its own, or the settings add none), for the outputs' metadata."""
-    if not settings.window_portals or _scene_has_portals(scene):
-        return 0
-    return 2 * len(_glazing_rectangles(scene))
+    return window_portal_plan(scene, settings)[1]["portal_lamps"]
 
 
 def _scene_has_portals(scene):
@@ -608,8 +619,7 @@ def _bake_rgb(scene, points_m, normals, samples=None, seed=None, settings=BakeSe
     hidden = [g for g in sensor_grids(scene) if not g.hide_render]
     cycles = scene.cycles
     old_samples, old_seed = cycles.samples, cycles.seed
-    rectangles = (_glazing_rectangles(scene)
-                  if settings.window_portals and not _scene_has_portals(scene) else [])
+    rectangles, _ = window_portal_plan(scene, settings)
     portals = []
     world = _world_for_diffuse_sampling(scene) if settings.diffuse_sky else None
     old_world = ((world.cycles.sampling_method, world.cycles.sample_map_resolution)
