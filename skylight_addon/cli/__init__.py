@@ -16,7 +16,7 @@ from ..core.errors import SkylightError
 
 #: Subcommand modules of this package, in the order ``--help`` lists them.
 SUBCOMMAND_MODULES = ("sky", "render", "annual", "import_hdr", "glare", "illuminance", "compare",
-                      "merge", "capture", "meter")
+                      "merge", "capture", "meter", "check_materials")
 
 #: Exit status for errors a user can fix (bad arguments, bad input, missing devices).
 EXIT_USAGE = 2
