@@ -220,13 +220,13 @@ class SkylightSiteSettings(bpy.types.PropertyGroup):
         name="Update Sky", description="Generate the sky again whenever the hour changes",
         default=False)
     weather_water_mode: EnumProperty(
-        name="Precipitable Water", description="Where the Perez sky's precipitable water, which "
+        name="Water", description="Where the Perez sky's precipitable water, which "
         "sets its luminous efficacies, comes from",
         items=(("DEW", "From Dew Point", "The record's dew point (Perez 1990 eq. 3)"),
                ("FIXED", "Fixed", "A fixed value, as Radiance's gendaylit and gendaymtx use "
                 "(2 cm)")), default="DEW")
     weather_water: FloatProperty(
-        name="Water", description="Fixed precipitable water [cm] (gendaylit, gendaymtx: 2)",
+        name="Amount", description="Fixed precipitable water [cm] (gendaylit, gendaymtx: 2)",
         default=2.0, min=0.01, max=10.0)
     weather_sun_at: EnumProperty(
         name="Sun At", description="Where in a record's interval its sun is",
