@@ -278,8 +278,10 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                   "blender": bpy.app.version_string, "grids": grids,
                   "north_offset_deg": north, "time_convention": data.time_convention,
                   "sky_matrix": "gendaymtx's Perez sky (core.annual.sky_matrix)",
-                  "precipitable_water": water_statement(water_cm, None) if water_cm is not None
-                  else "each record's from its dew point (Perez 1990 eq. 3; 2 cm without one)",
+                  "precipitable_water": (
+                      "each record's from its dew point (Perez 1990 eq. 3; 2 cm without one)"
+                      if water_cm is None else "gendaymtx's 2.004 cm (its dew point of 11 deg C)"
+                      if water_cm == GENDAYMTX_WATER_CM else water_statement(water_cm, None)),
                   "sun_at": sun_at, "irradiance_closure": closure})
     summary = {"versions": {"skylight": SKYLIGHT_VERSION, "blender": bpy.app.version_string},
                "counts": {"records": len(data), "sensors": len(points), "tasks": len(batches),

@@ -566,12 +566,6 @@ def _add_portals(scene, rectangles):
     return made
 
 
-def window_portal_count(scene, settings=BakeSettings()):
-    """How many portal lamps the sensors' bake adds over the glazing (0 where the scene has
-    portals of its own, or the settings add none), for the outputs' metadata."""
-    return window_portal_plan(scene, settings)[1]["portal_lamps"]
-
-
 def _scene_has_portals(scene):
     return any(obj.type == "LIGHT" and obj.data.type == "AREA" and obj.data.cycles.is_portal
                and not obj.hide_render for obj in scene.objects)
