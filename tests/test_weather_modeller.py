@@ -203,3 +203,18 @@ def test_sky_panel_properties_reach_the_sky(blank_blender):
     assert meta["sun_zenith_deg"] == pytest.approx(cli["sun_zenith_deg"], abs=1e-4)
     assert meta["diffuse_horizontal_lux"] == pytest.approx(cli["diffuse_horizontal_lux"],
                                                            rel=1e-5)
+
+
+def test_render_and_annual_take_the_options(capsys):
+    """``skylight render`` and ``skylight annual`` parse --water and --sun-at; render refuses
+    --water on a CIE sky before it opens anything (exit 2, one line)."""
+    from skylight_addon.cli import build_parser
+
+    args = build_parser().parse_args(["annual", "--blend", "x.blend", "--epw", str(EPW), "--out",
+                                      "o", "--water", "dew", "--sun-at", "stamp"])
+    assert (args.water, args.sun_at) == ("dew", "stamp")
+    assert cli_main(["render", "--blend", "x.blend", "--out", "o", "--sky", "cie:12",
+                     "--water", "2", "--site", "41.9,-87.9",
+                     "--time", "2026-06-19T17:30-06:00"]) == 2
+    err = capsys.readouterr().err
+    assert "perez:, epw: or wea:" in err and len(err.strip().splitlines()) == 1

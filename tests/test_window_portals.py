@@ -146,15 +146,15 @@ def _room_scene(bpy):
     x1, y1, z1 = ROOM
     (gx0, gx1), (gz0, gz1) = GLAZED_X, GLAZED_Z
 
-    def south(a0, a1, b0, b1):
-        return ((a0, 0, b0), (a1, 0, b0), (a1, 0, b1), (a0, 0, b1))
+    def south(a0, a1, b0, b1):  # facing +y, into the room
+        return ((a0, 0, b0), (a0, 0, b1), (a1, 0, b1), (a1, 0, b0))
 
     black = material("black", "ShaderNodeBsdfDiffuse", (0.0, 0.0, 0.0))
-    opaque = [((0, 0, 0), (0, y1, 0), (x1, y1, 0), (x1, 0, 0)),             # floor
-              ((0, 0, z1), (x1, 0, z1), (x1, y1, z1), (0, y1, z1)),         # ceiling
-              ((0, 0, 0), (0, 0, z1), (0, y1, z1), (0, y1, 0)),             # west
-              ((x1, 0, 0), (x1, y1, 0), (x1, y1, z1), (x1, 0, z1)),         # east
-              ((0, y1, 0), (0, y1, z1), (x1, y1, z1), (x1, y1, 0)),         # north
+    opaque = [((0, 0, 0), (x1, 0, 0), (x1, y1, 0), (0, y1, 0)),             # floor, up
+              ((0, 0, z1), (0, y1, z1), (x1, y1, z1), (x1, 0, z1)),         # ceiling, down
+              ((0, 0, 0), (0, y1, 0), (0, y1, z1), (0, 0, z1)),             # west, +x
+              ((x1, 0, 0), (x1, 0, z1), (x1, y1, z1), (x1, y1, 0)),         # east, -x
+              ((0, y1, 0), (x1, y1, 0), (x1, y1, z1), (0, y1, z1)),         # north, -y
               south(0, x1, 0, gz0), south(0, x1, gz1, z1), south(0, gx0, gz0, gz1),
               south(gx1, x1, gz0, gz1)]
     xs, zs = _pane_edges(*GLAZED_X, COLUMNS), _pane_edges(*GLAZED_Z, ROWS)
@@ -213,3 +213,27 @@ def test_a_room_of_twenty_panes_reads_the_same_with_merged_portals_at_lower_nois
     print(f"20 panes, 16 x 64 samples: mean {lp.mean():.1f} lx with portals, {ln.mean():.1f} "
           f"without, exact {exact.mean():.1f}; median relative error {100 * noise_p:.2f} % "
           f"against {100 * noise_n:.2f} %, {tp:.1f} s against {tn:.1f} s")
+
+
+@pytest.mark.blender
+def test_the_render_says_what_it_did_with_the_panes(tmp_path):
+    """A render job of the 20-pane room: summary.json records the plan (20 faces, 1 plane, 1
+    portal, 2 lamps, adjacent panes merged) and the same sentence is one of its notes (which
+    the command line prints on stderr)."""
+    import json
+
+    bpy = pytest.importorskip("bpy")
+    from skylight_addon.blender import render_job
+
+    scene = _room_scene(bpy)
+    points = tmp_path / "points.csv"
+    points.write_text("1,1,0,0,0,1\n2,2,0,0,0,1\n")
+    render_job.render_scene(scene, tmp_path / "out", images=False, sensor_objects=[],
+                            sensor_points_csv=str(points), samples=1, sensor_samples=64,
+                            seed=1)
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    plan = summary["render"]["sensor_bake"]["window_portal_plan"]
+    assert (plan["glazing_faces"], plan["planes"], plan["portals"], plan["portal_lamps"],
+            plan["merge"]) == (20, 1, 1, 2, "adjacent panes")
+    assert summary["render"]["sensor_bake"]["window_portals"] == 2
+    assert plan["text"] in summary["notes"]
