@@ -218,3 +218,30 @@ def test_render_and_annual_take_the_options(capsys):
                      "--time", "2026-06-19T17:30-06:00"]) == 2
     err = capsys.readouterr().err
     assert "perez:, epw: or wea:" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.blender
+@pytest.mark.slow
+def test_render_records_the_water_and_the_sun_time(blank_blender, tmp_path):
+    """A render job (sensors only) under the humid hour's sky with sun_at=stamp: summary.json
+    records the spec, the sun's instant at the stamp (pvlib's zenith there), the water's source,
+    and the closure check; the dew-point note is one of the render's notes."""
+    from skylight_addon.blender import render_job
+
+    from test_window_portals import _room_scene
+
+    scene = _room_scene(blank_blender)
+    spec = with_options(f"epw:{EPW}", None, "stamp")
+    site, when = site_and_time(spec, None, None, HUMID_HOUR)
+    points = tmp_path / "points.csv"
+    points.write_text("2,2,0,0,0,1\n")
+    render_job.render_scene(scene, tmp_path / "out", images=False, sensor_objects=[],
+                            sensor_points_csv=str(points), samples=1, sensor_samples=16,
+                            sky=spec, site=site, when=when, texture_width=64)
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    weather = summary["lighting"]["weather"]
+    assert summary["sky"] == spec and weather["sun_at"] == "stamp"
+    assert dt.datetime.fromisoformat(weather["sun_instant"]).hour == 18
+    assert "from the record's dew point" in weather["precipitable_water"]
+    assert weather["irradiance_closure"]["closes_with"] == "middle"
+    assert any("precipitable water" in note for note in summary["notes"])

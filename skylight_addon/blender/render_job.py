@@ -488,6 +488,7 @@ def _job(scene, out_dir, options, result):
         portals = settings.get("sensor_bake", {}).get("window_portal_plan", {})
         if portals.get("portals"):
             notes.append(portals["text"])
+        notes += ((lighting or {}).get("weather") or {}).get("notes", [])  # water, sun time
         if plan.camera is None and options.images:
             notes.append("the scene has no camera: sensors only, no images")
         if notes:
