@@ -141,8 +141,9 @@ def rgbe_declaring(width, height, body_bytes=380_000):
 
 
 def with_header_line(hdr_bytes, line):
-    """A Radiance picture with ``line`` added to its header (before FORMAT=)."""
-    at = hdr_bytes.find(b"FORMAT=")
+    """A Radiance picture with ``line`` added as its header's last line (after the lines
+    skylight wrote, so it is the one a reader takes)."""
+    at = hdr_bytes.find(b"\n\n") + 1
     return hdr_bytes[:at] + line.encode() + b"\n" + hdr_bytes[at:]
 
 

@@ -63,18 +63,13 @@ def is_weather_spec(spec):
 
 def parse_weather_spec(kind, argument):
     """``FILE[,ground=RHO][,levels=irradiance|illuminance]`` -> (path, ground or None, levels);
-    the sky's own options (``water=``, ``sun_at=``) are :func:`weather_sky_options`'."""
+    the sky's own options (``water=``, ``sun_at=``) are checked too (module doc)."""
     path, ground, levels, _ = _parse_weather_spec(kind, argument)
     return path, ground, levels
 
 
-def weather_sky_options(kind, argument):
-    """The ``water=`` [cm, None: from the dew point] and ``sun_at=`` (None: the instant asked
-    for) of a weather spec, as a dict of those given (module doc)."""
-    return _parse_weather_spec(kind, argument)[3]
-
-
 def _parse_weather_spec(kind, argument):
+    """(path, ground, levels, {"water": cm or None, "sun_at": str} of those given)."""
     path, *options = [p.strip() for p in str(argument).split(",")]
     if not path:
         raise SkylightError(f"{kind}: sky spec needs a file, e.g. {kind}:chicago.{kind}")
