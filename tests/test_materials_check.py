@@ -73,6 +73,8 @@ def _furnace(bpy, material):
         obj.hide_render = obj.name != "furnace floor"
     if scene.world is None:
         scene.world = bpy.data.worlds.new("uniform")
+    if bpy.app.version < (5, 0, 0):
+        scene.world.use_nodes = True
     background = scene.world.node_tree.nodes["Background"]
     background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
     background.inputs["Strength"].default_value = 1.0
@@ -191,7 +193,8 @@ def _check(capsys, *argv):
 @pytest.mark.blender
 def test_obj_through_blender_s_importer(blank_blender, tmp_path, capsys):
     """The OBJ read by wm.obj_import: each Kd's reflectance (the importer gives no specular
-    coat: Kd itself, by both weightings), the 0.95 ceiling and the lamp's Ke flagged, the d 0.2
+    coat: Kd itself, by both weightings), the 0.95 ceiling and the lamp's Ke (where the
+    importer makes it emit) flagged, the d 0.2
     window transmitting 0.8 by its alpha (flagged a cut-out), roles from names and faces; with
     --apply-lm83 the saved scene's ceiling, walls and floor read 0.8, 0.5 and 0.2 in Cycles'
     furnace (1 %)."""
@@ -205,15 +208,19 @@ def test_obj_through_blender_s_importer(blank_blender, tmp_path, capsys):
     assert floor["role"] == "floor" and by_name["WhiteWall"]["role"] == "wall"
     assert by_name["ceiling_paint"]["role"] == "ceiling"
     assert "above 0.9" in " ".join(by_name["ceiling_paint"]["flags"])
-    assert "emits light" in " ".join(by_name["lamp"]["flags"])
+    # Blender 5's importer makes Ke emit (strength 1); 4.2's sets the colour at strength 0
+    lamp = blank_blender.data.materials["lamp"].node_tree.nodes["Principled BSDF"]
+    emits = lamp.inputs["Emission Strength"].default_value > 0
+    assert ("emits light" in " ".join(by_name["lamp"]["flags"])) == emits
+    assert ("emits light" in err) == emits and "ceiling_paint" in err
     window = by_name["window_glass"]
     assert window["glazing"] and window["transmittance"]["blender_rec709"] == pytest.approx(0.8)
-    assert "emits light" in err and "ceiling_paint" in err
     out = tmp_path / "lm83.blend"
     status, applied, _ = _check(capsys, model, "--apply-lm83", "--out", out)
     assert status == 0 and out.is_file()
     roles = {c["name"]: c["role"] for c in applied["lm83_applied"]}
-    assert roles == {"Floor_Tile": "floor", "ceiling_paint": "ceiling", "WhiteWall": "wall"}
+    assert roles == {"Floor_Tile": "floor", "ceiling_paint": "ceiling", "WhiteWall": "wall",
+                     **({} if emits else {"lamp": "ceiling"})}  # a panel facing down
     bpy = blank_blender
     bpy.ops.wm.open_mainfile(filepath=str(out))
     for name, rho in (("ceiling_paint", 0.8), ("WhiteWall", 0.5), ("Floor_Tile", 0.2)):
