@@ -16,8 +16,9 @@ A material is described by :class:`MaterialFacts` (read from Blender's nodes by
     unpolarised Fresnel reflectance at n; 0.091 for a smooth coat at n = 1.5, the
     hemispherical Fresnel average, against 0.04 at normal incidence, and 0.059 at roughness
     0.5) at the index its Specular IOR Level makes (that level scales the normal-incidence
-    reflectance by twice itself: 0.5 keeps n), m its Metallic and t its Transmission Weight. Cycles' own furnace (a sensor over an endless floor under a uniform
-    sky) reads the same within 1 % (tests/test_materials_check.py);
+    reflectance by twice itself: 0.5 keeps n), m its Metallic and t its Transmission Weight.
+    Cycles' own furnace (a sensor over an endless floor under a uniform sky) reads the same
+    within 1 % (tests/test_materials_check.py);
   - a Glossy (metal) BSDF reflects its colour.
 
 * the **transmittance**: a Transparent BSDF passes its colour straight through; a Principled

@@ -35,9 +35,10 @@ the lens's own field, so when no field is given a ``.cal`` file's picture is tak
 field of the merge's lens geometry (186 degrees for a 186-degree lens: a pixel 89 degrees off
 the axis sits at r = 89 / 93 of that picture, not at 89 / 90 of an assumed 180-degree one,
 where the correction is larger), and 180 degrees only where the merge knows no lens; the
-projection is equidistant unless given. What was assumed is said in a note and recorded. Each pixel of the frames is mapped there through its angle
-from the optical axis and its direction around it; beyond that picture's field of view the
-filter is held at its value just inside its circle.
+projection is equidistant unless given. What was assumed is said in a note and recorded.
+Each pixel of the frames is mapped there through its angle from the optical axis and its
+direction around it; beyond that picture's field of view the filter is held at its value just
+inside its circle.
 
 References
 ----------
