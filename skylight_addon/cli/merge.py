@@ -40,7 +40,8 @@ vignetting file: JSON {"format": "skylight-vignetting", "apertures": [{"f_number
   with a header: angle_deg or r (radius, 1 at the circle), relative_luminance or correction
   (1 / V), optionally f_number; or a Radiance .cal file for pcomb (ro, go, bo from ri(1), ...
   and x, y, xres, yres). Radii and .cal positions are those of a square picture of the circle
-  in --vignetting-projection / --vignetting-fov (default equidistant 180, said when assumed),
+  in --vignetting-projection / --vignetting-fov (default equidistant; a .cal's field the lens's
+  own, as an hdrgen pipeline's crop keeps it, a table's 180; said when assumed),
   --vignetting-size pixels wide (default the circle's diameter).
 exit status: 0 done, 2 bad arguments or input (one-line message on stderr)."""
 
@@ -77,7 +78,8 @@ def add_parser(subparsers):
                    help="projection of the picture a .cal file or a table of radii was "
                    "written for (default equidistant)")
     p.add_argument("--vignetting-fov", type=float, metavar="DEG",
-                   help="its field of view [deg] (default 180)")
+                   help="its field of view [deg] (default: for a .cal file the lens's own "
+                   "(--fov), for a table of radii 180)")
     p.add_argument("--vignetting-size", type=int, metavar="PX",
                    help="its width and height [px] (default the image circle's diameter)")
     p.add_argument("--projection", help="fisheye projection: equidistant (the default where a "
