@@ -205,3 +205,21 @@ def test_scale_from_without_a_factor_is_refused(tmp_path, capsys):
     assert cli_main(["merge", *map(str, paths), "--profile", str(rsp), "--scale-from",
                      "hdrgen", "--out", str(out)]) == 2
     assert "--scale" in capsys.readouterr().err and not out.exists()
+
+
+@pytest.mark.parametrize("line_bytes", [100, 127, 254])
+def test_a_view_line_stays_whole_for_radiance(tmp_path, line_bytes):
+    """A VIEW= line (which Radiance's tools parse) is written whole, also at 127 n bytes (then
+    one space longer), so OpenCV reads the picture and getinfo shows the view as written."""
+    base = "-vta -vp 0 0 0 -vd 0 0 1 -vu 0 1 0 -vh 186 -vv 186 -vo 0 -va 0 -vl 0 -vs 0."
+    view = base + "0" * (line_bytes - len("VIEW= ") - len(base))
+    path = tmp_path / "view.hdr"
+    write_hdr(path, _pixels(), view=view)
+    head = path.read_bytes().split(b"\n\n")[0].split(b"\n")
+    line = next(x for x in head if x.startswith(b"VIEW="))
+    assert line.rstrip() == f"VIEW= {view}".encode() and len(line) % 127 != 0
+    assert _read_opencv(path).shape == (H, W, 3)
+    info = subprocess.run([_radiance_tool("getinfo"), str(path)], capture_output=True,
+                          check=True, text=True).stdout
+    assert f"VIEW= {view}" in info
+    assert read_hdr(path).view.strip() == view

@@ -14,6 +14,8 @@ Header conventions (Radiance reference manual, "Picture file format"):
 - Written headers put ``FORMAT=`` first after the magic line and keep every line within
   ``MAX_HEADER_LINE_BYTES``: a longer line (a long provenance value, a ``FISHEYE=`` line) is
   folded at spaces onto continuation lines that begin with a tab, which the reader joins back.
+  A ``VIEW=`` line, which Radiance's tools parse, is kept whole (a space longer where its length
+  is a multiple of 127).
   Readers that read the header through a fixed buffer need this: OpenCV (4.11) reads it in
   pieces of 127 bytes and takes a piece that is only the newline of a line of 127 n bytes for
   the blank line that ends the header ("missing FORMAT specifier"), as an 18-frame merge's
@@ -49,6 +51,8 @@ RADIANCE_STD_PRIMARIES = colorspace.RADIANCE_STD_PRIMARIES
 _MAGIC = (b"#?RADIANCE", b"#?RGBE")
 #: Longest header line written [bytes, newline excluded] (module doc): under OpenCV's 127.
 MAX_HEADER_LINE_BYTES = 120
+#: The pieces OpenCV reads a header line in [bytes] (module doc).
+_OPENCV_PIECE_BYTES = 127
 _FORMAT_LINE = b"FORMAT=32-bit_rle_rgbe"
 _MIN_RUN = 4
 _RES_RE = re.compile(rb"^([-+])([XY])\s+(\d+)\s+([-+])([XY])\s+(\d+)$")
@@ -138,7 +142,7 @@ def write_hdr(path, rgb, header_lines=(), view=None, exposure=None,
     if primaries is not None:
         lines.append(f"PRIMARIES={_format_primaries(primaries)}".encode())
     if view:
-        lines.extend(fold_header_line(f"VIEW= {view.strip()}"))
+        lines.append(_whole_line(f"VIEW= {view.strip()}"))
     head = b"\n".join(lines) + b"\n\n" + f"-Y {height} +X {width}\n".encode()
     with atomic_path(path, overwrite) as tmp:
         write_picture(tmp, head, rgb)
@@ -161,6 +165,13 @@ def fold_header_line(text, limit=MAX_HEADER_LINE_BYTES):
         rest = "\t" + rest[cut:]
     out.append(rest)
     return [line.encode("utf-8") for line in out]
+
+
+def _whole_line(text):
+    """A line Radiance's tools parse (``VIEW=``), never folded: one space longer where its
+    length is a multiple of OpenCV's 127-byte pieces (module doc)."""
+    line = text.replace("\t", " ").encode("utf-8")
+    return line + b" " if len(line) % _OPENCV_PIECE_BYTES == 0 else line
 
 
 def _unfold(lines):
