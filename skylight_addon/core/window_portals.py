@@ -28,6 +28,8 @@ PLANE_ANGLE_DEG = 2.0
 PLANE_OFFSET_M = 0.05
 #: Panes of one plane this close to each other are one portal [m] (a mullion, a frame).
 GAP_M = 0.3
+#: Most panes of one plane joined pair by pair (more: the plane is one portal).
+MAX_PAIRED_BOXES = 2000
 #: Smallest portal kept [m2].
 MIN_PORTAL_AREA_M2 = 0.05
 
@@ -65,25 +67,29 @@ def _boxes(rectangles, members, origin, u, v):
 
 
 def _join_touching(boxes, gap):
-    """Boxes that overlap when grown by ``gap`` / 2 joined into their bounding boxes, until no
-    two of the results do."""
-    boxes = [list(b) for b in boxes]
-    joined = True
-    while joined:
-        joined = False
-        for i in range(len(boxes)):
-            for j in range(i + 1, len(boxes)):
-                a, b = boxes[i], boxes[j]
-                if (a[0] - gap <= b[1] and b[0] - gap <= a[1]
-                        and a[2] - gap <= b[3] and b[2] - gap <= a[3]):
-                    boxes[i] = [min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]),
-                                max(a[3], b[3])]
-                    del boxes[j]
-                    joined = True
-                    break
-            if joined:
+    """Boxes (a0, a1, b0, b1) that overlap when grown by ``gap`` joined into their bounding
+    boxes, until no two of the results do; a plane of more than ``MAX_PAIRED_BOXES`` boxes
+    becomes one box (a curtain wall of many faces is one facade)."""
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    if len(boxes) > MAX_PAIRED_BOXES or math.isinf(gap):
+        return [[boxes[:, 0].min(), boxes[:, 1].max(), boxes[:, 2].min(), boxes[:, 3].max()]]
+    while len(boxes) > 1:
+        a0, a1, b0, b1 = (boxes[:, k] for k in range(4))
+        touch = ((a0[:, None] - gap <= a1[None, :]) & (a0[None, :] - gap <= a1[:, None])
+                 & (b0[:, None] - gap <= b1[None, :]) & (b0[None, :] - gap <= b1[:, None]))
+        labels = np.arange(len(boxes))
+        while True:  # each box takes the smallest label it touches, until none changes
+            joined = np.where(touch, labels[None, :], len(boxes)).min(axis=1)
+            if np.array_equal(joined, labels):
                 break
-    return boxes
+            labels = joined
+        groups = np.unique(labels)
+        if len(groups) == len(boxes):
+            break
+        boxes = np.array([[boxes[labels == g, 0].min(), boxes[labels == g, 1].max(),
+                           boxes[labels == g, 2].min(), boxes[labels == g, 3].max()]
+                          for g in groups])
+    return boxes.tolist()
 
 
 def _rectangle(box, origin, u, v, normal):
