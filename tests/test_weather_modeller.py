@@ -178,7 +178,8 @@ def test_command_line_options_and_their_errors(capsys):
 def test_sky_panel_properties_reach_the_sky(blank_blender):
     """The Sky panel's Precipitable Water (Fixed, 2 cm) and Sun At (Stamp) on a weather sky:
     Generate Sky makes the sky the command line makes with --water 2 --sun-at stamp (the same
-    sun zenith, pvlib's at the stamp, and the same Dv)."""
+    sun zenith, pvlib's at the stamp, and the same Dv); the panel then says which sun time the
+    file's irradiances close with."""
     from skylight_addon.blender import register_modules, site_props, sky_ops, unregister_modules
 
     bpy = blank_blender
@@ -193,6 +194,7 @@ def test_sky_panel_properties_reach_the_sky(blank_blender):
         settings.weather_sun_at = "STAMP"
         assert bpy.ops.skylight.generate_sky() == {"FINISHED"}
         meta = sky_ops.lighting_from_settings(settings).metadata
+        assert "close with the sun at the middle" in sky_ops.weather_closure_line(settings)
     finally:
         unregister_modules([site_props, sky_ops])
     spec = with_options(f"epw:{EPW}", "2", "stamp")

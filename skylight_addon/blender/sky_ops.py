@@ -12,6 +12,7 @@ from bpy.types import Operator, Panel
 from bl_operators.presets import AddPresetBase
 
 from ..core.errors import SkylightError
+from ..core.weather.sky_options import known_closure
 from .presets import BundledPresetPanel
 from .reporting import reports_errors
 from .sidebar import DaylightPanel
@@ -93,6 +94,25 @@ def weather_hour_line(settings):
             f"sun {altitude:.1f}\u00b0{levels}")
 
 
+def weather_closure_line(settings):
+    """Which sun time the weather file's irradiances close with, once a sky of it was made
+    (``core.weather.sky_options.known_closure``); "" before, or for a file that cannot say."""
+    from .site_props import _weather_data
+
+    try:
+        closure = known_closure(_weather_data(settings))
+    except SkylightError:
+        return ""
+    if not closure or closure["closes_with"] is None:
+        return ""
+    rms = closure["rms_w_m2"]
+    return (f"Irradiances close with the sun at the {closure['closes_with']} "
+            f"(RMS {rms['stamp']:.0f} W/m\u00b2 at stamps, {rms['middle']:.0f} at middles)"
+            if closure["closes_with"] != "either" else
+            f"Irradiances close either way (RMS {rms['stamp']:.0f} and {rms['middle']:.0f} "
+            "W/m\u00b2)")
+
+
 class SKYLIGHT_OT_generate_sky(Operator):
     """Build the world texture and sun lamps of the scene's site, time and sky"""
 
@@ -172,6 +192,10 @@ class _SkyPanel:
             if settings.weather_water_mode == "FIXED":
                 column.prop(settings, "weather_water")
             column.prop(settings, "weather_sun_at", expand=True)
+            closure = weather_closure_line(settings)
+            if closure:
+                wrapped_labels(layout, closure, context.region.width if context.region
+                               is not None else 300, icon="INFO")
             width = context.region.width if context.region is not None else 300
             wrapped_labels(layout, weather_hour_line(settings), width, icon="TIME")
             if _update_problem["text"] and settings.weather_update_sky:

@@ -99,6 +99,14 @@ def closure_check(data, site=None):
 _CLOSURES = {}
 
 
+def known_closure(data, site=None):
+    """:func:`closure_check`'s result where it was made already (a sky of the file was), else
+    None: for a panel, which must not wait for it."""
+    site = site or data.site
+    known = _CLOSURES.get((id(data), site.latitude, site.longitude, site.elevation))
+    return None if known is None else dict(known[1])
+
+
 def _closure(data, latitude, longitude, elevation):
     from ..solar import sun_position
 
