@@ -1,4 +1,4 @@
-"""Light portals for every window: a facade of many panes merged into few portals, none left out.
+"""Light portals for every window: a portal per pane, or many panes merged into few; none left out.
 
 References: the panes' own corners (every pane lies inside a portal of its plane; the bounding
 rectangle of a grid of panes is known in closed form), and, for the render, the exact sky
@@ -60,36 +60,44 @@ def _inside(rectangle, portals, tol=1e-9):
     return False
 
 
-def test_twenty_panes_become_one_portal_and_a_roof_light_another():
-    """20 panes with mullions and a roof light: 2 portals, the facade's the bounding rectangle
-    of its panes (2.8 x 1.8 m, centred on the glazed area), every pane inside one; the report
-    says what was done."""
+def test_twenty_panes_get_a_portal_each_or_one_merged():
+    """20 panes with mullions and a roof light: a portal each (21, said); with at most 16 the
+    adjacent panes merge, 2 portals, the facade's the bounding rectangle of its panes
+    (2.8 x 1.8 m, centred on the glazed area); every pane inside one either way."""
     roof = _rectangle((2.0, 2.0, 3.0), (1, 0, 0), (0, 1, 0), 1.0, 1.0)
     rectangles = _wall_rectangles(_panes()) + [roof]
     portals, report = plan_portals(rectangles)
+    assert (report["portals"], report["merge"], report["portal_lamps"]) == (21, "none", 42)
+    assert "21 glazing faces in 2 planes -> 21 portals (42 lamps), one per pane" in report["text"]
+    assert all(_inside(r, portals) for r in rectangles)
+    portals, report = plan_portals(rectangles, max_portals=16)
     assert (report["glazing_faces"], report["planes"], report["portals"]) == (21, 2, 2)
     assert report["merge"] == "adjacent panes" and report["portal_lamps"] == 4
     facade = next(p for p in portals if abs(p[3][1]) > 0.99)
     np.testing.assert_allclose(facade[0], [2.0, 0.0, 1.7], atol=1e-9)
     assert sorted((facade[4], facade[5])) == pytest.approx([1.8, 2.8])
     assert all(_inside(r, portals) for r in rectangles)
-    assert "21 glazing faces in 2 planes -> 2 portals" in report["text"]
 
 
 def test_many_windows_on_many_facades_are_merged_by_plane_none_left_out():
-    """40 windows 1 m apart on four turned facades (more than MAX_PORTALS apart): each plane
-    becomes one portal; 20 separate skylights of 20 roofs at different heights keep one portal
-    each (more than MAX_PORTALS, said in the text); every pane lies inside a portal."""
-    windows = [(x, x + 0.8, 1.0, 2.2) for x in np.arange(10) * 1.8]
+    """80 windows 1 m apart on four turned facades (more than MAX_PORTALS, apart): each plane
+    becomes one portal; 70 separate skylights of roofs at different heights keep one portal
+    each (more than MAX_PORTALS, said in the text); tiny panes (under 0.05 m2) are merged
+    rather than left out; every pane lies inside a portal."""
+    windows = [(x, x + 0.8, 1.0, 2.2) for x in np.arange(20) * 1.8]
     rectangles = [r for k in range(4) for r in _wall_rectangles(windows, y=-5.0, turn=90 * k)]
     portals, report = plan_portals(rectangles)
     assert report["merge"] == "whole planes" and report["portals"] == 4
     assert all(_inside(r, portals) for r in rectangles)
     skylights = [_rectangle((3.0 * k, 0.0, 3.0 + 0.5 * k), (1, 0, 0), (0, 1, 0), 1.0, 1.0)
-                 for k in range(20)]
+                 for k in range(70)]
     portals, report = plan_portals(skylights)
-    assert report["portals"] == 20 > MAX_PORTALS and "more than 16" in report["text"]
+    assert report["portals"] == 70 > MAX_PORTALS and f"more than {MAX_PORTALS}" in report["text"]
     assert all(_inside(r, portals) for r in skylights)
+    tiny = [(x, x + 0.15, z, z + 0.15) for x in np.arange(8) * 0.2 for z in 1 + np.arange(4) * 0.2]
+    portals, report = plan_portals(_wall_rectangles(tiny))
+    assert report["portals"] == 1 and report["dropped_small"]["count"] == 0
+    assert all(_inside(r, portals) for r in _wall_rectangles(tiny))
 
 
 def _overcast(cos_zenith):
@@ -183,42 +191,49 @@ def _measure(scene, points, settings, seed):
 
 @pytest.mark.blender
 @pytest.mark.slow
-def test_a_room_of_twenty_panes_reads_the_same_with_merged_portals_at_lower_noise():
-    """The 20-pane room: the bake adds 2 portal lamps (one rectangle over the grid); with them
-    and without portals every sensor is within 4.5 standard errors of the exact sky component
-    and the two grid means within 3 combined standard errors of each other; at the same
-    samples the merged portals' median relative error is under half of the no-portal one's."""
+def test_a_room_of_twenty_panes_reads_the_same_with_its_portals_at_lower_noise(monkeypatch):
+    """The 20-pane room: the bake adds a portal per pane (40 lamps), or, made to merge, one
+    rectangle over the grid (2 lamps); with either and without portals every sensor is within
+    4.5 standard errors of the exact sky component, and the grid means with portals within 3
+    combined standard errors of the one without; at the same samples the portals' median
+    relative error is under half of the no-portal one's."""
+    import functools
+
     bpy = pytest.importorskip("bpy")
+    from skylight_addon.blender import sensors
     from skylight_addon.blender.render_setup import configure_measurement_render
     from skylight_addon.blender.sensors import BakeSettings, window_portal_plan
 
     scene = _room_scene(bpy)
     configure_measurement_render(scene, 16, seed=0)
     _, report = window_portal_plan(scene)
-    assert (report["glazing_faces"], report["portals"], report["portal_lamps"]) == (20, 1, 2)
+    assert (report["glazing_faces"], report["portals"], report["portal_lamps"]) == (20, 20, 40)
     points = np.array([(x, y, 0.001) for x in (0.8, 2.0, 3.2) for y in (0.8, 2.0, 3.2)])
     exact = np.array([_sky_component(p, (0, 0, 1)) for p in points])
     results = {}
-    for name, settings in (("portals", BakeSettings()),
-                           ("none", BakeSettings(window_portals=False))):
+    merged = functools.partial(plan_portals, max_portals=1)
+    for name, settings, planner in (("portals", BakeSettings(), plan_portals),
+                                    ("merged", BakeSettings(), merged),
+                                    ("none", BakeSettings(window_portals=False), plan_portals)):
+        monkeypatch.setattr(sensors, "plan_portals", planner)
+        if name == "merged":
+            assert window_portal_plan(scene)[1]["portal_lamps"] == 2
         sampling, seconds = _measure(scene, points, settings, seed=11)
         lux, err = np.asarray(sampling.lux), np.asarray(sampling.lux_stderr)
         assert np.all(np.abs(lux - exact) <= 4.5 * err), (name, lux, exact, err)
         results[name] = (lux, err, seconds)
-    (lp, ep, tp), (ln, en, tn) = results["portals"], results["none"]
-    mean_error = math.hypot(*(np.sqrt(np.sum(e ** 2)) / len(e) for e in (ep, en)))
-    assert abs(lp.mean() - ln.mean()) <= 3 * mean_error
-    noise_p, noise_n = np.median(ep / lp), np.median(en / ln)
-    assert noise_p < noise_n / 2, (noise_p, noise_n)
-    print(f"20 panes, 16 x 64 samples: mean {lp.mean():.1f} lx with portals, {ln.mean():.1f} "
-          f"without, exact {exact.mean():.1f}; median relative error {100 * noise_p:.2f} % "
-          f"against {100 * noise_n:.2f} %, {tp:.1f} s against {tn:.1f} s")
+    ln, en, _ = results["none"]
+    for name in ("portals", "merged"):
+        lp, ep, _ = results[name]
+        mean_error = math.hypot(*(np.sqrt(np.sum(e ** 2)) / len(e) for e in (ep, en)))
+        assert abs(lp.mean() - ln.mean()) <= 3 * mean_error, name
+        assert np.median(ep / lp) < np.median(en / ln) / 2, name
 
 
 @pytest.mark.blender
 def test_the_render_says_what_it_did_with_the_panes(tmp_path):
-    """A render job of the 20-pane room: summary.json records the plan (20 faces, 1 plane, 1
-    portal, 2 lamps, adjacent panes merged) and the same sentence is one of its notes (which
+    """A render job of the 20-pane room: summary.json records the plan (20 faces, 1 plane, 20
+    portals, 40 lamps, one per pane) and the same sentence is one of its notes (which
     the command line prints on stderr)."""
     import json
 
@@ -234,6 +249,6 @@ def test_the_render_says_what_it_did_with_the_panes(tmp_path):
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     plan = summary["render"]["sensor_bake"]["window_portal_plan"]
     assert (plan["glazing_faces"], plan["planes"], plan["portals"], plan["portal_lamps"],
-            plan["merge"]) == (20, 1, 1, 2, "adjacent panes")
-    assert summary["render"]["sensor_bake"]["window_portals"] == 2
+            plan["merge"]) == (20, 1, 20, 40, "none")
+    assert summary["render"]["sensor_bake"]["window_portals"] == 40
     assert plan["text"] in summary["notes"]

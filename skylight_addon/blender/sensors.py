@@ -50,11 +50,12 @@ all). Other worlds, and a sky with the sun still in its texture, keep their impo
 Light through windows: where the scene has glazing (faces whose material transmits: a
 Transparent, Glass or Refraction BSDF, or a Principled BSDF with transmission) and no light
 portals of its own, the bake adds Cycles light portals over the glazing (two per rectangle, one
-facing each way, since a portal serves the points in front of it): every glazing face gets one,
-the panes of a facade merged into few rectangles (``core.window_portals``: adjacent panes of a
-plane joined, whole planes joined where that leaves more than 16), and what was done is in the
-render's record and notes (:func:`window_portal_plan`). A room of 20 panes reads the same
-with its merged portals as without any, at lower noise (tests/test_window_portals.py).
+facing each way, since a portal serves the points in front of it): every glazing face gets
+one, a portal per pane up to 64 panes, beyond that the panes of a facade merged into few
+rectangles (``core.window_portals``: adjacent panes of a plane joined, whole planes where that
+still leaves more than 64), and what was done is in the render's record and notes
+(:func:`window_portal_plan`). A room of 20 panes reads the same with its portals, merged or
+not, as without any, at lower noise (tests/test_window_portals.py).
 Next-event estimation then aims shadow rays at the sky through the window from every bounce,
 instead of waiting for a diffuse ray to find it. A portal needs the world as a lamp, so a
 diffuse-sampled sky gets an importance map of ``PORTAL_MAP_RESOLUTION`` pixels during the bake

@@ -1,13 +1,19 @@
-"""Light portals for a building's glazing: its panes merged into few rectangles, none left out.
+"""Light portals for a building's glazing: a portal per pane, or many panes merged into few, none
+left out.
 
-A portal is a rectangle through which Cycles aims the shadow rays of the sky; each one costs
-every light sample a little, so a facade of many panes (20 panes of a classroom, each framed
-by mullions) gets few portals: the panes are grouped by plane (normals within
-``PLANE_ANGLE_DEG``, offsets within ``PLANE_OFFSET_M``), the panes of a plane that touch or lie
-within ``GAP_M`` of each other are joined, and each group becomes the rectangle that bounds it
-in its plane. Where that still leaves more than ``MAX_PORTALS`` rectangles, each plane becomes
-one rectangle; more planes than that keep one each (no window is left without a portal), and
-the plan says so. A portal over a mullion or a pier between panes changes nothing but time:
+A portal is a rectangle through which Cycles aims the shadow rays of the sky. A portal per pane
+samples the sky best (none of its rays is aimed at a mullion), but each one costs every light
+sample a little, in every bake. So each pane is its own portal up to ``MAX_PORTALS`` panes (and
+while none is under ``MIN_PORTAL_AREA_M2``); a facade of more panes gets few portals: the panes
+are grouped by plane (normals within ``PLANE_ANGLE_DEG``, offsets within ``PLANE_OFFSET_M``),
+the panes of a plane that touch or lie within ``GAP_M`` of each other are joined, and each group
+becomes the rectangle that bounds it in its plane. Where that still leaves more than
+``MAX_PORTALS`` rectangles, each plane becomes one rectangle; more planes than that keep one
+each (no window is left without a portal), and the plan says so. Measured in a room lit through
+a grid of panes (benchmarks/bench_window_portals.py, docs/window-portals.md): a portal per pane
+reaches 2 % 3.4 times sooner than one portal over 20 or 64 panes, though its light samples cost
+1.4 and 2.2 times as much; that cost, paid by every sample of every bake, keeps growing with
+the panes, hence the merging beyond 64. A portal over a mullion or a pier between panes changes nothing but time:
 Cycles weighs the portal's samples against the BSDF's by multiple importance sampling, so the
 light arriving is the same with or without it (the sensors' bake, ``blender.sensors``).
 
@@ -19,9 +25,9 @@ import math
 
 import numpy as np
 
-#: Most portal rectangles before whole planes are merged (each is two lamps, one facing each
-#: way).
-MAX_PORTALS = 16
+#: Most portal rectangles: panes each their own up to this, merged beyond (module doc; each is
+#: two lamps, one facing each way).
+MAX_PORTALS = 64
 #: Panes whose normals differ by less than this share a plane [deg] ...
 PLANE_ANGLE_DEG = 2.0
 #: ... when their planes are also this close [m].
@@ -106,7 +112,8 @@ def plan_portals(rectangles, max_portals=MAX_PORTALS, gap_m=GAP_M):
     rectangles : list of tuple
         The glazing faces' bounding rectangles (module doc) [m].
     max_portals : int
-        Most rectangles before each plane is merged into one.
+        Most rectangles: each pane its own up to this, adjacent panes merged beyond, each
+        plane merged into one where that still leaves more.
     gap_m : float
         Panes of a plane this close are joined [m].
 
@@ -125,15 +132,17 @@ def plan_portals(rectangles, max_portals=MAX_PORTALS, gap_m=GAP_M):
         origin, u, v, normal = (np.asarray(x, dtype=np.float64)
                                 for x in rectangles[members[0]][:4])
         planes.append((origin, u, v, normal, _boxes(rectangles, members, origin, u, v)))
-    merge = "adjacent panes"
-    boxes = [_join_touching(p[4], gap_m) for p in planes]
-    if sum(len(b) for b in boxes) > max_portals:
-        merge = "whole planes"
-        boxes = [_join_touching(p[4], math.inf) for p in planes]
-    portals = [_rectangle(box, *plane[:4]) for plane, group in zip(planes, boxes)
-               for box in group]
-    if len(portals) == len(rectangles):
-        merge = "none"
+    small = any(r[4] * r[5] < MIN_PORTAL_AREA_M2 for r in rectangles)
+    if len(rectangles) <= max_portals and not small:
+        merge, portals = "none", list(rectangles)
+    else:
+        merge = "adjacent panes"
+        boxes = [_join_touching(p[4], gap_m) for p in planes]
+        if sum(len(b) for b in boxes) > max_portals:
+            merge = "whole planes"
+            boxes = [_join_touching(p[4], math.inf) for p in planes]
+        portals = [_rectangle(box, *plane[:4]) for plane, group in zip(planes, boxes)
+                   for box in group]
     small = [p for p in portals if p[4] * p[5] < MIN_PORTAL_AREA_M2]
     portals = [p for p in portals if p[4] * p[5] >= MIN_PORTAL_AREA_M2]
     report = {"glazing_faces": len(rectangles), "planes": len(groups),
@@ -151,7 +160,7 @@ def _text(report, max_portals):
     text = (f"window portals: {faces} glazing face{'s' if faces != 1 else ''} in "
             f"{report['planes']} plane{'s' if report['planes'] != 1 else ''} -> {portals} "
             f"portal{'s' if portals != 1 else ''} ({2 * portals} lamps)")
-    text += {"none": "", "adjacent panes": ", adjacent panes merged",
+    text += {"none": ", one per pane", "adjacent panes": ", adjacent panes merged",
              "whole planes": ", each plane's panes merged into one"}[report["merge"]]
     if portals > max_portals:
         text += f"; more than {max_portals}, so each light sample costs a little more"
