@@ -38,7 +38,10 @@ nav:
       - Conventions: conventions.md
   - Guide:
       - Skies: skies.md
+      - Weather skies a modeller can match: weather-skies.md
       - Calibrated renders: render.md
+      - Window portals: window-portals.md
+      - The daylight-materials check: materials-check.md
       - Image-based skies: image-based-skies.md
       - Which sky was it (fit-sky): fit-sky.md
       - Glare: glare.md
@@ -50,6 +53,7 @@ nav:
   - Quality:
       - Reliability: reliability.md
       - Validation and benchmarks: validation.md
+      - Files every tool reads: file-compatibility.md
       - Old spellings: deprecations.md
   - Developers:
       - Layout: layout.md

@@ -40,7 +40,8 @@ vignetting file: JSON {"format": "skylight-vignetting", "apertures": [{"f_number
   with a header: angle_deg or r (radius, 1 at the circle), relative_luminance or correction
   (1 / V), optionally f_number; or a Radiance .cal file for pcomb (ro, go, bo from ri(1), ...
   and x, y, xres, yres). Radii and .cal positions are those of a square picture of the circle
-  in --vignetting-projection / --vignetting-fov (default equidistant 180, said when assumed),
+  in --vignetting-projection / --vignetting-fov (default equidistant; a .cal's field the lens's
+  own, as an hdrgen pipeline's crop keeps it, a table's 180; said when assumed),
   --vignetting-size pixels wide (default the circle's diameter).
 exit status: 0 done, 2 bad arguments or input (one-line message on stderr)."""
 
@@ -77,7 +78,8 @@ def add_parser(subparsers):
                    help="projection of the picture a .cal file or a table of radii was "
                    "written for (default equidistant)")
     p.add_argument("--vignetting-fov", type=float, metavar="DEG",
-                   help="its field of view [deg] (default 180)")
+                   help="its field of view [deg] (default: for a .cal file the lens's own "
+                   "(--fov), for a table of radii 180)")
     p.add_argument("--vignetting-size", type=int, metavar="PX",
                    help="its width and height [px] (default the image circle's diameter)")
     p.add_argument("--projection", help="fisheye projection: equidistant (the default where a "
@@ -108,8 +110,11 @@ def add_parser(subparsers):
     cal.add_argument("--calibrate-luminance", type=float, metavar="L",
                      help="gray target luminance [cd/m2] (with --region)")
     cal.add_argument("--scale", type=float, metavar="FACTOR",
-                     help="a plain calibration factor, e.g. one found for this camera by an "
-                     "hdrgen-based pipeline (recorded)")
+                     help="a plain calibration factor (recorded); one found for an "
+                     "hdrgen-based pipeline's picture needs --scale-from hdrgen")
+    p.add_argument("--scale-from", choices=("skylight", "hdrgen"), default="skylight",
+                   help="whose picture --scale was found for: hdrgen converts it to skylight's "
+                   "EXIF scale (x 11.2 / 12.5; docs/file-compatibility.md)")
     p.add_argument("--region", metavar="X,Y,W,H", help="gray target region [px]: left and top "
                    "edges, width and height (weighted by solid angle where the lens is known)")
     p.add_argument("--meter-orientation", choices=("horizontal", "vertical"),
@@ -160,7 +165,7 @@ def run(args):
         nd_colour_patches=args.nd_colour_patches, nd_chart_image=args.nd_chart,
         chart_corners=(parse_numbers(args.chart_corners, 8, "--chart-corners")
                        if args.chart_corners else None),
-        calibrate_lux=args.calibrate_lux, scale=args.scale,
+        calibrate_lux=args.calibrate_lux, scale=args.scale, scale_from=args.scale_from,
         meter_orientation=orientation, calibrate_luminance=args.calibrate_luminance,
         vignetting_projection=args.vignetting_projection,
         vignetting_fov_deg=args.vignetting_fov, vignetting_size_px=args.vignetting_size,
