@@ -77,7 +77,7 @@ def test_heatmap_cells_are_coloured_by_value_in_plan_view(tmp_path, axis):
 def test_sensor_table_round_trip(tmp_path):
     """illuminance.csv's first six columns read back as sensor points (x,y,z,nx,ny,nz); numpy
     reads the lux and lux_stderr columns back (4 significant digits for the error), an unknown
-    error as NaN."""
+    error (an empty cell, never "nan") as NaN."""
     points, normals = workplane_points(SPEC)
     lux = np.arange(len(points), dtype=float)
     stderr = 0.01 * lux + 0.123456
@@ -88,7 +88,8 @@ def test_sensor_table_round_trip(tmp_path):
     np.testing.assert_allclose(back_points, points)
     np.testing.assert_allclose(back_normals, normals)
     assert path.read_text().splitlines()[0] == "x,y,z,nx,ny,nz,lux,lux_stderr"
-    rows = np.loadtxt(path, delimiter=",", skiprows=1)
+    rows = np.genfromtxt(path, delimiter=",", skip_header=1)
+    assert "nan" not in path.read_text().lower()
     np.testing.assert_allclose(rows[:, 6], lux)
     np.testing.assert_allclose(rows[:, 7], stderr, rtol=5e-4)
     assert np.isnan(rows[3, 7])

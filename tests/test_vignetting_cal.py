@@ -190,7 +190,7 @@ def test_merge_with_a_cal_flattens_a_vignetted_sky(tmp_path, capsys):
     ("ro = ri(1); go = gi(1);", "defines no bo"),
     ("ro = ri(1) *; go = gi(1); bo = bi(1);", "line 1"),
     ("{ never closed\nro = ri(1);", "never closed"),
-    ("a = b; b = a; ro = ri(1)*a; go = gi(1); bo = bi(1);", "nested deeper"),
+    ("a = b; b = a; ro = ri(1)*a; go = gi(1); bo = bi(1);", "defined through itself"),
 ])
 def test_bad_cal_files_are_refused_in_one_line(tmp_path, text, message):
     """Files that are not a per-pixel linear correction, or not the calc language, are refused

@@ -8,10 +8,9 @@ detected circle in green, sources in red) and DIR/import.json; prints one JSON l
 when it is missing (its parent must exist).
 """
 
-import json
-
 from ..core.constants import K_LM_PER_W
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_MIN_SHARE, DEFAULT_PERCENTILE
+from ..core.provenance import result_line
 from . import note_deprecated
 
 _EPILOG = """\
@@ -162,7 +161,7 @@ def run(args):
     for warning in result.warnings:
         print(f"skylight import-hdr: warning: {warning}", file=sys.stderr)
     rep = result.report
-    print(json.dumps({
+    print(result_line({
         "texture": str(paths["texture"]), "sources_json": str(paths["sources"]),
         "preview": str(paths["preview"]), "projection": result.model.projection.name,
         "geometry_from": result.model.source, "geometry_assumed": list(result.model.assumed),

@@ -10,11 +10,11 @@ scale, the calibration factor (when calibrated) and any notes (EXIF/list mismatc
 lens geometry assumes), which also go to stderr, one line each.
 """
 
-import json
 import shlex
 import sys
 
 from ..core.errors import SkylightError
+from ..core.provenance import result_line
 from . import note_deprecated
 
 _DESCRIPTION = """\
@@ -180,5 +180,5 @@ def run(args):
                "notes": result.notes}
     for note in result.warnings:
         print(f"skylight merge: note: {note}", file=sys.stderr)
-    print(json.dumps(summary))
+    print(result_line(summary))
     return 0

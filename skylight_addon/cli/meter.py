@@ -8,12 +8,12 @@
 never imports Blender.
 """
 
-import json
 import sys
 import time
 
 from ..core.errors import SkylightError
 from ..core.limits import require_number, require_whole
+from ..core.provenance import result_line
 
 #: Readings one ``meter read`` takes, and the wait between two [s].
 COUNT_RANGE = (1, 1_000_000)
@@ -95,5 +95,5 @@ def run(args):
                         "status": reading.status}
                 if len(heads) > 1 and reading.head is not None:
                     line["head"] = reading.head
-                print(json.dumps(line), flush=True)
+                print(result_line(line), flush=True)
     return 0

@@ -19,6 +19,7 @@ from ..core.errors import SkylightError
 from ..core.image_limits import (check_render_size, check_samples, check_seed,
                                  check_sky_level, check_texture_width)
 from ..core.limits import require_number
+from ..core.provenance import result_line
 
 _DESCRIPTION = f"""\
 Render a scene with Cycles set up for measurement (no tone mapping, clamping or denoising):
@@ -311,5 +312,5 @@ def run(args):
         line["matched_to"] = match["photograph"]
         for note in match["cycles"]["notes"]:
             print(f"skylight render: note: {note}", file=sys.stderr)
-    print(json.dumps(line), flush=True)
+    print(result_line(line), flush=True)
     return 0

@@ -16,7 +16,6 @@ it again when the job fails before writing anything there. :func:`write_problem`
 
 import contextlib
 import errno
-import json
 import os
 import shutil
 import tempfile
@@ -24,6 +23,7 @@ import time
 from pathlib import Path
 
 from .errors import SkylightError
+from .finite import check_csv_text, json_text
 
 
 def check_writable(path, overwrite=False, new_folder=False):
@@ -160,7 +160,10 @@ def write_bytes(path, data, overwrite=False):
 
 
 def write_text(path, text, overwrite=False):
-    """Write ``text`` (UTF-8) to ``path`` atomically."""
+    """Write ``text`` (UTF-8) to ``path`` atomically; a table (``.csv``) is checked to hold no
+    NaN or infinity first (``core.finite``)."""
+    if Path(path).suffix.lower() == ".csv":
+        check_csv_text(text, str(path))
     return write_bytes(path, text.encode("utf-8"), overwrite)
 
 
@@ -171,7 +174,8 @@ def write_json(path, obj, overwrite=False, provenance=None):
         from .provenance import plain
 
         obj = {**provenance.as_record(), **plain(obj)}
-    return write_text(path, json.dumps(obj, indent=2, sort_keys=False) + "\n", overwrite)
+    return write_text(path, json_text(obj, str(path), indent=2, sort_keys=False) + "\n",
+                      overwrite)
 
 
 # -- what went wrong in a write ------------------------------------------------------------------

@@ -23,13 +23,13 @@ Radiance header leaves to the JSON sidecar beside the picture.
 """
 
 import datetime as _dt
-import json
 import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .constants import K_LM_PER_W, SKYLIGHT_VERSION
+from .finite import json_text
 
 
 def plain(value):
@@ -51,6 +51,12 @@ def plain(value):
     return str(value)
 
 
+def result_line(obj):
+    """A command's one-line JSON result: ``obj`` with its unknown figures as null
+    (:func:`plain`), never NaN (``core.finite.json_text``)."""
+    return json_text(plain(obj), "the result line")
+
+
 def as_provenance(record, where):
     """``record`` as a Provenance: itself, an empty one for None, or (the earlier release's
     spelling, accepted for one release with a DeprecationWarning) a dict of metadata as the
@@ -68,7 +74,7 @@ def as_text(value):
     """A value as header text: itself when text, else compact JSON."""
     if isinstance(value, str):
         return value
-    return json.dumps(plain(value), separators=(", ", ": "))
+    return json_text(plain(value), "a record", separators=(", ", ": "))
 
 
 @dataclass(frozen=True)
@@ -150,11 +156,12 @@ class Provenance:
     def comment_lines(self):
         """The record as ``# name: value`` lines, K and the version first, for the head of a
         CSV table (``pandas.read_csv(path, comment="#")`` skips them)."""
-        return [f"# {key}: {value if isinstance(value, str) else json.dumps(value)}"
+        return [f"# {key}: {value if isinstance(value, str) else json_text(value, 'a record')}"
                 for key, value in self.as_record().items()]
 
     def png_text_chunks(self):
         """PNG text chunks: ``Software`` and ``skylight`` holding the JSON record (Latin-1, so
         ASCII-escaped)."""
         return {"Software": f"skylight {SKYLIGHT_VERSION}",
-                "skylight": json.dumps(self.as_record(), ensure_ascii=True, sort_keys=True)}
+                "skylight": json_text(self.as_record(), "a record", ensure_ascii=True,
+                                         sort_keys=True)}

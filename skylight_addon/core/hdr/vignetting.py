@@ -58,6 +58,8 @@ FORMAT = "skylight-vignetting"
 F_NUMBER_TOLERANCE = 0.03
 #: Rows of the picture whose filter is computed at a time (bounds the temporaries).
 ROWS = 128
+#: Pixels of a block a .cal file is evaluated on at a time (bounds the kept variables).
+CAL_PIXELS = 16384
 
 
 def fit_falloff(angles_deg, relative_luminance, degree=4):
@@ -221,23 +223,40 @@ class CalVignetting:
         return Falloff(None, np.ones(1), 90.0)
 
     def _evaluate(self, x, y, size, level):
+        """ro, go, bo at pixel positions ``x``, ``y`` of a unit (``level``) input picture,
+        evaluated ``CAL_PIXELS`` pixels at a time (each of the file's variables is kept for a
+        block while it is evaluated: the block bounds their memory)."""
         from ..calc import Evaluator
 
-        unit = np.full(np.shape(x), float(level))
-        ones = lambda n=1, *offset: self._input(n, offset, unit)  # noqa: E731
-        context = {"x": x, "y": y, "xres": float(size), "yres": float(size),
-                   "xmax": float(size), "ymax": float(size), "WE": 179.0,
-                   "ri": ones, "gi": ones, "bi": ones, "li": ones}
-        calc = Evaluator(self.definitions, context, self.source)
-        with np.errstate(all="ignore"):
-            return [np.broadcast_to(np.asarray(calc.value(n), dtype=np.float64), np.shape(x))
-                    for n in ("ro", "go", "bo")]
+        shape = np.shape(x)
+        x, y = np.ravel(x), np.ravel(y)
+        out = [np.empty(x.size) for _ in range(3)]
+        for start in range(0, x.size, CAL_PIXELS):
+            block = slice(start, start + CAL_PIXELS)
+            unit = np.full(x[block].shape, float(level))
+            ones = lambda n=1, *offset: self._input(n, offset, unit)  # noqa: E731
+            context = {"x": x[block], "y": y[block], "xres": float(size), "yres": float(size),
+                       "xmax": float(size), "ymax": float(size), "WE": 179.0,
+                       "ri": ones, "gi": ones, "bi": ones, "li": ones}
+            calc = Evaluator(self.definitions, context, self.source)
+            for channel, name in zip(out, ("ro", "go", "bo")):
+                channel[block] = np.broadcast_to(np.asarray(calc.value(name), dtype=np.float64),
+                                                 unit.shape)
+        return [channel.reshape(shape) for channel in out]
 
     def _input(self, n, offset, unit):
-        if int(np.asarray(n)) != 1 or any(np.any(np.asarray(o) != 0) for o in offset):
-            raise SkylightError(f"{self.source}: uses input {int(np.asarray(n))} or a "
-                                "neighbouring pixel; a vignetting correction reads the one "
-                                "input picture's own pixel, ri(1), gi(1), bi(1)")
+        """The unit input pixel for ``ri(n)`` (and gi, bi, li): n must be 1 and the offsets 0
+        everywhere (a NaN, an array of inputs or a neighbouring pixel is refused)."""
+        n = np.asarray(n, dtype=np.float64)
+        if not np.all(n == 1.0):
+            shown = f"{float(n.flat[0]):g}" if n.size and np.all(n == n.flat[0]) else \
+                "n that varies over the picture"
+            raise SkylightError(f"{self.source}: uses input {shown}; a vignetting correction "
+                                "reads the one input picture's own pixel, ri(1), gi(1), bi(1)")
+        if any(not np.all(np.asarray(o, dtype=np.float64) == 0.0) for o in offset):
+            raise SkylightError(f"{self.source}: uses a neighbouring pixel of input 1; a "
+                                "vignetting correction reads the one input picture's own pixel, "
+                                "ri(1), gi(1), bi(1)")
         return unit
 
     def gain_rows(self, f_number, model, r0, r1):

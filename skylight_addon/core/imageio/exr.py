@@ -11,6 +11,7 @@ import numpy as np
 
 from ..atomic import atomic_path, library_write_failure
 from ..errors import SkylightError
+from ..finite import check_finite
 from ..image_limits import check_image_size
 from .library_output import held_library_output
 
@@ -21,7 +22,8 @@ def _oiio():
 
 
 def write_exr(path, channels, metadata=None, overwrite=False, provenance=None):
-    """Write float32 channels to a single-part EXR atomically.
+    """Write float32 channels to a single-part EXR atomically (none may hold a NaN or an
+    infinity: ``core.finite``).
 
     Parameters
     ----------
@@ -44,6 +46,8 @@ def write_exr(path, channels, metadata=None, overwrite=False, provenance=None):
     if len(shape) != 2 or any(p.shape != shape for p in planes):
         raise SkylightError(f"EXR channels must all be 2-D arrays of one shape, got "
                             f"{[p.shape for p in planes]}")
+    for name, plane in zip(names, planes):
+        check_finite(plane, f"{path} channel {name}")
     height, width = shape
     spec = oiio.ImageSpec(width, height, len(names), "float")
     spec.channelnames = tuple(names)

@@ -52,7 +52,7 @@ def illuminance_statistics(illuminance_lux):
 def write_illuminance_csv(path, points_m, normals, illuminance_lux, overwrite=False,
                           stderr_lux=None):
     """Write ``x,y,z,nx,ny,nz,lux,lux_stderr`` rows (positions [m], unit normals, illuminance
-    [lx] and its standard error [lx], ``nan`` where it is unknown)."""
+    [lx] and its standard error [lx], an empty cell where it is unknown)."""
     pts = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
     nrm = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
     lux = np.asarray(illuminance_lux, dtype=np.float64).reshape(-1)
@@ -63,6 +63,7 @@ def write_illuminance_csv(path, points_m, normals, illuminance_lux, overwrite=Fa
     out = io.StringIO()
     out.write("x,y,z,nx,ny,nz,lux,lux_stderr\n")
     for p, n, e, s in zip(pts, nrm, lux, err):
+        error = f"{s:.4g}" if np.isfinite(s) else ""  # unknown: an empty cell, never nan
         out.write(f"{p[0]:.6g},{p[1]:.6g},{p[2]:.6g},{n[0]:.6g},{n[1]:.6g},{n[2]:.6g},{e:.6g},"
-                  f"{s:.4g}\n")
+                  f"{error}\n")
     return write_text(path, out.getvalue(), overwrite)
