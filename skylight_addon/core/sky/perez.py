@@ -73,6 +73,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SkylightError
+from ..image_limits import MAX_ILLUMINANCE_LUX
+from ..limits import DEW_POINT_RANGE_C, MAX_IRRADIANCE_W_M2, require_number
 from .integrate import hemisphere_illuminance
 from .model import SkyModel
 
@@ -251,18 +253,25 @@ VALID_OPTIONS = ("dni=W_M2,dhi=W_M2 (direct normal and diffuse horizontal irradi
                  "ground=RHO")
 
 
+#: ``perez:`` spec keys -> (lowest, highest, unit): each value is checked in its range
+#: (``core.limits``; the illuminances as ``--dv`` is, NaN and infinity never).
+SPEC_RANGES = {"dni": (0.0, MAX_IRRADIANCE_W_M2, "W/m2"), "dhi": (0.0, MAX_IRRADIANCE_W_M2, "W/m2"),
+               "en": (0.0, MAX_ILLUMINANCE_LUX, "lx"), "dv": (0.0, MAX_ILLUMINANCE_LUX, "lx"),
+               "dew": (*DEW_POINT_RANGE_C, "deg C"), "ground": (0.0, 1.0, "")}
+
+
 def parse_perez_options(text):
-    """``dni=600,dhi=120[,dew=10][,ground=0.2]`` (or ``en=..,dv=..``) -> PerezSky keywords."""
+    """``dni=600,dhi=120[,dew=10][,ground=0.2]`` (or ``en=..,dv=..``) -> PerezSky keywords,
+    each in its ``SPEC_RANGES`` range."""
     options = {}
     for item in filter(None, (p.strip() for p in str(text).split(","))):
         key, sep, value = item.partition("=")
         key = key.strip().lower()
         if not sep or key not in SPEC_KEYS:
             raise SkylightError(f"Perez sky option {item!r} is not one of {VALID_OPTIONS}")
-        try:
-            options[SPEC_KEYS[key]] = float(value)
-        except ValueError:
-            raise SkylightError(f"Perez sky option {item!r} needs a number") from None
+        low, high, unit = SPEC_RANGES[key]
+        options[SPEC_KEYS[key]] = require_number(value.strip(), f"Perez sky option {key}",
+                                                 low, high, unit)
     return options
 
 

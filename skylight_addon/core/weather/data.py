@@ -22,11 +22,13 @@ on an hour belongs to the hour ending then) and keeps its own instant for the su
 
 import calendar
 import datetime as _dt
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import SkylightError
+from ..limits import MAX_WEATHER_FILE_BYTES, MAX_WEATHER_LINE_CHARS, MAX_WEATHER_RECORDS
 from ..site import Site, require_aware
 
 #: The year given to a typical-year file's records, and to those of one with February 29.
@@ -64,6 +66,10 @@ class WeatherData:
 
     def __post_init__(self):
         tz, year = self.timezone, self.year
+        if not calendar.isleap(year) and np.any((self.month == 2) & (self.day == 29)):
+            k = int(np.flatnonzero((self.month == 2) & (self.day == 29))[0])
+            raise SkylightError(f"{self.path} line {self.lines[k]}: February 29 in {year}, "
+                                "which has none; check the year column")
         days = np.array([_dt.datetime(year, int(m), int(d), tzinfo=tz).timestamp()
                          for m, d in zip(self.month, self.day)], dtype=np.float64)
         stamps = days + 3600.0 * np.asarray(self.stamp_hours, dtype=np.float64)
@@ -190,3 +196,56 @@ def missing_note(path, label, lines, rule):
     shown = ", ".join(map(str, lines[:5])) + (", ..." if len(lines) > 5 else "")
     return (f"{path}: {label} missing ({rule}) in {len(lines)} record"
             f"{'s' if len(lines) > 1 else ''} (line{'s' if len(lines) > 1 else ''} {shown})")
+
+
+def weather_lines(path):
+    """(1-based line number, text) of each line of the weather file ``path``, read one line at
+    a time: a file over ``MAX_WEATHER_FILE_BYTES``, a line over ``MAX_WEATHER_LINE_CHARS`` or
+    more lines than a file of ``MAX_WEATHER_RECORDS`` records has are refused before they are
+    read whole (core.limits)."""
+    try:
+        size = os.stat(path).st_size
+        handle = open(path, "rb")
+    except OSError as err:
+        raise SkylightError(f"cannot read weather file {path}: {err.strerror or err}") from None
+    if size > MAX_WEATHER_FILE_BYTES:
+        handle.close()
+        raise SkylightError(f"weather file {path}: {size:,} bytes, more than a weather file "
+                            f"holds ({MAX_WEATHER_FILE_BYTES:,}: a leap year of one-minute "
+                            "records, twice over); give the EPW or WEA file itself")
+    with handle:
+        number = 0
+        while True:
+            try:
+                raw = handle.readline(MAX_WEATHER_LINE_CHARS + 1)
+            except OSError as err:
+                raise SkylightError(f"cannot read weather file {path}: "
+                                    f"{err.strerror or err}") from None
+            if not raw:
+                return
+            number += 1
+            if len(raw) > MAX_WEATHER_LINE_CHARS:
+                raise SkylightError(f"{path} line {number}: longer than "
+                                    f"{MAX_WEATHER_LINE_CHARS} characters, not a line of a "
+                                    "weather file; give the EPW or WEA file itself")
+            if number > MAX_WEATHER_RECORDS + 16:
+                raise SkylightError(f"{path}: more than {MAX_WEATHER_RECORDS:,} records (a leap "
+                                    "year of one-minute records); give one year's file")
+            yield number, raw.decode("utf-8", errors="replace").rstrip("\r\n")
+
+
+class RecordOrder:
+    """Checks, record by record as a file is read, that each record's time is after the one
+    before (the order ``WeatherData`` needs), so a file out of order fails at its first bad
+    line."""
+
+    def __init__(self, path):
+        self.path, self.last, self.last_line = path, None, None
+
+    def check(self, line_no, month, day, hours):
+        key = (month, day, hours)
+        if self.last is not None and not key > self.last:
+            raise SkylightError(f"{self.path} line {line_no}: its time is not after that of "
+                                f"line {self.last_line}; the records must be in time order, "
+                                "one per time")
+        self.last, self.last_line = key, line_no

@@ -38,13 +38,13 @@ References
 """
 
 import calendar
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import SkylightError
+from ..limits import UTC_OFFSET_RANGE_H, YEAR_RANGE, require_number, require_whole
 from ..site import Site
-from .data import WeatherData, missing_note
+from .data import RecordOrder, WeatherData, missing_note, weather_lines
 
 _FIELDS = 35
 _HEADER_KEYS = ("LOCATION", "DESIGN CONDITIONS", "TYPICAL/EXTREME PERIODS",
@@ -98,9 +98,8 @@ def _header(path, lines):
                             "time zone, elevation")
     lat, lon, tz, elevation = (_number(path, line_no, fields[k], name) for k, name in (
         (6, "latitude"), (7, "longitude"), (8, "time zone"), (9, "elevation")))
-    if not -12.0 <= tz <= 14.0:
-        raise SkylightError(f"{path} line {line_no}: time zone {tz:g} h is not within -12..+14 "
-                            "hours from UTC")
+    tz = require_number(tz, f"{path} line {line_no}: LOCATION's time zone", *UTC_OFFSET_RANGE_H,
+                        "h from UTC")
     name = ", ".join(f for f in fields[1:4] if f)
     try:
         site = Site(lat, lon, elevation, name=name)
@@ -115,25 +114,27 @@ def _header(path, lines):
 
 
 def read_epw(path):
-    """Read an EPW file (module docstring) into a ``WeatherData``; the file is not modified."""
+    """Read an EPW file (module docstring) into a ``WeatherData``; the file is not modified.
+
+    The file is read one line at a time and each record checked as it comes (its fields, their
+    ranges through ``core.limits``, its time after the one before), so a file too large, or one
+    out of order, fails at its first bad line without being read whole.
+    """
     path = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8", errors="replace")
-    except OSError as err:
-        raise SkylightError(f"cannot read weather file {path}: {err.strerror or err}") from None
-    lines = text.splitlines()
-    site, tz, per_hour, source, header_end = _header(path, lines)
-    rows = [(n + 1, line) for n, line in enumerate(lines[header_end:], start=header_end)
-            if line.strip()]
-    if not rows:
-        raise SkylightError(f"{path}: no data lines after DATA PERIODS (line {header_end})")
-    count = len(rows)
-    years, months, days = (np.empty(count, dtype=np.int64) for _ in range(3))
-    stamps = np.empty(count)
-    line_numbers = np.empty(count, dtype=np.int64)
-    columns = {name: np.empty(count) for name in _READ}
+    lines = weather_lines(path)
+    head = []
+    for _, line in lines:
+        head.append(line)
+        if len(head) == len(_HEADER_KEYS):
+            break
+    site, tz, per_hour, source, header_end = _header(path, head)
+    order = RecordOrder(path)
+    years, months, days, stamps, line_numbers = [], [], [], [], []
+    columns = {name: [] for name in _READ}
     missing = {name: [] for name in _READ}
-    for k, (line_no, line) in enumerate(rows):
+    for line_no, line in lines:
+        if not line.strip():
+            continue
         fields = line.split(",")
         if len(fields) != _FIELDS:
             raise SkylightError(f"{path} line {line_no}: {len(fields)} fields; an EPW data "
@@ -142,6 +143,7 @@ def read_epw(path):
         year, month, day, hour, minute = (
             _number(path, line_no, fields[j], name)
             for j, name in enumerate(("year", "month", "day", "hour", "minute")))
+        year = require_whole(fields[0].strip(), f"{path} line {line_no}: year", *YEAR_RANGE)
         if not (1 <= month <= 12 and month == int(month)):
             raise SkylightError(f"{path} line {line_no}: month {fields[1].strip()} is not 1..12")
         last = calendar.monthrange(2028, int(month))[1]
@@ -152,20 +154,29 @@ def read_epw(path):
             raise SkylightError(f"{path} line {line_no}: hour {fields[3].strip()} minute "
                                 f"{fields[4].strip()}: an EPW hour is 1..24 (hour 1 ends at "
                                 "01:00) and a minute 0..60")
-        years[k], months[k], days[k] = int(year), int(month), int(day)
-        stamps[k] = hour if per_hour == 1 else hour - 1.0 + minute / 60.0
-        line_numbers[k] = line_no
+        stamp = hour if per_hour == 1 else hour - 1.0 + minute / 60.0
+        order.check(line_no, int(month), int(day), stamp)
+        years.append(year)
+        months.append(int(month))
+        days.append(int(day))
+        stamps.append(stamp)
+        line_numbers.append(line_no)
         for name, (j, label, code, minimum) in _READ.items():
             raw = fields[j].strip()
             value = np.nan if not raw else _number(path, line_no, raw, label)
             if not minimum <= value < code:
                 value = np.nan
                 missing[name].append(line_no)
-            columns[name][k] = value
+            columns[name].append(value)
+    if not line_numbers:
+        raise SkylightError(f"{path}: no data lines after DATA PERIODS (line {header_end})")
     notes = {name: missing_note(path, _READ[name][1], where,
                                 f"blank, {_READ[name][2]:g} or more, or below {_READ[name][3]:g}")
              for name, where in missing.items() if where}
-    return WeatherData(path=path, format="EPW", site=site, utc_offset_hours=tz, month=months,
-                       day=days, stamp_hours=stamps, interval_hours=1.0 / per_hour,
-                       hour_ending=True, lines=line_numbers, values=columns, years=years,
-                       notes=notes, source=source)
+    return WeatherData(path=path, format="EPW", site=site, utc_offset_hours=tz,
+                       month=np.array(months, dtype=np.int64), day=np.array(days, dtype=np.int64),
+                       stamp_hours=np.array(stamps, dtype=np.float64),
+                       interval_hours=1.0 / per_hour, hour_ending=True,
+                       lines=np.array(line_numbers, dtype=np.int64),
+                       values={name: np.array(v, dtype=np.float64) for name, v in columns.items()},
+                       years=np.array(years, dtype=np.int64), notes=notes, source=source)

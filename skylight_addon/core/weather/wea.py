@@ -18,13 +18,13 @@ are accepted and not used. The format has no missing-value code: a negative valu
 (NaN, with a note).
 """
 
-from pathlib import Path
-
 import numpy as np
 
 from ..errors import SkylightError
+from ..image_limits import MAX_ILLUMINANCE_LUX
+from ..limits import MAX_IRRADIANCE_W_M2, WEA_MERIDIAN_RANGE_DEG, require_number
 from ..site import Site
-from .data import WeatherData, missing_note
+from .data import RecordOrder, WeatherData, missing_note, weather_lines
 
 _HEADER = ("place", "latitude", "longitude", "time_zone", "site_elevation",
            "weather_data_file_units")
@@ -49,21 +49,24 @@ def _value(path, line_no, text, what):
 
 
 def read_wea(path):
-    """Read a WEA file (module docstring) into a ``WeatherData``; the file is not modified."""
+    """Read a WEA file (module docstring) into a ``WeatherData``; the file is not modified.
+
+    The file is read one line at a time and each record checked as it comes (its numbers, their
+    ranges through ``core.limits``, its time after the one before).
+    """
     path = str(path)
-    try:
-        lines = Path(path).read_text(encoding="utf-8", errors="replace").splitlines()
-    except OSError as err:
-        raise SkylightError(f"cannot read weather file {path}: {err.strerror or err}") from None
+    lines = weather_lines(path)
     header = {}
     for k, key in enumerate(_HEADER):
-        line = lines[k] if k < len(lines) else ""
-        word, _, rest = line.strip().partition(" ")
+        line = next(lines, (None, None))[1]
+        word, _, rest = (line or "").strip().partition(" ")
         if word != key or (key != "place" and not rest.strip()):
-            found = f"{line.strip()!r}" if k < len(lines) else "the end of the file"
+            found = f"{line.strip()!r}" if line is not None else "the end of the file"
             raise SkylightError(f"{path} line {k + 1}: expected '{key} ...', found {found} (a "
                                 f"WEA starts with the six lines {', '.join(_HEADER)})")
         header[key] = rest.strip() if key == "place" else _value(path, k + 1, rest.strip(), key)
+    require_number(header["time_zone"], f"{path} line 4: time_zone (the standard meridian, "
+                   "deg west)", *WEA_MERIDIAN_RANGE_DEG)
     units = header["weather_data_file_units"]
     if units not in _UNITS:
         raise SkylightError(f"{path} line 6: weather_data_file_units {units:g} is not 1, 2 or 3 "
@@ -74,16 +77,17 @@ def read_wea(path):
                     name=header["place"])
     except SkylightError as err:
         raise SkylightError(f"{path} lines 2-5: {err}") from None
-    rows = [(n + 1, line.split()) for n, line in enumerate(lines[6:], start=6) if line.strip()]
-    if not rows:
-        raise SkylightError(f"{path}: no data lines after the six header lines")
     (first, first_label), (second, second_label) = _UNITS[int(units)]
-    count = len(rows)
-    months, days = np.empty(count, dtype=np.int64), np.empty(count, dtype=np.int64)
-    hours, line_numbers = np.empty(count), np.empty(count, dtype=np.int64)
-    columns = {first: np.empty(count), second: np.empty(count)}
+    high, unit = ((MAX_ILLUMINANCE_LUX, "lx") if int(units) == 3
+                  else (MAX_IRRADIANCE_W_M2, "W/m2"))
+    order = RecordOrder(path)
+    months, days, hours, line_numbers = [], [], [], []
+    columns = {first: [], second: []}
     missing = {first: [], second: []}
-    for k, (line_no, fields) in enumerate(rows):
+    for line_no, line in lines:
+        fields = line.split()
+        if not fields:
+            continue
         if len(fields) not in (5, 7):
             raise SkylightError(f"{path} line {line_no}: {len(fields)} columns; a WEA line has 5 "
                                 "(month day hour value value), or 7 as epw2wea -a writes")
@@ -95,12 +99,23 @@ def read_wea(path):
                 and day == int(day)) or not 0.0 <= hour < 24.0:
             raise SkylightError(f"{path} line {line_no}: {' '.join(fields[:3])} is not a month "
                                 "1..12, a day of that month and an hour 0..24")
-        months[k], days[k], hours[k], line_numbers[k] = int(month), int(day), hour, line_no
-        for name, value in ((first, a), (second, b)):
+        order.check(line_no, int(month), int(day), hour)
+        months.append(int(month))
+        days.append(int(day))
+        hours.append(hour)
+        line_numbers.append(line_no)
+        for name, label, value in ((first, first_label, a), (second, second_label, b)):
             if value < 0.0:
                 missing[name].append(line_no)
                 value = np.nan
-            columns[name][k] = value
+            else:
+                value = require_number(value, f"{path} line {line_no}: {label}", 0.0, high, unit)
+            columns[name].append(value)
+    if not line_numbers:
+        raise SkylightError(f"{path}: no data lines after the six header lines")
+    months, days = np.array(months, dtype=np.int64), np.array(days, dtype=np.int64)
+    hours, line_numbers = np.array(hours, dtype=np.float64), np.array(line_numbers, dtype=np.int64)
+    columns = {name: np.array(v, dtype=np.float64) for name, v in columns.items()}
     labels = dict(_UNITS[int(units)])
     notes = {name: missing_note(path, labels[name], where, "negative")
              for name, where in missing.items() if where}
