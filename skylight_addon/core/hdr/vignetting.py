@@ -60,6 +60,9 @@ F_NUMBER_TOLERANCE = 0.03
 ROWS = 128
 #: Pixels of a block a .cal file is evaluated on at a time (bounds the kept variables).
 CAL_PIXELS = 16384
+#: Most operations of a .cal file over a whole picture (its operations per pixel times the
+#: pixels; ~10 s of arithmetic): a 24-Mpixel frame allows about 400 operations per pixel.
+MAX_CAL_PICTURE_OPERATIONS = 1e10
 
 
 def fit_falloff(angles_deg, relative_luminance, degree=4):
@@ -217,6 +220,8 @@ class CalVignetting:
         self.definitions, self.picture, self.source = definitions, picture, source
         self.notes = list(notes)
         self.lens = ""
+        #: The most operations one block's evaluation took.
+        self.operations = 0
 
     def for_f_number(self, f_number):
         """The file holds for every aperture: a stand-in whose ``f_number`` is None."""
@@ -242,6 +247,7 @@ class CalVignetting:
             for channel, name in zip(out, ("ro", "go", "bo")):
                 channel[block] = np.broadcast_to(np.asarray(calc.value(name), dtype=np.float64),
                                                  unit.shape)
+            self.operations = max(self.operations, calc.operations)
         return [channel.reshape(shape) for channel in out]
 
     def _input(self, n, offset, unit):
@@ -249,8 +255,8 @@ class CalVignetting:
         everywhere (a NaN, an array of inputs or a neighbouring pixel is refused)."""
         n = np.asarray(n, dtype=np.float64)
         if not np.all(n == 1.0):
-            shown = f"{float(n.flat[0]):g}" if n.size and np.all(n == n.flat[0]) else \
-                "n that varies over the picture"
+            same = n.size and (np.all(n == n.flat[0]) or np.all(np.isnan(n)))
+            shown = f"{float(n.flat[0]):g}" if same else "n that varies over the picture"
             raise SkylightError(f"{self.source}: uses input {shown}; a vignetting correction "
                                 "reads the one input picture's own pixel, ri(1), gi(1), bi(1)")
         if any(not np.all(np.asarray(o, dtype=np.float64) == 0.0) for o in offset):
@@ -277,12 +283,20 @@ class CalVignetting:
         ro, go, bo = self._evaluate(x, y, size, 1.0)
         gain = np.stack([ro, go, bo], axis=-1)
         if r0 == 0:
+            total = float(self.operations) * model.width * model.height
+            if total > MAX_CAL_PICTURE_OPERATIONS:
+                raise SkylightError(f"{self.source}: {self.operations} operations per pixel, "
+                                    f"{total:.2g} over the {model.width} x {model.height} "
+                                    f"picture, more than {MAX_CAL_PICTURE_OPERATIONS:.0e}; "
+                                    "simplify the file")
             twice = np.stack(self._evaluate(x, y, size, 2.0), axis=-1)
             if not np.allclose(twice, 2.0 * gain, rtol=1e-9, atol=0.0, equal_nan=True):
                 raise SkylightError(f"{self.source}: ro, go, bo are not proportional to the "
                                     "input pixel; a vignetting correction multiplies it, e.g. "
                                     "ro = ri(1) * corr")
         inside3 = np.broadcast_to(inside[..., None], gain.shape)
+        with np.errstate(over="ignore", under="ignore"):
+            gain = gain.astype(np.float32)  # checked as it is applied
         bad = inside3 & ~(np.isfinite(gain) & (gain > 0))
         if np.any(bad):
             raise SkylightError(f"{self.source}: the correction is zero, negative or not a "
