@@ -60,6 +60,14 @@ def check_finite(array, what):
     return array
 
 
+def cell(value, spec=".6g"):
+    """A table cell: ``value`` formatted with ``spec``, or empty where it is None or not a
+    finite number (an unknown figure)."""
+    if value is None or (isinstance(value, (float, np.floating)) and not np.isfinite(value)):
+        return ""
+    return format(value, spec)
+
+
 def check_csv_text(text, what):
     """Raise a SkylightError naming ``what`` and the line when a cell of the table ``text``
     (``#`` lines are comments) is a NaN or an infinity."""

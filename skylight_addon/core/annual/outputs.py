@@ -15,11 +15,11 @@ moves into place when all of them exist), each recording the job's ``core.proven
 """
 
 import io
-import json
 
 import numpy as np
 
 from ..atomic import atomic_path, write_json, write_text
+from ..finite import cell, json_text
 from ..outputs.heatmap import write_heatmap
 
 #: The files of an annual job, in the order they are written.
@@ -61,19 +61,19 @@ def write_annual_outputs(folder, provenance, records, sensors, hourly, per_senso
         "dc_centre_indirect": coefficients.centre_indirect,
         "centre_patches": coefficients.centre_patches, "sky": sky.sky,
         "sun_normal_lux": sky.sun_normal_lux, "sun_direction": sky.sun_direction,
-        "provenance": np.array(json.dumps(record))})
+        "provenance": np.array(json_text(record, "annual.npz"))})
     out = io.StringIO()
     out.write("month,day,start_hour," + ",".join(f"sensor_{i}" for i in range(len(points)))
               + "\n")
     for month, day, hour, row in zip(records["month"], records["day"], records["start_hour"],
                                      hourly.total):
-        out.write(f"{month},{day},{hour:g}," + ",".join(f"{v:.4g}" for v in row) + "\n")
+        out.write(f"{month},{day},{hour:g}," + ",".join(cell(v, ".4g") for v in row) + "\n")
     write_text(folder / "annual.csv", out.getvalue())
     names = list(per_sensor)
     out = io.StringIO()
     out.write("x,y,z,nx,ny,nz," + ",".join(names) + "\n")
     for i, (p, n) in enumerate(zip(points, normals)):
-        out.write(",".join(f"{v:.6g}" for v in (*p, *n, *(per_sensor[k][i] for k in names)))
+        out.write(",".join(cell(v) for v in (*p, *n, *(per_sensor[k][i] for k in names)))
                   + "\n")
     write_text(folder / "metrics.csv", out.getvalue())
     for name, (metric, quantity, unit, factor, value_range) in HEATMAPS.items():

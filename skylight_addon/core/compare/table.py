@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from PIL import Image, ImageDraw
 
 from ..atomic import write_json, write_text
+from ..finite import cell
 from ..outputs._draw import font, format_value
 from ..outputs.statistics import luminance_statistics
 
@@ -68,7 +69,7 @@ class Table:
         writer = csv.writer(out, lineterminator="\n")
         writer.writerow(["statistic [cd/m2]"] + [c.heading for c in self.columns])
         for key, name in ROWS:
-            writer.writerow([name] + [f"{c.statistics[key]:.6g}" for c in self.columns])
+            writer.writerow([name] + [cell(c.statistics[key]) for c in self.columns])
         writer.writerow(["pixels"] + [c.statistics["pixels"] for c in self.columns])
         return out.getvalue()
 

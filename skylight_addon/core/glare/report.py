@@ -10,6 +10,7 @@ import csv
 import io
 
 from ..atomic import write_text
+from ..finite import cell
 from ..provenance import as_provenance
 from .evaluate import INDEX_NAMES
 
@@ -37,9 +38,9 @@ def result_record(result, image="", time=""):
 
 
 def csv_row(record):
-    """The CSV cells of a ``result_record`` (None as an empty cell)."""
+    """The CSV cells of a ``result_record`` (None or a non-finite value as an empty cell)."""
     values = [record.get(name) for name in CSV_VALUES]
-    return [record["image"], record["time"]] + ["" if v is None else f"{v:.6g}" for v in values]
+    return [record["image"], record["time"]] + [cell(v) for v in values]
 
 
 def csv_text(records, provenance=None):
