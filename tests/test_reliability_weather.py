@@ -142,6 +142,27 @@ def test_epw_years_out_of_range(tmp_path, capfd, files, year, words):
     assert status == 2 and words in err[0] and "line 9" in err[0] and "9,999" in err[0]
 
 
+@pytest.mark.parametrize("field, value, words", [
+    (7, "80", "dew point temperature 80.0: give a number from -70 to 70 deg C"),
+    (15, "5000", "diffuse horizontal radiation 5000.0: give a number from 0 to 2000 W/m2"),
+    (14, "nan", "direct normal radiation 'nan' is not a number"),
+    (13, "-inf", "global horizontal radiation '-inf' is not a number"),
+])
+def test_epw_fields_out_of_range(tmp_path, capfd, files, field, value, words):
+    """An EPW record's dew point of 80 deg C (the data dictionary's range ends at 70) or
+    diffuse radiation of 5000 Wh/m2 (below the missing code 9999, above every measured value),
+    and non-finite radiation: one line naming the file, the line and the range."""
+    lines = files["epw"].read_text().splitlines(keepends=True)
+    fields = lines[8 + 39].split(",")  # June 16, hour 16 (15:00-16:00)
+    fields[field] = value
+    lines[8 + 39] = ",".join(fields)
+    epw = tmp_path / "f.epw"
+    epw.write_text("".join(lines))
+    status, _, err = run_sky(capfd, sky_argv(f"epw:{epw}", tmp_path / "a.exr"), epw,
+                             tmp_path / "a.exr")
+    assert status == 2 and f"line 48: {words}" in err[0], err
+
+
 @pytest.mark.parametrize("line, text, words", [
     (4, "time_zone 1e6", "time_zone"), (4, "time_zone 360", "time_zone"),
     (4, "time_zone nan", "time_zone"), (6, "weather_data_file_units inf", "units"),

@@ -27,8 +27,11 @@ field  quantity                              unit        missing
 =====  ====================================  ==========  =======
 
 An hourly record's radiation in Wh/m2 is its mean irradiance over the hour in W/m2. A line that
-cannot be read (a field count other than 35, a date or time out of range, a value that is not a
-number) is a one-line SkylightError naming the file and the line.
+cannot be read (a field count other than 35, a date or time out of range, a year outside
+1..9999, a value that is not a finite number, a dew point from 70 deg C or a radiation from
+2000 Wh/m2 up to its missing code: ``core.limits``) is a one-line SkylightError naming the file
+and the line. The file is read one line at a time (``data.weather_lines``: its size, its lines'
+length and its records' count limited) and a record out of time order stops the reading at once.
 
 References
 ----------
@@ -42,7 +45,8 @@ import calendar
 import numpy as np
 
 from ..errors import SkylightError
-from ..limits import UTC_OFFSET_RANGE_H, YEAR_RANGE, require_number, require_whole
+from ..limits import (DEW_POINT_RANGE_C, MAX_IRRADIANCE_W_M2, UTC_OFFSET_RANGE_H, YEAR_RANGE,
+                      require_number, require_whole)
 from ..site import Site
 from .data import RecordOrder, WeatherData, missing_note, weather_lines
 
@@ -52,7 +56,7 @@ _HEADER_KEYS = ("LOCATION", "DESIGN CONDITIONS", "TYPICAL/EXTREME PERIODS",
                 "DATA PERIODS")
 #: Column name -> (0-based field, label, missing at or above, minimum).
 _READ = {
-    "dew_point_c": (7, "dew point temperature", 99.9, -70.0),
+    "dew_point_c": (7, "dew point temperature", 99.9, DEW_POINT_RANGE_C[0]),
     "global_horizontal_irradiance_w_m2": (13, "global horizontal radiation", 9999.0, 0.0),
     "direct_normal_irradiance_w_m2": (14, "direct normal radiation", 9999.0, 0.0),
     "diffuse_horizontal_irradiance_w_m2": (15, "diffuse horizontal radiation", 9999.0, 0.0),
@@ -62,6 +66,12 @@ _READ = {
     "zenith_luminance_cd_m2": (19, "zenith luminance", 9999.0, 0.0),
     "albedo": (32, "albedo", 999.0, 0.0),
 }
+#: Column name -> (highest value, unit) of the fields whose range ends below their missing code
+#: (``core.limits``): a value between the two is a SkylightError naming the line.
+_HIGHEST = {"dew_point_c": (DEW_POINT_RANGE_C[1], "deg C"),
+            "global_horizontal_irradiance_w_m2": (MAX_IRRADIANCE_W_M2, "W/m2"),
+            "direct_normal_irradiance_w_m2": (MAX_IRRADIANCE_W_M2, "W/m2"),
+            "diffuse_horizontal_irradiance_w_m2": (MAX_IRRADIANCE_W_M2, "W/m2")}
 
 
 def _number(path, line_no, text, what):
@@ -167,6 +177,9 @@ def read_epw(path):
             if not minimum <= value < code:
                 value = np.nan
                 missing[name].append(line_no)
+            elif name in _HIGHEST:
+                high, unit = _HIGHEST[name]
+                require_number(value, f"{path} line {line_no}: {label}", minimum, high, unit)
             columns[name].append(value)
     if not line_numbers:
         raise SkylightError(f"{path}: no data lines after DATA PERIODS (line {header_end})")
