@@ -12,6 +12,7 @@ exception, within a time bound; it is derandomized (a fixed seed), and ``test_fu
 """
 
 import hashlib
+import json
 import subprocess
 import sys
 import time
@@ -160,6 +161,26 @@ def test_legitimate_cal_files_work(tmp_path, name):
                          0, SIZE)
     assert time.monotonic() - start < 1.0
     np.testing.assert_allclose(gain[..., 0], expected, rtol=1e-12)
+
+
+@pytest.mark.parametrize("name", sorted(WORKS))
+def test_legitimate_cal_files_merge_to_finite_outputs(tmp_path, capfd, bracket, name):
+    """The same files through ``merge``: exit 0, and every output finite: the picture's pixels
+    (numpy), its JSON record and the result line (Python's strict JSON reader, which refuses
+    NaN and Infinity as RFC 8259 does)."""
+    from skylight_addon.core.imageio import read_hdr
+
+    def strict(text):
+        return json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in {text[:80]}"))
+
+    cal = tmp_path / "v.cal"
+    cal.write_text(WORKS[name][0] + CHANNELS)
+    out = tmp_path / "sky.hdr"
+    capfd.readouterr()
+    assert main(merge_argv(bracket, cal, out)) == 0
+    strict(capfd.readouterr().out.strip())
+    assert np.all(np.isfinite(read_hdr(out).rgb))
+    strict(out.with_suffix(".merge.json").read_text())
 
 
 def _rcalc(expression, definitions=""):

@@ -12,6 +12,7 @@ Anything else non-finite is a SkylightError naming the value, and nothing is wri
 import csv
 import json
 import math
+import re
 
 import numpy as np
 
@@ -20,6 +21,9 @@ from .errors import SkylightError
 #: Cells a CSV reader (numpy, pandas, Python's float) takes for a non-finite number.
 _NON_FINITE_CELLS = {"nan", "+nan", "-nan", "inf", "+inf", "-inf", "infinity", "+infinity",
                      "-infinity"}
+
+#: Text without which no cell can be non-finite (the quick test of a large table).
+_MAYBE_NON_FINITE = re.compile(r"nan|inf", re.IGNORECASE)
 
 
 def _first_non_finite(value, where="the document"):
@@ -71,6 +75,8 @@ def cell(value, spec=".6g"):
 def check_csv_text(text, what):
     """Raise a SkylightError naming ``what`` and the line when a cell of the table ``text``
     (``#`` lines are comments) is a NaN or an infinity."""
+    if not _MAYBE_NON_FINITE.search(text):
+        return text
     for number, line in enumerate(text.splitlines(), 1):
         if line.startswith("#") or not line:
             continue

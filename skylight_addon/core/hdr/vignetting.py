@@ -59,7 +59,9 @@ F_NUMBER_TOLERANCE = 0.03
 #: Rows of the picture whose filter is computed at a time (bounds the temporaries).
 ROWS = 128
 #: Pixels of a block a .cal file is evaluated on at a time (bounds the kept variables).
-CAL_PIXELS = 16384
+CAL_PIXELS = 4096
+#: Largest vignetting file read [bytes] (a table of every degree at every aperture is a few KB).
+MAX_VIGNETTING_FILE_BYTES = 16 * 2 ** 20
 #: Most operations of a .cal file over a whole picture (its operations per pixel times the
 #: pixels; ~10 s of arithmetic): a 24-Mpixel frame allows about 400 operations per pixel.
 MAX_CAL_PICTURE_OPERATIONS = 1e10
@@ -403,6 +405,10 @@ def load_vignetting(path, degree=4, picture=None):
     if not path.is_file():
         raise SkylightError(f"vignetting file {path} not found; check the path given to "
                             "--vignetting")
+    if path.stat().st_size > MAX_VIGNETTING_FILE_BYTES:
+        raise SkylightError(f"vignetting file {path}: {path.stat().st_size:,} bytes, more than "
+                            f"a vignetting file holds ({MAX_VIGNETTING_FILE_BYTES:,}); check the "
+                            "path given to --vignetting")
     text = path.read_text(encoding="utf-8", errors="replace")
     lens, notes = "", []
     if path.suffix.lower() == ".cal":
