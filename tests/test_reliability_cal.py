@@ -137,11 +137,9 @@ def test_hostile_cal_files_are_refused_in_one_line(tmp_path, capfd, bracket, nam
     start = time.monotonic()
     status = main(merge_argv(bracket, cal, out))
     seconds = time.monotonic() - start
-    err = capfd.readouterr().err.strip().splitlines()
-    lines = [line for line in err if "error" in line or "Traceback" in line]
-    assert status == 2 and len(lines) == 1, err
+    lines = capfd.readouterr().err.strip().splitlines()
+    assert status == 2 and len(lines) == 1, lines
     assert lines[0].startswith("skylight merge: error: ") and words in lines[0], lines[0]
-    assert "Traceback" not in "\n".join(err)
     assert not out.exists() and not out.with_suffix(".merge.json").exists()
     assert digest(inputs) == before
     assert seconds < 20.0
@@ -236,11 +234,32 @@ def test_a_reproducer_through_the_script(tmp_path, bracket):
     cal.write_text(REFUSED["2000 nested parentheses"][0] + CHANNELS)
     out = tmp_path / "sky.hdr"
     done = subprocess.run([sys.executable, str(ROOT / "scripts" / "skylight.py"),
-                           *merge_argv(bracket, cal, out)[0:]], capture_output=True, text=True,
+                           *merge_argv(bracket, cal, out)], capture_output=True, text=True,
                           timeout=120)
-    lines = [line for line in done.stderr.strip().splitlines() if "error" in line
-             or "Traceback" in line]
+    lines = done.stderr.strip().splitlines()
     assert done.returncode == 2 and len(lines) == 1 and "nested more than" in lines[0], \
+        done.stderr
+    assert not out.exists()
+
+
+def test_sparse_cal_in_bounded_memory(tmp_path, bracket):
+    """A sparse .cal file of 2 GiB is refused by its size before it is read: in a fresh process
+    under 1 GiB of address space (ulimit -v 1048576), exit 2, one line, in seconds."""
+    import resource
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
+
+    cal = tmp_path / "v.cal"
+    cal.write_text("ro = ri(1);" + CHANNELS)
+    with open(cal, "r+b") as handle:
+        handle.truncate(2 << 30)
+    out = tmp_path / "sky.hdr"
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "skylight.py"),
+                           *merge_argv(bracket, cal, out)], capture_output=True, text=True,
+                          timeout=60, preexec_fn=limit)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1 and "bytes, more than" in lines[0], \
         done.stderr
     assert not out.exists()
 

@@ -203,6 +203,16 @@ def test_perez_specs_out_of_range(tmp_path, capfd, options, words):
     assert status == 2 and words in err[0], err
 
 
+@pytest.mark.parametrize("kind", ["epw", "wea"])
+@pytest.mark.parametrize("option", ["ground=nan", "ground=2", "ground=-inf", "ground=1e300"])
+def test_weather_spec_options_out_of_range(tmp_path, capfd, files, kind, option):
+    """A weather sky's ground reflectance outside 0..1 or not finite: one line naming it."""
+    spec = f"{kind}:{files[kind]},{option}"
+    status, _, err = run_sky(capfd, sky_argv(spec, tmp_path / "a.exr"), files[kind],
+                             tmp_path / "a.exr")
+    assert status == 2 and f"{kind}: ground= " in err[0] and "from 0 to 1" in err[0], err
+
+
 def test_legitimate_weather_and_perez_skies(tmp_path, capfd, files):
     """The unmutated EPW, WEA and a Perez spec give a sky whose outputs are finite; the EPW's and
     the WEA's hour have the same record interval, month to minute (epw2wea, the peer, writes

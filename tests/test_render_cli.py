@@ -40,7 +40,7 @@ def test_cli_writes_every_output(cli_run):
     names = {p.name for p in out.iterdir()}
     assert names == {"luminance.exr", "luminance.hdr", "falsecolor.png", "illuminance.csv",
                      "illuminance.png", "illuminance_error.png", "summary.json"}
-    rows = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)
+    rows = np.genfromtxt(out / "illuminance.csv", delimiter=",", skip_header=1)
     assert rows.shape == (65, 8)
     summary = json.loads((out / "summary.json").read_text())
     workplane = rows[rows[:, 5] > 0.9]
@@ -67,7 +67,7 @@ def test_cli_sensor_selection_and_points(tmp_path):
     assert run.returncode == 0, run.stderr
     assert {p.name for p in out.iterdir()} == {"illuminance.csv", "illuminance.png",
                                                "illuminance_error.png", "summary.json"}
-    rows = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)
+    rows = np.genfromtxt(out / "illuminance.csv", delimiter=",", skip_header=1)
     np.testing.assert_allclose(rows[:, :6], [[4.2, 2.2, 1.2, -1, 0, 0], [4.2, 2.2, 1.2, -1, 0, 0],
                                              [2.0, 2.0, 0.8, 0, 0, 1]], atol=1e-6)
     assert rows[1, 6] == pytest.approx(rows[0, 6], rel=0.1)
@@ -185,7 +185,7 @@ def test_cli_renders_under_an_image_sky_without_site_or_time(tmp_path):
         run = _skylight("--blend", str(OFFICE), "--sky", sky, *extra, "--out", str(out),
                         "--no-images", "--sensors", "vertical sensor", "--sensor-samples", "2048")
         assert run.returncode == 0, run.stderr
-        reads[name] = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)[6]
+        reads[name] = np.genfromtxt(out / "illuminance.csv", delimiter=",", skip_header=1)[6]
     assert reads["ibl"] == pytest.approx(reads["pbr"], rel=0.05)
 
 
@@ -194,7 +194,7 @@ def _workplane_and_sun(tmp_path, name, sky, *extra):
     run = _skylight("--blend", str(OFFICE), "--sky", sky, "--out", str(out), "--no-images",
                     "--sensors", "workplane", "--sensor-samples", "1024", *extra)
     assert run.returncode == 0, run.stderr
-    rows = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)
+    rows = np.genfromtxt(out / "illuminance.csv", delimiter=",", skip_header=1)
     return rows[:, 6], json.loads((out / "summary.json").read_text())["sun"]
 
 
@@ -279,7 +279,7 @@ def test_sensor_points_add_to_every_grid_by_default(tmp_path):
     render_scene(bpy.context.scene, tmp_path / "out", sky="cie:overcast", site=parse_site(BASE[1]),
                  when=parse_time(BASE[3]), sensor_points_csv=str(points), images=False, samples=1,
                  sensor_samples=1)
-    rows = np.loadtxt(tmp_path / "out" / "illuminance.csv", delimiter=",", skiprows=1)
+    rows = np.genfromtxt(tmp_path / "out" / "illuminance.csv", delimiter=",", skip_header=1)
     assert rows.shape == (66, 8)
     np.testing.assert_allclose(rows[-1, :6], [2.0, 2.0, 0.8, 0, 0, 1])
 
@@ -339,6 +339,6 @@ def test_cli_renders_skies_that_need_no_site_and_prints_their_levels(tmp_path):
         if level:
             assert dv == pytest.approx(12000.0) and en == 0.0
         assert line["precision_reached"] is True
-        lux, stderr = np.loadtxt(out / "illuminance.csv", delimiter=",", skiprows=1)[-1, 6:8]
+        lux, stderr = np.genfromtxt(out / "illuminance.csv", delimiter=",", skip_header=1)[-1, 6:8]
         expected = dv + en * np.sin(np.radians(altitude))
         assert abs(lux - expected) <= 4 * stderr + 0.005 * expected, (name, lux, expected)

@@ -75,7 +75,7 @@ def test_sensor_outputs(tmp_path):
                       np.tile([0.0, 0.0, 1.0], (3, 1)), np.array([300.0, 500.0, 400.0]),
                       np.array([3.0, 10.0, 6.0]))
     summary = write_render_outputs(tmp_path, _record(), sensors=SensorReadings([wall, floor], 1.5))
-    rows = np.loadtxt(tmp_path / "illuminance.csv", delimiter=",", skiprows=1)
+    rows = np.genfromtxt(tmp_path / "illuminance.csv", delimiter=",", skip_header=1)
     np.testing.assert_allclose(rows[:, 6], [50.0, 70.0, 300.0, 500.0, 400.0])
     np.testing.assert_allclose(rows[:, 7], [2.5, 0.7, 3.0, 10.0, 6.0])
     np.testing.assert_allclose(rows[:, :3], np.vstack([wall.points, floor.points]))

@@ -122,7 +122,7 @@ def test_render_job_lifts_sensors_on_a_slab_and_refuses_one_in_a_wall(tmp_path):
                                       [(0, 0, 1), (0, 0, 1)], cell_size_m=0.1)
     result = render_job.render_scene(scene, tmp_path / "ok", samples=1, sensor_samples=64,
                                      images=False, seed=1)
-    rows = np.loadtxt(tmp_path / "ok" / "illuminance.csv", delimiter=",", skiprows=1)
+    rows = np.genfromtxt(tmp_path / "ok" / "illuminance.csv", delimiter=",", skip_header=1)
     np.testing.assert_allclose(rows[:, 6], math.pi * 1000.0, rtol=1e-3)
     assert rows[0, 2] == pytest.approx(SURFACE_OFFSET_M, abs=1e-7) and rows[1, 2] == 0.5
     assert any("lie on a surface ('slab')" in n for n in result["summary"]["notes"])

@@ -113,7 +113,7 @@ def _measure(scene, folder, **options):
     points = _points_csv(Path(folder).parent)
     result = render_job.render_scene(scene, folder, images=False, sensor_objects=[],
                                      sensor_points_csv=str(points), samples=1, **options)
-    rows = np.loadtxt(Path(folder) / "illuminance.csv", delimiter=",", skiprows=1)
+    rows = np.genfromtxt(Path(folder) / "illuminance.csv", delimiter=",", skip_header=1)
     return rows, result["summary"]
 
 
@@ -208,7 +208,7 @@ def test_two_percent_precision_reaches_its_target_on_the_sample_office(tmp_path)
         bpy.context.scene, tmp_path, sky=f"gensky:-ang {altitude:.4f} {azimuth:.4f} +s",
         site=Site(47.6, -122.3), when=when, images=False, sensor_objects=["workplane"],
         samples=1, precision=0.02, seed=3)
-    rows = np.loadtxt(tmp_path / "illuminance.csv", delimiter=",", skiprows=1)
+    rows = np.genfromtxt(tmp_path / "illuminance.csv", delimiter=",", skip_header=1)
     sampling = result["summary"]["illuminance"]["sampling"]
     assert sampling["reached"] is True and np.max(rows[:, 7] / rows[:, 6]) <= 0.02
     spec = load_spec(vo.SPEC)

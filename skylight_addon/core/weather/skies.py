@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SkylightError
+from ..limits import require_number
 from ..sky.perez import PerezSky
 from .data import format_offset
 from .epw import read_epw
@@ -67,10 +68,7 @@ def parse_weather_spec(kind, argument):
         key, sep, value = item.partition("=")
         key = key.strip().lower()
         if key == "ground" and sep:
-            try:
-                ground = float(value)
-            except ValueError:
-                raise SkylightError(f"{kind}: ground={value} needs a number 0..1") from None
+            ground = require_number(value.strip(), f"{kind}: ground=", 0.0, 1.0)
         elif key == "levels" and value.strip().lower() in _LEVELS:
             levels = value.strip().lower()
         else:
