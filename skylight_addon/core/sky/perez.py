@@ -254,7 +254,8 @@ VALID_OPTIONS = ("dni=W_M2,dhi=W_M2 (direct normal and diffuse horizontal irradi
 
 
 #: ``perez:`` spec keys -> (lowest, highest, unit): each value is checked in its range
-#: (``core.limits``; the illuminances as ``--dv`` is, NaN and infinity never).
+#: (``core.limits``; the illuminances as ``--dv`` is, NaN and infinity never; a key without a
+#: range here is checked finite).
 SPEC_RANGES = {"dni": (0.0, MAX_IRRADIANCE_W_M2, "W/m2"), "dhi": (0.0, MAX_IRRADIANCE_W_M2, "W/m2"),
                "en": (0.0, MAX_ILLUMINANCE_LUX, "lx"), "dv": (0.0, MAX_ILLUMINANCE_LUX, "lx"),
                "dew": (*DEW_POINT_RANGE_C, "deg C"), "ground": (0.0, 1.0, "")}
@@ -269,7 +270,7 @@ def parse_perez_options(text):
         key = key.strip().lower()
         if not sep or key not in SPEC_KEYS:
             raise SkylightError(f"Perez sky option {item!r} is not one of {VALID_OPTIONS}")
-        low, high, unit = SPEC_RANGES[key]
+        low, high, unit = SPEC_RANGES.get(key, (-np.inf, np.inf, ""))  # finite at least
         options[SPEC_KEYS[key]] = require_number(value.strip(), f"Perez sky option {key}",
                                                  low, high, unit)
     return options
