@@ -4,13 +4,34 @@ Every option, panel field and header number that sets a quantity goes through
 :func:`require_number`, :func:`require_positive` or :func:`require_whole` with the range
 it documents, so a NaN, an
 infinity or an out-of-range value is one SkylightError that names the quantity and gives the
-range, before anything is connected, allocated or written.
+range, before anything is connected, allocated or written. The ranges of a weather file's
+fields and of a Perez sky's numbers are kept here too (docs/reliability.md).
 """
 
 import math
 import numbers
 
 from .errors import SkylightError
+
+# -- the ranges of a weather file's fields and of a Perez sky's numbers (docs/reliability.md) --
+#: Years a weather record may be dated in (those of Python's datetime).
+YEAR_RANGE = (1, 9999)
+#: Offsets of local standard time from UTC [h] (the Pacific's -12 to Kiribati's +14).
+UTC_OFFSET_RANGE_H = (-12.0, 14.0)
+#: A WEA's ``time_zone``: the standard meridian [deg west] of those offsets (15 deg per hour).
+WEA_MERIDIAN_RANGE_DEG = (-15.0 * UTC_OFFSET_RANGE_H[1], -15.0 * UTC_OFFSET_RANGE_H[0])
+#: Largest irradiance a record or a ``perez:`` spec gives [W/m2]: 1.4 times the extraterrestrial
+#: irradiance at perihelion (1414 W/m2), above every measured ground value (cloud enhancement
+#: included, ~1800 W/m2 global).
+MAX_IRRADIANCE_W_M2 = 2000.0
+#: Dew points a record or a ``perez:`` spec gives [deg C] (the EPW data dictionary's range).
+DEW_POINT_RANGE_C = (-70.0, 70.0)
+#: Largest weather file read [bytes]: above a leap year of one-minute EPW records (60-100 MB).
+MAX_WEATHER_FILE_BYTES = 128 * 2 ** 20
+#: Longest line of a weather file [characters] (an EPW line is about 150).
+MAX_WEATHER_LINE_CHARS = 4096
+#: Most records of one weather file: a leap year of one-minute records.
+MAX_WEATHER_RECORDS = 366 * 24 * 60
 
 
 def _range_text(low, high, unit):
@@ -114,23 +135,3 @@ def _shown(value):
     text = text.replace("\n", " ").replace("\r", " ")
     return text if len(text) <= 40 else text[:37] + "..."
 
-
-# -- the ranges of a weather file's fields and of a Perez sky's numbers (docs/reliability.md) --
-#: Years a weather record may be dated in (those of Python's datetime).
-YEAR_RANGE = (1, 9999)
-#: Offsets of local standard time from UTC [h] (the Pacific's -12 to Kiribati's +14).
-UTC_OFFSET_RANGE_H = (-12.0, 14.0)
-#: A WEA's ``time_zone``: the standard meridian [deg west] of those offsets (15 deg per hour).
-WEA_MERIDIAN_RANGE_DEG = (-15.0 * UTC_OFFSET_RANGE_H[1], -15.0 * UTC_OFFSET_RANGE_H[0])
-#: Largest irradiance a record or a ``perez:`` spec gives [W/m2]: 1.4 times the extraterrestrial
-#: irradiance at perihelion (1414 W/m2), above every measured ground value (cloud enhancement
-#: included, ~1800 W/m2 global).
-MAX_IRRADIANCE_W_M2 = 2000.0
-#: Dew points a record or a ``perez:`` spec gives [deg C] (the EPW data dictionary's range).
-DEW_POINT_RANGE_C = (-70.0, 70.0)
-#: Largest weather file read [bytes]: twice a leap year of one-minute EPW records (~60 MB).
-MAX_WEATHER_FILE_BYTES = 128 * 2 ** 20
-#: Longest line of a weather file [characters] (an EPW line is about 150).
-MAX_WEATHER_LINE_CHARS = 4096
-#: Most records of one weather file: a leap year of one-minute records.
-MAX_WEATHER_RECORDS = 366 * 24 * 60

@@ -211,8 +211,8 @@ def weather_lines(path):
     if size > MAX_WEATHER_FILE_BYTES:
         handle.close()
         raise SkylightError(f"weather file {path}: {size:,} bytes, more than a weather file "
-                            f"holds ({MAX_WEATHER_FILE_BYTES:,}: a leap year of one-minute "
-                            "records, twice over); give the EPW or WEA file itself")
+                            f"holds ({MAX_WEATHER_FILE_BYTES:,}, above a leap year of "
+                            "one-minute records); give the EPW or WEA file itself")
     with handle:
         number = 0
         while True:
