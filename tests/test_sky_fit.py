@@ -22,7 +22,7 @@ from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.fisheye import FisheyeModel, Projection, geometry_header, oriented
 from skylight_addon.core.hdr.output import write_merged
 from skylight_addon.core.ibl.fisheye_sky import fisheye_picture
-from skylight_addon.core.imageio import write_exr, write_hdr
+from skylight_addon.core.imageio import write_hdr
 from skylight_addon.core.imageio.image import HdrImage
 from skylight_addon.core.lighting import world_from_spec
 from skylight_addon.core.sky import CIESky, sky_luminance_map
@@ -31,6 +31,19 @@ from skylight_addon.core.skyfit import CANDIDATES, FitOptions, fit_sky
 SUN = (40.0, 150.0)          # altitude, azimuth [deg]
 LZ = 5000.0                  # zenith luminance of the test skies [cd/m2]
 TYPES = list(range(1, 16)) + ["overcast"]
+
+
+def _write_exr_as_is(path, rgb, view):
+    """An EXR holding ``rgb`` as it is, NaN included, written by OpenImageIO itself (skylight's
+    own writer refuses a non-finite pixel), with its Radiance view attribute."""
+    import OpenImageIO as oiio
+
+    spec = oiio.ImageSpec(rgb.shape[1], rgb.shape[0], 3, "float")
+    spec.attribute("skylight:view", view)
+    out = oiio.ImageOutput.create(str(path))
+    out.open(str(path), spec)
+    out.write_image(np.ascontiguousarray(rgb, dtype=np.float32))
+    out.close()
 
 
 def texture_fisheye(sky, size=200, texture_width=1024, north_deg=0.0):
@@ -276,8 +289,7 @@ def test_cli_refuses_bad_input_with_one_line(tmp_path, capsys):
     nan = tmp_path / "nan.exr"
     bad = img.rgb.copy()
     bad[40, 40] = np.nan
-    write_exr(nan, {"R": bad[..., 0], "G": bad[..., 1], "B": bad[..., 2]},
-              {"skylight:view": img.view})
+    _write_exr_as_is(nan, bad, img.view)  # skylight's writer refuses NaN: OpenImageIO's
     white = tmp_path / "white.png"
     Image.fromarray(np.full((96, 96), 255, dtype=np.uint8)).save(white)
     out = tmp_path / "out"

@@ -83,7 +83,8 @@ def read_metrics(path):
     path = Path(path)
     try:
         names = path.read_text(encoding="utf-8").splitlines()[0].split(",")
-        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2,  # empty: unknown
+                           converters=lambda cell: float(cell) if cell.strip() else np.nan)
     except (OSError, UnicodeDecodeError, ValueError, IndexError) as err:
         raise SkylightError(f"{path} is not an annual job's metrics.csv ({err}); pick the "
                             "metrics.csv that skylight annual wrote") from None
