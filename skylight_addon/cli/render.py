@@ -10,7 +10,6 @@ one JSON line.
 """
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
