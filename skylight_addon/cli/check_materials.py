@@ -9,11 +9,11 @@ and Radiance's 0.265/0.670/0.065), its role (ceiling, wall, floor), its flags, t
 flags and, with --apply-lm83, the materials changed. Flags go to stderr too.
 """
 
-import json
 import sys
 from pathlib import Path
 
 from ..core.errors import SkylightError
+from ..core.provenance import result_line
 
 _DESCRIPTION = """\
 Reads every material the scene's meshes use (Principled, Diffuse, Glossy, Transparent, Glass,
@@ -109,5 +109,5 @@ def run(args):
     summary = {"scene": str(path), **report}
     if changed is not None:
         summary.update({"lm83_applied": changed, "out": args.out})
-    print(json.dumps(summary), flush=True)
+    print(result_line(summary), flush=True)
     return 0

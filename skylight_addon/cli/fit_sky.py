@@ -9,10 +9,10 @@ fitted sky's, and their residual) and residual.png. The fitted sky renders as ``
 fit:sky.hdr`` wherever --sky is taken.
 """
 
-import json
 import sys
 
 from ..core.constants import K_LM_PER_W
+from ..core.provenance import result_line
 
 _EPILOG = """\
 method: the picture's lens from its VIEW= or FISHEYE= header (or --projection/--fov or
@@ -113,7 +113,6 @@ def summary(result, paths=None):
 
 
 def run(args):
-    from ..core.provenance import plain
     from ..core.skyfit import fit_sky
     from ..core.skyfit.outputs import fit_output_paths, write_fit
 
@@ -127,5 +126,5 @@ def run(args):
     paths = None
     if args.out:
         paths = write_fit(result, args.out, " ".join(sys.argv), args.overwrite, inputs[1:])
-    print(json.dumps(plain(summary(result, paths))), flush=True)
+    print(result_line(summary(result, paths)), flush=True)
     return 0

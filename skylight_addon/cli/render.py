@@ -10,7 +10,6 @@ one JSON line.
 """
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -20,6 +19,7 @@ from ..core.image_limits import (check_render_size, check_samples, check_seed,
                                  check_sky_level, check_texture_width)
 from ..core.limits import require_number
 from . import weather_options
+from ..core.provenance import result_line
 
 _DESCRIPTION = f"""\
 Render a scene with Cycles set up for measurement (no tone mapping, clamping or denoising):
@@ -161,7 +161,9 @@ def add_parser(subparsers):
                         "epw:FILE, wea:FILE (see `skylight sky -h`) "
                         "or hdr:IMAGE[,KEY=VALUE...] (a fisheye HDR picture; keys such as view, "
                         "north, projection, fov, mirror, lux, as the options of `skylight "
-                        "import-hdr`); default: keep the scene's world and sun lamps")
+                        "import-hdr`), or fit:IMAGE (the CIE or Perez sky fitted to a calibrated "
+                        "sky photograph, `skylight fit-sky -h`); default: keep the scene's world "
+                        "and sun lamps")
     parser.add_argument("--site", metavar="LAT,LON[,ELEV]",
                         help="e.g. 47.6,-122.3; not needed by a sky that does not need the sun "
                         "(cie:1, 3, 5 and overcast with --dv or --lz, cie:N,sun=ALT,AZ, gensky "
@@ -314,5 +316,5 @@ def run(args):
         line["matched_to"] = match["photograph"]
         for note in match["cycles"]["notes"]:
             print(f"skylight render: note: {note}", file=sys.stderr)
-    print(json.dumps(line), flush=True)
+    print(result_line(line), flush=True)
     return 0

@@ -9,13 +9,13 @@ Prints one JSON line: the sun's position, the zenith luminance, Dv, E_n, the gro
 and K.
 """
 
-import json
 import sys
 from pathlib import Path
 
 from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
 from ..core.image_limits import check_sky_level, check_texture_width
+from ..core.provenance import result_line
 from ..core.sky.model import summary_levels
 from . import weather_options
 
@@ -49,6 +49,8 @@ sky specs:
                       the hour ending at its stamp); the file gives --site unless it is given;
                       options ,ground=RHO (default: the file's albedo, else 0.2),
                       ,levels=illuminance (the file's illuminance columns instead of DNI/DHI)
+  fit:IMAGE           the CIE or Perez sky fitted to a calibrated fisheye sky photograph, at
+                      its fitted level, with the picture's sun (see skylight fit-sky -h)
 levels: without --dv or --lz the sky model's own default level for the sun's altitude is used
 (Perez skies take theirs from the irradiance and refuse --dv/--lz). A Perez sky needs the sun up
 and some diffuse light: another hour is an error that says so.
@@ -133,7 +135,7 @@ def run(args):
             overwrite=args.overwrite, command=" ".join(sys.argv), north_deg=args.north)
         summary.update({"site": None if site is None else site.as_text(),
                         "time": None if when is None else when.isoformat()})
-        print(json.dumps(summary), flush=True)
+        print(result_line(summary), flush=True)
         return 0
     _check_arguments(args)
     lighting = world_from_spec(
@@ -151,7 +153,7 @@ def run(args):
     if "weather" in lighting.metadata:
         summary["weather"] = _weather_summary(lighting.metadata["weather"])
     summary.update({"K_lm_per_W": K_LM_PER_W, "out": args.out, "save": args.save})
-    print(json.dumps(summary), flush=True)
+    print(result_line(summary), flush=True)
     return 0
 
 

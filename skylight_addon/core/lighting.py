@@ -42,7 +42,8 @@ VALID_SPECS = ("cie:1 .. cie:15, cie:overcast (optionally "
                "gensky:\"OPTIONS\" (e.g. gensky:\"+s -t 2.45\"), "
                "perez:dni=W,dhi=W[,dew=C,ground=RHO] (or en=LUX,dv=LUX), "
                "epw:FILE[,ground=RHO,levels=illuminance], wea:FILE, "
-               "hdr:IMAGE[,view=up,north=0,projection=equisolid,lux=E,...]")
+               "hdr:IMAGE[,view=up,north=0,projection=equisolid,lux=E,...], "
+               "fit:IMAGE[,sun=ALT:AZ,sun_mask=DEG,min_altitude=DEG,model=best|perez|cie:N]")
 
 
 def _sun_angles(site, when):

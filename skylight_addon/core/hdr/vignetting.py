@@ -63,6 +63,13 @@ FORMAT = "skylight-vignetting"
 F_NUMBER_TOLERANCE = 0.03
 #: Rows of the picture whose filter is computed at a time (bounds the temporaries).
 ROWS = 128
+#: Pixels of a block a .cal file is evaluated on at a time (bounds the kept variables).
+CAL_PIXELS = 4096
+#: Largest vignetting file read [bytes] (a table of every degree at every aperture is a few KB).
+MAX_VIGNETTING_FILE_BYTES = 16 * 2 ** 20
+#: Most operations of a .cal file over a whole picture (its operations per pixel times the
+#: pixels; ~10 s of arithmetic): a 24-Mpixel frame allows about 400 operations per pixel.
+MAX_CAL_PICTURE_OPERATIONS = 1e10
 
 
 def fit_falloff(angles_deg, relative_luminance, degree=4):
@@ -227,29 +234,49 @@ class CalVignetting:
         #: The field [deg] of the lens the filter was last computed for (its picture's field
         #: when none was given), for the record.
         self.lens_fov_deg = None
+        #: The most operations one block's evaluation took.
+        self.operations = 0
 
     def for_f_number(self, f_number):
         """The file holds for every aperture: a stand-in whose ``f_number`` is None."""
         return Falloff(None, np.ones(1), 90.0)
 
     def _evaluate(self, x, y, size, level):
+        """ro, go, bo at pixel positions ``x``, ``y`` of a unit (``level``) input picture,
+        evaluated ``CAL_PIXELS`` pixels at a time (each of the file's variables is kept for a
+        block while it is evaluated: the block bounds their memory)."""
         from ..calc import Evaluator
 
-        unit = np.full(np.shape(x), float(level))
-        ones = lambda n=1, *offset: self._input(n, offset, unit)  # noqa: E731
-        context = {"x": x, "y": y, "xres": float(size), "yres": float(size),
-                   "xmax": float(size), "ymax": float(size), "WE": 179.0,
-                   "ri": ones, "gi": ones, "bi": ones, "li": ones}
-        calc = Evaluator(self.definitions, context, self.source)
-        with np.errstate(all="ignore"):
-            return [np.broadcast_to(np.asarray(calc.value(n), dtype=np.float64), np.shape(x))
-                    for n in ("ro", "go", "bo")]
+        shape = np.shape(x)
+        x, y = np.ravel(x), np.ravel(y)
+        out = [np.empty(x.size) for _ in range(3)]
+        for start in range(0, x.size, CAL_PIXELS):
+            block = slice(start, start + CAL_PIXELS)
+            unit = np.full(x[block].shape, float(level))
+            ones = lambda n=1, *offset: self._input(n, offset, unit)  # noqa: E731
+            context = {"x": x[block], "y": y[block], "xres": float(size), "yres": float(size),
+                       "xmax": float(size), "ymax": float(size), "WE": 179.0,
+                       "ri": ones, "gi": ones, "bi": ones, "li": ones}
+            calc = Evaluator(self.definitions, context, self.source)
+            for channel, name in zip(out, ("ro", "go", "bo")):
+                channel[block] = np.broadcast_to(np.asarray(calc.value(name), dtype=np.float64),
+                                                 unit.shape)
+            self.operations = max(self.operations, calc.operations)
+        return [channel.reshape(shape) for channel in out]
 
     def _input(self, n, offset, unit):
-        if int(np.asarray(n)) != 1 or any(np.any(np.asarray(o) != 0) for o in offset):
-            raise SkylightError(f"{self.source}: uses input {int(np.asarray(n))} or a "
-                                "neighbouring pixel; a vignetting correction reads the one "
-                                "input picture's own pixel, ri(1), gi(1), bi(1)")
+        """The unit input pixel for ``ri(n)`` (and gi, bi, li): n must be 1 and the offsets 0
+        everywhere (a NaN, an array of inputs or a neighbouring pixel is refused)."""
+        n = np.asarray(n, dtype=np.float64)
+        if not np.all(n == 1.0):
+            same = n.size and (np.all(n == n.flat[0]) or np.all(np.isnan(n)))
+            shown = f"{float(n.flat[0]):g}" if same else "n that varies over the picture"
+            raise SkylightError(f"{self.source}: uses input {shown}; a vignetting correction "
+                                "reads the one input picture's own pixel, ri(1), gi(1), bi(1)")
+        if any(not np.all(np.asarray(o, dtype=np.float64) == 0.0) for o in offset):
+            raise SkylightError(f"{self.source}: uses a neighbouring pixel of input 1; a "
+                                "vignetting correction reads the one input picture's own pixel, "
+                                "ri(1), gi(1), bi(1)")
         return unit
 
     def gain_rows(self, f_number, model, r0, r1):
@@ -272,12 +299,20 @@ class CalVignetting:
         ro, go, bo = self._evaluate(x, y, size, 1.0)
         gain = np.stack([ro, go, bo], axis=-1)
         if r0 == 0:
+            total = float(self.operations) * model.width * model.height
+            if total > MAX_CAL_PICTURE_OPERATIONS:
+                raise SkylightError(f"{self.source}: {self.operations} operations per pixel, "
+                                    f"{total:.2g} over the {model.width} x {model.height} "
+                                    f"picture, more than {MAX_CAL_PICTURE_OPERATIONS:.0e}; "
+                                    "simplify the file")
             twice = np.stack(self._evaluate(x, y, size, 2.0), axis=-1)
             if not np.allclose(twice, 2.0 * gain, rtol=1e-9, atol=0.0, equal_nan=True):
                 raise SkylightError(f"{self.source}: ro, go, bo are not proportional to the "
                                     "input pixel; a vignetting correction multiplies it, e.g. "
                                     "ro = ri(1) * corr")
         inside3 = np.broadcast_to(inside[..., None], gain.shape)
+        with np.errstate(over="ignore", under="ignore"):
+            gain = gain.astype(np.float32)  # checked as it is applied
         bad = inside3 & ~(np.isfinite(gain) & (gain > 0))
         if np.any(bad):
             raise SkylightError(f"{self.source}: the correction is zero, negative or not a "
@@ -384,6 +419,10 @@ def load_vignetting(path, degree=4, picture=None):
     if not path.is_file():
         raise SkylightError(f"vignetting file {path} not found; check the path given to "
                             "--vignetting")
+    if path.stat().st_size > MAX_VIGNETTING_FILE_BYTES:
+        raise SkylightError(f"vignetting file {path}: {path.stat().st_size:,} bytes, more than "
+                            f"a vignetting file holds ({MAX_VIGNETTING_FILE_BYTES:,}); check the "
+                            "path given to --vignetting")
     text = path.read_text(encoding="utf-8", errors="replace")
     lens, notes = "", []
     if path.suffix.lower() == ".cal":

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SkylightError
+from ..limits import require_number
 from ..sky.perez import PerezSky, parse_water
 from .data import format_offset
 from .epw import read_epw
@@ -82,10 +83,7 @@ def _parse_weather_spec(kind, argument):
         elif key == "sun_at" and sep:
             extra["sun_at"] = parse_sun_at(value, f"{kind}: sun_at")
         elif key == "ground" and sep:
-            try:
-                ground = float(value)
-            except ValueError:
-                raise SkylightError(f"{kind}: ground={value} needs a number 0..1") from None
+            ground = require_number(value.strip(), f"{kind}: ground=", 0.0, 1.0)
         elif key == "levels" and value.strip().lower() in _LEVELS:
             levels = value.strip().lower()
         else:
