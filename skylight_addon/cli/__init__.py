@@ -3,7 +3,8 @@
 Also run as ``blender -b [file.blend] -P scripts/skylight.py -- SUBCOMMAND ...``. Each
 subcommand is a module of this package with ``add_parser(subparsers)``, which registers its
 arguments and sets ``func`` (a callable taking the parsed arguments and returning an exit
-status). Modules import bpy and heavy libraries inside ``func`` only, so ``--help`` and the
+status) and, for a command that writes files, ``outputs`` (a callable giving the ``(option,
+path)`` of each file it may write, checked against the files it reads before it runs). Modules import bpy and heavy libraries inside ``func`` only, so ``--help`` and the
 meter commands work without Blender.
 """
 
@@ -11,8 +12,10 @@ import argparse
 import importlib
 import sys
 
+from ..core.atomic import check_not_inputs, protecting
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
+from .arguments import SkylightParser, input_files
 
 #: Subcommand modules of this package, in the order ``--help`` lists them.
 SUBCOMMAND_MODULES = ("sky", "render", "annual", "import_hdr", "glare", "illuminance", "compare",
@@ -31,7 +34,7 @@ def note_deprecated(args, old, new):
 
 def build_parser():
     """The argparse parser with every subcommand registered."""
-    parser = argparse.ArgumentParser(
+    parser = SkylightParser(
         prog="skylight",
         description="Calibrated daylighting in Blender: CIE and image-based skies, renders in "
         "cd/m2 and lux, HDR assembly, tethered capture and light meters.",
@@ -48,7 +51,12 @@ def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     try:
-        return int(args.func(args) or 0)
+        outputs = args.outputs(args) if getattr(args, "outputs", None) else []
+        inputs = input_files(args, {option.lstrip("-").replace("-", "_")
+                                    for option, _ in outputs})
+        check_not_inputs(outputs, inputs)  # no output replaces an input, --overwrite or not
+        with protecting(inputs):
+            return int(args.func(args) or 0)
     except SkylightError as err:
         print(f"skylight {args.command}: error: {err}", file=sys.stderr)
         return EXIT_USAGE

@@ -59,8 +59,17 @@ def add_parser(subparsers):
                         help="sensor grid to measure (repeatable; default: every grid)")
     parser.add_argument("--seed", type=int, default=0, help="Cycles noise seed (default 0)")
     parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, outputs=outputs)
     return parser
+
+
+def outputs(args):
+    """The files the command may write in --out."""
+    from ..core.annual.outputs import ANNUAL_FILES
+
+    from .arguments import output_files
+
+    return output_files("--out", args.out, ANNUAL_FILES)
 
 
 def bake_task(job, batch):

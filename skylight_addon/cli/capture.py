@@ -64,7 +64,12 @@ def add_parser(subparsers):
                         help="do not wait for Enter at filter changes (print them only)")
     parser.add_argument("--busy-retries", type=int, default=5,
                         help="retries when the camera is busy (default 5)")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, outputs=outputs)
+
+
+def outputs(args):
+    """The new session folder (a resumed session's files are its own, read and written)."""
+    return [("--out", args.out)] if args.out else []
 
 
 def _range(text, what):

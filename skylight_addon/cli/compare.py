@@ -80,8 +80,17 @@ def add_parser(subparsers):
                    help="the ratio picture spans 1/F to F (default 4)")
     add_geometry_arguments(p)
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, outputs=outputs)
     return p
+
+
+def outputs(args):
+    """The files the command may write in --out."""
+    from ..core.compare.report import OUTPUT_FILES
+
+    from .arguments import output_files
+
+    return output_files("--out", args.out, OUTPUT_FILES)
 
 
 def _object_regions(args, specs, shape):

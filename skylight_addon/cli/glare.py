@@ -82,8 +82,17 @@ def add_parser(subparsers):
     p.add_argument("--check", metavar="FOLDER",
                    help="write a glare-source check picture STEM.glare.png per picture here")
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, outputs=outputs)
     return p
+
+
+def outputs(args):
+    """The files the command may write: --csv and the check pictures."""
+    written = [("--csv", args.csv)] if args.csv else []
+    if args.check:
+        written += [("--check", str(Path(args.check) / f"{Path(image).stem}.glare.png"))
+                    for image in args.images]
+    return written
 
 
 def vector_argument(text, option):

@@ -72,7 +72,16 @@ def add_parser(subparsers):
     p.add_argument("--fill-image", help="second fisheye picture for --fill image")
     p.add_argument("--width", type=int, default=2048, help="texture width [texels] (2048)")
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, outputs=outputs)
+
+
+def outputs(args):
+    """The files the command may write in --out."""
+    from ..core.ibl.importer import IMPORT_FILES
+
+    from .arguments import output_files
+
+    return output_files("--out", args.out, IMPORT_FILES)
 
 
 def add_geometry_arguments(p):

@@ -13,6 +13,7 @@ lens geometry assumes), which also go to stderr, one line each.
 import json
 import shlex
 import sys
+from pathlib import Path
 
 from ..core.errors import SkylightError
 from . import note_deprecated
@@ -125,7 +126,17 @@ def add_parser(subparsers):
     p.add_argument("--white-balance", default="camera",
                    help="RAW white balance: camera, daylight, auto or r,g,b,g2")
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, outputs=outputs)
+
+
+def outputs(args):
+    """The files the command may write: the picture, its mask and record, --save-profile."""
+    from ..core.hdr.output import sidecar_paths
+
+    written = [("--out", args.out)]
+    if Path(args.out).name:
+        written += [("--out", str(path)) for path in sidecar_paths(args.out)]
+    return written + ([("--save-profile", args.save_profile)] if args.save_profile else [])
 
 
 def _deprecated_lens_and_meter(args):

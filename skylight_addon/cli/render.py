@@ -238,8 +238,17 @@ def add_parser(subparsers):
                         "from the image); a log scale needs MIN > 0")
     parser.add_argument("--device", choices=("CPU", "GPU"), default="CPU")
     parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, outputs=outputs)
     return parser
+
+
+def outputs(args):
+    """The files the command may write in --out."""
+    from ..core.outputs.render import OUTPUT_FILES
+
+    from .arguments import output_files
+
+    return output_files("--out", args.out, OUTPUT_FILES)
 
 
 def run(args):

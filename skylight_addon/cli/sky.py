@@ -109,8 +109,14 @@ def add_parser(subparsers):
                         "the .blend here (the current scene when --blend is not given)")
     parser.add_argument("--overwrite", action="store_true",
                         help="allow replacing existing output files")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, outputs=outputs)
     return parser
+
+
+def outputs(args):
+    """The files the command may write: --out and --save."""
+    return [(option, path) for option, path in (("--out", args.out), ("--save", args.save))
+            if path]
 
 
 def run(args):

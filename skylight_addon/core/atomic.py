@@ -12,6 +12,13 @@ that were killed are found by their released lock and removed by the next job
 (:func:`remove_stale_staging`). :func:`output_folder` makes a job's output folder and removes
 it again when the job fails before writing anything there. :func:`write_problem` turns an
 ``OSError`` of a write (disk full, read-only) into the one line a user reads.
+
+No output may be one of its command's inputs (DESIGN.md), overwriting allowed or not:
+:func:`check_not_inputs` refuses, before any work, an output path that resolves to an input
+(the same path once links are followed, or the same file: a hard link), and while a command
+runs under :func:`protecting` every write checks its target against the inputs again
+(:func:`check_writable`, :func:`place`). :func:`check_name` refuses a name the file system
+cannot hold.
 """
 
 import contextlib
@@ -26,13 +33,132 @@ from pathlib import Path
 from .errors import SkylightError
 
 
+# -- outputs that are inputs, names the file system cannot hold --------------------------------
+#: The inputs of the running command (:func:`protecting`): (real path, (device, inode)) each.
+_PROTECTED = []
+
+
+def _identity(path):
+    """``(real path, (device, inode))`` of ``path``; the second is None when it is no file."""
+    try:
+        real = os.path.realpath(path)
+    except (OSError, ValueError):  # a NUL in the name
+        real = os.path.abspath(path)
+    try:
+        info = os.stat(path)
+    except (OSError, ValueError):
+        return real, None
+    return real, (info.st_dev, info.st_ino)
+
+
+def _refusal(path, source, option=None):
+    named = f"{option} {path}" if option else str(path)
+    return SkylightError(f"{named} is the input {source}: an output never replaces one of its "
+                         "command's inputs, even with --overwrite; choose another name or "
+                         "folder for the output")
+
+
+def check_not_inputs(outputs, inputs):
+    """Raise SkylightError when one of ``outputs`` names one of ``inputs``.
+
+    Parameters
+    ----------
+    outputs : iterable of (str, path)
+        Each output as ``(option, path)``: the option that names it (``--csv``; "" for none)
+        and the file it writes.
+    inputs : iterable of path
+        The files the command reads.
+
+    Raises
+    ------
+    SkylightError
+        The first output that is an input: the same path once links are followed
+        (``os.path.realpath``) or the same file (``os.path.samefile``: hard links too).
+    """
+    known = [(str(path), _identity(path)) for path in inputs]
+    for option, path in outputs:
+        check_name(path, option)
+        source = _matching(path, known)
+        if source is not None:
+            raise _refusal(path, source, option)
+
+
+def _matching(path, known):
+    """The name of the first of ``known`` (``(name, identity)`` pairs) that ``path`` is."""
+    real, ident = _identity(path)
+    for name, (other_real, other_ident) in known:
+        if real == other_real or (ident is not None and ident == other_ident):
+            return name
+    return None
+
+
+@contextlib.contextmanager
+def protecting(inputs):
+    """While the block runs, every write through this module refuses a target that is one of
+    ``inputs`` (SkylightError), as :func:`check_not_inputs` does before the work."""
+    known = [(str(path), _identity(path)) for path in inputs]
+    _PROTECTED.append(known)
+    try:
+        yield
+    finally:
+        _PROTECTED.remove(known)
+
+
+def _check_protected(path):
+    for known in _PROTECTED:
+        source = _matching(path, known)
+        if source is not None:
+            raise _refusal(path, source)
+
+
+def _limit(folder, name, default):
+    try:
+        return os.pathconf(folder, name)
+    except (OSError, ValueError, AttributeError):
+        return default
+
+
+def check_name(path, option=None):
+    """Raise SkylightError when the file system cannot hold the name ``path``: a part longer
+    than its NAME_MAX (255 bytes on most), the whole longer than its PATH_MAX (4096), or a
+    NUL character."""
+    text = os.fspath(path)
+    named = f"{option} " if option else ""
+    shown = text if len(text) <= 60 else text[:28] + "..." + text[-28:]
+    if "\0" in text:
+        raise SkylightError(f"{named}{shown!r}: a file name cannot hold a NUL character; "
+                            "choose another name")
+    folder = _existing_folder(Path(text))
+    name_max = _limit(folder, "PC_NAME_MAX", 255) or 255
+    path_max = _limit(folder, "PC_PATH_MAX", 4096) or 4096
+    longest = max((len(os.fsencode(part)) for part in Path(text).parts), default=0)
+    if longest > name_max or len(os.fsencode(os.path.abspath(text))) >= path_max:
+        raise SkylightError(f"{named}{shown}: the name is too long for the file system (at "
+                            f"most {name_max} bytes a name, {path_max} a path); choose a "
+                            "shorter one")
+    return path
+
+
+def _existing_folder(path):
+    """The nearest folder above ``path`` that exists (the current folder at worst)."""
+    for folder in path.absolute().parents:
+        try:
+            if folder.is_dir():
+                return folder
+        except OSError:
+            continue
+    return Path(".")
+
+
 def check_writable(path, overwrite=False, new_folder=False):
-    """Raise SkylightError unless ``path`` may be written (its folder exists, no clash).
+    """Raise SkylightError unless ``path`` may be written (its folder exists, no clash, it
+    names no input of the running command: :func:`protecting`).
 
     With ``new_folder`` a missing folder is allowed where its own parent exists: the writer
     makes it (:func:`make_folder`) when it writes.
     """
-    path = Path(path)
+    path = Path(check_name(path))
+    _check_protected(path)
     if path.is_dir():
         raise SkylightError(f"{path} is a folder; give the name of a file to write")
     if path.exists() and not overwrite:
@@ -101,6 +227,7 @@ def place(tmp, path, overwrite=False):
     """Give the finished file ``tmp`` the name ``path`` (same folder): replacing what is there
     only with ``overwrite``, else refused with SkylightError when the name exists by now."""
     path = Path(path)
+    _check_protected(path)
     if overwrite:
         os.replace(tmp, path)
         return

@@ -427,6 +427,10 @@ def _measurement_metadata(opts, calibration, clipped_with_measure):
     return meta
 
 
+#: The files an import writes into its output folder (the texture's name is the default one).
+IMPORT_FILES = ("sky_texture.exr", "sources.json", "preview.png", "import.json")
+
+
 def import_output_paths(out_dir, overwrite=False, texture_name="sky_texture.exr"):
     """The four outputs of an import in ``out_dir`` (texture, sources, preview, report), checked
     writable all together: SkylightError when the folder can be neither found nor made (its
