@@ -30,6 +30,7 @@ import bpy
 import numpy as np
 
 from ..core.annual import metrics, plan
+from ..core.annual.cluster import CONNECT_TIMEOUT_S, check_job_options, probe_scheduler
 from ..core.annual.illuminance import centre_patches, hourly_illuminance, sun_records
 from ..core.annual.outputs import ANNUAL_FILES, write_annual_outputs
 from ..core.annual.sky_matrix import sky_matrix
@@ -150,7 +151,7 @@ def _read_scene(blend, sensor_objects):
 class _Cluster:
     """A Dask client on ``scheduler``, or on a LocalCluster of ``workers`` processes."""
 
-    def __init__(self, scheduler, workers):
+    def __init__(self, scheduler, workers, connect_timeout_s=CONNECT_TIMEOUT_S):
         try:
             from dask.distributed import Client, LocalCluster
         except ImportError:
@@ -165,9 +166,10 @@ class _Cluster:
                                         preload=[WORKER_PRELOAD])
             self.client = Client(self.cluster)
         else:
+            address = probe_scheduler(scheduler, connect_timeout_s)  # a Dask scheduler there
             try:
-                self.client = Client(scheduler, timeout="20s")
-            except (OSError, TimeoutError) as err:
+                self.client = Client(address, timeout=f"{connect_timeout_s}s")
+            except (OSError, TimeoutError, ValueError) as err:
                 raise SkylightError(f"cannot reach the Dask scheduler {scheduler} ({err}); "
                                     "check the address and that it runs") from None
             self.workers = len(self.client.scheduler_info()["workers"])
@@ -186,7 +188,7 @@ def _records(data):
 
 def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, seed=0,
                  scheduler=None, workers=None, overwrite=False, sensor_objects=None, command=None,
-                 bakes_per_task=BAKES_PER_TASK, suns_per_task=SUNS_PER_TASK):
+                 connect_timeout_s=CONNECT_TIMEOUT_S, bakes_per_task=BAKES_PER_TASK, suns_per_task=SUNS_PER_TASK):
     """Do an annual job step by step, yielding ``(fraction_done, message)`` (module docstring).
 
     Parameters
@@ -203,7 +205,10 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     scheduler : str or None
         A Dask scheduler's address; None: a local cluster.
     workers : int or None
-        Local worker processes (default 2).
+        Local worker processes (default 2; at most what this machine runs:
+        ``core.annual.cluster.machine_workers``).
+    connect_timeout_s : float
+        Seconds the scheduler has to answer (``core.annual.cluster.probe_scheduler``).
     sensor_objects : list of str or None
         Sensor grids to measure; every grid when None.
     command : str or None
@@ -221,10 +226,10 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     if int(mf) not in (1, 2, 4):
         raise SkylightError(f"--mf {mf}: the Reinhart subdivision is 1 (145 patches), 2 (577) "
                             "or 4 (2305)")
-    if int(samples) < 1:
-        raise SkylightError("--samples must be at least 1")
-    if workers is not None and int(workers) < 1:
-        raise SkylightError("--workers must be at least 1")
+    samples, seed, workers, _, connect_timeout_s = check_job_options(
+        samples, seed, workers, scheduler, connect_timeout_s)
+    if scheduler is not None:  # before the weather and the scene: it fails in its timeout
+        probe_scheduler(scheduler, connect_timeout_s)
     blend = Path(blend)
     data = read_weather(epw)
     out = prepare_out_dir(out_dir, ANNUAL_FILES, overwrite)
@@ -233,7 +238,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     points, normals, grids, channels, north, method = _read_scene(blend, sensor_objects)
     suns = sun_records(sky)
     centres = centre_patches(sky)
-    cluster = _Cluster(scheduler, workers)
+    cluster = _Cluster(scheduler, workers, connect_timeout_s)
     try:
         threads = worker_threads(cluster.workers) if cluster.local else 0
         job = plan.CoefficientJob(blend.read_bytes(), blend.name, points, normals, int(mf),

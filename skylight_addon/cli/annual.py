@@ -15,6 +15,8 @@ import json
 import sys
 from pathlib import Path
 
+from ..core.annual.cluster import (CONNECT_TIMEOUT_RANGE_S, CONNECT_TIMEOUT_S,
+                                   check_job_options)
 from ..core.errors import SkylightError
 
 _DESCRIPTION = """\
@@ -48,16 +50,20 @@ def add_parser(subparsers):
     parser.add_argument("--mf", type=int, choices=(1, 2, 4), default=1,
                         help="Reinhart sky subdivision: 1 (145 patches), 2 (577) or 4 (2305); "
                         "default 1")
-    parser.add_argument("--samples", type=int, default=1024, metavar="N",
+    parser.add_argument("--samples", default=1024, metavar="N",
                         help="Cycles samples per sensor in each bake (default 1024)")
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="a Dask scheduler, e.g. tcp://HOST:8786, whose workers have skylight "
                         "and the bpy module; default: a local cluster")
-    parser.add_argument("--workers", type=int, metavar="N",
-                        help="local worker processes (default 2); each runs its own Blender")
+    parser.add_argument("--workers", metavar="N",
+                        help="local worker processes (default 2; at most one per core and per "
+                        "GiB of available memory); each runs its own Blender")
+    parser.add_argument("--connect-timeout", type=float, default=CONNECT_TIMEOUT_S,
+                        metavar="S", help="seconds a --scheduler has to answer (default "
+                        f"{CONNECT_TIMEOUT_S:g}, at most {CONNECT_TIMEOUT_RANGE_S[1]:g})")
     parser.add_argument("--sensors", action="append", metavar="OBJECT",
                         help="sensor grid to measure (repeatable; default: every grid)")
-    parser.add_argument("--seed", type=int, default=0, help="Cycles noise seed (default 0)")
+    parser.add_argument("--seed", default=0, help="Cycles noise seed (default 0)")
     parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     parser.set_defaults(func=run, outputs=outputs)
     return parser
@@ -83,11 +89,9 @@ def bake_task(job, batch):
 
 
 def run(args):
-    if args.samples < 1:
-        raise SkylightError("--samples must be at least 1")
-    if args.workers is not None and args.scheduler is not None:
-        raise SkylightError("--workers sizes the local cluster; a cluster at --scheduler has "
-                            "its own workers: give one or the other")
+    # before Blender loads or a cluster starts (the scheduler is contacted by the job)
+    samples, seed, workers, _, timeout_s = check_job_options(
+        args.samples, args.seed, args.workers, args.scheduler, args.connect_timeout)
     if not Path(args.blend).is_file():
         raise SkylightError(f"{args.blend} does not exist; give the path of a .blend file")
     try:
@@ -97,8 +101,9 @@ def run(args):
     from ..blender.annual_job import run_annual
 
     result = run_annual(
-        args.blend, args.epw, args.out, mf=args.mf, samples=args.samples, seed=args.seed,
-        scheduler=args.scheduler, workers=args.workers, overwrite=args.overwrite,
+        args.blend, args.epw, args.out, mf=args.mf, samples=samples, seed=seed,
+        scheduler=args.scheduler, workers=workers, connect_timeout_s=timeout_s,
+        overwrite=args.overwrite,
         sensor_objects=args.sensors, command=" ".join(sys.argv), bake=bake_task,
         progress=lambda fraction, message: print(f"[{100 * fraction:3.0f}%] {message}",
                                                  file=sys.stderr, flush=True))
