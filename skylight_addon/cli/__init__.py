@@ -60,6 +60,10 @@ def main(argv=None):
     except SkylightError as err:
         print(f"skylight {args.command}: error: {err}", file=sys.stderr)
         return EXIT_USAGE
+    except MemoryError:  # a picture or a job larger than this machine can hold
+        print(f"skylight {args.command}: error: not enough memory for this input; free memory, "
+              "or give a smaller picture or job", file=sys.stderr)
+        return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"skylight {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -9,9 +9,13 @@ no option of skylight looks like a number.
 """
 
 import argparse
+import math
 import os
 import re
 from pathlib import Path
+
+from ..core.errors import SkylightError
+from ..core.limits import require_number
 
 #: One number as a user types it: 12, -3.5, .5, 1e-3, inf, nan (any case).
 _NUMBER = r"[-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf(?:inity)?|nan)"
@@ -28,6 +32,11 @@ class SkylightParser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = NUMBER_LIST
 
+
+#: Pixel positions and sizes an option takes [px] (a picture is at most 2^28 pixels).
+PIXEL_RANGE = (-1e6, 1e6)
+#: Coordinates of a direction or position an option takes [m or -].
+COORDINATE_RANGE = (-1e9, 1e9)
 
 #: Entries of a folder given as an input that are checked against the outputs, at most.
 FOLDER_ENTRIES = 10_000
@@ -80,3 +89,16 @@ def _folder_files(folder):
 def output_files(option, folder, names):
     """``(option, path)`` for each of ``names`` in the output folder ``folder``."""
     return [(option, str(Path(folder) / name)) for name in names]
+
+
+def number_list(text, option, count=None, low=-math.inf, high=math.inf, unit="", example=""):
+    """The comma-separated numbers of ``option``'s value ``text``, each finite and in
+    ``low``..``high`` (``core.limits``), ``count`` of them when given; SkylightError naming
+    the option, what to give and ``example``."""
+    parts = str(text).split(",")
+    if count is not None and len(parts) != count:
+        what = f"{count} numbers" if count > 1 else "a number"
+        raise SkylightError(f"{option} {str(text)[:40]!r}: give {what} separated by commas"
+                            f"{', e.g. ' + example if example else ''}")
+    return tuple(require_number(part.strip(), f"{option} {str(text)[:40]!r}: value",
+                                low, high, unit) for part in parts)

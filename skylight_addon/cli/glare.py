@@ -96,15 +96,15 @@ def outputs(args):
 
 
 def vector_argument(text, option):
-    """The three numbers X,Y,Z of the option ``option`` (a direction in world axes)."""
+    """The three numbers X,Y,Z of the option ``option`` (a direction or position in world
+    axes), each finite and within ``cli.arguments.COORDINATE_RANGE``."""
+    from .arguments import COORDINATE_RANGE, number_list
+
     try:
-        values = [float(v) for v in str(text).split(",")]
-    except ValueError:
-        values = []
-    if len(values) != 3:
-        raise SkylightError(f"{option} {text!r}: give three numbers X,Y,Z (world axes: +X east, "
-                            "+Y north, +Z up)")
-    return values
+        return list(number_list(text, option, 3, *COORDINATE_RANGE))
+    except SkylightError:
+        raise SkylightError(f"{option} {str(text)[:40]!r}: give three finite numbers X,Y,Z "
+                            "(world axes: +X east, +Y north, +Z up), e.g. 0,-1,0") from None
 
 
 def line_of_sight(text, option="--view-direction"):

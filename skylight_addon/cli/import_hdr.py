@@ -106,7 +106,8 @@ def add_geometry_arguments(p):
 
 def geometry_options(args):
     """The ``ImportOptions`` fields set by ``add_geometry_arguments``' options, as a dict."""
-    from ..core.errors import SkylightError
+    from ..core.limits import require_positive
+    from .arguments import PIXEL_RANGE, number_list
 
     lens_calibration = args.lens_calibration
     if args.lens is not None:
@@ -115,14 +116,14 @@ def geometry_options(args):
     fields = {"projection": args.projection, "fov_deg": args.fov, "radius_px": args.radius,
               "lens_calibration": lens_calibration, "view": args.view, "north_deg": args.north,
               "mirrored": args.mirror}
-    try:
-        if args.poly:
-            fields["coefficients"] = tuple(float(v) for v in args.poly.split(","))
-            fields["projection"] = fields["projection"] or "polynomial"
-        if args.centre:
-            fields["centre_px"] = tuple(float(v) for v in args.centre.split(","))
-    except ValueError as err:
-        raise SkylightError(f"bad number in --poly or --centre: {err}") from err
+    if args.poly:
+        fields["coefficients"] = number_list(args.poly, "--poly", example="1.1,-0.05")
+        fields["projection"] = fields["projection"] or "polynomial"
+    if args.centre:
+        fields["centre_px"] = number_list(args.centre, "--centre", 2, *PIXEL_RANGE, "px",
+                                          "1840,1228")
+    if args.radius is not None:
+        require_positive(args.radius, "--radius", PIXEL_RANGE[1], "px")
     return fields
 
 

@@ -18,7 +18,7 @@ from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
 from ..core.image_limits import (check_render_size, check_samples, check_seed,
                                  check_sky_level, check_texture_width)
-from ..core.limits import require_number
+from ..core.limits import require_number, require_positive
 
 _DESCRIPTION = f"""\
 Render a scene with Cycles set up for measurement (no tone mapping, clamping or denoising):
@@ -116,6 +116,8 @@ def photo_match(args):
 
 #: Default --time-limit of sampling sensors to a precision [s].
 DEFAULT_TIME_LIMIT_S = 600.0
+#: Longest --time-limit [s]: 30 days.
+MAX_TIME_LIMIT_S = 30 * 86_400.0
 #: Default --precision: a relative standard error of 2 %.
 DEFAULT_PRECISION = "2%"
 
@@ -140,9 +142,7 @@ def _sensor_sampling(args):
         if args.precision is not None:
             raise SkylightError("give --precision or --sensor-samples, not both")
         return {"sensor_samples": args.sensor_samples}
-    if not args.time_limit > 0:
-        raise SkylightError(f"--time-limit {args.time_limit:g} must be a positive number of "
-                            "seconds")
+    require_positive(args.time_limit, "--time-limit", MAX_TIME_LIMIT_S, "s")
     return {"precision": parse_precision(args.precision or DEFAULT_PRECISION),
             "precision_quantile": check_quantile(args.precision_quantile),
             "time_limit_s": args.time_limit}

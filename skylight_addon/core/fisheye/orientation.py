@@ -11,6 +11,9 @@ from ..errors import SkylightError
 from ..limits import require_number
 
 
+#: Azimuths a view direction or north offset takes [deg clockwise from north].
+AZIMUTH_RANGE_DEG = (-360.0, 360.0)
+
 _COMPASS = {"n": 0.0, "north": 0.0, "e": 90.0, "east": 90.0, "s": 180.0, "south": 180.0,
             "w": 270.0, "west": 270.0, "ne": 45.0, "se": 135.0, "sw": 225.0, "nw": 315.0}
 
@@ -29,10 +32,11 @@ def parse_view_direction(text):
     azimuth = _COMPASS.get(key)
     if azimuth is None:
         try:
-            azimuth = float(key)
-        except ValueError as err:
-            raise SkylightError(f"--view must be 'up', 'down' or a compass azimuth (e.g. west, "
-                                f"270), got {text!r}") from err
+            azimuth = require_number(key, "--view", *AZIMUTH_RANGE_DEG, "deg")
+        except SkylightError:
+            raise SkylightError(f"--view {text!r}: give up, down or a compass azimuth (west, "
+                                f"270: a number from {AZIMUTH_RANGE_DEG[0]:g} to "
+                                f"{AZIMUTH_RANGE_DEG[1]:g} degrees)") from None
     az = math.radians(azimuth)
     return np.array([math.sin(az), math.cos(az), 0.0]), np.array([0.0, 0.0, 1.0])
 

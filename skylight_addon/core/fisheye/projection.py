@@ -28,6 +28,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SkylightError
+from ..limits import require_number
+
+#: A polynomial lens's coefficients: how many, and the range of each [1/rad^k] (a real lens's
+#: are of order 1; larger ones overflow the polynomial's powers).
+MAX_COEFFICIENTS = 12
+COEFFICIENT_RANGE = (-1e3, 1e3)
 
 #: Canonical projection names and their accepted aliases.
 PROJECTION_ALIASES = {
@@ -78,7 +84,12 @@ class Projection:
     def __post_init__(self):
         object.__setattr__(self, "name", canonical_projection(self.name))
         if self.name == "polynomial":
-            c = tuple(float(v) for v in self.coefficients)
+            if not 0 < len(self.coefficients) <= MAX_COEFFICIENTS:
+                raise SkylightError(f"a polynomial projection takes 1 to {MAX_COEFFICIENTS} "
+                                    "coefficients c1, c2, ... (--poly)")
+            c = tuple(require_number(v, f"lens coefficient c{k + 1} (--poly)",
+                                     *COEFFICIENT_RANGE)
+                      for k, v in enumerate(self.coefficients))
             if not c or c[0] <= 0:
                 raise SkylightError("a polynomial projection needs coefficients c1, c2, ... "
                                     "with c1 > 0 (r/R = c1 theta + c2 theta^2 + ...)")

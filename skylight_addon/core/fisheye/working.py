@@ -20,6 +20,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..errors import SkylightError
+
 #: Working pixels per texel across the field of view, at least.
 OVERSAMPLE = 1.5
 #: Pictures whose circle is at most twice this many pixels across are not reduced.
@@ -56,7 +58,14 @@ def calibration_factor(model):
 
 
 def circle_box(model):
-    """The image circle's bounding box (x0, y0, x1, y1) in whole pixels, within the picture."""
+    """The image circle's bounding box (x0, y0, x1, y1) in whole pixels, within the picture;
+    SkylightError when the circle does not reach into the picture."""
+    if not (model.cx + model.rx > 0 and model.cx - model.rx < model.width
+            and model.cy + model.ry > 0 and model.cy - model.ry < model.height):
+        raise SkylightError(f"the image circle (centre {model.cx:g},{model.cy:g}, radius "
+                            f"{model.rx:g} px) lies outside the {model.width} x {model.height} "
+                            "picture; check --centre and --radius (leave them out to detect "
+                            "the circle)")
     x0 = max(0, int(math.floor(model.cx - model.rx)))
     y0 = max(0, int(math.floor(model.cy - model.ry)))
     x1 = min(model.width, int(math.ceil(model.cx + model.rx)))

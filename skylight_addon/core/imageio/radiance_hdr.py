@@ -29,10 +29,14 @@ import numpy as np
 from ..atomic import atomic_path
 from ..errors import SkylightError
 from ..image_limits import check_image_size
+from ..limits import require_number
 from . import colorspace
-from .rgbe import (decode_scanlines, is_rle_start, read_rle_pixels, rgbe_to_float,
+from .rgbe import (decode_scanlines, is_rle_start, read_rle_pixels,
                    rle_scanline_min_bytes, write_picture)
 
+#: The EXPOSURE= products a picture may declare (Radiance's are within 1e-8 to 1e8 in
+#: practice); outside, its pixels would leave float32's range.
+EXPOSURE_RANGE = (1e-20, 1e20)
 #: Rec.709 primaries and D65 white: (rx, ry, gx, gy, bx, by, wx, wy).
 REC709_PRIMARIES = colorspace.REC709_PRIMARIES
 #: Radiance's standard primaries (``STDPRIMS``, equal-energy white).
@@ -197,7 +201,7 @@ def _pixels(path, handle, data, pos, lines, res):
         if pixels is not None:
             return pixels
     data += handle.read()
-    return rgbe_to_float(decode_scanlines(data, pos, n1, n2, path), np.float32)
+    return decode_scanlines(data, pos, n1, n2, path)
 
 
 def _header_value(lines, key):
@@ -234,23 +238,38 @@ def read_hdr(path):
             raise SkylightError(f"{path}: unreadable EXPOSURE= line {text!r}") from err
     if not exposure > 0:
         raise SkylightError(f"{path}: EXPOSURE= product {exposure} is not positive")
+    require_number(exposure, f"{path}: the EXPOSURE= product", *EXPOSURE_RANGE)
     corrections = [_colour_correction(path, text) for text in _header_value(lines, "COLORCORR=")]
     primaries = _primaries(path, lines)
     convert = not np.allclose(primaries, REC709_PRIMARIES, atol=5e-4)
-    plain = exposure == 1.0 and not corrections and not convert
-    # the pixels are exact in float32; other pictures' corrections are made in float64
-    rgb = _to_standard_orientation(pixels if plain else pixels.astype(np.float64),
-                                   s1, a1, s2, a2)
-    if not plain:
-        rgb /= exposure
-        for corr in corrections:
-            rgb /= corr
+    rgb = _to_standard_orientation(pixels, s1, a1, s2, a2)
+    if exposure != 1.0 or corrections or convert:
+        # one matrix for EXPOSURE, COLORCORR and PRIMARIES, made in float64 and applied to the
+        # float32 pixels a block of rows at a time (no float64 copy of a large picture)
+        matrix = np.diag(1.0 / (exposure * np.prod(corrections, axis=0)
+                                if corrections else np.full(3, exposure)))
         if convert:
-            rgb = rgb @ colorspace.conversion_matrix(primaries, REC709_PRIMARIES).T
+            matrix = colorspace.conversion_matrix(primaries, REC709_PRIMARIES) @ matrix
+        rgb = _corrected(np.ascontiguousarray(rgb), matrix, path)
     views = tuple(_header_value(lines, "VIEW="))
     return RadianceImage(rgb=rgb.astype(np.float32, copy=False), header=tuple(lines),
                          view=views[-1] if views else None, exposure=exposure,
                          primaries=primaries, views=views)
+
+
+def _corrected(rgb, matrix, path, rows=256):
+    """``rgb`` (H, W, 3) float32 times ``matrix`` (3, 3), in place, a block of ``rows`` rows
+    at a time; SkylightError when a pixel leaves float32's range."""
+    transposed = matrix.T.astype(np.float32)
+    with np.errstate(over="ignore", invalid="ignore"):
+        for row in range(0, rgb.shape[0], rows):
+            block = rgb[row:row + rows]
+            block[...] = block @ transposed
+            if not np.isfinite(block).all():
+                raise SkylightError(f"{path}: its EXPOSURE=, COLORCORR= or PRIMARIES= lines "
+                                    "make pixels too large for a float (above 3.4e38); check "
+                                    "the header")
+    return rgb
 
 
 def _colour_correction(path, text):

@@ -96,7 +96,7 @@ def read_rle_pixels(path, height, width):
         spec = image.spec()
         if (spec.height, spec.width, spec.nchannels) != (height, width, 3):
             return None
-        pixels = np.empty((height, width, 3), dtype=np.float32)
+        pixels = picture_array(height, width, path)
         for y0 in range(0, height, CHUNK_ROWS):
             y1 = min(y0 + CHUNK_ROWS, height)
             chunk = image.read_scanlines(0, 0, y0, y1, 0, 0, 3, "float")
@@ -138,13 +138,29 @@ def write_picture(path, head, rgb):
         handle.truncate()
 
 
+def picture_array(height, width, path, channels=3):
+    """An empty (H, W, channels) float32 array for a picture's pixels; SkylightError when the
+    memory cannot be had (the size limits of ``core.image_limits`` allow 3 GiB)."""
+    try:
+        return np.empty((height, width, channels), dtype=np.float32)
+    except MemoryError:
+        need = height * width * channels * 4 / 2**30
+        raise SkylightError(f"{path}: not enough memory for its {width} x {height} pixels "
+                            f"({need:.1f} GiB as float32); free memory or reduce the "
+                            "picture") from None
+
+
 def decode_scanlines(data, pos, height, width, path):
-    """The (H, W, 4) RGBE bytes of the scanlines starting at ``data[pos]``, one scanline at a
-    time (flat, old-style or new-style run-length); SkylightError naming the damage."""
-    scan = np.empty((height, width, 4), dtype=np.uint8)
+    """The (H, W, 3) float32 pixels of the scanlines starting at ``data[pos]``, decoded one
+    scanline at a time (flat, old-style or new-style run-length) as :func:`rgbe_to_float`
+    does; SkylightError naming the damage. Only one scanline's bytes are held besides the
+    float32 pixels: a small file that declares many pixels (run-length) costs no more than
+    the pixels themselves."""
+    pixels = picture_array(height, width, path)
     for row in range(height):
-        scan[row], pos = _decode_scanline(data, pos, width, path, row)
-    return scan
+        scan, pos = _decode_scanline(data, pos, width, path, row)
+        pixels[row] = rgbe_to_float(scan, np.float32)
+    return pixels
 
 
 def _decode_scanline(data, pos, width, path, row):
