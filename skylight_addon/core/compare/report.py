@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..atomic import staging_folder, write_json, write_text
+from ..atomic import output_folder, staging_folder, write_failure, write_json, write_text
 from ..errors import SkylightError
 from ..imageio.png import write_png
 from ..outputs._draw import Scale, auto_range, check_range, format_value
@@ -96,7 +96,15 @@ def compare_steps(captured, simulated, out_dir, regions=(), options=None, result
     if options.falsecolor_range is not None:
         check_range(*options.falsecolor_range, log=options.falsecolor_log)
     names = [n for n in OUTPUT_FILES if regions or n not in REGION_FILES]
-    out = prepare_out_dir(out_dir, names, options.overwrite)
+    # the folder made here is removed again when the comparison fails (nothing left behind)
+    with output_folder(out_dir) as out:
+        out = prepare_out_dir(out, names, options.overwrite)
+        for step in _compare_into(out, names, captured, simulated, regions, options, result):
+            yield step
+
+
+def _compare_into(out, names, captured, simulated, regions, options, result):
+    """:func:`compare_steps` in the output folder ``out`` (made and checked)."""
     yield 0.02, "reading the pictures"
     pictures = read_pictures(captured, simulated, options.labels, options.geometry)
     model = pictures[0].model
@@ -169,11 +177,17 @@ def compare_steps(captured, simulated, out_dir, regions=(), options=None, result
     with staging_folder(out, ".skylight-compare-") as folder:
         staging = folder.path
         yield 0.6, "writing the table and figures"
-        _write_outputs(staging, pictures, luminance, masks, regions, table, means, ratios,
-                       illuminance, options, provenance)
-        write_json(staging / "compare.json", summary, provenance=provenance)
+        try:
+            _write_outputs(staging, pictures, luminance, masks, regions, table, means, ratios,
+                           illuminance, options, provenance)
+            write_json(staging / "compare.json", summary, provenance=provenance)
+        except OSError as err:  # a full disk, a folder made read-only (PIL's and ours)
+            raise write_failure(err, out, "the comparison's outputs") from None
         yield 0.97, "moving the outputs into place"
-        written = folder.move_into(out, names, options.overwrite)
+        try:
+            written = folder.move_into(out, names, options.overwrite)
+        except OSError as err:
+            raise write_failure(err, out, "the comparison's outputs") from None
     if result is not None:
         result.update({"out_dir": str(out), "files": written,
                        "summary": plain({**provenance.as_record(), **summary})})

@@ -456,23 +456,28 @@ def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr
     require("PIL", "The import preview")
     from PIL import Image
 
-    from ..atomic import write_json
+    from ..atomic import output_folder, staging_folder, write_failure, write_json
     from ..imageio import write_exr
     from ..imageio.png import write_png
 
-    from ..atomic import make_folder
-
     paths = import_output_paths(out_dir, overwrite, texture_name)
-    make_folder(out_dir)
     tex = result.lighting.texture
     provenance = result.provenance
-    write_exr(paths["texture"], {"R": tex[..., 0], "G": tex[..., 1], "B": tex[..., 2]},
-              overwrite=overwrite, provenance=provenance)
-    write_json(paths["sources"], sources_document(result), overwrite=overwrite,
-               provenance=provenance)
-    write_png(paths["preview"], Image.fromarray(preview_image(result)),
-              provenance.with_settings(geometry=result.model.describe()), overwrite=overwrite)
-    write_json(paths["report"], result.report, overwrite=overwrite, provenance=provenance)
+    names = [path.name for path in paths.values()]
+    # all four written in a staging folder and moved together; a folder made here is removed
+    # again when the writes fail
+    with output_folder(out_dir) as out, staging_folder(out, ".skylight-import-") as folder:
+        staged = {key: folder.path / path.name for key, path in paths.items()}
+        try:
+            write_exr(staged["texture"], {"R": tex[..., 0], "G": tex[..., 1],
+                                          "B": tex[..., 2]}, provenance=provenance)
+            write_json(staged["sources"], sources_document(result), provenance=provenance)
+            write_png(staged["preview"], Image.fromarray(preview_image(result)),
+                      provenance.with_settings(geometry=result.model.describe()))
+            write_json(staged["report"], result.report, provenance=provenance)
+            folder.move_into(out, names, overwrite)
+        except OSError as err:  # a full disk, a folder made read-only
+            raise write_failure(err, out, "the import's outputs") from None
     return paths
 
 
