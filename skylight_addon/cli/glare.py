@@ -103,7 +103,7 @@ def vector_argument(text, option):
     try:
         return list(number_list(text, option, 3, *COORDINATE_RANGE))
     except SkylightError:
-        raise SkylightError(f"{option} {str(text)[:40]!r}: give three finite numbers X,Y,Z "
+        raise SkylightError(f"{option} {str(text)[:40]!r}: give three numbers X,Y,Z, finite "
                             "(world axes: +X east, +Y north, +Z up), e.g. 0,-1,0") from None
 
 

@@ -18,11 +18,46 @@ References
    simulation. LEUKOS 7(2), 69-84.
 """
 
+from pathlib import Path
+
 import numpy as np
 
 from ..constants import LUMINANCE_WEIGHTS
+from ..errors import SkylightError
 from .colorchecker import apply_matrix
 from .merge import MergeResult, merge_bracket
+
+
+def _aperture_text(n):
+    return "an unknown f-number" if n is None else f"f/{n:g}"
+
+
+def _frame_names(frames, most=4):
+    names = [Path(f.path).name for f in frames]
+    return ", ".join(names[:most]) + (f" and {len(names) - most} more" if len(names) > most else "")
+
+
+def check_frames_per_aperture(bracket):
+    """Raise SkylightError when an aperture of ``bracket`` has a single frame (each aperture
+    is merged on its own and needs at least two exposures): the message names the lone
+    frames, their apertures, the others' and what to do."""
+    groups = bracket.by_aperture()
+    alone = [g for g in groups if len(g.frames) < 2]
+    if not alone:
+        return
+    if len(groups) == 1:
+        raise SkylightError(f"HDR assembly needs at least two exposures; only "
+                            f"{_frame_names(bracket.frames)} was given: add the bracket's "
+                            "other frames")
+    lone = "; ".join(f"{_frame_names(g.frames)} at {_aperture_text(g.frames[0].f_number)}"
+                     for g in alone)
+    rest = "; ".join(f"{len(g.frames)} at {_aperture_text(g.frames[0].f_number)} "
+                     f"({_frame_names(g.frames, 2)})" for g in groups if len(g.frames) >= 2)
+    raise SkylightError(f"frames at {len(groups)} apertures are merged per aperture, and "
+                        f"{lone} stands alone (the others: {rest or 'none'}); each aperture "
+                        "needs at least two exposures: check the f-number in that frame's "
+                        "EXIF (or its line in --exposures), leave the frame out, or add "
+                        "another at its aperture")
 
 
 def merge_apertures(bracket, response, vignetting=None, angle_deg=None, nd_colour_matrix=None,
@@ -51,6 +86,7 @@ def merge_apertures(bracket, response, vignetting=None, angle_deg=None, nd_colou
     -------
     merge.MergeResult
     """
+    check_frames_per_aperture(bracket)
     groups = bracket.by_aperture()
     partials = []
     for k, group in enumerate(groups):

@@ -16,7 +16,7 @@ from ..atomic import check_writable, write_failure
 from ..deprecation import warn_deprecated
 from ..errors import SkylightError
 from .absolute import exif_scale
-from .dual_aperture import merge_apertures
+from .dual_aperture import check_frames_per_aperture, merge_apertures
 from .frames import LDR_SUFFIXES, RAW_SUFFIXES, load_bracket
 from .output import EXR_SUFFIXES, HDR_SUFFIXES, sidecar_paths, write_merged
 from .response import load_response, recover_response
@@ -242,6 +242,7 @@ def assemble_hdr(options, progress=None):
             chart_source = Path(options.nd_chart_image).name
         matrix, rms = fit_correction(patches)
     step = (lambda a, b: (lambda f: progress(a + (b - a) * f))) if progress else (lambda a, b: None)
+    check_frames_per_aperture(bracket)  # before a response is recovered from them
     if bracket.is_raw:
         response = recover_response(bracket)  # linear: RAW is read without a tone curve
         if options.profile:
@@ -253,9 +254,6 @@ def assemble_hdr(options, progress=None):
         # one aperture's frames only: vignetting and the ND's colour cast differ between apertures
         groups = bracket.by_aperture()
         source = max(groups, key=lambda g: len(g.frames))
-        if len(source.frames) < 2:
-            raise SkylightError("every aperture has a single frame, too few to recover the camera "
-                                "response; give a camera profile (--profile)")
         response = recover_response(source, options.recover or "debevec", progress=step(0.0, 0.2))
     read = lambda f: f.read_codes()  # noqa: E731
     # a gray target is weighed by solid angle where the lens is known (core.calibration)
