@@ -120,8 +120,8 @@ def geometry_options(args):
         fields["coefficients"] = number_list(args.poly, "--poly", example="1.1,-0.05")
         fields["projection"] = fields["projection"] or "polynomial"
     if args.centre:
-        fields["centre_px"] = number_list(args.centre, "--centre", 2, *PIXEL_RANGE, "px",
-                                          "1840,1228")
+        fields["centre_px"] = number_list(args.centre, "--centre", 2, unit="px",
+                                          example="1840,1228")
     if args.radius is not None:
         require_positive(args.radius, "--radius", PIXEL_RANGE[1], "px")
     return fields
