@@ -15,7 +15,7 @@ import sys
 from ..core.atomic import check_not_inputs, protecting
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
-from .arguments import SkylightParser, input_files
+from .arguments import SkylightParser, input_files, one_line
 
 #: Subcommand modules of this package, in the order ``--help`` lists them.
 SUBCOMMAND_MODULES = ("sky", "render", "annual", "import_hdr", "glare", "illuminance", "compare",
@@ -58,7 +58,7 @@ def main(argv=None):
         with protecting(inputs):
             return int(args.func(args) or 0)
     except SkylightError as err:
-        print(f"skylight {args.command}: error: {err}", file=sys.stderr)
+        print(f"skylight {args.command}: error: {one_line(err)}", file=sys.stderr)
         return EXIT_USAGE
     except MemoryError:  # a picture or a job larger than this machine can hold
         print(f"skylight {args.command}: error: not enough memory for this input; free memory, "

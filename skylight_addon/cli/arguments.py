@@ -5,7 +5,8 @@ argparse takes a token that starts with ``-`` for an option unless it is one pla
 number, so ``--site -33.87,151.21`` (a southern site) and ``--centre -10,20`` were refused as
 "expected one argument"; :class:`SkylightParser` takes any token that reads as a list of
 numbers (``-33.87,151.21``, ``-1e-3,2,3``, ``-inf``) for a value. The options stay as they are:
-no option of skylight looks like a number.
+no option of skylight looks like a number. A mistake argparse finds is one line too, as every
+other error of the command line (:meth:`SkylightParser.error`).
 """
 
 import argparse
@@ -31,6 +32,17 @@ class SkylightParser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = NUMBER_LIST
+
+    def error(self, message):
+        """A mistake in the arguments as one line (argparse prints its usage first), exit 2."""
+        self.exit(2, f"{self.prog}: error: {one_line(message)} (see {self.prog} --help)\n")
+
+
+def one_line(text):
+    """``text`` on one line: each character that breaks a line or controls the terminal
+    (``\\r``, ``\\x1b``, U+2028 ...) written as its escape, as a value given may hold them."""
+    return "".join(ch if ch.isprintable() or ch == " " else ascii(ch)[1:-1]
+                   for ch in str(text))
 
 
 #: Pixel positions and sizes an option takes [px] (a picture is at most 2^28 pixels).

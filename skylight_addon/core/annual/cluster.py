@@ -82,7 +82,7 @@ def parse_scheduler(text):
             raise _refused(text, "no port")
         if not _is_host(host):
             raise _refused(text, f"{host or 'an empty host'!r} is no host name or address")
-    if not port.isdigit() or len(port) > 5:
+    if not (port.isascii() and port.isdigit()) or len(port) > 5:
         raise _refused(text, f"the port {port or '(none)'!r} is no number")
     try:
         port = require_whole(port, "port", 1, 65535)
