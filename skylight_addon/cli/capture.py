@@ -68,8 +68,9 @@ def add_parser(subparsers):
 
 
 def outputs(args):
-    """The new session folder (a resumed session's files are its own, read and written)."""
-    return [("--out", args.out)] if args.out else []
+    """The session folder: a new one, or the resumed one (whose files are its own, read and
+    written by the session, so not inputs to protect)."""
+    return [("--out", args.out)] if args.out else [("--resume", args.resume)]
 
 
 def _range(text, what):
