@@ -45,8 +45,6 @@ def one_line(text):
                    for ch in str(text))
 
 
-#: Pixel positions and sizes an option takes [px] (a picture is at most 2^28 pixels).
-PIXEL_RANGE = (-1e6, 1e6)
 #: Coordinates of a direction or position an option takes [m or -].
 COORDINATE_RANGE = (-1e9, 1e9)
 

@@ -106,8 +106,7 @@ def add_geometry_arguments(p):
 
 def geometry_options(args):
     """The ``ImportOptions`` fields set by ``add_geometry_arguments``' options, as a dict."""
-    from ..core.limits import require_positive
-    from .arguments import PIXEL_RANGE, number_list
+    from .arguments import number_list
 
     lens_calibration = args.lens_calibration
     if args.lens is not None:
@@ -122,8 +121,6 @@ def geometry_options(args):
     if args.centre:
         fields["centre_px"] = number_list(args.centre, "--centre", 2, unit="px",
                                           example="1840,1228")
-    if args.radius is not None:
-        require_positive(args.radius, "--radius", PIXEL_RANGE[1], "px")
     return fields
 
 

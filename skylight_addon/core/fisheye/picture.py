@@ -7,12 +7,16 @@ import numpy as np
 from ..deprecation import warn_deprecated
 from ..errors import SkylightError
 from ..image_limits import MAX_PIXEL_RADIANCE
+from ..limits import require_number
 from .circle import detect_circle
 from .headers import FISHEYE_HEADER, parse_fisheye_header
 from .model import FisheyeModel
 from .orientation import oriented
 from .projection import RADIANCE_VIEW_TYPES, Projection
 from .radiance_view import model_from_view, parse_radiance_view
+
+#: An image circle's radius [px]: at least a pixel, at most a picture's side (2^28 pixels).
+RADIUS_RANGE_PX = (1.0, 1e6)
 
 
 def check_pixels(rgb):
@@ -95,6 +99,12 @@ def model_for_image(rgb, header=(), radiance_view=None, projection=None, fov_deg
     if centre_px is not None and len(tuple(centre_px)) != 2:
         raise SkylightError(f"the image circle centre needs 2 numbers X,Y [pixels], got "
                             f"{len(tuple(centre_px))}")
+    if centre_px is not None:
+        centre_px = tuple(require_number(v, "image circle centre (--centre)", unit="px")
+                          for v in centre_px)
+    if radius_px is not None:
+        radius_px = require_number(radius_px, "image circle radius (--radius)",
+                                   *RADIUS_RANGE_PX, "px")
     model = None
     lines = [ln for ln in header if str(ln).startswith(FISHEYE_HEADER)]
     if lines:  # skylight's line is exact where a VIEW= beside it only encloses the picture

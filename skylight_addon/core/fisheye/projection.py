@@ -34,6 +34,9 @@ from ..limits import require_number
 #: are of order 1; larger ones overflow the polynomial's powers).
 MAX_COEFFICIENTS = 12
 COEFFICIENT_RANGE = (-1e3, 1e3)
+#: The smallest c1 [1/rad]: r/R grows by at least this near the axis (an equidistant 360-degree
+#: lens has 1/pi; below, the inverse's Newton steps overflow).
+MIN_C1 = 1e-3
 
 #: Canonical projection names and their accepted aliases.
 PROJECTION_ALIASES = {
@@ -90,9 +93,10 @@ class Projection:
             c = tuple(require_number(v, f"lens coefficient c{k + 1} (--poly)",
                                      *COEFFICIENT_RANGE)
                       for k, v in enumerate(self.coefficients))
-            if not c or c[0] <= 0:
+            if not c or c[0] < MIN_C1:
                 raise SkylightError("a polynomial projection needs coefficients c1, c2, ... "
-                                    "with c1 > 0 (r/R = c1 theta + c2 theta^2 + ...)")
+                                    f"with c1 of at least {MIN_C1:g} (r/R = c1 theta + c2 "
+                                    "theta^2 + ...)")
             object.__setattr__(self, "coefficients", c)
             object.__setattr__(self, "fov_deg", 2.0 * math.degrees(self._poly_theta_max()))
         fov = float(self.fov_deg)
