@@ -233,8 +233,8 @@ def test_an_option_is_still_an_option():
 
 
 def test_a_southern_site_as_typed(tmp_path):
-    """``sky --site -33.87,151.21`` (Sydney) works as typed; its sun is pvlib's SPA sun within
-    0.02 degrees."""
+    """``sky --site -33.87,151.21`` (Sydney) works as typed; its sun is pvlib's SPA sun (the
+    zenith with refraction) within 0.01 degrees."""
     pvlib = pytest.importorskip("pvlib")
     import pandas as pd
 
@@ -247,9 +247,8 @@ def test_a_southern_site_as_typed(tmp_path):
     summary = json.loads(out)
     times = pd.DatetimeIndex([pd.Timestamp("2026-03-21T05:00:00", tz="UTC")])
     sun = pvlib.solarposition.spa_python(times, -33.87, 151.21, altitude=0.0)
-    assert abs(summary["sun_zenith_deg"] - float(sun["apparent_zenith"].iloc[0])) < 0.02 or \
-        abs(summary["sun_zenith_deg"] - float(sun["zenith"].iloc[0])) < 0.02
-    assert abs(summary["sun_azimuth_deg"] - float(sun["azimuth"].iloc[0])) < 0.02
+    assert abs(summary["sun_zenith_deg"] - float(sun["apparent_zenith"].iloc[0])) < 0.01
+    assert abs(summary["sun_azimuth_deg"] - float(sun["azimuth"].iloc[0])) < 0.01
 
 
 # -- annual's cluster ---------------------------------------------------------------------------
@@ -278,9 +277,11 @@ def test_annual_refuses_what_the_machine_cannot_run(tmp_path):
 
 
 def test_the_machine_limits_the_workers():
-    """One worker per core and per GiB available, at least one (the arithmetic by hand)."""
+    """One worker per core (two on one core) and per GiB available, at least one (the
+    arithmetic by hand)."""
     assert cluster.machine_workers(memory_bytes=6.5 * GIB, cores=16) == 6
-    assert cluster.machine_workers(memory_bytes=64 * GIB, cores=2) == 2
+    assert cluster.machine_workers(memory_bytes=64 * GIB, cores=4) == 4
+    assert cluster.machine_workers(memory_bytes=64 * GIB, cores=1) == 2
     assert cluster.machine_workers(memory_bytes=0.2 * GIB, cores=8) == 1
 
 
@@ -363,7 +364,7 @@ def test_a_real_scheduler_passes_the_probe():
     """A Dask scheduler (distributed's own) answers the probe; Dask's client then connects."""
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=0, processes=False, protocol="tcp",
-                                  dashboard_address=None) as local:
+                                  dashboard_address=":0") as local:
         address = cluster.probe_scheduler(local.scheduler_address, 5.0)
         assert address == local.scheduler_address
         with distributed.Client(address, timeout="5s") as client:

@@ -4,11 +4,11 @@ Also run as ``blender -b [file.blend] -P scripts/skylight.py -- SUBCOMMAND ...``
 subcommand is a module of this package with ``add_parser(subparsers)``, which registers its
 arguments and sets ``func`` (a callable taking the parsed arguments and returning an exit
 status) and, for a command that writes files, ``outputs`` (a callable giving the ``(option,
-path)`` of each file it may write, checked against the files it reads before it runs). Modules import bpy and heavy libraries inside ``func`` only, so ``--help`` and the
-meter commands work without Blender.
+path)`` of each file it may write, checked against the files it reads before it runs). Modules
+import bpy and heavy libraries inside ``func`` only, so ``--help`` and the meter commands work
+without Blender.
 """
 
-import argparse
 import importlib
 import sys
 

@@ -175,11 +175,12 @@ def _receive(sock, count, deadline):
 
 
 def machine_workers(memory_bytes=None, cores=None):
-    """The local workers this machine can run: one per core, and one per
-    :data:`WORKER_MEMORY_BYTES` of the memory available now (at least 1)."""
+    """The local workers this machine can run: one per core (two on a single core, so that a
+    lost worker's batch can run again on the other), and one per :data:`WORKER_MEMORY_BYTES`
+    of the memory available now; at least 1."""
     cores = (os.cpu_count() or 1) if cores is None else cores
     memory_bytes = available_memory_bytes() if memory_bytes is None else memory_bytes
-    return max(1, min(int(cores), int(memory_bytes // WORKER_MEMORY_BYTES)))
+    return max(1, min(max(int(cores), 2), int(memory_bytes // WORKER_MEMORY_BYTES)))
 
 
 def available_memory_bytes():
