@@ -466,12 +466,17 @@ def test_old_style_runs_decode_as_radiance_does(tmp_path):
 
 # -- paths --------------------------------------------------------------------------------------
 def test_a_name_too_long_for_the_file_system(work):
-    """A 300-character output name: one line (it was an OSError from Path.exists)."""
+    """A 300-character output or input name: one line (it was an OSError from
+    Path.exists)."""
     name = "a" * 296 + ".exr"
     refused(["sky", "--sky", "cie:1", "--lz", "100", "--width", "64", "--out", name], work,
             "too long")
     refused(["glare", "in.hdr", "--csv", "b" * 300], work, "too long")
     refused(["compare", "in.hdr", "in2.hdr", "--out", "c" * 300], work, "too long")
+    for args in (["illuminance", "d" * 300 + ".hdr"], ["import-hdr", "e" * 300, "--out", "o"],
+                 ["merge", "f" * 300 + ".tif", "--recover", "--out", "m.hdr"],
+                 ["render", "--blend", "g" * 300, "--out", "o"]):
+        refused(args, work, "too long")  # an input's name, wherever it is first looked up
 
 
 def test_failed_comparisons_and_imports_leave_no_folder(work):

@@ -9,10 +9,11 @@ import bpy and heavy libraries inside ``func`` only, so ``--help`` and the meter
 without Blender.
 """
 
+import errno
 import importlib
 import sys
 
-from ..core.atomic import check_not_inputs, protecting
+from ..core.atomic import check_not_inputs, name_too_long, protecting
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
 from .arguments import SkylightParser, input_files, one_line
@@ -59,6 +60,13 @@ def main(argv=None):
             return int(args.func(args) or 0)
     except SkylightError as err:
         print(f"skylight {args.command}: error: {one_line(err)}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as err:
+        if err.errno != errno.ENAMETOOLONG:
+            raise
+        # a path given that the file system cannot hold, met wherever it is first looked up
+        print(f"skylight {args.command}: error: {one_line(name_too_long(err.filename))}",
+              file=sys.stderr)
         return EXIT_USAGE
     except MemoryError:  # a picture or a job larger than this machine can hold
         print(f"skylight {args.command}: error: not enough memory for this input; free memory, "

@@ -133,10 +133,16 @@ def check_name(path, option=None):
     path_max = _limit(folder, "PC_PATH_MAX", 4096) or 4096
     longest = max((len(os.fsencode(part)) for part in Path(text).parts), default=0)
     if longest > name_max or len(os.fsencode(os.path.abspath(text))) >= path_max:
-        raise SkylightError(f"{named}{shown}: the name is too long for the file system (at "
-                            f"most {name_max} bytes a name, {path_max} a path); choose a "
-                            "shorter one")
+        raise SkylightError(f"{named}{name_too_long(text, name_max, path_max)}")
     return path
+
+
+def name_too_long(path, name_max=255, path_max=4096):
+    """The line for a path ``path`` too long for the file system (shortened to show)."""
+    text = os.fsdecode(path) if path is not None else "a path given"
+    shown = text if len(text) <= 60 else text[:28] + "..." + text[-28:]
+    return (f"{shown}: the name is too long for the file system (at most {name_max} bytes a "
+            f"name, {path_max} a path); choose a shorter one")
 
 
 def _existing_folder(path):
