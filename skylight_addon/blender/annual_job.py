@@ -149,7 +149,8 @@ def _read_scene(blend, sensor_objects):
 
 
 class _Cluster:
-    """A Dask client on ``scheduler``, or on a LocalCluster of ``workers`` processes."""
+    """A Dask client on ``scheduler`` (an address ``core.annual.cluster.probe_scheduler``
+    found a scheduler at), or on a LocalCluster of ``workers`` processes."""
 
     def __init__(self, scheduler, workers, connect_timeout_s=CONNECT_TIMEOUT_S):
         try:
@@ -166,9 +167,8 @@ class _Cluster:
                                         preload=[WORKER_PRELOAD])
             self.client = Client(self.cluster)
         else:
-            address = probe_scheduler(scheduler, connect_timeout_s)  # a Dask scheduler there
             try:
-                self.client = Client(address, timeout=f"{connect_timeout_s}s")
+                self.client = Client(scheduler, timeout=f"{connect_timeout_s}s")
             except (OSError, TimeoutError, ValueError) as err:
                 raise SkylightError(f"cannot reach the Dask scheduler {scheduler} ({err}); "
                                     "check the address and that it runs") from None
@@ -188,7 +188,8 @@ def _records(data):
 
 def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, seed=0,
                  scheduler=None, workers=None, overwrite=False, sensor_objects=None, command=None,
-                 connect_timeout_s=CONNECT_TIMEOUT_S, bakes_per_task=BAKES_PER_TASK, suns_per_task=SUNS_PER_TASK):
+                 connect_timeout_s=CONNECT_TIMEOUT_S, bakes_per_task=BAKES_PER_TASK,
+                 suns_per_task=SUNS_PER_TASK):
     """Do an annual job step by step, yielding ``(fraction_done, message)`` (module docstring).
 
     Parameters
@@ -228,8 +229,9 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                             "or 4 (2305)")
     samples, seed, workers, _, connect_timeout_s = check_job_options(
         samples, seed, workers, scheduler, connect_timeout_s)
+    address = None  # a local cluster
     if scheduler is not None:  # before the weather and the scene: it fails in its timeout
-        probe_scheduler(scheduler, connect_timeout_s)
+        address = probe_scheduler(scheduler, connect_timeout_s)
     blend = Path(blend)
     data = read_weather(epw)
     out = prepare_out_dir(out_dir, ANNUAL_FILES, overwrite)
@@ -238,7 +240,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     points, normals, grids, channels, north, method = _read_scene(blend, sensor_objects)
     suns = sun_records(sky)
     centres = centre_patches(sky)
-    cluster = _Cluster(scheduler, workers, connect_timeout_s)
+    cluster = _Cluster(address, workers, connect_timeout_s)
     try:
         threads = worker_threads(cluster.workers) if cluster.local else 0
         job = plan.CoefficientJob(blend.read_bytes(), blend.name, points, normals, int(mf),

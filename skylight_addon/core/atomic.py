@@ -34,7 +34,8 @@ from .errors import SkylightError
 
 
 # -- outputs that are inputs, names the file system cannot hold --------------------------------
-#: The inputs of the running command (:func:`protecting`): (real path, (device, inode)) each.
+#: The inputs of the running commands (:func:`protecting`): a list of (name, identity) pairs
+#: each, the identity ``(real path, (device, inode))`` of :func:`_identity`.
 _PROTECTED = []
 
 
