@@ -148,6 +148,7 @@ def _output_is_input_cases(work):
     ]
 
 
+@pytest.mark.slow
 def test_no_command_writes_over_its_input(work):
     """Every command that writes files (illuminance and meter write none) refuses, before any
     work, an output that resolves to one of its inputs, --overwrite or not: the same path, a
@@ -263,6 +264,7 @@ def test_annual_refuses_an_address_that_is_none(tmp_path, address, expect):
              address], tmp_path, expect)
 
 
+@pytest.mark.slow
 def test_annual_refuses_what_the_machine_cannot_run(tmp_path):
     """--workers beyond the cores (or the memory at 1 GiB a worker), --samples and --seed
     beyond Cycles' limits (as render checks them): one line each, before anything starts."""
