@@ -499,6 +499,17 @@ echo $? > {out}/compare.status
 {python} {script} import-hdr in.hdr --out {mnt}/imp --width 512 > {out}/import.out \
     2> {out}/import.err
 echo $? > {out}/import.status
+dd if=/dev/zero of={mnt}/fill bs=1k count=64 2> /dev/null
+mkdir {mnt}/check
+{python} {script} sky --sky cie:1 --lz 100 --width 64 --out {mnt}/sky.exr > {out}/sky.out \
+    2> {out}/sky.err
+echo $? > {out}/sky.status
+{python} {script} glare in.hdr --csv {mnt}/glare.csv > /dev/null 2> {out}/csv.err
+echo $? > {out}/csv.status
+{python} {script} glare in.hdr --check {mnt}/check > /dev/null 2> {out}/check.err
+echo $? > {out}/check.status
+rm {mnt}/fill
+rmdir {mnt}/check
 ls -A {mnt} > {out}/left
 umount {mnt}
 """
@@ -515,17 +526,21 @@ def test_a_real_full_disk_under_compare_and_import(work, tmp_path_factory):
     """A real 48 KiB tmpfs (a mount namespace of its own): compare's figures and import-hdr's
     texture meet the full disk -> one line each with the system's reason and what to do
     (the write-failure path, PIL's OSError included), and nothing is left on the disk, not
-    even their folders."""
+    even their folders; the disk then filled, sky's EXR (which OpenEXR left empty, exit 0),
+    glare's CSV and its check picture the same."""
     mnt, out = tmp_path_factory.mktemp("mnt"), tmp_path_factory.mktemp("full")
     script = FULL_DISK.format(mnt=mnt, work=work, out=out, python=sys.executable,
                               script=SCRIPT)
     subprocess.run(["unshare", "-m", "bash", "-c", script], check=True, timeout=120)
-    for name in ("compare", "import"):
+    for name in ("compare", "import", "sky", "csv", "check"):
         lines = [line for line in (out / f"{name}.err").read_text().strip().splitlines()
                  if not PROGRESS.match(line)]
-        assert int((out / f"{name}.status").read_text()) == 2
-        assert len(lines) == 1 and "No space left on device" in lines[0], lines
-        assert "the disk is full" in lines[0] and (out / f"{name}.out").read_text() == ""
+        assert int((out / f"{name}.status").read_text()) == 2, lines
+        assert len(lines) == 1 and "the disk is full" in lines[0], lines
+        if name in ("compare", "import", "csv", "check"):
+            assert "No space left on device" in lines[0]
+        if name in ("compare", "import", "sky"):
+            assert (out / f"{name}.out").read_text() == ""
     assert (out / "left").read_text() == ""
 
 

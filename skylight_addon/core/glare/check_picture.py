@@ -11,6 +11,8 @@ the settings in its text chunks.
 
 import numpy as np
 
+from ..atomic import write_problem
+from ..errors import SkylightError
 from ..photometry import relative_luminance
 from ..imageio.png import write_png
 from ..provenance import as_provenance
@@ -106,4 +108,7 @@ def write_check_picture(path, rgb, result, provenance=None, overwrite=False):
     result as its ``glare`` setting."""
     record = as_provenance(provenance, "write_check_picture").with_settings(
         glare=result.as_dict())
-    return write_png(path, check_picture(rgb, result), record, overwrite=overwrite)
+    try:
+        return write_png(path, check_picture(rgb, result), record, overwrite=overwrite)
+    except OSError as err:  # a full disk, a folder made read-only (PIL's write)
+        raise SkylightError(write_problem(err, path)) from None

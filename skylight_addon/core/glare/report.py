@@ -9,7 +9,8 @@ indices, the illuminances and luminances, and the number of sources.
 import csv
 import io
 
-from ..atomic import write_text
+from ..atomic import write_problem, write_text
+from ..errors import SkylightError
 from ..provenance import as_provenance
 from .evaluate import INDEX_NAMES
 
@@ -55,5 +56,9 @@ def csv_text(records, provenance=None):
 
 
 def write_csv(path, records, provenance=None, overwrite=False):
-    """Write ``csv_text`` of ``records`` to ``path`` atomically."""
-    return write_text(path, csv_text(records, provenance), overwrite=overwrite)
+    """Write ``csv_text`` of ``records`` to ``path`` atomically (SkylightError with the
+    system's reason when the write fails)."""
+    try:
+        return write_text(path, csv_text(records, provenance), overwrite=overwrite)
+    except OSError as err:  # a full disk, a folder made read-only
+        raise SkylightError(write_problem(err, path)) from None

@@ -5,6 +5,7 @@ visits every subimage. Channel keys: in a single-part file the channel's own nam
 multi-part file ``"PART.CHANNEL"`` unless the channel name already starts with the part name.
 """
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -58,9 +59,10 @@ def write_exr(path, channels, metadata=None, overwrite=False, provenance=None):
         if out is None or not out.open(str(tmp), spec):
             raise library_write_failure(path, oiio.geterror())
         ok = out.write_image(pixels)
-        out.close()
-        if not ok:
-            raise library_write_failure(path, out.geterror())
+        closed = out.close()  # OpenEXR writes the file as it closes it
+        if not (ok and closed) or os.path.getsize(tmp) == 0:
+            raise library_write_failure(tmp, out.geterror() or oiio.geterror()
+                                        or "the file was left empty")
     return path
 
 
