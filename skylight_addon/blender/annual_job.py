@@ -34,7 +34,7 @@ from ..core.annual.cluster import CONNECT_TIMEOUT_S, check_job_options, probe_sc
 from ..core.annual.illuminance import centre_patches, hourly_illuminance, sun_records
 from ..core.annual.outputs import ANNUAL_FILES, write_annual_outputs
 from ..core.annual.sky_matrix import sky_matrix
-from ..core.atomic import staging_folder
+from ..core.atomic import staging_folder, write_failure
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
 from ..core.outputs.render import prepare_out_dir
@@ -284,10 +284,17 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                "seconds": {"coefficients": round(coefficients_s, 3),
                            "illuminance_and_metrics": round(product_s, 3)}}
     with staging_folder(out, ".skylight-annual-") as folder:
-        document = write_annual_outputs(folder.path, provenance, records, (points, normals),
-                                        hourly, per_sensor, grid, coefficients, sky, summary)
+        try:
+            document = write_annual_outputs(folder.path, provenance, records,
+                                            (points, normals), hourly, per_sensor, grid,
+                                            coefficients, sky, summary)
+        except OSError as err:  # a full disk, a folder made read-only
+            raise write_failure(err, out, "the annual outputs") from None
         yield 0.98, "writing outputs"
-        written = folder.move_into(out, ANNUAL_FILES, overwrite)
+        try:
+            written = folder.move_into(out, ANNUAL_FILES, overwrite)
+        except OSError as err:
+            raise write_failure(err, out, "the annual outputs") from None
     if result is not None:
         result.update({"out_dir": str(out), "files": written,
                        "summary": plain({**provenance.as_record(), **document})})
