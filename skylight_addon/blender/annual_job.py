@@ -34,7 +34,7 @@ from ..core.annual.cluster import CONNECT_TIMEOUT_S, check_job_options, probe_sc
 from ..core.annual.illuminance import centre_patches, hourly_illuminance, sun_records
 from ..core.annual.outputs import ANNUAL_FILES, write_annual_outputs
 from ..core.annual.sky_matrix import sky_matrix
-from ..core.atomic import staging_folder, write_failure
+from ..core.atomic import output_folder, staging_folder, write_failure
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
 from ..core.outputs.render import prepare_out_dir
@@ -234,71 +234,75 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         address = probe_scheduler(scheduler, connect_timeout_s)
     blend = Path(blend)
     data = read_weather(epw)
-    out = prepare_out_dir(out_dir, ANNUAL_FILES, overwrite)
-    yield 0.01, f"sky matrix of {Path(epw).name} (MF {mf})"
-    sky = sky_matrix(data, int(mf))
-    points, normals, grids, channels, north, method = _read_scene(blend, sensor_objects)
-    suns = sun_records(sky)
-    centres = centre_patches(sky)
-    cluster = _Cluster(address, workers, connect_timeout_s)
-    try:
-        threads = worker_threads(cluster.workers) if cluster.local else 0
-        job = plan.CoefficientJob(blend.read_bytes(), blend.name, points, normals, int(mf),
-                                  int(samples), channels, threads, north,
-                                  texture_width=min(256 * int(mf), 512), direct_method=method)
-        batches = plan.plan_batches(job, sky.sun_direction[suns], centres, seed=seed,
-                                    bakes_per_batch=bakes_per_task, suns_per_batch=suns_per_task)
-        yield 0.03, (f"{len(batches)} tasks on {cluster.workers} Dask workers: "
-                     f"{len(points)} sensors, {len(sky.sky[0])} patches, {len(suns)} suns, "
-                     f"{len(centres)} sun patches")
-        results = {}
-        for fraction, message in _run_batches(cluster.client, bake, job, batches, results):
-            yield 0.03 + 0.9 * fraction, message
-        coefficients_s = time.time() - started
-        coefficients = plan.assemble(job, batches, results, len(suns), centres)
-    finally:
-        cluster.close()
-    yield 0.94, "hourly illuminance and metrics"
-    t0 = time.time()
-    hourly = hourly_illuminance(coefficients, sky)
-    records = _records(data)
-    records["occupied"] = metrics.occupied(records["start_hour"])
-    records["daylight_hours"] = metrics.daylight_hours(sky.diffuse_horizontal_lux)
-    per_sensor = metrics.sensor_metrics(hourly.total, hourly.direct_sun, records["occupied"])
-    grid = metrics.grid_metrics(per_sensor, hourly.total, records["daylight_hours"])
-    product_s = time.time() - t0
-    provenance = Provenance.of(
-        command or "run_annual", sky=f"{data.format.lower()}:{data.path}", site=data.site,
-        inputs=[str(blend), str(epw)],
-        settings={"mf": int(mf), "samples": int(samples), "seed": int(seed),
-                  "sky_patches_per_bake": channels, "direct_sun": DIRECT_METHODS[method],
-                  "scheduler": scheduler or "local",
-                  "workers": cluster.workers, "cycles_threads_per_worker": threads,
-                  "blender": bpy.app.version_string, "grids": grids,
-                  "north_offset_deg": north, "time_convention": data.time_convention,
-                  "sky_matrix": "gendaymtx's Perez sky (core.annual.sky_matrix)"})
-    summary = {"versions": {"skylight": SKYLIGHT_VERSION, "blender": bpy.app.version_string},
-               "counts": {"records": len(data), "sensors": len(points), "tasks": len(batches),
-                          "sky_patches": len(sky.sky[0]), "suns": len(suns),
-                          "sun_patches": len(centres)},
-               "seconds": {"coefficients": round(coefficients_s, 3),
-                           "illuminance_and_metrics": round(product_s, 3)}}
-    with staging_folder(out, ".skylight-annual-") as folder:
+    # a folder made here is removed again when the job fails (nothing left behind)
+    with output_folder(out_dir):
+        out = prepare_out_dir(out_dir, ANNUAL_FILES, overwrite)
+        yield 0.01, f"sky matrix of {Path(epw).name} (MF {mf})"
+        sky = sky_matrix(data, int(mf))
+        points, normals, grids, channels, north, method = _read_scene(blend, sensor_objects)
+        suns = sun_records(sky)
+        centres = centre_patches(sky)
+        cluster = _Cluster(address, workers, connect_timeout_s)
         try:
-            document = write_annual_outputs(folder.path, provenance, records,
-                                            (points, normals), hourly, per_sensor, grid,
-                                            coefficients, sky, summary)
-        except OSError as err:  # a full disk, a folder made read-only
-            raise write_failure(err, out, "the annual outputs") from None
-        yield 0.98, "writing outputs"
-        try:
-            written = folder.move_into(out, ANNUAL_FILES, overwrite)
-        except OSError as err:
-            raise write_failure(err, out, "the annual outputs") from None
-    if result is not None:
-        result.update({"out_dir": str(out), "files": written,
-                       "summary": plain({**provenance.as_record(), **document})})
-    yield 1.0, f"done: {len(written)} files in {out} ({time.time() - started:.0f} s)"
+            threads = worker_threads(cluster.workers) if cluster.local else 0
+            job = plan.CoefficientJob(blend.read_bytes(), blend.name, points, normals,
+                                      int(mf), int(samples), channels, threads, north,
+                                      texture_width=min(256 * int(mf), 512),
+                                      direct_method=method)
+            batches = plan.plan_batches(job, sky.sun_direction[suns], centres, seed=seed,
+                                        bakes_per_batch=bakes_per_task,
+                                        suns_per_batch=suns_per_task)
+            yield 0.03, (f"{len(batches)} tasks on {cluster.workers} Dask workers: "
+                         f"{len(points)} sensors, {len(sky.sky[0])} patches, {len(suns)} suns, "
+                         f"{len(centres)} sun patches")
+            results = {}
+            for fraction, message in _run_batches(cluster.client, bake, job, batches, results):
+                yield 0.03 + 0.9 * fraction, message
+            coefficients_s = time.time() - started
+            coefficients = plan.assemble(job, batches, results, len(suns), centres)
+        finally:
+            cluster.close()
+        yield 0.94, "hourly illuminance and metrics"
+        t0 = time.time()
+        hourly = hourly_illuminance(coefficients, sky)
+        records = _records(data)
+        records["occupied"] = metrics.occupied(records["start_hour"])
+        records["daylight_hours"] = metrics.daylight_hours(sky.diffuse_horizontal_lux)
+        per_sensor = metrics.sensor_metrics(hourly.total, hourly.direct_sun, records["occupied"])
+        grid = metrics.grid_metrics(per_sensor, hourly.total, records["daylight_hours"])
+        product_s = time.time() - t0
+        provenance = Provenance.of(
+            command or "run_annual", sky=f"{data.format.lower()}:{data.path}", site=data.site,
+            inputs=[str(blend), str(epw)],
+            settings={"mf": int(mf), "samples": int(samples), "seed": int(seed),
+                      "sky_patches_per_bake": channels, "direct_sun": DIRECT_METHODS[method],
+                      "scheduler": scheduler or "local",
+                      "workers": cluster.workers, "cycles_threads_per_worker": threads,
+                      "blender": bpy.app.version_string, "grids": grids,
+                      "north_offset_deg": north, "time_convention": data.time_convention,
+                      "sky_matrix": "gendaymtx's Perez sky (core.annual.sky_matrix)"})
+        summary = {"versions": {"skylight": SKYLIGHT_VERSION, "blender": bpy.app.version_string},
+                   "counts": {"records": len(data), "sensors": len(points), "tasks": len(batches),
+                              "sky_patches": len(sky.sky[0]), "suns": len(suns),
+                              "sun_patches": len(centres)},
+                   "seconds": {"coefficients": round(coefficients_s, 3),
+                               "illuminance_and_metrics": round(product_s, 3)}}
+        with staging_folder(out, ".skylight-annual-") as folder:
+            try:
+                document = write_annual_outputs(folder.path, provenance, records,
+                                                (points, normals), hourly, per_sensor, grid,
+                                                coefficients, sky, summary)
+            except OSError as err:  # a full disk, a folder made read-only
+                raise write_failure(err, out, "the annual outputs") from None
+            yield 0.98, "writing outputs"
+            try:
+                written = folder.move_into(out, ANNUAL_FILES, overwrite)
+            except OSError as err:
+                raise write_failure(err, out, "the annual outputs") from None
+        if result is not None:
+            result.update({"out_dir": str(out), "files": written,
+                           "summary": plain({**provenance.as_record(), **document})})
+        yield 1.0, f"done: {len(written)} files in {out} ({time.time() - started:.0f} s)"
 
 
 def _run_batches(client, bake, job, batches, results):
