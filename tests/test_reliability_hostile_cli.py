@@ -490,6 +490,21 @@ def test_failed_comparisons_and_imports_leave_no_folder(work):
     assert not (work / "new").exists() and not (work / "imp").exists()
 
 
+@pytest.mark.slow
+@pytest.mark.skipif(not EPW.exists(), reason="the Chicago TMY3 file lives beside the checkout")
+def test_a_failed_annual_job_leaves_no_folder(tmp_path):
+    """annual with a sensor grid the scene lacks fails after its output folder was made (the
+    weather read, the scene opened): one error line (Blender's own messages aside), and the
+    folder is gone again."""
+    pytest.importorskip("bpy")
+    status, _, err, _ = run(["annual", "--blend", ROOT / "sample_blends" / "office.blend",
+                             "--epw", EPW, "--out", "new/annual", "--sensors",
+                             "no_such_grid"], tmp_path)
+    errors = [line for line in err.splitlines() if "error:" in line]
+    assert status == 2 and len(errors) == 1 and "no_such_grid" in errors[0], err
+    assert "Traceback" not in err and not (tmp_path / "new").exists()
+
+
 FULL_DISK = r"""
 set -u
 mount -t tmpfs -o size=48k tmpfs {mnt}
