@@ -30,10 +30,11 @@ import bpy
 import numpy as np
 
 from ..core.annual import metrics, plan
+from ..core.annual.cluster import CONNECT_TIMEOUT_S, check_job_options, probe_scheduler
 from ..core.annual.illuminance import centre_patches, hourly_illuminance, sun_records
 from ..core.annual.outputs import ANNUAL_FILES, write_annual_outputs
 from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM, sky_matrix
-from ..core.atomic import staging_folder
+from ..core.atomic import output_folder, staging_folder, write_failure
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
 from ..core.outputs.render import prepare_out_dir
@@ -149,9 +150,10 @@ def _read_scene(blend, sensor_objects):
 
 
 class _Cluster:
-    """A Dask client on ``scheduler``, or on a LocalCluster of ``workers`` processes."""
+    """A Dask client on ``scheduler`` (an address ``core.annual.cluster.probe_scheduler``
+    found a scheduler at), or on a LocalCluster of ``workers`` processes."""
 
-    def __init__(self, scheduler, workers):
+    def __init__(self, scheduler, workers, connect_timeout_s=CONNECT_TIMEOUT_S):
         try:
             from dask.distributed import Client, LocalCluster
         except ImportError:
@@ -167,8 +169,8 @@ class _Cluster:
             self.client = Client(self.cluster)
         else:
             try:
-                self.client = Client(scheduler, timeout="20s")
-            except (OSError, TimeoutError) as err:
+                self.client = Client(scheduler, timeout=f"{connect_timeout_s}s")
+            except (OSError, TimeoutError, ValueError) as err:
                 raise SkylightError(f"cannot reach the Dask scheduler {scheduler} ({err}); "
                                     "check the address and that it runs") from None
             self.workers = len(self.client.scheduler_info()["workers"])
@@ -187,8 +189,8 @@ def _records(data):
 
 def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, seed=0,
                  scheduler=None, workers=None, overwrite=False, sensor_objects=None, command=None,
-                 bakes_per_task=BAKES_PER_TASK, suns_per_task=SUNS_PER_TASK,
-                 water_cm=GENDAYMTX_WATER_CM, sun_at="middle"):
+                 connect_timeout_s=CONNECT_TIMEOUT_S, bakes_per_task=BAKES_PER_TASK,
+                 suns_per_task=SUNS_PER_TASK, water_cm=GENDAYMTX_WATER_CM, sun_at="middle"):
     """Do an annual job step by step, yielding ``(fraction_done, message)`` (module docstring).
 
     Parameters
@@ -205,7 +207,10 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     scheduler : str or None
         A Dask scheduler's address; None: a local cluster.
     workers : int or None
-        Local worker processes (default 2).
+        Local worker processes (default 2; at most what this machine runs:
+        ``core.annual.cluster.machine_workers``).
+    connect_timeout_s : float
+        Seconds the scheduler has to answer (``core.annual.cluster.probe_scheduler``).
     sensor_objects : list of str or None
         Sensor grids to measure; every grid when None.
     command : str or None
@@ -228,76 +233,88 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     if int(mf) not in (1, 2, 4):
         raise SkylightError(f"--mf {mf}: the Reinhart subdivision is 1 (145 patches), 2 (577) "
                             "or 4 (2305)")
-    if int(samples) < 1:
-        raise SkylightError("--samples must be at least 1")
-    if workers is not None and int(workers) < 1:
-        raise SkylightError("--workers must be at least 1")
+    samples, seed, workers, _, connect_timeout_s = check_job_options(
+        samples, seed, workers, scheduler, connect_timeout_s)
+    address = None  # a local cluster
+    if scheduler is not None:  # before the weather and the scene: it fails in its timeout
+        address = probe_scheduler(scheduler, connect_timeout_s)
     blend = Path(blend)
     data = read_weather(epw)
-    out = prepare_out_dir(out_dir, ANNUAL_FILES, overwrite)
-    yield 0.01, f"sky matrix of {Path(epw).name} (MF {mf})"
-    sky = sky_matrix(data, int(mf), water_cm=water_cm, sun_at=sun_at)
-    closure = closure_check(data)
-    points, normals, grids, channels, north, method = _read_scene(blend, sensor_objects)
-    suns = sun_records(sky)
-    centres = centre_patches(sky)
-    cluster = _Cluster(scheduler, workers)
-    try:
-        threads = worker_threads(cluster.workers) if cluster.local else 0
-        job = plan.CoefficientJob(blend.read_bytes(), blend.name, points, normals, int(mf),
-                                  int(samples), channels, threads, north,
-                                  texture_width=min(256 * int(mf), 512), direct_method=method)
-        batches = plan.plan_batches(job, sky.sun_direction[suns], centres, seed=seed,
-                                    bakes_per_batch=bakes_per_task, suns_per_batch=suns_per_task)
-        yield 0.03, (f"{len(batches)} tasks on {cluster.workers} Dask workers: "
-                     f"{len(points)} sensors, {len(sky.sky[0])} patches, {len(suns)} suns, "
-                     f"{len(centres)} sun patches")
-        results = {}
-        for fraction, message in _run_batches(cluster.client, bake, job, batches, results):
-            yield 0.03 + 0.9 * fraction, message
-        coefficients_s = time.time() - started
-        coefficients = plan.assemble(job, batches, results, len(suns), centres)
-    finally:
-        cluster.close()
-    yield 0.94, "hourly illuminance and metrics"
-    t0 = time.time()
-    hourly = hourly_illuminance(coefficients, sky)
-    records = _records(data)
-    records["occupied"] = metrics.occupied(records["start_hour"])
-    records["daylight_hours"] = metrics.daylight_hours(sky.diffuse_horizontal_lux)
-    per_sensor = metrics.sensor_metrics(hourly.total, hourly.direct_sun, records["occupied"])
-    grid = metrics.grid_metrics(per_sensor, hourly.total, records["daylight_hours"])
-    product_s = time.time() - t0
-    provenance = Provenance.of(
-        command or "run_annual", sky=f"{data.format.lower()}:{data.path}", site=data.site,
-        inputs=[str(blend), str(epw)],
-        settings={"mf": int(mf), "samples": int(samples), "seed": int(seed),
-                  "sky_patches_per_bake": channels, "direct_sun": DIRECT_METHODS[method],
-                  "scheduler": scheduler or "local",
-                  "workers": cluster.workers, "cycles_threads_per_worker": threads,
-                  "blender": bpy.app.version_string, "grids": grids,
-                  "north_offset_deg": north, "time_convention": data.time_convention,
-                  "sky_matrix": "gendaymtx's Perez sky (core.annual.sky_matrix)",
-                  "precipitable_water": (
-                      "each record's from its dew point (Perez 1990 eq. 3; 2 cm without one)"
-                      if water_cm is None else "gendaymtx's 2.004 cm (its dew point of 11 deg C)"
-                      if water_cm == GENDAYMTX_WATER_CM else water_statement(water_cm, None)),
-                  "sun_at": sun_at, "irradiance_closure": closure})
-    summary = {"versions": {"skylight": SKYLIGHT_VERSION, "blender": bpy.app.version_string},
-               "counts": {"records": len(data), "sensors": len(points), "tasks": len(batches),
-                          "sky_patches": len(sky.sky[0]), "suns": len(suns),
-                          "sun_patches": len(centres)},
-               "seconds": {"coefficients": round(coefficients_s, 3),
-                           "illuminance_and_metrics": round(product_s, 3)}}
-    with staging_folder(out, ".skylight-annual-") as folder:
-        document = write_annual_outputs(folder.path, provenance, records, (points, normals),
-                                        hourly, per_sensor, grid, coefficients, sky, summary)
-        yield 0.98, "writing outputs"
-        written = folder.move_into(out, ANNUAL_FILES, overwrite)
-    if result is not None:
-        result.update({"out_dir": str(out), "files": written,
-                       "summary": plain({**provenance.as_record(), **document})})
-    yield 1.0, f"done: {len(written)} files in {out} ({time.time() - started:.0f} s)"
+    # a folder made here is removed again when the job fails (nothing left behind)
+    with output_folder(out_dir):
+        out = prepare_out_dir(out_dir, ANNUAL_FILES, overwrite)
+        yield 0.01, f"sky matrix of {Path(epw).name} (MF {mf})"
+        sky = sky_matrix(data, int(mf), water_cm=water_cm, sun_at=sun_at)
+        closure = closure_check(data)
+        points, normals, grids, channels, north, method = _read_scene(blend, sensor_objects)
+        suns = sun_records(sky)
+        centres = centre_patches(sky)
+        cluster = _Cluster(address, workers, connect_timeout_s)
+        try:
+            threads = worker_threads(cluster.workers) if cluster.local else 0
+            job = plan.CoefficientJob(blend.read_bytes(), blend.name, points, normals,
+                                      int(mf), int(samples), channels, threads, north,
+                                      texture_width=min(256 * int(mf), 512),
+                                      direct_method=method)
+            batches = plan.plan_batches(job, sky.sun_direction[suns], centres, seed=seed,
+                                        bakes_per_batch=bakes_per_task,
+                                        suns_per_batch=suns_per_task)
+            yield 0.03, (f"{len(batches)} tasks on {cluster.workers} Dask workers: "
+                         f"{len(points)} sensors, {len(sky.sky[0])} patches, {len(suns)} suns, "
+                         f"{len(centres)} sun patches")
+            results = {}
+            for fraction, message in _run_batches(cluster.client, bake, job, batches, results):
+                yield 0.03 + 0.9 * fraction, message
+            coefficients_s = time.time() - started
+            coefficients = plan.assemble(job, batches, results, len(suns), centres)
+        finally:
+            cluster.close()
+        yield 0.94, "hourly illuminance and metrics"
+        t0 = time.time()
+        hourly = hourly_illuminance(coefficients, sky)
+        records = _records(data)
+        records["occupied"] = metrics.occupied(records["start_hour"])
+        records["daylight_hours"] = metrics.daylight_hours(sky.diffuse_horizontal_lux)
+        per_sensor = metrics.sensor_metrics(hourly.total, hourly.direct_sun, records["occupied"])
+        grid = metrics.grid_metrics(per_sensor, hourly.total, records["daylight_hours"])
+        product_s = time.time() - t0
+        provenance = Provenance.of(
+            command or "run_annual", sky=f"{data.format.lower()}:{data.path}", site=data.site,
+            inputs=[str(blend), str(epw)],
+            settings={"mf": int(mf), "samples": int(samples), "seed": int(seed),
+                      "sky_patches_per_bake": channels, "direct_sun": DIRECT_METHODS[method],
+                      "scheduler": scheduler or "local",
+                      "workers": cluster.workers, "cycles_threads_per_worker": threads,
+                      "blender": bpy.app.version_string, "grids": grids,
+                      "north_offset_deg": north, "time_convention": data.time_convention,
+                      "sky_matrix": "gendaymtx's Perez sky (core.annual.sky_matrix)",
+                      "precipitable_water": (
+                          "each record's from its dew point (Perez 1990 eq. 3; 2 cm without one)"
+                          if water_cm is None else "gendaymtx's 2.004 cm (its dew point of 11 deg C)"
+                          if water_cm == GENDAYMTX_WATER_CM else water_statement(water_cm, None)),
+                      "sun_at": sun_at, "irradiance_closure": closure})
+        summary = {"versions": {"skylight": SKYLIGHT_VERSION, "blender": bpy.app.version_string},
+                   "counts": {"records": len(data), "sensors": len(points), "tasks": len(batches),
+                              "sky_patches": len(sky.sky[0]), "suns": len(suns),
+                              "sun_patches": len(centres)},
+                   "seconds": {"coefficients": round(coefficients_s, 3),
+                               "illuminance_and_metrics": round(product_s, 3)}}
+        with staging_folder(out, ".skylight-annual-") as folder:
+            try:
+                document = write_annual_outputs(folder.path, provenance, records,
+                                                (points, normals), hourly, per_sensor, grid,
+                                                coefficients, sky, summary)
+            except OSError as err:  # a full disk, a folder made read-only
+                raise write_failure(err, out, "the annual outputs") from None
+            yield 0.98, "writing outputs"
+            try:
+                written = folder.move_into(out, ANNUAL_FILES, overwrite)
+            except OSError as err:
+                raise write_failure(err, out, "the annual outputs") from None
+        if result is not None:
+            result.update({"out_dir": str(out), "files": written,
+                           "summary": plain({**provenance.as_record(), **document})})
+        yield 1.0, f"done: {len(written)} files in {out} ({time.time() - started:.0f} s)"
 
 
 def _run_batches(client, bake, job, batches, results):

@@ -64,7 +64,13 @@ def add_parser(subparsers):
                         help="do not wait for Enter at filter changes (print them only)")
     parser.add_argument("--busy-retries", type=int, default=5,
                         help="retries when the camera is busy (default 5)")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, outputs=outputs)
+
+
+def outputs(args):
+    """The session folder: a new one, or the resumed one (whose files are its own, read and
+    written by the session, so not inputs to protect)."""
+    return [("--out", args.out)] if args.out else [("--resume", args.resume)]
 
 
 def _range(text, what):

@@ -82,20 +82,29 @@ def add_parser(subparsers):
     p.add_argument("--check", metavar="FOLDER",
                    help="write a glare-source check picture STEM.glare.png per picture here")
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, outputs=outputs)
     return p
 
 
+def outputs(args):
+    """The files the command may write: --csv and the check pictures."""
+    written = [("--csv", args.csv)] if args.csv else []
+    if args.check:
+        written += [("--check", str(Path(args.check) / f"{Path(image).stem}.glare.png"))
+                    for image in args.images]
+    return written
+
+
 def vector_argument(text, option):
-    """The three numbers X,Y,Z of the option ``option`` (a direction in world axes)."""
+    """The three numbers X,Y,Z of the option ``option`` (a direction or position in world
+    axes), each finite and within ``cli.arguments.COORDINATE_RANGE``."""
+    from .arguments import COORDINATE_RANGE, number_list
+
     try:
-        values = [float(v) for v in str(text).split(",")]
-    except ValueError:
-        values = []
-    if len(values) != 3:
-        raise SkylightError(f"{option} {text!r}: give three numbers X,Y,Z (world axes: +X east, "
-                            "+Y north, +Z up)")
-    return values
+        return list(number_list(text, option, 3, *COORDINATE_RANGE))
+    except SkylightError:
+        raise SkylightError(f"{option} {str(text)[:40]!r}: give three numbers X,Y,Z, finite "
+                            "(world axes: +X east, +Y north, +Z up), e.g. 0,-1,0") from None
 
 
 def line_of_sight(text, option="--view-direction"):

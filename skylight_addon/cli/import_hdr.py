@@ -71,7 +71,16 @@ def add_parser(subparsers):
     p.add_argument("--fill-image", help="second fisheye picture for --fill image")
     p.add_argument("--width", type=int, default=2048, help="texture width [texels] (2048)")
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, outputs=outputs)
+
+
+def outputs(args):
+    """The files the command may write in --out."""
+    from ..core.ibl.importer import IMPORT_FILES
+
+    from .arguments import output_files
+
+    return output_files("--out", args.out, IMPORT_FILES)
 
 
 def add_geometry_arguments(p):
@@ -96,7 +105,7 @@ def add_geometry_arguments(p):
 
 def geometry_options(args):
     """The ``ImportOptions`` fields set by ``add_geometry_arguments``' options, as a dict."""
-    from ..core.errors import SkylightError
+    from .arguments import number_list
 
     lens_calibration = args.lens_calibration
     if args.lens is not None:
@@ -105,14 +114,12 @@ def geometry_options(args):
     fields = {"projection": args.projection, "fov_deg": args.fov, "radius_px": args.radius,
               "lens_calibration": lens_calibration, "view": args.view, "north_deg": args.north,
               "mirrored": args.mirror}
-    try:
-        if args.poly:
-            fields["coefficients"] = tuple(float(v) for v in args.poly.split(","))
-            fields["projection"] = fields["projection"] or "polynomial"
-        if args.centre:
-            fields["centre_px"] = tuple(float(v) for v in args.centre.split(","))
-    except ValueError as err:
-        raise SkylightError(f"bad number in --poly or --centre: {err}") from err
+    if args.poly:
+        fields["coefficients"] = number_list(args.poly, "--poly", example="1.1,-0.05")
+        fields["projection"] = fields["projection"] or "polynomial"
+    if args.centre:
+        fields["centre_px"] = number_list(args.centre, "--centre", 2, unit="px",
+                                          example="1840,1228")
     return fields
 
 

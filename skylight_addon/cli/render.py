@@ -17,7 +17,7 @@ from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
 from ..core.image_limits import (check_render_size, check_samples, check_seed,
                                  check_sky_level, check_texture_width)
-from ..core.limits import require_number
+from ..core.limits import require_number, require_positive
 from . import weather_options
 from ..core.provenance import result_line
 
@@ -117,6 +117,8 @@ def photo_match(args):
 
 #: Default --time-limit of sampling sensors to a precision [s].
 DEFAULT_TIME_LIMIT_S = 600.0
+#: Longest --time-limit [s]: 30 days.
+MAX_TIME_LIMIT_S = 30 * 86_400.0
 #: Default --precision: a relative standard error of 2 %.
 DEFAULT_PRECISION = "2%"
 
@@ -141,9 +143,7 @@ def _sensor_sampling(args):
         if args.precision is not None:
             raise SkylightError("give --precision or --sensor-samples, not both")
         return {"sensor_samples": args.sensor_samples}
-    if not args.time_limit > 0:
-        raise SkylightError(f"--time-limit {args.time_limit:g} must be a positive number of "
-                            "seconds")
+    require_positive(args.time_limit, "--time-limit", MAX_TIME_LIMIT_S, "s")
     return {"precision": parse_precision(args.precision or DEFAULT_PRECISION),
             "precision_quantile": check_quantile(args.precision_quantile),
             "time_limit_s": args.time_limit}
@@ -242,8 +242,17 @@ def add_parser(subparsers):
                         "from the image); a log scale needs MIN > 0")
     parser.add_argument("--device", choices=("CPU", "GPU"), default="CPU")
     parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, outputs=outputs)
     return parser
+
+
+def outputs(args):
+    """The files the command may write in --out."""
+    from ..core.outputs.render import OUTPUT_FILES
+
+    from .arguments import output_files
+
+    return output_files("--out", args.out, OUTPUT_FILES)
 
 
 def run(args):
