@@ -387,8 +387,16 @@ def _transmits(material):
     Principled BSDF with transmission): glazing."""
     if material is None or material.node_tree is None:
         return False
-    for node in material.node_tree.nodes:
+    return _tree_transmits(material.node_tree)
+
+
+def _tree_transmits(tree, depth=0):
+    """Whether a node tree (or a node group inside it, 8 levels deep) transmits light."""
+    for node in tree.nodes:
         if node.bl_idname in _TRANSMITTING_NODES:
+            return True
+        if (node.bl_idname == "ShaderNodeGroup" and node.node_tree is not None and depth < 8
+                and _tree_transmits(node.node_tree, depth + 1)):
             return True
         if node.bl_idname == "ShaderNodeBsdfPrincipled":
             weight = node.inputs.get("Transmission Weight") or node.inputs.get("Transmission")

@@ -1,0 +1,366 @@
+"""Reading Radiance scene files into surfaces with their materials.
+
+A primitive is ``modifier type identifier``, then ``N`` string arguments, ``N`` integer arguments
+and ``N`` real arguments (``modifier alias identifier reference`` has none). Modifiers (materials,
+patterns, textures) are looked up by name at the point of use, the latest definition before it
+winning, as ``oconv`` does; ``void`` is no modifier.
+
+``!xform`` lines are evaluated here, on the files they name (``core.radiance.xform``), with the
+names, modifiers and transforms xform would give. No other command is ever run: such a line is
+skipped with a note that names it, since running a program named in a file would let the file
+run anything. Relative paths are taken from the folder of the first scene file, as ``oconv``
+run in the model's folder takes them, and no file outside that folder is read unless it was
+named by the caller.
+
+Hostile files are bounded by ``ReadLimits``: file size, number of primitives, arguments per
+primitive, ``!xform`` nesting depth and copies; every problem is one ``SkylightError`` naming the
+file and line.
+"""
+
+import shlex
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SkylightError
+from .tokens import Command, Word, decode, items
+from .xform import parse_xform
+
+#: Surface types skylight turns into geometry (``core.radiance.geometry``).
+SURFACE_TYPES = {"polygon", "ring", "cone", "cup", "cylinder", "tube", "sphere", "bubble"}
+#: Surface types that are read and refused with a reason (``_refused_surface``).
+REFUSED_SURFACES = {"instance", "mesh"}
+#: Distant light sources: a sky description, which skylight replaces with its own sky.
+SOURCE_TYPES = {"source"}
+#: Real arguments each surface type takes.
+_REAL_COUNT = {"ring": 8, "cone": 8, "cup": 8, "cylinder": 7, "tube": 7, "sphere": 4,
+               "bubble": 4, "source": 4}
+
+
+@dataclass(frozen=True)
+class ReadLimits:
+    """Bounds on what a scene may ask for (memory and time stay bounded on any input)."""
+
+    max_file_bytes: int = 256 * 2 ** 20
+    max_total_bytes: int = 1024 * 2 ** 20
+    max_primitives: int = 2_000_000
+    max_arguments: int = 300_000
+    max_depth: int = 8
+    max_copies: int = 10_000
+
+
+@dataclass
+class Modifier:
+    """A material, pattern or texture primitive as read (not transformed)."""
+
+    type: str
+    name: str
+    modifier: str
+    strings: tuple
+    reals: tuple
+    where: str
+
+
+@dataclass
+class Surface:
+    """A surface in scene coordinates: ``type``, ``name``, its material (a ``Modifier``), the
+    patterns and textures between the two (names, outermost first), its geometric arguments
+    after the transform (``reals``, as Radiance orders them) and where it was read."""
+
+    type: str
+    name: str
+    material: Modifier
+    patterns: tuple
+    reals: np.ndarray
+    where: str
+
+
+@dataclass
+class Scene:
+    """What ``read_scene`` read: surfaces, notes (one line each: what was skipped or
+    approximated and why), the files read and the sky sources skipped."""
+
+    surfaces: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+    files: list = field(default_factory=list)
+    primitives: int = 0
+
+
+class _Reader:
+    def __init__(self, named, limits):
+        self.limits = limits
+        self.root = named[0].parent
+        self.named = set(named)
+        self.scene = Scene()
+        self.modifiers = {}
+        self.total_bytes = 0
+
+    # --- files ---------------------------------------------------------------------------
+
+    def _check_allowed(self, path, where):
+        if path in self.named:
+            return
+        try:
+            path.relative_to(self.root)
+        except ValueError:
+            raise SkylightError(f"{where}: {path} is outside the scene's folder {self.root}; "
+                                "copy it there or name it on the command line") from None
+
+    def read_file(self, path, where, stack=(), transform=None):
+        path = Path(path)
+        if not path.is_file():
+            raise SkylightError(f"{where}: scene file {path} not found; check the name")
+        path = path.resolve()
+        self._check_allowed(path, where)
+        if path in stack:
+            raise SkylightError(f"{where}: {path.name} includes itself through !xform; remove "
+                                "the loop")
+        if len(stack) > self.limits.max_depth:
+            raise SkylightError(f"{where}: !xform nests deeper than {self.limits.max_depth} "
+                                "files; flatten the scene")
+        size = path.stat().st_size
+        if size > self.limits.max_file_bytes:
+            raise SkylightError(f"{path}: {size / 2 ** 20:.0f} MiB is larger than the "
+                                f"{self.limits.max_file_bytes // 2 ** 20} MiB a scene file may "
+                                "be; split it")
+        self.total_bytes += size
+        if self.total_bytes > self.limits.max_total_bytes:
+            raise SkylightError(f"{path}: the scene's files pass "
+                                f"{self.limits.max_total_bytes // 2 ** 20} MiB in all; import "
+                                "it in parts")
+        if path not in self.scene.files:
+            self.scene.files.append(path)
+        text = decode(path.read_bytes(), path)
+        self._read_text(text, path, (*stack, path), transform or _Transform())
+
+    # --- primitives ----------------------------------------------------------------------
+
+    def _read_text(self, text, path, stack, transform):
+        name = path.name
+        stream = items(text, name)
+        for item in stream:
+            if isinstance(item, Command):
+                self._command(item, name, stack, transform)
+                continue
+            self._primitive(item, stream, name, transform)
+
+    def _next_word(self, stream, name, line, what):
+        item = next(stream, None)
+        if isinstance(item, Word):
+            return item
+        at = item.line if item is not None else line
+        raise SkylightError(f"{name}:{at}: the primitive begun on line {line} ends before its "
+                            f"{what}; complete it")
+
+    def _count(self, stream, name, line, what):
+        word = self._next_word(stream, name, line, f"number of {what}")
+        try:
+            count = int(word.text)
+        except ValueError:
+            count = -1
+        if not 0 <= count <= self.limits.max_arguments:
+            raise SkylightError(f"{name}:{word.line}: {word.text!r} is no count of {what} "
+                                f"(a whole number from 0 to {self.limits.max_arguments:,}); "
+                                "fix the primitive")
+        return count
+
+    def _primitive(self, first, stream, name, transform):
+        line = first.line
+        self.scene.primitives += 1
+        if self.scene.primitives > self.limits.max_primitives:
+            raise SkylightError(f"{name}:{line}: the scene has more than "
+                                f"{self.limits.max_primitives:,} primitives; import it in parts")
+        modifier = first.text
+        kind = self._next_word(stream, name, line, "type").text
+        ident = self._next_word(stream, name, line, "identifier").text
+        where = f"{name}:{line}"
+        if kind == "alias":
+            reference = self._next_word(stream, name, line, "reference").text
+            self._alias(modifier, ident, reference, where)
+            return
+        strings = tuple(self._next_word(stream, name, line, "string arguments").text
+                        for _ in range(self._count(stream, name, line, "string arguments")))
+        ints = self._count(stream, name, line, "integer arguments")
+        for _ in range(ints):
+            self._next_word(stream, name, line, "integer arguments")
+        reals = []
+        for _ in range(self._count(stream, name, line, "real arguments")):
+            word = self._next_word(stream, name, line, "real arguments")
+            try:
+                value = float(word.text)
+            except ValueError:
+                value = float("nan")
+            if not np.isfinite(value):
+                raise SkylightError(f"{name}:{word.line}: {word.text[:40]!r} is no finite "
+                                    f"number (a real argument of {ident}); fix it")
+            reals.append(value)
+        if kind in SURFACE_TYPES or kind in REFUSED_SURFACES or kind in SOURCE_TYPES:
+            self._surface(kind, transform.name(ident), transform.modifier or modifier,
+                          strings, reals, where, transform)
+        else:
+            self.modifiers[ident] = Modifier(kind, ident, modifier, strings, tuple(reals), where)
+
+    def _alias(self, modifier, ident, reference, where):
+        original = self.modifiers.get(reference)
+        if original is None:
+            raise SkylightError(f"{where}: alias {ident} refers to {reference}, which is not "
+                                "defined before it; define it first")
+        copy = Modifier(original.type, ident,
+                        original.modifier if modifier == "void" else modifier,
+                        original.strings, original.reals, where)
+        self.modifiers[ident] = copy
+
+    def _resolve(self, modifier, ident, where):
+        """The material of a surface and the pattern names between them."""
+        material = self.modifiers.get(modifier)
+        if material is None:
+            raise SkylightError(f"{where}: {ident} uses the modifier {modifier}, which is not "
+                                "defined before it; define it first (or read its file first)")
+        patterns, seen = [], {material.name}
+        below = material.modifier
+        while below != "void":
+            pattern = self.modifiers.get(below)
+            if pattern is None:
+                raise SkylightError(f"{material.where}: {material.name} is modified by {below}, "
+                                    "which is not defined before it; define it first")
+            if pattern.name in seen:
+                raise SkylightError(f"{pattern.where}: the modifiers of {material.name} form a "
+                                    "loop; break it")
+            seen.add(pattern.name)
+            patterns.append(pattern.type + " " + pattern.name)
+            below = pattern.modifier
+        return material, tuple(patterns)
+
+    def _surface(self, kind, ident, modifier, strings, reals, where, transform):
+        if kind in REFUSED_SURFACES:
+            what = "an octree" if kind == "instance" else "a compiled Radiance mesh (.rtm)"
+            raise SkylightError(f"{where}: {kind} {ident} refers to {what}, a binary file "
+                                "skylight does not read; import the .rad or .obj it was made "
+                                "from instead")
+        if modifier == "void":
+            self.scene.notes.append(f"{where}: {kind} {ident} has no material (void) and is "
+                                    "left out")
+            return
+        material, patterns = self._resolve(modifier, ident, where)
+        expected = _REAL_COUNT.get(kind)
+        if kind == "polygon":
+            if len(reals) < 9 or len(reals) % 3:
+                raise SkylightError(f"{where}: polygon {ident} has {len(reals)} real arguments; "
+                                    "a polygon needs 3 per vertex and at least 3 vertices")
+        elif len(reals) != expected:
+            raise SkylightError(f"{where}: {kind} {ident} has {len(reals)} real arguments; "
+                                f"a {kind} takes {expected}")
+        if kind in SOURCE_TYPES:
+            self.scene.notes.append(f"{where}: source {ident} ({material.type} {material.name})"
+                                    " is a sky or sun description and is left out: skylight "
+                                    "lights the scene with its own sky")
+            return
+        self.scene.surfaces.append(Surface(kind, ident, material, patterns,
+                                           transform.apply(kind, np.asarray(reals)), where))
+
+    # --- commands ------------------------------------------------------------------------
+
+    def _command(self, command, name, stack, transform):
+        where = f"{name}:{command.line}"
+        try:
+            words = shlex.split(command.text)
+        except ValueError:
+            words = command.text.split()
+        program = Path(words[0]).name if words else ""
+        if program != "xform":
+            shown = command.text if len(command.text) <= 60 else command.text[:57] + "..."
+            self.scene.notes.append(f"{where}: the command '!{shown}' is not run: skylight runs "
+                                    "no program named in a scene file (only !xform is read); "
+                                    "run it yourself and import its output")
+            return
+        call = parse_xform(words[1:], where, self.limits.max_copies)
+        for prefix, matrix in call.copies:
+            inner = transform.then(matrix, prefix, call.modifier)
+            for file in call.files:
+                path = Path(file)
+                if not path.is_absolute():
+                    path = self.root / path
+                self.read_file(path, where, stack, inner)
+
+
+class _Transform:
+    """A nesting of xform calls: the matrix to scene coordinates, name prefix and -m modifier."""
+
+    def __init__(self, matrix=None, prefix=None, modifier=None):
+        self.matrix = np.identity(4) if matrix is None else matrix
+        self.prefix = prefix
+        self.modifier = modifier
+
+    def then(self, inner_matrix, prefix, modifier):
+        """The transform of a file read through an xform with ``inner_matrix`` from this one."""
+        joined = prefix if self.prefix is None else (
+            self.prefix if prefix is None else f"{self.prefix}.{prefix}")
+        return _Transform(self.matrix @ inner_matrix, joined, self.modifier or modifier)
+
+    def name(self, ident):
+        return ident if self.prefix is None else f"{self.prefix}.{ident}"
+
+    def apply(self, kind, reals):
+        """A surface's real arguments in scene coordinates (points moved, directions turned,
+        radii scaled, a mirrored polygon's vertices reversed so its front stays in front)."""
+        m = self.matrix
+        linear, shift = m[:3, :3], m[:3, 3]
+        scale = abs(np.linalg.det(linear)) ** (1.0 / 3.0)
+        out = reals.astype(np.float64).copy()
+        if kind == "polygon":
+            points = out.reshape(-1, 3) @ linear.T + shift
+            if np.linalg.det(linear) < 0:
+                points = points[::-1]
+            return points.reshape(-1)
+        if kind in ("sphere", "bubble", "source"):
+            if kind == "source":
+                direction = linear @ out[:3]
+                out[:3] = direction / np.linalg.norm(direction)
+                return out
+            out[:3] = linear @ out[:3] + shift
+            out[3] *= scale
+            return out
+        if kind == "ring":
+            out[:3] = linear @ out[:3] + shift
+            normal = np.linalg.inv(linear).T @ out[3:6]
+            out[3:6] = normal * np.linalg.norm(out[3:6]) / max(np.linalg.norm(normal), 1e-300)
+            out[6:8] *= scale
+            return out
+        out[:3] = linear @ out[:3] + shift          # cone, cup, cylinder, tube
+        out[3:6] = linear @ out[3:6] + shift
+        out[6:] *= scale
+        return out
+
+
+def read_scene(paths, limits=ReadLimits()):
+    """Read Radiance scene files, in order, into a ``Scene``.
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+        The scene files (``.rad``), as ``oconv`` would be given them. The first one's folder is
+        the scene's folder: relative ``!xform`` paths are taken from it and nothing outside it
+        is read unless named here.
+    limits : ReadLimits
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    SkylightError
+        A missing file, a syntax error, an undefined modifier, a refused primitive, a limit
+        passed: one line naming the file and line.
+    """
+    named = [Path(p).resolve() for p in paths]
+    if not named:
+        raise SkylightError("no scene file given; name a .rad file")
+    for path in named:
+        if not path.is_file():
+            raise SkylightError(f"scene file {path} not found; check the path")
+    reader = _Reader(named, limits)
+    for path in named:
+        reader.read_file(path, str(path))
+    return reader.scene

@@ -1,0 +1,149 @@
+"""Radiance's ``xform`` arguments as 4 x 4 matrices, one per arrayed copy.
+
+``xform [-n name] [-m mod] [-c|-e] transform... file...`` with the transforms ``-t x y z``
+(translate [scene units]), ``-rx -ry -rz deg`` (right-handed rotation about the axis
+[degrees]), ``-s f`` (uniform scale), ``-mx -my -mz`` (mirror in the plane normal to the axis),
+``-i N`` (the transforms up to the next ``-i`` or ``-a`` repeated N times) and ``-a N`` (N copies,
+copy k with the following transforms repeated k times; several ``-a`` make a grid of copies).
+Transforms apply in the order given. Copies are named as ``xform`` names them: ``name.k``
+(``name.k.l`` for nested arrays), or ``ak`` / ``ak.l`` without ``-n``.
+"""
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SkylightError
+from ..limits import require_number, require_whole
+
+#: Options of xform that change only how it prints, not the geometry.
+_PRINT_OPTIONS = {"-c", "-e"}
+
+
+@dataclass(frozen=True)
+class XformCall:
+    """One ``!xform`` line read: its copies as (name prefix or None, matrix (4, 4)), the
+    modifier that replaces every surface's (``-m``) or None, and the files it transforms."""
+
+    copies: list
+    modifier: str
+    files: list
+
+
+def _rotation(axis, degrees):
+    c, s = math.cos(math.radians(degrees)), math.sin(math.radians(degrees))
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    m = np.identity(4)
+    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+    return m
+
+
+def _mirror(axis):
+    m = np.identity(4)
+    m[axis, axis] = -1.0
+    return m
+
+
+def parse_xform(args, where, max_copies):
+    """The ``XformCall`` of xform's argument words ``args`` (after the program name).
+
+    Parameters
+    ----------
+    args : list of str
+    where : str
+        ``file:line`` for messages.
+    max_copies : int
+        Most copies its arrays may make.
+
+    Raises
+    ------
+    SkylightError
+        An option xform does not have (or skylight does not read), a bad number, no file, or
+        more copies than ``max_copies``.
+    """
+    name, modifier = None, None
+    groups = [["iterate", 1, []]]  # [kind, count, matrices]: -i groups and -a groups, in order
+    i = 0
+
+    def numbers(count, option):
+        nonlocal i
+        if i + count > len(args):
+            raise SkylightError(f"{where}: xform {option} needs {count} number(s); give them")
+        values = [require_number(a, f"{where}: xform {option}") for a in args[i:i + count]]
+        i += count
+        return values
+
+    while i < len(args) and args[i].startswith("-") and len(args[i]) > 1:
+        option = args[i]
+        i += 1
+        current = groups[-1][2]
+        if option == "-t":
+            m = np.identity(4)
+            m[:3, 3] = numbers(3, option)
+            current.append(m)
+        elif option in ("-rx", "-ry", "-rz"):
+            current.append(_rotation("xyz".index(option[2]), numbers(1, option)[0]))
+        elif option == "-s":
+            m = np.identity(4)
+            factor = numbers(1, option)[0]
+            if factor == 0.0:
+                raise SkylightError(f"{where}: xform -s 0 collapses the scene; give a non-zero "
+                                    "scale")
+            m[:3, :3] *= factor
+            current.append(m)
+        elif option in ("-mx", "-my", "-mz"):
+            current.append(_mirror("xyz".index(option[2])))
+        elif option in ("-i", "-a"):
+            if i >= len(args):
+                raise SkylightError(f"{where}: xform {option} needs a count; give one")
+            count = require_whole(args[i], f"{where}: xform {option}", 0 if option == "-i" else 1,
+                                  max_copies)
+            i += 1
+            groups.append(["iterate" if option == "-i" else "array", count, []])
+        elif option == "-n":
+            if i >= len(args) or any(g[0] == "array" for g in groups):
+                raise SkylightError(f"{where}: xform -n needs a name, before any -a; give one")
+            name = args[i]
+            i += 1
+        elif option == "-m":
+            if i >= len(args):
+                raise SkylightError(f"{where}: xform -m needs a modifier; give one")
+            modifier = args[i]
+            i += 1
+        elif option in _PRINT_OPTIONS:
+            continue
+        else:
+            raise SkylightError(f"{where}: xform option {option} is not read by skylight (it "
+                                "reads -t -rx -ry -rz -s -mx -my -mz -i -a -n -m); transform "
+                                "the file with xform yourself and import the result")
+    files = list(args[i:])
+    if not files:
+        raise SkylightError(f"{where}: this !xform names no file (it would read its standard "
+                            "input); name the .rad file it transforms")
+    arrays = [g[1] for g in groups if g[0] == "array"]
+    total = math.prod(arrays) if arrays else 1
+    if total > max_copies:
+        raise SkylightError(f"{where}: xform's arrays make {total:,} copies, more than the "
+                            f"{max_copies:,} allowed; split the array")
+    copies = []
+    for indices in itertools.product(*(range(n) for n in arrays)):
+        matrix = np.identity(4)
+        k = iter(indices)
+        for kind, count, matrices in groups:
+            step = np.identity(4)
+            for m in matrices:
+                step = m @ step
+            power = next(k) if kind == "array" else count
+            matrix = np.linalg.matrix_power(step, power) @ matrix
+        copies.append((_copy_name(name, indices), matrix))
+    return XformCall(copies, modifier, files)
+
+
+def _copy_name(name, indices):
+    """The prefix xform gives a copy's primitives' names (None: names unchanged)."""
+    if not indices:
+        return name
+    tail = ".".join(str(k) for k in indices)
+    return f"{name}.{tail}" if name else f"a{tail}"
