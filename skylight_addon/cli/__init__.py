@@ -15,8 +15,8 @@ from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
 
 #: Subcommand modules of this package, in the order ``--help`` lists them.
-SUBCOMMAND_MODULES = ("sky", "render", "annual", "import_hdr", "glare", "illuminance", "compare",
-                      "merge", "capture", "meter")
+SUBCOMMAND_MODULES = ("sky", "render", "annual", "import_hdr", "import_rad", "glare",
+                      "illuminance", "compare", "merge", "capture", "meter")
 
 #: Exit status for errors a user can fix (bad arguments, bad input, missing devices).
 EXIT_USAGE = 2

@@ -2,8 +2,9 @@
 
 Each curved surface (``ring``, ``cone``, ``cup``, ``cylinder``, ``tube``, ``sphere``,
 ``bubble``) is cut into n segments per circle with n the smallest for which the sagitta
-r (1 - cos(pi / n)) stays within the tolerance [m] (at least 8, at most ``MAX_SEGMENTS``), so no
-point of the facets lies further than the tolerance from the true surface. Faces keep
+r (1 - cos(pi / n)) stays within the tolerance [m] (at least 8, at most ``MAX_SEGMENTS``; half
+the tolerance along each of a sphere's two directions), so no point of the facets lies further
+than the tolerance from the true surface. Faces keep
 Radiance's orientation: a polygon's vertices counter-clockwise about its front, a ring's front
 along its normal, cones, cylinders and spheres facing out, cups, tubes and bubbles facing in.
 Radiance's cones and cylinders have no end caps, and neither do these.
@@ -79,7 +80,8 @@ def _ring(centre, normal, r0, r1, tolerance):
 
 
 def _sphere(centre, radius, tolerance, inward):
-    n = segments_for(radius, tolerance)
+    # Half the tolerance each way: a facet's centre sags by the sum of its two sagittas.
+    n = segments_for(radius, 0.5 * tolerance)
     rings = max(n // 2, 4)
     theta = math.pi * np.arange(1, rings) / rings
     phi = 2.0 * math.pi * np.arange(n) / n

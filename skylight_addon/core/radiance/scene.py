@@ -323,8 +323,7 @@ class _Transform:
             return out
         if kind == "ring":
             out[:3] = linear @ out[:3] + shift
-            normal = np.linalg.inv(linear).T @ out[3:6]
-            out[3:6] = normal * np.linalg.norm(out[3:6]) / max(np.linalg.norm(normal), 1e-300)
+            out[3:6] = linear @ out[3:6]  # as xform turns it (scaled, not normalised)
             out[6:8] *= scale
             return out
         out[:3] = linear @ out[:3] + shift          # cone, cup, cylinder, tube
