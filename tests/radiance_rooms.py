@@ -162,9 +162,11 @@ def _env():
     return env
 
 
-def rtrace_grid(scene_rad, points_file, gensky_args, ab=5, ad=2048, lw=2e-4):
+def rtrace_grid(scene_rad, points_file, gensky_args, ab=7, ad=2048, lw=1e-6):
     """Radiance's illuminance [lx] at the sensors: the original scene under gensky's sky
-    (oconv runs the !xform lines in the scene's folder), rtrace -I without an ambient cache."""
+    (oconv runs the !xform lines in the scene's folder), rtrace -I without an ambient cache.
+    The weight limit must be low (1e-6, with 7 bounces): at 1e-5 rtrace drops the deeper
+    ambient samples behind a diffusing ``trans`` window and reads 3 % low."""
     scene_rad = Path(scene_rad)
     folder = scene_rad.parent
     with tempfile.TemporaryDirectory() as tmp:
@@ -209,3 +211,30 @@ def skylight_grid(scene_rad, points_file, gensky_args, samples, seed=0):
                      sensor_objects=[grid])
         rows = np.loadtxt(Path(out) / "illuminance.csv", delimiter=",", skiprows=1, ndmin=2)
     return rows[:, 6], rows[:, 7], result
+
+
+#: The rooms.
+CASES = ("glass_metal", "trans_mirror")
+#: The skies of the comparisons: gensky's arguments (an oblique sun from 30 degrees west of
+#: south at 35 degrees altitude with a clear sky, and an overcast sky).
+SKIES = {"clear_sun": ["-ang", 35, 30, "+s"], "overcast": ["-ang", 35, 30, "-c"]}
+
+
+def compare_case(folder, case, sky, samples, ad=4096, rtrace_runs=3, seed=0):
+    """Both programs on one room and sky: the grid means [lx], their ratio, and per sensor
+    the difference over the combined noise (skylight's batch standard error and the spread of
+    ``rtrace_runs`` independent rtrace runs, -u+)."""
+    scene_rad, points = write_room(folder, case)
+    runs = np.array([rtrace_grid(scene_rad, points, SKIES[sky], ad=ad)
+                     for _ in range(rtrace_runs)])
+    theirs = runs.mean(axis=0)
+    theirs_err = runs.std(axis=0, ddof=1) / np.sqrt(rtrace_runs)
+    ours, ours_err, _ = skylight_grid(scene_rad, points, SKIES[sky], samples, seed=seed)
+    z = (ours - theirs) / np.sqrt(ours_err ** 2 + theirs_err ** 2)
+    return {"case": case, "sky": sky, "skylight_mean_lux": float(ours.mean()),
+            "radiance_mean_lux": float(theirs.mean()),
+            "mean_ratio": float(ours.mean() / theirs.mean()),
+            "mard": float(np.mean(np.abs(ours - theirs) / theirs)),
+            "z": z.tolist(), "max_abs_z": float(np.max(np.abs(z))),
+            "share_within_2_sigma": float(np.mean(np.abs(z) <= 2.0)),
+            "skylight_samples": samples, "rtrace_ad": ad, "rtrace_runs": rtrace_runs}

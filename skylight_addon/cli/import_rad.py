@@ -77,19 +77,20 @@ def run(args):
     from ..blender.radiance_import import import_radiance
     from ..blender.render_setup import configure_measurement_render
 
-    with blender_stdout_to("stderr"):
+    with blender_stdout_to("stderr"):  # Blender's own messages stay off stdout
         bpy.ops.wm.read_factory_settings(use_empty=True)
-    scene = bpy.context.scene
-    scene.render.engine = "CYCLES"
-    result = import_radiance(scene, scenes, sensors, tolerance_m=args.tolerance,
-                             scale=args.scale, north_deg=args.north, emitters=args.emitters,
-                             patterns=args.patterns)
-    configure_measurement_render(scene, samples, seed=0)
-    for note in result["notes"]:
-        print(f"skylight import-rad: note: {note}", file=sys.stderr)
-    with atomic_path(out, args.overwrite) as tmp, blender_stdout_to("stderr"):
-        Path(tmp).unlink()  # saving over an existing file would make Blender keep a .blend1
-        bpy.ops.wm.save_as_mainfile(filepath=str(Path(tmp).resolve()), compress=True, copy=True)
+        scene = bpy.context.scene
+        scene.render.engine = "CYCLES"
+        result = import_radiance(scene, scenes, sensors, tolerance_m=args.tolerance,
+                                 scale=args.scale, north_deg=args.north, emitters=args.emitters,
+                                 patterns=args.patterns)
+        configure_measurement_render(scene, samples, seed=0)
+        for note in result["notes"]:
+            print(f"skylight import-rad: note: {note}", file=sys.stderr)
+        with atomic_path(out, args.overwrite) as tmp:
+            Path(tmp).unlink()  # saving over an existing file would make Blender keep a .blend1
+            bpy.ops.wm.save_as_mainfile(filepath=str(Path(tmp).resolve()), compress=True,
+                                        copy=True)
     print(json.dumps({"out": str(out), "objects": len(result["objects"]),
                       "faces": result["faces"], "materials": result["materials"],
                       "sensor_grids": result["sensor_grids"], "files": result["files"],
