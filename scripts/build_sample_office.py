@@ -7,9 +7,10 @@ The file is written atomically (a temporary file beside it, then renamed), never
 file unless ``--overwrite`` is given, and without a ``.blend1`` backup.
 
 The room (``skylight_addon.core.office_model``): thick walls with the window's reveal, Lambertian
-grey materials with the measured diffuse reflectances (Diffuse BSDF, roughness 0), the glazing as a
-thin non-refracting neutral filter (Transparent BSDF of colour 0.73: camera, diffuse and shadow
-rays all pass straight through with 73 % of their value and nothing is reflected, so direct sun and
+grey materials with the measured diffuse reflectances (the ``Radiance plastic`` node group with
+no specular part), the glazing as a thin non-refracting neutral filter (the ``Radiance trans``
+node group of colour 0.73, transmissivity 1, all of it specular: camera, diffuse and shadow rays
+all pass straight through with 73 % of their value and nothing is reflected, so direct sun and
 sky reach the room as shadow rays rather than as caustics), the 64-point workplane sensor grid,
 the vertical sensor and the camera at the eye point, the calibrated Luminance / Illuminance
 passes (``blender/passes.py``), and the site on ``Scene.skylight_site``.
@@ -37,26 +38,24 @@ GLAZING = "glazing"
 
 
 def _material(name, spec):
-    material = bpy.data.materials.new(name)
-    if bpy.app.version < (5, 0, 0):
-        material.use_nodes = True
-    nodes, links = material.node_tree.nodes, material.node_tree.links
-    nodes.clear()
-    output = nodes.new("ShaderNodeOutputMaterial")
+    """The spec's material as its Radiance equivalent (``blender.materials``): the glazing as
+    ``trans`` of colour tau, transmissivity 1 and transmitted specularity 1 (a neutral filter,
+    straight through, nothing reflected), everything else as ``plastic`` of the measured
+    diffuse reflectance and no specular part (Lambertian): the materials
+    ``scripts/validate_office.py`` gives rtrace."""
+    from skylight_addon.blender.materials import radiance_material
+    from skylight_addon.core.radiance import MaterialSpec
+
     if name == GLAZING:
         tau = float(spec["window"]["glazing"]["visible_transmittance"])
-        shader = nodes.new("ShaderNodeBsdfTransparent")
-        shader.inputs["Color"].default_value = (tau, tau, tau, 1.0)
+        material = radiance_material(MaterialSpec("trans", name, (tau,) * 3, transmissivity=1.0,
+                                                  transmitted_specular=1.0))
         material.diffuse_color = (0.6, 0.8, 0.9, 0.3)
         material["skylight_visible_transmittance"] = tau
     else:
         rho = float(spec["materials"][name]["diffuse"])
-        shader = nodes.new("ShaderNodeBsdfDiffuse")
-        shader.inputs["Color"].default_value = (rho, rho, rho, 1.0)
-        shader.inputs["Roughness"].default_value = 0.0
-        material.diffuse_color = (rho, rho, rho, 1.0)
+        material = radiance_material(MaterialSpec("plastic", name, (rho,) * 3))
         material["skylight_diffuse_reflectance"] = rho
-    links.new(shader.outputs[0], output.inputs["Surface"])
     return material
 
 

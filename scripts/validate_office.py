@@ -13,7 +13,7 @@ Materials in Radiance: the Lambertian surfaces are ``plastic`` with the diffuse 
 colour and specularity 0 (pure Lambertian). The glazing is ``trans`` with colour 0.73,
 specularity 0, transmissivity 1 and transmitted specularity 1: it reflects nothing, transmits 73 %
 straight through (no refraction, no angular dependence) and passes sources to shadow rays as a
-neutral filter, which is what the spec describes and what the Transparent BSDF does in Cycles.
+neutral filter, which is what the spec describes and what the office's Radiance trans node group does in Cycles.
 Radiance's ``glass`` would add Fresnel reflection and an angle-dependent transmission, so it does
 not model this glazing.
 

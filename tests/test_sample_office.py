@@ -31,9 +31,10 @@ def _describe(path):
             entry["area_m2"] = round(sum(p.area for p in obj.data.polygons), 5)
             mats = []
             for m in obj.data.materials:
-                nodes = {n.bl_idname: [round(x, 5) for x in n.inputs[0].default_value]
-                         for n in m.node_tree.nodes if n.inputs and hasattr(n.inputs[0], "default_value")
-                         and hasattr(n.inputs[0].default_value, "__len__")}
+                nodes = {(n.node_tree.name if n.bl_idname == "ShaderNodeGroup" else n.bl_idname):
+                         {i.name: np.round(np.atleast_1d(i.default_value), 5).tolist()
+                          for i in n.inputs if hasattr(i, "default_value")}
+                         for n in m.node_tree.nodes if n.inputs}
                 mats.append((m.name, sorted(nodes.items())))
             entry["materials"] = mats
             entry["sensor"] = bool(obj.get("skylight_sensor", False))
@@ -60,7 +61,8 @@ def test_committed_blend_is_what_the_script_builds(built):
 
 
 def test_office_carries_the_spec(built):
-    """Against the spec: floor area, window (glazing) area, reflectances, transmittance 0.73,
+    """Against the spec: floor area, window (glazing) area, reflectances (Radiance plastic),
+    transmittance 0.73 (Radiance trans),
     64 upward workplane sensors at z = 0.8, the vertical sensor and the 90-degree camera."""
     objects, resolution = built[1]
     room = SPEC["room"]
@@ -69,10 +71,15 @@ def test_office_carries_the_spec(built):
     w = SPEC["window"]
     assert objects["glazing"]["area_m2"] == pytest.approx((w["y"][1] - w["y"][0]) * (w["z"][1] - w["z"][0]))
     colours = {name: dict(nodes) for o in objects.values() for name, nodes in o.get("materials", [])}
-    assert colours["glazing"]["ShaderNodeBsdfTransparent"][:3] == [0.73] * 3
+    glazing = colours["glazing"]["Radiance trans"]  # Radiance's trans 0.73 0.73 0.73 0 0 1 1
+    assert glazing["Color"][:3] == [0.73] * 3
+    assert (glazing["Specularity"], glazing["Transmissivity"],
+            glazing["Transmitted Specular"]) == ([0.0], [1.0], [1.0])
     for name in ("floor", "ceiling_tiles", "west_wall_concrete", "other_walls_plaster", "desk"):
         rho = SPEC["materials"][name]["diffuse"]
-        assert colours[name]["ShaderNodeBsdfDiffuse"][:3] == pytest.approx([rho] * 3)
+        plastic = colours[name]["Radiance plastic"]
+        assert plastic["Color"][:3] == pytest.approx([rho] * 3)
+        assert plastic["Specularity"] == [0.0]
     workplane = objects["workplane"]
     assert workplane["sensor"] and workplane["faces"] == 64
     z = np.array(workplane["verts"])[:, 2]
