@@ -16,7 +16,10 @@ from skylight_addon.core.radiance import glass_reflectance, glass_transmittance
 from skylight_addon.core.radiance.materials import transmissivity_for
 
 #: Angles of incidence [degrees] and the issue's glass (transmissivity 0.88).
-ANGLES_DEG = np.array([0.0, 20.0, 40.0, 50.0, 60.0, 70.0, 80.0])
+ANGLES_DEG = np.array([0.0, 20.0, 40.0, 50.0, 60.0, 70.0, 80.0, 85.0])
+#: The sun's disc [degrees]: nearly a point, so that T(theta) is read at one angle (Cycles'
+#: 0.533-degree disc alone reads 0.66 % above E_n cos(theta) at 85 degrees).
+SUN_DEG = 0.01
 TRANSMISSIVITY = 0.88
 
 
@@ -34,7 +37,7 @@ def rtrace_transmittance(transmissivity, directions, tmp_path):
     out = []
     for k, d in enumerate(directions):
         sun = (f"void light solar 0 0 3 1000 1000 1000\n"
-               f"solar source sun 0 0 4 {d[0]:.9f} {d[1]:.9f} {d[2]:.9f} 0.533\n")
+               f"solar source sun 0 0 4 {d[0]:.9f} {d[1]:.9f} {d[2]:.9f} {SUN_DEG}\n")
         pane = (f"void glass pane_glass 0 0 3 {transmissivity} {transmissivity} "
                 f"{transmissivity}\npane_glass polygon pane 0 0 12 -50 -50 1 50 -50 1 50 50 1 "
                 "-50 50 1\n")
@@ -85,8 +88,8 @@ def test_energy_is_conserved():
 @pytest.mark.blender
 def test_node_group_transmits_radiance_glass(tmp_path):
     """The Radiance glass node group in Cycles: the illuminance under the pane from a sun at
-    each angle, over that without the pane (as rtrace's ratio), equals rtrace's T(theta)
-    within 0.5 %."""
+    each angle from 0 to 85 degrees, over that without the pane (as rtrace's ratio), equals
+    rtrace's T(theta) within 0.5 %."""
     bpy = pytest.importorskip("bpy")
     from skylight_addon.blender import sensors
     from skylight_addon.blender.materials import radiance_material
@@ -102,7 +105,7 @@ def test_node_group_transmits_radiance_glass(tmp_path):
         scene = bpy.context.scene
         scene.render.engine = "CYCLES"
         apply_world(scene, WorldLighting(texture=np.zeros((8, 16, 3), np.float32),
-                                         suns=[SunLamp("sun", d, 100000.0)]))
+                                         suns=[SunLamp("sun", d, 100000.0, SUN_DEG)]))
         configure_measurement_render(scene, 4, seed=1)
         open_lux = sensors.measure_illuminance(scene, np.zeros((1, 3)), [[0.0, 0.0, 1.0]])
         mesh = bpy.data.meshes.new("pane")
