@@ -143,6 +143,23 @@ def test_imported_model_renders_as_rtrace_renders_the_original(tmp_path):
     on the original .rad files under gensky's sky: grid means within 3 %."""
     scene_rad, points = write_room(tmp_path, "glass_metal")
     theirs = rtrace_grid(scene_rad, points, SKIES["clear_sun"], ad=2048)
-    ours, _, result = skylight_grid(scene_rad, points, SKIES["clear_sun"], samples=2048)
+    ours, _, result = skylight_grid(scene_rad, points, SKIES["clear_sun"], samples=8192)
     assert set(result["materials"].values()) == {"plastic", "glass", "metal"}
     assert ours.mean() == pytest.approx(theirs.mean(), rel=0.03)
+
+
+@pytest.mark.long
+@pytest.mark.parametrize("case", ["glass_metal", "trans_mirror"])
+@pytest.mark.parametrize("sky", ["clear_sun", "overcast"])
+def test_each_material_in_a_room_matches_rtrace(tmp_path, case, sky):
+    """The Radiance materials in a room (glass, metal fins and shelf, plastic with a specular
+    part; trans, rough metal, mirror) under an oblique sun with a clear sky and under an
+    overcast sky, against rtrace on the original files (two independent runs): grid means
+    within 2 %, and per sensor within the two programs' noise (the difference over the
+    combined standard error: at most 4, and at most 2 for 80 % of the sensors).
+    ``scripts/validate_radiance_import.py`` runs the same at full size over three seeds."""
+    from tests.radiance_rooms import compare_case
+
+    r = compare_case(tmp_path, case, sky, samples=8192, ad=4096, rtrace_runs=2)
+    assert r["mean_ratio"] == pytest.approx(1.0, abs=0.02), r
+    assert r["max_abs_z"] <= 4.0 and r["share_within_2_sigma"] >= 0.8, r
