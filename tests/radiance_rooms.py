@@ -10,8 +10,8 @@ its gensky-compatible sky.
 
 Cases (``CASES``): ``glass_metal`` (a glazed south window, three exterior metal fins made by an
 ``!xform -a`` array, a metal light shelf, plastic surfaces, one with a specular part, a
-plastic cylinder), ``trans_mirror`` (the window of diffusing ``trans``, a rough metal shelf and a mirror on
-the west wall, where the sun does not reach it directly).
+plastic cylinder), ``trans_mirror`` (the window of diffusing ``trans``, a rough metal shelf
+and a mirror on the west wall, where the sun does not reach it directly).
 """
 
 import os
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tests.radiance_sky import gensky, oconv, radiance_dir, radiance_env, radiance_tool, sky_scene
+from tests.radiance_sky import gensky, radiance_dir, radiance_env, radiance_tool, sky_scene
 
 #: Radiance's luminous efficacy and RGB luminance weights for its standard primaries.
 RADIANCE_K = 179.0
