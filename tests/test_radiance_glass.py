@@ -20,6 +20,9 @@ ANGLES_DEG = np.array([0.0, 20.0, 40.0, 50.0, 60.0, 70.0, 80.0, 85.0])
 #: The sun's disc [degrees]: nearly a point, so that T(theta) is read at one angle (Cycles'
 #: 0.533-degree disc alone reads 0.66 % above E_n cos(theta) at 85 degrees).
 SUN_DEG = 0.01
+#: The sensor under the pane, off the diagonal edge between its two triangles (a shadow ray
+#: along that edge meets both under bpy 4.2).
+SENSOR = np.array([[0.3, 0.1, 0.0]])
 TRANSMISSIVITY = 0.88
 
 
@@ -107,13 +110,13 @@ def test_node_group_transmits_radiance_glass(tmp_path):
         apply_world(scene, WorldLighting(texture=np.zeros((8, 16, 3), np.float32),
                                          suns=[SunLamp("sun", d, 100000.0, SUN_DEG)]))
         configure_measurement_render(scene, 4, seed=1)
-        open_lux = sensors.measure_illuminance(scene, np.zeros((1, 3)), [[0.0, 0.0, 1.0]])
+        open_lux = sensors.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]])
         mesh = bpy.data.meshes.new("pane")
         mesh.from_pydata([(-50, -50, 1), (50, -50, 1), (50, 50, 1), (-50, 50, 1)], [],
                          [(0, 1, 2, 3)])
         mesh.materials.append(radiance_material(
             MaterialSpec("glass", "pane_glass", (TRANSMISSIVITY,) * 3)))
         scene.collection.objects.link(bpy.data.objects.new("pane", mesh))
-        lux = sensors.measure_illuminance(scene, np.zeros((1, 3)), [[0.0, 0.0, 1.0]], samples=4)
+        lux = sensors.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]], samples=4)
         ours.append(lux[0] / open_lux[0])
     np.testing.assert_allclose(ours, expected, rtol=0.005)

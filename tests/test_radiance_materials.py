@@ -115,7 +115,7 @@ def test_node_group_matches_rtrace(tmp_path, name, line, sky):
     ours = _cycles_ratios(_spec(line), sky)
     np.testing.assert_allclose(ours, theirs, atol=0.02, rtol=0.01, err_msg=name)
     if name == "glass":
-        c = np.cos(np.linspace(0, np.pi / 2, 20001))
-        hemispherical = 2 * np.trapezoid(glass_transmittance(c, 0.88) * c * np.sqrt(1 - c * c),
-                                         np.arcsin(np.sqrt(1 - c * c)))
-        assert ours[2] == pytest.approx(abs(hemispherical), rel=0.01)
+        x, w = np.polynomial.legendre.leggauss(64)  # E / (pi L) = 2 int_0^1 T(c) c dc
+        c = 0.5 * (x + 1.0)
+        hemispherical = float(np.sum(w * glass_transmittance(c, 0.88) * c))
+        assert ours[2] == pytest.approx(hemispherical, rel=0.01)
