@@ -120,3 +120,40 @@ def test_node_group_transmits_radiance_glass(tmp_path):
         lux = sensors.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]], samples=4)
         ours.append(lux[0] / open_lux[0])
     np.testing.assert_allclose(ours, expected, rtol=0.005)
+
+
+@pytest.mark.blender
+def test_added_glass_material_transmits_radiance_glass(tmp_path):
+    """Add Radiance Material (Glass) on a selected pane: its default transmissivity 0.96 (the
+    88 % clear glass) transmits rtrace's T at 60 degrees within 0.5 %; without an active mesh
+    the operator is not offered."""
+    bpy = pytest.importorskip("bpy")
+    from skylight_addon.blender import materials, register_modules, sensors, unregister_modules
+    from skylight_addon.blender.render_setup import configure_measurement_render
+    from skylight_addon.blender.world import apply_world
+    from skylight_addon.core.world import SunLamp, WorldLighting
+
+    d = _sun_directions()[4:5]  # 60 degrees
+    expected = rtrace_transmittance(0.96, d, tmp_path)[0]
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    register_modules([materials])
+    try:
+        scene = bpy.context.scene
+        scene.render.engine = "CYCLES"
+        assert not bpy.ops.skylight.add_radiance_material.poll()
+        apply_world(scene, WorldLighting(texture=np.zeros((8, 16, 3), np.float32),
+                                         suns=[SunLamp("sun", d[0], 100000.0, SUN_DEG)]))
+        configure_measurement_render(scene, 4, seed=1)
+        open_lux = sensors.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]])
+        mesh = bpy.data.meshes.new("pane")
+        mesh.from_pydata([(-50, -50, 1), (50, -50, 1), (50, 50, 1), (-50, 50, 1)], [],
+                         [(0, 1, 2, 3)])
+        pane = bpy.data.objects.new("pane", mesh)
+        scene.collection.objects.link(pane)
+        bpy.context.view_layer.objects.active = pane
+        assert bpy.ops.skylight.add_radiance_material(kind="glass") == {"FINISHED"}
+        lux = sensors.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]], samples=4)
+    finally:
+        unregister_modules([materials])
+    assert pane.active_material.node_tree.nodes[0].node_tree.name == "Radiance glass"
+    assert lux[0] / open_lux[0] == pytest.approx(expected, rel=0.005)

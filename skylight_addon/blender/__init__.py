@@ -12,7 +12,7 @@ import bpy
 #: Modules of this package that register something, in registration order.
 MODULES = ("site_props", "sky_ops", "overlay", "sensors", "eye_camera", "render_ops",
            "match_ops", "annual_grid", "passes", "ibl_ops", "hdr_ops", "capture_ui",
-           "radiance_import")
+           "materials", "radiance_import")
 
 
 def _modules():

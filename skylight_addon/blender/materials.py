@@ -23,13 +23,17 @@ makes (``core.radiance.materials`` and its references):
 - mirror: a sharp Glossy BSDF of colour C. light: an Emission of radiance C [W/(sr m2)] (the
   value a Radiance ``light``/``glow`` gives, Cycles' units: DESIGN.md's K).
 
-A user adds one from the shader editor's Add > Group menu; ``radiance_material`` builds a
-material around one for the importer and the sample office.
+A user picks one from the material slots' menu (Add Radiance Material, which makes a material
+around the group on the active object), or from the shader editor's Add > Group menu once a
+group is in the file; ``radiance_material`` builds a material around one for the importer and
+the sample office.
 """
 
 import bpy
+from bpy.props import EnumProperty
 
-from ..core.radiance.materials import FRESNEL_OFFSET, FRESNEL_THRESHOLD, GLASS_INDEX
+from ..core.radiance.materials import (FRESNEL_OFFSET, FRESNEL_THRESHOLD, GLASS_INDEX,
+                                       MaterialSpec)
 
 #: Name of each kind's node group.
 GROUP_NAMES = {kind: f"Radiance {kind}" for kind in
@@ -312,3 +316,64 @@ def radiance_material(spec, name=None):
             inputs["Transmitted Specular"].default_value = spec.transmitted_specular
     material["skylight_radiance"] = spec.kind
     return material
+
+
+#: What Add Radiance Material makes of each kind: Radiance's arguments of a typical surface.
+_STARTING_POINTS = {
+    "plastic": MaterialSpec("plastic", "Radiance plastic", (0.5, 0.5, 0.5)),
+    "metal": MaterialSpec("metal", "Radiance metal", (0.8, 0.8, 0.8), 0.9, 0.05),
+    "trans": MaterialSpec("trans", "Radiance trans", (0.8, 0.8, 0.8), 0.0, 0.0, 0.5, 0.5),
+    "glass": MaterialSpec("glass", "Radiance glass", (0.96, 0.96, 0.96)),
+    "mirror": MaterialSpec("mirror", "Radiance mirror", (0.9, 0.9, 0.9)),
+    "light": MaterialSpec("light", "Radiance light", (10.0, 10.0, 10.0)),
+}
+
+
+class SKYLIGHT_OT_add_radiance_material(bpy.types.Operator):
+    """Add a material built on a Radiance node group to the active object (its inputs are
+    Radiance's arguments)"""
+
+    bl_idname = "skylight.add_radiance_material"
+    bl_label = "Add Radiance Material"
+    bl_options = {"REGISTER", "UNDO"}
+
+    kind: EnumProperty(
+        name="Material", default="plastic",
+        items=[("plastic", "Plastic", "Diffuse and specular, Radiance's plastic"),
+               ("metal", "Metal", "Specular part coloured, Radiance's metal"),
+               ("trans", "Trans", "Translucent, Radiance's trans"),
+               ("glass", "Glass", "Thin pane with Radiance's angular transmittance"),
+               ("mirror", "Mirror", "Sharp reflection, Radiance's mirror"),
+               ("light", "Light", "An emitter of Radiance's radiance")])
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        if obj is None or obj.type != "MESH":
+            cls.poll_message_set("Select a mesh object to give the material to")
+            return False
+        return True
+
+    def execute(self, context):
+        material = radiance_material(_STARTING_POINTS[self.kind])
+        obj = context.object
+        obj.data.materials.append(material)
+        obj.active_material_index = len(obj.material_slots) - 1
+        self.report({"INFO"}, f"Added {material.name}: set Radiance's arguments in its node")
+        return {"FINISHED"}
+
+
+def _menu(self, context):
+    self.layout.operator_menu_enum(SKYLIGHT_OT_add_radiance_material.bl_idname, "kind",
+                                   text="Add Radiance Material")
+
+
+classes = (SKYLIGHT_OT_add_radiance_material,)
+
+
+def register_extra():
+    bpy.types.MATERIAL_MT_context_menu.append(_menu)
+
+
+def unregister_extra():
+    bpy.types.MATERIAL_MT_context_menu.remove(_menu)
