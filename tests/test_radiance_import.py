@@ -55,8 +55,9 @@ def _imported_bbox(bpy, objects):
 
 def test_operator_imports_scene_and_sensors(importer, tmp_path):
     """File > Import > Radiance Scene with the .rad and .pts picked together: one object per
-    material around its Radiance node group, a sensor grid of the file's 20 points, and the
-    geometry's bounds equal to Radiance's getbbox of the original (to the 5 mm tolerance)."""
+    material around its Radiance node group, a sensor grid of the file's 20 points, light
+    portals over the glass pane (two, one facing each way), and the geometry's bounds equal to
+    Radiance's getbbox of the original (to the 5 mm tolerance)."""
     bpy = importer
     scene_rad, points = write_room(tmp_path, "glass_metal")
     result = bpy.ops.skylight.import_radiance(
@@ -70,6 +71,9 @@ def test_operator_imports_scene_and_sensors(importer, tmp_path):
     assert kinds == {"Radiance plastic", "Radiance glass", "Radiance metal"}
     grid = bpy.data.objects["sensors"]
     assert grid.get("skylight_sensor") and len(grid.data.polygons) == 20
+    from skylight_addon.blender.sensors import window_portal_count
+
+    assert window_portal_count(bpy.context.scene) == 2  # the pane's glass, inside its group
     low, high = _radiance_bbox(scene_rad)
     ours_low, ours_high = _imported_bbox(bpy, objects)
     np.testing.assert_allclose(ours_low, low, atol=0.005)
