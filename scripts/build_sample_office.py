@@ -90,6 +90,9 @@ def _set_site(scene, spec):
         props.time_zone_mode = "OFFSET"
         props.utc_offset_hours = site["utc_offset_hours"]
         props.north_offset = math.radians(site["north_offset_deg"])
+        # Marks the settings as this layout (radians), or opening the file would migrate them
+        # as skylight 0.1's degrees.
+        props.version = site_props.SETTINGS_VERSION
     scene["skylight_site_name"] = site["name"]
     scene["skylight_site_latlon"] = (site["latitude"], site["longitude"])
     return registered
