@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SkylightError
-from .tokens import Command, Word, decode, items
+from .tokens import decode, tokenize
 from .xform import parse_xform
 
 #: Surface types skylight turns into geometry (``core.radiance.geometry``).
@@ -138,68 +138,75 @@ class _Reader:
 
     def _read_text(self, text, path, stack, transform):
         name = path.name
-        stream = items(text, name)
-        for item in stream:
-            if isinstance(item, Command):
-                self._command(item, name, stack, transform)
-                continue
-            self._primitive(item, stream, name, transform)
+        words, lines, commands = tokenize(text, name)
+        commands.append((len(words), None))
+        i = 0
+        for position, command in commands:
+            while i < position:  # the primitives before the command may not run into it
+                i = self._primitive(words, lines, i, position, name, transform)
+            if command is not None:
+                self._command(command, name, stack, transform)
 
-    def _next_word(self, stream, name, line, what):
-        item = next(stream, None)
-        if isinstance(item, Word):
-            return item
-        at = item.line if item is not None else line
-        raise SkylightError(f"{name}:{at}: the primitive begun on line {line} ends before its "
-                            f"{what}; complete it")
+    def _take(self, words, lines, i, count, end, name, what):
+        """Words i .. i + count - 1, which must come before index ``end``."""
+        if i + count > end:
+            at = lines[end - 1] if end > 0 else self._line  # where the words run out
+            raise SkylightError(f"{name}:{at}: the primitive begun on line {self._line} ends "
+                                f"before its {what}; complete it")
+        return words[i:i + count]
 
-    def _count(self, stream, name, line, what):
-        word = self._next_word(stream, name, line, f"number of {what}")
-        try:
-            count = int(word.text)
-        except ValueError:
-            count = -1
+    def _count(self, words, lines, i, end, name, what):
+        text = self._take(words, lines, i, 1, end, name, f"number of {what}")[0]
+        count = int(text) if text.isdigit() else -1
         if not 0 <= count <= self.limits.max_arguments:
-            raise SkylightError(f"{name}:{word.line}: {word.text!r} is no count of {what} "
+            raise SkylightError(f"{name}:{lines[i]}: {text[:40]!r} is no count of {what} "
                                 f"(a whole number from 0 to {self.limits.max_arguments:,}); "
                                 "fix the primitive")
         return count
 
-    def _primitive(self, first, stream, name, transform):
-        line = first.line
+    def _reals(self, texts, lines, i, name, ident):
+        try:
+            values = np.array(texts, dtype=np.float64)
+        except ValueError:
+            values = np.array([_number(t) for t in texts])
+        bad = np.flatnonzero(~np.isfinite(values))
+        if len(bad):
+            k = int(bad[0])
+            raise SkylightError(f"{name}:{lines[i + k]}: {texts[k][:40]!r} is no finite number "
+                                f"(a real argument of {ident}); fix it")
+        return values
+
+    def _primitive(self, words, lines, i, end, name, transform):
+        """Read the primitive at word ``i`` (ending before ``end``); the index after it."""
+        self._line = line = lines[i]
         self.scene.primitives += 1
         if self.scene.primitives > self.limits.max_primitives:
             raise SkylightError(f"{name}:{line}: the scene has more than "
                                 f"{self.limits.max_primitives:,} primitives; import it in parts")
-        modifier = first.text
-        kind = self._next_word(stream, name, line, "type").text
-        ident = self._next_word(stream, name, line, "identifier").text
         where = f"{name}:{line}"
+        modifier, kind, ident = self._take(words, lines, i, 3, end, name, "type and identifier")
+        i += 3
         if kind == "alias":
-            reference = self._next_word(stream, name, line, "reference").text
+            reference = self._take(words, lines, i, 1, end, name, "reference")[0]
             self._alias(modifier, ident, reference, where)
-            return
-        strings = tuple(self._next_word(stream, name, line, "string arguments").text
-                        for _ in range(self._count(stream, name, line, "string arguments")))
-        ints = self._count(stream, name, line, "integer arguments")
-        for _ in range(ints):
-            self._next_word(stream, name, line, "integer arguments")
-        reals = []
-        for _ in range(self._count(stream, name, line, "real arguments")):
-            word = self._next_word(stream, name, line, "real arguments")
-            try:
-                value = float(word.text)
-            except ValueError:
-                value = float("nan")
-            if not np.isfinite(value):
-                raise SkylightError(f"{name}:{word.line}: {word.text[:40]!r} is no finite "
-                                    f"number (a real argument of {ident}); fix it")
-            reals.append(value)
+            return i + 1
+        count = self._count(words, lines, i, end, name, "string arguments")
+        strings = tuple(self._take(words, lines, i + 1, count, end, name, "string arguments"))
+        i += 1 + count
+        count = self._count(words, lines, i, end, name, "integer arguments")
+        self._take(words, lines, i + 1, count, end, name, "integer arguments")
+        i += 1 + count
+        count = self._count(words, lines, i, end, name, "real arguments")
+        texts = self._take(words, lines, i + 1, count, end, name, "real arguments")
+        reals = self._reals(texts, lines, i + 1, name, ident)
+        i += 1 + count
         if kind in SURFACE_TYPES or kind in REFUSED_SURFACES or kind in SOURCE_TYPES:
             self._surface(kind, transform.name(ident), transform.modifier or modifier,
                           strings, reals, where, transform)
         else:
-            self.modifiers[ident] = Modifier(kind, ident, modifier, strings, tuple(reals), where)
+            self.modifiers[ident] = Modifier(kind, ident, modifier, strings,
+                                             tuple(reals.tolist()), where)
+        return i
 
     def _alias(self, modifier, ident, reference, where):
         original = self.modifiers.get(reference)
@@ -284,6 +291,14 @@ class _Reader:
                 self.read_file(path, where, stack, inner)
 
 
+def _number(text):
+    """``text`` as a float, NaN when it is none."""
+    try:
+        return float(text)
+    except ValueError:
+        return float("nan")
+
+
 class _Transform:
     """A nesting of xform calls: the matrix to scene coordinates, name prefix and -m modifier."""
 
@@ -291,6 +306,10 @@ class _Transform:
         self.matrix = np.identity(4) if matrix is None else matrix
         self.prefix = prefix
         self.modifier = modifier
+        self.identity = bool(np.array_equal(self.matrix, np.identity(4)))
+        determinant = float(np.linalg.det(self.matrix[:3, :3]))
+        self.mirrors = determinant < 0
+        self.scale = abs(determinant) ** (1.0 / 3.0)
 
     def then(self, inner_matrix, prefix, modifier):
         """The transform of a file read through an xform with ``inner_matrix`` from this one."""
@@ -304,13 +323,14 @@ class _Transform:
     def apply(self, kind, reals):
         """A surface's real arguments in scene coordinates (points moved, directions turned,
         radii scaled, a mirrored polygon's vertices reversed so its front stays in front)."""
+        if self.identity:
+            return reals
         m = self.matrix
-        linear, shift = m[:3, :3], m[:3, 3]
-        scale = abs(np.linalg.det(linear)) ** (1.0 / 3.0)
+        linear, shift, scale = m[:3, :3], m[:3, 3], self.scale
         out = reals.astype(np.float64).copy()
         if kind == "polygon":
             points = out.reshape(-1, 3) @ linear.T + shift
-            if np.linalg.det(linear) < 0:
+            if self.mirrors:
                 points = points[::-1]
             return points.reshape(-1)
         if kind in ("sphere", "bubble", "source"):

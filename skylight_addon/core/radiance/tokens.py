@@ -2,24 +2,18 @@
 
 A scene file is words separated by white space; ``#`` starts a comment that runs to the end of
 its line; a word in double quotes may hold spaces. A line whose first non-blank character is
-``!`` is a command (a backslash at the end of a line continues it on the next). The reader
-yields ``Word`` and ``Command`` items in file order.
+``!`` is a command (a backslash at the end of a line continues it on the next).
+``tokenize`` returns the words as flat lists (their text and line numbers) and the commands
+with the number of words before each, so a reader walks the words by index.
 """
 
+import bisect
 import re
 from dataclasses import dataclass
 
 from ..errors import SkylightError
 
-_WORD = re.compile(r'"[^"]*"|[^\s"]+|"')
-
-
-@dataclass(frozen=True)
-class Word:
-    """One word of a primitive and the line it is on (counted from 1)."""
-
-    text: str
-    line: int
+_QUOTED = re.compile(r'"[^"]*"|[^\s"]+|"')
 
 
 @dataclass(frozen=True)
@@ -42,26 +36,61 @@ def decode(data, name):
         return data.decode("latin-1")
 
 
-def items(text, name):
-    """The ``Word`` and ``Command`` items of scene text ``text`` (``name`` for messages)."""
-    lines = text.splitlines()
+def _line_words(line, name, number):
+    if '"' not in line:
+        return line.split("#", 1)[0].split()
+    words = []
+    for match in _QUOTED.finditer(line):
+        word = match.group(0)
+        if word.startswith("#"):
+            break
+        if word == '"':
+            raise SkylightError(f"{name}:{number}: a quote is not closed on its line; close it "
+                                "or remove it")
+        words.append(word[1:-1] if word.startswith('"') else word)
+    return words
+
+
+class Lines:
+    """The line (from 1) of each word, found from the running word count at each line's end."""
+
+    def __init__(self, ends):
+        self.ends = ends
+
+    def __getitem__(self, k):
+        return bisect.bisect_right(self.ends, k) + 1
+
+
+def tokenize(text, name):
+    """The words of scene text ``text`` (``name`` for messages).
+
+    Returns
+    -------
+    words : list of str
+    lines : Lines
+        ``lines[k]`` is the line of word k (from 1).
+    commands : list of (int, Command)
+        Each command with the number of words that come before it.
+    """
+    words, ends, commands = [], [], []
+    source = text.splitlines()
     number = 0
-    while number < len(lines):
-        line = lines[number]
+    while number < len(source):
+        line = source[number]
         number += 1
-        if line.lstrip().startswith("!"):
-            first = number
-            body = line.lstrip()[1:]
-            while body.endswith("\\") and number < len(lines):
-                body = body[:-1] + " " + lines[number]
-                number += 1
-            yield Command(body.strip(), first)
-            continue
-        for match in _WORD.finditer(line):
-            word = match.group(0)
-            if word.startswith("#"):
-                break
-            if word == '"':
-                raise SkylightError(f"{name}:{number}: a quote is not closed on its line; "
-                                    "close it or remove it")
-            yield Word(word[1:-1] if word.startswith('"') else word, number)
+        if '"' in line or "#" in line or "!" in line:
+            stripped = line.lstrip()
+            if stripped.startswith("!"):
+                first, body = number, stripped[1:]
+                while body.endswith("\\") and number < len(source):
+                    body = body[:-1] + " " + source[number]
+                    ends.append(len(words))
+                    number += 1
+                commands.append((len(words), Command(body.strip(), first)))
+                ends.append(len(words))
+                continue
+            words.extend(_line_words(line, name, number))
+        else:
+            words.extend(line.split())
+        ends.append(len(words))
+    return words, Lines(ends), commands
