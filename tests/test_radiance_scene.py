@@ -157,7 +157,8 @@ def test_hostile_files_are_one_line_errors(tmp_path, text, message):
 
 
 def test_limits_bound_size_count_and_depth(tmp_path):
-    """Primitives, file size and !xform nesting are bounded by ReadLimits."""
+    """Primitives, file size, the bytes read in all (an array reading a file again and again)
+    and !xform nesting are bounded by ReadLimits."""
     (tmp_path / "a.rad").write_text("void plastic m 0 0 5 .5 .5 .5 0 0\n" * 5)
     with pytest.raises(SkylightError, match="more than 3 primitives"):
         read_scene([tmp_path / "a.rad"], ReadLimits(max_primitives=3))
@@ -168,6 +169,10 @@ def test_limits_bound_size_count_and_depth(tmp_path):
     (tmp_path / "d6.rad").write_text("")
     with pytest.raises(SkylightError, match="nests deeper than 3"):
         read_scene([tmp_path / "d0.rad"], ReadLimits(max_depth=3))
+    (tmp_path / "part.rad").write_text("void plastic m 0 0 5 .5 .5 .5 0 0\n" * 40)
+    (tmp_path / "array.rad").write_text("!xform -a 1000 -t 1 0 0 part.rad\n")
+    with pytest.raises(SkylightError, match="array.rad:1.*pass 1 MiB in all"):
+        read_scene([tmp_path / "array.rad"], ReadLimits(max_total_bytes=2 ** 20))
     (tmp_path / "bin.rad").write_bytes(b"#?RADIANCE\0\0\x01")
     with pytest.raises(SkylightError, match="binary file"):
         read_scene([tmp_path / "bin.rad"])

@@ -126,7 +126,7 @@ class _Reader:
                                 "be; split it")
         self.total_bytes += size
         if self.total_bytes > self.limits.max_total_bytes:
-            raise SkylightError(f"{path}: the scene's files pass "
+            raise SkylightError(f"{where}: with {path.name} the scene's files pass "
                                 f"{self.limits.max_total_bytes // 2 ** 20} MiB in all; import "
                                 "it in parts")
         if path not in self.scene.files:
