@@ -78,8 +78,8 @@ class Surface:
 
 @dataclass
 class Scene:
-    """What ``read_scene`` read: surfaces, notes (one line each: what was skipped or
-    approximated and why), the files read and the sky sources skipped."""
+    """What ``read_scene`` read: surfaces, notes (one line each: what was skipped and why, sky
+    sources and commands among them), the files read and the number of primitives."""
 
     surfaces: list = field(default_factory=list)
     notes: list = field(default_factory=list)
@@ -88,6 +88,8 @@ class Scene:
 
 
 class _Reader:
+    """One reading of a scene: the modifiers defined so far, the bytes read, the Scene."""
+
     def __init__(self, named, limits):
         self.limits = limits
         self.root = named[0].parent
