@@ -97,6 +97,7 @@ class _Reader:
         self.scene = Scene()
         self.modifiers = {}
         self.total_bytes = 0
+        self._line = 0  # the line the primitive being read begins on
 
     # --- files ---------------------------------------------------------------------------
 
