@@ -40,6 +40,8 @@ nav:
       - Skies: skies.md
       - Weather skies a modeller can match: weather-skies.md
       - Calibrated renders: render.md
+      - Radiance scenes in: radiance-import.md
+      - Radiance's materials in Cycles: materials.md
       - Window portals: window-portals.md
       - The daylight-materials check: materials-check.md
       - Image-based skies: image-based-skies.md

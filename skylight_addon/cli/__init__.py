@@ -19,8 +19,9 @@ from ..core.errors import SkylightError
 from .arguments import SkylightParser, input_files, one_line
 
 #: Subcommand modules of this package, in the order ``--help`` lists them.
-SUBCOMMAND_MODULES = ("sky", "render", "annual", "import_hdr", "glare", "illuminance", "compare",
-                      "merge", "capture", "meter", "fit_sky", "check_materials")
+SUBCOMMAND_MODULES = ("sky", "render", "annual", "import_hdr", "import_rad", "glare",
+                      "illuminance", "compare", "merge", "capture", "meter", "fit_sky",
+                      "check_materials")
 
 #: Exit status for errors a user can fix (bad arguments, bad input, missing devices).
 EXIT_USAGE = 2
