@@ -71,9 +71,10 @@ def test_operator_imports_scene_and_sensors(importer, tmp_path):
     assert kinds == {"Radiance plastic", "Radiance glass", "Radiance metal"}
     grid = bpy.data.objects["sensors"]
     assert grid.get("skylight_sensor") and len(grid.data.polygons) == 20
-    from skylight_addon.blender.sensors import window_portal_count
+    from skylight_addon.blender.sensors import window_portal_plan
 
-    assert window_portal_count(bpy.context.scene) == 2  # the pane's glass, inside its group
+    portals, report = window_portal_plan(bpy.context.scene)
+    assert len(portals) == 1 and report["portal_lamps"] == 2  # the pane's glass, in its group
     low, high = _radiance_bbox(scene_rad)
     ours_low, ours_high = _imported_bbox(bpy, objects)
     np.testing.assert_allclose(ours_low, low, atol=0.005)

@@ -47,7 +47,7 @@ def add_parser(subparsers):
                    help="give ceilings, walls and floors LM-83's 80/50/20 %% reflectances")
     p.add_argument("--out", metavar="OUT.blend", help="where --apply-lm83 saves the scene")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, outputs=outputs)
     return p
 
 
@@ -63,6 +63,11 @@ def _load(path):
     else:
         bpy.ops.wm.read_factory_settings(use_empty=True)
         import_model(path)
+
+
+def outputs(args):
+    """The file the command may write: --out (with --apply-lm83)."""
+    return [("--out", args.out)] if args.out else []
 
 
 def run(args):

@@ -61,7 +61,7 @@ def add_parser(subparsers):
                    default="rms_log", help="the residual the ranking is by (default rms_log)")
     p.add_argument("--no-perez", action="store_true", help="leave the Perez fit out")
     p.add_argument("--overwrite", action="store_true", help="allow replacing the outputs")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, outputs=outputs)
     return p
 
 
@@ -110,6 +110,15 @@ def summary(result, paths=None):
             "figure": None if paths is None else str(paths["figure"]),
             "residual_map": None if paths is None else str(paths["residual"]),
             "sky_spec": f"fit:{result.observation.image}", "K_lm_per_W": K_LM_PER_W}
+
+
+def outputs(args):
+    """The files the command may write in --out."""
+    from ..core.skyfit.outputs import NAMES
+
+    from .arguments import output_files
+
+    return output_files("--out", args.out, NAMES.values()) if args.out else []
 
 
 def run(args):

@@ -49,7 +49,12 @@ def add_parser(subparsers):
                    help="patterns and textures: ignore with a note (default) or refuse")
     p.add_argument("--samples", type=int, default=256, help="the file's render samples (256)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, outputs=outputs)
+
+
+def outputs(args):
+    """The file the command writes: --out."""
+    return [("--out", args.out)]
 
 
 def run(args):
