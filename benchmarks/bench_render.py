@@ -24,7 +24,9 @@ Each choice's share: skylight's sensor bake is measured in successive set-ups (`
 each adding one choice to the one before: the bake of the earlier release (one texel per sensor,
 the scene's blue-noise sampling pattern), the tabulated Sobol pattern, light portals over the
 glazing, and 16 independent batches per sensor (the standard errors; without the portals they
-cost more, QMC's gain of one long sequence over 16 short ones). For each, ``SEEDS`` runs of
+cost more, QMC's gain of one long sequence over 16 short ones), and the batches made
+independent (the blue-noise pattern in place of the tabulated one, whose 256-sample batches
+repeat and are biased at small openings: docs/monte-carlo.md). For each, ``SEEDS`` runs of
 4096 samples per sensor with different seeds give its noise (each sensor's relative variance
 across the runs, so no reference enters) and its CPU time, hence its CPU time to 2 % RMS,
 t var / 0.02^2; rtrace's is measured the same way at -ad 2048 (its runs differ without a seed).
@@ -160,15 +162,18 @@ def _runner(scene, points, normals, settings, batched=True, precision=None):
 def _set_ups(scene, points, normals):
     """The set-ups measured, each adding one choice to the one before, and those tried on top
     of the last and not kept: (label, run, Cycles settings to set for it)."""
-    from skylight_addon.blender.sensors import BakeSettings
+    from skylight_addon.blender.sensors import FALLBACK_PATTERN, BakeSettings
 
     earlier = BakeSettings(sampling_pattern=None, window_portals=False)
-    sobol = BakeSettings(window_portals=False)
-    portals = BakeSettings()
+    sobol = BakeSettings(sampling_pattern=FALLBACK_PATTERN, window_portals=False)
+    portals = BakeSettings(sampling_pattern=FALLBACK_PATTERN)
+    independent = BakeSettings()
     changes = [("earlier release", _runner(scene, points, normals, earlier, batched=False), {}),
                ("+ tabulated Sobol", _runner(scene, points, normals, sobol, batched=False), {}),
                ("+ window portals", _runner(scene, points, normals, portals, batched=False), {}),
-               ("+ 16 batches", _runner(scene, points, normals, portals), {})]
+               ("+ 16 batches", _runner(scene, points, normals, portals), {}),
+               ("+ independent batches (blue-noise pattern, hashed seeds)",
+                _runner(scene, points, normals, independent), {})]
     final = changes[-1][1]
     tried = [("light tree off", final, {"use_light_tree": False}),
              ("path guiding", final, {"use_guiding": True}),

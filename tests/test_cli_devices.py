@@ -63,7 +63,9 @@ def test_meter_ports_lists_what_pyserial_finds(capsys):
     from serial.tools import list_ports
 
     assert main(["meter", "ports"]) == 0
-    printed = [line.split("\t")[0] for line in capsys.readouterr().out.splitlines()]
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 1
+    printed = [port["device"] for port in json.loads(lines[0])["ports"]]
     assert printed == sorted(p.device for p in list_ports.comports())
 
 

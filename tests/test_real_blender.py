@@ -159,7 +159,8 @@ def test_headless_render_agrees_with_the_bpy_module(blender):
                              "--out", str(module_out)], capture_output=True, text=True, cwd=REPO)
     assert module.returncode == 0, module.stderr
     printed = [line for line in real.stdout.splitlines() if line.startswith("{")]
-    assert printed and json.loads(printed[-1])["illuminance_mean_lux"] > 0, real.stdout[-2000:]
+    assert printed and all(grid["mean_lux"] > 0 for grid in
+                           json.loads(printed[-1])["grids"].values()), real.stdout[-2000:]
     names = {p.name for p in real_out.iterdir()}
     assert names == {p.name for p in module_out.iterdir()}
     inside, outside = _lux(real_out / "illuminance.csv"), _lux(module_out / "illuminance.csv")

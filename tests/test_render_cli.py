@@ -51,7 +51,14 @@ def test_cli_writes_every_output(cli_run):
     assert summary["render"]["samples"] == 2 and summary["render"]["denoising"] is False
     # A smooth sky (no sun in its texture) is sampled by the sensors' diffuse rays, and says so.
     assert summary["render"]["sensor_sky_sampling"] == "diffuse rays"
-    assert json.loads(run.stdout.strip().splitlines()[-1])["illuminance_mean_lux"] > 0
+    # stdout is the one JSON line (Blender's own messages went to stderr), with each grid's
+    # figures as summary.json has them.
+    lines = run.stdout.splitlines()
+    assert len(lines) == 1, run.stdout
+    printed = json.loads(lines[0])["grids"]
+    assert set(printed) == set(summary["illuminance"]["grids"])
+    for name, figures in printed.items():
+        assert figures["mean_lux"] == summary["illuminance"]["grids"][name]["mean_lux"] > 0
 
 
 def test_cli_sensor_selection_and_points(tmp_path):

@@ -86,9 +86,13 @@ def test_sensor_outputs(tmp_path):
     assert lux["max_relative_error"] == pytest.approx(0.02)
     assert lux["all"]["max_relative_error"] == pytest.approx(0.05)
     assert lux["all"]["median_relative_error"] == pytest.approx(0.015)
-    assert [g["name"] for g in lux["grids"]] == ["wall", "workplane"]
-    assert lux["grids"][0]["mean_lux"] == pytest.approx(60.0) and lux["seconds"] == 1.5
-    assert lux["grids"][0]["max_relative_error"] == pytest.approx(0.05)
+    assert list(lux["grids"]) == ["wall", "workplane"]
+    wall_figures = lux["grids"]["wall"]
+    assert wall_figures["mean_lux"] == pytest.approx(60.0) and lux["seconds"] == 1.5
+    assert wall_figures["min_lux"] == 50.0 and wall_figures["max_lux"] == 70.0
+    assert wall_figures["uniformity_min_mean"] == pytest.approx(50.0 / 60.0)
+    assert wall_figures["max_relative_error"] == pytest.approx(0.05)
+    assert lux["grids"]["workplane"]["mean_lux"] == pytest.approx(400.0)
     assert (tmp_path / "illuminance.png").is_file() and not (tmp_path / "luminance.hdr").exists()
     assert (tmp_path / "illuminance_error.png").is_file()
 

@@ -77,7 +77,7 @@ def test_sampling_to_a_precision_meets_it_where_the_noise_is_known():
     mean (analytic) within 2 % times 1.4 (a sensor stops when its estimate, uncertain by about
     18 % with 16 batches, is within the target), the noisy sensors given more samples than the
     quiet ones, and the reported errors within 35 % of the true ones; each bake has its own
-    seed and the progress ends at every sensor."""
+    Cycles seed (0 .. 2^31 - 1) and the progress ends at every sensor."""
     mean = np.linspace(100.0, 1000.0, 24)
     relative_sigma = np.geomspace(0.1, 40.0, 24)
     sigma = relative_sigma * mean
@@ -92,7 +92,8 @@ def test_sampling_to_a_precision_meets_it_where_the_noise_is_known():
     assert stats.spearmanr(samples, relative_sigma).statistic > 0.9
     assert samples[0] == 16 * 256  # the quietest needed no more than the first round
     np.testing.assert_allclose(result.estimate.relative_error, true_relative, rtol=0.35)
-    assert [seed for _, _, seed in calls] == list(range(10, 10 + len(calls)))
+    seeds = [seed for _, _, seed in calls]
+    assert len(set(seeds)) == len(seeds) and all(0 <= seed < 2 ** 31 for seed in seeds)
     assert steps[-1][0] == 1.0 and "24/24" in steps[-1][1]
 
 
@@ -137,3 +138,22 @@ def test_time_limit_stops_sampling_and_says_so():
     assert fixed.stopped_by == "fixed samples" and fixed.reached() is None
     np.testing.assert_array_equal(fixed.estimate.batches, 16)
     assert SamplingPlan.fixed(100).batch_samples * 16 == 112 and SamplingPlan.fixed(3).batches == 3
+
+
+def test_batches_of_a_round_are_scattered_and_kept_apart():
+    """A bake that records the order it is asked for: the batches of one round come in a
+    shuffled order (not sensor after sensor), each value still counts for its own sensor
+    (the simulated bake returns the sensor's index as its value, so every sensor's mean is its
+    index exactly), and two seeds or two streams shuffle differently."""
+    orders = []
+
+    def bake(indices, samples, seed):
+        orders.append(np.array(indices))
+        return np.asarray(indices, dtype=np.float64)
+
+    result, _ = _run(sample_sensors(bake, 8, SamplingPlan.fixed(16 * 4), seed=1))
+    np.testing.assert_array_equal(result.estimate.mean, np.arange(8.0))
+    assert not np.array_equal(orders[0], np.sort(orders[0]))
+    _run(sample_sensors(bake, 8, SamplingPlan.fixed(16 * 4), seed=2))
+    _run(sample_sensors(bake, 8, SamplingPlan.fixed(16 * 4), seed=1, stream=5))
+    assert not np.array_equal(orders[0], orders[1]) and not np.array_equal(orders[0], orders[2])

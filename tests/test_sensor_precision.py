@@ -3,8 +3,8 @@
 The small-opening case (after the CIE 171:2006 test of a roof opening): a black 4 x 4 x 3 m room
 with a 1 x 1 m opening in the middle of its roof, under the traditional CIE overcast sky, with
 14 sensors placed on its floor and walls (where such tests define them; the job lifts them
-1 mm). Each sensor's reading is the sky component, which this module computes exactly by
-numerical integration over the opening (``_sky_component``). The sample office is compared with
+1 mm). Each sensor's reading is the sky component, computed exactly by numerical integration
+over the opening (``tests.roof_opening.sky_component``). The sample office is compared with
 Radiance's rtrace on the same polygons (scripts/validate_office.py).
 """
 
@@ -20,13 +20,11 @@ pytestmark = [pytest.mark.blender, pytest.mark.slow]
 bpy = pytest.importorskip("bpy")
 
 from skylight_addon.blender import render_job  # noqa: E402
-from skylight_addon.blender.world import apply_world  # noqa: E402
-from skylight_addon.core.lighting import world_from_spec  # noqa: E402
+
+from tests.roof_opening import ROOM, opening_bounds, room_scene, sky_component  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-ZENITH_LUMINANCE = 6000.0  # cd/m2
-ROOM = 4.0, 4.0, 3.0  # x, y, z [m]
-OPENING = (1.5, 2.5), (1.5, 2.5)  # x and y of the roof opening [m]
+OPENING_M = 1.0
 #: Floor points facing up, and wall points facing into the room, on the surfaces themselves.
 FLOOR = [(2.0, 2.0), (1.0, 1.0), (0.5, 2.0), (3.5, 3.5), (2.0, 0.5), (3.0, 2.0), (1.0, 3.2)]
 WALLS = [((0.0, 2.0, 1.0), (1, 0, 0)), ((0.0, 2.0, 2.2), (1, 0, 0)), ((4.0, 1.0, 1.5), (-1, 0, 0)),
@@ -34,71 +32,9 @@ WALLS = [((0.0, 2.0, 1.0), (1, 0, 0)), ((0.0, 2.0, 2.2), (1, 0, 0)), ((4.0, 1.0,
          ((0.0, 0.5, 2.5), (1, 0, 0))]
 
 
-def _overcast(cos_zenith):
-    """The traditional CIE overcast sky's luminance [cd/m2] at this module's zenith luminance."""
-    return ZENITH_LUMINANCE * (1.0 + 2.0 * cos_zenith) / 3.0
-
-
-def _sky_component(point, normal, luminance=_overcast, n=400):
-    """The exact illuminance [lx] at ``point`` facing ``normal`` from a sky of ``luminance``
-    (a function of cos Z) seen through the opening: the integral over the opening of
-    L cos(theta_sensor) cos(theta_opening) / r^2 dA, by the midpoint rule on n x n cells."""
-    (x0, x1), (y0, y1) = OPENING
-    u = (np.arange(n) + 0.5) / n
-    x, y = np.meshgrid(x0 + (x1 - x0) * u, y0 + (y1 - y0) * u)
-    d = np.stack([x - point[0], y - point[1], np.full_like(x, ROOM[2] - point[2])], axis=-1)
-    r = np.linalg.norm(d, axis=-1)
-    w = d / r[..., None]
-    cos_sensor = np.clip(w @ np.asarray(normal, float), 0.0, None)
-    area = (x1 - x0) * (y1 - y0) / n ** 2
-    return float(np.sum(luminance(w[..., 2]) * cos_sensor * w[..., 2] / r ** 2) * area)
-
-
-def _quad_mesh(name, quads, material):
-    mesh = bpy.data.meshes.new(name)
-    vertices = [v for quad in quads for v in quad]
-    mesh.from_pydata(vertices, [], [tuple(range(4 * k, 4 * k + 4)) for k in range(len(quads))])
-    mesh.materials.append(material)
-    mesh.update()
-    return bpy.data.objects.new(name, mesh)
-
-
-def _material(name, node, colour):
-    material = bpy.data.materials.new(name)
-    if bpy.app.version < (5, 0, 0):
-        material.use_nodes = True
-    nodes = material.node_tree.nodes
-    nodes.clear()
-    bsdf = nodes.new(node)
-    bsdf.inputs["Color"].default_value = (*colour, 1.0)
-    output = nodes.new("ShaderNodeOutputMaterial")
-    material.node_tree.links.new(bsdf.outputs[0], output.inputs["Surface"])
-    return material
-
-
 def roof_opening_scene(glazed=False):
-    """The small-opening room in a fresh scene, faces towards the room, the sky set; with
-    ``glazed`` a clear pane (Transparent BSDF, transmittance 1) closes the opening."""
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    scene = bpy.context.scene
-    apply_world(scene, world_from_spec("cie:overcast", None, None, width=1024,
-                                       zenith_luminance=ZENITH_LUMINANCE))
-    black = _material("black", "ShaderNodeBsdfDiffuse", (0.0, 0.0, 0.0))
-    (x1, y1, z1), ((a0, a1), (b0, b1)) = ROOM, OPENING
-    quads = [((0, 0, 0), (x1, 0, 0), (x1, y1, 0), (0, y1, 0)),            # floor, up
-             ((0, 0, 0), (0, y1, 0), (0, y1, z1), (0, 0, z1)),            # west wall, +x
-             ((x1, 0, 0), (x1, 0, z1), (x1, y1, z1), (x1, y1, 0)),        # east wall, -x
-             ((0, 0, 0), (0, 0, z1), (x1, 0, z1), (x1, 0, 0)),            # south wall, +y
-             ((0, y1, 0), (x1, y1, 0), (x1, y1, z1), (0, y1, z1))]        # north wall, -y
-    roof = [((0, 0), (x1, b0)), ((0, b1), (x1, y1)), ((0, b0), (a0, b1)), ((a1, b0), (x1, b1))]
-    for (u0, v0), (u1, v1) in roof:                                       # roof, facing down
-        quads.append(((u0, v0, z1), (u0, v1, z1), (u1, v1, z1), (u1, v0, z1)))
-    scene.collection.objects.link(_quad_mesh("room", quads, black))
-    if glazed:
-        clear = _material("clear", "ShaderNodeBsdfTransparent", (1.0, 1.0, 1.0))
-        pane = ((a0, b0, z1), (a0, b1, z1), (a1, b1, z1), (a1, b0, z1))
-        scene.collection.objects.link(_quad_mesh("pane", [pane], clear))
-    return scene
+    """The small-opening room (tests/roof_opening.py) in a fresh scene."""
+    return room_scene(OPENING_M, glazed)
 
 
 def _points_csv(folder):
@@ -118,7 +54,7 @@ def _measure(scene, folder, **options):
 
 
 def _exact(rows):
-    return np.array([_sky_component(row[:3], row[3:6]) for row in rows])
+    return np.array([sky_component(row[:3], row[3:6], OPENING_M) for row in rows])
 
 
 def test_exact_sky_component_matches_the_view_factor_of_a_point_under_a_square():
@@ -126,9 +62,10 @@ def test_exact_sky_component_matches_the_view_factor_of_a_point_under_a_square()
     the opening's middle, facing up, gets E = pi F = 4 t atan(t), t = s / sqrt(1 + s^2),
     s = a / (2 h) (four times the view factor of a differential area to a parallel rectangle
     with a corner above it, J. R. Howell's catalogue of view factors, case B-3)."""
-    s = (OPENING[0][1] - OPENING[0][0]) / 2.0 / ROOM[2]
+    (x0, x1), _ = opening_bounds(OPENING_M)
+    s = (x1 - x0) / 2.0 / ROOM[2]
     t = s / math.sqrt(1.0 + s * s)
-    numeric = _sky_component((2.0, 2.0, 0.0), (0, 0, 1), luminance=np.ones_like)
+    numeric = sky_component((2.0, 2.0, 0.0), (0, 0, 1), OPENING_M, luminance=np.ones_like)
     assert numeric == pytest.approx(4.0 * t * math.atan(t), rel=1e-5)
 
 

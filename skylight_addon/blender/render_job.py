@@ -41,7 +41,7 @@ from ..core.outputs.render import (STAGING_PREFIX, CameraImage, SensorReadings, 
                                    output_names, prepare_out_dir,
                                    write_render_outputs)
 from ..core.provenance import Provenance, plain
-from ..core.sensor_batches import SamplingPlan
+from ..core.sensor_batches import SamplingPlan, stream_of
 from ..core.sensor_points import read_sensor_points
 from . import cameras, sensors
 from .render_setup import configure_measurement_render
@@ -290,8 +290,11 @@ def _set_up_render(scene, plan, options):
         if plan.sampling.target is None:
             settings["sensor_samples"] = plan.sampling.batches * plan.sampling.batch_samples
         settings["sensor_sky_sampling"] = sensors.sky_sampling_method(scene, bake)
-        settings["sensor_bake"] = {"sampling_pattern": bake.sampling_pattern,
-                                   "window_portals": sensors.window_portal_count(scene, bake)}
+        settings["sensor_bake"] = {"sampling_pattern": sensors.bake_sampling_pattern(scene, bake),
+                                   "window_portals": sensors.window_portal_count(scene, bake),
+                                   "seeds": "bake k: core.sensor_batches.bake_seed(seed, "
+                                            "stream, k)",
+                                   "stream": _stream(options)}
     return settings
 
 
@@ -318,6 +321,12 @@ def _sun_position(scene):
             "normal_illuminance_lux": K_LM_PER_W * float(lamp.data.energy)}
 
 
+def _stream(options):
+    """The sensors' stream of random numbers (``core.sensor_batches.bake_seed``): the sky's,
+    so that the skies of one seed do not share their random numbers."""
+    return stream_of(options.sky if options.sky is not None else "scene world")
+
+
 def _measure_sensors(scene, plan, options):
     """Step 4: every sensor sampled together (``sensors.measure_sensors``: bakes of all the
     sets at once), the readings and their standard errors split back into the sets; the grids
@@ -328,7 +337,7 @@ def _measure_sensors(scene, plan, options):
     points = np.concatenate([s.points for s in sets])
     normals = np.concatenate([s.normals for s in sets])
     sampling = yield from sensors.measure_sensors(scene, points, normals, plan.sampling,
-                                                  seed=options.seed)
+                                                  seed=options.seed, stream=_stream(options))
     lux, stderr = sampling.lux, sampling.lux_stderr
     start = 0
     for sensor_set, grid in plan.sensor_sets:

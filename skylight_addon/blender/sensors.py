@@ -27,10 +27,14 @@ its UV layout; margin 0 keeps texels apart.
 samples (16 patches of 256 samples rather than one of 4096: the same number of paths and, with
 the portals below, the same noise, for 10 to 20 % more CPU time on the sample office;
 benchmarks/bench_render.py), so each reading comes with a standard error estimated from its own
-batches (``core.sensor_batches``), and samples more where the error is above a target. The bake
-uses Cycles' tabulated Sobol pattern (``BakeSettings.sampling_pattern``), which randomises every
-texel on its own: the blue-noise pattern of Blender 4.2 and later correlates neighbouring
-texels on purpose, which the batches of one sensor must not be. ``measure_illuminance`` bakes
+batches (``core.sensor_batches``), and samples more where the error is above a target. The
+batches must be independent: every bake has its own hashed seed
+(``core.sensor_batches.bake_seed``), a sensor's batches are scattered over the bake's texels,
+and the bake samples with Cycles' blue-noise pattern (``BakeSettings.sampling_pattern``). The
+tabulated Sobol pattern repeats: at 256 samples a texel sums a whole table of a finite set, so
+batch values repeat exactly and keep that set's bias whatever the seed (measured in
+``core.sensor_batches`` and docs/monte-carlo.md). Where a Blender lacks the blue-noise pattern
+(before 4.2) the tabulated one is used and the record says so. ``measure_illuminance`` bakes
 one patch per sensor, as the earlier release did.
 
 How the sky is sampled during the bake
@@ -290,16 +294,16 @@ class BakeSettings:
     Attributes
     ----------
     sampling_pattern : str or None
-        Cycles' sampling pattern for the bake; ``TABULATED_SOBOL`` gives every texel its own
-        independent randomisation (a blue-noise pattern correlates neighbouring texels on
-        purpose, which batches of one sensor must not be). None keeps the scene's.
+        Cycles' sampling pattern for the bake; ``BLUE_NOISE`` gives every texel its own
+        randomisation that does not repeat (the tabulated Sobol one repeats: module
+        docstring). None keeps the scene's.
     window_portals : bool
         Light portals over the glazing during the bake.
     diffuse_sky : bool
         A smooth skylight sky sampled by the patches' diffuse rays instead of its importance map.
     """
 
-    sampling_pattern: str = "TABULATED_SOBOL"
+    sampling_pattern: str = "BLUE_NOISE"
     window_portals: bool = True
     diffuse_sky: bool = True
 
@@ -566,15 +570,30 @@ def _scene_has_portals(scene):
                and not obj.hide_render for obj in scene.objects)
 
 
+#: The pattern a bake falls back to where the running Blender lacks the one asked for.
+FALLBACK_PATTERN = "TABULATED_SOBOL"
+
+
 def _set_sampling_pattern(cycles, pattern):
-    """Set Cycles' sampling pattern where the running Blender has it; returns the old one."""
+    """Set Cycles' sampling pattern (``FALLBACK_PATTERN`` where the running Blender lacks
+    ``pattern``); returns the old one."""
     old = cycles.sampling_pattern
-    if pattern is not None:
+    for choice in ((pattern, FALLBACK_PATTERN) if pattern is not None else ()):
         try:
-            cycles.sampling_pattern = pattern
+            cycles.sampling_pattern = choice
+            break
         except TypeError:
-            pass
+            continue
     return old
+
+
+def bake_sampling_pattern(scene, settings=BakeSettings()):
+    """The sampling pattern the sensors' bake uses in the running Blender, for the record."""
+    cycles = scene.cycles
+    old = _set_sampling_pattern(cycles, settings.sampling_pattern)
+    used = cycles.sampling_pattern
+    _set_sampling_pattern(cycles, old)
+    return used
 
 
 def _bake_rgb(scene, points_m, normals, samples=None, seed=None, settings=BakeSettings(),
@@ -692,13 +711,14 @@ def measure_channel_illuminance(scene, points_m, normals, samples=None,
                                             settings=settings, indirect_only=indirect_only)
 
 
-def measure_sensors(scene, points_m, normals, plan, seed=0, settings=BakeSettings()):
+def measure_sensors(scene, points_m, normals, plan, seed=0, settings=BakeSettings(), stream=0):
     """Illuminance [lx] with its standard error at ``points_m`` facing ``normals``, sampled by
     ``plan`` (``core.sensor_batches.SamplingPlan``: fixed samples or to a precision).
 
     A generator: it yields ``(fraction, message)`` after each bake (a caller may stop between
     bakes) and returns a ``core.sensor_batches.SensorSampling``. Each batch is one patch and
-    texel of its own in a bake; bake k is seeded ``seed + k``.
+    texel of its own in a bake; bake k is seeded ``core.sensor_batches.bake_seed(seed,
+    stream, k)``.
     """
     points = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
     normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
@@ -707,7 +727,7 @@ def measure_sensors(scene, points_m, normals, plan, seed=0, settings=BakeSetting
         rgb = _bake_rgb(scene, points[indices], normals[indices], samples, seed=bake_seed,
                         settings=settings)
         return white_surface_illuminance_lux(rgb)
-    return (yield from sample_sensors(bake, len(points), plan, seed=seed))
+    return (yield from sample_sensors(bake, len(points), plan, seed=seed, stream=stream))
 
 
 # --- operators and panel ------------------------------------------------------------------

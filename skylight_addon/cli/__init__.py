@@ -13,6 +13,7 @@ import sys
 
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
+from .output import command_output
 
 #: Subcommand modules of this package, in the order ``--help`` lists them.
 SUBCOMMAND_MODULES = ("sky", "render", "annual", "import_hdr", "glare", "illuminance", "compare",
@@ -48,7 +49,8 @@ def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     try:
-        return int(args.func(args) or 0)
+        with command_output():  # stdout is the result's JSON line alone (cli.output)
+            return int(args.func(args) or 0)
     except SkylightError as err:
         print(f"skylight {args.command}: error: {err}", file=sys.stderr)
         return EXIT_USAGE

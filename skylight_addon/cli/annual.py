@@ -11,11 +11,11 @@ the grid's metrics as one JSON line.
 """
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from ..core.errors import SkylightError
+from .output import emit
 
 _DESCRIPTION = """\
 Annual climate-based daylight: daylight coefficients of the scene's sensor grids measured by
@@ -94,8 +94,8 @@ def run(args):
         progress=lambda fraction, message: print(f"[{100 * fraction:3.0f}%] {message}",
                                                  file=sys.stderr, flush=True))
     grid = result["summary"]["grid"]
-    print(json.dumps({"out": result["out_dir"], "files": [Path(f).name for f in result["files"]],
-                      **{k: grid[k] for k in ("sda_percent", "ase_percent", "mean_da",
-                                              "en17037_minimum_level_met")},
-                      "seconds": result["summary"]["seconds"]}), flush=True)
+    emit({"out": result["out_dir"], "files": [Path(f).name for f in result["files"]],
+          **{k: grid[k] for k in ("sda_percent", "ase_percent", "mean_da",
+                                  "en17037_minimum_level_met")},
+          "seconds": result["summary"]["seconds"]})
     return 0

@@ -3,7 +3,8 @@
     skylight capture --plan dual-aperture --meter t10a:PORT --site LAT,LON[,ELEV] --out DIR
     skylight capture --resume DIR
 
-Blocks until the session is complete and prints a progress line per frame. A failure keeps
+Blocks until the session is complete, with a progress line per frame on stderr, and prints
+one JSON line (the session folder and its frames). A failure keeps
 every frame and reading already taken; ``--resume`` takes only the missing frames. Needs
 python-gphoto2 and pyserial; never imports Blender.
 """
@@ -15,6 +16,7 @@ from ..core.errors import SkylightError
 from ..core.limits import require_whole
 from ..devices.capture import PLAN_KINDS
 from .meter import add_reply_arguments
+from .output import emit
 
 
 def add_parser(subparsers):
@@ -101,7 +103,7 @@ def plan_settings(args):
 
 def _prompt(args):
     def prompt(message):
-        print(f"** {message}", flush=True)
+        print(f"** {message}", file=sys.stderr, flush=True)
         if not args.yes and sys.stdin is not None and sys.stdin.isatty():
             input("   press Enter when done ")
     return prompt
@@ -147,8 +149,9 @@ def run(args):
 
     request = capture_request(args)  # before the camera is connected or the folder is made
     try:
-        run_capture(request, progress=lambda event: print(event["message"], flush=True),
-                    prompt=_prompt(args))
+        session = run_capture(request, prompt=_prompt(args),
+                              progress=lambda event: print(event["message"], file=sys.stderr,
+                                                           flush=True))
     except KeyboardInterrupt:
         if has_session(request.folder):
             print(f"the session keeps everything taken so far; resume with "
@@ -159,4 +162,5 @@ def run(args):
             raise SkylightError(f"{err} -- the session keeps everything taken so far; resume "
                                 f"with `skylight capture --resume {request.folder}`") from err
         raise
+    emit({"session": str(session.folder), "frames": len(session.manifest.get("frames", []))})
     return 0

@@ -10,13 +10,13 @@ regions.csv and regions.png (with regions) and compare.json into --out, and prin
 figures as one JSON line.
 """
 
-import json
 import shlex
 import sys
 from pathlib import Path
 
 from ..core.errors import SkylightError
 from .import_hdr import add_geometry_arguments, geometry_options
+from .output import emit
 
 _DESCRIPTION = """\
 Compare a captured, calibrated HDR picture (pixel x 179 = luminance in cd/m2) with one or more
@@ -172,5 +172,5 @@ def run(args):
     if len(summary["region_means_cd_m2"]) > 1:
         line["region_ratio_of_means"] = {k: v for k, v in summary["ratio_of_means"].items()
                                          if k != "image circle"}
-    print(json.dumps(line), flush=True)
+    emit(line)
     return 0

@@ -8,12 +8,12 @@ Prints one JSON line per picture: DGP, DGPs, DGI, UGR, VCP, CGI, the vertical il
 the background luminance, and the list of glare sources.
 """
 
-import json
 import sys
 from pathlib import Path
 
 from ..core.errors import SkylightError
 from .import_hdr import add_geometry_arguments, geometry_options
+from .output import emit
 
 _DESCRIPTION = """\
 Glare and visual comfort from calibrated fisheye pictures (pixel x 179 = luminance in cd/m2,
@@ -192,7 +192,7 @@ def run(args):
                                 overwrite=args.overwrite)
         record["check"] = str(checks[image]) if image in checks else None
         records.append(record)
-        print(json.dumps(record), flush=True)
+        emit(record)
     if args.csv:
         write_csv(args.csv, records, Provenance.of(" ".join(sys.argv), inputs=args.images,
                                                    settings={"glare": records[0]["settings"]

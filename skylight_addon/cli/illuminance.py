@@ -9,11 +9,11 @@ default the lens axis: the vertical illuminance at the eye of a horizontal view,
 ``evalglare -V`` prints; the horizontal illuminance of a sky dome looking up).
 """
 
-import json
 import sys
 
 from .glare import line_of_sight
 from .import_hdr import add_geometry_arguments, geometry_options
+from .output import emit
 
 _DESCRIPTION = """\
 The illuminance [lx] a calibrated fisheye picture (pixel x 179 = luminance in cd/m2) gives a
@@ -80,5 +80,5 @@ def run(args):
                        "direction": [float(v) for v in normal], "coverage": coverage,
                        "geometry_from": model.source, "geometry_assumed": list(model.assumed),
                        "geometry": model.describe(), "K_lm_per_W": K_LM_PER_W})
-        print(json.dumps(record), flush=True)
+        emit(record)
     return 0

@@ -8,11 +8,10 @@ detected circle in green, sources in red) and DIR/import.json; prints one JSON l
 when it is missing (its parent must exist).
 """
 
-import json
-
 from ..core.constants import K_LM_PER_W
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_MIN_SHARE, DEFAULT_PERCENTILE
 from . import note_deprecated
+from .output import emit
 
 _EPILOG = """\
 geometry: skylight's FISHEYE= line (skylight merge writes it) or a Radiance VIEW= header (rpict
@@ -162,7 +161,7 @@ def run(args):
     for warning in result.warnings:
         print(f"skylight import-hdr: warning: {warning}", file=sys.stderr)
     rep = result.report
-    print(json.dumps({
+    emit({
         "texture": str(paths["texture"]), "sources_json": str(paths["sources"]),
         "preview": str(paths["preview"]), "projection": result.model.projection.name,
         "geometry_from": result.model.source, "geometry_assumed": list(result.model.assumed),
@@ -172,5 +171,5 @@ def run(args):
         "lamps_illuminance_lux": round(rep["lamps_illuminance_lux"], 3),
         "energy_balance": rep["energy_balance"],
         "calibration_factor": result.calibration.factor if result.calibration else 1.0,
-        "warnings": len(result.warnings), "K_lm_per_W": K_LM_PER_W}))
+        "warnings": len(result.warnings), "K_lm_per_W": K_LM_PER_W})
     return 0

@@ -10,12 +10,12 @@ scale, the calibration factor (when calibrated) and any notes (EXIF/list mismatc
 lens geometry assumes), which also go to stderr, one line each.
 """
 
-import json
 import shlex
 import sys
 
 from ..core.errors import SkylightError
 from . import note_deprecated
+from .output import emit
 
 _DESCRIPTION = """\
 Merge an exposure bracket (8/16-bit JPEG, TIFF or PNG with EXIF exposure, or camera RAW read
@@ -180,5 +180,5 @@ def run(args):
                "notes": result.notes}
     for note in result.warnings:
         print(f"skylight merge: note: {note}", file=sys.stderr)
-    print(json.dumps(summary))
+    emit(summary)
     return 0

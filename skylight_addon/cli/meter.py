@@ -4,16 +4,17 @@
     skylight meter ports
 
 ``read`` prints one JSON line per reading: ``{"time": ..., "value": ..., "unit": "lx"|"cd/m2",
-"status": ...}`` (plus ``head`` for a T-10 with several receptor heads). Needs pyserial only;
+"status": ...}`` (plus ``head`` for a T-10 with several receptor heads); ``ports`` one line,
+``{"ports": [{"device", "description", "hwid"}, ...]}``. Needs pyserial only;
 never imports Blender.
 """
 
-import json
 import sys
 import time
 
 from ..core.errors import SkylightError
 from ..core.limits import require_number, require_whole
+from .output import emit
 
 #: Readings one ``meter read`` takes, and the wait between two [s].
 COUNT_RANGE = (1, 1_000_000)
@@ -77,8 +78,8 @@ def run(args):
         found = meters.list_ports()
         if not found:
             print("no serial ports found", file=sys.stderr)
-        for port in found:
-            print(f"{port['device']}\t{port['description']}\t{port['hwid']}")
+        emit({"ports": [{key: port[key] for key in ("device", "description", "hwid")}
+                        for port in found]})
         return 0
     count = require_whole(args.count, "--count", *COUNT_RANGE)
     interval = require_number(args.interval, "--interval", *INTERVAL_RANGE_S, "s")
@@ -95,5 +96,5 @@ def run(args):
                         "status": reading.status}
                 if len(heads) > 1 and reading.head is not None:
                     line["head"] = reading.head
-                print(json.dumps(line), flush=True)
+                emit(line)
     return 0

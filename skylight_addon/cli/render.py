@@ -10,7 +10,6 @@ one JSON line.
 """
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -19,6 +18,7 @@ from ..core.errors import SkylightError
 from ..core.image_limits import (check_render_size, check_samples, check_seed,
                                  check_sky_level, check_texture_width)
 from ..core.limits import require_number
+from .output import emit
 
 _DESCRIPTION = f"""\
 Render a scene with Cycles set up for measurement (no tone mapping, clamping or denoising):
@@ -29,7 +29,7 @@ RGBE, pixel x 179 = cd/m2, with VIEW=), falsecolor.png, illuminance.csv
 (x,y,z,nx,ny,nz,lux,lux_stderr), illuminance.png (plan-view heat map), illuminance_error.png
 (each sensor's relative standard error) and summary.json.
 Sensors are sampled in independent batches until every sensor's relative standard error is at
-most --precision (default 2 %) or --time-limit is reached; --sensor-samples N samples each
+most --precision (default 1 %) or --time-limit is reached; --sensor-samples N samples each
 sensor N times instead. A sensor lying on a surface is measured 1 mm above it (a note says so);
 one inside a solid is an error."""
 
@@ -116,8 +116,10 @@ def photo_match(args):
 
 #: Default --time-limit of sampling sensors to a precision [s].
 DEFAULT_TIME_LIMIT_S = 600.0
-#: Default --precision: a relative standard error of 2 %.
-DEFAULT_PRECISION = "2%"
+#: Default --precision: a relative standard error of 1 %, so that a reading is within 5 % of
+#: the exact value at 5 of its standard errors (docs/monte-carlo.md: every sensor of the
+#: roof-opening case within 5 % on every seed).
+DEFAULT_PRECISION = "1%"
 
 
 def _sky_level(args):
@@ -189,7 +191,7 @@ def add_parser(subparsers):
                         help="camera samples per pixel (default 256)")
     parser.add_argument("--precision", metavar="P",
                         help="sample the sensors until their relative standard error is at "
-                        "most P, e.g. 1%% or 0.01 (default 2%%, unless --sensor-samples is "
+                        "most P, e.g. 2%% or 0.02 (default 1%%, unless --sensor-samples is "
                         "given)")
     parser.add_argument("--precision-quantile", type=float, default=1.0, metavar="Q",
                         help="with --precision: the fraction of the sensors that must reach it "
@@ -240,6 +242,10 @@ def add_parser(subparsers):
     parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     parser.set_defaults(func=run)
     return parser
+
+
+#: Each sensor grid's figures in the printed line (summary.json has them all).
+GRID_KEYS = ("mean_lux", "min_lux", "max_lux", "uniformity_min_mean", "max_relative_error")
 
 
 def run(args):
@@ -295,7 +301,8 @@ def run(args):
             "render_seconds": summary["render_seconds"], **summary["daylight"]}
     if "illuminance" in summary:
         figures = summary["illuminance"]
-        line["illuminance_mean_lux"] = figures["mean_lux"]
+        line["grids"] = {name: {key: grid[key] for key in GRID_KEYS}
+                         for name, grid in figures["grids"].items()}
         line["relative_error_median"] = figures["all"]["median_relative_error"]
         line["relative_error_max"] = figures["all"]["max_relative_error"]
         sampling_record = figures.get("sampling", {})
@@ -311,5 +318,5 @@ def run(args):
         line["matched_to"] = match["photograph"]
         for note in match["cycles"]["notes"]:
             print(f"skylight render: note: {note}", file=sys.stderr)
-    print(json.dumps(line), flush=True)
+    emit(line)
     return 0

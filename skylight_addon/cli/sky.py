@@ -9,7 +9,6 @@ Prints one JSON line: the sun's position, the zenith luminance, Dv, E_n, the gro
 and K.
 """
 
-import json
 import sys
 from pathlib import Path
 
@@ -17,6 +16,7 @@ from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
 from ..core.image_limits import check_sky_level, check_texture_width
 from ..core.sky.model import summary_levels
+from .output import emit
 
 _DESCRIPTION = f"""\
 Generate a sky for a site and an instant: the 15 CIE general skies (CIE S 011/E:2003),
@@ -130,7 +130,7 @@ def run(args):
             overwrite=args.overwrite, command=" ".join(sys.argv), north_deg=args.north)
         summary.update({"site": None if site is None else site.as_text(),
                         "time": None if when is None else when.isoformat()})
-        print(json.dumps(summary), flush=True)
+        emit(summary)
         return 0
     _check_arguments(args)
     lighting = world_from_spec(
@@ -148,7 +148,7 @@ def run(args):
     if "weather" in lighting.metadata:
         summary["weather"] = _weather_summary(lighting.metadata["weather"])
     summary.update({"K_lm_per_W": K_LM_PER_W, "out": args.out, "save": args.save})
-    print(json.dumps(summary), flush=True)
+    emit(summary)
     return 0
 
 

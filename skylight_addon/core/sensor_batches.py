@@ -28,6 +28,24 @@ its mean can stop a little low; the margin keeps both small (on the roof opening
 tests/test_sensor_precision.py, 14 sensors sampled to 2 % deviate from the exact values by
 -0.4 +- 0.6 % on average).
 
+Independent batches: each bake has its own Cycles seed, :func:`bake_seed` of the run's seed,
+a *stream* (a number for what is being lit, so that two skies of one run do not share random
+numbers) and the bake's number, mixed by a hash (numpy's SeedSequence) so that neighbouring
+seeds give unrelated ones. Inside a bake every batch is a texel of its own, a sensor's batches
+scattered over the bake's image in a shuffled order (whatever the sampler does between
+neighbouring texels then falls between different sensors), and the sampler must give every
+texel its own random numbers. Cycles' tabulated Sobol pattern does not: its texels draw from a
+finite set of tabulated patterns, and at 256 samples a texel sums a whole table in its own
+order only, so batch values repeat exactly (16 % distinct over 4096 batches of 256 samples of
+one sensor, 322 of 1024 values shared by two seeds; bpy 5.3.1) and their mean keeps that set's
+bias whatever the seed (+1.7 +- 0.3 % at a wall sensor that sees a roof opening at 22 degrees,
++0.6 +- 0.2 % at a floor sensor). The bake therefore uses Cycles' blue-noise pattern
+(Blender 4.2 and later; what its "Automatic" pattern resolves to in a bake of bpy 5.3.1): there
+99.9 % of the same 4096 values are distinct, none is shared between seeds, neighbouring texels
+are uncorrelated (r = 0.003), means of 16 batches spread as independent batches' do (0.99 of
+sigma / 4), and the mean is the exact value within its error (+0.1 +- 0.2 %)
+(docs/monte-carlo.md, tests/test_sensor_independence.py).
+
 References
 ----------
 .. [1] A. B. Owen, "Monte Carlo theory, methods and examples", 2013, ch. 2 (the sample mean, its
@@ -38,6 +56,7 @@ References
 
 import math
 import time
+import zlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,6 +71,22 @@ DEFAULT_BATCH_SAMPLES = 256
 ROUND_MARGIN = 1.1
 #: Most patches in one bake (a round with more is split over several bakes).
 MAX_PATCHES_PER_BAKE = 65536
+#: Cycles seeds are 0 .. 2^31 - 1.
+MAX_SEED = 2 ** 31 - 1
+
+
+def bake_seed(seed, stream, bake):
+    """The Cycles seed of bake ``bake`` of stream ``stream`` of a run seeded ``seed`` (module
+    docstring): a hash of the three (numpy's SeedSequence), 0 .. 2^31 - 1, so that the bakes of
+    one run, and the streams of one seed, have unrelated seeds."""
+    words = [int(seed) & 0xFFFFFFFF, int(stream) & 0xFFFFFFFF, int(bake) & 0xFFFFFFFF]
+    return int(np.random.SeedSequence(words).generate_state(1)[0]) & MAX_SEED
+
+
+def stream_of(text):
+    """A stream number (:func:`bake_seed`) for what a run lights its scene with, from its
+    text (a sky spec): the same text gives the same stream."""
+    return zlib.crc32(str(text).encode("utf-8"))
 
 
 def parse_precision(text):
@@ -151,6 +186,10 @@ class BatchMeans:
             raise ValueError("sensor index out of range")
         self._sensors = np.concatenate([self._sensors, sensors])
         self._values = np.concatenate([self._values, values])
+
+    def values_of(self, sensor):
+        """The batch values [lx] of one sensor, in the order they were added."""
+        return self._values[self._sensors == int(sensor)].copy()
 
     @property
     def batches(self):
@@ -278,7 +317,7 @@ def relative_error_figures(relative_error):
             "max_relative_error": float(relative.max())}
 
 
-def sample_sensors(bake, count, plan, seed=0, clock=time.monotonic):
+def sample_sensors(bake, count, plan, seed=0, clock=time.monotonic, stream=0):
     """Sample ``count`` sensors by ``plan``, one bake at a time: a generator that yields
     ``(fraction, message)`` after each bake and returns a :class:`SensorSampling`.
 
@@ -287,14 +326,16 @@ def sample_sensors(bake, count, plan, seed=0, clock=time.monotonic):
     bake : callable
         ``bake(sensors, samples, seed)`` -> values [lx], one batch of ``samples`` paths for each
         entry of ``sensors`` (indices into the set, repeats allowed, each entry with its own
-        random numbers), all with the sampler seeded by ``seed``. Each bake gets a new seed.
+        random numbers), all with the sampler seeded by ``seed``. Each bake gets its own seed.
     count : int
         Sensors in the set.
     plan : SamplingPlan
     seed : int
-        Seed of the first bake; bake k has ``seed + k``.
+        The run's seed; bake k has ``bake_seed(seed, stream, k)``.
     clock : callable
         Seconds, for the time limit.
+    stream : int
+        The stream of random numbers (:func:`bake_seed`, :func:`stream_of`).
     """
     if count < 1:
         raise SkylightError("no sensors to sample")
@@ -303,10 +344,12 @@ def sample_sensors(bake, count, plan, seed=0, clock=time.monotonic):
     bakes = 0
     wanted = np.full(count, plan.batches, dtype=np.int64)
     while True:
-        order = np.repeat(np.arange(count), wanted)
+        order = np.repeat(np.arange(count), wanted)  # scattered over the bakes' texels
+        order = np.random.default_rng(bake_seed(seed, stream, bakes)).permutation(order)
         for start in range(0, order.size, MAX_PATCHES_PER_BAKE):
             chunk = order[start:start + MAX_PATCHES_PER_BAKE]
-            estimate.add(chunk, bake(chunk, plan.batch_samples, seed + bakes))
+            estimate.add(chunk, bake(chunk, plan.batch_samples,
+                                     bake_seed(seed, stream, bakes)))
             bakes += 1
             yield _progress(estimate, plan, bakes)
         if plan.target is None:

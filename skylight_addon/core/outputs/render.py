@@ -182,16 +182,29 @@ def write_render_outputs(folder, provenance, image=None, sensors=None, falsecolo
     return summary
 
 
+def grid_statistics(sensor_sets):
+    """Each sensor set's figures by its name: mean, min and max [lx], uniformity min / mean [1],
+    sensors, and the median and largest relative standard error [1] (a name given twice gets
+    `` (2)``, `` (3)`` ...)."""
+    grids = {}
+    for s in sensor_sets:
+        name, copy = s.label, 1
+        while name in grids:
+            copy += 1
+            name = f"{s.label} ({copy})"
+        grids[name] = {**illuminance_statistics(s.lux), **relative_error_figures(s.relative_error)}
+    return grids
+
+
 def _write_sensors(folder, provenance, sensors, title):
     """illuminance.csv, illuminance.png and illuminance_error.png; returns the summary's
     illuminance figures: the plan-view grid's (the first set facing up, the workplane; else all
-    sensors), every set's under ``grids``, all sensors' relative errors under ``all``, and how
-    they were sampled."""
+    sensors together), each set's by name under ``grids`` (:func:`grid_statistics`), all
+    sensors' relative errors under ``all``, and how they were sampled."""
     points, normals, lux = sensors.points, sensors.normals, sensors.lux
     write_illuminance_csv(folder / "illuminance.csv", points, normals, lux,
                           stderr_lux=sensors.lux_stderr)
-    grids = [{"name": s.label, **illuminance_statistics(s.lux),
-              **relative_error_figures(s.relative_error)} for s in sensors.sets]
+    grids = grid_statistics(sensors.sets)
     plan = [s for s in sensors.sets if np.all(s.normals[:, 2] > 0.9)]
     chosen = plan[0] if plan else SensorSet("all sensors", points, normals, lux,
                                             sensors.lux_stderr)

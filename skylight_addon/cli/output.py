@@ -1,0 +1,57 @@
+"""A command's stdout is its result, one JSON line; everything else goes to stderr.
+
+While a command runs (:func:`command_output`), file descriptor 1, where Blender's C code prints
+("Read blend: ...", "Info: Baking map saved ..." and render progress), points at stderr, and so
+does ``sys.stdout``, so a stray ``print`` cannot break the line either. The command hands its
+result to :func:`emit`, which writes it as one JSON line on the stdout the command was started
+with. A command that streams results (``meter read``) emits one line per result.
+"""
+
+import contextlib
+import json
+import os
+import sys
+
+#: Where :func:`emit` writes while a command runs (None: ``sys.stdout``).
+_RESULT = None
+
+
+def _is_real_stdout(stream):
+    """Whether ``stream`` writes to file descriptor 1 (not a capture of a test, say)."""
+    try:
+        return stream.fileno() == 1
+    except (AttributeError, OSError, ValueError):
+        return False
+
+
+@contextlib.contextmanager
+def command_output():
+    """Run a command with fd 1 and ``sys.stdout`` sent to stderr; :func:`emit` still reaches
+    the stdout the command was started with."""
+    global _RESULT
+    started_with = sys.stdout
+    started_with.flush()
+    saved = os.dup(1)
+    result = (os.fdopen(os.dup(saved), "w", encoding="utf-8") if _is_real_stdout(started_with)
+              else started_with)
+    previous = _RESULT
+    try:
+        os.dup2(2, 1)
+        sys.stdout = sys.stderr
+        _RESULT = result
+        yield
+    finally:
+        sys.stderr.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+        sys.stdout = started_with
+        _RESULT = previous
+        if result is not started_with:
+            result.close()
+
+
+def emit(record):
+    """Write ``record`` (plain values) as one JSON line on the command's stdout."""
+    stream = _RESULT if _RESULT is not None else sys.stdout
+    stream.write(json.dumps(record) + "\n")
+    stream.flush()
