@@ -78,7 +78,8 @@ def _skylight(args, env):
 def test_capture_dual_aperture_interrupted_then_resumed(tmp_path):
     """Through libgphoto2's virtual camera in a fresh process: the meter goes silent before the
     reading after the bracket -> exit 2 with the resume hint, every frame kept; --resume takes
-    only the missing reading; a progress line per frame; bpy never imported (a bpy that fails
+    only the missing reading; a progress line per frame on stderr and the result as one JSON
+    line on stdout; bpy never imported (a bpy that fails
     on import shadows the real one)."""
     pytest.importorskip("gphoto2")
     make_jpegs(tmp_path / "vcam")
@@ -96,7 +97,8 @@ def test_capture_dual_aperture_interrupted_then_resumed(tmp_path):
                            "47.65,-122.31", "--out", str(out), "--yes"], env)
         assert first.returncode == 2, first.stderr
         assert "--resume" in first.stderr and "did not answer" in first.stderr
-        frames = [line for line in first.stdout.splitlines() if line.startswith("frame ")]
+        frames = [line for line in first.stderr.splitlines() if line.startswith("frame ")]
+        assert first.stdout == ""  # progress on stderr; an interrupted capture has no result
         assert len(frames) == 5 and frames[-1].startswith("frame 5/5")
         manifest = json.loads((out / "manifest.json").read_text())
         assert manifest["state"] == "interrupted" and manifest["meter"]["after"] is None
@@ -106,7 +108,9 @@ def test_capture_dual_aperture_interrupted_then_resumed(tmp_path):
         again = _skylight(["capture", "--resume", str(out), "--yes", "--meter-timeout", "0.2"],
                           env)
     assert again.returncode == 0, again.stderr
-    assert "resuming" in again.stdout and "frame " not in again.stdout
+    assert "resuming" in again.stderr and "frame " not in again.stderr
+    printed = again.stdout.splitlines()  # the result alone: one JSON line
+    assert len(printed) == 1 and json.loads(printed[0])["session"] == str(out)
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["state"] == "complete"
     assert manifest["meter"]["after"]["value"] == 40000.0

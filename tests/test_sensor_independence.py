@@ -17,7 +17,7 @@ bpy = pytest.importorskip("bpy")
 
 from skylight_addon.blender import sensors  # noqa: E402
 from skylight_addon.blender.render_setup import configure_measurement_render  # noqa: E402
-from skylight_addon.core.sensor_batches import SamplingPlan, bake_seed  # noqa: E402
+from skylight_addon.core.sensor_batches import SamplingPlan, bake_seed, stream_of  # noqa: E402
 
 from tests.roof_opening import grazing_points, room_scene, sky_component  # noqa: E402
 
@@ -110,3 +110,23 @@ def test_no_bias_and_honest_errors_at_grazing_points_over_ten_seeds():
     assert 0.8 < rms < 1.25, rms
     pooled_error = np.sqrt(np.sum(errors ** 2, axis=0)) / len(means)
     assert np.all(np.abs(means.mean(axis=0) - exact) < 4.0 * pooled_error)
+
+
+def test_two_skies_of_one_seed_do_not_share_random_numbers():
+    """The same scene and seed measured as two skies' streams (``stream_of`` of two sky specs,
+    as a render job does): the two runs' deviations from the exact sky component are
+    uncorrelated over 64 grazing sensors (|r| under 4 / sqrt(64)), where one stream twice gives
+    the same readings (r = 1: the coupling the streams remove)."""
+    scene = _scene()
+    points, normals = grazing_points(1.0, 64)
+    exact = np.array([sky_component(p, n) for p, n in zip(points, normals)])
+    plan = SamplingPlan(batch_samples=256, batches=16)
+
+    def deviations(stream):
+        sampling = _run(sensors.measure_sensors(scene, points, normals, plan, seed=3,
+                                                stream=stream))
+        return (sampling.lux - exact) / sampling.lux_stderr
+
+    overcast, clear = deviations(stream_of("cie:overcast")), deviations(stream_of("cie:12"))
+    assert abs(np.corrcoef(overcast, clear)[0, 1]) < 4.0 / np.sqrt(len(points))
+    np.testing.assert_array_equal(deviations(stream_of("cie:overcast")), overcast)

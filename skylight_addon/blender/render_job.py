@@ -82,7 +82,8 @@ class RenderOptions:
     images : bool
         Render the camera (False: sensors only).
     seed : int or None
-        Cycles seed.
+        Cycles seed of the camera; the sensors' bakes take seeds hashed from it, the sky's
+        stream and the bake's number (``core.sensor_batches.bake_seed``).
     device : {"CPU", "GPU"}
     projection : str or None
         Override the camera's projection (``cameras.PROJECTIONS``); fisheyes become square.
