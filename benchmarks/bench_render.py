@@ -36,7 +36,9 @@ Choices tried and not kept (clear sky only) are measured on top of the portals t
 same way: Cycles' light tree off, path guiding, and 4 diffuse bounces instead of 8 (faster, but
 biased low: see its mean). Last, sampling each sensor to its own precision (every sensor to
 2 %) is compared with the uniform samples that bring the worst sensor there (from the same
-runs' noise), in CPU seconds.
+runs' noise), in CPU seconds. Under the clear sky the noise is then split by its sources
+(``_noise_sources``: the sun alone, the sun's light after a bounce, the sky alone), which says
+how much any change to one of them can give.
 
     python -m benchmarks render
 """
@@ -241,6 +243,57 @@ def _precision(name, run, variance, cpu):
           f"{uniform_cpu:.2f} s CPU; x{uniform_cpu / adaptive:.2f}", flush=True)
 
 
+def _noise_sources(name, scene, points, normals):
+    """Where the noise comes from: the workplane's noise variance [lx^2] (per sensor across
+    SEEDS runs of SHARE_SAMPLES, the mean over the sensors) under the whole lighting, the sun
+    lamps alone (world black), the sun's light after a bounce alone (the bake's indirect pass,
+    world black) and the sky alone (suns hidden), each as a share of the whole's. What no
+    change to the sky's sampling can remove is the sun's share."""
+    from skylight_addon.blender import sensors
+    from skylight_addon.blender.console import blender_stdout_to
+    from skylight_addon.core.constants import LUMINANCE_WEIGHTS
+
+    whole = _runner(scene, points, normals, sensors.BakeSettings())
+
+    def interreflected(samples, seed):
+        with blender_stdout_to("devnull"):
+            scene.cycles.seed = seed
+            lux = sensors.measure_channel_illuminance(scene, points, normals, samples=samples,
+                                                      indirect_only=True)
+        return lux @ np.asarray(LUMINANCE_WEIGHTS)
+
+    def variance(run):
+        runs = np.array([run(SHARE_SAMPLES, seed=100 + 16 * k) for k in range(SEEDS)])
+        return float(runs.var(axis=0, ddof=1).mean()), float(runs.mean())
+
+    backgrounds = [n.inputs["Strength"] for n in scene.world.node_tree.nodes
+                   if n.bl_idname == "ShaderNodeBackground"]
+    suns = [o for o in scene.objects if o.type == "LIGHT" and o.data.type == "SUN"
+            and not o.hide_render]
+    strengths = [socket.default_value for socket in backgrounds]
+    figures = [("sun and sky", *variance(whole))]
+    try:
+        for socket in backgrounds:
+            socket.default_value = 0.0
+        figures.append(("the sun alone", *variance(whole)))
+        figures.append(("the sun after a bounce", *variance(interreflected)))
+    finally:
+        for socket, value in zip(backgrounds, strengths):
+            socket.default_value = value
+    try:
+        for obj in suns:
+            obj.hide_render = True
+        figures.append(("the sky alone", *variance(whole)))
+    finally:
+        for obj in suns:
+            obj.hide_render = False
+    total = figures[0][1]
+    for label, var, mean in figures:
+        print(f"office {name} workplane noise at {SHARE_SAMPLES} samples, {label}: mean "
+              f"{mean:.0f} lx, variance {var:.1f} lx^2, {var / total:.2f} of the whole's",
+              flush=True)
+
+
 def _sky(vo, name, processes):
     """One sky: references, both ladders and the ratio, each choice's share, the precision."""
     import bpy
@@ -306,6 +359,7 @@ def _sky(vo, name, processes):
     if name == SKIES[0]:
         _shares(name, [(f"tried: {label}", run, settings) for label, run, settings in tried],
                 scene, reference, rtrace_to_target, base=ratio)
+        _noise_sources(name, scene, points, normals)
     _precision(name, _runner(scene, points, normals, sensors.BakeSettings(),
                              precision=TARGET_RMS), variance, cpu)
 
