@@ -89,9 +89,10 @@ def _points_csv(folder):
     return path
 
 
-def test_default_sampling_passes_the_roof_opening_on_every_seed(tmp_path, opening_m=1.0):
+@pytest.mark.parametrize("opening_m", OPENINGS_M)
+def test_default_sampling_passes_the_roof_opening_on_every_seed(tmp_path, opening_m):
     """``skylight render``'s default sampling (--precision and --time-limit at their defaults,
-    every sensor) of the 14 sensors at the small opening, 10 seeds: every reading within 5 %
+    every sensor) of the 14 sensors at each opening, 10 seeds: every reading within 5 %
     of the exact sky component on every seed, the target reached, the pooled RMS of z within
     0.8 .. 1.25 and the mean deviation within 4 of its standard errors of 0. Prints each
     seed's largest deviation and its time."""
