@@ -33,8 +33,9 @@ t var / 0.02^2; rtrace's is measured the same way at -ad 2048 (its runs differ w
 The ratio of the two and the factor over the set-up before are printed, and the runs' mean
 against the reference (an unbiased choice stays within the noise).
 Choices tried and not kept (clear sky only) are measured on top of the portals the
-same way: Cycles' light tree off, path guiding, and 4 diffuse bounces instead of 8 (faster, but
-biased low: see its mean). Last, sampling each sensor to its own precision (every sensor to
+same way: Cycles' light tree off, path guiding, 4 diffuse bounces instead of 8 (faster, but
+biased low: see its mean), and no Russian roulette for the first 8 bounces (less noise per
+sample, more time per sample). Last, sampling each sensor to its own precision (every sensor to
 2 %) is compared with the uniform samples that bring the worst sensor there (from the same
 runs' noise), in CPU seconds. Under the clear sky the noise is then split by its sources
 (``_noise_sources``: the sun alone, the sun's light after a bounce, the sky alone), which says
@@ -179,7 +180,8 @@ def _set_ups(scene, points, normals):
     final = changes[-1][1]
     tried = [("light tree off", final, {"use_light_tree": False}),
              ("path guiding", final, {"use_guiding": True}),
-             ("4 diffuse bounces", final, {"diffuse_bounces": 4, "max_bounces": 4 + 12})]
+             ("4 diffuse bounces", final, {"diffuse_bounces": 4, "max_bounces": 4 + 12}),
+             ("no Russian roulette", final, {"min_light_bounces": 8})]
     return changes, tried
 
 
