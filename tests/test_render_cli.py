@@ -51,7 +51,7 @@ def test_cli_writes_every_output(cli_run):
     assert summary["render"]["samples"] == 2 and summary["render"]["denoising"] is False
     # A smooth sky (no sun in its texture) is sampled by the sensors' diffuse rays, and says so.
     assert summary["render"]["sensor_sky_sampling"] == "diffuse rays"
-    # stdout is the one JSON line (Blender's own messages went to stderr), with each grid's
+    # stdout is the one JSON line (Blender's own notes silenced), with each grid's
     # figures as summary.json has them.
     lines = run.stdout.splitlines()
     assert len(lines) == 1, run.stdout

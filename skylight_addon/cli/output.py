@@ -1,10 +1,12 @@
 """A command's stdout is its result, one JSON line; everything else goes to stderr.
 
 While a command runs (:func:`command_output`), file descriptor 1, where Blender's C code prints
-("Read blend: ...", "Info: Baking map saved ..." and render progress), points at stderr, and so
-does ``sys.stdout``, so a stray ``print`` cannot break the line either. The command hands its
-result to :func:`emit`, which writes it as one JSON line on the stdout the command was started
-with. A command that streams results (``meter read``) emits one line per result.
+its notes ("Read blend: ...", "Info: Baking map saved ...", render progress), points at the null
+device: the notes are silenced, so that neither stdout nor a user error's one line on stderr
+holds them (Blender's failures reach skylight as exceptions, which the command reports).
+``sys.stdout`` points at stderr, so a stray ``print`` cannot break the line either. The command
+hands its result to :func:`emit`, which writes it as one JSON line on the stdout the command
+was started with. A command that streams results (``meter read``) emits one line per result.
 """
 
 import contextlib
@@ -26,8 +28,8 @@ def _is_real_stdout(stream):
 
 @contextlib.contextmanager
 def command_output():
-    """Run a command with fd 1 and ``sys.stdout`` sent to stderr; :func:`emit` still reaches
-    the stdout the command was started with."""
+    """Run a command with fd 1 silenced and ``sys.stdout`` sent to stderr (module docstring);
+    :func:`emit` still reaches the stdout the command was started with."""
     global _RESULT
     started_with = sys.stdout
     started_with.flush()
@@ -35,8 +37,9 @@ def command_output():
     result = (os.fdopen(os.dup(saved), "w", encoding="utf-8") if _is_real_stdout(started_with)
               else started_with)
     previous = _RESULT
+    sink = os.open(os.devnull, os.O_WRONLY)
     try:
-        os.dup2(2, 1)
+        os.dup2(sink, 1)
         sys.stdout = sys.stderr
         _RESULT = result
         yield
@@ -44,6 +47,7 @@ def command_output():
         sys.stderr.flush()
         os.dup2(saved, 1)
         os.close(saved)
+        os.close(sink)
         sys.stdout = started_with
         _RESULT = previous
         if result is not started_with:
