@@ -48,9 +48,12 @@ def camera_body(monkeypatch):
 
 
 def one_line(capsys):
+    """The one error line on stderr, after any progress lines (a capture's "plan: ...",
+    "frame k/n: ..." and "** ..." prompts, which are on stderr since stdout is the result's)."""
     out = capsys.readouterr()
-    lines = out.err.strip().splitlines()
+    lines = [line for line in out.err.strip().splitlines() if line.startswith("skylight ")]
     assert len(lines) == 1 and "Traceback" not in out.err, out.err
+    assert out.err.strip().splitlines()[-1] == lines[0], out.err
     return lines[0]
 
 
@@ -238,8 +241,9 @@ def test_a_real_full_disk_and_a_real_read_only_mount(tmp_path):
 
     def result(name):
         status = int((out / f"{name}.status").read_text())
-        lines = (out / f"{name}.err").read_text().strip().splitlines()
-        assert len(lines) == 1 and "Traceback" not in lines[0], lines
+        err = (out / f"{name}.err").read_text()
+        lines = [line for line in err.strip().splitlines() if line.startswith("skylight ")]
+        assert len(lines) == 1 and "Traceback" not in err, err  # after the progress lines
         return status, lines[0]
 
     status, line = result("full")
