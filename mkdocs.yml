@@ -55,6 +55,7 @@ nav:
   - Quality:
       - Reliability: reliability.md
       - Validation and benchmarks: validation.md
+      - Monte Carlo you can trust: monte-carlo.md
       - Files every tool reads: file-compatibility.md
       - Old spellings: deprecations.md
   - Developers:

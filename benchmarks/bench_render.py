@@ -24,17 +24,22 @@ Each choice's share: skylight's sensor bake is measured in successive set-ups (`
 each adding one choice to the one before: the bake of the earlier release (one texel per sensor,
 the scene's blue-noise sampling pattern), the tabulated Sobol pattern, light portals over the
 glazing, and 16 independent batches per sensor (the standard errors; without the portals they
-cost more, QMC's gain of one long sequence over 16 short ones). For each, ``SEEDS`` runs of
+cost more, QMC's gain of one long sequence over 16 short ones), and the batches made
+independent (the blue-noise pattern in place of the tabulated one, whose 256-sample batches
+repeat and are biased at small openings: docs/monte-carlo.md). For each, ``SEEDS`` runs of
 4096 samples per sensor with different seeds give its noise (each sensor's relative variance
 across the runs, so no reference enters) and its CPU time, hence its CPU time to 2 % RMS,
 t var / 0.02^2; rtrace's is measured the same way at -ad 2048 (its runs differ without a seed).
 The ratio of the two and the factor over the set-up before are printed, and the runs' mean
 against the reference (an unbiased choice stays within the noise).
 Choices tried and not kept (clear sky only) are measured on top of the portals the
-same way: Cycles' light tree off, path guiding, and 4 diffuse bounces instead of 8 (faster, but
-biased low: see its mean). Last, sampling each sensor to its own precision (every sensor to
+same way: Cycles' light tree off, path guiding, 4 diffuse bounces instead of 8 (faster, but
+biased low: see its mean), and no Russian roulette for the first 8 bounces (less noise per
+sample, more time per sample). Last, sampling each sensor to its own precision (every sensor to
 2 %) is compared with the uniform samples that bring the worst sensor there (from the same
-runs' noise), in CPU seconds.
+runs' noise), in CPU seconds. Under the clear sky the noise is then split by its sources
+(``_noise_sources``: the sun alone, the sun's light after a bounce, the sky alone), which says
+how much any change to one of them can give.
 
     python -m benchmarks render
 """
@@ -160,19 +165,23 @@ def _runner(scene, points, normals, settings, batched=True, precision=None):
 def _set_ups(scene, points, normals):
     """The set-ups measured, each adding one choice to the one before, and those tried on top
     of the last and not kept: (label, run, Cycles settings to set for it)."""
-    from skylight_addon.blender.sensors import BakeSettings
+    from skylight_addon.blender.sensors import FALLBACK_PATTERN, BakeSettings
 
     earlier = BakeSettings(sampling_pattern=None, window_portals=False)
-    sobol = BakeSettings(window_portals=False)
-    portals = BakeSettings()
+    sobol = BakeSettings(sampling_pattern=FALLBACK_PATTERN, window_portals=False)
+    portals = BakeSettings(sampling_pattern=FALLBACK_PATTERN)
+    independent = BakeSettings()
     changes = [("earlier release", _runner(scene, points, normals, earlier, batched=False), {}),
                ("+ tabulated Sobol", _runner(scene, points, normals, sobol, batched=False), {}),
                ("+ window portals", _runner(scene, points, normals, portals, batched=False), {}),
-               ("+ 16 batches", _runner(scene, points, normals, portals), {})]
+               ("+ 16 batches", _runner(scene, points, normals, portals), {}),
+               ("+ independent batches (blue-noise pattern, hashed seeds)",
+                _runner(scene, points, normals, independent), {})]
     final = changes[-1][1]
     tried = [("light tree off", final, {"use_light_tree": False}),
              ("path guiding", final, {"use_guiding": True}),
-             ("4 diffuse bounces", final, {"diffuse_bounces": 4, "max_bounces": 4 + 12})]
+             ("4 diffuse bounces", final, {"diffuse_bounces": 4, "max_bounces": 4 + 12}),
+             ("no Russian roulette", final, {"min_light_bounces": 8})]
     return changes, tried
 
 
@@ -234,6 +243,57 @@ def _precision(name, run, variance, cpu):
           f"{record['samples_per_sensor_max']} samples, {record['bakes']} bakes, largest "
           f"error {100 * record['max_relative_error']:.2f} %); uniform {uniform:.0f} samples "
           f"{uniform_cpu:.2f} s CPU; x{uniform_cpu / adaptive:.2f}", flush=True)
+
+
+def _noise_sources(name, scene, points, normals):
+    """Where the noise comes from: the workplane's noise variance [lx^2] (per sensor across
+    SEEDS runs of SHARE_SAMPLES, the mean over the sensors) under the whole lighting, the sun
+    lamps alone (world black), the sun's light after a bounce alone (the bake's indirect pass,
+    world black) and the sky alone (suns hidden), each as a share of the whole's. What no
+    change to the sky's sampling can remove is the sun's share."""
+    from skylight_addon.blender import sensors
+    from skylight_addon.blender.console import blender_stdout_to
+    from skylight_addon.core.constants import LUMINANCE_WEIGHTS
+
+    whole = _runner(scene, points, normals, sensors.BakeSettings())
+
+    def interreflected(samples, seed):
+        with blender_stdout_to("devnull"):
+            scene.cycles.seed = seed
+            lux = sensors.measure_channel_illuminance(scene, points, normals, samples=samples,
+                                                      indirect_only=True)
+        return lux @ np.asarray(LUMINANCE_WEIGHTS)
+
+    def variance(run):
+        runs = np.array([run(SHARE_SAMPLES, seed=100 + 16 * k) for k in range(SEEDS)])
+        return float(runs.var(axis=0, ddof=1).mean()), float(runs.mean())
+
+    backgrounds = [n.inputs["Strength"] for n in scene.world.node_tree.nodes
+                   if n.bl_idname == "ShaderNodeBackground"]
+    suns = [o for o in scene.objects if o.type == "LIGHT" and o.data.type == "SUN"
+            and not o.hide_render]
+    strengths = [socket.default_value for socket in backgrounds]
+    figures = [("sun and sky", *variance(whole))]
+    try:
+        for socket in backgrounds:
+            socket.default_value = 0.0
+        figures.append(("the sun alone", *variance(whole)))
+        figures.append(("the sun after a bounce", *variance(interreflected)))
+    finally:
+        for socket, value in zip(backgrounds, strengths):
+            socket.default_value = value
+    try:
+        for obj in suns:
+            obj.hide_render = True
+        figures.append(("the sky alone", *variance(whole)))
+    finally:
+        for obj in suns:
+            obj.hide_render = False
+    total = figures[0][1]
+    for label, var, mean in figures:
+        print(f"office {name} workplane noise at {SHARE_SAMPLES} samples, {label}: mean "
+              f"{mean:.0f} lx, variance {var:.1f} lx^2, {var / total:.2f} of the whole's",
+              flush=True)
 
 
 def _sky(vo, name, processes):
@@ -301,6 +361,7 @@ def _sky(vo, name, processes):
     if name == SKIES[0]:
         _shares(name, [(f"tried: {label}", run, settings) for label, run, settings in tried],
                 scene, reference, rtrace_to_target, base=ratio)
+        _noise_sources(name, scene, points, normals)
     _precision(name, _runner(scene, points, normals, sensors.BakeSettings(),
                              precision=TARGET_RMS), variance, cpu)
 

@@ -41,7 +41,7 @@ from ..core.outputs.render import (STAGING_PREFIX, CameraImage, SensorReadings, 
                                    output_names, prepare_out_dir,
                                    write_render_outputs)
 from ..core.provenance import Provenance, plain
-from ..core.sensor_batches import SamplingPlan
+from ..core.sensor_batches import SamplingPlan, stream_of
 from ..core.sensor_points import read_sensor_points
 from . import cameras, sensors
 from .render_setup import configure_measurement_render
@@ -82,7 +82,8 @@ class RenderOptions:
     images : bool
         Render the camera (False: sensors only).
     seed : int or None
-        Cycles seed.
+        Cycles seed of the camera; the sensors' bakes take seeds hashed from it, the sky's
+        stream and the bake's number (``core.sensor_batches.bake_seed``).
     device : {"CPU", "GPU"}
     projection : str or None
         Override the camera's projection (``cameras.PROJECTIONS``); fisheyes become square.
@@ -291,9 +292,12 @@ def _set_up_render(scene, plan, options):
             settings["sensor_samples"] = plan.sampling.batches * plan.sampling.batch_samples
         settings["sensor_sky_sampling"] = sensors.sky_sampling_method(scene, bake)
         _, portals = sensors.window_portal_plan(scene, bake)
-        settings["sensor_bake"] = {"sampling_pattern": bake.sampling_pattern,
+        settings["sensor_bake"] = {"sampling_pattern": sensors.bake_sampling_pattern(scene, bake),
                                    "window_portals": portals["portal_lamps"],
-                                   "window_portal_plan": portals}
+                                   "window_portal_plan": portals,
+                                   "seeds": "bake k: core.sensor_batches.bake_seed(seed, "
+                                            "stream, k)",
+                                   "stream": _stream(options)}
     return settings
 
 
@@ -320,6 +324,12 @@ def _sun_position(scene):
             "normal_illuminance_lux": K_LM_PER_W * float(lamp.data.energy)}
 
 
+def _stream(options):
+    """The sensors' stream of random numbers (``core.sensor_batches.bake_seed``): the sky's,
+    so that the skies of one seed do not share their random numbers."""
+    return stream_of(options.sky if options.sky is not None else "scene world")
+
+
 def _measure_sensors(scene, plan, options):
     """Step 4: every sensor sampled together (``sensors.measure_sensors``: bakes of all the
     sets at once), the readings and their standard errors split back into the sets; the grids
@@ -330,7 +340,7 @@ def _measure_sensors(scene, plan, options):
     points = np.concatenate([s.points for s in sets])
     normals = np.concatenate([s.normals for s in sets])
     sampling = yield from sensors.measure_sensors(scene, points, normals, plan.sampling,
-                                                  seed=options.seed)
+                                                  seed=options.seed, stream=_stream(options))
     lux, stderr = sampling.lux, sampling.lux_stderr
     start = 0
     for sensor_set, grid in plan.sensor_sets:

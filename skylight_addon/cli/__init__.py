@@ -17,6 +17,7 @@ from ..core.atomic import check_not_inputs, name_too_long, protecting
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
 from .arguments import SkylightParser, input_files, one_line
+from .output import command_output
 
 #: Subcommand modules of this package, in the order ``--help`` lists them.
 SUBCOMMAND_MODULES = ("sky", "render", "annual", "import_hdr", "import_rad", "glare",
@@ -53,12 +54,13 @@ def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     try:
-        outputs = args.outputs(args) if getattr(args, "outputs", None) else []
-        inputs = input_files(args, {option.lstrip("-").replace("-", "_")
-                                    for option, _ in outputs})
-        check_not_inputs(outputs, inputs)  # no output replaces an input, --overwrite or not
-        with protecting(inputs):
-            return int(args.func(args) or 0)
+        with command_output():  # stdout is the result's JSON line alone (cli.output)
+            outputs = args.outputs(args) if getattr(args, "outputs", None) else []
+            inputs = input_files(args, {option.lstrip("-").replace("-", "_")
+                                        for option, _ in outputs})
+            check_not_inputs(outputs, inputs)  # no output replaces an input, --overwrite or not
+            with protecting(inputs):
+                return int(args.func(args) or 0)
     except SkylightError as err:
         print(f"skylight {args.command}: error: {one_line(err)}", file=sys.stderr)
         return EXIT_USAGE

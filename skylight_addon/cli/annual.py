@@ -19,7 +19,7 @@ from ..core.annual.cluster import (CONNECT_TIMEOUT_RANGE_S, CONNECT_TIMEOUT_S,
                                    check_job_options)
 from ..core.errors import SkylightError
 from ..core.sky.perez import parse_water
-from ..core.provenance import result_line
+from .output import emit
 
 _DESCRIPTION = """\
 Annual climate-based daylight: daylight coefficients of the scene's sensor grids measured by
@@ -118,8 +118,8 @@ def run(args):
         progress=lambda fraction, message: print(f"[{100 * fraction:3.0f}%] {message}",
                                                  file=sys.stderr, flush=True))
     grid = result["summary"]["grid"]
-    print(result_line({"out": result["out_dir"], "files": [Path(f).name for f in result["files"]],
-                      **{k: grid[k] for k in ("sda_percent", "ase_percent", "mean_da",
-                                              "en17037_minimum_level_met")},
-                      "seconds": result["summary"]["seconds"]}), flush=True)
+    emit({"out": result["out_dir"], "files": [Path(f).name for f in result["files"]],
+          **{k: grid[k] for k in ("sda_percent", "ase_percent", "mean_da",
+                                  "en17037_minimum_level_met")},
+          "seconds": result["summary"]["seconds"]})
     return 0

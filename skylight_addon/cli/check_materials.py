@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from ..core.errors import SkylightError
-from ..core.provenance import result_line
+from .output import emit
 
 _DESCRIPTION = """\
 Reads every material the scene's meshes use (Principled, Diffuse, Glossy, Transparent, Glass,
@@ -114,5 +114,5 @@ def run(args):
     summary = {"scene": str(path), **report}
     if changed is not None:
         summary.update({"lm83_applied": changed, "out": args.out})
-    print(result_line(summary), flush=True)
+    emit(summary)
     return 0

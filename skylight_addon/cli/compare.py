@@ -15,8 +15,8 @@ import sys
 from pathlib import Path
 
 from ..core.errors import SkylightError
-from ..core.provenance import result_line
 from .import_hdr import add_geometry_arguments, geometry_options
+from .output import emit
 
 _DESCRIPTION = """\
 Compare a captured, calibrated HDR picture (pixel x 179 = luminance in cd/m2) with one or more
@@ -181,5 +181,5 @@ def run(args):
     if len(summary["region_means_cd_m2"]) > 1:
         line["region_ratio_of_means"] = {k: v for k, v in summary["ratio_of_means"].items()
                                          if k != "image circle"}
-    print(result_line(line), flush=True)
+    emit(line)
     return 0

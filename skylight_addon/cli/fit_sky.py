@@ -12,7 +12,7 @@ fit:sky.hdr`` wherever --sky is taken.
 import sys
 
 from ..core.constants import K_LM_PER_W
-from ..core.provenance import result_line
+from .output import emit
 
 _EPILOG = """\
 method: the picture's lens from its VIEW= or FISHEYE= header (or --projection/--fov or
@@ -135,5 +135,5 @@ def run(args):
     paths = None
     if args.out:
         paths = write_fit(result, args.out, " ".join(sys.argv), args.overwrite, inputs[1:])
-    print(result_line(summary(result, paths)), flush=True)
+    emit(summary(result, paths))
     return 0

@@ -10,10 +10,10 @@ measurement render settings. Prints one JSON line; the notes (what was skipped o
 go to stderr.
 """
 
-import json
 import sys
 
 from ..core.radiance import DEFAULT_TOLERANCE_M
+from .output import emit
 
 _EPILOG = """\
 files: relative !xform paths are taken from the first scene file's folder, and no file outside
@@ -96,8 +96,7 @@ def run(args):
             Path(tmp).unlink()  # saving over an existing file would make Blender keep a .blend1
             bpy.ops.wm.save_as_mainfile(filepath=str(Path(tmp).resolve()), compress=True,
                                         copy=True)
-    print(json.dumps({"out": str(out), "objects": len(result["objects"]),
-                      "faces": result["faces"], "materials": result["materials"],
-                      "sensor_grids": result["sensor_grids"], "files": result["files"],
-                      "notes": len(result["notes"])}))
+    emit({"out": str(out), "objects": len(result["objects"]), "faces": result["faces"],
+          "materials": result["materials"], "sensor_grids": result["sensor_grids"],
+          "files": result["files"], "notes": len(result["notes"])})
     return 0

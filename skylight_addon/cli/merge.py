@@ -15,8 +15,8 @@ import sys
 from pathlib import Path
 
 from ..core.errors import SkylightError
-from ..core.provenance import result_line
 from . import note_deprecated
+from .output import emit
 
 _DESCRIPTION = """\
 Merge an exposure bracket (8/16-bit JPEG, TIFF or PNG with EXIF exposure, or camera RAW read
@@ -196,5 +196,5 @@ def run(args):
                "notes": result.notes}
     for note in result.warnings:
         print(f"skylight merge: note: {note}", file=sys.stderr)
-    print(result_line(summary))
+    emit(summary)
     return 0

@@ -15,9 +15,9 @@ from pathlib import Path
 from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
 from ..core.image_limits import check_sky_level, check_texture_width
-from ..core.provenance import result_line
 from ..core.sky.model import summary_levels
 from . import weather_options
+from .output import emit
 
 _DESCRIPTION = f"""\
 Generate a sky for a site and an instant: the 15 CIE general skies (CIE S 011/E:2003),
@@ -141,7 +141,7 @@ def run(args):
             overwrite=args.overwrite, command=" ".join(sys.argv), north_deg=args.north)
         summary.update({"site": None if site is None else site.as_text(),
                         "time": None if when is None else when.isoformat()})
-        print(result_line(summary), flush=True)
+        emit(summary)
         return 0
     _check_arguments(args)
     lighting = world_from_spec(
@@ -159,7 +159,7 @@ def run(args):
     if "weather" in lighting.metadata:
         summary["weather"] = _weather_summary(lighting.metadata["weather"])
     summary.update({"K_lm_per_W": K_LM_PER_W, "out": args.out, "save": args.save})
-    print(result_line(summary), flush=True)
+    emit(summary)
     return 0
 
 
