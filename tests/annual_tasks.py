@@ -17,3 +17,15 @@ def bake_or_die(job, batch):
         marker.write_text(str(os.getpid()))
         os.kill(os.getpid(), signal.SIGKILL)
     return bake_task(job, batch)
+
+
+def bake_and_sign(job, batch):
+    """``cli.annual.bake_task``, leaving a file named by this process's id and the batch in the
+    folder SKYLIGHT_TEST_SIGN_FOLDER: which process ran which batch, as the operating system
+    tells it."""
+    from skylight_addon.cli.annual import bake_task
+
+    result = bake_task(job, batch)
+    folder = Path(os.environ["SKYLIGHT_TEST_SIGN_FOLDER"])
+    (folder / f"{os.getpid()}-{batch.key}").write_text("")
+    return result

@@ -13,7 +13,8 @@ Steps (:func:`annual_steps` yields ``(fraction, message)`` between them, as the 
    processes on this machine, each running the bpy module (nothing to set up); with
    ``scheduler`` (``tcp://HOST:8786``) the cluster there, whose workers need skylight and the
    bpy module. The .blend travels with the job, so workers
-   need no shared folder (the job is a task the batches depend on). Each batch is a task with its own key; a worker lost mid-task makes
+   need no shared folder: the job is a task copied once to each worker (``job_copies``), and
+   the batches depend on the copies in turn, so that every worker runs batches. Each batch is a task with its own key; a worker lost mid-task makes
    the scheduler run its batch again elsewhere, and each result is written into its own rows
    once (``plan.assemble``);
 3. the hourly illuminance (``core.annual.illuminance``), the metrics
@@ -48,8 +49,8 @@ from .console import blender_stdout_to
 _EMITTERS = ("ShaderNodeEmission",)
 #: The local workers' preload (their own bpy module found first).
 WORKER_PRELOAD = "skylight_addon.core.annual.worker_path"
-#: Default number of local worker processes.
-DEFAULT_WORKERS = 2
+#: Memory one local worker is given room for by default (its Blender, a scene, the bakes) [B].
+WORKER_MEMORY_BYTES = 1 << 30
 #: Bakes per task (a task also opens its copy of the .blend once).
 BAKES_PER_TASK = 8
 #: Direct suns per task (one render of rays, or one bake each).
@@ -203,7 +204,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     scheduler : str or None
         A Dask scheduler's address; None: a local cluster.
     workers : int or None
-        Local worker processes (default 2).
+        Local worker processes (default: ``local_worker_count()``, one per CPU).
     sensor_objects : list of str or None
         Sensor grids to measure; every grid when None.
     command : str or None
@@ -244,8 +245,9 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         yield 0.03, (f"{len(batches)} tasks on {cluster.workers} Dask workers: "
                      f"{len(points)} sensors, {len(sky.sky[0])} patches, {len(suns)} suns, "
                      f"{len(centres)} sun patches")
-        results = {}
-        for fraction, message in _run_batches(cluster.client, bake, job, batches, results):
+        results, placement = {}, {}
+        for fraction, message in _run_batches(cluster.client, bake, job, batches, results,
+                                              placement):
             yield 0.03 + 0.9 * fraction, message
         coefficients_s = time.time() - started
         coefficients = plan.assemble(job, batches, results, len(suns), centres)
@@ -274,6 +276,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                "counts": {"records": len(data), "sensors": len(points), "tasks": len(batches),
                           "sky_patches": len(sky.sky[0]), "suns": len(suns),
                           "sun_patches": len(centres)},
+               "tasks_per_worker": dict(sorted(placement.items())),
                "seconds": {"coefficients": round(coefficients_s, 3),
                            "illuminance_and_metrics": round(product_s, 3)}}
     with staging_folder(out, ".skylight-annual-") as folder:
@@ -287,21 +290,44 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     yield 1.0, f"done: {len(written)} files in {out} ({time.time() - started:.0f} s)"
 
 
-def _run_batches(client, bake, job, batches, results):
-    """Submit every batch under its key and gather each result once, yielding progress; a
-    cancel (KeyboardInterrupt, or the generator closed) cancels what is still queued."""
-    from dask.distributed import as_completed
+def job_copies(client, job):
+    """One copy of ``job`` per worker of ``client``, each a task of its own held by its worker.
+
+    A Dask task runs only on a worker that holds its dependencies (``decide_worker``), so with
+    the job on one worker every batch ran there and the others idled. Each copy is a task with
+    its own key, placed on its worker but free to go elsewhere, and made again from its task
+    (not scattered data) wherever its worker is lost; a batch depends on one copy, the copies
+    taken in turn, so the batches start spread over every worker (work stealing then evens out
+    what is left)."""
     from toolz import identity  # a dependency of Dask
 
-    # The job is a task of its own, not scattered data: the scheduler can make it again on
-    # another worker when the one holding it is lost.
-    shared = client.submit(identity, job, key=f"skylight-annual-{job.digest}-job")
-    futures = [client.submit(bake, shared, batch, key=batch.key) for batch in batches]
+    workers = sorted(client.scheduler_info()["workers"]) or [None]
+    return [client.submit(identity, job, key=f"skylight-annual-{job.digest}-job-{index}",
+                          workers=None if address is None else [address],
+                          allow_other_workers=True, pure=False)
+            for index, address in enumerate(workers)]
+
+
+def _run_batches(client, bake, job, batches, results, placement=None):
+    """Submit every batch under its key and gather each result once, yielding progress; a
+    cancel (KeyboardInterrupt, or the generator closed) cancels what is still queued.
+    ``placement`` (a dict) is filled with the tasks each worker ran (Dask's task stream)."""
+    from dask.distributed import as_completed, get_task_stream
+
+    copies = job_copies(client, job)
+    futures = [client.submit(bake, copies[index % len(copies)], batch, key=batch.key)
+               for index, batch in enumerate(batches)]
     kinds = {batch.key: batch.kind for batch in batches}
+    keys = set(kinds)
     try:
-        for done, future in enumerate(as_completed(futures), start=1):
-            results[future.key] = future.result()
-            yield done / len(futures), f"task {done}/{len(futures)} ({kinds[future.key]})"
+        with get_task_stream(client) as stream:
+            for done, future in enumerate(as_completed(futures), start=1):
+                results[future.key] = future.result()
+                yield done / len(futures), f"task {done}/{len(futures)} ({kinds[future.key]})"
+        if placement is not None:
+            for record in stream.data:
+                if record.get("key") in keys and record.get("status", "OK") == "OK":
+                    placement[record["worker"]] = placement.get(record["worker"], 0) + 1
     finally:
         pending = [f for f in futures if not f.done()]
         if pending:
@@ -318,6 +344,36 @@ def run_annual(blend, epw, out_dir, bake, progress=None, **options):
     return result
 
 
-def local_worker_count():
-    """The local workers a job gets by default: two, or one on a single CPU."""
-    return min(DEFAULT_WORKERS, os.cpu_count() or 1)
+def local_worker_count(cpus=None, memory_bytes=None):
+    """The local workers a job gets by default: one per CPU, as many as the free memory holds
+    at ``WORKER_MEMORY_BYTES`` each, at least one.
+
+    A bake spends much of its time in Blender's and Cycles' single-threaded set-up (opening the
+    file, syncing the scene, building the BVH), so workers of one Cycles thread each keep every
+    CPU busy where one worker of several threads leaves all but one idle through the set-up;
+    each worker holds its own Blender, hence the memory bound.
+
+    Parameters
+    ----------
+    cpus : int, optional
+        CPUs this process may use (default: its CPU affinity, else ``os.cpu_count()``).
+    memory_bytes : int, optional
+        Free memory [B] (default: the free physical memory, where the system says).
+    """
+    if cpus is None:
+        cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
+            else (os.cpu_count() or 1)
+    if memory_bytes is None:
+        memory_bytes = _available_memory_bytes()
+    count = max(1, int(cpus))
+    if memory_bytes is not None:
+        count = min(count, max(1, int(memory_bytes // WORKER_MEMORY_BYTES)))
+    return count
+
+
+def _available_memory_bytes():
+    """Free physical memory [B], or None where the system does not say."""
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None

@@ -54,7 +54,8 @@ def add_parser(subparsers):
                         help="a Dask scheduler, e.g. tcp://HOST:8786, whose workers have skylight "
                         "and the bpy module; default: a local cluster")
     parser.add_argument("--workers", type=int, metavar="N",
-                        help="local worker processes (default 2); each runs its own Blender")
+                        help="local worker processes (default: one per CPU, as the free memory "
+                        "allows, 1 GiB each); each runs its own Blender")
     parser.add_argument("--sensors", action="append", metavar="OBJECT",
                         help="sensor grid to measure (repeatable; default: every grid)")
     parser.add_argument("--seed", type=int, default=0, help="Cycles noise seed (default 0)")
