@@ -1,0 +1,280 @@
+"""Every sky patch's and every indirect sun's daylight coefficient at every sensor in one Cycles
+render: a custom camera whose pixel i samples sensor i's hemisphere, and each light source in a
+light group of its own.
+
+The camera (an OSL camera shader [1], Blender 4.5 and later) gives pixel i = (row * width +
+column) the rays of sensor i: a sample's position inside the pixel, (u, v) in [0, 1)^2 (a box
+pixel filter of one pixel makes it uniform), is mapped to the cosine-weighted direction
+
+    d = sqrt(u) cos(2 pi v) t + sqrt(u) sin(2 pi v) b + sqrt(1 - u) n
+
+about the sensor's normal n (Malley's method), and the ray carries throughput pi: the pixel's
+mean is then the irradiance E = integral of L cos(theta) d(omega) [W/m2] at the sensor, and the
+illuminance is K Y(pixel) [lx], as the bake of white patches measures it (``sensors``), with
+the light transport of every source shared by the same paths as Radiance's rcontrib shares it.
+
+The light sources, each in its own light group [2] so that the render writes each one's share
+of every pixel apart:
+
+* each Reinhart sky patch (ground included) is a part of a sphere of emitting triangles around
+  the sensors, radius ``DOME_RADIUS_FACTOR`` times the scene's size (the directions from any
+  sensor to a patch are off by at most 1e-3 rad), radiance 1 (an Emission shader of strength 1:
+  the texel value 1 of a world texture), split into triangles of ``DOME_STEP_DEG`` at most;
+* each indirect sun (a patch centre) is a Sun lamp of 0.533 degrees that camera rays do not see
+  (so it lights the sensors only after a bounce: the indirect part), of strength
+  ``SUN_STRENGTH_W_M2``: about a sky patch's irradiance, so that Cycles' light tree shares its
+  samples fairly among the sources (the coefficient is divided by it).
+
+The camera's first hit is the path's first bounce, where the bake's white patch is its zeroth,
+so the render's bounce limits are the bake's less one: the same paths.
+
+The direct suns stay rays (``annual_rays``). Blender without custom cameras (4.2 LTS) keeps the
+bakes (``annual_bake``).
+
+References
+----------
+.. [1] Blender manual, "Custom Camera" (Cycles, Open Shading Language).
+.. [2] Blender manual, "Light Groups" (Render > Layers > Light Groups): a pass per group.
+"""
+
+import hashlib
+import math
+import os
+import tempfile
+
+import bpy
+import numpy as np
+from mathutils import Vector
+
+from ..core.annual import reinhart
+from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SUN_ANGULAR_DIAMETER_DEG
+from ..core.imageio.exr import read_exr
+from ..core.sun_path import site_to_world
+from . import sensors
+from .annual_rays import MIN_SIDE, _compiled
+from .console import blender_stdout_to
+
+#: Most sensors in one render (the shader holds their points and normals as arrays).
+MAX_SENSORS_PER_RENDER = 1024
+#: The dome's radius in sizes of the scene's bounding box (at least ``MIN_DOME_RADIUS_M``).
+DOME_RADIUS_FACTOR = 1000.0
+MIN_DOME_RADIUS_M = 1000.0
+#: Largest side of the dome's triangles [deg].
+DOME_STEP_DEG = 3.0
+#: Strength of each indirect sun [W/m2] (module docstring).
+SUN_STRENGTH_W_M2 = 0.05
+#: Name of everything made here.
+NAME = "skylight hemisphere"
+
+
+def _floats(values):
+    return ", ".join(f"{v:.9g}" for v in np.asarray(values, dtype=np.float64).ravel())
+
+
+def camera_shader(points, normals, width, height):
+    """OSL source of the sensors' camera (module docstring) for a picture of ``width`` x
+    ``height`` pixels: pixel column j, row i from the bottom is sensor ``i * width + j`` (the
+    last sensor's for the pixels past the last); world axes, camera space with z negated."""
+    n = len(points)
+    return f"""shader skylight_hemisphere(
+    output point position = 0,
+    output vector direction = 0,
+    output color throughput = {math.pi:.9g})
+{{
+    float origins[{3 * n}] = {{ {_floats(points)} }};
+    float normals[{3 * n}] = {{ {_floats(normals)} }};
+    point raster = camera_shader_raster_position();
+    float x = raster[0] * {width}, y = raster[1] * {height};
+    int j = clamp((int)floor(x), 0, {width - 1});
+    int i = clamp((int)floor(y), 0, {height - 1});
+    int k = min(i * {width} + j, {n - 1});
+    float su = clamp(x - j, 0.0, 1.0), sv = clamp(y - i, 0.0, 1.0);
+    vector nz = vector(normals[3 * k], normals[3 * k + 1], normals[3 * k + 2]);
+    vector helper = fabs(nz[2]) < 0.9 ? vector(0, 0, 1) : vector(1, 0, 0);
+    vector t = normalize(cross(helper, nz));
+    vector b = cross(nz, t);
+    float r = sqrt(su), phi = {2.0 * math.pi:.9g} * sv;
+    vector d = r * cos(phi) * t + r * sin(phi) * b + sqrt(max(0.0, 1.0 - su)) * nz;
+    position = point(origins[3 * k], origins[3 * k + 1], -origins[3 * k + 2]);
+    direction = vector(d[0], d[1], -d[2]);
+}}
+"""
+
+
+def _group_name(kind, index):
+    return f"{kind}{index:05d}"
+
+
+def _dome_mesh(mf, patch, centre, radius, north_offset_deg):
+    """The triangles of ``patch`` on a sphere of ``radius`` about ``centre`` [m], facing in."""
+    low, high, start, end = (float(b[patch]) for b in reinhart.patch_bounds_deg(mf))
+    rows = max(1, math.ceil((high - low) / DOME_STEP_DEG))
+    columns = max(3, math.ceil((end - start) / DOME_STEP_DEG))
+    altitude = np.radians(np.linspace(low, high, rows + 1))
+    azimuth = np.radians(np.linspace(start, end, columns + 1))
+    alt, azi = np.meshgrid(altitude, azimuth, indexing="ij")
+    site = np.stack((np.cos(alt) * np.sin(azi), np.cos(alt) * np.cos(azi), np.sin(alt)), -1)
+    vertices = centre + radius * site_to_world(site.reshape(-1, 3), north_offset_deg)
+    faces = []
+    for r in range(rows):
+        for c in range(columns):
+            a, b = r * (columns + 1) + c, r * (columns + 1) + c + 1
+            d, e = a + columns + 1, b + columns + 1
+            faces.append((a, d, e, b))  # inward-facing seen from the centre
+    mesh = bpy.data.meshes.new(f"{NAME} {patch}")
+    mesh.from_pydata(vertices.tolist(), [], faces)
+    mesh.validate()
+    return mesh
+
+
+def _emission_material():
+    material = bpy.data.materials.new(NAME)
+    if bpy.app.version < (5, 0, 0):
+        material.use_nodes = True
+    tree = material.node_tree
+    tree.nodes.clear()
+    emission = tree.nodes.new("ShaderNodeEmission")
+    emission.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    emission.inputs["Strength"].default_value = 1.0
+    output = tree.nodes.new("ShaderNodeOutputMaterial")
+    tree.links.new(emission.outputs["Emission"], output.inputs["Surface"])
+    material.cycles.emission_sampling = "FRONT_BACK"
+    return material
+
+
+def _scene_size(scene):
+    """The diagonal of the bounding box of the scene's rendered meshes [m] (1 if none)."""
+    corners = [tuple(obj.matrix_world @ Vector(corner)) for obj in scene.objects
+               if obj.type == "MESH" and not obj.hide_render for corner in obj.bound_box]
+    if not corners:
+        return 1.0
+    coords = np.array(corners)
+    return float(np.linalg.norm(coords.max(axis=0) - coords.min(axis=0)))
+
+
+def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
+    """Set the worker's copy of ``scene`` up for the hemisphere render: black world, every lamp
+    off (``annual_bake`` did), sensor grids hidden, the dome's patches and the indirect suns
+    ``sun_directions`` (site axes) each in its light group, the bounce limits one less, a box
+    filter of one pixel, a multilayer EXR; then the camera. Returns the light groups' names in
+    the order of the coefficients' rows: the patches 0..N, then the suns."""
+    for grid in sensors.sensor_grids(scene):
+        grid.hide_render = True
+    world = bpy.data.worlds.new(NAME)
+    if bpy.app.version < (5, 0, 0):
+        world.use_nodes = True
+    background = world.node_tree.nodes.get("Background") or world.node_tree.nodes.new(
+        "ShaderNodeBackground")
+    background.inputs["Strength"].default_value = 0.0
+    scene.world = world
+    layer = scene.view_layers[0]
+    material = _emission_material()
+    centre = np.asarray(points, dtype=np.float64).reshape(-1, 3).mean(axis=0)
+    radius = max(MIN_DOME_RADIUS_M, DOME_RADIUS_FACTOR * _scene_size(scene))
+    groups = []
+    for patch in range(reinhart.patch_count(mf)):
+        mesh = _dome_mesh(mf, patch, centre, radius, north_offset_deg)
+        mesh.materials.append(material)
+        obj = bpy.data.objects.new(mesh.name, mesh)
+        scene.collection.objects.link(obj)
+        name = _group_name("p", patch)
+        layer.lightgroups.add(name=name)
+        obj.lightgroup = name
+        obj.visible_shadow = False  # an emitter at the horizon must not shade the ground's
+        groups.append(name)
+    directions = site_to_world(np.asarray(sun_directions, dtype=np.float64).reshape(-1, 3),
+                               north_offset_deg)
+    for index, direction in enumerate(directions):
+        light = bpy.data.lights.new(f"{NAME} sun {index}", "SUN")
+        light.energy = SUN_STRENGTH_W_M2
+        light.angle = math.radians(SUN_ANGULAR_DIAMETER_DEG)
+        obj = bpy.data.objects.new(light.name, light)
+        # A Sun lamp shines along its local -Z: turn -Z toward -direction.
+        obj.rotation_mode = "QUATERNION"
+        obj.rotation_quaternion = Vector(tuple(direction)).to_track_quat("Z", "Y")
+        obj.visible_camera = False
+        scene.collection.objects.link(obj)
+        name = _group_name("s", index)
+        layer.lightgroups.add(name=name)
+        obj.lightgroup = name
+        groups.append(name)
+    cycles = scene.cycles
+    for attribute in ("max_bounces", "diffuse_bounces", "glossy_bounces",
+                      "transmission_bounces"):
+        setattr(cycles, attribute, max(0, getattr(cycles, attribute) - 1))
+    cycles.use_adaptive_sampling = False
+    cycles.pixel_filter_type = "BOX"
+    cycles.filter_width = 1.0
+    render = scene.render
+    render.use_compositing = render.use_sequencer = False
+    render.use_border = render.use_motion_blur = False
+    render.film_transparent = False
+    render.resolution_percentage = 100
+    render.pixel_aspect_x = render.pixel_aspect_y = 1.0
+    settings = render.image_settings
+    if hasattr(settings, "media_type"):
+        settings.media_type = "MULTI_LAYER_IMAGE"
+    settings.file_format = "OPEN_EXR_MULTILAYER"
+    settings.color_depth = "32"
+    camera = bpy.data.cameras.new(NAME)
+    camera.type = "CUSTOM"
+    camera.custom_mode = "INTERNAL"
+    camera.clip_start = 1e-6
+    camera.clip_end = 1e9
+    holder = bpy.data.objects.new(NAME, camera)
+    scene.collection.objects.link(holder)
+    scene.camera = holder
+    return groups
+
+
+def _render_groups(scene, groups, points, normals):
+    """K Y of each light group's pass at each sensor, (groups, sensors) [lx per unit]."""
+    count = len(points)
+    width = max(MIN_SIDE, min(count, int(math.ceil(math.sqrt(count)))))
+    height = max(MIN_SIDE, -(-count // width))
+    code = _compiled(camera_shader(points, normals, width, height))
+    camera = scene.camera.data
+    camera.custom_bytecode = code
+    camera.custom_bytecode_hash = hashlib.md5(code.encode(), usedforsecurity=False).hexdigest()
+    scene.render.resolution_x, scene.render.resolution_y = width, height
+    folder = tempfile.mkdtemp(prefix="skylight-hemisphere-")
+    path = os.path.join(folder, "groups.exr")
+    try:
+        scene.render.filepath = path
+        with blender_stdout_to("devnull"):
+            bpy.ops.render.render(write_still=True, scene=scene.name)
+        channels, _ = read_exr(path)
+    finally:
+        if os.path.exists(path):
+            os.remove(path)
+        os.rmdir(folder)
+    weights = np.asarray(LUMINANCE_WEIGHTS)
+    rows = np.empty((len(groups), count))
+    for g, name in enumerate(groups):
+        rgb = np.stack([_channel(channels, name, c) for c in "RGB"], axis=-1)[::-1]
+        rows[g] = K_LM_PER_W * (rgb.reshape(-1, 3)[:count].astype(np.float64) @ weights)
+    return rows
+
+
+def _channel(channels, group, component):
+    for key, values in channels.items():
+        if key.endswith(f"Combined_{group}.{component}"):
+            return values
+    raise KeyError(f"no light group pass {group} in the render ({sorted(channels)[:6]}...)")
+
+
+def hemisphere_coefficients(scene, mf, sun_directions, points, normals, north_offset_deg):
+    """The sky patches' coefficients (patches, sensors) [lx per unit texel value] and the
+    indirect suns' (suns, sensors) [lx per lx of normal illuminance] at ``points`` facing
+    ``normals`` (world axes), from one render per ``MAX_SENSORS_PER_RENDER`` sensors
+    (module docstring); ``scene`` is the worker's copy, its lamps off and Cycles set up."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    groups = prepare_scene(scene, mf, sun_directions, points, north_offset_deg)
+    rows = np.empty((len(groups), len(points)))
+    for start in range(0, len(points), MAX_SENSORS_PER_RENDER):
+        part = slice(start, start + MAX_SENSORS_PER_RENDER)
+        rows[:, part] = _render_groups(scene, groups, points[part], normals[part])
+    patches = reinhart.patch_count(mf)
+    return rows[:patches], rows[patches:] / (K_LM_PER_W * SUN_STRENGTH_W_M2)
