@@ -94,7 +94,10 @@ def runs(tmp_path_factory):
     plain = run_annual(blend, EPW, folder / "plain", bake_task, **options)
     marker = folder / "killed"
     os.environ["SKYLIGHT_TEST_KILL_MARKER"] = str(marker)
-    os.environ["SKYLIGHT_TEST_KILL_KEY"] = "-sky-2"
+    from skylight_addon.blender.annual_rays import ray_camera_available
+
+    # A pass of the render method where Blender has custom cameras, else a sky bake.
+    os.environ["SKYLIGHT_TEST_KILL_KEY"] = "-hemisphere-1" if ray_camera_available() else "-sky-2"
     try:
         killed = run_annual(blend, EPW, folder / "killed_run", bake_or_die, **options)
     finally:

@@ -20,6 +20,9 @@ the job's samples, then measures its batch:
   diameter 0 at one sample, which is exact (a point source and a fixed shadow ray: more
   samples only move the ray within the sensor's 1 cm patch).
 
+* with the job's ``render`` sky method, one pass of every sky patch and indirect sun in one
+  render (``annual_camera``) at the job's ``pass_samples``.
+
 A scene that is not grey gets one sky patch per bake in white light. The world, the lamps and
 the settings changed here belong to the worker's own copy of the file, never the user's.
 """
@@ -33,11 +36,12 @@ import bpy
 import numpy as np
 
 from ..core.annual import reinhart
+from ..core.annual.plan import HEMISPHERE
 from ..core.constants import LUMINANCE_WEIGHTS, SUN_ANGULAR_DIAMETER_DEG
 from ..core.errors import SkylightError
 from ..core.sun_path import site_to_world
 from ..core.world import SunLamp, WorldLighting
-from . import annual_rays, sensors
+from . import annual_camera, annual_rays, sensors
 from .blendfile import open_blend
 from .console import blender_stdout_to
 from .render_setup import configure_measurement_render
@@ -161,7 +165,20 @@ def _direct_rows(job, batch, scene):
             for index, direction in enumerate(batch.items)]
 
 
-_ROWS = {"sky": _sky_rows, "sun-indirect": _indirect_rows, "sun-direct": _direct_rows}
+def _hemisphere_rows(job, batch, scene):
+    """One pass of the ``render`` method: the sky patches' rows, then the indirect suns'."""
+    if not annual_rays.ray_camera_available():
+        raise SkylightError(f"this worker's Blender {bpy.app.version_string} has no custom "
+                            "cameras (4.5 and later); give the workers the client's bpy")
+    scene.cycles.samples = int(job.pass_samples)
+    sky, indirect = annual_camera.hemisphere_coefficients(
+        scene, job.mf, np.asarray(batch.items).reshape(-1, 3), job.points, job.normals,
+        job.north_offset_deg)
+    return np.concatenate([sky, indirect])
+
+
+_ROWS = {"sky": _sky_rows, "sun-indirect": _indirect_rows, "sun-direct": _direct_rows,
+         HEMISPHERE: _hemisphere_rows}
 
 
 def bake_batch(job, batch):
@@ -174,6 +191,8 @@ def bake_batch(job, batch):
         _lamps_off(scene)
         configure_measurement_render(scene, job.samples, seed=batch.seed, threads=job.threads)
         rows = _ROWS[batch.kind](job, batch, scene)
+    if batch.kind == HEMISPHERE:
+        return np.asarray(rows, dtype=np.float64)
     return np.asarray(rows, dtype=np.float64).reshape(len(batch.items), len(job.points))
 
 

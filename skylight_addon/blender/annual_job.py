@@ -30,13 +30,14 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core.annual import metrics, plan
+from ..core.annual import metrics, plan, progressive, reinhart
 from ..core.annual.illuminance import centre_patches, hourly_illuminance, sun_records
 from ..core.annual.outputs import ANNUAL_FILES, write_annual_outputs
 from ..core.annual.sky_matrix import sky_matrix
 from ..core.atomic import staging_folder
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
+from ..core.limits import require_positive, require_whole
 from ..core.outputs.render import prepare_out_dir
 from ..core.provenance import Provenance, plain
 from ..core.weather import read_weather
@@ -60,6 +61,15 @@ _RAY_DEPENDENT = ("ShaderNodeLightPath",)
 #: How each direct method is recorded.
 DIRECT_METHODS = {"rays": "camera rays from the sensors toward the suns, 1 sample (annual_rays)",
                   "bake": "one bake per sun, Sun lamp of diameter 0, 1 sample"}
+#: How the sky patches and indirect suns are recorded.
+SKY_METHODS = {"render": "every patch and indirect sun in each pass of one render of the "
+                         "sensors' hemispheres, each in its light group (annual_camera)",
+               "bake": "one bake per patch group (world texture) and per indirect sun"}
+#: Camera samples per sensor in a pass of the render method, per bake sample of ``samples``.
+PASS_SAMPLES_FACTOR = 4
+#: Passes of the render method by default, and at most (a target or time limit stops it).
+DEFAULT_PASSES = 4
+MAX_PASSES = 32
 
 
 def _grey_and_dark(materials):
@@ -187,7 +197,8 @@ def _records(data):
 
 def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, seed=0,
                  scheduler=None, workers=None, overwrite=False, sensor_objects=None, command=None,
-                 bakes_per_task=BAKES_PER_TASK, suns_per_task=SUNS_PER_TASK):
+                 bakes_per_task=BAKES_PER_TASK, suns_per_task=SUNS_PER_TASK, method="auto",
+                 passes=None, target=None, time_limit_s=None):
     """Do an annual job step by step, yielding ``(fraction_done, message)`` (module docstring).
 
     Parameters
@@ -215,8 +226,24 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         loads the task's function in another thread than the one that runs it.
     bakes_per_task, suns_per_task : int
         Sky or indirect sun bakes, and direct suns, in one task.
+    method : {"auto", "render", "bake"}
+        How the sky patches and indirect suns are measured: ``render``, every one in each pass
+        of one render (``annual_camera``; Blender 4.5 and later, no material telling rays
+        apart), or ``bake``, one bake per patch group and per sun; ``auto`` picks ``render``
+        where it can.
+    passes : int, optional
+        Independent passes of the render method, each of ``PASS_SAMPLES_FACTOR * samples``
+        camera samples per sensor (default ``DEFAULT_PASSES``; ``MAX_PASSES`` when a target
+        or a time limit may stop the job earlier).
+    target : dict, optional
+        Standard errors to stop at (``core.annual.progressive.parse_target``) [points].
+    time_limit_s : float, optional
+        Stop after the first pass that ends past this time [s] (the direct suns and one pass
+        are always measured).
     result : dict, optional
-        Filled with ``out_dir``, ``files`` and ``summary`` at the end.
+        Filled with ``out_dir``, ``files`` and ``summary`` at the end, and during the job with
+        ``progress``: one ``PassEstimate.summary()`` per pass of the render method (for a
+        panel drawing the metrics as they converge).
     """
     started = time.time()
     if int(mf) not in (1, 2, 4):
@@ -226,39 +253,76 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         raise SkylightError("--samples must be at least 1")
     if workers is not None and int(workers) < 1:
         raise SkylightError("--workers must be at least 1")
+    if method not in ("auto", *plan.SKY_METHODS):
+        raise SkylightError(f"--method {method}: use auto, render or bake")
+    if passes is not None:
+        passes = require_whole(passes, "--passes", 1, MAX_PASSES)
+    if time_limit_s is not None:
+        time_limit_s = require_positive(time_limit_s, "--time-limit", unit="s")
+    target = dict(target or {})
+    if passes is None:
+        passes = MAX_PASSES if target or time_limit_s else DEFAULT_PASSES
     blend = Path(blend)
     data = read_weather(epw)
     out = prepare_out_dir(out_dir, ANNUAL_FILES, overwrite)
     yield 0.01, f"sky matrix of {Path(epw).name} (MF {mf})"
     sky = sky_matrix(data, int(mf))
-    points, normals, grids, channels, north, method = _read_scene(blend, sensor_objects)
+    points, normals, grids, channels, north, direct = _read_scene(blend, sensor_objects)
+    sky_method = _sky_method(method, direct)
     suns = sun_records(sky)
     centres = centre_patches(sky)
+    records = _records(data)
+    records["occupied"] = metrics.occupied(records["start_hour"])
+    records["daylight_hours"] = metrics.daylight_hours(sky.diffuse_horizontal_lux)
+    if sky_method == "bake":
+        passes = 1
+    stopped_by = "every pass" if sky_method == "render" else "every bake"
+    progress = result.setdefault("progress", []) if result is not None else []
     cluster = _Cluster(scheduler, workers)
     try:
         threads = worker_threads(cluster.workers) if cluster.local else 0
         job = plan.CoefficientJob(blend.read_bytes(), blend.name, points, normals, int(mf),
                                   int(samples), channels, threads, north,
-                                  texture_width=min(256 * int(mf), 512), direct_method=method)
+                                  texture_width=min(256 * int(mf), 512), direct_method=direct,
+                                  sky_method=sky_method,
+                                  pass_samples=PASS_SAMPLES_FACTOR * int(samples))
+        if direct == "rays":  # a render of rays costs its set-up: one task per worker
+            suns_per_task = max(int(suns_per_task), -(-len(suns) // cluster.workers))
         batches = plan.plan_batches(job, sky.sun_direction[suns], centres, seed=seed,
-                                    bakes_per_batch=bakes_per_task, suns_per_batch=suns_per_task)
+                                    bakes_per_batch=bakes_per_task, suns_per_batch=suns_per_task,
+                                    passes=passes)
         yield 0.03, (f"{len(batches)} tasks on {cluster.workers} Dask workers: "
                      f"{len(points)} sensors, {len(sky.sky[0])} patches, {len(suns)} suns, "
-                     f"{len(centres)} sun patches")
+                     f"{len(centres)} sun patches, sky by {sky_method}")
         results, placement = {}, {}
-        for fraction, message in _run_batches(cluster.client, bake, job, batches, results,
-                                              placement):
-            yield 0.03 + 0.9 * fraction, message
+        runner = _run_batches(cluster.client, bake, job, batches, results, placement)
+        try:
+            for fraction, message in runner:
+                yield 0.03 + 0.9 * fraction, message
+                estimate = _pass_estimate(job, batches, results, len(suns), centres, sky,
+                                          records, progress)
+                if estimate is None:
+                    continue
+                progress.append(estimate.summary())
+                yield 0.03 + 0.9 * fraction, estimate.line()
+                if estimate.meets(target):
+                    stopped_by = "target " + ",".join(f"{k}={v:g}" for k, v in target.items())
+                    break
+                if time_limit_s is not None and time.time() - started >= time_limit_s:
+                    stopped_by = f"time limit {time_limit_s:g} s"
+                    break
+        finally:
+            runner.close()
         coefficients_s = time.time() - started
-        coefficients = plan.assemble(job, batches, results, len(suns), centres)
+        coefficients = plan.assemble(job, batches, results, len(suns), centres, partial=True)
     finally:
         cluster.close()
+    used_passes = sum(1 for b in batches if b.kind == plan.HEMISPHERE and b.key in results)
+    if sky_method == "render":
+        yield 0.94, f"stopped by {stopped_by} after {used_passes} of {passes} passes"
     yield 0.94, "hourly illuminance and metrics"
     t0 = time.time()
     hourly = hourly_illuminance(coefficients, sky)
-    records = _records(data)
-    records["occupied"] = metrics.occupied(records["start_hour"])
-    records["daylight_hours"] = metrics.daylight_hours(sky.diffuse_horizontal_lux)
     per_sensor = metrics.sensor_metrics(hourly.total, hourly.direct_sun, records["occupied"])
     grid = metrics.grid_metrics(per_sensor, hourly.total, records["daylight_hours"])
     product_s = time.time() - t0
@@ -266,7 +330,11 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         command or "run_annual", sky=f"{data.format.lower()}:{data.path}", site=data.site,
         inputs=[str(blend), str(epw)],
         settings={"mf": int(mf), "samples": int(samples), "seed": int(seed),
-                  "sky_patches_per_bake": channels, "direct_sun": DIRECT_METHODS[method],
+                  "sky_patches_per_bake": channels, "direct_sun": DIRECT_METHODS[direct],
+                  "sky_and_indirect_sun": SKY_METHODS[sky_method],
+                  "passes": used_passes if sky_method == "render" else None,
+                  "samples_per_pass": job.pass_samples if sky_method == "render" else None,
+                  "stopped_by": stopped_by,
                   "scheduler": scheduler or "local",
                   "workers": cluster.workers, "cycles_threads_per_worker": threads,
                   "blender": bpy.app.version_string, "grids": grids,
@@ -276,8 +344,12 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                "counts": {"records": len(data), "sensors": len(points), "tasks": len(batches),
                           "sky_patches": len(sky.sky[0]), "suns": len(suns),
                           "sun_patches": len(centres)},
-               "tasks_per_worker": dict(sorted(placement.items())),
+               "tasks_per_worker": {k: v for k, v in sorted(placement.items())
+                                    if not k.startswith("seconds_")},
+               "progress": progress,
                "seconds": {"coefficients": round(coefficients_s, 3),
+                           **{k[len("seconds_"):] + "_tasks": round(v, 3)
+                              for k, v in sorted(placement.items()) if k.startswith("seconds_")},
                            "illuminance_and_metrics": round(product_s, 3)}}
     with staging_folder(out, ".skylight-annual-") as folder:
         document = write_annual_outputs(folder.path, provenance, records, (points, normals),
@@ -288,6 +360,41 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         result.update({"out_dir": str(out), "files": written,
                        "summary": plain({**provenance.as_record(), **document})})
     yield 1.0, f"done: {len(written)} files in {out} ({time.time() - started:.0f} s)"
+
+
+def _sky_method(method, direct):
+    """The sky method of ``method`` (auto, render or bake) for a scene whose direct suns go by
+    ``direct``: ``render`` needs the custom cameras and no material telling rays apart."""
+    possible = direct == "rays" and annual_rays.ray_camera_available()
+    if method == "render" and not possible:
+        raise SkylightError("--method render needs Blender 4.5 or later and no material with a "
+                            "Light Path node; use --method bake")
+    return "render" if method == "auto" and possible else ("bake" if method == "auto"
+                                                           else method)
+
+
+def _pass_estimate(job, batches, results, sun_count, centres, sky, records, progress):
+    """The ``PassEstimate`` after a new pass of the render method has arrived (the direct suns
+    all in), else None."""
+    if job.sky_method != "render":
+        return None
+    if any(b.kind != plan.HEMISPHERE and b.key not in results for b in batches):
+        return None
+    patches = reinhart.patch_count(job.mf)
+    arrived = [np.asarray(results[b.key]) for b in batches
+               if b.kind == plan.HEMISPHERE and b.key in results]
+    if not arrived or (progress and progress[-1]["passes"] == len(arrived)):
+        return None
+    direct = np.empty((sun_count, len(job.points)))
+    for b in batches:
+        if b.kind == "sun-direct":
+            direct[b.rows[0]:b.rows[1]] = results[b.key]
+
+    def coefficients_of(sky_rows, indirect_rows):
+        return plan.Coefficients(sky_rows, direct, np.asarray(centres, dtype=int), indirect_rows)
+
+    return progressive.estimate([(a[:patches], a[patches:]) for a in arrived], coefficients_of,
+                                sky, records["occupied"], records["daylight_hours"])
 
 
 def job_copies(client, job):
@@ -311,24 +418,34 @@ def job_copies(client, job):
 def _run_batches(client, bake, job, batches, results, placement=None):
     """Submit every batch under its key and gather each result once, yielding progress; a
     cancel (KeyboardInterrupt, or the generator closed) cancels what is still queued.
-    ``placement`` (a dict) is filled with the tasks each worker ran (Dask's task stream)."""
+    ``placement`` (a dict) is filled with the tasks each worker ran and the compute seconds
+    of each kind of task, ``seconds_KIND`` (Dask's task stream)."""
     from dask.distributed import as_completed, get_task_stream
 
     copies = job_copies(client, job)
-    futures = [client.submit(bake, copies[index % len(copies)], batch, key=batch.key)
+    # The direct suns first (a pass's metrics need them), then the passes in their order.
+    futures = [client.submit(bake, copies[index % len(copies)], batch, key=batch.key,
+                             priority=(1 if batch.kind != plan.HEMISPHERE else 0) * len(batches)
+                             - index)
                for index, batch in enumerate(batches)]
     kinds = {batch.key: batch.kind for batch in batches}
     keys = set(kinds)
+    stream = get_task_stream(client)
     try:
-        with get_task_stream(client) as stream:
+        with stream:
             for done, future in enumerate(as_completed(futures), start=1):
                 results[future.key] = future.result()
                 yield done / len(futures), f"task {done}/{len(futures)} ({kinds[future.key]})"
+    finally:
         if placement is not None:
             for record in stream.data:
                 if record.get("key") in keys and record.get("status", "OK") == "OK":
                     placement[record["worker"]] = placement.get(record["worker"], 0) + 1
-    finally:
+                    compute = sum(span["stop"] - span["start"]
+                                  for span in record.get("startstops", ())
+                                  if span.get("action") == "compute")
+                    kind = f"seconds_{kinds[record['key']]}"
+                    placement[kind] = placement.get(kind, 0.0) + compute
         pending = [f for f in futures if not f.done()]
         if pending:
             client.cancel(pending)

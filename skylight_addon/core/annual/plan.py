@@ -21,7 +21,12 @@ each get a third of the samples. The direct suns are measured by one of two meth
 (``CoefficientJob.direct_method``): ``rays``, a render whose camera rays go from the sensors
 toward a batch's suns (``blender.annual_rays``: hundreds of suns per render), or ``bake``,
 one bake per sun of a Sun lamp of diameter 0 at one sample (the same numbers, for a Blender
-without custom cameras or a scene whose materials tell ray types apart). A batch is one Dask
+without custom cameras or a scene whose materials tell ray types apart). With the ``render`` sky method (``CoefficientJob.sky_method``) the sky
+patches and the indirect suns are not baked: each ``hemisphere`` batch is one render of them all
+at every sensor (``blender.annual_camera``), an independent pass of ``pass_samples`` samples
+with its own seed, and the coefficients are the mean of the passes (each pass an unbiased
+estimate, so that the spread between passes measures the noise; ``core.annual.progressive``).
+A batch is one Dask
 task; its result is keyed by the batch and written into its own rows once, so a batch that
 runs twice (a lost worker) is not counted twice and one that never reports leaves the
 assembly incomplete, which is an error.
@@ -36,6 +41,10 @@ from ..errors import SkylightError
 from . import reinhart
 
 KINDS = ("sky", "sun-direct", "sun-indirect")
+#: The batch kind of the ``render`` sky method: one pass of every sky patch and indirect sun.
+HEMISPHERE = "hemisphere"
+#: How the sky patches and indirect suns are measured.
+SKY_METHODS = ("render", "bake")
 #: Seeds set aside for the bakes of one batch (its bakes take seed, seed + 1, ...).
 SEEDS_PER_BATCH = 1024
 
@@ -76,6 +85,10 @@ class CoefficientJob:
         Width of the patch textures [px].
     direct_method : {"rays", "bake"}
         How the direct suns are measured (module docstring).
+    sky_method : {"bake", "render"}
+        How the sky patches and indirect suns are measured (module docstring).
+    pass_samples : int
+        Camera samples per sensor in each pass of the ``render`` method.
     """
 
     blend: bytes
@@ -89,6 +102,8 @@ class CoefficientJob:
     north_offset_deg: float = 0.0
     texture_width: int = 256
     direct_method: str = "rays"
+    sky_method: str = "bake"
+    pass_samples: int = 0
 
     @property
     def digest(self):
@@ -97,7 +112,8 @@ class CoefficientJob:
         for array in (self.points, self.normals):
             h.update(np.ascontiguousarray(array, dtype=np.float64).tobytes())
         h.update(repr((self.mf, self.samples, self.channels, self.north_offset_deg,
-                       self.texture_width, self.direct_method)).encode())
+                       self.texture_width, self.direct_method, self.sky_method,
+                       self.pass_samples)).encode())
         return h.hexdigest()[:12]
 
 
@@ -119,7 +135,7 @@ def _chunks(count, size):
 
 
 def plan_batches(job, sun_directions, centre_patches, seed=0, bakes_per_batch=4,
-                 suns_per_batch=512):
+                 suns_per_batch=512, passes=1):
     """Every batch of a job: the sky patches, the hours' suns direct and the suns at the
     centres of ``centre_patches`` indirect.
 
@@ -136,6 +152,8 @@ def plan_batches(job, sun_directions, centre_patches, seed=0, bakes_per_batch=4,
         Bakes in one task (sky and indirect suns).
     suns_per_batch : int
         Direct suns in one task.
+    passes : int
+        Independent passes of the ``render`` sky method (its ``hemisphere`` batches, last).
     """
     centres = reinhart.patch_directions(job.mf)[np.asarray(centre_patches, dtype=int)]
     work = {"sky": np.arange(reinhart.patch_count(job.mf)),
@@ -143,33 +161,68 @@ def plan_batches(job, sun_directions, centre_patches, seed=0, bakes_per_batch=4,
             "sun-indirect": centres}
     per_batch = {"sky": job.channels * int(bakes_per_batch), "sun-direct": int(suns_per_batch),
                  "sun-indirect": int(bakes_per_batch)}
+    if job.sky_method not in SKY_METHODS:
+        raise SkylightError(f"sky method {job.sky_method!r}: use one of {', '.join(SKY_METHODS)}")
+    kinds = KINDS if job.sky_method == "bake" else ("sun-direct",)
     batches = []
-    for kind in KINDS:
+    for kind in kinds:
         for index, rows in enumerate(_chunks(len(work[kind]), per_batch[kind])):
             items = work[kind][rows.start:rows.stop]
             items = tuple(int(p) for p in items) if kind == "sky" else tuple(map(tuple, items))
             batches.append(Batch(f"skylight-annual-{job.digest}-{kind}-{index}", kind, items,
                                  (rows.start, rows.stop), int(seed) + SEEDS_PER_BATCH * len(batches)))
+    if job.sky_method == "render":
+        if int(passes) < 1:
+            raise SkylightError("the render method needs at least one pass")
+        items = tuple(map(tuple, centres))
+        for index in range(int(passes)):
+            batches.append(Batch(f"skylight-annual-{job.digest}-{HEMISPHERE}-{index}", HEMISPHERE,
+                                 items, (index, index + 1),
+                                 int(seed) + SEEDS_PER_BATCH * len(batches)))
     return batches
 
 
-def assemble(job, batches, results, sun_count, centre_patches):
+def pass_means(job, batches, results):
+    """The ``render`` method's passes that have arrived, as ``(sky, centre_indirect, count)``:
+    the means of their patch rows (patches, sensors) and sun rows (C, sensors) [lx per unit],
+    and how many passes they average; ``(None, None, 0)`` when none has."""
+    passes = [np.asarray(results[b.key], dtype=np.float64) for b in batches
+              if b.kind == HEMISPHERE and b.key in results]
+    if not passes:
+        return None, None, 0
+    patches = reinhart.patch_count(job.mf)
+    mean = np.mean(passes, axis=0)
+    return mean[:patches], mean[patches:], len(passes)
+
+
+def assemble(job, batches, results, sun_count, centre_patches, partial=False):
     """The ``Coefficients`` from ``results`` (batch key -> (items, sensors) array); every
-    batch's rows are written once, and a missing or misshapen result is an error."""
+    batch's rows are written once, and a missing or misshapen result is an error. The
+    ``render`` method's passes are averaged; with ``partial`` the passes that have arrived
+    are enough (at least one; the direct suns must all be there)."""
     sensors = len(job.points)
     sizes = {"sky": reinhart.patch_count(job.mf), "sun-direct": sun_count,
              "sun-indirect": len(centre_patches)}
     matrices = {kind: np.full((size, sensors), np.nan) for kind, size in sizes.items()}
+    patches = reinhart.patch_count(job.mf)
     for batch in batches:
         if batch.key not in results:
+            if partial and batch.kind == HEMISPHERE:
+                continue
             raise SkylightError(f"the coefficients of {batch.key} never arrived; run the job "
                                 "again")
         values = np.asarray(results[batch.key], dtype=np.float64)
         start, stop = batch.rows
-        if values.shape != (stop - start, sensors):
-            raise SkylightError(f"{batch.key} returned {values.shape}, not "
-                                f"{(stop - start, sensors)}")
-        matrices[batch.kind][start:stop] = values
+        expected = ((patches + len(centre_patches), sensors) if batch.kind == HEMISPHERE
+                    else (stop - start, sensors))
+        if values.shape != expected:
+            raise SkylightError(f"{batch.key} returned {values.shape}, not {expected}")
+        if batch.kind != HEMISPHERE:
+            matrices[batch.kind][start:stop] = values
+    if job.sky_method == "render":
+        sky, indirect, count = pass_means(job, batches, results)
+        if count:
+            matrices["sky"], matrices["sun-indirect"] = sky, indirect
     missing = [kind for kind, m in matrices.items() if np.isnan(m).any()]
     if missing:
         raise SkylightError(f"no batch covers part of the {', '.join(missing)} coefficients")
