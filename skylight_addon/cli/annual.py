@@ -15,6 +15,7 @@ import json
 import sys
 from pathlib import Path
 
+from ..core.annual.progressive import parse_target
 from ..core.errors import SkylightError
 
 _DESCRIPTION = """\
@@ -32,6 +33,8 @@ examples:
       --epw ../shared/data/weather/USA_IL_Chicago-OHare.725300_TMY3.epw --out out/annual
   skylight annual --blend office.blend --epw site.epw --out out/annual --mf 4 --samples 4096 \\
       --scheduler tcp://scheduler.example:8786
+  skylight annual --blend office.blend --epw site.epw --out out/annual --target sda=1,da=2 \
+      --time-limit 60
 exit status: 0 done, 2 bad arguments or input, 130 interrupted."""
 
 
@@ -56,6 +59,22 @@ def add_parser(subparsers):
     parser.add_argument("--workers", type=int, metavar="N",
                         help="local worker processes (default: one per CPU, as the free memory "
                         "allows, 1 GiB each); each runs its own Blender")
+    parser.add_argument("--method", choices=("auto", "render", "bake"), default="auto",
+                        help="sky patches and indirect suns: render (all in each pass of one "
+                        "render; Blender 4.5+), bake (one bake each), auto (render where it "
+                        "can; default)")
+    parser.add_argument("--passes", type=int, metavar="N",
+                        help="independent passes of the render method, each of 4 x --samples "
+                        "camera samples per sensor (default 4; 32 at most, the default with "
+                        "--target or --time-limit)")
+    parser.add_argument("--target", metavar="NAME=POINTS,...",
+                        help="stop the passes once every named standard error is within its "
+                        "points, e.g. sda=1,da=2 (sda, ase, mean_da, mean_cda, mean_udi, "
+                        "en17037_target, en17037_minimum of the grid; da, cda, udi per sensor, "
+                        "the largest)")
+    parser.add_argument("--time-limit", type=float, metavar="SECONDS",
+                        help="stop the passes after the first that ends past SECONDS from the "
+                        "start (the direct suns and one pass always run)")
     parser.add_argument("--sensors", action="append", metavar="OBJECT",
                         help="sensor grid to measure (repeatable; default: every grid)")
     parser.add_argument("--seed", type=int, default=0, help="Cycles noise seed (default 0)")
@@ -82,6 +101,7 @@ def run(args):
                             "its own workers: give one or the other")
     if not Path(args.blend).is_file():
         raise SkylightError(f"{args.blend} does not exist; give the path of a .blend file")
+    target = parse_target(args.target)
     try:
         import bpy  # noqa: F401
     except ImportError:
@@ -92,11 +112,14 @@ def run(args):
         args.blend, args.epw, args.out, mf=args.mf, samples=args.samples, seed=args.seed,
         scheduler=args.scheduler, workers=args.workers, overwrite=args.overwrite,
         sensor_objects=args.sensors, command=" ".join(sys.argv), bake=bake_task,
+        method=args.method, passes=args.passes, target=target, time_limit_s=args.time_limit,
         progress=lambda fraction, message: print(f"[{100 * fraction:3.0f}%] {message}",
                                                  file=sys.stderr, flush=True))
     grid = result["summary"]["grid"]
     print(json.dumps({"out": result["out_dir"], "files": [Path(f).name for f in result["files"]],
                       **{k: grid[k] for k in ("sda_percent", "ase_percent", "mean_da",
                                               "en17037_minimum_level_met")},
+                      "stopped_by": result["summary"]["stopped_by"],
+                      "passes": result["summary"]["passes"],
                       "seconds": result["summary"]["seconds"]}), flush=True)
     return 0
