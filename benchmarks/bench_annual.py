@@ -1,65 +1,172 @@
-"""Time to annual sDA and ASE on the sample office (Chicago TMY3, 64 workplane sensors):
-``skylight annual`` against Radiance's 5-phase-style run, in the same run, on the same CPUs, and
-skylight's scaling with its local Dask workers (1 and 2).
+"""Time to annual sDA and ASE on the sample office (Chicago TMY3): ``skylight annual`` against
+Radiance's 5-phase-style run, in the same run, on the same CPUs, as the sensors grow.
 
-skylight: the whole job (sky matrix, coefficients on a local Dask cluster, hourly illuminance,
-metrics, files), MF 1 at ``SAMPLES`` samples per bake. Radiance (tests/radiance_annual.py):
-gendaymtx, rfluxmtx -ab 7 -ad ``AD`` to Reinhart MF 1 and -ab 1 in a black room, dctimestep,
-and rcontrib -ab 0 on gendaymtx -D's suns, with -n as many processes as CPUs. Both are printed
-with the agreement between them (sDA and ASE in points, the largest DA difference per sensor),
-so the ratio is read at that agreement.
+The office's 4 x 4 m workplane is split into n x n sensors (n = 8, 32 and 64: 64, 1,024 and
+4,096 sensors), at Reinhart MF 1 and 4. For each size and MF, back to back:
+
+* skylight: the whole job (sky matrix, coefficients on the default local Dask cluster, hourly
+  illuminance, metrics, files) with the render method (every sky patch and indirect sun in each
+  pass of one render; ``SAMPLES`` per bake sample, 4 passes of 4 x ``SAMPLES``) and, at the
+  smallest size, the bake method of the earlier release, for each change's share;
+* Radiance (tests/radiance_annual.py): gendaymtx, rfluxmtx -ab 7 -ad ``AD`` to Reinhart and
+  -ab 1 in a black room, dctimestep, rcontrib -ab 0 on gendaymtx -D's suns, -n as many
+  processes as CPUs.
+
+Printed for each: wall time, peak memory (the resident memory of the process and all its
+children, sampled every 0.1 s: Dask's workers, Radiance's processes), the agreement between
+them (sDA and ASE in points, the largest DA difference per sensor) and the ratio.
 
     python -m benchmarks annual
+    SKYLIGHT_BENCH_ANNUAL="8:1,32:1" python -m benchmarks annual   # n:MF pairs, a subset
 """
 
 import os
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
+import psutil  # a dependency of Dask's distributed
 
 from benchmarks.common import report
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLES = 1024
 AD = 4096
+#: The (sensors per side, MF) pairs of a full run.
+CASES = ((8, 1), (32, 1), (64, 1), (8, 4), (32, 4), (64, 4))
+#: Side of the workplane split [m] (the office's 4 x 4 m workplane).
+SIDE_M = 4.0
+
+
+class PeakMemory:
+    """The largest resident memory of this process and its children [B] while in the block."""
+
+    def __init__(self, interval_s=0.1):
+        self.interval_s = interval_s
+        self.peak = 0
+        self._stop = threading.Event()
+
+    def _sample(self):
+        me = psutil.Process()
+        while not self._stop.is_set():
+            total = 0
+            for process in [me, *me.children(recursive=True)]:
+                try:
+                    total += process.memory_info().rss
+                except psutil.Error:
+                    pass
+            self.peak = max(self.peak, total)
+            self._stop.wait(self.interval_s)
+
+    def __enter__(self):
+        self._thread = threading.Thread(target=self._sample, daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+
+
+def office_grid(folder, side):
+    """The sample office with its workplane split into ``side`` x ``side`` sensors (cell
+    centres over the workplane grid's extent, at its height and normal), saved; its path."""
+    import bpy
+
+    from scripts.validate_office import BLEND
+    from skylight_addon.blender.blendfile import open_blend
+    from skylight_addon.blender.sensors import create_sensor_grid, find_sensor_grid, sensor_points
+
+    open_blend(BLEND)
+    scene = bpy.context.scene
+    grid = find_sensor_grid(scene, "workplane")
+    points, normals = sensor_points(grid)
+    centre = points.mean(axis=0)
+    cell = SIDE_M / side
+    offsets = (np.arange(side) + 0.5) * cell - SIDE_M / 2.0
+    xs, ys = np.meshgrid(centre[0] + offsets, centre[1] + offsets, indexing="ij")
+    grid_points = np.stack([xs.ravel(), ys.ravel(), np.full(xs.size, centre[2])], axis=1)
+    grid_normals = np.tile(normals[0], (len(grid_points), 1))
+    bpy.data.objects.remove(grid)
+    create_sensor_grid(scene, "workplane", grid_points, grid_normals, cell_size_m=cell)
+    path = Path(folder) / f"office_{side}x{side}.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path), copy=True)
+    return path
+
+
+def _skylight(blend, epw, out, mf, method):
+    from skylight_addon.blender.annual_job import run_annual
+    from skylight_addon.cli.annual import bake_task
+
+    with PeakMemory() as memory:
+        t0 = time.perf_counter()
+        result = run_annual(blend, epw, out, bake_task, mf=mf, samples=SAMPLES, method=method,
+                            sensor_objects=["workplane"])
+        seconds = time.perf_counter() - t0
+    return seconds, memory.peak, result
+
+
+def _radiance(npz, epw, folder, mf, cpus):
+    from scripts.validate_annual import _spec
+    from tests.radiance_annual import five_phase, weather_tape
+
+    with PeakMemory() as memory:
+        t0 = time.perf_counter()
+        total, direct, _ = five_phase(_spec(), npz["points_m"], npz["normals"],
+                                      weather_tape(epw, folder), np.arange(8760), folder, mf=mf,
+                                      ab=7, ad=AD, processes=cpus)
+        seconds = time.perf_counter() - t0
+    return seconds, memory.peak, total, direct
+
+
+def _agreement(npz, total, direct):
+    from scripts.validate_annual import _grid
+
+    ours, grid = _grid(npz["illuminance_lux"].astype(float), npz["direct_sun_lux"].astype(float),
+                       npz["occupied"])
+    theirs, their_grid = _grid(total, direct, npz["occupied"])
+    return (f"sDA {grid['sda_percent']:.1f} vs {their_grid['sda_percent']:.1f} %, ASE "
+            f"{grid['ase_percent']:.1f} vs {their_grid['ase_percent']:.1f} %, DA per sensor "
+            f"within {100 * np.max(np.abs(ours['da'] - theirs['da'])):.1f} points")
+
+
+def _cases():
+    text = os.environ.get("SKYLIGHT_BENCH_ANNUAL")
+    if not text:
+        return CASES
+    return tuple(tuple(int(v) for v in pair.split(":")) for pair in text.split(","))
 
 
 def main():
     sys.path.insert(0, str(ROOT))
-    from scripts.validate_annual import EPW, _grid, _spec
-    from scripts.validate_office import BLEND
-    from skylight_addon.blender.annual_job import run_annual
-    from skylight_addon.cli.annual import bake_task
-    from tests.radiance_annual import five_phase, weather_tape
+    from scripts.validate_annual import EPW
 
     cpus = os.cpu_count() or 1
-    with tempfile.TemporaryDirectory() as folder:
-        folder = Path(folder)
-        seconds = {}
-        for workers in (1, 2):
-            t0 = time.perf_counter()
-            run_annual(BLEND, EPW, folder / f"w{workers}", bake_task, mf=1, samples=SAMPLES,
-                       workers=workers, sensor_objects=["workplane"])
-            seconds[workers] = time.perf_counter() - t0
-            print(f"  skylight annual, {workers} worker(s): {seconds[workers]:.1f} s", flush=True)
-        npz = np.load(folder / "w2" / "annual.npz")
-        t0 = time.perf_counter()
-        total, direct, _ = five_phase(_spec(), npz["points_m"], npz["normals"],
-                                      weather_tape(EPW, folder), np.arange(8760), folder, mf=1,
-                                      ab=7, ad=AD, processes=cpus)
-        radiance_s = time.perf_counter() - t0
-    ours, grid = _grid(npz["illuminance_lux"].astype(float), npz["direct_sun_lux"].astype(float),
-                       npz["occupied"])
-    theirs, their_grid = _grid(total, direct, npz["occupied"])
-    print(f"  agreement: sDA {grid['sda_percent']:.1f} vs {their_grid['sda_percent']:.1f} %, ASE "
-          f"{grid['ase_percent']:.1f} vs {their_grid['ase_percent']:.1f} %, DA per sensor within "
-          f"{100 * np.max(np.abs(ours['da'] - theirs['da'])):.1f} points", flush=True)
-    print(f"  scaling: 2 workers {seconds[1] / seconds[2]:.2f} times as fast as 1 ({cpus} CPUs)")
-    report(f"annual sDA/ASE, office, MF 1 ({SAMPLES} samples vs -ab 7 -ad {AD}, {cpus} CPUs)",
-           seconds[2], "Radiance 5-phase", radiance_s)
+    smallest = min(side for side, _ in _cases())
+    for side, mf in _cases():
+        with tempfile.TemporaryDirectory() as folder:
+            folder = Path(folder)
+            blend = office_grid(folder, side)
+            methods = ("render", "bake") if side == smallest else ("render",)
+            runs = {m: _skylight(blend, EPW, folder / m, mf, m) for m in methods}
+            npz = np.load(folder / "render" / "annual.npz")
+            radiance_s, radiance_peak, total, direct = _radiance(npz, EPW, folder, mf, cpus)
+            label = f"annual sDA/ASE, office {side * side} sensors, MF {mf} ({cpus} CPUs)"
+            for method, (seconds, peak, result) in runs.items():
+                method_npz = np.load(folder / method / "annual.npz")
+                tasks = result["summary"]["seconds"]
+                print(f"  skylight {method}: {seconds:.1f} s, peak {peak / 2**20:.0f} MiB, "
+                      f"tasks {', '.join(f'{k} {v:.1f} s' for k, v in tasks.items())}; "
+                      f"{_agreement(method_npz, total, direct)}", flush=True)
+            print(f"  Radiance: {radiance_s:.1f} s, peak {radiance_peak / 2**20:.0f} MiB",
+                  flush=True)
+            report(label, runs["render"][0], "Radiance 5-phase", radiance_s)
+            if "bake" in runs:
+                print(f"  render method {runs['bake'][0] / runs['render'][0]:.2f} times as fast "
+                      "as the bakes", flush=True)
 
 
 if __name__ == "__main__":

@@ -44,7 +44,7 @@ from ..core.world import SunLamp, WorldLighting
 from . import annual_camera, annual_rays, sensors
 from .blendfile import open_blend
 from .console import blender_stdout_to
-from .render_setup import configure_measurement_render
+from .render_setup import configure_measurement_render, resolve_device
 from .world import apply_world
 
 #: The ground patch's samples per sensor, in the job's: it lights a room through its windows
@@ -189,11 +189,24 @@ def bake_batch(job, batch):
         open_blend(_blend_file(job))
         scene = bpy.context.scene
         _lamps_off(scene)
-        configure_measurement_render(scene, job.samples, seed=batch.seed, threads=job.threads)
+        configure_measurement_render(scene, job.samples, seed=batch.seed, threads=job.threads,
+                                     device=task_device(job, batch))
         rows = _ROWS[batch.kind](job, batch, scene)
     if batch.kind == HEMISPHERE:
         return np.asarray(rows, dtype=np.float64)
     return np.asarray(rows, dtype=np.float64).reshape(len(batch.items), len(job.points))
+
+
+def task_device(job, batch):
+    """The device a batch renders on: the job's, except that the custom (OSL) cameras of the
+    render method and the direct suns' rays run on the CPU or through OptiX only, so that a
+    GPU of another backend leaves those tasks to the CPU."""
+    kind, backend, _ = resolve_device(job.device)
+    cameras = batch.kind == HEMISPHERE or (batch.kind == "sun-direct"
+                                           and job.direct_method == "rays")
+    if kind == "GPU" and cameras and backend != "OPTIX":
+        return "CPU"
+    return kind
 
 
 def worker_threads(workers):

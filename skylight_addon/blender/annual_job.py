@@ -44,6 +44,7 @@ from ..core.weather import read_weather
 from . import annual_rays, sensors
 from .annual_bake import worker_threads
 from .blendfile import open_blend
+from .render_setup import device_record, resolve_device
 from .console import blender_stdout_to
 
 #: Node types whose light would be in every coefficient.
@@ -198,7 +199,7 @@ def _records(data):
 def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, seed=0,
                  scheduler=None, workers=None, overwrite=False, sensor_objects=None, command=None,
                  bakes_per_task=BAKES_PER_TASK, suns_per_task=SUNS_PER_TASK, method="auto",
-                 passes=None, target=None, time_limit_s=None):
+                 passes=None, target=None, time_limit_s=None, device="auto"):
     """Do an annual job step by step, yielding ``(fraction_done, message)`` (module docstring).
 
     Parameters
@@ -240,6 +241,10 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     time_limit_s : float, optional
         Stop after the first pass that ends past this time [s] (the direct suns and one pass
         are always measured).
+    device : {"auto", "cpu", "gpu"}
+        Cycles' device on the workers: ``auto`` a GPU where Cycles has one (CUDA, OptiX, HIP,
+        Metal, oneAPI), else the CPU; the custom cameras run on the CPU unless through OptiX.
+        A local cluster's device is checked here (a GPU asked for and missing is an error).
     result : dict, optional
         Filled with ``out_dir``, ``files`` and ``summary`` at the end, and during the job with
         ``progress``: one ``PassEstimate.summary()`` per pass of the render method (for a
@@ -260,6 +265,8 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     if time_limit_s is not None:
         time_limit_s = require_positive(time_limit_s, "--time-limit", unit="s")
     target = dict(target or {})
+    device = str(device).lower()
+    resolved = resolve_device(device) if scheduler is None else None
     if passes is None:
         passes = MAX_PASSES if target or time_limit_s else DEFAULT_PASSES
     blend = Path(blend)
@@ -285,7 +292,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                                   int(samples), channels, threads, north,
                                   texture_width=min(256 * int(mf), 512), direct_method=direct,
                                   sky_method=sky_method,
-                                  pass_samples=PASS_SAMPLES_FACTOR * int(samples))
+                                  pass_samples=PASS_SAMPLES_FACTOR * int(samples), device=device)
         if direct == "rays":  # a render of rays costs its set-up: one task per worker
             suns_per_task = max(int(suns_per_task), -(-len(suns) // cluster.workers))
         batches = plan.plan_batches(job, sky.sun_direction[suns], centres, seed=seed,
@@ -335,6 +342,8 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                   "passes": used_passes if sky_method == "render" else None,
                   "samples_per_pass": job.pass_samples if sky_method == "render" else None,
                   "stopped_by": stopped_by,
+                  "device": device if resolved is None
+                  else f"{device}: {device_record(resolved)}",
                   "scheduler": scheduler or "local",
                   "workers": cluster.workers, "cycles_threads_per_worker": threads,
                   "blender": bpy.app.version_string, "grids": grids,

@@ -70,8 +70,10 @@ class SkylightRenderSettings(bpy.types.PropertyGroup):
     images: BoolProperty(name="Camera Images", default=True,
                          description="Render the camera (off: sensors only)")
     projection: EnumProperty(name="Projection", items=_PROJECTIONS, default="CAMERA")
-    device: EnumProperty(name="Device", items=[("CPU", "CPU", ""), ("GPU", "GPU", "")],
-                         default="CPU")
+    device: EnumProperty(name="Device", items=[
+        ("CPU", "CPU", "Render on the CPU"),
+        ("GPU", "GPU", "Render on a GPU through Cycles' CUDA, OptiX, HIP, Metal or oneAPI"),
+        ("AUTO", "Auto", "A GPU where Cycles has one, else the CPU")], default="CPU")
     overwrite: BoolProperty(name="Overwrite", default=False,
                             description="Replace earlier outputs in the folder")
     falsecolor_scale: EnumProperty(

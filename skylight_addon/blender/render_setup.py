@@ -24,6 +24,8 @@ Choices that matter for photometry:
 
 import bpy
 
+from ..core.errors import SkylightError
+
 #: Smallest bounce limits for interiors (see module docstring).
 MIN_DIFFUSE_BOUNCES = 6
 MIN_TRANSPARENT_BOUNCES = 32
@@ -32,33 +34,62 @@ MIN_TRANSPARENT_BOUNCES = 32
 DEFAULT_FILTER_WIDTH_PX = 1.0
 
 
-def _set_compute_device(scene, device):
-    device = device.upper()
-    if device not in ("CPU", "GPU"):
-        raise ValueError(f"device must be CPU or GPU, got {device!r}")
-    if device == "GPU":
-        prefs = bpy.context.preferences.addons.get("cycles")
-        usable = False
-        if prefs is not None:
-            cprefs = prefs.preferences
-            for backend in ("OPTIX", "CUDA", "HIP", "ONEAPI", "METAL"):
-                try:
-                    cprefs.compute_device_type = backend
-                except TypeError:
-                    continue
-                cprefs.get_devices()
-                gpus = [d for d in cprefs.devices if d.type != "CPU"]
-                if gpus:
-                    for d in cprefs.devices:
-                        d.use = d.type != "CPU"
-                    usable = True
-                    break
-        if not usable:
-            from ..core.errors import SkylightError
+#: Cycles' GPU backends, tried in this order (OptiX first: it also runs OSL).
+GPU_BACKENDS = ("OPTIX", "CUDA", "HIP", "ONEAPI", "METAL")
 
-            raise SkylightError("no usable GPU for Cycles was found; use --device CPU")
-    scene.cycles.device = device
-    return device
+
+def gpu_backend():
+    """The first of Cycles' GPU backends with a usable device here, as ``(backend, [device
+    names])``, its devices switched on in Cycles' preferences; ``(None, [])`` where there is
+    none (no GPU, or a Blender built without them)."""
+    prefs = bpy.context.preferences.addons.get("cycles")
+    if prefs is None:
+        return None, []
+    cprefs = prefs.preferences
+    for backend in GPU_BACKENDS:
+        try:
+            cprefs.compute_device_type = backend
+        except TypeError:
+            continue
+        cprefs.get_devices()
+        gpus = [d for d in cprefs.devices if d.type == backend]
+        if gpus:
+            for d in cprefs.devices:
+                d.use = d.type == backend
+            return backend, [d.name for d in gpus]
+    cprefs.compute_device_type = "NONE"
+    return None, []
+
+
+def resolve_device(device):
+    """``device`` (auto, cpu or gpu, any case) as the device Cycles will use: ``("CPU", None,
+    [])`` or ``("GPU", backend, [names])``; ``auto`` takes a GPU where there is one. A GPU asked
+    for where there is none is a SkylightError."""
+    device = str(device).upper()
+    if device not in ("AUTO", "CPU", "GPU"):
+        raise SkylightError(f"--device {device.lower()}: use auto, cpu or gpu")
+    if device == "CPU":
+        return "CPU", None, []
+    backend, names = gpu_backend()
+    if backend is None:
+        if device == "GPU":
+            raise SkylightError("no GPU usable by Cycles (CUDA, OptiX, HIP, Metal or oneAPI) was "
+                                "found; use --device cpu or auto")
+        return "CPU", None, []
+    return "GPU", backend, names
+
+
+def device_record(device):
+    """How ``resolve_device``'s result is written in outputs' provenance, e.g. ``"CPU"`` or
+    ``"GPU (OPTIX: NVIDIA H100 80GB HBM3)"``."""
+    kind, backend, names = device
+    return kind if backend is None else f"{kind} ({backend}: {', '.join(names)})"
+
+
+def _set_compute_device(scene, device):
+    kind, backend, names = resolve_device(device)
+    scene.cycles.device = kind
+    return device_record((kind, backend, names))
 
 
 def configure_measurement_render(scene, samples, seed=None, adaptive_threshold=None, device="CPU",
@@ -76,7 +107,9 @@ def configure_measurement_render(scene, samples, seed=None, adaptive_threshold=N
         Fixed noise seed; None leaves the scene's seed (animated seed off either way).
     adaptive_threshold : float or None
         Adaptive sampling's noise threshold [relative]; None turns adaptive sampling off.
-    device : {"CPU", "GPU"}
+    device : {"auto", "cpu", "gpu"}
+        Any case; ``auto`` takes a GPU where Cycles has one (``resolve_device``). The record
+        names the backend and the devices.
     resolution : (int, int) or None
         Output size in pixels (width, height) at 100 %; None keeps the scene's.
     filter_width_px : float

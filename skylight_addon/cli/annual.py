@@ -75,6 +75,11 @@ def add_parser(subparsers):
     parser.add_argument("--time-limit", type=float, metavar="SECONDS",
                         help="stop the passes after the first that ends past SECONDS from the "
                         "start (the direct suns and one pass always run)")
+    parser.add_argument("--device", type=str.lower, choices=("auto", "cpu", "gpu"),
+                        default="auto",
+                        help="Cycles' device on the workers: a GPU where Cycles has one (CUDA, "
+                        "OptiX, HIP, Metal, oneAPI) with auto (default), the CPU, or a GPU "
+                        "(an error where there is none); recorded in metrics.json")
     parser.add_argument("--sensors", action="append", metavar="OBJECT",
                         help="sensor grid to measure (repeatable; default: every grid)")
     parser.add_argument("--seed", type=int, default=0, help="Cycles noise seed (default 0)")
@@ -113,6 +118,7 @@ def run(args):
         scheduler=args.scheduler, workers=args.workers, overwrite=args.overwrite,
         sensor_objects=args.sensors, command=" ".join(sys.argv), bake=bake_task,
         method=args.method, passes=args.passes, target=target, time_limit_s=args.time_limit,
+        device=args.device,
         progress=lambda fraction, message: print(f"[{100 * fraction:3.0f}%] {message}",
                                                  file=sys.stderr, flush=True))
     grid = result["summary"]["grid"]

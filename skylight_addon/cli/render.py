@@ -236,7 +236,10 @@ def add_parser(subparsers):
     parser.add_argument("--falsecolor-range", type=value_range, metavar="MIN,MAX",
                         help="falsecolor.png's legend range [cd/m2], e.g. 10,10000 (default: "
                         "from the image); a log scale needs MIN > 0")
-    parser.add_argument("--device", choices=("CPU", "GPU"), default="CPU")
+    parser.add_argument("--device", type=str.upper, choices=("AUTO", "CPU", "GPU"), default="CPU",
+                        help="Cycles' device: CPU (default), GPU (CUDA, OptiX, HIP, Metal or "
+                        "oneAPI; an error where there is none) or AUTO (a GPU where there is "
+                        "one); recorded in the outputs' metadata")
     parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     parser.set_defaults(func=run)
     return parser

@@ -89,6 +89,8 @@ class CoefficientJob:
         How the sky patches and indirect suns are measured (module docstring).
     pass_samples : int
         Camera samples per sensor in each pass of the ``render`` method.
+    device : {"auto", "cpu", "gpu"}
+        Cycles' device on the workers (``blender.render_setup.resolve_device``).
     """
 
     blend: bytes
@@ -104,6 +106,7 @@ class CoefficientJob:
     direct_method: str = "rays"
     sky_method: str = "bake"
     pass_samples: int = 0
+    device: str = "cpu"
 
     @property
     def digest(self):
@@ -113,7 +116,7 @@ class CoefficientJob:
             h.update(np.ascontiguousarray(array, dtype=np.float64).tobytes())
         h.update(repr((self.mf, self.samples, self.channels, self.north_offset_deg,
                        self.texture_width, self.direct_method, self.sky_method,
-                       self.pass_samples)).encode())
+                       self.pass_samples, self.device)).encode())
         return h.hexdigest()[:12]
 
 
