@@ -36,7 +36,8 @@ import bpy
 import numpy as np
 
 from ..core.annual import reinhart
-from ..core.annual.plan import HEMISPHERE
+from ..core.annual import glare
+from ..core.annual.plan import HEMISPHERE, VIEW_CELLS
 from ..core.constants import LUMINANCE_WEIGHTS, SUN_ANGULAR_DIAMETER_DEG
 from ..core.errors import SkylightError
 from ..core.sun_path import site_to_world
@@ -177,8 +178,28 @@ def _hemisphere_rows(job, batch, scene):
     return np.concatenate([sky, indirect])
 
 
+def _view_cell_rows(job, batch, scene):
+    """A view's cells' transmittance from its eye (``core.annual.glare.view_cells``)."""
+    if not annual_rays.ray_camera_available():
+        raise SkylightError(f"this worker's Blender {bpy.app.version_string} has no custom "
+                            "cameras (4.5 and later); annual glare needs them")
+    eye, line_of_sight, up = (np.asarray(v, dtype=np.float64) for v in batch.items)
+    cells, _ = glare.view_cells(line_of_sight, up)
+    annual_rays.prepare_scene(scene)
+    return _transmittance(scene, eye, cells)
+
+
+def _transmittance(scene, eye, directions):
+    """T of rays from ``eye`` toward each of ``directions`` (M,) [-], a render of rays."""
+    out = np.empty(len(directions))
+    for start in range(0, len(directions), annual_rays.MAX_SUNS_PER_RENDER):
+        part = directions[start:start + annual_rays.MAX_SUNS_PER_RENDER]
+        out[start:start + len(part)] = annual_rays.transmittance(scene, eye[None], part)[0]
+    return out
+
+
 _ROWS = {"sky": _sky_rows, "sun-indirect": _indirect_rows, "sun-direct": _direct_rows,
-         HEMISPHERE: _hemisphere_rows}
+         HEMISPHERE: _hemisphere_rows, VIEW_CELLS: _view_cell_rows}
 
 
 def bake_batch(job, batch):
@@ -192,7 +213,7 @@ def bake_batch(job, batch):
         configure_measurement_render(scene, job.samples, seed=batch.seed, threads=job.threads,
                                      device=task_device(job, batch))
         rows = _ROWS[batch.kind](job, batch, scene)
-    if batch.kind == HEMISPHERE:
+    if batch.kind in (HEMISPHERE, VIEW_CELLS):
         return np.asarray(rows, dtype=np.float64)
     return np.asarray(rows, dtype=np.float64).reshape(len(batch.items), len(job.points))
 

@@ -30,7 +30,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core.annual import metrics, plan, progressive, reinhart
+from ..core.annual import glare, metrics, plan, progressive, reinhart
 from ..core.annual.illuminance import centre_patches, hourly_illuminance, sun_records
 from ..core.annual.outputs import ANNUAL_FILES, write_annual_outputs
 from ..core.annual.sky_matrix import sky_matrix
@@ -40,6 +40,7 @@ from ..core.errors import SkylightError
 from ..core.limits import require_positive, require_whole
 from ..core.outputs.render import prepare_out_dir
 from ..core.provenance import Provenance, plain
+from ..core.sun_path import site_to_world
 from ..core.weather import read_weather
 from . import annual_rays, sensors
 from .annual_bake import worker_threads
@@ -199,7 +200,7 @@ def _records(data):
 def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, seed=0,
                  scheduler=None, workers=None, overwrite=False, sensor_objects=None, command=None,
                  bakes_per_task=BAKES_PER_TASK, suns_per_task=SUNS_PER_TASK, method="auto",
-                 passes=None, target=None, time_limit_s=None, device="auto"):
+                 passes=None, target=None, time_limit_s=None, device="auto", glare_views=None):
     """Do an annual job step by step, yielding ``(fraction_done, message)`` (module docstring).
 
     Parameters
@@ -245,8 +246,12 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         Cycles' device on the workers: ``auto`` a GPU where Cycles has one (CUDA, OptiX, HIP,
         Metal, oneAPI), else the CPU; the custom cameras run on the CPU unless through OptiX.
         A local cluster's device is checked here (a GPU asked for and missing is an error).
+    glare_views : list of str, optional
+        Cameras of the scene whose views get annual glare (``core.annual.glare``); an empty
+        list: every camera; None: no glare.
     result : dict, optional
-        Filled with ``out_dir``, ``files`` and ``summary`` at the end, and during the job with
+        Filled with ``out_dir``, ``files``, ``summary`` and ``glare_dgp`` (each view's hourly
+        DGP) at the end, and during the job with
         ``progress``: one ``PassEstimate.summary()`` per pass of the render method (for a
         panel drawing the metrics as they converge).
     """
@@ -276,6 +281,13 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     sky = sky_matrix(data, int(mf))
     points, normals, grids, channels, north, direct = _read_scene(blend, sensor_objects)
     sky_method = _sky_method(method, direct)
+    views = read_views(glare_views) if glare_views is not None else []
+    if views and direct != "rays":
+        raise SkylightError("annual glare needs Blender 4.5 or later and no material with a "
+                            "Light Path node (its rays); leave out --glare")
+    grid_count = len(points)
+    job_points = np.concatenate([points] + [[v[1]] for v in views])
+    job_normals = np.concatenate([normals] + [[v[2]] for v in views])
     suns = sun_records(sky)
     centres = centre_patches(sky)
     records = _records(data)
@@ -288,7 +300,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     cluster = _Cluster(scheduler, workers)
     try:
         threads = worker_threads(cluster.workers) if cluster.local else 0
-        job = plan.CoefficientJob(blend.read_bytes(), blend.name, points, normals, int(mf),
+        job = plan.CoefficientJob(blend.read_bytes(), blend.name, job_points, job_normals, int(mf),
                                   int(samples), channels, threads, north,
                                   texture_width=min(256 * int(mf), 512), direct_method=direct,
                                   sky_method=sky_method,
@@ -297,7 +309,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
             suns_per_task = max(int(suns_per_task), -(-len(suns) // cluster.workers))
         batches = plan.plan_batches(job, sky.sun_direction[suns], centres, seed=seed,
                                     bakes_per_batch=bakes_per_task, suns_per_batch=suns_per_task,
-                                    passes=passes)
+                                    passes=passes, views=[v[1:] for v in views])
         yield 0.03, (f"{len(batches)} tasks on {cluster.workers} Dask workers: "
                      f"{len(points)} sensors, {len(sky.sky[0])} patches, {len(suns)} suns, "
                      f"{len(centres)} sun patches, sky by {sky_method}")
@@ -307,7 +319,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
             for fraction, message in runner:
                 yield 0.03 + 0.9 * fraction, message
                 estimate = _pass_estimate(job, batches, results, len(suns), centres, sky,
-                                          records, progress)
+                                          records, progress, grid_count)
                 if estimate is None:
                     continue
                 progress.append(estimate.summary())
@@ -329,7 +341,12 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         yield 0.94, f"stopped by {stopped_by} after {used_passes} of {passes} passes"
     yield 0.94, "hourly illuminance and metrics"
     t0 = time.time()
-    hourly = hourly_illuminance(coefficients, sky)
+    everything = hourly_illuminance(coefficients, sky)
+    glare_record, glare_dgp = _glare(views, batches, results, everything, coefficients, sky, suns,
+                          records["occupied"], north, int(mf), grid_count)
+    coefficients = _columns(coefficients, slice(0, grid_count))
+    hourly = type(everything)(everything.total[:, :grid_count],
+                              everything.direct_sun[:, :grid_count])
     per_sensor = metrics.sensor_metrics(hourly.total, hourly.direct_sun, records["occupied"])
     grid = metrics.grid_metrics(per_sensor, hourly.total, records["daylight_hours"])
     product_s = time.time() - t0
@@ -356,6 +373,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                "tasks_per_worker": {k: v for k, v in sorted(placement.items())
                                     if not k.startswith("seconds_")},
                "progress": progress,
+               "glare": glare_record,
                "seconds": {"coefficients": round(coefficients_s, 3),
                            **{k[len("seconds_"):] + "_tasks": round(v, 3)
                               for k, v in sorted(placement.items()) if k.startswith("seconds_")},
@@ -366,7 +384,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         yield 0.98, "writing outputs"
         written = folder.move_into(out, ANNUAL_FILES, overwrite)
     if result is not None:
-        result.update({"out_dir": str(out), "files": written,
+        result.update({"out_dir": str(out), "files": written, "glare_dgp": glare_dgp,
                        "summary": plain({**provenance.as_record(), **document})})
     yield 1.0, f"done: {len(written)} files in {out} ({time.time() - started:.0f} s)"
 
@@ -382,9 +400,66 @@ def _sky_method(method, direct):
                                                            else method)
 
 
-def _pass_estimate(job, batches, results, sun_count, centres, sky, records, progress):
-    """The ``PassEstimate`` after a new pass of the render method has arrived (the direct suns
-    all in), else None."""
+def _columns(coefficients, columns):
+    """``coefficients`` at the sensors ``columns`` (a slice)."""
+    return plan.Coefficients(coefficients.sky[:, columns], coefficients.sun_direct[:, columns],
+                             coefficients.centre_patches,
+                             coefficients.centre_indirect[:, columns])
+
+
+def read_views(names):
+    """The views of the open scene's cameras ``names`` (all when empty): a list of (name,
+    eye [m], line of sight, up), world axes."""
+    scene = bpy.context.scene
+    cameras = [obj for obj in scene.objects if obj.type == "CAMERA"]
+    if names:
+        found = {obj.name: obj for obj in cameras}
+        missing = [n for n in names if n not in found]
+        if missing:
+            raise SkylightError(f"no camera {missing[0]!r} in the scene; give one of "
+                                f"{', '.join(sorted(found)) or '(none: add a camera)'}")
+        cameras = [found[n] for n in names]
+    if not cameras:
+        raise SkylightError("annual glare needs a camera at the eye (a view); add one")
+    views = []
+    for obj in cameras:
+        m = np.array(obj.matrix_world)
+        look, up = -m[:3, 2], m[:3, 1]
+        views.append((obj.name, m[:3, 3].copy(), look / np.linalg.norm(look),
+                      up / np.linalg.norm(up)))
+    return views
+
+
+def _glare(views, batches, results, hourly, coefficients, sky, suns, occupied, north, mf,
+           first_view):
+    """Each view's annual DGP summary (``core.annual.glare``) and its hourly DGP, two dicts by
+    camera name."""
+    record, hourly_dgp = {}, {}
+    luminance = glare.sky_luminance(sky)
+    cell_batches = [b for b in batches if b.kind == plan.VIEW_CELLS]
+    for index, ((name, _, look, up), batch) in enumerate(zip(views, cell_batches)):
+        column = first_view + index
+        cells, omega = glare.view_cells(look, up)
+        patches, position = glare.cell_terms(cells, look, up, mf, north)
+        sun_t, sun_p = np.zeros(len(sky.sky)), np.ones(len(sky.sky))
+        world_suns = site_to_world(sky.sun_direction[suns], north)
+        sun_t[suns], sun_p[suns] = glare.sun_view_terms(
+            world_suns, coefficients.sun_direct[:, column], look, up)
+        dgp = glare.annual_dgp(hourly.total[:, column], luminance, patches,
+                               np.asarray(results[batch.key]), omega, position,
+                               sky.sun_normal_lux, sun_t, sun_p)
+        record[name] = {**glare.glare_summary(dgp, occupied),
+                        "eye_m": [round(float(x), 4) for x in views[index][1]],
+                        "line_of_sight": [round(float(x), 6) for x in look],
+                        "source_threshold_cd_m2": glare.DEFAULT_THRESHOLD_CD_M2}
+        hourly_dgp[name] = dgp
+    return record, hourly_dgp
+
+
+def _pass_estimate(job, batches, results, sun_count, centres, sky, records, progress,
+                   grid_count):
+    """The ``PassEstimate`` of the grid's sensors after a new pass of the render method has
+    arrived (the direct suns all in), else None."""
     if job.sky_method != "render":
         return None
     if any(b.kind != plan.HEMISPHERE and b.key not in results for b in batches):
@@ -398,11 +473,13 @@ def _pass_estimate(job, batches, results, sun_count, centres, sky, records, prog
     for b in batches:
         if b.kind == "sun-direct":
             direct[b.rows[0]:b.rows[1]] = results[b.key]
+    direct = direct[:, :grid_count]
 
     def coefficients_of(sky_rows, indirect_rows):
         return plan.Coefficients(sky_rows, direct, np.asarray(centres, dtype=int), indirect_rows)
 
-    return progressive.estimate([(a[:patches], a[patches:]) for a in arrived], coefficients_of,
+    return progressive.estimate([(a[:patches, :grid_count], a[patches:, :grid_count])
+                                 for a in arrived], coefficients_of,
                                 sky, records["occupied"], records["daylight_hours"])
 
 

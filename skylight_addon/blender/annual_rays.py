@@ -159,7 +159,7 @@ def _padded(rows):
     return np.concatenate([rows, np.repeat(rows[-1:], max(0, MIN_SIDE - len(rows)), axis=0)])
 
 
-def _transmittance(scene, points, directions):
+def transmittance(scene, points, directions):
     """T (sensors, suns) [1]: the luminance of each ray's colour, one render."""
     count, suns = len(points), len(directions)
     points, directions = _padded(points), _padded(directions)
@@ -186,7 +186,7 @@ def direct_sun_coefficients(scene, points, normals, directions):
         rows = slice(start, start + MAX_SENSORS_PER_RENDER)
         for first in range(0, len(directions), MAX_SUNS_PER_RENDER):
             columns = slice(first, first + MAX_SUNS_PER_RENDER)
-            transmittance = _transmittance(scene, points[rows], directions[columns])
+            seen = transmittance(scene, points[rows], directions[columns])
             cosine = np.clip(normals[rows] @ directions[columns].T, 0.0, None)
-            result[columns, rows] = (transmittance * cosine).T
+            result[columns, rows] = (seen * cosine).T
     return result

@@ -80,6 +80,11 @@ def add_parser(subparsers):
                         help="Cycles' device on the workers: a GPU where Cycles has one (CUDA, "
                         "OptiX, HIP, Metal, oneAPI) with auto (default), the CPU, or a GPU "
                         "(an error where there is none); recorded in metrics.json")
+    parser.add_argument("--glare", action="store_true",
+                        help="annual glare (imageless DGP) at every camera of the scene: the "
+                        "share of occupied hours at DGP >= 0.35/0.40/0.45 and EN 17037's class")
+    parser.add_argument("--glare-view", action="append", metavar="CAMERA",
+                        help="a camera to give annual glare (repeatable; implies --glare)")
     parser.add_argument("--sensors", action="append", metavar="OBJECT",
                         help="sensor grid to measure (repeatable; default: every grid)")
     parser.add_argument("--seed", type=int, default=0, help="Cycles noise seed (default 0)")
@@ -119,6 +124,7 @@ def run(args):
         sensor_objects=args.sensors, command=" ".join(sys.argv), bake=bake_task,
         method=args.method, passes=args.passes, target=target, time_limit_s=args.time_limit,
         device=args.device,
+        glare_views=args.glare_view or ([] if args.glare else None),
         progress=lambda fraction, message: print(f"[{100 * fraction:3.0f}%] {message}",
                                                  file=sys.stderr, flush=True))
     grid = result["summary"]["grid"]
@@ -126,6 +132,8 @@ def run(args):
                       **{k: grid[k] for k in ("sda_percent", "ase_percent", "mean_da",
                                               "en17037_minimum_level_met")},
                       "stopped_by": result["summary"]["stopped_by"],
+                      **({"glare": result["summary"]["glare"]} if result["summary"]["glare"]
+                         else {}),
                       "passes": result["summary"]["passes"],
                       "seconds": result["summary"]["seconds"]}), flush=True)
     return 0

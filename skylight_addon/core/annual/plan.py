@@ -43,6 +43,9 @@ from . import reinhart
 KINDS = ("sky", "sun-direct", "sun-indirect")
 #: The batch kind of the ``render`` sky method: one pass of every sky patch and indirect sun.
 HEMISPHERE = "hemisphere"
+#: The batch kind of a view's cells for annual glare (``core.annual.glare``): their
+#: transmittance, one ray each from the eye.
+VIEW_CELLS = "view-cells"
 #: How the sky patches and indirect suns are measured.
 SKY_METHODS = ("render", "bake")
 #: Seeds set aside for the bakes of one batch (its bakes take seed, seed + 1, ...).
@@ -138,7 +141,7 @@ def _chunks(count, size):
 
 
 def plan_batches(job, sun_directions, centre_patches, seed=0, bakes_per_batch=4,
-                 suns_per_batch=512, passes=1):
+                 suns_per_batch=512, passes=1, views=()):
     """Every batch of a job: the sky patches, the hours' suns direct and the suns at the
     centres of ``centre_patches`` indirect.
 
@@ -157,6 +160,8 @@ def plan_batches(job, sun_directions, centre_patches, seed=0, bakes_per_batch=4,
         Direct suns in one task.
     passes : int
         Independent passes of the ``render`` sky method (its ``hemisphere`` batches, last).
+    views : sequence of (eye, line_of_sight, up)
+        Views for annual glare: one ``view-cells`` batch each, first (3-vectors, world axes).
     """
     centres = reinhart.patch_directions(job.mf)[np.asarray(centre_patches, dtype=int)]
     work = {"sky": np.arange(reinhart.patch_count(job.mf)),
@@ -167,7 +172,9 @@ def plan_batches(job, sun_directions, centre_patches, seed=0, bakes_per_batch=4,
     if job.sky_method not in SKY_METHODS:
         raise SkylightError(f"sky method {job.sky_method!r}: use one of {', '.join(SKY_METHODS)}")
     kinds = KINDS if job.sky_method == "bake" else ("sun-direct",)
-    batches = []
+    batches = [Batch(f"skylight-annual-{job.digest}-{VIEW_CELLS}-{index}", VIEW_CELLS,
+                     tuple(tuple(float(x) for x in vector) for vector in view), (index, index + 1),
+                     0) for index, view in enumerate(views)]
     for kind in kinds:
         for index, rows in enumerate(_chunks(len(work[kind]), per_batch[kind])):
             items = work[kind][rows.start:rows.stop]
@@ -209,6 +216,8 @@ def assemble(job, batches, results, sun_count, centre_patches, partial=False):
     matrices = {kind: np.full((size, sensors), np.nan) for kind, size in sizes.items()}
     patches = reinhart.patch_count(job.mf)
     for batch in batches:
+        if batch.kind == VIEW_CELLS:
+            continue
         if batch.key not in results:
             if partial and batch.kind == HEMISPHERE:
                 continue
