@@ -18,6 +18,7 @@ them (sDA and ASE in points, the largest DA difference per sensor) and the ratio
 
     python -m benchmarks annual
     SKYLIGHT_BENCH_ANNUAL="8:1,32:1" python -m benchmarks annual   # n:MF pairs, a subset
+    SKYLIGHT_BENCH_SAMPLES=256 python -m benchmarks annual          # fewer samples
 """
 
 import os
@@ -33,7 +34,8 @@ import psutil  # a dependency of Dask's distributed
 from benchmarks.common import report
 
 ROOT = Path(__file__).resolve().parent.parent
-SAMPLES = 1024
+#: Cycles samples per bake sample (``skylight annual --samples``), or SKYLIGHT_BENCH_SAMPLES.
+SAMPLES = int(os.environ.get("SKYLIGHT_BENCH_SAMPLES", 1024))
 AD = 4096
 #: The (sensors per side, MF) pairs of a full run.
 CASES = ((8, 1), (32, 1), (64, 1), (8, 4), (32, 4), (64, 4))
@@ -154,7 +156,8 @@ def main():
             runs = {m: _skylight(blend, EPW, folder / m, mf, m) for m in methods}
             npz = np.load(folder / "render" / "annual.npz")
             radiance_s, radiance_peak, total, direct = _radiance(npz, EPW, folder, mf, cpus)
-            label = f"annual sDA/ASE, office {side * side} sensors, MF {mf} ({cpus} CPUs)"
+            label = (f"annual sDA/ASE, office {side * side} sensors, MF {mf}, {SAMPLES} samples "
+                     f"({cpus} CPUs)")
             for method, (seconds, peak, result) in runs.items():
                 method_npz = np.load(folder / method / "annual.npz")
                 tasks = result["summary"]["seconds"]

@@ -138,6 +138,11 @@ def _evalglare_dgp(blend, epw, hour, folder):
     north = float(getattr(getattr(scene, "skylight_site", None), "north_offset_deg", 0.0))
     apply_world(scene, WorldLighting(np.repeat(texture[..., None], 3, axis=2).astype(np.float32),
                                      lamps, {"sky": f"hour {hour}"}, north), pack=False)
+    settings = scene.render.image_settings
+    if hasattr(settings, "media_type"):
+        settings.media_type = "IMAGE"
+    settings.file_format, settings.color_depth, settings.color_mode = "OPEN_EXR", "32", "RGB"
+    scene.render.use_compositing = False
     camera = scene.camera
     set_projection(camera, "fisheye-equidistant")
     view = camera_view(camera, SIZE, SIZE)
