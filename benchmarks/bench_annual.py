@@ -6,8 +6,9 @@ The office's 4 x 4 m workplane is split into n x n sensors (n = 8, 32 and 64: 64
 
 * skylight: the whole job (sky matrix, coefficients on the default local Dask cluster, hourly
   illuminance, metrics, files) with the render method (every sky patch and indirect sun in each
-  pass of one render; ``SAMPLES`` per bake sample, 4 passes of 4 x ``SAMPLES``) and, at the
-  smallest size, the bake method of the earlier release, for each change's share;
+  pass of one render; 4 passes of ``SAMPLES`` camera samples per sensor) and, at the
+  smallest size, the bake method of the earlier release (``SAMPLES`` per bake), for each
+  change's share;
 * Radiance (tests/radiance_annual.py): gendaymtx, rfluxmtx -ab 7 -ad ``AD`` to Reinhart and
   -ab 1 in a black room, dctimestep, rcontrib -ab 0 on gendaymtx -D's suns, -n as many
   processes as CPUs.

@@ -9,7 +9,7 @@ source threshold, 2000 cd/m2 (-b 2000): its DGP must be within 0.02 of the annua
 the hour. The hours are chosen with the sun behind the facade (no sunlit surface in view,
 which the imageless method leaves out of the sources: module docstring) or cloudy, and a
 bright sky through the window, so that the sky's sources and E_v are what is compared.
-Reduced case: 4 workplane sensors and the eye, MF 1, 64 samples per bake sample.
+Reduced case: 4 workplane sensors and the eye, MF 1, 4 passes of 256 samples.
 """
 
 import numpy as np
@@ -79,7 +79,7 @@ def test_hours_against_evalglare(tmp_path):
     if not EPW.is_file():
         pytest.skip(f"the weather file is not at {EPW} (the shared data beside the checkout)")
     blend = reduced_office(tmp_path, step=4)
-    result = run_annual(blend, EPW, tmp_path / "out", bake_task, mf=1, samples=64, workers=2,
+    result = run_annual(blend, EPW, tmp_path / "out", bake_task, mf=1, samples=256, workers=2,
                         sensor_objects=["workplane"], glare_views=[])
     record = result["summary"]["glare"]["eye"]
     dgp = result["glare_dgp"]["eye"]

@@ -90,7 +90,9 @@ def runs(tmp_path_factory):
 
     folder = tmp_path_factory.mktemp("annual")
     blend = thinned_office(folder)
-    options = dict(mf=1, samples=SAMPLES, workers=2, sensor_objects=["workplane"])
+    # The render method in 16 passes of SAMPLES (4096 camera samples per sensor), the bakes
+    # (Blender 4.2) at SAMPLES per bake.
+    options = dict(mf=1, samples=SAMPLES, workers=2, sensor_objects=["workplane"], passes=16)
     plain = run_annual(blend, EPW, folder / "plain", bake_task, **options)
     marker = folder / "killed"
     os.environ["SKYLIGHT_TEST_KILL_MARKER"] = str(marker)
@@ -195,19 +197,25 @@ def test_hours_against_rtrace_under_gendaylit(runs, radiance, month, day, start)
 
 def _hour_from_coefficients(job, sky, record, seed):
     """DC s + Ev (D + sum_j w_j I_j) of ``record`` [lx] (``core.annual.illuminance``'s sum),
-    every coefficient the hour needs baked in this process with Cycles seeds from ``seed``."""
+    every coefficient the hour needs measured in this process by the job's own method with
+    Cycles seeds from ``seed``."""
     from skylight_addon.blender.annual_bake import bake_batch
     from skylight_addon.core.annual import reinhart
-    from skylight_addon.core.annual.plan import Batch
+    from skylight_addon.core.annual.plan import HEMISPHERE, Batch
 
     def bake(kind, items, first_seed):
         items = tuple(int(i) for i in items) if kind == "sky" else tuple(map(tuple, items))
         return bake_batch(job, Batch(f"test-{kind}", kind, items, (0, len(items)), first_seed))
 
-    dc = bake("sky", np.arange(reinhart.patch_count(job.mf)), seed)
+    centres = reinhart.patch_directions(job.mf)[sky.sun_patches[record]]
+    if job.sky_method == "render":
+        rows = bake(HEMISPHERE, centres, seed)
+        patches = reinhart.patch_count(job.mf)
+        dc, indirect = rows[:patches], rows[patches:]
+    else:
+        dc = bake("sky", np.arange(reinhart.patch_count(job.mf)), seed)
+        indirect = bake("sun-indirect", centres, seed + 1000)
     direct = bake("sun-direct", sky.sun_direction[record:record + 1], seed)[0]
-    indirect = bake("sun-indirect", reinhart.patch_directions(job.mf)[sky.sun_patches[record]],
-                    seed + 1000)
     ev = sky.sun_normal_lux[record]
     return sky.sky[record] @ dc + ev * (direct + sky.sun_weights[record] @ indirect)
 
@@ -239,8 +247,8 @@ def _hour_rendered(blend, job, sky, record, seed):
 
 def test_coefficients_against_a_direct_render_of_the_hour(runs):
     """June 21, 15:00-16:00, the sun through the west window onto the workplane: the job's
-    hour (from its coefficients) and the same hour from coefficients baked again here with
-    other seeds, against two direct renders of the hour (independent seeds), all at the job's
+    hour (from its coefficients) and the same hour from coefficients measured again here by
+    the job's method with other seeds, against two direct renders of the hour (independent seeds), all at the job's
     samples. The grid means agree within 3 standard errors of their difference, and the
     sensors' differences within the noise: their mean square no more than 1.5 times what the
     repeats' scatter gives (the sun's interreflection carried by its four patches is the only
@@ -261,8 +269,11 @@ def test_coefficients_against_a_direct_render_of_the_hour(runs):
                                 & (npz["start_hour"] == 15))[0])
     assert sky.sun_normal_lux[record] > 0
     method = "rays" if ray_camera_available() else "bake"  # as the job chose
+    # The render method's four passes of 4 x SAMPLES each, as one pass of 16 x SAMPLES.
     job = CoefficientJob(blend.read_bytes(), blend.name, npz["points_m"], npz["normals"], 1,
-                         SAMPLES, 3, 2, 0.0, direct_method=method)
+                         SAMPLES, 3, 2, 0.0, direct_method=method,
+                         sky_method="render" if method == "rays" else "bake",
+                         pass_samples=16 * SAMPLES)
     ours = np.array([npz["illuminance_lux"][record].astype(float),
                      _hour_from_coefficients(job, sky, record, seed=50_000)])
     rendered = np.array([_hour_rendered(blend, job, sky, record, seed) for seed in (1, 2)])

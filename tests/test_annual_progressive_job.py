@@ -3,8 +3,7 @@ metrics of the passes done converge to those of every pass.
 
 The reference for convergence is the job run to its end (8 passes): the mean DA of a job
 stopped early must lie within 3 of its own standard errors (plus the full run's) of it. Reduced
-case: the sample office's workplane thinned to 4 sensors, MF 1, 16 samples per bake (64 camera
-samples per sensor in a pass).
+case: the sample office's workplane thinned to 4 sensors, MF 1, 64 camera samples per sensor in a pass.
 """
 
 import json
@@ -32,7 +31,7 @@ def runs(tmp_path_factory):
 
     folder = tmp_path_factory.mktemp("progressive")
     blend = reduced_office(folder, step=4)
-    options = dict(mf=1, samples=16, workers=2, sensor_objects=["workplane"])
+    options = dict(mf=1, samples=64, workers=2, sensor_objects=["workplane"])
     lines = []
     full = run_annual(blend, EPW, folder / "full", bake_task, passes=8, **options)
     target = run_annual(blend, EPW, folder / "target", bake_task, target={"mean_da": 5.0},

@@ -67,8 +67,10 @@ DIRECT_METHODS = {"rays": "camera rays from the sensors toward the suns, 1 sampl
 SKY_METHODS = {"render": "every patch and indirect sun in each pass of one render of the "
                          "sensors' hemispheres, each in its light group (annual_camera)",
                "bake": "one bake per patch group (world texture) and per indirect sun"}
-#: Camera samples per sensor in a pass of the render method, per bake sample of ``samples``.
-PASS_SAMPLES_FACTOR = 4
+#: Camera samples per sensor in a pass of the render method, per bake sample of ``samples``:
+#: four passes of ``samples`` agree with Radiance as the bakes of ``samples`` do (DA per
+#: sensor within 1.3 points on the office at 256, against 2.3 for the bakes; docs/annual.md).
+PASS_SAMPLES_FACTOR = 1
 #: Passes of the render method by default, and at most (a target or time limit stops it).
 DEFAULT_PASSES = 4
 MAX_PASSES = 32

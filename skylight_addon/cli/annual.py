@@ -64,7 +64,7 @@ def add_parser(subparsers):
                         "render; Blender 4.5+), bake (one bake each), auto (render where it "
                         "can; default)")
     parser.add_argument("--passes", type=int, metavar="N",
-                        help="independent passes of the render method, each of 4 x --samples "
+                        help="independent passes of the render method, each of --samples "
                         "camera samples per sensor (default 4; 32 at most, the default with "
                         "--target or --time-limit)")
     parser.add_argument("--target", metavar="NAME=POINTS,...",
