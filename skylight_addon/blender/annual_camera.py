@@ -48,10 +48,11 @@ from mathutils import Vector
 
 from ..core.annual import reinhart
 from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SUN_ANGULAR_DIAMETER_DEG
+from ..core.errors import SkylightError
 from ..core.imageio.exr import read_exr
 from ..core.sun_path import site_to_world
 from . import sensors
-from .annual_rays import MIN_SIDE, _compiled
+from .annual_rays import MIN_SIDE, compile_shader
 from .console import blender_stdout_to
 
 #: Most sensors in one render (the shader holds their points and normals as arrays).
@@ -232,7 +233,7 @@ def _render_groups(scene, groups, points, normals):
     count = len(points)
     width = max(MIN_SIDE, min(count, int(math.ceil(math.sqrt(count)))))
     height = max(MIN_SIDE, -(-count // width))
-    code = _compiled(camera_shader(points, normals, width, height))
+    code = compile_shader(camera_shader(points, normals, width, height))
     camera = scene.camera.data
     camera.custom_bytecode = code
     camera.custom_bytecode_hash = hashlib.md5(code.encode(), usedforsecurity=False).hexdigest()
@@ -260,7 +261,8 @@ def _channel(channels, group, component):
     for key, values in channels.items():
         if key.endswith(f"Combined_{group}.{component}"):
             return values
-    raise KeyError(f"no light group pass {group} in the render ({sorted(channels)[:6]}...)")
+    raise SkylightError(f"the render wrote no pass for light group {group}; run the annual job "
+                        "with --method bake on this Blender")
 
 
 def hemisphere_coefficients(scene, mf, sun_directions, points, normals, north_offset_deg):

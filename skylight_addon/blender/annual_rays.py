@@ -83,7 +83,7 @@ def camera_shader(points, directions):
 """
 
 
-def _compiled(source):
+def compile_shader(source):
     """Cycles' OSL compiler's bytecode of ``source``."""
     import _cycles
 
@@ -93,7 +93,7 @@ def _compiled(source):
         with open(osl, "w") as handle:
             handle.write(source)
         if not _cycles.osl_compile(osl, oso):
-            raise SkylightError("Cycles could not compile the sun rays' camera shader; run the "
+            raise SkylightError("Cycles could not compile the annual job's camera shader; run the "
                                 "annual job with a bpy built with OSL (the pip wheel is)")
         with open(oso) as handle:
             return handle.read()
@@ -163,7 +163,7 @@ def transmittance(scene, points, directions):
     """T (sensors, suns) [1]: the luminance of each ray's colour, one render."""
     count, suns = len(points), len(directions)
     points, directions = _padded(points), _padded(directions)
-    code = _compiled(camera_shader(points, directions))
+    code = compile_shader(camera_shader(points, directions))
     camera = scene.camera.data
     camera.custom_bytecode = code
     camera.custom_bytecode_hash = hashlib.md5(code.encode(), usedforsecurity=False).hexdigest()
