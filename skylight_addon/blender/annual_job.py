@@ -297,6 +297,9 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     records["daylight_hours"] = metrics.daylight_hours(sky.diffuse_horizontal_lux)
     if sky_method == "bake":
         passes = 1
+        if target or time_limit_s is not None:
+            yield 0.01, ("note: the bake method has no passes, so --target and --time-limit "
+                         "do not apply (the render method needs Blender 4.5 or later)")
     stopped_by = "every pass" if sky_method == "render" else "every bake"
     progress = result.setdefault("progress", []) if result is not None else []
     cluster = _Cluster(scheduler, workers)
