@@ -237,8 +237,9 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         where it can.
     passes : int, optional
         Independent passes of the render method, each of ``PASS_SAMPLES_FACTOR * samples``
-        camera samples per sensor (default ``DEFAULT_PASSES``; ``MAX_PASSES`` when a target
-        or a time limit may stop the job earlier).
+        camera samples per sensor (default ``DEFAULT_PASSES``, the same samples split into one
+        pass per worker where there are more workers; ``MAX_PASSES`` when a target or a time
+        limit may stop the job earlier).
     target : dict, optional
         Standard errors to stop at (``core.annual.progressive.parse_target``) [points].
     time_limit_s : float, optional
@@ -274,6 +275,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     target = dict(target or {})
     device = str(device).lower()
     resolved = resolve_device(device) if scheduler is None else None
+    split = passes is None and not target and time_limit_s is None
     if passes is None:
         passes = MAX_PASSES if target or time_limit_s else DEFAULT_PASSES
     blend = Path(blend)
@@ -305,11 +307,14 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     cluster = _Cluster(scheduler, workers)
     try:
         threads = worker_threads(cluster.workers) if cluster.local else 0
+        pass_samples = PASS_SAMPLES_FACTOR * int(samples)
+        if split and sky_method == "render":
+            passes, pass_samples = _split_passes(passes * pass_samples, cluster.workers)
         job = plan.CoefficientJob(blend.read_bytes(), blend.name, job_points, job_normals, int(mf),
                                   int(samples), channels, threads, north,
                                   texture_width=min(256 * int(mf), 512), direct_method=direct,
                                   sky_method=sky_method,
-                                  pass_samples=PASS_SAMPLES_FACTOR * int(samples), device=device)
+                                  pass_samples=pass_samples, device=device)
         if direct == "rays":  # a render of rays costs its set-up: one task per worker
             suns_per_task = max(int(suns_per_task), -(-len(suns) // cluster.workers))
         batches = plan.plan_batches(job, sky.sun_direction[suns], centres, seed=seed,
@@ -392,6 +397,14 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         result.update({"out_dir": str(out), "files": written, "glare_dgp": glare_dgp,
                        "summary": plain({**provenance.as_record(), **document})})
     yield 1.0, f"done: {len(written)} files in {out} ({time.time() - started:.0f} s)"
+
+
+def _split_passes(total_samples, workers):
+    """(passes, samples per pass) of ``total_samples`` camera samples per sensor in at least
+    ``DEFAULT_PASSES`` passes and at least one per worker (at most ``MAX_PASSES``), so that
+    every worker has a pass; the total is kept (rounded down to whole samples per pass)."""
+    passes = min(MAX_PASSES, max(DEFAULT_PASSES, int(workers)), int(total_samples))
+    return passes, int(total_samples) // passes
 
 
 def _sky_method(method, direct):

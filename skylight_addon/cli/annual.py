@@ -65,8 +65,8 @@ def add_parser(subparsers):
                         "can; default)")
     parser.add_argument("--passes", type=int, metavar="N",
                         help="independent passes of the render method, each of --samples "
-                        "camera samples per sensor (default 4; 32 at most, the default with "
-                        "--target or --time-limit)")
+                        "camera samples per sensor (default 4, or as many as workers with the same "
+                        "samples in all; 32 at most, the default with --target or --time-limit)")
     parser.add_argument("--target", metavar="NAME=POINTS,...",
                         help="stop the passes once every named standard error is within its "
                         "points, e.g. sda=1,da=2 (sda, ase, mean_da, mean_cda, mean_udi, "
