@@ -90,9 +90,10 @@ def runs(tmp_path_factory):
 
     folder = tmp_path_factory.mktemp("annual")
     blend = thinned_office(folder)
-    # The render method in 16 passes of SAMPLES (4096 camera samples per sensor), the bakes
-    # (Blender 4.2) at SAMPLES per bake.
-    options = dict(mf=1, samples=SAMPLES, workers=2, sensor_objects=["workplane"], passes=16)
+    # The render method in 32 passes of SAMPLES (8192 camera samples per sensor: its noise per
+    # sensor at 4096 was 1.5 times the bakes' at SAMPLES, docs/annual.md), the bakes (Blender
+    # 4.2) at SAMPLES per bake.
+    options = dict(mf=1, samples=SAMPLES, workers=2, sensor_objects=["workplane"], passes=32)
     plain = run_annual(blend, EPW, folder / "plain", bake_task, **options)
     marker = folder / "killed"
     os.environ["SKYLIGHT_TEST_KILL_MARKER"] = str(marker)
@@ -269,11 +270,11 @@ def test_coefficients_against_a_direct_render_of_the_hour(runs):
                                 & (npz["start_hour"] == 15))[0])
     assert sky.sun_normal_lux[record] > 0
     method = "rays" if ray_camera_available() else "bake"  # as the job chose
-    # The render method's four passes of 4 x SAMPLES each, as one pass of 16 x SAMPLES.
+    # The render method's 32 passes of SAMPLES each, as one pass of 32 x SAMPLES.
     job = CoefficientJob(blend.read_bytes(), blend.name, npz["points_m"], npz["normals"], 1,
                          SAMPLES, 3, 2, 0.0, direct_method=method,
                          sky_method="render" if method == "rays" else "bake",
-                         pass_samples=16 * SAMPLES)
+                         pass_samples=32 * SAMPLES)
     ours = np.array([npz["illuminance_lux"][record].astype(float),
                      _hour_from_coefficients(job, sky, record, seed=50_000)])
     rendered = np.array([_hour_rendered(blend, job, sky, record, seed) for seed in (1, 2)])
