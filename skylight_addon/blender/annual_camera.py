@@ -20,10 +20,16 @@ of every pixel apart:
   the sensors, radius ``DOME_RADIUS_FACTOR`` times the scene's size (the directions from any
   sensor to a patch are off by at most 1e-3 rad), radiance 1 (an Emission shader of strength 1:
   the texel value 1 of a world texture), split into triangles of ``DOME_STEP_DEG`` at most;
+  The dome is not sampled by next-event estimation (its material's emission sampling is
+  off): the paths find it through the windows by their BSDF rays, as the bakes find a smooth
+  sky by their cosine-weighted rays (``sensors``), and the light samples all go to the suns.
+  On the office at 16 sensors and 1024 samples this left the hourly sky illuminance's noise
+  the same (44 against 41 lx rms per hour and sensor, two seeds) and the indirect suns'
+  0.6 times as large, in the same time;
 * each indirect sun (a patch centre) is a Sun lamp of 0.533 degrees that camera rays do not see
   (so it lights the sensors only after a bounce: the indirect part), of strength
-  ``SUN_STRENGTH_W_M2``: about a sky patch's irradiance, so that Cycles' light tree shares its
-  samples fairly among the sources (the coefficient is divided by it).
+  ``SUN_STRENGTH_W_M2`` (the coefficient is divided by it); Cycles' light tree shares the light
+  samples among the suns.
 
 The camera's first hit is the path's first bounce, where the bake's white patch is its zeroth,
 so the render's bounce limits are the bake's less one: the same paths.
@@ -62,7 +68,7 @@ DOME_RADIUS_FACTOR = 1000.0
 MIN_DOME_RADIUS_M = 1000.0
 #: Largest side of the dome's triangles [deg].
 DOME_STEP_DEG = 3.0
-#: Strength of each indirect sun [W/m2] (module docstring).
+#: Strength of each indirect sun [W/m2] (it only scales the render's values).
 SUN_STRENGTH_W_M2 = 0.05
 #: Name of everything made here.
 NAME = "skylight hemisphere"
@@ -139,7 +145,7 @@ def _emission_material():
     emission.inputs["Strength"].default_value = 1.0
     output = tree.nodes.new("ShaderNodeOutputMaterial")
     tree.links.new(emission.outputs["Emission"], output.inputs["Surface"])
-    material.cycles.emission_sampling = "FRONT_BACK"
+    material.cycles.emission_sampling = "NONE"  # reached by BSDF rays only (module docstring)
     return material
 
 
