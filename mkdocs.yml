@@ -50,6 +50,7 @@ nav:
       - Captured against simulated: compare.md
       - HDR assembly: hdr-assembly.md
       - Annual daylight: annual.md
+      - Annual on a cluster: annual-cluster.md
       - Tethered capture and light meters: capture.md
   - Command line: cli/index.md
   - Quality:

@@ -20,6 +20,9 @@ the job's samples, then measures its batch:
   diameter 0 at one sample, which is exact (a point source and a fixed shadow ray: more
   samples only move the ray within the sensor's 1 cm patch).
 
+* with the job's ``render`` sky method, one pass of every sky patch and indirect sun in one
+  render (``annual_camera``) at the job's ``pass_samples``.
+
 A scene that is not grey gets one sky patch per bake in white light. The world, the lamps and
 the settings changed here belong to the worker's own copy of the file, never the user's.
 """
@@ -33,14 +36,16 @@ import bpy
 import numpy as np
 
 from ..core.annual import reinhart
+from ..core.annual import glare
+from ..core.annual.plan import HEMISPHERE, VIEW_CELLS
 from ..core.constants import LUMINANCE_WEIGHTS, SUN_ANGULAR_DIAMETER_DEG
 from ..core.errors import SkylightError
 from ..core.sun_path import site_to_world
 from ..core.world import SunLamp, WorldLighting
-from . import annual_rays, sensors
+from . import annual_camera, annual_rays, sensors
 from .blendfile import open_blend
 from .console import blender_stdout_to
-from .render_setup import configure_measurement_render
+from .render_setup import configure_measurement_render, resolve_device
 from .world import apply_world
 
 #: The ground patch's samples per sensor, in the job's: it lights a room through its windows
@@ -161,7 +166,40 @@ def _direct_rows(job, batch, scene):
             for index, direction in enumerate(batch.items)]
 
 
-_ROWS = {"sky": _sky_rows, "sun-indirect": _indirect_rows, "sun-direct": _direct_rows}
+def _hemisphere_rows(job, batch, scene):
+    """One pass of the ``render`` method: the sky patches' rows, then the indirect suns'."""
+    if not annual_rays.ray_camera_available():
+        raise SkylightError(f"this worker's Blender {bpy.app.version_string} has no custom "
+                            "cameras (4.5 and later); give the workers the client's bpy")
+    scene.cycles.samples = int(job.pass_samples)
+    sky, indirect = annual_camera.hemisphere_coefficients(
+        scene, job.mf, np.asarray(batch.items).reshape(-1, 3), job.points, job.normals,
+        job.north_offset_deg)
+    return np.concatenate([sky, indirect])
+
+
+def _view_cell_rows(job, batch, scene):
+    """A view's cells' transmittance from its eye (``core.annual.glare.view_cells``)."""
+    if not annual_rays.ray_camera_available():
+        raise SkylightError(f"this worker's Blender {bpy.app.version_string} has no custom "
+                            "cameras (4.5 and later); annual glare needs them")
+    eye, line_of_sight, up = (np.asarray(v, dtype=np.float64) for v in batch.items)
+    cells, _ = glare.view_cells(line_of_sight, up)
+    annual_rays.prepare_scene(scene)
+    return _transmittance(scene, eye, cells)
+
+
+def _transmittance(scene, eye, directions):
+    """T of rays from ``eye`` toward each of ``directions`` (M,) [-], a render of rays."""
+    out = np.empty(len(directions))
+    for start in range(0, len(directions), annual_rays.MAX_SUNS_PER_RENDER):
+        part = directions[start:start + annual_rays.MAX_SUNS_PER_RENDER]
+        out[start:start + len(part)] = annual_rays.transmittance(scene, eye[None], part)[0]
+    return out
+
+
+_ROWS = {"sky": _sky_rows, "sun-indirect": _indirect_rows, "sun-direct": _direct_rows,
+         HEMISPHERE: _hemisphere_rows, VIEW_CELLS: _view_cell_rows}
 
 
 def bake_batch(job, batch):
@@ -172,9 +210,24 @@ def bake_batch(job, batch):
         open_blend(_blend_file(job))
         scene = bpy.context.scene
         _lamps_off(scene)
-        configure_measurement_render(scene, job.samples, seed=batch.seed, threads=job.threads)
+        configure_measurement_render(scene, job.samples, seed=batch.seed, threads=job.threads,
+                                     device=task_device(job, batch))
         rows = _ROWS[batch.kind](job, batch, scene)
+    if batch.kind in (HEMISPHERE, VIEW_CELLS):
+        return np.asarray(rows, dtype=np.float64)
     return np.asarray(rows, dtype=np.float64).reshape(len(batch.items), len(job.points))
+
+
+def task_device(job, batch):
+    """The device a batch renders on: the job's, except that the custom (OSL) cameras of the
+    render method and the direct suns' rays run on the CPU or through OptiX only, so that a
+    GPU of another backend leaves those tasks to the CPU."""
+    kind, backend, _ = resolve_device(job.device)
+    cameras = batch.kind == HEMISPHERE or (batch.kind == "sun-direct"
+                                           and job.direct_method == "rays")
+    if kind == "GPU" and cameras and backend != "OPTIX":
+        return "CPU"
+    return kind
 
 
 def worker_threads(workers):

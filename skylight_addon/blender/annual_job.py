@@ -13,7 +13,8 @@ Steps (:func:`annual_steps` yields ``(fraction, message)`` between them, as the 
    processes on this machine, each running the bpy module (nothing to set up); with
    ``scheduler`` (``tcp://HOST:8786``) the cluster there, whose workers need skylight and the
    bpy module. The .blend travels with the job, so workers
-   need no shared folder (the job is a task the batches depend on). Each batch is a task with its own key; a worker lost mid-task makes
+   need no shared folder: the job is a task copied once to each worker (``job_copies``), and
+   the batches depend on the copies in turn, so that every worker runs batches. Each batch is a task with its own key; a worker lost mid-task makes
    the scheduler run its batch again elsewhere, and each result is written into its own rows
    once (``plan.assemble``);
 3. the hourly illuminance (``core.annual.illuminance``), the metrics
@@ -29,7 +30,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core.annual import metrics, plan
+from ..core.annual import glare, metrics, plan, progressive, reinhart
 from ..core.annual.cluster import CONNECT_TIMEOUT_S, check_job_options, probe_scheduler
 from ..core.annual.illuminance import centre_patches, hourly_illuminance, sun_records
 from ..core.annual.outputs import ANNUAL_FILES, write_annual_outputs
@@ -37,21 +38,24 @@ from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM, sky_matrix
 from ..core.atomic import output_folder, staging_folder, write_failure
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
+from ..core.limits import require_positive, require_whole
 from ..core.outputs.render import prepare_out_dir
 from ..core.provenance import Provenance, plain
+from ..core.sun_path import site_to_world
 from ..core.weather import read_weather
 from ..core.weather.sky_options import closure_check, water_statement
 from . import annual_rays, sensors
 from .annual_bake import worker_threads
 from .blendfile import open_blend
+from .render_setup import device_record, resolve_device
 from .console import blender_stdout_to
 
 #: Node types whose light would be in every coefficient.
 _EMITTERS = ("ShaderNodeEmission",)
 #: The local workers' preload (their own bpy module found first).
 WORKER_PRELOAD = "skylight_addon.core.annual.worker_path"
-#: Default number of local worker processes.
-DEFAULT_WORKERS = 2
+#: Memory one local worker is given room for by default (its Blender, a scene, the bakes) [B].
+WORKER_MEMORY_BYTES = 1 << 30
 #: Bakes per task (a task also opens its copy of the .blend once).
 BAKES_PER_TASK = 8
 #: Direct suns per task (one render of rays, or one bake each).
@@ -61,6 +65,17 @@ _RAY_DEPENDENT = ("ShaderNodeLightPath",)
 #: How each direct method is recorded.
 DIRECT_METHODS = {"rays": "camera rays from the sensors toward the suns, 1 sample (annual_rays)",
                   "bake": "one bake per sun, Sun lamp of diameter 0, 1 sample"}
+#: How the sky patches and indirect suns are recorded.
+SKY_METHODS = {"render": "every patch and indirect sun in each pass of one render of the "
+                         "sensors' hemispheres, each in its light group (annual_camera)",
+               "bake": "one bake per patch group (world texture) and per indirect sun"}
+#: Camera samples per sensor in a pass of the render method, per bake sample of ``samples``:
+#: four passes of ``samples`` agree with Radiance as the bakes of ``samples`` do (DA per
+#: sensor within 1.3 points on the office at 256, against 2.3 for the bakes; docs/annual.md).
+PASS_SAMPLES_FACTOR = 1
+#: Passes of the render method by default, and at most (a target or time limit stops it).
+DEFAULT_PASSES = 4
+MAX_PASSES = 32
 
 
 def _grey_and_dark(materials):
@@ -190,7 +205,9 @@ def _records(data):
 def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, seed=0,
                  scheduler=None, workers=None, overwrite=False, sensor_objects=None, command=None,
                  connect_timeout_s=CONNECT_TIMEOUT_S, bakes_per_task=BAKES_PER_TASK,
-                 suns_per_task=SUNS_PER_TASK, water_cm=GENDAYMTX_WATER_CM, sun_at="middle"):
+                 suns_per_task=SUNS_PER_TASK, water_cm=GENDAYMTX_WATER_CM, sun_at="middle",
+                 method="auto", passes=None, target=None, time_limit_s=None, device="auto",
+                 glare_views=None):
     """Do an annual job step by step, yielding ``(fraction_done, message)`` (module docstring).
 
     Parameters
@@ -207,8 +224,8 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     scheduler : str or None
         A Dask scheduler's address; None: a local cluster.
     workers : int or None
-        Local worker processes (default 2; at most what this machine runs:
-        ``core.annual.cluster.machine_workers``).
+        Local worker processes (default: ``local_worker_count()``, one per CPU; at most
+        what this machine runs: ``core.annual.cluster.machine_workers``).
     connect_timeout_s : float
         Seconds the scheduler has to answer (``core.annual.cluster.probe_scheduler``).
     sensor_objects : list of str or None
@@ -226,8 +243,33 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         its dew point), ``core.annual.sky_matrix``.
     sun_at : str
         ``"middle"`` or ``"stamp"``: where in each record's interval its sun is.
+    method : {"auto", "render", "bake"}
+        How the sky patches and indirect suns are measured: ``render``, every one in each pass
+        of one render (``annual_camera``; Blender 4.5 and later, no material telling rays
+        apart), or ``bake``, one bake per patch group and per sun; ``auto`` picks ``render``
+        where it can.
+    passes : int, optional
+        Independent passes of the render method, each of ``PASS_SAMPLES_FACTOR * samples``
+        camera samples per sensor (default ``DEFAULT_PASSES``, the same samples split into one
+        pass per worker where there are more workers; ``MAX_PASSES`` when a target or a time
+        limit may stop the job earlier).
+    target : dict, optional
+        Standard errors to stop at (``core.annual.progressive.parse_target``) [points].
+    time_limit_s : float, optional
+        Stop after the first pass that ends past this time [s] (the direct suns and one pass
+        are always measured).
+    device : {"auto", "cpu", "gpu"}
+        Cycles' device on the workers: ``auto`` a GPU where Cycles has one (CUDA, OptiX, HIP,
+        Metal, oneAPI), else the CPU; the custom cameras run on the CPU unless through OptiX.
+        A local cluster's device is checked here (a GPU asked for and missing is an error).
+    glare_views : list of str, optional
+        Cameras of the scene whose views get annual glare (``core.annual.glare``); an empty
+        list: every camera; None: no glare.
     result : dict, optional
-        Filled with ``out_dir``, ``files`` and ``summary`` at the end.
+        Filled with ``out_dir``, ``files``, ``summary`` and ``glare_dgp`` (each view's hourly
+        DGP) at the end, and during the job with
+        ``progress``: one ``PassEstimate.summary()`` per pass of the render method (for a
+        panel drawing the metrics as they converge).
     """
     started = time.time()
     if int(mf) not in (1, 2, 4):
@@ -235,6 +277,18 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                             "or 4 (2305)")
     samples, seed, workers, _, connect_timeout_s = check_job_options(
         samples, seed, workers, scheduler, connect_timeout_s)
+    if method not in ("auto", *plan.SKY_METHODS):
+        raise SkylightError(f"--method {method}: use auto, render or bake")
+    if passes is not None:
+        passes = require_whole(passes, "--passes", 1, MAX_PASSES)
+    if time_limit_s is not None:
+        time_limit_s = require_positive(time_limit_s, "--time-limit", unit="s")
+    target = dict(target or {})
+    device = str(device).lower()
+    resolved = resolve_device(device) if scheduler is None else None
+    split = passes is None and not target and time_limit_s is None
+    if passes is None:
+        passes = MAX_PASSES if target or time_limit_s else DEFAULT_PASSES
     address = None  # a local cluster
     if scheduler is not None:  # before the weather and the scene: it fails in its timeout
         address = probe_scheduler(scheduler, connect_timeout_s)
@@ -246,35 +300,80 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         yield 0.01, f"sky matrix of {Path(epw).name} (MF {mf})"
         sky = sky_matrix(data, int(mf), water_cm=water_cm, sun_at=sun_at)
         closure = closure_check(data)
-        points, normals, grids, channels, north, method = _read_scene(blend, sensor_objects)
+        points, normals, grids, channels, north, direct = _read_scene(blend, sensor_objects)
+        sky_method = _sky_method(method, direct)
+        views = read_views(glare_views) if glare_views is not None else []
+        if views and direct != "rays":
+            raise SkylightError("annual glare needs Blender 4.5 or later and no material with a "
+                                "Light Path node (its rays); leave out --glare")
+        grid_count = len(points)
+        job_points = np.concatenate([points] + [[v[1]] for v in views])
+        job_normals = np.concatenate([normals] + [[v[2]] for v in views])
         suns = sun_records(sky)
         centres = centre_patches(sky)
-        cluster = _Cluster(address, workers, connect_timeout_s)
-        try:
-            threads = worker_threads(cluster.workers) if cluster.local else 0
-            job = plan.CoefficientJob(blend.read_bytes(), blend.name, points, normals,
-                                      int(mf), int(samples), channels, threads, north,
-                                      texture_width=min(256 * int(mf), 512),
-                                      direct_method=method)
-            batches = plan.plan_batches(job, sky.sun_direction[suns], centres, seed=seed,
-                                        bakes_per_batch=bakes_per_task,
-                                        suns_per_batch=suns_per_task)
-            yield 0.03, (f"{len(batches)} tasks on {cluster.workers} Dask workers: "
-                         f"{len(points)} sensors, {len(sky.sky[0])} patches, {len(suns)} suns, "
-                         f"{len(centres)} sun patches")
-            results = {}
-            for fraction, message in _run_batches(cluster.client, bake, job, batches, results):
-                yield 0.03 + 0.9 * fraction, message
-            coefficients_s = time.time() - started
-            coefficients = plan.assemble(job, batches, results, len(suns), centres)
-        finally:
-            cluster.close()
-        yield 0.94, "hourly illuminance and metrics"
-        t0 = time.time()
-        hourly = hourly_illuminance(coefficients, sky)
         records = _records(data)
         records["occupied"] = metrics.occupied(records["start_hour"])
         records["daylight_hours"] = metrics.daylight_hours(sky.diffuse_horizontal_lux)
+        if sky_method == "bake":
+            passes = 1
+            if target or time_limit_s is not None:
+                yield 0.01, ("note: the bake method has no passes, so --target and --time-limit "
+                             "do not apply (the render method needs Blender 4.5 or later)")
+        stopped_by = "every pass" if sky_method == "render" else "every bake"
+        progress = result.setdefault("progress", []) if result is not None else []
+        cluster = _Cluster(address, workers, connect_timeout_s)
+        try:
+            threads = worker_threads(cluster.workers) if cluster.local else 0
+            pass_samples = PASS_SAMPLES_FACTOR * int(samples)
+            if split and sky_method == "render":
+                passes, pass_samples = _split_passes(passes * pass_samples, cluster.workers)
+            job = plan.CoefficientJob(blend.read_bytes(), blend.name, job_points, job_normals, int(mf),
+                                      int(samples), channels, threads, north,
+                                      texture_width=min(256 * int(mf), 512), direct_method=direct,
+                                      sky_method=sky_method,
+                                      pass_samples=pass_samples, device=device)
+            if direct == "rays":  # a render of rays costs its set-up: one task per worker
+                suns_per_task = max(int(suns_per_task), -(-len(suns) // cluster.workers))
+            batches = plan.plan_batches(job, sky.sun_direction[suns], centres, seed=seed,
+                                        bakes_per_batch=bakes_per_task, suns_per_batch=suns_per_task,
+                                        passes=passes, views=[v[1:] for v in views])
+            yield 0.03, (f"{len(batches)} tasks on {cluster.workers} Dask workers: "
+                         f"{len(points)} sensors, {len(sky.sky[0])} patches, {len(suns)} suns, "
+                         f"{len(centres)} sun patches, sky by {sky_method}")
+            results, placement = {}, {}
+            runner = _run_batches(cluster.client, bake, job, batches, results, placement)
+            try:
+                for fraction, message in runner:
+                    yield 0.03 + 0.9 * fraction, message
+                    estimate = _pass_estimate(job, batches, results, len(suns), centres, sky,
+                                              records, progress, grid_count)
+                    if estimate is None:
+                        continue
+                    progress.append(estimate.summary())
+                    yield 0.03 + 0.9 * fraction, estimate.line()
+                    if estimate.meets(target):
+                        stopped_by = "target " + ",".join(f"{k}={v:g}" for k, v in target.items())
+                        break
+                    if time_limit_s is not None and time.time() - started >= time_limit_s:
+                        stopped_by = f"time limit {time_limit_s:g} s"
+                        break
+            finally:
+                runner.close()
+            coefficients_s = time.time() - started
+            coefficients = plan.assemble(job, batches, results, len(suns), centres, partial=True)
+        finally:
+            cluster.close()
+        used_passes = sum(1 for b in batches if b.kind == plan.HEMISPHERE and b.key in results)
+        if sky_method == "render":
+            yield 0.94, f"stopped by {stopped_by} after {used_passes} of {passes} passes"
+        yield 0.94, "hourly illuminance and metrics"
+        t0 = time.time()
+        everything = hourly_illuminance(coefficients, sky)
+        glare_record, glare_dgp = _glare(views, batches, results, everything, coefficients, sky, suns,
+                              records["occupied"], north, int(mf), grid_count)
+        coefficients = _columns(coefficients, slice(0, grid_count))
+        hourly = type(everything)(everything.total[:, :grid_count],
+                                  everything.direct_sun[:, :grid_count])
         per_sensor = metrics.sensor_metrics(hourly.total, hourly.direct_sun, records["occupied"])
         grid = metrics.grid_metrics(per_sensor, hourly.total, records["daylight_hours"])
         product_s = time.time() - t0
@@ -282,7 +381,13 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
             command or "run_annual", sky=f"{data.format.lower()}:{data.path}", site=data.site,
             inputs=[str(blend), str(epw)],
             settings={"mf": int(mf), "samples": int(samples), "seed": int(seed),
-                      "sky_patches_per_bake": channels, "direct_sun": DIRECT_METHODS[method],
+                      "sky_patches_per_bake": channels, "direct_sun": DIRECT_METHODS[direct],
+                      "sky_and_indirect_sun": SKY_METHODS[sky_method],
+                      "passes": used_passes if sky_method == "render" else None,
+                      "samples_per_pass": job.pass_samples if sky_method == "render" else None,
+                      "stopped_by": stopped_by,
+                      "device": device if resolved is None
+                      else f"{device}: {device_record(resolved)}",
                       "scheduler": scheduler or "local",
                       "workers": cluster.workers, "cycles_threads_per_worker": threads,
                       "blender": bpy.app.version_string, "grids": grids,
@@ -297,13 +402,18 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                    "counts": {"records": len(data), "sensors": len(points), "tasks": len(batches),
                               "sky_patches": len(sky.sky[0]), "suns": len(suns),
                               "sun_patches": len(centres)},
+                   "tasks_per_worker": {k: v for k, v in sorted(placement.items())
+                                        if not k.startswith("seconds_")},
+                   "progress": progress,
+                   "glare": glare_record,
                    "seconds": {"coefficients": round(coefficients_s, 3),
+                               **{k[len("seconds_"):] + "_tasks": round(v, 3)
+                                  for k, v in sorted(placement.items()) if k.startswith("seconds_")},
                                "illuminance_and_metrics": round(product_s, 3)}}
         with staging_folder(out, ".skylight-annual-") as folder:
             try:
-                document = write_annual_outputs(folder.path, provenance, records,
-                                                (points, normals), hourly, per_sensor, grid,
-                                                coefficients, sky, summary)
+                document = write_annual_outputs(folder.path, provenance, records, (points, normals),
+                                                hourly, per_sensor, grid, coefficients, sky, summary)
             except OSError as err:  # a full disk, a folder made read-only
                 raise write_failure(err, out, "the annual outputs") from None
             yield 0.98, "writing outputs"
@@ -312,27 +422,162 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
             except OSError as err:
                 raise write_failure(err, out, "the annual outputs") from None
         if result is not None:
-            result.update({"out_dir": str(out), "files": written,
+            result.update({"out_dir": str(out), "files": written, "glare_dgp": glare_dgp,
                            "summary": plain({**provenance.as_record(), **document})})
         yield 1.0, f"done: {len(written)} files in {out} ({time.time() - started:.0f} s)"
 
 
-def _run_batches(client, bake, job, batches, results):
-    """Submit every batch under its key and gather each result once, yielding progress; a
-    cancel (KeyboardInterrupt, or the generator closed) cancels what is still queued."""
-    from dask.distributed import as_completed
+def _split_passes(total_samples, workers):
+    """(passes, samples per pass) of ``total_samples`` camera samples per sensor in at least
+    ``DEFAULT_PASSES`` passes and at least one per worker (at most ``MAX_PASSES``), so that
+    every worker has a pass; the total is kept (rounded down to whole samples per pass)."""
+    passes = min(MAX_PASSES, max(DEFAULT_PASSES, int(workers)), int(total_samples))
+    return passes, int(total_samples) // passes
+
+
+def _sky_method(method, direct):
+    """The sky method of ``method`` (auto, render or bake) for a scene whose direct suns go by
+    ``direct``: ``render`` needs the custom cameras and no material telling rays apart."""
+    possible = direct == "rays" and annual_rays.ray_camera_available()
+    if method == "render" and not possible:
+        raise SkylightError("--method render needs Blender 4.5 or later and no material with a "
+                            "Light Path node; use --method bake")
+    return "render" if method == "auto" and possible else ("bake" if method == "auto"
+                                                           else method)
+
+
+def _columns(coefficients, columns):
+    """``coefficients`` at the sensors ``columns`` (a slice)."""
+    return plan.Coefficients(coefficients.sky[:, columns], coefficients.sun_direct[:, columns],
+                             coefficients.centre_patches,
+                             coefficients.centre_indirect[:, columns])
+
+
+def read_views(names):
+    """The views of the open scene's cameras ``names`` (all when empty): a list of (name,
+    eye [m], line of sight, up), world axes."""
+    scene = bpy.context.scene
+    cameras = [obj for obj in scene.objects if obj.type == "CAMERA"]
+    if names:
+        found = {obj.name: obj for obj in cameras}
+        missing = [n for n in names if n not in found]
+        if missing:
+            raise SkylightError(f"no camera {missing[0]!r} in the scene; give one of "
+                                f"{', '.join(sorted(found)) or '(none: add a camera)'}")
+        cameras = [found[n] for n in names]
+    if not cameras:
+        raise SkylightError("annual glare needs a camera at the eye (a view); add one")
+    views = []
+    for obj in cameras:
+        m = np.array(obj.matrix_world)
+        look, up = -m[:3, 2], m[:3, 1]
+        views.append((obj.name, m[:3, 3].copy(), look / np.linalg.norm(look),
+                      up / np.linalg.norm(up)))
+    return views
+
+
+def _glare(views, batches, results, hourly, coefficients, sky, suns, occupied, north, mf,
+           first_view):
+    """Each view's annual DGP summary (``core.annual.glare``) and its hourly DGP, two dicts by
+    camera name."""
+    record, hourly_dgp = {}, {}
+    luminance = glare.sky_luminance(sky)
+    cell_batches = [b for b in batches if b.kind == plan.VIEW_CELLS]
+    for index, ((name, _, look, up), batch) in enumerate(zip(views, cell_batches)):
+        column = first_view + index
+        cells, omega = glare.view_cells(look, up)
+        patches, position = glare.cell_terms(cells, look, up, mf, north)
+        sun_t, sun_p = np.zeros(len(sky.sky)), np.ones(len(sky.sky))
+        world_suns = site_to_world(sky.sun_direction[suns], north)
+        sun_t[suns], sun_p[suns] = glare.sun_view_terms(
+            world_suns, coefficients.sun_direct[:, column], look, up)
+        dgp = glare.annual_dgp(hourly.total[:, column], luminance, patches,
+                               np.asarray(results[batch.key]), omega, position,
+                               sky.sun_normal_lux, sun_t, sun_p)
+        record[name] = {**glare.glare_summary(dgp, occupied),
+                        "eye_m": [round(float(x), 4) for x in views[index][1]],
+                        "line_of_sight": [round(float(x), 6) for x in look],
+                        "source_threshold_cd_m2": glare.DEFAULT_THRESHOLD_CD_M2}
+        hourly_dgp[name] = dgp
+    return record, hourly_dgp
+
+
+def _pass_estimate(job, batches, results, sun_count, centres, sky, records, progress,
+                   grid_count):
+    """The ``PassEstimate`` of the grid's sensors after a new pass of the render method has
+    arrived (the direct suns all in), else None."""
+    if job.sky_method != "render":
+        return None
+    if any(b.kind != plan.HEMISPHERE and b.key not in results for b in batches):
+        return None
+    patches = reinhart.patch_count(job.mf)
+    arrived = [np.asarray(results[b.key]) for b in batches
+               if b.kind == plan.HEMISPHERE and b.key in results]
+    if not arrived or (progress and progress[-1]["passes"] == len(arrived)):
+        return None
+    direct = np.empty((sun_count, len(job.points)))
+    for b in batches:
+        if b.kind == "sun-direct":
+            direct[b.rows[0]:b.rows[1]] = results[b.key]
+    direct = direct[:, :grid_count]
+
+    def coefficients_of(sky_rows, indirect_rows):
+        return plan.Coefficients(sky_rows, direct, np.asarray(centres, dtype=int), indirect_rows)
+
+    return progressive.estimate([(a[:patches, :grid_count], a[patches:, :grid_count])
+                                 for a in arrived], coefficients_of,
+                                sky, records["occupied"], records["daylight_hours"])
+
+
+def job_copies(client, job):
+    """One copy of ``job`` per worker of ``client``, each a task of its own held by its worker.
+
+    A Dask task runs only on a worker that holds its dependencies (``decide_worker``), so with
+    the job on one worker every batch ran there and the others idled. Each copy is a task with
+    its own key, placed on its worker but free to go elsewhere, and made again from its task
+    (not scattered data) wherever its worker is lost; a batch depends on one copy, the copies
+    taken in turn, so the batches start spread over every worker (work stealing then evens out
+    what is left)."""
     from toolz import identity  # a dependency of Dask
 
-    # The job is a task of its own, not scattered data: the scheduler can make it again on
-    # another worker when the one holding it is lost.
-    shared = client.submit(identity, job, key=f"skylight-annual-{job.digest}-job")
-    futures = [client.submit(bake, shared, batch, key=batch.key) for batch in batches]
+    workers = sorted(client.scheduler_info()["workers"]) or [None]
+    return [client.submit(identity, job, key=f"skylight-annual-{job.digest}-job-{index}",
+                          workers=None if address is None else [address],
+                          allow_other_workers=True, pure=False)
+            for index, address in enumerate(workers)]
+
+
+def _run_batches(client, bake, job, batches, results, placement=None):
+    """Submit every batch under its key and gather each result once, yielding progress; a
+    cancel (KeyboardInterrupt, or the generator closed) cancels what is still queued.
+    ``placement`` (a dict) is filled with the tasks each worker ran and the compute seconds
+    of each kind of task, ``seconds_KIND`` (Dask's task stream)."""
+    from dask.distributed import as_completed, get_task_stream
+
+    copies = job_copies(client, job)
+    # The direct suns first (a pass's metrics need them), then the passes in their order.
+    futures = [client.submit(bake, copies[index % len(copies)], batch, key=batch.key,
+                             priority=(1 if batch.kind != plan.HEMISPHERE else 0) * len(batches)
+                             - index)
+               for index, batch in enumerate(batches)]
     kinds = {batch.key: batch.kind for batch in batches}
+    keys = set(kinds)
+    stream = get_task_stream(client)
     try:
-        for done, future in enumerate(as_completed(futures), start=1):
-            results[future.key] = future.result()
-            yield done / len(futures), f"task {done}/{len(futures)} ({kinds[future.key]})"
+        with stream:
+            for done, future in enumerate(as_completed(futures), start=1):
+                results[future.key] = future.result()
+                yield done / len(futures), f"task {done}/{len(futures)} ({kinds[future.key]})"
     finally:
+        if placement is not None:
+            for record in stream.data:
+                if record.get("key") in keys and record.get("status", "OK") == "OK":
+                    placement[record["worker"]] = placement.get(record["worker"], 0) + 1
+                    compute = sum(span["stop"] - span["start"]
+                                  for span in record.get("startstops", ())
+                                  if span.get("action") == "compute")
+                    kind = f"seconds_{kinds[record['key']]}"
+                    placement[kind] = placement.get(kind, 0.0) + compute
         pending = [f for f in futures if not f.done()]
         if pending:
             client.cancel(pending)
@@ -348,6 +593,36 @@ def run_annual(blend, epw, out_dir, bake, progress=None, **options):
     return result
 
 
-def local_worker_count():
-    """The local workers a job gets by default: two, or one on a single CPU."""
-    return min(DEFAULT_WORKERS, os.cpu_count() or 1)
+def local_worker_count(cpus=None, memory_bytes=None):
+    """The local workers a job gets by default: one per CPU, as many as the free memory holds
+    at ``WORKER_MEMORY_BYTES`` each, at least one.
+
+    A bake spends much of its time in Blender's and Cycles' single-threaded set-up (opening the
+    file, syncing the scene, building the BVH), so workers of one Cycles thread each keep every
+    CPU busy where one worker of several threads leaves all but one idle through the set-up;
+    each worker holds its own Blender, hence the memory bound.
+
+    Parameters
+    ----------
+    cpus : int, optional
+        CPUs this process may use (default: its CPU affinity, else ``os.cpu_count()``).
+    memory_bytes : int, optional
+        Free memory [B] (default: the free physical memory, where the system says).
+    """
+    if cpus is None:
+        cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
+            else (os.cpu_count() or 1)
+    if memory_bytes is None:
+        memory_bytes = _available_memory_bytes()
+    count = max(1, int(cpus))
+    if memory_bytes is not None:
+        count = min(count, max(1, int(memory_bytes // WORKER_MEMORY_BYTES)))
+    return count
+
+
+def _available_memory_bytes():
+    """Free physical memory [B], or None where the system does not say."""
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None

@@ -83,7 +83,7 @@ def camera_shader(points, directions):
 """
 
 
-def _compiled(source):
+def compile_shader(source):
     """Cycles' OSL compiler's bytecode of ``source``."""
     import _cycles
 
@@ -93,7 +93,7 @@ def _compiled(source):
         with open(osl, "w") as handle:
             handle.write(source)
         if not _cycles.osl_compile(osl, oso):
-            raise SkylightError("Cycles could not compile the sun rays' camera shader; run the "
+            raise SkylightError("Cycles could not compile the annual job's camera shader; run the "
                                 "annual job with a bpy built with OSL (the pip wheel is)")
         with open(oso) as handle:
             return handle.read()
@@ -159,11 +159,11 @@ def _padded(rows):
     return np.concatenate([rows, np.repeat(rows[-1:], max(0, MIN_SIDE - len(rows)), axis=0)])
 
 
-def _transmittance(scene, points, directions):
+def transmittance(scene, points, directions):
     """T (sensors, suns) [1]: the luminance of each ray's colour, one render."""
     count, suns = len(points), len(directions)
     points, directions = _padded(points), _padded(directions)
-    code = _compiled(camera_shader(points, directions))
+    code = compile_shader(camera_shader(points, directions))
     camera = scene.camera.data
     camera.custom_bytecode = code
     camera.custom_bytecode_hash = hashlib.md5(code.encode(), usedforsecurity=False).hexdigest()
@@ -186,7 +186,7 @@ def direct_sun_coefficients(scene, points, normals, directions):
         rows = slice(start, start + MAX_SENSORS_PER_RENDER)
         for first in range(0, len(directions), MAX_SUNS_PER_RENDER):
             columns = slice(first, first + MAX_SUNS_PER_RENDER)
-            transmittance = _transmittance(scene, points[rows], directions[columns])
+            seen = transmittance(scene, points[rows], directions[columns])
             cosine = np.clip(normals[rows] @ directions[columns].T, 0.0, None)
-            result[columns, rows] = (transmittance * cosine).T
+            result[columns, rows] = (seen * cosine).T
     return result

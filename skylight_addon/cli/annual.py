@@ -17,6 +17,7 @@ from pathlib import Path
 from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM
 from ..core.annual.cluster import (CONNECT_TIMEOUT_RANGE_S, CONNECT_TIMEOUT_S,
                                    check_job_options)
+from ..core.annual.progressive import parse_target
 from ..core.errors import SkylightError
 from ..core.sky.perez import parse_water
 from .output import emit
@@ -36,6 +37,8 @@ examples:
       --epw ../shared/data/weather/USA_IL_Chicago-OHare.725300_TMY3.epw --out out/annual
   skylight annual --blend office.blend --epw site.epw --out out/annual --mf 4 --samples 4096 \\
       --scheduler tcp://scheduler.example:8786
+  skylight annual --blend office.blend --epw site.epw --out out/annual --target sda=1,da=2 \
+      --time-limit 60
 exit status: 0 done, 2 bad arguments or input, 130 interrupted."""
 
 
@@ -58,11 +61,38 @@ def add_parser(subparsers):
                         help="a Dask scheduler, e.g. tcp://HOST:8786, whose workers have skylight "
                         "and the bpy module; default: a local cluster")
     parser.add_argument("--workers", metavar="N",
-                        help="local worker processes (default 2; at most one per core and per "
-                        "GiB of available memory); each runs its own Blender")
+                        help="local worker processes (default: one per CPU, as the free memory "
+                        "allows, 1 GiB each; at most one per core and per GiB of available "
+                        "memory); each runs its own Blender")
     parser.add_argument("--connect-timeout", type=float, default=CONNECT_TIMEOUT_S,
                         metavar="S", help="seconds a --scheduler has to answer (default "
                         f"{CONNECT_TIMEOUT_S:g}, at most {CONNECT_TIMEOUT_RANGE_S[1]:g})")
+    parser.add_argument("--method", choices=("auto", "render", "bake"), default="auto",
+                        help="sky patches and indirect suns: render (all in each pass of one "
+                        "render; Blender 4.5+), bake (one bake each), auto (render where it "
+                        "can; default)")
+    parser.add_argument("--passes", type=int, metavar="N",
+                        help="independent passes of the render method, each of --samples "
+                        "camera samples per sensor (default 4, or as many as workers with the same "
+                        "samples in all; 32 at most, the default with --target or --time-limit)")
+    parser.add_argument("--target", metavar="NAME=POINTS,...",
+                        help="stop the passes once every named standard error is within its "
+                        "points, e.g. sda=1,da=2 (sda, ase, mean_da, mean_cda, mean_udi, "
+                        "en17037_target, en17037_minimum of the grid; da, cda, udi per sensor, "
+                        "the largest)")
+    parser.add_argument("--time-limit", type=float, metavar="SECONDS",
+                        help="stop the passes after the first that ends past SECONDS from the "
+                        "start (the direct suns and one pass always run)")
+    parser.add_argument("--device", type=str.lower, choices=("auto", "cpu", "gpu"),
+                        default="auto",
+                        help="Cycles' device on the workers: a GPU where Cycles has one (CUDA, "
+                        "OptiX, HIP, Metal, oneAPI) with auto (default), the CPU, or a GPU "
+                        "(an error where there is none); recorded in metrics.json")
+    parser.add_argument("--glare", action="store_true",
+                        help="annual glare (imageless DGP) at every camera of the scene: the "
+                        "share of occupied hours at DGP >= 0.35/0.40/0.45 and EN 17037's class")
+    parser.add_argument("--glare-view", action="append", metavar="CAMERA",
+                        help="a camera to give annual glare (repeatable; implies --glare)")
     parser.add_argument("--sensors", action="append", metavar="OBJECT",
                         help="sensor grid to measure (repeatable; default: every grid)")
     parser.add_argument("--seed", default=0, help="Cycles noise seed (default 0)")
@@ -101,6 +131,7 @@ def run(args):
         args.samples, args.seed, args.workers, args.scheduler, args.connect_timeout)
     if not Path(args.blend).is_file():
         raise SkylightError(f"{args.blend} does not exist; give the path of a .blend file")
+    target = parse_target(args.target)
     try:
         import bpy  # noqa: F401
     except ImportError:
@@ -115,11 +146,17 @@ def run(args):
         water_cm=(GENDAYMTX_WATER_CM if args.water is None else parse_water(args.water,
                                                                             "--water")),
         sun_at=args.sun_at,
+        method=args.method, passes=args.passes, target=target, time_limit_s=args.time_limit,
+        device=args.device,
+        glare_views=args.glare_view or ([] if args.glare else None),
         progress=lambda fraction, message: print(f"[{100 * fraction:3.0f}%] {message}",
                                                  file=sys.stderr, flush=True))
     grid = result["summary"]["grid"]
     emit({"out": result["out_dir"], "files": [Path(f).name for f in result["files"]],
           **{k: grid[k] for k in ("sda_percent", "ase_percent", "mean_da",
                                   "en17037_minimum_level_met")},
+          "stopped_by": result["summary"]["stopped_by"],
+          **({"glare": result["summary"]["glare"]} if result["summary"]["glare"] else {}),
+          "passes": result["summary"]["passes"],
           "seconds": result["summary"]["seconds"]})
     return 0
