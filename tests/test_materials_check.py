@@ -6,7 +6,11 @@ albedo, by reciprocity), so a reflectance the check states is the one the render
 analytic Fresnel average of a dielectric (0.0918 at n = 1.5) for the smooth coat; Radiance's and
 Rec.709's published luminance weights; an OBJ (with its MTL) and a glTF written here and read
 by Blender's own importers (wm.obj_import, import_scene.gltf), with the flags their materials
-must raise; IES LM-83's 80/50/20 % read back by the furnace after they are applied.
+must raise; IES LM-83's 80/50/20 % read back by the furnace after they are applied. skylight's
+Radiance node groups against Radiance itself (rtrace, from pyradiance, on a plate of the same
+material line under a uniform sky, and a ray through a glass pane at normal incidence), against
+the sample office's measured reflectances and glazing transmittance (its spec) and in Cycles'
+furnace; Radiance rooms imported by skylight and checked against rtrace on their materials.
 """
 
 import base64
@@ -15,6 +19,9 @@ import struct
 
 import numpy as np
 import pytest
+
+import subprocess
+from pathlib import Path
 
 from skylight_addon.core.constants import K_LM_PER_W
 from skylight_addon.core.materials_check import (MaterialFacts, SurfaceFacts, check_material,
@@ -280,3 +287,178 @@ def test_command_line_refuses_what_would_lose_input(tmp_path, capsys):
         (tmp_path / "room.blend").touch()
         status, _, err = _check(capsys, *argv)
         assert status == 2 and text in err and len(err.strip().splitlines()) == 1
+
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Radiance material lines checked against rtrace: pure and rough plastic, rough and pure metal,
+#: trans with a pure specular part (Radiance's Fresnel estimate), mirror, glass at n = 1.52
+#: (coloured) and at n = 1.7.
+RADIANCE_LINES = ["plastic 0 0 5 0.22 0.2 0.18 0.02 0.05", "plastic 0 0 5 0.5 0.45 0.4 0.05 0",
+                  "metal 0 0 5 0.8 0.8 0.75 0.9 0", "metal 0 0 5 0.8 0.8 0.82 0.9 0.2",
+                  "trans 0 0 7 0.8 0.8 0.8 0.04 0 0.6 0.5", "mirror 0 0 3 0.85 0.85 0.85",
+                  "glass 0 0 3 0.88 0.88 0.88", "glass 0 0 3 0.96 0.9 0.8",
+                  "glass 0 0 4 0.9 0.9 0.9 1.7"]
+
+
+def _rtrace_plate(line, folder):
+    """Radiance's (reflectance, transmittance) of a 1 km plate of the material ``line``, by its
+    0.265/0.670/0.065 weighting: for glass a ray at normal incidence reflected from the pane
+    under a uniform sky of radiance 1 (black below) and one through it; otherwise the
+    irradiance 0.5 m above (facing down) and below (facing up) over pi (rtrace -I -ab 2)."""
+    radiance = pytest.importorskip("tests.radiance_sky")
+    if radiance.radiance_dir() is None:
+        pytest.skip("pyradiance is not installed")
+    kind, rest = line.split()[0], " ".join(line.split()[1:])
+    (folder / "plate.rad").write_text(
+        "void glow sky_glow 0 0 4 1 1 1 0\nsky_glow source sky 0 0 4 0 0 1 180\n"
+        f"void {kind} plate_mat {rest}\n"
+        "plate_mat polygon plate 0 0 12 -500 -500 0 500 -500 0 500 500 0 -500 500 0\n")
+    octree = radiance.oconv([folder / "plate.rad"], folder / "plate.oct")
+    glass = kind == "glass"
+    rays = "0 0 1 0 0 -1\n0 0 -1 0 0 1\n" if glass else "0 0 0.5 0 0 -1\n0 0 -0.5 0 0 1\n"
+    options = ["-ab", "0"] if glass else ["-I", "-ab", "2", "-ad", "8192", "-aa", "0"]
+    out = subprocess.run([radiance.radiance_tool("rtrace"), "-h", *options, "-lw", "1e-6",
+                          "-u+", str(octree)], input=rays, capture_output=True, text=True,
+                         check=True, env=radiance.radiance_env()).stdout
+    e = np.array(out.split(), dtype=float).reshape(-1, 3) @ np.array([0.265, 0.670, 0.065])
+    return tuple(e) if glass else tuple(e / np.pi)
+
+
+def _spec_of(line, name):
+    from skylight_addon.core.radiance import MaterialSpec
+
+    words = line.split()
+    kind, r = words[0], [float(w) for w in words[4:]]
+    if kind == "glass":
+        return MaterialSpec("glass", name, tuple(r[:3]), index=r[3] if len(r) == 4 else 1.52)
+    if kind == "mirror":
+        return MaterialSpec("mirror", name, tuple(r[:3]))
+    return MaterialSpec(kind, name, tuple(r[:3]), *r[3:])
+
+
+@pytest.mark.blender
+def test_radiance_groups_read_as_rtrace_reads_them(blank_blender, tmp_path):
+    """Each Radiance node group, read from its group node's inputs, states Radiance's own
+    numbers (rtrace on the same material line, Radiance's weighting): the hemispherical
+    reflectance (and a trans's transmittance) within 0.003; a glass's normal-incidence
+    transmittance and reflectance within 1e-4 (rtrace traces them exactly). A rough metal's
+    Cycles lobe (single-scattering Beckmann) keeps 98 % of Radiance's: within 2 %, and the
+    furnace test below pins Cycles' value. Glass and trans are glazing, never flagged."""
+    from skylight_addon.blender.materials import radiance_material
+    from skylight_addon.blender.materials_check import material_facts
+
+    for k, line in enumerate(RADIANCE_LINES):
+        record = check_material(material_facts(radiance_material(_spec_of(line, f"m{k}"))))
+        rho, tau = record["reflectance"]["radiance"], record["transmittance"]["radiance"]
+        theirs = _rtrace_plate(line, tmp_path)
+        if line.startswith("glass"):
+            assert (rho, tau) == pytest.approx(theirs, abs=1e-4), line
+        elif line.startswith("metal") and not line.endswith(" 0"):
+            assert rho == pytest.approx(theirs[0], rel=0.02), line
+        else:
+            assert (rho, tau) == pytest.approx(theirs, abs=3e-3), line
+        assert record["glazing"] == line.startswith(("glass", "trans")), line
+        assert record["flags"] == [], line
+        assert record["shader"] == "radiance " + line.split()[0]
+
+
+@pytest.mark.blender
+def test_radiance_groups_in_cycles_furnace_and_lm83(blank_blender):
+    """Cycles' furnace on the group materials reads the check's Rec.709 reflectance within 1 %
+    (a rough metal, whose Beckmann lobe loses 1.8 %; a pure plastic with Radiance's Fresnel
+    estimate); Apply LM-83 sets a specular plastic wall's Color input (darker than 0.5, under
+    its specular part) so that the furnace reads 0.5, a light is flagged and kept."""
+    from skylight_addon.blender.materials import radiance_material
+    from skylight_addon.blender.materials_check import apply_lm83, check_scene, material_facts
+    from skylight_addon.core.radiance import MaterialSpec
+
+    bpy = blank_blender
+    for line in ("metal 0 0 5 0.8 0.8 0.82 0.9 0.2", "plastic 0 0 5 0.5 0.45 0.4 0.05 0"):
+        material = radiance_material(_spec_of(line, line.split()[0]))
+        stated = check_material(material_facts(material))["reflectance"]["blender_rec709"]
+        assert _furnace(bpy, material) == pytest.approx(stated, rel=0.01), line
+    bpy.data.objects.remove(bpy.data.objects["furnace floor"])
+    wall = radiance_material(MaterialSpec("plastic", "wall paint", (0.7, 0.6, 0.5), 0.05, 0.0))
+    lamp = radiance_material(MaterialSpec("light", "panel", (5.0, 5.0, 5.0)), "lamp")
+    for name, material in (("wall", wall), ("panel", lamp)):
+        mesh = bpy.data.meshes.new(name)
+        mesh.from_pydata([(0, 0, 0), (1, 0, 0), (1, 0, 1), (0, 0, 1)], [], [(0, 1, 2, 3)])
+        mesh.materials.append(material)
+        bpy.context.scene.collection.objects.link(bpy.data.objects.new(name, mesh))
+    report = {r["name"]: r for r in check_scene(bpy.context.scene)["materials"]}
+    assert "emits light" in " ".join(report["lamp"]["flags"]) and report["lamp"]["role"] is None
+    changed = apply_lm83(bpy.context.scene)
+    assert [c["name"] for c in changed] == ["wall paint"]
+    colour = wall.node_tree.nodes["Group"].inputs["Color"].default_value
+    assert colour[0] == colour[1] == colour[2] < 0.5
+    assert _furnace(bpy, wall) == pytest.approx(0.5, rel=0.01)
+
+
+@pytest.mark.blender
+def test_sample_office_states_its_spec(blank_blender, tmp_path, capsys):
+    """check-materials on the committed sample office: every material's reflectance is the
+    spec's measured diffuse reflectance (Lambertian plastic, both weightings), the glazing is
+    found with the spec's visible transmittance 0.73 and nothing is flagged; after
+    --apply-lm83 the ceiling tiles read 0.8 in Cycles' furnace (1 %)."""
+    spec = json.loads((ROOT / "scripts" / "office_spec.json").read_text())
+    office = ROOT / "sample_blends" / "office.blend"
+    status, report, _ = _check(capsys, office)
+    assert status == 0 and report["flags"] == [] and report["flagged"] == 0
+    assert report["glazing"] == ["glazing"]
+    tau = spec["window"]["glazing"]["visible_transmittance"]
+    for record in report["materials"]:
+        if record["name"] == "glazing":
+            expected = {"reflectance": 0.0, "transmittance": tau}
+        else:
+            rho = spec["materials"][record["name"]]["diffuse"]
+            expected = {"reflectance": rho, "transmittance": 0.0}
+        for key, value in expected.items():
+            for weighting in ("blender_rec709", "radiance"):
+                assert record[key][weighting] == pytest.approx(value, abs=1e-6), record["name"]
+    out = tmp_path / "lm83.blend"
+    status, applied, _ = _check(capsys, office, "--apply-lm83", "--out", out)
+    roles = {c["name"]: c["role"] for c in applied["lm83_applied"]}
+    assert status == 0 and roles["ceiling_tiles"] == "ceiling" and roles["floor"] == "floor"
+    assert "glazing" not in roles
+    bpy = blank_blender
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    ceiling = bpy.data.materials["ceiling_tiles"]
+    assert ceiling["skylight_diffuse_reflectance"] == pytest.approx(0.8)
+    assert _furnace(bpy, ceiling) == pytest.approx(0.8, rel=0.01)
+
+
+@pytest.mark.blender
+@pytest.mark.parametrize("case", ["glass_metal", "trans_mirror"])
+def test_imported_radiance_room(blank_blender, tmp_path, capsys, case):
+    """A Radiance room (tests/radiance_rooms.py) imported by skylight and saved, then
+    check-materials: the glass or trans pane is the scene's glazing, and every material states
+    what rtrace reads of a plate of its own line in the room's materials.rad (as in the test
+    above: 0.003, a rough metal's Cycles lobe within 2 %)."""
+    from skylight_addon.blender.radiance_import import import_radiance
+    from tests.radiance_rooms import write_room
+
+    scene_rad, points = write_room(tmp_path / "room", case)
+    bpy = blank_blender
+    import_radiance(bpy.context.scene, [str(scene_rad)], [str(points)])
+    saved = tmp_path / "room.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(saved))
+    status, report, _ = _check(capsys, saved)
+    assert status == 0 and report["glazing"] == ["pane_mat"] and report["flags"] == []
+    words = (scene_rad.parent / "materials.rad").read_text().split()
+    lines = {}
+    for k, word in enumerate(words):
+        if word in ("plastic", "metal", "trans", "glass", "mirror") and words[k - 1] == "void":
+            count = int(words[k + 4])
+            lines[words[k + 1]] = " ".join([word, "0 0"] + words[k + 4:k + 5 + count])
+    by_name = {r["name"]: r for r in report["materials"]}
+    assert set(by_name) <= set(lines) | {"shelf_mat"}
+    for name, record in by_name.items():
+        line = lines.get(name, lines.get("fin_mat"))
+        theirs = _rtrace_plate(line, tmp_path)
+        rho, tau = record["reflectance"]["radiance"], record["transmittance"]["radiance"]
+        if line.startswith("glass"):
+            assert (rho, tau) == pytest.approx(theirs, abs=1e-4), name
+        elif line.startswith("metal"):
+            assert rho == pytest.approx(theirs[0], rel=0.02), name
+        else:
+            assert (rho, tau) == pytest.approx(theirs, abs=3e-3), name

@@ -9,7 +9,10 @@ Shader is read as its heavier part, with a note). A colour socket linked to an I
 gives the image's mean (scene-linear: an sRGB image is decoded first); one linked to a Multiply
 mix of a texture and a colour (what the glTF importer makes of a texture and its factor) gives
 their product; any other link is not read and its default value is used, with a flag. A material
-without nodes is its viewport colour. Models that arrive through Blender's own importers (OBJ:
+without nodes is its viewport colour. A group node of skylight's Radiance materials
+(``blender.materials``: the material's ``skylight_radiance`` kind, or the group's name) is read
+from the group node's inputs, Radiance's own arguments (colour, specularity, roughness,
+transmissivity, transmitted specularity, refractive index, radiance); LM-83 sets its Color. Models that arrive through Blender's own importers (OBJ:
 ``wm.obj_import``; glTF: ``import_scene.gltf``; IFC through the Bonsai extension, saved as a
 .blend) carry Principled BSDFs, which this reads.
 """
@@ -22,6 +25,7 @@ from ..core.errors import SkylightError
 from ..core.materials_check import (LM83_REFLECTANCE, MaterialFacts, SurfaceFacts,
                                     check_materials, lm83_applies, lm83_colour, lm83_role,
                                     role_shares)
+from .materials import GROUP_NAMES
 from .reporting import reports_errors
 from .sensors import is_sensor_grid
 from .sidebar import DaylightPanel
@@ -93,6 +97,36 @@ def _surface_node(material):
     return output.inputs["Surface"].links[0].from_node
 
 
+def _radiance_kind(material, node):
+    """The Radiance kind of a group node (None for any other node): the material's
+    ``skylight_radiance`` property, or the name of the group (``Radiance metal.001`` too)."""
+    if node is None or node.bl_idname != "ShaderNodeGroup" or node.node_tree is None:
+        return None
+    kind = material.get("skylight_radiance")
+    if kind in GROUP_NAMES:
+        return kind
+    name = node.node_tree.name
+    return next((k for k, group in GROUP_NAMES.items()
+                 if name == group or name.startswith(group + ".")), None)
+
+
+def _radiance_facts(material, node, kind, notes):
+    """``MaterialFacts`` of a Radiance group node from its inputs (Radiance's arguments)."""
+    colour_socket = node.inputs.get({"glass": "Transmissivity",
+                                     "light": "Radiance"}.get(kind, "Color"))
+    colour, source = _colour(colour_socket)
+    facts = MaterialFacts(material.name, f"radiance {kind}", colour, colour_source=source,
+                          notes=notes, roughness=_value(node, "Roughness"),
+                          ior=_value(node, "Refractive Index", default=1.52),
+                          specularity=_value(node, "Specularity"))
+    if kind == "trans":
+        facts.transmissivity = _value(node, "Transmissivity")
+        facts.transmitted_specular = _value(node, "Transmitted Specular")
+    if kind == "light":
+        facts.emission = colour
+    return facts
+
+
 def material_facts(material):
     """``MaterialFacts`` of a Blender material (module doc)."""
     if material.node_tree is None or (bpy.app.version < (5, 0, 0) and not material.use_nodes):
@@ -106,6 +140,9 @@ def material_facts(material):
                      f"(weight {max(weight, 1 - weight):.2f})")
         linked = node.inputs[side].links
         node = linked[0].from_node if linked else None
+    kind = _radiance_kind(material, node)
+    if kind is not None:
+        return _radiance_facts(material, node, kind, notes)
     if node is None or node.bl_idname not in _SHADERS:
         name = "nothing" if node is None else node.bl_label
         return MaterialFacts(material.name, "unknown", (0.0, 0.0, 0.0), notes=notes + [
@@ -219,6 +256,11 @@ def apply_lm83(scene):
             continue
         grey = lm83_colour(facts, role)
         if _set_colour(material, grey):
+            if "skylight_diffuse_reflectance" in material:  # the stated value follows
+                if facts.specularity == 0.0:
+                    material["skylight_diffuse_reflectance"] = LM83_REFLECTANCE[role]
+                else:
+                    del material["skylight_diffuse_reflectance"]
             changed.append({"name": material.name, "role": role,
                             "reflectance": LM83_REFLECTANCE[role], "base_colour": grey[0]})
     return changed

@@ -65,6 +65,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .constants import LUMINANCE_WEIGHTS
+from .radiance.materials import (FRESNEL_OFFSET, FRESNEL_THRESHOLD, GLASS_INDEX,
+                                 glass_reflectance, glass_transmittance)
 
 #: Radiance's luminance weights of its standard primaries (reference 2).
 RADIANCE_WEIGHTS = (0.265, 0.670, 0.065)
@@ -94,9 +96,12 @@ class MaterialFacts:
     name : str
     shader : str
         ``principled``, ``diffuse``, ``glossy``, ``transparent``, ``glass``, ``refraction``,
-        ``translucent``, ``emission`` or ``unknown`` (the node feeding the output's Surface).
+        ``translucent``, ``emission`` or ``unknown`` (the node feeding the output's Surface),
+        or one of skylight's Radiance node groups: ``radiance plastic``, ``radiance metal``,
+        ``radiance trans``, ``radiance glass``, ``radiance mirror``, ``radiance light``.
     colour : tuple of float
-        Base colour, linear Rec.709 RGB [-] (an image texture's mean).
+        Base colour, linear Rec.709 RGB [-] (an image texture's mean); for a Radiance group
+        its colour as Radiance defines it (a glass's transmissivity, a light's radiance).
     metallic, transmission, roughness : float
         Principled weights [-] (0 for the other shaders; roughness of any BSDF).
     alpha : float
@@ -105,6 +110,10 @@ class MaterialFacts:
         Index of refraction of the specular coat or the glass [-].
     specular_level : float
         Principled Specular IOR Level [-] (0.5: the IOR's own Fresnel).
+    specularity, transmissivity, transmitted_specular : float
+        A Radiance plastic's, metal's or trans's specular fraction, and trans's transmitted
+        fraction of what is not reflected specularly and the specular part of that [-]; a
+        Radiance group's roughness is Radiance's (the facets' rms slope).
     emission : tuple of float
         Emitted colour times strength, linear RGB [W/(sr m2) per K] (0 for none).
     colour_source : str
@@ -123,6 +132,9 @@ class MaterialFacts:
     alpha: float = 1.0
     ior: float = 1.5
     specular_level: float = 0.5
+    specularity: float = 0.0
+    transmissivity: float = 0.0
+    transmitted_specular: float = 0.0
     emission: tuple = (0.0, 0.0, 0.0)
     colour_source: str = "value"
     notes: list = field(default_factory=list)
@@ -170,23 +182,21 @@ def _fresnel(cos_h, ior):
         1.0 + ((cos_h * (g + cos_h) - 1.0) / (cos_h * (g - cos_h) + 1.0)) ** 2)
 
 
-@functools.lru_cache(maxsize=256)
-def coat_albedo(roughness, ior, nodes=48):
-    """The hemispherical-hemispherical albedo of a dielectric GGX coat [-]: single-scattering
-    microfacets (Walter et al. 2007, Smith's separable shadowing) of alpha = roughness^2 with
-    the Fresnel reflectance at ``ior``, averaged over cosine-weighted directions, by
-    Gauss-Legendre quadrature in the outgoing cosine and the half vector's slope, and the
-    trapezoidal rule in its azimuth."""
-    n = float(ior)
-    if n <= 1.0:
-        return 0.0
-    alpha = max(float(roughness) ** 2, 1e-4)
+def _microfacet_albedo(alpha, ior, beckmann, nodes):
+    """Hemispherical-hemispherical albedo of single-scattering microfacets of slope ``alpha``
+    (GGX, or Beckmann where ``beckmann``) with Smith's separable shadowing and the Fresnel
+    reflectance at ``ior`` (1 everywhere where ``ior`` is None), over cosine-weighted
+    directions: Gauss-Legendre in the outgoing cosine and the half vector's slope (sampled by
+    the inverse CDF of D(h) cos(h)), the trapezoidal rule in its azimuth."""
     x, w = np.polynomial.legendre.leggauss(nodes)
     s = 0.5 * (x + 1.0)  # [0, 1]
     ws = 0.5 * w
     mu_o = np.sqrt(s)[:, None, None]  # cosine-weighted outgoing directions
-    v = s[None, :, None]  # the half vector's slope by inverse CDF of D(h) cos(h)
-    cos_h = 1.0 / np.sqrt(1.0 + alpha * alpha * v / np.maximum(1.0 - v, 1e-12))
+    v = s[None, :, None]
+    if beckmann:  # tan^2 h = -alpha^2 ln(1 - v)
+        cos_h = 1.0 / np.sqrt(1.0 - alpha * alpha * np.log1p(-v))
+    else:  # tan^2 h = alpha^2 v / (1 - v)
+        cos_h = 1.0 / np.sqrt(1.0 + alpha * alpha * v / np.maximum(1.0 - v, 1e-12))
     sin_h = np.sqrt(1.0 - cos_h ** 2)
     phi = (np.arange(2 * nodes) + 0.5) * np.pi / nodes
     sin_o = np.sqrt(1.0 - mu_o ** 2)
@@ -196,12 +206,37 @@ def coat_albedo(roughness, ior, nodes=48):
 
     def smith(mu):
         mu = np.clip(mu, 1e-9, 1.0)
-        return 0.5 * (-1.0 + np.sqrt(1.0 + alpha * alpha * (1.0 - mu * mu) / (mu * mu)))
+        if not beckmann:
+            return 0.5 * (-1.0 + np.sqrt(1.0 + alpha * alpha * (1.0 - mu * mu) / (mu * mu)))
+        a = mu / (alpha * np.sqrt(np.maximum(1.0 - mu * mu, 1e-18)))  # Walter et al. (27)
+        return np.where(a < 1.6, (1.0 - 1.259 * a + 0.396 * a * a)
+                        / (3.535 * a + 2.181 * a * a), 0.0)
 
     shadowing = 1.0 / (1.0 + smith(mu_o) + smith(mu_i))
-    value = np.where(ok, _fresnel(np.clip(o_h, 0.0, 1.0), n) * shadowing * o_h
-                     / (mu_o * cos_h), 0.0)
+    fresnel = 1.0 if ior is None else _fresnel(np.clip(o_h, 0.0, 1.0), ior)
+    value = np.where(ok, fresnel * shadowing * o_h / (mu_o * cos_h), 0.0)
     return float(np.einsum("i,j,ijk->", ws, ws, value) / phi.size)
+
+
+@functools.lru_cache(maxsize=256)
+def coat_albedo(roughness, ior, nodes=48):
+    """The hemispherical-hemispherical albedo of a dielectric GGX coat [-]: single-scattering
+    microfacets (Walter et al. 2007, Smith's separable shadowing) of alpha = roughness^2 with
+    the Fresnel reflectance at ``ior``, averaged over cosine-weighted directions."""
+    n = float(ior)
+    if n <= 1.0:
+        return 0.0
+    return _microfacet_albedo(max(float(roughness) ** 2, 1e-4), n, False, nodes)
+
+
+@functools.lru_cache(maxsize=256)
+def beckmann_albedo(alpha, nodes=48):
+    """The hemispherical-hemispherical albedo of a white Beckmann lobe of slope ``alpha`` [-]
+    (Cycles' Glossy BSDF, Beckmann, of roughness sqrt(alpha): single scattering, so a rough
+    lobe loses some energy; 1 for a sharp one), Walter et al. 2007's Smith shadowing."""
+    if alpha <= 1e-4:
+        return 1.0
+    return _microfacet_albedo(float(alpha), None, True, nodes)
 
 
 def _coat(facts):
@@ -216,9 +251,64 @@ def _coat(facts):
     return coat_albedo(round(float(facts.roughness), 4), round((1.0 + root) / (1.0 - root), 6))
 
 
+def radiance_fresnel_mean():
+    """The cosine-weighted hemispherical mean of Radiance's Fresnel estimate for pure specular
+    plastic, metal and trans, 2 int_0^1 (exp(-5.85 mu) - offset) mu d mu [-] (closed form)."""
+    a = 5.85
+    return 2.0 * (1.0 - np.exp(-a) * (1.0 + a)) / a ** 2 - FRESNEL_OFFSET
+
+
+def _radiance_specular(facts):
+    """(r_s, f, lobe) of a Radiance plastic, metal or trans group as its Cycles nodes make it,
+    averaged over diffuse light: the specular fraction with Radiance's Fresnel estimate
+    r_s + f (1 - r_s) (f its hemispherical mean where the surface is pure specular and
+    r_s > 0.018, else 0), and the albedo of the specular lobe (a Beckmann lobe of slope the
+    roughness, :func:`beckmann_albedo`)."""
+    r_s, rough = float(facts.specularity), abs(float(facts.roughness))
+    pure = rough < 1e-6 and r_s > FRESNEL_THRESHOLD
+    f = radiance_fresnel_mean() if pure else 0.0
+    return r_s + f * (1.0 - r_s), f, beckmann_albedo(round(rough, 4))
+
+
+def _radiance_reflectance(facts, c):
+    """A Radiance group's reflectance per channel (module doc)."""
+    kind = facts.shader.split()[-1]
+    if kind == "mirror":
+        return c
+    if kind == "glass":
+        return glass_reflectance(1.0, np.clip(c, 0.0, 1.0), facts.ior)
+    if kind == "light":
+        return np.zeros(3)
+    r_eff, f, lobe = _radiance_specular(facts)
+    if kind == "metal":  # the lobe's colour leans to white by the Fresnel estimate
+        return c * (1.0 - r_eff) + lobe * (f + c * facts.specularity * (1.0 - f))
+    through = facts.transmissivity * (1.0 - r_eff) if kind == "trans" else 0.0
+    return c * (1.0 - r_eff - through) + lobe * r_eff
+
+
+def _radiance_transmittance(facts, c):
+    """A Radiance group's transmittance per channel: a glass's at normal incidence (Radiance's
+    thin pane, ``core.radiance.glass_transmittance``), a trans's t_d (1 - r_s) c, its
+    specular (straight through) and diffuse parts together."""
+    kind = facts.shader.split()[-1]
+    if kind == "glass":
+        return glass_transmittance(1.0, np.clip(c, 0.0, 1.0), facts.ior)
+    if kind == "trans":
+        r_eff, _, _ = _radiance_specular(facts)
+        return c * facts.transmissivity * (1.0 - r_eff)
+    return np.zeros(3)
+
+
+def is_radiance(facts):
+    """Whether the material is one of skylight's Radiance node groups."""
+    return facts.shader.startswith("radiance ")
+
+
 def reflectance_rgb(facts):
     """The material's reflectance under diffuse light per channel (module doc) [-]."""
     c = np.clip(np.asarray(facts.colour, dtype=np.float64), 0.0, None)
+    if is_radiance(facts):
+        return np.asarray(_radiance_reflectance(facts, c), dtype=np.float64)
     if facts.shader in ("diffuse", "glossy"):
         return c
     if facts.shader == "principled":
@@ -234,6 +324,8 @@ def reflectance_rgb(facts):
 def transmittance_rgb(facts):
     """The material's transmittance per channel (module doc) [-]."""
     c = np.clip(np.asarray(facts.colour, dtype=np.float64), 0.0, None)
+    if is_radiance(facts):
+        return np.asarray(_radiance_transmittance(facts, c), dtype=np.float64)
     if facts.shader in ("transparent", "translucent"):
         return c
     if facts.shader in ("glass", "refraction"):
@@ -269,9 +361,13 @@ def lm83_colour(facts, role):
     """The grey base colour (linear RGB) that gives ``facts`` LM-83's default reflectance of
     ``role`` as :func:`reflectance_rgb` reads it: the reflectance itself for a Diffuse BSDF,
     for a Principled BSDF the base under its specular coat, c = (rho - E) / ((1 - E)
-    (1 - m) + m) (module doc); grey, so both weightings read the default."""
+    (1 - m) + m) (module doc), for a Radiance plastic its colour under its specular part,
+    c = (rho - r_s E_lobe) / (1 - r_s); grey, so both weightings read the default."""
     rho = LM83_REFLECTANCE[role]
-    if facts.shader == "principled":
+    if facts.shader == "radiance plastic":  # rho = c (1 - r_s) + lobe r_s
+        r_eff, _, lobe = _radiance_specular(facts)
+        rho = max(0.0, (rho - lobe * r_eff) / max(1.0 - r_eff, 1e-9))
+    elif facts.shader == "principled":
         coat = _coat(facts)
         m = facts.metallic
         rho = max(0.0, (rho - coat) / ((1.0 - coat) * (1.0 - m) + m))
@@ -279,9 +375,11 @@ def lm83_colour(facts, role):
 
 
 def lm83_applies(facts):
-    """Whether LM-83's defaults replace this material's colour: opaque, not emitting, not metal."""
+    """Whether LM-83's defaults replace this material's colour: opaque, not emitting, not metal
+    (a Principled, Diffuse or Radiance plastic material)."""
     return (not transmits(facts) and not any(v > 0 for v in facts.emission)
-            and facts.metallic < 0.5 and facts.shader in ("principled", "diffuse"))
+            and facts.metallic < 0.5
+            and facts.shader in ("principled", "diffuse", "radiance plastic"))
 
 
 def check_material(facts, surface=None):
