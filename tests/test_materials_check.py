@@ -16,12 +16,11 @@ furnace; Radiance rooms imported by skylight and checked against rtrace on their
 import base64
 import json
 import struct
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
-
-import subprocess
-from pathlib import Path
 
 from skylight_addon.core.constants import K_LM_PER_W
 from skylight_addon.core.materials_check import (MaterialFacts, SurfaceFacts, check_material,

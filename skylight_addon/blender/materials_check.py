@@ -12,9 +12,10 @@ their product; any other link is not read and its default value is used, with a 
 without nodes is its viewport colour. A group node of skylight's Radiance materials
 (``blender.materials``: the material's ``skylight_radiance`` kind, or the group's name) is read
 from the group node's inputs, Radiance's own arguments (colour, specularity, roughness,
-transmissivity, transmitted specularity, refractive index, radiance); LM-83 sets its Color. Models that arrive through Blender's own importers (OBJ:
-``wm.obj_import``; glTF: ``import_scene.gltf``; IFC through the Bonsai extension, saved as a
-.blend) carry Principled BSDFs, which this reads.
+transmissivity, transmitted specularity, refractive index, radiance); LM-83 sets its Color.
+Models that arrive through Blender's own importers (OBJ: ``wm.obj_import``; glTF:
+``import_scene.gltf``; IFC through the Bonsai extension, saved as a .blend) carry Principled
+BSDFs, which this reads.
 """
 
 import numpy as np
@@ -25,6 +26,7 @@ from ..core.errors import SkylightError
 from ..core.materials_check import (LM83_REFLECTANCE, MaterialFacts, SurfaceFacts,
                                     check_materials, lm83_applies, lm83_colour, lm83_role,
                                     role_shares)
+from ..core.radiance import GLASS_INDEX
 from .materials import GROUP_NAMES
 from .reporting import reports_errors
 from .sensors import is_sensor_grid
@@ -117,7 +119,7 @@ def _radiance_facts(material, node, kind, notes):
     colour, source = _colour(colour_socket)
     facts = MaterialFacts(material.name, f"radiance {kind}", colour, colour_source=source,
                           notes=notes, roughness=_value(node, "Roughness"),
-                          ior=_value(node, "Refractive Index", default=1.52),
+                          ior=_value(node, "Refractive Index", default=GLASS_INDEX),
                           specularity=_value(node, "Specularity"))
     if kind == "trans":
         facts.transmissivity = _value(node, "Transmissivity")

@@ -65,8 +65,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .constants import LUMINANCE_WEIGHTS
-from .radiance.materials import (FRESNEL_OFFSET, FRESNEL_THRESHOLD, GLASS_INDEX,
-                                 glass_reflectance, glass_transmittance)
+from .radiance.materials import (FRESNEL_OFFSET, FRESNEL_THRESHOLD, glass_reflectance,
+                                 glass_transmittance)
 
 #: Radiance's luminance weights of its standard primaries (reference 2).
 RADIANCE_WEIGHTS = (0.265, 0.670, 0.065)
