@@ -26,7 +26,7 @@ from ..core.errors import SkylightError
 from ..core.materials_check import (LM83_REFLECTANCE, MaterialFacts, SurfaceFacts,
                                     check_materials, lm83_applies, lm83_colour, lm83_role,
                                     role_shares)
-from ..core.radiance import GLASS_INDEX
+from ..core.radiance.materials import GLASS_INDEX
 from .materials import GROUP_NAMES
 from .reporting import reports_errors
 from .sensors import is_sensor_grid

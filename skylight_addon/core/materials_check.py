@@ -366,7 +366,7 @@ def lm83_colour(facts, role):
     rho = LM83_REFLECTANCE[role]
     if facts.shader == "radiance plastic":  # rho = c (1 - r_s) + lobe r_s
         r_eff, _, lobe = _radiance_specular(facts)
-        rho = max(0.0, (rho - lobe * r_eff) / max(1.0 - r_eff, 1e-9))
+        rho = max(0.0, float((rho - lobe * r_eff) / max(1.0 - r_eff, 1e-9)))
     elif facts.shader == "principled":
         coat = _coat(facts)
         m = facts.metallic
