@@ -25,6 +25,25 @@ A material is described by :class:`MaterialFacts` (read from Blender's nodes by
   BSDF's transmission t c (refracting, rough where its roughness is), and an alpha below 1 lets
   1 - alpha through unchanged; a Glass or Refraction BSDF refracts its colour.
 
+* skylight's Radiance node groups (``blender.materials``) by Radiance's own arguments (ref. 4):
+
+  - plastic and metal of colour C, specularity r_s and roughness alpha reflect
+    C (1 - r_s') + E_b r_s' (plastic) or C (1 - r_s') + E_b (f + C r_s (1 - f)) (metal), where
+    r_s' = r_s + f (1 - r_s) and f = 0.0544 (:func:`radiance_fresnel_mean`, the hemispherical
+    mean of Radiance's Fresnel estimate exp(-5.85 cos) - 0.0029) for a pure specular surface
+    with r_s > 0.018, else 0; E_b (:func:`beckmann_albedo`) is the albedo of the Cycles
+    Beckmann lobe of slope alpha the group renders the specular part with (1 sharp, 0.98 at
+    alpha 0.2: a single-scattering lobe loses what Radiance's Ward lobe keeps);
+  - trans transmits t = C t_d (1 - r_s') (its specular part t_s straight through, the rest
+    diffuse) and reflects C (1 - r_s' - t_d (1 - r_s')) + E_b r_s';
+  - glass of transmissivity t_n and index n transmits and reflects Radiance's thin pane at
+    normal incidence (``core.radiance.glass_transmittance``: both faces and the
+    inter-reflections between them; t_n 0.96 at n = 1.52 gives 0.88);
+  - mirror reflects C; light emits its radiance C.
+
+  Radiance glass and trans are glazing; only plastic takes LM-83's defaults, through its
+  colour, c = (rho - E_b r_s') / (1 - r_s').
+
 Each as a number by two weightings of its RGB: Blender's luminance Y = 0.2126 R + 0.7152 G +
 0.0722 B (Rec.709 primaries, Blender's working space: what the render's cd/m2 and lux use) and
 Radiance's 0.265 R + 0.670 G + 0.065 B (``rgb_bright`` of its standard primaries: the number a
@@ -56,6 +75,10 @@ References
    0.065 for its standard primaries).
 3. Blender manual, "Principled BSDF" (the specular layer over the diffuse base, energy
    conserving, Specular IOR Level 0.5 = the IOR's own Fresnel).
+4. G. Ward, Radiance reference manual (``ray.html``): plastic, metal, trans, glass, mirror,
+   light; the Fresnel estimate of ``src/rt/normal.c``.
+5. B. Walter et al., "Microfacet models for refraction through rough surfaces", EGSR 2007
+   (the Beckmann and GGX distributions, Smith's shadowing and its rational approximation).
 """
 
 import functools
