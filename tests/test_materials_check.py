@@ -342,7 +342,8 @@ def test_radiance_groups_read_as_rtrace_reads_them(blank_blender, tmp_path):
     reflectance (and a trans's transmittance) within 0.003; a glass's normal-incidence
     transmittance and reflectance within 1e-4 (rtrace traces them exactly). A rough metal's
     Cycles lobe (single-scattering Beckmann) keeps 98 % of Radiance's: within 2 %, and the
-    furnace test below pins Cycles' value. Glass and trans are glazing, never flagged."""
+    furnace test below pins Cycles' value. Glass and trans are glazing, never flagged; a
+    renamed group is still known by the material's kind."""
     from skylight_addon.blender.materials import radiance_material
     from skylight_addon.blender.materials_check import material_facts
 
@@ -359,6 +360,9 @@ def test_radiance_groups_read_as_rtrace_reads_them(blank_blender, tmp_path):
         assert record["glazing"] == line.startswith(("glass", "trans")), line
         assert record["flags"] == [], line
         assert record["shader"] == "radiance " + line.split()[0]
+    blank_blender.data.node_groups["Radiance glass"].name = "Pane"  # known by its property
+    pane = check_material(material_facts(blank_blender.data.materials["m6"]))
+    assert pane["glazing"] and pane["transmittance"]["radiance"] == pytest.approx(0.8078, abs=1e-4)
 
 
 @pytest.mark.blender

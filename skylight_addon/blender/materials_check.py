@@ -100,16 +100,18 @@ def _surface_node(material):
 
 
 def _radiance_kind(material, node):
-    """The Radiance kind of a group node (None for any other node): the material's
-    ``skylight_radiance`` property, or the name of the group (``Radiance metal.001`` too)."""
+    """The Radiance kind of a group node (None for any other node): by the group's name
+    (``Radiance metal``, ``Radiance metal.001``), or else by the material's
+    ``skylight_radiance`` property where the group has that kind's inputs (a renamed group)."""
     if node is None or node.bl_idname != "ShaderNodeGroup" or node.node_tree is None:
         return None
-    kind = material.get("skylight_radiance")
-    if kind in GROUP_NAMES:
-        return kind
     name = node.node_tree.name
-    return next((k for k, group in GROUP_NAMES.items()
-                 if name == group or name.startswith(group + ".")), None)
+    for kind, group in GROUP_NAMES.items():
+        if name == group or name.startswith(group + "."):
+            return kind
+    kind = material.get("skylight_radiance")
+    wanted = {"glass": "Transmissivity", "light": "Radiance"}.get(kind, "Color")
+    return kind if kind in GROUP_NAMES and node.inputs.get(wanted) is not None else None
 
 
 def _radiance_facts(material, node, kind, notes):
