@@ -24,7 +24,8 @@ reflectance under diffuse light and its transmittance, with Blender's luminance 
 0.065). Flags: light emitted, a reflectance above 0.9, glossy (rough or refracting) glass,
 glazing missing or a glass-named material that is opaque, colours not read. The scene may be
 a .blend or a model that Blender's own importers read: .obj (wm.obj_import), .gltf or .glb
-(import_scene.gltf); an IFC model is brought in by the Bonsai extension and saved as a .blend first."""
+(import_scene.gltf); an IFC model is brought in by the Bonsai extension and saved as a .blend
+first."""
 
 _EPILOG = """\
 --apply-lm83 gives ceilings, walls and floors (by material name, IFC class names included, or
