@@ -134,6 +134,10 @@ def test_panels_with_an_image_sky_imported(addon, tmp_path):
     assert bpy.ops.skylight.import_fisheye_hdr(filepath=str(fisheye)) == {"FINISHED"}
     drawn = _draw_all(addon)
     assert "sky.hdr" in drawn["SKYLIGHT_PT_ibl"].labels
+    # The Sky panel, World > Skylight Sky and the Render panel say what the world is.
+    for panel in ("SKYLIGHT_PT_view3d_sky", "SKYLIGHT_PT_world_sky", "SKYLIGHT_PT_render"):
+        text = " ".join(drawn[panel].labels)
+        assert "Image sky sky.hdr" in text and "1 source" in text, (panel, text)
 
 
 def test_panels_with_a_capture_running(addon):
@@ -160,18 +164,45 @@ def test_panels_with_a_render_running(addon, monkeypatch):
 
 
 def test_panels_with_glare_results(addon):
-    """After a render with glare indices: the Glare sub-panel shows DGP with its class (0.37 is
-    perceptible, Wienold 2009), DGI, UGR, VCP, CGI and E_v."""
-    import json
-
-    state = bpy.context.window_manager.skylight_render_state
-    state.glare = json.dumps({"dgp": 0.37, "dgi": 21.3, "ugr": 24.0, "vcp": 31.0, "cgi": 25.5,
-                              "ev_lux": 3120.0, "source_count": 3})
+    """After Evaluate Glare: the Glare panel shows DGP with its class (0.37 is perceptible,
+    Wienold 2009), DGI, UGR, VCP, CGI and E_v."""
+    results = sys.modules["skylight_addon.blender.results"]
+    scene = bpy.context.scene
+    results.set_glare(scene, "Camera", {"dgp": 0.37, "dgi": 21.3, "ugr": 24.0, "vcp": 31.0,
+                                        "cgi": 25.5, "ev_lux": 3120.0, "source_count": 3}, "")
     try:
         drawn = _draw_all(addon)
     finally:
-        state.glare = ""
-    assert "DGP 0.37, perceptible" in drawn["SKYLIGHT_PT_render_glare"].labels
+        del scene[results.GLARE_KEY]
+    assert "DGP 0.37, perceptible" in drawn["SKYLIGHT_PT_glare"].labels
+
+
+def test_panels_with_results_on_the_grids(addon):
+    """A render's readings on the workplane: the Sensors list's line and the Results panel show
+    the grid's mean, range, uniformity and largest relative error, as core's statistics
+    (``illuminance_statistics``) give them for the same values."""
+    from skylight_addon.core.outputs.statistics import illuminance_statistics
+
+    results = sys.modules["skylight_addon.blender.results"]
+    grid = bpy.context.scene.objects["workplane"]
+    lux = [100.0 + 20.0 * i for i in range(len(grid.data.polygons))]
+    errors = [0.01 * v for v in lux]
+    errors[5] = 0.031 * lux[5]
+    results.set_grid_result(grid, "Illuminance", "lx", lux, errors)
+    _select("workplane")
+    grid.data.polygons.active = 5
+    try:
+        drawn = _draw_all(addon)
+    finally:
+        del grid[results.RESULT_KEY]
+    figures = illuminance_statistics(lux)
+    line = (f"workplane: mean {figures['mean_lux']:.0f} lx, {figures['min_lux']:.0f}\u2013"
+            f"{figures['max_lux']:.0f} lx, U0 {figures['uniformity_min_mean']:.2f}, "
+            "error \u2264 3.1 %")
+    assert " ".join(drawn["SKYLIGHT_PT_sensors"].labels).count(line) == 1, \
+        drawn["SKYLIGHT_PT_sensors"].labels
+    assert any("Sensor 6: 200 lx \u00b1 6.20 (3.1 %)" in text
+               for text in drawn["SKYLIGHT_PT_results"].labels), drawn["SKYLIGHT_PT_results"].labels
 
 
 def test_panels_with_the_camera_unavailable(addon, monkeypatch):

@@ -10,8 +10,9 @@ import importlib
 import bpy
 
 #: Modules of this package that register something, in registration order.
-MODULES = ("site_props", "sky_ops", "overlay", "sensors", "eye_camera", "render_ops",
-           "match_ops", "annual_grid", "passes", "ibl_ops", "hdr_ops", "capture_ui")
+MODULES = ("site_props", "sky_ops", "overlay", "results", "sensors", "eye_camera", "render_ops",
+           "results_panel", "match_ops", "annual_grid", "annual_ops", "glare_ops", "passes",
+           "ibl_ops", "hdr_ops", "capture_ui")
 
 
 def _modules():

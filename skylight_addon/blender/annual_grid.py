@@ -8,9 +8,10 @@ viewport colours by; linear, as colour attributes are), made the grid's active c
 that the viewport's Solid shading coloured by Attribute (Blender's "VERTEX" colour type) shows
 the metric over the plan.
 
-**Show Annual Metric** (Render > Annual) reads an annual job's ``metrics.csv``, finds each of the
+**Show Annual Metric** (Annual > Show from metrics.csv) reads an annual job's ``metrics.csv``, finds each of the
 scene's sensor grids among its sensors by position (a face centre within 1 mm of a sensor, so
-the grid's order need not be the job's), and shows the chosen metric on them.
+the grid's order need not be the job's), and shows the chosen metric on them, also as the
+viewport's results (``results``).
 """
 
 import json
@@ -23,6 +24,7 @@ from bpy_extras.io_utils import ImportHelper
 
 from ..core.errors import SkylightError
 from ..core.outputs._draw import Scale, scale_colours
+from .results import set_grid_result
 from .sensors import sensor_grids, sensor_points
 
 #: The per-sensor metrics the panel shows: name -> (label, scale factor, value range or None).
@@ -127,6 +129,9 @@ class SKYLIGHT_OT_show_annual_metric(bpy.types.Operator, ImportHelper):
                 index = match_sensors(sensor_points(grid)[0], job_points)
                 if index is not None:
                     show_metric(grid, self.metric, values[index], value_range)
+                    set_grid_result(grid, label, "h" if self.metric == "direct_sun_hours"
+                                    else "%", values[index], source=self.filepath,
+                                    value_range=value_range, log=False)
                     shown.append(grid.name)
             if not shown:
                 raise SkylightError("none of the scene's sensor grids is among the job's "

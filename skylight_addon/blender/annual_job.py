@@ -119,11 +119,16 @@ def _scene_materials(scene):
 
 
 def _read_scene(blend, sensor_objects):
-    """The sensors (points, normals, grid names and sizes), the channels per sky bake, the
-    north offset and the direct suns' method of the .blend; opened here (bpy), checked."""
+    """:func:`scene_inputs` of the .blend, opened here (bpy)."""
     with blender_stdout_to("devnull"):
         open_blend(blend)
-    scene = bpy.context.scene
+    return scene_inputs(bpy.context.scene, sensor_objects, blend)
+
+
+def scene_inputs(scene, sensor_objects=None, blend="the scene"):
+    """The sensors (points, normals, grid names and sizes), the channels per sky bake, the
+    north offset and the direct suns' method of ``scene`` (the open file's, on the main
+    thread), checked."""
     bpy.context.view_layer.update()
     grids = ([sensors.find_sensor_grid(scene, name) for name in sensor_objects]
              if sensor_objects else sensors.sensor_grids(scene))
@@ -186,7 +191,7 @@ def _records(data):
 
 def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, seed=0,
                  scheduler=None, workers=None, overwrite=False, sensor_objects=None, command=None,
-                 bakes_per_task=BAKES_PER_TASK, suns_per_task=SUNS_PER_TASK):
+                 bakes_per_task=BAKES_PER_TASK, suns_per_task=SUNS_PER_TASK, inputs=None):
     """Do an annual job step by step, yielding ``(fraction_done, message)`` (module docstring).
 
     Parameters
@@ -216,6 +221,9 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         Sky or indirect sun bakes, and direct suns, in one task.
     result : dict, optional
         Filled with ``out_dir``, ``files`` and ``summary`` at the end.
+    inputs : tuple or None
+        :func:`scene_inputs` of the scene ``blend`` holds, read already (the UI's open file,
+        saved to ``blend``); None opens ``blend`` here to read them.
     """
     started = time.time()
     if int(mf) not in (1, 2, 4):
@@ -230,7 +238,9 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     out = prepare_out_dir(out_dir, ANNUAL_FILES, overwrite)
     yield 0.01, f"sky matrix of {Path(epw).name} (MF {mf})"
     sky = sky_matrix(data, int(mf))
-    points, normals, grids, channels, north, method = _read_scene(blend, sensor_objects)
+    if inputs is None:
+        inputs = _read_scene(blend, sensor_objects)
+    points, normals, grids, channels, north, method = inputs
     suns = sun_records(sky)
     centres = centre_patches(sky)
     cluster = _Cluster(scheduler, workers)

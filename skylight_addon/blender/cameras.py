@@ -38,7 +38,7 @@ _PANORAMA_TYPES = {"fisheye-equidistant": "FISHEYE_EQUIDISTANT",
                    "fisheye-equisolid": "FISHEYE_EQUISOLID"}
 
 
-def _panorama_settings(camera_data):
+def panorama_settings(camera_data):
     """The object holding ``panorama_type`` etc.: the camera data (5.0) or its ``cycles`` (4.x)."""
     if hasattr(camera_data, "panorama_type"):
         return camera_data
@@ -59,7 +59,7 @@ def set_projection(camera, projection, fov_deg=180.0):
         return None
     data.type = "PANO"
     data.shift_x = data.shift_y = 0.0
-    pano = _panorama_settings(data)
+    pano = panorama_settings(data)
     pano.panorama_type = _PANORAMA_TYPES[projection]
     fov = math.radians(fov_deg)
     pano.fisheye_fov = fov
@@ -73,7 +73,7 @@ def set_projection(camera, projection, fov_deg=180.0):
 def projection_state(camera):
     """The camera settings :func:`set_projection` changes, for :func:`restore_projection`."""
     data = camera.data
-    pano = _panorama_settings(data)
+    pano = panorama_settings(data)
     return {"type": data.type, "sensor_fit": data.sensor_fit, "panorama_type": pano.panorama_type,
             "fisheye_fov": pano.fisheye_fov, "fisheye_lens": pano.fisheye_lens,
             "shift": (data.shift_x, data.shift_y)}
@@ -82,7 +82,7 @@ def projection_state(camera):
 def restore_projection(camera, state):
     """Put back the settings saved by :func:`projection_state`."""
     data = camera.data
-    pano = _panorama_settings(data)
+    pano = panorama_settings(data)
     data.type, data.sensor_fit = state["type"], state["sensor_fit"]
     pano.panorama_type = state["panorama_type"]
     pano.fisheye_fov, pano.fisheye_lens = state["fisheye_fov"], state["fisheye_lens"]
@@ -95,12 +95,12 @@ def projection_of(camera):
     if data.type == "PERSP":
         return "perspective"
     if data.type == "PANO":
-        kind = _panorama_settings(data).panorama_type
+        kind = panorama_settings(data).panorama_type
         for name, value in _PANORAMA_TYPES.items():
             if kind == value:
                 return name
     raise SkylightError(f"camera {camera.name!r} is {data.type}"
-                        f"{'/' + _panorama_settings(data).panorama_type if data.type == 'PANO' else ''};"
+                        f"{'/' + panorama_settings(data).panorama_type if data.type == 'PANO' else ''};"
                         " use a perspective or fisheye (equidistant / equisolid) camera")
 
 
@@ -167,7 +167,7 @@ def camera_view(camera, width, height):
             raise SkylightError(f"fisheye camera {camera.name!r} has a lens shift, which moves "
                                 "the image circle off the picture's centre; set its Shift X and "
                                 "Y to 0")
-        fov = math.degrees(_panorama_settings(camera.data).fisheye_fov)
+        fov = math.degrees(panorama_settings(camera.data).fisheye_fov)
         view["hfov_deg"] = view["vfov_deg"] = fov
     return view
 
@@ -227,7 +227,7 @@ def match_camera(camera, view, lens):
         data.angle = lens.angle_rad
     else:
         data.type = "PANO"
-        pano = _panorama_settings(data)
+        pano = panorama_settings(data)
         pano.panorama_type = lens.panorama_type
         if lens.panorama_type == "FISHEYE_EQUISOLID":
             pano.fisheye_fov = lens.fisheye_fov_rad
@@ -273,7 +273,7 @@ def remove_camera(camera):
 def _lens_settings(camera):
     """The camera's settings that a match sets, as numbers (for the check it still holds)."""
     data = camera.data
-    pano = _panorama_settings(data)
+    pano = panorama_settings(data)
     values = [data.sensor_width, data.shift_x, data.shift_y]
     if data.type == "PERSP":
         return ("PERSP", None, values + [data.angle])

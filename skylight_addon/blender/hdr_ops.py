@@ -27,7 +27,7 @@ from ..core.errors import SkylightError
 from .jobs import JobOperator, Worker
 from .lens import PROJECTION_ITEMS, saved_under_old_name
 from .reporting import reports_errors
-from .sidebar import DaylightPanel
+from .sidebar import DaylightPanel, order_of
 from .user_paths import absolute_path
 
 #: Operator of the image-based-sky importer (blender/ibl_ops.py), used when registered.
@@ -101,8 +101,11 @@ class SkylightHdrSettings(bpy.types.PropertyGroup):
                          subtype="ANGLE", unit="ROTATION",
                          description="Compass azimuth at the top of a sky-dome picture")
     nd_transmittance: FloatProperty(name="Transmittance", default=1.0, min=1e-7, max=1.0,
-                                    precision=6, description="ND filter transmittance [0..1]")
-    nd_f_number: FloatProperty(name="At f-Number", default=0.0, min=0.0,
+                                    precision=4, subtype="FACTOR", description="ND filter transmittance [0..1]")
+    nd_all_frames: BoolProperty(name="Every Frame", default=True,
+                                description="Every frame went through the filter (off: only "
+                                "the frames at the f-number below)")
+    nd_f_number: FloatProperty(name="At f-Number", default=16.0, min=0.5, precision=1,
                                description="Only frames at this f-number went through the filter "
                                            "(0: all frames)")
     nd_colour: EnumProperty(name="Colour", default="NONE", items=(
@@ -255,7 +258,7 @@ def options_from_settings(settings, frames, notes=None):
         view="up" if settings.view_mode == "UP" else f"{math.degrees(settings.view_azimuth):.6g}",
         north_deg=math.degrees(settings.north),
         nd_transmittance=settings.nd_transmittance,
-        nd_f_number=settings.nd_f_number or None,
+        nd_f_number=None if settings.nd_all_frames else settings.nd_f_number,
         nd_colour_patches=nd_patches, nd_chart_image=nd_chart, chart_corners=chart_corners,
         calibrate_lux=settings.calibrate_lux if calibration == "LUX" else None,
         meter_orientation=settings.meter_orientation,
@@ -376,6 +379,7 @@ class SKYLIGHT_PT_hdr(DaylightPanel, bpy.types.Panel):
     """HDR assembly in the 3D View's Daylight tab: the buttons, then a sub-panel per stage."""
 
     bl_label = "HDR Assembly"
+    bl_order = order_of("SKYLIGHT_PT_hdr")
     bl_idname = "SKYLIGHT_PT_hdr"
     bl_options = {"DEFAULT_CLOSED"}
 
@@ -447,7 +451,9 @@ class SKYLIGHT_PT_hdr_nd(_HdrSubPanel, bpy.types.Panel):
         s = context.scene.skylight_hdr
         layout = _split(self.layout)
         layout.prop(s, "nd_transmittance")
-        layout.prop(s, "nd_f_number")
+        layout.prop(s, "nd_all_frames")
+        if not s.nd_all_frames:
+            layout.prop(s, "nd_f_number")
         layout.prop(s, "nd_colour")
         if s.nd_colour == "PATCHES":
             layout.prop(s, "nd_colour_patches")

@@ -25,9 +25,11 @@ from ..core.errors import SkylightError
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_PERCENTILE
 from .jobs import JobCancelled, JobOperator, Worker
 from .lens import PROJECTION_ITEMS
-from .sidebar import DaylightPanel
+from .sidebar import DaylightPanel, order_of, region_width
 from .text import wrapped_labels
+from .viewport import apply_viewport_exposure
 from .world import apply_world, world_metadata
+from .world_status import world_line
 
 #: Name (and custom-property tag) of the preview image the panel shows.
 PREVIEW_IMAGE = "skylight ibl preview"
@@ -209,6 +211,7 @@ def _import_job(scene, filepath, worker, threaded):
         raise JobCancelled("cancelled before the scene was changed")
     result.lighting.metadata["import"] = import_summary(result, filepath)
     apply_world(scene, result.lighting, name=WORLD_NAME)
+    apply_viewport_exposure(scene)
     _set_preview(preview_image(result, size=256))
     return result
 
@@ -312,9 +315,17 @@ def _menu_import(self, context):
                          text="Fisheye HDR Sky (.hdr, .exr)")
 
 
+def short_warning(text):
+    """A warning as the panel shows it: its first clause, as a sentence (the whole text is in
+    the operator's report and the world's record)."""
+    first = str(text).split("; ")[0].strip().rstrip(".")
+    return first[:1].upper() + first[1:] + "."
+
+
 class SKYLIGHT_PT_ibl(DaylightPanel, bpy.types.Panel):
     bl_label = "Image-Based Sky"
     bl_idname = "SKYLIGHT_PT_ibl"
+    bl_order = order_of("SKYLIGHT_PT_ibl")
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
@@ -323,7 +334,8 @@ class SKYLIGHT_PT_ibl(DaylightPanel, bpy.types.Panel):
                         icon="WORLD")
         imported = world_metadata(context.scene.world).get("import")
         if not imported:
-            layout.label(text="The world is not an imported picture")
+            wrapped_labels(layout, f"Now: {world_line(context.scene.world)}",
+                           region_width(context), icon="WORLD")
             return
         image = bpy.data.images.get(PREVIEW_IMAGE)
         if image is not None and image.preview is not None:
@@ -339,7 +351,7 @@ class SKYLIGHT_PT_ibl(DaylightPanel, bpy.types.Panel):
                      f"source{'' if count == 1 else 's'}")
         width = context.region.width if context.region is not None else 300
         for warning in imported.get("warnings", [])[:3]:
-            wrapped_labels(layout.box(), warning, width, icon="ERROR")
+            wrapped_labels(layout.box(), short_warning(warning), width, icon="ERROR")
 
 
 classes = (SKYLIGHT_OT_import_fisheye_hdr, SKYLIGHT_FH_fisheye_hdr, SKYLIGHT_PT_ibl)

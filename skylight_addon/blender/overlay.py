@@ -186,10 +186,34 @@ def _draw_view():
     if overlay.show_sources:
         for marker in geometry.markers:
             _draw_points([geometry.point(marker.direction)], SOURCE_COLOUR,
-                         6.0 + 40.0 * math.sqrt(max(0.0, marker.share)))
+                         source_marker_px(marker.share) * bpy.context.preferences.system.ui_scale)
     gpu.state.depth_test_set("NONE")
     gpu.state.point_size_set(1.0)
     gpu.state.blend_set("NONE")
+
+
+def place_labels(labels, width_of, height_px, gap_px=2.0):
+    """The labels that can be drawn without overlapping, in order of priority.
+
+    ``labels`` are (text, x, y, priority) with (x, y) the label's anchor [px]; ``width_of(text)``
+    is its width [px] and ``height_px`` the text's height. A label goes at its anchor's right
+    and above it, else at its left, else below; a label whose every place overlaps one already
+    placed (or is off its anchor's side) is left out. Returns (text, x, y) of the placed ones,
+    their lower-left corners [px].
+    """
+    placed, boxes = [], []
+    for text, x, y, _ in sorted(labels, key=lambda label: -label[3]):
+        width = width_of(text)
+        for left, bottom in ((x + 6.0, y + 6.0), (x - 6.0 - width, y + 6.0),
+                             (x + 6.0, y - 6.0 - height_px), (x - 6.0 - width, y - 6.0 - height_px)):
+            box = (left - gap_px, bottom - gap_px, left + width + gap_px,
+                   bottom + height_px + gap_px)
+            if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3]
+                       for b in boxes):
+                boxes.append(box)
+                placed.append((text, left, bottom))
+                break
+    return placed
 
 
 def _draw_labels():
@@ -202,24 +226,40 @@ def _draw_labels():
     region, view = bpy.context.region, bpy.context.region_data
     overlay = bpy.context.scene.skylight_overlay
     font = 0
-    size = 13.0 * bpy.context.preferences.system.ui_scale
+    ui = bpy.context.preferences.system.ui_scale
+    size = 13.0 * ui
     blf.size(font, size)
+    # (text, place, colour, priority, marker radius [px]): the compass first, then the sources,
+    # then the hours (every one that fits).
     labels = [(name, geometry.point(d) + (geometry.point(d) - geometry.centre) * 0.06,
-               NORTH_COLOUR if name == "N" else COMPASS_COLOUR)
+               NORTH_COLOUR if name == "N" else COMPASS_COLOUR, 3, 0.0)
               for name, d in geometry.path.compass.items()]
-    if overlay.show_hours:
-        labels += [(f"{h.hour}", geometry.point(h.direction), PATH_COLOUR)
-                   for h in geometry.path.hours]
     if overlay.show_sources:
-        labels += [(f"{100.0 * m.share:.1f} %", geometry.point(m.direction), SOURCE_COLOUR)
-                   for m in geometry.markers]
-    for text, location, colour in labels:
+        labels += [(f"{100.0 * m.share:.1f} %", geometry.point(m.direction), SOURCE_COLOUR, 2,
+                    0.5 * source_marker_px(m.share) * ui) for m in geometry.markers]
+    if overlay.show_hours:
+        labels += [(f"{h.hour}", geometry.point(h.direction), PATH_COLOUR, 1, 0.0)
+                   for h in geometry.path.hours]
+    anchors, colours = [], {}
+    for text, location, colour, priority, radius in labels:
         xy = location_3d_to_region_2d(region, view, location)
-        if xy is None:
-            continue
-        blf.color(font, *colour)
-        blf.position(font, xy.x + 6.0, xy.y + 6.0, 0.0)
+        if xy is not None:
+            # A source's label starts beyond its marker, so the marker never hides it.
+            anchors.append((text, xy.x + radius, xy.y + radius, priority))
+            colours[text] = colour
+    blf.enable(font, blf.SHADOW)
+    blf.shadow(font, 3, 0.0, 0.0, 0.0, 0.9)
+    blf.shadow_offset(font, 1, -1)
+    for text, x, y in place_labels(anchors, lambda t: blf.dimensions(font, t)[0], size):
+        blf.color(font, *colours[text])
+        blf.position(font, x, y, 0.0)
         blf.draw(font, text)
+    blf.disable(font, blf.SHADOW)
+
+
+def source_marker_px(share):
+    """The diameter [px at UI scale 1] of a source's marker for its share of the illuminance."""
+    return 6.0 + 40.0 * math.sqrt(max(0.0, share))
 
 
 def _add_handlers():
@@ -263,6 +303,7 @@ class SKYLIGHT_PT_sun_path(DaylightPanel, bpy.types.Panel):
     bl_idname = "SKYLIGHT_PT_sun_path"
     bl_parent_id = SKY_PANEL_IDNAME
     bl_options = {"DEFAULT_CLOSED"}
+    bl_order = 5
 
     def draw_header(self, context):
         self.layout.prop(context.scene.skylight_overlay, "show", text="")

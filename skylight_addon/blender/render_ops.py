@@ -1,5 +1,11 @@
 """The "Render" panel: ``Scene.skylight_render`` settings and the calibrated render operator.
 
+The render renders the world as it is by default (a generated sky, a weather hour or an
+imported picture with its source lamps); "Generate First" makes the Sky panel's sky before the
+render, and is refused over an imported picture (Generate Sky asks before replacing one). After
+the render each sensor grid holds its readings (``results``) and the viewport's exposure is put
+back (``viewport``): the render itself writes its outputs with the Standard view.
+
 The operator runs :func:`render_job.render_steps` (the same job as ``skylight render``) as a
 :mod:`jobs` job: in the UI a window timer advances it one step at a time (sky, sensors, camera,
 outputs), the status bar shows the progress and Esc cancels between steps (the staging folder is
@@ -21,10 +27,14 @@ from bpy.props import (
 
 from ..core.errors import SkylightError
 from . import render_job
-from .jobs import JobOperator, draw_progress
-from .sidebar import DaylightPanel
+from .jobs import RUNNING, JobOperator, draw_progress, operator_key
+from .results import show_render_results
+from .sidebar import DaylightPanel, DaylightSubPanel, order_of, region_width, split
+from .sky_ops import sky_name
 from .text import wrapped_labels
 from .user_paths import absolute_path
+from .viewport import apply_viewport_exposure
+from .world_status import is_image_sky, world_line
 
 _PROJECTIONS = [
     ("CAMERA", "Camera's Own", "Render the camera as it is set up"),
@@ -43,24 +53,26 @@ class SkylightRenderSettings(bpy.types.PropertyGroup):
                             "illuminance.csv/.png and summary.json")
     sky_source: EnumProperty(
         name="Sky", description="What lights the render",
-        items=(("PANEL", "Sky Panel", "Generate the Sky panel's sky for its site and time first"),
-               ("WORLD", "Scene World", "Keep the scene's world and sun lamps as they are")),
-        default="PANEL")
-    samples: IntProperty(name="Samples", default=256, min=1, description="Camera samples per "
-                         "pixel")
-    sensor_samples: IntProperty(name="Sensors", default=4096, min=1,
-                                description="Samples per illuminance sensor when Precision is "
+        items=(("WORLD", "World as It Is", "Render the world and sun lamps as they are now (a "
+                "generated sky, a weather hour or an imported picture)"),
+               ("GENERATE", "Generate First", "Generate the Sky panel's sky for its site and "
+                "time, then render it")),
+        default="WORLD")
+    samples: IntProperty(name="Image Samples", default=256, min=1, description="Camera "
+                         "samples per pixel")
+    sensor_samples: IntProperty(name="Bake Samples", default=4096, min=1,
+                                description="Samples per illuminance sensor when Sensor Error is "
                                 "0 (in 16 batches, rounded up to a multiple of 16)")
     sensor_precision: FloatProperty(
-        name="Precision", subtype="PERCENTAGE", default=2.0, min=0.0, max=50.0, precision=1,
+        name="Sensor Error", subtype="PERCENTAGE", default=2.0, min=0.0, max=50.0, precision=1,
         description="Sample the sensors until their relative standard error is at most this "
-        "(for the Quantile of them); 0: a fixed number of sensor samples")
+        "(for the Sensor Share of them); 0: a fixed number of sensor samples")
     precision_quantile: FloatProperty(
-        name="Quantile", subtype="FACTOR", default=1.0, min=0.01, max=1.0,
+        name="Sensor Share", subtype="FACTOR", default=1.0, min=0.01, max=1.0,
         description="Fraction of the sensors that must reach the precision (1: every sensor, "
         "0.5: the median)")
     sensor_time_limit: FloatProperty(
-        name="Time Limit", default=600.0, min=1.0, subtype="TIME_ABSOLUTE",
+        name="Sensor Time", default=600.0, min=1.0, subtype="TIME_ABSOLUTE",
         unit="TIME_ABSOLUTE", description="Sampling to a precision starts no batch that would "
         "end after this long")
     seed: IntProperty(name="Seed", default=0, min=0, description="Cycles noise seed")
@@ -80,13 +92,10 @@ class SkylightRenderSettings(bpy.types.PropertyGroup):
                ("LINEAR", "Linear", "Linear luminance scale")])
     falsecolor_auto_range: BoolProperty(name="Automatic Range", default=True,
                                         description="Choose the scale's range from the image")
-    falsecolor_min: FloatProperty(name="Minimum", default=10.0, min=0.0,
+    falsecolor_min: FloatProperty(name="Min (cd/m\u00b2)", default=10.0, min=0.0,
                                   description="Bottom of the false-colour scale [cd/m2]")
-    falsecolor_max: FloatProperty(name="Maximum", default=10000.0, min=0.0,
+    falsecolor_max: FloatProperty(name="Max (cd/m\u00b2)", default=10000.0, min=0.0,
                                   description="Top of the false-colour scale [cd/m2]")
-    glare: BoolProperty(name="Glare Indices", default=False,
-                        description="The fisheye camera picture's DGP, DGPs, DGI, UGR, VCP, CGI "
-                        "and vertical illuminance (as skylight glare evaluates a picture)")
 
 
 class SkylightRenderState(bpy.types.PropertyGroup):
@@ -136,13 +145,15 @@ def job_options(context):
         raise SkylightError("set an output folder in the Render panel")
     options = dict(samples=props.samples, **_sensor_sampling(props), seed=props.seed,
                    images=props.images, device=props.device, overwrite=props.overwrite,
-                   glare=props.glare,
                    adaptive_threshold=props.adaptive_threshold or None,
                    projection=None if props.projection == "CAMERA" else props.projection,
                    command="Render panel", **_falsecolor_options(props))
-    if props.sky_source == "PANEL":
+    if props.sky_source == "GENERATE":
         if not hasattr(scene, "skylight_site"):
             raise SkylightError("the site and sky settings are missing; enable the sky panel")
+        if is_image_sky(scene.world):
+            raise SkylightError(f"the world is the picture {world_line(scene.world)}: render "
+                                "it with Sky 'World as It Is', or replace it with Generate Sky")
         from .site_props import (
             level_from_settings,
             site_from_settings,
@@ -157,10 +168,22 @@ def job_options(context):
 
 
 def _render_job(scene, out_dir, options):
-    """``render_job.render_steps`` as a job that returns its result dict."""
+    """``render_job.render_steps`` as a job that returns its result dict; the viewport's
+    exposure is put back afterwards, however the job ends."""
     result = {}
-    yield from render_job.render_steps(scene, out_dir, result=result, **options)
+    try:
+        yield from render_job.render_steps(scene, out_dir, result=result, **options)
+    finally:
+        apply_viewport_exposure(scene)
     return result
+
+
+def render_sky_line(context):
+    """What the render will be lit by, in one line."""
+    props = context.scene.skylight_render
+    if props.sky_source == "GENERATE" and hasattr(context.scene, "skylight_site"):
+        return f"Lit by {sky_name(context.scene.skylight_site)}, generated first"
+    return f"Lit by {world_line(context.scene.world)}"
 
 
 class SKYLIGHT_OT_render(JobOperator, bpy.types.Operator):
@@ -176,63 +199,63 @@ class SKYLIGHT_OT_render(JobOperator, bpy.types.Operator):
         out_dir, options = job_options(context)
         return _render_job(context.scene, out_dir, options)
 
+    @classmethod
+    def poll(cls, context):
+        if operator_key(cls.bl_idname) in RUNNING:
+            cls.poll_message_set("A render is running (Esc cancels it)")
+            return False
+        return context.scene is not None
+
     def job_finish(self, context, result):
         summary = result.get("summary", {})
         state = bpy.context.window_manager.skylight_render_state
         state.out_dir = result.get("out_dir", "")
+        shown = show_render_results(context.scene, state.out_dir, summary)
         illuminance = summary.get("illuminance", {})
         state.mean_lux = illuminance.get("mean_lux", -1.0)
         state.uniformity = illuminance.get("uniformity_min_mean") or -1.0
         state.glare = json.dumps({k: v for k, v in summary.get("glare", {}).items()
                                   if not isinstance(v, (list, dict))})
-        self.report({"INFO"}, f"skylight: {len(result.get('files', []))} files in "
-                    f"{result.get('out_dir')}")
+        self.report({"INFO"}, f"{len(result.get('files', []))} files in "
+                    f"{result.get('out_dir')}" + (f"; {', '.join(shown)} coloured by "
+                                                  "illuminance" if shown else ""))
         return {"FINISHED"}
-
-
-def _split(layout):
-    layout.use_property_split = True
-    layout.use_property_decorate = False
-    return layout
 
 
 class SKYLIGHT_PT_render(DaylightPanel, bpy.types.Panel):
     bl_label = "Render"
     bl_idname = "SKYLIGHT_PT_render"
+    bl_order = order_of("SKYLIGHT_PT_render")
 
     def draw(self, context):
         props = context.scene.skylight_render
-        layout = _split(self.layout)
+        layout = split(self.layout)
+        width = region_width(context)
         layout.prop(props, "out_dir")
-        layout.prop(props, "sky_source")
-        width = context.region.width if context.region is not None else 300
+        row = layout.row(align=True, heading="Sky")
+        row.prop_enum(props, "sky_source", "WORLD", text="As It Is")
+        name = sky_name(context.scene.skylight_site) if hasattr(context.scene,
+                                                                "skylight_site") else "Sky"
+        row.prop_enum(props, "sky_source", "GENERATE", text=f"Make {name}")
+        wrapped_labels(layout, render_sky_line(context), width, icon="WORLD")
         if not draw_progress(layout, SKYLIGHT_OT_render.bl_idname, width):
             layout.operator(SKYLIGHT_OT_render.bl_idname, icon="RENDER_STILL")
-        layout.operator("skylight.calibrated_passes", icon="NODE_COMPOSITING")
-        state = bpy.context.window_manager.skylight_render_state
-        if state.out_dir:
-            column = layout.column(align=True)
-            column.label(text=bpy.path.basename(state.out_dir.rstrip("/\\")) or state.out_dir,
-                         icon="FILE_FOLDER")
-            if state.mean_lux >= 0.0:
-                column.label(text=f"Workplane mean {state.mean_lux:.0f} lx"
-                             + (f", uniformity {state.uniformity:.2f}"
-                                if state.uniformity >= 0.0 else ""))
 
 
-class _RenderSubPanel(DaylightPanel):
+class _RenderSubPanel(DaylightSubPanel):
     bl_parent_id = "SKYLIGHT_PT_render"
 
 
 class SKYLIGHT_PT_render_sampling(_RenderSubPanel, bpy.types.Panel):
     bl_label = "Sampling"
     bl_idname = "SKYLIGHT_PT_render_sampling"
+    bl_order = 0
 
     def draw(self, context):
         props = context.scene.skylight_render
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(props, "samples")
-        column = layout.column(align=True, heading="Sensors")
+        column = layout.column(align=True)
         column.prop(props, "sensor_precision")
         if props.sensor_precision > 0.0:
             column.prop(props, "precision_quantile")
@@ -245,13 +268,14 @@ class SKYLIGHT_PT_render_sampling(_RenderSubPanel, bpy.types.Panel):
 class SKYLIGHT_PT_render_images(_RenderSubPanel, bpy.types.Panel):
     bl_label = "Camera Images"
     bl_idname = "SKYLIGHT_PT_render_images"
+    bl_order = 1
 
     def draw_header(self, context):
         self.layout.prop(context.scene.skylight_render, "images", text="")
 
     def draw(self, context):
         props = context.scene.skylight_render
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.active = props.images
         layout.prop(props, "projection")
         layout.operator("skylight.match_photograph", text="Match Photograph...",
@@ -264,59 +288,22 @@ class SKYLIGHT_PT_render_images(_RenderSubPanel, bpy.types.Panel):
         column.prop(props, "falsecolor_max")
 
 
-class SKYLIGHT_PT_render_glare(_RenderSubPanel, bpy.types.Panel):
-    bl_label = "Glare"
-    bl_idname = "SKYLIGHT_PT_render_glare"
-    bl_options = {"DEFAULT_CLOSED"}
-
-    def draw(self, context):
-        from ..core.glare.indices import dgp_class
-
-        layout = self.layout
-        layout.prop(context.scene.skylight_render, "glare")
-        layout.operator("skylight.add_eye_camera", icon="HIDE_OFF")
-        state = context.window_manager.skylight_render_state
-        glare = json.loads(state.glare) if state.glare else {}
-        if glare:
-            column = layout.column(align=True)
-            column.label(text=f"DGP {glare['dgp']:.2f}, {dgp_class(glare['dgp'])}")
-            column.label(text=f"DGI {glare['dgi']:.1f}, UGR {glare['ugr']:.1f}")
-            column.label(text=f"VCP {glare['vcp']:.0f}, CGI {glare['cgi']:.1f}")
-            column.label(text=f"Ev {glare['ev_lux']:.0f} lx, {glare['source_count']} sources")
-
-
-class SKYLIGHT_PT_render_annual(_RenderSubPanel, bpy.types.Panel):
-    bl_label = "Annual"
-    bl_idname = "SKYLIGHT_PT_render_annual"
-    bl_options = {"DEFAULT_CLOSED"}
-
-    def draw(self, context):
-        layout = self.layout
-        layout.operator("skylight.show_annual_metric", text="Show Annual Metric...",
-                        icon="MOD_VERTEX_WEIGHT")
-        state = context.window_manager.skylight_render_state
-        width = context.region.width if context.region is not None else 300
-        for text in (state.annual_metric, state.annual_summary):
-            if text:
-                wrapped_labels(layout, text, width)
-
-
 class SKYLIGHT_PT_render_advanced(_RenderSubPanel, bpy.types.Panel):
     bl_label = "Advanced"
     bl_idname = "SKYLIGHT_PT_render_advanced"
-    bl_options = {"DEFAULT_CLOSED"}
+    bl_order = 2
 
     def draw(self, context):
         props = context.scene.skylight_render
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(props, "adaptive_threshold")
         layout.prop(props, "device")
         layout.prop(props, "overwrite")
+        layout.operator("skylight.calibrated_passes", icon="NODE_COMPOSITING")
 
 
 classes = (SkylightRenderSettings, SkylightRenderState, SKYLIGHT_OT_render, SKYLIGHT_PT_render,
-           SKYLIGHT_PT_render_sampling, SKYLIGHT_PT_render_images, SKYLIGHT_PT_render_glare,
-           SKYLIGHT_PT_render_annual, SKYLIGHT_PT_render_advanced)
+           SKYLIGHT_PT_render_sampling, SKYLIGHT_PT_render_images, SKYLIGHT_PT_render_advanced)
 
 
 def register_extra():

@@ -94,13 +94,16 @@ from mathutils import Matrix, Vector
 
 from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
+from ..core.outputs._draw import format_value
 from ..core.photometry import white_surface_illuminance_lux
 from ..core.sensor_batches import sample_sensors
 from ..core.sensor_placement import place_sensors as place_on_surfaces
 from ..core.sensor_points import grid_in_polygon, read_sensor_points
 from ..core.sky_sampling import MAX_COSINE_VARIANCE, cosine_sampling_variance
 from .reporting import reports_errors
-from .sidebar import DaylightPanel
+from .results import grid_result, stats_line
+from .sidebar import DaylightPanel, order_of, region_width
+from .text import wrapped_labels
 from .world import TAG as SKY_TAG
 
 #: Custom property that marks a mesh object as a sensor grid.
@@ -728,7 +731,13 @@ class SKYLIGHT_OT_add_sensor_grid(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         obj = context.active_object
-        return obj is not None and obj.type == "MESH" and not is_sensor_grid(obj)
+        if obj is None or obj.type != "MESH":
+            cls.poll_message_set("Select the mesh (a floor) to lay the grid over")
+            return False
+        if is_sensor_grid(obj):
+            cls.poll_message_set("The active object is a sensor grid; select the floor")
+            return False
+        return True
 
     @reports_errors
     def execute(self, context):
@@ -741,8 +750,20 @@ class SKYLIGHT_OT_add_sensor_grid(bpy.types.Operator):
         points, normals = grid_over_faces(obj, faces, self.height, self.spacing)
         grid = create_sensor_grid(context.scene, f"{obj.name} sensors", points, normals,
                                   cell_size_m=0.9 * self.spacing)
+        _make_active(context, grid)
         self.report({"INFO"}, f"{grid.name}: {len(points)} sensors")
         return {"FINISHED"}
+
+
+def _make_active(context, grid):
+    """The new grid selected, active, and the Sensors list's active row."""
+    for obj in context.view_layer.objects:
+        obj.select_set(obj == grid)
+    context.view_layer.objects.active = grid
+    index = list(context.scene.objects).index(grid)
+    settings = context.scene.skylight_sensor_list
+    if settings.active_grid != index:
+        settings.active_grid = index
 
 
 class SKYLIGHT_OT_sensor_grid_from_csv(bpy.types.Operator, ImportHelper):
@@ -762,7 +783,9 @@ class SKYLIGHT_OT_sensor_grid_from_csv(bpy.types.Operator, ImportHelper):
     def execute(self, context):
         points, normals = read_sensor_points(self.filepath)
         name = bpy.path.display_name_from_filepath(self.filepath) or "sensors"
-        create_sensor_grid(context.scene, name, points, normals, cell_size_m=self.cell_size)
+        grid = create_sensor_grid(context.scene, name, points, normals,
+                                  cell_size_m=self.cell_size)
+        _make_active(context, grid)
         return {"FINISHED"}
 
 
@@ -784,13 +807,17 @@ class SKYLIGHT_OT_mark_sensor_grid(bpy.types.Operator):
 
 
 class SKYLIGHT_UL_sensor_grids(bpy.types.UIList):
-    """The scene's sensor grids, with their sensor counts."""
+    """The scene's sensor grids, with their sensor counts and, after a render, their mean."""
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname,
                   index=0, flt_flag=0):
-        split = layout.split(factor=0.75, align=True)
+        result = grid_result(item)
+        figures = result.statistics() if result is not None else None
+        split = layout.split(factor=0.55, align=True)
         split.prop(item, "name", text="", emboss=False, icon="LIGHTPROBE_PLANE")
-        split.label(text=f"{len(item.data.polygons)}")
+        count = len(item.data.polygons)
+        split.label(text=f"{count}, {format_value(figures['mean'])} {result.unit}"
+                    if figures else f"{count} sensors")
 
     def filter_items(self, context, data, propname):
         objects = getattr(data, propname)
@@ -817,14 +844,22 @@ class SkylightSensorListState(bpy.types.PropertyGroup):
 class SKYLIGHT_PT_sensors(DaylightPanel, bpy.types.Panel):
     bl_label = "Sensors"
     bl_idname = "SKYLIGHT_PT_sensors"
+    bl_order = order_of("SKYLIGHT_PT_sensors")
 
     def draw(self, context):
         layout = self.layout
         scene = context.scene
         layout.template_list("SKYLIGHT_UL_sensor_grids", "", scene, "objects",
                              scene.skylight_sensor_list, "active_grid", rows=3)
-        if not sensor_grids(scene):
+        grids = sensor_grids(scene)
+        if not grids:
             layout.label(text="No sensor grids yet", icon="INFO")
+        width = region_width(context)
+        for grid in grids[:4]:
+            result = grid_result(grid)
+            if result is not None:
+                wrapped_labels(layout, f"{grid.name}: {stats_line(result)}", width,
+                               icon="COLOR")
         column = layout.column(align=True)
         column.operator(SKYLIGHT_OT_add_sensor_grid.bl_idname, icon="MESH_GRID")
         column.operator(SKYLIGHT_OT_sensor_grid_from_csv.bl_idname, icon="FILE")

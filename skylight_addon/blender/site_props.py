@@ -21,6 +21,7 @@ from bpy.props import (BoolProperty, EnumProperty, FloatProperty, IntProperty, P
 from ..core.errors import SkylightError
 from ..core.site import Site
 from ..core.sky.cie import SKY_TYPES
+from .viewport import on_exposure_setting
 
 #: Version of these settings' layout, stored with them (0.1's files have none: see migrate).
 SETTINGS_VERSION = 2
@@ -168,7 +169,7 @@ class SkylightSiteSettings(bpy.types.PropertyGroup):
                 "follows daylight saving time")),
         default="OFFSET")
     utc_offset_hours: FloatProperty(
-        name="UTC Offset", description="Local clock time minus UTC [hours] (Pacific standard "
+        name="UTC Offset (h)", description="Local clock time minus UTC [hours] (Pacific standard "
         "time: -8)", default=-8.0, min=-14.0, max=14.0, step=50)
     time_zone: StringProperty(
         name="Zone", description="IANA time zone name, such as America/Los_Angeles",
@@ -184,10 +185,10 @@ class SkylightSiteSettings(bpy.types.PropertyGroup):
                ("LZ", "Zenith Luminance", "The sky's zenith luminance Lz")),
         default="DEFAULT")
     diffuse_illuminance: FloatProperty(
-        name="Illuminance", description="Diffuse horizontal illuminance Dv of the sky, sun "
+        name="Illuminance (lx)", description="Diffuse horizontal illuminance Dv of the sky, sun "
         "excluded [lx]", default=10000.0, min=0.0, soft_max=200000.0)
     zenith_luminance: FloatProperty(
-        name="Luminance", description="Zenith luminance Lz of the sky [cd/m2]",
+        name="Luminance (cd/m\u00b2)", description="Zenith luminance Lz of the sky [cd/m2]",
         default=5000.0, min=0.0, soft_max=100000.0)
     sun_position_mode: EnumProperty(
         name="Sun Position", description="Where the sun stands",
@@ -207,7 +208,7 @@ class SkylightSiteSettings(bpy.types.PropertyGroup):
         description="Set the sun's direct normal illuminance instead of the luminous turbidity "
         "model (CIE skies with a sun)", default=False)
     sun_normal_illuminance: FloatProperty(
-        name="Illuminance", description="Direct normal illuminance of the sun [lx] (0 removes "
+        name="Illuminance (lx)", description="Direct normal illuminance of the sun [lx] (0 removes "
         "the sun)", default=80000.0, min=0.0, soft_max=140000.0)
     weather_file: StringProperty(
         name="Weather File", description="EnergyPlus EPW or Radiance WEA file; choosing one "
@@ -229,6 +230,15 @@ class SkylightSiteSettings(bpy.types.PropertyGroup):
     texture_width: IntProperty(
         name="Texture Width", description="Width of the equirectangular sky texture [pixels]; "
         "its height is half of it", default=2048, min=64, max=16384, step=2, subtype="PIXEL")
+    viewport_exposure: FloatProperty(
+        name="Viewport Exposure", description="Exposure of the viewport and Material Preview "
+        "added to the automatic one [EV, stops]; display only, the calibrated outputs never "
+        "pass it", default=0.0, min=-20.0, max=20.0, step=50, precision=1,
+        update=on_exposure_setting)
+    viewport_auto_exposure: BoolProperty(
+        name="Automatic Exposure", description="Expose the viewport (AgX) for the sky's "
+        "horizontal illuminance: a 50 % grey surface at a 5 % daylight factor shows middle grey",
+        default=True, update=on_exposure_setting)
 
 
 def north_offset_deg(settings):

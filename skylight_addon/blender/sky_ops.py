@@ -14,8 +14,10 @@ from bl_operators.presets import AddPresetBase
 from ..core.errors import SkylightError
 from .presets import BundledPresetPanel
 from .reporting import reports_errors
-from .sidebar import DaylightPanel
+from .sidebar import DaylightPanel, DaylightSubPanel, order_of, region_width, split
 from .text import wrapped_labels
+from .viewport import apply_viewport_exposure
+from .world_status import is_image_sky, world_line
 from .site_props import (
     level_from_settings,
     north_offset_deg,
@@ -93,8 +95,16 @@ def weather_hour_line(settings):
             f"sun {altitude:.1f}\u00b0{levels}")
 
 
+def sky_name(settings):
+    """The name of the sky the Sky panel's settings make ("CIE 12, Clear", "Weather File")."""
+    prop = settings.bl_rna.properties["sky_kind"]
+    return next((item.name for item in prop.enum_items if item.identifier == settings.sky_kind),
+                settings.sky_kind)
+
+
 class SKYLIGHT_OT_generate_sky(Operator):
-    """Build the world texture and sun lamps of the scene's site, time and sky"""
+    """Build the world texture and sun lamps of the Sky panel's sky for the site and time
+    (over an imported picture it asks first; Ctrl-Z brings the picture back)"""
 
     bl_idname = "skylight.generate_sky"
     bl_label = "Generate Sky"
@@ -102,12 +112,26 @@ class SKYLIGHT_OT_generate_sky(Operator):
 
     @classmethod
     def poll(cls, context):
-        return context.scene is not None
+        if context.scene is None:
+            cls.poll_message_set("No scene to make a sky for")
+            return False
+        return True
+
+    def invoke(self, context, event):
+        world = context.scene.world
+        if is_image_sky(world):
+            return context.window_manager.invoke_confirm(
+                self, event, title="Replace the Image Sky?",
+                message=f"{world_line(world)} will be replaced by "
+                f"{sky_name(context.scene.skylight_site)} (Ctrl-Z brings it back)",
+                confirm_text="Replace", icon="WARNING")
+        return self.execute(context)
 
     @reports_errors
     def execute(self, context):
         lighting = lighting_from_settings(context.scene.skylight_site)
         apply_world(context.scene, lighting)
+        apply_viewport_exposure(context.scene)
         self.report({"INFO"}, sky_report(lighting.metadata))
         return {"FINISHED"}
 
@@ -133,12 +157,6 @@ class SKYLIGHT_PT_site_presets(BundledPresetPanel, Panel):
 
 
 # -- panels ---------------------------------------------------------------------------------------
-def _split(layout):
-    layout.use_property_split = True
-    layout.use_property_decorate = False
-    return layout
-
-
 def _sun_line(settings):
     """A short line with the sun's altitude and azimuth for the settings, or why there is none."""
     from ..core.solar import sun_position
@@ -154,21 +172,29 @@ def _sun_line(settings):
     return f"Sun {float(pos.elevation):.1f}\u00b0 up, {float(pos.azimuth):.1f}\u00b0 from north"
 
 
+def draw_world_line(layout, context):
+    """The line that says what the world is now (``world_status.world_line``)."""
+    world = context.scene.world
+    icon = "IMAGE_DATA" if is_image_sky(world) else "WORLD"
+    wrapped_labels(layout, f"Now: {world_line(world)}", region_width(context), icon=icon)
+
+
 class _SkyPanel:
-    """The parent panel: the sky model, its level, the sun's position and Generate Sky."""
+    """The parent panel: what the world is, the sky model, its level, and Generate."""
 
     bl_label = "Sky"
 
     def draw(self, context):
         settings = context.scene.skylight_site
-        layout = _split(self.layout)
+        layout = split(self.layout)
+        draw_world_line(layout, context)
         column = layout.column()
         column.prop(settings, "sky_kind")
         if settings.sky_kind == "WEATHER":
             column.prop(settings, "weather_file")
             column.prop(settings, "weather_hour", slider=True)
             column.prop(settings, "weather_update_sky")
-            width = context.region.width if context.region is not None else 300
+            width = region_width(context)
             wrapped_labels(layout, weather_hour_line(settings), width, icon="TIME")
             if _update_problem["text"] and settings.weather_update_sky:
                 wrapped_labels(layout, _update_problem["text"], width, icon="ERROR")
@@ -178,19 +204,53 @@ class _SkyPanel:
                 column.prop(settings, "diffuse_illuminance")
             elif settings.level_mode == "LZ":
                 column.prop(settings, "zenith_luminance")
-        layout.label(text=_sun_line(settings), icon="LIGHT_SUN")
-        layout.operator(SKYLIGHT_OT_generate_sky.bl_idname, icon="WORLD")
+            layout.label(text=_sun_line(settings), icon="LIGHT_SUN")
+        layout.operator(SKYLIGHT_OT_generate_sky.bl_idname, icon="WORLD",
+                        text=f"Generate {sky_name(settings)}")
+        row = layout.row(align=True)
+        row.use_property_split = False
+        row.prop(settings, "viewport_exposure", slider=False)
+        row.prop(settings, "viewport_auto_exposure", text="", icon="LIGHT_SUN")
 
 
-class _LocationPanel:
-    bl_label = "Location"
+def _site_line(settings):
+    """Latitude, longitude [degrees] and elevation [m] in one line."""
+    return (f"{math.degrees(settings.latitude):.3f}\u00b0, "
+            f"{math.degrees(settings.longitude):.3f}\u00b0, {settings.elevation:.0f} m")
+
+
+def _time_line(settings):
+    try:
+        when = time_from_settings(settings)
+    except SkylightError as err:
+        return str(err), "ERROR"
+    return when.strftime("%Y-%m-%d %H:%M ") + (when.tzname() or ""), "TIME"
+
+
+class SKYLIGHT_PT_site(DaylightPanel, Panel):
+    """Where and when, in two lines; the settings in its sub-panels."""
+
+    bl_label = "Site and Time"
+    bl_idname = "SKYLIGHT_PT_site"
+    bl_order = order_of("SKYLIGHT_PT_site")
 
     def draw_header_preset(self, context):
         SKYLIGHT_PT_site_presets.draw_panel_header(self.layout)
 
     def draw(self, context):
         settings = context.scene.skylight_site
-        column = _split(self.layout).column(align=True)
+        column = self.layout.column(align=True)
+        column.label(text=_site_line(settings), icon="WORLD_DATA")
+        text, icon = _time_line(settings)
+        wrapped_labels(column, text, region_width(context), icon=icon)
+
+
+class _LocationPanel:
+    bl_label = "Location"
+
+    def draw(self, context):
+        settings = context.scene.skylight_site
+        column = split(self.layout).column(align=True)
         column.prop(settings, "latitude")
         column.prop(settings, "longitude")
         column.prop(settings, "elevation")
@@ -202,7 +262,7 @@ class _DateTimePanel:
 
     def draw(self, context):
         settings = context.scene.skylight_site
-        layout = _split(self.layout)
+        layout = split(self.layout)
         column = layout.column(align=True)
         column.prop(settings, "year")
         column.prop(settings, "month")
@@ -215,13 +275,8 @@ class _DateTimePanel:
             row.operator("skylight.choose_time_zone", text="", icon="VIEWZOOM")
         else:
             layout.prop(settings, "utc_offset_hours")
-        try:
-            when = time_from_settings(settings)
-            layout.label(text=when.strftime("%Y-%m-%d %H:%M ") + (when.tzname() or ""),
-                         icon="TIME")
-        except SkylightError as err:
-            width = context.region.width if context.region is not None else 300
-            wrapped_labels(layout, str(err), width, icon="ERROR")
+        text, icon = _time_line(settings)
+        wrapped_labels(layout, text, region_width(context), icon=icon)
 
 
 class _SunPanel:
@@ -229,9 +284,9 @@ class _SunPanel:
 
     def draw(self, context):
         settings = context.scene.skylight_site
-        layout = _split(self.layout)
+        layout = split(self.layout)
         if settings.sky_kind == "WEATHER":
-            layout.label(text="The sun of the weather file's site and hour")
+            layout.label(text="The sun of the weather file's hour")
             return
         layout.prop(settings, "sun_position_mode")
         if settings.sun_position_mode == "GIVEN":
@@ -248,11 +303,10 @@ class _SunPanel:
 
 class _AdvancedPanel:
     bl_label = "Advanced"
-    bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
         settings = context.scene.skylight_site
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(settings, "turbidity")
         layout.prop(settings, "ground_reflectance")
         layout.prop(settings, "texture_width")
@@ -266,24 +320,41 @@ class _InWorld:
     bl_context = "world"
 
 
-def _panel_classes(space, prefix):
-    """The sky panel and its sub-panels in ``space`` (a mix-in), as Panel classes whose
-    ``bl_idname``s start with ``prefix``."""
+def _panel_classes(space, prefix, parts):
+    """The sky panel and its sub-panels ``parts`` ((mix-in, name) pairs) in ``space`` (a
+    mix-in), as Panel classes whose ``bl_idname``s start with ``prefix``."""
     parent_id = f"{prefix}_sky"
-    made = [type(parent_id, (space, _SkyPanel, Panel), {"bl_idname": parent_id})]
-    for part, name in ((_LocationPanel, "location"), (_DateTimePanel, "date_time"),
-                       (_SunPanel, "sun"), (_AdvancedPanel, "advanced")):
+    made = [type(parent_id, (space, _SkyPanel, Panel),
+                 {"bl_idname": parent_id, "bl_order": order_of(parent_id)})]
+    for number, (part, name) in enumerate(parts):
         idname = f"{prefix}_sky_{name}"
         made.append(type(idname, (space, part, Panel),
-                         {"bl_idname": idname, "bl_parent_id": parent_id}))
+                         {"bl_idname": idname, "bl_parent_id": parent_id, "bl_order": number,
+                          "bl_options": {"DEFAULT_CLOSED"}}))
     return made
 
 
-VIEW3D_PANELS = _panel_classes(DaylightPanel, "SKYLIGHT_PT_view3d")
-WORLD_PANELS = _panel_classes(_InWorld, "SKYLIGHT_PT_world")
+def _site_parts():
+    """The site panel's sub-panels in the 3D View."""
+    made = []
+    for number, (part, name) in enumerate(((_LocationPanel, "location"),
+                                           (_DateTimePanel, "date_time"))):
+        idname = f"SKYLIGHT_PT_site_{name}"
+        made.append(type(idname, (DaylightSubPanel, part, Panel),
+                         {"bl_idname": idname, "bl_parent_id": SKYLIGHT_PT_site.bl_idname,
+                          "bl_order": number}))
+    return made
+
+
+VIEW3D_PANELS = [SKYLIGHT_PT_site, *_site_parts(),
+                 *_panel_classes(DaylightPanel, "SKYLIGHT_PT_view3d",
+                                 ((_SunPanel, "sun"), (_AdvancedPanel, "advanced")))]
+WORLD_PANELS = _panel_classes(_InWorld, "SKYLIGHT_PT_world", (
+    (_LocationPanel, "location"), (_DateTimePanel, "date_time"), (_SunPanel, "sun"),
+    (_AdvancedPanel, "advanced")))
 WORLD_PANELS[0].bl_label = "Skylight Sky"
 #: The 3D View's sky panel, which other panels (the sun-path overlay) nest under.
-SKY_PANEL_IDNAME = VIEW3D_PANELS[0].bl_idname
+SKY_PANEL_IDNAME = "SKYLIGHT_PT_view3d_sky"
 
 classes = (SKYLIGHT_OT_generate_sky, SKYLIGHT_OT_site_preset_add, SKYLIGHT_PT_site_presets,
            *VIEW3D_PANELS, *WORLD_PANELS)

@@ -19,9 +19,9 @@ from .properties import add_reading, apply_event
 from .runtime import RUNTIME, capture_state
 
 #: The panel's names of the plan's shutter settings, for its error messages.
-_PLAN_NAMES = {"longest": "Longest", "shortest": "Shortest",
-               "long_range[0]": "Long From", "long_range[1]": "Long To",
-               "short_range[0]": "Short From", "short_range[1]": "Short To"}
+_PLAN_NAMES = {"longest": "Longest (s)", "shortest": "Shortest (s)",
+               "long_range[0]": "Long From (s)", "long_range[1]": "Long To (s)",
+               "short_range[0]": "Short From (s)", "short_range[1]": "Short To (s)"}
 
 
 def shutter_labels(state):
@@ -185,9 +185,11 @@ class SKYLIGHT_OT_camera_connect(bpy.types.Operator):
                 model = camera.model()
                 labels = camera.choices("shutter")
                 current = camera.settings()
-        except SkylightError:
-            state.camera_status = "not connected"
+        except SkylightError as err:
+            state.camera_connected = False
+            state.camera_status = f"none found ({err})"
             raise
+        state.camera_connected = True
         state.shutter_choices = json.dumps(labels)
         shown = ", ".join(f"{k} {v}" for k, v in current.items() if k in ("shutter", "aperture",
                                                                            "iso"))
@@ -205,7 +207,13 @@ class SKYLIGHT_OT_capture(JobOperator, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):  # one job at a time on the meter's port
-        return context.scene is not None and not RUNTIME.busy
+        if RUNTIME.busy:
+            cls.poll_message_set("A capture or meter reading is running")
+            return False
+        if not capture_state().camera_connected:
+            cls.poll_message_set("No camera connected: press Connect Camera first")
+            return False
+        return context.scene is not None
 
     def job_steps(self, context):
         """The capture in its worker thread (blocking: in this thread, without prompts); its
@@ -323,7 +331,13 @@ class SKYLIGHT_OT_meter_read(JobOperator, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return not RUNTIME.busy
+        if RUNTIME.busy:
+            cls.poll_message_set("A capture or meter reading is running")
+            return False
+        if not context.scene.skylight_capture.meter_port.strip():
+            cls.poll_message_set("Choose the meter's serial port (Find Ports fills it)")
+            return False
+        return True
 
     def job_steps(self, context):
         """The serial I/O in a worker thread (blocking: in this thread) on a snapshot of the

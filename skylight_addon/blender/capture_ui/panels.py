@@ -9,7 +9,7 @@ from bl_operators.presets import AddPresetBase
 from ...core.errors import SkylightError
 from ..jobs import draw_progress
 from ..presets import BundledPresetPanel
-from ..sidebar import DaylightPanel
+from ..sidebar import DaylightPanel, order_of
 from ..text import wrapped_labels
 from .operators import plan_settings, shutter_labels
 from .runtime import RUNTIME, capture_state
@@ -54,6 +54,7 @@ class SKYLIGHT_PT_capture(DaylightPanel, bpy.types.Panel):
 
     bl_idname = "SKYLIGHT_PT_capture"
     bl_label = "Capture"
+    bl_order = order_of("SKYLIGHT_PT_capture")
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
@@ -76,9 +77,7 @@ class SKYLIGHT_PT_capture(DaylightPanel, bpy.types.Panel):
         if state.running:
             layout.operator("skylight.capture_cancel", icon="CANCEL")
         else:
-            row = layout.row()
-            row.enabled = available
-            row.operator("skylight.capture", icon="RENDER_STILL")
+            layout.operator("skylight.capture", icon="RENDER_STILL")
         if state.running or state.progress:
             layout.progress(factor=state.progress, type="BAR",
                             text=state.status_text or "capturing")
@@ -194,6 +193,7 @@ class SKYLIGHT_PT_capture_sky(_CaptureSubPanel, bpy.types.Panel):
 class SKYLIGHT_PT_meter(DaylightPanel, bpy.types.Panel):
     bl_idname = "SKYLIGHT_PT_meter"
     bl_label = "Meter"
+    bl_order = order_of("SKYLIGHT_PT_meter")
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
@@ -203,15 +203,18 @@ class SKYLIGHT_PT_meter(DaylightPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.prop(settings, "meter_port")
         row.operator("skylight.meter_refresh_ports", text="", icon="FILE_REFRESH")
-        if RUNTIME.ports:
-            wrapped_labels(layout, "Found " + ", ".join(p["device"] for p in RUNTIME.ports),
-                           _width(context))
+        if RUNTIME.ports and not settings.meter_port:
+            layout.operator("skylight.meter_refresh_ports", icon="PLUGIN",
+                            text=f"Use {RUNTIME.ports[0]['device']}")
+        elif not RUNTIME.ports:
+            layout.label(text="No serial port found yet", icon="INFO")
         if RUNTIME.meter is not None:
             layout.label(text=f"{RUNTIME.meter.message}, Esc cancels", icon="TIME")
         else:
             layout.operator("skylight.meter_read", icon="LIGHT_SUN")
         readings = list(capture_state().readings)[-8:]
         if readings:
+            layout.separator()
             column = layout.column(align=True)
             for item in reversed(readings):
                 value = f"{item.value:g} {item.unit}" if item.has_value else "no value"

@@ -52,25 +52,25 @@ class SkylightCaptureSettings(bpy.types.PropertyGroup):
                                   "short ones (seed paper, for skies with the sun)"),
         ("SINGLE", "Single Aperture", "One aperture, shutter speeds only (cloudy skies)")),
         default="DUAL")
-    step_stops: FloatProperty(name="Step", description="Stops between frames [stops]",
+    step_stops: FloatProperty(name="Step (EV)", description="Stops between frames [stops]",
                               default=3.0, min=0.3, max=6.0)
     aperture: FloatProperty(name="Aperture", description="Single plan: f-number", default=5.6,
                             min=1.0, max=64.0)
-    longest: StringProperty(name="Longest", description="Single plan: longest exposure [s]",
+    longest: StringProperty(name="Longest (s)", description="Single plan: longest exposure [s]",
                             default="15")
-    shortest: StringProperty(name="Shortest", description="Single plan: shortest exposure [s]",
+    shortest: StringProperty(name="Shortest (s)", description="Single plan: shortest exposure [s]",
                              default="1/8000")
     long_aperture: FloatProperty(name="Long Aperture", description="Long frames: f-number",
                                  default=4.0, min=1.0, max=64.0)
-    long_longest: StringProperty(name="Long From", description="Longest long exposure [s]",
+    long_longest: StringProperty(name="Long From (s)", description="Longest long exposure [s]",
                                  default="15")
-    long_shortest: StringProperty(name="Long To", description="Shortest long exposure [s]",
+    long_shortest: StringProperty(name="Long To (s)", description="Shortest long exposure [s]",
                                   default="1/30")
     short_aperture: FloatProperty(name="Short Aperture", description="Short frames (behind the ND "
                                   "filter): f-number", default=16.0, min=1.0, max=64.0)
-    short_longest: StringProperty(name="Short From", description="Longest short exposure [s]",
+    short_longest: StringProperty(name="Short From (s)", description="Longest short exposure [s]",
                                   default="1/15")
-    short_shortest: StringProperty(name="Short To", description="Shortest short exposure [s]",
+    short_shortest: StringProperty(name="Short To (s)", description="Shortest short exposure [s]",
                                    default="1/8000")
     nd_density: FloatProperty(name="ND Density", description="Optical density of the filter on "
                               "the short frames (3.0 = 1/1000)", default=3.0, min=0.0, max=6.0)
@@ -114,12 +114,12 @@ class SkylightCaptureSettings(bpy.types.PropertyGroup):
         ("ls100", "LS-100", "Konica Minolta LS-100 / LS-110 luminance meter [cd/m2]")))
     meter_port: StringProperty(name="Port", description="Serial port of the meter",
                                search=_port_search, search_options={"SUGGESTION"})
-    meter_timeout: FloatProperty(name="Timeout", description="Wait for a meter reply [s]",
+    meter_timeout: FloatProperty(name="Timeout (s)", description="Wait for a meter reply [s]",
                                  default=_METER_DEFAULTS.timeout_s, min=0.05, max=30.0)
     meter_retries: IntProperty(name="Retries", description="Retries of a meter exchange that "
                                "timed out or was garbled", default=_METER_DEFAULTS.retries,
                                min=0, max=10)
-    meter_pc_wait: FloatProperty(name="PC Mode Wait", description="T-10: wait after entering "
+    meter_pc_wait: FloatProperty(name="PC Wait (s)", description="T-10: wait after entering "
                                  "PC mode [s]", default=_METER_DEFAULTS.pc_mode_wait_s,
                                  min=0.0, max=5.0)
 
@@ -128,6 +128,8 @@ class SkylightCaptureState(bpy.types.PropertyGroup):
     """What the panels show while Blender runs (``WindowManager.skylight_capture_state``)."""
 
     camera_status: StringProperty(name="Camera", default="not connected")
+    camera_connected: BoolProperty(name="Camera Connected", default=False,
+                                   description="Connect Camera found a camera")
     shutter_choices: StringProperty(name="Shutter choices", description="JSON list of the "
                                     "connected camera's shutter labels")
     running: BoolProperty(name="Running", default=False)

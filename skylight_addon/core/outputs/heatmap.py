@@ -61,18 +61,14 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=None, value_range=N
         raise ValueError("points and illuminance values must be non-empty and of equal length")
     x, y = pts[:, 0], pts[:, 1]
     known = np.isfinite(lux)
-    if log is None:
-        positive = lux[known & (lux > 0)]
-        log = positive.size > 0 and positive.max() > 10 * positive.min()
     dx = _cell_size_m(x) or _cell_size_m(y) or 0.5
     dy = _cell_size_m(y) or dx
     span_x = float(x.max() - x.min()) + dx
     span_y = float(y.max() - y.min()) + dy
     if pixels_per_m is None:
         pixels_per_m = 640.0 / max(span_x, span_y)
-    if value_range is None:
-        value_range = auto_range(lux, log)
-    scale = Scale(*value_range, log=log)
+    scale = heatmap_scale(lux, log, value_range)
+    log = scale.log
 
     margin = 60
     text_px = 14
@@ -147,6 +143,27 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=None, value_range=N
         draw.text((bar_x + 34, yy - text_px / 2), format_value(scale.value(t)), fill=(0, 0, 0), font=face)
     draw.text((bar_x, bar_top - text_px - 4), unit, fill=(0, 0, 0), font=face)
     return canvas
+
+
+def heatmap_scale(values, log=None, value_range=None):
+    """The colour scale a heat map of ``values`` uses (``core.outputs._draw.Scale``).
+
+    Parameters
+    ----------
+    values : array
+        The sensors' values (non-finite ones ignored).
+    log : bool or None
+        Log scale; None chooses log when the positive values span more than a factor of 10.
+    value_range : (float, float) or None
+        The scale's ends [the values' unit]; ``auto_range`` of the values when None.
+    """
+    values = np.asarray(values, dtype=np.float64).reshape(-1)
+    if log is None:
+        positive = values[np.isfinite(values) & (values > 0)]
+        log = bool(positive.size > 0 and positive.max() > 10 * positive.min())
+    if value_range is None:
+        value_range = auto_range(values, log)
+    return Scale(*value_range, log=log)
 
 
 def write_heatmap(path, points_m, illuminance_lux, title=None, log=None, value_range=None,
