@@ -47,10 +47,16 @@ def automatic_exposure_ev(horizontal_lux):
     return math.log2(MIDDLE_GREY / value)
 
 
-def _view_transform(scene):
-    names = {item.identifier for item in
-             scene.view_settings.bl_rna.properties["view_transform"].enum_items}
-    return next((name for name in VIEW_TRANSFORMS if name in names), None)
+def _set_view_transform(view_settings):
+    """The first of ``VIEW_TRANSFORMS`` this Blender's colour management has (a dynamic enum:
+    tried, not listed)."""
+    for name in VIEW_TRANSFORMS:
+        try:
+            view_settings.view_transform = name
+            return name
+        except TypeError:
+            continue
+    return None
 
 
 def apply_viewport_exposure(scene):
@@ -65,9 +71,7 @@ def apply_viewport_exposure(scene):
         return None
     auto = (automatic_exposure_ev(horizontal) if settings.viewport_auto_exposure
             and horizontal is not None else 0.0)
-    transform = _view_transform(scene)
-    if transform is not None:
-        scene.view_settings.view_transform = transform
+    _set_view_transform(scene.view_settings)
     scene.view_settings.exposure = auto + float(settings.viewport_exposure)
     return scene.view_settings.exposure
 
