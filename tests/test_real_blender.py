@@ -9,9 +9,11 @@ Run by ``make test-real-blender`` (``pytest -m real_blender --real-blender``); w
 - ``blender -b office.blend -P scripts/skylight.py -- sky/render`` against the same jobs under
   the bpy module in this venv (same sky, same seed): the sky exactly, the render within its
   Monte Carlo noise;
-- the GUI, driven through each panel's states (tests/real_blender/gui_driver.py): no Python
-  error or warning from skylight in Blender's log, a screenshot of every state in out/ui/, the
-  meter panel's reading equal to what the T-10A simulator was told to read.
+- the GUI at 1920x1080 with the default panel states, driven along the architect's path
+  (tests/real_blender/gui_driver.py): no Python error or warning in Blender's log, the
+  imported picture still the sky after the render, Generate Sky's replacement undone by
+  Ctrl-Z, the eye camera's DGP class by Wienold's bounds, a screenshot of every state in
+  out/ui/, the meter panel's reading equal to what the T-10A simulator was told to read.
 """
 
 import csv
@@ -170,25 +172,52 @@ def test_headless_render_agrees_with_the_bpy_module(blender):
     assert np.all(np.abs(inside - outside) < 3.0 * sigma), np.abs(inside - outside) / sigma
 
 
+#: The GUI run's time limits [s]: the whole run inside the chroot, and the chroot call around
+#: it. Measured: the path takes about 4 minutes on an idle 2-core machine; these leave room for
+#: a loaded one (another test suite beside it, or the chroot being set up in the same run).
+GUI_LIMIT_S = 1500
+GUI_OUTER_LIMIT_S = GUI_LIMIT_S + 120
+ANNUAL = WORK / "annual"
+EPW_NAME = "USA_IL_Chicago-OHare.725300_TMY3.epw"
+
+
+def _annual_job():
+    """A reduced annual job of the office by the CLI under the bpy module (MF 1, 16 samples,
+    one worker): the real Blender has no Dask, so the GUI shows this job's metric."""
+    from conftest import SHARED_DATA
+
+    epw = SHARED_DATA / "weather" / EPW_NAME
+    made = subprocess.run([sys.executable, "scripts/skylight.py", "annual", "--blend", OFFICE,
+                           "--epw", str(epw), "--mf", "1", "--samples", "16", "--workers", "1",
+                           "--out", str(ANNUAL), "--overwrite"], capture_output=True, text=True,
+                          cwd=REPO, timeout=1200)
+    assert made.returncode == 0, made.stderr[-3000:]
+
+
 @pytest.fixture(scope="module")
 def gui_run(blender):
-    """The GUI under Xvfb, driven through the panels' states; returns (report, log)."""
+    """The GUI under a 1920x1080 Xvfb, driven along the architect's path; returns (report,
+    log)."""
     _, _, env = blender
     fisheye = WORK / "fisheye.hdr"
     made = subprocess.run([sys.executable, "scripts/skylight.py", "sky", "--sky", "cie:12",
                            *SITE_TIME, "--format", "fisheye", "--width", "256", "--out",
                            str(fisheye)], capture_output=True, text=True, cwd=REPO)
     assert made.returncode == 0 or "exists" in made.stderr, made.stderr
-    subprocess.run(["rm", "-rf", str(UI_SHOTS)], check=True)
+    _annual_job()
+    subprocess.run(["rm", "-rf", str(UI_SHOTS), str(WORK / "gui-render"), str(WORK / "gui-glare")],
+                   check=True)
     # Xvfb picks a free display itself (-displayfd): another virtual screen may be running.
     script = (
-        "rm -f /tmp/skylight-display; Xvfb -displayfd 3 -screen 0 1920x7000x24 "
+        "rm -f /tmp/skylight-display; Xvfb -displayfd 3 -screen 0 1920x1080x24 "
         "3>/tmp/skylight-display 2>/dev/null & xvfb=$!; "
         "for i in $(seq 100); do [ -s /tmp/skylight-display ] && break; sleep 0.1; done; "
-        f"DISPLAY=:$(cat /tmp/skylight-display) timeout 400 blender {OFFICE} --python "
+        f"DISPLAY=:$(cat /tmp/skylight-display) timeout {GUI_LIMIT_S} blender "
+        f"--window-geometry 0 0 1920 1080 {OFFICE} --python "
         f"tests/real_blender/gui_driver.py -- {chroot.inside(UI_SHOTS, REPO)} "
-        f"{chroot.inside(fisheye, REPO)}; status=$?; kill $xvfb; exit $status")
-    result = chroot.run(["bash", "-c", script], env=env, timeout=500)
+        f"{chroot.inside(fisheye, REPO)} {chroot.inside(ANNUAL, REPO)}; status=$?; "
+        "kill $xvfb; exit $status")
+    result = chroot.run(["bash", "-c", script], env=env, timeout=GUI_OUTER_LIMIT_S)
     log = result.stdout + result.stderr
     (WORK / "gui.log").write_text(log)
     assert result.returncode == 0, log[-3000:]
@@ -204,19 +233,36 @@ def test_gui_states_run_without_python_errors(gui_run):
     errors = [line for line in _python_errors(log) if "no camera found (-105)" not in line]
     assert not errors, "\n".join(errors)
     assert [s["name"] for s in report["states"]] == [
-        "01-nothing-selected", "02-sensor-grid-selected", "03-dropped-picture",
-        "04-drop-options", "05-image-sky-imported", "06-render-running", "07-render-finished",
-        "08-camera-unavailable", "09-meter-reading", "10-overlay-image-sky",
-        "11-overlay-generated-sky"]
+        "01-default-tab", "02-dropped-picture", "03-drop-options", "04-image-sky-imported",
+        "05-render-running", "06-render-results", "07-probe-sensor", "08-result-images",
+        "09-generate-asks", "10-generated-sky", "11-undo-restores-picture", "12-annual-metric",
+        "13-glare", "14-camera-unavailable", "15-meter-reading", "16-overlay-image-sky",
+        "17-overlay-generated-sky"]
     assert "no camera found" in report["camera_connect"]
-    running = next(s for s in report["states"] if s["name"] == "06-render-running")
+    running = next(s for s in report["states"] if s["name"] == "05-render-running")
     assert "skylight.render" in running["jobs"], running["jobs"]  # the panel's progress bar
+
+
+def test_gui_render_keeps_the_image_sky_and_shows_results(gui_run):
+    """The architect's path: the render leaves the imported picture as the sky; Generate Sky
+    replaces it only when confirmed and Ctrl-Z brings it back; the probed sensor, the images
+    window, the annual metric on the grid and the eye camera's DGP class are there."""
+    report, _ = gui_run
+    assert report["world_after_render"] == "IMAGE"
+    assert report["world_after_generate"] == "MODEL"
+    assert report["world_after_undo"] == "IMAGE"
+    assert report["probed"].get("grid") == "workplane", report["probed"]
+    assert report["image_windows"] == 1
+    assert report["annual_metric"] == ["Daylight Autonomy", "%"]
+    glare = report["glare"]
+    bounds = ((0.35, "imperceptible"), (0.40, "perceptible"), (0.45, "disturbing"))
+    assert glare["dgp_class"] == next((n for b, n in bounds if glare["dgp"] < b), "intolerable")
 
 
 def test_gui_drop_imports_the_picture(gui_run):
     """A fisheye .hdr dropped on the 3D View (Blender's drop operator and menu of the importers
-    that take the file, its FileHandler, Return in the options dialog) is imported: the world's record names it, with its VIEW= geometry and
-    the CIE 12 sky's one source, the sun."""
+    that take the file, its FileHandler, Return in the options dialog) is imported: the world's
+    record names it, with its VIEW= geometry and the CIE 12 sky's one source, the sun."""
     report, _ = gui_run
     dropped = report["dropped_import"]
     assert dropped["image"] == "fisheye.hdr" and dropped["geometry"] == "VIEW= header"

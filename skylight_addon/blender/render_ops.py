@@ -191,7 +191,7 @@ class SKYLIGHT_OT_render(JobOperator, bpy.types.Operator):
 
     bl_idname = "skylight.render"
     bl_label = "Render Calibrated"
-    bl_options = {"REGISTER"}
+    bl_options = {"REGISTER", "UNDO"}  # the grids' results: an undo step of their own
 
     job_cancelled_message = "skylight render cancelled; no outputs were written"
 

@@ -1,20 +1,27 @@
-"""Drive Blender's GUI through the states of skylight's panels and screenshot each one.
+"""Drive Blender's GUI along the architect's path through the Daylight tab and screenshot it.
 
-Run inside Blender, under a virtual screen, with the extension installed and enabled::
+Run inside Blender, under a 1920x1080 virtual screen, with the extension installed and enabled::
 
-    blender office.blend --python tests/real_blender/gui_driver.py -- OUT_DIR FISHEYE.hdr
+    blender office.blend --python tests/real_blender/gui_driver.py -- OUT_DIR FISHEYE.hdr ANNUAL
 
-Every skylight panel is opened (its class registered again without DEFAULT_CLOSED before the
-first draw), so that the screenshots show every panel. Each state is set up the way a user gets
-there (selecting, pressing the panels' operators, dropping a picture on the 3D View: Blender's
-own drop operator, then Return in its dialog through xdotool), then the window is drawn and
-captured with ImageMagick's ``import``: ``OUT_DIR/NAME.png`` is the
-whole window, ``OUT_DIR/NAME-sidebar.png`` the 3D View's sidebar (the Daylight tab) and
+The panels keep Blender's default open and closed states along the path. Each state is reached
+the way a user gets there: a picture dropped on the 3D View (Blender's own drop operator, then
+its menu and dialog through xdotool's keys), and the operators run from Blender's search (F3,
+their labels typed and Return pressed through xdotool, over the 3D View), the mouse moved over
+a sensor for Probe Sensors, Return in Generate Sky's confirmation and Ctrl-Z after it. The path:
+import a fisheye sky, render it (the picture must stay the sky), the coloured grids and their
+legend, a probed sensor, the render's images, Generate Sky's question and its undo, an annual
+metric on the grid (from ANNUAL, a finished job's folder: this Blender has no Dask to run one),
+glare of an eye camera; then the camera, the meter (their panels opened for it) and the
+sun-path overlay. The window is captured with ImageMagick's ``import``: ``OUT_DIR/NAME.png`` is
+the whole window, ``OUT_DIR/NAME-sidebar.png`` the 3D View's sidebar (the Daylight tab),
 ``OUT_DIR/NAME-properties.png`` the Properties editor (World tab), ``OUT_DIR/NAME-viewport.png``
-the 3D View's own region. ``OUT_DIR/report.json`` lists
-the states, the screenshots, the sidebar's width [px], the texts of each state's panels that
-would not fit their place at that width (tests/layout_recorder.py, with Blender's own font), and
-every error met; Blender quits at the end. ``bpy.app.timers`` fire in the GUI, so the states are steps of a generator on a timer.
+the 3D View's own region. ``OUT_DIR/report.json`` lists the states, the screenshots, the
+sidebar's width [px], what each step left (the world's kind after the render, the generate and
+the undo; the probed sensor; the glare), the texts of each state's panels that would not fit
+their place at that width (tests/layout_recorder.py, with Blender's own font), and every error
+met; Blender quits at the end. ``bpy.app.timers`` fire in the GUI, so the states are steps of a
+generator on a timer.
 """
 
 import json
@@ -26,6 +33,7 @@ import traceback
 from pathlib import Path
 
 import bpy
+from mathutils import Euler, Vector
 
 sys.path.insert(0, "/src")  # the checkout, for tests.layout_recorder
 from tests.layout_recorder import draw_panel  # noqa: E402
@@ -33,9 +41,11 @@ from tests.layout_recorder import draw_panel  # noqa: E402
 ARGS = sys.argv[sys.argv.index("--") + 1:]
 OUT = Path(ARGS[0])
 FISHEYE = ARGS[1]
+#: A finished annual job's folder (the real Blender has no Dask to run one).
+ANNUAL = ARGS[2]
 ADDON_PREFIX = "bl_ext."
-#: The longest any state may take to settle (a render, a meter read) [s].
-STATE_TIMEOUT_S = 120.0
+#: The longest any state may take to settle (a render, a meter read) [s], on a loaded machine.
+STATE_TIMEOUT_S = 400.0
 
 report = {"states": [], "errors": [], "addon_enabled": False}
 
@@ -67,17 +77,6 @@ def _panel_classes():
     return [cls for module in _addon_blender()._modules()
             for cls in getattr(module, "classes", ()) if issubclass(cls, bpy.types.Panel)
             and getattr(cls, "bl_space_type", "") in ("VIEW_3D", "PROPERTIES")]
-
-
-def _open_all_panels():
-    """Register every panel again without DEFAULT_CLOSED (children first out, parents first
-    in), before the first draw, so that they open."""
-    panels = _panel_classes()
-    for cls in reversed(panels):
-        bpy.utils.unregister_class(cls)
-    for cls in panels:
-        cls.bl_options = set(getattr(cls, "bl_options", set())) - {"DEFAULT_CLOSED"}
-        bpy.utils.register_class(cls)
 
 
 def _cut_texts():
@@ -151,8 +150,6 @@ def _select(name=None):
 
 def _frame_dome(scene):
     """Look at the overlay's dome from above the south-west, all of it in view."""
-    from mathutils import Euler
-
     overlay = next(module for name, module in sys.modules.items()
                    if name.endswith("skylight.blender.overlay"))
     geometry = overlay.overlay_geometry(scene)
@@ -173,20 +170,72 @@ def _start_t10_simulator(lux):
     return process, port
 
 
+def _f3(label):
+    """Run an operator as a user does from the keyboard: F3 (Blender's search, operators
+    included with Developer Extras) over the 3D View, its label typed, Return."""
+    view = _area("VIEW_3D")
+    region = _region(view, "WINDOW")
+    x = region.x + region.width // 2
+    y = _window().height - (region.y + region.height // 2)
+    subprocess.run(["xdotool", "mousemove", str(x), str(y)], check=True)
+    yield 0.4
+    subprocess.run(["xdotool", "key", "F3"], check=True)
+    yield 1.0
+    subprocess.run(["xdotool", "type", "--delay", "40", label], check=True)
+    yield 1.5
+    subprocess.run(["xdotool", "key", "Return"], check=True)
+    yield 1.0
+
+
+def _world_kind():
+    status = sys.modules[_addon_blender().__name__ + ".world_status"]
+    return status.world_kind(bpy.context.scene.world)
+
+
+def _running(idname):
+    jobs = sys.modules[_addon_blender().__name__ + ".jobs"]
+    return idname in jobs.RUNNING
+
+
+def _view_from_above(scene, names):
+    """The view straight down on the objects ``names`` (the room's grids), all in view."""
+    view = _area("VIEW_3D").spaces.active.region_3d
+    corners = [scene.objects[n].matrix_world @ Vector(c) for n in names
+               for c in scene.objects[n].bound_box]
+    centre = sum(corners, Vector()) / len(corners)
+    size = max((c - centre).length for c in corners)
+    view.view_perspective = "PERSP"
+    view.view_location = centre
+    view.view_rotation = Euler((math.radians(35.0), 0.0, math.radians(20.0))).to_quaternion()
+    view.view_distance = 3.2 * size
+
+
+def _open_panels(idnames, first=True):
+    """Register the panels ``idnames`` again open (and, with ``first``, at the top of the tab)
+    for the states after the architect's path (the meter and the camera)."""
+    panels = [c for c in _panel_classes() if c.bl_idname in idnames
+              or getattr(c, "bl_parent_id", "") in idnames]
+    for cls in reversed(panels):
+        bpy.utils.unregister_class(cls)
+    for cls in panels:
+        cls.bl_options = set(getattr(cls, "bl_options", set())) - {"DEFAULT_CLOSED"}
+        if first and cls.bl_idname in idnames:
+            cls.bl_order = -1
+        bpy.utils.register_class(cls)
+
+
 def _states():
     """The states, in order; each yields the seconds to wait before its next step."""
     report["addon_enabled"] = any(a.module.startswith(ADDON_PREFIX) and a.module.endswith(
         ".skylight") for a in bpy.context.preferences.addons)
+    bpy.context.preferences.view.show_developer_ui = True  # F3 finds operators too
     yield from _show_tabs()
     yield 1.0
 
     _select(None)
     yield 0.5
-    yield from _shoot("01-nothing-selected", "the office open, nothing selected")
-
-    _select("workplane")
-    yield 0.5
-    yield from _shoot("02-sensor-grid-selected", "the workplane sensor grid selected")
+    yield from _shoot("01-default-tab", "the office as opened, nothing selected: the Daylight "
+                      "tab with its default panel states")
 
     scene = bpy.context.scene
     view = _area("VIEW_3D")
@@ -198,41 +247,124 @@ def _states():
     with _override():
         bpy.ops.wm.drop_import_file("INVOKE_DEFAULT", directory=folder, files=[{"name": name}])
     yield 1.5
-    yield from _shoot("03-dropped-picture", f"{name} dropped on the 3D View: Blender offers the "
+    yield from _shoot("02-dropped-picture", f"{name} dropped on the 3D View: Blender offers the "
                       "importers that take it, Import Fisheye HDR among them")
     subprocess.run(["xdotool", "key", "i"], check=True)  # the menu item's accelerator
     yield 1.5
-    yield from _shoot("04-drop-options", "Import Fisheye HDR chosen: its options")
+    yield from _shoot("03-drop-options", "Import Fisheye HDR chosen: its options")
     subprocess.run(["xdotool", "key", "Return"], check=True)
     world_record = _addon_blender().world.world_metadata
-    yield from _wait_until(lambda: "import" in world_record(scene.world), "the dropped import")
+    yield from _wait_until(lambda: "import" in world_record(bpy.context.scene.world),
+                           "the dropped import")
+    scene = bpy.context.scene
     report["dropped_import"] = world_record(scene.world)["import"]
     yield 1.0
-    yield from _shoot("05-image-sky-imported", f"the fisheye {name} imported as the sky")
+    yield from _shoot("04-image-sky-imported", f"the fisheye {name} imported as the sky: the "
+                      "Sky and Render panels say so, the viewport is exposed for it")
 
     render = scene.skylight_render
     render.out_dir = "//../out/real-blender/gui-render"
     render.overwrite = True
-    render.samples, render.sensor_samples = 64, 2048
+    render.samples, render.sensor_precision, render.sensor_samples = 16, 0.0, 512
     scene.render.resolution_x, scene.render.resolution_y = 160, 120
     state = bpy.context.window_manager.skylight_render_state
-    with _override():
-        bpy.ops.skylight.render("INVOKE_DEFAULT")
-    yield 3.0
-    yield from _shoot("06-render-running", "a render job running: its progress in the panel and "
-                      "the status bar")
+    state.out_dir = ""
+    yield from _f3("Render Calibrated")
+    yield from _wait_until(lambda: _running("skylight.render") or state.out_dir,
+                           "the render job's start")
+    yield 1.0
+    yield from _shoot("05-render-running", "Render Calibrated (F3): its progress in the panel "
+                      "and the status bar")
     yield from _wait_until(lambda: state.out_dir, "the render job")
-    yield 0.5
-    yield from _shoot("07-render-finished", "the render job's results")
+    scene = bpy.context.scene
+    report["world_after_render"] = _world_kind()
+    _select("workplane")
+    _view_from_above(scene, ["workplane"])
+    yield 1.0
+    yield from _shoot("06-render-results", "the render's results: the grids coloured on the "
+                      "heat map's scale through the closed room, the legend, the Sensors "
+                      "list's figures; the picture is still the sky")
 
+    results = sys.modules[_addon_blender().__name__ + ".results"]
+    yield from _f3("Probe Sensors")
+    from bpy_extras.view3d_utils import location_3d_to_region_2d
+    region = _region(_area("VIEW_3D"), "WINDOW")
+    grid = scene.objects["workplane"]
+    at = location_3d_to_region_2d(region, _area("VIEW_3D").spaces.active.region_3d,
+                                  grid.matrix_world @ grid.data.polygons[27].center)
+    subprocess.run(["xdotool", "mousemove", str(int(region.x + at.x)),
+                    str(int(_window().height - (region.y + at.y)))], check=True)
+    yield 1.0
+    report["probed"] = dict(results.HOVER)
+    yield from _shoot("07-probe-sensor", "Probe Sensors: the sensor under the mouse, its lux "
+                      "and standard error in the legend")
+    subprocess.run(["xdotool", "key", "Escape"], check=True)
+    yield 0.5
+
+    windows = len(bpy.context.window_manager.windows)
+    yield from _f3("Open Images")
+    yield 2.0
+    report["image_windows"] = len(bpy.context.window_manager.windows) - windows
+    yield from _shoot("08-result-images", "Open Images: the false colour picture and the "
+                      "illuminance heat map in Image Editors")
+    for extra in list(bpy.context.window_manager.windows)[windows:]:
+        with bpy.context.temp_override(window=extra):
+            bpy.ops.wm.window_close()
+    yield 1.0
+
+    yield from _f3("Generate Sky")
+    yield 1.0
+    yield from _shoot("09-generate-asks", "Generate Sky over the image sky asks first")
+    subprocess.run(["xdotool", "key", "Return"], check=True)
+    yield 2.0
+    report["world_after_generate"] = _world_kind()
+    yield from _shoot("10-generated-sky", "confirmed: the CIE 12 sky of the Sky panel, said "
+                      "in one line")
+    subprocess.run(["xdotool", "key", "ctrl+z"], check=True)
+    yield 2.0
+    scene = bpy.context.scene
+    report["world_after_undo"] = _world_kind()
+    yield from _shoot("11-undo-restores-picture", "Ctrl-Z: the imported picture is the sky "
+                      "again")
+
+    annual = scene.skylight_annual
+    annual.out_dir = ANNUAL
+    annual.metric = "da"
+    yield from _f3("Show Metric")
+    yield 1.5
+    scene = bpy.context.scene
+    result = results.grid_result(scene.objects["workplane"])
+    report["annual_metric"] = None if result is None else [result.quantity, result.unit]
+    _select("workplane")
+    yield from _shoot("12-annual-metric", "an annual job's Daylight Autonomy on the grid, with "
+                      "its legend and the verdict")
+
+    scene.cursor.location = tuple(grid.matrix_world @ grid.data.polygons[27].center)[:2] + (0.0,)
+    yield from _f3("Add Eye Camera")
+    yield 1.0
+    glare = scene.skylight_glare
+    glare.out_dir = "//../out/real-blender/gui-glare"
+    glare.samples, glare.resolution = 8, 160
+    yield from _f3("Evaluate Glare")
+    yield from _wait_until(lambda: results.GLARE_KEY in bpy.context.scene, "the glare job")
+    scene = bpy.context.scene
+    report["glare"] = results.glare_record(scene)
+    _view_from_above(scene, ["workplane"])
+    yield 1.0
+    yield from _shoot("13-glare", "Evaluate Glare: the eye camera's DGP class at the camera "
+                      "and in the Glare panel")
+
+    _open_panels({"SKYLIGHT_PT_capture"})
+    yield 0.5
     with _override():
         try:
             bpy.ops.skylight.camera_connect()
         except RuntimeError as err:  # no camera: the operator reports it, the panel says so
             report["camera_connect"] = str(err).strip()
     yield 0.5
-    yield from _shoot("08-camera-unavailable", "Connect camera pressed with no camera attached")
+    yield from _shoot("14-camera-unavailable", "Connect Camera pressed with no camera attached")
 
+    _open_panels({"SKYLIGHT_PT_meter"})
     simulator, port = _start_t10_simulator(23456.0)
     try:
         capture = scene.skylight_capture
@@ -244,21 +376,21 @@ def _states():
         yield from _wait_until(lambda: len(readings) > count, "the meter reading")
         report["meter_reading"] = {"value": readings[-1].value, "unit": readings[-1].unit}
         yield 0.5
-        yield from _shoot("09-meter-reading", f"a T-10A reading from the simulator on {port}")
+        yield from _shoot("15-meter-reading", f"a T-10A reading from the simulator on {port}")
     finally:
         simulator.terminate()
 
     scene.skylight_overlay.show = True
     _frame_dome(scene)
     yield 1.0
-    yield from _shoot("10-overlay-image-sky", "the sun-path overlay over the imported image sky, "
-                      "its sources marked by their share")
+    yield from _shoot("16-overlay-image-sky", "the sun-path overlay over the imported image "
+                      "sky, its sources marked by their share, labels apart")
 
     with _override():
         bpy.ops.skylight.generate_sky()
     yield 1.0
-    yield from _shoot("11-overlay-generated-sky", "the overlay after Generate sky: the sun on "
-                      "its path, where the Sun lamp points")
+    yield from _shoot("17-overlay-generated-sky", "the overlay after Generate Sky: the sun on "
+                      "its path, where the Sun lamp points; hour labels never overlap")
 
 
 _steps = None
@@ -280,5 +412,4 @@ def _tick():
 
 
 OUT.mkdir(parents=True, exist_ok=True)
-_open_all_panels()
 bpy.app.timers.register(_tick, first_interval=2.0)
