@@ -50,6 +50,7 @@ def rig(tmp_path, capture_ui):
         settings.meter_pc_wait = 0.0
         settings.long_longest, settings.long_shortest = "1", "0.05"
         settings.short_longest, settings.short_shortest = "0.02", "0.0001"
+        assert bpy.ops.skylight.camera_connect() == {"FINISHED"}  # Capture needs the camera
         yield bpy, settings, sim
 
 
@@ -115,6 +116,7 @@ def test_capture_can_start_again_after_an_unexpected_error(capture_ui, tmp_path,
     settings = bpy.context.scene.skylight_capture
     settings.use_meter = False
     settings.session_dir = str(tmp_path / "s4")
+    _state(bpy).camera_connected = True  # as Connect Camera leaves it
     result, error = _run(bpy.ops.skylight.capture)
     assert result == {"CANCELLED"} and "broken capture job" in error
     assert module.RUNTIME.capture is None and not _state(bpy).running
@@ -280,7 +282,12 @@ def test_read_runs_as_a_modal_job_off_the_main_thread(capture_ui, monkeypatch):
         assert kind == "ERROR" and "did not answer" in text and sim.port in text
         assert len(state.readings) == count
         assert module.RUNTIME.meter is None and module.operators.SKYLIGHT_OT_meter_read.poll(bpy.context)
-        assert module.operators.SKYLIGHT_OT_capture.poll(bpy.context)
+        assert not module.operators.SKYLIGHT_OT_capture.poll(bpy.context)  # no camera yet
+        state.camera_connected = True  # as Connect Camera leaves it
+        try:
+            assert module.operators.SKYLIGHT_OT_capture.poll(bpy.context)
+        finally:
+            state.camera_connected = False
         assert context.window_manager.calls[-2:] == [("timer_remove", "timer"), ("progress_end",)]
         assert context.workspace.texts[-1] is None
 

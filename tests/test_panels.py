@@ -134,8 +134,8 @@ def test_panels_with_an_image_sky_imported(addon, tmp_path):
     assert bpy.ops.skylight.import_fisheye_hdr(filepath=str(fisheye)) == {"FINISHED"}
     drawn = _draw_all(addon)
     assert "sky.hdr" in drawn["SKYLIGHT_PT_ibl"].labels
-    # The Sky panel, World > Skylight Sky and the Render panel say what the world is.
-    for panel in ("SKYLIGHT_PT_view3d_sky", "SKYLIGHT_PT_world_sky", "SKYLIGHT_PT_render"):
+    # The Sky panel and World > Skylight Sky say what the world is.
+    for panel in ("SKYLIGHT_PT_view3d_sky", "SKYLIGHT_PT_world_sky"):
         text = " ".join(drawn[panel].labels)
         assert "Image sky sky.hdr" in text and "1 source" in text, (panel, text)
 

@@ -14,6 +14,7 @@ viewport (``results``) on the scale of the job's own heat maps, and the panel sh
 sDA300/50% and ASE1000,250h (IES LM-83) and whether the grid meets EN 17037's minimum level.
 """
 
+import json
 import os
 import tempfile
 from pathlib import Path
@@ -94,8 +95,12 @@ def verdict_line(grid):
 
 
 def show_annual_metric(scene, metrics_csv, metric):
-    """Colour the scene's grids by ``metric`` of an annual job's metrics.csv; returns the
-    names of the grids shown."""
+    """Colour the scene's grids by ``metric`` of an annual job's metrics.csv, with the job's
+    verdict (metrics.json beside it) in the legend; returns (the names of the grids shown, the
+    verdict line or "")."""
+    summary = Path(metrics_csv).with_name("metrics.json")
+    verdict = (verdict_line(json.loads(summary.read_text(encoding="utf-8"))["grid"])
+               if summary.is_file() else "")
     job_points, metrics = read_metrics(metrics_csv)
     if metric not in metrics:
         raise SkylightError(f"{metrics_csv} has no {metric} column")
@@ -108,9 +113,9 @@ def show_annual_metric(scene, metrics_csv, metric):
         index = match_sensors(sensor_points(grid)[0], job_points)
         if index is not None:
             set_grid_result(grid, label, unit, values[index], source=str(metrics_csv),
-                            value_range=value_range, log=False)
+                            value_range=value_range, log=False, note=verdict)
             shown.append(grid.name)
-    return shown
+    return shown, verdict
 
 
 class SKYLIGHT_OT_run_annual(JobOperator, bpy.types.Operator):
@@ -164,11 +169,11 @@ class SKYLIGHT_OT_run_annual(JobOperator, bpy.types.Operator):
         scene = context.scene
         settings = scene.skylight_annual
         out = Path(result["out_dir"])
-        shown = show_annual_metric(scene, out / "metrics.csv", settings.metric)
+        shown, verdict = show_annual_metric(scene, out / "metrics.csv", settings.metric)
         state = context.window_manager.skylight_render_state
         label = METRICS[settings.metric][0]
         state.annual_metric = f"{label} on {', '.join(shown)}" if shown else ""
-        state.annual_summary = verdict_line(result["summary"]["grid"])
+        state.annual_summary = verdict or verdict_line(result["summary"]["grid"])
         self.report({"INFO"}, f"{state.annual_summary}; {len(result['files'])} files in {out}")
         return {"FINISHED"}
 
@@ -192,12 +197,13 @@ class SKYLIGHT_OT_show_annual_result(bpy.types.Operator):
         settings = context.scene.skylight_annual
         path = Path(absolute_path(settings.out_dir)) / "metrics.csv"
         try:
-            shown = show_annual_metric(context.scene, path, settings.metric)
+            shown, verdict = show_annual_metric(context.scene, path, settings.metric)
         except SkylightError as err:
             self.report({"ERROR"}, str(err))
             return {"CANCELLED"}
         state = context.window_manager.skylight_render_state
         state.annual_metric = f"{METRICS[settings.metric][0]} on {', '.join(shown)}"
+        state.annual_summary = verdict
         return {"FINISHED"}
 
 

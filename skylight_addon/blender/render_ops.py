@@ -232,12 +232,14 @@ class SKYLIGHT_PT_render(DaylightPanel, bpy.types.Panel):
         layout = split(self.layout)
         width = region_width(context)
         layout.prop(props, "out_dir")
-        row = layout.row(align=True, heading="Sky")
-        row.prop_enum(props, "sky_source", "WORLD", text="As It Is")
-        name = sky_name(context.scene.skylight_site) if hasattr(context.scene,
-                                                                "skylight_site") else "Sky"
+        row = layout.row(align=True)
+        row.use_property_split = False
+        row.prop_enum(props, "sky_source", "WORLD", text="World as It Is")
+        name = sky_name(context.scene.skylight_site).split(",")[0] if hasattr(
+            context.scene, "skylight_site") else "Sky"
         row.prop_enum(props, "sky_source", "GENERATE", text=f"Make {name}")
-        wrapped_labels(layout, render_sky_line(context), width, icon="WORLD")
+        if props.sky_source == "GENERATE":
+            wrapped_labels(layout, render_sky_line(context), width, icon="WORLD")
         if not draw_progress(layout, SKYLIGHT_OT_render.bl_idname, width):
             layout.operator(SKYLIGHT_OT_render.bl_idname, icon="RENDER_STILL")
 

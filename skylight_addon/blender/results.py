@@ -45,10 +45,10 @@ HOVER_PX = 24.0
 
 
 def set_grid_result(grid, quantity, unit, values, errors=None, source="", value_range=None,
-                    log=None):
+                    log=None, note=""):
     """Store a result on sensor grid ``grid``: ``values`` per face (in ``unit``), optional
-    standard errors (same unit), where it came from, and the scale's range and kind (the heat
-    map's own when None)."""
+    standard errors (same unit), where it came from, the scale's range and kind (the heat
+    map's own when None), and a line for the legend (an annual job's verdict)."""
     values = np.asarray(values, dtype=np.float64).ravel()
     if values.size != len(grid.data.polygons):
         raise SkylightError(f"{grid.name!r} has {len(grid.data.polygons)} sensors and the "
@@ -58,7 +58,7 @@ def set_grid_result(grid, quantity, unit, values, errors=None, source="", value_
               "errors": None if errors is None else
               [float(e) if np.isfinite(e) else None for e in np.asarray(errors, float).ravel()],
               "range": None if value_range is None else [float(v) for v in value_range],
-              "log": log}
+              "log": log, "note": note}
     grid[RESULT_KEY] = json.dumps(record)
     _batches.pop(grid.name, None)
     redraw_views()
@@ -71,6 +71,7 @@ class GridResult:
         self.grid = grid
         self.quantity, self.unit = record["quantity"], record["unit"]
         self.source = record.get("source", "")
+        self.note = record.get("note", "")
         self.values = np.array([np.nan if v is None else v for v in record["values"]], float)
         errors = record.get("errors")
         self.errors = None if errors is None else np.array(
@@ -308,6 +309,8 @@ def _draw_legend():
     if shown:
         grid, result = _legend_grid(context, shown)
         lines = [f"{result.quantity} [{result.unit}]", grid.name, stats_line(result)]
+        if result.note:
+            lines.append(result.note)
         sensor = active_sensor(context)
         if sensor is not None:
             lines.append(sensor[0].sensor_line(sensor[1]))
@@ -316,7 +319,7 @@ def _draw_legend():
         bar_w, bar_h = LEGEND_BAR_W * ui, LEGEND_BAR_H * ui
         text_h = 16.0 * ui
         width = max(max(blf.dimensions(font, t)[0] for t in lines), bar_w + 60.0 * ui) + 16 * ui
-        _rect(x0 - 8 * ui, y0 - 8 * ui, x0 + width, y0 + bar_h + (len(lines) + 0.5) * text_h,
+        _rect(x0 - 8 * ui, y0 - 8 * ui, x0 + width, y0 + bar_h + (len(lines) + 1.2) * text_h,
               (0.0, 0.0, 0.0, 0.55))
         steps = 64
         for k in range(steps):
@@ -330,7 +333,7 @@ def _draw_legend():
             blf.position(font, x0 + bar_w + 8 * ui, y - 4 * ui, 0.0)
             blf.draw(font, label)
         for number, text in enumerate(reversed(lines)):
-            blf.position(font, x0, y0 + bar_h + (number + 0.6) * text_h, 0.0)
+            blf.position(font, x0, y0 + bar_h + (number + 1.2) * text_h, 0.0)
             blf.draw(font, text)
     if glare:
         _draw_glare_label(context, glare, font, ui)

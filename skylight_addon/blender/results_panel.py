@@ -10,9 +10,9 @@ from pathlib import Path
 import bpy
 
 from . import results
-from .results import active_sensor, grid_result, sensor_under, stats_line
+from .results import active_sensor, grid_result, sensor_under
 from .sensors import sensor_grids
-from .sidebar import DaylightPanel, order_of, region_width, split
+from .sidebar import DaylightPanel, order_of, region_width
 from .text import wrapped_labels
 
 #: The render's pictures the button opens, in order.
@@ -122,15 +122,16 @@ class SKYLIGHT_PT_results(DaylightPanel, bpy.types.Panel):
         self.layout.prop(context.scene.skylight_results, "show", text="")
 
     def draw(self, context):
-        layout = split(self.layout)
+        layout = self.layout
         width = region_width(context)
         shown = [(g, r) for g in sensor_grids(context.scene) for r in (grid_result(g),) if r]
         if not shown:
             wrapped_labels(layout, "Nothing yet: Render Calibrated colours the sensor grids "
                            "by their illuminance", width, icon="INFO")
-        for grid, result in shown[:3]:
-            wrapped_labels(layout, f"{grid.name}: {result.quantity} [{result.unit}], "
-                           f"{stats_line(result)}", width, icon="COLOR")
+        else:
+            quantities = sorted({f"{r.quantity} [{r.unit}]" for _, r in shown})
+            wrapped_labels(layout, f"Shown: {', '.join(quantities)} (Sensors lists the "
+                           "figures)", width, icon="COLOR")
         sensor = active_sensor(context)
         if sensor is not None:
             wrapped_labels(layout, sensor[0].sensor_line(sensor[1]), width, icon="DOT")

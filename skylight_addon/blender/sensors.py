@@ -850,7 +850,7 @@ class SKYLIGHT_PT_sensors(DaylightPanel, bpy.types.Panel):
         layout = self.layout
         scene = context.scene
         layout.template_list("SKYLIGHT_UL_sensor_grids", "", scene, "objects",
-                             scene.skylight_sensor_list, "active_grid", rows=3)
+                             scene.skylight_sensor_list, "active_grid", rows=2)
         grids = sensor_grids(scene)
         if not grids:
             layout.label(text="No sensor grids yet", icon="INFO")
@@ -860,10 +860,10 @@ class SKYLIGHT_PT_sensors(DaylightPanel, bpy.types.Panel):
             if result is not None:
                 wrapped_labels(layout, f"{grid.name}: {stats_line(result)}", width,
                                icon="COLOR")
-        column = layout.column(align=True)
-        column.operator(SKYLIGHT_OT_add_sensor_grid.bl_idname, icon="MESH_GRID")
-        column.operator(SKYLIGHT_OT_sensor_grid_from_csv.bl_idname, icon="FILE")
-        column.operator(SKYLIGHT_OT_mark_sensor_grid.bl_idname, icon="CHECKMARK")
+        row = layout.row(align=True)
+        row.operator(SKYLIGHT_OT_add_sensor_grid.bl_idname, icon="MESH_GRID")
+        row.operator(SKYLIGHT_OT_sensor_grid_from_csv.bl_idname, text="", icon="FILE")
+        row.operator(SKYLIGHT_OT_mark_sensor_grid.bl_idname, text="", icon="CHECKMARK")
 
 
 classes = (SKYLIGHT_OT_add_sensor_grid, SKYLIGHT_OT_sensor_grid_from_csv,

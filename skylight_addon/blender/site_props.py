@@ -231,7 +231,7 @@ class SkylightSiteSettings(bpy.types.PropertyGroup):
         name="Texture Width", description="Width of the equirectangular sky texture [pixels]; "
         "its height is half of it", default=2048, min=64, max=16384, step=2, subtype="PIXEL")
     viewport_exposure: FloatProperty(
-        name="Viewport Exposure", description="Exposure of the viewport and Material Preview "
+        name="Viewport Exposure (EV)", description="Exposure of the viewport and Material Preview "
         "added to the automatic one [EV, stops]; display only, the calibrated outputs never "
         "pass it", default=0.0, min=-20.0, max=20.0, step=50, precision=1,
         update=on_exposure_setting)

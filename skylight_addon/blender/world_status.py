@@ -41,7 +41,7 @@ def world_line(world):
     """One line that says what ``world`` is (module docstring)."""
     kind = world_kind(world)
     if kind == NONE:
-        return "No world: generate a sky or import one"
+        return "No world yet"
     if kind == OTHER:
         return f"World {world.name!r}, not a skylight sky"
     metadata = world_metadata(world)
@@ -59,7 +59,21 @@ def world_line(world):
         start = str(weather.get("interval_start", ""))[5:16].replace("T", " ")
         return (f"Weather {name}, record {weather.get('record', '?')} ({start}), "
                 f"{_sun(metadata)}")
-    return f"{metadata.get('spec', metadata.get('sky', 'sky'))}, {_sun(metadata)}"
+    level = metadata.get("diffuse_horizontal_lux")
+    dv = f", Dv {float(level):.0f} lx" if level is not None else ""
+    return f"{model_name(str(metadata.get('sky', 'sky')))}{dv}, {_sun(metadata)}"
+
+
+def model_name(sky):
+    """A model sky's short name from its spec: ``cie:12,...`` is "CIE 12", ``gensky:+s -t 2``
+    "gensky +s", ``perez:...`` "Perez sky"."""
+    kind, _, rest = sky.partition(":")
+    head = rest.split(",")[0].split()
+    if kind == "cie":
+        return f"CIE {head[0] if head else ''}".strip()
+    if kind == "gensky":
+        return f"gensky {head[0] if head else ''}".strip()
+    return "Perez sky" if kind == "perez" else sky[:24]
 
 
 def is_image_sky(world):

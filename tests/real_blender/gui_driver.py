@@ -116,6 +116,9 @@ def _shoot(name, note=""):
     for area in _window().screen.areas:
         area.tag_redraw()
     yield 0.5
+    for area in _window().screen.areas:  # again: panels that changed size settle
+        area.tag_redraw()
+    yield 0.5
     whole = OUT / f"{name}.png"
     subprocess.run(["import", "-window", "root", str(whole)], check=True)
     view3d, props = _area("VIEW_3D"), _area("PROPERTIES")
@@ -339,6 +342,7 @@ def _states():
     yield from _shoot("12-annual-metric", "an annual job's Daylight Autonomy on the grid, with "
                       "its legend and the verdict")
 
+    grid = scene.objects["workplane"]  # a new object since Ctrl-Z
     scene.cursor.location = tuple(grid.matrix_world @ grid.data.polygons[27].center)[:2] + (0.0,)
     yield from _f3("Add Eye Camera")
     yield 1.0

@@ -210,6 +210,10 @@ class SKYLIGHT_OT_capture(JobOperator, bpy.types.Operator):
         if RUNTIME.busy:
             cls.poll_message_set("A capture or meter reading is running")
             return False
+        if not RUNTIME.gphoto2_status()[0]:
+            cls.poll_message_set("No camera control: camera features are unavailable here "
+                                 "(the Capture panel says why); the meter still works")
+            return False
         if not capture_state().camera_connected:
             cls.poll_message_set("No camera connected: press Connect Camera first")
             return False
