@@ -110,3 +110,22 @@ def test_image_sky_sources_are_marked_by_their_share(overlay, tmp_path):
         assert marker.share == pytest.approx(source["share_of_image_illuminance"], rel=1e-4)
         zenith = math.degrees(math.acos(marker.direction[2]))
         assert zenith == pytest.approx(source["zenith_deg"], abs=0.01)
+
+
+def test_labels_never_overlap_and_keep_the_first_ones(overlay):
+    """The hour labels of a day whose path crowds them (every hour 5 px apart, 20 px wide
+    labels), with the compass's N among them: no two placed labels' boxes intersect (checked box
+    by box, the reference is plain rectangle geometry), N is always placed, and labels far
+    apart all keep their places at their anchors' upper right."""
+    place = sys.modules["skylight_addon.blender.overlay"].place_labels
+    crowded = [(f"{h}", 100.0 + 5.0 * h, 200.0 + 1.0 * h, 1) for h in range(6, 19)]
+    placed = place(crowded + [("N", 150.0, 220.0, 3)], lambda text: 20.0, 13.0)
+    boxes = [(x, y, x + 20.0, y + 13.0) for _, x, y in placed]
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1:]:
+            assert not (a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]), (a, b)
+    assert "N" in [text for text, _, _ in placed]
+    assert 0 < len(placed) < len(crowded) + 1
+    apart = [(f"{h}", 100.0 * h, 50.0, 1) for h in range(5)]
+    assert place(apart, lambda text: 20.0, 13.0) == [(f"{h}", 100.0 * h + 6.0, 56.0)
+                                                     for h in range(5)]

@@ -234,12 +234,12 @@ def test_gui_states_run_without_python_errors(gui_run):
     assert not errors, "\n".join(errors)
     assert [s["name"] for s in report["states"]] == [
         "01-default-tab", "02-dropped-picture", "03-drop-options", "04-image-sky-imported",
-        "05-render-running", "06-render-results", "07-probe-sensor", "08-result-images",
-        "09-generate-asks", "10-generated-sky", "11-undo-restores-picture", "12-annual-metric",
-        "13-glare", "14-camera-unavailable", "15-meter-reading", "16-overlay-image-sky",
-        "17-overlay-generated-sky"]
+        "05-viewport-exposed", "06-render-running", "07-render-results", "08-probe-sensor",
+        "09-result-images", "10-generate-asks", "11-generated-sky", "12-undo-restores-picture",
+        "13-annual-metric", "14-glare", "15-camera-unavailable", "16-meter-reading",
+        "17-overlay-image-sky", "18-overlay-generated-sky"]
     assert "no camera found" in report["camera_connect"]
-    running = next(s for s in report["states"] if s["name"] == "05-render-running")
+    running = next(s for s in report["states"] if s["name"] == "06-render-running")
     assert "skylight.render" in running["jobs"], running["jobs"]  # the panel's progress bar
 
 
@@ -248,6 +248,7 @@ def test_gui_render_keeps_the_image_sky_and_shows_results(gui_run):
     replaces it only when confirmed and Ctrl-Z brings it back; the probed sensor, the images
     window, the annual metric on the grid and the eye camera's DGP class are there."""
     report, _ = gui_run
+    assert report["viewport_view"][0] == "AgX" and report["viewport_view"][1] < -3.0
     assert report["world_after_render"] == "IMAGE"
     assert report["world_after_generate"] == "MODEL"
     assert report["world_after_undo"] == "IMAGE"

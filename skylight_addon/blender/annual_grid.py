@@ -8,8 +8,8 @@ viewport colours by; linear, as colour attributes are), made the grid's active c
 that the viewport's Solid shading coloured by Attribute (Blender's "VERTEX" colour type) shows
 the metric over the plan.
 
-**Show Annual Metric** (Annual > Show from metrics.csv) reads an annual job's ``metrics.csv``, finds each of the
-scene's sensor grids among its sensors by position (a face centre within 1 mm of a sensor, so
+**Show Annual Metric** (Annual > Show from metrics.csv) reads an annual job's ``metrics.csv``,
+finds each of the scene's sensor grids among its sensors by position (a face centre within 1 mm of a sensor, so
 the grid's order need not be the job's), and shows the chosen metric on them, also as the
 viewport's results (``results``).
 """

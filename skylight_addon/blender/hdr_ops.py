@@ -101,7 +101,8 @@ class SkylightHdrSettings(bpy.types.PropertyGroup):
                          subtype="ANGLE", unit="ROTATION",
                          description="Compass azimuth at the top of a sky-dome picture")
     nd_transmittance: FloatProperty(name="Transmittance", default=1.0, min=1e-7, max=1.0,
-                                    precision=4, subtype="FACTOR", description="ND filter transmittance [0..1]")
+                                    precision=4, subtype="FACTOR",
+                                    description="ND filter transmittance [0..1]")
     nd_all_frames: BoolProperty(name="Every Frame", default=True,
                                 description="Every frame went through the filter (off: only "
                                 "the frames at the f-number below)")

@@ -7,7 +7,10 @@ the drawn sun is where ``Generate sky`` puts the Sun lamp; they follow the site,
 settings as they change. The overlay is off by default; turned on (Sky panel > Viewport
 overlay), it adds two draw handlers to the 3D View (lines and points after the scene, labels in
 pixels), which are removed again when it is turned off, so it costs nothing while off. The
-geometry is recomputed only when a setting it depends on changes.
+geometry is recomputed only when a setting it depends on changes. Labels never overlap
+(:func:`place_labels`: the compass first, then the sources, then every hour that fits), a
+source's label starts beyond its marker, and all are drawn with a shadow to stay readable over
+the sky.
 """
 
 import math
@@ -204,8 +207,9 @@ def place_labels(labels, width_of, height_px, gap_px=2.0):
     placed, boxes = [], []
     for text, x, y, _ in sorted(labels, key=lambda label: -label[3]):
         width = width_of(text)
-        for left, bottom in ((x + 6.0, y + 6.0), (x - 6.0 - width, y + 6.0),
-                             (x + 6.0, y - 6.0 - height_px), (x - 6.0 - width, y - 6.0 - height_px)):
+        below = y - 6.0 - height_px
+        for left, bottom in ((x + 6.0, y + 6.0), (x - 6.0 - width, y + 6.0), (x + 6.0, below),
+                             (x - 6.0 - width, below)):
             box = (left - gap_px, bottom - gap_px, left + width + gap_px,
                    bottom + height_px + gap_px)
             if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3]

@@ -30,7 +30,7 @@ from ..core.outputs.heatmap import heatmap_scale
 #: The grid object's custom property holding its result (JSON).
 RESULT_KEY = "skylight_result"
 #: The scene's custom property holding the last glare evaluation (JSON).
-GLARE_KEY = "skylight_glare"
+GLARE_KEY = "skylight_glare_result"
 #: Opacity of the grids' colours over the scene.
 GRID_ALPHA = 0.85
 #: Legend geometry [px at UI scale 1].

@@ -817,7 +817,7 @@ class SKYLIGHT_UL_sensor_grids(bpy.types.UIList):
         split.prop(item, "name", text="", emboss=False, icon="LIGHTPROBE_PLANE")
         count = len(item.data.polygons)
         split.label(text=f"{count}, {format_value(figures['mean'])} {result.unit}"
-                    if figures else f"{count} sensors")
+                    if figures else f"{count} sensor{'' if count == 1 else 's'}")
 
     def filter_items(self, context, data, propname):
         objects = getattr(data, propname)
@@ -854,12 +854,16 @@ class SKYLIGHT_PT_sensors(DaylightPanel, bpy.types.Panel):
         grids = sensor_grids(scene)
         if not grids:
             layout.label(text="No sensor grids yet", icon="INFO")
-        width = region_width(context)
-        for grid in grids[:4]:
-            result = grid_result(grid)
-            if result is not None:
-                wrapped_labels(layout, f"{grid.name}: {stats_line(result)}", width,
-                               icon="COLOR")
+        # The figures of the active grid (the active object's, else the list's, else the first
+        # grid with results).
+        index = scene.skylight_sensor_list.active_grid
+        listed = scene.objects[index] if 0 <= index < len(scene.objects) else None
+        chosen = next((g for g in (context.active_object, listed, *grids)
+                       if g in grids and grid_result(g) is not None), None)
+        result = grid_result(chosen)
+        if result is not None:
+            wrapped_labels(layout, f"{chosen.name}: {stats_line(result)}", region_width(context),
+                           icon="COLOR")
         row = layout.row(align=True)
         row.operator(SKYLIGHT_OT_add_sensor_grid.bl_idname, icon="MESH_GRID")
         row.operator(SKYLIGHT_OT_sensor_grid_from_csv.bl_idname, text="", icon="FILE")

@@ -265,6 +265,17 @@ def _states():
     yield from _shoot("04-image-sky-imported", f"the fisheye {name} imported as the sky: the "
                       "Sky and Render panels say so, the viewport is exposed for it")
 
+    shading = _area("VIEW_3D").spaces.active.shading
+    scene.cycles.preview_samples = 4
+    shading.type = "RENDERED"
+    yield 12.0
+    report["viewport_view"] = [scene.view_settings.view_transform,
+                               round(scene.view_settings.exposure, 2)]
+    yield from _shoot("05-viewport-exposed", "the rendered viewport under the calibrated image "
+                      "sky: AgX with the automatic exposure")
+    shading.type = "SOLID"
+    yield 1.0
+
     render = scene.skylight_render
     render.out_dir = "//../out/real-blender/gui-render"
     render.overwrite = True
@@ -276,7 +287,7 @@ def _states():
     yield from _wait_until(lambda: _running("skylight.render") or state.out_dir,
                            "the render job's start")
     yield 1.0
-    yield from _shoot("05-render-running", "Render Calibrated (F3): its progress in the panel "
+    yield from _shoot("06-render-running", "Render Calibrated (F3): its progress in the panel "
                       "and the status bar")
     yield from _wait_until(lambda: state.out_dir, "the render job")
     scene = bpy.context.scene
@@ -284,7 +295,7 @@ def _states():
     _select("workplane")
     _view_from_above(scene, ["workplane"])
     yield 1.0
-    yield from _shoot("06-render-results", "the render's results: the grids coloured on the "
+    yield from _shoot("07-render-results", "the render's results: the grids coloured on the "
                       "heat map's scale through the closed room, the legend, the Sensors "
                       "list's figures; the picture is still the sky")
 
@@ -299,7 +310,7 @@ def _states():
                     str(int(_window().height - (region.y + at.y)))], check=True)
     yield 1.0
     report["probed"] = dict(results.HOVER)
-    yield from _shoot("07-probe-sensor", "Probe Sensors: the sensor under the mouse, its lux "
+    yield from _shoot("08-probe-sensor", "Probe Sensors: the sensor under the mouse, its lux "
                       "and standard error in the legend")
     subprocess.run(["xdotool", "key", "Escape"], check=True)
     yield 0.5
@@ -308,7 +319,7 @@ def _states():
     yield from _f3("Open Images")
     yield 2.0
     report["image_windows"] = len(bpy.context.window_manager.windows) - windows
-    yield from _shoot("08-result-images", "Open Images: the false colour picture and the "
+    yield from _shoot("09-result-images", "Open Images: the false colour picture and the "
                       "illuminance heat map in Image Editors")
     for extra in list(bpy.context.window_manager.windows)[windows:]:
         with bpy.context.temp_override(window=extra):
@@ -317,17 +328,17 @@ def _states():
 
     yield from _f3("Generate Sky")
     yield 1.0
-    yield from _shoot("09-generate-asks", "Generate Sky over the image sky asks first")
+    yield from _shoot("10-generate-asks", "Generate Sky over the image sky asks first")
     subprocess.run(["xdotool", "key", "Return"], check=True)
     yield 2.0
     report["world_after_generate"] = _world_kind()
-    yield from _shoot("10-generated-sky", "confirmed: the CIE 12 sky of the Sky panel, said "
+    yield from _shoot("11-generated-sky", "confirmed: the CIE 12 sky of the Sky panel, said "
                       "in one line")
     subprocess.run(["xdotool", "key", "ctrl+z"], check=True)
     yield 2.0
     scene = bpy.context.scene
     report["world_after_undo"] = _world_kind()
-    yield from _shoot("11-undo-restores-picture", "Ctrl-Z: the imported picture is the sky "
+    yield from _shoot("12-undo-restores-picture", "Ctrl-Z: the imported picture is the sky "
                       "again")
 
     annual = scene.skylight_annual
@@ -339,7 +350,7 @@ def _states():
     result = results.grid_result(scene.objects["workplane"])
     report["annual_metric"] = None if result is None else [result.quantity, result.unit]
     _select("workplane")
-    yield from _shoot("12-annual-metric", "an annual job's Daylight Autonomy on the grid, with "
+    yield from _shoot("13-annual-metric", "an annual job's Daylight Autonomy on the grid, with "
                       "its legend and the verdict")
 
     grid = scene.objects["workplane"]  # a new object since Ctrl-Z
@@ -355,7 +366,7 @@ def _states():
     report["glare"] = results.glare_record(scene)
     _view_from_above(scene, ["workplane"])
     yield 1.0
-    yield from _shoot("13-glare", "Evaluate Glare: the eye camera's DGP class at the camera "
+    yield from _shoot("14-glare", "Evaluate Glare: the eye camera's DGP class at the camera "
                       "and in the Glare panel")
 
     _open_panels({"SKYLIGHT_PT_capture"})
@@ -366,7 +377,7 @@ def _states():
         except RuntimeError as err:  # no camera: the operator reports it, the panel says so
             report["camera_connect"] = str(err).strip()
     yield 0.5
-    yield from _shoot("14-camera-unavailable", "Connect Camera pressed with no camera attached")
+    yield from _shoot("15-camera-unavailable", "Connect Camera pressed with no camera attached")
 
     _open_panels({"SKYLIGHT_PT_meter"})
     simulator, port = _start_t10_simulator(23456.0)
@@ -380,20 +391,20 @@ def _states():
         yield from _wait_until(lambda: len(readings) > count, "the meter reading")
         report["meter_reading"] = {"value": readings[-1].value, "unit": readings[-1].unit}
         yield 0.5
-        yield from _shoot("15-meter-reading", f"a T-10A reading from the simulator on {port}")
+        yield from _shoot("16-meter-reading", f"a T-10A reading from the simulator on {port}")
     finally:
         simulator.terminate()
 
     scene.skylight_overlay.show = True
     _frame_dome(scene)
     yield 1.0
-    yield from _shoot("16-overlay-image-sky", "the sun-path overlay over the imported image "
+    yield from _shoot("17-overlay-image-sky", "the sun-path overlay over the imported image "
                       "sky, its sources marked by their share, labels apart")
 
     with _override():
         bpy.ops.skylight.generate_sky()
     yield 1.0
-    yield from _shoot("17-overlay-generated-sky", "the overlay after Generate Sky: the sun on "
+    yield from _shoot("18-overlay-generated-sky", "the overlay after Generate Sky: the sun on "
                       "its path, where the Sun lamp points; hour labels never overlap")
 
 
