@@ -227,6 +227,7 @@ def test_esc_cancels_the_render_with_no_outputs_left(jobs, tmp_path):
         props.images = False
         props.sensor_precision, props.sensor_samples = 0.0, 16
         scene.skylight_site.sky_kind = "CIE_OVERCAST"
+        props.sky_source = "GENERATE"  # the office has no world: make the Sky panel's sky
         operator = _operator(jobs, base=render_ops.SKYLIGHT_OT_render)
         context = _context(scene)
         assert operator.invoke(context, None) == {"RUNNING_MODAL"}

@@ -117,6 +117,7 @@ def test_render_operator_blocks_in_background(tmp_path):
         props.sensor_precision = 0.0  # a fixed number of samples
         props.sensor_samples = 64
         scene.skylight_site.sky_kind = "CIE_OVERCAST"
+        props.sky_source = "GENERATE"  # the office has no world: make the Sky panel's sky
         assert bpy.app.background
         assert bpy.ops.skylight.render() == {"FINISHED"}
         assert (tmp_path / "ui" / "illuminance.csv").exists()
