@@ -216,7 +216,7 @@ def _view_from_above(scene, names):
 def _open_panels(idnames, first=True):
     """Register the panels ``idnames`` again open (and, with ``first``, at the top of the tab)
     for the states after the architect's path (the meter and the camera)."""
-    panels = [c for c in _panel_classes() if c.bl_idname in idnames
+    panels = [c for c in _panel_classes() if getattr(c, "bl_idname", c.__name__) in idnames
               or getattr(c, "bl_parent_id", "") in idnames]
     for cls in reversed(panels):
         bpy.utils.unregister_class(cls)
