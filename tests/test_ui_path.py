@@ -180,3 +180,26 @@ def test_annual_from_the_panel_colours_the_grid(addon, shared_data, tmp_path):
     line = bpy.context.window_manager.skylight_render_state.annual_summary
     assert line.startswith(f"sDA {grid_metrics['sda_percent']:.0f} %, "
                            f"ASE {grid_metrics['ase_percent']:.0f} %")
+
+
+def test_generate_sky_line_names_the_model_and_pvlibs_sun(addon):
+    """Generate Sky on the office (CIE 12, Seattle, 2026-03-21 15:00 UTC-8): the world's line is
+    "CIE 12, Dv ... lx, sun A° up, Z°" with the sun where pvlib's SPA puts it (within 0.1°)."""
+    import re
+
+    import pandas as pd
+    import pvlib
+
+    world_status = sys.modules["skylight_addon.blender.world_status"]
+    bpy.ops.wm.open_mainfile(filepath=str(OFFICE))
+    scene = bpy.context.scene
+    scene.skylight_site.texture_width = 128
+    assert bpy.ops.skylight.generate_sky() == {"FINISHED"}
+    line = world_status.world_line(scene.world)
+    found = re.fullmatch(r"CIE 12, Dv (\d+) lx, sun ([\d.]+)\u00b0 up, (\d+)\u00b0", line)
+    assert found, line
+    when = pd.DatetimeIndex([pd.Timestamp("2026-03-21 15:00", tz="Etc/GMT+8")])
+    sun = pvlib.solarposition.spa_python(when, 47.6, -122.3, altitude=0.0)
+    assert float(found.group(2)) == pytest.approx(float(sun["apparent_elevation"].iloc[0]),
+                                                  abs=0.1)
+    assert float(found.group(3)) == pytest.approx(float(sun["azimuth"].iloc[0]), abs=0.6)

@@ -14,6 +14,7 @@ viewport (``results``) on the scale of the job's own heat maps, and the panel sh
 sDA300/50% and ASE1000,250h (IES LM-83) and whether the grid meets EN 17037's minimum level.
 """
 
+import importlib.util
 import json
 import os
 import tempfile
@@ -136,6 +137,10 @@ class SKYLIGHT_OT_run_annual(JobOperator, bpy.types.Operator):
             return False
         if scene is None or not sensor_grids(scene):
             cls.poll_message_set("No sensor grid: add one in the Sensors panel")
+            return False
+        if importlib.util.find_spec("distributed") is None:
+            cls.poll_message_set("Dask is not installed in this Blender's Python: pip install "
+                                 "'dask[distributed]' (and the bpy module for its workers)")
             return False
         if not scene.skylight_site.weather_file:
             cls.poll_message_set("No weather file: choose one in the Sky panel (Sky: Weather "
