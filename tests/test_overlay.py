@@ -115,8 +115,8 @@ def test_image_sky_sources_are_marked_by_their_share(overlay, tmp_path):
 def test_labels_never_overlap_and_keep_the_first_ones(overlay):
     """The hour labels of a day whose path crowds them (every hour 5 px apart, 20 px wide
     labels), with the compass's N among them: no two placed labels' boxes intersect (checked box
-    by box, the reference is plain rectangle geometry), N is always placed, and labels far
-    apart all keep their places at their anchors' upper right."""
+    by box, the reference is plain rectangle geometry), N is always placed, none covers the
+    sun's marker, and labels far apart all keep their places at their anchors' upper right."""
     place = sys.modules["skylight_addon.blender.overlay"].place_labels
     crowded = [(f"{h}", 100.0 + 5.0 * h, 200.0 + 1.0 * h, 1) for h in range(6, 19)]
     placed = place(crowded + [("N", 150.0, 220.0, 3)], lambda text: 20.0, 13.0)
@@ -126,6 +126,10 @@ def test_labels_never_overlap_and_keep_the_first_ones(overlay):
             assert not (a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]), (a, b)
     assert "N" in [text for text, _, _ in placed]
     assert 0 < len(placed) < len(crowded) + 1
+    marker = (140.0, 190.0, 170.0, 230.0)  # the sun's marker among them
+    placed = place(crowded, lambda text: 20.0, 13.0, obstacles=[marker])
+    assert all(not (x < marker[2] and marker[0] < x + 20.0 and y < marker[3]
+                    and marker[1] < y + 13.0) for _, x, y in placed)
     apart = [(f"{h}", 100.0 * h, 50.0, 1) for h in range(5)]
     assert place(apart, lambda text: 20.0, 13.0) == [(f"{h}", 100.0 * h + 6.0, 56.0)
                                                      for h in range(5)]

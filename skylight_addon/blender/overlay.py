@@ -195,16 +195,16 @@ def _draw_view():
     gpu.state.blend_set("NONE")
 
 
-def place_labels(labels, width_of, height_px, gap_px=2.0):
+def place_labels(labels, width_of, height_px, gap_px=2.0, obstacles=()):
     """The labels that can be drawn without overlapping, in order of priority.
 
     ``labels`` are (text, x, y, priority) with (x, y) the label's anchor [px]; ``width_of(text)``
     is its width [px] and ``height_px`` the text's height. A label goes at its anchor's right
     and above it, else at its left, else below; a label whose every place overlaps one already
-    placed (or is off its anchor's side) is left out. Returns (text, x, y) of the placed ones,
-    their lower-left corners [px].
+    placed (or an obstacle: boxes (x0, y0, x1, y1) [px] of the sun's and the sources' markers)
+    is left out. Returns (text, x, y) of the placed ones, their lower-left corners [px].
     """
-    placed, boxes = [], []
+    placed, boxes = [], [tuple(box) for box in obstacles]
     for text, x, y, _ in sorted(labels, key=lambda label: -label[3]):
         width = width_of(text)
         below = y - 6.0 - height_px
@@ -244,6 +244,16 @@ def _draw_labels():
     if overlay.show_hours:
         labels += [(f"{h.hour}", geometry.point(h.direction), PATH_COLOUR, 1, 0.0)
                    for h in geometry.path.hours]
+    obstacles = []
+    markers = ([(geometry.point(geometry.path.sun), 9.0 * ui)] if geometry.path.sun is not None
+               else [])
+    if overlay.show_sources:
+        markers += [(geometry.point(m.direction), 0.5 * source_marker_px(m.share) * ui)
+                    for m in geometry.markers]
+    for location, radius in markers:
+        xy = location_3d_to_region_2d(region, view, location)
+        if xy is not None:
+            obstacles.append((xy.x - radius, xy.y - radius, xy.x + radius, xy.y + radius))
     anchors, colours = [], {}
     for text, location, colour, priority, radius in labels:
         xy = location_3d_to_region_2d(region, view, location)
@@ -254,7 +264,8 @@ def _draw_labels():
     blf.enable(font, blf.SHADOW)
     blf.shadow(font, 3, 0.0, 0.0, 0.0, 0.9)
     blf.shadow_offset(font, 1, -1)
-    for text, x, y in place_labels(anchors, lambda t: blf.dimensions(font, t)[0], size):
+    for text, x, y in place_labels(anchors, lambda t: blf.dimensions(font, t)[0], size,
+                                   obstacles=obstacles):
         blf.color(font, *colours[text])
         blf.position(font, x, y, 0.0)
         blf.draw(font, text)

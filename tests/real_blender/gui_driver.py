@@ -213,18 +213,27 @@ def _view_from_above(scene, names):
     view.view_distance = 3.2 * size
 
 
-def _open_panels(idnames, first=True):
-    """Register the panels ``idnames`` again open (and, with ``first``, at the top of the tab)
-    for the states after the architect's path (the meter and the camera)."""
+def _open_panels(idnames):
+    """Register the panels ``idnames`` again open, for the states after the architect's path
+    (the camera and the meter, closed by default)."""
     panels = [c for c in _panel_classes() if getattr(c, "bl_idname", c.__name__) in idnames
               or getattr(c, "bl_parent_id", "") in idnames]
     for cls in reversed(panels):
         bpy.utils.unregister_class(cls)
     for cls in panels:
         cls.bl_options = set(getattr(cls, "bl_options", set())) - {"DEFAULT_CLOSED"}
-        if first and cls.bl_idname in idnames:
-            cls.bl_order = -1
         bpy.utils.register_class(cls)
+
+
+def _scroll_sidebar(clicks):
+    """Scroll the sidebar with the mouse wheel (down for positive ``clicks``)."""
+    sidebar = _region(_area("VIEW_3D"), "UI")
+    x = sidebar.x + sidebar.width // 2
+    y = _window().height - (sidebar.y + sidebar.height // 2)
+    subprocess.run(["xdotool", "mousemove", str(x), str(y)], check=True)
+    button = "5" if clicks > 0 else "4"
+    subprocess.run(["xdotool", "click", "--repeat", str(abs(clicks)), "--delay", "20", button],
+                   check=True)
 
 
 def _states():
@@ -279,14 +288,13 @@ def _states():
     render = scene.skylight_render
     render.out_dir = "//../out/real-blender/gui-render"
     render.overwrite = True
-    render.samples, render.sensor_precision, render.sensor_samples = 16, 0.0, 512
+    render.samples, render.sensor_precision, render.sensor_samples = 64, 0.0, 2048
     scene.render.resolution_x, scene.render.resolution_y = 160, 120
     state = bpy.context.window_manager.skylight_render_state
     state.out_dir = ""
     yield from _f3("Render Calibrated")
     yield from _wait_until(lambda: _running("skylight.render") or state.out_dir,
                            "the render job's start")
-    yield 1.0
     yield from _shoot("06-render-running", "Render Calibrated (F3): its progress in the panel "
                       "and the status bar")
     yield from _wait_until(lambda: state.out_dir, "the render job")
@@ -369,8 +377,10 @@ def _states():
     yield from _shoot("14-glare", "Evaluate Glare: the eye camera's DGP class at the camera "
                       "and in the Glare panel")
 
-    _open_panels({"SKYLIGHT_PT_capture"})
-    yield 0.5
+    _open_panels({"SKYLIGHT_PT_capture", "SKYLIGHT_PT_meter"})
+    yield 1.0
+    _scroll_sidebar(60)  # to the capture chain at the tab's end
+    yield 1.0
     with _override():
         try:
             bpy.ops.skylight.camera_connect()
@@ -379,7 +389,6 @@ def _states():
     yield 0.5
     yield from _shoot("15-camera-unavailable", "Connect Camera pressed with no camera attached")
 
-    _open_panels({"SKYLIGHT_PT_meter"})
     simulator, port = _start_t10_simulator(23456.0)
     try:
         capture = scene.skylight_capture
@@ -395,6 +404,7 @@ def _states():
     finally:
         simulator.terminate()
 
+    _scroll_sidebar(-60)
     scene.skylight_overlay.show = True
     _frame_dome(scene)
     yield 1.0
