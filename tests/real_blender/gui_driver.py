@@ -213,16 +213,14 @@ def _view_from_above(scene, names):
     view.view_distance = 3.2 * size
 
 
-def _open_panels(idnames):
-    """Register the panels ``idnames`` again open, for the states after the architect's path
-    (the camera and the meter, closed by default)."""
-    panels = [c for c in _panel_classes() if getattr(c, "bl_idname", c.__name__) in idnames
-              or getattr(c, "bl_parent_id", "") in idnames]
-    for cls in reversed(panels):
-        bpy.utils.unregister_class(cls)
-    for cls in panels:
-        cls.bl_options = set(getattr(cls, "bl_options", set())) - {"DEFAULT_CLOSED"}
-        bpy.utils.register_class(cls)
+def _click_header_from_end(place):
+    """Click the header of the ``place``-th panel from the end of the sidebar scrolled to its
+    end (1: the last), closed panels' headers being 28 px apart at UI scale 1."""
+    sidebar = _region(_area("VIEW_3D"), "UI")
+    scale = bpy.context.preferences.view.ui_scale
+    x = sidebar.x + int(60 * scale)
+    y = _window().height - (sidebar.y + int((14 + 28 * (place - 1)) * scale))
+    subprocess.run(["xdotool", "mousemove", str(x), str(y), "click", "1"], check=True)
 
 
 def _scroll_sidebar(clicks):
@@ -377,9 +375,16 @@ def _states():
     yield from _shoot("14-glare", "Evaluate Glare: the eye camera's DGP class at the camera "
                       "and in the Glare panel")
 
-    _open_panels({"SKYLIGHT_PT_capture", "SKYLIGHT_PT_meter"})
+    # The capture chain, closed at the tab's end: the Meter and Capture headers clicked open.
+    _scroll_sidebar(60)
     yield 1.0
-    _scroll_sidebar(60)  # to the capture chain at the tab's end
+    _click_header_from_end(3)  # Meter (then Capture, HDR Assembly)
+    yield 1.0
+    _scroll_sidebar(60)
+    yield 1.0
+    _click_header_from_end(2)  # Capture
+    yield 1.0
+    _scroll_sidebar(60)
     yield 1.0
     with _override():
         try:
