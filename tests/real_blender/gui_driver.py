@@ -113,6 +113,7 @@ def _crop_box(area, region):
 
 def _shoot(name, note=""):
     """Redraw, then capture the screen (a generator: the redraw happens between two steps)."""
+    jobs = dict(sys.modules[_addon_blender().__name__ + ".jobs"].RUNNING)  # as the shot begins
     for area in _window().screen.areas:
         area.tag_redraw()
     yield 0.5
@@ -132,9 +133,8 @@ def _shoot(name, note=""):
                         str(path)], check=True)
         shots[key] = path.name
     report["sidebar_width_px"] = sidebar.width
-    jobs = sys.modules[_addon_blender().__name__ + ".jobs"]
     report["states"].append({"name": name, "note": note, "shots": shots, "cut": _cut_texts(),
-                             "jobs": dict(jobs.RUNNING)})
+                             "jobs": jobs})
 
 
 def _wait_until(condition, what):
@@ -221,6 +221,9 @@ def _click_header_from_end(place):
     x = sidebar.x + int(60 * scale)
     y = _window().height - (sidebar.y + int((14 + 28 * (place - 1)) * scale))
     subprocess.run(["xdotool", "mousemove", str(x), str(y), "click", "1"], check=True)
+    window = _region(_area("VIEW_3D"), "WINDOW")
+    subprocess.run(["xdotool", "mousemove", str(window.x + window.width // 2),
+                    str(_window().height - (window.y + window.height // 2))], check=True)
 
 
 def _scroll_sidebar(clicks):
@@ -232,6 +235,9 @@ def _scroll_sidebar(clicks):
     button = "5" if clicks > 0 else "4"
     subprocess.run(["xdotool", "click", "--repeat", str(abs(clicks)), "--delay", "20", button],
                    check=True)
+    window = _region(_area("VIEW_3D"), "WINDOW")  # away, so that no tooltip covers the tab
+    subprocess.run(["xdotool", "mousemove", str(window.x + window.width // 2),
+                    str(_window().height - (window.y + window.height // 2))], check=True)
 
 
 def _states():
@@ -286,8 +292,8 @@ def _states():
     render = scene.skylight_render
     render.out_dir = "//../out/real-blender/gui-render"
     render.overwrite = True
-    render.samples, render.sensor_precision, render.sensor_samples = 64, 0.0, 2048
-    scene.render.resolution_x, scene.render.resolution_y = 160, 120
+    render.samples, render.sensor_precision, render.sensor_samples = 128, 0.0, 4096
+    scene.render.resolution_x, scene.render.resolution_y = 320, 240
     state = bpy.context.window_manager.skylight_render_state
     state.out_dir = ""
     yield from _f3("Render Calibrated")
