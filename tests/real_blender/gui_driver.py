@@ -220,7 +220,10 @@ def _click_header_from_end(place):
     scale = bpy.context.preferences.view.ui_scale
     x = sidebar.x + int(60 * scale)
     y = _window().height - (sidebar.y + int((14 + 28 * (place - 1)) * scale))
-    subprocess.run(["xdotool", "mousemove", str(x), str(y), "click", "1"], check=True)
+    # A pause between the move and the click: Blender takes the click to the region the mouse
+    # has entered only once it has seen the move.
+    subprocess.run(["xdotool", "mousemove", str(x), str(y), "sleep", "0.6", "click", "1",
+                    "sleep", "0.3"], check=True)
     window = _region(_area("VIEW_3D"), "WINDOW")
     subprocess.run(["xdotool", "mousemove", str(window.x + window.width // 2),
                     str(_window().height - (window.y + window.height // 2))], check=True)
