@@ -224,6 +224,10 @@ def _click_header_from_end(place):
     # has entered only once it has seen the move.
     subprocess.run(["xdotool", "mousemove", str(x), str(y), "sleep", "0.6", "click", "1",
                     "sleep", "0.3"], check=True)
+
+
+def _mouse_to_viewport():
+    """The mouse over the 3D View, so that no tooltip covers the sidebar in a screenshot."""
     window = _region(_area("VIEW_3D"), "WINDOW")
     subprocess.run(["xdotool", "mousemove", str(window.x + window.width // 2),
                     str(_window().height - (window.y + window.height // 2))], check=True)
@@ -238,9 +242,6 @@ def _scroll_sidebar(clicks):
     button = "5" if clicks > 0 else "4"
     subprocess.run(["xdotool", "click", "--repeat", str(abs(clicks)), "--delay", "20", button],
                    check=True)
-    window = _region(_area("VIEW_3D"), "WINDOW")  # away, so that no tooltip covers the tab
-    subprocess.run(["xdotool", "mousemove", str(window.x + window.width // 2),
-                    str(_window().height - (window.y + window.height // 2))], check=True)
 
 
 def _states():
@@ -394,6 +395,8 @@ def _states():
     _click_header_from_end(2)  # Capture
     yield 1.0
     _scroll_sidebar(60)
+    yield 1.0
+    _mouse_to_viewport()
     yield 1.0
     with _override():
         try:
