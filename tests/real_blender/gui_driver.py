@@ -386,16 +386,15 @@ def _states():
                       "and in the Glare panel")
 
     # The capture chain, closed at the tab's end: the Meter and Capture headers clicked open.
+    # Capture first: it opens downwards, so the Meter header above it stays where it was.
     _scroll_sidebar(60)
-    yield 1.0
-    _click_header_from_end(3)  # Meter (then Capture, HDR Assembly)
-    yield 1.0
+    yield 1.5
+    _click_header_from_end(2)  # Capture (then HDR Assembly)
+    yield 1.5
+    _click_header_from_end(3)  # Meter, just above it
+    yield 1.5
     _scroll_sidebar(60)
-    yield 1.0
-    _click_header_from_end(2)  # Capture
-    yield 1.0
-    _scroll_sidebar(60)
-    yield 1.0
+    yield 1.5
     _mouse_to_viewport()
     yield 1.0
     with _override():
