@@ -10,9 +10,10 @@ import importlib
 import bpy
 
 #: Modules of this package that register something, in registration order.
-MODULES = ("site_props", "sky_ops", "overlay", "sensors", "eye_camera", "render_ops",
-           "match_ops", "annual_grid", "passes", "ibl_ops", "hdr_ops", "capture_ui",
-           "fit_sky_ops", "materials_check", "materials", "radiance_import")
+MODULES = ("site_props", "sky_ops", "overlay", "results", "sensors", "eye_camera", "render_ops",
+           "results_panel", "match_ops", "annual_grid", "annual_ops", "glare_ops", "passes",
+           "ibl_ops", "hdr_ops", "capture_ui", "fit_sky_ops", "materials", "materials_check",
+           "radiance_import")
 
 
 def _modules():

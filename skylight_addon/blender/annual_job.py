@@ -136,11 +136,16 @@ def _scene_materials(scene):
 
 
 def _read_scene(blend, sensor_objects):
-    """The sensors (points, normals, grid names and sizes), the channels per sky bake, the
-    north offset and the direct suns' method of the .blend; opened here (bpy), checked."""
+    """:func:`scene_inputs` of the .blend, opened here (bpy)."""
     with blender_stdout_to("devnull"):
         open_blend(blend)
-    scene = bpy.context.scene
+    return scene_inputs(bpy.context.scene, sensor_objects, blend)
+
+
+def scene_inputs(scene, sensor_objects=None, blend="the scene"):
+    """The sensors (points, normals, grid names and sizes), the channels per sky bake, the
+    north offset and the direct suns' method of ``scene`` (the open file's, on the main
+    thread), checked."""
     bpy.context.view_layer.update()
     grids = ([sensors.find_sensor_grid(scene, name) for name in sensor_objects]
              if sensor_objects else sensors.sensor_grids(scene))
@@ -207,7 +212,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                  connect_timeout_s=CONNECT_TIMEOUT_S, bakes_per_task=BAKES_PER_TASK,
                  suns_per_task=SUNS_PER_TASK, water_cm=GENDAYMTX_WATER_CM, sun_at="middle",
                  method="auto", passes=None, target=None, time_limit_s=None, device="auto",
-                 glare_views=None):
+                 glare_views=None, inputs=None):
     """Do an annual job step by step, yielding ``(fraction_done, message)`` (module docstring).
 
     Parameters
@@ -270,6 +275,9 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         DGP) at the end, and during the job with
         ``progress``: one ``PassEstimate.summary()`` per pass of the render method (for a
         panel drawing the metrics as they converge).
+    inputs : tuple or None
+        :func:`scene_inputs` of the scene ``blend`` holds, read already (the UI's open file,
+        saved to ``blend``); None opens ``blend`` here to read them.
     """
     started = time.time()
     if int(mf) not in (1, 2, 4):
@@ -300,7 +308,9 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         yield 0.01, f"sky matrix of {Path(epw).name} (MF {mf})"
         sky = sky_matrix(data, int(mf), water_cm=water_cm, sun_at=sun_at)
         closure = closure_check(data)
-        points, normals, grids, channels, north, direct = _read_scene(blend, sensor_objects)
+        if inputs is None:
+            inputs = _read_scene(blend, sensor_objects)
+        points, normals, grids, channels, north, direct = inputs
         sky_method = _sky_method(method, direct)
         views = read_views(glare_views) if glare_views is not None else []
         if views and direct != "rays":

@@ -30,7 +30,7 @@ from ..core.radiance.materials import GLASS_INDEX
 from .materials import GROUP_NAMES
 from .reporting import reports_errors
 from .sensors import is_sensor_grid
-from .sidebar import DaylightPanel
+from .sidebar import DaylightPanel, order_of
 
 _SHADERS = {"ShaderNodeBsdfPrincipled": "principled", "ShaderNodeBsdfDiffuse": "diffuse",
             "ShaderNodeBsdfGlossy": "glossy", "ShaderNodeBsdfAnisotropic": "glossy",
@@ -353,6 +353,7 @@ class SKYLIGHT_PT_materials_check(DaylightPanel, bpy.types.Panel):
 
     bl_label = "Materials"
     bl_idname = "SKYLIGHT_PT_materials_check"
+    bl_order = order_of("SKYLIGHT_PT_materials_check")
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
