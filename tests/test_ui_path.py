@@ -88,11 +88,11 @@ def test_render_renders_the_imported_picture_and_keeps_it(office, tmp_path):
     assert world_status.world_line(office.world).startswith("Image sky sky.hdr")
     lux = _csv_lux(tmp_path / "render" / "illuminance.csv")
     start = 0
-    for entry in summary["illuminance"]["grids"]:
-        result = results.grid_result(office.objects[entry["name"]])
-        np.testing.assert_allclose(result.values, lux[start:start + entry["sensors"]],
+    for name, figures in summary["illuminance"]["grids"].items():
+        result = results.grid_result(office.objects[name])
+        np.testing.assert_allclose(result.values, lux[start:start + figures["sensors"]],
                                    rtol=1e-5)
-        start += entry["sensors"]
+        start += figures["sensors"]
     assert start == lux.size
 
 

@@ -64,7 +64,7 @@ class SkylightRenderSettings(bpy.types.PropertyGroup):
                                 description="Samples per illuminance sensor when Sensor Error is "
                                 "0 (in 16 batches, rounded up to a multiple of 16)")
     sensor_precision: FloatProperty(
-        name="Sensor Error", subtype="PERCENTAGE", default=2.0, min=0.0, max=50.0, precision=1,
+        name="Sensor Error", subtype="PERCENTAGE", default=1.0, min=0.0, max=50.0, precision=1,
         description="Sample the sensors until their relative standard error is at most this "
         "(for the Sensor Share of them); 0: a fixed number of sensor samples")
     precision_quantile: FloatProperty(

@@ -174,7 +174,8 @@ def active_sensor(context):
 
 def show_render_results(scene, out_dir, summary):
     """Store a render's sensor readings (``illuminance.csv`` in ``out_dir``) on the scene's
-    grids, in the order of the summary's ``illuminance.grids``; returns the grids' names."""
+    grids, in the order of the summary's ``illuminance.grids`` (each grid's figures by its name);
+    returns the grids' names."""
     from pathlib import Path
 
     path = Path(out_dir) / "illuminance.csv"
@@ -183,9 +184,9 @@ def show_render_results(scene, out_dir, summary):
     table = np.genfromtxt(path, delimiter=",", names=True)
     lux, stderr = np.atleast_1d(table["lux"]), np.atleast_1d(table["lux_stderr"])
     shown, start = [], 0
-    for entry in summary.get("illuminance", {}).get("grids", []):
-        count = int(entry.get("sensors", 0))
-        grid = scene.objects.get(entry.get("name", ""))
+    for name, figures in summary.get("illuminance", {}).get("grids", {}).items():
+        count = int(figures.get("sensors", 0))
+        grid = scene.objects.get(name)
         if grid is not None and grid.type == "MESH" and len(grid.data.polygons) == count:
             set_grid_result(grid, "Illuminance", "lx", lux[start:start + count],
                             stderr[start:start + count], source=str(out_dir))

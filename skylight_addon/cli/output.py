@@ -1,10 +1,11 @@
 """A command's stdout is its result, one JSON line; everything else goes to stderr.
 
 While a command runs (:func:`command_output`), file descriptor 1, where Blender's C code prints
-its notes ("Read blend: ...", "Info: Baking map saved ...", render progress), points at the null
-device: the notes are silenced, so that neither stdout nor a user error's one line on stderr
-holds them (Blender's failures reach skylight as exceptions, which the command reports).
-``sys.stdout`` points at stderr, so a stray ``print`` cannot break the line either. The command
+its notes ("Read blend: ...", render progress), and ``sys.stdout``, where the bpy module prints
+its operators' reports ("Info: Baking map saved ..."), point at the null device: the notes are
+silenced, so that neither stdout nor a user error's one line on stderr holds them (Blender's
+failures reach skylight as exceptions, which the command reports; skylight's own notes go to
+stderr by name). The command
 hands its result to :func:`emit`, which writes it as one JSON line on the stdout the command
 was started with. A command that streams results (``meter read``) emits one line per result.
 """
@@ -29,8 +30,8 @@ def _is_real_stdout(stream):
 
 @contextlib.contextmanager
 def command_output():
-    """Run a command with fd 1 silenced and ``sys.stdout`` sent to stderr (module docstring);
-    :func:`emit` still reaches the stdout the command was started with."""
+    """Run a command with fd 1 and ``sys.stdout`` silenced (module docstring); :func:`emit`
+    still reaches the stdout the command was started with."""
     global _RESULT
     started_with = sys.stdout
     started_with.flush()
@@ -39,9 +40,10 @@ def command_output():
               else started_with)
     previous = _RESULT
     sink = os.open(os.devnull, os.O_WRONLY)
+    silenced = open(os.devnull, "w", encoding="utf-8")
     try:
         os.dup2(sink, 1)
-        sys.stdout = sys.stderr
+        sys.stdout = silenced
         _RESULT = result
         yield
     finally:
@@ -50,6 +52,7 @@ def command_output():
         os.close(saved)
         os.close(sink)
         sys.stdout = started_with
+        silenced.close()
         _RESULT = previous
         if result is not started_with:
             result.close()
