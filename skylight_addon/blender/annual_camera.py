@@ -58,7 +58,7 @@ from ..core.errors import SkylightError
 from ..core.imageio.exr import read_exr
 from ..core.sun_path import site_to_world
 from . import sensors
-from .annual_rays import MIN_SIDE, compile_shader
+from .annual_rays import MIN_SIDE, compile_shader, measurement_pixels
 from .console import blender_stdout_to
 
 #: Most sensors in one render (the shader holds their points and normals as arrays).
@@ -209,16 +209,8 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
     for attribute in ("max_bounces", "diffuse_bounces", "glossy_bounces",
                       "transmission_bounces"):
         setattr(cycles, attribute, max(0, getattr(cycles, attribute) - 1))
-    cycles.use_adaptive_sampling = False
-    cycles.pixel_filter_type = "BOX"
-    cycles.filter_width = 1.0
-    render = scene.render
-    render.use_compositing = render.use_sequencer = False
-    render.use_border = render.use_motion_blur = False
-    render.film_transparent = False
-    render.resolution_percentage = 100
-    render.pixel_aspect_x = render.pixel_aspect_y = 1.0
-    settings = render.image_settings
+    measurement_pixels(scene, filter_width=1.0)
+    settings = scene.render.image_settings
     if hasattr(settings, "media_type"):
         settings.media_type = "MULTI_LAYER_IMAGE"
     settings.file_format = "OPEN_EXR_MULTILAYER"

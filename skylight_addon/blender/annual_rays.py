@@ -104,6 +104,22 @@ def compile_shader(source):
         os.rmdir(folder)
 
 
+def measurement_pixels(scene, filter_width):
+    """A render whose pixel (x, y) is its camera's rays and nothing else: no adaptive sampling,
+    a box filter ``filter_width`` [px] wide, full resolution of square pixels, no border,
+    motion blur, transparency, compositing or sequencer."""
+    cycles = scene.cycles
+    cycles.use_adaptive_sampling = False
+    cycles.pixel_filter_type = "BOX"
+    cycles.filter_width = filter_width
+    render = scene.render
+    render.use_compositing = render.use_sequencer = False
+    render.use_border = render.use_motion_blur = False
+    render.film_transparent = False
+    render.resolution_percentage = 100
+    render.pixel_aspect_x = render.pixel_aspect_y = 1.0
+
+
 def prepare_scene(scene):
     """Set the worker's copy of ``scene`` up for the rays (module docstring): a world seen by
     camera rays only, camera visibility as shadow visibility, sensor grids hidden, every
@@ -131,16 +147,8 @@ def prepare_scene(scene):
     cycles.max_bounces = cycles.diffuse_bounces = cycles.glossy_bounces = 0
     cycles.transmission_bounces = cycles.volume_bounces = 0
     cycles.samples = 1
-    cycles.use_adaptive_sampling = False
-    cycles.pixel_filter_type = "BOX"
-    cycles.filter_width = 0.01
-    render = scene.render
-    render.use_compositing = render.use_sequencer = False
-    render.use_border = render.use_motion_blur = False
-    render.film_transparent = False
-    render.resolution_percentage = 100
-    render.pixel_aspect_x = render.pixel_aspect_y = 1.0
-    settings = render.image_settings
+    measurement_pixels(scene, filter_width=0.01)
+    settings = scene.render.image_settings
     settings.file_format = "OPEN_EXR"
     settings.color_depth = "32"
     settings.color_mode = "RGB"
