@@ -55,6 +55,7 @@ nav:
   - Command line: cli/index.md
   - Quality:
       - Reliability: reliability.md
+      - Reliability of the command line: reliability-cli.md
       - Validation and benchmarks: validation.md
       - Monte Carlo you can trust: monte-carlo.md
       - Files every tool reads: file-compatibility.md

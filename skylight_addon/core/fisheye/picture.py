@@ -17,6 +17,8 @@ from .radiance_view import model_from_view, parse_radiance_view
 
 #: An image circle's radius [px]: at least a pixel, at most a picture's side (2^28 pixels).
 RADIUS_RANGE_PX = (1.0, 1e6)
+#: An image circle's centre [px]: within a radius's reach of the picture's corner.
+CENTRE_RANGE_PX = (-RADIUS_RANGE_PX[1], RADIUS_RANGE_PX[1])
 
 
 def check_pixels(rgb):
@@ -103,8 +105,8 @@ def model_for_image(rgb, header=(), radiance_view=None, projection=None, fov_deg
         raise SkylightError(f"the image circle centre needs 2 numbers X,Y [pixels], got "
                             f"{len(tuple(centre_px))}")
     if centre_px is not None:
-        centre_px = tuple(require_number(v, "image circle centre (--centre)", unit="px")
-                          for v in centre_px)
+        centre_px = tuple(require_number(v, "image circle centre (--centre)",
+                                         *CENTRE_RANGE_PX, "px") for v in centre_px)
     if radius_px is not None:
         radius_px = require_number(radius_px, "image circle radius (--radius)",
                                    *RADIUS_RANGE_PX, "px")
