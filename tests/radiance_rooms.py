@@ -223,12 +223,17 @@ SKIES = {"clear_sun": ["-ang", 35, 30, "+s"], "overcast": ["-ang", 35, 30, "-c"]
 def compare_case(folder, case, sky, samples, ad=4096, rtrace_runs=3, seed=0):
     """Both programs on one room and sky: the grid means [lx], their ratio, and per sensor
     the difference over the combined noise (skylight's batch standard error and the spread of
-    ``rtrace_runs`` independent rtrace runs, -u+)."""
+    ``rtrace_runs`` independent rtrace runs, -u+, pooled over the sensors as a relative error)."""
     scene_rad, points = write_room(folder, case)
     runs = np.array([rtrace_grid(scene_rad, points, SKIES[sky], ad=ad)
                      for _ in range(rtrace_runs)])
     theirs = runs.mean(axis=0)
-    theirs_err = runs.std(axis=0, ddof=1) / np.sqrt(rtrace_runs)
+    # rtrace's relative noise pooled over the sensors (its ambient noise scales with the level):
+    # an estimate of as many degrees of freedom as sensors times (runs - 1), where one sensor's
+    # own spread of two runs has one and makes the ratios below heavy-tailed
+    relative = runs / theirs - 1.0
+    pooled = np.sqrt(np.sum(relative ** 2) / (relative.shape[1] * (rtrace_runs - 1)))
+    theirs_err = theirs * pooled / np.sqrt(rtrace_runs)
     ours, ours_err, _ = skylight_grid(scene_rad, points, SKIES[sky], samples, seed=seed)
     z = (ours - theirs) / np.sqrt(ours_err ** 2 + theirs_err ** 2)
     return {"case": case, "sky": sky, "skylight_mean_lux": float(ours.mean()),
