@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.stats
 
 pytestmark = [pytest.mark.blender, pytest.mark.slow]
 bpy = pytest.importorskip("bpy")
@@ -71,7 +72,9 @@ def test_exact_sky_component_matches_the_view_factor_of_a_point_under_a_square()
 
 def test_standard_errors_are_honest_on_the_roof_opening(tmp_path):
     """Three fixed-sample runs (different seeds) of the 14 sensors: every reading is within
-    4.5 of its own standard errors of the exact sky component, and the mean of the squared
+    the bound that 42 honest readings of 16 batches (Student's t, 15 degrees of freedom) all
+    pass 99 % of the time (5.1 of its own standard errors) of the exact sky component, and the
+    mean of the squared
     deviations in standard errors is 0.45 .. 2.2 (it is 1 for an honest estimate, 1.15 for a
     t-distribution with 15 degrees of freedom; an error off by a factor of 2 gives 4 or 0.25).
     The sensors on the floor and walls were lifted 1 mm and read the lit sky component, not 0."""
@@ -83,7 +86,8 @@ def test_standard_errors_are_honest_on_the_roof_opening(tmp_path):
         exact = _exact(rows)
         z.append((rows[:, 6] - exact) / rows[:, 7])
     z = np.concatenate(z)
-    assert np.all(np.abs(z) < 4.5), z
+    bound = scipy.stats.t.isf(0.01 / 2 / z.size, df=15)
+    assert np.all(np.abs(z) < bound), (bound, z)
     assert 0.45 < np.mean(z ** 2) < 2.2, np.mean(z ** 2)
     assert any("14 sensors of 'points.csv' lie on a surface" in n for n in summary["notes"])
 
@@ -97,7 +101,7 @@ def test_two_percent_precision_reaches_its_target_on_the_roof_opening(tmp_path):
     sampling = summary["illuminance"]["sampling"]
     assert sampling["reached"] is True and sampling["stopped_by"] == "target"
     relative = rows[:, 7] / rows[:, 6]
-    assert relative.max() <= 0.02
+    assert relative.max() <= 0.02 * (1 + 5e-4)  # illuminance.csv keeps 4 digits of the error
     exact = _exact(rows)
     assert np.all(np.abs(rows[:, 6] - exact) <= 4 * rows[:, 7]), (rows[:, 6], exact)
     assert np.all(np.abs(rows[:, 6] / exact - 1) < 0.08)
