@@ -296,12 +296,8 @@ def import_model(path):
 _last_check = {}
 
 
-class SKYLIGHT_OT_check_materials(bpy.types.Operator):
-    """Check every material's visible reflectance and transmittance for a daylight study"""
-
-    bl_idname = "skylight.check_materials"
-    bl_label = "Check Materials"
-    bl_options = {"REGISTER"}
+class _NeedsScene:
+    """Mix-in of the materials operators: they need a scene, and say so."""
 
     @classmethod
     def poll(cls, context):
@@ -309,6 +305,14 @@ class SKYLIGHT_OT_check_materials(bpy.types.Operator):
             cls.poll_message_set("No scene")
             return False
         return True
+
+
+class SKYLIGHT_OT_check_materials(_NeedsScene, bpy.types.Operator):
+    """Check every material's visible reflectance and transmittance for a daylight study"""
+
+    bl_idname = "skylight.check_materials"
+    bl_label = "Check Materials"
+    bl_options = {"REGISTER"}
 
     @reports_errors
     def execute(self, context):
@@ -321,19 +325,12 @@ class SKYLIGHT_OT_check_materials(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class SKYLIGHT_OT_apply_lm83(bpy.types.Operator):
+class SKYLIGHT_OT_apply_lm83(_NeedsScene, bpy.types.Operator):
     """Give ceilings, walls and floors IES LM-83's default reflectances (80, 50 and 20 %)"""
 
     bl_idname = "skylight.apply_lm83_reflectances"
     bl_label = "Apply LM-83 Reflectances"
     bl_options = {"REGISTER", "UNDO"}
-
-    @classmethod
-    def poll(cls, context):
-        if context.scene is None:
-            cls.poll_message_set("No scene")
-            return False
-        return True
 
     @reports_errors
     def execute(self, context):
