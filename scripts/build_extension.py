@@ -87,8 +87,9 @@ def wheel_fields(filename):
 
 
 def python_version_of(python_tag, filename):
-    """The Python (``"3.13"``) a binary wheel's tag is for; None for a pure wheel (``py3``)."""
-    if python_tag.startswith("py"):
+    """The Python (``"3.13"``) a binary wheel's tag is for; None for a pure wheel (``py3``) and
+    for a stable-ABI wheel (``cp36-abi3``), which serves every Python from its tag's on."""
+    if python_tag.startswith("py") or filename[: -len(".whl")].split("-")[-2] == "abi3":
         return None
     if python_tag not in PYTHON_TAGS:
         raise BuildError(

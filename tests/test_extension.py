@@ -27,7 +27,7 @@ PROBE = Path(__file__).with_name("extension_install_probe.py")
 
 #: Modules the zip must supply from its wheels (hidden from the venv during the install check).
 BUNDLED_MODULES = ("colour", "scipy", "serial", "gphoto2", "rawpy", "PIL", "typing_extensions",
-                   "tzdata")
+                   "tzdata", "dask", "distributed", "psutil", "msgpack", "yaml", "tornado")
 #: Test-only or otherwise unbundled modules that the add-on must not need inside Blender.
 UNBUNDLED_MODULES = (
     "imageio",
@@ -38,8 +38,6 @@ UNBUNDLED_MODULES = (
     "hypothesis",
     "pytest",
     "h5py",
-    "dask",
-    "distributed",
 )
 #: Optional dependencies that must be imported lazily (inside functions).
 OPTIONAL_MODULES = {"gphoto2", "serial", "colour", "rawpy"}
@@ -90,14 +88,19 @@ def test_manifest_fields_and_version_match_the_package():
 def test_manifest_wheels_follow_the_pins_for_every_platform_and_python():
     """Each platform bundles requirements.txt's pinned versions, a binary wheel of each package for
     each of Blender's Pythons (cp311 for 4.2-5.0, cp313 for 5.1-5.3); gphoto2 everywhere but
-    Windows; tzdata (the IANA time zones Windows lacks) everywhere."""
+    Windows; tzdata (the IANA time zones Windows lacks) everywhere; Dask and what it needs
+    everywhere (the annual job), psutil and tornado as stable-ABI (abi3) wheels for both."""
     manifest, pins = _manifest(), builder.read_pins()
-    needed = {"colour-science", "typing-extensions", "pyserial", "tzdata", "scipy", "pillow", "rawpy"}
+    needed = {"colour-science", "typing-extensions", "pyserial", "tzdata", "scipy", "pillow", "rawpy",
+              "dask", "distributed", "click", "cloudpickle", "fsspec", "jinja2", "locket",
+              "markupsafe", "msgpack", "packaging", "partd", "psutil", "pyyaml", "sortedcontainers",
+              "tblib", "toolz", "tornado", "zict", "importlib-metadata", "zipp"}
     for platform in manifest["platforms"]:
         wheels = builder.manifest_wheels(manifest, pins, [platform])  # raises on a version mismatch
         expected = needed | ({"gphoto2"} if platform != "windows-x64" else set())
         for python_tag in ("cp311", "cp313"):
-            usable = [w for w in wheels if builder.wheel_fields(w)[2] in (python_tag, "py3", "py2.py3")]
+            usable = [w for w in wheels if builder.wheel_fields(w)[2] in (python_tag, "py3", "py2.py3")
+                      or "-abi3-" in w]
             names = [builder.wheel_fields(w)[0] for w in usable]
             assert len(names) == len(set(names)), f"{platform} {python_tag}: two wheels of one package"
             assert set(names) == expected, (platform, python_tag)

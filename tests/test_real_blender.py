@@ -19,6 +19,7 @@ Run by ``make test-real-blender`` (``pytest -m real_blender --real-blender``); w
 import csv
 import json
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -173,26 +174,59 @@ def test_headless_render_agrees_with_the_bpy_module(blender):
     assert np.all(np.abs(inside - outside) < 3.0 * sigma), np.abs(inside - outside) / sigma
 
 
+def _metrics(folder):
+    with open(folder / "metrics.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    return {key: np.array([float(r[key]) for r in rows]) for key in ("da", "direct_sun_hours")}
+
+
+def test_headless_annual_runs_on_blender_workers(blender):
+    """``blender -b office.blend -P scripts/skylight.py -- annual`` (MF 1, 128 samples) on the
+    default local cluster, whose two workers are background Blenders, against the same job under
+    the bpy module (bpy 5.3, itself checked against Radiance's 5-phase run in
+    tests/test_annual_*): both workers run tasks; each sensor's direct sun hours (shadow rays of
+    the same 4025 suns) within 1 h and ASE equal; the workplane's mean DA within 2 points (the
+    two Blenders sample differently: 4.3 bakes, 5.3 renders); no worker Blender is left."""
+    _, _, env = blender
+    weather = _weather_inside()
+    args = ["annual", "--blend", OFFICE, "--mf", "1", "--samples", "128", "--overwrite"]
+    real_out, module_out = WORK / "annual-real", WORK / "annual-module"
+    real = _blender_run(["-b", OFFICE, "-P", "scripts/skylight.py", "--", *args, "--epw",
+                         weather, "--out", chroot.inside(real_out, REPO)], env, timeout=1500)
+    from conftest import SHARED_DATA
+
+    module = subprocess.run([sys.executable, "scripts/skylight.py", *args, "--epw",
+                             str(SHARED_DATA / "weather" / EPW_NAME), "--out", str(module_out)],
+                            capture_output=True, text=True, cwd=REPO, timeout=1500)
+    assert module.returncode == 0, module.stderr[-3000:]
+    record = json.loads((real_out / "metrics.json").read_text())
+    assert record["scheduler"] == "local" and record["workers"] == 2
+    assert len(record["tasks_per_worker"]) == 2, record["tasks_per_worker"]
+    inside, outside = _metrics(real_out), _metrics(module_out)
+    np.testing.assert_allclose(inside["direct_sun_hours"], outside["direct_sun_hours"], atol=1)
+    expected = json.loads((module_out / "metrics.json").read_text())["grid"]
+    assert record["grid"]["ase_percent"] == pytest.approx(expected["ase_percent"], abs=1e-9)
+    assert inside["da"][:64].mean() == pytest.approx(outside["da"][:64].mean(), abs=0.02)
+    left = subprocess.run(["pgrep", "-f", "annual_worker"], capture_output=True, text=True)
+    assert not left.stdout.strip(), f"worker Blenders left running: {left.stdout}"
+    assert "Traceback" not in real.stderr, real.stderr[-3000:]
+
+
 #: The GUI run's time limits [s]: the whole run inside the chroot, and the chroot call around
 #: it. Measured: the path takes about 4 minutes on an idle 2-core machine; these leave room for
 #: a loaded one (another test suite beside it, or the chroot being set up in the same run).
 GUI_LIMIT_S = 1500
 GUI_OUTER_LIMIT_S = GUI_LIMIT_S + 120
-ANNUAL = WORK / "annual"
 EPW_NAME = "USA_IL_Chicago-OHare.725300_TMY3.epw"
 
 
-def _annual_job():
-    """A reduced annual job of the office by the CLI under the bpy module (MF 1, 16 samples,
-    one worker): the real Blender has no Dask, so the GUI shows this job's metric."""
+def _weather_inside():
+    """The sample weather file copied where the chroot sees it; its path inside."""
     from conftest import SHARED_DATA
 
-    epw = SHARED_DATA / "weather" / EPW_NAME
-    made = subprocess.run([sys.executable, "scripts/skylight.py", "annual", "--blend", OFFICE,
-                           "--epw", str(epw), "--mf", "1", "--samples", "16", "--workers", "1",
-                           "--out", str(ANNUAL), "--overwrite"], capture_output=True, text=True,
-                          cwd=REPO, timeout=1200)
-    assert made.returncode == 0, made.stderr[-3000:]
+    copy = WORK / EPW_NAME
+    shutil.copyfile(SHARED_DATA / "weather" / EPW_NAME, copy)
+    return chroot.inside(copy, REPO)
 
 
 @pytest.fixture(scope="module")
@@ -205,9 +239,9 @@ def gui_run(blender):
                            *SITE_TIME, "--format", "fisheye", "--width", "256", "--out",
                            str(fisheye)], capture_output=True, text=True, cwd=REPO)
     assert made.returncode == 0 or "exists" in made.stderr, made.stderr
-    _annual_job()
-    subprocess.run(["rm", "-rf", str(UI_SHOTS), str(WORK / "gui-render"), str(WORK / "gui-glare")],
-                   check=True)
+    weather = _weather_inside()
+    subprocess.run(["rm", "-rf", str(UI_SHOTS), str(WORK / "gui-render"), str(WORK / "gui-glare"),
+                    str(WORK / "gui-annual")], check=True)
     # Xvfb picks a free display itself (-displayfd): another virtual screen may be running.
     script = (
         "rm -f /tmp/skylight-display; Xvfb -displayfd 3 -screen 0 1920x1080x24 "
@@ -216,7 +250,7 @@ def gui_run(blender):
         f"DISPLAY=:$(cat /tmp/skylight-display) timeout {GUI_LIMIT_S} blender "
         f"--window-geometry 0 0 1920 1080 {OFFICE} --python "
         f"tests/real_blender/gui_driver.py -- {chroot.inside(UI_SHOTS, REPO)} "
-        f"{chroot.inside(fisheye, REPO)} {chroot.inside(ANNUAL, REPO)}; status=$?; "
+        f"{chroot.inside(fisheye, REPO)} {weather}; status=$?; "
         "kill $xvfb; exit $status")
     result = chroot.run(["bash", "-c", script], env=env, timeout=GUI_OUTER_LIMIT_S)
     log = result.stdout + result.stderr
@@ -237,11 +271,13 @@ def test_gui_states_run_without_python_errors(gui_run):
         "01-default-tab", "02-dropped-picture", "03-drop-options", "04-image-sky-imported",
         "05-viewport-exposed", "06-render-running", "07-render-results", "08-probe-sensor",
         "09-result-images", "10-generate-asks", "11-generated-sky", "12-undo-restores-picture",
-        "13-annual-metric", "14-glare", "15-camera-unavailable", "16-meter-reading",
-        "17-overlay-image-sky", "18-overlay-generated-sky"]
+        "13-annual-running", "14-annual-metric", "15-glare", "16-camera-unavailable",
+        "17-meter-reading", "18-overlay-image-sky", "19-overlay-generated-sky"]
     assert "no camera found" in report["camera_connect"]
     running = next(s for s in report["states"] if s["name"] == "06-render-running")
     assert "skylight.render" in running["jobs"], running["jobs"]  # the panel's progress bar
+    annual = next(s for s in report["states"] if s["name"] == "13-annual-running")
+    assert "skylight.run_annual" in annual["jobs"], annual["jobs"]
 
 
 def test_gui_render_keeps_the_image_sky_and_shows_results(gui_run):
@@ -256,6 +292,8 @@ def test_gui_render_keeps_the_image_sky_and_shows_results(gui_run):
     assert report["probed"].get("grid") == "workplane", report["probed"]
     assert report["image_windows"] == 1
     assert report["annual_metric"] == ["Daylight Autonomy", "%"]
+    assert re.fullmatch(r"sDA \d+ %, ASE \d+ %, EN 17037 minimum (met|not met)",
+                        report["annual_summary"]), report["annual_summary"]
     glare = report["glare"]
     bounds = ((0.35, "imperceptible"), (0.40, "perceptible"), (0.45, "disturbing"))
     assert glare["dgp_class"] == next((n for b, n in bounds if glare["dgp"] < b), "intolerable")

@@ -171,7 +171,9 @@ def scene_inputs(scene, sensor_objects=None, blend="the scene"):
 
 class _Cluster:
     """A Dask client on ``scheduler`` (an address ``core.annual.cluster.probe_scheduler``
-    found a scheduler at), or on a LocalCluster of ``workers`` processes."""
+    found a scheduler at), or on a local cluster of ``workers`` processes: Python processes of
+    the bpy module (a ``LocalCluster``), or inside Blender background Blenders
+    (``annual_cluster.BlenderCluster``)."""
 
     def __init__(self, scheduler, workers, connect_timeout_s=CONNECT_TIMEOUT_S):
         try:
@@ -181,7 +183,14 @@ class _Cluster:
                 from None
         self.local = scheduler is None
         self.cluster = None
-        if self.local:
+        if self.local and bpy.app.binary_path:  # a Blender executable, not the bpy module
+            # Dask: imported only for a job; in Blender the workers are Blender processes.
+            from .annual_cluster import BlenderCluster
+
+            self.workers = int(workers or local_worker_count())
+            self.cluster = BlenderCluster(self.workers)
+            self.client = self.cluster.client
+        elif self.local:
             self.workers = int(workers or local_worker_count())
             self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                         processes=True, dashboard_address=None,
@@ -194,6 +203,11 @@ class _Cluster:
                 raise SkylightError(f"cannot reach the Dask scheduler {scheduler} ({err}); "
                                     "check the address and that it runs") from None
             self.workers = len(self.client.scheduler_info()["workers"])
+
+    def check(self):
+        """Raise SkylightError when the local Blender workers have all exited (else nothing)."""
+        if hasattr(self.cluster, "check"):
+            self.cluster.check()
 
     def close(self):
         self.client.close()
@@ -351,7 +365,8 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
                          f"{len(points)} sensors, {len(sky.sky[0])} patches, {len(suns)} suns, "
                          f"{len(centres)} sun patches, sky by {sky_method}")
             results, placement = {}, {}
-            runner = _run_batches(cluster.client, bake, job, batches, results, placement)
+            runner = _run_batches(cluster.client, bake, job, batches, results, placement,
+                                  check=cluster.check)
             try:
                 for fraction, message in runner:
                     yield 0.03 + 0.9 * fraction, message
@@ -557,12 +572,28 @@ def job_copies(client, job):
             for index, address in enumerate(workers)]
 
 
-def _run_batches(client, bake, job, batches, results, placement=None):
+def _completed(futures, check):
+    """The futures as they complete; while none does, ``check()`` about once a second (it raises
+    when the cluster is lost)."""
+    from dask.distributed import wait  # Dask: imported only for a job
+
+    pending = set(futures)
+    while pending:
+        try:
+            done, pending = wait(pending, timeout=1.0, return_when="FIRST_COMPLETED")
+        except TimeoutError:
+            check()
+            continue
+        yield from done
+
+
+def _run_batches(client, bake, job, batches, results, placement=None, check=lambda: None):
     """Submit every batch under its key and gather each result once, yielding progress; a
     cancel (KeyboardInterrupt, or the generator closed) cancels what is still queued.
     ``placement`` (a dict) is filled with the tasks each worker ran and the compute seconds
-    of each kind of task, ``seconds_KIND`` (Dask's task stream)."""
-    from dask.distributed import as_completed, get_task_stream
+    of each kind of task, ``seconds_KIND`` (Dask's task stream); ``check()`` is called while
+    no task completes (:func:`_completed`)."""
+    from dask.distributed import get_task_stream
 
     copies = job_copies(client, job)
     # The direct suns first (a pass's metrics need them), then the passes in their order.
@@ -575,7 +606,7 @@ def _run_batches(client, bake, job, batches, results, placement=None):
     stream = get_task_stream(client)
     try:
         with stream:
-            for done, future in enumerate(as_completed(futures), start=1):
+            for done, future in enumerate(_completed(futures, check), start=1):
                 results[future.key] = future.result()
                 yield done / len(futures), f"task {done}/{len(futures)} ({kinds[future.key]})"
     finally:

@@ -139,8 +139,8 @@ class SKYLIGHT_OT_run_annual(JobOperator, bpy.types.Operator):
             cls.poll_message_set("No sensor grid: add one in the Sensors panel")
             return False
         if importlib.util.find_spec("distributed") is None:
-            cls.poll_message_set("Dask is not installed in this Blender's Python: pip install "
-                                 "'dask[distributed]' (and the bpy module for its workers)")
+            cls.poll_message_set("Dask is missing from this Blender's Python: install the "
+                                 "skylight extension's zip, which bundles it")
             return False
         if not scene.skylight_site.weather_file:
             cls.poll_message_set("No weather file: choose one in the Sky panel (Sky: Weather "

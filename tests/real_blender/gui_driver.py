@@ -2,7 +2,7 @@
 
 Run inside Blender, under a 1920x1080 virtual screen, with the extension installed and enabled::
 
-    blender office.blend --python tests/real_blender/gui_driver.py -- OUT_DIR FISHEYE.hdr ANNUAL
+    blender office.blend --python tests/real_blender/gui_driver.py -- OUT_DIR FISHEYE.hdr WEATHER.epw
 
 The panels keep Blender's default open and closed states along the path. Each state is reached
 the way a user gets there: a picture dropped on the 3D View (Blender's own drop operator, then
@@ -11,7 +11,7 @@ their labels typed and Return pressed through xdotool, over the 3D View), the mo
 a sensor for Probe Sensors, Return in Generate Sky's confirmation and Ctrl-Z after it. The path:
 import a fisheye sky, render it (the picture must stay the sky), the coloured grids and their
 legend, a probed sensor, the render's images, Generate Sky's question and its undo, an annual
-metric on the grid (from ANNUAL, a finished job's folder: this Blender has no Dask to run one),
+job run from the Annual panel (its workers background Blenders) and its metric on the grid,
 glare of an eye camera; then the camera, the meter (their panels opened for it) and the
 sun-path overlay. The window is captured with ImageMagick's ``import``: ``OUT_DIR/NAME.png`` is
 the whole window, ``OUT_DIR/NAME-sidebar.png`` the 3D View's sidebar (the Daylight tab),
@@ -41,11 +41,14 @@ from tests.layout_recorder import draw_panel  # noqa: E402
 ARGS = sys.argv[sys.argv.index("--") + 1:]
 OUT = Path(ARGS[0])
 FISHEYE = ARGS[1]
-#: A finished annual job's folder (the real Blender has no Dask to run one).
-ANNUAL = ARGS[2]
+#: The weather file of the annual job (inside the checkout, which the chroot sees).
+WEATHER = ARGS[2]
 ADDON_PREFIX = "bl_ext."
 #: The longest any state may take to settle (a render, a meter read) [s], on a loaded machine.
 STATE_TIMEOUT_S = 400.0
+#: The longest the reduced annual job may take [s]: measured 200 s on a 2-core machine loaded by
+#: four other jobs (Blender 4.3 bakes each of the 4025 direct suns: it has no custom cameras).
+ANNUAL_TIMEOUT_S = 900.0
 
 report = {"states": [], "errors": [], "addon_enabled": False}
 
@@ -137,10 +140,10 @@ def _shoot(name, note=""):
                              "jobs": jobs})
 
 
-def _wait_until(condition, what):
+def _wait_until(condition, what, timeout_s=STATE_TIMEOUT_S):
     start = time.monotonic()
     while not condition():
-        if time.monotonic() - start > STATE_TIMEOUT_S:
+        if time.monotonic() - start > timeout_s:
             raise RuntimeError(f"timed out waiting for {what}")
         yield 0.25
 
@@ -357,17 +360,40 @@ def _states():
     yield from _shoot("12-undo-restores-picture", "Ctrl-Z: the imported picture is the sky "
                       "again")
 
+    # Run Annual from the Annual panel, opened by a click on its header (the tab scrolled to
+    # its end, where the closed panels below it are Glare, Materials Check, Meter, Capture and
+    # HDR Assembly), on the weather file of the Sky panel.
+    scene.skylight_site.weather_file = WEATHER
     annual = scene.skylight_annual
-    annual.out_dir = ANNUAL
-    annual.metric = "da"
-    yield from _f3("Show Metric")
+    annual.out_dir = "//../out/real-blender/gui-annual"
+    annual.mf, annual.samples, annual.overwrite, annual.metric = "1", 16, True, "da"
+    state.annual_summary = ""
+    _scroll_sidebar(60)
     yield 1.5
+    _click_header_from_end(6)  # Annual
+    yield 1.5
+    _scroll_sidebar(60)
+    yield 1.0
+    yield from _f3("Run Annual")
+    yield from _wait_until(lambda: _running("skylight.run_annual") or state.annual_summary,
+                           "the annual job's start")
+    yield 3.0
+    yield from _shoot("13-annual-running", "Run Annual (F3): the annual job's progress in the "
+                      "Annual panel and the status bar, Esc to cancel")
+    yield from _wait_until(lambda: state.annual_summary or not _running("skylight.run_annual"),
+                           "the annual job", timeout_s=ANNUAL_TIMEOUT_S)
+    yield 1.0
+    if not state.annual_summary:
+        raise RuntimeError("the annual job ended without its verdict (see Blender's log)")
     scene = bpy.context.scene
     result = results.grid_result(scene.objects["workplane"])
     report["annual_metric"] = None if result is None else [result.quantity, result.unit]
+    report["annual_summary"] = state.annual_summary
     _select("workplane")
-    yield from _shoot("13-annual-metric", "an annual job's Daylight Autonomy on the grid, with "
-                      "its legend and the verdict")
+    _view_from_above(scene, ["workplane"])
+    yield 1.0
+    yield from _shoot("14-annual-metric", "the annual job's Daylight Autonomy on the grid, with "
+                      "its legend, and the sDA/ASE/EN 17037 verdict in the Annual panel")
 
     grid = scene.objects["workplane"]  # a new object since Ctrl-Z
     scene.cursor.location = tuple(grid.matrix_world @ grid.data.polygons[27].center)[:2] + (0.0,)
@@ -382,7 +408,7 @@ def _states():
     report["glare"] = results.glare_record(scene)
     _view_from_above(scene, ["workplane"])
     yield 1.0
-    yield from _shoot("14-glare", "Evaluate Glare: the eye camera's DGP class at the camera "
+    yield from _shoot("15-glare", "Evaluate Glare: the eye camera's DGP class at the camera "
                       "and in the Glare panel")
 
     # The capture chain, closed at the tab's end: the Meter and Capture headers clicked open.
@@ -403,7 +429,7 @@ def _states():
         except RuntimeError as err:  # no camera: the operator reports it, the panel says so
             report["camera_connect"] = str(err).strip()
     yield 0.5
-    yield from _shoot("15-camera-unavailable", "Connect Camera pressed with no camera attached")
+    yield from _shoot("16-camera-unavailable", "Connect Camera pressed with no camera attached")
 
     simulator, port = _start_t10_simulator(23456.0)
     try:
@@ -416,7 +442,7 @@ def _states():
         yield from _wait_until(lambda: len(readings) > count, "the meter reading")
         report["meter_reading"] = {"value": readings[-1].value, "unit": readings[-1].unit}
         yield 0.5
-        yield from _shoot("16-meter-reading", f"a T-10A reading from the simulator on {port}")
+        yield from _shoot("17-meter-reading", f"a T-10A reading from the simulator on {port}")
     finally:
         simulator.terminate()
 
@@ -424,13 +450,13 @@ def _states():
     scene.skylight_overlay.show = True
     _frame_dome(scene)
     yield 1.0
-    yield from _shoot("17-overlay-image-sky", "the sun-path overlay over the imported image "
+    yield from _shoot("18-overlay-image-sky", "the sun-path overlay over the imported image "
                       "sky, its sources marked by their share, labels apart")
 
     with _override():
         bpy.ops.skylight.generate_sky()
     yield 1.0
-    yield from _shoot("18-overlay-generated-sky", "the overlay after Generate Sky: the sun on "
+    yield from _shoot("19-overlay-generated-sky", "the overlay after Generate Sky: the sun on "
                       "its path, where the Sun lamp points; hour labels never overlap")
 
 
