@@ -245,20 +245,44 @@ def check_installed_sky_job(report, exr):
 OUTSIDE_BLENDER = {"core/annual/worker_path.py"}
 
 
+def _is_sys_path(node):
+    return (isinstance(node, ast.Attribute) and node.attr == "path"
+            and getattr(node.value, "id", "") == "sys")
+
+
+def _sys_path_edits(tree):
+    """Line numbers where ``tree`` changes sys.path: assigned (whole or a slice), augmented, or
+    changed in place by one of a list's methods. Reading it is no edit."""
+    methods = {"insert", "append", "extend", "remove", "pop", "clear", "sort", "reverse"}
+    lines = []
+    for node in ast.walk(tree):
+        targets = (node.targets if isinstance(node, ast.Assign) else [node.target]
+                   if isinstance(node, (ast.AugAssign, ast.AnnAssign)) else [])
+        for target in targets:
+            if _is_sys_path(target) or (isinstance(target, ast.Subscript)
+                                        and _is_sys_path(target.value)):
+                lines.append(node.lineno)
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                and node.func.attr in methods and _is_sys_path(node.func.value)):
+            lines.append(node.lineno)
+    return sorted(lines)
+
+
 def test_addon_never_edits_sys_path():
     """Extension rule: no sys.path edits, no site.addsitedir in the add-on (wheels do that), but
-    in the modules that never run inside Blender (``OUTSIDE_BLENDER``)."""
+    in the modules that never run inside Blender (``OUTSIDE_BLENDER``); reading it (to give a
+    worker Blender the same path) is allowed. The checker itself is checked on a sample."""
+    sample = ast.parse("import sys\nsys.path.insert(0, 'x')\nsys.path[:] = []\n"
+                       "sys.path += ['y']\nprint(sys.path)\n")
+    assert _sys_path_edits(sample) == [2, 3, 4]
     offenders = []
     for path in _sources():
         if path.relative_to(PACKAGE).as_posix() in OUTSIDE_BLENDER:
             continue
-        for node in ast.walk(_tree(path)):
-            if (
-                isinstance(node, ast.Attribute)
-                and node.attr == "path"
-                and getattr(node.value, "id", "") == "sys"
-            ):
-                offenders.append(f"{path.relative_to(PACKAGE)}:{node.lineno} sys.path")
+        tree = _tree(path)
+        offenders += [f"{path.relative_to(PACKAGE)}:{line} sys.path" for line in
+                      _sys_path_edits(tree)]
+        for node in ast.walk(tree):
             if isinstance(node, ast.Attribute) and node.attr == "addsitedir":
                 offenders.append(f"{path.relative_to(PACKAGE)}:{node.lineno} site.addsitedir")
     assert not offenders, offenders

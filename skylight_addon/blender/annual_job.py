@@ -562,14 +562,18 @@ def job_copies(client, job):
     its own key, placed on its worker but free to go elsewhere, and made again from its task
     (not scattered data) wherever its worker is lost; a batch depends on one copy, the copies
     taken in turn, so the batches start spread over every worker (work stealing then evens out
-    what is left)."""
+    what is left). The copies carry the .blend in the task graph by design, so Dask's warning of
+    a large graph (above 10 MB) is raised to the job's size for their submission."""
+    import dask  # Dask: imported only for a job
     from toolz import identity  # a dependency of Dask
 
     workers = sorted(client.scheduler_info()["workers"]) or [None]
-    return [client.submit(identity, job, key=f"skylight-annual-{job.digest}-job-{index}",
-                          workers=None if address is None else [address],
-                          allow_other_workers=True, pure=False)
-            for index, address in enumerate(workers)]
+    threshold = f"{max(len(job.blend) * 2, 10 * 2**20)}B"
+    with dask.config.set({"distributed.admin.large-graph-warning-threshold": threshold}):
+        return [client.submit(identity, job, key=f"skylight-annual-{job.digest}-job-{index}",
+                              workers=None if address is None else [address],
+                              allow_other_workers=True, pure=False)
+                for index, address in enumerate(workers)]
 
 
 def _completed(futures, check):
