@@ -20,22 +20,32 @@ def _modules():
     return [importlib.import_module(f".{name}", __name__) for name in MODULES]
 
 
+#: How many registered modules list each class two modules share (``blender.lens``'s group).
+_USERS = {}
+
+
 def register_modules(modules):
-    """Register each module's ``classes`` in order, then its ``register_extra()``."""
+    """Register each module's ``classes`` in order, then its ``register_extra()``; a class
+    another registered module lists already (a shared property group) is registered once."""
     for module in modules:
         for cls in getattr(module, "classes", ()):
-            bpy.utils.register_class(cls)
+            if _USERS.get(cls, 0) == 0:
+                bpy.utils.register_class(cls)
+            _USERS[cls] = _USERS.get(cls, 0) + 1
         if hasattr(module, "register_extra"):
             module.register_extra()
 
 
 def unregister_modules(modules):
-    """Undo :func:`register_modules` for the same modules, in reverse."""
+    """Undo :func:`register_modules` for the same modules, in reverse (a shared class when
+    its last module goes)."""
     for module in reversed(modules):
         if hasattr(module, "unregister_extra"):
             module.unregister_extra()
         for cls in reversed(getattr(module, "classes", ())):
-            bpy.utils.unregister_class(cls)
+            _USERS[cls] = _USERS.get(cls, 1) - 1
+            if _USERS[cls] == 0:
+                bpy.utils.unregister_class(cls)
 
 
 def register():

@@ -8,7 +8,7 @@ settings. After writing, the picture can be imported as the sky through the imag
 importer (``blender/ibl_ops.py``) when that operator is registered.
 """
 
-import math
+from dataclasses import replace
 from pathlib import Path
 
 import bpy
@@ -23,9 +23,11 @@ from bpy.props import (
     StringProperty,
 )
 
+from ..core.calibration import CalibrationRequest
+from ..core.deprecation import deprecation_note
 from ..core.errors import SkylightError
 from .jobs import JobOperator, Worker
-from .lens import PROJECTION_ITEMS, saved_under_old_name
+from .lens import SkylightLensGeometry, draw_lens, lens_of_settings, saved_under_old_name
 from .reporting import reports_errors
 from .sidebar import DaylightPanel, order_of
 from .user_paths import absolute_path
@@ -55,10 +57,6 @@ def import_sky(path):
     return None
 
 
-_VIEWS = (("UP", "Sky Dome", "Optical axis at the zenith"),
-          ("HORIZONTAL", "Horizontal", "A vertical fisheye facing an azimuth (a window view)"))
-
-
 class SkylightHdrSettings(bpy.types.PropertyGroup):
     """HDR assembly settings of a scene: the camera, lens, filter and meter a project works with
     (units in the descriptions)."""
@@ -80,26 +78,9 @@ class SkylightHdrSettings(bpy.types.PropertyGroup):
                                       description="Save the recovered response as a camera profile")
     vignetting_path: StringProperty(name="Vignetting", subtype="FILE_PATH",
                                     description="Per-aperture vignetting measurements (JSON or CSV)")
-    projection: EnumProperty(name="Projection", items=PROJECTION_ITEMS, default="equidistant",
-                             description="The fisheye's projection")
-    field_of_view: FloatProperty(name="Field of View", default=math.pi, min=math.radians(10.0),
-                                 max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
-                                 description="Full field across the image circle")
-    radius_px: FloatProperty(name="Radius", default=0.0, min=0.0, subtype="PIXEL",
-                             description="Radius of the fisheye's image circle [px] "
-                                         "(0: detect the circle in the middle frame)")
-    centre_px: FloatVectorProperty(name="Centre", size=2, default=(0.0, 0.0), subtype="XYZ",
-                                   description="Centre x, y of the image circle from the "
-                                   "picture's left and top edges [px] (with a radius above 0)")
-    view_mode: EnumProperty(name="View", items=_VIEWS, default="UP",
-                            description="Where the lens looks")
-    view_azimuth: FloatProperty(name="Facing", default=math.radians(270.0), min=0.0,
-                                max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
-                                description="Compass azimuth a vertical fisheye faces "
-                                "(clockwise from north)")
-    north: FloatProperty(name="North at Top", default=0.0, min=-2 * math.pi, max=2 * math.pi,
-                         subtype="ANGLE", unit="ROTATION",
-                         description="Compass azimuth at the top of a sky-dome picture")
+    lens_geometry: PointerProperty(type=SkylightLensGeometry, name="Lens",
+                                   description="The fisheye's projection, image circle and "
+                                   "view")
     nd_transmittance: FloatProperty(name="Transmittance", default=1.0, min=1e-7, max=1.0,
                                     precision=4, subtype="FACTOR",
                                     description="ND filter transmittance [0..1]")
@@ -212,29 +193,19 @@ def nd_colour_from_settings(settings):
 
 
 def lens_from_settings(settings, notes=None):
-    """(projection, fov_deg, centre_px, radius_px) of the settings: the image circle is None
-    unless a radius is given. A .blend of an earlier release holds them as Lens
-    ('PROJECTION:FOV'), Circle radius and Circle centre: those are used, with a deprecation
-    note appended to ``notes``."""
-    from ..core.deprecation import deprecation_note
-    from ..core.hdr.pipeline import parse_lens
-
-    projection, fov = settings.projection, math.degrees(settings.field_of_view)
-    radius, centre = settings.radius_px, tuple(settings.centre_px)
-    old_lens = saved_under_old_name(settings, "lens")
-    if old_lens:
-        projection, fov = parse_lens(old_lens)
-        if notes is not None:
-            notes.append(deprecation_note("the HDR setting Lens 'PROJECTION:FOV'",
-                                          "Projection and Field of view"))
+    """The ``core.fisheye.LensGeometry`` of the settings (``blender.lens``): the image circle
+    only with a radius above 0. A .blend of an earlier release holds the circle as
+    circle_radius_px and circle_centre_px: those are used, with a deprecation note appended to
+    ``notes``."""
+    lens = lens_of_settings(settings, "HDR", "lens", notes)
     old_radius = saved_under_old_name(settings, "circle_radius_px")
     if old_radius:
-        radius = old_radius
         centre = tuple(saved_under_old_name(settings, "circle_centre_px") or (0.0, 0.0))
+        lens = replace(lens, centre_px=centre, radius_px=old_radius)
         if notes is not None:
             notes.append(deprecation_note("the HDR settings circle_radius_px and "
                                           "circle_centre_px", "radius_px and centre_px"))
-    return projection, fov, (centre if radius > 0 else None), (radius if radius > 0 else None)
+    return lens
 
 
 def options_from_settings(settings, frames, notes=None):
@@ -245,27 +216,27 @@ def options_from_settings(settings, frames, notes=None):
     path = lambda p: absolute_path(p) or None  # noqa: E731
     calibration = settings.calibration
     nd_patches, nd_chart, chart_corners = nd_colour_from_settings(settings)
-    projection, fov, centre, radius = lens_from_settings(settings, notes)
+    lens = lens_from_settings(settings, notes)
     # the lens where something needs it: vignetting, the illuminance integral, a given circle
-    lens = bool(settings.vignetting_path or calibration == "LUX" or radius)
+    if not (settings.vignetting_path or calibration == "LUX" or lens.radius_px):
+        lens = replace(lens, projection=None, fov_deg=None)
     return AssembleOptions(
         frames=frames, out=path(settings.output_path), exposure_list=path(settings.exposure_list),
         profile=path(settings.profile_path) if settings.response == "PROFILE" else None,
         recover={"DEBEVEC": "debevec", "ROBERTSON": "robertson"}.get(settings.response),
         save_profile=path(settings.save_profile_path) if settings.response != "PROFILE" else None,
-        vignetting=path(settings.vignetting_path),
-        projection=projection if lens else None, fov_deg=fov if lens else None,
-        centre_px=centre, radius_px=radius,
-        view="up" if settings.view_mode == "UP" else f"{math.degrees(settings.view_azimuth):.6g}",
-        north_deg=math.degrees(settings.north),
+        vignetting=path(settings.vignetting_path), lens=lens,
         nd_transmittance=settings.nd_transmittance,
         nd_f_number=None if settings.nd_all_frames else settings.nd_f_number,
         nd_colour_patches=nd_patches, nd_chart_image=nd_chart, chart_corners=chart_corners,
-        calibrate_lux=settings.calibrate_lux if calibration == "LUX" else None,
-        meter_orientation=settings.meter_orientation,
-        calibrate_luminance=settings.calibrate_luminance if calibration == "LUMINANCE" else None,
-        region=tuple(settings.region) if calibration == "LUMINANCE" else None,
-        reading_time=settings.reading_time, deghost=settings.deghost, align=settings.align,
+        calibration=CalibrationRequest(
+            lux=settings.calibrate_lux if calibration == "LUX" else None,
+            meter_orientation=settings.meter_orientation,
+            luminance_cd_m2=(settings.calibrate_luminance if calibration == "LUMINANCE"
+                             else None),
+            region=tuple(settings.region) if calibration == "LUMINANCE" else None,
+            reading_time=settings.reading_time),
+        deghost=settings.deghost, align=settings.align,
         white_balance=white_balance_from_settings(settings),
         overwrite=settings.overwrite, command="Blender: Assemble HDR")
 
@@ -432,16 +403,9 @@ class SKYLIGHT_PT_hdr_lens(_HdrSubPanel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.skylight_hdr
         layout = _split(self.layout)
-        layout.prop(s, "projection")
-        layout.prop(s, "field_of_view")
-        column = layout.column(align=True)
-        column.prop(s, "radius_px")
-        row = column.row()
-        row.active = s.radius_px > 0
-        row.prop(s, "centre_px")
+        draw_lens(layout, s.lens_geometry, orientation=False)
         layout.prop(s, "vignetting_path")
-        layout.prop(s, "view_mode")
-        layout.prop(s, "north" if s.view_mode == "UP" else "view_azimuth")
+        draw_lens(layout, s.lens_geometry, projection=False, circle=False)
 
 
 class SKYLIGHT_PT_hdr_nd(_HdrSubPanel, bpy.types.Panel):
@@ -484,7 +448,7 @@ class SKYLIGHT_PT_hdr_calibration(_HdrSubPanel, bpy.types.Panel):
         column.prop(s, "align")
 
 
-classes = (SkylightHdrSettings, SkylightHdrState, SKYLIGHT_OT_assemble_hdr,
+classes = (SkylightLensGeometry, SkylightHdrSettings, SkylightHdrState, SKYLIGHT_OT_assemble_hdr,
            SKYLIGHT_OT_import_assembled_sky, SKYLIGHT_PT_hdr, SKYLIGHT_PT_hdr_response,
            SKYLIGHT_PT_hdr_lens, SKYLIGHT_PT_hdr_nd, SKYLIGHT_PT_hdr_calibration)
 

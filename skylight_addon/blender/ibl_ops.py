@@ -158,26 +158,29 @@ class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelp
 def import_options(operator, scene=None):
     """``core.ibl.importer.ImportOptions`` of the operator's properties (and, to check the sun,
     the scene's site, time and north offset)."""
+    from ..core.calibration import CalibrationRequest
+    from ..core.fisheye import LensGeometry
     from ..core.ibl.importer import ImportOptions
 
     op = operator
+    lens = {"projection": None if op.projection == "AUTO" else op.projection,
+            "fov_deg": _degrees(op.field_of_view) if op.projection != "AUTO" else None}
+    if op.use_circle:
+        lens.update(centre_px=tuple(float(v) for v in op.centre_px),
+                    radius_px=float(op.radius_px))
+    if op.view != "AUTO":
+        lens.update(view="up" if op.view == "UP" else f"{_degrees(op.view_azimuth):.6g}",
+                    north_deg=_degrees(op.north), mirrored=op.mirrored)
+    calibration = CalibrationRequest(
+        lux=op.measured_lux if op.calibration == "ILLUMINANCE" else None,
+        luminance_cd_m2=op.measured_cd_m2 if op.calibration == "LUMINANCE" else None,
+        region=tuple(int(v) for v in op.region) if op.calibration == "LUMINANCE" else None)
     opts = ImportOptions(
-        projection=None if op.projection == "AUTO" else op.projection,
-        fov_deg=_degrees(op.field_of_view) if op.projection != "AUTO" else None,
-        calibrate_lux=op.measured_lux if op.calibration == "ILLUMINANCE" else None,
-        calibrate_luminance=op.measured_cd_m2 if op.calibration == "LUMINANCE" else None,
-        region=tuple(int(v) for v in op.region) if op.calibration == "LUMINANCE" else None,
+        lens=LensGeometry(**lens), calibration=calibration,
         extract=op.extract, threshold_cd_m2=op.threshold_cd_m2 if op.selection == "THRESHOLD"
         else None, percentile=op.share, max_diameter_deg=_degrees(op.max_diameter),
         fill=op.fill, ground_reflectance=op.ground_reflectance,
         texture_width=int(op.texture_width) // 2 * 2)
-    if op.use_circle:
-        opts.centre_px = tuple(float(v) for v in op.centre_px)
-        opts.radius_px = float(op.radius_px)
-    if op.view != "AUTO":
-        opts.view = "up" if op.view == "UP" else f"{_degrees(op.view_azimuth):.6g}"
-        opts.north_deg = _degrees(op.north)
-        opts.mirrored = op.mirrored
     site_settings = getattr(scene, "skylight_site", None) if scene is not None else None
     if site_settings is not None:
         from .site_props import north_offset_deg, site_from_settings, time_from_settings

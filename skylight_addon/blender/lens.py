@@ -1,5 +1,21 @@
-"""What the panels share about a fisheye lens: the projection choices, and settings saved in a
-.blend under the names of an earlier release."""
+"""What the panels share about a fisheye lens: one ``SkylightLensGeometry`` property group (the
+HDR Assembly's Lens sub-panel and the Capture panel's sky), read as one
+``core.fisheye.LensGeometry``, and settings saved in a .blend under the names of an earlier
+release.
+
+Two modules' settings hold the group (``Scene.skylight_hdr.lens_geometry``,
+``Scene.skylight_capture.lens_geometry``); both list it in their ``classes``, and
+``blender.register_modules`` registers it once for both.
+"""
+
+import math
+from dataclasses import replace
+
+import bpy
+from bpy.props import EnumProperty, FloatProperty, FloatVectorProperty
+
+from ..core.deprecation import deprecation_note
+from ..core.fisheye import LensGeometry, parse_lens_text
 
 #: The fisheye projections a panel offers (``core.fisheye.PROJECTIONS``, Radiance's view types).
 PROJECTION_ITEMS = (
@@ -9,6 +25,66 @@ PROJECTION_ITEMS = (
     ("stereographic", "Stereographic", "r = tan(theta/2) (Radiance -vts)"),
 )
 
+VIEW_ITEMS = (("UP", "Sky Dome", "Optical axis at the zenith"),
+              ("HORIZONTAL", "Horizontal", "A vertical fisheye facing an azimuth (a window view)"))
+
+
+class SkylightLensGeometry(bpy.types.PropertyGroup):
+    """A fisheye lens as the panels set it: projection, field of view, image circle, view
+    direction and north (units in the descriptions)."""
+
+    projection: EnumProperty(name="Projection", items=PROJECTION_ITEMS, default="equidistant",
+                             description="The fisheye's projection")
+    field_of_view: FloatProperty(name="Field of View", default=math.pi, min=math.radians(10.0),
+                                 max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
+                                 description="Full field across the image circle")
+    radius_px: FloatProperty(name="Radius", default=0.0, min=0.0, subtype="PIXEL",
+                             description="Radius of the fisheye's image circle [px] "
+                                         "(0: detect the circle in the middle frame)")
+    centre_px: FloatVectorProperty(name="Centre", size=2, default=(0.0, 0.0), subtype="XYZ",
+                                   description="Centre x, y of the image circle from the "
+                                   "picture's left and top edges [px] (with a radius above 0)")
+    view_mode: EnumProperty(name="View", items=VIEW_ITEMS, default="UP",
+                            description="Where the lens looks")
+    view_azimuth: FloatProperty(name="Facing", default=math.radians(270.0), min=0.0,
+                                max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
+                                description="Compass azimuth a vertical fisheye faces "
+                                "(clockwise from north)")
+    north: FloatProperty(name="North at Top", default=0.0, min=-2 * math.pi, max=2 * math.pi,
+                         subtype="ANGLE", unit="ROTATION",
+                         description="Compass azimuth at the top of a sky-dome picture")
+
+
+def lens_geometry(props, circle=True, orientation=True):
+    """The ``core.fisheye.LensGeometry`` of a ``SkylightLensGeometry``: projection and field
+    of view, the image circle where ``circle`` and a radius above 0 are given, and the view
+    and north where ``orientation``."""
+    fields = {"projection": props.projection, "fov_deg": math.degrees(props.field_of_view)}
+    if circle and props.radius_px > 0:
+        fields.update(centre_px=tuple(props.centre_px), radius_px=props.radius_px)
+    if orientation:
+        fields.update(view="up" if props.view_mode == "UP"
+                      else f"{math.degrees(props.view_azimuth):.6g}",
+                      north_deg=math.degrees(props.north))
+    return LensGeometry(**fields)
+
+
+def draw_lens(layout, props, projection=True, circle=True, orientation=True):
+    """The group's settings in a panel, those asked for: projection and field of view, the
+    image circle, the view."""
+    if projection:
+        layout.prop(props, "projection")
+        layout.prop(props, "field_of_view")
+    if circle:
+        column = layout.column(align=True)
+        column.prop(props, "radius_px")
+        row = column.row()
+        row.active = props.radius_px > 0
+        row.prop(props, "centre_px")
+    if orientation:
+        layout.prop(props, "view_mode")
+        layout.prop(props, "north" if props.view_mode == "UP" else "view_azimuth")
+
 
 def saved_under_old_name(settings, old_name):
     """The value a .blend saved by an earlier release holds under a setting's old name (kept
@@ -17,3 +93,45 @@ def saved_under_old_name(settings, old_name):
     if hasattr(value, "to_list"):
         value = value.to_list()
     return value
+
+
+#: The lens settings an earlier release kept on the panels' own settings, before the shared
+#: group: each one's name there and how its stored value reads (an enum is stored as its index).
+_FLAT_SETTINGS = {"projection": lambda v: PROJECTION_ITEMS[int(v)][0],
+                  "field_of_view": float, "radius_px": float,
+                  "centre_px": lambda v: tuple(float(x) for x in v),
+                  "view_mode": lambda v: VIEW_ITEMS[int(v)][0],
+                  "view_azimuth": float, "north": float}
+
+
+def lens_of_settings(settings, what, old_text, notes=None, circle=True, orientation=True):
+    """The ``LensGeometry`` of a panel's settings (``settings.lens_geometry``), with the
+    settings a .blend of an earlier release holds under old names used instead (each with a
+    deprecation note appended to ``notes``): the flat ``projection``, ``field_of_view``, ...
+    of the settings themselves (moved into the group), and the text 'PROJECTION:FOV' under
+    ``old_text`` (``lens`` for the HDR settings, ``lens_projection`` for the Capture
+    settings). ``what`` names the panel in the notes."""
+    props = settings.lens_geometry
+    flat = {name: read(settings[name]) for name, read in _FLAT_SETTINGS.items()
+            if name in settings.keys()}
+    if flat:
+        for name, value in flat.items():
+            setattr(props, name, value)
+        del_names = list(flat)
+        for name in del_names:   # moved into the group once, so the note is said once
+            del settings[name]
+        if notes is not None:
+            notes.append(deprecation_note(f"the {what} settings {', '.join(del_names)}",
+                                          "the Lens settings of the panel"))
+    lens = lens_geometry(props, circle, orientation)
+    old = saved_under_old_name(settings, old_text)
+    if old:
+        projection, fov = parse_lens_text(old)
+        lens = replace(lens, projection=projection, fov_deg=fov)
+        if notes is not None:
+            notes.append(deprecation_note(f"the {what} setting Lens 'PROJECTION:FOV'",
+                                          "Projection and Field of view"))
+    return lens
+
+
+classes = (SkylightLensGeometry,)

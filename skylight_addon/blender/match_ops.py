@@ -39,13 +39,13 @@ def match_scene_camera(scene, photograph, lens_calibration=None, photograph_pose
     """
     from ..core.compare.match import PhotoMatch, cycles_lens
     from ..core.errors import SkylightError
-    from ..core.ibl.importer import ImportOptions
+    from ..core.fisheye import LensGeometry
 
     camera = scene.camera
     if camera is None:
         raise SkylightError("the scene has no camera to match; add a camera where the "
                             "photograph was taken and make it the scene camera")
-    geometry = ImportOptions(lens_calibration=lens_calibration) if lens_calibration else None
+    geometry = LensGeometry(lens_calibration=lens_calibration) if lens_calibration else None
     view = cameras.photograph_view(scene, PhotoMatch(photograph, geometry),
                                    None if photograph_pose else camera)
     lens = cycles_lens(view.model)

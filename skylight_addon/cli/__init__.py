@@ -16,7 +16,7 @@ import sys
 from ..core.atomic import check_not_inputs, name_too_long, protecting
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
-from .arguments import SkylightParser, input_files, one_line
+from .arguments import SkylightParser, input_files, note_deprecated, one_line  # noqa: F401
 from .output import command_output
 
 #: Subcommand modules of this package, in the order ``--help`` lists them.
@@ -26,13 +26,6 @@ SUBCOMMAND_MODULES = ("sky", "render", "annual", "import_hdr", "import_rad", "gl
 
 #: Exit status for errors a user can fix (bad arguments, bad input, missing devices).
 EXIT_USAGE = 2
-
-
-def note_deprecated(args, old, new):
-    """Print the one-line deprecation note for the flag ``old`` (replaced by ``new``) on stderr."""
-    from ..core.deprecation import deprecation_note
-
-    print(f"skylight {args.command}: warning: {deprecation_note(old, new)}", file=sys.stderr)
 
 
 def build_parser():

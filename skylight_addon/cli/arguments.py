@@ -1,5 +1,8 @@
 """What every subcommand's arguments share: the parser that takes a negative number list for
-a value, and the files a command reads and writes, for the check that no output is an input.
+a value, the files a command reads and writes (for the check that no output is an input), and
+the lens and calibration options of every command that takes them (:func:`add_lens_arguments`,
+:func:`add_calibration_arguments`), read back as one ``core.fisheye.LensGeometry`` and one
+``core.calibration.CalibrationRequest``.
 
 argparse takes a token that starts with ``-`` for an option unless it is one plain negative
 number, so ``--site -33.87,151.21`` (a southern site) and ``--centre -10,20`` were refused as
@@ -13,9 +16,13 @@ import argparse
 import math
 import os
 import re
+import sys
 from pathlib import Path
 
+from ..core.calibration import (CalibrationRequest, parse_region, region_from_rows_columns)
+from ..core.deprecation import deprecation_note
 from ..core.errors import SkylightError
+from ..core.fisheye import LensGeometry, parse_lens_text
 from ..core.limits import require_number
 
 #: One number as a user types it: 12, -3.5, .5, 1e-3, inf, nan (any case).
@@ -112,3 +119,177 @@ def number_list(text, option, count=None, low=-math.inf, high=math.inf, unit="",
                             f"{', e.g. ' + example if example else ''}")
     return tuple(require_number(part.strip(), f"{option} {str(text)[:40]!r}: value",
                                 low, high, unit) for part in parts)
+
+
+def note_deprecated(args, old, new):
+    """Print the one-line deprecation note for the flag ``old`` (replaced by ``new``) on stderr."""
+    print(f"skylight {args.command}: warning: {deprecation_note(old, new)}", file=sys.stderr)
+
+
+#: The lens options: each flag's argparse settings, the same for every command that takes it
+#: except where a command's own (``merge``: the options of a bracket, which has no header;
+#: ``fit-sky``: an upward sky's) differ. Read back by :func:`lens_from_arguments`.
+LENS_ARGUMENTS = {
+    "--projection": {
+        None: dict(help="equidistant, equisolid, orthographic, stereographic, perspective or "
+                   "polynomial (default: from the header, else equidistant)"),
+        "merge": dict(help="fisheye projection: equidistant (the default where a lens is "
+                      "needed), equisolid, orthographic or stereographic"),
+        "fit-sky": dict(help="lens projection when the header gives none")},
+    "--fov": {
+        None: dict(type=float, help="field of view across the circle [deg] (180)"),
+        "merge": dict(type=float, metavar="DEG",
+                      help="field of view across the image circle [deg] (default 180)"),
+        "fit-sky": dict(type=float, help="field of view [deg] when the header gives none")},
+    "--poly": {None: dict(help="polynomial coefficients c1,c2,... of r/R(theta [rad])")},
+    "--lens": {   # deprecated: --lens-calibration FILE; merge's: --projection and --fov
+        None: dict(help=argparse.SUPPRESS),
+        "merge": dict(metavar="PROJ[:FOV]", help=argparse.SUPPRESS)},
+    "--centre": {
+        None: dict(help="image circle centre X,Y [pixels] (default: detected)"),
+        "merge": dict(metavar="X,Y", help="image-circle centre [px] (default: detected)")},
+    "--radius": {
+        None: dict(type=float, help="image circle radius [pixels]"),
+        "merge": dict(type=float, metavar="R", help="image-circle radius [px]")},
+    "--lens-calibration": {
+        None: dict(metavar="FILE", help="OpenCV fisheye (Kannala-Brandt) calibration file "
+                   "(image_size, K, D) giving projection and circle"),
+        "fit-sky": dict(metavar="FILE", help="OpenCV fisheye calibration")},
+    "--view": {
+        None: dict(help="up (sky dome) or the azimuth a vertical fisheye faces"),
+        "merge": dict(default="up", help="lens direction: up (sky dome) or an azimuth such as "
+                      "west or 270 (window view)")},
+    "--north": {
+        None: dict(type=float, help="compass azimuth at the top of an upward picture [deg] "
+                   "(0: north at the top)"),
+        "merge": dict(type=float, default=0.0, metavar="DEG", help="azimuth at the top of a "
+                      "sky-dome picture [deg clockwise from north]"),
+        "fit-sky": dict(type=float, metavar="DEG", help="compass azimuth at the top of the "
+                        "picture [deg] (overrides the header)")},
+    "--mirror": {None: dict(action="store_true", default=None,
+                            help="the picture is mirrored")},
+}
+#: The lens options each command takes, in the order its help lists them.
+LENS_FLAGS = {
+    None: ("--projection", "--fov", "--poly", "--centre", "--radius", "--lens-calibration",
+           "--lens", "--view", "--north", "--mirror"),
+    "merge": ("--projection", "--fov", "--lens", "--centre", "--radius", "--view", "--north"),
+    "fit-sky": ("--north", "--projection", "--fov", "--lens-calibration"),
+}
+
+
+def add_lens_arguments(parser, command=None, flags=None):
+    """Add the lens options of ``command`` (None: a picture's, as import-hdr, glare,
+    illuminance and compare take them; 'merge'; 'fit-sky') to ``parser``, or those of them
+    in ``flags``."""
+    for flag in LENS_FLAGS[command]:
+        if flags is None or flag in flags:
+            settings = LENS_ARGUMENTS[flag]
+            parser.add_argument(flag, **settings.get(command, settings[None]))
+
+
+def lens_from_arguments(args):
+    """The ``LensGeometry`` the lens options of ``args`` give (the deprecated ``--lens`` with
+    its note on stderr: a calibration file, or merge's PROJECTION[:FOV])."""
+    given = {"projection": getattr(args, "projection", None), "fov_deg": getattr(args, "fov", None),
+             "radius_px": getattr(args, "radius", None),
+             "lens_calibration": getattr(args, "lens_calibration", None),
+             "view": getattr(args, "view", None), "north_deg": getattr(args, "north", None),
+             "mirrored": getattr(args, "mirror", None)}
+    old = getattr(args, "lens", None)
+    if old is not None and args.command == "merge":
+        note_deprecated(args, "--lens PROJECTION:FOV", "--projection PROJECTION --fov FOV")
+        projection, fov = parse_lens_text(old)
+        given["projection"] = given["projection"] or projection
+        given["fov_deg"] = fov if given["fov_deg"] is None else given["fov_deg"]
+    elif old is not None:
+        note_deprecated(args, "--lens FILE", "--lens-calibration FILE")
+        given["lens_calibration"] = given["lens_calibration"] or old
+    if getattr(args, "poly", None):
+        given["coefficients"] = number_list(args.poly, "--poly", example="1.1,-0.05")
+        given["projection"] = given["projection"] or "polynomial"
+    if getattr(args, "centre", None):
+        given["centre_px"] = number_list(args.centre, "--centre", 2, unit="px",
+                                         example="1840,1228")
+    return LensGeometry(**given)
+
+
+#: The calibration options: as :data:`LENS_ARGUMENTS`, read back by
+#: :func:`calibration_from_arguments`. The readings are one mutually exclusive group.
+CALIBRATION_ARGUMENTS = {
+    "--calibrate-lux": {
+        None: dict(type=float, help="measured illuminance at the camera [lx]"),
+        "merge": dict(type=float, metavar="E", help="illuminance measured at the lens [lx]"),
+        "fit-sky": dict(type=float, metavar="LUX", help="measured horizontal illuminance at "
+                        "the lens [lx]: scales the picture")},
+    "--calibrate-luminance": {None: dict(type=float, metavar="L", help="gray target luminance "
+                                         "[cd/m2] (with --region)")},
+    "--scale": {None: dict(type=float, metavar="FACTOR", help="a plain calibration factor "
+                           "(recorded); one found for an hdrgen-based pipeline's picture needs "
+                           "--scale-from hdrgen")},
+    "--scale-from": {None: dict(choices=("skylight", "hdrgen"), default="skylight",
+                                help="whose picture --scale was found for: hdrgen converts it "
+                                "to skylight's EXIF scale (x 11.2 / 12.5; "
+                                "docs/file-compatibility.md)")},
+    "--region": {
+        None: dict(metavar="X,Y,W,H", help="gray target region [px]: left and top edges, width "
+                   "and height (weighted by solid angle)"),
+        "merge": dict(metavar="X,Y,W,H", help="gray target region [px]: left and top edges, "
+                      "width and height (weighted by solid angle where the lens is known)")},
+    "--gray-card": {None: dict(help=argparse.SUPPRESS)},  # deprecated: --calibrate-luminance
+    "--meter-orientation": {None: dict(choices=("horizontal", "vertical"),
+                                       help="meter orientation for --calibrate-lux (default "
+                                       "horizontal; vertical: window view)")},
+    "--meter": {None: dict(choices=("horizontal", "vertical"),
+                           help=argparse.SUPPRESS)},  # deprecated: --meter-orientation
+    "--reading-time": {None: dict(default="", metavar="ISO", help="when the meter reading was "
+                                  "taken, e.g. 2026-06-21T12:00-07:00")},
+}
+#: The calibration options each command takes (the group first), in its help's order.
+CALIBRATION_FLAGS = {
+    None: (("--calibrate-lux", "--calibrate-luminance"), ("--region", "--gray-card")),
+    "merge": (("--calibrate-lux", "--calibrate-luminance", "--scale"),
+              ("--scale-from", "--region", "--meter-orientation", "--meter", "--reading-time")),
+    "fit-sky": (("--calibrate-lux",), ()),
+}
+
+
+def add_calibration_arguments(parser, command=None):
+    """Add the calibration options of ``command`` (None: import-hdr's; 'merge'; 'fit-sky')
+    to ``parser``: its readings as one mutually exclusive group, then the rest."""
+    readings, rest = CALIBRATION_FLAGS[command]
+    group = parser.add_mutually_exclusive_group() if len(readings) > 1 else parser
+    for flag in readings:
+        settings = CALIBRATION_ARGUMENTS[flag]
+        group.add_argument(flag, **settings.get(command, settings[None]))
+    for flag in rest:
+        settings = CALIBRATION_ARGUMENTS[flag]
+        parser.add_argument(flag, **settings.get(command, settings[None]))
+
+
+def calibration_from_arguments(args, meter_orientation=None):
+    """The ``CalibrationRequest`` the calibration options of ``args`` give (the deprecated
+    ``--gray-card`` and ``--meter`` with their notes on stderr); ``meter_orientation`` is the
+    command's default plane (None: the lens's natural one)."""
+    given = {"lux": getattr(args, "calibrate_lux", None),
+             "luminance_cd_m2": getattr(args, "calibrate_luminance", None),
+             "factor": getattr(args, "scale", None),
+             "factor_from": getattr(args, "scale_from", None) or "skylight",
+             "reading_time": getattr(args, "reading_time", "") or ""}
+    if getattr(args, "region", None):
+        given["region"] = parse_region(args.region)
+    if getattr(args, "gray_card", None):
+        note_deprecated(args, "--gray-card ROW0,ROW1,COL0,COL1:L",
+                        "--calibrate-luminance L --region X,Y,W,H")
+        rows_cols, _, lum = args.gray_card.partition(":")
+        try:
+            given["region"] = region_from_rows_columns(int(v) for v in rows_cols.split(","))
+            given["luminance_cd_m2"] = float(lum)
+        except ValueError as err:
+            raise SkylightError(f"bad number in --gray-card: {err}") from err
+    orientation = getattr(args, "meter_orientation", None)
+    if getattr(args, "meter", None) is not None:
+        note_deprecated(args, "--meter horizontal|vertical", "--meter-orientation")
+        orientation = orientation or args.meter
+    given["meter_orientation"] = orientation or meter_orientation
+    return CalibrationRequest(**given)

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from ..core.errors import SkylightError
-from .import_hdr import add_geometry_arguments, geometry_options
+from .arguments import add_lens_arguments, lens_from_arguments
 from .output import emit
 
 _DESCRIPTION = """\
@@ -78,7 +78,7 @@ def add_parser(subparsers):
                    help="its range [cd/m2] (default: from the pictures)")
     p.add_argument("--ratio-range", type=float, default=4.0, metavar="F",
                    help="the ratio picture spans 1/F to F (default 4)")
-    add_geometry_arguments(p)
+    add_lens_arguments(p)
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     p.set_defaults(func=run, outputs=outputs)
     return p
@@ -98,7 +98,7 @@ def _object_regions(args, specs, shape):
     import numpy as np
 
     from ..core.compare.regions import label_regions
-    from ..core.fisheye import header_position, model_for_image
+    from ..core.fisheye import header_position, picture_model
     from ..core.imageio import read_image
     from .glare import line_of_sight, vector_argument
 
@@ -115,7 +115,7 @@ def _object_regions(args, specs, shape):
     from ..blender.scene_regions import object_labels
 
     render = read_image(args.simulated[0])
-    model = model_for_image(render.rgb, render.header, render.view)
+    model = picture_model(render)
     position = header_position(render.header, render.view)
     if args.camera_position:
         position = vector_argument(args.camera_position, "--camera-position")
@@ -153,13 +153,12 @@ def regions_of(args, shape):
 
 def run(args):
     from ..core.compare.report import CompareOptions, compare_pictures
-    from ..core.ibl.importer import ImportOptions
     from ..core.imageio import read_image
 
     labels = tuple(v.strip() for v in args.labels.split(",")) if args.labels else None
     shape = read_image(args.captured).rgb.shape[:2] if args.regions else None
     regions = regions_of(args, shape) if args.regions else []
-    options = CompareOptions(labels=labels, geometry=ImportOptions(**geometry_options(args)),
+    options = CompareOptions(labels=labels, geometry=lens_from_arguments(args),
                              align=args.align, falsecolor_log=args.falsecolor_scale == "log",
                              falsecolor_range=args.falsecolor_range, ratio_factor=args.ratio_range,
                              overwrite=args.overwrite,

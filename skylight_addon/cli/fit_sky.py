@@ -12,6 +12,7 @@ fit:sky.hdr`` wherever --sky is taken.
 import sys
 
 from ..core.constants import K_LM_PER_W
+from .arguments import add_calibration_arguments, add_lens_arguments
 from .output import emit
 
 _EPILOG = """\
@@ -50,13 +51,9 @@ def add_parser(subparsers):
                    "pixels (>= 128) are left out")
     p.add_argument("--min-coverage", type=float, default=0.5, metavar="SHARE",
                    help="share of a patch's solid angle that must be left (default 0.5)")
-    p.add_argument("--north", type=float, metavar="DEG", help="compass azimuth at the top of "
-                   "the picture [deg] (overrides the header)")
-    p.add_argument("--calibrate-lux", type=float, metavar="LUX",
-                   help="measured horizontal illuminance at the lens [lx]: scales the picture")
-    p.add_argument("--projection", help="lens projection when the header gives none")
-    p.add_argument("--fov", type=float, help="field of view [deg] when the header gives none")
-    p.add_argument("--lens-calibration", metavar="FILE", help="OpenCV fisheye calibration")
+    add_lens_arguments(p, "fit-sky", ("--north",))
+    add_calibration_arguments(p, "fit-sky")
+    add_lens_arguments(p, "fit-sky", ("--projection", "--fov", "--lens-calibration"))
     p.add_argument("--rank-by", choices=("rms_log", "rms_relative_luminance"),
                    default="rms_log", help="the residual the ranking is by (default rms_log)")
     p.add_argument("--no-perez", action="store_true", help="leave the Perez fit out")

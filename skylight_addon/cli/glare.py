@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from ..core.errors import SkylightError
-from .import_hdr import add_geometry_arguments, geometry_options
+from .arguments import add_lens_arguments, lens_from_arguments
 from .output import emit
 
 _DESCRIPTION = """\
@@ -52,7 +52,7 @@ def add_parser(subparsers):
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("images", nargs="+", metavar="IMAGE",
                    help="calibrated fisheye HDR pictures (.hdr, .pic, .exr, .tif)")
-    add_geometry_arguments(p)
+    add_lens_arguments(p)
     p.add_argument("--view-direction", metavar="DIR",
                    help="line of sight: compass azimuth (west, 250), up, down or X,Y,Z "
                    "(default: the lens axis)")
@@ -169,12 +169,12 @@ def run(args):
     from ..core.fisheye import check_pixels
     from ..core.glare import GlareSettings, evaluate_glare
     from ..core.glare.report import picture_time, result_record, write_csv
-    from ..core.ibl.importer import ImportOptions, picture_geometry
+    from ..core.fisheye import picture_model
     from ..core.imageio import read_image
     from ..core.provenance import Provenance
 
     checks = _outputs(args)
-    geometry = ImportOptions(**geometry_options(args))
+    lens = lens_from_arguments(args)
     sight = line_of_sight(args.view_direction)
     up = vector_argument(args.view_up, "--view-up") if args.view_up else None
     peak = None if args.no_peak_extraction else args.peak
@@ -182,7 +182,7 @@ def run(args):
     for image in args.images:
         picture = read_image(image)
         check_pixels(picture.rgb)
-        model = picture_geometry(picture, geometry)
+        model = picture_model(picture, lens)
         task = task_area(args.task, model) if args.task else None
         settings = GlareSettings(threshold_cd_m2=args.threshold,
                                  threshold_factor=args.threshold_factor, task=task,

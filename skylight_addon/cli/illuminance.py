@@ -12,7 +12,7 @@ default the lens axis: the vertical illuminance at the eye of a horizontal view,
 import sys
 
 from .glare import line_of_sight
-from .import_hdr import add_geometry_arguments, geometry_options
+from .arguments import add_lens_arguments, lens_from_arguments
 from .output import emit
 
 _DESCRIPTION = """\
@@ -44,7 +44,7 @@ def add_parser(subparsers):
     p.add_argument("--direction", metavar="DIR",
                    help="normal of the plane: up, down, a compass azimuth or X,Y,Z (default: "
                    "the lens axis)")
-    add_geometry_arguments(p)
+    add_lens_arguments(p)
     p.set_defaults(func=run)
     return p
 
@@ -53,18 +53,17 @@ def run(args):
     import numpy as np
 
     from ..core.constants import K_LM_PER_W
-    from ..core.fisheye import check_pixels, front_coverage, illuminance_lux
+    from ..core.fisheye import check_pixels, front_coverage, illuminance_lux, picture_model
     from ..core.fisheye.model import normalise
-    from ..core.ibl.importer import ImportOptions, picture_geometry
     from ..core.imageio import read_image
     from ..core.provenance import Provenance
 
-    geometry = ImportOptions(**geometry_options(args))
+    lens = lens_from_arguments(args)
     direction = line_of_sight(args.direction, "--direction")
     for image in args.images:
         picture = read_image(image)
         check_pixels(picture.rgb)
-        model = picture_geometry(picture, geometry)
+        model = picture_model(picture, lens)
         if model.assumed:
             print(f"skylight illuminance: note: {image}: {model.assumption_note()}",
                   file=sys.stderr)

@@ -10,7 +10,8 @@ when it is missing (its parent must exist).
 
 from ..core.constants import K_LM_PER_W
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_MIN_SHARE, DEFAULT_PERCENTILE
-from . import note_deprecated
+from .arguments import (add_calibration_arguments, add_lens_arguments,
+                        calibration_from_arguments, lens_from_arguments)
 from .output import emit
 
 _EPILOG = """\
@@ -46,14 +47,8 @@ def add_parser(subparsers):
     p.add_argument("--kind", choices=("auto", "sky", "interior"), default="auto",
                    help="sky (lamps), interior (statistics, no lamps) or auto (found from the "
                    "picture; the default)")
-    add_geometry_arguments(p)
-    cal = p.add_mutually_exclusive_group()
-    cal.add_argument("--calibrate-lux", type=float, help="measured illuminance at the camera [lx]")
-    cal.add_argument("--calibrate-luminance", type=float, metavar="L",
-                     help="gray target luminance [cd/m2] (with --region)")
-    p.add_argument("--region", metavar="X,Y,W,H", help="gray target region [px]: left and top "
-                   "edges, width and height (weighted by solid angle)")
-    p.add_argument("--gray-card", help=argparse.SUPPRESS)  # deprecated: --calibrate-luminance
+    add_lens_arguments(p)
+    add_calibration_arguments(p)
     p.add_argument("--site", help="LAT,LON[,ELEV] for the sun position checks")
     p.add_argument("--time", help="ISO 8601 time with UTC offset, e.g. 2026-03-21T15:00-08:00")
     p.add_argument("--threshold", type=float, help="source threshold luminance [cd/m2]")
@@ -83,77 +78,22 @@ def outputs(args):
     return output_files("--out", args.out, IMPORT_FILES)
 
 
-def add_geometry_arguments(p):
-    """The lens-geometry options (projection, circle, lens calibration, orientation) on ``p``;
-    ``geometry_options`` reads them back (``skylight glare`` shares them)."""
-    import argparse
-
-    p.add_argument("--projection", help="equidistant, equisolid, orthographic, stereographic, "
-                   "perspective or polynomial (default: from the header, else equidistant)")
-    p.add_argument("--fov", type=float, help="field of view across the circle [deg] (180)")
-    p.add_argument("--poly", help="polynomial coefficients c1,c2,... of r/R(theta [rad])")
-    p.add_argument("--centre", help="image circle centre X,Y [pixels] (default: detected)")
-    p.add_argument("--radius", type=float, help="image circle radius [pixels]")
-    p.add_argument("--lens-calibration", metavar="FILE", help="OpenCV fisheye (Kannala-Brandt) "
-                   "calibration file (image_size, K, D) giving projection and circle")
-    p.add_argument("--lens", help=argparse.SUPPRESS)  # deprecated: --lens-calibration
-    p.add_argument("--view", help="up (sky dome) or the azimuth a vertical fisheye faces")
-    p.add_argument("--north", type=float, help="compass azimuth at the top of an upward "
-                   "picture [deg] (0: north at the top)")
-    p.add_argument("--mirror", action="store_true", default=None, help="the picture is mirrored")
-
-
-def geometry_options(args):
-    """The ``ImportOptions`` fields set by ``add_geometry_arguments``' options, as a dict."""
-    from .arguments import number_list
-
-    lens_calibration = args.lens_calibration
-    if args.lens is not None:
-        note_deprecated(args, "--lens FILE", "--lens-calibration FILE")
-        lens_calibration = lens_calibration or args.lens
-    fields = {"projection": args.projection, "fov_deg": args.fov, "radius_px": args.radius,
-              "lens_calibration": lens_calibration, "view": args.view, "north_deg": args.north,
-              "mirrored": args.mirror}
-    if args.poly:
-        fields["coefficients"] = number_list(args.poly, "--poly", example="1.1,-0.05")
-        fields["projection"] = fields["projection"] or "polynomial"
-    if args.centre:
-        fields["centre_px"] = number_list(args.centre, "--centre", 2, unit="px",
-                                          example="1840,1228")
-    return fields
-
-
 def _options(args):
     from ..core.errors import SkylightError
     from ..core.ibl.importer import ImportOptions
     from ..core.site import parse_site, parse_time
 
-    from ..core.calibration import parse_region, region_from_rows_columns
-
-    opts = ImportOptions(**geometry_options(args),
-                         calibrate_lux=args.calibrate_lux,
-                         calibrate_luminance=args.calibrate_luminance,
-                         region=parse_region(args.region) if args.region else None,
+    if (args.site is None) != (args.time is None):
+        raise SkylightError("give --site and --time together (both are needed for the sun)")
+    return ImportOptions(lens=lens_from_arguments(args),
+                         calibration=calibration_from_arguments(args),
+                         site=parse_site(args.site) if args.site else None,
+                         when=parse_time(args.time) if args.site else None,
                          threshold_cd_m2=args.threshold,
                          percentile=args.percentile, max_diameter_deg=args.max_diameter,
                          min_share=args.min_share, extract=not args.no_sources, fill=args.fill,
                          ground_reflectance=args.ground_reflectance, fill_image=args.fill_image,
                          texture_width=args.width, kind=args.kind)
-    try:
-        if args.gray_card:
-            note_deprecated(args, "--gray-card ROW0,ROW1,COL0,COL1:L",
-                            "--calibrate-luminance L --region X,Y,W,H")
-            rows_cols, _, lum = args.gray_card.partition(":")
-            opts.region = region_from_rows_columns(int(v) for v in rows_cols.split(","))
-            opts.calibrate_luminance = float(lum)
-    except ValueError as err:
-        raise SkylightError(f"bad number in --gray-card: {err}") from err
-    if (args.site is None) != (args.time is None):
-        raise SkylightError("give --site and --time together (both are needed for the sun)")
-    if args.site:
-        opts.site = parse_site(args.site)
-        opts.when = parse_time(args.time)
-    return opts
 
 
 def run(args):

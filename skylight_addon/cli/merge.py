@@ -15,7 +15,8 @@ import sys
 from pathlib import Path
 
 from ..core.errors import SkylightError
-from . import note_deprecated
+from .arguments import (add_calibration_arguments, add_lens_arguments,
+                        calibration_from_arguments, lens_from_arguments)
 from .output import emit
 
 _DESCRIPTION = """\
@@ -83,17 +84,7 @@ def add_parser(subparsers):
                    "(--fov), for a table of radii 180)")
     p.add_argument("--vignetting-size", type=int, metavar="PX",
                    help="its width and height [px] (default the image circle's diameter)")
-    p.add_argument("--projection", help="fisheye projection: equidistant (the default where a "
-                   "lens is needed), equisolid, orthographic or stereographic")
-    p.add_argument("--fov", type=float, metavar="DEG",
-                   help="field of view across the image circle [deg] (default 180)")
-    p.add_argument("--lens", metavar="PROJ[:FOV]", help=argparse.SUPPRESS)  # deprecated
-    p.add_argument("--centre", metavar="X,Y", help="image-circle centre [px] (default: detected)")
-    p.add_argument("--radius", type=float, metavar="R", help="image-circle radius [px]")
-    p.add_argument("--view", default="up", help="lens direction: up (sky dome) or an azimuth "
-                   "such as west or 270 (window view)")
-    p.add_argument("--north", type=float, default=0.0, metavar="DEG",
-                   help="azimuth at the top of a sky-dome picture [deg clockwise from north]")
+    add_lens_arguments(p, "merge")
     p.add_argument("--nd", default="1", metavar="FACTOR",
                    help="ND filter transmittance, e.g. 0.001 (frames shot through the filter)")
     p.add_argument("--nd-fnumber", type=float, metavar="N",
@@ -105,26 +96,7 @@ def add_parser(subparsers):
     p.add_argument("--chart-corners", metavar="X1,Y1,...,X4,Y4",
                    help="the chart grid's corners in --nd-chart [px]: top-left (patch 1), "
                         "top-right (6), bottom-right (24), bottom-left (19)")
-    cal = p.add_mutually_exclusive_group()
-    cal.add_argument("--calibrate-lux", type=float, metavar="E",
-                     help="illuminance measured at the lens [lx]")
-    cal.add_argument("--calibrate-luminance", type=float, metavar="L",
-                     help="gray target luminance [cd/m2] (with --region)")
-    cal.add_argument("--scale", type=float, metavar="FACTOR",
-                     help="a plain calibration factor (recorded); one found for an "
-                     "hdrgen-based pipeline's picture needs --scale-from hdrgen")
-    p.add_argument("--scale-from", choices=("skylight", "hdrgen"), default="skylight",
-                   help="whose picture --scale was found for: hdrgen converts it to skylight's "
-                   "EXIF scale (x 11.2 / 12.5; docs/file-compatibility.md)")
-    p.add_argument("--region", metavar="X,Y,W,H", help="gray target region [px]: left and top "
-                   "edges, width and height (weighted by solid angle where the lens is known)")
-    p.add_argument("--meter-orientation", choices=("horizontal", "vertical"),
-                   help="meter orientation for --calibrate-lux (default horizontal; vertical: "
-                   "window view)")
-    p.add_argument("--meter", choices=("horizontal", "vertical"),
-                   help=argparse.SUPPRESS)  # deprecated: --meter-orientation
-    p.add_argument("--reading-time", default="", metavar="ISO",
-                   help="when the meter reading was taken, e.g. 2026-06-21T12:00-07:00")
+    add_calibration_arguments(p, "merge")
     p.add_argument("--no-deghost", action="store_true",
                    help="plain weighted average even where frames disagree (static scenes)")
     p.add_argument("--align", action="store_true", help="align hand-held frames (MTB, shifts)")
@@ -144,44 +116,21 @@ def outputs(args):
     return written + ([("--save-profile", args.save_profile)] if args.save_profile else [])
 
 
-def _deprecated_lens_and_meter(args):
-    """The projection, field of view and meter orientation, from the deprecated --lens and
-    --meter where given (with their notes on stderr)."""
-    from ..core.hdr.pipeline import parse_lens
-
-    projection, fov, orientation = args.projection, args.fov, args.meter_orientation
-    if args.lens is not None:
-        note_deprecated(args, "--lens PROJECTION:FOV", "--projection PROJECTION --fov FOV")
-        old_projection, old_fov = parse_lens(args.lens)
-        projection = projection or old_projection
-        fov = old_fov if fov is None else fov
-    if args.meter is not None:
-        note_deprecated(args, "--meter horizontal|vertical", "--meter-orientation")
-        orientation = orientation or args.meter
-    return projection, fov, orientation or "horizontal"
-
-
 def run(args):
-    from ..core.calibration import parse_region
     from ..core.hdr.pipeline import AssembleOptions, assemble_hdr, parse_numbers
 
-    projection, fov, orientation = _deprecated_lens_and_meter(args)
     options = AssembleOptions(
         frames=args.frames, out=args.out, exposure_list=args.exposures, profile=args.profile,
         recover=args.recover, save_profile=args.save_profile, vignetting=args.vignetting,
-        projection=projection, fov_deg=fov,
-        centre_px=parse_numbers(args.centre, 2, "--centre") if args.centre else None,
-        radius_px=args.radius, view=args.view, north_deg=args.north,
+        lens=lens_from_arguments(args),
         nd_transmittance=_transmittance(args.nd), nd_f_number=args.nd_fnumber,
         nd_colour_patches=args.nd_colour_patches, nd_chart_image=args.nd_chart,
         chart_corners=(parse_numbers(args.chart_corners, 8, "--chart-corners")
                        if args.chart_corners else None),
-        calibrate_lux=args.calibrate_lux, scale=args.scale, scale_from=args.scale_from,
-        meter_orientation=orientation, calibrate_luminance=args.calibrate_luminance,
+        calibration=calibration_from_arguments(args, meter_orientation="horizontal"),
         vignetting_projection=args.vignetting_projection,
         vignetting_fov_deg=args.vignetting_fov, vignetting_size_px=args.vignetting_size,
-        region=parse_region(args.region) if args.region else None,
-        reading_time=args.reading_time, deghost=not args.no_deghost, align=args.align,
+        deghost=not args.no_deghost, align=args.align,
         white_balance=args.white_balance, overwrite=args.overwrite,
         command=" ".join(shlex.quote(a) for a in sys.argv))
     result = assemble_hdr(options)

@@ -43,9 +43,13 @@ import numpy as np
 
 from .constants import K_LM_PER_W, METER_CALIBRATION_K
 from .errors import SkylightError
+from .fisheye import default_normal, illuminance_lux
+from .fisheye.model import normalise
+from .fisheye.working import calibration_factor, working_picture
 from .image_limits import (MAX_CALIBRATION_FACTOR, MAX_ILLUMINANCE_LUX, MAX_LUMINANCE_CD_M2,
                            MAX_PIXEL_RADIANCE)
 from .photometry import relative_luminance
+from .site import parse_time
 
 #: How a gray target's region is written, on the command line and in the panels.
 REGION_SYNTAX = "X,Y,W,H"
@@ -118,8 +122,6 @@ def check_reading_time(text):
     """``text`` (a str) when it says when a reading was taken: empty (unknown), an ISO 8601 time
     with a UTC offset (``2026-06-21T12:00-07:00``), or an ISO 8601 interval ``START/END`` of two
     such times (the readings before and after a bracket); else SkylightError."""
-    from .site import parse_time
-
     text = "" if text is None else str(text).strip()
     if not text:
         return text
@@ -214,10 +216,12 @@ def calibrate_to_illuminance(model, rgb, reading_lux, normal=None, reading_time=
     saturated : ndarray bool (H, W), optional
         Saturation mask: clipped pixels make the picture's integral a lower bound, noted in the
         record.
-    """
-    from .fisheye import default_normal, illuminance_lux
-    from .fisheye.model import normalise
 
+    Returns
+    -------
+    CalibrationRecord
+        ``factor`` = reading / the picture's illuminance [-].
+    """
     e_meas = check_reading(reading_lux, "lx")
     reading_time = check_reading_time(reading_time)
     n = default_normal(model) if normal is None else normalise(normal)
@@ -277,19 +281,33 @@ def calibrate_to_luminance(model, rgb, reading_cd_m2, region, reading_time="", s
     reading_time : str
         When the reading was taken (:func:`check_reading_time`), for the record.
     saturated : ndarray bool (H, W), optional
-        Saturation mask; a target saturated in every frame cannot calibrate.
+        Saturation mask: the target's clipped pixels (their values lower bounds) are left out
+        of its mean; a target saturated in every pixel cannot calibrate.
+
+    Returns
+    -------
+    CalibrationRecord
+        ``factor`` = reading / the target's solid-angle-weighted mean luminance [-].
     """
     l_meas = check_reading(reading_cd_m2, "cd/m2")
     reading_time = check_reading_time(reading_time)
-    l_img = region_luminance_cd_m2(model, rgb, region)  # checks the region first
     mask = region if isinstance(region, np.ndarray) else region_mask(region, np.shape(rgb))
-    if saturated is not None and np.any(saturated & mask):
-        raise SkylightError(f"the gray target's region{_described(region)} is saturated in every "
-                            "frame; add a shorter exposure or choose the target's pixels")
+    left_out = 0
+    if saturated is not None:
+        clipped = np.asarray(saturated, dtype=bool) & mask
+        left_out = int(np.count_nonzero(clipped))
+        if left_out == int(np.count_nonzero(mask)):
+            raise SkylightError(f"the gray target's region{_described(region)} is saturated in "
+                                "every frame; add a shorter exposure or choose the target's "
+                                "pixels")
+        mask = mask & ~clipped
+    l_img = region_luminance_cd_m2(model, rgb, mask)
     if not l_img > 0:
         raise SkylightError("the gray target's region is black; choose the target's pixels")
     details = {"weighting": "solid angle" if model is not None else "equal (no lens geometry)",
                "region_pixels": int(mask.sum())}
+    if left_out:
+        details["saturated_pixels_left_out"] = left_out
     if not isinstance(region, np.ndarray):
         details["region_xywh"] = [int(v) for v in region]
     return CalibrationRecord(l_meas / l_img, "luminance", l_meas, "cd/m2", reading_time, l_img,
@@ -346,3 +364,159 @@ def apply_factor(rgb, factor, rows=256):
 def apply_calibration(rgb, record, rows=256):
     """Multiply ``rgb`` in place by the record's factor (a block of rows at a time); returns rgb."""
     return apply_factor(rgb, record.factor, rows)
+
+
+@dataclass(frozen=True)
+class CalibrationRequest:
+    """How a user asks a picture to be calibrated: one meter's illuminance, one gray target's
+    luminance in a region, or one plain factor (or nothing).
+
+    Parameters
+    ----------
+    lux : float, optional
+        Illuminance measured at the lens [lx].
+    luminance_cd_m2 : float, optional
+        A gray target's luminance measured from the camera position [cd/m2].
+    region : (int, int, int, int), optional
+        The target's region (x, y, w, h) [px] in the picture (module doc).
+    factor : float, optional
+        A plain calibration factor [-] (:func:`calibrate_by_factor`).
+    factor_from : str
+        Whose picture ``factor`` was found for (``SCALE_SOURCES``).
+    meter_orientation : str, optional
+        The plane the illuminance was read on (``METER_ORIENTATIONS``): 'horizontal' (the
+        zenith), 'vertical' (the optical axis, a window view), or None for the lens's natural
+        plane (:func:`core.fisheye.default_normal`).
+    reading_time : str
+        When the reading was taken (:func:`check_reading_time`).
+
+    Raises
+    ------
+    SkylightError
+        For two ways at once, a luminance without its region, a reading out of range, a bad
+        time or orientation, or ``factor_from`` without a factor: before any work.
+    """
+
+    lux: float = None
+    luminance_cd_m2: float = None
+    region: tuple = None
+    factor: float = None
+    factor_from: str = "skylight"
+    meter_orientation: str = None
+    reading_time: str = ""
+
+    def __post_init__(self):
+        given = [name for name, value in (("--calibrate-lux", self.lux),
+                                          ("--calibrate-luminance", self.luminance_cd_m2),
+                                          ("--scale", self.factor)) if value is not None]
+        if len(given) > 1:
+            raise SkylightError(f"calibrate one way only, not with {' and '.join(given)}: a "
+                                "meter's illuminance, a gray target's luminance or a plain "
+                                "factor")
+        if self.factor_from != "skylight" and self.factor is None:
+            raise SkylightError(f"--scale-from {self.factor_from} says whose picture a --scale "
+                                "factor was found for: give the factor with --scale")
+        if self.luminance_cd_m2 is not None and self.region is None:
+            raise SkylightError("--calibrate-luminance needs the gray target's --region "
+                                f"{REGION_SYNTAX} [px]")
+        if self.lux is not None:
+            object.__setattr__(self, "lux", check_reading(self.lux, "lx"))
+        if self.luminance_cd_m2 is not None:
+            object.__setattr__(self, "luminance_cd_m2",
+                               check_reading(self.luminance_cd_m2, "cd/m2"))
+        if self.region is not None:
+            object.__setattr__(self, "region", tuple(int(v) for v in self.region))
+        if self.meter_orientation is not None:
+            check_meter_orientation(self.meter_orientation)
+        if self.factor is not None:  # checked (and converted) as the record is made
+            calibrate_by_factor(self.factor, "", self.factor_from)
+        object.__setattr__(self, "reading_time", check_reading_time(self.reading_time))
+
+    @property
+    def method(self):
+        """'illuminance', 'luminance', 'factor', or None when nothing is asked."""
+        if self.lux is not None:
+            return "illuminance"
+        if self.luminance_cd_m2 is not None:
+            return "luminance"
+        return "factor" if self.factor is not None else None
+
+    def check_picture(self, shape):
+        """SkylightError when the region does not lie inside a picture of ``shape``
+        (height, width[, channels]), before the work that makes the picture."""
+        if self.region is not None:
+            region_mask(self.region, shape)
+
+
+def calibrate(model, rgb, request, saturated=None):
+    """The calibration ``request`` asks of a picture: the one driver of the merge and the import.
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel or None
+        The picture's lens geometry (needed for an illuminance; None: a gray target's pixels
+        weigh the same).
+    rgb : ndarray (H, W, 3)
+        The whole picture, at its own resolution [relative radiance].
+    request : CalibrationRequest
+        What to calibrate to.
+    saturated : ndarray bool (H, W), optional
+        The merge's saturation mask of ``rgb`` (True: clipped in every frame).
+
+    Returns
+    -------
+    CalibrationRecord or None
+        None when the request asks nothing. Apply it with :func:`apply_calibration` to the
+        picture the caller keeps (the merge its picture, the import its working picture).
+
+    Notes
+    -----
+    One order for every caller, so that the same picture and request give the same factor:
+
+    1. The request is checked first (one way only, readings, region, time:
+       :class:`CalibrationRequest`), before any work.
+    2. The factor is found on the whole picture as it is, before anything is resampled for a
+       texture, so a step downstream (the import's working picture at the texture's
+       resolution) cannot move it.
+    3. For an illuminance the seed paper's Eq. 1 is integrated over the image circle cut out
+       and, for a circle over 2048 px across, reduced by a whole factor
+       (:func:`core.fisheye.working.calibration_factor`): the full picture's integral within
+       1e-4, with the saturation mask reduced alike. Clipped pixels stay in the integral
+       (leaving them out would drop light the meter saw) and are counted in the record, whose
+       warning says the factor is then too large.
+    4. For a gray target the region is read at full resolution (its pixels are the picture's)
+       and its clipped pixels, whose values are lower bounds, are left out of its mean.
+    5. A plain factor is taken as given (converted from an hdrgen pipeline's scale when so
+       said).
+
+    References
+    ----------
+    1. M. Inanici, "Evaluation of high dynamic range image-based sky models in lighting
+       simulation", LEUKOS 7 (2010) 69-84, section 2.1 and Eq. 1.
+    2. M. Inanici, "Evaluation of high dynamic range photography as a luminance data
+       acquisition system", Lighting Res. Technol. 38 (2006) 123-136.
+    """
+    method = request.method
+    if method is None:
+        return None
+    if method == "factor":
+        return calibrate_by_factor(request.factor, request.reading_time, request.factor_from)
+    sat = None if saturated is None else np.asarray(saturated, dtype=bool)
+    if method == "luminance":
+        return calibrate_to_luminance(model, rgb, request.luminance_cd_m2, request.region,
+                                      request.reading_time, sat)
+    if model is None:
+        raise SkylightError("calibration to an illuminance needs the picture's lens geometry")
+    if request.meter_orientation is None:
+        normal = default_normal(model)
+    else:
+        normal = meter_normal(model, request.meter_orientation)
+    work_rgb, work_model, work_sat, working = working_picture(
+        rgb, model, 0, sat, factor=calibration_factor(model))
+    record = calibrate_to_illuminance(work_model, work_rgb, request.lux, normal,
+                                      request.reading_time, work_sat)
+    if request.meter_orientation is not None:
+        record.details["meter_orientation"] = request.meter_orientation
+    record.details["fisheye"] = model.describe()
+    record.details["working"] = working.as_dict()
+    return record

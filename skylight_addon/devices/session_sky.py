@@ -100,7 +100,7 @@ def sky_from_session(folder, projection="equidistant", fov_deg=180.0, width=1024
     report = report or (lambda step, text: None)
     if lens is not None:
         from ..core.deprecation import warn_deprecated
-        from ..core.hdr.pipeline import parse_lens
+        from ..core.fisheye import parse_lens_text as parse_lens
 
         warn_deprecated("sky_from_session(lens='PROJECTION:FOV')",
                         "sky_from_session(projection=..., fov_deg=...)")
@@ -110,6 +110,8 @@ def sky_from_session(folder, projection="equidistant", fov_deg=180.0, width=1024
         raise SkylightError(f"the session in {folder} is not complete ({len(session.missing)} "
                             "frame(s) missing); resume the capture first")
     from ..core import lighting
+    from ..core.calibration import CalibrationRequest
+    from ..core.fisheye import LensGeometry
     from ..core.hdr.pipeline import AssembleOptions, assemble_hdr
     from ..core.site import Site
 
@@ -126,9 +128,11 @@ def sky_from_session(folder, projection="equidistant", fov_deg=180.0, width=1024
     calibrate_lux = reading[0] if reading and reading[1] == "lx" else None
     options = AssembleOptions(
         frames=[str(p) for p in frames], out=str(out), exposure_list=str(exposures),
-        projection=projection, fov_deg=fov_deg, view="up", nd_transmittance=nd_transmittance, nd_f_number=nd_f_number,
-        calibrate_lux=calibrate_lux, meter_orientation="horizontal",
-        reading_time=reading[2] if reading else "", overwrite=overwrite,
+        lens=LensGeometry(projection=projection, fov_deg=fov_deg, view="up"),
+        nd_transmittance=nd_transmittance, nd_f_number=nd_f_number,
+        calibration=CalibrationRequest(lux=calibrate_lux, meter_orientation="horizontal",
+                                       reading_time=reading[2] if reading else ""),
+        overwrite=overwrite,
         command=f"sky from session {session.folder}")
     result = assemble_hdr(options)
     report("merge", f"merged {len(frames)} frames into {out.name} "

@@ -4,7 +4,6 @@ meter, and make the sky from a session."""
 
 import datetime as _dt
 import json
-import math
 import queue
 import threading
 from pathlib import Path
@@ -13,7 +12,7 @@ import bpy
 
 from ...core.errors import SkylightError
 from ..jobs import JobCancelled, JobOperator, Worker
-from ..lens import saved_under_old_name
+from ..lens import lens_of_settings
 from ..reporting import reports_errors
 from .properties import add_reading, apply_event
 from .runtime import RUNTIME, capture_state
@@ -396,20 +395,17 @@ class SKYLIGHT_OT_sky_from_session(JobOperator, bpy.types.Operator):
     def job_steps(self, context):
         """``devices.session_sky.sky_from_session`` in a worker thread (it reads the session and
         writes its sky.hdr only), the world set on the main thread afterwards."""
-        from ...core.deprecation import deprecation_note
-        from ...core.hdr.pipeline import parse_lens
         from ...devices.session_sky import sky_from_session
 
         settings = context.scene.skylight_capture
         if not settings.session_dir.strip():
             raise SkylightError("choose the session folder first")
         folder = Path(bpy.path.abspath(settings.session_dir)).resolve()
-        projection, fov_deg = settings.projection, math.degrees(settings.field_of_view)
-        old = saved_under_old_name(settings, "lens_projection")
-        if old:  # a .blend of an earlier release
-            projection, fov_deg = parse_lens(old)
-            self.report({"WARNING"}, deprecation_note(
-                "the Capture setting Projection 'PROJECTION:FOV'", "Projection and Field of view"))
+        notes = []
+        lens = lens_of_settings(settings, "Capture", "lens_projection", notes, circle=False,
+                                orientation=False)
+        for note in notes:
+            self.report({"WARNING"}, note)
         steps = []
 
         def work(worker):
@@ -417,7 +413,8 @@ class SKYLIGHT_OT_sky_from_session(JobOperator, bpy.types.Operator):
                 steps.append({"step": step, "result": text})
                 worker.progress(_SKY_STEPS.get(step, worker.fraction), f"{step}: {text}")
 
-            lighting, _ = sky_from_session(folder, projection, fov_deg, width=settings.sky_width,
+            lighting, _ = sky_from_session(folder, lens.projection, lens.fov_deg,
+                                           width=settings.sky_width,
                                            overwrite=True, report=report)
             return lighting
 

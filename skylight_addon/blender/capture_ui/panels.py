@@ -8,6 +8,7 @@ from bl_operators.presets import AddPresetBase
 
 from ...core.errors import SkylightError
 from ..jobs import draw_progress
+from ..lens import draw_lens
 from ..presets import BundledPresetPanel
 from ..sidebar import DaylightPanel, order_of
 from ..text import wrapped_labels
@@ -178,8 +179,7 @@ class SKYLIGHT_PT_capture_sky(_CaptureSubPanel, bpy.types.Panel):
         settings = context.scene.skylight_capture
         state = capture_state()
         layout = _split(self.layout)
-        layout.prop(settings, "projection")
-        layout.prop(settings, "field_of_view")
+        draw_lens(layout, settings.lens_geometry, circle=False, orientation=False)
         layout.prop(settings, "sky_width")
         if not draw_progress(layout, "skylight.sky_from_session", _width(context)):
             layout.operator("skylight.sky_from_session", icon="WORLD")

@@ -1,7 +1,6 @@
 """The Capture and Meter panels' properties: the user's settings on the Scene (saved with the
 .blend), what happens while Blender runs on the WindowManager (never saved)."""
 
-import math
 
 import bpy
 from bpy.props import (
@@ -10,11 +9,12 @@ from bpy.props import (
     EnumProperty,
     FloatProperty,
     IntProperty,
+    PointerProperty,
     StringProperty,
 )
 
 from ...devices.meters import MeterSettings
-from ..lens import PROJECTION_ITEMS
+from ..lens import SkylightLensGeometry
 from .runtime import RUNTIME
 
 #: Readings and frames kept in the panel lists (the session manifest keeps them all).
@@ -94,11 +94,9 @@ class SkylightCaptureSettings(bpy.types.PropertyGroup):
                                default="jpeg")
     lens: StringProperty(name="Lens", description="Lens, for the record",
                          default="Sigma 8mm F3.5 EX DG fisheye")
-    projection: EnumProperty(name="Projection", items=PROJECTION_ITEMS, default="equidistant",
-                             description="The fisheye's projection, for the sky")
-    field_of_view: FloatProperty(name="Field of View", default=math.pi, min=math.radians(10.0),
-                                 max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
-                                 description="Full field across the image circle, for the sky")
+    lens_geometry: PointerProperty(type=SkylightLensGeometry, name="Lens Geometry",
+                                   description="The fisheye's projection and field of view, "
+                                   "for the sky")
     camera_profile: StringProperty(name="Profile",
                                    description="Camera/lens profile, for the record")
     session_dir: StringProperty(name="Session", subtype="DIR_PATH",
@@ -182,5 +180,5 @@ def apply_event(state, event):
         state.status_text = message
 
 
-classes = (SkylightMeterReading, SkylightCaptureFrame, SkylightCaptureSettings,
+classes = (SkylightLensGeometry, SkylightMeterReading, SkylightCaptureFrame, SkylightCaptureSettings,
            SkylightCaptureState)

@@ -43,12 +43,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SkylightError
-from ..fisheye import FisheyeModel, fisheye_header_line, header_position, parse_fisheye_header
+from ..fisheye import (FisheyeModel, LensGeometry, describes_lens, fisheye_header_line,
+                       header_position, parse_fisheye_header, parse_lens_spec, picture_model)
 from ..fisheye.model import normalise
 
-#: The keys of ``--match PHOTO,KEY=VALUE`` that describe a lens (those of an ``hdr:`` sky spec).
-GEOMETRY_KEYS = ("projection", "fov", "view", "north", "mirror", "radius", "centre", "center",
-                 "lens_calibration")
 #: Cycles' default sensor width [mm]; the matched camera sets it.
 SENSOR_WIDTH_MM = 36.0
 #: Circle radii closer than this are one radius [px] (the picture then is at most 0.01 px off).
@@ -65,7 +63,7 @@ class PhotoMatch:
     ----------
     photograph : str
         The calibrated fisheye picture (.hdr, .exr, .tif).
-    geometry : core.ibl.importer.ImportOptions, optional
+    geometry : core.fisheye.LensGeometry, optional
         Lens options overriding or replacing its header (``lens_calibration``, ``projection``,
         ``centre_px`` ...), as ``--match PHOTO,KEY=VALUE`` gives them.
     position_m : (3,) float, optional
@@ -82,18 +80,9 @@ class PhotoMatch:
 
 
 def parse_match_spec(text):
-    """``PHOTO[,KEY=VALUE...]`` (keys in GEOMETRY_KEYS) -> (photograph path, ImportOptions)."""
-    from ..ibl.importer import parse_hdr_spec
-
-    keys = [p.partition("=")[0].strip().lower().replace("-", "_")
-            for p in str(text).split(",")[1:]]
-    unknown = [k for k in keys if k not in GEOMETRY_KEYS]
-    if unknown:
-        raise SkylightError(f"--match: {unknown[0]!r} is not a lens option; give "
-                            "PHOTO[,KEY=VALUE...] with keys among lens_calibration, projection, "
-                            "fov, centre, radius, view, north, mirror")
-    path, options = parse_hdr_spec(text)
-    return path, options
+    """``PHOTO[,KEY=VALUE...]`` (keys in ``core.fisheye.LENS_SPEC_KEYS``) -> (photograph
+    path, LensGeometry)."""
+    return parse_lens_spec(text, "--match")
 
 
 def read_photograph_lens(photograph, geometry=None):
@@ -103,7 +92,7 @@ def read_photograph_lens(photograph, geometry=None):
     -------
     model : core.fisheye.FisheyeModel
         From its ``VIEW=`` or ``FISHEYE=`` header line, or from ``geometry``'s options
-        (``core.ibl.importer.picture_geometry``).
+        (``core.fisheye.picture_model``).
     position_m : (3,) float or None
         The header's ``-vp`` or ``position=`` [m].
 
@@ -113,12 +102,10 @@ def read_photograph_lens(photograph, geometry=None):
         When neither the header nor the options describe the lens, or the picture is
         mirrored.
     """
-    from ..fisheye import describes_lens
-    from ..ibl.importer import ImportOptions, picture_geometry
     from ..imageio import read_image
 
     picture = read_image(photograph)
-    geometry = geometry or ImportOptions()
+    geometry = geometry or LensGeometry()
     described = describes_lens(picture.header, picture.view)
     given = geometry.lens_calibration or geometry.projection or geometry.centre_px is not None
     if not (described or given):
@@ -126,7 +113,7 @@ def read_photograph_lens(photograph, geometry=None):
                             "lens; give the lens with it: --match PHOTO,lens_calibration=FILE "
                             "(an OpenCV fisheye calibration) or PHOTO,projection=P,fov=F,"
                             "centre=X:Y,radius=R")
-    model = picture_geometry(picture, geometry)
+    model = picture_model(picture, geometry)
     if model.mirrored:
         raise SkylightError(f"{photograph} is mirrored, which no camera renders; flip the "
                             "picture left to right first and give its geometry unmirrored")

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SkylightError
-from ..fisheye import check_pixels, describes_lens, illuminance_lux, model_for_image
+from ..fisheye import check_pixels, describes_lens, illuminance_lux, picture_model
 from ..photometry import luminance_cd_m2
 
 #: A render whose circle is farther than this from the captured one's gets a note [px].
@@ -81,10 +81,9 @@ def read_pictures(captured, simulated, labels=None, geometry=None):
     simulated : sequence of path
     labels : sequence of str, optional
         One per picture, the captured one's first.
-    geometry : core.ibl.importer.ImportOptions, optional
+    geometry : core.fisheye.LensGeometry, optional
         Lens options for the captured picture (else its header, or its detected circle).
     """
-    from ..ibl.importer import ImportOptions, picture_geometry
     from ..imageio import read_image
 
     paths = [str(captured)] + [str(p) for p in simulated]
@@ -93,7 +92,7 @@ def read_pictures(captured, simulated, labels=None, geometry=None):
     names = picture_labels(paths, labels)
     first = read_image(captured)
     check_pixels(first.rgb)
-    model = picture_geometry(first, geometry or ImportOptions())
+    model = picture_model(first, geometry)
     pictures = [ComparedPicture(names[0], paths[0], first.rgb, model, captured=True)]
     for path, name in zip(paths[1:], names[1:]):
         picture = read_image(path)
@@ -124,4 +123,4 @@ def _header_model(picture):
     """A picture's geometry from its VIEW= or FISHEYE= header, or None without one."""
     if not describes_lens(picture.header, picture.view):
         return None
-    return model_for_image(picture.rgb, picture.header, picture.view)
+    return picture_model(picture)

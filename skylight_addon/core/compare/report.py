@@ -56,7 +56,7 @@ class CompareOptions:
     ----------
     labels : sequence of str, optional
         One per picture, the captured one's first (default: the files' names).
-    geometry : core.ibl.importer.ImportOptions, optional
+    geometry : core.fisheye.LensGeometry, optional
         The captured picture's lens options (default: its header).
     align : bool
         Correct each render's measured misregistration before comparing pixels.

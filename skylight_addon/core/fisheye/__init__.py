@@ -9,19 +9,23 @@ One topic per module:
 - :mod:`.geometry`: exact per-pixel solid angles and direction moments (Green's theorem);
 - :mod:`.illuminance`: the illuminance a picture gives a sensor (the seed paper's Eq. 1);
 - :mod:`.circle`: the image circle found in a picture;
-- :mod:`.radiance_view`: Radiance ``VIEW=`` options to a model and back;
+- :mod:`.lens_geometry`: ``LensGeometry``, what is known of a picture's lens (the options,
+  its header, the circle found in it), the one value every caller passes;
+- :mod:`.radiance_view`: Radiance ``VIEW=`` options read into a model;
+- :mod:`.view_options`: a model's Radiance view options;
 - :mod:`.headers`: skylight's ``FISHEYE=`` header line, and which lines a picture's geometry
   takes;
 - :mod:`.orientation`: view direction ('up', a compass azimuth) and north;
 - :mod:`.lens`: lens calibrations (OpenCV's Kannala-Brandt fisheye model);
-- :mod:`.picture`: the geometry of a picture from its header, its pixels and the overrides;
+- :mod:`.picture`: a picture's ``LensGeometry`` read from its header and pixels, and the
+  model it gives;
 - :mod:`.working`: a picture's image circle cut out and reduced, with its model.
 
-Every name below is importable from ``core.fisheye`` itself.
+Every name below is importable from ``core.fisheye`` itself. Calibration to a meter reading
+is :mod:`core.calibration`'s (it uses this package; this package never uses it).
 """
 
 from ..photometry import relative_luminance as luminance_image
-from .calibration import Calibration, calibrate_to_gray_card, calibrate_to_illuminance
 from .circle import Circle, detect_circle
 from .geometry import solid_angle_density
 # the per-pixel geometry caches, by the names benchmarks clear them by
@@ -31,26 +35,26 @@ from .headers import (FISHEYE_HEADER, fisheye_header_line, geometry_header, head
                       parse_fisheye_header)
 from .illuminance import default_normal, front_coverage, illuminance_lux
 from .lens import model_from_kannala_brandt, read_kannala_brandt
+from .lens_geometry import LENS_SPEC_KEYS, LensGeometry, parse_lens_spec, parse_lens_text
 from .model import FisheyeModel
 from .orientation import oriented, parse_view_direction
-from .picture import check_pixels, describes_lens, model_for_image
+from .picture import check_pixels, describes_lens, model_for_image, picture_model, read_lens
 from .projection import (PROJECTION_ALIASES, PROJECTIONS, RADIANCE_VIEW_TYPES, Projection,
                          canonical_projection)
-from .radiance_view import (RadianceView, enclosing_view_options, model_from_view,
-                            parse_radiance_view)
+from .radiance_view import RadianceView, model_from_view, parse_radiance_view
+from .view_options import enclosing_view_options, view_options
 
 __all__ = [
     "FISHEYE_HEADER",
+    "LENS_SPEC_KEYS",
     "PROJECTIONS",
     "PROJECTION_ALIASES",
     "RADIANCE_VIEW_TYPES",
-    "Calibration",
     "Circle",
     "FisheyeModel",
+    "LensGeometry",
     "Projection",
     "RadianceView",
-    "calibrate_to_gray_card",
-    "calibrate_to_illuminance",
     "canonical_projection",
     "check_pixels",
     "default_normal",
@@ -68,8 +72,13 @@ __all__ = [
     "model_from_view",
     "oriented",
     "parse_fisheye_header",
+    "parse_lens_spec",
+    "parse_lens_text",
     "parse_radiance_view",
     "parse_view_direction",
+    "picture_model",
     "read_kannala_brandt",
+    "read_lens",
     "solid_angle_density",
+    "view_options",
 ]

@@ -12,6 +12,7 @@ since (Radiance's ``pfilt`` keeps header lines) has its circle scaled with it.
 from ..errors import SkylightError
 from .model import FisheyeModel
 from .projection import Projection
+from .view_options import enclosing_view_options
 
 #: Header line skylight writes for projections Radiance has no view type for (equisolid,
 #: polynomial): ``FISHEYE= projection=equisolid fov=180 axis=0,0,1 up=0,1,0 mirrored=0``, and
@@ -92,8 +93,6 @@ def geometry_header(model):
     header lines). ``VIEW=`` alone where it gives the geometry exactly; otherwise the
     ``FISHEYE=`` line, with the enclosing ``VIEW=`` where Radiance has a view type (module
     doc)."""
-    from .radiance_view import enclosing_view_options
-
     view = model.radiance_view()
     if view is not None:
         return view, []

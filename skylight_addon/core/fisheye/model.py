@@ -22,6 +22,7 @@ from ..image_limits import MAX_IMAGE_SIDE_PX
 from ..limits import require_number
 from .geometry import world_geometry
 from .projection import Projection
+from .view_options import view_options
 
 
 def normalise(v):
@@ -230,7 +231,5 @@ class FisheyeModel:
 
     def radiance_view(self, position=(0.0, 0.0, 0.0)):
         """The Radiance view options reproducing this geometry from ``position`` [m], or None
-        when none exists (:func:`core.fisheye.radiance_view.view_options`)."""
-        from .radiance_view import view_options
-
+        when none exists (:func:`core.fisheye.view_options.view_options`)."""
         return view_options(self, position)

@@ -1,24 +1,20 @@
-"""The geometry of a fisheye picture from its header, its pixels and the user's overrides."""
+"""The geometry of a fisheye picture: its :class:`LensGeometry` read from its header and
+pixels, and the ``FisheyeModel`` that geometry gives a picture of a given size."""
 
 from dataclasses import replace
 
 import numpy as np
 
-from ..deprecation import warn_deprecated
 from ..errors import SkylightError
 from ..image_limits import MAX_PIXEL_RADIANCE
-from ..limits import require_number
 from .circle import detect_circle
 from .headers import FISHEYE_HEADER, parse_fisheye_header
+from .lens import read_kannala_brandt
+from .lens_geometry import LensGeometry
 from .model import FisheyeModel
 from .orientation import oriented
 from .projection import RADIANCE_VIEW_TYPES, Projection
 from .radiance_view import model_from_view, parse_radiance_view
-
-#: An image circle's radius [px]: at least a pixel, at most a picture's side (2^28 pixels).
-RADIUS_RANGE_PX = (1.0, 1e6)
-#: An image circle's centre [px]: within a radius's reach of the picture's corner.
-CENTRE_RANGE_PX = (-RADIUS_RANGE_PX[1], RADIUS_RANGE_PX[1])
 
 
 def check_pixels(rgb):
@@ -55,117 +51,168 @@ def describes_lens(header=(), radiance_view=None):
     return bool(radiance_view) and parse_radiance_view(radiance_view).type in RADIANCE_VIEW_TYPES
 
 
-def model_for_image(rgb, header=(), radiance_view=None, projection=None, fov_deg=None,
-                    coefficients=(), centre_px=None, radius_px=None, view=None, north_deg=None,
-                    mirrored=None, view_direction=None):
-    """The geometry of a fisheye picture: from its header, the image, and the user's overrides.
+def read_lens(picture, lens=None, relative_threshold=None, found_in=""):
+    """The lens geometry of a picture: ``lens``'s options with the picture's header, and the
+    image circle found in its pixels where nothing else fixes it.
 
     Parameters
     ----------
-    rgb : ndarray (H, W, 3)
-    header : sequence of str
-        The picture's header lines (a ``FISHEYE=`` line among them).
-    radiance_view : str, optional
-        The picture's Radiance view options (its ``VIEW=`` lines).
-    projection, fov_deg, coefficients
-        The lens projection, its field of view [deg] and polynomial coefficients.
-    centre_px, radius_px
-        The image circle [px].
-    view : str, optional
-        Which way the lens looks: 'up' or a compass azimuth (``oriented``).
-    north_deg : float, optional
-        The compass azimuth at the top of an upward picture [deg].
-    mirrored : bool, optional
-        True when the picture is left-right flipped relative to a view through the lens.
+    picture : core.imageio.HdrImage or ndarray (H, W, 3)
+        The picture (its ``rgb``, ``header`` and ``view``), or bare pixels without a header
+        (a bracket's frame).
+    lens : LensGeometry, optional
+        The user's options (default: none given).
+    relative_threshold : float, optional
+        The circle finder's lit-pixel threshold (``core.fisheye.detect_circle``; its default
+        when None).
+    found_in : str
+        Where the pixels come from, for the record ('' for the picture itself).
+
+    Returns
+    -------
+    LensGeometry
+        ``lens`` with the picture's header lines and ``VIEW=`` options, and the circle found
+        in the pixels when neither a lens calibration, the header nor both ``centre_px`` and
+        ``radius_px`` fix it.
 
     Notes
     -----
-    Order: skylight's ``FISHEYE=`` line or a fisheye ``VIEW=`` (Radiance ``-vta/-vth/-vts/
-    -vtv``) fixes projection, circle and orientation (the ``FISHEYE=`` line first: beside a
-    ``VIEW=`` it gives the exact circle); otherwise the circle is detected in the picture and
-    the projection is ``projection`` (equidistant, the seed paper's lens, when not given). What
-    is assumed so (the projection, the field of view, the detected circle) is listed in the
-    model's ``assumed``. Every
-    argument given overrides what the header says; ``north_deg`` alone (without ``view``) is
-    refused for a header whose axis is not the zenith.
-
-    The spellings of an earlier release, ``view=`` holding the Radiance view options and
-    ``view_direction=`` for the lens direction, are accepted for one release (with a
-    DeprecationWarning).
+    The circle is looked for once, here; :func:`model_for_image` then needs no pixels.
     """
-    if view is not None and radiance_view is None and str(view).lstrip().startswith("-v"):
-        warn_deprecated("model_for_image(view=RADIANCE_VIEW_OPTIONS)",
-                        "model_for_image(radiance_view=...)")
-        radiance_view, view = view, None
-    if view_direction is not None:
-        warn_deprecated("model_for_image(view_direction=...)", "model_for_image(view=...)")
-        view = view_direction if view is None else view
-    height, width = np.asarray(rgb).shape[:2]
-    if centre_px is not None and len(tuple(centre_px)) != 2:
-        raise SkylightError(f"the image circle centre needs 2 numbers X,Y [pixels], got "
-                            f"{len(tuple(centre_px))}")
-    if centre_px is not None:
-        centre_px = tuple(require_number(v, "image circle centre (--centre)",
-                                         *CENTRE_RANGE_PX, "px") for v in centre_px)
-    if radius_px is not None:
-        radius_px = require_number(radius_px, "image circle radius (--radius)",
-                                   *RADIUS_RANGE_PX, "px")
+    lens = LensGeometry() if lens is None else lens
+    if isinstance(picture, np.ndarray):
+        rgb = picture
+    else:
+        rgb = picture.rgb
+        lens = lens.with_picture(picture.header or (), picture.view)
+    if lens.lens_calibration or lens.circle_given or describes_lens(lens.header,
+                                                                    lens.radiance_view):
+        return lens
+    kwargs = {} if relative_threshold is None else {"relative_threshold": relative_threshold}
+    circle = detect_circle(np.asarray(rgb), **kwargs)
+    where = f" in {found_in}" if found_in else ""
+    return lens.with_found_circle(circle.cx, circle.cy, circle.radius,
+                                  where + (" (inscribed)" if circle.snapped else ""))
+
+
+def picture_model(picture, lens=None):
+    """The ``FisheyeModel`` of a picture (an ``HdrImage``) under the options ``lens``:
+    :func:`model_for_image` of :func:`read_lens`."""
+    return model_for_image(np.shape(picture.rgb), read_lens(picture, lens))
+
+
+def model_for_image(image_shape, lens):
+    """The geometry of a picture of ``image_shape`` that ``lens`` describes.
+
+    Parameters
+    ----------
+    image_shape : tuple
+        The picture's (height, width[, channels]) [px].
+    lens : LensGeometry
+        The lens geometry (:func:`read_lens` adds a picture's header and found circle).
+
+    Returns
+    -------
+    FisheyeModel
+        What it assumes rather than knows (a default projection or field of view, a found
+        circle) is in its ``assumed``, one phrase each.
+
+    Notes
+    -----
+    Order: an OpenCV lens calibration (``lens_calibration``) gives projection and circle;
+    otherwise skylight's ``FISHEYE=`` line or a fisheye ``VIEW=`` (Radiance ``-vta/-vth/-vts/
+    -vtv``) fixes projection, circle and orientation (the ``FISHEYE=`` line first: beside a
+    ``VIEW=`` it gives the exact circle); otherwise the circle is the options' (or the one
+    found in the pixels) and the projection is ``projection`` (equidistant, the seed paper's
+    lens, when not given). Every option given overrides what the header says; ``north_deg``
+    alone (without ``view``) is refused for a header whose axis is not the zenith.
+    """
+    height, width = (int(v) for v in tuple(image_shape)[:2])
+    if lens.lens_calibration:
+        return _calibrated_model(lens, height, width)
     model = None
-    lines = [ln for ln in header if str(ln).startswith(FISHEYE_HEADER)]
+    lines = [ln for ln in lens.header if ln.startswith(FISHEYE_HEADER)]
     if lines:  # skylight's line is exact where a VIEW= beside it only encloses the picture
         model = parse_fisheye_header(lines[-1], width, height)
-    if model is None and radiance_view:
-        parsed = parse_radiance_view(radiance_view)
+    if model is None and lens.radiance_view:
+        parsed = parse_radiance_view(lens.radiance_view)
         if parsed.type in RADIANCE_VIEW_TYPES:
             model = model_from_view(parsed, width, height)
+    view = lens.view
     if model is None:
-        assumed = []
-        if projection is None:
-            projection = "equidistant"
-            assumed.append("equidistant projection (no VIEW= or FISHEYE= header, no --projection)")
-        if fov_deg is None and projection != "polynomial":
-            assumed.append("180-degree field of view (no header, no --fov)")
-        proj = Projection(projection, 180.0 if fov_deg is None else fov_deg, coefficients)
-        if centre_px is None or radius_px is None:
-            circle = detect_circle(rgb)
-            cx, cy, r = circle.cx, circle.cy, circle.radius
-            source = "detected circle" + (" (inscribed)" if circle.snapped else "")
-        else:
-            cx = cy = r = None
-            source = "given circle"
-        if centre_px is not None:
-            cx, cy = (float(v) for v in centre_px)
-        if radius_px is not None:
-            r = float(radius_px)
-        if centre_px is None or radius_px is None:
-            found = "detected" if centre_px is None and radius_px is None else "partly detected"
-            assumed.append(f"image circle {found}: centre {cx:.1f},{cy:.1f} px, radius "
-                           f"{r:.1f} px")
-        model = FisheyeModel(width, height, proj, cx=cx, cy=cy, rx=r, ry=r, source=source,
-                             assumed=tuple(assumed))
-        if view is None:
-            view = "up"
+        model = _stated_model(lens, height, width)
+        view = "up" if view is None else view
     else:
-        if projection is not None or fov_deg is not None or coefficients:
-            proj = Projection(projection or model.projection.name,
-                              model.projection.fov_deg if fov_deg is None else fov_deg,
-                              coefficients or model.projection.coefficients)
-            model = replace(model, projection=proj, source=model.source + " + options")
-        if centre_px is not None:
-            model = replace(model, cx=float(centre_px[0]), cy=float(centre_px[1]))
-        if radius_px is not None:
-            model = replace(model, rx=float(radius_px), ry=float(radius_px))
-        if centre_px is not None or radius_px is not None:
-            model = replace(model, source=model.source + " + given circle")
-        if view is None and north_deg is not None and model.axis[2] < 0.999:
+        model = _overridden(model, lens)
+        if view is None and lens.north_deg is not None and model.axis[2] < 0.999:
             raise SkylightError(f"the {model.source} gives an optical axis of "
                                 f"{', '.join(f'{v:.3g}' for v in model.axis)}, not the zenith; "
                                 "--north turns upward pictures only: give --view up with it "
                                 "(or --view with the azimuth the lens faces, without --north)")
-    if view is not None or north_deg is not None:
-        model = oriented(model, view or "up", north_deg or 0.0,
-                         bool(mirrored) if mirrored is not None else model.mirrored,
-                         source=model.source)
-    elif mirrored is not None:
-        model = model.with_orientation(mirrored=mirrored)
+    if view is not None or lens.north_deg is not None:
+        return oriented(model, view or "up", lens.north_deg or 0.0,
+                        model.mirrored if lens.mirrored is None else lens.mirrored,
+                        source=model.source)
+    if lens.mirrored is not None:
+        return model.with_orientation(mirrored=lens.mirrored)
     return model
+
+
+def _stated_model(lens, height, width):
+    """The model of a picture without a lens header: the options' projection and circle,
+    completed by the found circle, and what that assumes."""
+    assumed = []
+    projection = lens.projection
+    if projection is None:
+        projection = "equidistant"
+        assumed.append("equidistant projection (no VIEW= or FISHEYE= header, no --projection)")
+    if lens.fov_deg is None and projection != "polynomial":
+        assumed.append("180-degree field of view (no header, no --fov)")
+    proj = Projection(projection, 180.0 if lens.fov_deg is None else lens.fov_deg,
+                      lens.coefficients)
+    if lens.circle_given:
+        (cx, cy), r = lens.centre_px, lens.radius_px
+        source = "given circle"
+    else:
+        if lens.found_circle is None:
+            raise SkylightError("the image circle of a picture without a lens header is not "
+                                "known; give its centre and radius (--centre, --radius)")
+        cx, cy, r = lens.found_circle
+        source = "detected circle" + lens.found_in
+        if lens.centre_px is not None:
+            cx, cy = lens.centre_px
+        if lens.radius_px is not None:
+            r = lens.radius_px
+        found = "detected" if lens.centre_px is None and lens.radius_px is None else \
+            "partly detected"
+        assumed.append(f"image circle {found}{lens.found_in}: centre {cx:.1f},{cy:.1f} px, "
+                       f"radius {r:.1f} px")
+    return FisheyeModel(width, height, proj, cx=cx, cy=cy, rx=r, ry=r, source=source,
+                        assumed=tuple(assumed))
+
+
+def _overridden(model, lens):
+    """A header's ``model`` with the projection and circle the options give."""
+    if lens.projection is not None or lens.fov_deg is not None or lens.coefficients:
+        proj = Projection(lens.projection or model.projection.name,
+                          model.projection.fov_deg if lens.fov_deg is None else lens.fov_deg,
+                          lens.coefficients or model.projection.coefficients)
+        model = replace(model, projection=proj, source=model.source + " + options")
+    if lens.centre_px is not None:
+        model = replace(model, cx=lens.centre_px[0], cy=lens.centre_px[1])
+    if lens.radius_px is not None:
+        model = replace(model, rx=lens.radius_px, ry=lens.radius_px)
+    if lens.centre_px is not None or lens.radius_px is not None:
+        model = replace(model, source=model.source + " + given circle")
+    return model
+
+
+def _calibrated_model(lens, height, width):
+    """The model of an OpenCV fisheye (Kannala-Brandt) calibration, oriented by the options."""
+    model = read_kannala_brandt(lens.lens_calibration, lens.fov_deg or 180.0)
+    if (model.height, model.width) != (height, width):
+        raise SkylightError(f"lens calibration {lens.lens_calibration} is for {model.width}x"
+                            f"{model.height} pictures, this one is {width}x{height}; give the "
+                            "calibration of this camera at this resolution")
+    return oriented(model, lens.view or "up", lens.north_deg or 0.0, bool(lens.mirrored),
+                    source=model.source)

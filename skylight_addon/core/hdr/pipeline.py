@@ -8,13 +8,16 @@ the options give (or assume, which the result's notes say) goes into the picture
 later steps read it from the file.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .. import calibration as cal
 from ..atomic import check_writable, write_failure
+from ..calibration import CalibrationRequest
 from ..deprecation import warn_deprecated
 from ..errors import SkylightError
+from ..fisheye import (LensGeometry, geometry_header, model_for_image, parse_lens_text,
+                       read_lens)
 from .absolute import exif_scale
 from .dual_aperture import check_frames_per_aperture, merge_apertures
 from .frames import LDR_SUFFIXES, RAW_SUFFIXES, load_bracket
@@ -26,17 +29,17 @@ from .response import load_response, recover_response
 class AssembleOptions:
     """Settings of one assembly (the CLI's options and the operator's properties).
 
-    Units: ``nd_transmittance`` [0..1]; ``calibrate_lux`` [lx]; ``calibrate_luminance`` [cd/m2];
-    ``region`` (x, y, w, h) [px] (``core.calibration``); ``scale`` a plain calibration factor
-    [-]; ``projection`` a fisheye projection and ``fov_deg`` its field of view [deg];
-    ``centre_px`` (x, y) and ``radius_px`` of the image circle [px]; ``north_deg`` [deg];
-    ``chart_corners`` (x1, y1, ..., x4, y4) [px] of the ColorChecker grid in
-    ``nd_chart_image``; ``vignetting_projection``, ``vignetting_fov_deg`` and
-    ``vignetting_size_px`` the picture a Radiance ``.cal`` vignetting file or a table of
-    normalised radii was written for (``vignetting``).
+    Units: ``nd_transmittance`` [0..1]; ``chart_corners`` (x1, y1, ..., x4, y4) [px] of the
+    ColorChecker grid in ``nd_chart_image``; ``vignetting_projection``,
+    ``vignetting_fov_deg`` and ``vignetting_size_px`` the picture a Radiance ``.cal``
+    vignetting file or a table of normalised radii was written for (``vignetting``).
+    ``lens`` is the lens geometry (``core.fisheye.LensGeometry``: projection, field of view,
+    circle, view, north) and ``calibration`` the calibration asked for
+    (``core.calibration.CalibrationRequest``).
 
-    ``lens`` ('PROJECTION:FOV'), ``centre`` and ``radius`` are the deprecated spellings of
-    ``projection`` and ``fov_deg``, ``centre_px`` and ``radius_px`` (accepted for one release).
+    ``lens`` given as text ('PROJECTION:FOV'), ``centre`` and ``radius`` are the deprecated
+    spellings of ``lens=LensGeometry(projection=..., fov_deg=..., centre_px=...,
+    radius_px=...)`` (accepted for one release).
     """
 
     frames: list
@@ -46,54 +49,36 @@ class AssembleOptions:
     recover: str = None
     save_profile: str = None
     vignetting: str = None
-    projection: str = None
-    fov_deg: float = None
-    centre_px: tuple = None
-    radius_px: float = None
-    view: str = "up"
-    north_deg: float = 0.0
+    lens: LensGeometry = field(default_factory=LensGeometry)
     nd_transmittance: float = 1.0
     nd_f_number: float = None
     nd_colour_patches: str = None
     nd_chart_image: str = None
     chart_corners: tuple = None
-    calibrate_lux: float = None
-    meter_orientation: str = "horizontal"
-    calibrate_luminance: float = None
-    region: tuple = None
-    scale: float = None
-    #: Whose picture ``scale`` was found for: "skylight" or "hdrgen" (core.calibration).
-    scale_from: str = "skylight"
+    calibration: CalibrationRequest = field(default_factory=CalibrationRequest)
     vignetting_projection: str = None
     vignetting_fov_deg: float = None
     vignetting_size_px: int = None
-    reading_time: str = ""
     deghost: bool = True
     align: bool = False
     white_balance: str = "camera"
     overwrite: bool = False
     command: str = ""
-    lens: str = None
     centre: tuple = None
     radius: float = None
 
     def __post_init__(self):
-        if self.lens is not None:
+        if isinstance(self.lens, str):
             warn_deprecated("AssembleOptions(lens='PROJECTION:FOV')",
-                            "AssembleOptions(projection=..., fov_deg=...)")
-            self.projection, self.fov_deg = parse_lens(self.lens)
-            self.lens = None
+                            "AssembleOptions(lens=LensGeometry(projection=..., fov_deg=...))")
+            projection, fov_deg = parse_lens_text(self.lens)
+            self.lens = LensGeometry(projection=projection, fov_deg=fov_deg)
         for old, new in (("centre", "centre_px"), ("radius", "radius_px")):
             if getattr(self, old) is not None:
-                warn_deprecated(f"AssembleOptions({old}=...)", f"AssembleOptions({new}=...)")
-                setattr(self, new, getattr(self, old))
+                warn_deprecated(f"AssembleOptions({old}=...)",
+                                f"AssembleOptions(lens=LensGeometry({new}=...))")
+                self.lens = replace(self.lens, **{new: getattr(self, old)})
                 setattr(self, old, None)
-
-    @property
-    def lens_given(self):
-        """True when the options describe the lens (projection, field of view or circle)."""
-        return any(v is not None for v in (self.projection, self.fov_deg, self.centre_px,
-                                           self.radius_px))
 
 
 @dataclass
@@ -141,51 +126,15 @@ def parse_numbers(text, n, what):
     return values
 
 
-def parse_lens(text):
-    """The deprecated 'PROJECTION[:FOV_DEG]' lens text -> (projection, fov_deg)."""
-    from ..fisheye import canonical_projection
-
-    name, _, fov = str(text).partition(":")
-    try:
-        return canonical_projection(name.strip()), float(fov) if fov else 180.0
-    except ValueError as err:
-        raise SkylightError(f"lens {text!r}: expected PROJECTION[:FOV_DEG], e.g. "
-                            "equidistant:180") from err
-
-
-def fisheye_for(bracket, options, read):
-    """The FisheyeModel of the bracket's pictures, oriented as the options say (equidistant
-    and 180 degrees unless given; the circle detected in the middle frame unless given); what
-    it assumes is in its ``assumed``."""
-    from .. import fisheye
-
-    h, w = bracket.shape
-    assumed = []
-    if options.projection is None:
-        assumed.append("equidistant projection (no --projection)")
-    if options.fov_deg is None:
-        assumed.append("180-degree field of view (no --fov)")
-    projection = fisheye.Projection(options.projection or "equidistant",
-                                    180.0 if options.fov_deg is None else options.fov_deg)
-    if options.centre_px is not None or options.radius_px is not None:
-        cx, cy = options.centre_px if options.centre_px is not None else (w / 2.0, h / 2.0)
-        r = options.radius_px if options.radius_px is not None else min(w, h) / 2.0
-        source = "given"
-        if options.centre_px is None:
-            assumed.append(f"circle centre at the picture's centre {cx:g},{cy:g} px "
-                           "(no --centre)")
-        if options.radius_px is None:
-            assumed.append(f"circle radius {r:g} px, half the picture's height (no --radius)")
-    else:
-        frame = bracket.frames[len(bracket.frames) // 2]
-        circle = fisheye.detect_circle(read(frame).astype("float32"), relative_threshold=0.05)
-        cx, cy, r = circle.cx, circle.cy, circle.radius
-        source = f"circle detected in {frame.path.name}"
-        assumed.append(f"image circle detected in {frame.path.name}: centre {cx:.1f},{cy:.1f} "
-                       f"px, radius {r:.1f} px (no --centre, --radius)")
-    model = fisheye.FisheyeModel(w, h, projection, cx=cx, cy=cy, rx=r, ry=r, source=source,
-                                 assumed=tuple(assumed))
-    return fisheye.oriented(model, options.view, options.north_deg)
+def fisheye_for(bracket, lens, read):
+    """The FisheyeModel of the bracket's pictures under the options ``lens`` (a
+    ``LensGeometry``): equidistant and 180 degrees unless given, the circle found in the middle
+    frame unless given; what it assumes is in its ``assumed``."""
+    frame = bracket.frames[len(bracket.frames) // 2]
+    if not lens.circle_given:
+        lens = read_lens(read(frame).astype("float32"), lens, relative_threshold=0.05,
+                         found_in=frame.path.name)
+    return model_for_image(bracket.shape, lens)
 
 
 def assemble_hdr(options, progress=None):
@@ -196,33 +145,12 @@ def assemble_hdr(options, progress=None):
     targets = [out, *sidecar_paths(out)] + ([Path(options.save_profile)] if options.save_profile else [])
     for p in targets:
         check_writable(p, options.overwrite, new_folder=True)
-    given = [name for name, value in (("--calibrate-lux", options.calibrate_lux),
-                                      ("--calibrate-luminance", options.calibrate_luminance),
-                                      ("--scale", options.scale)) if value is not None]
-    if len(given) > 1:
-        raise SkylightError(f"calibrate one way only, not with {' and '.join(given)}: a meter's "
-                            "illuminance, a gray target's luminance or a plain factor")
-    if options.scale_from != "skylight" and options.scale is None:
-        raise SkylightError(f"--scale-from {options.scale_from} says whose picture a --scale "
-                            "factor was found for: give the factor with --scale")
-    if options.scale is not None:
-        scale_record = cal.calibrate_by_factor(options.scale, options.reading_time,
-                                                options.scale_from)
-    if options.calibrate_luminance is not None and options.region is None:
-        raise SkylightError("--calibrate-luminance needs the gray target's --region "
-                            f"{cal.REGION_SYNTAX} [px]")
+    request = options.calibration  # checked when made: one way only, readings, time
     if options.profile and options.recover:
         raise SkylightError("give a camera profile or ask for recovery, not both")
-    for reading, unit in ((options.calibrate_lux, "lx"), (options.calibrate_luminance, "cd/m2")):
-        if reading is not None:
-            cal.check_reading(reading, unit)
-    cal.check_reading_time(options.reading_time)  # a time, or a capture's START/END
     bracket = load_bracket(expand_frames(options.frames), options.exposure_list,
                            options.nd_transmittance, options.nd_f_number, options.white_balance)
-    if options.region is not None:
-        cal.region_mask(options.region, bracket.shape)  # inside the picture, before the work
-    if options.calibrate_lux is not None:
-        cal.check_meter_orientation(options.meter_orientation)
+    request.check_picture(bracket.shape)  # the region inside the picture, before the work
     # the user's files (vignetting, colour chart) before the slow steps (recovery, circle)
     vignetting = None
     if options.vignetting:
@@ -263,8 +191,8 @@ def assemble_hdr(options, progress=None):
         response = recover_response(source, options.recover or "debevec", progress=step(0.0, 0.2))
     read = lambda f: f.read_codes()  # noqa: E731
     # a gray target is weighed by solid angle where the lens is known (core.calibration)
-    need_lens = options.vignetting or options.calibrate_lux is not None or options.lens_given
-    model = fisheye_for(bracket, options, read) if need_lens else None
+    need_lens = options.vignetting or request.lux is not None or options.lens.given
+    model = fisheye_for(bracket, options.lens, read) if need_lens else None
     notes = list(bracket.notes)
     if model is not None and model.assumed:
         notes.append(model.assumption_note())
@@ -289,31 +217,12 @@ def assemble_hdr(options, progress=None):
     if matrix is not None:
         record["nd_colour_correction"] = {"matrix": matrix.tolist(), "rms": rms,
                                           "chart": chart_source}
-    calibration = None
-    if options.calibrate_lux is not None:
-        # Eq. 1 on the circle cut out and, for a large one, reduced (core.fisheye.working)
-        from ..fisheye.working import calibration_factor, working_picture
-        work_rgb, work_model, work_sat, working = working_picture(
-            result.rgb, model, 0, result.saturated, factor=calibration_factor(model))
-        calibration = cal.calibrate_to_illuminance(
-            work_model, work_rgb, options.calibrate_lux,
-            cal.meter_normal(model, options.meter_orientation), options.reading_time, work_sat)
-        del work_rgb, work_sat
-        calibration.details["meter_orientation"] = options.meter_orientation
-        calibration.details["fisheye"] = model.describe()
-        calibration.details["working"] = working.as_dict()
-    elif options.calibrate_luminance is not None:
-        calibration = cal.calibrate_to_luminance(model, result.rgb, options.calibrate_luminance,
-                                                 options.region, options.reading_time,
-                                                 result.saturated)
-    elif options.scale is not None:
-        calibration = scale_record
+    calibration = cal.calibrate(model, result.rgb, request, result.saturated)
     if calibration is not None:
         cal.apply_calibration(result.rgb, calibration)
         record["calibration"] = calibration.as_dict()
     view, geometry_lines = None, []
     if model is not None:
-        from ..fisheye import geometry_header
         record["fisheye"] = model.describe()
         view, geometry_lines = geometry_header(model)
     try:

@@ -12,23 +12,25 @@ chosen fill.
 """
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from ..calibration import (calibrate_to_illuminance, calibrate_to_luminance,
+from ..calibration import (CalibrationRequest, apply_calibration, calibrate,
                            region_from_rows_columns)
 from ..deprecation import warn_deprecated
 from ..errors import SkylightError
+from ..fisheye import (LENS_SPEC_KEYS, LensGeometry, check_pixels, default_normal,
+                       illuminance_lux, picture_model)
+from ..fisheye.lens_geometry import spec_value
+from ..fisheye.working import working_picture
 from ..image_limits import check_texture_width
-from ..fisheye import check_pixels, default_normal, illuminance_lux, model_for_image
 from ..photometry import luminance_cd_m2, relative_luminance
 from ..provenance import Provenance
 from ..world import WorldLighting
 from .kind import KINDS, classify_view
 from .resample import Fill, texture_illuminance_lux, to_equirect
-from ..fisheye.working import working_picture
 from .sources import (DEFAULT_MAX_DIAMETER_DEG, DEFAULT_MIN_SHARE, DEFAULT_PERCENTILE,
                       extract_sources)
 from .sun import clipped_sun_lamp, load_saturation_mask, orientation_check, saturated_plateau
@@ -38,30 +40,22 @@ from .sun import clipped_sun_lamp, load_saturation_mask, orientation_check, satu
 class ImportOptions:
     """Everything a user can set on import (None: from the header or the default).
 
-    Units: ``fov_deg`` and ``north_deg`` [deg]; ``centre_px`` (x, y) and ``radius_px`` of the
-    image circle [px]; ``lens_calibration`` an OpenCV fisheye calibration file;
-    ``calibrate_lux`` [lx]; ``calibrate_luminance`` [cd/m2] of a gray target in ``region``
-    (x, y, w, h) [px] (``core.calibration``); ``threshold_cd_m2`` [cd/m2]; ``kind`` 'sky' (the
-    default, as before), 'interior' (statistics, no lamps) or 'auto' (found by
-    :func:`core.ibl.kind.classify_view`; ``skylight import-hdr``'s default).
+    ``lens`` is the picture's lens geometry as the user states it
+    (``core.fisheye.LensGeometry``; the picture's header adds the rest) and ``calibration``
+    the calibration asked for (``core.calibration.CalibrationRequest``: a measured
+    illuminance, a gray target's luminance in its region, or nothing). Units:
+    ``threshold_cd_m2`` [cd/m2]; ``north_offset_deg`` [deg]; ``texture_width`` [texels];
+    ``kind`` 'sky' (the default, as before), 'interior' (statistics, no lamps) or 'auto'
+    (found by :func:`core.ibl.kind.classify_view`; ``skylight import-hdr``'s default).
 
-    ``lens``, ``gray_card_region`` (row0, row1, col0, col1) and ``gray_card_cd_m2`` are the
-    deprecated spellings of ``lens_calibration``, ``region`` and ``calibrate_luminance``
-    (accepted for one release).
+    ``lens`` given as a file name, ``gray_card_region`` (row0, row1, col0, col1) and
+    ``gray_card_cd_m2`` are the deprecated spellings of ``lens=LensGeometry(
+    lens_calibration=...)`` and ``calibration=CalibrationRequest(region=...,
+    luminance_cd_m2=...)`` (accepted for one release).
     """
 
-    projection: str = None
-    fov_deg: float = None
-    coefficients: tuple = ()
-    centre_px: tuple = None
-    radius_px: float = None
-    lens_calibration: str = None
-    view: str = None
-    north_deg: float = None
-    mirrored: bool = None
-    calibrate_lux: float = None
-    calibrate_luminance: float = None
-    region: tuple = None
+    lens: LensGeometry = field(default_factory=LensGeometry)
+    calibration: CalibrationRequest = field(default_factory=CalibrationRequest)
     site: object = None
     when: object = None
     extract: bool = True
@@ -77,24 +71,32 @@ class ImportOptions:
     saturation_mask: object = None
     north_offset_deg: float = 0.0
     kind: str = "sky"
-    lens: str = None
     gray_card_region: tuple = None
     gray_card_cd_m2: float = None
     #: Deprecation notes of the options given, reported with the import's warnings.
     notes: list = field(default_factory=list)
 
     def __post_init__(self):
-        for old, new, convert in (
-                ("lens", "lens_calibration", None),
-                ("gray_card_region", "region", region_from_rows_columns),
-                ("gray_card_cd_m2", "calibrate_luminance", None)):
+        if isinstance(self.lens, str):
+            self.notes.append(warn_deprecated("the import option lens=FILE",
+                                              "lens=LensGeometry(lens_calibration=FILE)",
+                                              stacklevel=4))
+            self.lens = LensGeometry(lens_calibration=self.lens)
+        card = {}
+        for old, new, convert, spelled in (
+                ("gray_card_region", "region", region_from_rows_columns,
+                 "calibration=CalibrationRequest(region=(X, Y, W, H [px]))"),
+                ("gray_card_cd_m2", "luminance_cd_m2", float,
+                 "calibration=CalibrationRequest(luminance_cd_m2=...)")):
             value = getattr(self, old)
             if value is None:
                 continue
-            self.notes.append(warn_deprecated(f"the import option {old}", new + (
-                " (X, Y, W, H [px])" if old == "gray_card_region" else ""), stacklevel=4))
-            setattr(self, new, convert(value) if convert else value)
+            self.notes.append(warn_deprecated(f"the import option {old}", spelled,
+                                              stacklevel=4))
+            card[new] = convert(value)
             setattr(self, old, None)
+        if card:
+            self.calibration = replace(self.calibration, **card)
 
 
 @dataclass
@@ -128,27 +130,24 @@ def import_fisheye(image, options=None):
     check_texture_width(opts.texture_width, "texture width")
     img = _read(image)
     check_pixels(img.rgb)
-    picture_model = picture_geometry(img, opts)
-    # the working picture: the circle cut out and reduced to the texture's resolution (not
-    # reduced when a gray target's region, in the picture's pixels, calibrates it)
+    request = opts.calibration
+    request.check_picture(np.shape(img.rgb))
+    lens_model = picture_model(img, opts.lens)
+    # the working picture: the circle cut out and reduced to the texture's resolution
     full_sat = opts.saturation_mask if opts.saturation_mask is not None else \
         load_saturation_mask(img, np.shape(img.rgb)[:2])
-    rgb, model, work_sat, working = working_picture(
-        img.rgb, picture_model, opts.texture_width,
-        None if full_sat is None else np.asarray(full_sat, dtype=bool),
-        factor=1 if opts.region is not None else None)
+    if full_sat is not None:
+        full_sat = np.asarray(full_sat, dtype=bool)
+    rgb, model, work_sat, working = working_picture(img.rgb, lens_model, opts.texture_width,
+                                                    full_sat)
     rgb = rgb.astype(np.float64)
-    region = opts.region
-    if region is not None:
-        x0, y0 = working.box[:2]
-        region = (region[0] - x0, region[1] - y0, region[2], region[3])
     omega, _ = model.geometry()
     if not np.any((relative_luminance(rgb) > 0) & (omega > 0)):
         raise SkylightError("pixel check: the image circle is all black; wrong circle or an "
                             "empty picture")
     warnings = list(opts.notes)
-    if picture_model.assumed:
-        warnings.append(picture_model.assumption_note())
+    if lens_model.assumed:
+        warnings.append(lens_model.assumption_note())
     if opts.kind not in KINDS:
         raise SkylightError(f"import kind {opts.kind!r}: use sky, interior or auto")
     normal = default_normal(model)
@@ -182,22 +181,17 @@ def import_fisheye(image, options=None):
         pos = sun_position(opts.when, opts.site.latitude, opts.site.longitude,
                            getattr(opts.site, "elevation", 0.0))
         sun_pos = np.asarray(pos.direction, dtype=np.float64).reshape(3)
-    clipped_with_measure = sat is not None and opts.calibrate_lux is not None and \
+    clipped_with_measure = sat is not None and request.lux is not None and \
         sun_pos is not None
-    # --- calibration (a measured illuminance calibrates the picture unless the sun is clipped:
-    # then the measurement sets the sun lamp instead)
+    # --- calibration (core.calibration.calibrate, on the whole picture as the merge does; a
+    # measured illuminance calibrates the picture unless the sun is clipped: then the
+    # measurement sets the sun lamp instead)
     calibration = None
-    if opts.calibrate_luminance is not None:
-        if region is None:
-            raise SkylightError("calibration to a gray target's luminance needs the target's "
-                                "region (--region X,Y,W,H [px])")
-        calibration = calibrate_to_luminance(model, rgb, opts.calibrate_luminance, region)
-        calibration.details["region_xywh"] = [int(v) for v in opts.region]
-    elif opts.calibrate_lux is not None and not clipped_with_measure:
-        calibration = calibrate_to_illuminance(model, rgb, opts.calibrate_lux, normal)
+    if not clipped_with_measure:
+        calibration = calibrate(lens_model, img.rgb, request, full_sat)
     if calibration is not None:
-        rgb = rgb * calibration.factor
-        lum = lum * calibration.factor
+        apply_calibration(rgb, calibration)
+        lum = luminance_cd_m2(rgb)
     e_image = illuminance_lux(model, rgb, normal)
     e_h = illuminance_lux(model, rgb, (0.0, 0.0, 1.0))
     # --- fill and sources
@@ -210,7 +204,7 @@ def import_fisheye(image, options=None):
             raise SkylightError("fill 'image' needs a second picture (--fill-image)")
         second = _read(opts.fill_image)
         check_pixels(second.rgb)
-        m2 = model_for_image(second.rgb, second.header, second.view)
+        m2 = picture_model(second)
         if not m2.source.endswith("header"):
             # without one its orientation would silently be a sky dome's, the same directions
             raise SkylightError(f"the fill picture {opts.fill_image} has no VIEW= or FISHEYE= "
@@ -229,7 +223,7 @@ def import_fisheye(image, options=None):
     residual = extraction.residual if extraction is not None else rgb
     sources = list(extraction.sources) if extraction is not None else []
     lamps = extraction.lamps() if extraction is not None else []
-    report = {"image": str(getattr(img, "path", "")), "geometry": picture_model.describe(),
+    report = {"image": str(getattr(img, "path", "")), "geometry": lens_model.describe(),
               "working": {**working.as_dict(), "geometry": model.describe()},
               "kind": kind, "kind_found": (None if found is None else
                                            {"reason": found.reason, **found.figures}),
@@ -253,7 +247,7 @@ def import_fisheye(image, options=None):
             e_res = illuminance_lux(model, residual, normal)
             if extraction is None:
                 e_res -= illuminance_lux(model, rgb * sat[..., None], normal)
-            lamp, w, info = clipped_sun_lamp(sun_pos, opts.calibrate_lux, e_res + e_others,
+            lamp, w, info = clipped_sun_lamp(sun_pos, request.lux, e_res + e_others,
                                              normal, _day_of_year(opts.when))
             warnings += w
             report["clipped_sun"].update(info)
@@ -304,7 +298,7 @@ def import_fisheye(image, options=None):
                                inputs=[image_path] if image_path else [],
                                settings={k: v for k, v in metadata.items()
                                          if k not in ("sky", "site", "time")})
-    return ImportResult(lighting, picture_model, rgb.astype(np.float32), extraction,
+    return ImportResult(lighting, lens_model, rgb.astype(np.float32), extraction,
                         calibration, warnings, report, provenance, model)
 
 
@@ -324,31 +318,6 @@ def interior_statistics(model, rgb, lum, omega):
         "horizontal_up": illuminance_lux(model, rgb, (0.0, 0.0, 1.0)),
         "horizontal_down": illuminance_lux(model, rgb, (0.0, 0.0, -1.0))}
     return stats
-
-
-def picture_geometry(image, options):
-    """The lens geometry of a picture (an ``HdrImage``) under the geometry fields of
-    ``options`` (an ``ImportOptions``): an OpenCV lens calibration (``lens_calibration``)
-    oriented by ``view``, ``north_deg`` and ``mirrored``, else the picture's header with the
-    overrides (``core.fisheye.model_for_image``)."""
-    if options.lens_calibration:
-        return _lens_model(options, np.shape(image.rgb))
-    return model_for_image(image.rgb, image.header, image.view, options.projection,
-                           options.fov_deg, options.coefficients, options.centre_px,
-                           options.radius_px, options.view, options.north_deg, options.mirrored)
-
-
-def _lens_model(opts, shape):
-    """Geometry from an OpenCV fisheye (Kannala-Brandt) calibration, oriented by the options."""
-    from ..fisheye import oriented, read_kannala_brandt
-
-    model = read_kannala_brandt(opts.lens_calibration, opts.fov_deg or 180.0)
-    if (model.height, model.width) != tuple(shape[:2]):
-        raise SkylightError(f"lens calibration {opts.lens_calibration} is for {model.width}x{model.height} "
-                            f"pictures, this one is {shape[1]}x{shape[0]}; give the "
-                            "calibration of this camera at this resolution")
-    return oriented(model, opts.view or "up", opts.north_deg or 0.0, bool(opts.mirrored),
-                    source=model.source)
 
 
 def _day_of_year(when):
@@ -416,12 +385,13 @@ def _measurement_metadata(opts, calibration, clipped_with_measure):
         meta["site"] = opts.site.as_text()
     if opts.when is not None:
         meta["time"] = opts.when.isoformat()
-    if opts.calibrate_lux is not None:
-        meta["measured_illuminance_lux"] = float(opts.calibrate_lux)
+    request = opts.calibration
+    if request.lux is not None:
+        meta["measured_illuminance_lux"] = float(request.lux)
         meta["measured_illuminance_used_for"] = ("the clipped sun's lamp" if clipped_with_measure
                                                  else "calibration")
-    if opts.calibrate_luminance is not None:
-        meta["measured_luminance_cd_m2"] = float(opts.calibrate_luminance)
+    if request.luminance_cd_m2 is not None:
+        meta["measured_luminance_cd_m2"] = float(request.luminance_cd_m2)
     if calibration is not None:
         meta["calibration_method"] = calibration.method
     return meta
@@ -481,49 +451,48 @@ def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr
     return paths
 
 
-#: Options of an ``hdr:IMAGE[,key=value...]`` sky spec and the ImportOptions field each sets.
-HDR_SPEC_KEYS = {"projection": ("projection", str), "fov": ("fov_deg", float),
-                 "view": ("view", str), "north": ("north_deg", float),
-                 "mirror": ("mirrored", bool), "lux": ("calibrate_lux", float),
-                 "threshold": ("threshold_cd_m2", float), "percentile": ("percentile", float),
-                 "diameter": ("max_diameter_deg", float), "fill": ("fill", str),
-                 "ground": ("ground_reflectance", float), "fill_image": ("fill_image", str),
-                 "extract": ("extract", bool), "radius": ("radius_px", float),
-                 "min_share": ("min_share", float),
-                 "lens_calibration": ("lens_calibration", str), "kind": ("kind", str),
-                 "lens": ("lens", str)}  # deprecated: lens_calibration
+#: Options of an ``hdr:IMAGE[,key=value...]`` sky spec besides the lens's
+#: (``core.fisheye.LENS_SPEC_KEYS``): the field each sets, of the ``CalibrationRequest``
+#: ("calibration") or of the ``ImportOptions`` themselves ("import"), and its type.
+HDR_SPEC_KEYS = {"lux": ("calibration", "lux", float),
+                 "threshold": ("import", "threshold_cd_m2", float),
+                 "percentile": ("import", "percentile", float),
+                 "diameter": ("import", "max_diameter_deg", float),
+                 "fill": ("import", "fill", str),
+                 "ground": ("import", "ground_reflectance", float),
+                 "fill_image": ("import", "fill_image", str),
+                 "extract": ("import", "extract", bool),
+                 "min_share": ("import", "min_share", float), "kind": ("import", "kind", str),
+                 "lens": ("lens", "lens_calibration", str)}  # deprecated: lens_calibration
 
 
 def parse_hdr_spec(argument):
-    """``IMAGE[,key=value,...]`` -> (path, ImportOptions); keys in HDR_SPEC_KEYS, ``mirror``
-    alone means mirror=1, ``centre=X:Y`` sets the circle centre [pixels]."""
+    """``IMAGE[,key=value,...]`` -> (path, ImportOptions); keys in ``LENS_SPEC_KEYS`` and
+    HDR_SPEC_KEYS, ``mirror`` alone means mirror=1, ``centre=X:Y`` sets the circle centre
+    [pixels]."""
     parts = [p.strip() for p in str(argument).split(",")]
-    path, given = parts[0], {}
+    path = parts[0]
+    given = {"lens": {}, "calibration": {}, "import": {}}
+    notes = []
     if not path:
         raise SkylightError("hdr: sky spec needs an image path, e.g. hdr:sky.hdr,view=up")
     for part in parts[1:]:
         key, sep, value = part.partition("=")
         key = key.strip().lower().replace("-", "_")
-        if key == "centre" or key == "center":
-            try:
-                given["centre_px"] = tuple(float(v) for v in value.split(":"))
-            except ValueError as err:
-                raise SkylightError(f"hdr: centre must be X:Y pixels, got {value!r}") from err
-            continue
-        if key not in HDR_SPEC_KEYS:
-            raise SkylightError(f"hdr: unknown option {key!r}; valid: centre, "
-                                + ", ".join(HDR_SPEC_KEYS))
-        name, kind = HDR_SPEC_KEYS[key]
-        if kind is bool:
-            val = (not sep) or value.strip().lower() in ("1", "true", "yes", "on")
+        if key in LENS_SPEC_KEYS:
+            (where, name), kind = ("lens", LENS_SPEC_KEYS[key][0]), LENS_SPEC_KEYS[key][1]
+        elif key in HDR_SPEC_KEYS:
+            where, name, kind = HDR_SPEC_KEYS[key]
         else:
-            try:
-                val = kind(value)
-            except ValueError as err:
-                raise SkylightError(f"hdr: option {key} needs a {kind.__name__}, got "
-                                    f"{value!r}") from err
-        given[name] = val
-    return path, ImportOptions(**given)
+            raise SkylightError(f"hdr: unknown option {key!r}; valid: "
+                                + ", ".join([*LENS_SPEC_KEYS, *HDR_SPEC_KEYS]))
+        if key == "lens":
+            notes.append(warn_deprecated("the hdr: option lens=FILE", "lens_calibration=FILE",
+                                         stacklevel=3))
+        given[where][name] = spec_value(key, kind, sep, value)
+    return path, ImportOptions(lens=LensGeometry(**given["lens"]),
+                               calibration=CalibrationRequest(**given["calibration"]),
+                               notes=notes, **given["import"])
 
 
 def hdr_lighting(argument, site, when, diffuse_horizontal_lux, zenith_luminance, width,

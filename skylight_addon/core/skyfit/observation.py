@@ -32,9 +32,9 @@ from ..annual.reinhart import (patch_altitudes_azimuths_deg, patch_of_direction,
                                patch_solid_angles_sr)
 from ..equirect import angles_from_direction, direction_from_angles
 from ..errors import SkylightError
-from ..fisheye import calibrate_to_illuminance, check_pixels, describes_lens, illuminance_lux
+from ..calibration import CalibrationRequest, calibrate
+from ..fisheye import LensGeometry, check_pixels, describes_lens, illuminance_lux, picture_model
 from ..fisheye.working import circle_box, working_picture
-from ..ibl.importer import ImportOptions, picture_geometry
 from ..ibl.sources import extract_sources
 from ..ibl.sun import load_saturation_mask, saturated_plateau
 from ..limits import require_number
@@ -192,11 +192,11 @@ def _geometry(img, options):
         raise SkylightError(f"{getattr(img, 'path', '') or 'the picture'} has no fisheye VIEW= "
                             "or FISHEYE= header, so it is not known to be a fisheye sky picture; "
                             "give its lens (--projection and --fov, or --lens-calibration)")
-    opts = ImportOptions(projection=options.projection, fov_deg=options.fov_deg,
-                         lens_calibration=options.lens_calibration,
-                         north_deg=options.north_deg,
-                         view="up" if options.north_deg is not None else None)
-    model = picture_geometry(img, opts)
+    lens = LensGeometry(projection=options.projection, fov_deg=options.fov_deg,
+                        lens_calibration=options.lens_calibration,
+                        north_deg=options.north_deg,
+                        view="up" if options.north_deg is not None else None)
+    model = picture_model(img, lens)
     if model.projection.name == "perspective":
         raise SkylightError("the picture is a perspective view, not a fisheye; give an "
                             "upward fisheye picture of the whole sky")
@@ -292,23 +292,24 @@ def observe(image, options=None):
     img = _read(image)
     check_pixels(img.rgb)
     _check_calibrated(img, opts)
-    picture_model = _geometry(img, opts)
+    lens_model = _geometry(img, opts)
     shape = np.shape(img.rgb)[:2]
     merge_sat = load_saturation_mask(img, shape)
     user_mask = _read_mask(opts.mask, shape) if opts.mask else None
-    x0, y0, x1, y1 = circle_box(picture_model)
+    x0, y0, x1, y1 = circle_box(lens_model)
     factor = max(1, int(max(x1 - x0, y1 - y0) // FIT_DIAMETER_PX))
     rgb, model, sat, working = working_picture(
-        img.rgb, picture_model, 2048, None if merge_sat is None else np.asarray(merge_sat, bool),
+        img.rgb, lens_model, 2048, None if merge_sat is None else np.asarray(merge_sat, bool),
         factor=factor)
     rgb = rgb.astype(np.float64)
     notes = []
-    if picture_model.assumed:
-        notes.append(picture_model.assumption_note())
+    if lens_model.assumed:
+        notes.append(lens_model.assumption_note())
     omega, _ = model.geometry()
     calibration_factor = 1.0
-    if opts.calibrate_lux is not None:
-        cal = calibrate_to_illuminance(model, rgb, opts.calibrate_lux, (0.0, 0.0, 1.0))
+    if opts.calibrate_lux is not None:   # the one driver: the whole picture, the merge's mask
+        cal = calibrate(lens_model, img.rgb, CalibrationRequest(
+            lux=opts.calibrate_lux, meter_orientation="horizontal"), merge_sat)
         calibration_factor = float(cal.factor)
         rgb = rgb * calibration_factor
     lum = luminance_cd_m2(rgb)
@@ -365,7 +366,7 @@ def observe(image, options=None):
     return Observation(
         patch_lum=patch_lum, valid=valid, coverage=coverage,
         pixel_dir=directions[inside][in_valid], pixel_omega=w[in_valid],
-        pixel_patch=p[in_valid], sun=sun, model=model, picture_model=picture_model,
+        pixel_patch=p[in_valid], sun=sun, model=model, picture_model=lens_model,
         calibration_factor=calibration_factor, counts=counts, notes=notes,
         image=str(getattr(img, "path", "")),
         horizontal_illuminance_lux=float(illuminance_lux(model, rgb, (0.0, 0.0, 1.0))))
