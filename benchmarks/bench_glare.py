@@ -85,14 +85,14 @@ def _evalglare(picture):
 
 def _split(picture):
     """skylight's time to read, to compute the lens's solid angles, to evaluate [s]."""
-    from skylight_addon.core.fisheye import _local_geometry, _world_geometry, model_for_image
+    from skylight_addon.core.fisheye import _local_geometry, _world_geometry, picture_model
     from skylight_addon.core.glare import evaluate_glare
     from skylight_addon.core.imageio import read_image
 
     start = time.perf_counter()
     image = read_image(picture)
     read = time.perf_counter() - start
-    model = model_for_image(image.rgb, image.header, image.view)
+    model = picture_model(image)
     _local_geometry.cache_clear()
     _world_geometry.cache_clear()
     start = time.perf_counter()

@@ -107,24 +107,6 @@ def test_bad_regions_say_what_is_wrong():
         cal.calibrate_to_luminance(None, rgb, -1.0, (0, 0, 4, 4))
 
 
-def test_old_fisheye_names_warn_and_give_the_analytic_factor():
-    """core.fisheye.calibrate_to_gray_card (rows then columns) and calibrate_to_illuminance
-    still work for one release, with a DeprecationWarning: a card of 40 cd/m2 read as 60 cd/m2
-    gives 1.5; the overcast sky gives 1.3 as above."""
-    from skylight_addon.core import fisheye
-
-    rgb, model, _ = render_sky_fisheye(Overcast(1000.0), 120, "equidistant", supersample=2)
-    card = np.array(rgb)
-    card[50:60, 50:70] = 40.0 / K_LM_PER_W
-    with pytest.warns(DeprecationWarning, match="calibrate_to_luminance with X,Y,W,H"):
-        record = fisheye.calibrate_to_gray_card(model, card, (50, 60, 50, 70), 60.0)
-    assert record.factor == pytest.approx(1.5, rel=1e-6)
-    assert record.details["region_xywh"] == [50, 50, 20, 10]
-    with pytest.warns(DeprecationWarning, match="core.calibration.calibrate_to_illuminance"):
-        record = fisheye.calibrate_to_illuminance(model, rgb, 1.3 * 7 * math.pi * 1000.0 / 9)
-    assert record.factor == pytest.approx(1.3, rel=1e-4)
-
-
 def _fisheye_with_card(tmp_path):
     """An overcast sky dome as a Radiance fisheye (VIEW= header) with a 40 cd/m2 card in it."""
     from skylight_addon.core.imageio import write_hdr

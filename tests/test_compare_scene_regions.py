@@ -142,9 +142,9 @@ def test_compare_with_scene_regions_end_to_end(tmp_path):
                                                 "regions.png", "compare.json"}
     open_blend(OFFICE)
     picture = read_image(outs[0])
-    from skylight_addon.core.fisheye import model_for_image
+    from skylight_addon.core.fisheye import picture_model
 
-    model = model_for_image(picture.rgb, picture.header, picture.view)
+    model = picture_model(picture)
     labels = object_labels(bpy.context.scene, model, (4.2, 2.2, 1.2), [
         ("desk", ["desk"]), ("window", ["glazing"]), ("walls", ["west_wall", "other_walls"])])
     luminance = [179.0 * read_image(p).rgb.astype(np.float64) @ [0.2126, 0.7152, 0.0722]

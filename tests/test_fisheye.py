@@ -15,6 +15,7 @@ import pytest
 from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.fisheye import (
     FisheyeModel,
+    LensGeometry,
     Projection,
     check_pixels,
     detect_circle,
@@ -22,6 +23,8 @@ from skylight_addon.core.fisheye import (
     model_for_image,
     model_from_view,
     oriented,
+    picture_model,
+    read_lens,
 )
 from skylight_addon.core.ibl.fisheye_sky import render_sky_fisheye
 from skylight_addon.core.imageio import read_hdr, write_hdr
@@ -101,7 +104,7 @@ def test_view_lines_apply_in_order_like_radiance_vf(tmp_path):
     out = rad("vwrays", "-ff", "-x", 18, "-y", 14, "-pj", 0, "-pa", 0, "-vf", path)
     theirs = np.frombuffer(out, dtype=np.float32).reshape(14 * 18, 6)[:, 3:].astype(np.float64)
     img = read_image(path)
-    ours, inside = model_for_image(img.rgb, img.header, img.view).pixel_directions()
+    ours, inside = picture_model(img).pixel_directions()
     ours, inside = ours.reshape(-1, 3), inside.reshape(-1)
     norm = np.linalg.norm(theirs, axis=1)
     ok = inside & (norm > 0)
@@ -212,7 +215,7 @@ def test_illuminance_matches_evalglare_on_rpict_image(tmp_path):
     pic.write_bytes(rad("rpict", "-vta", "-vp", 0, 0, 0, "-vd", 0, 0, 1, "-vu", 0, 1, 0, "-vh",
                         180, "-vv", 180, "-x", 128, "-y", 128, tmp_path / "sky.oct"))
     img = read_hdr(pic)
-    model = model_for_image(img.rgb, img.header, img.view)
+    model = picture_model(img)
     assert model.source == "VIEW= header"
     ev = float(rad("evalglare", "-V", pic).split()[0])
     assert illuminance_lux(model, img.rgb) == pytest.approx(ev, rel=3e-3)
@@ -244,22 +247,20 @@ def test_circle_detection_and_manual_override():
     full = np.repeat((np.hypot(xx - 50, yy - 50) <= 50)[..., None] * 3.0, 3, axis=-1)
     c2 = detect_circle(full)
     assert c2.snapped and (c2.cx, c2.cy, c2.radius) == (50.0, 50.0, 50.0)
-    m = model_for_image(rgb, centre_px=(70, 60), radius_px=45)
+    m = model_for_image(rgb.shape, LensGeometry(centre_px=(70, 60), radius_px=45))
     assert (m.cx, m.cy, m.rx) == (70.0, 60.0, 45.0)
+    found = model_for_image(rgb.shape, read_lens(rgb, LensGeometry(radius_px=45)))
+    assert (found.cx, found.cy, found.rx) == pytest.approx((71.3, 58.6, 45.0), abs=0.3)
     with pytest.raises(SkylightError, match="centre needs 2 numbers"):
-        model_for_image(rgb, centre_px=(70,), radius_px=45)
+        LensGeometry(centre_px=(70,), radius_px=45)
     # a header's horizontal view is not silently turned to the zenith by a north rotation
     west = "-vta -vd -1 0 0 -vu 0 0 1 -vh 180 -vv 180"
     with pytest.raises(SkylightError, match="not the zenith"):
-        model_for_image(rgb, radiance_view=west, north_deg=30.0)
-    assert model_for_image(rgb, radiance_view=west).axis == pytest.approx((-1, 0, 0))
-    assert model_for_image(rgb, radiance_view=west, view="up").axis == pytest.approx((0, 0, 1))
-    # the earlier release's spellings: view= holding the VIEW= options, view_direction=
-    with pytest.warns(DeprecationWarning, match="radiance_view"):
-        assert model_for_image(rgb, view=west).axis == pytest.approx((-1, 0, 0))
-    with pytest.warns(DeprecationWarning, match="view_direction"):
-        old = model_for_image(rgb, centre_px=(70, 60), radius_px=45, view_direction="east")
-    assert old.axis == pytest.approx((1, 0, 0))
+        model_for_image(rgb.shape, LensGeometry(radiance_view=west, north_deg=30.0))
+    assert model_for_image(rgb.shape, LensGeometry(radiance_view=west)).axis == \
+        pytest.approx((-1, 0, 0))
+    assert model_for_image(rgb.shape, LensGeometry(radiance_view=west, view="up")).axis == \
+        pytest.approx((0, 0, 1))
 
 
 @pytest.mark.parametrize("case", ["fullframe", "square", "cropped"])

@@ -183,9 +183,9 @@ def test_clear_sky_fisheye_with_the_sun_matches_evalglare(tmp_path):
     grey = tmp_path / "sky_grey.hdr"
     grey_picture(grey, picture.rgb, picture.view)
     picture = read_image(grey)
-    from skylight_addon.core.fisheye import model_for_image
+    from skylight_addon.core.fisheye import picture_model
 
-    model = model_for_image(picture.rgb, picture.header, picture.view)
+    model = picture_model(picture)
     ours = evaluate_glare(picture.rgb, model, settings=GlareSettings(threshold_factor=5.0))
     summary, theirs = run_evalglare(grey, threshold=5)
     assert any(s.peak for s in ours.sources)

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from skylight_addon.core.fisheye import model_for_image
+from skylight_addon.core.fisheye import picture_model
 from skylight_addon.core.glare import GlareSettings, TaskArea, evaluate_glare
 from skylight_addon.core.imageio import read_image
 from tests.glare_peer import evalglare_binary, evalglare_row, grey_picture, run_evalglare
@@ -64,7 +64,7 @@ RENDERED_GLARE = {}
 
 
 def _ours(picture, settings=None):
-    model = model_for_image(picture.rgb, picture.header, picture.view)
+    model = picture_model(picture)
     return evaluate_glare(picture.rgb, model, settings=settings), model
 
 
@@ -97,7 +97,7 @@ def test_task_area_matches_evalglare(renders):
     """Clear sky, a task area of 0.5 rad around the desk below the line of sight (column 128,
     row 150): the task luminance within 0.5 % and the indices within the tolerances."""
     path, picture = renders["clear"]
-    model = model_for_image(picture.rgb, picture.header, picture.view)
+    model = picture_model(picture)
     direction, _ = model.directions_from_coords(*model.image_coords(128.5, 150.5))
     ours, _ = _ours(picture, GlareSettings(task=TaskArea(tuple(direction), 28.6478897565)))
     summary, theirs = run_evalglare(path, task=(128, evalglare_row(150, 256), 0.5))

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from skylight_addon.core.calibration import calibrate_to_illuminance
-from skylight_addon.core.fisheye import (FisheyeModel, Projection, model_for_image, oriented,
+from skylight_addon.core.fisheye import (FisheyeModel, Projection, picture_model, oriented,
                                          read_kannala_brandt, solid_angle_density)
 from skylight_addon.core.glare import GlareSettings, evaluate_glare
 from skylight_addon.core.imageio import read_image, write_hdr
@@ -96,7 +96,7 @@ def test_angular_fisheye_of_a_real_sky_matches_evalglare(sky, threshold):
     default threshold (2000 cd/m2) and 5 times the mean luminance (-b 5)."""
     name, _, _, angular = sky
     picture = read_image(angular)
-    model = model_for_image(picture.rgb, picture.header, picture.view)
+    model = picture_model(picture)
     ours = evaluate_glare(picture.rgb, model, settings=GlareSettings(threshold_factor=threshold))
     summary, theirs = run_evalglare(angular, threshold=threshold)
     assert len(theirs) > 0

@@ -16,8 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from skylight_addon.core.calibration import CalibrationRequest
 from skylight_addon.core.errors import SkylightError
-from skylight_addon.core.fisheye import FisheyeModel, Projection, illuminance_lux, oriented
+from skylight_addon.core.fisheye import (FisheyeModel, LensGeometry, Projection, illuminance_lux,
+                                         oriented)
 from skylight_addon.core.ibl.fisheye_sky import render_sky_fisheye
 from skylight_addon.core.ibl.importer import ImportOptions, import_fisheye
 from skylight_addon.core.ibl.resample import Fill, texture_illuminance_lux, to_equirect
@@ -267,11 +269,11 @@ def test_import_writes_outputs_and_checks_orientation(clear_256, tmp_path):
     assert chans["R"].shape == (128, 256) and meta["skylight:K_lm_per_W"] == "179.0"
     opts = ImportOptions(site=Site(47.6, -122.3), when=parse_time(when), texture_width=64)
     img = HdrImage(rgb=rgb, view=model.radiance_view())
-    rotated = import_fisheye(img, ImportOptions(**{**opts.__dict__, "north_deg": 30.0,
-                                                   "view": "up"}))
+    rotated = import_fisheye(img, ImportOptions(**{**opts.__dict__, "lens": LensGeometry(
+        north_deg=30.0, view="up")}))
     assert any("orientation check" in w and "rotation" in w for w in rotated.warnings)
-    mirrored = import_fisheye(img, ImportOptions(**{**opts.__dict__, "mirrored": True,
-                                                    "view": "up", "north_deg": 0.0}))
+    mirrored = import_fisheye(img, ImportOptions(**{**opts.__dict__, "lens": LensGeometry(
+        mirrored=True, view="up", north_deg=0.0)}))
     assert any("mirrored" in w for w in mirrored.warnings)
 
 
@@ -288,7 +290,8 @@ def test_import_records_site_time_and_reading(clear_256, tmp_path):
     measured = 1.1 * illuminance_lux(model, rgb, (0.0, 0.0, 1.0))
     result = import_fisheye(HdrImage(rgb=rgb, view=model.radiance_view()),
                             ImportOptions(site=Site(47.6, -122.3, 50.0), when=when,
-                                          calibrate_lux=measured, texture_width=64))
+                                          calibration=CalibrationRequest(lux=measured),
+                                          texture_width=64))
     write_import(result, tmp_path)
     report = json.loads((tmp_path / "import.json").read_text())
     assert report["site"] == "47.6,-122.3,50" and report["K_lm_per_W"] == K
@@ -333,8 +336,8 @@ def test_clipped_sun_from_measurement(clear_256, clear_sky):
     e_meas = clear_sky.diffuse_horizontal_lux + clear_sky.direct_horizontal_lux
     site, when = Site(47.6, -122.3), parse_time("2026-03-21T15:00-08:00")
     res = import_fisheye(HdrImage(rgb=clipped, view=model.radiance_view()),
-                         ImportOptions(calibrate_lux=e_meas, site=site, when=when,
-                                       texture_width=64))
+                         ImportOptions(calibration=CalibrationRequest(lux=e_meas), site=site,
+                                       when=when, texture_width=64))
     lamp = res.lighting.suns[0]
     assert lamp.name.startswith("sun (clipped")
     assert res.report["clipped_sun"]["found_by"] == "saturated plateau"
@@ -443,7 +446,8 @@ def test_smooth_sky_is_no_clipped_sun(sky):
     if isinstance(sky, Overcast):
         assert e_img == pytest.approx(7 * math.pi * 9000.0 / 9, rel=1e-3)
     res = import_fisheye(HdrImage(rgb=rgb, view=model.radiance_view()),
-                         ImportOptions(calibrate_lux=1.2 * e_img, site=Site(47.6, -122.3),
+                         ImportOptions(calibration=CalibrationRequest(lux=1.2 * e_img),
+                                       site=Site(47.6, -122.3),
                                        when=parse_time("2026-03-21T15:00-08:00"),
                                        texture_width=64))
     assert res.calibration is not None and res.calibration.factor == pytest.approx(1.2)
@@ -469,13 +473,13 @@ def test_clipped_sun_warnings_and_merge_mask(clear_256, clear_sky, tmp_path):
     img = read_image(path)
     assert img.view == model.radiance_view() and "saturated" in img.channels
     site, when = Site(47.6, -122.3), parse_time("2026-03-21T15:00-08:00")
-    low = import_fisheye(img, ImportOptions(calibrate_lux=1000.0, site=site, when=when,
-                                            texture_width=64))
+    low = import_fisheye(img, ImportOptions(calibration=CalibrationRequest(lux=1000.0),
+                                            site=site, when=when, texture_width=64))
     assert low.report["clipped_sun"]["found_by"] == "merge mask"
     assert any("negative sun" in w for w in low.warnings)
     assert not any(l.name.startswith("sun (clipped") for l in low.lighting.suns)
-    high = import_fisheye(img, ImportOptions(calibrate_lux=400000.0, site=site, when=when,
-                                             texture_width=64))
+    high = import_fisheye(img, ImportOptions(calibration=CalibrationRequest(lux=400000.0),
+                                             site=site, when=when, texture_width=64))
     assert any("implausible" in w for w in high.warnings)
 
 
@@ -498,7 +502,8 @@ def test_real_sunny_sky_clipped_sun_found(shared_data):
     srgb = raw.astype(np.float64) / 255
     linear = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4) * 100
     res = import_fisheye(HdrImage(rgb=linear.astype(np.float32)),
-                         ImportOptions(lens_calibration=str(lens), texture_width=128))
+                         ImportOptions(lens=LensGeometry(lens_calibration=str(lens)),
+                                       texture_width=128))
     assert res.model.projection.name == "polynomial"
     assert res.report["clipped_sun"]["found_by"] == "saturated plateau"
     assert any("clipped sun" in w for w in res.warnings)

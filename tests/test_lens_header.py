@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from skylight_addon.cli import main as cli_main
-from skylight_addon.core.fisheye import (FisheyeModel, Projection, geometry_header,
-                                         model_for_image, oriented)
+from skylight_addon.core.fisheye import (FisheyeModel, Projection, geometry_header, oriented,
+                                         picture_model)
 from skylight_addon.core.imageio import read_image, write_hdr
 from tests.glare_peer import evalglare_binary, run_evalglare
 
@@ -156,7 +156,7 @@ def test_fisheye_line_follows_a_resized_picture(tmp_path):
                        stdout=handle, check=True)
     img = read_image(half)
     assert img.rgb.shape[:2] == (HEIGHT // 2, WIDTH // 2)
-    read = model_for_image(img.rgb, img.header, img.view)
+    read = picture_model(img)
     assert (read.cx, read.cy) == pytest.approx((CENTRE[0] / 2, CENTRE[1] / 2))
     assert read.rx == pytest.approx(RADIUS / 2)
 

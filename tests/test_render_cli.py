@@ -260,7 +260,7 @@ def test_equisolid_render_header_reads_back_as_its_geometry(tmp_path):
     """An equisolid fisheye render (no Radiance view type exists for it) carries skylight's
     FISHEYE= line and the site: the fisheye model read from the file alone is equisolid, 180
     degrees, looking along the camera's axis (-X, west, at the sample office's eye point)."""
-    from skylight_addon.core.fisheye import model_for_image
+    from skylight_addon.core.fisheye import picture_model
     from skylight_addon.core.imageio import read_hdr
 
     out = tmp_path / "out"
@@ -270,7 +270,7 @@ def test_equisolid_render_header_reads_back_as_its_geometry(tmp_path):
     assert run.returncode == 0, run.stderr
     picture = read_hdr(out / "luminance.hdr")
     assert "SKYLIGHT_SITE= 47.6,-122.3,0" in picture.header
-    model = model_for_image(picture.rgb, header=picture.header, radiance_view=picture.view)
+    model = picture_model(picture)
     assert model.projection.name == "equisolid" and model.projection.fov_deg == pytest.approx(180)
     np.testing.assert_allclose(model.axis, [-1, 0, 0], atol=1e-6)
 

@@ -314,17 +314,17 @@ def test_outputs_record_the_measurement_settings(emitter_render):
 
 
 def test_fisheye_render_header_reads_back_as_its_geometry(fisheye_render):
-    """luminance.hdr alone tells import-hdr's geometry reader (core.fisheye.model_for_image) what
+    """luminance.hdr alone tells import-hdr's geometry reader (core.fisheye.picture_model) what
     it is: Radiance's VIEW= -vta for the equidistant render, skylight's FISHEYE= line for the
     equisolid one (Radiance has no view type for it). Projection, 180 degrees, axis +X, zenith up;
     the picture's vertical illuminance by Eq. 1 on that geometry equals the sensor beside the
     camera within 2 %."""
-    from skylight_addon.core.fisheye import illuminance_lux, model_for_image
+    from skylight_addon.core.fisheye import illuminance_lux, picture_model
     from skylight_addon.core.imageio import read_image
 
     projection, out, result = fisheye_render
     picture = read_image(out / "luminance.hdr")
-    model = model_for_image(picture.rgb, header=picture.header, radiance_view=picture.view)
+    model = picture_model(picture)
     assert model.projection.name == projection.removeprefix("fisheye-")
     assert model.projection.fov_deg == pytest.approx(180.0, abs=1e-4)
     np.testing.assert_allclose(model.axis, [1, 0, 0], atol=1e-6)

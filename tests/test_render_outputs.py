@@ -16,7 +16,7 @@ import pytest
 from skylight_addon.core.atomic import move_into_place
 from skylight_addon.core.constants import K_LM_PER_W
 from skylight_addon.core.errors import SkylightError
-from skylight_addon.core.fisheye import model_for_image
+from skylight_addon.core.fisheye import picture_model
 from skylight_addon.core.imageio import read_hdr
 from skylight_addon.core.outputs.render import (CameraImage, SensorReadings, SensorSet,
                                                 output_names, write_render_outputs)
@@ -38,7 +38,7 @@ def _record():
 def test_fisheye_image_outputs(tmp_path):
     """A uniform 32 x 32 equisolid render of L/K = 2: luminance.hdr holds it inside the circle
     (the pixels whose centres lie within it, counted here) and 0 outside, with a FISHEYE= line
-    that model_for_image reads back as the camera's axis, getinfo shows the record; the
+    that picture_model reads back as the camera's axis, getinfo shows the record; the
     summary's luminance statistics are K * 2 over exactly those pixels."""
     size = 32
     rgb = np.full((size, size, 3), 2.0, np.float32)
@@ -48,7 +48,7 @@ def test_fisheye_image_outputs(tmp_path):
     picture = read_hdr(tmp_path / "luminance.hdr")
     assert np.all(picture.rgb[~inside] == 0)
     np.testing.assert_allclose(picture.rgb[inside], 2.0, rtol=1 / 128)
-    model = model_for_image(picture.rgb, header=picture.header, radiance_view=picture.view)
+    model = picture_model(picture)
     assert model.projection.name == "equisolid"
     np.testing.assert_allclose(model.axis, [1.0, 0.0, 0.0], atol=1e-9)
     env = dict(os.environ, RAYPATH=str(RAD / "lib"))
