@@ -27,8 +27,9 @@ def test_merge_old_lens_and_meter_flags_give_the_new_options(monkeypatch, capsys
         with pytest.raises(SkylightError, match="recorded"):
             args.func(args)
     old, new = seen
-    assert (old.projection, old.fov_deg, old.meter_orientation) == ("equisolid", 170.0, "vertical")
-    assert (new.projection, new.fov_deg, new.meter_orientation) == ("equisolid", 170.0, "vertical")
+    for options in (old, new):
+        assert (options.lens.projection, options.lens.fov_deg,
+                options.calibration.meter_orientation) == ("equisolid", 170.0, "vertical")
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all("deprecated" in line and "skylight merge" in line for line in err)
 
@@ -41,15 +42,17 @@ def test_import_hdr_old_lens_flag_is_the_lens_calibration(monkeypatch, capsys):
         parser = argparse.ArgumentParser()
         import_hdr.add_parser(parser.add_subparsers(dest="command"))
         args = parser.parse_args(["import-hdr", "sky.hdr", "--out", ".", *argv])
-        assert import_hdr._options(args).lens_calibration == "kb.txt"
+        assert import_hdr._options(args).lens.lens_calibration == "kb.txt"
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--lens-calibration" in err[0]
 
 
 def test_python_api_old_names_warn_and_mean_the_new_ones():
-    """AssembleOptions(lens, centre, radius), ImportOptions(lens, gray_card_region,
-    gray_card_cd_m2) and an hdr: spec's lens= each raise a DeprecationWarning and set the new
-    fields: the row-column card region (10, 20, 30, 50) is x, y, w, h (30, 10, 20, 10)."""
+    """AssembleOptions(lens='PROJECTION:FOV', centre, radius), ImportOptions(lens=FILE,
+    gray_card_region, gray_card_cd_m2) and an hdr: spec's lens= each raise a DeprecationWarning
+    and set the new fields (the LensGeometry and the CalibrationRequest): the row-column card
+    region (10, 20, 30, 50) is x, y, w, h (30, 10, 20, 10)."""
+    from skylight_addon.core.fisheye import LensGeometry
     from skylight_addon.core.hdr.pipeline import AssembleOptions
     from skylight_addon.core.ibl.importer import ImportOptions, parse_hdr_spec
 
@@ -57,19 +60,19 @@ def test_python_api_old_names_warn_and_mean_the_new_ones():
         old = AssembleOptions(frames=[], out="x.hdr", lens="stereographic:190",
                               centre=(10.0, 12.0), radius=9.0)
     assert len(caught) == 3
-    assert (old.projection, old.fov_deg, old.centre_px, old.radius_px) == (
-        "stereographic", 190.0, (10.0, 12.0), 9.0)
-    assert (old.lens, old.centre, old.radius) == (None, None, None)
+    assert old.lens == LensGeometry(projection="stereographic", fov_deg=190.0,
+                                    centre_px=(10.0, 12.0), radius_px=9.0)
+    assert (old.centre, old.radius) == (None, None)
     with pytest.warns(DeprecationWarning) as caught:
         imp = ImportOptions(lens="kb.txt", gray_card_region=(10, 20, 30, 50), gray_card_cd_m2=80.0)
     assert len(caught) == 3 and len(imp.notes) == 3
-    assert (imp.lens_calibration, imp.region, imp.calibrate_luminance) == (
-        "kb.txt", (30, 10, 20, 10), 80.0)
+    assert (imp.lens.lens_calibration, imp.calibration.region,
+            imp.calibration.luminance_cd_m2) == ("kb.txt", (30, 10, 20, 10), 80.0)
     with pytest.warns(DeprecationWarning, match="lens_calibration"):
         _, spec = parse_hdr_spec("sky.hdr,lens=kb.txt,fov=185")
-    assert spec.lens_calibration == "kb.txt" and spec.fov_deg == 185.0 and spec.notes
+    assert spec.lens.lens_calibration == "kb.txt" and spec.lens.fov_deg == 185.0 and spec.notes
     _, spec = parse_hdr_spec("sky.hdr,lens_calibration=kb.txt")
-    assert spec.lens_calibration == "kb.txt" and not spec.notes
+    assert spec.lens.lens_calibration == "kb.txt" and not spec.notes
 
 
 @pytest.mark.blender
@@ -90,8 +93,8 @@ def test_settings_saved_under_old_names_are_used_with_a_note(blank_blender, tmp_
         hdr.calibration = "LUX"
         notes = []
         options = hdr_ops.options_from_settings(hdr, [str(tmp_path)], notes)
-        assert (options.projection, options.fov_deg) == ("equisolid", 170.0)
-        assert (options.centre_px, options.radius_px) == ((41.0, 42.0), 40.0)
+        assert (options.lens.projection, options.lens.fov_deg) == ("equisolid", 170.0)
+        assert (options.lens.centre_px, options.lens.radius_px) == ((41.0, 42.0), 40.0)
         assert len(notes) == 2 and all("deprecated" in n for n in notes)
     finally:
         unregister_modules([hdr_ops])
