@@ -178,3 +178,91 @@ def test_reading_time_is_an_iso_8601_time_or_interval(text, kept):
             with pytest.raises(SkylightError) as err:
                 call()
             assert "\n" not in str(err.value) and len(str(err.value)) < 300
+
+
+def test_one_request_one_way():
+    """A CalibrationRequest refuses two readings at once, a luminance without its region and a
+    factor's source without the factor, each in one line, before any picture is read."""
+    for given in ({"lux": 1000.0, "luminance_cd_m2": 50.0, "region": (0, 0, 2, 2)},
+                  {"lux": 1000.0, "factor": 1.2}):
+        with pytest.raises(SkylightError, match="calibrate one way only"):
+            cal.CalibrationRequest(**given)
+    with pytest.raises(SkylightError, match="needs the gray target's --region"):
+        cal.CalibrationRequest(luminance_cd_m2=50.0)
+    with pytest.raises(SkylightError, match="give the factor with --scale"):
+        cal.CalibrationRequest(factor_from="hdrgen")
+    assert cal.calibrate(None, np.ones((4, 4, 3)), cal.CalibrationRequest()) is None
+
+
+def test_driver_leaves_clipped_target_pixels_out_of_the_mean():
+    """A gray target of 40 cd/m2 with a quarter of its pixels clipped at a lower value (a
+    saturated merge's lower bounds): calibrate() with the mask gives reading / 40 (the
+    unclipped pixels' mean, by hand), where without the mask the clipped pixels pull the mean
+    to 0.75 * 40 + 0.25 * 10 = 32.5 cd/m2; solid-angle weighted, the factor is the reading over
+    sum(L omega) / sum(omega) of the unclipped pixels, omega by independent quadrature."""
+    rgb = np.ones((40, 50, 3)) * (5.0 / K_LM_PER_W)
+    x, y, w, h = 10, 8, 8, 8
+    rgb[y:y + h, x:x + w] = 40.0 / K_LM_PER_W
+    saturated = np.zeros((40, 50), bool)
+    saturated[y:y + 2, x:x + w] = True                 # the top quarter of the target clipped
+    rgb[saturated] = 10.0 / K_LM_PER_W
+    request = cal.CalibrationRequest(luminance_cd_m2=60.0, region=(x, y, w, h))
+    masked = cal.calibrate(None, rgb, request, saturated)
+    assert masked.factor == pytest.approx(60.0 / 40.0, rel=1e-12)
+    assert masked.details["saturated_pixels_left_out"] == 16
+    assert cal.calibrate(None, rgb, request).factor == pytest.approx(60.0 / 32.5, rel=1e-12)
+    model = FisheyeModel(50, 40, Projection("equidistant", 180.0))
+    rgb[y + 2:y + h, x:x + w] = (40.0 + np.arange(w) * 2.0)[None, :, None] / K_LM_PER_W
+    omega = np.array([[_quadrature_solid_angle(model, r, c) for c in range(x, x + w)]
+                      for r in range(y + 2, y + h)])
+    values = np.broadcast_to(40.0 + np.arange(w) * 2.0, omega.shape)
+    weighted = float((values * omega).sum() / omega.sum())
+    assert cal.calibrate(model, rgb, request, saturated).factor == pytest.approx(
+        60.0 / weighted, rel=1e-9)
+    saturated[y:y + h, x:x + w] = True
+    with pytest.raises(SkylightError, match="saturated in every frame"):
+        cal.calibrate(None, rgb, request, saturated)
+
+
+def test_driver_counts_clipped_pixels_in_an_illuminance():
+    """An overcast sky (7 pi Lz / 9 analytic) with a clipped patch the mask marks: the factor
+    to 1.3 times the analytic illuminance stays 1.3 (the clipped pixels stay in Eq. 1: the
+    meter saw their light), and the record counts them and warns that the factor is then an
+    upper bound."""
+    rgb, model, _ = render_sky_fisheye(Overcast(1000.0), 120, "equidistant", supersample=2)
+    saturated = np.zeros(rgb.shape[:2], bool)
+    saturated[58:62, 58:62] = True
+    record = cal.calibrate(model, rgb, cal.CalibrationRequest(
+        lux=1.3 * 7 * math.pi * 1000.0 / 9, meter_orientation="horizontal"), saturated)
+    assert record.factor == pytest.approx(1.3, rel=1e-4)
+    assert record.details["saturated_pixels_in_integral"] == 16
+    assert "lower bound" in record.details["warning"]
+    assert record.details["meter_orientation"] == "horizontal"
+
+
+def test_merge_and_import_give_one_factor_for_one_picture_and_request(tmp_path, capsys):
+    """A bracket merged without calibration into an EXR, then calibrated to 5000 lx twice: by
+    the merge (skylight merge --calibrate-lux 5000) and by the import of the uncalibrated
+    picture (skylight import-hdr --calibrate-lux 5000 with its texture at 64 texels): the one
+    driver gives the one factor (1e-6, float32 pixels), 5000 lx over the picture's Eq. 1
+    illuminance, which the calibrated merge then holds (skylight illuminance, 1e-5)."""
+    import json
+
+    from skylight_addon.cli import main as cli_main
+    from tests.test_lens_header import _merge, _sky_frames
+
+    paths, rsp = _sky_frames(tmp_path, "equisolid", 186.0)
+    lens = ["--projection", "equisolid", "--fov", "186", "--centre", "121.5,79",
+            "--radius", "76"]
+    bare, calibrated = tmp_path / "bare.exr", tmp_path / "calibrated.exr"
+    assert _merge(paths, rsp, bare, *lens) == 0
+    assert _merge(paths, rsp, calibrated, *lens, "--calibrate-lux", "5000") == 0
+    capsys.readouterr()
+    merged = json.loads((tmp_path / "calibrated.merge.json").read_text())["calibration"]
+    assert cli_main(["import-hdr", str(bare), "--out", str(tmp_path / "imported"), "--width",
+                     "64", "--kind", "sky", "--calibrate-lux", "5000"]) == 0
+    imported = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert imported["calibration_factor"] == pytest.approx(merged["factor"], rel=1e-6)
+    assert cli_main(["illuminance", str(calibrated), "--direction", "up"]) == 0
+    record = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert record["illuminance_lux"] == pytest.approx(5000.0, rel=1e-5)
