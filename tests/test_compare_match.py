@@ -266,6 +266,7 @@ def test_photographs_that_cannot_be_matched(tmp_path):
                                 match=PhotoMatch(str(flipped), position_m=(0.0, 0.0, 0.0)))
     photo = _radiance_photo(tmp_path, CASES["angular"])
     with pytest.raises(SkylightError, match="--projection"):
-        render_job.render_scene(scene, tmp_path / "c", samples=1, projection="perspective",
+        render_job.render_scene(scene, tmp_path / "c", samples=1,
+                                camera_projection="perspective",
                                 match=PhotoMatch(str(photo)))
     assert not any((tmp_path / name).exists() for name in "abc")

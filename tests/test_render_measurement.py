@@ -181,7 +181,8 @@ def fisheye_render(request, tmp_path_factory):
     sensors.create_sensor_grid(scene, "vertical", [(0, 0, 0)], [(1, 0, 0)], cell_size_m=0.01)
     out = tmp_path_factory.mktemp(request.param)
     result = render_job.render_scene(scene, out, samples=8, sensor_samples=1024,
-                                     resolution=(96, 96), seed=2, projection=request.param)
+                                     resolution=(96, 96), seed=2,
+                                     camera_projection=request.param)
     return request.param, out, result
 
 

@@ -33,6 +33,7 @@ from mathutils import Vector
 
 from ..core.compare.match import matched_image
 from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SKYLIGHT_VERSION
+from ..core.deprecation import warn_deprecated
 from ..core.errors import SkylightError
 from ..core.image_limits import check_render_size
 from ..core.atomic import (output_folder, remove_stale_staging, staging_folder, staging_note,
@@ -85,8 +86,10 @@ class RenderOptions:
         Cycles seed of the camera; the sensors' bakes take seeds hashed from it, the sky's
         stream and the bake's number (``core.sensor_batches.bake_seed``).
     device : {"CPU", "GPU"}
-    projection : str or None
-        Override the camera's projection (``cameras.PROJECTIONS``); fisheyes become square.
+    camera_projection : str or None
+        Override the camera's projection (``cameras.PROJECTIONS``: a Blender camera's, not a
+        lens projection); fisheyes become square. ``projection`` is its deprecated spelling
+        (accepted for one release).
     adaptive_threshold : float or None
         Adaptive sampling noise threshold; off when None.
     overwrite : bool
@@ -126,7 +129,7 @@ class RenderOptions:
     images: bool = True
     seed: int = 0
     device: str = "CPU"
-    projection: str = None
+    camera_projection: str = None
     adaptive_threshold: float = None
     overwrite: bool = False
     command: str = None
@@ -137,6 +140,12 @@ class RenderOptions:
     falsecolor_range: tuple = None
     match: object = None
     glare: bool = False
+    projection: str = None
+
+    def __post_init__(self):
+        if self.projection is not None:
+            warn_deprecated("render_scene(projection=...)", "render_scene(camera_projection=...)")
+            self.camera_projection, self.projection = self.projection, None
 
 
 @dataclasses.dataclass
@@ -227,8 +236,8 @@ def _plan(scene, out_dir, options):
     notes = _place_sensors(scene, sensor_sets)
     view, resolution = None, options.resolution
     if camera is not None:
-        if options.projection is not None:
-            square = cameras.set_projection(camera, options.projection)
+        if options.camera_projection is not None:
+            square = cameras.set_projection(camera, options.camera_projection)
             if square and resolution is not None and resolution[0] != resolution[1]:
                 raise SkylightError(f"fisheye renders are square; got --resolution "
                                     f"{resolution[0]}x{resolution[1]}")
@@ -430,7 +439,7 @@ def render_steps(scene, out_dir, result=None, **options):
     options = RenderOptions(**options)
     camera = matched = None
     if options.match is not None and options.images:
-        if options.projection is not None or options.resolution is not None:
+        if options.camera_projection is not None or options.resolution is not None:
             raise SkylightError("a camera matched to a photograph renders the photograph's own "
                                 "projection and size; leave out --projection and --resolution")
         base = _resolve_camera(scene, options.camera_name, True) if options.camera_name else None
@@ -438,7 +447,7 @@ def render_steps(scene, out_dir, result=None, **options):
         width, height = cameras.matched_size(matched)
         options = dataclasses.replace(options, camera_name=matched.name,
                                       resolution=(width, height))
-    elif options.projection is not None and options.images:
+    elif options.camera_projection is not None and options.images:
         camera = _resolve_camera(scene, options.camera_name, True)
     saved = cameras.projection_state(camera) if camera is not None else None
     try:

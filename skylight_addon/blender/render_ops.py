@@ -148,7 +148,8 @@ def job_options(context):
     options = dict(samples=props.samples, **_sensor_sampling(props), seed=props.seed,
                    images=props.images, device=props.device, overwrite=props.overwrite,
                    adaptive_threshold=props.adaptive_threshold or None,
-                   projection=None if props.projection == "CAMERA" else props.projection,
+                   camera_projection=(None if props.projection == "CAMERA"
+                                      else props.projection),
                    command="Render panel", **_falsecolor_options(props))
     if props.sky_source == "GENERATE":
         if not hasattr(scene, "skylight_site"):
