@@ -121,3 +121,44 @@ def test_every_picture_command_reads_the_same_lens_from_the_same_flags():
     expected = LensGeometry(projection="equisolid", fov_deg=186.0, centre_px=(40.5, 30.0),
                             radius_px=28.0, view="west", north_deg=10.0, mirrored=True)
     assert all(lens == expected for lens in read.values())
+
+
+@pytest.mark.blender
+def test_one_lens_group_for_the_hdr_and_capture_panels(blank_blender, tmp_path):
+    """The HDR Assembly and the Capture settings each hold a SkylightLensGeometry (registered
+    once for both, gone when the last goes); the HDR one reaches the assembly as the
+    LensGeometry its values say, and a .blend of the earlier release, whose lens settings sat
+    flat on the HDR settings (projection stored as its enum index 1, equisolid; 170 degrees;
+    a circle of radius 40 at 41, 42), gives that lens with one deprecation note."""
+    from skylight_addon.blender import capture_ui, hdr_ops, lens, register_modules
+    from skylight_addon.blender import unregister_modules
+
+    bpy = blank_blender
+    register_modules([hdr_ops, capture_ui])
+    try:
+        assert lens.SkylightLensGeometry.is_registered
+        hdr, capture = bpy.context.scene.skylight_hdr, bpy.context.scene.skylight_capture
+        assert isinstance(hdr.lens_geometry, lens.SkylightLensGeometry)
+        assert isinstance(capture.lens_geometry, lens.SkylightLensGeometry)
+        hdr.output_path = str(tmp_path / "sky.hdr")
+        hdr.calibration = "LUX"
+        hdr.lens_geometry.projection = "stereographic"
+        hdr.lens_geometry.view_mode, hdr.lens_geometry.view_azimuth = "HORIZONTAL", math.pi
+        options = hdr_ops.options_from_settings(hdr, [str(tmp_path)], [])
+        got = options.lens
+        assert (got.projection, got.view, got.north_deg, got.centre_px) == (
+            "stereographic", "180", 0.0, None)
+        assert got.fov_deg == pytest.approx(180.0, rel=1e-6)    # a float property's float32
+        hdr["projection"], hdr["field_of_view"] = 1, math.radians(170.0)
+        hdr["radius_px"], hdr["centre_px"] = 40.0, (41.0, 42.0)
+        notes = []
+        options = hdr_ops.options_from_settings(hdr, [str(tmp_path)], notes)
+        assert (options.lens.projection, options.lens.fov_deg) == ("equisolid",
+                                                                    pytest.approx(170.0))
+        assert (options.lens.centre_px, options.lens.radius_px) == ((41.0, 42.0), 40.0)
+        assert len(notes) == 1 and "deprecated" in notes[0]
+        unregister_modules([capture_ui])
+        assert lens.SkylightLensGeometry.is_registered   # the HDR settings still hold one
+    finally:
+        unregister_modules([hdr_ops])
+    assert not lens.SkylightLensGeometry.is_registered
