@@ -56,8 +56,9 @@ class LensGeometry:
         The image circle (x, y, radius) [px] found in the picture's pixels, used where neither
         the header nor the options fix the circle.
     found_in : str
-        Where that circle was found ('' for the picture itself, else a frame's name), and
-        whether it was snapped to the inscribed circle (' (inscribed)').
+        Where that circle was found ('' for the picture itself, else a frame's name).
+    found_snapped : bool
+        True when the circle found was snapped to the picture's inscribed circle.
     """
 
     projection: str = None
@@ -73,6 +74,7 @@ class LensGeometry:
     radiance_view: str = None
     found_circle: tuple = None
     found_in: str = ""
+    found_snapped: bool = False
 
     def __post_init__(self):
         if self.projection is not None:
@@ -116,10 +118,12 @@ class LensGeometry:
         """A copy holding a picture's header lines and ``VIEW=`` options (the options kept)."""
         return replace(self, header=tuple(header), radiance_view=radiance_view or None)
 
-    def with_found_circle(self, cx, cy, radius, found_in=""):
+    def with_found_circle(self, cx, cy, radius, found_in="", snapped=False):
         """A copy with the image circle found in the pixels: centre (``cx``, ``cy``) and
-        ``radius`` [px], and where it was found (a frame's name, or '')."""
-        return replace(self, found_circle=(cx, cy, radius), found_in=str(found_in))
+        ``radius`` [px], where it was found (a frame's name, or '') and whether it was snapped
+        to the inscribed circle."""
+        return replace(self, found_circle=(cx, cy, radius), found_in=str(found_in),
+                       found_snapped=bool(snapped))
 
 
 #: The ``KEY=VALUE`` options of a picture spec (``hdr:IMAGE,...``, ``--match PHOTO,...``)
@@ -150,8 +154,26 @@ def spec_value(key, kind, sep, value, what="hdr:"):
 
 
 def parse_lens_spec(text, what="--match"):
-    """``PICTURE[,KEY=VALUE...]`` with keys in LENS_SPEC_KEYS -> (picture path,
-    LensGeometry); SkylightError for another key."""
+    """A picture and its lens options from one spec, ``PICTURE[,KEY=VALUE...]``.
+
+    Parameters
+    ----------
+    text : str
+        The spec, keys in LENS_SPEC_KEYS (``centre=X:Y`` [px], ``fov`` [deg], ``north``
+        [deg], ``radius`` [px], ``mirror`` alone for 1).
+    what : str
+        The option the spec was given to, for the messages.
+
+    Returns
+    -------
+    (str, LensGeometry)
+        The picture's path and the lens the keys state.
+
+    Raises
+    ------
+    SkylightError
+        For a key that is no lens option, or a value that does not read.
+    """
     parts = [p.strip() for p in str(text).split(",")]
     given = {}
     for part in parts[1:]:

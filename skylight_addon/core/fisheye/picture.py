@@ -90,14 +90,25 @@ def read_lens(picture, lens=None, relative_threshold=None, found_in=""):
         return lens
     kwargs = {} if relative_threshold is None else {"relative_threshold": relative_threshold}
     circle = detect_circle(np.asarray(rgb), **kwargs)
-    where = f" in {found_in}" if found_in else ""
-    return lens.with_found_circle(circle.cx, circle.cy, circle.radius,
-                                  where + (" (inscribed)" if circle.snapped else ""))
+    return lens.with_found_circle(circle.cx, circle.cy, circle.radius, found_in,
+                                  circle.snapped)
 
 
 def picture_model(picture, lens=None):
-    """The ``FisheyeModel`` of a picture (an ``HdrImage``) under the options ``lens``:
-    :func:`model_for_image` of :func:`read_lens`."""
+    """The geometry of a picture under the user's lens options, read in one call.
+
+    Parameters
+    ----------
+    picture : core.imageio.HdrImage
+        The picture (its ``rgb``, ``header`` and ``view``).
+    lens : LensGeometry, optional
+        The user's options (default: none given).
+
+    Returns
+    -------
+    FisheyeModel
+        :func:`model_for_image` of the picture's shape and :func:`read_lens`.
+    """
     return model_for_image(np.shape(picture.rgb), read_lens(picture, lens))
 
 
@@ -178,14 +189,15 @@ def _stated_model(lens, height, width):
             raise SkylightError("the image circle of a picture without a lens header is not "
                                 "known; give its centre and radius (--centre, --radius)")
         cx, cy, r = lens.found_circle
-        source = "detected circle" + lens.found_in
+        where = f" in {lens.found_in}" if lens.found_in else ""
+        source = "detected circle" + where + (" (inscribed)" if lens.found_snapped else "")
         if lens.centre_px is not None:
             cx, cy = lens.centre_px
         if lens.radius_px is not None:
             r = lens.radius_px
         found = "detected" if lens.centre_px is None and lens.radius_px is None else \
             "partly detected"
-        assumed.append(f"image circle {found}{lens.found_in}: centre {cx:.1f},{cy:.1f} px, "
+        assumed.append(f"image circle {found}{where}: centre {cx:.1f},{cy:.1f} px, "
                        f"radius {r:.1f} px")
     return FisheyeModel(width, height, proj, cx=cx, cy=cy, rx=r, ry=r, source=source,
                         assumed=tuple(assumed))
