@@ -18,11 +18,14 @@ from ..deprecation import warn_deprecated
 from ..errors import SkylightError
 from ..fisheye import (LensGeometry, geometry_header, model_for_image, parse_lens_text,
                        read_lens)
+from ..imageio import read_image
 from .absolute import exif_scale
+from .colorchecker import fit_correction, read_patches, sample_patches
 from .dual_aperture import check_frames_per_aperture, merge_apertures
 from .frames import LDR_SUFFIXES, RAW_SUFFIXES, load_bracket
 from .output import EXR_SUFFIXES, HDR_SUFFIXES, sidecar_paths, write_merged
 from .response import load_response, recover_response
+from .vignetting import VignettingPicture, load_vignetting
 
 
 @dataclass
@@ -154,7 +157,6 @@ def assemble_hdr(options, progress=None):
     # the user's files (vignetting, colour chart) before the slow steps (recovery, circle)
     vignetting = None
     if options.vignetting:
-        from .vignetting import load_vignetting
         vignetting = load_vignetting(options.vignetting, picture=_vignetting_picture(options))
         for n in bracket.f_numbers:
             vignetting.for_f_number(n)  # fails early for an unmeasured aperture
@@ -163,12 +165,10 @@ def assemble_hdr(options, progress=None):
         raise SkylightError("give the ColorChecker as patch values or as a picture with corners, "
                             "not both")
     if options.nd_colour_patches or options.nd_chart_image:
-        from .colorchecker import fit_correction, read_patches, sample_patches
         if options.nd_colour_patches:
             patches = read_patches(options.nd_colour_patches)
             chart_source = Path(options.nd_colour_patches).name
         else:
-            from ..imageio import read_image
             if options.chart_corners is None or len(options.chart_corners) != 8:
                 raise SkylightError("the ColorChecker picture needs the grid's four corners "
                                     "x1,y1,...,x4,y4 (top-left, top-right, bottom-right, bottom-left)")
@@ -249,7 +249,5 @@ def assemble_hdr(options, progress=None):
 
 def _vignetting_picture(options):
     """The picture a vignetting file's radii refer to (``vignetting.VignettingPicture``)."""
-    from .vignetting import VignettingPicture
-
     return VignettingPicture(options.vignetting_projection, options.vignetting_fov_deg,
                              options.vignetting_size_px)

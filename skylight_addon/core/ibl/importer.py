@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import (check_new_folder, check_writable, output_folder, staging_folder,
+                      write_failure, write_json)
 from ..calibration import (CalibrationRequest, apply_calibration, calibrate,
                            region_from_rows_columns)
 from ..deprecation import warn_deprecated
@@ -26,8 +28,12 @@ from ..fisheye import (LENS_SPEC_KEYS, LensGeometry, check_pixels, default_norma
 from ..fisheye.lens_geometry import spec_value
 from ..fisheye.working import working_picture
 from ..image_limits import check_texture_width
+from ..imageio import read_image, write_exr
+from ..imageio.png import write_png
+from ..optional import require
 from ..photometry import luminance_cd_m2, relative_luminance
 from ..provenance import Provenance
+from ..solar import sun_position
 from ..world import WorldLighting
 from .kind import KINDS, classify_view
 from .resample import Fill, texture_illuminance_lux, to_equirect
@@ -117,8 +123,6 @@ class ImportResult:
 
 
 def _read(image):
-    from ..imageio import read_image
-
     if isinstance(image, (str, Path)):
         return read_image(image)
     return image
@@ -176,8 +180,6 @@ def import_fisheye(image, options=None):
             sat_source = "saturated plateau" if sat is not None else None
     sun_pos = None
     if opts.site is not None and opts.when is not None:
-        from ..solar import sun_position
-
         pos = sun_position(opts.when, opts.site.latitude, opts.site.longitude,
                            getattr(opts.site, "elevation", 0.0))
         sun_pos = np.asarray(pos.direction, dtype=np.float64).reshape(3)
@@ -345,10 +347,8 @@ def sources_document(result):
 
 def preview_image(result, size=512):
     """An 8-bit preview (H, W, 3) of the picture: log tone map, the image circle and the sources."""
-    from ..optional import require
-
     require("PIL", "The import preview")
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw   # Pillow is optional: only previews need it
 
     from ..outputs.tonemap import log_tone_map
 
@@ -406,8 +406,6 @@ def import_output_paths(out_dir, overwrite=False, texture_name="sky_texture.exr"
     writable all together: SkylightError when the folder can be neither found nor made (its
     parent must exist) or one exists already (unless ``overwrite``), so a caller can check
     before the import's work. The folder is made when the outputs are written."""
-    from ..atomic import check_new_folder, check_writable
-
     out = check_new_folder(out_dir)
     paths = {"texture": out / texture_name, "sources": out / "sources.json",
              "preview": out / "preview.png", "report": out / "import.json"}
@@ -421,14 +419,8 @@ def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr
 
     Nothing is written when any of them exists already (unless ``overwrite``).
     """
-    from ..optional import require
-
     require("PIL", "The import preview")
-    from PIL import Image
-
-    from ..atomic import output_folder, staging_folder, write_failure, write_json
-    from ..imageio import write_exr
-    from ..imageio.png import write_png
+    from PIL import Image   # Pillow is optional: only previews need it
 
     paths = import_output_paths(out_dir, overwrite, texture_name)
     tex = result.lighting.texture
