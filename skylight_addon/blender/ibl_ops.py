@@ -24,7 +24,7 @@ from bpy_extras.io_utils import ImportHelper
 from ..core.errors import SkylightError
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_PERCENTILE
 from .jobs import JobCancelled, JobOperator, Worker
-from .lens import PROJECTION_ITEMS
+from .lens import FIELD_OF_VIEW, NORTH, PROJECTION_ITEMS, VIEW_AZIMUTH
 from .sidebar import DaylightPanel, order_of, region_width
 from .text import wrapped_labels
 from .viewport import apply_viewport_exposure
@@ -70,10 +70,7 @@ class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelp
     filter_glob: StringProperty(default=";".join(f"*{e}" for e in EXTENSIONS),
                                 options={"HIDDEN"})
     projection: EnumProperty(name="Projection", items=_PROJECTIONS, default="AUTO")
-    field_of_view: FloatProperty(
-        name="Field of View", description="Full field across the image circle (with a "
-        "projection chosen here)", default=math.pi, min=math.radians(10.0), max=2 * math.pi,
-        subtype="ANGLE", unit="ROTATION")
+    field_of_view: FIELD_OF_VIEW
     use_circle: BoolProperty(
         name="Image Circle", description="Use this centre and radius instead of the header's or "
         "the circle detected in the picture", default=False)
@@ -83,13 +80,8 @@ class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelp
     radius_px: FloatProperty(name="Radius", description="Image circle radius [pixels]",
                              default=512.0, min=1.0, subtype="PIXEL")
     view: EnumProperty(name="View", items=_VIEWS, default="AUTO")
-    view_azimuth: FloatProperty(
-        name="Facing", description="Compass azimuth a vertical fisheye faces (clockwise from "
-        "north)", default=math.radians(270.0), min=0.0, max=2 * math.pi, subtype="ANGLE",
-        unit="ROTATION")
-    north: FloatProperty(
-        name="North at Top", description="Compass azimuth at the top of an upward picture",
-        default=0.0, min=-2 * math.pi, max=2 * math.pi, subtype="ANGLE", unit="ROTATION")
+    view_azimuth: VIEW_AZIMUTH
+    north: NORTH
     mirrored: BoolProperty(name="Mirrored", description="East is on the right of an upward "
                            "picture with north at the top", default=False)
     calibration: EnumProperty(name="Calibration", items=_CALIBRATIONS, default="NONE")

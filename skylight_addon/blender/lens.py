@@ -29,15 +29,27 @@ VIEW_ITEMS = (("UP", "Sky Dome", "Optical axis at the zenith"),
               ("HORIZONTAL", "Horizontal", "A vertical fisheye facing an azimuth (a window view)"))
 
 
+#: The settings every lens option of the panels and the import operator shares (Blender makes
+#: its own property of each for every class that holds it).
+FIELD_OF_VIEW = FloatProperty(name="Field of View", default=math.pi, min=math.radians(10.0),
+                              max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
+                              description="Full field across the image circle")
+VIEW_AZIMUTH = FloatProperty(name="Facing", default=math.radians(270.0), min=0.0,
+                             max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
+                             description="Compass azimuth a vertical fisheye faces (clockwise "
+                             "from north)")
+NORTH = FloatProperty(name="North at Top", default=0.0, min=-2 * math.pi, max=2 * math.pi,
+                      subtype="ANGLE", unit="ROTATION",
+                      description="Compass azimuth at the top of an upward (sky-dome) picture")
+
+
 class SkylightLensGeometry(bpy.types.PropertyGroup):
     """A fisheye lens as the panels set it: projection, field of view, image circle, view
     direction and north (units in the descriptions)."""
 
     projection: EnumProperty(name="Projection", items=PROJECTION_ITEMS, default="equidistant",
                              description="The fisheye's projection")
-    field_of_view: FloatProperty(name="Field of View", default=math.pi, min=math.radians(10.0),
-                                 max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
-                                 description="Full field across the image circle")
+    field_of_view: FIELD_OF_VIEW
     radius_px: FloatProperty(name="Radius", default=0.0, min=0.0, subtype="PIXEL",
                              description="Radius of the fisheye's image circle [px] "
                                          "(0: detect the circle in the middle frame)")
@@ -46,13 +58,8 @@ class SkylightLensGeometry(bpy.types.PropertyGroup):
                                    "picture's left and top edges [px] (with a radius above 0)")
     view_mode: EnumProperty(name="View", items=VIEW_ITEMS, default="UP",
                             description="Where the lens looks")
-    view_azimuth: FloatProperty(name="Facing", default=math.radians(270.0), min=0.0,
-                                max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
-                                description="Compass azimuth a vertical fisheye faces "
-                                "(clockwise from north)")
-    north: FloatProperty(name="North at Top", default=0.0, min=-2 * math.pi, max=2 * math.pi,
-                         subtype="ANGLE", unit="ROTATION",
-                         description="Compass azimuth at the top of a sky-dome picture")
+    view_azimuth: VIEW_AZIMUTH
+    north: NORTH
 
 
 def lens_geometry(props, circle=True, orientation=True):

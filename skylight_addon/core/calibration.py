@@ -26,6 +26,10 @@ hdrgen-based pipeline's picture to a meter therefore does not apply as it is: gi
 ``made_for="hdrgen"`` (``--scale-from hdrgen``) it is converted to skylight's scale, times
 HDRGEN_METER_K / K_m = 0.896.
 
+What a user asks is one :class:`CalibrationRequest` (a reading or a factor, the meter's plane,
+the reading's time), and :func:`calibrate` is the one driver the merge and the import call with
+it (its docstring gives the order both follow, and how the saturation mask counts).
+
 After calibration a pixel's luminance is K * Y [cd/m2] (DESIGN.md convention). What was done goes
 into a :class:`CalibrationRecord`, kept in each output's metadata.
 
