@@ -18,8 +18,13 @@ import pytest
 
 from skylight_addon.core.calibration import CalibrationRequest
 from skylight_addon.core.errors import SkylightError
-from skylight_addon.core.fisheye import (FisheyeModel, LensGeometry, Projection, illuminance_lux,
-                                         oriented)
+from skylight_addon.core.fisheye import (
+    FisheyeModel,
+    LensGeometry,
+    Projection,
+    illuminance_lux,
+    oriented,
+)
 from skylight_addon.core.ibl.fisheye_sky import render_sky_fisheye
 from skylight_addon.core.ibl.importer import ImportOptions, import_fisheye
 from skylight_addon.core.ibl.resample import Fill, texture_illuminance_lux, to_equirect

@@ -130,8 +130,13 @@ def test_one_lens_group_for_the_hdr_and_capture_panels(blank_blender, tmp_path):
     LensGeometry its values say, and a .blend of the earlier release, whose lens settings sat
     flat on the HDR settings (projection stored as its enum index 1, equisolid; 170 degrees;
     a circle of radius 40 at 41, 42), gives that lens with one deprecation note."""
-    from skylight_addon.blender import capture_ui, hdr_ops, lens, register_modules
-    from skylight_addon.blender import unregister_modules
+    from skylight_addon.blender import (
+        capture_ui,
+        hdr_ops,
+        lens,
+        register_modules,
+        unregister_modules,
+    )
 
     bpy = blank_blender
     register_modules([hdr_ops, capture_ui])

@@ -120,7 +120,7 @@ def lens_of_settings(settings, what, old_text, notes=None, circle=True, orientat
     settings). ``what`` names the panel in the notes."""
     props = settings.lens_geometry
     flat = {name: read(settings[name]) for name, read in _FLAT_SETTINGS.items()
-            if name in settings.keys()}
+            if name in settings}
     if flat:
         for name, value in flat.items():
             setattr(props, name, value)

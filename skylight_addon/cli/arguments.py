@@ -19,7 +19,7 @@ import re
 import sys
 from pathlib import Path
 
-from ..core.calibration import (CalibrationRequest, parse_region, region_from_rows_columns)
+from ..core.calibration import CalibrationRequest, parse_region, region_from_rows_columns
 from ..core.deprecation import deprecation_note
 from ..core.errors import SkylightError
 from ..core.fisheye import LensGeometry, parse_lens_text
@@ -131,43 +131,43 @@ def note_deprecated(args, old, new):
 #: ``fit-sky``: an upward sky's) differ. Read back by :func:`lens_from_arguments`.
 LENS_ARGUMENTS = {
     "--projection": {
-        None: dict(help="equidistant, equisolid, orthographic, stereographic, perspective or "
-                   "polynomial (default: from the header, else equidistant)"),
-        "merge": dict(help="fisheye projection: equidistant (the default where a lens is "
-                      "needed), equisolid, orthographic or stereographic"),
-        "fit-sky": dict(help="lens projection when the header gives none")},
+        None: {"help": "equidistant, equisolid, orthographic, stereographic, perspective or "
+               "polynomial (default: from the header, else equidistant)"},
+        "merge": {"help": "fisheye projection: equidistant (the default where a lens is "
+                  "needed), equisolid, orthographic or stereographic"},
+        "fit-sky": {"help": "lens projection when the header gives none"}},
     "--fov": {
-        None: dict(type=float, help="field of view across the circle [deg] (180)"),
-        "merge": dict(type=float, metavar="DEG",
-                      help="field of view across the image circle [deg] (default 180)"),
-        "fit-sky": dict(type=float, help="field of view [deg] when the header gives none")},
-    "--poly": {None: dict(help="polynomial coefficients c1,c2,... of r/R(theta [rad])")},
+        None: {"type": float, "help": "field of view across the circle [deg] (180)"},
+        "merge": {"type": float, "metavar": "DEG",
+                  "help": "field of view across the image circle [deg] (default 180)"},
+        "fit-sky": {"type": float, "help": "field of view [deg] when the header gives none"}},
+    "--poly": {None: {"help": "polynomial coefficients c1,c2,... of r/R(theta [rad])"}},
     "--lens": {   # deprecated: --lens-calibration FILE; merge's: --projection and --fov
-        None: dict(help=argparse.SUPPRESS),
-        "merge": dict(metavar="PROJ[:FOV]", help=argparse.SUPPRESS)},
+        None: {"help": argparse.SUPPRESS},
+        "merge": {"metavar": "PROJ[:FOV]", "help": argparse.SUPPRESS}},
     "--centre": {
-        None: dict(help="image circle centre X,Y [pixels] (default: detected)"),
-        "merge": dict(metavar="X,Y", help="image-circle centre [px] (default: detected)")},
+        None: {"help": "image circle centre X,Y [pixels] (default: detected)"},
+        "merge": {"metavar": "X,Y", "help": "image-circle centre [px] (default: detected)"}},
     "--radius": {
-        None: dict(type=float, help="image circle radius [pixels]"),
-        "merge": dict(type=float, metavar="R", help="image-circle radius [px]")},
+        None: {"type": float, "help": "image circle radius [pixels]"},
+        "merge": {"type": float, "metavar": "R", "help": "image-circle radius [px]"}},
     "--lens-calibration": {
-        None: dict(metavar="FILE", help="OpenCV fisheye (Kannala-Brandt) calibration file "
-                   "(image_size, K, D) giving projection and circle"),
-        "fit-sky": dict(metavar="FILE", help="OpenCV fisheye calibration")},
+        None: {"metavar": "FILE", "help": "OpenCV fisheye (Kannala-Brandt) calibration file "
+               "(image_size, K, D) giving projection and circle"},
+        "fit-sky": {"metavar": "FILE", "help": "OpenCV fisheye calibration"}},
     "--view": {
-        None: dict(help="up (sky dome) or the azimuth a vertical fisheye faces"),
-        "merge": dict(default="up", help="lens direction: up (sky dome) or an azimuth such as "
-                      "west or 270 (window view)")},
+        None: {"help": "up (sky dome) or the azimuth a vertical fisheye faces"},
+        "merge": {"default": "up", "help": "lens direction: up (sky dome) or an azimuth such "
+                  "as west or 270 (window view)"}},
     "--north": {
-        None: dict(type=float, help="compass azimuth at the top of an upward picture [deg] "
-                   "(0: north at the top)"),
-        "merge": dict(type=float, default=0.0, metavar="DEG", help="azimuth at the top of a "
-                      "sky-dome picture [deg clockwise from north]"),
-        "fit-sky": dict(type=float, metavar="DEG", help="compass azimuth at the top of the "
-                        "picture [deg] (overrides the header)")},
-    "--mirror": {None: dict(action="store_true", default=None,
-                            help="the picture is mirrored")},
+        None: {"type": float, "help": "compass azimuth at the top of an upward picture [deg] "
+               "(0: north at the top)"},
+        "merge": {"type": float, "default": 0.0, "metavar": "DEG", "help": "azimuth at the top "
+                  "of a sky-dome picture [deg clockwise from north]"},
+        "fit-sky": {"type": float, "metavar": "DEG", "help": "compass azimuth at the top of "
+                    "the picture [deg] (overrides the header)"}},
+    "--mirror": {None: {"action": "store_true", "default": None,
+                        "help": "the picture is mirrored"}},
 }
 #: The lens options each command takes, in the order its help lists them.
 LENS_FLAGS = {
@@ -218,32 +218,32 @@ def lens_from_arguments(args):
 #: :func:`calibration_from_arguments`. The readings are one mutually exclusive group.
 CALIBRATION_ARGUMENTS = {
     "--calibrate-lux": {
-        None: dict(type=float, help="measured illuminance at the camera [lx]"),
-        "merge": dict(type=float, metavar="E", help="illuminance measured at the lens [lx]"),
-        "fit-sky": dict(type=float, metavar="LUX", help="measured horizontal illuminance at "
-                        "the lens [lx]: scales the picture")},
-    "--calibrate-luminance": {None: dict(type=float, metavar="L", help="gray target luminance "
-                                         "[cd/m2] (with --region)")},
-    "--scale": {None: dict(type=float, metavar="FACTOR", help="a plain calibration factor "
-                           "(recorded); one found for an hdrgen-based pipeline's picture needs "
-                           "--scale-from hdrgen")},
-    "--scale-from": {None: dict(choices=("skylight", "hdrgen"), default="skylight",
-                                help="whose picture --scale was found for: hdrgen converts it "
-                                "to skylight's EXIF scale (x 11.2 / 12.5; "
-                                "docs/file-compatibility.md)")},
+        None: {"type": float, "help": "measured illuminance at the camera [lx]"},
+        "merge": {"type": float, "metavar": "E", "help": "illuminance measured at the lens [lx]"},
+        "fit-sky": {"type": float, "metavar": "LUX", "help": "measured horizontal illuminance "
+                    "at the lens [lx]: scales the picture"}},
+    "--calibrate-luminance": {None: {"type": float, "metavar": "L", "help": "gray target "
+                                     "luminance [cd/m2] (with --region)"}},
+    "--scale": {None: {"type": float, "metavar": "FACTOR", "help": "a plain calibration factor "
+                       "(recorded); one found for an hdrgen-based pipeline's picture needs "
+                       "--scale-from hdrgen"}},
+    "--scale-from": {None: {"choices": ("skylight", "hdrgen"), "default": "skylight",
+                            "help": "whose picture --scale was found for: hdrgen converts it "
+                            "to skylight's EXIF scale (x 11.2 / 12.5; "
+                            "docs/file-compatibility.md)"}},
     "--region": {
-        None: dict(metavar="X,Y,W,H", help="gray target region [px]: left and top edges, width "
-                   "and height (weighted by solid angle)"),
-        "merge": dict(metavar="X,Y,W,H", help="gray target region [px]: left and top edges, "
-                      "width and height (weighted by solid angle where the lens is known)")},
-    "--gray-card": {None: dict(help=argparse.SUPPRESS)},  # deprecated: --calibrate-luminance
-    "--meter-orientation": {None: dict(choices=("horizontal", "vertical"),
-                                       help="meter orientation for --calibrate-lux (default "
-                                       "horizontal; vertical: window view)")},
-    "--meter": {None: dict(choices=("horizontal", "vertical"),
-                           help=argparse.SUPPRESS)},  # deprecated: --meter-orientation
-    "--reading-time": {None: dict(default="", metavar="ISO", help="when the meter reading was "
-                                  "taken, e.g. 2026-06-21T12:00-07:00")},
+        None: {"metavar": "X,Y,W,H", "help": "gray target region [px]: left and top edges, "
+               "width and height (weighted by solid angle)"},
+        "merge": {"metavar": "X,Y,W,H", "help": "gray target region [px]: left and top edges, "
+                  "width and height (weighted by solid angle where the lens is known)"}},
+    "--gray-card": {None: {"help": argparse.SUPPRESS}},  # deprecated: --calibrate-luminance
+    "--meter-orientation": {None: {"choices": ("horizontal", "vertical"),
+                                   "help": "meter orientation for --calibrate-lux (default "
+                                   "horizontal; vertical: window view)"}},
+    "--meter": {None: {"choices": ("horizontal", "vertical"),
+                       "help": argparse.SUPPRESS}},  # deprecated: --meter-orientation
+    "--reading-time": {None: {"default": "", "metavar": "ISO", "help": "when the meter "
+                              "reading was taken, e.g. 2026-06-21T12:00-07:00"}},
 }
 #: The calibration options each command takes (the group first), in its help's order.
 CALIBRATION_FLAGS = {

@@ -166,10 +166,9 @@ def _outputs(args):
 
 
 def run(args):
-    from ..core.fisheye import check_pixels
+    from ..core.fisheye import check_pixels, picture_model
     from ..core.glare import GlareSettings, evaluate_glare
     from ..core.glare.report import picture_time, result_record, write_csv
-    from ..core.fisheye import picture_model
     from ..core.imageio import read_image
     from ..core.provenance import Provenance
 

@@ -11,8 +11,8 @@ default the lens axis: the vertical illuminance at the eye of a horizontal view,
 
 import sys
 
-from .glare import line_of_sight
 from .arguments import add_lens_arguments, lens_from_arguments
+from .glare import line_of_sight
 from .output import emit
 
 _DESCRIPTION = """\

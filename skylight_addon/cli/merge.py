@@ -15,8 +15,12 @@ import sys
 from pathlib import Path
 
 from ..core.errors import SkylightError
-from .arguments import (add_calibration_arguments, add_lens_arguments,
-                        calibration_from_arguments, lens_from_arguments)
+from .arguments import (
+    add_calibration_arguments,
+    add_lens_arguments,
+    calibration_from_arguments,
+    lens_from_arguments,
+)
 from .output import emit
 
 _DESCRIPTION = """\

@@ -43,8 +43,16 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SkylightError
-from ..fisheye import (FisheyeModel, LensGeometry, describes_lens, fisheye_header_line,
-                       header_position, parse_fisheye_header, parse_lens_spec, picture_model)
+from ..fisheye import (
+    FisheyeModel,
+    LensGeometry,
+    describes_lens,
+    fisheye_header_line,
+    header_position,
+    parse_fisheye_header,
+    parse_lens_spec,
+    picture_model,
+)
 from ..fisheye.model import normalise
 
 #: Cycles' default sensor width [mm]; the matched camera sets it.

@@ -16,8 +16,7 @@ from ..atomic import check_writable, write_failure
 from ..calibration import CalibrationRequest
 from ..deprecation import warn_deprecated
 from ..errors import SkylightError
-from ..fisheye import (LensGeometry, geometry_header, model_for_image, parse_lens_text,
-                       read_lens)
+from ..fisheye import LensGeometry, geometry_header, model_for_image, parse_lens_text, read_lens
 from ..imageio import read_image
 from .absolute import exif_scale
 from .colorchecker import fit_correction, read_patches, sample_patches

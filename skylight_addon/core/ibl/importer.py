@@ -17,14 +17,25 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import (check_new_folder, check_writable, output_folder, staging_folder,
-                      write_failure, write_json)
-from ..calibration import (CalibrationRequest, apply_calibration, calibrate,
-                           region_from_rows_columns)
+from ..atomic import (
+    check_new_folder,
+    check_writable,
+    output_folder,
+    staging_folder,
+    write_failure,
+    write_json,
+)
+from ..calibration import CalibrationRequest, apply_calibration, calibrate, region_from_rows_columns
 from ..deprecation import warn_deprecated
 from ..errors import SkylightError
-from ..fisheye import (LENS_SPEC_KEYS, LensGeometry, check_pixels, default_normal,
-                       illuminance_lux, picture_model)
+from ..fisheye import (
+    LENS_SPEC_KEYS,
+    LensGeometry,
+    check_pixels,
+    default_normal,
+    illuminance_lux,
+    picture_model,
+)
 from ..fisheye.lens_geometry import spec_value
 from ..fisheye.working import working_picture
 from ..image_limits import check_texture_width
@@ -37,8 +48,12 @@ from ..solar import sun_position
 from ..world import WorldLighting
 from .kind import KINDS, classify_view
 from .resample import Fill, texture_illuminance_lux, to_equirect
-from .sources import (DEFAULT_MAX_DIAMETER_DEG, DEFAULT_MIN_SHARE, DEFAULT_PERCENTILE,
-                      extract_sources)
+from .sources import (
+    DEFAULT_MAX_DIAMETER_DEG,
+    DEFAULT_MIN_SHARE,
+    DEFAULT_PERCENTILE,
+    extract_sources,
+)
 from .sun import clipped_sun_lamp, load_saturation_mask, orientation_check, saturated_plateau
 
 
@@ -348,7 +363,7 @@ def sources_document(result):
 def preview_image(result, size=512):
     """An 8-bit preview (H, W, 3) of the picture: log tone map, the image circle and the sources."""
     require("PIL", "The import preview")
-    from PIL import Image, ImageDraw   # Pillow is optional: only previews need it
+    from PIL import Image, ImageDraw  # Pillow is optional: only previews need it
 
     from ..outputs.tonemap import log_tone_map
 
@@ -420,7 +435,7 @@ def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr
     Nothing is written when any of them exists already (unless ``overwrite``).
     """
     require("PIL", "The import preview")
-    from PIL import Image   # Pillow is optional: only previews need it
+    from PIL import Image  # Pillow is optional: only previews need it
 
     paths = import_output_paths(out_dir, overwrite, texture_name)
     tex = result.lighting.texture
