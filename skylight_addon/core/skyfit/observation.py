@@ -2,8 +2,8 @@
 luminances, with the sun, the obstructions and the saturated pixels masked.
 
 Steps: read the picture; its lens geometry from its header (a fisheye ``VIEW=`` or skylight's
-``FISHEYE=`` line), as the import does, or from the lens options given (``core.ibl.importer.
-picture_geometry``); refuse a picture that is no upward fisheye, that is uncalibrated (its
+``FISHEYE=`` line), as the import does, or from the lens options given
+(``core.fisheye.picture_model``); refuse a picture that is no upward fisheye, that is uncalibrated (its
 header says so and no illuminance is given to calibrate it) or whose pixels are bad; cut out the
 image circle and reduce it to about ``FIT_DIAMETER_PX`` pixels across (block means keep the
 flux); find the sun (given, from the site and time, or the brightest concentrated source that
