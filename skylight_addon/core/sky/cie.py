@@ -95,7 +95,36 @@ SKY_TYPES["overcast"] = SkyType(
 
 
 def sky_type(key):
-    """The ``SkyType`` for 1..15 (int or digit string) or "overcast"; a SkylightError otherwise."""
+    """The standard sky of a number 1..15 or of "overcast".
+
+    Parameters
+    ----------
+    key : int, str or SkyType
+        1..15 (an int or a digit string), "overcast" (any case), or a ``SkyType`` (returned as is).
+
+    Returns
+    -------
+    SkyType
+        The sky's gradation and indicatrix parameters (CIE S 011/E:2003, table 1 [1]_).
+
+    Raises
+    ------
+    SkylightError
+        For any other key.
+
+    References
+    ----------
+    .. [1] CIE S 011/E:2003 (ISO 15469:2004), "Spatial distribution of daylight - CIE standard
+       general sky".
+
+    Examples
+    --------
+    The CIE standard clear sky is type 12, gradation group V and indicatrix group 4:
+
+    >>> kind = sky_type("12")
+    >>> kind.gradation_group, kind.indicatrix_group, kind.a, kind.b
+    ('V', 4, -1.0, -0.32)
+    """
     if isinstance(key, SkyType):
         return key
     text = str(key).strip().lower()
@@ -113,7 +142,32 @@ def sky_type(key):
 
 
 def gradation(cos_zenith, a, b):
-    """Gradation function phi(Z) = 1 + a exp(b / cos Z) [-] for cos Z >= 0 (1 at the horizon)."""
+    """Gradation function phi(Z) = 1 + a exp(b / cos Z) of the CIE general sky [-].
+
+    Parameters
+    ----------
+    cos_zenith : float or array_like
+        Cosine of the sky element's zenith angle Z [-], 0..1 (0 at the horizon).
+    a, b : float
+        The gradation group's parameters (CIE S 011/E:2003, table 1 [1]_).
+
+    Returns
+    -------
+    ndarray
+        phi(Z) [-]; 1 at the horizon (cos Z = 0), where exp(b / cos Z) tends to 0 for b < 0.
+
+    References
+    ----------
+    .. [1] CIE S 011/E:2003 (ISO 15469:2004), "Spatial distribution of daylight - CIE standard
+       general sky".
+
+    Examples
+    --------
+    Group I (a = 4, b = -0.7) at the zenith is 1 + 4 exp(-0.7):
+
+    >>> round(float(gradation(1.0, 4.0, -0.7)), 4)
+    2.9863
+    """
     cos_zenith = np.asarray(cos_zenith, dtype=np.float64)
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
         term = np.where(cos_zenith > 0.0, np.exp(b / np.where(cos_zenith > 0.0, cos_zenith, 1.0)),
@@ -124,7 +178,28 @@ def gradation(cos_zenith, a, b):
 def indicatrix(chi_rad, c, d, e):
     """Scattering indicatrix f(chi) = 1 + c (exp(d chi) - exp(d pi/2)) + e cos^2 chi [-].
 
-    ``chi`` is the angular distance from the sun [rad].
+    Parameters
+    ----------
+    chi_rad : float or array_like
+        Angular distance of the sky element from the sun [rad], 0..pi.
+    c, d, e : float
+        The indicatrix group's parameters (CIE S 011/E:2003, table 1 [1]_).
+
+    Returns
+    -------
+    ndarray
+        f(chi) [-]; 1 at chi = pi/2 whatever c and d (the cos^2 term vanishes there too).
+
+    References
+    ----------
+    .. [1] CIE S 011/E:2003 (ISO 15469:2004), "Spatial distribution of daylight - CIE standard
+       general sky".
+
+    Examples
+    --------
+    >>> import math
+    >>> round(float(indicatrix(math.pi / 2, 10.0, -3.0, 0.45)), 6)
+    1.0
     """
     chi_rad = np.asarray(chi_rad, dtype=np.float64)
     cos_chi = np.cos(chi_rad)
@@ -147,12 +222,33 @@ def _indicatrix_from_cos(cos_chi, c, d, e):
 
 
 def relative_luminance_cos(kind, cos_zenith, cos_to_sun, cos_sun_zenith):
-    """L / Lz from cosines: of the zenith angle, of the angle to the sun, of the sun's zenith angle.
+    """L / Lz of a CIE sky from the cosines of the zenith, sun-distance and sun-zenith angles.
 
-    The fast core used by the models and the texture generator (inputs broadcast; the factors of
-    the zenith angle alone are computed on ``cos_zenith``'s shape; the result has the floating
-    type of ``cos_to_sun``, float32 kept; no checks on the sun; NaN below the horizon).
-    ``kind`` is a ``SkyType``.
+    The fast core used by the models and the texture generator: the inputs broadcast, the factors
+    of the zenith angle alone are computed on ``cos_zenith``'s shape, the sun is not checked (see
+    `check_sun`).
+
+    Parameters
+    ----------
+    kind : SkyType
+        The sky (`sky_type`).
+    cos_zenith : float or array_like
+        Cosine of the sky element's zenith angle [-]; negative below the horizon.
+    cos_to_sun : float or array_like
+        Cosine of the angle between the sky element and the sun [-].
+    cos_sun_zenith : float or array_like
+        Cosine of the sun's zenith angle [-].
+
+    Returns
+    -------
+    ndarray
+        L / Lz [-] of the broadcast shape, with the floating type of ``cos_to_sun`` (float32 kept);
+        NaN below the horizon.
+
+    References
+    ----------
+    .. [1] CIE S 011/E:2003 (ISO 15469:2004), "Spatial distribution of daylight - CIE standard
+       general sky".
     """
     cos_zenith = np.asarray(cos_zenith, dtype=np.float64)
     cos_to_sun = np.asarray(cos_to_sun)
@@ -176,7 +272,20 @@ def relative_luminance_cos(kind, cos_zenith, cos_to_sun, cos_sun_zenith):
 
 
 def check_sun(kind, sun_zenith_deg):
-    """Raise a SkylightError for a sun-dependent sky with the sun below the horizon."""
+    """Refuse a sun-dependent CIE sky with the sun below the horizon.
+
+    Parameters
+    ----------
+    kind : SkyType
+        The sky (`sky_type`); types 1, 3, 5 and "overcast" do not depend on the sun.
+    sun_zenith_deg : float or array_like
+        The sun's zenith angle(s) [deg].
+
+    Raises
+    ------
+    SkylightError
+        When ``kind`` depends on the sun and any zenith angle exceeds 90 deg.
+    """
     if kind.depends_on_sun and np.any(np.asarray(sun_zenith_deg) > 90.0):
         raise SkylightError(
             f"CIE sky {kind.number} depends on the sun's position and is undefined with the sun "
@@ -206,6 +315,23 @@ def relative_luminance(sky_type_key, zenith, azimuth, sun_zenith, sun_azimuth):
     ------
     SkylightError
         For an unknown type, or a sun-dependent type with the sun below the horizon.
+
+    References
+    ----------
+    .. [1] CIE S 011/E:2003 (ISO 15469:2004), "Spatial distribution of daylight - CIE standard
+       general sky".
+    .. [2] P. Moon, D. E. Spencer, "Illumination from a non-uniform sky", Illuminating
+       Engineering 37, 707-726, 1942.
+
+    Examples
+    --------
+    The traditional overcast sky at the horizon is a third of its zenith, (1 + 2 cos 90) / 3 [2]_;
+    the CIE standard overcast sky (type 1) is 1 / (1 + 4 exp(-0.7)) there [1]_:
+
+    >>> round(float(relative_luminance("overcast", 90.0, 0.0, 30.0, 180.0)), 4)
+    0.3333
+    >>> round(float(relative_luminance(1, 90.0, 0.0, 30.0, 180.0)), 4)
+    0.3349
     """
     kind = sky_type(sky_type_key)
     check_sun(kind, sun_zenith)

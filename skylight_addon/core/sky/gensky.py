@@ -85,8 +85,41 @@ class GenskyOptions:
 
 
 def parse_gensky_options(text):
-    """Parse a gensky option string such as ``"+s -t 2.45"`` (the date and site are not options
-    here: they come from the scene's site and time, or from ``-ang ALT AZ``)."""
+    """Parse a gensky option string such as ``"+s -t 2.45"``.
+
+    The date and site are not options here: they come from the scene's site and time, or from
+    ``-ang ALT AZ``.
+
+    Parameters
+    ----------
+    text : str
+        gensky's options [1]_: one sky kind (``+s -s +i -i -c -u``), ``-t`` turbidity [-], ``-b``
+        zenith radiance [W/(sr m2)] or ``-B`` horizontal diffuse irradiance [W/m2], ``-r`` solar
+        radiance [W/(sr m2)] or ``-R`` horizontal direct irradiance [W/m2], ``-g`` ground
+        reflectance [-] and ``-ang`` altitude and azimuth [deg, azimuth from south towards west].
+
+    Returns
+    -------
+    GenskyOptions
+        The options in gensky's units, defaults where not given (clear sky with sun, turbidity
+        2.45, ground reflectance 0.2).
+
+    Raises
+    ------
+    SkylightError
+        For a string that does not split, an unknown option, a date or site option, a missing or
+        non-finite number, or a value out of its range.
+
+    References
+    ----------
+    .. [1] Radiance's gensky(1) manual page and src/gen/gensky.c.
+
+    Examples
+    --------
+    >>> opts = parse_gensky_options("-i -t 3 -g 0.1")
+    >>> opts.skytype == S_INTER, opts.dosun, opts.turbidity, opts.ground_reflectance
+    (True, False, 3.0, 0.1)
+    """
     try:
         tokens = shlex.split(str(text))
     except ValueError as err:

@@ -35,7 +35,23 @@ def hemisphere_illuminance(luminance_of, cos_sun_zenith, n_mu=_N_MU, n_phi=_N_PH
     luminance_of : callable
         ``luminance_of(cos_zenith, cos_to_sun)`` -> luminance [cd/m2], broadcasting numpy arrays.
     cos_sun_zenith : float
-        Cosine of the sun's zenith angle (the sun may be below the horizon).
+        Cosine of the sun's zenith angle [-] (the sun may be below the horizon).
+    n_mu : int
+        Gauss-Legendre nodes per panel in cos Z.
+    n_phi : int
+        Gauss-Legendre nodes in the azimuth difference to the sun, over three panels.
+
+    Returns
+    -------
+    float
+        The integral of L cos Z d omega over the upper hemisphere [lx].
+
+    Examples
+    --------
+    A uniform sky of 1 cd/m2 gives pi lx on a horizontal plane:
+
+    >>> round(hemisphere_illuminance(lambda cos_z, cos_chi: 1.0 + 0.0 * cos_z, 0.5), 6)
+    3.141593
     """
     mu_s = float(np.clip(cos_sun_zenith, -1.0, 1.0))
     sin_s = np.sqrt(max(0.0, 1.0 - mu_s * mu_s))

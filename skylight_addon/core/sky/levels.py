@@ -67,7 +67,33 @@ SUNNY_TYPES = frozenset((7, 8, 10, 11, 12, 13, 14, 15))
 
 
 def diffuse_to_zenith_ratio_sr(sky_type_key, sun_zenith_deg):
-    """Dv / Lz [sr]: the integral of L/Lz cos Z over the sky hemisphere (pi for the uniform sky)."""
+    """Dv / Lz [sr]: the integral of L/Lz cos Z over the sky hemisphere.
+
+    Parameters
+    ----------
+    sky_type_key : int or str
+        CIE type 1..15 or "overcast" (`sky_type`).
+    sun_zenith_deg : float
+        The sun's zenith angle [deg].
+
+    Returns
+    -------
+    float
+        Dv / Lz [sr]: pi for the uniform sky (type 5), 7 pi / 9 for the traditional overcast sky.
+
+    Raises
+    ------
+    SkylightError
+        For an unknown sky type.
+
+    Examples
+    --------
+    >>> import math
+    >>> round(diffuse_to_zenith_ratio_sr(5, 30.0) / math.pi, 6)
+    1.0
+    >>> round(diffuse_to_zenith_ratio_sr("overcast", 30.0) / (7 * math.pi / 9), 6)
+    1.0
+    """
     kind = sky_type(sky_type_key)
     mu_s = float(np.cos(np.radians(sun_zenith_deg)))
     return hemisphere_illuminance(
@@ -75,11 +101,40 @@ def diffuse_to_zenith_ratio_sr(sky_type_key, sun_zenith_deg):
 
 
 def default_zenith_luminance(sky_type_key, sun_zenith_deg, turbidity=DEFAULT_TURBIDITY):
-    """Default zenith luminance [cd/m2] for a CIE sky (gensky's formulas, module docstring).
+    """Default zenith luminance [cd/m2] of a CIE sky by gensky's formulas (module docstring).
 
-    Raises a SkylightError with the sun at or below the horizon, where the formulas give no
-    daylight, and where the clear-sky formula gives none (turbidity under 1.32 with a high sun):
-    the user then gives Dv or Lz explicitly.
+    Parameters
+    ----------
+    sky_type_key : int or str
+        CIE type 1..15 or "overcast"; its category (overcast, intermediate, clear) picks a formula.
+    sun_zenith_deg : float
+        The sun's zenith angle [deg].
+    turbidity : float
+        Luminous turbidity T [-] of the clear-sky formula.
+
+    Returns
+    -------
+    float
+        Lz [cd/m2].
+
+    Raises
+    ------
+    SkylightError
+        With the sun at or below the horizon, where the formulas give no daylight, and where the
+        clear-sky formula gives none (turbidity under 1.32 with a high sun): the user then gives Dv
+        or Lz explicitly.
+
+    References
+    ----------
+    .. [1] Radiance source, src/gen/gensky.c (zenith brightness formulas).
+    .. [2] M. Karayel et al., Energy and Buildings 6, 283-291, 1984.
+
+    Examples
+    --------
+    An overcast sky with the sun 30 deg up: 8.6 sin(30 deg) + 0.123 = 4.423 kcd/m2.
+
+    >>> round(default_zenith_luminance(1, 60.0))
+    4423
     """
     kind = sky_type(sky_type_key)
     altitude = np.radians(90.0 - float(sun_zenith_deg))
@@ -104,7 +159,30 @@ def default_zenith_luminance(sky_type_key, sun_zenith_deg, turbidity=DEFAULT_TUR
 
 
 def relative_air_mass(sun_zenith_deg):
-    """Relative optical air mass [-] (Kasten and Young 1989), for sun zenith < 90 degrees."""
+    """Relative optical air mass [-] by Kasten and Young's formula [1]_.
+
+    Parameters
+    ----------
+    sun_zenith_deg : float
+        The sun's zenith angle [deg], under 90.
+
+    Returns
+    -------
+    float
+        m [-], 1 / (cos z + 0.50572 (96.07995 - z)^-1.6364).
+
+    References
+    ----------
+    .. [1] F. Kasten, A. T. Young, "Revised optical air mass tables and approximation formula",
+       Applied Optics 28, 4735-4738, 1989.
+
+    Examples
+    --------
+    Kasten and Young's table gives 1.9943 at 60 deg:
+
+    >>> round(float(relative_air_mass(60.0)), 4)
+    1.9943
+    """
     z = float(sun_zenith_deg)
     return 1.0 / (np.cos(np.radians(z)) + 0.50572 * (96.07995 - z) ** -1.6364)
 
@@ -112,8 +190,30 @@ def relative_air_mass(sun_zenith_deg):
 def direct_normal_illuminance(sun_zenith_deg, turbidity=DEFAULT_TURBIDITY, day_of_year=None):
     """Direct normal illuminance of the sun [lx] by the luminous turbidity model (module docstring).
 
-    ``day_of_year`` (1..366) adds the orbital eccentricity correction; None uses the mean distance.
-    Zero with the sun at or below the horizon.
+    Parameters
+    ----------
+    sun_zenith_deg : float
+        The sun's zenith angle [deg]; at or above 90 the result is 0.
+    turbidity : float
+        Luminous turbidity T [-], positive (clear skies are about 2-6).
+    day_of_year : None or int
+        1..366 adds the orbital eccentricity correction; None uses the mean distance.
+
+    Returns
+    -------
+    float
+        E_n = E_0 eps exp(-a_v T m) [lx].
+
+    Raises
+    ------
+    SkylightError
+        For a turbidity that is not positive (with the sun up).
+
+    References
+    ----------
+    .. [1] M. Navvab et al., "Analysis of atmospheric turbidity for daylight calculations", Energy
+       and Buildings 6, 293-303, 1984.
+    .. [2] S. Darula, R. Kittler, C. A. Gueymard, Solar Energy 79, 559-565, 2005 (E_0 = 133 800 lx).
     """
     if float(sun_zenith_deg) >= 90.0:
         return 0.0

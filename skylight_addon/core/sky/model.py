@@ -27,8 +27,19 @@ SUMMARY_KEYS = (
 
 
 def summary_levels(metadata):
-    """The ``SUMMARY_KEYS`` of a sky's metadata as floats (None where the sky has none: no sun
-    position for a sky that does not need one)."""
+    """The ``SUMMARY_KEYS`` of a sky's metadata as floats.
+
+    Parameters
+    ----------
+    metadata : dict
+        A sky's ``metadata`` (units in the keys' names).
+
+    Returns
+    -------
+    dict
+        Each of ``SUMMARY_KEYS`` with a float, or None where the sky has none (no sun position for
+        a sky that does not need one).
+    """
     return {key: None if metadata.get(key) is None else float(metadata[key])
             for key in SUMMARY_KEYS}
 

@@ -142,13 +142,51 @@ def relative_air_mass(sun_zenith_deg):
     """Relative optical air mass of Kasten (1966) [-], the one the Perez model was fitted with.
 
     (``levels.relative_air_mass`` is Kasten and Young's 1989 formula, for the CIE skies' sun.)
+
+    Parameters
+    ----------
+    sun_zenith_deg : float
+        The sun's zenith angle [deg]; above 90 it is taken as 90.
+
+    Returns
+    -------
+    float
+        m = 1 / (cos Z + 0.15 (93.885 - Z)^-1.253) [-].
+
+    References
+    ----------
+    .. [1] F. Kasten, "A new table and approximation formula for the relative optical air mass",
+       Archiv fuer Meteorologie, Geophysik und Bioklimatologie B 14, 206-223, 1966.
     """
     z = min(float(sun_zenith_deg), 90.0)
     return 1.0 / (np.cos(np.radians(z)) + 0.15 * (93.885 - z) ** -1.253)
 
 
 def eccentricity_correction(day_of_year):
-    """(r0 / r)^2, the Earth-sun distance factor of Spencer (1971) for day 1..366 [-]."""
+    """(r0 / r)^2, the Earth-sun distance factor of Spencer [1]_ [-].
+
+    Parameters
+    ----------
+    day_of_year : int or float
+        Day 1..366.
+
+    Returns
+    -------
+    float
+        The factor [-] by which the mean extraterrestrial irradiance is multiplied.
+
+    References
+    ----------
+    .. [1] J. W. Spencer, "Fourier series representation of the position of the sun", Search 2(5),
+       172, 1971.
+
+    Examples
+    --------
+    Near perihelion on 1 January the Earth receives 3.5 % more than at the mean distance:
+
+    >>> round(float(eccentricity_correction(1)), 5)
+    1.03505
+    """
     g = 2.0 * np.pi * (float(day_of_year) - 1.0) / 365.0
     return (1.00011 + 0.034221 * np.cos(g) + 0.00128 * np.sin(g) + 0.000719 * np.cos(2.0 * g)
             + 0.000077 * np.sin(2.0 * g))
@@ -161,8 +199,31 @@ WATER_FROM_DEW = "dew"
 
 
 def parse_water(value, name="water"):
-    """``dew`` -> None (from the dew point); a number -> the precipitable water [cm] as it is,
-    within ``WATER_RANGE_CM``."""
+    """Precipitable water of a spec's ``water=`` value.
+
+    Parameters
+    ----------
+    value : str or float
+        ``dew`` (the precipitable water from the dew point), or a number [cm] within
+        ``WATER_RANGE_CM``.
+    name : str
+        What the value is called in an error message.
+
+    Returns
+    -------
+    float or None
+        The precipitable water [cm], or None for ``dew``.
+
+    Raises
+    ------
+    SkylightError
+        For a value that is neither ``dew`` nor a number in range (``core.limits``).
+
+    Examples
+    --------
+    >>> parse_water("dew") is None, parse_water("1.5")
+    (True, 1.5)
+    """
     text = str(value).strip().lower()
     if text == WATER_FROM_DEW:
         return None
@@ -170,8 +231,28 @@ def parse_water(value, name="water"):
 
 
 def precipitable_water_cm(dew_point_c=None):
-    """Atmospheric precipitable water [cm] from the dew point [deg C] (Perez et al. 1990, eq. 3);
-    2 cm when the dew point is None."""
+    """Atmospheric precipitable water [cm] from the dew point, by Perez et al. 1990, eq. 3 [1]_.
+
+    Parameters
+    ----------
+    dew_point_c : None or float
+        Dew point temperature Td [deg C]; None gives the default 2 cm.
+
+    Returns
+    -------
+    float
+        W = exp(0.07 Td - 0.075) [cm].
+
+    References
+    ----------
+    .. [1] R. Perez et al., "Modeling daylight availability and irradiance components from direct
+       and global irradiance", Solar Energy 44(5), 271-289, 1990.
+
+    Examples
+    --------
+    >>> round(precipitable_water_cm(10.0), 4), precipitable_water_cm()
+    (1.8682, 2.0)
+    """
     if dew_point_c is None:
         return DEFAULT_PRECIPITABLE_WATER_CM
     return float(np.exp(0.07 * float(dew_point_c) - 0.075))
@@ -182,25 +263,116 @@ _dew_point_water = precipitable_water_cm
 
 
 def sky_clearness(direct_normal_w_m2, diffuse_horizontal_w_m2, sun_zenith_deg):
-    """Perez's sky clearness eps [-] (unlimited; ``perez_parameters`` applies the limits)."""
+    """Perez's sky clearness eps [-], unlimited (`limited_parameters` applies the limits).
+
+    Parameters
+    ----------
+    direct_normal_w_m2 : float
+        Direct normal irradiance I [W/m2].
+    diffuse_horizontal_w_m2 : float
+        Diffuse horizontal irradiance D [W/m2], positive.
+    sun_zenith_deg : float
+        The sun's zenith angle Z [deg].
+
+    Returns
+    -------
+    float
+        eps = ((D + I) / D + kappa Z^3) / (1 + kappa Z^3), kappa = 1.041, Z in radians [1]_.
+
+    References
+    ----------
+    .. [1] R. Perez et al., Solar Energy 44(5), 271-289, 1990.
+
+    Examples
+    --------
+    Without direct light the sky is the most overcast, eps = 1:
+
+    >>> round(float(sky_clearness(0.0, 120.0, 40.0)), 6)
+    1.0
+    """
     k = _KAPPA * np.radians(float(sun_zenith_deg)) ** 3
     d = float(diffuse_horizontal_w_m2)
     return ((d + float(direct_normal_w_m2)) / d + k) / (1.0 + k)
 
 
 def sky_brightness(diffuse_horizontal_w_m2, sun_zenith_deg, day_of_year):
-    """Perez's sky brightness Delta [-] (unlimited)."""
+    """Perez's sky brightness Delta = D m / E_on [-], unlimited.
+
+    Parameters
+    ----------
+    diffuse_horizontal_w_m2 : float
+        Diffuse horizontal irradiance D [W/m2].
+    sun_zenith_deg : float
+        The sun's zenith angle [deg] (for the air mass m, `relative_air_mass`).
+    day_of_year : int or float
+        Day 1..366 (for the extraterrestrial irradiance E_on, `eccentricity_correction`).
+
+    Returns
+    -------
+    float
+        Delta [-].
+
+    References
+    ----------
+    .. [1] R. Perez et al., Solar Energy 44(5), 271-289, 1990.
+    """
     return (float(diffuse_horizontal_w_m2) * relative_air_mass(sun_zenith_deg)
             / (SOLAR_CONSTANT_W_M2 * eccentricity_correction(day_of_year)))
 
 
 def clearness_bin(epsilon):
-    """The clearness bin of eps: 1 (overcast) .. 8 (clear)."""
+    """The clearness bin of eps: 1 (overcast) .. 8 (clear).
+
+    Parameters
+    ----------
+    epsilon : float
+        Sky clearness eps [-].
+
+    Returns
+    -------
+    int
+        1..8, by the bin edges 1.065, 1.23, 1.5, 1.95, 2.8, 4.5 and 6.2 of Perez et al. 1990 [1]_.
+
+    References
+    ----------
+    .. [1] R. Perez et al., Solar Energy 44(5), 271-289, 1990, table 1.
+
+    Examples
+    --------
+    >>> clearness_bin(1.0), clearness_bin(1.1), clearness_bin(3.0), clearness_bin(7.0)
+    (1, 2, 6, 8)
+    """
     return int(np.searchsorted(CLEARNESS_BIN_EDGES, float(epsilon), side="right")) + 1
 
 
 def limited_parameters(epsilon, delta):
-    """eps and Delta within gendaylit's limits, and a note for each one moved (module docstring)."""
+    """eps and Delta within gendaylit's limits, and a note for each one moved (module docstring).
+
+    Parameters
+    ----------
+    epsilon : float
+        Sky clearness [-].
+    delta : float
+        Sky brightness [-].
+
+    Returns
+    -------
+    epsilon : float
+        eps within 1..12.01 (above, 12.009) [-].
+    delta : float
+        Delta within 0.01..0.6 [-].
+    notes : list of str
+        One readable line for each value moved.
+
+    References
+    ----------
+    .. [1] Radiance's gendaylit, src/gen/gendaylit.c (the limits).
+
+    Examples
+    --------
+    >>> limited_parameters(3.0, 0.9)[:2]
+    (3.0, 0.6)
+    """
     notes = []
     if epsilon > CLEARNESS_LIMITS[1]:
         notes.append(f"sky clearness {epsilon:.4g} lowered to {_CLEARNESS_TOP} (the model's top)")
@@ -218,7 +390,30 @@ def limited_parameters(epsilon, delta):
 
 
 def luminous_efficacies(epsilon, delta, sun_zenith_deg, water_cm):
-    """(diffuse horizontal, direct normal) luminous efficacy [lm/W] (Perez et al. 1990, table 4)."""
+    """The diffuse horizontal and direct normal luminous efficacies of Perez et al. 1990, table 4.
+
+    Parameters
+    ----------
+    epsilon : float
+        Sky clearness [-] (picks the bin's coefficients).
+    delta : float
+        Sky brightness [-], positive.
+    sun_zenith_deg : float
+        The sun's zenith angle [deg].
+    water_cm : float
+        Precipitable water [cm].
+
+    Returns
+    -------
+    diffuse : float
+        Diffuse horizontal efficacy [lm/W].
+    direct : float
+        Direct normal efficacy [lm/W], at least 0.
+
+    References
+    ----------
+    .. [1] R. Perez et al., Solar Energy 44(5), 271-289, 1990, table 4.
+    """
     k = clearness_bin(epsilon) - 1
     z = np.radians(float(sun_zenith_deg))
     a, b, c, d = DIFFUSE_EFFICACY[k]
@@ -229,7 +424,27 @@ def luminous_efficacies(epsilon, delta, sun_zenith_deg, water_cm):
 
 
 def distribution_coefficients(epsilon, delta, sun_zenith_deg):
-    """The coefficients (a, b, c, d, e) of the Perez 1993 distribution (module docstring)."""
+    """The coefficients (a, b, c, d, e) of the Perez 1993 distribution (module docstring).
+
+    Parameters
+    ----------
+    epsilon : float
+        Sky clearness [-], within the limits (`limited_parameters`).
+    delta : float
+        Sky brightness [-], within the limits; at least 0.2 is used for 1.065 < eps < 2.8.
+    sun_zenith_deg : float
+        The sun's zenith angle [deg].
+
+    Returns
+    -------
+    tuple of float
+        (a, b, c, d, e) [-] of (1 + a exp(b / cos zeta)) (1 + c exp(d gamma) + e cos^2 gamma).
+
+    References
+    ----------
+    .. [1] R. Perez, R. Seals, J. Michalsky, "All-weather model for sky luminance distribution -
+       preliminary configuration and validation", Solar Energy 50(3), 235-245, 1993, table 1.
+    """
     k = clearness_bin(epsilon) - 1
     z = np.radians(float(sun_zenith_deg))
     if _DELTA_FLOOR_RANGE[0] < epsilon < _DELTA_FLOOR_RANGE[1]:
@@ -245,9 +460,35 @@ def distribution_coefficients(epsilon, delta, sun_zenith_deg):
 
 def irradiance_from_illuminance(direct_normal_lux, diffuse_horizontal_lux, sun_zenith_deg,
                                 day_of_year, water_cm):
-    """Irradiances (direct normal, diffuse horizontal) [W/m2] whose Perez efficacies give these
-    illuminances [lx]: fixed-point iteration from the solar constants' ratio (127.5 klx per
-    1367 W/m2), with eps and Delta limited at every step."""
+    """Irradiances whose Perez efficacies give the measured illuminances, by fixed-point iteration.
+
+    The iteration starts from the solar constants' ratio (127.5 klx per 1367 W/m2), with eps and
+    Delta limited at every step, as Radiance's gendaylit -L does.
+
+    Parameters
+    ----------
+    direct_normal_lux : float
+        Direct normal illuminance Ev [lx].
+    diffuse_horizontal_lux : float
+        Diffuse horizontal illuminance Dv [lx], positive.
+    sun_zenith_deg : float
+        The sun's zenith angle [deg].
+    day_of_year : int or float
+        Day 1..366.
+    water_cm : float
+        Precipitable water [cm].
+
+    Returns
+    -------
+    direct : float
+        Direct normal irradiance [W/m2].
+    diffuse : float
+        Diffuse horizontal irradiance [W/m2].
+
+    References
+    ----------
+    .. [1] R. Perez et al., Solar Energy 44(5), 271-289, 1990.
+    """
     dv, ev = float(diffuse_horizontal_lux), float(direct_normal_lux)
     diffuse = dv * SOLAR_CONSTANT_W_M2 / 127500.0
     direct = ev * SOLAR_CONSTANT_W_M2 / 127500.0
@@ -282,8 +523,29 @@ SPEC_RANGES = {"dni": (0.0, MAX_IRRADIANCE_W_M2, "W/m2"), "dhi": (0.0, MAX_IRRAD
 
 
 def parse_perez_options(text):
-    """``dni=600,dhi=120[,dew=10][,ground=0.2]`` (or ``en=..,dv=..``) -> PerezSky keywords,
-    each in its ``SPEC_RANGES`` range."""
+    """PerezSky keywords from a ``perez:`` spec such as ``dni=600,dhi=120,dew=10``.
+
+    Parameters
+    ----------
+    text : str
+        Comma-separated ``key=value`` items: ``dni`` and ``dhi`` [W/m2], or ``en`` and ``dv`` [lx],
+        optionally ``dew`` [deg C], ``water`` [cm or ``dew``] and ``ground`` [-].
+
+    Returns
+    -------
+    dict
+        ``PerezSky`` keywords (``SPEC_KEYS``), each value in its ``SPEC_RANGES`` range.
+
+    Raises
+    ------
+    SkylightError
+        For an unknown key, an item without ``=``, or a value out of its range.
+
+    Examples
+    --------
+    >>> parse_perez_options("dni=600, dhi=120")
+    {'direct_normal_irradiance_w_m2': 600.0, 'diffuse_horizontal_irradiance_w_m2': 120.0}
+    """
     options = {}
     for item in filter(None, (p.strip() for p in str(text).split(","))):
         key, sep, value = item.partition("=")

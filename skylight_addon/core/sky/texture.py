@@ -49,7 +49,37 @@ def _row_rule(height):
 
 
 def sky_luminance_map(model, width=2048):
-    """Footprint-mean luminance of every texel [cd/m2], float32 (width/2, width), row 0 = zenith."""
+    """Footprint-mean luminance of every texel of an equirectangular sky map [cd/m2].
+
+    Parameters
+    ----------
+    model : SkyModel
+        A sky (``luminance_from_cosines``, ``sun_direction``, ``ground_is_uniform``).
+    width : int
+        Map width [pixels], even and at least 8; the height is width / 2.
+
+    Returns
+    -------
+    ndarray
+        float32 (width/2, width), row 0 at the zenith, column 0 at Cycles' azimuth origin; each
+        texel the mean luminance over its rows' band of cos(zenith), so a row that straddles the
+        horizon mixes sky and ground in proportion.
+
+    Raises
+    ------
+    SkylightError
+        For an odd width or one under 8.
+
+    Examples
+    --------
+    The uniform sky (CIE type 5) of 1000 cd/m2 is 1000 in every sky texel:
+
+    >>> from skylight_addon.core.sky import CIESky
+    >>> sky = CIESky(5, sun_zenith_deg=40.0, sun_azimuth_deg=180.0, zenith_luminance_cd_m2=1000.0)
+    >>> lum = sky_luminance_map(sky, width=16)
+    >>> lum.shape, float(lum[0, 0]), float(lum[3, 5])
+    ((8, 16), 1000.0, 1000.0)
+    """
     width = int(width)
     if width < 8 or width % 2:
         raise SkylightError(f"texture width {width} must be an even number of at least 8 pixels")
@@ -91,7 +121,7 @@ def sky_luminance_map(model, width=2048):
 
 
 def sky_texture(model, width=2048):
-    """The world texture of a sky model: float32 (width/2, width, 3), grey texels L / K [W/(sr m2)].
+    """The world texture of a sky model: grey texels L / K [W/(sr m2)].
 
     Parameters
     ----------
@@ -99,6 +129,17 @@ def sky_texture(model, width=2048):
         A CIE or gensky-compatible sky (``luminance_from_cosines``, ``sun_direction``).
     width : int
         Texture width [pixels], even; the height is width / 2 (Cycles' equirectangular mapping).
+
+    Returns
+    -------
+    ndarray
+        float32 (width/2, width, 3), three equal channels: luminance / 179 lm/W, the radiance that
+        Cycles and Radiance turn back into the luminance.
+
+    Raises
+    ------
+    SkylightError
+        For a width out of ``check_texture_width``'s range.
     """
     lum = sky_luminance_map(model, check_texture_width(width, "texture width"))
     lum *= np.float32(1.0 / K_LM_PER_W)
