@@ -118,11 +118,6 @@ PENDING = {
     "skyfit/outputs.py",
     "skyfit/world.py",
     "sun_path.py",
-    "weather/data.py",
-    "weather/epw.py",
-    "weather/skies.py",
-    "weather/sky_options.py",
-    "weather/wea.py",
 }
 """Modules (paths under core/) whose docstrings are still being brought to the standard."""
 

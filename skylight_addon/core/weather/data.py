@@ -184,14 +184,47 @@ class WeatherData:
 
 
 def format_offset(hours):
-    """``UTC-06:00`` for -6.0 hours."""
+    """A UTC offset in hours as ISO 8601 text.
+
+    Parameters
+    ----------
+    hours : float
+        Offset from UTC [h], east positive.
+
+    Returns
+    -------
+    str
+        ``UTC+HH:MM`` or ``UTC-HH:MM``, to the nearest minute.
+
+    Examples
+    --------
+    >>> format_offset(-6.0), format_offset(5.5)
+    ('UTC-06:00', 'UTC+05:30')
+    """
     sign = "-" if hours < 0 else "+"
     minutes = int(round(abs(hours) * 60))
     return f"UTC{sign}{minutes // 60:02d}:{minutes % 60:02d}"
 
 
 def missing_note(path, label, lines, rule):
-    """The note for a column's missing values: how many, the first lines, and the rule."""
+    """The note for a column's missing values: how many, the first lines, and the rule.
+
+    Parameters
+    ----------
+    path : str
+        The weather file.
+    label : str
+        The column's readable name.
+    lines : sequence of int
+        1-based line numbers of the records that miss the value.
+    rule : str
+        What is done in their place.
+
+    Returns
+    -------
+    str
+        One line, the first five line numbers shown.
+    """
     lines = [int(v) for v in lines]
     shown = ", ".join(map(str, lines[:5])) + (", ..." if len(lines) > 5 else "")
     return (f"{path}: {label} missing ({rule}) in {len(lines)} record"
@@ -199,10 +232,28 @@ def missing_note(path, label, lines, rule):
 
 
 def weather_lines(path):
-    """(1-based line number, text) of each line of the weather file ``path``, read one line at
-    a time: a file over ``MAX_WEATHER_FILE_BYTES``, a line over ``MAX_WEATHER_LINE_CHARS`` or
-    more lines than a file of ``MAX_WEATHER_RECORDS`` records has are refused before they are
-    read whole (core.limits)."""
+    """The lines of a weather file, read one at a time within core.limits' bounds.
+
+    A file over ``MAX_WEATHER_FILE_BYTES``, a line over ``MAX_WEATHER_LINE_CHARS`` or more lines
+    than a file of ``MAX_WEATHER_RECORDS`` records has are refused before they are read whole.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The EPW or WEA file.
+
+    Yields
+    ------
+    line_no : int
+        1-based line number.
+    text : str
+        The line, decoded as UTF-8 (undecodable bytes replaced), without its line ending.
+
+    Raises
+    ------
+    SkylightError
+        For a file that cannot be read, or one over the bounds above.
+    """
     try:
         size = os.stat(path).st_size
         handle = open(path, "rb")

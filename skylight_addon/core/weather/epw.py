@@ -129,6 +129,29 @@ def read_epw(path):
     The file is read one line at a time and each record checked as it comes (its fields, their
     ranges through ``core.limits``, its time after the one before), so a file too large, or one
     out of order, fails at its first bad line without being read whole.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The EnergyPlus weather file.
+
+    Returns
+    -------
+    WeatherData
+        The site and time zone of the LOCATION line, one record per data line (hour-ending
+        intervals), the columns in ``_READ`` with their units in their names (missing values NaN).
+
+    Raises
+    ------
+    SkylightError
+        For a header line that is missing or malformed, a field that is not a number or is out of
+        its range, records out of time order, or a file over core.limits' bounds; the message names
+        the line.
+
+    References
+    ----------
+    .. [1] U.S. Department of Energy, EnergyPlus "Auxiliary Programs", Weather Converter Program,
+       "EnergyPlus Weather File (EPW) Data Dictionary".
     """
     path = str(path)
     lines = weather_lines(path)

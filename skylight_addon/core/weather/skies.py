@@ -35,7 +35,23 @@ _LEVELS = ("irradiance", "illuminance")
 
 
 def read_weather(path):
-    """An EPW or WEA file by its suffix (.epw, .wea) as ``WeatherData``."""
+    """An EPW or WEA file, chosen by its suffix (.epw, .wea), as ``WeatherData``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The weather file.
+
+    Returns
+    -------
+    WeatherData
+        The file's records (`load_weather`, cached per file version).
+
+    Raises
+    ------
+    SkylightError
+        For another suffix, or a file that cannot be read or does not parse.
+    """
     kind = Path(path).suffix.lower().lstrip(".")
     if kind not in READERS:
         raise SkylightError(f"weather file {path}: name an EnergyPlus .epw or a Radiance .wea")
@@ -43,7 +59,25 @@ def read_weather(path):
 
 
 def load_weather(path, kind):
-    """``READERS[kind](path)``, read once per file version (path, size, modification time)."""
+    """``READERS[kind](path)``, read once per file version (path, size, modification time).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The weather file.
+    kind : str
+        ``"epw"`` or ``"wea"``.
+
+    Returns
+    -------
+    WeatherData
+        The file's records; the same object while the file is unchanged.
+
+    Raises
+    ------
+    SkylightError
+        For a file that cannot be read or does not parse.
+    """
     try:
         stat = os.stat(path)
     except OSError as err:
@@ -57,14 +91,58 @@ def _cached(path, size, mtime_ns, kind):
 
 
 def is_weather_spec(spec):
-    """True for an ``epw:`` or ``wea:`` sky spec."""
+    """True for an ``epw:`` or ``wea:`` sky spec.
+
+    Parameters
+    ----------
+    spec : str
+        A sky spec.
+
+    Returns
+    -------
+    bool
+        Whether its prefix (any case) names a weather-file reader.
+
+    Examples
+    --------
+    >>> is_weather_spec("epw:chicago.epw,ground=0.3"), is_weather_spec("cie:12")
+    (True, False)
+    """
     prefix, sep, _ = str(spec).strip().partition(":")
     return bool(sep) and prefix.strip().lower() in READERS
 
 
 def parse_weather_spec(kind, argument):
-    """``FILE[,ground=RHO][,levels=irradiance|illuminance]`` -> (path, ground or None, levels);
-    the sky's own options (``water=``, ``sun_at=``) are checked too (module doc)."""
+    """The file, ground reflectance and level source of a weather sky spec's argument.
+
+    The sky's own options (``water=``, ``sun_at=``) are checked too (module docstring).
+
+    Parameters
+    ----------
+    kind : str
+        ``"epw"`` or ``"wea"``, for the messages.
+    argument : str
+        ``FILE[,ground=RHO][,levels=irradiance|illuminance][,water=CM|dew][,sun_at=middle|stamp]``.
+
+    Returns
+    -------
+    path : str
+        The weather file.
+    ground : float or None
+        The ground reflectance [-], 0..1, or None for the record's albedo or 0.2.
+    levels : str
+        ``"irradiance"`` or ``"illuminance"``.
+
+    Raises
+    ------
+    SkylightError
+        For a missing file name, an unknown option or a value out of its range.
+
+    Examples
+    --------
+    >>> parse_weather_spec("epw", "chicago.epw, ground=0.3, levels=illuminance")
+    ('chicago.epw', 0.3, 'illuminance')
+    """
     path, ground, levels, _ = _parse_weather_spec(kind, argument)
     return path, ground, levels
 
@@ -116,11 +194,47 @@ def _used_columns(levels):
 
 def record_sky(data, i, sun_instant, sun_zenith_deg, sun_azimuth_deg, ground=None,
                levels="irradiance", water_cm=None, sun_at=None):
-    """The ``PerezSky`` of record ``i`` with the sun at the given position at ``sun_instant``
-    (module docstring); ``water_cm`` fixes the precipitable water [cm] (None: from the dew
-    point), ``sun_at`` names where ``sun_instant`` lies (None: the instant asked for). Its
-    metadata's ``weather`` records the file's hour, the water's source, the sun's time and
-    which sun time the file's irradiances close with."""
+    """The ``PerezSky`` of record ``i`` with the sun at a given position (module docstring).
+
+    Its metadata's ``weather`` records the file's hour, the water's source, the sun's time and which
+    sun time the file's irradiances close with.
+
+    Parameters
+    ----------
+    data : WeatherData
+        The weather file's records.
+    i : int
+        0-based record index.
+    sun_instant : datetime
+        The aware instant of the sky's sun (its day sets the eccentricity correction).
+    sun_zenith_deg, sun_azimuth_deg : float
+        The sun's position [deg, azimuth clockwise from north].
+    ground : None or float
+        Ground reflectance [-]; None takes the record's albedo where it is 0..1, else 0.2.
+    levels : str
+        ``"irradiance"`` (the irradiance columns) or ``"illuminance"`` (the illuminance columns, as
+        gendaylit -L takes them).
+    water_cm : None or float
+        Precipitable water [cm]; None derives it from the record's dew point.
+    sun_at : None or str
+        Where ``sun_instant`` lies in the record (``"middle"``, ``"stamp"``); None: the instant
+        asked for.
+
+    Returns
+    -------
+    PerezSky
+        The record's sky.
+
+    Raises
+    ------
+    SkylightError
+        With the sun at or below the horizon, a value the sky needs missing, or a record outside the
+        Perez model's domain; the message names the file, the line and the hour.
+
+    References
+    ----------
+    .. [1] R. Perez, R. Seals, J. Michalsky, Solar Energy 50(3), 235-245, 1993.
+    """
     if not sun_zenith_deg < 90.0:
         raise SkylightError(f"{data.path} {_hour_text(data, i)}: the sun is "
                             f"{sun_zenith_deg - 90.0:.2f} deg below the horizon; a Perez sky "
@@ -168,8 +282,30 @@ def record_sky(data, i, sun_instant, sun_zenith_deg, sun_azimuth_deg, ground=Non
 
 
 def weather_model(kind, argument, site, when):
-    """The ``PerezSky`` of an ``epw:``/``wea:`` spec's argument at ``site`` (default: the
-    file's) and the instant ``when``."""
+    """The ``PerezSky`` of an ``epw:`` or ``wea:`` spec at a site and an instant.
+
+    Parameters
+    ----------
+    kind : str
+        ``"epw"`` or ``"wea"``.
+    argument : str
+        The spec after its prefix (`parse_weather_spec`).
+    site : Site or None
+        Where the sun is computed; None takes the file's site.
+    when : datetime
+        An aware instant; the record whose interval holds it gives the sky.
+
+    Returns
+    -------
+    PerezSky
+        The sky, the sun at its SPA position (core.solar) for the site and the instant (or the
+        record's middle or stamp with ``sun_at``).
+
+    Raises
+    ------
+    SkylightError
+        Without a time, or for anything `record_sky` and `parse_weather_spec` refuse.
+    """
     from ..solar import sun_position
 
     path, ground, levels, extra = _parse_weather_spec(kind, argument)
@@ -186,9 +322,35 @@ def weather_model(kind, argument, site, when):
 
 
 def site_and_time(spec, site, when, hour):
-    """The site and instant for a sky spec: for ``epw:``/``wea:`` the file supplies the site
-    when none is given and ``hour`` (1-based, of the year) the instant; other skies take
-    neither a file nor ``hour``."""
+    """The site and instant for a sky spec, from a weather file where it is one.
+
+    For ``epw:``/``wea:`` the file supplies the site when none is given and ``hour`` the instant;
+    other skies take neither a file nor ``hour``.
+
+    Parameters
+    ----------
+    spec : str
+        The sky spec.
+    site : Site or None
+        The site given, if any.
+    when : datetime or None
+        The aware instant given, if any.
+    hour : int or None
+        Hour of the year, 1-based (1 is 00:00-01:00 on January 1, local standard time).
+
+    Returns
+    -------
+    site : Site or None
+        The site given, else the file's.
+    when : datetime or None
+        The instant given, else the middle of ``hour``.
+
+    Raises
+    ------
+    SkylightError
+        For ``hour`` without a weather sky, both ``when`` and ``hour``, or a weather sky without
+        either.
+    """
     if not is_weather_spec(spec):
         if hour is not None:
             raise SkylightError("--hour N picks an hour of a weather file: use it with an "
@@ -231,8 +393,21 @@ class WeatherHour:
 
 
 def weather_hours(data, site=None):
-    """Every record of ``data`` as a ``WeatherHour``, the sun from the SPA at ``site`` (default:
-    the file's), computed for all records at once."""
+    """Every record of a weather file as a ``WeatherHour``, for a time picker.
+
+    Parameters
+    ----------
+    data : WeatherData
+        The weather file's records.
+    site : Site or None
+        Where the sun is computed (SPA, all records at once); None takes the file's site.
+
+    Returns
+    -------
+    list of WeatherHour
+        One per record, in file order, with its hour of the year, interval, sun altitude [deg] and
+        whether a Perez sky exists for it.
+    """
     from ..solar import sun_position
 
     site = site or data.site

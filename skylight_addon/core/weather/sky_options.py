@@ -2,7 +2,7 @@
 
 Precipitable water W [cm] sets the Perez 1990 luminous efficacies (``core.sky.perez``). By
 default it comes from the record's dew point Td, W = exp(0.07 Td - 0.075) (Perez et al. 1990,
-eq. 3): 4.4 cm at 22 deg C. Radiance's gendaylit and gendaymtx instead fix it at 2 cm (their dew
+eq. 3): 4.3 cm at 22 deg C. Radiance's gendaylit and gendaymtx instead fix it at 2 cm (their dew
 point of 10.97 and 11 deg C), which lowers a humid hour's diffuse efficacy (114 against
 127 lm/W in one such hour). ``water=CM`` in a sky spec (``--water CM`` on the command line, the
 Sky panel's Precipitable Water) fixes it; ``water=dew`` is the default, said in the output.
@@ -44,7 +44,30 @@ CLOSURE_MARGIN = 0.75
 
 
 def parse_sun_at(value, name="sun_at"):
-    """``middle`` or ``stamp`` (module doc)."""
+    """Where a weather record's sun goes: ``middle`` or ``stamp`` (module docstring).
+
+    Parameters
+    ----------
+    value : str
+        The option's value (any case, spaces ignored).
+    name : str
+        The option's name in an error message.
+
+    Returns
+    -------
+    str
+        ``"middle"`` or ``"stamp"``.
+
+    Raises
+    ------
+    SkylightError
+        For any other value.
+
+    Examples
+    --------
+    >>> parse_sun_at(" Stamp ")
+    'stamp'
+    """
     text = str(value).strip().lower()
     if text not in SUN_AT:
         raise SkylightError(f"{name}={value}: the sun of a weather record is at its interval's "
@@ -53,7 +76,31 @@ def parse_sun_at(value, name="sun_at"):
 
 
 def water_statement(water_cm, dew_point_c):
-    """One phrase saying where the precipitable water came from, for outputs."""
+    """One phrase saying where the precipitable water came from, for outputs.
+
+    Parameters
+    ----------
+    water_cm : None or float
+        The fixed precipitable water [cm], or None when it comes from the dew point.
+    dew_point_c : None or float
+        The record's dew point [deg C], or None where the file has none.
+
+    Returns
+    -------
+    str
+        The phrase, with the water [cm] derived by Perez et al. 1990, eq. 3 [1]_.
+
+    References
+    ----------
+    .. [1] R. Perez et al., Solar Energy 44(5), 271-289, 1990.
+
+    Examples
+    --------
+    Perez's W = exp(0.07 Td - 0.075) is 4.33 cm at a dew point of 22 deg C:
+
+    >>> water_statement(None, 22.0)[:48]
+    "4.33 cm from the record's dew point 22 deg C (Pe"
+    """
     if water_cm is not None:
         same = " as Radiance's gendaylit/gendaymtx" if water_cm == RADIANCE_WATER_CM else ""
         return f"fixed at {water_cm:g} cm{same} (water={water_cm:g})"
@@ -66,18 +113,53 @@ def water_statement(water_cm, dew_point_c):
 
 
 def stamp_instant(data, i):
-    """The instant of record ``i``'s stamp: its interval's end (EPW) or its time (WEA)."""
+    """The instant of record ``i``'s stamp: its interval's end (EPW) or its time (WEA).
+
+    Parameters
+    ----------
+    data : WeatherData
+        The weather file's records.
+    i : int
+        0-based record index.
+
+    Returns
+    -------
+    datetime
+        Aware, local standard time.
+    """
     start, end = data.interval(i)
     return end if data.hour_ending else start + (end - start) / 2
 
 
 def record_sun_instant(data, i, sun_at):
-    """The instant of record ``i``'s sun: its interval's middle or its stamp."""
+    """The instant of record ``i``'s sun: its interval's middle or its stamp.
+
+    Parameters
+    ----------
+    data : WeatherData
+        The weather file's records.
+    i : int
+        0-based record index.
+    sun_at : str
+        ``"middle"`` or ``"stamp"``.
+
+    Returns
+    -------
+    datetime
+        Aware, local standard time.
+    """
     return data.sun_instant(i) if sun_at == "middle" else stamp_instant(data, i)
 
 
 def closure_check(data, site=None):
-    """Which sun time a file's irradiances close with (module doc).
+    """Which sun time a file's irradiances close with (module docstring).
+
+    Parameters
+    ----------
+    data : WeatherData
+        The weather file's records.
+    site : Site or None
+        Where the sun is computed; None takes the file's site.
 
     Returns
     -------
@@ -100,8 +182,22 @@ _CLOSURES = {}
 
 
 def known_closure(data, site=None):
-    """:func:`closure_check`'s result where it was made already (a sky of the file was), else
-    None: for a panel, which must not wait for it."""
+    """`closure_check`'s result where it was made already, else None.
+
+    For a panel, which must not wait for the check.
+
+    Parameters
+    ----------
+    data : WeatherData
+        The weather file's records.
+    site : Site or None
+        The site of the check; None takes the file's site.
+
+    Returns
+    -------
+    dict or None
+        As `closure_check` returns, or None when no sky of the file was made yet.
+    """
     site = site or data.site
     known = _CLOSURES.get((id(data), site.latitude, site.longitude, site.elevation))
     return None if known is None else dict(known[1])
@@ -151,8 +247,33 @@ def _closure(data, latitude, longitude, elevation):
 
 
 def with_options(spec, water=None, sun_at=None):
-    """A sky spec with the command line's ``--water`` and ``--sun-at`` added as its options
-    (``perez:`` takes water, ``epw:``/``wea:`` both); None leaves the spec as it is."""
+    """A sky spec with the command line's ``--water`` and ``--sun-at`` added as its options.
+
+    Parameters
+    ----------
+    spec : str
+        The sky spec; ``perez:`` takes water, ``epw:`` and ``wea:`` both.
+    water : None or str or float
+        Precipitable water [cm] or ``dew``; None adds nothing.
+    sun_at : None or str
+        ``middle`` or ``stamp``; None adds nothing.
+
+    Returns
+    -------
+    str
+        The spec with ``,water=...`` and ``,sun_at=...`` appended (quotes around its argument
+        removed), or ``spec`` itself when neither is given.
+
+    Raises
+    ------
+    SkylightError
+        For an option that the spec's sky does not take, or a ``sun_at`` that is not one.
+
+    Examples
+    --------
+    >>> with_options("epw:chicago.epw", water=2, sun_at="stamp")
+    'epw:chicago.epw,water=2,sun_at=stamp'
+    """
     text = str(spec).strip()
     prefix = text.partition(":")[0].strip().lower()
     extra = []
@@ -173,8 +294,24 @@ def with_options(spec, water=None, sun_at=None):
 
 
 def sun_at_instant(data, index, when, sun_at):
-    """The sun's instant for record ``index``: ``when`` itself without ``sun_at``, else the
-    record's middle or stamp."""
+    """The sun's instant for a record: the instant asked for, or the record's middle or stamp.
+
+    Parameters
+    ----------
+    data : WeatherData
+        The weather file's records.
+    index : int
+        0-based record index.
+    when : datetime
+        The instant asked for.
+    sun_at : None or str
+        ``"middle"`` or ``"stamp"``; None returns ``when``.
+
+    Returns
+    -------
+    datetime
+        The sun's instant, in ``when``'s time zone.
+    """
     if sun_at is None:
         return when
     instant = record_sun_instant(data, index, sun_at)

@@ -53,6 +53,29 @@ def read_wea(path):
 
     The file is read one line at a time and each record checked as it comes (its numbers, their
     ranges through ``core.limits``, its time after the one before).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The Radiance weather file (the header of place, latitude, longitude, time zone, elevation
+        and units, then ``month day hour value value`` lines).
+
+    Returns
+    -------
+    WeatherData
+        The site and time zone of the header, one record per data line (values at their stamps),
+        the two columns named by ``weather_data_file_units``.
+
+    Raises
+    ------
+    SkylightError
+        For a header line that is missing or malformed, a value that is not a number or is out of
+        its range, records out of time order, or a file over core.limits' bounds; the message names
+        the line.
+
+    References
+    ----------
+    .. [1] Radiance's epw2wea and gendaymtx(1) manual pages (the WEA format).
     """
     path = str(path)
     lines = weather_lines(path)
