@@ -100,7 +100,6 @@ PENDING = {
     "outputs/render.py",
     "outputs/statistics.py",
     "outputs/tonemap.py",
-    "photometry.py",
     "provenance.py",
     "radiance/geometry.py",
     "radiance/materials.py",
@@ -117,7 +116,6 @@ PENDING = {
     "skyfit/observation.py",
     "skyfit/outputs.py",
     "skyfit/world.py",
-    "sun_path.py",
 }
 """Modules (paths under core/) whose docstrings are still being brought to the standard."""
 

@@ -51,7 +51,24 @@ def cosine_sampling_variance(texture, normals=None, max_texels=256 * 128):
     Returns
     -------
     array (M,)
-        V for each normal [1]; 0 where the receiver gets no light.
+        V for each normal [1]_; 0 where the receiver gets no light.
+
+    References
+    ----------
+    .. [1] E. Veach, "Robust Monte Carlo methods for light transport simulation", PhD thesis,
+       Stanford University, 1997, chapter 2 (the variance of an importance-sampled estimator).
+
+    Examples
+    --------
+    The traditional overcast sky L = (1 + 2 cos Z) / 3 seen from a horizontal receiver has
+    V = 2/49 = 0.0408 (module docstring); a 256 x 128 texture gives it to three decimals:
+
+    >>> import numpy as np
+    >>> from skylight_addon.core.equirect import texel_directions
+    >>> z = texel_directions(256, 128)[..., 2]
+    >>> overcast = np.where(z > 0.0, (1.0 + 2.0 * z) / 3.0, 0.0)
+    >>> round(float(cosine_sampling_variance(overcast, [[0.0, 0.0, 1.0]])[0]), 3)
+    0.041
     """
     texture = np.asarray(texture, dtype=np.float32)
     if texture.ndim == 3:

@@ -122,6 +122,19 @@ def sun_position(when, latitude, longitude, elevation=0.0, pressure=1013.25, tem
     References
     ----------
     .. [1] I. Reda and A. Andreas, NREL/TP-560-34302, 2003 (revised 2008).
+
+    Examples
+    --------
+    The report's worked example (its table A5.1): Golden, Colorado, 17 October 2003 at
+    12:30:30 local standard time (UTC-7), 1830.14 m, 820 mbar, 11 deg C, Delta T = 67 s, where
+    SPA gives the topocentric zenith 50.11162 deg and azimuth 194.34024 deg:
+
+    >>> import datetime as dt
+    >>> when = dt.datetime(2003, 10, 17, 12, 30, 30, tzinfo=dt.timezone(dt.timedelta(hours=-7)))
+    >>> sun = sun_position(when, 39.742476, -105.1786, elevation=1830.14, pressure=820.0,
+    ...                    temperature=11.0, delta_t=67.0)
+    >>> f"{sun.zenith:.5f} {sun.azimuth:.5f}"
+    '50.11162 194.34024'
     """
     microseconds = _utc_microseconds(when)
     scalar = microseconds.ndim == 0
@@ -534,6 +547,13 @@ def delta_t_seconds(year_fraction_or_year, month=None):
     ----------
     .. [1] F. Espenak and J. Meeus, NASA/TP-2006-214141, 2006, and the NASA eclipse web site,
        "Polynomial expressions for Delta T".
+
+    Examples
+    --------
+    The 1986-2005 polynomial is 63.86 s at its origin, the year 2000.0:
+
+    >>> round(delta_t_seconds(2000.0), 2)
+    63.86
     """
     year = np.asarray(year_fraction_or_year, dtype=np.float64)
     if month is None:

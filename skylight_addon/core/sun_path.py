@@ -29,7 +29,27 @@ COMPASS_POINTS = (("N", 0.0), ("E", 90.0), ("S", 180.0), ("W", 270.0))
 
 
 def site_to_world(directions, north_offset_deg):
-    """Site directions (..., 3) in world axes: rotated by the north offset about +Z [degrees]."""
+    """Site directions in world axes: rotated by the north offset about +Z.
+
+    Parameters
+    ----------
+    directions : array_like
+        Directions in site axes (+X east, +Y true north, +Z up), shape (..., 3).
+    north_offset_deg : float
+        The angle from the world's +Y to true north, counter-clockwise seen from above [deg].
+
+    Returns
+    -------
+    ndarray
+        Rz(theta) d, shape (..., 3).
+
+    Examples
+    --------
+    With true north 90 deg counter-clockwise from +Y, the site's north is the world's -X:
+
+    >>> [round(float(v), 6) + 0.0 for v in site_to_world([0.0, 1.0, 0.0], 90.0)]
+    [-1.0, 0.0, 0.0]
+    """
     d = np.asarray(directions, dtype=np.float64)
     theta = np.radians(float(north_offset_deg))
     c, s = np.cos(theta), np.sin(theta)
@@ -38,7 +58,20 @@ def site_to_world(directions, north_offset_deg):
 
 
 def world_to_site(directions, north_offset_deg):
-    """Inverse of :func:`site_to_world`."""
+    """World directions in site axes: the inverse of `site_to_world`.
+
+    Parameters
+    ----------
+    directions : array_like
+        Directions in world axes, shape (..., 3).
+    north_offset_deg : float
+        The angle from the world's +Y to true north, counter-clockwise seen from above [deg].
+
+    Returns
+    -------
+    ndarray
+        Rz(-theta) d, shape (..., 3).
+    """
     return site_to_world(directions, -float(north_offset_deg))
 
 
@@ -161,12 +194,49 @@ def source_markers(lamps, horizontal_lux):
 
 
 def angle_between_deg(a, b):
-    """Angle between two directions [degrees], accurate for tiny angles (atan2 of |a x b|, a.b)."""
+    """Angle between two directions [deg], accurate for tiny angles.
+
+    Parameters
+    ----------
+    a, b : array_like
+        Two directions, shape (3,), not necessarily unit.
+
+    Returns
+    -------
+    float
+        atan2(|a x b|, a . b) [deg], 0..180.
+
+    Examples
+    --------
+    >>> round(angle_between_deg([1.0, 0.0, 0.0], [1.0, 1.0, 0.0]), 6)
+    45.0
+    """
     a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
     return float(np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b)), float(a @ b))))
 
 
 def direction_angles(direction, north_offset_deg=0.0):
-    """(altitude, azimuth clockwise from true north) [degrees] of a world direction."""
+    """Altitude and azimuth of a world direction.
+
+    Parameters
+    ----------
+    direction : array_like
+        A world direction, shape (3,).
+    north_offset_deg : float
+        The angle from the world's +Y to true north, counter-clockwise seen from above [deg].
+
+    Returns
+    -------
+    altitude : float
+        Above the horizon [deg].
+    azimuth : float
+        Clockwise from true north [deg], 0..360.
+
+    Examples
+    --------
+    >>> altitude, azimuth = direction_angles([1.0, 0.0, 1.0])
+    >>> round(altitude, 6), round(azimuth, 6)
+    (45.0, 90.0)
+    """
     zenith, azimuth = angles_from_direction(world_to_site(direction, north_offset_deg))
     return 90.0 - float(zenith), float(azimuth)
