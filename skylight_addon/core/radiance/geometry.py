@@ -23,7 +23,27 @@ MIN_SEGMENTS, MAX_SEGMENTS = 8, 1024
 
 
 def segments_for(radius_m, tolerance_m):
-    """Segments per full circle of ``radius_m`` [m] for a sagitta within ``tolerance_m`` [m]."""
+    """Segments per full circle for a chord's sagitta within a tolerance.
+
+    Parameters
+    ----------
+    radius_m : float
+        The circle's radius [m, or scene units].
+    tolerance_m : float
+        Largest sagitta r (1 - cos(pi / n)) [same unit].
+
+    Returns
+    -------
+    int
+        The smallest such n, within ``MIN_SEGMENTS``..``MAX_SEGMENTS``.
+
+    Examples
+    --------
+    A 1 m circle to 5 mm: 1 - cos(pi / n) <= 0.005 first holds for n = 32.
+
+    >>> segments_for(1.0, 0.005)
+    32
+    """
     if radius_m <= tolerance_m:
         return MIN_SEGMENTS
     n = math.ceil(math.pi / math.acos(1.0 - tolerance_m / radius_m))
@@ -104,14 +124,30 @@ def _sphere(centre, radius, tolerance, inward):
 
 
 def surface_polygons(surface, tolerance_m=DEFAULT_TOLERANCE_M):
-    """The mesh of one surface of ``core.radiance.scene``: vertices (V, 3) [scene units] and
-    faces (lists of vertex indices, counter-clockwise about the front).
+    """The polygon mesh of one Radiance surface, curved ones tessellated.
 
     Parameters
     ----------
     surface : core.radiance.scene.Surface
+        A polygon, ring, cone, cup, cylinder, tube, sphere or bubble.
     tolerance_m : float
         Largest distance of a facet from the curved surface [scene units].
+
+    Returns
+    -------
+    vertices : ndarray
+        (V, 3) [scene units].
+    faces : list of list of int
+        Vertex indices, counter-clockwise about the front (module docstring).
+
+    Raises
+    ------
+    SkylightError
+        For another surface type.
+
+    References
+    ----------
+    .. [1] G. Ward, Radiance reference manual (``ray.html``), "Surfaces".
     """
     r = surface.reals
     kind = surface.type
@@ -130,9 +166,27 @@ def surface_polygons(surface, tolerance_m=DEFAULT_TOLERANCE_M):
 
 
 def meshes_by_material(surfaces, tolerance_m=DEFAULT_TOLERANCE_M, max_faces=20_000_000):
-    """All surfaces' meshes joined per material name: {name: (vertices (V, 3), faces)}, in
-    the order the materials are first used. SkylightError when the faces pass ``max_faces``
-    (a tolerance too fine for the model, or a hostile file)."""
+    """All surfaces' meshes joined per material name, in the order the materials are first used.
+
+    Parameters
+    ----------
+    surfaces : iterable of core.radiance.scene.Surface
+        The scene's surfaces.
+    tolerance_m : float
+        Largest distance of a facet from a curved surface [scene units].
+    max_faces : int
+        Most faces in all (a tolerance too fine for the model, or a hostile file, passes it).
+
+    Returns
+    -------
+    dict
+        {material name: (vertices (V, 3) [scene units], faces as lists of vertex indices)}.
+
+    Raises
+    ------
+    SkylightError
+        When the faces pass ``max_faces``, or for a surface `surface_polygons` refuses.
+    """
     joined = {}
     count = 0
     for surface in surfaces:

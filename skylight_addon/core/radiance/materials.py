@@ -109,11 +109,21 @@ def material_spec(modifier, patterns=(), emitters="refuse", on_pattern="ignore")
     on_pattern : {"ignore", "refuse"}
         A pattern or texture: left out with a note, or refused.
 
+    Returns
+    -------
+    MaterialSpec or None
+        The node group's kind and parameters in Radiance's terms, with notes; None for an
+        emitter skipped.
+
     Raises
     ------
     SkylightError
         A material type skylight has no equivalent of, bad arguments, a refused emitter or
         pattern.
+
+    References
+    ----------
+    .. [1] G. Ward, Radiance reference manual (``ray.html``), "Materials".
     """
     kind, r, where, name = modifier.type, modifier.reals, modifier.where, modifier.name
     if kind in _REFUSED or kind not in _REALS:
@@ -210,31 +220,107 @@ def _glass_terms(cos_theta, transmissivity, index):
 
 
 def glass_transmittance(cos_theta, transmissivity, index=GLASS_INDEX):
-    """Radiance glass's transmittance at incidence cosine ``cos_theta`` [1] (module docstring).
+    """Radiance glass's transmittance at incidence cosine ``cos_theta`` (module docstring).
 
     Parameters
     ----------
     cos_theta : array_like
         Cosine of the angle of incidence, either side (its absolute value is used).
     transmissivity : float or array_like
-        Radiance's glass colour: one pass's transmission at normal incidence [1], 0 to 1.
+        Radiance's glass colour: one pass's transmission at normal incidence [-], 0 to 1.
     index : float
         Refractive index (Radiance's default 1.52).
+
+    Returns
+    -------
+    ndarray
+        T [-], the pane's transmittance with the reflections between its faces.
+
+    References
+    ----------
+    .. [1] G. Ward, Radiance reference manual (``ray.html``), "Glass"; G. Ward Larson,
+       R. Shakespeare, *Rendering with Radiance*, 1998, chapter 5.
+
+    Examples
+    --------
+    A clear pane (t_n = 1, n = 1.52) at normal incidence: each face reflects
+    r = (0.52 / 2.52)^2, and T = (1 - r) / (1 + r):
+
+    >>> round(float(glass_transmittance(1.0, 1.0)), 4)
+    0.9183
     """
     d, r_s, r_p = _glass_terms(cos_theta, transmissivity, index)
     return 0.5 * sum((1 - r) ** 2 * d / (1 - r * r * d * d) for r in (r_s, r_p))
 
 
 def glass_reflectance(cos_theta, transmissivity, index=GLASS_INDEX):
-    """Radiance glass's reflectance at incidence cosine ``cos_theta`` [1] (module docstring)."""
+    """Radiance glass's reflectance at incidence cosine ``cos_theta`` (module docstring).
+
+    Parameters
+    ----------
+    cos_theta : array_like
+        Cosine of the angle of incidence, either side (its absolute value is used).
+    transmissivity : float or array_like
+        Radiance's glass colour: one pass's transmission at normal incidence [-], 0 to 1.
+    index : float
+        Refractive index (Radiance's default 1.52).
+
+    Returns
+    -------
+    ndarray
+        R [-], the pane's reflectance with the reflections between its faces.
+
+    References
+    ----------
+    .. [1] G. Ward, Radiance reference manual (``ray.html``), "Glass".
+
+    Examples
+    --------
+    A clear pane at normal incidence reflects 2 r / (1 + r), r = (0.52 / 2.52)^2:
+
+    >>> round(float(glass_reflectance(1.0, 1.0)), 4)
+    0.0817
+    """
     d, r_s, r_p = _glass_terms(cos_theta, transmissivity, index)
     d2 = d * d
     return 0.5 * sum(r * (1 + (1 - 2 * r) * d2) / (1 - r * r * d2) for r in (r_s, r_p))
 
 
 def transmissivity_for(transmittance, index=GLASS_INDEX):
-    """The glass colour (transmissivity) whose normal-incidence transmittance is
-    ``transmittance`` [1] (Radiance's formula for n = 1.52, solved for any n by bisection)."""
+    """The glass colour (transmissivity) whose normal-incidence transmittance is given.
+
+    Radiance's closed formula holds for n = 1.52; this solves `glass_transmittance` for any n by
+    bisection.
+
+    Parameters
+    ----------
+    transmittance : float
+        Normal-incidence transmittance T_n [-], 0 to that of a clear pane.
+    index : float
+        Refractive index.
+
+    Returns
+    -------
+    float
+        Transmissivity t_n [-].
+
+    Raises
+    ------
+    SkylightError
+        For a transmittance outside 0 to a clear pane's.
+
+    References
+    ----------
+    .. [1] G. Ward, Radiance reference manual (``ray.html``), "Glass": t_n = (sqrt(0.8402528435 +
+       0.0072522239 T_n^2) - 0.9166530661) / 0.0036261119 / T_n for n = 1.52.
+
+    Examples
+    --------
+    The manual's formula gives 0.9584 for the common 88 % transmittance:
+
+    >>> round(transmissivity_for(0.88), 4)
+    0.9584
+    """
     target = float(transmittance)
     top = float(glass_transmittance(1.0, 1.0, index))
     if not 0.0 <= target <= top:

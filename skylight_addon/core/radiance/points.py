@@ -16,13 +16,31 @@ MAX_BYTES = 128 * 2 ** 20
 
 
 def read_points(path, max_points=MAX_POINTS):
-    """Sensor positions (N, 3) [scene units] and unit directions (N, 3) from a ``.pts`` file.
+    """Sensor positions and unit directions from a ``.pts`` file (what ``rtrace -I`` reads).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The sensor file: ``x y z dx dy dz`` a line, white space or commas between, ``#`` comments.
+    max_points : int
+        Most sensors the file may hold.
+
+    Returns
+    -------
+    positions : ndarray
+        (N, 3) [scene units].
+    directions : ndarray
+        (N, 3) unit vectors the sensors face.
 
     Raises
     ------
     SkylightError
         A missing or oversized file, a line that is not six finite numbers, a zero direction,
         no sensor, more than ``max_points``: one line naming the file and line.
+
+    References
+    ----------
+    .. [1] Radiance's rtrace(1) manual page (``-I``: origin and direction of each sensor).
     """
     path = Path(path)
     if not path.is_file():

@@ -25,8 +25,30 @@ class Command:
 
 
 def decode(data, name):
-    """The text of a scene file's bytes: UTF-8, else Latin-1 (older files); a NUL byte is a
-    binary file (an octree, a picture) and an error naming ``name``."""
+    r"""The text of a scene file's bytes: UTF-8, else Latin-1 (older files).
+
+    Parameters
+    ----------
+    data : bytes
+        The file's contents.
+    name : str
+        The file, for messages.
+
+    Returns
+    -------
+    str
+        The decoded text.
+
+    Raises
+    ------
+    SkylightError
+        For a NUL byte: a binary file (an octree, a picture), not a scene.
+
+    Examples
+    --------
+    >>> decode("void plastic white".encode(), "a.rad"), decode(b"caf\xe9", "b.rad")
+    ('void plastic white', 'café')
+    """
     if b"\0" in data:
         raise SkylightError(f"{name}: this is a binary file, not a Radiance scene; give the "
                             ".rad text file")
@@ -62,15 +84,40 @@ class Lines:
 
 
 def tokenize(text, name):
-    """The words of scene text ``text`` (``name`` for messages).
+    r"""The words of Radiance scene text, each with its line, and its ``!`` command lines.
+
+    Parameters
+    ----------
+    text : str
+        The scene's text.
+    name : str
+        The file, for messages.
 
     Returns
     -------
     words : list of str
+        The words, quotes removed, comments dropped.
     lines : Lines
         ``lines[k]`` is the line of word k (from 1).
     commands : list of (int, Command)
         Each command with the number of words that come before it.
+
+    Raises
+    ------
+    SkylightError
+        For a quote not closed on its line.
+
+    References
+    ----------
+    .. [1] G. Ward, Radiance reference manual (``ray.html``), "Scene description": words, ``#``
+       comments and ``!`` commands.
+
+    Examples
+    --------
+    >>> words, lines, commands = tokenize('void plastic "white wall"\n# note\n!xform a.rad\n0 0 5',
+    ...                                   "s.rad")
+    >>> words, lines[3], [(k, c.text, c.line) for k, c in commands]
+    (['void', 'plastic', 'white wall', '0', '0', '5'], 4, [(3, 'xform a.rad', 3)])
     """
     words, ends, commands = [], [], []
     source = text.splitlines()

@@ -52,16 +52,38 @@ def parse_xform(args, where, max_copies):
     Parameters
     ----------
     args : list of str
+        xform's options and file names, as the scene's ``!xform`` line gives them.
     where : str
         ``file:line`` for messages.
     max_copies : int
         Most copies its arrays may make.
+
+    Returns
+    -------
+    XformCall
+        The copies (name prefix or None, 4 x 4 matrix applied to column vectors), the ``-m``
+        modifier or None, and the files.
 
     Raises
     ------
     SkylightError
         An option xform does not have (or skylight does not read), a bad number, no file, or
         more copies than ``max_copies``.
+
+    References
+    ----------
+    .. [1] Radiance's xform(1) manual page: the transforms apply in the order given, ``-i`` and
+       ``-a`` repeat those before them.
+
+    Examples
+    --------
+    A quarter turn about z, then a shift along x, of one file:
+
+    >>> call = parse_xform(["-rz", "90", "-t", "2", "0", "0", "room.rad"], "scene.rad:1", 10)
+    >>> call.files, len(call.copies)
+    (['room.rad'], 1)
+    >>> [round(float(v), 6) + 0.0 for v in call.copies[0][1] @ [1.0, 0.0, 0.0, 1.0]]
+    [2.0, 1.0, 0.0, 1.0]
     """
     name, modifier = None, None
     groups = [["iterate", 1, []]]  # [kind, count, matrices]: -i groups and -a groups, in order
