@@ -105,12 +105,6 @@ PENDING = {
     "sensor_placement.py",
     "sensor_points.py",
     "site.py",
-    "skyfit/candidates.py",
-    "skyfit/figures.py",
-    "skyfit/fit.py",
-    "skyfit/observation.py",
-    "skyfit/outputs.py",
-    "skyfit/world.py",
 }
 """Modules (paths under core/) whose docstrings are still being brought to the standard."""
 

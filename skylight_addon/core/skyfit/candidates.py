@@ -56,8 +56,30 @@ def _intermediate(eta, gamma, zt):
 
 
 def intermediate_relative(cos_zenith, cos_to_sun, sun_zenith_deg):
-    """L / Lz [-] of gensky's intermediate sky (module docstring); the sun's zenith angle is
-    held at 3 degrees or more, as gensky holds the sun at 87 degrees altitude at most."""
+    """L / Lz [-] of gensky's intermediate sky (module docstring).
+
+    The sun's zenith angle is held at 3 degrees or more, as gensky holds the sun at 87 degrees
+    altitude at most.
+
+    Parameters
+    ----------
+    cos_zenith : float or array_like
+        Cosine of the element's zenith angle [-].
+    cos_to_sun : float or array_like
+        Cosine of the element's angle to the sun [-].
+    sun_zenith_deg : float
+        The sun's zenith angle [deg].
+
+    Returns
+    -------
+    ndarray
+        L / Lz [-], 1 at the zenith.
+
+    References
+    ----------
+    .. [1] G. J. Ward, Radiance ``lib/skybright.cal`` (the intermediate sky function).
+    .. [2] K. Matsuura, "Luminance distributions of various reference skies", CIE TC 3-09, 1987.
+    """
     zt = np.radians(max(float(sun_zenith_deg), 3.0))
     eta = np.arccos(np.clip(cos_zenith, -1.0, 1.0))
     gamma = np.arccos(np.clip(cos_to_sun, -1.0, 1.0))
@@ -76,7 +98,25 @@ CANDIDATES = tuple([_cie(n) for n in range(1, 16)] + [_cie("overcast")] + [
 
 
 def candidate(label):
-    """The candidate of a label (``cie:12``, ``cie:overcast``, ``intermediate``), or None."""
+    """The candidate pattern of a label, or None.
+
+    Parameters
+    ----------
+    label : str
+        ``cie:1`` .. ``cie:15``, ``cie:overcast`` or ``intermediate``.
+
+    Returns
+    -------
+    Candidate or None
+        The pattern, or None for an unknown label.
+
+    Examples
+    --------
+    >>> candidate("cie:12").name
+    'CIE standard clear sky, low luminance turbidity'
+    >>> candidate("cie:16") is None
+    True
+    """
     for c in CANDIDATES:
         if c.label == str(label):
             return c

@@ -22,7 +22,33 @@ _RAMP = np.array([[13, 8, 135], [84, 2, 163], [139, 10, 165], [185, 50, 137], [2
 
 
 def dome_patches(size):
-    """(patch index 0..144 or -1 outside the dome) of every pixel of a ``size`` square dome."""
+    """The Tregenza patch of every pixel of a square sky dome seen from below.
+
+    Parameters
+    ----------
+    size : int
+        The dome's width and height [pixels]: zenith in the middle, north at the top, east on the
+        left, altitude linear in the radius.
+
+    Returns
+    -------
+    ndarray
+        int (size, size): patch index 0..144 (`core.annual.reinhart`, MF 1), -1 outside the dome.
+
+    References
+    ----------
+    .. [1] P. R. Tregenza, "Subdivision of the sky hemisphere for luminance measurements",
+       Lighting Research and Technology 19(1), 13-14, 1987.
+
+    Examples
+    --------
+    Every one of Tregenza's 145 patches shows, the zenith patch (the last) in the middle:
+
+    >>> import numpy as np
+    >>> patch = dome_patches(64)
+    >>> len(np.unique(patch[patch >= 0])), int(patch[32, 32]), int(patch[0, 0])
+    (145, 144, -1)
+    """
     c = (np.arange(size) + 0.5) / size * 2.0 - 1.0
     x, y = np.meshgrid(-c, -c)          # east on the left, north at the top
     r = np.hypot(x, y)
@@ -53,8 +79,22 @@ def _dome(values, patch, colour):
 
 
 def luminance_domes(photo, model, size=256):
-    """The two domes (photograph, model) on a shared log luminance scale, and the scale's ends
-    [cd/m2]."""
+    """The two domes (photograph, model) on a shared log luminance scale, and the scale's ends.
+
+    Parameters
+    ----------
+    photo, model : ndarray
+        Per-patch luminances (145,) [cd/m2]; NaN for a masked patch.
+    size : int
+        Each dome's width [pixels].
+
+    Returns
+    -------
+    photo_rgb, model_rgb : ndarray
+        float RGB (size, size, 3), 0..255.
+    scale : tuple of float
+        The log scale's ends (low, high) [cd/m2].
+    """
     patch = dome_patches(size)
     both = np.concatenate([photo[np.isfinite(photo)], model[np.isfinite(model)]])
     both = both[both > 0]
@@ -68,7 +108,21 @@ def luminance_domes(photo, model, size=256):
 
 
 def residual_dome(photo, model, size=256):
-    """The dome of ln(photo / model) per patch on the diverging ramp (module docstring)."""
+    """The dome of ln(photo / model) per patch on the diverging ramp (module docstring).
+
+    Parameters
+    ----------
+    photo, model : ndarray
+        Per-patch luminances (145,) [cd/m2]; NaN for a masked patch.
+    size : int
+        The dome's width [pixels].
+
+    Returns
+    -------
+    ndarray
+        float RGB (size, size, 3), 0..255; white for a ratio of 1, full blue or red at
+        -+``RESIDUAL_RANGE``.
+    """
     patch = dome_patches(size)
     with np.errstate(invalid="ignore", divide="ignore"):
         res = np.log(photo / model)
@@ -82,7 +136,27 @@ def residual_dome(photo, model, size=256):
 
 
 def fit_figure(photo, model, label, size=256):
-    """The figure: photograph | fitted sky | residual, with titles, as a PIL image."""
+    """The figure: photograph | fitted sky | residual, with titles, as a PIL image.
+
+    Parameters
+    ----------
+    photo, model : ndarray
+        Per-patch luminances (145,) [cd/m2]; NaN for a masked patch.
+    label : str
+        The fitted sky's label, in the title.
+    size : int
+        Each dome's width [pixels].
+
+    Returns
+    -------
+    PIL.Image.Image
+        RGB, three domes side by side with the luminance scale written below.
+
+    Raises
+    ------
+    SkylightError
+        Without Pillow (``core.optional.require``).
+    """
     from ..optional import require
 
     require("PIL", "The fit figure")
@@ -106,7 +180,25 @@ def fit_figure(photo, model, label, size=256):
 
 
 def residual_figure(photo, model, size=256):
-    """The residual map alone, as a PIL image."""
+    """The residual map alone, as a PIL image.
+
+    Parameters
+    ----------
+    photo, model : ndarray
+        Per-patch luminances (145,) [cd/m2]; NaN for a masked patch.
+    size : int
+        The dome's width [pixels].
+
+    Returns
+    -------
+    PIL.Image.Image
+        RGB (size, size).
+
+    Raises
+    ------
+    SkylightError
+        Without Pillow (``core.optional.require``).
+    """
     from ..optional import require
 
     require("PIL", "The residual map")

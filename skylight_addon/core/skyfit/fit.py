@@ -86,8 +86,23 @@ class PatternFit:
 
 
 def patch_means(obs, values):
-    """Solid-angle-weighted mean of per-pixel ``values`` over each patch's pixels, (145,), over
-    the pixels the photograph's patches were taken (NaN for an invalid patch)."""
+    """Solid-angle-weighted mean of per-pixel values over each Tregenza patch's pixels.
+
+    The pixels are those the photograph's patch means were taken over, so that a picture of the
+    model itself fits exactly whatever the masks.
+
+    Parameters
+    ----------
+    obs : Observation
+        The photograph's patches (`core.skyfit.observation.observe`).
+    values : ndarray
+        One value per observed pixel, shape (P,), in any unit.
+
+    Returns
+    -------
+    ndarray
+        (145,) means [the unit of ``values``]; NaN for an invalid patch.
+    """
     omega = np.bincount(obs.pixel_patch, weights=obs.pixel_omega, minlength=PATCHES)
     total = np.bincount(obs.pixel_patch, weights=obs.pixel_omega * values, minlength=PATCHES)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -95,8 +110,31 @@ def patch_means(obs, values):
 
 
 def level_and_residuals(photo, model_rel):
-    """(Lz, rms_log, rms_relative_luminance, rms_relative_error) of a pattern's patch means
-    ``model_rel`` against the photograph's ``photo`` [cd/m2] (valid patches: finite in both)."""
+    """The least-squares level of a pattern against a photograph's patches, and the residuals.
+
+    Parameters
+    ----------
+    photo : ndarray
+        The photograph's patch luminances (145,) [cd/m2]; NaN for a masked patch.
+    model_rel : ndarray
+        The pattern's patch means L / Lz (145,) [-].
+
+    Returns
+    -------
+    tuple of float or None
+        (Lz [cd/m2], rms_log [-], rms_relative_luminance [-], rms_relative_error [-]) over the
+        patches finite and positive in both (module docstring); None with fewer than 3 of them.
+
+    Examples
+    --------
+    A photograph that is the pattern times 5000 cd/m2 fits with Lz = 5000 and no residual:
+
+    >>> import numpy as np
+    >>> rel = np.linspace(0.5, 2.0, 145)
+    >>> lz, rms_log, rms_rel, rms_err = level_and_residuals(5000.0 * rel, rel)
+    >>> round(lz, 6), round(rms_log, 9), round(rms_rel, 9), round(rms_err, 9)
+    (5000.0, 0.0, 0.0, 0.0)
+    """
     ok = np.isfinite(photo) & np.isfinite(model_rel) & (model_rel > 0) & (photo > 0)
     if ok.sum() < 3:
         return None
@@ -119,7 +157,19 @@ def _pixel_cosines(obs):
 
 
 def fit_candidates(obs):
-    """Every candidate pattern fitted (a PatternFit each, in ``CANDIDATES`` order)."""
+    """Every candidate pattern fitted to the photograph's patches.
+
+    Parameters
+    ----------
+    obs : Observation
+        The photograph's patches and sun (`core.skyfit.observation.observe`).
+
+    Returns
+    -------
+    list of PatternFit
+        One per ``CANDIDATES`` entry, in that order; a sun-dependent pattern is not fitted (with
+        its reason) when the picture's sun is unknown.
+    """
     cos_z, cos_chi, sun_zenith = _pixel_cosines(obs)
     have_sun = obs.sun.direction is not None and sun_zenith <= 90.0
     fits = []
@@ -148,14 +198,53 @@ def fit_candidates(obs):
 
 
 def rank(fits, by="rms_log"):
-    """The fitted patterns, best first by ``by`` (one of ``RANK_BY``)."""
+    """The fitted patterns, best first.
+
+    Parameters
+    ----------
+    fits : iterable of PatternFit
+        Fits (`fit_candidates`); those not fitted are left out.
+    by : str
+        One of ``RANK_BY``: ``"rms_log"`` or ``"rms_relative_luminance"``.
+
+    Returns
+    -------
+    list of PatternFit
+        Ascending in ``by``.
+
+    Raises
+    ------
+    SkylightError
+        For another ``by``.
+    """
     if by not in RANK_BY:
         raise SkylightError(f"rank by {by!r}: use one of {', '.join(RANK_BY)}")
     return sorted((f for f in fits if f.fitted), key=lambda f: getattr(f, by))
 
 
 def perez_relative(coefficients, cos_z, cos_chi, sun_zenith_deg):
-    """L / Lz [-] of the Perez distribution with coefficients (a, b, c, d, e) [1]."""
+    """L / Lz [-] of the Perez distribution with coefficients (a, b, c, d, e) [1]_.
+
+    Parameters
+    ----------
+    coefficients : sequence of float
+        (a, b, c, d, e) [-].
+    cos_z : ndarray
+        Cosine of each element's zenith angle [-] (held at 0.001 or more).
+    cos_chi : ndarray
+        Cosine of each element's angle to the sun [-].
+    sun_zenith_deg : float
+        The sun's zenith angle [deg].
+
+    Returns
+    -------
+    ndarray
+        (1 + a exp(b / cos Z)) (1 + c exp(d chi) + e cos^2 chi) over its value at the zenith.
+
+    References
+    ----------
+    .. [1] R. Perez, R. Seals, J. Michalsky, Solar Energy 50(3), 235-245, 1993.
+    """
     return _perez_from_terms(coefficients, _perez_terms(cos_z, cos_chi), sun_zenith_deg)
 
 
@@ -184,9 +273,24 @@ def _perez_score(obs, coefficients, terms, sun_zenith):
 
 
 def fit_perez(obs):
-    """The Perez all-weather sky fitted (module docstring): a PatternFit whose ``parameters``
-    hold eps, Delta, the coefficients (a..e) of that point and the freely fitted ones; None
-    without the sun's position."""
+    """The Perez all-weather sky fitted over its clearness and brightness (module docstring).
+
+    Parameters
+    ----------
+    obs : Observation
+        The photograph's patches and sun (`core.skyfit.observation.observe`).
+
+    Returns
+    -------
+    PatternFit
+        Its ``parameters`` hold eps, its bin and range, Delta, the coefficients (a..e) of that
+        point and the freely fitted ones (None without scipy); not fitted (with its reason)
+        without the sun's position.
+
+    References
+    ----------
+    .. [1] R. Perez, R. Seals, J. Michalsky, Solar Energy 50(3), 235-245, 1993.
+    """
     cos_z, cos_chi, sun_zenith = _pixel_cosines(obs)
     if obs.sun.direction is None or sun_zenith > 90.0:
         return PatternFit("perez", "Perez all-weather sky", fitted=False,
@@ -298,8 +402,29 @@ class SkyFit:
 
 
 def fit_sky(image, options=None, rank_by="rms_log", perez=True):
-    """Fit a fisheye sky picture (path or ``HdrImage``): a SkyFit (module docstring); ``perez``
-    False leaves the Perez fit out (its grid search is most of the time)."""
+    """Which sky was it: fit a fisheye sky picture (module docstring).
+
+    Parameters
+    ----------
+    image : str, path-like or HdrImage
+        A calibrated fisheye picture of the sky [cd/m2 through its calibration].
+    options : FitOptions or None
+        The sun, masks, calibration and lens where the header gives none; None: the defaults.
+    rank_by : str
+        One of ``RANK_BY``.
+    perez : bool
+        False leaves the Perez fit out (its grid search is most of the time).
+
+    Returns
+    -------
+    SkyFit
+        The observation, the ranked fits, those not fitted and the Perez fit.
+
+    Raises
+    ------
+    SkylightError
+        For an unknown ``rank_by``, a picture `observe` refuses, or no pattern fitted.
+    """
     from .observation import observe
 
     if rank_by not in RANK_BY:

@@ -287,7 +287,32 @@ def _find_sun(model, rgb, lum, omega, sky, options, saturated):
 
 
 def observe(image, options=None):
-    """The Observation of a fisheye sky picture (path or ``HdrImage``), module docstring."""
+    """The Tregenza patches of a fisheye sky picture and the pixels they were taken over.
+
+    Parameters
+    ----------
+    image : str, path-like or HdrImage
+        A fisheye picture of the sky, calibrated (its header's factor, or ``calibrate_lux``).
+    options : FitOptions or None
+        The sun, masks, calibration and lens where the header gives none; None: the defaults.
+
+    Returns
+    -------
+    Observation
+        Each patch's mean luminance [cd/m2] and validity, the pixels' directions, solid angles
+        [sr] and patches, and the sun found or given (module docstring).
+
+    Raises
+    ------
+    SkylightError
+        For an option out of range, a picture that cannot be read or is not calibrated, a lens
+        geometry that does not fit it, or a mask of another size.
+
+    References
+    ----------
+    .. [1] P. R. Tregenza, "Subdivision of the sky hemisphere for luminance measurements",
+       Lighting Research and Technology 19(1), 13-14, 1987.
+    """
     opts = (options or FitOptions()).checked()
     img = _read(image)
     check_pixels(img.rgb)

@@ -14,8 +14,28 @@ NAMES = {"json": "fit.json", "figure": "fit.png", "residual": "residual.png"}
 
 
 def fit_output_paths(out_dir, inputs=(), overwrite=False):
-    """The outputs' paths in ``out_dir``, checked before any work: the folder can be made, no
-    output exists (unless ``overwrite``) and none is one of ``inputs``."""
+    """The outputs' paths in a folder, checked before any work.
+
+    Parameters
+    ----------
+    out_dir : str or path-like
+        The folder for fit.json, fit.png and residual.png; made when written.
+    inputs : sequence of str or path-like
+        The fit's input files, none of which may be an output.
+    overwrite : bool
+        Allow outputs that exist already.
+
+    Returns
+    -------
+    dict
+        {"json", "figure", "residual": Path}.
+
+    Raises
+    ------
+    SkylightError
+        When the folder cannot be made, an output exists (without ``overwrite``), or an output or
+        the folder is an input.
+    """
     folder = Path(out_dir)
     for given in inputs:
         if given and Path(given).resolve() == folder.resolve():
@@ -33,7 +53,31 @@ def fit_output_paths(out_dir, inputs=(), overwrite=False):
 
 
 def write_fit(result, out_dir, command="", overwrite=False, inputs=()):
-    """Write fit.json, fit.png and residual.png (module docstring); the paths written."""
+    """Write fit.json, fit.png and residual.png (module docstring), all or none.
+
+    Parameters
+    ----------
+    result : SkyFit
+        The fit (`core.skyfit.fit.fit_sky`).
+    out_dir : str or path-like
+        The folder.
+    command : str
+        The command line, for the provenance record.
+    overwrite : bool
+        Allow outputs that exist already.
+    inputs : sequence of str or path-like
+        Further inputs, recorded and never overwritten.
+
+    Returns
+    -------
+    dict
+        {"json", "figure", "residual": Path} written.
+
+    Raises
+    ------
+    SkylightError
+        For the checks of `fit_output_paths`, or an output that cannot be written.
+    """
     from ..imageio.png import write_png
 
     obs = result.observation

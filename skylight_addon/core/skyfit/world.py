@@ -82,7 +82,38 @@ class FittedPerezSky(SkyModel):
 
 
 def parse_fit_spec(argument):
-    """``IMAGE[,key=value,...]`` -> (path, FitOptions, rank_by, model, ground)."""
+    """The picture and options of a ``fit:`` sky spec's argument.
+
+    Parameters
+    ----------
+    argument : str
+        ``IMAGE[,key=value,...]``: ``sun=ALT:AZ`` [deg], ``rank=``, ``model=``, ``ground=`` [-]
+        and the keys of ``FIT_SPEC_KEYS``.
+
+    Returns
+    -------
+    path : str
+        The picture.
+    options : FitOptions
+        The options given.
+    rank_by : str
+        The ranking's residual (default ``rms_log``).
+    model : str
+        ``best``, ``perez`` or a candidate's label.
+    ground : float
+        Ground reflectance [-] (default 0.2).
+
+    Raises
+    ------
+    SkylightError
+        For a missing picture, an unknown key or a value out of its range.
+
+    Examples
+    --------
+    >>> path, opts, rank_by, model, ground = parse_fit_spec("sky.hdr,sun=40:180,ground=0.3")
+    >>> path, opts.sun, rank_by, model, ground
+    ('sky.hdr', (40.0, 180.0), 'rms_log', 'best', 0.3)
+    """
     parts = [p.strip() for p in str(argument).split(",")]
     path, given = parts[0], {}
     if not path:
@@ -113,7 +144,25 @@ def parse_fit_spec(argument):
 
 
 def chosen_fit(result, model="best"):
-    """The PatternFit a world is made of: the best, the Perez fit, or the one labelled."""
+    """The PatternFit a world is made of: the best, the Perez fit, or the one labelled.
+
+    Parameters
+    ----------
+    result : SkyFit
+        The fit.
+    model : str
+        ``best``, ``perez`` or a fitted candidate's label.
+
+    Returns
+    -------
+    PatternFit
+        The chosen fit.
+
+    Raises
+    ------
+    SkylightError
+        When the Perez sky or the labelled pattern was not fitted.
+    """
     if model == "best":
         return result.best
     if model == "perez":
@@ -128,8 +177,30 @@ def chosen_fit(result, model="best"):
 
 
 def model_sky(result, model="best", ground_reflectance=0.2):
-    """The core.sky model of a fit's chosen pattern at its fitted level; its ground lit by the
-    fitted sky and the picture's sun (whose lamp ``fitted_lighting`` makes)."""
+    """The core.sky model of a fit's chosen pattern at its fitted level.
+
+    Its ground is lit by the fitted sky and the picture's sun (whose lamp `fitted_lighting`
+    makes).
+
+    Parameters
+    ----------
+    result : SkyFit
+        The fit.
+    model : str
+        ``best``, ``perez`` or a fitted candidate's label.
+    ground_reflectance : float
+        Ground reflectance [-].
+
+    Returns
+    -------
+    SkyModel
+        A ``CIESky``, a ``GenskySky`` (the intermediate sky) or a fitted Perez sky.
+
+    Raises
+    ------
+    SkylightError
+        For a model not fitted (`chosen_fit`).
+    """
     chosen = chosen_fit(result, model)
     sun = result.observation.sun
     zen, az = sun.zenith_azimuth_deg
@@ -150,7 +221,33 @@ def model_sky(result, model="best", ground_reflectance=0.2):
 
 def fitted_lighting(result, model="best", width=2048, north_offset_deg=0.0,
                     ground_reflectance=0.2, spec=None):
-    """WorldLighting of a SkyFit (module docstring)."""
+    """The WorldLighting of a SkyFit (module docstring).
+
+    Parameters
+    ----------
+    result : SkyFit
+        The fit.
+    model : str
+        ``best``, ``perez`` or a fitted candidate's label.
+    width : int
+        Texture width [pixels].
+    north_offset_deg : float
+        The angle from the world's +Y to true north, counter-clockwise seen from above [deg].
+    ground_reflectance : float
+        Ground reflectance [-].
+    spec : str or None
+        The sky spec to record; None: ``fit:IMAGE``.
+
+    Returns
+    -------
+    WorldLighting
+        The model's texture, the picture's sun as a lamp (where found) and the metadata.
+
+    Raises
+    ------
+    SkylightError
+        For a model not fitted (`chosen_fit`).
+    """
     sky = model_sky(result, model, ground_reflectance)
     sun = result.observation.sun
     suns = []
@@ -177,7 +274,35 @@ def fitted_lighting(result, model="best", width=2048, north_offset_deg=0.0,
 
 def fit_lighting(argument, site, when, diffuse_horizontal_lux, zenith_luminance, width,
                  north_offset_deg):
-    """``core.lighting`` builder for ``fit:IMAGE[,options]`` specs: a WorldLighting."""
+    """The ``core.lighting`` builder of ``fit:IMAGE[,options]`` specs.
+
+    Parameters
+    ----------
+    argument : str
+        The spec after ``fit:`` (`parse_fit_spec`).
+    site : Site or None
+        Where the sun is computed when the spec gives none.
+    when : datetime or None
+        The picture's instant, for the sun.
+    diffuse_horizontal_lux : None
+        Must be None: the level comes from the photograph.
+    zenith_luminance : None
+        Must be None, likewise.
+    width : int
+        Texture width [pixels].
+    north_offset_deg : float
+        The angle from the world's +Y to true north, counter-clockwise seen from above [deg].
+
+    Returns
+    -------
+    WorldLighting
+        The fitted sky's world (`fitted_lighting`).
+
+    Raises
+    ------
+    SkylightError
+        For a level given, or anything `parse_fit_spec` and `fit_sky` refuse.
+    """
     if diffuse_horizontal_lux is not None or zenith_luminance is not None:
         raise SkylightError("a fit: sky takes its level from the photograph; drop Dv/Lz "
                             "(--dv, --lz), or calibrate the picture with lux=E")
