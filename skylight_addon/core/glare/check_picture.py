@@ -40,6 +40,14 @@ def check_picture(rgb, result):
     rgb : array_like (H, W, 3)
         The picture evaluated (scene-linear).
     result : core.glare.GlareResult
+        Its evaluation: sources, labels, task area, indices.
+
+    Returns
+    -------
+    PIL.Image.Image
+        RGB: the picture in log-tone-mapped grey, each source's pixels in its colour and
+        number, the line of sight as a cross, the task area outlined, and two lines of the
+        indices below.
     """
     from PIL import Image, ImageDraw
 
@@ -103,9 +111,32 @@ def check_picture(rgb, result):
 
 
 def write_check_picture(path, rgb, result, provenance=None, overwrite=False):
-    """Write ``check_picture(rgb, result)`` as a PNG at ``path``, atomically; its text chunks
-    hold ``provenance`` (a ``core.provenance.Provenance``: the picture, the command) with the
-    result as its ``glare`` setting."""
+    """Write the check picture of a glare evaluation as a PNG, atomically.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The PNG to write.
+    rgb : array_like (H, W, 3)
+        The picture evaluated (scene-linear).
+    result : core.glare.GlareResult
+        Its evaluation.
+    provenance : core.provenance.Provenance or None
+        The picture and the command, kept in the PNG's text chunks with the result as its
+        ``glare`` setting.
+    overwrite : bool
+        Allow replacing an existing file.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    SkylightError
+        When the file exists (without ``overwrite``) or cannot be written.
+    """
     record = as_provenance(provenance, "write_check_picture").with_settings(
         glare=result.as_dict())
     try:

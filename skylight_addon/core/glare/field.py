@@ -62,6 +62,17 @@ def view_up_vector(line_of_sight, up_hint):
     Returns
     -------
     ndarray (3,)
+        The hint's part across the line of sight, made unit.
+
+    Raises
+    ------
+    SkylightError
+        For a zero line of sight, or a hint parallel to it.
+
+    Examples
+    --------
+    >>> [float(c) for c in view_up_vector([0.0, 1.0, 0.0], [0.0, 1.0, 1.0])]
+    [0.0, 0.0, 1.0]
     """
     v = _unit(line_of_sight, "line of sight")
     up = np.asarray(up_hint, dtype=np.float64).reshape(3)

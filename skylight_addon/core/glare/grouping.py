@@ -31,7 +31,24 @@ _EIGHT = np.ones((3, 3), dtype=bool)
 
 
 def chord_of_angle(angle_rad):
-    """Distance between unit vectors an angle apart: 2 sin(angle / 2) [-]."""
+    """Distance between unit vectors an angle apart, 2 sin(angle / 2) [-].
+
+    Parameters
+    ----------
+    angle_rad : float
+        The angle [rad]; above pi it is taken as pi.
+
+    Returns
+    -------
+    float
+        The chord [-] (unit sphere).
+
+    Examples
+    --------
+    >>> import math
+    >>> round(chord_of_angle(math.pi / 3), 6), chord_of_angle(4.0)
+    (1.0, 2.0)
+    """
     return 2.0 * math.sin(min(float(angle_rad), math.pi) / 2.0)
 
 

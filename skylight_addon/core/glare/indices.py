@@ -45,7 +45,9 @@ def _arrays(luminance_cd_m2, solid_angle_sr, position_index):
 
 
 def dgp(ev_lux, luminance_cd_m2, solid_angle_sr, position_index):
-    """Daylight glare probability [1]::
+    """Daylight glare probability of Wienold and Christoffersen [1]_.
+
+    ::
 
         DGP = 5.87e-5 E_v + 9.18e-2 log10(1 + sum(L_s^2 omega_s / (E_v^1.87 P^2))) + 0.16
 
@@ -60,7 +62,19 @@ def dgp(ev_lux, luminance_cd_m2, solid_angle_sr, position_index):
     -------
     float
         DGP in [0, 1] (values above 1 are held at 1) [-]; below 0.35 imperceptible, 0.35-0.40
-        perceptible, 0.40-0.45 disturbing, above 0.45 intolerable glare [8].
+        perceptible, 0.40-0.45 disturbing, above 0.45 intolerable glare [2]_.
+
+    References
+    ----------
+    .. [1] J. Wienold, J. Christoffersen, Energy and Buildings 38 (2006) 743-757.
+    .. [2] J. Wienold, "Daylight glare in offices", PhD thesis, Fraunhofer ISE, 2009.
+
+    Examples
+    --------
+    Without a source only the illuminance term is left, 5.87e-5 E_v + 0.16:
+
+    >>> round(dgp(2000.0, [], [], []), 4)
+    0.2774
     """
     lum, omega, p = _arrays(luminance_cd_m2, solid_angle_sr, position_index)
     ev = float(ev_lux)
@@ -74,25 +88,84 @@ DGP_CLASSES = ((0.35, "imperceptible"), (0.40, "perceptible"), (0.45, "disturbin
 
 
 def dgp_class(value):
-    """The name of the DGP class ``value`` [-] falls in (imperceptible ... intolerable)."""
+    """The name of the DGP class a value falls in.
+
+    Parameters
+    ----------
+    value : float
+        DGP [-].
+
+    Returns
+    -------
+    str
+        ``imperceptible`` (< 0.35), ``perceptible`` (< 0.40), ``disturbing`` (< 0.45) or
+        ``intolerable`` [1]_.
+
+    References
+    ----------
+    .. [1] J. Wienold, "Daylight glare in offices", PhD thesis, Fraunhofer ISE, 2009.
+
+    Examples
+    --------
+    >>> dgp_class(0.34), dgp_class(0.35), dgp_class(0.5)
+    ('imperceptible', 'perceptible', 'intolerable')
+    """
     return next(name for bound, name in DGP_CLASSES if value < bound)
 
 
 def dgp_simplified(ev_lux):
-    """Simplified daylight glare probability [2]: DGPs = 6.22e-5 E_v + 0.184 [-], E_v [lx].
+    """Simplified daylight glare probability, DGPs = 6.22e-5 E_v + 0.184 [-].
 
     Valid without direct sun or specular reflections in view (it has no source term).
+
+    Parameters
+    ----------
+    ev_lux : float
+        Vertical illuminance at the eye E_v [lx].
+
+    Returns
+    -------
+    float
+        DGPs [-], held at 1 at most.
+
+    References
+    ----------
+    .. [1] J. Wienold, "Dynamic simulation of blind control strategies for visual comfort and
+       energy balance analysis", Proc. Building Simulation 2007, Beijing, 1197-1204.
+
+    Examples
+    --------
+    >>> round(dgp_simplified(2000.0), 4)
+    0.3084
     """
     return min(1.0, 6.22e-5 * float(ev_lux) + 0.184)
 
 
 def dgi(luminance_cd_m2, solid_angle_sr, position_index, background_cd_m2):
-    """Daylight glare index (Hopkinson, Cornell formula) [3]::
+    """Daylight glare index (Hopkinson, Cornell formula).
+
+    ::
 
         DGI = 10 log10 sum(0.478 L_s^1.6 Omega_s^0.8 / (L_b + 0.07 omega_s^0.5 L_s))
 
-    with Omega_s = omega_s / P^2 the solid angle modified for position [sr] and L_b the
-    background luminance [cd/m2]. 0 with no source.
+    with Omega_s = omega_s / P^2 the solid angle modified for position.
+
+    Parameters
+    ----------
+    luminance_cd_m2, solid_angle_sr, position_index : array_like (n,)
+        The sources' L_s [cd/m2], omega_s [sr] and P [-].
+    background_cd_m2 : float
+        Background luminance L_b [cd/m2].
+
+    Returns
+    -------
+    float
+        DGI [-]; 0 with no source.
+
+    References
+    ----------
+    .. [1] R. G. Hopkinson, "Glare from daylighting in buildings", Applied Ergonomics 3 (1972)
+       206-215; P. Chauvel et al., Lighting Res. Technol. 14 (1982) 31-46.
     """
     lum, omega, p = _arrays(luminance_cd_m2, solid_angle_sr, position_index)
     if lum.size == 0:
@@ -103,12 +176,36 @@ def dgi(luminance_cd_m2, solid_angle_sr, position_index, background_cd_m2):
 
 
 def ugr(luminance_cd_m2, solid_angle_sr, position_index, background_cd_m2):
-    """Unified glare rating (CIE 117) [4]::
+    """Unified glare rating of CIE 117.
+
+    ::
 
         UGR = 8 log10(0.25 / L_b sum(L_s^2 omega_s / P^2))
 
-    L_b the background luminance [cd/m2] (the indirect vertical illuminance at the eye / pi).
-    0 with no source; 10 is imperceptible, 19 the usual limit for offices, 28 intolerable.
+    Parameters
+    ----------
+    luminance_cd_m2, solid_angle_sr, position_index : array_like (n,)
+        The sources' L_s [cd/m2], omega_s [sr] and P [-].
+    background_cd_m2 : float
+        Background luminance L_b [cd/m2] (the indirect vertical illuminance at the eye / pi).
+
+    Returns
+    -------
+    float
+        UGR [-]; 0 with no source. 10 is imperceptible, 19 the usual limit for offices, 28
+        intolerable.
+
+    References
+    ----------
+    .. [1] CIE 117-1995, "Discomfort glare in interior lighting", CIE, Vienna.
+
+    Examples
+    --------
+    One source of 10 000 cd/m2 and 1 msr on the line of sight (P = 1) against 100 cd/m2:
+    8 log10(0.25 / 100 x 10^8 x 10^-3) = 8 log10(250).
+
+    >>> round(ugr([1e4], [1e-3], [1.0], 100.0), 2)
+    19.18
     """
     lum, omega, p = _arrays(luminance_cd_m2, solid_angle_sr, position_index)
     if lum.size == 0:
@@ -118,12 +215,30 @@ def ugr(luminance_cd_m2, solid_angle_sr, position_index, background_cd_m2):
 
 
 def cgi(luminance_cd_m2, solid_angle_sr, position_index, ev_lux, ev_direct_lux):
-    """CIE glare index (Einhorn) [5]::
+    """CIE glare index (Einhorn).
+
+    ::
 
         CGI = 8 log10(2 (1 + E_d / 500) / (E_d + E_i) sum(L_s^2 omega_s / P^2))
 
-    E_d the direct vertical illuminance at the eye from the sources and E_d + E_i = E_v the
-    whole [lx]. 0 with no source.
+    Parameters
+    ----------
+    luminance_cd_m2, solid_angle_sr, position_index : array_like (n,)
+        The sources' L_s [cd/m2], omega_s [sr] and P [-].
+    ev_lux : float
+        The whole vertical illuminance at the eye E_v = E_d + E_i [lx].
+    ev_direct_lux : float
+        The direct vertical illuminance at the eye from the sources E_d [lx].
+
+    Returns
+    -------
+    float
+        CGI [-]; 0 with no source.
+
+    References
+    ----------
+    .. [1] H. D. Einhorn, "Discomfort glare: a formula to bridge differences", Lighting Res.
+       Technol. 11 (1979) 90-94; CIE 55-1983.
     """
     lum, omega, p = _arrays(luminance_cd_m2, solid_angle_sr, position_index)
     if lum.size == 0:
@@ -133,13 +248,29 @@ def cgi(luminance_cd_m2, solid_angle_sr, position_index, ev_lux, ev_direct_lux):
 
 
 def dgr(luminance_cd_m2, solid_angle_sr, position_index, mean_luminance_cd_m2):
-    """Discomfort glare rating (Guth) [6]::
+    """Discomfort glare rating (Guth).
+
+    ::
 
         DGR = (sum M_s)^(n^-0.0914),  M_s = 0.5 L_s Q_s / (P F^0.44),
         Q_s = 20.4 omega_s + 1.52 omega_s^0.2 - 0.075
 
-    with F the mean luminance of the whole field of view [cd/m2] and n the number of sources.
-    0 with no source.
+    Parameters
+    ----------
+    luminance_cd_m2, solid_angle_sr, position_index : array_like (n,)
+        The sources' L_s [cd/m2], omega_s [sr] and P [-].
+    mean_luminance_cd_m2 : float
+        The mean luminance of the whole field of view F [cd/m2].
+
+    Returns
+    -------
+    float
+        DGR [-]; 0 with no source.
+
+    References
+    ----------
+    .. [1] S. K. Guth, "A method for the evaluation of discomfort glare", Illuminating Engineering
+       58 (1963) 351-364.
     """
     lum, omega, p = _arrays(luminance_cd_m2, solid_angle_sr, position_index)
     if lum.size == 0:
@@ -150,12 +281,37 @@ def dgr(luminance_cd_m2, solid_angle_sr, position_index, mean_luminance_cd_m2):
 
 
 def vcp(luminance_cd_m2, solid_angle_sr, position_index, mean_luminance_cd_m2):
-    """Visual comfort probability [6, 7]: the share of observers in comfort [%]::
+    """Visual comfort probability: the share of observers in comfort [%].
+
+    ::
 
         VCP = 50 erf((6.374 - 1.3227 ln DGR) / sqrt(2)) + 50
 
-    held at 100 for DGR < 20 and at 0 for DGR > 750 (the range of the data), and 100 with no
-    source (``dgr``; F [cd/m2] the mean luminance of the field).
+    held at 100 for DGR < 20 and at 0 for DGR > 750 (the range of the data).
+
+    Parameters
+    ----------
+    luminance_cd_m2, solid_angle_sr, position_index : array_like (n,)
+        The sources' L_s [cd/m2], omega_s [sr] and P [-].
+    mean_luminance_cd_m2 : float
+        The mean luminance of the whole field of view F [cd/m2] (`dgr`).
+
+    Returns
+    -------
+    float
+        VCP [%]; 100 with no source.
+
+    References
+    ----------
+    .. [1] S. K. Guth, Illuminating Engineering 58 (1963) 351-364.
+    .. [2] IES Lighting Handbook, Reference Volume (1984), section 9.
+
+    Examples
+    --------
+    With no source every observer is in comfort:
+
+    >>> vcp([], [], [], 100.0)
+    100.0
     """
     rating = dgr(luminance_cd_m2, solid_angle_sr, position_index, mean_luminance_cd_m2)
     if rating < 20.0:

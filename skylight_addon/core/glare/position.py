@@ -82,6 +82,27 @@ def guth_position_index(sigma_deg, tau_deg):
     ----------
     sigma_deg, tau_deg : array_like
         Angles from the line of sight and from 'up' across the view [degrees].
+
+    Returns
+    -------
+    ndarray
+        P [-], 1 on the line of sight.
+
+    References
+    ----------
+    .. [1] S. K. Guth, Illuminating Engineering 58 (1963) 351-364.
+    .. [2] R. E. Levin, "Position index in VCP calculations", J. Illum. Eng. Soc. 4 (1975)
+       99-105.
+
+    Examples
+    --------
+    Across the view (tau = 90) Levin's fit is exp(6.4999e-3 sigma + 21e-5 sigma^2), within
+    a thousandth of the form Iwata's index takes there (6.49e-3 in the linear term):
+
+    >>> guth = float(guth_position_index(30.0, 90.0))
+    >>> iwata = float(iwata_position_index(30.0, 90.0))
+    >>> round(guth, 3), round(iwata, 3)
+    (1.468, 1.468)
     """
     s = np.asarray(sigma_deg, dtype=np.float64)
     t = np.asarray(tau_deg, dtype=np.float64)
@@ -91,13 +112,25 @@ def guth_position_index(sigma_deg, tau_deg):
 
 
 def iwata_position_index(sigma_deg, tau_deg):
-    """The position index below the line of sight (Iwata and Osterhaus; module docstring) [-],
-    not capped.
+    """The position index below the line of sight (Iwata and Osterhaus; module docstring) [-].
+
+    Not capped.
 
     Parameters
     ----------
     sigma_deg, tau_deg : array_like
         Angles from the line of sight and from 'up' across the view [degrees], sigma < 90.
+
+    Returns
+    -------
+    ndarray
+        P [-], 1 on the line of sight.
+
+    References
+    ----------
+    .. [1] T. Iwata, W. Osterhaus, "Assessment of discomfort glare from daylight: position
+       index for glare sources below the line of sight", Proc. CIE 2010, Vienna.
+    .. [2] J. Wienold, evalglare 3.02 (Radiance ``src/util/evalglare.c``): the angular form.
     """
     s = np.radians(np.asarray(sigma_deg, dtype=np.float64))
     t = np.radians(np.asarray(tau_deg, dtype=np.float64))
@@ -106,8 +139,9 @@ def iwata_position_index(sigma_deg, tau_deg):
 
 
 def position_index(directions, line_of_sight, up):
-    """The position index [-] of unit directions in front of the eye: Guth's above the line of
-    sight, Iwata's below it, held at 16.
+    """The position index [-] of unit directions in front of the eye, held at 16.
+
+    Guth's index above the line of sight, Iwata's below it.
 
     Parameters
     ----------
@@ -120,6 +154,21 @@ def position_index(directions, line_of_sight, up):
     -------
     ndarray (...)
         P in 1..16 [-].
+
+    References
+    ----------
+    .. [1] S. K. Guth, Illuminating Engineering 58 (1963) 351-364; R. E. Levin, J. Illum. Eng.
+       Soc. 4 (1975) 99-105.
+    .. [2] T. Iwata, W. Osterhaus, Proc. CIE 2010, Vienna.
+
+    Examples
+    --------
+    On the line of sight P = 1; straight below it (sigma = beta = 90 deg) Iwata's index is
+    exp(6.49e-3 x 90 + 21e-5 x 90^2) = 9.83:
+
+    >>> p = position_index([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0]], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0])
+    >>> [round(float(v), 3) for v in p]
+    [1.0, 9.827]
     """
     sigma, tau, above = view_angles(directions, line_of_sight, up)
     with np.errstate(over="ignore", invalid="ignore"):

@@ -21,8 +21,24 @@ CSV_VALUES = (*INDEX_NAMES, "ev_lux", "ev_direct_lux", "background_luminance_cd_
 
 
 def picture_time(header_lines):
-    """The time a picture shows, from its header (a render's ``SKYLIGHT_TIME=``, a merge's or a
-    camera's ``CAPDATE=``), or '' when it names none."""
+    """The time a picture shows, from its header.
+
+    Parameters
+    ----------
+    header_lines : iterable of str or None
+        The picture's header lines.
+
+    Returns
+    -------
+    str
+        The value of a render's ``SKYLIGHT_TIME=``, else of a merge's or a camera's ``CAPDATE=``,
+        else ''.
+
+    Examples
+    --------
+    >>> picture_time(["FORMAT=32-bit_rle_rgbe", "CAPDATE= 2026:06:21 12:00:00"])
+    '2026:06:21 12:00:00'
+    """
     for key in ("SKYLIGHT_TIME=", "CAPDATE="):
         for line in header_lines or ():
             text = str(line)
@@ -32,21 +48,60 @@ def picture_time(header_lines):
 
 
 def result_record(result, image="", time=""):
-    """The JSON-ready record of one picture's ``GlareResult``."""
+    """The JSON-ready record of one picture's ``GlareResult``.
+
+    Parameters
+    ----------
+    result : GlareResult
+        The evaluation.
+    image : str or path-like
+        The picture.
+    time : str
+        The time it shows (`picture_time`).
+
+    Returns
+    -------
+    dict
+        ``image``, ``time`` and the result's fields (indices [-], illuminances [lx], luminances
+        [cd/m2], sources).
+    """
     record = {"image": str(image), "time": time}
     record.update(result.as_dict())
     return record
 
 
 def csv_row(record):
-    """The CSV cells of a ``result_record`` (None or a non-finite value as an empty cell)."""
+    """The CSV cells of a `result_record`.
+
+    Parameters
+    ----------
+    record : dict
+        A `result_record`.
+
+    Returns
+    -------
+    list
+        The image, the time, then ``CSV_VALUES``; None or a non-finite value as an empty cell.
+    """
     values = [record.get(name) for name in CSV_VALUES]
     return [record["image"], record["time"]] + [cell(v) for v in values]
 
 
 def csv_text(records, provenance=None):
-    """The CSV table of ``records`` with ``#`` lines of the provenance record (a
-    ``core.provenance.Provenance``: K and the version first)."""
+    """The CSV table of glare records, after ``#`` lines of the provenance record.
+
+    Parameters
+    ----------
+    records : iterable of dict
+        `result_record` of each picture.
+    provenance : core.provenance.Provenance or None
+        How the table was made (K and the version first).
+
+    Returns
+    -------
+    str
+        The table, which ``pandas.read_csv(text, comment="#")`` reads.
+    """
     out = io.StringIO()
     out.writelines(line + "\n" for line in as_provenance(provenance, "csv_text").comment_lines())
     writer = csv.writer(out, lineterminator="\n")
@@ -57,8 +112,30 @@ def csv_text(records, provenance=None):
 
 
 def write_csv(path, records, provenance=None, overwrite=False):
-    """Write ``csv_text`` of ``records`` to ``path`` atomically (SkylightError with the
-    system's reason when the write fails)."""
+    """Write `csv_text` of the records to a file atomically.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file.
+    records : iterable of dict
+        `result_record` of each picture.
+    provenance : core.provenance.Provenance or None
+        How the table was made.
+    overwrite : bool
+        Allow replacing an existing file.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    SkylightError
+        With the system's reason when the write fails, or when the file exists (without
+        ``overwrite``).
+    """
     try:
         return write_text(path, csv_text(records, provenance), overwrite=overwrite)
     except OSError as err:  # a full disk, a folder made read-only

@@ -149,7 +149,27 @@ class GlareSource:
 
 
 def solid_angle_mean(values, field, mask):
-    """Solid-angle-weighted mean of ``values`` over the pixels of ``mask`` in ``field``."""
+    """Solid-angle-weighted mean of per-pixel values over the pixels of a mask.
+
+    Parameters
+    ----------
+    values : ndarray (H, W)
+        Per-pixel values, in any unit (luminance [cd/m2] here).
+    field : core.glare.field.ViewField
+        The picture's pixel solid angles [sr].
+    mask : ndarray of bool (H, W)
+        The pixels to average.
+
+    Returns
+    -------
+    float
+        sum(v omega) / sum(omega) [the unit of ``values``].
+
+    Raises
+    ------
+    SkylightError
+        When the mask holds no pixel of the field of view.
+    """
     w = field.solid_angle_sr * mask
     total = float(w.sum())
     if not total > 0:
@@ -244,9 +264,35 @@ def detect_sources(luminance, field, threshold_cd_m2, merge_angle_deg=DEFAULT_ME
 
 
 def angular_map(directions, line_of_sight, up):
-    """Coordinates (x, y) [rad] of unit directions (N, 3) in the angular (azimuthal
-    equidistant) map around the line of sight: angle from it times the unit vector across the
-    view, x to the right and y up (the plane of an angular fisheye, Radiance's -vta)."""
+    """Coordinates of unit directions in the angular map around a line of sight.
+
+    The azimuthal equidistant map, the plane of an angular fisheye (Radiance's -vta): the angle
+    from the line of sight times the unit vector across the view, x to the right and y up.
+
+    Parameters
+    ----------
+    directions : ndarray (N, 3)
+        Unit directions.
+    line_of_sight : array_like (3,)
+        Unit view direction.
+    up : array_like (3,)
+        Unit 'up', perpendicular to the line of sight.
+
+    Returns
+    -------
+    x, y : ndarray (N,)
+        Map coordinates [rad].
+
+    Examples
+    --------
+    A direction 30 deg to the right of the line of sight lies pi / 6 along x:
+
+    >>> import math, numpy as np
+    >>> d = np.array([[math.sin(math.pi / 6), math.cos(math.pi / 6), 0.0]])
+    >>> x, y = angular_map(d, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0])
+    >>> round(float(x[0]) / (math.pi / 6), 6), round(float(y[0]), 6)
+    (1.0, 0.0)
+    """
     v = np.asarray(line_of_sight)
     u = np.asarray(up)
     right = np.cross(v, u)
@@ -258,7 +304,22 @@ def angular_map(directions, line_of_sight, up):
 
 
 def from_angular_map(x, y, line_of_sight, up):
-    """Unit directions (N, 3) of angular-map coordinates (``angular_map``'s inverse)."""
+    """Unit directions of angular-map coordinates (the inverse of `angular_map`).
+
+    Parameters
+    ----------
+    x, y : ndarray (N,)
+        Map coordinates [rad].
+    line_of_sight : array_like (3,)
+        Unit view direction.
+    up : array_like (3,)
+        Unit 'up', perpendicular to the line of sight.
+
+    Returns
+    -------
+    ndarray (N, 3)
+        Unit directions.
+    """
     v = np.asarray(line_of_sight)
     u = np.asarray(up)
     right = np.cross(v, u)
