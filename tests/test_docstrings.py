@@ -85,7 +85,6 @@ PENDING = {
     "imageio/rgbe.py",
     "lighting.py",
     "limits.py",
-    "materials_check.py",
     "office_model.py",
     "outputs/_draw.py",
     "outputs/falsecolor.py",

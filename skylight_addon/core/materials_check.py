@@ -176,13 +176,57 @@ class SurfaceFacts:
 
 
 def weighted(rgb, weights):
-    """``weights`` . ``rgb`` [-]."""
+    """The dot product of RGB with channel weights [-].
+
+    Parameters
+    ----------
+    rgb : array_like (3,)
+        Linear RGB [-].
+    weights : sequence of float (3,)
+        ``LUMINANCE_WEIGHTS`` (Rec.709) or ``RADIANCE_WEIGHTS``.
+
+    Returns
+    -------
+    float
+        weights . rgb [-].
+
+    Examples
+    --------
+    Both weightings sum to 1, so a grey reads its own value:
+
+    >>> round(weighted((0.5, 0.5, 0.5), RADIANCE_WEIGHTS), 6)
+    0.5
+    """
     return float(np.dot(np.asarray(rgb, dtype=np.float64), weights))
 
 
 def fresnel_hemispherical(ior):
-    """The cosine-weighted hemispherical average of the unpolarised Fresnel reflectance of a
-    dielectric of index ``ior`` seen from air, 2 int_0^1 F(mu) mu d mu [-] (Gauss-Legendre)."""
+    """The cosine-weighted hemispherical average of a dielectric's unpolarised Fresnel reflectance.
+
+    2 int_0^1 F(mu) mu d mu [-] for light from air onto index ``ior``, by Gauss-Legendre (64
+    nodes).
+
+    Parameters
+    ----------
+    ior : float
+        Refractive index [-]; below 1, total internal reflection counts as 1.
+
+    Returns
+    -------
+    float
+        The diffuse-light reflectance of the smooth interface [-].
+
+    References
+    ----------
+    .. [1] M. Born, E. Wolf, *Principles of Optics*, section 1.5 (the Fresnel equations).
+
+    Examples
+    --------
+    Glass of n = 1.5 reflects 4 % at normal incidence but 9.2 % of diffuse light:
+
+    >>> round(fresnel_hemispherical(1.5), 4)
+    0.0918
+    """
     n = float(ior)
     if abs(n - 1.0) < 1e-9:
         return 0.0
@@ -243,9 +287,37 @@ def _microfacet_albedo(alpha, ior, beckmann, nodes):
 
 @functools.lru_cache(maxsize=256)
 def coat_albedo(roughness, ior, nodes=48):
-    """The hemispherical-hemispherical albedo of a dielectric GGX coat [-]: single-scattering
-    microfacets (Walter et al. 2007, Smith's separable shadowing) of alpha = roughness^2 with
-    the Fresnel reflectance at ``ior``, averaged over cosine-weighted directions."""
+    """The hemispherical-hemispherical albedo of a dielectric GGX coat [-].
+
+    Single-scattering microfacets (Walter et al. 2007 [1]_, Smith's separable shadowing) of
+    alpha = roughness^2 with the Fresnel reflectance at ``ior``, averaged over cosine-weighted
+    directions.
+
+    Parameters
+    ----------
+    roughness : float
+        Principled roughness [-]; alpha = roughness^2 (at least 1e-4).
+    ior : float
+        The coat's refractive index [-]; 1 or less gives 0.
+    nodes : int
+        Gauss-Legendre nodes per dimension.
+
+    Returns
+    -------
+    float
+        The albedo E [-].
+
+    References
+    ----------
+    .. [1] B. Walter et al., "Microfacet models for refraction through rough surfaces", EGSR 2007.
+
+    Examples
+    --------
+    A smooth coat reflects the hemispherical Fresnel average (`fresnel_hemispherical`):
+
+    >>> round(coat_albedo(0.0, 1.5), 3), round(fresnel_hemispherical(1.5), 3)
+    (0.092, 0.092)
+    """
     n = float(ior)
     if n <= 1.0:
         return 0.0
@@ -254,9 +326,32 @@ def coat_albedo(roughness, ior, nodes=48):
 
 @functools.lru_cache(maxsize=256)
 def beckmann_albedo(alpha, nodes=48):
-    """The hemispherical-hemispherical albedo of a white Beckmann lobe of slope ``alpha`` [-]
-    (Cycles' Glossy BSDF, Beckmann, of roughness sqrt(alpha): single scattering, so a rough
-    lobe loses some energy; 1 for a sharp one), Walter et al. 2007's Smith shadowing."""
+    """The hemispherical-hemispherical albedo of a white Beckmann lobe of slope ``alpha`` [-].
+
+    Cycles' Glossy BSDF, Beckmann, of roughness sqrt(alpha): single scattering, so a rough lobe
+    loses some energy; 1 for a sharp one. Smith shadowing after Walter et al. 2007 [1]_.
+
+    Parameters
+    ----------
+    alpha : float
+        The facets' rms slope [-]; at most 1e-4 is sharp.
+    nodes : int
+        Gauss-Legendre nodes per dimension.
+
+    Returns
+    -------
+    float
+        The albedo [-], 1 for a sharp lobe.
+
+    References
+    ----------
+    .. [1] B. Walter et al., "Microfacet models for refraction through rough surfaces", EGSR 2007.
+
+    Examples
+    --------
+    >>> beckmann_albedo(0.0), round(beckmann_albedo(0.2), 2)
+    (1.0, 0.98)
+    """
     if alpha <= 1e-4:
         return 1.0
     return _microfacet_albedo(float(alpha), None, True, nodes)
@@ -275,8 +370,25 @@ def _coat(facts):
 
 
 def radiance_fresnel_mean():
-    """The cosine-weighted hemispherical mean of Radiance's Fresnel estimate for pure specular
-    plastic, metal and trans, 2 int_0^1 (exp(-5.85 mu) - offset) mu d mu [-] (closed form)."""
+    """The cosine-weighted mean of Radiance's Fresnel estimate for pure specular materials.
+
+    2 int_0^1 (exp(-5.85 mu) - 0.0029) mu d mu [-] in closed form, the estimate of Radiance's
+    ``src/rt/normal.c`` [1]_ for plastic, metal and trans.
+
+    Returns
+    -------
+    float
+        The mean [-].
+
+    References
+    ----------
+    .. [1] G. Ward, Radiance ``src/rt/normal.c`` and reference manual (``ray.html``).
+
+    Examples
+    --------
+    >>> round(float(radiance_fresnel_mean()), 4)
+    0.0544
+    """
     a = 5.85
     return 2.0 * (1.0 - np.exp(-a) * (1.0 + a)) / a ** 2 - FRESNEL_OFFSET
 
@@ -323,12 +435,43 @@ def _radiance_transmittance(facts, c):
 
 
 def is_radiance(facts):
-    """Whether the material is one of skylight's Radiance node groups."""
+    """Whether the material is one of skylight's Radiance node groups.
+
+    Parameters
+    ----------
+    facts : MaterialFacts
+        The material.
+
+    Returns
+    -------
+    bool
+        True for a ``radiance ...`` shader.
+    """
     return facts.shader.startswith("radiance ")
 
 
 def reflectance_rgb(facts):
-    """The material's reflectance under diffuse light per channel (module doc) [-]."""
+    """The material's reflectance under diffuse light per channel (module docstring) [-].
+
+    Parameters
+    ----------
+    facts : MaterialFacts
+        The material.
+
+    Returns
+    -------
+    ndarray (3,)
+        Linear RGB reflectance [-].
+
+    Examples
+    --------
+    A Principled BSDF of base 0.5 reflects its coat plus the rest of its base,
+    E + (1 - E) 0.5, E = `coat_albedo` (0.059 at roughness 0.5, n = 1.5):
+
+    >>> rho = reflectance_rgb(MaterialFacts("wall", colour=(0.5, 0.5, 0.5)))
+    >>> round(float(rho[1]), 3)
+    0.53
+    """
     c = np.clip(np.asarray(facts.colour, dtype=np.float64), 0.0, None)
     if is_radiance(facts):
         return np.asarray(_radiance_reflectance(facts, c), dtype=np.float64)
@@ -345,7 +488,27 @@ def reflectance_rgb(facts):
 
 
 def transmittance_rgb(facts):
-    """The material's transmittance per channel (module doc) [-]."""
+    """The material's transmittance per channel (module docstring) [-].
+
+    Parameters
+    ----------
+    facts : MaterialFacts
+        The material.
+
+    Returns
+    -------
+    ndarray (3,)
+        Linear RGB transmittance [-].
+
+    Examples
+    --------
+    Radiance glass of transmissivity 0.96 transmits the common 88 % at normal incidence:
+
+    >>> tau = transmittance_rgb(MaterialFacts("pane", shader="radiance glass",
+    ...                                       colour=(0.96, 0.96, 0.96), ior=1.52))
+    >>> round(float(tau[0]), 2)
+    0.88
+    """
     c = np.clip(np.asarray(facts.colour, dtype=np.float64), 0.0, None)
     if is_radiance(facts):
         return np.asarray(_radiance_transmittance(facts, c), dtype=np.float64)
@@ -361,13 +524,48 @@ def transmittance_rgb(facts):
 
 
 def transmits(facts):
-    """Whether light passes the material (a window's glazing)."""
+    """Whether light passes the material (a window's glazing).
+
+    Parameters
+    ----------
+    facts : MaterialFacts
+        The material.
+
+    Returns
+    -------
+    bool
+        True when any channel of `transmittance_rgb` is positive.
+    """
     return bool(np.any(transmittance_rgb(facts) > 0.0))
 
 
 def lm83_role(name, surface):
-    """``ceiling``, ``wall``, ``floor`` or None: from the material's name (module doc) or else
-    its surfaces' orientation (a ``ROLE_SHARE`` of its area down, sideways or up)."""
+    """The LM-83 role of a material: ``ceiling``, ``wall``, ``floor`` or None.
+
+    From the material's name (module docstring), or else its surfaces' orientation (a
+    ``ROLE_SHARE`` of its area facing down, sideways or up).
+
+    Parameters
+    ----------
+    name : str
+        The material's name.
+    surface : SurfaceFacts or None
+        The faces that use it.
+
+    Returns
+    -------
+    str or None
+        The role, or None when neither tells.
+
+    References
+    ----------
+    .. [1] IES LM-83-12, Illuminating Engineering Society, 2012, section 2.2.3.
+
+    Examples
+    --------
+    >>> lm83_role("IfcWall concrete", None), lm83_role("Plafond", None), lm83_role("Oak", None)
+    ('wall', 'ceiling', None)
+    """
     for role, pattern in _ROLE_NAMES:
         if pattern.search(str(name)):
             return role
@@ -381,11 +579,38 @@ def lm83_role(name, surface):
 
 
 def lm83_colour(facts, role):
-    """The grey base colour (linear RGB) that gives ``facts`` LM-83's default reflectance of
-    ``role`` as :func:`reflectance_rgb` reads it: the reflectance itself for a Diffuse BSDF,
-    for a Principled BSDF the base under its specular coat, c = (rho - E) / ((1 - E)
-    (1 - m) + m) (module doc), for a Radiance plastic its colour under its specular part,
-    c = (rho - r_s E_lobe) / (1 - r_s); grey, so both weightings read the default."""
+    """The grey base colour that gives a material LM-83's default reflectance of a role.
+
+    As `reflectance_rgb` reads it: the reflectance itself for a Diffuse BSDF; for a Principled BSDF
+    the base under its specular coat, c = (rho - E) / ((1 - E) (1 - m) + m); for a Radiance plastic
+    its colour under its specular part, c = (rho - r_s E_lobe) / (1 - r_s). Grey, so both
+    weightings read the default.
+
+    Parameters
+    ----------
+    facts : MaterialFacts
+        The material.
+    role : str
+        ``ceiling`` (0.8), ``wall`` (0.5) or ``floor`` (0.2).
+
+    Returns
+    -------
+    tuple of float
+        Linear RGB (c, c, c) [-].
+
+    References
+    ----------
+    .. [1] IES LM-83-12, Illuminating Engineering Society, 2012, section 2.2.3.
+
+    Examples
+    --------
+    >>> lm83_colour(MaterialFacts("wall", shader="diffuse"), "wall")
+    (0.5, 0.5, 0.5)
+    >>> facts = MaterialFacts("wall")
+    >>> facts.colour = lm83_colour(facts, "wall")
+    >>> round(float(reflectance_rgb(facts)[0]), 6)
+    0.5
+    """
     rho = LM83_REFLECTANCE[role]
     if facts.shader == "radiance plastic":  # rho = c (1 - r_s) + lobe r_s
         r_eff, _, lobe = _radiance_specular(facts)
@@ -398,15 +623,41 @@ def lm83_colour(facts, role):
 
 
 def lm83_applies(facts):
-    """Whether LM-83's defaults replace this material's colour: opaque, not emitting, not metal
-    (a Principled, Diffuse or Radiance plastic material)."""
+    """Whether LM-83's defaults replace this material's colour.
+
+    Parameters
+    ----------
+    facts : MaterialFacts
+        The material.
+
+    Returns
+    -------
+    bool
+        True for an opaque, non-emitting, non-metal Principled, Diffuse or Radiance plastic
+        material.
+    """
     return (not transmits(facts) and not any(v > 0 for v in facts.emission)
             and facts.metallic < 0.5
             and facts.shader in ("principled", "diffuse", "radiance plastic"))
 
 
 def check_material(facts, surface=None):
-    """One material's record: reflectance and transmittance (both weightings), role, flags."""
+    """One material's record: reflectance and transmittance (both weightings), role, flags.
+
+    Parameters
+    ----------
+    facts : MaterialFacts
+        The material.
+    surface : SurfaceFacts or None
+        The faces that use it.
+
+    Returns
+    -------
+    dict
+        ``name``, ``shader``, ``reflectance`` and ``transmittance`` ({"blender_rec709",
+        "radiance"} [-]), ``glazing``, ``role``, ``lm83_reflectance`` [-], ``area_m2`` [m2],
+        ``objects`` and ``flags`` (one phrase each, module docstring).
+    """
     rho, tau = reflectance_rgb(facts), transmittance_rgb(facts)
     flags = []
     emitted = weighted(facts.emission, LUMINANCE_WEIGHTS)
@@ -448,12 +699,14 @@ def check_material(facts, surface=None):
 
 
 def check_materials(materials, surfaces=None):
-    """The scene's check: every material's record (:func:`check_material`), the scene's own
-    flags (missing glazing) and the counts.
+    """The scene's check: every material's record, the scene's own flags and the counts.
+
+    Each record is `check_material`'s; the scene's flag is missing glazing.
 
     Parameters
     ----------
     materials : list of MaterialFacts
+        The scene's materials.
     surfaces : dict of str -> SurfaceFacts, optional
         The faces of each material, by its name.
 
@@ -478,7 +731,25 @@ def check_materials(materials, surfaces=None):
 
 
 def role_shares(normals_z, areas):
-    """(down, up, side) area shares of faces with unit normals' z ``normals_z`` and ``areas``."""
+    """The area shares of faces facing down, up and sideways.
+
+    Parameters
+    ----------
+    normals_z : array_like (F,)
+        The z of each face's unit normal [-].
+    areas : array_like (F,)
+        Each face's area [m2].
+
+    Returns
+    -------
+    tuple of float
+        (down, up, side) [-]: z < -0.7, z > 0.7, |z| < 0.3; zeros without area.
+
+    Examples
+    --------
+    >>> role_shares([-1.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0])
+    (0.25, 0.25, 0.5)
+    """
     z = np.asarray(normals_z, dtype=np.float64)
     a = np.asarray(areas, dtype=np.float64)
     total = float(a.sum())
