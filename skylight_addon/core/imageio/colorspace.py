@@ -30,9 +30,29 @@ def _xyz(x, y):
 
 
 def invalid_primaries(primaries):
-    """Why chromaticities (rx, ry, gx, gy, bx, by, wx, wy) define no RGB space, or "" when they
-    do: each finite, each y away from 0 (x / y, z / y), the white's y positive, and the three
-    primaries not on one line (an invertible RGB -> XYZ matrix)."""
+    """Why chromaticities define no RGB space, or "" when they do.
+
+    Each must be finite, each y away from 0 (x / y, z / y), the white's y positive, the three
+    primaries not on one line (an invertible RGB -> XYZ matrix) and the white inside their
+    triangle.
+
+    Parameters
+    ----------
+    primaries : sequence of float (8,)
+        (rx, ry, gx, gy, bx, by, wx, wy), CIE 1931 xy.
+
+    Returns
+    -------
+    str
+        The reason, a phrase, or "".
+
+    Examples
+    --------
+    >>> invalid_primaries(REC709_PRIMARIES)
+    ''
+    >>> invalid_primaries((0.64, 0.33, 0.30, 0.60, 0.15, 0.06, 0.90, 0.05))
+    "has a white outside the primaries' triangle"
+    """
     p = np.asarray(primaries, dtype=float)
     if p.shape != (8,) or not np.all(np.isfinite(p)):
         return "must be 8 finite chromaticities"
@@ -48,7 +68,32 @@ def invalid_primaries(primaries):
 
 
 def rgb_to_xyz_matrix(primaries):
-    """RGB -> XYZ matrix for chromaticities (rx, ry, gx, gy, bx, by, wx, wy); white has Y = 1."""
+    """The RGB -> XYZ matrix of chromaticities, white at Y = 1 (SMPTE RP 177 [1]_).
+
+    Parameters
+    ----------
+    primaries : sequence of float (8,)
+        (rx, ry, gx, gy, bx, by, wx, wy), CIE 1931 xy, valid (`invalid_primaries`).
+
+    Returns
+    -------
+    ndarray (3, 3)
+        M with XYZ = M @ rgb; its middle row is the luminance weights.
+
+    References
+    ----------
+    .. [1] SMPTE RP 177-1993, "Derivation of basic television color equations".
+
+    Examples
+    --------
+    The luminance rows are ITU-R BT.709's weights and Radiance's ``CIE_rf``, ``CIE_gf``,
+    ``CIE_bf``:
+
+    >>> [round(float(v), 4) for v in rgb_to_xyz_matrix(REC709_PRIMARIES)[1]]
+    [0.2126, 0.7152, 0.0722]
+    >>> [round(float(v), 3) for v in rgb_to_xyz_matrix(RADIANCE_STD_PRIMARIES)[1]]
+    [0.265, 0.67, 0.065]
+    """
     p = [float(v) for v in primaries]
     cols = np.stack([_xyz(p[0], p[1]), _xyz(p[2], p[3]), _xyz(p[4], p[5])], axis=1)
     scale = np.linalg.solve(cols, _xyz(p[6], p[7]))
@@ -56,11 +101,36 @@ def rgb_to_xyz_matrix(primaries):
 
 
 def conversion_matrix(src_primaries, dst_primaries=REC709_PRIMARIES):
-    """3 x 3 matrix M with rgb_dst = M @ rgb_src: white to white, luminance Y preserved exactly.
+    """The 3 x 3 matrix M with rgb_dst = M @ rgb_src: white to white, luminance Y preserved exactly.
 
     Bradford adaptation from the source white to the destination white, followed by the smallest
     (Frobenius) rank-one correction that makes Y(M rgb) equal the source Y for every rgb while
     still mapping white to white.
+
+    Parameters
+    ----------
+    src_primaries : sequence of float (8,)
+        The file's chromaticities (rx, ry, gx, gy, bx, by, wx, wy).
+    dst_primaries : sequence of float (8,)
+        The destination's, Rec.709 and D65 by default.
+
+    Returns
+    -------
+    ndarray (3, 3)
+        M.
+
+    References
+    ----------
+    .. [1] K. M. Lam, "Metamerism and colour constancy", PhD thesis, University of Bradford, 1985
+       (the Bradford transform).
+
+    Examples
+    --------
+    Radiance's equal-energy white goes to Rec.709's white, (1, 1, 1):
+
+    >>> m = conversion_matrix(RADIANCE_STD_PRIMARIES)
+    >>> [round(float(v), 6) for v in m.sum(axis=1)]
+    [1.0, 1.0, 1.0]
     """
     m_src = rgb_to_xyz_matrix(src_primaries)
     m_dst = rgb_to_xyz_matrix(dst_primaries)

@@ -44,8 +44,23 @@ def _iso_time(text):
 
 
 def exif_facts(spec):
-    """The EXIF facts (EXIF_KEYS) of an OpenImageIO ``ImageSpec``: exposure time [s],
-    f-number, ISO, make, model, lens and capture time (ISO 8601, local as recorded)."""
+    """The EXIF facts (``EXIF_KEYS``) of an OpenImageIO ``ImageSpec``.
+
+    Parameters
+    ----------
+    spec : OpenImageIO.ImageSpec
+        The picture's header.
+
+    Returns
+    -------
+    dict
+        ``exposure_time_s`` [s], ``f_number`` [-], ``iso`` [-], ``make``, ``model``, ``lens`` and
+        ``capture_time`` (ISO 8601, local as recorded); None where the header has none.
+
+    References
+    ----------
+    .. [1] CIPA DC-008, "Exchangeable image file format for digital still cameras: Exif".
+    """
     return {
         "exposure_time_s": _number(spec, "ExposureTime", "Exif:ExposureTime"),
         "f_number": _number(spec, "FNumber", "Exif:FNumber"),
@@ -58,8 +73,19 @@ def exif_facts(spec):
 
 
 def read_exif(path):
-    """The EXIF facts of the picture at ``path`` (:func:`exif_facts`); all None for a file
-    OpenImageIO cannot open (a camera's raw format it does not read, say)."""
+    """The EXIF facts of a picture file (`exif_facts`).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The picture.
+
+    Returns
+    -------
+    dict
+        As `exif_facts`; all None for a file OpenImageIO cannot open (a camera's raw format it
+        does not read, say).
+    """
     import OpenImageIO as oiio
 
     image = oiio.ImageInput.open(str(path))

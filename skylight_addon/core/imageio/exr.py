@@ -23,8 +23,9 @@ def _oiio():
 
 
 def write_exr(path, channels, metadata=None, overwrite=False, provenance=None):
-    """Write float32 channels to a single-part EXR atomically (none may hold a NaN or an
-    infinity: ``core.finite``).
+    """Write float32 channels to a single-part EXR atomically.
+
+    None may hold a NaN or an infinity (``core.finite``).
 
     Parameters
     ----------
@@ -35,8 +36,25 @@ def write_exr(path, channels, metadata=None, overwrite=False, provenance=None):
         ``B`` for colour [W/(sr m2)] and e.g. ``Y_cd_m2`` or ``saturated`` for extras.
     metadata : dict
         Header attributes; values are written as strings (numbers with ``repr``).
+    overwrite : bool
+        Allow replacing an existing file.
     provenance : core.provenance.Provenance, optional
         How the picture was made, written as ``skylight:*`` attributes before ``metadata``.
+
+    Returns
+    -------
+    str or Path
+        ``path``.
+
+    Raises
+    ------
+    SkylightError
+        For no channel, channels of different shapes or not 2-D, a value that is not finite, a
+        file that exists (without ``overwrite``) or a write that fails.
+
+    References
+    ----------
+    .. [1] OpenImageIO documentation, "ImageOutput"; the OpenEXR file layout (openexr.com).
     """
     oiio = _oiio()
     if not channels:
@@ -98,8 +116,20 @@ FORMAT_OF_SUFFIX = {".exr": "openexr", ".tif": "tiff", ".tiff": "tiff", ".jpg": 
 
 
 def check_format(image, path):
-    """Raise SkylightError when the open OpenImageIO ``image`` is not the format its
-    ``path``'s suffix names (FORMAT_OF_SUFFIX)."""
+    """Refuse an open picture that is not the format its name's suffix names.
+
+    Parameters
+    ----------
+    image : OpenImageIO.ImageInput
+        The open picture.
+    path : str or Path
+        Its path; the suffix is looked up in ``FORMAT_OF_SUFFIX``.
+
+    Raises
+    ------
+    SkylightError
+        When the format differs (a JPEG named .exr, say); other suffixes pass.
+    """
     suffix = Path(path).suffix.lower()
     expected, found = FORMAT_OF_SUFFIX.get(suffix), image.format_name()
     if expected is not None and found != expected:
@@ -110,11 +140,23 @@ def check_format(image, path):
 def read_exr(path):
     """Read every part of an EXR (or any multi-subimage file OpenImageIO reads).
 
+    Parameters
+    ----------
+    path : str or Path
+        The picture.
+
     Returns
     -------
     channels : dict of str -> ndarray float32 (H, W)
+        By channel key (module docstring).
     metadata : dict
         The first part's attributes, plus ``"parts"``: a list of each part's name and channels.
+
+    Raises
+    ------
+    SkylightError
+        For a file that cannot be opened, is not the format its suffix names, is too large
+        (``core.image_limits``), or has a part that is truncated or corrupt.
     """
     with held_library_output():
         read, meta = _read_parts(path)

@@ -50,7 +50,25 @@ def _rgb_from_channels(channels, path):
 
 
 def read_image(path):
-    """Read an HDR picture by its suffix (.hdr, .pic, .exr, .tif, .tiff) as an ``HdrImage``."""
+    """Read an HDR picture by its suffix as an ``HdrImage``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A Radiance picture (.hdr, .pic, .rgbe) or an OpenEXR or TIFF file (.exr, .tif, .tiff).
+
+    Returns
+    -------
+    HdrImage
+        Scene-linear RGB (H, W, 3) float32 [W/(sr m2) for a calibrated picture], the header and
+        view, the exposure and the channels other than R, G, B (or Y) and A.
+
+    Raises
+    ------
+    SkylightError
+        For a missing file, another suffix, a file that does not read, or no R, G, B (or Y)
+        channels.
+    """
     path = Path(path)
     if not path.is_file():
         raise SkylightError(f"image {path} does not exist; check the path")

@@ -17,8 +17,15 @@ import tempfile
 
 @contextlib.contextmanager
 def held_library_output():
-    """Hold what is written on file descriptor 2 in the block; drop it when the block raises,
-    write it out when it does not."""
+    """Hold what is written on file descriptor 2 in the block.
+
+    Dropped when the block raises, written out when it does not (module docstring).
+
+    Yields
+    ------
+    None
+        The block runs with file descriptor 2 on a temporary file.
+    """
     sys.stderr.flush()
     try:
         saved = os.dup(2)

@@ -121,8 +121,26 @@ def write_hdr(path, rgb, header_lines=(), view=None, exposure=None,
         it out).
     primaries : sequence of 8 float
         Chromaticities written as ``PRIMARIES=`` (Rec.709/D65 by default).
+    overwrite : bool
+        Allow replacing an existing file.
     provenance : core.provenance.Provenance, optional
         How the picture was made, written as its header lines before ``header_lines``.
+
+    Returns
+    -------
+    str or Path
+        ``path``.
+
+    Raises
+    ------
+    SkylightError
+        For an array that is not (H, W, 3), a value that is not finite, an exposure that is not
+        positive, or a file that exists (without ``overwrite``) or cannot be written.
+
+    References
+    ----------
+    .. [1] G. Ward, "Real pixels", Graphics Gems II, 1991, 80-83 (RGBE); Radiance's
+       ``src/common/color.c`` and ``header.c`` (the file layout and header lines).
     """
     rgb = np.asarray(rgb)
     if rgb.dtype != np.float32:
@@ -154,9 +172,29 @@ def write_hdr(path, rgb, header_lines=(), view=None, exposure=None,
 
 
 def fold_header_line(text, limit=MAX_HEADER_LINE_BYTES):
-    """One header line as UTF-8 lines of at most ``limit`` bytes (module doc): cut after the
-    last space that fits (within a word where none does), each continuation beginning with a
-    tab; :func:`_unfold` joins them back to ``text`` exactly (tabs in it become spaces)."""
+    r"""One header line as UTF-8 lines of at most ``limit`` bytes (module docstring).
+
+    Cut after the last space that fits (within a word where none does), each continuation
+    beginning with a tab; the reader joins them back to ``text`` exactly (tabs in it become
+    spaces).
+
+    Parameters
+    ----------
+    text : str
+        The line, without its newline.
+    limit : int
+        Most bytes a line may hold.
+
+    Returns
+    -------
+    list of bytes
+        The folded lines.
+
+    Examples
+    --------
+    >>> fold_header_line("SOFTWARE= skylight 0.2.0", limit=16)
+    [b'SOFTWARE= ', b'\tskylight 0.2.0']
+    """
     rest, out = text.replace("\t", " "), []
     while len(rest.encode("utf-8")) > limit:
         cut = limit
@@ -259,6 +297,11 @@ def _header_value(lines, key):
 
 def read_hdr(path):
     """Read a Radiance RGBE picture (flat or run-length encoded).
+
+    Parameters
+    ----------
+    path : str or Path
+        The picture (.hdr, .pic).
 
     Returns
     -------

@@ -48,15 +48,54 @@ def _oiio():
 
 
 def rgbe_to_float(rgbe, dtype=np.float64):
-    """Decode RGBE bytes (..., 4) as (m + 0.5) * 2^(E - 136) (Radiance's colr_color); a zero
-    exponent is black."""
+    """Decode RGBE bytes as (m + 0.5) 2^(E - 136), Radiance's ``colr_color``; E = 0 is black.
+
+    Parameters
+    ----------
+    rgbe : array_like of uint8 (..., 4)
+        Mantissas and the shared exponent.
+    dtype : numpy dtype
+        The result's floating type.
+
+    Returns
+    -------
+    ndarray (..., 3)
+        The components [the picture's unit, W/(sr m2) for a Radiance rendering].
+
+    References
+    ----------
+    .. [1] G. Ward, "Real pixels", Graphics Gems II, 1991, 80-83: (m + 0.5) / 256 x 2^(E - 128).
+
+    Examples
+    --------
+    >>> [float(v) for v in rgbe_to_float([128, 64, 0, 129])]
+    [1.00390625, 0.50390625, 0.00390625]
+    >>> [float(v) for v in rgbe_to_float([128, 64, 0, 0])]
+    [0.0, 0.0, 0.0]
+    """
     rgbe = np.asarray(rgbe, dtype=np.uint8)
     return ((rgbe[..., :3] + 0.5) * _STEP[rgbe[..., 3]][..., None]).astype(dtype, copy=False)
 
 
 def add_half_steps(pixels):
-    """Add to OpenImageIO's ``m * 2^(E - 136)`` pixels (..., 3) float32 each pixel's half step
-    0.5 * 2^(E - 136), in place (module doc); returns ``pixels``."""
+    """Add each pixel's half step to OpenImageIO's m 2^(E - 136) pixels, in place.
+
+    Parameters
+    ----------
+    pixels : ndarray of float32 (..., 3)
+        Pixels as OpenImageIO decodes RGBE, without Radiance's half step.
+
+    Returns
+    -------
+    ndarray
+        ``pixels``, now (m + 0.5) 2^(E - 136) as `rgbe_to_float` gives.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> add_half_steps(np.array([[1.0, 0.5, 0.0]], dtype=np.float32)).tolist()
+    [[1.00390625, 0.50390625, 0.00390625]]
+    """
     peak = np.maximum(pixels[..., 0], pixels[..., 1])
     np.maximum(peak, pixels[..., 2], out=peak)
     field = peak.view(np.uint32) >> 23  # the float32 exponent field: E - 2 for a normal peak
@@ -72,21 +111,78 @@ def add_half_steps(pixels):
 
 
 def is_rle_start(data, pos, width):
-    """True when the scanline at ``data[pos]`` is new-style run-length encoded."""
+    """Whether the scanline at ``data[pos]`` is new-style run-length encoded.
+
+    Parameters
+    ----------
+    data : bytes
+        The file's bytes.
+    pos : int
+        The scanline's first byte.
+    width : int
+        Pixels per scanline (new-style runs need 8..32767).
+
+    Returns
+    -------
+    bool
+        True for the start bytes 2, 2, width >> 8, width & 255.
+
+    Examples
+    --------
+    >>> is_rle_start(bytes([2, 2, 1, 0]), 0, 256), is_rle_start(bytes([2, 2, 1, 0]), 0, 255)
+    (True, False)
+    """
     return (RLE_WIDTHS[0] <= width <= RLE_WIDTHS[1] and len(data) >= pos + 4
             and tuple(data[pos:pos + 4]) == (2, 2, width >> 8, width & 0xFF))
 
 
 def rle_scanline_min_bytes(width):
-    """The fewest bytes a new-style run-length scanline of ``width`` pixels takes: its 4-byte
-    start and, for each of the 4 components, runs of at most 127 pixels of 2 bytes each."""
+    """The fewest bytes a new-style run-length scanline of ``width`` pixels takes.
+
+    Its 4-byte start and, for each of the 4 components, runs of at most 127 pixels of 2 bytes
+    each.
+
+    Parameters
+    ----------
+    width : int
+        Pixels per scanline.
+
+    Returns
+    -------
+    int
+        The bytes.
+
+    Examples
+    --------
+    >>> rle_scanline_min_bytes(127), rle_scanline_min_bytes(128)
+    (12, 20)
+    """
     return 4 + 4 * 2 * -(-int(width) // 127)
 
 
 def read_rle_pixels(path, height, width):
-    """The (H, W, 3) float32 pixels of a run-length encoded picture in file order (scanline by
-    scanline), decoded by OpenImageIO with the half steps added; None when OpenImageIO cannot
-    read it (then :func:`decode_scanlines` says why)."""
+    """The pixels of a run-length encoded picture in file order, decoded by OpenImageIO.
+
+    The half steps are added (`add_half_steps`), so the values are Radiance's.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The picture.
+    height, width : int
+        Its size, from its resolution line [pixels].
+
+    Returns
+    -------
+    ndarray of float32 (H, W, 3) or None
+        The pixels, scanline by scanline; None when OpenImageIO cannot read the file (then
+        `decode_scanlines` says why).
+
+    Raises
+    ------
+    SkylightError
+        When the memory for the pixels cannot be had (`picture_array`).
+    """
     oiio = _oiio()
     image = oiio.ImageInput.open(str(path))
     if image is None:
@@ -111,11 +207,26 @@ def read_rle_pixels(path, height, width):
 
 
 def write_picture(path, head, rgb):
-    """Write a Radiance picture at ``path``: the header ``head`` (bytes, its resolution line
-    included) and the run-length scanlines of float pixels ``rgb`` (H, W, 3) [W/(sr m2)],
-    encoded by OpenImageIO as ``setcolr`` does: negative components are 0, float64 pixels are
-    rounded to float32 first (Radiance's COLOR). OpenImageIO writes the file with its own short
-    header, which ``head`` then replaces."""
+    """Write a Radiance picture: a header and the run-length scanlines of float pixels.
+
+    Encoded by OpenImageIO as Radiance's ``setcolr`` does: negative components are 0, float64
+    pixels are rounded to float32 first (Radiance's COLOR). OpenImageIO writes the file with its
+    own short header, which ``head`` then replaces.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file to write (a temporary path: the caller renames it into place).
+    head : bytes
+        The header, its resolution line included.
+    rgb : ndarray (H, W, 3)
+        Pixels [W/(sr m2)].
+
+    Raises
+    ------
+    SkylightError
+        When OpenImageIO cannot write the file.
+    """
     oiio = _oiio()
     height, width = rgb.shape[:2]
     pixels = np.ascontiguousarray(rgb, dtype=np.float32)
@@ -139,8 +250,27 @@ def write_picture(path, head, rgb):
 
 
 def picture_array(height, width, path, channels=3):
-    """An empty (H, W, channels) float32 array for a picture's pixels; SkylightError when the
-    memory cannot be had (the size limits of ``core.image_limits`` allow 3 GiB)."""
+    """An empty float32 array for a picture's pixels.
+
+    Parameters
+    ----------
+    height, width : int
+        The picture's size [pixels].
+    path : str or path-like
+        The picture, for the message.
+    channels : int
+        Channels per pixel.
+
+    Returns
+    -------
+    ndarray of float32 (H, W, channels)
+        Uninitialised.
+
+    Raises
+    ------
+    SkylightError
+        When the memory cannot be had (the size limits of ``core.image_limits`` allow 3 GiB).
+    """
     try:
         return np.empty((height, width, channels), dtype=np.float32)
     except MemoryError:
@@ -151,11 +281,33 @@ def picture_array(height, width, path, channels=3):
 
 
 def decode_scanlines(data, pos, height, width, path):
-    """The (H, W, 3) float32 pixels of the scanlines starting at ``data[pos]``, decoded one
-    scanline at a time (flat, old-style or new-style run-length) as :func:`rgbe_to_float`
-    does; SkylightError naming the damage. Only one scanline's bytes are held besides the
-    float32 pixels: a small file that declares many pixels (run-length) costs no more than
-    the pixels themselves."""
+    """The pixels of a picture's scanlines, decoded one scanline at a time.
+
+    Flat, old-style or new-style run-length scanlines, as `rgbe_to_float` decodes them. Only one
+    scanline's bytes are held besides the float32 pixels: a small file that declares many pixels
+    (run-length) costs no more than the pixels themselves.
+
+    Parameters
+    ----------
+    data : bytes
+        The file's bytes.
+    pos : int
+        The first scanline's first byte.
+    height, width : int
+        The picture's size [pixels].
+    path : str or path-like
+        The picture, for messages.
+
+    Returns
+    -------
+    ndarray of float32 (H, W, 3)
+        The pixels.
+
+    Raises
+    ------
+    SkylightError
+        For a truncated or corrupt scanline, naming it.
+    """
     pixels = picture_array(height, width, path)
     for row in range(height):
         scan, pos = _decode_scanline(data, pos, width, path, row)
