@@ -33,7 +33,6 @@ PENDING = {
     "annual/reinhart.py",
     "annual/sky_matrix.py",
     "annual/worker_path.py",
-    "atomic.py",
     "calc.py",
     "calibration.py",
     "compare/figures.py",
@@ -42,8 +41,6 @@ PENDING = {
     "compare/regions.py",
     "compare/report.py",
     "compare/table.py",
-    "deprecation.py",
-    "finite.py",
     "fisheye/calibration.py",
     "fisheye/circle.py",
     "fisheye/geometry.py",
@@ -84,11 +81,9 @@ PENDING = {
     "outputs/render.py",
     "outputs/statistics.py",
     "outputs/tonemap.py",
-    "provenance.py",
     "sensor_batches.py",
     "sensor_placement.py",
     "sensor_points.py",
-    "site.py",
 }
 """Modules (paths under core/) whose docstrings are still being brought to the standard."""
 

@@ -95,8 +95,20 @@ def _matching(path, known):
 
 @contextlib.contextmanager
 def protecting(inputs):
-    """While the block runs, every write through this module refuses a target that is one of
-    ``inputs`` (SkylightError), as :func:`check_not_inputs` does before the work."""
+    """Refuse, while the block runs, every write through this module onto one of the inputs.
+
+    As `check_not_inputs` does before the work; blocks may nest.
+
+    Parameters
+    ----------
+    inputs : iterable of path-like
+        The files the running command reads.
+
+    Yields
+    ------
+    None
+        The block runs with the inputs protected.
+    """
     known = [(str(path), _identity(path)) for path in inputs]
     _PROTECTED.append(known)
     try:
@@ -120,9 +132,28 @@ def _limit(folder, name, default):
 
 
 def check_name(path, option=None):
-    """Raise SkylightError when the file system cannot hold the name ``path``: a part longer
-    than its NAME_MAX (255 bytes on most), the whole longer than its PATH_MAX (4096), or a
-    NUL character."""
+    """Refuse a path whose name the file system cannot hold.
+
+    A part longer than its NAME_MAX (255 bytes on most), the whole longer than its PATH_MAX
+    (4096), or a NUL character.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The output's path.
+    option : str or None
+        The option that names it (``--csv``), for the message.
+
+    Returns
+    -------
+    str or path-like
+        ``path``.
+
+    Raises
+    ------
+    SkylightError
+        For such a name.
+    """
     text = os.fspath(path)
     named = f"{option} " if option else ""
     shown = text if len(text) <= 60 else text[:28] + "..." + text[-28:]
@@ -139,7 +170,22 @@ def check_name(path, option=None):
 
 
 def name_too_long(path, name_max=255, path_max=4096):
-    """The line for a path ``path`` too long for the file system (shortened to show)."""
+    """The line for a path too long for the file system (shortened to show).
+
+    Parameters
+    ----------
+    path : str or bytes or path-like or None
+        The path.
+    name_max : int
+        Most bytes a name may hold.
+    path_max : int
+        Most bytes a path may hold.
+
+    Returns
+    -------
+    str
+        One line, saying the limits.
+    """
     text = os.fsdecode(path) if path is not None else "a path given"
     shown = text if len(text) <= 60 else text[:28] + "..." + text[-28:]
     return (f"{shown}: the name is too long for the file system (at most {name_max} bytes a "
@@ -158,11 +204,31 @@ def _existing_folder(path):
 
 
 def check_writable(path, overwrite=False, new_folder=False):
-    """Raise SkylightError unless ``path`` may be written (its folder exists, no clash, it
-    names no input of the running command: :func:`protecting`).
+    """Refuse an output path that may not be written.
 
-    With ``new_folder`` a missing folder is allowed where its own parent exists: the writer
-    makes it (:func:`make_folder`) when it writes.
+    Its folder must exist, no file or folder be in the way (without ``overwrite``), and it may
+    name no input of the running command (`protecting`). With ``new_folder`` a missing folder is
+    allowed where its own parent exists: the writer makes it (`make_folder`) when it writes.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The output's path.
+    overwrite : bool
+        Allow replacing an existing file.
+    new_folder : bool
+        Allow a folder that the writer will make.
+
+    Returns
+    -------
+    pathlib.Path
+        The path.
+
+    Raises
+    ------
+    SkylightError
+        For a name the file system cannot hold, an input, a folder in the way, an existing file
+        (without ``overwrite``), or a folder that is missing or not writable.
     """
     path = Path(check_name(path))
     _check_protected(path)
@@ -182,8 +248,26 @@ def check_writable(path, overwrite=False, new_folder=False):
 
 
 def check_new_folder(folder):
-    """Raise SkylightError unless ``folder`` exists or can be made: its parent exists, is a
-    folder and is writable (a folder is made one level deep, never a whole missing path)."""
+    """Refuse an output folder that neither exists nor can be made.
+
+    It can be made when its parent exists, is a folder and is writable: a folder is made one
+    level deep, never a whole missing path.
+
+    Parameters
+    ----------
+    folder : str or path-like
+        The output folder.
+
+    Returns
+    -------
+    pathlib.Path
+        The folder.
+
+    Raises
+    ------
+    SkylightError
+        For a file in the way, or a parent that is missing or not writable.
+    """
     folder = Path(folder)
     if folder.is_dir():
         return folder
@@ -200,7 +284,23 @@ def check_new_folder(folder):
 
 
 def make_folder(folder):
-    """Make the output folder ``folder`` when it is missing (its parent must exist)."""
+    """Make an output folder when it is missing (its parent must exist).
+
+    Parameters
+    ----------
+    folder : str or path-like
+        The output folder.
+
+    Returns
+    -------
+    pathlib.Path
+        The folder.
+
+    Raises
+    ------
+    SkylightError
+        For what `check_new_folder` refuses.
+    """
     folder = check_new_folder(folder)
     with contextlib.suppress(FileExistsError):
         folder.mkdir()
@@ -209,11 +309,38 @@ def make_folder(folder):
 
 @contextlib.contextmanager
 def atomic_path(path, overwrite=False):
-    """Yield a temporary path in the target's folder; rename it onto ``path`` on success.
+    """A temporary path in the target's folder, renamed onto the target on success.
 
     The temporary name keeps the target's suffix so that writers that choose a format by
     extension (OpenImageIO, Blender) still work. On any exception the temporary file is removed
     and the target is left as it was.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The target.
+    overwrite : bool
+        Allow replacing an existing file; without it the finished file is put in place by a hard
+        link, which fails when the name appeared meanwhile.
+
+    Yields
+    ------
+    pathlib.Path
+        The temporary file to write.
+
+    Raises
+    ------
+    SkylightError
+        For what `check_writable` refuses, or a name that appeared while it was written.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> with atomic_path(folder / "lux.txt") as tmp:
+    ...     _ = tmp.write_text("512")
+    >>> (folder / "lux.txt").read_text(), sorted(p.name for p in folder.iterdir())
+    ('512', ['lux.txt'])
     """
     path = check_writable(path, overwrite)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
@@ -231,8 +358,23 @@ def atomic_path(path, overwrite=False):
 
 
 def place(tmp, path, overwrite=False):
-    """Give the finished file ``tmp`` the name ``path`` (same folder): replacing what is there
-    only with ``overwrite``, else refused with SkylightError when the name exists by now."""
+    """Give a finished file its name in the same folder.
+
+    Parameters
+    ----------
+    tmp : str or path-like
+        The finished file.
+    path : str or path-like
+        Its name.
+    overwrite : bool
+        Replace what is there; without it the name must still be free.
+
+    Raises
+    ------
+    SkylightError
+        When the name is an input of the running command, or (without ``overwrite``) exists by
+        now.
+    """
     path = Path(path)
     _check_protected(path)
     if overwrite:
@@ -251,9 +393,33 @@ def place(tmp, path, overwrite=False):
 
 
 def move_into_place(staging, out, names, overwrite=False):
-    """Move the ``names`` written in ``staging`` into ``out`` (same file system); returns the
-    paths moved. Without ``overwrite`` nothing is moved when any of them exists in ``out`` (a
-    file that appeared there during the job): SkylightError, the outputs kept in ``staging``."""
+    """Move the outputs written in a staging folder into their destination (same file system).
+
+    Without ``overwrite`` nothing is moved when any of them exists in ``out`` (a file that
+    appeared there during the job).
+
+    Parameters
+    ----------
+    staging : str or path-like
+        The staging folder.
+    out : str or path-like
+        The destination folder.
+    names : iterable of str
+        The outputs' names; those not written are skipped.
+    overwrite : bool
+        Allow replacing files in ``out``.
+
+    Returns
+    -------
+    list of str
+        The paths moved.
+
+    Raises
+    ------
+    SkylightError
+        When an output exists in ``out`` (without ``overwrite``): nothing is moved, the outputs
+        are kept in ``staging``.
+    """
     staging, out = Path(staging), Path(out)
     ready = [name for name in names if (staging / name).exists()]
     appeared = [] if overwrite else [name for name in ready if (out / name).exists()]
@@ -287,23 +453,89 @@ def _new_file_mode():
 
 
 def write_bytes(path, data, overwrite=False):
-    """Write ``data`` (bytes) to ``path`` atomically."""
+    """Write bytes to a file atomically.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    data : bytes
+        Its contents.
+    overwrite : bool
+        Allow replacing an existing file.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    SkylightError
+        For what `atomic_path` refuses.
+    """
     with atomic_path(path, overwrite) as tmp:
         Path(tmp).write_bytes(data)
     return Path(path)
 
 
 def write_text(path, text, overwrite=False):
-    """Write ``text`` (UTF-8) to ``path`` atomically; a table (``.csv``) is checked to hold no
-    NaN or infinity first (``core.finite``)."""
+    """Write UTF-8 text to a file atomically.
+
+    A table (``.csv``) is checked to hold no NaN or infinity first (``core.finite``).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    text : str
+        Its contents.
+    overwrite : bool
+        Allow replacing an existing file.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    SkylightError
+        For a non-finite cell in a table, or what `atomic_path` refuses.
+    """
     if Path(path).suffix.lower() == ".csv":
         check_csv_text(text, str(path))
     return write_bytes(path, text.encode("utf-8"), overwrite)
 
 
 def write_json(path, obj, overwrite=False, provenance=None):
-    """Write ``obj`` as indented JSON to ``path`` atomically; a ``core.provenance.Provenance``
-    goes first, its keys at the top of the document (``obj`` is then a dict)."""
+    """Write a document as indented JSON to a file atomically.
+
+    A ``core.provenance.Provenance`` goes first, its keys at the top of the document (``obj`` is
+    then a dict).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    obj : object
+        A JSON-like tree, with no NaN or infinity.
+    overwrite : bool
+        Allow replacing an existing file.
+    provenance : core.provenance.Provenance or None
+        How it was made.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    SkylightError
+        For a NaN or an infinity in ``obj`` (``core.finite.json_text``), or what `atomic_path`
+        refuses.
+    """
     if provenance is not None:
         from .provenance import plain
 
@@ -329,16 +561,48 @@ if hasattr(errno, "EDQUOT"):
 
 
 def write_problem(err, what):
-    """One line for the ``OSError`` ``err`` met while writing ``what`` (a path or a
-    description): the system's reason and what to do about it."""
+    """One line for an ``OSError`` met while writing: the system's reason and what to do.
+
+    Parameters
+    ----------
+    err : OSError
+        The error.
+    what : str or path-like
+        What was being written (a path or a description).
+
+    Returns
+    -------
+    str
+        The line.
+
+    Examples
+    --------
+    >>> import errno
+    >>> write_problem(OSError(errno.ENOSPC, "No space left on device"), "out/lux.csv")
+    'cannot write out/lux.csv: No space left on device (the disk is full: ...)'
+    """
     reason = err.strerror or type(err).__name__
     advice = _WRITE_ADVICE.get(err.errno, "check the disk and the folder's permissions")
     return f"cannot write {what}: {reason} ({advice})"
 
 
 def write_failure(err, folder, what):
-    """The SkylightError for the ``OSError`` ``err`` met while a job wrote ``what`` into
-    ``folder`` (its outputs, which are not kept): :func:`write_problem`'s line."""
+    """The SkylightError for an ``OSError`` met while a job wrote into a folder.
+
+    Parameters
+    ----------
+    err : OSError
+        The error.
+    folder : str or path-like
+        The job's folder; its outputs are not kept.
+    what : str
+        What was being written.
+
+    Returns
+    -------
+    SkylightError
+        `write_problem`'s line, saying nothing was kept.
+    """
     return SkylightError(f"{write_problem(err, f'{what} in {folder}')}; nothing was kept")
 
 
@@ -347,9 +611,24 @@ LOW_SPACE_BYTES = 1 << 20
 
 
 def library_write_failure(path, reason):
-    """The SkylightError for a writer library's failure on ``path`` (OpenImageIO gives text, no
-    errno; ``path`` is a temporary file, so the message names its folder): a full disk or a
-    folder that cannot be written when the system says so, else the library's reason."""
+    """The SkylightError for a writer library's failure on a file.
+
+    OpenImageIO gives text, no errno, and ``path`` is a temporary file, so the message names its
+    folder: a full disk or a folder that cannot be written when the system says so, else the
+    library's reason.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file the library failed to write.
+    reason : str
+        The library's message.
+
+    Returns
+    -------
+    SkylightError
+        The error to raise.
+    """
     folder = Path(path).parent
     reason = " ".join(str(reason).split())
     try:
@@ -363,11 +642,25 @@ def library_write_failure(path, reason):
 # -- output folders and staging folders ----------------------------------------------------------
 @contextlib.contextmanager
 def output_folder(path):
-    """Make the output folder ``path`` (and its missing parents) for a job; when the job fails
-    (an exception leaves the block), the folders made here are removed again if they are still
-    empty, so a failed job leaves nothing behind. Yields the folder as a Path.
+    """Make a job's output folder (and its missing parents), removed again when the job fails.
 
-    Raises SkylightError (:func:`write_problem`) when the folder cannot be made.
+    When an exception leaves the block, the folders made here are removed if they are still
+    empty, so a failed job leaves nothing behind.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The output folder.
+
+    Yields
+    ------
+    pathlib.Path
+        The folder.
+
+    Raises
+    ------
+    SkylightError
+        When the folder cannot be made or is not writable (`write_problem`).
     """
     path = Path(path)
     made = []
@@ -434,14 +727,29 @@ class Staging:
 
 @contextlib.contextmanager
 def staging_folder(out, prefix):
-    """A new hidden staging folder ``out/PREFIX*`` for a job's outputs, locked for as long as
-    the job runs (yields a :class:`Staging`).
+    """A new hidden staging folder ``out/PREFIX*`` for a job's outputs, locked while the job runs.
 
     First the staging folders of the same ``prefix`` left in ``out`` by killed jobs are removed
-    (:func:`remove_stale_staging`). When the block ends the folder is removed with whatever is
-    left in it, unless :meth:`Staging.keep` was called: then it stays, unlocked and without its
-    lock file, and no later job takes it for a killed job's. A folder that cannot be made is
-    a SkylightError (:func:`write_failure`).
+    (`remove_stale_staging`). When the block ends the folder is removed with whatever is left in
+    it, unless ``Staging.keep`` was called: then it stays, unlocked and without its lock file,
+    and no later job takes it for a killed job's.
+
+    Parameters
+    ----------
+    out : str or path-like
+        The destination folder, which must exist.
+    prefix : str
+        The staging folders' name prefix (``.skylight-render-``, say).
+
+    Yields
+    ------
+    Staging
+        The folder and its lock.
+
+    Raises
+    ------
+    SkylightError
+        When the folder cannot be made (`write_failure`).
     """
     remove_stale_staging(out, prefix)
     try:
@@ -469,10 +777,26 @@ def staging_folder(out, prefix):
 
 
 def stale_staging(out, prefix):
-    """``(stale, unknown)``: the staging folders ``out/PREFIX*`` whose job is gone (their lock
-    file is free: the job that held it was killed), and those without a lock file (kept by
-    their job because a move was refused, or left by a release that made no lock) with their
-    age [s]. Folders whose job still runs are in neither."""
+    """The staging folders of killed jobs, and those nothing tells about.
+
+    Stale: the lock file is free (the job that held it was killed). Unknown: no lock file (kept by
+    their job because a move was refused, or left by a release that made no lock), or an empty
+    one (a job killed as it started). Folders whose job still runs are in neither.
+
+    Parameters
+    ----------
+    out : str or path-like
+        The destination folder.
+    prefix : str
+        The staging folders' name prefix.
+
+    Returns
+    -------
+    stale : list of pathlib.Path
+        Folders of killed jobs.
+    unknown : list of (pathlib.Path, float)
+        Other folders with their age [s].
+    """
     stale, unknown = [], []
     out = Path(out)
     if not out.is_dir():
@@ -506,9 +830,23 @@ def _age_s(path):
 
 
 def remove_stale_staging(out, prefix):
-    """Remove the staging folders of killed jobs in ``out`` (:func:`stale_staging`); returns
-    ``(removed, unknown)``: the folders removed and those left because nothing says their job is
-    gone (each with its age [s]), for the job to name to the user."""
+    """Remove the staging folders of killed jobs (`stale_staging`).
+
+    Parameters
+    ----------
+    out : str or path-like
+        The destination folder.
+    prefix : str
+        The staging folders' name prefix.
+
+    Returns
+    -------
+    removed : list of pathlib.Path
+        The folders removed.
+    unknown : list of (pathlib.Path, float)
+        Those left because nothing says their job is gone, with their age [s], for the job to
+        name to the user.
+    """
     stale, unknown = stale_staging(out, prefix)
     for path in stale:
         shutil.rmtree(path, ignore_errors=True)
@@ -516,9 +854,20 @@ def remove_stale_staging(out, prefix):
 
 
 def staging_note(out, unknown):
-    """One line naming the staging folders ``unknown`` (``(path, age [s])`` pairs from
-    :func:`remove_stale_staging`) left in ``out``, for the job's notes; None when there are
-    none."""
+    """One line naming the staging folders left in a destination, for the job's notes.
+
+    Parameters
+    ----------
+    out : str or path-like
+        The destination folder.
+    unknown : list of (pathlib.Path, float)
+        Folders and their age [s] (`remove_stale_staging`).
+
+    Returns
+    -------
+    str or None
+        The line, ages in hours; None when there are none.
+    """
     if not unknown:
         return None
     names = ", ".join(f"{path.name} ({age / 3600:.1f} h old)" for path, age in unknown)

@@ -41,8 +41,42 @@ def _first_non_finite(value, where="the document"):
 
 
 def json_text(obj, what="the output", **kwargs):
-    """``json.dumps(obj, allow_nan=False, **kwargs)``; a SkylightError naming the field and
-    ``what`` where ``obj`` holds a NaN or an infinity (nothing is written then)."""
+    """JSON text of a document, refusing a NaN or an infinity.
+
+    Parameters
+    ----------
+    obj : object
+        A JSON-like tree (dicts, lists, strings, numbers, None).
+    what : str
+        The output, for the message.
+    **kwargs
+        Further ``json.dumps`` options (``indent``, ``sort_keys``, ...).
+
+    Returns
+    -------
+    str
+        ``json.dumps(obj, allow_nan=False, **kwargs)``.
+
+    Raises
+    ------
+    SkylightError
+        Naming the field and ``what`` where ``obj`` holds a NaN or an infinity (RFC 8259 [1]_ has
+        neither); nothing is written then.
+
+    References
+    ----------
+    .. [1] T. Bray (ed.), "The JavaScript Object Notation (JSON) Data Interchange Format",
+       RFC 8259, 2017, section 6.
+
+    Examples
+    --------
+    >>> json_text({"lux": 512.0})
+    '{"lux": 512.0}'
+    >>> json_text({"lux": float("nan")}, "result.json")
+    Traceback (most recent call last):
+        ...
+    skylight_addon.core.errors.SkylightError: result.json: the document.lux would be nan, ...
+    """
     try:
         return json.dumps(obj, allow_nan=False, **kwargs)
     except ValueError:
@@ -55,7 +89,25 @@ def json_text(obj, what="the output", **kwargs):
 
 
 def check_finite(array, what):
-    """Raise a SkylightError naming ``what`` when ``array`` holds a NaN or an infinity."""
+    """Refuse an array that holds a NaN or an infinity.
+
+    Parameters
+    ----------
+    array : array_like
+        The values about to be written.
+    what : str
+        The output, for the message.
+
+    Returns
+    -------
+    array_like
+        ``array`` itself.
+
+    Raises
+    ------
+    SkylightError
+        Naming ``what`` and the count of non-finite values.
+    """
     values = np.asarray(array)
     if values.dtype.kind in "fc" and not np.all(np.isfinite(values)):
         bad = int(np.size(values) - np.count_nonzero(np.isfinite(values)))
@@ -65,16 +117,57 @@ def check_finite(array, what):
 
 
 def cell(value, spec=".6g"):
-    """A table cell: ``value`` formatted with ``spec``, or empty where it is None or not a
-    finite number (an unknown figure)."""
+    """A table cell: a value formatted, or empty where it is unknown.
+
+    Parameters
+    ----------
+    value : float or None
+        The figure.
+    spec : str
+        ``format``'s spec.
+
+    Returns
+    -------
+    str
+        The text; '' for None or a number that is not finite.
+
+    Examples
+    --------
+    >>> cell(1234.5678), cell(None), cell(float("inf"))
+    ('1234.57', '', '')
+    """
     if value is None or (isinstance(value, (float, np.floating)) and not np.isfinite(value)):
         return ""
     return format(value, spec)
 
 
 def check_csv_text(text, what):
-    """Raise a SkylightError naming ``what`` and the line when a cell of the table ``text``
-    (``#`` lines are comments) is a NaN or an infinity."""
+    r"""Refuse a table with a NaN or infinite cell.
+
+    Parameters
+    ----------
+    text : str
+        The CSV table; ``#`` lines are comments.
+    what : str
+        The output, for the message.
+
+    Returns
+    -------
+    str
+        ``text`` itself.
+
+    Raises
+    ------
+    SkylightError
+        Naming ``what`` and the line of the first such cell.
+
+    Examples
+    --------
+    >>> check_csv_text("# made by skylight\nx,lux\n1,inf\n", "table.csv")
+    Traceback (most recent call last):
+        ...
+    skylight_addon.core.errors.SkylightError: table.csv line 3: a cell would be inf, ...
+    """
     if not _MAYBE_NON_FINITE.search(text):
         return text
     for number, line in enumerate(text.splitlines(), 1):

@@ -33,9 +33,27 @@ from .finite import json_text
 
 
 def plain(value):
-    """``value`` with plain JSON types only: numpy scalars and arrays as numbers and lists, a
-    non-finite number as None (``NaN`` is not JSON), datetimes in ISO 8601, anything else as
-    its text."""
+    """A value with plain JSON types only.
+
+    Numpy scalars and arrays become numbers and lists, a non-finite number None (NaN is not JSON),
+    datetimes ISO 8601 text, anything else its text.
+
+    Parameters
+    ----------
+    value : object
+        A tree of dicts, lists, tuples, arrays and scalars.
+
+    Returns
+    -------
+    object
+        The same tree in dicts, lists, str, int, float, bool and None.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> plain({"lux": np.float32(512.0), "u0": float("nan"), "grid": np.arange(3)})
+    {'lux': 512.0, 'u0': None, 'grid': [0, 1, 2]}
+    """
     if isinstance(value, dict):
         return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple, np.ndarray)):
@@ -52,15 +70,44 @@ def plain(value):
 
 
 def result_line(obj):
-    """A command's one-line JSON result: ``obj`` with its unknown figures as null
-    (:func:`plain`), never NaN (``core.finite.json_text``)."""
+    """A command's one-line JSON result, its unknown figures as null.
+
+    Parameters
+    ----------
+    obj : object
+        The result (`plain` makes it JSON-ready).
+
+    Returns
+    -------
+    str
+        One line of JSON, never NaN (``core.finite.json_text``).
+
+    Examples
+    --------
+    >>> result_line({"uniformity": float("nan"), "mean_lux": 312.5})
+    '{"uniformity": null, "mean_lux": 312.5}'
+    """
     return json_text(plain(obj), "the result line")
 
 
 def as_provenance(record, where):
-    """``record`` as a Provenance: itself, an empty one for None, or (the earlier release's
-    spelling, accepted for one release with a DeprecationWarning) a dict of metadata as the
-    settings. ``where`` names the function it was given to."""
+    """A record as a Provenance: itself, an empty one for None, or a dict's settings.
+
+    A dict of metadata, the earlier release's spelling, is accepted for one release with a
+    DeprecationWarning, as the settings.
+
+    Parameters
+    ----------
+    record : Provenance or dict or None
+        What the caller gave.
+    where : str
+        The function it was given to, for the warning.
+
+    Returns
+    -------
+    Provenance
+        The record.
+    """
     if record is None or isinstance(record, Provenance):
         return record if record is not None else Provenance()
     from .deprecation import warn_deprecated
@@ -71,7 +118,23 @@ def as_provenance(record, where):
 
 
 def as_text(value):
-    """A value as header text: itself when text, else compact JSON."""
+    """A value as header text: itself when text, else compact JSON.
+
+    Parameters
+    ----------
+    value : object
+        Text or a JSON-like tree.
+
+    Returns
+    -------
+    str
+        One line.
+
+    Examples
+    --------
+    >>> as_text("cie:12"), as_text({"samples": 64})
+    ('cie:12', '{"samples": 64}')
+    """
     if isinstance(value, str):
         return value
     return json_text(plain(value), "a record", separators=(", ", ": "))

@@ -42,7 +42,28 @@ class Site:
 
 
 def parse_site(text):
-    """``"47.6,-122.3"`` or ``"47.6,-122.3,56"`` -> Site (longitude east positive)."""
+    """The ``Site`` of ``--site LAT,LON[,ELEV]`` (longitude east positive).
+
+    Parameters
+    ----------
+    text : str
+        ``"47.6,-122.3"`` or ``"47.6,-122.3,56"``: degrees north, degrees east, metres.
+
+    Returns
+    -------
+    Site
+        The place.
+
+    Raises
+    ------
+    SkylightError
+        For text that is not two or three numbers, or a value out of its range.
+
+    Examples
+    --------
+    >>> parse_site("47.6, -122.3, 56")
+    Site(latitude=47.6, longitude=-122.3, elevation=56.0, name='')
+    """
     parts = [p.strip() for p in str(text).split(",")]
     try:
         numbers = [float(p) for p in parts]
@@ -57,7 +78,28 @@ def parse_site(text):
 
 
 def parse_time(text):
-    """ISO 8601 date and time with a UTC offset, e.g. ``2026-03-21T15:00-08:00`` -> aware datetime."""
+    """The aware datetime of an ISO 8601 date and time with a UTC offset.
+
+    Parameters
+    ----------
+    text : str
+        E.g. ``2026-03-21T15:00-08:00``.
+
+    Returns
+    -------
+    datetime.datetime
+        With its offset.
+
+    Raises
+    ------
+    SkylightError
+        For text that is not ISO 8601, or a time without a UTC offset.
+
+    Examples
+    --------
+    >>> parse_time("2026-03-21T15:00-08:00").isoformat()
+    '2026-03-21T15:00:00-08:00'
+    """
     try:
         when = _dt.datetime.fromisoformat(str(text).strip())
     except ValueError:
@@ -68,7 +110,23 @@ def parse_time(text):
 
 
 def require_aware(when):
-    """Return ``when`` if it carries a UTC offset; a naive datetime is an error that says so."""
+    """A datetime that carries a UTC offset, as it is.
+
+    Parameters
+    ----------
+    when : datetime.datetime
+        The instant.
+
+    Returns
+    -------
+    datetime.datetime
+        ``when``.
+
+    Raises
+    ------
+    SkylightError
+        For a naive datetime, saying how to give the offset.
+    """
     if when.tzinfo is None or when.utcoffset() is None:
         raise SkylightError(
             f"time {when.isoformat()} has no UTC offset; give one, e.g. "
