@@ -73,7 +73,6 @@ PENDING = {
     "image_limits.py",
     "lighting.py",
     "limits.py",
-    "office_model.py",
     "outputs/_draw.py",
     "outputs/falsecolor.py",
     "outputs/heatmap.py",
@@ -82,8 +81,6 @@ PENDING = {
     "outputs/statistics.py",
     "outputs/tonemap.py",
     "sensor_batches.py",
-    "sensor_placement.py",
-    "sensor_points.py",
 }
 """Modules (paths under core/) whose docstrings are still being brought to the standard."""
 

@@ -51,7 +51,18 @@ class Polygon:
 
 
 def load_spec(path):
-    """The office spec as a dict."""
+    """The office spec as a dict.
+
+    Parameters
+    ----------
+    path : str or path-like
+        ``scripts/office_spec.json`` or another spec of its form.
+
+    Returns
+    -------
+    dict
+        ``room``, ``window``, ``desk``, ``sensors`` and the materials (lengths [m]).
+    """
     return json.loads(Path(path).read_text(encoding="utf-8"))
 
 
@@ -95,7 +106,19 @@ def _wall_with_hole(group, x, y_range, z_range, hole_y, hole_z, normal_sign):
 
 
 def office_polygons(spec):
-    """All polygons of the office: interior, reveal, outer shell, desk and glazing."""
+    """All polygons of the office: interior, reveal, outer shell, desk and glazing.
+
+    Parameters
+    ----------
+    spec : dict
+        The office spec (`load_spec`).
+
+    Returns
+    -------
+    list of Polygon
+        Counter-clockwise about their normals: into the room for the interior, outward for the
+        shell and the desk (module docstring).
+    """
     room, window, desk = spec["room"], spec["window"], spec["desk"]
     (x0, x1), (y0, y1), (z0, z1) = room["x"], room["y"], room["z"]
     t = float(room["wall_thickness"])
@@ -127,7 +150,29 @@ def office_polygons(spec):
 
 
 def workplane_points(spec):
-    """The workplane grid: points (N, 3) [m] (every x with every y, x fastest) and normals."""
+    """The workplane grid's points and normals.
+
+    Parameters
+    ----------
+    spec : dict
+        The office spec (`load_spec`): ``sensors.workplane`` gives ``x``, ``y``, ``z`` and
+        ``normal``.
+
+    Returns
+    -------
+    points : ndarray (N, 3)
+        Every x with every y, x fastest [m].
+    normals : ndarray (N, 3)
+        The workplane's normal for each.
+
+    Examples
+    --------
+    >>> spec = {"sensors": {"workplane": {"x": [1.0, 2.0], "y": [0.5], "z": 0.8,
+    ...                                   "normal": [0, 0, 1]}}}
+    >>> points, normals = workplane_points(spec)
+    >>> points.tolist(), normals.shape
+    ([[1.0, 0.5, 0.8], [2.0, 0.5, 0.8]], (2, 3))
+    """
     grid = spec["sensors"]["workplane"]
     xs, ys, z = grid["x"], grid["y"], float(grid["z"])
     points = np.array([(x, y, z) for y in ys for x in xs], dtype=np.float64)

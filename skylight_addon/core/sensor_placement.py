@@ -80,6 +80,12 @@ def place_sensors(points_m, normals, cast, labels):
     Returns
     -------
     Placement
+        The points after lifting, with the sensors lifted and the notes on them.
+
+    Raises
+    ------
+    SkylightError
+        For a sensor inside a closed solid, naming it and its position.
     """
     points = np.array(points_m, dtype=np.float64).reshape(-1, 3)
     normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)

@@ -18,10 +18,23 @@ COLUMNS = ("x", "y", "z", "nx", "ny", "nz")
 def read_sensor_points(path):
     """Read a CSV of ``x,y,z,nx,ny,nz`` rows [m, unit normal]; a header row is optional.
 
+    Parameters
+    ----------
+    path : str or path-like
+        The table; ``#`` rows are comments, the first row may be the column names.
+
     Returns
     -------
     points_m : ndarray, shape (N, 3)
+        Positions [m].
     normals : ndarray, shape (N, 3), normalised
+        The directions the sensors face.
+
+    Raises
+    ------
+    SkylightError
+        For a missing file, a row that is not six finite numbers, no row, or a zero normal:
+        one line naming the file and row.
     """
     path = Path(path)
     if not path.is_file():
@@ -75,6 +88,21 @@ def grid_in_polygon(polygon_m, normal, spacing_m, height_m):
     Returns
     -------
     ndarray, shape (N, 3)
+        The points [m]; none when the polygon is narrower than one pitch.
+
+    Raises
+    ------
+    SkylightError
+        For a spacing that is not positive.
+
+    Examples
+    --------
+    A 2 m x 1 m floor at a 0.5 m pitch: 4 x 2 points, the first a quarter metre in, 0.8 m up.
+
+    >>> floor = [[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]]
+    >>> points = grid_in_polygon(floor, [0, 0, 1], 0.5, 0.8)
+    >>> len(points), sorted({round(float(x), 3) for x in points[:, 0]}), float(points[0, 2])
+    (8, [0.25, 0.75, 1.25, 1.75], 0.8)
     """
     if spacing_m <= 0:
         raise SkylightError(f"sensor spacing must be > 0 m, got {spacing_m}")
