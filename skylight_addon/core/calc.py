@@ -297,10 +297,32 @@ class _Parser:
 def parse(text, source="the .cal file"):
     """The definitions of a .cal text, by name (a later definition replaces an earlier one).
 
+    Parameters
+    ----------
+    text : str
+        The file's text in Radiance's calc language.
+    source : str
+        The file, for the messages.
+
+    Returns
+    -------
+    dict
+        {name: Definition}, for an `Evaluator`.
+
     Raises
     ------
     SkylightError
         Not the calc language, or over a limit of the module docstring (one line).
+
+    References
+    ----------
+    .. [1] Radiance's rcalc(1) and pcomb(1) manual pages; ``src/common/calexpr.c``.
+
+    Examples
+    --------
+    >>> definitions = parse("{ falloff } ro = 1 - 2e-5 * r * r; r = 10; go = ro; bo = ro;")
+    >>> sorted(definitions), float(Evaluator(definitions).value("ro"))
+    (['bo', 'go', 'r', 'ro'], 0.998)
     """
     text = str(text)
     if len(text) > MAX_SOURCE_CHARS:

@@ -64,8 +64,33 @@ RELATIVE_EXPOSURE_ISO = 100.0
 
 
 def mid_grey_level(response):
-    """The linear level I_mid [-] at which the camera puts a metered scene (module doc): half
-    of full scale for a display-referred response, q K_m / 78 for a linear (RAW) one."""
+    """The linear level I_mid [-] at which the camera puts a metered scene (module docstring).
+
+    Half of full scale for a display-referred response; q K_m / 78 for a linear (RAW) one.
+
+    Parameters
+    ----------
+    response : ResponseCurve
+        The camera's response, normalised to 1 at the white end.
+
+    Returns
+    -------
+    float
+        I_mid [-], the luminance-weighted mean of the channels' levels.
+
+    References
+    ----------
+    .. [1] ISO 2720:1974 (K_m = 12.5 cd s m^-2, q = 0.65); ISO 12232:2006 (saturation-based
+       speed S = 78 / H_sat).
+
+    Examples
+    --------
+    A linear response: 0.65 x 12.5 / 78.
+
+    >>> from skylight_addon.core.hdr.response import linear_response
+    >>> round(mid_grey_level(linear_response()), 4)
+    0.1042
+    """
     if response.method == "linear":
         return METER_CALIBRATION_K * LENS_EXPOSURE_FACTOR_Q / SATURATION_SPEED_CONSTANT
     x = np.linspace(0.0, 1.0, response.levels)
@@ -107,10 +132,26 @@ class AbsoluteScale:
 
 
 def exif_scale(bracket, response):
-    """The AbsoluteScale of a bracket merged with ``response`` (module doc).
+    """The AbsoluteScale of a bracket merged with a response (module docstring).
 
     Frames without an ISO speed or f-number were given ISO 100 and f/1 by the bracket
-    (:attr:`core.hdr.frames.Frame.relative_exposure`); the scale says so in ``assumed``.
+    (``core.hdr.frames.Frame.relative_exposure``); the scale says so in ``assumed``.
+
+    Parameters
+    ----------
+    bracket : Bracket
+        The frames and their EXIF exposure.
+    response : ResponseCurve
+        The response the frames were merged with.
+
+    Returns
+    -------
+    AbsoluteScale
+        K_m / (100 K I_mid) [W s/(sr m2)] and what it assumes.
+
+    References
+    ----------
+    .. [1] ISO 2720:1974, the reflected-light meter equation N^2 / t = L S / K_m.
     """
     level = mid_grey_level(response)
     assumed = []

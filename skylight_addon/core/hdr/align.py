@@ -48,8 +48,27 @@ def _pyramid(grey, levels):
 
 
 def shifted(a, dy, dx):
-    """``a`` moved by (dy, dx) [px] along its first two axes (bitmaps or frame codes); the
-    uncovered borders become 0 (False in a bitmap; in frame codes, black: no weight)."""
+    """An array moved by whole pixels along its first two axes, the uncovered borders 0.
+
+    Parameters
+    ----------
+    a : ndarray (H, W, ...)
+        A bitmap or a frame's codes.
+    dy, dx : int
+        The move [px], down and right positive.
+
+    Returns
+    -------
+    ndarray
+        Of ``a``'s shape and type; the uncovered borders 0 (False in a bitmap; in frame codes,
+        black: no weight).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> shifted(np.arange(1, 5).reshape(2, 2), 0, 1).tolist()
+    [[0, 1], [0, 3]]
+    """
     out = np.zeros_like(a)
     h, w = a.shape[:2]
     ys, yd = (slice(0, h - dy), slice(dy, h)) if dy >= 0 else (slice(-dy, h), slice(0, h + dy))
@@ -63,7 +82,31 @@ _STEPS = ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), 
 
 
 def find_shift(reference_grey, grey, levels=LEVELS):
-    """Integer shift (dy, dx) [px] that moves ``grey`` onto ``reference_grey``."""
+    """The integer shift that moves a frame onto a reference, by median threshold bitmaps.
+
+    Ward's alignment [1]_: each level of an image pyramid compares the frames' median threshold
+    bitmaps, outside an exclusion band about the median, over the nine one-pixel steps about the
+    coarser level's shift, doubled at each finer level.
+
+    Parameters
+    ----------
+    reference_grey : ndarray (H, W)
+        The reference frame's grey levels.
+    grey : ndarray (H, W)
+        The frame to move.
+    levels : int
+        Pyramid levels (a shift of up to 2^levels - 1 pixels).
+
+    Returns
+    -------
+    dy, dx : int
+        The shift [px] (`shifted`).
+
+    References
+    ----------
+    .. [1] G. Ward, "Fast, robust image registration for compositing high dynamic range
+       photographs from hand-held exposures", Journal of Graphics Tools 8(2), 17-30, 2003.
+    """
     ref_pyr = _pyramid(reference_grey, levels)
     pyr = _pyramid(grey, levels)
     dy = dx = 0
@@ -87,7 +130,24 @@ def find_shift(reference_grey, grey, levels=LEVELS):
 
 
 def frame_shifts(frames, read):
-    """Shift (dy, dx) [px] of each frame onto the middle exposure (reads each frame once more)."""
+    """The shift of each frame onto the middle exposure (each frame read once more).
+
+    Parameters
+    ----------
+    frames : sequence of Frame
+        The bracket's frames, in exposure order.
+    read : callable
+        ``read(frame)`` -> the frame's pixels.
+
+    Returns
+    -------
+    list of (int, int)
+        (dy, dx) [px] per frame; (0, 0) for the middle one.
+
+    References
+    ----------
+    .. [1] G. Ward, Journal of Graphics Tools 8(2), 17-30, 2003.
+    """
     middle = len(frames) // 2
     ref = _grey(read(frames[middle]))
     shifts = []

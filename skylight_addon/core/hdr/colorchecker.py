@@ -35,7 +35,39 @@ NEUTRAL_PATCHES = slice(18, 23)  # white .. neutral 3.5 (black excluded: noisy)
 
 
 def reference_rgb(chart=DEFAULT_CHART):
-    """The chart's 24 reference patches as linear Rec.709 (D65) RGB, Y of white about 0.9 [-]."""
+    """The chart's 24 reference patches as linear Rec.709 (D65) RGB [-].
+
+    From colour-science's ``CCS_COLOURCHECKERS`` xyY, adapted from the chart's illuminant to D65
+    by Bradford.
+
+    Parameters
+    ----------
+    chart : str
+        The chart's name in ``colour.CCS_COLOURCHECKERS``.
+
+    Returns
+    -------
+    ndarray (24, 3)
+        Chart order; the white patch's Y is the chart's published 0.88.
+
+    Raises
+    ------
+    SkylightError
+        For an unknown chart, or without colour-science.
+
+    References
+    ----------
+    .. [1] C. S. McCamy, H. Marcus, J. G. Davidson, J. Applied Photographic Engineering 2(3),
+       95-99, 1976; X-Rite's post-November-2014 values, as colour-science carries them.
+
+    Examples
+    --------
+    The white patch (19) keeps its Y = 0.8807 through the adaptation:
+
+    >>> from skylight_addon.core.photometry import relative_luminance
+    >>> round(float(relative_luminance(reference_rgb()[18])), 3)
+    0.88
+    """
     colour = require("colour", "ND colour correction from a ColorChecker")
 
     if chart not in colour.CCS_COLOURCHECKERS:
@@ -60,7 +92,25 @@ def _homography(src, dst):
 
 
 def patch_centres(corners):
-    """Picture positions (x, y) [px] of the 24 patch centres, shape (24, 2), from the grid corners."""
+    """Picture positions of the 24 patch centres, from the grid's corners.
+
+    Parameters
+    ----------
+    corners : array_like (4, 2)
+        (x, y) [px] of the grid's outer corners: top-left (at patch 1), top-right (patch 6),
+        bottom-right (patch 24), bottom-left (patch 19).
+
+    Returns
+    -------
+    ndarray (24, 2)
+        (x, y) [px], chart order, through the projective map of the corners.
+
+    Examples
+    --------
+    >>> centres = patch_centres([(0, 0), (60, 0), (60, 40), (0, 40)])
+    >>> [round(float(v), 6) for v in centres[0]], [round(float(v), 6) for v in centres[23]]
+    ([5.0, 5.0], [55.0, 35.0])
+    """
     corners = np.asarray(corners, dtype=np.float64).reshape(4, 2)
     hmat = _homography([(0, 0), (6, 0), (6, 4), (0, 4)], corners)
     u, v = np.meshgrid(np.arange(6) + 0.5, np.arange(4) + 0.5)
@@ -69,7 +119,27 @@ def patch_centres(corners):
 
 
 def sample_patches(rgb, corners, fraction=0.4):
-    """Median RGB of each patch's central square (``fraction`` of the patch pitch), shape (24, 3)."""
+    """Median RGB of each patch's central square.
+
+    Parameters
+    ----------
+    rgb : array_like (H, W, 3)
+        The picture of the chart, linear.
+    corners : array_like (4, 2)
+        The grid's outer corners [px] (`patch_centres`).
+    fraction : float
+        The square's side as a share of the patch pitch [-].
+
+    Returns
+    -------
+    ndarray (24, 3)
+        Chart order.
+
+    Raises
+    ------
+    SkylightError
+        For a patch outside the picture.
+    """
     rgb = np.asarray(rgb)
     h, w = rgb.shape[:2]
     centres = patch_centres(corners)
@@ -88,18 +158,44 @@ def sample_patches(rgb, corners, fraction=0.4):
 
 
 def fit_correction(measured, chart=DEFAULT_CHART):
-    """3 x 3 matrix M with corrected = M @ measured, fitted to the chart's reference by least squares.
+    """The 3 x 3 matrix M with corrected = M @ measured, fitted to the chart's reference.
+
+    Least squares, after the reference is scaled to the measured neutral patches' mean
+    luminance (module docstring).
 
     Parameters
     ----------
     measured : array_like, shape (24, 3)
         Linear RGB of the patches as photographed (through the filter), chart order.
+    chart : str
+        The chart's name in ``colour.CCS_COLOURCHECKERS``.
 
     Returns
     -------
     matrix : ndarray (3, 3)
+        M.
     rms : float
         Residual RMS relative to the scaled reference white [-].
+
+    Raises
+    ------
+    SkylightError
+        For values that are not 24 finite RGB triples, black neutral patches, an unknown chart,
+        or no colour-science.
+
+    References
+    ----------
+    .. [1] C. S. McCamy, H. Marcus, J. G. Davidson, "A color-rendition chart", J. Applied
+       Photographic Engineering 2(3), 95-99, 1976.
+
+    Examples
+    --------
+    The reference itself needs no correction:
+
+    >>> import numpy as np
+    >>> matrix, rms = fit_correction(reference_rgb())
+    >>> bool(np.allclose(matrix, np.eye(3))), rms < 1e-12
+    (True, True)
     """
     meas = np.asarray(measured, dtype=np.float64)
     if meas.shape != (24, 3) or not np.all(np.isfinite(meas)):
@@ -118,7 +214,24 @@ def fit_correction(measured, chart=DEFAULT_CHART):
 
 
 def read_patches(path):
-    """24 patch RGB values from a CSV (``r,g,b`` per line, optional header) or JSON list file."""
+    """Read 24 patch RGB values from a CSV or JSON file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        CSV (``r,g,b`` per line, the last three cells, optional header) or JSON (a list, or
+        ``{"patches": [...]}``).
+
+    Returns
+    -------
+    ndarray (24, 3)
+        Chart order.
+
+    Raises
+    ------
+    SkylightError
+        For a missing file, text that does not parse, or not 24 x 3 values.
+    """
     path = Path(path)
     if not path.is_file():
         raise SkylightError(f"patch file {path} not found; check the path")
@@ -140,7 +253,22 @@ def read_patches(path):
 
 
 def apply_matrix(rgb, matrix, rows=256):
-    """rgb (H, W, 3) <- rgb @ matrix.T, in place, a block of rows at a time; returns rgb."""
+    """Apply a 3 x 3 colour matrix to a picture in place, a block of rows at a time.
+
+    Parameters
+    ----------
+    rgb : ndarray (H, W, 3)
+        The picture; overwritten with rgb @ matrix.T.
+    matrix : array_like (3, 3)
+        M (`fit_correction`).
+    rows : int
+        Rows per block (the float32 temporary's size).
+
+    Returns
+    -------
+    ndarray
+        ``rgb``.
+    """
     mt = np.asarray(matrix, dtype=np.float32).T
     for r0 in range(0, rgb.shape[0], rows):
         block = rgb[r0:r0 + rows]

@@ -38,9 +38,20 @@ def _frame_names(frames, most=4):
 
 
 def check_frames_per_aperture(bracket):
-    """Raise SkylightError when an aperture of ``bracket`` has a single frame (each aperture
-    is merged on its own and needs at least two exposures): the message names the lone
-    frames, their apertures, the others' and what to do."""
+    """Refuse a bracket with an aperture of a single frame.
+
+    Each aperture is merged on its own and needs at least two exposures.
+
+    Parameters
+    ----------
+    bracket : Bracket
+        The frames and their f-numbers.
+
+    Raises
+    ------
+    SkylightError
+        Naming the lone frames, their apertures, the others' and what to do.
+    """
     groups = bracket.by_aperture()
     alone = [g for g in groups if len(g.frames) < 2]
     if not alone:
@@ -128,10 +139,26 @@ def merge_apertures(bracket, response, vignetting=None, angle_deg=None, nd_colou
 
 
 def correct_vignetting(part, vignetting, f_number, angle_deg=None, model=None, rows=128):
-    """Multiply a partial merge (``merge.MergeResult``) by its aperture's vignetting filter
-    1 / V, in place, a block of rows at a time; its weights are divided by the filter's square
-    (the variance of the corrected value grows by it), of the luminance for a filter per
-    channel."""
+    """Correct a partial merge for its aperture's vignetting, in place, a block of rows at a time.
+
+    The pixels are multiplied by the filter 1 / V; the weights are divided by the filter's square
+    (the variance of the corrected value grows by it), of the luminance for a filter per channel.
+
+    Parameters
+    ----------
+    part : MergeResult
+        One aperture's merge (``rgb`` and ``weight`` are changed).
+    vignetting : VignettingProfile
+        The lens's vignetting.
+    f_number : float
+        The aperture's f-number [-].
+    angle_deg : ndarray (H, W) or None
+        Each pixel's angle from the optical axis [deg], where no ``model`` is given.
+    model : FisheyeModel or None
+        The picture's lens geometry, from which the profile computes the gain per row block.
+    rows : int
+        Rows per block.
+    """
     height = part.rgb.shape[0]
     y = np.asarray(LUMINANCE_WEIGHTS, dtype=np.float32)
     for r0 in range(0, height, rows):

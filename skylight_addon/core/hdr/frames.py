@@ -161,7 +161,23 @@ class Bracket:
 
 
 def parse_exposure_value(text):
-    """An exposure time [s] from ``"0.125"``, ``"1/8"`` or ``"1/0.5"``; None when not a number."""
+    """An exposure time from text such as ``"0.125"``, ``"1/8"`` or ``"1/0.5"``.
+
+    Parameters
+    ----------
+    text : str
+        The value, a trailing ``s`` allowed.
+
+    Returns
+    -------
+    float or None
+        The time [s]; None when the text is not a number.
+
+    Examples
+    --------
+    >>> parse_exposure_value("1/8"), parse_exposure_value("2s"), parse_exposure_value("f/8")
+    (0.125, 2.0, None)
+    """
     text = text.strip().rstrip("s")
     try:
         if "/" in text:
@@ -182,10 +198,21 @@ def read_exposure_list(path):
     ``1/125``) or a bare ``EXPOSURE_S``, which then applies to the frames in the order of their
     file names.
 
+    Parameters
+    ----------
+    path : str or path-like
+        The list file (``--exposures``).
+
     Returns
     -------
     dict
-        ``{"by_name": {file name: (t_s, N or None, S or None)}, "in_order": [t_s, ...]}``.
+        ``{"by_name": {file name: (t_s, N or None, S or None)}, "in_order": [t_s, ...]}``,
+        exposure times [s], f-numbers [-] and ISO speeds [-].
+
+    Raises
+    ------
+    SkylightError
+        For a file that cannot be read, or a line whose values are not numbers in range.
     """
     path = Path(path)
     try:

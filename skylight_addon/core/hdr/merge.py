@@ -289,6 +289,14 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
     Returns
     -------
     MergeResult
+        The relative radiance map [1/s] (H, W, 3), the saturated pixels, the weights, the
+        ghost mask and the merge's record.
+
+    Raises
+    ------
+    SkylightError
+        For fewer than two frames, display-referred frames without a response, or frames
+        that do not read or differ in size.
     """
     frames = bracket.frames
     if len(frames) < 2:

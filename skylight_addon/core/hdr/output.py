@@ -38,7 +38,25 @@ EXR_SUFFIXES = (".exr",)
 
 
 def sidecar_paths(out):
-    """(mask PNG, JSON record) paths for the output picture ``out``."""
+    """The mask PNG and JSON record paths beside an output picture.
+
+    Parameters
+    ----------
+    out : str or path-like
+        The merged picture.
+
+    Returns
+    -------
+    mask : pathlib.Path
+        ``STEM.saturated.png``.
+    record : pathlib.Path
+        ``STEM.merge.json``.
+
+    Examples
+    --------
+    >>> [p.name for p in sidecar_paths("out/sky.hdr")]
+    ['sky.saturated.png', 'sky.merge.json']
+    """
     out = Path(out)
     return out.with_name(out.stem + MASK_SUFFIX), out.with_name(out.stem + RECORD_SUFFIX)
 
@@ -79,6 +97,7 @@ def write_merged(out, rgb, saturated, record, view=None, command="", overwrite=F
     rgb : ndarray float32 (H, W, 3)
         Pixels (L / K after calibration, relative radiance before).
     saturated : ndarray bool (H, W)
+        Pixels saturated in every frame (their value a lower bound).
     record : dict
         How it was made (merge metadata, calibration); written into every output as its
         ``core.provenance.Provenance`` (the frames are its inputs, DETAIL_KEYS its details).
@@ -86,6 +105,8 @@ def write_merged(out, rgb, saturated, record, view=None, command="", overwrite=F
         Radiance view options of the lens geometry.
     command : str
         The command line or operator that made it.
+    overwrite : bool
+        Allow replacing existing files.
     header_lines : sequence of str
         Further geometry lines (skylight's ``FISHEYE=``).
 
@@ -93,6 +114,11 @@ def write_merged(out, rgb, saturated, record, view=None, command="", overwrite=F
     -------
     list of Path
         The files written.
+
+    Raises
+    ------
+    SkylightError
+        For another suffix, an output that exists (without ``overwrite``) or cannot be written.
     """
     from ..imageio import write_exr, write_hdr
     from ..provenance import Provenance

@@ -45,10 +45,31 @@ WEIGHT_HIGH = 0.99
 
 
 def hat_weights(levels=LEVELS, low=WEIGHT_LOW, high=WEIGHT_HIGH):
-    """Debevec and Malik's hat weighting over codes 0..levels-1 [-] (peak 1, zero outside (low, high)).
+    """Debevec and Malik's hat weighting over codes 0..levels-1 [-].
 
     w(x) = x - low for x <= (low + high) / 2, high - x above, with x = z / (levels - 1);
     normalised to a maximum of 1 and clipped at 0.
+
+    Parameters
+    ----------
+    levels : int
+        Codes.
+    low, high : float
+        Normalised codes outside which the weight is 0 [-].
+
+    Returns
+    -------
+    ndarray (levels,)
+        The weights, peak 1 in the middle.
+
+    References
+    ----------
+    .. [1] P. E. Debevec, J. Malik, SIGGRAPH 1997, eq. 4.
+
+    Examples
+    --------
+    >>> [round(float(v), 3) for v in hat_weights(5, 0.0, 1.0)]
+    [0.0, 0.5, 1.0, 0.5, 0.0]
     """
     x = np.linspace(0.0, 1.0, levels)
     w = np.where(x <= 0.5 * (low + high), x - low, high - x)
@@ -154,13 +175,26 @@ def solve_robertson(codes, exposures, levels=LEVELS, iterations=30, tolerance=1e
     Parameters
     ----------
     codes : ndarray of int, shape (pixels, frames)
+        Each pixel's code in each frame, 0..levels-1.
     exposures : ndarray, shape (frames,)
         Relative exposures t_j [s].
+    levels : int
+        Codes of the response table.
+    iterations : int
+        Most alternations.
+    tolerance : float
+        Relative RMS change of I that ends them [-].
 
     Returns
     -------
     ndarray, shape (levels,)
         g = ln I per code (codes never observed interpolated).
+
+    References
+    ----------
+    .. [1] M. A. Robertson, S. Borman, R. L. Stevenson, "Estimation-theoretic approach to
+       dynamic range enhancement using multiple exposures", Journal of Electronic Imaging
+       12(2), 219-228, 2003.
     """
     z = np.asarray(codes, dtype=np.int64)
     t = np.asarray(exposures, dtype=np.float64)
@@ -269,11 +303,36 @@ class ResponseCurve:
 
 
 def now_iso():
+    """The current UTC time in ISO 8601, to the second, for a response's record.
+
+    Returns
+    -------
+    str
+        E.g. ``2026-06-21T12:00:00+00:00``.
+    """
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
 
 
 def linear_response(levels=LEVELS):
-    """The identity response of a linear (RAW) frame: I(z) = z / (levels - 1), floored above zero."""
+    """The identity response of a linear (RAW) frame: I(z) = z / (levels - 1), floored above zero.
+
+    Parameters
+    ----------
+    levels : int
+        Codes of the table.
+
+    Returns
+    -------
+    ResponseCurve
+        Method ``linear``; code 0 is held at half a code.
+
+    Examples
+    --------
+    >>> import math
+    >>> curve = linear_response(256)
+    >>> round(math.exp(float(curve.log_response[128, 0])), 6) == round(128 / 255, 6)
+    True
+    """
     x = np.linspace(0.0, 1.0, levels)
     g = np.log(np.maximum(x, 0.5 / (levels - 1)))
     return ResponseCurve(np.stack([g, g, g], axis=1), "linear", created=now_iso(),
@@ -281,7 +340,24 @@ def linear_response(levels=LEVELS):
 
 
 def load_profile(path):
-    """Read a camera profile JSON written by :meth:`ResponseCurve.save`."""
+    """Read a camera profile JSON written by ``ResponseCurve.save``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The profile.
+
+    Returns
+    -------
+    ResponseCurve
+        Its response per channel and record.
+
+    Raises
+    ------
+    SkylightError
+        For a file that cannot be read, is not a skylight profile, or whose response is not a
+        finite, increasing table per channel.
+    """
     path = Path(path)
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
@@ -321,6 +397,28 @@ def read_rsp(path, levels=LEVELS):
     power first, of a polynomial mapping the normalised code x = z / (levels - 1) to relative
     exposure, with f(1) = 1. Codes where f <= 0 take the first positive value; wiggles below 0.1 %
     of f(1) are flattened, larger decreases are an error.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The ``.rsp`` file.
+    levels : int
+        Codes of the table.
+
+    Returns
+    -------
+    ResponseCurve
+        Method ``rsp``, ln f(x) / f(1) per code.
+
+    Raises
+    ------
+    SkylightError
+        For a file that cannot be read, not three lines, coefficients that are not numbers or not
+        order + 1, or a polynomial that is not an increasing response.
+
+    References
+    ----------
+    .. [1] G. Ward, hdrgen man page (Anyhere Software): the response file's polynomials.
     """
     path = Path(path)
     try:
@@ -356,7 +454,23 @@ def read_rsp(path, levels=LEVELS):
 
 
 def load_response(path):
-    """A response from a camera profile (``.json``) or an hdrgen ``.rsp`` file."""
+    """A response from a camera profile (``.json``) or an hdrgen ``.rsp`` file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file (``--profile``).
+
+    Returns
+    -------
+    ResponseCurve
+        `read_rsp` for ``.rsp``, else `load_profile`.
+
+    Raises
+    ------
+    SkylightError
+        For a missing file, or what the reader refuses.
+    """
     path = Path(path)
     if not path.is_file():
         raise SkylightError(f"response file {path} not found; check the path given to "
@@ -376,7 +490,24 @@ def _read(frame, reader):
 
 
 def bracket_histograms(bracket, levels=LEVELS, progress=None, reader=None):
-    """Per-frame, per-channel code histograms, shape (frames, levels, 3), reading one frame at a time."""
+    """Per-frame, per-channel code histograms, reading one frame at a time.
+
+    Parameters
+    ----------
+    bracket : Bracket
+        The frames.
+    levels : int
+        Codes (16-bit frames are reduced to their top 8 bits).
+    progress : callable or None
+        Called with the fraction of the frames read.
+    reader : callable or None
+        ``reader(frame) -> codes`` instead of reading the files.
+
+    Returns
+    -------
+    ndarray of int64 (frames, levels, 3)
+        Pixel counts.
+    """
     hist = np.zeros((len(bracket.frames), levels, 3), dtype=np.int64)
     for j, frame in enumerate(bracket.frames):
         codes = _level_codes(_read(frame, reader), frame.bit_depth, levels)
@@ -388,7 +519,24 @@ def bracket_histograms(bracket, levels=LEVELS, progress=None, reader=None):
 
 
 def bracket_grid_samples(bracket, max_pixels=40000, levels=LEVELS, reader=None):
-    """Codes of a regular pixel grid in every frame, shape (pixels, frames, 3) (one frame at a time)."""
+    """Codes of a regular pixel grid in every frame (one frame at a time).
+
+    Parameters
+    ----------
+    bracket : Bracket
+        The frames.
+    max_pixels : int
+        Most grid pixels.
+    levels : int
+        Codes (16-bit frames are reduced to their top 8 bits).
+    reader : callable or None
+        ``reader(frame) -> codes`` instead of reading the files.
+
+    Returns
+    -------
+    ndarray of int64 (pixels, frames, 3)
+        The codes.
+    """
     h, w = bracket.shape
     step = max(1, int(np.ceil(np.sqrt(h * w / max_pixels))))
     out = []
@@ -408,6 +556,7 @@ def recover_response(bracket, method="debevec", smoothness=30.0, n_samples=1000,
     bracket : Bracket
         Display-referred frames (a RAW bracket is linear and needs no recovery).
     method : {"debevec", "robertson"}
+        Debevec and Malik's least squares [1]_ or Robertson et al.'s estimation [2]_.
     smoothness : float
         Debevec and Malik's lambda [-].
     n_samples : int
@@ -420,6 +569,19 @@ def recover_response(bracket, method="debevec", smoothness=30.0, n_samples=1000,
     Returns
     -------
     ResponseCurve
+        ln I per code and channel, with the recovery's details; linear for a RAW bracket.
+
+    Raises
+    ------
+    SkylightError
+        For an unknown method, or frames that do not overlap in exposure.
+
+    References
+    ----------
+    .. [1] P. E. Debevec, J. Malik, "Recovering high dynamic range radiance maps from
+       photographs", SIGGRAPH 1997.
+    .. [2] M. A. Robertson, S. Borman, R. L. Stevenson, Journal of Electronic Imaging 12(2),
+       219-228, 2003.
     """
     if bracket.is_raw:
         return linear_response()

@@ -73,9 +73,42 @@ MAX_CAL_PICTURE_OPERATIONS = 1e10
 
 
 def fit_falloff(angles_deg, relative_luminance, degree=4):
-    """Fit V(theta) = sum c_k theta^k to (angle [deg], relative luminance [-]) pairs.
+    """Fit a polynomial vignetting falloff V(theta) to measured pairs, normalised to V(0) = 1.
 
-    The polynomial is normalised so that V(0) = 1. Returns coefficients highest power first.
+    Parameters
+    ----------
+    angles_deg : array_like (n,)
+        Angles from the optical axis [deg], at least 0.
+    relative_luminance : array_like (n,)
+        The luminance measured there relative to the centre [-], positive.
+    degree : int
+        The polynomial's degree; at least degree + 1 pairs are needed.
+
+    Returns
+    -------
+    ndarray (degree + 1,)
+        Coefficients, highest power first (``numpy.polyval``), V(0) = 1.
+
+    Raises
+    ------
+    SkylightError
+        For too few pairs, arrays of different lengths, a negative angle or a relative luminance
+        that is not positive and finite.
+
+    References
+    ----------
+    .. [1] M. Inanici, "Evaluation of high dynamic range photography as a luminance data acquisition
+       system", Lighting Research and Technology 38(2), 123-136, 2006 (the vignetting function of a
+       fisheye lens fitted to measurements).
+
+    Examples
+    --------
+    Pairs on V = 1 - 1e-4 theta^2 give its coefficients back:
+
+    >>> import numpy as np
+    >>> theta = np.linspace(0.0, 90.0, 10)
+    >>> [round(float(c), 8) + 0.0 for c in fit_falloff(theta, 1.0 - 1e-4 * theta ** 2, degree=2)]
+    [-0.0001, 0.0, 1.0]
     """
     theta = np.asarray(angles_deg, dtype=np.float64)
     rel = np.asarray(relative_luminance, dtype=np.float64)
@@ -411,9 +444,34 @@ def _table_entries(path, text, picture):
 
 
 def load_vignetting(path, degree=4, picture=None):
-    """Read a vignetting file (JSON, a table or a Radiance ``.cal``, see the module doc) into a
-    VignettingModel or CalVignetting; ``picture`` is the VignettingPicture its radii or
-    positions belong to (for tables of ``r`` and ``.cal`` files)."""
+    """Read a vignetting file (JSON, a table or a Radiance ``.cal``; module docstring).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file (``--vignetting``).
+    degree : int
+        The polynomial's degree for a table fitted by `fit_falloff`.
+    picture : VignettingPicture or None
+        The picture a table's radii or a ``.cal`` file's positions belong to; None: an equidistant
+        180 deg circle as the frames have it.
+
+    Returns
+    -------
+    VignettingModel or CalVignetting
+        The falloff per aperture (a polynomial) or the ``.cal`` file's functions.
+
+    Raises
+    ------
+    SkylightError
+        For a missing or oversized file, a table or JSON that does not parse, or a ``.cal`` file
+        without ``ro``, ``go`` and ``bo`` or whose expressions are refused (``core.calc``).
+
+    References
+    ----------
+    .. [1] Radiance's pcomb(1) and rcalc(1) manual pages (``.cal`` files); M. Inanici, Lighting
+       Research and Technology 38(2), 123-136, 2006.
+    """
     path = Path(path)
     picture = picture or VignettingPicture()
     if not path.is_file():
