@@ -52,7 +52,6 @@ PENDING = {
     "fisheye/projection.py",
     "fisheye/radiance_view.py",
     "fisheye/working.py",
-    "glare/sources.py",
     "hdr/pipeline.py",
     "ibl/fisheye_sky.py",
     "ibl/importer.py",
@@ -60,9 +59,7 @@ PENDING = {
     "ibl/resample.py",
     "ibl/sources.py",
     "ibl/sun.py",
-    "image_limits.py",
     "lighting.py",
-    "limits.py",
     "outputs/_draw.py",
     "outputs/falsecolor.py",
     "outputs/heatmap.py",
@@ -70,7 +67,6 @@ PENDING = {
     "outputs/render.py",
     "outputs/statistics.py",
     "outputs/tonemap.py",
-    "sensor_batches.py",
 }
 """Modules (paths under core/) whose docstrings are still being brought to the standard."""
 

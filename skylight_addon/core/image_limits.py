@@ -69,6 +69,11 @@ def check_image_size(width, height, source, channels=3):
     channels : int
         Channels the file declares (named in the message only).
 
+    Returns
+    -------
+    width, height : int
+        The size [px].
+
     Raises
     ------
     SkylightError
@@ -90,7 +95,30 @@ def check_image_size(width, height, source, channels=3):
 
 
 def check_texture_width(width, option="--width"):
-    """A sky texture's width [px], checked: a whole number in 8..MAX_TEXTURE_WIDTH_PX."""
+    """A sky texture's width, checked: a whole number in 8..MAX_TEXTURE_WIDTH_PX.
+
+    Parameters
+    ----------
+    width : int, float or str
+        The width given [px].
+    option : str
+        What the user knows it by.
+
+    Returns
+    -------
+    int
+        The width [px].
+
+    Raises
+    ------
+    SkylightError
+        Not a whole number, or out of range.
+
+    Examples
+    --------
+    >>> check_texture_width("2048")
+    2048
+    """
     width = whole_number(width, option)
     if not 8 <= width <= MAX_TEXTURE_WIDTH_PX:
         raise SkylightError(f"{option} {width}: a sky texture is 8 to {MAX_TEXTURE_WIDTH_PX} "
@@ -99,7 +127,25 @@ def check_texture_width(width, option="--width"):
 
 
 def check_render_size(width, height, option="--resolution"):
-    """A render's size [px], checked: each side in 1..MAX_RENDER_SIDE_PX."""
+    """A render's size, checked: each side a whole number in 1..MAX_RENDER_SIDE_PX.
+
+    Parameters
+    ----------
+    width, height : int, float or str
+        The size given [px].
+    option : str
+        What the user knows it by.
+
+    Returns
+    -------
+    width, height : int
+        The size [px].
+
+    Raises
+    ------
+    SkylightError
+        Not whole numbers, or a side out of range.
+    """
     width, height = whole_number(width, option), whole_number(height, option)
     if not (1 <= width <= MAX_RENDER_SIDE_PX and 1 <= height <= MAX_RENDER_SIDE_PX):
         raise SkylightError(f"{option} {width}x{height}: a render is 1 to "
@@ -109,7 +155,25 @@ def check_render_size(width, height, option="--resolution"):
 
 
 def check_samples(samples, option="--samples"):
-    """A sample count, checked: a whole number in 1..MAX_SAMPLES."""
+    """A sample count, checked: a whole number in 1..MAX_SAMPLES.
+
+    Parameters
+    ----------
+    samples : int, float or str
+        Samples per pixel or per sensor.
+    option : str
+        What the user knows it by.
+
+    Returns
+    -------
+    int
+        The count.
+
+    Raises
+    ------
+    SkylightError
+        Not a whole number, or out of range (Cycles' limit).
+    """
     samples = whole_number(samples, option)
     if not 1 <= samples <= MAX_SAMPLES:
         raise SkylightError(f"{option} {samples}: give 1 to {MAX_SAMPLES} samples (Cycles' "
@@ -118,7 +182,25 @@ def check_samples(samples, option="--samples"):
 
 
 def check_seed(seed, option="--seed"):
-    """A Cycles noise seed, checked: a whole number in 0..MAX_SEED."""
+    """A Cycles noise seed, checked: a whole number in 0..MAX_SEED.
+
+    Parameters
+    ----------
+    seed : int, float or str
+        The seed given.
+    option : str
+        What the user knows it by.
+
+    Returns
+    -------
+    int
+        The seed.
+
+    Raises
+    ------
+    SkylightError
+        Not a whole number, or out of range (Cycles' limit).
+    """
     seed = whole_number(seed, option)
     if not 0 <= seed <= MAX_SEED:
         raise SkylightError(f"{option} {seed}: a noise seed is 0 to {MAX_SEED} (Cycles' limit)")
@@ -126,9 +208,26 @@ def check_seed(seed, option="--seed"):
 
 
 def check_sky_level(option, value):
-    """A sky's level, checked positive and finite and at most daylight's: ``--dv`` (horizontal
-    diffuse illuminance) up to MAX_ILLUMINANCE_LUX [lx], ``--lz`` (zenith luminance) up to
-    MAX_LUMINANCE_CD_M2 [cd/m2]."""
+    """A sky's level, checked positive and finite and at most daylight's.
+
+    Parameters
+    ----------
+    option : str
+        ``--dv`` (horizontal diffuse illuminance, up to MAX_ILLUMINANCE_LUX [lx]) or an option
+        ending in ``lz`` (zenith luminance, up to MAX_LUMINANCE_CD_M2 [cd/m2]).
+    value : float or str
+        The level given.
+
+    Returns
+    -------
+    float
+        The level [lx or cd/m2].
+
+    Raises
+    ------
+    SkylightError
+        Not a positive finite number, or above the limit.
+    """
     if option.endswith("lz"):
         return require_positive(value, option, MAX_LUMINANCE_CD_M2, "cd/m2")
     return require_positive(value, option, MAX_ILLUMINANCE_LUX, "lx")

@@ -72,10 +72,24 @@ def require_number(value, name, low=-math.inf, high=math.inf, unit=""):
     unit : str
         Unit named in the message (``"s"``, ``"stops"``).
 
+    Returns
+    -------
+    float
+        The number.
+
     Raises
     ------
     SkylightError
         Not a number, not finite or outside the range: the message gives the range.
+
+    Examples
+    --------
+    >>> require_number("2.5", "--step", 0.5, 4.0, "stops")
+    2.5
+    >>> require_number(float("nan"), "--step", 0.5, 4.0, "stops")
+    Traceback (most recent call last):
+        ...
+    skylight_addon.core.errors.SkylightError: --step nan: give a number from 0.5 to 4 stops
     """
     number = _number(value)
     if not (math.isfinite(number) and low <= number <= high):
@@ -85,8 +99,36 @@ def require_number(value, name, low=-math.inf, high=math.inf, unit=""):
 
 
 def require_positive(value, name, high=math.inf, unit=""):
-    """``value`` as a float when it is a finite number with ``0 < value <= high``
-    (SkylightError giving the range otherwise)."""
+    """A value as a float when it is a finite number with 0 < value <= high.
+
+    Parameters
+    ----------
+    value : float or int (a str of a number is accepted)
+        The value given.
+    name : str
+        What the user knows it by.
+    high : float
+        The documented top, included [``unit``]; unbounded by default (finite only).
+    unit : str
+        Unit named in the message.
+
+    Returns
+    -------
+    float
+        The number.
+
+    Raises
+    ------
+    SkylightError
+        Not a number, not finite, not positive or above ``high``: the message gives the range.
+
+    Examples
+    --------
+    >>> require_positive(0, "--dv", 1e6, "lx")
+    Traceback (most recent call last):
+        ...
+    skylight_addon.core.errors.SkylightError: --dv 0: give a positive ...
+    """
     number = _number(value)
     if not (math.isfinite(number) and 0 < number <= high):
         kind = "a positive finite number" if math.isinf(high) else "a positive number"
@@ -96,8 +138,30 @@ def require_positive(value, name, high=math.inf, unit=""):
 
 
 def whole_number(value, name):
-    """``value`` as an int when it is a whole number (an int, a whole float, or a str of one);
-    SkylightError naming ``name`` otherwise."""
+    """A value as an int when it is a whole number (an int, a whole float, or a str of one).
+
+    Parameters
+    ----------
+    value : int, float or str
+        The value given.
+    name : str
+        What the user knows it by.
+
+    Returns
+    -------
+    int
+        The number.
+
+    Raises
+    ------
+    SkylightError
+        Naming ``name``, for anything else (a bool, a fraction, text of no number).
+
+    Examples
+    --------
+    >>> whole_number("12", "--samples"), whole_number(64.0, "--samples")
+    (12, 64)
+    """
     whole = None
     if isinstance(value, numbers.Integral) and not isinstance(value, bool):
         whole = int(value)
@@ -117,8 +181,34 @@ def whole_number(value, name):
 
 
 def require_whole(value, name, low, high, unit=""):
-    """``value`` as an int when it is a whole number with ``low <= value <= high``
-    (SkylightError giving the range otherwise)."""
+    """A value as an int when it is a whole number with low <= value <= high.
+
+    Parameters
+    ----------
+    value : int, float or str
+        The value given.
+    name : str
+        What the user knows it by.
+    low, high : int or float
+        The documented range, ends included [``unit``].
+    unit : str
+        Unit named in the message.
+
+    Returns
+    -------
+    int
+        The number.
+
+    Raises
+    ------
+    SkylightError
+        Not a whole number or outside the range: the message gives the range.
+
+    Examples
+    --------
+    >>> require_whole("3", "--passes", 1, 64)
+    3
+    """
     try:
         whole = whole_number(value, name)
     except SkylightError:

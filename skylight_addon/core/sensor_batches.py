@@ -76,21 +76,73 @@ MAX_SEED = 2 ** 31 - 1
 
 
 def bake_seed(seed, stream, bake):
-    """The Cycles seed of bake ``bake`` of stream ``stream`` of a run seeded ``seed`` (module
-    docstring): a hash of the three (numpy's SeedSequence), 0 .. 2^31 - 1, so that the bakes of
-    one run, and the streams of one seed, have unrelated seeds."""
+    """The Cycles seed of one bake of one stream of a run (module docstring).
+
+    A hash of the three (numpy's SeedSequence), so that the bakes of one run, and the streams of
+    one seed, have unrelated seeds.
+
+    Parameters
+    ----------
+    seed : int
+        The run's seed.
+    stream : int
+        What the run lights its scene with (`stream_of`).
+    bake : int
+        The bake's number in the run, from 0.
+
+    Returns
+    -------
+    int
+        0 .. 2^31 - 1.
+    """
     words = [int(seed) & 0xFFFFFFFF, int(stream) & 0xFFFFFFFF, int(bake) & 0xFFFFFFFF]
     return int(np.random.SeedSequence(words).generate_state(1)[0]) & MAX_SEED
 
 
 def stream_of(text):
-    """A stream number (:func:`bake_seed`) for what a run lights its scene with, from its
-    text (a sky spec): the same text gives the same stream."""
+    """A stream number (`bake_seed`) for what a run lights its scene with.
+
+    Parameters
+    ----------
+    text : str
+        A sky spec, say.
+
+    Returns
+    -------
+    int
+        The CRC-32 of its UTF-8 text: the same text gives the same stream.
+
+    Examples
+    --------
+    >>> stream_of("cie:12") == stream_of("cie:12") != stream_of("cie:13")
+    True
+    """
     return zlib.crc32(str(text).encode("utf-8"))
 
 
 def parse_precision(text):
-    """A relative standard error [1] from ``2%``, ``2 %`` or ``0.02``; SkylightError otherwise."""
+    """A relative standard error from text such as ``2%``, ``2 %`` or ``0.02``.
+
+    Parameters
+    ----------
+    text : str or float
+        The precision given.
+
+    Returns
+    -------
+    float
+        The relative standard error [-], between 0 and 1.
+
+    Raises
+    ------
+    SkylightError
+        For anything else.
+
+    Examples
+    --------
+    >>> parse_precision("2 %"), parse_precision("0.05")
+    (0.02, 0.05)
+    """
     raw = str(text).strip()
     percent = raw.endswith("%")
     try:
@@ -106,7 +158,23 @@ def parse_precision(text):
 
 
 def check_quantile(quantile):
-    """``quantile`` as a float in (0, 1]; SkylightError otherwise."""
+    """A precision quantile, checked within (0, 1].
+
+    Parameters
+    ----------
+    quantile : float
+        The share of the sensors that must meet the target (1: every sensor, 0.5: the median).
+
+    Returns
+    -------
+    float
+        The quantile.
+
+    Raises
+    ------
+    SkylightError
+        Outside (0, 1].
+    """
     value = float(quantile)
     if not 0.0 < value <= 1.0:
         raise SkylightError(f"precision quantile {quantile} must be within 0..1 (1: every "
@@ -230,18 +298,78 @@ class BatchMeans:
 
 
 def required_sensors(count, quantile):
-    """How many of ``count`` sensors must be at or below the target for ``quantile``."""
+    """How many of a set's sensors must be at or below the target for a quantile.
+
+    Parameters
+    ----------
+    count : int
+        Sensors in the set.
+    quantile : float
+        The share that must meet the target, in (0, 1].
+
+    Returns
+    -------
+    int
+        ceil(quantile x count), at least 1.
+
+    Raises
+    ------
+    SkylightError
+        For a quantile outside (0, 1].
+
+    Examples
+    --------
+    >>> required_sensors(10, 0.5), required_sensors(10, 0.55), required_sensors(3, 1.0)
+    (5, 6, 3)
+    """
     return max(1, int(math.ceil(check_quantile(quantile) * count - 1e-9)))
 
 
 def error_at_quantile(relative_error, quantile):
-    """The relative error that the fraction ``quantile`` of the sensors is at or below [1]."""
+    """The relative error that a quantile of the sensors is at or below.
+
+    Parameters
+    ----------
+    relative_error : array_like
+        Each sensor's relative standard error [-].
+    quantile : float
+        The share of the sensors, in (0, 1].
+
+    Returns
+    -------
+    float
+        The `required_sensors`-th smallest error [-].
+
+    Examples
+    --------
+    >>> error_at_quantile([0.01, 0.05, 0.02, 0.03], 0.5)
+    0.02
+    """
     ordered = np.sort(np.asarray(relative_error, dtype=np.float64).reshape(-1))
     return float(ordered[required_sensors(ordered.size, quantile) - 1])
 
 
 def more_batches(estimate, target, quantile):
-    """The batches each sensor gets in the next round (module docstring), shape (count,)."""
+    """The batches each sensor gets in the next round (module docstring).
+
+    A sensor above the target with n batches and relative error r asks for
+    n ((r / target)^2 x 1.1 - 1); with a quantile under 1 only the cheapest of those above the
+    target get theirs, as many as the quantile needs.
+
+    Parameters
+    ----------
+    estimate : BatchMeans
+        The batches so far.
+    target : float
+        The relative standard error to reach [-].
+    quantile : float
+        The share of the sensors that must reach it.
+
+    Returns
+    -------
+    ndarray of int64 (count,)
+        Batches per sensor; all 0 when the target is met.
+    """
     n = estimate.batches.astype(np.float64)
     relative = np.nan_to_num(estimate.relative_error, nan=np.inf)
     above = relative > target
@@ -309,7 +437,23 @@ def _finite(relative_error):
 
 
 def relative_error_figures(relative_error):
-    """Median and maximum relative standard error [1] of a set of sensors (None when unknown)."""
+    """Median and maximum relative standard error of a set of sensors.
+
+    Parameters
+    ----------
+    relative_error : array_like
+        Each sensor's relative standard error [-]; NaN where unknown (under 2 batches).
+
+    Returns
+    -------
+    dict
+        ``median_relative_error`` and ``max_relative_error`` [-], None when any is unknown.
+
+    Examples
+    --------
+    >>> relative_error_figures([0.01, 0.03, 0.02])
+    {'median_relative_error': 0.02, 'max_relative_error': 0.03}
+    """
     relative = np.asarray(relative_error, dtype=np.float64).reshape(-1)
     if relative.size == 0 or np.isnan(relative).any():
         return {"median_relative_error": None, "max_relative_error": None}
@@ -318,8 +462,10 @@ def relative_error_figures(relative_error):
 
 
 def sample_sensors(bake, count, plan, seed=0, clock=time.monotonic, stream=0):
-    """Sample ``count`` sensors by ``plan``, one bake at a time: a generator that yields
-    ``(fraction, message)`` after each bake and returns a :class:`SensorSampling`.
+    """Sample sensors by a plan, one bake at a time (module docstring).
+
+    A generator: it yields the progress after each bake and returns a `SensorSampling` (the
+    value of its StopIteration, or of ``yield from``).
 
     Parameters
     ----------
@@ -330,12 +476,36 @@ def sample_sensors(bake, count, plan, seed=0, clock=time.monotonic, stream=0):
     count : int
         Sensors in the set.
     plan : SamplingPlan
+        Batches, samples per batch, and the target, quantile and time limit where sampling to
+        a precision.
     seed : int
         The run's seed; bake k has ``bake_seed(seed, stream, k)``.
     clock : callable
         Seconds, for the time limit.
     stream : int
         The stream of random numbers (:func:`bake_seed`, :func:`stream_of`).
+
+    Yields
+    ------
+    fraction : float
+        The share of the sensors at the target (of the work, for fixed samples), 0..1.
+    message : str
+        One line of progress.
+
+    Returns
+    -------
+    SensorSampling
+        The batch means, the bakes, what stopped the sampling and the time it took [s].
+
+    Raises
+    ------
+    SkylightError
+        For no sensor.
+
+    References
+    ----------
+    .. [1] A. M. Law, "Simulation modeling and analysis", 5th ed., McGraw-Hill, 2015, sec. 9.5.3
+       (batch means).
     """
     if count < 1:
         raise SkylightError("no sensors to sample")

@@ -187,6 +187,7 @@ def source_threshold(luminance, field, threshold_cd_m2=None, threshold_factor=No
     luminance : ndarray (H, W)
         Luminance [cd/m2].
     field : core.glare.field.ViewField
+        The picture's pixel directions and solid angles as the viewer sees them.
     threshold_cd_m2 : float, optional
         Fixed threshold [cd/m2].
     threshold_factor : float, optional
@@ -197,10 +198,24 @@ def source_threshold(luminance, field, threshold_cd_m2=None, threshold_factor=No
     Returns
     -------
     threshold_cd_m2 : float
+        The threshold [cd/m2]: fixed, or the factor times the task's (or the field's) mean;
+        without a setting 5 times the task's mean, or 2000 cd/m2 without a task (evalglare's
+        defaults [1]_).
     task_luminance_cd_m2 : float or None
         The task area's mean luminance when a task is given [cd/m2].
     mean_luminance_cd_m2 : float
         The field's mean luminance [cd/m2].
+
+    Raises
+    ------
+    SkylightError
+        For both a threshold and a factor, one that is not positive, or a task area outside
+        the field of view.
+
+    References
+    ----------
+    .. [1] J. Wienold, evalglare (Radiance ``src/util/evalglare.c``): the threshold options
+       ``-b``.
     """
     if threshold_cd_m2 is not None and threshold_factor is not None:
         raise SkylightError("give a fixed threshold (cd/m2) or a threshold factor, not both")
@@ -232,6 +247,7 @@ def detect_sources(luminance, field, threshold_cd_m2, merge_angle_deg=DEFAULT_ME
     luminance : ndarray (H, W)
         Luminance [cd/m2].
     field : core.glare.field.ViewField
+        The picture's pixel directions and solid angles as the viewer sees them.
     threshold_cd_m2 : float
         Pixels above it are source pixels [cd/m2].
     merge_angle_deg : float
@@ -245,6 +261,16 @@ def detect_sources(luminance, field, threshold_cd_m2, merge_angle_deg=DEFAULT_ME
         0 for background pixels, else the source's ``number``.
     sources : list of GlareSource
         In decreasing order of their glare term.
+
+    Raises
+    ------
+    SkylightError
+        For a merge angle that is not positive.
+
+    References
+    ----------
+    .. [1] J. Wienold, J. Christoffersen, Energy and Buildings 38 (2006) 743-757 (sources as
+       pixels above a threshold, joined within a search angle; peak extraction).
     """
     if not merge_angle_deg > 0:
         raise SkylightError(f"merge angle {merge_angle_deg:g} degrees must be positive")
