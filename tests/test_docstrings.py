@@ -30,7 +30,6 @@ PENDING = {
     "annual/outputs.py",
     "annual/plan.py",
     "annual/progressive.py",
-    "annual/reinhart.py",
     "annual/sky_matrix.py",
     "annual/worker_path.py",
     "calibration.py",

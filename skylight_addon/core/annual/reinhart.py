@@ -48,24 +48,118 @@ def _check(mf):
 
 
 def row_height_deg(mf):
-    """Altitude height of a row, alpha = 90 / (7 MF + 0.5) [deg]."""
+    """Altitude height of a row, alpha = 90 / (7 MF + 0.5) [deg].
+
+    Parameters
+    ----------
+    mf : int
+        The subdivision MF, a positive whole number.
+
+    Returns
+    -------
+    float
+        alpha [deg].
+
+    Raises
+    ------
+    SkylightError
+        For an MF that is not a positive whole number.
+
+    Examples
+    --------
+    Tregenza's rows are 12 deg high:
+
+    >>> row_height_deg(1)
+    12.0
+    """
     return 90.0 / (7 * _check(mf) + 0.5)
 
 
 def row_patch_counts(mf):
-    """Patches in each row from the horizon up, the zenith cap last (a row of one), shape (7 MF + 1,)."""
+    """Patches in each row from the horizon up, the zenith cap last (a row of one).
+
+    Parameters
+    ----------
+    mf : int
+        The subdivision MF.
+
+    Returns
+    -------
+    ndarray of int (7 MF + 1,)
+        MF times Tregenza's 30, 30, 24, 24, 18, 12, 6, each row repeated MF times [1]_, then 1.
+
+    Raises
+    ------
+    SkylightError
+        For an MF that is not a positive whole number.
+
+    References
+    ----------
+    .. [1] P. R. Tregenza, Lighting Research and Technology 19(1), 13-14, 1987.
+
+    Examples
+    --------
+    >>> row_patch_counts(1).tolist()
+    [30, 30, 24, 24, 18, 12, 6, 1]
+    """
     mf = _check(mf)
     return np.array([mf * n for n in TREGENZA_ROW_PATCHES for _ in range(mf)] + [1])
 
 
 def patch_count(mf):
-    """Number of patches including the ground: 146 (MF 1), 578 (MF 2), 2306 (MF 4)."""
+    """Number of patches including the ground.
+
+    Parameters
+    ----------
+    mf : int
+        The subdivision MF.
+
+    Returns
+    -------
+    int
+        144 MF^2 + 2: the ground and 144 MF^2 + 1 sky patches.
+
+    Raises
+    ------
+    SkylightError
+        For an MF that is not a positive whole number.
+
+    References
+    ----------
+    .. [1] C. F. Reinhart, "Tutorial on the use of Daysim simulations for sustainable design",
+       NRC Canada, 2006; Radiance's ``reinhart.cal``.
+
+    Examples
+    --------
+    The sky patches of Tregenza's subdivision and of Reinhart's MF 2 and MF 4 (145, 577, 2305),
+    with the ground:
+
+    >>> [patch_count(mf) for mf in (1, 2, 4)]
+    [146, 578, 2306]
+    """
     return int(row_patch_counts(mf).sum()) + 1
 
 
 def patch_rows(mf):
-    """For every patch 0..N: its row (-1 for the ground, 7 MF for the zenith cap) and its index
-    within the row, two integer arrays."""
+    """The row and the index within the row of every patch 0..N.
+
+    Parameters
+    ----------
+    mf : int
+        The subdivision MF.
+
+    Returns
+    -------
+    rows : ndarray of int (N + 1,)
+        -1 for the ground, 7 MF for the zenith cap.
+    within : ndarray of int (N + 1,)
+        From 0 at north, clockwise.
+
+    Raises
+    ------
+    SkylightError
+        For an MF that is not a positive whole number.
+    """
     counts = row_patch_counts(mf)
     rows = np.concatenate([[-1], np.repeat(np.arange(counts.size), counts)])
     within = np.concatenate([[0]] + [np.arange(n) for n in counts])
@@ -73,8 +167,25 @@ def patch_rows(mf):
 
 
 def patch_bounds_deg(mf):
-    """Altitude range (low, high) and azimuth range (start, end; the end may pass 360) of every
-    patch [deg], four arrays of shape (N + 1,); the ground spans altitudes -90..0."""
+    """Altitude and azimuth ranges of every patch [deg].
+
+    Parameters
+    ----------
+    mf : int
+        The subdivision MF.
+
+    Returns
+    -------
+    low, high : ndarray (N + 1,)
+        Altitude range [deg]; the ground spans -90..0.
+    start, end : ndarray (N + 1,)
+        Azimuth range [deg] clockwise from north; the end may pass 360.
+
+    Raises
+    ------
+    SkylightError
+        For an MF that is not a positive whole number.
+    """
     alpha = row_height_deg(mf)
     counts = row_patch_counts(mf)
     rows, within = patch_rows(mf)
@@ -87,7 +198,33 @@ def patch_bounds_deg(mf):
 
 
 def patch_altitudes_azimuths_deg(mf):
-    """Centre altitude and azimuth of every patch [deg] (module docstring)."""
+    """Centre altitude and azimuth of every patch [deg] (module docstring).
+
+    Parameters
+    ----------
+    mf : int
+        The subdivision MF.
+
+    Returns
+    -------
+    altitude : ndarray (N + 1,)
+        [deg]; -90 for the ground, 90 for the zenith cap.
+    azimuth : ndarray (N + 1,)
+        [deg] clockwise from north, 0..360.
+
+    Raises
+    ------
+    SkylightError
+        For an MF that is not a positive whole number.
+
+    Examples
+    --------
+    Patch 1 is centred on north in the lowest row, 6 deg up; patch 31 starts the second row:
+
+    >>> altitude, azimuth = patch_altitudes_azimuths_deg(1)
+    >>> float(altitude[1]), float(azimuth[1]), float(altitude[31]), float(azimuth[2])
+    (6.0, 0.0, 18.0, 12.0)
+    """
     low, high, start, end = patch_bounds_deg(mf)
     altitude = 0.5 * (low + high)
     altitude[-1] = 90.0
@@ -98,21 +235,92 @@ def patch_altitudes_azimuths_deg(mf):
 
 
 def patch_directions(mf):
-    """Unit vector to the centre of every patch in site axes, shape (N + 1, 3)."""
+    """Unit vector to the centre of every patch in site axes (+X east, +Y north, +Z up).
+
+    Parameters
+    ----------
+    mf : int
+        The subdivision MF.
+
+    Returns
+    -------
+    ndarray (N + 1, 3)
+        Unit vectors; the ground's points straight down.
+
+    Raises
+    ------
+    SkylightError
+        For an MF that is not a positive whole number.
+    """
     altitude, azimuth = (np.radians(a) for a in patch_altitudes_azimuths_deg(mf))
     return np.stack((np.cos(altitude) * np.sin(azimuth), np.cos(altitude) * np.cos(azimuth),
                      np.sin(altitude)), axis=-1)
 
 
 def patch_solid_angles_sr(mf):
-    """Exact solid angle of every patch [sr]; the sky's sum to 2 pi, the ground's is 2 pi."""
+    """Exact solid angle of every patch [sr].
+
+    Parameters
+    ----------
+    mf : int
+        The subdivision MF.
+
+    Returns
+    -------
+    ndarray (N + 1,)
+        [sr]; the sky's sum to 2 pi, the ground's is 2 pi.
+
+    Raises
+    ------
+    SkylightError
+        For an MF that is not a positive whole number.
+
+    Examples
+    --------
+    >>> import math
+    >>> omega = patch_solid_angles_sr(2)
+    >>> round(float(omega[1:].sum()) / (2 * math.pi), 12), round(float(omega[0]) / math.pi, 12)
+    (1.0, 2.0)
+    """
     low, high, start, end = (np.radians(b) for b in patch_bounds_deg(mf))
     return (end - start) * (np.sin(high) - np.sin(low))
 
 
 def patch_of_direction(directions, mf):
-    """The patch (0 = ground, 1..N sky) holding each unit direction, shape (...) from (..., 3):
-    reinhart.cal's ``rbin``."""
+    """The patch holding each unit direction, as reinhart.cal's ``rbin`` numbers it.
+
+    Parameters
+    ----------
+    directions : array_like (..., 3)
+        Unit directions in site axes.
+    mf : int
+        The subdivision MF.
+
+    Returns
+    -------
+    ndarray of int (...)
+        0 for the ground, 1..N for the sky.
+
+    Raises
+    ------
+    SkylightError
+        For an MF that is not a positive whole number.
+
+    References
+    ----------
+    .. [1] G. Ward, Radiance ``lib/reinhart.cal`` (``rbin``).
+
+    Examples
+    --------
+    North on the horizon, the centre of patch 9 (azimuth 8 x 12 = 96 deg, 6 deg up), the
+    zenith and the ground:
+
+    >>> from skylight_addon.core.equirect import direction_from_angles
+    >>> ninth = direction_from_angles(84.0, 96.0)
+    >>> patch_of_direction([[0.0, 1.0, 0.001], ninth, [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]],
+    ...                    1).tolist()
+    [1, 9, 145, 0]
+    """
     d = np.asarray(directions, dtype=np.float64)
     alpha = row_height_deg(mf)
     counts = row_patch_counts(mf)
@@ -148,11 +356,30 @@ def _azimuth_fractions(start_deg, end_deg, width):
 
 
 def patch_texture(mf, patch, width):
-    """The fraction of every texel of an equirectangular texture (Cycles' mapping, row 0 at the
-    zenith, ``core.equirect``) that lies in ``patch``, shape (width / 2, width) [0..1].
+    """The fraction of every texel of an equirectangular texture that lies in one patch.
 
-    The fractions are exact (solid angle in altitude, azimuth in azimuth), so the textures of
-    all patches add up to 1 in every texel: a sky of patch values is their weighted sum.
+    Cycles' mapping, row 0 at the zenith (``core.equirect``). The fractions are exact (solid angle
+    in altitude, azimuth in azimuth), so the textures of all patches add up to 1 in every texel: a
+    sky of patch values is their weighted sum.
+
+    Parameters
+    ----------
+    mf : int
+        The subdivision MF.
+    patch : int
+        0..N.
+    width : int
+        Texture width [texels]; the height is width / 2.
+
+    Returns
+    -------
+    ndarray (width / 2, width)
+        Fractions 0..1.
+
+    Raises
+    ------
+    SkylightError
+        For an MF that is not a positive whole number.
     """
     low, high, start, end = (b[int(patch)] for b in patch_bounds_deg(mf))
     height = int(width) // 2
