@@ -25,13 +25,9 @@ CORE = pathlib.Path(__file__).resolve().parent.parent / "skylight_addon" / "core
 PENDING = {
     "annual/cluster.py",
     "annual/glare.py",
-    "annual/illuminance.py",
-    "annual/metrics.py",
     "annual/outputs.py",
     "annual/plan.py",
     "annual/progressive.py",
-    "annual/sky_matrix.py",
-    "annual/worker_path.py",
     "calibration.py",
     "compare/figures.py",
     "compare/match.py",

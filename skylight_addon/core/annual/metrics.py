@@ -54,14 +54,53 @@ EN17037_TIME_FRACTION = 0.5
 
 
 def occupied(start_hours):
-    """Which records are occupied (LM-83), from each interval's starting hour of the day."""
+    """Which records are occupied (LM-83: 8:00 to 18:00 local standard time).
+
+    Parameters
+    ----------
+    start_hours : array_like (records,)
+        Each record's interval's starting hour of the day [h, local standard time].
+
+    Returns
+    -------
+    ndarray of bool (records,)
+        True for a start in [8, 18).
+
+    References
+    ----------
+    .. [1] IES LM-83-12, Illuminating Engineering Society, 2012.
+
+    Examples
+    --------
+    A year of hourly records has 3650 occupied hours:
+
+    >>> import numpy as np
+    >>> int(occupied(np.tile(np.arange(24), 365)).sum())
+    3650
+    """
     start = np.asarray(start_hours)
     return (start >= OCCUPIED_HOURS[0]) & (start < OCCUPIED_HOURS[1])
 
 
 def daylight_hours(diffuse_horizontal_lux, count=EN17037_DAYLIGHT_HOURS):
-    """EN 17037's daylight hours: the ``count`` records with the most diffuse horizontal
-    illuminance (a boolean mask)."""
+    """EN 17037's daylight hours: the records with the most diffuse horizontal illuminance.
+
+    Parameters
+    ----------
+    diffuse_horizontal_lux : array_like (records,)
+        Each record's diffuse horizontal illuminance [lx].
+    count : int
+        How many (4380, half the year's hours).
+
+    Returns
+    -------
+    ndarray of bool (records,)
+        The mask; ties keep the earlier record.
+
+    References
+    ----------
+    .. [1] EN 17037:2018, "Daylight in buildings", CEN, Annex A.
+    """
     dv = np.asarray(diffuse_horizontal_lux, dtype=np.float64)
     mask = np.zeros(dv.size, dtype=bool)
     mask[np.argsort(-dv, kind="stable")[:min(count, dv.size)]] = True
@@ -74,13 +113,31 @@ def sensor_metrics(total_lux, direct_sun_lux, occupied_mask):
     Parameters
     ----------
     total_lux, direct_sun_lux : array (records, sensors) [lx]
+        Each record's illuminance at each sensor, and the direct sun's part of it (no
+        interreflection).
     occupied_mask : array (records,) of bool
+        The occupied records (`occupied`).
 
     Returns
     -------
     dict of str -> array (sensors,)
         ``da``, ``cda``, ``udi_fell_short``, ``udi_supplementary``, ``udi_autonomous``,
         ``udi_useful``, ``udi_exceeded`` (fractions 0..1) and ``direct_sun_hours`` (hours).
+
+    References
+    ----------
+    .. [1] IES LM-83-12 (DA, direct sun); C. F. Reinhart, O. Walkenhorst, Energy and Buildings
+       33(7), 683-697, 2001 (DA); Z. Rogers, 2006 (cDA); A. Nabil, J. Mardaljevic, Energy and
+       Buildings 38(7), 905-913, 2006 (UDI).
+
+    Examples
+    --------
+    One sensor at 200, 400 and 4000 lx in three occupied hours:
+
+    >>> import numpy as np
+    >>> m = sensor_metrics([[200.0], [400.0], [4000.0]], np.zeros((3, 1)), np.ones(3, bool))
+    >>> [round(float(m[k][0]), 4) for k in ("da", "cda", "udi_useful", "udi_exceeded")]
+    [0.6667, 0.8889, 0.6667, 0.3333]
     """
     e = np.asarray(total_lux, dtype=np.float64)[occupied_mask]
     sun = np.asarray(direct_sun_lux, dtype=np.float64)[occupied_mask]
@@ -97,7 +154,28 @@ def sensor_metrics(total_lux, direct_sun_lux, occupied_mask):
 
 
 def grid_metrics(per_sensor, total_lux, daylight_mask):
-    """sDA, ASE (percent of sensors) and EN 17037's provision of a grid (module docstring)."""
+    """sDA, ASE (percent of sensors) and EN 17037's provision of a grid (module docstring).
+
+    Parameters
+    ----------
+    per_sensor : dict
+        `sensor_metrics`'s result.
+    total_lux : array (records, sensors)
+        Each record's illuminance at each sensor [lx].
+    daylight_mask : array (records,) of bool
+        EN 17037's daylight hours (`daylight_hours`).
+
+    Returns
+    -------
+    dict
+        ``sda_percent``, ``ase_percent`` [%], ``mean_da``, ``mean_cda``, ``mean_udi_useful`` [-],
+        ``en17037_target_hours_fraction``, ``en17037_minimum_hours_fraction`` [-] and
+        ``en17037_minimum_level_met``.
+
+    References
+    ----------
+    .. [1] IES LM-83-12 (sDA 300/50 %, ASE 1000/250 h); EN 17037:2018, clause 5.2.
+    """
     e = np.asarray(total_lux, dtype=np.float64)[daylight_mask]
     hours = max(len(e), 1)
     target = np.mean(e >= EN17037_TARGET[0], axis=1) >= EN17037_TARGET[1]

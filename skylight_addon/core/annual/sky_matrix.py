@@ -138,6 +138,7 @@ def sky_matrix(data, mf=1, ground_reflectance=0.2, site=None, progress=None,
     Parameters
     ----------
     data : core.weather.WeatherData
+        The year's records (irradiances and dew points).
     mf : int
         Reinhart subdivision (1, 2 or 4).
     ground_reflectance : float
@@ -151,6 +152,23 @@ def sky_matrix(data, mf=1, ground_reflectance=0.2, site=None, progress=None,
         point (2 cm where it has none).
     sun_at : str
         ``"middle"`` (default) or ``"stamp"``: where in a record's interval its sun is.
+
+    Returns
+    -------
+    SkyMatrix
+        Each record's sky vector over the Reinhart patches, its sun's direct normal
+        illuminance [lx] and the patches it is smeared into, with their weights.
+
+    Raises
+    ------
+    SkylightError
+        For a file without diffuse horizontal irradiance, or a ground reflectance or sun time
+        out of range.
+
+    References
+    ----------
+    .. [1] G. Ward, gendaymtx(1), Radiance 5; R. Perez, R. Seals, J. Michalsky, Solar Energy
+       50(3), 235-245, 1993.
     """
     from ..solar import sun_position
 

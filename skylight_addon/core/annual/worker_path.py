@@ -13,7 +13,18 @@ from pathlib import Path
 
 
 def without_blender_scripts(paths):
-    """``paths`` less the folders holding a plain-Python ``bpy`` package (Blender's scripts)."""
+    """A path list less the folders holding a plain-Python ``bpy`` package (Blender's scripts).
+
+    Parameters
+    ----------
+    paths : list of str
+        ``sys.path``, say ("" for the current folder).
+
+    Returns
+    -------
+    list of str
+        The others, in order.
+    """
     return [p for p in paths if not (Path(p or ".") / "bpy" / "__init__.py").is_file()]
 
 
