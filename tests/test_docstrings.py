@@ -23,11 +23,6 @@ import pytest
 CORE = pathlib.Path(__file__).resolve().parent.parent / "skylight_addon" / "core"
 
 PENDING = {
-    "annual/cluster.py",
-    "annual/glare.py",
-    "annual/outputs.py",
-    "annual/plan.py",
-    "annual/progressive.py",
     "calibration.py",
     "compare/figures.py",
     "compare/match.py",

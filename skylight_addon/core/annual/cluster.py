@@ -51,11 +51,25 @@ def parse_scheduler(text):
         ``tcp://HOST:PORT``, ``tls://HOST:PORT`` or ``HOST:PORT`` (TCP); HOST a host name, an
         IPv4 address or an IPv6 address in brackets; PORT 1 to 65535.
 
+    Returns
+    -------
+    scheme : str
+        ``tcp`` or ``tls``.
+    host : str
+        The host name or address (an IPv6 address without its brackets).
+    port : int
+        1..65535.
+
     Raises
     ------
     SkylightError
         Another scheme (``inproc://``, ``gopher://``), no host, no port or a port outside
         the range: one line with an example.
+
+    Examples
+    --------
+    >>> parse_scheduler("tls://[::1]:8786"), parse_scheduler("cluster.local:8786")
+    (('tls', '::1', 8786), ('tcp', 'cluster.local', 8786))
     """
     text = str(text)
     if not text.strip():
@@ -105,22 +119,69 @@ def _is_host(host):
 
 
 def address_text(scheme, host, port):
-    """The address as Dask takes it."""
+    """The address as Dask takes it.
+
+    Parameters
+    ----------
+    scheme : str
+        ``tcp`` or ``tls``.
+    host : str
+        A host name or address; an IPv6 address is put in brackets.
+    port : int
+        The port.
+
+    Returns
+    -------
+    str
+        ``SCHEME://HOST:PORT``.
+
+    Examples
+    --------
+    >>> address_text("tcp", "::1", 8786)
+    'tcp://[::1]:8786'
+    """
     shown = f"[{host}]" if ":" in host else host
     return f"{scheme}://{shown}:{port}"
 
 
 def check_connect_timeout(value):
-    """--connect-timeout [s] checked (:data:`CONNECT_TIMEOUT_RANGE_S`)."""
+    """``--connect-timeout`` checked (``CONNECT_TIMEOUT_RANGE_S``).
+
+    Parameters
+    ----------
+    value : float or str
+        The time given [s].
+
+    Returns
+    -------
+    float
+        The time [s].
+
+    Raises
+    ------
+    SkylightError
+        Not a number in range.
+    """
     return require_number(value, "--connect-timeout", *CONNECT_TIMEOUT_RANGE_S, "s")
 
 
 def probe_scheduler(text, timeout_s=CONNECT_TIMEOUT_S):
-    """Check that a Dask scheduler answers at ``text`` within ``timeout_s`` [s]; returns the
-    address as Dask takes it.
+    """Check that a Dask scheduler answers at an address within a timeout.
 
     Connects, and for TCP reads the first 8 bytes of the scheduler's handshake (module
     docstring), all within ``timeout_s``; the connection is then closed.
+
+    Parameters
+    ----------
+    text : str
+        The address (`parse_scheduler`).
+    timeout_s : float
+        The time allowed [s] (``CONNECT_TIMEOUT_RANGE_S``).
+
+    Returns
+    -------
+    str
+        The address as Dask takes it (`address_text`).
 
     Raises
     ------
@@ -175,17 +236,45 @@ def _receive(sock, count, deadline):
 
 
 def machine_workers(memory_bytes=None, cores=None):
-    """The local workers this machine can run: one per core (two on a single core, so that a
-    lost worker's batch can run again on the other), and one per :data:`WORKER_MEMORY_BYTES`
-    of the memory available now; at least 1."""
+    """The local workers this machine can run.
+
+    One per core (two on a single core, so that a lost worker's batch can run again on the
+    other), and one per :data:`WORKER_MEMORY_BYTES` of the memory available now; at least 1.
+
+    Parameters
+    ----------
+    memory_bytes : int or None
+        The memory available [bytes]; None asks the system (`available_memory_bytes`).
+    cores : int or None
+        The cores; None asks the system.
+
+    Returns
+    -------
+    int
+        The workers.
+
+    Examples
+    --------
+    >>> machine_workers(memory_bytes=64 * WORKER_MEMORY_BYTES, cores=8)
+    8
+    >>> machine_workers(memory_bytes=3 * WORKER_MEMORY_BYTES, cores=1)
+    2
+    """
     cores = (os.cpu_count() or 1) if cores is None else cores
     memory_bytes = available_memory_bytes() if memory_bytes is None else memory_bytes
     return max(1, min(max(int(cores), 2), int(memory_bytes // WORKER_MEMORY_BYTES)))
 
 
 def available_memory_bytes():
-    """The memory available for new processes [bytes] (psutil, which Dask needs; the
-    system's free pages without it)."""
+    """The memory available for new processes [bytes].
+
+    From psutil, which Dask needs; the system's free pages without it.
+
+    Returns
+    -------
+    int
+        [bytes]; ``WORKER_MEMORY_BYTES`` when neither can tell.
+    """
     try:
         import psutil  # optional: a dependency of dask.distributed, which the job needs
 
@@ -198,7 +287,23 @@ def available_memory_bytes():
 
 
 def check_workers(value):
-    """--workers checked against this machine (:func:`machine_workers`); returns the count."""
+    """``--workers`` checked against this machine (`machine_workers`).
+
+    Parameters
+    ----------
+    value : int or str
+        The workers given.
+
+    Returns
+    -------
+    int
+        The count.
+
+    Raises
+    ------
+    SkylightError
+        Not a whole number from 1 to what the machine runs, naming its cores and memory.
+    """
     limit = machine_workers()
     cores = os.cpu_count() or 1
     memory = available_memory_bytes()
@@ -215,10 +320,35 @@ def check_workers(value):
 
 def check_job_options(samples, seed, workers=None, scheduler=None,
                       connect_timeout_s=CONNECT_TIMEOUT_S):
-    """The annual job's numbers and cluster options checked as ``render`` checks its own
-    (``core.image_limits``), before anything starts: ``(samples, seed, workers, scheduler
-    (scheme, host, port) or None, connect timeout [s])``. The scheduler is not contacted
-    here (:func:`probe_scheduler` does)."""
+    """The annual job's numbers and cluster options, checked before anything starts.
+
+    As ``render`` checks its own (``core.image_limits``). The scheduler is not contacted here
+    (:func:`probe_scheduler` does).
+
+    Parameters
+    ----------
+    samples : int
+        Samples per sensor.
+    seed : int
+        The Cycles seed.
+    workers : int or None
+        Local workers (`check_workers`).
+    scheduler : str or None
+        A Dask scheduler's address (`parse_scheduler`).
+    connect_timeout_s : float
+        The time allowed to reach the scheduler [s].
+
+    Returns
+    -------
+    tuple
+        (samples, seed, workers, scheduler as (scheme, host, port) or None, connect timeout
+        [s]).
+
+    Raises
+    ------
+    SkylightError
+        For both ``workers`` and ``scheduler``, or a value out of its range.
+    """
     if workers is not None and scheduler is not None:
         raise SkylightError("--workers sizes the local cluster; a cluster at --scheduler has "
                             "its own workers: give one or the other")

@@ -63,8 +63,38 @@ _BLOCK = 256
 
 
 def view_cells(line_of_sight, up, rings=32, sectors=128):
-    """The front hemisphere's cells of equal solid angle: unit directions (rings * sectors, 3)
-    at their centres and the solid angle of each [sr] (2 pi / (rings * sectors))."""
+    """The front hemisphere's cells of equal solid angle around a line of sight.
+
+    Rings of equal steps in cos(sigma) and sectors of equal azimuth about the line of sight.
+
+    Parameters
+    ----------
+    line_of_sight : array_like (3,)
+        The view direction (world axes).
+    up : array_like (3,)
+        Toward the top of the view, not along the line of sight.
+    rings, sectors : int
+        Cells across the angle from the line of sight and around it.
+
+    Returns
+    -------
+    directions : ndarray (rings * sectors, 3)
+        Unit vectors to the cells' centres.
+    solid_angle_sr : ndarray (rings * sectors,)
+        Each cell's solid angle, 2 pi / (rings * sectors) [sr].
+
+    Raises
+    ------
+    SkylightError
+        For an up direction along the line of sight.
+
+    Examples
+    --------
+    >>> import math
+    >>> directions, omega = view_cells([0.0, 1.0, 0.0], [0.0, 0.0, 1.0], rings=4, sectors=8)
+    >>> directions.shape, round(float(omega.sum()) / math.pi, 12)
+    ((32, 3), 2.0)
+    """
     v = np.asarray(line_of_sight, dtype=np.float64)
     u = np.asarray(up, dtype=np.float64)
     v = v / np.linalg.norm(v)
@@ -106,6 +136,10 @@ def annual_dgp(ev_lux, sky_luminance_cd_m2, cell_patches, cell_transmittance, ce
     -------
     ndarray (hours,)
         DGP [-], held at 1; hours without light (E_v <= 0) give 0.
+
+    References
+    ----------
+    .. [1] J. Wienold, J. Christoffersen, Energy and Buildings 38 (2006) 743-757.
     """
     ev = np.asarray(ev_lux, dtype=np.float64)
     sky = np.asarray(sky_luminance_cd_m2, dtype=np.float64)
@@ -134,9 +168,29 @@ def annual_dgp(ev_lux, sky_luminance_cd_m2, cell_patches, cell_transmittance, ce
 
 
 def sun_view_terms(sun_directions, direct_coefficient, line_of_sight, up):
-    """The sun's transmittance to the eye and position index for each hour with sun:
-    ``direct_coefficient`` (hours,) is the eye sensor's E_n cos(i) T_sun per lx of E_n, so
-    T_sun = it / cos(i) in front of the eye (cos(i) > 0.01), else 0."""
+    """The sun's transmittance to the eye and position index for each hour with sun.
+
+    ``direct_coefficient`` is the eye sensor's E_n cos(i) T_sun per lx of E_n, so
+    T_sun = it / cos(i) in front of the eye (cos(i) > 0.01), else 0.
+
+    Parameters
+    ----------
+    sun_directions : array_like (hours, 3)
+        Unit vectors to the suns (world axes).
+    direct_coefficient : array_like (hours,)
+        The eye sensor's direct-sun coefficient [lx per lx].
+    line_of_sight : array_like (3,)
+        The view direction.
+    up : array_like (3,)
+        Toward the top of the view.
+
+    Returns
+    -------
+    transmittance : ndarray (hours,)
+        T_sun [-], 0..1.
+    position_index : ndarray (hours,)
+        P [-] (`core.glare.position.position_index`), 1 where the sun is not in front.
+    """
     d = np.asarray(sun_directions, dtype=np.float64).reshape(-1, 3)
     v = np.asarray(line_of_sight, dtype=np.float64)
     v = v / np.linalg.norm(v)
@@ -157,8 +211,29 @@ def _up(v, up):
 
 
 def cell_terms(cells, line_of_sight, up, mf, north_offset_deg=0.0):
-    """Each cell's sky patch (site axes: the world's directions turned back by the north
-    offset) and position index."""
+    """Each view cell's sky patch and position index.
+
+    Parameters
+    ----------
+    cells : ndarray (cells, 3)
+        The cells' unit directions in world axes (`view_cells`).
+    line_of_sight : array_like (3,)
+        The view direction.
+    up : array_like (3,)
+        Toward the top of the view.
+    mf : int
+        The Reinhart subdivision.
+    north_offset_deg : float
+        The angle from the world's +Y to true north, counter-clockwise seen from above [deg];
+        the cells are turned back by it to site axes.
+
+    Returns
+    -------
+    patches : ndarray of int (cells,)
+        Reinhart patches (`core.annual.reinhart.patch_of_direction`).
+    position_index : ndarray (cells,)
+        P [-].
+    """
     v = np.asarray(line_of_sight, dtype=np.float64)
     v = v / np.linalg.norm(v)
     patches = reinhart.patch_of_direction(world_to_site(cells, north_offset_deg), mf)
@@ -166,8 +241,33 @@ def cell_terms(cells, line_of_sight, up, mf, north_offset_deg=0.0):
 
 
 def glare_summary(dgp, occupied):
-    """Shares of the occupied hours at DGP >= each of ``DGP_LEVELS`` and EN 17037's glare
-    protection class (``"high"``, ``"medium"``, ``"minimum"`` or ``"not met"``)."""
+    """The shares of the occupied hours at each DGP level, and EN 17037's glare protection class.
+
+    Parameters
+    ----------
+    dgp : array_like (hours,)
+        DGP of every hour [-] (`annual_dgp`).
+    occupied : array_like of bool (hours,)
+        The occupied hours.
+
+    Returns
+    -------
+    dict
+        ``dgp_0.35_share``, ``dgp_0.40_share``, ``dgp_0.45_share`` [-],
+        ``en17037_glare_protection`` (``high``, ``medium``, ``minimum``: the DGP exceeded in no
+        more than 5 % of the hours; else ``not met``) and ``dgp_95th_percentile`` [-].
+
+    References
+    ----------
+    .. [1] EN 17037:2018, "Daylight in buildings", CEN, protection from glare (DGP 0.35, 0.40,
+       0.45 exceeded in no more than 5 % of the occupied hours).
+
+    Examples
+    --------
+    >>> summary = glare_summary([0.30, 0.36, 0.42, 0.50], [True] * 4)
+    >>> summary["dgp_0.40_share"], summary["en17037_glare_protection"]
+    (0.5, 'not met')
+    """
     values = np.asarray(dgp, dtype=np.float64)[np.asarray(occupied, dtype=bool)]
     hours = max(len(values), 1)
     shares = {f"dgp_{level:.2f}_share": float(np.sum(values >= level) / hours)
@@ -180,5 +280,16 @@ def glare_summary(dgp, occupied):
 
 
 def sky_luminance(sky):
-    """The sky matrix's patch luminance [cd/m2] (records, patches)."""
+    """The sky matrix's patch luminances [cd/m2].
+
+    Parameters
+    ----------
+    sky : SkyMatrix
+        The year's sky vectors (radiance per patch [W/(sr m2)]).
+
+    Returns
+    -------
+    ndarray (records, patches)
+        179 lm/W times the sky vectors [cd/m2].
+    """
     return K_LM_PER_W * np.asarray(sky.sky, dtype=np.float64)

@@ -43,12 +43,41 @@ def _npz(path, arrays):
 
 def write_annual_outputs(folder, provenance, records, sensors, hourly, per_sensor, grid,
                          coefficients, sky, summary):
-    """Write ``ANNUAL_FILES`` into ``folder`` (module docstring); returns metrics.json's dict.
+    """Write ``ANNUAL_FILES`` into a folder (module docstring).
 
-    ``records``: dict of ``month``, ``day``, ``start_hour``, ``occupied``, ``daylight_hours``
-    arrays; ``sensors``: (points, normals); ``hourly``: ``HourlyIlluminance``; ``per_sensor``
-    and ``grid``: ``core.annual.metrics``' dicts; ``coefficients``: ``Coefficients``; ``sky``:
-    ``SkyMatrix``; ``summary``: more for metrics.json (timings, counts).
+    Parameters
+    ----------
+    folder : pathlib.Path
+        The job's output (staging) folder.
+    provenance : core.provenance.Provenance
+        How the job was made, recorded in every file.
+    records : dict
+        ``month``, ``day``, ``start_hour``, ``occupied`` and ``daylight_hours`` arrays (records,).
+    sensors : tuple of ndarray
+        (points (N, 3) [m], normals (N, 3)).
+    hourly : HourlyIlluminance
+        The total and direct-sun illuminance [lx] (records, sensors).
+    per_sensor : dict
+        `core.annual.metrics.sensor_metrics`'s result.
+    grid : dict
+        `core.annual.metrics.grid_metrics`'s result.
+    coefficients : Coefficients
+        The daylight coefficients [lx per unit].
+    sky : SkyMatrix
+        The year's sky.
+    summary : dict
+        More for metrics.json (timings, counts).
+
+    Returns
+    -------
+    dict
+        metrics.json's document.
+
+    Raises
+    ------
+    SkylightError
+        For a value that is not finite in a table, or a file that cannot be written
+        (``core.atomic``, ``core.finite``).
     """
     points, normals = sensors
     record = provenance.as_record()

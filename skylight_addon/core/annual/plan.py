@@ -142,12 +142,15 @@ def _chunks(count, size):
 
 def plan_batches(job, sun_directions, centre_patches, seed=0, bakes_per_batch=4,
                  suns_per_batch=512, passes=1, views=()):
-    """Every batch of a job: the sky patches, the hours' suns direct and the suns at the
-    centres of ``centre_patches`` indirect.
+    """Every batch of a job: the sky patches, the hours' suns and the centre patches' suns.
+
+    The hours' suns give the direct coefficients, the suns at the centres of
+    ``centre_patches`` the indirect ones.
 
     Parameters
     ----------
     job : CoefficientJob
+        The scene, sensors, subdivision and sky method.
     sun_directions : ndarray (M, 3)
         Unit vectors to the suns of the hours with sun, site axes.
     centre_patches : array of int
@@ -162,6 +165,16 @@ def plan_batches(job, sun_directions, centre_patches, seed=0, bakes_per_batch=4,
         Independent passes of the ``render`` sky method (its ``hemisphere`` batches, last).
     views : sequence of (eye, line_of_sight, up)
         Views for annual glare: one ``view-cells`` batch each, first (3-vectors, world axes).
+
+    Returns
+    -------
+    list of Batch
+        Each with its key, kind, items, rows of the coefficients and seed.
+
+    Raises
+    ------
+    SkylightError
+        For an unknown sky method, or the render method without a pass.
     """
     centres = reinhart.patch_directions(job.mf)[np.asarray(centre_patches, dtype=int)]
     work = {"sky": np.arange(reinhart.patch_count(job.mf)),
@@ -193,9 +206,26 @@ def plan_batches(job, sun_directions, centre_patches, seed=0, bakes_per_batch=4,
 
 
 def pass_means(job, batches, results):
-    """The ``render`` method's passes that have arrived, as ``(sky, centre_indirect, count)``:
-    the means of their patch rows (patches, sensors) and sun rows (C, sensors) [lx per unit],
-    and how many passes they average; ``(None, None, 0)`` when none has."""
+    """The ``render`` method's passes that have arrived, averaged.
+
+    Parameters
+    ----------
+    job : CoefficientJob
+        The job (its subdivision).
+    batches : sequence of Batch
+        The job's batches (`plan_batches`).
+    results : dict
+        Batch key -> its result array, for those that have arrived.
+
+    Returns
+    -------
+    sky : ndarray (patches, sensors) or None
+        The mean of the passes' patch rows [lx per unit of the sky vector].
+    centre_indirect : ndarray (C, sensors) or None
+        The mean of their sun rows [lx per lx].
+    count : int
+        How many passes they average; 0 (and None, None) when none has arrived.
+    """
     passes = [np.asarray(results[b.key], dtype=np.float64) for b in batches
               if b.kind == HEMISPHERE and b.key in results]
     if not passes:
@@ -206,10 +236,37 @@ def pass_means(job, batches, results):
 
 
 def assemble(job, batches, results, sun_count, centre_patches, partial=False):
-    """The ``Coefficients`` from ``results`` (batch key -> (items, sensors) array); every
-    batch's rows are written once, and a missing or misshapen result is an error. The
-    ``render`` method's passes are averaged; with ``partial`` the passes that have arrived
-    are enough (at least one; the direct suns must all be there)."""
+    """The ``Coefficients`` of a job from its batches' results.
+
+    Every batch's rows are written once, and a missing or misshapen result is an error. The
+    ``render`` method's passes are averaged; with ``partial`` the passes that have arrived are
+    enough (at least one; the direct suns must all be there).
+
+    Parameters
+    ----------
+    job : CoefficientJob
+        The job.
+    batches : sequence of Batch
+        Its batches (`plan_batches`).
+    results : dict
+        Batch key -> (items, sensors) array.
+    sun_count : int
+        The hours with sun.
+    centre_patches : array of int
+        The patches whose centres carry the sun's interreflected light.
+    partial : bool
+        Accept the render method's passes that have arrived.
+
+    Returns
+    -------
+    Coefficients
+        The sky, direct-sun and centre-indirect coefficients [lx per unit].
+
+    Raises
+    ------
+    SkylightError
+        For a result that never arrived, one of the wrong shape, or coefficients no batch covers.
+    """
     sensors = len(job.points)
     sizes = {"sky": reinhart.patch_count(job.mf), "sun-direct": sun_count,
              "sun-indirect": len(centre_patches)}

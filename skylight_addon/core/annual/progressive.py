@@ -46,7 +46,29 @@ MAX_GROUPS = 8
 
 
 def parse_target(text):
-    """``"sda=1,da=2"`` as ``{"sda": 1.0, "da": 2.0}`` (points); empty or None gives ``{}``."""
+    """The precision targets of ``--target``, in points.
+
+    Parameters
+    ----------
+    text : str or None
+        ``NAME=POINTS`` pairs separated by commas, NAME a grid figure (``sda``, ...) or a
+        per-sensor one (``da``, ``cda``, ``udi``); POINTS the standard error to reach, 0 to 100.
+
+    Returns
+    -------
+    dict
+        {name: points}; empty for empty text or None.
+
+    Raises
+    ------
+    SkylightError
+        For an unknown name, a name given twice, or points that are not a number in range.
+
+    Examples
+    --------
+    >>> parse_target("sda=1, da=2")
+    {'sda': 1.0, 'da': 2.0}
+    """
     if not text:
         return {}
     target = {}
@@ -139,8 +161,25 @@ def estimate(passes, coefficients_of, sky, occupied, daylight):
         ``coefficients_of(sky_rows, indirect_rows)`` -> ``plan.Coefficients`` (the direct
         suns added).
     sky : SkyMatrix
+        The year's sky vectors and suns.
     occupied, daylight : array of bool (records,)
         The occupied hours and EN 17037's daylight hours.
+
+    Returns
+    -------
+    PassEstimate
+        The metrics of the mean, with jackknife standard errors [points] over up to
+        ``MAX_GROUPS`` groups of passes when there are two or more [1]_.
+
+    Raises
+    ------
+    SkylightError
+        When no pass has arrived.
+
+    References
+    ----------
+    .. [1] B. Efron, C. Stein, "The jackknife estimate of variance", Annals of Statistics 9(3),
+       586-596, 1981.
     """
     if not passes:
         raise SkylightError("no pass has arrived yet")
