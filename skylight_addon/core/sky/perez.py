@@ -444,6 +444,15 @@ def distribution_coefficients(epsilon, delta, sun_zenith_deg):
     ----------
     .. [1] R. Perez, R. Seals, J. Michalsky, "All-weather model for sky luminance distribution -
        preliminary configuration and validation", Solar Energy 50(3), 235-245, 1993, table 1.
+
+    Examples
+    --------
+    In bin 1 with the sun at the zenith, table 1 gives a = 1.3525 - 0.2690 Delta and
+    b = -0.7670 + 1.2734 Delta:
+
+    >>> a, b, c, d, e = distribution_coefficients(1.0, 0.2, 0.0)
+    >>> round(a, 4), round(b, 5)
+    (1.2987, -0.51232)
     """
     k = clearness_bin(epsilon) - 1
     z = np.radians(float(sun_zenith_deg))
