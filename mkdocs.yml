@@ -74,3 +74,7 @@ nav:
           - api/glare.md
           - api/annual.md
           - api/reliability.md
+          - api/radiance.md
+          - api/skyfit.md
+          - api/imageio.md
+          - api/sensors.md
