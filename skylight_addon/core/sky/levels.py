@@ -133,7 +133,7 @@ def default_zenith_luminance(sky_type_key, sun_zenith_deg, turbidity=DEFAULT_TUR
     --------
     An overcast sky with the sun 30 deg up: 8.6 sin(30 deg) + 0.123 = 4.423 kcd/m2.
 
-    >>> round(default_zenith_luminance(1, 60.0))
+    >>> round(float(default_zenith_luminance(1, 60.0)))
     4423
     """
     kind = sky_type(sky_type_key)
