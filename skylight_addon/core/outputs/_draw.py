@@ -26,7 +26,18 @@ _SCALE_COLOURS = np.array(
 
 
 def scale_colours(t):
-    """sRGB colours (uint8, shape t.shape + (3,)) for scale positions ``t`` in [0, 1]."""
+    """sRGB colours of false-colour scale positions.
+
+    Parameters
+    ----------
+    t : array_like
+        Positions in [0, 1] (clipped; NaN is 0).
+
+    Returns
+    -------
+    ndarray of uint8 (t.shape + (3,))
+        Interpolated between the scale's control points, dark blue at 0 to red at 1.
+    """
     t = np.clip(np.nan_to_num(np.asarray(t, dtype=np.float64), nan=0.0), 0.0, 1.0)
     out = np.empty(t.shape + (3,), dtype=np.float64)
     for channel in range(3):
@@ -35,12 +46,39 @@ def scale_colours(t):
 
 
 def font(size_px):
-    """Pillow's built-in scalable font at ``size_px`` pixels."""
+    """Pillow's built-in scalable font at a size.
+
+    Parameters
+    ----------
+    size_px : int or float
+        The size [px]; at least 8.
+
+    Returns
+    -------
+    PIL.ImageFont.FreeTypeFont
+        The font.
+    """
     return ImageFont.load_default(size=max(8, int(size_px)))
 
 
 def format_value(value):
-    """A short label for a photometric value (3 significant figures, no exponent below 1e6)."""
+    """A short label for a photometric value: 3 significant figures, no exponent below 1e6.
+
+    Parameters
+    ----------
+    value : float
+        The value, in its unit.
+
+    Returns
+    -------
+    str
+        The label; ``n/a`` when it is not finite.
+
+    Examples
+    --------
+    >>> format_value(12345.0), format_value(3.14159), format_value(0.01234), format_value(2.5e7)
+    ('12345', '3.14', '0.012', '2.5e+07')
+    """
     if not np.isfinite(value):
         return "n/a"
     magnitude = abs(value)
@@ -58,7 +96,20 @@ def format_value(value):
 
 
 def check_range(low, high, log=True):
-    """Raise SkylightError unless [low, high] (units of the values) can be a colour scale."""
+    """Refuse a range that cannot be a colour scale.
+
+    Parameters
+    ----------
+    low, high : float
+        The ends [the values' unit].
+    log : bool
+        A log scale, which needs low > 0.
+
+    Raises
+    ------
+    SkylightError
+        For ends that are not finite, high <= low, or (log) low <= 0.
+    """
     if not (np.isfinite(low) and np.isfinite(high)) or high <= low:
         raise SkylightError(f"colour scale range {low:g} .. {high:g} is empty or not finite; "
                             "give MIN,MAX with MIN < MAX (e.g. 10,10000), or leave the range "
@@ -104,10 +155,28 @@ class Scale:
 
 
 def auto_range(values, log=True):
-    """A legend range covering ``values`` (finite ones): robust percentiles, rounded outward.
+    """A legend range covering the finite values: robust percentiles, rounded outward.
 
     For a log scale: from the 1st to the 99.9th percentile of the positive values, widened to
-    whole 1-2-5 steps. For a linear scale: 0 to the 99.9th percentile rounded up to a 1-2-5 step.
+    whole 1-2-5 steps. For a linear scale: 0 to the 99.9th percentile rounded up by
+    `nice_ceiling`.
+
+    Parameters
+    ----------
+    values : array_like
+        The values, in their unit.
+    log : bool
+        For a log scale.
+
+    Returns
+    -------
+    low, high : float
+        The range [the values' unit]; (0.1, 1) or (0, 1) without values.
+
+    Examples
+    --------
+    >>> auto_range([3.0, 40.0, 900.0], log=False)
+    (0.0, 1000.0)
     """
     values = np.asarray(values, dtype=np.float64)
     values = values[np.isfinite(values)]
@@ -132,7 +201,23 @@ def _steps_around(value, mantissas=(1.0, 2.0, 5.0)):
 
 
 def nice_ceiling(value):
-    """``value`` rounded up to 1, 1.5, 2, 2.5, 3, 4, 5, 6 or 8 times a power of ten."""
+    """A value rounded up to 1, 1.5, 2, 2.5, 3, 4, 5, 6 or 8 times a power of ten.
+
+    Parameters
+    ----------
+    value : float
+        The value; 0 or less gives 1.
+
+    Returns
+    -------
+    float
+        The rounded value.
+
+    Examples
+    --------
+    >>> nice_ceiling(730.0), nice_ceiling(1.2)
+    (800.0, 1.5)
+    """
     if value <= 0:
         return 1.0
     return min(s for s in _steps_around(value, (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0))

@@ -87,8 +87,28 @@ def legend_image(scale, steps=8, height=360, unit="cd/m2", maximum=None):
 
 
 def enlarged(rgb, min_height=360):
-    """``rgb`` (H, W, 3) enlarged by a whole factor to at least ``min_height`` rows (nearest
-    neighbour: pixels stay honest), so a legend beside a small render stays readable."""
+    """A picture enlarged by a whole factor to at least a height, by nearest neighbour.
+
+    Pixels stay honest, and a legend beside a small render stays readable.
+
+    Parameters
+    ----------
+    rgb : ndarray (H, W, 3)
+        The picture.
+    min_height : int
+        Fewest rows [px].
+
+    Returns
+    -------
+    ndarray (k H, k W, 3)
+        k = ceil(min_height / H), at least 1.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> enlarged(np.zeros((100, 150, 3)), 360).shape
+    (400, 600, 3)
+    """
     zoom = max(1, -(-int(min_height) // rgb.shape[0]))
     return np.repeat(np.repeat(rgb, zoom, axis=0), zoom, axis=1)
 
@@ -139,12 +159,44 @@ def falsecolor_image(luminance_cd_m2, log=True, value_range=None, steps=8, title
 
 def write_falsecolor(path, luminance_cd_m2, log=True, value_range=None, steps=8, title=None,
                      overwrite=False, provenance=None, metadata=None):
-    """Write :func:`falsecolor_image` of ``luminance_cd_m2`` [cd/m2] as a PNG, atomically.
+    """Write `falsecolor_image` of a luminance image as a PNG, atomically.
 
     ``provenance`` (a ``core.provenance.Provenance``: sky, site, time, samples ...) goes into the
     PNG's text chunks (``core.imageio.png``) with the scale used (log or linear, range [cd/m2]).
     ``metadata`` (a dict) is the earlier release's spelling of the record, accepted for one
     release.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The PNG.
+    luminance_cd_m2 : array_like (H, W)
+        Luminance [cd/m2]; NaN pixels are drawn black.
+    log : bool
+        Logarithmic scale (default) or linear.
+    value_range : (float, float) or None
+        The legend's ends [cd/m2]; chosen from the image when None (`auto_range`).
+    steps : int
+        Labelled colour steps in the legend.
+    title : str or None
+        A line drawn below the picture.
+    overwrite : bool
+        Allow replacing an existing file.
+    provenance : core.provenance.Provenance or None
+        How the picture was made.
+    metadata : dict or None
+        The earlier release's spelling of ``provenance``.
+
+    Returns
+    -------
+    str or path-like
+        ``path``.
+
+    Raises
+    ------
+    SkylightError
+        For a range that cannot be a colour scale, or a file that exists (without ``overwrite``)
+        or cannot be written.
     """
     lum = np.asarray(luminance_cd_m2, dtype=np.float64)
     if value_range is None and lum.ndim == 2:

@@ -156,6 +156,23 @@ def heatmap_scale(values, log=None, value_range=None):
         Log scale; None chooses log when the positive values span more than a factor of 10.
     value_range : (float, float) or None
         The scale's ends [the values' unit]; ``auto_range`` of the values when None.
+
+    Returns
+    -------
+    Scale
+        Log or linear, on the range.
+
+    Raises
+    ------
+    SkylightError
+        For a range that cannot be a colour scale.
+
+    Examples
+    --------
+    Values spanning more than a factor of 10 get a log scale:
+
+    >>> heatmap_scale([20.0, 150.0, 900.0]).log, heatmap_scale([200.0, 400.0]).log
+    (True, False)
     """
     values = np.asarray(values, dtype=np.float64).reshape(-1)
     if log is None:
@@ -169,10 +186,48 @@ def heatmap_scale(values, log=None, value_range=None):
 def write_heatmap(path, points_m, illuminance_lux, title=None, log=None, value_range=None,
                   overwrite=False, provenance=None, metadata=None, unit="lx",
                   quantity="Illuminance"):
-    """Write :func:`heatmap_image` as a PNG, atomically; ``provenance`` (a
-    ``core.provenance.Provenance``: sky, site, time, samples ...) goes into its text chunks
-    (``core.imageio.png``). ``metadata`` (a dict) is the earlier release's spelling of the
-    record, accepted for one release."""
+    """Write `heatmap_image` as a PNG, atomically.
+
+    ``provenance`` (a ``core.provenance.Provenance``: sky, site, time, samples ...) goes into its
+    text chunks (``core.imageio.png``). ``metadata`` (a dict) is the earlier release's spelling of
+    the record, accepted for one release.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The PNG.
+    points_m : array_like (N, 3)
+        Sensor positions [m] (plan view: z ignored).
+    illuminance_lux : array_like (N,)
+        The sensors' values [lx, or ``unit``].
+    title : str or None
+        A heading line.
+    log : bool or None
+        Log colour scale; None chooses (`heatmap_scale`).
+    value_range : (float, float) or None
+        Colour scale ends [``unit``]; from the data when None.
+    overwrite : bool
+        Allow replacing an existing file.
+    provenance : core.provenance.Provenance or None
+        How the picture was made.
+    metadata : dict or None
+        The earlier release's spelling of ``provenance``.
+    unit : str
+        The values' unit, for the legend.
+    quantity : str
+        What the values are, for the heading.
+
+    Returns
+    -------
+    str or path-like
+        ``path``.
+
+    Raises
+    ------
+    SkylightError
+        For a range that cannot be a colour scale, or a file that exists (without ``overwrite``)
+        or cannot be written.
+    """
     picture = heatmap_image(points_m, illuminance_lux, title=title, log=log, value_range=value_range,
                             unit=unit, quantity=quantity)
     record = as_provenance(provenance if metadata is None else metadata, "write_heatmap")
@@ -181,8 +236,35 @@ def write_heatmap(path, points_m, illuminance_lux, title=None, log=None, value_r
 
 def write_error_heatmap(path, points_m, relative_error, title=None, overwrite=False,
                         provenance=None):
-    """Write the plan of each sensor's relative standard error [1], drawn in percent on a
-    linear scale from 0, as a PNG (``write_heatmap``'s record and atomic write)."""
+    """Write the plan of each sensor's relative standard error as a PNG.
+
+    Drawn in percent on a linear scale from 0, with `write_heatmap`'s record and atomic write.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The PNG.
+    points_m : array_like (N, 3)
+        Sensor positions [m].
+    relative_error : array_like (N,)
+        Each sensor's relative standard error [-]; NaN where unknown (fewer than 2 batches).
+    title : str or None
+        A heading line.
+    overwrite : bool
+        Allow replacing an existing file.
+    provenance : core.provenance.Provenance or None
+        How the picture was made.
+
+    Returns
+    -------
+    str or path-like
+        ``path``.
+
+    Raises
+    ------
+    SkylightError
+        For a file that exists (without ``overwrite``) or cannot be written.
+    """
     percent = 100.0 * np.asarray(relative_error, dtype=np.float64).reshape(-1)
     known = percent[np.isfinite(percent)]
     heading = "Relative standard error [%]"

@@ -86,13 +86,48 @@ class Axes:
 
 
 def tick_label(value, log):
-    """A tick's text: a photometric value on log axes, the plain number on linear ones."""
+    """A tick's text: a photometric value on log axes, the plain number on linear ones.
+
+    Parameters
+    ----------
+    value : float
+        The tick's value.
+    log : bool
+        A log axis (``format_value``) or a linear one (``%g``).
+
+    Returns
+    -------
+    str
+        The text.
+    """
     return format_value(value) if log else f"{value:g}"
 
 
 def ticks(lim, log):
-    """Tick values inside ``lim``: 1-2-5 per decade (decades only when crowded) on log axes,
-    1-2-5 steps on linear ones."""
+    """Tick values inside an axis' limits.
+
+    1-2-5 per decade on log axes (decades only when more than 9 would show), 1-2-5 steps on
+    linear ones.
+
+    Parameters
+    ----------
+    lim : tuple of float
+        (low, high) of the axis; positive on a log axis.
+    log : bool
+        A log axis.
+
+    Returns
+    -------
+    list of float
+        The ticks, ascending.
+
+    Examples
+    --------
+    >>> [float(t) for t in ticks((1.0, 1000.0), True)]
+    [1.0, 10.0, 100.0, 1000.0]
+    >>> [float(t) for t in ticks((0.0, 7.0), False)]
+    [0.0, 2.0, 4.0, 6.0]
+    """
     lo, hi = lim
     if log:
         values = [m * 10.0 ** e for e in range(math.floor(math.log10(lo)) - 1,
@@ -106,21 +141,63 @@ def ticks(lim, log):
 
 
 def log_limits(values):
-    """Log-axis ends around positive ``values``, on quarter decades."""
+    """Log-axis ends around positive values, on quarter decades.
+
+    Parameters
+    ----------
+    values : array_like
+        Positive values.
+
+    Returns
+    -------
+    low, high : float
+        10^(k / 4) below the smallest and above the largest.
+
+    Examples
+    --------
+    >>> [round(v, 4) for v in log_limits([3.0, 700.0])]
+    [1.7783, 1000.0]
+    """
     v = np.asarray(values, dtype=np.float64)
     return (10 ** (math.floor(math.log10(v.min()) * 4) / 4),
             10 ** (math.ceil(math.log10(v.max()) * 4) / 4))
 
 
 def draw_title(draw, lines, size=15):
-    """Lines of text at the top left of a figure."""
+    """Draw lines of text at the top left of a figure.
+
+    Parameters
+    ----------
+    draw : PIL.ImageDraw.ImageDraw
+        The figure's drawing context.
+    lines : iterable of str
+        The lines, top first.
+    size : int
+        Text size [px].
+    """
     for k, line in enumerate(lines):
         draw.text((20, 10 + (size + 5) * k), line, fill=(0, 0, 0), font=font(size))
 
 
 def tile(rows, header=None, gap=8):
-    """PIL pictures pasted row by row onto white, each in a cell of the largest one's size,
-    with a header line above them."""
+    """PIL pictures pasted row by row onto white, with a header line above them.
+
+    Each picture is in a cell of the largest one's size.
+
+    Parameters
+    ----------
+    rows : sequence of sequence of PIL.Image.Image
+        The pictures, row by row.
+    header : str or None
+        The line above them.
+    gap : int
+        Space between and around the cells [px].
+
+    Returns
+    -------
+    PIL.Image.Image
+        RGB.
+    """
     cols = max(len(r) for r in rows)
     cell_w = max(im.width for r in rows for im in r)
     cell_h = max(im.height for r in rows for im in r)

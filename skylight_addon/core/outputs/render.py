@@ -141,7 +141,20 @@ def camera_model(view, width, height):
 
 
 def output_names(image, sensors):
-    """The files a render with a camera image (bool) and sensors (bool) writes."""
+    """The files a render writes.
+
+    Parameters
+    ----------
+    image : bool
+        Whether it has a camera image.
+    sensors : bool
+        Whether it has sensors.
+
+    Returns
+    -------
+    list of str
+        Those of ``OUTPUT_FILES`` it writes, in that order.
+    """
     return [n for n in OUTPUT_FILES if (image or n not in IMAGE_FILES)
             and (sensors or n not in SENSOR_FILES)]
 
@@ -157,7 +170,9 @@ def write_render_outputs(folder, provenance, image=None, sensors=None, falsecolo
     provenance : core.provenance.Provenance
         How the render was made.
     image : CameraImage, optional
+        The camera's picture [W/(sr m2)] and view.
     sensors : SensorReadings, optional
+        The sensor sets' readings [lx] and their standard errors.
     falsecolor_log : bool
         falsecolor.png on a log scale (True) or a linear one.
     falsecolor_range : (float, float) or None
@@ -167,6 +182,16 @@ def write_render_outputs(folder, provenance, image=None, sensors=None, falsecolo
     glare : bool
         Add the picture's glare indices (``core.glare.evaluate_glare``: DGP, DGPs, DGI, UGR,
         VCP, CGI, E_v and the sources) under ``glare``; the view must be a fisheye.
+
+    Returns
+    -------
+    dict
+        summary.json's document (without the provenance record at its top).
+
+    Raises
+    ------
+    SkylightError
+        For glare of a view that is not a fisheye, or a file that cannot be written.
     """
     folder = Path(folder)
     summary = dict(summary or {})
@@ -183,9 +208,21 @@ def write_render_outputs(folder, provenance, image=None, sensors=None, falsecolo
 
 
 def grid_statistics(sensor_sets):
-    """Each sensor set's figures by its name: mean, min and max [lx], uniformity min / mean [1],
-    sensors, and the median and largest relative standard error [1] (a name given twice gets
-    `` (2)``, `` (3)`` ...)."""
+    """Each sensor set's figures by its name.
+
+    A name given twice gets `` (2)``, `` (3)`` ...
+
+    Parameters
+    ----------
+    sensor_sets : iterable of SensorSet
+        The render's sensor sets (``label``, ``lux``, ``relative_error``).
+
+    Returns
+    -------
+    dict
+        {name: ``mean_lux``, ``min_lux``, ``max_lux`` [lx], ``uniformity_min_mean`` [-],
+        ``sensors``, ``median_relative_error`` and ``max_relative_error`` [-]}.
+    """
     grids = {}
     for s in sensor_sets:
         name, copy = s.label, 1

@@ -14,7 +14,18 @@ from ..photometry import relative_luminance
 
 
 def log_tone_map(rgb):
-    """8-bit display RGB (H, W, 3) uint8 of scene-linear RGB (H, W, 3) (any positive scale)."""
+    """8-bit display RGB of a scene-linear picture by the logarithmic tone map (module docstring).
+
+    Parameters
+    ----------
+    rgb : array_like (H, W, 3)
+        Scene-linear RGB, any positive scale.
+
+    Returns
+    -------
+    ndarray of uint8 (H, W, 3)
+        Display values, gamma 1/2.2; the 99.9th percentile of the lit pixels' luminance is white.
+    """
     rgb = np.asarray(rgb, dtype=np.float64)
     y = relative_luminance(rgb)
     lit = y[y > 0]
