@@ -99,6 +99,12 @@ def falsecolor_figure(values, scale, steps=8, regions=(), title=None):
     steps : int
     regions : sequence of regions.Region
     title : str, optional
+        The regions outlined and named on each panel, and a line above them.
+
+    Returns
+    -------
+    PIL.Image.Image
+        RGB: a panel per picture and the legend.
     """
     panels = [(label, falsecolor_pixels(lum, scale, steps)) for label, lum in values.items()]
     height = _display(next(iter(panels))[1])[0].shape[0]
@@ -106,9 +112,10 @@ def falsecolor_figure(values, scale, steps=8, regions=(), title=None):
 
 
 def ratio_figure(captured, simulated, regions=(), factor=4.0, steps=9, title=None):
-    """Each render over the captured picture per pixel, log scale from 1/``factor`` to
-    ``factor`` in an odd number of ``steps`` (so that a ratio of 1 is a step's middle), the
-    regions outlined.
+    """Each render over the captured picture per pixel, on a log scale, the regions outlined.
+
+    The scale runs from 1/``factor`` to ``factor`` in an odd number of ``steps``, so that a
+    ratio of 1 is a step's middle.
 
     Parameters
     ----------
@@ -116,6 +123,19 @@ def ratio_figure(captured, simulated, regions=(), factor=4.0, steps=9, title=Non
         The captured luminance [cd/m2], NaN where not compared.
     simulated : dict
         Label -> luminance (H, W) [cd/m2].
+    regions : sequence of regions.Region
+        Outlined and named on each panel.
+    factor : float
+        The scale's top, and its bottom's inverse [-].
+    steps : int
+        Colour steps, odd.
+    title : str or None
+        A line above the panels.
+
+    Returns
+    -------
+    PIL.Image.Image
+        RGB: a panel per render and the legend (unit "ratio").
     """
     scale = Scale(1.0 / factor, factor, log=True)
     panels = []
@@ -128,7 +148,22 @@ def ratio_figure(captured, simulated, regions=(), factor=4.0, steps=9, title=Non
 
 
 def regions_figure(rgb, regions, title=None):
-    """The captured picture (log tone map) with each region outlined and named."""
+    """The captured picture (log tone map) with each region outlined and named.
+
+    Parameters
+    ----------
+    rgb : ndarray (H, W, 3)
+        The captured picture, scene-linear.
+    regions : sequence of regions.Region
+        The regions.
+    title : str or None
+        A line above the picture.
+
+    Returns
+    -------
+    PIL.Image.Image
+        RGB.
+    """
     return _panels([("regions", log_tone_map(rgb))], Image.new("RGB", (1, 1), "white"), title,
                    regions)
 
@@ -143,6 +178,12 @@ def distribution_figure(values, rows, title=None):
     rows : list of list of str
         The table beside the plot (regions' means, ratios, illuminance), first row headings.
     title : str, optional
+        The plot's title.
+
+    Returns
+    -------
+    PIL.Image.Image
+        RGB: the plot (log luminance, fraction of pixels at or below) and the table.
     """
     plot = Image.new("RGB", (820, 620), "white")
     draw = ImageDraw.Draw(plot)

@@ -47,7 +47,31 @@ class RegionSpec:
 
 
 def parse_region_specs(texts):
-    """The RegionSpecs of ``--regions`` arguments (module doc), folders expanded; names unique."""
+    """The RegionSpecs of ``--regions`` arguments (module docstring), folders expanded.
+
+    Parameters
+    ----------
+    texts : iterable of str
+        ``NAME=MASK.png``, ``NAME=X,Y,W,H`` [px], ``NAME=OBJECT[+OBJECT...]`` or a folder of PNG
+        masks (each named by its file); ``NAME=`` may be left out.
+
+    Returns
+    -------
+    list of RegionSpec
+        In the order given, names unique.
+
+    Raises
+    ------
+    SkylightError
+        For a folder with a name or without masks, a mask that does not exist, an empty value, or
+        a name given twice.
+
+    Examples
+    --------
+    >>> desk, window = parse_region_specs(["desk=10,20,30,40", "glazing+frame"])
+    >>> desk.kind, desk.value, window.name, window.kind, window.value
+    ('rectangle', (10.0, 20.0, 30.0, 40.0), 'glazing+frame', 'objects', ('glazing', 'frame'))
+    """
     specs = []
     for text in texts:
         name, sep, value = str(text).partition("=")
@@ -108,8 +132,32 @@ def mask_region(name, path, shape):
 
 
 def rectangle_region(name, rect, shape):
-    """The region of a rectangle ``(x, y, w, h)`` [px] in pictures of ``shape`` (H, W): the
-    pixels whose centres lie inside it."""
+    """The region of a rectangle in pictures of a shape: the pixels whose centres lie inside it.
+
+    Parameters
+    ----------
+    name : str
+        The region's name.
+    rect : tuple of float
+        (x, y, w, h) [px], x to the right and y down from the top left corner.
+    shape : tuple of int
+        The pictures' (H, W).
+
+    Returns
+    -------
+    Region
+        Its mask (H, W).
+
+    Raises
+    ------
+    SkylightError
+        For a width or height that is not positive.
+
+    Examples
+    --------
+    >>> int(rectangle_region("desk", (1.0, 0.0, 2.0, 1.0), (3, 4)).mask.sum())
+    2
+    """
     x, y, w, h = (float(v) for v in rect)
     if not (w > 0 and h > 0):
         raise SkylightError(f"region {name!r}: a rectangle needs a positive width and height, "
@@ -121,14 +169,46 @@ def rectangle_region(name, rect, shape):
 
 
 def label_regions(labels, names, source):
-    """Regions of a label map (H, W) of int, label k + 1 being ``names[k]``, counted on the
-    camera's grid."""
+    """Regions of a label map, label k + 1 being ``names[k]``, counted on the camera's grid.
+
+    Parameters
+    ----------
+    labels : array_like of int (H, W)
+        The label map (0: no region).
+    names : sequence of str
+        The regions' names.
+    source : str
+        Where the labels come from, for the record.
+
+    Returns
+    -------
+    list of Region
+        One per name, in the camera's frame.
+    """
     return [Region(name, np.asarray(labels) == k + 1, source, frame="camera")
             for k, name in enumerate(names)]
 
 
 def outline(mask):
-    """The pixels of ``mask`` (H, W bool) that touch a pixel outside it (4-neighbours)."""
+    """The pixels of a mask that touch a pixel outside it (4-neighbours).
+
+    Parameters
+    ----------
+    mask : array_like of bool (H, W)
+        The region.
+
+    Returns
+    -------
+    ndarray of bool (H, W)
+        Its outline; the picture's border counts as outside.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ring = outline(np.ones((3, 3), dtype=bool))
+    >>> int(ring.sum()), bool(ring[1, 1])
+    (8, False)
+    """
     mask = np.asarray(mask, dtype=bool)
     padded = np.pad(mask, 1, constant_values=False)
     inner = (padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:])

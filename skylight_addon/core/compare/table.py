@@ -91,6 +91,12 @@ def table_one(luminance, masks):
     masks : dict
         Region name -> (H, W) bool, the image circle under ``WHOLE`` first: the pixels every
         picture counts in each region.
+
+    Returns
+    -------
+    Table
+        A column per picture and region: minimum, maximum, mean, median and standard deviation
+        [cd/m2], as the seed paper's table 1 gives them.
     """
     table = Table()
     for region, mask in masks.items():
@@ -100,8 +106,20 @@ def table_one(luminance, masks):
 
 
 def table_image(cells, title=None):
-    """A grid of text ``cells`` (rows of strings, the first row the headings) as a PIL
-    picture on white."""
+    """A grid of text cells as a PIL picture on white.
+
+    Parameters
+    ----------
+    cells : sequence of sequence of str
+        Rows of cells, the first row the headings (shaded).
+    title : str or None
+        A line above the table.
+
+    Returns
+    -------
+    PIL.Image.Image
+        RGB; the first column left-aligned, the others right-aligned.
+    """
     face, bold = font(15), font(16)
     draw = ImageDraw.Draw(Image.new("RGB", (1, 1)))
     widths = [max(draw.textlength(str(row[k]), font=bold) for row in cells) + 24
@@ -128,8 +146,29 @@ def table_image(cells, title=None):
 
 
 def write_table(folder, table, provenance, title=None):
-    """``table1.csv``, ``table1.json`` and ``table1.png`` of ``table`` in ``folder``; their
-    paths."""
+    """Write ``table1.csv``, ``table1.json`` and ``table1.png`` of a table into a folder.
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+        The output (staging) folder.
+    table : Table
+        The statistics (`table_one`).
+    provenance : core.provenance.Provenance
+        How the comparison was made, recorded in each file.
+    title : str or None
+        A line above the table's picture.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The three files.
+
+    Raises
+    ------
+    SkylightError
+        For a file that exists or cannot be written (``core.atomic``).
+    """
     from ..imageio.png import write_png
 
     write_text(folder / "table1.csv", table.csv_text(provenance))
