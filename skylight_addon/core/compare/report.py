@@ -83,11 +83,44 @@ class CompareOptions:
 
 
 def compare_steps(captured, simulated, out_dir, regions=(), options=None, result=None):
-    """Compare ``captured`` with the ``simulated`` pictures (paths) into ``out_dir``, step by
-    step (module doc), yielding ``(fraction_done, message)``.
+    """Compare a captured picture with simulated ones into a folder, step by step (module docstring).
 
-    ``regions`` are ``regions.Region`` (names unique); ``result``, a dict, gets ``out_dir``,
-    ``files`` and ``summary`` (what ``compare.json`` holds) at the end.
+    A generator: each step's progress is yielded; ``result`` gets what ``compare.json`` holds at
+    the end. The folder made here is removed again when the comparison fails.
+
+    Parameters
+    ----------
+    captured : str or path-like
+        The captured (photographed) picture, calibrated [cd/m2 through its calibration].
+    simulated : sequence of str or path-like
+        The renders of the same view.
+    out_dir : str or path-like
+        The output folder.
+    regions : sequence of regions.Region
+        Regions to compare by (names unique).
+    options : CompareOptions or None
+        How to compare; None: the defaults.
+    result : dict or None
+        Receives ``out_dir``, ``files`` and ``summary`` at the end.
+
+    Yields
+    ------
+    fraction : float
+        The share done, 0..1.
+    message : str
+        One line of progress.
+
+    Raises
+    ------
+    SkylightError
+        For a ratio factor of 1 or less, a false-colour range that cannot be a scale, pictures
+        that do not read or differ in geometry, outputs that exist (without ``overwrite``), or a
+        write that fails.
+
+    References
+    ----------
+    .. [1] The seed paper's comparison of captured and simulated luminance (its table 1:
+       minimum, maximum, mean, median and standard deviation).
     """
     options = options or CompareOptions()
     if not options.ratio_factor > 1:
@@ -195,8 +228,34 @@ def _compare_into(out, names, captured, simulated, regions, options, result):
 
 
 def compare_pictures(captured, simulated, out_dir, regions=(), options=None, progress=None):
-    """Run :func:`compare_steps` to the end and return its result dict; ``progress(fraction,
-    message)`` is called at each step (an exception it raises cancels, leaving nothing)."""
+    """Run `compare_steps` to the end and return its result.
+
+    Parameters
+    ----------
+    captured : str or path-like
+        The captured picture.
+    simulated : sequence of str or path-like
+        The renders.
+    out_dir : str or path-like
+        The output folder.
+    regions : sequence of regions.Region
+        Regions to compare by.
+    options : CompareOptions or None
+        How to compare.
+    progress : callable or None
+        ``progress(fraction, message)`` at each step; an exception it raises cancels, leaving
+        nothing.
+
+    Returns
+    -------
+    dict
+        ``out_dir``, ``files`` and ``summary`` (what ``compare.json`` holds).
+
+    Raises
+    ------
+    SkylightError
+        For what `compare_steps` refuses.
+    """
     result = {}
     for fraction, message in compare_steps(captured, simulated, out_dir, regions, options,
                                            result):
