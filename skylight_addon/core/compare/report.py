@@ -83,7 +83,7 @@ class CompareOptions:
 
 
 def compare_steps(captured, simulated, out_dir, regions=(), options=None, result=None):
-    """Compare a captured picture with simulated ones into a folder, step by step (module docstring).
+    """Compare a captured picture with simulated ones into a folder, step by step.
 
     A generator: each step's progress is yielded; ``result`` gets what ``compare.json`` holds at
     the end. The folder made here is removed again when the comparison fails.
