@@ -146,29 +146,8 @@ def table_image(cells, title=None):
 
 
 def write_table(folder, table, provenance, title=None):
-    """Write ``table1.csv``, ``table1.json`` and ``table1.png`` of a table into a folder.
-
-    Parameters
-    ----------
-    folder : pathlib.Path
-        The output (staging) folder.
-    table : Table
-        The statistics (`table_one`).
-    provenance : core.provenance.Provenance
-        How the comparison was made, recorded in each file.
-    title : str or None
-        A line above the table's picture.
-
-    Returns
-    -------
-    list of pathlib.Path
-        The three files.
-
-    Raises
-    ------
-    SkylightError
-        For a file that exists or cannot be written (``core.atomic``).
-    """
+    """``table1.csv``, ``table1.json`` and ``table1.png`` of ``table`` in ``folder``; their
+    paths."""
     from ..imageio.png import write_png
 
     write_text(folder / "table1.csv", table.csv_text(provenance))

@@ -49,8 +49,24 @@ def _percentile(values, weights, fraction):
 
 
 def classify_view(model, rgb):
-    """The ViewKind of a fisheye picture ``rgb`` (H, W, 3) of ``model`` (module doc); the
-    picture may be calibrated or relative."""
+    """Whether a fisheye picture is of the sky or of an interior (module docstring).
+
+    The picture may be calibrated or relative: the test is the ratio of the solid-angle-weighted
+    median luminance above the horizon to its 95th percentile.
+
+    Parameters
+    ----------
+    model : FisheyeModel
+        The picture's lens geometry.
+    rgb : ndarray (H, W, 3)
+        The picture, scene-linear.
+
+    Returns
+    -------
+    ViewKind
+        ``sky`` when the ratio is at least ``SKY_MEDIAN_RATIO``, else ``interior`` (also when no
+        part of the field is above the horizon), with the reason and the figures.
+    """
     h, w = model.height, model.width
     step = max(1, int(math.ceil(math.sqrt(h * w / SAMPLES))))
     rows = np.arange(step // 2, h, step)

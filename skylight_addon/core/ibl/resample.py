@@ -64,7 +64,27 @@ class Resampled:
 
 
 def texel_moments(width, height):
-    """Exact integral of the unit direction over each equirect texel [sr], (H, W, 3)."""
+    """Exact integral of the unit direction over each equirectangular texel [sr].
+
+    Parameters
+    ----------
+    width, height : int
+        The texture's size [texels] (Cycles' mapping, row 0 at the zenith).
+
+    Returns
+    -------
+    ndarray (height, width, 3)
+        The integral of (x, y, z) d omega over each texel; their dot product with a unit normal
+        is the texel's projected solid angle on that side.
+
+    Examples
+    --------
+    The upper half's z-moments sum to pi, the projected solid angle of the hemisphere:
+
+    >>> import math
+    >>> round(float(texel_moments(32, 16)[:8, :, 2].sum()) / math.pi, 12)
+    1.0
+    """
     t = np.pi * np.arange(height + 1) / height
     a = (t / 2 - np.sin(2 * t) / 4)
     a = a[1:] - a[:-1]                      # int sin^2
@@ -80,7 +100,28 @@ def texel_moments(width, height):
 
 
 def texture_illuminance_lux(texture, normal=(0.0, 0.0, 1.0)):
-    """Illuminance on a sensor facing ``normal`` from an equirect texture of L / K [lx]."""
+    """Illuminance on a sensor from an equirectangular texture of L / K.
+
+    Parameters
+    ----------
+    texture : ndarray (H, W, 3)
+        Radiance L / K [W/(sr m2)] (Cycles' mapping).
+    normal : array_like (3,)
+        The direction the sensor faces (world axes), not necessarily unit.
+
+    Returns
+    -------
+    float
+        E = K sum(Y max(0, m . n)) [lx] over the texels' moments m (`texel_moments`).
+
+    Examples
+    --------
+    A uniform sky of 179 cd/m2 (L / K = 1) gives pi x 179 lx on a horizontal sensor:
+
+    >>> import math, numpy as np
+    >>> round(texture_illuminance_lux(np.ones((16, 32, 3))) / (math.pi * 179.0), 9)
+    1.0
+    """
     h, w = texture.shape[:2]
     m = texel_moments(w, h)
     y = relative_luminance(texture)
@@ -147,6 +188,13 @@ def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_
     Returns
     -------
     Resampled
+        The texture (width / 2, width, 3) of L / K [W/(sr m2)], the fill's luminance [cd/m2]
+        and the resampling's record.
+
+    Raises
+    ------
+    SkylightError
+        For a texture width out of range or odd.
     """
     width = check_texture_width(width, "texture width")
     if width % 2:

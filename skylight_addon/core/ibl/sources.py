@@ -114,6 +114,37 @@ def percentile_threshold(lum_cd_m2, omega_sr, fraction=DEFAULT_PERCENTILE,
     Directions outside the picture (``total_sr`` minus the pixels' solid angle) count at
     ``fill_luminance_cd_m2``. Exact: the brightest pixels are partitioned out (O(n)) and only
     they are sorted.
+
+    Parameters
+    ----------
+    lum_cd_m2 : array_like
+        The pixels' luminance [cd/m2].
+    omega_sr : array_like
+        Their solid angles [sr]; pixels of 0 sr are left out.
+    fraction : float
+        The share of ``total_sr`` the brightest directions fill, in (0, 1).
+    fill_luminance_cd_m2 : float
+        Luminance of the directions the picture does not cover [cd/m2].
+    total_sr : float
+        The whole environment [sr].
+
+    Returns
+    -------
+    float
+        The threshold [cd/m2]; infinity for a black picture.
+
+    Raises
+    ------
+    SkylightError
+        For a fraction outside (0, 1).
+
+    Examples
+    --------
+    Two pixels of 1 sr at 5000 and 100 cd/m2 and the rest of the sphere at 10 cd/m2: 1 sr
+    (8 % of 4 pi) is filled at 5000 cd/m2:
+
+    >>> percentile_threshold([5000.0, 100.0], [1.0, 1.0], 0.05, fill_luminance_cd_m2=10.0)
+    5000.0
     """
     if not 0 < fraction < 1:
         raise SkylightError(f"source percentile must be between 0 and 1, got {fraction}")
@@ -148,6 +179,7 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
     Parameters
     ----------
     model : FisheyeModel
+        The picture's lens geometry.
     rgb : ndarray (H, W, 3)
         Scene-linear radiance L / K [W/(sr m2)].
     threshold_cd_m2 : float, optional
@@ -169,6 +201,14 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
     Returns
     -------
     Extraction
+        The sources (direction, solid angle [sr], luminance [cd/m2], share of the picture's
+        illuminance), the threshold [cd/m2], the picture's illuminance [lx] and the texture
+        with the sources taken out.
+
+    Raises
+    ------
+    SkylightError
+        For an option out of range, an unknown ``keep``, or no scipy.
     """
     max_diameter_deg = require_positive(max_diameter_deg, "maximum source diameter [deg]",
                                        high=360.0)

@@ -43,6 +43,31 @@ def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3,
     least ``min_pixels`` pixels, is under ``min_contrast`` times the median luminance of the
     picture's pixels, or covers more solid angle [sr] than a disk of ``max_diameter_deg`` (the
     smooth maximum of an overcast or uniform sky is no sun).
+
+    Parameters
+    ----------
+    lum_cd_m2 : ndarray (H, W)
+        Luminance [cd/m2].
+    omega_sr : ndarray (H, W)
+        The pixels' solid angles [sr]; 0 outside the image circle.
+    relative : float
+        Share of the maximum a plateau pixel reaches [-].
+    min_pixels : int
+        Fewest pixels of a plateau.
+    min_contrast : float
+        Least ratio of the maximum to the median luminance [-].
+    max_diameter_deg : float
+        Largest plateau, as a disk's diameter [deg].
+
+    Returns
+    -------
+    ndarray of bool (H, W) or None
+        The plateau's pixels (8-connected), or None.
+
+    Raises
+    ------
+    SkylightError
+        Without scipy.
     """
     from ..optional import require
 
@@ -116,10 +141,20 @@ def clipped_sun_lamp(sun_direction, measured_lux, image_without_sun_lux, normal,
         Measured illuminance on the sensor facing ``normal`` [lx].
     image_without_sun_lux : float
         The picture's illuminance on that sensor without the sun's region [lx].
+    normal : (3,)
+        The sensor's normal (world axes).
+    day_of_year : int or None
+        For the clear-sky plausibility limit's eccentricity correction.
 
     Returns
     -------
-    (SunLamp or None, list of str, dict)
+    lamp : SunLamp or None
+        The sun of normal illuminance E_n = (E_measured - E_picture) / cos(i) [lx]; None when
+        the sun grazes or is behind the sensor, or E_n would be negative.
+    warnings : list of str
+        What is implausible (E_n above the clear-sky maximum of turbidity 2, say).
+    info : dict
+        The figures used.
     """
     d = np.asarray(sun_direction, dtype=np.float64)
     n = np.asarray(normal, dtype=np.float64)
@@ -150,7 +185,25 @@ def clipped_sun_lamp(sun_direction, measured_lux, image_without_sun_lux, normal,
 
 
 def orientation_check(model, source_direction, sun_direction):
-    """Compare an extracted source with the computed sun; (warning or None, info dict)."""
+    """Compare an extracted source with the computed sun.
+
+    Parameters
+    ----------
+    model : FisheyeModel
+        The picture's lens geometry (to try its mirror image).
+    source_direction : array_like (3,)
+        The extracted source's unit direction (world axes).
+    sun_direction : array_like (3,)
+        The computed sun's unit direction (SPA).
+
+    Returns
+    -------
+    warning : str or None
+        None within ``ORIENTATION_TOLERANCE_DEG``; else the angle and what would fit (a mirror,
+        a rotation of the north setting, or another projection or clock).
+    info : dict
+        The zenith angles and azimuths [deg] of both and their difference [deg].
+    """
     src = np.asarray(source_direction, dtype=np.float64)
     sun = np.asarray(sun_direction, dtype=np.float64)
     angle = math.degrees(math.acos(float(np.clip(src @ sun, -1, 1))))
