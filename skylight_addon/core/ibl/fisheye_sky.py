@@ -48,8 +48,24 @@ def _disk_samples(direction, diameter_deg, n_rings=48, n_phi=96):
 
 def render_sky_fisheye(sky, width=1024, projection="equidistant", fov_deg=180.0,
                        view="up", north_deg=0.0, mirrored=False, supersample=4):
-    """A fisheye picture of ``sky`` (any core.sky model) with footprint-mean pixels, and the
-    header lines to write it with (:func:`fisheye_picture` without the record).
+    """A fisheye picture of a sky with footprint-mean pixels, and the header lines to write it.
+
+    `fisheye_picture` with its record as Radiance header lines.
+
+    Parameters
+    ----------
+    sky : core.sky model
+        The sky (``luminance_cd_m2``, ``sun``).
+    width : int
+        Picture width and height [pixels].
+    projection : str
+        Lens projection.
+    fov_deg : float
+        Field of view [deg].
+    view, north_deg, mirrored
+        Orientation as in ``core.fisheye.oriented``.
+    supersample : int
+        Sub-samples per pixel along each axis.
 
     Returns
     -------
@@ -92,6 +108,11 @@ def fisheye_picture(sky, width=1024, projection="equidistant", fov_deg=180.0,
     model : FisheyeModel
     settings : dict
         How the pixels were made, for the picture's record: the sun and the sampling.
+
+    Raises
+    ------
+    SkylightError
+        For a width under 16 pixels, or a projection or orientation ``core.fisheye`` refuses.
     """
     width = int(width)
     if width < 16:
@@ -177,6 +198,47 @@ def write_sky_fisheye(path, spec, site, when, diffuse_horizontal_lux=None,
     sky's sun position, Lz, Dv, E_n and ground luminance (``core.sky.model.SUMMARY_KEYS``) and the
     picture's horizontal illuminance (Eq. 1) beside the sky's own (diffuse + direct) so the
     footprint-mean claim can be read off.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The picture (.hdr, .pic or .exr).
+    spec : str
+        A ``cie:``, ``gensky:``, ``perez:``, ``epw:`` or ``wea:`` sky spec.
+    site : Site or None
+        Where the sun is computed.
+    when : datetime or None
+        The instant.
+    diffuse_horizontal_lux : float or None
+        The sky's Dv [lx], where the spec takes one.
+    zenith_luminance : float or None
+        The sky's Lz [cd/m2], where the spec takes one.
+    width : int
+        Picture width and height [pixels].
+    projection : str
+        Lens projection.
+    fov_deg : float
+        Field of view [deg].
+    overwrite : bool
+        Allow replacing an existing file.
+    command : str
+        The command line, for the record.
+    north_deg : float
+        Compass azimuth at the top of the upward picture [deg].
+    view : str or float
+        The lens direction.
+
+    Returns
+    -------
+    dict
+        The summary: the sky's levels [cd/m2, lx], the picture's and the sky's horizontal
+        illuminance [lx] and their relative difference [-].
+
+    Raises
+    ------
+    SkylightError
+        For another suffix, a spec that is no analytic sky, or a file that exists (without
+        ``overwrite``) or cannot be written.
     """
     from pathlib import Path
 
