@@ -222,6 +222,12 @@ def world_from_spec(spec, site, when, diffuse_horizontal_lux=None, zenith_lumina
     core.world.WorldLighting
         Texture of L / K, the sun lamp if the sky has one, metadata (spec, model parameters,
         Lz, Dv, E_n, ground luminance, K, site, time, version).
+
+    Raises
+    ------
+    SkylightError
+        For both levels, a level or north offset that is not a finite number in range, an
+        unknown spec, or what the sky's builder refuses.
     """
     if diffuse_horizontal_lux is not None and zenith_luminance is not None:
         raise SkylightError("give either the diffuse horizontal illuminance or the zenith "
