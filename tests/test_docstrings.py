@@ -25,27 +25,17 @@ CORE = pathlib.Path(__file__).resolve().parent.parent / "skylight_addon" / "core
 PENDING = {
     "fisheye/",
     "calibration.py",
-    "compare/figures.py",
     "compare/match.py",
     "compare/pictures.py",
     "compare/regions.py",
-    "compare/report.py",
     "compare/table.py",
     "hdr/pipeline.py",
     "ibl/fisheye_sky.py",
     "ibl/importer.py",
-    "ibl/kind.py",
-    "ibl/resample.py",
-    "ibl/sources.py",
     "ibl/sun.py",
     "lighting.py",
-    "outputs/_draw.py",
-    "outputs/falsecolor.py",
-    "outputs/heatmap.py",
-    "outputs/plot.py",
     "outputs/render.py",
     "outputs/statistics.py",
-    "outputs/tonemap.py",
 }
 """Modules (paths under core/, or a package as ``name/``) whose docstrings are still being
 brought to the standard."""

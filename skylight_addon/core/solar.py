@@ -125,7 +125,7 @@ def sun_position(when, latitude, longitude, elevation=0.0, pressure=1013.25, tem
 
     Examples
     --------
-    The report's worked example (its table A5.1): Golden, Colorado, 17 October 2003 at
+    The report's worked example (its appendix): Golden, Colorado, 17 October 2003 at
     12:30:30 local standard time (UTC-7), 1830.14 m, 820 mbar, 11 deg C, Delta T = 67 s, where
     SPA gives the topocentric zenith 50.11162 deg and azimuth 194.34024 deg:
 

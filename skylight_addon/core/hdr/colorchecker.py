@@ -62,7 +62,7 @@ def reference_rgb(chart=DEFAULT_CHART):
 
     Examples
     --------
-    The white patch (19) keeps its Y = 0.8807 through the adaptation:
+    The white patch (19) keeps the chart's Y = 0.88 in Rec.709:
 
     >>> from skylight_addon.core.photometry import relative_luminance
     >>> round(float(relative_luminance(reference_rgb()[18])), 3)

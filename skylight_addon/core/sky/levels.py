@@ -178,7 +178,7 @@ def relative_air_mass(sun_zenith_deg):
 
     Examples
     --------
-    Kasten and Young's table gives 1.9943 at 60 deg:
+    At 60 deg the formula gives 1.9943, just under the plane atmosphere's sec 60 deg = 2:
 
     >>> round(float(relative_air_mass(60.0)), 4)
     1.9943
