@@ -196,8 +196,9 @@ def test_pending_entries_exist():
 def test_checker_finds_a_missing_section():
     """The checker is not blind: a docstring without Parameters is reported (a known bad case)."""
     func = ast.parse('def f(x):\n    """Summary."""\n    return x\n').body[0]
-    assert problems_of(func) == ["no Parameters section", "returns a value but has no Returns section"]
-    good = ast.parse('def f(x):\n    """Summary.\n\n    Parameters\n    ----------\n    x : float\n'
-                     '        A length [m].\n\n    Returns\n    -------\n    float\n        x [m].\n'
-                     '    """\n    return x\n').body[0]
+    assert problems_of(func) == ["no Parameters section",
+                                 "returns a value but has no Returns section"]
+    good = ast.parse('def f(x):\n    """Summary.\n\n    Parameters\n    ----------\n'
+                     '    x : float\n        A length [m].\n\n    Returns\n    -------\n'
+                     '    float\n        x [m].\n    """\n    return x\n').body[0]
     assert problems_of(good) == []
