@@ -155,9 +155,33 @@ class MatchedView:
 
 
 def matched_view(photograph, model, position_m, direction=None, up=None, pose="given"):
-    """``model`` seen from ``position_m`` [m] looking along ``direction`` (its own axis when
-    None) with ``up`` toward the top of the picture (default: the zenith, or north when looking
-    up or down): a :class:`MatchedView`."""
+    """A photograph's lens geometry seen from where it was taken: a `MatchedView`.
+
+    Parameters
+    ----------
+    photograph : str or path-like
+        The photograph, for the record and the messages.
+    model : FisheyeModel
+        Its lens geometry.
+    position_m : sequence of float or None
+        Where it was taken, X, Y, Z [m] (world axes).
+    direction : sequence of float or None
+        The lens axis; None keeps the model's own.
+    up : sequence of float or None
+        Toward the top of the picture; default the zenith, or north when looking up or down.
+    pose : str
+        How the position and direction were found (``given``, say).
+
+    Returns
+    -------
+    MatchedView
+        The photograph, the oriented model, the position [m] and the pose.
+
+    Raises
+    ------
+    SkylightError
+        Without a position, or with one that is not three finite numbers.
+    """
     if position_m is None:
         raise SkylightError(f"where was {photograph} taken? Its header gives no position: give "
                             "--camera-position X,Y,Z [m] (or --camera NAME to take a camera's)")
@@ -281,8 +305,28 @@ class CyclesLens:
 
 
 def cycles_lens(model, sensor_width_mm=SENSOR_WIDTH_MM):
-    """The Cycles camera (:class:`CyclesLens`) whose render lands on ``model``'s pixels, or
-    whose render :func:`onto_photograph` resamples onto them (module doc)."""
+    """The Cycles camera whose render lands on a lens geometry's pixels (module docstring).
+
+    Or whose render `onto_photograph` resamples onto them, where Cycles has no such lens.
+
+    Parameters
+    ----------
+    model : FisheyeModel
+        The photograph's lens geometry.
+    sensor_width_mm : float
+        The Cycles camera's sensor width [mm].
+
+    Returns
+    -------
+    CyclesLens
+        ``PERSP`` for a perspective picture; ``PANO`` with Cycles' equisolid fisheye for a round
+        equisolid circle, else its fisheye lens polynomial, with the shifts and the sensor size.
+
+    References
+    ----------
+    .. [1] Blender manual, "Cameras": panoramic cameras (fisheye equisolid, fisheye lens
+       polynomial).
+    """
     width, height = model.width, model.height
     name = model.projection.name
     if name == "perspective":

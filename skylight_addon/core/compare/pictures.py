@@ -59,8 +59,33 @@ class ComparedPicture:
 
 
 def picture_labels(paths, labels=None):
-    """Labels of the pictures: those given, else the files' stems, where two share a stem
-    (``luminance`` of several renders) their folders' names."""
+    """Labels of the compared pictures: those given, else the files' stems.
+
+    Where two share a stem (``luminance`` of several renders) their folders' names are used, and
+    where those agree too, a number is added.
+
+    Parameters
+    ----------
+    paths : sequence of str or path-like
+        The pictures, the captured one first.
+    labels : sequence of str or None
+        One per picture.
+
+    Returns
+    -------
+    list of str
+        One per picture.
+
+    Raises
+    ------
+    SkylightError
+        For a number of labels other than the pictures'.
+
+    Examples
+    --------
+    >>> picture_labels(["photo.hdr", "cycles/luminance.exr", "radiance/luminance.exr"])
+    ['photo', 'cycles', 'radiance']
+    """
     if labels:
         if len(labels) != len(paths):
             raise SkylightError(f"{len(labels)} labels for {len(paths)} pictures; give one "
