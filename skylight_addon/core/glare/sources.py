@@ -149,7 +149,27 @@ class GlareSource:
 
 
 def solid_angle_mean(values, field, mask):
-    """Solid-angle-weighted mean of ``values`` over the pixels of ``mask`` in ``field``."""
+    """Solid-angle-weighted mean of per-pixel values over the pixels of a mask.
+
+    Parameters
+    ----------
+    values : ndarray (H, W)
+        Per-pixel values, in any unit (luminance [cd/m2] here).
+    field : core.glare.field.ViewField
+        The picture's pixel solid angles [sr].
+    mask : ndarray of bool (H, W)
+        The pixels to average.
+
+    Returns
+    -------
+    float
+        sum(v omega) / sum(omega) [the unit of ``values``].
+
+    Raises
+    ------
+    SkylightError
+        When the mask holds no pixel of the field of view.
+    """
     w = field.solid_angle_sr * mask
     total = float(w.sum())
     if not total > 0:
@@ -167,6 +187,7 @@ def source_threshold(luminance, field, threshold_cd_m2=None, threshold_factor=No
     luminance : ndarray (H, W)
         Luminance [cd/m2].
     field : core.glare.field.ViewField
+        The picture's pixel directions and solid angles as the viewer sees them.
     threshold_cd_m2 : float, optional
         Fixed threshold [cd/m2].
     threshold_factor : float, optional
@@ -177,10 +198,24 @@ def source_threshold(luminance, field, threshold_cd_m2=None, threshold_factor=No
     Returns
     -------
     threshold_cd_m2 : float
+        The threshold [cd/m2]: fixed, or the factor times the task's (or the field's) mean;
+        without a setting 5 times the task's mean, or 2000 cd/m2 without a task (evalglare's
+        defaults [1]_).
     task_luminance_cd_m2 : float or None
         The task area's mean luminance when a task is given [cd/m2].
     mean_luminance_cd_m2 : float
         The field's mean luminance [cd/m2].
+
+    Raises
+    ------
+    SkylightError
+        For both a threshold and a factor, one that is not positive, or a task area outside
+        the field of view.
+
+    References
+    ----------
+    .. [1] J. Wienold, evalglare (Radiance ``src/util/evalglare.c``): the threshold options
+       ``-b``.
     """
     if threshold_cd_m2 is not None and threshold_factor is not None:
         raise SkylightError("give a fixed threshold (cd/m2) or a threshold factor, not both")
@@ -212,6 +247,7 @@ def detect_sources(luminance, field, threshold_cd_m2, merge_angle_deg=DEFAULT_ME
     luminance : ndarray (H, W)
         Luminance [cd/m2].
     field : core.glare.field.ViewField
+        The picture's pixel directions and solid angles as the viewer sees them.
     threshold_cd_m2 : float
         Pixels above it are source pixels [cd/m2].
     merge_angle_deg : float
@@ -225,6 +261,16 @@ def detect_sources(luminance, field, threshold_cd_m2, merge_angle_deg=DEFAULT_ME
         0 for background pixels, else the source's ``number``.
     sources : list of GlareSource
         In decreasing order of their glare term.
+
+    Raises
+    ------
+    SkylightError
+        For a merge angle that is not positive.
+
+    References
+    ----------
+    .. [1] J. Wienold, J. Christoffersen, Energy and Buildings 38 (2006) 743-757 (sources as
+       pixels above a threshold, joined within a search angle; peak extraction).
     """
     if not merge_angle_deg > 0:
         raise SkylightError(f"merge angle {merge_angle_deg:g} degrees must be positive")
@@ -244,9 +290,35 @@ def detect_sources(luminance, field, threshold_cd_m2, merge_angle_deg=DEFAULT_ME
 
 
 def angular_map(directions, line_of_sight, up):
-    """Coordinates (x, y) [rad] of unit directions (N, 3) in the angular (azimuthal
-    equidistant) map around the line of sight: angle from it times the unit vector across the
-    view, x to the right and y up (the plane of an angular fisheye, Radiance's -vta)."""
+    """Coordinates of unit directions in the angular map around a line of sight.
+
+    The azimuthal equidistant map, the plane of an angular fisheye (Radiance's -vta): the angle
+    from the line of sight times the unit vector across the view, x to the right and y up.
+
+    Parameters
+    ----------
+    directions : ndarray (N, 3)
+        Unit directions.
+    line_of_sight : array_like (3,)
+        Unit view direction.
+    up : array_like (3,)
+        Unit 'up', perpendicular to the line of sight.
+
+    Returns
+    -------
+    x, y : ndarray (N,)
+        Map coordinates [rad].
+
+    Examples
+    --------
+    A direction 30 deg to the right of the line of sight lies pi / 6 along x:
+
+    >>> import math, numpy as np
+    >>> d = np.array([[math.sin(math.pi / 6), math.cos(math.pi / 6), 0.0]])
+    >>> x, y = angular_map(d, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0])
+    >>> round(float(x[0]) / (math.pi / 6), 6), round(float(y[0]), 6)
+    (1.0, 0.0)
+    """
     v = np.asarray(line_of_sight)
     u = np.asarray(up)
     right = np.cross(v, u)
@@ -258,7 +330,22 @@ def angular_map(directions, line_of_sight, up):
 
 
 def from_angular_map(x, y, line_of_sight, up):
-    """Unit directions (N, 3) of angular-map coordinates (``angular_map``'s inverse)."""
+    """Unit directions of angular-map coordinates (the inverse of `angular_map`).
+
+    Parameters
+    ----------
+    x, y : ndarray (N,)
+        Map coordinates [rad].
+    line_of_sight : array_like (3,)
+        Unit view direction.
+    up : array_like (3,)
+        Unit 'up', perpendicular to the line of sight.
+
+    Returns
+    -------
+    ndarray (N, 3)
+        Unit directions.
+    """
     v = np.asarray(line_of_sight)
     u = np.asarray(up)
     right = np.cross(v, u)
