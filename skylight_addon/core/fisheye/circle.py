@@ -50,16 +50,47 @@ def detect_circle(rgb, relative_threshold=1e-3):
     The lit region: luminance above ``relative_threshold`` times the median of the lit pixels
     when the surround is black (renders, masked photographs), else above Otsu's split of the log
     luminance or four times the darkest 5 % (a photograph's dark, noisy surround); its largest
-    connected part, holes
-    filled. A least-squares circle is fitted to its boundary (points on the frame's edge left
-    out); the area gives the radius where the circle lies wholly in the frame. Within 1.5 pixels
-    of the circle inscribed in the frame, the inscribed circle is returned (``snapped``).
+    connected part, holes filled. A least-squares circle is fitted to its boundary (points on the
+    frame's edge left out); the area gives the radius where the circle lies wholly in the frame.
+    Within 1.5 pixels of the circle inscribed in the frame, the inscribed circle is returned
+    (``snapped``).
+
+    Parameters
+    ----------
+    rgb : ndarray (H, W, 3)
+        The picture, scene-linear [any unit of radiance].
+    relative_threshold : float
+        The lit level over the lit pixels' median, for a black surround [-].
+
+    Returns
+    -------
+    Circle
+        Centre (``cx``, ``cy``) [px from the left and top edges], ``radius`` [px], the fit's rms
+        ``residual_px`` [px] and whether it was ``snapped`` to the inscribed circle.
 
     Raises
     ------
     SkylightError
         When no dark surround is found (not a circular fisheye), the lit region is not round, or
         the circle runs off the frame (the message gives the fitted circle to pass explicitly).
+
+    References
+    ----------
+    .. [1] N. Otsu, "A threshold selection method from gray-level histograms", IEEE Trans. SMC 9
+       (1979) 62-66.
+    .. [2] I. Kasa, "A circle fitting procedure and its error analysis", IEEE Trans. Instrum. Meas.
+       25 (1976) 8-14.
+
+    Examples
+    --------
+    A disc of radius 24 px centred at (36, 44) px in an 80 x 80 black frame:
+
+    >>> yy, xx = np.mgrid[0:80, 0:80] + 0.5
+    >>> rgb = np.zeros((80, 80, 3))
+    >>> rgb[np.hypot(xx - 36, yy - 44) <= 24] = 1.0
+    >>> c = detect_circle(rgb)
+    >>> print(f"{c.cx:.1f} {c.cy:.1f} {c.radius:.1f}")
+    36.0 44.0 24.0
     """
     from ..optional import require
 

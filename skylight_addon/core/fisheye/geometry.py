@@ -44,9 +44,36 @@ NEAR_CIRCLE = 0.02
 
 
 def solid_angle_density(projection, rho):
-    """Solid angle per unit image-plane area, sin(theta) dtheta/drho / rho, at radius rho <= 1 [sr].
+    """Solid angle per unit image-plane area, sin(theta) dtheta/drho / rho [sr], at radius rho <= 1.
 
     Used to share a pixel's exact solid angle among its sub-samples.
+
+    Parameters
+    ----------
+    projection : core.fisheye.Projection
+        The lens projection.
+    rho : array_like
+        Normalised image-plane radius (1 at the image circle) [-].
+
+    Returns
+    -------
+    ndarray
+        dOmega / (da db) at ``rho`` [sr per unit normalised area], of ``rho``'s shape.
+
+    References
+    ----------
+    .. [1] K. Miyamoto, "Fish eye lens", J. Opt. Soc. Am. 54 (1964) 1060-1061 (the equisolid,
+       equal-area, mapping r = 2 f sin(theta/2)).
+
+    Examples
+    --------
+    The equisolid lens is equal-area: r = 2 f sin(theta/2) gives dOmega = dA / f^2 everywhere,
+    4 sin^2(45 degrees) = 2 sr per unit area for a 180-degree circle of radius 1:
+
+    >>> from skylight_addon.core.fisheye import Projection
+    >>> lens = Projection("equisolid", 180.0)
+    >>> [round(float(v), 6) for v in solid_angle_density(lens, [0.25, 0.5, 0.9])]
+    [2.0, 2.0, 2.0]
     """
     r = np.clip(np.asarray(rho, dtype=np.float64), 1e-9, 1.0)
     eps = 1e-6
@@ -182,7 +209,27 @@ def _edges(projection, fixed, lo, hi, vertical, table=None):
 
 @functools.lru_cache(maxsize=4)
 def world_geometry(key, right, up, axis):
-    """(omega, world moment) for a geometry key and image frame (cached: one import reuses it)."""
+    """Per-pixel solid angle and world direction moment of a geometry (cached per geometry).
+
+    Parameters
+    ----------
+    key : tuple
+        ``FisheyeModel.key()``: size, projection and circle.
+    right, up, axis : tuple of float
+        The world unit vectors of the image's +a, +b and the optical axis (``FisheyeModel.frame``).
+
+    Returns
+    -------
+    omega : ndarray (H, W)
+        Each pixel's solid angle inside the image circle [sr] (read-only).
+    moment : ndarray (H, W, 3)
+        Each pixel's integral of the unit direction [sr], in world axes (read-only).
+
+    References
+    ----------
+    .. [1] M. Inanici, "Evaluation of high dynamic range image-based sky models in lighting
+       simulation", LEUKOS 7 (2010) 69-84, Eq. 1, which these moments make exact per pixel.
+    """
     omega, m_axis, m_a, m_b = local_geometry(key)
     moment = (m_axis[..., None] * np.asarray(axis) + m_a[..., None] * np.asarray(right)
               + m_b[..., None] * np.asarray(up))
@@ -193,7 +240,29 @@ def world_geometry(key, right, up, axis):
 
 @functools.lru_cache(maxsize=8)
 def local_geometry(key):
-    """Per-pixel (omega, axis moment, a moment, b moment) in the image frame [sr]."""
+    """Per-pixel solid angle and direction moments in the image frame, by Green's theorem.
+
+    Parameters
+    ----------
+    key : tuple
+        ``FisheyeModel.key()``: (width, height, projection name, fov_deg, coefficients, cx, cy,
+        rx, ry) [px, deg].
+
+    Returns
+    -------
+    omega, axis_moment, a_moment, b_moment : ndarray (H, W)
+        Each pixel's solid angle [sr] and the integrals of the unit direction's components along
+        the optical axis and the image's +a and +b [sr]; zero outside the image circle.
+
+    Examples
+    --------
+    Over a 180-degree circle the solid angles sum to the hemisphere's 2 pi sr, and the axis
+    moments to its projected solid angle, pi sr:
+
+    >>> omega, m_axis, _, _ = local_geometry((32, 32, "equidistant", 180.0, (), 16, 16, 16, 16))
+    >>> print(f"{float(omega.sum()) / math.pi:.6f} {float(m_axis.sum()) / math.pi:.6f}")
+    2.000000 1.000000
+    """
     width, height, name, fov, coeffs, cx, cy, rx, ry = key
     projection = Projection(name, fov, coeffs)
     a_edges = (np.arange(width + 1) - cx) / rx          # vertical grid lines

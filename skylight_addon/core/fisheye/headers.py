@@ -21,8 +21,30 @@ FISHEYE_HEADER = "FISHEYE="
 
 
 def fisheye_header_line(model, position=None):
-    """The ``FISHEYE=`` header line describing ``model`` (projection, field, orientation) and,
-    when given, the ``position`` [m] it was taken from."""
+    """The ``FISHEYE=`` header line describing ``model``, and where it was taken from when given.
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel
+        The picture's geometry: projection, field of view [deg], orientation, circle [px] and the
+        picture size it is for [px].
+    position : sequence of 3 float, optional
+        Where the picture was taken from [m], as Radiance's ``-vp``.
+
+    Returns
+    -------
+    str
+        The line, ``FISHEYE= projection=... fov=... axis=... up=... mirrored=... centre=...
+        radius=... size=WxH`` (with ``coefficients=`` and ``position=`` where they apply).
+
+    Examples
+    --------
+    >>> from skylight_addon.core.fisheye import FisheyeModel, Projection
+    >>> print(fisheye_header_line(FisheyeModel(64, 64, Projection("equisolid", 180.0)),
+    ...                           (1, 2, 1.5)))
+    FISHEYE= projection=equisolid fov=180 axis=0,0,1 up=0,1,0 mirrored=0 centre=32,32
+    radius=32,32 size=64x64 position=1,2,1.5
+    """
     p = model.projection
     coeffs = ",".join(f"{c:.9g}" for c in p.coefficients)
     parts = [f"projection={p.name}", f"fov={p.fov_deg:.9g}",
@@ -39,7 +61,37 @@ def fisheye_header_line(model, position=None):
 
 
 def parse_fisheye_header(line, width, height):
-    """The FisheyeModel of a ``FISHEYE=`` line for a ``width`` x ``height`` picture."""
+    """The FisheyeModel of a ``FISHEYE=`` line for a ``width`` x ``height`` picture.
+
+    Parameters
+    ----------
+    line : str
+        The header line (:func:`fisheye_header_line`'s form; missing fields take the defaults:
+        equidistant, 180 degrees, looking up, the inscribed circle).
+    width, height : int
+        The picture's size [px]; a circle written for another ``size=`` is scaled to it.
+
+    Returns
+    -------
+    core.fisheye.FisheyeModel
+        The geometry, its ``source`` 'FISHEYE= header'.
+
+    Raises
+    ------
+    SkylightError
+        For a line whose numbers do not read.
+
+    Examples
+    --------
+    A line written for a 64 x 64 picture, read for the picture at twice the size: the circle
+    follows the size.
+
+    >>> line = ("FISHEYE= projection=equisolid fov=180 centre=32,32 radius=32,32 "
+    ...         "size=64x64")
+    >>> model = parse_fisheye_header(line, 128, 128)
+    >>> model.projection.name, model.cx, model.rx
+    ('equisolid', 64.0, 64.0)
+    """
     fields = dict(tok.split("=", 1) for tok in line[len(FISHEYE_HEADER):].split() if "=" in tok)
     try:
         vec = lambda k, d: tuple(float(v) for v in fields[k].split(",")) if k in fields else d
@@ -64,8 +116,41 @@ def parse_fisheye_header(line, width, height):
 
 
 def header_position(header, radiance_view=None):
-    """Where a picture was taken from [m] by its header: the ``-vp`` of its Radiance view
-    options, else the ``position=`` of its ``FISHEYE=`` line; None when neither says."""
+    """Where a picture was taken from [m] by its header, None when it does not say.
+
+    The last ``-vp`` of its Radiance view options, else the ``position=`` of its last
+    ``FISHEYE=`` line.
+
+    Parameters
+    ----------
+    header : sequence of str
+        The picture's header lines.
+    radiance_view : str, optional
+        Its Radiance view options (``VIEW=`` lines).
+
+    Returns
+    -------
+    tuple of 3 float or None
+        The position in world axes [m].
+
+    Raises
+    ------
+    SkylightError
+        For a position that is not three numbers.
+
+    References
+    ----------
+    .. [1] Radiance ``rpict`` manual page (-vp, the view point; later options override earlier).
+
+    Examples
+    --------
+    >>> header_position((), "VIEW= -vta -vp 0 0 1 -vp 1 2 3")
+    (1.0, 2.0, 3.0)
+    >>> header_position(["FISHEYE= projection=equisolid position=1,2,1.5"])
+    (1.0, 2.0, 1.5)
+    >>> header_position(()) is None
+    True
+    """
     tokens = str(radiance_view or "").replace("VIEW=", " ").split()
     position = None
     for i, token in enumerate(tokens):   # the last -vp wins, as Radiance applies them in order
@@ -89,10 +174,34 @@ def header_position(header, radiance_view=None):
 
 
 def geometry_header(model):
-    """How a picture of ``model`` says its geometry: (Radiance view options or None, extra
-    header lines). ``VIEW=`` alone where it gives the geometry exactly; otherwise the
-    ``FISHEYE=`` line, with the enclosing ``VIEW=`` where Radiance has a view type (module
-    doc)."""
+    """How a picture of ``model`` states its geometry: Radiance view options, extra header lines.
+
+    ``VIEW=`` alone where it gives the geometry exactly; otherwise the ``FISHEYE=`` line, with
+    the enclosing ``VIEW=`` where Radiance has a view type (module doc).
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel
+        The picture's geometry.
+
+    Returns
+    -------
+    view : str or None
+        The Radiance view options for its ``VIEW=`` line; None where Radiance has none.
+    lines : list of str
+        Header lines to add (the ``FISHEYE=`` line, or none).
+
+    Examples
+    --------
+    An equidistant fisheye is Radiance's ``-vta``; an equisolid one has no Radiance view type:
+
+    >>> from skylight_addon.core.fisheye import FisheyeModel, Projection
+    >>> geometry_header(FisheyeModel(64, 64, Projection("equidistant", 180.0)))
+    ('-vta -vp 0 0 0 -vd 0 0 1 -vu 0 1 0 -vh 180 -vv 180 -vo 0 -va 0 -vs 0 -vl 0', [])
+    >>> view, lines = geometry_header(FisheyeModel(64, 64, Projection("equisolid", 180.0)))
+    >>> view is None, lines[0].split()[1]
+    (True, 'projection=equisolid')
+    """
     view = model.radiance_view()
     if view is not None:
         return view, []

@@ -19,12 +19,48 @@ ROWS = 256
 
 
 def illuminance_lux(model, rgb, normal=None):
-    """Illuminance on a sensor facing ``normal`` from the picture (Eq. 1 of the seed paper) [lx].
+    """Illuminance [lx] on a sensor facing ``normal`` from the picture, the seed paper's Eq. 1.
 
     E = K sum_i Y_i max(0, n . m_i), m_i the exact direction moment of pixel i (its integral of
     the unit direction): exact for every pixel wholly in front of the sensor, and within the
-    square of a pixel's size for one straddling its plane (where cos is about 0). ``normal``
-    defaults to the zenith for an upward view and to the optical axis otherwise.
+    square of a pixel's size for one straddling its plane (where cos is about 0).
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel
+        The picture's lens geometry.
+    rgb : ndarray (H, W, 3)
+        The picture's scene-linear radiance [W/(sr m2)], of the model's size.
+    normal : array_like (3,), optional
+        The sensor's normal in world axes (+X east, +Y north, +Z up); any length but zero.
+        Default :func:`default_normal`: the zenith for an upward view, else the optical axis.
+
+    Returns
+    -------
+    float
+        The illuminance [lx] (K = 179 lm/W).
+
+    References
+    ----------
+    .. [1] M. Inanici, "Evaluation of high dynamic range image-based sky models in lighting
+       simulation", LEUKOS 7 (2010) 69-84, Eq. 1: E = sum of L(theta, phi) cos(theta) dOmega over
+       the hemisphere.
+
+    Examples
+    --------
+    A uniform sky of luminance L gives a horizontal plane E = pi L. White of 1 W/(sr m2) is
+    L = 179 cd/m2, so E = 179 pi = 562.35 lx, here from a 64 x 64 picture:
+
+    >>> from skylight_addon.core.fisheye import FisheyeModel, Projection
+    >>> model = FisheyeModel(64, 64, Projection("equidistant", 180.0))
+    >>> sky = np.ones((64, 64, 3))
+    >>> print(f"{illuminance_lux(model, sky):.2f} {math.pi * 179.0:.2f}")
+    562.35 562.35
+
+    A wall facing east sees half that sky (and nothing of the ground the picture lacks):
+
+    >>> print(f"{illuminance_lux(model, sky, normal=(1, 0, 0)) / (math.pi * 179.0):.4f}")
+    0.5000
     """
     _, moment = model.geometry()
     n = default_normal(model) if normal is None else normalise(normal)
@@ -37,9 +73,30 @@ def illuminance_lux(model, rgb, normal=None):
 
 
 def front_coverage(model, normal=None):
-    """The share [-] of the half-space in front of a sensor facing ``normal`` that the
-    picture's field covers: the solid angle of its pixels whose moment faces the sensor, over
-    2 pi (1 for a 180-degree fisheye along the normal)."""
+    """The share [-] of the half-space in front of a sensor that the picture covers.
+
+    The solid angle of the picture's pixels whose moment faces the sensor, over 2 pi: 1 for a
+    180-degree fisheye along the normal.
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel
+        The picture's lens geometry.
+    normal : array_like (3,), optional
+        The sensor's normal in world axes; default :func:`default_normal`.
+
+    Returns
+    -------
+    float
+        The covered share of the sensor's 2 pi sr [-].
+
+    Examples
+    --------
+    >>> from skylight_addon.core.fisheye import FisheyeModel, Projection
+    >>> model = FisheyeModel(32, 32, Projection("equisolid", 180.0))
+    >>> print(f"{front_coverage(model):.4f}")
+    1.0000
+    """
     omega, moment = model.geometry()
     n = default_normal(model) if normal is None else normalise(normal)
     front = 0.0
@@ -49,6 +106,23 @@ def front_coverage(model, normal=None):
 
 
 def default_normal(model):
-    """The natural sensor normal: zenith for an upward view, else the optical axis."""
+    """The natural sensor normal of a picture: the zenith for an upward view, else the optical axis.
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel
+        The picture's lens geometry.
+
+    Returns
+    -------
+    ndarray (3,)
+        A unit vector in world axes (+X east, +Y north, +Z up).
+
+    Examples
+    --------
+    >>> from skylight_addon.core.fisheye import FisheyeModel
+    >>> [float(v) for v in default_normal(FisheyeModel(8, 8))]
+    [0.0, 0.0, 1.0]
+    """
     axis = np.asarray(model.axis)
     return np.array([0.0, 0.0, 1.0]) if axis[2] > 0.999 else axis

@@ -20,14 +20,49 @@ def model_from_kannala_brandt(width, height, fx, fy, cx, cy, distortion, fov_deg
 
     OpenCV's model: a ray at polar angle theta lands at radius f * theta_d with
     theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8) [px], around the
-    principal point (cx, cy) in OpenCV's pixel coordinates (pixel centres at integers, so skylight's
-    centre is cx + 0.5). The image circle is the field ``fov_deg``; r/R is the polynomial scaled
-    by theta_d at its edge.
+    principal point (cx, cy) in OpenCV's pixel coordinates (pixel centres at integers, so
+    skylight's centre is cx + 0.5). The image circle is the field ``fov_deg``; r/R is the
+    polynomial scaled by theta_d at its edge.
+
+    Parameters
+    ----------
+    width, height : int
+        The calibrated picture's size [px].
+    fx, fy : float
+        Focal lengths [px] (the camera matrix K's diagonal).
+    cx, cy : float
+        Principal point [px, OpenCV's coordinates: the first pixel's centre at 0].
+    distortion : sequence of 4 float
+        k1, k2, k3, k4 (OpenCV's D) [-].
+    fov_deg : float
+        The full field of view across the image circle [deg].
+    source : str
+        The model's ``source``.
+
+    Returns
+    -------
+    core.fisheye.FisheyeModel
+        A polynomial projection and the circle of ``fov_deg``, looking up.
+
+    Raises
+    ------
+    SkylightError
+        For other than 4 distortion coefficients, or a polynomial not positive at the circle.
 
     References
     ----------
-    J. Kannala, S. S. Brandt, "A generic camera model and calibration method for conventional,
-    wide-angle, and fish-eye lenses", IEEE PAMI 28 (2006) 1335-1340; OpenCV ``cv::fisheye``.
+    .. [1] J. Kannala, S. S. Brandt, "A generic camera model and calibration method for
+       conventional, wide-angle, and fish-eye lenses", IEEE PAMI 28 (2006) 1335-1340; OpenCV
+       ``cv::fisheye``.
+
+    Examples
+    --------
+    Without distortion the model is the equidistant lens r = f theta: with f = 500 px the
+    180-degree circle has radius 500 pi / 2 = 785.398 px, and 45 degrees lies half-way out:
+
+    >>> m = model_from_kannala_brandt(2000, 2000, 500.0, 500.0, 999.5, 999.5, (0, 0, 0, 0))
+    >>> print(f"{m.rx:.3f} {m.cx:.1f} {float(m.projection.radius(math.pi / 4)):.6f}")
+    785.398 1000.0 0.500000
     """
     k = [float(v) for v in distortion]
     if len(k) != 4:
@@ -45,8 +80,32 @@ def model_from_kannala_brandt(width, height, fx, fy, cx, cy, distortion, fov_deg
 
 
 def read_kannala_brandt(path, fov_deg=180.0):
-    """Read an OpenCV fisheye calibration text file (``image_size: W H``, ``K:`` 3 rows,
-    ``D:`` 4 values) as a FisheyeModel."""
+    """Read an OpenCV fisheye calibration text file as a FisheyeModel.
+
+    The file holds ``image_size: W H``, ``K:`` the camera matrix's 3 rows and ``D:`` 4 values
+    (:func:`model_from_kannala_brandt`).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The calibration file.
+    fov_deg : float
+        The full field of view across the image circle [deg].
+
+    Returns
+    -------
+    core.fisheye.FisheyeModel
+        The calibration's model, its ``source`` naming the file.
+
+    Raises
+    ------
+    SkylightError
+        When the file cannot be read or is not such a calibration.
+
+    References
+    ----------
+    .. [1] OpenCV, ``cv::fisheye::calibrate`` (K, D of the Kannala-Brandt model).
+    """
     try:
         tokens = Path(path).read_text(encoding="utf-8").replace(":", " : ").split()
     except OSError as err:

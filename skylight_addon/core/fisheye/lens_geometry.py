@@ -137,9 +137,38 @@ LENS_SPEC_KEYS = {"projection": ("projection", str), "fov": ("fov_deg", float),
 
 
 def spec_value(key, kind, sep, value, what="hdr:"):
-    """The value of one ``KEY=VALUE`` spec option as ``kind`` (str, float, bool, or tuple for
-    a centre X:Y [px]); ``sep`` is '' for a key given alone (a bool's True). SkylightError
-    naming the option (``what`` the spec's kind) when it does not read."""
+    """The value of one ``KEY=VALUE`` option of a picture spec, read as ``kind``.
+
+    Parameters
+    ----------
+    key : str
+        The option's key, for the messages.
+    kind : type
+        str, float, bool, or tuple for a centre X:Y [px].
+    sep : str
+        '=' when a value was given, '' for a key given alone (a bool's True).
+    value : str
+        The text after '='.
+    what : str
+        The spec's kind, for the messages ('hdr:', '--match').
+
+    Returns
+    -------
+    str, float, bool or tuple of float
+        The value.
+
+    Raises
+    ------
+    SkylightError
+        Naming the option, when the value does not read as ``kind``.
+
+    Examples
+    --------
+    >>> spec_value("fov", float, "=", "186"), spec_value("centre", tuple, "=", "1200:800")
+    (186.0, (1200.0, 800.0))
+    >>> spec_value("mirror", bool, "", "")
+    True
+    """
     if kind is bool:
         return (not sep) or value.strip().lower() in ("1", "true", "yes", "on")
     try:
@@ -189,8 +218,34 @@ def parse_lens_spec(text, what="--match"):
 
 
 def parse_lens_text(text):
-    """The deprecated 'PROJECTION[:FOV_DEG]' lens text (an earlier release's ``--lens``, and
-    its saved settings) -> (projection, fov_deg [deg])."""
+    """The deprecated 'PROJECTION[:FOV_DEG]' lens text read as (projection, field of view).
+
+    An earlier release's ``--lens``, and its saved settings.
+
+    Parameters
+    ----------
+    text : str
+        'PROJECTION' or 'PROJECTION:FOV_DEG' (an alias accepted).
+
+    Returns
+    -------
+    projection : str
+        The canonical projection.
+    fov_deg : float
+        The field of view [deg]; 180 when not given.
+
+    Raises
+    ------
+    SkylightError
+        For text that is not of that form.
+
+    Examples
+    --------
+    >>> parse_lens_text("angular:186")
+    ('equidistant', 186.0)
+    >>> parse_lens_text("equisolid")
+    ('equisolid', 180.0)
+    """
     name, _, fov = str(text).partition(":")
     try:
         return canonical_projection(name.strip()), float(fov) if fov else 180.0

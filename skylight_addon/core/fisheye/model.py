@@ -26,6 +26,28 @@ from .view_options import view_options
 
 
 def normalise(v):
+    """The unit vector along ``v``.
+
+    Parameters
+    ----------
+    v : array_like (3,)
+        A direction, of any length but zero.
+
+    Returns
+    -------
+    ndarray (3,)
+        ``v / |v|``.
+
+    Raises
+    ------
+    SkylightError
+        For a vector of zero length (or NaN).
+
+    Examples
+    --------
+    >>> [float(x) for x in normalise((3.0, 0.0, 4.0))]
+    [0.6, 0.0, 0.8]
+    """
     v = np.asarray(v, dtype=np.float64)
     n = np.linalg.norm(v)
     if not n > 0:

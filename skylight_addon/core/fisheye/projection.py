@@ -56,7 +56,37 @@ RADIANCE_VIEW_TYPES = {"a": "equidistant", "h": "orthographic", "s": "stereograp
 
 
 def canonical_projection(name):
-    """The canonical projection name for ``name`` (aliases such as 'angular' accepted)."""
+    """The canonical projection name for ``name``, aliases such as 'angular' accepted.
+
+    Parameters
+    ----------
+    name : str
+        A projection name or alias (``PROJECTION_ALIASES``), in any case, spaces around ignored.
+
+    Returns
+    -------
+    str
+        One of ``PROJECTIONS``.
+
+    Raises
+    ------
+    SkylightError
+        For a name that is no projection (the message lists the projections).
+
+    References
+    ----------
+    .. [1] Radiance ``rpict`` manual page: the view types ``-vta`` (angular fisheye), ``-vth``
+       (hemispherical), ``-vts`` (planisphere), ``-vtv`` (perspective).
+
+    Examples
+    --------
+    Radiance's names for its view types are aliases of the projections they are:
+
+    >>> canonical_projection("Angular"), canonical_projection("hemispherical")
+    ('equidistant', 'orthographic')
+    >>> canonical_projection("planisphere")
+    'stereographic'
+    """
     key = str(name).strip().lower()
     if key not in PROJECTION_ALIASES:
         raise SkylightError(f"unknown fisheye projection {name!r}; choose one of "
@@ -78,6 +108,38 @@ class Projection:
     coefficients : tuple of float
         For 'polynomial': c_1, c_2, ... with r/R = sum c_k theta^k, theta [rad], R the circle
         radius.
+
+    References
+    ----------
+    .. [1] K. Miyamoto, "Fish eye lens", J. Opt. Soc. Am. 54 (1964) 1060-1061 (the mapping
+       functions r = f theta, 2 f sin(theta/2), f sin(theta), 2 f tan(theta/2)).
+
+    Examples
+    --------
+    A ray 60 degrees off the axis of a 180-degree lens whose circle has radius R = 1, against
+    the textbook mappings with the focal length f that puts 90 degrees on the circle:
+
+    >>> theta = math.radians(60.0)
+    >>> f = 1.0 / (math.pi / 2)                  # equidistant: r = f theta
+    >>> print(f"{float(Projection('equidistant').radius(theta)):.6f} {f * theta:.6f}")
+    0.666667 0.666667
+    >>> f = 1.0 / (2 * math.sin(math.pi / 4))    # equisolid: r = 2 f sin(theta / 2)
+    >>> r = 2 * f * math.sin(theta / 2)
+    >>> print(f"{float(Projection('equisolid').radius(theta)):.6f} {r:.6f}")
+    0.707107 0.707107
+    >>> f = 1.0                                  # orthographic: r = f sin(theta)
+    >>> r = f * math.sin(theta)
+    >>> print(f"{float(Projection('orthographic').radius(theta)):.6f} {r:.6f}")
+    0.866025 0.866025
+    >>> f = 1.0 / (2 * math.tan(math.pi / 4))    # stereographic: r = 2 f tan(theta / 2)
+    >>> r = 2 * f * math.tan(theta / 2)
+    >>> print(f"{float(Projection('stereographic').radius(theta)):.6f} {r:.6f}")
+    0.577350 0.577350
+
+    ``theta`` inverts ``radius`` (equisolid: 2 arcsin(sqrt(1/2) sin(45 degrees)) = 60 degrees):
+
+    >>> print(f"{math.degrees(float(Projection('equisolid').theta(math.sqrt(0.5)))):.6f}")
+    60.000000
     """
 
     name: str = "equidistant"
