@@ -18,8 +18,27 @@ from .radiance_view import model_from_view, parse_radiance_view
 
 
 def check_pixels(rgb):
-    """Raise SkylightError for NaN, infinite, negative or all-zero pictures, or pixels over
-    ``core.image_limits.MAX_PIXEL_RADIANCE`` (names the check)."""
+    """Check that a picture is RGB with finite, non-negative pixels below skylight's limit.
+
+    Parameters
+    ----------
+    rgb : array_like (H, W, 3)
+        The picture's scene-linear radiance [W/(sr m2)].
+
+    Raises
+    ------
+    SkylightError
+        For another shape, NaN, infinite, negative or all-zero pixels, or pixels over
+        ``core.image_limits.MAX_PIXEL_RADIANCE`` (the message names the check).
+
+    Examples
+    --------
+    >>> check_pixels(np.ones((4, 4, 3)))
+    >>> check_pixels(np.full((4, 4, 3), np.nan))
+    Traceback (most recent call last):
+    ...
+    skylight_addon.core.errors.SkylightError: pixel check: 16 pixels are NaN or infinite; ...
+    """
     rgb = np.asarray(rgb)
     if rgb.ndim != 3 or rgb.shape[2] != 3:
         raise SkylightError(f"expected an RGB picture (H, W, 3), got shape {rgb.shape}")
@@ -44,16 +63,44 @@ def check_pixels(rgb):
 
 
 def describes_lens(header=(), radiance_view=None):
-    """True when a picture's header fixes its lens: a fisheye or perspective ``VIEW=`` (Radiance
-    ``-vta/-vth/-vts/-vtv``) or skylight's ``FISHEYE=`` line."""
+    """True when a picture's header fixes its lens.
+
+    A fisheye or perspective ``VIEW=`` (Radiance ``-vta/-vth/-vts/-vtv``) or skylight's
+    ``FISHEYE=`` line.
+
+    Parameters
+    ----------
+    header : sequence of str
+        The picture's header lines.
+    radiance_view : str, optional
+        Its Radiance view options.
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    SkylightError
+        For view options that do not read (:func:`core.fisheye.parse_radiance_view`).
+
+    Examples
+    --------
+    >>> describes_lens((), "-vta -vh 180 -vv 180"), describes_lens((), "-vtl")
+    (True, False)
+    >>> describes_lens(["FISHEYE= projection=equisolid fov=180"])
+    True
+    """
     if any(str(line).startswith(FISHEYE_HEADER) for line in header):
         return True
     return bool(radiance_view) and parse_radiance_view(radiance_view).type in RADIANCE_VIEW_TYPES
 
 
 def read_lens(picture, lens=None, relative_threshold=None, found_in=""):
-    """The lens geometry of a picture: ``lens``'s options with the picture's header, and the
-    image circle found in its pixels where nothing else fixes it.
+    """The lens geometry of a picture: the options with its header, and the circle found in it.
+
+    ``lens``'s options with the picture's header, and the image circle found in its pixels
+    where nothing else fixes it.
 
     Parameters
     ----------
@@ -75,9 +122,31 @@ def read_lens(picture, lens=None, relative_threshold=None, found_in=""):
         in the pixels when neither a lens calibration, the header nor both ``centre_px`` and
         ``radius_px`` fix it.
 
+    Raises
+    ------
+    SkylightError
+        When the circle is to be found and is not (:func:`core.fisheye.detect_circle`).
+
     Notes
     -----
     The circle is looked for once, here; :func:`model_for_image` then needs no pixels.
+
+    Examples
+    --------
+    Bare pixels without a header: a disc of radius 24 px centred at (36, 44) px is found,
+    and the model then says what it assumes:
+
+    >>> yy, xx = np.mgrid[0:80, 0:80] + 0.5
+    >>> rgb = np.zeros((80, 80, 3))
+    >>> rgb[np.hypot(xx - 36, yy - 44) <= 24] = 1.0
+    >>> lens = read_lens(rgb)
+    >>> print(", ".join(f"{v:.1f}" for v in lens.found_circle))
+    36.0, 44.0, 24.0
+    >>> for phrase in model_for_image(rgb.shape, lens).assumed:
+    ...     print(phrase)
+    equidistant projection (no VIEW= or FISHEYE= header, no --projection)
+    180-degree field of view (no header, no --fov)
+    image circle detected: centre 36.0,44.0 px, radius 24.0 px
     """
     lens = LensGeometry() if lens is None else lens
     if isinstance(picture, np.ndarray):
@@ -137,6 +206,25 @@ def model_for_image(image_shape, lens):
     found in the pixels) and the projection is ``projection`` (equidistant, the seed paper's
     lens, when not given). Every option given overrides what the header says; ``north_deg``
     alone (without ``view``) is refused for a header whose axis is not the zenith.
+
+    Raises
+    ------
+    SkylightError
+        For ``north_deg`` without ``view`` on a header whose axis is not the zenith, a lens
+        calibration for another picture size, a picture without header or circle, or options
+        a model refuses.
+
+    Examples
+    --------
+    The options fix the lens; nothing is assumed:
+
+    >>> lens = LensGeometry(projection="equisolid", fov_deg=186.0, centre_px=(50, 40),
+    ...                     radius_px=30)
+    >>> model = model_for_image((80, 100, 3), lens)
+    >>> model.projection.name, model.projection.fov_deg, model.cx, model.cy, model.rx
+    ('equisolid', 186.0, 50.0, 40.0, 30.0)
+    >>> model.source, model.assumed
+    ('given circle', ())
     """
     height, width = (int(v) for v in tuple(image_shape)[:2])
     if lens.lens_calibration:

@@ -41,9 +41,38 @@ _VIEW_ARGS = {"-vp": 3, "-vd": 3, "-vu": 3, "-vh": 1, "-vv": 1, "-vo": 1, "-va":
 
 
 def parse_radiance_view(text, base=None):
-    """Apply Radiance view options (a ``VIEW=`` line or several) to ``base`` (Radiance's default).
+    """Radiance view options (a ``VIEW=`` line or several) applied to ``base``.
 
     Options are applied in order as Radiance's ``sscanview`` does; unknown options raise.
+
+    Parameters
+    ----------
+    text : str
+        The options, ``VIEW=`` prefixes allowed (-vt?, -vp, -vd, -vu, -vh, -vv, -vo, -va, -vs,
+        -vl; positions [m], angles [deg]).
+    base : RadianceView, optional
+        The view the options change (default: Radiance's default view).
+
+    Returns
+    -------
+    RadianceView
+        A new view; ``base`` is left as it was.
+
+    Raises
+    ------
+    SkylightError
+        For an unknown option, a -vf view file, or a missing or unreadable number.
+
+    References
+    ----------
+    .. [1] Radiance ``rpict`` manual page (the -v options), ``src/common/image.c``
+       (``sscanview``).
+
+    Examples
+    --------
+    >>> view = parse_radiance_view("VIEW= -vta -vd 0 0 1 -vu 0 1 0 -vh 180 -vv 180")
+    >>> view.type, view.vd, view.vh
+    ('a', (0.0, 0.0, 1.0), 180.0)
     """
     view = replace(base) if base is not None else RadianceView()
     tokens = str(text).replace("VIEW=", " ").split()
@@ -80,6 +109,38 @@ def model_from_view(view, width, height, source="VIEW= header"):
 
     Radiance's image coordinates run over [0, 1] across the picture (plus -vs, -vl shifts); the
     horizontal field -vh spans the full width and -vv the full height.
+
+    Parameters
+    ----------
+    view : RadianceView or str
+        The view, or its options (:func:`parse_radiance_view`).
+    width, height : int
+        The picture's size [px].
+    source : str
+        The model's ``source``.
+
+    Returns
+    -------
+    core.fisheye.FisheyeModel
+        Its projection (-vta equidistant, -vth orthographic, -vts stereographic, -vtv
+        perspective), circle and orientation.
+
+    Raises
+    ------
+    SkylightError
+        For a view type that is no fisheye or perspective view (or unreadable options).
+
+    References
+    ----------
+    .. [1] Radiance ``src/common/image.c`` (``viewray``: the view types' mappings).
+
+    Examples
+    --------
+    An angular fisheye of 180 degrees fills its 64 x 64 picture:
+
+    >>> model = model_from_view("-vta -vd 0 0 1 -vu 0 1 0 -vh 180 -vv 180", 64, 64)
+    >>> model.projection.name, model.projection.fov_deg, model.cx, model.rx
+    ('equidistant', 180.0, 32.0, 32.0)
     """
     if isinstance(view, str):
         view = parse_radiance_view(view)

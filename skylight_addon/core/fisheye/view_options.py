@@ -17,12 +17,41 @@ from .projection import RADIANCE_VIEW_TYPES
 
 
 def view_options(model, position=(0.0, 0.0, 0.0)):
-    """The Radiance view options reproducing ``model``'s geometry seen from ``position`` [m],
-    or None when none exists (a projection without a Radiance view type, a fisheye circle
-    narrower than the picture, a mirrored picture).
+    """The Radiance view options reproducing ``model``'s geometry seen from ``position``, or None.
 
-    A perspective model's -vh and -vv span the picture's width and height; a fisheye's -vh is
-    its field of view across the width, which the circle spans.
+    None when no view exists: a projection without a Radiance view type, a fisheye circle
+    narrower than the picture, a mirrored picture. A perspective model's -vh and -vv span the
+    picture's width and height; a fisheye's -vh is its field of view across the width, which the
+    circle spans.
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel
+        The picture's geometry.
+    position : sequence of 3 float
+        The view point [m] (Radiance's -vp).
+
+    Returns
+    -------
+    str or None
+        ``-vt? -vp ... -vd ... -vu ... -vh ... -vv ... -vo 0 -va 0 -vs ... -vl ...`` (fields in
+        degrees).
+
+    References
+    ----------
+    .. [1] Radiance ``rpict`` manual page (the -v options), ``src/common/image.c`` (``setview``,
+       ``viewray``): -vth is the hemispherical (orthographic) fisheye, -vta the angular
+       (equidistant) one.
+
+    Examples
+    --------
+    An upward orthographic fisheye filling its picture is Radiance's hemispherical view:
+
+    >>> from skylight_addon.core.fisheye import FisheyeModel, Projection
+    >>> print(view_options(FisheyeModel(64, 64, Projection("orthographic", 180.0)), (1, 2, 1.5)))
+    -vth -vp 1 2 1.5 -vd 0 0 1 -vu 0 1 0 -vh 180 -vv 180 -vo 0 -va 0 -vs 0 -vl 0
+    >>> view_options(FisheyeModel(64, 64, Projection("equisolid", 180.0))) is None
+    True
     """
     kind = {v: k for k, v in RADIANCE_VIEW_TYPES.items()}.get(model.projection.name)
     if kind is None or model.mirrored:
@@ -40,11 +69,38 @@ def view_options(model, position=(0.0, 0.0, 0.0)):
 
 
 def enclosing_view_options(model, position=(0.0, 0.0, 0.0)):
-    """Radiance view options of the whole picture of a fisheye whose circle is narrower than the
-    picture (a full-frame camera's circular fisheye): the view type's field widened to the
-    picture's edges, for Radiance's programs (they see black beyond the circle). None for a
-    projection without a Radiance view type, a field Radiance cannot widen that far
-    (-vth stops at 180 degrees, -vta at 360, -vts below 360), or a mirrored picture."""
+    """Radiance view options of the whole picture of a fisheye whose circle is narrower than it.
+
+    A full-frame camera's circular fisheye: the view type's field widened to the picture's edges,
+    for Radiance's programs (they see black beyond the circle). None for a projection without a
+    Radiance view type, a field Radiance cannot widen that far (-vth stops at 180 degrees, -vta at
+    360, -vts below 360), or a mirrored picture.
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel
+        The picture's geometry.
+    position : sequence of 3 float
+        The view point [m] (Radiance's -vp).
+
+    Returns
+    -------
+    str or None
+        The view options (fields in degrees).
+
+    References
+    ----------
+    .. [1] Radiance ``rpict`` manual page (the -v options), ``src/common/image.c``.
+
+    Examples
+    --------
+    A 180-degree equidistant circle 64 px across in a 96 x 64 picture: r = f theta puts the
+    picture's side edges at 90 x 96 / 64 = 135 degrees, so -vh is 270 degrees:
+
+    >>> from skylight_addon.core.fisheye import FisheyeModel, Projection
+    >>> print(enclosing_view_options(FisheyeModel(96, 64, Projection("equidistant", 180.0))))
+    -vta -vp 0 0 0 -vd 0 0 1 -vu 0 1 0 -vh 270 -vv 180 -vo 0 -va 0 -vs 0 -vl 0
+    """
     p = model.projection
     if model.mirrored or p.name not in ("equidistant", "stereographic", "orthographic"):
         return None

@@ -44,7 +44,29 @@ class Working:
 
 
 def reduction_factor(model, texture_width):
-    """The largest whole factor keeping OVERSAMPLE working pixels per texel (module doc)."""
+    """The largest whole reduction keeping OVERSAMPLE working pixels per texel (module doc).
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel
+        The picture's geometry.
+    texture_width : int
+        The world texture's width [texels across 360 degrees].
+
+    Returns
+    -------
+    int
+        The factor [-], at least 1, leaving at least ``MIN_DIAMETER_PX`` across the circle.
+
+    Examples
+    --------
+    A 3600 px circle of 180 degrees for a 2048-texel texture: 1024 texels across the field,
+    floor(3600 / (1.5 x 1024)) = 2, and floor(3600 / 1024) = 3 keeps the circle wide enough:
+
+    >>> from skylight_addon.core.fisheye import FisheyeModel
+    >>> reduction_factor(FisheyeModel(4000, 3000, rx=1800, ry=1800), 2048)
+    2
+    """
     diameter = 2.0 * max(model.rx, model.ry)
     texels = texture_width * model.projection.fov_deg / 360.0
     return max(1, min(int(math.floor(diameter / (OVERSAMPLE * texels))),
@@ -52,14 +74,54 @@ def reduction_factor(model, texture_width):
 
 
 def calibration_factor(model):
-    """The reduction for integrating a picture's illuminance: its circle to at most
-    ``2 * MIN_DIAMETER_PX`` pixels across (1: a picture of up to that is only cut out)."""
+    """The reduction for integrating a picture's illuminance: its circle to at most 2048 px across.
+
+    At most ``2 * MIN_DIAMETER_PX`` pixels across; 1 for a picture of up to that, which is only
+    cut out.
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel
+        The picture's geometry.
+
+    Returns
+    -------
+    int
+        The factor [-], ceil(diameter / (2 MIN_DIAMETER_PX)).
+
+    Examples
+    --------
+    >>> from skylight_addon.core.fisheye import FisheyeModel
+    >>> calibration_factor(FisheyeModel(4000, 3000, rx=1800, ry=1800))   # ceil(3600 / 2048)
+    2
+    """
     return max(1, int(math.ceil(2.0 * max(model.rx, model.ry) / (2 * MIN_DIAMETER_PX))))
 
 
 def circle_box(model):
-    """The image circle's bounding box (x0, y0, x1, y1) in whole pixels, within the picture;
-    SkylightError when the circle does not reach into the picture."""
+    """The image circle's bounding box (x0, y0, x1, y1) in whole pixels, within the picture.
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel
+        The picture's geometry.
+
+    Returns
+    -------
+    tuple of 4 int
+        Columns x0 to x1 and rows y0 to y1 (ends excluded) [px], at least 2 pixels each way.
+
+    Raises
+    ------
+    SkylightError
+        When the circle does not reach into the picture.
+
+    Examples
+    --------
+    >>> from skylight_addon.core.fisheye import FisheyeModel
+    >>> circle_box(FisheyeModel(4000, 3000, cx=2000, cy=1500, rx=1400, ry=1400))
+    (600, 100, 3400, 2900)
+    """
     if not (model.cx + model.rx > 0 and model.cx - model.rx < model.width
             and model.cy + model.ry > 0 and model.cy - model.ry < model.height):
         raise SkylightError(f"the image circle (centre {model.cx:g},{model.cy:g}, radius "
@@ -99,6 +161,34 @@ def working_picture(rgb, model, texture_width, saturation=None, factor=None):
         The merge's saturation mask.
     factor : int, optional
         The reduction (default :func:`reduction_factor`); 1 cuts the circle out only.
+
+    Returns
+    -------
+    rgb : ndarray float32 (h, w, 3)
+        The working picture [W/(sr m2)]: each block's mean over its pixels reaching into the
+        circle.
+    model : core.fisheye.FisheyeModel
+        Its geometry: the picture's, shifted to the box and scaled by 1 / factor.
+    saturation : ndarray bool (h, w) or None
+        The reduced mask (a block with a clipped pixel is clipped); None without a mask.
+    working : Working
+        The box and factor.
+
+    Raises
+    ------
+    SkylightError
+        When the circle does not reach into the picture (:func:`circle_box`).
+
+    Examples
+    --------
+    A circle of radius 12 px centred at (20, 15) px, halved: the box is 24 px square, the
+    working circle has radius 6 px in a 12 x 12 picture:
+
+    >>> from skylight_addon.core.fisheye import FisheyeModel
+    >>> model = FisheyeModel(40, 30, cx=20, cy=15, rx=12, ry=12)
+    >>> rgb, small, _, how = working_picture(np.ones((30, 40, 3)), model, 64, factor=2)
+    >>> rgb.shape, (small.cx, small.cy, small.rx), how.box
+    ((12, 12, 3), (6.0, 6.0, 6.0), (8, 3, 32, 27))
     """
     f = reduction_factor(model, texture_width) if factor is None else max(1, int(factor))
     x0, y0, x1, y1 = circle_box(model)
