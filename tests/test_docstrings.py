@@ -23,7 +23,6 @@ import pytest
 CORE = pathlib.Path(__file__).resolve().parent.parent / "skylight_addon" / "core"
 
 PENDING = {
-    "calibration.py",
     "compare/match.py",
     "compare/pictures.py",
     "compare/regions.py",

@@ -110,7 +110,36 @@ MAX_READING = {"lx": MAX_ILLUMINANCE_LUX, "cd/m2": MAX_LUMINANCE_CD_M2}
 
 
 def check_reading(value, unit):
-    """``value`` as a float when it is a positive, finite reading in ``unit``; else SkylightError."""
+    """``value`` as a float when it is a positive, finite meter reading in ``unit``.
+
+    Parameters
+    ----------
+    value : float or str
+        The reading [``unit``].
+    unit : str
+        'lx' or 'cd/m2' (capped by ``MAX_READING``), or another unit (not capped).
+
+    Returns
+    -------
+    float
+        The reading [``unit``].
+
+    Raises
+    ------
+    SkylightError
+        For a reading that is not positive and finite, or over ``MAX_READING[unit]``.
+
+    Examples
+    --------
+    The seed paper's clear-sky reading (July 8, 14:15):
+
+    >>> check_reading("102000", "lx")
+    102000.0
+    >>> check_reading(2e6, "lx")
+    Traceback (most recent call last):
+    ...
+    skylight_addon.core.errors.SkylightError: the meter reading 2e+06 lx is over 1e+06 lx, ...
+    """
     value = float(value)
     if not np.isfinite(value) or value <= 0:
         raise SkylightError(f"the meter reading must be a positive number of {unit}, got {value}")
@@ -123,9 +152,38 @@ def check_reading(value, unit):
 
 
 def check_reading_time(text):
-    """``text`` (a str) when it says when a reading was taken: empty (unknown), an ISO 8601 time
-    with a UTC offset (``2026-06-21T12:00-07:00``), or an ISO 8601 interval ``START/END`` of two
-    such times (the readings before and after a bracket); else SkylightError."""
+    """``text`` when it says when a reading was taken: empty, an ISO 8601 time, or an interval.
+
+    Empty (unknown), an ISO 8601 time with a UTC offset (``2026-06-21T12:00-07:00``), or an ISO
+    8601 interval ``START/END`` of two such times (the readings before and after a bracket).
+
+    Parameters
+    ----------
+    text : str or None
+        The time as the user gave it (None: unknown).
+
+    Returns
+    -------
+    str
+        ``text`` stripped ('' when unknown).
+
+    Raises
+    ------
+    SkylightError
+        For another text, or an interval that ends before it starts.
+
+    References
+    ----------
+    .. [1] ISO 8601-1:2019, "Date and time - Representations for information interchange"
+       (times with a UTC offset, intervals START/END).
+
+    Examples
+    --------
+    >>> check_reading_time(" 2026-06-21T12:00-07:00/2026-06-21T12:05-07:00 ")
+    '2026-06-21T12:00-07:00/2026-06-21T12:05-07:00'
+    >>> check_reading_time(None)
+    ''
+    """
     text = "" if text is None else str(text).strip()
     if not text:
         return text
@@ -146,7 +204,29 @@ def check_reading_time(text):
 
 
 def parse_region(text):
-    """``'X,Y,W,H'`` [px] -> (x, y, w, h) ints: the gray target's region (module doc)."""
+    """A gray target's region from its text ``'X,Y,W,H'`` [px] (module doc).
+
+    Parameters
+    ----------
+    text : str
+        Four whole numbers: the left and top edges from the picture's top-left corner, the width
+        and the height [px].
+
+    Returns
+    -------
+    tuple of 4 int
+        (x, y, w, h) [px].
+
+    Raises
+    ------
+    SkylightError
+        For text that is not four whole numbers.
+
+    Examples
+    --------
+    >>> parse_region("120,80,16,12")
+    (120, 80, 16, 12)
+    """
     try:
         values = tuple(int(v) for v in str(text).split(","))
     except ValueError:
@@ -159,8 +239,30 @@ def parse_region(text):
 
 
 def region_from_rows_columns(bounds):
-    """The (x, y, w, h) region [px] of the earlier release's (row0, row1, col0, col1) bounds
-    (ends exclusive), for the spellings still accepted."""
+    """The (x, y, w, h) region [px] of an earlier release's (row0, row1, col0, col1) bounds.
+
+    The ends are exclusive; for the spellings still accepted.
+
+    Parameters
+    ----------
+    bounds : sequence of 4 int
+        Rows row0 to row1 and columns col0 to col1 [px], ends excluded.
+
+    Returns
+    -------
+    tuple of 4 int
+        (x, y, w, h) [px].
+
+    Raises
+    ------
+    SkylightError
+        For other than 4 numbers.
+
+    Examples
+    --------
+    >>> region_from_rows_columns((10, 20, 30, 60))
+    (30, 10, 30, 10)
+    """
     values = tuple(bounds)
     if len(values) != 4:
         raise SkylightError(f"gray-card region needs 4 numbers ROW0,ROW1,COL0,COL1 [pixels], "
@@ -170,7 +272,30 @@ def region_from_rows_columns(bounds):
 
 
 def region_mask(region, shape):
-    """The (H, W) boolean mask of ``region`` (x, y, w, h) [px] in a picture of ``shape``."""
+    """The (H, W) boolean mask of ``region`` (x, y, w, h) [px] in a picture of ``shape``.
+
+    Parameters
+    ----------
+    region : sequence of 4 int
+        (x, y, w, h) [px] (module doc).
+    shape : tuple
+        The picture's (height, width[, channels]) [px].
+
+    Returns
+    -------
+    ndarray bool (H, W)
+        True inside the region.
+
+    Raises
+    ------
+    SkylightError
+        For a region that is not four whole numbers, is empty, or leaves the picture.
+
+    Examples
+    --------
+    >>> region_mask((1, 0, 2, 1), (2, 4)).astype(int).tolist()
+    [[0, 1, 1, 0], [0, 0, 0, 0]]
+    """
     height, width = shape[:2]
     try:
         x, y, w, h = (int(v) for v in region)
@@ -185,7 +310,28 @@ def region_mask(region, shape):
 
 
 def check_meter_orientation(orientation):
-    """``orientation`` when it is one of METER_ORIENTATIONS; else SkylightError."""
+    """``orientation`` when it is one of METER_ORIENTATIONS.
+
+    Parameters
+    ----------
+    orientation : str
+        'horizontal' (a sky dome's meter) or 'vertical' (a window view's).
+
+    Returns
+    -------
+    str
+        ``orientation``.
+
+    Raises
+    ------
+    SkylightError
+        For any other value.
+
+    Examples
+    --------
+    >>> check_meter_orientation("vertical")
+    'vertical'
+    """
     if orientation not in METER_ORIENTATIONS:
         raise SkylightError(f"meter orientation {orientation!r}: use horizontal (sky dome) or "
                             "vertical (window view)")
@@ -193,8 +339,36 @@ def check_meter_orientation(orientation):
 
 
 def meter_normal(model, orientation="horizontal"):
-    """The normal of a meter's plane: the zenith for a horizontal reading, the optical axis of
-    ``model`` for a vertical one (a window view)."""
+    """The normal of a meter's plane: the zenith when horizontal, the optical axis when vertical.
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel
+        The picture's geometry (its ``axis`` for a vertical reading, a window view).
+    orientation : str
+        'horizontal' or 'vertical' (METER_ORIENTATIONS).
+
+    Returns
+    -------
+    ndarray (3,)
+        The normal in world axes (+X east, +Y north, +Z up).
+
+    Raises
+    ------
+    SkylightError
+        For another orientation.
+
+    Examples
+    --------
+    A window view looking east: the vertical meter faces east.
+
+    >>> from skylight_addon.core.fisheye import FisheyeModel
+    >>> view = FisheyeModel(16, 16, axis=(1.0, 0.0, 0.0), up_hint=(0.0, 0.0, 1.0))
+    >>> [float(v) for v in meter_normal(view, "vertical")]
+    [1.0, 0.0, 0.0]
+    >>> [float(v) for v in meter_normal(view, "horizontal")]
+    [0.0, 0.0, 1.0]
+    """
     if check_meter_orientation(orientation) == "horizontal":
         return np.array([0.0, 0.0, 1.0])
     return np.asarray(model.axis, dtype=np.float64)
@@ -225,6 +399,29 @@ def calibrate_to_illuminance(model, rgb, reading_lux, normal=None, reading_time=
     -------
     CalibrationRecord
         ``factor`` = reading / the picture's illuminance [-].
+
+    Raises
+    ------
+    SkylightError
+        For a reading out of range, a bad reading time, a normal of zero length, or a picture
+        that gives no illuminance on the meter's plane.
+
+    References
+    ----------
+    .. [1] M. Inanici, "Evaluation of high dynamic range image-based sky models in lighting
+       simulation", LEUKOS 7 (2010) 69-84, section 2.1 (a horizontal illuminance measured at
+       the camera calibrates a sky picture linearly) and Eq. 1.
+
+    Examples
+    --------
+    A uniform sky of 1 W/(sr m2) gives the horizontal plane pi x 179 = 562.35 lx; the seed
+    paper's clear-sky reading of 102,000 lx then calls for 102000 / 562.35 = 181.383:
+
+    >>> from skylight_addon.core.fisheye import FisheyeModel, Projection
+    >>> model = FisheyeModel(64, 64, Projection("equidistant", 180.0))
+    >>> record = calibrate_to_illuminance(model, np.ones((64, 64, 3)), 102000.0)
+    >>> print(f"{record.image_value_before:.2f} {record.factor:.3f}")
+    562.35 181.383
     """
     e_meas = check_reading(reading_lux, "lx")
     reading_time = check_reading_time(reading_time)
@@ -248,8 +445,38 @@ def calibrate_to_illuminance(model, rgb, reading_lux, normal=None, reading_time=
 def region_luminance_cd_m2(model, rgb, region):
     """The solid-angle-weighted mean luminance K * Y [cd/m2] of ``region`` (module doc).
 
-    ``region`` is (x, y, w, h) [px] or an (H, W) boolean mask; ``model`` the picture's
-    FisheyeModel, or None for a picture without a lens geometry (equal weights).
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel or None
+        The picture's geometry, giving each pixel's solid angle; None for a picture without a
+        lens geometry (equal weights).
+    rgb : ndarray (H, W, 3)
+        The picture [relative radiance, W/(sr m2) once calibrated].
+    region : sequence of 4 int or ndarray bool (H, W)
+        (x, y, w, h) [px], or a mask of the target's pixels.
+
+    Returns
+    -------
+    float
+        L = K sum_i Y_i omega_i / sum_i omega_i [cd/m2], K = 179 lm/W.
+
+    Raises
+    ------
+    SkylightError
+        For a region outside the image circle, empty, or outside the picture.
+
+    References
+    ----------
+    .. [1] M. Inanici, "Evaluation of high dynamic range photography as a luminance data
+       acquisition system", Lighting Res. Technol. 38 (2006) 123-136.
+
+    Examples
+    --------
+    A gray of 0.5 in every channel is L = 179 x 0.5 = 89.5 cd/m2:
+
+    >>> gray = np.full((8, 8, 3), 0.5)
+    >>> print(f"{region_luminance_cd_m2(None, gray, (2, 2, 4, 4)):.3f}")
+    89.500
     """
     rgb = np.asarray(rgb)
     if isinstance(region, np.ndarray) and region.dtype == bool:
@@ -292,6 +519,36 @@ def calibrate_to_luminance(model, rgb, reading_cd_m2, region, reading_time="", s
     -------
     CalibrationRecord
         ``factor`` = reading / the target's solid-angle-weighted mean luminance [-].
+
+    Raises
+    ------
+    SkylightError
+        For a reading out of range, a bad reading time or region, or a target that is black or
+        saturated in every pixel.
+
+    References
+    ----------
+    .. [1] M. Inanici, "Evaluation of high dynamic range photography as a luminance data
+       acquisition system", Lighting Res. Technol. 38 (2006) 123-136 (a gray target's
+       luminance measured from the camera position).
+
+    Examples
+    --------
+    A gray of 0.5 reads 179 x 0.5 = 89.5 cd/m2; a meter's 100 cd/m2 calls for
+    100 / 89.5 = 1.11732:
+
+    >>> gray = np.full((8, 8, 3), 0.5)
+    >>> print(f"{calibrate_to_luminance(None, gray, 100.0, (2, 2, 4, 4)).factor:.5f}")
+    1.11732
+
+    A clipped pixel of the target is left out of its mean:
+
+    >>> gray[3, 3] = 0.25
+    >>> clipped = np.zeros((8, 8), dtype=bool)
+    >>> clipped[3, 3] = True
+    >>> record = calibrate_to_luminance(None, gray, 100.0, (2, 2, 4, 4), saturated=clipped)
+    >>> print(f"{record.factor:.5f}", record.details["saturated_pixels_left_out"])
+    1.11732 1
     """
     l_meas = check_reading(reading_cd_m2, "cd/m2")
     reading_time = check_reading_time(reading_time)
@@ -325,10 +582,33 @@ def _described(region):
 def calibrate_by_factor(factor, reading_time="", made_for="skylight"):
     """A plain calibration factor [-] given by the user, as a CalibrationRecord.
 
-    ``made_for`` says whose picture the factor was found for: ``"skylight"`` (applied as it
-    is) or ``"hdrgen"`` (an hdrgen-based pipeline's, converted to skylight's scale by
-    ``HDRGEN_METER_K / K_m``, module doc). ``reading_time`` as :func:`check_reading_time`
-    takes it.
+    Parameters
+    ----------
+    factor : float
+        The factor [-], positive, at most ``MAX_CALIBRATION_FACTOR``.
+    reading_time : str
+        When the reading behind it was taken (:func:`check_reading_time`), for the record.
+    made_for : str
+        Whose picture the factor was found for (``SCALE_SOURCES``): 'skylight' (applied as it
+        is) or 'hdrgen' (an hdrgen-based pipeline's, converted to skylight's scale by
+        ``HDRGEN_METER_K / K_m``, module doc).
+
+    Returns
+    -------
+    CalibrationRecord
+        Method 'factor', the factor to apply.
+
+    Raises
+    ------
+    SkylightError
+        For a factor out of range or an unknown ``made_for``.
+
+    Examples
+    --------
+    A factor found for an hdrgen pipeline's picture, times 11.2 / 12.5 = 0.896:
+
+    >>> print(f"{calibrate_by_factor(1.25, made_for='hdrgen').factor:.4f}")
+    1.1200
     """
     value = float(factor)
     if not np.isfinite(value) or value <= 0 or value > MAX_CALIBRATION_FACTOR:
@@ -352,8 +632,33 @@ def calibrate_by_factor(factor, reading_time="", made_for="skylight"):
 
 
 def apply_factor(rgb, factor, rows=256):
-    """Multiply ``rgb`` in place by ``factor`` [-], a block of rows at a time; returns rgb.
-    SkylightError when a pixel would leave ``MAX_PIXEL_RADIANCE`` (or float32's range)."""
+    """Multiply ``rgb`` in place by ``factor`` [-], a block of rows at a time.
+
+    Parameters
+    ----------
+    rgb : ndarray float32 (H, W, 3)
+        The picture [relative radiance]; changed in place.
+    factor : float
+        The multiplier [-].
+    rows : int
+        Rows multiplied at a time (bounds the temporaries).
+
+    Returns
+    -------
+    ndarray (H, W, 3)
+        ``rgb`` itself [W/(sr m2) once calibrated].
+
+    Raises
+    ------
+    SkylightError
+        When a pixel would leave ``MAX_PIXEL_RADIANCE`` (or float32's range); the rows before
+        it are already multiplied.
+
+    Examples
+    --------
+    >>> apply_factor(np.ones((2, 2, 3), np.float32), 2.5)[0, 0].tolist()
+    [2.5, 2.5, 2.5]
+    """
     f = np.float32(factor)
     for r0 in range(0, rgb.shape[0], rows):
         block = rgb[r0:r0 + rows]
@@ -366,7 +671,27 @@ def apply_factor(rgb, factor, rows=256):
 
 
 def apply_calibration(rgb, record, rows=256):
-    """Multiply ``rgb`` in place by the record's factor (a block of rows at a time); returns rgb."""
+    """Multiply ``rgb`` in place by the record's factor, a block of rows at a time.
+
+    Parameters
+    ----------
+    rgb : ndarray float32 (H, W, 3)
+        The picture [relative radiance]; changed in place.
+    record : CalibrationRecord
+        The calibration (its ``factor`` [-]).
+    rows : int
+        Rows multiplied at a time.
+
+    Returns
+    -------
+    ndarray (H, W, 3)
+        ``rgb`` itself, now K * Y = luminance [cd/m2] per pixel.
+
+    Raises
+    ------
+    SkylightError
+        When a pixel would leave ``MAX_PIXEL_RADIANCE`` (:func:`apply_factor`).
+    """
     return apply_factor(rgb, record.factor, rows)
 
 
@@ -473,6 +798,13 @@ def calibrate(model, rgb, request, saturated=None):
         None when the request asks nothing. Apply it with :func:`apply_calibration` to the
         picture the caller keeps (the merge its picture, the import its working picture).
 
+    Raises
+    ------
+    SkylightError
+        For an illuminance without a lens geometry, and what the ways' own functions refuse
+        (:func:`calibrate_to_illuminance`, :func:`calibrate_to_luminance`,
+        :func:`calibrate_by_factor`).
+
     Notes
     -----
     One order for every caller, so that the same picture and request give the same factor:
@@ -495,10 +827,24 @@ def calibrate(model, rgb, request, saturated=None):
 
     References
     ----------
-    1. M. Inanici, "Evaluation of high dynamic range image-based sky models in lighting
+    .. [1] M. Inanici, "Evaluation of high dynamic range image-based sky models in lighting
        simulation", LEUKOS 7 (2010) 69-84, section 2.1 and Eq. 1.
-    2. M. Inanici, "Evaluation of high dynamic range photography as a luminance data
+    .. [2] M. Inanici, "Evaluation of high dynamic range photography as a luminance data
        acquisition system", Lighting Res. Technol. 38 (2006) 123-136.
+
+    Examples
+    --------
+    The seed paper's cloudy-sky reading, 17,976 lx, against a uniform sky of 1 W/(sr m2)
+    (pi x 179 = 562.35 lx on the horizontal plane): 17976 / 562.35 = 31.966:
+
+    >>> from skylight_addon.core.fisheye import FisheyeModel, Projection
+    >>> model = FisheyeModel(64, 64, Projection("equidistant", 180.0))
+    >>> sky = np.ones((64, 64, 3), np.float32)
+    >>> record = calibrate(model, sky, CalibrationRequest(lux=17976.0))
+    >>> print(record.method, f"{record.factor:.3f}")
+    illuminance 31.966
+    >>> calibrate(model, sky, CalibrationRequest()) is None
+    True
     """
     method = request.method
     if method is None:
