@@ -27,7 +27,6 @@ PENDING = {
     "compare/pictures.py",
     "compare/regions.py",
     "compare/table.py",
-    "hdr/pipeline.py",
     "ibl/fisheye_sky.py",
     "ibl/importer.py",
     "ibl/sun.py",

@@ -99,7 +99,28 @@ class AssembleResult:
 
 
 def expand_frames(items):
-    """Frame paths from files and folders (a folder gives its JPEG/TIFF/PNG/RAW files by name)."""
+    """Frame paths from files and folders, a folder giving its JPEG/TIFF/PNG/RAW files by name.
+
+    Parameters
+    ----------
+    items : iterable of str or pathlib.Path
+        Frame files and capture folders, in the order given.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The frames: files as given, each folder's frames sorted by name in its place.
+
+    Raises
+    ------
+    SkylightError
+        For a folder that holds no frame.
+
+    Examples
+    --------
+    >>> [p.name for p in expand_frames(["bracket/IMG_0001.JPG", "bracket/IMG_0002.JPG"])]
+    ['IMG_0001.JPG', 'IMG_0002.JPG']
+    """
     paths = []
     for item in items:
         p = Path(item)
@@ -116,9 +137,35 @@ def expand_frames(items):
 
 
 def parse_numbers(text, n, what):
-    """``n`` comma-separated numbers from ``text`` as a tuple of floats (``what`` names the
-    setting in the error), e.g. chart corners 'x1,y1,...,x4,y4' [px]; the CLI and the operator
-    parse their option strings with it."""
+    """``n`` comma-separated numbers from ``text``, as a tuple of floats.
+
+    The CLI and the operator parse their option strings with it, e.g. the chart corners
+    'x1,y1,...,x4,y4' [px].
+
+    Parameters
+    ----------
+    text : str
+        The numbers, comma-separated [the setting's unit].
+    n : int
+        How many there must be.
+    what : str
+        The setting's name, for the message.
+
+    Returns
+    -------
+    tuple of float
+        The ``n`` numbers.
+
+    Raises
+    ------
+    SkylightError
+        For text that is not ``n`` numbers.
+
+    Examples
+    --------
+    >>> parse_numbers("10,20,310,22,305,220,12,218", 8, "chart corners")
+    (10.0, 20.0, 310.0, 22.0, 305.0, 220.0, 12.0, 218.0)
+    """
     try:
         values = tuple(float(v) for v in str(text).split(","))
     except ValueError:
@@ -129,9 +176,31 @@ def parse_numbers(text, n, what):
 
 
 def fisheye_for(bracket, lens, read):
-    """The FisheyeModel of the bracket's pictures under the options ``lens`` (a
-    ``LensGeometry``): equidistant and 180 degrees unless given, the circle found in the middle
-    frame unless given; what it assumes is in its ``assumed``."""
+    """The FisheyeModel of a bracket's pictures under the lens options ``lens``.
+
+    Equidistant and 180 degrees unless given, the circle found in the middle frame unless given;
+    what it assumes is in its ``assumed``.
+
+    Parameters
+    ----------
+    bracket : core.hdr.frames.Bracket
+        The loaded frames (their common size [px]).
+    lens : core.fisheye.LensGeometry
+        The user's lens options.
+    read : callable
+        Reads a frame's codes (``Frame -> ndarray (H, W, 3)``), for finding the circle.
+
+    Returns
+    -------
+    core.fisheye.FisheyeModel
+        The frames' geometry.
+
+    Raises
+    ------
+    SkylightError
+        When the circle is to be found and is not, or the options are refused
+        (:func:`core.fisheye.model_for_image`).
+    """
     frame = bracket.frames[len(bracket.frames) // 2]
     if not lens.circle_given:
         lens = read_lens(read(frame).astype("float32"), lens, relative_threshold=0.05,
@@ -140,7 +209,44 @@ def fisheye_for(bracket, lens, read):
 
 
 def assemble_hdr(options, progress=None):
-    """Run the assembly; returns AssembleResult. Raises SkylightError before writing anything."""
+    """Run the whole assembly of a bracket into one calibrated HDR picture (module doc).
+
+    Every input and option is checked, and every output's place, before anything is written;
+    inputs are only read.
+
+    Parameters
+    ----------
+    options : AssembleOptions
+        The frames, the output (.hdr, .pic or .exr), the response, vignetting, ND filter, lens
+        and calibration settings.
+    progress : callable, optional
+        Called with the share done [0..1] as the steps go.
+
+    Returns
+    -------
+    AssembleResult
+        The files written (picture, saturation mask, record, profile), the record of how the
+        picture was made, and the notes to tell the user.
+
+    Raises
+    ------
+    SkylightError
+        For an output of another kind or not writable, a profile with recovery, a ColorChecker
+        given twice or without its corners, and what each step refuses (frames, response,
+        vignetting, lens, calibration), all before writing anything; and for a failed write
+        (each file is written atomically; the ones this call wrote are removed).
+
+    References
+    ----------
+    .. [1] P. E. Debevec, J. Malik, "Recovering high dynamic range radiance maps from
+       photographs", SIGGRAPH 1997 (the response and the weighted merge).
+    .. [2] M. A. Robertson, S. Borman, R. L. Stevenson, "Estimation-theoretic approach to dynamic
+       range enhancement using multiple exposures", J. Electronic Imaging 12(2) (2003) 219-228.
+    .. [3] M. Inanici, "Evaluation of high dynamic range image-based sky models in lighting
+       simulation", LEUKOS 7 (2010) 69-84, section 2.1 (vignetting per aperture, calibration to
+       the horizontal illuminance).
+    .. [4] ISO 2720:1974, the reflected-light meter equation (the absolute scale from EXIF).
+    """
     out = Path(options.out)
     if out.suffix.lower() not in HDR_SUFFIXES + EXR_SUFFIXES:
         raise SkylightError(f"{out}: output must be .hdr, .pic or .exr")
