@@ -28,7 +28,6 @@ PENDING = {
     "compare/regions.py",
     "compare/table.py",
     "ibl/fisheye_sky.py",
-    "ibl/importer.py",
     "ibl/sun.py",
     "lighting.py",
     "outputs/render.py",

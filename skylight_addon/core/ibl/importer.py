@@ -144,7 +144,61 @@ def _read(image):
 
 
 def import_fisheye(image, options=None):
-    """Import a fisheye HDR picture (path or ``HdrImage``) as ``ImportResult``."""
+    """Import a fisheye HDR picture as world lighting: a calibrated texture and its sun lamps.
+
+    The steps are the module's: pixels checked, lens geometry read, the working picture cut
+    out, calibration (:func:`core.calibration.calibrate` on the whole picture), sky or
+    interior, concentrated sources and a clipped sun, the texture resampled.
+
+    Parameters
+    ----------
+    image : str, pathlib.Path or core.imageio.HdrImage
+        The picture (a Radiance .hdr/.pic or an OpenEXR file), scene-linear [W/(sr m2)].
+    options : ImportOptions, optional
+        The lens, calibration, site and time, extraction, fill and texture settings (default:
+        ``ImportOptions()``).
+
+    Returns
+    -------
+    ImportResult
+        The ``WorldLighting`` (texture [W/(sr m2)] and lamps), the picture's and the working
+        picture's lens models, the calibrated working picture [W/(sr m2)], the extraction, the
+        calibration record, the warnings, the report (illuminances [lx], energy balance [-]) and
+        the provenance.
+
+    Raises
+    ------
+    SkylightError
+        For a texture width out of range, bad pixels, a black image circle, an unknown kind, a
+        fill picture without an orientation, a texture or lamps that are not finite, and what
+        the lens geometry and the calibration refuse.
+
+    References
+    ----------
+    .. [1] M. Inanici, "Evaluation of high dynamic range image-based sky models in lighting
+       simulation", LEUKOS 7 (2010) 69-84 (a calibrated 180-degree sky picture as the light
+       source; Eq. 1, the illuminance it gives).
+    .. [2] P. Debevec, "Image-based lighting", IEEE Computer Graphics and Applications 22(2)
+       (2002) 26-34.
+
+    Examples
+    --------
+    A uniform angular-fisheye sky calibrated to a horizontal reading of 10,000 lx: the factor is
+    10000 / (179 pi) = 17.783 (a uniform sky of luminance L gives pi L), and the texture gives
+    the reading back:
+
+    >>> from skylight_addon.core.calibration import CalibrationRequest
+    >>> from skylight_addon.core.imageio import HdrImage
+    >>> sky = HdrImage(np.ones((64, 64, 3), np.float32),
+    ...                view="-vta -vd 0 0 1 -vu 0 1 0 -vh 180 -vv 180")
+    >>> options = ImportOptions(calibration=CalibrationRequest(lux=10000.0), texture_width=64,
+    ...                         extract=False)
+    >>> result = import_fisheye(sky, options)
+    >>> print(f"{result.calibration.factor:.3f} {10000 / (179 * math.pi):.3f}")
+    17.783 17.783
+    >>> print(f"{result.report['texture_illuminance_lux']:.1f}")
+    10000.0
+    """
     opts = options or ImportOptions()
     check_texture_width(opts.texture_width, "texture width")
     img = _read(image)
@@ -320,9 +374,49 @@ def import_fisheye(image, options=None):
 
 
 def interior_statistics(model, rgb, lum, omega):
-    """An interior view's figures: the luminance statistics over the image circle [cd/m2] (per
-    pixel, and the solid-angle-weighted mean) and the illuminance at the lens [lx] on the
-    planes facing the optical axis, up and down (the seed paper's Eq. 1)."""
+    """An interior view's figures: its luminance statistics and the illuminance at the lens.
+
+    The luminance statistics over the image circle [cd/m2] (per pixel, and the
+    solid-angle-weighted mean) and the illuminance at the lens [lx] on the planes facing the
+    optical axis, up and down (the seed paper's Eq. 1).
+
+    Parameters
+    ----------
+    model : core.fisheye.FisheyeModel
+        The working picture's geometry.
+    rgb : ndarray (H, W, 3)
+        The working picture, calibrated [W/(sr m2)].
+    lum : ndarray (H, W)
+        Its luminance K Y [cd/m2].
+    omega : ndarray (H, W)
+        Its pixels' solid angles [sr] (``model.geometry()``).
+
+    Returns
+    -------
+    dict
+        ``luminance_statistics``'s figures [cd/m2], ``solid_angle_mean_cd_m2`` [cd/m2],
+        ``solid_angle_sr`` [sr] and ``illuminance_lux`` {'optical_axis', 'horizontal_up',
+        'horizontal_down'} [lx].
+
+    References
+    ----------
+    .. [1] M. Inanici, "Evaluation of high dynamic range image-based sky models in lighting
+       simulation", LEUKOS 7 (2010) 69-84, Eq. 1.
+
+    Examples
+    --------
+    A uniform upward view of 179 cd/m2: the hemisphere's 2 pi sr and pi x 179 = 562.35 lx:
+
+    >>> from skylight_addon.core.fisheye import FisheyeModel
+    >>> model = FisheyeModel(32, 32)
+    >>> omega, _ = model.geometry()
+    >>> rgb = np.ones((32, 32, 3))
+    >>> stats = interior_statistics(model, rgb, np.full((32, 32), 179.0), omega)
+    >>> print(f"{stats['solid_angle_mean_cd_m2']:.1f} {stats['solid_angle_sr'] / math.pi:.4f}")
+    179.0 2.0000
+    >>> print(f"{stats['illuminance_lux']['horizontal_up']:.2f}")
+    562.35
+    """
     from ..outputs.statistics import luminance_statistics
 
     inside = omega > 0
@@ -342,7 +436,21 @@ def _day_of_year(when):
 
 
 def sources_document(result):
-    """The content of sources.json: each source and the import's facts."""
+    """The content of an import's sources.json: each source and lamp, and the import's facts.
+
+    Parameters
+    ----------
+    result : ImportResult
+        The import.
+
+    Returns
+    -------
+    dict
+        The picture, its illuminances [lx], the extraction threshold [cd/m2], the sources, the
+        lamps (direction, normal illuminance [lx], angular diameter [deg], strength [W/m2],
+        colour), the energy balance [-], calibration, clipped sun, orientation check, geometry and
+        warnings; plain data for JSON.
+    """
     rep = result.report
     return {"image": rep.get("image"),
             "image_illuminance_lux": rep.get("image_illuminance_lux"),
@@ -361,7 +469,26 @@ def sources_document(result):
 
 
 def preview_image(result, size=512):
-    """An 8-bit preview (H, W, 3) of the picture: log tone map, the image circle and the sources."""
+    """An 8-bit preview of the imported picture: log tone map, the image circle and the sources.
+
+    Parameters
+    ----------
+    result : ImportResult
+        The import.
+    size : int
+        The preview's longer side [px].
+
+    Returns
+    -------
+    ndarray uint8 (h, w, 3)
+        The preview; the circle drawn in green, the nine strongest lamps in red and numbered,
+        the others in orange.
+
+    Raises
+    ------
+    SkylightError
+        When Pillow, which draws it, is not installed.
+    """
     require("PIL", "The import preview")
     from PIL import Image, ImageDraw  # Pillow is optional: only previews need it
 
@@ -417,10 +544,31 @@ IMPORT_FILES = ("sky_texture.exr", "sources.json", "preview.png", "import.json")
 
 
 def import_output_paths(out_dir, overwrite=False, texture_name="sky_texture.exr"):
-    """The four outputs of an import in ``out_dir`` (texture, sources, preview, report), checked
-    writable all together: SkylightError when the folder can be neither found nor made (its
-    parent must exist) or one exists already (unless ``overwrite``), so a caller can check
-    before the import's work. The folder is made when the outputs are written."""
+    """The four outputs of an import in ``out_dir``, checked writable all together.
+
+    Texture, sources, preview and report; so a caller can check before the import's work. The
+    folder is made when the outputs are written.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        The output folder (made by :func:`write_import` if it does not exist; its parent must).
+    overwrite : bool
+        Replace outputs that exist already.
+    texture_name : str
+        The texture's file name.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        'texture', 'sources', 'preview' and 'report' paths.
+
+    Raises
+    ------
+    SkylightError
+        When the folder can be neither found nor made, or an output exists already (unless
+        ``overwrite``) or cannot be written.
+    """
     out = check_new_folder(out_dir)
     paths = {"texture": out / texture_name, "sources": out / "sources.json",
              "preview": out / "preview.png", "report": out / "import.json"}
@@ -430,9 +578,33 @@ def import_output_paths(out_dir, overwrite=False, texture_name="sky_texture.exr"
 
 
 def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr"):
-    """Write texture (float EXR), sources.json, preview.png and import.json into ``out_dir``.
+    """Write an import's texture (float EXR), sources.json, preview.png and import.json.
 
-    Nothing is written when any of them exists already (unless ``overwrite``).
+    All four are written in a staging folder and moved into ``out_dir`` together: nothing is
+    written when any of them exists already (unless ``overwrite``), and a failed write leaves
+    none.
+
+    Parameters
+    ----------
+    result : ImportResult
+        The import.
+    out_dir : str or pathlib.Path
+        The output folder.
+    overwrite : bool
+        Replace outputs that exist already.
+    texture_name : str
+        The texture's file name.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        The paths written (:func:`import_output_paths`).
+
+    Raises
+    ------
+    SkylightError
+        When an output exists or cannot be written, a write fails (a full disk, a read-only
+        folder), or Pillow is not installed.
     """
     require("PIL", "The import preview")
     from PIL import Image  # Pillow is optional: only previews need it
@@ -474,9 +646,36 @@ HDR_SPEC_KEYS = {"lux": ("calibration", "lux", float),
 
 
 def parse_hdr_spec(argument):
-    """``IMAGE[,key=value,...]`` -> (path, ImportOptions); keys in ``LENS_SPEC_KEYS`` and
-    HDR_SPEC_KEYS, ``mirror`` alone means mirror=1, ``centre=X:Y`` sets the circle centre
-    [pixels]."""
+    """An ``hdr:`` sky spec ``IMAGE[,key=value,...]`` read as a picture path and its import options.
+
+    Keys in ``core.fisheye.LENS_SPEC_KEYS`` and ``HDR_SPEC_KEYS``; ``mirror`` alone means
+    mirror=1, ``centre=X:Y`` sets the circle centre [px].
+
+    Parameters
+    ----------
+    argument : str
+        The spec (without its ``hdr:`` prefix).
+
+    Returns
+    -------
+    path : str
+        The picture.
+    options : ImportOptions
+        Its lens (``LensGeometry``), calibration (``CalibrationRequest``, ``lux`` [lx]) and
+        import settings.
+
+    Raises
+    ------
+    SkylightError
+        For a spec without a picture, an unknown key, a value that does not read, or a
+        calibration or lens the options refuse.
+
+    Examples
+    --------
+    >>> path, options = parse_hdr_spec("sky.hdr,view=up,fov=186,lux=102000,extract=0")
+    >>> path, options.lens.view, options.lens.fov_deg, options.calibration.lux, options.extract
+    ('sky.hdr', 'up', 186.0, 102000.0, False)
+    """
     parts = [p.strip() for p in str(argument).split(",")]
     path = parts[0]
     given = {"lens": {}, "calibration": {}, "import": {}}
@@ -504,7 +703,37 @@ def parse_hdr_spec(argument):
 
 def hdr_lighting(argument, site, when, diffuse_horizontal_lux, zenith_luminance, width,
                  north_offset_deg):
-    """``core.lighting`` builder for ``hdr:IMAGE[,options]`` specs: a WorldLighting."""
+    """The world lighting of an ``hdr:IMAGE[,options]`` sky spec, as ``core.lighting`` builds skies.
+
+    Parameters
+    ----------
+    argument : str
+        The spec (:func:`parse_hdr_spec`).
+    site : core.site.Site or None
+        Where the picture was taken (for the sun's position and a clipped sun's lamp).
+    when : datetime.datetime or None
+        When it was taken (timezone-aware).
+    diffuse_horizontal_lux : float or None
+        Must be None: an hdr: sky takes its level from the picture [lx].
+    zenith_luminance : float or None
+        Must be None [cd/m2].
+    width : int
+        The texture's width [texels].
+    north_offset_deg : float
+        The scene's north offset [deg clockwise].
+
+    Returns
+    -------
+    core.world.WorldLighting
+        The imported texture and lamps; the import's warnings and energy balance in its
+        metadata.
+
+    Raises
+    ------
+    SkylightError
+        For a diffuse illuminance or zenith luminance given, and what :func:`import_fisheye`
+        refuses.
+    """
     if diffuse_horizontal_lux is not None or zenith_luminance is not None:
         raise SkylightError("an hdr: sky takes its level from the picture; calibrate it with "
                             "lux=E (measured illuminance) instead of Dv or Lz")
