@@ -651,8 +651,8 @@ def apply_factor(rgb, factor, rows=256):
     Raises
     ------
     SkylightError
-        When a pixel would leave ``MAX_PIXEL_RADIANCE`` (or float32's range); the rows before
-        it are already multiplied.
+        When a pixel would leave ``MAX_PIXEL_RADIANCE`` (or float32's range); ``rgb`` is then
+        partly multiplied.
 
     Examples
     --------
