@@ -409,7 +409,7 @@ def _states():
     _view_from_above(scene, ["workplane"])
     yield 1.0
     yield from _shoot("15-glare", "Evaluate Glare: the eye camera's DGP class at the camera "
-                      "and in the Glare panel")
+                      "and in the status bar")
 
     # The capture chain, closed at the tab's end: the Meter and Capture headers clicked open.
     # Capture first: it opens downwards, so the Meter header above it stays where it was.
