@@ -28,10 +28,13 @@ What a view means for the picture (its pixel directions, image circle and Radian
 import json
 import math
 from pathlib import Path
+import bpy
 
 from mathutils import Matrix, Vector
 
 from ..core.errors import SkylightError
+from ..core.compare.match import (matched_view, read_photograph_lens, cycles_lens, CyclesLens,
+                                  model_of_record)
 
 PROJECTIONS = ("perspective", "fisheye-equidistant", "fisheye-equisolid")
 _PANORAMA_TYPES = {"fisheye-equidistant": "FISHEYE_EQUIDISTANT",
@@ -184,9 +187,7 @@ def photograph_view(scene, match, camera=None):
     scene camera's; the direction (and up) the ones given, else that camera's, else the
     header's.
     """
-    import bpy
 
-    from ..core.compare.match import matched_view, read_photograph_lens
 
     model, header_position = read_photograph_lens(match.photograph, match.geometry)
     position, pose = match.position_m, "given"
@@ -242,9 +243,7 @@ def match_camera(camera, view, lens):
 def add_matched_camera(scene, match, camera=None):
     """A new camera object in ``scene`` matched to ``match`` (``core.compare.match.PhotoMatch``)
     by :func:`match_camera`, posed as :func:`photograph_view` says (by ``camera`` if given)."""
-    import bpy
 
-    from ..core.compare.match import cycles_lens
 
     view = photograph_view(scene, match, camera)
     name = f"matched to {Path(view.photograph).name}"
@@ -262,7 +261,6 @@ def matched_size(camera):
 
 def remove_camera(camera):
     """Delete a camera object and its data (a job's temporary camera)."""
-    import bpy
 
     data = camera.data
     bpy.data.objects.remove(camera)
@@ -286,7 +284,6 @@ def _lens_settings(camera):
 def _matched_view(camera, width, height):
     """camera_view of a matched camera: its pose, and the photograph's geometry and lens, after
     checking that its lens and the picture size are still the match's."""
-    from ..core.compare.match import CyclesLens
 
     record = json.loads(camera.data[MATCH_KEY])
     lens = CyclesLens.from_dict(record["cycles"])
@@ -313,7 +310,6 @@ def _matched_view(camera, width, height):
     rot = camera.matrix_world.to_3x3().normalized()
     direction = rot @ Vector((0.0, 0.0, -1.0))
     up = rot @ Vector((0.0, 1.0, 0.0))
-    from ..core.compare.match import model_of_record
 
     model = model_of_record(record, width, height, direction, up)
     return {"projection": "matched", "position_m": list(camera.matrix_world.translation),

@@ -17,6 +17,9 @@ from ..core.errors import SkylightError
 from .ibl_ops import SKYLIGHT_PT_ibl
 from .reporting import report_error
 from .world import apply_world, world_metadata
+from ..core.skyfit import FitOptions, fit_sky
+from ..core.skyfit.world import fitted_lighting
+from .site_props import north_offset_deg, site_from_settings, time_from_settings
 
 WORLD_NAME = "skylight fitted sky"
 _MODELS = (("best", "Best CIE Sky", "The best-ranked of the CIE general skies, the traditional "
@@ -73,8 +76,6 @@ class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
 def fit_scene_sky(scene, filepath="", sun_mask=math.radians(10.0), min_altitude=0.0,
                   use_site_time=False, model="best", width=1024):
     """Fit the picture and set the scene's world from the fitted sky; (SkyFit, WorldLighting)."""
-    from ..core.skyfit import FitOptions, fit_sky
-    from ..core.skyfit.world import fitted_lighting
 
     path = bpy.path.abspath(filepath) if filepath else _imported_picture(scene)
     if not path:
@@ -84,7 +85,6 @@ def fit_scene_sky(scene, filepath="", sun_mask=math.radians(10.0), min_altitude=
     north = 0.0
     settings = getattr(scene, "skylight_site", None)
     if settings is not None:
-        from .site_props import north_offset_deg, site_from_settings, time_from_settings
 
         north = north_offset_deg(settings)
         if use_site_time:

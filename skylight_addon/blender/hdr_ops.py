@@ -29,6 +29,8 @@ from .lens import PROJECTION_ITEMS, saved_under_old_name
 from .reporting import reports_errors
 from .sidebar import DaylightPanel, order_of
 from .user_paths import absolute_path
+from ..core.deprecation import deprecation_note
+from ..core.hdr.pipeline import parse_numbers, parse_lens, AssembleOptions, assemble_hdr
 
 #: Operator of the image-based-sky importer (blender/ibl_ops.py), used when registered.
 SKY_IMPORTERS = ("skylight.import_fisheye_hdr",)
@@ -189,7 +191,6 @@ def white_balance_from_settings(settings):
 def nd_colour_from_settings(settings):
     """(patch file, chart picture, chart corners [px]) of the ND colour correction, each None
     where unused; the corners parsed as ``skylight merge --chart-corners`` parses them."""
-    from ..core.hdr.pipeline import parse_numbers
 
     if settings.nd_colour == "PATCHES":
         patches = absolute_path(settings.nd_colour_patches)
@@ -216,8 +217,6 @@ def lens_from_settings(settings, notes=None):
     unless a radius is given. A .blend of an earlier release holds them as Lens
     ('PROJECTION:FOV'), Circle radius and Circle centre: those are used, with a deprecation
     note appended to ``notes``."""
-    from ..core.deprecation import deprecation_note
-    from ..core.hdr.pipeline import parse_lens
 
     projection, fov = settings.projection, math.degrees(settings.field_of_view)
     radius, centre = settings.radius_px, tuple(settings.centre_px)
@@ -240,7 +239,6 @@ def lens_from_settings(settings, notes=None):
 def options_from_settings(settings, frames, notes=None):
     """``AssembleOptions`` for the scene settings and a list of frame paths or folders
     (deprecation notes of settings saved under old names appended to ``notes``)."""
-    from ..core.hdr.pipeline import AssembleOptions
 
     path = lambda p: absolute_path(p) or None  # noqa: E731
     calibration = settings.calibration
@@ -312,7 +310,6 @@ class SKYLIGHT_OT_assemble_hdr(JobOperator, bpy.types.Operator):
     def job_steps(self, context):
         """``assemble_hdr`` in a worker thread (it reads and writes files only); Esc stops it
         between frames, before anything is written."""
-        from ..core.hdr.pipeline import assemble_hdr
 
         notes = []
         options = options_from_settings(context.scene.skylight_hdr,

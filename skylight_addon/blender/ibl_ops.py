@@ -30,6 +30,8 @@ from .text import wrapped_labels
 from .viewport import apply_viewport_exposure
 from .world import apply_world, world_metadata
 from .world_status import world_line
+from ..core.ibl.importer import ImportOptions, import_fisheye, preview_image
+from .site_props import north_offset_deg, site_from_settings, time_from_settings
 
 #: Name (and custom-property tag) of the preview image the panel shows.
 PREVIEW_IMAGE = "skylight ibl preview"
@@ -158,7 +160,6 @@ class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelp
 def import_options(operator, scene=None):
     """``core.ibl.importer.ImportOptions`` of the operator's properties (and, to check the sun,
     the scene's site, time and north offset)."""
-    from ..core.ibl.importer import ImportOptions
 
     op = operator
     opts = ImportOptions(
@@ -180,7 +181,6 @@ def import_options(operator, scene=None):
         opts.mirrored = op.mirrored
     site_settings = getattr(scene, "skylight_site", None) if scene is not None else None
     if site_settings is not None:
-        from .site_props import north_offset_deg, site_from_settings, time_from_settings
 
         opts.north_offset_deg = north_offset_deg(site_settings)
         if op.use_site_time:
@@ -193,7 +193,6 @@ def import_steps(scene, filepath, options, threaded=True):
     """The import as a job (``blender.jobs``): the core import in a worker thread, then, unless
     it was cancelled, the scene's world, lamps and preview on the main thread. The job returns
     the core ImportResult; a failed or cancelled import leaves the scene untouched."""
-    from ..core.ibl.importer import import_fisheye
 
     if not filepath:
         raise SkylightError("choose a fisheye HDR picture first")
@@ -204,7 +203,6 @@ def import_steps(scene, filepath, options, threaded=True):
 
 
 def _import_job(scene, filepath, worker, threaded):
-    from ..core.ibl.importer import preview_image
 
     result = yield from worker.steps(threaded)
     if worker.cancel.is_set():

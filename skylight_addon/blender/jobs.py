@@ -25,6 +25,7 @@ import bpy
 
 from ..core.errors import SkylightError
 from .reporting import report_error
+from .text import wrapped_labels
 
 
 #: The modal jobs running now, by operator idname ("skylight.render"): (fraction done [0..1],
@@ -42,7 +43,6 @@ def operator_key(idname):
 def draw_progress(layout, idname, width_px):
     """A progress bar in ``layout`` while a job of operator ``idname`` runs, with its message
     wrapped to a panel ``width_px`` wide; True if it runs."""
-    from .text import wrapped_labels
 
     running = RUNNING.get(operator_key(idname))
     if running is None:

@@ -17,6 +17,9 @@ from bpy_extras.io_utils import ImportHelper
 from . import cameras
 from .reporting import reports_errors
 from .user_paths import absolute_path
+from ..core.compare.match import PhotoMatch, cycles_lens
+from ..core.errors import SkylightError
+from ..core.ibl.importer import ImportOptions
 
 
 def match_scene_camera(scene, photograph, lens_calibration=None, photograph_pose=False):
@@ -37,9 +40,6 @@ def match_scene_camera(scene, photograph, lens_calibration=None, photograph_pose
     (bpy.types.Object, core.compare.match.CyclesLens)
         The camera and its lens (whose ``notes`` say when renders are resampled).
     """
-    from ..core.compare.match import PhotoMatch, cycles_lens
-    from ..core.errors import SkylightError
-    from ..core.ibl.importer import ImportOptions
 
     camera = scene.camera
     if camera is None:

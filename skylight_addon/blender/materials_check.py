@@ -18,6 +18,9 @@ Models that arrive through Blender's own importers (OBJ: ``wm.obj_import``; glTF
 BSDFs, which this reads.
 """
 
+import addon_utils
+
+
 import numpy as np
 
 import bpy
@@ -273,7 +276,6 @@ def apply_lm83(scene):
 def import_model(path):
     """Import an OBJ (``wm.obj_import``) or glTF (``import_scene.gltf``, the add-on enabled
     where it is not) model into the current scene with Blender's own importers."""
-    import addon_utils  # Blender's own module: only where a model is imported
 
     suffix = str(path).lower().rsplit(".", 1)[-1]
     try:

@@ -15,6 +15,10 @@ the sky.
 
 import math
 from dataclasses import dataclass
+from gpu_extras.batch import batch_for_shader
+import gpu
+import blf
+from bpy_extras.view3d_utils import location_3d_to_region_2d
 
 import bpy
 from bpy.props import BoolProperty, FloatProperty, PointerProperty
@@ -130,7 +134,6 @@ def _horizontal(north, azimuth_deg, geometry):
 
 
 def _draw_lines(shader, points, colour, width):
-    from gpu_extras.batch import batch_for_shader
 
     if not points:
         return
@@ -142,8 +145,6 @@ def _draw_lines(shader, points, colour, width):
 
 
 def _draw_points(points, colour, size):
-    import gpu
-    from gpu_extras.batch import batch_for_shader
 
     if not points:
         return
@@ -167,7 +168,6 @@ def _current_geometry(context):
 
 
 def _draw_view():
-    import gpu
 
     geometry = _current_geometry(bpy.context)
     if geometry is None:
@@ -221,8 +221,6 @@ def place_labels(labels, width_of, height_px, gap_px=2.0, obstacles=()):
 
 
 def _draw_labels():
-    import blf
-    from bpy_extras.view3d_utils import location_3d_to_region_2d
 
     geometry = _current_geometry(bpy.context)
     if geometry is None:

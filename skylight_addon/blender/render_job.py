@@ -45,6 +45,11 @@ from ..core.sensor_batches import SamplingPlan, stream_of
 from ..core.sensor_points import read_sensor_points
 from . import cameras, sensors
 from .render_setup import configure_measurement_render
+from ..core.equirect import angles_from_direction
+from ..core.ibl.resample import texture_illuminance_lux
+from ..core.imageio import read_exr
+from ..core.lighting import world_from_spec
+from .world import apply_world, world_metadata, NORTH_KEY
 
 
 @dataclasses.dataclass
@@ -249,8 +254,6 @@ def _plan(scene, out_dir, options):
 def _set_sky(scene, options):
     """Step 2: the sky spec as the world and sun lamps (or the scene's own world kept); returns
     the lighting's metadata for the record."""
-    from ..core.lighting import world_from_spec
-    from .world import apply_world, world_metadata
 
     if options.sky is None:
         if scene.world is None:
@@ -270,7 +273,6 @@ def _set_sky(scene, options):
     apply_world(scene, lighting)
     metadata = dict(lighting.metadata)
     if metadata.get("diffuse_horizontal_lux") is None:  # an image sky: its texture's own Dv
-        from ..core.ibl.resample import texture_illuminance_lux
 
         metadata["diffuse_horizontal_lux"] = texture_illuminance_lux(lighting.texture)
     return metadata
@@ -307,8 +309,6 @@ def _sun_position(scene):
     The lamp's world direction is turned back by the world's north offset, so the azimuth is the
     site's compass azimuth whatever the building's orientation.
     """
-    from ..core.equirect import angles_from_direction
-    from .world import NORTH_KEY
 
     lamps = [obj for obj in scene.objects
              if obj.type == "LIGHT" and obj.data.type == "SUN" and not obj.hide_render]
@@ -356,7 +356,6 @@ def _render_camera(scene, plan, staging):
     """Step 5: render the camera into a multilayer EXR (all passes, row 0 at the top) in the
     staging folder and read it back as a CameraImage (the Illuminance AOV where sensor grids
     are in the scene)."""
-    from ..core.imageio import read_exr
 
     started = time.time()
     render = scene.render

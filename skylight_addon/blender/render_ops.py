@@ -35,6 +35,9 @@ from .text import wrapped_labels
 from .user_paths import absolute_path
 from .viewport import apply_viewport_exposure
 from .world_status import is_image_sky, world_line
+from ..core.outputs._draw import check_range
+from .site_props import (level_from_settings, site_from_settings, spec_from_settings,
+                         time_from_settings)
 
 _PROJECTIONS = [
     ("CAMERA", "Camera's Own", "Render the camera as it is set up"),
@@ -118,7 +121,6 @@ class SkylightRenderState(bpy.types.PropertyGroup):
 
 def _falsecolor_options(props):
     """``falsecolor_log`` / ``falsecolor_range`` for the render job, checked as the CLI does."""
-    from ..core.outputs._draw import check_range
 
     log = props.falsecolor_scale == "LOG"
     options = {"falsecolor_log": log}
@@ -156,12 +158,6 @@ def job_options(context):
         if is_image_sky(scene.world):
             raise SkylightError(f"the world is the picture {world_line(scene.world)}: render "
                                 "it with Sky 'World as It Is', or replace it with Generate Sky")
-        from .site_props import (
-            level_from_settings,
-            site_from_settings,
-            spec_from_settings,
-            time_from_settings,
-        )
 
         settings = scene.skylight_site
         options.update(sky=spec_from_settings(settings), site=site_from_settings(settings),

@@ -18,6 +18,11 @@ render's images in an Image Editor.
 
 import json
 import math
+from bpy_extras.view3d_utils import location_3d_to_region_2d
+from pathlib import Path
+import gpu
+from gpu_extras.batch import batch_for_shader
+import blf
 
 import bpy
 import numpy as np
@@ -26,6 +31,7 @@ from bpy.props import BoolProperty, PointerProperty
 from ..core.errors import SkylightError
 from ..core.outputs._draw import format_value, scale_colours
 from ..core.outputs.heatmap import heatmap_scale
+from ..core.glare.indices import dgp_class
 
 #: The grid object's custom property holding its result (JSON).
 RESULT_KEY = "skylight_result"
@@ -141,7 +147,6 @@ def stats_line(result):
 def sensor_under(region, view, grids, xy, reach_px):
     """(grid, face index) of the sensor whose centre is drawn nearest the region pixel ``xy``
     within ``reach_px``, or None."""
-    from bpy_extras.view3d_utils import location_3d_to_region_2d
 
     best, best_gap = None, float(reach_px)
     for grid in grids:
@@ -176,7 +181,6 @@ def show_render_results(scene, out_dir, summary):
     """Store a render's sensor readings (``illuminance.csv`` in ``out_dir``) on the scene's
     grids, in the order of the summary's ``illuminance.grids`` (each grid's figures by its name);
     returns the grids' names."""
-    from pathlib import Path
 
     path = Path(out_dir) / "illuminance.csv"
     if not path.is_file():
@@ -197,7 +201,6 @@ def show_render_results(scene, out_dir, summary):
 
 def set_glare(scene, camera_name, glare, out_dir):
     """Keep the eye camera's glare figures (DGP, its class) for the viewport and the panel."""
-    from ..core.glare.indices import dgp_class
 
     record = {k: v for k, v in glare.items() if not isinstance(v, (list, dict))}
     record.update(camera=camera_name, dgp_class=dgp_class(glare["dgp"]), source=str(out_dir))
@@ -213,8 +216,6 @@ def glare_record(scene):
 # --- drawing -------------------------------------------------------------------------------------
 def _grid_batch(grid, result):
     """The grid's triangles in world space with their faces' colours, cached per grid."""
-    import gpu
-    from gpu_extras.batch import batch_for_shader
 
     key = (tuple(tuple(row) for row in grid.matrix_world), grid.get(RESULT_KEY))
     cached = _batches.get(grid.name)
@@ -247,7 +248,6 @@ def _shown_grids(scene):
 
 
 def _draw_grids():
-    import gpu
 
     scene = bpy.context.scene
     if scene is None or not scene.skylight_results.show:
@@ -264,8 +264,6 @@ def _draw_grids():
 
 
 def _rect(x0, y0, x1, y1, colour):
-    import gpu
-    from gpu_extras.batch import batch_for_shader
 
     shader = gpu.shader.from_builtin("UNIFORM_COLOR")
     batch = batch_for_shader(shader, "TRIS", {"pos": [(x0, y0), (x1, y0), (x1, y1),
@@ -293,8 +291,6 @@ def _legend_grid(context, shown):
 
 
 def _draw_legend():
-    import blf
-    import gpu
 
     context = bpy.context
     scene = context.scene
@@ -344,9 +340,6 @@ def _draw_legend():
 
 def _draw_hover_mark(context, ui):
     """A ring around the sensor under the mouse."""
-    import gpu
-    from bpy_extras.view3d_utils import location_3d_to_region_2d
-    from gpu_extras.batch import batch_for_shader
 
     grid = context.scene.objects.get(HOVER.get("grid", ""))
     if grid is None or HOVER["index"] >= len(grid.data.polygons):
@@ -367,8 +360,6 @@ def _draw_hover_mark(context, ui):
 
 def _draw_glare_label(context, glare, font, ui):
     """The DGP and its class at the eye camera's place in the view."""
-    import blf
-    from bpy_extras.view3d_utils import location_3d_to_region_2d
 
     camera = context.scene.objects.get(glare.get("camera", ""))
     if camera is None:

@@ -95,6 +95,7 @@ on the sample office, see scripts/validate_office.py.
 
 import dataclasses
 import math
+from mathutils.bvhtree import BVHTree
 
 import bpy
 import numpy as np
@@ -473,7 +474,6 @@ def _render_geometry(scene):
 
 def _ray_caster(scene):
     """``core.sensor_placement``'s ray caster over the scene's render geometry."""
-    from mathutils.bvhtree import BVHTree
 
     vertices, triangles, names, transmits = _render_geometry(scene)
     if len(triangles) == 0:

@@ -13,6 +13,7 @@ Files saved by skylight 0.1 stored the angles in degrees and the time as hour an
 
 import datetime as _dt
 import math
+import zoneinfo
 
 import bpy
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty,
@@ -22,6 +23,8 @@ from ..core.errors import SkylightError
 from ..core.site import Site
 from ..core.sky.cie import SKY_TYPES
 from .viewport import on_exposure_setting
+from ..core.weather import read_weather
+from .sky_ops import update_sky
 
 #: Version of these settings' layout, stored with them (0.1's files have none: see migrate).
 SETTINGS_VERSION = 2
@@ -61,7 +64,6 @@ def _sky_items():
 def _weather_data(settings):
     """The settings' weather file, read (and cached by ``core.weather``); SkylightError where
     there is none or it cannot be read."""
-    from ..core.weather import read_weather
 
     path = bpy.path.abspath(settings.weather_file) if settings.weather_file else ""
     if not path:
@@ -94,7 +96,6 @@ def _on_weather_hour(self, context):
     self.time_zone_mode = "OFFSET"
     self.utc_offset_hours = instant.utcoffset().total_seconds() / 3600.0
     if self.weather_update_sky and context is not None and context.scene is not None:
-        from .sky_ops import update_sky
 
         update_sky(context.scene)
 
@@ -105,7 +106,6 @@ _ZONE_ITEMS = []
 
 def _zone_items(self, context):
     if not _ZONE_ITEMS:
-        import zoneinfo
 
         _ZONE_ITEMS.extend((name, name, "") for name in sorted(zoneinfo.available_timezones()))
     return _ZONE_ITEMS
@@ -286,7 +286,6 @@ def time_from_settings(settings):
 
 
 def _zone(name):
-    import zoneinfo
 
     try:
         return zoneinfo.ZoneInfo(name)

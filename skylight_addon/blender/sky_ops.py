@@ -19,14 +19,11 @@ from .sidebar import DaylightPanel, DaylightSubPanel, order_of, region_width, sp
 from .text import wrapped_labels
 from .viewport import apply_viewport_exposure
 from .world_status import is_image_sky, world_line
-from .site_props import (
-    level_from_settings,
-    north_offset_deg,
-    site_from_settings,
-    spec_from_settings,
-    time_from_settings,
-)
+from .site_props import (level_from_settings, north_offset_deg, site_from_settings,
+                         spec_from_settings, time_from_settings, _weather_data)
 from .world import apply_world
+from ..core.lighting import world_from_spec
+from ..core.solar import sun_position
 
 #: Where site presets live, below Blender's presets folders (user presets are written there).
 SITE_PRESETS = "skylight/site"
@@ -34,7 +31,6 @@ SITE_PRESETS = "skylight/site"
 
 def lighting_from_settings(settings):
     """``core.lighting.world_from_spec`` for a scene's ``skylight_site`` settings."""
-    from ..core.lighting import world_from_spec
 
     return world_from_spec(
         spec_from_settings(settings),
@@ -74,8 +70,6 @@ def update_sky(scene):
 def weather_hour_line(settings):
     """What the chosen hour of the weather file holds: its interval, the sun's altitude and the
     direct and diffuse irradiance [W/m2], or why there is nothing to show."""
-    from ..core.solar import sun_position
-    from .site_props import _weather_data
 
     try:
         data = _weather_data(settings)
@@ -99,7 +93,6 @@ def weather_hour_line(settings):
 def weather_closure_line(settings):
     """Which sun time the weather file's irradiances close with, once a sky of it was made
     (``core.weather.sky_options.known_closure``); "" before, or for a file that cannot say."""
-    from .site_props import _weather_data
 
     try:
         closure = known_closure(_weather_data(settings))
@@ -179,7 +172,6 @@ class SKYLIGHT_PT_site_presets(BundledPresetPanel, Panel):
 # -- panels ---------------------------------------------------------------------------------------
 def _sun_line(settings):
     """A short line with the sun's altitude and azimuth for the settings, or why there is none."""
-    from ..core.solar import sun_position
 
     if settings.sun_position_mode == "GIVEN" and settings.sky_kind != "WEATHER":
         return (f"Sun {math.degrees(settings.sun_altitude):.1f}\u00b0 up, "

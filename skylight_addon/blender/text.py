@@ -1,6 +1,9 @@
 """Messages in a panel as whole lines: a long text wrapped at word boundaries to the width a
 panel gives it, instead of one label that Blender cuts with an ellipsis."""
 
+import blf
+
+
 import bpy
 
 #: What a panel's content loses to the region's tabs, scroll bar, margins and a box [px at UI
@@ -14,7 +17,6 @@ TEXT_MARGIN = 1.1
 
 def text_width_px(text):
     """Width of ``text`` in Blender's UI font at the current UI scale [px]."""
-    import blf
 
     scale = bpy.context.preferences.view.ui_scale
     blf.size(0, UI_TEXT_POINTS * scale)

@@ -18,6 +18,7 @@ from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
 from .arguments import SkylightParser, input_files, one_line
 from .output import command_output
+from ..core.deprecation import deprecation_note
 
 #: Subcommand modules of this package, in the order ``--help`` lists them.
 SUBCOMMAND_MODULES = ("sky", "render", "annual", "import_hdr", "import_rad", "glare",
@@ -30,7 +31,6 @@ EXIT_USAGE = 2
 
 def note_deprecated(args, old, new):
     """Print the one-line deprecation note for the flag ``old`` (replaced by ``new``) on stderr."""
-    from ..core.deprecation import deprecation_note
 
     print(f"skylight {args.command}: warning: {deprecation_note(old, new)}", file=sys.stderr)
 

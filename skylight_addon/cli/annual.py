@@ -21,6 +21,8 @@ from ..core.annual.progressive import parse_target
 from ..core.errors import SkylightError
 from ..core.sky.perez import parse_water
 from .output import emit
+from ..core.annual.outputs import ANNUAL_FILES
+from .arguments import output_files
 
 _DESCRIPTION = """\
 Annual climate-based daylight: daylight coefficients of the scene's sensor grids measured by
@@ -108,9 +110,7 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write in --out."""
-    from ..core.annual.outputs import ANNUAL_FILES
 
-    from .arguments import output_files
 
     return output_files("--out", args.out, ANNUAL_FILES)
 

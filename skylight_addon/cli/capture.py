@@ -11,12 +11,17 @@ python-gphoto2 and pyserial; never imports Blender.
 
 import datetime as _dt
 import sys
+from pathlib import Path
 
 from ..core.errors import SkylightError
 from ..core.limits import require_whole
-from ..devices.capture import PLAN_KINDS
+from ..devices.capture import PLAN_KINDS, PlanSettings, CaptureRequest, NewSession, run_capture
 from .meter import add_reply_arguments
 from .output import emit
+from ..core.site import parse_site, parse_time
+from ..devices.manifest import ManifestError
+from ..devices.meters import MeterSettings
+from ..devices.session import check_new_folder, has_session, no_session_message
 
 
 def add_parser(subparsers):
@@ -99,7 +104,6 @@ BUSY_RETRIES_RANGE = (0, 20)
 
 def plan_settings(args):
     """The PlanSettings the arguments ask for."""
-    from ..devices.capture import PlanSettings
 
     return PlanSettings(args.plan, args.step, args.aperture, args.longest, args.shortest,
                         args.long_aperture, _range(args.long_range, "--long-range"),
@@ -118,12 +122,7 @@ def _prompt(args):
 def capture_request(args):
     """The CaptureRequest of the arguments, every one checked before anything is connected or
     created (SkylightError naming the argument and what to write)."""
-    from pathlib import Path
 
-    from ..core.site import parse_site, parse_time
-    from ..devices.capture import CaptureRequest, NewSession
-    from ..devices.meters import MeterSettings
-    from ..devices.session import check_new_folder, has_session, no_session_message
 
     if args.delete_from_card and args.target != "card":
         raise SkylightError("--delete-from-card needs --target card (with --target ram the "
@@ -149,9 +148,6 @@ def capture_request(args):
 
 
 def run(args):
-    from ..devices.capture import run_capture
-    from ..devices.manifest import ManifestError
-    from ..devices.session import has_session
 
     request = capture_request(args)  # before the camera is connected or the folder is made
     try:

@@ -11,9 +11,11 @@ flags and, with --apply-lm83, the materials changed. Flags go to stderr too.
 
 import sys
 from pathlib import Path
+import argparse
 
 from ..core.errors import SkylightError
 from .output import emit
+from ..core.atomic import atomic_path, check_writable
 
 _DESCRIPTION = """\
 Reads every material the scene's meshes use (Principled, Diffuse, Glossy, Transparent, Glass,
@@ -38,7 +40,6 @@ IMPORTERS = {".blend": None, ".obj": "obj", ".gltf": "gltf", ".glb": "gltf"}
 
 
 def add_parser(subparsers):
-    import argparse
 
     p = subparsers.add_parser(
         "check-materials", help="daylight reflectances and transmittances of a scene's "
@@ -94,7 +95,6 @@ def run(args):
                             ) from None
     from ..blender.console import blender_stdout_to
     from ..blender.materials_check import apply_lm83, check_scene
-    from ..core.atomic import atomic_path, check_writable
 
     if args.out:
         check_writable(args.out, args.overwrite)

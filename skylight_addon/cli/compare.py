@@ -13,10 +13,20 @@ figures as one JSON line.
 import shlex
 import sys
 from pathlib import Path
+import argparse
+import numpy as np
 
 from ..core.errors import SkylightError
 from .import_hdr import add_geometry_arguments, geometry_options
 from .output import emit
+from ..core.compare.regions import label_regions, mask_region, parse_region_specs, rectangle_region
+from ..core.compare.report import OUTPUT_FILES, CompareOptions, compare_pictures
+from ..core.fisheye import header_position, model_for_image
+from ..core.ibl.importer import ImportOptions
+from ..core.imageio import read_image
+from .arguments import output_files
+from .glare import line_of_sight, vector_argument
+from .render import value_range
 
 _DESCRIPTION = """\
 Compare a captured, calibrated HDR picture (pixel x 179 = luminance in cd/m2) with one or more
@@ -43,9 +53,7 @@ exit status: 0 done (notes on stderr), 2 bad arguments or input (one-line messag
 
 
 def add_parser(subparsers):
-    import argparse
 
-    from .render import value_range
 
     p = subparsers.add_parser(
         "compare", help="a captured HDR picture against matched renders: Table 1, false "
@@ -86,21 +94,14 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write in --out."""
-    from ..core.compare.report import OUTPUT_FILES
 
-    from .arguments import output_files
 
     return output_files("--out", args.out, OUTPUT_FILES)
 
 
 def _object_regions(args, specs, shape):
     """The regions of scene objects (``objects`` specs) as the first render's camera sees them."""
-    import numpy as np
 
-    from ..core.compare.regions import label_regions
-    from ..core.fisheye import header_position, model_for_image
-    from ..core.imageio import read_image
-    from .glare import line_of_sight, vector_argument
 
     if not args.blend:
         names = ", ".join(s.name for s in specs)
@@ -138,7 +139,6 @@ def _object_regions(args, specs, shape):
 
 def regions_of(args, shape):
     """The regions of ``--regions`` for pictures of ``shape`` (H, W), in the given order."""
-    from ..core.compare.regions import mask_region, parse_region_specs, rectangle_region
 
     specs = parse_region_specs(args.regions)
     objects = [s for s in specs if s.kind == "objects"]
@@ -152,9 +152,6 @@ def regions_of(args, shape):
 
 
 def run(args):
-    from ..core.compare.report import CompareOptions, compare_pictures
-    from ..core.ibl.importer import ImportOptions
-    from ..core.imageio import read_image
 
     labels = tuple(v.strip() for v in args.labels.split(",")) if args.labels else None
     shape = read_image(args.captured).rgb.shape[:2] if args.regions else None

@@ -10,9 +10,15 @@ fit:sky.hdr`` wherever --sky is taken.
 """
 
 import sys
+import argparse
 
 from ..core.constants import K_LM_PER_W
 from .output import emit
+from ..core.errors import SkylightError
+from ..core.site import parse_site, parse_time
+from ..core.skyfit import FitOptions, fit_sky
+from ..core.skyfit.outputs import NAMES, fit_output_paths, write_fit
+from .arguments import output_files
 
 _EPILOG = """\
 method: the picture's lens from its VIEW= or FISHEYE= header (or --projection/--fov or
@@ -29,7 +35,6 @@ exit status: 0 done, 2 bad arguments or input (one line on stderr)."""
 
 
 def add_parser(subparsers):
-    import argparse
 
     p = subparsers.add_parser(
         "fit-sky", help="classify a calibrated fisheye sky photograph as a CIE sky and fit its "
@@ -66,9 +71,6 @@ def add_parser(subparsers):
 
 
 def _options(args):
-    from ..core.errors import SkylightError
-    from ..core.site import parse_site, parse_time
-    from ..core.skyfit import FitOptions
 
     sun = None
     if args.sun:
@@ -114,16 +116,12 @@ def summary(result, paths=None):
 
 def outputs(args):
     """The files the command may write in --out."""
-    from ..core.skyfit.outputs import NAMES
 
-    from .arguments import output_files
 
     return output_files("--out", args.out, NAMES.values()) if args.out else []
 
 
 def run(args):
-    from ..core.skyfit import fit_sky
-    from ..core.skyfit.outputs import fit_output_paths, write_fit
 
     options = _options(args)
     inputs = [p for p in (args.image, args.mask, args.lens_calibration) if p]

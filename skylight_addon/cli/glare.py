@@ -10,10 +10,22 @@ the background luminance, and the list of glare sources.
 
 import sys
 from pathlib import Path
+import argparse
+import numpy as np
 
 from ..core.errors import SkylightError
 from .import_hdr import add_geometry_arguments, geometry_options
 from .output import emit
+from ..core.atomic import check_writable
+from ..core.fisheye import parse_view_direction, check_pixels
+from ..core.glare import TaskArea, GlareSettings, evaluate_glare
+from ..core.glare.check_picture import write_check_picture
+from ..core.glare.report import picture_time, result_record, write_csv
+from ..core.glare.sources import DEFAULT_MERGE_ANGLE_DEG, DEFAULT_PEAK_CD_M2
+from ..core.ibl.importer import ImportOptions, picture_geometry
+from ..core.imageio import read_image
+from ..core.provenance import Provenance
+from .arguments import COORDINATE_RANGE, number_list
 
 _DESCRIPTION = """\
 Glare and visual comfort from calibrated fisheye pictures (pixel x 179 = luminance in cd/m2,
@@ -42,9 +54,7 @@ exit status: 0 done (warnings on stderr), 2 bad arguments or input (one-line mes
 
 
 def add_parser(subparsers):
-    import argparse
 
-    from ..core.glare.sources import DEFAULT_MERGE_ANGLE_DEG, DEFAULT_PEAK_CD_M2
 
     p = subparsers.add_parser(
         "glare", help="glare indices (DGP, DGI, UGR, VCP, CGI) of calibrated fisheye pictures",
@@ -98,7 +108,6 @@ def outputs(args):
 def vector_argument(text, option):
     """The three numbers X,Y,Z of the option ``option`` (a direction or position in world
     axes), each finite and within ``cli.arguments.COORDINATE_RANGE``."""
-    from .arguments import COORDINATE_RANGE, number_list
 
     try:
         return list(number_list(text, option, 3, *COORDINATE_RANGE))
@@ -110,9 +119,7 @@ def vector_argument(text, option):
 def line_of_sight(text, option="--view-direction"):
     """The direction of ``option`` (``--view-direction``): a compass name or azimuth, up, down
     or X,Y,Z."""
-    import numpy as np
 
-    from ..core.fisheye import parse_view_direction
 
     if text is None:
         return None
@@ -128,7 +135,6 @@ def line_of_sight(text, option="--view-direction"):
 
 def task_area(text, model):
     """The ``TaskArea`` of ``--task X,Y,ANGLE`` in a picture of geometry ``model``."""
-    from ..core.glare import TaskArea
 
     try:
         x, y, angle = (float(v) for v in str(text).split(","))
@@ -147,7 +153,6 @@ def task_area(text, model):
 
 def _outputs(args):
     """The check-picture paths per picture and the CSV path, checked before any work."""
-    from ..core.atomic import check_writable
 
     checks = {}
     if args.check:
@@ -166,12 +171,6 @@ def _outputs(args):
 
 
 def run(args):
-    from ..core.fisheye import check_pixels
-    from ..core.glare import GlareSettings, evaluate_glare
-    from ..core.glare.report import picture_time, result_record, write_csv
-    from ..core.ibl.importer import ImportOptions, picture_geometry
-    from ..core.imageio import read_image
-    from ..core.provenance import Provenance
 
     checks = _outputs(args)
     geometry = ImportOptions(**geometry_options(args))
@@ -194,7 +193,6 @@ def run(args):
         record.update(result_record(result, image, picture_time(picture.header)))
         record["geometry_from"] = model.source
         if image in checks:
-            from ..core.glare.check_picture import write_check_picture
 
             write_check_picture(checks[image], picture.rgb, result,
                                 Provenance.of(" ".join(sys.argv), inputs=[image]),

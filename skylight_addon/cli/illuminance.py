@@ -10,10 +10,18 @@ default the lens axis: the vertical illuminance at the eye of a horizontal view,
 """
 
 import sys
+import argparse
+import numpy as np
 
 from .glare import line_of_sight
 from .import_hdr import add_geometry_arguments, geometry_options
 from .output import emit
+from ..core.constants import K_LM_PER_W
+from ..core.fisheye import check_pixels, front_coverage, illuminance_lux
+from ..core.fisheye.model import normalise
+from ..core.ibl.importer import ImportOptions, picture_geometry
+from ..core.imageio import read_image
+from ..core.provenance import Provenance
 
 _DESCRIPTION = """\
 The illuminance [lx] a calibrated fisheye picture (pixel x 179 = luminance in cd/m2) gives a
@@ -33,7 +41,6 @@ MIN_COVERAGE = 0.99
 
 
 def add_parser(subparsers):
-    import argparse
 
     p = subparsers.add_parser(
         "illuminance", help="illuminance at the lens from a calibrated fisheye picture (Eq. 1)",
@@ -50,14 +57,7 @@ def add_parser(subparsers):
 
 
 def run(args):
-    import numpy as np
 
-    from ..core.constants import K_LM_PER_W
-    from ..core.fisheye import check_pixels, front_coverage, illuminance_lux
-    from ..core.fisheye.model import normalise
-    from ..core.ibl.importer import ImportOptions, picture_geometry
-    from ..core.imageio import read_image
-    from ..core.provenance import Provenance
 
     geometry = ImportOptions(**geometry_options(args))
     direction = line_of_sight(args.direction, "--direction")

@@ -8,10 +8,20 @@ detected circle in green, sources in red) and DIR/import.json; prints one JSON l
 when it is missing (its parent must exist).
 """
 
+import argparse
+import sys
+
+
 from ..core.constants import K_LM_PER_W
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_MIN_SHARE, DEFAULT_PERCENTILE
 from . import note_deprecated
 from .output import emit
+from ..core.calibration import parse_region, region_from_rows_columns
+from ..core.errors import SkylightError
+from ..core.ibl.importer import (IMPORT_FILES, ImportOptions, import_fisheye, import_output_paths,
+                                 write_import)
+from ..core.site import parse_site, parse_time
+from .arguments import output_files, number_list
 
 _EPILOG = """\
 geometry: skylight's FISHEYE= line (skylight merge writes it) or a Radiance VIEW= header (rpict
@@ -34,7 +44,6 @@ exit status: 0 done (warnings on stderr), 2 bad arguments or input."""
 
 
 def add_parser(subparsers):
-    import argparse
 
     p = subparsers.add_parser(
         "import-hdr", help="import a fisheye HDR sky (or window view) as world texture + sun lamps",
@@ -76,9 +85,7 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write in --out."""
-    from ..core.ibl.importer import IMPORT_FILES
 
-    from .arguments import output_files
 
     return output_files("--out", args.out, IMPORT_FILES)
 
@@ -86,7 +93,6 @@ def outputs(args):
 def add_geometry_arguments(p):
     """The lens-geometry options (projection, circle, lens calibration, orientation) on ``p``;
     ``geometry_options`` reads them back (``skylight glare`` shares them)."""
-    import argparse
 
     p.add_argument("--projection", help="equidistant, equisolid, orthographic, stereographic, "
                    "perspective or polynomial (default: from the header, else equidistant)")
@@ -105,7 +111,6 @@ def add_geometry_arguments(p):
 
 def geometry_options(args):
     """The ``ImportOptions`` fields set by ``add_geometry_arguments``' options, as a dict."""
-    from .arguments import number_list
 
     lens_calibration = args.lens_calibration
     if args.lens is not None:
@@ -124,11 +129,7 @@ def geometry_options(args):
 
 
 def _options(args):
-    from ..core.errors import SkylightError
-    from ..core.ibl.importer import ImportOptions
-    from ..core.site import parse_site, parse_time
 
-    from ..core.calibration import parse_region, region_from_rows_columns
 
     opts = ImportOptions(**geometry_options(args),
                          calibrate_lux=args.calibrate_lux,
@@ -157,9 +158,7 @@ def _options(args):
 
 
 def run(args):
-    import sys
 
-    from ..core.ibl.importer import import_fisheye, import_output_paths, write_import
 
     options = _options(args)
     import_output_paths(args.out, args.overwrite)   # refuse before the import's work

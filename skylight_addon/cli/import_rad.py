@@ -11,9 +11,14 @@ go to stderr.
 """
 
 import sys
+import argparse
+from pathlib import Path
 
 from ..core.radiance import DEFAULT_TOLERANCE_M
 from .output import emit
+from ..core.atomic import atomic_path, check_writable
+from ..core.errors import SkylightError
+from ..core.limits import require_whole
 
 _EPILOG = """\
 files: relative !xform paths are taken from the first scene file's folder, and no file outside
@@ -28,7 +33,6 @@ exit status: 0 done (notes on stderr), 2 bad arguments or input."""
 
 
 def add_parser(subparsers):
-    import argparse
 
     p = subparsers.add_parser(
         "import-rad", help="import a Radiance scene (.rad, !xform, .pts sensors) as a .blend",
@@ -58,11 +62,7 @@ def outputs(args):
 
 
 def run(args):
-    from pathlib import Path
 
-    from ..core.atomic import atomic_path, check_writable
-    from ..core.errors import SkylightError
-    from ..core.limits import require_whole
 
     samples = require_whole(args.samples, "--samples", 1, 1_000_000)
     scenes = [f for f in args.files if not f.lower().endswith(".pts")]

@@ -13,10 +13,14 @@ lens geometry assumes), which also go to stderr, one line each.
 import shlex
 import sys
 from pathlib import Path
+import argparse
 
 from ..core.errors import SkylightError
 from . import note_deprecated
 from .output import emit
+from ..core.calibration import parse_region
+from ..core.hdr.output import sidecar_paths
+from ..core.hdr.pipeline import parse_lens, AssembleOptions, assemble_hdr, parse_numbers
 
 _DESCRIPTION = """\
 Merge an exposure bracket (8/16-bit JPEG, TIFF or PNG with EXIF exposure, or camera RAW read
@@ -59,7 +63,6 @@ def _transmittance(text):
 
 
 def add_parser(subparsers):
-    import argparse
 
     p = subparsers.add_parser("merge", help="assemble an HDR picture from an exposure bracket",
                               description=_DESCRIPTION, epilog=_EPILOG,
@@ -136,7 +139,6 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write: the picture, its mask and record, --save-profile."""
-    from ..core.hdr.output import sidecar_paths
 
     written = [("--out", args.out)]
     if Path(args.out).name:
@@ -147,7 +149,6 @@ def outputs(args):
 def _deprecated_lens_and_meter(args):
     """The projection, field of view and meter orientation, from the deprecated --lens and
     --meter where given (with their notes on stderr)."""
-    from ..core.hdr.pipeline import parse_lens
 
     projection, fov, orientation = args.projection, args.fov, args.meter_orientation
     if args.lens is not None:
@@ -162,8 +163,6 @@ def _deprecated_lens_and_meter(args):
 
 
 def run(args):
-    from ..core.calibration import parse_region
-    from ..core.hdr.pipeline import AssembleOptions, assemble_hdr, parse_numbers
 
     projection, fov, orientation = _deprecated_lens_and_meter(args)
     options = AssembleOptions(

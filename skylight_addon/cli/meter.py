@@ -15,6 +15,8 @@ import time
 from ..core.errors import SkylightError
 from ..core.limits import require_number, require_whole
 from .output import emit
+from ..devices import meters
+from ..devices.meters import RETRIES_RANGE, TIMEOUT_RANGE_S, MeterSettings
 
 #: Readings one ``meter read`` takes, and the wait between two [s].
 COUNT_RANGE = (1, 1_000_000)
@@ -53,7 +55,6 @@ def add_reply_arguments(parser, prefix=""):
     """The meter driver's reply options, ``--{prefix}timeout`` [s] and ``--{prefix}retries``
     (``skylight meter read`` and, with prefix ``meter-``, ``skylight capture``), with the
     defaults of ``devices.meters.MeterSettings``."""
-    from ..devices.meters import RETRIES_RANGE, TIMEOUT_RANGE_S, MeterSettings
 
     defaults = MeterSettings()
     parser.add_argument(f"--{prefix}timeout", type=float, default=defaults.timeout_s,
@@ -72,7 +73,6 @@ def _parse_heads(text):
 
 
 def run(args):
-    from ..devices import meters
 
     if args.meter_command == "ports":
         found = meters.list_ports()

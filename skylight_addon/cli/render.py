@@ -20,6 +20,14 @@ from ..core.image_limits import (check_render_size, check_samples, check_seed,
 from ..core.limits import require_number, require_positive
 from . import weather_options
 from .output import emit
+from ..core.compare.match import PhotoMatch, parse_match_spec
+from ..core.outputs._draw import check_range
+from ..core.outputs.render import OUTPUT_FILES
+from ..core.sensor_batches import check_quantile, parse_precision
+from ..core.site import parse_site, parse_time
+from ..core.weather import site_and_time
+from .arguments import output_files
+from .glare import line_of_sight, vector_argument
 
 _DESCRIPTION = f"""\
 Render a scene with Cycles set up for measurement (no tone mapping, clamping or denoising):
@@ -78,7 +86,6 @@ def value_range(text):
 
 def falsecolor_options(scale, value_range):
     """Keywords of ``render_scene`` for the false-colour picture's scale (checked first)."""
-    from ..core.outputs._draw import check_range
 
     log = scale != "linear"
     if value_range is not None:
@@ -93,7 +100,6 @@ def falsecolor_options(scale, value_range):
 
 def photo_match(args):
     """The ``core.compare.match.PhotoMatch`` of ``--match`` and its pose options, or None."""
-    from .glare import line_of_sight, vector_argument
 
     pose = (args.camera_position, args.view_direction, args.view_up)
     if args.match is None:
@@ -104,7 +110,6 @@ def photo_match(args):
     if args.projection is not None or args.resolution is not None or args.no_images:
         raise SkylightError("--match renders the photograph's picture, in its own projection "
                             "and size; leave out --projection, --resolution and --no-images")
-    from ..core.compare.match import PhotoMatch, parse_match_spec
 
     photograph, geometry = parse_match_spec(args.match)
     position = (tuple(vector_argument(args.camera_position, "--camera-position"))
@@ -139,7 +144,6 @@ def _sky_level(args):
 
 def _sensor_sampling(args):
     """``render_scene``'s keywords for how the sensors are sampled (checked)."""
-    from ..core.sensor_batches import check_quantile, parse_precision
 
     if args.sensor_samples is not None:
         if args.precision is not None:
@@ -253,9 +257,7 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write in --out."""
-    from ..core.outputs.render import OUTPUT_FILES
 
-    from .arguments import output_files
 
     return output_files("--out", args.out, OUTPUT_FILES)
 
@@ -265,7 +267,6 @@ GRID_KEYS = ("mean_lux", "min_lux", "max_lux", "uniformity_min_mean", "max_relat
 
 
 def run(args):
-    from ..core.site import parse_site, parse_time
 
     # The arguments first: a mistake in them is reported without waiting for Blender to load.
     check_samples(args.samples)
@@ -285,7 +286,6 @@ def run(args):
                             "(leave it out for no adaptive sampling)")
     falsecolor = falsecolor_options(args.falsecolor_scale, args.falsecolor_range)
     match = photo_match(args)
-    from ..core.weather import site_and_time
 
     args.sky = weather_options.sky_with_options(args)
     site, when = site_and_time(args.sky, parse_site(args.site) if args.site else None,

@@ -11,6 +11,7 @@ and K.
 
 import sys
 from pathlib import Path
+import argparse
 
 from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
@@ -18,6 +19,13 @@ from ..core.image_limits import check_sky_level, check_texture_width
 from ..core.sky.model import summary_levels
 from . import weather_options
 from .output import emit
+from ..core.atomic import check_writable, atomic_path
+from ..core.ibl.fisheye_sky import write_sky_fisheye
+from ..core.imageio.exr import write_exr
+from ..core.lighting import world_from_spec
+from ..core.provenance import Provenance
+from ..core.site import parse_site, parse_time
+from ..core.weather import site_and_time
 
 _DESCRIPTION = f"""\
 Generate a sky for a site and an instant: the 15 CIE general skies (CIE S 011/E:2003),
@@ -65,7 +73,6 @@ exit status: 0 done, 2 bad arguments or input (one-line message on stderr)."""
 
 
 def add_parser(subparsers):
-    import argparse
 
     parser = subparsers.add_parser(
         "sky", help="generate a CIE or gensky sky texture (EXR) and/or a .blend world and sun",
@@ -124,16 +131,12 @@ def outputs(args):
 
 
 def run(args):
-    from ..core.lighting import world_from_spec
-    from ..core.site import parse_site, parse_time
-    from ..core.weather import site_and_time
 
     # Only a sky that needs the sun needs --site and --time; its model says so when they lack.
     args.sky = weather_options.sky_with_options(args)
     site, when = site_and_time(args.sky, parse_site(args.site) if args.site else None,
                                parse_time(args.time) if args.time else None, args.hour)
     if args.format == "fisheye":
-        from ..core.ibl.fisheye_sky import write_sky_fisheye
 
         _check_fisheye_arguments(args)
         summary = write_sky_fisheye(
@@ -173,7 +176,6 @@ def _weather_summary(weather):
 
 
 def _check_output(option, path, overwrite):
-    from ..core.atomic import check_writable
 
     if Path(path).exists() and not overwrite:
         raise SkylightError(f"{option} {path} already exists; choose another name or add "
@@ -226,7 +228,6 @@ def _check_arguments(args):
 def sky_provenance(spec, site, when, lighting, command=""):
     """How a sky output was made (``core.provenance``): sky, site, time, the north offset, the
     sky's levels (``core.sky.model.summary_levels``) and, for a weather sky, its record."""
-    from ..core.provenance import Provenance
 
     settings = {"north_offset_deg": float(lighting.north_offset_deg)}
     settings.update(summary_levels(lighting.metadata))
@@ -237,7 +238,6 @@ def sky_provenance(spec, site, when, lighting, command=""):
 
 def write_equirect(path, lighting, provenance, overwrite=False):
     """Write the equirectangular texture (RGB = L / K, float32, row 0 = zenith) as an EXR."""
-    from ..core.imageio.exr import write_exr
 
     texture = lighting.texture
     channels = {"R": texture[..., 0], "G": texture[..., 1], "B": texture[..., 2]}
@@ -253,7 +253,6 @@ def save_blend(blend_in, blend_out, lighting, overwrite=False):
     from ..blender.blendfile import open_blend
     from ..blender.console import blender_stdout_to
     from ..blender.world import apply_world
-    from ..core.atomic import atomic_path
 
     with blender_stdout_to("stderr"):
         if blend_in:

@@ -31,6 +31,7 @@ from pathlib import Path
 
 from .errors import SkylightError
 from .finite import check_csv_text, json_text
+from .provenance import plain
 
 
 # -- outputs that are inputs, names the file system cannot hold --------------------------------
@@ -305,7 +306,6 @@ def write_json(path, obj, overwrite=False, provenance=None):
     """Write ``obj`` as indented JSON to ``path`` atomically; a ``core.provenance.Provenance``
     goes first, its keys at the top of the document (``obj`` is then a dict)."""
     if provenance is not None:
-        from .provenance import plain
 
         obj = {**provenance.as_record(), **plain(obj)}
     return write_text(path, json_text(obj, str(path), indent=2, sort_keys=False) + "\n",

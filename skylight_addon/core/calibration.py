@@ -46,6 +46,7 @@ from .errors import SkylightError
 from .image_limits import (MAX_CALIBRATION_FACTOR, MAX_ILLUMINANCE_LUX, MAX_LUMINANCE_CD_M2,
                            MAX_PIXEL_RADIANCE)
 from .photometry import relative_luminance
+from .site import parse_time
 
 #: How a gray target's region is written, on the command line and in the panels.
 REGION_SYNTAX = "X,Y,W,H"
@@ -118,7 +119,6 @@ def check_reading_time(text):
     """``text`` (a str) when it says when a reading was taken: empty (unknown), an ISO 8601 time
     with a UTC offset (``2026-06-21T12:00-07:00``), or an ISO 8601 interval ``START/END`` of two
     such times (the readings before and after a bracket); else SkylightError."""
-    from .site import parse_time
 
     text = "" if text is None else str(text).strip()
     if not text:

@@ -36,6 +36,11 @@ from .site import require_aware
 from .sky import CIESky, sky_texture, sky_type
 from .sky.gensky import GenskySky, parse_gensky_options
 from .world import WorldLighting
+from .ibl.importer import hdr_lighting
+from .sky.perez import PerezSky, parse_perez_options
+from .skyfit.world import fit_lighting
+from .solar import sun_position
+from .weather import weather_model
 
 VALID_SPECS = ("cie:1 .. cie:15, cie:overcast (optionally "
                "',turbidity=T,ground=RHO,en=LUX,sun=ALT,AZ'), "
@@ -48,7 +53,6 @@ VALID_SPECS = ("cie:1 .. cie:15, cie:overcast (optionally "
 
 def _sun_angles(site, when):
     """(zenith, azimuth) of the sun [degrees] at ``site`` and ``when`` (core/solar.py, NREL SPA)."""
-    from .solar import sun_position
 
     if site is None or when is None:
         raise SkylightError("this sky needs a site and a time (--site LAT,LON --time ISO8601), "
@@ -134,7 +138,6 @@ def gensky_model(argument, site, when, diffuse_horizontal_lux=None, zenith_lumin
 
 def perez_model(argument, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
     """The ``PerezSky`` of a ``perez:...`` spec's options (``dni=600,dhi=120``)."""
-    from .sky.perez import PerezSky, parse_perez_options
 
     _no_level("perez", diffuse_horizontal_lux, zenith_luminance)
     options = parse_perez_options(argument)
@@ -146,7 +149,6 @@ def weather_file_model(kind):
     """The model maker of ``epw:``/``wea:`` specs (``core.weather.weather_model``)."""
 
     def make(argument, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
-        from .weather import weather_model
 
         _no_level(kind, diffuse_horizontal_lux, zenith_luminance)
         return weather_model(kind, argument, site, when)
@@ -172,14 +174,12 @@ def _model_lighting(make_model):
 
 def _hdr_lighting(*args):
     """``hdr:IMAGE[,options]``: a fisheye HDR picture (core/ibl/importer.py)."""
-    from .ibl.importer import hdr_lighting
 
     return hdr_lighting(*args)
 
 
 def _fit_lighting(*args):
     """``fit:IMAGE[,options]``: the sky fitted to a fisheye HDR picture (core/skyfit/world.py)."""
-    from .skyfit.world import fit_lighting
 
     return fit_lighting(*args)
 

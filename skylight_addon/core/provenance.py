@@ -30,6 +30,7 @@ import numpy as np
 
 from .constants import K_LM_PER_W, SKYLIGHT_VERSION
 from .finite import json_text
+from .deprecation import warn_deprecated
 
 
 def plain(value):
@@ -63,7 +64,6 @@ def as_provenance(record, where):
     settings. ``where`` names the function it was given to."""
     if record is None or isinstance(record, Provenance):
         return record if record is not None else Provenance()
-    from .deprecation import warn_deprecated
 
     warn_deprecated(f"{where} with a dict of metadata", f"{where} with a core.provenance."
                     "Provenance", stacklevel=4)

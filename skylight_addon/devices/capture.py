@@ -26,6 +26,10 @@ from ..core.errors import SkylightError
 from .manifest import MANIFEST_NAME, ManifestError
 from .meters import MeterError, MeterSettings, require_device_port
 from .session import CaptureSession, check_new_folder
+from ..core.limits import require_number
+from . import bracket_plan as bp
+from .bracket_plan import require_shutter
+from .camera import Camera
 
 #: The plans a capture offers.
 PLAN_KINDS = ("dual-aperture", "single-aperture")
@@ -52,7 +56,6 @@ class PlanSettings:
     names: dict = field(default_factory=dict, compare=False)
 
     def _seconds(self, setting, index=None):
-        from .bracket_plan import require_shutter
 
         value = getattr(self, setting)
         name = self.names.get(setting, setting.replace("_", " "))
@@ -61,7 +64,6 @@ class PlanSettings:
         return require_shutter(value[index], self.names.get(f"{setting}[{index}]", name))
 
     def _number(self, setting, limits, unit=""):
-        from ..core.limits import require_number
 
         name = self.names.get(setting, setting.replace("_", " "))
         return require_number(getattr(self, setting), name, *limits, unit)
@@ -70,7 +72,6 @@ class PlanSettings:
         """SkylightError naming the first setting that is not usable (before any camera): the
         shutter times, the step, the f-numbers and the filter density, each inside its range
         (``devices.bracket_plan``'s ``*_RANGE*``)."""
-        from . import bracket_plan as bp
 
         if self.kind not in PLAN_KINDS:
             raise SkylightError(f"plan {self.kind!r}: choose one of {', '.join(PLAN_KINDS)}")
@@ -87,7 +88,6 @@ class PlanSettings:
 
     def plan(self, shutter_labels):
         """The BracketPlan on the camera's ``shutter_labels``."""
-        from . import bracket_plan as bp
 
         if self.kind == "single-aperture":
             return bp.single_aperture_plan(shutter_labels, self.aperture,
@@ -138,7 +138,6 @@ def run_capture(request, progress=None, cancel=None, prompt=None, camera=None):
         Any failure (``SessionCancelled`` for a cancel); the session, where one was made, keeps
         everything taken and can be resumed.
     """
-    from .camera import Camera
 
     notify = progress or (lambda event: None)
     folder = Path(request.folder)

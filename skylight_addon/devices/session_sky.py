@@ -14,6 +14,11 @@ from pathlib import Path
 
 from ..core.errors import SkylightError
 from .session import CaptureSession
+from ..core import lighting
+from ..core.atomic import write_text
+from ..core.deprecation import warn_deprecated
+from ..core.hdr.pipeline import parse_lens, AssembleOptions, assemble_hdr
+from ..core.site import Site
 
 _MERGE_SUFFIXES = (".jpg", ".jpeg", ".tif", ".tiff", ".png")
 
@@ -47,7 +52,6 @@ def calibration_reading(session):
 def write_exposure_list(session, frames):
     """``exposures.txt`` beside the frames: FILE EXPOSURE_S F_NUMBER ISO from the plan, for frames
     whose EXIF lacks them (the merge prefers EXIF)."""
-    from ..core.atomic import write_text
 
     iso = session.manifest.get("camera_settings", {}).get("iso") or 100
     lines = ["# exposures requested by the capture session (file, time [s], f-number, ISO)"]
@@ -99,8 +103,6 @@ def sky_from_session(folder, projection="equidistant", fov_deg=180.0, width=1024
     """
     report = report or (lambda step, text: None)
     if lens is not None:
-        from ..core.deprecation import warn_deprecated
-        from ..core.hdr.pipeline import parse_lens
 
         warn_deprecated("sky_from_session(lens='PROJECTION:FOV')",
                         "sky_from_session(projection=..., fov_deg=...)")
@@ -109,9 +111,6 @@ def sky_from_session(folder, projection="equidistant", fov_deg=180.0, width=1024
     if not session.complete:
         raise SkylightError(f"the session in {folder} is not complete ({len(session.missing)} "
                             "frame(s) missing); resume the capture first")
-    from ..core import lighting
-    from ..core.hdr.pipeline import AssembleOptions, assemble_hdr
-    from ..core.site import Site
 
     frames = session_frames(session)
     exposures = write_exposure_list(session, frames)

@@ -20,6 +20,7 @@ from bpy.props import PointerProperty
 
 from . import operators, panels, properties
 from .runtime import RUNTIME
+from ...devices.meters import list_ports
 
 classes = properties.classes + operators.classes + panels.classes
 
@@ -29,7 +30,6 @@ def register_extra():
     bpy.types.WindowManager.skylight_capture_state = PointerProperty(
         type=properties.SkylightCaptureState)
     try:
-        from ...devices.meters import list_ports
 
         RUNTIME.ports = list_ports()
     except Exception:  # no pyserial, or no permission to list: "Find ports" reports it

@@ -17,6 +17,15 @@ from ..lens import saved_under_old_name
 from ..reporting import reports_errors
 from .properties import add_reading, apply_event
 from .runtime import RUNTIME, capture_state
+from ...core.deprecation import deprecation_note
+from ...core.hdr.pipeline import parse_lens
+from ...devices.bracket_plan import STANDARD_SHUTTER_SPEEDS
+from ...devices.camera import Camera
+from ...devices.capture import PlanSettings, CaptureRequest, NewSession, run_capture
+from ...devices.meters import MeterSettings, list_ports
+from ...devices.session import has_session, SessionCancelled
+from ...devices.session_sky import sky_from_session
+from ..world import apply_world
 
 #: The panel's names of the plan's shutter settings, for its error messages.
 _PLAN_NAMES = {"longest": "Longest (s)", "shortest": "Shortest (s)",
@@ -27,7 +36,6 @@ _PLAN_NAMES = {"longest": "Longest (s)", "shortest": "Shortest (s)",
 def shutter_labels(state):
     """The connected camera's shutter labels, or the standard series before connecting; and
     whether they are the camera's own."""
-    from ...devices.bracket_plan import STANDARD_SHUTTER_SPEEDS
 
     if state.shutter_choices:
         return json.loads(state.shutter_choices), True
@@ -37,7 +45,6 @@ def shutter_labels(state):
 def plan_settings(settings):
     """The ``devices.capture.PlanSettings`` of the panel's settings (plain data: a worker thread
     may use them)."""
-    from ...devices.capture import PlanSettings
 
     return PlanSettings(
         "single-aperture" if settings.plan == "SINGLE" else "dual-aperture",
@@ -50,7 +57,6 @@ def plan_settings(settings):
 def meter_settings(settings, chosen=True):
     """The ``devices.meters.MeterSettings`` of the panel (without model and port unless
     ``chosen``)."""
-    from ...devices.meters import MeterSettings
 
     reply = {"timeout_s": settings.meter_timeout, "retries": settings.meter_retries,
              "pc_mode_wait_s": settings.meter_pc_wait}
@@ -78,8 +84,6 @@ def _site(scene):
 def capture_request(context):
     """The ``devices.capture.CaptureRequest`` of the panel: a new session, or the interrupted
     one when the folder holds a session; checked before anything is connected."""
-    from ...devices.capture import CaptureRequest, NewSession
-    from ...devices.session import has_session
 
     settings = context.scene.skylight_capture
     if not settings.session_dir.strip():
@@ -121,7 +125,6 @@ class CaptureJob:
 
     def prompt(self, message):
         """Ask for the filter change and wait for Continue (or Cancel)."""
-        from ...devices.session import SessionCancelled
 
         self.events.put({"kind": "prompt", "message": message})
         if not self.interactive:
@@ -135,8 +138,6 @@ class CaptureJob:
 
     def run(self):
         """The capture, never raising: its outcome in ``result`` and the last event."""
-        from ...devices.capture import run_capture
-        from ...devices.session import SessionCancelled
 
         try:
             run_capture(self.request, progress=self.events.put, cancel=self.cancel,
@@ -177,7 +178,6 @@ class SKYLIGHT_OT_camera_connect(bpy.types.Operator):
 
     @reports_errors
     def execute(self, context):
-        from ...devices.camera import Camera
 
         state = capture_state()
         try:
@@ -314,7 +314,6 @@ class SKYLIGHT_OT_meter_refresh_ports(bpy.types.Operator):
     bl_label = "Find Ports"
 
     def execute(self, context):
-        from ...devices.meters import list_ports
 
         RUNTIME.ports = list_ports()
         settings = context.scene.skylight_capture
@@ -396,9 +395,6 @@ class SKYLIGHT_OT_sky_from_session(JobOperator, bpy.types.Operator):
     def job_steps(self, context):
         """``devices.session_sky.sky_from_session`` in a worker thread (it reads the session and
         writes its sky.hdr only), the world set on the main thread afterwards."""
-        from ...core.deprecation import deprecation_note
-        from ...core.hdr.pipeline import parse_lens
-        from ...devices.session_sky import sky_from_session
 
         settings = context.scene.skylight_capture
         if not settings.session_dir.strip():
@@ -425,7 +421,6 @@ class SKYLIGHT_OT_sky_from_session(JobOperator, bpy.types.Operator):
         return self._steps(context, worker, folder, steps)
 
     def _steps(self, context, worker, folder, steps):
-        from ..world import apply_world
 
         state = capture_state()
         try:

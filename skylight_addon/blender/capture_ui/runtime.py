@@ -7,6 +7,7 @@ progress, status, frames and readings in ``WindowManager.skylight_capture_state`
 """
 
 import bpy
+from ...devices.camera import gphoto2_status
 
 
 class Runtime:
@@ -26,7 +27,6 @@ class Runtime:
     def gphoto2_status(self):
         """(available, message) of python-gphoto2, looked up once (the panels redraw often)."""
         if self._gphoto2 is None:
-            from ...devices.camera import gphoto2_status
 
             self._gphoto2 = gphoto2_status()
         return self._gphoto2

@@ -48,6 +48,7 @@ from ..errors import SkylightError
 from ..sky import perez
 from ..weather.sky_options import parse_sun_at, record_sun_instant
 from . import reinhart
+from ..solar import sun_position
 
 #: gendaymtx's dew point [deg C] (its precipitable water, exp(0.07 Td - 0.075) = 2.0 cm).
 DEW_POINT_C = 11.0
@@ -152,7 +153,6 @@ def sky_matrix(data, mf=1, ground_reflectance=0.2, site=None, progress=None,
     sun_at : str
         ``"middle"`` (default) or ``"stamp"``: where in a record's interval its sun is.
     """
-    from ..solar import sun_position
 
     if "diffuse_horizontal_irradiance_w_m2" not in data.values:
         raise SkylightError(f"{data.path} has no diffuse horizontal irradiance; the annual sky "

@@ -37,14 +37,18 @@ References
 """
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import SkylightError
-from ..fisheye import FisheyeModel, fisheye_header_line, header_position, parse_fisheye_header
+from ..fisheye import (FisheyeModel, fisheye_header_line, header_position, parse_fisheye_header,
+                       describes_lens)
 from ..fisheye.model import normalise
+from ..ibl.importer import parse_hdr_spec, ImportOptions, picture_geometry
+from ..imageio import read_image
+from ..outputs.render import camera_model
 
 #: The keys of ``--match PHOTO,KEY=VALUE`` that describe a lens (those of an ``hdr:`` sky spec).
 GEOMETRY_KEYS = ("projection", "fov", "view", "north", "mirror", "radius", "centre", "center",
@@ -83,7 +87,6 @@ class PhotoMatch:
 
 def parse_match_spec(text):
     """``PHOTO[,KEY=VALUE...]`` (keys in GEOMETRY_KEYS) -> (photograph path, ImportOptions)."""
-    from ..ibl.importer import parse_hdr_spec
 
     keys = [p.partition("=")[0].strip().lower().replace("-", "_")
             for p in str(text).split(",")[1:]]
@@ -113,9 +116,6 @@ def read_photograph_lens(photograph, geometry=None):
         When neither the header nor the options describe the lens, or the picture is
         mirrored.
     """
-    from ..fisheye import describes_lens
-    from ..ibl.importer import ImportOptions, picture_geometry
-    from ..imageio import read_image
 
     picture = read_image(photograph)
     geometry = geometry or ImportOptions()
@@ -380,9 +380,7 @@ def matched_image(image):
     lens = CyclesLens.from_dict(match["cycles"])
     if not lens.resample:
         return image
-    from dataclasses import replace
 
-    from ..outputs.render import camera_model
 
     model = camera_model(image.view, lens.width, lens.height)
     aov = image.illuminance_pass

@@ -17,6 +17,8 @@ import numpy as np
 from ..errors import SkylightError
 from ..fisheye import check_pixels, describes_lens, illuminance_lux, model_for_image
 from ..photometry import luminance_cd_m2
+from ..ibl.importer import ImportOptions, picture_geometry
+from ..imageio import read_image
 
 #: A render whose circle is farther than this from the captured one's gets a note [px].
 GEOMETRY_TOLERANCE_PX = 0.5
@@ -84,8 +86,6 @@ def read_pictures(captured, simulated, labels=None, geometry=None):
     geometry : core.ibl.importer.ImportOptions, optional
         Lens options for the captured picture (else its header, or its detected circle).
     """
-    from ..ibl.importer import ImportOptions, picture_geometry
-    from ..imageio import read_image
 
     paths = [str(captured)] + [str(p) for p in simulated]
     if len(paths) < 2:

@@ -13,6 +13,8 @@ References
 """
 
 from dataclasses import dataclass, field
+import csv
+import io
 
 from PIL import Image, ImageDraw
 
@@ -20,6 +22,7 @@ from ..atomic import write_json, write_text
 from ..finite import cell
 from ..outputs._draw import font, format_value
 from ..outputs.statistics import luminance_statistics
+from ..imageio.png import write_png
 
 #: (key of luminance_statistics, the row's name), in the paper's order.
 ROWS = (("min_cd_m2", "Minimum"), ("max_cd_m2", "Maximum"), ("mean_cd_m2", "Mean"),
@@ -61,8 +64,6 @@ class Table:
 
     def csv_text(self, provenance):
         """The table as CSV (rows the statistics, a column per picture and region)."""
-        import csv
-        import io
 
         out = io.StringIO()
         out.writelines(line + "\n" for line in provenance.comment_lines())
@@ -130,7 +131,6 @@ def table_image(cells, title=None):
 def write_table(folder, table, provenance, title=None):
     """``table1.csv``, ``table1.json`` and ``table1.png`` of ``table`` in ``folder``; their
     paths."""
-    from ..imageio.png import write_png
 
     write_text(folder / "table1.csv", table.csv_text(provenance))
     write_json(folder / "table1.json", table.as_dict(), provenance=provenance)

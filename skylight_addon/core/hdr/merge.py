@@ -57,6 +57,7 @@ import numpy as np
 
 from ..errors import SkylightError
 from .response import linear_response
+from .align import frame_shifts, shifted
 
 #: Pixels processed at a time: small enough for the temporaries to stay in the CPU cache.
 STRIP_PIXELS = 65536
@@ -325,7 +326,6 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
 
     shifts = [(0, 0)] * len(frames)
     if align:
-        from .align import frame_shifts
         shifts = frame_shifts(frames, read)
 
     rows = max(1, STRIP_PIXELS // w)
@@ -339,7 +339,6 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
                 raise SkylightError(f"{frame.path}: {codes.shape[1]}x{codes.shape[0]} px differs "
                                     f"from the bracket's {w}x{h}; merge frames of one size only")
             if shifts[j] != (0, 0):
-                from .align import shifted
                 codes = shifted(codes, *shifts[j])
             mean = float(codes[::16, ::16].mean()) * 255.0 / full
             if previous_mean is not None and mean < previous_mean - ORDER_TOLERANCE_CODES:

@@ -28,6 +28,9 @@ import numpy as np
 
 from ..atomic import check_writable, make_folder, write_json
 from ..errors import SkylightError
+from ..imageio import write_exr, write_hdr
+from ..imageio.png import write_png
+from ..provenance import Provenance
 
 #: Name of the saturation channel in EXR outputs and suffix of the mask sidecar.
 SATURATION_CHANNEL = "saturated"
@@ -56,7 +59,6 @@ def _write_mask_png(path, mask, overwrite, provenance):
     lower bound) with the merge's record in its text chunks (core/imageio/png.py)."""
     from PIL import Image
 
-    from ..imageio.png import write_png
 
     picture = Image.fromarray(np.where(mask, 255, 0).astype(np.uint8))  # 2-D uint8: grey "L"
     write_png(path, picture, provenance.with_settings(
@@ -94,8 +96,6 @@ def write_merged(out, rgb, saturated, record, view=None, command="", overwrite=F
     list of Path
         The files written.
     """
-    from ..imageio import write_exr, write_hdr
-    from ..provenance import Provenance
 
     out = Path(out)
     suffix = out.suffix.lower()

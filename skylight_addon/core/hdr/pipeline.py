@@ -11,7 +11,7 @@ later steps read it from the file.
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import calibration as cal
+from .. import calibration as cal, fisheye
 from ..atomic import check_writable, write_failure
 from ..deprecation import warn_deprecated
 from ..errors import SkylightError
@@ -20,6 +20,11 @@ from .dual_aperture import check_frames_per_aperture, merge_apertures
 from .frames import LDR_SUFFIXES, RAW_SUFFIXES, load_bracket
 from .output import EXR_SUFFIXES, HDR_SUFFIXES, sidecar_paths, write_merged
 from .response import load_response, recover_response
+from ..fisheye import canonical_projection, geometry_header
+from ..fisheye.working import calibration_factor, working_picture
+from ..imageio import read_image
+from .colorchecker import fit_correction, read_patches, sample_patches
+from .vignetting import load_vignetting, VignettingPicture
 
 
 @dataclass
@@ -143,7 +148,6 @@ def parse_numbers(text, n, what):
 
 def parse_lens(text):
     """The deprecated 'PROJECTION[:FOV_DEG]' lens text -> (projection, fov_deg)."""
-    from ..fisheye import canonical_projection
 
     name, _, fov = str(text).partition(":")
     try:
@@ -157,7 +161,6 @@ def fisheye_for(bracket, options, read):
     """The FisheyeModel of the bracket's pictures, oriented as the options say (equidistant
     and 180 degrees unless given; the circle detected in the middle frame unless given); what
     it assumes is in its ``assumed``."""
-    from .. import fisheye
 
     h, w = bracket.shape
     assumed = []
@@ -226,7 +229,6 @@ def assemble_hdr(options, progress=None):
     # the user's files (vignetting, colour chart) before the slow steps (recovery, circle)
     vignetting = None
     if options.vignetting:
-        from .vignetting import load_vignetting
         vignetting = load_vignetting(options.vignetting, picture=_vignetting_picture(options))
         for n in bracket.f_numbers:
             vignetting.for_f_number(n)  # fails early for an unmeasured aperture
@@ -235,12 +237,10 @@ def assemble_hdr(options, progress=None):
         raise SkylightError("give the ColorChecker as patch values or as a picture with corners, "
                             "not both")
     if options.nd_colour_patches or options.nd_chart_image:
-        from .colorchecker import fit_correction, read_patches, sample_patches
         if options.nd_colour_patches:
             patches = read_patches(options.nd_colour_patches)
             chart_source = Path(options.nd_colour_patches).name
         else:
-            from ..imageio import read_image
             if options.chart_corners is None or len(options.chart_corners) != 8:
                 raise SkylightError("the ColorChecker picture needs the grid's four corners "
                                     "x1,y1,...,x4,y4 (top-left, top-right, bottom-right, bottom-left)")
@@ -292,7 +292,6 @@ def assemble_hdr(options, progress=None):
     calibration = None
     if options.calibrate_lux is not None:
         # Eq. 1 on the circle cut out and, for a large one, reduced (core.fisheye.working)
-        from ..fisheye.working import calibration_factor, working_picture
         work_rgb, work_model, work_sat, working = working_picture(
             result.rgb, model, 0, result.saturated, factor=calibration_factor(model))
         calibration = cal.calibrate_to_illuminance(
@@ -313,7 +312,6 @@ def assemble_hdr(options, progress=None):
         record["calibration"] = calibration.as_dict()
     view, geometry_lines = None, []
     if model is not None:
-        from ..fisheye import geometry_header
         record["fisheye"] = model.describe()
         view, geometry_lines = geometry_header(model)
     try:
@@ -340,7 +338,6 @@ def assemble_hdr(options, progress=None):
 
 def _vignetting_picture(options):
     """The picture a vignetting file's radii refer to (``vignetting.VignettingPicture``)."""
-    from .vignetting import VignettingPicture
 
     return VignettingPicture(options.vignetting_projection, options.vignetting_fov_deg,
                              options.vignetting_size_px)

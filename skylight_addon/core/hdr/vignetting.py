@@ -57,6 +57,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SkylightError
+from ..calc import Evaluator, parse
+from ..fisheye import Projection
 
 FORMAT = "skylight-vignetting"
 #: Relative tolerance when matching a frame's f-number to a measured aperture.
@@ -111,7 +113,6 @@ class VignettingPicture:
     def resolved(self, lens_fov_deg=None):
         """(core.fisheye.Projection, the assumptions made, one phrase each); a field not
         given is the lens's own ``lens_fov_deg`` [deg] where known, else 180 degrees."""
-        from ..fisheye import Projection
 
         assumed = []
         if self.projection is None:
@@ -245,7 +246,6 @@ class CalVignetting:
         """ro, go, bo at pixel positions ``x``, ``y`` of a unit (``level``) input picture,
         evaluated ``CAL_PIXELS`` pixels at a time (each of the file's variables is kept for a
         block while it is evaluated: the block bounds their memory)."""
-        from ..calc import Evaluator
 
         shape = np.shape(x)
         x, y = np.ravel(x), np.ravel(y)
@@ -426,7 +426,6 @@ def load_vignetting(path, degree=4, picture=None):
     text = path.read_text(encoding="utf-8", errors="replace")
     lens, notes = "", []
     if path.suffix.lower() == ".cal":
-        from ..calc import parse
 
         definitions = parse(text, str(path))
         missing = [n for n in ("ro", "go", "bo") if n not in definitions]

@@ -8,21 +8,18 @@ horizontal illuminance equals the sky's diffuse plus direct horizontal illuminan
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from ..constants import K_LM_PER_W
 from ..errors import SkylightError
-from ..fisheye import (
-    FisheyeModel,
-    Projection,
-    default_normal,
-    geometry_header,
-    oriented,
-    solid_angle_density,
-)
+from ..fisheye import (FisheyeModel, Projection, default_normal, geometry_header, oriented,
+                       solid_angle_density, illuminance_lux)
 from ..provenance import Provenance
 from ..sky.model import summary_levels
+from .. import lighting
+from ..imageio import write_exr, write_hdr
 
 
 def _disk_samples(direction, diameter_deg, n_rings=48, n_phi=96):
@@ -152,7 +149,6 @@ def fisheye_picture(sky, width=1024, projection="equidistant", fov_deg=180.0,
 def sky_model_from_spec(spec, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
     """The core.sky model of a ``cie:``, ``gensky:``, ``perez:``, ``epw:`` or ``wea:`` spec (as
     core.lighting reads them)."""
-    from .. import lighting
 
     prefix, _, argument = str(spec).strip().partition(":")
     makers = {"cie": lighting.cie_model, "gensky": lighting.gensky_model,
@@ -178,10 +174,7 @@ def write_sky_fisheye(path, spec, site, when, diffuse_horizontal_lux=None,
     picture's horizontal illuminance (Eq. 1) beside the sky's own (diffuse + direct) so the
     footprint-mean claim can be read off.
     """
-    from pathlib import Path
 
-    from ..fisheye import illuminance_lux
-    from ..imageio import write_exr, write_hdr
 
     sky = sky_model_from_spec(spec, site, when, diffuse_horizontal_lux, zenith_luminance)
     rgb, model, settings = fisheye_picture(sky, width, projection, fov_deg, view, north_deg)

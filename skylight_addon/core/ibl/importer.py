@@ -22,7 +22,8 @@ from ..calibration import (calibrate_to_illuminance, calibrate_to_luminance,
 from ..deprecation import warn_deprecated
 from ..errors import SkylightError
 from ..image_limits import check_texture_width
-from ..fisheye import check_pixels, default_normal, illuminance_lux, model_for_image
+from ..fisheye import (check_pixels, default_normal, illuminance_lux, model_for_image, oriented,
+                       read_kannala_brandt)
 from ..photometry import luminance_cd_m2, relative_luminance
 from ..provenance import Provenance
 from ..world import WorldLighting
@@ -32,6 +33,14 @@ from ..fisheye.working import working_picture
 from .sources import (DEFAULT_MAX_DIAMETER_DEG, DEFAULT_MIN_SHARE, DEFAULT_PERCENTILE,
                       extract_sources)
 from .sun import clipped_sun_lamp, load_saturation_mask, orientation_check, saturated_plateau
+from ..atomic import (check_new_folder, check_writable, output_folder, staging_folder,
+                      write_failure, write_json)
+from ..imageio import read_image, write_exr
+from ..imageio.png import write_png
+from ..optional import require
+from ..outputs.statistics import luminance_statistics
+from ..outputs.tonemap import log_tone_map
+from ..solar import sun_position
 
 
 @dataclass
@@ -115,7 +124,6 @@ class ImportResult:
 
 
 def _read(image):
-    from ..imageio import read_image
 
     if isinstance(image, (str, Path)):
         return read_image(image)
@@ -177,7 +185,6 @@ def import_fisheye(image, options=None):
             sat_source = "saturated plateau" if sat is not None else None
     sun_pos = None
     if opts.site is not None and opts.when is not None:
-        from ..solar import sun_position
 
         pos = sun_position(opts.when, opts.site.latitude, opts.site.longitude,
                            getattr(opts.site, "elevation", 0.0))
@@ -312,7 +319,6 @@ def interior_statistics(model, rgb, lum, omega):
     """An interior view's figures: the luminance statistics over the image circle [cd/m2] (per
     pixel, and the solid-angle-weighted mean) and the illuminance at the lens [lx] on the
     planes facing the optical axis, up and down (the seed paper's Eq. 1)."""
-    from ..outputs.statistics import luminance_statistics
 
     inside = omega > 0
     stats = luminance_statistics(lum, inside)
@@ -340,7 +346,6 @@ def picture_geometry(image, options):
 
 def _lens_model(opts, shape):
     """Geometry from an OpenCV fisheye (Kannala-Brandt) calibration, oriented by the options."""
-    from ..fisheye import oriented, read_kannala_brandt
 
     model = read_kannala_brandt(opts.lens_calibration, opts.fov_deg or 180.0)
     if (model.height, model.width) != tuple(shape[:2]):
@@ -376,12 +381,10 @@ def sources_document(result):
 
 def preview_image(result, size=512):
     """An 8-bit preview (H, W, 3) of the picture: log tone map, the image circle and the sources."""
-    from ..optional import require
 
     require("PIL", "The import preview")
     from PIL import Image, ImageDraw
 
-    from ..outputs.tonemap import log_tone_map
 
     m = result.working_model or result.model
     rgb = result.rgb
@@ -436,7 +439,6 @@ def import_output_paths(out_dir, overwrite=False, texture_name="sky_texture.exr"
     writable all together: SkylightError when the folder can be neither found nor made (its
     parent must exist) or one exists already (unless ``overwrite``), so a caller can check
     before the import's work. The folder is made when the outputs are written."""
-    from ..atomic import check_new_folder, check_writable
 
     out = check_new_folder(out_dir)
     paths = {"texture": out / texture_name, "sources": out / "sources.json",
@@ -451,14 +453,10 @@ def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr
 
     Nothing is written when any of them exists already (unless ``overwrite``).
     """
-    from ..optional import require
 
     require("PIL", "The import preview")
     from PIL import Image
 
-    from ..atomic import output_folder, staging_folder, write_failure, write_json
-    from ..imageio import write_exr
-    from ..imageio.png import write_png
 
     paths = import_output_paths(out_dir, overwrite, texture_name)
     tex = result.lighting.texture

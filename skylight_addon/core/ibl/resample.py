@@ -28,6 +28,7 @@ from ..image_limits import check_texture_width
 from ..fisheye import default_normal, illuminance_lux, solid_angle_density
 from ..photometry import relative_luminance
 from .sources import percentile_threshold
+from ..equirect import direction_to_pixel, row_solid_angles_sr
 
 #: Share of the sphere's solid angle above which pixels are scattered instead of sampled.
 SCATTER_FRACTION = 0.002
@@ -222,7 +223,6 @@ def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_
 
 def _scatter(model, excess, omega, width, height, normal, n_sub=4):
     """Texture of the excess's flux, each sub-pixel's exact share deposited into its texel."""
-    from ..equirect import direction_to_pixel, row_solid_angles_sr
 
     out = np.zeros((height, width, 3))
     ey = relative_luminance(excess)

@@ -38,6 +38,7 @@ from ..limits import require_number, require_positive
 from ..fisheye import default_normal
 from ..photometry import relative_luminance
 from ..world import SunLamp
+from ..optional import require
 
 #: mksource's default share of the environment's solid angle taken as sources.
 DEFAULT_PERCENTILE = 0.02
@@ -196,7 +197,6 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
     sources = []
     idx = np.flatnonzero(over.ravel())
     if idx.size:
-        from ..optional import require
 
         require("scipy", "Source extraction")
         from scipy.spatial import cKDTree

@@ -13,12 +13,15 @@ rotation or mirror that would fit.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from ..equirect import angles_from_direction
 from ..errors import SkylightError
 from ..world import SunLamp
+from ..optional import require
+from ..sky.levels import direct_normal_illuminance
 
 #: Largest accepted angle between the extracted and the computed sun [degrees].
 ORIENTATION_TOLERANCE_DEG = 2.0
@@ -44,7 +47,6 @@ def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3,
     picture's pixels, or covers more solid angle [sr] than a disk of ``max_diameter_deg`` (the
     smooth maximum of an overcast or uniform sky is no sun).
     """
-    from ..optional import require
 
     require("scipy", "Saturated sun detection")
     from scipy import ndimage
@@ -73,7 +75,6 @@ def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3,
 def load_saturation_mask(image, shape):
     """The merge's saturation mask: EXR channel ``saturated`` or the ``STEM.saturated.png``
     sidecar (None when neither exists)."""
-    from pathlib import Path
 
     for key, plane in getattr(image, "channels", {}).items():
         if key == "saturated" or key.endswith(".saturated"):
@@ -82,7 +83,6 @@ def load_saturation_mask(image, shape):
     if path.name:
         sidecar = path.with_name(path.stem + ".saturated.png")
         if sidecar.is_file():
-            from ..optional import require
 
             require("PIL", "Reading the saturation mask")
             from PIL import Image
@@ -98,7 +98,6 @@ def load_saturation_mask(image, shape):
 
 def clear_sky_max_normal_lux(sun_zenith_deg, day_of_year=None):
     """Clear-sky direct normal illuminance for the sun's altitude, turbidity 2 [lx]."""
-    from ..sky.levels import direct_normal_illuminance
 
     return float(direct_normal_illuminance(sun_zenith_deg, turbidity=CLEAR_SKY_TURBIDITY,
                                            day_of_year=day_of_year))

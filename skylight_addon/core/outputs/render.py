@@ -42,6 +42,10 @@ from .falsecolor import write_falsecolor
 from ..sensor_batches import relative_error_figures
 from .heatmap import write_error_heatmap, write_heatmap
 from .statistics import illuminance_statistics, luminance_statistics, write_illuminance_csv
+from ..compare.match import model_of_record
+from ..constants import K_LM_PER_W
+from ..glare import evaluate_glare
+from ..imageio import write_exr, write_hdr
 
 #: The files a render can write into its output folder.
 OUTPUT_FILES = ("luminance.exr", "luminance.hdr", "falsecolor.png", "illuminance.csv",
@@ -124,7 +128,6 @@ def camera_model(view, width, height):
     """
     kind = view["projection"]
     if kind == "matched":
-        from ..compare.match import model_of_record
 
         return model_of_record(view["match"], width, height, view["direction"], view["up"])
     if kind == "fisheye-equisolid":  # Radiance has no view type for it
@@ -223,8 +226,6 @@ def _write_sensors(folder, provenance, sensors, title):
 
 def _write_image(folder, provenance, image, falsecolor_log, falsecolor_range, title):
     """luminance.exr, luminance.hdr and falsecolor.png; returns the summary's luminance part."""
-    from ..constants import K_LM_PER_W
-    from ..imageio import write_exr, write_hdr
 
     rgb, view = image.rgb, image.view
     height, width = rgb.shape[:2]
@@ -258,7 +259,6 @@ def _write_image(folder, provenance, image, falsecolor_log, falsecolor_range, ti
 def glare_of(image):
     """The glare indices of a fisheye camera's picture, looking along the camera's direction
     with its up (``core.glare``, as ``skylight glare`` evaluates a picture)."""
-    from ..glare import evaluate_glare
 
     view = image.view
     if view["projection"] == "perspective":

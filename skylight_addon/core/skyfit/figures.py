@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from ..annual.reinhart import patch_of_direction
+from ..optional import require
 
 #: The residual's full-colour end [-] (ln 1.4 = 0.34).
 RESIDUAL_RANGE = math.log(1.4)
@@ -83,7 +84,6 @@ def residual_dome(photo, model, size=256):
 
 def fit_figure(photo, model, label, size=256):
     """The figure: photograph | fitted sky | residual, with titles, as a PIL image."""
-    from ..optional import require
 
     require("PIL", "The fit figure")
     from PIL import Image, ImageDraw
@@ -107,7 +107,6 @@ def fit_figure(photo, model, label, size=256):
 
 def residual_figure(photo, model, size=256):
     """The residual map alone, as a PIL image."""
-    from ..optional import require
 
     require("PIL", "The residual map")
     from PIL import Image

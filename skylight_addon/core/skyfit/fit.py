@@ -44,7 +44,7 @@ from ..sky.levels import diffuse_to_zenith_ratio_sr
 from ..sky.perez import (BRIGHTNESS_LIMITS, CLEARNESS_BIN_EDGES, CLEARNESS_LIMITS,
                          clearness_bin, distribution_coefficients)
 from .candidates import CANDIDATES, intermediate_relative
-from .observation import PATCHES
+from .observation import PATCHES, observe
 
 #: What the ranking can be by.
 RANK_BY = ("rms_log", "rms_relative_luminance")
@@ -300,7 +300,6 @@ class SkyFit:
 def fit_sky(image, options=None, rank_by="rms_log", perez=True):
     """Fit a fisheye sky picture (path or ``HdrImage``): a SkyFit (module docstring); ``perez``
     False leaves the Perez fit out (its grid search is most of the time)."""
-    from .observation import observe
 
     if rank_by not in RANK_BY:
         raise SkylightError(f"rank by {rank_by!r}: use one of {', '.join(RANK_BY)}")

@@ -39,6 +39,9 @@ from ..ibl.sources import extract_sources
 from ..ibl.sun import load_saturation_mask, saturated_plateau
 from ..limits import require_number
 from ..photometry import luminance_cd_m2
+from ..imageio import read_image
+from ..optional import require
+from ..solar import sun_position
 
 #: The picture is reduced to about this many pixels across its image circle.
 FIT_DIAMETER_PX = 256
@@ -164,7 +167,6 @@ class Observation:
 
 
 def _read(image):
-    from ..imageio import read_image
 
     if isinstance(image, (str, Path)):
         return read_image(image)
@@ -220,7 +222,6 @@ def _reduce_mask(mask, working, shape):
 
 
 def _read_mask(path, shape):
-    from ..optional import require
 
     require("PIL", "Reading the obstruction mask")
     from PIL import Image
@@ -245,7 +246,6 @@ def _find_sun(model, rgb, lum, omega, sky, options, saturated):
         sun.direction = direction_from_angles(90.0 - options.sun[0], options.sun[1])
         sun.found_by = "given"
     elif options.site is not None and options.when is not None:
-        from ..solar import sun_position
 
         pos = sun_position(options.when, options.site.latitude, options.site.longitude,
                            getattr(options.site, "elevation", 0.0))

@@ -8,6 +8,7 @@ from ..atomic import check_new_folder, check_writable, make_folder, write_json
 from ..errors import SkylightError
 from ..provenance import Provenance
 from .figures import fit_figure, residual_figure
+from ..imageio.png import write_png
 
 #: The files a fit writes, by role.
 NAMES = {"json": "fit.json", "figure": "fit.png", "residual": "residual.png"}
@@ -34,7 +35,6 @@ def fit_output_paths(out_dir, inputs=(), overwrite=False):
 
 def write_fit(result, out_dir, command="", overwrite=False, inputs=()):
     """Write fit.json, fit.png and residual.png (module docstring); the paths written."""
-    from ..imageio.png import write_png
 
     obs = result.observation
     paths = fit_output_paths(out_dir, [obs.image, *inputs], overwrite)

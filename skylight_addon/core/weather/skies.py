@@ -27,6 +27,7 @@ from .data import format_offset
 from .epw import read_epw
 from .sky_options import SUN_AT, closure_check, parse_sun_at, sun_at_instant, water_statement
 from .wea import read_wea
+from ..solar import sun_position
 
 #: Sky spec prefix -> reader.
 READERS = {"epw": read_epw, "wea": read_wea}
@@ -170,7 +171,6 @@ def record_sky(data, i, sun_instant, sun_zenith_deg, sun_azimuth_deg, ground=Non
 def weather_model(kind, argument, site, when):
     """The ``PerezSky`` of an ``epw:``/``wea:`` spec's argument at ``site`` (default: the
     file's) and the instant ``when``."""
-    from ..solar import sun_position
 
     path, ground, levels, extra = _parse_weather_spec(kind, argument)
     data = load_weather(path, kind)
@@ -233,7 +233,6 @@ class WeatherHour:
 def weather_hours(data, site=None):
     """Every record of ``data`` as a ``WeatherHour``, the sun from the SPA at ``site`` (default:
     the file's), computed for all records at once."""
-    from ..solar import sun_position
 
     site = site or data.site
     instants = [data.sun_instant(i) for i in range(len(data))]

@@ -32,6 +32,7 @@ import math
 import numpy as np
 
 from ..errors import SkylightError
+from ..solar import sun_position
 
 #: Where the sun of a record goes (module doc).
 SUN_AT = ("middle", "stamp")
@@ -108,7 +109,6 @@ def known_closure(data, site=None):
 
 
 def _closure(data, latitude, longitude, elevation):
-    from ..solar import sun_position
 
     values = data.values
     needed = ("global_horizontal_irradiance_w_m2", "direct_normal_irradiance_w_m2",
