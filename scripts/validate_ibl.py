@@ -82,7 +82,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from skylight_addon.core.provenance import Provenance  # noqa: E402
-from skylight_addon.core.outputs.plot import Axes, draw_title, log_limits, tile  # noqa: E402
+from skylight_addon.core.pictures.plot import Axes, draw_title, log_limits, tile  # noqa: E402
 from skylight_addon.core.site import Site, parse_time  # noqa: E402
 
 BLEND = ROOT / "sample_blends" / "office.blend"
@@ -358,7 +358,7 @@ def _save(image, path, overwrite):
 
 def error_picture(rel, title, value_range=ERROR_RANGE_PERCENT):
     """False colour of a relative error image [1], drawn in per cent (0 to 10 % by default)."""
-    from skylight_addon.core.outputs.falsecolor import falsecolor_image
+    from skylight_addon.core.pictures.falsecolor import falsecolor_image
 
     return falsecolor_image(100 * rel, log=False, value_range=value_range, steps=10,
                             title=title, unit="%")
@@ -366,8 +366,8 @@ def error_picture(rel, title, value_range=ERROR_RANGE_PERCENT):
 
 def luminance_pictures(p, i, title_p, title_i):
     """False colour of the PBR and IBL luminance [cd/m2] on the same (PBR's) scale."""
-    from skylight_addon.core.outputs._draw import auto_range
-    from skylight_addon.core.outputs.falsecolor import falsecolor_image
+    from skylight_addon.core.pictures.draw import auto_range
+    from skylight_addon.core.pictures.falsecolor import falsecolor_image
 
     scale = auto_range(p, True)
     return (falsecolor_image(p, value_range=scale, title=title_p),

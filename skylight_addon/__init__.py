@@ -8,10 +8,8 @@ from . import blender
 
 
 def register():
-
     blender.register()
 
 
 def unregister():
-
     blender.unregister()

@@ -2,7 +2,7 @@
 
 A 4 x 3 grid gets DA values; each face's colour attribute, encoded back to sRGB by the
 standard's formula (IEC 61966-2-1, written out here), must equal the colour of that sensor's
-cell in the PNG heat map drawn for the same values (core.outputs.heatmap, read with Pillow), and
+cell in the PNG heat map drawn for the same values (core.pictures.heatmap, read with Pillow), and
 the value attribute the values.
 """
 
@@ -20,7 +20,7 @@ def _srgb_encode(linear):
 def test_metric_colours_match_heat_map(blank_blender, tmp_path):
     from skylight_addon.blender.annual_grid import show_metric
     from skylight_addon.blender.sensors import create_sensor_grid
-    from skylight_addon.core.outputs.heatmap import heatmap_image
+    from skylight_addon.core.pictures.heatmap import heatmap_image
 
     bpy = blank_blender
     xs, ys = np.meshgrid([0.5, 1.5, 2.5, 3.5], [0.5, 1.5, 2.5])

@@ -73,7 +73,7 @@ def test_object_regions_are_what_cycles_sees_first(tmp_path):
     scene = bpy.context.scene
     camera = cameras.add_matched_camera(scene, PhotoMatch(str(_photograph(tmp_path))))
     view = cameras.camera_view(camera, SIZE, SIZE)
-    from skylight_addon.core.outputs.render import camera_model
+    from skylight_addon.core.camera_view import camera_model
 
     model = camera_model(view, SIZE, SIZE)
     ours = object_labels(scene, model, view["position_m"], GROUPS)
@@ -103,7 +103,7 @@ def test_unknown_objects_are_named(tmp_path):
     open_blend(OFFICE)
     scene = bpy.context.scene
     camera = cameras.add_matched_camera(scene, PhotoMatch(str(_photograph(tmp_path))))
-    from skylight_addon.core.outputs.render import camera_model
+    from skylight_addon.core.camera_view import camera_model
 
     model = camera_model(cameras.camera_view(camera, SIZE, SIZE), SIZE, SIZE)
     for name in ("chair", "workplane"):

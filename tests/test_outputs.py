@@ -12,11 +12,11 @@ from PIL import Image
 
 from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.office_model import office_polygons, workplane_points
-from skylight_addon.core.outputs._draw import Scale, auto_range, scale_colours
-from skylight_addon.core.outputs.falsecolor import falsecolor_image, write_falsecolor
-from skylight_addon.core.outputs.heatmap import write_heatmap
-from skylight_addon.core.outputs.statistics import (illuminance_statistics, luminance_statistics,
-                                                    write_illuminance_csv)
+from skylight_addon.core.pictures.draw import Scale, auto_range, scale_colours
+from skylight_addon.core.pictures.falsecolor import falsecolor_image, write_falsecolor
+from skylight_addon.core.pictures.heatmap import write_heatmap
+from skylight_addon.core.outputs.sensor_table import write_illuminance_csv
+from skylight_addon.core.pictures.statistics import illuminance_statistics, luminance_statistics
 from skylight_addon.core.provenance import Provenance
 from skylight_addon.core.sensor_points import grid_in_polygon, read_sensor_points
 

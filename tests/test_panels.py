@@ -181,7 +181,7 @@ def test_panels_with_results_on_the_grids(addon):
     """A render's readings on the workplane: the Sensors list's line and the Results panel show
     the grid's mean, range, uniformity and largest relative error, as core's statistics
     (``illuminance_statistics``) give them for the same values."""
-    from skylight_addon.core.outputs.statistics import illuminance_statistics
+    from skylight_addon.core.pictures.statistics import illuminance_statistics
 
     results = sys.modules["skylight_addon.blender.results"]
     grid = bpy.context.scene.objects["workplane"]

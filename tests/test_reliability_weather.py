@@ -284,7 +284,7 @@ def test_writers_refuse_non_finite_values(tmp_path):
     refuse a NaN or an infinity in one line and write nothing; a figure unknown by design is
     null in a result line and an empty cell in a table."""
     from skylight_addon.core.atomic import write_json, write_text
-    from skylight_addon.core.outputs.statistics import write_illuminance_csv
+    from skylight_addon.core.outputs.sensor_table import write_illuminance_csv
 
     with pytest.raises(SkylightError, match=r"the output: the document.a\[1\] would be nan"):
         json_text({"a": [1.0, float("nan")]})

@@ -232,7 +232,7 @@ def test_cli_falsecolor_linear_scale_and_given_range(tmp_path):
     from PIL import Image
 
     from skylight_addon.core.imageio import read_exr
-    from skylight_addon.core.outputs._draw import scale_colours
+    from skylight_addon.core.pictures.draw import scale_colours
 
     out = tmp_path / "out"
     run = _skylight("--blend", str(OFFICE), "--sky", "cie:overcast", *BASE, "--out", str(out),

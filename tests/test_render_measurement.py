@@ -346,7 +346,7 @@ def test_view_options_give_blenders_pixel_rays_in_radiance(fit, shift, size):
     Radiance's vwrays cast each pixel's ray where Blender's own camera frame
     (``Camera.view_frame``) puts that pixel's centre, within 0.05 degrees."""
     from skylight_addon.blender import cameras
-    from skylight_addon.core.outputs.render import camera_model
+    from skylight_addon.core.camera_view import camera_model
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene

@@ -107,8 +107,8 @@ def test_png_writers_take_the_earlier_dict_of_metadata(tmp_path):
 
     from skylight_addon.core.constants import K_LM_PER_W
     from skylight_addon.core.imageio.png import write_png
-    from skylight_addon.core.outputs.falsecolor import write_falsecolor
-    from skylight_addon.core.outputs.heatmap import write_heatmap
+    from skylight_addon.core.pictures.falsecolor import write_falsecolor
+    from skylight_addon.core.pictures.heatmap import write_heatmap
 
     with pytest.warns(DeprecationWarning, match="write_png"):
         write_png(tmp_path / "a.png", Image.new("L", (4, 4)), {"sky": "cie:3"})

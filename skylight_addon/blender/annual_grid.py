@@ -23,7 +23,7 @@ from bpy.props import EnumProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
 from ..core.errors import SkylightError
-from ..core.outputs._draw import Scale, scale_colours
+from ..core.pictures.draw import Scale, scale_colours
 from .results import set_grid_result
 from .sensors import sensor_grids, sensor_points
 

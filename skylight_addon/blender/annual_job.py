@@ -35,11 +35,10 @@ from ..core.annual.cluster import CONNECT_TIMEOUT_S, check_job_options, probe_sc
 from ..core.annual.illuminance import centre_patches, hourly_illuminance, sun_records
 from ..core.annual.outputs import ANNUAL_FILES, write_annual_outputs
 from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM, sky_matrix
-from ..core.atomic import output_folder, staging_folder, write_failure
+from ..core.atomic import check_free, output_folder, staging_folder, write_failure
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
 from ..core.limits import require_positive, require_whole
-from ..core.outputs.render import prepare_out_dir
 from ..core.provenance import Provenance, plain
 from ..core.sun_path import site_to_world
 from ..core.weather import read_weather
@@ -304,7 +303,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     data = read_weather(epw)
     # a folder made here is removed again when the job fails (nothing left behind)
     with output_folder(out_dir):
-        out = prepare_out_dir(out_dir, ANNUAL_FILES, overwrite)
+        out = check_free(out_dir, ANNUAL_FILES, overwrite)
         yield 0.01, f"sky matrix of {Path(epw).name} (MF {mf})"
         sky = sky_matrix(data, int(mf), water_cm=water_cm, sun_at=sun_at)
         closure = closure_check(data)

@@ -22,19 +22,19 @@ A camera matched to a photograph (``core.compare.match``) carries the match in i
 (``skylight render --match``, the Render panel) writes pictures with the photograph's geometry.
 
 What a view means for the picture (its pixel directions, image circle and Radiance ``VIEW=``) is
-``core.outputs.render.camera_model``'s; this module only reads and sets Blender cameras.
+``core.camera_view.camera_model``'s; this module only reads and sets Blender cameras.
 """
 
 import json
 import math
 from pathlib import Path
-import bpy
 
+import bpy
 from mathutils import Matrix, Vector
 
+from ..core.camera_view import model_of_record
+from ..core.compare.match import CyclesLens, cycles_lens, matched_view, read_photograph_lens
 from ..core.errors import SkylightError
-from ..core.compare.match import (matched_view, read_photograph_lens, cycles_lens, CyclesLens,
-                                  model_of_record)
 
 PROJECTIONS = ("perspective", "fisheye-equidistant", "fisheye-equisolid")
 _PANORAMA_TYPES = {"fisheye-equidistant": "FISHEYE_EQUIDISTANT",

@@ -19,7 +19,7 @@ from .reporting import report_error
 from .world import apply_world, world_metadata
 from ..core.skyfit import FitOptions, fit_sky
 from ..core.skyfit.world import fitted_lighting
-from .site_props import north_offset_deg, site_from_settings, time_from_settings
+from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 
 WORLD_NAME = "skylight fitted sky"
 _MODELS = (("best", "Best CIE Sky", "The best-ranked of the CIE general skies, the traditional "
@@ -85,7 +85,6 @@ def fit_scene_sky(scene, filepath="", sun_mask=math.radians(10.0), min_altitude=
     north = 0.0
     settings = getattr(scene, "skylight_site", None)
     if settings is not None:
-
         north = north_offset_deg(settings)
         if use_site_time:
             options.site = site_from_settings(settings)

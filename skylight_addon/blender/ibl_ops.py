@@ -31,7 +31,7 @@ from .viewport import apply_viewport_exposure
 from .world import apply_world, world_metadata
 from .world_status import world_line
 from ..core.ibl.importer import ImportOptions, import_fisheye, preview_image
-from .site_props import north_offset_deg, site_from_settings, time_from_settings
+from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 
 #: Name (and custom-property tag) of the preview image the panel shows.
 PREVIEW_IMAGE = "skylight ibl preview"
@@ -181,7 +181,6 @@ def import_options(operator, scene=None):
         opts.mirrored = op.mirrored
     site_settings = getattr(scene, "skylight_site", None) if scene is not None else None
     if site_settings is not None:
-
         opts.north_offset_deg = north_offset_deg(site_settings)
         if op.use_site_time:
             opts.site = site_from_settings(site_settings)
@@ -203,7 +202,6 @@ def import_steps(scene, filepath, options, threaded=True):
 
 
 def _import_job(scene, filepath, worker, threaded):
-
     result = yield from worker.steps(threaded)
     if worker.cancel.is_set():
         raise JobCancelled("cancelled before the scene was changed")

@@ -28,7 +28,7 @@ from mathutils import Vector
 from ..core.errors import SkylightError
 from ..core.sun_path import source_markers, sun_path
 from .sidebar import DaylightPanel
-from .site_props import north_offset_deg, site_from_settings, time_from_settings
+from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .sky_ops import SKY_PANEL_IDNAME
 from .world import SUN_LUX_KEY, TAG, world_metadata
 
@@ -134,7 +134,6 @@ def _horizontal(north, azimuth_deg, geometry):
 
 
 def _draw_lines(shader, points, colour, width):
-
     if not points:
         return
     region = bpy.context.region
@@ -145,7 +144,6 @@ def _draw_lines(shader, points, colour, width):
 
 
 def _draw_points(points, colour, size):
-
     if not points:
         return
     try:  # round points (Blender 4.5+); square ones before
@@ -168,7 +166,6 @@ def _current_geometry(context):
 
 
 def _draw_view():
-
     geometry = _current_geometry(bpy.context)
     if geometry is None:
         return
@@ -221,7 +218,6 @@ def place_labels(labels, width_of, height_px, gap_px=2.0, obstacles=()):
 
 
 def _draw_labels():
-
     geometry = _current_geometry(bpy.context)
     if geometry is None:
         return

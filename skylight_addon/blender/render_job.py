@@ -35,11 +35,10 @@ from ..core.compare.match import matched_image
 from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SKYLIGHT_VERSION
 from ..core.errors import SkylightError
 from ..core.image_limits import check_render_size
-from ..core.atomic import (output_folder, remove_stale_staging, staging_folder, staging_note,
-                           write_failure)
+from ..core.atomic import (check_free, output_folder, remove_stale_staging, staging_folder,
+                           staging_note, write_failure)
 from ..core.outputs.render import (STAGING_PREFIX, CameraImage, SensorReadings, SensorSet,
-                                   output_names, prepare_out_dir,
-                                   write_render_outputs)
+                                   output_names, write_render_outputs)
 from ..core.provenance import Provenance, plain
 from ..core.sensor_batches import SamplingPlan, stream_of
 from ..core.sensor_points import read_sensor_points
@@ -247,7 +246,7 @@ def _plan(scene, out_dir, options):
             width, height = check_render_size(*resolution)
         view = cameras.camera_view(camera, int(width), int(height))
     names = output_names(camera is not None, bool(sensor_sets))
-    out = prepare_out_dir(out_dir, names, options.overwrite)
+    out = check_free(out_dir, names, options.overwrite)
     return _Plan(camera, view, resolution, sensor_sets, sampling, notes, out, names)
 
 

@@ -35,8 +35,8 @@ from .text import wrapped_labels
 from .user_paths import absolute_path
 from .viewport import apply_viewport_exposure
 from .world_status import is_image_sky, world_line
-from ..core.outputs._draw import check_range
-from .site_props import (level_from_settings, site_from_settings, spec_from_settings,
+from ..core.pictures.draw import check_range
+from .site_settings import (level_from_settings, site_from_settings, spec_from_settings,
                          time_from_settings)
 
 _PROJECTIONS = [

@@ -4,7 +4,7 @@ After a render (the Render operator) each sensor grid holds its illuminance [lx]
 errors [lx] from the render's ``illuminance.csv``; after an annual job it holds a metric (DA,
 UDI in %, direct sun hours). The record is a JSON custom property of the grid object
 (``RESULT_KEY``), saved with the .blend. :func:`grid_result` reads it back with its scale: the
-heat map's own (``core.outputs.heatmap.heatmap_scale``: log where the values span more than a
+heat map's own (``core.pictures.heatmap.heatmap_scale``: log where the values span more than a
 factor of 10, the range rounded outward), so the viewport's colours are those of
 ``illuminance.png``.
 
@@ -29,8 +29,8 @@ import numpy as np
 from bpy.props import BoolProperty, PointerProperty
 
 from ..core.errors import SkylightError
-from ..core.outputs._draw import format_value, scale_colours
-from ..core.outputs.heatmap import heatmap_scale
+from ..core.pictures.draw import format_value, scale_colours
+from ..core.pictures.heatmap import heatmap_scale
 from ..core.glare.indices import dgp_class
 
 #: The grid object's custom property holding its result (JSON).
@@ -248,7 +248,6 @@ def _shown_grids(scene):
 
 
 def _draw_grids():
-
     scene = bpy.context.scene
     if scene is None or not scene.skylight_results.show:
         return
@@ -264,7 +263,6 @@ def _draw_grids():
 
 
 def _rect(x0, y0, x1, y1, colour):
-
     shader = gpu.shader.from_builtin("UNIFORM_COLOR")
     batch = batch_for_shader(shader, "TRIS", {"pos": [(x0, y0), (x1, y0), (x1, y1),
                                                       (x0, y0), (x1, y1), (x0, y1)]})
@@ -291,7 +289,6 @@ def _legend_grid(context, shown):
 
 
 def _draw_legend():
-
     context = bpy.context
     scene = context.scene
     if scene is None or not scene.skylight_results.show:

@@ -104,7 +104,7 @@ from mathutils import Matrix, Vector
 
 from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
-from ..core.outputs._draw import format_value
+from ..core.pictures.draw import format_value
 from ..core.photometry import white_surface_illuminance_lux
 from ..core.sensor_batches import sample_sensors
 from ..core.sensor_placement import place_sensors as place_on_surfaces

@@ -19,8 +19,8 @@ from .sidebar import DaylightPanel, DaylightSubPanel, order_of, region_width, sp
 from .text import wrapped_labels
 from .viewport import apply_viewport_exposure
 from .world_status import is_image_sky, world_line
-from .site_props import (level_from_settings, north_offset_deg, site_from_settings,
-                         spec_from_settings, time_from_settings, _weather_data)
+from .site_settings import (level_from_settings, north_offset_deg, site_from_settings,
+                         spec_from_settings, time_from_settings, weather_data)
 from .world import apply_world
 from ..core.lighting import world_from_spec
 from ..core.solar import sun_position
@@ -72,7 +72,7 @@ def weather_hour_line(settings):
     direct and diffuse irradiance [W/m2], or why there is nothing to show."""
 
     try:
-        data = _weather_data(settings)
+        data = weather_data(settings)
         when = data.hour_instant(settings.weather_hour)
         i = data.record_at(when)
     except SkylightError as err:
@@ -95,7 +95,7 @@ def weather_closure_line(settings):
     (``core.weather.sky_options.known_closure``); "" before, or for a file that cannot say."""
 
     try:
-        closure = known_closure(_weather_data(settings))
+        closure = known_closure(weather_data(settings))
     except SkylightError:
         return ""
     if not closure or closure["closes_with"] is None:

@@ -148,7 +148,6 @@ def capture_request(args):
 
 
 def run(args):
-
     request = capture_request(args)  # before the camera is connected or the folder is made
     try:
         session = run_capture(request, prompt=_prompt(args),

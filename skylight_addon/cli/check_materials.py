@@ -40,7 +40,6 @@ IMPORTERS = {".blend": None, ".obj": "obj", ".gltf": "gltf", ".glb": "gltf"}
 
 
 def add_parser(subparsers):
-
     p = subparsers.add_parser(
         "check-materials", help="daylight reflectances and transmittances of a scene's "
         "materials, flags, LM-83 defaults", description=_DESCRIPTION, epilog=_EPILOG,

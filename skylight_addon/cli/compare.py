@@ -152,7 +152,6 @@ def regions_of(args, shape):
 
 
 def run(args):
-
     labels = tuple(v.strip() for v in args.labels.split(",")) if args.labels else None
     shape = read_image(args.captured).rgb.shape[:2] if args.regions else None
     regions = regions_of(args, shape) if args.regions else []

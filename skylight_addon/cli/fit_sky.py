@@ -35,7 +35,6 @@ exit status: 0 done, 2 bad arguments or input (one line on stderr)."""
 
 
 def add_parser(subparsers):
-
     p = subparsers.add_parser(
         "fit-sky", help="classify a calibrated fisheye sky photograph as a CIE sky and fit its "
         "level", description=__doc__.split("\n\n")[0], epilog=_EPILOG,
@@ -71,7 +70,6 @@ def add_parser(subparsers):
 
 
 def _options(args):
-
     sun = None
     if args.sun:
         try:
@@ -122,7 +120,6 @@ def outputs(args):
 
 
 def run(args):
-
     options = _options(args)
     inputs = [p for p in (args.image, args.mask, args.lens_calibration) if p]
     if args.out:

@@ -171,7 +171,6 @@ def _outputs(args):
 
 
 def run(args):
-
     checks = _outputs(args)
     geometry = ImportOptions(**geometry_options(args))
     sight = line_of_sight(args.view_direction)
@@ -193,7 +192,6 @@ def run(args):
         record.update(result_record(result, image, picture_time(picture.header)))
         record["geometry_from"] = model.source
         if image in checks:
-
             write_check_picture(checks[image], picture.rgb, result,
                                 Provenance.of(" ".join(sys.argv), inputs=[image]),
                                 overwrite=args.overwrite)

@@ -41,7 +41,6 @@ MIN_COVERAGE = 0.99
 
 
 def add_parser(subparsers):
-
     p = subparsers.add_parser(
         "illuminance", help="illuminance at the lens from a calibrated fisheye picture (Eq. 1)",
         description=_DESCRIPTION, epilog=_EPILOG,

@@ -44,7 +44,6 @@ exit status: 0 done (warnings on stderr), 2 bad arguments or input."""
 
 
 def add_parser(subparsers):
-
     p = subparsers.add_parser(
         "import-hdr", help="import a fisheye HDR sky (or window view) as world texture + sun lamps",
         description=__doc__.split("\n\n")[0], epilog=_EPILOG,

@@ -33,7 +33,6 @@ exit status: 0 done (notes on stderr), 2 bad arguments or input."""
 
 
 def add_parser(subparsers):
-
     p = subparsers.add_parser(
         "import-rad", help="import a Radiance scene (.rad, !xform, .pts sensors) as a .blend",
         description=__doc__.split("\n\n")[0], epilog=_EPILOG,

@@ -63,7 +63,6 @@ def _transmittance(text):
 
 
 def add_parser(subparsers):
-
     p = subparsers.add_parser("merge", help="assemble an HDR picture from an exposure bracket",
                               description=_DESCRIPTION, epilog=_EPILOG,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -163,7 +162,6 @@ def _deprecated_lens_and_meter(args):
 
 
 def run(args):
-
     projection, fov, orientation = _deprecated_lens_and_meter(args)
     options = AssembleOptions(
         frames=args.frames, out=args.out, exposure_list=args.exposures, profile=args.profile,

@@ -73,7 +73,6 @@ def _parse_heads(text):
 
 
 def run(args):
-
     if args.meter_command == "ports":
         found = meters.list_ports()
         if not found:

@@ -21,7 +21,7 @@ from ..core.limits import require_number, require_positive
 from . import weather_options
 from .output import emit
 from ..core.compare.match import PhotoMatch, parse_match_spec
-from ..core.outputs._draw import check_range
+from ..core.pictures.draw import check_range
 from ..core.outputs.render import OUTPUT_FILES
 from ..core.sensor_batches import check_quantile, parse_precision
 from ..core.site import parse_site, parse_time
@@ -267,7 +267,6 @@ GRID_KEYS = ("mean_lux", "min_lux", "max_lux", "uniformity_min_mean", "max_relat
 
 
 def run(args):
-
     # The arguments first: a mistake in them is reported without waiting for Blender to load.
     check_samples(args.samples)
     if args.sensor_samples is not None:

@@ -73,7 +73,6 @@ exit status: 0 done, 2 bad arguments or input (one-line message on stderr)."""
 
 
 def add_parser(subparsers):
-
     parser = subparsers.add_parser(
         "sky", help="generate a CIE or gensky sky texture (EXR) and/or a .blend world and sun",
         description=_DESCRIPTION, epilog=_EPILOG,
@@ -131,13 +130,11 @@ def outputs(args):
 
 
 def run(args):
-
     # Only a sky that needs the sun needs --site and --time; its model says so when they lack.
     args.sky = weather_options.sky_with_options(args)
     site, when = site_and_time(args.sky, parse_site(args.site) if args.site else None,
                                parse_time(args.time) if args.time else None, args.hour)
     if args.format == "fisheye":
-
         _check_fisheye_arguments(args)
         summary = write_sky_fisheye(
             args.out, args.sky, site, when, args.dv, args.lz, args.width, args.projection,
@@ -176,7 +173,6 @@ def _weather_summary(weather):
 
 
 def _check_output(option, path, overwrite):
-
     if Path(path).exists() and not overwrite:
         raise SkylightError(f"{option} {path} already exists; choose another name or add "
                             "--overwrite")

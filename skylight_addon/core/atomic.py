@@ -306,7 +306,6 @@ def write_json(path, obj, overwrite=False, provenance=None):
     """Write ``obj`` as indented JSON to ``path`` atomically; a ``core.provenance.Provenance``
     goes first, its keys at the top of the document (``obj`` is then a dict)."""
     if provenance is not None:
-
         obj = {**provenance.as_record(), **plain(obj)}
     return write_text(path, json_text(obj, str(path), indent=2, sort_keys=False) + "\n",
                       overwrite)
@@ -395,6 +394,20 @@ def output_folder(path):
     except BaseException:
         _remove_empty(made)
         raise
+
+
+def check_free(out, names, overwrite=False):
+    """The output folder ``out`` (made by :func:`output_folder`) as a Path, checked to hold none
+    of the files ``names`` a job is about to write, unless ``overwrite``.
+
+    Raises SkylightError naming the files it already holds.
+    """
+    out = Path(out)
+    clashes = [n for n in names if (out / n).exists()]
+    if clashes and not overwrite:
+        raise SkylightError(f"{out} already holds {', '.join(clashes)}; choose another folder or "
+                            "allow overwriting (--overwrite)")
+    return out
 
 
 def _remove_empty(folders):

@@ -149,7 +149,6 @@ def weather_file_model(kind):
     """The model maker of ``epw:``/``wea:`` specs (``core.weather.weather_model``)."""
 
     def make(argument, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
-
         _no_level(kind, diffuse_horizontal_lux, zenith_luminance)
         return weather_model(kind, argument, site, when)
     return make

@@ -56,7 +56,6 @@ class PlanSettings:
     names: dict = field(default_factory=dict, compare=False)
 
     def _seconds(self, setting, index=None):
-
         value = getattr(self, setting)
         name = self.names.get(setting, setting.replace("_", " "))
         if index is None:
@@ -64,7 +63,6 @@ class PlanSettings:
         return require_shutter(value[index], self.names.get(f"{setting}[{index}]", name))
 
     def _number(self, setting, limits, unit=""):
-
         name = self.names.get(setting, setting.replace("_", " "))
         return require_number(getattr(self, setting), name, *limits, unit)
 

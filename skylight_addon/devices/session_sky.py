@@ -103,7 +103,6 @@ def sky_from_session(folder, projection="equidistant", fov_deg=180.0, width=1024
     """
     report = report or (lambda step, text: None)
     if lens is not None:
-
         warn_deprecated("sky_from_session(lens='PROJECTION:FOV')",
                         "sky_from_session(projection=..., fov_deg=...)")
         projection, fov_deg = parse_lens(lens)

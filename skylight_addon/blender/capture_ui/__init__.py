@@ -30,7 +30,6 @@ def register_extra():
     bpy.types.WindowManager.skylight_capture_state = PointerProperty(
         type=properties.SkylightCaptureState)
     try:
-
         RUNTIME.ports = list_ports()
     except Exception:  # no pyserial, or no permission to list: "Find ports" reports it
         RUNTIME.ports = []

@@ -74,7 +74,7 @@ def _site(scene):
     if settings is None:
         return None
     try:
-        from ..site_props import site_from_settings
+        from ..site_settings import site_from_settings
 
         return site_from_settings(settings)
     except (ImportError, SkylightError):
@@ -178,7 +178,6 @@ class SKYLIGHT_OT_camera_connect(bpy.types.Operator):
 
     @reports_errors
     def execute(self, context):
-
         state = capture_state()
         try:
             with Camera() as camera:
@@ -314,7 +313,6 @@ class SKYLIGHT_OT_meter_refresh_ports(bpy.types.Operator):
     bl_label = "Find Ports"
 
     def execute(self, context):
-
         RUNTIME.ports = list_ports()
         settings = context.scene.skylight_capture
         if RUNTIME.ports and not settings.meter_port:
@@ -421,7 +419,6 @@ class SKYLIGHT_OT_sky_from_session(JobOperator, bpy.types.Operator):
         return self._steps(context, worker, folder, steps)
 
     def _steps(self, context, worker, folder, steps):
-
         state = capture_state()
         try:
             lighting = yield from worker.steps(threaded=not self.job_blocking)

@@ -27,7 +27,6 @@ class Runtime:
     def gphoto2_status(self):
         """(available, message) of python-gphoto2, looked up once (the panels redraw often)."""
         if self._gphoto2 is None:
-
             self._gphoto2 = gphoto2_status()
         return self._gphoto2
 

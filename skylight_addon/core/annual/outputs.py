@@ -20,7 +20,7 @@ import numpy as np
 
 from ..atomic import atomic_path, write_json, write_text
 from ..finite import cell, json_text
-from ..outputs.heatmap import write_heatmap
+from ..pictures.heatmap import write_heatmap
 
 #: The files of an annual job, in the order they are written.
 ANNUAL_FILES = ("annual.npz", "annual.csv", "metrics.csv", "metrics.json", "da.png", "cda.png",

@@ -17,10 +17,10 @@ import math
 import numpy as np
 from PIL import Image, ImageDraw
 
-from ..outputs._draw import Scale, font, format_value
-from ..outputs.falsecolor import falsecolor_pixels, legend_image
-from ..outputs.plot import Axes, draw_title, log_limits
-from ..outputs.tonemap import log_tone_map
+from ..pictures.draw import Scale, font, format_value
+from ..pictures.falsecolor import falsecolor_pixels, legend_image
+from ..pictures.plot import Axes, draw_title, log_limits
+from ..pictures.tonemap import log_tone_map
 from .regions import outline
 from .table import table_image
 
@@ -95,7 +95,7 @@ def falsecolor_figure(values, scale, steps=8, regions=(), title=None):
     ----------
     values : dict
         Label -> luminance (H, W) [cd/m2], NaN where the picture is not compared (drawn black).
-    scale : core.outputs._draw.Scale
+    scale : core.pictures.draw.Scale
     steps : int
     regions : sequence of regions.Region
     title : str, optional

@@ -42,13 +42,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..camera_view import camera_model
 from ..errors import SkylightError
-from ..fisheye import (FisheyeModel, fisheye_header_line, header_position, parse_fisheye_header,
-                       describes_lens)
+from ..fisheye import FisheyeModel, describes_lens, fisheye_header_line, header_position
 from ..fisheye.model import normalise
 from ..ibl.importer import parse_hdr_spec, ImportOptions, picture_geometry
 from ..imageio import read_image
-from ..outputs.render import camera_model
 
 #: The keys of ``--match PHOTO,KEY=VALUE`` that describe a lens (those of an ``hdr:`` sky spec).
 GEOMETRY_KEYS = ("projection", "fov", "view", "north", "mirror", "radius", "centre", "center",
@@ -386,11 +385,3 @@ def matched_image(image):
     aov = image.illuminance_pass
     return replace(image, rgb=onto_photograph(image.rgb, lens, model),
                    illuminance_pass=None if aov is None else onto_photograph(aov, lens, model))
-
-
-def model_of_record(record, width, height, axis, up):
-    """The photograph's geometry of a ``match`` record, oriented by ``axis`` and ``up``."""
-    model = parse_fisheye_header(record["fisheye"], int(width), int(height))
-    return model.with_orientation(axis=tuple(axis), up_hint=tuple(up),
-                                  source=f"matched to {Path(record['photograph']).name}")
-

@@ -28,11 +28,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..atomic import output_folder, staging_folder, write_failure, write_json, write_text
+from ..atomic import (check_free, output_folder, staging_folder, write_failure, write_json,
+                      write_text)
 from ..errors import SkylightError
 from ..imageio.png import write_png
-from ..outputs._draw import Scale, auto_range, check_range, format_value
-from ..outputs.render import prepare_out_dir
+from ..pictures.draw import Scale, auto_range, check_range, format_value
 from ..provenance import Provenance, plain
 from .alignment import measure_misregistration
 from .figures import distribution_figure, falsecolor_figure, ratio_figure, regions_figure
@@ -98,7 +98,7 @@ def compare_steps(captured, simulated, out_dir, regions=(), options=None, result
     names = [n for n in OUTPUT_FILES if regions or n not in REGION_FILES]
     # the folder made here is removed again when the comparison fails (nothing left behind)
     with output_folder(out_dir) as out:
-        out = prepare_out_dir(out, names, options.overwrite)
+        out = check_free(out, names, options.overwrite)
         for step in _compare_into(out, names, captured, simulated, regions, options, result):
             yield step
 

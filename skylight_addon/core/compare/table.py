@@ -2,7 +2,7 @@
 
 Rows: minimum, maximum, mean, median and standard deviation of the luminance [cd/m2] over the
 pixels of the image circle (every pixel counts once, as in the paper's table and in a render's
-summary, ``core.outputs.statistics.luminance_statistics``); a column per picture, and per
+summary, ``core.pictures.statistics.luminance_statistics``); a column per picture, and per
 picture and region. Written as CSV (``#`` lines first recording how it was made), JSON and a
 PNG of the table.
 
@@ -20,8 +20,8 @@ from PIL import Image, ImageDraw
 
 from ..atomic import write_json, write_text
 from ..finite import cell
-from ..outputs._draw import font, format_value
-from ..outputs.statistics import luminance_statistics
+from ..pictures.draw import font, format_value
+from ..pictures.statistics import luminance_statistics
 from ..imageio.png import write_png
 
 #: (key of luminance_statistics, the row's name), in the paper's order.

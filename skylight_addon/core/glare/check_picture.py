@@ -1,7 +1,7 @@
 """The glare-source check picture: which pixels were taken as glare sources.
 
 Like evalglare's check file (-c), the picture is shown in grey (the logarithmic tone map of
-``core.outputs.tonemap``) with each source's pixels in a colour of its own, shaded by the grey
+``core.pictures.tonemap``) with each source's pixels in a colour of its own, shaded by the grey
 below so that the source keeps its texture; each source carries its number (1 is the source with
 the largest glare term), the task area is outlined in blue, the line of sight is marked with a
 cross, and a band below gives the indices. Small pictures are enlarged (nearest neighbour, pixels
@@ -16,8 +16,8 @@ from ..errors import SkylightError
 from ..photometry import relative_luminance
 from ..imageio.png import write_png
 from ..provenance import as_provenance
-from ..outputs._draw import font, format_value
-from ..outputs.tonemap import log_tone_map
+from ..pictures.draw import font, format_value
+from ..pictures.tonemap import log_tone_map
 
 #: Source colours (sRGB), repeated for more sources: distinct hues, all readable on grey.
 PALETTE = ((230, 40, 40), (40, 200, 60), (255, 215, 0), (30, 120, 255), (255, 130, 20),

@@ -426,7 +426,6 @@ def load_vignetting(path, degree=4, picture=None):
     text = path.read_text(encoding="utf-8", errors="replace")
     lens, notes = "", []
     if path.suffix.lower() == ".cal":
-
         definitions = parse(text, str(path))
         missing = [n for n in ("ro", "go", "bo") if n not in definitions]
         if missing:

@@ -38,8 +38,8 @@ from ..atomic import (check_new_folder, check_writable, output_folder, staging_f
 from ..imageio import read_image, write_exr
 from ..imageio.png import write_png
 from ..optional import require
-from ..outputs.statistics import luminance_statistics
-from ..outputs.tonemap import log_tone_map
+from ..pictures.statistics import luminance_statistics
+from ..pictures.tonemap import log_tone_map
 from ..solar import sun_position
 
 
@@ -124,7 +124,6 @@ class ImportResult:
 
 
 def _read(image):
-
     if isinstance(image, (str, Path)):
         return read_image(image)
     return image
@@ -185,7 +184,6 @@ def import_fisheye(image, options=None):
             sat_source = "saturated plateau" if sat is not None else None
     sun_pos = None
     if opts.site is not None and opts.when is not None:
-
         pos = sun_position(opts.when, opts.site.latitude, opts.site.longitude,
                            getattr(opts.site, "elevation", 0.0))
         sun_pos = np.asarray(pos.direction, dtype=np.float64).reshape(3)

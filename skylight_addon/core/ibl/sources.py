@@ -197,7 +197,6 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
     sources = []
     idx = np.flatnonzero(over.ravel())
     if idx.size:
-
         require("scipy", "Source extraction")
         from scipy.spatial import cKDTree
 

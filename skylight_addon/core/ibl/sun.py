@@ -83,7 +83,6 @@ def load_saturation_mask(image, shape):
     if path.name:
         sidecar = path.with_name(path.stem + ".saturated.png")
         if sidecar.is_file():
-
             require("PIL", "Reading the saturation mask")
             from PIL import Image
 

@@ -1,2 +1,3 @@
-"""Measurement outputs that need no Blender: false-colour luminance maps, illuminance heat maps,
-descriptive statistics and the sensor table (``illuminance.csv``)."""
+"""The render's writer: a calibrated render's camera image and sensor readings to the files of
+``skylight render`` (``render.py``) and its sensor table (``sensor_table.py``). The pictures it
+draws come from ``core.pictures``."""

@@ -27,25 +27,24 @@ to a photograph (``core.compare.match``) has its ``match`` record: the photograp
 a ``FISHEYE=`` line and the Cycles lens; its picture has the photograph's geometry.
 """
 
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..atomic import write_json
-from ..errors import SkylightError
-from ..fisheye import FisheyeModel, Projection, fisheye_header_line, model_from_view
-from ..fisheye.radiance_view import RadianceView
-from ..photometry import luminance_cd_m2
-from .falsecolor import write_falsecolor
-from ..sensor_batches import relative_error_figures
-from .heatmap import write_error_heatmap, write_heatmap
-from .statistics import illuminance_statistics, luminance_statistics, write_illuminance_csv
-from ..compare.match import model_of_record
+from ..camera_view import camera_model
 from ..constants import K_LM_PER_W
+from ..errors import SkylightError
+from ..fisheye import fisheye_header_line
 from ..glare import evaluate_glare
 from ..imageio import write_exr, write_hdr
+from ..photometry import luminance_cd_m2
+from ..pictures.falsecolor import write_falsecolor
+from ..pictures.heatmap import write_error_heatmap, write_heatmap
+from ..pictures.statistics import illuminance_statistics, luminance_statistics
+from ..sensor_batches import relative_error_figures
+from .sensor_table import write_illuminance_csv
 
 #: The files a render can write into its output folder.
 OUTPUT_FILES = ("luminance.exr", "luminance.hdr", "falsecolor.png", "illuminance.csv",
@@ -118,29 +117,6 @@ class SensorReadings:
     @property
     def relative_error(self):
         return np.concatenate([s.relative_error for s in self.sets])
-
-
-def camera_model(view, width, height):
-    """The ``core.fisheye.FisheyeModel`` of a camera ``view`` rendered at ``width`` x
-    ``height`` [px]: the picture's pixel directions, image circle and Radiance view.
-
-    Cycles' image right is the camera's +X = direction x up, so the picture is not mirrored.
-    """
-    kind = view["projection"]
-    if kind == "matched":
-
-        return model_of_record(view["match"], width, height, view["direction"], view["up"])
-    if kind == "fisheye-equisolid":  # Radiance has no view type for it
-        return FisheyeModel(int(width), int(height), Projection("equisolid", view["hfov_deg"]),
-                            axis=tuple(view["direction"]), up_hint=tuple(view["up"]),
-                            mirrored=False, source="skylight render")
-    if kind not in ("perspective", "fisheye-equidistant"):
-        raise SkylightError(f"unknown camera projection {kind!r}")
-    radiance = RadianceView(type="v" if kind == "perspective" else "a",
-                            vp=tuple(view["position_m"]), vd=tuple(view["direction"]),
-                            vu=tuple(view["up"]), vh=view["hfov_deg"], vv=view["vfov_deg"],
-                            vs=view.get("shift_x", 0.0), vl=view.get("shift_y", 0.0))
-    return model_from_view(radiance, int(width), int(height), source="skylight render")
 
 
 def output_names(image, sensors):
@@ -272,22 +248,3 @@ def glare_of(image):
 
 #: Name prefix of a render's hidden staging folder inside its output folder.
 STAGING_PREFIX = ".skylight-render-"
-
-
-def prepare_out_dir(out_dir, names, overwrite):
-    """The output folder (created when missing), checked writable and free of ``names``
-    unless ``overwrite``."""
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise SkylightError(f"output {out} is a file, not a folder; choose a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise SkylightError(f"cannot create output folder {out}: {err.strerror}") from None
-    if not os.access(out, os.W_OK):
-        raise SkylightError(f"output folder {out} is not writable; choose another one")
-    clashes = [n for n in names if (out / n).exists()]
-    if clashes and not overwrite:
-        raise SkylightError(f"{out} already holds {', '.join(clashes)}; choose another folder or "
-                            "allow overwriting (--overwrite)")
-    return out

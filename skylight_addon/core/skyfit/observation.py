@@ -167,7 +167,6 @@ class Observation:
 
 
 def _read(image):
-
     if isinstance(image, (str, Path)):
         return read_image(image)
     return image
@@ -222,7 +221,6 @@ def _reduce_mask(mask, working, shape):
 
 
 def _read_mask(path, shape):
-
     require("PIL", "Reading the obstruction mask")
     from PIL import Image
 
@@ -246,7 +244,6 @@ def _find_sun(model, rgb, lum, omega, sky, options, saturated):
         sun.direction = direction_from_angles(90.0 - options.sun[0], options.sun[1])
         sun.found_by = "given"
     elif options.site is not None and options.when is not None:
-
         pos = sun_position(options.when, options.site.latitude, options.site.longitude,
                            getattr(options.site, "elevation", 0.0))
         sun.direction = np.asarray(pos.direction, dtype=np.float64).reshape(3)

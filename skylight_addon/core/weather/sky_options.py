@@ -109,7 +109,6 @@ def known_closure(data, site=None):
 
 
 def _closure(data, latitude, longitude, elevation):
-
     values = data.values
     needed = ("global_horizontal_irradiance_w_m2", "direct_normal_irradiance_w_m2",
               "diffuse_horizontal_irradiance_w_m2")

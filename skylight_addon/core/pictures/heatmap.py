@@ -12,7 +12,7 @@ from PIL import Image, ImageDraw
 
 from ..imageio.png import write_png
 from ..provenance import as_provenance
-from ._draw import Scale, auto_range, font, format_value, scale_colours
+from .draw import Scale, auto_range, font, format_value, scale_colours
 
 
 def _cell_size_m(coords):
@@ -146,7 +146,7 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=None, value_range=N
 
 
 def heatmap_scale(values, log=None, value_range=None):
-    """The colour scale a heat map of ``values`` uses (``core.outputs._draw.Scale``).
+    """The colour scale a heat map of ``values`` uses (``core.pictures.draw.Scale``).
 
     Parameters
     ----------

@@ -14,7 +14,7 @@ from PIL import Image, ImageDraw
 
 from ..imageio.png import write_png
 from ..provenance import as_provenance
-from ._draw import Scale, auto_range, font, format_value, scale_colours
+from .draw import Scale, auto_range, font, format_value, scale_colours
 
 
 def falsecolor_pixels(luminance_cd_m2, scale, steps=8):
@@ -24,7 +24,7 @@ def falsecolor_pixels(luminance_cd_m2, scale, steps=8):
     ----------
     luminance_cd_m2 : array_like, shape (H, W)
         Luminance [cd/m2] (or any value on the scale's unit); NaN pixels are drawn black.
-    scale : core.outputs._draw.Scale
+    scale : core.pictures.draw.Scale
     steps : int
         Number of colour steps (at least 2).
 
@@ -47,7 +47,7 @@ def legend_image(scale, steps=8, height=360, unit="cd/m2", maximum=None):
 
     Parameters
     ----------
-    scale : core.outputs._draw.Scale
+    scale : core.pictures.draw.Scale
     steps : int
         Number of colour steps (at least 2).
     height : int

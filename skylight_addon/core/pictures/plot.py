@@ -7,7 +7,7 @@ import math
 import numpy as np
 from PIL import Image, ImageDraw
 
-from ._draw import font, format_value
+from .draw import font, format_value
 
 
 class Axes:
