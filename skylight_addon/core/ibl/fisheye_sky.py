@@ -18,7 +18,7 @@ from ..fisheye import (FisheyeModel, Projection, default_normal, geometry_header
                        solid_angle_density, illuminance_lux)
 from ..provenance import Provenance
 from ..sky.model import summary_levels
-from .. import lighting
+from ..sky_specs import sky_model
 from ..imageio import write_exr, write_hdr
 
 
@@ -147,19 +147,13 @@ def fisheye_picture(sky, width=1024, projection="equidistant", fov_deg=180.0,
 
 
 def sky_model_from_spec(spec, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
-    """The core.sky model of a ``cie:``, ``gensky:``, ``perez:``, ``epw:`` or ``wea:`` spec (as
-    core.lighting reads them)."""
-
-    prefix, _, argument = str(spec).strip().partition(":")
-    makers = {"cie": lighting.cie_model, "gensky": lighting.gensky_model,
-              "perez": lighting.perez_model, "epw": lighting.weather_file_model("epw"),
-              "wea": lighting.weather_file_model("wea")}
-    maker = makers.get(prefix.strip().lower())
-    if maker is None or not argument.strip():
+    """The core.sky model of a ``cie:``, ``gensky:``, ``perez:``, ``epw:`` or ``wea:`` spec
+    (``core.sky_specs``)."""
+    model = sky_model(spec, site, when, diffuse_horizontal_lux, zenith_luminance)
+    if model is None:
         raise SkylightError(f"a fisheye picture can be made of cie:, gensky:, perez:, epw: and "
                             f"wea: skies, not {spec!r}")
-    return maker(argument.strip().strip('"').strip("'"), site, when, diffuse_horizontal_lux,
-                 zenith_luminance)
+    return model
 
 
 def write_sky_fisheye(path, spec, site, when, diffuse_horizontal_lux=None,
