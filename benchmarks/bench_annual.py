@@ -9,7 +9,7 @@ The office's 4 x 4 m workplane is split into n x n sensors (n = 8, 32 and 64: 64
   pass of one render; 4 passes of ``SAMPLES`` camera samples per sensor) and, at the
   smallest size, the bake method of the earlier release (``SAMPLES`` per bake), for each
   change's share;
-* Radiance (tests/radiance_annual.py): gendaymtx, rfluxmtx -ab 7 -ad ``AD`` to Reinhart and
+* Radiance (scripts/validation/annual.py): gendaymtx, rfluxmtx -ab 7 -ad ``AD`` to Reinhart and
   -ab 1 in a black room, dctimestep, rcontrib -ab 0 on gendaymtx -D's suns, -n as many
   processes as CPUs.
 
@@ -79,7 +79,7 @@ def office_grid(folder, side):
     centres over the workplane grid's extent, at its height and normal), saved; its path."""
     import bpy
 
-    from scripts.validate_office import BLEND
+    from scripts.validation.office import BLEND
     from skylight_addon.blender.blendfile import open_blend
     from skylight_addon.blender.sensors import create_sensor_grid, find_sensor_grid, sensor_points
 
@@ -114,7 +114,7 @@ def _skylight(blend, epw, out, mf, method):
 
 def _radiance(npz, epw, folder, mf, cpus):
     from scripts.validate_annual import _spec
-    from tests.radiance_annual import five_phase, weather_tape
+    from scripts.validation.annual import five_phase, weather_tape
 
     with PeakMemory() as memory:
         t0 = time.perf_counter()

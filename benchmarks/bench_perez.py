@@ -16,7 +16,7 @@ from pathlib import Path
 from benchmarks.bench_sky import FISHEYE, WIDTH
 from benchmarks.common import best_time_s, report
 from skylight_addon.core.sky import PerezSky, sky_texture
-from tests.radiance_sky import gendaylit, oconv, radiance_env, radiance_tool, sky_scene
+from scripts.validation.radiance import gendaylit, oconv, radiance_env, radiance_tool, sky_scene
 
 #: gendaylit's hour (March 15, 13:30 local standard time at Chicago O'Hare) and its values.
 GENDAYLIT_ARGS = ["3", "15", "13.5", "-y", "2026", "-a", "41.98", "-o", "87.92", "-m", "90",

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from benchmarks.common import best_time_s, report
 from skylight_addon.core.sky import CIESky, GenskySky, sky_texture
-from tests.radiance_sky import gensky, oconv, radiance_env, radiance_tool, sky_scene
+from scripts.validation.radiance import gensky, oconv, radiance_env, radiance_tool, sky_scene
 
 WIDTH = 2048
 FISHEYE = 1448  # 1448^2 = 2 096 704 pixels, as 2048 x 1024 = 2 097 152

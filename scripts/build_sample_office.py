@@ -32,6 +32,9 @@ import bpy  # noqa: E402
 from mathutils import Vector  # noqa: E402
 
 from skylight_addon.core.office_model import load_spec, office_polygons, workplane_points  # noqa: E402
+from skylight_addon.core.atomic import atomic_path, check_writable  # noqa: E402
+from skylight_addon.core.errors import SkylightError  # noqa: E402
+from skylight_addon.core.radiance import MaterialSpec  # noqa: E402
 
 #: The glazing's visible transmittance comes from the spec; everything else is Lambertian.
 GLAZING = "glazing"
@@ -43,8 +46,8 @@ def _material(name, spec):
     straight through, nothing reflected), everything else as ``plastic`` of the measured
     diffuse reflectance and no specular part (Lambertian): the materials
     ``scripts/validate_office.py`` gives rtrace."""
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.materials import radiance_material
-    from skylight_addon.core.radiance import MaterialSpec
 
     if name == GLAZING:
         tau = float(spec["window"]["glazing"]["visible_transmittance"])
@@ -78,6 +81,7 @@ def _set_site(scene, spec):
     """The spec's site on ``Scene.skylight_site``; returns the modules registered for it (to
     unregister once the file is saved: the bpy module crashes at exit on classes with Python
     callbacks left registered)."""
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender import register_modules, site_props
 
     site = spec["site"]
@@ -101,8 +105,8 @@ def _set_site(scene, spec):
 def build(spec_path, out_path, overwrite=False):
     """Build the office into a fresh file and save it to ``out_path`` (atomically; an existing
     file only with ``overwrite``)."""
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender import passes, render_setup, sensors, unregister_modules
-    from skylight_addon.core.atomic import atomic_path, check_writable
 
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
@@ -164,7 +168,6 @@ def main(argv=None):
     parser.add_argument("--overwrite", action="store_true",
                         help="replace an existing --out file (make sample-blends passes it)")
     args = parser.parse_args(argv)
-    from skylight_addon.core.errors import SkylightError
 
     try:
         if Path(args.out).exists() and not args.overwrite:

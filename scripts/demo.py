@@ -21,6 +21,7 @@ Seattle (47.6 N, 122.3 W) on 2026-03-21 at 15:00 local standard time (UTC-8) und
 
 import argparse
 import math
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -31,6 +32,9 @@ if str(REPO) not in sys.path:
 
 from skylight_addon.core.errors import SkylightError  # noqa: E402
 from skylight_addon.core.site import Site, parse_time  # noqa: E402
+from skylight_addon.cli.sky import sky_provenance, write_equirect  # noqa: E402
+from skylight_addon.core.lighting import world_from_spec  # noqa: E402
+from skylight_addon.core.world import WorldLighting  # noqa: E402
 
 #: The sample site and instant.
 SITE = Site(47.6, -122.3, 0.0, "Seattle")
@@ -42,14 +46,12 @@ DEFAULT_OUT = REPO / "out" / "demo"
 
 def make_sky(spec, width):
     """The sky's world lighting at the sample site and instant (default absolute levels)."""
-    from skylight_addon.core.lighting import world_from_spec
 
     return world_from_spec(spec, SITE, WHEN, width=width)
 
 
 def write_texture(spec, lighting, path, overwrite):
     """Write the sky texture as the ``sky`` command does (same writer and header)."""
-    from skylight_addon.cli.sky import sky_provenance, write_equirect
 
     write_equirect(path, lighting, sky_provenance(spec, SITE, WHEN, lighting, "scripts/demo.py"),
                    overwrite=overwrite)
@@ -58,8 +60,9 @@ def write_texture(spec, lighting, path, overwrite):
 
 def sensor_scene(samples, resolution):
     """An empty Cycles scene holding the horizontal probe (white Lambertian square + camera)."""
-    import bpy
+    import bpy  # Blender's module: only what runs in Blender needs it
 
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender import sensor_probe
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -71,9 +74,10 @@ def sensor_scene(samples, resolution):
 
 def read_sensor(scene, lighting, with_sun, keep_path=None, overwrite=False):
     """Horizontal illuminance [lx] Cycles reads under the sky (and its sun lamps if asked)."""
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.sensor_probe import render_illuminance_lux
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.world import apply_world
-    from skylight_addon.core.world import WorldLighting
 
     suns = lighting.suns if with_sun else []
     apply_world(scene, WorldLighting(lighting.texture, suns, lighting.metadata,
@@ -93,10 +97,13 @@ OFFICE_BLEND = REPO / "sample_blends" / "office.blend"
 
 def render_office(spec, out, samples, resolution, overwrite):
     """Render the sample office under ``spec`` into ``out`` (the CLI's job); return its result."""
-    import bpy
+    import bpy  # Blender's module: only what runs in Blender needs it
 
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.blendfile import open_blend
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.console import blender_stdout_to
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.render_job import render_scene
 
     with blender_stdout_to("devnull"):  # Blender's own render notes would bury the results
@@ -111,16 +118,19 @@ def _shown(path):
 
 
 def validate_ibl_small(out, overwrite):
-    """The seed paper's PBR-versus-IBL validation (scripts/validate_ibl.py) at demo size."""
-    if str(REPO / "scripts") not in sys.path:
-        sys.path.insert(0, str(REPO / "scripts"))
-    import validate_ibl
-
+    """The seed paper's PBR-versus-IBL validation (scripts/validate_ibl.py) at demo size, run as
+    a user runs it; its lines are indented under the demo's."""
     print("PBR against IBL (scripts/validate_ibl.py at 80x60 pixels, 32 samples; the full "
-          "size is its default):")
-    validate_ibl.run_validation(out, validate_ibl.Settings(
-        samples=32, resolution=(80, 60), sensor_samples=1024, fisheye_width=512,
-        texture_width=1024), overwrite=overwrite, log=lambda line, **_: print("  " + line))
+          "size is its default):", flush=True)
+    command = [sys.executable, str(REPO / "scripts" / "validate_ibl.py"), "--out", str(out),
+               "--samples", "32", "--resolution", "80x60", "--sensor-samples", "1024",
+               "--fisheye-width", "512", "--texture-width", "1024",
+               *(["--overwrite"] if overwrite else [])]
+    run = subprocess.run(command, capture_output=True, text=True)
+    for line in run.stdout.splitlines():
+        print("  " + line)
+    if run.returncode != 0:
+        raise SkylightError(f"scripts/validate_ibl.py failed: {run.stderr.strip()[-400:]}")
 
 
 def _image_size(text):

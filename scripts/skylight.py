@@ -9,6 +9,12 @@ Under Blender the arguments after ``--`` are skylight's. ``--help`` lists the su
 import sys
 from pathlib import Path
 
+REPO_ROOT = str(Path(__file__).resolve().parent.parent)
+if REPO_ROOT not in sys.path:
+    sys.path.insert(0, REPO_ROOT)
+
+from skylight_addon.cli import main  # noqa: E402
+
 
 def _skylight_argv(argv):
     """The arguments meant for skylight: after ``--`` when Blender runs this script."""
@@ -18,11 +24,6 @@ def _skylight_argv(argv):
 
 
 def _run():
-    repo_root = str(Path(__file__).resolve().parent.parent)
-    if repo_root not in sys.path:
-        sys.path.insert(0, repo_root)
-    from skylight_addon.cli import main
-
     return main(_skylight_argv(sys.argv))
 
 

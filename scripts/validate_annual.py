@@ -7,7 +7,7 @@ skylight runs the annual job on ``sample_blends/office.blend`` (its 64-point wor
 and the EPW of ../shared/data/weather. Radiance gets the same room (scripts/validate_office.py)
 and the same weather tape (epw2wea):
 
-* over the year: the 5-phase-style result (tests/radiance_annual.py: rfluxmtx to Reinhart MF,
+* over the year: the 5-phase-style result (scripts/validation/annual.py: rfluxmtx to Reinhart MF,
   gendaymtx, dctimestep for the sky; the smeared sun's direct part from rfluxmtx -ab 1 in a
   black room replaced by rcontrib -ab 0 on gendaymtx -D's suns). Reported: DA 300 per sensor
   (the largest difference, goal 3 points), sDA 300/50 % and ASE 1000/250 h (goal: within 2
@@ -31,8 +31,15 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from scripts.validate_office import BLEND, SPEC, rtrace_lux, scene_text  # noqa: E402
-from tests.radiance_sky import oconv  # noqa: E402
+from scripts.validation.annual import five_phase, weather_tape  # noqa: E402
+from scripts.validation.office import BLEND, SPEC, radiance_sky, rtrace_lux, scene_text  # noqa: E402
+from scripts.validation.radiance import oconv  # noqa: E402
+from skylight_addon.cli.annual import bake_task  # noqa: E402
+from skylight_addon.core.annual import metrics  # noqa: E402
+from skylight_addon.core.annual.sky_matrix import DEW_POINT_C  # noqa: E402
+from skylight_addon.core.atomic import write_json  # noqa: E402
+from skylight_addon.core.office_model import load_spec  # noqa: E402
+from skylight_addon.core.weather import read_epw  # noqa: E402
 
 EPW = ROOT.parent / "shared" / "data" / "weather" / "USA_IL_Chicago-OHare.725300_TMY3.epw"
 #: (month, day, hour starting) of the per-hour comparison, local standard time: the 21st of
@@ -45,9 +52,6 @@ def rtrace_hour(epw, hour_of_year, points, normals, folder, ab=7, ad=4096, exact
     ``hour_of_year`` (0-based), with gendaymtx's dew point; ``exact``: with gendaylit's level
     and ground made exact from its own numbers (scripts/validate_weather.py: its 145-point sum
     leaves the sky 0.2 to 3 % below its own Dv)."""
-    from scripts.validate_weather import radiance_sky
-    from skylight_addon.core.annual.sky_matrix import DEW_POINT_C
-    from skylight_addon.core.weather import read_epw
 
     data = read_epw(epw)
     folder = Path(folder)
@@ -59,14 +63,10 @@ def rtrace_hour(epw, hour_of_year, points, normals, folder, ab=7, ad=4096, exact
 
 
 def _spec():
-    from skylight_addon.core.office_model import load_spec
-
     return load_spec(SPEC)
 
 
 def _grid(total, direct, occupied):
-    from skylight_addon.core.annual import metrics
-
     per_sensor = metrics.sensor_metrics(total, direct, occupied)
     return per_sensor, metrics.grid_metrics(per_sensor, total, occupied)
 
@@ -85,9 +85,8 @@ def main(argv=None):
         print(f"validate_annual: error: {EPW} is missing (the shared data folder)",
               file=sys.stderr)
         return 2
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.annual_job import run_annual
-    from skylight_addon.cli.annual import bake_task
-    from tests.radiance_annual import five_phase, weather_tape
 
     with tempfile.TemporaryDirectory() as folder:
         folder = Path(folder)
@@ -140,8 +139,6 @@ def main(argv=None):
     print(f"hours: worst mean {100 * worst_mean:.2f} % (goal 3), worst point "
           f"{100 * worst_point:.1f} % (goal 10)")
     if args.out:
-        from skylight_addon.core.atomic import write_json
-
         write_json(args.out, figures, overwrite=args.overwrite)
     ok = (da_diff <= 3 and abs(figures["sda"][0] - figures["sda"][1]) <= 2
           and abs(figures["ase"][0] - figures["ase"][1]) <= 2 and worst_mean <= 0.03

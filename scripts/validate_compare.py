@@ -56,12 +56,17 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from scripts.validation.office import BLEND, SPEC, scene_text  # noqa: E402
+from scripts.validation.radiance import oconv, radiance_env, radiance_tool  # noqa: E402
 from skylight_addon.core.imageio import REC709_PRIMARIES  # noqa: E402
 from skylight_addon.core.office_model import load_spec  # noqa: E402
-from tests.radiance_sky import oconv, radiance_env, radiance_tool  # noqa: E402
-
-SPEC = ROOT / "scripts" / "office_spec.json"
-BLEND = ROOT / "sample_blends" / "office.blend"
+from skylight_addon.core.atomic import write_json  # noqa: E402
+from skylight_addon.core.calibration import calibrate_to_illuminance  # noqa: E402
+from skylight_addon.core.equirect import angles_from_direction  # noqa: E402
+from skylight_addon.core.fisheye import fisheye_header_line, oriented, read_kannala_brandt  # noqa: E402
+from skylight_addon.core.ibl.importer import ImportOptions, import_fisheye  # noqa: E402
+from skylight_addon.core.imageio import read_image, write_hdr  # noqa: E402
+from skylight_addon.core.provenance import Provenance  # noqa: E402
 DATA = ROOT.parent / "shared" / "data" / "brackets" / "rpi_fisheye_sky"
 LENS = DATA / "lens_calibration" / "KB_opencv_180.txt"
 GROUND_REFLECTANCE = 0.2
@@ -70,17 +75,6 @@ GOAL_MEAN = 0.05
 AMBIENT_ACCURACY = 0.1
 AMBIENT_RESOLUTION = 128
 REGIONS = ("desk", "window=glazing", "walls=west_wall+other_walls")
-
-
-def _validate_office():
-    """scripts/validate_office.py as a module (its Radiance scene of the office)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("validate_office",
-                                                  ROOT / "scripts" / "validate_office.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _skylight(*args, log=print):
@@ -96,9 +90,6 @@ def _skylight(*args, log=print):
 def calibrated_sky(out, sky, lux, overwrite, log=print):
     """Merge the bracket and calibrate it through the lens calibration to ``lux`` horizontal;
     write ``sky.hdr`` with its FISHEYE= line. Returns (path, model, factor, merge summary)."""
-    from skylight_addon.core.calibration import calibrate_to_illuminance
-    from skylight_addon.core.fisheye import fisheye_header_line, oriented, read_kannala_brandt
-    from skylight_addon.core.imageio import read_image, write_hdr
 
     bracket = DATA / sky
     merged = Path(out) / f"{sky}_merged.hdr"
@@ -107,7 +98,6 @@ def calibrated_sky(out, sky, lux, overwrite, log=print):
     picture = read_image(merged)
     model = oriented(read_kannala_brandt(LENS), "up")
     calibration = calibrate_to_illuminance(model, picture.rgb, lux, (0.0, 0.0, 1.0))
-    from skylight_addon.core.provenance import Provenance
 
     path = Path(out) / "sky.hdr"
     record = Provenance.of("scripts/validate_compare.py", inputs=[merged, LENS], settings={
@@ -146,12 +136,11 @@ def kannala_brandt_cal(lens_file, width, height):
 def radiance_interior(out, sky_path, size, ab, ad, horizontal_lux, log=print):
     """The office under the photograph by rpict through the 180-degree angular fisheye at the
     eye point; returns the picture's path and rpict's seconds."""
-    from skylight_addon.core.imageio import read_image
 
     folder = Path(out) / "radiance"
     folder.mkdir(parents=True, exist_ok=True)
     spec = load_spec(SPEC)
-    (folder / "room.rad").write_text(_validate_office().scene_text(spec))
+    (folder / "room.rad").write_text(scene_text(spec))
     picture = read_image(sky_path)
     height, width = picture.rgb.shape[:2]
     (folder / "kb.cal").write_text(kannala_brandt_cal(LENS, width, height))
@@ -187,8 +176,6 @@ def radiance_interior(out, sky_path, size, ab, ad, horizontal_lux, log=print):
 
 def brightest_direction(sky_path):
     """(altitude, azimuth) [deg] of the photograph's brightest source (the importer's)."""
-    from skylight_addon.core.equirect import angles_from_direction
-    from skylight_addon.core.ibl.importer import ImportOptions, import_fisheye
 
     result = import_fisheye(str(sky_path), ImportOptions(texture_width=256))
     lamp = max(result.lighting.suns, key=lambda s: s.normal_illuminance_lux)
@@ -208,8 +195,6 @@ def skylight_render(out, name, sky, photograph, samples, overwrite, log=print):
 def run_validation(out, size=320, samples=256, sky="semi2", lux=50000.0, ab=6, ad=1024,
                    overwrite=False, log=print):
     """The whole validation into ``out``; returns its results (also validate_compare.json)."""
-    from skylight_addon.core.atomic import write_json
-    from skylight_addon.core.provenance import Provenance
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -84,6 +84,15 @@ if str(ROOT) not in sys.path:
 from skylight_addon.core.provenance import Provenance  # noqa: E402
 from skylight_addon.core.pictures.plot import Axes, draw_title, log_limits, tile  # noqa: E402
 from skylight_addon.core.site import Site, parse_time  # noqa: E402
+from skylight_addon.core.atomic import write_json  # noqa: E402
+from skylight_addon.core.equirect import angles_from_direction  # noqa: E402
+from skylight_addon.core.errors import SkylightError  # noqa: E402
+from skylight_addon.core.ibl.fisheye_sky import write_sky_fisheye  # noqa: E402
+from skylight_addon.core.imageio import read_exr  # noqa: E402
+from skylight_addon.core.imageio.png import write_png  # noqa: E402
+from skylight_addon.core.lighting import world_from_spec  # noqa: E402
+from skylight_addon.core.pictures.draw import auto_range  # noqa: E402
+from skylight_addon.core.pictures.falsecolor import falsecolor_image  # noqa: E402
 
 BLEND = ROOT / "sample_blends" / "office.blend"
 SITE = Site(47.6, -122.3, 0.0, "Seattle")
@@ -137,15 +146,12 @@ def write_pictures(out, sky, when, settings, overwrite):
     Returns the two paths and the sky picture's summary (its horizontal illuminance beside the
     model's).
     """
-    from skylight_addon.core.ibl.fisheye_sky import write_sky_fisheye
 
     stamp = when.strftime("%b%d_%H%M").lower()
     spec = f"gensky:{SKIES[sky]}"
     sky_path = Path(out) / f"fisheye_{sky}_{stamp}.hdr"
     ground_path = Path(out) / f"ground_{sky}_{stamp}.hdr"
     if "," in str(sky_path):
-        from skylight_addon.core.errors import SkylightError
-
         raise SkylightError(f"the output folder {out} holds a comma, which hdr: sky specs "
                             "cannot; choose --out without one")
     summary = write_sky_fisheye(sky_path, spec, SITE, when, width=settings.fisheye_width,
@@ -167,7 +173,6 @@ def sky_specs(sky, sky_picture, ground_picture):
 
 def lightings(specs, when, settings, variants):
     """The ``WorldLighting`` of each variant (core/lighting.py's ``world_from_spec``)."""
-    from skylight_addon.core.lighting import world_from_spec
 
     return {v: world_from_spec(specs[v], SITE, when, width=settings.texture_width)
             for v in variants}
@@ -175,7 +180,6 @@ def lightings(specs, when, settings, variants):
 
 def lamps_summary(lighting):
     """The lamps of a lighting as plain numbers (for the JSON)."""
-    from skylight_addon.core.equirect import angles_from_direction
 
     out = []
     for lamp in lighting.suns:
@@ -191,8 +195,9 @@ def lamps_summary(lighting):
 
 def open_office():
     """The sample office's scene, freshly loaded."""
-    import bpy
+    import bpy  # Blender's module: only what runs in Blender needs it
 
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.console import blender_stdout_to
 
     with blender_stdout_to("devnull"):
@@ -206,10 +211,12 @@ def render_variant(scene, lighting, folder, settings, images=True, overwrite=Fal
     Returns a dict of per-seed lists: ``luminance`` (H, W) [cd/m2] (when ``images``), ``lux``
     (64,) [lx] and ``seconds``.
     """
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.console import blender_stdout_to
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.render_job import render_scene
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.world import apply_world
-    from skylight_addon.core.imageio import read_exr
 
     apply_world(scene, lighting)
     halves = {"luminance": [], "lux": [], "seconds": []}
@@ -237,9 +244,10 @@ def window_mask(scene, width, height, subsamples=2):
     Rays from the camera (``subsamples`` squared per pixel) pass through the glazing and the
     sensor grids, as Cycles' camera rays do, and count when they leave the scene.
     """
-    import bpy
-    from mathutils import Vector
+    import bpy  # Blender's module: only what runs in Blender needs it
+    from mathutils import Vector  # Blender's module: only what runs in Blender needs it
 
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender import cameras, sensors
 
     bpy.context.view_layer.update()
@@ -351,14 +359,11 @@ def compare_grids(pbr_lux, ibl_lux):
 
 
 def _save(image, path, overwrite):
-    from skylight_addon.core.imageio.png import write_png
-
     return write_png(path, image, PROVENANCE, overwrite=overwrite)
 
 
 def error_picture(rel, title, value_range=ERROR_RANGE_PERCENT):
     """False colour of a relative error image [1], drawn in per cent (0 to 10 % by default)."""
-    from skylight_addon.core.pictures.falsecolor import falsecolor_image
 
     return falsecolor_image(100 * rel, log=False, value_range=value_range, steps=10,
                             title=title, unit="%")
@@ -366,8 +371,6 @@ def error_picture(rel, title, value_range=ERROR_RANGE_PERCENT):
 
 def luminance_pictures(p, i, title_p, title_i):
     """False colour of the PBR and IBL luminance [cd/m2] on the same (PBR's) scale."""
-    from skylight_addon.core.pictures.draw import auto_range
-    from skylight_addon.core.pictures.falsecolor import falsecolor_image
 
     scale = auto_range(p, True)
     return (falsecolor_image(p, value_range=scale, title=title_p),
@@ -376,7 +379,7 @@ def luminance_pictures(p, i, title_p, title_i):
 
 def scatter_figure(pbr_lux, series, title_lines):
     """Each series (label, lux, colour, marker) against PBR per sensor, log axes, 1:1 line."""
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw  # optional wheel (core.optional)
 
     im = Image.new("RGB", (720, 720), "white")
     draw = ImageDraw.Draw(im)
@@ -393,7 +396,7 @@ def scatter_figure(pbr_lux, series, title_lines):
 
 def sensors_figure(pbr_lux, series, title_lines):
     """Per-sensor illuminance of each technique (log) and each series' deviation from PBR."""
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw  # optional wheel (core.optional)
 
     im = Image.new("RGB", (1400, 720), "white")
     draw = ImageDraw.Draw(im)
@@ -526,7 +529,6 @@ def june_grid(scene, settings, out, overwrite, results, log):
 
 def run_validation(out, settings=None, overwrite=False, log=print):
     """Run the whole validation into ``out``; return the results (also ``validate_ibl.json``)."""
-    from skylight_addon.core.atomic import write_json
 
     settings = settings or Settings()
     out = Path(out)
@@ -641,7 +643,6 @@ def main(argv=None):
         parser.error(f"unknown sky {unknown[0]!r}; choose from {', '.join(SKIES)}")
     settings = Settings(args.samples, tuple(args.resolution), args.sensor_samples,
                         args.fisheye_width, args.texture_width, skies)
-    from skylight_addon.core.errors import SkylightError
 
     try:
         results = run_validation(args.out, settings, overwrite=args.overwrite)

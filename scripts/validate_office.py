@@ -27,7 +27,6 @@ June 21 14:00 local standard time (UTC-8) in Seattle (47.6 N, 122.3 W).
 
 import argparse
 import datetime as dt
-import subprocess
 import sys
 import tempfile
 import time
@@ -39,67 +38,22 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from skylight_addon.core.office_model import load_spec, office_polygons, workplane_points  # noqa: E402
-from tests.radiance_sky import gensky, oconv, radiance_env, radiance_tool, sky_scene  # noqa: E402
+from scripts.validation.office import BLEND, SPEC, build_octree, compare, rtrace_lux  # noqa: E402
+from skylight_addon.core.office_model import load_spec, workplane_points  # noqa: E402
+from skylight_addon.core.atomic import check_writable, write_json  # noqa: E402
+from skylight_addon.core.errors import SkylightError  # noqa: E402
+from skylight_addon.core.provenance import Provenance  # noqa: E402
+from skylight_addon.core.site import Site  # noqa: E402
+from skylight_addon.core.solar import sun_position  # noqa: E402
 
-SPEC = ROOT / "scripts" / "office_spec.json"
-BLEND = ROOT / "sample_blends" / "office.blend"
 TZ = dt.timezone(dt.timedelta(hours=-8))
 TIMES = {"mar21_1500": dt.datetime(2026, 3, 21, 15, 0, tzinfo=TZ),
          "jun21_1400": dt.datetime(2026, 6, 21, 14, 0, tzinfo=TZ)}
 SKIES = {"clear": "+s", "intermediate": "+i", "overcast": "-c"}
-#: Radiance's luminous efficacy and RGB luminance weights for its standard primaries.
-RADIANCE_K = 179.0
-RADIANCE_WEIGHTS = (0.265, 0.670, 0.065)
-
-
-def scene_text(spec):
-    """The office as Radiance primitives: materials, then one polygon per office polygon."""
-    lines = []
-    for name, values in spec["materials"].items():
-        if isinstance(values, dict):
-            rho = float(values["diffuse"])
-            lines.append(f"void plastic {name}\n0\n0\n5 {rho:g} {rho:g} {rho:g} 0 0\n")
-    tau = float(spec["window"]["glazing"]["visible_transmittance"])
-    lines.append(f"void trans glazing\n0\n0\n7 {tau:g} {tau:g} {tau:g} 0 0 1 1\n")
-    for index, poly in enumerate(office_polygons(spec)):
-        coords = " ".join(f"{c:.6g}" for v in poly.vertices for c in v)
-        lines.append(f"{poly.material} polygon {poly.group}.{index}\n0\n0\n"
-                     f"{3 * len(poly.vertices)} {coords}\n")
-    return "\n".join(lines)
-
-
-def sky_text(gensky_options, altitude_deg, azimuth_south_deg):
-    """gensky's sky for the sun at (altitude, azimuth from south towards west) plus the glows."""
-    return sky_scene(gensky(["-ang", f"{altitude_deg:.4f}", f"{azimuth_south_deg:.4f}",
-                             *gensky_options.split()]))
-
-
-def rtrace_lux(octree, points, normals, ab=7, ad=4096, lw=1e-5, processes=1):
-    """Illuminance [lx] from ``rtrace -I`` at the points (no ambient cache: -aa 0).
-
-    ``processes`` > 1 runs rtrace's own multiprocessing (``-n``)."""
-    rays = "\n".join(" ".join(f"{v:.6g}" for v in (*p, *n)) for p, n in zip(points, normals))
-    args = [radiance_tool("rtrace"), "-h", "-I", "-ab", str(ab), "-ad", str(ad), "-as", "0",
-            "-aa", "0", "-lw", f"{lw:g}", "-dj", "0", "-ds", "0", "-dt", "0", "-dc", "1",
-            "-st", "0", "-ss", "0", *(["-n", str(processes)] if processes > 1 else []), octree]
-    out = subprocess.run(args, input=rays, check=True, capture_output=True, text=True,
-                         env=radiance_env()).stdout
-    rgb = np.array([[float(v) for v in line.split()[:3]] for line in out.strip().splitlines()])
-    return RADIANCE_K * rgb @ np.asarray(RADIANCE_WEIGHTS)
-
-
-def build_octree(folder, spec, gensky_options, altitude_deg, azimuth_south_deg):
-    """Write the sky and the room into ``folder`` and compile them with oconv; return the octree."""
-    folder = Path(folder)
-    (folder / "room.rad").write_text(scene_text(spec))
-    (folder / "sky.rad").write_text(sky_text(gensky_options, altitude_deg, azimuth_south_deg))
-    return str(oconv([folder / "sky.rad", folder / "room.rad"], folder / "office.oct"))
 
 
 def sun_angles(when, site=(47.6, -122.3)):
     """skylight's sun position: (altitude [deg], azimuth from south towards west [deg])."""
-    from skylight_addon.core.solar import sun_position
 
     pos = sun_position(when, site[0], site[1])
     return 90.0 - float(pos.zenith), (float(pos.azimuth) - 180.0 + 360.0) % 360.0
@@ -107,10 +61,10 @@ def sun_angles(when, site=(47.6, -122.3)):
 
 def skylight_lux(gensky_options, altitude_deg, azimuth_south_deg, samples, seed=0, when=None):
     """skylight's workplane grid [lx] under its gensky-compatible sky (bpy in this process)."""
-    import bpy
+    import bpy  # Blender's module: only what runs in Blender needs it
 
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.render_job import render_scene
-    from skylight_addon.core.site import Site
 
     bpy.ops.wm.open_mainfile(filepath=str(BLEND))
     scene = bpy.context.scene
@@ -121,14 +75,6 @@ def skylight_lux(gensky_options, altitude_deg, azimuth_south_deg, samples, seed=
                               sensor_objects=["workplane"])
         rows = np.loadtxt(Path(out) / "illuminance.csv", delimiter=",", skiprows=1, ndmin=2)
     return rows[:, 6], result
-
-
-def compare(a, b):
-    """MARD of ``a`` against ``b`` [1], Pearson correlation, and both means [lx]."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    return {"mard": float(np.mean(np.abs(a - b) / b)), "correlation": float(np.corrcoef(a, b)[0, 1]),
-            "max_abs_rel": float(np.max(np.abs(a - b) / b)),
-            "mean_skylight_lux": float(a.mean()), "mean_radiance_lux": float(b.mean())}
 
 
 def run_case(sky, when, samples, ad, ab=7, seed=0):
@@ -164,9 +110,6 @@ def main(argv=None):
     parser.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     args = parser.parse_args(argv)
     if args.out:
-        from skylight_addon.core.atomic import check_writable
-        from skylight_addon.core.errors import SkylightError
-
         try:  # before the long runs: fail fast
             Path(args.out).parent.mkdir(parents=True, exist_ok=True)
             check_writable(args.out, args.overwrite)
@@ -188,10 +131,6 @@ def main(argv=None):
     print(f"worst MARD {100 * worst:.2f} % (goal <= 3 %), lowest correlation {lowest:.4f} "
           "(goal >= 0.99)")
     if args.out:
-        from skylight_addon.core.atomic import write_json
-        from skylight_addon.core.provenance import Provenance
-        from skylight_addon.core.site import Site
-
         write_json(args.out, {"cases": results}, overwrite=args.overwrite,
                    provenance=Provenance.of(" ".join(sys.argv), site=Site(47.6, -122.3),
                                             inputs=[BLEND]))

@@ -3,7 +3,7 @@
     python scripts/validate_radiance_import.py [--samples 8192] [--ad 4096] [--seeds 0,1,2]
         [--out out/validate_radiance_import.json] [--overwrite]
 
-Each room of ``tests/radiance_rooms.py`` (``glass_metal``: Radiance glass, metal fins from an
+Each room of ``scripts/validation/rooms.py`` (``glass_metal``: Radiance glass, metal fins from an
 ``!xform -a`` array, a metal shelf, plastic; ``trans_mirror``: a diffusing trans window, a rough
 metal shelf, a mirror) is imported by skylight from its .rad files and rendered under its
 gensky-compatible sky (an oblique clear sky with sun, and an overcast one), and rtrace runs on
@@ -20,7 +20,8 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from tests.radiance_rooms import CASES, SKIES, compare_case  # noqa: E402
+from scripts.validation.rooms import CASES, SKIES, compare_case  # noqa: E402
+from skylight_addon.core.atomic import check_writable, write_json  # noqa: E402
 
 
 def main(argv=None):
@@ -32,8 +33,6 @@ def main(argv=None):
     parser.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     args = parser.parse_args(argv)
     if args.out:
-        from skylight_addon.core.atomic import check_writable
-
         check_writable(args.out, args.overwrite)
     results = []
     print(f"{'case':13s} {'sky':10s} {'seed':>4s} {'ratio':>7s} {'MARD':>6s} {'|z|max':>6s} "
@@ -51,8 +50,6 @@ def main(argv=None):
     worst = max(abs(r["mean_ratio"] - 1) for r in results)
     print(f"worst grid-mean difference {100 * worst:.2f} % (goal <= 2 %)")
     if args.out:
-        from skylight_addon.core.atomic import write_json
-
         write_json(args.out, {"cases": results}, overwrite=args.overwrite)
     return 0 if worst <= 0.02 else 1
 

@@ -16,6 +16,13 @@ import sys
 import time
 from pathlib import Path
 
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from skylight_addon.core.sky import CIESky, sky_texture  # noqa: E402
+from skylight_addon.core.world import WorldLighting  # noqa: E402
+
 SKIES = (*range(1, 16), "overcast")
 SUN_ZENITHS_DEG = (80.0, 55.0, 30.0)
 SUN_AZIMUTH_DEG = 200.0
@@ -23,10 +30,10 @@ SUN_AZIMUTH_DEG = 200.0
 
 def sky_errors(scene, sky, sun_zenith_deg, width):
     """(Dv error, Dv + E_n cos Zs error or None) of one sky, relative [-]."""
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.sensor_probe import render_illuminance_lux
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.world import apply_world
-    from skylight_addon.core.sky import CIESky, sky_texture
-    from skylight_addon.core.world import WorldLighting
 
     model = CIESky(sky, sun_zenith_deg, SUN_AZIMUTH_DEG)
     texture = sky_texture(model, width=width)
@@ -48,9 +55,9 @@ def main(argv=None):
     parser.add_argument("--tolerance", type=float, default=0.01, help="relative tolerance [-]")
     args = parser.parse_args(argv)
 
-    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-    import bpy
+    import bpy  # Blender's module: the validation runs with it
 
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender import sensor_probe
 
     bpy.ops.wm.read_factory_settings(use_empty=True)

@@ -39,11 +39,13 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from scripts.validate_office import (BLEND, RADIANCE_K, SPEC, compare, rtrace_lux,  # noqa: E402
-                                     scene_text)
+from scripts.validation.office import (BLEND, SPEC, compare, gendaylit_args, radiance_sky,  # noqa: E402
+                                       rtrace_lux, scene_text)
+from scripts.validation.radiance import oconv  # noqa: E402
 from skylight_addon.core.office_model import load_spec, workplane_points  # noqa: E402
-from tests.radiance_sky import (GLOWS, gendaylit, gendaylit_values, oconv,  # noqa: E402
-                                sky_function, traced_horizontal_illuminance)
+from skylight_addon.core.atomic import check_writable, write_json  # noqa: E402
+from skylight_addon.core.errors import SkylightError  # noqa: E402
+from skylight_addon.core.weather import site_and_time, read_epw  # noqa: E402
 
 EPW = ROOT.parent / "shared" / "data" / "weather" / "USA_IL_Chicago-OHare.725300_TMY3.epw"
 #: Hours of the year (= records of the file): 06-05 15:00-16:00, 05-07 16:00-17:00 and 02-24
@@ -52,51 +54,12 @@ EPW = ROOT.parent / "shared" / "data" / "weather" / "USA_IL_Chicago-OHare.725300
 #: shadow, which would compare the shadows' models rather than the skies.
 HOURS = {"clear": 3736, "intermediate": 3041, "overcast": 1312}
 SKIES = ("gendaylit", "exact")
-_SUN_SOLID_ANGLE_SR = 2.0 * np.pi * (1.0 - np.cos(np.radians(0.2665)))
-
-
-def gendaylit_args(data, record):
-    """gendaylit's arguments for a record: the middle of its hour, the file's site, meridian
-    and year, its DNI, DHI and dew point."""
-    i = record - 1
-    when = data.sun_instant(i)
-    site = data.site
-    return [when.month, when.day, f"{when.hour + when.minute / 60:.4f}", "-y", when.year,
-            "-a", site.latitude, "-o", -site.longitude, "-m", -15.0 * data.utc_offset_hours,
-            "-W", data.values["direct_normal_irradiance_w_m2"][i],
-            data.values["diffuse_horizontal_irradiance_w_m2"][i],
-            "-d", data.values["dew_point_c"][i]]
-
-
-def radiance_sky(data, record, exact, ground_reflectance=0.2, dew_point_c=None):
-    """gendaylit's sky for a record (module docstring), as it is or with its exact level and
-    ground; with the glows. ``dew_point_c``: gendaylit's dew point in place of the record's."""
-    args = gendaylit_args(data, record)
-    if dew_point_c is not None:
-        args[args.index("-d") + 1] = dew_point_c
-    text = gendaylit(args)
-    if not exact:
-        return text + GLOWS
-    values = gendaylit_values(text)
-    watts, lumens = (gendaylit_values(gendaylit(args + ["-O", n])) for n in (1, 2))
-    dv = float(data.values["diffuse_horizontal_irradiance_w_m2"][record - 1]
-               * lumens["skyfunc"][0] / watts["skyfunc"][0])
-    ev = RADIANCE_K * values["solar_radiance"] * _SUN_SOLID_ANGLE_SR
-    scale = dv / traced_horizontal_illuminance(sky_function(text, blend=False),
-                                               values["sun_direction"])
-    ground = ground_reflectance * (dv + ev * values["sun_direction"][2]) / np.pi / RADIANCE_K
-    skyfunc = values["skyfunc"]
-    lines = text.splitlines()
-    lines[-1] = "10 " + " ".join(f"{v:.6e}" for v in [skyfunc[0] * scale, ground, *skyfunc[2:]])
-    return "\n".join(lines) + "\n" + GLOWS
-
-
 def skylight_lux(data, record, samples, seed=0):
     """skylight's workplane grid [lx] under ``epw:FILE`` at hour ``record`` (bpy here)."""
-    import bpy
+    import bpy  # Blender's module: only what runs in Blender needs it
 
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.render_job import render_scene
-    from skylight_addon.core.weather import site_and_time
 
     bpy.ops.wm.open_mainfile(filepath=str(BLEND))
     spec = f"epw:{data.path}"
@@ -121,7 +84,6 @@ def rtrace_under(sky_text, spec, points, normals, ad, ab):
 
 def run_hour(name, samples, ad, ab=7, seed=0, epw=EPW):
     """One hour: skylight's grid against rtrace's under both Radiance skies (with timings)."""
-    from skylight_addon.core.weather import read_epw
 
     data = read_epw(epw)
     record = HOURS[name]
@@ -160,9 +122,6 @@ def main(argv=None):
               file=sys.stderr)
         return 2
     if args.out:
-        from skylight_addon.core.atomic import check_writable
-        from skylight_addon.core.errors import SkylightError
-
         try:  # before the long runs: fail fast
             Path(args.out).parent.mkdir(parents=True, exist_ok=True)
             check_writable(args.out, args.overwrite)
@@ -186,8 +145,6 @@ def main(argv=None):
           f"{100 * worst['exact']:.2f} % (goal <= 3 %), as it is {100 * worst['gendaylit']:.2f} "
           f"%; lowest correlation {lowest:.4f} (goal >= 0.99)")
     if args.out:
-        from skylight_addon.core.atomic import write_json
-
         write_json(args.out, results, overwrite=args.overwrite)
     return 0 if worst["exact"] <= 0.03 and lowest >= 0.99 else 1
 

@@ -3,7 +3,7 @@ without Dask, on the sample office.
 
 * Direct sun coefficients of suns of the Chicago TMY3 year at the 64 workplane sensors and at
   two unobstructed sensors above the roof, by both methods (camera rays, and one bake per
-  sun): against Radiance's rcontrib -ab 0 on the same room (tests/radiance_annual.py's
+  sun): against Radiance's rcontrib -ab 0 on the same room (scripts/validation/annual.py's
   ``sun_coefficients``, the direct sun of Radiance's 5-phase method) and, above the roof,
   against the analytic cos(i).
 
@@ -88,8 +88,8 @@ def test_direct_sun_coefficients_against_rcontrib(year, office, tmp_path, method
     illuminance but at shadow edges: at most 1 % of the pairs, as a point sensor and the bake's
     1 cm patch see an edge differently), and above the roof cos(i) within 1e-4 (single
     precision normals)."""
-    from radiance_annual import sun_coefficients
-    from scripts.validate_office import scene_text
+    from scripts.validation.annual import sun_coefficients
+    from scripts.validation.office import scene_text
     from skylight_addon.blender.annual_rays import ray_camera_available
     from skylight_addon.core.office_model import load_spec
 

@@ -10,7 +10,7 @@ coefficients cost the same for a day or a year). Compared:
   the first run's (no batch lost or counted twice, Cycles' results independent of the worker);
 * Radiance's 5-phase-style result on epw2wea's tape of the same file (rfluxmtx -ab 7 -ad 4096
   to Reinhart MF 1, gendaymtx, dctimestep; the smeared sun's direct part from rfluxmtx -ab 1
-  in a black room replaced by rcontrib -ab 0 on gendaymtx -D's suns; tests/radiance_annual.py):
+  in a black room replaced by rcontrib -ab 0 on gendaymtx -D's suns; scripts/validation/annual.py):
   DA 300 per sensor within 3 points, sDA 300/50 % and ASE 1000/250 h within 2 points, ASE from
   the direct sun alone, whose year agrees within 1.5 % and hour by hour within 5 % of the
   grid's direct light (gendaymtx's suns are 0.4 degrees from skylight's in the median and
@@ -44,7 +44,7 @@ bpy = pytest.importorskip("bpy")
 pytest.importorskip("dask.distributed")
 
 from conftest import REPO_ROOT, SHARED_DATA  # noqa: E402
-from radiance_annual import five_phase, weather_tape  # noqa: E402
+from scripts.validation.annual import five_phase, weather_tape  # noqa: E402
 
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))  # scripts.validate_annual: the hours' reference

@@ -15,7 +15,7 @@ import pytest
 from skylight_addon.core.annual import reinhart
 from skylight_addon.core.equirect import texel_solid_angles_sr
 
-from radiance_sky import fibonacci_directions, radiance_env, radiance_tool
+from scripts.validation.radiance import fibonacci_directions, radiance_env, radiance_tool
 
 
 def rcalc_bins(directions, mf, expression="rbin"):

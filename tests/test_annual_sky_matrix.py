@@ -19,7 +19,7 @@ from skylight_addon.core.annual.sky_matrix import sky_matrix
 from skylight_addon.core.weather import read_epw
 
 from conftest import SHARED_DATA
-from radiance_annual import SKY_COLOUR, RADIANCE_WEIGHTS, gendaymtx, weather_tape
+from scripts.validation.annual import SKY_COLOUR, RADIANCE_WEIGHTS, gendaymtx, weather_tape
 
 EPW = "USA_IL_Chicago-OHare.725300_TMY3.epw"
 

@@ -304,7 +304,7 @@ def _rtrace_plate(line, folder):
     0.265/0.670/0.065 weighting: for glass a ray at normal incidence reflected from the pane
     under a uniform sky of radiance 1 (black below) and one through it; otherwise the
     irradiance 0.5 m above (facing down) and below (facing up) over pi (rtrace -I -ab 2)."""
-    radiance = pytest.importorskip("tests.radiance_sky")
+    radiance = pytest.importorskip("scripts.validation.radiance")
     if radiance.radiance_dir() is None:
         pytest.skip("pyradiance is not installed")
     kind, rest = line.split()[0], " ".join(line.split()[1:])
@@ -433,12 +433,12 @@ def test_sample_office_states_its_spec(blank_blender, tmp_path, capsys):
 @pytest.mark.blender
 @pytest.mark.parametrize("case", ["glass_metal", "trans_mirror"])
 def test_imported_radiance_room(blank_blender, tmp_path, capsys, case):
-    """A Radiance room (tests/radiance_rooms.py) imported by skylight and saved, then
+    """A Radiance room (scripts/validation/rooms.py) imported by skylight and saved, then
     check-materials: the glass or trans pane is the scene's glazing, and every material states
     what rtrace reads of a plate of its own line in the room's materials.rad (as in the test
     above: 0.003, a rough metal's Cycles lobe within 2 %)."""
     from skylight_addon.blender.radiance_import import import_radiance
-    from tests.radiance_rooms import write_room
+    from scripts.validation.rooms import write_room
 
     scene_rad, points = write_room(tmp_path / "room", case)
     bpy = blank_blender

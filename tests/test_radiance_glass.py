@@ -34,7 +34,7 @@ def _sun_directions():
 def rtrace_transmittance(transmissivity, directions, tmp_path):
     """Radiance's T(theta): rtrace -I -ab 0 under a large horizontal glass pane, one octree per
     sun direction, over the same without the pane."""
-    radiance = pytest.importorskip("tests.radiance_sky")
+    radiance = pytest.importorskip("scripts.validation.radiance")
     if radiance.radiance_dir() is None:
         pytest.skip("pyradiance is not installed")
     out = []

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.radiance_rooms import SKIES, rtrace_grid, skylight_grid, write_room
+from scripts.validation.rooms import SKIES, rtrace_grid, skylight_grid, write_room
 
 pytestmark = pytest.mark.blender
 bpy = pytest.importorskip("bpy")
@@ -35,7 +35,7 @@ def importer(blank_blender):
 
 
 def _radiance_bbox(scene_rad):
-    from tests.radiance_sky import radiance_dir
+    from scripts.validation.radiance import radiance_dir
 
     folder = radiance_dir()
     if folder is None:
@@ -163,7 +163,7 @@ def test_each_material_in_a_room_matches_rtrace(tmp_path, case, sky):
     within 2 %, and per sensor within the two programs' noise (the difference over the
     combined standard error: at most 4, and at most 2 for 80 % of the sensors).
     ``scripts/validate_radiance_import.py`` runs the same at full size over three seeds."""
-    from tests.radiance_rooms import compare_case
+    from scripts.validation.rooms import compare_case
 
     r = compare_case(tmp_path, case, sky, samples=8192, ad=4096, rtrace_runs=2)
     assert r["mean_ratio"] == pytest.approx(1.0, abs=0.02), r

@@ -23,7 +23,7 @@ from skylight_addon.core.radiance import MaterialSpec, glass_transmittance
 
 pytestmark = pytest.mark.blender
 bpy = pytest.importorskip("bpy")
-radiance = pytest.importorskip("tests.radiance_sky")
+radiance = pytest.importorskip("scripts.validation.radiance")
 
 SUN = np.array([np.sin(np.radians(40.0)), 0.0, np.cos(np.radians(40.0))])
 #: Sensors: reference above facing up, two above facing down, one below facing up.

@@ -17,11 +17,11 @@ from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.radiance import (MaterialSpec, ReadLimits, material_spec, read_points,
                                           read_scene, surface_polygons)
 from skylight_addon.core.radiance.geometry import meshes_by_material, segments_for
-from tests.radiance_rooms import write_room
+from scripts.validation.rooms import write_room
 
 
 def _radiance_bin():
-    from tests.radiance_sky import radiance_dir
+    from scripts.validation.radiance import radiance_dir
 
     folder = radiance_dir()
     if folder is None:

@@ -19,7 +19,7 @@ from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.sky import SKY_TYPES, CIESky, relative_luminance
 from skylight_addon.core.sky import levels
 
-from radiance_sky import gensky, printed_values, trace_sky
+from scripts.validation.radiance import gensky, printed_values, trace_sky
 
 #: CIE S 011/E:2003 table 1: type: (a, b, c, d, e).
 PUBLISHED = {

@@ -17,8 +17,9 @@ import pytest
 from skylight_addon.core.equirect import angles_from_direction
 from skylight_addon.core.skyfit import FitOptions, fit_sky
 
-from radiance_sky import (gendaylit, gendaylit_values, gensky, oconv, printed_values,
-                          radiance_dir, radiance_env, radiance_tool, sky_scene)
+from scripts.validation.radiance import (gendaylit, gendaylit_values, gensky, oconv,
+                                         printed_values, radiance_dir, radiance_env, radiance_tool,
+                                         sky_scene)
 
 pytestmark = pytest.mark.skipif(radiance_dir() is None, reason="pyradiance is not installed")
 

@@ -15,7 +15,8 @@ from skylight_addon.core.constants import K_LM_PER_W
 from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.sky import GenskySky, parse_gensky_options
 
-from radiance_sky import fibonacci_directions, gensky, printed_values, sun_irradiance, trace_sky
+from scripts.validation.radiance import (fibonacci_directions, gensky, printed_values,
+                                         sun_irradiance, trace_sky)
 
 #: (altitude, gensky azimuth from south towards west) [degrees].
 SUN_POSITIONS = ((8.0, -75.0), (35.0, 20.0), (62.0, 160.0))

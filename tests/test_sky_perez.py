@@ -28,8 +28,8 @@ from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.sky import PerezSky, sky_texture
 from skylight_addon.core.sky.perez import parse_perez_options
 
-from radiance_sky import (gendaylit, gendaylit_values, sky_function, sun_irradiance,
-                          traced_horizontal_illuminance, trace_sky)
+from scripts.validation.radiance import (gendaylit, gendaylit_values, sky_function, sun_irradiance,
+                                         traced_horizontal_illuminance, trace_sky)
 
 CHICAGO = ["-a", 41.98, "-o", 87.92, "-m", 90]
 #: (EPW line, month, day, hour ending, DNI [W/m2], DHI [W/m2], dew point [deg C]) of the Chicago

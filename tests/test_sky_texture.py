@@ -19,7 +19,7 @@ from skylight_addon.core.equirect import (direction_from_angles, direction_to_pi
 from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.sky import CIESky, GenskySky, sky_texture
 
-from radiance_sky import gensky, trace_sky
+from scripts.validation.radiance import gensky, trace_sky
 
 
 def _row_cosine_solid_angles(width):
@@ -214,7 +214,7 @@ def test_world_from_cie_spec_levels_sun_and_errors():
 def test_gensky_spec_with_dv_is_gensky_minus_B():
     """A Dv given to a gensky spec is gensky's -B Dv / K: the same printed zenith radiance."""
     from skylight_addon.core.lighting import world_from_spec
-    from radiance_sky import printed_values
+    from scripts.validation.radiance import printed_values
 
     site, when = _site_time()
     lighting = world_from_spec("gensky:-c", site, when, diffuse_horizontal_lux=17900.0, width=64)

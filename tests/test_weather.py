@@ -18,7 +18,7 @@ from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.weather import (TYPICAL_YEAR, read_epw, read_wea, read_weather,
                                          weather_hours)
 
-from radiance_sky import radiance_env, radiance_tool
+from scripts.validation.radiance import radiance_env, radiance_tool
 
 EPW = (Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "weather"
        / "USA_IL_Chicago-OHare.725300_TMY3.epw")

@@ -21,7 +21,7 @@ from skylight_addon.core.lighting import world_from_spec
 from skylight_addon.core.weather import read_weather, record_sky, site_and_time
 from skylight_addon.core.weather.sky_options import closure_check, with_options
 
-from radiance_sky import gendaylit, gendaylit_values
+from scripts.validation.radiance import gendaylit, gendaylit_values
 from test_weather_sky import EPW
 
 pytestmark = pytest.mark.skipif(not EPW.is_file(), reason=f"{EPW} (shared data) is absent")

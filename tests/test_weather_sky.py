@@ -20,7 +20,7 @@ from skylight_addon.core.errors import SkylightError
 from skylight_addon.core.lighting import world_from_spec
 from skylight_addon.core.weather import site_and_time
 
-from radiance_sky import gendaylit, gendaylit_values, radiance_env, radiance_tool
+from scripts.validation.radiance import gendaylit, gendaylit_values, radiance_env, radiance_tool
 
 ROOT = Path(__file__).resolve().parent.parent
 EPW = ROOT.parent / "shared" / "data" / "weather" / "USA_IL_Chicago-OHare.725300_TMY3.epw"

@@ -174,7 +174,7 @@ class _Cluster:
 
     def __init__(self, scheduler, workers, connect_timeout_s=CONNECT_TIMEOUT_S):
         try:
-            from dask.distributed import Client, LocalCluster
+            from dask.distributed import Client, LocalCluster  # optional: the annual cluster alone
         except ImportError:
             raise SkylightError("the annual job needs Dask: pip install 'dask[distributed]'") \
                 from None
@@ -561,7 +561,7 @@ def _run_batches(client, bake, job, batches, results, placement=None):
     cancel (KeyboardInterrupt, or the generator closed) cancels what is still queued.
     ``placement`` (a dict) is filled with the tasks each worker ran and the compute seconds
     of each kind of task, ``seconds_KIND`` (Dask's task stream)."""
-    from dask.distributed import as_completed, get_task_stream
+    from dask.distributed import as_completed, get_task_stream  # optional: the annual cluster alone
 
     copies = job_copies(client, job)
     # The direct suns first (a pass's metrics need them), then the passes in their order.

@@ -85,7 +85,7 @@ def camera_shader(points, directions):
 
 def compile_shader(source):
     """Cycles' OSL compiler's bytecode of ``source``."""
-    import _cycles
+    import _cycles  # exists inside Blender only
 
     folder = tempfile.mkdtemp(prefix="skylight-osl-")
     osl, oso = os.path.join(folder, "rays.osl"), os.path.join(folder, "rays.oso")

@@ -120,7 +120,7 @@ def bake_task(job, batch):
     task's own thread. Blender's module must be loaded and used by one thread, and a worker
     loads a task's function in another (its event loop's); this function imports nothing of
     Blender until it runs."""
-    from ..blender.annual_bake import bake_batch
+    from ..blender.annual_bake import bake_batch  # needs bpy: only what runs in Blender imports it
 
     return bake_batch(job, batch)
 
@@ -136,7 +136,7 @@ def run(args):
         import bpy  # noqa: F401
     except ImportError:
         raise SkylightError("annual needs the bpy module (pip install bpy)") from None
-    from ..blender.annual_job import run_annual
+    from ..blender.annual_job import run_annual  # needs bpy: only what runs in Blender imports it
 
     result = run_annual(
         args.blend, args.epw, args.out, mf=args.mf, samples=samples, seed=seed,

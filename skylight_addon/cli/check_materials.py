@@ -55,9 +55,10 @@ def add_parser(subparsers):
 
 def _load(path):
     """Open or import ``path`` into Blender (IMPORTERS)."""
-    import bpy
+    import bpy  # Blender's module: only what runs in Blender needs it
 
-    from ..blender.blendfile import open_blend
+    from ..blender.blendfile import open_blend  # needs bpy: only what runs in Blender imports it
+    # needs bpy: only what runs in Blender imports it
     from ..blender.materials_check import import_model
 
     if IMPORTERS[path.suffix.lower()] is None:
@@ -88,11 +89,13 @@ def run(args):
     if args.out and Path(args.out).suffix.lower() != ".blend":
         raise SkylightError(f"--out {args.out}: the scene is saved as a .blend")
     try:
-        import bpy
+        import bpy  # Blender's module: only what runs in Blender needs it
     except ImportError:
         raise SkylightError("check-materials needs Blender or the bpy module (pip install bpy)"
                             ) from None
+    # needs bpy: only what runs in Blender imports it
     from ..blender.console import blender_stdout_to
+    # needs bpy: only what runs in Blender imports it
     from ..blender.materials_check import apply_lm83, check_scene
 
     if args.out:

@@ -108,11 +108,12 @@ def _object_regions(args, specs, shape):
         raise SkylightError(f"--regions {names}: no such mask file; scene objects need the "
                             "scene: give --blend FILE.blend")
     try:
-        import bpy
+        import bpy  # Blender's module: only what runs in Blender needs it
     except ImportError:
         raise SkylightError("regions of scene objects need Blender or the bpy module (pip "
                             "install bpy)") from None
-    from ..blender.blendfile import open_blend
+    from ..blender.blendfile import open_blend  # needs bpy: only what runs in Blender imports it
+    # needs bpy: only what runs in Blender imports it
     from ..blender.scene_regions import object_labels
 
     render = read_image(args.simulated[0])

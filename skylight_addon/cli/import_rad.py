@@ -75,10 +75,13 @@ def run(args):
         raise SkylightError(f"the folder of --out {out} does not exist; make it first")
     check_writable(out, args.overwrite)  # before the import's work
 
-    import bpy
+    import bpy  # Blender's module: only what runs in Blender needs it
 
+    # needs bpy: only what runs in Blender imports it
     from ..blender.console import blender_stdout_to
+    # needs bpy: only what runs in Blender imports it
     from ..blender.radiance_import import import_radiance
+    # needs bpy: only what runs in Blender imports it
     from ..blender.render_setup import configure_measurement_render
 
     with blender_stdout_to("stderr"):  # Blender's own messages stay off stdout

@@ -290,11 +290,11 @@ def run(args):
     site, when = site_and_time(args.sky, parse_site(args.site) if args.site else None,
                                parse_time(args.time) if args.time else None, args.hour)
     try:
-        import bpy
+        import bpy  # Blender's module: only what runs in Blender needs it
     except ImportError:
         raise SkylightError("render needs Blender or the bpy module (pip install bpy)") from None
-    from ..blender.blendfile import open_blend
-    from ..blender.render_job import render_scene
+    from ..blender.blendfile import open_blend  # needs bpy: only what runs in Blender imports it
+    from ..blender.render_job import render_scene  # needs bpy: only what runs in Blender imports it
 
     if args.blend:
         open_blend(args.blend)

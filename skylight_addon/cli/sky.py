@@ -243,12 +243,13 @@ def write_equirect(path, lighting, provenance, overwrite=False):
 def save_blend(blend_in, blend_out, lighting, overwrite=False):
     """Open ``blend_in`` (or keep the current file), apply the sky and sun, save ``blend_out``."""
     try:
-        import bpy
+        import bpy  # Blender's module: only what runs in Blender needs it
     except ImportError:
         raise SkylightError("--save needs Blender or the bpy module (pip install bpy)") from None
-    from ..blender.blendfile import open_blend
+    from ..blender.blendfile import open_blend  # needs bpy: only what runs in Blender imports it
+    # needs bpy: only what runs in Blender imports it
     from ..blender.console import blender_stdout_to
-    from ..blender.world import apply_world
+    from ..blender.world import apply_world  # needs bpy: only what runs in Blender imports it
 
     with blender_stdout_to("stderr"):
         if blend_in:

@@ -543,9 +543,9 @@ def _lock(handle):
     """Lock the open file ``handle`` for this process without waiting (OSError when another
     process holds it). The lock goes with the process, however it ends."""
     try:
-        import fcntl
+        import fcntl  # POSIX only
     except ImportError:  # Windows
-        import msvcrt
+        import msvcrt  # Windows only
 
         handle.seek(0)
         msvcrt.locking(handle.fileno(), msvcrt.LK_NBLCK, 1)

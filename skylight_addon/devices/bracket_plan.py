@@ -312,7 +312,7 @@ def exposure_stats(image, saturation_level=250, black_level=8):
     if isinstance(image, np.ndarray):
         luma = image if image.ndim == 2 else image[..., :3] @ np.array([0.299, 0.587, 0.114])
     else:
-        from PIL import Image
+        from PIL import Image  # optional wheel (core.optional)
 
         with Image.open(image) as im:
             im.draft("L", (max(256, im.width // 8), max(256, im.height // 8)))

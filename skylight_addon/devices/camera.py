@@ -62,7 +62,7 @@ class SettingNotTaken(CameraError):
 def import_gphoto2():
     """The python-gphoto2 module, or SkylightError saying that capture is unavailable here."""
     try:
-        import gphoto2
+        import gphoto2  # optional: no Windows wheels
     except ImportError as err:
         raise SkylightError(
             "camera features are unavailable on this system: python-gphoto2 cannot be imported "

@@ -25,6 +25,7 @@ from ...devices.capture import PlanSettings, CaptureRequest, NewSession, run_cap
 from ...devices.meters import MeterSettings, list_ports
 from ...devices.session import has_session, SessionCancelled
 from ...devices.session_sky import sky_from_session
+from ..site_settings import site_from_settings
 from ..world import apply_world
 
 #: The panel's names of the plan's shutter settings, for its error messages.
@@ -74,10 +75,8 @@ def _site(scene):
     if settings is None:
         return None
     try:
-        from ..site_settings import site_from_settings
-
         return site_from_settings(settings)
-    except (ImportError, SkylightError):
+    except SkylightError:
         return None
 
 

@@ -130,7 +130,7 @@ class Misregistration:
     def apply(self, values, order=1, fill=np.nan):
         """``values`` (H, W) or (H, W, C) of the render, moved onto the captured picture
         (bilinear, or nearest with ``order`` 0); ``fill`` where they come from outside it."""
-        from scipy.ndimage import map_coordinates
+        from scipy.ndimage import map_coordinates  # optional wheel (core.optional)
 
         data = np.asarray(values)
         row, col = self.source_positions(data.shape[:2])
@@ -205,7 +205,7 @@ def _phase_correlation(a, b, axes):
 
 
 def _polar(values, model, n_angles, n_radii):
-    from scipy.ndimage import map_coordinates
+    from scipy.ndimage import map_coordinates  # optional wheel (core.optional)
 
     radii = np.linspace(*POLAR_RADII, n_radii)
     angles = 2 * np.pi * np.arange(n_angles) / n_angles
@@ -288,7 +288,7 @@ def _refined(reference, moving, weights, estimate, blur_px):
     and a gain and offset between the logarithms, until a step moves less than STEP_PX. The
     luminance is blurred and moved as it is (linear), as a lens and a pixel integrate it, and
     compared in logarithms."""
-    from scipy.ndimage import gaussian_filter
+    from scipy.ndimage import gaussian_filter  # optional wheel (core.optional)
 
     ref = np.log10(gaussian_filter(reference, blur_px) if blur_px else reference)
     mov = gaussian_filter(moving, blur_px) if blur_px else moving

@@ -356,7 +356,7 @@ def onto_photograph(rgb, lens, model):
     """
     if not lens.resample:
         return rgb
-    from scipy.ndimage import map_coordinates
+    from scipy.ndimage import map_coordinates  # optional wheel (core.optional)
 
     row, col = lens.positions_of(model)
     inside = np.isfinite(row)

@@ -85,7 +85,7 @@ def parse_region_specs(texts):
 
 def mask_region(name, path, shape):
     """The region of a mask picture (module doc) for pictures of ``shape`` (H, W)."""
-    from PIL import Image
+    from PIL import Image  # optional wheel (core.optional)
 
     try:
         with Image.open(path) as picture:

@@ -64,7 +64,7 @@ def detect_circle(rgb, relative_threshold=1e-3):
     """
 
     require("scipy", "Image circle detection")
-    from scipy import ndimage
+    from scipy import ndimage  # optional wheel (core.optional)
 
     y = relative_luminance(rgb)
     height, width = y.shape

@@ -27,7 +27,7 @@ TASK_COLOUR = (60, 110, 255)
 
 
 def _outline(mask):
-    from scipy import ndimage
+    from scipy import ndimage  # optional wheel (core.optional)
 
     return mask & ~ndimage.binary_erosion(mask, border_value=0)
 
@@ -41,7 +41,7 @@ def check_picture(rgb, result):
         The picture evaluated (scene-linear).
     result : core.glare.GlareResult
     """
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw  # optional wheel (core.optional)
 
     grey = log_tone_map(np.repeat(relative_luminance(rgb)[..., None], 3, axis=-1))[..., 0]
     # the darkest lit level stays visible (dark grey), the surround of the image circle black

@@ -55,7 +55,7 @@ def link_pixels(mask, directions_of, merge_angle_rad):
         Number of groups.
     """
     require("scipy", "Glare source grouping")
-    from scipy import ndimage
+    from scipy import ndimage  # optional wheel (core.optional)
 
     labels, n = ndimage.label(mask, structure=_EIGHT)
     if n <= 1:
@@ -78,9 +78,9 @@ def link_pixels(mask, directions_of, merge_angle_rad):
 def _join_within(points, groups, n_groups, chord):
     """Root group of each of ``n_groups`` groups after joining every two groups with points
     (N, 3) at most ``chord`` apart; ``groups`` (N,) gives each point's group (0-based)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
+    from scipy.sparse import coo_matrix  # optional wheel (core.optional)
+    from scipy.sparse.csgraph import connected_components  # optional wheel (core.optional)
+    from scipy.spatial import cKDTree  # optional wheel (core.optional)
 
     edge = chord / math.sqrt(3.0)        # a cell's diagonal is the chord: its points are linked
     keys = np.floor(points / edge).astype(np.int64)

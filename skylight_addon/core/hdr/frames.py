@@ -223,7 +223,7 @@ def _probe_oiio(path):
 
 
 def _probe_oiio_held(path):
-    import OpenImageIO as oiio
+    import OpenImageIO as oiio  # optional: Blender ships it, a plain Python may lack it
 
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
@@ -263,7 +263,7 @@ def _read_oiio_pixels(path, bit_depth):
 
 
 def _read_oiio_pixels_held(path, bit_depth):
-    import OpenImageIO as oiio
+    import OpenImageIO as oiio  # optional: Blender ships it, a plain Python may lack it
 
     inp = oiio.ImageInput.open(str(path))
     if inp is None:

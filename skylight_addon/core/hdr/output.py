@@ -57,7 +57,7 @@ def _capdate(metadata):
 def _write_mask_png(path, mask, overwrite, provenance):
     """The saturation mask as an 8-bit grey PNG (255 = saturated in every frame, its value a
     lower bound) with the merge's record in its text chunks (core/imageio/png.py)."""
-    from PIL import Image
+    from PIL import Image  # optional wheel (core.optional)
 
 
     picture = Image.fromarray(np.where(mask, 255, 0).astype(np.uint8))  # 2-D uint8: grey "L"

@@ -109,7 +109,7 @@ def solve_debevec(codes, log_exposures, smoothness=30.0, weights=None, levels=LE
         ln E_i of the samples.
     """
     require("scipy", "Camera response recovery")
-    import scipy.sparse as sp
+    import scipy.sparse as sp  # optional wheel (core.optional)
 
     z = np.asarray(codes, dtype=np.int64)
     b_j = np.asarray(log_exposures, dtype=np.float64)

@@ -381,7 +381,7 @@ def preview_image(result, size=512):
     """An 8-bit preview (H, W, 3) of the picture: log tone map, the image circle and the sources."""
 
     require("PIL", "The import preview")
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw  # optional wheel (core.optional)
 
 
     m = result.working_model or result.model
@@ -453,7 +453,7 @@ def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr
     """
 
     require("PIL", "The import preview")
-    from PIL import Image
+    from PIL import Image  # optional wheel (core.optional)
 
 
     paths = import_output_paths(out_dir, overwrite, texture_name)

@@ -198,7 +198,7 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
     idx = np.flatnonzero(over.ravel())
     if idx.size:
         require("scipy", "Source extraction")
-        from scipy.spatial import cKDTree
+        from scipy.spatial import cKDTree  # optional wheel (core.optional)
 
         m_flat = moment.reshape(-1, 3)[idx]
         dirs = m_flat / np.linalg.norm(m_flat, axis=1, keepdims=True)

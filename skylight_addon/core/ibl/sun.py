@@ -49,7 +49,7 @@ def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3,
     """
 
     require("scipy", "Saturated sun detection")
-    from scipy import ndimage
+    from scipy import ndimage  # optional wheel (core.optional)
 
     lum = np.where(omega_sr > 0, lum_cd_m2, 0.0)
     peak = float(lum.max())
@@ -84,7 +84,7 @@ def load_saturation_mask(image, shape):
         sidecar = path.with_name(path.stem + ".saturated.png")
         if sidecar.is_file():
             require("PIL", "Reading the saturation mask")
-            from PIL import Image
+            from PIL import Image  # optional wheel (core.optional)
 
             mask = np.asarray(Image.open(sidecar).convert("L")) > 127
             if mask.shape != tuple(shape):

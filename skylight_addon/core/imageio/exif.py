@@ -60,7 +60,7 @@ def exif_facts(spec):
 def read_exif(path):
     """The EXIF facts of the picture at ``path`` (:func:`exif_facts`); all None for a file
     OpenImageIO cannot open (a camera's raw format it does not read, say)."""
-    import OpenImageIO as oiio
+    import OpenImageIO as oiio  # optional: Blender ships it, a plain Python may lack it
 
     image = oiio.ImageInput.open(str(path))
     if image is None:

@@ -17,7 +17,7 @@ from ..provenance import Provenance, as_provenance
 
 def png_metadata(provenance=None):
     """The text chunks of ``provenance`` (an empty record when None) as a Pillow ``PngInfo``."""
-    from PIL.PngImagePlugin import PngInfo
+    from PIL.PngImagePlugin import PngInfo  # optional wheel (core.optional)
 
     info = PngInfo()
     for keyword, text in (provenance or Provenance()).png_text_chunks().items():

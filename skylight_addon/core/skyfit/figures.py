@@ -86,7 +86,7 @@ def fit_figure(photo, model, label, size=256):
     """The figure: photograph | fitted sky | residual, with titles, as a PIL image."""
 
     require("PIL", "The fit figure")
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw  # optional wheel (core.optional)
 
     a, b, (lo, hi) = luminance_domes(photo, model, size)
     c = residual_dome(photo, model, size)
@@ -109,6 +109,6 @@ def residual_figure(photo, model, size=256):
     """The residual map alone, as a PIL image."""
 
     require("PIL", "The residual map")
-    from PIL import Image
+    from PIL import Image  # optional wheel (core.optional)
 
     return Image.fromarray(np.clip(residual_dome(photo, model, size), 0, 255).astype(np.uint8))

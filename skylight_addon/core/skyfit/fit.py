@@ -233,7 +233,7 @@ def _free_coefficients(obs, start, terms, sun_zenith):
     """The five Perez coefficients fitted freely from ``start`` (scipy's least_squares on the
     log ratios); None without scipy."""
     try:  # scipy is optional: the (eps, Delta) fit stands without it
-        from scipy.optimize import least_squares
+        from scipy.optimize import least_squares  # optional wheel (core.optional)
     except ImportError:
         return None
     photo = obs.patch_lum[obs.valid]

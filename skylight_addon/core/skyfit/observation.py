@@ -222,7 +222,7 @@ def _reduce_mask(mask, working, shape):
 
 def _read_mask(path, shape):
     require("PIL", "Reading the obstruction mask")
-    from PIL import Image
+    from PIL import Image  # optional wheel (core.optional)
 
     if not Path(path).is_file():
         raise SkylightError(f"mask picture {path} does not exist; check the path")

@@ -142,7 +142,7 @@ def open_meter(model, port, **options):
 
 def list_ports():
     """Serial ports found on this computer: a list of dicts (device, description, hwid)."""
-    from serial.tools import list_ports as _lp
+    from serial.tools import list_ports as _lp  # optional: the meters alone need pyserial
 
     return [{"device": p.device, "description": p.description, "hwid": p.hwid}
             for p in sorted(_lp.comports(), key=lambda p: p.device)]

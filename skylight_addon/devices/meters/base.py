@@ -120,7 +120,7 @@ class Meter:
             return self
         factory = self._serial_factory
         if factory is None:
-            import serial
+            import serial  # optional: the meters alone need pyserial
 
             factory = serial.serial_for_url
         try:

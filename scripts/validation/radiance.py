@@ -1,6 +1,6 @@
 """Radiance itself, from the pyradiance wheel, as the peer of the sky tests, the sky benchmark
 and the office validation (``benchmarks/bench_sky.py`` and ``scripts/validate_office.py`` import
-it as ``tests.radiance_sky`` with the repository root on ``sys.path``; pyradiance is a test-only
+it as ``scripts.validation.radiance`` with the repository root on ``sys.path``; pyradiance is a test-only
 dependency, so this lives beside the tests and not in the add-on).
 
 ``radiance_tool(name)`` and ``radiance_env()`` run any Radiance program of the wheel;
@@ -52,7 +52,7 @@ ground_glow source ground
 def radiance_dir():
     """The pyradiance package folder (bin/ and lib/), or None when pyradiance is missing."""
     try:
-        import pyradiance
+        import pyradiance  # the validations' peer, not skylight's
     except ImportError:
         return None
     folder = Path(pyradiance.__file__).resolve().parent

@@ -18,10 +18,12 @@ import os
 import subprocess
 import tempfile
 from pathlib import Path
+import datetime as dt
 
 import numpy as np
 
-from tests.radiance_sky import gensky, radiance_dir, radiance_env, radiance_tool, sky_scene
+from .radiance import gensky, radiance_dir, radiance_env, radiance_tool, sky_scene
+from skylight_addon.core.site import Site
 
 #: Radiance's luminous efficacy and RGB luminance weights for its standard primaries.
 RADIANCE_K = 179.0
@@ -188,14 +190,15 @@ def rtrace_grid(scene_rad, points_file, gensky_args, ab=7, ad=2048, lw=1e-6):
 def skylight_grid(scene_rad, points_file, gensky_args, samples, seed=0):
     """skylight's illuminance [lx] and its standard error at the sensors: the scene imported by
     ``import_radiance`` into a fresh file, measured by the render job under ``gensky:ARGS``."""
-    import datetime as dt
 
-    import bpy
+    import bpy  # Blender's module: only what runs in Blender needs it
 
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.radiance_import import import_radiance
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.render_job import render_scene
+    # needs bpy: only what runs in Blender imports it
     from skylight_addon.blender.render_setup import configure_measurement_render
-    from skylight_addon.core.site import Site
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene

@@ -1,6 +1,5 @@
-"""Radiance's annual daylight tools from the pyradiance wheel, as the peer of the annual tests,
-``scripts/validate_annual.py`` and ``benchmarks/bench_annual.py`` (imported as
-``tests.radiance_annual`` with the repository root on ``sys.path``, or directly by the tests).
+"""Radiance's annual daylight tools from the pyradiance wheel, the peer of the annual tests,
+``scripts/validate_annual.py`` and ``benchmarks/bench_annual.py``.
 
 ``weather_tape(epw, folder)`` converts an EPW with Radiance's epw2wea; ``gendaymtx(wea, args)``
 returns gendaymtx's matrix as (records, patches) luminance / K [W/(sr m2)] with Radiance's RGB
@@ -10,14 +9,15 @@ suns of 1 lx at the sensors, for any sun directions.
 """
 
 import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
 
-try:
-    from radiance_sky import radiance_env, radiance_tool
-except ImportError:  # imported as tests.radiance_annual
-    from tests.radiance_sky import radiance_env, radiance_tool
+from skylight_addon.core.annual.reinhart import patch_count
+
+from .office import scene_text
+from .radiance import oconv, radiance_env, radiance_tool
 
 #: Radiance's RGB luminance weights and gendaymtx's sky colour.
 RADIANCE_WEIGHTS = np.array([0.265, 0.670, 0.065])
@@ -41,8 +41,6 @@ def read_matrix(data, rows, columns):
 def gendaymtx(wea, args=(), mf=1, records=8760):
     """gendaymtx's sky matrix of ``wea`` with ``args`` (e.g. ["-s"]): (records, patches)
     luminance / K [W/(sr m2)]."""
-    from skylight_addon.core.annual.reinhart import patch_count
-
     out = subprocess.run([radiance_tool("gendaymtx"), "-h", "-of", "-m", str(mf), *args,
                           str(wea)], check=True, capture_output=True, env=radiance_env()).stdout
     return read_matrix(out, patch_count(mf), records)
@@ -127,8 +125,6 @@ def dctimestep(matrix, sky, folder, name):
 def direct_suns(room_text, suns, modifiers, points, normals, folder, records, sun_records):
     """rcontrib -ab 0's direct sun of every gendaymtx -D sun at the sensors, placed in its
     record: (records, sensors) illuminance [lx]."""
-    from tests.radiance_sky import oconv
-
     folder = Path(folder)
     (folder / "room.rad").write_text(room_text)
     octree = oconv([suns, folder / "room.rad"], folder / "suns.oct")
@@ -174,10 +170,6 @@ def five_phase(spec, points, normals, wea, hours_of_year, folder, mf=1, ab=7, ad
     direct part (rfluxmtx -ab 1 in a black room times gendaymtx -d), plus the direct sun of
     gendaymtx -D's suns (rcontrib -ab 0). Also the direct sun alone, and the seconds taken.
     ``hours_of_year``: the 0-based hour of the year of each of the tape's records."""
-    import time
-
-    from scripts.validate_office import scene_text
-
     folder = Path(folder)
     started = time.time()
     for name, args in (("sky.mtx", []), ("sun.mtx", ["-d"])):
