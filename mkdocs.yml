@@ -62,6 +62,7 @@ nav:
       - Old spellings: deprecations.md
   - Developers:
       - Layout: layout.md
+      - Architecture: architecture.md
       - Python API:
           - api/index.md
           - api/photometry.md
