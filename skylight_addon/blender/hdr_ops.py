@@ -27,7 +27,7 @@ from ..core.errors import SkylightError
 from .jobs import JobOperator, Worker
 from .lens import PROJECTION_ITEMS, saved_under_old_name
 from .reporting import reports_errors
-from .sidebar import DaylightPanel, order_of
+from .sidebar import DaylightPanel, DaylightSubPanel, order_of, split
 from .user_paths import absolute_path
 from ..core.deprecation import deprecation_note
 from ..core.hdr.pipeline import parse_numbers, parse_lens, AssembleOptions, assemble_hdr
@@ -367,12 +367,6 @@ class SKYLIGHT_OT_import_assembled_sky(bpy.types.Operator):
         return {"FINISHED"}
 
 
-def _split(layout):
-    layout.use_property_split = True
-    layout.use_property_decorate = False
-    return layout
-
-
 class SKYLIGHT_PT_hdr(DaylightPanel, bpy.types.Panel):
     """HDR assembly in the 3D View's Daylight tab: the buttons, then a sub-panel per stage."""
 
@@ -383,7 +377,7 @@ class SKYLIGHT_PT_hdr(DaylightPanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.skylight_hdr
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(s, "frames_folder")
         layout.prop(s, "output_path")
         column = layout.column()
@@ -401,9 +395,8 @@ class SKYLIGHT_PT_hdr(DaylightPanel, bpy.types.Panel):
             layout.operator(SKYLIGHT_OT_import_assembled_sky.bl_idname, icon="WORLD")
 
 
-class _HdrSubPanel(DaylightPanel):
+class _HdrSubPanel(DaylightSubPanel):
     bl_parent_id = "SKYLIGHT_PT_hdr"
-    bl_options = {"DEFAULT_CLOSED"}
 
 
 class SKYLIGHT_PT_hdr_response(_HdrSubPanel, bpy.types.Panel):
@@ -412,7 +405,7 @@ class SKYLIGHT_PT_hdr_response(_HdrSubPanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.skylight_hdr
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(s, "response")
         layout.prop(s, "profile_path" if s.response == "PROFILE" else "save_profile_path")
         layout.prop(s, "exposure_list")
@@ -428,7 +421,7 @@ class SKYLIGHT_PT_hdr_lens(_HdrSubPanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.skylight_hdr
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(s, "projection")
         layout.prop(s, "field_of_view")
         column = layout.column(align=True)
@@ -447,7 +440,7 @@ class SKYLIGHT_PT_hdr_nd(_HdrSubPanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.skylight_hdr
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(s, "nd_transmittance")
         layout.prop(s, "nd_all_frames")
         if not s.nd_all_frames:
@@ -466,7 +459,7 @@ class SKYLIGHT_PT_hdr_calibration(_HdrSubPanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.skylight_hdr
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(s, "calibration")
         if s.calibration == "LUX":
             layout.prop(s, "calibrate_lux")

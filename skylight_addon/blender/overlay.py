@@ -27,7 +27,7 @@ from mathutils import Vector
 
 from ..core.errors import SkylightError
 from ..core.sun_path import source_markers, sun_path
-from .sidebar import DaylightPanel
+from .sidebar import DaylightSubPanel
 from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .sky_ops import SKY_PANEL_IDNAME
 from .world import SUN_LUX_KEY, TAG, world_metadata
@@ -307,11 +307,10 @@ def _on_change(self, context):
     _redraw_views()
 
 
-class SKYLIGHT_PT_sun_path(DaylightPanel, bpy.types.Panel):
+class SKYLIGHT_PT_sun_path(DaylightSubPanel, bpy.types.Panel):
     bl_label = "Sun Path Overlay"
     bl_idname = "SKYLIGHT_PT_sun_path"
     bl_parent_id = SKY_PANEL_IDNAME
-    bl_options = {"DEFAULT_CLOSED"}
     bl_order = 5
 
     def draw_header(self, context):

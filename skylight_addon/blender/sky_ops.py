@@ -212,11 +212,7 @@ class _SkyPanel:
             column.prop(settings, "weather_sun_at", expand=True)
             closure = weather_closure_line(settings)
             if closure:
-                wrapped_labels(layout, closure, context.region.width if context.region
-                               is not None else 300, icon="INFO")
-            width = context.region.width if context.region is not None else 300
-
-
+                wrapped_labels(layout, closure, region_width(context), icon="INFO")
             width = region_width(context)
             wrapped_labels(layout, weather_hour_line(settings), width, icon="TIME")
             if _update_problem["text"] and settings.weather_update_sky:

@@ -9,23 +9,13 @@ from bl_operators.presets import AddPresetBase
 from ...core.errors import SkylightError
 from ..jobs import draw_progress
 from ..presets import BundledPresetPanel
-from ..sidebar import DaylightPanel, order_of
+from ..sidebar import DaylightPanel, DaylightSubPanel, order_of, region_width, split
 from ..text import wrapped_labels
 from .operators import plan_settings, shutter_labels
 from .runtime import RUNTIME, capture_state
 
 #: Where bracket-plan presets live, below Blender's presets folders.
 PLAN_PRESETS = "skylight/bracket_plan"
-
-
-def _split(layout):
-    layout.use_property_split = True
-    layout.use_property_decorate = False
-    return layout
-
-
-def _width(context):
-    return context.region.width if context.region is not None else 300
 
 
 class SKYLIGHT_OT_plan_preset_add(AddPresetBase, bpy.types.Operator):
@@ -65,13 +55,13 @@ class SKYLIGHT_PT_capture(DaylightPanel, bpy.types.Panel):
         if not available:
             box = layout.box()
             box.label(text="No camera control here", icon="ERROR")
-            wrapped_labels(box, message, _width(context))
+            wrapped_labels(box, message, region_width(context))
             box.label(text="The Meter panel still works.")
         row = layout.row(align=True)
         row.enabled = available and not state.running
         row.operator("skylight.camera_connect", icon="OUTLINER_OB_CAMERA")
-        wrapped_labels(layout, f"Camera: {state.camera_status}", _width(context))
-        _split(layout)
+        wrapped_labels(layout, f"Camera: {state.camera_status}", region_width(context))
+        split(layout)
         layout.prop(settings, "session_dir")
         layout.prop(settings, "use_meter")
         if state.running:
@@ -82,10 +72,10 @@ class SKYLIGHT_PT_capture(DaylightPanel, bpy.types.Panel):
             layout.progress(factor=state.progress, type="BAR",
                             text=state.status_text or "capturing")
         elif state.status_text:
-            wrapped_labels(layout, state.status_text, _width(context))
+            wrapped_labels(layout, state.status_text, region_width(context))
         if state.prompt_text:
             box = layout.box()
-            wrapped_labels(box, state.prompt_text, _width(context), icon="INFO")
+            wrapped_labels(box, state.prompt_text, region_width(context), icon="INFO")
             box.operator("skylight.capture_continue", icon="CHECKMARK")
         frames = list(state.frames)[-8:]
         if frames:
@@ -95,8 +85,9 @@ class SKYLIGHT_PT_capture(DaylightPanel, bpy.types.Panel):
                 column.label(text=f"{item.index}: {item.settings}", icon=icon)
 
 
-class _CaptureSubPanel(DaylightPanel):
+class _CaptureSubPanel(DaylightSubPanel):
     bl_parent_id = "SKYLIGHT_PT_capture"
+    bl_options = set()  # open: the capture's steps are read in order
 
 
 class SKYLIGHT_PT_capture_plan(_CaptureSubPanel, bpy.types.Panel):
@@ -110,7 +101,7 @@ class SKYLIGHT_PT_capture_plan(_CaptureSubPanel, bpy.types.Panel):
 
     def draw(self, context):
         settings = context.scene.skylight_capture
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(settings, "plan")
         layout.prop(settings, "step_stops")
         if settings.plan == "SINGLE":
@@ -130,7 +121,7 @@ class SKYLIGHT_PT_capture_plan(_CaptureSubPanel, bpy.types.Panel):
             column.prop(settings, "nd_density")
         layout.prop(settings, "auto_range")
         labels, own = shutter_labels(capture_state())
-        width = _width(context)
+        width = region_width(context)
         try:
             plan = plan_settings(settings).plan(labels)
         except SkylightError as err:
@@ -153,7 +144,7 @@ class SKYLIGHT_PT_capture_camera(_CaptureSubPanel, bpy.types.Panel):
 
     def draw(self, context):
         settings = context.scene.skylight_capture
-        layout = _split(self.layout)
+        layout = split(self.layout)
         column = layout.column(align=True)
         column.prop(settings, "iso")
         column.prop(settings, "white_balance")
@@ -177,17 +168,17 @@ class SKYLIGHT_PT_capture_sky(_CaptureSubPanel, bpy.types.Panel):
     def draw(self, context):
         settings = context.scene.skylight_capture
         state = capture_state()
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(settings, "projection")
         layout.prop(settings, "field_of_view")
         layout.prop(settings, "sky_width")
-        if not draw_progress(layout, "skylight.sky_from_session", _width(context)):
+        if not draw_progress(layout, "skylight.sky_from_session", region_width(context)):
             layout.operator("skylight.sky_from_session", icon="WORLD")
         if state.sky_steps:
             column = layout.column(align=True)
             for step in json.loads(state.sky_steps):
                 wrapped_labels(column, f"{step['step'].capitalize()}: {step['result']}",
-                               _width(context))
+                               region_width(context))
 
 
 class SKYLIGHT_PT_meter(DaylightPanel, bpy.types.Panel):
@@ -198,7 +189,7 @@ class SKYLIGHT_PT_meter(DaylightPanel, bpy.types.Panel):
 
     def draw(self, context):
         settings = context.scene.skylight_capture
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(settings, "meter_model")
         row = layout.row(align=True)
         row.prop(settings, "meter_port")
@@ -222,15 +213,14 @@ class SKYLIGHT_PT_meter(DaylightPanel, bpy.types.Panel):
                 column.label(text=f"{when} UTC  {value}  {item.status}")
 
 
-class SKYLIGHT_PT_meter_advanced(DaylightPanel, bpy.types.Panel):
+class SKYLIGHT_PT_meter_advanced(DaylightSubPanel, bpy.types.Panel):
     bl_idname = "SKYLIGHT_PT_meter_advanced"
     bl_label = "Advanced"
     bl_parent_id = "SKYLIGHT_PT_meter"
-    bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
         settings = context.scene.skylight_capture
-        column = _split(self.layout).column(align=True)
+        column = split(self.layout).column(align=True)
         column.prop(settings, "meter_timeout")
         column.prop(settings, "meter_retries")
         column.prop(settings, "meter_pc_wait")
