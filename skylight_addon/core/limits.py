@@ -79,7 +79,8 @@ def require_number(value, name, low=-math.inf, high=math.inf, unit=""):
     """
     number = _number(value)
     if not (math.isfinite(number) and low <= number <= high):
-        kind = "a finite number" if math.isinf(low) and math.isinf(high) else "a number"
+        # a range open at one end or both says "finite": an infinity is what it refuses there
+        kind = "a finite number" if math.isinf(low) or math.isinf(high) else "a number"
         raise SkylightError(f"{name} {_shown(value)}: give {kind}{_range_text(low, high, unit)}")
     return number
 
