@@ -14,12 +14,12 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 
 from ..core.errors import SkylightError
-from .ibl_ops import SKYLIGHT_PT_ibl
-from .reporting import report_error
-from .world import apply_world, world_metadata
 from ..core.skyfit import FitOptions, fit_sky
 from ..core.skyfit.world import fitted_lighting
+from .ibl_ops import SKYLIGHT_PT_ibl
+from .reporting import report_error
 from .site_settings import north_offset_deg, site_from_settings, time_from_settings
+from .world import apply_world, world_metadata
 
 WORLD_NAME = "skylight fitted sky"
 _MODELS = (("best", "Best CIE Sky", "The best-ranked of the CIE general skies, the traditional "

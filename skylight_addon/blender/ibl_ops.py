@@ -22,16 +22,16 @@ from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorPro
 from bpy_extras.io_utils import ImportHelper
 
 from ..core.errors import SkylightError
+from ..core.ibl.importer import ImportOptions, import_fisheye, preview_image
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_PERCENTILE
 from .jobs import JobCancelled, JobOperator, Worker
 from .lens import PROJECTION_ITEMS
 from .sidebar import DaylightPanel, order_of, region_width
+from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .text import wrapped_labels
 from .viewport import apply_viewport_exposure
 from .world import apply_world, world_metadata
 from .world_status import world_line
-from ..core.ibl.importer import ImportOptions, import_fisheye, preview_image
-from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 
 #: Name (and custom-property tag) of the preview image the panel shows.
 PREVIEW_IMAGE = "skylight ibl preview"

@@ -14,12 +14,12 @@ import bpy
 from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
-from . import cameras
-from .reporting import reports_errors
-from .user_paths import absolute_path
 from ..core.compare.match import PhotoMatch, cycles_lens
 from ..core.errors import SkylightError
 from ..core.ibl.importer import ImportOptions
+from . import cameras
+from .reporting import reports_errors
+from .user_paths import absolute_path
 
 
 def match_scene_camera(scene, photograph, lens_calibration=None, photograph_pose=False):

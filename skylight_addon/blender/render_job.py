@@ -31,12 +31,16 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
-from ..core.compare.match import matched_image
-from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SKYLIGHT_VERSION
-from ..core.errors import SkylightError
-from ..core.image_limits import check_render_size
 from ..core.atomic import (check_free, output_folder, remove_stale_staging, staging_folder,
                            staging_note, write_failure)
+from ..core.compare.match import matched_image
+from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SKYLIGHT_VERSION
+from ..core.equirect import angles_from_direction
+from ..core.errors import SkylightError
+from ..core.ibl.resample import texture_illuminance_lux
+from ..core.image_limits import check_render_size
+from ..core.imageio import read_exr
+from ..core.lighting import world_from_spec
 from ..core.outputs.render import (STAGING_PREFIX, CameraImage, SensorReadings, SensorSet,
                                    output_names, write_render_outputs)
 from ..core.provenance import Provenance, plain
@@ -44,10 +48,6 @@ from ..core.sensor_batches import SamplingPlan, stream_of
 from ..core.sensor_points import read_sensor_points
 from . import cameras, sensors
 from .render_setup import configure_measurement_render
-from ..core.equirect import angles_from_direction
-from ..core.ibl.resample import texture_illuminance_lux
-from ..core.imageio import read_exr
-from ..core.lighting import world_from_spec
 from .world import apply_world, world_metadata, NORTH_KEY
 
 

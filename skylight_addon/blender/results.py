@@ -29,9 +29,9 @@ import numpy as np
 from bpy.props import BoolProperty, PointerProperty
 
 from ..core.errors import SkylightError
+from ..core.glare.indices import dgp_class
 from ..core.pictures.draw import format_value, scale_colours
 from ..core.pictures.heatmap import heatmap_scale
-from ..core.glare.indices import dgp_class
 
 #: The grid object's custom property holding its result (JSON).
 RESULT_KEY = "skylight_result"

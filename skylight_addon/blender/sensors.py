@@ -104,8 +104,8 @@ from mathutils import Matrix, Vector
 
 from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
-from ..core.pictures.draw import format_value
 from ..core.photometry import white_surface_illuminance_lux
+from ..core.pictures.draw import format_value
 from ..core.sensor_batches import sample_sensors
 from ..core.sensor_placement import place_sensors as place_on_surfaces
 from ..core.sensor_points import grid_in_polygon, read_sensor_points

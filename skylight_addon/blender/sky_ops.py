@@ -12,18 +12,18 @@ from bpy.types import Operator, Panel
 from bl_operators.presets import AddPresetBase
 
 from ..core.errors import SkylightError
+from ..core.lighting import world_from_spec
+from ..core.solar import sun_position
 from ..core.weather.sky_options import known_closure
 from .presets import BundledPresetPanel
 from .reporting import reports_errors
 from .sidebar import DaylightPanel, DaylightSubPanel, order_of, region_width, split
-from .text import wrapped_labels
-from .viewport import apply_viewport_exposure
-from .world_status import is_image_sky, world_line
 from .site_settings import (level_from_settings, north_offset_deg, site_from_settings,
                          spec_from_settings, time_from_settings, weather_data)
+from .text import wrapped_labels
+from .viewport import apply_viewport_exposure
 from .world import apply_world
-from ..core.lighting import world_from_spec
-from ..core.solar import sun_position
+from .world_status import is_image_sky, world_line
 
 #: Where site presets live, below Blender's presets folders (user presets are written there).
 SITE_PRESETS = "skylight/site"

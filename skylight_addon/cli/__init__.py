@@ -15,10 +15,10 @@ import sys
 
 from ..core.atomic import check_not_inputs, name_too_long, protecting
 from ..core.constants import SKYLIGHT_VERSION
+from ..core.deprecation import deprecation_note
 from ..core.errors import SkylightError
 from .arguments import SkylightParser, input_files, one_line
 from .output import command_output
-from ..core.deprecation import deprecation_note
 
 #: Subcommand modules of this package, in the order ``--help`` lists them.
 SUBCOMMAND_MODULES = ("sky", "render", "annual", "import_hdr", "import_rad", "glare",

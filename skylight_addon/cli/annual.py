@@ -14,15 +14,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM
 from ..core.annual.cluster import (CONNECT_TIMEOUT_RANGE_S, CONNECT_TIMEOUT_S,
                                    check_job_options)
+from ..core.annual.outputs import ANNUAL_FILES
 from ..core.annual.progressive import parse_target
+from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM
 from ..core.errors import SkylightError
 from ..core.sky.perez import parse_water
-from .output import emit
-from ..core.annual.outputs import ANNUAL_FILES
 from .arguments import output_files
+from .output import emit
 
 _DESCRIPTION = """\
 Annual climate-based daylight: daylight coefficients of the scene's sensor grids measured by

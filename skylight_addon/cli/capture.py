@@ -15,13 +15,13 @@ from pathlib import Path
 
 from ..core.errors import SkylightError
 from ..core.limits import require_whole
-from ..devices.capture import PLAN_KINDS, PlanSettings, CaptureRequest, NewSession, run_capture
-from .meter import add_reply_arguments
-from .output import emit
 from ..core.site import parse_site, parse_time
+from ..devices.capture import PLAN_KINDS, PlanSettings, CaptureRequest, NewSession, run_capture
 from ..devices.manifest import ManifestError
 from ..devices.meters import MeterSettings
 from ..devices.session import check_new_folder, has_session, no_session_message
+from .meter import add_reply_arguments
+from .output import emit
 
 
 def add_parser(subparsers):

@@ -13,9 +13,9 @@ import sys
 from pathlib import Path
 import argparse
 
+from ..core.atomic import atomic_path, check_writable
 from ..core.errors import SkylightError
 from .output import emit
-from ..core.atomic import atomic_path, check_writable
 
 _DESCRIPTION = """\
 Reads every material the scene's meshes use (Principled, Diffuse, Glossy, Transparent, Glass,

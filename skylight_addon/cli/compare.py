@@ -16,16 +16,16 @@ from pathlib import Path
 import argparse
 import numpy as np
 
-from ..core.errors import SkylightError
-from .import_hdr import add_geometry_arguments, geometry_options
-from .output import emit
 from ..core.compare.regions import label_regions, mask_region, parse_region_specs, rectangle_region
 from ..core.compare.report import OUTPUT_FILES, CompareOptions, compare_pictures
+from ..core.errors import SkylightError
 from ..core.fisheye import header_position, model_for_image
 from ..core.ibl.importer import ImportOptions
 from ..core.imageio import read_image
 from .arguments import output_files
 from .glare import line_of_sight, vector_argument
+from .import_hdr import add_geometry_arguments, geometry_options
+from .output import emit
 from .render import value_range
 
 _DESCRIPTION = """\

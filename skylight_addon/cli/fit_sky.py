@@ -13,12 +13,12 @@ import sys
 import argparse
 
 from ..core.constants import K_LM_PER_W
-from .output import emit
 from ..core.errors import SkylightError
 from ..core.site import parse_site, parse_time
 from ..core.skyfit import FitOptions, fit_sky
 from ..core.skyfit.outputs import NAMES, fit_output_paths, write_fit
 from .arguments import output_files
+from .output import emit
 
 _EPILOG = """\
 method: the picture's lens from its VIEW= or FISHEYE= header (or --projection/--fov or

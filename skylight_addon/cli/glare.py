@@ -13,10 +13,8 @@ from pathlib import Path
 import argparse
 import numpy as np
 
-from ..core.errors import SkylightError
-from .import_hdr import add_geometry_arguments, geometry_options
-from .output import emit
 from ..core.atomic import check_writable
+from ..core.errors import SkylightError
 from ..core.fisheye import parse_view_direction, check_pixels
 from ..core.glare import TaskArea, GlareSettings, evaluate_glare
 from ..core.glare.check_picture import write_check_picture
@@ -26,6 +24,8 @@ from ..core.ibl.importer import ImportOptions, picture_geometry
 from ..core.imageio import read_image
 from ..core.provenance import Provenance
 from .arguments import COORDINATE_RANGE, number_list
+from .import_hdr import add_geometry_arguments, geometry_options
+from .output import emit
 
 _DESCRIPTION = """\
 Glare and visual comfort from calibrated fisheye pictures (pixel x 179 = luminance in cd/m2,

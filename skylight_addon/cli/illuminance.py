@@ -13,15 +13,15 @@ import sys
 import argparse
 import numpy as np
 
-from .glare import line_of_sight
-from .import_hdr import add_geometry_arguments, geometry_options
-from .output import emit
 from ..core.constants import K_LM_PER_W
 from ..core.fisheye import check_pixels, front_coverage, illuminance_lux
 from ..core.fisheye.model import normalise
 from ..core.ibl.importer import ImportOptions, picture_geometry
 from ..core.imageio import read_image
 from ..core.provenance import Provenance
+from .glare import line_of_sight
+from .import_hdr import add_geometry_arguments, geometry_options
+from .output import emit
 
 _DESCRIPTION = """\
 The illuminance [lx] a calibrated fisheye picture (pixel x 179 = luminance in cd/m2) gives a

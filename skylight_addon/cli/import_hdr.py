@@ -12,16 +12,16 @@ import argparse
 import sys
 
 
-from ..core.constants import K_LM_PER_W
-from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_MIN_SHARE, DEFAULT_PERCENTILE
-from . import note_deprecated
-from .output import emit
 from ..core.calibration import parse_region, region_from_rows_columns
+from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
 from ..core.ibl.importer import (IMPORT_FILES, ImportOptions, import_fisheye, import_output_paths,
                                  write_import)
+from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_MIN_SHARE, DEFAULT_PERCENTILE
 from ..core.site import parse_site, parse_time
+from . import note_deprecated
 from .arguments import output_files, number_list
+from .output import emit
 
 _EPILOG = """\
 geometry: skylight's FISHEYE= line (skylight merge writes it) or a Radiance VIEW= header (rpict

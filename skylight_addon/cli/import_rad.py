@@ -14,11 +14,11 @@ import sys
 import argparse
 from pathlib import Path
 
-from ..core.radiance import DEFAULT_TOLERANCE_M
-from .output import emit
 from ..core.atomic import atomic_path, check_writable
 from ..core.errors import SkylightError
 from ..core.limits import require_whole
+from ..core.radiance import DEFAULT_TOLERANCE_M
+from .output import emit
 
 _EPILOG = """\
 files: relative !xform paths are taken from the first scene file's folder, and no file outside

@@ -15,12 +15,12 @@ import sys
 from pathlib import Path
 import argparse
 
-from ..core.errors import SkylightError
-from . import note_deprecated
-from .output import emit
 from ..core.calibration import parse_region
+from ..core.errors import SkylightError
 from ..core.hdr.output import sidecar_paths
 from ..core.hdr.pipeline import parse_lens, AssembleOptions, assemble_hdr, parse_numbers
+from . import note_deprecated
+from .output import emit
 
 _DESCRIPTION = """\
 Merge an exposure bracket (8/16-bit JPEG, TIFF or PNG with EXIF exposure, or camera RAW read

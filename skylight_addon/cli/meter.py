@@ -14,9 +14,9 @@ import time
 
 from ..core.errors import SkylightError
 from ..core.limits import require_number, require_whole
-from .output import emit
 from ..devices import meters
 from ..devices.meters import RETRIES_RANGE, TIMEOUT_RANGE_S, MeterSettings
+from .output import emit
 
 #: Readings one ``meter read`` takes, and the wait between two [s].
 COUNT_RANGE = (1, 1_000_000)

@@ -13,21 +13,21 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..core.compare.match import PhotoMatch, parse_match_spec
 from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
 from ..core.image_limits import (check_render_size, check_samples, check_seed,
                                  check_sky_level, check_texture_width)
 from ..core.limits import require_number, require_positive
-from . import weather_options
-from .output import emit
-from ..core.compare.match import PhotoMatch, parse_match_spec
-from ..core.pictures.draw import check_range
 from ..core.outputs.render import OUTPUT_FILES
+from ..core.pictures.draw import check_range
 from ..core.sensor_batches import check_quantile, parse_precision
 from ..core.site import parse_site, parse_time
 from ..core.weather import site_and_time
+from . import weather_options
 from .arguments import output_files
 from .glare import line_of_sight, vector_argument
+from .output import emit
 
 _DESCRIPTION = f"""\
 Render a scene with Cycles set up for measurement (no tone mapping, clamping or denoising):

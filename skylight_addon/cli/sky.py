@@ -13,19 +13,19 @@ import sys
 from pathlib import Path
 import argparse
 
+from ..core.atomic import check_writable, atomic_path
 from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
-from ..core.image_limits import check_sky_level, check_texture_width
-from ..core.sky.model import summary_levels
-from . import weather_options
-from .output import emit
-from ..core.atomic import check_writable, atomic_path
 from ..core.ibl.fisheye_sky import write_sky_fisheye
+from ..core.image_limits import check_sky_level, check_texture_width
 from ..core.imageio.exr import write_exr
 from ..core.lighting import world_from_spec
 from ..core.provenance import Provenance
 from ..core.site import parse_site, parse_time
+from ..core.sky.model import summary_levels
 from ..core.weather import site_and_time
+from . import weather_options
+from .output import emit
 
 _DESCRIPTION = f"""\
 Generate a sky for a site and an instant: the 15 CIE general skies (CIE S 011/E:2003),

@@ -29,8 +29,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .constants import K_LM_PER_W, SKYLIGHT_VERSION
-from .finite import json_text
 from .deprecation import warn_deprecated
+from .finite import json_text
 
 
 def plain(value):

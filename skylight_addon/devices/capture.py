@@ -23,13 +23,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..core.errors import SkylightError
-from .manifest import MANIFEST_NAME, ManifestError
-from .meters import MeterError, MeterSettings, require_device_port
-from .session import CaptureSession, check_new_folder
 from ..core.limits import require_number
 from . import bracket_plan as bp
 from .bracket_plan import require_shutter
 from .camera import Camera
+from .manifest import MANIFEST_NAME, ManifestError
+from .meters import MeterError, MeterSettings, require_device_port
+from .session import CaptureSession, check_new_folder
 
 #: The plans a capture offers.
 PLAN_KINDS = ("dual-aperture", "single-aperture")

@@ -12,13 +12,13 @@ import datetime as _dt
 import math
 from pathlib import Path
 
-from ..core.errors import SkylightError
-from .session import CaptureSession
 from ..core import lighting
 from ..core.atomic import write_text
 from ..core.deprecation import warn_deprecated
+from ..core.errors import SkylightError
 from ..core.hdr.pipeline import parse_lens, AssembleOptions, assemble_hdr
 from ..core.site import Site
+from .session import CaptureSession
 
 _MERGE_SUFFIXES = (".jpg", ".jpeg", ".tif", ".tiff", ".png")
 

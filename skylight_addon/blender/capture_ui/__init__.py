@@ -18,9 +18,9 @@ missing (Windows) the Capture panel says so and the Meter panel still works.
 import bpy
 from bpy.props import PointerProperty
 
+from ...devices.meters import list_ports
 from . import operators, panels, properties
 from .runtime import RUNTIME
-from ...devices.meters import list_ports
 
 classes = properties.classes + operators.classes + panels.classes
 

@@ -11,13 +11,8 @@ from pathlib import Path
 
 import bpy
 
-from ...core.errors import SkylightError
-from ..jobs import JobCancelled, JobOperator, Worker
-from ..lens import saved_under_old_name
-from ..reporting import reports_errors
-from .properties import add_reading, apply_event
-from .runtime import RUNTIME, capture_state
 from ...core.deprecation import deprecation_note
+from ...core.errors import SkylightError
 from ...core.hdr.pipeline import parse_lens
 from ...devices.bracket_plan import STANDARD_SHUTTER_SPEEDS
 from ...devices.camera import Camera
@@ -25,8 +20,13 @@ from ...devices.capture import PlanSettings, CaptureRequest, NewSession, run_cap
 from ...devices.meters import MeterSettings, list_ports
 from ...devices.session import has_session, SessionCancelled
 from ...devices.session_sky import sky_from_session
+from ..jobs import JobCancelled, JobOperator, Worker
+from ..lens import saved_under_old_name
+from ..reporting import reports_errors
 from ..site_settings import site_from_settings
 from ..world import apply_world
+from .properties import add_reading, apply_event
+from .runtime import RUNTIME, capture_state
 
 #: The panel's names of the plan's shutter settings, for its error messages.
 _PLAN_NAMES = {"longest": "Longest (s)", "shortest": "Shortest (s)",

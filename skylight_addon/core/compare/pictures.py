@@ -16,9 +16,9 @@ import numpy as np
 
 from ..errors import SkylightError
 from ..fisheye import check_pixels, describes_lens, illuminance_lux, model_for_image
-from ..photometry import luminance_cd_m2
 from ..ibl.importer import ImportOptions, picture_geometry
 from ..imageio import read_image
+from ..photometry import luminance_cd_m2
 
 #: A render whose circle is farther than this from the captured one's gets a note [px].
 GEOMETRY_TOLERANCE_PX = 0.5

@@ -20,9 +20,9 @@ from PIL import Image, ImageDraw
 
 from ..atomic import write_json, write_text
 from ..finite import cell
+from ..imageio.png import write_png
 from ..pictures.draw import font, format_value
 from ..pictures.statistics import luminance_statistics
-from ..imageio.png import write_png
 
 #: (key of luminance_statistics, the row's name), in the paper's order.
 ROWS = (("min_cd_m2", "Minimum"), ("max_cd_m2", "Maximum"), ("mean_cd_m2", "Mean"),

@@ -13,11 +13,11 @@ import numpy as np
 
 from ..atomic import write_problem
 from ..errors import SkylightError
-from ..photometry import relative_luminance
 from ..imageio.png import write_png
-from ..provenance import as_provenance
+from ..photometry import relative_luminance
 from ..pictures.draw import font, format_value
 from ..pictures.tonemap import log_tone_map
+from ..provenance import as_provenance
 
 #: Source colours (sRGB), repeated for more sources: distinct hues, all readable on grey.
 PALETTE = ((230, 40, 40), (40, 200, 60), (255, 215, 0), (30, 120, 255), (255, 130, 20),

@@ -56,8 +56,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SkylightError
-from .response import linear_response
 from .align import frame_shifts, shifted
+from .response import linear_response
 
 #: Pixels processed at a time: small enough for the temporaries to stay in the CPU cache.
 STRIP_PIXELS = 65536

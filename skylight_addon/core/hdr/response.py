@@ -31,9 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import write_json
-from ..provenance import Provenance
 from ..errors import SkylightError
 from ..optional import require
+from ..provenance import Provenance
 
 CHANNELS = ("red", "green", "blue")
 PROFILE_FORMAT = "skylight-camera-profile"

@@ -56,8 +56,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SkylightError
 from ..calc import Evaluator, parse
+from ..errors import SkylightError
 from ..fisheye import Projection
 
 FORMAT = "skylight-vignetting"

@@ -16,10 +16,10 @@ from ..constants import K_LM_PER_W
 from ..errors import SkylightError
 from ..fisheye import (FisheyeModel, Projection, default_normal, geometry_header, oriented,
                        solid_angle_density, illuminance_lux)
+from ..imageio import write_exr, write_hdr
 from ..provenance import Provenance
 from ..sky.model import summary_levels
 from ..sky_specs import sky_model
-from ..imageio import write_exr, write_hdr
 
 
 def _disk_samples(direction, diameter_deg, n_rings=48, n_phi=96):

@@ -23,12 +23,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..constants import K_LM_PER_W
+from ..equirect import direction_to_pixel, row_solid_angles_sr
 from ..errors import SkylightError
-from ..image_limits import check_texture_width
 from ..fisheye import default_normal, illuminance_lux, solid_angle_density
+from ..image_limits import check_texture_width
 from ..photometry import relative_luminance
 from .sources import percentile_threshold
-from ..equirect import direction_to_pixel, row_solid_angles_sr
 
 #: Share of the sphere's solid angle above which pixels are scattered instead of sampled.
 SCATTER_FRACTION = 0.002

@@ -34,11 +34,11 @@ import numpy as np
 from ..constants import K_LM_PER_W
 from ..equirect import angles_from_direction
 from ..errors import SkylightError
-from ..limits import require_number, require_positive
 from ..fisheye import default_normal
+from ..limits import require_number, require_positive
+from ..optional import require
 from ..photometry import relative_luminance
 from ..world import SunLamp
-from ..optional import require
 
 #: mksource's default share of the environment's solid angle taken as sources.
 DEFAULT_PERCENTILE = 0.02

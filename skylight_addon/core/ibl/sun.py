@@ -19,9 +19,9 @@ import numpy as np
 
 from ..equirect import angles_from_direction
 from ..errors import SkylightError
-from ..world import SunLamp
 from ..optional import require
 from ..sky.levels import direct_normal_illuminance
+from ..world import SunLamp
 
 #: Largest accepted angle between the extracted and the computed sun [degrees].
 ORIENTATION_TOLERANCE_DEG = 2.0

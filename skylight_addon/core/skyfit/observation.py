@@ -37,10 +37,10 @@ from ..fisheye.working import circle_box, working_picture
 from ..ibl.importer import ImportOptions, picture_geometry
 from ..ibl.sources import extract_sources
 from ..ibl.sun import load_saturation_mask, saturated_plateau
-from ..limits import require_number
-from ..photometry import luminance_cd_m2
 from ..imageio import read_image
+from ..limits import require_number
 from ..optional import require
+from ..photometry import luminance_cd_m2
 from ..solar import sun_position
 
 #: The picture is reduced to about this many pixels across its image circle.

@@ -6,9 +6,9 @@ from pathlib import Path
 
 from ..atomic import check_new_folder, check_writable, make_folder, write_json
 from ..errors import SkylightError
+from ..imageio.png import write_png
 from ..provenance import Provenance
 from .figures import fit_figure, residual_figure
-from ..imageio.png import write_png
 
 #: The files a fit writes, by role.
 NAMES = {"json": "fit.json", "figure": "fit.png", "residual": "residual.png"}

@@ -23,11 +23,11 @@ import numpy as np
 from ..errors import SkylightError
 from ..limits import require_number
 from ..sky.perez import PerezSky, parse_water
+from ..solar import sun_position
 from .data import format_offset
 from .epw import read_epw
 from .sky_options import SUN_AT, closure_check, parse_sun_at, sun_at_instant, water_statement
 from .wea import read_wea
-from ..solar import sun_position
 
 #: Sky spec prefix -> reader.
 READERS = {"epw": read_epw, "wea": read_wea}
