@@ -4,12 +4,14 @@ Only register() and unregister() live here; bpy is imported when Blender calls t
 package's core/, devices/ and cli/ import without Blender.
 """
 
-from . import blender
-
 
 def register():
+    from . import blender  # needs bpy: importing the package (core, cli) must not
+
     blender.register()
 
 
 def unregister():
+    from . import blender  # needs bpy: importing the package (core, cli) must not
+
     blender.unregister()

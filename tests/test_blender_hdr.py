@@ -83,6 +83,7 @@ def test_assemble_reports_bad_input_and_writes_nothing(hdr_ui, tmp_path):
 def _captured_options(monkeypatch):
     """Replace the assembly by a recorder of its AssembleOptions (it then stops with an error,
     so that nothing is merged or written)."""
+    from skylight_addon.cli import merge
     from skylight_addon.core.errors import SkylightError
     from skylight_addon.core.hdr import pipeline
 
@@ -92,8 +93,19 @@ def _captured_options(monkeypatch):
         seen.append(options)
         raise SkylightError("recorded")
 
-    monkeypatch.setattr(pipeline, "assemble_hdr", record)
+    # where it is defined and where the command and the operator took it from
+    for module in (pipeline, merge, *_hdr_operator_modules()):
+        monkeypatch.setattr(module, "assemble_hdr", record)
     return seen
+
+
+def _hdr_operator_modules():
+    """The HDR panel's module where bpy is here (the CLI's tests run without it too)."""
+    try:
+        from skylight_addon.blender import hdr_ops
+    except ImportError:
+        return []
+    return [hdr_ops]
 
 
 def _cli_options(monkeypatch, argv):

@@ -55,7 +55,8 @@ OPTIONAL = {
 #: run in a plain Python); blender/ imports them at its top.
 BLENDER_MODULES = {"bpy", "mathutils", "gpu", "gpu_extras", "blf", "bpy_extras", "addon_utils",
                    "bmesh"}
-#: The bpy glue, optional for the floors above it for the same reason.
+#: The bpy glue, optional for the floors above it and for the package's own __init__ (which core,
+#: devices and cli are imported through) for the same reason.
 BLENDER_GLUE = "skylight_addon.blender"
 
 #: Import edges (importer, imported) of the two circles of the lens geometry's modules, which are
@@ -268,10 +269,11 @@ def function_import_offences(files, imports, pending=KNOWN_PENDING_LENS_CIRCLES)
         if (i.importer, i.target) in pending:
             continue
         floor = floor_of(i.importer)
-        optional = (not i.internal and i.target in OPTIONAL) or (
-            floor != "blender" and (not i.internal and i.target in BLENDER_MODULES
-                                    or i.internal and i.target.startswith(BLENDER_GLUE)
-                                    and floor in ("cli", "scripts")))
+        optional = (
+            not i.internal and i.target in OPTIONAL
+            or not i.internal and i.target in BLENDER_MODULES and floor != "blender"
+            or i.internal and i.target.startswith(BLENDER_GLUE)
+            and (floor in ("cli", "scripts") or i.importer == "skylight_addon"))
         if not optional:
             bad.append(f"{i.importer}:{i.line} imports {i.target} inside a function: move it "
                        "to the module's top")
