@@ -13,7 +13,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from skylight_addon.core.annual.reinhart import patch_count
 
 from .office import scene_text

@@ -7,7 +7,6 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
-
 from skylight_addon.core.office_model import office_polygons
 
 from .radiance import (GLOWS, gendaylit, gendaylit_values, gensky, oconv, radiance_env,

@@ -14,11 +14,11 @@ plastic cylinder), ``trans_mirror`` (the window of diffusing ``trans``, a rough 
 and a mirror on the west wall, where the sun does not reach it directly).
 """
 
+import datetime as dt
 import os
 import subprocess
 import tempfile
 from pathlib import Path
-import datetime as dt
 
 import numpy as np
 

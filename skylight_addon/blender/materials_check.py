@@ -19,11 +19,8 @@ BSDFs, which this reads.
 """
 
 import addon_utils
-
-
-import numpy as np
-
 import bpy
+import numpy as np
 
 from ..core.errors import SkylightError
 from ..core.materials_check import (LM83_REFLECTANCE, MaterialFacts, SurfaceFacts,

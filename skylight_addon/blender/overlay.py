@@ -15,14 +15,14 @@ the sky.
 
 import math
 from dataclasses import dataclass
-from gpu_extras.batch import batch_for_shader
-import gpu
-import blf
-from bpy_extras.view3d_utils import location_3d_to_region_2d
 
+import blf
 import bpy
-from bpy.props import BoolProperty, FloatProperty, PointerProperty
+import gpu
 from bpy.app.handlers import persistent
+from bpy.props import BoolProperty, FloatProperty, PointerProperty
+from bpy_extras.view3d_utils import location_3d_to_region_2d
+from gpu_extras.batch import batch_for_shader
 from mathutils import Vector
 
 from ..core.errors import SkylightError

@@ -18,15 +18,15 @@ render's images in an Image Editor.
 
 import json
 import math
-from bpy_extras.view3d_utils import location_3d_to_region_2d
 from pathlib import Path
-import gpu
-from gpu_extras.batch import batch_for_shader
-import blf
 
+import blf
 import bpy
+import gpu
 import numpy as np
 from bpy.props import BoolProperty, PointerProperty
+from bpy_extras.view3d_utils import location_3d_to_region_2d
+from gpu_extras.batch import batch_for_shader
 
 from ..core.errors import SkylightError
 from ..core.glare.indices import dgp_class

@@ -95,12 +95,12 @@ on the sample office, see scripts/validate_office.py.
 
 import dataclasses
 import math
-from mathutils.bvhtree import BVHTree
 
 import bpy
 import numpy as np
 from bpy_extras.io_utils import ImportHelper
 from mathutils import Matrix, Vector
+from mathutils.bvhtree import BVHTree
 
 from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError

@@ -2,8 +2,6 @@
 panel gives it, instead of one label that Blender cuts with an ellipsis."""
 
 import blf
-
-
 import bpy
 
 #: What a panel's content loses to the region's tabs, scroll bar, margins and a box [px at UI

@@ -10,10 +10,11 @@ regions.csv and regions.png (with regions) and compare.json into --out, and prin
 figures as one JSON line.
 """
 
+import argparse
 import shlex
 import sys
 from pathlib import Path
-import argparse
+
 import numpy as np
 
 from ..core.compare.regions import label_regions, mask_region, parse_region_specs, rectangle_region

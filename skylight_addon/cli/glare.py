@@ -8,9 +8,10 @@ Prints one JSON line per picture: DGP, DGPs, DGI, UGR, VCP, CGI, the vertical il
 the background luminance, and the list of glare sources.
 """
 
+import argparse
 import sys
 from pathlib import Path
-import argparse
+
 import numpy as np
 
 from ..core.atomic import check_writable

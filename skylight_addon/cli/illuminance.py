@@ -9,8 +9,9 @@ default the lens axis: the vertical illuminance at the eye of a horizontal view,
 ``evalglare -V`` prints; the horizontal illuminance of a sky dome looking up).
 """
 
-import sys
 import argparse
+import sys
+
 import numpy as np
 
 from ..core.constants import K_LM_PER_W
