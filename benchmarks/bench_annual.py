@@ -81,7 +81,7 @@ def office_grid(folder, side):
 
     from scripts.validation.office import BLEND
     from skylight_addon.blender.blendfile import open_blend
-    from skylight_addon.blender.sensors import create_sensor_grid, find_sensor_grid, sensor_points
+    from skylight_addon.blender.sensor_grids import create_sensor_grid, find_sensor_grid, sensor_points
 
     open_blend(BLEND)
     scene = bpy.context.scene

@@ -139,7 +139,7 @@ def _fitted_seconds(tried, bias):
 
 def _runner(scene, points, normals, settings, batched=True, precision=None):
     """run(samples, seed) -> lux of one of skylight's set-ups."""
-    from skylight_addon.blender import sensors
+    from skylight_addon.blender import sensor_bake
     from skylight_addon.blender.console import blender_stdout_to
     from skylight_addon.core.sensor_batches import SamplingPlan
 
@@ -147,11 +147,11 @@ def _runner(scene, points, normals, settings, batched=True, precision=None):
         with blender_stdout_to("devnull"):  # Blender's bake notes would bury the figures
             if not batched:
                 scene.cycles.seed = seed
-                return sensors.measure_illuminance(scene, points, normals, samples=samples,
+                return sensor_bake.measure_illuminance(scene, points, normals, samples=samples,
                                                    settings=settings)
             plan = (SamplingPlan.fixed(samples) if precision is None
                     else SamplingPlan.to_precision(precision))
-            steps = sensors.measure_sensors(scene, points, normals, plan, seed=seed,
+            steps = sensor_bake.measure_sensors(scene, points, normals, plan, seed=seed,
                                             settings=settings)
             while True:
                 try:
@@ -165,7 +165,7 @@ def _runner(scene, points, normals, settings, batched=True, precision=None):
 def _set_ups(scene, points, normals):
     """The set-ups measured, each adding one choice to the one before, and those tried on top
     of the last and not kept: (label, run, Cycles settings to set for it)."""
-    from skylight_addon.blender.sensors import FALLBACK_PATTERN, BakeSettings
+    from skylight_addon.blender.bake_sampling import BakeSettings, FALLBACK_PATTERN
 
     earlier = BakeSettings(sampling_pattern=None, window_portals=False)
     sobol = BakeSettings(sampling_pattern=FALLBACK_PATTERN, window_portals=False)
@@ -251,16 +251,16 @@ def _noise_sources(name, scene, points, normals):
     lamps alone (world black), the sun's light after a bounce alone (the bake's indirect pass,
     world black) and the sky alone (suns hidden), each as a share of the whole's. What no
     change to the sky's sampling can remove is the sun's share."""
-    from skylight_addon.blender import sensors
+    from skylight_addon.blender import bake_sampling, sensor_bake
     from skylight_addon.blender.console import blender_stdout_to
     from skylight_addon.core.constants import LUMINANCE_WEIGHTS
 
-    whole = _runner(scene, points, normals, sensors.BakeSettings())
+    whole = _runner(scene, points, normals, bake_sampling.BakeSettings())
 
     def interreflected(samples, seed):
         with blender_stdout_to("devnull"):
             scene.cycles.seed = seed
-            lux = sensors.measure_channel_illuminance(scene, points, normals, samples=samples,
+            lux = sensor_bake.measure_channel_illuminance(scene, points, normals, samples=samples,
                                                       indirect_only=True)
         return lux @ np.asarray(LUMINANCE_WEIGHTS)
 
@@ -300,7 +300,7 @@ def _sky(vo, name, processes):
     """One sky: references, both ladders and the ratio, each choice's share, the precision."""
     import bpy
 
-    from skylight_addon.blender import sensors
+    from skylight_addon.blender import bake_sampling, sensor_grids
     from skylight_addon.blender.console import blender_stdout_to
     from skylight_addon.blender.render_setup import configure_measurement_render
     from skylight_addon.blender.world import apply_world
@@ -320,7 +320,7 @@ def _sky(vo, name, processes):
                                Site(47.6, -122.3), when)
     apply_world(scene, lighting)
     configure_measurement_render(scene, 1, seed=RUN_SEED, threads=processes)
-    for grid in sensors.sensor_grids(scene):
+    for grid in sensor_grids.sensor_grids(scene):
         grid.hide_render = True
     changes, tried = _set_ups(scene, points, normals)
     final = changes[-1][1]
@@ -362,7 +362,7 @@ def _sky(vo, name, processes):
         _shares(name, [(f"tried: {label}", run, settings) for label, run, settings in tried],
                 scene, reference, rtrace_to_target, base=ratio)
         _noise_sources(name, scene, points, normals)
-    _precision(name, _runner(scene, points, normals, sensors.BakeSettings(),
+    _precision(name, _runner(scene, points, normals, bake_sampling.BakeSettings(),
                              precision=TARGET_RMS), variance, cpu)
 
 

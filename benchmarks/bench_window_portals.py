@@ -38,7 +38,7 @@ def _room_module():
 
 
 def _time_to_two_percent(scene, points, settings, label, exact):
-    from skylight_addon.blender.sensors import measure_sensors
+    from skylight_addon.blender.sensor_bake import measure_sensors
     from skylight_addon.core.sensor_batches import SamplingPlan
 
     normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
@@ -68,9 +68,10 @@ def _time_to_two_percent(scene, points, settings, label, exact):
 def main():
     import bpy
 
-    from skylight_addon.blender import sensors
+    from skylight_addon.blender import bake_portals
     from skylight_addon.blender.render_setup import configure_measurement_render
-    from skylight_addon.blender.sensors import BakeSettings, window_portal_plan
+    from skylight_addon.blender.bake_portals import window_portal_plan
+    from skylight_addon.blender.bake_sampling import BakeSettings
     from skylight_addon.core.window_portals import plan_portals
 
     room = _room_module()
@@ -88,10 +89,10 @@ def main():
                     ("merged into one", BakeSettings(),
                      functools.partial(plan_portals, max_portals=1)),
                     ("no portals", BakeSettings(window_portals=False), plan_portals)):
-                sensors.plan_portals = planner
+                bake_portals.plan_portals = planner
                 times[label] = _time_to_two_percent(scene, points, settings, label, exact)
         finally:
-            sensors.plan_portals = plan_portals
+            bake_portals.plan_portals = plan_portals
         for peer in ("merged into one", "no portals"):
             report(f"CPU time to 2 % per sensor, {columns * rows} panes (skylight: the bake's "
                    "plan)", times["the bake's plan"], peer, times[peer])

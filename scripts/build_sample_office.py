@@ -106,7 +106,7 @@ def build(spec_path, out_path, overwrite=False):
     """Build the office into a fresh file and save it to ``out_path`` (atomically; an existing
     file only with ``overwrite``)."""
     # needs bpy: only what runs in Blender imports it
-    from skylight_addon.blender import passes, render_setup, sensors, unregister_modules
+    from skylight_addon.blender import passes, render_setup, sensor_grids, unregister_modules
 
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
@@ -128,9 +128,9 @@ def build(spec_path, out_path, overwrite=False):
 
     points, normals = workplane_points(spec)
     step = abs(spec["sensors"]["workplane"]["x"][1] - spec["sensors"]["workplane"]["x"][0])
-    sensors.create_sensor_grid(scene, "workplane", points, normals, cell_size_m=0.9 * step)
+    sensor_grids.create_sensor_grid(scene, "workplane", points, normals, cell_size_m=0.9 * step)
     vertical = spec["sensors"]["vertical_at_camera"]
-    sensors.create_sensor_grid(scene, "vertical sensor", [vertical["point"]], [vertical["normal"]],
+    sensor_grids.create_sensor_grid(scene, "vertical sensor", [vertical["point"]], [vertical["normal"]],
                                cell_size_m=0.1)
 
     cam_spec = spec["camera"]

@@ -248,7 +248,7 @@ def window_mask(scene, width, height, subsamples=2):
     from mathutils import Vector  # Blender's module: only what runs in Blender needs it
 
     # needs bpy: only what runs in Blender imports it
-    from skylight_addon.blender import cameras, sensors
+    from skylight_addon.blender import cameras, sensor_grids
 
     bpy.context.view_layer.update()
     depsgraph = bpy.context.evaluated_depsgraph_get()
@@ -260,7 +260,7 @@ def window_mask(scene, width, height, subsamples=2):
     right = forward.cross(up)
     tx = math.tan(math.radians(view["hfov_deg"]) / 2)
     ty = math.tan(math.radians(view["vfov_deg"]) / 2)
-    passing = {o.name for o in scene.objects if sensors.is_sensor_grid(o) or any(
+    passing = {o.name for o in scene.objects if sensor_grids.is_sensor_grid(o) or any(
         s.material is not None and s.material.name == "glazing" for s in o.material_slots)}
     offsets = [(k + 0.5) / subsamples for k in range(subsamples)]
     sky = np.zeros((height, width), dtype=bool)

@@ -14,7 +14,7 @@ def reduced_office(folder, step=4):
     """The sample office with every ``step``-th row and column of its workplane grid (8 x 8
     sensors), saved in ``folder``; its path."""
     from skylight_addon.blender.blendfile import open_blend
-    from skylight_addon.blender.sensors import create_sensor_grid, find_sensor_grid, sensor_points
+    from skylight_addon.blender.sensor_grids import create_sensor_grid, find_sensor_grid, sensor_points
 
     open_blend(BLEND)
     scene = bpy.context.scene

@@ -46,7 +46,7 @@ def year():
 @pytest.fixture(scope="module")
 def office():
     from skylight_addon.blender.blendfile import open_blend
-    from skylight_addon.blender.sensors import find_sensor_grid, sensor_points
+    from skylight_addon.blender.sensor_grids import find_sensor_grid, sensor_points
 
     open_blend(BLEND)
     points, normals = sensor_points(find_sensor_grid(bpy.context.scene, "workplane"))

@@ -112,7 +112,7 @@ def _chosen_hours(dgp, record, epw):
 
 def _evalglare_dgp(blend, epw, hour, folder):
     """evalglare's DGP of the fisheye rendered at the eye under ``hour``'s sky and sun."""
-    from skylight_addon.blender import annual_bake, sensors
+    from skylight_addon.blender import annual_bake, sensor_grids
     from skylight_addon.blender.blendfile import open_blend
     from skylight_addon.blender.cameras import camera_view, set_projection
     from skylight_addon.blender.render_setup import configure_measurement_render
@@ -132,7 +132,7 @@ def _evalglare_dgp(blend, epw, hour, folder):
     open_blend(blend)
     scene = bpy.context.scene
     annual_bake._lamps_off(scene)
-    for grid in sensors.sensor_grids(scene):
+    for grid in sensor_grids.sensor_grids(scene):
         grid.hide_render = True
     configure_measurement_render(scene, 64, seed=hour, threads=2, resolution=(SIZE, SIZE))
     north = float(getattr(getattr(scene, "skylight_site", None), "north_offset_deg", 0.0))

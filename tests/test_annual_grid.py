@@ -19,7 +19,7 @@ def _srgb_encode(linear):
 
 def test_metric_colours_match_heat_map(blank_blender, tmp_path):
     from skylight_addon.blender.annual_grid import show_metric
-    from skylight_addon.blender.sensors import create_sensor_grid
+    from skylight_addon.blender.sensor_grids import create_sensor_grid
     from skylight_addon.core.pictures.heatmap import heatmap_image
 
     bpy = blank_blender

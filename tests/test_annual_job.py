@@ -65,7 +65,7 @@ def thinned_office(folder):
     """The sample office with every other row and column of its workplane grid (16 sensors),
     saved as a .blend in ``folder``; its path."""
     from skylight_addon.blender.blendfile import open_blend
-    from skylight_addon.blender.sensors import create_sensor_grid, find_sensor_grid, sensor_points
+    from skylight_addon.blender.sensor_grids import create_sensor_grid, find_sensor_grid, sensor_points
 
     open_blend(BLEND)
     scene = bpy.context.scene
@@ -225,7 +225,7 @@ def _hour_rendered(blend, job, sky, record, seed):
     """One render of ``record``: its sky vector as a world texture (each patch at its value)
     and its sun as a 0.533 degree Sun lamp of Ev at its own position, the sensors' bake with
     all bounces [lx]."""
-    from skylight_addon.blender import annual_bake, sensors
+    from skylight_addon.blender import annual_bake, sensor_bake
     from skylight_addon.blender.blendfile import open_blend
     from skylight_addon.blender.render_setup import configure_measurement_render
     from skylight_addon.blender.world import apply_world
@@ -243,7 +243,7 @@ def _hour_rendered(blend, job, sky, record, seed):
     lighting = WorldLighting(np.repeat(texture[..., None], 3, axis=2).astype(np.float32), [sun],
                              {"sky": "one hour"}, 0.0)
     apply_world(scene, lighting, pack=False)
-    return sensors.measure_illuminance(scene, job.points, job.normals)
+    return sensor_bake.measure_illuminance(scene, job.points, job.normals)
 
 
 def test_coefficients_against_a_direct_render_of_the_hour(runs):

@@ -28,7 +28,7 @@ def office(tmp_path):
 
 
 def test_metric_lands_on_the_face_of_its_sensor(office, tmp_path):
-    from skylight_addon.blender.sensors import sensor_points
+    from skylight_addon.blender.sensor_grids import sensor_points
 
     grid = office.objects["workplane"]
     points, normals = sensor_points(grid)

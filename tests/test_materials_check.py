@@ -72,7 +72,7 @@ def _furnace(bpy, material):
     """Cycles' reading of ``material``'s reflectance: a sensor 1 m over a 4 km floor of it
     under a uniform world of radiance 1 reads pi K rho (the scene's other objects hidden)."""
     from skylight_addon.blender.render_setup import configure_measurement_render
-    from skylight_addon.blender.sensors import measure_illuminance
+    from skylight_addon.blender.sensor_bake import measure_illuminance
 
     scene = bpy.context.scene
     for obj in scene.objects:

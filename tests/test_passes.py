@@ -8,7 +8,7 @@ import pytest
 pytestmark = pytest.mark.blender
 bpy = pytest.importorskip("bpy")
 
-from skylight_addon.blender import sensors  # noqa: E402
+from skylight_addon.blender import sensor_grids  # noqa: E402
 from skylight_addon.blender.passes import setup_calibrated_passes  # noqa: E402
 from skylight_addon.blender.render_setup import configure_measurement_render  # noqa: E402
 from skylight_addon.core.constants import K_LM_PER_W  # noqa: E402
@@ -22,7 +22,7 @@ def test_luminance_and_illuminance_passes(tmp_path):
     on the visible sensor face, 0 elsewhere; the Image pass is the emitter's radiance."""
     scene = _emitter_scene((0.8, 1.0, 0.6), 5.0)
     configure_measurement_render(scene, 4, seed=1, resolution=(16, 12))
-    sensors.store_illuminance(scene.objects["in view"], [1234.0])
+    sensor_grids.store_illuminance(scene.objects["in view"], [1234.0])
     setup_calibrated_passes(scene, str(tmp_path) + "/")
     scene.render.filepath = str(tmp_path / "still.png")
     bpy.ops.render.render(write_still=True)

@@ -94,7 +94,7 @@ def test_node_group_transmits_radiance_glass(tmp_path):
     each angle from 0 to 85 degrees, over that without the pane (as rtrace's ratio), equals
     rtrace's T(theta) within 0.5 %."""
     bpy = pytest.importorskip("bpy")
-    from skylight_addon.blender import sensors
+    from skylight_addon.blender import sensor_bake
     from skylight_addon.blender.materials import radiance_material
     from skylight_addon.blender.render_setup import configure_measurement_render
     from skylight_addon.blender.world import apply_world
@@ -110,14 +110,14 @@ def test_node_group_transmits_radiance_glass(tmp_path):
         apply_world(scene, WorldLighting(texture=np.zeros((8, 16, 3), np.float32),
                                          suns=[SunLamp("sun", d, 100000.0, SUN_DEG)]))
         configure_measurement_render(scene, 4, seed=1)
-        open_lux = sensors.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]])
+        open_lux = sensor_bake.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]])
         mesh = bpy.data.meshes.new("pane")
         mesh.from_pydata([(-50, -50, 1), (50, -50, 1), (50, 50, 1), (-50, 50, 1)], [],
                          [(0, 1, 2, 3)])
         mesh.materials.append(radiance_material(
             MaterialSpec("glass", "pane_glass", (TRANSMISSIVITY,) * 3)))
         scene.collection.objects.link(bpy.data.objects.new("pane", mesh))
-        lux = sensors.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]], samples=4)
+        lux = sensor_bake.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]], samples=4)
         ours.append(lux[0] / open_lux[0])
     np.testing.assert_allclose(ours, expected, rtol=0.005)
 
@@ -128,7 +128,7 @@ def test_added_glass_material_transmits_radiance_glass(tmp_path):
     88 % clear glass) transmits rtrace's T at 60 degrees within 0.5 %; without an active mesh
     the operator is not offered."""
     bpy = pytest.importorskip("bpy")
-    from skylight_addon.blender import materials, register_modules, sensors, unregister_modules
+    from skylight_addon.blender import materials, register_modules, sensor_bake, unregister_modules
     from skylight_addon.blender.render_setup import configure_measurement_render
     from skylight_addon.blender.world import apply_world
     from skylight_addon.core.world import SunLamp, WorldLighting
@@ -144,7 +144,7 @@ def test_added_glass_material_transmits_radiance_glass(tmp_path):
         apply_world(scene, WorldLighting(texture=np.zeros((8, 16, 3), np.float32),
                                          suns=[SunLamp("sun", d[0], 100000.0, SUN_DEG)]))
         configure_measurement_render(scene, 4, seed=1)
-        open_lux = sensors.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]])
+        open_lux = sensor_bake.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]])
         mesh = bpy.data.meshes.new("pane")
         mesh.from_pydata([(-50, -50, 1), (50, -50, 1), (50, 50, 1), (-50, 50, 1)], [],
                          [(0, 1, 2, 3)])
@@ -152,7 +152,7 @@ def test_added_glass_material_transmits_radiance_glass(tmp_path):
         scene.collection.objects.link(pane)
         bpy.context.view_layer.objects.active = pane
         assert bpy.ops.skylight.add_radiance_material(kind="glass") == {"FINISHED"}
-        lux = sensors.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]], samples=4)
+        lux = sensor_bake.measure_illuminance(scene, SENSOR, [[0.0, 0.0, 1.0]], samples=4)
     finally:
         unregister_modules([materials])
     assert pane.active_material.node_tree.nodes[0].node_tree.name == "Radiance glass"

@@ -71,7 +71,7 @@ def test_operator_imports_scene_and_sensors(importer, tmp_path):
     assert kinds == {"Radiance plastic", "Radiance glass", "Radiance metal"}
     grid = bpy.data.objects["sensors"]
     assert grid.get("skylight_sensor") and len(grid.data.polygons) == 20
-    from skylight_addon.blender.sensors import window_portal_plan
+    from skylight_addon.blender.bake_portals import window_portal_plan
 
     portals, report = window_portal_plan(bpy.context.scene)
     assert len(portals) == 1 and report["portal_lamps"] == 2  # the pane's glass, in its group

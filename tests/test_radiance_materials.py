@@ -78,7 +78,7 @@ def _rtrace_ratios(material_line, sky, folder):
 
 
 def _cycles_ratios(spec, sky):
-    from skylight_addon.blender import sensors
+    from skylight_addon.blender import sensor_bake
     from skylight_addon.blender.materials import radiance_material
     from skylight_addon.blender.render_setup import configure_measurement_render
     from skylight_addon.blender.world import apply_world
@@ -102,7 +102,7 @@ def _cycles_ratios(spec, sky):
                      [(0, 1, 2, 3)])
     mesh.materials.append(radiance_material(spec))
     scene.collection.objects.link(bpy.data.objects.new("plate", mesh))
-    lux = sensors.measure_illuminance(scene, POINTS, NORMALS, samples=SAMPLES)
+    lux = sensor_bake.measure_illuminance(scene, POINTS, NORMALS, samples=SAMPLES)
     return lux[1:] / lux[0]
 
 

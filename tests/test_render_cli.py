@@ -110,8 +110,8 @@ def test_render_operator_blocks_in_background(tmp_path):
     sensor outputs before returning (bpy.app.background), and reports bad input as CANCELLED;
     "Add sensor grid" lays out the lattice over the floor (counted: 9 x 8 at 0.5 m) and "Sensor
     grid from CSV" reports a missing file."""
-    from skylight_addon.blender import (passes, register_modules, render_ops, sensors, site_props,
-                                        unregister_modules)
+    from skylight_addon.blender import (passes, register_modules, render_ops, sensor_grids, sensors,
+                                        site_props, unregister_modules)
 
     modules = (site_props, sensors, render_ops, passes)
     bpy.ops.wm.open_mainfile(filepath=str(OFFICE))
@@ -140,7 +140,7 @@ def test_render_operator_blocks_in_background(tmp_path):
         bpy.context.view_layer.objects.active = floor
         assert bpy.ops.skylight.add_sensor_grid(height=0.8, spacing=0.5) == {"FINISHED"}
         grid = scene.objects["floor sensors"]
-        points, normals = sensors.sensor_points(grid)
+        points, normals = sensor_grids.sensor_points(grid)
         assert len(points) == 72 and np.allclose(points[:, 2], 0.8) and np.allclose(normals[:, 2], 1)
         # "Sensor grid from CSV" reports a missing file as the operator's error.
         with pytest.raises(RuntimeError, match="not found"):

@@ -14,7 +14,7 @@ import pytest
 pytestmark = pytest.mark.blender
 bpy = pytest.importorskip("bpy")
 
-from skylight_addon.blender import render_job, sensors  # noqa: E402
+from skylight_addon.blender import render_job, sensor_bake, sensor_grids  # noqa: E402
 from skylight_addon.blender.render_setup import configure_measurement_render  # noqa: E402
 from skylight_addon.blender.world import apply_world  # noqa: E402
 from skylight_addon.core.constants import K_LM_PER_W  # noqa: E402
@@ -61,12 +61,12 @@ def sky_sensors():
     # Uniform sky of 1000 cd/m2 over the whole sphere: every sensor sees pi L.
     scene = _fresh_scene(_grey(np.full((64, 128), 1000.0)))
     normals = np.array([[0, 0, 1], [1, 0, 0], [0, -0.6, 0.8]], float)
-    out["uniform"] = sensors.measure_illuminance(scene, np.zeros((3, 3)), normals)
+    out["uniform"] = sensor_bake.measure_illuminance(scene, np.zeros((3, 3)), normals)
     # Traditional CIE overcast, Lz = 2000 cd/m2, black below the horizon: horizontal 7 pi Lz / 9.
     d = texel_directions(512, 256)
     overcast = np.where(d[..., 2] > 0, 2000.0 * (1 + 2 * d[..., 2]) / 3, 0.0)
     scene = _fresh_scene(_grey(overcast))
-    out["overcast"] = sensors.measure_illuminance(scene, np.zeros((1, 3)), [[0, 0, 1]])
+    out["overcast"] = sensor_bake.measure_illuminance(scene, np.zeros((1, 3)), [[0, 0, 1]])
     # A sun of 100 klx normal illuminance, black sky, sensors tilted by i from the sun.
     to_sun = np.array([0.3, -0.5, 0.81])
     to_sun /= np.linalg.norm(to_sun)
@@ -74,8 +74,8 @@ def sky_sensors():
     scene = _fresh_scene(np.zeros((16, 32, 3)), [SunLamp("sun", to_sun, 100000.0)])
     tilted = _tilted(to_sun, angles)
     # A big sensor grid right between the sun and the sensors must not shadow them.
-    sensors.create_sensor_grid(scene, "blocker", [to_sun * 0.5], [-to_sun], cell_size_m=2.0)
-    out["sun"] = sensors.measure_illuminance(scene, np.zeros((len(angles), 3)), tilted)
+    sensor_grids.create_sensor_grid(scene, "blocker", [to_sun * 0.5], [-to_sun], cell_size_m=2.0)
+    out["sun"] = sensor_bake.measure_illuminance(scene, np.zeros((len(angles), 3)), tilted)
     out["sun_angles"] = angles
     return out
 
@@ -122,7 +122,7 @@ def _emitter_scene(radiance_rgb, strength):
     scene.collection.objects.link(camera)
     scene.camera = camera
     # A transparent sensor grid in front of the emitter must not change the pixels.
-    sensors.create_sensor_grid(scene, "in view", [(0, 2, 0)], [(0, -1, 0)], cell_size_m=1.0)
+    sensor_grids.create_sensor_grid(scene, "in view", [(0, 2, 0)], [(0, -1, 0)], cell_size_m=1.0)
     return scene
 
 
@@ -178,7 +178,7 @@ def fisheye_render(request, tmp_path_factory):
     camera.rotation_euler = (math.pi / 2, 0.0, -math.pi / 2)  # looks along +X
     scene.collection.objects.link(camera)
     scene.camera = camera
-    sensors.create_sensor_grid(scene, "vertical", [(0, 0, 0)], [(1, 0, 0)], cell_size_m=0.01)
+    sensor_grids.create_sensor_grid(scene, "vertical", [(0, 0, 0)], [(1, 0, 0)], cell_size_m=0.01)
     out = tmp_path_factory.mktemp(request.param)
     result = render_job.render_scene(scene, out, samples=8, sensor_samples=1024,
                                      resolution=(96, 96), seed=2, projection=request.param)
@@ -383,7 +383,7 @@ def test_unlit_sensors_give_strict_json(tmp_path):
     import json
 
     scene = _fresh_scene(np.zeros((8, 16, 3)))
-    sensors.create_sensor_grid(scene, "dark", [(0.0, 0.0, 0.0)], [(0.0, 0.0, 1.0)])
+    sensor_grids.create_sensor_grid(scene, "dark", [(0.0, 0.0, 0.0)], [(0.0, 0.0, 1.0)])
     render_job.render_scene(scene, tmp_path, samples=1, sensor_samples=1, images=False)
 
     def refuse(constant):
@@ -400,7 +400,7 @@ def test_measurement_keeps_the_scenes_bake_settings():
     scene = _fresh_scene(_grey(np.full((8, 16), 500.0)))
     bake = scene.render.bake
     bake.margin, bake.use_clear, bake.target = 5, False, "VERTEX_COLORS"
-    lux = sensors.measure_illuminance(scene, np.zeros((1, 3)), [[0, 0, 1]], samples=4)
+    lux = sensor_bake.measure_illuminance(scene, np.zeros((1, 3)), [[0, 0, 1]], samples=4)
     assert (bake.margin, bake.use_clear, bake.target) == (5, False, "VERTEX_COLORS")
     assert lux[0] == pytest.approx(math.pi * 500.0, rel=0.01)
 

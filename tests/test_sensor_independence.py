@@ -15,7 +15,7 @@ import pytest
 pytestmark = [pytest.mark.blender, pytest.mark.slow]
 bpy = pytest.importorskip("bpy")
 
-from skylight_addon.blender import sensors  # noqa: E402
+from skylight_addon.blender import bake_sampling, sensor_bake  # noqa: E402
 from skylight_addon.blender.render_setup import configure_measurement_render  # noqa: E402
 from skylight_addon.core.sensor_batches import SamplingPlan, bake_seed, stream_of  # noqa: E402
 
@@ -39,10 +39,10 @@ def _scene(opening_m=1.0):
     return scene
 
 
-def _batches(scene, seed, batches, settings=sensors.BakeSettings()):
+def _batches(scene, seed, batches, settings=bake_sampling.BakeSettings()):
     """``batches`` batch values [lx] of 256 samples of the grazing sensor, from one bake."""
     point, normal = GRAZING
-    sampling = _run(sensors.measure_sensors(scene, [point], [normal],
+    sampling = _run(sensor_bake.measure_sensors(scene, [point], [normal],
                                             SamplingPlan(batch_samples=256, batches=batches),
                                             seed=seed, settings=settings))
     assert sampling.bakes == 1
@@ -74,8 +74,8 @@ def test_batches_are_independent_and_never_repeat():
     exact = sky_component(*GRAZING)
     assert abs(values.mean() - exact) < 4.0 * sigma / np.sqrt(values.size), (values.mean(), exact)
     if bpy.app.version >= (5, 0, 0):
-        tabulated = _batches(scene, 11, 512, sensors.BakeSettings(
-            sampling_pattern=sensors.FALLBACK_PATTERN))
+        tabulated = _batches(scene, 11, 512, bake_sampling.BakeSettings(
+            sampling_pattern=bake_sampling.FALLBACK_PATTERN))
         assert np.unique(tabulated).size < 0.9 * tabulated.size
 
 
@@ -100,7 +100,7 @@ def test_no_bias_and_honest_errors_at_grazing_points_over_ten_seeds():
     plan = SamplingPlan(batch_samples=256, batches=16)
     means, errors = [], []
     for seed in range(10):
-        sampling = _run(sensors.measure_sensors(scene, points, normals, plan, seed=seed))
+        sampling = _run(sensor_bake.measure_sensors(scene, points, normals, plan, seed=seed))
         means.append(sampling.lux)
         errors.append(sampling.lux_stderr)
     means, errors = np.array(means), np.array(errors)
@@ -123,7 +123,7 @@ def test_two_skies_of_one_seed_do_not_share_random_numbers():
     plan = SamplingPlan(batch_samples=256, batches=16)
 
     def deviations(stream):
-        sampling = _run(sensors.measure_sensors(scene, points, normals, plan, seed=3,
+        sampling = _run(sensor_bake.measure_sensors(scene, points, normals, plan, seed=3,
                                                 stream=stream))
         return (sampling.lux - exact) / sampling.lux_stderr
 

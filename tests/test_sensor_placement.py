@@ -100,7 +100,7 @@ def test_render_job_lifts_sensors_on_a_slab_and_refuses_one_in_a_wall(tmp_path):
     sensor 0.5 m above, and the outputs put it 1 mm up with a note; a sensor in the middle of a
     wall built next is a SkylightError naming it, and nothing is written."""
     bpy = pytest.importorskip("bpy")
-    from skylight_addon.blender import render_job, sensors
+    from skylight_addon.blender import render_job, sensor_grids
     from skylight_addon.blender.world import apply_world
     from skylight_addon.core.constants import K_LM_PER_W
     from skylight_addon.core.world import WorldLighting
@@ -118,7 +118,7 @@ def test_render_job_lifts_sensors_on_a_slab_and_refuses_one_in_a_wall(tmp_path):
         scene.collection.objects.link(bpy.data.objects.new(name, mesh))
 
     add_box("slab", (-1, -1, -0.2), (1, 1, 0.0))
-    grid = sensors.create_sensor_grid(scene, "points", [(0, 0, 0.0), (0.5, 0, 0.5)],
+    grid = sensor_grids.create_sensor_grid(scene, "points", [(0, 0, 0.0), (0.5, 0, 0.5)],
                                       [(0, 0, 1), (0, 0, 1)], cell_size_m=0.1)
     result = render_job.render_scene(scene, tmp_path / "ok", samples=1, sensor_samples=64,
                                      images=False, seed=1)

@@ -18,7 +18,7 @@ import pytest
 pytestmark = [pytest.mark.blender, pytest.mark.slow, pytest.mark.long]
 bpy = pytest.importorskip("bpy")
 
-from skylight_addon.blender import render_job, sensors  # noqa: E402
+from skylight_addon.blender import render_job, sensor_bake  # noqa: E402
 from skylight_addon.blender.render_setup import configure_measurement_render  # noqa: E402
 from skylight_addon.cli.render import DEFAULT_PRECISION, DEFAULT_TIME_LIMIT_S  # noqa: E402
 from skylight_addon.core.sensor_batches import SamplingPlan, parse_precision  # noqa: E402
@@ -67,7 +67,7 @@ def test_standard_errors_are_honest_per_opening_and_per_seed(opening_m):
     plan = SamplingPlan(batch_samples=64, batches=64)
     figures = []
     for seed in SEEDS:
-        sampling = _run(sensors.measure_sensors(scene, points, normals, plan, seed=seed))
+        sampling = _run(sensor_bake.measure_sensors(scene, points, normals, plan, seed=seed))
         z = (sampling.lux - exact) / sampling.lux_stderr
         figures.append((seed, float(np.sqrt(np.mean(z ** 2))), float(z.mean()),
                         float(np.mean(sampling.lux / exact - 1.0))))

@@ -1,6 +1,6 @@
 """core.sky_sampling: the relative variance of cosine-weighted sampling of a sky, against its
 closed forms (uniform sky, traditional overcast sky, a single bright texel) and against the
-threshold that ``blender/sensors.py`` uses to choose how a bake samples the sky."""
+threshold that ``blender/bake_sampling.py`` uses to choose how a bake samples the sky."""
 
 import math
 

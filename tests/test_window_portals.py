@@ -175,7 +175,7 @@ def _room_scene(bpy):
 
 
 def _measure(scene, points, settings, seed):
-    from skylight_addon.blender.sensors import measure_sensors
+    from skylight_addon.blender.sensor_bake import measure_sensors
     from skylight_addon.core.sensor_batches import SamplingPlan
 
     normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
@@ -200,9 +200,10 @@ def test_a_room_of_twenty_panes_reads_the_same_with_its_portals_at_lower_noise(m
     import functools
 
     bpy = pytest.importorskip("bpy")
-    from skylight_addon.blender import sensors
+    from skylight_addon.blender import bake_portals
     from skylight_addon.blender.render_setup import configure_measurement_render
-    from skylight_addon.blender.sensors import BakeSettings, window_portal_plan
+    from skylight_addon.blender.bake_portals import window_portal_plan
+    from skylight_addon.blender.bake_sampling import BakeSettings
 
     scene = _room_scene(bpy)
     configure_measurement_render(scene, 16, seed=0)
@@ -215,7 +216,7 @@ def test_a_room_of_twenty_panes_reads_the_same_with_its_portals_at_lower_noise(m
     for name, settings, planner in (("portals", BakeSettings(), plan_portals),
                                     ("merged", BakeSettings(), merged),
                                     ("none", BakeSettings(window_portals=False), plan_portals)):
-        monkeypatch.setattr(sensors, "plan_portals", planner)
+        monkeypatch.setattr(bake_portals, "plan_portals", planner)
         if name == "merged":
             assert window_portal_plan(scene)[1]["portal_lamps"] == 2
         sampling, seconds = _measure(scene, points, settings, seed=11)

@@ -57,7 +57,7 @@ from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SUN_ANGULAR_DIAMETER
 from ..core.errors import SkylightError
 from ..core.imageio.exr import read_exr
 from ..core.sun_path import site_to_world
-from . import sensors
+from . import sensor_grids as sensors
 from .annual_rays import MIN_SIDE, compile_shader, measurement_pixels
 from .console import blender_stdout_to
 

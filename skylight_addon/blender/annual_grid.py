@@ -25,7 +25,7 @@ from bpy_extras.io_utils import ImportHelper
 from ..core.errors import SkylightError
 from ..core.pictures.draw import Scale, scale_colours
 from .results import set_grid_result
-from .sensors import sensor_grids, sensor_points
+from .sensor_grids import sensor_grids, sensor_points
 
 #: The per-sensor metrics the panel shows: name -> (label, scale factor, value range or None).
 METRICS = {"da": ("Daylight Autonomy", 100.0, (0.0, 100.0)),

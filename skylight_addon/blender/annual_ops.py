@@ -30,7 +30,7 @@ from .annual_grid import METRICS, match_sensors, read_metrics
 from .annual_job import annual_steps, scene_inputs
 from .jobs import RUNNING, JobOperator, Worker, draw_progress, operator_key
 from .results import set_grid_result
-from .sensors import sensor_grids, sensor_points
+from .sensor_grids import sensor_grids, sensor_points
 from .sidebar import DaylightPanel, order_of, region_width, split
 from .text import wrapped_labels
 from .user_paths import absolute_path

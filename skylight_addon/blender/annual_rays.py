@@ -37,7 +37,7 @@ import numpy as np
 
 from ..core.constants import LUMINANCE_WEIGHTS
 from ..core.errors import SkylightError
-from . import sensors
+from . import sensor_grids as sensors
 from .sensor_probe import render_rgb
 
 #: Most sensors (image rows) and suns (columns) in one render: the shader holds them as arrays.

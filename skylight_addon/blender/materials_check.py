@@ -29,7 +29,7 @@ from ..core.materials_check import (LM83_REFLECTANCE, MaterialFacts, SurfaceFact
 from ..core.radiance.materials import GLASS_INDEX
 from .materials import GROUP_NAMES
 from .reporting import reports_errors
-from .sensors import is_sensor_grid
+from .sensor_grids import is_sensor_grid
 from .sidebar import DaylightPanel, order_of
 
 _SHADERS = {"ShaderNodeBsdfPrincipled": "principled", "ShaderNodeBsdfDiffuse": "diffuse",

@@ -1,7 +1,7 @@
 """Calibrated passes in Blender's render result: ``Luminance`` [cd/m2] and ``Illuminance`` [lx].
 
 - ``Illuminance`` is a Cycles AOV (a value pass): sensor grid faces write their last measured lux
-  (``sensors.LUX_ATTRIBUTE``) into it while staying transparent, so the pass shows lux on the
+  (``sensor_grids.LUX_ATTRIBUTE``) into it while staying transparent, so the pass shows lux on the
   sensor surfaces and 0 elsewhere.
 - ``Luminance`` is made by the compositor from the render's Image: K * (0.2126 R + 0.7152 G +
   0.0722 B) (``core.constants``), sent to the Viewer (so the Image Editor's Viewer Node samples
@@ -18,7 +18,7 @@ and shared Math nodes): 5.3 holds it in the scene's active compositor effect
 import bpy
 
 from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS
-from . import sensors
+from . import sensor_grids
 
 #: Name prefix of the compositor nodes this module owns (replaced on each set-up).
 PREFIX = "skylight "
@@ -102,7 +102,7 @@ def _file_output(tree, directory, names):
 def setup_calibrated_passes(scene, directory=DEFAULT_DIRECTORY):
     """Add the Illuminance AOV and the compositor's Luminance pass to ``scene`` (idempotent)."""
     view_layer = scene.view_layers[0]
-    sensors.ensure_illuminance_aov(view_layer)
+    sensor_grids.ensure_illuminance_aov(view_layer)
     tree = _compositor_tree(scene)
     for node in [n for n in tree.nodes if n.name.startswith(PREFIX)]:
         tree.nodes.remove(node)
@@ -130,12 +130,12 @@ def setup_calibrated_passes(scene, directory=DEFAULT_DIRECTORY):
     if not composite.is_linked:
         links.new(render_layers.outputs["Image"], composite)
     out = _file_output(tree, directory, [("Image", "COLOR"), (LUMINANCE_PASS, "VALUE"),
-                                         (sensors.ILLUMINANCE_AOV, "VALUE")])
+                                         (sensor_grids.ILLUMINANCE_AOV, "VALUE")])
     links.new(render_layers.outputs["Image"], out.inputs["Image"])
     links.new(luminance.outputs[0], out.inputs[LUMINANCE_PASS])
-    aov = render_layers.outputs.get(sensors.ILLUMINANCE_AOV)
+    aov = render_layers.outputs.get(sensor_grids.ILLUMINANCE_AOV)
     if aov is not None:
-        links.new(aov, out.inputs[sensors.ILLUMINANCE_AOV])
+        links.new(aov, out.inputs[sensor_grids.ILLUMINANCE_AOV])
     scene.render.use_compositing = True
     return tree
 

@@ -6,7 +6,7 @@ command run), tessellates the curved surfaces to the chord tolerance and reads t
 here each material becomes a Cycles material around its Radiance node group
 (``blender.materials``) and one mesh object per material holds its surfaces, in a new
 collection named after the first file. Sensor files (``.pts``) become sensor grids
-(``blender.sensors``).
+(``blender.sensor_grids``).
 
 Axes and units: Radiance's +Y is north by convention, as in Blender; a model drawn with north
 elsewhere is rotated by ``north_deg`` (the compass direction of the model's north, measured
@@ -27,7 +27,7 @@ from ..core.radiance import DEFAULT_TOLERANCE_M, material_spec, read_points, rea
 from ..core.radiance.geometry import meshes_by_material
 from .materials import radiance_material
 from .reporting import reports_errors
-from .sensors import create_sensor_grid
+from .sensor_grids import create_sensor_grid
 
 #: Scene and sensor file extensions the importer takes.
 SCENE_EXTENSIONS = (".rad",)

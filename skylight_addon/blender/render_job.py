@@ -46,7 +46,7 @@ from ..core.outputs.render import (STAGING_PREFIX, CameraImage, SensorReadings, 
 from ..core.provenance import Provenance, plain
 from ..core.sensor_batches import SamplingPlan, stream_of
 from ..core.sensor_points import read_sensor_points
-from . import cameras, sensors
+from . import cameras, bake_portals, bake_sampling, scene_rays, sensor_bake, sensor_grids
 from .render_setup import configure_measurement_render
 from .world import apply_world, world_metadata, NORTH_KEY
 
@@ -164,11 +164,11 @@ def _resolve_sensors(scene, sensor_objects, sensor_points_csv):
     ``sensor_objects`` (every grid in the scene when None), then the CSV's points."""
     sets = []
     if sensor_objects is None:
-        grids = sensors.sensor_grids(scene)
+        grids = sensor_grids.sensor_grids(scene)
     else:
-        grids = [sensors.find_sensor_grid(scene, name) for name in (sensor_objects or ())]
+        grids = [sensor_grids.find_sensor_grid(scene, name) for name in (sensor_objects or ())]
     for grid in grids:
-        points, normals = sensors.sensor_points(grid)
+        points, normals = sensor_grids.sensor_points(grid)
         if len(points):
             sets.append((SensorSet(grid.name, points, normals), grid))
     if sensor_points_csv is not None:
@@ -210,7 +210,7 @@ def _place_sensors(scene, sensor_sets):
         return []
     sets = [s for s, _ in sensor_sets]
     labels = [(s.label, number) for s in sets for number in range(1, len(s.points) + 1)]
-    placement = sensors.place_sensors(scene, np.concatenate([s.points for s in sets]),
+    placement = scene_rays.place_sensors(scene, np.concatenate([s.points for s in sets]),
                                       np.concatenate([s.normals for s in sets]), labels)
     start = 0
     for sensor_set in sets:
@@ -281,19 +281,19 @@ def _set_up_render(scene, plan, options):
     """Step 3: Cycles set up for measurement; returns the settings for the record."""
     bpy.context.view_layer.update()  # the new sun lamps' matrices
     if any(grid is not None for _, grid in plan.sensor_sets):
-        sensors.ensure_illuminance_aov(bpy.context.view_layer)
+        sensor_grids.ensure_illuminance_aov(bpy.context.view_layer)
     settings = configure_measurement_render(scene, options.samples, seed=options.seed,
                                             device=options.device,
                                             adaptive_threshold=options.adaptive_threshold,
                                             resolution=plan.resolution)
     if plan.sensor_sets:
-        bake = sensors.BakeSettings()
+        bake = bake_sampling.BakeSettings()
         settings["sensor_sampling"] = plan.sampling.as_record()
         if plan.sampling.target is None:
             settings["sensor_samples"] = plan.sampling.batches * plan.sampling.batch_samples
-        settings["sensor_sky_sampling"] = sensors.sky_sampling_method(scene, bake)
-        _, portals = sensors.window_portal_plan(scene, bake)
-        settings["sensor_bake"] = {"sampling_pattern": sensors.bake_sampling_pattern(scene, bake),
+        settings["sensor_sky_sampling"] = bake_sampling.sky_sampling_method(scene, bake)
+        _, portals = bake_portals.window_portal_plan(scene, bake)
+        settings["sensor_bake"] = {"sampling_pattern": bake_sampling.bake_sampling_pattern(scene, bake),
                                    "window_portals": portals["portal_lamps"],
                                    "window_portal_plan": portals,
                                    "seeds": "bake k: core.sensor_batches.bake_seed(seed, "
@@ -330,7 +330,7 @@ def _stream(options):
 
 
 def _measure_sensors(scene, plan, options):
-    """Step 4: every sensor sampled together (``sensors.measure_sensors``: bakes of all the
+    """Step 4: every sensor sampled together (``sensor_bake.measure_sensors``: bakes of all the
     sets at once), the readings and their standard errors split back into the sets; the grids
     keep them for the viewport. A generator of ``(fraction, message)`` after each bake that
     returns the SensorReadings."""
@@ -338,7 +338,7 @@ def _measure_sensors(scene, plan, options):
     sets = [s for s, _ in plan.sensor_sets]
     points = np.concatenate([s.points for s in sets])
     normals = np.concatenate([s.normals for s in sets])
-    sampling = yield from sensors.measure_sensors(scene, points, normals, plan.sampling,
+    sampling = yield from sensor_bake.measure_sensors(scene, points, normals, plan.sampling,
                                                   seed=options.seed, stream=_stream(options))
     lux, stderr = sampling.lux, sampling.lux_stderr
     start = 0
@@ -347,7 +347,7 @@ def _measure_sensors(scene, plan, options):
         sensor_set.lux, sensor_set.lux_stderr = lux[start:end], stderr[start:end]
         start = end
         if grid is not None:
-            sensors.store_illuminance(grid, sensor_set.lux, sensor_set.lux_stderr)
+            sensor_grids.store_illuminance(grid, sensor_set.lux, sensor_set.lux_stderr)
     return SensorReadings(sets, round(time.time() - started, 3), sampling=sampling.as_record())
 
 
@@ -395,7 +395,7 @@ def _render_camera(scene, plan, staging):
     if any(grid is not None for _, grid in plan.sensor_sets):
         for suffix in ("V", "X"):  # a value AOV's one channel, named by the Blender release
             if aov is None:
-                aov = find(f"{sensors.ILLUMINANCE_AOV}.{suffix}")
+                aov = find(f"{sensor_grids.ILLUMINANCE_AOV}.{suffix}")
     return CameraImage(np.stack(rgb, axis=-1), plan.view, aov, round(time.time() - started, 3))
 
 

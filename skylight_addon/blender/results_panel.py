@@ -11,7 +11,7 @@ import bpy
 
 from . import results
 from .results import active_sensor, grid_result, sensor_under
-from .sensors import sensor_grids
+from .sensor_grids import sensor_grids
 from .sidebar import DaylightPanel, order_of, region_width
 from .text import wrapped_labels
 

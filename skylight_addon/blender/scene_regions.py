@@ -14,12 +14,12 @@ from mathutils import Vector
 from mathutils.bvhtree import BVHTree
 
 from ..core.errors import SkylightError
-from . import sensors
+from . import sensor_grids
 
 
 def _seen_by_cameras(obj):
     return (obj.type == "MESH" and not obj.hide_render and getattr(obj, "visible_camera", True)
-            and not sensors.is_sensor_grid(obj))
+            and not sensor_grids.is_sensor_grid(obj))
 
 
 def object_labels(scene, model, position_m, groups, progress=None):

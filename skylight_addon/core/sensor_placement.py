@@ -1,7 +1,7 @@
 """Sensors on surfaces: a sensor lying on a surface is lifted off it, one inside a solid refused.
 
 A sensor is measured by a tiny patch at its point, facing along its normal, whose rays start on
-the patch (``blender/sensors.py``). A patch lying in a surface (where daylighting tests put their
+the patch (``blender/sensor_bake.py``). A patch lying in a surface (where daylighting tests put their
 points: on the floor, on a wall) has every ray stopped by that surface at once and reads 0 lx.
 So before measuring:
 
@@ -17,7 +17,7 @@ So before measuring:
   closed box with its faces pointing outwards is such a solid; its faces must point into the
   room (Mesh > Normals > Flip), as the error says.
 
-Geometry comes in as a ray caster (``blender/sensors.py`` builds one from the scene's render
+Geometry comes in as a ray caster (``blender/scene_rays.py`` builds one from the scene's render
 geometry, sensor grids left out): ``cast(origin, direction, distance)`` -> None or
 (distance [m], face normal, surface name, transmits).
 """

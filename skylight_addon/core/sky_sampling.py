@@ -8,7 +8,7 @@ diffuse bounce does) gives the one-sample estimator pi L(w), whose relative vari
 
 V = 0 for a uniform sky; 2/49 for the traditional overcast sky L = Lz (1 + 2 cos Z) / 3 seen
 from a horizontal receiver; a sun of 0.5 degrees left in the picture makes it 10^5 and more.
-``blender/sensors.py`` samples a sky by diffuse rays alone when the largest V over the six axis
+``blender/bake_sampling.py`` samples a sky by diffuse rays alone when the largest V over the six axis
 directions is small, and by the sky's importance map otherwise.
 """
 

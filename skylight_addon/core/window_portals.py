@@ -15,7 +15,7 @@ reaches 2 % 3.4 times sooner than one portal over 20 or 64 panes, though its lig
 1.4 and 2.2 times as much; that cost, paid by every sample of every bake, keeps growing with
 the panes, hence the merging beyond 64. A portal over a mullion or a pier between panes changes nothing but time:
 Cycles weighs the portal's samples against the BSDF's by multiple importance sampling, so the
-light arriving is the same with or without it (the sensors' bake, ``blender.sensors``).
+light arriving is the same with or without it (the sensors' bake, ``blender.bake_portals``).
 
 A rectangle is (centre (3,), u (3,), v (3,), normal (3,), width, height) in metres, u and v the
 unit axes of its sides in its plane, width along u and height along v.
