@@ -185,20 +185,20 @@ def test_pixels_of_3e38_are_refused(capsys, tmp_path, sky_files):
 
 
 @pytest.mark.parametrize("argv, expected", [
-    (["import-hdr", "SKY", "--width", "65536"], "8 to 16384 px"),
+    (["import-hdr", "SKY", "--width", "65536"], "8 to 16,384 px"),
     (["import-hdr", "SKY", "--calibrate-lux", "inf"], "positive number of lx"),
     (["import-hdr", "SKY", "--calibrate-lux", "1e300"], "over 1e+06 lx"),
     (["import-hdr", "SKY", "--north", "nan"], "give a finite number"),
     (["import-hdr", "SKY", "--centre", "nan,3"], "give a finite number"),
-    (["sky", "--sky", "cie:overcast", "--dv", "10000", "--width", "1000000"], "8 to 16384 px"),
+    (["sky", "--sky", "cie:overcast", "--dv", "10000", "--width", "1000000"], "8 to 16,384 px"),
     (["sky", "--sky", "cie:overcast", "--dv", "10000", "--north", "nan"], "finite"),
     (["sky", "--sky", "cie:overcast", "--dv", "10000", "--format", "fisheye", "--width", "64",
       "--north", "nan"], "give a finite number"),
-    (["render", "--sky", "cie:overcast", "--dv", "10000", "--width", "1000000"], "8 to 16384"),
-    (["render", "--sky", "cie:overcast", "--resolution", "1000000x1000000"], "1 to 16384 px"),
-    (["render", "--sky", "cie:overcast", "--seed", "99999999999999"], "0 to 2147483647"),
-    (["render", "--sky", "cie:overcast", "--samples", "99999999999"], "1 to 16777216"),
-    (["render", "--sky", "cie:overcast", "--sensor-samples", "99999999999"], "1 to 16777216"),
+    (["render", "--sky", "cie:overcast", "--dv", "10000", "--width", "1000000"], "8 to 16,384"),
+    (["render", "--sky", "cie:overcast", "--resolution", "1000000x1000000"], "1 to 16,384 px"),
+    (["render", "--sky", "cie:overcast", "--seed", "99999999999999"], "0 to 2,147,483,647"),
+    (["render", "--sky", "cie:overcast", "--samples", "99999999999"], "1 to 16,777,216"),
+    (["render", "--sky", "cie:overcast", "--sensor-samples", "99999999999"], "1 to 16,777,216"),
     (["render", "--sky", "cie:overcast", "--north", "nan"], "give a finite number"),
 ])
 def test_options_out_of_range(capsys, tmp_path, sky_files, argv, expected):

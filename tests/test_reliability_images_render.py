@@ -204,4 +204,4 @@ def test_scene_resolution_over_the_limit(capsys, tmp_path):
     assert main(["render", *argv, "--out", str(out)]) == 2
     lines = error_lines(capsys)
     assert len(lines) == 1 and "the scene's resolution 20000x100" in lines[0]
-    assert "1 to 16384 px a side" in lines[0] and not out.exists()
+    assert "1 to 16,384 px a side" in lines[0] and not out.exists()

@@ -280,9 +280,8 @@ def run(args):
         require_number(args.north, "--north")
     sampling = _sensor_sampling(args)
     sky_level = _sky_level(args)
-    if args.adaptive_threshold is not None and not args.adaptive_threshold > 0:
-        raise SkylightError(f"--adaptive-threshold {args.adaptive_threshold:g} must be positive "
-                            "(leave it out for no adaptive sampling)")
+    if args.adaptive_threshold is not None:  # leave it out for no adaptive sampling
+        require_positive(args.adaptive_threshold, "--adaptive-threshold")
     falsecolor = falsecolor_options(args.falsecolor_scale, args.falsecolor_range)
     match = photo_match(args)
 

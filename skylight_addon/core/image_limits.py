@@ -30,7 +30,7 @@ MAX_CALIBRATION_FACTOR     1e12              a calibration factor (``merge --sca
 
 
 from .errors import SkylightError
-from .limits import require_positive, whole_number
+from .limits import require_positive, require_whole
 
 #: Largest width or height of a picture read from a file [px].
 MAX_IMAGE_SIDE_PX = 32768
@@ -91,38 +91,23 @@ def check_image_size(width, height, source, channels=3):
 
 def check_texture_width(width, option="--width"):
     """A sky texture's width [px], checked: a whole number in 8..MAX_TEXTURE_WIDTH_PX."""
-    width = whole_number(width, option)
-    if not 8 <= width <= MAX_TEXTURE_WIDTH_PX:
-        raise SkylightError(f"{option} {width}: a sky texture is 8 to {MAX_TEXTURE_WIDTH_PX} "
-                            "px wide (skylight's limit); give a width in that range")
-    return width
+    return require_whole(width, option, 8, MAX_TEXTURE_WIDTH_PX, "px wide (skylight's limit)")
 
 
 def check_render_size(width, height, option="--resolution"):
     """A render's size [px], checked: each side in 1..MAX_RENDER_SIDE_PX."""
-    width, height = whole_number(width, option), whole_number(height, option)
-    if not (1 <= width <= MAX_RENDER_SIDE_PX and 1 <= height <= MAX_RENDER_SIDE_PX):
-        raise SkylightError(f"{option} {width}x{height}: a render is 1 to "
-                            f"{MAX_RENDER_SIDE_PX} px a side (skylight's limit); give a smaller "
-                            "size")
-    return width, height
+    return tuple(require_whole(side, option, 1, MAX_RENDER_SIDE_PX, "px a side (skylight's limit)")
+                 for side in (width, height))
 
 
 def check_samples(samples, option="--samples"):
     """A sample count, checked: a whole number in 1..MAX_SAMPLES."""
-    samples = whole_number(samples, option)
-    if not 1 <= samples <= MAX_SAMPLES:
-        raise SkylightError(f"{option} {samples}: give 1 to {MAX_SAMPLES} samples (Cycles' "
-                            "limit)")
-    return samples
+    return require_whole(samples, option, 1, MAX_SAMPLES, "samples (Cycles' limit)")
 
 
 def check_seed(seed, option="--seed"):
     """A Cycles noise seed, checked: a whole number in 0..MAX_SEED."""
-    seed = whole_number(seed, option)
-    if not 0 <= seed <= MAX_SEED:
-        raise SkylightError(f"{option} {seed}: a noise seed is 0 to {MAX_SEED} (Cycles' limit)")
-    return seed
+    return require_whole(seed, option, 0, MAX_SEED, "(Cycles' limit)")
 
 
 def check_sky_level(option, value):

@@ -117,6 +117,38 @@ def whole_number(value, name):
     return whole
 
 
+def file_number(text, path, line, field):
+    """The number a text file's field writes as ``text``, as a float when it is a finite one;
+    SkylightError ``PATH line LINE: FIELD 'TEXT' is not a number`` otherwise. The field's range
+    is checked after, with :func:`require_number`."""
+    value = _number(text)
+    if not math.isfinite(value):
+        raise SkylightError(f"{path} line {line}: {field} {str(text).strip()!r} is not a number")
+    return value
+
+
+def require_non_negative(value, name, high=math.inf, unit=""):
+    """``value`` as a float when it is a finite number with ``0 <= value <= high``; None stays
+    None (a quantity not given)."""
+    return None if value is None else require_number(value, name, 0.0, high, unit)
+
+
+def require_turbidity(value, name="the turbidity"):
+    """A luminous turbidity [1] as a float: positive and finite (clear skies are about 2-6; the
+    sky models' one check of it)."""
+    return require_positive(value, f"{name} (clear skies are about 2-6)")
+
+
+def require_between(value, name, low, high, unit=""):
+    """``value`` as a float when it is a number with ``low < value < high``, both ends excluded
+    (a fraction that is neither 0 nor 1, say); SkylightError giving the range otherwise."""
+    number = _number(value)
+    if not (math.isfinite(number) and low < number < high):
+        raise SkylightError(f"{name} {_shown(value)}: give a number between {low:g} and "
+                            f"{high:g}{' ' + unit if unit else ''}, both excluded")
+    return number
+
+
 def require_whole(value, name, low, high, unit=""):
     """``value`` as an int when it is a whole number with ``low <= value <= high``
     (SkylightError giving the range otherwise)."""

@@ -62,6 +62,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import SkylightError
+from .limits import require_between, require_positive, require_whole
 
 #: Batches of every sensor before any decision on the error (also a fixed-sample run's split).
 DEFAULT_BATCHES = 16
@@ -99,19 +100,15 @@ def parse_precision(text):
         value = float("nan")
     if percent:
         value /= 100.0
-    if not 0.0 < value < 1.0:
-        raise SkylightError(f"precision {text!r} must be a relative standard error between 0 and "
-                            "100 %, such as 2% or 0.02")
+    require_between(value, f"precision {text!r} (a relative standard error such as 2% or 0.02):",
+                    0.0, 1.0)
     return value
 
 
 def check_quantile(quantile):
     """``quantile`` as a float in (0, 1]; SkylightError otherwise."""
-    value = float(quantile)
-    if not 0.0 < value <= 1.0:
-        raise SkylightError(f"precision quantile {quantile} must be within 0..1 (1: every "
-                            "sensor, 0.5: the median)")
-    return value
+    return require_positive(quantile, "the precision quantile (1: every sensor, 0.5: the median)",
+                            1.0)
 
 
 @dataclass(frozen=True)
@@ -142,9 +139,7 @@ class SamplingPlan:
     def fixed(cls, samples):
         """``samples`` per sensor in up to 16 batches (rounded up to a whole number of samples
         per batch: 4096 is 16 x 256, 100 is 16 x 7 = 112)."""
-        samples = int(samples)
-        if samples < 1:
-            raise SkylightError(f"sensor samples must be at least 1, got {samples}")
+        samples = require_whole(samples, "sensor samples", 1, math.inf)
         batches = min(DEFAULT_BATCHES, samples)
         return cls(batch_samples=-(-samples // batches), batches=batches)
 
@@ -152,12 +147,10 @@ class SamplingPlan:
     def to_precision(cls, target, quantile=1.0, time_limit_s=None,
                      batch_samples=DEFAULT_BATCH_SAMPLES, batches=DEFAULT_BATCHES):
         """Sampling until ``target`` (relative standard error [1]) at ``quantile``."""
-        if not 0.0 < float(target) < 1.0:
-            raise SkylightError(f"precision {target} must be a relative standard error in (0, 1)")
-        if time_limit_s is not None and not float(time_limit_s) > 0.0:
-            raise SkylightError(f"time limit {time_limit_s} s must be positive")
-        if int(batches) < 2:
-            raise SkylightError("sampling to a precision needs at least 2 batches per sensor")
+        target = require_between(target, "the precision (a relative standard error)", 0.0, 1.0)
+        if time_limit_s is not None:
+            time_limit_s = require_positive(time_limit_s, "the time limit", unit="s")
+        batches = require_whole(batches, "batches per sensor (to a precision)", 2, math.inf)
         return cls(int(batch_samples), int(batches), float(target), check_quantile(quantile),
                    None if time_limit_s is None else float(time_limit_s))
 

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SkylightError
+from ..limits import require_positive
 from .grouping import link_pixels
 from .position import position_index, view_angles
 
@@ -188,17 +189,13 @@ def source_threshold(luminance, field, threshold_cd_m2=None, threshold_factor=No
     task = task_mask is not None
     task_lum = solid_angle_mean(luminance, field, task_mask) if task else None
     if threshold_cd_m2 is not None:
-        value = float(threshold_cd_m2)
-        if not value > 0:
-            raise SkylightError(f"glare-source threshold {value:g} cd/m2 must be positive")
+        value = require_positive(threshold_cd_m2, "the glare-source threshold", unit="cd/m2")
         return value, task_lum, mean
     if threshold_factor is None:
         if not task:
             return DEFAULT_THRESHOLD_CD_M2, None, mean
         threshold_factor = DEFAULT_TASK_FACTOR
-    factor = float(threshold_factor)
-    if not factor > 0:
-        raise SkylightError(f"threshold factor {factor:g} must be positive (e.g. 5)")
+    factor = require_positive(threshold_factor, "the threshold factor (e.g. 5)")
     reference = task_lum if task else mean
     return factor * reference, task_lum, mean
 
@@ -226,8 +223,7 @@ def detect_sources(luminance, field, threshold_cd_m2, merge_angle_deg=DEFAULT_ME
     sources : list of GlareSource
         In decreasing order of their glare term.
     """
-    if not merge_angle_deg > 0:
-        raise SkylightError(f"merge angle {merge_angle_deg:g} degrees must be positive")
+    merge_angle_deg = require_positive(merge_angle_deg, "the merge angle", unit="degrees")
     angle = math.radians(float(merge_angle_deg))
     candidate = (luminance > threshold_cd_m2) & (field.solid_angle_sr > 0)
     labels, count = link_pixels(candidate, field.directions, angle)

@@ -35,7 +35,7 @@ from ..constants import K_LM_PER_W
 from ..equirect import angles_from_direction
 from ..errors import SkylightError
 from ..fisheye import default_normal
-from ..limits import require_number, require_positive
+from ..limits import require_between, require_number, require_positive
 from ..optional import require
 from ..photometry import relative_luminance
 from ..world import SunLamp
@@ -116,8 +116,7 @@ def percentile_threshold(lum_cd_m2, omega_sr, fraction=DEFAULT_PERCENTILE,
     ``fill_luminance_cd_m2``. Exact: the brightest pixels are partitioned out (O(n)) and only
     they are sorted.
     """
-    if not 0 < fraction < 1:
-        raise SkylightError(f"source percentile must be between 0 and 1, got {fraction}")
+    fraction = require_between(fraction, "the source percentile", 0.0, 1.0)
     lum = np.asarray(lum_cd_m2, dtype=np.float64).ravel()
     om = np.asarray(omega_sr, dtype=np.float64).ravel()
     keep = om > 0
@@ -186,9 +185,7 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
         threshold = percentile_threshold(np.where(valid, lum, 0), omega, percentile,
                                          fill_luminance_cd_m2)
     else:
-        threshold = float(threshold_cd_m2)
-        if not threshold > 0:
-            raise SkylightError(f"source threshold must be positive, got {threshold} cd/m2")
+        threshold = threshold_cd_m2  # checked above
     n = default_normal(model) if normal is None else np.asarray(normal, dtype=np.float64)
     e_image = K_LM_PER_W * float(np.sum(y * np.clip(moment @ n, 0, None)))
     over = valid & (lum > threshold)

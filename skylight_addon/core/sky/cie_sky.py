@@ -8,19 +8,11 @@ Radiance's gensky ground glow.
 import numpy as np
 
 from ..errors import SkylightError
+from ..limits import require_non_negative, require_number, require_turbidity
 from .cie import check_sun, relative_luminance_cos, sky_type
 from .levels import (DEFAULT_TURBIDITY, SUNNY_TYPES, default_zenith_luminance,
                      diffuse_to_zenith_ratio_sr, direct_normal_illuminance)
 from .model import SkyModel
-
-
-def _non_negative(name, value):
-    if value is None:
-        return None
-    value = float(value)
-    if not np.isfinite(value) or value < 0.0:
-        raise SkylightError(f"{name} must be a non-negative number, got {value}")
-    return value
 
 
 class CIESky(SkyModel):
@@ -54,9 +46,10 @@ class CIESky(SkyModel):
                  zenith_luminance_cd_m2=None, diffuse_horizontal_lux=None, direct_normal_lux=None,
                  turbidity=DEFAULT_TURBIDITY, ground_reflectance=0.2, day_of_year=None):
         self.kind = sky_type(sky_type_key)
-        lz = _non_negative("the zenith luminance", zenith_luminance_cd_m2)
-        dv = _non_negative("the diffuse horizontal illuminance", diffuse_horizontal_lux)
-        en = _non_negative("the direct normal illuminance", direct_normal_lux)
+        lz = require_non_negative(zenith_luminance_cd_m2, "the zenith luminance", unit="cd/m2")
+        dv = require_non_negative(diffuse_horizontal_lux, "the diffuse horizontal illuminance",
+                                  unit="lx")
+        en = require_non_negative(direct_normal_lux, "the direct normal illuminance", unit="lx")
         self.has_sun_position = sun_zenith_deg is not None
         if not self.has_sun_position:
             _check_sunless(self.kind, lz, dv, en)
@@ -64,13 +57,9 @@ class CIESky(SkyModel):
         self.sun_zenith_deg = float(sun_zenith_deg)
         self.sun_azimuth_deg = float(np.mod(sun_azimuth_deg, 360.0))
         check_sun(self.kind, self.sun_zenith_deg)
-        self.turbidity = float(turbidity)
-        if not np.isfinite(self.turbidity) or self.turbidity <= 0.0:
-            raise SkylightError(f"turbidity {turbidity} must be a positive number (clear skies "
-                                "are about 2-6)")
-        self.ground_reflectance = _non_negative("the ground reflectance", ground_reflectance)
-        if self.ground_reflectance > 1.0:
-            raise SkylightError(f"ground reflectance {ground_reflectance} must be within 0..1")
+        self.turbidity = require_turbidity(turbidity)
+        self.ground_reflectance = require_number(ground_reflectance, "the ground reflectance",
+                                                 0.0, 1.0)
         if lz is not None and dv is not None:
             raise SkylightError("give either the zenith luminance or the diffuse horizontal "
                                 "illuminance of a CIE sky, not both")

@@ -38,6 +38,7 @@ import numpy as np
 
 from ..constants import K_LM_PER_W
 from ..errors import SkylightError
+from ..limits import require_turbidity
 from .model import SkyModel
 
 S_CLEAR, S_OVER, S_UNIF, S_INTER = 1, 2, 3, 4
@@ -132,8 +133,7 @@ def parse_gensky_options(text):
         i += 1
     if not 0.0 <= opts.ground_reflectance <= 1.0:
         raise SkylightError(f"gensky -g {opts.ground_reflectance}: ground reflectance must be 0..1")
-    if opts.turbidity <= 0.0:
-        raise SkylightError(f"gensky -t {opts.turbidity}: turbidity must be positive")
+    opts.turbidity = require_turbidity(opts.turbidity, "gensky -t: the turbidity")
     if opts.zenith < 0.0 or opts.solar < 0.0:
         raise SkylightError("gensky -b/-B/-r/-R values must be non-negative")
     if opts.angles is not None and not -90.0 <= opts.angles[0] <= 90.0:

@@ -44,6 +44,7 @@ References
 import numpy as np
 
 from ..errors import SkylightError
+from ..limits import require_turbidity
 from .cie import relative_luminance_cos, sky_type
 from .integrate import hemisphere_illuminance
 
@@ -117,8 +118,7 @@ def direct_normal_illuminance(sun_zenith_deg, turbidity=DEFAULT_TURBIDITY, day_o
     """
     if float(sun_zenith_deg) >= 90.0:
         return 0.0
-    if turbidity <= 0.0:
-        raise SkylightError(f"turbidity {turbidity} must be positive (clear skies are about 2-6)")
+    turbidity = require_turbidity(turbidity)
     m = relative_air_mass(sun_zenith_deg)
     extinction = 1.0 / (9.9 + 0.043 * m)
     eccentricity = (1.0 if day_of_year is None

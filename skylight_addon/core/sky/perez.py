@@ -69,6 +69,7 @@ References
    lib/perezlum.cal); checked against the gendaylit of the pyradiance 1.3.1 wheel.
 """
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -299,13 +300,6 @@ def parse_perez_options(text):
     return options
 
 
-def _number(name, value, unit=""):
-    value = float(value)
-    if not np.isfinite(value) or value < 0.0:
-        raise SkylightError(f"the {name} {value:g}{unit} must be a finite non-negative number")
-    return value
-
-
 class PerezSky(SkyModel):
     """The Perez all-weather sky of one hour (module docstring).
 
@@ -342,9 +336,8 @@ class PerezSky(SkyModel):
             raise SkylightError(
                 f"the sun is {self.sun_zenith_deg - 90.0:.2f} deg below the horizon; the Perez "
                 "all-weather sky describes daylight: choose a time with the sun up")
-        self.ground_reflectance = _number("ground reflectance", ground_reflectance)
-        if self.ground_reflectance > 1.0:
-            raise SkylightError(f"ground reflectance {ground_reflectance} must be within 0..1")
+        self.ground_reflectance = require_number(ground_reflectance, "the ground reflectance",
+                                                 0.0, 1.0)
         self.day_of_year = int(day_of_year)
         self.weather = weather
         self.dew_point_c = None if dew_point_c is None else float(dew_point_c)
@@ -360,12 +353,16 @@ class PerezSky(SkyModel):
                                 "irradiance [W/m2], or both illuminances [lx] instead")
         if None not in irradiance:
             self.input = "irradiance"
-            direct = _number("direct normal irradiance", irradiance[0], " W/m2")
-            diffuse = _number("diffuse horizontal irradiance", irradiance[1], " W/m2")
+            direct = require_number(irradiance[0], "the direct normal irradiance",
+                                    0.0, math.inf, "W/m2")
+            diffuse = require_number(irradiance[1], "the diffuse horizontal irradiance",
+                                     0.0, math.inf, "W/m2")
         else:
             self.input = "illuminance"
-            ev = _number("direct normal illuminance", illuminance[0], " lx")
-            dv = _number("diffuse horizontal illuminance", illuminance[1], " lx")
+            ev = require_number(illuminance[0], "the direct normal illuminance",
+                                0.0, math.inf, "lx")
+            dv = require_number(illuminance[1], "the diffuse horizontal illuminance",
+                                0.0, math.inf, "lx")
             if dv == 0.0:
                 self._no_diffuse()
             direct, diffuse = irradiance_from_illuminance(

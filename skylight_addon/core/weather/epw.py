@@ -46,7 +46,7 @@ import numpy as np
 
 from ..errors import SkylightError
 from ..limits import (DEW_POINT_RANGE_C, MAX_IRRADIANCE_W_M2, UTC_OFFSET_RANGE_H, YEAR_RANGE,
-                      require_number, require_whole)
+                      file_number, require_number, require_whole)
 from ..site import Site
 from .data import RecordOrder, WeatherData, missing_note, weather_lines
 
@@ -74,16 +74,6 @@ _HIGHEST = {"dew_point_c": (DEW_POINT_RANGE_C[1], "deg C"),
             "diffuse_horizontal_irradiance_w_m2": (MAX_IRRADIANCE_W_M2, "W/m2")}
 
 
-def _number(path, line_no, text, what):
-    try:
-        value = float(text)
-    except ValueError:
-        value = np.nan
-    if not np.isfinite(value):
-        raise SkylightError(f"{path} line {line_no}: {what} {text.strip()!r} is not a number")
-    return value
-
-
 def _header(path, lines):
     """(site, UTC offset [h], records per hour, source, index of the first data line)."""
     found = {}
@@ -106,7 +96,7 @@ def _header(path, lines):
         raise SkylightError(f"{path} line {line_no}: LOCATION has {len(fields) - 1} fields, not "
                             "the 9 of city, region, country, source, WMO, latitude, longitude, "
                             "time zone, elevation")
-    lat, lon, tz, elevation = (_number(path, line_no, fields[k], name) for k, name in (
+    lat, lon, tz, elevation = (file_number(fields[k], path, line_no, name) for k, name in (
         (6, "latitude"), (7, "longitude"), (8, "time zone"), (9, "elevation")))
     tz = require_number(tz, f"{path} line {line_no}: LOCATION's time zone", *UTC_OFFSET_RANGE_H,
                         "h from UTC")
@@ -116,7 +106,7 @@ def _header(path, lines):
     except SkylightError as err:
         raise SkylightError(f"{path} line {line_no}: {err}") from None
     line_no, fields = found["DATA PERIODS"]
-    per_hour = _number(path, line_no, fields[2] if len(fields) > 2 else "", "records per hour")
+    per_hour = file_number(fields[2] if len(fields) > 2 else "", path, line_no, "records per hour")
     if per_hour < 1 or per_hour != int(per_hour) or 60 % int(per_hour):
         raise SkylightError(f"{path} line {line_no}: DATA PERIODS gives {per_hour:g} records "
                             "per hour; it must divide 60 (1 for an hourly file)")
@@ -151,7 +141,7 @@ def read_epw(path):
                                 f"line has {_FIELDS} (year, month, day, hour, minute, flags and "
                                 "29 values)")
         year, month, day, hour, minute = (
-            _number(path, line_no, fields[j], name)
+            file_number(fields[j], path, line_no, name)
             for j, name in enumerate(("year", "month", "day", "hour", "minute")))
         year = require_whole(fields[0].strip(), f"{path} line {line_no}: year", *YEAR_RANGE)
         if not (1 <= month <= 12 and month == int(month)):
@@ -173,7 +163,7 @@ def read_epw(path):
         line_numbers.append(line_no)
         for name, (j, label, code, minimum) in _READ.items():
             raw = fields[j].strip()
-            value = np.nan if not raw else _number(path, line_no, raw, label)
+            value = np.nan if not raw else file_number(raw, path, line_no, label)
             if not minimum <= value < code:
                 value = np.nan
                 missing[name].append(line_no)

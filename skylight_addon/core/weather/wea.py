@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import SkylightError
 from ..image_limits import MAX_ILLUMINANCE_LUX
-from ..limits import MAX_IRRADIANCE_W_M2, WEA_MERIDIAN_RANGE_DEG, require_number
+from ..limits import MAX_IRRADIANCE_W_M2, WEA_MERIDIAN_RANGE_DEG, file_number, require_number
 from ..site import Site
 from .data import RecordOrder, WeatherData, missing_note, weather_lines
 
@@ -36,16 +36,6 @@ _UNITS = {1: (("direct_normal_irradiance_w_m2", "direct normal irradiance"),
           3: (("direct_normal_lux", "direct normal illuminance"),
               ("diffuse_horizontal_lux", "diffuse horizontal illuminance"))}
 _DAYS_BEFORE_MONTH = np.cumsum([0, 31, 29, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31])
-
-
-def _value(path, line_no, text, what):
-    try:
-        value = float(text)
-    except ValueError:
-        value = np.nan
-    if not np.isfinite(value):
-        raise SkylightError(f"{path} line {line_no}: {what} {text!r} is not a number")
-    return value
 
 
 def read_wea(path):
@@ -64,7 +54,8 @@ def read_wea(path):
             found = f"{line.strip()!r}" if line is not None else "the end of the file"
             raise SkylightError(f"{path} line {k + 1}: expected '{key} ...', found {found} (a "
                                 f"WEA starts with the six lines {', '.join(_HEADER)})")
-        header[key] = rest.strip() if key == "place" else _value(path, k + 1, rest.strip(), key)
+        header[key] = (rest.strip() if key == "place"
+                       else file_number(rest, path, k + 1, key))
     require_number(header["time_zone"], f"{path} line 4: time_zone (the standard meridian, "
                    "deg west)", *WEA_MERIDIAN_RANGE_DEG)
     units = header["weather_data_file_units"]
@@ -91,7 +82,8 @@ def read_wea(path):
         if len(fields) not in (5, 7):
             raise SkylightError(f"{path} line {line_no}: {len(fields)} columns; a WEA line has 5 "
                                 "(month day hour value value), or 7 as epw2wea -a writes")
-        month, day, hour, a, b = (_value(path, line_no, fields[j], what) for j, what in
+        month, day, hour, a, b = (file_number(fields[j], path, line_no, what)
+                                  for j, what in
                                   enumerate(("month", "day", "hour", first_label,
                                              second_label)))
         if not (1 <= month <= 12 and month == int(month)) or not (
