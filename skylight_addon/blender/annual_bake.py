@@ -10,7 +10,7 @@ the job's samples, then measures its batch:
   texel (``core.annual.reinhart.patch_texture``) in one channel, through ``world.apply_world``
   as any sky; the world keeps its importance map, which aims the bake's light samples at the
   patches (the ground, which would take most of them, is baked alone). The sensors' bake
-  (``sensors.measure_channel_illuminance``) reads each channel;
+  (``sensor_bake.measure_channel_illuminance``) reads each channel;
 * indirect suns, one per bake: a white Sun lamp of 0.533 degrees and 1 lx normal illuminance
   alone over a black world, the bake's indirect pass;
 * direct suns, every bounce limit 0 (each sensor counts only the light that reaches it straight
@@ -42,7 +42,7 @@ from ..core.constants import LUMINANCE_WEIGHTS, SUN_ANGULAR_DIAMETER_DEG
 from ..core.errors import SkylightError
 from ..core.sun_path import site_to_world
 from ..core.world import SunLamp, WorldLighting
-from . import annual_camera, annual_rays, sensors
+from . import annual_camera, annual_rays, sensor_bake
 from .blendfile import open_blend
 from .console import blender_stdout_to
 from .render_setup import configure_measurement_render, resolve_device
@@ -128,7 +128,7 @@ def _bake(job, scene, lighting, seed, indirect_only=False, samples=None):
             node.interpolation = "Closest"
     bpy.context.view_layer.update()
     scene.cycles.seed = seed
-    return sensors.measure_channel_illuminance(scene, job.points, job.normals, samples,
+    return sensor_bake.measure_channel_illuminance(scene, job.points, job.normals, samples,
                                                indirect_only=indirect_only)
 
 

@@ -57,7 +57,7 @@ from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SUN_ANGULAR_DIAMETER
 from ..core.errors import SkylightError
 from ..core.imageio.exr import read_exr
 from ..core.sun_path import site_to_world
-from . import sensor_grids as sensors
+from . import sensor_grids
 from .annual_rays import MIN_SIDE, compile_shader, measurement_pixels
 from .console import blender_stdout_to
 
@@ -165,7 +165,7 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
     ``sun_directions`` (site axes) each in its light group, the bounce limits one less, a box
     filter of one pixel, a multilayer EXR; then the camera. Returns the light groups' names in
     the order of the coefficients' rows: the patches 0..N, then the suns."""
-    for grid in sensors.sensor_grids(scene):
+    for grid in sensor_grids.sensor_grids(scene):
         grid.hide_render = True
     world = bpy.data.worlds.new(NAME)
     if bpy.app.version < (5, 0, 0):

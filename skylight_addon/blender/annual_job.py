@@ -43,7 +43,7 @@ from ..core.provenance import Provenance, plain
 from ..core.sun_path import site_to_world
 from ..core.weather import read_weather
 from ..core.weather.sky_options import closure_check, water_statement
-from . import annual_rays, sensors
+from . import annual_rays, sensor_grids
 from .annual_bake import worker_threads
 from .blendfile import open_blend
 from .render_setup import device_record, resolve_device
@@ -129,7 +129,7 @@ def direct_method(materials):
 def _scene_materials(scene):
     used = set()
     for obj in scene.objects:
-        if obj.type == "MESH" and not obj.hide_render and not sensors.is_sensor_grid(obj):
+        if obj.type == "MESH" and not obj.hide_render and not sensor_grids.is_sensor_grid(obj):
             used.update(slot.material for slot in obj.material_slots if slot.material)
     return sorted(used, key=lambda m: m.name)
 
@@ -146,14 +146,14 @@ def scene_inputs(scene, sensor_objects=None, blend="the scene"):
     north offset and the direct suns' method of ``scene`` (the open file's, on the main
     thread), checked."""
     bpy.context.view_layer.update()
-    grids = ([sensors.find_sensor_grid(scene, name) for name in sensor_objects]
-             if sensor_objects else sensors.sensor_grids(scene))
+    grids = ([sensor_grids.find_sensor_grid(scene, name) for name in sensor_objects]
+             if sensor_objects else sensor_grids.sensor_grids(scene))
     if not grids:
         raise SkylightError(f"{blend} has no sensor grid; add one (Daylight > Sensors) and save "
                             "the file")
     points, normals, names = [], [], []
     for grid in grids:
-        p, n = sensors.sensor_points(grid)
+        p, n = sensor_grids.sensor_points(grid)
         points.append(p)
         normals.append(n)
         names.append((grid.name, len(p)))

@@ -37,7 +37,7 @@ import numpy as np
 
 from ..core.constants import LUMINANCE_WEIGHTS
 from ..core.errors import SkylightError
-from . import sensor_grids as sensors
+from . import sensor_grids
 from .sensor_probe import render_rgb
 
 #: Most sensors (image rows) and suns (columns) in one render: the shader holds them as arrays.
@@ -127,7 +127,7 @@ def prepare_scene(scene):
     centre's), no compositing; then the camera."""
     for obj in scene.objects:
         obj.visible_camera = obj.visible_shadow
-    for grid in sensors.sensor_grids(scene):
+    for grid in sensor_grids.sensor_grids(scene):
         grid.hide_render = True
     world = bpy.data.worlds.new(NAME)
     if bpy.app.version < (5, 0, 0):
