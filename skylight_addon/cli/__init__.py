@@ -5,8 +5,8 @@ subcommand is a module of this package with ``add_parser(subparsers)``, which re
 arguments and sets ``func`` (a callable taking the parsed arguments and returning an exit
 status) and, for a command that writes files, ``outputs`` (a callable giving the ``(option,
 path)`` of each file it may write, checked against the files it reads before it runs). Modules
-import bpy and heavy libraries inside ``func`` only, so ``--help`` and the meter commands work
-without Blender.
+import bpy and the bpy glue (``blender/``) inside ``func`` only, so ``--help``, the meter
+commands and the pure commands work without Blender; all else is imported at their top.
 """
 
 import errno
