@@ -46,13 +46,11 @@ DEFAULT_OUT = REPO / "out" / "demo"
 
 def make_sky(spec, width):
     """The sky's world lighting at the sample site and instant (default absolute levels)."""
-
     return world_from_spec(spec, SITE, WHEN, width=width)
 
 
 def write_texture(spec, lighting, path, overwrite):
     """Write the sky texture as the ``sky`` command does (same writer and header)."""
-
     write_equirect(path, lighting, sky_provenance(spec, SITE, WHEN, lighting, "scripts/demo.py"),
                    overwrite=overwrite)
     return path

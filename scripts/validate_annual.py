@@ -52,7 +52,6 @@ def rtrace_hour(epw, hour_of_year, points, normals, folder, ab=7, ad=4096, exact
     ``hour_of_year`` (0-based), with gendaymtx's dew point; ``exact``: with gendaylit's level
     and ground made exact from its own numbers (scripts/validate_weather.py: its 145-point sum
     leaves the sky 0.2 to 3 % below its own Dv)."""
-
     data = read_epw(epw)
     folder = Path(folder)
     (folder / "hour_sky.rad").write_text(radiance_sky(data, int(hour_of_year) + 1, exact,

@@ -90,7 +90,6 @@ def _skylight(*args, log=print):
 def calibrated_sky(out, sky, lux, overwrite, log=print):
     """Merge the bracket and calibrate it through the lens calibration to ``lux`` horizontal;
     write ``sky.hdr`` with its FISHEYE= line. Returns (path, model, factor, merge summary)."""
-
     bracket = DATA / sky
     merged = Path(out) / f"{sky}_merged.hdr"
     merge = _skylight("merge", bracket, "--exposures", bracket / "image_list.txt", "--recover",
@@ -136,7 +135,6 @@ def kannala_brandt_cal(lens_file, width, height):
 def radiance_interior(out, sky_path, size, ab, ad, horizontal_lux, log=print):
     """The office under the photograph by rpict through the 180-degree angular fisheye at the
     eye point; returns the picture's path and rpict's seconds."""
-
     folder = Path(out) / "radiance"
     folder.mkdir(parents=True, exist_ok=True)
     spec = load_spec(SPEC)
@@ -176,7 +174,6 @@ def radiance_interior(out, sky_path, size, ab, ad, horizontal_lux, log=print):
 
 def brightest_direction(sky_path):
     """(altitude, azimuth) [deg] of the photograph's brightest source (the importer's)."""
-
     result = import_fisheye(str(sky_path), ImportOptions(texture_width=256))
     lamp = max(result.lighting.suns, key=lambda s: s.normal_illuminance_lux)
     zenith, azimuth = angles_from_direction(np.asarray(lamp.direction, dtype=np.float64))
@@ -195,7 +192,6 @@ def skylight_render(out, name, sky, photograph, samples, overwrite, log=print):
 def run_validation(out, size=320, samples=256, sky="semi2", lux=50000.0, ab=6, ad=1024,
                    overwrite=False, log=print):
     """The whole validation into ``out``; returns its results (also validate_compare.json)."""
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seconds = {}

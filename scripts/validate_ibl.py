@@ -146,7 +146,6 @@ def write_pictures(out, sky, when, settings, overwrite):
     Returns the two paths and the sky picture's summary (its horizontal illuminance beside the
     model's).
     """
-
     stamp = when.strftime("%b%d_%H%M").lower()
     spec = f"gensky:{SKIES[sky]}"
     sky_path = Path(out) / f"fisheye_{sky}_{stamp}.hdr"
@@ -173,14 +172,12 @@ def sky_specs(sky, sky_picture, ground_picture):
 
 def lightings(specs, when, settings, variants):
     """The ``WorldLighting`` of each variant (core/lighting.py's ``world_from_spec``)."""
-
     return {v: world_from_spec(specs[v], SITE, when, width=settings.texture_width)
             for v in variants}
 
 
 def lamps_summary(lighting):
     """The lamps of a lighting as plain numbers (for the JSON)."""
-
     out = []
     for lamp in lighting.suns:
         zenith, azimuth = angles_from_direction(np.asarray(lamp.direction, dtype=np.float64))
@@ -364,14 +361,12 @@ def _save(image, path, overwrite):
 
 def error_picture(rel, title, value_range=ERROR_RANGE_PERCENT):
     """False colour of a relative error image [1], drawn in per cent (0 to 10 % by default)."""
-
     return falsecolor_image(100 * rel, log=False, value_range=value_range, steps=10,
                             title=title, unit="%")
 
 
 def luminance_pictures(p, i, title_p, title_i):
     """False colour of the PBR and IBL luminance [cd/m2] on the same (PBR's) scale."""
-
     scale = auto_range(p, True)
     return (falsecolor_image(p, value_range=scale, title=title_p),
             falsecolor_image(i, value_range=scale, title=title_i))
@@ -529,7 +524,6 @@ def june_grid(scene, settings, out, overwrite, results, log):
 
 def run_validation(out, settings=None, overwrite=False, log=print):
     """Run the whole validation into ``out``; return the results (also ``validate_ibl.json``)."""
-
     settings = settings or Settings()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

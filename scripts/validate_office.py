@@ -54,7 +54,6 @@ SKIES = {"clear": "+s", "intermediate": "+i", "overcast": "-c"}
 
 def sun_angles(when, site=(47.6, -122.3)):
     """skylight's sun position: (altitude [deg], azimuth from south towards west [deg])."""
-
     pos = sun_position(when, site[0], site[1])
     return 90.0 - float(pos.zenith), (float(pos.azimuth) - 180.0 + 360.0) % 360.0
 

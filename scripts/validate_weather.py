@@ -84,7 +84,6 @@ def rtrace_under(sky_text, spec, points, normals, ad, ab):
 
 def run_hour(name, samples, ad, ab=7, seed=0, epw=EPW):
     """One hour: skylight's grid against rtrace's under both Radiance skies (with timings)."""
-
     data = read_epw(epw)
     record = HOURS[name]
     spec = load_spec(SPEC)

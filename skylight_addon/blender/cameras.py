@@ -261,7 +261,6 @@ def matched_size(camera):
 
 def remove_camera(camera):
     """Delete a camera object and its data (a job's temporary camera)."""
-
     data = camera.data
     bpy.data.objects.remove(camera)
     if data.users == 0:
@@ -284,7 +283,6 @@ def _lens_settings(camera):
 def _matched_view(camera, width, height):
     """camera_view of a matched camera: its pose, and the photograph's geometry and lens, after
     checking that its lens and the picture size are still the match's."""
-
     record = json.loads(camera.data[MATCH_KEY])
     lens = CyclesLens.from_dict(record["cycles"])
     values = [lens.sensor_width_mm, lens.shift_x, lens.shift_y]

@@ -76,7 +76,6 @@ class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
 def fit_scene_sky(scene, filepath="", sun_mask=math.radians(10.0), min_altitude=0.0,
                   use_site_time=False, model="best", width=1024):
     """Fit the picture and set the scene's world from the fitted sky; (SkyFit, WorldLighting)."""
-
     path = bpy.path.abspath(filepath) if filepath else _imported_picture(scene)
     if not path:
         raise SkylightError("choose a calibrated fisheye sky picture (or import one first)")

@@ -191,7 +191,6 @@ def white_balance_from_settings(settings):
 def nd_colour_from_settings(settings):
     """(patch file, chart picture, chart corners [px]) of the ND colour correction, each None
     where unused; the corners parsed as ``skylight merge --chart-corners`` parses them."""
-
     if settings.nd_colour == "PATCHES":
         patches = absolute_path(settings.nd_colour_patches)
         if not patches:
@@ -217,7 +216,6 @@ def lens_from_settings(settings, notes=None):
     unless a radius is given. A .blend of an earlier release holds them as Lens
     ('PROJECTION:FOV'), Circle radius and Circle centre: those are used, with a deprecation
     note appended to ``notes``."""
-
     projection, fov = settings.projection, math.degrees(settings.field_of_view)
     radius, centre = settings.radius_px, tuple(settings.centre_px)
     old_lens = saved_under_old_name(settings, "lens")
@@ -239,7 +237,6 @@ def lens_from_settings(settings, notes=None):
 def options_from_settings(settings, frames, notes=None):
     """``AssembleOptions`` for the scene settings and a list of frame paths or folders
     (deprecation notes of settings saved under old names appended to ``notes``)."""
-
     path = lambda p: absolute_path(p) or None  # noqa: E731
     calibration = settings.calibration
     nd_patches, nd_chart, chart_corners = nd_colour_from_settings(settings)
@@ -310,7 +307,6 @@ class SKYLIGHT_OT_assemble_hdr(JobOperator, bpy.types.Operator):
     def job_steps(self, context):
         """``assemble_hdr`` in a worker thread (it reads and writes files only); Esc stops it
         between frames, before anything is written."""
-
         notes = []
         options = options_from_settings(context.scene.skylight_hdr,
                                         self._frames(context.scene.skylight_hdr), notes)

@@ -160,7 +160,6 @@ class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelp
 def import_options(operator, scene=None):
     """``core.ibl.importer.ImportOptions`` of the operator's properties (and, to check the sun,
     the scene's site, time and north offset)."""
-
     op = operator
     opts = ImportOptions(
         projection=None if op.projection == "AUTO" else op.projection,
@@ -192,7 +191,6 @@ def import_steps(scene, filepath, options, threaded=True):
     """The import as a job (``blender.jobs``): the core import in a worker thread, then, unless
     it was cancelled, the scene's world, lamps and preview on the main thread. The job returns
     the core ImportResult; a failed or cancelled import leaves the scene untouched."""
-
     if not filepath:
         raise SkylightError("choose a fisheye HDR picture first")
     path = bpy.path.abspath(filepath)

@@ -43,7 +43,6 @@ def operator_key(idname):
 def draw_progress(layout, idname, width_px):
     """A progress bar in ``layout`` while a job of operator ``idname`` runs, with its message
     wrapped to a panel ``width_px`` wide; True if it runs."""
-
     running = RUNNING.get(operator_key(idname))
     if running is None:
         return False

@@ -40,7 +40,6 @@ def match_scene_camera(scene, photograph, lens_calibration=None, photograph_pose
     (bpy.types.Object, core.compare.match.CyclesLens)
         The camera and its lens (whose ``notes`` say when renders are resampled).
     """
-
     camera = scene.camera
     if camera is None:
         raise SkylightError("the scene has no camera to match; add a camera where the "

@@ -273,7 +273,6 @@ def apply_lm83(scene):
 def import_model(path):
     """Import an OBJ (``wm.obj_import``) or glTF (``import_scene.gltf``, the add-on enabled
     where it is not) model into the current scene with Blender's own importers."""
-
     suffix = str(path).lower().rsplit(".", 1)[-1]
     try:
         if suffix == "obj":

@@ -114,7 +114,6 @@ class RenderOptions:
     glare : bool
         Add the camera picture's glare indices to the summary (a fisheye camera's only).
     """
-
     sky: str = None
     site: object = None
     when: object = None
@@ -253,7 +252,6 @@ def _plan(scene, out_dir, options):
 def _set_sky(scene, options):
     """Step 2: the sky spec as the world and sun lamps (or the scene's own world kept); returns
     the lighting's metadata for the record."""
-
     if options.sky is None:
         if scene.world is None:
             raise SkylightError("the scene has no world (sky); give --sky or generate one")
@@ -308,7 +306,6 @@ def _sun_position(scene):
     The lamp's world direction is turned back by the world's north offset, so the azimuth is the
     site's compass azimuth whatever the building's orientation.
     """
-
     lamps = [obj for obj in scene.objects
              if obj.type == "LIGHT" and obj.data.type == "SUN" and not obj.hide_render]
     if not lamps:
@@ -355,7 +352,6 @@ def _render_camera(scene, plan, staging):
     """Step 5: render the camera into a multilayer EXR (all passes, row 0 at the top) in the
     staging folder and read it back as a CameraImage (the Illuminance AOV where sensor grids
     are in the scene)."""
-
     started = time.time()
     render = scene.render
     settings = render.image_settings

@@ -121,7 +121,6 @@ class SkylightRenderState(bpy.types.PropertyGroup):
 
 def _falsecolor_options(props):
     """``falsecolor_log`` / ``falsecolor_range`` for the render job, checked as the CLI does."""
-
     log = props.falsecolor_scale == "LOG"
     options = {"falsecolor_log": log}
     if not props.falsecolor_auto_range:

@@ -147,7 +147,6 @@ def stats_line(result):
 def sensor_under(region, view, grids, xy, reach_px):
     """(grid, face index) of the sensor whose centre is drawn nearest the region pixel ``xy``
     within ``reach_px``, or None."""
-
     best, best_gap = None, float(reach_px)
     for grid in grids:
         for polygon in grid.data.polygons:
@@ -181,7 +180,6 @@ def show_render_results(scene, out_dir, summary):
     """Store a render's sensor readings (``illuminance.csv`` in ``out_dir``) on the scene's
     grids, in the order of the summary's ``illuminance.grids`` (each grid's figures by its name);
     returns the grids' names."""
-
     path = Path(out_dir) / "illuminance.csv"
     if not path.is_file():
         return []
@@ -201,7 +199,6 @@ def show_render_results(scene, out_dir, summary):
 
 def set_glare(scene, camera_name, glare, out_dir):
     """Keep the eye camera's glare figures (DGP, its class) for the viewport and the panel."""
-
     record = {k: v for k, v in glare.items() if not isinstance(v, (list, dict))}
     record.update(camera=camera_name, dgp_class=dgp_class(glare["dgp"]), source=str(out_dir))
     scene[GLARE_KEY] = json.dumps(record)
@@ -216,7 +213,6 @@ def glare_record(scene):
 # --- drawing -------------------------------------------------------------------------------------
 def _grid_batch(grid, result):
     """The grid's triangles in world space with their faces' colours, cached per grid."""
-
     key = (tuple(tuple(row) for row in grid.matrix_world), grid.get(RESULT_KEY))
     cached = _batches.get(grid.name)
     if cached is not None and cached[0] == key:
@@ -337,7 +333,6 @@ def _draw_legend():
 
 def _draw_hover_mark(context, ui):
     """A ring around the sensor under the mouse."""
-
     grid = context.scene.objects.get(HOVER.get("grid", ""))
     if grid is None or HOVER["index"] >= len(grid.data.polygons):
         return
@@ -357,7 +352,6 @@ def _draw_hover_mark(context, ui):
 
 def _draw_glare_label(context, glare, font, ui):
     """The DGP and its class at the eye camera's place in the view."""
-
     camera = context.scene.objects.get(glare.get("camera", ""))
     if camera is None:
         return

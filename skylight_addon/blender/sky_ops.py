@@ -31,7 +31,6 @@ SITE_PRESETS = "skylight/site"
 
 def lighting_from_settings(settings):
     """``core.lighting.world_from_spec`` for a scene's ``skylight_site`` settings."""
-
     return world_from_spec(
         spec_from_settings(settings),
         site_from_settings(settings),
@@ -70,7 +69,6 @@ def update_sky(scene):
 def weather_hour_line(settings):
     """What the chosen hour of the weather file holds: its interval, the sun's altitude and the
     direct and diffuse irradiance [W/m2], or why there is nothing to show."""
-
     try:
         data = weather_data(settings)
         when = data.hour_instant(settings.weather_hour)
@@ -93,7 +91,6 @@ def weather_hour_line(settings):
 def weather_closure_line(settings):
     """Which sun time the weather file's irradiances close with, once a sky of it was made
     (``core.weather.sky_options.known_closure``); "" before, or for a file that cannot say."""
-
     try:
         closure = known_closure(weather_data(settings))
     except SkylightError:
@@ -172,7 +169,6 @@ class SKYLIGHT_PT_site_presets(BundledPresetPanel, Panel):
 # -- panels ---------------------------------------------------------------------------------------
 def _sun_line(settings):
     """A short line with the sun's altitude and azimuth for the settings, or why there is none."""
-
     if settings.sun_position_mode == "GIVEN" and settings.sky_kind != "WEATHER":
         return (f"Sun {math.degrees(settings.sun_altitude):.1f}\u00b0 up, "
                 f"{math.degrees(settings.sun_azimuth):.1f}\u00b0 from north")

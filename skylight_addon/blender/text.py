@@ -15,7 +15,6 @@ TEXT_MARGIN = 1.1
 
 def text_width_px(text):
     """Width of ``text`` in Blender's UI font at the current UI scale [px]."""
-
     scale = bpy.context.preferences.view.ui_scale
     blf.size(0, UI_TEXT_POINTS * scale)
     return TEXT_MARGIN * blf.dimensions(0, text)[0]

@@ -31,7 +31,6 @@ EXIT_USAGE = 2
 
 def note_deprecated(args, old, new):
     """Print the one-line deprecation note for the flag ``old`` (replaced by ``new``) on stderr."""
-
     print(f"skylight {args.command}: warning: {deprecation_note(old, new)}", file=sys.stderr)
 
 

@@ -104,7 +104,6 @@ BUSY_RETRIES_RANGE = (0, 20)
 
 def plan_settings(args):
     """The PlanSettings the arguments ask for."""
-
     return PlanSettings(args.plan, args.step, args.aperture, args.longest, args.shortest,
                         args.long_aperture, _range(args.long_range, "--long-range"),
                         args.short_aperture, _range(args.short_range, "--short-range"),

@@ -141,7 +141,6 @@ def _object_regions(args, specs, shape):
 
 def regions_of(args, shape):
     """The regions of ``--regions`` for pictures of ``shape`` (H, W), in the given order."""
-
     specs = parse_region_specs(args.regions)
     objects = [s for s in specs if s.kind == "objects"]
     found = {r.name: r for r in (_object_regions(args, objects, shape) if objects else [])}

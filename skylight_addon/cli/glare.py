@@ -109,7 +109,6 @@ def outputs(args):
 def vector_argument(text, option):
     """The three numbers X,Y,Z of the option ``option`` (a direction or position in world
     axes), each finite and within ``cli.arguments.COORDINATE_RANGE``."""
-
     try:
         return list(number_list(text, option, 3, *COORDINATE_RANGE))
     except SkylightError:
@@ -136,7 +135,6 @@ def line_of_sight(text, option="--view-direction"):
 
 def task_area(text, model):
     """The ``TaskArea`` of ``--task X,Y,ANGLE`` in a picture of geometry ``model``."""
-
     try:
         x, y, angle = (float(v) for v in str(text).split(","))
     except ValueError:
@@ -154,7 +152,6 @@ def task_area(text, model):
 
 def _outputs(args):
     """The check-picture paths per picture and the CSV path, checked before any work."""
-
     checks = {}
     if args.check:
         folder = Path(args.check)

@@ -92,7 +92,6 @@ def outputs(args):
 def add_geometry_arguments(p):
     """The lens-geometry options (projection, circle, lens calibration, orientation) on ``p``;
     ``geometry_options`` reads them back (``skylight glare`` shares them)."""
-
     p.add_argument("--projection", help="equidistant, equisolid, orthographic, stereographic, "
                    "perspective or polynomial (default: from the header, else equidistant)")
     p.add_argument("--fov", type=float, help="field of view across the circle [deg] (180)")
@@ -110,7 +109,6 @@ def add_geometry_arguments(p):
 
 def geometry_options(args):
     """The ``ImportOptions`` fields set by ``add_geometry_arguments``' options, as a dict."""
-
     lens_calibration = args.lens_calibration
     if args.lens is not None:
         note_deprecated(args, "--lens FILE", "--lens-calibration FILE")

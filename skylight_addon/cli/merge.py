@@ -138,7 +138,6 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write: the picture, its mask and record, --save-profile."""
-
     written = [("--out", args.out)]
     if Path(args.out).name:
         written += [("--out", str(path)) for path in sidecar_paths(args.out)]
@@ -148,7 +147,6 @@ def outputs(args):
 def _deprecated_lens_and_meter(args):
     """The projection, field of view and meter orientation, from the deprecated --lens and
     --meter where given (with their notes on stderr)."""
-
     projection, fov, orientation = args.projection, args.fov, args.meter_orientation
     if args.lens is not None:
         note_deprecated(args, "--lens PROJECTION:FOV", "--projection PROJECTION --fov FOV")

@@ -55,7 +55,6 @@ def add_reply_arguments(parser, prefix=""):
     """The meter driver's reply options, ``--{prefix}timeout`` [s] and ``--{prefix}retries``
     (``skylight meter read`` and, with prefix ``meter-``, ``skylight capture``), with the
     defaults of ``devices.meters.MeterSettings``."""
-
     defaults = MeterSettings()
     parser.add_argument(f"--{prefix}timeout", type=float, default=defaults.timeout_s,
                         help=f"seconds to wait for each meter reply, {TIMEOUT_RANGE_S[0]:g} to "

@@ -86,7 +86,6 @@ def value_range(text):
 
 def falsecolor_options(scale, value_range):
     """Keywords of ``render_scene`` for the false-colour picture's scale (checked first)."""
-
     log = scale != "linear"
     if value_range is not None:
         check_range(*value_range, log=log)
@@ -100,7 +99,6 @@ def falsecolor_options(scale, value_range):
 
 def photo_match(args):
     """The ``core.compare.match.PhotoMatch`` of ``--match`` and its pose options, or None."""
-
     pose = (args.camera_position, args.view_direction, args.view_up)
     if args.match is None:
         if any(v is not None for v in pose):
@@ -144,7 +142,6 @@ def _sky_level(args):
 
 def _sensor_sampling(args):
     """``render_scene``'s keywords for how the sensors are sampled (checked)."""
-
     if args.sensor_samples is not None:
         if args.precision is not None:
             raise SkylightError("give --precision or --sensor-samples, not both")

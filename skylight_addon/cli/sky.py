@@ -224,7 +224,6 @@ def _check_arguments(args):
 def sky_provenance(spec, site, when, lighting, command=""):
     """How a sky output was made (``core.provenance``): sky, site, time, the north offset, the
     sky's levels (``core.sky.model.summary_levels``) and, for a weather sky, its record."""
-
     settings = {"north_offset_deg": float(lighting.north_offset_deg)}
     settings.update(summary_levels(lighting.metadata))
     if "weather" in lighting.metadata:
@@ -234,7 +233,6 @@ def sky_provenance(spec, site, when, lighting, command=""):
 
 def write_equirect(path, lighting, provenance, overwrite=False):
     """Write the equirectangular texture (RGB = L / K, float32, row 0 = zenith) as an EXR."""
-
     texture = lighting.texture
     channels = {"R": texture[..., 0], "G": texture[..., 1], "B": texture[..., 2]}
     return write_exr(path, channels, overwrite=overwrite, provenance=provenance)

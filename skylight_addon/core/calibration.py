@@ -83,7 +83,6 @@ class CalibrationRecord:
     details : dict
         Sensor normal, region, weighting, saturated pixels in the integral.
     """
-
     factor: float
     method: str
     reading: float
@@ -119,7 +118,6 @@ def check_reading_time(text):
     """``text`` (a str) when it says when a reading was taken: empty (unknown), an ISO 8601 time
     with a UTC offset (``2026-06-21T12:00-07:00``), or an ISO 8601 interval ``START/END`` of two
     such times (the readings before and after a bracket); else SkylightError."""
-
     text = "" if text is None else str(text).strip()
     if not text:
         return text

@@ -28,7 +28,6 @@ VALID_SPECS = ("cie:1 .. cie:15, cie:overcast (optionally "
 
 def _sun_angles(site, when):
     """(zenith, azimuth) of the sun [degrees] at ``site`` and ``when`` (core/solar.py, NREL SPA)."""
-
     if site is None or when is None:
         raise SkylightError("this sky needs a site and a time (--site LAT,LON --time ISO8601), "
                             "or its sun's position (cie:N,sun=ALT,AZ; gensky -ang ALT AZ)")

@@ -42,7 +42,6 @@ class PlanSettings:
     ``names`` maps each shutter setting to the name the user knows it by (``--long-range`` on
     the command line, "Long from" in the panel), for the error messages.
     """
-
     kind: str = "dual-aperture"
     step_stops: float = 3.0
     aperture: float = 5.6
@@ -70,7 +69,6 @@ class PlanSettings:
         """SkylightError naming the first setting that is not usable (before any camera): the
         shutter times, the step, the f-numbers and the filter density, each inside its range
         (``devices.bracket_plan``'s ``*_RANGE*``)."""
-
         if self.kind not in PLAN_KINDS:
             raise SkylightError(f"plan {self.kind!r}: choose one of {', '.join(PLAN_KINDS)}")
         self._number("step_stops", bp.STEP_RANGE_STOPS, "stops")
@@ -86,7 +84,6 @@ class PlanSettings:
 
     def plan(self, shutter_labels):
         """The BracketPlan on the camera's ``shutter_labels``."""
-
         if self.kind == "single-aperture":
             return bp.single_aperture_plan(shutter_labels, self.aperture,
                                            self._seconds("longest"), self._seconds("shortest"),
@@ -136,7 +133,6 @@ def run_capture(request, progress=None, cancel=None, prompt=None, camera=None):
         Any failure (``SessionCancelled`` for a cancel); the session, where one was made, keeps
         everything taken and can be resumed.
     """
-
     notify = progress or (lambda event: None)
     folder = Path(request.folder)
     camera = camera if camera is not None else Camera(busy_retries=request.busy_retries)

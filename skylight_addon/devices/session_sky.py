@@ -52,7 +52,6 @@ def calibration_reading(session):
 def write_exposure_list(session, frames):
     """``exposures.txt`` beside the frames: FILE EXPOSURE_S F_NUMBER ISO from the plan, for frames
     whose EXIF lacks them (the merge prefers EXIF)."""
-
     iso = session.manifest.get("camera_settings", {}).get("iso") or 100
     lines = ["# exposures requested by the capture session (file, time [s], f-number, ISO)"]
     for record, path in zip(session.frames, frames):

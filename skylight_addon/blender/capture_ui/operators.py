@@ -37,7 +37,6 @@ _PLAN_NAMES = {"longest": "Longest (s)", "shortest": "Shortest (s)",
 def shutter_labels(state):
     """The connected camera's shutter labels, or the standard series before connecting; and
     whether they are the camera's own."""
-
     if state.shutter_choices:
         return json.loads(state.shutter_choices), True
     return list(STANDARD_SHUTTER_SPEEDS), False
@@ -46,7 +45,6 @@ def shutter_labels(state):
 def plan_settings(settings):
     """The ``devices.capture.PlanSettings`` of the panel's settings (plain data: a worker thread
     may use them)."""
-
     return PlanSettings(
         "single-aperture" if settings.plan == "SINGLE" else "dual-aperture",
         settings.step_stops, settings.aperture, settings.longest, settings.shortest,
@@ -58,7 +56,6 @@ def plan_settings(settings):
 def meter_settings(settings, chosen=True):
     """The ``devices.meters.MeterSettings`` of the panel (without model and port unless
     ``chosen``)."""
-
     reply = {"timeout_s": settings.meter_timeout, "retries": settings.meter_retries,
              "pc_mode_wait_s": settings.meter_pc_wait}
     if not chosen:
@@ -83,7 +80,6 @@ def _site(scene):
 def capture_request(context):
     """The ``devices.capture.CaptureRequest`` of the panel: a new session, or the interrupted
     one when the folder holds a session; checked before anything is connected."""
-
     settings = context.scene.skylight_capture
     if not settings.session_dir.strip():
         raise SkylightError("choose a session folder first")
@@ -124,7 +120,6 @@ class CaptureJob:
 
     def prompt(self, message):
         """Ask for the filter change and wait for Continue (or Cancel)."""
-
         self.events.put({"kind": "prompt", "message": message})
         if not self.interactive:
             self.events.put({"kind": "prompt_done"})
@@ -137,7 +132,6 @@ class CaptureJob:
 
     def run(self):
         """The capture, never raising: its outcome in ``result`` and the last event."""
-
         try:
             run_capture(self.request, progress=self.events.put, cancel=self.cancel,
                         prompt=self.prompt)
@@ -392,7 +386,6 @@ class SKYLIGHT_OT_sky_from_session(JobOperator, bpy.types.Operator):
     def job_steps(self, context):
         """``devices.session_sky.sky_from_session`` in a worker thread (it reads the session and
         writes its sky.hdr only), the world set on the main thread afterwards."""
-
         settings = context.scene.skylight_capture
         if not settings.session_dir.strip():
             raise SkylightError("choose the session folder first")

@@ -85,7 +85,6 @@ class SkyMatrix:
         where Ev > 0).
     notes : list of str
     """
-
     mf: int
     sky: np.ndarray
     sun_direction: np.ndarray
@@ -153,7 +152,6 @@ def sky_matrix(data, mf=1, ground_reflectance=0.2, site=None, progress=None,
     sun_at : str
         ``"middle"`` (default) or ``"stamp"``: where in a record's interval its sun is.
     """
-
     if "diffuse_horizontal_irradiance_w_m2" not in data.values:
         raise SkylightError(f"{data.path} has no diffuse horizontal irradiance; the annual sky "
                             "needs irradiances (an EPW, or a WEA of units 1 or 2)")

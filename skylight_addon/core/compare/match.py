@@ -75,7 +75,6 @@ class PhotoMatch:
     direction, up : (3,) float, optional
         The optical axis and a direction toward the top of the picture, scene axes.
     """
-
     photograph: str
     geometry: object = None
     position_m: tuple = None
@@ -85,7 +84,6 @@ class PhotoMatch:
 
 def parse_match_spec(text):
     """``PHOTO[,KEY=VALUE...]`` (keys in GEOMETRY_KEYS) -> (photograph path, ImportOptions)."""
-
     keys = [p.partition("=")[0].strip().lower().replace("-", "_")
             for p in str(text).split(",")[1:]]
     unknown = [k for k in keys if k not in GEOMETRY_KEYS]
@@ -114,7 +112,6 @@ def read_photograph_lens(photograph, geometry=None):
         When neither the header nor the options describe the lens, or the picture is
         mirrored.
     """
-
     picture = read_image(photograph)
     geometry = geometry or ImportOptions()
     described = describes_lens(picture.header, picture.view)
@@ -138,7 +135,6 @@ class MatchedView:
     ``model`` is the photograph's geometry oriented as the camera looks (scene axes),
     ``position_m`` the camera's position [m]; ``pose`` says where they came from.
     """
-
     photograph: str
     model: FisheyeModel
     position_m: tuple
@@ -199,7 +195,6 @@ class CyclesLens:
         Largest distance between a pixel of the camera and the photograph's pixel of the same
         direction, inside the circle [px] (0 when ``resample`` is False).
     """
-
     camera_type: str
     width: int
     height: int

@@ -40,7 +40,6 @@ class ComparedPicture:
     captured : bool
         True for the captured picture.
     """
-
     label: str
     path: str
     rgb: np.ndarray
@@ -86,7 +85,6 @@ def read_pictures(captured, simulated, labels=None, geometry=None):
     geometry : core.ibl.importer.ImportOptions, optional
         Lens options for the captured picture (else its header, or its detected circle).
     """
-
     paths = [str(captured)] + [str(p) for p in simulated]
     if len(paths) < 2:
         raise SkylightError("give the captured picture and at least one simulated picture")

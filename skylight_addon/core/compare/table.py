@@ -64,7 +64,6 @@ class Table:
 
     def csv_text(self, provenance):
         """The table as CSV (rows the statistics, a column per picture and region)."""
-
         out = io.StringIO()
         out.writelines(line + "\n" for line in provenance.comment_lines())
         writer = csv.writer(out, lineterminator="\n")
@@ -131,7 +130,6 @@ def table_image(cells, title=None):
 def write_table(folder, table, provenance, title=None):
     """``table1.csv``, ``table1.json`` and ``table1.png`` of ``table`` in ``folder``; their
     paths."""
-
     write_text(folder / "table1.csv", table.csv_text(provenance))
     write_json(folder / "table1.json", table.as_dict(), provenance=provenance)
     write_png(folder / "table1.png", table.image(title), provenance)

@@ -62,7 +62,6 @@ def detect_circle(rgb, relative_threshold=1e-3):
         When no dark surround is found (not a circular fisheye), the lit region is not round, or
         the circle runs off the frame (the message gives the fitted circle to pass explicitly).
     """
-
     require("scipy", "Image circle detection")
     from scipy import ndimage  # optional wheel (core.optional)
 

@@ -96,7 +96,6 @@ def write_merged(out, rgb, saturated, record, view=None, command="", overwrite=F
     list of Path
         The files written.
     """
-
     out = Path(out)
     suffix = out.suffix.lower()
     if suffix not in HDR_SUFFIXES + EXR_SUFFIXES:

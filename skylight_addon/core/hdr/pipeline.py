@@ -148,7 +148,6 @@ def parse_numbers(text, n, what):
 
 def parse_lens(text):
     """The deprecated 'PROJECTION[:FOV_DEG]' lens text -> (projection, fov_deg)."""
-
     name, _, fov = str(text).partition(":")
     try:
         return canonical_projection(name.strip()), float(fov) if fov else 180.0
@@ -161,7 +160,6 @@ def fisheye_for(bracket, options, read):
     """The FisheyeModel of the bracket's pictures, oriented as the options say (equidistant
     and 180 degrees unless given; the circle detected in the middle frame unless given); what
     it assumes is in its ``assumed``."""
-
     h, w = bracket.shape
     assumed = []
     if options.projection is None:
@@ -338,6 +336,5 @@ def assemble_hdr(options, progress=None):
 
 def _vignetting_picture(options):
     """The picture a vignetting file's radii refer to (``vignetting.VignettingPicture``)."""
-
     return VignettingPicture(options.vignetting_projection, options.vignetting_fov_deg,
                              options.vignetting_size_px)

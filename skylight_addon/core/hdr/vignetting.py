@@ -113,7 +113,6 @@ class VignettingPicture:
     def resolved(self, lens_fov_deg=None):
         """(core.fisheye.Projection, the assumptions made, one phrase each); a field not
         given is the lens's own ``lens_fov_deg`` [deg] where known, else 180 degrees."""
-
         assumed = []
         if self.projection is None:
             assumed.append("equidistant projection")
@@ -246,7 +245,6 @@ class CalVignetting:
         """ro, go, bo at pixel positions ``x``, ``y`` of a unit (``level``) input picture,
         evaluated ``CAL_PIXELS`` pixels at a time (each of the file's variables is kept for a
         block while it is evaluated: the block bounds their memory)."""
-
         shape = np.shape(x)
         x, y = np.ravel(x), np.ravel(y)
         out = [np.empty(x.size) for _ in range(3)]

@@ -58,7 +58,6 @@ class ImportOptions:
     deprecated spellings of ``lens_calibration``, ``region`` and ``calibrate_luminance``
     (accepted for one release).
     """
-
     projection: str = None
     fov_deg: float = None
     coefficients: tuple = ()
@@ -317,7 +316,6 @@ def interior_statistics(model, rgb, lum, omega):
     """An interior view's figures: the luminance statistics over the image circle [cd/m2] (per
     pixel, and the solid-angle-weighted mean) and the illuminance at the lens [lx] on the
     planes facing the optical axis, up and down (the seed paper's Eq. 1)."""
-
     inside = omega > 0
     stats = luminance_statistics(lum, inside)
     stats["solid_angle_mean_cd_m2"] = float(np.sum(lum * omega) / np.sum(omega))
@@ -344,7 +342,6 @@ def picture_geometry(image, options):
 
 def _lens_model(opts, shape):
     """Geometry from an OpenCV fisheye (Kannala-Brandt) calibration, oriented by the options."""
-
     model = read_kannala_brandt(opts.lens_calibration, opts.fov_deg or 180.0)
     if (model.height, model.width) != tuple(shape[:2]):
         raise SkylightError(f"lens calibration {opts.lens_calibration} is for {model.width}x{model.height} "
@@ -379,7 +376,6 @@ def sources_document(result):
 
 def preview_image(result, size=512):
     """An 8-bit preview (H, W, 3) of the picture: log tone map, the image circle and the sources."""
-
     require("PIL", "The import preview")
     from PIL import Image, ImageDraw  # optional wheel (core.optional)
 
@@ -437,7 +433,6 @@ def import_output_paths(out_dir, overwrite=False, texture_name="sky_texture.exr"
     writable all together: SkylightError when the folder can be neither found nor made (its
     parent must exist) or one exists already (unless ``overwrite``), so a caller can check
     before the import's work. The folder is made when the outputs are written."""
-
     out = check_new_folder(out_dir)
     paths = {"texture": out / texture_name, "sources": out / "sources.json",
              "preview": out / "preview.png", "report": out / "import.json"}
@@ -451,7 +446,6 @@ def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr
 
     Nothing is written when any of them exists already (unless ``overwrite``).
     """
-
     require("PIL", "The import preview")
     from PIL import Image  # optional wheel (core.optional)
 

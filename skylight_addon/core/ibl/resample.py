@@ -223,7 +223,6 @@ def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_
 
 def _scatter(model, excess, omega, width, height, normal, n_sub=4):
     """Texture of the excess's flux, each sub-pixel's exact share deposited into its texel."""
-
     out = np.zeros((height, width, 3))
     ey = relative_luminance(excess)
     rows, cols = np.nonzero((ey > 0) & (omega > 0))

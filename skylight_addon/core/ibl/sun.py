@@ -47,7 +47,6 @@ def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3,
     picture's pixels, or covers more solid angle [sr] than a disk of ``max_diameter_deg`` (the
     smooth maximum of an overcast or uniform sky is no sun).
     """
-
     require("scipy", "Saturated sun detection")
     from scipy import ndimage  # optional wheel (core.optional)
 
@@ -75,7 +74,6 @@ def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3,
 def load_saturation_mask(image, shape):
     """The merge's saturation mask: EXR channel ``saturated`` or the ``STEM.saturated.png``
     sidecar (None when neither exists)."""
-
     for key, plane in getattr(image, "channels", {}).items():
         if key == "saturated" or key.endswith(".saturated"):
             return np.asarray(plane) > 0.5
@@ -97,7 +95,6 @@ def load_saturation_mask(image, shape):
 
 def clear_sky_max_normal_lux(sun_zenith_deg, day_of_year=None):
     """Clear-sky direct normal illuminance for the sun's altitude, turbidity 2 [lx]."""
-
     return float(direct_normal_illuminance(sun_zenith_deg, turbidity=CLEAR_SKY_TURBIDITY,
                                            day_of_year=day_of_year))
 

@@ -202,7 +202,6 @@ def _write_sensors(folder, provenance, sensors, title):
 
 def _write_image(folder, provenance, image, falsecolor_log, falsecolor_range, title):
     """luminance.exr, luminance.hdr and falsecolor.png; returns the summary's luminance part."""
-
     rgb, view = image.rgb, image.view
     height, width = rgb.shape[:2]
     model = camera_model(view, width, height)
@@ -235,7 +234,6 @@ def _write_image(folder, provenance, image, falsecolor_log, falsecolor_range, ti
 def glare_of(image):
     """The glare indices of a fisheye camera's picture, looking along the camera's direction
     with its up (``core.glare``, as ``skylight glare`` evaluates a picture)."""
-
     view = image.view
     if view["projection"] == "perspective":
         raise SkylightError("glare indices need a fisheye camera's picture: render with "

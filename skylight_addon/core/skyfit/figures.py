@@ -84,7 +84,6 @@ def residual_dome(photo, model, size=256):
 
 def fit_figure(photo, model, label, size=256):
     """The figure: photograph | fitted sky | residual, with titles, as a PIL image."""
-
     require("PIL", "The fit figure")
     from PIL import Image, ImageDraw  # optional wheel (core.optional)
 
@@ -107,7 +106,6 @@ def fit_figure(photo, model, label, size=256):
 
 def residual_figure(photo, model, size=256):
     """The residual map alone, as a PIL image."""
-
     require("PIL", "The residual map")
     from PIL import Image  # optional wheel (core.optional)
 

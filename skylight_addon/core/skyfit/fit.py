@@ -300,7 +300,6 @@ class SkyFit:
 def fit_sky(image, options=None, rank_by="rms_log", perez=True):
     """Fit a fisheye sky picture (path or ``HdrImage``): a SkyFit (module docstring); ``perez``
     False leaves the Perez fit out (its grid search is most of the time)."""
-
     if rank_by not in RANK_BY:
         raise SkylightError(f"rank by {rank_by!r}: use one of {', '.join(RANK_BY)}")
     obs = observe(image, options)

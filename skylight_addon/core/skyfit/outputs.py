@@ -35,7 +35,6 @@ def fit_output_paths(out_dir, inputs=(), overwrite=False):
 
 def write_fit(result, out_dir, command="", overwrite=False, inputs=()):
     """Write fit.json, fit.png and residual.png (module docstring); the paths written."""
-
     obs = result.observation
     paths = fit_output_paths(out_dir, [obs.image, *inputs], overwrite)
     document = result.as_dict()

@@ -171,7 +171,6 @@ def record_sky(data, i, sun_instant, sun_zenith_deg, sun_azimuth_deg, ground=Non
 def weather_model(kind, argument, site, when):
     """The ``PerezSky`` of an ``epw:``/``wea:`` spec's argument at ``site`` (default: the
     file's) and the instant ``when``."""
-
     path, ground, levels, extra = _parse_weather_spec(kind, argument)
     data = load_weather(path, kind)
     if when is None:
@@ -233,7 +232,6 @@ class WeatherHour:
 def weather_hours(data, site=None):
     """Every record of ``data`` as a ``WeatherHour``, the sun from the SPA at ``site`` (default:
     the file's), computed for all records at once."""
-
     site = site or data.site
     instants = [data.sun_instant(i) for i in range(len(data))]
     altitude = 90.0 - np.atleast_1d(sun_position(instants, site.latitude, site.longitude,
