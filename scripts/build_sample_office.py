@@ -31,9 +31,9 @@ sys.path.insert(0, str(ROOT))
 import bpy  # noqa: E402
 from mathutils import Vector  # noqa: E402
 
-from skylight_addon.core.office_model import load_spec, office_polygons, workplane_points  # noqa: E402
 from skylight_addon.core.atomic import atomic_path, check_writable  # noqa: E402
 from skylight_addon.core.errors import SkylightError  # noqa: E402
+from skylight_addon.core.office_model import load_spec, office_polygons, workplane_points  # noqa: E402
 from skylight_addon.core.radiance import MaterialSpec  # noqa: E402
 
 #: The glazing's visible transmittance comes from the spec; everything else is Lambertian.

@@ -30,10 +30,11 @@ REPO = Path(__file__).resolve().parent.parent
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from skylight_addon.core.errors import SkylightError  # noqa: E402
-from skylight_addon.core.site import Site, parse_time  # noqa: E402
+from scripts.validation.office import BLEND  # noqa: E402
 from skylight_addon.cli.sky import sky_provenance, write_equirect  # noqa: E402
+from skylight_addon.core.errors import SkylightError  # noqa: E402
 from skylight_addon.core.lighting import world_from_spec  # noqa: E402
+from skylight_addon.core.site import Site, parse_time  # noqa: E402
 from skylight_addon.core.world import WorldLighting  # noqa: E402
 
 #: The sample site and instant.
@@ -90,7 +91,6 @@ def analytic_illuminance(lighting):
     return meta["diffuse_horizontal_lux"], meta["diffuse_horizontal_lux"] + direct
 
 
-OFFICE_BLEND = REPO / "sample_blends" / "office.blend"
 
 
 def render_office(spec, out, samples, resolution, overwrite):
@@ -105,7 +105,7 @@ def render_office(spec, out, samples, resolution, overwrite):
     from skylight_addon.blender.render_job import render_scene
 
     with blender_stdout_to("devnull"):  # Blender's own render notes would bury the results
-        open_blend(OFFICE_BLEND)
+        open_blend(BLEND)
         return render_scene(bpy.context.scene, out, sky=spec, site=SITE, when=WHEN,
                             samples=samples, sensor_samples=4096, resolution=resolution, seed=0,
                             overwrite=overwrite, command=f"scripts/demo.py (office, {spec})")
@@ -202,7 +202,7 @@ def _demo(args):
         sensor = texture.with_name(texture.name.replace("sky_", "sensor_"))
         print(f"  texture {_shown(texture)}, sensor render {_shown(sensor)}")
     resolution = args.office_resolution
-    print(f"sample office ({_shown(OFFICE_BLEND)}), {args.office_samples} samples x "
+    print(f"sample office ({_shown(BLEND)}), {args.office_samples} samples x "
           f"{resolution[0]}x{resolution[1]}, 4096 samples per sensor:")
     for spec, stem in SKIES:
         result = render_office(spec, args.out / f"office_{stem}", args.office_samples, resolution,

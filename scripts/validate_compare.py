@@ -56,16 +56,16 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from scripts.validation.office import BLEND, SPEC, scene_text  # noqa: E402
+from scripts.validation.office import BLEND, RADIANCE_K, SPEC, scene_text  # noqa: E402
 from scripts.validation.radiance import oconv, radiance_env, radiance_tool  # noqa: E402
-from skylight_addon.core.imageio import REC709_PRIMARIES  # noqa: E402
-from skylight_addon.core.office_model import load_spec  # noqa: E402
 from skylight_addon.core.atomic import write_json  # noqa: E402
 from skylight_addon.core.calibration import calibrate_to_illuminance  # noqa: E402
 from skylight_addon.core.equirect import angles_from_direction  # noqa: E402
 from skylight_addon.core.fisheye import fisheye_header_line, oriented, read_kannala_brandt  # noqa: E402
 from skylight_addon.core.ibl.importer import ImportOptions, import_fisheye  # noqa: E402
+from skylight_addon.core.imageio import REC709_PRIMARIES  # noqa: E402
 from skylight_addon.core.imageio import read_image, write_hdr  # noqa: E402
+from skylight_addon.core.office_model import load_spec  # noqa: E402
 from skylight_addon.core.provenance import Provenance  # noqa: E402
 DATA = ROOT.parent / "shared" / "data" / "brackets" / "rpi_fisheye_sky"
 LENS = DATA / "lens_calibration" / "KB_opencv_180.txt"
@@ -142,7 +142,7 @@ def radiance_interior(out, sky_path, size, ab, ad, horizontal_lux, log=print):
     picture = read_image(sky_path)
     height, width = picture.rgb.shape[:2]
     (folder / "kb.cal").write_text(kannala_brandt_cal(LENS, width, height))
-    ground = GROUND_REFLECTANCE * horizontal_lux / math.pi / 179.0
+    ground = GROUND_REFLECTANCE * horizontal_lux / math.pi / RADIANCE_K
     (folder / "sky.rad").write_text(
         f"void colorpict skyphoto\n7 red green blue {Path(sky_path).resolve()} kb.cal u v\n0\n0\n\n"
         "skyphoto glow sky_glow\n0\n0\n4 1 1 1 0\n\nsky_glow source sky\n0\n0\n4 0 0 1 180\n\n"

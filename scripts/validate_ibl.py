@@ -81,9 +81,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from skylight_addon.core.provenance import Provenance  # noqa: E402
-from skylight_addon.core.pictures.plot import Axes, draw_title, log_limits, tile  # noqa: E402
-from skylight_addon.core.site import Site, parse_time  # noqa: E402
+from scripts.validation.office import BLEND  # noqa: E402
 from skylight_addon.core.atomic import write_json  # noqa: E402
 from skylight_addon.core.equirect import angles_from_direction  # noqa: E402
 from skylight_addon.core.errors import SkylightError  # noqa: E402
@@ -93,8 +91,10 @@ from skylight_addon.core.imageio.png import write_png  # noqa: E402
 from skylight_addon.core.lighting import world_from_spec  # noqa: E402
 from skylight_addon.core.pictures.draw import auto_range  # noqa: E402
 from skylight_addon.core.pictures.falsecolor import falsecolor_image  # noqa: E402
+from skylight_addon.core.pictures.plot import Axes, draw_title, log_limits, tile  # noqa: E402
+from skylight_addon.core.provenance import Provenance  # noqa: E402
+from skylight_addon.core.site import Site, parse_time  # noqa: E402
 
-BLEND = ROOT / "sample_blends" / "office.blend"
 SITE = Site(47.6, -122.3, 0.0, "Seattle")
 #: The record of the validation's figures and JSON.
 PROVENANCE = Provenance.of("scripts/validate_ibl.py", site=SITE, inputs=[BLEND])

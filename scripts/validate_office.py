@@ -39,9 +39,9 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from scripts.validation.office import BLEND, SPEC, build_octree, compare, rtrace_lux  # noqa: E402
-from skylight_addon.core.office_model import load_spec, workplane_points  # noqa: E402
 from skylight_addon.core.atomic import check_writable, write_json  # noqa: E402
 from skylight_addon.core.errors import SkylightError  # noqa: E402
+from skylight_addon.core.office_model import load_spec, workplane_points  # noqa: E402
 from skylight_addon.core.provenance import Provenance  # noqa: E402
 from skylight_addon.core.site import Site  # noqa: E402
 from skylight_addon.core.solar import sun_position  # noqa: E402

@@ -42,9 +42,9 @@ if str(ROOT) not in sys.path:
 from scripts.validation.office import (BLEND, SPEC, compare, gendaylit_args, radiance_sky,  # noqa: E402
                                        rtrace_lux, scene_text)
 from scripts.validation.radiance import oconv  # noqa: E402
-from skylight_addon.core.office_model import load_spec, workplane_points  # noqa: E402
 from skylight_addon.core.atomic import check_writable, write_json  # noqa: E402
 from skylight_addon.core.errors import SkylightError  # noqa: E402
+from skylight_addon.core.office_model import load_spec, workplane_points  # noqa: E402
 from skylight_addon.core.weather import site_and_time, read_epw  # noqa: E402
 
 EPW = ROOT.parent / "shared" / "data" / "weather" / "USA_IL_Chicago-OHare.725300_TMY3.epw"
