@@ -96,7 +96,8 @@ def check_texture_width(width, option="--width"):
 
 def check_render_size(width, height, option="--resolution"):
     """A render's size [px], checked: each side in 1..MAX_RENDER_SIDE_PX."""
-    return tuple(require_whole(side, option, 1, MAX_RENDER_SIDE_PX, "px a side (skylight's limit)")
+    size = f"{option} {width}x{height}: the side"
+    return tuple(require_whole(side, size, 1, MAX_RENDER_SIDE_PX, "px a side (skylight's limit)")
                  for side in (width, height))
 
 
