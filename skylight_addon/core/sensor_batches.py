@@ -93,16 +93,10 @@ def stream_of(text):
 def parse_precision(text):
     """A relative standard error [1] from ``2%``, ``2 %`` or ``0.02``; SkylightError otherwise."""
     raw = str(text).strip()
-    percent = raw.endswith("%")
-    try:
-        value = float(raw.rstrip("%").strip())
-    except ValueError:
-        value = float("nan")
-    if percent:
-        value /= 100.0
-    require_between(value, f"precision {text!r} (a relative standard error such as 2% or 0.02):",
-                    0.0, 1.0)
-    return value
+    if raw.endswith("%"):
+        return require_between(raw.rstrip("%").strip(), "precision (a relative standard error)",
+                               0.0, 100.0, "%") / 100.0
+    return require_between(raw, "precision (a relative standard error, as 0.02 or 2%)", 0.0, 1.0)
 
 
 def check_quantile(quantile):
