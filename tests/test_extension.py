@@ -27,7 +27,7 @@ PROBE = Path(__file__).with_name("extension_install_probe.py")
 
 #: Modules the zip must supply from its wheels (hidden from the venv during the install check).
 BUNDLED_MODULES = ("colour", "scipy", "serial", "gphoto2", "rawpy", "PIL", "typing_extensions",
-                   "tzdata")
+                   "tzdata", "dask", "distributed", "psutil", "msgpack", "yaml", "tornado")
 #: Test-only or otherwise unbundled modules that the add-on must not need inside Blender.
 UNBUNDLED_MODULES = (
     "imageio",
@@ -38,8 +38,6 @@ UNBUNDLED_MODULES = (
     "hypothesis",
     "pytest",
     "h5py",
-    "dask",
-    "distributed",
 )
 #: Optional dependencies that must be imported lazily (inside functions).
 OPTIONAL_MODULES = {"gphoto2", "serial", "colour", "rawpy"}
@@ -90,14 +88,19 @@ def test_manifest_fields_and_version_match_the_package():
 def test_manifest_wheels_follow_the_pins_for_every_platform_and_python():
     """Each platform bundles requirements.txt's pinned versions, a binary wheel of each package for
     each of Blender's Pythons (cp311 for 4.2-5.0, cp313 for 5.1-5.3); gphoto2 everywhere but
-    Windows; tzdata (the IANA time zones Windows lacks) everywhere."""
+    Windows; tzdata (the IANA time zones Windows lacks) everywhere; Dask and what it needs
+    everywhere (the annual job), psutil and tornado as stable-ABI (abi3) wheels for both."""
     manifest, pins = _manifest(), builder.read_pins()
-    needed = {"colour-science", "typing-extensions", "pyserial", "tzdata", "scipy", "pillow", "rawpy"}
+    needed = {"colour-science", "typing-extensions", "pyserial", "tzdata", "scipy", "pillow", "rawpy",
+              "dask", "distributed", "click", "cloudpickle", "fsspec", "jinja2", "locket",
+              "markupsafe", "msgpack", "packaging", "partd", "psutil", "pyyaml", "sortedcontainers",
+              "tblib", "toolz", "tornado", "zict", "importlib-metadata", "zipp"}
     for platform in manifest["platforms"]:
         wheels = builder.manifest_wheels(manifest, pins, [platform])  # raises on a version mismatch
         expected = needed | ({"gphoto2"} if platform != "windows-x64" else set())
         for python_tag in ("cp311", "cp313"):
-            usable = [w for w in wheels if builder.wheel_fields(w)[2] in (python_tag, "py3", "py2.py3")]
+            usable = [w for w in wheels if builder.wheel_fields(w)[2] in (python_tag, "py3", "py2.py3")
+                      or "-abi3-" in w]
             names = [builder.wheel_fields(w)[0] for w in usable]
             assert len(names) == len(set(names)), f"{platform} {python_tag}: two wheels of one package"
             assert set(names) == expected, (platform, python_tag)
@@ -242,20 +245,44 @@ def check_installed_sky_job(report, exr):
 OUTSIDE_BLENDER = {"core/annual/worker_path.py"}
 
 
+def _is_sys_path(node):
+    return (isinstance(node, ast.Attribute) and node.attr == "path"
+            and getattr(node.value, "id", "") == "sys")
+
+
+def _sys_path_edits(tree):
+    """Line numbers where ``tree`` changes sys.path: assigned (whole or a slice), augmented, or
+    changed in place by one of a list's methods. Reading it is no edit."""
+    methods = {"insert", "append", "extend", "remove", "pop", "clear", "sort", "reverse"}
+    lines = []
+    for node in ast.walk(tree):
+        targets = (node.targets if isinstance(node, ast.Assign) else [node.target]
+                   if isinstance(node, (ast.AugAssign, ast.AnnAssign)) else [])
+        for target in targets:
+            if _is_sys_path(target) or (isinstance(target, ast.Subscript)
+                                        and _is_sys_path(target.value)):
+                lines.append(node.lineno)
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                and node.func.attr in methods and _is_sys_path(node.func.value)):
+            lines.append(node.lineno)
+    return sorted(lines)
+
+
 def test_addon_never_edits_sys_path():
     """Extension rule: no sys.path edits, no site.addsitedir in the add-on (wheels do that), but
-    in the modules that never run inside Blender (``OUTSIDE_BLENDER``)."""
+    in the modules that never run inside Blender (``OUTSIDE_BLENDER``); reading it (to give a
+    worker Blender the same path) is allowed. The checker itself is checked on a sample."""
+    sample = ast.parse("import sys\nsys.path.insert(0, 'x')\nsys.path[:] = []\n"
+                       "sys.path += ['y']\nprint(sys.path)\n")
+    assert _sys_path_edits(sample) == [2, 3, 4]
     offenders = []
     for path in _sources():
         if path.relative_to(PACKAGE).as_posix() in OUTSIDE_BLENDER:
             continue
-        for node in ast.walk(_tree(path)):
-            if (
-                isinstance(node, ast.Attribute)
-                and node.attr == "path"
-                and getattr(node.value, "id", "") == "sys"
-            ):
-                offenders.append(f"{path.relative_to(PACKAGE)}:{node.lineno} sys.path")
+        tree = _tree(path)
+        offenders += [f"{path.relative_to(PACKAGE)}:{line} sys.path" for line in
+                      _sys_path_edits(tree)]
+        for node in ast.walk(tree):
             if isinstance(node, ast.Attribute) and node.attr == "addsitedir":
                 offenders.append(f"{path.relative_to(PACKAGE)}:{node.lineno} site.addsitedir")
     assert not offenders, offenders

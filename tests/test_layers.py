@@ -51,6 +51,12 @@ OPTIONAL = {
     "_cycles": "Cycles' module exists inside Blender only",
     "pyradiance": "Radiance's tools: the validations' peer, not a dependency of skylight",
 }
+#: Modules of the tree that import an optional dependency at their top, so that a function imports
+#: them where it needs them (with a comment), and why.
+OPTIONAL_MODULES = {
+    "skylight_addon.blender.annual_cluster": "Dask's distributed at its top (a SpecCluster of "
+                                             "Blender workers): the annual cluster alone needs it",
+}
 #: Blender's own modules: optional outside blender/ (the CLI's --help, meters and pure commands
 #: run in a plain Python); blender/ imports them at its top.
 BLENDER_MODULES = {"bpy", "mathutils", "gpu", "gpu_extras", "blf", "bpy_extras", "addon_utils",
@@ -58,20 +64,6 @@ BLENDER_MODULES = {"bpy", "mathutils", "gpu", "gpu_extras", "blf", "bpy_extras",
 #: The bpy glue, optional for the floors above it and for the package's own __init__ (which core,
 #: devices and cli are imported through) for the same reason.
 BLENDER_GLUE = "skylight_addon.blender"
-
-#: Import edges (importer, imported) of the two circles of the lens geometry's modules, which are
-#: being taken apart with core.fisheye.LensGeometry (issue 25, item 1): allowed until that work is
-#: merged, and then this set is emptied (test_pending_edges_still_exist says when).
-KNOWN_PENDING_LENS_CIRCLES = {
-    ("skylight_addon.core.calibration", "skylight_addon.core.fisheye"),
-    ("skylight_addon.core.calibration", "skylight_addon.core.fisheye.model"),
-    ("skylight_addon.core.fisheye", "skylight_addon.core.fisheye.calibration"),
-    ("skylight_addon.core.fisheye.calibration", "skylight_addon.core.calibration"),
-    ("skylight_addon.core.fisheye.model", "skylight_addon.core.fisheye.radiance_view"),
-    ("skylight_addon.core.fisheye.radiance_view", "skylight_addon.core.fisheye.model"),
-    ("skylight_addon.core.fisheye.headers", "skylight_addon.core.fisheye.radiance_view"),
-}
-
 
 # -- the graph --------------------------------------------------------------------------------
 def module_files(root):
@@ -217,8 +209,8 @@ def circles(edges):
 
 
 # -- the checks, each a function of a tree so that a made-up tree can be checked too ----------
-def _edges(imports, pending=KNOWN_PENDING_LENS_CIRCLES):
-    return {(i.importer, i.target) for i in imports if i.internal} - set(pending)
+def _edges(imports):
+    return {(i.importer, i.target) for i in imports if i.internal}
 
 
 def floor_offences(imports):
@@ -231,13 +223,13 @@ def floor_offences(imports):
     return bad
 
 
-def core_layer_offences(imports, layers=CORE_LAYERS, pending=KNOWN_PENDING_LENS_CIRCLES):
+def core_layer_offences(imports, layers=CORE_LAYERS):
     """Imports of core that go up a layer, and topics no layer names."""
     level = {topic: n for n, (_, topics) in enumerate(layers) for topic in topics}
     bad = []
     for i in imports:
         a, b = topic_of(i.importer), topic_of(i.target) if i.internal else None
-        if a is None or b is None or a == b or (i.importer, i.target) in pending:
+        if a is None or b is None or a == b:
             continue
         if a not in level or b not in level:
             bad.append(f"{a if a not in level else b}: in no layer of CORE_LAYERS")
@@ -247,9 +239,9 @@ def core_layer_offences(imports, layers=CORE_LAYERS, pending=KNOWN_PENDING_LENS_
     return sorted(set(bad))
 
 
-def topic_circles(imports, pending=KNOWN_PENDING_LENS_CIRCLES):
+def topic_circles(imports):
     """Circles among core's topics (folders and modules of core/)."""
-    return circles({(topic_of(a), topic_of(b)) for a, b in _edges(imports, pending)
+    return circles({(topic_of(a), topic_of(b)) for a, b in _edges(imports)
                     if topic_of(a) and topic_of(b) and topic_of(a) != topic_of(b)})
 
 
@@ -258,7 +250,7 @@ def _comment_near(lines, line):
     return "#" in lines[line - 1] or lines[line - 2].lstrip().startswith("#")
 
 
-def function_import_offences(files, imports, pending=KNOWN_PENDING_LENS_CIRCLES):
+def function_import_offences(files, imports):
     """Function-level imports of anything but an optional dependency (with a comment saying
     why), outside the tests."""
     bad = []
@@ -266,12 +258,11 @@ def function_import_offences(files, imports, pending=KNOWN_PENDING_LENS_CIRCLES)
     for i in imports:
         if not i.in_function or floor_of(i.importer) is None:
             continue
-        if (i.importer, i.target) in pending:
-            continue
         floor = floor_of(i.importer)
         optional = (
             not i.internal and i.target in OPTIONAL
             or not i.internal and i.target in BLENDER_MODULES and floor != "blender"
+            or i.internal and i.target in OPTIONAL_MODULES
             or i.internal and i.target.startswith(BLENDER_GLUE)
             and (floor in ("cli", "scripts") or i.importer == "skylight_addon"))
         if not optional:
@@ -330,7 +321,7 @@ def test_core_layers():
 
 def test_no_circle_among_modules():
     """No strongly connected component of more than one module, anywhere in the tree (the
-    add-on, the scripts and the tests), but the lens circles still pending."""
+    add-on, the scripts and the tests)."""
     assert circles(_edges(IMPORTS)) == []
 
 
@@ -342,13 +333,6 @@ def test_imports_at_the_top():
 
 def test_scripts_share_one_module_and_never_import_the_tests():
     assert script_offences(FILES, IMPORTS) == []
-
-
-def test_pending_edges_still_exist():
-    """Each pending lens edge is still in the tree; once one is gone, remove it from
-    KNOWN_PENDING_LENS_CIRCLES (and the set when it is empty)."""
-    edges = {(i.importer, i.target) for i in IMPORTS if i.internal}
-    assert KNOWN_PENDING_LENS_CIRCLES <= edges, sorted(KNOWN_PENDING_LENS_CIRCLES - edges)
 
 
 def test_the_checks_see_a_broken_tree(tmp_path):

@@ -21,11 +21,13 @@ from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorPro
                        IntVectorProperty, StringProperty)
 from bpy_extras.io_utils import ImportHelper
 
+from ..core.calibration import CalibrationRequest
 from ..core.errors import SkylightError
+from ..core.fisheye import LensGeometry
 from ..core.ibl.importer import ImportOptions, import_fisheye, preview_image
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_PERCENTILE
 from .jobs import JobCancelled, JobOperator, Worker
-from .lens import PROJECTION_ITEMS
+from .lens import FIELD_OF_VIEW, NORTH, PROJECTION_ITEMS, VIEW_AZIMUTH
 from .sidebar import DaylightPanel, order_of, region_width
 from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .text import wrapped_labels
@@ -72,10 +74,7 @@ class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelp
     filter_glob: StringProperty(default=";".join(f"*{e}" for e in EXTENSIONS),
                                 options={"HIDDEN"})
     projection: EnumProperty(name="Projection", items=_PROJECTIONS, default="AUTO")
-    field_of_view: FloatProperty(
-        name="Field of View", description="Full field across the image circle (with a "
-        "projection chosen here)", default=math.pi, min=math.radians(10.0), max=2 * math.pi,
-        subtype="ANGLE", unit="ROTATION")
+    field_of_view: FIELD_OF_VIEW
     use_circle: BoolProperty(
         name="Image Circle", description="Use this centre and radius instead of the header's or "
         "the circle detected in the picture", default=False)
@@ -85,13 +84,8 @@ class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelp
     radius_px: FloatProperty(name="Radius", description="Image circle radius [pixels]",
                              default=512.0, min=1.0, subtype="PIXEL")
     view: EnumProperty(name="View", items=_VIEWS, default="AUTO")
-    view_azimuth: FloatProperty(
-        name="Facing", description="Compass azimuth a vertical fisheye faces (clockwise from "
-        "north)", default=math.radians(270.0), min=0.0, max=2 * math.pi, subtype="ANGLE",
-        unit="ROTATION")
-    north: FloatProperty(
-        name="North at Top", description="Compass azimuth at the top of an upward picture",
-        default=0.0, min=-2 * math.pi, max=2 * math.pi, subtype="ANGLE", unit="ROTATION")
+    view_azimuth: VIEW_AZIMUTH
+    north: NORTH
     mirrored: BoolProperty(name="Mirrored", description="East is on the right of an upward "
                            "picture with north at the top", default=False)
     calibration: EnumProperty(name="Calibration", items=_CALIBRATIONS, default="NONE")
@@ -161,23 +155,24 @@ def import_options(operator, scene=None):
     """``core.ibl.importer.ImportOptions`` of the operator's properties (and, to check the sun,
     the scene's site, time and north offset)."""
     op = operator
+    lens = {"projection": None if op.projection == "AUTO" else op.projection,
+            "fov_deg": _degrees(op.field_of_view) if op.projection != "AUTO" else None}
+    if op.use_circle:
+        lens.update(centre_px=tuple(float(v) for v in op.centre_px),
+                    radius_px=float(op.radius_px))
+    if op.view != "AUTO":
+        lens.update(view="up" if op.view == "UP" else f"{_degrees(op.view_azimuth):.6g}",
+                    north_deg=_degrees(op.north), mirrored=op.mirrored)
+    calibration = CalibrationRequest(
+        lux=op.measured_lux if op.calibration == "ILLUMINANCE" else None,
+        luminance_cd_m2=op.measured_cd_m2 if op.calibration == "LUMINANCE" else None,
+        region=tuple(int(v) for v in op.region) if op.calibration == "LUMINANCE" else None)
     opts = ImportOptions(
-        projection=None if op.projection == "AUTO" else op.projection,
-        fov_deg=_degrees(op.field_of_view) if op.projection != "AUTO" else None,
-        calibrate_lux=op.measured_lux if op.calibration == "ILLUMINANCE" else None,
-        calibrate_luminance=op.measured_cd_m2 if op.calibration == "LUMINANCE" else None,
-        region=tuple(int(v) for v in op.region) if op.calibration == "LUMINANCE" else None,
+        lens=LensGeometry(**lens), calibration=calibration,
         extract=op.extract, threshold_cd_m2=op.threshold_cd_m2 if op.selection == "THRESHOLD"
         else None, percentile=op.share, max_diameter_deg=_degrees(op.max_diameter),
         fill=op.fill, ground_reflectance=op.ground_reflectance,
         texture_width=int(op.texture_width) // 2 * 2)
-    if op.use_circle:
-        opts.centre_px = tuple(float(v) for v in op.centre_px)
-        opts.radius_px = float(op.radius_px)
-    if op.view != "AUTO":
-        opts.view = "up" if op.view == "UP" else f"{_degrees(op.view_azimuth):.6g}"
-        opts.north_deg = _degrees(op.north)
-        opts.mirrored = op.mirrored
     site_settings = getattr(scene, "skylight_site", None) if scene is not None else None
     if site_settings is not None:
         opts.north_offset_deg = north_offset_deg(site_settings)

@@ -20,12 +20,10 @@ import numpy as np
 from ..core.compare.regions import label_regions, mask_region, parse_region_specs, rectangle_region
 from ..core.compare.report import OUTPUT_FILES, CompareOptions, compare_pictures
 from ..core.errors import SkylightError
-from ..core.fisheye import header_position, model_for_image
-from ..core.ibl.importer import ImportOptions
+from ..core.fisheye import header_position, picture_model
 from ..core.imageio import read_image
-from .arguments import output_files
+from .arguments import add_lens_arguments, lens_from_arguments, output_files
 from .glare import line_of_sight, vector_argument
-from .import_hdr import add_geometry_arguments, geometry_options
 from .output import emit
 from .render import value_range
 
@@ -54,8 +52,6 @@ exit status: 0 done (notes on stderr), 2 bad arguments or input (one-line messag
 
 
 def add_parser(subparsers):
-
-
     p = subparsers.add_parser(
         "compare", help="a captured HDR picture against matched renders: Table 1, false "
         "colour, ratios, distributions, regions", description=_DESCRIPTION, epilog=_EPILOG,
@@ -87,7 +83,7 @@ def add_parser(subparsers):
                    help="its range [cd/m2] (default: from the pictures)")
     p.add_argument("--ratio-range", type=float, default=4.0, metavar="F",
                    help="the ratio picture spans 1/F to F (default 4)")
-    add_geometry_arguments(p)
+    add_lens_arguments(p)
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     p.set_defaults(func=run, outputs=outputs)
     return p
@@ -95,15 +91,11 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write in --out."""
-
-
     return output_files("--out", args.out, OUTPUT_FILES)
 
 
 def _object_regions(args, specs, shape):
     """The regions of scene objects (``objects`` specs) as the first render's camera sees them."""
-
-
     if not args.blend:
         names = ", ".join(s.name for s in specs)
         raise SkylightError(f"--regions {names}: no such mask file; scene objects need the "
@@ -118,7 +110,7 @@ def _object_regions(args, specs, shape):
     from ..blender.scene_regions import object_labels
 
     render = read_image(args.simulated[0])
-    model = model_for_image(render.rgb, render.header, render.view)
+    model = picture_model(render)
     position = header_position(render.header, render.view)
     if args.camera_position:
         position = vector_argument(args.camera_position, "--camera-position")
@@ -156,7 +148,7 @@ def run(args):
     labels = tuple(v.strip() for v in args.labels.split(",")) if args.labels else None
     shape = read_image(args.captured).rgb.shape[:2] if args.regions else None
     regions = regions_of(args, shape) if args.regions else []
-    options = CompareOptions(labels=labels, geometry=ImportOptions(**geometry_options(args)),
+    options = CompareOptions(labels=labels, geometry=lens_from_arguments(args),
                              align=args.align, falsecolor_log=args.falsecolor_scale == "log",
                              falsecolor_range=args.falsecolor_range, ratio_factor=args.ratio_range,
                              overwrite=args.overwrite,

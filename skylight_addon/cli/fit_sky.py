@@ -17,7 +17,7 @@ from ..core.errors import SkylightError
 from ..core.site import parse_site, parse_time
 from ..core.skyfit import FitOptions, fit_sky
 from ..core.skyfit.outputs import NAMES, fit_output_paths, write_fit
-from .arguments import output_files
+from .arguments import add_calibration_arguments, add_lens_arguments, output_files
 from .output import emit
 
 _EPILOG = """\
@@ -54,13 +54,9 @@ def add_parser(subparsers):
                    "pixels (>= 128) are left out")
     p.add_argument("--min-coverage", type=float, default=0.5, metavar="SHARE",
                    help="share of a patch's solid angle that must be left (default 0.5)")
-    p.add_argument("--north", type=float, metavar="DEG", help="compass azimuth at the top of "
-                   "the picture [deg] (overrides the header)")
-    p.add_argument("--calibrate-lux", type=float, metavar="LUX",
-                   help="measured horizontal illuminance at the lens [lx]: scales the picture")
-    p.add_argument("--projection", help="lens projection when the header gives none")
-    p.add_argument("--fov", type=float, help="field of view [deg] when the header gives none")
-    p.add_argument("--lens-calibration", metavar="FILE", help="OpenCV fisheye calibration")
+    add_lens_arguments(p, "fit-sky", ("--north",))
+    add_calibration_arguments(p, "fit-sky")
+    add_lens_arguments(p, "fit-sky", ("--projection", "--fov", "--lens-calibration"))
     p.add_argument("--rank-by", choices=("rms_log", "rms_relative_luminance"),
                    default="rms_log", help="the residual the ranking is by (default rms_log)")
     p.add_argument("--no-perez", action="store_true", help="leave the Perez fit out")
@@ -114,8 +110,6 @@ def summary(result, paths=None):
 
 def outputs(args):
     """The files the command may write in --out."""
-
-
     return output_files("--out", args.out, NAMES.values()) if args.out else []
 
 

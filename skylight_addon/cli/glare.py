@@ -16,16 +16,14 @@ import numpy as np
 
 from ..core.atomic import check_writable
 from ..core.errors import SkylightError
-from ..core.fisheye import parse_view_direction, check_pixels
-from ..core.glare import TaskArea, GlareSettings, evaluate_glare
+from ..core.fisheye import check_pixels, parse_view_direction, picture_model
+from ..core.glare import GlareSettings, TaskArea, evaluate_glare
 from ..core.glare.check_picture import write_check_picture
 from ..core.glare.report import picture_time, result_record, write_csv
 from ..core.glare.sources import DEFAULT_MERGE_ANGLE_DEG, DEFAULT_PEAK_CD_M2
-from ..core.ibl.importer import ImportOptions, picture_geometry
 from ..core.imageio import read_image
 from ..core.provenance import Provenance
-from .arguments import COORDINATE_RANGE, number_list
-from .import_hdr import add_geometry_arguments, geometry_options
+from .arguments import COORDINATE_RANGE, add_lens_arguments, lens_from_arguments, number_list
 from .output import emit
 
 _DESCRIPTION = """\
@@ -55,15 +53,13 @@ exit status: 0 done (warnings on stderr), 2 bad arguments or input (one-line mes
 
 
 def add_parser(subparsers):
-
-
     p = subparsers.add_parser(
         "glare", help="glare indices (DGP, DGI, UGR, VCP, CGI) of calibrated fisheye pictures",
         description=_DESCRIPTION, epilog=_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("images", nargs="+", metavar="IMAGE",
                    help="calibrated fisheye HDR pictures (.hdr, .pic, .exr, .tif)")
-    add_geometry_arguments(p)
+    add_lens_arguments(p)
     p.add_argument("--view-direction", metavar="DIR",
                    help="line of sight: compass azimuth (west, 250), up, down or X,Y,Z "
                    "(default: the lens axis)")
@@ -119,8 +115,6 @@ def vector_argument(text, option):
 def line_of_sight(text, option="--view-direction"):
     """The direction of ``option`` (``--view-direction``): a compass name or azimuth, up, down
     or X,Y,Z."""
-
-
     if text is None:
         return None
     if "," in str(text):
@@ -170,7 +164,7 @@ def _outputs(args):
 
 def run(args):
     checks = _outputs(args)
-    geometry = ImportOptions(**geometry_options(args))
+    lens = lens_from_arguments(args)
     sight = line_of_sight(args.view_direction)
     up = vector_argument(args.view_up, "--view-up") if args.view_up else None
     peak = None if args.no_peak_extraction else args.peak
@@ -178,7 +172,7 @@ def run(args):
     for image in args.images:
         picture = read_image(image)
         check_pixels(picture.rgb)
-        model = picture_geometry(picture, geometry)
+        model = picture_model(picture, lens)
         task = task_area(args.task, model) if args.task else None
         settings = GlareSettings(threshold_cd_m2=args.threshold,
                                  threshold_factor=args.threshold_factor, task=task,

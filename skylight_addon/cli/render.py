@@ -254,8 +254,6 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write in --out."""
-
-
     return output_files("--out", args.out, OUTPUT_FILES)
 
 
@@ -299,7 +297,8 @@ def run(args):
         scene, args.out, sky=args.sky, site=site, when=when, samples=args.samples, **sampling,
         resolution=args.resolution, camera_name=args.camera,
         sensor_objects=args.sensors, sensor_points_csv=args.sensor_points,
-        images=not args.no_images, seed=args.seed, device=args.device, projection=args.projection,
+        images=not args.no_images, seed=args.seed, device=args.device,
+        camera_projection=args.projection,
         adaptive_threshold=args.adaptive_threshold, overwrite=args.overwrite, **falsecolor,
         north_offset_deg=args.north, texture_width=args.width, sky_level=sky_level,
         match=match, glare=args.glare,

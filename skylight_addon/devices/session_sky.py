@@ -14,9 +14,12 @@ from pathlib import Path
 
 from ..core import lighting
 from ..core.atomic import write_text
+from ..core.calibration import CalibrationRequest
 from ..core.deprecation import warn_deprecated
 from ..core.errors import SkylightError
-from ..core.hdr.pipeline import parse_lens, AssembleOptions, assemble_hdr
+from ..core.fisheye import LensGeometry
+from ..core.fisheye import parse_lens_text as parse_lens
+from ..core.hdr.pipeline import AssembleOptions, assemble_hdr
 from ..core.site import Site
 from .session import CaptureSession
 
@@ -109,7 +112,6 @@ def sky_from_session(folder, projection="equidistant", fov_deg=180.0, width=1024
     if not session.complete:
         raise SkylightError(f"the session in {folder} is not complete ({len(session.missing)} "
                             "frame(s) missing); resume the capture first")
-
     frames = session_frames(session)
     exposures = write_exposure_list(session, frames)
     reading = calibration_reading(session)
@@ -123,9 +125,11 @@ def sky_from_session(folder, projection="equidistant", fov_deg=180.0, width=1024
     calibrate_lux = reading[0] if reading and reading[1] == "lx" else None
     options = AssembleOptions(
         frames=[str(p) for p in frames], out=str(out), exposure_list=str(exposures),
-        projection=projection, fov_deg=fov_deg, view="up", nd_transmittance=nd_transmittance, nd_f_number=nd_f_number,
-        calibrate_lux=calibrate_lux, meter_orientation="horizontal",
-        reading_time=reading[2] if reading else "", overwrite=overwrite,
+        lens=LensGeometry(projection=projection, fov_deg=fov_deg, view="up"),
+        nd_transmittance=nd_transmittance, nd_f_number=nd_f_number,
+        calibration=CalibrationRequest(lux=calibrate_lux, meter_orientation="horizontal",
+                                       reading_time=reading[2] if reading else ""),
+        overwrite=overwrite,
         command=f"sky from session {session.folder}")
     result = assemble_hdr(options)
     report("merge", f"merged {len(frames)} frames into {out.name} "

@@ -4,16 +4,13 @@ meter, and make the sky from a session."""
 
 import datetime as _dt
 import json
-import math
 import queue
 import threading
 from pathlib import Path
 
 import bpy
 
-from ...core.deprecation import deprecation_note
 from ...core.errors import SkylightError
-from ...core.hdr.pipeline import parse_lens
 from ...devices.bracket_plan import STANDARD_SHUTTER_SPEEDS
 from ...devices.camera import Camera
 from ...devices.capture import PlanSettings, CaptureRequest, NewSession, run_capture
@@ -21,7 +18,7 @@ from ...devices.meters import MeterSettings, list_ports
 from ...devices.session import has_session, SessionCancelled
 from ...devices.session_sky import sky_from_session
 from ..jobs import JobCancelled, JobOperator, Worker
-from ..lens import saved_under_old_name
+from ..lens import lens_of_settings
 from ..reporting import reports_errors
 from ..site_settings import site_from_settings
 from ..world import apply_world
@@ -390,12 +387,11 @@ class SKYLIGHT_OT_sky_from_session(JobOperator, bpy.types.Operator):
         if not settings.session_dir.strip():
             raise SkylightError("choose the session folder first")
         folder = Path(bpy.path.abspath(settings.session_dir)).resolve()
-        projection, fov_deg = settings.projection, math.degrees(settings.field_of_view)
-        old = saved_under_old_name(settings, "lens_projection")
-        if old:  # a .blend of an earlier release
-            projection, fov_deg = parse_lens(old)
-            self.report({"WARNING"}, deprecation_note(
-                "the Capture setting Projection 'PROJECTION:FOV'", "Projection and Field of view"))
+        notes = []
+        lens = lens_of_settings(settings, "Capture", "lens_projection", notes, circle=False,
+                                orientation=False)
+        for note in notes:
+            self.report({"WARNING"}, note)
         steps = []
 
         def work(worker):
@@ -403,7 +399,8 @@ class SKYLIGHT_OT_sky_from_session(JobOperator, bpy.types.Operator):
                 steps.append({"step": step, "result": text})
                 worker.progress(_SKY_STEPS.get(step, worker.fraction), f"{step}: {text}")
 
-            lighting, _ = sky_from_session(folder, projection, fov_deg, width=settings.sky_width,
+            lighting, _ = sky_from_session(folder, lens.projection, lens.fov_deg,
+                                           width=settings.sky_width,
                                            overwrite=True, report=report)
             return lighting
 

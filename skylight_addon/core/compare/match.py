@@ -43,14 +43,18 @@ import numpy as np
 
 from ..camera_view import camera_model
 from ..errors import SkylightError
-from ..fisheye import FisheyeModel, describes_lens, fisheye_header_line, header_position
+from ..fisheye import (
+    FisheyeModel,
+    LensGeometry,
+    describes_lens,
+    fisheye_header_line,
+    header_position,
+    parse_lens_spec,
+    picture_model,
+)
 from ..fisheye.model import normalise
-from ..ibl.importer import parse_hdr_spec, ImportOptions, picture_geometry
 from ..imageio import read_image
 
-#: The keys of ``--match PHOTO,KEY=VALUE`` that describe a lens (those of an ``hdr:`` sky spec).
-GEOMETRY_KEYS = ("projection", "fov", "view", "north", "mirror", "radius", "centre", "center",
-                 "lens_calibration")
 #: Cycles' default sensor width [mm]; the matched camera sets it.
 SENSOR_WIDTH_MM = 36.0
 #: Circle radii closer than this are one radius [px] (the picture then is at most 0.01 px off).
@@ -67,7 +71,7 @@ class PhotoMatch:
     ----------
     photograph : str
         The calibrated fisheye picture (.hdr, .exr, .tif).
-    geometry : core.ibl.importer.ImportOptions, optional
+    geometry : core.fisheye.LensGeometry, optional
         Lens options overriding or replacing its header (``lens_calibration``, ``projection``,
         ``centre_px`` ...), as ``--match PHOTO,KEY=VALUE`` gives them.
     position_m : (3,) float, optional
@@ -83,16 +87,9 @@ class PhotoMatch:
 
 
 def parse_match_spec(text):
-    """``PHOTO[,KEY=VALUE...]`` (keys in GEOMETRY_KEYS) -> (photograph path, ImportOptions)."""
-    keys = [p.partition("=")[0].strip().lower().replace("-", "_")
-            for p in str(text).split(",")[1:]]
-    unknown = [k for k in keys if k not in GEOMETRY_KEYS]
-    if unknown:
-        raise SkylightError(f"--match: {unknown[0]!r} is not a lens option; give "
-                            "PHOTO[,KEY=VALUE...] with keys among lens_calibration, projection, "
-                            "fov, centre, radius, view, north, mirror")
-    path, options = parse_hdr_spec(text)
-    return path, options
+    """``PHOTO[,KEY=VALUE...]`` (keys in ``core.fisheye.LENS_SPEC_KEYS``) -> (photograph
+    path, LensGeometry)."""
+    return parse_lens_spec(text, "--match")
 
 
 def read_photograph_lens(photograph, geometry=None):
@@ -102,7 +99,7 @@ def read_photograph_lens(photograph, geometry=None):
     -------
     model : core.fisheye.FisheyeModel
         From its ``VIEW=`` or ``FISHEYE=`` header line, or from ``geometry``'s options
-        (``core.ibl.importer.picture_geometry``).
+        (``core.fisheye.picture_model``).
     position_m : (3,) float or None
         The header's ``-vp`` or ``position=`` [m].
 
@@ -113,7 +110,7 @@ def read_photograph_lens(photograph, geometry=None):
         mirrored.
     """
     picture = read_image(photograph)
-    geometry = geometry or ImportOptions()
+    geometry = geometry or LensGeometry()
     described = describes_lens(picture.header, picture.view)
     given = geometry.lens_calibration or geometry.projection or geometry.centre_px is not None
     if not (described or given):
@@ -121,7 +118,7 @@ def read_photograph_lens(photograph, geometry=None):
                             "lens; give the lens with it: --match PHOTO,lens_calibration=FILE "
                             "(an OpenCV fisheye calibration) or PHOTO,projection=P,fov=F,"
                             "centre=X:Y,radius=R")
-    model = picture_geometry(picture, geometry)
+    model = picture_model(picture, geometry)
     if model.mirrored:
         raise SkylightError(f"{photograph} is mirrored, which no camera renders; flip the "
                             "picture left to right first and give its geometry unmirrored")
@@ -149,9 +146,33 @@ class MatchedView:
 
 
 def matched_view(photograph, model, position_m, direction=None, up=None, pose="given"):
-    """``model`` seen from ``position_m`` [m] looking along ``direction`` (its own axis when
-    None) with ``up`` toward the top of the picture (default: the zenith, or north when looking
-    up or down): a :class:`MatchedView`."""
+    """A photograph's lens geometry seen from where it was taken: a `MatchedView`.
+
+    Parameters
+    ----------
+    photograph : str or path-like
+        The photograph, for the record and the messages.
+    model : FisheyeModel
+        Its lens geometry.
+    position_m : sequence of float or None
+        Where it was taken, X, Y, Z [m] (world axes).
+    direction : sequence of float or None
+        The lens axis; None keeps the model's own.
+    up : sequence of float or None
+        Toward the top of the picture; default the zenith, or north when looking up or down.
+    pose : str
+        How the position and direction were found (``given``, say).
+
+    Returns
+    -------
+    MatchedView
+        The photograph, the oriented model, the position [m] and the pose.
+
+    Raises
+    ------
+    SkylightError
+        Without a position, or with one that is not three finite numbers.
+    """
     if position_m is None:
         raise SkylightError(f"where was {photograph} taken? Its header gives no position: give "
                             "--camera-position X,Y,Z [m] (or --camera NAME to take a camera's)")
@@ -274,8 +295,28 @@ class CyclesLens:
 
 
 def cycles_lens(model, sensor_width_mm=SENSOR_WIDTH_MM):
-    """The Cycles camera (:class:`CyclesLens`) whose render lands on ``model``'s pixels, or
-    whose render :func:`onto_photograph` resamples onto them (module doc)."""
+    """The Cycles camera whose render lands on a lens geometry's pixels (module docstring).
+
+    Or whose render `onto_photograph` resamples onto them, where Cycles has no such lens.
+
+    Parameters
+    ----------
+    model : FisheyeModel
+        The photograph's lens geometry.
+    sensor_width_mm : float
+        The Cycles camera's sensor width [mm].
+
+    Returns
+    -------
+    CyclesLens
+        ``PERSP`` for a perspective picture; ``PANO`` with Cycles' equisolid fisheye for a round
+        equisolid circle, else its fisheye lens polynomial, with the shifts and the sensor size.
+
+    References
+    ----------
+    .. [1] Blender manual, "Cameras": panoramic cameras (fisheye equisolid, fisheye lens
+       polynomial).
+    """
     width, height = model.width, model.height
     name = model.projection.name
     if name == "perspective":
@@ -373,8 +414,6 @@ def matched_image(image):
     lens = CyclesLens.from_dict(match["cycles"])
     if not lens.resample:
         return image
-
-
     model = camera_model(image.view, lens.width, lens.height)
     aov = image.illuminance_pass
     return replace(image, rgb=onto_photograph(image.rgb, lens, model),

@@ -15,8 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SkylightError
-from ..fisheye import check_pixels, describes_lens, illuminance_lux, model_for_image
-from ..ibl.importer import ImportOptions, picture_geometry
+from ..fisheye import check_pixels, describes_lens, illuminance_lux, picture_model
 from ..imageio import read_image
 from ..photometry import luminance_cd_m2
 
@@ -60,8 +59,33 @@ class ComparedPicture:
 
 
 def picture_labels(paths, labels=None):
-    """Labels of the pictures: those given, else the files' stems, where two share a stem
-    (``luminance`` of several renders) their folders' names."""
+    """Labels of the compared pictures: those given, else the files' stems.
+
+    Where two share a stem (``luminance`` of several renders) their folders' names are used, and
+    where those agree too, a number is added.
+
+    Parameters
+    ----------
+    paths : sequence of str or path-like
+        The pictures, the captured one first.
+    labels : sequence of str or None
+        One per picture.
+
+    Returns
+    -------
+    list of str
+        One per picture.
+
+    Raises
+    ------
+    SkylightError
+        For a number of labels other than the pictures'.
+
+    Examples
+    --------
+    >>> picture_labels(["photo.hdr", "cycles/luminance.exr", "radiance/luminance.exr"])
+    ['photo', 'cycles', 'radiance']
+    """
     if labels:
         if len(labels) != len(paths):
             raise SkylightError(f"{len(labels)} labels for {len(paths)} pictures; give one "
@@ -82,7 +106,7 @@ def read_pictures(captured, simulated, labels=None, geometry=None):
     simulated : sequence of path
     labels : sequence of str, optional
         One per picture, the captured one's first.
-    geometry : core.ibl.importer.ImportOptions, optional
+    geometry : core.fisheye.LensGeometry, optional
         Lens options for the captured picture (else its header, or its detected circle).
     """
     paths = [str(captured)] + [str(p) for p in simulated]
@@ -91,7 +115,7 @@ def read_pictures(captured, simulated, labels=None, geometry=None):
     names = picture_labels(paths, labels)
     first = read_image(captured)
     check_pixels(first.rgb)
-    model = picture_geometry(first, geometry or ImportOptions())
+    model = picture_model(first, geometry)
     pictures = [ComparedPicture(names[0], paths[0], first.rgb, model, captured=True)]
     for path, name in zip(paths[1:], names[1:]):
         picture = read_image(path)
@@ -122,4 +146,4 @@ def _header_model(picture):
     """A picture's geometry from its VIEW= or FISHEYE= header, or None without one."""
     if not describes_lens(picture.header, picture.view):
         return None
-    return model_for_image(picture.rgb, picture.header, picture.view)
+    return picture_model(picture)
