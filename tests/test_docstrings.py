@@ -33,9 +33,7 @@ PENDING = {
     "ibl/fisheye_sky.py",
     "ibl/importer.py",
     "ibl/sun.py",
-    "lighting.py",
     "outputs/render.py",
-    "outputs/statistics.py",
 }
 """Modules (paths under core/, or a package as ``name/``) whose docstrings are still being
 brought to the standard."""

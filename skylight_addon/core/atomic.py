@@ -690,10 +690,26 @@ def output_folder(path):
 
 
 def check_free(out, names, overwrite=False):
-    """The output folder ``out`` (made by :func:`output_folder`) as a Path, checked to hold none
-    of the files ``names`` a job is about to write, unless ``overwrite``.
+    """An output folder, checked to hold none of the files a job is about to write.
 
-    Raises SkylightError naming the files it already holds.
+    Parameters
+    ----------
+    out : str or path-like
+        The output folder (made by :func:`output_folder`).
+    names : iterable of str
+        The files the job writes into it.
+    overwrite : bool
+        Allow files that are there already (they are replaced).
+
+    Returns
+    -------
+    pathlib.Path
+        The folder.
+
+    Raises
+    ------
+    SkylightError
+        Naming the files it already holds, unless ``overwrite``.
     """
     out = Path(out)
     clashes = [n for n in names if (out / n).exists()]

@@ -16,10 +16,28 @@ from .fisheye.radiance_view import RadianceView
 
 
 def camera_model(view, width, height):
-    """The ``core.fisheye.FisheyeModel`` of a camera ``view`` rendered at ``width`` x
-    ``height`` [px]: the picture's pixel directions, image circle and Radiance view.
+    """The ``core.fisheye.FisheyeModel`` of a camera view rendered at a size.
 
     Cycles' image right is the camera's +X = direction x up, so the picture is not mirrored.
+
+    Parameters
+    ----------
+    view : dict
+        The camera view a render job records (module doc): ``projection``, ``position_m``,
+        ``direction``, ``up``, ``hfov_deg``, ``vfov_deg`` [deg], the lens shift, and ``match``
+        for a camera matched to a photograph.
+    width, height : int
+        The picture's size [px].
+
+    Returns
+    -------
+    core.fisheye.FisheyeModel
+        The picture's pixel directions, image circle and Radiance view.
+
+    Raises
+    ------
+    SkylightError
+        For an unknown camera projection.
     """
     kind = view["projection"]
     if kind == "matched":
@@ -38,7 +56,23 @@ def camera_model(view, width, height):
 
 
 def model_of_record(record, width, height, axis, up):
-    """The photograph's geometry of a ``match`` record, oriented by ``axis`` and ``up``."""
+    """The photograph's geometry of a ``match`` record, oriented as the camera looks.
+
+    Parameters
+    ----------
+    record : dict
+        The ``match`` record of a camera matched to a photograph (``core.compare.match``):
+        its ``fisheye`` header line and its ``photograph``.
+    width, height : int
+        The picture's size [px].
+    axis, up : sequence of float
+        The camera's view direction and up vector (world axes).
+
+    Returns
+    -------
+    core.fisheye.FisheyeModel
+        The photograph's lens, oriented by ``axis`` and ``up``.
+    """
     model = parse_fisheye_header(record["fisheye"], int(width), int(height))
     return model.with_orientation(axis=tuple(axis), up_hint=tuple(up),
                                   source=f"matched to {Path(record['photograph']).name}")

@@ -182,9 +182,37 @@ def whole_number(value, name):
 
 
 def file_number(text, path, line, field):
-    """The number a text file's field writes as ``text``, as a float when it is a finite one;
-    SkylightError ``PATH line LINE: FIELD 'TEXT' is not a number`` otherwise. The field's range
-    is checked after, with :func:`require_number`."""
+    """The number a text file's field writes, as a float when it is a finite one.
+
+    The field's range is checked after, with :func:`require_number`; EPW and WEA files read
+    their fields through it.
+
+    Parameters
+    ----------
+    text : str
+        The field as the file writes it.
+    path : str or path-like
+        The file, named in the message.
+    line : int
+        The field's line in the file (1-based), named in the message.
+    field : str
+        What the field holds, named in the message.
+
+    Returns
+    -------
+    float
+        The number [the field's unit].
+
+    Raises
+    ------
+    SkylightError
+        ``PATH line LINE: FIELD 'TEXT' is not a number`` for text that is no finite number.
+
+    Examples
+    --------
+    >>> file_number(" 101325 ", "site.epw", 9, "the pressure [Pa]")
+    101325.0
+    """
     value = _number(text)
     if not math.isfinite(value):
         raise SkylightError(f"{path} line {line}: {field} {str(text).strip()!r} is not a number")
@@ -192,20 +220,96 @@ def file_number(text, path, line, field):
 
 
 def require_non_negative(value, name, high=math.inf, unit=""):
-    """``value`` as a float when it is a finite number with ``0 <= value <= high``; None stays
-    None (a quantity not given)."""
+    """A quantity that may be zero, as a float: finite, with ``0 <= value <= high``.
+
+    Parameters
+    ----------
+    value : float, int, str or None
+        The value given; None stays None (a quantity not given).
+    name : str
+        What the user knows it by.
+    high : float
+        The documented top, included [``unit``]; unbounded by default (finite only).
+    unit : str
+        Unit named in the message.
+
+    Returns
+    -------
+    float or None
+        The number [``unit``], or None.
+
+    Raises
+    ------
+    SkylightError
+        Not a number, not finite, or outside 0..high: the message gives the range.
+
+    Examples
+    --------
+    >>> require_non_negative("0", "--ground-reflectance", 1.0), require_non_negative(None, "x")
+    (0.0, None)
+    """
     return None if value is None else require_number(value, name, 0.0, high, unit)
 
 
 def require_turbidity(value, name="the turbidity"):
-    """A luminous turbidity [1] as a float: positive and finite (clear skies are about 2-6; the
-    sky models' one check of it)."""
+    """A luminous turbidity as a float: positive and finite (the sky models' one check of it).
+
+    Parameters
+    ----------
+    value : float, int or str
+        The turbidity given [-] (clear skies are about 2-6).
+    name : str
+        What the user knows it by.
+
+    Returns
+    -------
+    float
+        The turbidity [-].
+
+    Raises
+    ------
+    SkylightError
+        Not a number, not finite, or not above 0.
+
+    Examples
+    --------
+    >>> require_turbidity(2.45)
+    2.45
+    """
     return require_positive(value, f"{name} (clear skies are about 2-6)")
 
 
 def require_between(value, name, low, high, unit=""):
-    """``value`` as a float when it is a number with ``low < value < high``, both ends excluded
-    (a fraction that is neither 0 nor 1, say); SkylightError giving the range otherwise."""
+    """A value as a float when it is a number in an open range, ``low < value < high``.
+
+    Both ends are excluded: a fraction that is neither 0 nor 1, say.
+
+    Parameters
+    ----------
+    value : float, int or str
+        The value given.
+    name : str
+        What the user knows it by.
+    low, high : float
+        The range's ends, both excluded [``unit``].
+    unit : str
+        Unit named in the message.
+
+    Returns
+    -------
+    float
+        The number [``unit``].
+
+    Raises
+    ------
+    SkylightError
+        Not a number, not finite, or outside the open range: the message gives the range.
+
+    Examples
+    --------
+    >>> require_between("0.02", "the precision", 0.0, 1.0)
+    0.02
+    """
     number = _number(value)
     if not (math.isfinite(number) and low < number < high):
         raise SkylightError(f"{name} {_shown(value)}: give a number between {low:g} and "

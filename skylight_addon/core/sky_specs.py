@@ -62,9 +62,42 @@ def _given_sun(altitude_deg, azimuth_deg):
 
 
 def cie_model(argument, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
-    """The ``CIESky`` of a ``cie:...`` spec's argument (``12``, ``overcast,ground=0.3``,
-    ``12,sun=40,180``); a given sun needs no site or instant, nor does a sky that does not
-    depend on the sun (1, 3, 5, overcast) at a given level."""
+    """The ``CIESky`` of a ``cie:...`` spec's argument.
+
+    A given sun needs no site or instant, nor does a sky that does not depend on the sun (1, 3,
+    5, overcast) at a given level.
+
+    Parameters
+    ----------
+    argument : str
+        The spec after ``cie:``: ``12``, ``overcast,ground=0.3``, ``12,sun=40,180``.
+    site : core.site.Site or None
+        Where the sun is computed.
+    when : datetime or None
+        An aware instant.
+    diffuse_horizontal_lux : float, optional
+        The sky's level as its diffuse horizontal illuminance Dv [lx].
+    zenith_luminance : float, optional
+        The sky's level as its zenith luminance Lz [cd/m2].
+
+    Returns
+    -------
+    core.sky.CIESky
+        The sky, its sun at the given position or at the SPA's (core.solar).
+
+    Raises
+    ------
+    SkylightError
+        For an unknown sky type or option, or a sun-dependent sky without a site and a time.
+
+    Examples
+    --------
+    A given sun needs no site or time:
+
+    >>> sky = cie_model("12,sun=40,180", None, None)
+    >>> sky.sun_zenith_deg, sky.sun_azimuth_deg
+    (50.0, 180.0)
+    """
     number, _, rest = argument.partition(",")
     try:
         kind = sky_type(number)
@@ -84,7 +117,32 @@ def cie_model(argument, site, when, diffuse_horizontal_lux=None, zenith_luminanc
 
 
 def gensky_model(argument, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
-    """The ``GenskySky`` of a ``gensky:...`` spec's option string."""
+    """The ``GenskySky`` of a ``gensky:...`` spec's option string.
+
+    Parameters
+    ----------
+    argument : str
+        gensky's options (``+s -t 2.45``; ``-ang ALT AZ`` gives the sun).
+    site : core.site.Site or None
+        Where the sun is computed.
+    when : datetime or None
+        An aware instant.
+    diffuse_horizontal_lux : float, optional
+        The sky's level as its diffuse horizontal illuminance Dv [lx].
+    zenith_luminance : float, optional
+        The sky's level as its zenith luminance Lz [cd/m2].
+
+    Returns
+    -------
+    core.sky.gensky.GenskySky
+        The sky, its sun from ``-ang`` or at the SPA's position (core.solar).
+
+    Raises
+    ------
+    SkylightError
+        For a level given both in the options (-b/-B) and as Dv/Lz, options gensky refuses, or
+        no sun position without a site and a time.
+    """
     opts = parse_gensky_options(argument)
     if diffuse_horizontal_lux is not None or zenith_luminance is not None:
         if opts.zenith_unit != 0:
@@ -101,8 +159,32 @@ def gensky_model(argument, site, when, diffuse_horizontal_lux=None, zenith_lumin
 
 
 def perez_model(argument, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
-    """The ``PerezSky`` of a ``perez:...`` spec's options (``dni=600,dhi=120``)."""
+    """The ``PerezSky`` of a ``perez:...`` spec's options.
 
+    Parameters
+    ----------
+    argument : str
+        The spec after ``perez:``: ``dni=600,dhi=120`` [W/m2], ``en=LUX,dv=LUX`` [lx].
+    site : core.site.Site or None
+        Where the sun is computed.
+    when : datetime or None
+        An aware instant.
+    diffuse_horizontal_lux : float, optional
+        The sky's level as its diffuse horizontal illuminance Dv [lx].
+    zenith_luminance : float, optional
+        The sky's level as its zenith luminance Lz [cd/m2].
+        Neither is taken: the Perez sky's level is its irradiance or illuminance.
+
+    Returns
+    -------
+    core.sky.perez.PerezSky
+        The sky, its sun at the SPA's position (core.solar).
+
+    Raises
+    ------
+    SkylightError
+        For Dv or Lz given, options the Perez sky refuses, or no site and time.
+    """
     _no_level("perez", diffuse_horizontal_lux, zenith_luminance)
     options = parse_perez_options(argument)
     zenith, azimuth = _sun_angles(site, when)
@@ -110,7 +192,19 @@ def perez_model(argument, site, when, diffuse_horizontal_lux=None, zenith_lumina
 
 
 def weather_file_model(kind):
-    """The model maker of ``epw:``/``wea:`` specs (``core.weather.weather_model``)."""
+    """The model maker of ``epw:`` or ``wea:`` specs (``core.weather.weather_model``).
+
+    Parameters
+    ----------
+    kind : str
+        ``"epw"`` or ``"wea"``.
+
+    Returns
+    -------
+    callable
+        maker(argument, site, when, diffuse_horizontal_lux, zenith_luminance) -> ``PerezSky``,
+        refusing Dv and Lz (the file gives the level).
+    """
 
     def make(argument, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
         _no_level(kind, diffuse_horizontal_lux, zenith_luminance)
@@ -135,9 +229,37 @@ MODEL_MAKERS = {
 
 
 def sky_model(spec, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
-    """The ``core.sky`` model of an analytic sky ``spec`` (``cie:12``, ``gensky:+s``,
-    ``perez:dni=600,dhi=120``, ``epw:FILE``) at ``site`` and ``when`` (None for a spec of
-    another kind: ``hdr:``, ``fit:`` or unknown)."""
+    """The ``core.sky`` model of an analytic sky spec at a site and an instant.
+
+    Parameters
+    ----------
+    spec : str
+        ``cie:12``, ``gensky:+s``, ``perez:dni=600,dhi=120``, ``epw:FILE``, ``wea:FILE``.
+    site : core.site.Site or None
+        Where the sun is computed.
+    when : datetime or None
+        An aware instant.
+    diffuse_horizontal_lux : float, optional
+        The sky's level as its diffuse horizontal illuminance Dv [lx].
+    zenith_luminance : float, optional
+        The sky's level as its zenith luminance Lz [cd/m2].
+
+    Returns
+    -------
+    core.sky model or None
+        The sky (``MODEL_MAKERS``); None for a spec of another kind (``hdr:``, ``fit:`` or
+        unknown).
+
+    Raises
+    ------
+    SkylightError
+        For what the spec's maker refuses.
+
+    Examples
+    --------
+    >>> sky_model("hdr:sky.hdr", None, None) is None
+    True
+    """
     prefix, _, argument = str(spec).strip().partition(":")
     maker = MODEL_MAKERS.get(prefix.strip().lower())
     if maker is None or not argument.strip():

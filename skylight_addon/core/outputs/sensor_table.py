@@ -10,8 +10,35 @@ from ..atomic import write_text
 
 def write_illuminance_csv(path, points_m, normals, illuminance_lux, overwrite=False,
                           stderr_lux=None):
-    """Write ``x,y,z,nx,ny,nz,lux,lux_stderr`` rows (positions [m], unit normals, illuminance
-    [lx] and its standard error [lx], an empty cell where it is unknown)."""
+    """Write a render's sensor table: a ``x,y,z,nx,ny,nz,lux,lux_stderr`` row per sensor.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file (written atomically, ``core.atomic.write_text``).
+    points_m : array_like, shape (N, 3)
+        The sensors' positions [m].
+    normals : array_like, shape (N, 3)
+        Their unit normals [-].
+    illuminance_lux : array_like, shape (N,)
+        Their illuminance [lx].
+    overwrite : bool
+        Replace a file that is there already.
+    stderr_lux : array_like, shape (N,), optional
+        The readings' standard errors [lx]; an empty cell where unknown (never ``nan``).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+
+    Raises
+    ------
+    ValueError
+        For arrays of unequal lengths (a caller's mistake, not a user's).
+    SkylightError
+        For a file that exists (without ``overwrite``) or cannot be written.
+    """
     pts = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
     nrm = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
     lux = np.asarray(illuminance_lux, dtype=np.float64).reshape(-1)
