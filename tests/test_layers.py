@@ -373,6 +373,28 @@ def test_the_checks_see_a_broken_tree(tmp_path):
                                                "scripts.run:4 -> other"]
 
 
+def test_a_module_with_an_optional_dependency_waits_in_a_function(tmp_path):
+    """On a made-up tree: blender/ importing one of OPTIONAL_MODULES inside a function is an
+    optional import (a comment needed), any other module of the tree there is not."""
+    def write(relative, text):
+        path = tmp_path / relative
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    for package in ("skylight_addon", "skylight_addon/blender"):
+        write(f"{package}/__init__.py", "")
+    write("skylight_addon/blender/annual_cluster.py", "")
+    write("skylight_addon/blender/jobs.py", "")
+    write("skylight_addon/blender/annual_job.py",
+          "def f():\n    from .annual_cluster import x  # needs Dask's distributed\n"
+          "def g():\n    from .annual_cluster import x\n"
+          "def h():\n    from .jobs import y  # a comment does not make it optional\n")
+    files, imports = import_graph(tmp_path)
+    offences = function_import_offences(files, imports)
+    assert len(offences) == 2
+    assert ":4 imports the optional skylight_addon.blender.annual_cluster" in offences[0]
+    assert ":6 imports skylight_addon.blender.jobs inside a function" in offences[1]
+
+
 def test_every_module_imports(tmp_path):
     """Each module of core, devices and cli imports in a fresh interpreter of its own, as its
     first import (an import-time circle would fail for the module entered first)."""
