@@ -106,13 +106,8 @@ class CIESky(SkyModel):
         return float(self._lz * self._ratio_sr)
 
     @property
-    def ground_luminance_cd_m2(self):
-        return float(self._ground)
-
-    @property
     def description(self):
-        sun = (f", sun {self.direct_normal_lux:.0f} lx normal" if self.sun is not None
-               else ", no sun lamp")
+        sun = self.sun_phrase()
         where = (f"sun zenith {self.sun_zenith_deg:.2f} deg, azimuth {self.sun_azimuth_deg:.2f} "
                  "deg" if self.has_sun_position else "no sun position (not needed)")
         return (f"{self.kind.label}: {self.kind.name}; {where}; "

@@ -125,8 +125,21 @@ class SkyModel:
 
     @property
     def ground_luminance_cd_m2(self):
-        """Luminance of the ground below the horizon [cd/m2] (nominal where not uniform)."""
-        raise NotImplementedError
+        """Luminance of the ground below the horizon [cd/m2] (nominal where not uniform): the
+        ``_ground`` a subclass sets, unless it overrides this."""
+        return float(self._ground)
+
+    def sun_phrase(self):
+        """The sun's part of ``description``.
+
+        Returns
+        -------
+        str
+            ``", sun N lx normal"`` with the direct normal illuminance [lx], or
+            ``", no sun lamp"`` for a sky without a sun.
+        """
+        return (f", sun {self.direct_normal_lux:.0f} lx normal" if self.sun is not None
+                else ", no sun lamp")
 
     def _common_metadata(self):
         return {

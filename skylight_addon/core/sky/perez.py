@@ -719,13 +719,8 @@ class PerezSky(SkyModel):
         return self._dv
 
     @property
-    def ground_luminance_cd_m2(self):
-        return float(self._ground)
-
-    @property
     def description(self):
-        sun = (f", sun {self.direct_normal_lux:.0f} lx normal" if self.sun is not None
-               else ", no sun lamp")
+        sun = self.sun_phrase()
         source = ""
         if self.weather:
             source = (f"; {Path(self.weather['file']).name} record {self.weather['record']} "

@@ -53,10 +53,6 @@ class FittedPerezSky(SkyModel):
         return np.where(cos_zenith < 0.0, self._ground, lum)
 
     @property
-    def ground_luminance_cd_m2(self):
-        return float(self._ground)
-
-    @property
     def diffuse_horizontal_lux(self):
         cached = getattr(self, "_dv", None)
         if cached is None:
