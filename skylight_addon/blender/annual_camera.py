@@ -43,7 +43,6 @@ References
 .. [2] Blender manual, "Light Groups" (Render > Layers > Light Groups): a pass per group.
 """
 
-import hashlib
 import math
 import os
 import tempfile
@@ -58,7 +57,7 @@ from ..core.errors import SkylightError
 from ..core.imageio.exr import read_exr
 from ..core.sun_path import site_to_world
 from . import sensor_grids
-from .annual_rays import MIN_SIDE, compile_shader, measurement_pixels
+from .annual_rays import MIN_SIDE, measurement_pixels, shader_camera, use_camera_shader
 from .console import blender_stdout_to
 
 #: Most sensors in one render (the shader holds their points and normals as arrays).
@@ -215,14 +214,7 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
         settings.media_type = "MULTI_LAYER_IMAGE"
     settings.file_format = "OPEN_EXR_MULTILAYER"
     settings.color_depth = "32"
-    camera = bpy.data.cameras.new(NAME)
-    camera.type = "CUSTOM"
-    camera.custom_mode = "INTERNAL"
-    camera.clip_start = 1e-6
-    camera.clip_end = 1e9
-    holder = bpy.data.objects.new(NAME, camera)
-    scene.collection.objects.link(holder)
-    scene.camera = holder
+    shader_camera(scene, NAME)
     return groups
 
 
@@ -231,10 +223,7 @@ def _render_groups(scene, groups, points, normals):
     count = len(points)
     width = max(MIN_SIDE, min(count, int(math.ceil(math.sqrt(count)))))
     height = max(MIN_SIDE, -(-count // width))
-    code = compile_shader(camera_shader(points, normals, width, height))
-    camera = scene.camera.data
-    camera.custom_bytecode = code
-    camera.custom_bytecode_hash = hashlib.md5(code.encode(), usedforsecurity=False).hexdigest()
+    use_camera_shader(scene, camera_shader(points, normals, width, height))
     scene.render.resolution_x, scene.render.resolution_y = width, height
     folder = tempfile.mkdtemp(prefix="skylight-hemisphere-")
     path = os.path.join(folder, "groups.exr")

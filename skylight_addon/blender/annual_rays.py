@@ -120,6 +120,27 @@ def measurement_pixels(scene, filter_width):
     render.pixel_aspect_x = render.pixel_aspect_y = 1.0
 
 
+def shader_camera(scene, name):
+    """Give ``scene`` a new camera ``name`` at the origin, unrotated, whose rays a compiled OSL
+    shader (`use_camera_shader`) sets; clipping from 1e-6 to 1e9 [m] so that no ray is cut."""
+    camera = bpy.data.cameras.new(name)
+    camera.type = "CUSTOM"
+    camera.custom_mode = "INTERNAL"
+    camera.clip_start = 1e-6
+    camera.clip_end = 1e9
+    holder = bpy.data.objects.new(name, camera)
+    scene.collection.objects.link(holder)
+    scene.camera = holder
+
+
+def use_camera_shader(scene, source):
+    """Compile the OSL ``source`` and make it the rays of the scene's camera (`shader_camera`)."""
+    code = compile_shader(source)
+    camera = scene.camera.data
+    camera.custom_bytecode = code
+    camera.custom_bytecode_hash = hashlib.md5(code.encode(), usedforsecurity=False).hexdigest()
+
+
 def prepare_scene(scene):
     """Set the worker's copy of ``scene`` up for the rays (module docstring): a world seen by
     camera rays only, camera visibility as shadow visibility, sensor grids hidden, every
@@ -152,14 +173,7 @@ def prepare_scene(scene):
     settings.file_format = "OPEN_EXR"
     settings.color_depth = "32"
     settings.color_mode = "RGB"
-    camera = bpy.data.cameras.new(NAME)
-    camera.type = "CUSTOM"
-    camera.custom_mode = "INTERNAL"
-    camera.clip_start = 1e-6
-    camera.clip_end = 1e9
-    holder = bpy.data.objects.new(NAME, camera)  # at the origin, unrotated
-    scene.collection.objects.link(holder)
-    scene.camera = holder
+    shader_camera(scene, NAME)
 
 
 def _padded(rows):
@@ -171,10 +185,7 @@ def transmittance(scene, points, directions):
     """T (sensors, suns) [1]: the luminance of each ray's colour, one render."""
     count, suns = len(points), len(directions)
     points, directions = _padded(points), _padded(directions)
-    code = compile_shader(camera_shader(points, directions))
-    camera = scene.camera.data
-    camera.custom_bytecode = code
-    camera.custom_bytecode_hash = hashlib.md5(code.encode(), usedforsecurity=False).hexdigest()
+    use_camera_shader(scene, camera_shader(points, directions))
     scene.render.resolution_x = len(directions)
     scene.render.resolution_y = len(points)
     rgb = render_rgb(scene)[::-1]  # bottom row first: row i is sensor i
