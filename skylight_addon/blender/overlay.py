@@ -30,6 +30,7 @@ from ..core.sun_path import source_markers, sun_path
 from .sidebar import DaylightSubPanel
 from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .sky_ops import SKY_PANEL_IDNAME
+from .view_handlers import add_view_handlers, redraw_views, remove_view_handlers
 from .world import SUN_LUX_KEY, TAG, world_metadata
 
 #: Colours (linear RGBA) of the overlay's parts.
@@ -272,22 +273,11 @@ def source_marker_px(share):
 
 
 def _add_handlers():
-    if not _handles:
-        space = bpy.types.SpaceView3D
-        _handles.append(space.draw_handler_add(_draw_view, (), "WINDOW", "POST_VIEW"))
-        _handles.append(space.draw_handler_add(_draw_labels, (), "WINDOW", "POST_PIXEL"))
+    add_view_handlers(_handles, _draw_view, _draw_labels)
 
 
 def _remove_handlers():
-    while _handles:
-        bpy.types.SpaceView3D.draw_handler_remove(_handles.pop(), "WINDOW")
-
-
-def _redraw_views():
-    for window in getattr(bpy.context.window_manager, "windows", ()):
-        for area in window.screen.areas:
-            if area.type == "VIEW_3D":
-                area.tag_redraw()
+    remove_view_handlers(_handles)
 
 
 def sync_handlers(scene):
@@ -296,7 +286,7 @@ def sync_handlers(scene):
         _add_handlers()
     else:
         _remove_handlers()
-    _redraw_views()
+    redraw_views()
 
 
 def _on_show(self, context):
@@ -304,7 +294,7 @@ def _on_show(self, context):
 
 
 def _on_change(self, context):
-    _redraw_views()
+    redraw_views()
 
 
 class SKYLIGHT_PT_sun_path(DaylightSubPanel, bpy.types.Panel):

@@ -32,6 +32,7 @@ from ..core.errors import SkylightError
 from ..core.glare.indices import dgp_class
 from ..core.pictures.draw import format_value, scale_colours
 from ..core.pictures.heatmap import heatmap_scale
+from .view_handlers import add_view_handlers, redraw_views, remove_view_handlers
 
 #: The grid object's custom property holding its result (JSON).
 RESULT_KEY = "skylight_result"
@@ -369,13 +370,6 @@ def _draw_glare_label(context, glare, font, ui):
     blf.draw(font, text)
 
 
-def redraw_views():
-    for window in getattr(bpy.context.window_manager, "windows", ()):
-        for area in window.screen.areas:
-            if area.type == "VIEW_3D":
-                area.tag_redraw()
-
-
 def _on_show(self, context):
     redraw_views()
 
@@ -394,14 +388,11 @@ classes = (SkylightResultsSettings,)
 def register_extra():
     bpy.types.Scene.skylight_results = PointerProperty(type=SkylightResultsSettings)
     if not bpy.app.background:
-        space = bpy.types.SpaceView3D
-        _handles.append(space.draw_handler_add(_draw_grids, (), "WINDOW", "POST_VIEW"))
-        _handles.append(space.draw_handler_add(_draw_legend, (), "WINDOW", "POST_PIXEL"))
+        add_view_handlers(_handles, _draw_grids, _draw_legend)
 
 
 def unregister_extra():
-    while _handles:
-        bpy.types.SpaceView3D.draw_handler_remove(_handles.pop(), "WINDOW")
+    remove_view_handlers(_handles)
     _batches.clear()
     del bpy.types.Scene.skylight_results
 

@@ -14,6 +14,7 @@ from .results import active_sensor, grid_result, sensor_under
 from .sensor_grids import sensor_grids
 from .sidebar import DaylightPanel, order_of, region_width
 from .text import wrapped_labels
+from .view_handlers import redraw_views
 
 #: The render's pictures the button opens, in order.
 RESULT_IMAGES = ("falsecolor.png", "illuminance.png")
@@ -96,7 +97,7 @@ class SKYLIGHT_OT_probe_sensors(bpy.types.Operator):
         if event.type in {"ESC", "RIGHTMOUSE"} and event.value == "PRESS":
             results.HOVER.clear()
             context.workspace.status_text_set(None)
-            results.redraw_views()
+            redraw_views()
             return {"FINISHED"}
         if event.type == "MOUSEMOVE":
             region = next((r for r in self._area.regions if r.type == "WINDOW"), None)
