@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import SkylightError
 from ..image_limits import check_image_size
 from ..imageio.exif import exif_facts
-from ..imageio.exr import check_format
+from ..imageio.exr import open_image
 from ..imageio.library_output import held_library_output
 from ..optional import require
 
@@ -250,15 +250,9 @@ def _probe_oiio(path):
 
 
 def _probe_oiio_held(path):
-    import OpenImageIO as oiio  # optional: Blender ships it, a plain Python may lack it
-
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        reason = " ".join(oiio.geterror().split()) or "unknown format"
-        raise SkylightError(f"{path}: not a readable image, corrupt or truncated ({reason}); "
-                            "copy it again from the camera or leave it out")
+    inp = open_image(path, "{path}: not a readable image, corrupt or truncated ({reason}); copy "
+                     "it again from the camera or leave it out", unknown="unknown format")
     try:
-        check_format(inp, path)
         spec = inp.spec()
         check_image_size(spec.width, spec.height, path, spec.nchannels)
         if spec.nchannels < 3:

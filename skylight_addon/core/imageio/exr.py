@@ -137,6 +137,42 @@ def check_format(image, path):
                             "give the file its right name, or convert it")
 
 
+def open_image(path, message, unknown):
+    """Open a picture with OpenImageIO and check its format against its name (`check_format`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The picture.
+    message : str
+        The refusal when OpenImageIO cannot open it, with ``{path}`` and ``{reason}`` fields.
+    unknown : str
+        The ``reason`` when OpenImageIO gives none.
+
+    Returns
+    -------
+    OpenImageIO.ImageInput
+        The open picture; the caller closes it.
+
+    Raises
+    ------
+    SkylightError
+        ``message`` for a file OpenImageIO cannot open, or `check_format`'s refusal (the picture
+        is then closed).
+    """
+    oiio = _oiio()
+    inp = oiio.ImageInput.open(str(path))
+    if inp is None:
+        reason = " ".join(oiio.geterror().split()) or unknown
+        raise SkylightError(message.format(path=path, reason=reason))
+    try:
+        check_format(inp, path)
+    except BaseException:
+        inp.close()
+        raise
+    return inp
+
+
 def read_exr(path):
     """Read every part of an EXR (or any multi-subimage file OpenImageIO reads).
 
@@ -175,14 +211,9 @@ def read_exr(path):
 def _read_parts(path):
     """(part name, channel names, pixels (H, W, C) float32) of every part, and the first part's
     attributes."""
-    oiio = _oiio()
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        reason = " ".join(oiio.geterror().split()) or "not an image file"
-        raise SkylightError(f"cannot read {path}: {reason}; check the path and that the file "
-                            "is an image")
+    inp = open_image(path, "cannot read {path}: {reason}; check the path and that the file is "
+                     "an image", unknown="not an image file")
     try:
-        check_format(inp, path)
         read, meta = [], None
         index = 0
         while inp.seek_subimage(index, 0):
