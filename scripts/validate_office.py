@@ -38,9 +38,10 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from scripts.validation.office import BLEND, SPEC, build_octree, compare, rtrace_lux  # noqa: E402
-from skylight_addon.core.atomic import check_writable, write_json  # noqa: E402
-from skylight_addon.core.errors import SkylightError  # noqa: E402
+from scripts.validation.arguments import add_out_arguments, add_trace_arguments, refuse_out  # noqa: E402
+from scripts.validation.office import (BLEND, COMPARE_HEADER, SPEC, build_octree, compare,  # noqa: E402
+                                       compare_columns, rtrace_lux)
+from skylight_addon.core.atomic import write_json  # noqa: E402
 from skylight_addon.core.office_model import load_spec, workplane_points  # noqa: E402
 from skylight_addon.core.provenance import Provenance  # noqa: E402
 from skylight_addon.core.site import Site  # noqa: E402
@@ -100,31 +101,21 @@ def run_case(sky, when, samples, ad, ab=7, seed=0):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description="skylight vs Radiance rtrace on the sample office")
-    parser.add_argument("--samples", type=int, default=65536, help="skylight samples per sensor")
-    parser.add_argument("--ad", type=int, default=16384, help="rtrace ambient divisions")
-    parser.add_argument("--ab", type=int, default=7, help="rtrace ambient bounces")
+    add_trace_arguments(parser)
     parser.add_argument("--skies", default=",".join(SKIES), help="comma-separated subset")
     parser.add_argument("--times", default=",".join(TIMES), help="comma-separated subset")
-    parser.add_argument("--out", help="write all figures as JSON here")
-    parser.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
+    add_out_arguments(parser)
     args = parser.parse_args(argv)
-    if args.out:
-        try:  # before the long runs: fail fast
-            Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-            check_writable(args.out, args.overwrite)
-        except (SkylightError, OSError) as err:
-            print(f"validate_office: error: {err}", file=sys.stderr)
-            return 2
+    refused = refuse_out(args, "validate_office")
+    if refused is not None:
+        return refused
     results = []
-    print(f"{'sky':13s} {'time':26s} {'MARD':>7s} {'corr':>7s} {'max':>7s} "
-          f"{'skylight':>10s} {'Radiance':>10s}  [lx, workplane mean]")
+    print(f"{'sky':13s} {'time':26s} {COMPARE_HEADER}")
     for when_key in args.times.split(","):
         for sky in args.skies.split(","):
             r = run_case(sky, TIMES[when_key], args.samples, args.ad, args.ab)
             results.append(r)
-            print(f"{sky:13s} {r['time']:26s} {100 * r['mard']:6.2f}% {r['correlation']:7.4f} "
-                  f"{100 * r['max_abs_rel']:6.1f}% {r['mean_skylight_lux']:10.1f} "
-                  f"{r['mean_radiance_lux']:10.1f}", flush=True)
+            print(f"{sky:13s} {r['time']:26s} {compare_columns(r)}", flush=True)
     worst = max(r["mard"] for r in results)
     lowest = min(r["correlation"] for r in results)
     print(f"worst MARD {100 * worst:.2f} % (goal <= 3 %), lowest correlation {lowest:.4f} "

@@ -39,11 +39,12 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from scripts.validation.office import (BLEND, SPEC, compare, gendaylit_args, radiance_sky,  # noqa: E402
+from scripts.validation.arguments import add_out_arguments, add_trace_arguments, refuse_out  # noqa: E402
+from scripts.validation.office import (BLEND, COMPARE_HEADER, SPEC, compare, compare_columns,  # noqa: E402
+                                       gendaylit_args, radiance_sky,
                                        rtrace_lux, scene_text)
 from scripts.validation.radiance import oconv  # noqa: E402
-from skylight_addon.core.atomic import check_writable, write_json  # noqa: E402
-from skylight_addon.core.errors import SkylightError  # noqa: E402
+from skylight_addon.core.atomic import write_json  # noqa: E402
 from skylight_addon.core.office_model import load_spec, workplane_points  # noqa: E402
 from skylight_addon.core.weather import site_and_time, read_epw  # noqa: E402
 
@@ -109,35 +110,25 @@ def run_hour(name, samples, ad, ab=7, seed=0, epw=EPW):
 def main(argv=None):
     parser = argparse.ArgumentParser(description="skylight's EPW Perez skies vs Radiance's "
                                      "gendaylit and rtrace on the sample office")
-    parser.add_argument("--samples", type=int, default=65536, help="skylight samples per sensor")
-    parser.add_argument("--ad", type=int, default=16384, help="rtrace ambient divisions")
-    parser.add_argument("--ab", type=int, default=7, help="rtrace ambient bounces")
+    add_trace_arguments(parser)
     parser.add_argument("--hours", default=",".join(HOURS), help="comma-separated subset")
-    parser.add_argument("--out", help="write all figures as JSON here")
-    parser.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
+    add_out_arguments(parser)
     args = parser.parse_args(argv)
     if not EPW.is_file():
         print(f"validate_weather: error: {EPW} is missing (the shared data folder)",
               file=sys.stderr)
         return 2
-    if args.out:
-        try:  # before the long runs: fail fast
-            Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-            check_writable(args.out, args.overwrite)
-        except (SkylightError, OSError) as err:
-            print(f"validate_weather: error: {err}", file=sys.stderr)
-            return 2
+    refused = refuse_out(args, "validate_weather")
+    if refused is not None:
+        return refused
     results = []
-    print(f"{'hour':13s} {'bin':>3s} {'Radiance sky':12s} {'MARD':>7s} {'corr':>7s} {'max':>7s} "
-          f"{'skylight':>10s} {'Radiance':>10s}  [lx, workplane mean]")
+    print(f"{'hour':13s} {'bin':>3s} {'Radiance sky':12s} {COMPARE_HEADER}")
     for name in args.hours.split(","):
         r = run_hour(name, args.samples, args.ad, args.ab)
         results.append(r)
         for sky in SKIES:
-            f = r[sky]
-            print(f"{name:13s} {r['clearness_bin']:3d} {sky:12s} {100 * f['mard']:6.2f}% "
-                  f"{f['correlation']:7.4f} {100 * f['max_abs_rel']:6.1f}% "
-                  f"{f['mean_skylight_lux']:10.1f} {f['mean_radiance_lux']:10.1f}", flush=True)
+            print(f"{name:13s} {r['clearness_bin']:3d} {sky:12s} {compare_columns(r[sky])}",
+                  flush=True)
     worst = {sky: max(r[sky]["mard"] for r in results) for sky in SKIES}
     lowest = min(r["exact"]["correlation"] for r in results)
     print(f"worst MARD: against gendaylit with its exact level and ground "

@@ -72,6 +72,18 @@ def compare(a, b):
             "mean_skylight_lux": float(a.mean()), "mean_radiance_lux": float(b.mean())}
 
 
+#: The table columns of `compare`'s figures (`compare_columns`), after the case's own.
+COMPARE_HEADER = (f"{'MARD':>7s} {'corr':>7s} {'max':>7s} {'skylight':>10s} {'Radiance':>10s}  "
+                  "[lx, workplane mean]")
+
+
+def compare_columns(figures):
+    """`compare`'s figures as the columns under ``COMPARE_HEADER``."""
+    return (f"{100 * figures['mard']:6.2f}% {figures['correlation']:7.4f} "
+            f"{100 * figures['max_abs_rel']:6.1f}% {figures['mean_skylight_lux']:10.1f} "
+            f"{figures['mean_radiance_lux']:10.1f}")
+
+
 _SUN_SOLID_ANGLE_SR = 2.0 * np.pi * (1.0 - np.cos(np.radians(0.2665)))
 
 
