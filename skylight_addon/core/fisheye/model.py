@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import SkylightError
 from ..image_limits import MAX_IMAGE_SIDE_PX
 from ..limits import require_number
-from .geometry import world_geometry
+from .geometry import solid_angle_density, world_geometry
 from .projection import Projection
 from .view_options import view_options
 
@@ -146,6 +146,31 @@ class FisheyeModel:
         d = (np.cos(theta)[..., None] * axis + (s * a)[..., None] * right
              + (s * b)[..., None] * up)
         return d, inside
+
+    def pixel_subsamples(self, rows, cols, n):
+        """Directions and solid-angle weights of n x n sub-samples of each pixel (rows, cols).
+
+        Parameters
+        ----------
+        rows, cols : ndarray of int (P,)
+            The pixels [from the top and left edges].
+        n : int
+            Sub-samples per pixel side, at the centres of an n x n grid.
+
+        Returns
+        -------
+        directions : ndarray (P, n * n, 3)
+            World unit directions of the sub-samples.
+        weights : ndarray (P, n * n)
+            The lens's solid angle per image-plane area there (`solid_angle_density`) [sr], 0
+            outside the image circle: the sub-samples' shares of a pixel's solid angle.
+        """
+        offsets = (np.arange(n) + 0.5) / n
+        ox, oy = np.meshgrid(offsets, offsets)
+        a, b = self.image_coords(cols[:, None] + ox.ravel()[None, :],
+                                 rows[:, None] + oy.ravel()[None, :])
+        directions, inside = self.directions_from_coords(a, b)
+        return directions, solid_angle_density(self.projection, np.hypot(a, b)) * inside
 
     def coords_from_directions(self, directions):
         """Image-plane (a, b) of world directions (..., 3); rho > 1 outside the field of view."""

@@ -33,7 +33,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SkylightError
-from ..fisheye import solid_angle_density
 
 #: Sub-samples per axis for pixels that straddle the plane through the eye.
 STRADDLE_SUBSAMPLES = 16
@@ -182,13 +181,7 @@ def view_field(model, line_of_sight=None, up_hint=None):
 def _front_shares(model, rows, cols, line_of_sight, n=STRADDLE_SUBSAMPLES):
     """For pixels (rows, cols): the share of their solid angle in front of the eye and the mean of
     max(0, cos eta) over it, from n x n sub-samples weighted by the lens's solid-angle density."""
-    offsets = (np.arange(n) + 0.5) / n
-    ox, oy = np.meshgrid(offsets, offsets)
-    px = cols[:, None] + ox.ravel()[None, :]
-    py = rows[:, None] + oy.ravel()[None, :]
-    a, b = model.image_coords(px, py)
-    d, inside = model.directions_from_coords(a, b)
-    w = solid_angle_density(model.projection, np.hypot(a, b)) * inside
+    d, w = model.pixel_subsamples(rows, cols, n)
     cos_eta = d @ line_of_sight
     total = w.sum(axis=1)
     total = np.where(total > 0, total, 1.0)

@@ -25,7 +25,7 @@ import numpy as np
 from ..constants import K_LM_PER_W
 from ..equirect import direction_to_pixel, row_solid_angles_sr
 from ..errors import SkylightError
-from ..fisheye import default_normal, illuminance_lux, solid_angle_density
+from ..fisheye import default_normal, illuminance_lux
 from ..image_limits import check_texture_width
 from ..photometry import relative_luminance
 from .sources import percentile_threshold
@@ -276,14 +276,7 @@ def _scatter(model, excess, omega, width, height, normal, n_sub=4):
     rows, cols = np.nonzero((ey > 0) & (omega > 0))
     if rows.size == 0:
         return out
-    sub = (np.arange(n_sub) + 0.5) / n_sub
-    ox, oy = np.meshgrid(sub, sub)
-    px = cols[:, None] + ox.ravel()[None, :]
-    py = rows[:, None] + oy.ravel()[None, :]
-    a, b = model.image_coords(px, py)
-    d, inside = model.directions_from_coords(a, b)
-    rho = np.hypot(a, b)
-    w = solid_angle_density(model.projection, rho) * inside
+    d, w = model.pixel_subsamples(rows, cols, n_sub)
     wsum = w.sum(axis=1, keepdims=True)
     # sub-pixels share the pixel's exact solid angle in proportion to their density
     share = np.where(wsum > 0, w / np.where(wsum > 0, wsum, 1), 0.0)
