@@ -163,27 +163,25 @@ class _Checker:
         raise ManifestError(f"{self.path}: {where} {problem}; {_WHAT_TO_DO}")
 
     # -- types -------------------------------------------------------------------------------
-    def dict(self, value, where):
-        if not isinstance(value, dict):
-            self.fail(where, f"is {_kind(value)}, not an object")
+    def typed(self, value, where, kind, noun):
+        """``value`` when it is a ``kind``; else the failure naming it ``noun``."""
+        if not isinstance(value, kind):
+            self.fail(where, f"is {_kind(value)}, not {noun}")
         return value
 
+    def dict(self, value, where):
+        return self.typed(value, where, dict, "an object")
+
     def list(self, value, where):
-        if not isinstance(value, list):
-            self.fail(where, f"is {_kind(value)}, not a list")
-        return value
+        return self.typed(value, where, list, "a list")
 
     def text(self, value, where, optional=False):
         if optional and value is None:
             return value
-        if not isinstance(value, str):
-            self.fail(where, f"is {_kind(value)}, not a text")
-        return value
+        return self.typed(value, where, str, "a text")
 
     def flag(self, value, where):
-        if not isinstance(value, bool):
-            self.fail(where, f"is {_kind(value)}, not true or false")
-        return value
+        return self.typed(value, where, bool, "true or false")
 
     def choice(self, value, where, choices):
         if not isinstance(value, str) or value not in choices:
