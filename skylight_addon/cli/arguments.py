@@ -24,6 +24,9 @@ from ..core.deprecation import deprecation_note
 from ..core.errors import SkylightError
 from ..core.fisheye import LensGeometry, parse_lens_text
 from ..core.limits import require_number
+from ..core.site import parse_site, parse_time
+from ..core.weather import site_and_time
+from . import weather_options
 
 #: One number as a user types it: 12, -3.5, .5, 1e-3, inf, nan (any case).
 _NUMBER = r"[-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf(?:inity)?|nan)"
@@ -293,3 +296,53 @@ def calibration_from_arguments(args, meter_orientation=None):
         orientation = orientation or args.meter
     given["meter_orientation"] = orientation or meter_orientation
     return CalibrationRequest(**given)
+
+
+def add_sky_time_arguments(parser, prefix=""):
+    """Add a sky's site and time (--site, --time, --hour, the weather options) and its level
+    (--dv or --lz) to ``parser``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    prefix : str
+        What the level options' help begins with (``"with --sky: "`` where the sky is optional).
+    """
+    parser.add_argument("--site", metavar="LAT,LON[,ELEV]",
+                        help="latitude [deg north], longitude [deg east; west is negative], "
+                        "optional elevation [m], e.g. 47.6,-122.3 (an epw:/wea: sky: default "
+                        "the file's; not needed by a sky that does not need the sun: cie:1, 3, "
+                        "5 and overcast with --dv or --lz, cie:N,sun=ALT,AZ, gensky -ang, hdr:)")
+    parser.add_argument("--time", metavar="ISO8601",
+                        help="local date and time with its UTC offset, e.g. 2026-03-21T15:00-08:00 "
+                        "(not needed where --site is not)")
+    parser.add_argument("--hour", type=int, metavar="N",
+                        help="with an epw:/wea: sky instead of --time: hour N of the year (1 is "
+                        "00:00-01:00 on January 1, local standard time); the sky is at its "
+                        "middle")
+    weather_options.add_arguments(parser)
+    level = parser.add_mutually_exclusive_group()
+    level.add_argument("--dv", type=float, metavar="LUX",
+                       help=f"{prefix}horizontal diffuse illuminance of the sky (sun excluded) "
+                       "[lx]")
+    level.add_argument("--lz", type=float, metavar="CD_M2",
+                       help=f"{prefix}zenith luminance of the sky [cd/m2]")
+
+
+def site_time_from_arguments(args):
+    """The site and time of ``add_sky_time_arguments``' options, a weather file's where its sky
+    is one (`core.weather.site_and_time`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments, with ``sky``.
+
+    Returns
+    -------
+    site : core.site.Site or None
+    when : datetime or None
+    """
+    return site_and_time(args.sky, parse_site(args.site) if args.site else None,
+                         parse_time(args.time) if args.time else None, args.hour)

@@ -22,10 +22,8 @@ from ..core.limits import require_number, require_positive
 from ..core.outputs.render import OUTPUT_FILES
 from ..core.pictures.draw import check_range
 from ..core.sensor_batches import check_quantile, parse_precision
-from ..core.site import parse_site, parse_time
-from ..core.weather import site_and_time
 from . import weather_options
-from .arguments import output_files
+from .arguments import add_sky_time_arguments, output_files, site_time_from_arguments
 from .glare import line_of_sight, vector_argument
 from .output import emit
 
@@ -167,23 +165,7 @@ def add_parser(subparsers):
                         "import-hdr`), or fit:IMAGE (the CIE or Perez sky fitted to a calibrated "
                         "sky photograph, `skylight fit-sky -h`); default: keep the scene's world "
                         "and sun lamps")
-    parser.add_argument("--site", metavar="LAT,LON[,ELEV]",
-                        help="e.g. 47.6,-122.3; not needed by a sky that does not need the sun "
-                        "(cie:1, 3, 5 and overcast with --dv or --lz, cie:N,sun=ALT,AZ, gensky "
-                        "-ang, hdr:)")
-    parser.add_argument("--time", metavar="ISO8601",
-                        help="e.g. 2026-03-21T15:00-08:00 (not needed where --site is not)")
-    parser.add_argument("--hour", type=int, metavar="N",
-                        help="with an epw:/wea: sky instead of --time: hour N of the year (1 is "
-                        "00:00-01:00 on January 1, local standard time; the sky at its middle); "
-                        "the file also gives --site unless it is given")
-    weather_options.add_arguments(parser)
-    level = parser.add_mutually_exclusive_group()
-    level.add_argument("--dv", type=float, metavar="LUX",
-                       help="with --sky: the sky's horizontal diffuse illuminance (sun "
-                       "excluded) [lx], as `skylight sky --dv`")
-    level.add_argument("--lz", type=float, metavar="CD_M2",
-                       help="with --sky: the sky's zenith luminance [cd/m2]")
+    add_sky_time_arguments(parser, prefix="with --sky: ")
     parser.add_argument("--north", type=float, metavar="DEG",
                         help="north offset with --sky: angle from the scene's +Y axis to true "
                         "north, counter-clockwise seen from above [degrees] (default: the "
@@ -281,8 +263,7 @@ def run(args):
     match = photo_match(args)
 
     args.sky = weather_options.sky_with_options(args)
-    site, when = site_and_time(args.sky, parse_site(args.site) if args.site else None,
-                               parse_time(args.time) if args.time else None, args.hour)
+    site, when = site_time_from_arguments(args)
     try:
         import bpy  # Blender's module: only what runs in Blender needs it
     except ImportError:

@@ -21,10 +21,9 @@ from ..core.image_limits import check_sky_level, check_texture_width
 from ..core.imageio.exr import write_exr
 from ..core.lighting import world_from_spec
 from ..core.provenance import Provenance
-from ..core.site import parse_site, parse_time
 from ..core.sky.model import summary_levels
-from ..core.weather import site_and_time
 from . import weather_options
+from .arguments import add_sky_time_arguments, site_time_from_arguments
 from .output import emit
 
 _DESCRIPTION = f"""\
@@ -79,23 +78,7 @@ def add_parser(subparsers):
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sky", required=True, metavar="SPEC",
                         help="cie:1..15, cie:overcast or gensky:\"OPTIONS\" (see below)")
-    parser.add_argument("--site", metavar="LAT,LON[,ELEV]",
-                        help="latitude [deg north], longitude [deg east; west is negative], "
-                        "optional elevation [m], e.g. 47.6,-122.3 (an epw:/wea: sky: default "
-                        "the file's; not needed by a sky that does not need the sun: cie:1, 3, "
-                        "5 and overcast with --dv or --lz, cie:N,sun=ALT,AZ, gensky -ang, hdr:)")
-    parser.add_argument("--time", metavar="ISO8601",
-                        help="local date and time with its UTC offset, e.g. 2026-03-21T15:00-08:00 "
-                        "(not needed where --site is not)")
-    parser.add_argument("--hour", type=int, metavar="N",
-                        help="with an epw:/wea: sky instead of --time: hour N of the year (1 is "
-                        "00:00-01:00 on January 1, local standard time); the sky is at its "
-                        "middle")
-    weather_options.add_arguments(parser)
-    level = parser.add_mutually_exclusive_group()
-    level.add_argument("--dv", type=float, metavar="LUX",
-                       help="horizontal diffuse illuminance of the sky (sun excluded) [lx]")
-    level.add_argument("--lz", type=float, metavar="CD_M2", help="zenith luminance [cd/m2]")
+    add_sky_time_arguments(parser)
     parser.add_argument("--width", type=int, default=2048, metavar="N",
                         help="texture width [pixels], even; the height is N/2 (default 2048)")
     parser.add_argument("--north", type=float, default=0.0, metavar="DEG",
@@ -132,8 +115,7 @@ def outputs(args):
 def run(args):
     # Only a sky that needs the sun needs --site and --time; its model says so when they lack.
     args.sky = weather_options.sky_with_options(args)
-    site, when = site_and_time(args.sky, parse_site(args.site) if args.site else None,
-                               parse_time(args.time) if args.time else None, args.hour)
+    site, when = site_time_from_arguments(args)
     if args.format == "fisheye":
         _check_fisheye_arguments(args)
         summary = write_sky_fisheye(
