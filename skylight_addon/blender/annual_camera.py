@@ -59,6 +59,7 @@ from ..core.sun_path import site_to_world
 from . import sensor_grids
 from .annual_rays import MIN_SIDE, measurement_pixels, shader_camera, use_camera_shader
 from .console import blender_stdout_to
+from .shader_nodes import WHITE, one_shader
 
 #: Most sensors in one render (the shader holds their points and normals as arrays).
 MAX_SENSORS_PER_RENDER = 1024
@@ -135,15 +136,8 @@ def _dome_mesh(mf, patch, centre, radius, north_offset_deg):
 
 def _emission_material():
     material = bpy.data.materials.new(NAME)
-    if bpy.app.version < (5, 0, 0):
-        material.use_nodes = True
-    tree = material.node_tree
-    tree.nodes.clear()
-    emission = tree.nodes.new("ShaderNodeEmission")
-    emission.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    emission.inputs["Strength"].default_value = 1.0
-    output = tree.nodes.new("ShaderNodeOutputMaterial")
-    tree.links.new(emission.outputs["Emission"], output.inputs["Surface"])
+    one_shader(material, "ShaderNodeEmission", "ShaderNodeOutputMaterial",
+               {"Color": WHITE, "Strength": 1.0})
     material.cycles.emission_sampling = "NONE"  # reached by BSDF rays only (module docstring)
     return material
 

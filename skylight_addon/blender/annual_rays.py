@@ -39,6 +39,7 @@ from ..core.constants import LUMINANCE_WEIGHTS
 from ..core.errors import SkylightError
 from . import sensor_grids
 from .sensor_probe import render_rgb
+from .shader_nodes import WHITE, one_shader
 
 #: Most sensors (image rows) and suns (columns) in one render: the shader holds them as arrays.
 MAX_SENSORS_PER_RENDER = 1024
@@ -151,15 +152,8 @@ def prepare_scene(scene):
     for grid in sensor_grids.sensor_grids(scene):
         grid.hide_render = True
     world = bpy.data.worlds.new(NAME)
-    if bpy.app.version < (5, 0, 0):
-        world.use_nodes = True
-    nodes = world.node_tree.nodes
-    nodes.clear()
-    background = nodes.new("ShaderNodeBackground")
-    background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    background.inputs["Strength"].default_value = 1.0
-    output = nodes.new("ShaderNodeOutputWorld")
-    world.node_tree.links.new(background.outputs["Background"], output.inputs["Surface"])
+    one_shader(world, "ShaderNodeBackground", "ShaderNodeOutputWorld",
+               {"Color": WHITE, "Strength": 1.0})
     scene.world = world
     seen = world.cycles_visibility
     seen.camera = True

@@ -57,6 +57,7 @@ from .bake_portals import (PORTAL_MAP_RESOLUTION, add_portals, scene_has_portals
                            window_portal_plan)
 from .bake_sampling import BakeSettings, set_sampling_pattern, world_for_diffuse_sampling
 from .sensor_grids import RAY_FLAGS, patch_mesh, sensor_grids
+from .shader_nodes import white_lambertian
 
 
 #: Side of the temporary bake patches [m].
@@ -64,16 +65,8 @@ PATCH_SIZE_M = 0.01
 
 
 def _bake_material(image):
-    material = bpy.data.materials.new("skylight bake white")
-    if bpy.app.version < (5, 0, 0):
-        material.use_nodes = True
-    nodes, links = material.node_tree.nodes, material.node_tree.links
-    nodes.clear()
-    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
-    diffuse.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    diffuse.inputs["Roughness"].default_value = 0.0
-    output = nodes.new("ShaderNodeOutputMaterial")
-    links.new(diffuse.outputs["BSDF"], output.inputs["Surface"])
+    material = white_lambertian("skylight bake white")
+    nodes = material.node_tree.nodes
     texture = nodes.new("ShaderNodeTexImage")
     texture.image = image
     nodes.active = texture

@@ -17,6 +17,7 @@ from mathutils import Vector
 
 from ..core.errors import SkylightError
 from ..core.sensor_points import grid_in_polygon
+from .shader_nodes import WHITE, one_shader
 
 
 #: Custom property that marks a mesh object as a sensor grid.
@@ -85,16 +86,11 @@ def _grid_material():
     if material is not None:
         return material
     material = bpy.data.materials.new(GRID_MATERIAL)
-    if bpy.app.version < (5, 0, 0):
-        material.use_nodes = True
     material.diffuse_color = (1.0, 0.4, 0.0, 0.5)
-    nodes, links = material.node_tree.nodes, material.node_tree.links
-    nodes.clear()
-    transparent = nodes.new("ShaderNodeBsdfTransparent")
-    transparent.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    output = nodes.new("ShaderNodeOutputMaterial")
+    _, output = one_shader(material, "ShaderNodeBsdfTransparent", "ShaderNodeOutputMaterial",
+                           {"Color": WHITE})
     output.target = "CYCLES"
-    links.new(transparent.outputs["BSDF"], output.inputs["Surface"])
+    nodes, links = material.node_tree.nodes, material.node_tree.links
     attribute = nodes.new("ShaderNodeAttribute")
     attribute.attribute_type = "GEOMETRY"
     attribute.attribute_name = LUX_ATTRIBUTE

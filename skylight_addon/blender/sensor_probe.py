@@ -17,6 +17,7 @@ from mathutils import Vector
 from ..core.atomic import atomic_path
 from ..core.photometry import white_surface_illuminance_lux
 from .console import blender_stdout_to
+from .shader_nodes import white_lambertian
 
 PROBE_NAME = "skylight probe"
 
@@ -41,7 +42,7 @@ def build_probe(scene, normal=(0.0, 0.0, 1.0), size_m=2.0, height_m=1.0):
     mesh = bpy.data.meshes.new(PROBE_NAME)
     mesh.from_pydata([(-half, -half, 0), (half, -half, 0), (half, half, 0), (-half, half, 0)],
                      [], [(0, 1, 2, 3)])
-    mesh.materials.append(_white_lambertian())
+    mesh.materials.append(white_lambertian(PROBE_NAME + " white"))
     receiver = bpy.data.objects.new(PROBE_NAME, mesh)
     receiver.rotation_euler = rotation
     scene.collection.objects.link(receiver)
@@ -54,20 +55,6 @@ def build_probe(scene, normal=(0.0, 0.0, 1.0), size_m=2.0, height_m=1.0):
     scene.collection.objects.link(camera)
     scene.camera = camera
     return receiver
-
-
-def _white_lambertian():
-    material = bpy.data.materials.new(PROBE_NAME + " white")
-    if bpy.app.version < (5, 0, 0):
-        material.use_nodes = True  # always on from 5.0
-    nodes = material.node_tree.nodes
-    nodes.clear()
-    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
-    diffuse.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    diffuse.inputs["Roughness"].default_value = 0.0
-    output = nodes.new("ShaderNodeOutputMaterial")
-    material.node_tree.links.new(diffuse.outputs["BSDF"], output.inputs["Surface"])
-    return material
 
 
 def set_render(scene, samples=128, resolution=8, seed=0):
