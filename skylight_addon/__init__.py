@@ -6,12 +6,12 @@ package's core/, devices/ and cli/ import without Blender.
 
 
 def register():
-    from . import blender
+    from . import blender  # needs bpy: importing the package (core, cli) must not
 
     blender.register()
 
 
 def unregister():
-    from . import blender
+    from . import blender  # needs bpy: importing the package (core, cli) must not
 
     blender.unregister()

@@ -10,7 +10,7 @@ coefficients cost the same for a day or a year). Compared:
   the first run's (no batch lost or counted twice, Cycles' results independent of the worker);
 * Radiance's 5-phase-style result on epw2wea's tape of the same file (rfluxmtx -ab 7 -ad 4096
   to Reinhart MF 1, gendaymtx, dctimestep; the smeared sun's direct part from rfluxmtx -ab 1
-  in a black room replaced by rcontrib -ab 0 on gendaymtx -D's suns; tests/radiance_annual.py):
+  in a black room replaced by rcontrib -ab 0 on gendaymtx -D's suns; scripts/validation/annual.py):
   DA 300 per sensor within 3 points, sDA 300/50 % and ASE 1000/250 h within 2 points, ASE from
   the direct sun alone, whose year agrees within 1.5 % and hour by hour within 5 % of the
   grid's direct light (gendaymtx's suns are 0.4 degrees from skylight's in the median and
@@ -44,7 +44,7 @@ bpy = pytest.importorskip("bpy")
 pytest.importorskip("dask.distributed")
 
 from conftest import REPO_ROOT, SHARED_DATA  # noqa: E402
-from radiance_annual import five_phase, weather_tape  # noqa: E402
+from scripts.validation.annual import five_phase, weather_tape  # noqa: E402
 
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))  # scripts.validate_annual: the hours' reference
@@ -65,7 +65,7 @@ def thinned_office(folder):
     """The sample office with every other row and column of its workplane grid (16 sensors),
     saved as a .blend in ``folder``; its path."""
     from skylight_addon.blender.blendfile import open_blend
-    from skylight_addon.blender.sensors import create_sensor_grid, find_sensor_grid, sensor_points
+    from skylight_addon.blender.sensor_grids import create_sensor_grid, find_sensor_grid, sensor_points
 
     open_blend(BLEND)
     scene = bpy.context.scene
@@ -225,7 +225,7 @@ def _hour_rendered(blend, job, sky, record, seed):
     """One render of ``record``: its sky vector as a world texture (each patch at its value)
     and its sun as a 0.533 degree Sun lamp of Ev at its own position, the sensors' bake with
     all bounces [lx]."""
-    from skylight_addon.blender import annual_bake, sensors
+    from skylight_addon.blender import annual_bake, sensor_bake
     from skylight_addon.blender.blendfile import open_blend
     from skylight_addon.blender.render_setup import configure_measurement_render
     from skylight_addon.blender.world import apply_world
@@ -243,7 +243,7 @@ def _hour_rendered(blend, job, sky, record, seed):
     lighting = WorldLighting(np.repeat(texture[..., None], 3, axis=2).astype(np.float32), [sun],
                              {"sky": "one hour"}, 0.0)
     apply_world(scene, lighting, pack=False)
-    return sensors.measure_illuminance(scene, job.points, job.normals)
+    return sensor_bake.measure_illuminance(scene, job.points, job.normals)
 
 
 def test_coefficients_against_a_direct_render_of_the_hour(runs):

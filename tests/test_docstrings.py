@@ -29,9 +29,7 @@ PENDING = {
     "compare/table.py",
     "ibl/fisheye_sky.py",
     "ibl/sun.py",
-    "lighting.py",
     "outputs/render.py",
-    "outputs/statistics.py",
 }
 """Modules (paths under core/, or a package as ``name/``) whose docstrings are still being
 brought to the standard."""

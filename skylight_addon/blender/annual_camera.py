@@ -43,7 +43,6 @@ References
 .. [2] Blender manual, "Light Groups" (Render > Layers > Light Groups): a pass per group.
 """
 
-import hashlib
 import math
 import os
 import tempfile
@@ -57,9 +56,10 @@ from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SUN_ANGULAR_DIAMETER
 from ..core.errors import SkylightError
 from ..core.imageio.exr import read_exr
 from ..core.sun_path import site_to_world
-from . import sensors
-from .annual_rays import MIN_SIDE, compile_shader, measurement_pixels
+from . import sensor_grids
+from .annual_rays import MIN_SIDE, measurement_pixels, shader_camera, use_camera_shader
 from .console import blender_stdout_to
+from .shader_nodes import WHITE, one_shader
 
 #: Most sensors in one render (the shader holds their points and normals as arrays).
 MAX_SENSORS_PER_RENDER = 1024
@@ -136,15 +136,8 @@ def _dome_mesh(mf, patch, centre, radius, north_offset_deg):
 
 def _emission_material():
     material = bpy.data.materials.new(NAME)
-    if bpy.app.version < (5, 0, 0):
-        material.use_nodes = True
-    tree = material.node_tree
-    tree.nodes.clear()
-    emission = tree.nodes.new("ShaderNodeEmission")
-    emission.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    emission.inputs["Strength"].default_value = 1.0
-    output = tree.nodes.new("ShaderNodeOutputMaterial")
-    tree.links.new(emission.outputs["Emission"], output.inputs["Surface"])
+    one_shader(material, "ShaderNodeEmission", "ShaderNodeOutputMaterial",
+               {"Color": WHITE, "Strength": 1.0})
     material.cycles.emission_sampling = "NONE"  # reached by BSDF rays only (module docstring)
     return material
 
@@ -165,7 +158,7 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
     ``sun_directions`` (site axes) each in its light group, the bounce limits one less, a box
     filter of one pixel, a multilayer EXR; then the camera. Returns the light groups' names in
     the order of the coefficients' rows: the patches 0..N, then the suns."""
-    for grid in sensors.sensor_grids(scene):
+    for grid in sensor_grids.sensor_grids(scene):
         grid.hide_render = True
     world = bpy.data.worlds.new(NAME)
     if bpy.app.version < (5, 0, 0):
@@ -215,14 +208,7 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
         settings.media_type = "MULTI_LAYER_IMAGE"
     settings.file_format = "OPEN_EXR_MULTILAYER"
     settings.color_depth = "32"
-    camera = bpy.data.cameras.new(NAME)
-    camera.type = "CUSTOM"
-    camera.custom_mode = "INTERNAL"
-    camera.clip_start = 1e-6
-    camera.clip_end = 1e9
-    holder = bpy.data.objects.new(NAME, camera)
-    scene.collection.objects.link(holder)
-    scene.camera = holder
+    shader_camera(scene, NAME)
     return groups
 
 
@@ -231,10 +217,7 @@ def _render_groups(scene, groups, points, normals):
     count = len(points)
     width = max(MIN_SIDE, min(count, int(math.ceil(math.sqrt(count)))))
     height = max(MIN_SIDE, -(-count // width))
-    code = compile_shader(camera_shader(points, normals, width, height))
-    camera = scene.camera.data
-    camera.custom_bytecode = code
-    camera.custom_bytecode_hash = hashlib.md5(code.encode(), usedforsecurity=False).hexdigest()
+    use_camera_shader(scene, camera_shader(points, normals, width, height))
     scene.render.resolution_x, scene.render.resolution_y = width, height
     folder = tempfile.mkdtemp(prefix="skylight-hemisphere-")
     path = os.path.join(folder, "groups.exr")

@@ -35,16 +35,15 @@ from ..core.annual.cluster import CONNECT_TIMEOUT_S, check_job_options, probe_sc
 from ..core.annual.illuminance import centre_patches, hourly_illuminance, sun_records
 from ..core.annual.outputs import ANNUAL_FILES, write_annual_outputs
 from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM, sky_matrix
-from ..core.atomic import output_folder, staging_folder, write_failure
+from ..core.atomic import check_free, output_folder, staging_folder, write_failure
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
 from ..core.limits import require_positive, require_whole
-from ..core.outputs.render import prepare_out_dir
 from ..core.provenance import Provenance, plain
 from ..core.sun_path import site_to_world
 from ..core.weather import read_weather
 from ..core.weather.sky_options import closure_check, water_statement
-from . import annual_rays, sensors
+from . import annual_rays, sensor_grids
 from .annual_bake import worker_threads
 from .blendfile import open_blend
 from .render_setup import device_record, resolve_device
@@ -130,7 +129,7 @@ def direct_method(materials):
 def _scene_materials(scene):
     used = set()
     for obj in scene.objects:
-        if obj.type == "MESH" and not obj.hide_render and not sensors.is_sensor_grid(obj):
+        if obj.type == "MESH" and not obj.hide_render and not sensor_grids.is_sensor_grid(obj):
             used.update(slot.material for slot in obj.material_slots if slot.material)
     return sorted(used, key=lambda m: m.name)
 
@@ -147,14 +146,14 @@ def scene_inputs(scene, sensor_objects=None, blend="the scene"):
     north offset and the direct suns' method of ``scene`` (the open file's, on the main
     thread), checked."""
     bpy.context.view_layer.update()
-    grids = ([sensors.find_sensor_grid(scene, name) for name in sensor_objects]
-             if sensor_objects else sensors.sensor_grids(scene))
+    grids = ([sensor_grids.find_sensor_grid(scene, name) for name in sensor_objects]
+             if sensor_objects else sensor_grids.sensor_grids(scene))
     if not grids:
         raise SkylightError(f"{blend} has no sensor grid; add one (Daylight > Sensors) and save "
                             "the file")
     points, normals, names = [], [], []
     for grid in grids:
-        p, n = sensors.sensor_points(grid)
+        p, n = sensor_grids.sensor_points(grid)
         points.append(p)
         normals.append(n)
         names.append((grid.name, len(p)))
@@ -177,7 +176,7 @@ class _Cluster:
 
     def __init__(self, scheduler, workers, connect_timeout_s=CONNECT_TIMEOUT_S):
         try:
-            from dask.distributed import Client, LocalCluster
+            from dask.distributed import Client, LocalCluster  # optional: the annual cluster alone
         except ImportError:
             raise SkylightError("the annual job needs Dask: pip install 'dask[distributed]'") \
                 from None
@@ -318,7 +317,7 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
     data = read_weather(epw)
     # a folder made here is removed again when the job fails (nothing left behind)
     with output_folder(out_dir):
-        out = prepare_out_dir(out_dir, ANNUAL_FILES, overwrite)
+        out = check_free(out_dir, ANNUAL_FILES, overwrite)
         yield 0.01, f"sky matrix of {Path(epw).name} (MF {mf})"
         sky = sky_matrix(data, int(mf), water_cm=water_cm, sun_at=sun_at)
         closure = closure_check(data)
@@ -597,7 +596,7 @@ def _run_batches(client, bake, job, batches, results, placement=None, check=lamb
     ``placement`` (a dict) is filled with the tasks each worker ran and the compute seconds
     of each kind of task, ``seconds_KIND`` (Dask's task stream); ``check()`` is called while
     no task completes (:func:`_completed`)."""
-    from dask.distributed import get_task_stream
+    from dask.distributed import get_task_stream  # optional: the annual cluster alone
 
     copies = job_copies(client, job)
     # The direct suns first (a pass's metrics need them), then the passes in their order.

@@ -37,8 +37,9 @@ import numpy as np
 
 from ..core.constants import LUMINANCE_WEIGHTS
 from ..core.errors import SkylightError
-from . import sensors
+from . import sensor_grids
 from .sensor_probe import render_rgb
+from .shader_nodes import WHITE, one_shader
 
 #: Most sensors (image rows) and suns (columns) in one render: the shader holds them as arrays.
 MAX_SENSORS_PER_RENDER = 1024
@@ -85,7 +86,7 @@ def camera_shader(points, directions):
 
 def compile_shader(source):
     """Cycles' OSL compiler's bytecode of ``source``."""
-    import _cycles
+    import _cycles  # exists inside Blender only
 
     folder = tempfile.mkdtemp(prefix="skylight-osl-")
     osl, oso = os.path.join(folder, "rays.osl"), os.path.join(folder, "rays.oso")
@@ -120,6 +121,27 @@ def measurement_pixels(scene, filter_width):
     render.pixel_aspect_x = render.pixel_aspect_y = 1.0
 
 
+def shader_camera(scene, name):
+    """Give ``scene`` a new camera ``name`` at the origin, unrotated, whose rays a compiled OSL
+    shader (`use_camera_shader`) sets; clipping from 1e-6 to 1e9 [m] so that no ray is cut."""
+    camera = bpy.data.cameras.new(name)
+    camera.type = "CUSTOM"
+    camera.custom_mode = "INTERNAL"
+    camera.clip_start = 1e-6
+    camera.clip_end = 1e9
+    holder = bpy.data.objects.new(name, camera)
+    scene.collection.objects.link(holder)
+    scene.camera = holder
+
+
+def use_camera_shader(scene, source):
+    """Compile the OSL ``source`` and make it the rays of the scene's camera (`shader_camera`)."""
+    code = compile_shader(source)
+    camera = scene.camera.data
+    camera.custom_bytecode = code
+    camera.custom_bytecode_hash = hashlib.md5(code.encode(), usedforsecurity=False).hexdigest()
+
+
 def prepare_scene(scene):
     """Set the worker's copy of ``scene`` up for the rays (module docstring): a world seen by
     camera rays only, camera visibility as shadow visibility, sensor grids hidden, every
@@ -127,18 +149,11 @@ def prepare_scene(scene):
     centre's), no compositing; then the camera."""
     for obj in scene.objects:
         obj.visible_camera = obj.visible_shadow
-    for grid in sensors.sensor_grids(scene):
+    for grid in sensor_grids.sensor_grids(scene):
         grid.hide_render = True
     world = bpy.data.worlds.new(NAME)
-    if bpy.app.version < (5, 0, 0):
-        world.use_nodes = True
-    nodes = world.node_tree.nodes
-    nodes.clear()
-    background = nodes.new("ShaderNodeBackground")
-    background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    background.inputs["Strength"].default_value = 1.0
-    output = nodes.new("ShaderNodeOutputWorld")
-    world.node_tree.links.new(background.outputs["Background"], output.inputs["Surface"])
+    one_shader(world, "ShaderNodeBackground", "ShaderNodeOutputWorld",
+               {"Color": WHITE, "Strength": 1.0})
     scene.world = world
     seen = world.cycles_visibility
     seen.camera = True
@@ -152,14 +167,7 @@ def prepare_scene(scene):
     settings.file_format = "OPEN_EXR"
     settings.color_depth = "32"
     settings.color_mode = "RGB"
-    camera = bpy.data.cameras.new(NAME)
-    camera.type = "CUSTOM"
-    camera.custom_mode = "INTERNAL"
-    camera.clip_start = 1e-6
-    camera.clip_end = 1e9
-    holder = bpy.data.objects.new(NAME, camera)  # at the origin, unrotated
-    scene.collection.objects.link(holder)
-    scene.camera = holder
+    shader_camera(scene, NAME)
 
 
 def _padded(rows):
@@ -171,10 +179,7 @@ def transmittance(scene, points, directions):
     """T (sensors, suns) [1]: the luminance of each ray's colour, one render."""
     count, suns = len(points), len(directions)
     points, directions = _padded(points), _padded(directions)
-    code = compile_shader(camera_shader(points, directions))
-    camera = scene.camera.data
-    camera.custom_bytecode = code
-    camera.custom_bytecode_hash = hashlib.md5(code.encode(), usedforsecurity=False).hexdigest()
+    use_camera_shader(scene, camera_shader(points, directions))
     scene.render.resolution_x = len(directions)
     scene.render.resolution_y = len(points)
     rgb = render_rgb(scene)[::-1]  # bottom row first: row i is sensor i

@@ -14,8 +14,11 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 
 from ..core.errors import SkylightError
+from ..core.skyfit import FitOptions, fit_sky
+from ..core.skyfit.world import fitted_lighting
 from .ibl_ops import SKYLIGHT_PT_ibl
 from .reporting import report_error
+from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .world import apply_world, world_metadata
 
 WORLD_NAME = "skylight fitted sky"
@@ -73,9 +76,6 @@ class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
 def fit_scene_sky(scene, filepath="", sun_mask=math.radians(10.0), min_altitude=0.0,
                   use_site_time=False, model="best", width=1024):
     """Fit the picture and set the scene's world from the fitted sky; (SkyFit, WorldLighting)."""
-    from ..core.skyfit import FitOptions, fit_sky
-    from ..core.skyfit.world import fitted_lighting
-
     path = bpy.path.abspath(filepath) if filepath else _imported_picture(scene)
     if not path:
         raise SkylightError("choose a calibrated fisheye sky picture (or import one first)")
@@ -84,8 +84,6 @@ def fit_scene_sky(scene, filepath="", sun_mask=math.radians(10.0), min_altitude=
     north = 0.0
     settings = getattr(scene, "skylight_site", None)
     if settings is not None:
-        from .site_props import north_offset_deg, site_from_settings, time_from_settings
-
         north = north_offset_deg(settings)
         if use_site_time:
             options.site = site_from_settings(settings)

@@ -26,10 +26,11 @@ from bpy.props import (
 from ..core.calibration import CalibrationRequest
 from ..core.deprecation import deprecation_note
 from ..core.errors import SkylightError
+from ..core.hdr.pipeline import AssembleOptions, assemble_hdr, parse_numbers
 from .jobs import JobOperator, Worker
 from .lens import SkylightLensGeometry, draw_lens, lens_of_settings, saved_under_old_name
 from .reporting import reports_errors
-from .sidebar import DaylightPanel, order_of
+from .sidebar import DaylightPanel, DaylightSubPanel, order_of, split
 from .user_paths import absolute_path
 
 #: Operator of the image-based-sky importer (blender/ibl_ops.py), used when registered.
@@ -170,8 +171,6 @@ def white_balance_from_settings(settings):
 def nd_colour_from_settings(settings):
     """(patch file, chart picture, chart corners [px]) of the ND colour correction, each None
     where unused; the corners parsed as ``skylight merge --chart-corners`` parses them."""
-    from ..core.hdr.pipeline import parse_numbers
-
     if settings.nd_colour == "PATCHES":
         patches = absolute_path(settings.nd_colour_patches)
         if not patches:
@@ -211,8 +210,6 @@ def lens_from_settings(settings, notes=None):
 def options_from_settings(settings, frames, notes=None):
     """``AssembleOptions`` for the scene settings and a list of frame paths or folders
     (deprecation notes of settings saved under old names appended to ``notes``)."""
-    from ..core.hdr.pipeline import AssembleOptions
-
     path = lambda p: absolute_path(p) or None  # noqa: E731
     calibration = settings.calibration
     nd_patches, nd_chart, chart_corners = nd_colour_from_settings(settings)
@@ -283,8 +280,6 @@ class SKYLIGHT_OT_assemble_hdr(JobOperator, bpy.types.Operator):
     def job_steps(self, context):
         """``assemble_hdr`` in a worker thread (it reads and writes files only); Esc stops it
         between frames, before anything is written."""
-        from ..core.hdr.pipeline import assemble_hdr
-
         notes = []
         options = options_from_settings(context.scene.skylight_hdr,
                                         self._frames(context.scene.skylight_hdr), notes)
@@ -341,12 +336,6 @@ class SKYLIGHT_OT_import_assembled_sky(bpy.types.Operator):
         return {"FINISHED"}
 
 
-def _split(layout):
-    layout.use_property_split = True
-    layout.use_property_decorate = False
-    return layout
-
-
 class SKYLIGHT_PT_hdr(DaylightPanel, bpy.types.Panel):
     """HDR assembly in the 3D View's Daylight tab: the buttons, then a sub-panel per stage."""
 
@@ -357,7 +346,7 @@ class SKYLIGHT_PT_hdr(DaylightPanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.skylight_hdr
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(s, "frames_folder")
         layout.prop(s, "output_path")
         column = layout.column()
@@ -375,9 +364,8 @@ class SKYLIGHT_PT_hdr(DaylightPanel, bpy.types.Panel):
             layout.operator(SKYLIGHT_OT_import_assembled_sky.bl_idname, icon="WORLD")
 
 
-class _HdrSubPanel(DaylightPanel):
+class _HdrSubPanel(DaylightSubPanel):
     bl_parent_id = "SKYLIGHT_PT_hdr"
-    bl_options = {"DEFAULT_CLOSED"}
 
 
 class SKYLIGHT_PT_hdr_response(_HdrSubPanel, bpy.types.Panel):
@@ -386,7 +374,7 @@ class SKYLIGHT_PT_hdr_response(_HdrSubPanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.skylight_hdr
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(s, "response")
         layout.prop(s, "profile_path" if s.response == "PROFILE" else "save_profile_path")
         layout.prop(s, "exposure_list")
@@ -402,7 +390,7 @@ class SKYLIGHT_PT_hdr_lens(_HdrSubPanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.skylight_hdr
-        layout = _split(self.layout)
+        layout = split(self.layout)
         draw_lens(layout, s.lens_geometry, orientation=False)
         layout.prop(s, "vignetting_path")
         draw_lens(layout, s.lens_geometry, projection=False, circle=False)
@@ -414,7 +402,7 @@ class SKYLIGHT_PT_hdr_nd(_HdrSubPanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.skylight_hdr
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(s, "nd_transmittance")
         layout.prop(s, "nd_all_frames")
         if not s.nd_all_frames:
@@ -433,7 +421,7 @@ class SKYLIGHT_PT_hdr_calibration(_HdrSubPanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.skylight_hdr
-        layout = _split(self.layout)
+        layout = split(self.layout)
         layout.prop(s, "calibration")
         if s.calibration == "LUX":
             layout.prop(s, "calibrate_lux")

@@ -21,11 +21,15 @@ from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorPro
                        IntVectorProperty, StringProperty)
 from bpy_extras.io_utils import ImportHelper
 
+from ..core.calibration import CalibrationRequest
 from ..core.errors import SkylightError
+from ..core.fisheye import LensGeometry
+from ..core.ibl.importer import ImportOptions, import_fisheye, preview_image
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_PERCENTILE
 from .jobs import JobCancelled, JobOperator, Worker
 from .lens import FIELD_OF_VIEW, NORTH, PROJECTION_ITEMS, VIEW_AZIMUTH
 from .sidebar import DaylightPanel, order_of, region_width
+from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .text import wrapped_labels
 from .viewport import apply_viewport_exposure
 from .world import apply_world, world_metadata
@@ -150,10 +154,6 @@ class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelp
 def import_options(operator, scene=None):
     """``core.ibl.importer.ImportOptions`` of the operator's properties (and, to check the sun,
     the scene's site, time and north offset)."""
-    from ..core.calibration import CalibrationRequest
-    from ..core.fisheye import LensGeometry
-    from ..core.ibl.importer import ImportOptions
-
     op = operator
     lens = {"projection": None if op.projection == "AUTO" else op.projection,
             "fov_deg": _degrees(op.field_of_view) if op.projection != "AUTO" else None}
@@ -175,8 +175,6 @@ def import_options(operator, scene=None):
         texture_width=int(op.texture_width) // 2 * 2)
     site_settings = getattr(scene, "skylight_site", None) if scene is not None else None
     if site_settings is not None:
-        from .site_props import north_offset_deg, site_from_settings, time_from_settings
-
         opts.north_offset_deg = north_offset_deg(site_settings)
         if op.use_site_time:
             opts.site = site_from_settings(site_settings)
@@ -188,8 +186,6 @@ def import_steps(scene, filepath, options, threaded=True):
     """The import as a job (``blender.jobs``): the core import in a worker thread, then, unless
     it was cancelled, the scene's world, lamps and preview on the main thread. The job returns
     the core ImportResult; a failed or cancelled import leaves the scene untouched."""
-    from ..core.ibl.importer import import_fisheye
-
     if not filepath:
         raise SkylightError("choose a fisheye HDR picture first")
     path = bpy.path.abspath(filepath)
@@ -199,8 +195,6 @@ def import_steps(scene, filepath, options, threaded=True):
 
 
 def _import_job(scene, filepath, worker, threaded):
-    from ..core.ibl.importer import preview_image
-
     result = yield from worker.steps(threaded)
     if worker.cancel.is_set():
         raise JobCancelled("cancelled before the scene was changed")

@@ -14,6 +14,9 @@ import bpy
 from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
+from ..core.compare.match import PhotoMatch, cycles_lens
+from ..core.errors import SkylightError
+from ..core.fisheye import LensGeometry
 from . import cameras
 from .reporting import reports_errors
 from .user_paths import absolute_path
@@ -37,10 +40,6 @@ def match_scene_camera(scene, photograph, lens_calibration=None, photograph_pose
     (bpy.types.Object, core.compare.match.CyclesLens)
         The camera and its lens (whose ``notes`` say when renders are resampled).
     """
-    from ..core.compare.match import PhotoMatch, cycles_lens
-    from ..core.errors import SkylightError
-    from ..core.fisheye import LensGeometry
-
     camera = scene.camera
     if camera is None:
         raise SkylightError("the scene has no camera to match; add a camera where the "

@@ -18,9 +18,9 @@ Models that arrive through Blender's own importers (OBJ: ``wm.obj_import``; glTF
 BSDFs, which this reads.
 """
 
-import numpy as np
-
+import addon_utils
 import bpy
+import numpy as np
 
 from ..core.errors import SkylightError
 from ..core.materials_check import (LM83_REFLECTANCE, MaterialFacts, SurfaceFacts,
@@ -29,7 +29,7 @@ from ..core.materials_check import (LM83_REFLECTANCE, MaterialFacts, SurfaceFact
 from ..core.radiance.materials import GLASS_INDEX
 from .materials import GROUP_NAMES
 from .reporting import reports_errors
-from .sensors import is_sensor_grid
+from .sensor_grids import is_sensor_grid
 from .sidebar import DaylightPanel, order_of
 
 _SHADERS = {"ShaderNodeBsdfPrincipled": "principled", "ShaderNodeBsdfDiffuse": "diffuse",
@@ -273,8 +273,6 @@ def apply_lm83(scene):
 def import_model(path):
     """Import an OBJ (``wm.obj_import``) or glTF (``import_scene.gltf``, the add-on enabled
     where it is not) model into the current scene with Blender's own importers."""
-    import addon_utils  # Blender's own module: only where a model is imported
-
     suffix = str(path).lower().rsplit(".", 1)[-1]
     try:
         if suffix == "obj":

@@ -16,16 +16,21 @@ the sky.
 import math
 from dataclasses import dataclass
 
+import blf
 import bpy
-from bpy.props import BoolProperty, FloatProperty, PointerProperty
+import gpu
 from bpy.app.handlers import persistent
+from bpy.props import BoolProperty, FloatProperty, PointerProperty
+from bpy_extras.view3d_utils import location_3d_to_region_2d
+from gpu_extras.batch import batch_for_shader
 from mathutils import Vector
 
 from ..core.errors import SkylightError
 from ..core.sun_path import source_markers, sun_path
-from .sidebar import DaylightPanel
-from .site_props import north_offset_deg, site_from_settings, time_from_settings
+from .sidebar import DaylightSubPanel
+from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .sky_ops import SKY_PANEL_IDNAME
+from .view_handlers import add_view_handlers, redraw_views, remove_view_handlers
 from .world import SUN_LUX_KEY, TAG, world_metadata
 
 #: Colours (linear RGBA) of the overlay's parts.
@@ -130,8 +135,6 @@ def _horizontal(north, azimuth_deg, geometry):
 
 
 def _draw_lines(shader, points, colour, width):
-    from gpu_extras.batch import batch_for_shader
-
     if not points:
         return
     region = bpy.context.region
@@ -142,9 +145,6 @@ def _draw_lines(shader, points, colour, width):
 
 
 def _draw_points(points, colour, size):
-    import gpu
-    from gpu_extras.batch import batch_for_shader
-
     if not points:
         return
     try:  # round points (Blender 4.5+); square ones before
@@ -167,8 +167,6 @@ def _current_geometry(context):
 
 
 def _draw_view():
-    import gpu
-
     geometry = _current_geometry(bpy.context)
     if geometry is None:
         return
@@ -221,9 +219,6 @@ def place_labels(labels, width_of, height_px, gap_px=2.0, obstacles=()):
 
 
 def _draw_labels():
-    import blf
-    from bpy_extras.view3d_utils import location_3d_to_region_2d
-
     geometry = _current_geometry(bpy.context)
     if geometry is None:
         return
@@ -278,22 +273,11 @@ def source_marker_px(share):
 
 
 def _add_handlers():
-    if not _handles:
-        space = bpy.types.SpaceView3D
-        _handles.append(space.draw_handler_add(_draw_view, (), "WINDOW", "POST_VIEW"))
-        _handles.append(space.draw_handler_add(_draw_labels, (), "WINDOW", "POST_PIXEL"))
+    add_view_handlers(_handles, _draw_view, _draw_labels)
 
 
 def _remove_handlers():
-    while _handles:
-        bpy.types.SpaceView3D.draw_handler_remove(_handles.pop(), "WINDOW")
-
-
-def _redraw_views():
-    for window in getattr(bpy.context.window_manager, "windows", ()):
-        for area in window.screen.areas:
-            if area.type == "VIEW_3D":
-                area.tag_redraw()
+    remove_view_handlers(_handles)
 
 
 def sync_handlers(scene):
@@ -302,7 +286,7 @@ def sync_handlers(scene):
         _add_handlers()
     else:
         _remove_handlers()
-    _redraw_views()
+    redraw_views()
 
 
 def _on_show(self, context):
@@ -310,14 +294,13 @@ def _on_show(self, context):
 
 
 def _on_change(self, context):
-    _redraw_views()
+    redraw_views()
 
 
-class SKYLIGHT_PT_sun_path(DaylightPanel, bpy.types.Panel):
+class SKYLIGHT_PT_sun_path(DaylightSubPanel, bpy.types.Panel):
     bl_label = "Sun Path Overlay"
     bl_idname = "SKYLIGHT_PT_sun_path"
     bl_parent_id = SKY_PANEL_IDNAME
-    bl_options = {"DEFAULT_CLOSED"}
     bl_order = 5
 
     def draw_header(self, context):

@@ -31,21 +31,25 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
+from ..core.atomic import (check_free, output_folder, remove_stale_staging, staging_folder,
+                           staging_note, write_failure)
 from ..core.compare.match import matched_image
 from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SKYLIGHT_VERSION
 from ..core.deprecation import warn_deprecated
+from ..core.equirect import angles_from_direction
 from ..core.errors import SkylightError
+from ..core.ibl.resample import texture_illuminance_lux
 from ..core.image_limits import check_render_size
-from ..core.atomic import (output_folder, remove_stale_staging, staging_folder, staging_note,
-                           write_failure)
+from ..core.imageio import read_exr
+from ..core.lighting import world_from_spec
 from ..core.outputs.render import (STAGING_PREFIX, CameraImage, SensorReadings, SensorSet,
-                                   output_names, prepare_out_dir,
-                                   write_render_outputs)
+                                   output_names, write_render_outputs)
 from ..core.provenance import Provenance, plain
 from ..core.sensor_batches import SamplingPlan, stream_of
 from ..core.sensor_points import read_sensor_points
-from . import cameras, sensors
+from . import cameras, bake_portals, bake_sampling, scene_rays, sensor_bake, sensor_grids
 from .render_setup import configure_measurement_render
+from .world import apply_world, world_metadata, NORTH_KEY
 
 
 @dataclasses.dataclass
@@ -113,7 +117,6 @@ class RenderOptions:
     glare : bool
         Add the camera picture's glare indices to the summary (a fisheye camera's only).
     """
-
     sky: str = None
     site: object = None
     when: object = None
@@ -169,11 +172,11 @@ def _resolve_sensors(scene, sensor_objects, sensor_points_csv):
     ``sensor_objects`` (every grid in the scene when None), then the CSV's points."""
     sets = []
     if sensor_objects is None:
-        grids = sensors.sensor_grids(scene)
+        grids = sensor_grids.sensor_grids(scene)
     else:
-        grids = [sensors.find_sensor_grid(scene, name) for name in (sensor_objects or ())]
+        grids = [sensor_grids.find_sensor_grid(scene, name) for name in (sensor_objects or ())]
     for grid in grids:
-        points, normals = sensors.sensor_points(grid)
+        points, normals = sensor_grids.sensor_points(grid)
         if len(points):
             sets.append((SensorSet(grid.name, points, normals), grid))
     if sensor_points_csv is not None:
@@ -215,7 +218,7 @@ def _place_sensors(scene, sensor_sets):
         return []
     sets = [s for s, _ in sensor_sets]
     labels = [(s.label, number) for s in sets for number in range(1, len(s.points) + 1)]
-    placement = sensors.place_sensors(scene, np.concatenate([s.points for s in sets]),
+    placement = scene_rays.place_sensors(scene, np.concatenate([s.points for s in sets]),
                                       np.concatenate([s.normals for s in sets]), labels)
     start = 0
     for sensor_set in sets:
@@ -251,16 +254,13 @@ def _plan(scene, out_dir, options):
             width, height = check_render_size(*resolution)
         view = cameras.camera_view(camera, int(width), int(height))
     names = output_names(camera is not None, bool(sensor_sets))
-    out = prepare_out_dir(out_dir, names, options.overwrite)
+    out = check_free(out_dir, names, options.overwrite)
     return _Plan(camera, view, resolution, sensor_sets, sampling, notes, out, names)
 
 
 def _set_sky(scene, options):
     """Step 2: the sky spec as the world and sun lamps (or the scene's own world kept); returns
     the lighting's metadata for the record."""
-    from ..core.lighting import world_from_spec
-    from .world import apply_world, world_metadata
-
     if options.sky is None:
         if scene.world is None:
             raise SkylightError("the scene has no world (sky); give --sky or generate one")
@@ -279,7 +279,6 @@ def _set_sky(scene, options):
     apply_world(scene, lighting)
     metadata = dict(lighting.metadata)
     if metadata.get("diffuse_horizontal_lux") is None:  # an image sky: its texture's own Dv
-        from ..core.ibl.resample import texture_illuminance_lux
 
         metadata["diffuse_horizontal_lux"] = texture_illuminance_lux(lighting.texture)
     return metadata
@@ -289,19 +288,19 @@ def _set_up_render(scene, plan, options):
     """Step 3: Cycles set up for measurement; returns the settings for the record."""
     bpy.context.view_layer.update()  # the new sun lamps' matrices
     if any(grid is not None for _, grid in plan.sensor_sets):
-        sensors.ensure_illuminance_aov(bpy.context.view_layer)
+        sensor_grids.ensure_illuminance_aov(bpy.context.view_layer)
     settings = configure_measurement_render(scene, options.samples, seed=options.seed,
                                             device=options.device,
                                             adaptive_threshold=options.adaptive_threshold,
                                             resolution=plan.resolution)
     if plan.sensor_sets:
-        bake = sensors.BakeSettings()
+        bake = bake_sampling.BakeSettings()
         settings["sensor_sampling"] = plan.sampling.as_record()
         if plan.sampling.target is None:
             settings["sensor_samples"] = plan.sampling.batches * plan.sampling.batch_samples
-        settings["sensor_sky_sampling"] = sensors.sky_sampling_method(scene, bake)
-        _, portals = sensors.window_portal_plan(scene, bake)
-        settings["sensor_bake"] = {"sampling_pattern": sensors.bake_sampling_pattern(scene, bake),
+        settings["sensor_sky_sampling"] = bake_sampling.sky_sampling_method(scene, bake)
+        _, portals = bake_portals.window_portal_plan(scene, bake)
+        settings["sensor_bake"] = {"sampling_pattern": bake_sampling.bake_sampling_pattern(scene, bake),
                                    "window_portals": portals["portal_lamps"],
                                    "window_portal_plan": portals,
                                    "seeds": "bake k: core.sensor_batches.bake_seed(seed, "
@@ -316,9 +315,6 @@ def _sun_position(scene):
     The lamp's world direction is turned back by the world's north offset, so the azimuth is the
     site's compass azimuth whatever the building's orientation.
     """
-    from ..core.equirect import angles_from_direction
-    from .world import NORTH_KEY
-
     lamps = [obj for obj in scene.objects
              if obj.type == "LIGHT" and obj.data.type == "SUN" and not obj.hide_render]
     if not lamps:
@@ -340,7 +336,7 @@ def _stream(options):
 
 
 def _measure_sensors(scene, plan, options):
-    """Step 4: every sensor sampled together (``sensors.measure_sensors``: bakes of all the
+    """Step 4: every sensor sampled together (``sensor_bake.measure_sensors``: bakes of all the
     sets at once), the readings and their standard errors split back into the sets; the grids
     keep them for the viewport. A generator of ``(fraction, message)`` after each bake that
     returns the SensorReadings."""
@@ -348,7 +344,7 @@ def _measure_sensors(scene, plan, options):
     sets = [s for s, _ in plan.sensor_sets]
     points = np.concatenate([s.points for s in sets])
     normals = np.concatenate([s.normals for s in sets])
-    sampling = yield from sensors.measure_sensors(scene, points, normals, plan.sampling,
+    sampling = yield from sensor_bake.measure_sensors(scene, points, normals, plan.sampling,
                                                   seed=options.seed, stream=_stream(options))
     lux, stderr = sampling.lux, sampling.lux_stderr
     start = 0
@@ -357,7 +353,7 @@ def _measure_sensors(scene, plan, options):
         sensor_set.lux, sensor_set.lux_stderr = lux[start:end], stderr[start:end]
         start = end
         if grid is not None:
-            sensors.store_illuminance(grid, sensor_set.lux, sensor_set.lux_stderr)
+            sensor_grids.store_illuminance(grid, sensor_set.lux, sensor_set.lux_stderr)
     return SensorReadings(sets, round(time.time() - started, 3), sampling=sampling.as_record())
 
 
@@ -365,8 +361,6 @@ def _render_camera(scene, plan, staging):
     """Step 5: render the camera into a multilayer EXR (all passes, row 0 at the top) in the
     staging folder and read it back as a CameraImage (the Illuminance AOV where sensor grids
     are in the scene)."""
-    from ..core.imageio import read_exr
-
     started = time.time()
     render = scene.render
     settings = render.image_settings
@@ -406,7 +400,7 @@ def _render_camera(scene, plan, staging):
     if any(grid is not None for _, grid in plan.sensor_sets):
         for suffix in ("V", "X"):  # a value AOV's one channel, named by the Blender release
             if aov is None:
-                aov = find(f"{sensors.ILLUMINANCE_AOV}.{suffix}")
+                aov = find(f"{sensor_grids.ILLUMINANCE_AOV}.{suffix}")
     return CameraImage(np.stack(rgb, axis=-1), plan.view, aov, round(time.time() - started, 3))
 
 

@@ -26,10 +26,13 @@ from bpy.props import (
 )
 
 from ..core.errors import SkylightError
+from ..core.pictures.draw import check_range
 from . import render_job
 from .jobs import RUNNING, JobOperator, draw_progress, operator_key
 from .results import show_render_results
 from .sidebar import DaylightPanel, DaylightSubPanel, order_of, region_width, split
+from .site_settings import (level_from_settings, site_from_settings, spec_from_settings,
+                         time_from_settings)
 from .sky_ops import sky_name
 from .text import wrapped_labels
 from .user_paths import absolute_path
@@ -118,8 +121,6 @@ class SkylightRenderState(bpy.types.PropertyGroup):
 
 def _falsecolor_options(props):
     """``falsecolor_log`` / ``falsecolor_range`` for the render job, checked as the CLI does."""
-    from ..core.outputs._draw import check_range
-
     log = props.falsecolor_scale == "LOG"
     options = {"falsecolor_log": log}
     if not props.falsecolor_auto_range:
@@ -157,12 +158,6 @@ def job_options(context):
         if is_image_sky(scene.world):
             raise SkylightError(f"the world is the picture {world_line(scene.world)}: render "
                                 "it with Sky 'World as It Is', or replace it with Generate Sky")
-        from .site_props import (
-            level_from_settings,
-            site_from_settings,
-            spec_from_settings,
-            time_from_settings,
-        )
 
         settings = scene.skylight_site
         options.update(sky=spec_from_settings(settings), site=site_from_settings(settings),

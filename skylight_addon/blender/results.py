@@ -4,7 +4,7 @@ After a render (the Render operator) each sensor grid holds its illuminance [lx]
 errors [lx] from the render's ``illuminance.csv``; after an annual job it holds a metric (DA,
 UDI in %, direct sun hours). The record is a JSON custom property of the grid object
 (``RESULT_KEY``), saved with the .blend. :func:`grid_result` reads it back with its scale: the
-heat map's own (``core.outputs.heatmap.heatmap_scale``: log where the values span more than a
+heat map's own (``core.pictures.heatmap.heatmap_scale``: log where the values span more than a
 factor of 10, the range rounded outward), so the viewport's colours are those of
 ``illuminance.png``.
 
@@ -18,14 +18,21 @@ render's images in an Image Editor.
 
 import json
 import math
+from pathlib import Path
 
+import blf
 import bpy
+import gpu
 import numpy as np
 from bpy.props import BoolProperty, PointerProperty
+from bpy_extras.view3d_utils import location_3d_to_region_2d
+from gpu_extras.batch import batch_for_shader
 
 from ..core.errors import SkylightError
-from ..core.outputs._draw import format_value, scale_colours
-from ..core.outputs.heatmap import heatmap_scale
+from ..core.glare.indices import dgp_class
+from ..core.pictures.draw import format_value, scale_colours
+from ..core.pictures.heatmap import heatmap_scale
+from .view_handlers import add_view_handlers, redraw_views, remove_view_handlers
 
 #: The grid object's custom property holding its result (JSON).
 RESULT_KEY = "skylight_result"
@@ -141,8 +148,6 @@ def stats_line(result):
 def sensor_under(region, view, grids, xy, reach_px):
     """(grid, face index) of the sensor whose centre is drawn nearest the region pixel ``xy``
     within ``reach_px``, or None."""
-    from bpy_extras.view3d_utils import location_3d_to_region_2d
-
     best, best_gap = None, float(reach_px)
     for grid in grids:
         for polygon in grid.data.polygons:
@@ -176,8 +181,6 @@ def show_render_results(scene, out_dir, summary):
     """Store a render's sensor readings (``illuminance.csv`` in ``out_dir``) on the scene's
     grids, in the order of the summary's ``illuminance.grids`` (each grid's figures by its name);
     returns the grids' names."""
-    from pathlib import Path
-
     path = Path(out_dir) / "illuminance.csv"
     if not path.is_file():
         return []
@@ -197,8 +200,6 @@ def show_render_results(scene, out_dir, summary):
 
 def set_glare(scene, camera_name, glare, out_dir):
     """Keep the eye camera's glare figures (DGP, its class) for the viewport and the panel."""
-    from ..core.glare.indices import dgp_class
-
     record = {k: v for k, v in glare.items() if not isinstance(v, (list, dict))}
     record.update(camera=camera_name, dgp_class=dgp_class(glare["dgp"]), source=str(out_dir))
     scene[GLARE_KEY] = json.dumps(record)
@@ -213,9 +214,6 @@ def glare_record(scene):
 # --- drawing -------------------------------------------------------------------------------------
 def _grid_batch(grid, result):
     """The grid's triangles in world space with their faces' colours, cached per grid."""
-    import gpu
-    from gpu_extras.batch import batch_for_shader
-
     key = (tuple(tuple(row) for row in grid.matrix_world), grid.get(RESULT_KEY))
     cached = _batches.get(grid.name)
     if cached is not None and cached[0] == key:
@@ -247,8 +245,6 @@ def _shown_grids(scene):
 
 
 def _draw_grids():
-    import gpu
-
     scene = bpy.context.scene
     if scene is None or not scene.skylight_results.show:
         return
@@ -264,9 +260,6 @@ def _draw_grids():
 
 
 def _rect(x0, y0, x1, y1, colour):
-    import gpu
-    from gpu_extras.batch import batch_for_shader
-
     shader = gpu.shader.from_builtin("UNIFORM_COLOR")
     batch = batch_for_shader(shader, "TRIS", {"pos": [(x0, y0), (x1, y0), (x1, y1),
                                                       (x0, y0), (x1, y1), (x0, y1)]})
@@ -293,9 +286,6 @@ def _legend_grid(context, shown):
 
 
 def _draw_legend():
-    import blf
-    import gpu
-
     context = bpy.context
     scene = context.scene
     if scene is None or not scene.skylight_results.show:
@@ -344,10 +334,6 @@ def _draw_legend():
 
 def _draw_hover_mark(context, ui):
     """A ring around the sensor under the mouse."""
-    import gpu
-    from bpy_extras.view3d_utils import location_3d_to_region_2d
-    from gpu_extras.batch import batch_for_shader
-
     grid = context.scene.objects.get(HOVER.get("grid", ""))
     if grid is None or HOVER["index"] >= len(grid.data.polygons):
         return
@@ -367,9 +353,6 @@ def _draw_hover_mark(context, ui):
 
 def _draw_glare_label(context, glare, font, ui):
     """The DGP and its class at the eye camera's place in the view."""
-    import blf
-    from bpy_extras.view3d_utils import location_3d_to_region_2d
-
     camera = context.scene.objects.get(glare.get("camera", ""))
     if camera is None:
         return
@@ -385,13 +368,6 @@ def _draw_glare_label(context, glare, font, ui):
     blf.color(font, 1.0, 0.85, 0.3, 1.0)
     blf.position(font, xy.x + 12 * ui, xy.y, 0.0)
     blf.draw(font, text)
-
-
-def redraw_views():
-    for window in getattr(bpy.context.window_manager, "windows", ()):
-        for area in window.screen.areas:
-            if area.type == "VIEW_3D":
-                area.tag_redraw()
 
 
 def _on_show(self, context):
@@ -412,14 +388,11 @@ classes = (SkylightResultsSettings,)
 def register_extra():
     bpy.types.Scene.skylight_results = PointerProperty(type=SkylightResultsSettings)
     if not bpy.app.background:
-        space = bpy.types.SpaceView3D
-        _handles.append(space.draw_handler_add(_draw_grids, (), "WINDOW", "POST_VIEW"))
-        _handles.append(space.draw_handler_add(_draw_legend, (), "WINDOW", "POST_PIXEL"))
+        add_view_handlers(_handles, _draw_grids, _draw_legend)
 
 
 def unregister_extra():
-    while _handles:
-        bpy.types.SpaceView3D.draw_handler_remove(_handles.pop(), "WINDOW")
+    remove_view_handlers(_handles)
     _batches.clear()
     del bpy.types.Scene.skylight_results
 

@@ -12,21 +12,18 @@ from bpy.types import Operator, Panel
 from bl_operators.presets import AddPresetBase
 
 from ..core.errors import SkylightError
+from ..core.lighting import world_from_spec
+from ..core.solar import sun_position
 from ..core.weather.sky_options import known_closure
 from .presets import BundledPresetPanel
 from .reporting import reports_errors
 from .sidebar import DaylightPanel, DaylightSubPanel, order_of, region_width, split
+from .site_settings import (level_from_settings, north_offset_deg, site_from_settings,
+                         spec_from_settings, time_from_settings, weather_data)
 from .text import wrapped_labels
 from .viewport import apply_viewport_exposure
-from .world_status import is_image_sky, world_line
-from .site_props import (
-    level_from_settings,
-    north_offset_deg,
-    site_from_settings,
-    spec_from_settings,
-    time_from_settings,
-)
 from .world import apply_world
+from .world_status import is_image_sky, world_line
 
 #: Where site presets live, below Blender's presets folders (user presets are written there).
 SITE_PRESETS = "skylight/site"
@@ -34,8 +31,6 @@ SITE_PRESETS = "skylight/site"
 
 def lighting_from_settings(settings):
     """``core.lighting.world_from_spec`` for a scene's ``skylight_site`` settings."""
-    from ..core.lighting import world_from_spec
-
     return world_from_spec(
         spec_from_settings(settings),
         site_from_settings(settings),
@@ -74,11 +69,8 @@ def update_sky(scene):
 def weather_hour_line(settings):
     """What the chosen hour of the weather file holds: its interval, the sun's altitude and the
     direct and diffuse irradiance [W/m2], or why there is nothing to show."""
-    from ..core.solar import sun_position
-    from .site_props import _weather_data
-
     try:
-        data = _weather_data(settings)
+        data = weather_data(settings)
         when = data.hour_instant(settings.weather_hour)
         i = data.record_at(when)
     except SkylightError as err:
@@ -99,10 +91,8 @@ def weather_hour_line(settings):
 def weather_closure_line(settings):
     """Which sun time the weather file's irradiances close with, once a sky of it was made
     (``core.weather.sky_options.known_closure``); "" before, or for a file that cannot say."""
-    from .site_props import _weather_data
-
     try:
-        closure = known_closure(_weather_data(settings))
+        closure = known_closure(weather_data(settings))
     except SkylightError:
         return ""
     if not closure or closure["closes_with"] is None:
@@ -179,8 +169,6 @@ class SKYLIGHT_PT_site_presets(BundledPresetPanel, Panel):
 # -- panels ---------------------------------------------------------------------------------------
 def _sun_line(settings):
     """A short line with the sun's altitude and azimuth for the settings, or why there is none."""
-    from ..core.solar import sun_position
-
     if settings.sun_position_mode == "GIVEN" and settings.sky_kind != "WEATHER":
         return (f"Sun {math.degrees(settings.sun_altitude):.1f}\u00b0 up, "
                 f"{math.degrees(settings.sun_azimuth):.1f}\u00b0 from north")
@@ -220,11 +208,7 @@ class _SkyPanel:
             column.prop(settings, "weather_sun_at", expand=True)
             closure = weather_closure_line(settings)
             if closure:
-                wrapped_labels(layout, closure, context.region.width if context.region
-                               is not None else 300, icon="INFO")
-            width = context.region.width if context.region is not None else 300
-
-
+                wrapped_labels(layout, closure, region_width(context), icon="INFO")
             width = region_width(context)
             wrapped_labels(layout, weather_hour_line(settings), width, icon="TIME")
             if _update_problem["text"] and settings.weather_update_sky:

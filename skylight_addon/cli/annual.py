@@ -14,12 +14,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM
 from ..core.annual.cluster import (CONNECT_TIMEOUT_RANGE_S, CONNECT_TIMEOUT_S,
                                    check_job_options)
+from ..core.annual.outputs import ANNUAL_FILES
 from ..core.annual.progressive import parse_target
+from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM
 from ..core.errors import SkylightError
 from ..core.sky.perez import parse_water
+from .arguments import output_files
 from .output import emit
 
 _DESCRIPTION = """\
@@ -108,9 +110,7 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write in --out."""
-    from ..core.annual.outputs import ANNUAL_FILES
 
-    from .arguments import output_files
 
     return output_files("--out", args.out, ANNUAL_FILES)
 
@@ -120,7 +120,7 @@ def bake_task(job, batch):
     task's own thread. Blender's module must be loaded and used by one thread, and a worker
     loads a task's function in another (its event loop's); this function imports nothing of
     Blender until it runs."""
-    from ..blender.annual_bake import bake_batch
+    from ..blender.annual_bake import bake_batch  # needs bpy: only what runs in Blender imports it
 
     return bake_batch(job, batch)
 
@@ -136,7 +136,7 @@ def run(args):
         import bpy  # noqa: F401
     except ImportError:
         raise SkylightError("annual needs the bpy module (pip install bpy)") from None
-    from ..blender.annual_job import run_annual
+    from ..blender.annual_job import run_annual  # needs bpy: only what runs in Blender imports it
 
     result = run_annual(
         args.blend, args.epw, args.out, mf=args.mf, samples=samples, seed=seed,

@@ -11,7 +11,9 @@ flags and, with --apply-lm83, the materials changed. Flags go to stderr too.
 
 import sys
 from pathlib import Path
+import argparse
 
+from ..core.atomic import atomic_path, check_writable
 from ..core.errors import SkylightError
 from .output import emit
 
@@ -38,8 +40,6 @@ IMPORTERS = {".blend": None, ".obj": "obj", ".gltf": "gltf", ".glb": "gltf"}
 
 
 def add_parser(subparsers):
-    import argparse
-
     p = subparsers.add_parser(
         "check-materials", help="daylight reflectances and transmittances of a scene's "
         "materials, flags, LM-83 defaults", description=_DESCRIPTION, epilog=_EPILOG,
@@ -55,9 +55,10 @@ def add_parser(subparsers):
 
 def _load(path):
     """Open or import ``path`` into Blender (IMPORTERS)."""
-    import bpy
+    import bpy  # Blender's module: only what runs in Blender needs it
 
-    from ..blender.blendfile import open_blend
+    from ..blender.blendfile import open_blend  # needs bpy: only what runs in Blender imports it
+    # needs bpy: only what runs in Blender imports it
     from ..blender.materials_check import import_model
 
     if IMPORTERS[path.suffix.lower()] is None:
@@ -88,13 +89,14 @@ def run(args):
     if args.out and Path(args.out).suffix.lower() != ".blend":
         raise SkylightError(f"--out {args.out}: the scene is saved as a .blend")
     try:
-        import bpy
+        import bpy  # Blender's module: only what runs in Blender needs it
     except ImportError:
         raise SkylightError("check-materials needs Blender or the bpy module (pip install bpy)"
                             ) from None
+    # needs bpy: only what runs in Blender imports it
     from ..blender.console import blender_stdout_to
+    # needs bpy: only what runs in Blender imports it
     from ..blender.materials_check import apply_lm83, check_scene
-    from ..core.atomic import atomic_path, check_writable
 
     if args.out:
         check_writable(args.out, args.overwrite)

@@ -10,13 +10,22 @@ regions.csv and regions.png (with regions) and compare.json into --out, and prin
 figures as one JSON line.
 """
 
+import argparse
 import shlex
 import sys
 from pathlib import Path
 
+import numpy as np
+
+from ..core.compare.regions import label_regions, mask_region, parse_region_specs, rectangle_region
+from ..core.compare.report import OUTPUT_FILES, CompareOptions, compare_pictures
 from ..core.errors import SkylightError
-from .arguments import add_lens_arguments, lens_from_arguments
+from ..core.fisheye import header_position, picture_model
+from ..core.imageio import read_image
+from .arguments import add_lens_arguments, lens_from_arguments, output_files
+from .glare import line_of_sight, vector_argument
 from .output import emit
+from .render import value_range
 
 _DESCRIPTION = """\
 Compare a captured, calibrated HDR picture (pixel x 179 = luminance in cd/m2) with one or more
@@ -43,10 +52,6 @@ exit status: 0 done (notes on stderr), 2 bad arguments or input (one-line messag
 
 
 def add_parser(subparsers):
-    import argparse
-
-    from .render import value_range
-
     p = subparsers.add_parser(
         "compare", help="a captured HDR picture against matched renders: Table 1, false "
         "colour, ratios, distributions, regions", description=_DESCRIPTION, epilog=_EPILOG,
@@ -86,32 +91,22 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write in --out."""
-    from ..core.compare.report import OUTPUT_FILES
-
-    from .arguments import output_files
-
     return output_files("--out", args.out, OUTPUT_FILES)
 
 
 def _object_regions(args, specs, shape):
     """The regions of scene objects (``objects`` specs) as the first render's camera sees them."""
-    import numpy as np
-
-    from ..core.compare.regions import label_regions
-    from ..core.fisheye import header_position, picture_model
-    from ..core.imageio import read_image
-    from .glare import line_of_sight, vector_argument
-
     if not args.blend:
         names = ", ".join(s.name for s in specs)
         raise SkylightError(f"--regions {names}: no such mask file; scene objects need the "
                             "scene: give --blend FILE.blend")
     try:
-        import bpy
+        import bpy  # Blender's module: only what runs in Blender needs it
     except ImportError:
         raise SkylightError("regions of scene objects need Blender or the bpy module (pip "
                             "install bpy)") from None
-    from ..blender.blendfile import open_blend
+    from ..blender.blendfile import open_blend  # needs bpy: only what runs in Blender imports it
+    # needs bpy: only what runs in Blender imports it
     from ..blender.scene_regions import object_labels
 
     render = read_image(args.simulated[0])
@@ -138,8 +133,6 @@ def _object_regions(args, specs, shape):
 
 def regions_of(args, shape):
     """The regions of ``--regions`` for pictures of ``shape`` (H, W), in the given order."""
-    from ..core.compare.regions import mask_region, parse_region_specs, rectangle_region
-
     specs = parse_region_specs(args.regions)
     objects = [s for s in specs if s.kind == "objects"]
     found = {r.name: r for r in (_object_regions(args, objects, shape) if objects else [])}
@@ -152,9 +145,6 @@ def regions_of(args, shape):
 
 
 def run(args):
-    from ..core.compare.report import CompareOptions, compare_pictures
-    from ..core.imageio import read_image
-
     labels = tuple(v.strip() for v in args.labels.split(",")) if args.labels else None
     shape = read_image(args.captured).rgb.shape[:2] if args.regions else None
     regions = regions_of(args, shape) if args.regions else []

@@ -8,11 +8,22 @@ Prints one JSON line per picture: DGP, DGPs, DGI, UGR, VCP, CGI, the vertical il
 the background luminance, and the list of glare sources.
 """
 
+import argparse
 import sys
 from pathlib import Path
 
+import numpy as np
+
+from ..core.atomic import check_writable
 from ..core.errors import SkylightError
-from .arguments import add_lens_arguments, lens_from_arguments
+from ..core.fisheye import check_pixels, parse_view_direction, picture_model
+from ..core.glare import GlareSettings, TaskArea, evaluate_glare
+from ..core.glare.check_picture import write_check_picture
+from ..core.glare.report import picture_time, result_record, write_csv
+from ..core.glare.sources import DEFAULT_MERGE_ANGLE_DEG, DEFAULT_PEAK_CD_M2
+from ..core.imageio import read_image
+from ..core.provenance import Provenance
+from .arguments import COORDINATE_RANGE, add_lens_arguments, lens_from_arguments, number_list
 from .output import emit
 
 _DESCRIPTION = """\
@@ -42,10 +53,6 @@ exit status: 0 done (warnings on stderr), 2 bad arguments or input (one-line mes
 
 
 def add_parser(subparsers):
-    import argparse
-
-    from ..core.glare.sources import DEFAULT_MERGE_ANGLE_DEG, DEFAULT_PEAK_CD_M2
-
     p = subparsers.add_parser(
         "glare", help="glare indices (DGP, DGI, UGR, VCP, CGI) of calibrated fisheye pictures",
         description=_DESCRIPTION, epilog=_EPILOG,
@@ -98,8 +105,6 @@ def outputs(args):
 def vector_argument(text, option):
     """The three numbers X,Y,Z of the option ``option`` (a direction or position in world
     axes), each finite and within ``cli.arguments.COORDINATE_RANGE``."""
-    from .arguments import COORDINATE_RANGE, number_list
-
     try:
         return list(number_list(text, option, 3, *COORDINATE_RANGE))
     except SkylightError:
@@ -110,10 +115,6 @@ def vector_argument(text, option):
 def line_of_sight(text, option="--view-direction"):
     """The direction of ``option`` (``--view-direction``): a compass name or azimuth, up, down
     or X,Y,Z."""
-    import numpy as np
-
-    from ..core.fisheye import parse_view_direction
-
     if text is None:
         return None
     if "," in str(text):
@@ -128,8 +129,6 @@ def line_of_sight(text, option="--view-direction"):
 
 def task_area(text, model):
     """The ``TaskArea`` of ``--task X,Y,ANGLE`` in a picture of geometry ``model``."""
-    from ..core.glare import TaskArea
-
     try:
         x, y, angle = (float(v) for v in str(text).split(","))
     except ValueError:
@@ -147,8 +146,6 @@ def task_area(text, model):
 
 def _outputs(args):
     """The check-picture paths per picture and the CSV path, checked before any work."""
-    from ..core.atomic import check_writable
-
     checks = {}
     if args.check:
         folder = Path(args.check)
@@ -166,12 +163,6 @@ def _outputs(args):
 
 
 def run(args):
-    from ..core.fisheye import check_pixels, picture_model
-    from ..core.glare import GlareSettings, evaluate_glare
-    from ..core.glare.report import picture_time, result_record, write_csv
-    from ..core.imageio import read_image
-    from ..core.provenance import Provenance
-
     checks = _outputs(args)
     lens = lens_from_arguments(args)
     sight = line_of_sight(args.view_direction)
@@ -193,8 +184,6 @@ def run(args):
         record.update(result_record(result, image, picture_time(picture.header)))
         record["geometry_from"] = model.source
         if image in checks:
-            from ..core.glare.check_picture import write_check_picture
-
             write_check_picture(checks[image], picture.rgb, result,
                                 Provenance.of(" ".join(sys.argv), inputs=[image]),
                                 overwrite=args.overwrite)

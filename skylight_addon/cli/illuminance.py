@@ -9,8 +9,16 @@ default the lens axis: the vertical illuminance at the eye of a horizontal view,
 ``evalglare -V`` prints; the horizontal illuminance of a sky dome looking up).
 """
 
+import argparse
 import sys
 
+import numpy as np
+
+from ..core.constants import K_LM_PER_W
+from ..core.fisheye import check_pixels, front_coverage, illuminance_lux, picture_model
+from ..core.fisheye.model import normalise
+from ..core.imageio import read_image
+from ..core.provenance import Provenance
 from .arguments import add_lens_arguments, lens_from_arguments
 from .glare import line_of_sight
 from .output import emit
@@ -33,8 +41,6 @@ MIN_COVERAGE = 0.99
 
 
 def add_parser(subparsers):
-    import argparse
-
     p = subparsers.add_parser(
         "illuminance", help="illuminance at the lens from a calibrated fisheye picture (Eq. 1)",
         description=_DESCRIPTION, epilog=_EPILOG,
@@ -50,14 +56,6 @@ def add_parser(subparsers):
 
 
 def run(args):
-    import numpy as np
-
-    from ..core.constants import K_LM_PER_W
-    from ..core.fisheye import check_pixels, front_coverage, illuminance_lux, picture_model
-    from ..core.fisheye.model import normalise
-    from ..core.imageio import read_image
-    from ..core.provenance import Provenance
-
     lens = lens_from_arguments(args)
     direction = line_of_sight(args.direction, "--direction")
     for image in args.images:

@@ -8,10 +8,17 @@ detected circle in green, sources in red) and DIR/import.json; prints one JSON l
 when it is missing (its parent must exist).
 """
 
+import argparse
+import sys
+
 from ..core.constants import K_LM_PER_W
+from ..core.errors import SkylightError
+from ..core.ibl.importer import (IMPORT_FILES, ImportOptions, import_fisheye, import_output_paths,
+                                 write_import)
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_MIN_SHARE, DEFAULT_PERCENTILE
+from ..core.site import parse_site, parse_time
 from .arguments import (add_calibration_arguments, add_lens_arguments,
-                        calibration_from_arguments, lens_from_arguments)
+                        calibration_from_arguments, lens_from_arguments, output_files)
 from .output import emit
 
 _EPILOG = """\
@@ -35,8 +42,6 @@ exit status: 0 done (warnings on stderr), 2 bad arguments or input."""
 
 
 def add_parser(subparsers):
-    import argparse
-
     p = subparsers.add_parser(
         "import-hdr", help="import a fisheye HDR sky (or window view) as world texture + sun lamps",
         description=__doc__.split("\n\n")[0], epilog=_EPILOG,
@@ -71,18 +76,10 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write in --out."""
-    from ..core.ibl.importer import IMPORT_FILES
-
-    from .arguments import output_files
-
     return output_files("--out", args.out, IMPORT_FILES)
 
 
 def _options(args):
-    from ..core.errors import SkylightError
-    from ..core.ibl.importer import ImportOptions
-    from ..core.site import parse_site, parse_time
-
     if (args.site is None) != (args.time is None):
         raise SkylightError("give --site and --time together (both are needed for the sun)")
     return ImportOptions(lens=lens_from_arguments(args),
@@ -97,10 +94,6 @@ def _options(args):
 
 
 def run(args):
-    import sys
-
-    from ..core.ibl.importer import import_fisheye, import_output_paths, write_import
-
     options = _options(args)
     import_output_paths(args.out, args.overwrite)   # refuse before the import's work
     result = import_fisheye(args.image, options)

@@ -11,7 +11,12 @@ go to stderr.
 """
 
 import sys
+import argparse
+from pathlib import Path
 
+from ..core.atomic import atomic_path, check_writable
+from ..core.errors import SkylightError
+from ..core.limits import require_whole
 from ..core.radiance import DEFAULT_TOLERANCE_M
 from .output import emit
 
@@ -28,8 +33,6 @@ exit status: 0 done (notes on stderr), 2 bad arguments or input."""
 
 
 def add_parser(subparsers):
-    import argparse
-
     p = subparsers.add_parser(
         "import-rad", help="import a Radiance scene (.rad, !xform, .pts sensors) as a .blend",
         description=__doc__.split("\n\n")[0], epilog=_EPILOG,
@@ -58,11 +61,7 @@ def outputs(args):
 
 
 def run(args):
-    from pathlib import Path
 
-    from ..core.atomic import atomic_path, check_writable
-    from ..core.errors import SkylightError
-    from ..core.limits import require_whole
 
     samples = require_whole(args.samples, "--samples", 1, 1_000_000)
     scenes = [f for f in args.files if not f.lower().endswith(".pts")]
@@ -76,10 +75,13 @@ def run(args):
         raise SkylightError(f"the folder of --out {out} does not exist; make it first")
     check_writable(out, args.overwrite)  # before the import's work
 
-    import bpy
+    import bpy  # Blender's module: only what runs in Blender needs it
 
+    # needs bpy: only what runs in Blender imports it
     from ..blender.console import blender_stdout_to
+    # needs bpy: only what runs in Blender imports it
     from ..blender.radiance_import import import_radiance
+    # needs bpy: only what runs in Blender imports it
     from ..blender.render_setup import configure_measurement_render
 
     with blender_stdout_to("stderr"):  # Blender's own messages stay off stdout

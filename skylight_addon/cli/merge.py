@@ -10,11 +10,14 @@ scale, the calibration factor (when calibrated) and any notes (EXIF/list mismatc
 lens geometry assumes), which also go to stderr, one line each.
 """
 
+import argparse
 import shlex
 import sys
 from pathlib import Path
 
 from ..core.errors import SkylightError
+from ..core.hdr.output import sidecar_paths
+from ..core.hdr.pipeline import AssembleOptions, assemble_hdr, parse_numbers
 from .arguments import (
     add_calibration_arguments,
     add_lens_arguments,
@@ -64,8 +67,6 @@ def _transmittance(text):
 
 
 def add_parser(subparsers):
-    import argparse
-
     p = subparsers.add_parser("merge", help="assemble an HDR picture from an exposure bracket",
                               description=_DESCRIPTION, epilog=_EPILOG,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -112,8 +113,6 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write: the picture, its mask and record, --save-profile."""
-    from ..core.hdr.output import sidecar_paths
-
     written = [("--out", args.out)]
     if Path(args.out).name:
         written += [("--out", str(path)) for path in sidecar_paths(args.out)]
@@ -121,8 +120,6 @@ def outputs(args):
 
 
 def run(args):
-    from ..core.hdr.pipeline import AssembleOptions, assemble_hdr, parse_numbers
-
     options = AssembleOptions(
         frames=args.frames, out=args.out, exposure_list=args.exposures, profile=args.profile,
         recover=args.recover, save_profile=args.save_profile, vignetting=args.vignetting,

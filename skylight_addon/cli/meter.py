@@ -14,6 +14,8 @@ import time
 
 from ..core.errors import SkylightError
 from ..core.limits import require_number, require_whole
+from ..devices import meters
+from ..devices.meters import RETRIES_RANGE, TIMEOUT_RANGE_S, MeterSettings
 from .output import emit
 
 #: Readings one ``meter read`` takes, and the wait between two [s].
@@ -53,8 +55,6 @@ def add_reply_arguments(parser, prefix=""):
     """The meter driver's reply options, ``--{prefix}timeout`` [s] and ``--{prefix}retries``
     (``skylight meter read`` and, with prefix ``meter-``, ``skylight capture``), with the
     defaults of ``devices.meters.MeterSettings``."""
-    from ..devices.meters import RETRIES_RANGE, TIMEOUT_RANGE_S, MeterSettings
-
     defaults = MeterSettings()
     parser.add_argument(f"--{prefix}timeout", type=float, default=defaults.timeout_s,
                         help=f"seconds to wait for each meter reply, {TIMEOUT_RANGE_S[0]:g} to "
@@ -72,8 +72,6 @@ def _parse_heads(text):
 
 
 def run(args):
-    from ..devices import meters
-
     if args.meter_command == "ports":
         found = meters.list_ports()
         if not found:

@@ -13,12 +13,18 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..core.compare.match import PhotoMatch, parse_match_spec
 from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
 from ..core.image_limits import (check_render_size, check_samples, check_seed,
                                  check_sky_level, check_texture_width)
 from ..core.limits import require_number, require_positive
+from ..core.outputs.render import OUTPUT_FILES
+from ..core.pictures.draw import check_range
+from ..core.sensor_batches import check_quantile, parse_precision
 from . import weather_options
+from .arguments import add_sky_time_arguments, output_files, site_time_from_arguments
+from .glare import line_of_sight, vector_argument
 from .output import emit
 
 _DESCRIPTION = f"""\
@@ -78,8 +84,6 @@ def value_range(text):
 
 def falsecolor_options(scale, value_range):
     """Keywords of ``render_scene`` for the false-colour picture's scale (checked first)."""
-    from ..core.outputs._draw import check_range
-
     log = scale != "linear"
     if value_range is not None:
         check_range(*value_range, log=log)
@@ -93,8 +97,6 @@ def falsecolor_options(scale, value_range):
 
 def photo_match(args):
     """The ``core.compare.match.PhotoMatch`` of ``--match`` and its pose options, or None."""
-    from .glare import line_of_sight, vector_argument
-
     pose = (args.camera_position, args.view_direction, args.view_up)
     if args.match is None:
         if any(v is not None for v in pose):
@@ -104,7 +106,6 @@ def photo_match(args):
     if args.projection is not None or args.resolution is not None or args.no_images:
         raise SkylightError("--match renders the photograph's picture, in its own projection "
                             "and size; leave out --projection, --resolution and --no-images")
-    from ..core.compare.match import PhotoMatch, parse_match_spec
 
     photograph, geometry = parse_match_spec(args.match)
     position = (tuple(vector_argument(args.camera_position, "--camera-position"))
@@ -139,8 +140,6 @@ def _sky_level(args):
 
 def _sensor_sampling(args):
     """``render_scene``'s keywords for how the sensors are sampled (checked)."""
-    from ..core.sensor_batches import check_quantile, parse_precision
-
     if args.sensor_samples is not None:
         if args.precision is not None:
             raise SkylightError("give --precision or --sensor-samples, not both")
@@ -166,23 +165,7 @@ def add_parser(subparsers):
                         "import-hdr`), or fit:IMAGE (the CIE or Perez sky fitted to a calibrated "
                         "sky photograph, `skylight fit-sky -h`); default: keep the scene's world "
                         "and sun lamps")
-    parser.add_argument("--site", metavar="LAT,LON[,ELEV]",
-                        help="e.g. 47.6,-122.3; not needed by a sky that does not need the sun "
-                        "(cie:1, 3, 5 and overcast with --dv or --lz, cie:N,sun=ALT,AZ, gensky "
-                        "-ang, hdr:)")
-    parser.add_argument("--time", metavar="ISO8601",
-                        help="e.g. 2026-03-21T15:00-08:00 (not needed where --site is not)")
-    parser.add_argument("--hour", type=int, metavar="N",
-                        help="with an epw:/wea: sky instead of --time: hour N of the year (1 is "
-                        "00:00-01:00 on January 1, local standard time; the sky at its middle); "
-                        "the file also gives --site unless it is given")
-    weather_options.add_arguments(parser)
-    level = parser.add_mutually_exclusive_group()
-    level.add_argument("--dv", type=float, metavar="LUX",
-                       help="with --sky: the sky's horizontal diffuse illuminance (sun "
-                       "excluded) [lx], as `skylight sky --dv`")
-    level.add_argument("--lz", type=float, metavar="CD_M2",
-                       help="with --sky: the sky's zenith luminance [cd/m2]")
+    add_sky_time_arguments(parser, prefix="with --sky: ")
     parser.add_argument("--north", type=float, metavar="DEG",
                         help="north offset with --sky: angle from the scene's +Y axis to true "
                         "north, counter-clockwise seen from above [degrees] (default: the "
@@ -253,10 +236,6 @@ def add_parser(subparsers):
 
 def outputs(args):
     """The files the command may write in --out."""
-    from ..core.outputs.render import OUTPUT_FILES
-
-    from .arguments import output_files
-
     return output_files("--out", args.out, OUTPUT_FILES)
 
 
@@ -265,8 +244,6 @@ GRID_KEYS = ("mean_lux", "min_lux", "max_lux", "uniformity_min_mean", "max_relat
 
 
 def run(args):
-    from ..core.site import parse_site, parse_time
-
     # The arguments first: a mistake in them is reported without waiting for Blender to load.
     check_samples(args.samples)
     if args.sensor_samples is not None:
@@ -280,22 +257,19 @@ def run(args):
         require_number(args.north, "--north")
     sampling = _sensor_sampling(args)
     sky_level = _sky_level(args)
-    if args.adaptive_threshold is not None and not args.adaptive_threshold > 0:
-        raise SkylightError(f"--adaptive-threshold {args.adaptive_threshold:g} must be positive "
-                            "(leave it out for no adaptive sampling)")
+    if args.adaptive_threshold is not None:  # leave it out for no adaptive sampling
+        require_positive(args.adaptive_threshold, "--adaptive-threshold")
     falsecolor = falsecolor_options(args.falsecolor_scale, args.falsecolor_range)
     match = photo_match(args)
-    from ..core.weather import site_and_time
 
     args.sky = weather_options.sky_with_options(args)
-    site, when = site_and_time(args.sky, parse_site(args.site) if args.site else None,
-                               parse_time(args.time) if args.time else None, args.hour)
+    site, when = site_time_from_arguments(args)
     try:
-        import bpy
+        import bpy  # Blender's module: only what runs in Blender needs it
     except ImportError:
         raise SkylightError("render needs Blender or the bpy module (pip install bpy)") from None
-    from ..blender.blendfile import open_blend
-    from ..blender.render_job import render_scene
+    from ..blender.blendfile import open_blend  # needs bpy: only what runs in Blender imports it
+    from ..blender.render_job import render_scene  # needs bpy: only what runs in Blender imports it
 
     if args.blend:
         open_blend(args.blend)

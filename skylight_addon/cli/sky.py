@@ -11,12 +11,19 @@ and K.
 
 import sys
 from pathlib import Path
+import argparse
 
+from ..core.atomic import check_writable, atomic_path
 from ..core.constants import K_LM_PER_W
 from ..core.errors import SkylightError
+from ..core.ibl.fisheye_sky import write_sky_fisheye
 from ..core.image_limits import check_sky_level, check_texture_width
+from ..core.imageio.exr import write_exr
+from ..core.lighting import world_from_spec
+from ..core.provenance import Provenance
 from ..core.sky.model import summary_levels
 from . import weather_options
+from .arguments import add_sky_time_arguments, site_time_from_arguments
 from .output import emit
 
 _DESCRIPTION = f"""\
@@ -65,31 +72,13 @@ exit status: 0 done, 2 bad arguments or input (one-line message on stderr)."""
 
 
 def add_parser(subparsers):
-    import argparse
-
     parser = subparsers.add_parser(
         "sky", help="generate a CIE or gensky sky texture (EXR) and/or a .blend world and sun",
         description=_DESCRIPTION, epilog=_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sky", required=True, metavar="SPEC",
                         help="cie:1..15, cie:overcast or gensky:\"OPTIONS\" (see below)")
-    parser.add_argument("--site", metavar="LAT,LON[,ELEV]",
-                        help="latitude [deg north], longitude [deg east; west is negative], "
-                        "optional elevation [m], e.g. 47.6,-122.3 (an epw:/wea: sky: default "
-                        "the file's; not needed by a sky that does not need the sun: cie:1, 3, "
-                        "5 and overcast with --dv or --lz, cie:N,sun=ALT,AZ, gensky -ang, hdr:)")
-    parser.add_argument("--time", metavar="ISO8601",
-                        help="local date and time with its UTC offset, e.g. 2026-03-21T15:00-08:00 "
-                        "(not needed where --site is not)")
-    parser.add_argument("--hour", type=int, metavar="N",
-                        help="with an epw:/wea: sky instead of --time: hour N of the year (1 is "
-                        "00:00-01:00 on January 1, local standard time); the sky is at its "
-                        "middle")
-    weather_options.add_arguments(parser)
-    level = parser.add_mutually_exclusive_group()
-    level.add_argument("--dv", type=float, metavar="LUX",
-                       help="horizontal diffuse illuminance of the sky (sun excluded) [lx]")
-    level.add_argument("--lz", type=float, metavar="CD_M2", help="zenith luminance [cd/m2]")
+    add_sky_time_arguments(parser)
     parser.add_argument("--width", type=int, default=2048, metavar="N",
                         help="texture width [pixels], even; the height is N/2 (default 2048)")
     parser.add_argument("--north", type=float, default=0.0, metavar="DEG",
@@ -124,17 +113,10 @@ def outputs(args):
 
 
 def run(args):
-    from ..core.lighting import world_from_spec
-    from ..core.site import parse_site, parse_time
-    from ..core.weather import site_and_time
-
     # Only a sky that needs the sun needs --site and --time; its model says so when they lack.
     args.sky = weather_options.sky_with_options(args)
-    site, when = site_and_time(args.sky, parse_site(args.site) if args.site else None,
-                               parse_time(args.time) if args.time else None, args.hour)
+    site, when = site_time_from_arguments(args)
     if args.format == "fisheye":
-        from ..core.ibl.fisheye_sky import write_sky_fisheye
-
         _check_fisheye_arguments(args)
         summary = write_sky_fisheye(
             args.out, args.sky, site, when, args.dv, args.lz, args.width, args.projection,
@@ -173,8 +155,6 @@ def _weather_summary(weather):
 
 
 def _check_output(option, path, overwrite):
-    from ..core.atomic import check_writable
-
     if Path(path).exists() and not overwrite:
         raise SkylightError(f"{option} {path} already exists; choose another name or add "
                             "--overwrite")
@@ -226,8 +206,6 @@ def _check_arguments(args):
 def sky_provenance(spec, site, when, lighting, command=""):
     """How a sky output was made (``core.provenance``): sky, site, time, the north offset, the
     sky's levels (``core.sky.model.summary_levels``) and, for a weather sky, its record."""
-    from ..core.provenance import Provenance
-
     settings = {"north_offset_deg": float(lighting.north_offset_deg)}
     settings.update(summary_levels(lighting.metadata))
     if "weather" in lighting.metadata:
@@ -237,8 +215,6 @@ def sky_provenance(spec, site, when, lighting, command=""):
 
 def write_equirect(path, lighting, provenance, overwrite=False):
     """Write the equirectangular texture (RGB = L / K, float32, row 0 = zenith) as an EXR."""
-    from ..core.imageio.exr import write_exr
-
     texture = lighting.texture
     channels = {"R": texture[..., 0], "G": texture[..., 1], "B": texture[..., 2]}
     return write_exr(path, channels, overwrite=overwrite, provenance=provenance)
@@ -247,13 +223,13 @@ def write_equirect(path, lighting, provenance, overwrite=False):
 def save_blend(blend_in, blend_out, lighting, overwrite=False):
     """Open ``blend_in`` (or keep the current file), apply the sky and sun, save ``blend_out``."""
     try:
-        import bpy
+        import bpy  # Blender's module: only what runs in Blender needs it
     except ImportError:
         raise SkylightError("--save needs Blender or the bpy module (pip install bpy)") from None
-    from ..blender.blendfile import open_blend
+    from ..blender.blendfile import open_blend  # needs bpy: only what runs in Blender imports it
+    # needs bpy: only what runs in Blender imports it
     from ..blender.console import blender_stdout_to
-    from ..blender.world import apply_world
-    from ..core.atomic import atomic_path
+    from ..blender.world import apply_world  # needs bpy: only what runs in Blender imports it
 
     with blender_stdout_to("stderr"):
         if blend_in:

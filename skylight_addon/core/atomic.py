@@ -31,6 +31,7 @@ from pathlib import Path
 
 from .errors import SkylightError
 from .finite import check_csv_text, json_text
+from .provenance import plain
 
 
 # -- outputs that are inputs, names the file system cannot hold --------------------------------
@@ -537,8 +538,6 @@ def write_json(path, obj, overwrite=False, provenance=None):
         refuses.
     """
     if provenance is not None:
-        from .provenance import plain
-
         obj = {**provenance.as_record(), **plain(obj)}
     return write_text(path, json_text(obj, str(path), indent=2, sort_keys=False) + "\n",
                       overwrite)
@@ -688,6 +687,36 @@ def output_folder(path):
     except BaseException:
         _remove_empty(made)
         raise
+
+
+def check_free(out, names, overwrite=False):
+    """An output folder, checked to hold none of the files a job is about to write.
+
+    Parameters
+    ----------
+    out : str or path-like
+        The output folder (made by :func:`output_folder`).
+    names : iterable of str
+        The files the job writes into it.
+    overwrite : bool
+        Allow files that are there already (they are replaced).
+
+    Returns
+    -------
+    pathlib.Path
+        The folder.
+
+    Raises
+    ------
+    SkylightError
+        Naming the files it already holds, unless ``overwrite``.
+    """
+    out = Path(out)
+    clashes = [n for n in names if (out / n).exists()]
+    if clashes and not overwrite:
+        raise SkylightError(f"{out} already holds {', '.join(clashes)}; choose another folder or "
+                            "allow overwriting (--overwrite)")
+    return out
 
 
 def _remove_empty(folders):
@@ -879,9 +908,9 @@ def _lock(handle):
     """Lock the open file ``handle`` for this process without waiting (OSError when another
     process holds it). The lock goes with the process, however it ends."""
     try:
-        import fcntl
+        import fcntl  # POSIX only
     except ImportError:  # Windows
-        import msvcrt
+        import msvcrt  # Windows only
 
         handle.seek(0)
         msvcrt.locking(handle.fileno(), msvcrt.LK_NBLCK, 1)

@@ -90,7 +90,6 @@ class CalibrationRecord:
     details : dict
         Sensor normal, region, weighting, saturated pixels in the integral.
     """
-
     factor: float
     method: str
     reading: float

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .constants import K_LM_PER_W, SKYLIGHT_VERSION
+from .deprecation import warn_deprecated
 from .finite import json_text
 
 
@@ -110,7 +111,6 @@ def as_provenance(record, where):
     """
     if record is None or isinstance(record, Provenance):
         return record if record is not None else Provenance()
-    from .deprecation import warn_deprecated
 
     warn_deprecated(f"{where} with a dict of metadata", f"{where} with a core.provenance."
                     "Provenance", stacklevel=4)

@@ -23,6 +23,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..core.errors import SkylightError
+from ..core.limits import require_number
+from . import bracket_plan as bp
+from .bracket_plan import require_shutter
+from .camera import Camera
 from .manifest import MANIFEST_NAME, ManifestError
 from .meters import MeterError, MeterSettings, require_device_port
 from .session import CaptureSession, check_new_folder
@@ -38,7 +42,6 @@ class PlanSettings:
     ``names`` maps each shutter setting to the name the user knows it by (``--long-range`` on
     the command line, "Long from" in the panel), for the error messages.
     """
-
     kind: str = "dual-aperture"
     step_stops: float = 3.0
     aperture: float = 5.6
@@ -52,8 +55,6 @@ class PlanSettings:
     names: dict = field(default_factory=dict, compare=False)
 
     def _seconds(self, setting, index=None):
-        from .bracket_plan import require_shutter
-
         value = getattr(self, setting)
         name = self.names.get(setting, setting.replace("_", " "))
         if index is None:
@@ -61,8 +62,6 @@ class PlanSettings:
         return require_shutter(value[index], self.names.get(f"{setting}[{index}]", name))
 
     def _number(self, setting, limits, unit=""):
-        from ..core.limits import require_number
-
         name = self.names.get(setting, setting.replace("_", " "))
         return require_number(getattr(self, setting), name, *limits, unit)
 
@@ -70,8 +69,6 @@ class PlanSettings:
         """SkylightError naming the first setting that is not usable (before any camera): the
         shutter times, the step, the f-numbers and the filter density, each inside its range
         (``devices.bracket_plan``'s ``*_RANGE*``)."""
-        from . import bracket_plan as bp
-
         if self.kind not in PLAN_KINDS:
             raise SkylightError(f"plan {self.kind!r}: choose one of {', '.join(PLAN_KINDS)}")
         self._number("step_stops", bp.STEP_RANGE_STOPS, "stops")
@@ -87,8 +84,6 @@ class PlanSettings:
 
     def plan(self, shutter_labels):
         """The BracketPlan on the camera's ``shutter_labels``."""
-        from . import bracket_plan as bp
-
         if self.kind == "single-aperture":
             return bp.single_aperture_plan(shutter_labels, self.aperture,
                                            self._seconds("longest"), self._seconds("shortest"),
@@ -138,8 +133,6 @@ def run_capture(request, progress=None, cancel=None, prompt=None, camera=None):
         Any failure (``SessionCancelled`` for a cancel); the session, where one was made, keeps
         everything taken and can be resumed.
     """
-    from .camera import Camera
-
     notify = progress or (lambda event: None)
     folder = Path(request.folder)
     camera = camera if camera is not None else Camera(busy_retries=request.busy_retries)

@@ -12,7 +12,15 @@ import datetime as _dt
 import math
 from pathlib import Path
 
+from ..core import lighting
+from ..core.atomic import write_text
+from ..core.calibration import CalibrationRequest
+from ..core.deprecation import warn_deprecated
 from ..core.errors import SkylightError
+from ..core.fisheye import LensGeometry
+from ..core.fisheye import parse_lens_text as parse_lens
+from ..core.hdr.pipeline import AssembleOptions, assemble_hdr
+from ..core.site import Site
 from .session import CaptureSession
 
 _MERGE_SUFFIXES = (".jpg", ".jpeg", ".tif", ".tiff", ".png")
@@ -47,8 +55,6 @@ def calibration_reading(session):
 def write_exposure_list(session, frames):
     """``exposures.txt`` beside the frames: FILE EXPOSURE_S F_NUMBER ISO from the plan, for frames
     whose EXIF lacks them (the merge prefers EXIF)."""
-    from ..core.atomic import write_text
-
     iso = session.manifest.get("camera_settings", {}).get("iso") or 100
     lines = ["# exposures requested by the capture session (file, time [s], f-number, ISO)"]
     for record, path in zip(session.frames, frames):
@@ -99,9 +105,6 @@ def sky_from_session(folder, projection="equidistant", fov_deg=180.0, width=1024
     """
     report = report or (lambda step, text: None)
     if lens is not None:
-        from ..core.deprecation import warn_deprecated
-        from ..core.fisheye import parse_lens_text as parse_lens
-
         warn_deprecated("sky_from_session(lens='PROJECTION:FOV')",
                         "sky_from_session(projection=..., fov_deg=...)")
         projection, fov_deg = parse_lens(lens)
@@ -109,12 +112,6 @@ def sky_from_session(folder, projection="equidistant", fov_deg=180.0, width=1024
     if not session.complete:
         raise SkylightError(f"the session in {folder} is not complete ({len(session.missing)} "
                             "frame(s) missing); resume the capture first")
-    from ..core import lighting
-    from ..core.calibration import CalibrationRequest
-    from ..core.fisheye import LensGeometry
-    from ..core.hdr.pipeline import AssembleOptions, assemble_hdr
-    from ..core.site import Site
-
     frames = session_frames(session)
     exposures = write_exposure_list(session, frames)
     reading = calibration_reading(session)

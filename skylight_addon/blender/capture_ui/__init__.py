@@ -18,6 +18,7 @@ missing (Windows) the Capture panel says so and the Meter panel still works.
 import bpy
 from bpy.props import PointerProperty
 
+from ...devices.meters import list_ports
 from . import operators, panels, properties
 from .runtime import RUNTIME
 
@@ -29,8 +30,6 @@ def register_extra():
     bpy.types.WindowManager.skylight_capture_state = PointerProperty(
         type=properties.SkylightCaptureState)
     try:
-        from ...devices.meters import list_ports
-
         RUNTIME.ports = list_ports()
     except Exception:  # no pyserial, or no permission to list: "Find ports" reports it
         RUNTIME.ports = []

@@ -48,6 +48,7 @@ from ..errors import SkylightError
 from ..sky import perez
 from ..weather.sky_options import parse_sun_at, record_sun_instant
 from . import reinhart
+from ..solar import sun_position
 
 #: gendaymtx's dew point [deg C] (its precipitable water, exp(0.07 Td - 0.075) = 2.0 cm).
 DEW_POINT_C = 11.0
@@ -84,7 +85,6 @@ class SkyMatrix:
         where Ev > 0).
     notes : list of str
     """
-
     mf: int
     sky: np.ndarray
     sun_direction: np.ndarray
@@ -170,8 +170,6 @@ def sky_matrix(data, mf=1, ground_reflectance=0.2, site=None, progress=None,
     .. [1] G. Ward, gendaymtx(1), Radiance 5; R. Perez, R. Seals, J. Michalsky, Solar Energy
        50(3), 235-245, 1993.
     """
-    from ..solar import sun_position
-
     if "diffuse_horizontal_irradiance_w_m2" not in data.values:
         raise SkylightError(f"{data.path} has no diffuse horizontal irradiance; the annual sky "
                             "needs irradiances (an EPW, or a WEA of units 1 or 2)")

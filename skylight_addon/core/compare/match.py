@@ -37,11 +37,11 @@ References
 """
 
 import math
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
+from ..camera_view import camera_model
 from ..errors import SkylightError
 from ..fisheye import (
     FisheyeModel,
@@ -49,11 +49,11 @@ from ..fisheye import (
     describes_lens,
     fisheye_header_line,
     header_position,
-    parse_fisheye_header,
     parse_lens_spec,
     picture_model,
 )
 from ..fisheye.model import normalise
+from ..imageio import read_image
 
 #: Cycles' default sensor width [mm]; the matched camera sets it.
 SENSOR_WIDTH_MM = 36.0
@@ -79,7 +79,6 @@ class PhotoMatch:
     direction, up : (3,) float, optional
         The optical axis and a direction toward the top of the picture, scene axes.
     """
-
     photograph: str
     geometry: object = None
     position_m: tuple = None
@@ -110,8 +109,6 @@ def read_photograph_lens(photograph, geometry=None):
         When neither the header nor the options describe the lens, or the picture is
         mirrored.
     """
-    from ..imageio import read_image
-
     picture = read_image(photograph)
     geometry = geometry or LensGeometry()
     described = describes_lens(picture.header, picture.view)
@@ -135,7 +132,6 @@ class MatchedView:
     ``model`` is the photograph's geometry oriented as the camera looks (scene axes),
     ``position_m`` the camera's position [m]; ``pose`` says where they came from.
     """
-
     photograph: str
     model: FisheyeModel
     position_m: tuple
@@ -220,7 +216,6 @@ class CyclesLens:
         Largest distance between a pixel of the camera and the photograph's pixel of the same
         direction, inside the circle [px] (0 when ``resample`` is False).
     """
-
     camera_type: str
     width: int
     height: int
@@ -397,7 +392,7 @@ def onto_photograph(rgb, lens, model):
     """
     if not lens.resample:
         return rgb
-    from scipy.ndimage import map_coordinates
+    from scipy.ndimage import map_coordinates  # optional wheel (core.optional)
 
     row, col = lens.positions_of(model)
     inside = np.isfinite(row)
@@ -419,19 +414,7 @@ def matched_image(image):
     lens = CyclesLens.from_dict(match["cycles"])
     if not lens.resample:
         return image
-    from dataclasses import replace
-
-    from ..outputs.render import camera_model
-
     model = camera_model(image.view, lens.width, lens.height)
     aov = image.illuminance_pass
     return replace(image, rgb=onto_photograph(image.rgb, lens, model),
                    illuminance_pass=None if aov is None else onto_photograph(aov, lens, model))
-
-
-def model_of_record(record, width, height, axis, up):
-    """The photograph's geometry of a ``match`` record, oriented by ``axis`` and ``up``."""
-    model = parse_fisheye_header(record["fisheye"], int(width), int(height))
-    return model.with_orientation(axis=tuple(axis), up_hint=tuple(up),
-                                  source=f"matched to {Path(record['photograph']).name}")
-

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import SkylightError
 from ..fisheye import check_pixels, describes_lens, illuminance_lux, picture_model
+from ..imageio import read_image
 from ..photometry import luminance_cd_m2
 
 #: A render whose circle is farther than this from the captured one's gets a note [px].
@@ -38,7 +39,6 @@ class ComparedPicture:
     captured : bool
         True for the captured picture.
     """
-
     label: str
     path: str
     rgb: np.ndarray
@@ -109,8 +109,6 @@ def read_pictures(captured, simulated, labels=None, geometry=None):
     geometry : core.fisheye.LensGeometry, optional
         Lens options for the captured picture (else its header, or its detected circle).
     """
-    from ..imageio import read_image
-
     paths = [str(captured)] + [str(p) for p in simulated]
     if len(paths) < 2:
         raise SkylightError("give the captured picture and at least one simulated picture")

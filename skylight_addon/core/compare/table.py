@@ -2,7 +2,7 @@
 
 Rows: minimum, maximum, mean, median and standard deviation of the luminance [cd/m2] over the
 pixels of the image circle (every pixel counts once, as in the paper's table and in a render's
-summary, ``core.outputs.statistics.luminance_statistics``); a column per picture, and per
+summary, ``core.pictures.statistics.luminance_statistics``); a column per picture, and per
 picture and region. Written as CSV (``#`` lines first recording how it was made), JSON and a
 PNG of the table.
 
@@ -13,13 +13,16 @@ References
 """
 
 from dataclasses import dataclass, field
+import csv
+import io
 
 from PIL import Image, ImageDraw
 
 from ..atomic import write_json, write_text
 from ..finite import cell
-from ..outputs._draw import font, format_value
-from ..outputs.statistics import luminance_statistics
+from ..imageio.png import write_png
+from ..pictures.draw import font, format_value
+from ..pictures.statistics import luminance_statistics
 
 #: (key of luminance_statistics, the row's name), in the paper's order.
 ROWS = (("min_cd_m2", "Minimum"), ("max_cd_m2", "Maximum"), ("mean_cd_m2", "Mean"),
@@ -61,9 +64,6 @@ class Table:
 
     def csv_text(self, provenance):
         """The table as CSV (rows the statistics, a column per picture and region)."""
-        import csv
-        import io
-
         out = io.StringIO()
         out.writelines(line + "\n" for line in provenance.comment_lines())
         writer = csv.writer(out, lineterminator="\n")
@@ -148,8 +148,6 @@ def table_image(cells, title=None):
 def write_table(folder, table, provenance, title=None):
     """``table1.csv``, ``table1.json`` and ``table1.png`` of ``table`` in ``folder``; their
     paths."""
-    from ..imageio.png import write_png
-
     write_text(folder / "table1.csv", table.csv_text(provenance))
     write_json(folder / "table1.json", table.as_dict(), provenance=provenance)
     write_png(folder / "table1.png", table.image(title), provenance)

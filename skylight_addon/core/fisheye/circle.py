@@ -7,6 +7,7 @@ import numpy as np
 
 from ..errors import SkylightError
 from ..photometry import relative_luminance
+from ..optional import require
 
 
 @dataclass
@@ -92,10 +93,8 @@ def detect_circle(rgb, relative_threshold=1e-3):
     >>> print(f"{c.cx:.1f} {c.cy:.1f} {c.radius:.1f}")
     36.0 44.0 24.0
     """
-    from ..optional import require
-
     require("scipy", "Image circle detection")
-    from scipy import ndimage
+    from scipy import ndimage  # optional wheel (core.optional)
 
     y = relative_luminance(rgb)
     height, width = y.shape

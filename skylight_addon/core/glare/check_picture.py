@@ -1,7 +1,7 @@
 """The glare-source check picture: which pixels were taken as glare sources.
 
 Like evalglare's check file (-c), the picture is shown in grey (the logarithmic tone map of
-``core.outputs.tonemap``) with each source's pixels in a colour of its own, shaded by the grey
+``core.pictures.tonemap``) with each source's pixels in a colour of its own, shaded by the grey
 below so that the source keeps its texture; each source carries its number (1 is the source with
 the largest glare term), the task area is outlined in blue, the line of sight is marked with a
 cross, and a band below gives the indices. Small pictures are enlarged (nearest neighbour, pixels
@@ -13,11 +13,11 @@ import numpy as np
 
 from ..atomic import write_problem
 from ..errors import SkylightError
-from ..photometry import relative_luminance
 from ..imageio.png import write_png
+from ..photometry import relative_luminance
+from ..pictures.draw import font, format_value
+from ..pictures.tonemap import log_tone_map
 from ..provenance import as_provenance
-from ..outputs._draw import font, format_value
-from ..outputs.tonemap import log_tone_map
 
 #: Source colours (sRGB), repeated for more sources: distinct hues, all readable on grey.
 PALETTE = ((230, 40, 40), (40, 200, 60), (255, 215, 0), (30, 120, 255), (255, 130, 20),
@@ -27,7 +27,7 @@ TASK_COLOUR = (60, 110, 255)
 
 
 def _outline(mask):
-    from scipy import ndimage
+    from scipy import ndimage  # optional wheel (core.optional)
 
     return mask & ~ndimage.binary_erosion(mask, border_value=0)
 
@@ -49,7 +49,7 @@ def check_picture(rgb, result):
         number, the line of sight as a cross, the task area outlined, and two lines of the
         indices below.
     """
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw  # optional wheel (core.optional)
 
     grey = log_tone_map(np.repeat(relative_luminance(rgb)[..., None], 3, axis=-1))[..., 0]
     # the darkest lit level stays visible (dark grey), the surround of the image circle black

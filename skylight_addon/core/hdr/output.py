@@ -28,6 +28,9 @@ import numpy as np
 
 from ..atomic import check_writable, make_folder, write_json
 from ..errors import SkylightError
+from ..imageio import write_exr, write_hdr
+from ..imageio.png import write_png
+from ..provenance import Provenance
 
 #: Name of the saturation channel in EXR outputs and suffix of the mask sidecar.
 SATURATION_CHANNEL = "saturated"
@@ -72,9 +75,7 @@ def _capdate(metadata):
 def _write_mask_png(path, mask, overwrite, provenance):
     """The saturation mask as an 8-bit grey PNG (255 = saturated in every frame, its value a
     lower bound) with the merge's record in its text chunks (core/imageio/png.py)."""
-    from PIL import Image
-
-    from ..imageio.png import write_png
+    from PIL import Image  # optional wheel (core.optional)
 
     picture = Image.fromarray(np.where(mask, 255, 0).astype(np.uint8))  # 2-D uint8: grey "L"
     write_png(path, picture, provenance.with_settings(
@@ -120,9 +121,6 @@ def write_merged(out, rgb, saturated, record, view=None, command="", overwrite=F
     SkylightError
         For another suffix, an output that exists (without ``overwrite``) or cannot be written.
     """
-    from ..imageio import write_exr, write_hdr
-    from ..provenance import Provenance
-
     out = Path(out)
     suffix = out.suffix.lower()
     if suffix not in HDR_SUFFIXES + EXR_SUFFIXES:

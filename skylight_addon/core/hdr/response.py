@@ -31,9 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import write_json
-from ..provenance import Provenance
 from ..errors import SkylightError
 from ..optional import require
+from ..provenance import Provenance
 
 CHANNELS = ("red", "green", "blue")
 PROFILE_FORMAT = "skylight-camera-profile"
@@ -130,7 +130,7 @@ def solve_debevec(codes, log_exposures, smoothness=30.0, weights=None, levels=LE
         ln E_i of the samples.
     """
     require("scipy", "Camera response recovery")
-    import scipy.sparse as sp
+    import scipy.sparse as sp  # optional wheel (core.optional)
 
     z = np.asarray(codes, dtype=np.int64)
     b_j = np.asarray(log_exposures, dtype=np.float64)

@@ -8,21 +8,18 @@ horizontal illuminance equals the sky's diffuse plus direct horizontal illuminan
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from ..constants import K_LM_PER_W
 from ..errors import SkylightError
-from ..fisheye import (
-    FisheyeModel,
-    Projection,
-    default_normal,
-    geometry_header,
-    oriented,
-    solid_angle_density,
-)
+from ..fisheye import (FisheyeModel, Projection, default_normal, geometry_header, oriented,
+                       solid_angle_density, illuminance_lux)
+from ..imageio import write_exr, write_hdr
 from ..provenance import Provenance
 from ..sky.model import summary_levels
+from ..sky_specs import sky_model
 
 
 def _disk_samples(direction, diameter_deg, n_rings=48, n_phi=96):
@@ -171,20 +168,13 @@ def fisheye_picture(sky, width=1024, projection="equidistant", fov_deg=180.0,
 
 
 def sky_model_from_spec(spec, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
-    """The core.sky model of a ``cie:``, ``gensky:``, ``perez:``, ``epw:`` or ``wea:`` spec (as
-    core.lighting reads them)."""
-    from .. import lighting
-
-    prefix, _, argument = str(spec).strip().partition(":")
-    makers = {"cie": lighting.cie_model, "gensky": lighting.gensky_model,
-              "perez": lighting.perez_model, "epw": lighting.weather_file_model("epw"),
-              "wea": lighting.weather_file_model("wea")}
-    maker = makers.get(prefix.strip().lower())
-    if maker is None or not argument.strip():
+    """The core.sky model of a ``cie:``, ``gensky:``, ``perez:``, ``epw:`` or ``wea:`` spec
+    (``core.sky_specs``)."""
+    model = sky_model(spec, site, when, diffuse_horizontal_lux, zenith_luminance)
+    if model is None:
         raise SkylightError(f"a fisheye picture can be made of cie:, gensky:, perez:, epw: and "
                             f"wea: skies, not {spec!r}")
-    return maker(argument.strip().strip('"').strip("'"), site, when, diffuse_horizontal_lux,
-                 zenith_luminance)
+    return model
 
 
 def write_sky_fisheye(path, spec, site, when, diffuse_horizontal_lux=None,
@@ -240,11 +230,6 @@ def write_sky_fisheye(path, spec, site, when, diffuse_horizontal_lux=None,
         For another suffix, a spec that is no analytic sky, or a file that exists (without
         ``overwrite``) or cannot be written.
     """
-    from pathlib import Path
-
-    from ..fisheye import illuminance_lux
-    from ..imageio import write_exr, write_hdr
-
     sky = sky_model_from_spec(spec, site, when, diffuse_horizontal_lux, zenith_luminance)
     rgb, model, settings = fisheye_picture(sky, width, projection, fov_deg, view, north_deg)
     provenance = Provenance.of(command, spec, site, when, settings={

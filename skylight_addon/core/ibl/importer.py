@@ -42,6 +42,8 @@ from ..image_limits import check_texture_width
 from ..imageio import read_image, write_exr
 from ..imageio.png import write_png
 from ..optional import require
+from ..pictures.statistics import luminance_statistics
+from ..pictures.tonemap import log_tone_map
 from ..photometry import luminance_cd_m2, relative_luminance
 from ..provenance import Provenance
 from ..solar import sun_position
@@ -417,8 +419,6 @@ def interior_statistics(model, rgb, lum, omega):
     >>> print(f"{stats['illuminance_lux']['horizontal_up']:.2f}")
     562.35
     """
-    from ..outputs.statistics import luminance_statistics
-
     inside = omega > 0
     stats = luminance_statistics(lum, inside)
     stats["solid_angle_mean_cd_m2"] = float(np.sum(lum * omega) / np.sum(omega))
@@ -490,9 +490,7 @@ def preview_image(result, size=512):
         When Pillow, which draws it, is not installed.
     """
     require("PIL", "The import preview")
-    from PIL import Image, ImageDraw  # Pillow is optional: only previews need it
-
-    from ..outputs.tonemap import log_tone_map
+    from PIL import Image, ImageDraw  # optional wheel (core.optional): only previews need it
 
     m = result.working_model or result.model
     rgb = result.rgb
@@ -607,7 +605,7 @@ def write_import(result, out_dir, overwrite=False, texture_name="sky_texture.exr
         folder), or Pillow is not installed.
     """
     require("PIL", "The import preview")
-    from PIL import Image  # Pillow is optional: only previews need it
+    from PIL import Image  # optional wheel (core.optional): only previews need it
 
     paths = import_output_paths(out_dir, overwrite, texture_name)
     tex = result.lighting.texture

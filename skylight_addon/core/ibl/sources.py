@@ -34,8 +34,9 @@ import numpy as np
 from ..constants import K_LM_PER_W
 from ..equirect import angles_from_direction
 from ..errors import SkylightError
-from ..limits import require_number, require_positive
 from ..fisheye import default_normal
+from ..limits import require_between, require_number, require_positive
+from ..optional import require
 from ..photometry import relative_luminance
 from ..world import SunLamp
 
@@ -146,8 +147,7 @@ def percentile_threshold(lum_cd_m2, omega_sr, fraction=DEFAULT_PERCENTILE,
     >>> percentile_threshold([5000.0, 100.0], [1.0, 1.0], 0.05, fill_luminance_cd_m2=10.0)
     5000.0
     """
-    if not 0 < fraction < 1:
-        raise SkylightError(f"source percentile must be between 0 and 1, got {fraction}")
+    fraction = require_between(fraction, "the source percentile", 0.0, 1.0)
     lum = np.asarray(lum_cd_m2, dtype=np.float64).ravel()
     om = np.asarray(omega_sr, dtype=np.float64).ravel()
     keep = om > 0
@@ -225,9 +225,7 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
         threshold = percentile_threshold(np.where(valid, lum, 0), omega, percentile,
                                          fill_luminance_cd_m2)
     else:
-        threshold = float(threshold_cd_m2)
-        if not threshold > 0:
-            raise SkylightError(f"source threshold must be positive, got {threshold} cd/m2")
+        threshold = threshold_cd_m2  # checked above
     n = default_normal(model) if normal is None else np.asarray(normal, dtype=np.float64)
     e_image = K_LM_PER_W * float(np.sum(y * np.clip(moment @ n, 0, None)))
     over = valid & (lum > threshold)
@@ -236,10 +234,8 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
     sources = []
     idx = np.flatnonzero(over.ravel())
     if idx.size:
-        from ..optional import require
-
         require("scipy", "Source extraction")
-        from scipy.spatial import cKDTree
+        from scipy.spatial import cKDTree  # optional wheel (core.optional)
 
         m_flat = moment.reshape(-1, 3)[idx]
         dirs = m_flat / np.linalg.norm(m_flat, axis=1, keepdims=True)

@@ -13,11 +13,14 @@ rotation or mirror that would fit.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from ..equirect import angles_from_direction
 from ..errors import SkylightError
+from ..optional import require
+from ..sky.levels import direct_normal_illuminance
 from ..world import SunLamp
 
 #: Largest accepted angle between the extracted and the computed sun [degrees].
@@ -69,10 +72,8 @@ def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3,
     SkylightError
         Without scipy.
     """
-    from ..optional import require
-
     require("scipy", "Saturated sun detection")
-    from scipy import ndimage
+    from scipy import ndimage  # optional wheel (core.optional)
 
     lum = np.where(omega_sr > 0, lum_cd_m2, 0.0)
     peak = float(lum.max())
@@ -98,8 +99,6 @@ def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3,
 def load_saturation_mask(image, shape):
     """The merge's saturation mask: EXR channel ``saturated`` or the ``STEM.saturated.png``
     sidecar (None when neither exists)."""
-    from pathlib import Path
-
     for key, plane in getattr(image, "channels", {}).items():
         if key == "saturated" or key.endswith(".saturated"):
             return np.asarray(plane) > 0.5
@@ -107,10 +106,8 @@ def load_saturation_mask(image, shape):
     if path.name:
         sidecar = path.with_name(path.stem + ".saturated.png")
         if sidecar.is_file():
-            from ..optional import require
-
             require("PIL", "Reading the saturation mask")
-            from PIL import Image
+            from PIL import Image  # optional wheel (core.optional)
 
             mask = np.asarray(Image.open(sidecar).convert("L")) > 127
             if mask.shape != tuple(shape):
@@ -123,8 +120,6 @@ def load_saturation_mask(image, shape):
 
 def clear_sky_max_normal_lux(sun_zenith_deg, day_of_year=None):
     """Clear-sky direct normal illuminance for the sun's altitude, turbidity 2 [lx]."""
-    from ..sky.levels import direct_normal_illuminance
-
     return float(direct_normal_illuminance(sun_zenith_deg, turbidity=CLEAR_SKY_TURBIDITY,
                                            day_of_year=day_of_year))
 

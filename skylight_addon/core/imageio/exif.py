@@ -86,7 +86,7 @@ def read_exif(path):
         As `exif_facts`; all None for a file OpenImageIO cannot open (a camera's raw format it
         does not read, say).
     """
-    import OpenImageIO as oiio
+    import OpenImageIO as oiio  # optional: Blender ships it, a plain Python may lack it
 
     image = oiio.ImageInput.open(str(path))
     if image is None:

@@ -32,7 +32,7 @@ def png_metadata(provenance=None):
     ----------
     .. [1] W3C, "Portable Network Graphics (PNG) Specification (Third Edition)", section 11.3.3.
     """
-    from PIL.PngImagePlugin import PngInfo
+    from PIL.PngImagePlugin import PngInfo  # optional wheel (core.optional)
 
     info = PngInfo()
     for keyword, text in (provenance or Provenance()).png_text_chunks().items():

@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from ..annual.reinhart import patch_of_direction
+from ..optional import require
 
 #: The residual's full-colour end [-] (ln 1.4 = 0.34).
 RESIDUAL_RANGE = math.log(1.4)
@@ -157,10 +158,8 @@ def fit_figure(photo, model, label, size=256):
     SkylightError
         Without Pillow (``core.optional.require``).
     """
-    from ..optional import require
-
     require("PIL", "The fit figure")
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw  # optional wheel (core.optional)
 
     a, b, (lo, hi) = luminance_domes(photo, model, size)
     c = residual_dome(photo, model, size)
@@ -199,9 +198,7 @@ def residual_figure(photo, model, size=256):
     SkylightError
         Without Pillow (``core.optional.require``).
     """
-    from ..optional import require
-
     require("PIL", "The residual map")
-    from PIL import Image
+    from PIL import Image  # optional wheel (core.optional)
 
     return Image.fromarray(np.clip(residual_dome(photo, model, size), 0, 255).astype(np.uint8))

@@ -44,7 +44,7 @@ from ..sky.levels import diffuse_to_zenith_ratio_sr
 from ..sky.perez import (BRIGHTNESS_LIMITS, CLEARNESS_BIN_EDGES, CLEARNESS_LIMITS,
                          clearness_bin, distribution_coefficients)
 from .candidates import CANDIDATES, intermediate_relative
-from .observation import PATCHES
+from .observation import PATCHES, observe
 
 #: What the ranking can be by.
 RANK_BY = ("rms_log", "rms_relative_luminance")
@@ -337,7 +337,7 @@ def _free_coefficients(obs, start, terms, sun_zenith):
     """The five Perez coefficients fitted freely from ``start`` (scipy's least_squares on the
     log ratios); None without scipy."""
     try:  # scipy is optional: the (eps, Delta) fit stands without it
-        from scipy.optimize import least_squares
+        from scipy.optimize import least_squares  # optional wheel (core.optional)
     except ImportError:
         return None
     photo = obs.patch_lum[obs.valid]
@@ -425,8 +425,6 @@ def fit_sky(image, options=None, rank_by="rms_log", perez=True):
     SkylightError
         For an unknown ``rank_by``, a picture `observe` refuses, or no pattern fitted.
     """
-    from .observation import observe
-
     if rank_by not in RANK_BY:
         raise SkylightError(f"rank by {rank_by!r}: use one of {', '.join(RANK_BY)}")
     obs = observe(image, options)

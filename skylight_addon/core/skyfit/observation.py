@@ -37,8 +37,11 @@ from ..fisheye import LensGeometry, check_pixels, describes_lens, illuminance_lu
 from ..fisheye.working import circle_box, working_picture
 from ..ibl.sources import extract_sources
 from ..ibl.sun import load_saturation_mask, saturated_plateau
+from ..imageio import read_image
 from ..limits import require_number
+from ..optional import require
 from ..photometry import luminance_cd_m2
+from ..solar import sun_position
 
 #: The picture is reduced to about this many pixels across its image circle.
 FIT_DIAMETER_PX = 256
@@ -164,8 +167,6 @@ class Observation:
 
 
 def _read(image):
-    from ..imageio import read_image
-
     if isinstance(image, (str, Path)):
         return read_image(image)
     return image
@@ -220,10 +221,8 @@ def _reduce_mask(mask, working, shape):
 
 
 def _read_mask(path, shape):
-    from ..optional import require
-
     require("PIL", "Reading the obstruction mask")
-    from PIL import Image
+    from PIL import Image  # optional wheel (core.optional)
 
     if not Path(path).is_file():
         raise SkylightError(f"mask picture {path} does not exist; check the path")
@@ -245,8 +244,6 @@ def _find_sun(model, rgb, lum, omega, sky, options, saturated):
         sun.direction = direction_from_angles(90.0 - options.sun[0], options.sun[1])
         sun.found_by = "given"
     elif options.site is not None and options.when is not None:
-        from ..solar import sun_position
-
         pos = sun_position(options.when, options.site.latitude, options.site.longitude,
                            getattr(options.site, "elevation", 0.0))
         sun.direction = np.asarray(pos.direction, dtype=np.float64).reshape(3)

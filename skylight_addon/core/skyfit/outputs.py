@@ -6,6 +6,7 @@ from pathlib import Path
 
 from ..atomic import check_new_folder, check_writable, make_folder, write_json
 from ..errors import SkylightError
+from ..imageio.png import write_png
 from ..provenance import Provenance
 from .figures import fit_figure, residual_figure
 
@@ -78,8 +79,6 @@ def write_fit(result, out_dir, command="", overwrite=False, inputs=()):
     SkylightError
         For the checks of `fit_output_paths`, or an output that cannot be written.
     """
-    from ..imageio.png import write_png
-
     obs = result.observation
     paths = fit_output_paths(out_dir, [obs.image, *inputs], overwrite)
     document = result.as_dict()

@@ -23,6 +23,7 @@ import numpy as np
 from ..errors import SkylightError
 from ..limits import require_number
 from ..sky.perez import PerezSky, parse_water
+from ..solar import sun_position
 from .data import format_offset
 from .epw import read_epw
 from .sky_options import SUN_AT, closure_check, parse_sun_at, sun_at_instant, water_statement
@@ -306,8 +307,6 @@ def weather_model(kind, argument, site, when):
     SkylightError
         Without a time, or for anything `record_sky` and `parse_weather_spec` refuse.
     """
-    from ..solar import sun_position
-
     path, ground, levels, extra = _parse_weather_spec(kind, argument)
     data = load_weather(path, kind)
     if when is None:
@@ -408,8 +407,6 @@ def weather_hours(data, site=None):
         One per record, in file order, with its hour of the year, interval, sun altitude [deg] and
         whether a Perez sky exists for it.
     """
-    from ..solar import sun_position
-
     site = site or data.site
     instants = [data.sun_instant(i) for i in range(len(data))]
     altitude = 90.0 - np.atleast_1d(sun_position(instants, site.latitude, site.longitude,
