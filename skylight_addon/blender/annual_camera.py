@@ -28,8 +28,14 @@ of every pixel apart:
   0.6 times as large, in the same time;
 * each indirect sun (a patch centre) is a Sun lamp of 0.533 degrees that camera rays do not see
   (so it lights the sensors only after a bounce: the indirect part), of strength
-  ``SUN_STRENGTH_W_M2`` (the coefficient is divided by it); Cycles' light tree shares the light
-  samples among the suns.
+  ``SUN_STRENGTH_W_M2`` (the coefficient is divided by it). The light samples are shared among
+  the suns by Cycles' light distribution (in proportion to their power: evenly), not by its
+  light tree: with the office's 86 suns the tree made a camera path cost about 4 times as
+  much (75,000 against 300,000 paths per second and thread at 64 to 4,096 sensors) for 0.67
+  times the variance of the hourly illuminance (40.8 against 49.8 lx rms per hour and
+  sensor over three seeds), so that at equal time the distribution's noise is the smaller;
+  the light samples' share of a sun is then independent of the shading point's normal,
+  which changes the noise, not the mean.
 
 The camera's first hit is the path's first bounce, where the bake's white patch is its zeroth,
 so the render's bounce limits are the bake's less one: the same paths.
@@ -206,6 +212,7 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
         obj.lightgroup = name
         groups.append(name)
     cycles = scene.cycles
+    cycles.use_light_tree = False  # module docstring: the light tree's cost per sun
     for attribute in ("max_bounces", "diffuse_bounces", "glossy_bounces",
                       "transmission_bounces"):
         setattr(cycles, attribute, max(0, getattr(cycles, attribute) - 1))

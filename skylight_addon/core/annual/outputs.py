@@ -41,6 +41,15 @@ def _npz(path, arrays):
             np.savez_compressed(handle, **arrays)
 
 
+def _lux_cells(row):
+    """One record's illuminances [lx] as cells of 4 significant digits (``core.finite.cell``),
+    formatted in one operation where all are finite (a year at 4,096 sensors: 6 s against 62 s
+    cell by cell)."""
+    if np.isfinite(row).all():
+        return ",".join(["%.4g"] * len(row)) % tuple(row.tolist())
+    return ",".join(cell(v, ".4g") for v in row)
+
+
 def write_annual_outputs(folder, provenance, records, sensors, hourly, per_sensor, grid,
                          coefficients, sky, summary):
     """Write ``ANNUAL_FILES`` into ``folder`` (module docstring); returns metrics.json's dict.
@@ -67,7 +76,7 @@ def write_annual_outputs(folder, provenance, records, sensors, hourly, per_senso
               + "\n")
     for month, day, hour, row in zip(records["month"], records["day"], records["start_hour"],
                                      hourly.total):
-        out.write(f"{month},{day},{hour:g}," + ",".join(cell(v, ".4g") for v in row) + "\n")
+        out.write(f"{month},{day},{hour:g}," + _lux_cells(row) + "\n")
     write_text(folder / "annual.csv", out.getvalue())
     names = list(per_sensor)
     out = io.StringIO()
