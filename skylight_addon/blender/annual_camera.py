@@ -61,7 +61,7 @@ from mathutils import Vector
 from ..core.annual import reinhart
 from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SUN_ANGULAR_DIAMETER_DEG
 from ..core.errors import SkylightError
-from ..core.imageio.exr import read_exr
+from ..core.imageio.exr_scanlines import read_scanline_exr
 from ..core.sun_path import site_to_world
 from . import sensors
 from .annual_rays import MIN_SIDE, compile_shader, measurement_pixels
@@ -118,9 +118,10 @@ def _group_name(kind, index):
     return f"{kind}{index:05d}"
 
 
-def _dome_mesh(mf, patch, centre, radius, north_offset_deg):
-    """The triangles of ``patch`` on a sphere of ``radius`` about ``centre`` [m], facing in."""
-    low, high, start, end = (float(b[patch]) for b in reinhart.patch_bounds_deg(mf))
+def _dome_mesh(bounds, patch, centre, radius, north_offset_deg):
+    """The triangles of ``patch`` on a sphere of ``radius`` about ``centre`` [m], facing in;
+    ``bounds``: ``reinhart.patch_bounds_deg`` of the sky's subdivision."""
+    low, high, start, end = (float(b[patch]) for b in bounds)
     rows = max(1, math.ceil((high - low) / DOME_STEP_DEG))
     columns = max(3, math.ceil((end - start) / DOME_STEP_DEG))
     altitude = np.radians(np.linspace(low, high, rows + 1))
@@ -185,8 +186,9 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
     centre = np.asarray(points, dtype=np.float64).reshape(-1, 3).mean(axis=0)
     radius = max(MIN_DOME_RADIUS_M, DOME_RADIUS_FACTOR * _scene_size(scene))
     groups = []
+    bounds = reinhart.patch_bounds_deg(mf)
     for patch in range(reinhart.patch_count(mf)):
-        mesh = _dome_mesh(mf, patch, centre, radius, north_offset_deg)
+        mesh = _dome_mesh(bounds, patch, centre, radius, north_offset_deg)
         mesh.materials.append(material)
         obj = bpy.data.objects.new(mesh.name, mesh)
         scene.collection.objects.link(obj)
@@ -222,6 +224,7 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
         settings.media_type = "MULTI_LAYER_IMAGE"
     settings.file_format = "OPEN_EXR_MULTILAYER"
     settings.color_depth = "32"
+    settings.exr_codec = "NONE"  # read by core.imageio.exr_scanlines: any number of channels
     camera = bpy.data.cameras.new(NAME)
     camera.type = "CUSTOM"
     camera.custom_mode = "INTERNAL"
@@ -249,25 +252,34 @@ def _render_groups(scene, groups, points, normals):
         scene.render.filepath = path
         with blender_stdout_to("devnull"):
             bpy.ops.render.render(write_still=True, scene=scene.name)
-        channels, _ = read_exr(path)
+        channels = read_scanline_exr(path)
     finally:
         if os.path.exists(path):
             os.remove(path)
         os.rmdir(folder)
+    passes = _group_passes(channels)
     weights = np.asarray(LUMINANCE_WEIGHTS)
     rows = np.empty((len(groups), count))
     for g, name in enumerate(groups):
-        rgb = np.stack([_channel(channels, name, c) for c in "RGB"], axis=-1)[::-1]
+        if name not in passes or len(passes[name]) != 3:
+            raise SkylightError(f"the render wrote no pass for light group {name}; run the "
+                                "annual job with --method bake on this Blender")
+        rgb = np.stack([passes[name][c] for c in "RGB"], axis=-1)[::-1]
         rows[g] = K_LM_PER_W * (rgb.reshape(-1, 3)[:count].astype(np.float64) @ weights)
     return rows
 
 
-def _channel(channels, group, component):
+def _group_passes(channels):
+    """The light groups' passes among the render's ``channels`` (``...Combined_GROUP.C``): a
+    dict of group -> component -> values, found in one look at each channel's name (a search
+    per group took seconds with the 3,000 groups of MF 4)."""
+    passes = {}
     for key, values in channels.items():
-        if key.endswith(f"Combined_{group}.{component}"):
-            return values
-    raise SkylightError(f"the render wrote no pass for light group {group}; run the annual job "
-                        "with --method bake on this Blender")
+        head, marker, tail = key.rpartition("Combined_")
+        group, dot, component = tail.rpartition(".")
+        if marker and dot and component in "RGB" and len(component) == 1:
+            passes.setdefault(group, {})[component] = values
+    return passes
 
 
 def hemisphere_coefficients(scene, mf, sun_directions, points, normals, north_offset_deg):
