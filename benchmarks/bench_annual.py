@@ -15,11 +15,13 @@ The office's 4 x 4 m workplane is split into n x n sensors (n = 8, 32 and 64: 64
 
 Printed for each: wall time, peak memory (the resident memory of the process and all its
 children, sampled every 0.1 s: Dask's workers, Radiance's processes), the agreement between
-them (sDA and ASE in points, the largest DA difference per sensor) and the ratio.
+them (sDA and ASE in points, the largest DA difference per sensor), the ratio, the load
+average before and after, and the same as a row of the manual's table (docs/annual.md).
 
     python -m benchmarks annual
     SKYLIGHT_BENCH_ANNUAL="8:1,32:1" python -m benchmarks annual   # n:MF pairs, a subset
     SKYLIGHT_BENCH_SAMPLES=256 python -m benchmarks annual          # fewer samples
+    SKYLIGHT_BENCH_BAKES=0 python -m benchmarks annual              # no bake method run
 """
 
 import os
@@ -42,6 +44,8 @@ AD = 4096
 CASES = ((8, 1), (32, 1), (64, 1), (8, 4), (32, 4), (64, 4))
 #: Side of the workplane split [m] (the office's 4 x 4 m workplane).
 SIDE_M = 4.0
+#: Whether the smallest size also runs the bake method (SKYLIGHT_BENCH_BAKES=0: not).
+BAKES = os.environ.get("SKYLIGHT_BENCH_BAKES", "1") != "0"
 
 
 class PeakMemory:
@@ -136,6 +140,11 @@ def _agreement(npz, total, direct):
             f"within {100 * np.max(np.abs(ours['da'] - theirs['da'])):.1f} points")
 
 
+def _load():
+    """The 1-minute load average, or "?" where the system has none."""
+    return f"{os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else "?"
+
+
 def _cases():
     text = os.environ.get("SKYLIGHT_BENCH_ANNUAL")
     if not text:
@@ -153,18 +162,25 @@ def main():
         with tempfile.TemporaryDirectory() as folder:
             folder = Path(folder)
             blend = office_grid(folder, side)
-            methods = ("render", "bake") if side == smallest else ("render",)
+            load_before = _load()
+            methods = ("render", "bake") if side == smallest and BAKES else ("render",)
             runs = {m: _skylight(blend, EPW, folder / m, mf, m) for m in methods}
             npz = np.load(folder / "render" / "annual.npz")
             radiance_s, radiance_peak, total, direct = _radiance(npz, EPW, folder, mf, cpus)
+            load = f"{load_before}-{_load()}"
             label = (f"annual sDA/ASE, office {side * side} sensors, MF {mf}, {SAMPLES} samples "
-                     f"({cpus} CPUs)")
+                     f"({cpus} CPUs, load {load})")
             for method, (seconds, peak, result) in runs.items():
                 method_npz = np.load(folder / method / "annual.npz")
                 tasks = result["summary"]["seconds"]
+                agreement = _agreement(method_npz, total, direct)
                 print(f"  skylight {method}: {seconds:.1f} s, peak {peak / 2**20:.0f} MiB, "
                       f"tasks {', '.join(f'{k} {v:.1f} s' for k, v in tasks.items())}; "
-                      f"{_agreement(method_npz, total, direct)}", flush=True)
+                      f"{agreement}", flush=True)
+                print(f"  | load {load} | {method} | {side * side:,} | {mf} | {seconds:.1f} s, "
+                      f"{peak / 2**20:.0f} MiB | {radiance_s:.1f} s, "
+                      f"{radiance_peak / 2**20:.0f} MiB | {radiance_s / seconds:.2f} | "
+                      f"{agreement} |", flush=True)
             print(f"  Radiance: {radiance_s:.1f} s, peak {radiance_peak / 2**20:.0f} MiB",
                   flush=True)
             report(label, runs["render"][0], "Radiance 5-phase", radiance_s)

@@ -67,8 +67,10 @@ from . import sensors
 from .annual_rays import MIN_SIDE, compile_shader, measurement_pixels
 from .console import blender_stdout_to
 
-#: Most sensors in one render (the shader holds their points and normals as arrays).
-MAX_SENSORS_PER_RENDER = 1024
+#: Most sensors in one render (the shader holds their points and normals as arrays: 0.09 s to
+#: compile at 4,096). Each render pays the scene's set-up again (3 s with the 3,047 light
+#: groups of MF 4); a 64 x 64 picture at MF 4 is 150 MB of passes.
+MAX_SENSORS_PER_RENDER = 4096
 #: The dome's radius in sizes of the scene's bounding box (at least ``MIN_DOME_RADIUS_M``).
 DOME_RADIUS_FACTOR = 1000.0
 MIN_DOME_RADIUS_M = 1000.0
