@@ -7,9 +7,9 @@ import pytest
 
 oiio = pytest.importorskip("OpenImageIO")
 
-from skylight_addon.core.errors import SkylightError  # noqa: E402
-from skylight_addon.core.imageio.exr import read_exr  # noqa: E402
-from skylight_addon.core.imageio.exr_scanlines import read_scanline_exr  # noqa: E402
+from skylight_addon.core.errors import SkylightError
+from skylight_addon.core.imageio.exr import read_exr
+from skylight_addon.core.imageio.exr_scanlines import read_scanline_exr
 
 
 def _spec(width, height, names, kind, compression="none", part=None):

@@ -277,7 +277,7 @@ def _group_passes(channels):
     per group took seconds with the 3,000 groups of MF 4)."""
     passes = {}
     for key, values in channels.items():
-        head, marker, tail = key.rpartition("Combined_")
+        _, marker, tail = key.rpartition("Combined_")
         group, dot, component = tail.rpartition(".")
         if marker and dot and component in "RGB" and len(component) == 1:
             passes.setdefault(group, {})[component] = values
