@@ -64,6 +64,50 @@ def test_open_sensors_against_exact_integrals():
     assert np.all(sun_a == 0.0)
 
 
+def test_many_suns_against_a_lit_plane():
+    """300 indirect suns (more than Cycles keeps light groups of light samples apart, 256:
+    they go in renders of ``MAX_SUN_GROUPS``) over a white diffuse plane of albedo 0.8 seen by
+    sensors facing down: a sun of altitude a lights the plane with sin(a) lx per lx of normal
+    illuminance, whose radiance 0.8 sin(a) / pi fills the sensor's view, so its coefficient is
+    exactly 0.8 sin(a). Each sun's ratio to it (the mean of 16 sensors) within 6 %, and the
+    mean ratio within 2 % over the first 255 suns and over the last 45 (a sun past Cycles'
+    256 groups had 0 in its own pass and lit another's)."""
+    from skylight_addon.blender.annual_camera import MAX_SUN_GROUPS, hemisphere_coefficients
+    from skylight_addon.blender.render_setup import configure_measurement_render
+    from skylight_addon.core.annual import reinhart
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    configure_measurement_render(scene, 1024, seed=3, threads=1)
+    mesh = bpy.data.meshes.new("plane")
+    half = 1.0e4
+    mesh.from_pydata([(-half, -half, 0.0), (half, -half, 0.0), (half, half, 0.0),
+                      (-half, half, 0.0)], [], [(0, 1, 2, 3)])
+    material = bpy.data.materials.new("white")
+    if bpy.app.version < (5, 0, 0):
+        material.use_nodes = True
+    bsdf = material.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Base Color"].default_value = (0.8, 0.8, 0.8, 1.0)
+    bsdf.inputs["Roughness"].default_value = 1.0
+    for name in ("Specular IOR Level", "Coat Weight", "Sheen Weight"):
+        if name in bsdf.inputs:
+            bsdf.inputs[name].default_value = 0.0
+    mesh.materials.append(material)
+    scene.collection.objects.link(bpy.data.objects.new("plane", mesh))
+    directions = reinhart.patch_directions(2)
+    directions = directions[directions[:, 2] > math.sin(math.radians(10.0))][:300]
+    assert len(directions) == 300 > MAX_SUN_GROUPS
+    points = np.array([[x, y, 1.0] for x in (0.0, 3.0) for y in (0.0, 3.0)] * 4)
+    normals = np.tile([0.0, 0.0, -1.0], (len(points), 1))
+    _, suns = hemisphere_coefficients(scene, 1, directions, points, normals, 0.0)
+    exact = 0.8 * directions[:, 2]
+    ratio = (suns / exact[:, None]).mean(axis=1)
+    print(f"ratio to 0.8 sin(a): {ratio.min():.4f} to {ratio.max():.4f}")
+    assert np.all(np.abs(ratio - 1.0) <= 0.06)
+    for part in (slice(0, MAX_SUN_GROUPS), slice(MAX_SUN_GROUPS, None)):
+        assert ratio[part].mean() == pytest.approx(1.0, abs=0.02)
+
+
 @pytest.mark.slow
 def test_office_against_the_bakes(tmp_path):
     """The sample office at 4 sensors: the hourly sky illuminance (sky matrix x coefficients)

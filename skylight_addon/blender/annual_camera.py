@@ -76,6 +76,12 @@ DOME_RADIUS_FACTOR = 1000.0
 MIN_DOME_RADIUS_M = 1000.0
 #: Largest side of the dome's triangles [deg].
 DOME_STEP_DEG = 3.0
+#: Most suns in one render: Cycles keeps a light sample's light group in 8 bits (a sun
+#: whose group is the 257th or later in the view layer lit the pass of another group at MF 2
+#: and 4), so the suns' groups are listed first and a year's suns go in renders of at most
+#: this many, the sky patches (whose light the paths find by their own rays, not by light
+#: samples: any number of groups) with the first.
+MAX_SUN_GROUPS = 255
 #: Strength of each indirect sun [W/m2] (it only scales the render's values).
 SUN_STRENGTH_W_M2 = 0.05
 #: Name of everything made here.
@@ -172,8 +178,9 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
     """Set the worker's copy of ``scene`` up for the hemisphere render: black world, every lamp
     off (``annual_bake`` did), sensor grids hidden, the dome's patches and the indirect suns
     ``sun_directions`` (site axes) each in its light group, the bounce limits one less, a box
-    filter of one pixel, a multilayer EXR; then the camera. Returns the light groups' names in
-    the order of the coefficients' rows: the patches 0..N, then the suns."""
+    filter of one pixel, an uncompressed multilayer EXR; then the camera. Returns the
+    patches' and the suns' objects, each set to its light group (named by
+    :func:`_group_name`), which :func:`_use_groups` lists in the view layer for a render."""
     for grid in sensors.sensor_grids(scene):
         grid.hide_render = True
     world = bpy.data.worlds.new(NAME)
@@ -183,22 +190,19 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
         "ShaderNodeBackground")
     background.inputs["Strength"].default_value = 0.0
     scene.world = world
-    layer = scene.view_layers[0]
     material = _emission_material()
     centre = np.asarray(points, dtype=np.float64).reshape(-1, 3).mean(axis=0)
     radius = max(MIN_DOME_RADIUS_M, DOME_RADIUS_FACTOR * _scene_size(scene))
-    groups = []
+    patches, suns = [], []
     bounds = reinhart.patch_bounds_deg(mf)
     for patch in range(reinhart.patch_count(mf)):
         mesh = _dome_mesh(bounds, patch, centre, radius, north_offset_deg)
         mesh.materials.append(material)
         obj = bpy.data.objects.new(mesh.name, mesh)
         scene.collection.objects.link(obj)
-        name = _group_name("p", patch)
-        layer.lightgroups.add(name=name)
-        obj.lightgroup = name
+        obj.lightgroup = _group_name("p", patch)
         obj.visible_shadow = False  # an emitter at the horizon must not shade the ground's
-        groups.append(name)
+        patches.append(obj)
     directions = site_to_world(np.asarray(sun_directions, dtype=np.float64).reshape(-1, 3),
                                north_offset_deg)
     for index, direction in enumerate(directions):
@@ -211,10 +215,8 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
         obj.rotation_quaternion = Vector(tuple(direction)).to_track_quat("Z", "Y")
         obj.visible_camera = False
         scene.collection.objects.link(obj)
-        name = _group_name("s", index)
-        layer.lightgroups.add(name=name)
-        obj.lightgroup = name
-        groups.append(name)
+        obj.lightgroup = _group_name("s", index)
+        suns.append(obj)
     cycles = scene.cycles
     cycles.use_light_tree = False  # module docstring: the light tree's cost per sun
     for attribute in ("max_bounces", "diffuse_bounces", "glossy_bounces",
@@ -235,7 +237,30 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
     holder = bpy.data.objects.new(NAME, camera)
     scene.collection.objects.link(holder)
     scene.camera = holder
-    return groups
+    return patches, suns
+
+
+def _use_groups(scene, patches, suns, chunk):
+    """Render the suns ``chunk`` (a slice of ``suns``), and the patches with the first chunk
+    only: the view layer lists their light groups, the suns' first (module docstring), and
+    every other source is left out of the render. Returns the groups' names in the order of
+    the coefficients' rows."""
+    layer = scene.view_layers[0]
+    while len(layer.lightgroups):
+        layer.lightgroups.remove(layer.lightgroups[0])
+    shown = suns[chunk]
+    with_patches = chunk.start == 0
+    for obj in suns:
+        obj.hide_render = True
+    for obj in shown:
+        obj.hide_render = False
+        layer.lightgroups.add(name=obj.lightgroup)
+    for obj in patches:
+        obj.hide_render = not with_patches
+        if with_patches:
+            layer.lightgroups.add(name=obj.lightgroup)
+    return [obj.lightgroup for obj in (patches if with_patches else [])] + \
+        [obj.lightgroup for obj in shown]
 
 
 def _render_groups(scene, groups, points, normals):
@@ -292,10 +317,16 @@ def hemisphere_coefficients(scene, mf, sun_directions, points, normals, north_of
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
     normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
-    groups = prepare_scene(scene, mf, sun_directions, points, north_offset_deg)
-    rows = np.empty((len(groups), len(points)))
-    for start in range(0, len(points), MAX_SENSORS_PER_RENDER):
-        part = slice(start, start + MAX_SENSORS_PER_RENDER)
-        rows[:, part] = _render_groups(scene, groups, points[part], normals[part])
-    patches = reinhart.patch_count(mf)
-    return rows[:patches], rows[patches:] / (K_LM_PER_W * SUN_STRENGTH_W_M2)
+    patches, suns = prepare_scene(scene, mf, sun_directions, points, north_offset_deg)
+    rows = np.empty((len(patches) + len(suns), len(points)))
+    chunks = [slice(first, first + MAX_SUN_GROUPS)
+              for first in range(0, max(1, len(suns)), MAX_SUN_GROUPS)]
+    for chunk in chunks:
+        groups = _use_groups(scene, patches, suns, chunk)
+        first = 0 if chunk.start == 0 else len(patches) + chunk.start
+        for start in range(0, len(points), MAX_SENSORS_PER_RENDER):
+            part = slice(start, start + MAX_SENSORS_PER_RENDER)
+            rows[first:first + len(groups), part] = _render_groups(scene, groups, points[part],
+                                                                   normals[part])
+    count = reinhart.patch_count(mf)
+    return rows[:count], rows[count:] / (K_LM_PER_W * SUN_STRENGTH_W_M2)

@@ -1,7 +1,7 @@
 """The files of ``skylight annual``, written from arrays into a folder (a staging folder the job
 moves into place when all of them exist), each recording the job's ``core.provenance`` record:
 
-- ``annual.npz``: ``illuminance_lux`` and ``direct_sun_lux`` (records, sensors) [lx], the
+- ``annual.npz`` (uncompressed): ``illuminance_lux`` and ``direct_sun_lux`` (records, sensors) [lx], the
   sensors' ``points_m`` and ``normals``, each record's ``month``, ``day`` and interval start
   ``start_hour`` (local standard time), ``occupied`` and ``daylight_hours`` (EN 17037), every
   per-sensor metric, the coefficients (``dc_sky``, ``dc_sun_direct``, ``dc_centre_indirect``,
@@ -36,9 +36,11 @@ HEATMAPS = {
 
 
 def _npz(path, arrays):
+    """``arrays`` as an uncompressed .npz: deflating a year at 4,096 sensors took minutes on
+    two CPUs (175 s against 2.4 s uncompressed, 180 against 404 MB)."""
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as handle:
-            np.savez_compressed(handle, **arrays)
+            np.savez(handle, **arrays)
 
 
 def _lux_cells(row):

@@ -22,14 +22,14 @@ References
    586-596, 1981.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import SkylightError
 from ..limits import require_positive
 from . import metrics
-from .illuminance import hourly_illuminance
+from .illuminance import hourly_illuminance, sun_records
 
 #: Grid figures a target may name (percentage points) and the grid_metrics key of each.
 GRID_TARGETS = {"sda": "sda_percent", "ase": "ase_percent", "mean_da": "mean_da",
@@ -124,6 +124,19 @@ def _metrics(coefficients, sky, occupied, daylight):
     return per_sensor, metrics.grid_metrics(per_sensor, hourly.total, daylight)
 
 
+def _needed_records(sky, occupied, daylight):
+    """``sky`` and the masks cut to the records the metrics read (the occupied and EN 17037's
+    daylight hours: about half the year), and which of the year's suns they keep, so that each
+    recomputation of the year does half the work with the same figures."""
+    keep = np.asarray(occupied, dtype=bool) | np.asarray(daylight, dtype=bool)
+    suns = keep[sun_records(sky)]
+    cut = replace(sky, sky=sky.sky[keep], sun_direction=sky.sun_direction[keep],
+                  sun_normal_lux=sky.sun_normal_lux[keep],
+                  diffuse_horizontal_lux=sky.diffuse_horizontal_lux[keep],
+                  sun_patches=sky.sun_patches[keep], sun_weights=sky.sun_weights[keep])
+    return cut, np.asarray(occupied)[keep], np.asarray(daylight)[keep], suns
+
+
 def _points(key, value):
     return 100.0 * value if key in _FRACTIONS or key in SENSOR_TARGETS.values() else value
 
@@ -144,8 +157,14 @@ def estimate(passes, coefficients_of, sky, occupied, daylight):
     """
     if not passes:
         raise SkylightError("no pass has arrived yet")
+    sky, occupied, daylight, suns = _needed_records(sky, occupied, daylight)
+
+    def cut_coefficients(sky_rows, indirect_rows):
+        whole = coefficients_of(sky_rows, indirect_rows)
+        return replace(whole, sun_direct=whole.sun_direct[suns])
+
     mean = [np.mean([p[i] for p in passes], axis=0) for i in (0, 1)]
-    per_sensor, grid = _metrics(coefficients_of(*mean), sky, occupied, daylight)
+    per_sensor, grid = _metrics(cut_coefficients(*mean), sky, occupied, daylight)
     result = PassEstimate(len(passes), grid, per_sensor)
     groups = min(len(passes), MAX_GROUPS)
     if groups < 2:
@@ -155,7 +174,7 @@ def estimate(passes, coefficients_of, sky, occupied, daylight):
     for left in members:
         kept = [p for i, p in enumerate(passes) if i not in set(left.tolist())]
         kept_mean = [np.mean([p[i] for p in kept], axis=0) for i in (0, 1)]
-        leave_out.append(_metrics(coefficients_of(*kept_mean), sky, occupied, daylight))
+        leave_out.append(_metrics(cut_coefficients(*kept_mean), sky, occupied, daylight))
     factor = (groups - 1) / groups
     for name, key in GRID_TARGETS.items():
         values = np.array([_points(key, g[key]) for _, g in leave_out])
