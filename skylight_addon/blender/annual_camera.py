@@ -30,10 +30,11 @@ of every pixel apart:
   (so it lights the sensors only after a bounce: the indirect part), of strength
   ``SUN_STRENGTH_W_M2`` (the coefficient is divided by it). The light samples are shared among
   the suns by Cycles' light distribution (in proportion to their power: evenly), not by its
-  light tree: with the office's 86 suns the tree made a camera path cost about 4 times as
-  much (75,000 against 300,000 paths per second and thread at 64 to 4,096 sensors) for 0.67
-  times the variance of the hourly illuminance (40.8 against 49.8 lx rms per hour and
-  sensor over three seeds), so that at equal time the distribution's noise is the smaller;
+  light tree: with the office's 86 suns the tree made a camera path cost 3 to 4 times as
+  much (66,000-95,000 against 228,000-278,000 paths per second and thread at 64 to 4,096
+  sensors) for 0.67 times the variance of the hourly illuminance (40.8 against 49.8 lx rms
+  per hour and sensor over three seeds), so that at equal time the distribution's noise is
+  the smaller;
   the light samples' share of a sun is then independent of the shading point's normal,
   which changes the noise, not the mean.
 
