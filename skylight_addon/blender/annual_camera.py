@@ -28,8 +28,15 @@ of every pixel apart:
   0.6 times as large, in the same time;
 * each indirect sun (a patch centre) is a Sun lamp of 0.533 degrees that camera rays do not see
   (so it lights the sensors only after a bounce: the indirect part), of strength
-  ``SUN_STRENGTH_W_M2`` (the coefficient is divided by it); Cycles' light tree shares the light
-  samples among the suns.
+  ``SUN_STRENGTH_W_M2`` (the coefficient is divided by it). The light samples are shared among
+  the suns by Cycles' light distribution (in proportion to their power: evenly), not by its
+  light tree: with the office's 86 suns the tree made a camera path cost 3 to 4 times as
+  much (66,000-95,000 against 228,000-278,000 paths per second and thread at 64 to 4,096
+  sensors) for 0.67 times the variance of the hourly illuminance (40.8 against 49.8 lx rms
+  per hour and sensor over three seeds), so that at equal time the distribution's noise is
+  the smaller;
+  the light samples' share of a sun is then independent of the shading point's normal,
+  which changes the noise, not the mean.
 
 The camera's first hit is the path's first bounce, where the bake's white patch is its zeroth,
 so the render's bounce limits are the bake's less one: the same paths.
@@ -54,20 +61,28 @@ from mathutils import Vector
 from ..core.annual import reinhart
 from ..core.constants import K_LM_PER_W, LUMINANCE_WEIGHTS, SUN_ANGULAR_DIAMETER_DEG
 from ..core.errors import SkylightError
-from ..core.imageio.exr import read_exr
+from ..core.imageio.exr_scanlines import read_scanline_exr
 from ..core.sun_path import site_to_world
 from . import sensor_grids
 from .annual_rays import MIN_SIDE, measurement_pixels, shader_camera, use_camera_shader
 from .console import blender_stdout_to
 from .shader_nodes import WHITE, one_shader
 
-#: Most sensors in one render (the shader holds their points and normals as arrays).
-MAX_SENSORS_PER_RENDER = 1024
+#: Most sensors in one render (the shader holds their points and normals as arrays: 0.09 s to
+#: compile at 4,096). Each render pays the scene's set-up again (3 s with the 3,047 light
+#: groups of MF 4); a 64 x 64 picture at MF 4 is 150 MB of passes.
+MAX_SENSORS_PER_RENDER = 4096
 #: The dome's radius in sizes of the scene's bounding box (at least ``MIN_DOME_RADIUS_M``).
 DOME_RADIUS_FACTOR = 1000.0
 MIN_DOME_RADIUS_M = 1000.0
 #: Largest side of the dome's triangles [deg].
 DOME_STEP_DEG = 3.0
+#: Most suns in one render: Cycles keeps a light sample's light group in 8 bits (a sun
+#: whose group is the 257th or later in the view layer lit the pass of another group at MF 2
+#: and 4), so the suns' groups are listed first and a year's suns go in renders of at most
+#: this many, the sky patches (whose light the paths find by their own rays, not by light
+#: samples: any number of groups) with the first.
+MAX_SUN_GROUPS = 255
 #: Strength of each indirect sun [W/m2] (it only scales the render's values).
 SUN_STRENGTH_W_M2 = 0.05
 #: Name of everything made here.
@@ -112,9 +127,10 @@ def _group_name(kind, index):
     return f"{kind}{index:05d}"
 
 
-def _dome_mesh(mf, patch, centre, radius, north_offset_deg):
-    """The triangles of ``patch`` on a sphere of ``radius`` about ``centre`` [m], facing in."""
-    low, high, start, end = (float(b[patch]) for b in reinhart.patch_bounds_deg(mf))
+def _dome_mesh(bounds, patch, centre, radius, north_offset_deg):
+    """The triangles of ``patch`` on a sphere of ``radius`` about ``centre`` [m], facing in;
+    ``bounds``: ``reinhart.patch_bounds_deg`` of the sky's subdivision."""
+    low, high, start, end = (float(b[patch]) for b in bounds)
     rows = max(1, math.ceil((high - low) / DOME_STEP_DEG))
     columns = max(3, math.ceil((end - start) / DOME_STEP_DEG))
     altitude = np.radians(np.linspace(low, high, rows + 1))
@@ -156,8 +172,9 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
     """Set the worker's copy of ``scene`` up for the hemisphere render: black world, every lamp
     off (``annual_bake`` did), sensor grids hidden, the dome's patches and the indirect suns
     ``sun_directions`` (site axes) each in its light group, the bounce limits one less, a box
-    filter of one pixel, a multilayer EXR; then the camera. Returns the light groups' names in
-    the order of the coefficients' rows: the patches 0..N, then the suns."""
+    filter of one pixel, an uncompressed multilayer EXR; then the camera. Returns the
+    patches' and the suns' objects, each set to its light group (named by
+    :func:`_group_name`), which :func:`_use_groups` lists in the view layer for a render."""
     for grid in sensor_grids.sensor_grids(scene):
         grid.hide_render = True
     world = bpy.data.worlds.new(NAME)
@@ -167,21 +184,19 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
         "ShaderNodeBackground")
     background.inputs["Strength"].default_value = 0.0
     scene.world = world
-    layer = scene.view_layers[0]
     material = _emission_material()
     centre = np.asarray(points, dtype=np.float64).reshape(-1, 3).mean(axis=0)
     radius = max(MIN_DOME_RADIUS_M, DOME_RADIUS_FACTOR * _scene_size(scene))
-    groups = []
+    patches, suns = [], []
+    bounds = reinhart.patch_bounds_deg(mf)
     for patch in range(reinhart.patch_count(mf)):
-        mesh = _dome_mesh(mf, patch, centre, radius, north_offset_deg)
+        mesh = _dome_mesh(bounds, patch, centre, radius, north_offset_deg)
         mesh.materials.append(material)
         obj = bpy.data.objects.new(mesh.name, mesh)
         scene.collection.objects.link(obj)
-        name = _group_name("p", patch)
-        layer.lightgroups.add(name=name)
-        obj.lightgroup = name
+        obj.lightgroup = _group_name("p", patch)
         obj.visible_shadow = False  # an emitter at the horizon must not shade the ground's
-        groups.append(name)
+        patches.append(obj)
     directions = site_to_world(np.asarray(sun_directions, dtype=np.float64).reshape(-1, 3),
                                north_offset_deg)
     for index, direction in enumerate(directions):
@@ -194,11 +209,10 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
         obj.rotation_quaternion = Vector(tuple(direction)).to_track_quat("Z", "Y")
         obj.visible_camera = False
         scene.collection.objects.link(obj)
-        name = _group_name("s", index)
-        layer.lightgroups.add(name=name)
-        obj.lightgroup = name
-        groups.append(name)
+        obj.lightgroup = _group_name("s", index)
+        suns.append(obj)
     cycles = scene.cycles
+    cycles.use_light_tree = False  # module docstring: the light tree's cost per sun
     for attribute in ("max_bounces", "diffuse_bounces", "glossy_bounces",
                       "transmission_bounces"):
         setattr(cycles, attribute, max(0, getattr(cycles, attribute) - 1))
@@ -208,8 +222,32 @@ def prepare_scene(scene, mf, sun_directions, points, north_offset_deg):
         settings.media_type = "MULTI_LAYER_IMAGE"
     settings.file_format = "OPEN_EXR_MULTILAYER"
     settings.color_depth = "32"
+    settings.exr_codec = "NONE"  # read by core.imageio.exr_scanlines: any number of channels
     shader_camera(scene, NAME)
-    return groups
+    return patches, suns
+
+
+def _use_groups(scene, patches, suns, chunk):
+    """Render the suns ``chunk`` (a slice of ``suns``), and the patches with the first chunk
+    only: the view layer lists their light groups, the suns' first (module docstring), and
+    every other source is left out of the render. Returns the groups' names in the order of
+    the coefficients' rows."""
+    layer = scene.view_layers[0]
+    while len(layer.lightgroups):
+        layer.lightgroups.remove(layer.lightgroups[0])
+    shown = suns[chunk]
+    with_patches = chunk.start == 0
+    for obj in suns:
+        obj.hide_render = True
+    for obj in shown:
+        obj.hide_render = False
+        layer.lightgroups.add(name=obj.lightgroup)
+    for obj in patches:
+        obj.hide_render = not with_patches
+        if with_patches:
+            layer.lightgroups.add(name=obj.lightgroup)
+    return [obj.lightgroup for obj in (patches if with_patches else [])] + \
+        [obj.lightgroup for obj in shown]
 
 
 def _render_groups(scene, groups, points, normals):
@@ -225,25 +263,34 @@ def _render_groups(scene, groups, points, normals):
         scene.render.filepath = path
         with blender_stdout_to("devnull"):
             bpy.ops.render.render(write_still=True, scene=scene.name)
-        channels, _ = read_exr(path)
+        channels = read_scanline_exr(path)
     finally:
         if os.path.exists(path):
             os.remove(path)
         os.rmdir(folder)
+    passes = _group_passes(channels)
     weights = np.asarray(LUMINANCE_WEIGHTS)
     rows = np.empty((len(groups), count))
     for g, name in enumerate(groups):
-        rgb = np.stack([_channel(channels, name, c) for c in "RGB"], axis=-1)[::-1]
+        if name not in passes or len(passes[name]) != 3:
+            raise SkylightError(f"the render wrote no pass for light group {name}; run the "
+                                "annual job with --method bake on this Blender")
+        rgb = np.stack([passes[name][c] for c in "RGB"], axis=-1)[::-1]
         rows[g] = K_LM_PER_W * (rgb.reshape(-1, 3)[:count].astype(np.float64) @ weights)
     return rows
 
 
-def _channel(channels, group, component):
+def _group_passes(channels):
+    """The light groups' passes among the render's ``channels`` (``...Combined_GROUP.C``): a
+    dict of group -> component -> values, found in one look at each channel's name (a search
+    per group took seconds with the 3,000 groups of MF 4)."""
+    passes = {}
     for key, values in channels.items():
-        if key.endswith(f"Combined_{group}.{component}"):
-            return values
-    raise SkylightError(f"the render wrote no pass for light group {group}; run the annual job "
-                        "with --method bake on this Blender")
+        _, marker, tail = key.rpartition("Combined_")
+        group, dot, component = tail.rpartition(".")
+        if marker and dot and component in "RGB" and len(component) == 1:
+            passes.setdefault(group, {})[component] = values
+    return passes
 
 
 def hemisphere_coefficients(scene, mf, sun_directions, points, normals, north_offset_deg):
@@ -254,10 +301,16 @@ def hemisphere_coefficients(scene, mf, sun_directions, points, normals, north_of
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
     normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
-    groups = prepare_scene(scene, mf, sun_directions, points, north_offset_deg)
-    rows = np.empty((len(groups), len(points)))
-    for start in range(0, len(points), MAX_SENSORS_PER_RENDER):
-        part = slice(start, start + MAX_SENSORS_PER_RENDER)
-        rows[:, part] = _render_groups(scene, groups, points[part], normals[part])
-    patches = reinhart.patch_count(mf)
-    return rows[:patches], rows[patches:] / (K_LM_PER_W * SUN_STRENGTH_W_M2)
+    patches, suns = prepare_scene(scene, mf, sun_directions, points, north_offset_deg)
+    rows = np.empty((len(patches) + len(suns), len(points)))
+    chunks = [slice(first, first + MAX_SUN_GROUPS)
+              for first in range(0, max(1, len(suns)), MAX_SUN_GROUPS)]
+    for chunk in chunks:
+        groups = _use_groups(scene, patches, suns, chunk)
+        first = 0 if chunk.start == 0 else len(patches) + chunk.start
+        for start in range(0, len(points), MAX_SENSORS_PER_RENDER):
+            part = slice(start, start + MAX_SENSORS_PER_RENDER)
+            rows[first:first + len(groups), part] = _render_groups(scene, groups, points[part],
+                                                                   normals[part])
+    count = reinhart.patch_count(mf)
+    return rows[:count], rows[count:] / (K_LM_PER_W * SUN_STRENGTH_W_M2)
