@@ -103,7 +103,7 @@ def test_bad_regions_say_what_is_wrong():
         with pytest.raises(SkylightError, match="X,Y,W,H"):
             cal.parse_region(text)
     assert cal.parse_region(" 10,5, 8,6") == (10, 5, 8, 6)
-    with pytest.raises(SkylightError, match="positive number of cd/m2"):
+    with pytest.raises(SkylightError, match=r"meter reading \(in cd/m2\) -1.0: give a positive"):
         cal.calibrate_to_luminance(None, rgb, -1.0, (0, 0, 4, 4))
 
 

@@ -188,7 +188,7 @@ def test_bad_input_names_the_file_and_leaves_nothing(tmp_path, capsys, case):
     elif case == "missing_vignetting":
         extra, expect = ["--vignetting", d / "lens.json"], "lens.json not found"
     elif case == "negative_reading":
-        extra, expect = ["--calibrate-lux", "-5"], "positive number of lx"
+        extra, expect = ["--calibrate-lux", "-5"], "meter reading (in lx) -5.0: give a positive"
     before = _digest(list(d.iterdir()))
     out = tmp_path / "out" / "sky.hdr"
     out.parent.mkdir()

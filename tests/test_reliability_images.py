@@ -186,7 +186,7 @@ def test_pixels_of_3e38_are_refused(capsys, tmp_path, sky_files):
 
 @pytest.mark.parametrize("argv, expected", [
     (["import-hdr", "SKY", "--width", "65536"], "8 to 16,384 px"),
-    (["import-hdr", "SKY", "--calibrate-lux", "inf"], "positive number of lx"),
+    (["import-hdr", "SKY", "--calibrate-lux", "inf"], "meter reading (in lx) inf: give a positive"),
     (["import-hdr", "SKY", "--calibrate-lux", "1e300"], "over 1e+06 lx"),
     (["import-hdr", "SKY", "--north", "nan"], "give a finite number"),
     (["import-hdr", "SKY", "--centre", "nan,3"], "give a finite number"),

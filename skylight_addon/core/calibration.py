@@ -50,6 +50,7 @@ from .errors import SkylightError
 from .fisheye import default_normal, illuminance_lux
 from .fisheye.model import normalise
 from .fisheye.working import calibration_factor, working_picture
+from .limits import require_positive
 from .image_limits import (MAX_CALIBRATION_FACTOR, MAX_ILLUMINANCE_LUX, MAX_LUMINANCE_CD_M2,
                            MAX_PIXEL_RADIANCE)
 from .photometry import relative_luminance
@@ -139,9 +140,7 @@ def check_reading(value, unit):
     ...
     skylight_addon.core.errors.SkylightError: the meter reading 2e+06 lx is over 1e+06 lx, ...
     """
-    value = float(value)
-    if not np.isfinite(value) or value <= 0:
-        raise SkylightError(f"the meter reading must be a positive number of {unit}, got {value}")
+    value = require_positive(value, f"the meter reading (in {unit})")
     most = MAX_READING.get(unit)
     if most is not None and value > most:
         raise SkylightError(f"the meter reading {value:g} {unit} is over {most:g} {unit}, more "
@@ -609,11 +608,8 @@ def calibrate_by_factor(factor, reading_time="", made_for="skylight"):
     >>> print(f"{calibrate_by_factor(1.25, made_for='hdrgen').factor:.4f}")
     1.1200
     """
-    value = float(factor)
-    if not np.isfinite(value) or value <= 0 or value > MAX_CALIBRATION_FACTOR:
-        raise SkylightError(f"the calibration factor must be a positive number up to "
-                            f"{MAX_CALIBRATION_FACTOR:g} (skylight's limit), got {factor}; "
-                            "give e.g. --scale 1.18")
+    value = require_positive(factor, "the calibration factor (--scale)",
+                             MAX_CALIBRATION_FACTOR)
     if made_for not in SCALE_SOURCES:
         raise SkylightError(f"--scale-from {made_for}: give one of {', '.join(SCALE_SOURCES)} "
                             "(whose picture the factor was found for)")
