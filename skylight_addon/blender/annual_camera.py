@@ -34,9 +34,14 @@ of every pixel apart:
   much (66,000-95,000 against 228,000-278,000 paths per second and thread at 64 to 4,096
   sensors) for 0.67 times the variance of the hourly illuminance (40.8 against 49.8 lx rms
   per hour and sensor over three seeds), so that at equal time the distribution's noise is
-  the smaller;
-  the light samples' share of a sun is then independent of the shading point's normal,
-  which changes the noise, not the mean.
+  the smaller (a sun's share of the light samples is then independent of the shading
+  point's normal, which changes the noise, not the mean);
+* a light sample's light group goes by its place in the view layer's list, and only the
+  first 256 places are told apart (measured: with 256 groups every sun's light was in its
+  own pass; with 350 and more the suns past the 256th lit other groups' passes, as an 8-bit
+  index would), so the suns' groups are listed first and a year's suns are rendered
+  ``MAX_SUN_GROUPS`` at a time, the sky patches (whose light the paths find by their own
+  rays, not by light samples: any number of groups) with the first.
 
 The camera's first hit is the path's first bounce, where the bake's white patch is its zeroth,
 so the render's bounce limits are the bake's less one: the same paths.
@@ -77,11 +82,7 @@ DOME_RADIUS_FACTOR = 1000.0
 MIN_DOME_RADIUS_M = 1000.0
 #: Largest side of the dome's triangles [deg].
 DOME_STEP_DEG = 3.0
-#: Most suns in one render: Cycles keeps a light sample's light group in 8 bits (a sun
-#: whose group is the 257th or later in the view layer lit the pass of another group at MF 2
-#: and 4), so the suns' groups are listed first and a year's suns go in renders of at most
-#: this many, the sky patches (whose light the paths find by their own rays, not by light
-#: samples: any number of groups) with the first.
+#: Most suns in one render (module docstring: the light groups of light samples).
 MAX_SUN_GROUPS = 255
 #: Strength of each indirect sun [W/m2] (it only scales the render's values).
 SUN_STRENGTH_W_M2 = 0.05
