@@ -82,11 +82,25 @@ def _headers(data, at, parts_expected, path):
 def read_scanline_exr(path):
     """Every channel of an uncompressed scanline EXR (one part or several) at ``path``.
 
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The EXR file, written without compression (the module docstring's layout [1]_).
+
     Returns
     -------
     dict of str -> ndarray float32 (H, W)
         By channel name, prefixed ``PART.`` in a multi-part file unless the name already
         starts with it (as ``core.imageio.exr.read_exr`` names them); row 0 is the top.
+
+    Raises
+    ------
+    SkylightError
+        Not an EXR, a tiled or deep one, a compressed part, or a file cut short or damaged.
+
+    References
+    ----------
+    .. [1] OpenEXR, "OpenEXR File Layout" (openexr.com/en/latest/OpenEXRFileLayout.html).
     """
     data = Path(path).read_bytes()
     if len(data) < 8:
