@@ -22,15 +22,7 @@ import pytest
 
 CORE = pathlib.Path(__file__).resolve().parent.parent / "skylight_addon" / "core"
 
-PENDING = {
-    "compare/match.py",
-    "compare/pictures.py",
-    "compare/regions.py",
-    "compare/table.py",
-    "ibl/fisheye_sky.py",
-    "ibl/sun.py",
-    "outputs/render.py",
-}
+PENDING = set()
 """Modules (paths under core/, or a package as ``name/``) whose docstrings are still being
 brought to the standard."""
 

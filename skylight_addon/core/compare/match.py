@@ -87,13 +87,41 @@ class PhotoMatch:
 
 
 def parse_match_spec(text):
-    """``PHOTO[,KEY=VALUE...]`` (keys in ``core.fisheye.LENS_SPEC_KEYS``) -> (photograph
-    path, LensGeometry)."""
+    """The photograph and its lens options of a ``--match`` spec, ``PHOTO[,KEY=VALUE...]``.
+
+    Parameters
+    ----------
+    text : str
+        The spec; keys in ``core.fisheye.LENS_SPEC_KEYS`` (``centre=X:Y`` [px], ``fov`` [deg],
+        ``north`` [deg], ``radius`` [px], ``lens_calibration``, ``projection``, ``mirror``
+        alone for 1).
+
+    Returns
+    -------
+    photograph : str
+        The photograph's path.
+    geometry : core.fisheye.LensGeometry
+        The lens the keys state (nothing set where none is given).
+
+    Raises
+    ------
+    SkylightError
+        From ``core.fisheye.parse_lens_spec``: for a key that is no lens option, or a value
+        that does not read.
+    """
     return parse_lens_spec(text, "--match")
 
 
 def read_photograph_lens(photograph, geometry=None):
     """The lens of a photograph and where its header says it was taken.
+
+    Parameters
+    ----------
+    photograph : str or path-like
+        The calibrated fisheye picture (.hdr, .exr, .tif).
+    geometry : core.fisheye.LensGeometry, optional
+        Lens options overriding or replacing its header (``parse_match_spec``'s); None reads
+        the header alone.
 
     Returns
     -------
@@ -406,8 +434,22 @@ def onto_photograph(rgb, lens, model):
 
 
 def matched_image(image):
-    """A render job's ``core.outputs.render.CameraImage`` of a matched camera, on the
-    photograph's pixels (itself for other cameras or a lens that needs no resampling)."""
+    """A matched camera's render on the photograph's pixels (module doc).
+
+    Parameters
+    ----------
+    image : core.outputs.render.CameraImage
+        A render job's picture [W/(sr m2)] and its view; a matched camera's view has its
+        ``match`` record (the photograph's geometry and the Cycles lens).
+
+    Returns
+    -------
+    core.outputs.render.CameraImage
+        For a lens that needs resampling, the picture and its Illuminance pass [lx]
+        resampled (bilinear, :func:`onto_photograph`) onto the photograph's pixels, 0 outside
+        its image circle; ``image`` itself for other cameras or a lens whose pixels are the
+        photograph's.
+    """
     match = image.view.get("match")
     if not match:
         return image

@@ -103,11 +103,28 @@ def read_pictures(captured, simulated, labels=None, geometry=None):
     Parameters
     ----------
     captured : path
+        The calibrated photograph (pixel x K = luminance [cd/m2]).
     simulated : sequence of path
+        The renders to compare with it, of its size.
     labels : sequence of str, optional
-        One per picture, the captured one's first.
+        One per picture, the captured one's first (default: ``picture_labels``' names).
     geometry : core.fisheye.LensGeometry, optional
         Lens options for the captured picture (else its header, or its detected circle).
+
+    Returns
+    -------
+    list of ComparedPicture
+        The captured picture (``captured=True``) with its geometry, then each render with its
+        own header's geometry (else the captured one's) and notes where the two differ by
+        more than ``GEOMETRY_TOLERANCE_PX`` [px] or in projection.
+
+    Raises
+    ------
+    SkylightError
+        Without a simulated picture, for labels that are not one per picture, or a render
+        whose size is not the captured picture's (and from ``core.imageio.read_image`` and
+        ``core.fisheye.check_pixels`` for a picture that does not read, or whose pixels are
+        NaN, infinite, negative, all zero or over skylight's limit).
     """
     paths = [str(captured)] + [str(p) for p in simulated]
     if len(paths) < 2:

@@ -108,7 +108,28 @@ def parse_region_specs(texts):
 
 
 def mask_region(name, path, shape):
-    """The region of a mask picture (module doc) for pictures of ``shape`` (H, W)."""
+    """The region of a mask picture (module doc) for pictures of a shape.
+
+    Parameters
+    ----------
+    name : str
+        The region's name.
+    path : str or path-like
+        The mask (PNG or any picture Pillow reads): the pixels above half its range of values
+        are in, or, with an alpha channel, those above half its range of opacity.
+    shape : tuple of int
+        The pictures' (H, W) [px].
+
+    Returns
+    -------
+    Region
+        Its mask (H, W) and its source, ``mask PATH``.
+
+    Raises
+    ------
+    SkylightError
+        When the mask cannot be read, is not of ``shape``, or is one flat value.
+    """
     from PIL import Image  # optional wheel (core.optional)
 
     try:

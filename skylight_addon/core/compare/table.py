@@ -146,8 +146,29 @@ def table_image(cells, title=None):
 
 
 def write_table(folder, table, provenance, title=None):
-    """``table1.csv``, ``table1.json`` and ``table1.png`` of ``table`` in ``folder``; their
-    paths."""
+    """Write Table 1 of a comparison as CSV, JSON and PNG into a folder.
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+        Where to write (``core.atomic``: each file whole or not at all).
+    table : Table
+        The statistics [cd/m2] of each picture and region.
+    provenance : core.provenance.Provenance
+        How the comparison was made, recorded in each file.
+    title : str, optional
+        A title above the PNG's table.
+
+    Returns
+    -------
+    list of pathlib.Path
+        ``table1.csv``, ``table1.json`` and ``table1.png`` in ``folder``.
+
+    References
+    ----------
+    1. M. Inanici, "Evaluation of high dynamic range image-based sky models in lighting
+       simulation", LEUKOS 7 (2010) 69-84, Table 1 (the layout).
+    """
     write_text(folder / "table1.csv", table.csv_text(provenance))
     write_json(folder / "table1.json", table.as_dict(), provenance=provenance)
     write_png(folder / "table1.png", table.image(title), provenance)

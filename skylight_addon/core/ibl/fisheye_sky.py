@@ -168,8 +168,34 @@ def fisheye_picture(sky, width=1024, projection="equidistant", fov_deg=180.0,
 
 
 def sky_model_from_spec(spec, site, when, diffuse_horizontal_lux=None, zenith_luminance=None):
-    """The core.sky model of a ``cie:``, ``gensky:``, ``perez:``, ``epw:`` or ``wea:`` spec
-    (``core.sky_specs``)."""
+    """The ``core.sky`` model of an analytic sky spec, for a fisheye picture of it.
+
+    Parameters
+    ----------
+    spec : str
+        A ``cie:``, ``gensky:``, ``perez:``, ``epw:`` or ``wea:`` sky spec
+        (``core.sky_specs``).
+    site : core.site.Site or None
+        Where the sun is computed.
+    when : datetime or None
+        The instant (aware).
+    diffuse_horizontal_lux : float, optional
+        The sky's level as its diffuse horizontal illuminance Dv [lx], where the spec takes
+        one.
+    zenith_luminance : float, optional
+        The sky's level as its zenith luminance Lz [cd/m2], where the spec takes one.
+
+    Returns
+    -------
+    core.sky model
+        The sky (``core.sky_specs.sky_model``): luminance [cd/m2] by direction, and its sun.
+
+    Raises
+    ------
+    SkylightError
+        For a spec of another kind (``hdr:``, ``fit:`` or unknown), and from
+        ``core.sky_specs.sky_model`` for what the spec's maker refuses.
+    """
     model = sky_model(spec, site, when, diffuse_horizontal_lux, zenith_luminance)
     if model is None:
         raise SkylightError(f"a fisheye picture can be made of cie:, gensky:, perez:, epw: and "

@@ -97,8 +97,27 @@ def saturated_plateau(lum_cd_m2, omega_sr, relative=0.999, min_pixels=3,
 
 
 def load_saturation_mask(image, shape):
-    """The merge's saturation mask: EXR channel ``saturated`` or the ``STEM.saturated.png``
-    sidecar (None when neither exists)."""
+    """The HDR merge's saturation mask of a picture, where the merge wrote one.
+
+    Parameters
+    ----------
+    image : core.imageio picture
+        The picture read (its ``channels`` and ``path``, where it has them).
+    shape : tuple of int
+        The picture's (H, W) [px].
+
+    Returns
+    -------
+    ndarray of bool (H, W) or None
+        True where the merge flagged a pixel saturated: the EXR channel ``saturated`` (or
+        ``LAYER.saturated``) above 0.5, else the ``STEM.saturated.png`` sidecar beside the
+        picture above 127; None when neither exists.
+
+    Raises
+    ------
+    SkylightError
+        When the sidecar's size is not ``shape``.
+    """
     for key, plane in getattr(image, "channels", {}).items():
         if key == "saturated" or key.endswith(".saturated"):
             return np.asarray(plane) > 0.5
@@ -119,7 +138,26 @@ def load_saturation_mask(image, shape):
 
 
 def clear_sky_max_normal_lux(sun_zenith_deg, day_of_year=None):
-    """Clear-sky direct normal illuminance for the sun's altitude, turbidity 2 [lx]."""
+    """Clear-sky direct normal illuminance at the sun's altitude: the plausibility limit.
+
+    Parameters
+    ----------
+    sun_zenith_deg : float
+        The sun's zenith angle [deg]; at or above 90 the result is 0.
+    day_of_year : int or None
+        1..366 adds the orbital eccentricity correction; None uses the mean distance.
+
+    Returns
+    -------
+    float
+        E_n [lx] of the luminous turbidity model at ``CLEAR_SKY_TURBIDITY`` (2)
+        (``core.sky.levels.direct_normal_illuminance``).
+
+    References
+    ----------
+    1. M. Navvab et al., "Analysis of atmospheric turbidity for daylight calculations", Energy
+       and Buildings 6 (1984) 293-303.
+    """
     return float(direct_normal_illuminance(sun_zenith_deg, turbidity=CLEAR_SKY_TURBIDITY,
                                            day_of_year=day_of_year))
 

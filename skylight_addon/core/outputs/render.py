@@ -269,8 +269,33 @@ def _write_image(folder, provenance, image, falsecolor_log, falsecolor_range, ti
 
 
 def glare_of(image):
-    """The glare indices of a fisheye camera's picture, looking along the camera's direction
-    with its up (``core.glare``, as ``skylight glare`` evaluates a picture)."""
+    """The glare indices of a fisheye camera's picture, along the camera's direction and up.
+
+    As ``skylight glare`` evaluates a picture (``core.glare.evaluate_glare``).
+
+    Parameters
+    ----------
+    image : CameraImage
+        The render [W/(sr m2)] and its view (module doc): ``projection``, ``direction`` and
+        ``up`` (world axes).
+
+    Returns
+    -------
+    dict
+        ``core.glare.GlareResult.as_dict``: DGP, DGPs, DGI, UGR, CGI [-], VCP [%], the
+        illuminances (E_v at the eye [lx]) and luminances [cd/m2], and the glare sources.
+
+    Raises
+    ------
+    SkylightError
+        For a perspective camera's picture (glare needs a fisheye's).
+
+    References
+    ----------
+    1. J. Wienold, J. Christoffersen, "Evaluation methods and development of a new glare
+       prediction model for daylight environments with the use of CCD cameras", Energy and
+       Buildings 38 (2006) 743-757.
+    """
     view = image.view
     if view["projection"] == "perspective":
         raise SkylightError("glare indices need a fisheye camera's picture: render with "
