@@ -26,8 +26,11 @@ sensors at seven hours with sun or sky through the window, two skylight years at
 (seeds apart) differ by 2.2 % rms per sensor and two rtrace runs by 1.7 % (rtrace's own
 ambient sampling), so one against the other scatters by 2.8 % rms, and the largest single
 difference seen there was 16 % (10 % is 3.6 standard deviations: at this size a sensor beyond
-it is a matter of seeds). ``POINT_TOLERANCE`` is 12 %, the largest difference seen at the four
-hours compared here (11.5 %) rounded up, over 4 standard deviations. The issue's 10 % holds
+it is a matter of seeds). The hemisphere render without Cycles' light tree has 22 % more noise
+per sample (49.8 against 40.8 lx rms per hour and sensor, docs/annual.md "Speed"), so skylight's
+2.2 % becomes about 2.7 % and the scatter against rtrace about 3.2 % rms; one sensor of the 64
+compared here (16 sensors, four hours) read 12.3 % off in one run of CI. ``POINT_TOLERANCE`` is
+14 %, 4.4 standard deviations of that scatter. The issue's 10 % holds
 at those seven hours for the means of two independent runs of each (7.9 % at most); at 1024
 samples, 64 sensors and 24 hours, one run against one, the largest is 11.2 %
 (scripts/validate_annual.py makes that full-size comparison).
@@ -58,7 +61,7 @@ SAMPLES = 256
 #: a sunless March morning, a December afternoon.
 HOURS = ((6, 21, 15), (3, 21, 15), (3, 21, 10), (12, 21, 15))
 #: Largest relative difference of a sensor above 100 lx from rtrace in an hour (module docstring).
-POINT_TOLERANCE = 0.12
+POINT_TOLERANCE = 0.14
 
 
 def thinned_office(folder):
