@@ -140,7 +140,7 @@ class BlenderCluster:
             raise SkylightError(self._failure("every Blender worker exited"))
 
     def _failure(self, what):
-        tail = next((w.log_tail() for w in self.cluster.workers.values() if w.log_tail()), "")
+        tail = next(filter(None, (w.log_tail() for w in self.cluster.workers.values())), "")
         return (f"the annual job's local cluster failed: {what}; check that the "
                 "skylight extension (with its Dask) is enabled in this Blender "
                 f"({bpy.app.binary_path}). A worker's last lines:\n{tail or '(no output)'}")

@@ -182,6 +182,8 @@ class _Cluster:
                 from None
         self.local = scheduler is None
         self.cluster = None
+        # check(): SkylightError when the workers are all lost unseen (Blender workers only).
+        self.check = lambda: None
         if self.local and bpy.app.binary_path:  # a Blender executable, not the bpy module
             # Dask: imported only for a job; in Blender the workers are Blender processes.
             from .annual_cluster import BlenderCluster
@@ -189,6 +191,7 @@ class _Cluster:
             self.workers = int(workers or local_worker_count())
             self.cluster = BlenderCluster(self.workers)
             self.client = self.cluster.client
+            self.check = self.cluster.check
         elif self.local:
             self.workers = int(workers or local_worker_count())
             self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
@@ -202,11 +205,6 @@ class _Cluster:
                 raise SkylightError(f"cannot reach the Dask scheduler {scheduler} ({err}); "
                                     "check the address and that it runs") from None
             self.workers = len(self.client.scheduler_info()["workers"])
-
-    def check(self):
-        """Raise SkylightError when the local Blender workers have all exited (else nothing)."""
-        if hasattr(self.cluster, "check"):
-            self.cluster.check()
 
     def close(self):
         self.client.close()
