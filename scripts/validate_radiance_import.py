@@ -8,7 +8,8 @@ Each room of ``scripts/validation/rooms.py`` (``glass_metal``: Radiance glass, m
 metal shelf, a mirror) is imported by skylight from its .rad files and rendered under its
 gensky-compatible sky (an oblique clear sky with sun, and an overcast one), and rtrace runs on
 the original files (oconv runs the !xform lines) under gensky's sky. Per case and seed: the
-grid means, their ratio, the MARD, and per sensor the difference over the combined noise.
+grid means, their ratio, the MARD, and per sensor the difference from rtrace's reading scaled by
+that ratio, over the combined noise.
 """
 
 import argparse
@@ -41,7 +42,7 @@ def main(argv=None):
         for sky in SKIES:
             for seed in (int(s) for s in args.seeds.split(",")):
                 with tempfile.TemporaryDirectory() as folder:
-                    r = compare_case(folder, case, sky, args.samples, args.ad, seed=seed)
+                    r = compare_case(folder, case, sky, args.samples, args.ad, seeds=(seed,))
                 results.append(r)
                 print(f"{case:13s} {sky:10s} {seed:4d} {r['mean_ratio']:7.4f} "
                       f"{100 * r['mard']:5.1f}% {r['max_abs_z']:6.2f} "

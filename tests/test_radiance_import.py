@@ -159,12 +159,14 @@ def test_imported_model_renders_as_rtrace_renders_the_original(tmp_path):
 def test_each_material_in_a_room_matches_rtrace(tmp_path, case, sky):
     """The Radiance materials in a room (glass, metal fins and shelf, plastic with a specular
     part; trans, rough metal, mirror) under an oblique sun with a clear sky and under an
-    overcast sky, against rtrace on the original files (two independent runs): grid means
-    within 2 %, and per sensor within the two programs' noise (the difference over the
-    combined standard error: at most 4, and at most 2 for 80 % of the sensors).
-    ``scripts/validate_radiance_import.py`` runs the same at full size over three seeds."""
+    overcast sky, against rtrace on the original files (six independent runs): the level, grid
+    means within 2 %; the pattern, per sensor skylight's reading against rtrace's scaled by the
+    grid means' ratio, over the combined standard error of skylight's three seeds and rtrace's
+    runs, inside the Student-t limit that noise alone passes 999 times in 1,000 (about 4.4), and
+    within 2 for 80 % of the sensors.
+    ``scripts/validate_radiance_import.py`` runs the same at full size, seed by seed."""
     from scripts.validation.rooms import compare_case
 
-    r = compare_case(tmp_path, case, sky, samples=8192, ad=4096, rtrace_runs=2)
+    r = compare_case(tmp_path, case, sky, samples=8192, ad=4096, rtrace_runs=6, seeds=(0, 1, 2))
     assert r["mean_ratio"] == pytest.approx(1.0, abs=0.02), r
-    assert r["max_abs_z"] <= 4.0 and r["share_within_2_sigma"] >= 0.8, r
+    assert r["max_abs_z"] <= r["z_limit"] and r["share_within_2_sigma"] >= 0.8, r

@@ -21,8 +21,10 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
 
 from .radiance import gensky, radiance_dir, radiance_env, radiance_tool, sky_scene
+from skylight_addon.core.sensor_batches import DEFAULT_BATCHES
 from skylight_addon.core.site import Site
 
 #: Radiance's luminous efficacy and RGB luminance weights for its standard primaries.
@@ -164,11 +166,12 @@ def _env():
     return env
 
 
-def rtrace_grid(scene_rad, points_file, gensky_args, ab=7, ad=2048, lw=1e-6):
+def rtrace_grid(scene_rad, points_file, gensky_args, ab=10, ad=2048, lw=1e-6):
     """Radiance's illuminance [lx] at the sensors: the original scene under gensky's sky
     (oconv runs the !xform lines in the scene's folder), rtrace -I without an ambient cache.
-    The weight limit must be low (1e-6, with 7 bounces): at 1e-5 rtrace drops the deeper
-    ambient samples behind a diffusing ``trans`` window and reads 3 % low."""
+    The weight limit must be low (1e-6): at 1e-5 rtrace drops the deeper ambient samples
+    behind a diffusing ``trans`` window and reads 3 % low; and ten bounces, since with seven
+    it reads 0.3 to 0.5 % low in these rooms under the clear sky (mean of three runs each)."""
     scene_rad = Path(scene_rad)
     folder = scene_rad.parent
     with tempfile.TemporaryDirectory() as tmp:
@@ -223,10 +226,21 @@ CASES = ("glass_metal", "trans_mirror")
 SKIES = {"clear_sun": ["-ang", 35, 30, "+s"], "overcast": ["-ang", 35, 30, "-c"]}
 
 
-def compare_case(folder, case, sky, samples, ad=4096, rtrace_runs=3, seed=0):
-    """Both programs on one room and sky: the grid means [lx], their ratio, and per sensor
-    the difference over the combined noise (skylight's batch standard error and the spread of
-    ``rtrace_runs`` independent rtrace runs, -u+, pooled over the sensors as a relative error)."""
+def compare_case(folder, case, sky, samples, ad=4096, rtrace_runs=3, seeds=(0,),
+                 false_alarm=1e-3):
+    """Both programs on one room and sky: the level (the grid means [lx] and their ratio) and
+    the pattern (per sensor, skylight's reading against rtrace's scaled by that ratio, over the
+    combined noise), with the limit that noise alone passes.
+
+    skylight runs once per seed in ``seeds`` (its estimate their mean, its standard error from
+    the runs' batch standard errors); rtrace runs ``rtrace_runs`` times (-u+), its noise the
+    spread of the runs pooled over the sensors as a relative error. Splitting level from
+    pattern keeps a uniform difference of the programs (about 1 %: the grid-mean ratio, judged
+    on its own) from reading as noise out of bounds as the noise shrinks. ``z_limit`` is the
+    Student-t quantile that all the sensors' pattern differences stay inside with probability
+    ``1 - false_alarm`` when only noise separates the programs (Bonferroni over the sensors,
+    degrees of freedom by Welch-Satterthwaite).
+    """
     scene_rad, points = write_room(folder, case)
     runs = np.array([rtrace_grid(scene_rad, points, SKIES[sky], ad=ad)
                      for _ in range(rtrace_runs)])
@@ -235,14 +249,24 @@ def compare_case(folder, case, sky, samples, ad=4096, rtrace_runs=3, seed=0):
     # an estimate of as many degrees of freedom as sensors times (runs - 1), where one sensor's
     # own spread of two runs has one and makes the ratios below heavy-tailed
     relative = runs / theirs - 1.0
-    pooled = np.sqrt(np.sum(relative ** 2) / (relative.shape[1] * (rtrace_runs - 1)))
-    theirs_err = theirs * pooled / np.sqrt(rtrace_runs)
-    ours, ours_err, _ = skylight_grid(scene_rad, points, SKIES[sky], samples, seed=seed)
-    z = (ours - theirs) / np.sqrt(ours_err ** 2 + theirs_err ** 2)
+    theirs_dof = relative.shape[1] * (rtrace_runs - 1)
+    pooled = np.sqrt(np.sum(relative ** 2) / theirs_dof)
+    theirs_var = (theirs * pooled) ** 2 / rtrace_runs
+    estimates = [skylight_grid(scene_rad, points, SKIES[sky], samples, seed=seed)[:2]
+                 for seed in seeds]
+    ours = np.mean([value for value, _ in estimates], axis=0)
+    ours_var = np.sum([error ** 2 for _, error in estimates], axis=0) / len(seeds) ** 2
+    ours_dof = len(seeds) * (DEFAULT_BATCHES - 1)
+    ratio = ours.mean() / theirs.mean()
+    scaled_var = ratio ** 2 * theirs_var
+    combined = ours_var + scaled_var
+    dof = combined ** 2 / (ours_var ** 2 / ours_dof + scaled_var ** 2 / theirs_dof)
+    z = (ours - ratio * theirs) / np.sqrt(combined)
+    z_limit = stats.t.isf(false_alarm / (2 * z.size), dof.min())
     return {"case": case, "sky": sky, "skylight_mean_lux": float(ours.mean()),
-            "radiance_mean_lux": float(theirs.mean()),
-            "mean_ratio": float(ours.mean() / theirs.mean()),
+            "radiance_mean_lux": float(theirs.mean()), "mean_ratio": float(ratio),
             "mard": float(np.mean(np.abs(ours - theirs) / theirs)),
-            "z": z.tolist(), "max_abs_z": float(np.max(np.abs(z))),
+            "z": z.tolist(), "max_abs_z": float(np.max(np.abs(z))), "z_limit": float(z_limit),
             "share_within_2_sigma": float(np.mean(np.abs(z) <= 2.0)),
-            "skylight_samples": samples, "rtrace_ad": ad, "rtrace_runs": rtrace_runs}
+            "skylight_samples": samples, "skylight_seeds": list(seeds), "rtrace_ad": ad,
+            "rtrace_runs": rtrace_runs}
