@@ -35,6 +35,7 @@ nav:
       - Set-up and tests: install.md
       - Install in Blender: install-blender.md
       - The Daylight tab: daylight-tab.md
+      - Lens options in Blender: lens-options.md
       - Conventions: conventions.md
   - Guide:
       - Skies: skies.md

@@ -4,19 +4,24 @@ world with the picture's sun (``core.skyfit``, the code path of ``skylight fit-s
 
 The picture is the operator's ``filepath``, by default the one the current image sky was
 imported from; the scene's site and time give the sun's position when ``use_site_time`` is on
-(otherwise the brightest concentrated source of the picture does). The world's record then holds
-the fitted sky, its residual and the ranking's top five, which the panel shows.
+(otherwise the brightest concentrated source of the picture does). The lens is the picture's
+header's unless ``use_file_lens`` (projection, field of view) or ``use_file_view`` (north) is off:
+then the operator's ``lens``, the group every lens option shares (``blender.lens``), gives it, as
+``--projection``, ``--fov`` and ``--north`` do for ``skylight fit-sky``. The world's record then
+holds the fitted sky, its residual and the ranking's top five, which the panel shows.
 """
 
 import math
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, PointerProperty, StringProperty
 
 from ..core.errors import SkylightError
+from ..core.fisheye import LensGeometry
 from ..core.skyfit import FitOptions, fit_sky
 from ..core.skyfit.world import fitted_lighting
 from .ibl_ops import SKYLIGHT_PT_ibl
+from .lens import SkylightLensGeometry, draw_lens, lens_geometry
 from .reporting import report_error
 from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .world import apply_world, world_metadata
@@ -52,6 +57,14 @@ class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
                                 "from the scene's site and time, not from the picture",
                                 default=False)
     model: EnumProperty(name="World", items=_MODELS, default="best")
+    lens: PointerProperty(type=SkylightLensGeometry, name="Lens",
+                          description="The picture's lens where the file does not give it")
+    use_file_lens: BoolProperty(
+        name="Lens from File", default=True, description="Projection and field of view from "
+        "the picture's VIEW= or FISHEYE= header")
+    use_file_view: BoolProperty(
+        name="North from File", default=True, description="North from the picture's header, "
+        "else the compass azimuth at the top of the picture below")
 
     @classmethod
     def poll(cls, context):
@@ -60,10 +73,31 @@ class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
             return False
         return True
 
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(self, "filepath")
+        layout.prop(self, "model")
+        layout.prop(self, "sun_mask")
+        layout.prop(self, "min_altitude")
+        layout.prop(self, "use_site_time")
+        layout.prop(self, "use_file_lens")
+        column = layout.column()
+        column.active = not self.use_file_lens
+        draw_lens(column, self.lens, circle=False, orientation=False)
+        layout.prop(self, "use_file_view")
+        column = layout.column()
+        column.active = not self.use_file_view
+        draw_lens(column, self.lens, projection=False, circle=False, view=False)
+
     def execute(self, context):
         try:
-            result, lighting = fit_scene_sky(context.scene, self.filepath, self.sun_mask,
-                                             self.min_altitude, self.use_site_time, self.model)
+            result, lighting = fit_scene_sky(
+                context.scene, self.filepath, self.sun_mask, self.min_altitude,
+                self.use_site_time, self.model,
+                lens=lens_geometry(self.lens, lens=not self.use_file_lens, circle=False,
+                                   orientation=not self.use_file_view))
         except SkylightError as err:
             return report_error(self, err)
         best = result.best
@@ -73,14 +107,31 @@ class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
         return {"FINISHED"}
 
 
+def fit_options(sun_mask=math.radians(10.0), min_altitude=0.0, lens=None):
+    """``core.skyfit.FitOptions`` of the masks [rad] and a ``LensGeometry`` (None: all from the
+    header): its projection, field of view and north, those ``skylight fit-sky`` takes; a lens
+    that looks elsewhere than up, or a mirrored one, is refused (a fit is of an upward sky)."""
+    lens = lens or LensGeometry()
+    if lens.view not in (None, "up"):
+        raise SkylightError("Fit Sky fits an upward fisheye picture of the sky: set the lens "
+                            "View to Sky Dome (or use the view from the file)")
+    if lens.mirrored:
+        raise SkylightError("Fit Sky takes no mirrored picture: clear Mirrored (flip the "
+                            "picture first)")
+    return FitOptions(sun_mask_deg=math.degrees(sun_mask),
+                      min_altitude_deg=math.degrees(min_altitude),
+                      projection=lens.projection, fov_deg=lens.fov_deg,
+                      north_deg=lens.north_deg)
+
+
 def fit_scene_sky(scene, filepath="", sun_mask=math.radians(10.0), min_altitude=0.0,
-                  use_site_time=False, model="best", width=1024):
-    """Fit the picture and set the scene's world from the fitted sky; (SkyFit, WorldLighting)."""
+                  use_site_time=False, model="best", width=1024, lens=None):
+    """Fit the picture (its lens ``lens``, a ``LensGeometry``: None, from its header) and set the
+    scene's world from the fitted sky; (SkyFit, WorldLighting)."""
     path = bpy.path.abspath(filepath) if filepath else _imported_picture(scene)
     if not path:
         raise SkylightError("choose a calibrated fisheye sky picture (or import one first)")
-    options = FitOptions(sun_mask_deg=math.degrees(sun_mask),
-                         min_altitude_deg=math.degrees(min_altitude))
+    options = fit_options(sun_mask, min_altitude, lens)
     north = 0.0
     settings = getattr(scene, "skylight_site", None)
     if settings is not None:
@@ -110,7 +161,7 @@ def draw_fit(self, context):
         column.label(text="Next: " + ", ".join(fit["ranking"][1:4]))
 
 
-classes = (SKYLIGHT_OT_fit_sky,)
+classes = (SkylightLensGeometry, SKYLIGHT_OT_fit_sky)
 
 
 def register_extra():

@@ -2,8 +2,11 @@
 the world and Sun lamps, and the Image-Based Sky panel.
 
 The operator is an ``ImportHelper`` whose options are its own properties, those of
-``skylight import-hdr`` (so ``bpy.ops.skylight.import_fisheye_hdr(filepath=..., projection=...)``
-does from a script what the command does, by the same ``core.ibl.importer.import_fisheye``). It
+``skylight import-hdr``: the lens is the ``lens`` every lens option shares
+(``blender.lens.SkylightLensGeometry``), taken from the picture's header unless
+``use_file_lens`` or ``use_file_view`` is off (so ``bpy.ops.skylight.import_fisheye_hdr(
+filepath=..., use_file_lens=False, lens={"projection": "equisolid"})`` does from a script what
+the command does, by the same ``core.ibl.importer.import_fisheye``). It
 is in File > Import, in the panel, and offered when a .hdr/.exr is dropped on the 3D View (a
 ``FileHandler``). Picked in the file browser it runs as a modal job (a worker thread, Esc
 cancels); from a script, from the redo panel or in background mode it runs to the end. Only a
@@ -17,17 +20,23 @@ import math
 
 import bpy
 import numpy as np
-from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty,
-                       IntVectorProperty, StringProperty)
+from bpy.props import (
+    BoolProperty,
+    EnumProperty,
+    FloatProperty,
+    IntProperty,
+    IntVectorProperty,
+    PointerProperty,
+    StringProperty,
+)
 from bpy_extras.io_utils import ImportHelper
 
 from ..core.calibration import CalibrationRequest
 from ..core.errors import SkylightError
-from ..core.fisheye import LensGeometry
 from ..core.ibl.importer import ImportOptions, import_fisheye, preview_image
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_PERCENTILE
 from .jobs import JobCancelled, JobOperator, Worker
-from .lens import FIELD_OF_VIEW, NORTH, PROJECTION_ITEMS, VIEW_AZIMUTH
+from .lens import SkylightLensGeometry, draw_lens, lens_geometry
 from .sidebar import DaylightPanel, order_of, region_width
 from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .text import wrapped_labels
@@ -42,11 +51,6 @@ WORLD_NAME = "skylight hdr sky"
 #: The picture formats the import reads.
 EXTENSIONS = (".hdr", ".pic", ".exr", ".tif", ".tiff")
 
-_PROJECTIONS = (("AUTO", "From File", "The picture's VIEW=/FISHEYE= header, else equidistant "
-                 "180 degrees"), *PROJECTION_ITEMS)
-_VIEWS = (("AUTO", "From File", "The picture's VIEW= header, else a sky dome"),
-          ("UP", "Sky Dome", "Optical axis at the zenith"),
-          ("HORIZONTAL", "Horizontal", "A vertical fisheye facing an azimuth (a window view)"))
 _CALIBRATIONS = (("NONE", "None", "The picture's own values"),
                  ("ILLUMINANCE", "Illuminance", "Scale to an illuminance measured at the lens "
                   "(Eq. 1 of the seed paper, exact solid angles)"),
@@ -73,21 +77,14 @@ class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelp
     filename_ext = ".hdr"
     filter_glob: StringProperty(default=";".join(f"*{e}" for e in EXTENSIONS),
                                 options={"HIDDEN"})
-    projection: EnumProperty(name="Projection", items=_PROJECTIONS, default="AUTO")
-    field_of_view: FIELD_OF_VIEW
-    use_circle: BoolProperty(
-        name="Image Circle", description="Use this centre and radius instead of the header's or "
-        "the circle detected in the picture", default=False)
-    centre_px: FloatVectorProperty(
-        name="Centre", description="Image circle centre from the picture's left and top edges "
-        "[pixels]", size=2, default=(512.0, 512.0), min=0.0, subtype="XYZ")
-    radius_px: FloatProperty(name="Radius", description="Image circle radius [pixels]",
-                             default=512.0, min=1.0, subtype="PIXEL")
-    view: EnumProperty(name="View", items=_VIEWS, default="AUTO")
-    view_azimuth: VIEW_AZIMUTH
-    north: NORTH
-    mirrored: BoolProperty(name="Mirrored", description="East is on the right of an upward "
-                           "picture with north at the top", default=False)
+    lens: PointerProperty(type=SkylightLensGeometry, name="Lens",
+                          description="The picture's lens where the file does not give it")
+    use_file_lens: BoolProperty(
+        name="Lens from File", default=True, description="Projection and field of view from "
+        "the picture's VIEW= or FISHEYE= header, else equidistant 180 degrees")
+    use_file_view: BoolProperty(
+        name="View from File", default=True, description="View, north and mirroring from the "
+        "picture's header, else a sky dome with north at the top")
     calibration: EnumProperty(name="Calibration", items=_CALIBRATIONS, default="NONE")
     measured_lux: FloatProperty(
         name="Illuminance", description="Illuminance measured at the lens [lx]",
@@ -155,20 +152,14 @@ def import_options(operator, scene=None):
     """``core.ibl.importer.ImportOptions`` of the operator's properties (and, to check the sun,
     the scene's site, time and north offset)."""
     op = operator
-    lens = {"projection": None if op.projection == "AUTO" else op.projection,
-            "fov_deg": _degrees(op.field_of_view) if op.projection != "AUTO" else None}
-    if op.use_circle:
-        lens.update(centre_px=tuple(float(v) for v in op.centre_px),
-                    radius_px=float(op.radius_px))
-    if op.view != "AUTO":
-        lens.update(view="up" if op.view == "UP" else f"{_degrees(op.view_azimuth):.6g}",
-                    north_deg=_degrees(op.north), mirrored=op.mirrored)
     calibration = CalibrationRequest(
         lux=op.measured_lux if op.calibration == "ILLUMINANCE" else None,
         luminance_cd_m2=op.measured_cd_m2 if op.calibration == "LUMINANCE" else None,
         region=tuple(int(v) for v in op.region) if op.calibration == "LUMINANCE" else None)
     opts = ImportOptions(
-        lens=LensGeometry(**lens), calibration=calibration,
+        lens=lens_geometry(op.lens, lens=not op.use_file_lens,
+                           orientation=not op.use_file_view),
+        calibration=calibration,
         extract=op.extract, threshold_cd_m2=op.threshold_cd_m2 if op.selection == "THRESHOLD"
         else None, percentile=op.share, max_diameter_deg=_degrees(op.max_diameter),
         fill=op.fill, ground_reflectance=op.ground_reflectance,
@@ -245,23 +236,18 @@ def draw_import_options(layout, op):
     header, body = layout.panel("SKYLIGHT_import_lens", default_closed=False)
     header.label(text="Lens")
     if body:
-        body.prop(op, "projection")
-        row = body.row()
-        row.active = op.projection != "AUTO"
-        row.prop(op, "field_of_view")
-        body.prop(op, "use_circle")
-        column = body.column(align=True)
-        column.active = op.use_circle
-        column.prop(op, "centre_px")
-        column.prop(op, "radius_px")
+        body.prop(op, "use_file_lens")
+        column = body.column()
+        column.active = not op.use_file_lens
+        draw_lens(column, op.lens, circle=False, orientation=False)
+        draw_lens(body, op.lens, projection=False, orientation=False)
     header, body = layout.panel("SKYLIGHT_import_orientation", default_closed=False)
     header.label(text="Orientation")
     if body:
-        body.prop(op, "view")
+        body.prop(op, "use_file_view")
         column = body.column()
-        column.active = op.view != "AUTO"
-        column.prop(op, "north" if op.view != "HORIZONTAL" else "view_azimuth")
-        column.prop(op, "mirrored")
+        column.active = not op.use_file_view
+        draw_lens(column, op.lens, projection=False, circle=False)
         body.prop(op, "use_site_time")
     header, body = layout.panel("SKYLIGHT_import_calibration", default_closed=True)
     header.label(text="Calibration")
@@ -343,7 +329,7 @@ class SKYLIGHT_PT_ibl(DaylightPanel, bpy.types.Panel):
             wrapped_labels(layout.box(), short_warning(warning), width, icon="ERROR")
 
 
-classes = (SKYLIGHT_OT_import_fisheye_hdr, SKYLIGHT_FH_fisheye_hdr, SKYLIGHT_PT_ibl)
+classes = (SkylightLensGeometry, SKYLIGHT_OT_import_fisheye_hdr, SKYLIGHT_FH_fisheye_hdr, SKYLIGHT_PT_ibl)
 
 
 def register_extra():

@@ -1,18 +1,19 @@
-"""What the panels share about a fisheye lens: one ``SkylightLensGeometry`` property group (the
-HDR Assembly's Lens sub-panel and the Capture panel's sky), read as one
-``core.fisheye.LensGeometry``, and settings saved in a .blend under the names of an earlier
-release.
+"""What every panel and operator with lens options shares: one ``SkylightLensGeometry``
+property group (the HDR Assembly's Lens sub-panel, the Capture panel's sky, Import Fisheye HDR
+and Fit Sky), drawn by :func:`draw_lens`, read as one ``core.fisheye.LensGeometry`` by
+:func:`lens_geometry`, and settings saved in a .blend under the names of an earlier release.
 
 Two modules' settings hold the group (``Scene.skylight_hdr.lens_geometry``,
-``Scene.skylight_capture.lens_geometry``); both list it in their ``classes``, and
-``blender.register_modules`` registers it once for both.
+``Scene.skylight_capture.lens_geometry``) and two operators hold it as their ``lens``
+(``skylight.import_fisheye_hdr``, ``skylight.fit_sky``); each lists it in its ``classes``, and
+``blender.register_modules`` registers it once for all.
 """
 
 import math
 from dataclasses import replace
 
 import bpy
-from bpy.props import EnumProperty, FloatProperty, FloatVectorProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty
 
 from ..core.deprecation import deprecation_note
 from ..core.fisheye import LensGeometry, parse_lens_text
@@ -28,57 +29,67 @@ PROJECTION_ITEMS = (
 VIEW_ITEMS = (("UP", "Sky Dome", "Optical axis at the zenith"),
               ("HORIZONTAL", "Horizontal", "A vertical fisheye facing an azimuth (a window view)"))
 
-
-#: The settings every lens option of the panels and the import operator shares (Blender makes
-#: its own property of each for every class that holds it).
-FIELD_OF_VIEW = FloatProperty(name="Field of View", default=math.pi, min=math.radians(10.0),
-                              max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
-                              description="Full field across the image circle")
-VIEW_AZIMUTH = FloatProperty(name="Facing", default=math.radians(270.0), min=0.0,
-                             max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
-                             description="Compass azimuth a vertical fisheye faces (clockwise "
-                             "from north)")
-NORTH = FloatProperty(name="North at Top", default=0.0, min=-2 * math.pi, max=2 * math.pi,
-                      subtype="ANGLE", unit="ROTATION",
-                      description="Compass azimuth at the top of an upward (sky-dome) picture")
+#: Angles are read in degrees to this many decimals: a float property holds a float32, whose
+#: step near 360 degrees is 2e-5 degrees (so 180 degrees reads 180, not 180.000005).
+_DEGREE_DECIMALS = 4
 
 
 class SkylightLensGeometry(bpy.types.PropertyGroup):
-    """A fisheye lens as the panels set it: projection, field of view, image circle, view
-    direction and north (units in the descriptions)."""
+    """A fisheye lens as the panels and operators set it: projection, field of view, image
+    circle, view direction, north and mirroring (units in the descriptions)."""
 
     projection: EnumProperty(name="Projection", items=PROJECTION_ITEMS, default="equidistant",
                              description="The fisheye's projection")
-    field_of_view: FIELD_OF_VIEW
+    field_of_view: FloatProperty(name="Field of View", default=math.pi, min=math.radians(10.0),
+                                 max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
+                                 description="Full field across the image circle")
     radius_px: FloatProperty(name="Radius", default=0.0, min=0.0, subtype="PIXEL",
                              description="Radius of the fisheye's image circle [px] "
-                                         "(0: detect the circle in the middle frame)")
+                                         "(0: from the picture, its header or its pixels)")
     centre_px: FloatVectorProperty(name="Centre", size=2, default=(0.0, 0.0), subtype="XYZ",
                                    description="Centre x, y of the image circle from the "
                                    "picture's left and top edges [px] (with a radius above 0)")
     view_mode: EnumProperty(name="View", items=VIEW_ITEMS, default="UP",
                             description="Where the lens looks")
-    view_azimuth: VIEW_AZIMUTH
-    north: NORTH
+    view_azimuth: FloatProperty(name="Facing", default=math.radians(270.0), min=0.0,
+                                max=2 * math.pi, subtype="ANGLE", unit="ROTATION",
+                                description="Compass azimuth a vertical fisheye faces "
+                                "(clockwise from north)")
+    north: FloatProperty(name="North at Top", default=0.0, min=-2 * math.pi, max=2 * math.pi,
+                         subtype="ANGLE", unit="ROTATION",
+                         description="Compass azimuth at the top of an upward (sky-dome) "
+                         "picture")
+    mirrored: BoolProperty(name="Mirrored", default=False,
+                           description="The picture is flipped left to right (east on the "
+                           "right of an upward picture with north at the top)")
 
 
-def lens_geometry(props, circle=True, orientation=True):
-    """The ``core.fisheye.LensGeometry`` of a ``SkylightLensGeometry``: projection and field
-    of view, the image circle where ``circle`` and a radius above 0 are given, and the view
-    and north where ``orientation``."""
-    fields = {"projection": props.projection, "fov_deg": math.degrees(props.field_of_view)}
+def _deg(radians):
+    return round(math.degrees(radians), _DEGREE_DECIMALS)
+
+
+def lens_geometry(props, *, lens=True, circle=True, orientation=True):
+    """The ``core.fisheye.LensGeometry`` of a ``SkylightLensGeometry``, the parts asked for
+    (the rest None: from the picture's header or the default): projection and field of view
+    [deg] where ``lens``; the image circle [px] where ``circle`` and a radius above 0 are
+    given; the view, north [deg] and mirroring where ``orientation``. The one mapping of
+    every panel and operator, as ``cli.arguments.lens_from_arguments`` is the command line's."""
+    fields = {}
+    if lens:
+        fields.update(projection=props.projection, fov_deg=_deg(props.field_of_view))
     if circle and props.radius_px > 0:
         fields.update(centre_px=tuple(props.centre_px), radius_px=props.radius_px)
     if orientation:
         fields.update(view="up" if props.view_mode == "UP"
-                      else f"{math.degrees(props.view_azimuth):.6g}",
-                      north_deg=math.degrees(props.north))
+                      else f"{_deg(props.view_azimuth):.6g}",
+                      north_deg=_deg(props.north), mirrored=props.mirrored)
     return LensGeometry(**fields)
 
 
-def draw_lens(layout, props, projection=True, circle=True, orientation=True):
+def draw_lens(layout, props, projection=True, circle=True, orientation=True, view=True):
     """The group's settings in a panel, those asked for: projection and field of view, the
-    image circle, the view."""
+    image circle, the orientation (the view where ``view``, else north alone: an upward
+    picture's)."""
     if projection:
         layout.prop(props, "projection")
         layout.prop(props, "field_of_view")
@@ -89,8 +100,12 @@ def draw_lens(layout, props, projection=True, circle=True, orientation=True):
         row.active = props.radius_px > 0
         row.prop(props, "centre_px")
     if orientation:
-        layout.prop(props, "view_mode")
-        layout.prop(props, "north" if props.view_mode == "UP" else "view_azimuth")
+        if view:
+            layout.prop(props, "view_mode")
+        upward = not view or props.view_mode == "UP"
+        layout.prop(props, "north" if upward else "view_azimuth")
+        if view:
+            layout.prop(props, "mirrored")
 
 
 def saved_under_old_name(settings, old_name):
@@ -130,7 +145,7 @@ def lens_of_settings(settings, what, old_text, notes=None, circle=True, orientat
         if notes is not None:
             notes.append(deprecation_note(f"the {what} settings {', '.join(del_names)}",
                                           "the Lens settings of the panel"))
-    lens = lens_geometry(props, circle, orientation)
+    lens = lens_geometry(props, circle=circle, orientation=orientation)
     old = saved_under_old_name(settings, old_text)
     if old:
         projection, fov = parse_lens_text(old)

@@ -1,0 +1,237 @@
+"""One lens property group in Blender: every panel and operator with lens options (Import
+Fisheye HDR, Fit Sky, the HDR Assembly and the Capture panel) holds the same
+``SkylightLensGeometry``, and the geometry it gives is the command line's for the same values.
+
+References: the command line's own reading of the same flags (``cli.arguments``, parsed by
+argparse, an independent path from the properties), and the closed form of an equidistant lens,
+r / R = theta / theta_max: a 180-degree lens maps its image circle's edge to 90 degrees off the
+axis and half the radius to 45 degrees; a vertical fisheye facing azimuth 270 (west) looks along
+(-1, 0, 0) in east-north-up axes.
+"""
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from skylight_addon.cli import build_parser
+from skylight_addon.cli import fit_sky as fit_sky_cli
+from skylight_addon.cli.arguments import lens_from_arguments
+from skylight_addon.core.errors import SkylightError
+from skylight_addon.core.fisheye import LensGeometry, model_for_image
+
+pytestmark = pytest.mark.blender
+
+#: The same lens as flags and as the group's values (angles in radians there).
+FLAGS = ["--projection", "equisolid", "--fov", "186", "--centre", "40.5,30", "--radius", "28",
+         "--view", "270", "--north", "10", "--mirror"]
+VALUES = {"projection": "equisolid", "field_of_view": math.radians(186.0),
+          "centre_px": (40.5, 30.0), "radius_px": 28.0, "view_mode": "HORIZONTAL",
+          "view_azimuth": math.radians(270.0), "north": math.radians(10.0), "mirrored": True}
+#: A property of a panel or operator named for a lens option (outside the shared group).
+LENS_OPTION = re.compile(r"^(projection|fov|fov_deg|field_of_view|centre\w*|center\w*|radius_px|"
+                         r"view_mode|view_azimuth|mirrored|coefficients)$")
+
+
+@pytest.fixture(scope="module")
+def addon():
+    """Every module of skylight registered on an empty scene; yields (bpy, blender package)."""
+    bpy = pytest.importorskip("bpy")
+    from skylight_addon import blender
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    modules = blender._modules()
+    blender.register_modules(modules)
+    yield bpy, blender
+    blender.unregister_modules(modules)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+
+
+def _rna(bpy, cls):
+    if issubclass(cls, bpy.types.Operator):
+        group, name = cls.bl_idname.split(".")
+        return getattr(getattr(bpy.ops, group), name).get_rna_type()
+    return cls.bl_rna
+
+
+def _set(group, values):
+    for name, value in values.items():
+        setattr(group, name, value)
+
+
+def test_every_lens_option_is_the_one_shared_group(addon):
+    """The import's and Fit Sky's ``lens``, the HDR and Capture settings' ``lens_geometry``
+    point to one registered struct, ``SkylightLensGeometry``; no other registered class of
+    skylight has a property named for a lens option, and the render's and the eye camera's
+    camera projection is ``camera_projection``, not ``projection``."""
+    bpy, blender = addon
+    from skylight_addon.blender.lens import SkylightLensGeometry
+
+    shared = SkylightLensGeometry.bl_rna
+    holders = {"import": bpy.ops.skylight.import_fisheye_hdr.get_rna_type().properties["lens"],
+               "fit": bpy.ops.skylight.fit_sky.get_rna_type().properties["lens"],
+               "hdr": bpy.types.Scene.bl_rna.properties["skylight_hdr"].fixed_type
+               .properties["lens_geometry"],
+               "capture": bpy.types.Scene.bl_rna.properties["skylight_capture"].fixed_type
+               .properties["lens_geometry"]}
+    assert {name: p.fixed_type for name, p in holders.items()} == dict.fromkeys(holders, shared)
+    strays = []
+    for module in blender._modules():
+        for cls in getattr(module, "classes", ()):
+            if cls is SkylightLensGeometry or not hasattr(cls, "bl_rna"):
+                continue
+            strays += [f"{cls.__name__}.{p.identifier}" for p in _rna(bpy, cls).properties
+                       if LENS_OPTION.match(p.identifier) or p.identifier == "projection"]
+    assert strays == []
+    render = bpy.types.Scene.bl_rna.properties["skylight_render"].fixed_type
+    assert render.properties["camera_projection"].name == "Camera Projection"
+    eye = bpy.ops.skylight.add_eye_camera.get_rna_type()
+    assert eye.properties["camera_projection"].name == "Camera Projection"
+
+
+def test_the_import_reads_the_lens_the_command_line_reads(addon, monkeypatch):
+    """Import Fisheye HDR with its lens set (header use off) hands the import the
+    LensGeometry ``skylight import-hdr`` builds from the same values as flags; with the
+    defaults (lens and view from the file) it hands over a lens that states nothing, as the
+    command without lens flags does."""
+    bpy, _ = addon
+    from skylight_addon.blender import ibl_ops
+
+    seen = []
+
+    def fake_import(path, options):
+        seen.append(options)
+        raise SkylightError("stopped after the options")
+
+    monkeypatch.setattr(ibl_ops, "import_fisheye", fake_import)
+    parser = build_parser()
+    with pytest.raises(RuntimeError, match="stopped after the options"):
+        bpy.ops.skylight.import_fisheye_hdr(filepath="p.hdr", use_file_lens=False,
+                                            use_file_view=False, lens=VALUES)
+    cli = lens_from_arguments(parser.parse_args(["import-hdr", "p.hdr", "--out", "o", *FLAGS]))
+    assert seen[-1].lens == cli
+    assert cli == LensGeometry(projection="equisolid", fov_deg=186.0, centre_px=(40.5, 30.0),
+                               radius_px=28.0, view="270", north_deg=10.0, mirrored=True)
+    with pytest.raises(RuntimeError, match="stopped after the options"):
+        bpy.ops.skylight.import_fisheye_hdr(filepath="p.hdr")
+    plain = lens_from_arguments(parser.parse_args(["import-hdr", "p.hdr", "--out", "o"]))
+    assert seen[-1].lens == plain == LensGeometry()
+
+
+def test_fit_sky_reads_the_lens_the_command_line_reads(addon, monkeypatch):
+    """Fit Sky with its lens set hands the fit the projection, field of view and north of
+    ``skylight fit-sky --projection --fov --north`` for the same values; a lens set to look
+    sideways is refused before any fit (a fit is of an upward sky)."""
+    bpy, _ = addon
+    from skylight_addon.blender import fit_sky_ops
+
+    seen = []
+
+    def fake_fit(path, options, perez=True):
+        seen.append(options)
+        raise SkylightError("stopped after the options")
+
+    monkeypatch.setattr(fit_sky_ops, "fit_sky", fake_fit)
+    upward = dict(VALUES, view_mode="UP", mirrored=False)
+    with pytest.raises(RuntimeError, match="stopped after the options"):
+        bpy.ops.skylight.fit_sky(filepath="p.hdr", use_file_lens=False, use_file_view=False,
+                                 lens=upward)
+    args = build_parser().parse_args(["fit-sky", "p.hdr", "--projection", "equisolid",
+                                      "--fov", "186", "--north", "10"])
+    cli = fit_sky_cli._options(args)
+    ours = seen[-1]
+    assert (ours.projection, ours.fov_deg, ours.north_deg) == (cli.projection, cli.fov_deg,
+                                                               cli.north_deg)
+    assert (cli.projection, cli.fov_deg, cli.north_deg) == ("equisolid", 186.0, 10.0)
+    count = len(seen)
+    with pytest.raises(RuntimeError, match="upward"):
+        bpy.ops.skylight.fit_sky(filepath="p.hdr", use_file_view=False, lens=VALUES)
+    assert len(seen) == count
+
+
+def test_the_panels_map_their_lens_as_the_command_line_does(addon, tmp_path):
+    """The HDR Assembly's lens group reaches the assembly as ``skylight import-hdr``'s flags
+    give it (the same mapping function), and the Capture panel's as its projection and field
+    of view."""
+    bpy, _ = addon
+    from skylight_addon.blender import hdr_ops
+    from skylight_addon.blender.lens import lens_of_settings
+
+    scene = bpy.context.scene
+    _set(scene.skylight_hdr.lens_geometry, VALUES)
+    _set(scene.skylight_capture.lens_geometry, VALUES)
+    cli = lens_from_arguments(build_parser().parse_args(["import-hdr", "p.hdr", "--out", "o",
+                                                         *FLAGS]))
+    assert hdr_ops.lens_from_settings(scene.skylight_hdr) == cli
+    capture = lens_of_settings(scene.skylight_capture, "Capture", "lens_projection",
+                               circle=False, orientation=False)
+    assert capture == LensGeometry(projection=cli.projection, fov_deg=cli.fov_deg)
+
+
+def test_an_equidistant_half_sphere_lens_maps_the_edge_to_90_degrees(addon):
+    """The group set to an equidistant 180-degree lens (circle at 50, 50, radius 40 on a
+    100 x 100 picture, facing west): the model of its LensGeometry puts the circle's edge 90
+    degrees and half the radius 45 degrees off the axis, and the axis points west."""
+    bpy, _ = addon
+    from skylight_addon.blender.lens import lens_geometry
+
+    group = bpy.context.scene.skylight_hdr.lens_geometry
+    _set(group, {"projection": "equidistant", "field_of_view": math.pi, "radius_px": 40.0,
+                 "centre_px": (50.0, 50.0), "view_mode": "HORIZONTAL",
+                 "view_azimuth": math.radians(270.0), "north": 0.0, "mirrored": False})
+    model = model_for_image((100, 100), lens_geometry(group))
+    axis = np.asarray(model.axis)
+    np.testing.assert_allclose(axis, (-1.0, 0.0, 0.0), atol=1e-12)
+    rays, inside = model.directions_from_coords(np.array([1.0, 0.0, 0.5]),
+                                                np.array([0.0, 1.0, 0.0]))
+    assert inside.all()
+    off_axis = np.degrees(np.arccos(np.clip(rays @ axis, -1.0, 1.0)))
+    np.testing.assert_allclose(off_axis, (90.0, 90.0, 45.0), atol=1e-9)
+
+
+class _OperatorSelf:
+    """``self`` of an operator's draw: its last-run properties, with a recording layout."""
+
+    def __init__(self, properties, layout):
+        self._properties, self.layout = properties, layout
+
+    def __getattr__(self, name):
+        return getattr(self._properties, name)
+
+
+def test_the_import_and_fit_sky_draw_the_shared_group(addon, monkeypatch):
+    """The import's options (its File > Import side panel) and Fit Sky's redo panel draw the
+    lens through the group's own settings (``SkylightLensGeometry.projection`` and so on) and
+    each of Lens from File and View (North) from File, with no RNA problem (the recording
+    layout of tests/layout_recorder.py checks each drawn property exists)."""
+    bpy, _ = addon
+    from skylight_addon.blender import fit_sky_ops, ibl_ops
+    from tests.layout_recorder import Recording, RecordingLayout
+
+    def stop(*args, **kwargs):
+        raise SkylightError("stopped after the options")
+
+    monkeypatch.setattr(ibl_ops, "import_fisheye", stop)
+    monkeypatch.setattr(fit_sky_ops, "fit_sky", stop)
+    wm = bpy.context.window_manager
+    drawn = {}
+    for idname, draw in (("skylight.import_fisheye_hdr",
+                          lambda op: ibl_ops.draw_import_options(op.layout, op)),
+                         ("skylight.fit_sky",
+                          lambda op: fit_sky_ops.SKYLIGHT_OT_fit_sky.draw(op, bpy.context))):
+        group, name = idname.split(".")
+        with pytest.raises(RuntimeError, match="stopped"):
+            getattr(getattr(bpy.ops, group), name)(filepath="p.hdr", use_file_lens=False,
+                                                   use_file_view=False)
+        recording = Recording(idname)
+        draw(_OperatorSelf(wm.operator_properties_last(idname),
+                           RecordingLayout(bpy, recording)))
+        assert recording.problems == []
+        drawn[idname] = {prop for owner, prop, _ in recording.props
+                         if owner == "SkylightLensGeometry"}
+        assert {"use_file_lens", "use_file_view"} <= {p for _, p, _ in recording.props}
+    assert drawn["skylight.import_fisheye_hdr"] == {
+        "projection", "field_of_view", "radius_px", "centre_px", "view_mode", "north",
+        "mirrored"}
+    assert drawn["skylight.fit_sky"] == {"projection", "field_of_view", "north"}
