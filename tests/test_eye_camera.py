@@ -52,3 +52,16 @@ def test_eye_camera_stands_and_looks(registered, posture, height, azimuth, north
 
     assert projection_of(camera) == "fisheye-equidistant"
     assert scene.render.resolution_x == scene.render.resolution_y == 800
+
+
+def test_eye_camera_takes_its_camera_projection(registered):
+    """Camera Projection fisheye-equisolid makes the eye an equal-area fisheye (Blender's own
+    FISHEYE_EQUISOLID panorama type), with a square picture."""
+    from skylight_addon.blender.cameras import panorama_settings
+
+    assert bpy.ops.skylight.add_eye_camera(camera_projection="fisheye-equisolid",
+                                           resolution=96) == {"FINISHED"}
+    camera = bpy.context.scene.camera
+    assert camera.data.type == "PANO"
+    assert panorama_settings(camera.data).panorama_type == "FISHEYE_EQUISOLID"
+    assert bpy.context.scene.render.resolution_x == bpy.context.scene.render.resolution_y == 96

@@ -48,8 +48,8 @@ class SKYLIGHT_OT_add_eye_camera(bpy.types.Operator):
         name="Looking", description="Compass direction of the line of sight, clockwise from "
         "true north", default=math.radians(270.0), min=0.0, max=2 * math.pi,
         subtype="ANGLE", unit="ROTATION")
-    projection: EnumProperty(
-        name="Projection",
+    camera_projection: EnumProperty(
+        name="Camera Projection", description="The eye camera's projection",
         items=(("fisheye-equidistant", "Equidistant", "Angular fisheye (Radiance -vta), as "
                 "evalglare reads it"),
                ("fisheye-equisolid", "Equisolid", "Equal-area fisheye")),
@@ -70,7 +70,7 @@ class SKYLIGHT_OT_add_eye_camera(bpy.types.Operator):
         row.active = self.posture == "CUSTOM"
         row.prop(self, "height")
         layout.prop(self, "azimuth")
-        layout.prop(self, "projection")
+        layout.prop(self, "camera_projection")
         layout.prop(self, "resolution")
 
     def execute(self, context):
@@ -85,7 +85,7 @@ class SKYLIGHT_OT_add_eye_camera(bpy.types.Operator):
         # A camera looks along its local -Z with +Y up: the eye's line of sight, the sky up.
         sight = eye_direction(math.degrees(self.azimuth), north)
         camera.rotation_euler = sight.to_track_quat("-Z", "Y").to_euler()
-        set_projection(camera, self.projection)
+        set_projection(camera, self.camera_projection)
         scene.camera = camera
         scene.render.resolution_x = scene.render.resolution_y = int(self.resolution)
         scene.render.resolution_percentage = 100

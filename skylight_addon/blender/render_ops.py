@@ -25,21 +25,28 @@ from bpy.props import (
     StringProperty,
 )
 
+from ..core.deprecation import deprecation_note
 from ..core.errors import SkylightError
 from ..core.pictures.draw import check_range
 from . import render_job
 from .jobs import RUNNING, JobOperator, draw_progress, operator_key
 from .results import show_render_results
 from .sidebar import DaylightPanel, DaylightSubPanel, order_of, region_width, split
-from .site_settings import (level_from_settings, site_from_settings, spec_from_settings,
-                         time_from_settings)
+from .site_settings import (
+    level_from_settings,
+    site_from_settings,
+    spec_from_settings,
+    time_from_settings,
+)
 from .sky_ops import sky_name
 from .text import wrapped_labels
 from .user_paths import absolute_path
 from .viewport import apply_viewport_exposure
 from .world_status import is_image_sky, world_line
 
-_PROJECTIONS = [
+#: The camera projections the render offers (``blender.cameras.PROJECTIONS``: a Blender
+#: camera's, not a lens projection), or the camera's own.
+_CAMERA_PROJECTIONS = [
     ("CAMERA", "Camera's Own", "Render the camera as it is set up"),
     ("perspective", "Perspective", "Perspective camera (Radiance -vtv)"),
     ("fisheye-equidistant", "Fisheye Equidistant", "180-degree angular fisheye (Radiance -vta)"),
@@ -84,7 +91,9 @@ class SkylightRenderSettings(bpy.types.PropertyGroup):
                                       "camera; 0 = off")
     images: BoolProperty(name="Camera Images", default=True,
                          description="Render the camera (off: sensors only)")
-    projection: EnumProperty(name="Projection", items=_PROJECTIONS, default="CAMERA")
+    camera_projection: EnumProperty(name="Camera Projection", items=_CAMERA_PROJECTIONS,
+                                    default="CAMERA", description="The camera projection the "
+                                    "images are rendered with (fisheyes become square)")
     device: EnumProperty(name="Device", items=[
         ("CPU", "CPU", "Render on the CPU"),
         ("GPU", "GPU", "Render on a GPU through Cycles' CUDA, OptiX, HIP, Metal or oneAPI"),
@@ -139,8 +148,22 @@ def _sensor_sampling(props):
     return {"sensor_samples": props.sensor_samples}
 
 
-def job_options(context):
-    """Keyword arguments of ``render_steps`` from the scene's settings."""
+def camera_projection_of(props, notes=None):
+    """The camera projection the Render settings ask for (None: the camera's own). A .blend of
+    an earlier release holds it as ``projection`` (its enum index): that value is moved to
+    ``camera_projection`` once, with a deprecation note appended to ``notes``."""
+    if "projection" in props:
+        props.camera_projection = _CAMERA_PROJECTIONS[int(props["projection"])][0]
+        del props["projection"]
+        if notes is not None:
+            notes.append(deprecation_note("the Render setting projection",
+                                          "camera_projection (Camera Projection)"))
+    return None if props.camera_projection == "CAMERA" else props.camera_projection
+
+
+def job_options(context, notes=None):
+    """Keyword arguments of ``render_steps`` from the scene's settings (deprecation notes of
+    settings saved under old names appended to ``notes``)."""
     scene = context.scene
     props = scene.skylight_render
     out_dir = absolute_path(props.out_dir)
@@ -149,8 +172,7 @@ def job_options(context):
     options = dict(samples=props.samples, **_sensor_sampling(props), seed=props.seed,
                    images=props.images, device=props.device, overwrite=props.overwrite,
                    adaptive_threshold=props.adaptive_threshold or None,
-                   camera_projection=(None if props.projection == "CAMERA"
-                                      else props.projection),
+                   camera_projection=camera_projection_of(props, notes),
                    command="Render panel", **_falsecolor_options(props))
     if props.sky_source == "GENERATE":
         if not hasattr(scene, "skylight_site"):
@@ -194,7 +216,10 @@ class SKYLIGHT_OT_render(JobOperator, bpy.types.Operator):
     job_cancelled_message = "skylight render cancelled; no outputs were written"
 
     def job_steps(self, context):
-        out_dir, options = job_options(context)
+        notes = []
+        out_dir, options = job_options(context, notes)
+        for note in notes:
+            self.report({"WARNING"}, note)
         return _render_job(context.scene, out_dir, options)
 
     @classmethod
@@ -277,7 +302,7 @@ class SKYLIGHT_PT_render_images(_RenderSubPanel, bpy.types.Panel):
         props = context.scene.skylight_render
         layout = split(self.layout)
         layout.active = props.images
-        layout.prop(props, "projection")
+        layout.prop(props, "camera_projection", text="Camera")
         layout.operator("skylight.match_photograph", text="Match Photograph...",
                         icon="IMAGE_REFERENCE")
         layout.prop(props, "falsecolor_scale", text="False Colour")
