@@ -61,7 +61,8 @@ def _set(group, values):
 
 
 def test_every_lens_option_is_the_one_shared_group(addon):
-    """The import's and Fit Sky's ``lens``, the HDR and Capture settings' ``lens_geometry``
+    """The import's, Fit Sky's and Match Photograph's ``lens``, the HDR and Capture settings'
+    ``lens_geometry``
     point to one registered struct, ``SkylightLensGeometry``; no other registered class of
     skylight has a property named for a lens option, and the render's and the eye camera's
     camera projection is ``camera_projection``, not ``projection``."""
@@ -71,6 +72,7 @@ def test_every_lens_option_is_the_one_shared_group(addon):
     shared = SkylightLensGeometry.bl_rna
     holders = {"import": bpy.ops.skylight.import_fisheye_hdr.get_rna_type().properties["lens"],
                "fit": bpy.ops.skylight.fit_sky.get_rna_type().properties["lens"],
+               "match": bpy.ops.skylight.match_photograph.get_rna_type().properties["lens"],
                "hdr": bpy.types.Scene.bl_rna.properties["skylight_hdr"].fixed_type
                .properties["lens_geometry"],
                "capture": bpy.types.Scene.bl_rna.properties["skylight_capture"].fixed_type
@@ -200,38 +202,109 @@ class _OperatorSelf:
         return getattr(self._properties, name)
 
 
-def test_the_import_and_fit_sky_draw_the_shared_group(addon, monkeypatch):
-    """The import's options (its File > Import side panel) and Fit Sky's redo panel draw the
-    lens through the group's own settings (``SkylightLensGeometry.projection`` and so on) and
-    each of Lens from File and View (North) from File, with no RNA problem (the recording
-    layout of tests/layout_recorder.py checks each drawn property exists)."""
+def test_the_operators_draw_the_shared_group(addon, monkeypatch):
+    """The import's options (its File > Import side panel), Fit Sky's redo panel and Match
+    Photograph's side panel draw the lens through the group's own settings
+    (``SkylightLensGeometry.projection`` and so on) beside Lens from File (and View or North
+    from File), with no RNA problem (the recording layout of tests/layout_recorder.py checks
+    each drawn property exists)."""
     bpy, _ = addon
-    from skylight_addon.blender import fit_sky_ops, ibl_ops
+    from skylight_addon.blender import fit_sky_ops, ibl_ops, match_ops
     from tests.layout_recorder import Recording, RecordingLayout
 
     def stop(*args, **kwargs):
         raise SkylightError("stopped after the options")
 
-    monkeypatch.setattr(ibl_ops, "import_fisheye", stop)
-    monkeypatch.setattr(fit_sky_ops, "fit_sky", stop)
+    for module, name in ((ibl_ops, "import_fisheye"), (fit_sky_ops, "fit_sky"),
+                         (match_ops, "match_scene_camera")):
+        monkeypatch.setattr(module, name, stop)
+    bpy.context.scene.camera = bpy.data.objects.new("eye", bpy.data.cameras.new("eye"))
     wm = bpy.context.window_manager
+    both = {"use_file_lens": False, "use_file_view": False}
+    operators = {
+        "skylight.import_fisheye_hdr": (both, lambda op: ibl_ops.draw_import_options(op.layout,
+                                                                                     op)),
+        "skylight.fit_sky": (both, lambda op: fit_sky_ops.SKYLIGHT_OT_fit_sky.draw(
+            op, bpy.context)),
+        "skylight.match_photograph": ({"use_file_lens": False}, lambda op: (
+            match_ops.SKYLIGHT_OT_match_photograph.draw(op, bpy.context)))}
     drawn = {}
-    for idname, draw in (("skylight.import_fisheye_hdr",
-                          lambda op: ibl_ops.draw_import_options(op.layout, op)),
-                         ("skylight.fit_sky",
-                          lambda op: fit_sky_ops.SKYLIGHT_OT_fit_sky.draw(op, bpy.context))):
+    for idname, (toggles, draw) in operators.items():
         group, name = idname.split(".")
         with pytest.raises(RuntimeError, match="stopped"):
-            getattr(getattr(bpy.ops, group), name)(filepath="p.hdr", use_file_lens=False,
-                                                   use_file_view=False)
+            getattr(getattr(bpy.ops, group), name)(filepath="p.hdr", **toggles)
         recording = Recording(idname)
         draw(_OperatorSelf(wm.operator_properties_last(idname),
                            RecordingLayout(bpy, recording)))
         assert recording.problems == []
         drawn[idname] = {prop for owner, prop, _ in recording.props
                          if owner == "SkylightLensGeometry"}
-        assert {"use_file_lens", "use_file_view"} <= {p for _, p, _ in recording.props}
-    assert drawn["skylight.import_fisheye_hdr"] == {
-        "projection", "field_of_view", "radius_px", "centre_px", "view_mode", "north",
-        "mirrored"}
-    assert drawn["skylight.fit_sky"] == {"projection", "field_of_view", "north"}
+        assert set(toggles) <= {p for _, p, _ in recording.props}
+    lens = {"projection", "field_of_view", "lens_calibration"}
+    assert drawn == {
+        "skylight.import_fisheye_hdr": lens | {"radius_px", "centre_px", "view_mode", "north",
+                                               "mirrored"},
+        "skylight.fit_sky": lens | {"north"},
+        "skylight.match_photograph": lens | {"radius_px", "centre_px"}}
+
+
+def test_a_lens_calibration_file_is_read_as_the_command_line_reads_it(addon, monkeypatch,
+                                                                       tmp_path):
+    """A Lens Calibration file named in the group reaches the import, Fit Sky and Match
+    Photograph as ``--lens-calibration FILE --fov 180`` does (the file in place of the
+    projection), with the image circle for the import and the match."""
+    bpy, _ = addon
+    from skylight_addon.blender import fit_sky_ops, ibl_ops, match_ops
+
+    path = tmp_path / "kb.txt"
+    path.write_text("image_size: 80 60\nK: 20 0 40 0 20 29.5 0 0 1\nD: 0 0 0 0\n")
+    seen = {}
+
+    def keep(name):
+        def stop(*args, **kwargs):
+            seen[name] = args
+            raise SkylightError("stopped after the options")
+        return stop
+
+    monkeypatch.setattr(ibl_ops, "import_fisheye", keep("import"))
+    monkeypatch.setattr(fit_sky_ops, "fit_sky", keep("fit"))
+    monkeypatch.setattr(match_ops, "match_scene_camera", keep("match"))
+    lens = {"lens_calibration": str(path), "field_of_view": math.pi, "radius_px": 28.0,
+            "centre_px": (40.5, 30.0)}
+    scene = bpy.context.scene
+    scene.camera = bpy.data.objects.new("eye", bpy.data.cameras.new("eye"))
+    for call in (bpy.ops.skylight.import_fisheye_hdr, bpy.ops.skylight.fit_sky,
+                 bpy.ops.skylight.match_photograph):
+        with pytest.raises(RuntimeError, match="stopped after the options"):
+            call(filepath="p.hdr", use_file_lens=False, lens=lens)
+    parser = build_parser()
+    flags = ["--lens-calibration", str(path), "--fov", "180", "--centre", "40.5,30",
+             "--radius", "28"]
+    cli = lens_from_arguments(parser.parse_args(["import-hdr", "p.hdr", "--out", "o", *flags]))
+    assert cli.lens_calibration == str(path) and cli.projection is None
+    assert seen["import"][1].lens == cli
+    assert seen["match"][2] == cli
+    fit = fit_sky_cli._options(parser.parse_args(["fit-sky", "p.hdr", *flags[:4]]))
+    ours = seen["fit"][1]
+    assert (ours.lens_calibration, ours.projection, ours.fov_deg) == (
+        fit.lens_calibration, fit.projection, fit.fov_deg) == (str(path), None, 180.0)
+
+
+def test_a_render_projection_saved_by_the_earlier_release_moves_to_camera_projection(addon):
+    """A .blend of the earlier release holds the Render panel's camera projection as
+    ``projection`` (its enum index, 2: fisheye-equidistant in the list it had): the render
+    reads it as that camera projection, moves it to ``camera_projection`` once and says so in
+    one deprecation note."""
+    bpy, _ = addon
+    from skylight_addon.blender import render_ops
+
+    props = bpy.context.scene.skylight_render
+    props["projection"] = 2
+    notes = []
+    assert render_ops.camera_projection_of(props, notes) == "fisheye-equidistant"
+    assert props.camera_projection == "fisheye-equidistant" and "projection" not in props
+    assert len(notes) == 1 and "deprecated" in notes[0]
+    assert render_ops.camera_projection_of(props, notes) == "fisheye-equidistant"
+    assert len(notes) == 1
+    props.camera_projection = "CAMERA"
+    assert render_ops.camera_projection_of(props) is None

@@ -5,9 +5,10 @@ world with the picture's sun (``core.skyfit``, the code path of ``skylight fit-s
 The picture is the operator's ``filepath``, by default the one the current image sky was
 imported from; the scene's site and time give the sun's position when ``use_site_time`` is on
 (otherwise the brightest concentrated source of the picture does). The lens is the picture's
-header's unless ``use_file_lens`` (projection, field of view) or ``use_file_view`` (north) is off:
-then the operator's ``lens``, the group every lens option shares (``blender.lens``), gives it, as
-``--projection``, ``--fov`` and ``--north`` do for ``skylight fit-sky``. The world's record then
+header's unless ``use_file_lens`` (projection, field of view, lens calibration) or
+``use_file_view`` (north) is off: then the operator's ``lens``, the group every lens option
+shares (``blender.lens``), gives it, as ``--projection``, ``--fov``, ``--lens-calibration`` and
+``--north`` do for ``skylight fit-sky``. The world's record then
 holds the fitted sky, its residual and the ranking's top five, which the panel shows.
 """
 
@@ -61,7 +62,7 @@ class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
                           description="The picture's lens where the file does not give it")
     use_file_lens: BoolProperty(
         name="Lens from File", default=True, description="Projection and field of view from "
-        "the picture's VIEW= or FISHEYE= header")
+        "the picture's VIEW= or FISHEYE= header (off: the lens below)")
     use_file_view: BoolProperty(
         name="North from File", default=True, description="North from the picture's header, "
         "else the compass azimuth at the top of the picture below")
@@ -85,7 +86,7 @@ class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
         layout.prop(self, "use_file_lens")
         column = layout.column()
         column.active = not self.use_file_lens
-        draw_lens(column, self.lens, circle=False, orientation=False)
+        draw_lens(column, self.lens, circle=False, orientation=False, calibration=True)
         layout.prop(self, "use_file_view")
         column = layout.column()
         column.active = not self.use_file_view
@@ -109,7 +110,8 @@ class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
 
 def fit_options(sun_mask=math.radians(10.0), min_altitude=0.0, lens=None):
     """``core.skyfit.FitOptions`` of the masks [rad] and a ``LensGeometry`` (None: all from the
-    header): its projection, field of view and north, those ``skylight fit-sky`` takes; a lens
+    header): its projection, field of view, lens calibration and north, those ``skylight
+    fit-sky`` takes; a lens
     that looks elsewhere than up, or a mirrored one, is refused (a fit is of an upward sky)."""
     lens = lens or LensGeometry()
     if lens.view not in (None, "up"):
@@ -121,7 +123,7 @@ def fit_options(sun_mask=math.radians(10.0), min_altitude=0.0, lens=None):
     return FitOptions(sun_mask_deg=math.degrees(sun_mask),
                       min_altitude_deg=math.degrees(min_altitude),
                       projection=lens.projection, fov_deg=lens.fov_deg,
-                      north_deg=lens.north_deg)
+                      lens_calibration=lens.lens_calibration, north_deg=lens.north_deg)
 
 
 def fit_scene_sky(scene, filepath="", sun_mask=math.radians(10.0), min_altitude=0.0,

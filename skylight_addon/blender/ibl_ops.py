@@ -123,6 +123,13 @@ class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelp
 
     job_cancelled_message = "import cancelled; the scene is unchanged"
 
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None:
+            cls.poll_message_set("No scene to set the world of")
+            return False
+        return True
+
     def invoke(self, context, event):
         self.run_modal = not bpy.app.background
         if self.filepath:  # dropped on the 3D View: the options, then the import
@@ -239,7 +246,7 @@ def draw_import_options(layout, op):
         body.prop(op, "use_file_lens")
         column = body.column()
         column.active = not op.use_file_lens
-        draw_lens(column, op.lens, circle=False, orientation=False)
+        draw_lens(column, op.lens, circle=False, orientation=False, calibration=True)
         draw_lens(body, op.lens, projection=False, orientation=False)
     header, body = layout.panel("SKYLIGHT_import_orientation", default_closed=False)
     header.label(text="Orientation")

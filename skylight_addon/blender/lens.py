@@ -13,10 +13,11 @@ import math
 from dataclasses import replace
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, StringProperty
 
 from ..core.deprecation import deprecation_note
 from ..core.fisheye import LensGeometry, parse_lens_text
+from .user_paths import absolute_path
 
 #: The fisheye projections a panel offers (``core.fisheye.PROJECTIONS``, Radiance's view types).
 PROJECTION_ITEMS = (
@@ -61,7 +62,12 @@ class SkylightLensGeometry(bpy.types.PropertyGroup):
                          "picture")
     mirrored: BoolProperty(name="Mirrored", default=False,
                            description="The picture is flipped left to right (east on the "
-                           "right of an upward picture with north at the top)")
+                           "right of an upward picture with north at the top); off: as its "
+                           "header says, else not flipped")
+    lens_calibration: StringProperty(name="Lens Calibration", subtype="FILE_PATH",
+                                     description="OpenCV fisheye (Kannala-Brandt) calibration "
+                                     "file (image_size, K, D): gives the projection and the "
+                                     "circle in place of Projection")
 
 
 def _deg(radians):
@@ -71,28 +77,38 @@ def _deg(radians):
 def lens_geometry(props, *, lens=True, circle=True, orientation=True):
     """The ``core.fisheye.LensGeometry`` of a ``SkylightLensGeometry``, the parts asked for
     (the rest None: from the picture's header or the default): projection and field of view
-    [deg] where ``lens``; the image circle [px] where ``circle`` and a radius above 0 are
-    given; the view, north [deg] and mirroring where ``orientation``. The one mapping of
-    every panel and operator, as ``cli.arguments.lens_from_arguments`` is the command line's."""
+    [deg] where ``lens`` (a lens calibration file, where one is named, in place of the
+    projection); the image circle [px] where ``circle`` and a radius above 0 are given; the
+    view, north [deg] and mirroring where ``orientation`` (Mirrored off states nothing, as the
+    command line without ``--mirror``). The one mapping of every panel and operator, as
+    ``cli.arguments.lens_from_arguments`` is the command line's."""
     fields = {}
-    if lens:
+    if lens and props.lens_calibration.strip():
+        fields.update(lens_calibration=absolute_path(props.lens_calibration),
+                      fov_deg=_deg(props.field_of_view))
+    elif lens:
         fields.update(projection=props.projection, fov_deg=_deg(props.field_of_view))
     if circle and props.radius_px > 0:
         fields.update(centre_px=tuple(props.centre_px), radius_px=props.radius_px)
     if orientation:
         fields.update(view="up" if props.view_mode == "UP"
                       else f"{_deg(props.view_azimuth):.6g}",
-                      north_deg=_deg(props.north), mirrored=props.mirrored)
+                      north_deg=_deg(props.north), mirrored=props.mirrored or None)
     return LensGeometry(**fields)
 
 
-def draw_lens(layout, props, projection=True, circle=True, orientation=True, view=True):
-    """The group's settings in a panel, those asked for: projection and field of view, the
-    image circle, the orientation (the view where ``view``, else north alone: an upward
-    picture's)."""
+def draw_lens(layout, props, projection=True, circle=True, orientation=True, view=True,
+              calibration=False):
+    """The group's settings in a panel, those asked for: projection and field of view (and
+    the lens calibration file where ``calibration``), the image circle, the orientation (the
+    view where ``view``, else north alone: an upward picture's)."""
     if projection:
-        layout.prop(props, "projection")
+        row = layout.row()
+        row.active = not (calibration and props.lens_calibration.strip())
+        row.prop(props, "projection")
         layout.prop(props, "field_of_view")
+        if calibration:
+            layout.prop(props, "lens_calibration")
     if circle:
         column = layout.column(align=True)
         column.prop(props, "radius_px")

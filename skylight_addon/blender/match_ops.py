@@ -4,25 +4,28 @@
 orientation frame of a calibrated fisheye photograph (its ``VIEW=`` or ``FISHEYE=`` header, or
 an OpenCV lens calibration for a photograph without one) and sets the render size to the
 photograph's, so a calibrated render (the Render panel, ``skylight render``) lands on the
-photograph pixel for pixel and its pictures carry the photograph's geometry. The camera keeps
+photograph pixel for pixel and its pictures carry the photograph's geometry. A photograph whose
+header does not say its lens takes it from the operator's ``lens`` (``use_file_lens`` off), the
+group every lens option shares (``blender.lens``): projection and field of view or an OpenCV
+lens calibration, and an image circle where its radius is above 0. The camera keeps
 where it stands and looks, or takes the pose the photograph's header gives (a Radiance
 picture's ``-vp``, ``-vd``, ``-vu``). It is :func:`match_scene_camera`, the same matching as
 ``skylight render --match`` (``cameras.photograph_view``, ``core.compare.match``).
 """
 
 import bpy
-from bpy.props import BoolProperty, StringProperty
+from bpy.props import BoolProperty, PointerProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
 from ..core.compare.match import PhotoMatch, cycles_lens
 from ..core.errors import SkylightError
-from ..core.fisheye import LensGeometry
 from . import cameras
+from .lens import SkylightLensGeometry, draw_lens, lens_geometry
 from .reporting import reports_errors
 from .user_paths import absolute_path
 
 
-def match_scene_camera(scene, photograph, lens_calibration=None, photograph_pose=False):
+def match_scene_camera(scene, photograph, lens=None, photograph_pose=False):
     """Match ``scene``'s camera to ``photograph`` (a path) and set the render size to its own.
 
     Parameters
@@ -30,8 +33,9 @@ def match_scene_camera(scene, photograph, lens_calibration=None, photograph_pose
     scene : bpy.types.Scene
     photograph : str
         A calibrated fisheye picture whose header describes its lens.
-    lens_calibration : str, optional
-        An OpenCV fisheye calibration for a photograph whose header does not.
+    lens : core.fisheye.LensGeometry, optional
+        The lens (projection and field of view, or an OpenCV lens calibration; the image
+        circle) of a photograph whose header does not say it; None: the header's.
     photograph_pose : bool
         Place and turn the camera as the photograph's header says, instead of keeping its pose.
 
@@ -44,7 +48,7 @@ def match_scene_camera(scene, photograph, lens_calibration=None, photograph_pose
     if camera is None:
         raise SkylightError("the scene has no camera to match; add a camera where the "
                             "photograph was taken and make it the scene camera")
-    geometry = LensGeometry(lens_calibration=lens_calibration) if lens_calibration else None
+    geometry = lens if lens is not None and lens.given else None
     view = cameras.photograph_view(scene, PhotoMatch(photograph, geometry),
                                    None if photograph_pose else camera)
     lens = cycles_lens(view.model)
@@ -63,20 +67,40 @@ class SKYLIGHT_OT_match_photograph(bpy.types.Operator, ImportHelper):
     bl_options = {"REGISTER", "UNDO"}
 
     filter_glob: StringProperty(default="*.hdr;*.pic;*.exr;*.tif;*.tiff", options={"HIDDEN"})
-    lens_calibration: StringProperty(
-        name="Lens calibration", subtype="FILE_PATH",
-        description="OpenCV fisheye calibration (image_size, K, D), for a photograph whose "
-        "header has no VIEW= or FISHEYE= line")
+    lens: PointerProperty(type=SkylightLensGeometry, name="Lens",
+                          description="The photograph's lens where its header does not say it")
+    use_file_lens: BoolProperty(
+        name="Lens from File", default=True, description="Projection and field of view from "
+        "the photograph's VIEW= or FISHEYE= header (off: the lens below)")
     photograph_pose: BoolProperty(
         name="Pose from the photograph", default=False,
         description="Place and turn the camera as the photograph's header says (a Radiance "
         "picture's -vp, -vd, -vu); off: keep where the camera stands and looks")
 
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None or context.scene.camera is None:
+            cls.poll_message_set("The scene has no camera to match: add a camera where the "
+                                 "photograph was taken and make it the scene camera")
+            return False
+        return True
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(self, "use_file_lens")
+        column = layout.column()
+        column.active = not self.use_file_lens
+        draw_lens(column, self.lens, circle=False, orientation=False, calibration=True)
+        draw_lens(layout, self.lens, projection=False, orientation=False)
+        layout.prop(self, "photograph_pose")
+
     @reports_errors
     def execute(self, context):
-        lens_file = absolute_path(self.lens_calibration) if self.lens_calibration else None
+        given = lens_geometry(self.lens, lens=not self.use_file_lens, orientation=False)
         camera, lens = match_scene_camera(context.scene, absolute_path(self.filepath),
-                                          lens_file, self.photograph_pose)
+                                          given, self.photograph_pose)
         for note in lens.notes:
             self.report({"INFO"}, note)
         self.report({"INFO"}, f"camera {camera.name} matched to {self.filepath} "
@@ -84,4 +108,4 @@ class SKYLIGHT_OT_match_photograph(bpy.types.Operator, ImportHelper):
         return {"FINISHED"}
 
 
-classes = (SKYLIGHT_OT_match_photograph,)
+classes = (SkylightLensGeometry, SKYLIGHT_OT_match_photograph)
