@@ -20,15 +20,8 @@ import math
 
 import bpy
 import numpy as np
-from bpy.props import (
-    BoolProperty,
-    EnumProperty,
-    FloatProperty,
-    IntProperty,
-    IntVectorProperty,
-    PointerProperty,
-    StringProperty,
-)
+from bpy.props import (BoolProperty, EnumProperty, FloatProperty, IntProperty, IntVectorProperty,
+                       PointerProperty, StringProperty)
 from bpy_extras.io_utils import ImportHelper
 
 from ..core.calibration import CalibrationRequest
@@ -336,7 +329,8 @@ class SKYLIGHT_PT_ibl(DaylightPanel, bpy.types.Panel):
             wrapped_labels(layout.box(), short_warning(warning), width, icon="ERROR")
 
 
-classes = (SkylightLensGeometry, SKYLIGHT_OT_import_fisheye_hdr, SKYLIGHT_FH_fisheye_hdr, SKYLIGHT_PT_ibl)
+classes = (SkylightLensGeometry, SKYLIGHT_OT_import_fisheye_hdr, SKYLIGHT_FH_fisheye_hdr,
+           SKYLIGHT_PT_ibl)
 
 
 def register_extra():

@@ -32,12 +32,8 @@ from . import render_job
 from .jobs import RUNNING, JobOperator, draw_progress, operator_key
 from .results import show_render_results
 from .sidebar import DaylightPanel, DaylightSubPanel, order_of, region_width, split
-from .site_settings import (
-    level_from_settings,
-    site_from_settings,
-    spec_from_settings,
-    time_from_settings,
-)
+from .site_settings import (level_from_settings, site_from_settings, spec_from_settings,
+                         time_from_settings)
 from .sky_ops import sky_name
 from .text import wrapped_labels
 from .user_paths import absolute_path
