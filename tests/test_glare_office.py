@@ -1,7 +1,7 @@
 """skylight glare against evalglare on renders of the sample office (sample_blends/office.blend):
-``skylight render --projection fisheye-equidistant`` (Cycles, 256 x 256, 32 samples, seed 0: a
-calibrated 180-degree angular fisheye with a VIEW= -vta header, from the eye point at 1.2 m
-looking at the window) under the CIE clear sky (cie:12, the sun on the floor and the desk) and
+``skylight render --camera-projection fisheye-equidistant`` (Cycles, 256 x 256, 32 samples,
+seed 0: a calibrated 180-degree angular fisheye with a VIEW= -vta header, from the eye point at
+1.2 m looking at the window) under the CIE clear sky (cie:12, the sun on the floor and the desk) and
 the CIE overcast sky, March 21 15:00 in Seattle. Both programs read the same grey picture
 (R = G = B = the render's luminance) with the same settings: the defaults (2000 cd/m2), a task
 area with its 5-times-task-luminance threshold, and a threshold of 5 times the mean luminance
@@ -45,7 +45,8 @@ def renders(tmp_path_factory):
         run = subprocess.run(
             [sys.executable, str(ROOT / "scripts" / "skylight.py"), "render", "--blend",
              str(OFFICE), "--sky", sky, "--site", "47.6,-122.3", "--time",
-             "2026-03-21T15:00-08:00", "--projection", "fisheye-equidistant", "--resolution",
+             "2026-03-21T15:00-08:00", "--camera-projection", "fisheye-equidistant",
+             "--resolution",
              "256x256", "--samples", "32", "--sensor-samples", "1", "--width", "512", "--seed",
              "0", "--glare", "--out", str(folder / "render")], capture_output=True, text=True,
             cwd=ROOT, timeout=600)

@@ -84,7 +84,7 @@ def test_cli_sensor_selection_and_points(tmp_path):
     (["--sky", "cie:99", *BASE], "cie:99"),
     (["--sky", "cie:12"], "--site"),
     (["--sensors", "no such grid"], "no object"),
-    (["--resolution", "640x480", "--projection", "fisheye-equidistant"], "square"),
+    (["--resolution", "640x480", "--camera-projection", "fisheye-equidistant"], "square"),
     (["--falsecolor-range", "0,1000"], "MIN > 0"),
     (["--falsecolor-range", "900,10", "--falsecolor-scale", "linear"], "MIN < MAX"),
     (["--falsecolor-range", "ten"], "MIN,MAX"),
@@ -266,7 +266,7 @@ def test_equisolid_render_header_reads_back_as_its_geometry(tmp_path):
     out = tmp_path / "out"
     run = _skylight("--blend", str(OFFICE), "--sky", "cie:overcast", *BASE, "--out", str(out),
                     "--samples", "1", "--sensor-samples", "16", "--resolution", "32x32",
-                    "--projection", "fisheye-equisolid")
+                    "--camera-projection", "fisheye-equisolid")
     assert run.returncode == 0, run.stderr
     picture = read_hdr(out / "luminance.hdr")
     assert "SKYLIGHT_SITE= 47.6,-122.3,0" in picture.header
@@ -321,7 +321,7 @@ def test_glare_needs_a_fisheye_camera(tmp_path):
     instead, and no output folder content."""
     out = tmp_path / "out"
     run = _skylight("--blend", str(OFFICE), "--sky", "cie:overcast", *BASE, "--out", str(out),
-                    "--projection", "perspective", "--glare", "--resolution", "32x24")
+                    "--camera-projection", "perspective", "--glare", "--resolution", "32x24")
     assert run.returncode == 2, run.stderr
     errors = [line for line in run.stderr.splitlines() if line.startswith("skylight render:")]
     assert len(errors) == 1 and "fisheye" in errors[0], run.stderr

@@ -123,3 +123,20 @@ def test_png_writers_take_the_earlier_dict_of_metadata(tmp_path):
     for name, sky in (("a", "cie:3"), ("b", "cie:4"), ("c", "cie:5")):
         record = json.loads(Image.open(tmp_path / f"{name}.png").text["skylight"])
         assert record["sky"] == sky and record["K_lm_per_W"] == K_LM_PER_W
+
+
+def test_render_old_projection_flag_is_the_camera_projection(capsys):
+    """skylight render --projection fisheye-equisolid (a camera's projection under a lens's
+    word) asks for the camera projection --camera-projection fisheye-equisolid asks for, with
+    one deprecation line; neither flag leaves the camera's own."""
+    from skylight_addon.cli import build_parser
+    from skylight_addon.cli.render import camera_projection
+
+    parser = build_parser()
+    read = {flag: camera_projection(parser.parse_args(["render", "--out", "o", flag,
+                                                       "fisheye-equisolid"]))
+            for flag in ("--projection", "--camera-projection")}
+    assert read == {"--projection": "fisheye-equisolid", "--camera-projection": "fisheye-equisolid"}
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "deprecated" in err[0] and "--camera-projection" in err[0]
+    assert camera_projection(parser.parse_args(["render", "--out", "o"])) is None

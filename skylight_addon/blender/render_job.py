@@ -435,7 +435,8 @@ def render_steps(scene, out_dir, result=None, **options):
     if options.match is not None and options.images:
         if options.camera_projection is not None or options.resolution is not None:
             raise SkylightError("a camera matched to a photograph renders the photograph's own "
-                                "projection and size; leave out --projection and --resolution")
+                                "projection and size; leave out --camera-projection and "
+                                "--resolution")
         base = _resolve_camera(scene, options.camera_name, True) if options.camera_name else None
         matched = cameras.add_matched_camera(scene, options.match, base)
         width, height = cameras.matched_size(matched)
@@ -467,8 +468,8 @@ def _job(scene, out_dir, options, result):
     stale = staging_note(plan.out, remove_stale_staging(plan.out, STAGING_PREFIX)[1])
     if options.glare and (plan.camera is None or plan.view["projection"] == "perspective"):
         raise SkylightError("glare indices need the images of a fisheye camera: render with "
-                            "--projection fisheye-equidistant, or add an eye camera (Render > "
-                            "Glare); leave out --glare otherwise")
+                            "--camera-projection fisheye-equidistant (Camera Projection), or add "
+                            "an eye camera (Render > Glare); leave out --glare otherwise")
     if options.sky is not None:
         yield 0.02, f"making sky {options.sky}"
     lighting = _set_sky(scene, options)

@@ -23,7 +23,8 @@ from ..core.outputs.render import OUTPUT_FILES
 from ..core.pictures.draw import check_range
 from ..core.sensor_batches import check_quantile, parse_precision
 from . import weather_options
-from .arguments import add_sky_time_arguments, output_files, site_time_from_arguments
+from .arguments import (add_sky_time_arguments, note_deprecated, output_files,
+                        site_time_from_arguments)
 from .glare import line_of_sight, vector_argument
 from .output import emit
 
@@ -46,8 +47,8 @@ examples:
       --time 2026-03-21T15:00-08:00 --out out/office
   skylight render --blend office.blend --sky cie:overcast --site 47.6,-122.3 \\
       --time 2026-03-21T15:00-08:00 --no-images --sensors workplane --out out/overcast
-  skylight render --blend office.blend --sky gensky:"+s" ... --projection fisheye-equidistant \\
-      --resolution 512x512 --glare --out out/glare
+  skylight render --blend office.blend --sky gensky:"+s" ... \\
+      --camera-projection fisheye-equidistant --resolution 512x512 --glare --out out/glare
   skylight render --blend office.blend --sky epw:USA_IL_Chicago-OHare.725300_TMY3.epw \\
       --hour 4000 --no-images --out out/june16
   skylight render --blend office.blend --sky hdr:sky.hdr,view=up --match interior.hdr \\
@@ -103,9 +104,10 @@ def photo_match(args):
             raise SkylightError("--camera-position, --view-direction and --view-up place a "
                                 "camera matched to a photograph; give --match PHOTO with them")
         return None
-    if args.projection is not None or args.resolution is not None or args.no_images:
+    if args.camera_projection is not None or args.resolution is not None or args.no_images:
         raise SkylightError("--match renders the photograph's picture, in its own projection "
-                            "and size; leave out --projection, --resolution and --no-images")
+                            "and size; leave out --camera-projection, --resolution and "
+                            "--no-images")
 
     photograph, geometry = parse_match_spec(args.match)
     position = (tuple(vector_argument(args.camera_position, "--camera-position"))
@@ -116,6 +118,8 @@ def photo_match(args):
                       None if direction is None else tuple(direction), up)
 
 
+#: The camera projections --camera-projection takes (``blender.cameras.PROJECTIONS``).
+CAMERA_PROJECTIONS = ("perspective", "fisheye-equidistant", "fisheye-equisolid")
 #: Default --time-limit of sampling sensors to a precision [s].
 DEFAULT_TIME_LIMIT_S = 600.0
 #: Longest --time-limit [s]: 30 days.
@@ -204,9 +208,10 @@ def add_parser(subparsers):
     parser.add_argument("--view-up", metavar="X,Y,Z",
                         help="with --match: a direction toward the top of the picture (default "
                         "the zenith; north when looking up or down)")
-    parser.add_argument("--projection", choices=("perspective", "fisheye-equidistant",
-                                                 "fisheye-equisolid"),
+    parser.add_argument("--camera-projection", choices=CAMERA_PROJECTIONS,
                         help="override the camera's projection (fisheyes are 180 deg and square)")
+    parser.add_argument("--projection", choices=CAMERA_PROJECTIONS,
+                        help=argparse.SUPPRESS)  # deprecated: --camera-projection
     parser.add_argument("--sensors", action="append", metavar="OBJECT",
                         help="sensor grid object to measure (repeatable; default: every grid)")
     parser.add_argument("--sensor-points", metavar="FILE.csv",
@@ -243,8 +248,18 @@ def outputs(args):
 GRID_KEYS = ("mean_lux", "min_lux", "max_lux", "uniformity_min_mean", "max_relative_error")
 
 
+def camera_projection(args):
+    """The camera projection ``--camera-projection`` asks for (None: the camera's own); the
+    deprecated ``--projection`` (a lens's word) with its note on stderr."""
+    if args.projection is not None:
+        note_deprecated(args, "render --projection", "--camera-projection")
+        return args.camera_projection or args.projection
+    return args.camera_projection
+
+
 def run(args):
     # The arguments first: a mistake in them is reported without waiting for Blender to load.
+    args.camera_projection = camera_projection(args)
     check_samples(args.samples)
     if args.sensor_samples is not None:
         check_samples(args.sensor_samples, "--sensor-samples")
@@ -279,7 +294,7 @@ def run(args):
         resolution=args.resolution, camera_name=args.camera,
         sensor_objects=args.sensors, sensor_points_csv=args.sensor_points,
         images=not args.no_images, seed=args.seed, device=args.device,
-        camera_projection=args.projection,
+        camera_projection=args.camera_projection,
         adaptive_threshold=args.adaptive_threshold, overwrite=args.overwrite, **falsecolor,
         north_offset_deg=args.north, texture_width=args.width, sky_level=sky_level,
         match=match, glare=args.glare,
