@@ -299,7 +299,7 @@ def glare_of(image):
     view = image.view
     if view["projection"] == "perspective":
         raise SkylightError("glare indices need a fisheye camera's picture: render with "
-                            "--projection fisheye-equidistant, or from an eye camera")
+                            "--camera-projection fisheye-equidistant, or from an eye camera")
     height, width = image.rgb.shape[:2]
     model = camera_model(view, width, height)
     return evaluate_glare(image.rgb, model, tuple(view["direction"]),
