@@ -65,7 +65,7 @@ def test_given_image_circle_overrides_the_header(ibl_registered, sky_file):
     path, _ = sky_file
     assert bpy.ops.skylight.import_fisheye_hdr(
         filepath=str(path), texture_width=64, use_site_time=False,
-        lens={"centre_px": (63.0, 65.5), "radius_px": 60.0}) == {"FINISHED"}
+        centre_px=(63.0, 65.5), radius_px=60.0) == {"FINISHED"}
     report = json.loads(bpy.context.scene.world["skylight_metadata"])["import"]
     assert report["circle_px"] == [63.0, 65.5, 60.0]
     assert report["geometry"] == "VIEW= header + given circle"

@@ -60,33 +60,62 @@ def _set(group, values):
         setattr(group, name, value)
 
 
-def test_every_lens_option_is_the_one_shared_group(addon):
-    """The import's, Fit Sky's and Match Photograph's ``lens``, the HDR and Capture settings'
-    ``lens_geometry``
-    point to one registered struct, ``SkylightLensGeometry``; no other registered class of
-    skylight has a property named for a lens option, and the render's and the eye camera's
-    camera projection is ``camera_projection``, not ``projection``."""
+def _signature(prop):
+    """What defines an RNA property for a user: its kind, label, tooltip, default, range,
+    subtype, unit and choices."""
+    keys = ("type", "name", "description", "subtype", "unit", "hard_min", "hard_max",
+            "array_length")
+    sign = {key: getattr(prop, key, None) for key in keys}
+    sign["default"] = (tuple(prop.default_array) if getattr(prop, "is_array", False)
+                       else getattr(prop, "default", None))
+    if prop.type == "ENUM":
+        sign["items"] = [(i.identifier, i.name, i.description) for i in prop.enum_items]
+    return sign
+
+
+#: The operators with lens options.
+LENS_OPERATORS = ("skylight.import_fisheye_hdr", "skylight.fit_sky", "skylight.match_photograph")
+
+
+def _operator_rna(bpy, idname):
+    group, name = idname.split(".")
+    return getattr(getattr(bpy.ops, group), name).get_rna_type()
+
+
+def test_every_lens_option_has_the_one_definition(addon):
+    """The HDR and Capture settings' ``lens_geometry`` point to one registered struct,
+    ``SkylightLensGeometry``; the import, Fit Sky and Match Photograph hold each of its
+    settings as their own, with the same kind, label, tooltip, default, range and choices; no
+    other registered class of skylight has a property named for a lens option; and the
+    render's and the eye camera's camera projection is ``camera_projection``, not
+    ``projection``."""
     bpy, blender = addon
     from skylight_addon.blender.lens import SkylightLensGeometry
 
     shared = SkylightLensGeometry.bl_rna
-    holders = {"import": bpy.ops.skylight.import_fisheye_hdr.get_rna_type().properties["lens"],
-               "fit": bpy.ops.skylight.fit_sky.get_rna_type().properties["lens"],
-               "match": bpy.ops.skylight.match_photograph.get_rna_type().properties["lens"],
-               "hdr": bpy.types.Scene.bl_rna.properties["skylight_hdr"].fixed_type
-               .properties["lens_geometry"],
-               "capture": bpy.types.Scene.bl_rna.properties["skylight_capture"].fixed_type
-               .properties["lens_geometry"]}
-    assert {name: p.fixed_type for name, p in holders.items()} == dict.fromkeys(holders, shared)
+    scene = bpy.types.Scene.bl_rna.properties
+    for settings in ("skylight_hdr", "skylight_capture"):
+        assert scene[settings].fixed_type.properties["lens_geometry"].fixed_type == shared
+    names = [p.identifier for p in shared.properties
+             if p.identifier not in ("rna_type", "name")]
+    assert len(names) == 9
+    for idname in LENS_OPERATORS:
+        rna = _operator_rna(bpy, idname).properties
+        assert {n: _signature(rna[n]) for n in names} == {
+            n: _signature(shared.properties[n]) for n in names}, idname
     strays = []
     for module in blender._modules():
         for cls in getattr(module, "classes", ()):
-            if cls is SkylightLensGeometry or not hasattr(cls, "bl_rna"):
+            if not hasattr(cls, "bl_rna"):
                 continue
-            strays += [f"{cls.__name__}.{p.identifier}" for p in _rna(bpy, cls).properties
-                       if LENS_OPTION.match(p.identifier) or p.identifier == "projection"]
+            rna = _rna(bpy, cls)
+            own = [p.identifier for p in rna.properties
+                   if LENS_OPTION.match(p.identifier) or p.identifier == "projection"]
+            if cls is SkylightLensGeometry or getattr(cls, "bl_idname", "") in LENS_OPERATORS:
+                own = [name for name in own if name not in names]
+            strays += [f"{cls.__name__}.{name}" for name in own]
     assert strays == []
-    render = bpy.types.Scene.bl_rna.properties["skylight_render"].fixed_type
+    render = scene["skylight_render"].fixed_type
     assert render.properties["camera_projection"].name == "Camera Projection"
     eye = bpy.ops.skylight.add_eye_camera.get_rna_type()
     assert eye.properties["camera_projection"].name == "Camera Projection"
@@ -110,7 +139,7 @@ def test_the_import_reads_the_lens_the_command_line_reads(addon, monkeypatch):
     parser = build_parser()
     with pytest.raises(RuntimeError, match="stopped after the options"):
         bpy.ops.skylight.import_fisheye_hdr(filepath="p.hdr", use_file_lens=False,
-                                            use_file_view=False, lens=VALUES)
+                                            use_file_view=False, **VALUES)
     cli = lens_from_arguments(parser.parse_args(["import-hdr", "p.hdr", "--out", "o", *FLAGS]))
     assert seen[-1].lens == cli
     assert cli == LensGeometry(projection="equisolid", fov_deg=186.0, centre_px=(40.5, 30.0),
@@ -138,7 +167,7 @@ def test_fit_sky_reads_the_lens_the_command_line_reads(addon, monkeypatch):
     upward = dict(VALUES, view_mode="UP", mirrored=False)
     with pytest.raises(RuntimeError, match="stopped after the options"):
         bpy.ops.skylight.fit_sky(filepath="p.hdr", use_file_lens=False, use_file_view=False,
-                                 lens=upward)
+                                 **upward)
     args = build_parser().parse_args(["fit-sky", "p.hdr", "--projection", "equisolid",
                                       "--fov", "186", "--north", "10"])
     cli = fit_sky_cli._options(args)
@@ -148,7 +177,7 @@ def test_fit_sky_reads_the_lens_the_command_line_reads(addon, monkeypatch):
     assert (cli.projection, cli.fov_deg, cli.north_deg) == ("equisolid", 186.0, 10.0)
     count = len(seen)
     with pytest.raises(RuntimeError, match="upward"):
-        bpy.ops.skylight.fit_sky(filepath="p.hdr", use_file_view=False, lens=VALUES)
+        bpy.ops.skylight.fit_sky(filepath="p.hdr", use_file_view=False, **VALUES)
     assert len(seen) == count
 
 
@@ -202,14 +231,13 @@ class _OperatorSelf:
         return getattr(self._properties, name)
 
 
-def test_the_operators_draw_the_shared_group(addon, monkeypatch):
+def test_the_operators_draw_the_shared_settings(addon, monkeypatch):
     """The import's options (its File > Import side panel), Fit Sky's redo panel and Match
-    Photograph's side panel draw the lens through the group's own settings
-    (``SkylightLensGeometry.projection`` and so on) beside Lens from File (and View or North
-    from File), with no RNA problem (the recording layout of tests/layout_recorder.py checks
-    each drawn property exists)."""
+    Photograph's side panel draw the lens settings through ``blender.lens.draw_lens`` beside
+    Lens from File (and View or North from File), with no RNA problem (the recording layout
+    of tests/layout_recorder.py checks each drawn property exists)."""
     bpy, _ = addon
-    from skylight_addon.blender import fit_sky_ops, ibl_ops, match_ops
+    from skylight_addon.blender import fit_sky_ops, ibl_ops, lens, match_ops
     from tests.layout_recorder import Recording, RecordingLayout
 
     def stop(*args, **kwargs):
@@ -218,6 +246,15 @@ def test_the_operators_draw_the_shared_group(addon, monkeypatch):
     for module, name in ((ibl_ops, "import_fisheye"), (fit_sky_ops, "fit_sky"),
                          (match_ops, "match_scene_camera")):
         monkeypatch.setattr(module, name, stop)
+    drawn_by_helper = []
+    real_draw = lens.draw_lens
+
+    def draw_lens(layout, props, *args, **kwargs):
+        drawn_by_helper.append(props)
+        return real_draw(layout, props, *args, **kwargs)
+
+    for module in (ibl_ops, fit_sky_ops, match_ops):
+        monkeypatch.setattr(module, "draw_lens", draw_lens)
     bpy.context.scene.camera = bpy.data.objects.new("eye", bpy.data.cameras.new("eye"))
     wm = bpy.context.window_manager
     both = {"use_file_lens": False, "use_file_view": False}
@@ -234,18 +271,46 @@ def test_the_operators_draw_the_shared_group(addon, monkeypatch):
         with pytest.raises(RuntimeError, match="stopped"):
             getattr(getattr(bpy.ops, group), name)(filepath="p.hdr", **toggles)
         recording = Recording(idname)
+        drawn_by_helper.clear()
         draw(_OperatorSelf(wm.operator_properties_last(idname),
                            RecordingLayout(bpy, recording)))
         assert recording.problems == []
-        drawn[idname] = {prop for owner, prop, _ in recording.props
-                         if owner == "SkylightLensGeometry"}
-        assert set(toggles) <= {p for _, p, _ in recording.props}
-    lens = {"projection", "field_of_view", "lens_calibration"}
-    assert drawn == {
-        "skylight.import_fisheye_hdr": lens | {"radius_px", "centre_px", "view_mode", "north",
-                                               "mirrored"},
-        "skylight.fit_sky": lens | {"north"},
-        "skylight.match_photograph": lens | {"radius_px", "centre_px"}}
+        assert drawn_by_helper
+        drawn[idname] = {prop for _, prop, _ in recording.props}
+        assert set(toggles) <= drawn[idname]
+    settings = {"projection", "field_of_view", "lens_calibration"}
+    assert settings | {"radius_px", "centre_px", "view_mode", "north", "mirrored"} <= drawn[
+        "skylight.import_fisheye_hdr"]
+    assert settings | {"north"} <= drawn["skylight.fit_sky"]
+    assert "view_mode" not in drawn["skylight.fit_sky"]
+    assert settings | {"radius_px", "centre_px"} <= drawn["skylight.match_photograph"]
+
+
+def test_lens_settings_left_unused_by_from_file_are_said(addon, monkeypatch, capfd):
+    """A script that gives Projection but leaves Lens from File on gets the file's lens (a
+    LensGeometry that states nothing, as the command without lens flags) and a warning in the
+    operator's report naming the setting and the toggle to turn off; with nothing given, no
+    warning."""
+    bpy, _ = addon
+    from skylight_addon.blender import ibl_ops
+
+    seen = []
+
+    def fake_import(path, options):
+        seen.append(options)
+        raise SkylightError("stopped after the options")
+
+    monkeypatch.setattr(ibl_ops, "import_fisheye", fake_import)
+    capfd.readouterr()
+    with pytest.raises(RuntimeError, match="stopped"):
+        bpy.ops.skylight.import_fisheye_hdr(filepath="p.hdr", projection="equisolid")
+    assert seen[-1].lens == LensGeometry()
+    warnings = [line for line in capfd.readouterr().out.splitlines() if "given but" in line]
+    assert len(warnings) == 1 and "projection" in warnings[0]
+    assert "use_file_lens=False" in warnings[0]
+    with pytest.raises(RuntimeError, match="stopped"):
+        bpy.ops.skylight.import_fisheye_hdr(filepath="p.hdr")
+    assert "given but" not in capfd.readouterr().out
 
 
 def test_a_lens_calibration_file_is_read_as_the_command_line_reads_it(addon, monkeypatch,
@@ -276,7 +341,7 @@ def test_a_lens_calibration_file_is_read_as_the_command_line_reads_it(addon, mon
     for call in (bpy.ops.skylight.import_fisheye_hdr, bpy.ops.skylight.fit_sky,
                  bpy.ops.skylight.match_photograph):
         with pytest.raises(RuntimeError, match="stopped after the options"):
-            call(filepath="p.hdr", use_file_lens=False, lens=lens)
+            call(filepath="p.hdr", use_file_lens=False, **lens)
     parser = build_parser()
     flags = ["--lens-calibration", str(path), "--fov", "180", "--centre", "40.5,30",
              "--radius", "28"]

@@ -6,23 +6,23 @@ The picture is the operator's ``filepath``, by default the one the current image
 imported from; the scene's site and time give the sun's position when ``use_site_time`` is on
 (otherwise the brightest concentrated source of the picture does). The lens is the picture's
 header's unless ``use_file_lens`` (projection, field of view, lens calibration) or
-``use_file_view`` (north) is off: then the operator's ``lens``, the group every lens option
-shares (``blender.lens``), gives it, as ``--projection``, ``--fov``, ``--lens-calibration`` and
-``--north`` do for ``skylight fit-sky``. The world's record then
+``use_file_view`` (north) is off: then the operator's lens settings, those every lens option
+shares (``blender.lens.LensSettings``), give it, as ``--projection``, ``--fov``,
+``--lens-calibration`` and ``--north`` do for ``skylight fit-sky``. The world's record then
 holds the fitted sky, its residual and the ranking's top five, which the panel shows.
 """
 
 import math
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, PointerProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 
 from ..core.errors import SkylightError
 from ..core.fisheye import LensGeometry
 from ..core.skyfit import FitOptions, fit_sky
 from ..core.skyfit.world import fitted_lighting
 from .ibl_ops import SKYLIGHT_PT_ibl
-from .lens import SkylightLensGeometry, draw_lens, lens_geometry
+from .lens import LensSettings, draw_lens, ignored_lens_settings, lens_geometry
 from .reporting import report_error
 from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .world import apply_world, world_metadata
@@ -39,7 +39,7 @@ def _imported_picture(scene):
     return (meta.get("import") or meta.get("fit") or {}).get("image", "")
 
 
-class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
+class SKYLIGHT_OT_fit_sky(LensSettings, bpy.types.Operator):
     """Fit the CIE sky (and its level) to a calibrated fisheye sky picture and make it the world"""
 
     bl_idname = "skylight.fit_sky"
@@ -58,8 +58,6 @@ class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
                                 "from the scene's site and time, not from the picture",
                                 default=False)
     model: EnumProperty(name="World", items=_MODELS, default="best")
-    lens: PointerProperty(type=SkylightLensGeometry, name="Lens",
-                          description="The picture's lens where the file does not give it")
     use_file_lens: BoolProperty(
         name="Lens from File", default=True, description="Projection and field of view from "
         "the picture's VIEW= or FISHEYE= header (off: the lens below)")
@@ -86,18 +84,20 @@ class SKYLIGHT_OT_fit_sky(bpy.types.Operator):
         layout.prop(self, "use_file_lens")
         column = layout.column()
         column.active = not self.use_file_lens
-        draw_lens(column, self.lens, circle=False, orientation=False, calibration=True)
+        draw_lens(column, self, circle=False, orientation=False, calibration=True)
         layout.prop(self, "use_file_view")
         column = layout.column()
         column.active = not self.use_file_view
-        draw_lens(column, self.lens, projection=False, circle=False, view=False)
+        draw_lens(column, self, projection=False, circle=False, view=False)
 
     def execute(self, context):
+        for note in ignored_lens_settings(self):
+            self.report({"WARNING"}, note)
         try:
             result, lighting = fit_scene_sky(
                 context.scene, self.filepath, self.sun_mask, self.min_altitude,
                 self.use_site_time, self.model,
-                lens=lens_geometry(self.lens, lens=not self.use_file_lens, circle=False,
+                lens=lens_geometry(self, lens=not self.use_file_lens, circle=False,
                                    orientation=not self.use_file_view))
         except SkylightError as err:
             return report_error(self, err)
@@ -163,7 +163,7 @@ def draw_fit(self, context):
         column.label(text="Next: " + ", ".join(fit["ranking"][1:4]))
 
 
-classes = (SkylightLensGeometry, SKYLIGHT_OT_fit_sky)
+classes = (SKYLIGHT_OT_fit_sky,)
 
 
 def register_extra():

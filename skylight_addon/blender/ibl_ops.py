@@ -2,12 +2,11 @@
 the world and Sun lamps, and the Image-Based Sky panel.
 
 The operator is an ``ImportHelper`` whose options are its own properties, those of
-``skylight import-hdr``: the lens is the ``lens`` every lens option shares
-(``blender.lens.SkylightLensGeometry``), taken from the picture's header unless
-``use_file_lens`` or ``use_file_view`` is off (so ``bpy.ops.skylight.import_fisheye_hdr(
-filepath=..., use_file_lens=False, lens={"projection": "equisolid"})`` does from a script what
-the command does, by the same ``core.ibl.importer.import_fisheye``). It
-is in File > Import, in the panel, and offered when a .hdr/.exr is dropped on the 3D View (a
+``skylight import-hdr``: the lens settings every lens option shares
+(``blender.lens.LensSettings``), taken from the picture's header unless ``use_file_lens`` or
+``use_file_view`` is off (so ``bpy.ops.skylight.import_fisheye_hdr(filepath=...,
+use_file_lens=False, projection="equisolid")`` does from a script what the command does, by the
+same ``core.ibl.importer.import_fisheye``). It is in File > Import, in the panel, and offered when a .hdr/.exr is dropped on the 3D View (a
 ``FileHandler``). Picked in the file browser it runs as a modal job (a worker thread, Esc
 cancels); from a script, from the redo panel or in background mode it runs to the end. Only a
 successful import touches the scene: ``blender.world.apply_world`` then replaces the previous
@@ -21,7 +20,7 @@ import math
 import bpy
 import numpy as np
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, IntProperty, IntVectorProperty,
-                       PointerProperty, StringProperty)
+                       StringProperty)
 from bpy_extras.io_utils import ImportHelper
 
 from ..core.calibration import CalibrationRequest
@@ -29,7 +28,7 @@ from ..core.errors import SkylightError
 from ..core.ibl.importer import ImportOptions, import_fisheye, preview_image
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_PERCENTILE
 from .jobs import JobCancelled, JobOperator, Worker
-from .lens import SkylightLensGeometry, draw_lens, lens_geometry
+from .lens import LensSettings, draw_lens, ignored_lens_settings, lens_geometry
 from .sidebar import DaylightPanel, order_of, region_width
 from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .text import wrapped_labels
@@ -60,7 +59,7 @@ def _degrees(radians):
     return math.degrees(float(radians))
 
 
-class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelper):
+class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, LensSettings, bpy.types.Operator, ImportHelper):
     """Import a calibrated fisheye HDR of the sky (or a window view) as world and sun lamps"""
 
     bl_idname = "skylight.import_fisheye_hdr"
@@ -70,8 +69,6 @@ class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelp
     filename_ext = ".hdr"
     filter_glob: StringProperty(default=";".join(f"*{e}" for e in EXTENSIONS),
                                 options={"HIDDEN"})
-    lens: PointerProperty(type=SkylightLensGeometry, name="Lens",
-                          description="The picture's lens where the file does not give it")
     use_file_lens: BoolProperty(
         name="Lens from File", default=True, description="Projection and field of view from "
         "the picture's VIEW= or FISHEYE= header, else equidistant 180 degrees")
@@ -137,6 +134,8 @@ class SKYLIGHT_OT_import_fisheye_hdr(JobOperator, bpy.types.Operator, ImportHelp
         return self.job_invoke(context) if self.run_modal else self.job_run(context)
 
     def job_steps(self, context):
+        for note in ignored_lens_settings(self):
+            self.report({"WARNING"}, note)
         return import_steps(context.scene, self.filepath, import_options(self, context.scene),
                             threaded=not self.job_blocking)
 
@@ -157,8 +156,7 @@ def import_options(operator, scene=None):
         luminance_cd_m2=op.measured_cd_m2 if op.calibration == "LUMINANCE" else None,
         region=tuple(int(v) for v in op.region) if op.calibration == "LUMINANCE" else None)
     opts = ImportOptions(
-        lens=lens_geometry(op.lens, lens=not op.use_file_lens,
-                           orientation=not op.use_file_view),
+        lens=lens_geometry(op, lens=not op.use_file_lens, orientation=not op.use_file_view),
         calibration=calibration,
         extract=op.extract, threshold_cd_m2=op.threshold_cd_m2 if op.selection == "THRESHOLD"
         else None, percentile=op.share, max_diameter_deg=_degrees(op.max_diameter),
@@ -239,15 +237,15 @@ def draw_import_options(layout, op):
         body.prop(op, "use_file_lens")
         column = body.column()
         column.active = not op.use_file_lens
-        draw_lens(column, op.lens, circle=False, orientation=False, calibration=True)
-        draw_lens(body, op.lens, projection=False, orientation=False)
+        draw_lens(column, op, circle=False, orientation=False, calibration=True)
+        draw_lens(body, op, projection=False, orientation=False)
     header, body = layout.panel("SKYLIGHT_import_orientation", default_closed=False)
     header.label(text="Orientation")
     if body:
         body.prop(op, "use_file_view")
         column = body.column()
         column.active = not op.use_file_view
-        draw_lens(column, op.lens, projection=False, circle=False)
+        draw_lens(column, op, projection=False, circle=False)
         body.prop(op, "use_site_time")
     header, body = layout.panel("SKYLIGHT_import_calibration", default_closed=True)
     header.label(text="Calibration")
@@ -329,8 +327,7 @@ class SKYLIGHT_PT_ibl(DaylightPanel, bpy.types.Panel):
             wrapped_labels(layout.box(), short_warning(warning), width, icon="ERROR")
 
 
-classes = (SkylightLensGeometry, SKYLIGHT_OT_import_fisheye_hdr, SKYLIGHT_FH_fisheye_hdr,
-           SKYLIGHT_PT_ibl)
+classes = (SKYLIGHT_OT_import_fisheye_hdr, SKYLIGHT_FH_fisheye_hdr, SKYLIGHT_PT_ibl)
 
 
 def register_extra():

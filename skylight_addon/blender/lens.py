@@ -1,12 +1,16 @@
-"""What every panel and operator with lens options shares: one ``SkylightLensGeometry``
-property group (the HDR Assembly's Lens sub-panel, the Capture panel's sky, Import Fisheye HDR
-and Fit Sky), drawn by :func:`draw_lens`, read as one ``core.fisheye.LensGeometry`` by
-:func:`lens_geometry`, and settings saved in a .blend under the names of an earlier release.
+"""What every panel and operator with lens options shares: one definition of the lens
+settings, :class:`LensSettings`, drawn by :func:`draw_lens` and read as one
+``core.fisheye.LensGeometry`` by :func:`lens_geometry`, and settings saved in a .blend under the
+names of an earlier release.
 
-Two modules' settings hold the group (``Scene.skylight_hdr.lens_geometry``,
-``Scene.skylight_capture.lens_geometry``) and two operators hold it as their ``lens``
-(``skylight.import_fisheye_hdr``, ``skylight.fit_sky``); each lists it in its ``classes``, and
-``blender.register_modules`` registers it once for all.
+The panels hold the settings as one ``SkylightLensGeometry`` property group
+(``Scene.skylight_hdr.lens_geometry``, ``Scene.skylight_capture.lens_geometry``); both list it in
+their ``classes``, and ``blender.register_modules`` registers it once for both. The operators
+with lens options (Import Fisheye HDR, Fit Sky, Match Photograph) take :class:`LensSettings`
+as their own properties, as Blender's importers take their options: a script passes them as
+keywords on every Blender skylight runs in (Blender 4.2's ``bpy.ops`` takes no dictionary for
+a property group), and the file browser's side panel, the redo panel and the operator presets
+show and keep them.
 """
 
 import math
@@ -35,9 +39,11 @@ VIEW_ITEMS = (("UP", "Sky Dome", "Optical axis at the zenith"),
 _DEGREE_DECIMALS = 4
 
 
-class SkylightLensGeometry(bpy.types.PropertyGroup):
-    """A fisheye lens as the panels and operators set it: projection, field of view, image
-    circle, view direction, north and mirroring (units in the descriptions)."""
+class LensSettings:
+    """A fisheye lens as the panels and operators set it: projection and field of view (or a
+    lens calibration file), image circle, view direction, north and mirroring (units in the
+    descriptions). The one definition of every lens setting: the panels' property group and
+    the operators take these annotations as theirs."""
 
     projection: EnumProperty(name="Projection", items=PROJECTION_ITEMS, default="equidistant",
                              description="The fisheye's projection")
@@ -68,6 +74,10 @@ class SkylightLensGeometry(bpy.types.PropertyGroup):
                                      description="OpenCV fisheye (Kannala-Brandt) calibration "
                                      "file (image_size, K, D): gives the projection and the "
                                      "circle in place of Projection")
+
+
+class SkylightLensGeometry(LensSettings, bpy.types.PropertyGroup):
+    """The panels' lens settings (:class:`LensSettings`) as one property group."""
 
 
 def _deg(radians):
@@ -122,6 +132,31 @@ def draw_lens(layout, props, projection=True, circle=True, orientation=True, vie
         layout.prop(props, "north" if upward else "view_azimuth")
         if view:
             layout.prop(props, "mirrored")
+
+
+#: The lens settings an operator's Lens from File (``use_file_lens``) and View from File
+#: (``use_file_view``) stand for.
+_FROM_FILE = {"use_file_lens": ("projection", "field_of_view", "lens_calibration"),
+              "use_file_view": ("view_mode", "view_azimuth", "north", "mirrored")}
+
+
+def ignored_lens_settings(operator, orientation=True):
+    """Notes on the lens settings a caller set on ``operator`` (or its ``OperatorProperties``:
+    a script's keywords, the redo panel) that its Lens from File or View from File leaves
+    unused (``orientation``: View from File's too), one per toggle, saying how to use them."""
+    props = getattr(operator, "properties", operator)
+    notes = []
+    for toggle, names in _FROM_FILE.items():
+        if toggle not in props.bl_rna.properties or not getattr(operator, toggle):
+            continue
+        if toggle == "use_file_view" and not orientation:
+            continue
+        given = [name for name in names if props.is_property_set(name)]
+        if given:
+            label = props.bl_rna.properties[toggle].name
+            notes.append(f"{', '.join(given)} given but {label} is on, so the picture's own are "
+                         f"used; turn {label} off ({toggle}=False) to use them")
+    return notes
 
 
 def saved_under_old_name(settings, old_name):

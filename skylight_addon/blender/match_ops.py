@@ -5,22 +5,22 @@ orientation frame of a calibrated fisheye photograph (its ``VIEW=`` or ``FISHEYE
 an OpenCV lens calibration for a photograph without one) and sets the render size to the
 photograph's, so a calibrated render (the Render panel, ``skylight render``) lands on the
 photograph pixel for pixel and its pictures carry the photograph's geometry. A photograph whose
-header does not say its lens takes it from the operator's ``lens`` (``use_file_lens`` off), the
-group every lens option shares (``blender.lens``): projection and field of view or an OpenCV
-lens calibration, and an image circle where its radius is above 0. The camera keeps
+header does not say its lens takes it from the operator's lens settings (``use_file_lens`` off),
+those every lens option shares (``blender.lens.LensSettings``): projection and field of view or
+an OpenCV lens calibration, and an image circle where its radius is above 0. The camera keeps
 where it stands and looks, or takes the pose the photograph's header gives (a Radiance
 picture's ``-vp``, ``-vd``, ``-vu``). It is :func:`match_scene_camera`, the same matching as
 ``skylight render --match`` (``cameras.photograph_view``, ``core.compare.match``).
 """
 
 import bpy
-from bpy.props import BoolProperty, PointerProperty, StringProperty
+from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
 from ..core.compare.match import PhotoMatch, cycles_lens
 from ..core.errors import SkylightError
 from . import cameras
-from .lens import SkylightLensGeometry, draw_lens, lens_geometry
+from .lens import LensSettings, draw_lens, ignored_lens_settings, lens_geometry
 from .reporting import reports_errors
 from .user_paths import absolute_path
 
@@ -58,7 +58,7 @@ def match_scene_camera(scene, photograph, lens=None, photograph_pose=False):
     return camera, lens
 
 
-class SKYLIGHT_OT_match_photograph(bpy.types.Operator, ImportHelper):
+class SKYLIGHT_OT_match_photograph(LensSettings, bpy.types.Operator, ImportHelper):
     """Give the scene camera a calibrated fisheye photograph's projection, field of view, image
     circle and size, so renders land on the photograph pixel for pixel"""
 
@@ -67,8 +67,6 @@ class SKYLIGHT_OT_match_photograph(bpy.types.Operator, ImportHelper):
     bl_options = {"REGISTER", "UNDO"}
 
     filter_glob: StringProperty(default="*.hdr;*.pic;*.exr;*.tif;*.tiff", options={"HIDDEN"})
-    lens: PointerProperty(type=SkylightLensGeometry, name="Lens",
-                          description="The photograph's lens where its header does not say it")
     use_file_lens: BoolProperty(
         name="Lens from File", default=True, description="Projection and field of view from "
         "the photograph's VIEW= or FISHEYE= header (off: the lens below)")
@@ -92,13 +90,15 @@ class SKYLIGHT_OT_match_photograph(bpy.types.Operator, ImportHelper):
         layout.prop(self, "use_file_lens")
         column = layout.column()
         column.active = not self.use_file_lens
-        draw_lens(column, self.lens, circle=False, orientation=False, calibration=True)
-        draw_lens(layout, self.lens, projection=False, orientation=False)
+        draw_lens(column, self, circle=False, orientation=False, calibration=True)
+        draw_lens(layout, self, projection=False, orientation=False)
         layout.prop(self, "photograph_pose")
 
     @reports_errors
     def execute(self, context):
-        given = lens_geometry(self.lens, lens=not self.use_file_lens, orientation=False)
+        for note in ignored_lens_settings(self, orientation=False):
+            self.report({"WARNING"}, note)
+        given = lens_geometry(self, lens=not self.use_file_lens, orientation=False)
         camera, lens = match_scene_camera(context.scene, absolute_path(self.filepath),
                                           given, self.photograph_pose)
         for note in lens.notes:
@@ -108,4 +108,4 @@ class SKYLIGHT_OT_match_photograph(bpy.types.Operator, ImportHelper):
         return {"FINISHED"}
 
 
-classes = (SkylightLensGeometry, SKYLIGHT_OT_match_photograph)
+classes = (SKYLIGHT_OT_match_photograph,)
