@@ -85,7 +85,8 @@ def _deg(radians):
 
 
 def lens_geometry(props, *, lens=True, circle=True, orientation=True):
-    """The ``core.fisheye.LensGeometry`` of a ``SkylightLensGeometry``, the parts asked for
+    """The ``core.fisheye.LensGeometry`` of lens settings ``props`` (a ``SkylightLensGeometry``
+    or an operator with :class:`LensSettings`), the parts asked for
     (the rest None: from the picture's header or the default): projection and field of view
     [deg] where ``lens`` (a lens calibration file, where one is named, in place of the
     projection); the image circle [px] where ``circle`` and a radius above 0 are given; the
@@ -109,9 +110,10 @@ def lens_geometry(props, *, lens=True, circle=True, orientation=True):
 
 def draw_lens(layout, props, projection=True, circle=True, orientation=True, view=True,
               calibration=False):
-    """The group's settings in a panel, those asked for: projection and field of view (and
-    the lens calibration file where ``calibration``), the image circle, the orientation (the
-    view where ``view``, else north alone: an upward picture's)."""
+    """The lens settings of ``props`` in a panel or an operator's options, those asked for:
+    projection and field of view (and the lens calibration file where ``calibration``), the
+    image circle, the orientation (the view where ``view``, else north alone: an upward
+    picture's)."""
     if projection:
         row = layout.row()
         row.active = not (calibration and props.lens_calibration.strip())
