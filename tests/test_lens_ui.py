@@ -1,6 +1,7 @@
-"""One lens property group in Blender: every panel and operator with lens options (Import
-Fisheye HDR, Fit Sky, the HDR Assembly and the Capture panel) holds the same
-``SkylightLensGeometry``, and the geometry it gives is the command line's for the same values.
+"""One definition of the lens settings in Blender: the HDR Assembly and Capture panels hold
+them as the same ``SkylightLensGeometry`` property group, Import Fisheye HDR, Fit Sky and Match
+Photograph as their own properties of the same definition, and the geometry they give is the
+command line's for the same values.
 
 References: the command line's own reading of the same flags (``cli.arguments``, parsed by
 argparse, an independent path from the properties), and the closed form of an equidistant lens,
