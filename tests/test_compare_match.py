@@ -251,7 +251,7 @@ def test_operator_matches_the_scene_camera_and_keeps_the_match(tmp_path):
 
 def test_photographs_that_cannot_be_matched(tmp_path):
     """A picture without a VIEW= or FISHEYE= line (and no lens given), a mirrored one, and a
-    photograph with --projection are one-line errors; nothing is written."""
+    photograph with --camera-projection are one-line errors; nothing is written."""
     scene = _direction_sky()
     bare = tmp_path / "bare.hdr"
     write_hdr(bare, np.ones((H, W, 3), np.float32), [])
@@ -265,7 +265,7 @@ def test_photographs_that_cannot_be_matched(tmp_path):
         render_job.render_scene(scene, tmp_path / "b", samples=1,
                                 match=PhotoMatch(str(flipped), position_m=(0.0, 0.0, 0.0)))
     photo = _radiance_photo(tmp_path, CASES["angular"])
-    with pytest.raises(SkylightError, match="--projection"):
+    with pytest.raises(SkylightError, match="--camera-projection"):
         render_job.render_scene(scene, tmp_path / "c", samples=1,
                                 camera_projection="perspective",
                                 match=PhotoMatch(str(photo)))

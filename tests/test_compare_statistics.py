@@ -202,7 +202,7 @@ def test_pictures_of_other_sizes_are_refused(tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["--camera-position", "1,2,3"], "give --match PHOTO"),
-    (["--match", "photo.hdr", "--resolution", "64x64"], "leave out --projection"),
+    (["--match", "photo.hdr", "--resolution", "64x64"], "leave out --camera-projection"),
     (["--match", "photo.hdr,lux=5000"], "not a lens option"),
     (["--match", "photo.hdr", "--camera-position", "1,2"], "three numbers"),
 ])

@@ -254,7 +254,7 @@ def test_the_operators_draw_the_shared_settings(addon, monkeypatch):
         drawn_by_helper.append(props)
         return real_draw(layout, props, *args, **kwargs)
 
-    for module in (ibl_ops, fit_sky_ops, match_ops):
+    for module in (lens, ibl_ops, match_ops):  # lens: draw_from_file's own draw_lens
         monkeypatch.setattr(module, "draw_lens", draw_lens)
     bpy.context.scene.camera = bpy.data.objects.new("eye", bpy.data.cameras.new("eye"))
     wm = bpy.context.window_manager

@@ -22,7 +22,7 @@ from ..core.fisheye import LensGeometry
 from ..core.skyfit import FitOptions, fit_sky
 from ..core.skyfit.world import fitted_lighting
 from .ibl_ops import SKYLIGHT_PT_ibl
-from .lens import LensSettings, draw_lens, ignored_lens_settings, lens_geometry
+from .lens import LensSettings, draw_from_file, ignored_lens_settings, lens_geometry
 from .reporting import report_error
 from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .world import apply_world, world_metadata
@@ -81,14 +81,10 @@ class SKYLIGHT_OT_fit_sky(LensSettings, bpy.types.Operator):
         layout.prop(self, "sun_mask")
         layout.prop(self, "min_altitude")
         layout.prop(self, "use_site_time")
-        layout.prop(self, "use_file_lens")
-        column = layout.column()
-        column.active = not self.use_file_lens
-        draw_lens(column, self, circle=False, orientation=False, calibration=True)
-        layout.prop(self, "use_file_view")
-        column = layout.column()
-        column.active = not self.use_file_view
-        draw_lens(column, self, projection=False, circle=False, view=False)
+        draw_from_file(layout, self, "use_file_lens", circle=False, orientation=False,
+                       calibration=True)
+        draw_from_file(layout, self, "use_file_view", projection=False, circle=False,
+                       view=False)
 
     def execute(self, context):
         for note in ignored_lens_settings(self):

@@ -28,7 +28,8 @@ from ..core.errors import SkylightError
 from ..core.ibl.importer import ImportOptions, import_fisheye, preview_image
 from ..core.ibl.sources import DEFAULT_MAX_DIAMETER_DEG, DEFAULT_PERCENTILE
 from .jobs import JobCancelled, JobOperator, Worker
-from .lens import LensSettings, draw_lens, ignored_lens_settings, lens_geometry
+from .lens import (LensSettings, draw_from_file, draw_lens, ignored_lens_settings,
+                   lens_geometry)
 from .sidebar import DaylightPanel, order_of, region_width
 from .site_settings import north_offset_deg, site_from_settings, time_from_settings
 from .text import wrapped_labels
@@ -234,18 +235,13 @@ def draw_import_options(layout, op):
     header, body = layout.panel("SKYLIGHT_import_lens", default_closed=False)
     header.label(text="Lens")
     if body:
-        body.prop(op, "use_file_lens")
-        column = body.column()
-        column.active = not op.use_file_lens
-        draw_lens(column, op, circle=False, orientation=False, calibration=True)
+        draw_from_file(body, op, "use_file_lens", circle=False, orientation=False,
+                       calibration=True)
         draw_lens(body, op, projection=False, orientation=False)
     header, body = layout.panel("SKYLIGHT_import_orientation", default_closed=False)
     header.label(text="Orientation")
     if body:
-        body.prop(op, "use_file_view")
-        column = body.column()
-        column.active = not op.use_file_view
-        draw_lens(column, op, projection=False, circle=False)
+        draw_from_file(body, op, "use_file_view", projection=False, circle=False)
         body.prop(op, "use_site_time")
     header, body = layout.panel("SKYLIGHT_import_calibration", default_closed=True)
     header.label(text="Calibration")

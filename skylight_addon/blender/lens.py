@@ -136,6 +136,15 @@ def draw_lens(layout, props, projection=True, circle=True, orientation=True, vie
             layout.prop(props, "mirrored")
 
 
+def draw_from_file(layout, op, toggle, **parts):
+    """An operator's "from File" ``toggle`` (``use_file_lens`` or ``use_file_view``), then the
+    lens settings ``parts`` (as :func:`draw_lens` takes them) greyed out while it is on."""
+    layout.prop(op, toggle)
+    column = layout.column()
+    column.active = not getattr(op, toggle)
+    draw_lens(column, op, **parts)
+
+
 #: The lens settings an operator's Lens from File (``use_file_lens``) and View from File
 #: (``use_file_view``) stand for.
 _FROM_FILE = {"use_file_lens": ("projection", "field_of_view", "lens_calibration"),

@@ -20,7 +20,8 @@ from bpy_extras.io_utils import ImportHelper
 from ..core.compare.match import PhotoMatch, cycles_lens
 from ..core.errors import SkylightError
 from . import cameras
-from .lens import LensSettings, draw_lens, ignored_lens_settings, lens_geometry
+from .lens import (LensSettings, draw_from_file, draw_lens, ignored_lens_settings,
+                   lens_geometry)
 from .reporting import reports_errors
 from .user_paths import absolute_path
 
@@ -87,10 +88,8 @@ class SKYLIGHT_OT_match_photograph(LensSettings, bpy.types.Operator, ImportHelpe
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = False
-        layout.prop(self, "use_file_lens")
-        column = layout.column()
-        column.active = not self.use_file_lens
-        draw_lens(column, self, circle=False, orientation=False, calibration=True)
+        draw_from_file(layout, self, "use_file_lens", circle=False, orientation=False,
+                       calibration=True)
         draw_lens(layout, self, projection=False, orientation=False)
         layout.prop(self, "photograph_pose")
 
