@@ -52,6 +52,7 @@ import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -256,6 +257,261 @@ def _frames_ahead(frames, read, pool):
         del codes
 
 
+class _Tables:
+    """The merge's look-up tables, indexed by the integer codes (module doc).
+
+    ``lut`` (codes, 3) the response I(z) [-]; ``s_min``, ``s_max`` the scores of the darkest and
+    the brightest channel (``_score_luts``) and ``white_code`` the first saturated code;
+    ``noise`` the relative noise of a green code (``_noise_luts``); ``inv_exposure`` (frames,)
+    1 / H [1/s]; ``precision`` (frames, codes) the inverse-variance weight H^2 / var(z),
+    relative to the smallest variance so that weight sums of different brackets compare.
+    """
+
+    def __init__(self, bracket, response, read_noise, full_well, black_limit, white_limit):
+        bits = bracket.bit_depth
+        self.bits = bits
+        self.full = float((1 << bits) - 1)
+        self.lut = response.linear_lut(bits)  # (n, 3) float32 relative exposure per code
+        self.s_min, self.s_max, self.white_code = _score_luts(bits, black_limit, white_limit)
+        variance, self.noise = _noise_luts(response, bits, read_noise, full_well)
+        exposures = np.array([f.relative_exposure for f in bracket.frames])
+        self.inv_exposure = (1.0 / exposures).astype(np.float32)
+        precision = exposures[:, None] ** 2 * (variance.min() / variance)[None, :]
+        self.precision = precision.astype(np.float32)
+
+
+@dataclass
+class _Fold:
+    """Frame ``j``'s codes (H, W, 3) and its tables: ``lut`` one contiguous I(z) / H_j table per
+    channel [1/s], ``precision`` (codes,) its weights, ``ghost_table`` (``_ghost_table``, 8-bit
+    frames after the first when deghosting; else None)."""
+
+    j: int
+    codes: np.ndarray
+    lut: list
+    precision: np.ndarray
+    ghost_table: np.ndarray = None
+
+
+class _MergeState:
+    """The running state of a merge, interleaved like the picture so that the weighted sums
+    become the result in place (module doc): ``num`` (H, W, 3) and ``den`` (H, W) the weighted
+    sums, ``best`` the best-exposed frame so far per pixel packed as its codes and its index
+    (``_Packing``: 21 bytes a pixel with 8-bit frames, 25 with 16-bit ones), ``best_score`` its
+    score, ``saturated`` and ``ghost`` the flags. Strips of rows are disjoint, so they fold and
+    finish in parallel, each in its thread's scratch arrays."""
+
+    def __init__(self, shape, tables, ghost_floor, ghost_k, deghost):
+        h, w = shape
+        self.tables = tables
+        self.pack = _Packing(tables.bits)
+        self.deghost, self.ghost_floor, self.ghost_k = deghost, ghost_floor, ghost_k
+        self.num = np.zeros((h, w, 3), dtype=np.float32)
+        self.den = np.zeros((h, w), dtype=np.float32)
+        self.best = np.zeros((h, w), dtype=self.pack.dtype)
+        self.best_score = np.full((h, w), np.iinfo(np.int16).min, dtype=np.int16)
+        self.saturated = np.ones((h, w), dtype=bool)
+        self.ghost = np.zeros((h, w), dtype=bool)
+        rows = max(1, STRIP_PIXELS // w)
+        self.strips = [(r0, min(h, r0 + rows)) for r0 in range(0, h, rows)]
+        self.scratch = _ScratchPool(rows * w)
+
+    def frame(self, j, codes):
+        """The ``_Fold`` of frame ``j``'s codes."""
+        t = self.tables
+        lut = [np.ascontiguousarray(t.lut[:, c] * t.inv_exposure[j]) for c in range(3)]
+        ghost_table = None
+        if self.deghost and j > 0 and t.bits == 8:
+            ghost_table = _ghost_table(t.lut[:, 1], t.noise, t.inv_exposure[:j + 1],
+                                       self.ghost_floor, self.ghost_k)
+        return _Fold(j, codes, lut, t.precision[j], ghost_table)
+
+    def fold(self, frame, strip):
+        """Fold the rows ``strip`` of ``frame`` (a ``_Fold``) into the state."""
+        r0, r1 = strip
+        s = self.scratch.get((r1 - r0) * self.num.shape[1])
+        self._weigh(frame, s, r0, r1)
+        self._accumulate(frame, s, r0, r1)
+        self._track_best(frame, s, r0, r1)
+
+    def _weigh(self, frame, s, r0, r1):
+        """The strip's codes into ``s.codes`` (3, n), their score into ``s.score`` and their
+        weight (hat x precision) into ``s.weight``."""
+        zs = frame.codes[r0:r1].reshape(-1, 3)
+        zi = s.codes
+        for c in range(3):
+            np.copyto(zi[c], zs[:, c])
+        zmax, zmin = s.zmax, s.zmin
+        np.maximum(zi[0], zi[1], out=zmax)
+        np.maximum(zmax, zi[2], out=zmax)
+        np.minimum(zi[0], zi[1], out=zmin)
+        np.minimum(zmin, zi[2], out=zmin)
+        score, other = s.score, s.other
+        np.take(self.tables.s_min, zmin, out=score)
+        np.take(self.tables.s_max, zmax, out=other)
+        np.minimum(score, other, out=score)
+        np.clip(score, 0, PLATEAU, out=other)
+        np.copyto(s.weight, other)
+        np.take(frame.precision, zi[1], out=s.value)
+        s.weight *= s.value
+
+    def _accumulate(self, frame, s, r0, r1):
+        """Add the strip's weighted values to the sums; keep ``saturated`` where it is white."""
+        acc = self.num[r0:r1].reshape(-1, 3)
+        v = s.value
+        for c in range(3):
+            np.take(frame.lut[c], s.codes[c], out=v)
+            v *= s.weight
+            acc[:, c] += v
+        self.den[r0:r1].reshape(-1)[...] += s.weight
+        np.greater_equal(s.zmax, self.tables.white_code, out=s.flag)
+        self.saturated[r0:r1].reshape(-1)[...] &= s.flag
+
+    def _track_best(self, frame, s, r0, r1):
+        """Mark the strip's ghosts against the best frame so far, then make this frame the
+        best where it scores higher (or ties unclipped below the black limit)."""
+        bs = self.best_score[r0:r1].reshape(-1)
+        bp = self.best[r0:r1].reshape(-1)
+        packed = self.pack.pack(s.codes, frame.j, s.key, s.other_key)
+        if frame.j == 0:
+            bs[...] = s.score
+            np.copyto(bp, packed, casting="unsafe")
+            return
+        if self.deghost:
+            self._mark_ghosts(frame, s, bs, bp, r0, r1)
+        better, tie, score = s.flag, s.flag2, s.score
+        np.greater(score, bs, out=better)
+        np.equal(score, bs, out=tie)
+        tie &= score < 0
+        tie &= score >= -_SCORE_SCALE
+        better |= tie
+        np.copyto(bs, score, where=better)
+        np.copyto(bp, packed, where=better, casting="unsafe")
+
+    def _mark_ghosts(self, frame, s, bs, bp, r0, r1):
+        """Flag as ghosts the strip's pixels weighted in this frame and in the best frame whose
+        green values disagree beyond the tolerance (module doc)."""
+        flag, flag2, green = s.flag, s.flag2, s.codes[1]
+        np.greater(s.score, 0, out=flag)
+        np.greater(bs, 0, out=flag2)
+        flag &= flag2
+        if frame.ghost_table is not None:
+            np.take(frame.ghost_table, self.pack.ghost_key(bp, green, s.other_key), out=flag2)
+            flag &= flag2
+        else:
+            t = self.tables
+            b_green, b_index = self.pack.green(bp), self.pack.index(bp)
+            best_g = t.lut[b_green, 1] * t.inv_exposure[b_index]
+            tol = self.ghost_floor + self.ghost_k * (t.noise[green] + t.noise[b_green])
+            flag &= np.abs(frame.lut[1][green] - best_g) > tol * best_g
+        self.ghost[r0:r1].reshape(-1)[...] |= flag
+
+    def finish(self, strip):
+        """Final values of a strip's rows, in place in ``num``: the weighted mean, or the
+        best-exposed frame's value where no frame has weight or the frames disagree (ghosts);
+        returns the count of pixels without weight."""
+        r0, r1 = strip
+        t = self.tables
+        d = self.den[r0:r1]
+        fallback = d <= 0
+        count = int(np.count_nonzero(fallback))
+        if self.deghost:
+            fallback |= self.ghost[r0:r1]
+        bp = self.best[r0:r1]
+        scale = t.inv_exposure[self.pack.index(bp)]
+        safe = np.where(fallback, 1.0, d)
+        block = self.num[r0:r1]
+        block /= safe[..., None]
+        for c in range(3):
+            value = t.lut[self.pack.code(bp, c), c] * scale
+            np.copyto(block[..., c], value, where=fallback)
+        return count
+
+    def drop_best(self):
+        """Free the best frame's codes and scores (not part of the result)."""
+        self.best = self.best_score = None
+
+
+def _checked_response(bracket, response):
+    """The response to merge with: ``response``, or linear for RAW frames."""
+    if len(bracket.frames) < 2:
+        raise SkylightError("HDR assembly needs at least two exposures")
+    if response is not None:
+        return response
+    if not bracket.is_raw:
+        raise SkylightError("display-referred frames need a camera response: give a profile "
+                            "or .rsp file, or recover it from the bracket")
+    return linear_response()
+
+
+def _checked_codes(frame, codes, shape, shift):
+    """A frame's codes of the bracket's ``shape`` (H, W), shifted by ``shift`` (rows, columns)."""
+    h, w = shape
+    if codes.shape[:2] != (h, w):
+        raise SkylightError(f"{frame.path}: {codes.shape[1]}x{codes.shape[0]} px differs "
+                            f"from the bracket's {w}x{h}; merge frames of one size only")
+    return shifted(codes, *shift) if shift != (0, 0) else codes
+
+
+def _check_order(frames, j, mean, previous_mean):
+    """Refuse frame ``j`` when it is darker (``mean``, 8-bit codes) than the one before."""
+    if previous_mean is not None and mean < previous_mean - ORDER_TOLERANCE_CODES:
+        raise SkylightError(f"{frames[j].path.name} is darker (mean code {mean:.1f}) than "
+                            f"{frames[j - 1].path.name} ({previous_mean:.1f}) although its "
+                            "exposure is longer: the exposures are out of order; check the "
+                            "EXIF data or the exposure list")
+
+
+def _fold_frames(state, frames, read, shifts, progress):
+    """Fold every frame into ``state``, strip by strip in parallel, decoding ahead."""
+    previous_mean = None
+    with ThreadPoolExecutor(max_workers=DECODE_AHEAD) as decoder, \
+            ThreadPoolExecutor(max_workers=FOLD_THREADS) as folder:
+        for j, frame, codes in _frames_ahead(frames, read, decoder):
+            codes = _checked_codes(frame, codes, state.den.shape, shifts[j])
+            mean = float(codes[::16, ::16].mean()) * 255.0 / state.tables.full
+            _check_order(frames, j, mean, previous_mean)
+            previous_mean = mean
+            current = state.frame(j, codes)
+            for _ in folder.map(partial(state.fold, current), state.strips):
+                pass
+            del codes, current  # the next frames decode meanwhile: hold no third copy
+            if progress:
+                progress((j + 1) / len(frames))
+
+
+def _finish(state, frames):
+    """Finish every strip in place (``_MergeState.finish``); returns the unweighted share."""
+    if not np.any(state.den > 0):
+        where = "saturated" if state.saturated.all() else "saturated or black"
+        raise SkylightError(f"every pixel is {where} in every frame "
+                            f"({', '.join(f.path.name for f in frames)}): no usable exposure; "
+                            "shoot a bracket that includes darker and brighter frames")
+    with ThreadPoolExecutor(max_workers=FOLD_THREADS) as folder:
+        unweighted = sum(folder.map(state.finish, state.strips))
+    state.drop_best()
+    return unweighted / float(state.den.size)
+
+
+def _merge_record(bracket, response, state, black_limit, white_limit, unweighted_fraction,
+                  shifts):
+    """The merge's record (``MergeResult.metadata``)."""
+    return {
+        "frames": [f.describe() for f in bracket.frames],
+        "response": response.method,
+        "response_camera": response.camera,
+        "weights": f"inverse variance x flat-topped hat of darkest and brightest channel, zero "
+                   f"below {black_limit} and from {white_limit} of full scale",
+        "saturated_code": state.tables.white_code,
+        "deghost": bool(state.deghost),
+        "ghost_fraction": float(state.ghost.mean()) if state.deghost else 0.0,
+        "saturated_fraction": float(state.saturated.mean()),
+        "unweighted_fraction": unweighted_fraction,
+        "aligned_shifts_px": [list(s) for s in shifts] if shifts else None,
+        "notes": list(bracket.notes),
+    }
+
+
 def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_k=3.0,
                   read_noise=1e-3, full_well=1e4, black_limit=BLACK_LIMIT, white_limit=WHITE_LIMIT,
                   align=False, reader=None, progress=None):
@@ -300,181 +556,15 @@ def merge_bracket(bracket, response=None, deghost=True, ghost_floor=0.15, ghost_
         that do not read or differ in size.
     """
     frames = bracket.frames
-    if len(frames) < 2:
-        raise SkylightError("HDR assembly needs at least two exposures")
-    if response is None:
-        if not bracket.is_raw:
-            raise SkylightError("display-referred frames need a camera response: give a profile "
-                                "or .rsp file, or recover it from the bracket")
-        response = linear_response()
+    response = _checked_response(bracket, response)
     read = reader or (lambda f: f.read_codes())
-    bits = bracket.bit_depth
-    h, w = bracket.shape
-    lut = response.linear_lut(bits)  # (n, 3) float32 relative exposure per code
-    s_min_lut, s_max_lut, white_code = _score_luts(bits, black_limit, white_limit)
-    variance, noise_lut = _noise_luts(response, bits, read_noise, full_well)
-    full = float((1 << bits) - 1)
-
-    # running state, interleaved like the picture, so that the weighted sums become the result
-    # in place; the best-exposed frame so far is packed per pixel as its three codes and its
-    # index (``_Packing``): 21 bytes a pixel with 8-bit frames, 25 with 16-bit ones
-    pack = _Packing(bits)
-    num = np.zeros((h, w, 3), dtype=np.float32)
-    den = np.zeros((h, w), dtype=np.float32)
-    best = np.zeros((h, w), dtype=pack.dtype)
-    best_score = np.full((h, w), np.iinfo(np.int16).min, dtype=np.int16)
-    saturated = np.ones((h, w), dtype=bool)
-    ghost = np.zeros((h, w), dtype=bool)
-    exposures = np.array([f.relative_exposure for f in frames])
-    inv_exposure = (1.0 / exposures).astype(np.float32)
-    # inverse-variance weight of a frame's estimate I(z) / H: H^2 / var(z) (H in seconds, var
-    # relative to its minimum), so that weight sums of different brackets compare
-    precision = exposures[:, None] ** 2 * (variance.min() / variance)[None, :]
-    precision = precision.astype(np.float32)
-
-    shifts = [(0, 0)] * len(frames)
-    if align:
-        shifts = frame_shifts(frames, read)
-
-    rows = max(1, STRIP_PIXELS // w)
-    strips = [(r0, min(h, r0 + rows)) for r0 in range(0, h, rows)]
-    scratch = _ScratchPool(rows * w)
-    previous_mean = None
-    with ThreadPoolExecutor(max_workers=DECODE_AHEAD) as decoder, \
-            ThreadPoolExecutor(max_workers=FOLD_THREADS) as folder:
-        for j, frame, codes in _frames_ahead(frames, read, decoder):
-            if codes.shape[:2] != (h, w):
-                raise SkylightError(f"{frame.path}: {codes.shape[1]}x{codes.shape[0]} px differs "
-                                    f"from the bracket's {w}x{h}; merge frames of one size only")
-            if shifts[j] != (0, 0):
-                codes = shifted(codes, *shifts[j])
-            mean = float(codes[::16, ::16].mean()) * 255.0 / full
-            if previous_mean is not None and mean < previous_mean - ORDER_TOLERANCE_CODES:
-                raise SkylightError(f"{frame.path.name} is darker (mean code {mean:.1f}) than "
-                                    f"{frames[j - 1].path.name} ({previous_mean:.1f}) although its "
-                                    "exposure is longer: the exposures are out of order; check the "
-                                    "EXIF data or the exposure list")
-            previous_mean = mean
-            frame_lut = [np.ascontiguousarray(lut[:, c] * inv_exposure[j]) for c in range(3)]
-            frame_precision = precision[j]
-            ghost_table = None
-            if deghost and j > 0 and bits == 8:
-                ghost_table = _ghost_table(lut[:, 1], noise_lut, inv_exposure[:j + 1],
-                                           ghost_floor, ghost_k)
-
-            def fold(strip, z=codes, j=j, frame_lut=frame_lut, frame_precision=frame_precision,
-                     ghost_table=ghost_table):
-                """Fold the rows of ``strip`` of frame j into the state (disjoint from every
-                other strip's, so strips fold in parallel), in this thread's scratch arrays."""
-                r0, r1 = strip
-                n = (r1 - r0) * w
-                t = scratch.get(n)
-                zs = z[r0:r1].reshape(-1, 3)
-                zi = t.codes
-                for c in range(3):
-                    np.copyto(zi[c], zs[:, c])
-                zmax, zmin = t.zmax, t.zmin
-                np.maximum(zi[0], zi[1], out=zmax)
-                np.maximum(zmax, zi[2], out=zmax)
-                np.minimum(zi[0], zi[1], out=zmin)
-                np.minimum(zmin, zi[2], out=zmin)
-                score, other = t.score, t.other
-                np.take(s_min_lut, zmin, out=score)
-                np.take(s_max_lut, zmax, out=other)
-                np.minimum(score, other, out=score)
-                np.clip(score, 0, PLATEAU, out=other)
-                wgt, v = t.weight, t.value
-                np.copyto(wgt, other)
-                np.take(frame_precision, zi[1], out=v)
-                wgt *= v
-                acc = num[r0:r1].reshape(-1, 3)
-                for c in range(3):
-                    np.take(frame_lut[c], zi[c], out=v)
-                    v *= wgt
-                    acc[:, c] += v
-                den[r0:r1].reshape(-1)[...] += wgt
-                flag, flag2 = t.flag, t.flag2
-                np.greater_equal(zmax, white_code, out=flag)
-                saturated[r0:r1].reshape(-1)[...] &= flag
-                bs = best_score[r0:r1].reshape(-1)
-                bp = best[r0:r1].reshape(-1)
-                packed = pack.pack(zi, j, t.key, t.other_key)
-                if j == 0:
-                    bs[...] = score
-                    np.copyto(bp, packed, casting="unsafe")
-                    return
-                if deghost:
-                    np.greater(score, 0, out=flag)
-                    np.greater(bs, 0, out=flag2)
-                    flag &= flag2
-                    if ghost_table is not None:
-                        np.take(ghost_table, pack.ghost_key(bp, zi[1], t.other_key), out=flag2)
-                        flag &= flag2
-                    else:
-                        b_green, b_index = pack.green(bp), pack.index(bp)
-                        best_g = lut[b_green, 1] * inv_exposure[b_index]
-                        tol = ghost_floor + ghost_k * (noise_lut[zi[1]] + noise_lut[b_green])
-                        flag &= np.abs(frame_lut[1][zi[1]] - best_g) > tol * best_g
-                    ghost[r0:r1].reshape(-1)[...] |= flag
-                better, tie = t.flag, t.flag2
-                np.greater(score, bs, out=better)
-                np.equal(score, bs, out=tie)
-                tie &= score < 0
-                tie &= score >= -_SCORE_SCALE
-                better |= tie
-                np.copyto(bs, score, where=better)
-                np.copyto(bp, packed, where=better, casting="unsafe")
-
-            for _ in folder.map(fold, strips):
-                pass
-            del codes
-            if progress:
-                progress((j + 1) / len(frames))
-
-    if not np.any(den > 0):
-        where = "saturated" if saturated.all() else "saturated or black"
-        raise SkylightError(f"every pixel is {where} in every frame "
-                            f"({', '.join(f.path.name for f in frames)}): no usable exposure; "
-                            "shoot a bracket that includes darker and brighter frames")
-    # final values strip by strip, in place (no full-size temporaries): the weighted mean, or
-    # the best-exposed frame's value where no frame has weight or the frames disagree (ghosts)
-    def finish(strip):
-        """Final values of a strip's rows, in place in ``num``; returns the unweighted count."""
-        r0, r1 = strip
-        d = den[r0:r1]
-        fallback = d <= 0
-        count = int(np.count_nonzero(fallback))
-        if deghost:
-            fallback |= ghost[r0:r1]
-        bp = best[r0:r1]
-        scale = inv_exposure[pack.index(bp)]
-        safe = np.where(fallback, 1.0, d)
-        block = num[r0:r1]
-        block /= safe[..., None]
-        for c in range(3):
-            value = lut[pack.code(bp, c), c] * scale
-            np.copyto(block[..., c], value, where=fallback)
-        return count
-
-    with ThreadPoolExecutor(max_workers=FOLD_THREADS) as folder:
-        unweighted = sum(folder.map(finish, strips))
-    unweighted_fraction = unweighted / float(h * w)
-    del best, best_score
-    rgb = num
-    metadata = {
-        "frames": [f.describe() for f in frames],
-        "response": response.method,
-        "response_camera": response.camera,
-        "weights": f"inverse variance x flat-topped hat of darkest and brightest channel, zero "
-                   f"below {black_limit} and from {white_limit} of full scale",
-        "saturated_code": white_code,
-        "deghost": bool(deghost),
-        "ghost_fraction": float(ghost.mean()) if deghost else 0.0,
-        "saturated_fraction": float(saturated.mean()),
-        "unweighted_fraction": unweighted_fraction,
-        "aligned_shifts_px": [list(s) for s in shifts] if align else None,
-        "notes": list(bracket.notes),
-    }
+    tables = _Tables(bracket, response, read_noise, full_well, black_limit, white_limit)
+    state = _MergeState(bracket.shape, tables, ghost_floor, ghost_k, deghost)
+    shifts = frame_shifts(frames, read) if align else None
+    _fold_frames(state, frames, read, shifts or [(0, 0)] * len(frames), progress)
+    unweighted_fraction = _finish(state, frames)
+    metadata = _merge_record(bracket, response, state, black_limit, white_limit,
+                             unweighted_fraction, shifts)
     if not deghost:
-        ghost[:] = False
-    return MergeResult(rgb, saturated, den, ghost, metadata)
+        state.ghost[:] = False
+    return MergeResult(state.num, state.saturated, state.den, state.ghost, metadata)
