@@ -247,12 +247,7 @@ def assemble_hdr(options, progress=None):
        the horizontal illuminance).
     .. [4] ISO 2720:1974, the reflected-light meter equation (the absolute scale from EXIF).
     """
-    out = Path(options.out)
-    if out.suffix.lower() not in HDR_SUFFIXES + EXR_SUFFIXES:
-        raise SkylightError(f"{out}: output must be .hdr, .pic or .exr")
-    targets = [out, *sidecar_paths(out)] + ([Path(options.save_profile)] if options.save_profile else [])
-    for p in targets:
-        check_writable(p, options.overwrite, new_folder=True)
+    out = _checked_outputs(options)
     request = options.calibration  # checked when made: one way only, readings, time
     if options.profile and options.recover:
         raise SkylightError("give a camera profile or ask for recovery, not both")
@@ -260,58 +255,118 @@ def assemble_hdr(options, progress=None):
                            options.nd_transmittance, options.nd_f_number, options.white_balance)
     request.check_picture(bracket.shape)  # the region inside the picture, before the work
     # the user's files (vignetting, colour chart) before the slow steps (recovery, circle)
-    vignetting = None
-    if options.vignetting:
-        vignetting = load_vignetting(options.vignetting, picture=_vignetting_picture(options))
-        for n in bracket.f_numbers:
-            vignetting.for_f_number(n)  # fails early for an unmeasured aperture
-    matrix = None
-    if options.nd_colour_patches and options.nd_chart_image:
-        raise SkylightError("give the ColorChecker as patch values or as a picture with corners, "
-                            "not both")
-    if options.nd_colour_patches or options.nd_chart_image:
-        if options.nd_colour_patches:
-            patches = read_patches(options.nd_colour_patches)
-            chart_source = Path(options.nd_colour_patches).name
-        else:
-            if options.chart_corners is None or len(options.chart_corners) != 8:
-                raise SkylightError("the ColorChecker picture needs the grid's four corners "
-                                    "x1,y1,...,x4,y4 (top-left, top-right, bottom-right, bottom-left)")
-            patches = sample_patches(read_image(options.nd_chart_image).rgb, options.chart_corners)
-            chart_source = Path(options.nd_chart_image).name
-        matrix, rms = fit_correction(patches)
+    vignetting = _checked_vignetting(options, bracket)
+    chart = _colour_correction(options)
     step = (lambda a, b: (lambda f: progress(a + (b - a) * f))) if progress else (lambda a, b: None)
     check_frames_per_aperture(bracket)  # before a response is recovered from them
-    if bracket.is_raw:
-        response = recover_response(bracket)  # linear: RAW is read without a tone curve
-        if options.profile:
-            bracket.notes.append(f"RAW frames are read linearly; the response in "
-                                 f"{Path(options.profile).name} was not used")
-    elif options.profile:
-        response = load_response(options.profile)
-    else:
-        # one aperture's frames only: vignetting and the ND's colour cast differ between apertures
-        groups = bracket.by_aperture()
-        source = max(groups, key=lambda g: len(g.frames))
-        response = recover_response(source, options.recover or "debevec", progress=step(0.0, 0.2))
-    read = lambda f: f.read_codes()  # noqa: E731
-    # a gray target is weighed by solid angle where the lens is known (core.calibration)
-    need_lens = options.vignetting or request.lux is not None or options.lens.given
-    model = fisheye_for(bracket, options.lens, read) if need_lens else None
+    response = _response(options, bracket, step(0.0, 0.2))
+    model = _lens_model(options, bracket)
     notes = list(bracket.notes)
     if model is not None and model.assumed:
         notes.append(model.assumption_note())
     if vignetting is not None:
         notes.extend(vignetting.notes)
-    result = merge_apertures(bracket, response, vignetting, nd_colour_matrix=matrix,
+    result = merge_apertures(bracket, response, vignetting,
+                             nd_colour_matrix=chart[0] if chart else None,
                              progress=step(0.2, 0.9), model=model, deghost=options.deghost,
                              align=options.align)
+    absolute = _absolute_scale(bracket, response, result.rgb, notes)
+    record = _assembly_record(options, result, response, absolute, notes, vignetting, chart)
+    calibration = cal.calibrate(model, result.rgb, request, result.saturated)
+    if calibration is not None:
+        cal.apply_calibration(result.rgb, calibration)
+        record["calibration"] = calibration.as_dict()
+    written = _write_outputs(out, options, result, record, model, response)
+    if progress:
+        progress(1.0)
+    return AssembleResult(written, record, notes)
+
+
+def _checked_outputs(options):
+    """The output picture's path, once it and its side files (mask, record, the profile to
+    save) are known to be writable."""
+    out = Path(options.out)
+    if out.suffix.lower() not in HDR_SUFFIXES + EXR_SUFFIXES:
+        raise SkylightError(f"{out}: output must be .hdr, .pic or .exr")
+    targets = [out, *sidecar_paths(out)]
+    if options.save_profile:
+        targets.append(Path(options.save_profile))
+    for p in targets:
+        check_writable(p, options.overwrite, new_folder=True)
+    return out
+
+
+def _checked_vignetting(options, bracket):
+    """The vignetting file's correction, checked for every aperture of the bracket (or None)."""
+    if not options.vignetting:
+        return None
+    vignetting = load_vignetting(options.vignetting, picture=_vignetting_picture(options))
+    for n in bracket.f_numbers:
+        vignetting.for_f_number(n)  # fails early for an unmeasured aperture
+    return vignetting
+
+
+def _colour_correction(options):
+    """The ND filter's colour correction from the ColorChecker, as (matrix (3, 3), rms [-],
+    the chart's file name); None without a chart."""
+    if options.nd_colour_patches and options.nd_chart_image:
+        raise SkylightError("give the ColorChecker as patch values or as a picture with corners, "
+                            "not both")
+    if options.nd_colour_patches:
+        patches = read_patches(options.nd_colour_patches)
+        chart_source = Path(options.nd_colour_patches).name
+    elif options.nd_chart_image:
+        if options.chart_corners is None or len(options.chart_corners) != 8:
+            raise SkylightError("the ColorChecker picture needs the grid's four corners "
+                                "x1,y1,...,x4,y4 (top-left, top-right, bottom-right, bottom-left)")
+        patches = sample_patches(read_image(options.nd_chart_image).rgb, options.chart_corners)
+        chart_source = Path(options.nd_chart_image).name
+    else:
+        return None
+    matrix, rms = fit_correction(patches)
+    return matrix, rms, chart_source
+
+
+def _response(options, bracket, progress):
+    """The camera response: linear for RAW, the profile given, or recovered from the largest
+    one-aperture group of frames (vignetting and the ND's colour cast differ between them)."""
+    if bracket.is_raw:
+        response = recover_response(bracket)  # linear: RAW is read without a tone curve
+        if options.profile:
+            bracket.notes.append(f"RAW frames are read linearly; the response in "
+                                 f"{Path(options.profile).name} was not used")
+        return response
+    if options.profile:
+        return load_response(options.profile)
+    groups = bracket.by_aperture()
+    source = max(groups, key=lambda g: len(g.frames))
+    return recover_response(source, options.recover or "debevec", progress=progress)
+
+
+def _lens_model(options, bracket):
+    """The frames' FisheyeModel (:func:`fisheye_for`) where vignetting, a calibration to a
+    measured illuminance (a gray target is weighed by solid angle where the lens is known,
+    ``core.calibration``) or the lens options need it; else None."""
+    need_lens = options.vignetting or options.calibration.lux is not None or options.lens.given
+    if not need_lens:
+        return None
+    return fisheye_for(bracket, options.lens, lambda f: f.read_codes())
+
+
+def _absolute_scale(bracket, response, rgb, notes):
+    """Scale ``rgb`` in place to absolute units from EXIF (``absolute.exif_scale``); what it
+    assumes goes into ``notes``. Returns the scale."""
     absolute = exif_scale(bracket, response)
-    cal.apply_factor(result.rgb, absolute.factor)
+    cal.apply_factor(rgb, absolute.factor)
     if absolute.assumed:
         notes.append("absolute scale assumes " + "; ".join(absolute.assumed) + "; calibrate "
                      "to a meter reading (--calibrate-lux, --calibrate-luminance) or give "
                      "--scale")
+    return absolute
+
+
+def _assembly_record(options, result, response, absolute, notes, vignetting, chart):
+    """How the picture was made (the record written beside it)."""
     record = {"merge": result.metadata, "frames": result.metadata["frames"],
               "response": response.method, "response_details": response.details,
               "deghost": options.deghost, "aligned": options.align,
@@ -319,13 +374,16 @@ def assemble_hdr(options, progress=None):
               "notes": notes}
     if vignetting is not None:
         record["vignetting"] = vignetting.describe()
-    if matrix is not None:
+    if chart is not None:
+        matrix, rms, chart_source = chart
         record["nd_colour_correction"] = {"matrix": matrix.tolist(), "rms": rms,
                                           "chart": chart_source}
-    calibration = cal.calibrate(model, result.rgb, request, result.saturated)
-    if calibration is not None:
-        cal.apply_calibration(result.rgb, calibration)
-        record["calibration"] = calibration.as_dict()
+    return record
+
+
+def _write_outputs(out, options, result, record, model, response):
+    """Write the picture (its lens geometry in the header), its mask and record, and the
+    profile to save; returns the files written (none left behind on a failure)."""
     view, geometry_lines = None, []
     if model is not None:
         record["fisheye"] = model.describe()
@@ -347,9 +405,7 @@ def assemble_hdr(options, progress=None):
                 raise write_failure(err, Path(options.save_profile).parent,
                                     "the camera profile") from None
             raise
-    if progress:
-        progress(1.0)
-    return AssembleResult(written, record, notes)
+    return written
 
 
 def _vignetting_picture(options):
