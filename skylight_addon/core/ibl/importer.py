@@ -208,171 +208,279 @@ def import_fisheye(image, options=None):
     request = opts.calibration
     request.check_picture(np.shape(img.rgb))
     lens_model = picture_model(img, opts.lens)
-    # the working picture: the circle cut out and reduced to the texture's resolution
+    work, full_sat, work_sat = _working(img, lens_model, opts)
+    warnings = list(opts.notes)
+    if lens_model.assumed:
+        warnings.append(lens_model.assumption_note())
+    kind, found = _import_kind(opts.kind, work, warnings)
+    interior = kind == "interior"
+    # a clipped sun? (a sky's only: an interior gets no lamps)
+    sat, sat_source = (None, None) if interior else _clipped_region(work, work_sat)
+    sun_pos = _sun_direction(opts.site, opts.when)
+    clipped_with_measure = sat is not None and request.lux is not None and sun_pos is not None
+    # calibration (core.calibration.calibrate, on the whole picture as the merge does; a
+    # measured illuminance calibrates the picture unless the sun is clipped: then the
+    # measurement sets the sun lamp instead)
+    calibration = None
+    if not clipped_with_measure:
+        calibration = _calibrate_working(work, lens_model, img.rgb, request, full_sat)
+    e_image = illuminance_lux(work.model, work.rgb, work.normal)
+    e_h = illuminance_lux(work.model, work.rgb, (0.0, 0.0, 1.0))
+    fill = _fill(opts, work.model, interior)
+    extraction = None if interior else _extraction(opts, work, fill, e_h)
+    report = _first_report(img, lens_model, work, kind, found, e_image, e_h)
+    if interior:
+        report["statistics"] = interior_statistics(work.model, work.rgb, work.lum, work.omega)
+    measurement = (sun_pos, request.lux, _day_of_year(opts.when)) if clipped_with_measure \
+        else None
+    sources, lamps, residual = _clipped_sun(work, (sat, sat_source), extraction, measurement,
+                                            warnings, report)
+    _check_orientation(work.model, sources, sun_pos, warnings, report)
+    resampled, e_tex = _texture(work, residual, opts.texture_width, fill, e_h, lamps)
+    report.update(_energy_balance(e_image, e_tex, lamps, work.normal))
+    report.update({
+        "sources": [s.as_dict() for s in sources], "fill": resampled.info,
+        "calibration": calibration.as_dict() if calibration else None,
+        "extraction": extraction.settings if extraction is not None else None,
+        "warnings": warnings})
+    metadata = {"sky": f"hdr:{getattr(img, 'path', '')}", "projection": work.model.projection.name,
+                "fov_deg": work.model.projection.fov_deg, "kind": kind, "sources": len(lamps),
+                "image_illuminance_lux": e_image,
+                "calibration_factor": calibration.factor if calibration else 1.0,
+                **_measurement_metadata(opts, calibration, clipped_with_measure)}
+    lighting, provenance = _lighting(opts, img, resampled.texture, lamps, metadata)
+    return ImportResult(lighting, lens_model, work.rgb.astype(np.float32), extraction,
+                        calibration, warnings, report, provenance, work.model)
+
+
+@dataclass
+class _Working:
+    """The working picture of an import (``core.fisheye.working``): its lens model, pixels
+    (H, W, 3) float64 [W/(sr m2)], the pixels' solid angles [sr], the sensor normal of its
+    view (``default_normal``), its luminance [cd/m2] and how it was made."""
+
+    model: object
+    rgb: np.ndarray
+    omega: np.ndarray
+    normal: np.ndarray
+    lum: np.ndarray
+    #: How it was cut out and reduced (``core.fisheye.working.working_picture``).
+    info: object = None
+
+
+def _working(img, lens_model, opts):
+    """The working picture (``_Working``: the circle cut out and reduced to the texture's
+    resolution), the picture's saturation mask (the options', the merge's mask file beside it,
+    or None) and the working picture's."""
     full_sat = opts.saturation_mask if opts.saturation_mask is not None else \
         load_saturation_mask(img, np.shape(img.rgb)[:2])
     if full_sat is not None:
         full_sat = np.asarray(full_sat, dtype=bool)
-    rgb, model, work_sat, working = working_picture(img.rgb, lens_model, opts.texture_width,
-                                                    full_sat)
+    rgb, model, work_sat, info = working_picture(img.rgb, lens_model, opts.texture_width,
+                                                 full_sat)
     rgb = rgb.astype(np.float64)
     omega, _ = model.geometry()
     if not np.any((relative_luminance(rgb) > 0) & (omega > 0)):
         raise SkylightError("pixel check: the image circle is all black; wrong circle or an "
                             "empty picture")
-    warnings = list(opts.notes)
-    if lens_model.assumed:
-        warnings.append(lens_model.assumption_note())
-    if opts.kind not in KINDS:
-        raise SkylightError(f"import kind {opts.kind!r}: use sky, interior or auto")
-    normal = default_normal(model)
-    lum = luminance_cd_m2(rgb)
-    # --- a sky, or an interior (statistics, no lamps)?
-    kind, found = opts.kind, None
-    if kind == "auto":
-        found = classify_view(model, rgb)
-        kind = found.kind
-        if kind == "interior":
-            warnings.append(f"the picture looks like an interior, not a sky ({found.reason}): "
-                            "imported as --kind interior, with its statistics and no sun lamps; "
-                            "give --kind sky to extract lamps from it")
-    interior = kind == "interior"
-    # --- clipped sun? (a sky's only: an interior gets no lamps)
-    sat, sat_source = None, None
-    if not interior:
-        sat = work_sat
-        sat_source = "merge mask" if sat is not None else None
-        if sat is not None:
-            sat = np.asarray(sat, dtype=bool) & (omega > 0)
-            if not sat.any():
-                sat = None
-        if sat is None:
-            sat = saturated_plateau(lum, omega)
-            sat_source = "saturated plateau" if sat is not None else None
-    sun_pos = None
-    if opts.site is not None and opts.when is not None:
-        pos = sun_position(opts.when, opts.site.latitude, opts.site.longitude,
-                           getattr(opts.site, "elevation", 0.0))
-        sun_pos = np.asarray(pos.direction, dtype=np.float64).reshape(3)
-    clipped_with_measure = sat is not None and request.lux is not None and \
-        sun_pos is not None
-    # --- calibration (core.calibration.calibrate, on the whole picture as the merge does; a
-    # measured illuminance calibrates the picture unless the sun is clipped: then the
-    # measurement sets the sun lamp instead)
-    calibration = None
-    if not clipped_with_measure:
-        calibration = calibrate(lens_model, img.rgb, request, full_sat)
-    if calibration is not None:
-        apply_calibration(rgb, calibration)
-        lum = luminance_cd_m2(rgb)
-    e_image = illuminance_lux(model, rgb, normal)
-    e_h = illuminance_lux(model, rgb, (0.0, 0.0, 1.0))
-    # --- fill and sources
+    work = _Working(model, rgb, omega, default_normal(model), luminance_cd_m2(rgb), info)
+    return work, full_sat, work_sat
+
+
+def _import_kind(kind, work, warnings):
+    """The picture's kind, 'sky' or 'interior' (``kind`` given, or found for 'auto' by
+    :func:`core.ibl.kind.classify_view`, then said in ``warnings`` for an interior), and what
+    was found (or None)."""
+    if kind not in KINDS:
+        raise SkylightError(f"import kind {kind!r}: use sky, interior or auto")
+    if kind != "auto":
+        return kind, None
+    found = classify_view(work.model, work.rgb)
+    if found.kind == "interior":
+        warnings.append(f"the picture looks like an interior, not a sky ({found.reason}): "
+                        "imported as --kind interior, with its statistics and no sun lamps; "
+                        "give --kind sky to extract lamps from it")
+    return found.kind, found
+
+
+def _clipped_region(work, work_sat):
+    """A sky's clipped sun: the saturated pixels inside the circle (the merge's mask, else a
+    saturated plateau of the luminance) and how they were found; (None, None) if none."""
+    if work_sat is not None:
+        sat = np.asarray(work_sat, dtype=bool) & (work.omega > 0)
+        if sat.any():
+            return sat, "merge mask"
+    sat = saturated_plateau(work.lum, work.omega)
+    return sat, ("saturated plateau" if sat is not None else None)
+
+
+def _sun_direction(site, when):
+    """The sun's unit direction (3,) at the site and time, or None without both."""
+    if site is None or when is None:
+        return None
+    pos = sun_position(when, site.latitude, site.longitude, getattr(site, "elevation", 0.0))
+    return np.asarray(pos.direction, dtype=np.float64).reshape(3)
+
+
+def _fill(opts, model, interior):
+    """What fills the directions the picture does not see (``resample.Fill``): the options'
+    kind, 'auto' meaning the fill picture if given, else the ground below an upward sky, else
+    black."""
     fill_kind = opts.fill
     if fill_kind == "auto":
         fill_kind = "image" if opts.fill_image else ("ground" if model.axis[2] > 0.999
                                                      and not interior else "black")
-    if fill_kind == "image":
-        if not opts.fill_image:
-            raise SkylightError("fill 'image' needs a second picture (--fill-image)")
-        second = _read(opts.fill_image)
-        check_pixels(second.rgb)
-        m2 = picture_model(second)
-        if not m2.source.endswith("header"):
-            # without one its orientation would silently be a sky dome's, the same directions
-            raise SkylightError(f"the fill picture {opts.fill_image} has no VIEW= or FISHEYE= "
-                                "header giving its orientation; write it with one (rpict -vd, "
-                                "skylight sky --format fisheye) or use --fill ground or black")
-        fill = Fill("image", opts.ground_reflectance, m2, second.rgb)
-    else:
-        fill = Fill(fill_kind, opts.ground_reflectance)
+    if fill_kind != "image":
+        return Fill(fill_kind, opts.ground_reflectance)
+    if not opts.fill_image:
+        raise SkylightError("fill 'image' needs a second picture (--fill-image)")
+    second = _read(opts.fill_image)
+    check_pixels(second.rgb)
+    m2 = picture_model(second)
+    if not m2.source.endswith("header"):
+        # without one its orientation would silently be a sky dome's, the same directions
+        raise SkylightError(f"the fill picture {opts.fill_image} has no VIEW= or FISHEYE= "
+                            "header giving its orientation; write it with one (rpict -vd, "
+                            "skylight sky --format fisheye) or use --fill ground or black")
+    return Fill("image", opts.ground_reflectance, m2, second.rgb)
+
+
+def _calibrate_working(work, lens_model, rgb, request, saturated):
+    """Calibrate the whole picture ``rgb`` (:func:`core.calibration.calibrate`, as the merge
+    does) and apply the factor to the working picture; returns the calibration (or None)."""
+    calibration = calibrate(lens_model, rgb, request, saturated)
+    if calibration is not None:
+        apply_calibration(work.rgb, calibration)
+        work.lum = luminance_cd_m2(work.rgb)
+    return calibration
+
+
+def _extraction(opts, work, fill, e_h):
+    """A sky's concentrated sources (``sources.extract_sources``) above the fill's luminance
+    (a ground fill's, from the horizontal illuminance ``e_h`` [lx]), or None if not asked."""
+    if not opts.extract:
+        return None
     fill_lum = fill.ground_reflectance * e_h / math.pi if fill.kind == "ground" else 0.0
-    if opts.extract and not interior:
-        extraction = extract_sources(model, rgb, opts.threshold_cd_m2, opts.percentile,
-                                     opts.max_diameter_deg, fill_lum, opts.keep, normal,
-                                     opts.min_share)
-    else:
-        extraction = None
-    residual = extraction.residual if extraction is not None else rgb
-    sources = list(extraction.sources) if extraction is not None else []
-    lamps = extraction.lamps() if extraction is not None else []
-    report = {"image": str(getattr(img, "path", "")), "geometry": lens_model.describe(),
-              "working": {**working.as_dict(), "geometry": model.describe()},
-              "kind": kind, "kind_found": (None if found is None else
-                                           {"reason": found.reason, **found.figures}),
-              "image_illuminance_lux": e_image, "image_horizontal_illuminance_lux": e_h,
-              "sensor_normal": [float(v) for v in normal]}
-    if interior:
-        report["statistics"] = interior_statistics(model, rgb, lum, omega)
-    # --- clipped sun: replace the saturated source by a lamp at the computed position
-    if sat is not None:
-        report["clipped_sun"] = {"found_by": sat_source, "pixels": int(sat.sum())}
-        hit = None
-        if extraction is not None:
-            labels = np.unique(extraction.labels[sat])
-            labels = labels[labels > 0]
-            hit = [int(k) for k in labels]
-        if clipped_with_measure:
-            keep_idx = [i for i, s in enumerate(sources) if s.mask_index not in (hit or [])]
-            e_others = sum(lamps[i].normal_illuminance_lux * max(0.0, float(lamps[i].direction
-                                                                           @ normal))
-                           for i in keep_idx)
-            e_res = illuminance_lux(model, residual, normal)
-            if extraction is None:
-                e_res -= illuminance_lux(model, rgb * sat[..., None], normal)
-            lamp, w, info = clipped_sun_lamp(sun_pos, request.lux, e_res + e_others,
-                                             normal, _day_of_year(opts.when))
-            warnings += w
-            report["clipped_sun"].update(info)
-            sources = [sources[i] for i in keep_idx]
-            lamps = [lamps[i] for i in keep_idx]
-            if lamp is not None:
-                lamps.insert(0, lamp)
-            if extraction is None:
-                residual = rgb * (~sat)[..., None]
-        else:
-            warnings.append("clipped sun: the sun's region is saturated ("
-                            f"{sat_source}), so the picture under-reports it; give the measured "
-                            "illuminance (--calibrate-lux) with --site and --time to set the sun "
-                            "lamp from the measurement")
-    # --- orientation check
-    if sun_pos is not None and sources:
-        brightest = max(sources, key=lambda s: s.normal_illuminance_lux)
-        if brightest.peak_luminance_cd_m2 > 1e5 or brightest.share_of_illuminance > 0.2:
-            warning, info = orientation_check(model, brightest.direction, sun_pos)
-            report["orientation_check"] = info
-            if warning:
-                warnings.append(warning)
-    resampled = to_equirect(model, residual, opts.texture_width, fill, horizontal_lux=e_h)
-    e_tex = texture_illuminance_lux(resampled.texture, normal)
+    return extract_sources(work.model, work.rgb, opts.threshold_cd_m2, opts.percentile,
+                           opts.max_diameter_deg, fill_lum, opts.keep, work.normal,
+                           opts.min_share)
+
+
+def _first_report(img, lens_model, work, kind, found, e_image, e_h):
+    """The import's report before the lamps: the geometries, the kind, the illuminances [lx]."""
+    return {"image": str(getattr(img, "path", "")), "geometry": lens_model.describe(),
+            "working": {**work.info.as_dict(), "geometry": work.model.describe()},
+            "kind": kind, "kind_found": (None if found is None else
+                                         {"reason": found.reason, **found.figures}),
+            "image_illuminance_lux": e_image, "image_horizontal_illuminance_lux": e_h,
+            "sensor_normal": [float(v) for v in work.normal]}
+
+
+def _extracted(extraction, rgb):
+    """(sources, lamps, residual picture) of an extraction, or none and the whole picture."""
+    if extraction is None:
+        return [], [], rgb
+    return list(extraction.sources), extraction.lamps(), extraction.residual
+
+
+def _clipped_sun(work, clipped, extraction, measurement, warnings, report):
+    """(sources, lamps, residual) of the extraction with a clipped sun handled: ``clipped`` is
+    (the saturated pixels or None, how they were found); with a ``measurement`` the sun's
+    sources become one lamp (:func:`_measured_sun`), without one a warning says the picture
+    under-reports the sun."""
+    sat, sat_source = clipped
+    extracted = _extracted(extraction, work.rgb)
+    if sat is None:
+        return extracted
+    report["clipped_sun"] = {"found_by": sat_source, "pixels": int(sat.sum())}
+    if measurement is not None:
+        return _measured_sun(work, sat, extraction, extracted, measurement, warnings,
+                             report["clipped_sun"])
+    warnings.append("clipped sun: the sun's region is saturated ("
+                    f"{sat_source}), so the picture under-reports it; give the measured "
+                    "illuminance (--calibrate-lux) with --site and --time to set the sun "
+                    "lamp from the measurement")
+    return extracted
+
+
+def _measured_sun(work, sat, extraction, extracted, measurement, warnings, info):
+    """Replace the clipped sun's sources by one lamp at the computed sun, set from the measured
+    illuminance less what the rest gives (``sun.clipped_sun_lamp``).
+
+    ``measurement`` is (sun direction (3,), measured illuminance [lx], day of year); the lamp's
+    notes go into ``warnings`` and its figures into ``info``. Returns (sources, lamps,
+    residual) without the clipped sun.
+    """
+    sources, lamps, residual = extracted
+    sun_pos, lux, day = measurement
+    model, rgb, normal = work.model, work.rgb, work.normal
+    hit = []
+    if extraction is not None:
+        labels = np.unique(extraction.labels[sat])
+        hit = [int(k) for k in labels[labels > 0]]
+    keep_idx = [i for i, s in enumerate(sources) if s.mask_index not in hit]
+    e_others = sum(lamps[i].normal_illuminance_lux * max(0.0, float(lamps[i].direction @ normal))
+                   for i in keep_idx)
+    e_res = illuminance_lux(model, residual, normal)
+    if extraction is None:
+        e_res -= illuminance_lux(model, rgb * sat[..., None], normal)
+    lamp, notes, figures = clipped_sun_lamp(sun_pos, lux, e_res + e_others, normal, day)
+    warnings += notes
+    info.update(figures)
+    sources = [sources[i] for i in keep_idx]
+    lamps = [lamps[i] for i in keep_idx]
+    if lamp is not None:
+        lamps.insert(0, lamp)
+    if extraction is None:
+        residual = rgb * (~sat)[..., None]
+    return sources, lamps, residual
+
+
+def _check_orientation(model, sources, sun_pos, warnings, report):
+    """Compare the brightest source, if it is sun-like, with the computed sun
+    (``sun.orientation_check``): its figures into ``report``, a warning into ``warnings``."""
+    if sun_pos is None or not sources:
+        return
+    brightest = max(sources, key=lambda s: s.normal_illuminance_lux)
+    if brightest.peak_luminance_cd_m2 > 1e5 or brightest.share_of_illuminance > 0.2:
+        warning, info = orientation_check(model, brightest.direction, sun_pos)
+        report["orientation_check"] = info
+        if warning:
+            warnings.append(warning)
+
+
+def _texture(work, residual, width, fill, e_h, lamps):
+    """The residual resampled into the world texture (``resample.to_equirect``) and the
+    texture's illuminance at the sensor normal [lx], checked finite with the lamps."""
+    resampled = to_equirect(work.model, residual, width, fill, horizontal_lux=e_h)
+    e_tex = texture_illuminance_lux(resampled.texture, work.normal)
     if not (np.all(np.isfinite(resampled.texture)) and math.isfinite(e_tex)
-            and all(math.isfinite(l.normal_illuminance_lux) for l in lamps)):
+            and all(math.isfinite(lamp.normal_illuminance_lux) for lamp in lamps)):
         raise SkylightError("the imported texture or lamps are not finite (the picture's pixels "
                             "or the calibration overflow); scale the picture down, or check the "
                             "meter reading")
-    e_lamps = sum(l.normal_illuminance_lux * max(0.0, float(np.asarray(l.direction) @ normal))
-                  for l in lamps)
-    report.update({
-        "texture_illuminance_lux": e_tex, "lamps_illuminance_lux": e_lamps,
-        "energy_balance": (e_tex + e_lamps) / e_image - 1.0 if e_image > 0 else None,
-        "sources": [s.as_dict() for s in sources], "fill": resampled.info,
-        "calibration": calibration.as_dict() if calibration else None,
-        "extraction": extraction.settings if extraction is not None else None,
-        "warnings": warnings})
+    return resampled, e_tex
+
+
+def _energy_balance(e_image, e_tex, lamps, normal):
+    """The texture's and the lamps' illuminance at ``normal`` [lx] and their sum's balance
+    against the picture's ``e_image`` [lx] (-)."""
+    e_lamps = sum(lamp.normal_illuminance_lux
+                  * max(0.0, float(np.asarray(lamp.direction) @ normal)) for lamp in lamps)
+    return {"texture_illuminance_lux": e_tex, "lamps_illuminance_lux": e_lamps,
+            "energy_balance": (e_tex + e_lamps) / e_image - 1.0 if e_image > 0 else None}
+
+
+def _lighting(opts, img, texture, lamps, metadata):
+    """The ``WorldLighting`` of the import and its provenance."""
     image_path = str(getattr(img, "path", ""))
-    metadata = {"sky": f"hdr:{image_path}", "projection": model.projection.name,
-                "fov_deg": model.projection.fov_deg, "kind": kind, "sources": len(lamps),
-                "image_illuminance_lux": e_image,
-                "calibration_factor": calibration.factor if calibration else 1.0}
-    metadata.update(_measurement_metadata(opts, calibration, clipped_with_measure))
-    lighting = WorldLighting(texture=resampled.texture, suns=lamps, metadata=metadata,
+    lighting = WorldLighting(texture=texture, suns=lamps, metadata=metadata,
                              north_offset_deg=float(opts.north_offset_deg))
     provenance = Provenance.of(sky=metadata["sky"], site=opts.site, when=opts.when,
                                inputs=[image_path] if image_path else [],
                                settings={k: v for k, v in metadata.items()
                                          if k not in ("sky", "site", "time")})
-    return ImportResult(lighting, lens_model, rgb.astype(np.float32), extraction,
-                        calibration, warnings, report, provenance, model)
+    return lighting, provenance
 
 
 def interior_statistics(model, rgb, lum, omega):
