@@ -107,11 +107,13 @@ def office_grid(folder, side):
 def _skylight(blend, epw, out, mf, method):
     from skylight_addon.blender.annual_job import run_annual
     from skylight_addon.cli.annual import bake_task
+    from skylight_addon.core.annual.settings import AnnualSettings
 
     with PeakMemory() as memory:
         t0 = time.perf_counter()
-        result = run_annual(blend, epw, out, bake_task, mf=mf, samples=SAMPLES, method=method,
-                            sensor_objects=["workplane"])
+        result = run_annual(blend, epw, out, bake_task,
+                            AnnualSettings(mf=mf, samples=SAMPLES, method=method,
+                                           sensor_objects=["workplane"]))
         seconds = time.perf_counter() - t0
     return seconds, memory.peak, result
 

@@ -36,6 +36,7 @@ from scripts.validation.office import BLEND, SPEC, radiance_sky, rtrace_lux, sce
 from scripts.validation.radiance import oconv  # noqa: E402
 from skylight_addon.cli.annual import bake_task  # noqa: E402
 from skylight_addon.core.annual import metrics  # noqa: E402
+from skylight_addon.core.annual.settings import AnnualSettings  # noqa: E402
 from skylight_addon.core.annual.sky_matrix import DEW_POINT_C  # noqa: E402
 from skylight_addon.core.atomic import write_json  # noqa: E402
 from skylight_addon.core.office_model import load_spec  # noqa: E402
@@ -90,8 +91,9 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as folder:
         folder = Path(folder)
         t0 = time.time()
-        run_annual(BLEND, EPW, folder / "skylight", bake_task, mf=args.mf,
-                   samples=args.samples, workers=args.workers, sensor_objects=["workplane"],
+        run_annual(BLEND, EPW, folder / "skylight", bake_task,
+                   AnnualSettings(mf=args.mf, samples=args.samples, workers=args.workers,
+                                  sensor_objects=["workplane"]),
                    progress=lambda f, m: print(f"  [{100 * f:3.0f}%] {m}", flush=True))
         ours_s = time.time() - t0
         npz = np.load(folder / "skylight" / "annual.npz")

@@ -73,10 +73,12 @@ def test_real_cluster_with_a_worker_killed_matches_the_local_cluster(tmp_path):
         pytest.skip(f"the weather file is not at {EPW} (the shared data beside the checkout)")
     from skylight_addon.blender.annual_job import run_annual
     from skylight_addon.cli.annual import bake_task
+    from skylight_addon.core.annual.settings import AnnualSettings
 
     blend = reduced_office(tmp_path, step=4)
-    local = run_annual(blend, EPW, tmp_path / "local", bake_task, mf=1, samples=SAMPLES,
-                       workers=2, sensor_objects=["workplane"])
+    local = run_annual(blend, EPW, tmp_path / "local", bake_task,
+                       AnnualSettings(mf=1, samples=SAMPLES, workers=2,
+                                      sensor_objects=["workplane"]))
     scheduler_file = tmp_path / "scheduler.json"
     logs = [open(tmp_path / f"{name}.log", "w") for name in ("scheduler", "worker0", "worker1")]
     scheduler = _dask("scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",

@@ -75,12 +75,14 @@ def test_hours_against_evalglare(tmp_path):
     from annual_scene import EPW, reduced_office
     from skylight_addon.blender.annual_job import run_annual
     from skylight_addon.cli.annual import bake_task
+    from skylight_addon.core.annual.settings import AnnualSettings
 
     if not EPW.is_file():
         pytest.skip(f"the weather file is not at {EPW} (the shared data beside the checkout)")
     blend = reduced_office(tmp_path, step=4)
-    result = run_annual(blend, EPW, tmp_path / "out", bake_task, mf=1, samples=256, workers=2,
-                        sensor_objects=["workplane"], glare_views=[])
+    result = run_annual(blend, EPW, tmp_path / "out", bake_task,
+                        AnnualSettings(mf=1, samples=256, workers=2, sensor_objects=["workplane"],
+                                       glare_views=[]))
     record = result["summary"]["glare"]["eye"]
     dgp = result["glare_dgp"]["eye"]
     assert set(record) >= {"dgp_0.35_share", "en17037_glare_protection"}

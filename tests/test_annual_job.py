@@ -90,14 +90,16 @@ def runs(tmp_path_factory):
     from annual_tasks import bake_or_die
     from skylight_addon.blender.annual_job import run_annual
     from skylight_addon.cli.annual import bake_task
+    from skylight_addon.core.annual.settings import AnnualSettings
 
     folder = tmp_path_factory.mktemp("annual")
     blend = thinned_office(folder)
     # The render method in 32 passes of SAMPLES (8192 camera samples per sensor: its noise per
     # sensor at 4096 was 1.5 times the bakes' at SAMPLES, docs/annual.md), the bakes (Blender
     # 4.2) at SAMPLES per bake.
-    options = dict(mf=1, samples=SAMPLES, workers=2, sensor_objects=["workplane"], passes=32)
-    plain = run_annual(blend, EPW, folder / "plain", bake_task, **options)
+    settings = AnnualSettings(mf=1, samples=SAMPLES, workers=2, sensor_objects=["workplane"],
+                              passes=32)
+    plain = run_annual(blend, EPW, folder / "plain", bake_task, settings)
     marker = folder / "killed"
     os.environ["SKYLIGHT_TEST_KILL_MARKER"] = str(marker)
     from skylight_addon.blender.annual_rays import ray_camera_available
@@ -105,7 +107,7 @@ def runs(tmp_path_factory):
     # A pass of the render method where Blender has custom cameras, else a sky bake.
     os.environ["SKYLIGHT_TEST_KILL_KEY"] = "-hemisphere-1" if ray_camera_available() else "-sky-2"
     try:
-        killed = run_annual(blend, EPW, folder / "killed_run", bake_or_die, **options)
+        killed = run_annual(blend, EPW, folder / "killed_run", bake_or_die, settings)
     finally:
         del os.environ["SKYLIGHT_TEST_KILL_MARKER"], os.environ["SKYLIGHT_TEST_KILL_KEY"]
     assert marker.is_file(), "the task that kills its worker never ran"

@@ -7,6 +7,7 @@ case: the sample office's workplane thinned to 4 sensors, MF 1, 64 camera sample
 """
 
 import json
+from dataclasses import replace
 
 import pytest
 
@@ -28,15 +29,18 @@ def runs(tmp_path_factory):
         pytest.skip(f"the weather file is not at {EPW} (the shared data beside the checkout)")
     from skylight_addon.blender.annual_job import run_annual
     from skylight_addon.cli.annual import bake_task
+    from skylight_addon.core.annual.settings import AnnualSettings
 
     folder = tmp_path_factory.mktemp("progressive")
     blend = reduced_office(folder, step=4)
-    options = dict(mf=1, samples=64, workers=2, sensor_objects=["workplane"])
+    settings = AnnualSettings(mf=1, samples=64, workers=2, sensor_objects=["workplane"])
     lines = []
-    full = run_annual(blend, EPW, folder / "full", bake_task, passes=8, **options)
-    target = run_annual(blend, EPW, folder / "target", bake_task, target={"mean_da": 5.0},
-                        progress=lambda f, m: lines.append(m), **options)
-    timed = run_annual(blend, EPW, folder / "timed", bake_task, time_limit_s=0.001, **options)
+    full = run_annual(blend, EPW, folder / "full", bake_task, replace(settings, passes=8))
+    target = run_annual(blend, EPW, folder / "target", bake_task,
+                        replace(settings, target={"mean_da": 5.0}),
+                        progress=lambda f, m: lines.append(m))
+    timed = run_annual(blend, EPW, folder / "timed", bake_task,
+                       replace(settings, time_limit_s=0.001))
     return folder, full, target, timed, lines
 
 

@@ -30,13 +30,14 @@ def test_every_worker_of_two_runs_tasks(tmp_path, monkeypatch):
         pytest.skip(f"the weather file is not at {EPW} (the shared data beside the checkout)")
     from annual_tasks import bake_and_sign
     from skylight_addon.blender.annual_job import run_annual
+    from skylight_addon.core.annual.settings import AnnualSettings
 
     blend = reduced_office(tmp_path, step=4)
     signs = tmp_path / "signs"
     signs.mkdir()
     monkeypatch.setenv("SKYLIGHT_TEST_SIGN_FOLDER", str(signs))
-    result = run_annual(blend, EPW, tmp_path / "out", bake_and_sign, mf=1, samples=16,
-                        workers=2, sensor_objects=["workplane"])
+    result = run_annual(blend, EPW, tmp_path / "out", bake_and_sign,
+                        AnnualSettings(mf=1, samples=16, workers=2, sensor_objects=["workplane"]))
     ran = {}
     for sign in signs.iterdir():
         pid, key = sign.name.split("-", 1)

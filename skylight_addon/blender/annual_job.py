@@ -25,20 +25,21 @@ Steps (:func:`annual_steps` yields ``(fraction, message)`` between them, as the 
 
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import bpy
 import numpy as np
 
 from ..core.annual import glare, metrics, plan, progressive, reinhart
-from ..core.annual.cluster import CONNECT_TIMEOUT_S, check_job_options, probe_scheduler
+from ..core.annual.cluster import CONNECT_TIMEOUT_S, probe_scheduler
 from ..core.annual.illuminance import centre_patches, hourly_illuminance, sun_records
 from ..core.annual.outputs import ANNUAL_FILES, write_annual_outputs
+from ..core.annual.settings import DEFAULT_PASSES, MAX_PASSES, AnnualSettings
 from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM, sky_matrix
 from ..core.atomic import check_free, output_folder, staging_folder, write_failure
 from ..core.constants import SKYLIGHT_VERSION
 from ..core.errors import SkylightError
-from ..core.limits import require_positive, require_whole
 from ..core.provenance import Provenance, plain
 from ..core.sun_path import site_to_world
 from ..core.weather import read_weather
@@ -55,10 +56,6 @@ _EMITTERS = ("ShaderNodeEmission",)
 WORKER_PRELOAD = "skylight_addon.core.annual.worker_path"
 #: Memory one local worker is given room for by default (its Blender, a scene, the bakes) [B].
 WORKER_MEMORY_BYTES = 1 << 30
-#: Bakes per task (a task also opens its copy of the .blend once).
-BAKES_PER_TASK = 8
-#: Direct suns per task (one render of rays, or one bake each).
-SUNS_PER_TASK = 512
 #: Node types whose output depends on the ray's type or path.
 _RAY_DEPENDENT = ("ShaderNodeLightPath",)
 #: How each direct method is recorded.
@@ -72,9 +69,6 @@ SKY_METHODS = {"render": "every patch and indirect sun in each pass of one rende
 #: four passes of ``samples`` agree with Radiance as the bakes of ``samples`` do (DA per
 #: sensor within 1.3 points on the office at 256, against 2.3 for the bakes; docs/annual.md).
 PASS_SAMPLES_FACTOR = 1
-#: Passes of the render method by default, and at most (a target or time limit stops it).
-DEFAULT_PASSES = 4
-MAX_PASSES = 32
 
 
 def _grey_and_dark(materials):
@@ -218,12 +212,7 @@ def _records(data):
             "start_hour": np.array([t.hour + t.minute / 60.0 for t in starts])}
 
 
-def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, seed=0,
-                 scheduler=None, workers=None, overwrite=False, sensor_objects=None, command=None,
-                 connect_timeout_s=CONNECT_TIMEOUT_S, bakes_per_task=BAKES_PER_TASK,
-                 suns_per_task=SUNS_PER_TASK, water_cm=GENDAYMTX_WATER_CM, sun_at="middle",
-                 method="auto", passes=None, target=None, time_limit_s=None, device="auto",
-                 glare_views=None, inputs=None):
+def annual_steps(blend, epw, out_dir, bake, settings=None, result=None, inputs=None):
     """Do an annual job step by step, yielding ``(fraction_done, message)`` (module docstring).
 
     Parameters
@@ -232,55 +221,13 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         The scene (with sensor grids) and the weather file (EPW or WEA).
     out_dir : path
         Output folder (created); existing outputs are replaced only with ``overwrite``.
-    mf : int
-        Reinhart subdivision of the sky: 1, 2 or 4.
-    samples : int
-        Cycles samples per sensor in every bake.
-    seed : int
-    scheduler : str or None
-        A Dask scheduler's address; None: a local cluster.
-    workers : int or None
-        Local worker processes (default: ``local_worker_count()``, one per CPU; at most
-        what this machine runs: ``core.annual.cluster.machine_workers``).
-    connect_timeout_s : float
-        Seconds the scheduler has to answer (``core.annual.cluster.probe_scheduler``).
-    sensor_objects : list of str or None
-        Sensor grids to measure; every grid when None.
-    command : str or None
-        The command line, for the record.
     bake : callable
         The task run for each batch: ``annual_bake.bake_batch`` through a function of a module
         that does not import bpy when it loads (``cli.annual.bake_task``), since a Dask worker
         loads the task's function in another thread than the one that runs it.
-    bakes_per_task, suns_per_task : int
-        Sky or indirect sun bakes, and direct suns, in one task.
-    water_cm : float or None
-        The skies' precipitable water [cm] (gendaymtx's by default; None: each record's from
-        its dew point), ``core.annual.sky_matrix``.
-    sun_at : str
-        ``"middle"`` or ``"stamp"``: where in each record's interval its sun is.
-    method : {"auto", "render", "bake"}
-        How the sky patches and indirect suns are measured: ``render``, every one in each pass
-        of one render (``annual_camera``; Blender 4.5 and later, no material telling rays
-        apart), or ``bake``, one bake per patch group and per sun; ``auto`` picks ``render``
-        where it can.
-    passes : int, optional
-        Independent passes of the render method, each of ``PASS_SAMPLES_FACTOR * samples``
-        camera samples per sensor (default ``DEFAULT_PASSES``, the same samples split into one
-        pass per worker where there are more workers; ``MAX_PASSES`` when a target or a time
-        limit may stop the job earlier).
-    target : dict, optional
-        Standard errors to stop at (``core.annual.progressive.parse_target``) [points].
-    time_limit_s : float, optional
-        Stop after the first pass that ends past this time [s] (the direct suns and one pass
-        are always measured).
-    device : {"auto", "cpu", "gpu"}
-        Cycles' device on the workers: ``auto`` a GPU where Cycles has one (CUDA, OptiX, HIP,
-        Metal, oneAPI), else the CPU; the custom cameras run on the CPU unless through OptiX.
-        A local cluster's device is checked here (a GPU asked for and missing is an error).
-    glare_views : list of str, optional
-        Cameras of the scene whose views get annual glare (``core.annual.glare``); an empty
-        list: every camera; None: no glare.
+    settings : core.annual.settings.AnnualSettings, optional
+        The job's settings (checked when made; default ``AnnualSettings()``). A local
+        cluster's device is checked here (a GPU asked for and missing is an error).
     result : dict, optional
         Filled with ``out_dir``, ``files``, ``summary`` and ``glare_dgp`` (each view's hourly
         DGP) at the end, and during the job with
@@ -291,162 +238,253 @@ def annual_steps(blend, epw, out_dir, bake, result=None, mf=1, samples=1024, see
         saved to ``blend``); None opens ``blend`` here to read them.
     """
     started = time.time()
-    if int(mf) not in (1, 2, 4):
-        raise SkylightError(f"--mf {mf}: the Reinhart subdivision is 1 (145 patches), 2 (577) "
-                            "or 4 (2305)")
-    samples, seed, workers, _, connect_timeout_s = check_job_options(
-        samples, seed, workers, scheduler, connect_timeout_s)
-    if method not in ("auto", *plan.SKY_METHODS):
-        raise SkylightError(f"--method {method}: use auto, render or bake")
-    if passes is not None:
-        passes = require_whole(passes, "--passes", 1, MAX_PASSES)
-    if time_limit_s is not None:
-        time_limit_s = require_positive(time_limit_s, "--time-limit", unit="s")
-    target = dict(target or {})
-    device = str(device).lower()
-    resolved = resolve_device(device) if scheduler is None else None
-    split = passes is None and not target and time_limit_s is None
-    if passes is None:
-        passes = MAX_PASSES if target or time_limit_s else DEFAULT_PASSES
+    s = settings or AnnualSettings()
+    resolved = resolve_device(s.device) if s.scheduler is None else None
     address = None  # a local cluster
-    if scheduler is not None:  # before the weather and the scene: it fails in its timeout
-        address = probe_scheduler(scheduler, connect_timeout_s)
+    if s.scheduler is not None:  # before the weather and the scene: it fails in its timeout
+        address = probe_scheduler(s.scheduler, s.connect_timeout_s)
     blend = Path(blend)
     data = read_weather(epw)
     # a folder made here is removed again when the job fails (nothing left behind)
     with output_folder(out_dir):
-        out = check_free(out_dir, ANNUAL_FILES, overwrite)
-        yield 0.01, f"sky matrix of {Path(epw).name} (MF {mf})"
-        sky = sky_matrix(data, int(mf), water_cm=water_cm, sun_at=sun_at)
+        out = check_free(out_dir, ANNUAL_FILES, s.overwrite)
+        yield 0.01, f"sky matrix of {Path(epw).name} (MF {s.mf})"
+        sky = sky_matrix(data, s.mf, water_cm=s.water_cm, sun_at=s.sun_at)
         closure = closure_check(data)
-        if inputs is None:
-            inputs = _read_scene(blend, sensor_objects)
-        points, normals, grids, channels, north, direct = inputs
-        sky_method = _sky_method(method, direct)
-        views = read_views(glare_views) if glare_views is not None else []
-        if views and direct != "rays":
-            raise SkylightError("annual glare needs Blender 4.5 or later and no material with a "
-                                "Light Path node (its rays); leave out --glare")
-        grid_count = len(points)
-        job_points = np.concatenate([points] + [[v[1]] for v in views])
-        job_normals = np.concatenate([normals] + [[v[2]] for v in views])
-        suns = sun_records(sky)
-        centres = centre_patches(sky)
+        scene = _JobScene.of(blend, s, inputs)
         records = _records(data)
         records["occupied"] = metrics.occupied(records["start_hour"])
         records["daylight_hours"] = metrics.daylight_hours(sky.diffuse_horizontal_lux)
-        if sky_method == "bake":
-            passes = 1
-            if target or time_limit_s is not None:
-                yield 0.01, ("note: the bake method has no passes, so --target and --time-limit "
-                             "do not apply (the render method needs Blender 4.5 or later)")
-        stopped_by = "every pass" if sky_method == "render" else "every bake"
+        if scene.sky_method == "bake" and s.stops_early:
+            yield 0.01, ("note: the bake method has no passes, so --target and --time-limit "
+                         "do not apply (the render method needs Blender 4.5 or later)")
         progress = result.setdefault("progress", []) if result is not None else []
-        cluster = _Cluster(address, workers, connect_timeout_s)
-        try:
-            threads = worker_threads(cluster.workers) if cluster.local else 0
-            pass_samples = PASS_SAMPLES_FACTOR * int(samples)
-            if split and sky_method == "render":
-                passes, pass_samples = _split_passes(passes * pass_samples, cluster.workers)
-            job = plan.CoefficientJob(blend.read_bytes(), blend.name, job_points, job_normals, int(mf),
-                                      int(samples), channels, threads, north,
-                                      texture_width=min(256 * int(mf), 512), direct_method=direct,
-                                      sky_method=sky_method,
-                                      pass_samples=pass_samples, device=device)
-            if direct == "rays":  # a render of rays costs its set-up: one task per worker
-                suns_per_task = max(int(suns_per_task), -(-len(suns) // cluster.workers))
-            batches = plan.plan_batches(job, sky.sun_direction[suns], centres, seed=seed,
-                                        bakes_per_batch=bakes_per_task, suns_per_batch=suns_per_task,
-                                        passes=passes, views=[v[1:] for v in views])
-            yield 0.03, (f"{len(batches)} tasks on {cluster.workers} Dask workers: "
-                         f"{len(points)} sensors, {len(sky.sky[0])} patches, {len(suns)} suns, "
-                         f"{len(centres)} sun patches, sky by {sky_method}")
-            results, placement = {}, {}
-            runner = _run_batches(cluster.client, bake, job, batches, results, placement,
-                                  check=cluster.check)
-            try:
-                for fraction, message in runner:
-                    yield 0.03 + 0.9 * fraction, message
-                    estimate = _pass_estimate(job, batches, results, len(suns), centres, sky,
-                                              records, progress, grid_count)
-                    if estimate is None:
-                        continue
-                    progress.append(estimate.summary())
-                    yield 0.03 + 0.9 * fraction, estimate.line()
-                    if estimate.meets(target):
-                        stopped_by = "target " + ",".join(f"{k}={v:g}" for k, v in target.items())
-                        break
-                    if time_limit_s is not None and time.time() - started >= time_limit_s:
-                        stopped_by = f"time limit {time_limit_s:g} s"
-                        break
-            finally:
-                runner.close()
-            coefficients_s = time.time() - started
-            coefficients = plan.assemble(job, batches, results, len(suns), centres, partial=True)
-        finally:
-            cluster.close()
-        used_passes = sum(1 for b in batches if b.kind == plan.HEMISPHERE and b.key in results)
-        if sky_method == "render":
-            yield 0.94, f"stopped by {stopped_by} after {used_passes} of {passes} passes"
+        run = yield from _measure(blend, bake, s, scene, sky, records, address, progress, started)
         yield 0.94, "hourly illuminance and metrics"
         t0 = time.time()
-        everything = hourly_illuminance(coefficients, sky)
-        glare_record, glare_dgp = _glare(views, batches, results, everything, coefficients, sky, suns,
-                              records["occupied"], north, int(mf), grid_count)
-        coefficients = _columns(coefficients, slice(0, grid_count))
-        hourly = type(everything)(everything.total[:, :grid_count],
-                                  everything.direct_sun[:, :grid_count])
-        per_sensor = metrics.sensor_metrics(hourly.total, hourly.direct_sun, records["occupied"])
-        grid = metrics.grid_metrics(per_sensor, hourly.total, records["daylight_hours"])
+        products = _products(run, scene, sky, records)
         product_s = time.time() - t0
-        provenance = Provenance.of(
-            command or "run_annual", sky=f"{data.format.lower()}:{data.path}", site=data.site,
-            inputs=[str(blend), str(epw)],
-            settings={"mf": int(mf), "samples": int(samples), "seed": int(seed),
-                      "sky_patches_per_bake": channels, "direct_sun": DIRECT_METHODS[direct],
-                      "sky_and_indirect_sun": SKY_METHODS[sky_method],
-                      "passes": used_passes if sky_method == "render" else None,
-                      "samples_per_pass": job.pass_samples if sky_method == "render" else None,
-                      "stopped_by": stopped_by,
-                      "device": device if resolved is None
-                      else f"{device}: {device_record(resolved)}",
-                      "scheduler": scheduler or "local",
-                      "workers": cluster.workers, "cycles_threads_per_worker": threads,
-                      "blender": bpy.app.version_string, "grids": grids,
-                      "north_offset_deg": north, "time_convention": data.time_convention,
-                      "sky_matrix": "gendaymtx's Perez sky (core.annual.sky_matrix)",
-                      "precipitable_water": (
-                          "each record's from its dew point (Perez 1990 eq. 3; 2 cm without one)"
-                          if water_cm is None else "gendaymtx's 2.004 cm (its dew point of 11 deg C)"
-                          if water_cm == GENDAYMTX_WATER_CM else water_statement(water_cm, None)),
-                      "sun_at": sun_at, "irradiance_closure": closure})
-        summary = {"versions": {"skylight": SKYLIGHT_VERSION, "blender": bpy.app.version_string},
-                   "counts": {"records": len(data), "sensors": len(points), "tasks": len(batches),
-                              "sky_patches": len(sky.sky[0]), "suns": len(suns),
-                              "sun_patches": len(centres)},
-                   "tasks_per_worker": {k: v for k, v in sorted(placement.items())
-                                        if not k.startswith("seconds_")},
-                   "progress": progress,
-                   "glare": glare_record,
-                   "seconds": {"coefficients": round(coefficients_s, 3),
-                               **{k[len("seconds_"):] + "_tasks": round(v, 3)
-                                  for k, v in sorted(placement.items()) if k.startswith("seconds_")},
-                               "illuminance_and_metrics": round(product_s, 3)}}
+        provenance = _provenance(blend, epw, data, s, scene, run, resolved, closure)
+        summary = _summary(data, scene, sky, run, progress, products["glare"], product_s)
         with staging_folder(out, ".skylight-annual-") as folder:
             try:
-                document = write_annual_outputs(folder.path, provenance, records, (points, normals),
-                                                hourly, per_sensor, grid, coefficients, sky, summary)
+                document = write_annual_outputs(
+                    folder.path, provenance, records, (scene.points, scene.normals),
+                    products["hourly"], products["per_sensor"], products["grid"],
+                    products["coefficients"], sky, summary)
             except OSError as err:  # a full disk, a folder made read-only
                 raise write_failure(err, out, "the annual outputs") from None
             yield 0.98, "writing outputs"
             try:
-                written = folder.move_into(out, ANNUAL_FILES, overwrite)
+                written = folder.move_into(out, ANNUAL_FILES, s.overwrite)
             except OSError as err:
                 raise write_failure(err, out, "the annual outputs") from None
         if result is not None:
-            result.update({"out_dir": str(out), "files": written, "glare_dgp": glare_dgp,
+            result.update({"out_dir": str(out), "files": written,
+                           "glare_dgp": products["glare_dgp"],
                            "summary": plain({**provenance.as_record(), **document})})
         yield 1.0, f"done: {len(written)} files in {out} ({time.time() - started:.0f} s)"
+
+
+@dataclass
+class _JobScene:
+    """What a job measures: the sensors' points [m] and normals (the grids', then each glare
+    view's eye), the grids' names, the sky patches per bake, the north offset [deg], how the
+    direct suns and the sky are measured, and the glare views (:func:`read_views`)."""
+
+    points: np.ndarray
+    normals: np.ndarray
+    grids: list
+    channels: int
+    north: float
+    direct: str
+    sky_method: str
+    views: list
+
+    @classmethod
+    def of(cls, blend, settings, inputs):
+        """The scene of ``blend`` (or its ``inputs`` read already) under ``settings``."""
+        if inputs is None:
+            inputs = _read_scene(blend, settings.sensor_objects)
+        points, normals, grids, channels, north, direct = inputs
+        sky_method = _sky_method(settings.method, direct)
+        views = read_views(settings.glare_views) if settings.glare_views is not None else []
+        if views and direct != "rays":
+            raise SkylightError("annual glare needs Blender 4.5 or later and no material with a "
+                                "Light Path node (its rays); leave out --glare")
+        return cls(points, normals, grids, channels, north, direct, sky_method, views)
+
+    @property
+    def grid_count(self):
+        """The grids' sensors (the first columns of the job's points)."""
+        return len(self.points)
+
+    def job_points(self):
+        """(points, normals) of every sensor and view of the job."""
+        return (np.concatenate([self.points] + [[v[1]] for v in self.views]),
+                np.concatenate([self.normals] + [[v[2]] for v in self.views]))
+
+
+@dataclass
+class _Measured:
+    """The coefficients measured on the cluster and how (``_measure``)."""
+
+    job: object
+    batches: list
+    results: dict
+    placement: dict
+    suns: np.ndarray
+    centres: list
+    coefficients: object
+    passes: int
+    used_passes: int
+    stopped_by: str
+    workers: int
+    threads: int
+    seconds: float
+
+
+def _job_passes(settings, sky_method):
+    """(passes, whether the samples are split into one pass per worker) of the job."""
+    if sky_method == "bake":
+        return 1, False
+    split = settings.passes is None and not settings.stops_early
+    if settings.passes is not None:
+        return settings.passes, split
+    return (MAX_PASSES if settings.stops_early else DEFAULT_PASSES), split
+
+
+def _measure(blend, bake, s, scene, sky, records, address, progress, started):
+    """Measure the coefficients on the cluster, yielding progress and each pass's estimate,
+    until every batch is in or the target or time limit stops the passes; returns a
+    ``_Measured``."""
+    suns, centres = sun_records(sky), centre_patches(sky)
+    passes, split = _job_passes(s, scene.sky_method)
+    stopped_by = "every pass" if scene.sky_method == "render" else "every bake"
+    cluster = _Cluster(address, s.workers, s.connect_timeout_s)
+    try:
+        threads = worker_threads(cluster.workers) if cluster.local else 0
+        pass_samples = PASS_SAMPLES_FACTOR * int(s.samples)
+        if split:
+            passes, pass_samples = _split_passes(passes * pass_samples, cluster.workers)
+        points, normals = scene.job_points()
+        job = plan.CoefficientJob(blend.read_bytes(), blend.name, points, normals, s.mf,
+                                  int(s.samples), scene.channels, threads, scene.north,
+                                  texture_width=min(256 * s.mf, 512), direct_method=scene.direct,
+                                  sky_method=scene.sky_method, pass_samples=pass_samples,
+                                  device=s.device)
+        suns_per_task = s.suns_per_task
+        if scene.direct == "rays":  # a render of rays costs its set-up: one task per worker
+            suns_per_task = max(int(suns_per_task), -(-len(suns) // cluster.workers))
+        batches = plan.plan_batches(job, sky.sun_direction[suns], centres, seed=s.seed,
+                                    bakes_per_batch=s.bakes_per_task, suns_per_batch=suns_per_task,
+                                    passes=passes, views=[v[1:] for v in scene.views])
+        yield 0.03, (f"{len(batches)} tasks on {cluster.workers} Dask workers: "
+                     f"{scene.grid_count} sensors, {len(sky.sky[0])} patches, {len(suns)} suns, "
+                     f"{len(centres)} sun patches, sky by {scene.sky_method}")
+        results, placement = {}, {}
+        runner = _run_batches(cluster.client, bake, job, batches, results, placement,
+                              check=cluster.check)
+        try:
+            for fraction, message in runner:
+                yield 0.03 + 0.9 * fraction, message
+                estimate = _pass_estimate(job, batches, results, len(suns), centres, sky,
+                                          records, progress, scene.grid_count)
+                if estimate is None:
+                    continue
+                progress.append(estimate.summary())
+                yield 0.03 + 0.9 * fraction, estimate.line()
+                reason = _stop_reason(estimate, s, started)
+                if reason is not None:
+                    stopped_by = reason
+                    break
+        finally:
+            runner.close()
+        seconds = time.time() - started
+        coefficients = plan.assemble(job, batches, results, len(suns), centres, partial=True)
+    finally:
+        cluster.close()
+    used_passes = sum(1 for b in batches if b.kind == plan.HEMISPHERE and b.key in results)
+    if scene.sky_method == "render":
+        yield 0.94, f"stopped by {stopped_by} after {used_passes} of {passes} passes"
+    return _Measured(job, batches, results, placement, suns, centres, coefficients, passes,
+                     used_passes, stopped_by, cluster.workers, threads, seconds)
+
+
+def _stop_reason(estimate, settings, started):
+    """Why the passes stop after ``estimate`` (the target met, the time limit passed), or None."""
+    if estimate.meets(settings.target):
+        return "target " + ",".join(f"{k}={v:g}" for k, v in settings.target.items())
+    if settings.time_limit_s is not None and time.time() - started >= settings.time_limit_s:
+        return f"time limit {settings.time_limit_s:g} s"
+    return None
+
+
+def _products(run, scene, sky, records):
+    """The hourly illuminance [lx], the metrics and the glare of the measured coefficients,
+    at the grids' sensors."""
+    grid_count = scene.grid_count
+    everything = hourly_illuminance(run.coefficients, sky)
+    glare_record, glare_dgp = _glare(scene.views, run.batches, run.results, everything,
+                                     run.coefficients, sky, run.suns, records["occupied"],
+                                     scene.north, run.job.mf, grid_count)
+    hourly = type(everything)(everything.total[:, :grid_count],
+                              everything.direct_sun[:, :grid_count])
+    per_sensor = metrics.sensor_metrics(hourly.total, hourly.direct_sun, records["occupied"])
+    return {"coefficients": _columns(run.coefficients, slice(0, grid_count)), "hourly": hourly,
+            "per_sensor": per_sensor,
+            "grid": metrics.grid_metrics(per_sensor, hourly.total, records["daylight_hours"]),
+            "glare": glare_record, "glare_dgp": glare_dgp}
+
+
+def _water_record(water_cm):
+    """How the skies' precipitable water was set, for the record."""
+    if water_cm is None:
+        return "each record's from its dew point (Perez 1990 eq. 3; 2 cm without one)"
+    if water_cm == GENDAYMTX_WATER_CM:
+        return "gendaymtx's 2.004 cm (its dew point of 11 deg C)"
+    return water_statement(water_cm, None)
+
+
+def _provenance(blend, epw, data, s, scene, run, resolved, closure):
+    """How the job's outputs were made (``core.provenance``)."""
+    render = scene.sky_method == "render"
+    return Provenance.of(
+        s.command or "run_annual", sky=f"{data.format.lower()}:{data.path}", site=data.site,
+        inputs=[str(blend), str(epw)],
+        settings={"mf": s.mf, "samples": int(s.samples), "seed": int(s.seed),
+                  "sky_patches_per_bake": scene.channels,
+                  "direct_sun": DIRECT_METHODS[scene.direct],
+                  "sky_and_indirect_sun": SKY_METHODS[scene.sky_method],
+                  "passes": run.used_passes if render else None,
+                  "samples_per_pass": run.job.pass_samples if render else None,
+                  "stopped_by": run.stopped_by,
+                  "device": s.device if resolved is None
+                  else f"{s.device}: {device_record(resolved)}",
+                  "scheduler": s.scheduler or "local",
+                  "workers": run.workers, "cycles_threads_per_worker": run.threads,
+                  "blender": bpy.app.version_string, "grids": scene.grids,
+                  "north_offset_deg": scene.north, "time_convention": data.time_convention,
+                  "sky_matrix": "gendaymtx's Perez sky (core.annual.sky_matrix)",
+                  "precipitable_water": _water_record(s.water_cm),
+                  "sun_at": s.sun_at, "irradiance_closure": closure})
+
+
+def _summary(data, scene, sky, run, progress, glare_record, product_s):
+    """The job's counts, task placement, pass estimates, glare and timings [s]."""
+    placement = run.placement
+    return {"versions": {"skylight": SKYLIGHT_VERSION, "blender": bpy.app.version_string},
+            "counts": {"records": len(data), "sensors": scene.grid_count,
+                       "tasks": len(run.batches), "sky_patches": len(sky.sky[0]),
+                       "suns": len(run.suns), "sun_patches": len(run.centres)},
+            "tasks_per_worker": {k: v for k, v in sorted(placement.items())
+                                 if not k.startswith("seconds_")},
+            "progress": progress,
+            "glare": glare_record,
+            "seconds": {"coefficients": round(run.seconds, 3),
+                        **{k[len("seconds_"):] + "_tasks": round(v, 3)
+                           for k, v in sorted(placement.items()) if k.startswith("seconds_")},
+                        "illuminance_and_metrics": round(product_s, 3)}}
 
 
 def _split_passes(total_samples, workers):
@@ -625,11 +663,11 @@ def _run_batches(client, bake, job, batches, results, placement=None, check=lamb
             client.cancel(pending)
 
 
-def run_annual(blend, epw, out_dir, bake, progress=None, **options):
-    """Run :func:`annual_steps` to the end (blocking) and return its result dict;
-    ``progress(fraction, message)`` is called at each step."""
+def run_annual(blend, epw, out_dir, bake, settings=None, progress=None):
+    """Run :func:`annual_steps` with ``settings`` (an ``AnnualSettings``) to the end (blocking)
+    and return its result dict; ``progress(fraction, message)`` is called at each step."""
     result = {}
-    for fraction, message in annual_steps(blend, epw, out_dir, bake, result=result, **options):
+    for fraction, message in annual_steps(blend, epw, out_dir, bake, settings, result=result):
         if progress is not None:
             progress(fraction, message)
     return result

@@ -24,6 +24,7 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, PointerProperty, StringProperty
 
 from ..core.annual.named_task import NamedTask
+from ..core.annual.settings import AnnualSettings
 from ..core.errors import SkylightError
 from . import annual_bake
 from .annual_grid import METRICS, match_sensors, read_metrics
@@ -65,13 +66,13 @@ class SkylightAnnualSettings(bpy.types.PropertyGroup):
                             description="Replace an earlier job's outputs in the folder")
 
 
-def _annual_work(blend, epw, out_dir, options, inputs):
+def _annual_work(blend, epw, out_dir, settings, inputs):
     """The job's work for a ``jobs.Worker``: ``annual_steps`` with its progress passed on."""
     bake = NamedTask(annual_bake.__name__, "bake_batch")
 
     def work(worker):
         result = {}
-        steps = annual_steps(blend, epw, out_dir, bake, result=result, inputs=inputs, **options)
+        steps = annual_steps(blend, epw, out_dir, bake, settings, result=result, inputs=inputs)
         try:
             for fraction, message in steps:
                 worker.progress(fraction, message)
@@ -157,16 +158,16 @@ class SKYLIGHT_OT_run_annual(JobOperator, bpy.types.Operator):
         out_dir = absolute_path(settings.out_dir)
         if not out_dir.strip():
             raise SkylightError("set an output folder in the Annual panel")
+        job_settings = AnnualSettings(mf=int(settings.mf), samples=int(settings.samples),
+                                      scheduler=settings.scheduler.strip() or None,
+                                      workers=int(settings.workers) or None,
+                                      overwrite=settings.overwrite, command="Annual panel")
         inputs = scene_inputs(scene)
         handle, copy = tempfile.mkstemp(prefix="skylight-annual-", suffix=".blend")
         os.close(handle)
         bpy.ops.wm.save_as_mainfile(filepath=copy, copy=True, check_existing=False,
                                     compress=False)
-        options = dict(mf=int(settings.mf), samples=int(settings.samples),
-                       scheduler=settings.scheduler.strip() or None,
-                       workers=int(settings.workers) or None, overwrite=settings.overwrite,
-                       command="Annual panel")
-        worker = Worker(_annual_work(copy, epw, out_dir, options, inputs),
+        worker = Worker(_annual_work(copy, epw, out_dir, job_settings, inputs),
                         name="skylight annual", message="starting the annual job")
         return _annual_job(worker, self.job_blocking, copy)
 

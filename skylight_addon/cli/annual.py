@@ -18,6 +18,7 @@ from ..core.annual.cluster import (CONNECT_TIMEOUT_RANGE_S, CONNECT_TIMEOUT_S,
                                    check_job_options)
 from ..core.annual.outputs import ANNUAL_FILES
 from ..core.annual.progressive import parse_target
+from ..core.annual.settings import AnnualSettings
 from ..core.annual.sky_matrix import GENDAYMTX_WATER_CM
 from ..core.errors import SkylightError
 from ..core.sky.perez import parse_water
@@ -138,17 +139,17 @@ def run(args):
         raise SkylightError("annual needs the bpy module (pip install bpy)") from None
     from ..blender.annual_job import run_annual  # needs bpy: only what runs in Blender imports it
 
-    result = run_annual(
-        args.blend, args.epw, args.out, mf=args.mf, samples=samples, seed=seed,
-        scheduler=args.scheduler, workers=workers, connect_timeout_s=timeout_s,
-        overwrite=args.overwrite,
-        sensor_objects=args.sensors, command=" ".join(sys.argv), bake=bake_task,
+    settings = AnnualSettings(
+        mf=args.mf, samples=samples, seed=seed, scheduler=args.scheduler, workers=workers,
+        connect_timeout_s=timeout_s, overwrite=args.overwrite, sensor_objects=args.sensors,
+        command=" ".join(sys.argv),
         water_cm=(GENDAYMTX_WATER_CM if args.water is None else parse_water(args.water,
                                                                             "--water")),
-        sun_at=args.sun_at,
-        method=args.method, passes=args.passes, target=target, time_limit_s=args.time_limit,
-        device=args.device,
-        glare_views=args.glare_view or ([] if args.glare else None),
+        sun_at=args.sun_at, method=args.method, passes=args.passes, target=target,
+        time_limit_s=args.time_limit, device=args.device,
+        glare_views=args.glare_view or ([] if args.glare else None))
+    result = run_annual(
+        args.blend, args.epw, args.out, bake_task, settings,
         progress=lambda fraction, message: print(f"[{100 * fraction:3.0f}%] {message}",
                                                  file=sys.stderr, flush=True))
     grid = result["summary"]["grid"]
