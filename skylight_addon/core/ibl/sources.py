@@ -234,80 +234,23 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
     sources = []
     idx = np.flatnonzero(over.ravel())
     if idx.size:
-        require("scipy", "Source extraction")
-        from scipy.spatial import cKDTree  # optional wheel (core.optional)
-
-        m_flat = moment.reshape(-1, 3)[idx]
-        dirs = m_flat / np.linalg.norm(m_flat, axis=1, keepdims=True)
-        l_over = lum.ravel()[idx]
-        tree = cKDTree(dirs)
-        radius = math.radians(max_diameter_deg) / 2
-        chord = 2 * math.sin(radius / 2)
-        assigned = np.full(idx.size, -1, dtype=np.int64)
-        order = np.argsort(-l_over, kind="stable")
-        excess_w = l_over - threshold
-        for seed in order:
-            if assigned[seed] >= 0:
-                continue
-            centre = dirs[seed]
-            members = None
-            for _ in range(3):
-                cand = np.asarray(tree.query_ball_point(centre, chord), dtype=np.int64)
-                cand = cand[assigned[cand] < 0]
-                if cand.size == 0:
-                    break
-                members = cand
-                c = (excess_w[cand, None] * m_flat[cand]).sum(axis=0)
-                new_centre = c / np.linalg.norm(c)
-                if np.dot(new_centre, centre) > math.cos(1e-6):
-                    centre = new_centre
-                    break
-                centre = new_centre
-            members = np.array([seed]) if members is None else np.union1d(members, [seed])
-            # keep the diameter bound around the final centre
-            ang_ok = dirs[members] @ centre >= math.cos(radius) - 1e-12
-            members = members[ang_ok | (members == seed)]
-            assigned[members] = len(sources)
-            sources.append(members)
-        out = []
         flat_rgb = residual.reshape(-1, 3)
-        flat_y = y.ravel()
-        for members in sources:
+        background = valid & ~over
+        found = []
+        for members in _clusters(moment.reshape(-1, 3)[idx], lum.ravel()[idx], threshold,
+                                 max_diameter_deg):
             pix = idx[members]
             keep_cd = threshold
             if keep == "background":
-                keep_cd = min(threshold, _surround_background(lum, valid & ~over, pix))
-            ratio = np.clip((keep_cd / K_LM_PER_W) / flat_y[pix], 0.0, 1.0)
-            ex_rgb = flat_rgb[pix] * (1.0 - ratio)[:, None]
-            ex_y = flat_y[pix] * (1.0 - ratio)
-            vec = K_LM_PER_W * (ex_y[:, None] * moment.reshape(-1, 3)[pix]).sum(axis=0)
-            e_n = float(np.linalg.norm(vec))
-            if not e_n > 0:
-                continue
-            direction = vec / e_n
-            om = omega.ravel()[pix]
-            intensity = K_LM_PER_W * float(np.sum(ex_y * om))    # S [lx], >= |V|
-            cos_half = min(1.0, max(-1.0, 2.0 * e_n / intensity - 1.0))
-            lamp_diameter = math.degrees(2.0 * math.acos(cos_half))
-            col = (ex_rgb * om[:, None]).sum(axis=0)
-            col_y = float(relative_luminance(col))
-            color = tuple((col / col_y).tolist()) if col_y > 0 else (1.0, 1.0, 1.0)
-            share = e_n * max(0.0, float(direction @ n)) / e_image if e_image > 0 else 0.0
-            if share < min_share:
+                keep_cd = min(threshold, _surround_background(lum, background, pix))
+            measured = _measured_source(pix, flat_rgb, y, lum, (omega, moment), keep_cd, n,
+                                        e_image)
+            if measured is None or measured[0].share_of_illuminance < min_share:
                 continue            # too weak to be worth a lamp: stays in the texture
+            src, ratio = measured
             flat_rgb[pix] = flat_rgb[pix] * ratio[:, None]
-            src = Source(direction=direction, normal_illuminance_lux=e_n,
-                         solid_angle_sr=float(om.sum()), color=color, pixels=int(pix.size),
-                         peak_luminance_cd_m2=float(lum.ravel()[pix].max()),
-                         kept_luminance_cd_m2=float(keep_cd), share_of_illuminance=share,
-                         lamp_diameter_deg=lamp_diameter)
-            out.append((src, pix))
-        out.sort(key=lambda t: -t[0].normal_illuminance_lux)
-        sources = []
-        for k, (src, pix) in enumerate(out):
-            src.mask_index = k + 1
-            labels.ravel()[pix] = k + 1
-            sources.append(src)
+            found.append((src, pix))
+        sources = _numbered(found, labels)
     return Extraction(residual=residual.astype(np.float32), sources=sources,
                       threshold_cd_m2=float(threshold), image_illuminance_lux=e_image,
                       labels=labels,
@@ -315,6 +258,90 @@ def extract_sources(model, rgb, threshold_cd_m2=None, percentile=DEFAULT_PERCENT
                                 "threshold_rule": ("given" if threshold_cd_m2 is not None else
                                                    f"top {percentile * 100:g} % of 4 pi sr"),
                                 "max_diameter_deg": float(max_diameter_deg), "keep": keep})
+
+
+def _clusters(moments, lum_over, threshold, max_diameter_deg):
+    """The over-threshold pixels grouped into sources: index arrays into ``moments`` (n, 3)
+    (the pixels' direction moments) and ``lum_over`` (n,) [cd/m2].
+
+    Greedy, brightest pixel first: a seed's group is the unassigned pixels within half the
+    largest diameter of a centre that moves to their excess-weighted mean direction (three
+    steps at most), then cut to that diameter around the final centre.
+    """
+    require("scipy", "Source extraction")
+    from scipy.spatial import cKDTree  # optional wheel (core.optional)
+
+    dirs = moments / np.linalg.norm(moments, axis=1, keepdims=True)
+    tree = cKDTree(dirs)
+    radius = math.radians(max_diameter_deg) / 2
+    chord = 2 * math.sin(radius / 2)
+    assigned = np.full(lum_over.size, -1, dtype=np.int64)
+    excess_w = lum_over - threshold
+    groups = []
+    for seed in np.argsort(-lum_over, kind="stable"):
+        if assigned[seed] >= 0:
+            continue
+        centre, members = dirs[seed], None
+        for _ in range(3):
+            cand = np.asarray(tree.query_ball_point(centre, chord), dtype=np.int64)
+            cand = cand[assigned[cand] < 0]
+            if cand.size == 0:
+                break
+            members = cand
+            c = (excess_w[cand, None] * moments[cand]).sum(axis=0)
+            new_centre = c / np.linalg.norm(c)
+            converged = np.dot(new_centre, centre) > math.cos(1e-6)
+            centre = new_centre
+            if converged:
+                break
+        members = np.array([seed]) if members is None else np.union1d(members, [seed])
+        # keep the diameter bound around the final centre
+        ang_ok = dirs[members] @ centre >= math.cos(radius) - 1e-12
+        members = members[ang_ok | (members == seed)]
+        assigned[members] = len(groups)
+        groups.append(members)
+    return groups
+
+
+def _measured_source(pix, flat_rgb, y, lum, geometry, keep_cd, n, e_image):
+    """The ``Source`` of the pixels ``pix`` (flat indices) with ``keep_cd`` [cd/m2] left in
+    the texture, and each pixel's kept ratio [0..1]; None when what is taken out has no
+    illuminance. ``geometry`` is the picture's (solid angles [sr], direction moments)."""
+    omega, moment = geometry
+    flat_y = y.ravel()
+    ratio = np.clip((keep_cd / K_LM_PER_W) / flat_y[pix], 0.0, 1.0)
+    ex_rgb = flat_rgb[pix] * (1.0 - ratio)[:, None]
+    ex_y = flat_y[pix] * (1.0 - ratio)
+    vec = K_LM_PER_W * (ex_y[:, None] * moment.reshape(-1, 3)[pix]).sum(axis=0)
+    e_n = float(np.linalg.norm(vec))
+    if not e_n > 0:
+        return None
+    direction = vec / e_n
+    om = omega.ravel()[pix]
+    intensity = K_LM_PER_W * float(np.sum(ex_y * om))    # S [lx], >= |V|
+    cos_half = min(1.0, max(-1.0, 2.0 * e_n / intensity - 1.0))
+    col = (ex_rgb * om[:, None]).sum(axis=0)
+    col_y = float(relative_luminance(col))
+    color = tuple((col / col_y).tolist()) if col_y > 0 else (1.0, 1.0, 1.0)
+    share = e_n * max(0.0, float(direction @ n)) / e_image if e_image > 0 else 0.0
+    src = Source(direction=direction, normal_illuminance_lux=e_n,
+                 solid_angle_sr=float(om.sum()), color=color, pixels=int(pix.size),
+                 peak_luminance_cd_m2=float(lum.ravel()[pix].max()),
+                 kept_luminance_cd_m2=float(keep_cd), share_of_illuminance=share,
+                 lamp_diameter_deg=math.degrees(2.0 * math.acos(cos_half)))
+    return src, ratio
+
+
+def _numbered(found, labels):
+    """The sources of ``found`` ((Source, flat pixels) pairs), brightest first, numbered from 1
+    in their ``mask_index`` and in ``labels`` (H, W) at their pixels."""
+    found = sorted(found, key=lambda t: -t[0].normal_illuminance_lux)
+    sources = []
+    for k, (src, pix) in enumerate(found):
+        src.mask_index = k + 1
+        labels.ravel()[pix] = k + 1
+        sources.append(src)
+    return sources
 
 
 def _surround_background(lum, candidates, pix):
