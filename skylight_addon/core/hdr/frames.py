@@ -395,6 +395,38 @@ def load_bracket(paths, exposure_list=None, nd_transmittance=1.0, nd_f_number=No
         A single frame, a missing or unreadable file, mixed sizes, bit depths or RAW with
         non-RAW, missing exposure data, or duplicate exposures: the message names the file(s).
     """
+    paths = _checked_paths(paths)
+    if not 0.0 < nd_transmittance <= 1.0:
+        raise SkylightError(f"ND transmittance {nd_transmittance} must be in (0, 1]: give e.g. 0.001 "
+                            "for an ND 1000 (optical density 3.0) filter")
+    white_balance = _check_white_balance(white_balance)
+    listed = read_exposure_list(exposure_list) if exposure_list else {"by_name": {}, "in_order": []}
+    if listed["in_order"] and len(listed["in_order"]) != len(paths):
+        raise SkylightError(f"{exposure_list}: lists {len(listed['in_order'])} exposures for "
+                            f"{len(paths)} frames; give one per frame or name the files")
+    order = sorted(paths, key=lambda p: p.name)
+    notes, frames = [], []
+    for p in paths:
+        raw = p.suffix.lower() in RAW_SUFFIXES
+        info = _probe_raw(p) if raw else _probe_oiio(p)
+        _apply_listed(info, _listed_entry(p, listed, order), p, notes)
+        if info["exposure_time_s"] is None:
+            raise SkylightError(f"{p}: no exposure time (no EXIF ExposureTime and no list entry); "
+                                "give a list file of exposures")
+        nd = nd_transmittance if (nd_f_number is None or info["f_number"] == nd_f_number) else 1.0
+        frames.append(Frame(path=p, exposure_time_s=info["exposure_time_s"],
+                            f_number=info["f_number"], iso=info["iso"], width=info["width"],
+                            height=info["height"], bit_depth=info["bit_depth"], is_raw=raw,
+                            nd_transmittance=nd, camera=info["camera"], lens=info["lens"],
+                            capture_time=info["capture_time"], white_balance=white_balance))
+    _check_alike(frames)
+    frames.sort(key=lambda f: f.relative_exposure)
+    _check_no_duplicates(frames)
+    return Bracket(frames, notes)
+
+
+def _checked_paths(paths):
+    """The frames' paths, at least two, each an existing file of a frame type, none twice."""
     paths = [Path(p) for p in paths]
     if len(paths) < 2:
         raise SkylightError("HDR assembly needs at least two exposures of the same scene; "
@@ -410,44 +442,37 @@ def load_bracket(paths, exposure_list=None, nd_transmittance=1.0, nd_f_number=No
         if p.suffix.lower() not in RAW_SUFFIXES + LDR_SUFFIXES:
             raise SkylightError(f"{p}: unsupported frame type {p.suffix!r}; use JPEG, TIFF, PNG or "
                                 "camera RAW (CR2, NEF, ARW, DNG)")
-    if not 0.0 < nd_transmittance <= 1.0:
-        raise SkylightError(f"ND transmittance {nd_transmittance} must be in (0, 1]: give e.g. 0.001 "
-                            "for an ND 1000 (optical density 3.0) filter")
-    white_balance = _check_white_balance(white_balance)
-    listed = read_exposure_list(exposure_list) if exposure_list else {"by_name": {}, "in_order": []}
-    if listed["in_order"] and len(listed["in_order"]) != len(paths):
-        raise SkylightError(f"{exposure_list}: lists {len(listed['in_order'])} exposures for "
-                            f"{len(paths)} frames; give one per frame or name the files")
-    order = sorted(paths, key=lambda p: p.name)
-    notes, frames = [], []
-    for p in paths:
-        raw = p.suffix.lower() in RAW_SUFFIXES
-        info = _probe_raw(p) if raw else _probe_oiio(p)
-        if listed["by_name"]:
-            entry = listed["by_name"].get(p.name)
-        elif listed["in_order"]:
-            entry = (listed["in_order"][order.index(p)], None, None)
-        else:
-            entry = None
-        for key, idx in (("exposure_time_s", 0), ("f_number", 1), ("iso", 2)):
-            value = None if entry is None else entry[idx]
-            if value is None:
-                continue
-            exif = info[key]
-            if exif is None:
-                info[key] = value
-            elif abs(exif - value) > MISMATCH_TOLERANCE * exif:
-                notes.append(f"{p.name}: EXIF {key} {exif:g} differs from the list's {value:g}; "
-                             "the EXIF value is used")
-        if info["exposure_time_s"] is None:
-            raise SkylightError(f"{p}: no exposure time (no EXIF ExposureTime and no list entry); "
-                                "give a list file of exposures")
-        nd = nd_transmittance if (nd_f_number is None or info["f_number"] == nd_f_number) else 1.0
-        frames.append(Frame(path=p, exposure_time_s=info["exposure_time_s"],
-                            f_number=info["f_number"], iso=info["iso"], width=info["width"],
-                            height=info["height"], bit_depth=info["bit_depth"], is_raw=raw,
-                            nd_transmittance=nd, camera=info["camera"], lens=info["lens"],
-                            capture_time=info["capture_time"], white_balance=white_balance))
+    return paths
+
+
+def _listed_entry(path, listed, order):
+    """The exposure list's (exposure time [s], f-number, ISO) of a frame, by its name or by
+    its place among the frames sorted by name; None without a list."""
+    if listed["by_name"]:
+        return listed["by_name"].get(path.name)
+    if listed["in_order"]:
+        return (listed["in_order"][order.index(path)], None, None)
+    return None
+
+
+def _apply_listed(info, entry, path, notes):
+    """Fill a frame's missing EXIF values in ``info`` from its list ``entry``; where both are
+    given and differ, the EXIF value stays and ``notes`` says so."""
+    for key, idx in (("exposure_time_s", 0), ("f_number", 1), ("iso", 2)):
+        value = None if entry is None else entry[idx]
+        if value is None:
+            continue
+        exif = info[key]
+        if exif is None:
+            info[key] = value
+        elif abs(exif - value) > MISMATCH_TOLERANCE * exif:
+            notes.append(f"{path.name}: EXIF {key} {exif:g} differs from the list's {value:g}; "
+                         "the EXIF value is used")
+
+
+def _check_alike(frames):
+    """Refuse frames of another size, bit depth or kind (RAW or not) than the first, and an
+    f-number or ISO known for some frames only."""
     first = frames[0]
     for f in frames[1:]:
         if (f.width, f.height) != (first.width, first.height):
@@ -463,11 +488,13 @@ def load_bracket(paths, exposure_list=None, nd_transmittance=1.0, nd_f_number=No
             missing = [f.path.name for f in frames if getattr(f, key) is None]
             raise SkylightError(f"{', '.join(missing)}: no {label} while other frames have one; "
                                 "add it to the exposure list")
-    frames.sort(key=lambda f: f.relative_exposure)
+
+
+def _check_no_duplicates(frames):
+    """Refuse two frames (sorted by relative exposure) of the same exposure at one aperture."""
     for a, b in zip(frames, frames[1:]):
         if b.relative_exposure - a.relative_exposure <= DUPLICATE_TOLERANCE * b.relative_exposure:
             same_aperture = a.f_number == b.f_number and a.nd_transmittance == b.nd_transmittance
             if same_aperture:
                 raise SkylightError(f"{a.path.name} and {b.path.name} have the same exposure "
                                     f"({a.relative_exposure:.6g} s); remove the duplicate frame")
-    return Bracket(frames, notes)
