@@ -128,8 +128,19 @@ def configure_measurement_render(scene, samples, seed=None, adaptive_threshold=N
     if samples < 1:
         raise ValueError(f"samples must be >= 1, got {samples}")
     scene.render.engine = "CYCLES"
-    cycles = scene.cycles
     used_device = _set_compute_device(scene, device)
+    _set_sampling(scene.cycles, samples, seed, adaptive_threshold)
+    _set_bounces(scene.cycles, diffuse_bounces, glossy_bounces, transmission_bounces,
+                 transparent_bounces)
+    _set_film(scene, filter_width_px, threads)
+    _set_view(scene)
+    _set_resolution(scene, resolution)
+    return _render_record(scene, used_device)
+
+
+def _set_sampling(cycles, samples, seed, adaptive_threshold):
+    """Samples, adaptive sampling (off for None), a fixed seed; no denoiser, clamp or light
+    threshold (every one biases the values)."""
     cycles.samples = samples
     cycles.use_adaptive_sampling = adaptive_threshold is not None
     if adaptive_threshold is not None:
@@ -146,6 +157,12 @@ def configure_measurement_render(scene, samples, seed=None, adaptive_threshold=N
     if seed is not None:
         cycles.seed = int(seed)
     cycles.use_animated_seed = False
+
+
+def _set_bounces(cycles, diffuse_bounces, glossy_bounces, transmission_bounces,
+                 transparent_bounces):
+    """The bounce limits (diffuse and transparent raised to their minimums), caustics on and
+    no glossy blur."""
     diffuse = max(int(diffuse_bounces), MIN_DIFFUSE_BOUNCES)
     transparent = max(int(transparent_bounces), MIN_TRANSPARENT_BOUNCES)
     cycles.diffuse_bounces = diffuse
@@ -157,6 +174,12 @@ def configure_measurement_render(scene, samples, seed=None, adaptive_threshold=N
     cycles.caustics_reflective = True
     cycles.caustics_refractive = True
     cycles.blur_glossy = 0.0
+
+
+def _set_film(scene, filter_width_px, threads):
+    """The Blackman-Harris pixel filter [px], an opaque film at exposure 1, the CPU threads
+    (0: automatic)."""
+    cycles = scene.cycles
     cycles.filter_width = float(filter_width_px)
     cycles.pixel_filter_type = "BLACKMAN_HARRIS"
     scene.render.film_transparent = False
@@ -165,6 +188,9 @@ def configure_measurement_render(scene, samples, seed=None, adaptive_threshold=N
     if threads:
         scene.render.threads = int(threads)
 
+
+def _set_view(scene):
+    """The Standard view transform with no look, exposure, gamma or curve (linear values)."""
     view = scene.view_settings
     scene.display_settings.display_device = "sRGB"
     view.view_transform = "Standard"
@@ -173,6 +199,9 @@ def configure_measurement_render(scene, samples, seed=None, adaptive_threshold=N
     view.gamma = 1.0
     view.use_curve_mapping = False
 
+
+def _set_resolution(scene, resolution):
+    """The output size (width, height) [px] at 100 % (None keeps the scene's), square pixels."""
     if resolution is not None:
         width, height = (int(v) for v in resolution)
         if width < 1 or height < 1:
@@ -182,8 +211,11 @@ def configure_measurement_render(scene, samples, seed=None, adaptive_threshold=N
     scene.render.resolution_percentage = 100
     scene.render.pixel_aspect_x = scene.render.pixel_aspect_y = 1.0
 
-    # Read back from the scene: the record states what Blender holds, not what was asked for
-    # (single-precision settings rounded to 6 decimals).
+
+def _render_record(scene, used_device):
+    """Every setting that affects the values, read back from the scene: the record states what
+    Blender holds, not what was asked for (single-precision settings rounded to 6 decimals)."""
+    cycles, view = scene.cycles, scene.view_settings
     return {
         "engine": scene.render.engine,
         "blender_version": bpy.app.version_string,
