@@ -59,36 +59,63 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=None, value_range=N
     lux = np.asarray(illuminance_lux, dtype=np.float64).reshape(-1)
     if pts.shape[0] != lux.shape[0] or lux.size == 0:
         raise ValueError("points and illuminance values must be non-empty and of equal length")
-    x, y = pts[:, 0], pts[:, 1]
-    known = np.isfinite(lux)
-    dx = _cell_size_m(x) or _cell_size_m(y) or 0.5
-    dy = _cell_size_m(y) or dx
-    span_x = float(x.max() - x.min()) + dx
-    span_y = float(y.max() - y.min()) + dy
-    if pixels_per_m is None:
-        pixels_per_m = 640.0 / max(span_x, span_y)
+    plan = _Plan(pts, pixels_per_m)
     scale = heatmap_scale(lux, log, value_range)
-    log = scale.log
-
-    margin = 60
-    text_px = 14
-    face, small = font(text_px), font(max(9, int(min(dx, dy) * pixels_per_m / 5.5)))
-    plan_w, plan_h = int(round(span_x * pixels_per_m)), int(round(span_y * pixels_per_m))
     legend_w = 150
-    width = plan_w + 2 * margin + legend_w
-    height = plan_h + 2 * margin + 2 * text_px
+    width = plan.plan_w + 2 * _MARGIN + legend_w
+    height = plan.plan_h + 2 * _MARGIN + 2 * _TEXT_PX
     canvas = Image.new("RGB", (width, height), (255, 255, 255))
     draw = ImageDraw.Draw(canvas)
-    x_left, y_top = float(x.min()) - dx / 2, float(y.max()) + dy / 2
+    face = font(_TEXT_PX)
+    _draw_cells(draw, plan, lux, scale)
+    _draw_axes(draw, plan, face, height)
+    if heading is None:
+        heading = _statistics_heading(lux, quantity, unit)
+    draw.text((_MARGIN, 8), heading, fill=(0, 0, 0), font=face)
+    if title:
+        draw.text((_MARGIN, 8 + _TEXT_PX + 4), title, fill=(0, 0, 0), font=face)
+    return _draw_legend(canvas, plan, scale, unit, face)
 
-    def to_px(xm, ym):
-        return (margin + (xm - x_left) * pixels_per_m, margin + 2 * text_px + (y_top - ym) * pixels_per_m)
 
+#: Margin around the plan and height of the text [px].
+_MARGIN = 60
+_TEXT_PX = 14
+
+
+class _Plan:
+    """Where the sensors ``pts`` (N, 3) [m] go on the page: the cell pitch ``dx``, ``dy`` [m],
+    the scale [px/m] (the plan about 640 px wide unless given), the plan's size [px]."""
+
+    def __init__(self, pts, pixels_per_m):
+        self.pts = pts
+        x, y = pts[:, 0], pts[:, 1]
+        self.x, self.y = x, y
+        self.dx = _cell_size_m(x) or _cell_size_m(y) or 0.5
+        self.dy = _cell_size_m(y) or self.dx
+        span_x = float(x.max() - x.min()) + self.dx
+        span_y = float(y.max() - y.min()) + self.dy
+        if pixels_per_m is None:
+            pixels_per_m = 640.0 / max(span_x, span_y)
+        self.ppm = pixels_per_m
+        self.plan_w = int(round(span_x * pixels_per_m))
+        self.plan_h = int(round(span_y * pixels_per_m))
+        self.x_left, self.y_top = float(x.min()) - self.dx / 2, float(y.max()) + self.dy / 2
+
+    def to_px(self, xm, ym):
+        """The page position [px] of a plan position [m]."""
+        return (_MARGIN + (xm - self.x_left) * self.ppm,
+                _MARGIN + 2 * _TEXT_PX + (self.y_top - ym) * self.ppm)
+
+
+def _draw_cells(draw, plan, lux, scale):
+    """A cell per sensor in its value's colour (grey without one), its value printed where the
+    text fits."""
+    small = font(max(9, int(min(plan.dx, plan.dy) * plan.ppm / 5.5)))
     colours = scale_colours(scale.position(lux))
-    colours[~known] = _NO_VALUE
-    cell_w, cell_h = dx * pixels_per_m, dy * pixels_per_m
-    for (xi, yi), colour, value in zip(pts[:, :2], colours, lux):
-        cx, cy = to_px(xi, yi)
+    colours[~np.isfinite(lux)] = _NO_VALUE
+    cell_w, cell_h = plan.dx * plan.ppm, plan.dy * plan.ppm
+    for (xi, yi), colour, value in zip(plan.pts[:, :2], colours, lux):
+        cx, cy = plan.to_px(xi, yi)
         box = [cx - cell_w / 2, cy - cell_h / 2, cx + cell_w / 2 - 1, cy + cell_h / 2 - 1]
         draw.rectangle(box, fill=tuple(int(c) for c in colour), outline=(255, 255, 255))
         label = format_value(value)
@@ -97,40 +124,50 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=None, value_range=N
             shade = 0 if colour.astype(float) @ [0.299, 0.587, 0.114] > 110 else 255
             draw.text((cx - text_w / 2, cy - small.size / 2), label, fill=(shade,) * 3, font=small)
 
-    # Axes in metres along the bottom and the left.
+
+def _draw_axes(draw, plan, face, height):
+    """Axes in metres along the bottom and the left, and what they are."""
+    x, y, dx, dy = plan.x, plan.y, plan.dx, plan.dy
     for xm in np.unique(np.round(x, 3)):
-        px, py = to_px(xm, y.min() - dy / 2)
+        px, py = plan.to_px(xm, y.min() - dy / 2)
         draw.text((px - 12, py + 4), f"{xm:g}", fill=(0, 0, 0), font=face)
     for ym in np.unique(np.round(y, 3)):
-        px, py = to_px(x.min() - dx / 2, ym)
-        draw.text((px - 44, py - text_px / 2), f"{ym:g}", fill=(0, 0, 0), font=face)
-    draw.text((margin, height - text_px - 6), "x [m] (east) ->    y [m] (north) ^   plan view from above",
+        px, py = plan.to_px(x.min() - dx / 2, ym)
+        draw.text((px - 44, py - _TEXT_PX / 2), f"{ym:g}", fill=(0, 0, 0), font=face)
+    draw.text((_MARGIN, height - _TEXT_PX - 6),
+              "x [m] (east) ->    y [m] (north) ^   plan view from above",
               fill=(0, 0, 0), font=face)
-    if heading is None:
-        heading = f"{quantity} [{unit}]"
-        values = lux[known]
-        if values.size and values.mean() > 0:
-            heading += (f"  min {format_value(values.min())}  mean {format_value(values.mean())}"
-                        f"  max {format_value(values.max())}"
-                        f"  U0 {values.min() / values.mean():.2f}")
-    draw.text((margin, 8), heading, fill=(0, 0, 0), font=face)
-    if title:
-        draw.text((margin, 8 + text_px + 4), title, fill=(0, 0, 0), font=face)
 
-    # Legend: a vertical colour bar with 6 labelled values.
-    bar_x = margin * 2 + plan_w - 20
-    bar_top, bar_bottom = margin + 2 * text_px, margin + 2 * text_px + max(plan_h, 200)
-    canvas_h_needed = bar_bottom + margin
-    if canvas_h_needed > height:
-        canvas2 = Image.new("RGB", (width, canvas_h_needed), (255, 255, 255))
-        canvas2.paste(canvas, (0, 0))
-        canvas, draw = canvas2, ImageDraw.Draw(canvas2)
+
+def _statistics_heading(lux, quantity, unit):
+    """The quantity and unit, with the known values' min, mean, max and uniformity U0."""
+    heading = f"{quantity} [{unit}]"
+    values = lux[np.isfinite(lux)]
+    if values.size and values.mean() > 0:
+        heading += (f"  min {format_value(values.min())}  mean {format_value(values.mean())}"
+                    f"  max {format_value(values.max())}"
+                    f"  U0 {values.min() / values.mean():.2f}")
+    return heading
+
+
+def _draw_legend(canvas, plan, scale, unit, face):
+    """A vertical colour bar with labelled values (1-2-5 steps on a log scale, six on a linear
+    one) right of the plan, the canvas made taller where the bar needs it; returns the canvas."""
+    bar_x = _MARGIN * 2 + plan.plan_w - 20
+    bar_top = _MARGIN + 2 * _TEXT_PX
+    bar_bottom = bar_top + max(plan.plan_h, 200)
+    if bar_bottom + _MARGIN > canvas.height:
+        taller = Image.new("RGB", (canvas.width, bar_bottom + _MARGIN), (255, 255, 255))
+        taller.paste(canvas, (0, 0))
+        canvas = taller
+    draw = ImageDraw.Draw(canvas)
     n_rows = bar_bottom - bar_top
     ramp = scale_colours(np.linspace(1.0, 0.0, n_rows))
     for row, colour in enumerate(ramp):
-        draw.line([(bar_x, bar_top + row), (bar_x + 24, bar_top + row)], fill=tuple(int(c) for c in colour))
+        draw.line([(bar_x, bar_top + row), (bar_x + 24, bar_top + row)],
+                  fill=tuple(int(c) for c in colour))
     draw.rectangle([bar_x, bar_top, bar_x + 24, bar_bottom], outline=(0, 0, 0))
-    if log:
+    if scale.log:
         decades = range(int(np.floor(np.log10(scale.low))), int(np.ceil(np.log10(scale.high))) + 1)
         ticks = [m * 10.0 ** d for d in decades for m in (1, 2, 5)
                  if scale.low * (1 - 1e-9) <= m * 10.0 ** d <= scale.high * (1 + 1e-9)]
@@ -140,8 +177,9 @@ def heatmap_image(points_m, illuminance_lux, title=None, log=None, value_range=N
     for t in positions:
         yy = bar_bottom - t * n_rows
         draw.line([(bar_x + 24, yy), (bar_x + 30, yy)], fill=(0, 0, 0))
-        draw.text((bar_x + 34, yy - text_px / 2), format_value(scale.value(t)), fill=(0, 0, 0), font=face)
-    draw.text((bar_x, bar_top - text_px - 4), unit, fill=(0, 0, 0), font=face)
+        draw.text((bar_x + 34, yy - _TEXT_PX / 2), format_value(scale.value(t)), fill=(0, 0, 0),
+                  font=face)
+    draw.text((bar_x, bar_top - _TEXT_PX - 4), unit, fill=(0, 0, 0), font=face)
     return canvas
 
 
