@@ -85,65 +85,100 @@ def parse_xform(args, where, max_copies):
     >>> [round(float(v), 6) + 0.0 for v in call.copies[0][1] @ [1.0, 0.0, 0.0, 1.0]]
     [2.0, 1.0, 0.0, 1.0]
     """
-    name, modifier = None, None
-    groups = [["iterate", 1, []]]  # [kind, count, matrices]: -i groups and -a groups, in order
-    i = 0
-
-    def numbers(count, option):
-        nonlocal i
-        if i + count > len(args):
-            raise SkylightError(f"{where}: xform {option} needs {count} number(s); give them")
-        values = [require_number(a, f"{where}: xform {option}") for a in args[i:i + count]]
-        i += count
-        return values
-
-    while i < len(args) and args[i].startswith("-") and len(args[i]) > 1:
-        option = args[i]
-        i += 1
-        current = groups[-1][2]
-        if option == "-t":
-            m = np.identity(4)
-            m[:3, 3] = numbers(3, option)
-            current.append(m)
-        elif option in ("-rx", "-ry", "-rz"):
-            current.append(_rotation("xyz".index(option[2]), numbers(1, option)[0]))
-        elif option == "-s":
-            m = np.identity(4)
-            factor = numbers(1, option)[0]
-            if factor == 0.0:
-                raise SkylightError(f"{where}: xform -s 0 collapses the scene; give a non-zero "
-                                    "scale")
-            m[:3, :3] *= factor
-            current.append(m)
-        elif option in ("-mx", "-my", "-mz"):
-            current.append(_mirror("xyz".index(option[2])))
-        elif option in ("-i", "-a"):
-            if i >= len(args):
-                raise SkylightError(f"{where}: xform {option} needs a count; give one")
-            count = require_whole(args[i], f"{where}: xform {option}", 0 if option == "-i" else 1,
-                                  max_copies)
-            i += 1
-            groups.append(["iterate" if option == "-i" else "array", count, []])
-        elif option == "-n":
-            if i >= len(args) or any(g[0] == "array" for g in groups):
-                raise SkylightError(f"{where}: xform -n needs a name, before any -a; give one")
-            name = args[i]
-            i += 1
-        elif option == "-m":
-            if i >= len(args):
-                raise SkylightError(f"{where}: xform -m needs a modifier; give one")
-            modifier = args[i]
-            i += 1
-        elif option in _PRINT_OPTIONS:
-            continue
-        else:
-            raise SkylightError(f"{where}: xform option {option} is not read by skylight (it "
-                                "reads -t -rx -ry -rz -s -mx -my -mz -i -a -n -m); transform "
-                                "the file with xform yourself and import the result")
-    files = list(args[i:])
+    words = _Words(args, where)
+    name, modifier, groups = _read_options(words, max_copies)
+    files = list(args[words.i:])
     if not files:
         raise SkylightError(f"{where}: this !xform names no file (it would read its standard "
                             "input); name the .rad file it transforms")
+    return XformCall(_copies(groups, name, where, max_copies), modifier, files)
+
+
+class _Words:
+    """xform's argument words read one after another from ``i``; ``where`` names the line."""
+
+    def __init__(self, args, where):
+        self.args, self.where, self.i = args, where, 0
+
+    def option(self):
+        """The next option (a word starting with '-'), or None at the first file."""
+        if self.i < len(self.args) and self.args[self.i].startswith("-") and \
+                len(self.args[self.i]) > 1:
+            self.i += 1
+            return self.args[self.i - 1]
+        return None
+
+    def numbers(self, count, option):
+        """The next ``count`` words as numbers (``core.limits``)."""
+        if self.i + count > len(self.args):
+            raise SkylightError(f"{self.where}: xform {option} needs {count} number(s); give them")
+        values = [require_number(a, f"{self.where}: xform {option}")
+                  for a in self.args[self.i:self.i + count]]
+        self.i += count
+        return values
+
+    def word(self, missing):
+        """The next word; ``missing`` is the message's end when there is none."""
+        if self.i >= len(self.args):
+            raise SkylightError(f"{self.where}: {missing}")
+        self.i += 1
+        return self.args[self.i - 1]
+
+
+def _transform(option, words):
+    """The matrix of a transform option (-t, -rx/-ry/-rz, -s, -mx/-my/-mz), its numbers read
+    from ``words``; None for another option."""
+    if option == "-t":
+        m = np.identity(4)
+        m[:3, 3] = words.numbers(3, option)
+        return m
+    if option in ("-rx", "-ry", "-rz"):
+        return _rotation("xyz".index(option[2]), words.numbers(1, option)[0])
+    if option == "-s":
+        m = np.identity(4)
+        factor = words.numbers(1, option)[0]
+        if factor == 0.0:
+            raise SkylightError(f"{words.where}: xform -s 0 collapses the scene; give a non-zero "
+                                "scale")
+        m[:3, :3] *= factor
+        return m
+    if option in ("-mx", "-my", "-mz"):
+        return _mirror("xyz".index(option[2]))
+    return None
+
+
+def _read_options(words, max_copies):
+    """(the -n name or None, the -m modifier or None, the groups) of xform's options; a group
+    is [kind ('iterate' for the first and each -i, 'array' for each -a), count, the matrices of
+    its transforms in order]."""
+    name, modifier = None, None
+    groups = [["iterate", 1, []]]
+    where = words.where
+    while (option := words.option()) is not None:
+        matrix = _transform(option, words)
+        if matrix is not None:
+            groups[-1][2].append(matrix)
+        elif option in ("-i", "-a"):
+            text = words.word(f"xform {option} needs a count; give one")
+            count = require_whole(text, f"{where}: xform {option}", 0 if option == "-i" else 1,
+                                  max_copies)
+            groups.append(["iterate" if option == "-i" else "array", count, []])
+        elif option == "-n":
+            if any(g[0] == "array" for g in groups):
+                raise SkylightError(f"{where}: xform -n needs a name, before any -a; give one")
+            name = words.word("xform -n needs a name, before any -a; give one")
+        elif option == "-m":
+            modifier = words.word("xform -m needs a modifier; give one")
+        elif option not in _PRINT_OPTIONS:
+            raise SkylightError(f"{where}: xform option {option} is not read by skylight (it "
+                                "reads -t -rx -ry -rz -s -mx -my -mz -i -a -n -m); transform "
+                                "the file with xform yourself and import the result")
+    return name, modifier, groups
+
+
+def _copies(groups, name, where, max_copies):
+    """Every copy's (name prefix or None, matrix (4, 4)): the groups' transforms composed in
+    order, an -i group's to its count, an -a group's to the copy's index in that array."""
     arrays = [g[1] for g in groups if g[0] == "array"]
     total = math.prod(arrays) if arrays else 1
     if total > max_copies:
@@ -160,7 +195,7 @@ def parse_xform(args, where, max_copies):
             power = next(k) if kind == "array" else count
             matrix = np.linalg.matrix_power(step, power) @ matrix
         copies.append((_copy_name(name, indices), matrix))
-    return XformCall(copies, modifier, files)
+    return copies
 
 
 def _copy_name(name, indices):
