@@ -318,12 +318,7 @@ def observe(image, options=None):
     shape = np.shape(img.rgb)[:2]
     merge_sat = load_saturation_mask(img, shape)
     user_mask = _read_mask(opts.mask, shape) if opts.mask else None
-    x0, y0, x1, y1 = circle_box(lens_model)
-    factor = max(1, int(max(x1 - x0, y1 - y0) // FIT_DIAMETER_PX))
-    rgb, model, sat, working = working_picture(
-        img.rgb, lens_model, 2048, None if merge_sat is None else np.asarray(merge_sat, bool),
-        factor=factor)
-    rgb = rgb.astype(np.float64)
+    rgb, model, sat, working = _working_sky(img.rgb, lens_model, merge_sat)
     notes = []
     if lens_model.assumed:
         notes.append(lens_model.assumption_note())
@@ -355,32 +350,11 @@ def observe(image, options=None):
     keep = sky.copy()
     for m in masked.values():
         keep &= ~m
-    patch = patch_of_direction(directions, 1) - 1          # 0..144, -1 below the horizon
-    patch = np.where(keep, patch, -1)
-    sky_lum = lum[keep]
-    if sky_lum.size == 0:
-        raise SkylightError("every sky pixel is masked (sun mask, altitude cut, obstruction and "
-                            "saturation masks); lower --sun-mask or --min-altitude, or check "
-                            "the mask picture")
-    median = float(np.median(sky_lum))
-    if median < MIN_SKY_LUMINANCE_CD_M2 and opts.calibrate_lux is None:
-        raise SkylightError(f"the sky's median luminance is {median:.3g} cd/m2, far below any "
-                            "daylit sky's: the picture does not look calibrated; calibrate it "
-                            "(skylight merge --calibrate-lux) or give --calibrate-lux LUX")
+    patch = np.where(keep, patch_of_direction(directions, 1) - 1, -1)  # 0..144, -1: not used
+    _check_sky_left(lum[keep], opts)
     inside = patch >= 0
-    p = patch[inside]
-    w = omega[inside]
-    solid = patch_solid_angles_sr(1)[1:]
-    omega_sum = np.bincount(p, weights=w, minlength=PATCHES)
-    flux = np.bincount(p, weights=w * lum[inside], minlength=PATCHES)
-    coverage = omega_sum / solid
-    valid = coverage >= opts.min_coverage
-    if valid.sum() < 10:
-        raise SkylightError(f"only {int(valid.sum())} of the 145 sky patches are left after "
-                            "masking (10 at least are needed); lower --sun-mask, --min-altitude "
-                            "or --min-coverage, or check the mask picture")
-    with np.errstate(invalid="ignore", divide="ignore"):
-        patch_lum = np.where(valid, flux / np.where(omega_sum > 0, omega_sum, 1.0), np.nan)
+    p, w = patch[inside], omega[inside]
+    patch_lum, valid, coverage = _patch_means(p, w, lum[inside], opts.min_coverage)
     in_valid = valid[p]
     counts = {name: int(m.sum()) for name, m in masked.items()}
     counts.update({"sky_pixels": int(sky.sum()), "pixels_used": int(in_valid.sum()),
@@ -392,3 +366,46 @@ def observe(image, options=None):
         calibration_factor=calibration_factor, counts=counts, notes=notes,
         image=str(getattr(img, "path", "")),
         horizontal_illuminance_lux=float(illuminance_lux(model, rgb, (0.0, 0.0, 1.0))))
+
+
+def _working_sky(rgb, lens_model, merge_sat):
+    """The working picture of the fit (``core.fisheye.working``): the circle cut out and
+    reduced to about ``FIT_DIAMETER_PX`` across; (float64 pixels, its model, its saturation
+    mask or None, how it was made)."""
+    x0, y0, x1, y1 = circle_box(lens_model)
+    factor = max(1, int(max(x1 - x0, y1 - y0) // FIT_DIAMETER_PX))
+    work, model, sat, working = working_picture(
+        rgb, lens_model, 2048, None if merge_sat is None else np.asarray(merge_sat, bool),
+        factor=factor)
+    return work.astype(np.float64), model, sat, working
+
+
+def _check_sky_left(sky_lum, opts):
+    """Refuse a sky with no pixel left by the masks, or one too dark to be calibrated."""
+    if sky_lum.size == 0:
+        raise SkylightError("every sky pixel is masked (sun mask, altitude cut, obstruction and "
+                            "saturation masks); lower --sun-mask or --min-altitude, or check "
+                            "the mask picture")
+    median = float(np.median(sky_lum))
+    if median < MIN_SKY_LUMINANCE_CD_M2 and opts.calibrate_lux is None:
+        raise SkylightError(f"the sky's median luminance is {median:.3g} cd/m2, far below any "
+                            "daylit sky's: the picture does not look calibrated; calibrate it "
+                            "(skylight merge --calibrate-lux) or give --calibrate-lux LUX")
+
+
+def _patch_means(patch, omega, lum, min_coverage):
+    """Each Tregenza patch's solid-angle-weighted mean luminance [cd/m2] (NaN where the pixels
+    used cover less than ``min_coverage`` of it), whether it is valid, and its coverage [-],
+    from the pixels' patches (0..144), solid angles [sr] and luminances [cd/m2]."""
+    solid = patch_solid_angles_sr(1)[1:]
+    omega_sum = np.bincount(patch, weights=omega, minlength=PATCHES)
+    flux = np.bincount(patch, weights=omega * lum, minlength=PATCHES)
+    coverage = omega_sum / solid
+    valid = coverage >= min_coverage
+    if valid.sum() < 10:
+        raise SkylightError(f"only {int(valid.sum())} of the 145 sky patches are left after "
+                            "masking (10 at least are needed); lower --sun-mask, --min-altitude "
+                            "or --min-coverage, or check the mask picture")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        patch_lum = np.where(valid, flux / np.where(omega_sum > 0, omega_sum, 1.0), np.nan)
+    return patch_lum, valid, coverage
