@@ -69,6 +69,38 @@ def read_wea(path):
     """
     path = str(path)
     lines = weather_lines(path)
+    header = _read_header(path, lines)
+    units = int(header["weather_data_file_units"])
+    try:
+        site = Site(header["latitude"], -header["longitude"], header["site_elevation"],
+                    name=header["place"])
+    except SkylightError as err:
+        raise SkylightError(f"{path} lines 2-5: {err}") from None
+    records = _Records(path, units)
+    for line_no, line in lines:
+        records.add(line_no, line.split())
+    if not records.line_numbers:
+        raise SkylightError(f"{path}: no data lines after the six header lines")
+    months = np.array(records.months, dtype=np.int64)
+    days = np.array(records.days, dtype=np.int64)
+    hours = np.array(records.hours, dtype=np.float64)
+    columns = {name: np.array(v, dtype=np.float64) for name, v in records.columns.items()}
+    labels = dict(_UNITS[units])
+    notes = {name: missing_note(path, labels[name], where, "negative")
+             for name, where in records.missing.items() if where}
+    hour_of_year = 24.0 * (_DAYS_BEFORE_MONTH[months - 1] + days - 1) + hours
+    steps = np.diff(hour_of_year)
+    step = float(np.median(steps[steps > 0])) if np.any(steps > 0) else 1.0
+    return WeatherData(path=path, format="WEA", site=site,
+                       utc_offset_hours=-header["time_zone"] / 15.0, month=months, day=days,
+                       stamp_hours=hours, interval_hours=step, hour_ending=False,
+                       lines=np.array(records.line_numbers, dtype=np.int64), values=columns,
+                       notes=notes, source=f"weather_data_file_units {units}")
+
+
+def _read_header(path, lines):
+    """The six header lines' values (place as text, the others numbers), the time zone and
+    the units checked."""
     header = {}
     for k, key in enumerate(_HEADER):
         line = next(lines, (None, None))[1]
@@ -86,59 +118,52 @@ def read_wea(path):
         raise SkylightError(f"{path} line 6: weather_data_file_units {units:g} is not 1, 2 or 3 "
                             "(1 direct normal and diffuse horizontal W/m2, 2 direct and diffuse "
                             "horizontal W/m2, 3 direct normal and diffuse horizontal lx)")
-    try:
-        site = Site(header["latitude"], -header["longitude"], header["site_elevation"],
-                    name=header["place"])
-    except SkylightError as err:
-        raise SkylightError(f"{path} lines 2-5: {err}") from None
-    (first, first_label), (second, second_label) = _UNITS[int(units)]
-    high, unit = ((MAX_ILLUMINANCE_LUX, "lx") if int(units) == 3
-                  else (MAX_IRRADIANCE_W_M2, "W/m2"))
-    order = RecordOrder(path)
-    months, days, hours, line_numbers = [], [], [], []
-    columns = {first: [], second: []}
-    missing = {first: [], second: []}
-    for line_no, line in lines:
-        fields = line.split()
+    return header
+
+
+class _Records:
+    """The data lines of a WEA of ``units`` (1, 2 or 3), each checked as it is added: its
+    numbers, the date and hour, its time after the one before, the values' ranges (a negative
+    value is missing: NaN, its line kept in ``missing``)."""
+
+    def __init__(self, path, units):
+        self.path = path
+        (self.first, self.first_label), (self.second, self.second_label) = _UNITS[units]
+        self.high, self.unit = ((MAX_ILLUMINANCE_LUX, "lx") if units == 3
+                                else (MAX_IRRADIANCE_W_M2, "W/m2"))
+        self.order = RecordOrder(path)
+        self.months, self.days, self.hours, self.line_numbers = [], [], [], []
+        self.columns = {self.first: [], self.second: []}
+        self.missing = {self.first: [], self.second: []}
+
+    def add(self, line_no, fields):
+        """Add the record of a line's ``fields`` (none: a blank line, skipped)."""
         if not fields:
-            continue
+            return
+        path = self.path
         if len(fields) not in (5, 7):
             raise SkylightError(f"{path} line {line_no}: {len(fields)} columns; a WEA line has 5 "
                                 "(month day hour value value), or 7 as epw2wea -a writes")
         month, day, hour, a, b = (file_number(fields[j], path, line_no, what)
                                   for j, what in
-                                  enumerate(("month", "day", "hour", first_label,
-                                             second_label)))
+                                  enumerate(("month", "day", "hour", self.first_label,
+                                             self.second_label)))
         if not (1 <= month <= 12 and month == int(month)) or not (
                 1 <= day <= _DAYS_BEFORE_MONTH[int(month)] - _DAYS_BEFORE_MONTH[int(month) - 1]
                 and day == int(day)) or not 0.0 <= hour < 24.0:
             raise SkylightError(f"{path} line {line_no}: {' '.join(fields[:3])} is not a month "
                                 "1..12, a day of that month and an hour 0..24")
-        order.check(line_no, int(month), int(day), hour)
-        months.append(int(month))
-        days.append(int(day))
-        hours.append(hour)
-        line_numbers.append(line_no)
-        for name, label, value in ((first, first_label, a), (second, second_label, b)):
+        self.order.check(line_no, int(month), int(day), hour)
+        self.months.append(int(month))
+        self.days.append(int(day))
+        self.hours.append(hour)
+        self.line_numbers.append(line_no)
+        for name, label, value in ((self.first, self.first_label, a),
+                                   (self.second, self.second_label, b)):
             if value < 0.0:
-                missing[name].append(line_no)
+                self.missing[name].append(line_no)
                 value = np.nan
             else:
-                value = require_number(value, f"{path} line {line_no}: {label}", 0.0, high, unit)
-            columns[name].append(value)
-    if not line_numbers:
-        raise SkylightError(f"{path}: no data lines after the six header lines")
-    months, days = np.array(months, dtype=np.int64), np.array(days, dtype=np.int64)
-    hours, line_numbers = np.array(hours, dtype=np.float64), np.array(line_numbers, dtype=np.int64)
-    columns = {name: np.array(v, dtype=np.float64) for name, v in columns.items()}
-    labels = dict(_UNITS[int(units)])
-    notes = {name: missing_note(path, labels[name], where, "negative")
-             for name, where in missing.items() if where}
-    hour_of_year = 24.0 * (_DAYS_BEFORE_MONTH[months - 1] + days - 1) + hours
-    steps = np.diff(hour_of_year)
-    step = float(np.median(steps[steps > 0])) if np.any(steps > 0) else 1.0
-    return WeatherData(path=path, format="WEA", site=site,
-                       utc_offset_hours=-header["time_zone"] / 15.0, month=months, day=days,
-                       stamp_hours=hours, interval_hours=step, hour_ending=False,
-                       lines=line_numbers, values=columns, notes=notes,
-                       source=f"weather_data_file_units {int(units)}")
+                value = require_number(value, f"{path} line {line_no}: {label}", 0.0, self.high,
+                                       self.unit)
+            self.columns[name].append(value)
