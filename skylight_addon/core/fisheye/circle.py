@@ -98,30 +98,8 @@ def detect_circle(rgb, relative_threshold=1e-3):
 
     y = relative_luminance(rgb)
     height, width = y.shape
-    lit = y > 0
-    if not np.any(lit):
-        raise SkylightError("circle detection: the picture is black; nothing to find; check "
-                            "the file (its EXPOSURE=, or the merge that made it)")
-    if (~lit).mean() > 0.05:
-        level = relative_threshold * float(np.median(y[lit]))
-    else:
-        # a photograph: the surround is the darkest tenth (corners) plus noise and flare; the
-        # lit circle starts well above it (Otsu's split when the surround is not that dark)
-        level = min(4.0 * float(np.percentile(y, 5)), _otsu_log_level(y))
-    mask = y > level
-    labels, count = ndimage.label(mask)
-    if count == 0:
-        raise SkylightError("circle detection: no lit region found; give the image circle "
-                            "(--centre X,Y and --radius R in pixels) or the lens calibration "
-                            "(--lens)")
-    sizes = ndimage.sum(mask, labels, index=np.arange(1, count + 1))
-    region = ndimage.binary_fill_holes(labels == (int(np.argmax(sizes)) + 1))
-    region = ndimage.binary_opening(region, iterations=2) if region.sum() > 400 else region
+    region = _lit_region(y, relative_threshold)
     area = float(region.sum())
-    if area > 0.97 * width * height or area == 0:
-        raise SkylightError("circle detection: no dark surround around an image circle (a "
-                            "full-frame or cropped picture?); give --centre and --radius, or a "
-                            "picture with the whole circle")
     edge = region & ~ndimage.binary_erosion(region)
     er, ec = np.nonzero(edge)
     inner = (er > 0) & (er < height - 1) & (ec > 0) & (ec < width - 1)
@@ -150,3 +128,37 @@ def detect_circle(rgb, relative_threshold=1e-3):
             and abs(radius - inscribed) < 1.5):
         circle = Circle(width / 2.0, height / 2.0, inscribed, residual, snapped=True)
     return circle
+
+
+def _lit_region(y, relative_threshold):
+    """The lit region of a picture's relative luminance ``y`` (H, W) (``detect_circle``): its
+    largest connected part over the level, holes filled, opened where it is large; refused
+    when it fills the frame or is empty."""
+    from scipy import ndimage  # optional wheel (core.optional), required by detect_circle
+
+    height, width = y.shape
+    lit = y > 0
+    if not np.any(lit):
+        raise SkylightError("circle detection: the picture is black; nothing to find; check "
+                            "the file (its EXPOSURE=, or the merge that made it)")
+    if (~lit).mean() > 0.05:
+        level = relative_threshold * float(np.median(y[lit]))
+    else:
+        # a photograph: the surround is the darkest tenth (corners) plus noise and flare; the
+        # lit circle starts well above it (Otsu's split when the surround is not that dark)
+        level = min(4.0 * float(np.percentile(y, 5)), _otsu_log_level(y))
+    mask = y > level
+    labels, count = ndimage.label(mask)
+    if count == 0:
+        raise SkylightError("circle detection: no lit region found; give the image circle "
+                            "(--centre X,Y and --radius R in pixels) or the lens calibration "
+                            "(--lens)")
+    sizes = ndimage.sum(mask, labels, index=np.arange(1, count + 1))
+    region = ndimage.binary_fill_holes(labels == (int(np.argmax(sizes)) + 1))
+    region = ndimage.binary_opening(region, iterations=2) if region.sum() > 400 else region
+    area = float(region.sum())
+    if area > 0.97 * width * height or area == 0:
+        raise SkylightError("circle detection: no dark surround around an image circle (a "
+                            "full-frame or cropped picture?); give --centre and --radius, or a "
+                            "picture with the whole circle")
+    return region
