@@ -218,10 +218,7 @@ def import_fisheye(image, options=None):
     sat, sat_source = (None, None) if interior else _clipped_region(work, work_sat)
     sun_pos = _sun_direction(opts.site, opts.when)
     clipped_with_measure = sat is not None and request.lux is not None and sun_pos is not None
-    # calibration (core.calibration.calibrate, on the whole picture as the merge does; a
-    # measured illuminance calibrates the picture unless the sun is clipped: then the
-    # measurement sets the sun lamp instead)
-    calibration = None
+    calibration = None  # a measurement with a clipped sun sets the sun lamp instead
     if not clipped_with_measure:
         calibration = _calibrate_working(work, lens_model, img.rgb, request, full_sat)
     e_image = illuminance_lux(work.model, work.rgb, work.normal)
@@ -238,11 +235,7 @@ def import_fisheye(image, options=None):
     _check_orientation(work.model, sources, sun_pos, warnings, report)
     resampled, e_tex = _texture(work, residual, opts.texture_width, fill, e_h, lamps)
     report.update(_energy_balance(e_image, e_tex, lamps, work.normal))
-    report.update({
-        "sources": [s.as_dict() for s in sources], "fill": resampled.info,
-        "calibration": calibration.as_dict() if calibration else None,
-        "extraction": extraction.settings if extraction is not None else None,
-        "warnings": warnings})
+    report.update(_closing_report(sources, resampled, calibration, extraction, warnings))
     metadata = {"sky": f"hdr:{getattr(img, 'path', '')}", "projection": work.model.projection.name,
                 "fov_deg": work.model.projection.fov_deg, "kind": kind, "sources": len(lamps),
                 "image_illuminance_lux": e_image,
@@ -347,7 +340,10 @@ def _fill(opts, model, interior):
 
 def _calibrate_working(work, lens_model, rgb, request, saturated):
     """Calibrate the whole picture ``rgb`` (:func:`core.calibration.calibrate`, as the merge
-    does) and apply the factor to the working picture; returns the calibration (or None)."""
+    does) and apply the factor to the working picture; returns the calibration (or None).
+
+    A measured illuminance calibrates the picture unless the sun is clipped: then the
+    measurement sets the sun lamp instead, and this is not called."""
     calibration = calibrate(lens_model, rgb, request, saturated)
     if calibration is not None:
         apply_calibration(work.rgb, calibration)
@@ -460,6 +456,15 @@ def _texture(work, residual, width, fill, e_h, lamps):
                             "or the calibration overflow); scale the picture down, or check the "
                             "meter reading")
     return resampled, e_tex
+
+
+def _closing_report(sources, resampled, calibration, extraction, warnings):
+    """The report's last entries: the sources, the fill, the calibration, the extraction's
+    settings and the warnings."""
+    return {"sources": [s.as_dict() for s in sources], "fill": resampled.info,
+            "calibration": calibration.as_dict() if calibration else None,
+            "extraction": extraction.settings if extraction is not None else None,
+            "warnings": warnings}
 
 
 def _energy_balance(e_image, e_tex, lamps, normal):
