@@ -288,9 +288,9 @@ def annual_steps(blend, epw, out_dir, bake, settings=None, result=None, inputs=N
 
 @dataclass
 class _JobScene:
-    """What a job measures: the sensors' points [m] and normals (the grids', then each glare
-    view's eye), the grids' names, the sky patches per bake, the north offset [deg], how the
-    direct suns and the sky are measured, and the glare views (:func:`read_views`)."""
+    """What a job measures: the grids' sensor points [m] and normals, the grids' names, the sky
+    patches per bake, the north offset [deg], how the direct suns and the sky are measured,
+    and the glare views (:func:`read_views`), whose eyes follow the sensors in the job."""
 
     points: np.ndarray
     normals: np.ndarray
