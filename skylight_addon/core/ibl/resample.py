@@ -205,8 +205,7 @@ def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_
         fill = Fill("ground" if model.axis[2] > 0.999 else "black")
     rgb = np.asarray(rgb, dtype=np.float64)
     omega, _ = model.geometry()
-    y = relative_luminance(rgb)
-    lum = K_LM_PER_W * y
+    lum = K_LM_PER_W * relative_luminance(rgb)
     e_h = illuminance_lux(model, rgb, (0, 0, 1)) if horizontal_lux is None else horizontal_lux
     fill_lum = fill.ground_reflectance * e_h / math.pi if fill.kind == "ground" else 0.0
     # split: bright concentrated parts are scattered, the rest sampled
@@ -219,10 +218,6 @@ def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_
     texel_rad = math.pi / height
     s = supersample or int(min(8, max(2, math.ceil(2 * texel_rad / pixel_rad))))
     tex = np.zeros((height, width, 3))
-    sub = (np.arange(s) + 0.5) / s
-    u_edges = np.arange(width)
-    block = max(1, 1_000_000 // (width * s * s))
-    upward = model.axis[2] > 1 - 1e-12
     last_row = height
     if model.axis[2] > 1 - 1e-12 and fill.kind != "image":
         # a sky dome: rows wholly beyond the circle hold the fill only
@@ -232,41 +227,58 @@ def to_equirect(model, rgb, width=2048, fill=None, supersample=None, horizontal_
         rows_fill = np.where(((below + 0.0) * texel_rad)[:, None] >= math.pi / 2,
                              fill_lum / K_LM_PER_W, 0.0)
         tex[last_row:] = rows_fill[:, :, None]
-    def sample(r0):
-        """Texture rows r0 up to a block of them (blocks are independent: two at once)."""
-        r1 = min(last_row, r0 + block)
+    sampler = _RowSampler(model, base, fill, fill_lum, tex, s, last_row)
+    with ThreadPoolExecutor(max_workers=THREADS) as pool:
+        list(pool.map(sampler.sample, range(0, last_row, sampler.block)))
+    tex += _scatter(model, excess, omega, width, height, default_normal(model))
+    info = {"texture_width": width, "supersample": s, "scatter_cap_cd_m2": float(cap),
+            "fill": fill.kind, "ground_reflectance": fill.ground_reflectance,
+            "fill_luminance_cd_m2": fill_lum, "image_horizontal_lux": e_h}
+    return Resampled(tex.astype(np.float32), fill_lum, info)
+
+
+class _RowSampler:
+    """Samples the picture ``base`` (H, W, 3) [W/(sr m2)] into the texture ``tex`` (height,
+    width, 3) rows up to ``last_row``, in blocks of rows that are independent (two at once):
+    ``s`` x ``s`` sub-samples a texel, weighted by their solid angle, the ``fill`` where the
+    picture does not look (``fill_lum`` [cd/m2] below the horizon for a ground fill)."""
+
+    def __init__(self, model, base, fill, fill_lum, tex, s, last_row):
+        self.model, self.base, self.fill, self.fill_lum = model, base, fill, fill_lum
+        self.tex, self.s, self.last_row = tex, s, last_row
+        self.height, self.width = tex.shape[:2]
+        self.sub = (np.arange(s) + 0.5) / s
+        self.block = max(1, 1_000_000 // (self.width * s * s))
+        self.upward = model.axis[2] > 1 - 1e-12
+
+    def sample(self, r0):
+        """Texture rows r0 up to a block of them."""
+        s, width, height, fill = self.s, self.width, self.height, self.fill
+        r1 = min(self.last_row, r0 + self.block)
         rows = np.arange(r0, r1)
-        theta = (np.pi / height) * (rows[:, None] + sub[None, :])          # (R, s)
-        phi = np.pi - 2 * np.pi * ((u_edges[:, None] + sub[None, :]) / width)  # (W, s)
+        theta = (np.pi / height) * (rows[:, None] + self.sub[None, :])          # (R, s)
+        phi = np.pi - 2 * np.pi * ((np.arange(width)[:, None] + self.sub[None, :]) / width)
         st, ct = np.sin(theta), np.cos(theta)
         shape = (r1 - r0, width, s, s)
         flat = None
-        if upward and fill.kind != "image":
-            vals, ok = _lookup_upward(model, base, theta, phi)
+        if self.upward and fill.kind != "image":
+            vals, ok = _lookup_upward(self.model, self.base, theta, phi)
         else:
             flat = np.stack(np.broadcast_arrays(
                 st[:, None, :, None] * np.cos(phi)[None, :, None, :],
                 st[:, None, :, None] * np.sin(phi)[None, :, None, :],
                 ct[:, None, :, None] * np.ones_like(phi)[None, :, None, :]), axis=-1)
             flat = flat.reshape(-1, 3)
-            vals, ok = _lookup(model, base, flat)
+            vals, ok = _lookup(self.model, self.base, flat)
         if fill.kind == "image":
             v2, ok2 = _lookup(fill.model, np.asarray(fill.rgb, dtype=np.float64), flat)
             vals = np.where(ok[:, None], vals, np.where(ok2[:, None], v2, 0.0))
         elif fill.kind == "ground":
             below = np.broadcast_to((ct < 0)[:, None, :, None], shape).reshape(-1, 1)
-            vals = np.where(ok[:, None], vals, np.where(below, fill_lum / K_LM_PER_W, 0.0))
+            vals = np.where(ok[:, None], vals, np.where(below, self.fill_lum / K_LM_PER_W, 0.0))
         # sub-samples weighted by their solid angle, sin(theta): each sub-row's share
         share = st / (s * st.sum(axis=1, keepdims=True))
-        tex[r0:r1] = np.einsum("rwklc,rk->rwc", vals.reshape(shape + (3,)), share)
-
-    with ThreadPoolExecutor(max_workers=THREADS) as pool:
-        list(pool.map(sample, range(0, last_row, block)))
-    tex += _scatter(model, excess, omega, width, height, default_normal(model))
-    info = {"texture_width": width, "supersample": s, "scatter_cap_cd_m2": float(cap),
-            "fill": fill.kind, "ground_reflectance": fill.ground_reflectance,
-            "fill_luminance_cd_m2": fill_lum, "image_horizontal_lux": e_h}
-    return Resampled(tex.astype(np.float32), fill_lum, info)
+        self.tex[r0:r1] = np.einsum("rwklc,rk->rwc", vals.reshape(shape + (3,)), share)
 
 
 def _scatter(model, excess, omega, width, height, normal, n_sub=4):
