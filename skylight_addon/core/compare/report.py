@@ -141,12 +141,7 @@ def _compare_into(out, names, captured, simulated, regions, options, result):
     yield 0.02, "reading the pictures"
     pictures = read_pictures(captured, simulated, options.labels, options.geometry)
     model = pictures[0].model
-    shape = (model.height, model.width)
-    for region in regions:
-        if region.mask.shape != shape:
-            raise SkylightError(f"region {region.name!r} is {region.mask.shape[1]} x "
-                                f"{region.mask.shape[0]} pixels, the pictures {shape[1]} x "
-                                f"{shape[0]}")
+    _check_region_sizes(regions, (model.height, model.width))
     luminance = {p.label: p.luminance for p in pictures}
     reference = pictures[1].label
     yield 0.05, f"measuring the misregistration of {reference}"
@@ -158,15 +153,8 @@ def _compare_into(out, names, captured, simulated, regions, options, result):
                                                fill=0.0) > 0.5)
                    if r.frame == "camera" else r for r in regions]
     yield 0.5, "statistics"
-    compared = model.inside_mask()
-    for lum in luminance.values():
-        compared &= np.isfinite(lum)
-    masks = {WHOLE: compared}
-    for region in regions:
-        masks[region.name] = compared & region.mask
-        if not masks[region.name].any():
-            raise SkylightError(f"region {region.name!r} ({region.source}) has no pixel inside "
-                                "the image circle; check its mask, rectangle or objects")
+    masks = _compared_masks(model, luminance, regions)
+    compared = masks[WHOLE]
     table = table_one(luminance, masks)
     means = {name: {p.label: table.value(p.label, name, "mean_cd_m2") for p in pictures}
              for name in masks}
@@ -176,24 +164,8 @@ def _compare_into(out, names, captured, simulated, regions, options, result):
               for name, row in means.items()}
     illuminance = {p.label: p.illuminance_at_lens_lux() for p in pictures}
     notes = [note for p in pictures for note in p.notes]
-    if not found.measured:
-        notes.append(f"{reference} does not correlate with the captured picture well enough to "
-                     "measure a misregistration (too noisy, or not a render of the same view?); "
-                     "the pictures are compared as they are")
-    elif found.largest_px > NOTE_PX and not options.align:
-        notes.append(f"{reference} is up to {found.largest_px:.2f} px off the captured picture "
-                     f"(shift {found.shift_x_px:+.2f}, {found.shift_y_px:+.2f} px, rotation "
-                     f"{found.rotation_deg:+.3f} deg); check the lens centre and the camera's "
-                     "roll, or correct it with --align")
-    provenance = Provenance.of(options.command or "compare_pictures",
-                               inputs=[p.path for p in pictures],
-                               settings={"compare": {
-                                   "labels": [p.label for p in pictures],
-                                   "align": bool(options.align),
-                                   "regions": [{"name": r.name, "source": r.source}
-                                               for r in regions],
-                                   "statistics": "per pixel, over the image circle",
-                                   "geometry": model.describe()}})
+    notes.extend(_alignment_notes(found, reference, options.align))
+    provenance = _compare_provenance(options, pictures, regions, model)
     summary = {
         "pictures": [{"label": p.label, "path": p.path, "captured": p.captured,
                       "illuminance_at_lens_lux": illuminance[p.label],
@@ -225,6 +197,58 @@ def _compare_into(out, names, captured, simulated, regions, options, result):
         result.update({"out_dir": str(out), "files": written,
                        "summary": plain({**provenance.as_record(), **summary})})
     yield 1.0, f"done: {len(written)} files in {out}"
+
+
+def _check_region_sizes(regions, shape):
+    """Refuse a region mask of another size than the pictures' ``shape`` (H, W) [px]."""
+    for region in regions:
+        if region.mask.shape != shape:
+            raise SkylightError(f"region {region.name!r} is {region.mask.shape[1]} x "
+                                f"{region.mask.shape[0]} pixels, the pictures {shape[1]} x "
+                                f"{shape[0]}")
+
+
+def _compared_masks(model, luminance, regions):
+    """The pixels compared: inside the image circle and finite in every picture (``WHOLE``),
+    and that within each region (refused when it has none)."""
+    compared = model.inside_mask()
+    for lum in luminance.values():
+        compared &= np.isfinite(lum)
+    masks = {WHOLE: compared}
+    for region in regions:
+        masks[region.name] = compared & region.mask
+        if not masks[region.name].any():
+            raise SkylightError(f"region {region.name!r} ({region.source}) has no pixel inside "
+                                "the image circle; check its mask, rectangle or objects")
+    return masks
+
+
+def _alignment_notes(found, reference, align):
+    """What to tell of the misregistration ``found`` of the ``reference`` render: that it could
+    not be measured, or that it is large and was not corrected (``align`` off)."""
+    if not found.measured:
+        return [f"{reference} does not correlate with the captured picture well enough to "
+                "measure a misregistration (too noisy, or not a render of the same view?); "
+                "the pictures are compared as they are"]
+    if found.largest_px > NOTE_PX and not align:
+        return [f"{reference} is up to {found.largest_px:.2f} px off the captured picture "
+                f"(shift {found.shift_x_px:+.2f}, {found.shift_y_px:+.2f} px, rotation "
+                f"{found.rotation_deg:+.3f} deg); check the lens centre and the camera's "
+                "roll, or correct it with --align"]
+    return []
+
+
+def _compare_provenance(options, pictures, regions, model):
+    """How the comparison was made (``core.provenance``)."""
+    return Provenance.of(options.command or "compare_pictures",
+                         inputs=[p.path for p in pictures],
+                         settings={"compare": {
+                             "labels": [p.label for p in pictures],
+                             "align": bool(options.align),
+                             "regions": [{"name": r.name, "source": r.source}
+                                         for r in regions],
+                             "statistics": "per pixel, over the image circle",
+                             "geometry": model.describe()}})
 
 
 def compare_pictures(captured, simulated, out_dir, regions=(), options=None, progress=None):
