@@ -45,6 +45,7 @@ on the sample office, see scripts/validate_office.py.
 """
 
 import math
+from contextlib import contextmanager
 
 import bpy
 import numpy as np
@@ -96,6 +97,26 @@ def _bake_rgb(scene, points_m, normals, samples=None, seed=None, settings=BakeSe
         raise SkylightError("no sensor points to measure")
     width = min(count, 256)
     height = -(-count // width)
+    with _bake_patches(scene, points, normals, width, height) as (patches, image), \
+            _bake_scene(scene, settings, samples, seed), \
+            _active_only(bpy.context.view_layer, patches):
+        # The bake's settings go to the operator only: the scene's own bake settings stay the user's.
+        result = bpy.ops.object.bake(type="DIFFUSE",
+                                     pass_filter={"INDIRECT"} if indirect_only
+                                     else {"DIRECT", "INDIRECT"},
+                                     margin=0, use_clear=True, target="IMAGE_TEXTURES",
+                                     use_selected_to_active=False)
+        if "FINISHED" not in result:
+            raise SkylightError("Cycles could not bake the sensors; check the scene renders")
+        pixels = np.empty(width * height * 4, dtype=np.float32)
+        image.pixels.foreach_get(pixels)
+    return pixels.reshape(height, width, 4)[..., :3].reshape(-1, 3)[:count].astype(np.float64)
+
+
+@contextmanager
+def _bake_patches(scene, points, normals, width, height):
+    """The temporary white patches (one texel of a ``width`` x ``height`` float image each),
+    seen by camera rays only; yields (object, image) and removes them again."""
     mesh = patch_mesh("skylight bake patches", points, normals, PATCH_SIZE_M)
     _layout_uvs(mesh, width, height)
     image = bpy.data.images.new("skylight bake", width, height, alpha=False, float_buffer=True)
@@ -107,10 +128,20 @@ def _bake_rgb(scene, points_m, normals, samples=None, seed=None, settings=BakeSe
     for flag in RAY_FLAGS:
         setattr(patches, flag, False)
     patches.visible_camera = True  # Cycles drops an object with no visibility at all
+    try:
+        yield patches, image
+    finally:
+        bpy.data.objects.remove(patches)
+        bpy.data.meshes.remove(mesh)
+        bpy.data.materials.remove(material)
+        bpy.data.images.remove(image)
 
-    view_layer = bpy.context.view_layer
-    previous_active = view_layer.objects.active
-    previous_selection = [o for o in view_layer.objects if o.select_get()]
+
+@contextmanager
+def _bake_scene(scene, settings, samples, seed):
+    """The scene set for the bake, and restored after: the sensor grids hidden from the render,
+    the window portals of ``settings`` added, the world sampled for diffuse light, the sampling
+    pattern, ``samples`` and ``seed`` (None: the scene's)."""
     hidden = [g for g in sensor_grids(scene) if not g.hide_render]
     cycles = scene.cycles
     old_samples, old_seed = cycles.samples, cycles.seed
@@ -132,24 +163,11 @@ def _bake_rgb(scene, points_m, normals, samples=None, seed=None, settings=BakeSe
             else:
                 world.cycles.sampling_method = "NONE"
         set_sampling_pattern(cycles, settings.sampling_pattern)
-        for o in previous_selection:
-            o.select_set(False)
-        patches.select_set(True)
-        view_layer.objects.active = patches
         if samples is not None:
             cycles.samples = int(samples)
         if seed is not None:
             cycles.seed = int(seed)
-        # The bake's settings go to the operator only: the scene's own bake settings stay the user's.
-        result = bpy.ops.object.bake(type="DIFFUSE",
-                                     pass_filter={"INDIRECT"} if indirect_only
-                                     else {"DIRECT", "INDIRECT"},
-                                     margin=0, use_clear=True, target="IMAGE_TEXTURES",
-                                     use_selected_to_active=False)
-        if "FINISHED" not in result:
-            raise SkylightError("Cycles could not bake the sensors; check the scene renders")
-        pixels = np.empty(width * height * 4, dtype=np.float32)
-        image.pixels.foreach_get(pixels)
+        yield
     finally:
         cycles.samples, cycles.seed = old_samples, old_seed
         set_sampling_pattern(cycles, old_pattern)
@@ -161,16 +179,25 @@ def _bake_rgb(scene, points_m, normals, samples=None, seed=None, settings=BakeSe
             bpy.data.lights.remove(light)
         for grid in hidden:
             grid.hide_render = False
-        bpy.data.objects.remove(patches)
-        bpy.data.meshes.remove(mesh)
-        bpy.data.materials.remove(material)
-        bpy.data.images.remove(image)
+
+
+@contextmanager
+def _active_only(view_layer, obj):
+    """``obj`` the only selected object and the active one, the selection restored after."""
+    previous_active = view_layer.objects.active
+    previous_selection = [o for o in view_layer.objects if o.select_get()]
+    try:
+        for o in previous_selection:
+            o.select_set(False)
+        obj.select_set(True)
+        view_layer.objects.active = obj
+        yield
+    finally:
         for o in previous_selection:
             if o.name in view_layer.objects:
                 o.select_set(True)
         if previous_active is not None and previous_active.name in view_layer.objects:
             view_layer.objects.active = previous_active
-    return pixels.reshape(height, width, 4)[..., :3].reshape(-1, 3)[:count].astype(np.float64)
 
 
 def measure_illuminance(scene, points_m, normals, samples=None, settings=BakeSettings()):
