@@ -151,14 +151,41 @@ def read_epw(path):
         if len(head) == len(_HEADER_KEYS):
             break
     site, tz, per_hour, source, header_end = _header(path, head)
-    order = RecordOrder(path)
-    years, months, days, stamps, line_numbers = [], [], [], [], []
-    columns = {name: [] for name in _READ}
-    missing = {name: [] for name in _READ}
+    records = _Records(path, per_hour)
     for line_no, line in lines:
-        if not line.strip():
-            continue
-        fields = line.split(",")
+        if line.strip():
+            records.add(line_no, line.split(","))
+    if not records.line_numbers:
+        raise SkylightError(f"{path}: no data lines after DATA PERIODS (line {header_end})")
+    notes = {name: missing_note(path, _READ[name][1], where,
+                                f"blank, {_READ[name][2]:g} or more, or below {_READ[name][3]:g}")
+             for name, where in records.missing.items() if where}
+    return WeatherData(path=path, format="EPW", site=site, utc_offset_hours=tz,
+                       month=np.array(records.months, dtype=np.int64),
+                       day=np.array(records.days, dtype=np.int64),
+                       stamp_hours=np.array(records.stamps, dtype=np.float64),
+                       interval_hours=1.0 / per_hour, hour_ending=True,
+                       lines=np.array(records.line_numbers, dtype=np.int64),
+                       values={name: np.array(v, dtype=np.float64)
+                               for name, v in records.columns.items()},
+                       years=np.array(records.years, dtype=np.int64), notes=notes, source=source)
+
+
+class _Records:
+    """The data lines of an EPW of ``per_hour`` records an hour, each checked as it is added:
+    its fields, the date and time, its time after the one before, each value in ``_READ``
+    (missing: NaN, its line kept in ``missing``; else within its range)."""
+
+    def __init__(self, path, per_hour):
+        self.path, self.per_hour = path, per_hour
+        self.order = RecordOrder(path)
+        self.years, self.months, self.days, self.stamps, self.line_numbers = [], [], [], [], []
+        self.columns = {name: [] for name in _READ}
+        self.missing = {name: [] for name in _READ}
+
+    def add(self, line_no, fields):
+        """Add the record of a data line's comma-separated ``fields``."""
+        path = self.path
         if len(fields) != _FIELDS:
             raise SkylightError(f"{path} line {line_no}: {len(fields)} fields; an EPW data "
                                 f"line has {_FIELDS} (year, month, day, hour, minute, flags and "
@@ -177,32 +204,20 @@ def read_epw(path):
             raise SkylightError(f"{path} line {line_no}: hour {fields[3].strip()} minute "
                                 f"{fields[4].strip()}: an EPW hour is 1..24 (hour 1 ends at "
                                 "01:00) and a minute 0..60")
-        stamp = hour if per_hour == 1 else hour - 1.0 + minute / 60.0
-        order.check(line_no, int(month), int(day), stamp)
-        years.append(year)
-        months.append(int(month))
-        days.append(int(day))
-        stamps.append(stamp)
-        line_numbers.append(line_no)
+        stamp = hour if self.per_hour == 1 else hour - 1.0 + minute / 60.0
+        self.order.check(line_no, int(month), int(day), stamp)
+        self.years.append(year)
+        self.months.append(int(month))
+        self.days.append(int(day))
+        self.stamps.append(stamp)
+        self.line_numbers.append(line_no)
         for name, (j, label, code, minimum) in _READ.items():
             raw = fields[j].strip()
             value = np.nan if not raw else file_number(raw, path, line_no, label)
             if not minimum <= value < code:
                 value = np.nan
-                missing[name].append(line_no)
+                self.missing[name].append(line_no)
             elif name in _HIGHEST:
                 high, unit = _HIGHEST[name]
                 require_number(value, f"{path} line {line_no}: {label}", minimum, high, unit)
-            columns[name].append(value)
-    if not line_numbers:
-        raise SkylightError(f"{path}: no data lines after DATA PERIODS (line {header_end})")
-    notes = {name: missing_note(path, _READ[name][1], where,
-                                f"blank, {_READ[name][2]:g} or more, or below {_READ[name][3]:g}")
-             for name, where in missing.items() if where}
-    return WeatherData(path=path, format="EPW", site=site, utc_offset_hours=tz,
-                       month=np.array(months, dtype=np.int64), day=np.array(days, dtype=np.int64),
-                       stamp_hours=np.array(stamps, dtype=np.float64),
-                       interval_hours=1.0 / per_hour, hour_ending=True,
-                       lines=np.array(line_numbers, dtype=np.int64),
-                       values={name: np.array(v, dtype=np.float64) for name, v in columns.items()},
-                       years=np.array(years, dtype=np.int64), notes=notes, source=source)
+            self.columns[name].append(value)
