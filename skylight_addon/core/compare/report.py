@@ -227,14 +227,16 @@ def _alignment_notes(found, reference, align):
     """What to tell of the misregistration ``found`` of the ``reference`` render: that it could
     not be measured, or that it is large and was not corrected (``align`` off)."""
     if not found.measured:
-        return [f"{reference} does not correlate with the captured picture well enough to "
+        note = (f"{reference} does not correlate with the captured picture well enough to "
                 "measure a misregistration (too noisy, or not a render of the same view?); "
-                "the pictures are compared as they are"]
+                "the pictures are compared as they are")
+        return [note]
     if found.largest_px > NOTE_PX and not align:
-        return [f"{reference} is up to {found.largest_px:.2f} px off the captured picture "
+        note = (f"{reference} is up to {found.largest_px:.2f} px off the captured picture "
                 f"(shift {found.shift_x_px:+.2f}, {found.shift_y_px:+.2f} px, rotation "
                 f"{found.rotation_deg:+.3f} deg); check the lens centre and the camera's "
-                "roll, or correct it with --align"]
+                "roll, or correct it with --align")
+        return [note]
     return []
 
 
