@@ -173,9 +173,10 @@ def test_fit_sky_reads_the_lens_the_command_line_reads(addon, monkeypatch):
                                       "--fov", "186", "--north", "10"])
     cli = fit_sky_cli._options(args)
     ours = seen[-1]
-    assert (ours.projection, ours.fov_deg, ours.north_deg) == (cli.projection, cli.fov_deg,
-                                                               cli.north_deg)
-    assert (cli.projection, cli.fov_deg, cli.north_deg) == ("equisolid", 186.0, 10.0)
+    assert (ours.lens.projection, ours.lens.fov_deg, ours.lens.north_deg) == (
+        cli.lens.projection, cli.lens.fov_deg, cli.lens.north_deg)
+    assert (cli.lens.projection, cli.lens.fov_deg, cli.lens.north_deg) == ("equisolid", 186.0,
+                                                                          10.0)
     count = len(seen)
     with pytest.raises(RuntimeError, match="upward"):
         bpy.ops.skylight.fit_sky(filepath="p.hdr", use_file_view=False, **VALUES)
@@ -352,8 +353,9 @@ def test_a_lens_calibration_file_is_read_as_the_command_line_reads_it(addon, mon
     assert seen["match"][2] == cli
     fit = fit_sky_cli._options(parser.parse_args(["fit-sky", "p.hdr", *flags[:4]]))
     ours = seen["fit"][1]
-    assert (ours.lens_calibration, ours.projection, ours.fov_deg) == (
-        fit.lens_calibration, fit.projection, fit.fov_deg) == (str(path), None, 180.0)
+    assert ours.lens == fit.lens
+    assert (fit.lens.lens_calibration, fit.lens.projection, fit.lens.fov_deg) == (
+        str(path), None, 180.0)
 
 
 def test_a_render_projection_saved_by_the_earlier_release_moves_to_camera_projection(addon):

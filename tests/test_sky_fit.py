@@ -19,7 +19,8 @@ import pytest
 
 from skylight_addon.core.equirect import direction_to_uv
 from skylight_addon.core.errors import SkylightError
-from skylight_addon.core.fisheye import FisheyeModel, Projection, geometry_header, oriented
+from skylight_addon.core.fisheye import (FisheyeModel, LensGeometry, Projection, geometry_header,
+                                         oriented)
 from skylight_addon.core.hdr.output import write_merged
 from skylight_addon.core.ibl.fisheye_sky import fisheye_picture
 from skylight_addon.core.imageio import write_hdr
@@ -154,7 +155,7 @@ def test_a_two_degree_north_error_keeps_the_type(kind):
     so the pattern is turned 2 deg against it): the right type still ranks first, its level
     within 1 %."""
     sky = CIESky(kind, 90.0 - SUN[0], SUN[1], zenith_luminance_cd_m2=LZ, direct_normal_lux=0.0)
-    result = fit_sky(texture_fisheye(sky), FitOptions(sun=SUN, north_deg=2.0), perez=False)
+    result = fit_sky(texture_fisheye(sky), FitOptions(sun=SUN, lens=LensGeometry(north_deg=2.0)), perez=False)
     assert result.best.label == sky.kind.label
     assert result.best.zenith_luminance_cd_m2 == pytest.approx(LZ, rel=0.01)
 

@@ -117,9 +117,7 @@ def fit_options(sun_mask=math.radians(10.0), min_altitude=0.0, lens=None):
         raise SkylightError("Fit Sky takes no mirrored picture: clear Mirrored (flip the "
                             "picture first)")
     return FitOptions(sun_mask_deg=math.degrees(sun_mask),
-                      min_altitude_deg=math.degrees(min_altitude),
-                      projection=lens.projection, fov_deg=lens.fov_deg,
-                      lens_calibration=lens.lens_calibration, north_deg=lens.north_deg)
+                      min_altitude_deg=math.degrees(min_altitude), lens=lens)
 
 
 def fit_scene_sky(scene, filepath="", sun_mask=math.radians(10.0), min_altitude=0.0,

@@ -17,7 +17,8 @@ from ..core.errors import SkylightError
 from ..core.site import parse_site, parse_time
 from ..core.skyfit import FitOptions, fit_sky
 from ..core.skyfit.outputs import NAMES, fit_output_paths, write_fit
-from .arguments import add_calibration_arguments, add_lens_arguments, output_files
+from .arguments import (add_calibration_arguments, add_lens_arguments, lens_from_arguments,
+                        output_files)
 from .output import emit
 
 _EPILOG = """\
@@ -79,9 +80,8 @@ def _options(args):
     return FitOptions(sun=sun, site=parse_site(args.site) if args.site else None,
                       when=parse_time(args.time) if args.time else None,
                       sun_mask_deg=args.sun_mask, min_altitude_deg=args.min_altitude,
-                      mask=args.mask, north_deg=args.north, calibrate_lux=args.calibrate_lux,
-                      min_coverage=args.min_coverage, projection=args.projection,
-                      fov_deg=args.fov, lens_calibration=args.lens_calibration).checked()
+                      mask=args.mask, calibrate_lux=args.calibrate_lux,
+                      min_coverage=args.min_coverage, lens=lens_from_arguments(args)).checked()
 
 
 def summary(result, paths=None):

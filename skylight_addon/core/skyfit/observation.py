@@ -23,7 +23,7 @@ References
 """
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -62,8 +62,9 @@ class FitOptions:
     ``min_altitude_deg``, ``north_deg`` [deg]; ``calibrate_lux`` the measured horizontal
     illuminance at the lens [lx]; ``min_coverage`` the share of a patch's solid angle that must
     be left unmasked [-]; ``mask`` a picture of the picture's size whose light pixels (>= 128)
-    are obstructions; ``projection``, ``fov_deg``, ``lens_calibration``: the lens when the header
-    gives none.
+    are obstructions; ``lens`` the picture's ``core.fisheye.LensGeometry``: what it states (a
+    projection, field of view or lens calibration where the header gives none; north [deg],
+    which overrides the header's) is used, the rest read from the header.
     """
 
     sun: tuple = None
@@ -72,12 +73,9 @@ class FitOptions:
     sun_mask_deg: float = 10.0
     min_altitude_deg: float = 0.0
     mask: str = None
-    north_deg: float = None
     calibrate_lux: float = None
     min_coverage: float = 0.5
-    projection: str = None
-    fov_deg: float = None
-    lens_calibration: str = None
+    lens: LensGeometry = field(default_factory=LensGeometry)
 
     def checked(self):
         """The options with their numbers checked (``core.limits``); a SkylightError else."""
@@ -85,8 +83,9 @@ class FitOptions:
         self.min_altitude_deg = require_number(self.min_altitude_deg, "minimum altitude [deg]",
                                                0.0, 60.0)
         self.min_coverage = require_number(self.min_coverage, "minimum patch coverage", 0.01, 1.0)
-        if self.north_deg is not None:
-            self.north_deg = require_number(self.north_deg, "north [deg]", -360.0, 360.0)
+        if self.lens.north_deg is not None:
+            self.lens = replace(self.lens, north_deg=require_number(
+                self.lens.north_deg, "north [deg]", -360.0, 360.0))
         if self.calibrate_lux is not None:
             self.calibrate_lux = require_number(self.calibrate_lux, "measured illuminance [lx]",
                                                 1e-3, 1e7)
@@ -188,15 +187,14 @@ def _check_calibrated(img, options):
 
 
 def _geometry(img, options):
-    given = options.projection or options.fov_deg or options.lens_calibration
+    lens = options.lens
+    given = lens.projection or lens.fov_deg or lens.lens_calibration
     if not given and not describes_lens(getattr(img, "header", ()), getattr(img, "view", None)):
         raise SkylightError(f"{getattr(img, 'path', '') or 'the picture'} has no fisheye VIEW= "
                             "or FISHEYE= header, so it is not known to be a fisheye sky picture; "
                             "give its lens (--projection and --fov, or --lens-calibration)")
-    lens = LensGeometry(projection=options.projection, fov_deg=options.fov_deg,
-                        lens_calibration=options.lens_calibration,
-                        north_deg=options.north_deg,
-                        view="up" if options.north_deg is not None else None)
+    if lens.north_deg is not None:   # north is an upward picture's
+        lens = replace(lens, view="up")
     model = picture_model(img, lens)
     if model.projection.name == "perspective":
         raise SkylightError("the picture is a perspective view, not a fisheye; give an "

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..constants import K_LM_PER_W
 from ..errors import SkylightError
+from ..fisheye import LensGeometry
 from ..limits import require_number
 from ..sky import CIESky, sky_texture
 from ..sky.gensky import GenskySky, parse_gensky_options
@@ -26,9 +27,10 @@ from ..world import SunLamp, WorldLighting
 from .fit import fit_sky, perez_relative
 from .observation import FitOptions
 
-#: Options of a ``fit:`` spec and the FitOptions field (or the world's own setting) each sets.
+#: Options of a ``fit:`` spec and the FitOptions field each sets (``sun``, ``north``, ``rank``,
+#: ``model`` and ``ground`` are read on their own).
 FIT_SPEC_KEYS = {"sun_mask": "sun_mask_deg", "min_altitude": "min_altitude_deg", "mask": "mask",
-                 "north": "north_deg", "lux": "calibrate_lux", "min_coverage": "min_coverage"}
+                 "lux": "calibrate_lux", "min_coverage": "min_coverage"}
 _TEXT_KEYS = ("mask",)
 
 
@@ -130,12 +132,14 @@ def parse_fit_spec(argument):
             model = value
         elif key == "ground":
             ground = require_number(value, "fit: ground reflectance", 0.0, 1.0)
+        elif key == "north":
+            given["lens"] = LensGeometry(north_deg=require_number(value, "fit: north [deg]"))
         elif key in FIT_SPEC_KEYS:
             given[FIT_SPEC_KEYS[key]] = value if key in _TEXT_KEYS else \
                 require_number(value, f"fit: {key}")
         else:
             raise SkylightError(f"fit: unknown option {key!r}; valid: sun, rank, model, ground, "
-                                + ", ".join(FIT_SPEC_KEYS))
+                                "north, " + ", ".join(FIT_SPEC_KEYS))
     return path, FitOptions(**given), rank_by, model, ground
 
 
