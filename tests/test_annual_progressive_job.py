@@ -2,7 +2,7 @@
 metrics of the passes done converge to those of every pass.
 
 The reference for convergence is the job run to its end (8 passes): the mean DA of a job
-stopped early must lie within 3 of its own standard errors (plus the full run's) of it. Reduced
+stopped early must lie within the noise of a two-pass mean, measured by the full run, of it. Reduced
 case: the sample office's workplane thinned to 4 sensors, MF 1, 64 camera samples per sensor in a pass.
 """
 
@@ -66,12 +66,18 @@ def test_time_limit_stops_after_one_pass(runs):
 
 
 def test_stopped_run_converges_to_the_full_run(runs):
-    """The early stop's mean DA within 3 combined standard errors of the full run's, and the
-    full run's own error below the early one's (more passes, less noise)."""
+    """The early stop's mean DA (two passes) within 4 standard deviations of its difference
+    from the full run's (eight passes), that deviation taken from the full run's spread: its
+    jackknife standard error se is that of a mean of 8 passes, so a mean of 2 passes deviates
+    by 2 se and the difference of the two means by at most sqrt(4 + 1) se (the passes of a
+    stopped run are whichever two came in first, so the early run's own standard error, of one
+    degree of freedom, is no yardstick; with the full run's seven, |t| above 4 has a chance of
+    0.5 %). That the standard error falls as 1 / sqrt(passes) is tested over 24 repeated runs
+    in tests/test_annual_progressive.py."""
     _, full, target, _, _ = runs
     early, final = target["summary"]["progress"][-1], full["summary"]["progress"][-1]
-    se_early, se_final = early["se_points"]["mean_da"], final["se_points"]["mean_da"]
+    se_final = final["se_points"]["mean_da"]
     difference = 100 * abs(early["mean_da"] - final["mean_da"])
-    assert difference <= 3.0 * (se_early ** 2 + se_final ** 2) ** 0.5 + 0.1
-    assert se_final < se_early
+    assert early["passes"] == 2 and final["passes"] == 8
+    assert difference <= 4.0 * 5 ** 0.5 * se_final + 0.1
     assert target["summary"]["grid"]["ase_percent"] == full["summary"]["grid"]["ase_percent"]
