@@ -61,6 +61,20 @@ def _set(group, values):
         setattr(group, name, value)
 
 
+def _stopped_calls(monkeypatch, module, name):
+    """Replace ``module.name`` (what an operator calls with its options) by a stand-in that
+    keeps each call's arguments and stops the operator with an error it reports; returns the
+    list of the calls' argument tuples."""
+    calls = []
+
+    def stop(*args, **kwargs):
+        calls.append(args)
+        raise SkylightError("stopped after the options")
+
+    monkeypatch.setattr(module, name, stop)
+    return calls
+
+
 def _signature(prop):
     """What defines an RNA property for a user: its kind, label, tooltip, default, range,
     subtype, unit and choices."""
@@ -130,25 +144,19 @@ def test_the_import_reads_the_lens_the_command_line_reads(addon, monkeypatch):
     bpy, _ = addon
     from skylight_addon.blender import ibl_ops
 
-    seen = []
-
-    def fake_import(path, options):
-        seen.append(options)
-        raise SkylightError("stopped after the options")
-
-    monkeypatch.setattr(ibl_ops, "import_fisheye", fake_import)
+    seen = _stopped_calls(monkeypatch, ibl_ops, "import_fisheye")
     parser = build_parser()
     with pytest.raises(RuntimeError, match="stopped after the options"):
         bpy.ops.skylight.import_fisheye_hdr(filepath="p.hdr", use_file_lens=False,
                                             use_file_view=False, **VALUES)
     cli = lens_from_arguments(parser.parse_args(["import-hdr", "p.hdr", "--out", "o", *FLAGS]))
-    assert seen[-1].lens == cli
+    assert seen[-1][1].lens == cli
     assert cli == LensGeometry(projection="equisolid", fov_deg=186.0, centre_px=(40.5, 30.0),
                                radius_px=28.0, view="270", north_deg=10.0, mirrored=True)
     with pytest.raises(RuntimeError, match="stopped after the options"):
         bpy.ops.skylight.import_fisheye_hdr(filepath="p.hdr")
     plain = lens_from_arguments(parser.parse_args(["import-hdr", "p.hdr", "--out", "o"]))
-    assert seen[-1].lens == plain == LensGeometry()
+    assert seen[-1][1].lens == plain == LensGeometry()
 
 
 def test_fit_sky_reads_the_lens_the_command_line_reads(addon, monkeypatch):
@@ -158,13 +166,7 @@ def test_fit_sky_reads_the_lens_the_command_line_reads(addon, monkeypatch):
     bpy, _ = addon
     from skylight_addon.blender import fit_sky_ops
 
-    seen = []
-
-    def fake_fit(path, options, perez=True):
-        seen.append(options)
-        raise SkylightError("stopped after the options")
-
-    monkeypatch.setattr(fit_sky_ops, "fit_sky", fake_fit)
+    seen = _stopped_calls(monkeypatch, fit_sky_ops, "fit_sky")
     upward = dict(VALUES, view_mode="UP", mirrored=False)
     with pytest.raises(RuntimeError, match="stopped after the options"):
         bpy.ops.skylight.fit_sky(filepath="p.hdr", use_file_lens=False, use_file_view=False,
@@ -172,7 +174,7 @@ def test_fit_sky_reads_the_lens_the_command_line_reads(addon, monkeypatch):
     args = build_parser().parse_args(["fit-sky", "p.hdr", "--projection", "equisolid",
                                       "--fov", "186", "--north", "10"])
     cli = fit_sky_cli._options(args)
-    ours = seen[-1]
+    ours = seen[-1][1]
     assert (ours.lens.projection, ours.lens.fov_deg, ours.lens.north_deg) == (
         cli.lens.projection, cli.lens.fov_deg, cli.lens.north_deg)
     assert (cli.lens.projection, cli.lens.fov_deg, cli.lens.north_deg) == ("equisolid", 186.0,
@@ -242,12 +244,9 @@ def test_the_operators_draw_the_shared_settings(addon, monkeypatch):
     from skylight_addon.blender import fit_sky_ops, ibl_ops, lens, match_ops
     from tests.layout_recorder import Recording, RecordingLayout
 
-    def stop(*args, **kwargs):
-        raise SkylightError("stopped after the options")
-
     for module, name in ((ibl_ops, "import_fisheye"), (fit_sky_ops, "fit_sky"),
                          (match_ops, "match_scene_camera")):
-        monkeypatch.setattr(module, name, stop)
+        _stopped_calls(monkeypatch, module, name)
     drawn_by_helper = []
     real_draw = lens.draw_lens
 
@@ -296,17 +295,11 @@ def test_lens_settings_left_unused_by_from_file_are_said(addon, monkeypatch, cap
     bpy, _ = addon
     from skylight_addon.blender import ibl_ops
 
-    seen = []
-
-    def fake_import(path, options):
-        seen.append(options)
-        raise SkylightError("stopped after the options")
-
-    monkeypatch.setattr(ibl_ops, "import_fisheye", fake_import)
+    seen = _stopped_calls(monkeypatch, ibl_ops, "import_fisheye")
     capfd.readouterr()
     with pytest.raises(RuntimeError, match="stopped"):
         bpy.ops.skylight.import_fisheye_hdr(filepath="p.hdr", projection="equisolid")
-    assert seen[-1].lens == LensGeometry()
+    assert seen[-1][1].lens == LensGeometry()
     warnings = [line for line in capfd.readouterr().out.splitlines() if "given but" in line]
     assert len(warnings) == 1 and "projection" in warnings[0]
     assert "use_file_lens=False" in warnings[0]
@@ -325,17 +318,9 @@ def test_a_lens_calibration_file_is_read_as_the_command_line_reads_it(addon, mon
 
     path = tmp_path / "kb.txt"
     path.write_text("image_size: 80 60\nK: 20 0 40 0 20 29.5 0 0 1\nD: 0 0 0 0\n")
-    seen = {}
-
-    def keep(name):
-        def stop(*args, **kwargs):
-            seen[name] = args
-            raise SkylightError("stopped after the options")
-        return stop
-
-    monkeypatch.setattr(ibl_ops, "import_fisheye", keep("import"))
-    monkeypatch.setattr(fit_sky_ops, "fit_sky", keep("fit"))
-    monkeypatch.setattr(match_ops, "match_scene_camera", keep("match"))
+    calls = {"import": _stopped_calls(monkeypatch, ibl_ops, "import_fisheye"),
+             "fit": _stopped_calls(monkeypatch, fit_sky_ops, "fit_sky"),
+             "match": _stopped_calls(monkeypatch, match_ops, "match_scene_camera")}
     lens = {"lens_calibration": str(path), "field_of_view": math.pi, "radius_px": 28.0,
             "centre_px": (40.5, 30.0)}
     scene = bpy.context.scene
@@ -349,10 +334,10 @@ def test_a_lens_calibration_file_is_read_as_the_command_line_reads_it(addon, mon
              "--radius", "28"]
     cli = lens_from_arguments(parser.parse_args(["import-hdr", "p.hdr", "--out", "o", *flags]))
     assert cli.lens_calibration == str(path) and cli.projection is None
-    assert seen["import"][1].lens == cli
-    assert seen["match"][2] == cli
+    assert calls["import"][-1][1].lens == cli
+    assert calls["match"][-1][2] == cli
     fit = fit_sky_cli._options(parser.parse_args(["fit-sky", "p.hdr", *flags[:4]]))
-    ours = seen["fit"][1]
+    ours = calls["fit"][-1][1]
     assert ours.lens == fit.lens
     assert (fit.lens.lens_calibration, fit.lens.projection, fit.lens.fov_deg) == (
         str(path), None, 180.0)
