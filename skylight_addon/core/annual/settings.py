@@ -110,14 +110,15 @@ class AnnualSettings:
     glare_views: list = None
 
     def __post_init__(self):
-        if int(self.mf) not in (1, 2, 4):
+        mf = require_whole(self.mf, "--mf", 1, 4)
+        if mf not in (1, 2, 4):
             raise SkylightError(f"--mf {self.mf}: the Reinhart subdivision is 1 (145 patches), "
                                 "2 (577) or 4 (2305)")
         samples, seed, workers, _, timeout_s = check_job_options(
             self.samples, self.seed, self.workers, self.scheduler, self.connect_timeout_s)
         if self.method not in METHODS:
             raise SkylightError(f"--method {self.method}: use auto, render or bake")
-        checked = {"mf": int(self.mf), "samples": samples, "seed": seed, "workers": workers,
+        checked = {"mf": mf, "samples": samples, "seed": seed, "workers": workers,
                    "connect_timeout_s": timeout_s, "target": dict(self.target or {}),
                    "device": str(self.device).lower()}
         if self.passes is not None:
